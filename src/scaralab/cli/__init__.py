@@ -1,0 +1,67 @@
+"""The ``scaralab`` command line (typer + rich).
+
+Each topic registers its commands from its own module (``cli.kinematics``,
+``cli.vibration``, ...).  Command modules import only typer at start-up; the
+numerics are imported inside the command functions, so ``scaralab --help``
+stays fast.  No numerics live here: commands parse, call the library, print.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+import typer
+
+from ..errors import ScaraError
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    name="scaralab",
+    help=(
+        "Kinematic and vibration analysis of SCARA robots.\n\n"
+        "Example: scaralab report --out report   (the full report on the Table 1 robot)"
+    ),
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+# Topic modules, each with ``register(app)``.
+COMMAND_MODULES = [
+    "scaralab.cli.report",
+]
+
+@app.callback()
+def _root() -> None:
+    """Kinematic and vibration analysis of SCARA robots (example: scaralab report --out report)."""
+
+
+for _name in COMMAND_MODULES:
+    importlib.import_module(_name).register(app)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the app; a :class:`ScaraError` becomes one line on stderr and exit status 2."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except ScaraError as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return _exit(2)
+    except typer.Exit as exc:
+        return _exit(exc.exit_code)
+    except typer.Abort:
+        sys.stderr.write("aborted\n")
+        return _exit(1)
+    except typer.TyperException as exc:  # usage errors: unknown option, bad value, missing argument
+        message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+        command = getattr(getattr(exc, "ctx", None), "command_path", "scaralab")
+        sys.stderr.write(f"error: {command}: {' '.join(message.split())} (see --help)\n")
+        return _exit(getattr(exc, "exit_code", 2))
+    return _exit(0)
+
+
+def _exit(code: int) -> int:
+    sys.exit(code)

@@ -1,0 +1,153 @@
+"""Options and output helpers shared by every command (no numerics)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+
+from ..errors import ConfigError
+
+__all__ = [
+    "ConfigOption",
+    "JsonOption",
+    "OutOption",
+    "ModelOption",
+    "PrintedOption",
+    "load",
+    "emit",
+    "parse_pair",
+    "out_dir",
+    "console",
+    "progress",
+]
+
+ConfigOption = Annotated[
+    Optional[Path], typer.Option("--config", "-c", help="Robot TOML file (default: the embedded Table 1 robot).")
+]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print machine-readable JSON (keys carry their units).")]
+OutOption = Annotated[
+    Optional[Path], typer.Option("--out", "-o", help="Directory for figures (PNG, SVG) and CSV files.")
+]
+ModelOption = Annotated[
+    str,
+    typer.Option(
+        "--model",
+        help="Vibration model: paper (eqs 13-27, corrected), pendulum (physically consistent), "
+        "flexible-joint (horizontal arm on compliant joints, 2 DOF), flexible-joint-4dof (with motors and servo).",
+    ),
+]
+PrintedOption = Annotated[
+    bool, typer.Option("--paper-printed", help="Use the equations as printed in the paper instead of the corrected ones.")
+]
+
+
+def console(stderr: bool = False) -> Any:
+    """A rich console."""
+    from rich.console import Console
+
+    return Console(stderr=stderr)
+
+
+def load(config: Path | None) -> Any:
+    """The robot from ``--config`` (or the default)."""
+    from ..robot import load_robot
+
+    return load_robot(config)
+
+
+def _jsonable(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def emit(data: dict[str, Any], as_json: bool, table: Any = None) -> None:
+    """Print ``data`` as JSON, or ``table`` (a rich renderable) / a key-value table."""
+    if as_json:
+        typer.echo(json.dumps(_jsonable(data), indent=2))
+        return
+    con = console()
+    if table is not None:
+        con.print(table)
+        return
+    from rich.table import Table
+
+    t = Table(show_header=True, header_style="bold")
+    t.add_column("quantity")
+    t.add_column("value")
+    for k, v in data.items():
+        t.add_row(str(k), _short(v))
+    con.print(t)
+
+
+def _short(v: Any) -> str:
+    v = _jsonable(v)
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        s = json.dumps(v)
+        return s if len(s) < 100 else s[:97] + "..."
+    return str(v)
+
+
+def parse_pair(text: str, option: str) -> tuple[float, float]:
+    """Parse ``"X,Y"`` into two finite floats; a :class:`ConfigError` names ``option`` otherwise."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 2:
+        raise ConfigError(f"{option}: expected two comma-separated numbers X,Y (got {text!r})")
+    try:
+        x, y = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise ConfigError(f"{option}: expected two comma-separated numbers X,Y (got {text!r})") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ConfigError(f"{option}: values must be finite (got {text!r})")
+    return x, y
+
+
+def finite(value: float, option: str, *, positive: bool = False) -> float:
+    """Check a numeric option: finite (and > 0 if ``positive``)."""
+    if not math.isfinite(value):
+        raise ConfigError(f"{option}: must be finite (got {value})")
+    if positive and value <= 0:
+        raise ConfigError(f"{option}: must be > 0 (got {value:g})")
+    return value
+
+
+def out_dir(path: Path | None) -> Path | None:
+    """Create ``--out`` if given."""
+    if path is None:
+        return None
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out {path}: cannot create directory ({exc.strerror})") from None
+    return path
+
+
+def progress() -> Any:
+    """A rich progress bar on stderr (so ``--json`` on stdout stays clean)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    return Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(), console=console(stderr=True), transient=False,
+    )

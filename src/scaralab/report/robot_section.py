@@ -1,0 +1,45 @@
+"""Report section: the robot's parameters (Table 1 of the paper for the default)."""
+
+from __future__ import annotations
+
+import math
+
+from ..robot import Scara, robot_to_dict
+from . import ReportOptions, Section, table_html
+
+__all__ = ["robot_section"]
+
+
+def robot_section(robot: Scara, options: ReportOptions) -> Section:
+    """Table of every robot parameter in SI units, with Table 1 of [1] for comparison."""
+    rows = []
+    for nm in ("link1", "link2"):
+        lk = getattr(robot, nm)
+        rows.append([nm, lk.mass, lk.length, lk.com, str([list(r) for r in lk.inertia])])
+    links = table_html(["link", "mass [kg]", "length [m]", "centre of mass from joint [m]", "inertia about CoM [kg m²]"],
+                       rows, "Links (Table 1 of [1] for the default robot)")
+    other = table_html(
+        ["quantity", "value"],
+        [
+            ["quill stroke [m]", robot.quill.stroke], ["quill moving mass [kg]", robot.quill.mass],
+            ["tool mass [kg]", robot.tool.mass], ["tool inertia about z [kg m²]", robot.tool.inertia_zz],
+            ["payload mass [kg]", robot.payload.mass], ["payload inertia [kg m²]", robot.payload.inertia_zz],
+            ["payload radial offset [m]", robot.payload.offset],
+            ["q1 limits [deg]", str([round(math.degrees(x), 3) for x in robot.limits.q1])],
+            ["q2 limits [deg]", str([round(math.degrees(x), 3) for x in robot.limits.q2])],
+            ["joint stiffness k1, k2 [N m/rad]", str(list(robot.joints.stiffness))],
+            ["joint damping c1, c2 [N m s/rad]", str(list(robot.joints.damping))],
+            ["rotor inertia [kg m²]", str(list(robot.drives.rotor_inertia))],
+            ["gear ratio", str(list(robot.drives.gear_ratio))],
+            ["servo kp, kd (link side)", f"{list(robot.drives.kp)}, {list(robot.drives.kd)}"],
+            ["gravity [m/s²]", robot.gravity],
+        ],
+        "Quill, tool, payload, joints and drives",
+    )
+    import json
+
+    return Section(
+        title="Robot parameters",
+        html=links + other,
+        data={"robot.json": json.dumps(robot_to_dict(robot), indent=2)},
+    )

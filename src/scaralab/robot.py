@@ -1,0 +1,540 @@
+"""The SCARA robot model: parameters only, in SI units, validated on construction.
+
+A :class:`Scara` is a frozen dataclass; variants are made with
+:func:`dataclasses.replace` (or :meth:`Scara.replace_path` for nested
+fields), which re-validates.  Angles are radians inside the package; the TOML
+file names every non-SI quantity by its unit (``q1_deg``).
+
+References
+----------
+.. [1] "Vibration and kinematic analysis of SCARA robot structure", Table 1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+
+__all__ = [
+    "Link",
+    "Quill",
+    "Tool",
+    "Payload",
+    "JointLimits",
+    "Joints",
+    "Drives",
+    "Scara",
+    "load_robot",
+    "save_robot",
+    "robot_from_dict",
+    "robot_to_dict",
+]
+
+Inertia = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+
+
+def _finite(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name}: must be a number (got {value!r})") from None
+    if not math.isfinite(v):
+        raise ConfigError(f"{name}: must be finite (got {value!r})")
+    return v
+
+
+def _positive(name: str, value: Any, unit: str) -> float:
+    v = _finite(name, value)
+    if v <= 0.0:
+        raise ConfigError(f"{name}: must be > 0 {unit} (got {v:g})")
+    return v
+
+
+def _nonnegative(name: str, value: Any, unit: str) -> float:
+    v = _finite(name, value)
+    if v < 0.0:
+        raise ConfigError(f"{name}: must be >= 0 {unit} (got {v:g})")
+    return v
+
+
+def _pair(name: str, value: Any) -> tuple[float, float]:
+    if isinstance(value, (int, float)):
+        value = (value, value)
+    try:
+        items = list(value)
+    except TypeError:
+        raise ConfigError(f"{name}: must be a list of 2 numbers (got {value!r})") from None
+    if len(items) != 2:
+        raise ConfigError(f"{name}: must be a list of 2 numbers, one per joint (got {len(items)})")
+    return (_finite(f"{name}[0]", items[0]), _finite(f"{name}[1]", items[1]))
+
+
+def _inertia(name: str, value: Any) -> Inertia:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name}: must be a 3x3 matrix of numbers [kg m^2]") from None
+    if arr.shape != (3, 3):
+        raise ConfigError(f"{name}: must be a 3x3 matrix [kg m^2] (got shape {arr.shape})")
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{name}: must be finite")
+    if not np.allclose(arr, arr.T, rtol=0.0, atol=1e-12 * max(1.0, np.abs(arr).max())):
+        raise ConfigError(f"{name}: must be symmetric")
+    principal = np.linalg.eigvalsh(arr)
+    scale = max(1e-300, principal.max())
+    if principal.min() < -1e-12 * scale:
+        raise ConfigError(f"{name}: must be positive semi-definite (principal moments {principal})")
+    a, b, c = np.sort(principal)
+    if a + b < c - 1e-9 * scale:
+        raise ConfigError(
+            f"{name}: principal moments must satisfy the triangle inequality "
+            f"(I_a + I_b >= I_c; got {a:g} + {b:g} < {c:g})"
+        )
+    return tuple(tuple(float(x) for x in row) for row in arr)  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Link:
+    """A rigid link rotating about a vertical joint axis.
+
+    Parameters
+    ----------
+    mass : float
+        Link mass [kg], > 0.
+    length : float
+        Joint-to-joint length [m] (``a`` for link 1, ``b`` for link 2 in [1]), > 0.
+    com : float
+        Distance of the centre of mass from the link's joint along the link [m],
+        0 <= com <= length.
+    inertia : 3x3 tuple
+        Inertia tensor about the centre of mass [kg m^2], in the link frame
+        (x along the link, z along the joint axis). Table 1 of [1] gives
+        ``[0.083 0 0; 0 0 0; 0 0 0.083]``.
+    """
+
+    mass: float
+    length: float
+    com: float
+    inertia: Inertia
+    name: str = "link"
+
+    def __post_init__(self) -> None:
+        n = self.name
+        object.__setattr__(self, "mass", _positive(f"{n}.mass", self.mass, "kg"))
+        object.__setattr__(self, "length", _positive(f"{n}.length", self.length, "m"))
+        com = _finite(f"{n}.com", self.com)
+        if not 0.0 <= com <= self.length:
+            raise ConfigError(f"{n}.com: must lie on the link, 0 <= com <= length = {self.length:g} m (got {com:g})")
+        object.__setattr__(self, "com", com)
+        object.__setattr__(self, "inertia", _inertia(f"{n}.inertia", self.inertia))
+
+    @property
+    def inertia_zz(self) -> float:
+        """Moment of inertia about the centre of mass, about the joint axis z [kg m^2]."""
+        return self.inertia[2][2]
+
+    @property
+    def inertia_about_joint(self) -> float:
+        """Moment of inertia about the link's own joint axis [kg m^2] (parallel axis)."""
+        return self.inertia_zz + self.mass * self.com**2
+
+
+@dataclass(frozen=True)
+class Quill:
+    """The Z (quill) axis: a prismatic joint carried at the end of link 2.
+
+    Parameters
+    ----------
+    stroke : float
+        Travel of the quill [m], >= 0; z runs from 0 (top) to -stroke (down).
+    mass : float
+        Moving mass of the quill (ball-screw spline shaft) [kg], >= 0, lumped at
+        the end of link 2.
+    inertia_zz : float
+        Its moment of inertia about its own axis [kg m^2], >= 0.
+    """
+
+    stroke: float = 0.2
+    mass: float = 0.0
+    inertia_zz: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stroke", _nonnegative("quill.stroke", self.stroke, "m"))
+        object.__setattr__(self, "mass", _nonnegative("quill.mass", self.mass, "kg"))
+        object.__setattr__(self, "inertia_zz", _nonnegative("quill.inertia_zz", self.inertia_zz, "kg m^2"))
+
+
+@dataclass(frozen=True)
+class Tool:
+    """Wrist rotation axis and end effector, lumped at the end of link 2.
+
+    Parameters
+    ----------
+    mass : float
+        Tool (gripper) mass [kg], >= 0.
+    inertia_zz : float
+        Moment of inertia about the wrist axis [kg m^2], >= 0.
+    """
+
+    mass: float = 0.0
+    inertia_zz: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _nonnegative("tool.mass", self.mass, "kg"))
+        object.__setattr__(self, "inertia_zz", _nonnegative("tool.inertia_zz", self.inertia_zz, "kg m^2"))
+
+
+@dataclass(frozen=True)
+class Payload:
+    """The carried part.
+
+    Parameters
+    ----------
+    mass : float
+        Payload mass [kg], >= 0 (0: no payload).
+    inertia_zz : float
+        Moment of inertia about its own centre of mass, about z [kg m^2], >= 0.
+    offset : float
+        Radial offset of its centre of mass from the wrist axis [m], >= 0 and at
+        most the length of link 2 (a part held further out is not a payload but
+        a third link).  In the planar models it is taken along link 2.
+    """
+
+    mass: float = 0.0
+    inertia_zz: float = 0.0
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _nonnegative("payload.mass", self.mass, "kg"))
+        object.__setattr__(self, "inertia_zz", _nonnegative("payload.inertia_zz", self.inertia_zz, "kg m^2"))
+        object.__setattr__(self, "offset", _nonnegative("payload.offset", self.offset, "m"))
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Joint ranges [rad] for q1, q2 (q2 relative) and the wrist yaw; z from the quill stroke.
+
+    The defaults are unlimited (±π on the revolute joints, a full turn).
+    """
+
+    q1: tuple[float, float] = (-math.pi, math.pi)
+    q2: tuple[float, float] = (-math.pi, math.pi)
+    yaw: tuple[float, float] = (-math.pi, math.pi)
+
+    def __post_init__(self) -> None:
+        for nm in ("q1", "q2", "yaw"):
+            lo, hi = _pair(f"limits.{nm}", getattr(self, nm))
+            if not lo < hi:
+                raise ConfigError(f"limits.{nm}: lower limit must be < upper limit (got [{lo:g}, {hi:g}] rad)")
+            if hi - lo > 2.0 * math.pi + 1e-12:
+                raise ConfigError(f"limits.{nm}: range must not exceed one turn, 360 deg (got {math.degrees(hi - lo):g} deg)")
+            object.__setattr__(self, nm, (lo, hi))
+
+
+@dataclass(frozen=True)
+class Joints:
+    """Joint compliance used by the vibration models (the gear/belt as a torsional spring).
+
+    Parameters
+    ----------
+    stiffness : (float, float)
+        Torsional stiffness of joints 1 and 2 [N m/rad], > 0.
+    damping : (float, float)
+        Viscous damping of joints 1 and 2 [N m s/rad], >= 0.
+    """
+
+    stiffness: tuple[float, float] = (1000.0, 1000.0)
+    damping: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        k = _pair("joints.stiffness", self.stiffness)
+        c = _pair("joints.damping", self.damping)
+        for i in range(2):
+            _positive(f"joints.stiffness[{i}]", k[i], "N m/rad")
+            _nonnegative(f"joints.damping[{i}]", c[i], "N m s/rad")
+        object.__setattr__(self, "stiffness", k)
+        object.__setattr__(self, "damping", c)
+
+
+@dataclass(frozen=True)
+class Drives:
+    """Two-inertia drives of joints 1 and 2 (motor, gear as spring, PD position servo).
+
+    Parameters
+    ----------
+    rotor_inertia : (float, float)
+        Motor rotor (plus gear input) inertia at the motor shaft [kg m^2], > 0.
+    gear_ratio : (float, float)
+        Reduction ratio N (motor turns per link turn), >= 1.
+    kp : (float, float)
+        Servo proportional gain on the motor angle referred to the link side
+        [N m/rad], >= 0.
+    kd : (float, float)
+        Servo derivative gain referred to the link side [N m s/rad], >= 0.
+    """
+
+    rotor_inertia: tuple[float, float] = (1.0e-4, 5.0e-5)
+    gear_ratio: tuple[float, float] = (50.0, 50.0)
+    kp: tuple[float, float] = (4000.0, 2000.0)
+    kd: tuple[float, float] = (80.0, 40.0)
+
+    def __post_init__(self) -> None:
+        ri = _pair("drives.rotor_inertia", self.rotor_inertia)
+        gr = _pair("drives.gear_ratio", self.gear_ratio)
+        kp = _pair("drives.kp", self.kp)
+        kd = _pair("drives.kd", self.kd)
+        for i in range(2):
+            _positive(f"drives.rotor_inertia[{i}]", ri[i], "kg m^2")
+            if gr[i] < 1.0:
+                raise ConfigError(f"drives.gear_ratio[{i}]: must be >= 1 (got {gr[i]:g})")
+            _nonnegative(f"drives.kp[{i}]", kp[i], "N m/rad")
+            _nonnegative(f"drives.kd[{i}]", kd[i], "N m s/rad")
+        for nm, v in (("rotor_inertia", ri), ("gear_ratio", gr), ("kp", kp), ("kd", kd)):
+            object.__setattr__(self, nm, v)
+
+    @property
+    def reflected_inertia(self) -> tuple[float, float]:
+        """Rotor inertia referred to the link side, N^2 J_m [kg m^2]."""
+        return tuple(n * n * j for n, j in zip(self.gear_ratio, self.rotor_inertia))  # type: ignore[return-value]
+
+
+TABLE1_INERTIA: Inertia = ((0.083, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.083))
+
+
+@dataclass(frozen=True)
+class Scara:
+    """A SCARA arm: two horizontal links, the Z quill, the wrist/tool and a payload.
+
+    All quantities are SI. The default instance is :meth:`Scara.paper`.
+
+    Examples
+    --------
+    >>> robot = Scara.paper()
+    >>> robot.link1.mass, robot.link2.length, robot.link1.inertia_zz
+    (1.0, 1.0, 0.083)
+    >>> import dataclasses
+    >>> heavier = dataclasses.replace(robot, payload=Payload(mass=0.5))
+    >>> heavier.payload.mass
+    0.5
+    """
+
+    link1: Link = field(default_factory=lambda: Link(1.0, 1.0, 0.5, TABLE1_INERTIA, "link1"))
+    link2: Link = field(default_factory=lambda: Link(1.0, 1.0, 0.5, TABLE1_INERTIA, "link2"))
+    quill: Quill = field(default_factory=Quill)
+    tool: Tool = field(default_factory=Tool)
+    payload: Payload = field(default_factory=Payload)
+    limits: JointLimits = field(default_factory=JointLimits)
+    joints: Joints = field(default_factory=Joints)
+    drives: Drives = field(default_factory=Drives)
+    gravity: float = 9.81
+    name: str = "Table 1 of the paper"
+
+    def __post_init__(self) -> None:
+        for nm, typ in (("link1", Link), ("link2", Link), ("quill", Quill), ("tool", Tool),
+                        ("payload", Payload), ("limits", JointLimits), ("joints", Joints), ("drives", Drives)):
+            if not isinstance(getattr(self, nm), typ):
+                raise ConfigError(f"{nm}: must be a {typ.__name__}")
+        object.__setattr__(self, "gravity", _nonnegative("gravity", self.gravity, "m/s^2"))
+        if self.payload.offset > self.link2.length:
+            raise ConfigError(
+                f"payload.offset: must be <= link2.length = {self.link2.length:g} m (got {self.payload.offset:g})"
+            )
+
+    @classmethod
+    def paper(cls) -> "Scara":
+        """Table 1 of [1]: m1 = m2 = 1 kg, L1 = L2 = 1 m, centres of mass at mid-link,
+        inertia tensors ``[0.083 0 0; 0 0 0; 0 0 0.083]`` kg m^2 (a thin 1 kg, 1 m rod has
+        m L^2 / 12 = 0.0833 kg m^2).  Quill, tool and payload are massless (the paper has
+        none); joint stiffness 1000 N m/rad (see ``docs/models.md`` for the reasoning)."""
+        return cls()
+
+    # -- derived quantities (no algorithms beyond bookkeeping) -------------------
+    @property
+    def a(self) -> float:
+        """Length of link 1, ``a`` in [1] [m]."""
+        return self.link1.length
+
+    @property
+    def b(self) -> float:
+        """Length of link 2, ``b`` in [1] [m]."""
+        return self.link2.length
+
+    @property
+    def reach(self) -> float:
+        """Outer workspace radius a + b [m]."""
+        return self.a + self.b
+
+    @property
+    def inner_radius(self) -> float:
+        """Inner workspace radius |a - b| [m]."""
+        return abs(self.a - self.b)
+
+    @property
+    def tip_mass(self) -> float:
+        """Mass lumped at the end of link 2: quill + tool + payload [kg]."""
+        return self.quill.mass + self.tool.mass + self.payload.mass
+
+    def replace_path(self, path: str, value: Any) -> "Scara":
+        """A copy with one (possibly nested) field replaced: ``robot.replace_path("link1.mass", 2.0)``.
+
+        Raises
+        ------
+        ConfigError
+            For an unknown field or an invalid value.
+        """
+        parts = path.split(".")
+        return _replace_nested(self, parts, value, path)
+
+
+def _replace_nested(obj: Any, parts: list[str], value: Any, path: str) -> Any:
+    head = parts[0]
+    names = {f.name for f in dataclasses.fields(obj)}
+    if head == "inertia_zz" and isinstance(obj, Link):
+        # as ``inertia_zz`` in the TOML file: a slender link along its y axis, Table 1's form
+        izz = _nonnegative(path, value, "kg m^2")
+        return dataclasses.replace(obj, inertia=((izz, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, izz)))
+    if head not in names:
+        raise ConfigError(f"{path}: unknown field {head!r} (known: {', '.join(sorted(names))})")
+    if len(parts) == 1:
+        return dataclasses.replace(obj, **{head: value})
+    return dataclasses.replace(obj, **{head: _replace_nested(getattr(obj, head), parts[1:], value, path)})
+
+
+# -- TOML ---------------------------------------------------------------------------
+
+_LINK_KEYS = {"mass", "length", "com", "inertia_zz", "inertia"}
+_TABLES: dict[str, set[str]] = {
+    "link1": _LINK_KEYS,
+    "link2": _LINK_KEYS,
+    "quill": {"stroke", "mass", "inertia_zz"},
+    "tool": {"mass", "inertia_zz"},
+    "payload": {"mass", "inertia_zz", "offset"},
+    "limits": {"q1_deg", "q2_deg", "yaw_deg"},
+    "joints": {"stiffness", "damping"},
+    "drives": {"rotor_inertia", "gear_ratio", "kp", "kd"},
+}
+_TOP_KEYS = {"name", "gravity"}
+
+
+def _check_keys(table: str, data: dict[str, Any], allowed: set[str]) -> None:
+    for key in data:
+        if key not in allowed:
+            where = f"{table}.{key}" if table else key
+            raise ConfigError(f"{where}: unknown field (allowed: {', '.join(sorted(allowed))})")
+
+
+def _link_from(name: str, data: dict[str, Any], default: Link) -> Link:
+    if not isinstance(data, dict):
+        raise ConfigError(f"{name}: must be a table")
+    _check_keys(name, data, _LINK_KEYS)
+    if "inertia" in data and "inertia_zz" in data:
+        raise ConfigError(f"{name}: give either inertia_zz or a full 3x3 inertia, not both")
+    length = data.get("length", default.length)
+    if "inertia" in data:
+        inertia = data["inertia"]
+    elif "inertia_zz" in data:
+        izz = _nonnegative(f"{name}.inertia_zz", data["inertia_zz"], "kg m^2")
+        inertia = ((izz, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, izz))
+    else:
+        inertia = default.inertia
+    com = data.get("com", default.com if "length" not in data else 0.5 * _finite(f"{name}.length", length))
+    return Link(mass=data.get("mass", default.mass), length=length, com=com, inertia=inertia, name=name)
+
+
+def robot_from_dict(data: dict[str, Any]) -> Scara:
+    """Build a :class:`Scara` from the nested mapping of a robot TOML file.
+
+    Missing fields take the Table 1 defaults; unknown fields are refused.
+
+    Raises
+    ------
+    ConfigError
+        Naming the field and the constraint.
+    """
+    _check_keys("", data, set(_TABLES) | _TOP_KEYS)
+    base = Scara.paper()
+    kwargs: dict[str, Any] = {}
+    for nm in ("link1", "link2"):
+        if nm in data:
+            kwargs[nm] = _link_from(nm, data[nm], getattr(base, nm))
+    for nm, cls in (("quill", Quill), ("tool", Tool), ("payload", Payload), ("joints", Joints), ("drives", Drives)):
+        if nm in data:
+            if not isinstance(data[nm], dict):
+                raise ConfigError(f"{nm}: must be a table")
+            _check_keys(nm, data[nm], _TABLES[nm])
+            kwargs[nm] = cls(**data[nm])
+    if "limits" in data:
+        lim = data["limits"]
+        if not isinstance(lim, dict):
+            raise ConfigError("limits: must be a table")
+        _check_keys("limits", lim, _TABLES["limits"])
+        kwargs["limits"] = JointLimits(**{
+            k[:-4]: tuple(math.radians(x) for x in _pair(f"limits.{k}", v)) for k, v in lim.items()
+        })
+    if "gravity" in data:
+        kwargs["gravity"] = data["gravity"]
+    if "name" in data:
+        if not isinstance(data["name"], str):
+            raise ConfigError("name: must be a string")
+        kwargs["name"] = data["name"]
+    return Scara(**kwargs)
+
+
+def robot_to_dict(robot: Scara) -> dict[str, Any]:
+    """The nested mapping written by :func:`save_robot` (round-trips through :func:`robot_from_dict`)."""
+
+    def link(lk: Link) -> dict[str, Any]:
+        return {"mass": lk.mass, "length": lk.length, "com": lk.com, "inertia": [list(r) for r in lk.inertia]}
+
+    return {
+        "name": robot.name,
+        "gravity": robot.gravity,
+        "link1": link(robot.link1),
+        "link2": link(robot.link2),
+        "quill": dataclasses.asdict(robot.quill),
+        "tool": dataclasses.asdict(robot.tool),
+        "payload": dataclasses.asdict(robot.payload),
+        "limits": {f"{nm}_deg": [math.degrees(x) for x in getattr(robot.limits, nm)] for nm in ("q1", "q2", "yaw")},
+        "joints": {"stiffness": list(robot.joints.stiffness), "damping": list(robot.joints.damping)},
+        "drives": {k: list(v) for k, v in dataclasses.asdict(robot.drives).items()},
+    }
+
+
+def load_robot(path: str | Path | None = None) -> Scara:
+    """Read a robot TOML file; ``None`` gives the embedded default, :meth:`Scara.paper`.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, is not valid TOML, or holds an invalid field.
+    """
+    if path is None:
+        return Scara.paper()
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"--config {p}: cannot read file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"--config {p}: malformed TOML ({exc})") from None
+    return robot_from_dict(data)
+
+
+def save_robot(robot: Scara, path: str | Path) -> None:
+    """Write ``robot`` as TOML (atomically: a temporary file renamed into place)."""
+    import tomli_w
+
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(tomli_w.dumps(robot_to_dict(robot)), encoding="utf-8")
+    tmp.replace(p)
