@@ -1,0 +1,123 @@
+"""Bare numpy float64 kernels: the minimal expression of each formula, the baseline of every row.
+
+Each kernel computes the same quantity as the scaralab function it is
+compared with, but with no input conversion, broadcasting, validation,
+status masks or wrapping: the speed a user would get by writing the formula
+by hand in numpy.  They assume valid inputs (reachable targets, float64
+arrays of one shape).
+
+References
+----------
+.. [1] M. W. Spong, S. Hutchinson, M. Vidyasagar, *Robot Modeling and Control*,
+   Wiley 2006, §3.3 (planar two-link inverse kinematics) and §7.3 (its mass matrix).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "fk",
+    "fk_float32",
+    "ik",
+    "jacobian",
+    "mass_matrix",
+    "mass_matrix_constants",
+    "generalized_eigvals_2x2",
+    "frf_2x2",
+    "frf_solve",
+]
+
+
+def fk(a: float, b: float, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tip (x, y) [m] = (a cos q1 + b cos(q1+q2), a sin q1 + b sin(q1+q2))."""
+    t2 = q1 + q2
+    return a * np.cos(q1) + b * np.cos(t2), a * np.sin(q1) + b * np.sin(t2)
+
+
+def fk_float32(a: float, b: float, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`fk` in float32 (inputs cast once, outside the timed region by the caller)."""
+    a32, b32 = np.float32(a), np.float32(b)
+    t2 = q1 + q2
+    return a32 * np.cos(q1) + b32 * np.cos(t2), a32 * np.sin(q1) + b32 * np.sin(t2)
+
+
+def ik(a: float, b: float, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Elbow-down (q2 > 0) closed-form inverse [rad] of reachable targets [m]:
+    cos q2 = (x²+y²-a²-b²)/(2ab), sin q2 = +sqrt(1-cos² q2),
+    q1 = atan2(y, x) - atan2(b sin q2, a + b cos q2) [1]."""
+    c2 = (x * x + y * y - (a * a + b * b)) / (2.0 * a * b)
+    s2 = np.sqrt(1.0 - c2 * c2)
+    return np.arctan2(y, x) - np.arctan2(b * s2, a + b * c2), np.arctan2(s2, c2)
+
+
+def jacobian(a: float, b: float, q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+    """d(x, y)/d(q1, q2) [m/rad], shape (n, 2, 2)."""
+    t2 = q1 + q2
+    s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(t2), np.cos(t2)
+    jac = np.empty(q1.shape + (2, 2))
+    jac[..., 0, 0] = -a * s1 - b * s12
+    jac[..., 0, 1] = -b * s12
+    jac[..., 1, 0] = a * c1 + b * c12
+    jac[..., 1, 1] = b * c12
+    return jac
+
+
+def mass_matrix_constants(m_at_0: np.ndarray, m_at_90: np.ndarray) -> tuple[float, float, float]:
+    """(alpha, beta, delta) [kg m²] of M(q2) = [[alpha + 2 beta cos q2, delta + beta cos q2], [., delta]]
+    from M at q2 = 0 and q2 = 90° (the textbook form of every planar two-link arm [1])."""
+    alpha = float(m_at_90[0, 0])
+    delta = float(m_at_90[1, 1])
+    beta = float(m_at_0[0, 1] - m_at_90[0, 1])
+    return alpha, beta, delta
+
+
+def mass_matrix(alpha: float, beta: float, delta: float, q2: np.ndarray) -> np.ndarray:
+    """Rigid-arm joint-space mass matrix M(q2) [kg m²], shape (n, 2, 2)."""
+    c2 = np.cos(q2)
+    m = np.empty(q2.shape + (2, 2))
+    m[..., 0, 0] = alpha + 2.0 * beta * c2
+    m[..., 0, 1] = m[..., 1, 0] = delta + beta * c2
+    m[..., 1, 1] = delta
+    return m
+
+
+def generalized_eigvals_2x2(m: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Eigenvalues λ [rad²/s²], ascending, of K φ = λ M φ for stacks of symmetric 2×2 M, K, shape (n, 2):
+    the roots of det(K - λM) = 0, λ = (p ∓ sqrt(p² - 4 det M det K)) / (2 det M)."""
+    m11, m12, m22 = m[..., 0, 0], m[..., 0, 1], m[..., 1, 1]
+    k11, k12, k22 = k[..., 0, 0], k[..., 0, 1], k[..., 1, 1]
+    det_m = m11 * m22 - m12 * m12
+    p = m11 * k22 + m22 * k11 - 2.0 * m12 * k12
+    disc = np.sqrt(p * p - 4.0 * det_m * (k11 * k22 - k12 * k12))
+    out = np.empty(det_m.shape + (2,))
+    out[..., 0] = (p - disc) / (2.0 * det_m)
+    out[..., 1] = (p + disc) / (2.0 * det_m)
+    return out
+
+
+def frf_2x2(m: np.ndarray, c: np.ndarray, k: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Receptance H(ω) = (K - ω² M + jω C)⁻¹ of stacks of 2×2 systems, by the closed-form inverse.
+
+    ``m, c, k`` have shape (p, 2, 2), ``omega`` [rad/s] shape (f,); returns (p, f, 2, 2) complex.
+    """
+    w = omega[None, :]
+    w2 = w * w
+    d11 = k[:, None, 0, 0] - w2 * m[:, None, 0, 0] + 1j * w * c[:, None, 0, 0]
+    d12 = k[:, None, 0, 1] - w2 * m[:, None, 0, 1] + 1j * w * c[:, None, 0, 1]
+    d21 = k[:, None, 1, 0] - w2 * m[:, None, 1, 0] + 1j * w * c[:, None, 1, 0]
+    d22 = k[:, None, 1, 1] - w2 * m[:, None, 1, 1] + 1j * w * c[:, None, 1, 1]
+    inv_det = 1.0 / (d11 * d22 - d12 * d21)
+    h = np.empty(d11.shape + (2, 2), dtype=complex)
+    h[..., 0, 0] = d22 * inv_det
+    h[..., 0, 1] = -d12 * inv_det
+    h[..., 1, 0] = -d21 * inv_det
+    h[..., 1, 1] = d11 * inv_det
+    return h
+
+
+def frf_solve(m: np.ndarray, c: np.ndarray, k: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """The same receptance by batched ``np.linalg.inv`` of the dynamic stiffness, shape (p, f, 2, 2)."""
+    w = omega[None, :, None, None]
+    dyn = k[:, None] - w * w * m[:, None] + 1j * w * c[:, None]
+    return np.linalg.inv(dyn)
