@@ -16,7 +16,7 @@ from typing import Any, Callable
 import numpy as np
 
 from . import kernels, peers
-from .harness import Check, Peer, Row, time_call
+from .harness import Check, Peer, Row, fmt_seconds, time_call
 
 __all__ = ["Sizes", "Context", "CASES", "FULL", "SMOKE"]
 
@@ -172,6 +172,10 @@ def case_ik(ctx: Context) -> Row:
     bq1, bq2 = kernels.ik(a, b, x, y)
     dq = np.abs(np.angle(np.exp(1j * (bq1 - sol.q1))))
     row.extra["max_abs_diff_vs_bare_rad"] = float(max(dq.max(), np.abs(bq2 - sol.q2).max()))
+    # the cheaper textbook formula, for context
+    text_s = time_call(lambda: kernels.ik_textbook(a, b, x, y), ctx.sizes.repeats).median_s
+    row.extra["textbook_kernel_s"] = text_s
+    row.extra["ratio_to_textbook_kernel"] = row.ours_s / text_s
     row.checks.append(Check("max round-trip error", err, TARGET_ROUND_TRIP_M, "<=", " m"))
     row.peers.append(Peer("mujoco", "no API", note="MuJoCo has no inverse-kinematics solver"))
     row.peers.append(Peer("pinocchio", "no API" if peers.installed("pinocchio") else "not installed",
@@ -179,8 +183,12 @@ def case_ik(ctx: Context) -> Row:
     qs = np.stack([x, y], axis=-1)[: max(10, ctx.sizes.peer_loop // 100)]
     row.peers += peers.rtb_peers(robot, qs, "ik", 1, targets=qs)
     _peer_checks(row, "ik")
-    row.notes.append(f"scaralab also classifies every target (status, joint limits, wrap to [-pi, pi)); "
+    row.notes.append(f"baseline = the same formula bare (hypot, factored sin q2, no status/limits/wrap); "
+                     f"scaralab also classifies every target (status, joint limits) and wraps q1 to [-pi, pi); "
                      f"|ours - bare| <= {row.extra['max_abs_diff_vs_bare_rad']:.1e} rad; valid {row.extra['valid_fraction']:.0%}")
+    row.notes.append(f"the cheaper textbook kernel (cos q2 from x²+y², sin q2 = sqrt(1 - cos²), no hypot) takes "
+                     f"{fmt_seconds(text_s)}: ours/textbook {row.extra['ratio_to_textbook_kernel']:.2f}× — scaralab keeps hypot "
+                     f"and the factored form for accuracy at the workspace boundary")
     return row
 
 
@@ -274,3 +282,86 @@ def case_memory(ctx: Context) -> Row:
 
 
 CASES: list[Callable[[Context], Row]] = [case_fk, case_ik, case_jacobian, case_mass_matrix, case_memory, case_fk_float32]
+
+
+def _scaralab_command() -> tuple[list[str], dict[str, str]]:
+    """The ``scaralab`` console script beside this interpreter (else ``python -c``), and an environment
+    whose PYTHONPATH puts the imported scaralab package first (so a worktree's source is the one timed)."""
+    import os
+    import sys
+    from pathlib import Path
+
+    import scaralab
+
+    env = dict(os.environ)
+    src = str(Path(scaralab.__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env.setdefault("MPLBACKEND", "Agg")
+    script = Path(sys.executable).with_name("scaralab")
+    if script.exists():
+        return [str(script)], env
+    return [sys.executable, "-c", "import sys; from scaralab.cli import main; sys.exit(main())"], env
+
+
+def _run_times(cmd: list[str], env: dict[str, str], repeats: int, warmup: int = 1) -> list[float]:
+    import subprocess
+    import time
+
+    times = []
+    for i in range(warmup + repeats):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        if i >= warmup:
+            times.append(time.perf_counter() - t0)
+    return times
+
+
+def case_cli_help(ctx: Context) -> Row:
+    import subprocess
+    import sys
+
+    cmd, env = _scaralab_command()
+    row = Row("cli_help", "`scaralab --help` start-up", "1 process", 1, bare_label="`python -c pass`")
+    times = _run_times(cmd + ["--help"], env, ctx.sizes.cli_repeats)
+    row.ours_s = float(np.median(times))
+    row.bare_s = float(np.median(_run_times([sys.executable, "-c", "pass"], env, ctx.sizes.cli_repeats)))
+    row.extra["times_s"] = times
+    probe = ("import sys\nfrom scaralab.cli import app\n"
+             "print(','.join(m for m in ('matplotlib', 'sympy', 'scipy', 'mujoco', 'numpy') if m in sys.modules))")
+    loaded = subprocess.run([sys.executable, "-c", probe], env=env, check=True, capture_output=True, text=True).stdout.strip()
+    heavy = [m for m in loaded.split(",") if m and m != "numpy"]
+    row.extra["heavy_modules_at_startup"] = heavy
+    row.extra["numpy_at_startup"] = "numpy" in loaded.split(",")
+    row.checks.append(Check("median start-up", row.ours_s, TARGET_HELP_S, "<=", " s", f"median of {len(times)} runs"))
+    row.checks.append(Check("heavy modules imported", float(len(heavy)), 0.0, "<=", "",
+                            ", ".join(heavy) if heavy else "no matplotlib, sympy, scipy or mujoco"))
+    row.notes.append(f"subprocess `{' '.join(cmd[-1:])} --help`, {ctx.sizes.cli_repeats} runs after 1 warm-up; "
+                     f"baseline is the bare interpreter start-up; numpy imported at start-up: {row.extra['numpy_at_startup']}")
+    return row
+
+
+def case_report(ctx: Context) -> Row:
+    import tempfile
+    from pathlib import Path
+
+    cmd, env = _scaralab_command()
+    quick = ["--quick"] if ctx.sizes.report_quick else []
+    row = Row("report", "`scaralab report` end to end" + (" (--quick)" if quick else ""), "default robot", 1,
+              bare_label="—")
+    with tempfile.TemporaryDirectory(prefix="scaralab-bench-") as tmp:
+        out = Path(tmp) / "report"
+        times = _run_times(cmd + ["report", "--out", str(out)] + quick, env, ctx.sizes.report_repeats,
+                           warmup=0 if ctx.smoke else 1)
+        files = sorted(p.name for p in out.rglob("*") if p.is_file())
+    row.ours_s = float(np.median(times))
+    row.bare_s = None
+    row.extra["times_s"] = times
+    row.extra["files_written"] = len(files)
+    row.checks.append(Check("median wall time", row.ours_s, TARGET_REPORT_S, "<=", " s",
+                            f"median of {len(times)} runs" + ("" if ctx.smoke else " after 1 warm-up")))
+    row.notes.append(f"subprocess `scaralab report --out TMP{' --quick' if quick else ''}`; {len(files)} files written; "
+                     "the report grows as sections land, so this row tracks main")
+    return row
+
+
+CASES.extend([case_cli_help, case_report])

@@ -20,6 +20,7 @@ __all__ = [
     "fk",
     "fk_float32",
     "ik",
+    "ik_textbook",
     "jacobian",
     "mass_matrix",
     "mass_matrix_constants",
@@ -43,9 +44,20 @@ def fk_float32(a: float, b: float, q1: np.ndarray, q2: np.ndarray) -> tuple[np.n
 
 
 def ik(a: float, b: float, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Elbow-down (q2 > 0) closed-form inverse [rad] of reachable targets [m]:
-    cos q2 = (x²+y²-a²-b²)/(2ab), sin q2 = +sqrt(1-cos² q2),
-    q1 = atan2(y, x) - atan2(b sin q2, a + b cos q2) [1]."""
+    """Elbow-down (q2 > 0) inverse [rad] of reachable targets [m] by scaralab's formula, bare:
+    r = hypot(x, y), sin q2 = sqrt((a+b-r)(a+b+r)(r-|a-b|)(r+|a-b|)) / (2ab) (the factored form,
+    accurate at the boundary), cos q2 = (r²-a²-b²)/(2ab), q1 = atan2(y, x) - atan2(b sin q2, a + b cos q2)
+    (not wrapped, no status)."""
+    r = np.hypot(x, y)
+    outer, inner = a + b, abs(a - b)
+    s2 = np.sqrt((outer - r) * (outer + r) * (r - inner) * (r + inner)) / (2.0 * a * b)
+    c2 = (r * r - a * a - b * b) / (2.0 * a * b)
+    return np.arctan2(y, x) - np.arctan2(b * s2, a + b * c2), np.arctan2(s2, c2)
+
+
+def ik_textbook(a: float, b: float, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cheaper textbook inverse [1]: cos q2 = (x²+y²-a²-b²)/(2ab), sin q2 = sqrt(1 - cos² q2),
+    q1 = atan2(y, x) - atan2(b sin q2, a + b cos q2); loses half the digits of q2 near the boundary."""
     c2 = (x * x + y * y - (a * a + b * b)) / (2.0 * a * b)
     s2 = np.sqrt(1.0 - c2 * c2)
     return np.arctan2(y, x) - np.arctan2(b * s2, a + b * c2), np.arctan2(s2, c2)

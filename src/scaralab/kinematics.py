@@ -86,9 +86,34 @@ def link_lengths(robot: Any) -> tuple[float, float]:
     return float(a), float(b)
 
 
+_TWO_PI = 2.0 * np.pi
+
+
+def _mod_two_pi(u: np.ndarray) -> np.ndarray:
+    """``u % (2 pi)`` (numpy's Python-style float remainder) without its slow division loop.
+
+    For -2 pi <= u < 4 pi the remainder is u + 0.0, u - 2 pi (exact by Sterbenz's
+    lemma, as is fmod) or fl(u + 2 pi) (what numpy adds after fmod for a negative u):
+    u + 2 pi k with k in {-1, 0, 1}, bit for bit numpy's result (-0.0 included), in a
+    few branch-free passes.  Other inputs (and NaN or inf) take ``np.mod``.
+    """
+    if u.size and u.min() >= -_TWO_PI and u.max() < 2.0 * _TWO_PI:
+        k = (u < 0.0).astype(float)
+        k -= u >= _TWO_PI
+        k *= _TWO_PI
+        k += u
+        return k
+    return np.mod(u, _TWO_PI)
+
+
 def wrap_angle(angle: Any) -> np.ndarray:
     """Wrap angles [rad] to [-pi, pi)."""
-    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+    u = np.asarray(angle, dtype=float) + np.pi
+    if u.ndim == 0:
+        return u % _TWO_PI - np.pi
+    u = _mod_two_pi(u)
+    u -= np.pi
+    return u
 
 
 def joint_to_absolute(q1: Any, q2: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -122,7 +147,20 @@ def forward(robot: Any, q1: Any, q2: Any) -> tuple[np.ndarray, np.ndarray]:
     a, b = link_lengths(robot)
     q1 = np.asarray(q1, dtype=float)
     t2 = q1 + np.asarray(q2, dtype=float)
-    return a * np.cos(q1) + b * np.cos(t2), a * np.sin(q1) + b * np.sin(t2)
+    if t2.ndim == 0:
+        return a * np.cos(q1) + b * np.cos(t2), a * np.sin(q1) + b * np.sin(t2)
+    # a cos q1 + b cos t2 (and the sines) with the same operations, in place: fewer temporaries
+    q1 = np.broadcast_to(q1, t2.shape)
+    x, y = np.cos(q1), np.sin(q1)
+    x *= a
+    y *= a
+    tmp = np.cos(t2)
+    tmp *= b
+    x += tmp
+    np.sin(t2, out=tmp)
+    tmp *= b
+    y += tmp
+    return x, y
 
 
 def elbow(robot: Any, q1: Any, q2: Any = None) -> tuple[np.ndarray, np.ndarray]:
@@ -224,11 +262,15 @@ def within_limits(robot: Any, q1: Any, q2: Any) -> np.ndarray:
     if not hasattr(robot, "limits"):
         return np.ones(np.broadcast_shapes(np.shape(q1), np.shape(q2)), dtype=bool)
     ok = np.ones(np.broadcast_shapes(np.shape(q1), np.shape(q2)), dtype=bool)
+    eps = 1e-12
     for q, (lo, hi) in ((q1, robot.limits.q1), (q2, robot.limits.q2)):
         q = np.asarray(q, dtype=float)
+        if hi + eps >= lo + 2.0 * np.pi:
+            # a full turn: every finite angle's representative rep <= lo + 2 pi <= hi + eps passes
+            ok &= np.isfinite(q)
+            continue
         # the representative of q in [lo, lo + 2 pi)
-        rep = lo + np.mod(q - lo, 2.0 * np.pi)
-        eps = 1e-12
+        rep = lo + (np.mod(q - lo, 2.0 * np.pi) if q.ndim == 0 else _mod_two_pi(q - lo))
         ok &= (rep <= hi + eps) | (np.abs(rep - (lo + 2.0 * np.pi)) <= eps)
     return ok
 
@@ -287,13 +329,32 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_lim
         rc = np.clip(r, inner, outer)
         reachable = finite & (r <= outer + tol) & (r >= inner - tol)
         on_boundary = reachable & ((r >= outer - tol) | (r <= inner + tol))
-        sq = np.clip((outer - rc) * (outer + rc) * (rc - inner) * (rc + inner), 0.0, None)
-        s2 = np.sqrt(sq) / (2.0 * a * b)
-        c2 = (rc * rc - a * a - b * b) / (2.0 * a * b)
+        # the same operations in the same order as the textbook expressions, in place
+        # (fewer temporaries): sq = (outer - rc)(outer + rc)(rc - inner)(rc + inner) clipped at 0,
+        # s2 = sqrt(sq) / 2ab, c2 = (rc^2 - a^2 - b^2) / 2ab
+        rc = np.asarray(rc)
+        sq = np.subtract(outer, rc, out=np.empty(rc.shape))
+        tmp = np.add(outer, rc, out=np.empty(rc.shape))
+        sq *= tmp
+        sq *= np.subtract(rc, inner, out=tmp)
+        sq *= np.add(rc, inner, out=tmp)
+        s2 = np.clip(sq, 0.0, None, out=sq)
+        np.sqrt(s2, out=s2)
+        s2 /= 2.0 * a * b
+        c2 = np.multiply(rc, rc, out=tmp)
+        c2 -= a * a
+        c2 -= b * b
+        c2 /= 2.0 * a * b
         if branch == "elbow-up":
-            s2 = -s2
+            np.negative(s2, out=s2)
         q2 = np.arctan2(s2, c2)
-        q1 = wrap_angle(np.arctan2(y, x) - np.arctan2(b * s2, a + b * c2))
+        # q1 = wrap(atan2(y, x) - atan2(b s2, a + b c2))
+        den = np.multiply(b, c2, out=c2)
+        den += a
+        num = np.multiply(b, s2, out=s2)
+        q1 = np.arctan2(y, x)
+        q1 -= np.arctan2(num, den, out=den)
+        q1 = wrap_angle(q1)
     origin = reachable & (r <= tol) & (inner <= tol)
     status = np.full(x.shape, IKStatus.OK, dtype=np.int8)
     status[on_boundary] = IKStatus.BOUNDARY
@@ -304,8 +365,11 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_lim
         lim_bad = (status <= IKStatus.BOUNDARY) & ~within_limits(robot, q1, q2)
         status[lim_bad] = IKStatus.JOINT_LIMIT
     ok = (status == IKStatus.OK) | (status == IKStatus.BOUNDARY)
-    q1 = np.where(ok, q1, np.nan)
-    q2 = np.where(ok, q2, np.nan)
+    if ok.all():  # nothing to blank: skip two full passes (np.where would copy)
+        q1, q2 = np.asarray(q1), np.asarray(q2)
+    else:
+        q1 = np.where(ok, q1, np.nan)
+        q2 = np.where(ok, q2, np.nan)
     sol = IKSolution(q1=q1, q2=q2, status=status, branch=branch)
     if raise_on_invalid is None:
         raise_on_invalid = x.ndim == 0
@@ -354,12 +418,27 @@ def jacobian(robot: Any, q1: Any, q2: Any) -> np.ndarray:
     a, b = link_lengths(robot)
     q1, q2 = np.broadcast_arrays(np.asarray(q1, dtype=float), np.asarray(q2, dtype=float))
     t2 = q1 + q2
-    s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(t2), np.cos(t2)
     jac = np.empty(q1.shape + (2, 2))
-    jac[..., 0, 0] = -a * s1 - b * s12
-    jac[..., 0, 1] = -b * s12
-    jac[..., 1, 0] = a * c1 + b * c12
-    jac[..., 1, 1] = b * c12
+    if t2.ndim == 0:
+        s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(t2), np.cos(t2)
+        jac[..., 0, 0] = -a * s1 - b * s12
+        jac[..., 0, 1] = -b * s12
+        jac[..., 1, 0] = a * c1 + b * c12
+        jac[..., 1, 1] = b * c12
+        return jac
+    # the entries -a s1 - b s12, -b s12, a c1 + b c12, b c12 with the same operations,
+    # written straight into jac (three temporaries instead of eleven)
+    s12, c12 = np.sin(t2), np.cos(t2)
+    np.multiply(-b, s12, out=jac[..., 0, 1])
+    np.multiply(b, c12, out=jac[..., 1, 1])
+    s12 *= b
+    c12 *= b
+    trig = np.sin(q1, out=t2)
+    trig *= -a
+    np.subtract(trig, s12, out=jac[..., 0, 0])
+    np.cos(q1, out=trig)
+    trig *= a
+    np.add(trig, c12, out=jac[..., 1, 0])
     return jac
 
 

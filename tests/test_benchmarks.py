@@ -1,0 +1,88 @@
+"""The benchmark harness keeps working: the smoke run, in a subprocess, writes a complete, sane JSON.
+
+No timing is asserted (speed belongs to ``python -m benchmarks``, never to unit tests);
+the test checks the structure and the correctness figures the rows carry.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+EXPECTED_ROWS = {"fk", "ik", "jacobian", "mass_matrix", "memory", "fk_float32", "modal_map", "frf", "response",
+                 "cli_help", "report"}
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench") / "bench.json"
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    env["MPLBACKEND"] = "Agg"
+    proc = subprocess.run([sys.executable, "-m", "benchmarks", "--smoke", "--json", str(out)], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(out.read_text()), proc.stdout
+
+
+def test_every_row_present_and_markdown_table_printed(smoke):
+    data, text = smoke
+    keys = [r["key"] for r in data["rows"]]
+    assert set(keys) == EXPECTED_ROWS and len(keys) == len(EXPECTED_ROWS)
+    assert data["smoke"] is True
+    # one markdown line per row, after the header
+    table = [ln for ln in text.splitlines() if ln.startswith("| ")]
+    assert table[0].startswith("| benchmark |") and len(table) == 1 + len(keys)
+    for key in keys:
+        row = next(r for r in data["rows"] if r["key"] == key)
+        assert any(ln.startswith(f"| {row['title']} |") for ln in table), key
+
+
+def test_machine_information(smoke):
+    machine = smoke[0]["machine"]
+    assert machine["cpu_model"] and machine["usable_cores"] >= 1
+    assert machine["python"].count(".") == 2 and machine["numpy"]
+
+
+def test_rows_have_finite_timings_ratios_and_verdicts(smoke):
+    for row in smoke[0]["rows"]:
+        assert row["status"] in {"PASS", "MISS", "info", "SKIP"}, row["key"]
+        if row["status"] == "SKIP":
+            assert row["skipped"], row["key"]  # a skip always says why
+            continue
+        assert row["ours_s"] is not None and math.isfinite(row["ours_s"]) and row["ours_s"] > 0, row["key"]
+        if row["bare_s"] is not None:
+            assert math.isfinite(row["ratio_to_bare"]) and row["ratio_to_bare"] > 0, row["key"]
+        if row["speedup_vs_fastest_peer"] is not None:
+            assert math.isfinite(row["speedup_vs_fastest_peer"]) and row["speedup_vs_fastest_peer"] > 0
+        for check in row["checks"]:
+            assert check["op"] in {"<=", ">="} and check["passed"] in {True, False, None}
+
+
+def test_correctness_figures_carried_by_the_rows(smoke):
+    rows = {r["key"]: r for r in smoke[0]["rows"]}
+    # IK round trip: issue 7 target 1e-9 m
+    assert rows["ik"]["extra"]["max_round_trip_error_m"] <= 1e-9
+    # FK: ours equals the bare kernel to rounding, and MuJoCo (an independent engine) to 1e-12 m
+    assert rows["fk"]["extra"]["max_abs_diff_vs_bare_m"] <= 1e-12
+    assert rows["fk"]["extra"]["mujoco_max_abs_diff_m"] <= 1e-12
+    assert rows["jacobian"]["extra"]["mujoco_max_abs_diff_m_per_rad"] <= 1e-12
+    if rows["mass_matrix"]["status"] != "SKIP":
+        assert rows["mass_matrix"]["extra"]["mujoco_max_abs_diff_kg_m2"] <= 1e-9
+    # memory ratios are measured for each kinematics function and are >= 1 by construction
+    mem = rows["memory"]["extra"]
+    for name in ("forward", "inverse", "jacobian"):
+        assert mem[f"{name}_ratio"] >= 1.0
+    # the peers that are absent say so
+    for key in ("fk", "jacobian"):
+        statuses = {p["name"]: p["status"] for p in rows[key]["peers"]}
+        assert statuses["mujoco"] == "measured"
+        assert set(statuses) >= {"pinocchio", "roboticstoolbox"}
+    assert rows["cli_help"]["extra"]["heavy_modules_at_startup"] == []
