@@ -27,7 +27,7 @@ bench-smoke: $(STAMP)
 	$(BIN)/python -m benchmarks --smoke
 
 golden: $(STAMP)
-	$(BIN)/python -m tests.golden --regenerate
+	SCARALAB_REGENERATE_GOLDEN=1 MPLBACKEND=Agg $(BIN)/python -m pytest -q tests/test_golden.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache
