@@ -365,3 +365,167 @@ def case_report(ctx: Context) -> Row:
 
 
 CASES.extend([case_cli_help, case_report])
+
+
+TARGET_MODAL_S = 0.2
+TARGET_MODAL_SPEEDUP = 100.0
+TARGET_FRF_S = 2.0
+
+
+def case_modal_map(ctx: Context) -> Row:
+    n = ctx.sizes.modal
+    row = Row("modal_map", "modal map, 2-DOF flexible joint", f"{n:.0e} poses", n)
+    pose_modal = _optional("scaralab.pose_modal")
+    if pose_modal is None:
+        row.skipped = "scaralab.pose_modal (flexible-joint branch) is not on this branch yet"
+        return row
+    import scipy.linalg
+
+    from scaralab import dynamics, flexible_joint
+
+    robot = ctx.robot
+    _, q2 = _poses(ctx, n)
+    row.ours_s = time_call(lambda: pose_modal.pose_frequencies_hz(robot, q2), ctx.sizes.repeats).median_s
+    fr = pose_modal.pose_frequencies_hz(robot, q2)
+    k = flexible_joint.joint_matrices(robot)[0]
+    consts = kernels.mass_matrix_constants(dynamics.mass_matrix(robot, 0.0), dynamics.mass_matrix(robot, np.pi / 2))
+    kk = np.broadcast_to(k, (n, 2, 2))
+
+    def bare() -> np.ndarray:
+        return np.sqrt(kernels.generalized_eigvals_2x2(kernels.mass_matrix(*consts, q2), kk)) / (2.0 * np.pi)
+
+    row.bare_s = time_call(bare, ctx.sizes.repeats).median_s
+    # the loop of scipy.linalg.eigh the issue measures, on a sample, extrapolated per pose
+    m = ctx.sizes.eigh_sample
+    ms = dynamics.mass_matrix(robot, q2[:m])
+
+    def loop() -> np.ndarray:
+        return np.array([scipy.linalg.eigh(k, ms[i], eigvals_only=True) for i in range(m)])
+
+    t_loop = time_call(loop, max(2, ctx.sizes.repeats // 2)).median_s / m
+    row.peers.append(Peer("scipy.linalg.eigh loop", "measured", t_loop, "Python loop of eigh(K, M_i, eigvals_only=True)",
+                          f"timed on {m} poses, extrapolated per pose"))
+    row.peers.append(Peer("mujoco", "no API", note="no eigen-analysis of a linearised model"))
+    loop_hz = np.sqrt(loop()) / (2.0 * np.pi)
+    rel = float(np.abs(loop_hz - fr[:m]).max() / np.abs(loop_hz).max())
+    row.extra["max_rel_diff_vs_eigh_loop"] = rel
+    row.extra["eigh_loop_s_per_pose"] = t_loop
+    row.extra["eigh_loop_extrapolated_s"] = t_loop * n
+    if hasattr(pose_modal, "eigh_batched") or _optional("scaralab.modal_batch") is not None:
+        modal_batch = _optional("scaralab.modal_batch")
+        mm = dynamics.mass_matrix(robot, q2)
+        row.extra["with_mode_shapes_s"] = time_call(lambda: modal_batch.eigh_batched(k, mm, vectors=True),
+                                                    max(2, ctx.sizes.repeats // 2)).median_s
+    row.checks.append(Check(f"time for {n:.0e} poses", row.ours_s * 1e6 / n if ctx.smoke else row.ours_s,
+                            TARGET_MODAL_S, "<=", " s", "smoke: scaled to 1e6 poses" if ctx.smoke else ""))
+    row.checks.append(Check("speedup vs eigh loop", t_loop * n / row.ours_s, TARGET_MODAL_SPEEDUP, ">=", "×",
+                            "loop extrapolated from the sample"))
+    row.notes.append(f"pose_frequencies_hz (M(q2) built + closed-form 2×2 eigenvalues); baseline = the same two steps bare; "
+                     f"|ours - eigh loop| / max <= {rel:.1e}"
+                     + (f"; with mass-normalised mode shapes (eigh_batched) {fmt_seconds(row.extra['with_mode_shapes_s'])}"
+                        if "with_mode_shapes_s" in row.extra else ""))
+    row.notes.append(f"quoted in issue 7 (other machine, context only): {QUOTED['modal_map']}")
+    return row
+
+
+def _flexible_systems(ctx: Context, q2: np.ndarray) -> list[Any]:
+    from scaralab.models import ModelOptions, build_system
+
+    return [build_system(ctx.robot, "flexible-joint", ModelOptions(q1=0.0, q2=float(v))) for v in q2]
+
+
+def case_frf(ctx: Context) -> Row:
+    nf, npose = ctx.sizes.frf_freqs, ctx.sizes.frf_poses
+    row = Row("frf", "FRF sweep, tip receptance", f"{nf:.0e} freq × {npose:.0e} poses", nf * npose,
+              bare_label="bare numpy closed-form 2×2, batched")
+    tip_response = _optional("scaralab.tip_response")
+    frequency_response = _optional("scaralab.frequency_response")
+    models = _optional("scaralab.models")
+    if tip_response is None or models is None or "flexible-joint" not in models.MODELS:
+        row.skipped = "scaralab.tip_response and the flexible-joint model (flexible branch) are not on this branch yet"
+        return row
+    from scaralab import dynamics
+
+    robot = ctx.robot
+    q2 = np.linspace(0.1, np.pi - 0.1, npose)
+    systems = _flexible_systems(ctx, q2)
+    freq_hz = np.linspace(0.0, 100.0, nf)
+    omega = 2.0 * np.pi * freq_hz
+    reps = max(1, ctx.sizes.repeats // 3)
+
+    def ours() -> None:
+        for s in systems:
+            tip_response.tip_frf(s, freq_hz)
+
+    with np.errstate(all="ignore"):
+        row.ours_s = time_call(ours, reps).median_s
+        m = dynamics.mass_matrix(robot, q2)
+        k = np.broadcast_to(systems[0].stiffness_matrix, m.shape)
+        c = np.broadcast_to(systems[0].damping_matrix, m.shape)
+        row.bare_s = time_call(lambda: kernels.frf_2x2(m, c, k, omega), reps).median_s
+        # agreement at one pose: T H Tᵀ from the bare joint receptance
+        i = npose // 2
+        h = kernels.frf_2x2(m[i:i + 1], c[i:i + 1], k[i:i + 1], omega)[0]
+        t = systems[i].tip_matrix
+        tip_bare = t @ h @ t.T
+        tip_ours = tip_response.tip_frf(systems[i], freq_hz)
+    h_ours = np.asarray(getattr(tip_ours, "receptance", getattr(tip_ours, "h", None)) if not isinstance(tip_ours, np.ndarray) else tip_ours)
+    finite = np.isfinite(tip_bare).all(axis=(-2, -1))
+    if h_ours.shape == tip_bare.shape:
+        err = float(np.abs(h_ours[finite] - tip_bare[finite]).max() / np.abs(tip_bare[finite]).max())
+        row.extra["max_rel_diff_vs_bare"] = err
+        row.notes.append(f"|ours - T H_bare Tᵀ| / max <= {err:.1e} at q2 = {q2[i]:.3f} rad")
+    row.notes.append("scaralab has no pose-batched FRF: the row is a Python loop over poses of tip_frf (vectorised over "
+                     "frequencies, one batched complex solve); the baseline computes the joint receptance of all poses "
+                     "at once (closed-form 2×2 inverse, without the tip transform); systems are built outside the timing")
+    if frequency_response is not None and "flexible-joint" in models.MODELS:
+        def joint() -> None:
+            for s in systems:
+                frequency_response.receptance(s, omega)
+
+        with np.errstate(all="ignore"):
+            row.extra["receptance_loop_s"] = time_call(joint, reps).median_s
+        row.notes.append(f"joint-space receptance (frequency_response.receptance, modal sum) looped over the poses: "
+                         f"{fmt_seconds(row.extra['receptance_loop_s'])}")
+    scale = 1e7 / (nf * npose)
+    row.checks.append(Check("time for 1e4 × 1e3", row.ours_s * scale, TARGET_FRF_S, "<=", " s",
+                            "smoke: scaled to 1e7 pose-frequencies" if ctx.smoke else ""))
+    return row
+
+
+def case_response(ctx: Context) -> Row:
+    nt = ctx.sizes.response_times
+    row = Row("response", "harmonic time response, closed form", f"{nt:.0e} times", nt,
+              bare_label="solve_ivp (DOP853, rtol 1e-10)")
+    response = _optional("scaralab.response")
+    models = _optional("scaralab.models")
+    if response is None or models is None:
+        row.skipped = "scaralab.response (vibration branch) is not on this branch yet"
+        return row
+    from scaralab.models import ModelOptions, build_system
+
+    model = "flexible-joint" if "flexible-joint" in models.MODELS else "paper"
+    system = build_system(ctx.robot, model, ModelOptions(q2=np.pi / 2))
+    t = np.linspace(0.0, 2.0, nt)
+    force = np.array([1.0, 0.5])
+    big = 2.0 * np.pi * 5.0
+
+    def closed() -> Any:
+        return response.harmonic_response(system, t, force, big)
+
+    def ivp() -> Any:
+        return response.reference_response(system, t, force=lambda tau: force * np.sin(big * tau), rtol=1e-10, atol=1e-12)
+
+    row.ours_s = time_call(closed, ctx.sizes.repeats).median_s
+    row.bare_s = time_call(ivp, max(1, ctx.sizes.repeats // 3), warmup=0).median_s
+    qc, qi = closed().q, ivp().q
+    err = float(np.abs(qc - qi).max() / np.abs(qc).max())
+    row.extra["max_rel_diff_vs_solve_ivp"] = err
+    row.extra["speedup_vs_solve_ivp"] = row.bare_s / row.ours_s
+    row.extra["model"] = model
+    row.notes.append(f"{model} model at q2 = 90°, Q = [1, 0.5] sin(2π·5 Hz t) N m over 2 s; "
+                     f"solve_ivp / closed form = {row.bare_s / row.ours_s:.3g}×; |closed - solve_ivp| / max = {err:.1e}")
+    return row
+
+
+CASES[CASES.index(case_memory) + 1:CASES.index(case_memory) + 1] = [case_modal_map, case_frf, case_response]
