@@ -42,7 +42,10 @@ class ModelOptions:
 
 
 # name -> "module:function(robot, options) -> LinearSystem"
-MODELS: dict[str, str] = {}
+MODELS: dict[str, str] = {
+    "paper": "scaralab.paper_model:paper_system",
+    "pendulum": "scaralab.paper_model:pendulum_system",
+}
 
 
 def model_names() -> list[str]:
