@@ -1,0 +1,257 @@
+"""Figures of the vibration analyses (modes, time response, FRF, studies, resonance, random).
+
+Every function takes a result object (see :mod:`scaralab.modal`,
+:mod:`scaralab.response`, ...) and an optional ``ax`` and returns the figure.
+
+References
+----------
+.. [1] "Vibration and kinematic analysis of SCARA robot structure", Fig. 12.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import new_axes
+
+__all__ = [
+    "arm_points",
+    "plot_mode_shapes",
+    "plot_time_response",
+    "plot_frequency_response",
+    "plot_sweep",
+    "plot_grid",
+    "plot_interference",
+    "plot_random",
+]
+
+
+def arm_points(system, q) -> np.ndarray | None:
+    """Joint and tip positions (base, elbow, tip) of the arm drawn at coordinates ``q``.
+
+    Uses ``system.metadata``: ``link_lengths_m``, ``link_angle_matrix`` (absolute
+    link angles = matrix @ q), ``base_angles_rad`` and ``plane``
+    (``"vertical"``: angles from the downward vertical; ``"horizontal"``: from +x).
+
+    Returns
+    -------
+    ndarray, shape (3, 2) or None
+        None when the system does not describe an arm.
+    """
+    meta = system.metadata
+    if "link_lengths_m" not in meta:
+        return None
+    lengths = np.asarray(meta["link_lengths_m"], dtype=float)
+    angles = np.asarray(meta.get("base_angles_rad", np.zeros(lengths.size)), dtype=float)
+    angles = angles + np.asarray(meta.get("link_angle_matrix", np.eye(lengths.size)), dtype=float) @ np.asarray(q)
+    if meta.get("plane", "vertical") == "vertical":
+        steps = lengths[:, None] * np.stack([np.sin(angles), -np.cos(angles)], axis=1)
+    else:
+        steps = lengths[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
+
+
+def plot_mode_shapes(modal, ax=None, amplitude: float = 0.35) -> Any:
+    """Fig. 12 of [1]: each mode shape drawn as the deformed arm over the undeformed one.
+
+    Parameters
+    ----------
+    modal : ModalResult
+    amplitude : float
+        Largest link rotation drawn [rad] (mode shapes have arbitrary scale).
+    """
+    system = modal.system
+    n = system.n
+    if arm_points(system, np.zeros(n)) is None:
+        fig, ax = new_axes(ax)
+        width = 0.8 / n
+        for j in range(n):
+            ax.bar(np.arange(n) + j * width, modal.shapes[:, j], width,
+                   label=f"mode {j + 1}: {modal.freq_hz[j]:.4g} Hz")
+        ax.set_xticks(np.arange(n) + 0.4 - width / 2, system.dof_names)
+        ax.set_ylabel("mode-shape component (first = 1)")
+        ax.set_title(f"Mode shapes, {system.name}")
+        ax.legend()
+        return fig
+    if ax is None:
+        fig, axes = new_axes(None, ncols=n, figsize=(3.6 * n, 4.4))
+        axes = np.atleast_1d(axes)
+    else:
+        fig, axes = ax.figure, np.atleast_1d(ax)
+    rest = arm_points(system, np.zeros(n))
+    for j, a in enumerate(axes[:n]):
+        shape = modal.shapes[:, j]
+        link = np.asarray(system.metadata.get("link_angle_matrix", np.eye(2))) @ shape
+        scale = amplitude / max(np.abs(link).max(), 1e-12)
+        for sign, style, lab in ((1.0, "-", "deformed (+)"), (-1.0, ":", "deformed (−)")):
+            p = arm_points(system, sign * scale * shape)
+            a.plot(p[:, 0], p[:, 1], style, marker="o", color="C0" if sign > 0 else "C1", lw=2, label=lab)
+        a.plot(rest[:, 0], rest[:, 1], "-", marker="o", color="0.6", lw=3, alpha=0.6, label="undeformed")
+        a.plot(0, 0, "ks", ms=8)
+        a.set_aspect("equal", adjustable="datalim")
+        a.set_xlabel("x [m]")
+        a.set_ylabel("y [m]")
+        comps = ", ".join(f"{c:.3g}" for c in shape)
+        a.set_title(f"Mode {j + 1}: {modal.freq_hz[j]:.4g} Hz\nφ = ({comps})", fontsize=10)
+        a.grid(True, alpha=0.3)
+        if j == 0:
+            a.legend(fontsize=8, loc="lower left")
+    fig.suptitle(f"Mode shapes (Fig. 12 of [1]) — {system.name}", fontsize=11)
+    return fig
+
+
+def plot_time_response(resp, ax=None) -> Any:
+    """Coordinates [deg] and tip deflection [mm] against time."""
+    has_tip = resp.tip is not None
+    if ax is None:
+        fig, axes = new_axes(None, nrows=2 if has_tip else 1, figsize=(7.0, 5.6 if has_tip else 3.6), sharex=True)
+        axes = np.atleast_1d(axes)
+    else:
+        fig, axes = ax.figure, np.atleast_1d(ax)
+    a = axes[0]
+    for i, nm in enumerate(resp.system.dof_names):
+        a.plot(resp.t, np.degrees(resp.q[:, i]), label=nm)
+    a.set_ylabel("angle [deg]")
+    a.set_title(f"Time response (eqs. 31-36 of [1]): {resp.label} — {resp.system.name}", fontsize=10)
+    a.legend()
+    a.grid(True, alpha=0.3)
+    if has_tip and len(axes) > 1:
+        b = axes[1]
+        b.plot(resp.t, 1e3 * resp.tip[:, 0], color="C3", label="tip, horizontal")
+        b.set_ylabel("tip deflection [mm]")
+        b.legend()
+        b.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    return fig
+
+
+def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
+    """Amplitude (log scale) and phase of each coordinate and the tip against frequency [Hz].
+
+    ``others``: further :class:`FrequencyResponse` objects whose tip amplitude is overlaid (dashed).
+    """
+    if ax is None:
+        fig, axes = new_axes(None, nrows=2, figsize=(7.2, 6.0), sharex=True)
+    else:
+        fig, axes = ax.figure, np.atleast_1d(ax)
+    f = frf.freq_hz
+    a = axes[0]
+    for i, nm in enumerate(frf.system.dof_names):
+        a.semilogy(f, np.degrees(frf.amplitude[:, i]), label=f"{nm} [deg]")
+    if frf.tip is not None:
+        a.semilogy(f, 1e3 * np.abs(frf.tip[:, 0]), "k", lw=2, label="tip horizontal [mm]")
+    for k, o in enumerate(others):
+        if o.tip is not None:
+            a.semilogy(o.freq_hz, 1e3 * np.abs(o.tip[:, 0]), "--", color=f"C{k + 4}", label=f"tip [mm], {o.label}")
+    for fn in frf.natural_frequencies / (2 * np.pi):
+        for x in axes:
+            x.axvline(fn, color="0.5", ls=":", lw=1)
+    a.set_ylabel("amplitude")
+    a.set_title(f"Frequency response: {frf.label} — {frf.system.name}", fontsize=10)
+    a.legend(fontsize=8)
+    a.grid(True, which="both", alpha=0.3)
+    if len(axes) > 1:
+        b = axes[1]
+        for i, nm in enumerate(frf.system.dof_names):
+            b.plot(f, np.degrees(frf.phase[:, i]), label=nm)
+        if frf.tip is not None:
+            b.plot(f, np.degrees(np.angle(frf.tip[:, 0])), "k", label="tip")
+        b.set_ylabel("phase [deg]")
+        b.set_yticks([-180, -90, 0, 90, 180])
+        b.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("excitation frequency [Hz] (dotted: natural frequencies)")
+    return fig
+
+
+def plot_sweep(sweep, ax=None) -> Any:
+    """Natural frequencies [Hz] against the swept parameter."""
+    fig, ax = new_axes(ax)
+    for j in range(sweep.omega.shape[1]):
+        ax.plot(sweep.values, sweep.freq_hz[:, j], marker="o", ms=3, label=f"mode {j + 1}")
+    ax.set_xlabel(f"{sweep.path} [SI]")
+    ax.set_ylabel("natural frequency [Hz]")
+    ax.set_title(f"Parameter study: {sweep.path} ({sweep.model} model)")
+    ax.legend()
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
+def plot_grid(grid, ax=None) -> Any:
+    """Filled contours of each natural frequency [Hz] over the two-parameter grid."""
+    n = grid.omega.shape[-1]
+    if ax is None:
+        fig, axes = new_axes(None, ncols=n, figsize=(4.2 * n, 3.8))
+        axes = np.atleast_1d(axes)
+    else:
+        fig, axes = ax.figure, np.atleast_1d(ax)
+    x, y = grid.values
+    for j, a in enumerate(axes[:n]):
+        cs = a.contourf(x, y, grid.freq_hz[:, :, j].T, levels=12, cmap="viridis")
+        fig.colorbar(cs, ax=a, label=f"f{j + 1} [Hz]")
+        a.set_xlabel(f"{grid.paths[0]} [SI]")
+        a.set_ylabel(f"{grid.paths[1]} [SI]")
+        a.set_title(f"Mode {j + 1} ({grid.model} model)")
+    return fig
+
+
+def plot_interference(res, ax=None) -> Any:
+    """Interference diagram: harmonic lines h·f_e against bands ±band around each natural frequency."""
+    fig, ax = new_axes(ax, figsize=(7.0, 4.6))
+    top_e = 1.3 * res.excitation_hz.max()
+    xs = np.linspace(0.0, top_e, 200)
+    top_f = 1.25 * max(res.natural_hz.max(), res.exciting_hz.max())
+    for j, fn in enumerate(res.natural_hz):
+        ax.axhspan(fn * (1 - res.band), fn * (1 + res.band), color=f"C{j}", alpha=0.15)
+        ax.axhline(fn, color=f"C{j}", lw=1.5, label=f"mode {j + 1}: {fn:.4g} Hz (±{100 * res.band:.0f} %)")
+    for h in res.harmonics:
+        ax.plot(xs, h * xs, color="0.4", lw=0.8)
+        if h * top_e < top_f:
+            ax.annotate(f"{h}×", (top_e, h * top_e), fontsize=7, color="0.3")
+    for fe in res.excitation_hz:
+        ax.axvline(fe, color="k", ls="--", lw=1)
+    hit = res.flagged.any(axis=0)
+    e_idx, h_idx = np.meshgrid(np.arange(res.excitation_hz.size), np.arange(res.harmonics.size), indexing="ij")
+    pts_x = res.excitation_hz[e_idx]
+    pts_y = res.exciting_hz
+    ax.plot(pts_x[~hit], pts_y[~hit], "o", color="C2", ms=5, label="excitation clear")
+    ax.plot(pts_x[hit], pts_y[hit], "X", color="C3", ms=9, label="excitation inside a band")
+    ax.set_xlim(0, top_e)
+    ax.set_ylim(0, top_f)
+    ax.set_xlabel("base excitation frequency f_e [Hz] (dashed: given rates)")
+    ax.set_ylabel("frequency [Hz]")
+    ax.set_title(f"Interference diagram (conclusion 2 of [1]) — {res.model}", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
+def plot_random(rv, ax=None) -> Any:
+    """Input force PSD and response PSDs (log-log) with the RMS values."""
+    if ax is None:
+        fig, axes = new_axes(None, nrows=2, figsize=(7.0, 6.0), sharex=True)
+    else:
+        fig, axes = ax.figure, np.atleast_1d(ax)
+    f = rv.freq_hz
+    pos = f > 0
+    a = axes[0]
+    a.loglog(f[pos], np.where(rv.input_psd[pos] > 0, rv.input_psd[pos], np.nan), "k")
+    a.set_ylabel("force PSD [N²/Hz]")
+    a.set_title(f"Random vibration: {rv.psd.describe()} — {rv.system.name}", fontsize=10)
+    a.grid(True, which="both", alpha=0.3)
+    b = axes[-1]
+    for i, nm in enumerate(rv.system.dof_names):
+        y = np.degrees(np.sqrt(np.abs(rv.response_psd[pos, i, i].real))) ** 2
+        b.loglog(f[pos], np.where(y > 0, y, np.nan), label=f"{nm}: RMS {np.degrees(rv.rms[i]):.3g} deg [deg²/Hz]")
+    if rv.tip_psd is not None:
+        y = 1e6 * rv.tip_psd[pos, 0]
+        b.loglog(f[pos], np.where(y > 0, y, np.nan), "k", lw=2,
+                 label=f"tip: RMS {1e3 * rv.tip_rms[0]:.3g} mm [mm²/Hz]")
+    peak = f[np.argmax(np.abs(rv.response_psd[:, 0, 0]))]
+    b.set_xlim(left=max(f[pos].min(), 1e-2 * peak))
+    b.set_xlabel("frequency [Hz]")
+    b.set_ylabel("response PSD")
+    b.legend(fontsize=8)
+    b.grid(True, which="both", alpha=0.3)
+    return fig
