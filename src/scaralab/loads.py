@@ -33,7 +33,7 @@ def generalized_force(system, tip_force=None, torque=None, printed: bool = False
         Generalized torques added directly [N m].
     printed : bool
         Eq. (27) of [1] as printed: Q = F0 · ``metadata["printed_generalized_force_per_N"]``
-        (only for systems built with ``printed=True``; F0 is the x component).
+        (paper model only; F0 is the x component).
 
     Returns
     -------
@@ -60,8 +60,7 @@ def generalized_force(system, tip_force=None, torque=None, printed: bool = False
         if printed:
             per_n = system.metadata.get("printed_generalized_force_per_N")
             if per_n is None:
-                raise ConfigError(f"printed forcing: only defined for the paper model built with --paper-printed "
-                                  f"(system {system.name!r})")
+                raise ConfigError(f"printed forcing: only defined for the paper model (system {system.name!r})")
             q = q + f[0] * np.asarray(per_n, dtype=float)
         else:
             if system.tip_matrix is None:

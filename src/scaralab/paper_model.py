@@ -136,7 +136,7 @@ def _metadata(robot, model: str, printed: bool) -> dict:
         "base_angles_rad": [0.0, 0.0],
         "tip_directions": ["horizontal", "vertical"],
     }
-    if printed:
+    if model == "paper":  # eq (27)'s printed right-hand side, for comparison (loads.generalized_force(printed=True))
         meta["printed_generalized_force_per_N"] = list(PRINTED_FORCE_PER_NEWTON)
     return meta
 
@@ -148,8 +148,9 @@ def paper_system(robot, options) -> "LinearSystem":
     ----------
     robot : Scara
     options : ModelOptions
-        ``options.printed``: eq. (27) as printed (M22 = 5/4 m2 L1², and the
-        printed forcing [0, F0] recorded in ``metadata``).
+        ``options.printed``: eq. (27) as printed (M22 = 5/4 m2 L1²).  The
+        printed forcing [0, F0] is recorded in ``metadata`` either way, for
+        :func:`scaralab.loads.generalized_force` with ``printed=True``.
 
     Examples
     --------

@@ -1,0 +1,416 @@
+"""Vibration commands: ``modal``, ``response``, ``frf``, ``sweep``, ``resonance``, ``random``.
+
+Every command builds a :class:`~scaralab.linear_system.LinearSystem` with
+``--model`` (default ``paper``; ``--paper-printed`` for eq. (27) as printed),
+the pose ``--q1-deg/--q2-deg`` (models that depend on it) and optional damping
+(``--damping-ratio`` or ``--rayleigh A,B``), then calls the library.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+
+from .common import ConfigOption, JsonOption, ModelOption, OutOption, PrintedOption, emit, finite, load, out_dir
+
+__all__ = ["register"]
+
+Q1Option = Annotated[float, typer.Option("--q1-deg", help="Joint angle q1 of the pose to linearise about [deg] "
+                                         "(pose-dependent models).")]
+Q2Option = Annotated[float, typer.Option("--q2-deg", help="Joint angle q2 of the pose [deg] (pose-dependent models).")]
+ZetaOption = Annotated[Optional[float], typer.Option("--damping-ratio", help="Modal damping ratio of every mode, "
+                                                     "0 <= zeta < 1 (default: undamped, as the paper).")]
+RayleighOption = Annotated[Optional[str], typer.Option("--rayleigh", help="Rayleigh damping C = A M + B K, "
+                                                       "given as A,B (A [1/s], B [s]).")]
+ForceOption = Annotated[float, typer.Option("--force", help="Amplitude F0 of the horizontal force at the free end "
+                                            "of link 2 [N].")]
+TorqueOption = Annotated[Optional[str], typer.Option("--torque", help="Generalized torques instead of the tip force, "
+                                                     "one per coordinate, comma-separated [N m].")]
+
+
+def _floats(text: str, option: str, count: int | None = None, positive: bool = False) -> list[float]:
+    from ..errors import ConfigError
+
+    try:
+        vals = [float(p) for p in text.split(",") if p.strip()]
+    except ValueError:
+        raise ConfigError(f"{option}: expected comma-separated numbers (got {text!r})") from None
+    if not vals:
+        raise ConfigError(f"{option}: expected at least one number (got {text!r})")
+    if count is not None and len(vals) != count:
+        raise ConfigError(f"{option}: expected {count} comma-separated numbers, one per coordinate (got {text!r})")
+    for v in vals:
+        finite(v, option, positive=positive)
+    return vals
+
+
+def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh=None):
+    import math
+
+    from ..errors import ConfigError
+    from ..linear_system import modal_damping, rayleigh_damping
+    from ..models import ModelOptions, build_system
+
+    robot = load(config)
+    finite(q1_deg, "--q1-deg")
+    finite(q2_deg, "--q2-deg")
+    system = build_system(robot, model, ModelOptions(printed=printed, q1=math.radians(q1_deg), q2=math.radians(q2_deg)))
+    if damping_ratio is not None and rayleigh is not None:
+        raise ConfigError("--damping-ratio, --rayleigh: give one damping model, not both")
+    if damping_ratio is not None:
+        if not (math.isfinite(damping_ratio) and 0 <= damping_ratio < 1):
+            raise ConfigError(f"--damping-ratio: must satisfy 0 <= zeta < 1 (got {damping_ratio:g})")
+        system = modal_damping(system, damping_ratio)
+    if rayleigh is not None:
+        vals = _floats(rayleigh, "--rayleigh")
+        if len(vals) != 2 or min(vals) < 0:
+            raise ConfigError(f"--rayleigh: expected A,B with A, B >= 0 (got {rayleigh!r})")
+        system = rayleigh_damping(system, *vals)
+    return robot, system
+
+
+def _force(system, force: float, torque: str | None, printed: bool):
+    from ..loads import generalized_force
+
+    finite(force, "--force")
+    if torque is not None:
+        return generalized_force(system, torque=_floats(torque, "--torque", system.n)), "joint torques"
+    return generalized_force(system, force, printed=printed), (
+        f"F0 = {force:g} N at the tip, printed Q = [0, F0]" if printed else f"F0 = {force:g} N at the tip, Q = Jᵀ F")
+
+
+def _save(out: Path | None, figures: dict[str, Any], tables: dict[str, tuple[list[str], list[list[Any]]]]) -> None:
+    """Write figures (PNG, SVG) and CSV tables into ``--out``."""
+    d = out_dir(out)
+    if d is None:
+        return
+    from ..plotting import close, save_figure
+
+    for name, fig in figures.items():
+        save_figure(fig, d / name)
+        close(fig)
+    for name, (header, rows) in tables.items():
+        lines = [",".join(header)] + [",".join(f"{v:.10g}" if isinstance(v, float) else str(v) for v in r) for r in rows]
+        (d / f"{name}.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def _table(title: str, header: list[str], rows: list[list[Any]]):
+    from rich.table import Table
+
+    t = Table(title=title, show_header=True, header_style="bold")
+    for h in header:
+        t.add_column(h, justify="right")
+    for r in rows:
+        t.add_row(*[f"{v:.6g}" if isinstance(v, float) else str(v) for v in r])
+    return t
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("modal")
+    def modal(config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
+              q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, damping_ratio: ZetaOption = None,
+              rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None) -> None:
+        """Natural frequencies and mode shapes (eqs. 28-30, Fig. 12 of the paper).
+
+        Example: scaralab modal --json
+        """
+        from ..modal import modal_analysis
+
+        _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh)
+        res = modal_analysis(system)
+        names = list(system.dof_names)
+        header = ["mode", "f [Hz]", "omega [rad/s]", *[f"phi_{nm}" for nm in names], "modal mass", "zeta"]
+        zeta = list(res.modal_damping_ratios)
+        rows = [[j + 1, float(res.freq_hz[j]), float(res.omega[j]), *[float(x) for x in res.shapes[:, j]],
+                 float(res.modal_mass[j]), float(zeta[j])] for j in range(system.n)]
+        data = res.to_dict()
+        emit(data, json, _table(f"Modes of {system.name}", header, rows))
+        if out is not None:
+            _save(out, {"mode_shapes": res.plot()}, {"modes": (header, rows)})
+
+    @app.command("response")
+    def response(config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
+                 q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, damping_ratio: ZetaOption = None,
+                 rayleigh: RayleighOption = None,
+                 force: ForceOption = 1.0, torque: TorqueOption = None,
+                 freq_hz: Annotated[Optional[float], typer.Option("--freq-hz", help="Excitation frequency [Hz] "
+                                                                  "(default: 0.8 x the first natural frequency).")] = None,
+                 phase_deg: Annotated[float, typer.Option("--phase-deg", help="Phase psi of the force [deg].")] = 0.0,
+                 free: Annotated[bool, typer.Option("--free", help="Free vibration only (no force).")] = False,
+                 q0_deg: Annotated[Optional[str], typer.Option("--q0-deg", help="Initial coordinates, comma-separated "
+                                                               "[deg] (default 0: eq. 35).")] = None,
+                 v0_deg_s: Annotated[Optional[str], typer.Option("--v0-deg-s", help="Initial rates [deg/s] "
+                                                                 "(default 0: eq. 36).")] = None,
+                 t_end: Annotated[float, typer.Option("--t-end", help="Duration [s].")] = 20.0,
+                 dt: Annotated[float, typer.Option("--dt", help="Output time step [s].")] = 0.01,
+                 check: Annotated[bool, typer.Option("--check", help="Also integrate with solve_ivp and report the "
+                                                     "largest difference.")] = False,
+                 json: JsonOption = False, out: OutOption = None) -> None:
+        """Time response (eqs. 31-36): complete closed-form solution, free or forced F0 sin(wt + psi).
+
+        Example: scaralab response --freq-hz 0.25 --t-end 30 --out resp
+        """
+        import math
+
+        import numpy as np
+
+        from ..modal import modal_analysis
+        from ..response import free_response, harmonic_response, reference_response
+
+        _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh)
+        finite(t_end, "--t-end", positive=True)
+        finite(dt, "--dt", positive=True)
+        finite(phase_deg, "--phase-deg")
+        if t_end / dt > 2e6:
+            from ..errors import ConfigError
+
+            raise ConfigError(f"--dt: too many steps ({t_end / dt:.3g} > 2e6); increase --dt or reduce --t-end")
+        t = np.arange(0.0, t_end + 0.5 * dt, dt)
+        q0 = None if q0_deg is None else np.radians(_floats(q0_deg, "--q0-deg", system.n))
+        v0 = None if v0_deg_s is None else np.radians(_floats(v0_deg_s, "--v0-deg-s", system.n))
+        if free:
+            res = free_response(system, t, q0, v0)
+            fvec, label, w = None, "free", 0.0
+        else:
+            fvec, label = _force(system, force, torque, paper_printed)
+            if freq_hz is None:
+                freq_hz = 0.8 * float(modal_analysis(system).freq_hz[0])
+            finite(freq_hz, "--freq-hz", positive=True)
+            w = 2 * math.pi * freq_hz
+            res = harmonic_response(system, t, fvec, w, math.radians(phase_deg), q0, v0)
+        data = res.to_dict()
+        data["load"] = label
+        data["excitation_frequency_hz"] = None if free else freq_hz
+        if check:
+            psi = math.radians(phase_deg)
+            ref = reference_response(system, t, None if free else (lambda tau: fvec * np.sin(w * tau + psi)), q0, v0)
+            data["max_difference_vs_solve_ivp_rad"] = float(np.abs(ref.q - res.q).max())
+        table = _table(f"Time response of {system.name} ({label})", ["quantity", "max |value|"],
+                       [[k, v] for k, v in data["max_abs"].items()]
+                       + ([["difference vs solve_ivp [rad]", data["max_difference_vs_solve_ivp_rad"]]] if check else []))
+        emit(data, json, table)
+        if out is not None:
+            names = [f"{nm}_{u}" for nm, u in zip(system.dof_names, system.dof_units)]
+            header = ["t_s", *names] + (["tip_x_m"] if res.tip is not None else [])
+            cols = [res.t, *res.q.T] + ([res.tip[:, 0]] if res.tip is not None else [])
+            rows = [[float(x) for x in r] for r in np.column_stack(cols)]
+            _save(out, {"time_response": res.plot()}, {"time_response": (header, rows)})
+
+    @app.command("frf")
+    def frf(config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
+            q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, damping_ratio: ZetaOption = None,
+            rayleigh: RayleighOption = None, force: ForceOption = 1.0, torque: TorqueOption = None,
+            forcing: Annotated[Optional[str], typer.Option("--forcing", help="Generalized force of the tip force: "
+                                                           "corrected (J^T F), printed ([0, F0] of eq. 27) or both "
+                                                           "(default: printed with --paper-printed, else corrected).")] = None,
+            f_min_hz: Annotated[float, typer.Option("--f-min-hz", help="Lowest frequency [Hz].")] = 0.0,
+            f_max_hz: Annotated[Optional[float], typer.Option("--f-max-hz", help="Highest frequency [Hz] "
+                                                              "(default 1.6 x the highest natural frequency).")] = None,
+            points: Annotated[int, typer.Option("--points", help="Number of frequencies (plus refinement at "
+                                                "resonances).")] = 1200,
+            json: JsonOption = False, out: OutOption = None) -> None:
+        """Frequency response: steady-state amplitude and phase of each coordinate and the tip.
+
+        Example: scaralab frf --damping-ratio 0.02 --forcing both --out frf
+        """
+        from ..errors import ConfigError
+        from ..frequency_response import frequency_grid, frequency_response
+        from ..loads import generalized_force
+
+        _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh)
+        forcing = forcing or ("printed" if paper_printed else "corrected")
+        if forcing not in ("corrected", "printed", "both"):
+            raise ConfigError(f"--forcing: must be corrected, printed or both (got {forcing!r})")
+        if points < 3 or points > 200000:
+            raise ConfigError(f"--points: must be between 3 and 200000 (got {points})")
+        w = frequency_grid(system, points, f_max_hz, f_min_hz)
+        finite(force, "--force")
+        results = []
+        if torque is not None:
+            fvec, label = _force(system, force, torque, False)
+            results.append(frequency_response(system, w, fvec, label))
+        else:
+            kinds = ["corrected", "printed"] if forcing == "both" else [forcing]
+            for kind in kinds:
+                fvec = generalized_force(system, force, printed=(kind == "printed"))
+                lab = f"F0 = {force:g} N at the tip, " + ("printed Q = [0, F0]" if kind == "printed" else "Q = Jᵀ F")
+                results.append(frequency_response(system, w, fvec, lab))
+        main = results[0]
+        data = main.to_dict()
+        if len(results) > 1:
+            data["printed_forcing"] = results[1].to_dict()
+        rows = [[nm, ", ".join(f"{p:.5g}" for p in pk)] for nm, pk in main.peaks_hz().items()]
+        emit(data, json, _table(f"Frequency response peaks of {system.name} ({main.label})",
+                                ["response", "peaks [Hz]"], rows))
+        if out is not None:
+            import numpy as np
+
+            from ..plotting.vibration import plot_frequency_response
+
+            names = [f"amplitude_{nm}_{u}" for nm, u in zip(system.dof_names, system.dof_units)]
+            header = ["freq_hz", *names] + (["amplitude_tip_x_m"] if main.tip is not None else [])
+            cols = [main.freq_hz, *main.amplitude.T] + ([np.abs(main.tip[:, 0])] if main.tip is not None else [])
+            _save(out, {"frequency_response": plot_frequency_response(main, others=tuple(results[1:]))},
+                  {"frequency_response": (header, [[float(x) for x in r] for r in np.column_stack(cols)])})
+
+    @app.command("sweep")
+    def sweep(param: Annotated[str, typer.Option("--param", help="Robot field to vary, e.g. link1.mass, "
+                                                 "link2.length, payload.mass.")],
+              values: Annotated[Optional[str], typer.Option("--values", help="Comma-separated values [SI].")] = None,
+              range_: Annotated[Optional[str], typer.Option("--range", help="START,STOP,NUM evenly spaced values "
+                                                            "(instead of --values).")] = None,
+              param2: Annotated[Optional[str], typer.Option("--param2", help="Second field for a grid study.")] = None,
+              values2: Annotated[Optional[str], typer.Option("--values2", help="Values of --param2.")] = None,
+              range2: Annotated[Optional[str], typer.Option("--range2", help="START,STOP,NUM of --param2.")] = None,
+              config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
+              q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0,
+              json: JsonOption = False, out: OutOption = None) -> None:
+        """Parameter study: natural frequencies and mode shapes over a sweep or a grid of robot fields.
+
+        Example: scaralab sweep --param link2.mass --range 0.2,3,15 --out sweep
+        """
+        import math
+
+        from ..models import ModelOptions
+        from ..studies import parameter_grid, parameter_sweep
+
+        robot = load(config)
+        options = ModelOptions(printed=paper_printed, q1=math.radians(finite(q1_deg, "--q1-deg")),
+                               q2=math.radians(finite(q2_deg, "--q2-deg")))
+        vals = _values(values, range_, "--values", "--range")
+        if param2 is None:
+            res = parameter_sweep(robot, param, vals, model, options)
+            emit(res.to_dict(), json, _table(f"Natural frequencies vs {param} ({model} model)", res.header(), res.rows()))
+            if out is not None:
+                _save(out, {"sweep": res.plot()}, {"sweep": (res.header(), res.rows())})
+            return
+        vals2 = _values(values2, range2, "--values2", "--range2")
+        res = parameter_grid(robot, (param, param2), vals, vals2, model, options)
+        n = res.omega.shape[-1]
+        header = [param, param2, *[f"f{j + 1}_hz" for j in range(n)]]
+        rows = [[float(a), float(b), *[float(x) for x in res.freq_hz[i, k]]]
+                for i, a in enumerate(res.values[0]) for k, b in enumerate(res.values[1])]
+        emit(res.to_dict(), json, _table(f"Natural frequencies over {param} x {param2} ({model} model)", header, rows))
+        if out is not None:
+            _save(out, {"grid": res.plot()}, {"grid": (header, rows)})
+
+    @app.command("resonance")
+    def resonance(excitation_hz: Annotated[str, typer.Option("--excitation-hz", help="Base excitation frequencies, "
+                                                             "comma-separated [Hz] (e.g. the pick-and-place cycle rate).")],
+                  harmonics: Annotated[int, typer.Option("--harmonics", help="Harmonics of each excitation to "
+                                                         "check.")] = 5,
+                  band: Annotated[float, typer.Option("--band", help="Relative half-width of the avoidance band "
+                                                      "around each natural frequency.")] = 0.2,
+                  config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
+                  q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0,
+                  json: JsonOption = False, out: OutOption = None) -> None:
+        """Resonance check: separation margin of each natural frequency from excitations and harmonics.
+
+        Example: scaralab resonance --excitation-hz 0.15,0.4 --harmonics 4 --out res
+        """
+        from ..resonance import resonance_check
+
+        _, system = _system(config, model, paper_printed, q1_deg, q2_deg)
+        res = resonance_check(system, _floats(excitation_hz, "--excitation-hz", positive=True), harmonics, finite(band, "--band"))
+        rows = [[c["mode"], c["natural_frequency_hz"], c["exciting_frequency_hz"], c["harmonic"],
+                 100 * c["margin"], "INSIDE BAND" if c["inside_band"] else "ok"] for c in res.closest()]
+        header = ["mode", "f_n [Hz]", "nearest h*f_e [Hz]", "h", "margin [%]", "status"]
+        emit(res.to_dict(), json, _table(f"Resonance check, band ±{100 * band:g} % ({system.name})", header, rows))
+        if out is not None:
+            _save(out, {"interference": res.plot()},
+                  {"resonance_flagged": (["mode", "natural_hz", "excitation_hz", "harmonic", "exciting_hz",
+                                          "margin_percent"], res.rows())})
+
+    @app.command("random")
+    def random(psd: Annotated[str, typer.Option("--psd", help="Force PSD: white, band or table.")] = "white",
+               level: Annotated[float, typer.Option("--level", help="PSD level of white/band spectra [N^2/Hz].")] = 0.01,
+               band_hz: Annotated[Optional[str], typer.Option("--band-hz", help="LO,HI edges of a band PSD [Hz].")] = None,
+               table: Annotated[Optional[Path], typer.Option("--table", help="CSV file of freq_hz,psd_n2_per_hz rows "
+                                                             "(a header line is allowed).")] = None,
+               torque: TorqueOption = None,
+               config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
+               q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, damping_ratio: ZetaOption = None,
+               rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None) -> None:
+        """Random vibration: response PSD and RMS of every coordinate and the tip (Lyapunov check for white).
+
+        The random force acts horizontally at the free end of link 2 (or through --torque).
+        Without a damping option a modal damping ratio of 0.02 is used (undamped: unbounded).
+
+        Example: scaralab random --psd white --level 0.01 --damping-ratio 0.02 --json
+        """
+        from ..errors import ConfigError
+        from ..random_vibration import band_limited, psd_table, random_response, white_noise
+
+        if damping_ratio is None and rayleigh is None:
+            damping_ratio = 0.02
+        _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh)
+        finite(level, "--level")
+        if psd == "white":
+            spec = white_noise(level)
+        elif psd == "band":
+            if band_hz is None:
+                raise ConfigError("--band-hz: required with --psd band (LO,HI in Hz)")
+            edges = _floats(band_hz, "--band-hz")
+            if len(edges) != 2:
+                raise ConfigError(f"--band-hz: expected LO,HI (got {band_hz!r})")
+            spec = band_limited(level, *edges)
+        elif psd == "table":
+            if table is None:
+                raise ConfigError("--table: required with --psd table")
+            spec = psd_table(*_read_table(table))
+        else:
+            raise ConfigError(f"--psd: must be white, band or table (got {psd!r})")
+        fvec, _ = _force(system, 1.0, torque, paper_printed)
+        res = random_response(system, spec, fvec)
+        data = res.to_dict(spectra=json)
+        rows = [[k, v] for k, v in data.items() if k.startswith(("rms_", "lyapunov_"))]
+        emit(data, json, _table(f"Random vibration of {system.name}: {spec.describe()}", ["quantity", "value"], rows))
+        if out is not None:
+            import numpy as np
+
+            names = [f"psd_{nm}_{u}2_per_hz" for nm, u in zip(system.dof_names, system.dof_units)]
+            header = ["freq_hz", "input_psd_n2_per_hz", *names] + (["psd_tip_x_m2_per_hz"] if res.tip_psd is not None else [])
+            cols = [res.freq_hz, res.input_psd, *np.einsum("fii->if", res.response_psd).real] + (
+                [res.tip_psd[:, 0]] if res.tip_psd is not None else [])
+            _save(out, {"random_psd": res.plot()},
+                  {"random_psd": (header, [[float(x) for x in r] for r in np.column_stack(cols)])})
+
+
+def _values(values: str | None, range_: str | None, vopt: str, ropt: str) -> list[float]:
+    from ..errors import ConfigError
+
+    if (values is None) == (range_ is None):
+        raise ConfigError(f"{vopt}, {ropt}: give exactly one of them")
+    if values is not None:
+        return _floats(values, vopt)
+    parts = _floats(range_, ropt)
+    if len(parts) != 3 or parts[2] != int(parts[2]) or not 1 <= parts[2] <= 10000:
+        raise ConfigError(f"{ropt}: expected START,STOP,NUM with 1 <= NUM <= 10000 (got {range_!r})")
+    num = int(parts[2])
+    return [parts[0] + (parts[1] - parts[0]) * i / max(num - 1, 1) for i in range(num)]
+
+
+def _read_table(path: Path) -> tuple[list[float], list[float]]:
+    from ..errors import ConfigError
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"--table {path}: cannot read file ({exc.strerror})") from None
+    freq, level = [], []
+    for i, line in enumerate(text.splitlines()):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        parts = [p.strip() for p in line.split(",")]
+        try:
+            f, g = float(parts[0]), float(parts[1])
+        except (ValueError, IndexError):
+            if i == 0:
+                continue  # header
+            raise ConfigError(f"--table {path}: line {i + 1}: expected freq_hz,psd_n2_per_hz") from None
+        freq.append(f)
+        level.append(g)
+    return freq, level
