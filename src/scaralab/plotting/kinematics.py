@@ -1,0 +1,191 @@
+"""Kinematics figures: workspace (Figs 5-7 of [1]), trajectories (Figs 9-11 of [1]), maps.
+
+Every function takes a result object and an optional ``ax`` and returns the
+figure.  Trajectory plots accept ``overlays``: ``(label, data)`` pairs where
+``data`` is a mapping or an object with ``to_dict()`` holding the same
+unit-suffixed keys (``t_s``, ``theta1_rad``, ``omega1_rad_s``, ``alpha1_rad_s2``,
+...), so another engine's run (MuJoCo) can be drawn over the closed form.
+
+References
+----------
+.. [1] "Vibration and kinematic analysis of SCARA robot structure", Figs 5-11.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from . import new_axes
+
+__all__ = [
+    "plot_tip_path",
+    "plot_theta2_vs_theta1",
+    "plot_angular_velocities",
+    "plot_angular_accelerations",
+    "plot_workspace_grid",
+    "plot_round_trip",
+    "plot_reachable_region",
+    "plot_dexterity_map",
+]
+
+_OVERLAY_STYLE = {"linestyle": "--", "linewidth": 1.6}
+
+
+def _data(obj: Any) -> Mapping[str, Any]:
+    return obj.to_dict() if hasattr(obj, "to_dict") else obj
+
+
+def _caption(ax: Any, text: str) -> None:
+    ax.set_title(text, fontsize=10)
+
+
+def plot_tip_path(traj: Any, ax: Any = None, overlays: Sequence[tuple[str, Any]] = ()) -> Any:
+    """Tip path in the x-y plane [m]."""
+    fig, ax = new_axes(ax)
+    ax.plot(traj.x, traj.y, label=getattr(traj, "label", "tip path"))
+    ax.plot(traj.x[:1], traj.y[:1], "o", color="C0", label="start")
+    for label, data in overlays:
+        d = _data(data)
+        ax.plot(d["x_m"], d["y_m"], label=label, **_OVERLAY_STYLE)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    _caption(ax, "Tip path")
+    return fig
+
+
+def plot_theta2_vs_theta1(traj: Any, ax: Any = None, overlays: Sequence[tuple[str, Any]] = ()) -> Any:
+    """Fig. 9 of [1]: theta2 versus theta1 [deg] (absolute link angles)."""
+    fig, ax = new_axes(ax)
+    ax.plot(np.degrees(traj.theta1), np.degrees(traj.theta2), label=f"closed form ({traj.branch})")
+    for label, data in overlays:
+        d = _data(data)
+        ax.plot(np.degrees(d["theta1_rad"]), np.degrees(d["theta2_rad"]), label=label, **_OVERLAY_STYLE)
+    ax.set_xlabel(r"$\theta_1$ [deg]")
+    ax.set_ylabel(r"$\theta_2$ [deg]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    _caption(ax, f"Fig. 9 of [1]: theta2 versus theta1 — {getattr(traj.tip, 'label', '')}")
+    return fig
+
+
+def _time_plot(traj: Any, ax: Any, overlays: Sequence[tuple[str, Any]], keys: tuple[str, str],
+               symbols: tuple[str, str], unit: str, title: str) -> Any:
+    fig, ax = new_axes(ax)
+    d0 = traj.to_dict() if hasattr(traj, "to_dict") else traj
+    for key, sym, color in zip(keys, symbols, ("C0", "C1")):
+        ax.plot(d0["t_s"], d0[key], color=color, label=f"{sym} closed form")
+    for label, data in overlays:
+        d = _data(data)
+        for key, sym, color in zip(keys, symbols, ("C2", "C3")):
+            if key in d:
+                ax.plot(d["t_s"], d[key], color=color, label=f"{sym} {label}", **_OVERLAY_STYLE)
+    sing = d0.get("singular_times_s", [])
+    if len(sing):
+        ax.plot(sing, np.zeros(len(sing)), "x", color="red", label="singular samples")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(unit)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    _caption(ax, title)
+    return fig
+
+
+def plot_angular_velocities(traj: Any, ax: Any = None, overlays: Sequence[tuple[str, Any]] = ()) -> Any:
+    """Fig. 10 of [1]: angular velocities omega1, omega2 of the links [rad/s] versus time."""
+    return _time_plot(traj, ax, overlays, ("omega1_rad_s", "omega2_rad_s"), (r"$\omega_1$", r"$\omega_2$"),
+                      "angular velocity [rad/s]", "Fig. 10 of [1]: angular velocities of links 1 and 2")
+
+
+def plot_angular_accelerations(traj: Any, ax: Any = None, overlays: Sequence[tuple[str, Any]] = ()) -> Any:
+    """Fig. 11 of [1]: angular accelerations alpha1, alpha2 [rad/s^2] versus time."""
+    return _time_plot(traj, ax, overlays, ("alpha1_rad_s2", "alpha2_rad_s2"), (r"$\alpha_1$", r"$\alpha_2$"),
+                      r"angular acceleration [rad/s$^2$]", "Fig. 11 of [1]: angular accelerations of links 1 and 2")
+
+
+def plot_workspace_grid(ws: Any, ax: Any = None) -> Any:
+    """Figs. 5 / 6 of [1]: tip points of the (theta1, theta2) meshgrid, coloured by theta1 [deg]."""
+    fig, ax = new_axes(ax, figsize=(6.0, 5.6))
+    stride = max(1, int(np.ceil(ws.x.size / 6000)))
+    sc = ax.scatter(ws.x.ravel()[::stride], ws.y.ravel()[::stride], c=np.degrees(ws.theta1.ravel()[::stride]),
+                    s=3, cmap="viridis", label="tip points of the grid")
+    fig.colorbar(sc, ax=ax, label=r"$\theta_1$ [deg]")
+    t = np.linspace(0, 2 * np.pi, 361)
+    for r, nm in ((ws.outer_radius, "outer radius a+b"), (ws.inner_radius, "inner radius |a-b|")):
+        if r > 0:
+            ax.plot(r * np.cos(t), r * np.sin(t), "k--", linewidth=0.8, label=f"{nm} = {r:.3g} m")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=7)
+    fig_no = ws.figure_number
+    prefix = f"Fig. {fig_no} of [1]: " if fig_no else ""
+    _caption(ax, f"{prefix}X-Y from forward kinematics, "
+                 f"{np.degrees(ws.theta1_range[0]):.0f}…{np.degrees(ws.theta1_range[1]):.0f}° × "
+                 f"{np.degrees(ws.theta2_range[0]):.0f}…{np.degrees(ws.theta2_range[1]):.0f}°")
+    return fig
+
+
+def plot_round_trip(rt: Any, ax: Any = None) -> Any:
+    """Fig. 7 of [1]: angles recovered by inverse kinematics versus the forward-kinematics inputs."""
+    fig, axes = new_axes(ax, ncols=2, figsize=(10.0, 4.2)) if ax is None else (ax.figure, [ax, None])
+    a0 = axes[0]
+    stride = max(1, int(np.ceil(rt.theta1.size / 4000)))
+    for key, lab, mk in (("theta1", r"$\theta_1$", "o"), ("theta2", r"$\theta_2$", "s")):
+        given = np.degrees(np.mod(getattr(rt, key).ravel()[::stride], 2 * np.pi))
+        got = np.degrees(np.mod(getattr(rt, key + "_ik").ravel()[::stride], 2 * np.pi))
+        a0.plot(given, got, mk, markersize=2, linestyle="none", label=f"{lab} ({rt.method})")
+    a0.plot([0, 360], [0, 360], "k-", linewidth=0.7, label="identity")
+    a0.set_xlabel("angle given to forward kinematics [deg]")
+    a0.set_ylabel("angle from inverse kinematics [deg]")
+    a0.grid(True, alpha=0.3)
+    a0.legend(loc="best", fontsize=8)
+    _caption(a0, f"Fig. 7 of [1]: IK round trip, max angle error {np.degrees(rt.max_angle_error):.2e}°")
+    if axes[1] is not None:
+        a1 = axes[1]
+        err = np.where(np.isfinite(rt.position_error), rt.position_error, np.nan)
+        im = a1.pcolormesh(np.degrees(rt.theta1), np.degrees(rt.theta2), np.log10(np.maximum(err, 1e-17)),
+                           shading="auto", cmap="magma")
+        fig.colorbar(im, ax=a1, label="log10 position error [m]")
+        a1.set_xlabel(r"$\theta_1$ [deg]")
+        a1.set_ylabel(r"$\theta_2$ [deg]")
+        _caption(a1, f"FK∘IK position error (max {rt.max_position_error:.2e} m)")
+    return fig
+
+
+def plot_reachable_region(region: Any, ax: Any = None) -> Any:
+    """Reachable region of the tip with joint limits: occupancy and boundary [m]."""
+    fig, ax = new_axes(ax, figsize=(6.0, 5.6))
+    ax.pcolormesh(region.x_edges, region.y_edges, region.occupancy.T.astype(float), shading="flat",
+                  cmap="Blues", vmin=0, vmax=1.5)
+    ax.plot(region.boundary_x, region.boundary_y, "k.", markersize=1.5, label="boundary (sampled limits)")
+    ax.plot([], [], "s", color="#6fa8dc", label=f"reachable, area {region.area:.4g} m²")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    _caption(ax, f"Reachable region with joint limits (closed-form area {region.area_closed_form:.4g} m²)")
+    return fig
+
+
+def plot_dexterity_map(dm: Any, ax: Any = None, quantity: str = "manipulability") -> Any:
+    """Manipulability |det J| [m²] or inverse condition number 1/κ of J over the workspace (x-y)."""
+    fig, ax = new_axes(ax, figsize=(6.0, 5.6))
+    if quantity == "manipulability":
+        values, label = dm.manipulability, "manipulability |det J| [m²/rad²]"
+    else:
+        with np.errstate(divide="ignore"):
+            values, label = 1.0 / dm.condition_number, r"inverse condition number $1/\kappa(J)$ [-]"
+    im = ax.pcolormesh(dm.x, dm.y, np.ma.masked_invalid(values), shading="auto", cmap="viridis")
+    fig.colorbar(im, ax=ax, label=label)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    _caption(ax, f"{quantity.replace('_', ' ')} over the workspace ({dm.branch})")
+    return fig
