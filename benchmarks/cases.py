@@ -270,6 +270,9 @@ def case_memory(ctx: Context) -> Row:
     dynamics = _optional("scaralab.dynamics")
     if dynamics is not None:
         items.append(("mass_matrix", lambda: dynamics.mass_matrix(robot, q2), q2.nbytes))
+    pose_modal = _optional("scaralab.pose_modal")
+    if pose_modal is not None:
+        items.append(("modal_map", lambda: pose_modal.pose_frequencies_hz(robot, q2), q2.nbytes))
     for name, fn, in_bytes in items:
         ratio, peak, out_bytes = _peak_ratio(fn, in_bytes)
         row.extra[f"{name}_ratio"] = ratio
@@ -437,54 +440,59 @@ def _flexible_systems(ctx: Context, q2: np.ndarray) -> list[Any]:
 def case_frf(ctx: Context) -> Row:
     nf, npose = ctx.sizes.frf_freqs, ctx.sizes.frf_poses
     row = Row("frf", "FRF sweep, tip receptance", f"{nf:.0e} freq × {npose:.0e} poses", nf * npose,
-              bare_label="bare numpy closed-form 2×2, batched")
+              bare_label="bare numpy fused closed form")
     tip_response = _optional("scaralab.tip_response")
-    frequency_response = _optional("scaralab.frequency_response")
     models = _optional("scaralab.models")
     if tip_response is None or models is None or "flexible-joint" not in models.MODELS:
         row.skipped = "scaralab.tip_response and the flexible-joint model (flexible branch) are not on this branch yet"
         return row
-    from scaralab import dynamics
-
+    frequency_response = _optional("scaralab.frequency_response")
     robot = ctx.robot
     q2 = np.linspace(0.1, np.pi - 0.1, npose)
     systems = _flexible_systems(ctx, q2)
     freq_hz = np.linspace(0.0, 100.0, nf)
     omega = 2.0 * np.pi * freq_hz
-    reps = max(1, ctx.sizes.repeats // 3)
+    reps = 1 if not ctx.smoke else ctx.sizes.repeats
+    m = np.stack([s.mass_matrix for s in systems])
+    k = np.stack([s.stiffness_matrix for s in systems])
+    c = np.stack([s.damping_matrix for s in systems])
+    t = np.stack([s.tip_matrix for s in systems])
 
     def ours() -> None:
         for s in systems:
             tip_response.tip_frf(s, freq_hz)
 
+    def solve() -> np.ndarray:  # tip_frf's formula, batched over poses too: T solve(D, Tᵀ)
+        w = omega[None, :, None, None]
+        dyn = k[:, None] - w * w * m[:, None] + 1j * w * c[:, None]
+        rhs = np.broadcast_to(np.swapaxes(t, -1, -2)[:, None], dyn.shape).astype(complex)
+        return t[:, None] @ np.linalg.solve(dyn, rhs)
+
     with np.errstate(all="ignore"):
-        row.ours_s = time_call(ours, reps).median_s
-        m = dynamics.mass_matrix(robot, q2)
-        k = np.broadcast_to(systems[0].stiffness_matrix, m.shape)
-        c = np.broadcast_to(systems[0].damping_matrix, m.shape)
-        row.bare_s = time_call(lambda: kernels.frf_2x2(m, c, k, omega), reps).median_s
-        # agreement at one pose: T H Tᵀ from the bare joint receptance
+        row.ours_s = time_call(ours, reps, warmup=0 if not ctx.smoke else 1).median_s
+        row.bare_s = time_call(lambda: kernels.frf_tip_rational(m, c, k, t, omega), max(2, reps)).median_s
+        row.extra["batched_solve_s"] = time_call(solve, 1, warmup=0).median_s
         i = npose // 2
-        h = kernels.frf_2x2(m[i:i + 1], c[i:i + 1], k[i:i + 1], omega)[0]
-        t = systems[i].tip_matrix
-        tip_bare = t @ h @ t.T
-        tip_ours = tip_response.tip_frf(systems[i], freq_hz)
-    h_ours = np.asarray(getattr(tip_ours, "receptance", getattr(tip_ours, "h", None)) if not isinstance(tip_ours, np.ndarray) else tip_ours)
-    finite = np.isfinite(tip_bare).all(axis=(-2, -1))
-    if h_ours.shape == tip_bare.shape:
-        err = float(np.abs(h_ours[finite] - tip_bare[finite]).max() / np.abs(tip_bare[finite]).max())
-        row.extra["max_rel_diff_vs_bare"] = err
-        row.notes.append(f"|ours - T H_bare Tᵀ| / max <= {err:.1e} at q2 = {q2[i]:.3f} rad")
-    row.notes.append("scaralab has no pose-batched FRF: the row is a Python loop over poses of tip_frf (vectorised over "
-                     "frequencies, one batched complex solve); the baseline computes the joint receptance of all poses "
-                     "at once (closed-form 2×2 inverse, without the tip transform); systems are built outside the timing")
-    if frequency_response is not None and "flexible-joint" in models.MODELS:
+        ref = tip_response.tip_frf(systems[i], freq_hz)
+        ref = np.asarray(getattr(ref, "receptance", getattr(ref, "h", ref)))
+        fused = kernels.frf_tip_rational(m[i:i + 1], c[i:i + 1], k[i:i + 1], t[i:i + 1], omega)[0]
+    if ref.shape == fused.shape:
+        ok = np.isfinite(ref).all(axis=(-2, -1)) & np.isfinite(fused).all(axis=(-2, -1))
+        err = float(np.abs(ref[ok] - fused[ok]).max() / np.abs(ref[ok]).max())
+        row.extra["max_rel_diff_fused_vs_ours"] = err
+        row.notes.append(f"|fused - tip_frf| / max <= {err:.1e} at q2 = {q2[i]:.3f} rad")
+    row.notes.append("scaralab: a Python loop over poses of tip_frf (vectorised over frequencies: one batched complex "
+                     "np.linalg.solve); no pose-batched FRF exists. Baseline: the same T D⁻¹ Tᵀ fused into one rational "
+                     "function per entry (adjugate, det D as a polynomial in jω), all poses at once in cache-sized blocks; "
+                     f"tip_frf's own method batched over poses (np.linalg.solve) takes {fmt_seconds(row.extra['batched_solve_s'])}; "
+                     "systems are built outside the timing")
+    if frequency_response is not None:
         def joint() -> None:
             for s in systems:
                 frequency_response.receptance(s, omega)
 
         with np.errstate(all="ignore"):
-            row.extra["receptance_loop_s"] = time_call(joint, reps).median_s
+            row.extra["receptance_loop_s"] = time_call(joint, reps, warmup=0 if not ctx.smoke else 1).median_s
         row.notes.append(f"joint-space receptance (frequency_response.receptance, modal sum) looped over the poses: "
                          f"{fmt_seconds(row.extra['receptance_loop_s'])}")
     scale = 1e7 / (nf * npose)

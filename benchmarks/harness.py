@@ -38,8 +38,8 @@ def time_call(fn: Callable[[], Any], repeats: int = 5, warmup: int = 1, min_samp
     fn()
     first = time.perf_counter() - t0
     number = 1 if first >= min_sample_s else min(1000, max(1, math.ceil(min_sample_s / max(first, 1e-9))))
-    samples = []
-    for _ in range(repeats):
+    samples = [first] if number == 1 else []  # a slow call is its own first sample
+    while len(samples) < repeats:
         t0 = time.perf_counter()
         for _ in range(number):
             fn()
@@ -219,7 +219,12 @@ def machine_info() -> dict[str, Any]:
         affinity = len(os.sched_getaffinity(0))
     except AttributeError:
         affinity = os.cpu_count()
+    try:
+        load = [round(v, 2) for v in os.getloadavg()]
+    except OSError:
+        load = None
     return {
+        "load_average_1_5_15_min": load,
         "cpu_model": _cpu_model(),
         "logical_cores": os.cpu_count(),
         "usable_cores": affinity,

@@ -25,8 +25,7 @@ __all__ = [
     "mass_matrix",
     "mass_matrix_constants",
     "generalized_eigvals_2x2",
-    "frf_2x2",
-    "frf_solve",
+    "frf_tip_rational",
 ]
 
 
@@ -108,28 +107,44 @@ def generalized_eigvals_2x2(m: np.ndarray, k: np.ndarray) -> np.ndarray:
     return out
 
 
-def frf_2x2(m: np.ndarray, c: np.ndarray, k: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """Receptance H(ω) = (K - ω² M + jω C)⁻¹ of stacks of 2×2 systems, by the closed-form inverse.
+def _adj(x: np.ndarray) -> np.ndarray:
+    out = np.empty_like(x)
+    out[..., 0, 0], out[..., 1, 1] = x[..., 1, 1], x[..., 0, 0]
+    out[..., 0, 1], out[..., 1, 0] = -x[..., 0, 1], -x[..., 1, 0]
+    return out
 
-    ``m, c, k`` have shape (p, 2, 2), ``omega`` [rad/s] shape (f,); returns (p, f, 2, 2) complex.
+
+def frf_tip_rational(m: np.ndarray, c: np.ndarray, k: np.ndarray, t: np.ndarray, omega: np.ndarray,
+                     block: int = 1 << 18) -> np.ndarray:
+    """Tip receptance T (K - ω²M + jωC)⁻¹ Tᵀ [m/N], fused into one rational function per entry.
+
+    With s = jω, D(s) = K + sC + s²M and adj linear for 2×2 matrices,
+    T D⁻¹ Tᵀ = (T adj(K) Tᵀ + s T adj(C) Tᵀ + s² T adj(M) Tᵀ) / det D(s), and
+    det D(s) = e0 + e1 s + e2 s² + e3 s³ + e4 s⁴ with real per-pose coefficients, so each
+    frequency costs a few real polynomial terms and one complex division (exact for any damping).
+    Poses are processed in blocks of about ``block`` pose-frequencies so the temporaries stay in
+    cache.  ``m, c, k`` (p, 2, 2), tip matrices ``t`` (p, 2, 2) [m/rad], ``omega`` (f,) [rad/s];
+    returns (p, f, 2, 2) complex.
     """
+    def cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:  # the mixed term of det(x + y)
+        return x[:, 0, 0] * y[:, 1, 1] + y[:, 0, 0] * x[:, 1, 1] - x[:, 0, 1] * y[:, 1, 0] - y[:, 0, 1] * x[:, 1, 0]
+
+    det = lambda x: x[:, 0, 0] * x[:, 1, 1] - x[:, 0, 1] * x[:, 1, 0]  # noqa: E731
+    e0, e1, e2, e3, e4 = det(k), cross(k, c), cross(k, m) + det(c), cross(c, m), det(m)
+    tt = np.swapaxes(t, -1, -2)
+    nk, nc, nm = (t @ _adj(x) @ tt for x in (k, c, m))
     w = omega[None, :]
     w2 = w * w
-    d11 = k[:, None, 0, 0] - w2 * m[:, None, 0, 0] + 1j * w * c[:, None, 0, 0]
-    d12 = k[:, None, 0, 1] - w2 * m[:, None, 0, 1] + 1j * w * c[:, None, 0, 1]
-    d21 = k[:, None, 1, 0] - w2 * m[:, None, 1, 0] + 1j * w * c[:, None, 1, 0]
-    d22 = k[:, None, 1, 1] - w2 * m[:, None, 1, 1] + 1j * w * c[:, None, 1, 1]
-    inv_det = 1.0 / (d11 * d22 - d12 * d21)
-    h = np.empty(d11.shape + (2, 2), dtype=complex)
-    h[..., 0, 0] = d22 * inv_det
-    h[..., 0, 1] = -d12 * inv_det
-    h[..., 1, 0] = -d21 * inv_det
-    h[..., 1, 1] = d11 * inv_det
-    return h
-
-
-def frf_solve(m: np.ndarray, c: np.ndarray, k: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """The same receptance by batched ``np.linalg.inv`` of the dynamic stiffness, shape (p, f, 2, 2)."""
-    w = omega[None, :, None, None]
-    dyn = k[:, None] - w * w * m[:, None] + 1j * w * c[:, None]
-    return np.linalg.inv(dyn)
+    out = np.empty((len(k), len(omega), 2, 2), dtype=complex)
+    step = max(1, block // max(1, len(omega)))
+    for lo in range(0, len(k), step):  # blocks of poses keep the temporaries in cache
+        p = slice(lo, lo + step)
+        # s = jw: s^2 = -w^2, s^3 = -j w^3, s^4 = w^4
+        den = (e0[p, None] - e2[p, None] * w2 + e4[p, None] * (w2 * w2)) + 1j * (w * (e1[p, None] - e3[p, None] * w2))
+        inv = 1.0 / den
+        for a, b in ((0, 0), (0, 1), (1, 1)):
+            num = (nk[p, None, a, b] - nm[p, None, a, b] * w2) + 1j * (nc[p, None, a, b] * w)
+            num *= inv
+            out[p, :, a, b] = num
+        out[p, :, 1, 0] = out[p, :, 0, 1]
+    return out

@@ -57,6 +57,10 @@ def test_rows_have_finite_timings_ratios_and_verdicts(smoke):
         if row["status"] == "SKIP":
             assert row["skipped"], row["key"]  # a skip always says why
             continue
+        if row["key"] == "memory":  # a row of ratios, not of times
+            assert row["ours_s"] is None and len(row["checks"]) >= 3
+            assert all(c["passed"] is not None for c in row["checks"])
+            continue
         assert row["ours_s"] is not None and math.isfinite(row["ours_s"]) and row["ours_s"] > 0, row["key"]
         if row["bare_s"] is not None:
             assert math.isfinite(row["ratio_to_bare"]) and row["ratio_to_bare"] > 0, row["key"]
@@ -76,7 +80,7 @@ def test_correctness_figures_carried_by_the_rows(smoke):
     assert rows["jacobian"]["extra"]["mujoco_max_abs_diff_m_per_rad"] <= 1e-12
     if rows["mass_matrix"]["status"] != "SKIP":
         assert rows["mass_matrix"]["extra"]["mujoco_max_abs_diff_kg_m2"] <= 1e-9
-    # memory ratios are measured for each kinematics function and are >= 1 by construction
+    # (inputs + peak) / (inputs + outputs) >= 1 whenever tracemalloc sees numpy's buffers (a 0 peak would fail)
     mem = rows["memory"]["extra"]
     for name in ("forward", "inverse", "jacobian"):
         assert mem[f"{name}_ratio"] >= 1.0
@@ -86,3 +90,11 @@ def test_correctness_figures_carried_by_the_rows(smoke):
         assert statuses["mujoco"] == "measured"
         assert set(statuses) >= {"pinocchio", "roboticstoolbox"}
     assert rows["cli_help"]["extra"]["heavy_modules_at_startup"] == []
+    # the vibration rows, once their modules are on the branch: vectorised = loop of eigh, fused FRF = tip_frf,
+    # closed-form response = solve_ivp (rtol 1e-10) to 1e-7 of the amplitude
+    if rows["modal_map"]["status"] != "SKIP":
+        assert rows["modal_map"]["extra"]["max_rel_diff_vs_eigh_loop"] <= 1e-12
+    if rows["frf"]["status"] != "SKIP":
+        assert rows["frf"]["extra"]["max_rel_diff_fused_vs_ours"] <= 1e-10
+    if rows["response"]["status"] != "SKIP":
+        assert rows["response"]["extra"]["max_rel_diff_vs_solve_ivp"] <= 1e-7
