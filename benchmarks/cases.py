@@ -335,11 +335,17 @@ def case_cli_help(ctx: Context) -> Row:
     heavy = [m for m in loaded.split(",") if m and m != "numpy"]
     row.extra["heavy_modules_at_startup"] = heavy
     row.extra["numpy_at_startup"] = "numpy" in loaded.split(",")
+    # the floor under the start-up: the interpreter with numpy, with typer, with both
+    for name, code in (("numpy", "import numpy"), ("typer", "import typer"), ("numpy_typer", "import numpy, typer")):
+        row.extra[f"python_import_{name}_s"] = float(np.median(_run_times([sys.executable, "-c", code], env,
+                                                                         ctx.sizes.cli_repeats)))
     row.checks.append(Check("median start-up", row.ours_s, TARGET_HELP_S, "<=", " s", f"median of {len(times)} runs"))
     row.checks.append(Check("heavy modules imported", float(len(heavy)), 0.0, "<=", "",
                             ", ".join(heavy) if heavy else "no matplotlib, sympy, scipy or mujoco"))
     row.notes.append(f"subprocess `{' '.join(cmd[-1:])} --help`, {ctx.sizes.cli_repeats} runs after 1 warm-up; "
-                     f"baseline is the bare interpreter start-up; numpy imported at start-up: {row.extra['numpy_at_startup']}")
+                     f"baseline is the bare interpreter start-up; numpy imported at start-up: {row.extra['numpy_at_startup']}; "
+                     f"`python -c 'import numpy'` {fmt_seconds(row.extra['python_import_numpy_s'])}, 'import typer' "
+                     f"{fmt_seconds(row.extra['python_import_typer_s'])}, both {fmt_seconds(row.extra['python_import_numpy_typer_s'])}")
     return row
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from .harness import Peer
 
 __all__ = ["installed", "mujoco_model", "mujoco_fk", "mujoco_jacobian", "mujoco_mass_matrix",
-           "pinocchio_peers", "rtb_peers", "missing_peers"]
+           "pinocchio_peers", "rtb_peers"]
 
 _MIN_INERTIA = 1e-6  # MuJoCo rejects zero principal moments; only I_zz acts in the plane
 
@@ -27,16 +27,6 @@ _MIN_INERTIA = 1e-6  # MuJoCo rejects zero principal moments; only I_zz acts in 
 def installed(module: str) -> bool:
     """True when ``module`` can be imported (without importing it)."""
     return importlib.util.find_spec(module) is not None
-
-
-def missing_peers(*, ik: bool = False) -> list[Peer]:
-    """Pinocchio / roboticstoolbox entries when they are not installed."""
-    out = []
-    if not installed("pinocchio"):
-        out.append(Peer("pinocchio", "not installed", note="optional `bench` extra (pip install 'scaralab[bench]')"))
-    if not installed("roboticstoolbox"):
-        out.append(Peer("roboticstoolbox", "not installed", note="optional `bench` extra (pip install 'scaralab[bench]')"))
-    return out
 
 
 def _body(name: str, pos: float, mass: float, com: float, izz: float, inner: str) -> str:
@@ -238,9 +228,8 @@ def rtb_peers(robot: Any, q: np.ndarray, what: str, repeats: int, targets: Any =
         n = len(q)
         if what == "fk":
             def call() -> None:
-                for i in range(n):
-                    ets.eval(q[i])
-            method = "Python loop of ETS.eval"
+                ets.eval(q)  # batched: an (n, 2) array of poses gives (n, 4, 4)
+            method = "ETS.eval on an (n, 2) array (batched)"
         elif what == "jacobian":
             def call() -> None:
                 for i in range(n):
