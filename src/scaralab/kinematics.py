@@ -357,10 +357,15 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_lim
         q1 = wrap_angle(q1)
     origin = reachable & (r <= tol) & (inner <= tol)
     status = np.full(x.shape, IKStatus.OK, dtype=np.int8)
-    status[on_boundary] = IKStatus.BOUNDARY
-    status[~reachable] = IKStatus.UNREACHABLE
-    status[origin] = IKStatus.ORIGIN
-    status[~finite] = IKStatus.NOT_FINITE
+    # in this order (later codes win); a mask that selects nothing is skipped
+    if on_boundary.any():
+        status[on_boundary] = IKStatus.BOUNDARY
+    if not reachable.all():
+        status[~reachable] = IKStatus.UNREACHABLE
+    if origin.any():
+        status[origin] = IKStatus.ORIGIN
+    if not finite.all():
+        status[~finite] = IKStatus.NOT_FINITE
     if check_limits:
         lim_bad = (status <= IKStatus.BOUNDARY) & ~within_limits(robot, q1, q2)
         status[lim_bad] = IKStatus.JOINT_LIMIT
