@@ -92,7 +92,13 @@ def test_forward_and_jacobian_equal_the_plain_expressions(a, b, seed):
 def test_inverse_equals_the_plain_expressions(a, b, seed, branch):
     rng = np.random.default_rng(seed)
     reach = a + b
-    x, y = rng.uniform(-1.1 * reach, 1.1 * reach, (2, 256))
+    x, y = rng.uniform(-1.1 * reach, 1.1 * reach, (2, 256))  # some unreachable: the masked path
+    _check_inverse(a, b, x, y, branch)
+    q1, q2 = rng.uniform(-np.pi, np.pi, (2, 256))  # all reachable: the path that skips the masks
+    _check_inverse(a, b, *kin.forward((a, b), q1, q2), branch)
+
+
+def _check_inverse(a, b, x, y, branch):
     sol = kin.inverse((a, b), x, y, branch)
     r = np.hypot(x, y)
     outer, inner = a + b, abs(a - b)
