@@ -42,7 +42,10 @@ class ModelOptions:
 
 
 # name -> "module:function(robot, options) -> LinearSystem"
-MODELS: dict[str, str] = {}
+MODELS: dict[str, str] = {
+    "flexible-joint": "scaralab.flexible_joint:flexible_joint_system",
+    "flexible-joint-4dof": "scaralab.flexible_joint:flexible_joint_4dof_system",
+}
 
 
 def model_names() -> list[str]:
