@@ -51,6 +51,7 @@ __all__ = [
     "DOF_NAMES_4",
     "check_robot",
     "pose_angles",
+    "options_at_tool_point",
     "joint_matrices",
     "drive_matrices",
     "matrices_2dof",
@@ -97,6 +98,30 @@ def pose_angles(options: Any) -> tuple[float, float]:
             raise ConfigError(f"{nm}: pose joint angle must be finite (got {v})")
         out.append(v)
     return out[0], out[1]
+
+
+def options_at_tool_point(robot: Any, x: float, y: float, branch: str = "elbow-down", printed: bool = False) -> Any:
+    """:class:`~scaralab.models.ModelOptions` of the pose reaching the tool point (x, y) [m].
+
+    Used by ``scaralab modal --pose X,Y``: the joint angles come from
+    :func:`scaralab.kinematics.inverse` on ``branch``.
+
+    Raises
+    ------
+    UnreachableError, JointLimitError, ScaraError
+        For a target outside the workspace or the joint limits.
+
+    Examples
+    --------
+    >>> from scaralab.robot import Scara
+    >>> opts = options_at_tool_point(Scara.paper(), 1.0, 1.0)
+    >>> round(opts.q1, 6), round(opts.q2, 6)
+    (0.0, 1.570796)
+    """
+    from .models import ModelOptions
+
+    sol = kinematics.inverse(robot, float(x), float(y), branch, raise_on_invalid=True)
+    return ModelOptions(printed=printed, q1=float(sol.q1), q2=float(sol.q2))
 
 
 def joint_matrices(robot: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -41,6 +41,9 @@ from .modal_batch import eigh_batched, modal_damping_ratios, natural_frequencies
 
 __all__ = [
     "POSE_MODELS",
+    "BRANCH_CHOICES",
+    "check_pose_model",
+    "check_branch",
     "pose_matrices",
     "pose_frequencies_hz",
     "PoseSweepResult",
@@ -54,6 +57,23 @@ __all__ = [
 ]
 
 POSE_MODELS = ("flexible-joint", "flexible-joint-4dof")
+
+
+BRANCH_CHOICES = ("elbow-down", "elbow-up", "both")
+
+
+def check_pose_model(model: str) -> str:
+    """``model`` if it is pose-dependent, else a :class:`ConfigError` naming ``--model``."""
+    if model not in POSE_MODELS:
+        raise ConfigError(f"--model: pose-dependent modal analysis needs one of {', '.join(POSE_MODELS)} (got {model!r})")
+    return model
+
+
+def check_branch(branch: str) -> str:
+    """``branch`` if it is one of :data:`BRANCH_CHOICES`, else a :class:`ConfigError` naming ``--branch``."""
+    if branch not in BRANCH_CHOICES:
+        raise ConfigError(f"--branch: must be one of {', '.join(BRANCH_CHOICES)} (got {branch!r})")
+    return branch
 
 
 def _dof_names(model: str) -> tuple[str, ...]:
@@ -70,8 +90,7 @@ def pose_matrices(robot: Any, q2: Any, model: str = "flexible-joint", arm: Any =
     ConfigError
         For a model without pose dependence (the paper's and the pendulum models).
     """
-    if model not in POSE_MODELS:
-        raise ConfigError(f"--model: pose-dependent modal analysis needs one of {', '.join(POSE_MODELS)} (got {model!r})")
+    check_pose_model(model)
     fj.check_robot(robot)
     build = fj.matrices_2dof if model == "flexible-joint" else fj.matrices_4dof
     return build(robot, q2, arm)
@@ -332,8 +351,7 @@ def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101,
     ConfigError
         For an unknown branch, a bad grid, or no reachable point.
     """
-    if branch not in _BRANCHES:
-        raise ConfigError(f"--branch: must be one of {', '.join(_BRANCHES)} (got {branch!r})")
+    check_branch(branch)
     reach = robot.reach
     if x is None or y is None:
         if int(n) < 2:

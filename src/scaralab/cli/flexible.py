@@ -1,0 +1,144 @@
+"""``scaralab modal-map``: pose-dependent modes of the flexible-joint arm."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from .common import ConfigOption, JsonOption, OutOption, console, emit, load, out_dir, progress
+
+__all__ = ["register", "parse_floats"]
+
+
+def parse_floats(text: str | None, option: str) -> list[float]:
+    """Parse ``"a,b,c"`` into finite positive floats (a ConfigError names ``option`` otherwise)."""
+    import math
+
+    from ..errors import ConfigError
+
+    if text is None or not text.strip():
+        return []
+    out = []
+    for part in text.split(","):
+        try:
+            v = float(part)
+        except ValueError:
+            raise ConfigError(f"{option}: expected comma-separated numbers (got {text!r})") from None
+        if not (math.isfinite(v) and v > 0):
+            raise ConfigError(f"{option}: values must be finite and > 0 (got {part.strip()!r})")
+        out.append(v)
+    return out
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("modal-map")
+    def modal_map(
+        config: ConfigOption = None,
+        model: Annotated[str, typer.Option("--model", help="flexible-joint (2 DOF, motors held) or "
+                                           "flexible-joint-4dof (two-inertia drives under PD servo).")] = "flexible-joint",
+        q2_points: Annotated[int, typer.Option("--q2-points", help="Elbow angles over the q2 joint range.")] = 181,
+        grid: Annotated[int, typer.Option("--grid", help="X-Y map points per axis over [-reach, reach].")] = 101,
+        branch: Annotated[str, typer.Option("--branch", help="IK branch of the map: elbow-down, elbow-up or both.")] = "both",
+        excitation_hz: Annotated[Optional[str], typer.Option(
+            "--excitation-hz", help="Excitation frequencies [Hz] drawn on the diagram, e.g. 2,4,6.")] = None,
+        track: Annotated[bool, typer.Option("--track/--no-track", help="Track modes by MAC across poses.")] = True,
+        as_json: JsonOption = False,
+        out: OutOption = None,
+    ) -> None:
+        """Natural frequencies against the elbow angle, the X-Y map of the first frequency, the worst pose.
+
+        The arm on compliant joints in the horizontal plane: its frequencies depend on q2 (and the payload) only, so the map is the q2 curve seen through inverse kinematics.
+
+        Example: scaralab modal-map --model flexible-joint --grid 81 --excitation-hz 2,4 --out out/map
+        """
+        import numpy as np
+
+        from ..errors import ConfigError
+        from ..pose_modal import check_branch, check_pose_model, first_frequency_map, frequencies_vs_q2, worst_pose
+
+        check_pose_model(model)
+        check_branch(branch)
+        robot = load(config)
+        if q2_points < 2:
+            raise ConfigError(f"--q2-points: need at least 2 (got {q2_points})")
+        if grid < 2:
+            raise ConfigError(f"--grid: need at least 2 points per axis (got {grid})")
+        exc = parse_floats(excitation_hz, "--excitation-hz")
+        directory = out_dir(out)
+        with progress() as bar:
+            task = bar.add_task("modal map", total=4 if directory else 3)
+            sweep = frequencies_vs_q2(robot, model, n=q2_points, track=track, excitation_hz=exc)
+            bar.advance(task)
+            fmap = first_frequency_map(robot, model, n=grid, branch=branch)
+            bar.advance(task)
+            worst = worst_pose(robot, model)
+            bar.advance(task)
+            if directory:
+                _write_outputs(directory, sweep, fmap)
+                bar.advance(task)
+        sd, md = sweep.to_dict(), fmap.to_dict()
+        data = {
+            "model": model,
+            "dof_names": sd["dof_names"],
+            "q2_deg": sd["q2_deg"],
+            "natural_frequencies_hz": sd["natural_frequencies_hz"],
+            "sorted_frequencies_hz": sd["sorted_frequencies_hz"],
+            "damping_ratios": sd["damping_ratios"],
+            "tracked": sd["tracked"],
+            "excitation_hz": sd["excitation_hz"],
+            "x_m": md["x_m"],
+            "y_m": md["y_m"],
+            "branches": md["branches"],
+            "first_frequency_hz": md["first_frequency_hz"],
+            "worst_pose": md["worst_pose"],
+            "worst_elbow": worst.to_dict(),
+        }
+        if as_json:
+            emit(data, True)
+            return
+        from rich.table import Table
+
+        t = Table(title=f"modal map: {model} on {robot.name}", header_style="bold")
+        t.add_column("mode")
+        t.add_column("min [Hz]")
+        t.add_column("at q2 [deg]")
+        t.add_column("max [Hz]")
+        t.add_column("at q2 [deg]")
+        f = sweep.natural_frequencies_hz
+        q2d = np.degrees(sweep.q2)
+        for j in range(f.shape[1]):
+            lo, hi = int(np.argmin(f[:, j])), int(np.argmax(f[:, j]))
+            t.add_row(str(j + 1), f"{f[lo, j]:.4g}", f"{q2d[lo]:.1f}", f"{f[hi, j]:.4g}", f"{q2d[hi]:.1f}")
+        con = console()
+        con.print(t)
+        wp = md["worst_pose"]
+        con.print(f"lowest first frequency {worst.frequency_hz:.4g} Hz at q2 = {np.degrees(worst.q2):.2f} deg; "
+                  f"on the map {wp['frequency_hz']:.4g} Hz at (x, y) = ({wp['x_m']:.3f}, {wp['y_m']:.3f}) m "
+                  f"({wp['branch']})")
+        if directory:
+            con.print(f"figures and CSV written to {directory}")
+
+
+def _write_outputs(directory: Path, sweep, fmap) -> None:
+    import numpy as np
+
+    from ..plotting import close, save_figure
+
+    f = sweep.natural_frequencies_hz
+    header = "q2_deg," + ",".join(f"mode{j + 1}_hz" for j in range(f.shape[1]))
+    np.savetxt(directory / "frequency_vs_q2.csv", np.column_stack([np.degrees(sweep.q2), f]), delimiter=",",
+               header=header, comments="", fmt="%.10g")
+    xx, yy = np.meshgrid(fmap.x, fmap.y)
+    rows = []
+    for b, name in enumerate(fmap.branches):
+        ok = np.isfinite(fmap.first_frequency_hz[b])
+        rows.append(np.column_stack([np.full(ok.sum(), b), xx[ok], yy[ok], fmap.first_frequency_hz[b][ok]]))
+    table = np.vstack(rows)
+    np.savetxt(directory / "modal_map.csv", table, delimiter=",", comments="", fmt=["%d", "%.10g", "%.10g", "%.10g"],
+               header="branch_index(" + "|".join(fmap.branches) + "),x_m,y_m,first_frequency_hz")
+    for name, res in (("frequency_vs_q2", sweep), ("modal_map", fmap)):
+        fig = res.plot()
+        save_figure(fig, directory / name)
+        close(fig)
