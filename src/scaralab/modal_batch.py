@@ -11,8 +11,8 @@ Pure, vectorised numerics for many poses at once (no Python loop over poses):
   eigenvectors from the rotation angle 1/2 atan2(2 A12, A11 - A22).
   This equals the roots of det(K - lambda M) = 0,
   det M lambda^2 - (k11 m22 + k22 m11 - 2 k12 m12) lambda + det K = 0.
-* :func:`eigh_batched` — any n: batched Cholesky, A = L^-1 K L^-T, batched
-  ``numpy.linalg.eigh``; dispatches to :func:`eig2` for n = 2.
+* :func:`eigh_batched` — any n: :func:`eig2` for n = 2, else the batched
+  Cholesky + ``numpy.linalg.eigh`` of :func:`scaralab.modal.generalized_eigh`.
 * :func:`mac` and :func:`track_modes` — the modal assurance criterion between
   consecutive poses and a loop-free relabelling: the best permutation at each
   step (over all n! permutations, vectorised) composed along the path by a
@@ -129,9 +129,9 @@ def eig2(k: np.ndarray, m: np.ndarray, vectors: bool = True) -> tuple[np.ndarray
 def eigh_batched(k: np.ndarray, m: np.ndarray, vectors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Generalized symmetric eigenpairs of batched (..., n, n) K and M, ascending, mass-normalised.
 
-    n = 2 uses the closed form :func:`eig2`; otherwise batched Cholesky L of M,
-    the symmetric standard form A = L^-1 K L^-T and ``numpy.linalg.eigh``;
-    phi = L^-T y.
+    n = 2 uses the closed form :func:`eig2`; otherwise the batched Cholesky
+    reduction A = L^-1 K L^-T with ``numpy.linalg.eigh`` of
+    :func:`scaralab.modal.generalized_eigh` (phi = L^-T y).
 
     Examples
     --------
@@ -139,18 +139,15 @@ def eigh_batched(k: np.ndarray, m: np.ndarray, vectors: bool = True) -> tuple[np
     >>> lam.round(12).tolist()
     [1.0, 2.0, 3.0]
     """
+    from .modal import generalized_eigh
+
     k = np.asarray(k, dtype=float)
     m = np.asarray(m, dtype=float)
     if k.shape[-1] == 2:
         return eig2(k, m, vectors)
     k, m = np.broadcast_arrays(k, m)
-    linv = np.linalg.inv(np.linalg.cholesky(m))
-    a = linv @ k @ np.swapaxes(linv, -1, -2)
-    a = 0.5 * (a + np.swapaxes(a, -1, -2))
-    if not vectors:
-        return np.linalg.eigvalsh(a), None
-    lam, y = np.linalg.eigh(a)
-    return lam, np.swapaxes(linv, -1, -2) @ y
+    lam, phi = generalized_eigh(m, k)
+    return lam, (phi if vectors else None)
 
 
 def natural_frequencies_hz(lam: np.ndarray) -> np.ndarray:

@@ -84,12 +84,14 @@ def tip_modes(system: Any) -> TipModes:
     >>> tm.tip_shapes.shape
     (2, 2)
     """
+    from .modal import modal_analysis
+
     t = _tip(system)
-    lam, phi = eigh_batched(system.stiffness_matrix, system.mass_matrix)
-    tip = t @ phi
+    res = modal_analysis(system)
+    tip = t @ res.shapes_mass
     ang = np.degrees(np.arctan2(tip[1], tip[0]))
     ang = np.where(ang > 90.0, ang - 180.0, np.where(ang <= -90.0, ang + 180.0, ang))
-    return TipModes(natural_frequencies_hz(lam), tip, ang, phi, system.dof_names)
+    return TipModes(res.freq_hz, tip, ang, res.shapes_mass, system.dof_names)
 
 
 @dataclass(frozen=True)
@@ -228,8 +230,9 @@ class TipFRF:
 def tip_frf(system: Any, freq_hz: Any) -> TipFRF:
     """Tip receptance H(w) = T (K - w^2 M + i w C)^-1 T^T [m/N] at frequencies ``freq_hz`` [Hz].
 
-    Vectorised over frequencies (one batched complex solve).  At w = 0 it equals
-    the static compliance :func:`tip_compliance`.
+    The receptance (K - w^2 M + i w C)^-1 is the shared one of
+    :func:`scaralab.frequency_response.receptance` (vectorised over frequencies);
+    at w = 0 the result equals the static compliance :func:`tip_compliance`.
 
     Raises
     ------
@@ -240,11 +243,9 @@ def tip_frf(system: Any, freq_hz: Any) -> TipFRF:
     f = np.atleast_1d(np.asarray(freq_hz, dtype=float))
     if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f < 0):
         raise ConfigError("freq_hz: frequencies must be finite and >= 0 Hz")
-    w = 2.0 * np.pi * f
-    dyn = (system.stiffness_matrix[None] - (w * w)[:, None, None] * system.mass_matrix[None]
-           + 1j * w[:, None, None] * system.damping_matrix[None])
-    with np.errstate(all="ignore"):
-        x = np.linalg.solve(dyn, np.broadcast_to(t.T.astype(complex), dyn.shape[:-1] + (2,)))
-    h = t @ x
+    from .frequency_response import receptance
+
+    with np.errstate(invalid="ignore"):
+        h = t @ receptance(system, 2.0 * np.pi * f) @ t.T
     lam, _ = eigh_batched(system.stiffness_matrix, system.mass_matrix, vectors=False)
     return TipFRF(f, h, natural_frequencies_hz(lam), system.name)

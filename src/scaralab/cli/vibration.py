@@ -71,6 +71,26 @@ def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh
     return robot, system
 
 
+def _pose_deg(config, pose: str, branch: str, q1_deg: float, q2_deg: float) -> tuple[float, float]:
+    """(q1, q2) [deg] reaching the tool point ``--pose X,Y`` on ``--branch`` (inverse kinematics)."""
+    import math
+
+    from ..errors import ConfigError, ScaraError
+    from ..flexible_joint import options_at_tool_point
+    from .common import parse_pair
+
+    if q1_deg != 0.0 or q2_deg != 0.0:
+        raise ConfigError("--pose: give either --pose or --q1-deg/--q2-deg, not both")
+    if branch not in ("elbow-down", "elbow-up"):
+        raise ConfigError(f"--branch: must be elbow-down or elbow-up (got {branch!r})")
+    x, y = parse_pair(pose, "--pose")
+    try:
+        opts = options_at_tool_point(load(config), x, y, branch)
+    except ScaraError as exc:
+        raise type(exc)(f"--pose: {exc}") from None
+    return math.degrees(opts.q1), math.degrees(opts.q2)
+
+
 def _force(system, force: float, torque: str | None, printed: bool):
     from ..loads import generalized_force
 
@@ -111,13 +131,19 @@ def register(app: typer.Typer) -> None:
     @app.command("modal")
     def modal(config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
               q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, damping_ratio: ZetaOption = None,
-              rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None) -> None:
+              rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None,
+              pose: Annotated[Optional[str], typer.Option("--pose", help="Tool point X,Y [m] of the pose, through "
+                                                          "inverse kinematics (instead of --q1-deg/--q2-deg).")] = None,
+              branch: Annotated[str, typer.Option("--branch", help="IK branch for --pose: elbow-down or elbow-up.")]
+              = "elbow-down") -> None:
         """Natural frequencies and mode shapes (eqs. 28-30, Fig. 12 of the paper).
 
-        Example: scaralab modal --json
+        Example: scaralab modal --json   (or: scaralab modal --model flexible-joint --pose 1.2,0.5)
         """
         from ..modal import modal_analysis
 
+        if pose is not None:
+            q1_deg, q2_deg = _pose_deg(config, pose, branch, q1_deg, q2_deg)
         _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh)
         res = modal_analysis(system)
         names = list(system.dof_names)
