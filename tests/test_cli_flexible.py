@@ -91,3 +91,27 @@ def test_options_at_tool_point_round_trip():
     with pytest.raises(UnreachableError):
         options_at_tool_point(robot, 3.0, 0.0)
     assert math.isfinite(options_at_tool_point(robot, 1.0, 1.0).q2)
+
+
+def test_modal_pose_option_uses_inverse_kinematics(capsys):
+    from scaralab import kinematics
+
+    code, out, _ = run(["modal", "--model", "flexible-joint", "--pose", "1.2,0.5", "--branch", "elbow-up", "--json"],
+                       capsys)
+    assert code == 0
+    data = json.loads(out)
+    sol = kinematics.inverse(Scara.paper(), 1.2, 0.5, "elbow-up")
+    assert np.allclose(data["natural_frequencies_hz"], pose_frequencies_hz(Scara.paper(), float(sol.q2)), rtol=1e-10)
+    code, out, _ = run(["modal", "--model", "flexible-joint", "--q2-deg", "90", "--json"], capsys)
+    assert np.allclose(json.loads(out)["natural_frequencies_hz"], pose_frequencies_hz(Scara.paper(), math.pi / 2))
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["modal", "--model", "flexible-joint", "--pose", "3,0"], "--pose: target"),
+    (["modal", "--model", "flexible-joint", "--pose", "1"], "--pose"),
+    (["modal", "--model", "flexible-joint", "--pose", "1,1", "--q2-deg", "10"], "not both"),
+    (["modal", "--model", "flexible-joint", "--pose", "1,1", "--branch", "both"], "--branch"),
+])
+def test_modal_pose_bad_input(argv, needle, capsys):
+    code, out, err = run(argv, capsys)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and needle in err

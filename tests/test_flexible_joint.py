@@ -212,3 +212,45 @@ def test_systems_are_valid_linear_systems():
     assert np.linalg.eigvalsh(s.stiffness_matrix).min() > 0 and np.linalg.eigvalsh(s.damping_matrix).min() >= 0
     with pytest.raises(InvalidSystemError):
         dataclasses.replace(s, stiffness_matrix=-s.stiffness_matrix)
+
+
+@pytest.mark.parametrize("model", ["flexible-joint", "flexible-joint-4dof"])
+def test_shared_analyses_work_unchanged_on_the_flexible_systems(model):
+    # The analyses of the vibration issue take these systems as they are (the LinearSystem contract).
+    from scaralab.frequency_response import frequency_response
+    from scaralab.linear_system import rayleigh_damping
+    from scaralab.loads import generalized_force
+    from scaralab.modal import modal_analysis
+    from scaralab.pose_modal import pose_frequencies_hz
+    from scaralab.random_vibration import random_response, white_noise
+    from scaralab.resonance import resonance_check
+    from scaralab.response import free_response, reference_response
+    from scaralab.studies import parameter_sweep
+    from scaralab.tip_response import tip_compliance
+
+    opts = ModelOptions(q1=0.3, q2=1.2)
+    system = build_system(LOADED, model, opts)
+    modal = modal_analysis(system)
+    assert np.allclose(modal.freq_hz, pose_frequencies_hz(LOADED, 1.2, model), rtol=1e-10)
+    assert modal.orthogonality_mass < 1e-10 and modal.tip_shapes.shape == (2, system.n)
+    # a tool-point force: Q = J^T F; the FRF at 0 Hz is the static tip compliance times F
+    force = np.array([1.0, -0.5])
+    q = generalized_force(system, force)
+    assert np.allclose(q, system.tip_matrix.T @ force)
+    fr = frequency_response(system, [0.0, 2 * np.pi * 3.0], q)
+    assert np.allclose(fr.tip[0].real, tip_compliance(system).compliance @ force, rtol=1e-10)
+    # time response: closed form against solve_ivp
+    t = np.linspace(0.0, 0.5, 51)
+    q0 = np.full(system.n, 1e-3)
+    closed = free_response(system, t, q0=q0)
+    ref = reference_response(system, t, q0=q0)
+    assert np.abs(closed.q - ref.q).max() < 1e-8 * np.abs(q0).max() * 10
+    # random vibration of the damped system: white-noise RMS equals the Lyapunov result
+    damped = rayleigh_damping(system, 0.5, 1e-3)
+    rnd = random_response(damped, white_noise(1.0), q)
+    assert np.allclose(rnd.rms, rnd.lyapunov_rms, rtol=2e-2)
+    # resonance check and a parameter sweep over payload mass
+    res = resonance_check(system, [modal.freq_hz[0]], harmonics=2)
+    assert res.margin.shape == (system.n, 1, 2) and abs(res.margin[0, 0, 0]) < 1e-12   # excited exactly at f1
+    sweep = parameter_sweep(LOADED, "payload.mass", [0.0, 1.0, 2.0], model, opts)
+    assert np.all(np.diff(sweep.omega[:, 0]) < 0)
