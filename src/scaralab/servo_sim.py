@@ -1,0 +1,377 @@
+"""Nonlinear time simulation of the servo-driven flexible-joint SCARA.
+
+Two rigid links on compliant joints (the gear as a torsional spring), each
+joint driven by a motor whose angle is referred to the link side
+(θm = motor angle / N, rotor inertia N² Jm):
+
+* link side   M(q) q'' + C(q, q') q' = K (θm − q) + D (θm' − q')
+* motor side  B θm'' = τ − K (θm − q) − D (θm' − q'),   B = diag(N² Jm)
+* servo       τ = Kp (q_ref − θm) + Kd (q_ref' − θm') + τ_ff
+
+with M, C from :mod:`scaralab.dynamics` (quill, tool and payload lumped at the
+end of link 2), K, D from ``robot.joints`` and Kp, Kd, N, Jm from
+``robot.drives`` (all referred to the link side).  The PD servo acts on the
+motor encoder only, as in a catalogue SCARA (the paper's ref. 12 uses PD per
+joint).  Feedforward ``τ_ff`` options:
+
+``"none"``    pure PD;
+``"motor"``   the motor inertia, B q_ref'';
+``"rigid"``   inverse dynamics of the rigid arm plus the motor inertia,
+              (M(q_ref) + B) q_ref'' + C(q_ref, q_ref') q_ref'.
+
+The equations are integrated with :func:`scipy.integrate.solve_ivp`
+(RK45, default ``rtol = 1e-8``, ``atol = 1e-10`` on angles [rad] and
+rates [rad/s]).  Optionally the input work ∫ τᵀ θm' dt and the dissipated
+energy ∫ (θm' − q')ᵀ D (θm' − q') dt are integrated with the state, so the
+energy balance E(t) − E(0) = W − E_diss can be checked (tests).
+
+:func:`linearised_servo_system` gives the 4-DOF linearisation about a pose at
+rest (Coriolis terms vanish to first order), as a
+:class:`~scaralab.linear_system.LinearSystem`, the model the shapers and the
+preview controller are designed on; the linear-limit test checks that small
+motions of the nonlinear simulation match it.
+
+References
+----------
+.. [1] "Vibration and kinematic analysis of SCARA robot structure" (abstract;
+   ref. 12 therein: Das and Dülger, PD control per joint).
+.. [2] M. W. Spong, "Modeling and control of elastic joint robots",
+   J. Dyn. Sys. Meas. Control 109 (1987) 310-319.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .dynamics import coriolis_vector, lumped_arm, mass_matrix
+from .errors import ConfigError
+from .kinematics import forward, jacobian
+from .linear_system import LinearSystem
+
+__all__ = [
+    "FEEDFORWARDS",
+    "JointReference",
+    "ServoSimulation",
+    "linearised_servo_system",
+    "servo_forcing",
+    "feedforward_torque",
+    "simulate",
+    "total_energy",
+]
+
+FEEDFORWARDS = ("none", "motor", "rigid")
+
+
+@dataclass(frozen=True)
+class JointReference:
+    """Joint-space reference on a uniform time grid (held constant outside it).
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Uniform sample times [s], n >= 2.
+    q, dq, ddq : ndarray, shape (n, 2)
+        Reference joint angles [rad], rates [rad/s], accelerations [rad/s^2].
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, dtype=float)
+        if t.ndim != 1 or t.size < 2 or not np.all(np.diff(t) > 0):
+            raise ConfigError("reference.t: must be an increasing 1-D time grid with at least 2 samples [s]")
+        for nm in ("q", "dq", "ddq"):
+            arr = np.asarray(getattr(self, nm), dtype=float)
+            if arr.shape != (t.size, 2) or not np.all(np.isfinite(arr)):
+                raise ConfigError(f"reference.{nm}: must be a finite ({t.size}, 2) array")
+            object.__setattr__(self, nm, arr)
+        object.__setattr__(self, "t", t)
+
+    @property
+    def duration(self) -> float:
+        """Length of the reference [s]."""
+        return float(self.t[-1] - self.t[0])
+
+    @classmethod
+    def hold(cls, q1: float, q2: float, duration: float = 1.0) -> "JointReference":
+        """A constant reference at (q1, q2) [rad]."""
+        t = np.array([0.0, float(duration)])
+        q = np.array([[q1, q2], [q1, q2]], dtype=float)
+        return cls(t, q, np.zeros_like(q), np.zeros_like(q))
+
+
+def feedforward_torque(robot: Any, reference: JointReference, kind: str = "rigid") -> np.ndarray:
+    """Feedforward torques τ_ff [N m] on the reference samples, shape (n, 2).
+
+    Parameters
+    ----------
+    kind : {"none", "motor", "rigid"}
+        See the module docstring.
+    """
+    if kind not in FEEDFORWARDS:
+        raise ConfigError(f"feedforward: must be one of {', '.join(FEEDFORWARDS)} (got {kind!r})")
+    b = np.asarray(robot.drives.reflected_inertia)
+    if kind == "none":
+        return np.zeros_like(reference.q)
+    tau = b * reference.ddq
+    if kind == "rigid":
+        m = mass_matrix(robot, reference.q[:, 1])
+        tau = tau + np.einsum("nij,nj->ni", m, reference.ddq)
+        tau = tau + coriolis_vector(robot, reference.q[:, 1], reference.dq[:, 0], reference.dq[:, 1])
+    return tau
+
+
+def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = True) -> LinearSystem:
+    """The 4-DOF linearisation of the servo-driven flexible-joint arm about a pose at rest.
+
+    Coordinates (q1, q2, θm1, θm2) [rad], motor angles referred to the link side:
+    M = blkdiag(M(q2), B), K = [[K, −K], [−K, K + Kp]], C = [[D, −D], [−D, D + Kd]];
+    the reference enters as the generalized force of :func:`servo_forcing`.
+    ``tip_matrix`` = [J(q), 0] maps to the tool-point deflection [m].
+
+    Parameters
+    ----------
+    servo : bool
+        Include the servo gains (False: motors free, the unforced plant).
+
+    Examples
+    --------
+    >>> from scaralab.robot import Scara
+    >>> linearised_servo_system(Scara.paper(), 0.0, 1.5).n
+    4
+    """
+    m = mass_matrix(robot, q2)
+    k = np.diag(robot.joints.stiffness)
+    d = np.diag(robot.joints.damping)
+    kp = np.diag(robot.drives.kp) if servo else np.zeros((2, 2))
+    kd = np.diag(robot.drives.kd) if servo else np.zeros((2, 2))
+    z = np.zeros((2, 2))
+    mm = np.block([[m, z], [z, np.diag(robot.drives.reflected_inertia)]])
+    kk = np.block([[k, -k], [-k, k + kp]])
+    cc = np.block([[d, -d], [-d, d + kd]])
+    tip = np.hstack([jacobian(robot, q1, q2), z])
+    return LinearSystem(mm, kk, cc, ("q1", "q2", "theta_m1", "theta_m2"), ("rad",) * 4, tip,
+                        name="flexible joints + PD servo (4 DOF, linearised)",
+                        metadata={"q1_rad": float(q1), "q2_rad": float(q2)})
+
+
+def servo_forcing(robot: Any, q_ref: Any, dq_ref: Any, tau_ff: Any = 0.0) -> np.ndarray:
+    """Generalized force of the servo reference on the 4-DOF model [N m], shape (..., 4):
+    (0, 0, Kp q_ref + Kd q_ref' + τ_ff)."""
+    q_ref = np.asarray(q_ref, dtype=float)
+    u = (np.asarray(robot.drives.kp) * q_ref + np.asarray(robot.drives.kd) * np.asarray(dq_ref, dtype=float)
+         + np.asarray(tau_ff, dtype=float))
+    return np.concatenate([np.zeros_like(u), u], axis=-1)
+
+
+def total_energy(robot: Any, q: Any, dq: Any, theta: Any, dtheta: Any) -> np.ndarray:
+    """Kinetic energy of links and rotors plus the spring energy [J], shape (...).
+
+    E = ½ q'ᵀ M(q) q' + ½ θm'ᵀ B θm' + ½ (θm − q)ᵀ K (θm − q).
+    """
+    q, dq, theta, dtheta = (np.asarray(v, dtype=float) for v in (q, dq, theta, dtheta))
+    m = mass_matrix(robot, q[..., 1])
+    e = theta - q
+    return (0.5 * np.einsum("...i,...ij,...j->...", dq, m, dq)
+            + 0.5 * np.sum(np.asarray(robot.drives.reflected_inertia) * dtheta**2, axis=-1)
+            + 0.5 * np.sum(np.asarray(robot.joints.stiffness) * e**2, axis=-1))
+
+
+@dataclass(frozen=True)
+class ServoSimulation:
+    """Result of :func:`simulate`.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Output times [s].
+    q, dq : ndarray, shape (n, 2)
+        Link angles [rad] and rates [rad/s].
+    theta, dtheta : ndarray, shape (n, 2)
+        Motor angles and rates referred to the link side [rad], [rad/s].
+    q_ref : ndarray, shape (n, 2)
+        The reference at the output times [rad].
+    tau : ndarray, shape (n, 2)
+        Motor torques referred to the link side [N m].
+    x, y : ndarray, shape (n,)
+        Tool point from the link angles (forward kinematics) [m].
+    work, dissipated : ndarray, shape (n,) or None
+        Input work ∫ τᵀθm' dt and energy dissipated in the joint dampers [J]
+        (with ``energy=True``).
+    nfev : int
+        Right-hand-side evaluations.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    theta: np.ndarray
+    dtheta: np.ndarray
+    q_ref: np.ndarray
+    tau: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    work: np.ndarray | None
+    dissipated: np.ndarray | None
+    nfev: int
+    feedforward: str
+    rtol: float
+    atol: float
+
+    def to_dict(self) -> dict:
+        """JSON-ready histories with unit-suffixed keys."""
+        out = {
+            "t_s": self.t, "q_rad": self.q, "dq_rad_s": self.dq, "theta_m_rad": self.theta,
+            "dtheta_m_rad_s": self.dtheta, "q_ref_rad": self.q_ref, "tau_nm": self.tau,
+            "x_m": self.x, "y_m": self.y, "feedforward": self.feedforward, "rtol": self.rtol,
+            "atol": self.atol, "nfev": self.nfev,
+        }
+        if self.work is not None:
+            out["work_j"] = self.work
+            out["dissipated_j"] = self.dissipated
+        return out
+
+
+class _Lookup:
+    """Linear interpolation of reference rows on a uniform grid (fast scalar path for the ODE)."""
+
+    def __init__(self, t: np.ndarray, rows: np.ndarray) -> None:
+        self.t0 = float(t[0])
+        self.dt = float(t[1] - t[0])
+        if not np.allclose(np.diff(t), self.dt, rtol=1e-6, atol=1e-12):
+            raise ConfigError("reference.t: must be uniformly spaced")
+        self.rows = rows
+        self.last = rows.shape[0] - 1
+
+    def __call__(self, t: float) -> np.ndarray:
+        s = (t - self.t0) / self.dt
+        if s <= 0.0:
+            return self.rows[0]
+        if s >= self.last:
+            return self.rows[self.last]
+        i = int(s)
+        w = s - i
+        return self.rows[i] * (1.0 - w) + self.rows[i + 1] * w
+
+    def many(self, t: np.ndarray) -> np.ndarray:
+        grid = self.t0 + self.dt * np.arange(self.last + 1)
+        return np.stack([np.interp(t, grid, self.rows[:, j]) for j in range(self.rows.shape[1])], axis=-1)
+
+
+def simulate(robot: Any, reference: JointReference, t_end: float | None = None, *,
+             feedforward: str = "rigid", servo: bool = True, initial_state: Any = None,
+             t_eval: Any = None, dt_out: float = 1e-3, energy: bool = False,
+             rtol: float = 1e-8, atol: float = 1e-10, method: str = "RK45") -> ServoSimulation:
+    """Simulate the servo-driven flexible-joint arm following ``reference``.
+
+    Parameters
+    ----------
+    robot : Scara
+    reference : JointReference
+        q_ref(t) and its derivatives (linearly interpolated between samples,
+        held at the end values after the last sample).
+    t_end : float, optional
+        Final time [s] (default: the end of the reference).
+    feedforward : {"none", "motor", "rigid"}
+    servo : bool
+        False: τ = 0 (motors free; the energy test).
+    initial_state : array_like, shape (8,), optional
+        (q, θm, q', θm') at t = reference.t[0]; default: at rest on the reference.
+    t_eval : array_like, optional
+        Output times [s]; default a uniform grid of step ``dt_out``.
+    energy : bool
+        Integrate the input work and the dissipated energy with the state.
+    rtol, atol : float
+        solve_ivp tolerances (atol on angles [rad], rates [rad/s], energies [J]).
+
+    Returns
+    -------
+    ServoSimulation
+    """
+    if feedforward not in FEEDFORWARDS:
+        raise ConfigError(f"feedforward: must be one of {', '.join(FEEDFORWARDS)} (got {feedforward!r})")
+    from scipy.integrate import solve_ivp
+
+    t0 = float(reference.t[0])
+    t_end = float(reference.t[-1] if t_end is None else t_end)
+    if not (math.isfinite(t_end) and t_end > t0):
+        raise ConfigError(f"t_end: must be > the reference start {t0:g} s (got {t_end:g})")
+    ff = feedforward_torque(robot, reference, feedforward) if servo else np.zeros_like(reference.q)
+    look = _Lookup(reference.t, np.hstack([reference.q, reference.dq, ff]))
+
+    arm = lumped_arm(robot)
+    a_s2 = arm.a * arm.s2
+    m11c = arm.j1 + arm.j2 + arm.m2 * arm.a**2
+    j2 = arm.j2
+    k1, k2 = robot.joints.stiffness
+    c1, c2 = robot.joints.damping
+    b1, b2 = robot.drives.reflected_inertia
+    kp1, kp2 = robot.drives.kp if servo else (0.0, 0.0)
+    kd1, kd2 = robot.drives.kd if servo else (0.0, 0.0)
+
+    def torques(t: float, th1: float, th2: float, w1: float, w2: float) -> tuple[float, float]:
+        r = look(t)
+        return (kp1 * (r[0] - th1) + kd1 * (r[2] - w1) + r[4],
+                kp2 * (r[1] - th2) + kd2 * (r[3] - w2) + r[5])
+
+    def rhs(t: float, s: np.ndarray) -> list[float]:
+        q1, q2, th1, th2, dq1, dq2, w1, w2 = s[:8]
+        if servo:
+            u1, u2 = torques(t, th1, th2, w1, w2)
+        else:
+            u1 = u2 = 0.0
+        de1, de2 = w1 - dq1, w2 - dq2
+        f1 = k1 * (th1 - q1) + c1 * de1
+        f2 = k2 * (th2 - q2) + c2 * de2
+        cq, sq = math.cos(q2), math.sin(q2)
+        h = -a_s2 * sq
+        r1 = f1 - h * (2.0 * dq1 * dq2 + dq2 * dq2)
+        r2 = f2 + h * dq1 * dq1
+        m11 = m11c + 2.0 * a_s2 * cq
+        m12 = j2 + a_s2 * cq
+        det = m11 * j2 - m12 * m12
+        out = [dq1, dq2, w1, w2, (j2 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det,
+               (u1 - f1) / b1, (u2 - f2) / b2]
+        if energy:
+            out += [u1 * w1 + u2 * w2, c1 * de1 * de1 + c2 * de2 * de2]
+        return out
+
+    if initial_state is None:
+        r0 = reference.q[0]
+        s0 = np.array([r0[0], r0[1], r0[0], r0[1], 0.0, 0.0, 0.0, 0.0])
+        s0[4:6] = reference.dq[0]
+        s0[6:8] = reference.dq[0]
+    else:
+        s0 = np.asarray(initial_state, dtype=float).reshape(8)
+    if energy:
+        s0 = np.concatenate([s0, [0.0, 0.0]])
+    if t_eval is None:
+        n = max(2, int(round((t_end - t0) / dt_out)) + 1)
+        t_eval = np.linspace(t0, t_end, n)
+    t_eval = np.asarray(t_eval, dtype=float)
+    max_step = 4.0 * look.dt
+    sol = solve_ivp(rhs, (t0, t_end), s0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, max_step=max_step)
+    if not sol.success:  # a programming or parameter problem, not a user input
+        raise RuntimeError(f"servo simulation failed: {sol.message}")
+    s = sol.y.T
+    q, theta, dq, dtheta = s[:, 0:2], s[:, 2:4], s[:, 4:6], s[:, 6:8]
+    refs = look.many(sol.t)
+    if servo:
+        kp = np.asarray(robot.drives.kp)
+        kd = np.asarray(robot.drives.kd)
+        tau = kp * (refs[:, 0:2] - theta) + kd * (refs[:, 2:4] - dtheta) + refs[:, 4:6]
+    else:
+        tau = np.zeros_like(q)
+    x, y = forward(robot, q[:, 0], q[:, 1])
+    return ServoSimulation(
+        t=sol.t, q=q, dq=dq, theta=theta, dtheta=dtheta, q_ref=refs[:, 0:2], tau=tau, x=x, y=y,
+        work=s[:, 8] if energy else None, dissipated=s[:, 9] if energy else None,
+        nfev=int(sol.nfev), feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol,
+    )
