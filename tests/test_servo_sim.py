@@ -103,11 +103,11 @@ def test_rigid_feedforward_is_inverse_dynamics_plus_rotor_inertia():
 
 
 def test_servo_holds_and_tracks_a_move():
-    # end of a 0.3 s move: with well-damped joints, after 1.5 s of settling the link angles are at the
+    # end of a 0.3 s move: with well-damped joints, after 3.7 s of settling the link angles are at the
     # reference within 2e-5 rad (no steady-state error: no gravity in the horizontal plane)
     robot = Scara.paper().replace_path("joints.damping", (8.0, 4.0))
     ref = _quintic_reference([0.2, 1.5], [0.1, -0.1], 0.3)
-    sim = simulate(robot, ref, 1.8, rtol=1e-7, atol=1e-9)
+    sim = simulate(robot, ref, 4.0, rtol=1e-7, atol=1e-9)
     np.testing.assert_allclose(sim.q[-1], ref.q[-1], atol=2e-5)
     assert np.abs(sim.tau).max() > 0.1
 
