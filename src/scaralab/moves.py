@@ -352,7 +352,7 @@ def measure_move(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_cmd: np.ndarray,
 def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n_modes: int = 1,
              controller: str = "pd", feedforward: str = "rigid", settle_window: float = 1.0,
              band_mm: float = 0.02, branch: str = "elbow-down", frequency_scale: float = 1.0,
-             preview_horizon: int = 100, rtol: float = 1e-8, atol: float = 1e-10, label: str | None = None) -> MoveResult:
+             preview_horizon: int = 100, linear: bool = False, rtol: float = 1e-8, atol: float = 1e-10, label: str | None = None) -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
     Parameters
@@ -368,6 +368,9 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
         ``pd``: the joint PD servo (with ``feedforward``) on the nonlinear
         flexible-joint model; ``preview``: the LQ preview controller on the
         linearised model at the end pose (:mod:`scaralab.preview`).
+    linear : bool
+        Run the PD servo on the linearised model at the end pose (as the
+        preview controller always is) instead of the nonlinear arm.
     settle_window : float
         Time simulated after the reference ends [s]; the residual amplitude is the
         peak over this window.
@@ -385,7 +388,14 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     dt = float(cmd.t[1] - cmd.t[0])
     t_out = cmd.t[0] + dt * np.arange(int(round((t_end - cmd.t[0]) / dt)) + 1)
     t_end = float(t_out[-1])
-    if controller == "pd":
+    if controller == "pd" and linear:
+        from .preview import simulate_linear_pd
+
+        lin = simulate_linear_pd(robot, jref, t_end, dt=dt, feedforward=feedforward)
+        t, q, tau = lin.t, lin.q, lin.tau
+        x, y = forward(robot, q[:, 0], q[:, 1])
+        model = f"linearised flexible-joint at the end pose, PD servo + {feedforward} feedforward"
+    elif controller == "pd":
         sim = simulate(robot, jref, t_end, feedforward=feedforward, t_eval=t_out, rtol=rtol, atol=atol)
         t, q, tau, x, y = sim.t, sim.q, sim.tau, sim.x, sim.y
         model = "nonlinear flexible-joint, PD servo" + (f" + {feedforward} feedforward" if feedforward != "none" else "")
