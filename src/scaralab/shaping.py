@@ -154,7 +154,7 @@ def ei(omega: float, zeta: float = 0.0, vtol: float = 0.05) -> Shaper:
 
     Undamped: A = [(1+V)/4, (1−V)/2, (1+V)/4], t = [0, T_d/2, T_d] exactly;
     damped: the curve fit of [2] (0 <= ζ <= 0.3, 0 <= V <= 0.15), which tends
-    to the undamped closed form within 5e-4 as ζ → 0 (tested).
+    to the undamped closed form within 1e-3 as ζ → 0 (tested).
     """
     omega, zeta = _check_mode(omega, zeta)
     vtol = float(vtol)
