@@ -352,7 +352,7 @@ def measure_move(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_cmd: np.ndarray,
 def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n_modes: int = 1,
              controller: str = "pd", feedforward: str = "rigid", settle_window: float = 1.0,
              band_mm: float = 0.02, branch: str = "elbow-down", frequency_scale: float = 1.0,
-             preview_horizon: int = 100, linear: bool = False, rtol: float = 1e-8, atol: float = 1e-10, label: str | None = None) -> MoveResult:
+             preview_horizon: int = 150, linear: bool = False, plant: Any = None, rtol: float = 1e-6, atol: float = 1e-8, label: str | None = None) -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
     Parameters
@@ -368,9 +368,16 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
         ``pd``: the joint PD servo (with ``feedforward``) on the nonlinear
         flexible-joint model; ``preview``: the LQ preview controller on the
         linearised model at the end pose (:mod:`scaralab.preview`).
+    plant : Scara, optional
+        The arm actually simulated when it differs from the model ``robot`` the
+        shaper or preview controller is designed on (robustness studies).
     linear : bool
         Run the PD servo on the linearised model at the end pose (as the
         preview controller always is) instead of the nonlinear arm.
+    rtol, atol : float
+        Integration tolerances of the nonlinear model (angles [rad]); 1e-6 / 1e-8
+        change the measures of the default move by < 1e-3 relative against
+        1e-8 / 1e-10 (tolerance study in tests/test_moves.py).
     settle_window : float
         Time simulated after the reference ends [s]; the residual amplitude is the
         peak over this window.
@@ -382,6 +389,7 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
     if isinstance(shaper, str):
         shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes, frequency_scale)
+    plant = robot if plant is None else plant
     cmd = shape_reference(ref, shaper)
     jref = joint_reference(robot, cmd, branch)
     t_end = cmd.end_time + settle_window
@@ -391,18 +399,18 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     if controller == "pd" and linear:
         from .preview import simulate_linear_pd
 
-        lin = simulate_linear_pd(robot, jref, t_end, dt=dt, feedforward=feedforward)
+        lin = simulate_linear_pd(plant, jref, t_end, dt=dt, feedforward=feedforward)
         t, q, tau = lin.t, lin.q, lin.tau
         x, y = forward(robot, q[:, 0], q[:, 1])
         model = f"linearised flexible-joint at the end pose, PD servo + {feedforward} feedforward"
     elif controller == "pd":
-        sim = simulate(robot, jref, t_end, feedforward=feedforward, t_eval=t_out, rtol=rtol, atol=atol)
+        sim = simulate(plant, jref, t_end, feedforward=feedforward, t_eval=t_out, rtol=rtol, atol=atol)
         t, q, tau, x, y = sim.t, sim.q, sim.tau, sim.x, sim.y
         model = "nonlinear flexible-joint, PD servo" + (f" + {feedforward} feedforward" if feedforward != "none" else "")
     else:
         from .preview import simulate_preview
 
-        lin = simulate_preview(robot, jref, t_end, horizon=preview_horizon, dt=dt)
+        lin = simulate_preview(robot, jref, t_end, horizon=preview_horizon, dt=dt, plant=plant)
         t, q, tau = lin.t, lin.q, lin.tau
         x, y = forward(robot, q[:, 0], q[:, 1])
         model = f"linearised flexible-joint at the end pose, LQ preview (N = {preview_horizon})"

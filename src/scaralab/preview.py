@@ -241,14 +241,21 @@ def _resample(jref: JointReference, t: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: int = 100, dt: float = 1e-3,
-                     design: PreviewDesign | None = None, **weights: Any) -> PreviewSimulation:
+                     design: PreviewDesign | None = None, plant: Any = None, **weights: Any) -> PreviewSimulation:
     """Preview control of the move ``jref`` on the model linearised at the reference's end pose.
 
     The tool-point reference of the linear model is r = J(q_end)(q_ref − q_end);
-    the state starts at rest on the reference.
+    the state starts at rest on the reference.  ``robot`` is the controller's
+    model; ``plant`` (default: the same robot) is the arm actually simulated, so
+    a model error (e.g. a joint stiffness off by a factor) can be studied.
     """
     q_end = jref.q[-1]
     design = design or design_preview(robot, float(q_end[0]), float(q_end[1]), horizon, dt, **weights)
+    if plant is not None:
+        ap, bp, _ = plant_model(plant, float(q_end[0]), float(q_end[1]))
+        a_sim, b_sim = discretise(ap, bp, design.dt)
+    else:
+        a_sim, b_sim = design.a, design.b
     n = int(round((t_end - jref.t[0]) / design.dt)) + 1
     t = jref.t[0] + design.dt * np.arange(n)
     qr, _, _ = _resample(jref, t)
@@ -263,7 +270,7 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
     x[2:4] = qr[0] - q_end
     xs = np.empty((n, x.size))
     us = np.empty((n, 2))
-    a, b, k = design.a, design.b, design.k
+    a, b, k = a_sim, b_sim, design.k
     for i in range(n):
         xs[i] = x
         u = uff[i] - k @ x

@@ -1,0 +1,71 @@
+"""Figures of the vibration-suppression study: move histories, overlays, shaper sensitivity."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import new_axes
+
+__all__ = ["plot_move", "plot_overlay", "plot_sensitivity"]
+
+
+def plot_move(result: Any, ax: Any = None) -> Any:
+    """Tool-point deviation from the target [mm] and joint torques [N m] of one move."""
+    if ax is None:
+        fig, axes = new_axes(nrows=2, figsize=(7.0, 5.6), sharex=True)
+        ax_dev, ax_tau = axes
+    else:
+        fig, ax_dev, ax_tau = ax.figure, ax, None
+    ax_dev.semilogy(result.t, np.maximum(result.deviation_mm, 1e-6), label="|p − p_target|")
+    ax_dev.axhline(result.band_mm, color="k", ls="--", lw=0.8, label=f"±{result.band_mm:g} mm band")
+    ax_dev.axvline(result.reference_end_s, color="grey", ls=":", lw=0.8, label="reference ends")
+    ax_dev.set_ylabel("tool-point deviation from target [mm]")
+    ax_dev.set_title(f"{result.label}: residual {result.residual_amplitude_mm:.3g} mm ({result.controller})")
+    ax_dev.legend(fontsize=8)
+    ax_dev.grid(True, which="both", alpha=0.3)
+    if ax_tau is not None:
+        ax_tau.plot(result.t, result.tau[:, 0], label="joint 1")
+        ax_tau.plot(result.t, result.tau[:, 1], label="joint 2")
+        ax_tau.set_xlabel("time [s]")
+        ax_tau.set_ylabel("motor torque, link side [N m]")
+        ax_tau.legend(fontsize=8)
+        ax_tau.grid(True, alpha=0.3)
+    else:
+        ax_dev.set_xlabel("time [s]")
+    return fig
+
+
+def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = None) -> Any:
+    """Tool-point deviation from the final target [mm] of several moves, time after each reference ends."""
+    fig, ax = new_axes(ax, figsize=(7.6, 4.6))
+    for r in results:
+        after = r.t >= r.reference_end_s - 1e-12
+        ax.semilogy(r.t[after] - r.reference_end_s, np.maximum(r.deviation_mm[after], 1e-6),
+                    label=f"{r.label} ({r.residual_amplitude_mm:.3g} mm)")
+    if results:
+        ax.axhline(results[0].band_mm, color="k", ls="--", lw=0.8, label=f"±{results[0].band_mm:g} mm band")
+    ax.set_xlabel("time after the reference ends [s]")
+    ax.set_ylabel("tool-point deviation from target [mm]")
+    ax.set_title(title or "Residual vibration after the move")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    return fig
+
+
+def plot_sensitivity(curves: Any, ax: Any = None) -> Any:
+    """Residual vibration [%] against the ratio of actual to design frequency, one curve per shaper."""
+    fig, ax = new_axes(ax, figsize=(6.8, 4.4))
+    for name, v in curves.vibration.items():
+        ax.plot(curves.frequency_ratio, 100.0 * v, label=name.upper())
+    ax.axhline(5.0, color="k", ls="--", lw=0.8, label="5 % tolerance")
+    for r in (0.8, 1.2):
+        ax.axvline(r, color="grey", ls=":", lw=0.8)
+    ax.set_xlabel("actual / design natural frequency [-]")
+    ax.set_ylabel("residual vibration [% of unshaped]")
+    ax.set_title(f"Shaper sensitivity curves (ζ = {curves.zeta:.3g}; dotted: ±20 %)")
+    ax.set_ylim(0.0, 100.0)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    return fig
