@@ -1,0 +1,93 @@
+"""Report section "Reducing vibration": the abstract's preview-control claim, quantified."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from . import ReportOptions, Section, escape, table_html
+
+__all__ = ["control_section"]
+
+
+def control_section(robot: Any, options: ReportOptions) -> Section:
+    """The standard cycle unshaped, every suppression method overlaid, the comparison table and the
+    shaper sensitivity curves (quick: no robustness runs, a shorter window)."""
+    import json
+
+    from ..kinematics import inverse
+    from ..moves import standard_cycle_reference
+    from ..suppression import compare_methods, dominant_mode
+
+    duration = 1.5
+    window = 1.0 if options.quick else 2.0
+
+    def make(law: str) -> Any:
+        return standard_cycle_reference(duration, law)
+
+    comp = compare_methods(robot, make, settle_window=window, robustness=not options.quick, robustness_window=0.6)
+    ref = make("quintic")
+    tgt = inverse(robot, *ref.target)
+    mode = dominant_mode(robot, float(tgt.q1), float(tgt.q2))
+    base = comp.results["unshaped"]
+    head, rows = comp.table()
+    best = min((r for r in comp.rows if r["method"] not in ("pd-linear", "preview")),
+               key=lambda r: r["residual_amplitude_mm"])
+    unsh = comp.rows[0]["residual_amplitude_mm"]
+    pv = next((r for r in comp.rows if r["method"] == "preview"), None)
+    pdl = next((r for r in comp.rows if r["method"] == "pd-linear"), None)
+    robust_note = ("" if options.quick else
+                   f" The robustness columns run every method, designed on the nominal arm, on arms whose "
+                   f"joint stiffness is scaled by {comp.stiffness_scales[0]:.3g} and {comp.stiffness_scales[1]:.3g}, "
+                   f"which moves the dominant mode by exactly &minus;20 % and +20 %.")
+    html = f"""
+<p>The abstract of [1] claims that its vibration analysis "gives the feasibility of the preview control" and that
+"theoretical results show reduction in both vibration amplitude and time history response", but the paper never
+shows a controller or a reduced response. This section makes the claim measurable on the physical model: the
+horizontal arm on compliant joints with two-inertia drives under a joint PD servo (the paper's ref. 12 uses PD
+per joint) with rigid-body feedforward, simulated nonlinearly (<code>scaralab.servo_sim</code>, solve_ivp RK45,
+rtol 1e-6, atol 1e-8 rad) through the catalogue <em>standard cycle</em> ({escape(ref.description)}, {duration:g} s).
+Residual vibration is the peak tool-point deviation from the final target in the {window:g} s after the reference
+ends; settling is into a &plusmn;{base.band_mm:g} mm band (about a SCARA's repeatability).</p>
+<p>The dominant closed-loop mode at the end pose is {mode.freq_hz:.3g} Hz with damping ratio {mode.zeta:.3g}; the
+shapers are designed from it (ZV, ZVD, EI with V<sub>tol</sub> = 5 %, and a two-mode ZVD by convolution).
+Unshaped, the cycle leaves {unsh:.3g} mm of residual vibration; the best shaper on the nonlinear model
+({escape(best['method'])}) leaves {best['residual_amplitude_mm']:.3g} mm
+({100 * best['residual_amplitude_mm'] / unsh:.2g} % of it) at a time penalty of {best['cycle_time_penalty_s']:.3g} s.
+The reduction on the nonlinear model is smaller than the &le; 1 % that ZV/ZVD achieve on the linear model at the
+design point (tests/test_shaping.py): the arm's pose, hence its frequency, changes during the move.
+The jerk-limited S-curve at the same duration has higher peak acceleration than the quintic law and does not help here.</p>
+"""
+    if pv is not None and pdl is not None:
+        html += f"""
+<p><strong>Preview control.</strong> The discrete LQ preview controller (Tomizuka 1975; Katayama et al. 1985;
+<code>scaralab.preview</code>, Riccati solution by scipy, 1 ms samples, 150 samples of preview) is run on the
+<em>linearised</em> model at the end pose and assumes <em>full state feedback</em> (link and motor angles and rates
+measured; a real SCARA has motor encoders only, so an observer or link-side sensing is implied). On that model it
+leaves {pv['residual_amplitude_mm']:.3g} mm against {pdl['residual_amplitude_mm']:.3g} mm for the PD servo on the
+same linear model, with a maximum tracking error of {pv['max_tracking_error_mm']:.3g} mm against
+{pdl['max_tracking_error_mm']:.3g} mm. This is the quantified version of the abstract's claim, with its
+assumptions stated; it is not a result of the paper.</p>"""
+    html += "{{figure:control_unshaped}}"
+    html += table_html(head, rows, "Vibration suppression on the standard cycle (residuals in mm; "
+                       "pd-linear and preview on the linearised model, the rest nonlinear)")
+    html += f"<p>{'Quick mode: robustness runs skipped.' if options.quick else ''}{robust_note}</p>"
+    html += "{{figure:control_overlay}}{{figure:control_sensitivity}}"
+    figs = {"control_unshaped": base.plot(), "control_overlay": comp.plot(), "control_sensitivity": comp.sensitivity.plot()}
+    data = {"control_comparison.csv": comp.to_csv(),
+            "control_comparison.json": json.dumps(_clean(comp.to_dict()), indent=1)}
+    return Section(title="Reducing vibration", html=html, figures=figs, data=data)
+
+
+def _clean(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
