@@ -34,6 +34,7 @@ COMMAND_MODULES = [
     "scaralab.cli.report",
     "scaralab.cli.vibration",
     "scaralab.cli.flexible",
+    "scaralab.cli.control",
 ]
 
 @app.callback()
