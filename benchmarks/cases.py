@@ -306,16 +306,25 @@ def _scaralab_command() -> tuple[list[str], dict[str, str]]:
     return [sys.executable, "-c", "import sys; from scaralab.cli import main; sys.exit(main())"], env
 
 
-def _run_times(cmd: list[str], env: dict[str, str], repeats: int, warmup: int = 1) -> list[float]:
+def _run_times(cmd: list[str], env: dict[str, str], repeats: int, warmup: int = 1,
+               cpu: list[float] | None = None) -> list[float]:
+    """Wall times [s] of ``repeats`` runs of ``cmd`` after ``warmup`` runs; the children's CPU times
+    (user + system, less sensitive than wall time to other load on the machine) go to ``cpu``."""
+    import resource
     import subprocess
     import time
 
     times = []
     for i in range(warmup + repeats):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if i >= warmup:
-            times.append(time.perf_counter() - t0)
+            times.append(wall)
+            if cpu is not None:
+                cpu.append((after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime))
     return times
 
 
@@ -325,8 +334,11 @@ def case_cli_help(ctx: Context) -> Row:
 
     cmd, env = _scaralab_command()
     row = Row("cli_help", "`scaralab --help` start-up", "1 process", 1, bare_label="`python -c pass`")
-    times = _run_times(cmd + ["--help"], env, ctx.sizes.cli_repeats)
+    cpu: list[float] = []
+    times = _run_times(cmd + ["--help"], env, ctx.sizes.cli_repeats, cpu=cpu)
     row.ours_s = float(np.median(times))
+    row.extra["cpu_s"] = cpu
+    row.extra["median_cpu_s"] = float(np.median(cpu))
     row.bare_s = float(np.median(_run_times([sys.executable, "-c", "pass"], env, ctx.sizes.cli_repeats)))
     row.extra["times_s"] = times
     probe = ("import sys\nfrom scaralab.cli import app\n"
@@ -339,7 +351,8 @@ def case_cli_help(ctx: Context) -> Row:
     for name, code in (("numpy", "import numpy"), ("typer", "import typer"), ("numpy_typer", "import numpy, typer")):
         row.extra[f"python_import_{name}_s"] = float(np.median(_run_times([sys.executable, "-c", code], env,
                                                                          ctx.sizes.cli_repeats)))
-    row.checks.append(Check("median start-up", row.ours_s, TARGET_HELP_S, "<=", " s", f"median of {len(times)} runs"))
+    row.checks.append(Check("median start-up", row.ours_s, TARGET_HELP_S, "<=", " s",
+                            f"median of {len(times)} runs; CPU time (user + sys) {row.extra['median_cpu_s']:.3g} s"))
     row.checks.append(Check("heavy modules imported", float(len(heavy)), 0.0, "<=", "",
                             ", ".join(heavy) if heavy else "no matplotlib, sympy, scipy or mujoco"))
     row.notes.append(f"subprocess `{' '.join(cmd[-1:])} --help`, {ctx.sizes.cli_repeats} runs after 1 warm-up; "
@@ -359,18 +372,50 @@ def case_report(ctx: Context) -> Row:
               bare_label="—")
     with tempfile.TemporaryDirectory(prefix="scaralab-bench-") as tmp:
         out = Path(tmp) / "report"
+        cpu: list[float] = []
         times = _run_times(cmd + ["report", "--out", str(out)] + quick, env, ctx.sizes.report_repeats,
-                           warmup=0 if ctx.smoke else 1)
+                           warmup=0 if ctx.smoke else 1, cpu=cpu)
         files = sorted(p.name for p in out.rglob("*") if p.is_file())
     row.ours_s = float(np.median(times))
     row.bare_s = None
     row.extra["times_s"] = times
+    row.extra["cpu_s"] = cpu
+    row.extra["median_cpu_s"] = float(np.median(cpu))
     row.extra["files_written"] = len(files)
     row.checks.append(Check("median wall time", row.ours_s, TARGET_REPORT_S, "<=", " s",
-                            f"median of {len(times)} runs" + ("" if ctx.smoke else " after 1 warm-up")))
+                            f"median of {len(times)} runs" + ("" if ctx.smoke else " after 1 warm-up")
+                            + f"; CPU time (user + sys) {row.extra['median_cpu_s']:.3g} s"))
     row.notes.append(f"subprocess `scaralab report --out TMP{' --quick' if quick else ''}`; {len(files)} files written; "
                      "the report grows as sections land, so this row tracks main")
+    if not ctx.smoke:
+        sections = _section_times(env)
+        row.extra["section_build_s"] = sections
+        top = sorted(sections.items(), key=lambda kv: -kv[1])[:4]
+        row.notes.append("section build times in one process (figures not yet encoded): total "
+                         f"{sum(sections.values()):.3g} s; slowest " + ", ".join(f"{k} {v:.2g} s" for k, v in top))
     return row
+
+
+_SECTION_PROBE = """
+import json, sys, time
+from scaralab.report import SECTIONS, ReportOptions, build_sections
+from scaralab.robot import load_robot
+robot, times, t = load_robot(None), {}, [time.perf_counter()]
+def done(spec):
+    now = time.perf_counter(); times[spec.split(':')[-1]] = now - t[0]; t[0] = now
+build_sections(robot, ReportOptions(), on_section=done)
+print(json.dumps(times))
+"""
+
+
+def _section_times(env: dict[str, str]) -> dict[str, float]:
+    """Build time [s] of each report section, in one child process (imports counted in the first)."""
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _SECTION_PROBE], env=env, check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 CASES.extend([case_cli_help, case_report])

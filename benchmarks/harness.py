@@ -242,8 +242,10 @@ def markdown(rows: list[Row], machine: dict[str, Any], command: str) -> str:
     blas_s = blas.get("name") or "see JSON"
     if blas.get("version"):
         blas_s += f" {blas['version']}"
+    load = machine.get("load_average_1_5_15_min")
+    load_s = f", load average {load[0]:g} / {load[1]:g} / {load[2]:g} (1/5/15 min) at the end" if load else ""
     out = [
-        f"Machine: {machine['cpu_model']}, {machine['usable_cores']} cores, Python {machine['python']}, "
+        f"Machine: {machine['cpu_model']}, {machine['usable_cores']} cores{load_s}, Python {machine['python']}, "
         f"numpy {machine['numpy']} ({blas_s}), scipy {machine['scipy']}.  Command: `{command}`.",
         "",
         "| benchmark | size | scaralab | baseline | ours / baseline | fastest peer (this run) | speedup vs peer | status |",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -32,6 +33,10 @@ def run(smoke: bool = False, only: list[str] | None = None, log: Callable[[str],
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     ctx = Context(robot=Scara.paper(), sizes=SMOKE if smoke else FULL, smoke=smoke, log=log)
     rows = []
+    try:
+        load_start = [round(v, 2) for v in os.getloadavg()]
+    except OSError:
+        load_start = None
     t0 = time.perf_counter()
     for case in CASES:
         key = case.__name__.removeprefix("case_")
@@ -43,6 +48,7 @@ def run(smoke: bool = False, only: list[str] | None = None, log: Callable[[str],
         rows.append(row)
     total = time.perf_counter() - t0
     machine = machine_info()
+    machine["load_average_at_start_1_5_15_min"] = load_start
     return to_json_dict(rows, machine, command, smoke, total), markdown(rows, machine, command)
 
 
