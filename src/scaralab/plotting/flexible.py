@@ -41,7 +41,7 @@ def plot_modal_map(result: Any, ax: Any = None) -> Any:
     """First natural frequency over the X-Y workspace (lowest over the branches mapped)."""
     fig, ax = new_axes(ax, figsize=(6.2, 5.4))
     z = np.ma.masked_invalid(result.combined_hz)
-    mesh = ax.pcolormesh(result.x, result.y, z, shading="auto", cmap="viridis")
+    mesh = ax.pcolormesh(result.x, result.y, z, shading="auto", cmap="viridis", rasterized=True)
     fig.colorbar(mesh, ax=ax, label="first natural frequency [Hz]")
     ax.plot([0.0], [0.0], "k+", ms=10, label="base (joint 1)")
     ax.plot([result.worst_x], [result.worst_y], "rv", ms=8,

@@ -1,0 +1,122 @@
+"""Report section: "A horizontal SCARA on compliant joints" (issue 4)."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from . import ReportOptions, Section, escape, table_html
+
+__all__ = ["flexible_section"]
+
+# Example excitation for the diagram: a 1 Hz pick-and-place cycle and its harmonics.
+_EXAMPLE_EXCITATION_HZ = (1.0, 2.0, 3.0)
+_POSES_DEG = (0.0, 45.0, 90.0, 135.0, 180.0)
+_FRF_DAMPING = 0.02
+
+
+def _modal_rows(robot: Any) -> list[list[Any]]:
+    from ..pose_modal import pose_frequencies_hz
+    from ..tip_response import pose_tip_compliance
+
+    q2 = np.radians(_POSES_DEG)
+    f2 = pose_frequencies_hz(robot, q2, "flexible-joint")
+    f4 = pose_frequencies_hz(robot, q2, "flexible-joint-4dof")
+    comp = pose_tip_compliance(robot, 0.0, q2).principal
+    rows = []
+    for i, deg in enumerate(_POSES_DEG):
+        rows.append([f"{deg:g}", *[float(v) for v in f2[i]], *[float(v) for v in f4[i]],
+                     float(comp[i, 1] * 1e3), float(comp[i, 0] * 1e3)])
+    return rows
+
+
+def flexible_section(robot: Any, options: ReportOptions) -> Section:
+    """Pose-dependent modes of the flexible-joint arm: table, q2 diagram, X-Y map, payload, tip FRF."""
+    from ..linear_system import modal_damping
+    from ..models import ModelOptions, build_system
+    from ..pose_modal import first_frequency_map, frequencies_vs_payload, frequencies_vs_q2, worst_pose
+    from ..tip_response import tip_compliance, tip_frf
+
+    quick = options.quick
+    sweep2 = frequencies_vs_q2(robot, "flexible-joint", n=91 if quick else 361, excitation_hz=_EXAMPLE_EXCITATION_HZ)
+    sweep4 = frequencies_vs_q2(robot, "flexible-joint-4dof", n=91 if quick else 361,
+                               excitation_hz=_EXAMPLE_EXCITATION_HZ)
+    fmap = first_frequency_map(robot, "flexible-joint", n=41 if quick else 151, branch="both")
+    worst = worst_pose(robot, "flexible-joint")
+    worst4 = worst_pose(robot, "flexible-joint-4dof")
+    masses = np.linspace(0.0, 5.0, 11 if quick else 26)
+    payload = frequencies_vs_payload(robot, masses, q2=(0.0, math.pi / 2))
+    system = build_system(robot, "flexible-joint", ModelOptions(q1=0.0, q2=math.pi / 2))
+    damped = system if system.is_damped else modal_damping(system, _FRF_DAMPING)
+    fn = float(tip_frf(system, [0.0]).natural_frequencies_hz.max())
+    frf = tip_frf(damped, np.linspace(0.0, 1.6 * fn, 400 if quick else 1600))
+    comp = tip_compliance(system)
+
+    k1, k2 = robot.joints.stiffness
+    header = ["q2 [deg]", "f1 [Hz] (2 DOF)", "f2 [Hz] (2 DOF)", "f1 [Hz] (4 DOF)", "f2 [Hz] (4 DOF)",
+              "f3 [Hz] (4 DOF)", "f4 [Hz] (4 DOF)", "max tip compliance [mm/N]", "min tip compliance [mm/N]"]
+    table = table_html(header, _modal_rows(robot), "Natural frequencies and static tip compliance at a few elbow "
+                       "angles (q1 = 0; the frequencies do not depend on q1 or on the elbow branch)")
+    damping_note = ("the joint dampers of the robot file" if system.is_damped else
+                    f"{_FRF_DAMPING:.0%} modal damping in every mode (the robot file has no joint damping)")
+    body = f"""
+<p>The paper's vibration model (eqs. (13)&ndash;(27) of [1]) is a <em>vertical</em> double pendulum:
+its only stiffness is gravity acting on the link masses.  A SCARA arm moves in the <em>horizontal</em>
+plane, where gravity acts along the joint axes and gives no stiffness at all; the arm vibrates on the
+compliance of its drive trains (strain-wave gears, belts, couplings) with its real link inertia and its
+payload.  This section builds that model.</p>
+<ul>
+<li><b>Inertia</b>: rigid links with their mass, centre of mass and full inertia tensor about the centre
+of mass (only I<sub>zz</sub> enters planar motion, proved by the sympy derivation in
+<code>scaralab.flexible_derivation</code>); quill, tool and payload (with its radial offset) lumped at the
+end of link 2. M(q) depends on the elbow angle through cos q2 only.</li>
+<li><b>Stiffness</b>: torsional springs k<sub>1</sub> = {k1:g} N m/rad and k<sub>2</sub> = {k2:g} N m/rad at the
+joints, dampers from <code>[joints] damping</code>. Variant <code>flexible-joint</code>: motors held (2 DOF).
+Variant <code>flexible-joint-4dof</code>: Spong's two-inertia drives, rotor inertia N<sup>2</sup>J<sub>m</sub>
+and a PD servo (kp = {list(robot.drives.kp)} N m/rad, kd = {list(robot.drives.kd)} N m s/rad, link side).</li>
+<li><b>Default stiffness</b>: the paper gives none. The embedded default robot uses 1000 N m/rad per joint,
+an order-of-magnitude value for a compact drive train (a small strain-wave gear in its low-torque range in
+series with belt, coupling and bearing compliance), not a datasheet value of this arm. With the long, light
+Table 1 links it puts the first mode at about 3&ndash;6 Hz, below the 10&ndash;30 Hz typical of industrial
+SCARA arms. With both joints scaled by the same factor the frequencies scale as &radic;k:
+f(k) = f(1000 N m/rad)&middot;&radic;(k / 1000 N m/rad); set <code>[joints] stiffness</code> from the gear's
+catalogue for a real design. See <code>docs/models.md</code>, section "Flexible-joint model".</li>
+</ul>
+{table}
+<p>Lowest first natural frequency over the q2 range: <b>{worst.frequency_hz:.4g} Hz</b> at
+q2 = {math.degrees(worst.q2):.2f}&deg; (2 DOF) and {worst4.frequency_hz:.4g} Hz at
+q2 = {math.degrees(worst4.q2):.2f}&deg; (4 DOF). On the X&ndash;Y map the worst point is
+({fmap.worst_x:.3f}, {fmap.worst_y:.3f}) m, {escape(fmap.worst_branch)}.
+Static tip compliance at q2 = 90&deg;: principal values {comp.principal[1] * 1e3:.4g} and
+{comp.principal[0] * 1e3:.4g} mm/N.</p>
+{{{{figure:flexible_frequency_vs_q2}}}}
+<p>Modes are tracked across poses by the modal assurance criterion, so each curve follows one mode
+shape; the dashed lines are an example excitation (a 1 Hz cycle and its harmonics, ±20 % bands).</p>
+{{{{figure:flexible_frequency_vs_q2_4dof}}}}
+{{{{figure:flexible_modal_map}}}}
+{{{{figure:flexible_payload}}}}
+<p>Tool-point receptance to a tool-point force at q1 = 0, q2 = 90&deg;, with {damping_note}.</p>
+{{{{figure:flexible_tip_frf}}}}
+{{{{figure:flexible_tip_compliance}}}}
+"""
+    figures = {
+        "flexible_frequency_vs_q2": sweep2.plot(),
+        "flexible_frequency_vs_q2_4dof": sweep4.plot(),
+        "flexible_modal_map": fmap.plot(),
+        "flexible_payload": payload.plot(),
+        "flexible_tip_frf": frf.plot(),
+        "flexible_tip_compliance": comp.plot(),
+    }
+    f = sweep2.natural_frequencies_hz
+    csv = "q2_deg," + ",".join(f"mode{j + 1}_hz" for j in range(f.shape[1])) + "\n" + "\n".join(
+        f"{math.degrees(q):.6g}," + ",".join(f"{v:.8g}" for v in row) for q, row in zip(sweep2.q2, f)) + "\n"
+    worst_data = {"flexible-joint": worst.to_dict(), "flexible-joint-4dof": worst4.to_dict(),
+                  "map": fmap.to_dict()["worst_pose"]}
+    data = {
+        "flexible_frequency_vs_q2.csv": csv,
+        "flexible_worst_pose.json": json.dumps(worst_data, indent=2, default=lambda o: np.asarray(o).tolist()),
+    }
+    return Section(title="A horizontal SCARA on compliant joints", html=body, figures=figures, data=data)
