@@ -1,5 +1,11 @@
 """Pose-dependent modal analysis: batched/closed-form eigen solutions against scipy loops,
-numerical stability, MAC tracking through a crossing, maps, payload, tip quantities."""
+numerical stability, MAC tracking through a crossing, maps, payload, tip quantities.
+
+Golden file ``tests/golden/flexible_modal_table1.json`` (tier 3); after checking that a
+change of the numbers is intended, regenerate it with::
+
+    SCARALAB_REGENERATE_GOLDEN=1 PYTHONPATH=src python -m pytest -q tests/test_pose_modal.py -k golden
+"""
 
 import dataclasses
 import json
@@ -284,3 +290,14 @@ def _plain(obj):
     from scaralab.cli.common import _jsonable
 
     return _jsonable(obj)
+
+
+def test_golden_flexible_modes_of_table1(golden):
+    q2 = np.radians([0.0, 45.0, 90.0, 135.0, 180.0])
+    golden("flexible_modal_table1", {
+        "q2_deg": np.degrees(q2),
+        "natural_frequencies_hz_2dof": pm.pose_frequencies_hz(PAPER, q2, "flexible-joint"),
+        "natural_frequencies_hz_4dof": pm.pose_frequencies_hz(PAPER, q2, "flexible-joint-4dof"),
+        "tip_compliance_m_per_n": tr.pose_tip_compliance(PAPER, 0.0, q2).compliance,
+        "worst_q2_deg": math.degrees(pm.worst_pose(PAPER).q2),
+    }, rtol=1e-10, atol=1e-12)
