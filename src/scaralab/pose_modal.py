@@ -134,6 +134,10 @@ class PoseSweepResult:
         Modal damping ratios (light-damping approximation; zeros without damping).
     order : ndarray of int, shape (N, n)
         Ascending index of each tracked label at each pose.
+    tip_mode_shapes : ndarray, shape (N, 2, n)
+        Tool-point motion (x, y) of each mass-normalised shape, J(q1, q2) phi [m], at ``q1``.
+    q1 : float
+        Shoulder angle used for the tip shapes [rad] (frequencies do not depend on it).
     dof_names : tuple of str
     model : str
     excitation_hz : tuple of float
@@ -146,6 +150,8 @@ class PoseSweepResult:
     mode_shapes: np.ndarray
     damping_ratios: np.ndarray
     order: np.ndarray
+    tip_mode_shapes: np.ndarray
+    q1: float
     dof_names: tuple[str, ...]
     model: str
     tracked: bool = True
@@ -168,6 +174,8 @@ class PoseSweepResult:
             "damping_ratios": self.damping_ratios,
             "tracked": self.tracked,
             "mode_order": self.order,
+            "q1_deg": math.degrees(self.q1),
+            "tip_mode_shapes_m": self.tip_mode_shapes,
             "excitation_hz": list(self.excitation_hz),
             "worst_q2_deg": math.degrees(float(self.q2[i])),
             "worst_frequency_hz": float(self.sorted_frequencies_hz[i, 0]),
@@ -181,7 +189,7 @@ class PoseSweepResult:
 
 
 def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None, *, n: int = 181,
-                      track: bool = True, excitation_hz: Any = ()) -> PoseSweepResult:
+                      track: bool = True, excitation_hz: Any = (), q1: float = 0.0) -> PoseSweepResult:
     """Natural frequencies, damping ratios and mode shapes against the elbow angle.
 
     Parameters
@@ -196,6 +204,8 @@ def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None,
         (:func:`scaralab.modal_batch.track_modes`); else ascending order.
     excitation_hz : sequence of float
         Excitation frequencies [Hz] for the diagram (e.g. a cycle rate and its harmonics).
+    q1 : float
+        Shoulder angle [rad] for the tool-point mode shapes.
 
     Examples
     --------
@@ -221,9 +231,13 @@ def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None,
     sorted_f = natural_frequencies_hz(lam)
     if track:
         lam, phi, order = track_modes(lam, phi)
+    if not math.isfinite(float(q1)):
+        raise ConfigError(f"q1: must be finite (got {q1})")
+    tip = fj.tip_matrix(robot, float(q1), q2, phi.shape[-1]) @ phi
     return PoseSweepResult(q2=q2, natural_frequencies_hz=natural_frequencies_hz(lam), sorted_frequencies_hz=sorted_f,
                            mode_shapes=phi, damping_ratios=modal_damping_ratios(phi, c, lam), order=order,
-                           dof_names=_dof_names(model), model=model, tracked=track, excitation_hz=exc)
+                           tip_mode_shapes=tip, q1=float(q1), dof_names=_dof_names(model), model=model,
+                           tracked=track, excitation_hz=exc)
 
 
 @dataclass(frozen=True)

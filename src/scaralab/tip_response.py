@@ -72,6 +72,12 @@ class TipModes:
                 "tip_direction_deg": self.direction_deg, "mode_shapes": self.mode_shapes,
                 "dof_names": list(self.dof_names)}
 
+    def plot(self, ax: Any = None) -> Any:
+        """Tool-point motion of each mode in x-y (see :func:`scaralab.plotting.flexible.plot_tip_modes`)."""
+        from .plotting.flexible import plot_tip_modes
+
+        return plot_tip_modes(self, ax=ax)
+
 
 def tip_modes(system: Any) -> TipModes:
     """Mode shapes at the tool point (x, y) through the tip matrix.

@@ -10,7 +10,8 @@ import numpy as np
 
 from . import new_axes
 
-__all__ = ["plot_frequency_vs_q2", "plot_modal_map", "plot_payload_study", "plot_tip_compliance", "plot_tip_frf"]
+__all__ = ["plot_frequency_vs_q2", "plot_modal_map", "plot_payload_study", "plot_tip_compliance", "plot_tip_frf",
+           "plot_tip_modes"]
 
 _BAND = 0.2  # the resonance check's default +-20 % band
 
@@ -107,5 +108,27 @@ def plot_tip_frf(result: Any, ax: Any = None) -> Any:
     ax.set_ylabel("tip receptance [m/N]")
     ax.set_title("Tool-point FRF to a tool-point force (cf. Fig. 12 text of [1])")
     ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def plot_tip_modes(result: Any, ax: Any = None) -> Any:
+    """Tool-point motion of each mode: a segment along its x-y direction, length relative to the largest."""
+    fig, ax = new_axes(ax, figsize=(5.2, 5.0))
+    tip = np.asarray(result.tip_shapes)
+    size = np.hypot(tip[0], tip[1])
+    scale = size.max() if size.max() > 0 else 1.0
+    for j in range(tip.shape[1]):
+        d = tip[:, j] / scale
+        ax.plot([-d[0], d[0]], [-d[1], d[1]], lw=2.0, color=f"C{j}",
+                label=f"mode {j + 1}: {result.natural_frequencies_hz[j]:.3g} Hz, {result.direction_deg[j]:.0f}°")
+    ax.plot([0.0], [0.0], "k+", ms=10)
+    ax.set_xlim(-1.1, 1.1)
+    ax.set_ylim(-1.1, 1.1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("tool-point motion x [relative]")
+    ax.set_ylabel("tool-point motion y [relative]")
+    ax.set_title("Mode shapes at the tool point (J φ)")
+    ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     return fig
