@@ -254,3 +254,15 @@ def test_shared_analyses_work_unchanged_on_the_flexible_systems(model):
     assert res.margin.shape == (system.n, 1, 2) and abs(res.margin[0, 0, 0]) < 1e-12   # excited exactly at f1
     sweep = parameter_sweep(LOADED, "payload.mass", [0.0, 1.0, 2.0], model, opts)
     assert np.all(np.diff(sweep.omega[:, 0]) < 0)
+
+
+@pytest.mark.parametrize("servo", [True, False])
+def test_servo_simulation_linearisation_equals_the_4dof_model(servo):
+    # scaralab.servo_sim (control issue) builds the same 4-DOF linearisation for its designs; keep them equal.
+    from scaralab.servo_sim import linearised_servo_system
+
+    robot = LOADED if servo else dataclasses.replace(LOADED, drives=Drives(kp=(0.0, 0.0), kd=(0.0, 0.0)))
+    theirs = linearised_servo_system(LOADED, 0.4, 1.9, servo=servo)
+    ours = fj.flexible_joint_4dof_system(robot, ModelOptions(q1=0.4, q2=1.9))
+    for name in ("mass_matrix", "stiffness_matrix", "damping_matrix", "tip_matrix"):
+        assert np.allclose(getattr(theirs, name), getattr(ours, name), rtol=1e-14, atol=0), name
