@@ -125,3 +125,23 @@ def _opts(q1, q2):
     from scaralab.models import ModelOptions
 
     return ModelOptions(q1=q1, q2=q2)
+
+
+def test_4dof_lagrange_equations_are_spong_form():
+    # link side  M q'' + C q' + K (q - theta) + D (q' - theta') = 0
+    # motor side B theta'' + K (theta - q) + D (theta' - q') + Kp (theta - q0) + Kd theta' = 0
+    # (the form integrated by scaralab.servo_sim with the servo reference q_ref = q0)
+    der = fd.derive_flexible_joint_4dof()
+    rig = fd.derive_rigid_arm()
+    p = der.parameters
+    q, th = sp.Matrix(der.coordinates[:2]), sp.Matrix(der.coordinates[2:])
+    dq, dth = sp.Matrix(der.rates[:2]), sp.Matrix(der.rates[2:])
+    ddq, ddth = sp.Matrix(der.accelerations[:2]), sp.Matrix(der.accelerations[2:])
+    k = sp.diag(p["k1"], p["k2"])
+    d = sp.diag(p["c1"], p["c2"])
+    b = sp.diag(p["N1"] ** 2 * p["Jm1"], p["N2"] ** 2 * p["Jm2"])
+    kp = sp.diag(p["kp1"], p["kp2"])
+    kd = sp.diag(p["kd1"], p["kd2"])
+    link = rig.mass_matrix * ddq + rig.coriolis_vector + k * (q - th) + d * (dq - dth)
+    motor = b * ddth + k * (th - q) + d * (dth - dq) + kp * (th - sp.Matrix(der.pose)) + kd * dth
+    assert (der.equations - link.col_join(motor)).applyfunc(sp.expand) == sp.zeros(4, 1)
