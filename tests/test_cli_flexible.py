@@ -30,6 +30,8 @@ def test_modal_map_json_keys_and_values(capsys):
     assert np.allclose(data["natural_frequencies_hz"], expected, rtol=1e-12)
     assert {"x_m", "y_m", "q1_deg", "q2_deg", "frequency_hz", "branch"} <= set(data["worst_pose"])
     assert data["worst_elbow"]["frequency_hz"] == pytest.approx(pose_frequencies_hz(Scara.paper(), 0.0)[0])
+    # principal tip compliances: at q2 = 0 (stretched) J = [[0, 0], [2, 1]] at q1 = 0 -> 0 and 5/k
+    assert np.allclose(data["tip_compliance_principal_m_per_n"][3], [0.0, 5.0 / 1000.0], atol=1e-15)
 
 
 def test_modal_map_4dof_with_config_and_outputs(tmp_path, capsys):

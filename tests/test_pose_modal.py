@@ -312,3 +312,14 @@ def test_sweep_tip_mode_shapes_are_jacobian_times_shapes():
     from scaralab.plotting import close
 
     close(fig)
+
+
+def test_principal_tip_compliance_is_independent_of_q1():
+    # q1 rotates the Jacobian (J(q1, q2) = R(q1) J(0, q2)), so G rotates and its principal values stay
+    q2 = np.linspace(0.1, 3.0, 7)
+    g0 = tr.pose_tip_compliance(LOADED, 0.0, q2)
+    g1 = tr.pose_tip_compliance(LOADED, 1.3, q2)
+    assert np.allclose(g0.principal, g1.principal, rtol=1e-12)
+    c, s = math.cos(1.3), math.sin(1.3)
+    rot = np.array([[c, -s], [s, c]])
+    assert np.allclose(g1.compliance, rot @ g0.compliance @ rot.T, atol=1e-15)

@@ -74,6 +74,7 @@ def register(app: typer.Typer) -> None:
             fmap = first_frequency_map(robot, model, n=grid, branch=branch)
             bar.advance(task)
             worst = worst_pose(robot, model)
+            compliance = _principal_compliance(robot, sweep, model)
             bar.advance(task)
             if directory:
                 _write_outputs(directory, sweep, fmap)
@@ -94,6 +95,7 @@ def register(app: typer.Typer) -> None:
             "first_frequency_hz": md["first_frequency_hz"],
             "worst_pose": md["worst_pose"],
             "worst_elbow": worst.to_dict(),
+            "tip_compliance_principal_m_per_n": compliance,
         }
         if as_json:
             emit(data, True)
@@ -119,6 +121,17 @@ def register(app: typer.Typer) -> None:
                   f"({wp['branch']})")
         if directory:
             con.print(f"figures and CSV written to {directory}")
+
+
+def _principal_compliance(robot, sweep, model):
+    """Principal static tip compliances [m/N] over the sweep (independent of q1), or None with a rigid-body mode."""
+    from ..errors import InvalidSystemError
+    from ..tip_response import pose_tip_compliance
+
+    try:
+        return pose_tip_compliance(robot, 0.0, sweep.q2, model).principal
+    except InvalidSystemError:
+        return None
 
 
 def _write_outputs(directory: Path, sweep, fmap) -> None:
