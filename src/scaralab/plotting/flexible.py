@@ -50,8 +50,9 @@ def plot_modal_map(result: Any, ax: Any = None) -> Any:
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"First natural frequency over the workspace ({', '.join(result.branches)})")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.set_title(f"First natural frequency over the workspace\n({result.model}; {', '.join(result.branches)})",
+                 fontsize=10)
+    ax.legend(fontsize=8, loc="lower left")
     return fig
 
 
