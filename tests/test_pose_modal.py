@@ -323,3 +323,16 @@ def test_principal_tip_compliance_is_independent_of_q1():
     c, s = math.cos(1.3), math.sin(1.3)
     rot = np.array([[c, -s], [s, c]])
     assert np.allclose(g1.compliance, rot @ g0.compliance @ rot.T, atol=1e-15)
+
+
+def test_mode_tracking_where_modes_approach_without_crossing():
+    # A small payload couples the two joint modes of the crossing robot: the curves veer (closest
+    # within ~6 %) instead of crossing; tracking must not swap the labels and shapes stay continuous.
+    robot, q2s = _crossing_robot()
+    robot = dataclasses.replace(robot, payload=Payload(mass=0.05))
+    res = pm.frequencies_vs_q2(robot, q2=np.linspace(q2s - 0.6, q2s + 0.6, 240))
+    f = res.sorted_frequencies_hz
+    gap = (f[:, 1] - f[:, 0]) / f[:, 1]
+    assert gap.min() < 0.07
+    assert np.array_equal(res.order, np.broadcast_to([0, 1], res.order.shape))
+    assert np.einsum("sii->si", mb.mac(res.mode_shapes[:-1], res.mode_shapes[1:])).min() > 0.99

@@ -213,7 +213,7 @@ def derive_rigid_arm() -> RigidArmDerivation:
 
 
 def lagrange_equations(t: sp.Expr, v: sp.Expr, d: sp.Expr, q: tuple, dq: tuple, ddq: tuple) -> sp.Matrix:
-    """Left-hand sides d/dt dL/dq' - dL/dq + dD/dq' of Lagrange's equations (eq. (24) of [1] of the paper).
+    """Left-hand sides d/dt dL/dq' - dL/dq + dD/dq' of Lagrange's equations (eq. (24) of the paper).
 
     ``t``, ``v``, ``d`` are functions of the plain symbols ``q``, ``dq``; the total
     time derivative uses q' = ``dq`` and q'' = ``ddq``.
