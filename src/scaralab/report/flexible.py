@@ -59,7 +59,9 @@ def flexible_section(robot: Any, options: ReportOptions) -> Section:
     header = ["q2 [deg]", "f1 [Hz] (2 DOF)", "f2 [Hz] (2 DOF)", "f1 [Hz] (4 DOF)", "f2 [Hz] (4 DOF)",
               "f3 [Hz] (4 DOF)", "f4 [Hz] (4 DOF)", "max tip compliance [mm/N]", "min tip compliance [mm/N]"]
     table = table_html(header, _modal_rows(robot), "Natural frequencies and static tip compliance at a few elbow "
-                       "angles (q1 = 0; the frequencies do not depend on q1 or on the elbow branch)")
+                       "angles (q1 = 0; frequencies and principal compliances do not depend on q1 or on the "
+                       "elbow branch; the smaller compliance is 0 at the singular stretched and folded poses, "
+                       "where a force along the arm meets no joint)")
     damping_note = ("the joint dampers of the robot file" if system.is_damped else
                     f"{_FRF_DAMPING:.0%} modal damping in every mode (the robot file has no joint damping)")
     body = f"""
