@@ -7,16 +7,27 @@ model that real SCARA designers need.  Import the modules you need::
     from scaralab.robot import Scara
     from scaralab import kinematics
 
-Heavy dependencies (scipy, sympy, matplotlib, mujoco) are imported only by the
-modules that use them, so ``import scaralab`` and ``scaralab --help`` stay fast.
+Nothing heavy is imported by ``import scaralab`` itself (the names below are
+resolved on first use), so ``scaralab --help`` stays fast.
 
 References
 ----------
 .. [1] "Vibration and kinematic analysis of SCARA robot structure".
 """
 
-from .errors import ScaraError
-from .robot import Scara, load_robot
+from __future__ import annotations
+
+from typing import Any
 
 __all__ = ["Scara", "ScaraError", "load_robot", "__version__"]
 __version__ = "0.1.0"
+
+_LAZY = {"Scara": "scaralab.robot", "load_robot": "scaralab.robot", "ScaraError": "scaralab.errors"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'scaralab' has no attribute {name!r}")
