@@ -1,5 +1,11 @@
 """Pose-dependent modal analysis: batched/closed-form eigen solutions against scipy loops,
-numerical stability, MAC tracking through a crossing, maps, payload, tip quantities."""
+numerical stability, MAC tracking through a crossing, maps, payload, tip quantities.
+
+Golden file ``tests/golden/flexible_modal_table1.json`` (tier 3); after checking that a
+change of the numbers is intended, regenerate it with::
+
+    SCARALAB_REGENERATE_GOLDEN=1 PYTHONPATH=src python -m pytest -q tests/test_pose_modal.py -k golden
+"""
 
 import dataclasses
 import json
@@ -284,3 +290,49 @@ def _plain(obj):
     from scaralab.cli.common import _jsonable
 
     return _jsonable(obj)
+
+
+def test_golden_flexible_modes_of_table1(golden):
+    q2 = np.radians([0.0, 45.0, 90.0, 135.0, 180.0])
+    golden("flexible_modal_table1", {
+        "q2_deg": np.degrees(q2),
+        "natural_frequencies_hz_2dof": pm.pose_frequencies_hz(PAPER, q2, "flexible-joint"),
+        "natural_frequencies_hz_4dof": pm.pose_frequencies_hz(PAPER, q2, "flexible-joint-4dof"),
+        "tip_compliance_m_per_n": tr.pose_tip_compliance(PAPER, 0.0, q2).compliance,
+        "worst_q2_deg": math.degrees(pm.worst_pose(PAPER).q2),
+    }, rtol=1e-10, atol=1e-12)
+
+
+def test_sweep_tip_mode_shapes_are_jacobian_times_shapes():
+    res = pm.frequencies_vs_q2(LOADED, "flexible-joint-4dof", q2=np.linspace(0.2, 2.8, 6), q1=0.7)
+    jac = kinematics.jacobian(LOADED, 0.7, res.q2)
+    assert np.allclose(res.tip_mode_shapes, jac @ res.mode_shapes[:, :2, :], rtol=1e-12)
+    fig = tr.tip_modes(build_system(LOADED, "flexible-joint", ModelOptions(q1=0.7, q2=1.0))).plot()
+    assert fig.axes[0].get_title()
+    from scaralab.plotting import close
+
+    close(fig)
+
+
+def test_principal_tip_compliance_is_independent_of_q1():
+    # q1 rotates the Jacobian (J(q1, q2) = R(q1) J(0, q2)), so G rotates and its principal values stay
+    q2 = np.linspace(0.1, 3.0, 7)
+    g0 = tr.pose_tip_compliance(LOADED, 0.0, q2)
+    g1 = tr.pose_tip_compliance(LOADED, 1.3, q2)
+    assert np.allclose(g0.principal, g1.principal, rtol=1e-12)
+    c, s = math.cos(1.3), math.sin(1.3)
+    rot = np.array([[c, -s], [s, c]])
+    assert np.allclose(g1.compliance, rot @ g0.compliance @ rot.T, atol=1e-15)
+
+
+def test_mode_tracking_where_modes_approach_without_crossing():
+    # A small payload couples the two joint modes of the crossing robot: the curves veer (closest
+    # within ~6 %) instead of crossing; tracking must not swap the labels and shapes stay continuous.
+    robot, q2s = _crossing_robot()
+    robot = dataclasses.replace(robot, payload=Payload(mass=0.05))
+    res = pm.frequencies_vs_q2(robot, q2=np.linspace(q2s - 0.6, q2s + 0.6, 240))
+    f = res.sorted_frequencies_hz
+    gap = (f[:, 1] - f[:, 0]) / f[:, 1]
+    assert gap.min() < 0.07
+    assert np.array_equal(res.order, np.broadcast_to([0, 1], res.order.shape))
+    assert np.einsum("sii->si", mb.mac(res.mode_shapes[:-1], res.mode_shapes[1:])).min() > 0.99
