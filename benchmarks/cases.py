@@ -53,15 +53,13 @@ class Sizes:
     repeats: int
     cli_repeats: int
     report_repeats: int
-    report_quick: bool
 
 
 FULL = Sizes(kin=1_000_000, memory=10_000_000, peer_loop=20_000, peer_batch=200_000, modal=1_000_000,
              eigh_sample=2_000, frf_freqs=10_000, frf_poses=1_000, response_times=10_000, repeats=7,
-             cli_repeats=7, report_repeats=2, report_quick=False)
+             cli_repeats=7, report_repeats=2)
 SMOKE = Sizes(kin=10_000, memory=100_000, peer_loop=500, peer_batch=2_000, modal=10_000, eigh_sample=100,
-              frf_freqs=200, frf_poses=20, response_times=500, repeats=2, cli_repeats=2, report_repeats=1,
-              report_quick=True)
+              frf_freqs=200, frf_poses=20, response_times=500, repeats=2, cli_repeats=2, report_repeats=1)
 
 
 @dataclass
@@ -367,32 +365,36 @@ def case_report(ctx: Context) -> Row:
     from pathlib import Path
 
     cmd, env = _scaralab_command()
-    quick = ["--quick"] if ctx.sizes.report_quick else []
-    row = Row("report", "`scaralab report` end to end" + (" (--quick)" if quick else ""), "default robot", 1,
-              bare_label="—")
+    if ctx.smoke:
+        # the report itself takes many seconds and is exercised by the report tests: the smoke run
+        # only checks that the command starts (the 15 s target is evaluated by the full run)
+        row = Row("report", "`scaralab report` (smoke: --help only)", "default robot", 1, bare_label="—")
+        times = _run_times(cmd + ["report", "--help"], env, 1, warmup=0)
+        row.ours_s = float(np.median(times))
+        row.checks.append(Check("median wall time", None, TARGET_REPORT_S, "<=", " s", "not run in --smoke"))
+        row.notes.append("smoke: `scaralab report --help` only; run `python -m benchmarks --only report` for the report")
+        return row
+    row = Row("report", "`scaralab report` end to end", "default robot", 1, bare_label="—")
     with tempfile.TemporaryDirectory(prefix="scaralab-bench-") as tmp:
         out = Path(tmp) / "report"
         cpu: list[float] = []
-        times = _run_times(cmd + ["report", "--out", str(out)] + quick, env, ctx.sizes.report_repeats,
-                           warmup=0 if ctx.smoke else 1, cpu=cpu)
+        times = _run_times(cmd + ["report", "--out", str(out)], env, ctx.sizes.report_repeats, warmup=1, cpu=cpu)
         files = sorted(p.name for p in out.rglob("*") if p.is_file())
     row.ours_s = float(np.median(times))
-    row.bare_s = None
     row.extra["times_s"] = times
     row.extra["cpu_s"] = cpu
     row.extra["median_cpu_s"] = float(np.median(cpu))
     row.extra["files_written"] = len(files)
     row.checks.append(Check("median wall time", row.ours_s, TARGET_REPORT_S, "<=", " s",
-                            f"median of {len(times)} runs" + ("" if ctx.smoke else " after 1 warm-up")
-                            + f"; CPU time (user + sys) {row.extra['median_cpu_s']:.3g} s"))
-    row.notes.append(f"subprocess `scaralab report --out TMP{' --quick' if quick else ''}`; {len(files)} files written; "
+                            f"median of {len(times)} runs after 1 warm-up; CPU time (user + sys) "
+                            f"{row.extra['median_cpu_s']:.3g} s"))
+    row.notes.append(f"subprocess `scaralab report --out TMP`; {len(files)} files written; "
                      "the report grows as sections land, so this row tracks main")
-    if not ctx.smoke:
-        sections = _section_times(env)
-        row.extra["section_build_s"] = sections
-        top = sorted(sections.items(), key=lambda kv: -kv[1])[:4]
-        row.notes.append("section build times in one process (figures not yet encoded): total "
-                         f"{sum(sections.values()):.3g} s; slowest " + ", ".join(f"{k} {v:.2g} s" for k, v in top))
+    sections = _section_times(env)
+    row.extra["section_build_s"] = sections
+    top = sorted(sections.items(), key=lambda kv: -kv[1])[:4]
+    row.notes.append("section build times in one process (figures not yet encoded): total "
+                     f"{sum(sections.values()):.3g} s; slowest " + ", ".join(f"{k} {v:.2g} s" for k, v in top))
     return row
 
 
