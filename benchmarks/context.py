@@ -1,0 +1,89 @@
+"""What every benchmark row shares: sizes, targets, the run context, optional imports."""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+__all__ = ["Sizes", "Context", "FULL", "SMOKE", "QUOTED", "optional", "poses",
+           "TARGET_RATIO_BARE", "TARGET_SPEEDUP_PEER", "TARGET_ROUND_TRIP_M", "TARGET_MEMORY_RATIO",
+           "TARGET_HELP_S", "TARGET_REPORT_S", "TARGET_MODAL_S", "TARGET_MODAL_SPEEDUP", "TARGET_FRF_S"]
+
+# Targets of issue 7.
+TARGET_RATIO_BARE = 1.5  # ours / bare numpy
+TARGET_SPEEDUP_PEER = 10.0  # fastest peer time per pose / ours
+TARGET_ROUND_TRIP_M = 1e-9
+TARGET_MEMORY_RATIO = 4.0
+TARGET_HELP_S = 0.3
+TARGET_REPORT_S = 15.0
+TARGET_MODAL_S = 0.2
+TARGET_MODAL_SPEEDUP = 100.0
+TARGET_FRF_S = 2.0
+
+# Peer throughputs quoted in issue 7 (another 2-core machine) — context only, never a PASS/MISS.
+QUOTED = {
+    "fk": "pinocchio 0.9 M/s per call, MuJoCo batch 1.0 M/s (2 threads), roboticstoolbox ets.eval 1.8 M/s",
+    "ik": "roboticstoolbox ik_LM 24 k/s (1.4 mm error at its default tolerance)",
+    "jacobian": "pinocchio 1.3 M/s",
+    "mass_matrix": "pinocchio 1.05 M/s",
+    "modal_map": "loop of scipy.linalg.eigh about 24 µs per pose",
+}
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """Problem sizes and repeat counts of one run."""
+
+    kin: int
+    memory: int
+    peer_loop: int
+    peer_batch: int
+    modal: int
+    eigh_sample: int
+    frf_freqs: int
+    frf_poses: int
+    response_times: int
+    repeats: int
+    cli_repeats: int
+    report_repeats: int
+
+
+FULL = Sizes(kin=1_000_000, memory=10_000_000, peer_loop=20_000, peer_batch=200_000, modal=1_000_000,
+             eigh_sample=2_000, frf_freqs=10_000, frf_poses=1_000, response_times=10_000, repeats=7,
+             cli_repeats=7, report_repeats=2)
+
+
+SMOKE = Sizes(kin=10_000, memory=100_000, peer_loop=500, peer_batch=2_000, modal=10_000, eigh_sample=100,
+              frf_freqs=200, frf_poses=20, response_times=500, repeats=2, cli_repeats=2, report_repeats=1)
+
+
+@dataclass
+class Context:
+    """What every case needs: the robot, the sizes, a seeded generator, a log function."""
+
+    robot: Any
+    sizes: Sizes
+    smoke: bool
+    log: Callable[[str], None]
+
+    def rng(self) -> np.random.Generator:
+        return np.random.default_rng(20261213)
+
+
+def optional(module: str) -> Any:
+    """Import a scaralab module that may not have landed yet (None when absent)."""
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        if exc.name and (exc.name == module or module.startswith(exc.name + ".")):
+            return None
+        raise
+
+
+def poses(ctx: Context, n: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = ctx.rng()
+    return rng.uniform(-np.pi, np.pi, n), rng.uniform(-np.pi, np.pi, n)
+

@@ -1,0 +1,147 @@
+"""Rows of the command line: ``scaralab --help`` start-up and ``scaralab report`` end to end (subprocesses)."""
+
+from __future__ import annotations
+
+
+import numpy as np
+
+from .context import TARGET_HELP_S, TARGET_REPORT_S, Context
+from .harness import Check, Row, fmt_seconds
+
+__all__ = ["case_cli_help", "case_report"]
+
+
+def _scaralab_command() -> tuple[list[str], dict[str, str]]:
+    """The ``scaralab`` console script beside this interpreter (else ``python -c``), and an environment
+    whose PYTHONPATH puts the imported scaralab package first (so a worktree's source is the one timed)."""
+    import os
+    import sys
+    from pathlib import Path
+
+    import scaralab
+
+    env = dict(os.environ)
+    src = str(Path(scaralab.__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    env.setdefault("MPLBACKEND", "Agg")
+    script = Path(sys.executable).with_name("scaralab")
+    if script.exists():
+        return [str(script)], env
+    return [sys.executable, "-c", "import sys; from scaralab.cli import main; sys.exit(main())"], env
+
+
+def _run_times(cmd: list[str], env: dict[str, str], repeats: int, warmup: int = 1,
+               cpu: list[float] | None = None) -> list[float]:
+    """Wall times [s] of ``repeats`` runs of ``cmd`` after ``warmup`` runs; the children's CPU times
+    (user + system, less sensitive than wall time to other load on the machine) go to ``cpu``."""
+    import resource
+    import subprocess
+    import time
+
+    times = []
+    for i in range(warmup + repeats):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if i >= warmup:
+            times.append(wall)
+            if cpu is not None:
+                cpu.append((after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime))
+    return times
+
+
+def case_cli_help(ctx: Context) -> Row:
+    import subprocess
+    import sys
+
+    cmd, env = _scaralab_command()
+    row = Row("cli_help", "`scaralab --help` start-up", "1 process", 1, bare_label="`python -c pass`")
+    cpu: list[float] = []
+    times = _run_times(cmd + ["--help"], env, ctx.sizes.cli_repeats, cpu=cpu)
+    row.ours_s = float(np.median(times))
+    row.extra["cpu_s"] = cpu
+    row.extra["median_cpu_s"] = float(np.median(cpu))
+    row.bare_s = float(np.median(_run_times([sys.executable, "-c", "pass"], env, ctx.sizes.cli_repeats)))
+    row.extra["times_s"] = times
+    probe = ("import sys\nfrom scaralab.cli import app\n"
+             "print(','.join(m for m in ('matplotlib', 'sympy', 'scipy', 'mujoco', 'numpy') if m in sys.modules))")
+    loaded = subprocess.run([sys.executable, "-c", probe], env=env, check=True, capture_output=True, text=True).stdout.strip()
+    heavy = [m for m in loaded.split(",") if m and m != "numpy"]
+    row.extra["heavy_modules_at_startup"] = heavy
+    row.extra["numpy_at_startup"] = "numpy" in loaded.split(",")
+    # the floor under the start-up: the interpreter with numpy, with typer, with both
+    for name, code in (("numpy", "import numpy"), ("typer", "import typer"), ("numpy_typer", "import numpy, typer")):
+        row.extra[f"python_import_{name}_s"] = float(np.median(_run_times([sys.executable, "-c", code], env,
+                                                                         ctx.sizes.cli_repeats)))
+    row.checks.append(Check("median start-up", row.ours_s, TARGET_HELP_S, "<=", " s",
+                            f"median of {len(times)} runs; CPU time (user + sys) {row.extra['median_cpu_s']:.3g} s"))
+    row.checks.append(Check("heavy modules imported", float(len(heavy)), 0.0, "<=", "",
+                            ", ".join(heavy) if heavy else "no matplotlib, sympy, scipy or mujoco"))
+    row.notes.append(f"subprocess `{' '.join(cmd[-1:])} --help`, {ctx.sizes.cli_repeats} runs after 1 warm-up; "
+                     f"baseline is the bare interpreter start-up; numpy imported at start-up: {row.extra['numpy_at_startup']}; "
+                     f"`python -c 'import numpy'` {fmt_seconds(row.extra['python_import_numpy_s'])}, 'import typer' "
+                     f"{fmt_seconds(row.extra['python_import_typer_s'])}, both {fmt_seconds(row.extra['python_import_numpy_typer_s'])}")
+    return row
+
+
+def case_report(ctx: Context) -> Row:
+    import tempfile
+    from pathlib import Path
+
+    cmd, env = _scaralab_command()
+    if ctx.smoke:
+        # the report itself takes many seconds and is exercised by the report tests: the smoke run
+        # only checks that the command starts (the 15 s target is evaluated by the full run)
+        row = Row("report", "`scaralab report` (smoke: --help only)", "default robot", 1, bare_label="—")
+        times = _run_times(cmd + ["report", "--help"], env, 1, warmup=0)
+        row.ours_s = float(np.median(times))
+        row.checks.append(Check("median wall time", None, TARGET_REPORT_S, "<=", " s", "not run in --smoke"))
+        row.notes.append("smoke: `scaralab report --help` only; run `python -m benchmarks --only report` for the report")
+        return row
+    row = Row("report", "`scaralab report` end to end", "default robot", 1, bare_label="—")
+    with tempfile.TemporaryDirectory(prefix="scaralab-bench-") as tmp:
+        out = Path(tmp) / "report"
+        cpu: list[float] = []
+        times = _run_times(cmd + ["report", "--out", str(out)], env, ctx.sizes.report_repeats, warmup=1, cpu=cpu)
+        files = sorted(p.name for p in out.rglob("*") if p.is_file())
+    row.ours_s = float(np.median(times))
+    row.extra["times_s"] = times
+    row.extra["cpu_s"] = cpu
+    row.extra["median_cpu_s"] = float(np.median(cpu))
+    row.extra["files_written"] = len(files)
+    row.checks.append(Check("median wall time", row.ours_s, TARGET_REPORT_S, "<=", " s",
+                            f"median of {len(times)} runs after 1 warm-up; CPU time (user + sys) "
+                            f"{row.extra['median_cpu_s']:.3g} s"))
+    row.notes.append(f"subprocess `scaralab report --out TMP`; {len(files)} files written; "
+                     "the report grows as sections land, so this row tracks main")
+    sections = _section_times(env)
+    row.extra["section_build_s"] = sections
+    top = sorted(sections.items(), key=lambda kv: -kv[1])[:4]
+    row.notes.append("section build times in one process (figures not yet encoded): total "
+                     f"{sum(sections.values()):.3g} s; slowest " + ", ".join(f"{k} {v:.2g} s" for k, v in top))
+    return row
+
+
+_SECTION_PROBE = """
+import json, sys, time
+from scaralab.report import SECTIONS, ReportOptions, build_sections
+from scaralab.robot import load_robot
+robot, times, t = load_robot(None), {}, [time.perf_counter()]
+def done(spec):
+    now = time.perf_counter(); times[spec.split(':')[-1]] = now - t[0]; t[0] = now
+build_sections(robot, ReportOptions(), on_section=done)
+print(json.dumps(times))
+"""
+
+
+def _section_times(env: dict[str, str]) -> dict[str, float]:
+    """Build time [s] of each report section, in one child process (imports counted in the first)."""
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _SECTION_PROBE], env=env, check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+

@@ -1,0 +1,208 @@
+"""Rows of the kinematics and dynamics layer: FK, IK, Jacobian, mass matrix, memory, float32."""
+
+from __future__ import annotations
+
+import tracemalloc
+from typing import Any, Callable
+
+import numpy as np
+
+from . import kernels, peers
+from .context import (QUOTED, TARGET_MEMORY_RATIO, TARGET_RATIO_BARE, TARGET_ROUND_TRIP_M, TARGET_SPEEDUP_PEER,
+                      Context, optional, poses)
+from .harness import Check, Peer, Row, fmt_seconds, time_call
+
+__all__ = ["case_fk", "case_ik", "case_jacobian", "case_mass_matrix", "case_memory", "case_fk_float32"]
+
+
+def _targets(ctx: Context, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Reachable targets from elbow-down poses kept 0.05 rad away from the singular q2 = 0, pi."""
+    rng = ctx.rng()
+    q1 = rng.uniform(-np.pi, np.pi, n)
+    q2 = rng.uniform(0.05, np.pi - 0.05, n)
+    a, b = ctx.robot.a, ctx.robot.b
+    x, y = kernels.fk(a, b, q1, q2)
+    return x, y, q1, q2
+
+
+def _peer_checks(row: Row, key: str) -> None:
+    row.checks.append(Check("ours/bare numpy", row.ratio_to_bare, TARGET_RATIO_BARE, "<=", "×"))
+    speed = row.speedup_vs_peer
+    note = "" if speed is not None else "no peer measured in this run"
+    row.checks.append(Check("speedup vs fastest peer", speed, TARGET_SPEEDUP_PEER, ">=", "×", note))
+    if key in QUOTED:
+        row.notes.append(f"quoted in issue 7 (other machine, context only): {QUOTED[key]}")
+
+
+def case_fk(ctx: Context) -> Row:
+    from scaralab import kinematics
+
+    n = ctx.sizes.kin
+    robot, a, b = ctx.robot, ctx.robot.a, ctx.robot.b
+    q1, q2 = poses(ctx, n)
+    row = Row("fk", "forward kinematics", f"{n:.0e} poses", n)
+    row.ours_s = time_call(lambda: kinematics.forward(robot, q1, q2), ctx.sizes.repeats).median_s
+    row.bare_s = time_call(lambda: kernels.fk(a, b, q1, q2), ctx.sizes.repeats).median_s
+    x, y = kinematics.forward(robot, q1, q2)
+    xb, yb = kernels.fk(a, b, q1, q2)
+    row.extra["max_abs_diff_vs_bare_m"] = float(max(np.abs(x - xb).max(), np.abs(y - yb).max()))
+    qs = np.stack([q1, q2], axis=-1)
+    mj, pos = peers.mujoco_fk(robot, qs[: ctx.sizes.peer_batch], ctx.sizes.peer_loop, max(2, ctx.sizes.repeats // 2))
+    row.peers += mj
+    m = len(pos)
+    row.extra["mujoco_max_abs_diff_m"] = float(np.abs(pos - np.stack([x[:m], y[:m]], axis=-1)).max())
+    row.peers += peers.pinocchio_peers(robot, qs[: ctx.sizes.peer_loop], "fk", 3)
+    row.peers += peers.rtb_peers(robot, qs[: ctx.sizes.peer_loop], "fk", 3)
+    _peer_checks(row, "fk")
+    row.notes.append(f"agreement: |ours - bare| <= {row.extra['max_abs_diff_vs_bare_m']:.1e} m, "
+                     f"|ours - MuJoCo| <= {row.extra['mujoco_max_abs_diff_m']:.1e} m")
+    return row
+
+
+def case_fk_float32(ctx: Context) -> Row:
+    """Informational: the float32 option weighed for FK (speed and accuracy of the bare kernel)."""
+    n = ctx.sizes.kin
+    a, b = ctx.robot.a, ctx.robot.b
+    q1, q2 = poses(ctx, n)
+    f1, f2 = q1.astype(np.float32), q2.astype(np.float32)
+    row = Row("fk_float32", "FK, float32 bare kernel (option weighed)", f"{n:.0e} poses", n,
+              bare_label="bare numpy float64")
+    row.ours_s = time_call(lambda: kernels.fk_float32(a, b, f1, f2), ctx.sizes.repeats).median_s
+    row.bare_s = time_call(lambda: kernels.fk(a, b, q1, q2), ctx.sizes.repeats).median_s
+    x, y = kernels.fk(a, b, q1, q2)
+    x32, y32 = kernels.fk_float32(a, b, f1, f2)
+    err = float(np.hypot(x32 - x, y32 - y).max())
+    row.extra["max_position_error_m"] = err
+    row.notes.append(f"float32 max tip-position error {err:.2e} m (inputs rounded to float32 included) vs float64; "
+                     "the scaralab column is the float32 kernel here")
+    return row
+
+
+def case_ik(ctx: Context) -> Row:
+    from scaralab import kinematics
+
+    n = ctx.sizes.kin
+    robot, a, b = ctx.robot, ctx.robot.a, ctx.robot.b
+    x, y, _, _ = _targets(ctx, n)
+    row = Row("ik", "inverse kinematics (elbow-down, status masks)", f"{n:.0e} targets", n)
+    row.ours_s = time_call(lambda: kinematics.inverse(robot, x, y), ctx.sizes.repeats).median_s
+    row.bare_s = time_call(lambda: kernels.ik(a, b, x, y), ctx.sizes.repeats).median_s
+    sol = kinematics.inverse(robot, x, y)
+    xr, yr = kinematics.forward(robot, sol.q1, sol.q2)
+    err = float(np.hypot(xr - x, yr - y).max())
+    row.extra["max_round_trip_error_m"] = err
+    row.extra["valid_fraction"] = float(np.mean(sol.valid))
+    bq1, bq2 = kernels.ik(a, b, x, y)
+    dq = np.abs(np.angle(np.exp(1j * (bq1 - sol.q1))))
+    row.extra["max_abs_diff_vs_bare_rad"] = float(max(dq.max(), np.abs(bq2 - sol.q2).max()))
+    # the cheaper textbook formula, for context
+    text_s = time_call(lambda: kernels.ik_textbook(a, b, x, y), ctx.sizes.repeats).median_s
+    row.extra["textbook_kernel_s"] = text_s
+    row.extra["ratio_to_textbook_kernel"] = row.ours_s / text_s
+    row.checks.append(Check("max round-trip error", err, TARGET_ROUND_TRIP_M, "<=", " m"))
+    row.peers.append(Peer("mujoco", "no API", note="MuJoCo has no inverse-kinematics solver"))
+    row.peers.append(Peer("pinocchio", "no API" if peers.installed("pinocchio") else "not installed",
+                          note="no closed-form IK; its CLIK loop is a user recipe, not timed"))
+    qs = np.stack([x, y], axis=-1)[: max(10, ctx.sizes.peer_loop // 100)]
+    row.peers += peers.rtb_peers(robot, qs, "ik", 1, targets=qs)
+    _peer_checks(row, "ik")
+    row.notes.append(f"baseline = the same formula bare (hypot, factored sin q2, no status/limits/wrap); "
+                     f"scaralab also classifies every target (status, joint limits) and wraps q1 to [-pi, pi); "
+                     f"|ours - bare| <= {row.extra['max_abs_diff_vs_bare_rad']:.1e} rad; valid {row.extra['valid_fraction']:.0%}")
+    row.notes.append(f"the cheaper textbook kernel (cos q2 from x²+y², sin q2 = sqrt(1 - cos²), no hypot) takes "
+                     f"{fmt_seconds(text_s)}: ours/textbook {row.extra['ratio_to_textbook_kernel']:.2f}× — scaralab keeps hypot "
+                     f"and the factored form for accuracy at the workspace boundary")
+    return row
+
+
+def case_jacobian(ctx: Context) -> Row:
+    from scaralab import kinematics
+
+    n = ctx.sizes.kin
+    robot, a, b = ctx.robot, ctx.robot.a, ctx.robot.b
+    q1, q2 = poses(ctx, n)
+    row = Row("jacobian", "Jacobian (..., 2, 2)", f"{n:.0e} poses", n)
+    row.ours_s = time_call(lambda: kinematics.jacobian(robot, q1, q2), ctx.sizes.repeats).median_s
+    row.bare_s = time_call(lambda: kernels.jacobian(a, b, q1, q2), ctx.sizes.repeats).median_s
+    jac = kinematics.jacobian(robot, q1, q2)
+    qs = np.stack([q1, q2], axis=-1)[: ctx.sizes.peer_loop]
+    peer, mj = peers.mujoco_jacobian(robot, qs, 3)
+    row.peers.append(peer)
+    row.extra["mujoco_max_abs_diff_m_per_rad"] = float(np.abs(mj - jac[: len(qs)]).max())
+    row.peers += peers.pinocchio_peers(robot, qs, "jacobian", 3)
+    row.peers += peers.rtb_peers(robot, qs, "jacobian", 3)
+    _peer_checks(row, "jacobian")
+    row.notes.append(f"agreement: |ours - MuJoCo| <= {row.extra['mujoco_max_abs_diff_m_per_rad']:.1e} m/rad")
+    return row
+
+
+def case_mass_matrix(ctx: Context) -> Row:
+    n = ctx.sizes.kin
+    row = Row("mass_matrix", "rigid-arm mass matrix M(q2)", f"{n:.0e} poses", n)
+    dynamics = optional("scaralab.dynamics")
+    if dynamics is None:
+        row.skipped = "scaralab.dynamics is not on this branch yet (merge main when it lands)"
+        return row
+    robot = ctx.robot
+    q1, q2 = poses(ctx, n)
+    consts = kernels.mass_matrix_constants(dynamics.mass_matrix(robot, 0.0), dynamics.mass_matrix(robot, np.pi / 2))
+    row.ours_s = time_call(lambda: dynamics.mass_matrix(robot, q2), ctx.sizes.repeats).median_s
+    row.bare_s = time_call(lambda: kernels.mass_matrix(*consts, q2), ctx.sizes.repeats).median_s
+    mm = dynamics.mass_matrix(robot, q2)
+    row.extra["max_abs_diff_vs_bare_kg_m2"] = float(np.abs(mm - kernels.mass_matrix(*consts, q2)).max())
+    qs = np.stack([q1, q2], axis=-1)[: ctx.sizes.peer_loop]
+    peer, mj = peers.mujoco_mass_matrix(robot, qs, 3)
+    row.peers.append(peer)
+    row.extra["mujoco_max_abs_diff_kg_m2"] = float(np.abs(mj - mm[: len(qs)]).max())
+    row.peers += peers.pinocchio_peers(robot, qs, "mass_matrix", 3)
+    row.peers.append(Peer("roboticstoolbox", "no API" if peers.installed("roboticstoolbox") else "not installed",
+                          note="ETS kinematic chains carry no inertia"))
+    _peer_checks(row, "mass_matrix")
+    row.notes.append(f"agreement: |ours - MuJoCo| <= {row.extra['mujoco_max_abs_diff_kg_m2']:.1e} kg m² "
+                     f"(MuJoCo link x/y inertias raised to {peers._MIN_INERTIA:g}, which the planar M ignores)")
+    return row
+
+
+def _peak_ratio(fn: Callable[[], Any], in_bytes: int) -> tuple[float, int, int]:
+    """(inputs + peak of new allocations) / (inputs + outputs), with the peak and the output bytes."""
+    tracemalloc.start()
+    try:
+        tracemalloc.reset_peak()
+        out = fn()
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    arrays = out if isinstance(out, tuple) else (out,)
+    out_bytes = sum(a.nbytes for a in arrays)
+    return (in_bytes + peak) / (in_bytes + out_bytes), peak, out_bytes
+
+
+def case_memory(ctx: Context) -> Row:
+    from scaralab import kinematics
+
+    n = ctx.sizes.memory
+    robot = ctx.robot
+    q1, q2 = poses(ctx, n)
+    x, y = kernels.fk(robot.a, robot.b, q1, q2)
+    row = Row("memory", "peak memory / (inputs + outputs)", f"{n:.0e} poses", n)
+    items: list[tuple[str, Callable[[], Any], int]] = [
+        ("forward", lambda: kinematics.forward(robot, q1, q2), q1.nbytes + q2.nbytes),
+        ("inverse", lambda: (lambda s: (s.q1, s.q2, s.status))(kinematics.inverse(robot, x, y)), x.nbytes + y.nbytes),
+        ("jacobian", lambda: kinematics.jacobian(robot, q1, q2), q1.nbytes + q2.nbytes),
+    ]
+    dynamics = optional("scaralab.dynamics")
+    if dynamics is not None:
+        items.append(("mass_matrix", lambda: dynamics.mass_matrix(robot, q2), q2.nbytes))
+    pose_modal = optional("scaralab.pose_modal")
+    if pose_modal is not None:
+        items.append(("modal_map", lambda: pose_modal.pose_frequencies_hz(robot, q2), q2.nbytes))
+    for name, fn, in_bytes in items:
+        ratio, peak, out_bytes = _peak_ratio(fn, in_bytes)
+        row.extra[f"{name}_ratio"] = ratio
+        row.extra[f"{name}_peak_new_bytes"] = peak
+        row.extra[f"{name}_output_bytes"] = out_bytes
+        row.checks.append(Check(f"{name} peak/(in+out)", ratio, TARGET_MEMORY_RATIO, "<=", "×"))
+    row.notes.append("peak of new allocations from tracemalloc (numpy reports its buffers to it), "
+                     "inputs allocated before tracing")
+    return row
+
