@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from .context import TARGET_HELP_S, TARGET_REPORT_S, Context
