@@ -244,6 +244,9 @@ def markdown(rows: list[Row], machine: dict[str, Any], command: str) -> str:
         blas_s += f" {blas['version']}"
     load = machine.get("load_average_1_5_15_min")
     load_s = f", load average {load[0]:g} / {load[1]:g} / {load[2]:g} (1/5/15 min) at the end" if load else ""
+    util = machine.get("in_process_cpu_utilisation")
+    if util is not None:
+        load_s += f", the in-process rows got {util:.0%} of a core (CPU/wall)"
     out = [
         f"Machine: {machine['cpu_model']}, {machine['usable_cores']} cores{load_s}, Python {machine['python']}, "
         f"numpy {machine['numpy']} ({blas_s}), scipy {machine['scipy']}.  Command: `{command}`.",

@@ -14,6 +14,8 @@ from .harness import machine_info, markdown, to_json_dict
 
 __all__ = ["run", "main"]
 
+SUBPROCESS_ROWS = {"cli_help", "report"}
+
 
 def run(smoke: bool = False, only: list[str] | None = None, log: Callable[[str], None] | None = None,
         command: str = "python -m benchmarks") -> tuple[dict[str, Any], str]:
@@ -37,18 +39,27 @@ def run(smoke: bool = False, only: list[str] | None = None, log: Callable[[str],
         load_start = [round(v, 2) for v in os.getloadavg()]
     except OSError:
         load_start = None
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     for case in CASES:
         key = case.__name__.removeprefix("case_")
         if only and key not in only:
             continue
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         row = case(ctx)
-        log(f"[bench] {row.key}: {row.status} ({time.perf_counter() - t:.1f} s)")
+        row.extra["row_wall_s"] = time.perf_counter() - t
+        row.extra["row_cpu_s"] = time.process_time() - c
+        log(f"[bench] {row.key}: {row.status} ({row.extra['row_wall_s']:.1f} s)")
         rows.append(row)
     total = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0
     machine = machine_info()
     machine["load_average_at_start_1_5_15_min"] = load_start
+    # CPU time over wall time of the in-process rows: well below 1 means the machine was shared
+    # and the wall-clock timings are inflated (the subprocess rows wait on children and are excluded)
+    inproc = [r for r in rows if r.key not in SUBPROCESS_ROWS]
+    wall = sum(r.extra.get("row_wall_s", 0.0) for r in inproc)
+    machine["in_process_cpu_utilisation"] = (sum(r.extra.get("row_cpu_s", 0.0) for r in inproc) / wall) if wall else None
+    machine["process_cpu_s"] = cpu
     return to_json_dict(rows, machine, command, smoke, total), markdown(rows, machine, command)
 
 
