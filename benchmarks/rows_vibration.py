@@ -119,8 +119,8 @@ def case_frf(ctx: Context) -> Row:
         err = float(np.abs(ref[ok] - fused[ok]).max() / np.abs(ref[ok]).max())
         row.extra["max_rel_diff_fused_vs_ours"] = err
         row.notes.append(f"|fused - tip_frf| / max <= {err:.1e} at q2 = {q2[i]:.3f} rad")
-    row.notes.append("scaralab: a Python loop over poses of tip_frf (vectorised over frequencies: one batched complex "
-                     "np.linalg.solve); no pose-batched FRF exists. Baseline: the same T D⁻¹ Tᵀ fused into one rational "
+    row.notes.append("scaralab: a Python loop over poses of tip_response.tip_frf (vectorised over frequencies); no "
+                     "pose-batched FRF exists. Baseline: the same T D⁻¹ Tᵀ fused into one rational "
                      "function per entry (adjugate, det D as a polynomial in jω), all poses at once in cache-sized blocks; "
                      f"tip_frf's own method batched over poses (np.linalg.solve) takes {fmt_seconds(row.extra['batched_solve_s'])}; "
                      "systems are built outside the timing")
@@ -131,8 +131,10 @@ def case_frf(ctx: Context) -> Row:
 
         with np.errstate(all="ignore"):
             row.extra["receptance_loop_s"] = time_call(joint, reps, warmup=0 if not ctx.smoke else 1).median_s
-        row.notes.append(f"joint-space receptance (frequency_response.receptance, modal sum) looped over the poses: "
-                         f"{fmt_seconds(row.extra['receptance_loop_s'])}")
+        row.notes.append(f"the joint-space receptance alone (frequency_response.receptance) looped over the poses: "
+                         f"{fmt_seconds(row.extra['receptance_loop_s'])}, so the rest of tip_frf (tip transform "
+                         f"T H Tᵀ on stacked 2×2 complex matrices, checks) costs about "
+                         f"{fmt_seconds(max(0.0, row.ours_s - row.extra['receptance_loop_s']))}")
     scale = 1e7 / (nf * npose)
     row.checks.append(Check("time for 1e4 × 1e3", row.ours_s * scale, TARGET_FRF_S, "<=", " s",
                             "smoke: scaled to 1e7 pose-frequencies" if ctx.smoke else ""))
