@@ -100,7 +100,7 @@ def case_frf(ctx: Context) -> Row:
         for s in systems:
             tip_response.tip_frf(s, freq_hz)
 
-    def solve() -> np.ndarray:  # tip_frf's formula, batched over poses too: T solve(D, Tᵀ)
+    def solve() -> np.ndarray:  # the same formula by batched LAPACK solves: T solve(D, Tᵀ)
         w = omega[None, :, None, None]
         dyn = k[:, None] - w * w * m[:, None] + 1j * w * c[:, None]
         rhs = np.broadcast_to(np.swapaxes(t, -1, -2)[:, None], dyn.shape).astype(complex)
@@ -122,7 +122,8 @@ def case_frf(ctx: Context) -> Row:
     row.notes.append("scaralab: a Python loop over poses of tip_response.tip_frf (vectorised over frequencies); no "
                      "pose-batched FRF exists. Baseline: the same T D⁻¹ Tᵀ fused into one rational "
                      "function per entry (adjugate, det D as a polynomial in jω), all poses at once in cache-sized blocks; "
-                     f"tip_frf's own method batched over poses (np.linalg.solve) takes {fmt_seconds(row.extra['batched_solve_s'])}; "
+                     f"the textbook batched route, np.linalg.solve on all poses × frequencies, takes "
+                     f"{fmt_seconds(row.extra['batched_solve_s'])}; "
                      "systems are built outside the timing")
     if frequency_response is not None:
         def joint() -> None:
