@@ -233,7 +233,22 @@ def machine_info() -> dict[str, Any]:
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "blas": _blas(),
+        "peers": {name: _version(name) for name in ("mujoco", "pinocchio", "roboticstoolbox")},
     }
+
+
+def _version(module: str) -> str:
+    """Installed version of a distribution-backed module, or "not installed"."""
+    import importlib.metadata
+    import importlib.util
+
+    if importlib.util.find_spec(module) is None:
+        return "not installed"
+    dist = {"pinocchio": "pin", "roboticstoolbox": "roboticstoolbox-python"}.get(module, module)
+    try:
+        return importlib.metadata.version(dist)
+    except importlib.metadata.PackageNotFoundError:
+        return "installed (version unknown)"
 
 
 def markdown(rows: list[Row], machine: dict[str, Any], command: str) -> str:
@@ -249,7 +264,8 @@ def markdown(rows: list[Row], machine: dict[str, Any], command: str) -> str:
         load_s += f", the in-process rows got {util:.0%} of a core (CPU/wall)"
     out = [
         f"Machine: {machine['cpu_model']}, {machine['usable_cores']} cores{load_s}, Python {machine['python']}, "
-        f"numpy {machine['numpy']} ({blas_s}), scipy {machine['scipy']}.  Command: `{command}`.",
+        f"numpy {machine['numpy']} ({blas_s}), scipy {machine['scipy']}; peers: "
+        + ", ".join(f"{k} {v}" for k, v in machine.get("peers", {}).items()) + f".  Command: `{command}`.",
         "",
         "| benchmark | size | scaralab | baseline | ours / baseline | fastest peer (this run) | speedup vs peer | status |",
         "|---|---|---|---|---|---|---|---|",
