@@ -3,7 +3,8 @@
 Every timing is the median of ``repeats`` samples after ``warmup`` untimed
 calls, all in one process and one run; a call faster than ``min_sample_s`` is
 looped inside a sample and divided, so sub-millisecond calls are not timer
-noise.
+noise.  A row's scaralab call and its baseline are timed with interleaved
+samples (:func:`time_pair`), so their ratio survives a shared machine.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable
 
-__all__ = ["Timing", "time_call", "Check", "Peer", "Row", "machine_info", "markdown", "to_json_dict", "fmt_seconds"]
+__all__ = ["Timing", "time_call", "time_pair", "Check", "Peer", "Row", "machine_info", "markdown", "to_json_dict", "fmt_seconds"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,30 @@ def time_call(fn: Callable[[], Any], repeats: int = 5, warmup: int = 1, min_samp
             fn()
         samples.append((time.perf_counter() - t0) / number)
     return Timing(statistics.median(samples), min(samples), repeats, number)
+
+
+def time_pair(fa: Callable[[], Any], fb: Callable[[], Any], repeats: int = 5, warmup: int = 1,
+              min_sample_s: float = 0.002) -> tuple[Timing, Timing]:
+    """Time two calls with their samples interleaved (a, b, a, b, ...), so that a change of load on a
+    shared machine hits both alike and their ratio stays meaningful; seconds per call of each."""
+    def calibrate(fn: Callable[[], Any]) -> int:
+        for _ in range(warmup):
+            fn()
+        t0 = time.perf_counter()
+        fn()
+        first = time.perf_counter() - t0
+        return 1 if first >= min_sample_s else min(1000, max(1, math.ceil(min_sample_s / max(first, 1e-9))))
+
+    na, nb = calibrate(fa), calibrate(fb)
+    sa: list[float] = []
+    sb: list[float] = []
+    for _ in range(repeats):
+        for fn, number, samples in ((fa, na, sa), (fb, nb, sb)):
+            t0 = time.perf_counter()
+            for _ in range(number):
+                fn()
+            samples.append((time.perf_counter() - t0) / number)
+    return (Timing(statistics.median(sa), min(sa), repeats, na), Timing(statistics.median(sb), min(sb), repeats, nb))
 
 
 @dataclass

@@ -43,13 +43,13 @@ def mujoco_model(robot: Any) -> Any:
     l1, l2 = robot.link1, robot.link2
     b = l2.length
     tips = ""
-    mqt = robot.quill.mass + robot.tool.mass
-    if mqt > 0:
-        iz = robot.quill.inertia_zz + robot.tool.inertia_zz
-        tips += f'<body pos="{b!r} 0 0"><inertial pos="0 0 0" mass="{mqt!r}" diaginertia="{max(_MIN_INERTIA, iz)!r} {max(_MIN_INERTIA, iz)!r} {iz!r}"/></body>'
-    if robot.payload.mass > 0:
-        e, iz = robot.payload.offset, robot.payload.inertia_zz
-        tips += f'<body pos="{b + e!r} 0 0"><inertial pos="0 0 0" mass="{robot.payload.mass!r}" diaginertia="{max(_MIN_INERTIA, iz)!r} {max(_MIN_INERTIA, iz)!r} {iz!r}"/></body>'
+    lumped = [(b, robot.quill.mass + robot.tool.mass, robot.quill.inertia_zz + robot.tool.inertia_zz),
+              (b + robot.payload.offset, robot.payload.mass, robot.payload.inertia_zz)]
+    for pos, mass, izz in lumped:  # welded point bodies at the end of link 2
+        if mass > 0:
+            ixx = max(_MIN_INERTIA, izz)
+            tips += (f'<body pos="{pos!r} 0 0"><inertial pos="0 0 0" mass="{mass!r}" '
+                     f'diaginertia="{ixx!r} {ixx!r} {izz!r}"/></body>')
     link2 = _body("link2", l1.length, l2.mass, l2.com, l2.inertia_zz, f'<site name="tip" pos="{b!r} 0 0"/>{tips}')
     xml = ('<mujoco><option gravity="0 0 0"/><worldbody>'
            + _body("link1", 0.0, l1.mass, l1.com, l1.inertia_zz, link2)

@@ -10,7 +10,7 @@ import numpy as np
 from . import kernels, peers
 from .context import (QUOTED, TARGET_MEMORY_RATIO, TARGET_RATIO_BARE, TARGET_ROUND_TRIP_M, TARGET_SPEEDUP_PEER,
                       Context, optional, poses)
-from .harness import Check, Peer, Row, fmt_seconds, time_call
+from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
 __all__ = ["case_fk", "case_ik", "case_jacobian", "case_mass_matrix", "case_memory", "case_fk_float32"]
 
@@ -41,8 +41,9 @@ def case_fk(ctx: Context) -> Row:
     robot, a, b = ctx.robot, ctx.robot.a, ctx.robot.b
     q1, q2 = poses(ctx, n)
     row = Row("fk", "forward kinematics", f"{n:.0e} poses", n)
-    row.ours_s = time_call(lambda: kinematics.forward(robot, q1, q2), ctx.sizes.repeats).median_s
-    row.bare_s = time_call(lambda: kernels.fk(a, b, q1, q2), ctx.sizes.repeats).median_s
+    ours_t, bare_t = time_pair(lambda: kinematics.forward(robot, q1, q2),
+                               lambda: kernels.fk(a, b, q1, q2), ctx.sizes.repeats)
+    row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
     x, y = kinematics.forward(robot, q1, q2)
     xb, yb = kernels.fk(a, b, q1, q2)
     row.extra["max_abs_diff_vs_bare_m"] = float(max(np.abs(x - xb).max(), np.abs(y - yb).max()))
@@ -67,8 +68,9 @@ def case_fk_float32(ctx: Context) -> Row:
     f1, f2 = q1.astype(np.float32), q2.astype(np.float32)
     row = Row("fk_float32", "FK, float32 bare kernel (option weighed)", f"{n:.0e} poses", n,
               bare_label="bare numpy float64")
-    row.ours_s = time_call(lambda: kernels.fk_float32(a, b, f1, f2), ctx.sizes.repeats).median_s
-    row.bare_s = time_call(lambda: kernels.fk(a, b, q1, q2), ctx.sizes.repeats).median_s
+    ours_t, bare_t = time_pair(lambda: kernels.fk_float32(a, b, f1, f2),
+                               lambda: kernels.fk(a, b, q1, q2), ctx.sizes.repeats)
+    row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
     x, y = kernels.fk(a, b, q1, q2)
     x32, y32 = kernels.fk_float32(a, b, f1, f2)
     err = float(np.hypot(x32 - x, y32 - y).max())
@@ -85,8 +87,9 @@ def case_ik(ctx: Context) -> Row:
     robot, a, b = ctx.robot, ctx.robot.a, ctx.robot.b
     x, y, _, _ = _targets(ctx, n)
     row = Row("ik", "inverse kinematics (elbow-down, status masks)", f"{n:.0e} targets", n)
-    row.ours_s = time_call(lambda: kinematics.inverse(robot, x, y), ctx.sizes.repeats).median_s
-    row.bare_s = time_call(lambda: kernels.ik(a, b, x, y), ctx.sizes.repeats).median_s
+    ours_t, bare_t = time_pair(lambda: kinematics.inverse(robot, x, y),
+                               lambda: kernels.ik(a, b, x, y), ctx.sizes.repeats)
+    row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
     sol = kinematics.inverse(robot, x, y)
     xr, yr = kinematics.forward(robot, sol.q1, sol.q2)
     err = float(np.hypot(xr - x, yr - y).max())
@@ -122,8 +125,9 @@ def case_jacobian(ctx: Context) -> Row:
     robot, a, b = ctx.robot, ctx.robot.a, ctx.robot.b
     q1, q2 = poses(ctx, n)
     row = Row("jacobian", "Jacobian (..., 2, 2)", f"{n:.0e} poses", n)
-    row.ours_s = time_call(lambda: kinematics.jacobian(robot, q1, q2), ctx.sizes.repeats).median_s
-    row.bare_s = time_call(lambda: kernels.jacobian(a, b, q1, q2), ctx.sizes.repeats).median_s
+    ours_t, bare_t = time_pair(lambda: kinematics.jacobian(robot, q1, q2),
+                               lambda: kernels.jacobian(a, b, q1, q2), ctx.sizes.repeats)
+    row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
     jac = kinematics.jacobian(robot, q1, q2)
     qs = np.stack([q1, q2], axis=-1)[: ctx.sizes.peer_loop]
     peer, mj = peers.mujoco_jacobian(robot, qs, 3)
@@ -146,8 +150,9 @@ def case_mass_matrix(ctx: Context) -> Row:
     robot = ctx.robot
     q1, q2 = poses(ctx, n)
     consts = kernels.mass_matrix_constants(dynamics.mass_matrix(robot, 0.0), dynamics.mass_matrix(robot, np.pi / 2))
-    row.ours_s = time_call(lambda: dynamics.mass_matrix(robot, q2), ctx.sizes.repeats).median_s
-    row.bare_s = time_call(lambda: kernels.mass_matrix(*consts, q2), ctx.sizes.repeats).median_s
+    ours_t, bare_t = time_pair(lambda: dynamics.mass_matrix(robot, q2),
+                               lambda: kernels.mass_matrix(*consts, q2), ctx.sizes.repeats)
+    row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
     mm = dynamics.mass_matrix(robot, q2)
     row.extra["max_abs_diff_vs_bare_kg_m2"] = float(np.abs(mm - kernels.mass_matrix(*consts, q2)).max())
     qs = np.stack([q1, q2], axis=-1)[: ctx.sizes.peer_loop]

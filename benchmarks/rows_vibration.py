@@ -8,7 +8,7 @@ import numpy as np
 
 from . import kernels
 from .context import QUOTED, TARGET_FRF_S, TARGET_MODAL_S, TARGET_MODAL_SPEEDUP, Context, optional, poses
-from .harness import Check, Peer, Row, fmt_seconds, time_call
+from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
 __all__ = ["case_modal_map", "case_frf", "case_response"]
 
@@ -26,7 +26,6 @@ def case_modal_map(ctx: Context) -> Row:
 
     robot = ctx.robot
     _, q2 = poses(ctx, n)
-    row.ours_s = time_call(lambda: pose_modal.pose_frequencies_hz(robot, q2), ctx.sizes.repeats).median_s
     fr = pose_modal.pose_frequencies_hz(robot, q2)
     k = flexible_joint.joint_matrices(robot)[0]
     consts = kernels.mass_matrix_constants(dynamics.mass_matrix(robot, 0.0), dynamics.mass_matrix(robot, np.pi / 2))
@@ -35,7 +34,8 @@ def case_modal_map(ctx: Context) -> Row:
     def bare() -> np.ndarray:
         return np.sqrt(kernels.generalized_eigvals_2x2(kernels.mass_matrix(*consts, q2), kk)) / (2.0 * np.pi)
 
-    row.bare_s = time_call(bare, ctx.sizes.repeats).median_s
+    ours_t, bare_t = time_pair(lambda: pose_modal.pose_frequencies_hz(robot, q2), bare, ctx.sizes.repeats)
+    row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
     # the loop of scipy.linalg.eigh the issue measures, on a sample, extrapolated per pose
     m = ctx.sizes.eigh_sample
     ms = dynamics.mass_matrix(robot, q2[:m])

@@ -98,3 +98,50 @@ def test_correctness_figures_carried_by_the_rows(smoke):
         assert rows["frf"]["extra"]["max_rel_diff_fused_vs_ours"] <= 1e-10
     if rows["response"]["status"] != "SKIP":
         assert rows["response"]["extra"]["max_rel_diff_vs_solve_ivp"] <= 1e-7
+
+
+def _import_benchmarks():
+    sys.path.insert(0, str(ROOT))
+    try:
+        from benchmarks import kernels, peers
+    finally:
+        sys.path.remove(str(ROOT))
+    return kernels, peers
+
+
+def test_fused_tip_frf_equals_the_inverse_with_nonproportional_damping():
+    # tier 1: T (K - w^2 M + j w C)^-1 T^T by np.linalg.inv, to 1e-12 of the peak, with damping
+    # that the modal sum could not represent (diagonal joint dampers)
+    import numpy as np
+
+    kernels, _ = _import_benchmarks()
+    rng = np.random.default_rng(3)
+    p, f = 7, 301
+    a = rng.normal(size=(p, 2, 2))
+    m = a @ np.swapaxes(a, -1, -2) + 0.5 * np.eye(2)
+    k = np.broadcast_to(np.diag([900.0, 400.0]), (p, 2, 2))
+    c = np.broadcast_to(np.diag([1.5, 0.2]), (p, 2, 2))
+    t = rng.normal(size=(p, 2, 2))
+    w = np.linspace(0.0, 120.0, f)
+    fused = kernels.frf_tip_rational(m, c, k, t, w, block=100)  # several pose blocks
+    dyn = k[:, None] - (w * w)[None, :, None, None] * m[:, None] + 1j * w[None, :, None, None] * c[:, None]
+    ref = t[:, None] @ np.linalg.inv(dyn) @ np.swapaxes(t, -1, -2)[:, None]
+    assert np.abs(fused - ref).max() <= 1e-12 * np.abs(ref).max()
+
+
+def test_mujoco_model_mass_matrix_equals_the_lumped_dynamics_with_tip_bodies():
+    # an independent engine: MuJoCo's CRB mass matrix of the benchmark MJCF (quill, tool, offset payload
+    # welded at the end of link 2) equals scaralab.dynamics.mass_matrix to 1e-12 kg m^2
+    import dataclasses
+
+    import numpy as np
+
+    from scaralab import dynamics
+    from scaralab.robot import Payload, Quill, Scara, Tool
+
+    _, peers = _import_benchmarks()
+    robot = dataclasses.replace(Scara.paper(), payload=Payload(mass=0.7, inertia_zz=0.002, offset=0.1),
+                                tool=Tool(mass=0.3), quill=Quill(mass=0.4, inertia_zz=0.001))
+    q = np.random.default_rng(4).uniform(-3.0, 3.0, (40, 2))
+    _, mj = peers.mujoco_mass_matrix(robot, q, 1)
+    assert np.abs(mj - dynamics.mass_matrix(robot, q[:, 1])).max() <= 1e-12
