@@ -79,8 +79,11 @@ def plot_mode_shapes(modal, ax=None, amplitude: float = 0.35) -> Any:
         fig, axes = new_axes(None, ncols=n, figsize=(3.6 * n, 4.4))
         axes = np.atleast_1d(axes)
     else:
-        fig, axes = ax.figure, np.atleast_1d(ax)
+        axes = np.atleast_1d(ax).ravel()
+        fig = axes[0].figure
     rest = arm_points(system, np.zeros(n))
+    label = system.metadata.get("model", system.name) + (" (as printed)" if system.metadata.get("printed") else "")
+    label = label if len(label) <= 40 else label[:39] + "…"
     for j, a in enumerate(axes[:n]):
         shape = modal.shapes[:, j]
         link = np.asarray(system.metadata.get("link_angle_matrix", np.eye(2))) @ shape
@@ -94,11 +97,11 @@ def plot_mode_shapes(modal, ax=None, amplitude: float = 0.35) -> Any:
         a.set_xlabel("x [m]")
         a.set_ylabel("y [m]")
         comps = ", ".join(f"{c:.3g}" for c in shape)
-        a.set_title(f"Mode {j + 1}: {modal.freq_hz[j]:.4g} Hz\nφ = ({comps})", fontsize=10)
+        a.set_title(f"{label}\nmode {j + 1}: {modal.freq_hz[j]:.4g} Hz, φ = ({comps})", fontsize=9)
         a.grid(True, alpha=0.3)
         if j == 0:
-            a.legend(fontsize=8, loc="lower left")
-    fig.suptitle(f"Mode shapes (Fig. 12 of [1]) — {system.name}", fontsize=11)
+            a.legend(fontsize=7, loc="upper left")
+    fig.suptitle("Mode shapes (Fig. 12 of [1]), deformed over undeformed arm", fontsize=11)
     return fig
 
 
@@ -151,7 +154,7 @@ def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
     a.set_ylabel("amplitude")
     a.set_title(f"Frequency response: {frf.label} — {frf.system.name}", fontsize=10)
     a.legend(fontsize=8)
-    a.grid(True, which="both", alpha=0.3)
+    a.grid(True, alpha=0.3)
     if len(axes) > 1:
         b = axes[1]
         for i, nm in enumerate(frf.system.dof_names):
@@ -234,12 +237,17 @@ def plot_random(rv, ax=None) -> Any:
     else:
         fig, axes = ax.figure, np.atleast_1d(ax)
     f = rv.freq_hz
-    pos = f > 0
+    peak = f[np.argmax(np.abs(rv.response_psd[:, 0, 0]))]
+    pos = f >= max(f[f > 0].min(initial=peak), 1e-2 * peak)
+    if pos.sum() > 3000:  # thin the (resonance-refined) integration grid for drawing
+        keep = np.zeros_like(pos)
+        keep[np.flatnonzero(pos)[:: int(np.ceil(pos.sum() / 3000))]] = True
+        pos = keep
     a = axes[0]
     a.loglog(f[pos], np.where(rv.input_psd[pos] > 0, rv.input_psd[pos], np.nan), "k")
     a.set_ylabel("force PSD [N²/Hz]")
     a.set_title(f"Random vibration: {rv.psd.describe()} — {rv.system.name}", fontsize=10)
-    a.grid(True, which="both", alpha=0.3)
+    a.grid(True, alpha=0.3)
     b = axes[-1]
     for i, nm in enumerate(rv.system.dof_names):
         y = np.degrees(np.sqrt(np.abs(rv.response_psd[pos, i, i].real))) ** 2
@@ -248,10 +256,8 @@ def plot_random(rv, ax=None) -> Any:
         y = 1e6 * rv.tip_psd[pos, 0]
         b.loglog(f[pos], np.where(y > 0, y, np.nan), "k", lw=2,
                  label=f"tip: RMS {1e3 * rv.tip_rms[0]:.3g} mm [mm²/Hz]")
-    peak = f[np.argmax(np.abs(rv.response_psd[:, 0, 0]))]
-    b.set_xlim(left=max(f[pos].min(), 1e-2 * peak))
     b.set_xlabel("frequency [Hz]")
     b.set_ylabel("response PSD")
     b.legend(fontsize=8)
-    b.grid(True, which="both", alpha=0.3)
+    b.grid(True, alpha=0.3)
     return fig

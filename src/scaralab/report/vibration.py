@@ -1,0 +1,212 @@
+"""Report section: vibration of the paper's model (§3-4, Fig. 12 and conclusions 1-3 of [1]).
+
+The derivation of eq. (27) from the energies, its errata, the eigen table,
+the Fig. 12 mode shapes, the time response of eqs. (31)-(36), the frequency
+response, a parameter study, a resonance check and a random-vibration
+example, for the report's robot (Table 1 by default).
+
+References
+----------
+.. [1] "Vibration and kinematic analysis of SCARA robot structure".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from . import ReportOptions, Section, escape, table_html
+
+__all__ = ["vibration_section"]
+
+_ERRATA = [
+    ("Eq. (13)", "The 2nd and 4th terms ½m₁(L₁θ̇₁)², ½m₂(L₂θ̇₂)² act as rotary inertias m_iL_i² about the centres of "
+     "mass: 12× a uniform rod's m L²/12 (Table 1: 0.083 kg m²). Kept as written in the paper model; the pendulum "
+     "model uses Table 1's inertias."),
+    ("Eq. (14)", "v₂² = (L₁θ̇₁ + ½L₂θ̇₂)² is the small-angle form (θ₂ − θ₁ ≈ 0) of the exact "
+     "L₁²θ̇₁² + ¼L₂²θ̇₂² + L₁L₂θ̇₁θ̇₂cos(θ₂ − θ₁); both linearise to the same M."),
+    ("Eq. (16)", "The potential energy is gravity acting in the plane of motion, θ from the downward vertical: "
+     "the energies describe a double pendulum hanging in a vertical plane, not a horizontal SCARA."),
+    ("Eq. (23), (27)", "Q₂ = F₀ puts a force [N] where the generalized force of an angle [N m] belongs, and Q₁ = 0 "
+     "drops the moment about joint 1. Virtual work of a horizontal force F₀ at the free end of link 2 gives "
+     "Q = Jᵀ F = [F₀L₁cos θ₁, F₀L₂cos θ₂] ≈ [F₀L₁, F₀L₂]."),
+    ("Eq. (25)", "θ̈ lacks its subscript: it is θ̈₂."),
+    ("Eq. (27)", "M₂₂ is printed (5/4)m₂L₁²; eq. (21) and the derivation give (5/4)m₂L₂² (invisible with "
+     "Table 1's L₁ = L₂)."),
+    ("§3", "\"The uncoupled equations of motion\": eqs. (25)-(26) are coupled through M₁₂ = ½m₂L₁L₂."),
+    ("Eq. (29)", "The eigenvalues λ of D = M⁻¹K are ω² [rad²/s²], not the natural frequencies."),
+    ("Eq. (31)", "The forcing is written {f₀, 0} (on θ₁), contradicting eq. (27)'s {0, F₀}."),
+    ("Eqs. (32)-(36)", "Only the homogeneous solution is given. With the zero initial conditions (35)-(36) it is "
+     "identically zero, so the procedure yields no forced response; the complete solution adds the particular "
+     "solution X sin Ωt, X = (K − Ω²M)⁻¹F₀, and the ICs fix the homogeneous constants."),
+    ("§4", "\"equation's (42, 43)\" do not exist: eqs. (33)-(34) are meant."),
+    ("Nomenclature", "[K] in N/m and [M] in kg: for angle coordinates they are N m/rad and kg m²; L_i is given "
+     "in mm while Table 1 is in m; θ_i in degrees while the small-angle model needs radians."),
+]
+
+
+def _pre(text: str) -> str:
+    return f"<pre>{escape(text)}</pre>"
+
+
+def vibration_section(robot, options: ReportOptions) -> Section:
+    """The section "Vibration of the paper's model" for ``robot``."""
+    from ..derivation import check_printed_steps, paper_derivation
+    from ..frequency_response import frequency_grid, frequency_response
+    from ..linear_system import modal_damping
+    from ..loads import generalized_force
+    from ..modal import modal_analysis
+    from ..models import ModelOptions, build_system
+    from ..plotting.vibration import plot_frequency_response
+    from ..random_vibration import random_response, white_noise
+    from ..resonance import resonance_check
+    from ..response import free_response, harmonic_response, reference_response
+    from ..studies import parameter_sweep
+
+    quick = options.quick
+    paper = build_system(robot, "paper")
+    printed = build_system(robot, "paper", ModelOptions(printed=True))
+    pend = build_system(robot, "pendulum")
+    figures: dict = {}
+    data: dict = {}
+    html: list[str] = []
+
+    html.append(
+        "<p><strong>What the paper's energies describe.</strong> Eqs. (13)-(16) of [1] are the energies of a "
+        "double pendulum hanging in a <em>vertical</em> plane (gravity in the plane of motion; θ₁, θ₂ the absolute "
+        "link angles from the downward vertical, small angles) &mdash; a SCARA turned on its side. Link i is a "
+        "point mass at L_i/2 with a rotary inertia m_iL_i² about it, twelve times a uniform rod's. A real SCARA "
+        "moves in a horizontal plane where gravity does no work on the two rotary joints; its vibration comes "
+        "from joint and drive compliance (the flexible-joint models). The <code>paper</code> model keeps the "
+        "energies as written and corrects the algebra between them and eq. (27); the <code>pendulum</code> model "
+        "is the same hanging arm with Table 1's centres of mass and inertias (and any quill, tool and payload).</p>")
+
+    # -- derivation ------------------------------------------------------------------------------
+    d = paper_derivation()
+    tex = d.latex()
+    html.append("<h3>Derivation (sympy, Lagrange's equation eq. (24))</h3>")
+    html.append("<p>Kinetic energy, eqs. (13)-(15), and potential energy, eq. (16):</p>" + _pre(tex["T"] + "\n" + tex["V"]))
+    html.append("<p>Linearised about θ = 0, with the generalized forces of a horizontal force F₀ at the free end of "
+                "link 2 by virtual work (Q = Jᵀ F) and the tip deflection map:</p>"
+                + _pre("\n".join([tex["eom"], tex["M"], tex["K"], tex["Q"], tex["tip"]])))
+    checks = check_printed_steps()
+    labels = {"17": "eq. (17) d/dt ∂T/∂θ̇₁", "18": "eq. (18) ∂V/∂θ₁", "19": "eq. (19) ∂V/∂θ₁, small angle",
+              "21": "eq. (21) d/dt ∂T/∂θ̇₂", "22": "eq. (22) ∂V/∂θ₂", "23": "eq. (23) Q₂ = F₀",
+              "25": "eq. (25) as printed (θ̈)", "25 with θ̈→θ̈2": "eq. (25) with θ̈ read as θ̈₂",
+              "26 left side": "eq. (26) left side", "27M": "eq. (27) mass matrix", "27K": "eq. (27) stiffness matrix",
+              "27Q": "eq. (27) right side [0, F₀]"}
+    html.append(table_html(["printed step", "equals the derivation?"],
+                           [[labels[k], "yes" if v else "NO (erratum)"] for k, v in checks.items()],
+                           "Every printed step of eqs. (17)-(27) checked symbolically"))
+    html.append("<h3>Errata of §3-4</h3><div class='erratum'><ul>"
+                + "".join(f"<li><strong>{escape(w)}</strong>: {escape(t)}</li>" for w, t in _ERRATA)
+                + "</ul>Proofs: <code>docs/errata.md</code>, tests in <code>tests/test_derivation.py</code>.</div>")
+
+    # -- eigen table -----------------------------------------------------------------------------
+    modal = {nm: modal_analysis(s) for nm, s in (("paper (corrected)", paper), ("paper as printed, eq. (27)", printed),
+                                                  ("pendulum (Table 1 inertias)", pend))}
+    rows = []
+    for nm, r in modal.items():
+        for j in range(r.system.n):
+            rows.append([nm, j + 1, float(r.omega[j]), float(r.freq_hz[j]),
+                         ", ".join(f"{x:.5g}" for x in r.shapes[:, j])])
+    html.append("<h3>Natural frequencies and mode shapes (eqs. (28)-(30))</h3>")
+    html.append("<p>The paper prints no frequency values; the printed-model rows are what eq. (27) as printed gives "
+                f"for this robot. M (corrected) = {escape(np.round(paper.mass_matrix, 6).tolist())} kg m², "
+                f"K = {escape(np.round(paper.stiffness_matrix, 6).tolist())} N m/rad. Both eigen routes agree: "
+                f"eigh(K, M) and D = M⁻¹K differ by "
+                f"{np.abs(modal['paper (corrected)'].eigenvalues - modal['paper (corrected)'].eigenvalues_dynamic).max():.1e} rad²/s².</p>")
+    html.append(table_html(["model", "mode", "ω [rad/s]", "f [Hz]", "mode shape (θ₁, θ₂), first = 1"], rows,
+                           "Eigen table"))
+    data["vibration_modes.csv"] = "model,mode,omega_rad_s,freq_hz,shape\n" + "\n".join(
+        f"{r[0]},{r[1]},{r[2]:.10g},{r[3]:.10g},\"{r[4]}\"" for r in rows) + "\n"
+    if abs(robot.link1.length - robot.link2.length) < 1e-12:
+        alt = robot.replace_path("link2", dataclasses.replace(robot.link2, length=0.6 * robot.link2.length,
+                                                              com=0.6 * robot.link2.com))
+        fa = modal_analysis(build_system(alt, "paper")).freq_hz
+        fb = modal_analysis(build_system(alt, "paper", ModelOptions(printed=True))).freq_hz
+        html.append(f"<p>With L₁ = L₂ the M₂₂ erratum is invisible. For L₂ = 0.6 L₁ the corrected model gives "
+                    f"f = {fa[0]:.4g}, {fa[1]:.4g} Hz, the printed one {fb[0]:.4g}, {fb[1]:.4g} Hz.</p>")
+    from ..plotting import new_axes
+
+    fig, axes = new_axes(None, nrows=2, ncols=paper.n, figsize=(3.6 * paper.n, 8.4))
+    modal["paper (corrected)"].plot(axes[0])
+    modal["pendulum (Table 1 inertias)"].plot(axes[1])
+    figures["vibration_fig12_modes"] = fig
+    html.append("<p>Fig. 12 of [1] redrawn: each mode as the deformed arm (solid and dotted: ± half a cycle) over "
+                "the undeformed hanging arm; top the paper model, bottom the pendulum.</p>"
+                "{{figure:vibration_fig12_modes}}")
+
+    # -- time response ---------------------------------------------------------------------------
+    f1 = float(modal["paper (corrected)"].freq_hz[0])
+    w = 2 * np.pi * 0.8 * f1
+    t = np.linspace(0.0, 20.0 if quick else 40.0, 801 if quick else 2001)
+    fvec = generalized_force(paper, 1.0)
+    resp = harmonic_response(paper, t, fvec, w)
+    homog = free_response(paper, t)
+    ref = reference_response(paper, t, lambda tau: fvec * np.sin(w * tau))
+    figures["vibration_time_response"] = resp.plot()
+    html.append("<h3>Time response (eqs. (31)-(36))</h3>"
+                f"<p>F₀ = 1 N at the free end of link 2, Ω = 0.8 ω₁ = {w:.4g} rad/s, zero initial conditions "
+                "(eqs. (35)-(36)). The paper's homogeneous solution (32)-(34) with these conditions is identically "
+                f"zero (max |θ| = {np.abs(homog.q).max():.1g} rad); the complete solution below adds the particular "
+                "solution X sin Ωt, X = (K − Ω²M)⁻¹Q, and the free terms the ICs demand. Closed form against "
+                f"solve_ivp: max difference {np.abs(resp.q - ref.q).max():.2e} rad. Largest tip deflection "
+                f"{1e3 * np.abs(resp.tip[:, 0]).max():.4g} mm.</p>{{{{figure:vibration_time_response}}}}")
+
+    # -- frequency response ----------------------------------------------------------------------
+    damped = modal_damping(paper, 0.02)
+    grid = frequency_grid(damped, 300 if quick else 1200)
+    corr = frequency_response(damped, grid, generalized_force(damped, 1.0), "Q = Jᵀ F (corrected)")
+    prn = frequency_response(damped, grid, generalized_force(damped, 1.0, printed=True), "Q = [0, F0] (printed)")
+    figures["vibration_frf"] = plot_frequency_response(corr, others=(prn,))
+    peaks = corr.peaks_hz()
+    html.append("<h3>Frequency response</h3><p>Steady-state amplitude of each angle and of the tip (the "
+                "\"accumulated deflection at the free end\") for F₀ = 1 N, modal damping ζ = 0.02 (the paper has "
+                "none; undamped amplitudes are infinite at resonance). Dashed: the tip under the printed forcing "
+                f"[0, F₀]. Tip resonance peaks at {', '.join(f'{p:.4g}' for p in peaks['tip_x'])} Hz; static tip "
+                f"deflection {1e3 * abs(corr.tip[0, 0]):.4g} mm (K⁻¹Q).</p>{{{{figure:vibration_frf}}}}")
+
+    # -- parameter study -------------------------------------------------------------------------
+    values = np.linspace(0.2, 3.0, 8 if quick else 15)
+    sweep = parameter_sweep(robot, "link2.mass", values, "paper")
+    sweep_p = parameter_sweep(robot, "link2.mass", values, "pendulum")
+    figures["vibration_sweep_m2"] = sweep.plot()
+    sweep_p.plot(figures["vibration_sweep_m2"].axes[0])
+    ax = figures["vibration_sweep_m2"].axes[0]
+    for line, lab in zip(ax.get_lines()[2:], ("pendulum mode 1", "pendulum mode 2")):
+        line.set_linestyle("--")
+        line.set_label(lab)
+    ax.legend()
+    ax.set_title("Parameter study: m₂ (solid: paper model, dashed: pendulum)")
+    html.append("<h3>Parameter study (conclusion 1)</h3>"
+                + table_html(sweep.header(), [[round(x, 6) for x in r] for r in sweep.rows()],
+                             "Paper model: natural frequencies and mode shapes against m₂")
+                + "{{figure:vibration_sweep_m2}}")
+    data["vibration_sweep_m2.csv"] = sweep.to_csv()
+
+    # -- resonance -------------------------------------------------------------------------------
+    cycle = 0.15
+    res = resonance_check(modal["paper (corrected)"], [cycle], harmonics=5)
+    figures["vibration_interference"] = res.plot()
+    html.append("<h3>Resonance check (conclusion 2)</h3>"
+                f"<p>Example: a pick-and-place cycle at {cycle:g} Hz and its first 5 harmonics against the natural "
+                f"frequencies, band ±{100 * res.band:.0f} %.</p>"
+                + table_html(["mode", "f_n [Hz]", "nearest h·f_e [Hz]", "h", "margin [%]", "status"],
+                             [[c["mode"], c["natural_frequency_hz"], c["exciting_frequency_hz"], c["harmonic"],
+                               100 * c["margin"], "inside band" if c["inside_band"] else "clear"]
+                              for c in res.closest()], "Separation margins")
+                + "{{figure:vibration_interference}}")
+
+    # -- random vibration ------------------------------------------------------------------------
+    rv = random_response(damped, white_noise(0.01), generalized_force(damped, 1.0), points=800 if quick else 4000)
+    figures["vibration_random"] = rv.plot()
+    rows = [[nm, float(rv.rms[i]), float(rv.lyapunov_rms[i])] for i, nm in enumerate(damped.dof_names)]
+    rows.append(["tip x [m]", float(rv.tip_rms[0]), float(rv.lyapunov_tip_rms[0])])
+    html.append("<h3>Random vibration (conclusion 3)</h3><p>A white horizontal tip force, one-sided PSD 0.01 N²/Hz, "
+                "ζ = 0.02: RMS by integrating S_yy = H S_FF Hᴴ, cross-checked by the Lyapunov equation.</p>"
+                + table_html(["response", "RMS (spectral) [rad or m]", "RMS (Lyapunov)"], rows, "RMS response")
+                + "{{figure:vibration_random}}")
+
+    return Section(title="Vibration of the paper's model", html="\n".join(html), figures=figures, data=data)
