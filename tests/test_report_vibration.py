@@ -1,0 +1,31 @@
+"""The report section "Vibration of the paper's model": every analysis present, quick and fast."""
+
+import time
+
+from scaralab.report import SECTIONS, ReportOptions
+from scaralab.report.vibration import vibration_section
+from scaralab.robot import Scara
+
+
+def test_section_contents_and_speed():
+    vibration_section(Scara.paper(), ReportOptions(quick=True))  # warm the imports
+    start = time.perf_counter()
+    s = vibration_section(Scara.paper(), ReportOptions(quick=True))
+    elapsed = time.perf_counter() - start
+    assert elapsed < 10.0  # generous bound on a loaded 2-core machine; the budget is ~3 s
+    assert s.title == "Vibration of the paper's model"
+    for fragment in ("\\begin{bmatrix}", "Errata", "Eigen table", "eqs. (31)-(36)", "Frequency response",
+                     "Parameter study", "Resonance check", "Random vibration", "NO (erratum)", "Lyapunov"):
+        assert fragment in s.html, fragment
+    assert set(s.figures) == {"vibration_fig12_modes", "vibration_time_response", "vibration_frf",
+                              "vibration_sweep_m2", "vibration_interference", "vibration_random"}
+    for name in s.figures:
+        assert "{{figure:" + name + "}}" in s.html
+    assert s.data["vibration_modes.csv"].startswith("model,mode,omega_rad_s,freq_hz")
+    assert "scaralab.report.vibration:vibration_section" in SECTIONS
+
+
+def test_section_for_unequal_links_shows_no_equal_length_note():
+    robot = Scara.paper().replace_path("link2.length", 0.6).replace_path("link2.com", 0.3)
+    s = vibration_section(robot, ReportOptions(quick=True))
+    assert "the M₂₂ erratum is invisible" not in s.html
