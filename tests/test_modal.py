@@ -24,6 +24,14 @@ GOLDEN = Path(__file__).parent / "golden" / "vibration_modal_table1.json"
 G = 9.81
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    from scaralab.plotting import pyplot
+
+    pyplot().close("all")
+
+
 def _golden_data() -> dict:
     out = {}
     for key, model, printed in (("paper", "paper", False), ("paper_printed", "paper", True), ("pendulum", "pendulum", False)):
