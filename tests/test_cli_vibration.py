@@ -54,6 +54,18 @@ def test_response_json_and_out(capsys, tmp_path):
     assert free["theta1_rad"][0] == pytest.approx(np.radians(2.0))
 
 
+def test_response_force_history(capsys, tmp_path):
+    hist = tmp_path / "pulse.csv"
+    t = np.linspace(0.0, 6.0, 121)
+    f = np.clip(1.0 - np.abs(t - 1.0), 0.0, None)  # a triangular 1 N pulse
+    hist.write_text("t_s,force_n\n" + "\n".join(f"{a},{b}" for a, b in zip(t, f)) + "\n")
+    d = run_json(capsys, "response", "--history", str(hist), "--check")
+    assert len(d["t_s"]) == 121
+    assert d["max_difference_vs_solve_ivp_rad"] < 1e-8  # first-order hold is exact for this force
+    code, _, err = run(capsys, "response", "--history", str(tmp_path / "missing.csv"))
+    assert code == 2 and "--history" in err
+
+
 def test_frf_json(capsys, tmp_path):
     d = run_json(capsys, "frf", "--damping-ratio", "0.02", "--forcing", "both", "--points", "200",
                  "--out", str(tmp_path / "f"))

@@ -81,6 +81,17 @@ def test_printed_m22_is_invisible_with_equal_lengths():
     assert diff.subs(s["L2"], s["L1"]) == sp.zeros(2, 2)
 
 
+def test_printed_mass_matrix_can_be_indefinite():
+    # det of the derived M is m2 L1^2 L2^2 (25 m1 + 16 m2)/16 > 0 always; the printed one changes sign
+    # at L2^2 / L1^2 = (25 m1 + 20 m2) / (4 m2)
+    d = paper_derivation()
+    s = d.symbols
+    m1, m2, l1, l2 = s["m1"], s["m2"], s["L1"], s["L2"]
+    assert sp.factor(d.mass_matrix.det() - m2 * l1**2 * l2**2 * (25 * m1 + 16 * m2) / 16) == 0
+    det_p = sp.factor(printed_equations()["27M"].det())
+    assert sp.simplify(det_p - m2 * l1**2 * (25 * m1 * l1**2 + 20 * m2 * l1**2 - 4 * m2 * l2**2) / 16) == 0
+
+
 def test_printed_forcing_has_wrong_units():
     # Q2 = F0 [N] as printed; the virtual work gives F0 * L2 [N m]: the ratio is a length
     d = paper_derivation()

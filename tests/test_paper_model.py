@@ -2,11 +2,14 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from scaralab.errors import InvalidSystemError
 from scaralab.loads import generalized_force
 from scaralab.models import ModelOptions, build_system
 from scaralab.paper_model import paper_matrices, pendulum_system
-from scaralab.robot import Payload, Scara, Tool
+from scaralab.robot import TABLE1_INERTIA, Link, Payload, Scara, Tool
 
 G = 9.81
 
@@ -29,6 +32,15 @@ def test_corrected_differs_from_printed_only_in_m22_when_l1_ne_l2():
     np.testing.assert_allclose(diff, [[0.0, 0.0], [0.0, 0.8]], atol=1e-12)
     np.testing.assert_array_equal(printed.stiffness_matrix, corrected.stiffness_matrix)
     assert corrected.mass_matrix[1, 1] == pytest.approx(1.25 * 0.36)
+
+
+def test_printed_mass_matrix_is_indefinite_for_a_long_link2():
+    # Table 1 masses, L2 = 4 L1: det of the printed M = 2.25 * 1.25 L1^4 - 0.25 L1^2 L2^2 < 0
+    robot = Scara.paper().replace_path("link1.com", 0.1).replace_path("link1.length", 0.25)
+    with pytest.raises(InvalidSystemError, match="positive definite"):
+        build_system(robot, "paper", ModelOptions(printed=True))
+    s = build_system(robot, "paper")
+    assert np.linalg.eigvalsh(s.mass_matrix).min() > 0
 
 
 def test_tip_matrix_and_corrected_forcing():
@@ -83,3 +95,26 @@ def test_registry_names():
 
     assert MODELS["paper"] == "scaralab.paper_model:paper_system"
     assert MODELS["pendulum"] == "scaralab.paper_model:pendulum_system"
+
+
+pos = st.floats(0.05, 5.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(pos, pos, pos, pos, st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 0.5), st.floats(0.0, 2.0),
+       st.booleans())
+def test_property_mass_matrix_spd_and_stiffness_psd(m1, m2, l1, l2, c1, c2, izz, payload, printed):
+    robot = Scara(link1=Link(m1, l1, c1 * l1, ((izz, 0, 0), (0, 0, 0), (0, 0, izz)), "link1"),
+                  link2=Link(m2, l2, c2 * l2, TABLE1_INERTIA, "link2"), payload=Payload(mass=payload))
+    ratio = (l2 / l1) ** 2 / ((25 * m1 + 20 * m2) / (4 * m2))
+    if printed and ratio > 1 + 1e-6:
+        # erratum: the printed M of eq (27) is indefinite when L2^2/L1^2 > (25 m1 + 20 m2)/(4 m2)
+        with pytest.raises(InvalidSystemError, match="not positive definite"):
+            build_system(robot, "paper", ModelOptions(printed=True))
+        printed = False
+    if printed and ratio > 1 - 1e-6:
+        return  # on the boundary: singular to rounding
+    for s in (build_system(robot, "paper", ModelOptions(printed=printed)), build_system(robot, "pendulum")):
+        assert np.linalg.eigvalsh(s.mass_matrix).min() > 0
+        assert np.linalg.eigvalsh(s.stiffness_matrix).min() >= 0
+        np.testing.assert_array_equal(s.mass_matrix, s.mass_matrix.T)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import InvalidSystemError
 from .linear_system import LinearSystem
 
 __all__ = [
@@ -148,7 +149,9 @@ def paper_system(robot, options) -> "LinearSystem":
     ----------
     robot : Scara
     options : ModelOptions
-        ``options.printed``: eq. (27) as printed (M22 = 5/4 m2 L1²).  The
+        ``options.printed``: eq. (27) as printed (M22 = 5/4 m2 L1²), which
+        is indefinite -- an :class:`InvalidSystemError` -- when
+        (L2/L1)² >= (25 m1 + 20 m2)/(4 m2).  The
         printed forcing [0, F0] is recorded in ``metadata`` either way, for
         :func:`scaralab.loads.generalized_force` with ``printed=True``.
 
@@ -162,6 +165,12 @@ def paper_system(robot, options) -> "LinearSystem":
     printed = bool(getattr(options, "printed", False))
     l1, l2 = robot.link1.length, robot.link2.length
     mass, stiff = paper_matrices(robot.link1.mass, robot.link2.mass, l1, l2, robot.gravity, printed)
+    if printed and np.linalg.det(mass) <= 0.0:
+        m1, m2 = robot.link1.mass, robot.link2.mass
+        raise InvalidSystemError(
+            f"--paper-printed: the mass matrix of eq. (27) as printed is not positive definite for "
+            f"(L2/L1)^2 = {(l2 / l1) ** 2:.4g} >= (25 m1 + 20 m2)/(4 m2) = {(25 * m1 + 20 * m2) / (4 * m2):.4g} "
+            f"(erratum: M22 uses L1); use the corrected model")
     return LinearSystem(mass, stiff, None, ("theta1", "theta2"), ("rad", "rad"), tip_matrix(l1, l2),
                         "paper eq (27) as printed" if printed else "paper eqs (13)-(16), corrected",
                         _metadata(robot, "paper", printed))

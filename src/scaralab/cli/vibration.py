@@ -139,6 +139,10 @@ def register(app: typer.Typer) -> None:
                                                                   "(default: 0.8 x the first natural frequency).")] = None,
                  phase_deg: Annotated[float, typer.Option("--phase-deg", help="Phase psi of the force [deg].")] = 0.0,
                  free: Annotated[bool, typer.Option("--free", help="Free vibration only (no force).")] = False,
+                 history: Annotated[Optional[Path], typer.Option("--history", help="CSV of t_s,force_n rows: "
+                                                                 "an arbitrary tip-force history [s, N] on equally "
+                                                                 "spaced times (exact for piecewise-linear forces); "
+                                                                 "replaces --freq-hz and --t-end.")] = None,
                  q0_deg: Annotated[Optional[str], typer.Option("--q0-deg", help="Initial coordinates, comma-separated "
                                                                "[deg] (default 0: eq. 35).")] = None,
                  v0_deg_s: Annotated[Optional[str], typer.Option("--v0-deg-s", help="Initial rates [deg/s] "
@@ -157,7 +161,7 @@ def register(app: typer.Typer) -> None:
         import numpy as np
 
         from ..modal import modal_analysis
-        from ..response import free_response, harmonic_response, reference_response
+        from ..response import forced_response, free_response, harmonic_response, reference_response
 
         _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh)
         finite(t_end, "--t-end", positive=True)
@@ -170,7 +174,14 @@ def register(app: typer.Typer) -> None:
         t = np.arange(0.0, t_end + 0.5 * dt, dt)
         q0 = None if q0_deg is None else np.radians(_floats(q0_deg, "--q0-deg", system.n))
         v0 = None if v0_deg_s is None else np.radians(_floats(v0_deg_s, "--v0-deg-s", system.n))
-        if free:
+        if history is not None:
+            times, values = _read_table(history, "--history")
+            t = np.asarray(times)
+            fvec, _ = _force(system, 1.0, torque, paper_printed)
+            label = f"{'torque' if torque is not None else 'tip-force'} history {history.name} (x {fvec.tolist()})"
+            res = forced_response(system, t, np.outer(values, fvec), q0, v0, label=label)
+            w = 0.0
+        elif free:
             res = free_response(system, t, q0, v0)
             fvec, label, w = None, "free", 0.0
         else:
@@ -182,10 +193,18 @@ def register(app: typer.Typer) -> None:
             res = harmonic_response(system, t, fvec, w, math.radians(phase_deg), q0, v0)
         data = res.to_dict()
         data["load"] = label
-        data["excitation_frequency_hz"] = None if free else freq_hz
+        data["excitation_frequency_hz"] = None if (free or history is not None) else freq_hz
         if check:
             psi = math.radians(phase_deg)
-            ref = reference_response(system, t, None if free else (lambda tau: fvec * np.sin(w * tau + psi)), q0, v0)
+            if history is not None:
+                def load_fn(tau):
+                    return fvec * np.interp(tau, t, values)
+            elif free:
+                load_fn = None
+            else:
+                def load_fn(tau):
+                    return fvec * np.sin(w * tau + psi)
+            ref = reference_response(system, t, load_fn, q0, v0)
             data["max_difference_vs_solve_ivp_rad"] = float(np.abs(ref.q - res.q).max())
         table = _table(f"Time response of {system.name} ({label})", ["quantity", "max |value|"],
                        [[k, v] for k, v in data["max_abs"].items()]
@@ -359,7 +378,7 @@ def register(app: typer.Typer) -> None:
         elif psd == "table":
             if table is None:
                 raise ConfigError("--table: required with --psd table")
-            spec = psd_table(*_read_table(table))
+            spec = psd_table(*_read_table(table, "--table"))
         else:
             raise ConfigError(f"--psd: must be white, band or table (got {psd!r})")
         fvec, _ = _force(system, 1.0, torque, paper_printed)
@@ -392,13 +411,14 @@ def _values(values: str | None, range_: str | None, vopt: str, ropt: str) -> lis
     return [parts[0] + (parts[1] - parts[0]) * i / max(num - 1, 1) for i in range(num)]
 
 
-def _read_table(path: Path) -> tuple[list[float], list[float]]:
+def _read_table(path: Path, option: str) -> tuple[list[float], list[float]]:
+    """Two numeric columns of a CSV file (a header line and # comments are skipped)."""
     from ..errors import ConfigError
 
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise ConfigError(f"--table {path}: cannot read file ({exc.strerror})") from None
+        raise ConfigError(f"{option} {path}: cannot read file ({exc.strerror})") from None
     freq, level = [], []
     for i, line in enumerate(text.splitlines()):
         line = line.strip()
@@ -410,7 +430,9 @@ def _read_table(path: Path) -> tuple[list[float], list[float]]:
         except (ValueError, IndexError):
             if i == 0:
                 continue  # header
-            raise ConfigError(f"--table {path}: line {i + 1}: expected freq_hz,psd_n2_per_hz") from None
-        freq.append(f)
-        level.append(g)
+            raise ConfigError(f"{option} {path}: line {i + 1}: expected two comma-separated numbers") from None
+        freq.append(finite(f, option))
+        level.append(finite(g, option))
+    if len(freq) < 2:
+        raise ConfigError(f"{option} {path}: need at least two data rows")
     return freq, level

@@ -33,7 +33,8 @@ _ERRATA = [
      "Q = Jᵀ F = [F₀L₁cos θ₁, F₀L₂cos θ₂] ≈ [F₀L₁, F₀L₂]."),
     ("Eq. (25)", "θ̈ lacks its subscript: it is θ̈₂."),
     ("Eq. (27)", "M₂₂ is printed (5/4)m₂L₁²; eq. (21) and the derivation give (5/4)m₂L₂² (invisible with "
-     "Table 1's L₁ = L₂)."),
+     "Table 1's L₁ = L₂). The printed M is even indefinite (negative kinetic energy) when "
+     "(L₂/L₁)² > (25m₁ + 20m₂)/(4m₂), e.g. L₂ > 3.35 L₁ for Table 1's masses."),
     ("§3", "\"The uncoupled equations of motion\": eqs. (25)-(26) are coupled through M₁₂ = ½m₂L₁L₂."),
     ("Eq. (29)", "The eigenvalues λ of D = M⁻¹K are ω² [rad²/s²], not the natural frequencies."),
     ("Eq. (31)", "The forcing is written {f₀, 0} (on θ₁), contradicting eq. (27)'s {0, F₀}."),
