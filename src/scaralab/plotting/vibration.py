@@ -168,12 +168,21 @@ def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
     return fig
 
 
+_UNITS = {"mass": "kg", "length": "m", "com": "m", "offset": "m", "inertia_zz": "kg m²", "gravity": "m/s²",
+          "stiffness": "N m/rad", "damping": "N m s/rad", "rotor_inertia": "kg m²", "kp": "N m/rad",
+          "kd": "N m s/rad", "gear_ratio": "-"}
+
+
+def _unit(path: str) -> str:
+    return _UNITS.get(path.split(".")[-1], "SI")
+
+
 def plot_sweep(sweep, ax=None) -> Any:
     """Natural frequencies [Hz] against the swept parameter."""
     fig, ax = new_axes(ax)
     for j in range(sweep.omega.shape[1]):
         ax.plot(sweep.values, sweep.freq_hz[:, j], marker="o", ms=3, label=f"mode {j + 1}")
-    ax.set_xlabel(f"{sweep.path} [SI]")
+    ax.set_xlabel(f"{sweep.path} [{_unit(sweep.path)}]")
     ax.set_ylabel("natural frequency [Hz]")
     ax.set_title(f"Parameter study: {sweep.path} ({sweep.model} model)")
     ax.legend()
@@ -193,8 +202,8 @@ def plot_grid(grid, ax=None) -> Any:
     for j, a in enumerate(axes[:n]):
         cs = a.contourf(x, y, grid.freq_hz[:, :, j].T, levels=12, cmap="viridis")
         fig.colorbar(cs, ax=a, label=f"f{j + 1} [Hz]")
-        a.set_xlabel(f"{grid.paths[0]} [SI]")
-        a.set_ylabel(f"{grid.paths[1]} [SI]")
+        a.set_xlabel(f"{grid.paths[0]} [{_unit(grid.paths[0])}]")
+        a.set_ylabel(f"{grid.paths[1]} [{_unit(grid.paths[1])}]")
         a.set_title(f"Mode {j + 1} ({grid.model} model)")
     return fig
 

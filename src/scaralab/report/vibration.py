@@ -176,9 +176,12 @@ def vibration_section(robot, options: ReportOptions) -> Section:
     figures["vibration_sweep_m2"] = sweep.plot()
     sweep_p.plot(figures["vibration_sweep_m2"].axes[0])
     ax = figures["vibration_sweep_m2"].axes[0]
-    for line, lab in zip(ax.get_lines()[2:], ("pendulum mode 1", "pendulum mode 2")):
-        line.set_linestyle("--")
-        line.set_label(lab)
+    n_modes = paper.n
+    for k, line in enumerate(ax.get_lines()):
+        kind = "paper" if k < n_modes else "pendulum"
+        line.set_label(f"{kind} mode {k % n_modes + 1}")
+        if k >= n_modes:
+            line.set_linestyle("--")
     ax.legend()
     ax.set_title("Parameter study: m₂ (solid: paper model, dashed: pendulum)")
     html.append("<h3>Parameter study (conclusion 1)</h3>"
