@@ -177,3 +177,14 @@ def test_bad_inputs():
         forced_response(s, [0.0, 0.1, 0.3], np.zeros((3, 2)))
     with pytest.raises(ConfigError, match="shape"):
         forced_response(s, T, np.zeros((3, 2)))
+
+
+def test_eq32_amplitudes_when_a_mode_has_no_first_component():
+    # uncoupled system: mode 2 = (0, 1) is normalised by its largest component instead of the first
+    s = LinearSystem(np.diag([1.0, 2.0]), np.diag([1.0, 8.0]))
+    amp, phase = modal_amplitudes(s, [0.1, 0.2], [0.0, 0.0])
+    np.testing.assert_allclose(amp, [0.1, 0.2])
+    np.testing.assert_allclose(phase, [np.pi / 2, np.pi / 2])
+    r = modal_analysis(s)
+    eq32 = (r.shapes[None] * (amp * np.sin(r.omega * T[:, None] + phase))[:, None, :]).sum(axis=2)
+    np.testing.assert_allclose(eq32, free_response(s, T, [0.1, 0.2]).q, atol=1e-12)

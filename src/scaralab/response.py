@@ -194,9 +194,10 @@ def modal_amplitudes(system: LinearSystem, q0=None, v0=None) -> tuple[np.ndarray
     from .modal import unit_first
 
     omega, phi, _ = _modes(system)
-    scale = phi / unit_first(phi)  # φ_j = scale_j ψ_j
-    c0 = phi.T @ system.mass_matrix @ _vector("q0", q0, system.n) * scale[0]
-    cd0 = phi.T @ system.mass_matrix @ _vector("v0", v0, system.n) * scale[0]
+    psi = unit_first(phi)
+    scale = (phi * psi).sum(axis=0) / (psi * psi).sum(axis=0)  # φ_j = scale_j ψ_j
+    c0 = phi.T @ system.mass_matrix @ _vector("q0", q0, system.n) * scale
+    cd0 = phi.T @ system.mass_matrix @ _vector("v0", v0, system.n) * scale
     safe = np.where(omega > 0, omega, 1.0)
     b = np.where(omega > 0, cd0 / safe, 0.0)
     return np.hypot(c0, b), np.arctan2(c0, b)
