@@ -3,8 +3,8 @@
 A stationary random force f(t) with one-sided power spectral density G_FF(f)
 [N²/Hz] acting through the generalized-force vector b (Q = b f) gives the
 response PSD matrix ``S_qq(f) = H(2πf) b G_FF(f) bᵀ H(2πf)ᴴ`` [rad²/Hz] and the
-mean squares ``σ² = ∫₀^∞ S(f) df`` (Simpson on a grid refined at every resonance).  For white noise the covariance also
-solves the Lyapunov equation ``A P + P Aᵀ + B (G0/2) b bᵀ Bᵀ = 0``
+mean squares ``σ² = ∫₀^∞ S(f) df`` (Simpson's rule on a grid refined at every
+resonance).  For white noise the covariance also solves the Lyapunov equation ``A P + P Aᵀ + B (G0/2) b bᵀ Bᵀ = 0``
 (one-sided G0 ↔ correlation (G0/2) δ(τ)), an independent check.
 
 References
