@@ -33,6 +33,8 @@ app = typer.Typer(
 COMMAND_MODULES = [
     "scaralab.cli.report",
     "scaralab.cli.vibration",
+    "scaralab.cli.flexible",
+    "scaralab.cli.control",
 ]
 
 @app.callback()
