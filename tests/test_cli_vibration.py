@@ -125,3 +125,18 @@ def test_help_has_example(capsys, cmd):
     code, out, _ = run(capsys, cmd, "--help")
     assert code == 0
     assert "Example:" in out and "--json" in out and "--out" in out and "--config" in out
+
+
+def test_pose_options_reach_pose_dependent_models(capsys):
+    # --pose X,Y (inverse kinematics) gives the same system as the equivalent --q1-deg/--q2-deg
+    from scaralab.kinematics import inverse
+    from scaralab.robot import Scara
+
+    sol = inverse(Scara.paper(), 1.2, 0.5, branch="elbow-down")
+    q1, q2 = float(np.degrees(float(sol.q1))), float(np.degrees(float(sol.q2)))
+    a = run_json(capsys, "resonance", "--model", "flexible-joint", "--pose", "1.2,0.5", "--excitation-hz", "1")
+    b = run_json(capsys, "resonance", "--model", "flexible-joint", "--q1-deg", f"{q1!r}", "--q2-deg", f"{q2!r}",
+                 "--excitation-hz", "1")
+    np.testing.assert_allclose(a["natural_frequencies_hz"], b["natural_frequencies_hz"], rtol=1e-9)
+    code, _, err = run(capsys, "frf", "--model", "flexible-joint", "--pose", "5,5")
+    assert code == 2 and err.startswith("error: --pose")

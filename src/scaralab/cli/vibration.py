@@ -2,7 +2,7 @@
 
 Every command builds a :class:`~scaralab.linear_system.LinearSystem` with
 ``--model`` (default ``paper``; ``--paper-printed`` for eq. (27) as printed),
-the pose ``--q1-deg/--q2-deg`` (models that depend on it) and optional damping
+the pose ``--q1-deg/--q2-deg`` or ``--pose X,Y --branch`` (models that depend on it) and optional damping
 (``--damping-ratio`` or ``--rayleigh A,B``), then calls the library.
 """
 
@@ -20,6 +20,9 @@ __all__ = ["register"]
 Q1Option = Annotated[float, typer.Option("--q1-deg", help="Joint angle q1 of the pose to linearise about [deg] "
                                          "(pose-dependent models).")]
 Q2Option = Annotated[float, typer.Option("--q2-deg", help="Joint angle q2 of the pose [deg] (pose-dependent models).")]
+PoseOption = Annotated[Optional[str], typer.Option("--pose", help="Tool point X,Y [m] of the pose, through inverse "
+                                                  "kinematics (instead of --q1-deg/--q2-deg).")]
+BranchOption = Annotated[str, typer.Option("--branch", help="IK branch for --pose: elbow-down or elbow-up.")]
 ZetaOption = Annotated[Optional[float], typer.Option("--damping-ratio", help="Modal damping ratio of every mode, "
                                                      "0 <= zeta < 1 (default: undamped, as the paper).")]
 RayleighOption = Annotated[Optional[str], typer.Option("--rayleigh", help="Rayleigh damping C = A M + B K, "
@@ -130,12 +133,9 @@ def _table(title: str, header: list[str], rows: list[list[Any]]):
 def register(app: typer.Typer) -> None:
     @app.command("modal")
     def modal(config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-              q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, damping_ratio: ZetaOption = None,
-              rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None,
-              pose: Annotated[Optional[str], typer.Option("--pose", help="Tool point X,Y [m] of the pose, through "
-                                                          "inverse kinematics (instead of --q1-deg/--q2-deg).")] = None,
-              branch: Annotated[str, typer.Option("--branch", help="IK branch for --pose: elbow-down or elbow-up.")]
-              = "elbow-down") -> None:
+              q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
+                 branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
+              rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None) -> None:
         """Natural frequencies and mode shapes (eqs. 28-30, Fig. 12 of the paper).
 
         Example: scaralab modal --json   (or: scaralab modal --model flexible-joint --pose 1.2,0.5)
@@ -158,7 +158,8 @@ def register(app: typer.Typer) -> None:
 
     @app.command("response")
     def response(config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-                 q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, damping_ratio: ZetaOption = None,
+                 q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
+                 branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
                  rayleigh: RayleighOption = None,
                  force: ForceOption = 1.0, torque: TorqueOption = None,
                  freq_hz: Annotated[Optional[float], typer.Option("--freq-hz", help="Excitation frequency [Hz] "
@@ -189,6 +190,8 @@ def register(app: typer.Typer) -> None:
         from ..modal import modal_analysis
         from ..response import forced_response, free_response, harmonic_response, reference_response
 
+        if pose is not None:
+            q1_deg, q2_deg = _pose_deg(config, pose, branch, q1_deg, q2_deg)
         _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh)
         finite(t_end, "--t-end", positive=True)
         finite(dt, "--dt", positive=True)
@@ -245,7 +248,8 @@ def register(app: typer.Typer) -> None:
 
     @app.command("frf")
     def frf(config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-            q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, damping_ratio: ZetaOption = None,
+            q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
+                 branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
             rayleigh: RayleighOption = None, force: ForceOption = 1.0, torque: TorqueOption = None,
             forcing: Annotated[Optional[str], typer.Option("--forcing", help="Generalized force of the tip force: "
                                                            "corrected (J^T F), printed ([0, F0] of eq. 27) or both "
@@ -264,6 +268,8 @@ def register(app: typer.Typer) -> None:
         from ..frequency_response import frequency_grid, frequency_response
         from ..loads import generalized_force
 
+        if pose is not None:
+            q1_deg, q2_deg = _pose_deg(config, pose, branch, q1_deg, q2_deg)
         _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh)
         forcing = forcing or ("printed" if paper_printed else "corrected")
         if forcing not in ("corrected", "printed", "both"):
@@ -310,7 +316,8 @@ def register(app: typer.Typer) -> None:
               values2: Annotated[Optional[str], typer.Option("--values2", help="Values of --param2.")] = None,
               range2: Annotated[Optional[str], typer.Option("--range2", help="START,STOP,NUM of --param2.")] = None,
               config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-              q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0,
+              q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
+                 branch: BranchOption = "elbow-down",
               json: JsonOption = False, out: OutOption = None) -> None:
         """Parameter study: natural frequencies and mode shapes over a sweep or a grid of robot fields.
 
@@ -322,12 +329,16 @@ def register(app: typer.Typer) -> None:
         from ..studies import parameter_grid, parameter_sweep
 
         robot = load(config)
+        if pose is not None:
+            q1_deg, q2_deg = _pose_deg(config, pose, branch, q1_deg, q2_deg)
         options = ModelOptions(printed=paper_printed, q1=math.radians(finite(q1_deg, "--q1-deg")),
                                q2=math.radians(finite(q2_deg, "--q2-deg")))
         vals = _values(values, range_, "--values", "--range")
         if param2 is None:
             res = parameter_sweep(robot, param, vals, model, options)
-            emit(res.to_dict(), json, _table(f"Natural frequencies vs {param} ({model} model)", res.header(), res.rows()))
+            nf = res.omega.shape[1] + 1  # the table shows the frequencies; JSON and CSV also the shapes
+            emit(res.to_dict(), json, _table(f"Natural frequencies vs {param} ({model} model)", res.header()[:nf],
+                                             [r[:nf] for r in res.rows()]))
             if out is not None:
                 _save(out, {"sweep": res.plot()}, {"sweep": (res.header(), res.rows())})
             return
@@ -349,7 +360,8 @@ def register(app: typer.Typer) -> None:
                   band: Annotated[float, typer.Option("--band", help="Relative half-width of the avoidance band "
                                                       "around each natural frequency.")] = 0.2,
                   config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-                  q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0,
+                  q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
+                 branch: BranchOption = "elbow-down",
                   json: JsonOption = False, out: OutOption = None) -> None:
         """Resonance check: separation margin of each natural frequency from excitations and harmonics.
 
@@ -357,6 +369,8 @@ def register(app: typer.Typer) -> None:
         """
         from ..resonance import resonance_check
 
+        if pose is not None:
+            q1_deg, q2_deg = _pose_deg(config, pose, branch, q1_deg, q2_deg)
         _, system = _system(config, model, paper_printed, q1_deg, q2_deg)
         res = resonance_check(system, _floats(excitation_hz, "--excitation-hz", positive=True), harmonics, finite(band, "--band"))
         rows = [[c["mode"], c["natural_frequency_hz"], c["exciting_frequency_hz"], c["harmonic"],
@@ -376,7 +390,8 @@ def register(app: typer.Typer) -> None:
                                                              "(a header line is allowed).")] = None,
                torque: TorqueOption = None,
                config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-               q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, damping_ratio: ZetaOption = None,
+               q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
+                 branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
                rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None) -> None:
         """Random vibration: response PSD and RMS of every coordinate and the tip (Lyapunov check for white).
 
@@ -390,6 +405,8 @@ def register(app: typer.Typer) -> None:
 
         if damping_ratio is None and rayleigh is None:
             damping_ratio = 0.02
+        if pose is not None:
+            q1_deg, q2_deg = _pose_deg(config, pose, branch, q1_deg, q2_deg)
         _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh)
         finite(level, "--level")
         if psd == "white":

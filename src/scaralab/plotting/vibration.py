@@ -72,7 +72,7 @@ def plot_mode_shapes(modal, ax=None, amplitude: float = 0.35) -> Any:
                    label=f"mode {j + 1}: {modal.freq_hz[j]:.4g} Hz")
         ax.set_xticks(np.arange(n) + 0.4 - width / 2, system.dof_names)
         ax.set_ylabel("mode-shape component (first = 1)")
-        ax.set_title(f"Mode shapes, {system.name}")
+        ax.set_title(f"Mode shapes\n{system.name}", fontsize=10)
         ax.legend()
         return fig
     if ax is None:
