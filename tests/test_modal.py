@@ -1,13 +1,10 @@
 """Modal analysis: eigenpairs, orthogonality, the paper's D = M^-1 K route, damping ratios, golden values.
 
-Golden file ``tests/golden/vibration_modal_table1.json``; regenerate with
-``PYTHONPATH=src python tests/test_modal.py --regenerate`` (only after
-checking that a change of the numbers is intended).
+Golden file ``tests/golden/vibration_modal_table1.json`` (the shared ``golden``
+fixture of ``tests/conftest.py``); regenerate, only after checking that a change
+of the numbers is intended, with
+``SCARALAB_REGENERATE_GOLDEN=1 PYTHONPATH=src pytest tests/test_modal.py -k golden``.
 """
-
-import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +17,6 @@ from scaralab.modal import generalized_eigh, modal_analysis, unit_first
 from scaralab.models import ModelOptions, build_system
 from scaralab.robot import Scara
 
-GOLDEN = Path(__file__).parent / "golden" / "vibration_modal_table1.json"
 G = 9.81
 
 
@@ -62,13 +58,9 @@ def test_table1_printed_model_frequencies():
     np.testing.assert_allclose(modal_analysis(build_system(Scara.paper(), "paper")).omega, r.omega, rtol=1e-14)
 
 
-def test_golden_values():
+def test_golden_values(golden):
     # tier 3: the Table 1 numbers of every model, to 1e-10 relative
-    golden = json.loads(GOLDEN.read_text())
-    now = _golden_data()
-    for key in golden:
-        np.testing.assert_allclose(now[key]["natural_frequencies_hz"], golden[key]["natural_frequencies_hz"], rtol=1e-10)
-        np.testing.assert_allclose(now[key]["mode_shapes"], golden[key]["mode_shapes"], rtol=1e-10)
+    golden("vibration_modal_table1", _golden_data(), rtol=1e-10, atol=1e-13)
 
 
 def test_eigenpairs_and_orthogonality():
@@ -188,8 +180,3 @@ def test_to_dict_and_plot():
     fig2 = modal_analysis(LinearSystem(np.eye(3), np.diag([1.0, 2.0, 3.0]))).plot()
     assert len(fig2.axes) == 1
 
-
-if __name__ == "__main__" and "--regenerate" in sys.argv:
-    GOLDEN.parent.mkdir(exist_ok=True)
-    GOLDEN.write_text(json.dumps(_golden_data(), indent=2) + "\n")
-    print(f"wrote {GOLDEN}")
