@@ -140,3 +140,17 @@ def test_pose_options_reach_pose_dependent_models(capsys):
     np.testing.assert_allclose(a["natural_frequencies_hz"], b["natural_frequencies_hz"], rtol=1e-9)
     code, _, err = run(capsys, "frf", "--model", "flexible-joint", "--pose", "5,5")
     assert code == 2 and err.startswith("error: --pose")
+
+
+def test_real_process_error_is_one_line():
+    # the installed entry point, in a fresh interpreter: exit status 2, one line, no traceback
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
+    proc = subprocess.run([sys.executable, "-c", "from scaralab.cli import main; main()", "frf", "--points", "1"],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "--points" in proc.stderr and "Traceback" not in proc.stderr
