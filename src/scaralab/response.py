@@ -281,7 +281,11 @@ def _state_space_complete(system, t, q0, v0, force, big, phase, label) -> TimeRe
         amp = np.linalg.solve(1j * big * np.eye(2 * n) - a, b @ force)
         xp = (amp[None, :] * np.exp(1j * (big * t[:, None] + phase))).imag
         x0 = x0 - (amp * np.exp(1j * phase)).imag
-    x = np.einsum("kij,j->ki", expm(a[None] * t[:, None, None]), x0) + xp
+    hom = np.empty((t.size, 2 * n))
+    for start in range(0, t.size, 4096):  # bounded memory: e^{At} for a block of times at once
+        block = t[start:start + 4096]
+        hom[start:start + block.size] = np.einsum("kij,j->ki", expm(a[None] * block[:, None, None]), x0)
+    x = hom + xp
     return _finish(system, t, x[:, :n].copy(), x[:, n:].copy(), label, "state-space")
 
 
