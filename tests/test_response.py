@@ -188,3 +188,19 @@ def test_eq32_amplitudes_when_a_mode_has_no_first_component():
     r = modal_analysis(s)
     eq32 = (r.shapes[None] * (amp * np.sin(r.omega * T[:, None] + phase))[:, None, :]).sum(axis=2)
     np.testing.assert_allclose(eq32, free_response(s, T, [0.1, 0.2]).q, atol=1e-12)
+
+
+def test_critical_damping_closed_forms():
+    # m = k = 1, c = 2 (zeta = 1): repeated root, x = (x0 + (v0 + x0) t) e^{-t} (closed form)
+    from scaralab.response import _state_space_complete
+
+    s = LinearSystem([[1.0]], [[1.0]], [[2.0]])
+    x0, v0 = 0.3, -0.1
+    exact = (x0 + (v0 + x0) * T) * np.exp(-T)
+    np.testing.assert_allclose(free_response(s, T, [x0], [v0]).q[:, 0], exact, atol=1e-13)
+    # the defective state matrix takes the matrix-exponential branch of the state-space form
+    ss = _state_space_complete(s, T, np.array([x0]), np.array([v0]), None, 0.0, 0.0, "critical")
+    np.testing.assert_allclose(ss.q[:, 0], exact, atol=1e-10)
+    forced = harmonic_response(s, T, [1.0], 0.7, 0.2, [x0], [v0])
+    ref = reference_response(s, T, lambda tau: np.array([np.sin(0.7 * tau + 0.2)]), [x0], [v0])
+    assert np.abs(forced.q - ref.q).max() < 1e-8

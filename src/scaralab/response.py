@@ -10,7 +10,9 @@ the forced response lives entirely in the particular solution
 ``X = (K - Ω²M)⁻¹ F0`` and the free terms it induces (see ``docs/errata.md``).
 
 Systems whose damping is not classical (ΦᵀCΦ not diagonal) use the exact
-state-space form ``x(t) = e^{At}(x0 - x_p(0)) + x_p(t)``; arbitrary force
+state-space form ``x(t) = e^{At}(x0 - x_p(0)) + x_p(t)`` (complex modal
+superposition ``e^{At} = V e^{Λt} V⁻¹``, or matrix exponentials when A is
+defective); arbitrary force
 histories use the exact first-order-hold discretisation of the state-space
 system (:func:`scipy.signal.lsim`), exact for piecewise-linear forces.
 :func:`reference_response` integrates numerically (:func:`scipy.integrate.solve_ivp`)
@@ -281,10 +283,15 @@ def _state_space_complete(system, t, q0, v0, force, big, phase, label) -> TimeRe
         amp = np.linalg.solve(1j * big * np.eye(2 * n) - a, b @ force)
         xp = (amp[None, :] * np.exp(1j * (big * t[:, None] + phase))).imag
         x0 = x0 - (amp * np.exp(1j * phase)).imag
-    hom = np.empty((t.size, 2 * n))
-    for start in range(0, t.size, 4096):  # bounded memory: e^{At} for a block of times at once
-        block = t[start:start + 4096]
-        hom[start:start + block.size] = np.einsum("kij,j->ki", expm(a[None] * block[:, None, None]), x0)
+    lam, vec = np.linalg.eig(a)
+    if np.linalg.cond(vec) < 1e8:  # diagonalisable: complex modal superposition e^{At} = V e^{Λt} V⁻¹
+        coef = np.linalg.solve(vec, x0.astype(complex))
+        hom = ((np.exp(lam[None, :] * t[:, None]) * coef[None, :]) @ vec.T).real
+    else:  # defective (critical damping, damped rigid-body mode): matrix exponentials in blocks
+        hom = np.empty((t.size, 2 * n))
+        for start in range(0, t.size, 4096):
+            block = t[start:start + 4096]
+            hom[start:start + block.size] = np.einsum("kij,j->ki", expm(a[None] * block[:, None, None]), x0)
     x = hom + xp
     return _finish(system, t, x[:, :n].copy(), x[:, n:].copy(), label, "state-space")
 
