@@ -180,3 +180,16 @@ def test_to_dict_and_plot():
     fig2 = modal_analysis(LinearSystem(np.eye(3), np.diag([1.0, 2.0, 3.0]))).plot()
     assert len(fig2.axes) == 1
 
+
+
+def test_arm_drawing_of_a_horizontal_arm_from_metadata():
+    # the drawing contract for other models: horizontal plane, link angles = q1, q1 + q2 (+ motor dofs unused)
+    from scaralab.plotting.vibration import arm_points
+
+    meta = {"plane": "horizontal", "link_lengths_m": [1.0, 0.5], "base_angles_rad": [0.0, np.pi / 2],
+            "link_angle_matrix": [[1, 0, 0], [1, 1, 0]]}
+    s = LinearSystem(np.eye(3), np.diag([1.0, 2.0, 3.0]), metadata=meta)
+    np.testing.assert_allclose(arm_points(s, np.zeros(3)), [[0, 0], [1, 0], [1, 0.5]], atol=1e-15)
+    np.testing.assert_allclose(arm_points(s, [np.pi / 2, 0, 0])[-1], [-0.5, 1.0], atol=1e-15)
+    fig = modal_analysis(s).plot()
+    assert len(fig.axes) == 3
