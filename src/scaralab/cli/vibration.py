@@ -134,7 +134,7 @@ def register(app: typer.Typer) -> None:
     @app.command("modal")
     def modal(config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
               q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-                 branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
+              branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
               rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None) -> None:
         """Natural frequencies and mode shapes (eqs. 28-30, Fig. 12 of the paper).
 
@@ -249,7 +249,7 @@ def register(app: typer.Typer) -> None:
     @app.command("frf")
     def frf(config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
             q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-                 branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
+            branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
             rayleigh: RayleighOption = None, force: ForceOption = 1.0, torque: TorqueOption = None,
             forcing: Annotated[Optional[str], typer.Option("--forcing", help="Generalized force of the tip force: "
                                                            "corrected (J^T F), printed ([0, F0] of eq. 27) or both "
@@ -317,7 +317,7 @@ def register(app: typer.Typer) -> None:
               range2: Annotated[Optional[str], typer.Option("--range2", help="START,STOP,NUM of --param2.")] = None,
               config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
               q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-                 branch: BranchOption = "elbow-down",
+              branch: BranchOption = "elbow-down",
               json: JsonOption = False, out: OutOption = None) -> None:
         """Parameter study: natural frequencies and mode shapes over a sweep or a grid of robot fields.
 
@@ -361,7 +361,7 @@ def register(app: typer.Typer) -> None:
                                                       "around each natural frequency.")] = 0.2,
                   config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
                   q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-                 branch: BranchOption = "elbow-down",
+                  branch: BranchOption = "elbow-down",
                   json: JsonOption = False, out: OutOption = None) -> None:
         """Resonance check: separation margin of each natural frequency from excitations and harmonics.
 
@@ -391,7 +391,7 @@ def register(app: typer.Typer) -> None:
                torque: TorqueOption = None,
                config: ConfigOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
                q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-                 branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
+               branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
                rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None) -> None:
         """Random vibration: response PSD and RMS of every coordinate and the tip (Lyapunov check for white).
 
