@@ -266,3 +266,22 @@ def test_servo_simulation_linearisation_equals_the_4dof_model(servo):
     ours = fj.flexible_joint_4dof_system(robot, ModelOptions(q1=0.4, q2=1.9))
     for name in ("mass_matrix", "stiffness_matrix", "damping_matrix", "tip_matrix"):
         assert np.allclose(getattr(theirs, name), getattr(ours, name), rtol=1e-14, atol=0), name
+
+
+def test_flexible_systems_carry_the_arm_drawing_contract():
+    # plotting.vibration.arm_points must reproduce forward kinematics at the pose, and a
+    # motor coordinate must not move the links (docs/models.md, drawing contract).
+    import numpy as np
+
+    from scaralab import kinematics
+    from scaralab.models import ModelOptions, build_system
+    from scaralab.plotting.vibration import arm_points
+    from scaralab.robot import Scara
+
+    robot = Scara.paper()
+    for model, n in (("flexible-joint", 2), ("flexible-joint-4dof", 4)):
+        s = build_system(robot, model, ModelOptions(q1=0.3, q2=1.1))
+        pts = arm_points(s, np.zeros(n))
+        np.testing.assert_allclose(pts[-1], np.array(kinematics.forward(robot, 0.3, 1.1)), atol=1e-14)
+        if n == 4:
+            np.testing.assert_allclose(arm_points(s, [0, 0, 0.5, 0.5]), pts, atol=1e-15)

@@ -170,9 +170,14 @@ def tip_matrix(robot: Any, q1: Any, q2: Any, n: int = 2) -> np.ndarray:
     return out
 
 
-def _metadata(robot: Any, q1: float, q2: float, model: str) -> dict:
+def _metadata(robot: Any, q1: float, q2: float, model: str, n: int) -> dict:
     x, y = kinematics.forward(robot, q1, q2)
-    return {"model": model, "q1_rad": q1, "q2_rad": q2, "x_m": float(x), "y_m": float(y)}
+    # the drawing contract of plotting.vibration.arm_points (docs/models.md): absolute link
+    # angles theta1 = q1, theta2 = q1 + q2 from +x; motor coordinates do not move the links
+    angle_map = [[1.0, 0.0] + [0.0] * (n - 2), [1.0, 1.0] + [0.0] * (n - 2)]
+    return {"model": model, "q1_rad": q1, "q2_rad": q2, "x_m": float(x), "y_m": float(y),
+            "plane": "horizontal", "link_lengths_m": [robot.link1.length, robot.link2.length],
+            "link_angle_matrix": angle_map, "base_angles_rad": [q1, q1 + q2]}
 
 
 def flexible_joint_system(robot: Any, options: Any) -> LinearSystem:
@@ -203,7 +208,7 @@ def flexible_joint_system(robot: Any, options: Any) -> LinearSystem:
     m, k, c = matrices_2dof(robot, q2)
     return LinearSystem(m, k, c, DOF_NAMES_2, ("rad", "rad"), tip_matrix(robot, q1, q2),
                         name=f"flexible-joint arm (motors held) at q2 = {math.degrees(q2):.4g} deg",
-                        metadata=_metadata(robot, q1, q2, "flexible-joint"))
+                        metadata=_metadata(robot, q1, q2, "flexible-joint", 2))
 
 
 def flexible_joint_4dof_system(robot: Any, options: Any) -> LinearSystem:
@@ -225,4 +230,4 @@ def flexible_joint_4dof_system(robot: Any, options: Any) -> LinearSystem:
     m, k, c = matrices_4dof(robot, q2)
     return LinearSystem(m, k, c, DOF_NAMES_4, ("rad",) * 4, tip_matrix(robot, q1, q2, 4),
                         name=f"flexible-joint arm with servo drives (4 DOF) at q2 = {math.degrees(q2):.4g} deg",
-                        metadata=_metadata(robot, q1, q2, "flexible-joint-4dof"))
+                        metadata=_metadata(robot, q1, q2, "flexible-joint-4dof", 4))
