@@ -135,7 +135,8 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", printed: boo
     status mask (unreachable, boundary, origin, not finite) is the one of
     :func:`scaralab.kinematics.inverse`; joint limits are checked on the angles
     found here.  ``printed=True`` returns the printed result, whose theta2 is
-    the true one + pi (link 2 reversed, FK misses the target).
+    the true one + pi (link 2 reversed, FK misses the target); where the printed
+    expression is 0/0 (P = 0 or S = 0) the status is ``NOT_FINITE``.
 
     Returns
     -------
@@ -172,6 +173,10 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", printed: boo
         else:
             q2 = np.where(q2 > 0.5 * np.pi, q2 - 2.0 * np.pi, q2)
     ok = (status == kin.IKStatus.OK) | (status == kin.IKStatus.BOUNDARY)
+    # the printed formula can fail (0/0 where P or S = 0, a negative rounded discriminant)
+    failed = ok & ~(np.isfinite(q1) & np.isfinite(q2))
+    status[failed] = kin.IKStatus.NOT_FINITE
+    ok &= ~failed
     if check_limits:
         with np.errstate(invalid="ignore"):
             bad = ok & ~kin.within_limits(robot, np.where(ok, q1, 0.0), np.where(ok, q2, 0.0))

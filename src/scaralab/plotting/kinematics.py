@@ -28,6 +28,7 @@ __all__ = [
     "plot_round_trip",
     "plot_reachable_region",
     "plot_dexterity_map",
+    "plot_arm_poses",
 ]
 
 _OVERLAY_STYLE = {"linestyle": "--", "linewidth": 1.6}
@@ -112,7 +113,7 @@ def plot_workspace_grid(ws: Any, ax: Any = None) -> Any:
     fig, ax = new_axes(ax, figsize=(6.0, 5.6))
     stride = max(1, int(np.ceil(ws.x.size / 6000)))
     sc = ax.scatter(ws.x.ravel()[::stride], ws.y.ravel()[::stride], c=np.degrees(ws.theta1.ravel()[::stride]),
-                    s=3, cmap="viridis", label="tip points of the grid")
+                    s=3, cmap="viridis", label="tip points of the grid", rasterized=True)
     fig.colorbar(sc, ax=ax, label=r"$\theta_1$ [deg]")
     t = np.linspace(0, 2 * np.pi, 361)
     for r, nm in ((ws.outer_radius, "outer radius a+b"), (ws.inner_radius, "inner radius |a-b|")):
@@ -137,9 +138,10 @@ def plot_round_trip(rt: Any, ax: Any = None) -> Any:
     a0 = axes[0]
     stride = max(1, int(np.ceil(rt.theta1.size / 4000)))
     for key, lab, mk in (("theta1", r"$\theta_1$", "o"), ("theta2", r"$\theta_2$", "s")):
-        given = np.degrees(np.mod(getattr(rt, key).ravel()[::stride], 2 * np.pi))
-        got = np.degrees(np.mod(getattr(rt, key + "_ik").ravel()[::stride], 2 * np.pi))
-        a0.plot(given, got, mk, markersize=2, linestyle="none", label=f"{lab} ({rt.method})")
+        g = np.mod(getattr(rt, key).ravel()[::stride], 2 * np.pi)
+        diff = np.mod(getattr(rt, key + "_ik").ravel()[::stride] - g + np.pi, 2 * np.pi) - np.pi
+        given, got = np.degrees(g), np.degrees(g + diff)  # the recovered angle nearest to the given one
+        a0.plot(given, got, mk, markersize=2, linestyle="none", label=f"{lab} ({rt.method})", rasterized=True)
     a0.plot([0, 360], [0, 360], "k-", linewidth=0.7, label="identity")
     a0.set_xlabel("angle given to forward kinematics [deg]")
     a0.set_ylabel("angle from inverse kinematics [deg]")
@@ -149,8 +151,9 @@ def plot_round_trip(rt: Any, ax: Any = None) -> Any:
     if axes[1] is not None:
         a1 = axes[1]
         err = np.where(np.isfinite(rt.position_error), rt.position_error, np.nan)
-        im = a1.pcolormesh(np.degrees(rt.theta1), np.degrees(rt.theta2), np.log10(np.maximum(err, 1e-17)),
-                           shading="auto", cmap="magma")
+        t1d, t2d = np.degrees(rt.theta1), np.degrees(rt.theta2)
+        im = a1.imshow(np.log10(np.maximum(err, 1e-17)), origin="lower", aspect="auto", cmap="magma",
+                       extent=(t1d.min(), t1d.max(), t2d.min(), t2d.max()), interpolation="nearest")
         fig.colorbar(im, ax=a1, label="log10 position error [m]")
         a1.set_xlabel(r"$\theta_1$ [deg]")
         a1.set_ylabel(r"$\theta_2$ [deg]")
@@ -161,8 +164,9 @@ def plot_round_trip(rt: Any, ax: Any = None) -> Any:
 def plot_reachable_region(region: Any, ax: Any = None) -> Any:
     """Reachable region of the tip with joint limits: occupancy and boundary [m]."""
     fig, ax = new_axes(ax, figsize=(6.0, 5.6))
-    ax.pcolormesh(region.x_edges, region.y_edges, region.occupancy.T.astype(float), shading="flat",
-                  cmap="Blues", vmin=0, vmax=1.5)
+    ax.imshow(region.occupancy.T.astype(float), origin="lower", cmap="Blues", vmin=0, vmax=1.5,
+              extent=(region.x_edges[0], region.x_edges[-1], region.y_edges[0], region.y_edges[-1]),
+              interpolation="nearest")
     ax.plot(region.boundary_x, region.boundary_y, "k.", markersize=1.5, label="boundary (sampled limits)")
     ax.plot([], [], "s", color="#6fa8dc", label=f"reachable, area {region.area:.4g} m²")
     ax.set_xlabel("x [m]")
@@ -182,10 +186,38 @@ def plot_dexterity_map(dm: Any, ax: Any = None, quantity: str = "manipulability"
     else:
         with np.errstate(divide="ignore"):
             values, label = 1.0 / dm.condition_number, r"inverse condition number $1/\kappa(J)$ [-]"
-    im = ax.pcolormesh(dm.x, dm.y, np.ma.masked_invalid(values), shading="auto", cmap="viridis")
+    im = ax.imshow(np.ma.masked_invalid(values), origin="lower", cmap="viridis", interpolation="nearest",
+                   extent=(dm.x.min(), dm.x.max(), dm.y.min(), dm.y.max()))
     fig.colorbar(im, ax=ax, label=label)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
     _caption(ax, f"{quantity.replace('_', ' ')} over the workspace ({dm.branch})")
+    return fig
+
+
+def plot_arm_poses(robot: Any, poses: Sequence[tuple[str, float, float]], target: tuple[float, float] | None = None,
+                   ax: Any = None) -> Any:
+    """The arm drawn as two links for each ``(label, q1, q2)`` [rad], with the workspace circles [m]."""
+    from ..kinematics import elbow, forward, link_lengths
+
+    fig, ax = new_axes(ax, figsize=(5.6, 5.4))
+    a, b = link_lengths(robot)
+    t = np.linspace(0, 2 * np.pi, 361)
+    for r in (a + b, abs(a - b)):
+        if r > 0:
+            ax.plot(r * np.cos(t), r * np.sin(t), "k:", linewidth=0.7)
+    for i, (label, q1, q2) in enumerate(poses):
+        ex, ey = elbow(robot, q1)
+        tx, ty = forward(robot, q1, q2)
+        ax.plot([0, float(ex), float(tx)], [0, float(ey), float(ty)], "-o", color=f"C{i}", linewidth=2.5,
+                label=f"{label}: q1 = {np.degrees(q1):.2f}°, q2 = {np.degrees(q2):.2f}°")
+    if target is not None:
+        ax.plot(*target, "kx", markersize=10, label="target")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    _caption(ax, "Arm pose (links 1 and 2 seen from above)")
     return fig
