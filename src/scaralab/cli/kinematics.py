@@ -167,14 +167,15 @@ def register(app: typer.Typer) -> None:
         from rich.table import Table
 
         t = Table(title=f"IK of ({x:g}, {y:g}) m, {data['method']}")
-        for col in ("branch", "q1 [deg]", "q2 [deg]", "theta1 [deg]", "theta2 [deg]", "FK error [m]", "singular"):
+        t.add_column("branch", no_wrap=True)
+        for col in ("q1 [deg]", "q2 [deg]", "θ1 [deg]", "θ2 [deg]", "FK error [m]", "singular"):
             t.add_column(col)
         for s in sols:
             if "q1_rad" not in s:
                 t.add_row(s["branch"], "-", "-", "-", "-", "-", s["note"])
                 continue
-            t.add_row(s["branch"], f"{s['q1_deg']:.6f}", f"{s['q2_deg']:.6f}", f"{s['theta1_deg']:.6f}",
-                      f"{s['theta2_deg']:.6f}", f"{s['fk_error_m']:.3g}", str(s["singular"]))
+            t.add_row(s["branch"], f"{s['q1_deg']:.4f}", f"{s['q2_deg']:.4f}", f"{s['theta1_deg']:.4f}",
+                      f"{s['theta2_deg']:.4f}", f"{s['fk_error_m']:.3g}", str(s["singular"]))
         emit(data, False, t)
 
     @app.command("workspace")
