@@ -19,6 +19,16 @@ LAWS = [tr.TimeLaw("cubic"), tr.TimeLaw("quintic"), tr.TimeLaw("trapezoidal", 0.
         tr.TimeLaw("s-curve", 0.3, 0.25), tr.TimeLaw("s-curve", 0.5, 0.5), tr.TimeLaw("trapezoidal", 0.5)]
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Close the figures a test made (matplotlib warns, an error here, beyond 20 open figures)."""
+    yield
+    from scaralab.plotting import pyplot
+
+    pyplot().close("all")
+
+
+
 @pytest.mark.parametrize("law", LAWS, ids=lambda L: f"{L.name}-{L.accel_fraction}")
 def test_time_law_boundary_conditions_and_finite_differences(law):
     s, ds, dds = law.evaluate(np.array([0.0, 1.0]))

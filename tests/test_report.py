@@ -1,0 +1,66 @@
+"""The HTML report: sections present, files written, atomic replacement (a failing section leaves
+no output directory and keeps a previous report)."""
+
+import pytest
+
+from scaralab.report import SECTIONS, ReportOptions, Section, write_report
+from scaralab.robot import Scara
+
+ROBOT_SECTION = "scaralab.report.robot_section:robot_section"
+KIN_SECTION = "scaralab.report.kinematics:kinematics_section"
+
+
+def _failing_section(robot, options):
+    raise RuntimeError("section failed on purpose")
+
+
+def _tiny_section(robot, options):
+    return Section(title="Tiny", html="<p>tiny</p>", data={"tiny.csv": "a,b\n1,2\n"})
+
+
+FAILING = f"{__name__}:_failing_section"
+TINY = f"{__name__}:_tiny_section"
+
+
+def test_kinematics_section_registered_after_robot():
+    assert SECTIONS.index(KIN_SECTION) == SECTIONS.index(ROBOT_SECTION) + 1
+
+
+def test_report_contains_kinematics_section_figures_and_data(tmp_path):
+    out = tmp_path / "report"
+    path = write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[ROBOT_SECTION, KIN_SECTION])
+    html = path.read_text(encoding="utf-8")
+    assert "Robot parameters" in html and "Kinematics: equations, errata" in html
+    for text in ("Fig. 5", "Fig. 7", "Fig. 9", "(b² − a² + c² + d²)/(2b)", "test_printed_eq4_gives_theta2_plus_pi"):
+        assert text in html, text
+    assert "{{figure:" not in html  # every marker replaced by an embedded image
+    assert html.count("data:image/png;base64,") >= 6  # quick: Figs 5, 6, 7, 9, 10, 11
+    figs = {p.name for p in (out / "figures").iterdir()}
+    for stem in ("kin_fig5_workspace", "kin_fig6_workspace", "kin_fig7_round_trip", "kin_fig9_theta2_vs_theta1",
+                 "kin_fig10_angular_velocities", "kin_fig11_angular_accelerations"):
+        assert {stem + ".png", stem + ".svg"} <= figs
+    data = {p.name for p in (out / "data").iterdir()}
+    assert {"kinematics_workspace.json", "kinematics_circle.csv", "kinematics_errata.csv", "robot.json"} <= data
+    assert (out / "data" / "kinematics_circle.csv").read_text().startswith("t_s,x_m")
+
+
+def test_failing_section_leaves_no_output(tmp_path):
+    out = tmp_path / "report"
+    with pytest.raises(RuntimeError, match="on purpose"):
+        write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[TINY, FAILING])
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []  # no temporary directory left behind
+
+
+def test_failing_section_keeps_previous_report(tmp_path):
+    out = tmp_path / "report"
+    write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[TINY])
+    before = (out / "report.html").read_text(encoding="utf-8")
+    with pytest.raises(RuntimeError):
+        write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[ROBOT_SECTION, FAILING])
+    assert (out / "report.html").read_text(encoding="utf-8") == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+    # a successful run replaces it
+    write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[ROBOT_SECTION])
+    assert "Robot parameters" in (out / "report.html").read_text(encoding="utf-8")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
