@@ -42,7 +42,12 @@ class ModelOptions:
 
 
 # name -> "module:function(robot, options) -> LinearSystem"
-MODELS: dict[str, str] = {}
+MODELS: dict[str, str] = {
+    "paper": "scaralab.paper_model:paper_system",
+    "pendulum": "scaralab.paper_model:pendulum_system",
+    "flexible-joint": "scaralab.flexible_joint:flexible_joint_system",
+    "flexible-joint-4dof": "scaralab.flexible_joint:flexible_joint_4dof_system",
+}
 
 
 def model_names() -> list[str]:

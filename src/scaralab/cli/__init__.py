@@ -33,6 +33,9 @@ app = typer.Typer(
 COMMAND_MODULES = [
     "scaralab.cli.report",
     "scaralab.cli.kinematics",
+    "scaralab.cli.vibration",
+    "scaralab.cli.flexible",
+    "scaralab.cli.control",
 ]
 
 @app.callback()

@@ -62,6 +62,7 @@ class Section:
 SECTIONS: list[str] = [
     "scaralab.report.robot_section:robot_section",
     "scaralab.report.kinematics:kinematics_section",
+    "scaralab.report.control:control_section",
 ]
 
 
