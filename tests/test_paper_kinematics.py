@@ -305,3 +305,20 @@ def test_degrees_would_be_wrong_units():
     vx, vy = kin.tip_velocity(UNEQUAL, t1, t2 - t1, 1.0, 0.5)
     assert float(pk.omega1(UNEQUAL, t1, t2, vx, vy)) == pytest.approx(1.0)
     assert float(pk.omega1(UNEQUAL, math.degrees(t1), math.degrees(t2), vx, vy)) != pytest.approx(1.0, rel=0.05)
+
+
+def test_golden_paper_formulas(golden):
+    # Tier 3: regenerate with `SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_paper_kinematics.py -k golden`.
+    x = np.array([1.2, -1.0, 0.3, 1.0, 0.5])
+    y = np.array([0.5, 0.5, -1.4, 1.0, 0.0])
+    out = {}
+    for printed in (False, True):
+        for br in kin.BRANCHES:
+            s = pk.inverse(ROBOT, x, y, br, printed=printed)
+            out[f"{br}_{'printed' if printed else 'corrected'}_q_rad"] = np.nan_to_num(np.stack([s.q1, s.q2]), nan=-999.0)
+    t1, t2, vx, vy, w1, w2, ax, ay = 0.4, 1.3, 0.2, -0.3, 0.5, -0.7, 0.1, 0.25
+    for printed in (False, True):
+        tag = "printed" if printed else "corrected"
+        out[f"omega_{tag}_rad_s"] = np.array(pk.joint_rates(ROBOT, t1, t2, vx, vy, printed), dtype=float)
+        out[f"alpha_{tag}_rad_s2"] = np.array(pk.joint_accelerations(ROBOT, t1, t2, w1, w2, ax, ay, printed), dtype=float)
+    golden("paper_kinematics_table1", out, rtol=1e-9, atol=1e-12)

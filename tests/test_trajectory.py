@@ -236,3 +236,17 @@ def test_plots_accept_overlays():
     assert fig.axes[0].get_xlabel() == "x [m]"
     with pytest.raises(ConfigError, match="kind"):
         j.plot("jerk")
+
+
+def test_golden_trajectories(golden):
+    # Tier 3: regenerate with `SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_trajectory.py -k golden`
+    # (then review the diff of tests/golden/trajectory_table1.json).
+    circle = tr.to_joint(ROBOT, tr.circle((1.0, 0.0), 0.5, 1.0, 2 * math.pi, 0.5))
+    cycle = tr.to_joint(ROBOT, tr.standard_cycle(duration=1.0, dt=0.1))
+    golden("trajectory_table1", {
+        "circle": {k: circle.to_dict()[k] for k in ("t_s", "theta1_rad", "theta2_rad", "omega1_rad_s", "omega2_rad_s",
+                                                   "alpha1_rad_s2", "alpha2_rad_s2")},
+        "standard_cycle": {k: cycle.to_dict()[k] for k in ("t_s", "x_m", "y_m", "z_m", "q1_rad", "q2_rad", "dq1_rad_s",
+                                                          "dq2_rad_s", "ddq1_rad_s2", "ddq2_rad_s2")},
+        "time_laws_peak_acceleration": {law: tr.TimeLaw(law).peak_acceleration for law in tr.TIME_LAWS},
+    }, rtol=1e-9, atol=1e-9)

@@ -146,3 +146,15 @@ def test_analysis_summary_and_plots():
     assert "Fig. 5 of [1]" in an.fig5.plot().axes[0].get_title()
     assert "Fig. 7 of [1]" in an.round_trips["closed-form"].plot().axes[0].get_title()
     assert an.round_trips["paper"].to_csv().startswith("theta1_rad,theta2_rad,theta1_ik_rad")
+
+
+def test_golden_workspace_summary(golden):
+    # Tier 3: regenerate with `SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_workspace.py -k golden`.
+    an = ws.analyse(UNEQUAL, n=31, pixels=101)
+    d = an.to_dict()
+    golden("workspace_unequal", {
+        "area_m2": d["area_m2"], "area_closed_form_m2": d["area_closed_form_m2"], "reach_m": d["reach_m"],
+        "pixels": d["region"]["pixels"], "max_manipulability_m2": d["dexterity"]["max_manipulability_m2"],
+        "printed_max_angle_error_rad": d["round_trip"]["paper-printed"]["max_angle_error_rad"],
+        "fig5_x_range_m": d["fig5"]["x_range_m"], "fig5_y_range_m": d["fig5"]["y_range_m"],
+    }, rtol=1e-9, atol=1e-9)
