@@ -297,6 +297,18 @@ def test_eqs_9_to_12_elbow_and_relative_tip_accelerations():
     assert np.allclose(acc["A1"] + acc["A2"], fd_tip, atol=1e-5)
     ax, ay = kin.tip_acceleration(UNEQUAL, q0[:, 0], q0[:, 1], dq[:, 0], dq[:, 1], ddq[:, 0], ddq[:, 1])
     assert np.allclose(acc["A4"], ax, atol=1e-12) and np.allclose(acc["A3"], ay, atol=1e-12)
+    # centres of mass at mid-link (Table 1 of [1]): A1/2 and A1 + A2/2, by finite differences
+    def com2(s):
+        return elbow(s) + 0.5 * (tip(s) - elbow(s))
+    assert np.allclose(acc["com1"], 0.5 * fd_elbow, atol=1e-5)
+    assert np.allclose(acc["com2"], (com2(h) - 2 * com2(0) + com2(-h)) / h**2, atol=1e-5)
+    # a robot with link 2's centre of mass 0.3 m from the elbow (same lengths as UNEQUAL)
+    off = Scara.paper().replace_path("link2.length", 0.7).replace_path("link2.com", 0.3)
+    acc_off = pk.link_accelerations(off, t1, t2, dq[:, 0], dq[:, 0] + dq[:, 1], ddq[:, 0], ddq[:, 0] + ddq[:, 1])
+
+    def com2_off(s):
+        return elbow(s) + (0.3 / 0.7) * (tip(s) - elbow(s))
+    assert np.allclose(acc_off["com2"], (com2_off(h) - 2 * com2_off(0) + com2_off(-h)) / h**2, atol=1e-5)
 
 
 def test_degrees_would_be_wrong_units():

@@ -324,11 +324,16 @@ def link_accelerations(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2
         elbow**, ``b (j α2 − ω2²) e^{j θ2}``; ``tip = A1 + A2`` (the absolute tip
         acceleration d̈ + j c̈); ``A3 = c̈`` and ``A4 = d̈`` are the tip's y and x
         accelerations (the "links 3 and 4" of the vector loop are the tip's y and
-        x coordinates, not bodies).
+        x coordinates, not bodies).  Also ``com1 = (com1/a) A1`` and
+        ``com2 = A1 + (com2/b) A2``, the accelerations of the links' centres of mass
+        (at mid-link in [1], so A1/2 and A1 + A2/2 -- not A1 and A2); the centre-of-mass
+        distances come from a :class:`~scaralab.robot.Scara`, mid-link for a pair of lengths.
     """
     a, b = kin.link_lengths(robot)
     t1, t2, w1, w2, al1, al2 = _arr(theta1, theta2, omega1, omega2, alpha1, alpha2)
     a1 = a * (1j * al1 - w1**2) * np.exp(1j * t1)
     a2 = b * (1j * al2 - w2**2) * np.exp(1j * t2)
     tip = a1 + a2
-    return {"A1": a1, "A2": a2, "tip": tip, "A3": tip.imag, "A4": tip.real}
+    f1 = robot.link1.com / a if hasattr(robot, "link1") else 0.5
+    f2 = robot.link2.com / b if hasattr(robot, "link2") else 0.5
+    return {"A1": a1, "A2": a2, "tip": tip, "A3": tip.imag, "A4": tip.real, "com1": f1 * a1, "com2": a1 + f2 * a2}
