@@ -146,12 +146,15 @@ class TimeLaw:
 
     @property
     def peak_velocity(self) -> float:
-        """max ds/dtau (multiply by distance / T for the physical peak speed)."""
-        return float(np.max(self.evaluate(np.linspace(0.0, 1.0, 2001))[1]))
+        """max ds/dtau (multiply by distance / T for the physical peak speed), in closed form:
+        1 (constant), 3/2 (cubic), 15/8 (quintic), 1/(1 - f) (trapezoidal and S-curve: the
+        symmetric profiles cruise for 1 - 2f and s(1) = v (1 - f))."""
+        return {"constant": 1.0, "cubic": 1.5, "quintic": 1.875}.get(self.name, 1.0 / (1.0 - self.accel_fraction))
 
     @property
     def peak_acceleration(self) -> float:
-        """max |d2s/dtau2| (multiply by distance / T^2)."""
+        """max |d2s/dtau2| (multiply by distance / T^2), in closed form: 6 (cubic), 10/sqrt(3)
+        (quintic), 1/(f (1 - f)) (trapezoidal), 1/(f (1 - g)(1 - f)) (S-curve)."""
         if self.name == "constant":
             return 0.0
         if self.name == "cubic":
@@ -161,8 +164,8 @@ class TimeLaw:
         f = self.accel_fraction
         if self.name == "trapezoidal":
             return 1.0 / (f * (1.0 - f))
-        knots, acc = _s_curve_knots(f, self.jerk_fraction)
-        return float(np.max(np.abs(acc)) / _s_curve_end(f, self.jerk_fraction))
+        # S-curve: the acceleration plateau A gives v = A f (1 - g) = 1 / (1 - f)
+        return 1.0 / (f * (1.0 - self.jerk_fraction) * (1.0 - f))
 
 
 def _trapezoidal(tau: np.ndarray, f: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
