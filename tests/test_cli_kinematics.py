@@ -148,6 +148,8 @@ def test_text_output_and_help(capsys):
     for cmd in ("fk", "ik", "workspace", "trajectory"):
         code, out, _ = run(capsys, cmd, "--help")
         assert code == 0 and "Example:" in out and "--config" in out and "--json" in out and "--out" in out
+    code, out, _ = run(capsys, "trajectory", "--help")
+    assert "radius (m)" in out and "(rad/s)" in out  # units survive rich markup (no [m] brackets)
 
 
 def test_console_script_one_line_error():
