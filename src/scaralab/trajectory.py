@@ -335,7 +335,7 @@ class Segment:
 # -- tip histories ------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 class TipTrajectory:
     """Sampled tip history.
 
@@ -572,7 +572,7 @@ def standard_cycle(robot: Any = None, *, center: Sequence[float] | None = None, 
 # -- joint histories ----------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 class JointTrajectory:
     """Joint history of a tip trajectory, in both angle conventions.
 

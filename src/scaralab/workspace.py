@@ -73,7 +73,7 @@ def _count(name: str, n: Any, minimum: int = 2, maximum: int = 4001) -> int:
 # -- angle grids --------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 class WorkspaceGrid:
     """Tip points of a (theta1, theta2) meshgrid (Figs 5-6 of [1]).
 
@@ -183,7 +183,7 @@ def paper_grid(robot: Any, figure: int = 5, n: int = 91, convention: str = "abso
 # -- reachable region ---------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 class ReachableRegion:
     """Reachable tip region with joint limits, by exact IK membership on a pixel grid.
 
@@ -285,7 +285,7 @@ def reachable_region(robot: Any, pixels: int = 401) -> ReachableRegion:
 # -- dexterity ----------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 class DexterityMap:
     """Manipulability |det J| [m^2/rad^2] and condition number of J over an x-y grid (NaN outside)."""
 
@@ -328,7 +328,7 @@ def dexterity_map(robot: Any, n: int = 201, branch: str = "elbow-down") -> Dexte
 # -- Fig 7: IK round trip -----------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 class RoundTrip:
     """FK -> IK round trip over a grid (Fig 7 of [1]).
 
@@ -430,7 +430,7 @@ def round_trip(robot: Any, grid: WorkspaceGrid, method: str = "closed-form") -> 
 # -- everything at once -------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 class WorkspaceAnalysis:
     """Figs 5-7 of [1] and the reachable region, for the CLI and the report."""
 
