@@ -87,12 +87,16 @@ def kinematics_section(robot: Any, options: ReportOptions) -> Section:
         ["reachable area, pixel count [m²]", summary["area_m2"]],
         ["reachable area, closed form [m²]", summary["area_closed_form_m2"] if summary["area_closed_form_m2"] is not None else "n/a"],
         ["reach a + b [m]", summary["reach_m"]], ["inner radius |a − b| [m]", summary["inner_radius_m"]],
-        ["max manipulability a b [m²]", summary["dexterity"]["max_manipulability_m2"]],
+        ["max manipulability over the map [m²] (at most a b, at q2 = ±90°)", summary["dexterity"]["max_manipulability_m2"]],
     ]
     for m in ("closed-form", "paper", "paper-printed"):
         numbers.append([f"Fig. 7 round trip, {m}: max position error [m]", rt[m]["max_position_error_m"]])
         numbers.append([f"Fig. 7 round trip, {m}: max angle error [deg]", rt[m]["max_angle_error_deg"]])
     numbers.append(["Fig. 7 grid points with indeterminate IK (base axis, a = b)", rt["closed-form"]["undefined_points"]])
+    notes = ("<p>Angle errors of ~1e-8 rad on the stretched/folded grid lines are the square-root conditioning of any "
+             "inverse at the boundary (a 1e-16 m position error moves q2 by ~1e-8 rad); positions come back to 1e-15 m. "
+             "With eq. (4) as printed, link 2 comes back reversed (2b off); where the printed half-angle expression "
+             "also suffers 0/0 or cancellation (S ≈ 0) the error is larger or undefined.</p>")
 
     def peak(v: Any) -> float:
         return float(np.nanmax(np.abs(v)))
@@ -108,6 +112,7 @@ singularity-free forms J·q̇ = v, J·q̈ = a − J̇·q̇.</p>
 <div class="erratum">{errata_html}</div>
 <h3>Workspace (Figs. 5-7 of [1])</h3>
 {table_html(["quantity", "value"], numbers, "Workspace numbers (data/kinematics_workspace.json)")}
+{notes}
 <figure>{{{{figure:kin_fig5_workspace}}}}<figcaption>Fig. 5 of [1] equivalent: tip points of the 0…180° × 0…180° (θ1, θ2) grid.</figcaption></figure>
 <figure>{{{{figure:kin_fig6_workspace}}}}<figcaption>Fig. 6 of [1] equivalent: tip points of the 0…360° × 0…360° grid.</figcaption></figure>
 <p>Fig. 7 equivalent: the tip points of the Fig. 6 grid fed back through the paper's corrected half-angle inverse;
