@@ -73,6 +73,14 @@ def test_reachable_area_matches_closed_form(robot):
     assert region.to_dict()["area_closed_form_m2"] == pytest.approx(exact)
 
 
+def test_origin_of_equal_links_is_reachable_when_folding_is_allowed():
+    # 301 pixels: the centre pixel is exactly the base axis, reached folded (q2 = 180 deg) at any q1
+    centre = ws.reachable_region(ROBOT, pixels=301).occupancy[150, 150]
+    assert centre
+    no_fold = Scara(limits=JointLimits(q2=(-math.radians(170), math.radians(170))))
+    assert not ws.reachable_region(no_fold, pixels=301).occupancy[150, 150]
+
+
 def test_closed_form_area_formulas():
     a, b = 1.0, 0.6
     assert ws.closed_form_area((a, b)) == pytest.approx(math.pi * ((a + b) ** 2 - (a - b) ** 2))

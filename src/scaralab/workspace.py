@@ -263,7 +263,8 @@ def reachable_region(robot: Any, pixels: int = 401) -> ReachableRegion:
 
     A pixel centre is reachable when the closed-form IK of either branch gives
     a solution within the joint limits (exact membership, no sampling of the
-    joint space); the area is the pixel count times the pixel area.
+    joint space; the base axis of an a = b arm counts when q2 = ±pi is allowed);
+    the area is the pixel count times the pixel area.
     """
     npx = _count("pixels", pixels, 11, 4001)
     a, b = kin.link_lengths(robot)
@@ -273,7 +274,14 @@ def reachable_region(robot: Any, pixels: int = 401) -> ReachableRegion:
     X, Y = np.meshgrid(centres, centres, indexing="ij")
     occ = np.zeros(X.shape, dtype=bool)
     for branch in kin.BRANCHES:
-        occ |= kin.inverse(robot, X, Y, branch, raise_on_invalid=False).valid
+        sol = kin.inverse(robot, X, Y, branch, raise_on_invalid=False)
+        occ |= sol.valid
+    # the base axis of an a = b arm is reached folded (q2 = ±pi) at any q1: reachable if the limits allow it
+    at_origin = sol.status == kin.IKStatus.ORIGIN
+    if at_origin.any():
+        q1_any = getattr(getattr(robot, "limits", None), "q1", (0.0, 0.0))[0]
+        if bool(kin.within_limits(robot, q1_any, math.pi)) or bool(kin.within_limits(robot, q1_any, -math.pi)):
+            occ |= at_origin
     h = edges[1] - edges[0]
     pad = np.pad(occ, 1)
     interior = pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:]

@@ -167,7 +167,7 @@ def plot_reachable_region(region: Any, ax: Any = None) -> Any:
     ax.imshow(region.occupancy.T.astype(float), origin="lower", cmap="Blues", vmin=0, vmax=1.5,
               extent=(region.x_edges[0], region.x_edges[-1], region.y_edges[0], region.y_edges[-1]),
               interpolation="nearest")
-    ax.plot(region.boundary_x, region.boundary_y, "k.", markersize=1.5, label="boundary (sampled limits)")
+    ax.plot(region.boundary_x, region.boundary_y, "k.", markersize=1.5, label="boundary pixels")
     ax.plot([], [], "s", color="#6fa8dc", label=f"reachable, area {region.area:.4g} m²")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
