@@ -157,3 +157,15 @@ def test_console_script_one_line_error():
     proc = subprocess.run([sys.executable, "-c", "import sys; from scaralab.cli import main; main(sys.argv[1:])",
                            "ik", "5", "0"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and proc.stderr.startswith("error:")
+
+
+def test_ik_joint_limits_from_toml(capsys, tmp_path):
+    cfg = tmp_path / "limited.toml"
+    cfg.write_text("[limits]\nq1_deg = [-90.0, 90.0]\nq2_deg = [0.0, 150.0]\n")
+    d = run_json(capsys, "ik", 1.2, 0.5, "--config", cfg)
+    assert [s["branch"] for s in d["solutions"]] == ["elbow-down"]  # elbow-up needs q2 < 0
+    code, _, err = run(capsys, "ik", 1.2, 0.5, "--branch", "elbow-up", "--config", cfg)
+    assert code == 2 and "outside the joint limits" in err and err.count("\n") == 1
+    code, _, err = run(capsys, "trajectory", "--path", "circle", "--center", "-1.0,0.0", "--radius", 0.3,
+                       "--config", cfg)
+    assert code == 2 and "limits" in err and err.count("\n") == 1
