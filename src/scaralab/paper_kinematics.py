@@ -57,6 +57,7 @@ __all__ = [
     "joint_accelerations",
     "link_accelerations",
     "PAIRING",
+    "PAIRING_PRINTED",
 ]
 
 # Which sign of the ± in eqs (1) and (2) belongs to which branch (corrected eq (4)).
