@@ -155,3 +155,15 @@ def test_conventions_and_tool_pose():
     assert float(q4) == pytest.approx(0.2) and float(sol.q2) == pytest.approx(0.5)
     with pytest.raises(JointLimitError, match="quill stroke"):
         kin.inverse_pose(ROBOT, x, y, -5.0, 0.0)
+
+
+def test_ik_angles_reported_within_asymmetric_limits():
+    # limits [0, 340] deg on q1: a solution at q1 = -30 deg is the pose q1 = 330 deg, reported so
+    limited = Scara(limits=JointLimits(q1=(0.0, math.radians(340))))
+    x, y = kin.forward(limited, math.radians(-30), 1.0)
+    sol = kin.inverse(limited, x, y, "elbow-down")
+    assert float(sol.q1) == pytest.approx(math.radians(330)) and float(sol.q2) == pytest.approx(1.0)
+    assert bool(kin.within_limits(limited, sol.q1, sol.q2))
+    # the default limits keep the documented ranges, including the fold q2 = pi
+    folded = kin.inverse(UNEQUAL, 0.4, 0.0, "elbow-down")
+    assert float(folded.q2) == pytest.approx(math.pi)

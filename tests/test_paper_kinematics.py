@@ -142,6 +142,9 @@ def test_paper_ik_bad_targets():
     limited = Scara(limits=JointLimits(q1=(-math.radians(90), math.radians(90))))
     with pytest.raises(JointLimitError):
         pk.inverse(limited, -1.0, 0.2)
+    asym = Scara(limits=JointLimits(q1=(0.0, math.radians(340))))
+    x, y = kin.forward(asym, math.radians(-30), 1.0)
+    assert float(pk.inverse(asym, x, y).q1) == pytest.approx(float(kin.inverse(asym, x, y).q1))
 
 
 # -- eqs (5)-(8) --------------------------------------------------------------------

@@ -161,7 +161,9 @@ class IKSolution:
     Attributes
     ----------
     q1, q2 : ndarray
-        Joint angles [rad], q1 in [-pi, pi), q2 in [-pi, pi]; NaN where ``valid`` is False.
+        Joint angles [rad], q1 in [-pi, pi), q2 in [-pi, pi] -- or, for joint limits not
+        containing that representative, the equal angle (mod 2 pi) within the limits;
+        NaN where ``valid`` is False.
     status : ndarray of int
         :class:`IKStatus` code per target.
     branch : str
@@ -231,6 +233,20 @@ def within_limits(robot: Any, q1: Any, q2: Any) -> np.ndarray:
         eps = 1e-12
         ok &= (rep <= hi + eps) | (np.abs(rep - (lo + 2.0 * np.pi)) <= eps)
     return ok
+
+
+def _into_limits(robot: Any, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Angles outside [lo, hi] but equal to a value inside modulo 2 pi are returned as that value
+    (e.g. q1 = -30 deg is reported as 330 deg for limits [0, 340] deg); others are unchanged."""
+    if not hasattr(robot, "limits"):
+        return q1, q2
+    out = []
+    for q, (lo, hi) in ((q1, robot.limits.q1), (q2, robot.limits.q2)):
+        with np.errstate(invalid="ignore"):
+            inside = (q >= lo - 1e-12) & (q <= hi + 1e-12)
+            rep = lo + np.mod(q - lo, 2.0 * np.pi)
+            out.append(np.where(inside | ~(rep <= hi + 1e-12), q, rep))
+    return out[0], out[1]
 
 
 def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_limits: bool = True,
@@ -303,6 +319,7 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_lim
     if check_limits:
         lim_bad = (status <= IKStatus.BOUNDARY) & ~within_limits(robot, q1, q2)
         status[lim_bad] = IKStatus.JOINT_LIMIT
+        q1, q2 = _into_limits(robot, q1, q2)
     ok = (status == IKStatus.OK) | (status == IKStatus.BOUNDARY)
     q1 = np.where(ok, q1, np.nan)
     q2 = np.where(ok, q2, np.nan)

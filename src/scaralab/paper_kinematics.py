@@ -183,6 +183,7 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", printed: boo
             bad = ok & ~kin.within_limits(robot, np.where(ok, q1, 0.0), np.where(ok, q2, 0.0))
         status[bad] = kin.IKStatus.JOINT_LIMIT
         ok &= ~bad
+        q1, q2 = kin._into_limits(robot, q1, q2)  # same representation as kinematics.inverse
     sol = kin.IKSolution(np.where(ok, q1, np.nan), np.where(ok, q2, np.nan), status, branch)
     if raise_on_invalid is None:
         raise_on_invalid = np.ndim(ref.status) == 0
