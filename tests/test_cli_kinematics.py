@@ -169,3 +169,14 @@ def test_ik_joint_limits_from_toml(capsys, tmp_path):
     code, _, err = run(capsys, "trajectory", "--path", "circle", "--center", "-1.0,0.0", "--radius", 0.3,
                        "--config", cfg)
     assert code == 2 and "limits" in err and err.count("\n") == 1
+
+
+def test_trajectory_with_paper_equations(capsys, tmp_path):
+    d = run_json(capsys, "trajectory", "--path", "circle", "--center", "1.0,0.0", "--radius", 0.5, "--omega", 1,
+                 "--duration", 1.0, "--dt", 0.1, "--method", "paper", "--paper-printed", "--out", tmp_path)
+    pe = d["paper_equations"]
+    assert "as printed" in pe["label"] and len(pe["omega2_rad_s"]) == len(d["t_s"])
+    assert np.allclose(kin.wrap_angle(np.subtract(pe["theta2_rad"], d["theta2_rad"]) - np.pi), 0, atol=1e-9)
+    assert (tmp_path / "fig10_angular_velocities.svg").exists()
+    code, _, err = run(capsys, "trajectory", "--paper-printed")
+    assert code == 2 and "--paper-printed" in err

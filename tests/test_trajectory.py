@@ -179,3 +179,19 @@ def test_golden_trajectories(golden):
                                                           "dq2_rad_s", "ddq1_rad_s2", "ddq2_rad_s2")},
         "time_laws_peak_acceleration": {law: tr.TimeLaw(law).peak_acceleration for law in tr.TIME_LAWS},
     }, rtol=1e-9, atol=1e-9)
+
+
+def test_paper_history_corrected_equals_closed_form_and_printed_differs():
+    tip = tr.circle((1.0, 0.0), 0.5, 1.0, 2 * math.pi, 0.02)
+    j = tr.to_joint(ROBOT, tip)
+    pc = tr.paper_history(ROBOT, tip)
+    for key in ("theta1_rad", "theta2_rad", "omega1_rad_s", "omega2_rad_s", "alpha1_rad_s2", "alpha2_rad_s2"):
+        assert np.allclose(pc[key], j.to_dict()[key], atol=1e-9), key
+    pp = tr.paper_history(ROBOT, tip, printed=True)
+    assert np.allclose(kin.wrap_angle(np.subtract(pp["theta2_rad"], j.theta2) - np.pi), 0, atol=1e-9)
+    # eq (5) is invariant under theta2 -> theta2 + pi (tan has period pi): the printed pipeline keeps omega1
+    assert np.allclose(pp["omega1_rad_s"], j.omega1, atol=1e-9)
+    assert np.nanmax(np.abs(np.subtract(pp["omega2_rad_s"], j.omega2))) > 1.0
+    fig = j.plot("accelerations", overlays=[(pp["label"], pp)])
+    lo, hi = fig.axes[0].get_ylim()
+    assert hi - lo < 10 * (np.ptp(np.r_[j.alpha1, j.alpha2]) + 1e-9)  # printed blow-ups do not squash the plot

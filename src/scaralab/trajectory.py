@@ -60,6 +60,7 @@ __all__ = [
     "standard_cycle",
     "STANDARD_CYCLE",
     "to_joint",
+    "paper_history",
 ]
 
 
@@ -568,3 +569,36 @@ def to_joint(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", *,
     singular.setflags(write=False)
     return JointTrajectory(tip, _frozen(q1), _frozen(q2), _frozen(dq1), _frozen(dq2), _frozen(ddq1),
                            _frozen(ddq2), branch, singular, tol)
+
+
+def paper_history(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", printed: bool = False) -> dict[str, Any]:
+    """Angles, rates and accelerations of a tip history by the paper's own formulas, eqs (1)-(8) of [1].
+
+    theta from the half-angle inverse (eqs 1-4), omega from eqs (5)-(6), alpha from
+    eqs (7)-(8) (:mod:`scaralab.paper_kinematics`), with ``printed=True`` exactly as
+    printed (errors included).  The result is a mapping with the keys of
+    :meth:`JointTrajectory.to_dict` (``t_s``, ``theta1_rad``, ``omega1_rad_s``,
+    ``alpha1_rad_s2``, ...), ready to overlay on Figs 9-11 (``overlays=[(label, it)]``).
+    Points where a formula is undefined are NaN (no error is raised: the printed
+    formulas fail at many points).
+    """
+    from . import paper_kinematics as pk
+
+    sol = pk.inverse(robot, tip.x, tip.y, branch, printed=printed, check_limits=False, raise_on_invalid=False)
+    t1 = np.unwrap(np.where(np.isfinite(sol.theta1), sol.theta1, 0.0))
+    t2 = np.unwrap(np.where(np.isfinite(sol.theta2), sol.theta2, 0.0))
+    bad = ~(np.isfinite(sol.theta1) & np.isfinite(sol.theta2))
+    t1 = np.where(bad, np.nan, t1)
+    t2 = np.where(bad, np.nan, t2)
+    w1, w2 = pk.joint_rates(robot, t1, t2, tip.vx, tip.vy, printed)
+    a1, a2 = pk.joint_accelerations(robot, t1, t2, w1, w2, tip.ax, tip.ay, printed)
+
+    def clean(v: np.ndarray) -> list:
+        return np.where(np.isfinite(v), v, np.nan).tolist()
+
+    return {
+        "label": f"eqs (1)-(8) of [1] {'as printed' if printed else 'corrected'}", "branch": branch,
+        "t_s": tip.t.tolist(), "theta1_rad": clean(t1), "theta2_rad": clean(t2),
+        "omega1_rad_s": clean(w1), "omega2_rad_s": clean(w2),
+        "alpha1_rad_s2": clean(a1), "alpha2_rad_s2": clean(a2),
+    }

@@ -242,6 +242,8 @@ def register(app: typer.Typer) -> None:
         dt: Annotated[float, typer.Option("--dt", help="Sampling step (s).")] = 0.01,
         cycles: Annotated[int, typer.Option("--cycles", help="Repetitions of a pick-and-place cycle.")] = 1,
         branch: Annotated[str, typer.Option("--branch", help="IK branch: elbow-down (q2 > 0) or elbow-up.")] = "elbow-down",
+        method: Annotated[str, typer.Option("--method", help="closed-form only, or paper: also the paper's eqs (1)-(8), overlaid on Figs 9-11 and under paper_equations in the JSON.")] = "closed-form",
+        printed: PrintedOption = False,
         config: ConfigOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
@@ -274,15 +276,24 @@ def register(app: typer.Typer) -> None:
             tip = tr.standard_cycle(robot, center=c, duration=duration, dt=dt, law=lw, cycles=cycles)
         else:
             raise ConfigError(f"--path: must be circle, line, pick-and-place or standard-cycle (got {path!r})")
+        if method not in ("closed-form", "paper"):
+            raise ConfigError(f"--method: must be closed-form or paper (got {method!r})")
+        if printed and method != "paper":
+            raise ConfigError("--paper-printed: only with --method paper")
         jt = tr.to_joint(robot, tip, branch)
         data = jt.to_dict()
+        overlays = []
+        if method == "paper":
+            paper = tr.paper_history(robot, tip, branch, printed)
+            data["paper_equations"] = paper
+            overlays = [(paper["label"], paper)]
         d = out_dir(out)
         files: list[str] = []
         if d is not None:
             files.append(_write(d, "trajectory.csv", jt.to_csv()))
             for stem, kind in (("fig9_theta2_vs_theta1", "angles"), ("fig10_angular_velocities", "velocities"),
                                ("fig11_angular_accelerations", "accelerations")):
-                files += _save(jt.plot(kind), d, stem)
+                files += _save(jt.plot(kind, overlays=overlays), d, stem)
             files += _save(tip.plot(), d, "tip_path")
         if as_json:
             data["files"] = files

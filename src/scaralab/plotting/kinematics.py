@@ -85,6 +85,15 @@ def _time_plot(traj: Any, ax: Any, overlays: Sequence[tuple[str, Any]], keys: tu
         for key, sym, color in zip(keys, symbols, ("C2", "C3")):
             if key in d:
                 ax.plot(d["t_s"], d[key], color=color, label=f"{sym} {label}", **_OVERLAY_STYLE)
+    # keep the closed-form curves readable when an overlay (e.g. a printed formula) runs far off
+    main = np.concatenate([np.asarray(d0[k], dtype=float) for k in keys])
+    main = main[np.isfinite(main)]
+    if overlays and main.size:
+        lo, hi = float(main.min()), float(main.max())
+        span = max(hi - lo, 1e-9 * max(1.0, abs(hi)))
+        y0, y1 = ax.get_ylim()
+        if y1 - y0 > 4.0 * span:
+            ax.set_ylim(lo - 1.5 * span, hi + 1.5 * span)
     sing = d0.get("singular_times_s", [])
     if len(sing):
         ax.plot(sing, np.zeros(len(sing)), "x", color="red", label="singular samples")

@@ -77,6 +77,8 @@ def kinematics_section(robot: Any, options: ReportOptions) -> Section:
     centre = (0.5 * (a + b) + 0.5 * abs(a - b), 0.0)
     tip = tr.circle(centre, radius, omega=1.0, duration=2 * math.pi, dt=0.05 if options.quick else 0.01)
     jt = tr.to_joint(robot, tip, "elbow-down")
+    printed = tr.paper_history(robot, tip, "elbow-down", printed=True)
+    over = [(printed["label"], printed)]
     cyc = tr.to_joint(robot, tr.standard_cycle(robot, duration=1.0, dt=0.01 if options.quick else 0.002))
 
     err_rows = [[eq, printed, corrected, proof] for eq, printed, corrected, proof in ERRATA]
@@ -139,9 +141,9 @@ then with eq. (4) as printed (θ2 off by 180°).</p>
         "kin_fig7_round_trip_printed": None if options.quick else an.round_trips["paper-printed"].plot,
         "kin_reachable_region": None if options.quick else an.region.plot,
         "kin_manipulability": None if options.quick else an.dexterity.plot,
-        "kin_fig9_theta2_vs_theta1": lambda: jt.plot("angles"),
-        "kin_fig10_angular_velocities": lambda: jt.plot("velocities"),
-        "kin_fig11_angular_accelerations": lambda: jt.plot("accelerations"),
+        "kin_fig9_theta2_vs_theta1": lambda: jt.plot("angles", overlays=over),
+        "kin_fig10_angular_velocities": lambda: jt.plot("velocities", overlays=over),
+        "kin_fig11_angular_accelerations": lambda: jt.plot("accelerations", overlays=over),
         "kin_standard_cycle_velocities": None if options.quick else (lambda: cyc.plot("velocities")),
     }
     figures = {name: make() for name, make in makers.items() if make is not None}
