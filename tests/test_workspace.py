@@ -17,6 +17,16 @@ ROBOT = Scara.paper()
 UNEQUAL = Scara.paper().replace_path("link2.length", 0.6)
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Close the figures a test made (matplotlib warns, an error here, beyond 20 open figures)."""
+    yield
+    from scaralab.plotting import pyplot
+
+    pyplot().close("all")
+
+
+
 def test_paper_grids_ranges_and_conventions():
     g5 = ws.paper_grid(ROBOT, 5, n=37)
     assert g5.figure_number == 5 and g5.x.shape == (37, 37)
@@ -61,6 +71,14 @@ def test_reachable_area_matches_closed_form(robot):
     perimeter_bound = 4 * math.pi * robot.reach
     assert abs(region.area - exact) <= 0.25 * perimeter_bound * region.pixel
     assert region.to_dict()["area_closed_form_m2"] == pytest.approx(exact)
+
+
+def test_origin_of_equal_links_is_reachable_when_folding_is_allowed():
+    # 301 pixels: the centre pixel is exactly the base axis, reached folded (q2 = 180 deg) at any q1
+    centre = ws.reachable_region(ROBOT, pixels=301).occupancy[150, 150]
+    assert centre
+    no_fold = Scara(limits=JointLimits(q2=(-math.radians(170), math.radians(170))))
+    assert not ws.reachable_region(no_fold, pixels=301).occupancy[150, 150]
 
 
 def test_closed_form_area_formulas():
@@ -136,3 +154,15 @@ def test_analysis_summary_and_plots():
     assert "Fig. 5 of [1]" in an.fig5.plot().axes[0].get_title()
     assert "Fig. 7 of [1]" in an.round_trips["closed-form"].plot().axes[0].get_title()
     assert an.round_trips["paper"].to_csv().startswith("theta1_rad,theta2_rad,theta1_ik_rad")
+
+
+def test_golden_workspace_summary(golden):
+    # Tier 3: regenerate with `SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_workspace.py -k golden`.
+    an = ws.analyse(UNEQUAL, n=31, pixels=101)
+    d = an.to_dict()
+    golden("workspace_unequal", {
+        "area_m2": d["area_m2"], "area_closed_form_m2": d["area_closed_form_m2"], "reach_m": d["reach_m"],
+        "pixels": d["region"]["pixels"], "max_manipulability_m2": d["dexterity"]["max_manipulability_m2"],
+        "printed_max_angle_error_rad": d["round_trip"]["paper-printed"]["max_angle_error_rad"],
+        "fig5_x_range_m": d["fig5"]["x_range_m"], "fig5_y_range_m": d["fig5"]["y_range_m"],
+    }, rtol=1e-9, atol=1e-9)

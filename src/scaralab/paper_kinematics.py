@@ -57,6 +57,7 @@ __all__ = [
     "joint_accelerations",
     "link_accelerations",
     "PAIRING",
+    "PAIRING_PRINTED",
 ]
 
 # Which sign of the ± in eqs (1) and (2) belongs to which branch (corrected eq (4)).
@@ -135,7 +136,8 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", printed: boo
     status mask (unreachable, boundary, origin, not finite) is the one of
     :func:`scaralab.kinematics.inverse`; joint limits are checked on the angles
     found here.  ``printed=True`` returns the printed result, whose theta2 is
-    the true one + pi (link 2 reversed, FK misses the target).
+    the true one + pi (link 2 reversed, FK misses the target); where the printed
+    expression is 0/0 (P = 0 or S = 0) the status is ``NOT_FINITE``.
 
     Returns
     -------
@@ -172,11 +174,16 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", printed: boo
         else:
             q2 = np.where(q2 > 0.5 * np.pi, q2 - 2.0 * np.pi, q2)
     ok = (status == kin.IKStatus.OK) | (status == kin.IKStatus.BOUNDARY)
+    # the printed formula can fail (0/0 where P or S = 0, a negative rounded discriminant)
+    failed = ok & ~(np.isfinite(q1) & np.isfinite(q2))
+    status[failed] = kin.IKStatus.NOT_FINITE
+    ok &= ~failed
     if check_limits:
         with np.errstate(invalid="ignore"):
             bad = ok & ~kin.within_limits(robot, np.where(ok, q1, 0.0), np.where(ok, q2, 0.0))
         status[bad] = kin.IKStatus.JOINT_LIMIT
         ok &= ~bad
+        q1, q2 = kin._into_limits(robot, q1, q2)  # same representation as kinematics.inverse
     sol = kin.IKSolution(np.where(ok, q1, np.nan), np.where(ok, q2, np.nan), status, branch)
     if raise_on_invalid is None:
         raise_on_invalid = np.ndim(ref.status) == 0
@@ -319,11 +326,16 @@ def link_accelerations(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2
         elbow**, ``b (j α2 − ω2²) e^{j θ2}``; ``tip = A1 + A2`` (the absolute tip
         acceleration d̈ + j c̈); ``A3 = c̈`` and ``A4 = d̈`` are the tip's y and x
         accelerations (the "links 3 and 4" of the vector loop are the tip's y and
-        x coordinates, not bodies).
+        x coordinates, not bodies).  Also ``com1 = (com1/a) A1`` and
+        ``com2 = A1 + (com2/b) A2``, the accelerations of the links' centres of mass
+        (at mid-link in [1], so A1/2 and A1 + A2/2 -- not A1 and A2); the centre-of-mass
+        distances come from a :class:`~scaralab.robot.Scara`, mid-link for a pair of lengths.
     """
     a, b = kin.link_lengths(robot)
     t1, t2, w1, w2, al1, al2 = _arr(theta1, theta2, omega1, omega2, alpha1, alpha2)
     a1 = a * (1j * al1 - w1**2) * np.exp(1j * t1)
     a2 = b * (1j * al2 - w2**2) * np.exp(1j * t2)
     tip = a1 + a2
-    return {"A1": a1, "A2": a2, "tip": tip, "A3": tip.imag, "A4": tip.real}
+    f1 = robot.link1.com / a if hasattr(robot, "link1") else 0.5
+    f2 = robot.link2.com / b if hasattr(robot, "link2") else 0.5
+    return {"A1": a1, "A2": a2, "tip": tip, "A3": tip.imag, "A4": tip.real, "com1": f1 * a1, "com2": a1 + f2 * a2}
