@@ -180,3 +180,19 @@ def test_trajectory_with_paper_equations(capsys, tmp_path):
     assert (tmp_path / "fig10_angular_velocities.svg").exists()
     code, _, err = run(capsys, "trajectory", "--paper-printed")
     assert code == 2 and "--paper-printed" in err
+
+
+def test_typer_exit_code_reaches_the_shell():
+    # A command that ends with typer.Exit(n) must give exit status n through scaralab.cli.main.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, typer, scaralab.cli as c\n"
+        "@c.app.command('exit-three')\n"
+        "def _e():\n"
+        "    raise typer.Exit(3)\n"
+        "c.main(['exit-three'])\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 3, proc.stderr

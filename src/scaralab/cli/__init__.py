@@ -26,6 +26,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # plain help: unit brackets like [m] or [deg] must not be read as markup
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
@@ -50,7 +51,10 @@ for _name in COMMAND_MODULES:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the app; a :class:`ScaraError` becomes one line on stderr and exit status 2."""
     try:
-        app(args=argv, standalone_mode=False)
+        # with standalone_mode=False a raised typer.Exit(n) comes back as the return value
+        code = app(args=argv, standalone_mode=False)
+        if isinstance(code, int) and code != 0:
+            return _exit(code)
     except ScaraError as exc:
         sys.stderr.write(f"error: {exc}\n")
         return _exit(2)

@@ -46,10 +46,10 @@ PrintedOption = Annotated[
 
 
 def console(stderr: bool = False) -> Any:
-    """A rich console."""
+    """A rich console; markup is off so unit brackets such as ``[m]`` print as written."""
     from rich.console import Console
 
-    return Console(stderr=stderr)
+    return Console(stderr=stderr, markup=False)
 
 
 def load(config: Path | None) -> Any:
@@ -148,6 +148,6 @@ def progress() -> Any:
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     return Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TextColumn("{task.description}", markup=False), BarColumn(), TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(), console=console(stderr=True), transient=False,
     )
