@@ -1,0 +1,131 @@
+"""Shared pieces of the MuJoCo verification: tolerances, error measures, our reference systems.
+
+The tolerances and their justification are explained in :mod:`scaralab.verify`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .models import ModelOptions
+
+__all__ = ["TOLERANCES", "JUSTIFY", "ErrorMeasure", "error_measure", "full_mass_matrix", "our_system"]
+
+TOLERANCES = {
+    "kinematics": 1e-9,
+    "mass_matrix": 1e-9,
+    "linearised": 1e-5,
+    "simulated": 1e-2,
+}
+
+JUSTIFY = {
+    "kinematics": "round-off: both sides evaluate the same closed-form kinematics in float64",
+    "mass_matrix": "round-off (and the <= 1e-11 token regularisation of the MJCF)",
+    "linearised": "central differences, h = 1e-6: O(h^2) truncation + O(eps/h) cancellation",
+    "simulated": "RK4 integration, FFT peak interpolation, residual transient, finite amplitude",
+}
+
+
+@dataclass(frozen=True)
+class ErrorMeasure:
+    """One row of the verification table.
+
+    Attributes
+    ----------
+    quantity : str
+        What is compared, e.g. ``"tool-point velocity"``.
+    unit : str
+        Unit of ``max_abs_error``.
+    max_abs_error : float
+        max |ours - MuJoCo| [unit].
+    max_rel_error : float
+        The relative error the tolerance applies to (see :func:`error_measure`).
+    tolerance : float
+        Bound on ``max_rel_error``.
+    justification : str
+        Why the tolerance is what it is.
+    """
+
+    quantity: str
+    unit: str
+    max_abs_error: float
+    max_rel_error: float
+    tolerance: float
+    justification: str = ""
+
+    @property
+    def passed(self) -> bool:
+        """Whether ``max_rel_error <= tolerance`` (NaN fails)."""
+        return bool(self.max_rel_error <= self.tolerance)
+
+    def to_dict(self) -> dict:
+        """JSON-ready row."""
+        return {"quantity": self.quantity, "unit": self.unit, "max_abs_error": float(self.max_abs_error),
+                "max_rel_error": float(self.max_rel_error), "tolerance": float(self.tolerance),
+                "passed": self.passed, "justification": self.justification}
+
+
+def error_measure(quantity: str, unit: str, ours: Any, theirs: Any, kind: str, *, elementwise: bool = False) -> ErrorMeasure:
+    """Error of ``theirs`` against ``ours`` with the tolerance of ``kind`` (a :data:`TOLERANCES` key).
+
+    The relative error is max |ours - theirs| / max |ours| (peak-normalised, robust
+    at zero crossings), or with ``elementwise`` the largest |ours - theirs| / |ours|.
+
+    Examples
+    --------
+    >>> e = error_measure("x", "m", [1.0, 2.0], [1.0, 2.0 + 1e-12], "kinematics")
+    >>> e.passed, e.max_abs_error < 2e-12
+    (True, True)
+    """
+    ours = np.asarray(ours, dtype=float)
+    theirs = np.asarray(theirs, dtype=float)
+    err = np.abs(ours - theirs)
+    abs_err = float(np.max(err)) if err.size else 0.0
+    if elementwise:
+        rel = float(np.max(err / np.abs(ours)))
+    else:
+        peak = float(np.max(np.abs(ours)))
+        rel = abs_err / peak if peak > 0 else abs_err
+    return ErrorMeasure(quantity, unit, abs_err, rel, TOLERANCES[kind], JUSTIFY[kind])
+
+
+
+def full_mass_matrix(m: Any, d: Any) -> np.ndarray:
+    """MuJoCo's dense mass matrix ``mj_fullM`` [kg m^2] (``d.qM`` must be current), shape (nv, nv)."""
+    import mujoco
+
+    out = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, out)
+    return out
+
+
+def our_system(robot: Any, model: str, q1: float = 0.0, q2: float = 0.0) -> Any:
+    """Our :class:`~scaralab.linear_system.LinearSystem` of ``model`` at the pose (q1, q2) [rad]."""
+    from .models import MODELS, build_system
+
+    if model in MODELS:
+        return build_system(robot, model, ModelOptions(q1=q1, q2=q2))
+    return _reference_system(robot, model, q1, q2)
+
+
+def _reference_system(robot: Any, model: str, q1: float, q2: float) -> Any:
+    """The linear systems of issues 3 and 4 from their published formulas (used until registered)."""
+    from .dynamics import mass_matrix
+    from .kinematics import jacobian
+    from .linear_system import LinearSystem
+
+    if model == "flexible-joint":
+        return LinearSystem(mass_matrix(robot, q2), np.diag(robot.joints.stiffness), np.diag(robot.joints.damping),
+                            ("q1", "q2"), ("rad", "rad"), jacobian(robot, q1, q2), "flexible-joint")
+    m1, m2, l1, l2, g = robot.link1.mass, robot.link2.mass, robot.a, robot.b, robot.gravity
+    if model == "paper":
+        mm = [[(1.25 * m1 + m2) * l1**2, 0.5 * m2 * l1 * l2], [0.5 * m2 * l1 * l2, 1.25 * m2 * l2**2]]
+        kk = np.diag([(0.5 * m1 + m2) * g * l1, 0.5 * m2 * g * l2])
+    else:
+        c1, c2, i1, i2 = robot.link1.com, robot.link2.com, robot.link1.inertia_zz, robot.link2.inertia_zz
+        mm = [[m1 * c1**2 + i1 + m2 * l1**2, m2 * l1 * c2], [m2 * l1 * c2, m2 * c2**2 + i2]]
+        kk = np.diag([(m1 * c1 + m2 * l1) * g, m2 * c2 * g])
+    return LinearSystem(mm, kk, None, ("theta1", "theta2"), ("rad", "rad"), [[l1, l2], [0.0, 0.0]], model)
