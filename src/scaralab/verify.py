@@ -111,7 +111,11 @@ class KinematicsComparison:
                 "errors": [e.to_dict() for e in self.errors], "passed": self.passed}
 
     def plot(self, quantity: str = "velocity", ax: Any = None) -> Any:
-        """Overlay of ours and MuJoCo with the error curve; ``quantity`` in position/velocity/acceleration."""
+        """Overlay of ours and MuJoCo with the error curve.
+
+        ``quantity``: ``position`` (Fig. 9 of [1]), ``velocity`` (Fig. 10),
+        ``acceleration`` (Fig. 11), or ``overview`` (all three side by side).
+        """
         from .plotting.verify import plot_kinematics
 
         return plot_kinematics(self, quantity, ax=ax)

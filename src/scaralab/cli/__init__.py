@@ -32,6 +32,7 @@ app = typer.Typer(
 # Topic modules, each with ``register(app)``.
 COMMAND_MODULES = [
     "scaralab.cli.report",
+    "scaralab.cli.verify",
 ]
 
 @app.callback()

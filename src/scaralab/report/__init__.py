@@ -61,6 +61,7 @@ class Section:
 # "module:function" of each section, in report order.
 SECTIONS: list[str] = [
     "scaralab.report.robot_section:robot_section",
+    "scaralab.report.verification:verification_section",
 ]
 
 

@@ -1,0 +1,99 @@
+"""``scaralab export-mjcf`` and ``scaralab verify``: the robot in MuJoCo, and our equations checked against it."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import ConfigOption, JsonOption, OutOption, console, emit, load, out_dir, progress
+
+__all__ = ["register"]
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("export-mjcf")
+    def export_mjcf(
+        output: Annotated[Path, typer.Option("--output", "-o", help="MJCF file to write (atomically).")],
+        config: ConfigOption = None,
+        model: Annotated[str, typer.Option(
+            "--model", help="rigid (4 joints, no springs), flexible-joint (compliant shoulder and elbow, "
+            "Z and wrist braked), paper (the system of eqs 13-16), pendulum (physically consistent).")] = "rigid",
+        q1_deg: Annotated[float, typer.Option("--q1-deg", help="Shoulder angle of the flexible-joint pose [deg].")] = 0.0,
+        q2_deg: Annotated[float, typer.Option("--q2-deg", help="Elbow angle of the flexible-joint pose [deg].")] = 0.0,
+        as_json: JsonOption = False,
+    ) -> None:
+        """Write a MuJoCo model (MJCF XML) of the robot; it loads with mujoco.MjModel.from_xml_path.
+
+        Example: scaralab export-mjcf --model flexible-joint --q2-deg 90 -o robot.xml
+        """
+        from ..mjcf import write_mjcf
+        from ..models import ModelOptions
+        from .common import finite
+
+        options = ModelOptions(q1=math.radians(finite(q1_deg, "--q1-deg")), q2=math.radians(finite(q2_deg, "--q2-deg")))
+        path = write_mjcf(load(config), output, model, options)
+        emit({"path": str(path), "model": model, "q1_deg": q1_deg, "q2_deg": q2_deg}, as_json,
+             table=f"MJCF ({model}) written: {path}")
+
+    @app.command("verify")
+    def verify(
+        config: ConfigOption = None,
+        as_json: JsonOption = False,
+        out: OutOption = None,
+        quick: Annotated[bool, typer.Option("--quick", help="Fewer samples and shorter simulations.")] = False,
+    ) -> None:
+        """Check our derived equations against MuJoCo (kinematics, mass matrix, frequencies, forced response).
+
+        Prints quantity, max abs error, max rel error, tolerance and pass for every
+        comparison; exit status 1 if any exceeds its tolerance.
+
+        Example: scaralab verify --json --out verify
+        """
+        from ..verify import run_verification, verification_steps
+
+        robot = load(config)
+        directory = out_dir(out)
+        with progress() as bar:
+            task = bar.add_task("verification", total=len(verification_steps(robot, quick)))
+            report = run_verification(robot, quick, on_step=lambda _d: bar.advance(task))
+        if directory is not None:
+            _write_outputs(report, directory)
+        data = report.to_dict()
+        if as_json:
+            emit(data, True)
+        else:
+            from rich.table import Table
+
+            table = Table(title="Derived equations vs MuJoCo", header_style="bold")
+            for col in ("quantity", "max abs error", "max rel error", "tolerance", "pass"):
+                table.add_column(col, justify="left" if col == "quantity" else "right")
+            for row in report.rows:
+                table.add_row(row.quantity, f"{row.max_abs_error:.3g} {row.unit}", f"{row.max_rel_error:.3g}",
+                              f"{row.tolerance:g}", "[green]yes[/green]" if row.passed else "[red]NO[/red]")
+            console().print(table)
+        if not report.passed:
+            raise typer.Exit(1)
+
+
+def _write_outputs(report: object, directory: Path) -> None:
+    """Figures (PNG + SVG) and the table as CSV."""
+    import csv
+
+    from ..plotting import close, save_figure
+
+    figures = {f"kinematics_{q}": report.kinematics.plot(q) for q in ("position", "velocity", "acceleration")}
+    figures["mass_matrix"] = report.mass_matrix.plot()
+    for f in report.frequencies:
+        figures[f"frequencies_{f.model}"] = f.plot()
+    figures["forced_response"] = report.forced.plot()
+    for name, fig in figures.items():
+        save_figure(fig, directory / name)
+        close(fig)
+    with open(directory / "verification.csv", "w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"])
+        for r in report.rows:
+            writer.writerow([r.quantity, r.unit, repr(r.max_abs_error), repr(r.max_rel_error), r.tolerance, r.passed])

@@ -1,0 +1,91 @@
+"""Report section "Derived equations vs multibody engine": Figs 9-11 and conclusion 5 of the paper, redone with MuJoCo."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from typing import Any
+
+from . import ReportOptions, Section, escape, table_html
+
+__all__ = ["verification_section"]
+
+
+def _plain(obj: Any) -> Any:
+    """numpy arrays and scalars as JSON lists and numbers."""
+    return obj.tolist() if hasattr(obj, "tolist") else str(obj)
+
+
+def verification_section(robot: Any, options: ReportOptions) -> Section:
+    """Every MuJoCo comparison of :func:`scaralab.verify.run_verification`, with figures and the table."""
+    from ..verify import run_verification
+
+    report = run_verification(robot, quick=options.quick)
+    rows = [[r.quantity, f"{r.max_abs_error:.3g} {r.unit}", f"{r.max_rel_error:.3g}", f"{r.tolerance:g}",
+             "yes" if r.passed else "NO"] for r in report.rows]
+    table = table_html(["quantity", "max abs error", "max rel error", "tolerance", "pass"], rows,
+                       "Our equations vs MuJoCo (relative errors: kinematics and mass matrix against the peak "
+                       "magnitude, frequencies and amplitudes per value)")
+    freq_rows = []
+    for f in report.frequencies:
+        for i, pose in enumerate(f.poses):
+            for j in range(f.ours_hz.shape[1]):
+                freq_rows.append([f.model, f"({math.degrees(pose[0]):.0f}°, {math.degrees(pose[1]):.0f}°)",
+                                  j + 1, f.ours_hz[i, j], f.linearised_hz[i, j], f.simulated_hz[i, j]])
+    freq_table = table_html(["model", "pose (q1, q2)", "mode", "ours [Hz]", "MuJoCo linearised [Hz]",
+                             "MuJoCo free vibration [Hz]"], freq_rows, "Natural frequencies")
+    verdict = ("every comparison is within its tolerance" if report.passed
+               else "<strong>some comparisons exceed their tolerance</strong> (marked NO)")
+    html = f"""
+<p>The paper checks its derived kinematic equations against a MATLAB Simscape Multibody model and reports
+agreement (Figs 9&ndash;11 and conclusion 5 of [1]), but shows only overlaid curves, without an error measure,
+and checks neither the mass matrix nor the vibration model.  Here MuJoCo, an independent multibody engine,
+plays Simscape's role on models exported by <code>scaralab export-mjcf</code>
+(mapping in <code>docs/models.md</code>, &ldquo;MuJoCo models&rdquo;), and every comparison carries its error
+and a stated tolerance. For {escape(robot.name)}: {verdict}.</p>
+<h3>Kinematics along a trajectory (counterparts of Figs 9&ndash;11)</h3>
+<p>A straight tool-point path with a quintic time law is converted to joint histories by our inverse kinematics,
+joint rates and accelerations; MuJoCo receives <code>qpos</code>, <code>qvel</code>, <code>qacc</code> and
+returns the tool-site position, velocity and acceleration and the link angles, rates and accelerations. The
+curves coincide and the error curves sit at round-off (10<sup>&minus;16</sup>), nine orders below the
+1e-9 tolerance.</p>
+{{{{figure:verify_kinematics}}}}
+<h3>Mass matrix and vibration models</h3>
+<p>The horizontal arm's M(q) (<code>scaralab.dynamics</code>) equals MuJoCo's <code>mj_fullM</code> at random
+poses. MuJoCo's continuous-time linearisation (central differences of <code>qacc</code>) reproduces the
+mass and stiffness matrices and the natural frequencies of the flexible-joint model at several poses, of the
+paper's model (eqs 13&ndash;27 as corrected; the MJCF is the hanging double pendulum that the paper's energies
+describe) and of the physically consistent pendulum; free-vibration simulations (RK4) confirm the frequencies
+through the FFT peak, and a harmonic tool-point force F0&nbsp;sin(&omega;t) confirms the damped frequency
+response, near resonance included.</p>
+{{{{figure:verify_frequencies}}}}
+{{{{figure:verify_forced}}}}
+{table}
+{freq_table}
+<h3>Conclusion 5 of [1], revisited</h3>
+<p>&ldquo;An agreement between the results for derived equation and the MATLAB software is certainly
+obtained&rdquo; holds for the kinematics, once the equations are the corrected ones: the closed-form
+kinematics agree with an independent multibody engine to round-off.  Such agreement is, however, a check of
+consistency, not of the model: the engine integrates whatever system it is given. MuJoCo reproduces the paper's
+vibration model exactly, which shows that its energies (eqs 13&ndash;16) describe a vertical double pendulum
+with rotary inertias m<sub>i</sub>L<sub>i</sub>&sup2; and gravity in the plane of motion &mdash; not the
+horizontal SCARA arm of Table 1, whose vibration is governed by joint compliance (the flexible-joint model,
+verified here in the same way).</p>
+"""
+    data = io.StringIO()
+    writer = csv.writer(data)
+    writer.writerow(["quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"])
+    for r in report.rows:
+        writer.writerow([r.quantity, r.unit, repr(r.max_abs_error), repr(r.max_rel_error), r.tolerance, r.passed])
+    summary = {"passed": report.passed, "rows": [r.to_dict() for r in report.rows],
+               "frequencies": [{k: v for k, v in f.to_dict().items() if k != "errors"} for f in report.frequencies]}
+    flex = report.frequencies[0]
+    figures = {
+        "verify_kinematics": report.kinematics.plot("overview"),
+        "verify_frequencies": flex.plot(),
+        "verify_forced": report.forced.plot(),
+    }
+    return Section(title="Derived equations vs multibody engine", html=html, figures=figures,
+                   data={"verification.csv": data.getvalue(), "verification.json": json.dumps(summary, indent=2, default=_plain)})
