@@ -22,8 +22,8 @@ MuJoCo refuses a moving body whose inertia has a zero principal moment
 Table 1's tensor ``[0.083 0 0; 0 0 0; 0 0 0.083]`` has a zero moment about the
 link's long axis, and the default quill and tool are massless.  We represent them
 with a *token* regularisation: a zero (or below :data:`TOKEN_INERTIA` relative)
-principal moment becomes ``TOKEN_INERTIA`` times the largest one, along its own
-principal axis only; a massless quill or tool body that carries a joint gets
+principal moment becomes the token max(``TOKEN_INERTIA`` I_max, 1e-12 kg m^2),
+along its own principal axis only; a massless quill or tool body that carries a joint gets
 :data:`TOKEN_MASS`.  For the horizontal arm neither changes anything we compare
 beyond 1e-11 relative: rotations about z see only I_zz, which the long-axis
 moment does not enter, and a token mass of 1e-12 kg at radius r <= a + b changes
@@ -69,7 +69,7 @@ MJCF_MODELS = ("rigid", "flexible-joint", "paper", "pendulum")
 
 TOKEN_MASS = 1.0e-12  # [kg], a massless quill or tool body that carries a joint
 TOKEN_INERTIA = 1.0e-12  # relative to the largest principal moment
-_ABS_INERTIA_FLOOR = 1.0e-14  # [kg m^2], above MuJoCo's mjMINVAL = 1e-15
+_ABS_INERTIA_FLOOR = 1.0e-12  # [kg m^2]; MuJoCo refuses principal moments below ~1e-14 as it computes them
 
 
 @dataclass(frozen=True)
@@ -127,10 +127,12 @@ def _v(*xs: float) -> str:
 def representable_inertia(name: str, tensor: Any) -> np.ndarray:
     """The inertia tensor [kg m^2] as MuJoCo can take it: token-regularised or refused.
 
-    Principal moments below ``TOKEN_INERTIA * I_max`` (at least 1e-14 kg m^2) are
-    raised to it along their own principal axes; a remaining violation of the
-    triangle inequality I_a + I_b >= I_c no larger than that token is absorbed by
-    the smallest moment.
+    With the token t = max(``TOKEN_INERTIA`` * I_max, 1e-12 kg m^2), principal
+    moments below t are raised to t along their own principal axes (MuJoCo refuses
+    moments below ~1e-14 kg m^2 as its eigen-solver computes them); a lamina
+    (I_a + I_b = I_c) or a violation of the triangle inequality no larger than t
+    gets a margin of t on its smallest moment, so that MuJoCo's rounding cannot
+    turn it into a violation.  The tensor moves by at most 2 t.
 
     Raises
     ------
@@ -152,14 +154,17 @@ def representable_inertia(name: str, tensor: Any) -> np.ndarray:
     p = np.where(small, token, p)
     order = np.argsort(p)
     deficit = p[order[2]] - p[order[0]] - p[order[1]]
-    if deficit > 0.0:
-        if deficit > token:
-            raise ConfigError(
-                f"{name}: MuJoCo requires the principal moments to satisfy I_a + I_b >= I_c exactly; "
-                f"violated by {deficit:.3g} kg m^2 (more than the token {token:.3g})"
-            )
-        p[order[0]] += 2.0 * deficit
-    if not small.any() and deficit <= 0.0:
+    if deficit > token:
+        raise ConfigError(
+            f"{name}: MuJoCo requires the principal moments to satisfy I_a + I_b >= I_c exactly; "
+            f"violated by {deficit:.3g} kg m^2 (more than the token {token:.3g})"
+        )
+    near_lamina = deficit > -token
+    if near_lamina:
+        # a lamina (I_a + I_b = I_c) or a violation within the token: keep a margin of one token
+        # so that MuJoCo's own eigen-decomposition cannot round it into a violation
+        p[order[0]] += deficit + token
+    if not small.any() and not near_lamina:
         return arr
     out = (vecs * p) @ vecs.T
     return 0.5 * (out + out.T)
