@@ -75,7 +75,9 @@ def register(app: typer.Typer) -> None:
                               f"{row.tolerance:g}", "[green]yes[/green]" if row.passed else "[red]NO[/red]")
             console().print(table)
         if not report.passed:
-            raise typer.Exit(1)
+            # SystemExit, not typer.Exit: with standalone_mode=False typer returns an Exit's code
+            # instead of raising it, and scaralab.cli.main would turn it into status 0
+            raise SystemExit(1)
 
 
 def _write_outputs(report: object, directory: Path) -> None:
@@ -84,7 +86,7 @@ def _write_outputs(report: object, directory: Path) -> None:
 
     from ..plotting import close, save_figure
 
-    figures = {f"kinematics_{q}": report.kinematics.plot(q) for q in ("position", "velocity", "acceleration")}
+    figures = {"kinematics": report.kinematics.plot("overview")}
     figures["mass_matrix"] = report.mass_matrix.plot()
     for f in report.frequencies:
         figures[f"frequencies_{f.model}"] = f.plot()

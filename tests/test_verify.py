@@ -1,0 +1,234 @@
+"""Our derived equations against MuJoCo: each comparison agrees within its stated tolerance, and can fail.
+
+Tolerances (justified in ``scaralab.verify``): 1e-9 for kinematics and the mass
+matrix (round-off), 1e-5 relative for linearised frequencies (central
+differences), 1e-2 for simulated frequencies and forced amplitudes (integration,
+FFT interpolation, residual transient).
+
+The golden file ``tests/golden/verify_frequencies.json`` is regenerated with
+``make golden`` (``SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_verify.py -k golden``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from scaralab import verify_common
+from scaralab.linear_system import LinearSystem
+from scaralab.mjcf import load_model
+from scaralab.robot import Joints, Link, Payload, Quill, Scara, Tool
+from scaralab.verify import (
+    TOLERANCES,
+    compare_forced_response,
+    compare_frequencies,
+    compare_kinematics,
+    compare_mass_matrix,
+    default_trajectory,
+    error_measure,
+    linearise,
+    run_verification,
+)
+from scaralab.verify_vibration import _spectral_peak
+
+
+def _loaded() -> Scara:
+    tilted = ((0.05, 0.0, 0.01), (0.0, 0.04, 0.0), (0.01, 0.0, 0.083))
+    return dataclasses.replace(
+        Scara.paper(), link2=Link(1.2, 0.8, 0.3, tilted, "link2"), quill=Quill(0.2, 0.4, 5e-4),
+        tool=Tool(0.3, 1e-3), payload=Payload(0.5, 2e-3, 0.1), joints=Joints((2000.0, 800.0), (3.0, 1.0)),
+    )
+
+
+ROBOTS = {"paper": Scara.paper(), "loaded": _loaded()}
+
+
+# -- tier 1: each comparison agrees -------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_kinematics_agree_to_round_off(name):
+    res = compare_kinematics(ROBOTS[name], n=41)
+    for e in res.errors:
+        assert e.passed and e.max_rel_error <= 1e-9, e  # tolerance 1e-9 (round-off)
+    # MuJoCo's object acceleration includes the gravity offset; after correction a_z = 0 on the horizontal arm
+    assert np.abs(res.mujoco["acceleration_m_s2"][:, 2]).max() < 1e-12
+    assert res.to_dict()["passed"] is True
+
+
+def test_default_trajectory_is_consistent_with_forward_kinematics():
+    from scaralab import kinematics as kin
+
+    t, q, dq, ddq = default_trajectory(Scara.paper(), n=2001)
+    # central differences agree with the joint rates and accelerations to O(h^2), h = 5e-4 s: 1e-4 of the peak
+    h = t[1] - t[0]
+    np.testing.assert_allclose((q[2:] - q[:-2]) / (2 * h), dq[1:-1], atol=1e-4 * np.abs(dq).max())
+    np.testing.assert_allclose((dq[2:] - dq[:-2]) / (2 * h), ddq[1:-1], atol=1e-4 * np.abs(ddq).max())
+    x, _ = kin.forward(Scara.paper(), q[:, 0], q[:, 1])
+    np.testing.assert_allclose(x[[0, -1]], [1.2, 0.6], atol=1e-12)  # the path's end points, 0.6 R and 0.3 R
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_mass_matrix_agrees_with_mj_full_m(name):
+    res = compare_mass_matrix(ROBOTS[name], n=40, seed=1)
+    for e in res.errors:
+        assert e.max_rel_error <= 1e-9, e  # tolerance 1e-9 (round-off and the <= 1e-11 token)
+    # the welded model has no token mass: it agrees to round-off itself
+    assert res.errors[1].max_rel_error < 1e-14
+
+
+def test_mass_matrix_of_mj_make_m_equals_mj_forward():
+    r = _loaded()
+    m = load_model(r, "rigid")
+    d = mujoco.MjData(m)
+    d.qpos[:2] = [0.4, -1.3]
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    res = compare_mass_matrix(r, n=1, seed=3)
+    d.qpos[:2] = res.q[0]
+    mujoco.mj_forward(m, d)
+    mujoco.mj_fullM(m, d, full)
+    np.testing.assert_allclose(res.rigid[0], full[:2, :2], rtol=0, atol=1e-15)
+
+
+def test_linearise_single_pendulum_closed_form():
+    # a point-like mass m = 2 kg at l = 0.5 m on a hinge: K = m g l, M = m l^2 + I
+    xml = """<mujoco><compiler inertiafromgeom="false" angle="radian"/><option gravity="0 0 -9.81"/>
+    <worldbody><body><joint axis="0 1 0" damping="0.3"/><inertial pos="0 0 -0.5" mass="2" diaginertia="1e-3 1e-3 1e-3"/>
+    </body></worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    mm, kk, cc = linearise(m, np.zeros(1))
+    np.testing.assert_allclose(mm, [[2 * 0.25 + 1e-3]], rtol=1e-14)
+    np.testing.assert_allclose(kk, [[2 * 9.81 * 0.5]], rtol=1e-5)  # tolerance 1e-5 (central differences)
+    np.testing.assert_allclose(cc, [[0.3]], rtol=1e-5)
+
+
+def test_spectral_peak_of_a_known_sinusoid():
+    dt = 1e-3
+    t = np.arange(4000) * dt
+    assert abs(_spectral_peak(np.sin(2 * np.pi * 7.3 * t + 0.4), dt) - 7.3) / 7.3 < 1e-3
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_flexible_joint_frequencies_linearised_and_simulated(name):
+    res = compare_frequencies(ROBOTS[name], "flexible-joint", poses=np.radians([[0.0, 30.0], [10.0, 120.0]]),
+                              periods=12.0)
+    rows = {e.quantity.split(": ", 1)[1]: e for e in res.errors}
+    assert rows["natural frequencies, linearised"].max_rel_error <= 1e-5  # tolerance 1e-5
+    assert rows["stiffness matrix, linearised"].max_rel_error <= 1e-5
+    assert rows["mass matrix, linearised"].max_rel_error <= 1e-5
+    assert rows["frequencies, free-vibration FFT"].max_rel_error <= 1e-2  # tolerance 1 %
+    if name == "loaded":
+        assert rows["damping matrix, linearised"].max_rel_error <= 1e-5
+    assert res.passed
+
+
+@pytest.mark.parametrize("model", ["paper", "pendulum"])
+def test_pendulum_models_frequencies(model):
+    res = compare_frequencies(Scara.paper(), model, periods=12.0)
+    assert res.passed, res.errors
+    assert res.errors[0].max_rel_error <= 1e-5  # linearised, tolerance 1e-5
+    assert res.errors[-1].max_rel_error <= 1e-2  # FFT, tolerance 1 %
+
+
+def test_paper_model_matches_eq27_for_table1():
+    """Eq (27) of [1] (M22 corrected to 5/4 m2 L2^2) with Table 1 and g = 9.81 m/s^2:
+    M = [[9/4, 1/2], [1/2, 5/4]], K = diag(3/2 g, 1/2 g); frequencies 0.29985 and 0.44834 Hz
+    (generalized eigenvalues, independently of MuJoCo), tolerance 1e-5 relative."""
+    res = compare_frequencies(Scara.paper(), "paper", simulate=False)
+    np.testing.assert_allclose(res.linearised_hz[0], [0.29985015, 0.44833609], rtol=1e-5)
+
+
+def test_forced_response_near_and_off_resonance():
+    res = compare_forced_response(Scara.paper(), quick=True)
+    assert res.errors[0].max_rel_error <= 1e-2, res.errors  # tolerance 1 %
+    # one excitation sits at the first natural frequency (near resonance)
+    assert np.isclose(res.freq_hz, res.natural_frequencies_hz[0]).any()
+    # and the damped response there is larger than at half that frequency
+    amp = np.linalg.norm(res.simulated_m, axis=-1)
+    assert amp[1] > 1.5 * amp[0]
+    assert {"amplitude_ours_m", "amplitude_simulated_m", "freq_hz", "phase_ours_deg"} <= set(res.to_dict())
+
+
+# -- the comparisons can fail ----------------------------------------------------------------
+
+
+def test_a_wrong_model_is_detected(monkeypatch):
+    real = verify_common.our_system
+
+    def stiffer(robot, model, q1=0.0, q2=0.0):
+        s = real(robot, model, q1, q2)
+        return dataclasses.replace(s, stiffness_matrix=1.02 * s.stiffness_matrix)
+
+    monkeypatch.setattr("scaralab.verify_vibration.our_system", stiffer)
+    res = compare_frequencies(Scara.paper(), "flexible-joint", poses=[[0.0, 1.0]], periods=12.0)
+    rows = {e.quantity.split(": ", 1)[1]: e for e in res.errors}
+    # sqrt(1.02) - 1 = 0.995 %: far outside 1e-5, and the 2 % stiffness error is seen directly
+    assert not rows["natural frequencies, linearised"].passed
+    assert not rows["stiffness matrix, linearised"].passed
+    assert not res.passed
+
+
+def test_a_wrong_mass_matrix_is_detected(monkeypatch):
+    from scaralab.dynamics import mass_matrix
+
+    # an error of 1e-6 kg m^2 (4e-7 relative) is far above the 1e-9 tolerance
+    monkeypatch.setattr("scaralab.verify.mass_matrix", lambda robot, q2: mass_matrix(robot, q2) + 1e-6)
+    res = compare_mass_matrix(Scara.paper(), n=5)
+    assert not res.passed and np.isclose(res.errors[0].max_abs_error, 1e-6, rtol=1e-6)
+
+
+def test_error_measure_relative_definitions():
+    e = error_measure("f", "Hz", [1.0, 100.0], [1.1, 100.0], "linearised", elementwise=True)
+    assert np.isclose(e.max_rel_error, 0.1) and not e.passed
+    e = error_measure("x", "m", [1.0, 100.0], [1.1, 100.0], "kinematics")
+    assert np.isclose(e.max_rel_error, 0.1 / 100.0)
+    assert e.tolerance == TOLERANCES["kinematics"] == 1e-9
+
+
+# -- all together ---------------------------------------------------------------------------
+
+
+def test_run_verification_quick_passes_and_serialises():
+    import json
+
+    seen = []
+    rep = run_verification(Scara.paper(), quick=True, on_step=seen.append)
+    assert rep.passed, [r for r in rep.rows if not r.passed]
+    assert len(seen) == 6
+    data = rep.to_dict()
+    assert {"passed", "rows", "kinematics", "mass_matrix", "frequencies", "forced_response"} <= set(data)
+    assert {"quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"} <= set(data["rows"][0])
+    json.dumps([r.to_dict() for r in rep.rows])
+
+
+def test_golden_linearised_frequencies(golden):
+    """Tier 3: MuJoCo-linearised frequencies of the Table 1 robot, rtol 1e-6 (well above the FD error)."""
+    out = {}
+    for model in ("flexible-joint", "paper", "pendulum"):
+        res = compare_frequencies(Scara.paper(), model, simulate=False)
+        out[model] = {"poses_rad": res.poses, "natural_frequencies_hz": res.linearised_hz}
+    golden("verify_frequencies", out, rtol=1e-6, atol=1e-12)
+
+
+def test_systems_compared_are_linear_systems():
+    assert isinstance(verify_common.our_system(Scara.paper(), "flexible-joint", 0.0, 1.0), LinearSystem)
+
+
+def test_report_section_has_figures_table_and_conclusion_5():
+    from scaralab.report import ReportOptions
+    from scaralab.report.verification import verification_section
+
+    sec = verification_section(Scara.paper(), ReportOptions(quick=True))
+    assert sec.title == "Derived equations vs multibody engine"
+    assert set(sec.figures) == {"verify_kinematics", "verify_frequencies", "verify_forced"}
+    for name in sec.figures:
+        assert "{{figure:" + name + "}}" in sec.html
+    assert "Conclusion 5" in sec.html and "max rel error" in sec.html
+    assert json.loads(sec.data["verification.json"])["passed"] is True
+    assert sec.data["verification.csv"].startswith("quantity,unit,max_abs_error")
