@@ -28,7 +28,6 @@ from scaralab.verify import (
     compare_frequencies,
     compare_kinematics,
     compare_mass_matrix,
-    default_trajectory,
     error_measure,
     linearise,
     run_verification,
@@ -52,24 +51,20 @@ ROBOTS = {"paper": Scara.paper(), "loaded": _loaded()}
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_kinematics_agree_to_round_off(name):
-    res = compare_kinematics(ROBOTS[name], n=41)
+    res = compare_kinematics(ROBOTS[name], dt=2e-2)
     for e in res.errors:
         assert e.passed and e.max_rel_error <= 1e-9, e  # tolerance 1e-9 (round-off)
-    # MuJoCo's object acceleration includes the gravity offset; after correction a_z = 0 on the horizontal arm
-    assert np.abs(res.mujoco["acceleration_m_s2"][:, 2]).max() < 1e-12
+    # MuJoCo's object acceleration includes the gravity offset (+g); after correction a_z is the quill's
+    np.testing.assert_allclose(res.mujoco["acceleration_m_s2"][:, 2], res.ours["acceleration_m_s2"][:, 2], atol=1e-12)
     assert res.to_dict()["passed"] is True
 
 
-def test_default_trajectory_is_consistent_with_forward_kinematics():
-    from scaralab import kinematics as kin
-
-    t, q, dq, ddq = default_trajectory(Scara.paper(), n=2001)
-    # central differences agree with the joint rates and accelerations to O(h^2), h = 5e-4 s: 1e-4 of the peak
-    h = t[1] - t[0]
-    np.testing.assert_allclose((q[2:] - q[:-2]) / (2 * h), dq[1:-1], atol=1e-4 * np.abs(dq).max())
-    np.testing.assert_allclose((dq[2:] - dq[:-2]) / (2 * h), ddq[1:-1], atol=1e-4 * np.abs(ddq).max())
-    x, _ = kin.forward(Scara.paper(), q[:, 0], q[:, 1])
-    np.testing.assert_allclose(x[[0, -1]], [1.2, 0.6], atol=1e-12)  # the path's end points, 0.6 R and 0.3 R
+def test_default_trajectory_is_the_standard_cycle_with_quill_motion():
+    res = compare_kinematics(Scara.paper(), dt=5e-3)
+    # 25 mm up and down on the quill (trajectory.STANDARD_CYCLE): z is compared too, and MuJoCo moves it
+    assert np.ptp(res.mujoco["position_m"][:, 2]) == pytest.approx(0.025, rel=1e-9)
+    assert np.abs(res.mujoco["velocity_m_s"][:, 2]).max() > 0
+    assert res.passed
 
 
 @pytest.mark.parametrize("name", ROBOTS)

@@ -14,7 +14,8 @@ Four models, each the multibody counterpart of one of our equation sets:
                        in the vertical x-z plane, gravity -z, point masses m1, m2 at mid-link
                        with rotary inertia m_i L_i^2 about their centres (see docs/models.md).
 ``pendulum``           the physically consistent double pendulum of Table 1: centre of mass at
-                       ``com``, rotary inertia ``inertia_zz`` about it.
+                       ``com``, rotary inertia ``inertia_zz`` about it, the quill and tool at
+                       the end of link 2 and the payload beyond it by its offset.
 =====================  ======================================================================
 
 MuJoCo refuses a moving body whose inertia has a zero principal moment
@@ -288,6 +289,15 @@ def _vertical(robot: Any, model: str, timestep: float, integrator: str) -> ET.El
     _inertial(link2, name, (0, 0, -c2), m2, np.diag([0.5 * i2, i2, 0.5 * i2]))
     ET.SubElement(link2, "geom", name="link2", type="capsule", fromto=_v(0, 0, 0, 0, 0, -l2), size=_f(0.8 * radius))
     ET.SubElement(link2, "site", name="tool", pos=_v(0, 0, -l2))
+    if model == "pendulum":
+        # the quill, tool (at L2) and payload (at L2 + offset) hang on link 2, welded, as in
+        # scaralab.paper_model.pendulum_system; each body's own moment about the swing axis is its inertia_zz
+        q, t, p = robot.quill, robot.tool, robot.payload
+        for name, mass, izz, dist in (("quill", q.mass, q.inertia_zz, l2), ("tool", t.mass, t.inertia_zz, l2),
+                                      ("payload", p.mass, p.inertia_zz, l2 + p.offset)):
+            if mass > 0 or izz > 0:
+                body = ET.SubElement(link2, "body", name=name, pos=_v(0, 0, -dist))
+                _inertial(body, name, (0, 0, 0), mass, np.diag([0.5 * izz, izz, 0.5 * izz]))
     return root
 
 

@@ -121,44 +121,31 @@ class KinematicsComparison:
         return plot_kinematics(self, quantity, ax=ax)
 
 
-def default_trajectory(robot: Any, n: int = 201, duration: float = 1.0) -> tuple[np.ndarray, ...]:
-    """A tip path: a straight line across the workspace with a quintic time law, through our IK.
+def default_trajectory(robot: Any, dt: float = 1e-3) -> Any:
+    """The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back, 1 s, s-curve)
+    through our inverse kinematics: :func:`scaralab.trajectory.standard_cycle` and
+    :func:`scaralab.trajectory.to_joint` (elbow-down), sampled every ``dt`` [s]."""
+    from .trajectory import standard_cycle, to_joint
 
-    From (0.6 R, -0.3 R) to (0.3 R, 0.6 R) (R = a + b) in ``duration`` [s]; joint
-    histories by :func:`scaralab.kinematics.inverse`, :func:`joint_velocities` and
-    :func:`joint_accelerations` (elbow-down).
-
-    Returns
-    -------
-    t, q, dq, ddq : ndarray
-        Time [s], shape (n,); joint angles [rad], rates [rad/s], accelerations
-        [rad/s^2], shape (n, 2).
-    """
-    t = np.linspace(0.0, duration, n)
-    s = t / duration
-    u = 10 * s**3 - 15 * s**4 + 6 * s**5
-    du = (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
-    ddu = (60 * s - 180 * s**2 + 120 * s**3) / duration**2
-    reach = robot.reach
-    p0, p1 = np.array([0.6, -0.3]) * reach, np.array([0.3, 0.6]) * reach
-    x, y = p0[0] + (p1[0] - p0[0]) * u, p0[1] + (p1[1] - p0[1]) * u
-    vx, vy = (p1[0] - p0[0]) * du, (p1[1] - p0[1]) * du
-    ax, ay = (p1[0] - p0[0]) * ddu, (p1[1] - p0[1]) * ddu
-    sol = kin.inverse(robot, x, y, "elbow-down", check_limits=False)
-    dq1, dq2 = kin.joint_velocities(robot, sol.q1, sol.q2, vx, vy)
-    ddq1, ddq2 = kin.joint_accelerations(robot, sol.q1, sol.q2, dq1, dq2, ax, ay)
-    return t, np.stack([sol.q1, sol.q2], -1), np.stack([dq1, dq2], -1), np.stack([ddq1, ddq2], -1)
+    return to_joint(robot, standard_cycle(robot, dt=dt))
 
 
-def mujoco_kinematics(robot: Any, q: Any, dq: Any, ddq: Any, z: Any = 0.0) -> dict:
+def mujoco_kinematics(robot: Any, q: Any, dq: Any, ddq: Any, z: Any = 0.0, dz: Any = 0.0, ddz: Any = 0.0) -> dict:
     """Tool-point and link kinematics read from MuJoCo's rigid model for given joint states.
 
-    Sets ``qpos``, ``qvel``, ``qacc`` (shoulder, elbow; quill z; wrist held), runs
+    Sets ``qpos``, ``qvel``, ``qacc`` (shoulder, elbow, quill; wrist held), runs
     ``mj_kinematics``, ``mj_comPos``, ``mj_comVel`` and ``mj_rnePostConstraint``
     (which fills the body accelerations ``cacc`` from ``qacc``), and reads the tool
     site and link bodies with ``mj_objectVelocity`` / ``mj_objectAcceleration``
     (world orientation).  MuJoCo's object acceleration includes the gravity
     offset (it is what an accelerometer reads), so gravity is added back.
+
+    Parameters
+    ----------
+    q, dq, ddq : array_like, shape (n, 2)
+        Arm joint angles [rad], rates [rad/s], accelerations [rad/s^2].
+    z, dz, ddz : array_like, shape (n,) or scalar
+        Quill position [m], velocity [m/s], acceleration [m/s^2].
 
     Returns
     -------
@@ -170,7 +157,7 @@ def mujoco_kinematics(robot: Any, q: Any, dq: Any, ddq: Any, z: Any = 0.0) -> di
 
     q, dq, ddq = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (q, dq, ddq))
     n = q.shape[0]
-    z = np.broadcast_to(np.asarray(z, dtype=float), (n,))
+    quill = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in (z, dz, ddz)], -1)
     m = load_model(robot, "rigid")
     d = mujoco.MjData(m)
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")
@@ -184,7 +171,7 @@ def mujoco_kinematics(robot: Any, q: Any, dq: Any, ddq: Any, z: Any = 0.0) -> di
         d.qvel[:] = 0.0
         d.qacc[:] = 0.0
         d.qpos[:2], d.qvel[:2], d.qacc[:2] = q[i], dq[i], ddq[i]
-        d.qpos[2] = z[i]
+        d.qpos[2], d.qvel[2], d.qacc[2] = quill[i]
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
         mujoco.mj_comVel(m, d)
@@ -204,35 +191,37 @@ def mujoco_kinematics(robot: Any, q: Any, dq: Any, ddq: Any, z: Any = 0.0) -> di
     return out
 
 
-def _closed_form_kinematics(robot: Any, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, z: np.ndarray) -> dict:
-    zeros = np.zeros(q.shape[0])
+def _closed_form_kinematics(robot: Any, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, quill: np.ndarray) -> dict:
+    """Eqs (1)-(12) of [1] in their corrected closed form (:mod:`scaralab.kinematics`); the quill passes z through."""
     x, y = kin.forward(robot, q[:, 0], q[:, 1])
     vx, vy = kin.tip_velocity(robot, q[:, 0], q[:, 1], dq[:, 0], dq[:, 1])
     ax, ay = kin.tip_acceleration(robot, q[:, 0], q[:, 1], dq[:, 0], dq[:, 1], ddq[:, 0], ddq[:, 1])
     th1, th2 = kin.joint_to_absolute(q[:, 0], q[:, 1])
     return {
-        "position_m": np.stack([x, y, z], -1), "velocity_m_s": np.stack([vx, vy, zeros], -1),
-        "acceleration_m_s2": np.stack([ax, ay, zeros], -1),
+        "position_m": np.stack([x, y, quill[:, 0]], -1), "velocity_m_s": np.stack([vx, vy, quill[:, 1]], -1),
+        "acceleration_m_s2": np.stack([ax, ay, quill[:, 2]], -1),
         "theta_rad": np.stack([th1, th2], -1), "omega_rad_s": np.stack([dq[:, 0], dq[:, 0] + dq[:, 1]], -1),
         "alpha_rad_s2": np.stack([ddq[:, 0], ddq[:, 0] + ddq[:, 1]], -1),
     }
 
 
-def compare_kinematics(robot: Any, trajectory: tuple[np.ndarray, ...] | None = None, *, n: int = 201,
-                       name: str = "straight line, quintic time law") -> KinematicsComparison:
+def compare_kinematics(robot: Any, trajectory: Any = None, *, dt: float = 1e-3) -> KinematicsComparison:
     """Tool-point and link kinematics from our closed form vs MuJoCo along ``trajectory``.
 
     Parameters
     ----------
-    trajectory : (t, q, dq, ddq), optional
-        Time [s] (n,) and joint histories (n, 2) [rad, rad/s, rad/s^2];
-        :func:`default_trajectory` if omitted.
+    trajectory : scaralab.trajectory.JointTrajectory, optional
+        Joint history (with its tip history for the quill z); :func:`default_trajectory`
+        sampled every ``dt`` [s] if omitted.  Singular samples (NaN rates) are dropped.
     """
-    t, q, dq, ddq = trajectory if trajectory is not None else default_trajectory(robot, n)
-    q, dq, ddq = (np.asarray(v, dtype=float)[:, :2] for v in (q, dq, ddq))
-    z = np.zeros(q.shape[0])
-    ours = _closed_form_kinematics(robot, q, dq, ddq, z)
-    theirs = mujoco_kinematics(robot, q, dq, ddq, z)
+    traj = trajectory if trajectory is not None else default_trajectory(robot, dt)
+    keep = ~np.asarray(traj.singular, dtype=bool)
+    q = np.stack([traj.q1, traj.q2], -1)[keep]
+    dq = np.stack([traj.dq1, traj.dq2], -1)[keep]
+    ddq = np.stack([traj.ddq1, traj.ddq2], -1)[keep]
+    quill = np.stack([traj.tip.z, traj.tip.vz, traj.tip.az], -1)[keep]
+    ours = _closed_form_kinematics(robot, q, dq, ddq, quill)
+    theirs = mujoco_kinematics(robot, q, dq, ddq, quill[:, 0], quill[:, 1], quill[:, 2])
     dtheta = kin.wrap_angle(theirs["theta_rad"] - ours["theta_rad"])
     errors = (
         error_measure("tool-point position", "m", ours["position_m"], theirs["position_m"], "kinematics"),
@@ -244,7 +233,7 @@ def compare_kinematics(robot: Any, trajectory: tuple[np.ndarray, ...] | None = N
         error_measure("link accelerations alpha1, alpha2", "rad/s^2", ours["alpha_rad_s2"], theirs["alpha_rad_s2"],
                       "kinematics"),
     )
-    return KinematicsComparison(np.asarray(t, dtype=float), q, ours, theirs, errors, name)
+    return KinematicsComparison(np.asarray(traj.t, dtype=float)[keep], q, ours, theirs, errors, traj.tip.label)
 
 
 # -- 2. mass matrix ------------------------------------------------------------------------
@@ -353,7 +342,7 @@ def verification_steps(robot: Any, quick: bool = False) -> list[tuple[str, Calla
     """The comparisons as (description, thunk) pairs, for progress bars; see :func:`run_verification`."""
     periods = 12.0 if quick else 20.0
     return [
-        ("kinematics along a trajectory", lambda: compare_kinematics(robot, n=101 if quick else 201)),
+        ("kinematics along a trajectory", lambda: compare_kinematics(robot, dt=1e-2 if quick else 2e-3)),
         ("mass matrix at random poses", lambda: compare_mass_matrix(robot, n=50 if quick else 200)),
         ("flexible-joint frequencies", lambda: compare_frequencies(robot, "flexible-joint", periods=periods)),
         ("paper-model frequencies", lambda: compare_frequencies(robot, "paper", periods=periods)),

@@ -108,24 +108,16 @@ def our_system(robot: Any, model: str, q1: float = 0.0, q2: float = 0.0) -> Any:
 
     if model in MODELS:
         return build_system(robot, model, ModelOptions(q1=q1, q2=q2))
-    return _reference_system(robot, model, q1, q2)
+    return _flexible_joint_reference(robot, q1, q2)
 
 
-def _reference_system(robot: Any, model: str, q1: float, q2: float) -> Any:
-    """The linear systems of issues 3 and 4 from their published formulas (used until registered)."""
+def _flexible_joint_reference(robot: Any, q1: float, q2: float) -> Any:
+    """Issue 4's 2-DOF flexible-joint system from its published formulas: M(q2) of
+    :mod:`scaralab.dynamics`, K = diag(stiffness), C = diag(damping), tip matrix J(q1, q2)
+    (used while ``flexible-joint`` is not registered in :data:`scaralab.models.MODELS`)."""
     from .dynamics import mass_matrix
     from .kinematics import jacobian
     from .linear_system import LinearSystem
 
-    if model == "flexible-joint":
-        return LinearSystem(mass_matrix(robot, q2), np.diag(robot.joints.stiffness), np.diag(robot.joints.damping),
-                            ("q1", "q2"), ("rad", "rad"), jacobian(robot, q1, q2), "flexible-joint")
-    m1, m2, l1, l2, g = robot.link1.mass, robot.link2.mass, robot.a, robot.b, robot.gravity
-    if model == "paper":
-        mm = [[(1.25 * m1 + m2) * l1**2, 0.5 * m2 * l1 * l2], [0.5 * m2 * l1 * l2, 1.25 * m2 * l2**2]]
-        kk = np.diag([(0.5 * m1 + m2) * g * l1, 0.5 * m2 * g * l2])
-    else:
-        c1, c2, i1, i2 = robot.link1.com, robot.link2.com, robot.link1.inertia_zz, robot.link2.inertia_zz
-        mm = [[m1 * c1**2 + i1 + m2 * l1**2, m2 * l1 * c2], [m2 * l1 * c2, m2 * c2**2 + i2]]
-        kk = np.diag([(m1 * c1 + m2 * l1) * g, m2 * c2 * g])
-    return LinearSystem(mm, kk, None, ("theta1", "theta2"), ("rad", "rad"), [[l1, l2], [0.0, 0.0]], model)
+    return LinearSystem(mass_matrix(robot, q2), np.diag(robot.joints.stiffness), np.diag(robot.joints.damping),
+                        ("q1", "q2"), ("rad", "rad"), jacobian(robot, q1, q2), "flexible-joint")

@@ -18,7 +18,10 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError
+from .frequency_response import frequency_response
 from .linear_system import LinearSystem
+from .loads import generalized_force
+from .modal import generalized_eigh
 from .mjcf import layout, load_model
 from .models import ModelOptions
 from .robot import Joints
@@ -124,7 +127,7 @@ class FrequencyComparison:
     poses : ndarray, shape (p, 2)
         Joint angles of the linearisation [rad] (zeros for the hanging pendulums).
     ours_hz, linearised_hz, simulated_hz : ndarray, shape (p, n)
-        Ours (``eigh(K, M)``); MuJoCo's linearisation (generalized eigenvalues of
+        Ours (:func:`scaralab.modal.generalized_eigh`); MuJoCo's linearisation (generalized eigenvalues of
         its K, M); FFT peak of MuJoCo's free vibration.  For a damped model the
         simulated frequency is compared with our damped frequency
         ``damped_hz`` = |Im lambda| / 2 pi of the state matrix.
@@ -158,9 +161,8 @@ class FrequencyComparison:
 
 
 def _generalized_hz(k: np.ndarray, m: np.ndarray) -> np.ndarray:
-    from scipy.linalg import eigh
-
-    lam = eigh(0.5 * (k + k.T), 0.5 * (m + m.T), eigvals_only=True)
+    """Natural frequencies [Hz] of K phi = lambda M phi (symmetric parts), by :func:`scaralab.modal.generalized_eigh`."""
+    lam, _ = generalized_eigh(0.5 * (m + m.T), 0.5 * (k + k.T))
     return np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
 
 
@@ -206,9 +208,7 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
         lam = np.linalg.eigvals(a)
         damped.append(np.sort(np.abs(lam.imag))[::2] / (2 * np.pi))
         if simulate:
-            from scipy.linalg import eigh
-
-            _, phi = eigh(system.stiffness_matrix, system.mass_matrix)
+            _, phi = generalized_eigh(system.mass_matrix, system.stiffness_matrix)
             sim.append([free_vibration_frequency(mj, qpos0, tinv @ phi[:, i], float(damped[-1][i]), periods=periods)
                         for i in range(system.n)])
     ours, lin, damped = np.array(ours), np.array(lin), np.array(damped)
@@ -289,11 +289,10 @@ class ForcedResponseComparison:
 
 
 def _tip_frf(system: LinearSystem, freq_hz: np.ndarray, force: np.ndarray) -> np.ndarray:
-    w = 2 * np.pi * np.asarray(freq_hz, dtype=float)[:, None, None]
-    j = system.tip_matrix
-    dyn = system.stiffness_matrix - w**2 * system.mass_matrix + 1j * w * system.damping_matrix
-    q = np.linalg.solve(dyn, np.broadcast_to(j.T @ force, (w.shape[0], system.n))[..., None])[..., 0]
-    return q @ j.T
+    """Complex tool-point amplitudes [m], shape (F, 2), of a tool-point force ``force`` sin(w t) [N]:
+    :func:`scaralab.frequency_response.frequency_response` with Q = T^T F (:func:`scaralab.loads.generalized_force`)."""
+    q = generalized_force(system, tip_force=force)
+    return frequency_response(system, 2 * np.pi * np.asarray(freq_hz, dtype=float), q).tip
 
 
 def _simulate_forced(m: Any, qpos0: np.ndarray, force: np.ndarray, freq_hz: float, settle_s: float,
