@@ -172,7 +172,7 @@ def plot_kinematics_overview(result: Any) -> Any:
             top.set_title(f"{fig_no} of [1]: {link_label}s")
         top.legend(fontsize=7)
         top.grid(True, alpha=0.3)
-        for j, comp in enumerate("xy"):
+        for j, comp in enumerate("xyz"):
             bottom.semilogy(t, _floor(mj[tip_key][:, j] - ours[tip_key][:, j]), label=f"{comp}")
         bottom.axhline(1e-9, color="k", lw=1, ls=":", label="tolerance 1e-9 (× peak)")
         bottom.set_ylim(1e-19, 1e-6)
@@ -180,5 +180,5 @@ def plot_kinematics_overview(result: Any) -> Any:
         bottom.set_ylabel(f"|Δ {tip_label}| [{tip_unit}]")
         bottom.legend(fontsize=7)
         bottom.grid(True, which="both", alpha=0.3)
-    fig.suptitle("Derived equations vs MuJoCo along a straight tool-point path (counterparts of Figs 9-11 of [1])")
+    fig.suptitle(f"Derived equations vs MuJoCo along the {result.name} (counterparts of Figs 9-11 of [1])")
     return fig

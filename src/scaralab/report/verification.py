@@ -46,11 +46,12 @@ plays Simscape's role on models exported by <code>scaralab export-mjcf</code>
 (mapping in <code>docs/models.md</code>, &ldquo;MuJoCo models&rdquo;), and every comparison carries its error
 and a stated tolerance. For {escape(robot.name)}: {verdict}.</p>
 <h3>Kinematics along a trajectory (counterparts of Figs 9&ndash;11)</h3>
-<p>A straight tool-point path with a quintic time law is converted to joint histories by our inverse kinematics,
-joint rates and accelerations; MuJoCo receives <code>qpos</code>, <code>qvel</code>, <code>qacc</code> and
-returns the tool-site position, velocity and acceleration and the link angles, rates and accelerations. The
-curves coincide and the error curves sit at round-off (10<sup>&minus;16</sup>), nine orders below the
-1e-9 tolerance.</p>
+<p>The catalogue standard cycle (25&nbsp;mm up, 300&nbsp;mm across, 25&nbsp;mm down and back in 1&nbsp;s,
+s-curve time law) is converted to joint histories by our inverse kinematics, joint rates and accelerations
+(<code>scaralab.trajectory</code>); MuJoCo receives <code>qpos</code>, <code>qvel</code>, <code>qacc</code>
+(shoulder, elbow and quill) and returns the tool-site position, velocity and acceleration and the link
+angles, rates and accelerations. The curves coincide and the errors sit at round-off
+(10<sup>&minus;16</sup>&ndash;10<sup>&minus;14</sup>), far below the 1e-9 tolerance.</p>
 {{{{figure:verify_kinematics}}}}
 <h3>Mass matrix and vibration models</h3>
 <p>The horizontal arm's M(q) (<code>scaralab.dynamics</code>) equals MuJoCo's <code>mj_fullM</code> at random
