@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from scaralab import verify_common
+from scaralab.errors import ConfigError
 from scaralab.linear_system import LinearSystem
 from scaralab.mjcf import load_model
 from scaralab.robot import Joints, Link, Payload, Quill, Scara, Tool
@@ -129,6 +130,23 @@ def test_pendulum_models_frequencies(model):
     assert res.passed, res.errors
     assert res.errors[0].max_rel_error <= 1e-5  # linearised, tolerance 1e-5
     assert res.errors[-1].max_rel_error <= 1e-2  # FFT, tolerance 1 %
+
+
+def test_pendulum_with_tip_bodies():
+    # the loaded robot's quill, tool and payload hang on link 2 in both the MJCF and pendulum_system
+    res = compare_frequencies(_loaded(), "pendulum", periods=12.0)
+    assert res.passed, res.errors
+    bare = compare_frequencies(dataclasses.replace(_loaded(), quill=Quill(), tool=Tool(), payload=Payload()),
+                               "pendulum", simulate=False)
+    assert np.abs(bare.linearised_hz - res.linearised_hz).max() > 1e-3  # the tip bodies matter
+
+
+def test_without_gravity_the_pendulums_are_left_out():
+    robot = dataclasses.replace(Scara.paper(), gravity=0.0)
+    with pytest.raises(ConfigError, match="^gravity: the paper model"):
+        compare_frequencies(robot, "paper")
+    rep = run_verification(robot, quick=True)
+    assert [f.model for f in rep.frequencies] == ["flexible-joint"] and rep.passed
 
 
 def test_paper_model_matches_eq27_for_table1():

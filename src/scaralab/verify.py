@@ -341,14 +341,17 @@ class VerificationReport:
 def verification_steps(robot: Any, quick: bool = False) -> list[tuple[str, Callable[[], Any]]]:
     """The comparisons as (description, thunk) pairs, for progress bars; see :func:`run_verification`."""
     periods = 12.0 if quick else 20.0
-    return [
+    steps = [
         ("kinematics along a trajectory", lambda: compare_kinematics(robot, dt=1e-2 if quick else 2e-3)),
         ("mass matrix at random poses", lambda: compare_mass_matrix(robot, n=50 if quick else 200)),
         ("flexible-joint frequencies", lambda: compare_frequencies(robot, "flexible-joint", periods=periods)),
-        ("paper-model frequencies", lambda: compare_frequencies(robot, "paper", periods=periods)),
-        ("pendulum frequencies", lambda: compare_frequencies(robot, "pendulum", periods=periods)),
-        ("forced response", lambda: compare_forced_response(robot, quick=quick)),
     ]
+    if robot.gravity > 0:  # the pendulums have no stiffness without gravity
+        steps += [
+            ("paper-model frequencies", lambda: compare_frequencies(robot, "paper", periods=periods)),
+            ("pendulum frequencies", lambda: compare_frequencies(robot, "pendulum", periods=periods)),
+        ]
+    return steps + [("forced response", lambda: compare_forced_response(robot, quick=quick))]
 
 
 def run_verification(robot: Any, quick: bool = False, on_step: Callable[[str], None] | None = None) -> VerificationReport:
@@ -359,5 +362,5 @@ def run_verification(robot: Any, quick: bool = False, on_step: Callable[[str], N
         results.append(thunk())
         if on_step is not None:
             on_step(description)
-    kinem, mass, flex, paper, pend, forced = results
-    return VerificationReport(kinem, mass, (flex, paper, pend), forced, quick)
+    kinem, mass, *frequencies, forced = results
+    return VerificationReport(kinem, mass, tuple(frequencies), forced, quick)

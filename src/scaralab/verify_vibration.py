@@ -183,6 +183,8 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
     """
     if model not in ("flexible-joint", "paper", "pendulum"):
         raise ConfigError(f"--model: frequency verification supports flexible-joint, paper, pendulum (got {model!r})")
+    if model != "flexible-joint" and not robot.gravity > 0:
+        raise ConfigError(f"gravity: the {model} model vibrates only under gravity, must be > 0 m/s^2 (got {robot.gravity:g})")
     if model == "flexible-joint":
         poses = np.radians([[0.0, 30.0], [20.0, 90.0], [-40.0, 150.0]]) if poses is None else np.atleast_2d(poses)
     else:
