@@ -237,7 +237,11 @@ def test_report_section_has_figures_table_and_conclusion_5():
     from scaralab.report import ReportOptions
     from scaralab.report.verification import verification_section
 
+    from scaralab.plotting import close
+
     sec = verification_section(Scara.paper(), ReportOptions(quick=True))
+    for fig in sec.figures.values():
+        close(fig)
     assert sec.title == "Derived equations vs multibody engine"
     assert set(sec.figures) == {"verify_kinematics", "verify_frequencies", "verify_forced"}
     for name in sec.figures:
