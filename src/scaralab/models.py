@@ -45,6 +45,8 @@ class ModelOptions:
 MODELS: dict[str, str] = {
     "paper": "scaralab.paper_model:paper_system",
     "pendulum": "scaralab.paper_model:pendulum_system",
+    "flexible-joint": "scaralab.flexible_joint:flexible_joint_system",
+    "flexible-joint-4dof": "scaralab.flexible_joint:flexible_joint_4dof_system",
 }
 
 
