@@ -103,21 +103,8 @@ def full_mass_matrix(m: Any, d: Any) -> np.ndarray:
 
 
 def our_system(robot: Any, model: str, q1: float = 0.0, q2: float = 0.0) -> Any:
-    """Our :class:`~scaralab.linear_system.LinearSystem` of ``model`` at the pose (q1, q2) [rad]."""
-    from .models import MODELS, build_system
+    """Our :class:`~scaralab.linear_system.LinearSystem` of ``model`` at the pose (q1, q2) [rad]
+    (:func:`scaralab.models.build_system`)."""
+    from .models import build_system
 
-    if model in MODELS:
-        return build_system(robot, model, ModelOptions(q1=q1, q2=q2))
-    return _flexible_joint_reference(robot, q1, q2)
-
-
-def _flexible_joint_reference(robot: Any, q1: float, q2: float) -> Any:
-    """Issue 4's 2-DOF flexible-joint system from its published formulas: M(q2) of
-    :mod:`scaralab.dynamics`, K = diag(stiffness), C = diag(damping), tip matrix J(q1, q2)
-    (used while ``flexible-joint`` is not registered in :data:`scaralab.models.MODELS`)."""
-    from .dynamics import mass_matrix
-    from .kinematics import jacobian
-    from .linear_system import LinearSystem
-
-    return LinearSystem(mass_matrix(robot, q2), np.diag(robot.joints.stiffness), np.diag(robot.joints.damping),
-                        ("q1", "q2"), ("rad", "rad"), jacobian(robot, q1, q2), "flexible-joint")
+    return build_system(robot, model, ModelOptions(q1=q1, q2=q2))
