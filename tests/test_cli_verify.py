@@ -64,7 +64,7 @@ def test_verify_json_and_outputs(tmp_path, capsys):
     assert set(row) >= {"quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"}
     assert "natural_frequencies_linearised_hz" in data["frequencies"][0]
     assert (out_dir / "verification.csv").exists()
-    assert (out_dir / "kinematics.png").exists() and (out_dir / "forced_response.svg").exists()
+    assert (out_dir / "kinematics.png").exists() and (out_dir / "forced_response_paper.svg").exists()
 
 
 def test_verify_table_and_failure_exit_code(capsys, monkeypatch):

@@ -68,6 +68,14 @@ def test_default_trajectory_is_the_standard_cycle_with_quill_motion():
     assert res.passed
 
 
+def test_small_arm_without_quill_stroke_runs_a_line_instead():
+    small = dataclasses.replace(Scara.paper(), link1=Link(1.0, 0.1, 0.05, ((1e-3, 0, 0), (0, 0, 0), (0, 0, 1e-3)), "link1"),
+                                link2=Link(1.0, 0.08, 0.04, ((1e-3, 0, 0), (0, 0, 0), (0, 0, 1e-3)), "link2"),
+                                quill=Quill(stroke=0.0))
+    res = compare_kinematics(small, dt=2e-2)
+    assert res.name.startswith("line") and res.passed
+
+
 @pytest.mark.parametrize("name", ROBOTS)
 def test_mass_matrix_agrees_with_mj_full_m(name):
     res = compare_mass_matrix(ROBOTS[name], n=40, seed=1)
@@ -147,6 +155,7 @@ def test_without_gravity_the_pendulums_are_left_out():
         compare_frequencies(robot, "paper")
     rep = run_verification(robot, quick=True)
     assert [f.model for f in rep.frequencies] == ["flexible-joint"] and rep.passed
+    assert [f.model for f in rep.forced] == ["flexible-joint"]
 
 
 def test_paper_model_matches_eq27_for_table1():
@@ -159,6 +168,7 @@ def test_paper_model_matches_eq27_for_table1():
 
 def test_forced_response_near_and_off_resonance():
     res = compare_forced_response(Scara.paper(), quick=True)
+    assert res.model == "flexible-joint"
     assert res.errors[0].max_rel_error <= 1e-2, res.errors  # tolerance 1 %
     # one excitation sits at the first natural frequency (near resonance)
     assert np.isclose(res.freq_hz, res.natural_frequencies_hz[0]).any()
@@ -166,6 +176,15 @@ def test_forced_response_near_and_off_resonance():
     amp = np.linalg.norm(res.simulated_m, axis=-1)
     assert amp[1] > 1.5 * amp[0]
     assert {"amplitude_ours_m", "amplitude_simulated_m", "freq_hz", "phase_ours_deg"} <= set(res.to_dict())
+
+
+@pytest.mark.parametrize("model", ["paper", "pendulum"])
+def test_forced_response_of_the_hanging_pendulums(model):
+    # F0 horizontal at the free end of link 2 (the load of Fig 12 of [1]), hinge damping added on both sides
+    res = compare_forced_response(Scara.paper(), model, quick=True)
+    assert res.errors[0].max_rel_error <= 1e-2, res.errors  # tolerance 1 %
+    assert np.abs(res.ours_m[:, 1]).max() == 0.0  # no vertical deflection to first order
+    assert np.abs(res.simulated_m[:, 1]).max() < 1e-2 * np.abs(res.simulated_m[:, 0]).max()
 
 
 # -- the comparisons can fail ----------------------------------------------------------------
@@ -213,7 +232,8 @@ def test_run_verification_quick_passes_and_serialises():
     seen = []
     rep = run_verification(Scara.paper(), quick=True, on_step=seen.append)
     assert rep.passed, [r for r in rep.rows if not r.passed]
-    assert len(seen) == 6
+    assert len(seen) == 7
+    assert [f.model for f in rep.forced] == ["flexible-joint", "paper"]
     data = rep.to_dict()
     assert {"passed", "rows", "kinematics", "mass_matrix", "frequencies", "forced_response"} <= set(data)
     assert {"quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"} <= set(data["rows"][0])

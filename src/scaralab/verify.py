@@ -40,7 +40,7 @@ References
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -122,12 +122,25 @@ class KinematicsComparison:
 
 
 def default_trajectory(robot: Any, dt: float = 1e-3) -> Any:
-    """The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back, 1 s, s-curve)
-    through our inverse kinematics: :func:`scaralab.trajectory.standard_cycle` and
-    :func:`scaralab.trajectory.to_joint` (elbow-down), sampled every ``dt`` [s]."""
-    from .trajectory import standard_cycle, to_joint
+    """The joint history the kinematics comparison runs along.
 
-    return to_joint(robot, standard_cycle(robot, dt=dt))
+    The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back,
+    1 s, s-curve) through our inverse kinematics (:func:`scaralab.trajectory.standard_cycle`,
+    :func:`scaralab.trajectory.to_joint`, elbow-down), sampled every ``dt`` [s].  An arm
+    too small for it, or with less than 25 mm of quill stroke, runs a straight
+    quintic move across the middle of its workspace instead.
+    """
+    from .errors import JointLimitError, UnreachableError
+    from .trajectory import STANDARD_CYCLE, line, standard_cycle, to_joint
+
+    if robot.quill.stroke >= STANDARD_CYCLE["height_m"]:
+        try:
+            return to_joint(robot, standard_cycle(robot, dt=dt))
+        except (UnreachableError, JointLimitError):
+            pass
+    r = 0.5 * (robot.reach + robot.inner_radius)
+    half = 0.25 * (robot.reach - robot.inner_radius)
+    return to_joint(robot, line((r, -half, 0.0), (r, half, 0.0), 1.0, dt))
 
 
 def mujoco_kinematics(robot: Any, q: Any, dq: Any, ddq: Any, z: Any = 0.0, dz: Any = 0.0, ddz: Any = 0.0) -> dict:
@@ -309,22 +322,25 @@ def compare_mass_matrix(robot: Any, n: int = 200, seed: int = 0) -> MassMatrixCo
 
 @dataclass(frozen=True)
 class VerificationReport:
-    """All comparisons of :func:`run_verification`."""
+    """All comparisons of :func:`run_verification`.
+
+    ``frequencies`` and ``forced`` hold one comparison per model (flexible-joint
+    first; the paper and pendulum models only when gravity > 0).
+    """
 
     kinematics: KinematicsComparison
     mass_matrix: MassMatrixComparison
     frequencies: tuple[FrequencyComparison, ...]
-    forced: ForcedResponseComparison
+    forced: tuple[ForcedResponseComparison, ...]
     quick: bool = False
-    extra: dict = field(default_factory=dict, compare=False)
 
     @property
     def rows(self) -> list[ErrorMeasure]:
         """Every error measure, in table order."""
         out = list(self.kinematics.errors) + list(self.mass_matrix.errors)
-        for f in self.frequencies:
+        for f in self.frequencies + self.forced:
             out += list(f.errors)
-        return out + list(self.forced.errors)
+        return out
 
     @property
     def passed(self) -> bool:
@@ -335,7 +351,8 @@ class VerificationReport:
         """JSON-ready summary: the table rows and each comparison's data."""
         return {"passed": self.passed, "quick": self.quick, "rows": [r.to_dict() for r in self.rows],
                 "kinematics": self.kinematics.to_dict(), "mass_matrix": self.mass_matrix.to_dict(),
-                "frequencies": [f.to_dict() for f in self.frequencies], "forced_response": self.forced.to_dict()}
+                "frequencies": [f.to_dict() for f in self.frequencies],
+                "forced_response": [f.to_dict() for f in self.forced]}
 
 
 def verification_steps(robot: Any, quick: bool = False) -> list[tuple[str, Callable[[], Any]]]:
@@ -345,22 +362,27 @@ def verification_steps(robot: Any, quick: bool = False) -> list[tuple[str, Calla
         ("kinematics along a trajectory", lambda: compare_kinematics(robot, dt=1e-2 if quick else 2e-3)),
         ("mass matrix at random poses", lambda: compare_mass_matrix(robot, n=50 if quick else 200)),
         ("flexible-joint frequencies", lambda: compare_frequencies(robot, "flexible-joint", periods=periods)),
+        ("flexible-joint forced response", lambda: compare_forced_response(robot, "flexible-joint", quick=quick)),
     ]
     if robot.gravity > 0:  # the pendulums have no stiffness without gravity
         steps += [
             ("paper-model frequencies", lambda: compare_frequencies(robot, "paper", periods=periods)),
             ("pendulum frequencies", lambda: compare_frequencies(robot, "pendulum", periods=periods)),
+            ("paper-model forced response", lambda: compare_forced_response(robot, "paper", quick=quick)),
         ]
-    return steps + [("forced response", lambda: compare_forced_response(robot, quick=quick))]
+    return steps
 
 
 def run_verification(robot: Any, quick: bool = False, on_step: Callable[[str], None] | None = None) -> VerificationReport:
-    """Run every comparison; ``on_step(description)`` is called after each (progress bars).
-    """
+    """Run every comparison; ``on_step(description)`` is called after each (progress bars)."""
     results = []
     for description, thunk in verification_steps(robot, quick):
         results.append(thunk())
         if on_step is not None:
             on_step(description)
-    kinem, mass, *frequencies, forced = results
-    return VerificationReport(kinem, mass, tuple(frequencies), forced, quick)
+
+    def of(kind: type) -> tuple:
+        return tuple(r for r in results if isinstance(r, kind))
+
+    return VerificationReport(of(KinematicsComparison)[0], of(MassMatrixComparison)[0], of(FrequencyComparison),
+                              of(ForcedResponseComparison), quick)

@@ -242,22 +242,26 @@ class ForcedResponseComparison:
 
     Attributes
     ----------
+    model : str
+        ``flexible-joint``, ``paper`` or ``pendulum``.
     pose : ndarray, shape (2,)
-        Joint angles [rad] of the flexible-joint model.
+        Joint angles [rad] of the flexible-joint model (zeros for the hanging pendulums).
     force_n : ndarray, shape (2,)
-        Force amplitude vector F0 u in x, y [N].
+        Force amplitude vector [N] along the system's tip directions (x, y for the
+        horizontal arm; horizontal, vertical for the pendulums).
     freq_hz : ndarray, shape (k,)
         Excitation frequencies of the simulations [Hz].
     ours_m, simulated_m : ndarray of complex, shape (k, 2)
-        Complex tool-point amplitudes X (x, y) [m], x(t) = Im(X e^{i w t}).
+        Complex tool-point amplitudes X [m] along the same directions, x(t) = Im(X e^{i w t}).
     curve_hz, curve_m : ndarray, shape (g,)
         Our FRF |X| [m] on a dense grid, for the figure.
     natural_frequencies_hz : ndarray, shape (2,)
         Undamped natural frequencies of the damped system compared.
     damping : ndarray, shape (2,)
-        Joint damping used [N m s/rad].
+        Joint damping used in MuJoCo's joints [N m s/rad].
     """
 
+    model: str
     pose: np.ndarray
     force_n: np.ndarray
     freq_hz: np.ndarray
@@ -276,7 +280,7 @@ class ForcedResponseComparison:
 
     def to_dict(self) -> dict:
         """JSON-ready data (amplitudes [m], phases [deg])."""
-        return {"pose_rad": self.pose, "force_n": self.force_n, "freq_hz": self.freq_hz,
+        return {"model": self.model, "pose_rad": self.pose, "force_n": self.force_n, "freq_hz": self.freq_hz,
                 "amplitude_ours_m": np.abs(self.ours_m), "phase_ours_deg": np.degrees(np.angle(self.ours_m)),
                 "amplitude_simulated_m": np.abs(self.simulated_m),
                 "phase_simulated_deg": np.degrees(np.angle(self.simulated_m)),
@@ -297,8 +301,9 @@ def _tip_frf(system: LinearSystem, freq_hz: np.ndarray, force: np.ndarray) -> np
     return frequency_response(system, 2 * np.pi * np.asarray(freq_hz, dtype=float), q).tip
 
 
-def _simulate_forced(m: Any, qpos0: np.ndarray, force: np.ndarray, freq_hz: float, settle_s: float,
-                     fit_periods: int, steps_per_period: int) -> np.ndarray:
+def _simulate_forced(m: Any, qpos0: np.ndarray, force: np.ndarray, axes: tuple[int, int], freq_hz: float,
+                     settle_s: float, fit_periods: int, steps_per_period: int) -> np.ndarray:
+    """Complex steady-state amplitude [m] of the tool site along world ``axes`` under force sin(w t)."""
     import mujoco
 
     w = 2 * np.pi * freq_hz
@@ -309,7 +314,8 @@ def _simulate_forced(m: Any, qpos0: np.ndarray, force: np.ndarray, freq_hz: floa
     mujoco.mj_kinematics(m, d)
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "tool")
     body = int(m.site_bodyid[site])
-    rest = d.site_xpos[site, :2].copy()
+    ax = list(axes)
+    rest = d.site_xpos[site, ax].copy()
     n_settle = int(np.ceil(settle_s / dt))
     n_fit = fit_periods * steps_per_period
     f3 = np.zeros(3)
@@ -319,9 +325,9 @@ def _simulate_forced(m: Any, qpos0: np.ndarray, force: np.ndarray, freq_hz: floa
     for i in range(n_settle + n_fit):
         if i >= n_settle:
             times[i - n_settle] = d.time
-            tips[i - n_settle] = d.site_xpos[site, :2] - rest
+            tips[i - n_settle] = d.site_xpos[site, ax] - rest
         # force held over the step at its mid-step value (centred zero-order hold)
-        f3[:2] = force * np.sin(w * (d.time + 0.5 * dt))
+        f3[ax] = force * np.sin(w * (d.time + 0.5 * dt))
         d.qfrc_applied[:] = 0.0
         mujoco.mj_applyFT(m, d, f3, torque, d.site_xpos[site].copy(), body, d.qfrc_applied)
         mujoco.mj_step(m, d)
@@ -331,41 +337,68 @@ def _simulate_forced(m: Any, qpos0: np.ndarray, force: np.ndarray, freq_hz: floa
     return coef[0] + 1j * coef[1]
 
 
-def compare_forced_response(robot: Any, pose: Any = (0.0, np.pi / 2), *, force_n: Any = (0.1, 0.1),
-                            freq_hz: Any = None, zeta: float = 0.1, quick: bool = False) -> ForcedResponseComparison:
+def _damped_pair(robot: Any, model: str, q1: float, q2: float, zeta: float) -> tuple[Any, LinearSystem, np.ndarray]:
+    """(compiled MuJoCo model, our system, MuJoCo joint damping) with the same damping on both sides.
+
+    flexible-joint: the robot's joint damping, or if it is zero c = beta k with beta = 2 zeta / w1
+    (stiffness-proportional: mode 1 gets the ratio zeta). Pendulums (undamped in [1]): hinge damping
+    c_i = 2 zeta w1 M_ii in MuJoCo's relative angles, C = T^-T diag(c) T^-1 in ours.
+    """
+    system = our_system(robot, model, q1, q2)
+    w1 = 2 * np.pi * _generalized_hz(system.stiffness_matrix, system.mass_matrix)[0]
+    if model == "flexible-joint":
+        if not np.any(np.asarray(robot.joints.damping) > 0):
+            beta = 2 * zeta / w1
+            robot = replace(robot, joints=Joints(robot.joints.stiffness, tuple(beta * k for k in robot.joints.stiffness)))
+            system = our_system(robot, model, q1, q2)
+        return load_model(robot, model, ModelOptions(q1=q1, q2=q2)), system, np.asarray(robot.joints.damping)
+    t = layout(model).to_ours
+    tinv = np.linalg.inv(t)
+    c = 2 * zeta * w1 * np.diag(t.T @ system.mass_matrix @ t)
+    mj = load_model(robot, model)
+    mj.dof_damping[:] = c
+    return mj, system.with_damping(tinv.T @ np.diag(c) @ tinv), c
+
+
+def compare_forced_response(robot: Any, model: str = "flexible-joint", pose: Any = (0.0, np.pi / 2), *,
+                            force_n: Any = None, freq_hz: Any = None, zeta: float = 0.1,
+                            quick: bool = False) -> ForcedResponseComparison:
     """Steady-state tool-point amplitude: our FRF vs MuJoCo driven by F0 sin(w t) at the tool site.
 
-    The force is applied with ``mj_applyFT`` at the tool site (qfrc = J^T F).  If the
-    robot's joints are undamped, stiffness-proportional joint damping c = beta k with
-    beta = 2 zeta / w1 is used (mode 1 gets the damping ratio ``zeta``; the damping
-    is diagonal, so MuJoCo's joint ``damping`` represents it exactly).  Default
-    frequencies: 0.5 f1, the resonance f1 and 2 f1.  Each simulation settles for
-    8 / (zeta1 w1) (6 with ``quick``; the transient decays below e^-6) and the
-    amplitude is a least-squares sine fit over the following forcing periods.
+    The force is applied with ``mj_applyFT`` at the tool site (qfrc = J^T F); ours is
+    :func:`scaralab.frequency_response.frequency_response` with Q = T^T F.  Damping as in
+    :func:`_damped_pair` (diagonal in MuJoCo's joints, so MuJoCo represents it exactly).
+    Default force: (0.1, 0.1) N in x, y on the horizontal arm at ``pose``; 0.01 N
+    horizontal at the free end of link 2 for the hanging pendulums (the load of Fig 12
+    of [1]); both small, so that the motion stays linear (tip amplitudes <= 25 mm).
+    Default frequencies: 0.5 f1, the resonance f1 and 2 f1.  Each simulation settles
+    for 8 decay times of the slowest mode (6 with ``quick``; the transient decays below
+    e^-6) and the amplitude is a least-squares sine fit over 4 forcing periods.
     """
-    q1, q2 = (float(v) for v in pose)
-    system = our_system(robot, "flexible-joint", q1, q2)
+    if model not in ("flexible-joint", "paper", "pendulum"):
+        raise ConfigError(f"--model: forced-response verification supports flexible-joint, paper, pendulum (got {model!r})")
+    if model == "flexible-joint":
+        q1, q2 = (float(v) for v in pose)
+        qpos0, axes, default_force = np.array([q1, q2]), (0, 1), (0.1, 0.1)
+    else:
+        if not robot.gravity > 0:
+            raise ConfigError(f"gravity: the {model} model vibrates only under gravity, must be > 0 m/s^2")
+        q1 = q2 = 0.0
+        qpos0, axes, default_force = np.zeros(2), (0, 2), (0.01, 0.0)
+    mj, system, damping = _damped_pair(robot, model, q1, q2, zeta)
     fn = _generalized_hz(system.stiffness_matrix, system.mass_matrix)
-    if not np.any(np.asarray(robot.joints.damping) > 0):
-        beta = 2 * zeta / (2 * np.pi * fn[0])
-        robot = replace(robot, joints=Joints(robot.joints.stiffness, tuple(beta * k for k in robot.joints.stiffness)))
-        system = our_system(robot, "flexible-joint", q1, q2)
-    force = np.asarray(force_n, dtype=float)
+    force = np.asarray(default_force if force_n is None else force_n, dtype=float)
     freq = np.array([0.5, 1.0, 2.0]) * fn[0] if freq_hz is None else np.atleast_1d(np.asarray(freq_hz, dtype=float))
     ours = _tip_frf(system, freq, force)
     a, _ = system.state_space()
-    lam = np.linalg.eigvals(a)
-    decay = float(np.min(-lam.real))
+    decay = float(np.min(-np.linalg.eigvals(a).real))
     settle = (6.0 if quick else 8.0) / decay
-    mj = load_model(robot, "flexible-joint", ModelOptions(q1=q1, q2=q2))
-    sim = np.array([_simulate_forced(mj, np.array([q1, q2]), force, f, settle, 4, 200) for f in freq])
+    sim = np.array([_simulate_forced(mj, qpos0, force, axes, f, settle, 4, 200) for f in freq])
     err = np.linalg.norm(sim - ours, axis=-1)
     rel = err / np.linalg.norm(ours, axis=-1)
-    measure = ErrorMeasure("flexible-joint: forced tool-point amplitude (complex)", "m", float(err.max()),
+    measure = ErrorMeasure(f"{model}: forced tool-point amplitude (complex)", "m", float(err.max()),
                            float(rel.max()), TOLERANCES["simulated"], JUSTIFY["simulated"])
     grid = np.linspace(0.0, 1.5 * fn[-1], 400)[1:]
     curve = np.linalg.norm(_tip_frf(system, grid, force), axis=-1)
-    return ForcedResponseComparison(np.array([q1, q2]), force, freq, ours, sim, grid, curve, fn,
-                                    np.asarray(robot.joints.damping, dtype=float), (measure,))
-
-
+    return ForcedResponseComparison(model, np.array([q1, q2]), force, freq, ours, sim, grid, curve, fn,
+                                    np.asarray(damping, dtype=float), (measure,))

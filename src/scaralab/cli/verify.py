@@ -90,7 +90,8 @@ def _write_outputs(report: object, directory: Path) -> None:
     figures["mass_matrix"] = report.mass_matrix.plot()
     for f in report.frequencies:
         figures[f"frequencies_{f.model}"] = f.plot()
-    figures["forced_response"] = report.forced.plot()
+    for f in report.forced:
+        figures[f"forced_response_{f.model}"] = f.plot()
     for name, fig in figures.items():
         save_figure(fig, directory / name)
         close(fig)

@@ -139,8 +139,11 @@ def plot_forced(result: Any, ax: Any = None) -> Any:
         ax.axvline(f, color="0.6", ls=":", lw=1)
     ax.set_xlabel("excitation frequency [Hz]")
     ax.set_ylabel("tool-point amplitude [mm]")
-    ax.set_title(f"Forced response at q = ({np.degrees(result.pose[0]):.0f}°, {np.degrees(result.pose[1]):.0f}°), "
-                 f"|F0| = {np.linalg.norm(result.force_n):.3g} N")
+    where = (f"q = ({np.degrees(result.pose[0]):.0f}°, {np.degrees(result.pose[1]):.0f}°)"
+             if result.model == "flexible-joint" else "the hanging equilibrium")
+    fig_no = "" if result.model == "flexible-joint" else " (the load of Fig. 12 of [1])"
+    ax.set_title(f"{result.model} model at {where}: |F0| = {np.linalg.norm(result.force_n):.3g} N{fig_no}",
+                 fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     return fig

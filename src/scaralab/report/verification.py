@@ -86,7 +86,7 @@ verified here in the same way).</p>
     figures = {
         "verify_kinematics": report.kinematics.plot("overview"),
         "verify_frequencies": flex.plot(),
-        "verify_forced": report.forced.plot(),
+        "verify_forced": report.forced[0].plot(),
     }
     return Section(title="Derived equations vs multibody engine", html=html, figures=figures,
                    data={"verification.csv": data.getvalue(), "verification.json": json.dumps(summary, indent=2, default=_plain)})
