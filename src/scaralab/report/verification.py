@@ -60,7 +60,9 @@ mass and stiffness matrices and the natural frequencies of the flexible-joint mo
 paper's model (eqs 13&ndash;27 as corrected; the MJCF is the hanging double pendulum that the paper's energies
 describe) and of the physically consistent pendulum; free-vibration simulations (RK4) confirm the frequencies
 through the FFT peak, and a harmonic tool-point force F0&nbsp;sin(&omega;t) confirms the damped frequency
-response, near resonance included.</p>
+response of the flexible-joint arm (figure) and of the paper's model under its own load, F0 horizontal at the
+free end of link 2 (table), at half, at and at twice the first natural frequency. The paper's model is
+undamped; for the forced check the same hinge damping is added to MuJoCo's joints and to our C.</p>
 {{{{figure:verify_frequencies}}}}
 {{{{figure:verify_forced}}}}
 {table}
