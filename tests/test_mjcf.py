@@ -123,6 +123,11 @@ def test_unknown_model_and_bad_timestep_are_refused():
         robot_to_mjcf(Scara.paper(), "rigid", timestep=0.0)
 
 
+def test_printed_paper_model_has_no_mjcf():
+    with pytest.raises(ConfigError, match="^--paper-printed"):
+        robot_to_mjcf(Scara.paper(), "paper", ModelOptions(printed=True))
+
+
 def test_write_into_missing_directory_is_a_config_error(tmp_path):
     with pytest.raises(ConfigError, match="-o"):
         write_mjcf(Scara.paper(), tmp_path / "missing" / "robot.xml")

@@ -339,6 +339,9 @@ def robot_to_mjcf(robot: Any, model: str = "rigid", options: ModelOptions | None
     if not (math.isfinite(timestep) and timestep > 0):
         raise ConfigError(f"timestep: must be > 0 s (got {timestep})")
     options = options or ModelOptions()
+    if model == "paper" and options.printed:
+        raise ConfigError("--paper-printed: eq (27) as printed (M22 = 5/4 m2 L1^2) is not the mechanical system of "
+                          "eqs (13)-(16); only the corrected paper model has an MJCF")
     if model in ("rigid", "flexible-joint"):
         root = _horizontal(robot, model, options, timestep, integrator)
     else:
