@@ -45,7 +45,7 @@ def _body(m, name):
 @pytest.mark.parametrize("preset", PRESETS)
 @pytest.mark.parametrize("model", MJCF_MODELS)
 def test_every_model_of_every_preset_loads_from_file(tmp_path, preset, model):
-    path = write_mjcf(PRESETS[preset], tmp_path / f"{model}.xml", model, ModelOptions(0.3, 1.1))
+    path = write_mjcf(PRESETS[preset], tmp_path / f"{model}.xml", model, ModelOptions(q1=0.3, q2=1.1))
     m = mujoco.MjModel.from_xml_path(str(path))
     assert m.nq == len(layout(model).joints)
     assert [m.joint(i).name for i in range(m.njnt)] == list(layout(model).joints)
