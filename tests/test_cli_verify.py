@@ -18,7 +18,7 @@ def run(argv, capsys):
     return exc.value.code, out.out, out.err
 
 
-@pytest.mark.parametrize("model", ["rigid", "flexible-joint", "paper", "pendulum"])
+@pytest.mark.parametrize("model", ["rigid", "flexible-joint", "flexible-joint-4dof", "paper", "pendulum"])
 def test_export_mjcf_writes_a_loadable_file(tmp_path, capsys, model):
     path = tmp_path / "robot.xml"
     code, out, _ = run(["export-mjcf", "--model", model, "--q2-deg", "90", "-o", str(path), "--json"], capsys)
@@ -26,8 +26,8 @@ def test_export_mjcf_writes_a_loadable_file(tmp_path, capsys, model):
     data = json.loads(out)
     assert data["path"] == str(path) and data["model"] == model and data["q2_deg"] == 90.0
     m = mujoco.MjModel.from_xml_path(str(path))
-    if model == "flexible-joint":
-        assert abs(m.qpos_spring[1] - 1.5707963267948966) < 1e-15
+    if model.startswith("flexible-joint"):  # the elbow spring (or the elbow servo) is set at the pose
+        assert abs(m.qpos_spring[-1] - 1.5707963267948966) < 1e-15
 
 
 def test_export_mjcf_with_config(tmp_path, capsys):

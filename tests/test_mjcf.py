@@ -87,6 +87,21 @@ def test_flexible_joint_springs_damping_and_pose():
     assert m.nv == 2  # Z and wrist braked: the tip bodies are welded to link 2
 
 
+def test_two_inertia_drives_as_rotors_tendons_and_servo_springs():
+    r = _loaded()
+    m = load_model(r, "flexible-joint-4dof", ModelOptions(q1=0.3, q2=1.1))
+    assert m.nv == 4 and m.ntendon == 2
+    np.testing.assert_array_equal(m.jnt_stiffness, [0.0, 0.0, *r.drives.kp])  # PD servo on the motors
+    np.testing.assert_array_equal(m.dof_damping, [0.0, 0.0, *r.drives.kd])
+    np.testing.assert_array_equal(m.tendon_stiffness, r.joints.stiffness)  # the gear springs link - motor
+    np.testing.assert_array_equal(m.tendon_damping, r.joints.damping)
+    np.testing.assert_array_equal(m.qpos_spring[2:], [0.3, 1.1])
+    for i in range(2):
+        b = _body(m, f"motor{i + 1}")
+        assert m.body_inertia[b].max() == pytest.approx(r.drives.reflected_inertia[i], rel=1e-15)
+        np.testing.assert_array_equal(m.body_ipos[b], [0, 0, 0])  # on its axis: its mass enters nothing
+
+
 def test_token_regularisation_of_table1_tensor_leaves_izz_exact():
     # Table 1: [0.083 0 0; 0 0 0; 0 0 0.083] has a zero principal moment, which MuJoCo refuses
     t = representable_inertia("link1.inertia", [[0.083, 0, 0], [0, 0, 0], [0, 0, 0.083]])
@@ -118,7 +133,7 @@ def test_config_mujoco_cannot_represent_is_refused_naming_the_field():
 
 def test_unknown_model_and_bad_timestep_are_refused():
     with pytest.raises(ConfigError, match="--model"):
-        robot_to_mjcf(Scara.paper(), "flexible-joint-4dof")
+        robot_to_mjcf(Scara.paper(), "flexible-joint-8dof")
     with pytest.raises(ConfigError, match="timestep"):
         robot_to_mjcf(Scara.paper(), "rigid", timestep=0.0)
 

@@ -134,6 +134,17 @@ def test_flexible_joint_frequencies_linearised_and_simulated(name):
     assert res.passed
 
 
+@pytest.mark.parametrize("name", ROBOTS)
+def test_four_dof_model_linearised(name):
+    res = compare_frequencies(ROBOTS[name], "flexible-joint-4dof", poses=[[0.0, 0.5], [1.0, 2.0]])
+    assert res.ours_hz.shape == (2, 4) and np.all(np.isnan(res.simulated_hz))
+    assert [e.quantity.split(": ")[1] for e in res.errors] == [
+        "natural frequencies, linearised", "mass matrix, linearised", "stiffness matrix, linearised",
+        "damping matrix, linearised"]
+    for e in res.errors:
+        assert e.max_rel_error <= 1e-5, e  # tolerance 1e-5 (central differences)
+
+
 @pytest.mark.parametrize("model", ["paper", "pendulum"])
 def test_pendulum_models_frequencies(model):
     res = compare_frequencies(Scara.paper(), model, periods=12.0)
@@ -156,7 +167,7 @@ def test_without_gravity_the_pendulums_are_left_out():
     with pytest.raises(ConfigError, match="^gravity: the paper model"):
         compare_frequencies(robot, "paper")
     rep = run_verification(robot, quick=True)
-    assert [f.model for f in rep.frequencies] == ["flexible-joint"] and rep.passed
+    assert [f.model for f in rep.frequencies] == ["flexible-joint", "flexible-joint-4dof"] and rep.passed
     assert [f.model for f in rep.forced] == ["flexible-joint"]
 
 
@@ -234,7 +245,7 @@ def test_run_verification_quick_passes_and_serialises():
     seen = []
     rep = run_verification(Scara.paper(), quick=True, on_step=seen.append)
     assert rep.passed, [r for r in rep.rows if not r.passed]
-    assert len(seen) == 7
+    assert len(seen) == 8
     assert [f.model for f in rep.forced] == ["flexible-joint", "paper"]
     data = rep.to_dict()
     assert {"passed", "rows", "kinematics", "mass_matrix", "frequencies", "forced_response"} <= set(data)

@@ -10,6 +10,9 @@ Four models, each the multibody counterpart of one of our equation sets:
                        with ``stiffness``, ``damping`` and ``springref`` = the pose; the Z and
                        wrist axes are braked, so the quill, tool and payload are welded to
                        link 2 (exactly the lumped tip of the linear model).
+``flexible-joint-4dof`` the same with two-inertia drives: rotors N^2 J_m on their own hinges
+                       under PD servo (hinge stiffness kp, damping kd), the gear springs as
+                       fixed tendons link - motor.
 ``paper``              the physical system of eqs (13)-(16) of [1]: a double pendulum hanging
                        in the vertical x-z plane, gravity -z, point masses m1, m2 at mid-link
                        with rotary inertia m_i L_i^2 about their centres (see docs/models.md).
@@ -66,7 +69,7 @@ __all__ = [
     "layout",
 ]
 
-MJCF_MODELS = ("rigid", "flexible-joint", "paper", "pendulum")
+MJCF_MODELS = ("rigid", "flexible-joint", "flexible-joint-4dof", "paper", "pendulum")
 
 TOKEN_MASS = 1.0e-12  # [kg], a massless quill or tool body that carries a joint
 TOKEN_INERTIA = 1.0e-12  # relative to the largest principal moment
@@ -83,19 +86,17 @@ class MjcfLayout:
         One of :data:`MJCF_MODELS`.
     joints : tuple of str
         MuJoCo joint names in qpos order.
-    arm_dofs : tuple of int
-        qpos/qvel indices of the two arm joints (shoulder, elbow).
-    to_ours : ndarray, shape (2, 2)
-        T with ours = T @ mujoco for the arm coordinates: the identity for the
-        horizontal arms (joint angles q1, q2), ``[[1, 0], [1, 1]]`` for the
-        pendulums, whose linear systems use absolute angles theta1, theta2.
+    to_ours : ndarray, shape (nv, nv)
+        T with ours = T @ mujoco: the identity for the horizontal arms (joint
+        angles q1, q2, then the quill and wrist, or the motor angles), and
+        ``[[1, 0], [1, 1]]`` for the pendulums, whose linear systems use absolute
+        angles theta1, theta2 where MuJoCo's second hinge is relative.
     site : str
         Name of the site at the tool point (free end of link 2).
     """
 
     model: str
     joints: tuple[str, ...]
-    arm_dofs: tuple[int, int]
     to_ours: np.ndarray
     site: str = "tool"
 
@@ -103,11 +104,14 @@ class MjcfLayout:
 def layout(model: str) -> MjcfLayout:
     """The :class:`MjcfLayout` of ``model``."""
     _check_model(model)
-    if model == "rigid":
-        return MjcfLayout(model, ("shoulder", "elbow", "quill", "wrist"), (0, 1), np.eye(2))
-    if model == "flexible-joint":
-        return MjcfLayout(model, ("shoulder", "elbow"), (0, 1), np.eye(2))
-    return MjcfLayout(model, ("theta1", "phi2"), (0, 1), np.array([[1.0, 0.0], [1.0, 1.0]]))
+    joints = {
+        "rigid": ("shoulder", "elbow", "quill", "wrist"),
+        "flexible-joint": ("shoulder", "elbow"),
+        "flexible-joint-4dof": ("shoulder", "elbow", "motor1", "motor2"),
+    }
+    if model in joints:
+        return MjcfLayout(model, joints[model], np.eye(len(joints[model])))
+    return MjcfLayout(model, ("theta1", "phi2"), np.array([[1.0, 0.0], [1.0, 1.0]]))
 
 
 def _check_model(model: str) -> None:
@@ -205,12 +209,15 @@ def _horizontal(robot: Any, model: str, options: ModelOptions, timestep: float, 
     radius = 0.02 * max(a, b)
     ET.SubElement(world, "geom", name="base", type="cylinder", size=_v(2 * radius, 0.5 * radius),
                   pos=_v(0, 0, -0.5 * radius))
-    flexible = model == "flexible-joint"
+    flexible = model in ("flexible-joint", "flexible-joint-4dof")
+    two_inertia = model == "flexible-joint-4dof"
     pose = (float(options.q1), float(options.q2))
     full = (-math.pi, math.pi)
 
     def arm_joint(body: ET.Element, name: str, i: int, limits: tuple[float, float]) -> None:
         j = ET.SubElement(body, "joint", name=name, type="hinge", axis="0 0 1")
+        if two_inertia:
+            return  # the gear spring is the tendon between link and motor
         if flexible:
             j.set("stiffness", _f(robot.joints.stiffness[i]))
             j.set("damping", _f(robot.joints.damping[i]))
@@ -252,10 +259,38 @@ def _horizontal(robot: Any, model: str, options: ModelOptions, timestep: float, 
         pay = ET.SubElement(tool, "body", name="payload", pos=_v(p.offset, 0, 0))
         _inertial(pay, "payload", (0, 0, 0), p.mass, _disk(p.inertia_zz))
         ET.SubElement(pay, "site", name="payload")
+    if two_inertia:
+        _motors(robot, world, root, pose, radius)
     if flexible:
         keyframe = ET.SubElement(root, "keyframe")
-        ET.SubElement(keyframe, "key", name="pose", qpos=_v(*pose))
+        ET.SubElement(keyframe, "key", name="pose", qpos=_v(*(pose + pose if two_inertia else pose)))
     return root
+
+
+def _motors(robot: Any, world: ET.Element, root: ET.Element, pose: tuple[float, float], radius: float) -> None:
+    """The two-inertia drives of ``flexible-joint-4dof``, referred to the link side.
+
+    Each motor is a rotor of inertia N^2 J_m on its own hinge about z, drawn under the
+    base: the linear model couples a rotor only to its own angle (the reduced
+    two-inertia model; the rotor's carrier motion is neglected), so the rotor is not
+    carried by the links.  Its centre of mass is on its axis and gravity along it, so
+    its (nominal, 1 kg) mass enters nothing.  The PD servo is the hinge's
+    ``stiffness`` kp and ``damping`` kd about ``springref`` = the pose; the gear is a
+    fixed tendon link - motor with the joint ``stiffness`` and ``damping``.
+    """
+    d = robot.drives
+    tendons = ET.Element("tendon")
+    for i in range(2):
+        body = ET.SubElement(world, "body", name=f"motor{i + 1}", pos=_v(0, 0, -(3 + 3 * i) * radius))
+        ET.SubElement(body, "joint", name=f"motor{i + 1}", type="hinge", axis="0 0 1", stiffness=_f(d.kp[i]),
+                      damping=_f(d.kd[i]), springref=_f(pose[i]))
+        _inertial(body, f"drives.rotor_inertia[{i}]", (0, 0, 0), 1.0, _disk(d.reflected_inertia[i]))
+        ET.SubElement(body, "geom", name=f"motor{i + 1}", type="cylinder", size=_v(1.5 * radius, radius))
+        gear = ET.SubElement(tendons, "fixed", name=f"gear{i + 1}", stiffness=_f(robot.joints.stiffness[i]),
+                             damping=_f(robot.joints.damping[i]), springlength="0")
+        ET.SubElement(gear, "joint", joint=("shoulder", "elbow")[i], coef="1")
+        ET.SubElement(gear, "joint", joint=f"motor{i + 1}", coef="-1")
+    root.append(tendons)
 
 
 def _pendulum_parameters(robot: Any, model: str) -> list[tuple[float, float, float, float]]:
@@ -308,11 +343,11 @@ def robot_to_mjcf(robot: Any, model: str = "rigid", options: ModelOptions | None
     Parameters
     ----------
     robot : Scara
-    model : {"rigid", "flexible-joint", "paper", "pendulum"}
+    model : {"rigid", "flexible-joint", "flexible-joint-4dof", "paper", "pendulum"}
         See the module docstring; the mapping is documented in ``docs/models.md``.
     options : ModelOptions, optional
-        ``q1, q2`` [rad]: the pose of the ``flexible-joint`` model (the springs'
-        ``springref`` and the keyframe ``pose``).
+        ``q1, q2`` [rad]: the pose of the flexible-joint models (the springs'
+        ``springref``, the servo set-points and the keyframe ``pose``).
     timestep : float
         Integrator time step [s] written to ``<option>``.
     integrator : str
@@ -342,7 +377,7 @@ def robot_to_mjcf(robot: Any, model: str = "rigid", options: ModelOptions | None
     if model == "paper" and options.printed:
         raise ConfigError("--paper-printed: eq (27) as printed (M22 = 5/4 m2 L1^2) is not the mechanical system of "
                           "eqs (13)-(16); only the corrected paper model has an MJCF")
-    if model in ("rigid", "flexible-joint"):
+    if model in ("rigid", "flexible-joint", "flexible-joint-4dof"):
         root = _horizontal(robot, model, options, timestep, integrator)
     else:
         root = _vertical(robot, model, timestep, integrator)

@@ -123,12 +123,12 @@ class FrequencyComparison:
     Attributes
     ----------
     model : str
-        ``flexible-joint``, ``paper`` or ``pendulum``.
+        ``flexible-joint``, ``flexible-joint-4dof``, ``paper`` or ``pendulum``.
     poses : ndarray, shape (p, 2)
         Joint angles of the linearisation [rad] (zeros for the hanging pendulums).
     ours_hz, linearised_hz, simulated_hz : ndarray, shape (p, n)
         Ours (:func:`scaralab.modal.generalized_eigh`); MuJoCo's linearisation (generalized eigenvalues of
-        its K, M); FFT peak of MuJoCo's free vibration.  For a damped model the
+        its K, M); FFT peak of MuJoCo's free vibration (NaN when not simulated).  For a damped model the
         simulated frequency is compared with our damped frequency
         ``damped_hz`` = |Im lambda| / 2 pi of the state matrix.
     """
@@ -172,20 +172,27 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
 
     Parameters
     ----------
-    model : {"flexible-joint", "paper", "pendulum"}
+    model : {"flexible-joint", "flexible-joint-4dof", "paper", "pendulum"}
     poses : array_like, shape (p, 2), optional
-        Joint angles [rad] of the flexible-joint model (default q2 = 30, 90, 150 deg);
-        the pendulums are linearised about the hanging equilibrium.
+        Joint angles [rad] of the flexible-joint models (default (q1, q2) = (0, 30),
+        (20, 90), (-40, 150) deg); the pendulums are linearised about the hanging
+        equilibrium.
     simulate : bool
-        Also run the free-vibration simulations (one per mode and pose).
+        Also run the free-vibration simulations (one per mode and pose).  Not for
+        ``flexible-joint-4dof``: its servo modes are overdamped with the default gains
+        and its damping is not classical, so there is no free-vibration frequency to
+        read per mode; its M, K, C and frequencies are checked by the linearisation.
     periods : float
         Length of each simulation in periods of the mode.
     """
-    if model not in ("flexible-joint", "paper", "pendulum"):
-        raise ConfigError(f"--model: frequency verification supports flexible-joint, paper, pendulum (got {model!r})")
-    if model != "flexible-joint" and not robot.gravity > 0:
+    horizontal = model in ("flexible-joint", "flexible-joint-4dof")
+    if not horizontal and model not in ("paper", "pendulum"):
+        raise ConfigError(f"--model: frequency verification supports flexible-joint, flexible-joint-4dof, paper, "
+                          f"pendulum (got {model!r})")
+    if not horizontal and not robot.gravity > 0:
         raise ConfigError(f"gravity: the {model} model vibrates only under gravity, must be > 0 m/s^2 (got {robot.gravity:g})")
-    if model == "flexible-joint":
+    simulate = simulate and model != "flexible-joint-4dof"
+    if horizontal:
         poses = np.radians([[0.0, 30.0], [20.0, 90.0], [-40.0, 150.0]]) if poses is None else np.atleast_2d(poses)
     else:
         poses = np.zeros((1, 2))
@@ -197,7 +204,9 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
     for q1, q2 in poses:
         system = our_system(robot, model, float(q1), float(q2))
         mj = load_model(robot, model, ModelOptions(q1=float(q1), q2=float(q2)))
-        qpos0 = np.array([q1, q2]) if model == "flexible-joint" else np.zeros(2)
+        qpos0 = np.zeros(mj.nq)
+        if horizontal:
+            qpos0[:] = np.resize([q1, q2], mj.nq)  # links (and motors) at the pose
         mm, kk, cc = linearise(mj, qpos0)
         # to our coordinates: ours = T mujoco, so M_ours = T^-T M T^-1
         mm, kk, cc = (tinv.T @ x @ tinv for x in (mm, kk, cc))
@@ -206,15 +215,16 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
         c_err.append((system.damping_matrix, cc))
         ours.append(_generalized_hz(system.stiffness_matrix, system.mass_matrix))
         lin.append(_generalized_hz(kk, mm))
-        a, _ = system.state_space()
-        lam = np.linalg.eigvals(a)
-        damped.append(np.sort(np.abs(lam.imag))[::2] / (2 * np.pi))
         if simulate:
+            a, _ = system.state_space()
+            lam = np.linalg.eigvals(a)
+            damped.append(np.sort(np.abs(lam.imag))[::2] / (2 * np.pi))
             _, phi = generalized_eigh(system.mass_matrix, system.stiffness_matrix)
             sim.append([free_vibration_frequency(mj, qpos0, tinv @ phi[:, i], float(damped[-1][i]), periods=periods)
                         for i in range(system.n)])
-    ours, lin, damped = np.array(ours), np.array(lin), np.array(damped)
+    ours, lin = np.array(ours), np.array(lin)
     sim = np.array(sim) if simulate else np.full_like(ours, np.nan)
+    damped = np.array(damped) if simulate else np.full_like(ours, np.nan)
 
     def stack(pairs: list) -> tuple[np.ndarray, np.ndarray]:
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])

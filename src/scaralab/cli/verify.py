@@ -20,7 +20,8 @@ def register(app: typer.Typer) -> None:
         config: ConfigOption = None,
         model: Annotated[str, typer.Option(
             "--model", help="rigid (4 joints, no springs), flexible-joint (compliant shoulder and elbow, "
-            "Z and wrist braked), paper (the system of eqs 13-16), pendulum (physically consistent).")] = "rigid",
+            "Z and wrist braked), flexible-joint-4dof (with motor rotors, gear tendons and PD servo), "
+            "paper (the system of eqs 13-16), pendulum (physically consistent).")] = "rigid",
         q1_deg: Annotated[float, typer.Option("--q1-deg", help="Shoulder angle of the flexible-joint pose [deg].")] = 0.0,
         q2_deg: Annotated[float, typer.Option("--q2-deg", help="Elbow angle of the flexible-joint pose [deg].")] = 0.0,
         as_json: JsonOption = False,

@@ -32,8 +32,10 @@ def verification_section(robot: Any, options: ReportOptions) -> Section:
     for f in report.frequencies:
         for i, pose in enumerate(f.poses):
             for j in range(f.ours_hz.shape[1]):
+                sim = f.simulated_hz[i, j]
                 freq_rows.append([f.model, f"({math.degrees(pose[0]):.0f}°, {math.degrees(pose[1]):.0f}°)",
-                                  j + 1, f.ours_hz[i, j], f.linearised_hz[i, j], f.simulated_hz[i, j]])
+                                  j + 1, f.ours_hz[i, j], f.linearised_hz[i, j],
+                                  "not simulated" if math.isnan(sim) else sim])
     freq_table = table_html(["model", "pose (q1, q2)", "mode", "ours [Hz]", "MuJoCo linearised [Hz]",
                              "MuJoCo free vibration [Hz]"], freq_rows, "Natural frequencies")
     verdict = ("every comparison is within its tolerance" if report.passed
@@ -56,7 +58,8 @@ angles, rates and accelerations. The curves coincide and the errors sit at round
 <h3>Mass matrix and vibration models</h3>
 <p>The horizontal arm's M(q) (<code>scaralab.dynamics</code>) equals MuJoCo's <code>mj_fullM</code> at random
 poses. MuJoCo's continuous-time linearisation (central differences of <code>qacc</code>) reproduces the
-mass and stiffness matrices and the natural frequencies of the flexible-joint model at several poses, of the
+mass, stiffness and damping matrices and the natural frequencies of the flexible-joint model at several poses
+(and of its 4-DOF two-inertia version, with the drives as rotors, gear tendons and servo springs), of the
 paper's model (eqs 13&ndash;27 as corrected; the MJCF is the hanging double pendulum that the paper's energies
 describe) and of the physically consistent pendulum; free-vibration simulations (RK4) confirm the frequencies
 through the FFT peak, and a harmonic tool-point force F0&nbsp;sin(&omega;t) confirms the damped frequency
