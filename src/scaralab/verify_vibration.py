@@ -96,8 +96,8 @@ def free_vibration_frequency(m: Any, qpos0: np.ndarray, shape: np.ndarray, freq_
 
     The model is stepped with its own integrator (RK4 from :mod:`scaralab.mjcf`) at
     dt = 1 / (steps_per_period * freq_hz) for ``periods`` periods of ``freq_hz``
-    (the expected frequency, used only to size the run); the coordinate with the
-    largest |shape| component is analysed.
+    (the expected frequency, used only to size the run; ``m.opt.timestep`` is set
+    to dt); the coordinate with the largest |shape| component is analysed.
     """
     import mujoco
 
