@@ -136,13 +136,14 @@ def test_flexible_joint_frequencies_linearised_and_simulated(name):
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_four_dof_model_linearised(name):
-    res = compare_frequencies(ROBOTS[name], "flexible-joint-4dof", poses=[[0.0, 0.5], [1.0, 2.0]])
-    assert res.ours_hz.shape == (2, 4) and np.all(np.isnan(res.simulated_hz))
+    res = compare_frequencies(ROBOTS[name], "flexible-joint-4dof", poses=[[0.0, 0.5], [1.0, 2.0]], periods=12.0)
+    assert res.ours_hz.shape == (2, 4)
     assert [e.quantity.split(": ")[1] for e in res.errors] == [
         "natural frequencies, linearised", "mass matrix, linearised", "stiffness matrix, linearised",
-        "damping matrix, linearised"]
-    for e in res.errors:
+        "damping matrix, linearised", "frequencies, free-vibration FFT"]
+    for e in res.errors[:-1]:
         assert e.max_rel_error <= 1e-5, e  # tolerance 1e-5 (central differences)
+    assert res.errors[-1].max_rel_error <= 1e-2  # tolerance 1 % (simulation, dampers removed)
 
 
 @pytest.mark.parametrize("model", ["paper", "pendulum"])

@@ -362,7 +362,8 @@ def verification_steps(robot: Any, quick: bool = False) -> list[tuple[str, Calla
         ("kinematics along a trajectory", lambda: compare_kinematics(robot, dt=1e-2 if quick else 2e-3)),
         ("mass matrix at random poses", lambda: compare_mass_matrix(robot, n=50 if quick else 200)),
         ("flexible-joint frequencies", lambda: compare_frequencies(robot, "flexible-joint", periods=periods)),
-        ("flexible-joint-4dof frequencies", lambda: compare_frequencies(robot, "flexible-joint-4dof")),
+        ("flexible-joint-4dof frequencies", lambda: compare_frequencies(robot, "flexible-joint-4dof",
+                                                                        periods=periods)),
         ("flexible-joint forced response", lambda: compare_forced_response(robot, "flexible-joint", quick=quick)),
     ]
     if robot.gravity > 0:  # the pendulums have no stiffness without gravity

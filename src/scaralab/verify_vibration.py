@@ -127,10 +127,10 @@ class FrequencyComparison:
     poses : ndarray, shape (p, 2)
         Joint angles of the linearisation [rad] (zeros for the hanging pendulums).
     ours_hz, linearised_hz, simulated_hz : ndarray, shape (p, n)
-        Ours (:func:`scaralab.modal.generalized_eigh`); MuJoCo's linearisation (generalized eigenvalues of
-        its K, M); FFT peak of MuJoCo's free vibration (NaN when not simulated).  For a damped model the
-        simulated frequency is compared with our damped frequency
-        ``damped_hz`` = |Im lambda| / 2 pi of the state matrix.
+        Undamped natural frequencies [Hz]: ours (:func:`scaralab.modal.generalized_eigh`);
+        MuJoCo's linearisation (generalized eigenvalues of its K, M); the FFT peak of
+        MuJoCo's free vibration with its dampers removed (NaN when not simulated) -
+        the damping itself is checked by the linearised C and the forced response.
     """
 
     model: str
@@ -138,7 +138,6 @@ class FrequencyComparison:
     ours_hz: np.ndarray
     linearised_hz: np.ndarray
     simulated_hz: np.ndarray
-    damped_hz: np.ndarray
     errors: tuple[ErrorMeasure, ...]
 
     @property
@@ -150,7 +149,7 @@ class FrequencyComparison:
         """JSON-ready data."""
         return {"model": self.model, "poses_rad": self.poses, "natural_frequencies_ours_hz": self.ours_hz,
                 "natural_frequencies_linearised_hz": self.linearised_hz,
-                "natural_frequencies_simulated_hz": self.simulated_hz, "damped_frequencies_ours_hz": self.damped_hz,
+                "natural_frequencies_simulated_hz": self.simulated_hz,
                 "errors": [e.to_dict() for e in self.errors], "passed": self.passed}
 
     def plot(self, ax: Any = None) -> Any:
@@ -178,10 +177,10 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
         (20, 90), (-40, 150) deg); the pendulums are linearised about the hanging
         equilibrium.
     simulate : bool
-        Also run the free-vibration simulations (one per mode and pose).  Not for
-        ``flexible-joint-4dof``: its servo modes are overdamped with the default gains
-        and its damping is not classical, so there is no free-vibration frequency to
-        read per mode; its M, K, C and frequencies are checked by the linearisation.
+        Also run the free-vibration simulations: one per mode and pose, started along
+        our mode shape, on MuJoCo's model with its joint and tendon dampers set to zero
+        (the undamped natural frequency is what an FFT peak measures cleanly; the
+        4-DOF servo modes are overdamped with the default gains).
     periods : float
         Length of each simulation in periods of the mode.
     """
@@ -191,7 +190,6 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
                           f"pendulum (got {model!r})")
     if not horizontal and not robot.gravity > 0:
         raise ConfigError(f"gravity: the {model} model vibrates only under gravity, must be > 0 m/s^2 (got {robot.gravity:g})")
-    simulate = simulate and model != "flexible-joint-4dof"
     if horizontal:
         poses = np.radians([[0.0, 30.0], [20.0, 90.0], [-40.0, 150.0]]) if poses is None else np.atleast_2d(poses)
     else:
@@ -199,7 +197,7 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
     lay = layout(model)
     t = lay.to_ours
     tinv = np.linalg.inv(t)
-    ours, lin, sim, damped = [], [], [], []
+    ours, lin, sim = [], [], []
     m_err, k_err, c_err = [], [], []
     for q1, q2 in poses:
         system = our_system(robot, model, float(q1), float(q2))
@@ -216,15 +214,13 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
         ours.append(_generalized_hz(system.stiffness_matrix, system.mass_matrix))
         lin.append(_generalized_hz(kk, mm))
         if simulate:
-            a, _ = system.state_space()
-            lam = np.linalg.eigvals(a)
-            damped.append(np.sort(np.abs(lam.imag))[::2] / (2 * np.pi))
+            mj.dof_damping[:] = 0.0
+            mj.tendon_damping[:] = 0.0
             _, phi = generalized_eigh(system.mass_matrix, system.stiffness_matrix)
-            sim.append([free_vibration_frequency(mj, qpos0, tinv @ phi[:, i], float(damped[-1][i]), periods=periods)
+            sim.append([free_vibration_frequency(mj, qpos0, tinv @ phi[:, i], float(ours[-1][i]), periods=periods)
                         for i in range(system.n)])
     ours, lin = np.array(ours), np.array(lin)
     sim = np.array(sim) if simulate else np.full_like(ours, np.nan)
-    damped = np.array(damped) if simulate else np.full_like(ours, np.nan)
 
     def stack(pairs: list) -> tuple[np.ndarray, np.ndarray]:
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
@@ -238,9 +234,9 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
     if np.any(cs[0] != 0):
         errors.append(error_measure(f"{model}: damping matrix, linearised", "N m s/rad", *cs, "linearised"))
     if simulate:
-        errors.append(error_measure(f"{model}: frequencies, free-vibration FFT", "Hz", damped, sim, "simulated",
+        errors.append(error_measure(f"{model}: frequencies, free-vibration FFT", "Hz", ours, sim, "simulated",
                                     elementwise=True))
-    return FrequencyComparison(model, poses, ours, lin, sim, damped, tuple(errors))
+    return FrequencyComparison(model, poses, ours, lin, sim, tuple(errors))
 
 
 # -- 4. forced response --------------------------------------------------------------------

@@ -32,12 +32,11 @@ def verification_section(robot: Any, options: ReportOptions) -> Section:
     for f in report.frequencies:
         for i, pose in enumerate(f.poses):
             for j in range(f.ours_hz.shape[1]):
-                sim = f.simulated_hz[i, j]
                 freq_rows.append([f.model, f"({math.degrees(pose[0]):.0f}°, {math.degrees(pose[1]):.0f}°)",
-                                  j + 1, f.ours_hz[i, j], f.linearised_hz[i, j],
-                                  "not simulated" if math.isnan(sim) else sim])
+                                  j + 1, f.ours_hz[i, j], f.linearised_hz[i, j], f.simulated_hz[i, j]])
     freq_table = table_html(["model", "pose (q1, q2)", "mode", "ours [Hz]", "MuJoCo linearised [Hz]",
-                             "MuJoCo free vibration [Hz]"], freq_rows, "Natural frequencies")
+                             "MuJoCo free vibration [Hz]"], freq_rows,
+                            "Undamped natural frequencies (the free-vibration runs have MuJoCo's dampers removed)")
     verdict = ("every comparison is within its tolerance" if report.passed
                else "<strong>some comparisons exceed their tolerance</strong> (marked NO)")
     html = f"""
