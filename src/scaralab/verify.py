@@ -357,19 +357,23 @@ class VerificationReport:
 
 def verification_steps(robot: Any, quick: bool = False) -> list[tuple[str, Callable[[], Any]]]:
     """The comparisons as (description, thunk) pairs, for progress bars; see :func:`run_verification`."""
-    periods = 12.0 if quick else 20.0
+    # quick: shorter, coarser simulations (RK4 at 100 steps per period still has ~1e-7 phase error)
+    # and fewer poses; the tolerances are unchanged
+    sim = {"periods": 10.0, "steps_per_period": 100} if quick else {"periods": 20.0, "steps_per_period": 200}
+    flex_poses = np.radians([[0.0, 30.0], [20.0, 90.0], [-40.0, 150.0]])
     steps = [
         ("kinematics along a trajectory", lambda: compare_kinematics(robot, dt=1e-2 if quick else 2e-3)),
         ("mass matrix at random poses", lambda: compare_mass_matrix(robot, n=50 if quick else 200)),
-        ("flexible-joint frequencies", lambda: compare_frequencies(robot, "flexible-joint", periods=periods)),
-        ("flexible-joint-4dof frequencies", lambda: compare_frequencies(robot, "flexible-joint-4dof",
-                                                                        periods=periods)),
+        ("flexible-joint frequencies",
+         lambda: compare_frequencies(robot, "flexible-joint", flex_poses[:2] if quick else flex_poses, **sim)),
+        ("flexible-joint-4dof frequencies",
+         lambda: compare_frequencies(robot, "flexible-joint-4dof", flex_poses[1:2] if quick else flex_poses, **sim)),
         ("flexible-joint forced response", lambda: compare_forced_response(robot, "flexible-joint", quick=quick)),
     ]
     if robot.gravity > 0:  # the pendulums have no stiffness without gravity
         steps += [
-            ("paper-model frequencies", lambda: compare_frequencies(robot, "paper", periods=periods)),
-            ("pendulum frequencies", lambda: compare_frequencies(robot, "pendulum", periods=periods)),
+            ("paper-model frequencies", lambda: compare_frequencies(robot, "paper", **sim)),
+            ("pendulum frequencies", lambda: compare_frequencies(robot, "pendulum", **sim)),
             ("paper-model forced response", lambda: compare_forced_response(robot, "paper", quick=quick)),
         ]
     return steps

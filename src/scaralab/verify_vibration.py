@@ -166,7 +166,7 @@ def _generalized_hz(k: np.ndarray, m: np.ndarray) -> np.ndarray:
 
 
 def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = None, *, simulate: bool = True,
-                        periods: float = 20.0) -> FrequencyComparison:
+                        periods: float = 20.0, steps_per_period: int = 200) -> FrequencyComparison:
     """Our natural frequencies vs MuJoCo's linearisation and free vibration.
 
     Parameters
@@ -183,6 +183,8 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
         4-DOF servo modes are overdamped with the default gains).
     periods : float
         Length of each simulation in periods of the mode.
+    steps_per_period : int
+        RK4 steps per period of the mode.
     """
     horizontal = model in ("flexible-joint", "flexible-joint-4dof")
     if not horizontal and model not in ("paper", "pendulum"):
@@ -217,7 +219,8 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
             mj.dof_damping[:] = 0.0
             mj.tendon_damping[:] = 0.0
             _, phi = generalized_eigh(system.mass_matrix, system.stiffness_matrix)
-            sim.append([free_vibration_frequency(mj, qpos0, tinv @ phi[:, i], float(ours[-1][i]), periods=periods)
+            sim.append([free_vibration_frequency(mj, qpos0, tinv @ phi[:, i], float(ours[-1][i]), periods=periods,
+                                                 steps_per_period=steps_per_period)
                         for i in range(system.n)])
     ours, lin = np.array(ours), np.array(lin)
     sim = np.array(sim) if simulate else np.full_like(ours, np.nan)
