@@ -17,16 +17,18 @@ Each returns a frozen result carrying :class:`ErrorMeasure` rows (max abs error,
 max rel error, tolerance, passed).  Tolerances (:data:`TOLERANCES`):
 
 * kinematics, mass matrix: 1e-9 relative to the peak magnitude - both sides are
-  closed-form double-precision evaluations of the same mechanics, so only
-  round-off (~1e-15) separates them; 1e-9 leaves room for ill-conditioned poses
-  and for the token regularisation of :mod:`scaralab.mjcf` (<= 1e-11).
+  exact (non-iterative) float64 evaluations of the same mechanics, ours in closed
+  form, MuJoCo's by its recursive multibody algorithms, so only round-off (~1e-15)
+  separates them; 1e-9 leaves room for ill-conditioned poses and for the token
+  regularisation of :mod:`scaralab.mjcf` (<= 1e-11).
 * linearised frequencies, stiffness and damping matrices: 1e-5 relative - the
   central difference with step h = 1e-6 has truncation error O(h^2) ~ 1e-12 and
   cancellation error O(eps / h) ~ 1e-10.
 * simulated frequencies and forced amplitudes: 1e-2 relative - the RK4 phase
-  error with 200 steps per period is ~1e-8, so the budget is the FFT peak
-  interpolation (zero-padding x16, parabolic log-magnitude fit), the residual
-  transient and the geometric nonlinearity of the finite amplitude.
+  error with 100-200 steps per period is 1e-7-1e-8, so the budget is the FFT peak
+  interpolation (zero-padding x16, parabolic log-magnitude fit: a bias of ~1e-5
+  for 10-20 periods, the same for every model), the residual transient after
+  6-8 decay times and the geometric nonlinearity of the finite amplitude.
 
 MuJoCo evaluates one state at a time, so the comparisons loop over samples in
 Python; they are checks, not production numerics.
