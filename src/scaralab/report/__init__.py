@@ -65,6 +65,7 @@ SECTIONS: list[str] = [
     "scaralab.report.vibration:vibration_section",
     "scaralab.report.flexible:flexible_section",
     "scaralab.report.control:control_section",
+    "scaralab.report.verification:verification_section",
 ]
 
 
