@@ -142,6 +142,9 @@ def test_paper_ik_bad_targets():
     limited = Scara(limits=JointLimits(q1=(-math.radians(90), math.radians(90))))
     with pytest.raises(JointLimitError):
         pk.inverse(limited, -1.0, 0.2)
+    asym = Scara(limits=JointLimits(q1=(0.0, math.radians(340))))
+    x, y = kin.forward(asym, math.radians(-30), 1.0)
+    assert float(pk.inverse(asym, x, y).q1) == pytest.approx(float(kin.inverse(asym, x, y).q1))
 
 
 # -- eqs (5)-(8) --------------------------------------------------------------------
@@ -297,6 +300,18 @@ def test_eqs_9_to_12_elbow_and_relative_tip_accelerations():
     assert np.allclose(acc["A1"] + acc["A2"], fd_tip, atol=1e-5)
     ax, ay = kin.tip_acceleration(UNEQUAL, q0[:, 0], q0[:, 1], dq[:, 0], dq[:, 1], ddq[:, 0], ddq[:, 1])
     assert np.allclose(acc["A4"], ax, atol=1e-12) and np.allclose(acc["A3"], ay, atol=1e-12)
+    # centres of mass at mid-link (Table 1 of [1]): A1/2 and A1 + A2/2, by finite differences
+    def com2(s):
+        return elbow(s) + 0.5 * (tip(s) - elbow(s))
+    assert np.allclose(acc["com1"], 0.5 * fd_elbow, atol=1e-5)
+    assert np.allclose(acc["com2"], (com2(h) - 2 * com2(0) + com2(-h)) / h**2, atol=1e-5)
+    # a robot with link 2's centre of mass 0.3 m from the elbow (same lengths as UNEQUAL)
+    off = Scara.paper().replace_path("link2.length", 0.7).replace_path("link2.com", 0.3)
+    acc_off = pk.link_accelerations(off, t1, t2, dq[:, 0], dq[:, 0] + dq[:, 1], ddq[:, 0], ddq[:, 0] + ddq[:, 1])
+
+    def com2_off(s):
+        return elbow(s) + (0.3 / 0.7) * (tip(s) - elbow(s))
+    assert np.allclose(acc_off["com2"], (com2_off(h) - 2 * com2_off(0) + com2_off(-h)) / h**2, atol=1e-5)
 
 
 def test_degrees_would_be_wrong_units():
@@ -305,3 +320,20 @@ def test_degrees_would_be_wrong_units():
     vx, vy = kin.tip_velocity(UNEQUAL, t1, t2 - t1, 1.0, 0.5)
     assert float(pk.omega1(UNEQUAL, t1, t2, vx, vy)) == pytest.approx(1.0)
     assert float(pk.omega1(UNEQUAL, math.degrees(t1), math.degrees(t2), vx, vy)) != pytest.approx(1.0, rel=0.05)
+
+
+def test_golden_paper_formulas(golden):
+    # Tier 3: regenerate with `SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_paper_kinematics.py -k golden`.
+    x = np.array([1.2, -1.0, 0.3, 1.0, 0.5])
+    y = np.array([0.5, 0.5, -1.4, 1.0, 0.0])
+    out = {}
+    for printed in (False, True):
+        for br in kin.BRANCHES:
+            s = pk.inverse(ROBOT, x, y, br, printed=printed)
+            out[f"{br}_{'printed' if printed else 'corrected'}_q_rad"] = np.nan_to_num(np.stack([s.q1, s.q2]), nan=-999.0)
+    t1, t2, vx, vy, w1, w2, ax, ay = 0.4, 1.3, 0.2, -0.3, 0.5, -0.7, 0.1, 0.25
+    for printed in (False, True):
+        tag = "printed" if printed else "corrected"
+        out[f"omega_{tag}_rad_s"] = np.array(pk.joint_rates(ROBOT, t1, t2, vx, vy, printed), dtype=float)
+        out[f"alpha_{tag}_rad_s2"] = np.array(pk.joint_accelerations(ROBOT, t1, t2, w1, w2, ax, ay, printed), dtype=float)
+    golden("paper_kinematics_table1", out, rtol=1e-9, atol=1e-12)

@@ -199,7 +199,9 @@ class IKSolution:
     Attributes
     ----------
     q1, q2 : ndarray
-        Joint angles [rad], q1 in [-pi, pi), q2 in [-pi, pi]; NaN where ``valid`` is False.
+        Joint angles [rad], q1 in [-pi, pi), q2 in [-pi, pi] -- or, for joint limits not
+        containing that representative, the equal angle (mod 2 pi) within the limits;
+        NaN where ``valid`` is False.
     status : ndarray of int
         :class:`IKStatus` code per target.
     branch : str
@@ -273,6 +275,23 @@ def within_limits(robot: Any, q1: Any, q2: Any) -> np.ndarray:
         rep = lo + (np.mod(q - lo, 2.0 * np.pi) if q.ndim == 0 else _mod_two_pi(q - lo))
         ok &= (rep <= hi + eps) | (np.abs(rep - (lo + 2.0 * np.pi)) <= eps)
     return ok
+
+
+def _into_limits(robot: Any, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Angles outside [lo, hi] but equal to a value inside modulo 2 pi are returned as that value
+    (e.g. q1 = -30 deg is reported as 330 deg for limits [0, 340] deg); others are unchanged."""
+    if not hasattr(robot, "limits"):
+        return q1, q2
+    out = []
+    for q, (lo, hi) in ((q1, robot.limits.q1), (q2, robot.limits.q2)):
+        with np.errstate(invalid="ignore"):
+            inside = (q >= lo - 1e-12) & (q <= hi + 1e-12)
+            if inside.all():  # the usual case (e.g. full-turn limits): nothing to move, skip the remainder
+                out.append(q)
+                continue
+            rep = lo + np.mod(q - lo, 2.0 * np.pi)
+            out.append(np.where(inside | ~(rep <= hi + 1e-12), q, rep))
+    return out[0], out[1]
 
 
 def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_limits: bool = True,
@@ -369,6 +388,7 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_lim
     if check_limits:
         lim_bad = (status <= IKStatus.BOUNDARY) & ~within_limits(robot, q1, q2)
         status[lim_bad] = IKStatus.JOINT_LIMIT
+        q1, q2 = _into_limits(robot, q1, q2)
     ok = (status == IKStatus.OK) | (status == IKStatus.BOUNDARY)
     if ok.all():  # nothing to blank: skip two full passes (np.where would copy)
         q1, q2 = np.asarray(q1), np.asarray(q2)

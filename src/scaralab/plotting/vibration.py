@@ -72,15 +72,18 @@ def plot_mode_shapes(modal, ax=None, amplitude: float = 0.35) -> Any:
                    label=f"mode {j + 1}: {modal.freq_hz[j]:.4g} Hz")
         ax.set_xticks(np.arange(n) + 0.4 - width / 2, system.dof_names)
         ax.set_ylabel("mode-shape component (first = 1)")
-        ax.set_title(f"Mode shapes, {system.name}")
+        ax.set_title(f"Mode shapes\n{system.name}", fontsize=10)
         ax.legend()
         return fig
     if ax is None:
         fig, axes = new_axes(None, ncols=n, figsize=(3.6 * n, 4.4))
         axes = np.atleast_1d(axes)
     else:
-        fig, axes = ax.figure, np.atleast_1d(ax)
+        axes = np.atleast_1d(ax).ravel()
+        fig = axes[0].figure
     rest = arm_points(system, np.zeros(n))
+    label = system.metadata.get("model", system.name) + (" (as printed)" if system.metadata.get("printed") else "")
+    label = label if len(label) <= 40 else label[:39] + "…"
     for j, a in enumerate(axes[:n]):
         shape = modal.shapes[:, j]
         link = np.asarray(system.metadata.get("link_angle_matrix", np.eye(2))) @ shape
@@ -94,11 +97,11 @@ def plot_mode_shapes(modal, ax=None, amplitude: float = 0.35) -> Any:
         a.set_xlabel("x [m]")
         a.set_ylabel("y [m]")
         comps = ", ".join(f"{c:.3g}" for c in shape)
-        a.set_title(f"Mode {j + 1}: {modal.freq_hz[j]:.4g} Hz\nφ = ({comps})", fontsize=10)
+        a.set_title(f"{label}\nmode {j + 1}: {modal.freq_hz[j]:.4g} Hz, φ = ({comps})", fontsize=9)
         a.grid(True, alpha=0.3)
         if j == 0:
-            a.legend(fontsize=8, loc="lower left")
-    fig.suptitle(f"Mode shapes (Fig. 12 of [1]) — {system.name}", fontsize=11)
+            a.legend(fontsize=7, loc="upper left")
+    fig.suptitle("Mode shapes (Fig. 12 of [1]), deformed over undeformed arm", fontsize=11)
     return fig
 
 
@@ -151,7 +154,7 @@ def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
     a.set_ylabel("amplitude")
     a.set_title(f"Frequency response: {frf.label} — {frf.system.name}", fontsize=10)
     a.legend(fontsize=8)
-    a.grid(True, which="both", alpha=0.3)
+    a.grid(True, alpha=0.3)
     if len(axes) > 1:
         b = axes[1]
         for i, nm in enumerate(frf.system.dof_names):
@@ -165,12 +168,21 @@ def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
     return fig
 
 
+_UNITS = {"mass": "kg", "length": "m", "com": "m", "offset": "m", "inertia_zz": "kg m²", "gravity": "m/s²",
+          "stiffness": "N m/rad", "damping": "N m s/rad", "rotor_inertia": "kg m²", "kp": "N m/rad",
+          "kd": "N m s/rad", "gear_ratio": "-"}
+
+
+def _unit(path: str) -> str:
+    return _UNITS.get(path.split(".")[-1], "SI")
+
+
 def plot_sweep(sweep, ax=None) -> Any:
     """Natural frequencies [Hz] against the swept parameter."""
     fig, ax = new_axes(ax)
     for j in range(sweep.omega.shape[1]):
         ax.plot(sweep.values, sweep.freq_hz[:, j], marker="o", ms=3, label=f"mode {j + 1}")
-    ax.set_xlabel(f"{sweep.path} [SI]")
+    ax.set_xlabel(f"{sweep.path} [{_unit(sweep.path)}]")
     ax.set_ylabel("natural frequency [Hz]")
     ax.set_title(f"Parameter study: {sweep.path} ({sweep.model} model)")
     ax.legend()
@@ -190,8 +202,8 @@ def plot_grid(grid, ax=None) -> Any:
     for j, a in enumerate(axes[:n]):
         cs = a.contourf(x, y, grid.freq_hz[:, :, j].T, levels=12, cmap="viridis")
         fig.colorbar(cs, ax=a, label=f"f{j + 1} [Hz]")
-        a.set_xlabel(f"{grid.paths[0]} [SI]")
-        a.set_ylabel(f"{grid.paths[1]} [SI]")
+        a.set_xlabel(f"{grid.paths[0]} [{_unit(grid.paths[0])}]")
+        a.set_ylabel(f"{grid.paths[1]} [{_unit(grid.paths[1])}]")
         a.set_title(f"Mode {j + 1} ({grid.model} model)")
     return fig
 
@@ -234,12 +246,17 @@ def plot_random(rv, ax=None) -> Any:
     else:
         fig, axes = ax.figure, np.atleast_1d(ax)
     f = rv.freq_hz
-    pos = f > 0
+    peak = f[np.argmax(np.abs(rv.response_psd[:, 0, 0]))]
+    pos = f >= max(f[f > 0].min(initial=peak), 1e-2 * peak)
+    if pos.sum() > 3000:  # thin the (resonance-refined) integration grid for drawing
+        keep = np.zeros_like(pos)
+        keep[np.flatnonzero(pos)[:: int(np.ceil(pos.sum() / 3000))]] = True
+        pos = keep
     a = axes[0]
     a.loglog(f[pos], np.where(rv.input_psd[pos] > 0, rv.input_psd[pos], np.nan), "k")
     a.set_ylabel("force PSD [N²/Hz]")
     a.set_title(f"Random vibration: {rv.psd.describe()} — {rv.system.name}", fontsize=10)
-    a.grid(True, which="both", alpha=0.3)
+    a.grid(True, alpha=0.3)
     b = axes[-1]
     for i, nm in enumerate(rv.system.dof_names):
         y = np.degrees(np.sqrt(np.abs(rv.response_psd[pos, i, i].real))) ** 2
@@ -248,10 +265,8 @@ def plot_random(rv, ax=None) -> Any:
         y = 1e6 * rv.tip_psd[pos, 0]
         b.loglog(f[pos], np.where(y > 0, y, np.nan), "k", lw=2,
                  label=f"tip: RMS {1e3 * rv.tip_rms[0]:.3g} mm [mm²/Hz]")
-    peak = f[np.argmax(np.abs(rv.response_psd[:, 0, 0]))]
-    b.set_xlim(left=max(f[pos].min(), 1e-2 * peak))
     b.set_xlabel("frequency [Hz]")
     b.set_ylabel("response PSD")
     b.legend(fontsize=8)
-    b.grid(True, which="both", alpha=0.3)
+    b.grid(True, alpha=0.3)
     return fig
