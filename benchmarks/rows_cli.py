@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .context import TARGET_HELP_S, TARGET_REPORT_S, Context
@@ -115,28 +117,46 @@ def case_report(ctx: Context) -> Row:
                             f"{row.extra['median_cpu_s']:.3g} s"))
     row.notes.append(f"subprocess `scaralab report --out TMP`; {len(files)} files written; "
                      "the report grows as sections land, so this row tracks main")
-    sections = _section_times(env)
+    probe = _section_times(env)
+    sections, enc = probe["sections"], probe["encoding"]
     row.extra["section_build_s"] = sections
+    row.extra["figure_encoding_s"] = enc
+    row.extra["figures"] = probe["figures"]
+    row.extra["figure_encoding_by_figure_s"] = probe["per_figure"]
+    slow_figs = sorted(probe["per_figure"].items(), key=lambda kv: -kv[1])[:3]
     top = sorted(sections.items(), key=lambda kv: -kv[1])[:4]
-    row.notes.append("section build times in one process (figures not yet encoded): total "
-                     f"{sum(sections.values()):.3g} s; slowest " + ", ".join(f"{k} {v:.2g} s" for k, v in top))
+    row.notes.append("where the time goes (one process): building the sections "
+                     f"{sum(sections.values()):.3g} s (slowest " + ", ".join(f"{k} {v:.2g} s" for k, v in top)
+                     + f"); encoding its {probe['figures']} figures " + ", ".join(f"{k} {v:.3g} s" for k, v in enc.items())
+                     + " (slowest figures, all three formats: " + ", ".join(f"{k} {v:.2g} s" for k, v in slow_figs) + ")")
     return row
 
 
 _SECTION_PROBE = """
-import json, sys, time
+import io, json, sys, time
 from scaralab.report import SECTIONS, ReportOptions, build_sections
 from scaralab.robot import load_robot
 robot, times, t = load_robot(None), {}, [time.perf_counter()]
 def done(spec):
     now = time.perf_counter(); times[spec.split(':')[-1]] = now - t[0]; t[0] = now
-build_sections(robot, ReportOptions(), on_section=done)
-print(json.dumps(times))
+built = build_sections(robot, ReportOptions(), on_section=done)
+# the three encodings write_report makes of every figure: PNG file, SVG file, embedded PNG
+enc = {"png_130dpi": 0.0, "svg": 0.0, "png_110dpi_embedded": 0.0}
+per_fig = {}
+for s in built:
+    for name, fig in s.figures.items():
+        per_fig[name] = 0.0
+        for key, kw in (("png_130dpi", dict(format="png", dpi=130)), ("svg", dict(format="svg")),
+                        ("png_110dpi_embedded", dict(format="png", dpi=110))):
+            t0 = time.perf_counter(); fig.savefig(io.BytesIO(), **kw); dt = time.perf_counter() - t0
+            enc[key] += dt; per_fig[name] += dt
+print(json.dumps({"sections": times, "encoding": enc, "figures": len(per_fig), "per_figure": per_fig}))
 """
 
 
-def _section_times(env: dict[str, str]) -> dict[str, float]:
-    """Build time [s] of each report section, in one child process (imports counted in the first)."""
+def _section_times(env: dict[str, str]) -> dict[str, Any]:
+    """Build time [s] of each report section and the encoding time of its figures by format, in one
+    child process (imports counted in the first section)."""
     import json
     import subprocess
     import sys
