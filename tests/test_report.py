@@ -28,7 +28,7 @@ def test_kinematics_section_registered_after_robot():
 
 def test_report_contains_kinematics_section_figures_and_data(tmp_path):
     out = tmp_path / "report"
-    path = write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[ROBOT_SECTION, KIN_SECTION])
+    path = write_report(Scara.paper(), out, ReportOptions(quick=True, svg=True), sections=[ROBOT_SECTION, KIN_SECTION])
     html = path.read_text(encoding="utf-8")
     assert "Robot parameters" in html and "Kinematics: equations, errata" in html
     for text in ("Fig. 5", "Fig. 7", "Fig. 9", "(b² − a² + c² + d²)/(2b)", "test_printed_eq4_gives_theta2_plus_pi"):
@@ -64,3 +64,10 @@ def test_failing_section_keeps_previous_report(tmp_path):
     write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[ROBOT_SECTION])
     assert "Robot parameters" in (out / "report.html").read_text(encoding="utf-8")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+
+
+def test_report_without_svg_writes_png_only(tmp_path):
+    out = tmp_path / "report"
+    write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[ROBOT_SECTION, KIN_SECTION])
+    suffixes = {p.suffix for p in (out / "figures").iterdir()}
+    assert suffixes == {".png"}

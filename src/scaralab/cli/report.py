@@ -18,6 +18,7 @@ def register(app: typer.Typer) -> None:
         out: Annotated[Path, typer.Option("--out", "-o", help="Output directory (replaced atomically).")] = Path("report"),
         config: ConfigOption = None,
         quick: Annotated[bool, typer.Option("--quick", help="Smaller grids and shorter simulations.")] = False,
+        svg: Annotated[bool, typer.Option("--svg", help="Also write every figure as SVG (vector; slower).")] = False,
     ) -> None:
         """Write the full HTML report (figures embedded) plus figures and data files.
 
@@ -28,5 +29,5 @@ def register(app: typer.Typer) -> None:
         robot = load(config)
         with progress() as bar:
             task = bar.add_task("report sections", total=len(SECTIONS))
-            path = write_report(robot, out, ReportOptions(quick=quick), on_section=lambda _s: bar.advance(task))
+            path = write_report(robot, out, ReportOptions(quick=quick, svg=svg), on_section=lambda _s: bar.advance(task))
         console().print(f"report written: {path}")
