@@ -21,6 +21,7 @@ kinematics of the simulated *link* angles:
 * ``cycle_time_s``: reference duration (shaper delay included) plus the settling time;
 * ``peak_torque_nm``: peak |τ| per joint (motor torque referred to the link side).
 
+Paths, time laws and the inverse kinematics come from :mod:`scaralab.trajectory`.
 The Z quill moves (25 mm up/down) do not load the planar arm model (quill,
 tool and payload are lumped at the end of link 2); they are dwell phases for
 the horizontal dynamics and are kept in the tool reference (``z``).
@@ -34,18 +35,17 @@ from typing import Any
 
 import numpy as np
 
+from . import trajectory as _traj
 from .errors import ConfigError, SingularPoseError
-from .kinematics import forward, inverse, joint_accelerations, joint_velocities
+from .kinematics import forward, inverse
 from .servo_sim import JointReference, simulate
 from .shaping import Shaper, design_shaper, shape_signal
 
 __all__ = [
     "TIME_LAWS",
     "CONTROLLERS",
-    "STANDARD_CYCLE_START",
     "ToolReference",
     "MoveResult",
-    "time_law",
     "point_to_point_reference",
     "standard_cycle_reference",
     "shape_reference",
@@ -54,86 +54,40 @@ __all__ = [
     "run_move",
 ]
 
-TIME_LAWS = ("trapezoid", "cubic", "quintic", "s-curve")
+# rest-to-rest time laws of scaralab.trajectory ("constant" is not rest-to-rest)
+TIME_LAWS = tuple(law for law in _traj.TIME_LAWS if law != "constant")
 CONTROLLERS = ("pd", "preview")
-# Standard cycle of the default (Table 1, 1 m + 1 m) arm: starts at (0.85, 1.0) m, moves +x.
-STANDARD_CYCLE_START = (0.85, 1.0)
-
-
-def time_law(law: str, tau: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Normalised rest-to-rest time law s(τ), s'(τ), s''(τ) for τ in [0, 1] (clipped outside).
-
-    ``trapezoid``: velocity trapezoid, acceleration phases 1/3 each;
-    ``cubic``: 3τ² − 2τ³; ``quintic``: 10τ³ − 15τ⁴ + 6τ⁵;
-    ``s-curve``: the jerk-limited (7-segment) law, a trapezoid of duration 0.8
-    averaged over a 0.2 window (each acceleration ramp lasts 0.2).
-
-    Examples
-    --------
-    >>> [round(float(v), 12) for v in time_law("quintic", 0.5)]
-    [0.5, 1.875, 0.0]
-    """
-    tau = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
-    if law == "cubic":
-        return 3 * tau**2 - 2 * tau**3, 6 * tau - 6 * tau**2, 6 - 12 * tau
-    if law == "quintic":
-        return (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
-                60 * tau - 180 * tau**2 + 120 * tau**3)
-    if law == "trapezoid":
-        s, v, a, _ = _trapezoid(tau, 1.0, 1.0 / 3.0)
-        return s, v, a
-    if law == "s-curve":
-        w, big_t = 0.2, 0.8
-        s1, v1, a1, i1 = _trapezoid(tau, big_t, big_t / 3.0)
-        s0, v0, a0, i0 = _trapezoid(tau - w, big_t, big_t / 3.0)
-        return (i1 - i0) / w, (s1 - s0) / w, (v1 - v0) / w
-    raise ConfigError(f"--law: must be one of {', '.join(TIME_LAWS)} (got {law!r})")
-
-
-def _trapezoid(t: np.ndarray, big_t: float, ta: float) -> tuple[np.ndarray, ...]:
-    """Trapezoidal law of duration big_t, accel time ta: s, s', s'' and ∫s (zero before 0, s = 1 after)."""
-    v = 1.0 / (big_t - ta)
-    acc = v / ta
-    tc = np.clip(t, 0.0, big_t)
-    t1, t2 = ta, big_t - ta
-    s_a = 0.5 * acc * ta**2
-    i_a = acc * ta**3 / 6.0
-    i_b = i_a + s_a * (t2 - t1) + 0.5 * v * (t2 - t1) ** 2
-    s = np.where(tc < t1, 0.5 * acc * tc**2,
-                 np.where(tc < t2, s_a + v * (tc - t1), 1.0 - 0.5 * acc * (big_t - tc) ** 2))
-    sd = np.where(tc < t1, acc * tc, np.where(tc < t2, v, acc * (big_t - tc)))
-    sdd = np.where(tc < t1, acc, np.where(tc < t2, 0.0, -acc))
-    sdd = np.where((t < 0) | (t > big_t), 0.0, sdd)
-    sd = np.where((t < 0) | (t > big_t), 0.0, sd)
-    integ = np.where(tc < t1, acc * tc**3 / 6.0,
-                     np.where(tc < t2, i_a + s_a * (tc - t1) + 0.5 * v * (tc - t1) ** 2,
-                              i_b + (tc - t2) - acc * (ta**3 - (big_t - tc) ** 3) / 6.0))
-    integ = np.where(t < 0, 0.0, integ + np.clip(t - big_t, 0.0, None))
-    return s, sd, sdd, integ
 
 
 @dataclass(frozen=True)
 class ToolReference:
-    """A tool-point reference on a uniform grid: positions [m], velocities [m/s], accelerations [m/s^2].
+    """A commanded tool-point move: a :class:`~scaralab.trajectory.TipTrajectory` (uniform grid,
+    positions [m], velocities [m/s], accelerations [m/s^2]) with the time its motion ends [s]
+    and the shaper it was convolved with."""
 
-    ``end_time`` is when the commanded motion ends [s]; ``target`` the final tool point [m].
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    z: np.ndarray
-    vx: np.ndarray
-    vy: np.ndarray
-    ax: np.ndarray
-    ay: np.ndarray
+    tip: _traj.TipTrajectory
     end_time: float
     description: str = "move"
     shaper: Shaper = field(default_factory=Shaper.identity)
 
+    t = property(lambda self: self.tip.t, doc="time [s]")
+    x = property(lambda self: self.tip.x, doc="x [m]")
+    y = property(lambda self: self.tip.y, doc="y [m]")
+
     @property
     def target(self) -> tuple[float, float]:
-        return float(self.x[-1]), float(self.y[-1])
+        """Final tool point (x, y) [m]."""
+        return float(self.tip.x[-1]), float(self.tip.y[-1])
+
+    @classmethod
+    def from_tip(cls, tip: _traj.TipTrajectory) -> "ToolReference":
+        return cls(tip, float(tip.t[-1]), tip.label)
+
+
+def _law(law: str) -> Any:
+    if law not in TIME_LAWS:
+        raise ConfigError(f"--law: must be one of {', '.join(TIME_LAWS)} (got {law!r})")
+    return _traj.time_law(law)
 
 
 def _check_duration(duration: float, option: str = "--duration") -> float:
@@ -143,96 +97,62 @@ def _check_duration(duration: float, option: str = "--duration") -> float:
     return d
 
 
-def _legs(points: list[tuple[float, float, float]], durations: list[float], law: str, dt: float,
-          description: str) -> ToolReference:
-    p = np.asarray(points, dtype=float)
-    edges = np.concatenate([[0.0], np.cumsum(durations)])
-    total = float(edges[-1])
-    n = int(math.ceil(total / dt - 1e-9)) + 1
-    t = dt * np.arange(n)
-    pos = np.repeat(p[:1], n, axis=0)
-    vel = np.zeros((n, 3))
-    acc = np.zeros((n, 3))
-    for i, d in enumerate(durations):
-        s, sd, sdd = time_law(law, (t - edges[i]) / d)
-        delta = p[i + 1] - p[i]
-        pos += s[:, None] * delta
-        vel += (sd / d)[:, None] * delta
-        acc += (sdd / d**2)[:, None] * delta
-    return ToolReference(t, pos[:, 0], pos[:, 1], pos[:, 2], vel[:, 0], vel[:, 1], acc[:, 0], acc[:, 1],
-                         total, description)
-
-
 def point_to_point_reference(start: tuple[float, float], end: tuple[float, float], duration: float,
                              law: str = "quintic", dt: float = 1e-3) -> ToolReference:
-    """A straight rest-to-rest tool move from ``start`` to ``end`` [m] in ``duration`` [s]."""
+    """A straight rest-to-rest tool move from ``start`` to ``end`` [m] in ``duration`` [s]
+    (:func:`scaralab.trajectory.point_to_point`)."""
     duration = _check_duration(duration)
     if math.dist(start, end) <= 0.0:
         raise ConfigError("--from/--to: the start and end points must differ")
-    time_law(law, 0.0)
-    return _legs([(*start, 0.0), (*end, 0.0)], [duration], law, dt,
-                 f"{law} point-to-point ({start[0]:.3f}, {start[1]:.3f}) -> ({end[0]:.3f}, {end[1]:.3f}) m")
+    tip = _traj.point_to_point(start, end, duration, _law(law), dt)
+    return ToolReference(tip, float(tip.t[-1]),
+                         f"{law} point-to-point ({start[0]:.3f}, {start[1]:.3f}) -> ({end[0]:.3f}, {end[1]:.3f}) m, "
+                         f"{duration:g} s")
 
 
-def standard_cycle_reference(duration: float = 1.2, law: str = "quintic",
-                             start: tuple[float, float] = STANDARD_CYCLE_START,
-                             across: tuple[float, float] = (0.3, 0.0), lift: float = 0.025,
-                             dt: float = 1e-3) -> ToolReference:
-    """The catalogue standard cycle: up ``lift``, across, down, then back (six legs).
-
-    The total ``duration`` [s] is split over the legs in proportion to the
-    square root of their lengths (equal peak acceleration for one time law).
-    ``z`` is 0 at the work height and positive up here (a reference only).
-    """
+def standard_cycle_reference(robot: Any, duration: float = 1.5, law: str = "quintic", dt: float = 1e-3,
+                             **kwargs: Any) -> ToolReference:
+    """The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back) of
+    :func:`scaralab.trajectory.standard_cycle` (centre 0.7 (a + b) on +x, moving across the arm)."""
     duration = _check_duration(duration)
-    time_law(law, 0.0)
-    x0, y0 = start
-    x1, y1 = x0 + across[0], y0 + across[1]
-    pts = [(x0, y0, 0.0), (x0, y0, lift), (x1, y1, lift), (x1, y1, 0.0), (x1, y1, lift), (x0, y0, lift),
-           (x0, y0, 0.0)]
-    lengths = [math.dist(pts[i], pts[i + 1]) for i in range(6)]
-    w = np.sqrt(lengths)
-    durations = list(duration * w / w.sum())
-    return _legs(pts, durations, law, dt, f"{law} standard cycle {1e3 * lift:.0f} mm up / "
-                 f"{1e3 * math.hypot(*across):.0f} mm across / down and back")
+    tip = _traj.standard_cycle(robot, duration=duration, dt=dt, law=_law(law), **kwargs)
+    return ToolReference(tip, float(tip.t[-1]), f"{law} {tip.label}")
 
 
 def shape_reference(ref: ToolReference, shaper: Shaper) -> ToolReference:
     """Convolve the tool reference with the shaper (positions, rates and accelerations alike)."""
     if shaper.duration == 0.0:
         return ref
-    vals = np.stack([ref.x, ref.y, ref.z, ref.vx, ref.vy, ref.ax, ref.ay], axis=-1)
-    t, out = shape_signal(ref.t, vals, shaper)
-    return ToolReference(t, *out.T, end_time=ref.end_time + shaper.duration,
-                         description=f"{ref.description}, {shaper.name} shaped", shaper=shaper)
+    tip = ref.tip
+    vals = np.concatenate([tip.position, tip.velocity, tip.acceleration], axis=-1)
+    t, out = shape_signal(tip.t, vals, shaper)
+    seg = np.full(t.shape, int(tip.segment[-1]), dtype=np.int64)
+    seg[: tip.segment.size] = tip.segment
+    shaped = _traj.TipTrajectory(t, out[:, 0:3], out[:, 3:6], out[:, 6:9], seg, f"{tip.label}, {shaper.name} shaped")
+    return ToolReference(shaped, ref.end_time + shaper.duration, f"{ref.description}, {shaper.name} shaped", shaper)
 
 
 def joint_reference(robot: Any, ref: ToolReference, branch: str = "elbow-down",
                     min_sin_q2: float = 0.02) -> JointReference:
-    """Joint reference through inverse kinematics; refuses unreachable or near-singular paths.
+    """Joint reference through inverse kinematics (:func:`scaralab.trajectory.to_joint`);
+    refuses unreachable or near-singular paths.
 
     Raises
     ------
     UnreachableError, JointLimitError
         If a point of the path is outside the workspace or the joint limits.
     SingularPoseError
-        If the path passes within ``|sin q2| < min_sin_q2`` of a singular pose
+        If the path passes within ``|sin q2| <= min_sin_q2`` of a singular pose
         (arm stretched or folded), where the joint rates blow up.
     """
-    sol = inverse(robot, ref.x, ref.y, branch, raise_on_invalid=False)
-    if not np.all(sol.valid):
-        i = int(np.flatnonzero(~sol.valid)[0])
-        inverse(robot, float(ref.x[i]), float(ref.y[i]), branch)  # raises the typed, one-line error
-    s2 = np.abs(np.sin(sol.q2))
-    if np.any(s2 < min_sin_q2):
-        i = int(np.argmin(s2))
+    jt = _traj.to_joint(robot, ref.tip, branch, singular_tolerance=min_sin_q2)
+    if np.any(jt.singular):
+        i = int(np.flatnonzero(jt.singular)[0])
         raise SingularPoseError(
-            f"path: passes through a near-singular pose at ({ref.x[i]:.4g}, {ref.y[i]:.4g}) m "
-            f"(|sin q2| = {s2[i]:.3g} < {min_sin_q2:g}: arm stretched or folded)")
-    q1 = np.unwrap(sol.q1)
-    dq1, dq2 = joint_velocities(robot, q1, sol.q2, ref.vx, ref.vy)
-    ddq1, ddq2 = joint_accelerations(robot, q1, sol.q2, dq1, dq2, ref.ax, ref.ay)
-    return JointReference(ref.t, np.stack([q1, sol.q2], -1), np.stack([dq1, dq2], -1), np.stack([ddq1, ddq2], -1))
+            f"path: passes through a near-singular pose at t = {jt.t[i]:.4g} s, ({ref.x[i]:.4g}, {ref.y[i]:.4g}) m "
+            f"(|sin q2| = {abs(math.sin(jt.q2[i])):.3g} <= {min_sin_q2:g}: arm stretched or folded)")
+    return JointReference(jt.t, np.stack([jt.q1, jt.q2], -1), np.stack([jt.dq1, jt.dq2], -1),
+                          np.stack([jt.ddq1, jt.ddq2], -1))
 
 
 @dataclass(frozen=True)

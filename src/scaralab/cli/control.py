@@ -14,14 +14,15 @@ __all__ = ["register"]
 CycleOption = Annotated[Optional[str], typer.Option("--cycle", help="Preset move: 'standard' (25 mm up, 300 mm across, 25 mm down and back; the default).")]
 FromOption = Annotated[Optional[str], typer.Option("--from", help="Point-to-point start X,Y in metres.")]
 ToOption = Annotated[Optional[str], typer.Option("--to", help="Point-to-point end X,Y in metres.")]
-LawOption = Annotated[str, typer.Option("--law", help="Time law: trapezoid, cubic, quintic, s-curve.")]
+LawOption = Annotated[str, typer.Option("--law", help="Time law: trapezoidal, cubic, quintic, s-curve (jerk-limited).")]
 DurationOption = Annotated[Optional[float], typer.Option("--duration", help="Move (or whole cycle) duration in seconds; default 0.5 (point-to-point), 1.5 (cycle).")]
 WindowOption = Annotated[float, typer.Option("--settle-window", help="Time simulated after the reference ends, in seconds.")]
 BandOption = Annotated[float, typer.Option("--band-mm", help="Settling band half-width in mm.")]
 BranchOption = Annotated[str, typer.Option("--branch", help="Inverse-kinematics branch: elbow-down (q2 > 0) or elbow-up.")]
 
 
-def _reference_factory(cycle: str | None, start: str | None, end: str | None, duration: float | None) -> tuple[Any, str]:
+def _reference_factory(robot: Any, cycle: str | None, start: str | None, end: str | None,
+                       duration: float | None) -> tuple[Any, str]:
     from ..errors import ConfigError
     from ..moves import point_to_point_reference, standard_cycle_reference
 
@@ -36,7 +37,7 @@ def _reference_factory(cycle: str | None, start: str | None, end: str | None, du
     if cycle not in (None, "standard"):
         raise ConfigError(f"--cycle: only 'standard' is defined (got {cycle!r})")
     d = finite(1.5 if duration is None else duration, "--duration", positive=True)
-    return (lambda law: standard_cycle_reference(d, law)), "standard cycle"
+    return (lambda law: standard_cycle_reference(robot, d, law)), "standard cycle"
 
 
 def _write_move(result: Any, out: Path) -> None:
@@ -79,7 +80,7 @@ def register(app: typer.Typer) -> None:
         from ..moves import run_move
 
         robot = load(config)
-        make, _ = _reference_factory(cycle, start, end, duration)
+        make, _ = _reference_factory(robot, cycle, start, end, duration)
         finite(settle_window, "--settle-window", positive=True)
         if modes < 1:
             from ..errors import ConfigError
@@ -125,7 +126,7 @@ def register(app: typer.Typer) -> None:
         from ..suppression import METHODS, compare_methods
 
         robot = load(config)
-        make, _ = _reference_factory(cycle, start, end, duration)
+        make, _ = _reference_factory(robot, cycle, start, end, duration)
         finite(settle_window, "--settle-window", positive=True)
         make(law)  # validate the move (and the law) before the long run
         runs = len(METHODS) * (3 if robustness else 1)

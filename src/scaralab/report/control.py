@@ -23,7 +23,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     window = 1.0 if options.quick else 2.0
 
     def make(law: str) -> Any:
-        return standard_cycle_reference(duration, law)
+        return standard_cycle_reference(robot, duration, law)
 
     comp = compare_methods(robot, make, settle_window=window, robustness=not options.quick, robustness_window=0.6)
     ref = make("quintic")
