@@ -38,7 +38,7 @@ import numpy as np
 from . import trajectory as _traj
 from .errors import ConfigError, SingularPoseError
 from .kinematics import forward, inverse
-from .servo_sim import JointReference, simulate
+from .servo_sim import JointReference, simulate, simulate_batch
 from .shaping import Shaper, design_shaper, shape_signal
 
 __all__ = [
@@ -51,6 +51,9 @@ __all__ = [
     "shape_reference",
     "joint_reference",
     "measure_move",
+    "MovePlan",
+    "plan_move",
+    "run_moves",
     "run_move",
 ]
 
@@ -269,10 +272,112 @@ def measure_move(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_cmd: np.ndarray,
     }
 
 
+@dataclass(frozen=True)
+class MovePlan:
+    """A move ready to simulate: the shaped command, its joint reference and the run options."""
+
+    robot: Any
+    plant: Any
+    ref: ToolReference
+    cmd: ToolReference
+    jref: JointReference
+    shaper: Shaper
+    t_end: float
+    controller: str
+    feedforward: str
+    linear: bool
+    preview_horizon: int
+    band_mm: float
+    label: str
+
+    @property
+    def batchable(self) -> bool:
+        """True for the nonlinear PD runs (integrated together by :func:`run_moves`)."""
+        return self.controller == "pd" and not self.linear
+
+
+def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n_modes: int = 1,
+              controller: str = "pd", feedforward: str = "rigid", settle_window: float = 3.0,
+              band_mm: float = 0.02, branch: str = "elbow-down", frequency_scale: float = 1.0,
+              preview_horizon: int = 150, linear: bool = False, plant: Any = None,
+              label: str | None = None) -> MovePlan:
+    """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`)."""
+    if controller not in CONTROLLERS:
+        raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    if not (math.isfinite(settle_window) and settle_window > 0):
+        raise ConfigError(f"--settle-window: must be > 0 s (got {settle_window!r})")
+    if feedforward not in ("none", "motor", "rigid"):
+        raise ConfigError(f"--feedforward: must be one of none, motor, rigid (got {feedforward!r})")
+    target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
+    if isinstance(shaper, str):
+        shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes, frequency_scale)
+    cmd = shape_reference(ref, shaper)
+    jref = joint_reference(robot, cmd, branch)
+    dt = float(cmd.t[1] - cmd.t[0])
+    t_end = float(cmd.t[0] + dt * round((cmd.end_time + settle_window - cmd.t[0]) / dt))
+    return MovePlan(robot, robot if plant is None else plant, ref, cmd, jref, shaper, t_end, controller, feedforward,
+                    linear, int(preview_horizon), float(band_mm),
+                    label or (shaper.name if shaper.duration > 0 else "unshaped"))
+
+
+def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model: str) -> MoveResult:
+    keep = t <= plan.t_end + 1e-9
+    t, q, tau = t[keep], q[keep], tau[keep]
+    x, y = forward(plan.plant, q[:, 0], q[:, 1])
+    cmd, jref = plan.cmd, plan.jref
+    x_cmd = np.interp(t, cmd.t, cmd.x)
+    y_cmd = np.interp(t, cmd.t, cmd.y)
+    q_ref = np.stack([np.interp(t, jref.t, jref.q[:, j]) for j in range(2)], -1)
+    m = measure_move(t, x, y, x_cmd, y_cmd, tau, plan.ref.target, cmd.end_time, plan.band_mm)
+    return MoveResult(
+        t=t, x=x, y=y, x_cmd=x_cmd, y_cmd=y_cmd, q=q, q_ref=q_ref, tau=tau, deviation_mm=m["deviation_mm"],
+        target=plan.ref.target, reference_end_s=cmd.end_time, residual_amplitude_mm=m["residual_amplitude_mm"],
+        settling_time_s=m["settling_time_s"], cycle_time_s=m["cycle_time_s"],
+        max_tracking_error_mm=m["max_tracking_error_mm"], peak_torque_nm=m["peak_torque_nm"], band_mm=plan.band_mm,
+        shaper=plan.shaper, label=plan.label, controller=plan.controller, model=model,
+    )
+
+
+def _model_name(plan: MovePlan) -> str:
+    if plan.controller == "preview":
+        return f"linearised flexible-joint at the end pose, LQ preview (N = {plan.preview_horizon})"
+    ff = f" + {plan.feedforward} feedforward" if plan.feedforward != "none" else ""
+    return ("linearised flexible-joint at the end pose, PD servo" if plan.linear else "nonlinear flexible-joint, PD servo") + ff
+
+
+def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8) -> list[MoveResult]:
+    """Simulate planned moves; the nonlinear PD runs with the same feedforward are integrated together
+    (:func:`scaralab.servo_sim.simulate_batch`), the linear ones one by one."""
+    from .preview import simulate_linear_pd, simulate_preview
+
+    results: list[MoveResult | None] = [None] * len(plans)
+    groups: dict[str, list[int]] = {}
+    for i, p in enumerate(plans):
+        if p.batchable:
+            groups.setdefault(p.feedforward, []).append(i)
+        elif p.controller == "pd":
+            dt = float(p.jref.t[1] - p.jref.t[0])
+            lin = simulate_linear_pd(p.plant, p.jref, p.t_end, dt=dt, feedforward=p.feedforward)
+            results[i] = _finish(p, lin.t, lin.q, lin.tau, _model_name(p))
+        else:
+            dt = float(p.jref.t[1] - p.jref.t[0])
+            lin = simulate_preview(p.robot, p.jref, p.t_end, horizon=p.preview_horizon, dt=dt, plant=p.plant)
+            results[i] = _finish(p, lin.t, lin.q, lin.tau, _model_name(p))
+    for ff, idx in groups.items():
+        t_end = max(plans[i].t_end for i in idx)
+        dt = float(plans[idx[0]].jref.t[1] - plans[idx[0]].jref.t[0])
+        sims = simulate_batch([plans[i].plant for i in idx], [plans[i].jref for i in idx], t_end, feedforward=ff,
+                              dt_out=dt, rtol=rtol, atol=atol)
+        for i, sim in zip(idx, sims):
+            results[i] = _finish(plans[i], sim.t, sim.q, sim.tau, _model_name(plans[i]))
+    return results  # type: ignore[return-value]
+
+
 def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n_modes: int = 1,
-             controller: str = "pd", feedforward: str = "rigid", settle_window: float = 1.0,
+             controller: str = "pd", feedforward: str = "rigid", settle_window: float = 3.0,
              band_mm: float = 0.02, branch: str = "elbow-down", frequency_scale: float = 1.0,
-             preview_horizon: int = 150, linear: bool = False, plant: Any = None, rtol: float = 1e-6, atol: float = 1e-8, label: str | None = None) -> MoveResult:
+             preview_horizon: int = 150, linear: bool = False, plant: Any = None, rtol: float = 1e-6,
+             atol: float = 1e-8, label: str | None = None) -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
     Parameters
@@ -297,52 +402,16 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     rtol, atol : float
         Integration tolerances of the nonlinear model (angles [rad]); 1e-6 / 1e-8
         change the measures of the default move by < 1e-3 relative against
-        1e-8 / 1e-10 (tolerance study in tests/test_moves.py).
+        1e-8 / 1e-10 (tested in tests/test_moves.py).
     settle_window : float
         Time simulated after the reference ends [s]; the residual amplitude is the
         peak over this window.
     """
-    if controller not in CONTROLLERS:
-        raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
-    if not (math.isfinite(settle_window) and settle_window > 0):
-        raise ConfigError(f"--settle-window: must be > 0 s (got {settle_window!r})")
-    target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
-    if isinstance(shaper, str):
-        shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes, frequency_scale)
-    plant = robot if plant is None else plant
-    cmd = shape_reference(ref, shaper)
-    jref = joint_reference(robot, cmd, branch)
-    t_end = cmd.end_time + settle_window
-    dt = float(cmd.t[1] - cmd.t[0])
-    t_out = cmd.t[0] + dt * np.arange(int(round((t_end - cmd.t[0]) / dt)) + 1)
-    t_end = float(t_out[-1])
-    if controller == "pd" and linear:
-        from .preview import simulate_linear_pd
-
-        lin = simulate_linear_pd(plant, jref, t_end, dt=dt, feedforward=feedforward)
-        t, q, tau = lin.t, lin.q, lin.tau
-        x, y = forward(robot, q[:, 0], q[:, 1])
-        model = f"linearised flexible-joint at the end pose, PD servo + {feedforward} feedforward"
-    elif controller == "pd":
-        sim = simulate(plant, jref, t_end, feedforward=feedforward, t_eval=t_out, rtol=rtol, atol=atol)
-        t, q, tau, x, y = sim.t, sim.q, sim.tau, sim.x, sim.y
-        model = "nonlinear flexible-joint, PD servo" + (f" + {feedforward} feedforward" if feedforward != "none" else "")
-    else:
-        from .preview import simulate_preview
-
-        lin = simulate_preview(robot, jref, t_end, horizon=preview_horizon, dt=dt, plant=plant)
-        t, q, tau = lin.t, lin.q, lin.tau
-        x, y = forward(robot, q[:, 0], q[:, 1])
-        model = f"linearised flexible-joint at the end pose, LQ preview (N = {preview_horizon})"
-    x_cmd = np.interp(t, cmd.t, cmd.x)
-    y_cmd = np.interp(t, cmd.t, cmd.y)
-    q_ref = np.stack([np.interp(t, jref.t, jref.q[:, j]) for j in range(2)], -1)
-    m = measure_move(t, x, y, x_cmd, y_cmd, tau, ref.target, cmd.end_time, band_mm)
-    return MoveResult(
-        t=t, x=x, y=y, x_cmd=x_cmd, y_cmd=y_cmd, q=q, q_ref=q_ref, tau=tau, deviation_mm=m["deviation_mm"],
-        target=ref.target, reference_end_s=cmd.end_time, residual_amplitude_mm=m["residual_amplitude_mm"],
-        settling_time_s=m["settling_time_s"], cycle_time_s=m["cycle_time_s"],
-        max_tracking_error_mm=m["max_tracking_error_mm"], peak_torque_nm=m["peak_torque_nm"], band_mm=band_mm,
-        shaper=shaper, label=label or (shaper.name if shaper.duration > 0 else "unshaped"), controller=controller,
-        model=model,
-    )
+    plan = plan_move(robot, ref, shaper=shaper, n_modes=n_modes, controller=controller, feedforward=feedforward,
+                     settle_window=settle_window, band_mm=band_mm, branch=branch, frequency_scale=frequency_scale,
+                     preview_horizon=preview_horizon, linear=linear, plant=plant, label=label)
+    if plan.batchable:
+        sim = simulate(plan.plant, plan.jref, plan.t_end, feedforward=feedforward,
+                       dt_out=float(plan.jref.t[1] - plan.jref.t[0]), rtol=rtol, atol=atol)
+        return _finish(plan, sim.t, sim.q, sim.tau, _model_name(plan))
+    return run_moves([plan], rtol, atol)[0]

@@ -60,6 +60,7 @@ __all__ = [
     "servo_forcing",
     "feedforward_torque",
     "simulate",
+    "simulate_batch",
     "total_energy",
 ]
 
@@ -375,3 +376,107 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
         work=s[:, 8] if energy else None, dissipated=s[:, 9] if energy else None,
         nfev=int(sol.nfev), feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol,
     )
+
+
+def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",
+                   dt_out: float = 1e-3, rtol: float = 1e-6, atol: float = 1e-8,
+                   method: str = "RK45") -> list[ServoSimulation]:
+    """Several independent runs of :func:`simulate` integrated together (one vectorised ODE).
+
+    Every run has its own robot (plant) and reference; the references must share
+    their start time and sample step (they are held at their end values up to
+    ``t_end``).  The tolerances are divided by √B for B runs, because solve_ivp
+    controls the RMS error over all components; each run then meets about the
+    tolerance it would alone (the batch equals the single runs within it, tested).
+
+    Returns
+    -------
+    list of ServoSimulation
+        One per run, all on the common output grid from the start to ``t_end``.
+    """
+    if feedforward not in FEEDFORWARDS:
+        raise ConfigError(f"feedforward: must be one of {', '.join(FEEDFORWARDS)} (got {feedforward!r})")
+    from scipy.integrate import solve_ivp
+
+    nb = len(references)
+    if nb == 0 or len(robots) != nb:
+        raise ConfigError("simulate_batch: need one robot per reference (at least one run)")
+    t0 = float(references[0].t[0])
+    dt = float(references[0].t[1] - references[0].t[0])
+    for r in references:
+        if abs(float(r.t[0]) - t0) > 1e-12 or abs(float(r.t[1] - r.t[0]) - dt) > 1e-12 * max(1.0, dt):
+            raise ConfigError("simulate_batch: references must share their start time and sample step")
+    n_grid = max(int(round((t_end - t0) / dt)) + 1, max(r.t.size for r in references))
+    rows = np.empty((n_grid, 6, nb))
+    for b, (robot, ref) in enumerate(zip(robots, references)):
+        ff = feedforward_torque(robot, ref, feedforward)
+        data = np.hstack([ref.q, ref.dq, ff])
+        rows[: ref.t.size, :, b] = data
+        rows[ref.t.size:, :, b] = data[-1]
+    arms = [lumped_arm(r) for r in robots]
+    a_s2 = np.array([a.a * a.s2 for a in arms])
+    m11c = np.array([a.j1 + a.j2 + a.m2 * a.a**2 for a in arms])
+    j2 = np.array([a.j2 for a in arms])
+    par = {nm: np.array([[getattr(getattr(r, grp), nm)[i] for r in robots] for i in range(2)])
+           for grp, nm in (("joints", "stiffness"), ("joints", "damping"), ("drives", "kp"), ("drives", "kd"))}
+    k, c, kp, kd = par["stiffness"], par["damping"], par["kp"], par["kd"]
+    binert = np.array([[r.drives.reflected_inertia[i] for r in robots] for i in range(2)])
+    last = n_grid - 1
+
+    def lookup(t: float) -> np.ndarray:
+        s = (t - t0) / dt
+        if s <= 0.0:
+            return rows[0]
+        if s >= last:
+            return rows[last]
+        i = int(s)
+        w = s - i
+        return rows[i] * (1.0 - w) + rows[i + 1] * w
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        s = y.reshape(8, nb)
+        q, th, dq, w = s[0:2], s[2:4], s[4:6], s[6:8]
+        r = lookup(t)
+        u = kp * (r[0:2] - th) + kd * (r[2:4] - w) + r[4:6]
+        f = k * (th - q) + c * (w - dq)
+        cq, sq = np.cos(q[1]), np.sin(q[1])
+        h = -a_s2 * sq
+        r1 = f[0] - h * (2.0 * dq[0] * dq[1] + dq[1] * dq[1])
+        r2 = f[1] + h * dq[0] * dq[0]
+        m11 = m11c + 2.0 * a_s2 * cq
+        m12 = j2 + a_s2 * cq
+        det = m11 * j2 - m12 * m12
+        out = np.empty((8, nb))
+        out[0:2] = dq
+        out[2:4] = w
+        out[4] = (j2 * r1 - m12 * r2) / det
+        out[5] = (m11 * r2 - m12 * r1) / det
+        out[6:8] = (u - f) / binert
+        return out.ravel()
+
+    s0 = np.zeros((8, nb))
+    r0 = rows[0]
+    s0[0:2] = r0[0:2]
+    s0[2:4] = r0[0:2]
+    s0[4:6] = r0[2:4]
+    s0[6:8] = r0[2:4]
+    n_out = max(2, int(round((t_end - t0) / dt_out)) + 1)
+    t_eval = np.linspace(t0, t_end, n_out)
+    scale = math.sqrt(nb)
+    sol = solve_ivp(rhs, (t0, t_end), s0.ravel(), method=method, t_eval=t_eval, rtol=rtol / scale,
+                    atol=atol / scale, max_step=4.0 * dt)
+    if not sol.success:
+        raise RuntimeError(f"servo simulation failed: {sol.message}")
+    y = sol.y.reshape(8, nb, -1)
+    out = []
+    for b, robot in enumerate(robots):
+        q, th, dq, w = (y[i:i + 2, b].T for i in (0, 2, 4, 6))
+        grid = t0 + dt * np.arange(n_grid)
+        refs = np.stack([np.interp(sol.t, grid, rows[:, j, b]) for j in range(6)], -1)
+        tau = (np.asarray(robot.drives.kp) * (refs[:, 0:2] - th) + np.asarray(robot.drives.kd) * (refs[:, 2:4] - w)
+               + refs[:, 4:6])
+        x, yy = forward(robot, q[:, 0], q[:, 1])
+        out.append(ServoSimulation(t=sol.t, q=q, dq=dq, theta=th, dtheta=w, q_ref=refs[:, 0:2], tau=tau, x=x, y=yy,
+                                   work=None, dissipated=None, nfev=int(sol.nfev), feedforward=feedforward,
+                                   rtol=rtol, atol=atol))
+    return out

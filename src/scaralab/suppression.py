@@ -26,7 +26,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .moves import MoveResult, ToolReference, run_move
+from .moves import MovePlan, ToolReference, plan_move, run_moves
 from .shaping import SensitivityCurves, closed_loop_modes, sensitivity_curves
 
 __all__ = ["METHODS", "Comparison", "compare_methods", "scaled_stiffness", "dominant_mode", "frequency_error_arm"]
@@ -169,10 +169,9 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
     w0 = dominant_mode(robot, *q_end)
     ratios = tuple(dominant_mode(arms[k], *q_end).omega / w0.omega for k in ("minus20", "plus20") if k in arms)
 
-    def run(method: str, plant: Any) -> MoveResult:
+    def plan(method: str, plant: Any) -> MovePlan:
         window = settle_window if plant is robot else robustness_window
-        kw: dict[str, Any] = dict(settle_window=window, band_mm=band_mm, plant=plant, rtol=rtol, atol=atol,
-                                  label=method)
+        kw: dict[str, Any] = dict(settle_window=window, band_mm=band_mm, plant=plant, label=method)
         ref = base_ref
         if method == "s-curve":
             ref = make_reference("s-curve")
@@ -184,15 +183,20 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
             kw["linear"] = True
         elif method == "preview":
             kw.update(controller="preview", preview_horizon=preview_horizon)
-        res = run_move(robot, ref, **kw)
-        if on_run is not None:
-            on_run(method)
-        return res
+        return plan_move(robot, ref, **kw)
+
+    keys = [(m, a) for m in methods for a in arms]
+    plans = [plan(m, arms[a]) for m, a in keys]
+    done = run_moves(plans, rtol, atol)
+    if on_run is not None:
+        for m, _a in keys:
+            on_run(m)
+    out_all = {key: res for key, res in zip(keys, done)}
 
     rows, results = [], {}
     unshaped_on: dict[str, float] = {}
     for method in methods:
-        out = {name: run(method, arm) for name, arm in arms.items()}
+        out = {a: out_all[(method, a)] for a in arms}
         nom = out["nominal"]
         results[method] = nom
         if method == "unshaped":
