@@ -50,7 +50,7 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
     def err(f: float) -> float:
         return dominant_mode(scaled_stiffness(robot, f), q1, q2).omega / w0 - ratio
 
-    f = brentq(err, 0.2, 5.0, xtol=1e-10)
+    f = brentq(err, 0.2, 5.0, xtol=1e-9)
     return scaled_stiffness(robot, f), f * f
 
 

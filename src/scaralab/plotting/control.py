@@ -11,6 +11,11 @@ from . import new_axes
 __all__ = ["plot_move", "plot_overlay", "plot_sensitivity"]
 
 
+def _thin(n: int, max_points: int = 1200) -> slice:
+    """Every k-th sample so a line has at most ``max_points`` (1 ms histories are dense)."""
+    return slice(None, None, max(1, n // max_points))
+
+
 def plot_move(result: Any, ax: Any = None) -> Any:
     """Tool-point deviation from the target [mm] and joint torques [N m] of one move."""
     if ax is None:
@@ -18,7 +23,8 @@ def plot_move(result: Any, ax: Any = None) -> Any:
         ax_dev, ax_tau = axes
     else:
         fig, ax_dev, ax_tau = ax.figure, ax, None
-    ax_dev.semilogy(result.t, np.maximum(result.deviation_mm, 1e-6), label="|p − p_target|")
+    k = _thin(result.t.size)
+    ax_dev.semilogy(result.t[k], np.maximum(result.deviation_mm[k], 1e-6), label="|p − p_target|")
     ax_dev.axhline(result.band_mm, color="k", ls="--", lw=0.8, label=f"±{result.band_mm:g} mm band")
     ax_dev.axvline(result.reference_end_s, color="grey", ls=":", lw=0.8, label="reference ends")
     ax_dev.set_ylabel("tool-point deviation from target [mm]")
@@ -26,8 +32,8 @@ def plot_move(result: Any, ax: Any = None) -> Any:
     ax_dev.legend(fontsize=8)
     ax_dev.grid(True, which="both", alpha=0.3)
     if ax_tau is not None:
-        ax_tau.plot(result.t, result.tau[:, 0], label="joint 1")
-        ax_tau.plot(result.t, result.tau[:, 1], label="joint 2")
+        ax_tau.plot(result.t[k], result.tau[k, 0], label="joint 1")
+        ax_tau.plot(result.t[k], result.tau[k, 1], label="joint 2")
         ax_tau.set_xlabel("time [s]")
         ax_tau.set_ylabel("motor torque, link side [N m]")
         ax_tau.legend(fontsize=8)
@@ -41,7 +47,8 @@ def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = Non
     """Tool-point deviation from the final target [mm] of several moves, time after each reference ends."""
     fig, ax = new_axes(ax, figsize=(7.6, 4.6))
     for r in results:
-        after = r.t >= r.reference_end_s - 1e-12
+        after = np.flatnonzero(r.t >= r.reference_end_s - 1e-12)
+        after = after[_thin(after.size)]
         ax.semilogy(r.t[after] - r.reference_end_s, np.maximum(r.deviation_mm[after], 1e-6),
                     label=f"{r.label} ({r.residual_amplitude_mm:.3g} mm)")
     if results:

@@ -1,0 +1,88 @@
+"""Tests of ``scaralab move`` and ``scaralab shaper-compare`` (and the report section)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from scaralab.cli import main
+from scaralab.report import ReportOptions, write_report
+from scaralab.robot import Scara
+
+SHORT = ["--from", "0.9,1.0", "--to", "1.1,1.0", "--duration", "0.3", "--settle-window", "0.5"]
+
+
+def run(args, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    out = capsys.readouterr()
+    return exc.value.code, out.out, out.err
+
+
+def test_move_json_and_files(tmp_path, capsys):
+    code, out, _ = run(["move", *SHORT, "--shaper", "zvd", "--json", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    data = json.loads(out)
+    for key in ("residual_amplitude_mm", "settling_time_s", "cycle_time_s", "max_tracking_error_mm", "peak_torque_nm"):
+        assert key in data
+    assert data["shaper"]["name"] == "zvd" and len(data["shaper"]["times_s"]) == 3
+    for name in ("move.csv", "move.json", "move.png", "move.svg"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert (tmp_path / "move.csv").read_text().startswith("t_s,x_m,y_m")
+
+
+def test_move_preview_and_table_output(capsys):
+    code, out, _ = run(["move", *SHORT, "--controller", "preview", "--horizon", "50"], capsys)
+    assert code == 0
+    assert "residual_amplitude_mm" in out and "preview" in out
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--from", "1.5,0", "--to", "2.5,0"], "unreachable"),
+    (["--from", "0.5,0.01", "--to", "-0.5,0.01"], "singular"),
+    (["--from", "1.5,0", "--to", "2.0,0"], "singular"),
+    (["--duration", "0"], "--duration"),
+    (["--duration", "-1", "--from", "0.9,1", "--to", "1.1,1"], "--duration"),
+    (["--from", "0.9,1"], "--from/--to"),
+    (["--cycle", "standard", "--from", "0.9,1", "--to", "1.1,1"], "--cycle"),
+    (["--cycle", "fast"], "--cycle"),
+    (["--law", "bogus"], "--law"),
+    (["--shaper", "magic"], "--shaper"),
+    (["--controller", "fuzzy"], "--controller"),
+    (["--from", "0.9;1", "--to", "1.1,1"], "--from"),
+])
+def test_bad_moves_exit_2_with_one_line(args, needle, capsys):
+    code, out, err = run(["move", *args], capsys)
+    assert code == 2
+    assert err.startswith("error: ") and needle in err
+    assert err.count("\n") == 1
+
+
+def test_shaper_compare_table_and_files(tmp_path, capsys):
+    code, out, err = run(["shaper-compare", *SHORT, "--no-robustness", "--json", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    data = json.loads(out)
+    methods = [m["method"] for m in data["methods"]]
+    assert methods == ["unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview"]
+    for m in data["methods"]:
+        assert m["residual_amplitude_mm"] >= 0 and "cycle_time_penalty_s" in m
+    assert (tmp_path / "shaper_compare.csv").read_text().startswith("method,")
+    for name in ("shaper_compare_overlay.png", "shaper_sensitivity.svg"):
+        assert (tmp_path / name).exists()
+    assert "simulations" in err  # the progress bar, on stderr
+
+
+def test_help_has_examples(capsys):
+    for cmd in ("move", "shaper-compare"):
+        code, out, _ = run([cmd, "--help"], capsys)
+        assert code == 0 and "Example:" in out
+
+
+def test_report_section(tmp_path):
+    path = write_report(Scara.paper(), tmp_path / "rep", ReportOptions(quick=True),
+                        sections=["scaralab.report.control:control_section"])
+    html = path.read_text()
+    assert "Reducing vibration" in html and "preview" in html and "<table>" in html
+    assert (tmp_path / "rep" / "figures" / "control_sensitivity.png").exists()
+    assert (tmp_path / "rep" / "data" / "control_comparison.csv").exists()
