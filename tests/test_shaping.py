@@ -171,3 +171,17 @@ def test_bad_shaper_parameters_are_refused():
         make_shaper("fancy", 10.0)
     with pytest.raises(ConfigError, match="sum to 1"):
         Shaper(np.array([0.5, 0.6]), np.array([0.0, 0.1]))
+
+
+def test_closed_loop_modes_agree_with_modal_analysis():
+    # cross-check with the vibration issue's modal analysis (state-space poles of the damped system)
+    from scaralab.modal import modal_analysis
+    from scaralab.servo_sim import linearised_servo_system
+
+    system = linearised_servo_system(Scara.paper(), 0.2, 1.2)
+    res = modal_analysis(system)
+    modes = closed_loop_modes(system)
+    lam = np.asarray(res.poles)
+    lam = lam[lam.imag > 1e-9]
+    np.testing.assert_allclose(sorted(m.omega for m in modes), sorted(np.abs(lam)), rtol=1e-9)
+    np.testing.assert_allclose(sorted(m.zeta for m in modes), sorted(res.damping_ratios), rtol=1e-9)

@@ -49,7 +49,7 @@ import numpy as np
 
 from .dynamics import coriolis_vector, lumped_arm, mass_matrix
 from .errors import ConfigError
-from .kinematics import forward, jacobian
+from .kinematics import forward
 from .linear_system import LinearSystem
 
 __all__ = [
@@ -132,15 +132,19 @@ def feedforward_torque(robot: Any, reference: JointReference, kind: str = "rigid
 def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = True) -> LinearSystem:
     """The 4-DOF linearisation of the servo-driven flexible-joint arm about a pose at rest.
 
-    Coordinates (q1, q2, θm1, θm2) [rad], motor angles referred to the link side:
-    M = blkdiag(M(q2), B), K = [[K, −K], [−K, K + Kp]], C = [[D, −D], [−D, D + Kd]];
-    the reference enters as the generalized force of :func:`servo_forcing`.
-    ``tip_matrix`` = [J(q), 0] maps to the tool-point deflection [m].
+    This is :func:`scaralab.flexible_joint.flexible_joint_4dof_system` (coordinates
+    (q1_link, q2_link, q1_motor, q2_motor) [rad], motor angles referred to the link side;
+    M = blkdiag(M(q2), B), K = [[K, −K], [−K, K + Kp]], C = [[D, −D], [−D, D + Kd]]);
+    the reference enters as the generalized force of :func:`servo_forcing`, and
+    ``tip_matrix`` = [J(q), 0] maps to the tool-point deflection [m].  The
+    nonlinear equations of :func:`simulate` linearised about a pose at rest give
+    exactly these matrices (Coriolis terms are quadratic in the rates; tested).
 
     Parameters
     ----------
     servo : bool
-        Include the servo gains (False: motors free, the unforced plant).
+        Include the servo gains (False: kp = kd = 0, motors free, the plant of
+        the preview controller).
 
     Examples
     --------
@@ -148,19 +152,14 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     >>> linearised_servo_system(Scara.paper(), 0.0, 1.5).n
     4
     """
-    m = mass_matrix(robot, q2)
-    k = np.diag(robot.joints.stiffness)
-    d = np.diag(robot.joints.damping)
-    kp = np.diag(robot.drives.kp) if servo else np.zeros((2, 2))
-    kd = np.diag(robot.drives.kd) if servo else np.zeros((2, 2))
-    z = np.zeros((2, 2))
-    mm = np.block([[m, z], [z, np.diag(robot.drives.reflected_inertia)]])
-    kk = np.block([[k, -k], [-k, k + kp]])
-    cc = np.block([[d, -d], [-d, d + kd]])
-    tip = np.hstack([jacobian(robot, q1, q2), z])
-    return LinearSystem(mm, kk, cc, ("q1", "q2", "theta_m1", "theta_m2"), ("rad",) * 4, tip,
-                        name="flexible joints + PD servo (4 DOF, linearised)",
-                        metadata={"q1_rad": float(q1), "q2_rad": float(q2)})
+    import dataclasses
+
+    from .flexible_joint import flexible_joint_4dof_system
+    from .models import ModelOptions
+
+    if not servo:
+        robot = dataclasses.replace(robot, drives=dataclasses.replace(robot.drives, kp=(0.0, 0.0), kd=(0.0, 0.0)))
+    return flexible_joint_4dof_system(robot, ModelOptions(q1=float(q1), q2=float(q2)))
 
 
 def servo_forcing(robot: Any, q_ref: Any, dq_ref: Any, tau_ff: Any = 0.0) -> np.ndarray:
