@@ -64,7 +64,7 @@ def test_shaper_compare_table_and_files(tmp_path, capsys):
     assert code == 0
     data = json.loads(out)
     methods = [m["method"] for m in data["methods"]]
-    assert methods == ["unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview"]
+    assert methods == ["unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-observer"]
     for m in data["methods"]:
         assert m["residual_amplitude_mm"] >= 0 and "cycle_time_penalty_s" in m
     assert (tmp_path / "shaper_compare.csv").read_text().startswith("method,")

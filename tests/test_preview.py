@@ -93,3 +93,21 @@ def test_bad_parameters_are_refused(robot):
         design_preview(robot, 0.3, 1.5, dt=0.0)
     with pytest.raises(ConfigError, match="beyond"):
         design_preview(robot, 0.3, 1.5, beyond="guess")
+
+
+def test_observer_variant(robot, move):
+    # the Kalman predictor from the motor encoders: its gain comes from the dual Riccati equation; on
+    # the nominal plant the closed loop has the separated poles eig(A - BK) and eig(A - L C_m), all
+    # inside the unit circle, and the noise-free response equals full state feedback.
+    d = design_preview(robot, *move.q[-1], horizon=30, observer=True)
+    cm = np.zeros((2, 8))
+    cm[:, 2:4] = np.eye(2)
+    obs = np.linalg.eigvals(d.a - d.observer @ cm)
+    assert np.abs(obs).max() < 1.0
+    big = np.block([[d.a, -d.b @ d.k], [d.observer @ cm, d.a - d.b @ d.k - d.observer @ cm]])
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(big)),
+                               np.sort_complex(np.concatenate([d.closed_loop_poles, obs])), atol=1e-8)
+    full = simulate_preview(robot, move, 0.5, horizon=30)
+    est = simulate_preview(robot, move, 0.5, design=d)
+    np.testing.assert_allclose(est.q, full.q, atol=1e-12)
+    assert "observer" in est.controller

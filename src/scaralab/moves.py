@@ -289,6 +289,7 @@ class MovePlan:
     preview_horizon: int
     band_mm: float
     label: str
+    observer: bool = False
 
     @property
     def batchable(self) -> bool:
@@ -300,7 +301,7 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
               controller: str = "pd", feedforward: str = "rigid", settle_window: float = 3.0,
               band_mm: float = 0.02, branch: str = "elbow-down", frequency_scale: float = 1.0,
               preview_horizon: int = 150, linear: bool = False, plant: Any = None,
-              label: str | None = None) -> MovePlan:
+              label: str | None = None, observer: bool = False) -> MovePlan:
     """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`)."""
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
@@ -317,7 +318,7 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     t_end = float(cmd.t[0] + dt * round((cmd.end_time + settle_window - cmd.t[0]) / dt))
     return MovePlan(robot, robot if plant is None else plant, ref, cmd, jref, shaper, t_end, controller, feedforward,
                     linear, int(preview_horizon), float(band_mm),
-                    label or (shaper.name if shaper.duration > 0 else "unshaped"))
+                    label or (shaper.name if shaper.duration > 0 else "unshaped"), bool(observer))
 
 
 def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model: str) -> MoveResult:
@@ -340,7 +341,8 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
 
 def _model_name(plan: MovePlan) -> str:
     if plan.controller == "preview":
-        return f"linearised flexible-joint at the end pose, LQ preview (N = {plan.preview_horizon})"
+        meas = "motor encoders + Kalman observer" if plan.observer else "full state"
+        return f"linearised flexible-joint at the end pose, LQ preview (N = {plan.preview_horizon}, {meas})"
     ff = f" + {plan.feedforward} feedforward" if plan.feedforward != "none" else ""
     return ("linearised flexible-joint at the end pose, PD servo" if plan.linear else "nonlinear flexible-joint, PD servo") + ff
 
@@ -361,7 +363,8 @@ def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8) -> 
             results[i] = _finish(p, lin.t, lin.q, lin.tau, _model_name(p))
         else:
             dt = float(p.jref.t[1] - p.jref.t[0])
-            lin = simulate_preview(p.robot, p.jref, p.t_end, horizon=p.preview_horizon, dt=dt, plant=p.plant)
+            lin = simulate_preview(p.robot, p.jref, p.t_end, horizon=p.preview_horizon, dt=dt, plant=p.plant,
+                                   observer=p.observer)
             results[i] = _finish(p, lin.t, lin.q, lin.tau, _model_name(p))
     for ff, idx in groups.items():
         t_end = max(plans[i].t_end for i in idx)
@@ -377,7 +380,7 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
              controller: str = "pd", feedforward: str = "rigid", settle_window: float = 3.0,
              band_mm: float = 0.02, branch: str = "elbow-down", frequency_scale: float = 1.0,
              preview_horizon: int = 150, linear: bool = False, plant: Any = None, rtol: float = 1e-6,
-             atol: float = 1e-8, label: str | None = None) -> MoveResult:
+             atol: float = 1e-8, label: str | None = None, observer: bool = False) -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
     Parameters
@@ -399,6 +402,9 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     linear : bool
         Run the PD servo on the linearised model at the end pose (as the
         preview controller always is) instead of the nonlinear arm.
+    observer : bool
+        Preview controller with the state estimated from the motor encoders
+        (Kalman predictor) instead of full state feedback.
     rtol, atol : float
         Integration tolerances of the nonlinear model (angles [rad]); 1e-6 / 1e-8
         change the measures of the default move by < 1e-3 relative against
@@ -409,7 +415,7 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     """
     plan = plan_move(robot, ref, shaper=shaper, n_modes=n_modes, controller=controller, feedforward=feedforward,
                      settle_window=settle_window, band_mm=band_mm, branch=branch, frequency_scale=frequency_scale,
-                     preview_horizon=preview_horizon, linear=linear, plant=plant, label=label)
+                     preview_horizon=preview_horizon, linear=linear, plant=plant, label=label, observer=observer)
     if plan.batchable:
         sim = simulate(plan.plant, plan.jref, plan.t_end, feedforward=feedforward,
                        dt_out=float(plan.jref.t[1] - plan.jref.t[0]), rtol=rtol, atol=atol)

@@ -25,11 +25,16 @@ reference is assumed to be zero — the end pose — beyond the horizon; these
 gains equal those of the Riccati equation of the plant augmented with the
 reference shift register, which the tests check).
 
-**What the controller assumes.** Full state feedback: link angles and rates
-and motor angles and rates are taken as measured (a real SCARA measures the
-motor encoders only; link-side encoders or an observer would supply the
-rest).  The simulation is linear: the linearised model at the end pose,
-sampled exactly (ZOH) — not the nonlinear arm of :mod:`scaralab.servo_sim`.
+**What the controller assumes.** By default full state feedback: link angles
+and rates and motor angles and rates are taken as measured.  A real SCARA
+measures the motor encoders only; with ``observer=True`` the state is instead
+estimated from the two motor angles by a steady-state Kalman predictor
+(x̂_{k+1} = A x̂_k + B u_k + L (θm,k − C_m x̂_k), L from the dual Riccati
+equation with process noise on the torques and encoder noise; see
+:func:`observer_gain`), designed on the controller's model — which matters
+when the plant differs from it (the robustness runs).  The simulation is
+linear: the linearised model at the end pose, sampled exactly (ZOH) — not the
+nonlinear arm of :mod:`scaralab.servo_sim`.
 
 References
 ----------
@@ -57,6 +62,7 @@ __all__ = [
     "discretise",
     "plant_model",
     "design_preview",
+    "observer_gain",
     "augmented_gains",
     "simulate_preview",
     "simulate_linear_pd",
@@ -121,6 +127,7 @@ class PreviewDesign:
     r_weight: float
     beyond: str
     pose: tuple[float, float]
+    observer: np.ndarray | None = None
 
     @property
     def closed_loop_poles(self) -> np.ndarray:
@@ -132,11 +139,36 @@ class PreviewDesign:
                 "q_weight_per_m2": self.q_weight, "r_weight_per_nm2": self.r_weight, "beyond": self.beyond,
                 "state_gain": self.k, "preview_gains_nm_per_m": self.preview_gains,
                 "closed_loop_pole_radius_max": float(np.abs(self.closed_loop_poles).max()),
-                "pose_rad": list(self.pose)}
+                "pose_rad": list(self.pose), "observer": self.observer is not None}
+
+
+def _disturbance_matrix(robot: Any, q1: float, q2: float, dt: float) -> np.ndarray:
+    system = linearised_servo_system(robot, q1, q2, servo=False)
+    a, bq = system.state_space()
+    return discretise(a, bq, dt)[1]
+
+
+def observer_gain(a: np.ndarray, bw: np.ndarray, torque_noise: float = 1.0, encoder_noise: float = 1e-6) -> np.ndarray:
+    """Steady-state Kalman predictor gain L (8, 2) for the motor-angle measurements.
+
+    Dual Riccati equation (scipy ``solve_discrete_are``) with process noise
+    covariance W = σ_τ² Bw Bwᵀ + 1e-12 I (disturbance torques [N m] on all four
+    coordinates, ``bw`` (8, 4) their discretised input matrix) and measurement
+    noise V = σ_θ² I (encoder noise [rad]); L = A P Cᵀ (C P Cᵀ + V)⁻¹.
+    """
+    from scipy.linalg import solve_discrete_are
+
+    cm = np.zeros((2, a.shape[0]))
+    cm[:, 2:4] = np.eye(2)
+    w = torque_noise**2 * bw @ bw.T + 1e-12 * np.eye(a.shape[0])
+    v = encoder_noise**2 * np.eye(2)
+    p = solve_discrete_are(a.T, cm.T, w, v)
+    return a @ p @ cm.T @ np.linalg.inv(cm @ p @ cm.T + v)
 
 
 def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: float = 1e-3,
-                   q_weight: float = 1e10, r_weight: float = 1.0, beyond: str = "hold") -> PreviewDesign:
+                   q_weight: float = 1e10, r_weight: float = 1.0, beyond: str = "hold",
+                   observer: bool = False) -> PreviewDesign:
     """LQ preview controller for the arm linearised at (q1, q2) [rad].
 
     Parameters
@@ -151,6 +183,9 @@ def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: flo
         R = r_weight I on the motor torques [1/(N m)²].
     beyond : {"hold", "zero"}
         Reference assumed beyond the horizon (see the module docstring).
+    observer : bool
+        Estimate the state from the motor encoders (:func:`observer_gain`)
+        instead of measuring it.
     """
     from scipy.linalg import solve_discrete_are
 
@@ -184,7 +219,7 @@ def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: flo
         tail = np.linalg.matrix_power(acl_t, tail_start - 1) @ np.linalg.solve(np.eye(a.shape[0]) - acl_t, ctq)
         gains[horizon] = g @ b.T @ tail
     return PreviewDesign(a, b, c, p, k, gains, float(dt), horizon, float(q_weight), float(r_weight), beyond,
-                         (float(q1), float(q2)))
+                         (float(q1), float(q2)), observer_gain(a, _disturbance_matrix(robot, q1, q2, dt)) if observer else None)
 
 
 def augmented_gains(design: PreviewDesign) -> tuple[np.ndarray, np.ndarray]:
@@ -241,7 +276,8 @@ def _resample(jref: JointReference, t: np.ndarray) -> tuple[np.ndarray, np.ndarr
 
 
 def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: int = 100, dt: float = 1e-3,
-                     design: PreviewDesign | None = None, plant: Any = None, **weights: Any) -> PreviewSimulation:
+                     design: PreviewDesign | None = None, plant: Any = None, observer: bool = False,
+                     **weights: Any) -> PreviewSimulation:
     """Preview control of the move ``jref`` on the model linearised at the reference's end pose.
 
     The tool-point reference of the linear model is r = J(q_end)(q_ref − q_end);
@@ -250,7 +286,8 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
     a model error (e.g. a joint stiffness off by a factor) can be studied.
     """
     q_end = jref.q[-1]
-    design = design or design_preview(robot, float(q_end[0]), float(q_end[1]), horizon, dt, **weights)
+    design = design or design_preview(robot, float(q_end[0]), float(q_end[1]), horizon, dt, observer=observer,
+                                      **weights)
     if plant is not None:
         ap, bp, _ = plant_model(plant, float(q_end[0]), float(q_end[1]))
         a_sim, b_sim = discretise(ap, bp, design.dt)
@@ -271,14 +308,21 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
     xs = np.empty((n, x.size))
     us = np.empty((n, 2))
     a, b, k = a_sim, b_sim, design.k
+    lgain = design.observer
+    xh = x.copy()
     for i in range(n):
         xs[i] = x
-        u = uff[i] - k @ x
+        if lgain is None:
+            u = uff[i] - k @ x
+        else:
+            u = uff[i] - k @ xh
+            xh = design.a @ xh + design.b @ u + lgain @ (x[2:4] - xh[2:4])
         us[i] = u
         x = a @ x + b @ u
     err = np.linalg.norm(xs @ design.c.T - r, axis=1)
+    meas = "motor encoders + observer" if lgain is not None else "full state"
     return PreviewSimulation(t, q_end + xs[:, 0:2], q_end + xs[:, 2:4], us, err,
-                             f"LQ preview, N = {nh} ({nh * design.dt:.3g} s)")
+                             f"LQ preview, N = {nh} ({nh * design.dt:.3g} s), {meas}")
 
 
 def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float = 1e-3,

@@ -7,7 +7,9 @@ Methods (all on the same tool path and nominal duration):
 * ``zv``, ``zvd``, ``ei`` — the shaper for the dominant mode at the end pose;
 * ``zvd-2mode``  — ZVD shapers for both underdamped modes, convolved;
 * ``pd-linear``  — the PD servo on the linearised model (like-for-like with preview);
-* ``preview``    — the LQ preview controller on the linearised model.
+* ``preview``    — the LQ preview controller on the linearised model, full state measured;
+* ``preview-observer`` — the same with the state estimated from the motor
+  encoders by a Kalman predictor designed on the nominal model.
 
 Robustness at ±20 %: the methods are designed on the nominal robot and run on
 arms whose joint stiffnesses are scaled so that the dominant closed-loop
@@ -29,9 +31,11 @@ import numpy as np
 from .moves import MovePlan, ToolReference, plan_move, run_moves
 from .shaping import SensitivityCurves, closed_loop_modes, sensitivity_curves
 
-__all__ = ["METHODS", "Comparison", "compare_methods", "scaled_stiffness", "dominant_mode", "frequency_error_arm"]
+__all__ = ["METHODS", "UNSTABLE_MM", "Comparison", "compare_methods", "scaled_stiffness", "dominant_mode", "frequency_error_arm"]
 
-METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview")
+METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-observer")
+# residuals above this are reported as a diverging (unstable) closed loop
+UNSTABLE_MM = 1.0e3
 
 
 def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
@@ -131,7 +135,9 @@ class Comparison:
 
 
 def _fmt(v: float) -> str:
-    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.4g}"
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return "unstable" if v > UNSTABLE_MM else f"{v:.4g}"
 
 
 def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], *, law: str = "quintic",
@@ -183,6 +189,8 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
             kw["linear"] = True
         elif method == "preview":
             kw.update(controller="preview", preview_horizon=preview_horizon)
+        elif method == "preview-observer":
+            kw.update(controller="preview", preview_horizon=preview_horizon, observer=True)
         return plan_move(robot, ref, **kw)
 
     keys = [(m, a) for m in methods for a in arms]
@@ -212,6 +220,7 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
             "max_tracking_error_mm": nom.max_tracking_error_mm,
             "peak_torque_nm": list(nom.peak_torque_nm),
             "model": nom.model,
+            "stable": all(r.residual_amplitude_mm <= UNSTABLE_MM for r in out.values()),
         })
         for k in out:
             if k in unshaped_on:
