@@ -1,8 +1,9 @@
 """Tests of pick-and-place moves and their measures (scaralab.moves, scaralab.suppression).
 
 Tier 1: measures of closed-form signals, the shaped command's geometry, batch = single runs, the
-integration-tolerance study; tier 3: golden measures of a short move (regenerate with
-``make golden``, i.e. SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_moves.py -k golden).
+integration-tolerance study; tier 3: golden measures of a short move (tests/golden/control_short_move.json;
+regenerate, after checking that the change is intended, with
+``SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_moves.py -k golden``).
 """
 
 from __future__ import annotations

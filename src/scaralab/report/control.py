@@ -36,6 +36,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     unsh = comp.rows[0]["residual_amplitude_mm"]
     pv = next((r for r in comp.rows if r["method"] == "preview"), None)
     pdl = next((r for r in comp.rows if r["method"] == "pd-linear"), None)
+    pvo = next((r for r in comp.rows if r["method"] == "preview-observer"), None)
     robust_note = ("" if options.quick else
                    f" The robustness columns run every method, designed on the nominal arm, on arms whose "
                    f"joint stiffness is scaled by {comp.stiffness_scales[0]:.3g} and {comp.stiffness_scales[1]:.3g}, "
@@ -68,6 +69,15 @@ leaves {pv['residual_amplitude_mm']:.3g} mm against {pdl['residual_amplitude_mm'
 same linear model, with a maximum tracking error of {pv['max_tracking_error_mm']:.3g} mm against
 {pdl['max_tracking_error_mm']:.3g} mm. This is the quantified version of the abstract's claim, with its
 assumptions stated; it is not a result of the paper.</p>"""
+        if pvo is not None and not options.quick:
+            verdict = ("stays stable" if pvo["stable"] else
+                       "<strong>loses stability</strong> on at least one of the &plusmn;20 % arms")
+            html += f"""
+<p>With the realistic measurement &mdash; motor encoders only, the state estimated by a steady-state
+Kalman predictor designed on the nominal model (row <em>preview-observer</em>) &mdash; the response on the
+nominal plant is the same (no noise is simulated), but the loop {verdict}: the classic robustness
+problem of observer-based LQ control with lightly damped joint modes. Full-state numbers are an upper
+bound on what preview control achieves on this arm.</p>"""
     html += "{{figure:control_unshaped}}"
     html += table_html(head, rows, "Vibration suppression on the standard cycle (residuals in mm; "
                        "pd-linear and preview on the linearised model, the rest nonlinear)")
