@@ -36,6 +36,10 @@ def test_move_preview_and_table_output(capsys):
     code, out, _ = run(["move", *SHORT, "--controller", "preview", "--horizon", "50"], capsys)
     assert code == 0
     assert "residual_amplitude_mm" in out and "preview" in out
+    code, out, _ = run(["move", *SHORT, "--controller", "preview", "--nonlinear", "--observer", "--json"], capsys)
+    assert code == 0
+    model = json.loads(out)["model"]
+    assert "nonlinear" in model and "observer" in model
 
 
 @pytest.mark.parametrize("args,needle", [
@@ -64,7 +68,8 @@ def test_shaper_compare_table_and_files(tmp_path, capsys):
     assert code == 0
     data = json.loads(out)
     methods = [m["method"] for m in data["methods"]]
-    assert methods == ["unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-observer"]
+    assert methods == ["unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-nonlinear",
+                       "preview-observer"]
     for m in data["methods"]:
         assert m["residual_amplitude_mm"] >= 0 and "cycle_time_penalty_s" in m
     assert (tmp_path / "shaper_compare.csv").read_text().startswith("method,")

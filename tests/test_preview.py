@@ -111,3 +111,34 @@ def test_observer_variant(robot, move):
     est = simulate_preview(robot, move, 0.5, design=d)
     np.testing.assert_allclose(est.q, full.q, atol=1e-12)
     assert "observer" in est.controller
+
+
+def test_nonlinear_sampled_data_preview(robot, move):
+    # RK4 with the torques held: 1 substep per 1 ms sample agrees with 8 to < 1e-8 rad
+    from scaralab.preview import simulate_preview_nonlinear
+
+    one = simulate_preview_nonlinear(robot, move, 0.5, horizon=60)
+    eight = simulate_preview_nonlinear(robot, move, 0.5, horizon=60, substeps=8)
+    np.testing.assert_allclose(one.q, eight.q, atol=1e-8)
+    # the 200 mm move stays close to the linear-model prediction (the pose changes by ~0.1 rad)
+    lin = simulate_preview(robot, move, 0.5, horizon=60)
+    assert np.abs(one.q - lin.q).max() < 1e-3
+    # a list of plants runs as one vectorised loop and equals the single runs
+    soft = robot.replace_path("joints.stiffness", (800.0, 900.0))
+    both = simulate_preview_nonlinear(robot, move, 0.5, horizon=60, plant=[robot, soft])
+    np.testing.assert_allclose(both[0].q, one.q, atol=1e-12)
+    np.testing.assert_allclose(both[1].q, simulate_preview_nonlinear(robot, move, 0.5, horizon=60, plant=soft).q,
+                               atol=1e-12)
+
+
+def test_nonlinear_preview_linear_limit(robot):
+    # a 1e-4 m move: the sampled-data loop on the nonlinear arm equals the exact ZOH linear simulation
+    # to 1e-3 of the motion (the neglected terms are O(amplitude))
+    from scaralab.moves import joint_reference, point_to_point_reference
+    from scaralab.preview import simulate_preview_nonlinear
+
+    tiny = joint_reference(robot, point_to_point_reference((1.0, 1.0), (1.0001, 1.0), 0.2))
+    a = simulate_preview_nonlinear(robot, tiny, 0.4, horizon=40)
+    b = simulate_preview(robot, tiny, 0.4, horizon=40)
+    amp = np.abs(tiny.q[-1] - tiny.q[0]).max()
+    np.testing.assert_allclose(a.q, b.q, atol=1e-3 * amp)

@@ -300,7 +300,7 @@ class MovePlan:
 def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n_modes: int = 1,
               controller: str = "pd", feedforward: str = "rigid", settle_window: float = 3.0,
               band_mm: float = 0.02, branch: str = "elbow-down", frequency_scale: float = 1.0,
-              preview_horizon: int = 150, linear: bool = False, plant: Any = None,
+              preview_horizon: int = 150, linear: bool | None = None, plant: Any = None,
               label: str | None = None, observer: bool = False) -> MovePlan:
     """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`)."""
     if controller not in CONTROLLERS:
@@ -316,8 +316,10 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     jref = joint_reference(robot, cmd, branch)
     dt = float(cmd.t[1] - cmd.t[0])
     t_end = float(cmd.t[0] + dt * round((cmd.end_time + settle_window - cmd.t[0]) / dt))
+    if linear is None:
+        linear = controller == "preview"
     return MovePlan(robot, robot if plant is None else plant, ref, cmd, jref, shaper, t_end, controller, feedforward,
-                    linear, int(preview_horizon), float(band_mm),
+                    bool(linear), int(preview_horizon), float(band_mm),
                     label or (shaper.name if shaper.duration > 0 else "unshaped"), bool(observer))
 
 
@@ -342,7 +344,8 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
 def _model_name(plan: MovePlan) -> str:
     if plan.controller == "preview":
         meas = "motor encoders + Kalman observer" if plan.observer else "full state"
-        return f"linearised flexible-joint at the end pose, LQ preview (N = {plan.preview_horizon}, {meas})"
+        where = "linearised flexible-joint at the end pose" if plan.linear else "nonlinear flexible-joint (sampled-data)"
+        return f"{where}, LQ preview designed at the end pose (N = {plan.preview_horizon}, {meas})"
     ff = f" + {plan.feedforward} feedforward" if plan.feedforward != "none" else ""
     return ("linearised flexible-joint at the end pose, PD servo" if plan.linear else "nonlinear flexible-joint, PD servo") + ff
 
@@ -350,10 +353,11 @@ def _model_name(plan: MovePlan) -> str:
 def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8) -> list[MoveResult]:
     """Simulate planned moves; the nonlinear PD runs with the same feedforward are integrated together
     (:func:`scaralab.servo_sim.simulate_batch`), the linear ones one by one."""
-    from .preview import simulate_linear_pd, simulate_preview
+    from .preview import simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
 
     results: list[MoveResult | None] = [None] * len(plans)
     groups: dict[str, list[int]] = {}
+    preview_groups: dict[tuple, list[int]] = {}
     for i, p in enumerate(plans):
         if p.batchable:
             groups.setdefault(p.feedforward, []).append(i)
@@ -361,11 +365,22 @@ def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8) -> 
             dt = float(p.jref.t[1] - p.jref.t[0])
             lin = simulate_linear_pd(p.plant, p.jref, p.t_end, dt=dt, feedforward=p.feedforward)
             results[i] = _finish(p, lin.t, lin.q, lin.tau, _model_name(p))
-        else:
+        elif p.linear:
             dt = float(p.jref.t[1] - p.jref.t[0])
             lin = simulate_preview(p.robot, p.jref, p.t_end, horizon=p.preview_horizon, dt=dt, plant=p.plant,
                                    observer=p.observer)
             results[i] = _finish(p, lin.t, lin.q, lin.tau, _model_name(p))
+        else:  # nonlinear preview runs of one controller and reference: one vectorised loop
+            key = (id(p.robot), hash(p.jref.q.tobytes()), p.jref.q.shape, p.preview_horizon, p.observer)
+            preview_groups.setdefault(key, []).append(i)
+    for idx in preview_groups.values():
+        p0 = plans[idx[0]]
+        dt = float(p0.jref.t[1] - p0.jref.t[0])
+        sims = simulate_preview_nonlinear(p0.robot, p0.jref, max(plans[i].t_end for i in idx),
+                                          horizon=p0.preview_horizon, dt=dt, observer=p0.observer,
+                                          plant=[plans[i].plant for i in idx])
+        for i, sim in zip(idx, sims):
+            results[i] = _finish(plans[i], sim.t, sim.q, sim.tau, _model_name(plans[i]))
     for ff, idx in groups.items():
         t_end = max(plans[i].t_end for i in idx)
         dt = float(plans[idx[0]].jref.t[1] - plans[idx[0]].jref.t[0])
@@ -379,7 +394,7 @@ def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8) -> 
 def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n_modes: int = 1,
              controller: str = "pd", feedforward: str = "rigid", settle_window: float = 3.0,
              band_mm: float = 0.02, branch: str = "elbow-down", frequency_scale: float = 1.0,
-             preview_horizon: int = 150, linear: bool = False, plant: Any = None, rtol: float = 1e-6,
+             preview_horizon: int = 150, linear: bool | None = None, plant: Any = None, rtol: float = 1e-6,
              atol: float = 1e-8, label: str | None = None, observer: bool = False) -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
@@ -393,15 +408,16 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
         (:func:`scaralab.shaping.design_shaper`, ``n_modes`` modes, design
         frequencies times ``frequency_scale``).
     controller : {"pd", "preview"}
-        ``pd``: the joint PD servo (with ``feedforward``) on the nonlinear
-        flexible-joint model; ``preview``: the LQ preview controller on the
-        linearised model at the end pose (:mod:`scaralab.preview`).
+        ``pd``: the joint PD servo (with ``feedforward``); ``preview``: the LQ
+        preview controller designed on the model linearised at the end pose
+        (:mod:`scaralab.preview`).
     plant : Scara, optional
         The arm actually simulated when it differs from the model ``robot`` the
         shaper or preview controller is designed on (robustness studies).
-    linear : bool
-        Run the PD servo on the linearised model at the end pose (as the
-        preview controller always is) instead of the nonlinear arm.
+    linear : bool, optional
+        Simulate the linearised model at the end pose instead of the nonlinear
+        arm; default: nonlinear for ``pd``, linear for ``preview`` (``False``
+        runs the preview controller as a sampled-data loop on the nonlinear arm).
     observer : bool
         Preview controller with the state estimated from the motor encoders
         (Kalman predictor) instead of full state feedback.

@@ -32,9 +32,10 @@ estimated from the two motor angles by a steady-state Kalman predictor
 (x̂_{k+1} = A x̂_k + B u_k + L (θm,k − C_m x̂_k), L from the dual Riccati
 equation with process noise on the torques and encoder noise; see
 :func:`observer_gain`), designed on the controller's model — which matters
-when the plant differs from it (the robustness runs).  The simulation is
-linear: the linearised model at the end pose, sampled exactly (ZOH) — not the
-nonlinear arm of :mod:`scaralab.servo_sim`.
+when the plant differs from it (the robustness runs).  :func:`simulate_preview`
+is linear: the linearised model at the end pose, sampled exactly (ZOH);
+:func:`simulate_preview_nonlinear` runs the same controller as a sampled-data
+loop on the nonlinear arm (the pose, hence the model, changes during the move).
 
 References
 ----------
@@ -65,6 +66,7 @@ __all__ = [
     "observer_gain",
     "augmented_gains",
     "simulate_preview",
+    "simulate_preview_nonlinear",
     "simulate_linear_pd",
 ]
 
@@ -358,3 +360,58 @@ def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float
     err = np.linalg.norm(xs[:, 0:4] @ system.tip_matrix.T - r, axis=1)
     return PreviewSimulation(t, q_end + xs[:, 0:2], q_end + xs[:, 2:4], tau, err,
                              f"PD servo + {feedforward} feedforward (linear model)")
+
+
+def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, horizon: int = 100,
+                               dt: float = 1e-3, design: PreviewDesign | None = None, plant: Any = None,
+                               observer: bool = False, substeps: int = 1, **weights: Any) -> Any:
+    """The preview controller (designed on the model linearised at the end pose) driving the
+    *nonlinear* flexible-joint arm as a sampled-data loop.
+
+    Every ``dt`` the controller reads the state (or its observer estimate from the motor
+    angles) in deviation coordinates about the end pose and sets the motor torques, held
+    until the next sample; the arm (:class:`scaralab.servo_sim.ArmPlant`, Coriolis terms
+    and the pose-dependent mass matrix included) is advanced by classical RK4 with
+    ``substeps`` steps per sample (1 by default: the integration error is < 1e-8 rad
+    against 8 substeps on a 200 mm move, tested).
+
+    ``plant`` may be a list of robots: the same controller then drives each of them in one
+    vectorised loop and a list of results is returned (robustness runs).
+    """
+    from .servo_sim import ArmPlant
+
+    plants = plant if isinstance(plant, (list, tuple)) else [robot if plant is None else plant]
+    nb = len(plants)
+    q_end = jref.q[-1]
+    design = design or design_preview(robot, float(q_end[0]), float(q_end[1]), horizon, dt, observer=observer,
+                                      **weights)
+    arm = ArmPlant(list(plants))
+    n = int(round((t_end - jref.t[0]) / design.dt)) + 1
+    t = jref.t[0] + design.dt * np.arange(n)
+    qr, dqr, _ = _resample(jref, t)
+    r = (qr - q_end) @ design.c[:, :2].T
+    nh = design.horizon
+    rp = np.vstack([r, np.repeat(r[-1:], nh, axis=0)])
+    windows = np.lib.stride_tricks.sliding_window_view(rp, (nh + 1, 2))[:, 0]
+    uff = np.einsum("jab,kjb->ka", design.preview_gains, windows)
+    offset = np.concatenate([q_end, q_end, np.zeros(4)])[:, None]
+    st = np.repeat(np.concatenate([qr[0], qr[0], dqr[0], dqr[0]])[:, None], nb, axis=1)
+    xh = st - offset
+    lgain = design.observer
+    xs = np.empty((n, 8, nb))
+    us = np.empty((n, 2, nb))
+    for i in range(n):
+        x = st - offset
+        xs[i] = x
+        u = uff[i][:, None] - design.k @ (x if lgain is None else xh)
+        if lgain is not None:
+            xh = design.a @ xh + design.b @ u + lgain @ (x[2:4] - xh[2:4])
+        us[i] = u
+        st = arm.rk4_hold(st, u, design.dt, substeps)
+    meas = "motor encoders + observer" if lgain is not None else "full state"
+    out = []
+    for b in range(nb):
+        err = np.linalg.norm(xs[:, :, b] @ design.c.T - r, axis=1)
+        out.append(PreviewSimulation(t, q_end + xs[:, 0:2, b], q_end + xs[:, 2:4, b], us[:, :, b], err,
+                                     f"LQ preview, N = {nh} ({nh * design.dt:.3g} s), {meas}, nonlinear arm"))
+    return out if isinstance(plant, (list, tuple)) else out[0]

@@ -61,6 +61,7 @@ __all__ = [
     "feedforward_torque",
     "simulate",
     "simulate_batch",
+    "ArmPlant",
     "total_energy",
 ]
 
@@ -377,6 +378,53 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
     )
 
 
+class ArmPlant:
+    """Vectorised right-hand side of the flexible-joint arm for a batch of B robots (no servo).
+
+    ``derivative(state, tau)`` with state (8, B) = (q, θm, q', θm') and motor torques
+    tau (2, B) [N m, link side] returns d(state)/dt (8, B); the same equations as
+    :func:`simulate` (tested equal).
+    """
+
+    def __init__(self, robots: list) -> None:
+        arms = [lumped_arm(r) for r in robots]
+        self.a_s2 = np.array([a.a * a.s2 for a in arms])
+        self.m11c = np.array([a.j1 + a.j2 + a.m2 * a.a**2 for a in arms])
+        self.j2 = np.array([a.j2 for a in arms])
+        self.k = np.array([[r.joints.stiffness[i] for r in robots] for i in range(2)])
+        self.c = np.array([[r.joints.damping[i] for r in robots] for i in range(2)])
+        self.b = np.array([[r.drives.reflected_inertia[i] for r in robots] for i in range(2)])
+
+    def derivative(self, st: np.ndarray, u: np.ndarray) -> np.ndarray:
+        q, th, dq, w = st[0:2], st[2:4], st[4:6], st[6:8]
+        f = self.k * (th - q) + self.c * (w - dq)
+        cq, sq = np.cos(q[1]), np.sin(q[1])
+        h = -self.a_s2 * sq
+        r1 = f[0] - h * (2.0 * dq[0] * dq[1] + dq[1] * dq[1])
+        r2 = f[1] + h * dq[0] * dq[0]
+        m11 = self.m11c + 2.0 * self.a_s2 * cq
+        m12 = self.j2 + self.a_s2 * cq
+        det = m11 * self.j2 - m12 * m12
+        out = np.empty_like(st)
+        out[0:2] = dq
+        out[2:4] = w
+        out[4] = (self.j2 * r1 - m12 * r2) / det
+        out[5] = (m11 * r2 - m12 * r1) / det
+        out[6:8] = (u - f) / self.b
+        return out
+
+    def rk4_hold(self, st: np.ndarray, u: np.ndarray, dt: float, substeps: int = 2) -> np.ndarray:
+        """Advance the state over ``dt`` [s] with the torques held (zero-order hold), classical RK4."""
+        h = dt / substeps
+        for _ in range(substeps):
+            k1 = self.derivative(st, u)
+            k2 = self.derivative(st + 0.5 * h * k1, u)
+            k3 = self.derivative(st + 0.5 * h * k2, u)
+            k4 = self.derivative(st + h * k3, u)
+            st = st + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return st
+
+
 def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",
                    dt_out: float = 1e-3, rtol: float = 1e-6, atol: float = 1e-8,
                    method: str = "RK45") -> list[ServoSimulation]:
@@ -412,14 +460,9 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
         data = np.hstack([ref.q, ref.dq, ff])
         rows[: ref.t.size, :, b] = data
         rows[ref.t.size:, :, b] = data[-1]
-    arms = [lumped_arm(r) for r in robots]
-    a_s2 = np.array([a.a * a.s2 for a in arms])
-    m11c = np.array([a.j1 + a.j2 + a.m2 * a.a**2 for a in arms])
-    j2 = np.array([a.j2 for a in arms])
-    par = {nm: np.array([[getattr(getattr(r, grp), nm)[i] for r in robots] for i in range(2)])
-           for grp, nm in (("joints", "stiffness"), ("joints", "damping"), ("drives", "kp"), ("drives", "kd"))}
-    k, c, kp, kd = par["stiffness"], par["damping"], par["kp"], par["kd"]
-    binert = np.array([[r.drives.reflected_inertia[i] for r in robots] for i in range(2)])
+    plant = ArmPlant(robots)
+    kp = np.array([[r.drives.kp[i] for r in robots] for i in range(2)])
+    kd = np.array([[r.drives.kd[i] for r in robots] for i in range(2)])
     last = n_grid - 1
 
     def lookup(t: float) -> np.ndarray:
@@ -433,25 +476,10 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
         return rows[i] * (1.0 - w) + rows[i + 1] * w
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        s = y.reshape(8, nb)
-        q, th, dq, w = s[0:2], s[2:4], s[4:6], s[6:8]
+        st = y.reshape(8, nb)
         r = lookup(t)
-        u = kp * (r[0:2] - th) + kd * (r[2:4] - w) + r[4:6]
-        f = k * (th - q) + c * (w - dq)
-        cq, sq = np.cos(q[1]), np.sin(q[1])
-        h = -a_s2 * sq
-        r1 = f[0] - h * (2.0 * dq[0] * dq[1] + dq[1] * dq[1])
-        r2 = f[1] + h * dq[0] * dq[0]
-        m11 = m11c + 2.0 * a_s2 * cq
-        m12 = j2 + a_s2 * cq
-        det = m11 * j2 - m12 * m12
-        out = np.empty((8, nb))
-        out[0:2] = dq
-        out[2:4] = w
-        out[4] = (j2 * r1 - m12 * r2) / det
-        out[5] = (m11 * r2 - m12 * r1) / det
-        out[6:8] = (u - f) / binert
-        return out.ravel()
+        u = kp * (r[0:2] - st[2:4]) + kd * (r[2:4] - st[6:8]) + r[4:6]
+        return plant.derivative(st, u).ravel()
 
     s0 = np.zeros((8, nb))
     r0 = rows[0]

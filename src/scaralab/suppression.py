@@ -8,6 +8,7 @@ Methods (all on the same tool path and nominal duration):
 * ``zvd-2mode``  — ZVD shapers for both underdamped modes, convolved;
 * ``pd-linear``  — the PD servo on the linearised model (like-for-like with preview);
 * ``preview``    — the LQ preview controller on the linearised model, full state measured;
+* ``preview-nonlinear`` — the same controller as a sampled-data loop on the nonlinear arm;
 * ``preview-observer`` — the same with the state estimated from the motor
   encoders by a Kalman predictor designed on the nominal model.
 
@@ -33,7 +34,8 @@ from .shaping import SensitivityCurves, closed_loop_modes, sensitivity_curves
 
 __all__ = ["METHODS", "UNSTABLE_MM", "Comparison", "compare_methods", "scaled_stiffness", "dominant_mode", "frequency_error_arm"]
 
-METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-observer")
+METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-nonlinear",
+           "preview-observer")
 # residuals above this are reported as a diverging (unstable) closed loop
 UNSTABLE_MM = 1.0e3
 
@@ -189,6 +191,8 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
             kw["linear"] = True
         elif method == "preview":
             kw.update(controller="preview", preview_horizon=preview_horizon)
+        elif method == "preview-nonlinear":
+            kw.update(controller="preview", preview_horizon=preview_horizon, linear=False)
         elif method == "preview-observer":
             kw.update(controller="preview", preview_horizon=preview_horizon, observer=True)
         return plan_move(robot, ref, **kw)

@@ -65,6 +65,7 @@ def register(app: typer.Typer) -> None:
         controller: Annotated[str, typer.Option("--controller", help="pd (joint PD servo, nonlinear model) or preview (LQ preview, linearised model).")] = "pd",
         feedforward: Annotated[str, typer.Option("--feedforward", help="PD feedforward: none, motor, rigid.")] = "rigid",
         horizon: Annotated[int, typer.Option("--horizon", help="Preview horizon in samples of 1 ms.")] = 150,
+        linear: Annotated[Optional[bool], typer.Option("--linear/--nonlinear", help="Simulate the model linearised at the end pose, or the nonlinear arm (default: nonlinear for pd, linear for preview).")] = None,
         observer: Annotated[bool, typer.Option("--observer", help="Preview controller: estimate the state from the motor encoders (Kalman predictor) instead of measuring it.")] = False,
         duration: DurationOption = None,
         settle_window: WindowOption = 3.0,
@@ -90,7 +91,7 @@ def register(app: typer.Typer) -> None:
         ref = make(law)
         result = run_move(robot, ref, shaper=shaper, n_modes=modes, controller=controller, feedforward=feedforward,
                           settle_window=settle_window, band_mm=band_mm, branch=branch, preview_horizon=horizon,
-                          observer=observer)
+                          linear=linear, observer=observer)
         directory = out_dir(out)
         if directory is not None:
             _write_move(result, directory)

@@ -17,7 +17,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
 
     from ..kinematics import inverse
     from ..moves import standard_cycle_reference
-    from ..suppression import compare_methods, dominant_mode
+    from ..suppression import METHODS, compare_methods, dominant_mode
 
     duration = 1.5
     window = 1.0 if options.quick else 2.0
@@ -25,7 +25,9 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     def make(law: str) -> Any:
         return standard_cycle_reference(robot, duration, law)
 
-    comp = compare_methods(robot, make, settle_window=window, robustness=not options.quick, robustness_window=0.6)
+    methods = METHODS if not options.quick else tuple(m for m in METHODS if m != "preview-nonlinear")
+    comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=not options.quick,
+                           robustness_window=0.6)
     ref = make("quintic")
     tgt = inverse(robot, *ref.target)
     mode = dominant_mode(robot, float(tgt.q1), float(tgt.q2))
@@ -37,6 +39,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     pv = next((r for r in comp.rows if r["method"] == "preview"), None)
     pdl = next((r for r in comp.rows if r["method"] == "pd-linear"), None)
     pvo = next((r for r in comp.rows if r["method"] == "preview-observer"), None)
+    pvn = next((r for r in comp.rows if r["method"] == "preview-nonlinear"), None)
     robust_note = ("" if options.quick else
                    f" The robustness columns run every method, designed on the nominal arm, on arms whose "
                    f"joint stiffness is scaled by {comp.stiffness_scales[0]:.3g} and {comp.stiffness_scales[1]:.3g}, "
@@ -69,6 +72,12 @@ leaves {pv['residual_amplitude_mm']:.3g} mm against {pdl['residual_amplitude_mm'
 same linear model, with a maximum tracking error of {pv['max_tracking_error_mm']:.3g} mm against
 {pdl['max_tracking_error_mm']:.3g} mm. This is the quantified version of the abstract's claim, with its
 assumptions stated; it is not a result of the paper.</p>"""
+        if pvn is not None:
+            html += f"""
+<p>Run as a sampled-data loop on the <em>nonlinear</em> arm (row <em>preview-nonlinear</em>: the same
+controller, designed at the end pose, while the pose changes along the move), it leaves
+{pvn['residual_amplitude_mm']:.3g} mm with a maximum tracking error of {pvn['max_tracking_error_mm']:.3g} mm:
+the linearisation is not what makes it work.</p>"""
         if pvo is not None and not options.quick:
             verdict = ("stays stable" if pvo["stable"] else
                        "<strong>loses stability</strong> on at least one of the &plusmn;20 % arms")
