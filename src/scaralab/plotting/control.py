@@ -45,18 +45,20 @@ def plot_move(result: Any, ax: Any = None) -> Any:
 
 def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = None) -> Any:
     """Tool-point deviation from the final target [mm] of several moves, time after each reference ends."""
-    fig, ax = new_axes(ax, figsize=(7.6, 4.6))
+    fig, ax = new_axes(ax, figsize=(8.4, 5.4))
     for r in results:
         after = np.flatnonzero(r.t >= r.reference_end_s - 1e-12)
         after = after[_thin(after.size)]
+        linear = "linearised" in getattr(r, "model", "")
         ax.semilogy(r.t[after] - r.reference_end_s, np.maximum(r.deviation_mm[after], 1e-6),
-                    label=f"{r.label} ({r.residual_amplitude_mm:.3g} mm)")
+                    ls="--" if linear else "-", lw=1.2,
+                    label=f"{r.label}{' (linear model)' if linear else ''}: {r.residual_amplitude_mm:.3g} mm")
     if results:
         ax.axhline(results[0].band_mm, color="k", ls="--", lw=0.8, label=f"±{results[0].band_mm:g} mm band")
     ax.set_xlabel("time after the reference ends [s]")
     ax.set_ylabel("tool-point deviation from target [mm]")
     ax.set_title(title or "Residual vibration after the move")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, ncol=2, loc="lower left", framealpha=0.9)
     ax.grid(True, which="both", alpha=0.3)
     return fig
 
