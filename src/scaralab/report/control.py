@@ -33,7 +33,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     mode = dominant_mode(robot, float(tgt.q1), float(tgt.q2))
     base = comp.results["unshaped"]
     head, rows = comp.table()
-    best = min((r for r in comp.rows if r["method"] not in ("pd-linear", "preview")),
+    best = min((r for r in comp.rows if r["method"] in ("zv", "zvd", "ei", "zvd-2mode")),
                key=lambda r: r["residual_amplitude_mm"])
     unsh = comp.rows[0]["residual_amplitude_mm"]
     pv = next((r for r in comp.rows if r["method"] == "preview"), None)
@@ -50,7 +50,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
 shows a controller or a reduced response. This section makes the claim measurable on the physical model: the
 horizontal arm on compliant joints with two-inertia drives under a joint PD servo (the paper's ref. 12 uses PD
 per joint) with rigid-body feedforward, simulated nonlinearly (<code>scaralab.servo_sim</code>, solve_ivp RK45,
-rtol 1e-6, atol 1e-8 rad) through the catalogue <em>standard cycle</em> ({escape(ref.description)}, {duration:g} s).
+rtol 1e-6, atol 1e-8 rad) through the catalogue <em>standard cycle</em> ({escape(ref.description)}).
 Residual vibration is the peak tool-point deviation from the final target in the {window:g} s after the reference
 ends; settling is into a &plusmn;{base.band_mm:g} mm band (about a SCARA's repeatability).</p>
 <p>The dominant closed-loop mode at the end pose is {mode.freq_hz:.3g} Hz with damping ratio {mode.zeta:.3g}; the
@@ -88,8 +88,9 @@ nominal plant is the same (no noise is simulated), but the loop {verdict}: the c
 problem of observer-based LQ control with lightly damped joint modes. Full-state numbers are an upper
 bound on what preview control achieves on this arm.</p>"""
     html += "{{figure:control_unshaped}}"
-    html += table_html(head, rows, "Vibration suppression on the standard cycle (residuals in mm; "
-                       "pd-linear and preview on the linearised model, the rest nonlinear)")
+    html += table_html(head, rows, "Vibration suppression on the standard cycle (residuals in mm; pd-linear, "
+                       "preview and preview-observer on the linearised model at the end pose, the rest on the "
+                       "nonlinear arm)")
     html += f"<p>{'Quick mode: robustness runs skipped.' if options.quick else ''}{robust_note}</p>"
     html += "{{figure:control_overlay}}{{figure:control_sensitivity}}"
     figs = {"control_unshaped": base.plot(), "control_overlay": comp.plot(), "control_sensitivity": comp.sensitivity.plot()}
