@@ -36,6 +36,11 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     best = min((r for r in comp.rows if r["method"] in ("zv", "zvd", "ei", "zvd-2mode")),
                key=lambda r: r["residual_amplitude_mm"])
     unsh = comp.rows[0]["residual_amplitude_mm"]
+    byname = {r["method"]: r for r in comp.rows}
+
+    def pct(method: str) -> str:
+        return f"{100.0 * byname[method]['residual_amplitude_mm'] / unsh:.3g} %"
+
     pv = next((r for r in comp.rows if r["method"] == "preview"), None)
     pdl = next((r for r in comp.rows if r["method"] == "pd-linear"), None)
     pvo = next((r for r in comp.rows if r["method"] == "preview-observer"), None)
@@ -58,9 +63,10 @@ shapers are designed from it (ZV, ZVD, EI with V<sub>tol</sub> = 5 %, and a two-
 Unshaped, the cycle leaves {unsh:.3g} mm of residual vibration; the best shaper on the nonlinear model
 ({escape(best['method'])}) leaves {best['residual_amplitude_mm']:.3g} mm
 ({100 * best['residual_amplitude_mm'] / unsh:.2g} % of it) at a time penalty of {best['cycle_time_penalty_s']:.3g} s.
-The reduction on the nonlinear model is smaller than the &le; 1 % that ZV/ZVD achieve on the linear model at the
-design point (tests/test_shaping.py): the arm's pose, hence its frequency, changes during the move.
-The jerk-limited S-curve at the same duration has higher peak acceleration than the quintic law and does not help here.</p>
+On the linear model at the design point ZV and ZVD leave &le; 1 % of the unshaped residual
+(tests/test_shaping.py); on the nonlinear arm ZV leaves {pct('zv')} and ZVD {pct('zvd')}: the arm's pose,
+hence its frequency, changes during the move. The jerk-limited S-curve at the same duration leaves
+{pct('s-curve')} of the quintic law's residual ({'it does not help here: at equal cycle time its peak acceleration is higher' if byname['s-curve']['residual_amplitude_mm'] > unsh else 'a reduction without any model'}).</p>
 """
     if pv is not None and pdl is not None:
         html += f"""
