@@ -25,6 +25,14 @@ from scaralab.robot import TABLE1_INERTIA, Link, Scara
 T = np.linspace(0.0, 12.0, 601)
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    from scaralab.plotting import pyplot
+
+    pyplot().close("all")
+
+
 def _paper():
     return build_system(Scara.paper().replace_path("link2.length", 0.8).replace_path("link2.com", 0.4), "paper")
 
@@ -169,3 +177,30 @@ def test_bad_inputs():
         forced_response(s, [0.0, 0.1, 0.3], np.zeros((3, 2)))
     with pytest.raises(ConfigError, match="shape"):
         forced_response(s, T, np.zeros((3, 2)))
+
+
+def test_eq32_amplitudes_when_a_mode_has_no_first_component():
+    # uncoupled system: mode 2 = (0, 1) is normalised by its largest component instead of the first
+    s = LinearSystem(np.diag([1.0, 2.0]), np.diag([1.0, 8.0]))
+    amp, phase = modal_amplitudes(s, [0.1, 0.2], [0.0, 0.0])
+    np.testing.assert_allclose(amp, [0.1, 0.2])
+    np.testing.assert_allclose(phase, [np.pi / 2, np.pi / 2])
+    r = modal_analysis(s)
+    eq32 = (r.shapes[None] * (amp * np.sin(r.omega * T[:, None] + phase))[:, None, :]).sum(axis=2)
+    np.testing.assert_allclose(eq32, free_response(s, T, [0.1, 0.2]).q, atol=1e-12)
+
+
+def test_critical_damping_closed_forms():
+    # m = k = 1, c = 2 (zeta = 1): repeated root, x = (x0 + (v0 + x0) t) e^{-t} (closed form)
+    from scaralab.response import _state_space_complete
+
+    s = LinearSystem([[1.0]], [[1.0]], [[2.0]])
+    x0, v0 = 0.3, -0.1
+    exact = (x0 + (v0 + x0) * T) * np.exp(-T)
+    np.testing.assert_allclose(free_response(s, T, [x0], [v0]).q[:, 0], exact, atol=1e-13)
+    # the defective state matrix takes the matrix-exponential branch of the state-space form
+    ss = _state_space_complete(s, T, np.array([x0]), np.array([v0]), None, 0.0, 0.0, "critical")
+    np.testing.assert_allclose(ss.q[:, 0], exact, atol=1e-10)
+    forced = harmonic_response(s, T, [1.0], 0.7, 0.2, [x0], [v0])
+    ref = reference_response(s, T, lambda tau: np.array([np.sin(0.7 * tau + 0.2)]), [x0], [v0])
+    assert np.abs(forced.q - ref.q).max() < 1e-8
