@@ -91,3 +91,15 @@ def test_report_section(tmp_path):
     assert "Reducing vibration" in html and "preview" in html and "<table>" in html
     assert (tmp_path / "rep" / "figures" / "control_sensitivity.png").exists()
     assert (tmp_path / "rep" / "data" / "control_comparison.csv").exists()
+
+
+def test_move_reads_the_robot_config(tmp_path, capsys):
+    # a stiffer arm (joint stiffness x4, mode frequency about x2) leaves less residual vibration
+    from scaralab.robot import save_robot
+
+    stiff = Scara.paper().replace_path("joints.stiffness", (4000.0, 4000.0))
+    save_robot(stiff, tmp_path / "stiff.toml")
+    _, soft_out, _ = run(["move", *SHORT, "--json"], capsys)
+    code, stiff_out, _ = run(["move", *SHORT, "--json", "--config", str(tmp_path / "stiff.toml")], capsys)
+    assert code == 0
+    assert json.loads(stiff_out)["residual_amplitude_mm"] < json.loads(soft_out)["residual_amplitude_mm"]
