@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.signal import lsim
 
 from scaralab.errors import ConfigError
 from scaralab.kinematics import jacobian
