@@ -350,9 +350,11 @@ def _model_name(plan: MovePlan) -> str:
     return ("linearised flexible-joint at the end pose, PD servo" if plan.linear else "nonlinear flexible-joint, PD servo") + ff
 
 
-def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8) -> list[MoveResult]:
+def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8,
+              on_done: Any = None) -> list[MoveResult]:
     """Simulate planned moves; the nonlinear PD runs with the same feedforward are integrated together
-    (:func:`scaralab.servo_sim.simulate_batch`), the linear ones one by one."""
+    (:func:`scaralab.servo_sim.simulate_batch`), the nonlinear preview runs of one controller in one
+    vectorised loop, the linear ones one by one.  ``on_done(i)`` is called as run ``i`` finishes."""
     from .preview import simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
 
     results: list[MoveResult | None] = [None] * len(plans)
@@ -365,11 +367,13 @@ def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8) -> 
             dt = float(p.jref.t[1] - p.jref.t[0])
             lin = simulate_linear_pd(p.plant, p.jref, p.t_end, dt=dt, feedforward=p.feedforward)
             results[i] = _finish(p, lin.t, lin.q, lin.tau, _model_name(p))
+            _notify(on_done, i)
         elif p.linear:
             dt = float(p.jref.t[1] - p.jref.t[0])
             lin = simulate_preview(p.robot, p.jref, p.t_end, horizon=p.preview_horizon, dt=dt, plant=p.plant,
                                    observer=p.observer)
             results[i] = _finish(p, lin.t, lin.q, lin.tau, _model_name(p))
+            _notify(on_done, i)
         else:  # nonlinear preview runs of one controller and reference: one vectorised loop
             key = (id(p.robot), hash(p.jref.q.tobytes()), p.jref.q.shape, p.preview_horizon, p.observer)
             preview_groups.setdefault(key, []).append(i)
@@ -381,6 +385,7 @@ def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8) -> 
                                           plant=[plans[i].plant for i in idx])
         for i, sim in zip(idx, sims):
             results[i] = _finish(plans[i], sim.t, sim.q, sim.tau, _model_name(plans[i]))
+            _notify(on_done, i)
     for ff, idx in groups.items():
         t_end = max(plans[i].t_end for i in idx)
         dt = float(plans[idx[0]].jref.t[1] - plans[idx[0]].jref.t[0])
@@ -388,7 +393,13 @@ def run_moves(plans: list[MovePlan], rtol: float = 1e-6, atol: float = 1e-8) -> 
                               dt_out=dt, rtol=rtol, atol=atol)
         for i, sim in zip(idx, sims):
             results[i] = _finish(plans[i], sim.t, sim.q, sim.tau, _model_name(plans[i]))
+            _notify(on_done, i)
     return results  # type: ignore[return-value]
+
+
+def _notify(callback: Any, i: int) -> None:
+    if callback is not None:
+        callback(i)
 
 
 def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n_modes: int = 1,

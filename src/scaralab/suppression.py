@@ -199,10 +199,7 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
 
     keys = [(m, a) for m in methods for a in arms]
     plans = [plan(m, arms[a]) for m, a in keys]
-    done = run_moves(plans, rtol, atol)
-    if on_run is not None:
-        for m, _a in keys:
-            on_run(m)
+    done = run_moves(plans, rtol, atol, on_done=None if on_run is None else (lambda i: on_run(keys[i][0])))
     out_all = {key: res for key, res in zip(keys, done)}
 
     rows, results = [], {}
