@@ -5,7 +5,7 @@ Three layers:
 * **time laws** -- normalised rest-to-rest profiles ``s(tau)`` on ``tau in [0, 1]``
   with ``s(0) = 0, s(1) = 1`` and their derivatives ``s'``, ``s''`` in closed form
   (:class:`TimeLaw`: constant, trapezoidal velocity, cubic, quintic, jerk-limited
-  S-curve);
+  S-curve; defined in :mod:`scaralab.time_laws`, re-exported here);
 * **paths** -- geometric curves ``p(s)`` in (x, y, z) [m] with ``dp/ds`` and
   ``d2p/ds2`` (:class:`Line`, :class:`Arc`); a :class:`Segment` is a path run over a
   duration with a time law, and :func:`sample` strings segments together;
@@ -40,6 +40,7 @@ import numpy as np
 
 from . import kinematics as kin
 from .errors import ConfigError, JointLimitError, ScaraError, SingularPoseError, UnreachableError
+from .time_laws import TIME_LAWS, TimeLaw, time_law
 
 __all__ = [
     "TIME_LAWS",
@@ -59,161 +60,14 @@ __all__ = [
     "standard_cycle",
     "STANDARD_CYCLE",
     "to_joint",
+    "paper_history",
 ]
-
-TIME_LAWS = ("constant", "trapezoidal", "cubic", "quintic", "s-curve")
 
 
 def _frozen(a: Any) -> np.ndarray:
     arr = np.array(a, dtype=float)
     arr.setflags(write=False)
     return arr
-
-
-# -- time laws ----------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class TimeLaw:
-    """A normalised rest-to-rest time law ``s(tau)``, ``tau = t / T in [0, 1]``.
-
-    Parameters
-    ----------
-    name : {"constant", "trapezoidal", "cubic", "quintic", "s-curve"}
-        ``constant``: s = tau (uniform speed, e.g. a circle at constant angular
-        speed; not rest-to-rest). ``cubic``: 3 tau^2 - 2 tau^3. ``quintic``:
-        10 tau^3 - 15 tau^4 + 6 tau^5. ``trapezoidal``: constant acceleration
-        for ``accel_fraction`` of the time, cruise, symmetric deceleration.
-        ``s-curve``: jerk-limited double-S, the acceleration ramps linearly
-        during ``jerk_fraction`` of each acceleration phase.
-    accel_fraction : float
-        Acceleration-phase fraction of the duration, 0 < f <= 0.5
-        (trapezoidal and s-curve).
-    jerk_fraction : float
-        Fraction of the acceleration phase with non-zero jerk, 0 < g <= 0.5
-        (s-curve; 0.5 gives a triangular acceleration pulse).
-
-    Examples
-    --------
-    >>> s, ds, dds = TimeLaw("quintic").evaluate(0.5)
-    >>> float(s), float(ds), float(dds)
-    (0.5, 1.875, 0.0)
-    """
-
-    name: str = "quintic"
-    accel_fraction: float = 0.25
-    jerk_fraction: float = 0.25
-
-    def __post_init__(self) -> None:
-        if self.name not in TIME_LAWS:
-            raise ConfigError(f"law: must be one of {', '.join(TIME_LAWS)} (got {self.name!r})")
-        f = float(self.accel_fraction)
-        g = float(self.jerk_fraction)
-        if not (math.isfinite(f) and 0.0 < f <= 0.5):
-            raise ConfigError(f"accel_fraction: must satisfy 0 < f <= 0.5 (got {self.accel_fraction!r})")
-        if not (math.isfinite(g) and 0.0 < g <= 0.5):
-            raise ConfigError(f"jerk_fraction: must satisfy 0 < g <= 0.5 (got {self.jerk_fraction!r})")
-        object.__setattr__(self, "accel_fraction", f)
-        object.__setattr__(self, "jerk_fraction", g)
-
-    def evaluate(self, tau: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(s, ds/dtau, d2s/dtau2)`` at ``tau`` (clipped to [0, 1]), any shape."""
-        tau = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
-        if self.name == "constant":
-            return tau.copy(), np.ones_like(tau), np.zeros_like(tau)
-        if self.name == "cubic":
-            return 3 * tau**2 - 2 * tau**3, 6 * tau - 6 * tau**2, 6 - 12 * tau
-        if self.name == "quintic":
-            return (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
-                    60 * tau - 180 * tau**2 + 120 * tau**3)
-        if self.name == "trapezoidal":
-            return _trapezoidal(tau, self.accel_fraction)
-        return _s_curve(tau, self.accel_fraction, self.jerk_fraction)
-
-    def jerk(self, tau: Any) -> np.ndarray:
-        """d3s/dtau3 at ``tau`` (piecewise constant for the S-curve; impulses of the
-        trapezoidal law are not represented)."""
-        tau = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
-        if self.name in ("constant", "trapezoidal"):
-            return np.zeros_like(tau)
-        if self.name == "cubic":
-            return np.full_like(tau, -12.0)
-        if self.name == "quintic":
-            return 60 - 360 * tau + 360 * tau**2
-        knots, acc = _s_curve_knots(self.accel_fraction, self.jerk_fraction)
-        k = np.clip(np.searchsorted(knots, tau, side="right") - 1, 0, len(knots) - 2)
-        return (acc[k + 1] - acc[k]) / (knots[k + 1] - knots[k]) / _s_curve_end(self.accel_fraction, self.jerk_fraction)
-
-    @property
-    def peak_velocity(self) -> float:
-        """max ds/dtau (multiply by distance / T for the physical peak speed)."""
-        return float(np.max(self.evaluate(np.linspace(0.0, 1.0, 2001))[1]))
-
-    @property
-    def peak_acceleration(self) -> float:
-        """max |d2s/dtau2| (multiply by distance / T^2)."""
-        if self.name == "constant":
-            return 0.0
-        if self.name == "cubic":
-            return 6.0
-        if self.name == "quintic":
-            return 10.0 / math.sqrt(3.0)
-        f = self.accel_fraction
-        if self.name == "trapezoidal":
-            return 1.0 / (f * (1.0 - f))
-        knots, acc = _s_curve_knots(f, self.jerk_fraction)
-        return float(np.max(np.abs(acc)) / _s_curve_end(f, self.jerk_fraction))
-
-
-def _trapezoidal(tau: np.ndarray, f: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    v = 1.0 / (1.0 - f)
-    acc = v / f
-    s = np.where(tau < f, 0.5 * acc * tau**2,
-                 np.where(tau <= 1.0 - f, 0.5 * acc * f * f + v * (tau - f), 1.0 - 0.5 * acc * (1.0 - tau) ** 2))
-    ds = np.where(tau < f, acc * tau, np.where(tau <= 1.0 - f, v, acc * (1.0 - tau)))
-    dds = np.where(tau < f, acc, np.where(tau <= 1.0 - f, 0.0, -acc))
-    return s, ds, dds
-
-
-def _s_curve_knots(f: float, g: float) -> tuple[np.ndarray, np.ndarray]:
-    """Knots and (unnormalised, unit-amplitude) acceleration values of the double-S law."""
-    tj = g * f
-    knots = np.array([0.0, tj, f - tj, f, 1.0 - f, 1.0 - f + tj, 1.0 - tj, 1.0])
-    acc = np.array([0.0, 1.0, 1.0, 0.0, 0.0, -1.0, -1.0, 0.0])
-    return knots, acc
-
-
-def _piecewise_linear_accel(knots: np.ndarray, acc: np.ndarray, tau: np.ndarray):
-    """Exact integrals of a piecewise-linear acceleration (zero-length intervals allowed)."""
-    h = np.diff(knots)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        m = np.where(h > 0, np.diff(acc) / np.where(h > 0, h, 1.0), 0.0)
-    v_k = np.concatenate([[0.0], np.cumsum(acc[:-1] * h + 0.5 * m * h * h)])
-    s_k = np.concatenate([[0.0], np.cumsum(v_k[:-1] * h + 0.5 * acc[:-1] * h * h + m * h**3 / 6.0)])
-    k = np.clip(np.searchsorted(knots, tau, side="right") - 1, 0, len(knots) - 2)
-    u = tau - knots[k]
-    a = acc[k] + m[k] * u
-    v = v_k[k] + acc[k] * u + 0.5 * m[k] * u * u
-    s = s_k[k] + v_k[k] * u + 0.5 * acc[k] * u * u + m[k] * u**3 / 6.0
-    return s, v, a, s_k[-1]
-
-
-def _s_curve_end(f: float, g: float) -> float:
-    knots, acc = _s_curve_knots(f, g)
-    return float(_piecewise_linear_accel(knots, acc, np.array([1.0]))[3])
-
-
-def _s_curve(tau: np.ndarray, f: float, g: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    knots, acc = _s_curve_knots(f, g)
-    s, v, a, end = _piecewise_linear_accel(knots, acc, tau)
-    return s / end, v / end, a / end
-
-
-def time_law(law: str | TimeLaw, **params: Any) -> TimeLaw:
-    """A :class:`TimeLaw` from its name (or pass one through)."""
-    if isinstance(law, TimeLaw):
-        return law
-    return TimeLaw(str(law), **params)
 
 
 # -- paths --------------------------------------------------------------------------
@@ -332,7 +186,7 @@ class Segment:
 # -- tip histories ------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 class TipTrajectory:
     """Sampled tip history.
 
@@ -569,7 +423,7 @@ def standard_cycle(robot: Any = None, *, center: Sequence[float] | None = None, 
 # -- joint histories ----------------------------------------------------------------
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 class JointTrajectory:
     """Joint history of a tip trajectory, in both angle conventions.
 
@@ -715,3 +569,36 @@ def to_joint(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", *,
     singular.setflags(write=False)
     return JointTrajectory(tip, _frozen(q1), _frozen(q2), _frozen(dq1), _frozen(dq2), _frozen(ddq1),
                            _frozen(ddq2), branch, singular, tol)
+
+
+def paper_history(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", printed: bool = False) -> dict[str, Any]:
+    """Angles, rates and accelerations of a tip history by the paper's own formulas, eqs (1)-(8) of [1].
+
+    theta from the half-angle inverse (eqs 1-4), omega from eqs (5)-(6), alpha from
+    eqs (7)-(8) (:mod:`scaralab.paper_kinematics`), with ``printed=True`` exactly as
+    printed (errors included).  The result is a mapping with the keys of
+    :meth:`JointTrajectory.to_dict` (``t_s``, ``theta1_rad``, ``omega1_rad_s``,
+    ``alpha1_rad_s2``, ...), ready to overlay on Figs 9-11 (``overlays=[(label, it)]``).
+    Points where a formula is undefined are NaN (no error is raised: the printed
+    formulas fail at many points).
+    """
+    from . import paper_kinematics as pk
+
+    sol = pk.inverse(robot, tip.x, tip.y, branch, printed=printed, check_limits=False, raise_on_invalid=False)
+    t1 = np.unwrap(np.where(np.isfinite(sol.theta1), sol.theta1, 0.0))
+    t2 = np.unwrap(np.where(np.isfinite(sol.theta2), sol.theta2, 0.0))
+    bad = ~(np.isfinite(sol.theta1) & np.isfinite(sol.theta2))
+    t1 = np.where(bad, np.nan, t1)
+    t2 = np.where(bad, np.nan, t2)
+    w1, w2 = pk.joint_rates(robot, t1, t2, tip.vx, tip.vy, printed)
+    a1, a2 = pk.joint_accelerations(robot, t1, t2, w1, w2, tip.ax, tip.ay, printed)
+
+    def clean(v: np.ndarray) -> list:
+        return np.where(np.isfinite(v), v, np.nan).tolist()
+
+    return {
+        "label": f"eqs (1)-(8) of [1] {'as printed' if printed else 'corrected'}", "branch": branch,
+        "t_s": tip.t.tolist(), "theta1_rad": clean(t1), "theta2_rad": clean(t2),
+        "omega1_rad_s": clean(w1), "omega2_rad_s": clean(w2),
+        "alpha1_rad_s2": clean(a1), "alpha2_rad_s2": clean(a2),
+    }
