@@ -12,12 +12,12 @@ from .common import ConfigOption, JsonOption, OutOption, console, emit, finite, 
 __all__ = ["register"]
 
 CycleOption = Annotated[Optional[str], typer.Option("--cycle", help="Preset move: 'standard' (25 mm up, 300 mm across, 25 mm down and back; the default).")]
-FromOption = Annotated[Optional[str], typer.Option("--from", help="Point-to-point start X,Y in metres.")]
-ToOption = Annotated[Optional[str], typer.Option("--to", help="Point-to-point end X,Y in metres.")]
+FromOption = Annotated[Optional[str], typer.Option("--from", help="Point-to-point start X,Y [m].")]
+ToOption = Annotated[Optional[str], typer.Option("--to", help="Point-to-point end X,Y [m].")]
 LawOption = Annotated[str, typer.Option("--law", help="Time law: trapezoidal, cubic, quintic, s-curve (jerk-limited).")]
-DurationOption = Annotated[Optional[float], typer.Option("--duration", help="Move (or whole cycle) duration in seconds; default 0.5 (point-to-point), 1.5 (cycle).")]
-WindowOption = Annotated[float, typer.Option("--settle-window", help="Time simulated after the reference ends, in seconds.")]
-BandOption = Annotated[float, typer.Option("--band-mm", help="Settling band half-width in mm.")]
+DurationOption = Annotated[Optional[float], typer.Option("--duration", help="Move (or whole cycle) duration [s]; default 0.5 (point-to-point), 1.5 (cycle).")]
+WindowOption = Annotated[float, typer.Option("--settle-window", help="Time simulated after the reference ends [s].")]
+BandOption = Annotated[float, typer.Option("--band-mm", help="Settling band half-width [mm].")]
 BranchOption = Annotated[str, typer.Option("--branch", help="Inverse-kinematics branch: elbow-down (q2 > 0) or elbow-up.")]
 
 
@@ -64,7 +64,7 @@ def register(app: typer.Typer) -> None:
         modes: Annotated[int, typer.Option("--modes", help="Number of modes to shape (multi-mode by convolution).")] = 1,
         controller: Annotated[str, typer.Option("--controller", help="pd (joint PD servo, nonlinear model) or preview (LQ preview, linearised model).")] = "pd",
         feedforward: Annotated[str, typer.Option("--feedforward", help="PD feedforward: none, motor, rigid.")] = "rigid",
-        horizon: Annotated[int, typer.Option("--horizon", help="Preview horizon in samples of 1 ms.")] = 150,
+        horizon: Annotated[int, typer.Option("--horizon", help="Preview horizon [samples of 1 ms].")] = 150,
         linear: Annotated[Optional[bool], typer.Option("--linear/--nonlinear", help="Simulate the model linearised at the end pose, or the nonlinear arm (default: nonlinear for pd, linear for preview).")] = None,
         observer: Annotated[bool, typer.Option("--observer", help="Preview controller: estimate the state from the motor encoders (Kalman predictor) instead of measuring it.")] = False,
         duration: DurationOption = None,
