@@ -66,7 +66,9 @@ Unshaped, the cycle leaves {unsh:.3g} mm of residual vibration; the best shaper 
 On the linear model at the design point ZV and ZVD leave &le; 1 % of the unshaped residual
 (tests/test_shaping.py); on the nonlinear arm ZV leaves {pct('zv')} and ZVD {pct('zvd')}: the arm's pose,
 hence its frequency, changes during the move. The jerk-limited S-curve at the same duration leaves
-{pct('s-curve')} of the quintic law's residual ({'it does not help here: at equal cycle time its peak acceleration is higher' if byname['s-curve']['residual_amplitude_mm'] > unsh else 'a reduction without any model'}).</p>
+{pct('s-curve')} of the quintic law's residual: the residual of a rest-to-rest law depends on where the
+spectral zeros of its acceleration fall relative to the mode, not on jerk limitation as such
+(<code>docs/control.md</code> compares other double-S parameters).</p>
 """
     if pv is not None and pdl is not None:
         html += f"""
