@@ -17,25 +17,34 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
 
     from ..kinematics import inverse
     from ..moves import standard_cycle_reference
-    from ..suppression import compare_methods, dominant_mode
+    from ..suppression import METHODS, compare_methods, dominant_mode
 
     duration = 1.5
     window = 1.0 if options.quick else 2.0
 
     def make(law: str) -> Any:
-        return standard_cycle_reference(duration, law)
+        return standard_cycle_reference(robot, duration, law)
 
-    comp = compare_methods(robot, make, settle_window=window, robustness=not options.quick, robustness_window=0.6)
+    methods = METHODS if not options.quick else tuple(m for m in METHODS if m != "preview-nonlinear")
+    comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=not options.quick,
+                           robustness_window=0.6)
     ref = make("quintic")
     tgt = inverse(robot, *ref.target)
     mode = dominant_mode(robot, float(tgt.q1), float(tgt.q2))
     base = comp.results["unshaped"]
     head, rows = comp.table()
-    best = min((r for r in comp.rows if r["method"] not in ("pd-linear", "preview")),
+    best = min((r for r in comp.rows if r["method"] in ("zv", "zvd", "ei", "zvd-2mode")),
                key=lambda r: r["residual_amplitude_mm"])
     unsh = comp.rows[0]["residual_amplitude_mm"]
+    byname = {r["method"]: r for r in comp.rows}
+
+    def pct(method: str) -> str:
+        return f"{100.0 * byname[method]['residual_amplitude_mm'] / unsh:.3g} %"
+
     pv = next((r for r in comp.rows if r["method"] == "preview"), None)
     pdl = next((r for r in comp.rows if r["method"] == "pd-linear"), None)
+    pvo = next((r for r in comp.rows if r["method"] == "preview-observer"), None)
+    pvn = next((r for r in comp.rows if r["method"] == "preview-nonlinear"), None)
     robust_note = ("" if options.quick else
                    f" The robustness columns run every method, designed on the nominal arm, on arms whose "
                    f"joint stiffness is scaled by {comp.stiffness_scales[0]:.3g} and {comp.stiffness_scales[1]:.3g}, "
@@ -46,7 +55,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
 shows a controller or a reduced response. This section makes the claim measurable on the physical model: the
 horizontal arm on compliant joints with two-inertia drives under a joint PD servo (the paper's ref. 12 uses PD
 per joint) with rigid-body feedforward, simulated nonlinearly (<code>scaralab.servo_sim</code>, solve_ivp RK45,
-rtol 1e-6, atol 1e-8 rad) through the catalogue <em>standard cycle</em> ({escape(ref.description)}, {duration:g} s).
+rtol 1e-6, atol 1e-8 rad) through the catalogue <em>standard cycle</em> ({escape(ref.description)}).
 Residual vibration is the peak tool-point deviation from the final target in the {window:g} s after the reference
 ends; settling is into a &plusmn;{base.band_mm:g} mm band (about a SCARA's repeatability).</p>
 <p>The dominant closed-loop mode at the end pose is {mode.freq_hz:.3g} Hz with damping ratio {mode.zeta:.3g}; the
@@ -54,9 +63,12 @@ shapers are designed from it (ZV, ZVD, EI with V<sub>tol</sub> = 5 %, and a two-
 Unshaped, the cycle leaves {unsh:.3g} mm of residual vibration; the best shaper on the nonlinear model
 ({escape(best['method'])}) leaves {best['residual_amplitude_mm']:.3g} mm
 ({100 * best['residual_amplitude_mm'] / unsh:.2g} % of it) at a time penalty of {best['cycle_time_penalty_s']:.3g} s.
-The reduction on the nonlinear model is smaller than the &le; 1 % that ZV/ZVD achieve on the linear model at the
-design point (tests/test_shaping.py): the arm's pose, hence its frequency, changes during the move.
-The jerk-limited S-curve at the same duration has higher peak acceleration than the quintic law and does not help here.</p>
+On the linear model at the design point ZV and ZVD leave &le; 1 % of the unshaped residual
+(tests/test_shaping.py); on the nonlinear arm ZV leaves {pct('zv')} and ZVD {pct('zvd')}: the arm's pose,
+hence its frequency, changes during the move. The jerk-limited S-curve at the same duration leaves
+{pct('s-curve')} of the quintic law's residual: the residual of a rest-to-rest law depends on where the
+spectral zeros of its acceleration fall relative to the mode, not on jerk limitation as such
+(<code>docs/control.md</code> compares other double-S parameters).</p>
 """
     if pv is not None and pdl is not None:
         html += f"""
@@ -68,9 +80,25 @@ leaves {pv['residual_amplitude_mm']:.3g} mm against {pdl['residual_amplitude_mm'
 same linear model, with a maximum tracking error of {pv['max_tracking_error_mm']:.3g} mm against
 {pdl['max_tracking_error_mm']:.3g} mm. This is the quantified version of the abstract's claim, with its
 assumptions stated; it is not a result of the paper.</p>"""
+        if pvn is not None:
+            html += f"""
+<p>Run as a sampled-data loop on the <em>nonlinear</em> arm (row <em>preview-nonlinear</em>: the same
+controller, designed at the end pose, while the pose changes along the move), it leaves
+{pvn['residual_amplitude_mm']:.3g} mm with a maximum tracking error of {pvn['max_tracking_error_mm']:.3g} mm:
+the linearisation is not what makes it work.</p>"""
+        if pvo is not None and not options.quick:
+            verdict = ("stays stable" if pvo["stable"] else
+                       "<strong>loses stability</strong> on at least one of the &plusmn;20 % arms")
+            html += f"""
+<p>With the realistic measurement &mdash; motor encoders only, the state estimated by a steady-state
+Kalman predictor designed on the nominal model (row <em>preview-observer</em>) &mdash; the response on the
+nominal plant is the same (no noise is simulated), but the loop {verdict}: the classic robustness
+problem of observer-based LQ control with lightly damped joint modes. Full-state numbers are an upper
+bound on what preview control achieves on this arm.</p>"""
     html += "{{figure:control_unshaped}}"
-    html += table_html(head, rows, "Vibration suppression on the standard cycle (residuals in mm; "
-                       "pd-linear and preview on the linearised model, the rest nonlinear)")
+    html += table_html(head, rows, "Vibration suppression on the standard cycle (residuals in mm; pd-linear, "
+                       "preview and preview-observer on the linearised model at the end pose, the rest on the "
+                       "nonlinear arm)")
     html += f"<p>{'Quick mode: robustness runs skipped.' if options.quick else ''}{robust_note}</p>"
     html += "{{figure:control_overlay}}{{figure:control_sensitivity}}"
     figs = {"control_unshaped": base.plot(), "control_overlay": comp.plot(), "control_sensitivity": comp.sensitivity.plot()}
