@@ -27,7 +27,7 @@ bench-smoke: $(STAMP)
 	$(BIN)/python -m benchmarks --smoke
 
 golden: $(STAMP)
-	SCARALAB_REGENERATE_GOLDEN=1 MPLBACKEND=Agg $(BIN)/python -m pytest -q tests/test_golden.py
+	SCARALAB_REGENERATE_GOLDEN=1 MPLBACKEND=Agg $(BIN)/python -m pytest -q -k golden tests
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache

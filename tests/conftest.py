@@ -3,7 +3,7 @@
 Golden files live in ``tests/golden/*.json``.  Regenerate them, after checking
 that a change of the numbers is intended, with::
 
-    make golden        # = SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_golden.py
+    make golden        # = SCARALAB_REGENERATE_GOLDEN=1 pytest -k golden tests
 """
 
 from __future__ import annotations
