@@ -136,7 +136,7 @@ def register(app: typer.Typer) -> None:
               q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
               branch: BranchOption = "elbow-down", damping_ratio: ZetaOption = None,
               rayleigh: RayleighOption = None, json: JsonOption = False, out: OutOption = None) -> None:
-        """Natural frequencies and mode shapes (eqs. 28-30, Fig. 12 of the paper).
+        """Natural frequencies and mode shapes (eqs 28-30 and Fig 12 of the paper).
 
         Example: scaralab modal --json   (or: scaralab modal --model flexible-joint --pose 1.2,0.5)
         """
@@ -179,7 +179,7 @@ def register(app: typer.Typer) -> None:
                  check: Annotated[bool, typer.Option("--check", help="Also integrate with solve_ivp and report the "
                                                      "largest difference.")] = False,
                  json: JsonOption = False, out: OutOption = None) -> None:
-        """Time response (eqs. 31-36): complete closed-form solution, free or forced F0 sin(wt + psi).
+        """Time response (eqs 31-36): complete closed-form solution, free or forced F0 sin(wt + psi).
 
         Example: scaralab response --freq-hz 0.25 --t-end 30 --out resp
         """
