@@ -73,12 +73,10 @@ def register(app: typer.Typer) -> None:
                 table.add_column(col, justify="left" if col == "quantity" else "right")
             for row in report.rows:
                 table.add_row(row.quantity, f"{row.max_abs_error:.3g} {row.unit}", f"{row.max_rel_error:.3g}",
-                              f"{row.tolerance:g}", "[green]yes[/green]" if row.passed else "[red]NO[/red]")
+                              f"{row.tolerance:g}", "yes" if row.passed else "NO")
             console().print(table)
         if not report.passed:
-            # SystemExit, not typer.Exit: with standalone_mode=False typer returns an Exit's code
-            # instead of raising it, and scaralab.cli.main would turn it into status 0
-            raise SystemExit(1)
+            raise typer.Exit(1)  # scaralab.cli.main passes the code on to the shell
 
 
 def _write_outputs(report: object, directory: Path) -> None:
