@@ -96,3 +96,16 @@ def test_replace_path_validates():
 def test_link_direct_construction_validates():
     with pytest.raises(ConfigError, match="link.mass"):
         Link(0.0, 1.0, 0.5, ((0, 0, 0), (0, 0, 0), (0, 0, 0)))
+
+
+def test_readme_robot_file_loads(tmp_path):
+    # The TOML example in README.md is the documented layout: it must load and equal Table 1.
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    block = text.split("```toml\n", 1)[1].split("```", 1)[0]
+    p = tmp_path / "readme.toml"
+    p.write_text(block)
+    r = load_robot(p)
+    assert r.name == "my arm"
+    assert dataclasses.replace(r, name=Scara.paper().name) == Scara.paper()
