@@ -132,14 +132,15 @@ def default_trajectory(robot: Any, dt: float = 1e-3) -> Any:
     too small for it, or with less than 25 mm of quill stroke, runs a straight
     quintic move across the middle of its workspace instead.
     """
+    import contextlib
+
     from .errors import JointLimitError, UnreachableError
     from .trajectory import STANDARD_CYCLE, line, standard_cycle, to_joint
 
     if robot.quill.stroke >= STANDARD_CYCLE["height_m"]:
-        try:
+        # an arm the cycle does not fit falls through to the straight move below
+        with contextlib.suppress(UnreachableError, JointLimitError):
             return to_joint(robot, standard_cycle(robot, dt=dt))
-        except (UnreachableError, JointLimitError):
-            pass
     r = 0.5 * (robot.reach + robot.inner_radius)
     half = 0.25 * (robot.reach - robot.inner_radius)
     return to_joint(robot, line((r, -half, 0.0), (r, half, 0.0), 1.0, dt))
