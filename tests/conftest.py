@@ -3,7 +3,7 @@
 Golden files live in ``tests/golden/*.json``.  Regenerate them, after checking
 that a change of the numbers is intended, with::
 
-    make golden        # = SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_golden.py
+    make golden        # = SCARALAB_REGENERATE_GOLDEN=1 pytest -k golden tests
 """
 
 from __future__ import annotations
@@ -55,3 +55,13 @@ def golden():
         _compare(name, data, json.loads(path.read_text()), rtol, atol)
 
     return check
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Close every matplotlib figure a test leaves open (no leak across tests)."""
+    yield
+    import sys
+
+    if "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].close("all")

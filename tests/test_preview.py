@@ -93,3 +93,52 @@ def test_bad_parameters_are_refused(robot):
         design_preview(robot, 0.3, 1.5, dt=0.0)
     with pytest.raises(ConfigError, match="beyond"):
         design_preview(robot, 0.3, 1.5, beyond="guess")
+
+
+def test_observer_variant(robot, move):
+    # the Kalman predictor from the motor encoders: its gain comes from the dual Riccati equation; on
+    # the nominal plant the closed loop has the separated poles eig(A - BK) and eig(A - L C_m), all
+    # inside the unit circle, and the noise-free response equals full state feedback.
+    d = design_preview(robot, *move.q[-1], horizon=30, observer=True)
+    cm = np.zeros((2, 8))
+    cm[:, 2:4] = np.eye(2)
+    obs = np.linalg.eigvals(d.a - d.observer @ cm)
+    assert np.abs(obs).max() < 1.0
+    big = np.block([[d.a, -d.b @ d.k], [d.observer @ cm, d.a - d.b @ d.k - d.observer @ cm]])
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(big)),
+                               np.sort_complex(np.concatenate([d.closed_loop_poles, obs])), atol=1e-8)
+    full = simulate_preview(robot, move, 0.5, horizon=30)
+    est = simulate_preview(robot, move, 0.5, design=d)
+    np.testing.assert_allclose(est.q, full.q, atol=1e-12)
+    assert "observer" in est.controller
+
+
+def test_nonlinear_sampled_data_preview(robot, move):
+    # RK4 with the torques held: 1 substep per 1 ms sample agrees with 8 to < 1e-8 rad
+    from scaralab.preview import simulate_preview_nonlinear
+
+    one = simulate_preview_nonlinear(robot, move, 0.5, horizon=60)
+    eight = simulate_preview_nonlinear(robot, move, 0.5, horizon=60, substeps=8)
+    np.testing.assert_allclose(one.q, eight.q, atol=1e-8)
+    # the 200 mm move stays close to the linear-model prediction (the pose changes by ~0.1 rad)
+    lin = simulate_preview(robot, move, 0.5, horizon=60)
+    assert np.abs(one.q - lin.q).max() < 1e-3
+    # a list of plants runs as one vectorised loop and equals the single runs
+    soft = robot.replace_path("joints.stiffness", (800.0, 900.0))
+    both = simulate_preview_nonlinear(robot, move, 0.5, horizon=60, plant=[robot, soft])
+    np.testing.assert_allclose(both[0].q, one.q, atol=1e-12)
+    np.testing.assert_allclose(both[1].q, simulate_preview_nonlinear(robot, move, 0.5, horizon=60, plant=soft).q,
+                               atol=1e-12)
+
+
+def test_nonlinear_preview_linear_limit(robot):
+    # a 1e-4 m move: the sampled-data loop on the nonlinear arm equals the exact ZOH linear simulation
+    # to 1e-3 of the motion (the neglected terms are O(amplitude))
+    from scaralab.moves import joint_reference, point_to_point_reference
+    from scaralab.preview import simulate_preview_nonlinear
+
+    tiny = joint_reference(robot, point_to_point_reference((1.0, 1.0), (1.0001, 1.0), 0.2))
+    a = simulate_preview_nonlinear(robot, tiny, 0.4, horizon=40)
+    b = simulate_preview(robot, tiny, 0.4, horizon=40)
+    amp = np.abs(tiny.q[-1] - tiny.q[0]).max()
+    np.testing.assert_allclose(a.q, b.q, atol=1e-3 * amp)

@@ -49,7 +49,7 @@ import numpy as np
 
 from .dynamics import coriolis_vector, lumped_arm, mass_matrix
 from .errors import ConfigError
-from .kinematics import forward, jacobian
+from .kinematics import forward
 from .linear_system import LinearSystem
 
 __all__ = [
@@ -60,6 +60,8 @@ __all__ = [
     "servo_forcing",
     "feedforward_torque",
     "simulate",
+    "simulate_batch",
+    "ArmPlant",
     "total_energy",
 ]
 
@@ -131,15 +133,19 @@ def feedforward_torque(robot: Any, reference: JointReference, kind: str = "rigid
 def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = True) -> LinearSystem:
     """The 4-DOF linearisation of the servo-driven flexible-joint arm about a pose at rest.
 
-    Coordinates (q1, q2, θm1, θm2) [rad], motor angles referred to the link side:
-    M = blkdiag(M(q2), B), K = [[K, −K], [−K, K + Kp]], C = [[D, −D], [−D, D + Kd]];
-    the reference enters as the generalized force of :func:`servo_forcing`.
-    ``tip_matrix`` = [J(q), 0] maps to the tool-point deflection [m].
+    This is :func:`scaralab.flexible_joint.flexible_joint_4dof_system` (coordinates
+    (q1_link, q2_link, q1_motor, q2_motor) [rad], motor angles referred to the link side;
+    M = blkdiag(M(q2), B), K = [[K, −K], [−K, K + Kp]], C = [[D, −D], [−D, D + Kd]]);
+    the reference enters as the generalized force of :func:`servo_forcing`, and
+    ``tip_matrix`` = [J(q), 0] maps to the tool-point deflection [m].  The
+    nonlinear equations of :func:`simulate` linearised about a pose at rest give
+    exactly these matrices (Coriolis terms are quadratic in the rates; tested).
 
     Parameters
     ----------
     servo : bool
-        Include the servo gains (False: motors free, the unforced plant).
+        Include the servo gains (False: kp = kd = 0, motors free, the plant of
+        the preview controller).
 
     Examples
     --------
@@ -147,19 +153,14 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     >>> linearised_servo_system(Scara.paper(), 0.0, 1.5).n
     4
     """
-    m = mass_matrix(robot, q2)
-    k = np.diag(robot.joints.stiffness)
-    d = np.diag(robot.joints.damping)
-    kp = np.diag(robot.drives.kp) if servo else np.zeros((2, 2))
-    kd = np.diag(robot.drives.kd) if servo else np.zeros((2, 2))
-    z = np.zeros((2, 2))
-    mm = np.block([[m, z], [z, np.diag(robot.drives.reflected_inertia)]])
-    kk = np.block([[k, -k], [-k, k + kp]])
-    cc = np.block([[d, -d], [-d, d + kd]])
-    tip = np.hstack([jacobian(robot, q1, q2), z])
-    return LinearSystem(mm, kk, cc, ("q1", "q2", "theta_m1", "theta_m2"), ("rad",) * 4, tip,
-                        name="flexible joints + PD servo (4 DOF, linearised)",
-                        metadata={"q1_rad": float(q1), "q2_rad": float(q2)})
+    import dataclasses
+
+    from .flexible_joint import flexible_joint_4dof_system
+    from .models import ModelOptions
+
+    if not servo:
+        robot = dataclasses.replace(robot, drives=dataclasses.replace(robot.drives, kp=(0.0, 0.0), kd=(0.0, 0.0)))
+    return flexible_joint_4dof_system(robot, ModelOptions(q1=float(q1), q2=float(q2)))
 
 
 def servo_forcing(robot: Any, q_ref: Any, dq_ref: Any, tau_ff: Any = 0.0) -> np.ndarray:
@@ -375,3 +376,134 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
         work=s[:, 8] if energy else None, dissipated=s[:, 9] if energy else None,
         nfev=int(sol.nfev), feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol,
     )
+
+
+class ArmPlant:
+    """Vectorised right-hand side of the flexible-joint arm for a batch of B robots (no servo).
+
+    ``derivative(state, tau)`` with state (8, B) = (q, θm, q', θm') and motor torques
+    tau (2, B) [N m, link side] returns d(state)/dt (8, B); the same equations as
+    :func:`simulate` (tested equal).
+    """
+
+    def __init__(self, robots: list) -> None:
+        arms = [lumped_arm(r) for r in robots]
+        self.a_s2 = np.array([a.a * a.s2 for a in arms])
+        self.m11c = np.array([a.j1 + a.j2 + a.m2 * a.a**2 for a in arms])
+        self.j2 = np.array([a.j2 for a in arms])
+        self.k = np.array([[r.joints.stiffness[i] for r in robots] for i in range(2)])
+        self.c = np.array([[r.joints.damping[i] for r in robots] for i in range(2)])
+        self.b = np.array([[r.drives.reflected_inertia[i] for r in robots] for i in range(2)])
+
+    def derivative(self, st: np.ndarray, u: np.ndarray) -> np.ndarray:
+        q, th, dq, w = st[0:2], st[2:4], st[4:6], st[6:8]
+        f = self.k * (th - q) + self.c * (w - dq)
+        cq, sq = np.cos(q[1]), np.sin(q[1])
+        h = -self.a_s2 * sq
+        r1 = f[0] - h * (2.0 * dq[0] * dq[1] + dq[1] * dq[1])
+        r2 = f[1] + h * dq[0] * dq[0]
+        m11 = self.m11c + 2.0 * self.a_s2 * cq
+        m12 = self.j2 + self.a_s2 * cq
+        det = m11 * self.j2 - m12 * m12
+        out = np.empty_like(st)
+        out[0:2] = dq
+        out[2:4] = w
+        out[4] = (self.j2 * r1 - m12 * r2) / det
+        out[5] = (m11 * r2 - m12 * r1) / det
+        out[6:8] = (u - f) / self.b
+        return out
+
+    def rk4_hold(self, st: np.ndarray, u: np.ndarray, dt: float, substeps: int = 2) -> np.ndarray:
+        """Advance the state over ``dt`` [s] with the torques held (zero-order hold), classical RK4."""
+        h = dt / substeps
+        for _ in range(substeps):
+            k1 = self.derivative(st, u)
+            k2 = self.derivative(st + 0.5 * h * k1, u)
+            k3 = self.derivative(st + 0.5 * h * k2, u)
+            k4 = self.derivative(st + h * k3, u)
+            st = st + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return st
+
+
+def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",
+                   dt_out: float = 1e-3, rtol: float = 1e-6, atol: float = 1e-8,
+                   method: str = "RK45") -> list[ServoSimulation]:
+    """Several independent runs of :func:`simulate` integrated together (one vectorised ODE).
+
+    Every run has its own robot (plant) and reference; the references must share
+    their start time and sample step (they are held at their end values up to
+    ``t_end``).  The tolerances are divided by √B for B runs, because solve_ivp
+    controls the RMS error over all components; each run then meets about the
+    tolerance it would alone (the batch equals the single runs within it, tested).
+
+    Returns
+    -------
+    list of ServoSimulation
+        One per run, all on the common output grid from the start to ``t_end``.
+    """
+    if feedforward not in FEEDFORWARDS:
+        raise ConfigError(f"feedforward: must be one of {', '.join(FEEDFORWARDS)} (got {feedforward!r})")
+    from scipy.integrate import solve_ivp
+
+    nb = len(references)
+    if nb == 0 or len(robots) != nb:
+        raise ConfigError("simulate_batch: need one robot per reference (at least one run)")
+    t0 = float(references[0].t[0])
+    dt = float(references[0].t[1] - references[0].t[0])
+    for r in references:
+        if abs(float(r.t[0]) - t0) > 1e-12 or abs(float(r.t[1] - r.t[0]) - dt) > 1e-12 * max(1.0, dt):
+            raise ConfigError("simulate_batch: references must share their start time and sample step")
+    n_grid = max(int(round((t_end - t0) / dt)) + 1, max(r.t.size for r in references))
+    rows = np.empty((n_grid, 6, nb))
+    for b, (robot, ref) in enumerate(zip(robots, references)):
+        ff = feedforward_torque(robot, ref, feedforward)
+        data = np.hstack([ref.q, ref.dq, ff])
+        rows[: ref.t.size, :, b] = data
+        rows[ref.t.size:, :, b] = data[-1]
+    plant = ArmPlant(robots)
+    kp = np.array([[r.drives.kp[i] for r in robots] for i in range(2)])
+    kd = np.array([[r.drives.kd[i] for r in robots] for i in range(2)])
+    last = n_grid - 1
+
+    def lookup(t: float) -> np.ndarray:
+        s = (t - t0) / dt
+        if s <= 0.0:
+            return rows[0]
+        if s >= last:
+            return rows[last]
+        i = int(s)
+        w = s - i
+        return rows[i] * (1.0 - w) + rows[i + 1] * w
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        st = y.reshape(8, nb)
+        r = lookup(t)
+        u = kp * (r[0:2] - st[2:4]) + kd * (r[2:4] - st[6:8]) + r[4:6]
+        return plant.derivative(st, u).ravel()
+
+    s0 = np.zeros((8, nb))
+    r0 = rows[0]
+    s0[0:2] = r0[0:2]
+    s0[2:4] = r0[0:2]
+    s0[4:6] = r0[2:4]
+    s0[6:8] = r0[2:4]
+    n_out = max(2, int(round((t_end - t0) / dt_out)) + 1)
+    t_eval = np.linspace(t0, t_end, n_out)
+    scale = math.sqrt(nb)
+    sol = solve_ivp(rhs, (t0, t_end), s0.ravel(), method=method, t_eval=t_eval, rtol=rtol / scale,
+                    atol=atol / scale, max_step=4.0 * dt)
+    if not sol.success:
+        raise RuntimeError(f"servo simulation failed: {sol.message}")
+    y = sol.y.reshape(8, nb, -1)
+    out = []
+    for b, robot in enumerate(robots):
+        q, th, dq, w = (y[i:i + 2, b].T for i in (0, 2, 4, 6))
+        grid = t0 + dt * np.arange(n_grid)
+        refs = np.stack([np.interp(sol.t, grid, rows[:, j, b]) for j in range(6)], -1)
+        tau = (np.asarray(robot.drives.kp) * (refs[:, 0:2] - th) + np.asarray(robot.drives.kd) * (refs[:, 2:4] - w)
+               + refs[:, 4:6])
+        x, yy = forward(robot, q[:, 0], q[:, 1])
+        out.append(ServoSimulation(t=sol.t, q=q, dq=dq, theta=th, dtheta=w, q_ref=refs[:, 0:2], tau=tau, x=x, y=yy,
+                                   work=None, dissipated=None, nfev=int(sol.nfev), feedforward=feedforward,
+                                   rtol=rtol, atol=atol))
+    return out

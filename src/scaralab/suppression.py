@@ -7,7 +7,10 @@ Methods (all on the same tool path and nominal duration):
 * ``zv``, ``zvd``, ``ei`` — the shaper for the dominant mode at the end pose;
 * ``zvd-2mode``  — ZVD shapers for both underdamped modes, convolved;
 * ``pd-linear``  — the PD servo on the linearised model (like-for-like with preview);
-* ``preview``    — the LQ preview controller on the linearised model.
+* ``preview``    — the LQ preview controller on the linearised model, full state measured;
+* ``preview-nonlinear`` — the same controller as a sampled-data loop on the nonlinear arm;
+* ``preview-observer`` — the same with the state estimated from the motor
+  encoders by a Kalman predictor designed on the nominal model.
 
 Robustness at ±20 %: the methods are designed on the nominal robot and run on
 arms whose joint stiffnesses are scaled so that the dominant closed-loop
@@ -26,12 +29,15 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .moves import MoveResult, ToolReference, run_move
+from .moves import MovePlan, ToolReference, plan_move, run_moves
 from .shaping import SensitivityCurves, closed_loop_modes, sensitivity_curves
 
-__all__ = ["METHODS", "Comparison", "compare_methods", "scaled_stiffness", "dominant_mode", "frequency_error_arm"]
+__all__ = ["METHODS", "UNSTABLE_MM", "Comparison", "compare_methods", "scaled_stiffness", "dominant_mode", "frequency_error_arm"]
 
-METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview")
+METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-nonlinear",
+           "preview-observer")
+# residuals above this are reported as a diverging (unstable) closed loop
+UNSTABLE_MM = 1.0e3
 
 
 def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
@@ -50,7 +56,7 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
     def err(f: float) -> float:
         return dominant_mode(scaled_stiffness(robot, f), q1, q2).omega / w0 - ratio
 
-    f = brentq(err, 0.2, 5.0, xtol=1e-10)
+    f = brentq(err, 0.2, 5.0, xtol=1e-9)
     return scaled_stiffness(robot, f), f * f
 
 
@@ -131,7 +137,9 @@ class Comparison:
 
 
 def _fmt(v: float) -> str:
-    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.4g}"
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return "unstable" if v > UNSTABLE_MM else f"{v:.4g}"
 
 
 def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], *, law: str = "quintic",
@@ -169,10 +177,9 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
     w0 = dominant_mode(robot, *q_end)
     ratios = tuple(dominant_mode(arms[k], *q_end).omega / w0.omega for k in ("minus20", "plus20") if k in arms)
 
-    def run(method: str, plant: Any) -> MoveResult:
+    def plan(method: str, plant: Any) -> MovePlan:
         window = settle_window if plant is robot else robustness_window
-        kw: dict[str, Any] = dict(settle_window=window, band_mm=band_mm, plant=plant, rtol=rtol, atol=atol,
-                                  label=method)
+        kw: dict[str, Any] = dict(settle_window=window, band_mm=band_mm, plant=plant, label=method)
         ref = base_ref
         if method == "s-curve":
             ref = make_reference("s-curve")
@@ -184,15 +191,21 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
             kw["linear"] = True
         elif method == "preview":
             kw.update(controller="preview", preview_horizon=preview_horizon)
-        res = run_move(robot, ref, **kw)
-        if on_run is not None:
-            on_run(method)
-        return res
+        elif method == "preview-nonlinear":
+            kw.update(controller="preview", preview_horizon=preview_horizon, linear=False)
+        elif method == "preview-observer":
+            kw.update(controller="preview", preview_horizon=preview_horizon, observer=True)
+        return plan_move(robot, ref, **kw)
+
+    keys = [(m, a) for m in methods for a in arms]
+    plans = [plan(m, arms[a]) for m, a in keys]
+    done = run_moves(plans, rtol, atol, on_done=None if on_run is None else (lambda i: on_run(keys[i][0])))
+    out_all = {key: res for key, res in zip(keys, done)}
 
     rows, results = [], {}
     unshaped_on: dict[str, float] = {}
     for method in methods:
-        out = {name: run(method, arm) for name, arm in arms.items()}
+        out = {a: out_all[(method, a)] for a in arms}
         nom = out["nominal"]
         results[method] = nom
         if method == "unshaped":
@@ -208,6 +221,7 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
             "max_tracking_error_mm": nom.max_tracking_error_mm,
             "peak_torque_nm": list(nom.peak_torque_nm),
             "model": nom.model,
+            "stable": all(r.residual_amplitude_mm <= UNSTABLE_MM for r in out.values()),
         })
         for k in out:
             if k in unshaped_on:
