@@ -128,7 +128,7 @@ def case_report(ctx: Context) -> Row:
     row.notes.append("where the time goes (one process): building the sections "
                      f"{sum(sections.values()):.3g} s (slowest " + ", ".join(f"{k} {v:.2g} s" for k, v in top)
                      + f"); encoding its {probe['figures']} figures " + ", ".join(f"{k} {v:.3g} s" for k, v in enc.items())
-                     + " (slowest figures, all three formats: " + ", ".join(f"{k} {v:.2g} s" for k, v in slow_figs) + ")")
+                     + " (slowest PNGs: " + ", ".join(f"{k} {v:.2g} s" for k, v in slow_figs) + ")")
     return row
 
 
@@ -140,23 +140,22 @@ robot, times, t = load_robot(None), {}, [time.perf_counter()]
 def done(spec):
     now = time.perf_counter(); times[spec.split(':')[-1]] = now - t[0]; t[0] = now
 built = build_sections(robot, ReportOptions(), on_section=done)
-# the three encodings write_report makes of every figure: PNG file, SVG file, embedded PNG
-enc = {"png_130dpi": 0.0, "svg": 0.0, "png_110dpi_embedded": 0.0}
+# the encodings of every figure: the PNG the report writes and embeds (110 dpi), and the SVG
+# that `scaralab report --svg` adds
+enc = {"png_110dpi": 0.0, "svg_with_--svg": 0.0}
 per_fig = {}
 for s in built:
     for name, fig in s.figures.items():
-        per_fig[name] = 0.0
-        for key, kw in (("png_130dpi", dict(format="png", dpi=130)), ("svg", dict(format="svg")),
-                        ("png_110dpi_embedded", dict(format="png", dpi=110))):
-            t0 = time.perf_counter(); fig.savefig(io.BytesIO(), **kw); dt = time.perf_counter() - t0
-            enc[key] += dt; per_fig[name] += dt
+        t0 = time.perf_counter(); fig.savefig(io.BytesIO(), format="png", dpi=110); dt = time.perf_counter() - t0
+        enc["png_110dpi"] += dt; per_fig[name] = dt
+        t0 = time.perf_counter(); fig.savefig(io.BytesIO(), format="svg"); enc["svg_with_--svg"] += time.perf_counter() - t0
 print(json.dumps({"sections": times, "encoding": enc, "figures": len(per_fig), "per_figure": per_fig}))
 """
 
 
 def _section_times(env: dict[str, str]) -> dict[str, Any]:
-    """Build time [s] of each report section and the encoding time of its figures by format, in one
-    child process (imports counted in the first section)."""
+    """Build time [s] of each report section and the encoding time of its figures (PNG as the report
+    writes it, SVG as ``--svg`` adds it), in one child process (imports counted in the first section)."""
     import json
     import subprocess
     import sys
