@@ -147,20 +147,7 @@ def forward(robot: Any, q1: Any, q2: Any) -> tuple[np.ndarray, np.ndarray]:
     a, b = link_lengths(robot)
     q1 = np.asarray(q1, dtype=float)
     t2 = q1 + np.asarray(q2, dtype=float)
-    if t2.ndim == 0:
-        return a * np.cos(q1) + b * np.cos(t2), a * np.sin(q1) + b * np.sin(t2)
-    # a cos q1 + b cos t2 (and the sines) with the same operations, in place: fewer temporaries
-    q1 = np.broadcast_to(q1, t2.shape)
-    x, y = np.cos(q1), np.sin(q1)
-    x *= a
-    y *= a
-    tmp = np.cos(t2)
-    tmp *= b
-    x += tmp
-    np.sin(t2, out=tmp)
-    tmp *= b
-    y += tmp
-    return x, y
+    return a * np.cos(q1) + b * np.cos(t2), a * np.sin(q1) + b * np.sin(t2)
 
 
 def elbow(robot: Any, q1: Any, q2: Any = None) -> tuple[np.ndarray, np.ndarray]:
