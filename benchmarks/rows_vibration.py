@@ -52,8 +52,8 @@ def case_modal_map(ctx: Context) -> Row:
     row.extra["max_rel_diff_vs_eigh_loop"] = rel
     row.extra["eigh_loop_s_per_pose"] = t_loop
     row.extra["eigh_loop_extrapolated_s"] = t_loop * n
-    if hasattr(pose_modal, "eigh_batched") or optional("scaralab.modal_batch") is not None:
-        modal_batch = optional("scaralab.modal_batch")
+    modal_batch = optional("scaralab.modal_batch")
+    if modal_batch is not None:
         mm = dynamics.mass_matrix(robot, q2)
         row.extra["with_mode_shapes_s"] = time_call(lambda: modal_batch.eigh_batched(k, mm, vectors=True),
                                                     max(2, ctx.sizes.repeats // 2)).median_s
