@@ -96,7 +96,10 @@ def case_frf(ctx: Context) -> Row:
     c = np.stack([s.damping_matrix for s in systems])
     t = np.stack([s.tip_matrix for s in systems])
 
-    def ours() -> None:
+    def ours() -> None:  # the library's pose-batched tip FRF (all poses x frequencies at once)
+        tip_response.pose_tip_frf(robot, 0.0, q2, freq_hz)
+
+    def per_pose_loop() -> None:  # the single-system API, looped over the poses
         for s in systems:
             tip_response.tip_frf(s, freq_hz)
 
@@ -110,6 +113,8 @@ def case_frf(ctx: Context) -> Row:
         row.ours_s = time_call(ours, reps, warmup=0 if not ctx.smoke else 1).median_s
         row.bare_s = time_call(lambda: kernels.frf_tip_rational(m, c, k, t, omega), max(2, reps)).median_s
         row.extra["batched_solve_s"] = time_call(solve, 1, warmup=0).median_s
+        row.extra["per_pose_loop_s"] = time_call(per_pose_loop, 1, warmup=0).median_s
+        batched = tip_response.pose_tip_frf(robot, 0.0, q2[npose // 2], freq_hz)
         i = npose // 2
         ref = tip_response.tip_frf(systems[i], freq_hz)
         ref = np.asarray(getattr(ref, "receptance", getattr(ref, "h", ref)))
@@ -119,8 +124,11 @@ def case_frf(ctx: Context) -> Row:
         err = float(np.abs(ref[ok] - fused[ok]).max() / np.abs(ref[ok]).max())
         row.extra["max_rel_diff_fused_vs_ours"] = err
         row.notes.append(f"|fused - tip_frf| / max <= {err:.1e} at q2 = {q2[i]:.3f} rad")
-    row.notes.append("scaralab: a Python loop over poses of tip_response.tip_frf (vectorised over frequencies); no "
-                     "pose-batched FRF exists. Baseline: the same T D⁻¹ Tᵀ fused into one rational "
+    if ref.shape == batched.shape:
+        ok = np.isfinite(ref).all(axis=(-2, -1))
+        row.extra["max_rel_diff_batched_vs_per_pose"] = float(np.abs(ref[ok] - batched[ok]).max() / np.abs(ref[ok]).max())
+    row.notes.append("scaralab: tip_response.pose_tip_frf, all poses at once (the per-pose loop of tip_response.tip_frf "
+                     f"takes {fmt_seconds(row.extra['per_pose_loop_s'])}). Baseline: the same T D⁻¹ Tᵀ fused into one rational "
                      "function per entry (adjugate, det D as a polynomial in jω), all poses at once in cache-sized blocks; "
                      f"the textbook batched route, np.linalg.solve on all poses × frequencies, takes "
                      f"{fmt_seconds(row.extra['batched_solve_s'])}; "
@@ -133,9 +141,8 @@ def case_frf(ctx: Context) -> Row:
         with np.errstate(all="ignore"):
             row.extra["receptance_loop_s"] = time_call(joint, reps, warmup=0 if not ctx.smoke else 1).median_s
         row.notes.append(f"the joint-space receptance alone (frequency_response.receptance) looped over the poses: "
-                         f"{fmt_seconds(row.extra['receptance_loop_s'])}, so the rest of tip_frf (tip transform "
-                         f"T H Tᵀ on stacked 2×2 complex matrices, checks) costs about "
-                         f"{fmt_seconds(max(0.0, row.ours_s - row.extra['receptance_loop_s']))}")
+                         f"{fmt_seconds(row.extra['receptance_loop_s'])}, of the per-pose loop's "
+                         f"{fmt_seconds(row.extra['per_pose_loop_s'])}")
     scale = 1e7 / (nf * npose)
     row.checks.append(Check("time for 1e4 × 1e3", row.ours_s * scale, TARGET_FRF_S, "<=", " s",
                             "smoke: scaled to 1e7 pose-frequencies" if ctx.smoke else ""))

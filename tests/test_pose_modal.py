@@ -336,3 +336,43 @@ def test_mode_tracking_where_modes_approach_without_crossing():
     assert gap.min() < 0.07
     assert np.array_equal(res.order, np.broadcast_to([0, 1], res.order.shape))
     assert np.einsum("sii->si", mb.mac(res.mode_shapes[:-1], res.mode_shapes[1:])).min() > 0.99
+
+
+def test_pose_tip_frf_equals_tip_frf_per_pose():
+    # The pose-batched fused rational form (2 DOF) and batched solves (4 DOF) equal the per-pose
+    # tip_frf built on the shared receptance, with and without damping.
+    import dataclasses
+
+    import numpy as np
+
+    from scaralab.models import ModelOptions, build_system
+    from scaralab.robot import Joints, Scara
+    from scaralab.tip_response import pose_tip_frf, tip_frf
+
+    freq = np.linspace(0.0, 30.0, 301)
+    q1 = np.array([[0.2, -1.0], [2.0, 0.0]])
+    q2 = np.array([[0.3, 1.2], [2.5, -0.7]])
+    for robot in (Scara.paper(), dataclasses.replace(Scara.paper(), joints=Joints((900.0, 400.0), (2.0, 0.5)))):
+        for model in ("flexible-joint", "flexible-joint-4dof"):
+            h = pose_tip_frf(robot, q1, q2, freq, model=model, block=64)
+            assert h.shape == (2, 2, freq.size, 2, 2)
+            for idx in np.ndindex(q1.shape):
+                ref = tip_frf(build_system(robot, model, ModelOptions(q1=q1[idx], q2=q2[idx])), freq).receptance
+                ok = np.isfinite(ref).all(axis=(-2, -1))
+                scale = np.abs(ref[ok]).max()
+                assert np.abs(h[idx][ok] - ref[ok]).max() <= 1e-10 * scale
+
+
+def test_pose_tip_frf_rejects_bad_input():
+    import pytest
+
+    from scaralab.errors import ConfigError
+    from scaralab.robot import Scara
+    from scaralab.tip_response import pose_tip_frf
+
+    with pytest.raises(ConfigError, match="freq_hz"):
+        pose_tip_frf(Scara.paper(), 0.0, 1.0, [-1.0])
+    with pytest.raises(ConfigError, match="--model"):
+        pose_tip_frf(Scara.paper(), 0.0, 1.0, [1.0], model="paper")
+    with pytest.raises(ConfigError, match="finite"):
+        pose_tip_frf(Scara.paper(), float("nan"), 1.0, [1.0])

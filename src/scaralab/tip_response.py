@@ -29,6 +29,7 @@ from .errors import ConfigError, InvalidSystemError
 from .modal_batch import eigh_batched, natural_frequencies_hz, sym2_eig
 
 __all__ = [
+    "pose_tip_frf",
     "TipModes",
     "tip_modes",
     "TipCompliance",
@@ -255,3 +256,113 @@ def tip_frf(system: Any, freq_hz: Any) -> TipFRF:
         h = t @ receptance(system, 2.0 * np.pi * f) @ t.T
     lam, _ = eigh_batched(system.stiffness_matrix, system.mass_matrix, vectors=False)
     return TipFRF(f, h, natural_frequencies_hz(lam), system.name)
+
+
+def _adjugate(x: np.ndarray) -> np.ndarray:
+    """Adjugate of 2x2 matrices, shape (..., 2, 2)."""
+    out = np.empty(np.broadcast_shapes(x.shape))
+    out[..., 0, 0] = x[..., 1, 1]
+    out[..., 1, 1] = x[..., 0, 0]
+    out[..., 0, 1] = -x[..., 0, 1]
+    out[..., 1, 0] = -x[..., 1, 0]
+    return out
+
+
+def _det2(x: np.ndarray) -> np.ndarray:
+    return x[..., 0, 0] * x[..., 1, 1] - x[..., 0, 1] * x[..., 1, 0]
+
+
+def _cross2(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The mixed term of det(x + y) for 2x2 matrices: det(x + y) = det x + cross + det y."""
+    return x[..., 0, 0] * y[..., 1, 1] + y[..., 0, 0] * x[..., 1, 1] - x[..., 0, 1] * y[..., 1, 0] - y[..., 0, 1] * x[..., 1, 0]
+
+
+def pose_tip_frf(robot: Any, q1: Any, q2: Any, freq_hz: Any, model: str = "flexible-joint",
+                 block: int = 1 << 16) -> np.ndarray:
+    """Tool-point receptance of a flexible-joint model at many poses and frequencies at once.
+
+    H(q, w) = T(q) (K - w^2 M(q) + i w C)^-1 T(q)^T [m/N], the batched form of
+    :func:`tip_frf`.  For the 2-DOF model it is evaluated as one rational function
+    per entry: with s = i w and D(s) = K + s C + s^2 M, the 2x2 adjugate is linear,
+    so T D^-1 T^T = (T adj K T^T + s T adj C T^T + s^2 T adj M T^T) / det D(s), and
+    det D(s) is a quartic in s with real per-pose coefficients (exact for any
+    damping).  Poses are processed in blocks of about ``block`` pose-frequencies
+    so the temporaries stay small.  The 4-DOF model uses batched linear solves.
+
+    Parameters
+    ----------
+    robot : Scara
+    q1, q2 : array_like
+        Poses [rad], broadcastable, shape (...).
+    freq_hz : array_like, shape (F,)
+        Frequencies [Hz], finite and >= 0.
+    model : {"flexible-joint", "flexible-joint-4dof"}
+
+    Returns
+    -------
+    ndarray of complex, shape (..., F, 2, 2)
+        H[..., f, i, j]: tip deflection i (x, y) per unit tip force j (x, y) [m/N];
+        infinite exactly at an undamped natural frequency.
+
+    Examples
+    --------
+    >>> from scaralab.robot import Scara
+    >>> h = pose_tip_frf(Scara.paper(), 0.0, [0.5, 1.5], [0.0, 2.0])
+    >>> h.shape
+    (2, 2, 2, 2)
+    >>> bool(np.allclose(h[1, 0].real, pose_tip_compliance(Scara.paper(), 0.0, 1.5).compliance))
+    True
+    """
+    from . import flexible_joint as fj
+
+    if model not in ("flexible-joint", "flexible-joint-4dof"):
+        raise ConfigError(f"--model: the pose-batched tip FRF needs a flexible-joint model (got {model!r})")
+    fj.check_robot(robot)
+    f = np.atleast_1d(np.asarray(freq_hz, dtype=float))
+    if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f < 0):
+        raise ConfigError("freq_hz: frequencies must be finite and >= 0 Hz")
+    q1, q2 = np.broadcast_arrays(np.asarray(q1, dtype=float), np.asarray(q2, dtype=float))
+    if not (np.all(np.isfinite(q1)) and np.all(np.isfinite(q2))):
+        raise ConfigError("q1, q2: pose angles must be finite")
+    shape = q1.shape
+    q1, q2 = q1.ravel(), q2.ravel()
+    w = 2.0 * np.pi * f
+    n = 2 if model == "flexible-joint" else 4
+    m, k, c = (fj.matrices_2dof if n == 2 else fj.matrices_4dof)(robot, q2)
+    t = fj.tip_matrix(robot, q1, q2, n)
+    tt = np.swapaxes(t, -1, -2)
+    out = np.empty((q1.size, f.size, 2, 2), dtype=complex)
+    step = max(1, block // max(1, f.size))
+    if n == 2:
+        e0, e1 = _det2(k), _cross2(k, c)
+        e2, e3, e4 = _cross2(k, m) + _det2(c), _cross2(c, m), _det2(m)
+        nk, nc, nm = (t @ _adjugate(x) @ tt for x in (np.broadcast_to(k, m.shape), np.broadcast_to(c, m.shape), m))
+        e0, e1 = np.broadcast_to(e0, e4.shape), np.broadcast_to(e1, e4.shape)
+        w1 = w[None, :]
+        w2 = w1 * w1
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for lo in range(0, q1.size, step):
+                p = slice(lo, lo + step)
+                # s = i w: s^2 = -w^2, s^3 = -i w^3, s^4 = w^4
+                den = (e0[p, None] - e2[p, None] * w2 + e4[p, None] * (w2 * w2)) + 1j * (w1 * (e1[p, None] - e3[p, None] * w2))
+                inv = 1.0 / den
+                zero = den == 0  # exactly at an undamped natural frequency: infinite, not NaN
+                if zero.any():
+                    inv[zero] = np.inf
+                for a, b in ((0, 0), (0, 1), (1, 1)):
+                    num = (nk[p, None, a, b] - nm[p, None, a, b] * w2) + 1j * (nc[p, None, a, b] * w1)
+                    num *= inv
+                    out[p, :, a, b] = num
+                out[p, :, 1, 0] = out[p, :, 0, 1]
+    else:
+        for lo in range(0, q1.size, step):
+            p = slice(lo, lo + step)
+            ww = w[None, :, None, None]
+            dyn = k - ww * ww * m[p, None] + 1j * ww * c
+            rhs = np.broadcast_to(tt[p, None], dyn.shape[:-1] + (2,)).astype(complex)
+            try:
+                out[p] = t[p, None] @ np.linalg.solve(dyn, rhs)
+            except np.linalg.LinAlgError:
+                raise ConfigError("freq_hz: a frequency coincides with an undamped natural frequency "
+                                  "(the receptance is infinite there); add damping or move the grid") from None
+    return out.reshape(shape + (f.size, 2, 2))
