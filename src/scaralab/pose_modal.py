@@ -106,9 +106,24 @@ def pose_frequencies_hz(robot: Any, q2: Any, model: str = "flexible-joint", arm:
     array([[ 2.939, 19.575],
            [ 3.81 ,  9.978]])
     """
-    m, k, _ = pose_matrices(robot, q2, model, arm)
-    lam, _ = eigh_batched(k, m, vectors=False)
-    return natural_frequencies_hz(lam)
+    q2 = np.asarray(q2, dtype=float)
+    if arm is not None or q2.size <= _BLOCK:
+        m, k, _ = pose_matrices(robot, q2, model, arm)
+        lam, _ = eigh_batched(k, m, vectors=False)
+        return natural_frequencies_hz(lam)
+    # large maps in blocks: the eigen temporaries stay bounded (and in cache)
+    flat = q2.ravel()
+    out = None
+    for lo in range(0, flat.size, _BLOCK):
+        m, k, _ = pose_matrices(robot, flat[lo:lo + _BLOCK], model)
+        lam, _ = eigh_batched(k, m, vectors=False)
+        if out is None:
+            out = np.empty(flat.shape + lam.shape[-1:])
+        out[lo:lo + _BLOCK] = natural_frequencies_hz(lam)
+    return out.reshape(q2.shape + out.shape[-1:])
+
+
+_BLOCK = 1 << 16  # poses per block of pose_frequencies_hz
 
 
 def _q2_range(robot: Any) -> tuple[float, float]:
