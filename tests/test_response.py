@@ -204,3 +204,26 @@ def test_critical_damping_closed_forms():
     forced = harmonic_response(s, T, [1.0], 0.7, 0.2, [x0], [v0])
     ref = reference_response(s, T, lambda tau: np.array([np.sin(0.7 * tau + 0.2)]), [x0], [v0])
     assert np.abs(forced.q - ref.q).max() < 1e-8
+
+
+def test_load_helpers_match_the_closed_form_loads():
+    # harmonic_load / history_load are the loads of harmonic_response / forced_response,
+    # so solve_ivp driven by them reproduces the closed forms.
+    import numpy as np
+
+    from scaralab.models import build_system
+    from scaralab.response import (forced_response, harmonic_load, harmonic_response, history_load,
+                                   reference_response, time_grid)
+    from scaralab.robot import Scara
+
+    s = build_system(Scara.paper(), "paper")
+    t = time_grid(5.0, 0.01)
+    assert t[0] == 0.0 and t[-1] == 5.0 and t.size == 501
+    f = np.array([1.0, 0.5])
+    closed = harmonic_response(s, t, f, 2.0, 0.3)
+    ref = reference_response(s, t, harmonic_load(f, 2.0, 0.3))
+    assert np.abs(closed.q - ref.q).max() <= 1e-8
+    values = np.sin(1.3 * t) * np.exp(-t)
+    hist = forced_response(s, t, np.outer(values, f))
+    ref = reference_response(s, t, history_load(t, values, f))
+    assert np.abs(hist.q - ref.q).max() <= 1e-6 * np.abs(hist.q).max()

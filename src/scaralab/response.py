@@ -38,6 +38,9 @@ __all__ = [
     "harmonic_response",
     "forced_response",
     "reference_response",
+    "time_grid",
+    "harmonic_load",
+    "history_load",
     "energy",
     "modal_amplitudes",
     "is_classically_damped",
@@ -326,6 +329,27 @@ def forced_response(system: LinearSystem, t, force, q0=None, v0=None, label: str
     _, _, x = lsim((a, b, np.eye(2 * n), np.zeros((2 * n, n))), u, t - t[0], X0=x0, interp=True)
     x = np.asarray(x).reshape(t.size, 2 * n)
     return _finish(system, t, x[:, :n].copy(), x[:, n:].copy(), label, "lsim-foh")
+
+
+def time_grid(t_end: float, dt: float) -> np.ndarray:
+    """Equally spaced times 0, dt, ..., t_end [s] (t_end included when it is a multiple of dt)."""
+    return np.arange(0.0, t_end + 0.5 * dt, dt)
+
+
+def harmonic_load(force, omega: float, phase: float = 0.0):
+    """The generalized force Q(t) = force sin(Ωt + ψ) [N m] as a callable of a scalar time, for
+    :func:`reference_response` (the load of :func:`harmonic_response`)."""
+    f = np.asarray(force, dtype=float)
+    return lambda tau: f * np.sin(omega * tau + phase)
+
+
+def history_load(t, values, force):
+    """The generalized force Q(t) = force · values(t) [N m], linear between the samples ``(t, values)``,
+    as a callable of a scalar time (the load of :func:`forced_response` for ``np.outer(values, force)``)."""
+    t = np.asarray(t, dtype=float)
+    values = np.asarray(values, dtype=float)
+    f = np.asarray(force, dtype=float)
+    return lambda tau: f * np.interp(tau, t, values)
 
 
 def reference_response(system: LinearSystem, t, force=None, q0=None, v0=None,

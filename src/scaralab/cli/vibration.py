@@ -188,7 +188,8 @@ def register(app: typer.Typer) -> None:
         import numpy as np
 
         from ..modal import modal_analysis
-        from ..response import forced_response, free_response, harmonic_response, reference_response
+        from ..response import (forced_response, free_response, harmonic_load, harmonic_response, history_load,
+                                reference_response, time_grid)
 
         if pose is not None:
             q1_deg, q2_deg = _pose_deg(config, pose, branch, q1_deg, q2_deg)
@@ -200,7 +201,7 @@ def register(app: typer.Typer) -> None:
             from ..errors import ConfigError
 
             raise ConfigError(f"--dt: too many steps ({t_end / dt:.3g} > 2e6); increase --dt or reduce --t-end")
-        t = np.arange(0.0, t_end + 0.5 * dt, dt)
+        t = time_grid(t_end, dt)
         q0 = None if q0_deg is None else np.radians(_floats(q0_deg, "--q0-deg", system.n))
         v0 = None if v0_deg_s is None else np.radians(_floats(v0_deg_s, "--v0-deg-s", system.n))
         if history is not None:
@@ -224,15 +225,12 @@ def register(app: typer.Typer) -> None:
         data["load"] = label
         data["excitation_frequency_hz"] = None if (free or history is not None) else freq_hz
         if check:
-            psi = math.radians(phase_deg)
             if history is not None:
-                def load_fn(tau):
-                    return fvec * np.interp(tau, t, values)
+                load_fn = history_load(t, values, fvec)
             elif free:
                 load_fn = None
             else:
-                def load_fn(tau):
-                    return fvec * np.sin(w * tau + psi)
+                load_fn = harmonic_load(fvec, w, math.radians(phase_deg))
             ref = reference_response(system, t, load_fn, q0, v0)
             data["max_difference_vs_solve_ivp_rad"] = float(np.abs(ref.q - res.q).max())
         table = _table(f"Time response of {system.name} ({label})", ["quantity", "max |value|"],
