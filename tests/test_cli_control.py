@@ -48,6 +48,7 @@ def test_move_preview_and_table_output(capsys):
     (["--from", "1.5,0", "--to", "2.0,0"], "singular"),
     (["--duration", "0"], "--duration"),
     (["--duration", "-1", "--from", "0.9,1", "--to", "1.1,1"], "--duration"),
+    (["--duration", "1e-9", "--from", "0.9,1", "--to", "1.1,1"], "--duration"),
     (["--from", "0.9,1"], "--from/--to"),
     (["--cycle", "standard", "--from", "0.9,1", "--to", "1.1,1"], "--cycle"),
     (["--cycle", "fast"], "--cycle"),

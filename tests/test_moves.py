@@ -100,6 +100,18 @@ def test_bad_moves_are_refused():
         run_move(ROBOT, point_to_point_reference(START, END, 0.3), controller="fuzzy")
 
 
+def test_moves_shorter_than_a_few_samples_are_refused():
+    # a duration below the sample step used to shrink the reference grid to the duration itself,
+    # so a 1 ns move asked for a 3e9-sample settling simulation (MemoryError traceback)
+    for bad in (1e-9, 1e-6, 0.009):
+        with pytest.raises(ConfigError, match="--duration: must be >= 10 samples"):
+            point_to_point_reference(START, END, bad)
+        with pytest.raises(ConfigError, match="--duration: must be >= 10 samples"):
+            standard_cycle_reference(ROBOT, bad)
+    ref = point_to_point_reference(START, END, 0.01)  # exactly 10 samples is a move
+    assert ref.t.size == 11 and ref.end_time == pytest.approx(0.01)
+
+
 def test_shaped_move_reduces_residual_vibration_on_the_nonlinear_model(short_moves):
     # reported, not assumed: the ZVD-shaped move leaves less than a fifth of the unshaped residual here
     _, (unshaped, shaped) = short_moves

@@ -14,7 +14,7 @@ kinematics of the simulated *link* angles:
 * ``max_tracking_error_mm``: peak |p(t) − p_cmd(t)| during the commanded
   (shaped) reference;
 * ``residual_amplitude_mm``: peak |p(t) − p_target| over the window after the
-  reference ends (default 1 s);
+  reference ends (the simulated settling window, default 3 s);
 * ``settling_time_s``: time after the reference ends until |p − p_target|
   stays inside the band (default ±0.02 mm, about a SCARA's repeatability);
   NaN (JSON null) if it does not settle within the simulated window;
@@ -93,18 +93,29 @@ def _law(law: str) -> Any:
     return _traj.time_law(law)
 
 
-def _check_duration(duration: float, option: str = "--duration") -> float:
+MIN_SAMPLES = 10  # shortest move, in reference samples (a time law needs a few samples to exist)
+
+
+def _check_duration(duration: float, dt: float = 1e-3, option: str = "--duration") -> float:
     d = float(duration)
     if not (math.isfinite(d) and d > 0.0):
         raise ConfigError(f"{option}: must be a finite duration > 0 s (got {duration!r})")
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ConfigError(f"dt: must be a finite sample time > 0 s (got {dt!r})")
+    if d < MIN_SAMPLES * dt * (1.0 - 1e-9):
+        # shorter moves are sampled on a grid of step `duration` (trajectory.time_grid), so the
+        # settling window would be simulated on billions of samples
+        raise ConfigError(f"{option}: must be >= {MIN_SAMPLES} samples of {dt:g} s, i.e. >= {MIN_SAMPLES * dt:g} s "
+                          f"(got {duration!r})")
     return d
 
 
 def point_to_point_reference(start: tuple[float, float], end: tuple[float, float], duration: float,
                              law: str = "quintic", dt: float = 1e-3) -> ToolReference:
     """A straight rest-to-rest tool move from ``start`` to ``end`` [m] in ``duration`` [s]
-    (:func:`scaralab.trajectory.point_to_point`)."""
-    duration = _check_duration(duration)
+    (:func:`scaralab.trajectory.point_to_point`); ``duration`` must span at least
+    ``MIN_SAMPLES`` samples of ``dt`` [s]."""
+    duration = _check_duration(duration, dt)
     if math.dist(start, end) <= 0.0:
         raise ConfigError("--from/--to: the start and end points must differ")
     tip = _traj.point_to_point(start, end, duration, _law(law), dt)
@@ -116,8 +127,9 @@ def point_to_point_reference(start: tuple[float, float], end: tuple[float, float
 def standard_cycle_reference(robot: Any, duration: float = 1.5, law: str = "quintic", dt: float = 1e-3,
                              **kwargs: Any) -> ToolReference:
     """The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back) of
-    :func:`scaralab.trajectory.standard_cycle` (centre 0.7 (a + b) on +x, moving across the arm)."""
-    duration = _check_duration(duration)
+    :func:`scaralab.trajectory.standard_cycle` (centre 0.7 (a + b) on +x, moving across the arm);
+    ``duration`` must span at least ``MIN_SAMPLES`` samples of ``dt`` [s]."""
+    duration = _check_duration(duration, dt)
     tip = _traj.standard_cycle(robot, duration=duration, dt=dt, law=_law(law), **kwargs)
     return ToolReference(tip, float(tip.t[-1]), f"{law} {tip.label}")
 
