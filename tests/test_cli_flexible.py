@@ -60,6 +60,8 @@ def test_modal_map_4dof_with_config_and_outputs(tmp_path, capsys):
     (["modal-map", "--grid", "1"], "--grid"),
     (["modal-map", "--q2-points", "0"], "--q2-points"),
     (["modal-map", "--grid", "many"], "--grid"),
+    (["modal-map", "--grid", "100000"], "--grid"),  # used to die allocating a 75 GiB meshgrid
+    (["modal-map", "--q2-points", "100000000"], "--q2-points"),  # used to die with MemoryError
 ])
 def test_bad_input_exit_2_with_one_line(argv, needle, capsys):
     code, out, err = run(argv, capsys)

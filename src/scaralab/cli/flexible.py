@@ -9,7 +9,12 @@ import typer
 
 from .common import ConfigOption, JsonOption, OutOption, console, emit, load, out_dir, progress
 
-__all__ = ["register", "parse_floats"]
+__all__ = ["register", "parse_floats", "MAX_GRID", "MAX_Q2_POINTS"]
+
+# CLI sizes beyond which the dense outputs (JSON of every map value, meshgrids) exhaust memory;
+# the library functions take explicit arrays for larger studies
+MAX_GRID = 2001  # 4e6 map points per branch
+MAX_Q2_POINTS = 100001
 
 
 def parse_floats(text: str | None, option: str) -> list[float]:
@@ -61,10 +66,10 @@ def register(app: typer.Typer) -> None:
         check_pose_model(model)
         check_branch(branch)
         robot = load(config)
-        if q2_points < 2:
-            raise ConfigError(f"--q2-points: need at least 2 (got {q2_points})")
-        if grid < 2:
-            raise ConfigError(f"--grid: need at least 2 points per axis (got {grid})")
+        if not 2 <= q2_points <= MAX_Q2_POINTS:
+            raise ConfigError(f"--q2-points: must be between 2 and {MAX_Q2_POINTS} (got {q2_points})")
+        if not 2 <= grid <= MAX_GRID:
+            raise ConfigError(f"--grid: must be between 2 and {MAX_GRID} points per axis (got {grid})")
         exc = parse_floats(excitation_hz, "--excitation-hz")
         directory = out_dir(out)
         with progress() as bar:
