@@ -16,6 +16,21 @@ def _thin(n: int, max_points: int = 1200) -> slice:
     return slice(None, None, max(1, n // max_points))
 
 
+FLOOR_FRACTION = 1e-2  # log axes start at 1 % of the settling band
+
+
+def _floor(band_mm: float) -> float:
+    """Lower edge of the log deviation axes [mm]: 1 % of the settling band (deviations below it are
+    far inside the band and are drawn on the floor; the floor is drawn and named in the legend)."""
+    return FLOOR_FRACTION * float(band_mm)
+
+
+def _draw_floor(ax: Any, floor: float) -> None:
+    ax.axhline(floor, color="grey", ls="-", lw=0.6, alpha=0.6,
+               label=f"plot floor {floor:g} mm (smaller deviations drawn on it)")
+    ax.set_ylim(bottom=floor)
+
+
 def plot_move(result: Any, ax: Any = None) -> Any:
     """Tool-point deviation from the target [mm] and joint torques [N m] of one move."""
     if ax is None:
@@ -24,9 +39,11 @@ def plot_move(result: Any, ax: Any = None) -> Any:
     else:
         fig, ax_dev, ax_tau = ax.figure, ax, None
     k = _thin(result.t.size)
-    ax_dev.semilogy(result.t[k], np.maximum(result.deviation_mm[k], 1e-6), label="|p − p_target|")
+    floor = _floor(result.band_mm)
+    ax_dev.semilogy(result.t[k], np.maximum(result.deviation_mm[k], floor), label="|p − p_target|")
     ax_dev.axhline(result.band_mm, color="k", ls="--", lw=0.8, label=f"±{result.band_mm:g} mm band")
     ax_dev.axvline(result.reference_end_s, color="grey", ls=":", lw=0.8, label="reference ends")
+    _draw_floor(ax_dev, floor)
     ax_dev.set_ylabel("tool-point deviation from target [mm]")
     ax_dev.set_title(f"{result.label}: residual {result.residual_amplitude_mm:.3g} mm ({result.controller})")
     ax_dev.legend(fontsize=8)
@@ -46,15 +63,17 @@ def plot_move(result: Any, ax: Any = None) -> Any:
 def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = None) -> Any:
     """Tool-point deviation from the final target [mm] of several moves, time after each reference ends."""
     fig, ax = new_axes(ax, figsize=(8.4, 5.4))
+    floor = _floor(min(r.band_mm for r in results)) if results else _floor(0.02)
     for r in results:
         after = np.flatnonzero(r.t >= r.reference_end_s - 1e-12)
         after = after[_thin(after.size)]
         linear = "linearised" in getattr(r, "model", "")
-        ax.semilogy(r.t[after] - r.reference_end_s, np.maximum(r.deviation_mm[after], 1e-6),
+        ax.semilogy(r.t[after] - r.reference_end_s, np.maximum(r.deviation_mm[after], floor),
                     ls="--" if linear else "-", lw=1.2,
                     label=f"{r.label}{' (linear model)' if linear else ''}: {r.residual_amplitude_mm:.3g} mm")
     if results:
         ax.axhline(results[0].band_mm, color="k", ls="--", lw=0.8, label=f"±{results[0].band_mm:g} mm band")
+        _draw_floor(ax, floor)
     ax.set_xlabel("time after the reference ends [s]")
     ax.set_ylabel("tool-point deviation from target [mm]")
     ax.set_title(title or "Residual vibration after the move")
