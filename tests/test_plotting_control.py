@@ -36,6 +36,10 @@ def test_overlay_floor_is_the_axis_edge_and_is_named():
     assert _floor_labels(ax) == [f"plot floor {floor:g} mm (smaller deviations drawn on it)"]
     for line in ax.get_lines()[:2]:  # the two curves never go below the stated floor
         assert np.min(line.get_ydata()) == pytest.approx(floor)
+    # the best methods run along the floor: the legend must sit outside the axes, not on them
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    assert ax.get_legend().get_window_extent(renderer).x0 >= ax.get_window_extent(renderer).x1
     close(fig)
 
 

@@ -62,7 +62,7 @@ def plot_move(result: Any, ax: Any = None) -> Any:
 
 def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = None) -> Any:
     """Tool-point deviation from the final target [mm] of several moves, time after each reference ends."""
-    fig, ax = new_axes(ax, figsize=(8.4, 5.4))
+    fig, ax = new_axes(ax, figsize=(11.0, 5.4))
     floor = _floor(min(r.band_mm for r in results)) if results else _floor(0.02)
     for r in results:
         after = np.flatnonzero(r.t >= r.reference_end_s - 1e-12)
@@ -77,7 +77,9 @@ def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = Non
     ax.set_xlabel("time after the reference ends [s]")
     ax.set_ylabel("tool-point deviation from target [mm]")
     ax.set_title(title or "Residual vibration after the move")
-    ax.legend(fontsize=7, ncol=2, loc="lower left", framealpha=0.9)
+    # outside the axes: the best methods' curves run along the bottom of the axes, where an inside
+    # legend would hide them
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     ax.grid(True, which="both", alpha=0.3)
     return fig
 
