@@ -184,3 +184,16 @@ def test_closed_loop_modes_agree_with_modal_analysis():
     lam = lam[lam.imag > 1e-9]
     np.testing.assert_allclose(sorted(m.omega for m in modes), sorted(np.abs(lam)), rtol=1e-9)
     np.testing.assert_allclose(sorted(m.zeta for m in modes), sorted(res.damping_ratios), rtol=1e-9)
+
+
+def test_sensitivity_curves_of_a_heavily_damped_mode_use_the_ei_design_of_design_shaper():
+    # a joint damping of 40 N m s/rad puts the dominant closed-loop mode of the Table 1 arm at
+    # zeta ~ 0.34: design_shaper designs EI at zeta = 0.3, and the sensitivity curves used to raise
+    # "EI shaper damping ratio" instead (after every simulation of shaper-compare had run)
+    robot = Scara.paper().replace_path("joints.damping", (40.0, 40.0))
+    s = design_shaper(robot, 0.5, 1.2, "ei")
+    assert s.design_zeta == (0.3,)
+    c = sensitivity_curves(20.0, 0.45)
+    expected = residual_vibration(ei(20.0, 0.3), c.frequency_ratio * 20.0, 0.45)
+    np.testing.assert_allclose(c.vibration["ei"], expected, rtol=0, atol=1e-15)
+    assert c.at("zv", 1.0) < 1e-9  # ZV/ZVD keep their exact design at the mode's own zeta

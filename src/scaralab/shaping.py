@@ -57,6 +57,8 @@ __all__ = [
     "shape_signal",
     "closed_loop_modes",
     "design_shaper",
+    "design_damping",
+    "EI_MAX_ZETA",
     "sensitivity_curves",
 ]
 
@@ -172,6 +174,15 @@ def ei(omega: float, zeta: float = 0.0, vtol: float = 0.05) -> Shaper:
     t2 = 0.4999 + (0.46159 + 8.57843 * v) * v * z + (4.26169 - 108.644 * v) * v * z * z \
         + (1.75601 + 336.989 * v) * v * z ** 3
     return Shaper(np.array([a1, 1.0 - a1 - a3, a3]), np.array([0.0, t2 * td, td]), "ei", (omega,), (zeta,))
+
+
+EI_MAX_ZETA = 0.3  # validity limit of the EI curve fit of [2]
+
+
+def design_damping(kind: str, zeta: float) -> float:
+    """Damping ratio a ``kind`` shaper is designed with for a mode of damping ``zeta``: the mode's
+    own, except EI above the curve fit's limit ζ = 0.3, designed at 0.3 (the best valid fit)."""
+    return min(float(zeta), EI_MAX_ZETA) if kind == "ei" else float(zeta)
 
 
 def make_shaper(kind: str, omega: float, zeta: float = 0.0) -> Shaper:
@@ -316,7 +327,7 @@ def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: 
     modes = sorted(closed_loop_modes(system, inp), key=lambda m: -m.participation)[:n_modes]
     if not modes:
         raise ConfigError("shaper: the servo-driven arm has no underdamped mode at this pose (nothing to shape)")
-    parts = [make_shaper(kind, m.omega * frequency_scale, min(m.zeta, 0.3) if kind == "ei" else m.zeta)
+    parts = [make_shaper(kind, m.omega * frequency_scale, design_damping(kind, m.zeta))
              for m in sorted(modes, key=lambda m: m.omega)]
     shaper = convolve(*parts) if len(parts) > 1 else parts[0]
     return shaper
@@ -358,6 +369,9 @@ def sensitivity_curves(omega: float, zeta: float = 0.0, kinds: tuple[str, ...] =
                        ratio: Any = None) -> SensitivityCurves:
     """Sensitivity curves V(ω/ω_design) of the shapers designed for (ω, ζ).
 
+    The shapers are designed as :func:`design_shaper` designs them (EI with
+    ζ clipped to the curve fit's 0.3) and evaluated on the mode's own ζ.
+
     Examples
     --------
     >>> c = sensitivity_curves(10.0, 0.0, ("zv",))
@@ -365,5 +379,6 @@ def sensitivity_curves(omega: float, zeta: float = 0.0, kinds: tuple[str, ...] =
     0.0
     """
     ratio = np.linspace(0.5, 1.5, 201) if ratio is None else np.asarray(ratio, dtype=float)
-    vib = {k: residual_vibration(make_shaper(k, omega, zeta), ratio * omega, zeta) for k in kinds}
+    # each shaper designed as design_shaper would (EI at most at zeta = 0.3), evaluated at the mode's zeta
+    vib = {k: residual_vibration(make_shaper(k, omega, design_damping(k, zeta)), ratio * omega, zeta) for k in kinds}
     return SensitivityCurves(ratio, vib, float(zeta))
