@@ -146,6 +146,21 @@ def test_four_dof_model_linearised(name):
     assert res.errors[-1].max_rel_error <= 1e-2  # tolerance 1 % (simulation, dampers removed)
 
 
+def test_four_dof_model_with_free_motors_has_rigid_body_modes_and_passes():
+    # drives.kp = 0 is a valid robot (a free motor): its 4-DOF model has a 0 Hz mode per free joint;
+    # the comparison used to divide by that zero frequency (NaN error: a spurious failure) and to
+    # size a free-vibration run by it (ZeroDivisionError traceback)
+    free = Scara.paper().replace_path("drives.kp", (0.0, 0.0)).replace_path("drives.kd", (0.0, 0.0))
+    res = compare_frequencies(free, "flexible-joint-4dof", poses=[[0.0, 0.5], [1.0, 2.0]], periods=12.0)
+    assert np.all(res.ours_hz[:, :2] < 1e-6) and np.all(res.ours_hz[:, 2:] > 5.0)
+    assert np.all(np.isnan(res.simulated_hz[:, :2])) and np.all(np.isfinite(res.simulated_hz[:, 2:]))
+    rows = {e.quantity.split(": ")[1]: e for e in res.errors}
+    assert "rigid-body modes (0 Hz), linearised" in rows
+    assert res.passed, [e for e in res.errors if not e.passed]
+    assert rows["rigid-body modes (0 Hz), linearised"].max_abs_error < 1e-3  # Hz, central differences
+    assert res.plot() is not None
+
+
 @pytest.mark.parametrize("model", ["paper", "pendulum"])
 def test_pendulum_models_frequencies(model):
     res = compare_frequencies(Scara.paper(), model, periods=12.0)

@@ -39,6 +39,10 @@ __all__ = [
 
 # -- 3. natural frequencies ----------------------------------------------------------------
 
+# a mode below this fraction of the pose's highest frequency is a rigid-body mode (K singular,
+# e.g. the 4-DOF model with kp = 0): compared in absolute terms, not simulated
+RIGID_BODY_FRACTION = 1e-6
+
 
 def linearise(m: Any, qpos0: Any, h: float = 1e-6) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Continuous-time linearisation of a MuJoCo model about (qpos0, qvel = 0).
@@ -219,26 +223,37 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
             mj.dof_damping[:] = 0.0
             mj.tendon_damping[:] = 0.0
             _, phi = generalized_eigh(system.mass_matrix, system.stiffness_matrix)
+            elastic = ours[-1] > RIGID_BODY_FRACTION * ours[-1].max()
+            # a rigid-body mode (e.g. kp = 0: a free motor) has no period to simulate (NaN)
             sim.append([free_vibration_frequency(mj, qpos0, tinv @ phi[:, i], float(ours[-1][i]), periods=periods,
-                                                 steps_per_period=steps_per_period)
+                                                 steps_per_period=steps_per_period) if elastic[i] else np.nan
                         for i in range(system.n)])
     ours, lin = np.array(ours), np.array(lin)
     sim = np.array(sim) if simulate else np.full_like(ours, np.nan)
+    rigid = ours <= RIGID_BODY_FRACTION * ours.max(axis=1, keepdims=True)
 
     def stack(pairs: list) -> tuple[np.ndarray, np.ndarray]:
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
     errors = [
-        error_measure(f"{model}: natural frequencies, linearised", "Hz", ours, lin, "linearised", elementwise=True),
+        error_measure(f"{model}: natural frequencies, linearised", "Hz", ours[~rigid], lin[~rigid], "linearised",
+                      elementwise=True),
         error_measure(f"{model}: mass matrix, linearised", "kg m^2", *stack(m_err), "linearised"),
         error_measure(f"{model}: stiffness matrix, linearised", "N m/rad", *stack(k_err), "linearised"),
     ]
+    if np.any(rigid):
+        # rigid-body modes: no relative error of a zero frequency; their residual frequency
+        # relative to the highest one of the pose
+        abs_err = float(np.max(np.abs(lin - ours)[rigid]))
+        peak = float(np.max(ours[np.any(rigid, axis=1)]))
+        errors.append(ErrorMeasure(f"{model}: rigid-body modes (0 Hz), linearised", "Hz", abs_err, abs_err / peak,
+                                   TOLERANCES["linearised"], JUSTIFY["linearised"] + "; relative to the highest mode"))
     cs = stack(c_err)
     if np.any(cs[0] != 0):
         errors.append(error_measure(f"{model}: damping matrix, linearised", "N m s/rad", *cs, "linearised"))
     if simulate:
-        errors.append(error_measure(f"{model}: frequencies, free-vibration FFT", "Hz", ours, sim, "simulated",
-                                    elementwise=True))
+        errors.append(error_measure(f"{model}: frequencies, free-vibration FFT", "Hz", ours[~rigid], sim[~rigid],
+                                    "simulated", elementwise=True))
     return FrequencyComparison(model, poses, ours, lin, sim, tuple(errors))
 
 

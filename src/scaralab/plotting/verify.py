@@ -115,11 +115,11 @@ def plot_frequencies(result: Any, ax: Any = None) -> Any:
     for i in range(p):
         for j in range(n):
             pose = np.degrees(result.poses[i])
-            labels.append(f"mode {j + 1}\nq=({pose[0]:.0f}°, {pose[1]:.0f}°)" if result.model == "flexible-joint"
+            labels.append(f"mode {j + 1}\nq=({pose[0]:.0f}°, {pose[1]:.0f}°)" if result.model.startswith("flexible-joint")
                           else f"mode {j + 1}")
     ax.bar(x - 0.25, result.ours_hz.ravel(), 0.25, label="ours (eigh(K, M))")
     ax.bar(x, result.linearised_hz.ravel(), 0.25, label="MuJoCo linearised")
-    if np.all(np.isfinite(result.simulated_hz)):
+    if np.any(np.isfinite(result.simulated_hz)):  # NaN: not simulated (rigid-body modes)
         ax.bar(x + 0.25, result.simulated_hz.ravel(), 0.25, label="MuJoCo free vibration (FFT)")
     ax.set_xticks(x, labels, fontsize=7)
     ax.set_ylabel("natural frequency [Hz]")
