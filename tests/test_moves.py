@@ -171,6 +171,14 @@ def test_frequency_error_arms_move_the_dominant_mode_by_20_percent():
         assert arm.joints.stiffness[0] == pytest.approx(scale * ROBOT.joints.stiffness[0])
 
 
+def test_servo_dominated_mode_refuses_the_robustness_study_clearly():
+    # with 1e5 N m/rad joints the dominant mode is set by the servo: no stiffness scale in 0.04..25
+    # moves it by +20 %; brentq used to escape as a ValueError traceback from shaper-compare
+    stiff = ROBOT.replace_path("joints.stiffness", (1e5, 1e5))
+    with pytest.raises(ConfigError, match="^robustness: .*--no-robustness"):
+        frequency_error_arm(stiff, 0.5, 1.2, 1.2)
+
+
 def test_compare_methods_table():
     comp = compare_methods(ROBOT, lambda law: point_to_point_reference(START, END, 0.3, law),
                            methods=("unshaped", "zv", "preview"), settle_window=0.6, robustness_window=0.4)

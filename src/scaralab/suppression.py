@@ -36,6 +36,8 @@ __all__ = ["METHODS", "UNSTABLE_MM", "Comparison", "compare_methods", "scaled_st
 
 METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-nonlinear",
            "preview-observer")
+# joint-stiffness frequency factors searched by frequency_error_arm (stiffness x 0.04 .. 25)
+STIFFNESS_FREQUENCY_FACTORS = (0.2, 5.0)
 # residuals above this are reported as a diverging (unstable) closed loop
 UNSTABLE_MM = 1.0e3
 
@@ -51,12 +53,22 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
     the nominal one; returns (robot, stiffness scale factor)."""
     from scipy.optimize import brentq
 
+    from .errors import ConfigError
+
     w0 = dominant_mode(robot, q1, q2).omega
 
     def err(f: float) -> float:
         return dominant_mode(scaled_stiffness(robot, f), q1, q2).omega / w0 - ratio
 
-    f = brentq(err, 0.2, 5.0, xtol=1e-9)
+    lo, hi = STIFFNESS_FREQUENCY_FACTORS
+    e_lo, e_hi = err(lo), err(hi)
+    if not e_lo * e_hi < 0.0:
+        reach = (e_lo + ratio, e_hi + ratio)
+        raise ConfigError(
+            f"robustness: scaling the joint stiffness by {lo * lo:g}..{hi * hi:g} moves the dominant mode "
+            f"({w0 / (2 * math.pi):.3g} Hz) only to {min(reach):.3g}..{max(reach):.3g} times "
+            f"its value, not {ratio:g} (use --no-robustness)")
+    f = brentq(err, lo, hi, xtol=1e-9)
     return scaled_stiffness(robot, f), f * f
 
 
