@@ -104,3 +104,22 @@ def test_move_reads_the_robot_config(tmp_path, capsys):
     code, stiff_out, _ = run(["move", *SHORT, "--json", "--config", str(tmp_path / "stiff.toml")], capsys)
     assert code == 0
     assert json.loads(stiff_out)["residual_amplitude_mm"] < json.loads(soft_out)["residual_amplitude_mm"]
+
+
+def _row(residual, stable=True, tracking=0.01):
+    return {"residual_amplitude_mm": residual, "max_tracking_error_mm": tracking, "stable": stable}
+
+
+def test_report_preview_sentences_follow_the_numbers():
+    # the report used to assert "the linearisation is not what makes it work" and "the response on the
+    # nominal plant is the same" (and "the classic robustness problem") whatever the rows said
+    from scaralab.report.control import _preview_text
+
+    good = _preview_text(_row(1e-5), _row(18.0), _row(1.2e-5), _row(1e-5, stable=True), False, 0.02)
+    assert "not what makes it work" in good and "is the same" in good and "stays stable" in good
+    assert "robustness problem" not in good
+    bad = _preview_text(_row(1e-5), _row(18.0), _row(3.0), _row(0.5, stable=False), False, 0.02)
+    assert "not what makes it work" not in bad and "much worse than on the linear model" in bad
+    assert "is the same" not in bad and "differs (0.5 mm" in bad
+    assert "loses stability" in bad and "robustness problem" in bad
+    assert _preview_text(None, _row(18.0), None, None, True, 0.02) == ""

@@ -70,31 +70,7 @@ hence its frequency, changes during the move. The jerk-limited S-curve at the sa
 spectral zeros of its acceleration fall relative to the mode, not on jerk limitation as such
 (<code>docs/control.md</code> compares other double-S parameters).</p>
 """
-    if pv is not None and pdl is not None:
-        html += f"""
-<p><strong>Preview control.</strong> The discrete LQ preview controller (Tomizuka 1975; Katayama et al. 1985;
-<code>scaralab.preview</code>, Riccati solution by scipy, 1 ms samples, 150 samples of preview) is run on the
-<em>linearised</em> model at the end pose and assumes <em>full state feedback</em> (link and motor angles and rates
-measured; a real SCARA has motor encoders only, so an observer or link-side sensing is implied). On that model it
-leaves {pv['residual_amplitude_mm']:.3g} mm against {pdl['residual_amplitude_mm']:.3g} mm for the PD servo on the
-same linear model, with a maximum tracking error of {pv['max_tracking_error_mm']:.3g} mm against
-{pdl['max_tracking_error_mm']:.3g} mm. This is the quantified version of the abstract's claim, with its
-assumptions stated; it is not a result of the paper.</p>"""
-        if pvn is not None:
-            html += f"""
-<p>Run as a sampled-data loop on the <em>nonlinear</em> arm (row <em>preview-nonlinear</em>: the same
-controller, designed at the end pose, while the pose changes along the move), it leaves
-{pvn['residual_amplitude_mm']:.3g} mm with a maximum tracking error of {pvn['max_tracking_error_mm']:.3g} mm:
-the linearisation is not what makes it work.</p>"""
-        if pvo is not None and not options.quick:
-            verdict = ("stays stable" if pvo["stable"] else
-                       "<strong>loses stability</strong> on at least one of the &plusmn;20 % arms")
-            html += f"""
-<p>With the realistic measurement &mdash; motor encoders only, the state estimated by a steady-state
-Kalman predictor designed on the nominal model (row <em>preview-observer</em>) &mdash; the response on the
-nominal plant is the same (no noise is simulated), but the loop {verdict}: the classic robustness
-problem of observer-based LQ control with lightly damped joint modes. Full-state numbers are an upper
-bound on what preview control achieves on this arm.</p>"""
+    html += _preview_text(pv, pdl, pvn, pvo, options.quick, base.band_mm)
     html += "{{figure:control_unshaped}}"
     html += table_html(head, rows, "Vibration suppression on the standard cycle (residuals in mm; pd-linear, "
                        "preview and preview-observer on the linearised model at the end pose, the rest on the "
@@ -105,6 +81,47 @@ bound on what preview control achieves on this arm.</p>"""
     data = {"control_comparison.csv": comp.to_csv(),
             "control_comparison.json": json.dumps(_clean(comp.to_dict()), indent=1)}
     return Section(title="Reducing vibration", html=html, figures=figs, data=data)
+
+
+def _preview_text(pv: Any, pdl: Any, pvn: Any, pvo: Any, quick: bool, band_mm: float) -> str:
+    """The preview-control paragraphs; every comparative statement follows from the rows given."""
+    if pv is None or pdl is None:
+        return ""
+    html = f"""
+<p><strong>Preview control.</strong> The discrete LQ preview controller (Tomizuka 1975; Katayama et al. 1985;
+<code>scaralab.preview</code>, Riccati solution by scipy, 1 ms samples, 150 samples of preview) is run on the
+<em>linearised</em> model at the end pose and assumes <em>full state feedback</em> (link and motor angles and rates
+measured; a real SCARA has motor encoders only, so an observer or link-side sensing is implied). On that model it
+leaves {pv['residual_amplitude_mm']:.3g} mm against {pdl['residual_amplitude_mm']:.3g} mm for the PD servo on the
+same linear model, with a maximum tracking error of {pv['max_tracking_error_mm']:.3g} mm against
+{pdl['max_tracking_error_mm']:.3g} mm. This is the quantified version of the abstract's claim, with its
+assumptions stated; it is not a result of the paper.</p>"""
+    if pvn is not None:
+        # "not the linearisation" only if the nonlinear run keeps the linear run's residual within
+        # the settling band (or within a factor 2 of it)
+        close = (pvn["residual_amplitude_mm"] <= max(2.0 * pv["residual_amplitude_mm"], band_mm)
+                 and math.isfinite(pvn["residual_amplitude_mm"]))
+        verdict = ("the linearisation is not what makes it work" if close else
+                   f"<strong>much worse than on the linear model</strong> ({pv['residual_amplitude_mm']:.3g} mm): "
+                   "the change of pose along the move matters for this controller")
+        html += f"""
+<p>Run as a sampled-data loop on the <em>nonlinear</em> arm (row <em>preview-nonlinear</em>: the same
+controller, designed at the end pose, while the pose changes along the move), it leaves
+{pvn['residual_amplitude_mm']:.3g} mm with a maximum tracking error of {pvn['max_tracking_error_mm']:.3g} mm:
+{verdict}.</p>"""
+    if pvo is not None and not quick:
+        verdict = ("stays stable" if pvo["stable"] else
+                   "<strong>loses stability</strong> on at least one of the &plusmn;20 % arms")
+        a, b = pvo["residual_amplitude_mm"], pv["residual_amplitude_mm"]
+        same = math.isfinite(a) and abs(a - b) <= 0.01 * max(abs(b), 1e-12)
+        nominal = ("is the same (no noise is simulated)" if same else
+                   f"differs ({a:.3g} mm against {b:.3g} mm with the state measured)")
+        html += f"""
+<p>With the realistic measurement &mdash; motor encoders only, the state estimated by a steady-state
+Kalman predictor designed on the nominal model (row <em>preview-observer</em>) &mdash; the response on the
+nominal plant {nominal}, and the loop {verdict}{": the classic robustness problem of observer-based LQ control with lightly damped joint modes" if not pvo["stable"] else ""}. Full-state numbers are an upper
+bound on what preview control achieves on this arm.</p>"""
+    return html
 
 
 def _clean(obj: Any) -> Any:
