@@ -179,6 +179,13 @@ def test_servo_dominated_mode_refuses_the_robustness_study_clearly():
         frequency_error_arm(stiff, 0.5, 1.2, 1.2)
 
 
+def test_an_overdamped_arm_has_no_dominant_mode_and_says_so():
+    # every closed-loop mode overdamped: max() of no modes used to escape as a ValueError traceback
+    damped = ROBOT.replace_path("joints.damping", (1e4, 1e4)).replace_path("drives.kd", (1e4, 1e4))
+    with pytest.raises(ConfigError, match="no underdamped mode"):
+        dominant_mode(damped, 0.5, 1.2)
+
+
 def test_compare_methods_table():
     comp = compare_methods(ROBOT, lambda law: point_to_point_reference(START, END, 0.3, law),
                            methods=("unshaped", "zv", "preview"), settle_window=0.6, robustness_window=0.4)

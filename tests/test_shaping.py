@@ -197,3 +197,17 @@ def test_sensitivity_curves_of_a_heavily_damped_mode_use_the_ei_design_of_design
     expected = residual_vibration(ei(20.0, 0.3), c.frequency_ratio * 20.0, 0.45)
     np.testing.assert_allclose(c.vibration["ei"], expected, rtol=0, atol=1e-15)
     assert c.at("zv", 1.0) < 1e-9  # ZV/ZVD keep their exact design at the mode's own zeta
+
+
+def test_undamped_closed_loop_modes_have_zero_not_negative_damping():
+    # free motors (kp = kd = 0) and undamped joints: every oscillatory mode has zeta = 0 exactly in
+    # theory; eig's round-off gave zeta ~ -5e-9, which the shaper design refused (the report died on it),
+    # and split the rigid-body double eigenvalue 0 into a 6e-9 rad/s "mode" the design picked as dominant
+    free = Scara.paper().replace_path("drives.kp", (0.0, 0.0)).replace_path("drives.kd", (0.0, 0.0))
+    from scaralab.servo_sim import linearised_servo_system
+
+    for q2 in np.linspace(0.3, 2.8, 11):
+        modes = closed_loop_modes(linearised_servo_system(free, 0.0, q2))
+        assert len(modes) == 2 and all(0.0 <= m.zeta < 1e-7 and m.omega > 1.0 for m in modes)
+    s = design_shaper(free, 0.0, 1.2, "zvd")
+    assert s.amplitudes.tolist() == pytest.approx([0.25, 0.5, 0.25], abs=1e-6)

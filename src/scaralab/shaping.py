@@ -283,7 +283,8 @@ class Mode:
 
 
 def closed_loop_modes(system: Any, input_matrix: Any = None) -> list[Mode]:
-    """Underdamped modes of a LinearSystem from its state-space eigenvalues, ascending in ω.
+    """Underdamped modes of a LinearSystem from its state-space eigenvalues, ascending in ω
+    (rigid-body modes, |λ| <= 1e-6 max |λ|, are left out).
 
     ``participation`` is the magnitude of the mode's residue from the
     generalized-force input ``input_matrix`` (n, m) to the tool-point deflection
@@ -298,10 +299,16 @@ def closed_loop_modes(system: Any, input_matrix: Any = None) -> list[Mode]:
     tip = system.tip_matrix if system.tip_matrix is not None else np.eye(n)
     c = np.hstack([tip, np.zeros_like(tip)])
     modes = []
-    for i in np.flatnonzero(lam.imag > 1e-9):
+    # rigid-body modes (a free motor, kp = 0: a double eigenvalue 0 that eig may split into a tiny
+    # complex pair) are not vibration modes: a shaper "designed" on them would last for years
+    elastic = np.abs(lam) > 1e-6 * np.abs(lam).max()
+    for i in np.flatnonzero((lam.imag > 1e-9) & elastic):
         w = abs(lam[i])
         res = (c @ vr[:, i:i + 1]) @ (vl[i:i + 1, :] @ bin_)
-        modes.append(Mode(float(w), float(-lam[i].real / w), float(2.0 * np.abs(res).max() / w)))
+        zeta = float(-lam[i].real / w)
+        if -1e-7 < zeta < 0.0:  # an undamped mode: eig's round-off may put it a hair right of the axis
+            zeta = 0.0
+        modes.append(Mode(float(w), zeta, float(2.0 * np.abs(res).max() / w)))
     return sorted(modes, key=lambda m: m.omega)
 
 

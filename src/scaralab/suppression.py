@@ -78,7 +78,13 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
 
     system = linearised_servo_system(robot, q1, q2)
     inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
-    return max(closed_loop_modes(system, inp), key=lambda m: m.participation)
+    modes = closed_loop_modes(system, inp)
+    if not modes:
+        from .errors import ConfigError
+
+        raise ConfigError("joints.damping / drives.kd: the servo-driven arm has no underdamped mode at the end pose "
+                          "(nothing to shape or to compare)")
+    return max(modes, key=lambda m: m.participation)
 
 
 @dataclass(frozen=True)
