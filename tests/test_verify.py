@@ -315,3 +315,25 @@ def test_kinematics_agree_at_random_states(v, z):
     for key in ("position_m", "velocity_m_s", "acceleration_m_s2", "omega_rad_s", "alpha_rad_s2"):
         scale = 1.0 + np.abs(ours[key]).max()
         np.testing.assert_allclose(theirs[key], ours[key], rtol=0, atol=1e-9 * scale, err_msg=key)
+
+
+def test_kinematics_error_figures_never_hide_a_failure_and_draw_the_tolerance_where_it_applies():
+    # the error panels were clipped at 1e-6 (a failing comparison vanished off the top) and drew the
+    # relative 1e-9 tolerance as an absolute 1e-9 line whatever the quantity's magnitude
+    from scaralab.plotting import close
+    from scaralab.plotting.verify import plot_kinematics, plot_kinematics_overview
+
+    res = compare_kinematics(Scara.paper(), dt=2e-2)
+    broken = dict(res.mujoco)
+    broken["acceleration_m_s2"] = broken["acceleration_m_s2"] + 1e-3  # a 1e-3 m/s^2 disagreement
+    bad = dataclasses.replace(res, mujoco=broken)
+    peak = float(np.max(np.abs(res.ours["acceleration_m_s2"])))
+    fig = plot_kinematics_overview(bad)
+    ax = fig.axes[5]  # acceleration errors
+    assert ax.get_ylim()[1] >= 1e-3
+    tol_lines = [ln for ln in ax.get_lines() if ln.get_label().startswith("tolerance")]
+    assert len(tol_lines) == 1 and tol_lines[0].get_ydata()[0] == pytest.approx(1e-9 * peak)
+    close(fig)
+    fig = plot_kinematics(bad, "acceleration")
+    assert fig.axes[2].get_ylim()[1] >= 1e-3
+    close(fig)

@@ -28,6 +28,18 @@ def _floor(err: np.ndarray) -> np.ndarray:
     return np.maximum(np.abs(err), 1e-18)
 
 
+KINEMATICS_TOLERANCE = 1e-9  # relative to the peak magnitude (scaralab.verify_common.TOLERANCES)
+
+
+def _tolerance_and_limits(ax: Any, peak: float, unit: str, errors: list) -> None:
+    """The kinematics tolerance drawn where it applies (1e-9 x the peak of the compared quantity, in
+    its unit), and y-limits that never clip an error (a failing comparison stays visible)."""
+    tol = KINEMATICS_TOLERANCE * peak
+    ax.axhline(tol, color="k", lw=1, ls=":", label=f"tolerance 1e-9 × peak = {tol:.2g} {unit}")
+    top = max([1e-6, 10.0 * tol] + [10.0 * float(np.max(_floor(e))) for e in errors])
+    ax.set_ylim(1e-19, top)
+
+
 def plot_kinematics(result: Any, quantity: str = "velocity", ax: Any = None) -> Any:
     """Derived equations vs MuJoCo along the trajectory, with the error curve.
 
@@ -75,17 +87,19 @@ def plot_kinematics(result: Any, quantity: str = "velocity", ax: Any = None) -> 
         a1.grid(True, alpha=0.3)
     if axes[2] is not None:
         a2 = axes[2]
+        errs = []
         for j, comp in enumerate("xy"):
-            a2.semilogy(t, _floor(mj[tip_key][:, j] - ours[tip_key][:, j]), label=f"tool point {comp} [{tip_unit}]")
+            errs.append(mj[tip_key][:, j] - ours[tip_key][:, j])
+            a2.semilogy(t, _floor(errs[-1]), label=f"tool point {comp} [{tip_unit}]")
         for j in range(2):
             err = mj[link_key][:, j] - ours[link_key][:, j]
             if quantity == "position":
                 err = (err + np.pi) % (2 * np.pi) - np.pi
             a2.semilogy(t, _floor(err), "--", label=f"{link_label} {j + 1} [rad-based]")
-        a2.axhline(1e-9, color="k", lw=1, ls=":", label="tolerance 1e-9 (relative to peak)")
+            errs.append(err)
+        _tolerance_and_limits(a2, float(np.max(np.abs(ours[tip_key]))), f"{tip_unit} (tool point)", errs)
         a2.set_xlabel("time [s]")
         a2.set_ylabel("|MuJoCo − derived|")
-        a2.set_ylim(1e-19, 1e-6)
         a2.legend(fontsize=7, ncol=2)
         a2.grid(True, which="both", alpha=0.3)
     return fig
@@ -175,10 +189,10 @@ def plot_kinematics_overview(result: Any) -> Any:
             top.set_title(f"{fig_no} of [1]: {link_label}s")
         top.legend(fontsize=7)
         top.grid(True, alpha=0.3)
-        for j, comp in enumerate("xyz"):
-            bottom.semilogy(t, _floor(mj[tip_key][:, j] - ours[tip_key][:, j]), label=f"{comp}")
-        bottom.axhline(1e-9, color="k", lw=1, ls=":", label="tolerance 1e-9 (× peak)")
-        bottom.set_ylim(1e-19, 1e-6)
+        errs = [mj[tip_key][:, j] - ours[tip_key][:, j] for j in range(3)]
+        for err, comp in zip(errs, "xyz"):
+            bottom.semilogy(t, _floor(err), label=f"{comp}")
+        _tolerance_and_limits(bottom, float(np.max(np.abs(ours[tip_key]))), tip_unit, errs)
         bottom.set_xlabel("time [s]")
         bottom.set_ylabel(f"|Δ {tip_label}| [{tip_unit}]")
         bottom.legend(fontsize=7)
