@@ -49,6 +49,7 @@ def test_move_preview_and_table_output(capsys):
     (["--duration", "0"], "--duration"),
     (["--duration", "-1", "--from", "0.9,1", "--to", "1.1,1"], "--duration"),
     (["--duration", "1e-9", "--from", "0.9,1", "--to", "1.1,1"], "--duration"),
+    (["--settle-window", "1e7", "--from", "0.9,1", "--to", "1.1,1"], "--settle-window"),  # was a MemoryError
     (["--from", "0.9,1"], "--from/--to"),
     (["--cycle", "standard", "--from", "0.9,1", "--to", "1.1,1"], "--cycle"),
     (["--cycle", "fast"], "--cycle"),

@@ -108,6 +108,8 @@ def test_moves_shorter_than_a_few_samples_are_refused():
             point_to_point_reference(START, END, bad)
         with pytest.raises(ConfigError, match="--duration: must be >= 10 samples"):
             standard_cycle_reference(ROBOT, bad)
+    with pytest.raises(ConfigError, match="--settle-window: must be > 0 s and <= 60 s"):
+        plan_move(ROBOT, point_to_point_reference(START, END, 0.3), settle_window=1e7)
     ref = point_to_point_reference(START, END, 0.01)  # exactly 10 samples is a move
     assert ref.t.size == 11 and ref.end_time == pytest.approx(0.01)
 

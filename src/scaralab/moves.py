@@ -93,6 +93,7 @@ def _law(law: str) -> Any:
     return _traj.time_law(law)
 
 
+MAX_SETTLE_WINDOW = 60.0  # [s]: 6e4 samples of 1 ms after the move (a settling window, not a soak test)
 MIN_SAMPLES = 10  # shortest move, in reference samples (a time law needs a few samples to exist)
 
 
@@ -317,8 +318,8 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`)."""
     if controller not in CONTROLLERS:
         raise ConfigError(f"--controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
-    if not (math.isfinite(settle_window) and settle_window > 0):
-        raise ConfigError(f"--settle-window: must be > 0 s (got {settle_window!r})")
+    if not (math.isfinite(settle_window) and 0 < settle_window <= MAX_SETTLE_WINDOW):
+        raise ConfigError(f"--settle-window: must be > 0 s and <= {MAX_SETTLE_WINDOW:g} s (got {settle_window!r})")
     if feedforward not in ("none", "motor", "rigid"):
         raise ConfigError(f"--feedforward: must be one of none, motor, rigid (got {feedforward!r})")
     target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
