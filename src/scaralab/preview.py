@@ -71,6 +71,11 @@ __all__ = [
 ]
 
 
+# preview samples accepted: the preview gains decay with the closed-loop poles (a few hundred ms
+# here), and N samples cost N x n_steps x 4 multiply-adds of feedforward per move
+MAX_HORIZON = 10000
+
+
 def discretise(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Zero-order-hold discretisation: exp([[A, B], [0, 0]] dt) = [[Ad, Bd], [0, I]]."""
     from scipy.linalg import expm
@@ -192,8 +197,8 @@ def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: flo
     from scipy.linalg import solve_discrete_are
 
     horizon = int(horizon)
-    if horizon < 0:
-        raise ConfigError(f"--horizon: must be >= 0 samples (got {horizon})")
+    if not 0 <= horizon <= MAX_HORIZON:
+        raise ConfigError(f"--horizon: must be between 0 and {MAX_HORIZON} samples (got {horizon})")
     if not (math.isfinite(dt) and dt > 0):
         raise ConfigError(f"dt: must be > 0 s (got {dt!r})")
     if not (q_weight > 0 and r_weight > 0):
