@@ -131,6 +131,22 @@ def test_worst_pose_is_the_stretched_arm_for_table1():
     assert w.to_dict()["frequency_hz"] == w.frequency_hz
 
 
+def test_worst_pose_and_map_skip_the_rigid_body_modes_of_free_motors():
+    # kp = 0 frees a motor: a 0 Hz mode at every pose. The "lowest first frequency" used to be that
+    # round-off zero, at a noise-chosen pose (modal-map printed "0 Hz at q2 = -179 deg")
+    for kp, rigid in (((0.0, 2000.0), 1), ((0.0, 0.0), 2)):
+        robot = dataclasses.replace(PAPER, drives=Drives(kp=kp, kd=(0.0, 40.0)))
+        assert pm.rigid_body_modes(robot, "flexible-joint-4dof") == rigid
+        assert pm.rigid_body_modes(robot, "flexible-joint") == 0
+        dense = pm.pose_frequencies_hz(robot, np.linspace(-math.pi, math.pi, 4001), "flexible-joint-4dof")
+        assert np.all(dense[:, :rigid] < 1e-5) and np.all(dense[:, rigid] > 1.0)
+        w = pm.worst_pose(robot, "flexible-joint-4dof")
+        assert w.frequency_hz == pytest.approx(dense[:, rigid].min(), rel=1e-6)
+        fmap = pm.first_frequency_map(robot, "flexible-joint-4dof", n=21, branch="elbow-down")
+        assert np.nanmin(fmap.first_frequency_hz) > 1.0
+        assert fmap.worst_frequency_hz >= w.frequency_hz * (1 - 1e-9)
+
+
 def _crossing_robot():
     """A robot whose two modes cross exactly: at q2* with M12(q2*) = 0 the problem decouples, and
     k2 is chosen so that k1/M11(q2*) = k2/M22 there (both joint modes at the same frequency)."""

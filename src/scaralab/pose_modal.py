@@ -50,6 +50,7 @@ __all__ = [
     "frequencies_vs_q2",
     "WorstPose",
     "worst_pose",
+    "rigid_body_modes",
     "ModalMapResult",
     "first_frequency_map",
     "PayloadStudyResult",
@@ -280,8 +281,19 @@ class WorstPose:
                 "natural_frequencies_hz": self.natural_frequencies_hz}
 
 
+def rigid_body_modes(robot: Any, model: str) -> int:
+    """Number of rigid-body (0 Hz) modes of a flexible-joint model: one per free motor
+    (``drives.kp`` = 0) in the 4-DOF model, none with the motors held (2 DOF, k > 0)."""
+    if model == "flexible-joint-4dof":
+        return int(sum(1 for kp in robot.drives.kp if kp == 0.0))
+    return 0
+
+
 def worst_pose(robot: Any, model: str = "flexible-joint", n: int = 361) -> WorstPose:
     """The elbow angle of lowest first natural frequency within the q2 limits.
+
+    "First" is the lowest *elastic* frequency: rigid-body modes of free motors
+    (:func:`rigid_body_modes`) are 0 Hz at every pose and are skipped.
 
     A grid of ``n`` angles brackets the minimum, then a bounded Brent
     minimisation (``scipy.optimize.minimize_scalar``) refines it between the
@@ -291,12 +303,13 @@ def worst_pose(robot: Any, model: str = "flexible-joint", n: int = 361) -> Worst
 
     lo, hi = _q2_range(robot)
     grid = np.linspace(lo, hi, max(int(n), 3))
-    f1 = pose_frequencies_hz(robot, grid, model)[:, 0]
+    r = rigid_body_modes(robot, model)
+    f1 = pose_frequencies_hz(robot, grid, model)[:, r]
     i = int(np.argmin(f1))
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
     best_q, best_f = float(grid[i]), float(f1[i])
     if b > a:
-        res = minimize_scalar(lambda q: float(pose_frequencies_hz(robot, q, model)[0]), bounds=(a, b),
+        res = minimize_scalar(lambda q: float(pose_frequencies_hz(robot, q, model)[r]), bounds=(a, b),
                               method="bounded", options={"xatol": 1e-10})
         if res.fun < best_f:
             best_q, best_f = float(res.x), float(res.fun)
@@ -366,6 +379,9 @@ def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101,
                         branch: str = "both") -> ModalMapResult:
     """Map of the first natural frequency over the reachable workspace.
 
+    "First" is the lowest elastic frequency (rigid-body modes of free motors,
+    :func:`rigid_body_modes`, are skipped).
+
     Parameters
     ----------
     n : int
@@ -399,7 +415,7 @@ def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101,
     valid = np.isfinite(q2)
     f1 = np.full(q2.shape, np.nan)
     if valid.any():
-        f1[valid] = pose_frequencies_hz(robot, q2[valid], model)[:, 0]
+        f1[valid] = pose_frequencies_hz(robot, q2[valid], model)[:, rigid_body_modes(robot, model)]
     else:
         raise ConfigError("x, y: no grid point is reachable within the joint limits")
     idx = np.unravel_index(np.nanargmin(f1), f1.shape)
