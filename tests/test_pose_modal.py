@@ -145,6 +145,11 @@ def test_worst_pose_and_map_skip_the_rigid_body_modes_of_free_motors():
         fmap = pm.first_frequency_map(robot, "flexible-joint-4dof", n=21, branch="elbow-down")
         assert np.nanmin(fmap.first_frequency_hz) > 1.0
         assert fmap.worst_frequency_hz >= w.frequency_hz * (1 - 1e-9)
+        sweep = pm.frequencies_vs_q2(robot, "flexible-joint-4dof", n=181)
+        assert sweep.first_elastic == rigid
+        assert sweep.to_dict()["worst_frequency_hz"] == pytest.approx(sweep.sorted_frequencies_hz[:, rigid].min())
+        fig = sweep.plot()
+        assert any(t.get_text().startswith("lowest elastic:") for t in fig.axes[0].get_legend().get_texts())
 
 
 def _crossing_robot():

@@ -174,9 +174,17 @@ class PoseSweepResult:
     excitation_hz: tuple[float, ...] = field(default=())
 
     @property
+    def first_elastic(self) -> int:
+        """Column of ``sorted_frequencies_hz`` of the lowest elastic mode: the leading rigid-body
+        modes (<= 1e-6 of the highest frequency at every pose, e.g. free motors) are skipped."""
+        f = self.sorted_frequencies_hz
+        rigid = np.all(f <= 1e-6 * f.max(), axis=0)
+        return int(np.argmin(rigid)) if not rigid.all() else 0
+
+    @property
     def worst_index(self) -> int:
-        """Index of the pose with the lowest first frequency."""
-        return int(np.argmin(self.sorted_frequencies_hz[:, 0]))
+        """Index of the pose with the lowest first elastic frequency."""
+        return int(np.argmin(self.sorted_frequencies_hz[:, self.first_elastic]))
 
     def to_dict(self) -> dict:
         """JSON-ready data with unit-suffixed keys."""
@@ -194,7 +202,7 @@ class PoseSweepResult:
             "tip_mode_shapes_m": self.tip_mode_shapes,
             "excitation_hz": list(self.excitation_hz),
             "worst_q2_deg": math.degrees(float(self.q2[i])),
-            "worst_frequency_hz": float(self.sorted_frequencies_hz[i, 0]),
+            "worst_frequency_hz": float(self.sorted_frequencies_hz[i, self.first_elastic]),
         }
 
     def plot(self, ax: Any = None) -> Any:

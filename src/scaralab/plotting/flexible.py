@@ -28,8 +28,9 @@ def plot_frequency_vs_q2(result: Any, ax: Any = None) -> Any:
         ax.axhline(fe, color="0.3", ls="--", lw=0.9, label="excitation" if i == 0 else None)
         ax.axhspan(fe * (1 - _BAND), fe * (1 + _BAND), color="0.5", alpha=0.12, lw=0)
     w = result.worst_index
-    ax.plot(q2_deg[w], result.sorted_frequencies_hz[w, 0], "kv", ms=7,
-            label=f"lowest: {result.sorted_frequencies_hz[w, 0]:.3g} Hz at q2 = {q2_deg[w]:.1f}°")
+    e = result.first_elastic  # rigid-body (0 Hz) modes of free motors are not the "lowest"
+    ax.plot(q2_deg[w], result.sorted_frequencies_hz[w, e], "kv", ms=7,
+            label=f"lowest{' elastic' if e else ''}: {result.sorted_frequencies_hz[w, e]:.3g} Hz at q2 = {q2_deg[w]:.1f}°")
     ax.set_xlabel("elbow angle q2 [deg]")
     ax.set_ylabel("natural frequency [Hz]")
     ax.set_title(f"Natural frequencies against the elbow angle ({result.model})")
