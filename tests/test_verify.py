@@ -337,3 +337,14 @@ def test_kinematics_error_figures_never_hide_a_failure_and_draw_the_tolerance_wh
     fig = plot_kinematics(bad, "acceleration")
     assert fig.axes[2].get_ylim()[1] >= 1e-3
     close(fig)
+
+
+def test_free_vibration_of_widely_spread_modes_stays_stable():
+    # a 100 kg payload on the servo-driven arm: modes from 0.2 Hz to 24.7 Hz. The free-vibration run
+    # of the 0.2 Hz mode used dt = 1/(100 x 0.2 Hz) = 50 ms, where RK4 is unstable on the 24.7 Hz mode
+    # (omega dt = 7.8 > 2.83): MuJoCo diverged and verify reported a spurious 89x frequency error
+    heavy = Scara.paper().replace_path("payload.mass", 100.0)
+    res = compare_frequencies(heavy, "flexible-joint-4dof", poses=[[0.0, 0.0]], periods=10.0, steps_per_period=100)
+    assert res.ours_hz[0, 0] < 0.3 and res.ours_hz[0, -1] > 20.0
+    fft = res.errors[-1]
+    assert fft.quantity.endswith("free-vibration FFT") and fft.max_rel_error <= 1e-2, fft  # tolerance 1 %

@@ -94,24 +94,36 @@ def _spectral_peak(signal: np.ndarray, dt: float, pad: int = 16) -> float:
     return (k + delta) / (nfft * dt)
 
 
+# RK4 steps per period of the model's highest mode at least: omega_max dt = 2 pi / 20 = 0.31, well
+# inside RK4's stability limit (2.83) and accurate; round-off always excites the highest mode a little
+MIN_STEPS_HIGHEST_MODE = 20
+
+
 def free_vibration_frequency(m: Any, qpos0: np.ndarray, shape: np.ndarray, freq_hz: float, *, periods: float = 20.0,
-                             steps_per_period: int = 200, amplitude: float = 1e-4) -> float:
+                             steps_per_period: int = 200, amplitude: float = 1e-4,
+                             max_freq_hz: float | None = None) -> float:
     """FFT-peak frequency [Hz] of MuJoCo's free vibration from qpos0 + amplitude * shape.
 
     The model is stepped with its own integrator (RK4 from :mod:`scaralab.mjcf`) at
     dt = 1 / (steps_per_period * freq_hz) for ``periods`` periods of ``freq_hz``
     (the expected frequency, used only to size the run; ``m.opt.timestep`` is set
-    to dt); the coordinate with the largest |shape| component is analysed.
+    to dt); the coordinate with the largest |shape| component is analysed.  With
+    ``max_freq_hz`` (the model's highest natural frequency [Hz]) dt is also at most
+    1 / (MIN_STEPS_HIGHEST_MODE * max_freq_hz): a low mode's step would otherwise make
+    RK4 unstable on the stiff modes (widely spread modes, e.g. a heavy payload on
+    servo drives).
     """
     import mujoco
 
     dt = 1.0 / (steps_per_period * freq_hz)
+    if max_freq_hz is not None and max_freq_hz > freq_hz:
+        dt = min(dt, 1.0 / (MIN_STEPS_HIGHEST_MODE * max_freq_hz))
     m.opt.timestep = dt
     d = mujoco.MjData(m)
     shape = np.asarray(shape, dtype=float)
     d.qpos[:] = qpos0 + amplitude * shape / np.max(np.abs(shape))
     d.qvel[:] = 0.0
-    n = int(round(periods * steps_per_period))
+    n = int(round(periods / (freq_hz * dt)))
     j = int(np.argmax(np.abs(shape)))
     trace = np.empty(n)
     for i in range(n):
@@ -226,7 +238,8 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
             elastic = ours[-1] > RIGID_BODY_FRACTION * ours[-1].max()
             # a rigid-body mode (e.g. kp = 0: a free motor) has no period to simulate (NaN)
             sim.append([free_vibration_frequency(mj, qpos0, tinv @ phi[:, i], float(ours[-1][i]), periods=periods,
-                                                 steps_per_period=steps_per_period) if elastic[i] else np.nan
+                                                 steps_per_period=steps_per_period,
+                                                 max_freq_hz=float(ours[-1].max())) if elastic[i] else np.nan
                         for i in range(system.n)])
     ours, lin = np.array(ours), np.array(lin)
     sim = np.array(sim) if simulate else np.full_like(ours, np.nan)
