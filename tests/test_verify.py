@@ -348,3 +348,18 @@ def test_free_vibration_of_widely_spread_modes_stays_stable():
     assert res.ours_hz[0, 0] < 0.3 and res.ours_hz[0, -1] > 20.0
     fft = res.errors[-1]
     assert fft.quantity.endswith("free-vibration FFT") and fft.max_rel_error <= 1e-2, fft  # tolerance 1 %
+
+
+def test_report_agreement_sentences_follow_the_numbers():
+    # the report used to state "the errors sit at round-off (1e-16-1e-14), far below the 1e-9 tolerance"
+    # and "M(q) equals mj_fullM" whatever the comparison found
+    from scaralab.report.verification import _agreement
+    from scaralab.verify_common import ErrorMeasure
+
+    ok = [ErrorMeasure("tool-point position", "m", 1e-16, 3e-16, 1e-9), ErrorMeasure("v", "m/s", 1e-15, 2e-15, 1e-9)]
+    text = _agreement(ok, "The curves coincide")
+    assert text.startswith("The curves coincide: the largest relative error is 2e-15 (v), within the 1e-09")
+    bad = ok + [ErrorMeasure("tool-point acceleration", "m/s^2", 1e-3, 2e-5, 1e-9)]
+    text = _agreement(bad, "The curves coincide")
+    assert "They disagree" in text and "tool-point acceleration" in text and "2e-05" in text
+    assert "coincide" not in text

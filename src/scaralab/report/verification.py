@@ -18,6 +18,16 @@ def _plain(obj: Any) -> Any:
     return obj.tolist() if hasattr(obj, "tolist") else str(obj)
 
 
+def _agreement(errors: Any, agree: str) -> str:
+    """The sentence on a comparison's errors, from the numbers (not assumed)."""
+    worst = max(errors, key=lambda e: e.max_rel_error / e.tolerance if e.tolerance > 0 else math.inf)
+    if all(e.passed for e in errors):
+        return (f"{agree}: the largest relative error is {worst.max_rel_error:.2g} ({escape(worst.quantity)}), "
+                f"within the {worst.tolerance:g} tolerance.")
+    return (f"<strong>They disagree</strong>: {escape(worst.quantity)} has a relative error of "
+            f"{worst.max_rel_error:.3g}, above the {worst.tolerance:g} tolerance.")
+
+
 def verification_section(robot: Any, options: ReportOptions) -> Section:
     """Every MuJoCo comparison of :func:`scaralab.verify.run_verification`, with figures and the table."""
     from ..verify import run_verification
@@ -47,16 +57,15 @@ plays Simscape's role on models exported by <code>scaralab export-mjcf</code>
 (mapping in <code>docs/models.md</code>, &ldquo;MuJoCo models&rdquo;), and every comparison carries its error
 and a stated tolerance. For {escape(robot.name)}: {verdict}.</p>
 <h3>Kinematics along a trajectory (counterparts of Figs 9&ndash;11)</h3>
-<p>The catalogue standard cycle (25&nbsp;mm up, 300&nbsp;mm across, 25&nbsp;mm down and back in 1&nbsp;s,
-s-curve time law) is converted to joint histories by our inverse kinematics, joint rates and accelerations
+<p>The trajectory ({escape(str(report.kinematics.name))}) is converted to joint histories by our inverse
+kinematics, joint rates and accelerations
 (<code>scaralab.trajectory</code>); MuJoCo receives <code>qpos</code>, <code>qvel</code>, <code>qacc</code>
 (shoulder, elbow and quill) and returns the tool-site position, velocity and acceleration and the link
-angles, rates and accelerations. The curves coincide and the errors sit at round-off
-(10<sup>&minus;16</sup>&ndash;10<sup>&minus;14</sup>), far below the 1e-9 tolerance.</p>
+angles, rates and accelerations. {_agreement(report.kinematics.errors, "The curves coincide")}</p>
 {{{{figure:verify_kinematics}}}}
 <h3>Mass matrix and vibration models</h3>
-<p>The horizontal arm's M(q) (<code>scaralab.dynamics</code>) equals MuJoCo's <code>mj_fullM</code> at random
-poses. MuJoCo's continuous-time linearisation (central differences of <code>qacc</code>) reproduces the
+<p>The horizontal arm's M(q) (<code>scaralab.dynamics</code>) against MuJoCo's <code>mj_fullM</code> at random
+poses: {_agreement(report.mass_matrix.errors, "they are equal")} MuJoCo's continuous-time linearisation (central differences of <code>qacc</code>) reproduces the
 mass, stiffness and damping matrices and the natural frequencies of the flexible-joint model at several poses
 (and of its 4-DOF two-inertia version, with the drives as rotors, gear tendons and servo springs), of the
 paper's model (eqs 13&ndash;27 as corrected; the MJCF is the hanging double pendulum that the paper's energies
@@ -72,7 +81,8 @@ undamped; for the forced check the same hinge damping is added to MuJoCo's joint
 <h3>Conclusion 5 of [1], revisited</h3>
 <p>&ldquo;An agreement between the results for derived equation and the MATLAB software is certainly
 obtained&rdquo; holds for the kinematics, once the equations are the corrected ones: the closed-form
-kinematics agree with an independent multibody engine to round-off.  Such agreement is, however, a check of
+kinematics agree with an independent multibody engine to round-off{"" if report.kinematics.passed else
+" &mdash; <strong>not for this robot: see the table</strong>"}.  Such agreement is, however, a check of
 consistency, not of the model: the engine integrates whatever system it is given. MuJoCo reproduces the paper's
 vibration model exactly, which shows that its energies (eqs 13&ndash;16) describe a vertical double pendulum
 with rotary inertias m<sub>i</sub>L<sub>i</sub>&sup2; and gravity in the plane of motion &mdash; not the
