@@ -143,6 +143,13 @@ def test_printed_paper_model_has_no_mjcf():
         robot_to_mjcf(Scara.paper(), "paper", ModelOptions(printed=True))
 
 
+def test_writing_onto_a_directory_is_a_config_error(tmp_path):
+    # -o DIR used to end in an IsADirectoryError traceback from os.replace
+    with pytest.raises(ConfigError, match="is a directory"):
+        write_mjcf(Scara.paper(), tmp_path)
+    assert list(tmp_path.iterdir()) == []  # no temporary file left behind
+
+
 def test_write_into_missing_directory_is_a_config_error(tmp_path):
     with pytest.raises(ConfigError, match="-o"):
         write_mjcf(Scara.paper(), tmp_path / "missing" / "robot.xml")

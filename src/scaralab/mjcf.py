@@ -416,6 +416,8 @@ def write_mjcf(robot: Any, path: str | Path, model: str = "rigid", options: Mode
     load_model(robot, model, options, **kwargs)
     text = robot_to_mjcf(robot, model, options, **kwargs)
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f"-o {p}: is a directory; give the MJCF file to write, e.g. {p / 'robot.xml'}")
     directory = p.parent if str(p.parent) else Path(".")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}-", suffix=".tmp", dir=directory)
