@@ -218,3 +218,18 @@ def test_move_result_is_frozen(short_moves):
     assert isinstance(res, MoveResult)
     with pytest.raises(AttributeError):
         res.label = "changed"  # type: ignore[misc]
+
+
+def test_docs_control_md_mode_and_robustness_scales_of_the_standard_cycle():
+    # docs/control.md, "Results": dominant closed-loop mode at the standard cycle's end pose 3.44 Hz,
+    # zeta = 0.042, robustness arms at joint stiffness x0.593 and x1.588 (3 significant digits stated)
+    from scaralab.kinematics import inverse
+
+    ref = standard_cycle_reference(ROBOT, 1.5, "quintic")
+    assert ref.target == pytest.approx((1.4, -0.15))
+    tgt = inverse(ROBOT, *ref.target)
+    q1, q2 = float(tgt.q1), float(tgt.q2)
+    mode = dominant_mode(ROBOT, q1, q2)
+    assert mode.freq_hz == pytest.approx(3.44, abs=0.005) and mode.zeta == pytest.approx(0.042, abs=0.0005)
+    assert frequency_error_arm(ROBOT, q1, q2, 0.8)[1] == pytest.approx(0.593, abs=0.0005)
+    assert frequency_error_arm(ROBOT, q1, q2, 1.2)[1] == pytest.approx(1.588, abs=0.0005)
