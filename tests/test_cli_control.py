@@ -124,3 +124,23 @@ def test_report_preview_sentences_follow_the_numbers():
     assert "is the same" not in bad and "differs (0.5 mm" in bad
     assert "loses stability" in bad and "robustness problem" in bad
     assert _preview_text(None, _row(18.0), None, None, True, 0.02) == ""
+
+
+def test_report_control_section_falls_back_to_a_straight_move_on_a_small_arm():
+    # a 0.1 m + 0.1 m arm cannot run the catalogue standard cycle (300 mm across): the whole report
+    # used to stop with "target (0.14, -0.15) m is unreachable"
+    import dataclasses
+
+    from scaralab.moves import joint_reference
+    from scaralab.report.control import _move_factory
+
+    p = Scara.paper()
+    small = dataclasses.replace(p, link1=dataclasses.replace(p.link1, length=0.1, com=0.05),
+                                link2=dataclasses.replace(p.link2, length=0.1, com=0.05))
+    make, fits = _move_factory(small, 1.5)
+    assert not fits
+    ref = make("quintic")
+    assert "point-to-point" in ref.description and ref.target == pytest.approx((0.1, 0.05))
+    joint_reference(small, ref)  # reachable and away from singular poses
+    make, fits = _move_factory(Scara.paper(), 1.5)
+    assert fits and "standard cycle" in make("quintic").description

@@ -16,14 +16,11 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     import json
 
     from ..kinematics import inverse
-    from ..moves import standard_cycle_reference
     from ..suppression import METHODS, compare_methods, dominant_mode
 
     duration = 1.5
     window = 1.0 if options.quick else 2.0
-
-    def make(law: str) -> Any:
-        return standard_cycle_reference(robot, duration, law)
+    make, fits = _move_factory(robot, duration)
 
     methods = METHODS if not options.quick else tuple(m for m in METHODS if m != "preview-nonlinear")
     comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=not options.quick,
@@ -55,7 +52,9 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
 shows a controller or a reduced response. This section makes the claim measurable on the physical model: the
 horizontal arm on compliant joints with two-inertia drives under a joint PD servo (the paper's ref. 12 uses PD
 per joint) with rigid-body feedforward, simulated nonlinearly (<code>scaralab.servo_sim</code>, solve_ivp RK45,
-rtol 1e-6, atol 1e-8 rad) through the catalogue <em>standard cycle</em> ({escape(ref.description)}).
+rtol 1e-6, atol 1e-8 rad) through {"the catalogue <em>standard cycle</em>" if fits else
+"a straight move across the middle of the workspace (the catalogue standard cycle does not fit this arm)"}
+({escape(ref.description)}).
 Residual vibration is the peak tool-point deviation from the final target in the {window:g} s after the reference
 ends; settling is into a &plusmn;{base.band_mm:g} mm band (about a SCARA's repeatability).</p>
 <p>The dominant closed-loop mode at the end pose is {mode.freq_hz:.3g} Hz with damping ratio {mode.zeta:.3g}; the
@@ -72,7 +71,8 @@ spectral zeros of its acceleration fall relative to the mode, not on jerk limita
 """
     html += _preview_text(pv, pdl, pvn, pvo, options.quick, base.band_mm)
     html += "{{figure:control_unshaped}}"
-    html += table_html(head, rows, "Vibration suppression on the standard cycle (residuals in mm; pd-linear, "
+    html += table_html(head, rows, f"Vibration suppression on the {'standard cycle' if fits else 'move'} "
+                       "(residuals in mm; pd-linear, "
                        "preview and preview-observer on the linearised model at the end pose, the rest on the "
                        "nonlinear arm)")
     html += f"<p>{'Quick mode: robustness runs skipped.' if options.quick else ''}{robust_note}</p>"
@@ -81,6 +81,22 @@ spectral zeros of its acceleration fall relative to the mode, not on jerk limita
     data = {"control_comparison.csv": comp.to_csv(),
             "control_comparison.json": json.dumps(_clean(comp.to_dict()), indent=1)}
     return Section(title="Reducing vibration", html=html, figures=figs, data=data)
+
+
+def _move_factory(robot: Any, duration: float) -> tuple[Any, bool]:
+    """``(law -> ToolReference, fits)``: the catalogue standard cycle, or, for an arm it does not fit
+    (out of reach, joint limits, quill stroke, a singular pose on the way), a straight move across
+    the middle of the workspace, as the kinematics verification does."""
+    from ..errors import JointLimitError, SingularPoseError, UnreachableError
+    from ..moves import joint_reference, point_to_point_reference, standard_cycle_reference
+
+    try:
+        joint_reference(robot, standard_cycle_reference(robot, duration, "quintic"))
+        return (lambda law: standard_cycle_reference(robot, duration, law)), True
+    except (UnreachableError, JointLimitError, SingularPoseError):
+        r = 0.5 * (robot.reach + robot.inner_radius)
+        half = 0.25 * (robot.reach - robot.inner_radius)
+        return (lambda law: point_to_point_reference((r, -half), (r, half), duration / 3.0, law)), False
 
 
 def _preview_text(pv: Any, pdl: Any, pvn: Any, pvo: Any, quick: bool, band_mm: float) -> str:
