@@ -96,6 +96,8 @@ def test_correctness_figures_carried_by_the_rows(smoke):
         assert rows["modal_map"]["extra"]["max_rel_diff_vs_eigh_loop"] <= 1e-12
     if rows["frf"]["status"] != "SKIP":
         assert rows["frf"]["extra"]["max_rel_diff_fused_vs_ours"] <= 1e-10
+        # the pose-batched tip FRF equals the single-system tip_frf at the same pose
+        assert rows["frf"]["extra"]["max_rel_diff_batched_vs_per_pose"] <= 1e-10
     if rows["response"]["status"] != "SKIP":
         assert rows["response"]["extra"]["max_rel_diff_vs_solve_ivp"] <= 1e-7
 
