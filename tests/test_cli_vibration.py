@@ -108,6 +108,10 @@ def test_resonance_and_random(capsys, tmp_path):
     (["response", "--q0-deg", "1,2,3"], "--q0-deg"),
     (["resonance", "--excitation-hz", "-2"], "--excitation-hz"),
     (["random", "--psd", "pink"], "--psd"),
+    # review1: an empty item ("1,,2") used to be dropped silently
+    (["resonance", "--excitation-hz", "1,,2"], "--excitation-hz"),
+    (["response", "--torque", "1,,2"], "--torque"),
+    (["sweep", "--param", "link1.mass", "--values", "1,2", "--param2", "link1.mass", "--values2", "1"], "two different"),
     (["random", "--damping-ratio", "0"], "damped"),
     (["modal", "--config", "/nonexistent/robot.toml"], "--config"),
     (["modal", "--no-such-option"], "no-such-option"),
@@ -154,3 +158,15 @@ def test_real_process_error_is_one_line():
                           capture_output=True, text=True, env=env, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "--points" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_response_default_frequency_with_a_rigid_body_mode_names_the_cause(capsys, tmp_path):
+    # review1: with gravity = 0 the paper model has no restoring force (f1 = 0 Hz); the default
+    # excitation 0.8 f1 = 0 used to be reported as "--freq-hz: must be > 0 (got 0)" although the user
+    # gave no --freq-hz
+    cfg = tmp_path / "g0.toml"
+    cfg.write_text("gravity = 0.0\n")
+    code, _, err = run(capsys, "response", "--config", str(cfg))
+    assert code == 2
+    line, = err.strip().splitlines()
+    assert line.startswith("error: --freq-hz:") and "0 Hz" in line and "give --freq-hz" in line

@@ -75,3 +75,10 @@ def test_plots():
     assert "link2.mass" in r.plot().axes[0].get_xlabel()
     g = parameter_grid(Scara.paper(), ("link1.mass", "link2.mass"), [1.0, 2.0], [1.0, 2.0])
     assert len(g.plot().axes) == 4  # two panels + two colour bars
+
+
+def test_grid_of_one_field_against_itself_is_refused():
+    # review1: the second value used to overwrite the first silently, so the "grid" was a sweep of
+    # the second field mislabelled as a two-parameter study
+    with pytest.raises(ConfigError, match="two different"):
+        parameter_grid(Scara.paper(), ("link1.mass", "link1.mass"), [1.0, 2.0], [1.0, 3.0])

@@ -221,6 +221,8 @@ def parameter_grid(robot, paths: tuple[str, str], values1, values2, model: str =
     """
     if len(paths) != 2:
         raise ConfigError("parameter grid: need exactly two parameter paths")
+    if paths[0] == paths[1]:
+        raise ConfigError(f"parameter grid: need two different parameters (got {paths[0]!r} twice)")
     a = _values(paths[0], values1)
     b = _values(paths[1], values2)
     combos = [[(paths[0], x), (paths[1], y)] for x in a for y in b]

@@ -36,12 +36,13 @@ TorqueOption = Annotated[Optional[str], typer.Option("--torque", help="Generaliz
 def _floats(text: str, option: str, count: int | None = None, positive: bool = False) -> list[float]:
     from ..errors import ConfigError
 
+    parts = [p.strip() for p in text.split(",")]
+    if not any(parts):
+        raise ConfigError(f"{option}: expected at least one number (got {text!r})")
     try:
-        vals = [float(p) for p in text.split(",") if p.strip()]
+        vals = [float(p) for p in parts]
     except ValueError:
         raise ConfigError(f"{option}: expected comma-separated numbers (got {text!r})") from None
-    if not vals:
-        raise ConfigError(f"{option}: expected at least one number (got {text!r})")
     if count is not None and len(vals) != count:
         raise ConfigError(f"{option}: expected {count} comma-separated numbers, one per coordinate (got {text!r})")
     for v in vals:
@@ -217,7 +218,13 @@ def register(app: typer.Typer) -> None:
         else:
             fvec, label = _force(system, force, torque, paper_printed)
             if freq_hz is None:
-                freq_hz = 0.8 * float(modal_analysis(system).freq_hz[0])
+                f1 = float(modal_analysis(system).freq_hz[0])
+                if not f1 > 0.0:
+                    from ..errors import ConfigError
+
+                    raise ConfigError("--freq-hz: the default 0.8 x the first natural frequency is 0 Hz "
+                                      "(the system has a rigid-body mode); give --freq-hz")
+                freq_hz = 0.8 * f1
             finite(freq_hz, "--freq-hz", positive=True)
             w = 2 * math.pi * freq_hz
             res = harmonic_response(system, t, fvec, w, math.radians(phase_deg), q0, v0)
