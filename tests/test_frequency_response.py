@@ -125,3 +125,27 @@ def test_plot():
     fig = r.plot()
     assert len(fig.axes) == 2
     assert "frequency [Hz]" in fig.axes[1].get_xlabel()
+
+
+def test_resonance_peaks_are_resonances_only():
+    # review1: Table 1, Q = J^T F = [F0 L1, F0 L2]. theta2 = (14.715 - 1.75 W^2)/det(K - W^2 M) (Cramer's
+    # rule, M = [[2.25, .5], [.5, 1.25]], K = diag(14.715, 4.905)) has an anti-resonance at
+    # W^2 = 14.715/1.75 (0.4615 Hz), above both modes; |theta2| then rises from 0 and decays again, a
+    # local maximum near 0.50 Hz that is no resonance. peaks_hz used to list it as a third "resonance
+    # peak" of a 2-DOF system, and put the undamped peaks on the nearest grid point (0.29974, 0.44811 Hz)
+    # instead of at the natural frequencies (0.29985, 0.44834 Hz, where the amplitude is infinite).
+    s = build_system(Scara.paper(), "paper", ModelOptions())
+    fn = modal_analysis(s).freq_hz
+    r = frequency_response(s, frequency_grid(s, 1200), generalized_force(s, 1.0))
+    anti = np.sqrt(14.715 / 1.75) / (2 * np.pi)
+    w = 2 * np.pi * np.linspace(anti + 0.001, 0.7, 400)
+    amp2 = frequency_response(s, w, generalized_force(s, 1.0)).amplitude[:, 1]
+    assert find_peaks(w, amp2[:, None])[0].size == 1  # the rebound is a local maximum of the amplitude
+    for name, peaks in r.peaks_hz().items():
+        np.testing.assert_allclose(peaks, fn, rtol=1e-12, err_msg=name)  # undamped: exactly f_n
+    # damped: still one peak per mode, within 5 % of f_n (zeta = 0.02), no rebound peak
+    d = modal_damping(s, 0.02)
+    rd = frequency_response(d, frequency_grid(d, 1200), generalized_force(d, 1.0))
+    for name, peaks in rd.peaks_hz().items():
+        assert len(peaks) == 2, (name, peaks)
+        np.testing.assert_allclose(peaks, fn, rtol=0.05, err_msg=name)

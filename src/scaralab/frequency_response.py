@@ -68,12 +68,48 @@ def frequency_grid(system: LinearSystem, points: int = 1200, f_max_hz: float | N
     return grid
 
 
-def find_peaks(omega: np.ndarray, amplitude: np.ndarray) -> list[np.ndarray]:
-    """Frequencies [rad/s] of the local maxima of each column of ``amplitude`` (shape (F, k))."""
+def find_peaks(omega: np.ndarray, amplitude: np.ndarray, natural=None, exact: bool = False) -> list[np.ndarray]:
+    """Frequencies [rad/s] of the local maxima of each column of ``amplitude`` (shape (F, k)).
+
+    Parameters
+    ----------
+    omega : ndarray, shape (F,)
+        Increasing frequencies [rad/s].
+    amplitude : ndarray, shape (F, k)
+    natural : array_like, optional
+        Natural frequencies [rad/s].  When given, only resonance peaks are kept:
+        the highest point of each "hill" (the stretch between two neighbouring
+        local minima, or a grid end) that contains a natural frequency.  A hill
+        without one -- the rise after an anti-resonance above the last mode, for
+        instance -- is a local maximum of the amplitude but no resonance.
+    exact : bool
+        With ``natural``: report the natural frequency of the hill (the one nearest
+        its highest point) instead of the grid point.  For an undamped system, whose
+        amplitude is infinite exactly at the natural frequency.
+    """
     a = np.asarray(amplitude, dtype=float)
+    w = np.asarray(omega, dtype=float)
     a = np.where(np.isfinite(a), a, np.finfo(float).max)
     inner = (a[1:-1] > a[:-2]) & (a[1:-1] >= a[2:])
-    return [omega[1:-1][inner[:, j]] for j in range(a.shape[1])]
+    if natural is None:
+        return [w[1:-1][inner[:, j]] for j in range(a.shape[1])]
+    wn = np.sort(np.asarray(natural, dtype=float).reshape(-1))
+    minima = (a[1:-1] < a[:-2]) & (a[1:-1] <= a[2:])
+    out = []
+    for j in range(a.shape[1]):
+        tops = np.flatnonzero(inner[:, j]) + 1
+        bounds = np.concatenate([[0], np.flatnonzero(minima[:, j]) + 1, [w.size - 1]])
+        hill = np.searchsorted(bounds, tops, side="right") - 1  # hill k spans bounds[k]..bounds[k + 1]
+        peaks = []
+        for k in np.unique(hill):
+            lo, hi = w[bounds[k]], w[bounds[min(k + 1, bounds.size - 1)]]
+            inside = wn[(wn >= lo) & (wn <= hi)]
+            if inside.size == 0:
+                continue
+            top = tops[hill == k][np.argmax(a[tops[hill == k], j])]
+            peaks.append(inside[np.argmin(np.abs(inside - w[top]))] if exact else w[top])
+        out.append(np.asarray(peaks, dtype=float))
+    return out
 
 
 @dataclass(frozen=True)
@@ -123,13 +159,18 @@ class FrequencyResponse:
         return np.angle(self.response)
 
     def peaks_hz(self) -> dict[str, list[float]]:
-        """Resonance peaks of each coordinate's and the tip's amplitude [Hz]."""
+        """Resonance peaks of each coordinate's and the tip's amplitude [Hz].
+
+        Only maxima on a resonance "hill" (one containing a natural frequency) count
+        (:func:`find_peaks`); undamped, a peak is the natural frequency itself.
+        """
         cols = [self.amplitude]
         names = list(self.system.dof_names)
         if self.tip is not None:
             cols.append(np.abs(self.tip[:, :1]))
             names.append("tip_x")
-        peaks = find_peaks(self.omega, np.concatenate(cols, axis=1))
+        undamped = not np.any(self.system.damping_matrix)
+        peaks = find_peaks(self.omega, np.concatenate(cols, axis=1), self.natural_frequencies, exact=undamped)
         return {nm: (p / (2 * np.pi)).tolist() for nm, p in zip(names, peaks)}
 
     def to_dict(self) -> dict:
