@@ -170,3 +170,13 @@ def test_response_default_frequency_with_a_rigid_body_mode_names_the_cause(capsy
     assert code == 2
     line, = err.strip().splitlines()
     assert line.startswith("error: --freq-hz:") and "0 Hz" in line and "give --freq-hz" in line
+
+
+def test_history_with_a_third_column_is_refused(capsys, tmp_path):
+    # review1: a third column (say, a second force component) used to be ignored without a word
+    h = tmp_path / "h.csv"
+    h.write_text("t_s,force_n\n0,1,5\n0.1,2,5\n0.2,3,5\n")
+    code, _, err = run(capsys, "response", "--history", str(h))
+    assert code == 2
+    line, = err.strip().splitlines()
+    assert "line 2: expected two comma-separated numbers" in line

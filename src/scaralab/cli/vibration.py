@@ -474,6 +474,8 @@ def _read_table(path: Path, option: str) -> tuple[list[float], list[float]]:
             continue
         parts = [p.strip() for p in line.split(",")]
         try:
+            if len(parts) != 2:
+                raise IndexError
             f, g = float(parts[0]), float(parts[1])
         except (ValueError, IndexError):
             if i == 0:
