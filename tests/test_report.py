@@ -71,3 +71,15 @@ def test_report_without_svg_writes_png_only(tmp_path):
     write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[ROBOT_SECTION, KIN_SECTION])
     suffixes = {p.suffix for p in (out / "figures").iterdir()}
     assert suffixes == {".png"}
+
+
+def test_kinematics_section_for_unequal_links():
+    # review1: the Figs 9-11 circle (radius 0.25 (a + b) about max(a, b)) left the annulus
+    # |a - b| <= r <= a + b whenever min(a, b) < 0.25 (a + b) -- e.g. a = 1, b = 4 m: r up to 5.25 m --
+    # and the section failed with an UnreachableError. Its radius is now half the annulus' half-width,
+    # min(a, b) / 2 (the same 0.5 m for Table 1).
+    from scaralab.report.kinematics import kinematics_section
+
+    robot = Scara.paper().replace_path("link2.length", 4.0).replace_path("link2.com", 2.0)
+    s = kinematics_section(robot, ReportOptions(quick=True))
+    assert "a circle of radius 0.5 m about\n(4, 0) m" in s.html

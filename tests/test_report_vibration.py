@@ -33,3 +33,14 @@ def test_section_for_unequal_links_shows_no_equal_length_note():
     robot = Scara.paper().replace_path("link2.length", 0.6).replace_path("link2.com", 0.3)
     s = vibration_section(robot, ReportOptions(quick=True))
     assert "the M₂₂ erratum is invisible" not in s.html
+
+
+def test_section_for_a_long_link2_where_the_printed_mass_matrix_is_indefinite():
+    # review1: (L2/L1)^2 = 16 > (25 m1 + 20 m2)/(4 m2) = 11.25 makes eq. (27)'s printed M indefinite
+    # (docs/errata.md V1); the section used to die with that InvalidSystemError, taking the whole
+    # report down for a valid robot. The corrected model is fine and the printed one is explained.
+    robot = Scara.paper().replace_path("link2.length", 4.0).replace_path("link2.com", 2.0)
+    s = vibration_section(robot, ReportOptions(quick=True))
+    assert "not positive definite" in s.html
+    assert "paper as printed" not in s.data["vibration_modes.csv"]
+    assert "paper (corrected)" in s.data["vibration_modes.csv"]

@@ -72,8 +72,9 @@ def kinematics_section(robot: Any, options: ReportOptions) -> Section:
     an = wsp.analyse(robot, n=n, pixels=pixels)
     summary = an.to_dict()
     a, b = robot.a, robot.b
-    # a circle well inside the workspace, one turn at 1 rad/s (the paper does not give its Simulink input)
-    radius = 0.25 * (a + b)
+    # a circle well inside the workspace, one turn at 1 rad/s (the paper does not give its Simulink input):
+    # about the middle max(a, b) of the annulus |a - b| <= r <= a + b, radius half its half-width min(a, b)
+    radius = 0.5 * min(a, b)
     centre = (0.5 * (a + b) + 0.5 * abs(a - b), 0.0)
     tip = tr.circle(centre, radius, omega=1.0, duration=2 * math.pi, dt=0.05 if options.quick else 0.01)
     jt = tr.to_joint(robot, tip, "elbow-down")

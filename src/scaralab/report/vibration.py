@@ -54,6 +54,7 @@ def _pre(text: str) -> str:
 def vibration_section(robot, options: ReportOptions) -> Section:
     """The section "Vibration of the paper's model" for ``robot``."""
     from ..derivation import check_printed_steps, paper_derivation
+    from ..errors import InvalidSystemError
     from ..frequency_response import frequency_grid, frequency_response
     from ..linear_system import modal_damping
     from ..loads import generalized_force
@@ -67,7 +68,12 @@ def vibration_section(robot, options: ReportOptions) -> Section:
 
     quick = options.quick
     paper = build_system(robot, "paper")
-    printed = build_system(robot, "paper", ModelOptions(printed=True))
+    try:
+        printed = build_system(robot, "paper", ModelOptions(printed=True))
+        printed_note = ""
+    except InvalidSystemError as exc:  # eq. (27)'s printed M is indefinite for a long link 2 (erratum V1)
+        printed = None
+        printed_note = f" Eq. (27) as printed has no modes for this robot: {exc}."
     pend = build_system(robot, "pendulum")
     figures: dict = {}
     data: dict = {}
@@ -106,7 +112,7 @@ def vibration_section(robot, options: ReportOptions) -> Section:
 
     # -- eigen table -----------------------------------------------------------------------------
     modal = {nm: modal_analysis(s) for nm, s in (("paper (corrected)", paper), ("paper as printed, eq. (27)", printed),
-                                                  ("pendulum (Table 1 inertias)", pend))}
+                                                  ("pendulum (Table 1 inertias)", pend)) if s is not None}
     rows = []
     for nm, r in modal.items():
         for j in range(r.system.n):
@@ -117,7 +123,8 @@ def vibration_section(robot, options: ReportOptions) -> Section:
                 f"for this robot. M (corrected) = {escape(np.round(paper.mass_matrix, 6).tolist())} kg m², "
                 f"K = {escape(np.round(paper.stiffness_matrix, 6).tolist())} N m/rad. Both eigen routes agree: "
                 f"eigh(K, M) and D = M⁻¹K differ by "
-                f"{np.abs(modal['paper (corrected)'].eigenvalues - modal['paper (corrected)'].eigenvalues_dynamic).max():.1e} rad²/s².</p>")
+                f"{np.abs(modal['paper (corrected)'].eigenvalues - modal['paper (corrected)'].eigenvalues_dynamic).max():.1e} rad²/s²."
+                f"{escape(printed_note)}</p>")
     html.append(table_html(["model", "mode", "ω [rad/s]", "f [Hz]", "mode shape (θ₁, θ₂), first = 1"], rows,
                            "Eigen table"))
     data["vibration_modes.csv"] = "model,mode,omega_rad_s,freq_hz,shape\n" + "\n".join(
