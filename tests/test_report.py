@@ -83,3 +83,19 @@ def test_kinematics_section_for_unequal_links():
     robot = Scara.paper().replace_path("link2.length", 4.0).replace_path("link2.com", 2.0)
     s = kinematics_section(robot, ReportOptions(quick=True))
     assert "a circle of radius 0.5 m about\n(4, 0) m" in s.html
+
+
+def test_kinematics_section_for_an_arm_too_small_for_the_standard_cycle():
+    # review1: a = b = 0.1 m cannot make the catalogue cycle's 300 mm move; the section used to fail with
+    # an UnreachableError instead of saying so
+    from scaralab.report.kinematics import kinematics_section
+
+    robot = Scara.paper()
+    for link in ("link1", "link2"):
+        robot = robot.replace_path(f"{link}.com", 0.05).replace_path(f"{link}.length", 0.1)
+    s = kinematics_section(robot, ReportOptions(quick=False))
+    assert "standard cycle (25 mm up, 300 mm across, 25 mm down and back) is not possible" in s.html
+    assert "kinematics_standard_cycle.csv" not in s.data and "kin_standard_cycle_velocities" not in s.figures
+    assert "{{figure:kin_standard_cycle_velocities}}" not in s.html
+    full = kinematics_section(Scara.paper(), ReportOptions(quick=False))
+    assert "kinematics_standard_cycle.csv" in full.data and "{{figure:kin_standard_cycle_velocities}}" in full.html

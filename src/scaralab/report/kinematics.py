@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from . import ReportOptions, Section, table_html
+from ..errors import JointLimitError, SingularPoseError, UnreachableError
+from . import ReportOptions, Section, escape, table_html
 
 __all__ = ["kinematics_section", "ERRATA"]
 
@@ -80,7 +81,13 @@ def kinematics_section(robot: Any, options: ReportOptions) -> Section:
     jt = tr.to_joint(robot, tip, "elbow-down")
     printed = tr.paper_history(robot, tip, "elbow-down", printed=True)
     over = [(printed["label"], printed)]
-    cyc = tr.to_joint(robot, tr.standard_cycle(robot, duration=1.0, dt=0.01 if options.quick else 0.002))
+    try:  # the catalogue cycle is 300 mm across: an arm too small for it gets a note instead
+        cyc = tr.to_joint(robot, tr.standard_cycle(robot, duration=1.0, dt=0.01 if options.quick else 0.002))
+        cycle_text = ("The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back, 1 s), "
+                      "data/kinematics_standard_cycle.csv:")
+    except (UnreachableError, JointLimitError, SingularPoseError) as exc:
+        cyc = None
+        cycle_text = f"The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back) is not possible: {exc}."
 
     err_rows = [[eq, printed, corrected, proof] for eq, printed, corrected, proof in ERRATA]
     errata_html = table_html(["eq.", "as printed in [1]", "corrected", "proof (tests/test_paper_kinematics.py)"],
@@ -104,8 +111,8 @@ def kinematics_section(robot: Any, options: ReportOptions) -> Section:
     def peak(v: Any) -> float:
         return float(np.nanmax(np.abs(v)))
 
-    traj_rows = [[jt.tip.label, peak(jt.omega1), peak(jt.omega2), peak(jt.alpha1), peak(jt.alpha2), int(jt.singular.sum())],
-                 [cyc.tip.label, peak(cyc.omega1), peak(cyc.omega2), peak(cyc.alpha1), peak(cyc.alpha2), int(cyc.singular.sum())]]
+    traj_rows = [[t.tip.label, peak(t.omega1), peak(t.omega2), peak(t.alpha1), peak(t.alpha2), int(t.singular.sum())]
+                 for t in (jt, cyc) if t is not None]
     html = f"""
 <p>Loop closure of [1]: <code>a e^(jθ1) + b e^(jθ2) = d + j c</code> with link lengths a = {a:g} m, b = {b:g} m,
 tip x = d, y = c, absolute link angles θ1, θ2 (the controller's joint angles are q1 = θ1, q2 = θ2 − θ1).
@@ -131,7 +138,7 @@ then with eq. (4) as printed (θ2 off by 180°).</p>
 <figure>{{{{figure:kin_fig9_theta2_vs_theta1}}}}<figcaption>Fig. 9 of [1] equivalent: θ2 versus θ1 along the circle.</figcaption></figure>
 <figure>{{{{figure:kin_fig10_angular_velocities}}}}<figcaption>Fig. 10 of [1] equivalent: angular velocities ω1, ω2.</figcaption></figure>
 <figure>{{{{figure:kin_fig11_angular_accelerations}}}}<figcaption>Fig. 11 of [1] equivalent: angular accelerations α1, α2.</figcaption></figure>
-<p>The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back, 1 s), data/kinematics_standard_cycle.csv:</p>
+<p>{escape(cycle_text)}</p>
 <figure>{{{{figure:kin_standard_cycle_velocities}}}}<figcaption>Angular velocities of the standard cycle (S-curve legs, stop at each corner).</figcaption></figure>
 """
     # quick: the paper's figures only (rendering dominates the time of this section)
@@ -145,7 +152,7 @@ then with eq. (4) as printed (θ2 off by 180°).</p>
         "kin_fig9_theta2_vs_theta1": lambda: jt.plot("angles", overlays=over),
         "kin_fig10_angular_velocities": lambda: jt.plot("velocities", overlays=over),
         "kin_fig11_angular_accelerations": lambda: jt.plot("accelerations", overlays=over),
-        "kin_standard_cycle_velocities": None if options.quick else (lambda: cyc.plot("velocities")),
+        "kin_standard_cycle_velocities": None if options.quick or cyc is None else (lambda: cyc.plot("velocities")),
     }
     figures = {name: make() for name, make in makers.items() if make is not None}
     for name, make in makers.items():
@@ -156,7 +163,7 @@ then with eq. (4) as printed (θ2 off by 180°).</p>
         "kinematics_grid_fig5.csv": an.fig5.to_csv(),
         "kinematics_round_trip_fig7.csv": an.round_trips["paper"].to_csv(),
         "kinematics_circle.csv": jt.to_csv(),
-        "kinematics_standard_cycle.csv": cyc.to_csv(),
+        **({} if cyc is None else {"kinematics_standard_cycle.csv": cyc.to_csv()}),
         "kinematics_errata.csv": _csv_rows(["equation", "printed", "corrected", "proof"],
                                            err_rows),
     }
