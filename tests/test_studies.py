@@ -82,3 +82,9 @@ def test_grid_of_one_field_against_itself_is_refused():
     # the second field mislabelled as a two-parameter study
     with pytest.raises(ConfigError, match="two different"):
         parameter_grid(Scara.paper(), ("link1.mass", "link1.mass"), [1.0, 2.0], [1.0, 3.0])
+
+
+def test_a_path_below_a_number_is_a_config_error():
+    # review1: "link1.mass.x" (a field of a float) used to end in a TypeError traceback from dataclasses
+    with pytest.raises(ConfigError, match=r"link1\.mass\.x: 'mass' has no fields"):
+        parameter_sweep(Scara.paper(), "link1.mass.x", [1.0])

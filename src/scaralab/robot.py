@@ -405,7 +405,10 @@ def _replace_nested(obj: Any, parts: list[str], value: Any, path: str) -> Any:
         raise ConfigError(f"{path}: unknown field {head!r} (known: {', '.join(sorted(names))})")
     if len(parts) == 1:
         return dataclasses.replace(obj, **{head: value})
-    return dataclasses.replace(obj, **{head: _replace_nested(getattr(obj, head), parts[1:], value, path)})
+    child = getattr(obj, head)
+    if not dataclasses.is_dataclass(child):
+        raise ConfigError(f"{path}: {head!r} has no fields (it is a value: stop the path at {head!r})")
+    return dataclasses.replace(obj, **{head: _replace_nested(child, parts[1:], value, path)})
 
 
 # -- TOML ---------------------------------------------------------------------------
