@@ -108,6 +108,11 @@ def test_resonance_and_random(capsys, tmp_path):
     (["response", "--q0-deg", "1,2,3"], "--q0-deg"),
     (["resonance", "--excitation-hz", "-2"], "--excitation-hz"),
     (["random", "--psd", "pink"], "--psd"),
+    # review1: --paper-printed changes only the paper model; with another model it used to be ignored silently
+    (["modal", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
+    (["frf", "--model", "flexible-joint", "--paper-printed"], "--paper-printed"),
+    (["sweep", "--param", "link1.mass", "--values", "1", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
+    (["resonance", "--excitation-hz", "1", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
     # review1: an empty item ("1,,2") used to be dropped silently
     (["resonance", "--excitation-hz", "1,,2"], "--excitation-hz"),
     (["response", "--torque", "1,,2"], "--torque"),

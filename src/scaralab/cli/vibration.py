@@ -50,6 +50,14 @@ def _floats(text: str, option: str, count: int | None = None, positive: bool = F
     return vals
 
 
+def _printed_only_for_paper(printed: bool, model: str) -> None:
+    """--paper-printed changes only the paper model (eq. (27) as printed); elsewhere it would be ignored."""
+    from ..errors import ConfigError
+
+    if printed and model != "paper":
+        raise ConfigError(f"--paper-printed: only with --model paper (eq. (27) as printed; got --model {model})")
+
+
 def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh=None):
     import math
 
@@ -60,6 +68,7 @@ def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh
     robot = load(config)
     finite(q1_deg, "--q1-deg")
     finite(q2_deg, "--q2-deg")
+    _printed_only_for_paper(printed, model)
     system = build_system(robot, model, ModelOptions(printed=printed, q1=math.radians(q1_deg), q2=math.radians(q2_deg)))
     if damping_ratio is not None and rayleigh is not None:
         raise ConfigError("--damping-ratio, --rayleigh: give one damping model, not both")
@@ -334,6 +343,7 @@ def register(app: typer.Typer) -> None:
         from ..studies import parameter_grid, parameter_sweep
 
         robot = load(config)
+        _printed_only_for_paper(paper_printed, model)
         if pose is not None:
             q1_deg, q2_deg = _pose_deg(config, pose, branch, q1_deg, q2_deg)
         options = ModelOptions(printed=paper_printed, q1=math.radians(finite(q1_deg, "--q1-deg")),
