@@ -227,3 +227,26 @@ def test_load_helpers_match_the_closed_form_loads():
     hist = forced_response(s, t, np.outer(values, f))
     ref = reference_response(s, t, history_load(t, values, f))
     assert np.abs(hist.q - ref.q).max() <= 1e-6 * np.abs(hist.q).max()
+
+
+@pytest.mark.parametrize("name", list(_systems()))
+def test_initial_conditions_hold_at_the_first_time_for_every_solver(name):
+    # review1: free_response/harmonic_response put q0, v0 at t = 0 even when the time grid started later,
+    # while forced_response (lsim) and reference_response (solve_ivp) put them at t[0]: the same call
+    # gave different motions. All four now start from q0, v0 at t[0].
+    s = _systems()[name]
+    f = generalized_force(s, 1.0) if s.n == 2 else np.array([0.0, 0.0, 0.0, 1.0])
+    w, psi = 1.3, 0.4
+    q0 = np.linspace(0.01, 0.02, s.n)
+    v0 = np.linspace(-0.03, 0.01, s.n)
+    t = np.linspace(2.5, 12.5, 401)
+    free = free_response(s, t, q0, v0)
+    np.testing.assert_allclose(free.q[0], q0, atol=1e-15)
+    np.testing.assert_allclose(free.q, reference_response(s, t, None, q0, v0).q, atol=1e-8)
+    forced = harmonic_response(s, t, f, w, psi, q0, v0)
+    np.testing.assert_allclose(forced.q[0], q0, atol=1e-14)
+    ref = reference_response(s, t, lambda tau: f * np.sin(w * tau + psi), q0, v0)
+    np.testing.assert_allclose(forced.q, ref.q, atol=1e-8)
+    np.testing.assert_allclose(forced.qdot, ref.qdot, atol=1e-8)
+    np.testing.assert_array_equal(free.t, t)
+    np.testing.assert_array_equal(forced.t, t)

@@ -209,7 +209,7 @@ def modal_amplitudes(system: LinearSystem, q0=None, v0=None) -> tuple[np.ndarray
 
 
 def free_response(system: LinearSystem, t, q0=None, v0=None) -> TimeResponse:
-    """Free vibration from initial displacement q0 [rad] and velocity v0 [rad/s] (eq. (32) of [1]).
+    """Free vibration from initial displacement q0 [rad] and velocity v0 [rad/s] at t[0] (eq. (32) of [1]).
 
     Examples
     --------
@@ -241,7 +241,7 @@ def harmonic_response(system: LinearSystem, t, force, omega: float, phase: float
     phase : float
         ψ [rad] (eq. (31) of [1]).
     q0, v0 : array_like, shape (n,), optional
-        Initial conditions (zero by default: eqs. (35)-(36) of [1]).
+        Initial conditions at the first time t[0] (zero by default: eqs. (35)-(36) of [1]).
     """
     t = _time(t)
     if not (np.isfinite(omega) and omega > 0):
@@ -264,11 +264,9 @@ def _complete(system, t, q0, v0, force, big, phase, label) -> TimeResponse:
         if force is not None:
             p = phi.T @ force
             eta, etad = _sdof_harmonic(omega, zeta, p, big, phase, t)
-            zero = np.zeros(1)
-            ep0, epd0 = _sdof_harmonic(omega, zeta, p, big, phase, zero)
-            eta0 = eta0 - ep0[0]
-            etad0 = etad0 - epd0[0]
-        fe, fed = _sdof_free(omega, zeta, eta0, etad0, t)
+            eta0 = eta0 - eta[0]  # the initial conditions hold at the first time t[0]
+            etad0 = etad0 - etad[0]
+        fe, fed = _sdof_free(omega, zeta, eta0, etad0, t - t[0])
         q = (eta + fe) @ phi.T
         qd = (etad + fed) @ phi.T
         return _finish(system, t, q, qd, label, "modal")
@@ -285,15 +283,16 @@ def _state_space_complete(system, t, q0, v0, force, big, phase, label) -> TimeRe
     if force is not None:
         amp = np.linalg.solve(1j * big * np.eye(2 * n) - a, b @ force)
         xp = (amp[None, :] * np.exp(1j * (big * t[:, None] + phase))).imag
-        x0 = x0 - (amp * np.exp(1j * phase)).imag
+        x0 = x0 - xp[0]  # the initial conditions hold at the first time t[0]
     lam, vec = np.linalg.eig(a)
+    tau = t - t[0]
     if np.linalg.cond(vec) < 1e8:  # diagonalisable: complex modal superposition e^{At} = V e^{Λt} V⁻¹
         coef = np.linalg.solve(vec, x0.astype(complex))
-        hom = ((np.exp(lam[None, :] * t[:, None]) * coef[None, :]) @ vec.T).real
+        hom = ((np.exp(lam[None, :] * tau[:, None]) * coef[None, :]) @ vec.T).real
     else:  # defective (critical damping, damped rigid-body mode): matrix exponentials in blocks
         hom = np.empty((t.size, 2 * n))
-        for start in range(0, t.size, 4096):
-            block = t[start:start + 4096]
+        for start in range(0, tau.size, 4096):
+            block = tau[start:start + 4096]
             hom[start:start + block.size] = np.einsum("kij,j->ki", expm(a[None] * block[:, None, None]), x0)
     x = hom + xp
     return _finish(system, t, x[:, :n].copy(), x[:, n:].copy(), label, "state-space")
