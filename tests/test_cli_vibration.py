@@ -108,6 +108,15 @@ def test_resonance_and_random(capsys, tmp_path):
     (["response", "--q0-deg", "1,2,3"], "--q0-deg"),
     (["resonance", "--excitation-hz", "-2"], "--excitation-hz"),
     (["random", "--psd", "pink"], "--psd"),
+    # review1: --paper-printed changes only the paper model; with another model it used to be ignored silently
+    (["modal", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
+    (["frf", "--model", "flexible-joint", "--paper-printed"], "--paper-printed"),
+    (["sweep", "--param", "link1.mass", "--values", "1", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
+    (["resonance", "--excitation-hz", "1", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
+    # review1: an empty item ("1,,2") used to be dropped silently
+    (["resonance", "--excitation-hz", "1,,2"], "--excitation-hz"),
+    (["response", "--torque", "1,,2"], "--torque"),
+    (["sweep", "--param", "link1.mass", "--values", "1,2", "--param2", "link1.mass", "--values2", "1"], "two different"),
     (["random", "--damping-ratio", "0"], "damped"),
     (["modal", "--config", "/nonexistent/robot.toml"], "--config"),
     (["modal", "--no-such-option"], "no-such-option"),
@@ -154,3 +163,25 @@ def test_real_process_error_is_one_line():
                           capture_output=True, text=True, env=env, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "--points" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_response_default_frequency_with_a_rigid_body_mode_names_the_cause(capsys, tmp_path):
+    # review1: with gravity = 0 the paper model has no restoring force (f1 = 0 Hz); the default
+    # excitation 0.8 f1 = 0 used to be reported as "--freq-hz: must be > 0 (got 0)" although the user
+    # gave no --freq-hz
+    cfg = tmp_path / "g0.toml"
+    cfg.write_text("gravity = 0.0\n")
+    code, _, err = run(capsys, "response", "--config", str(cfg))
+    assert code == 2
+    line, = err.strip().splitlines()
+    assert line.startswith("error: --freq-hz:") and "0 Hz" in line and "give --freq-hz" in line
+
+
+def test_history_with_a_third_column_is_refused(capsys, tmp_path):
+    # review1: a third column (say, a second force component) used to be ignored without a word
+    h = tmp_path / "h.csv"
+    h.write_text("t_s,force_n\n0,1,5\n0.1,2,5\n0.2,3,5\n")
+    code, _, err = run(capsys, "response", "--history", str(h))
+    assert code == 2
+    line, = err.strip().splitlines()
+    assert "line 2: expected two comma-separated numbers" in line

@@ -36,17 +36,26 @@ TorqueOption = Annotated[Optional[str], typer.Option("--torque", help="Generaliz
 def _floats(text: str, option: str, count: int | None = None, positive: bool = False) -> list[float]:
     from ..errors import ConfigError
 
+    parts = [p.strip() for p in text.split(",")]
+    if not any(parts):
+        raise ConfigError(f"{option}: expected at least one number (got {text!r})")
     try:
-        vals = [float(p) for p in text.split(",") if p.strip()]
+        vals = [float(p) for p in parts]
     except ValueError:
         raise ConfigError(f"{option}: expected comma-separated numbers (got {text!r})") from None
-    if not vals:
-        raise ConfigError(f"{option}: expected at least one number (got {text!r})")
     if count is not None and len(vals) != count:
         raise ConfigError(f"{option}: expected {count} comma-separated numbers, one per coordinate (got {text!r})")
     for v in vals:
         finite(v, option, positive=positive)
     return vals
+
+
+def _printed_only_for_paper(printed: bool, model: str) -> None:
+    """--paper-printed changes only the paper model (eq. (27) as printed); elsewhere it would be ignored."""
+    from ..errors import ConfigError
+
+    if printed and model != "paper":
+        raise ConfigError(f"--paper-printed: only with --model paper (eq. (27) as printed; got --model {model})")
 
 
 def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh=None):
@@ -59,6 +68,7 @@ def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh
     robot = load(config)
     finite(q1_deg, "--q1-deg")
     finite(q2_deg, "--q2-deg")
+    _printed_only_for_paper(printed, model)
     system = build_system(robot, model, ModelOptions(printed=printed, q1=math.radians(q1_deg), q2=math.radians(q2_deg)))
     if damping_ratio is not None and rayleigh is not None:
         raise ConfigError("--damping-ratio, --rayleigh: give one damping model, not both")
@@ -217,7 +227,13 @@ def register(app: typer.Typer) -> None:
         else:
             fvec, label = _force(system, force, torque, paper_printed)
             if freq_hz is None:
-                freq_hz = 0.8 * float(modal_analysis(system).freq_hz[0])
+                f1 = float(modal_analysis(system).freq_hz[0])
+                if not f1 > 0.0:
+                    from ..errors import ConfigError
+
+                    raise ConfigError("--freq-hz: the default 0.8 x the first natural frequency is 0 Hz "
+                                      "(the system has a rigid-body mode); give --freq-hz")
+                freq_hz = 0.8 * f1
             finite(freq_hz, "--freq-hz", positive=True)
             w = 2 * math.pi * freq_hz
             res = harmonic_response(system, t, fvec, w, math.radians(phase_deg), q0, v0)
@@ -327,6 +343,7 @@ def register(app: typer.Typer) -> None:
         from ..studies import parameter_grid, parameter_sweep
 
         robot = load(config)
+        _printed_only_for_paper(paper_printed, model)
         if pose is not None:
             q1_deg, q2_deg = _pose_deg(config, pose, branch, q1_deg, q2_deg)
         options = ModelOptions(printed=paper_printed, q1=math.radians(finite(q1_deg, "--q1-deg")),
@@ -467,6 +484,8 @@ def _read_table(path: Path, option: str) -> tuple[list[float], list[float]]:
             continue
         parts = [p.strip() for p in line.split(",")]
         try:
+            if len(parts) != 2:
+                raise IndexError
             f, g = float(parts[0]), float(parts[1])
         except (ValueError, IndexError):
             if i == 0:
