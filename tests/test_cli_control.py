@@ -144,3 +144,18 @@ def test_report_control_section_falls_back_to_a_straight_move_on_a_small_arm():
     joint_reference(small, ref)  # reachable and away from singular poses
     make, fits = _move_factory(Scara.paper(), 1.5)
     assert fits and "standard cycle" in make("quintic").description
+
+
+def test_report_control_section_without_robustness_when_stiffness_cannot_move_the_mode(tmp_path):
+    # Stiff joints leave a servo-dominated dominant mode that no joint-stiffness scale moves by +20 %:
+    # the report section must still be written, saying why the robustness runs were skipped.
+    import dataclasses
+
+    from scaralab.report import ReportOptions
+    from scaralab.report.control import control_section
+    from scaralab.robot import Joints, Scara
+
+    robot = dataclasses.replace(Scara.paper(), joints=Joints((1.0e5, 1.0e5), (0.0, 0.0)))
+    section = control_section(robot, ReportOptions(quick=False))
+    assert "Robustness runs skipped: robustness: scaling the joint stiffness" in section.html
+    assert section.figures

@@ -15,6 +15,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     shaper sensitivity curves (quick: no robustness runs, a shorter window)."""
     import json
 
+    from ..errors import ConfigError
     from ..kinematics import inverse
     from ..suppression import METHODS, compare_methods, dominant_mode
 
@@ -23,8 +24,16 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     make, fits = _move_factory(robot, duration)
 
     methods = METHODS if not options.quick else tuple(m for m in METHODS if m != "preview-nonlinear")
-    comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=not options.quick,
-                           robustness_window=0.6)
+    robust_skipped = ""
+    try:
+        comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=not options.quick,
+                               robustness_window=0.6)
+    except ConfigError as exc:
+        if options.quick or not str(exc).startswith("robustness:"):
+            raise
+        # a servo-dominated mode that joint stiffness cannot move by 20 %: report without that study
+        robust_skipped = f" Robustness runs skipped: {exc}."
+        comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=False)
     ref = make("quintic")
     tgt = inverse(robot, *ref.target)
     mode = dominant_mode(robot, float(tgt.q1), float(tgt.q2))
@@ -42,7 +51,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     pdl = next((r for r in comp.rows if r["method"] == "pd-linear"), None)
     pvo = next((r for r in comp.rows if r["method"] == "preview-observer"), None)
     pvn = next((r for r in comp.rows if r["method"] == "preview-nonlinear"), None)
-    robust_note = ("" if options.quick else
+    robust_note = (robust_skipped if (options.quick or robust_skipped) else
                    f" The robustness columns run every method, designed on the nominal arm, on arms whose "
                    f"joint stiffness is scaled by {comp.stiffness_scales[0]:.3g} and {comp.stiffness_scales[1]:.3g}, "
                    f"which moves the dominant mode by exactly &minus;20 % and +20 %.")
