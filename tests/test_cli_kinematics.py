@@ -196,3 +196,10 @@ def test_typer_exit_code_reaches_the_shell():
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 3, proc.stderr
+
+
+def test_printed_ik_undefined_message_names_the_requested_branch(capsys):
+    # (1, 1) with Table 1: the printed eq (4) is 0/0 on the elbow-down branch only.
+    code, _, err = run(capsys, "ik", "1", "1", "--method", "paper", "--paper-printed", "--branch", "elbow-down")
+    assert code == 2 and "for the elbow-down branch" in err and "every branch" not in err
+    assert err.count("\n") == 1

@@ -143,7 +143,8 @@ def register(app: typer.Typer) -> None:
             if first_bad is None:
                 from ..errors import ScaraError
 
-                raise ScaraError(f"target ({x:g}, {y:g}) m: the printed formula is undefined (0/0) for every branch")
+                which = "for every branch" if len(branches) > 1 else f"for the {branches[0]} branch"
+                raise ScaraError(f"target ({x:g}, {y:g}) m: the printed formula is undefined (0/0) {which}")
             first_bad.raise_if_invalid(x, y, robot)
         if not (-robot.quill.stroke - 1e-12 <= z <= 1e-12):
             from ..errors import JointLimitError
