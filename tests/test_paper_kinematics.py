@@ -337,3 +337,21 @@ def test_golden_paper_formulas(golden):
         out[f"omega_{tag}_rad_s"] = np.array(pk.joint_rates(ROBOT, t1, t2, vx, vy, printed), dtype=float)
         out[f"alpha_{tag}_rad_s2"] = np.array(pk.joint_accelerations(ROBOT, t1, t2, w1, w2, ax, ay, printed), dtype=float)
     golden("paper_kinematics_table1", out, rtol=1e-9, atol=1e-12)
+
+
+def test_scalar_singular_pose_is_refused_by_the_paper_rate_equations():
+    # theta1 = theta2 (arm stretched): eqs (5)-(8) divide by sin(theta2 - theta1) = 0.
+    import numpy as np
+    import pytest
+
+    from scaralab import paper_kinematics as pk
+    from scaralab.errors import SingularPoseError
+    from scaralab.robot import Scara
+
+    robot = Scara.paper()
+    with pytest.raises(SingularPoseError, match="eqs 5-6"):
+        pk.joint_rates(robot, 0.4, 0.4, 0.1, 0.0)
+    with pytest.raises(SingularPoseError, match="eqs 7-8"):
+        pk.joint_accelerations(robot, 0.4, 0.4 + np.pi, 0.0, 0.0, 0.1, 0.0)
+    w1, _ = pk.joint_rates(robot, np.array([0.4, 0.4]), np.array([0.4, 1.0]), 0.1, 0.0)
+    assert not np.isfinite(w1[0]) and np.isfinite(w1[1])  # arrays: no exception, inf/NaN at the singular pose

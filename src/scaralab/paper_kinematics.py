@@ -38,11 +38,13 @@ References
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 from . import kinematics as kin
+from .errors import SingularPoseError
 
 __all__ = [
     "half_angle_coefficients",
@@ -237,8 +239,23 @@ def omega2_printed_second(robot: Any, theta1: Any, theta2: Any, y: Any, vx: Any)
         return (y * np.tan(t1) + vx) / (b * (np.cos(t2) * np.tan(t1) - np.sin(t2)))
 
 
+def _refuse_scalar_singular(theta1: Any, theta2: Any, what: str) -> None:
+    """A scalar pose with sin(theta2 - theta1) = 0 (arm stretched or folded) raises, like
+    :func:`scaralab.kinematics.joint_velocities`; arrays carry inf/NaN there instead."""
+    t1, t2 = np.asarray(theta1, dtype=float), np.asarray(theta2, dtype=float)
+    if t1.ndim == 0 and t2.ndim == 0 and abs(math.sin(float(t2 - t1))) <= 1e-12:
+        raise SingularPoseError(f"{what}: the pose is singular (sin(theta2 - theta1) = 0, arm stretched or folded)")
+
+
 def joint_rates(robot: Any, theta1: Any, theta2: Any, vx: Any, vy: Any, printed: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """``(omega1, omega2)`` [rad/s] of eqs (5)-(6) of [1] (absolute rates; q2' = omega2 − omega1)."""
+    """``(omega1, omega2)`` [rad/s] of eqs (5)-(6) of [1] (absolute rates; q2' = omega2 − omega1).
+
+    Raises
+    ------
+    SingularPoseError
+        For a scalar singular pose (the formulas divide by sin(theta2 - theta1)).
+    """
+    _refuse_scalar_singular(theta1, theta2, "joint rates (eqs 5-6)")
     return omega1(robot, theta1, theta2, vx, vy, printed), omega2(robot, theta1, theta2, vx, vy, printed)
 
 
@@ -305,7 +322,14 @@ def alpha2(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, alpha
 
 def joint_accelerations(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, ax: Any, ay: Any,
                         printed: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """``(alpha1, alpha2)`` [rad/s^2] by eqs (7)-(8) of [1]; α2 uses the α1 found (as the paper does)."""
+    """``(alpha1, alpha2)`` [rad/s^2] by eqs (7)-(8) of [1]; α2 uses the α1 found (as the paper does).
+
+    Raises
+    ------
+    SingularPoseError
+        For a scalar singular pose.
+    """
+    _refuse_scalar_singular(theta1, theta2, "joint accelerations (eqs 7-8)")
     al1 = alpha1(robot, theta1, theta2, omega1, omega2, ax, ay, printed)
     form = "paper" if printed else "regular"
     return al1, alpha2(robot, theta1, theta2, omega1, omega2, al1, ax, ay, printed, form)
