@@ -29,10 +29,11 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .errors import ConfigError
 from .moves import MovePlan, ToolReference, plan_move, run_moves
 from .shaping import SensitivityCurves, closed_loop_modes, sensitivity_curves
 
-__all__ = ["METHODS", "UNSTABLE_MM", "Comparison", "compare_methods", "scaled_stiffness", "dominant_mode", "frequency_error_arm"]
+__all__ = ["METHODS", "UNSTABLE_MM", "RobustnessUnavailable", "Comparison", "compare_methods", "scaled_stiffness", "dominant_mode", "frequency_error_arm"]
 
 METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-nonlinear",
            "preview-observer")
@@ -48,12 +49,20 @@ def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
     return robot.replace_path("joints.stiffness", k)
 
 
+class RobustnessUnavailable(ConfigError):
+    """No joint-stiffness scale moves the dominant mode by the requested ratio (a servo-dominated mode)."""
+
+
 def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple[Any, float]:
     """The robot with joint stiffnesses scaled so the dominant mode at (q1, q2) is ``ratio`` times
-    the nominal one; returns (robot, stiffness scale factor)."""
-    from scipy.optimize import brentq
+    the nominal one; returns (robot, stiffness scale factor).
 
-    from .errors import ConfigError
+    Raises
+    ------
+    RobustnessUnavailable
+        When no scale within the searched range reaches ``ratio``.
+    """
+    from scipy.optimize import brentq
 
     w0 = dominant_mode(robot, q1, q2).omega
 
@@ -64,7 +73,7 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
     e_lo, e_hi = err(lo), err(hi)
     if not e_lo * e_hi < 0.0:
         reach = (e_lo + ratio, e_hi + ratio)
-        raise ConfigError(
+        raise RobustnessUnavailable(
             f"robustness: scaling the joint stiffness by {lo * lo:g}..{hi * hi:g} moves the dominant mode "
             f"({w0 / (2 * math.pi):.3g} Hz) only to {min(reach):.3g}..{max(reach):.3g} times "
             f"its value, not {ratio:g} (use --no-robustness)")
@@ -80,8 +89,6 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
     inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
     modes = closed_loop_modes(system, inp)
     if not modes:
-        from .errors import ConfigError
-
         raise ConfigError("joints.damping / drives.kd: the servo-driven arm has no underdamped mode at the end pose "
                           "(nothing to shape or to compare)")
     return max(modes, key=lambda m: m.participation)

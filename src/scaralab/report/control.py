@@ -15,9 +15,8 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     shaper sensitivity curves (quick: no robustness runs, a shorter window)."""
     import json
 
-    from ..errors import ConfigError
     from ..kinematics import inverse
-    from ..suppression import METHODS, compare_methods, dominant_mode
+    from ..suppression import METHODS, RobustnessUnavailable, compare_methods, dominant_mode
 
     duration = 1.5
     window = 1.0 if options.quick else 2.0
@@ -28,9 +27,7 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
     try:
         comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=not options.quick,
                                robustness_window=0.6)
-    except ConfigError as exc:
-        if options.quick or not str(exc).startswith("robustness:"):
-            raise
+    except RobustnessUnavailable as exc:
         # a servo-dominated mode that joint stiffness cannot move by 20 %: report without that study
         robust_skipped = f" Robustness runs skipped: {exc}."
         comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=False)
