@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from scaralab.models._arm_loop import arm_constants, forward_dynamics_flat
 from scaralab.models.rigid_arm import coriolis_vector, forward_dynamics, lumped_arm, mass_matrix
 from scaralab.errors import ConfigError
 from scaralab.kinematics.closed_form import forward
@@ -436,6 +437,7 @@ class ArmPlant:
         arms = [lumped_arm(r) for r in robots]
         self.n = len(robots)
         self.arm = LumpedArm(*(np.array([getattr(a, f) for a in arms]) for f in ("a", "j1", "m2", "s2", "j2")))
+        self._fd = arm_constants(self.arm)  # the constants of the forward-dynamics loop, (B,) each
 
         def stack(get: Any) -> np.ndarray:
             return np.array([[float(v) for v in get(r)] for r in robots]).reshape(self.n, 2)
@@ -564,8 +566,15 @@ class ArmPlant:
             (q', θm' [rad/s], q'', θm'' [rad/s^2]).
         """
         f = self.spring(st)
-        ddq = forward_dynamics(self.arm, st[..., 1], st[..., 4:6], f)
-        return np.concatenate([st[..., 4:8], ddq, (u - f) / self.b], axis=-1)
+        if st.ndim != 2:
+            ddq = forward_dynamics(self.arm, st[..., 1], st[..., 4:6], f)
+            return np.concatenate([st[..., 4:8], ddq, (u - f) / self.b], axis=-1)
+        # the ODE solvers' call, tens of thousands of times: forward_dynamics' loop on the columns directly
+        out = np.empty(st.shape)
+        out[:, 4], out[:, 5] = forward_dynamics_flat(self._fd, st[:, 1], st[:, 4], st[:, 5], f[:, 0], f[:, 1])
+        out[:, 0:4] = st[:, 4:8]
+        out[:, 6:8] = (u - f) / self.b
+        return out
 
     def rk4_hold(self, st: np.ndarray, u: np.ndarray, dt: float, substeps: int = 2) -> np.ndarray:
         """Advance the state (B, 8) over ``dt`` [s] with the torques (B, 2) held (zero-order hold), classical RK4.

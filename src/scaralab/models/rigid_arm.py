@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from scaralab.models._arm_loop import arm_constants, forward_dynamics_flat
+
 __all__ = [
     "LumpedArm",
     "lumped_arm",
@@ -224,6 +226,9 @@ def inverse_dynamics(robot: Any, q2: Any, dq: Any, ddq: Any) -> np.ndarray:
 def forward_dynamics(robot: Any, q2: Any, dq: Any, tau: Any) -> np.ndarray:
     """Joint accelerations q'' = M^-1 (tau - C q') (closed-form 2x2 inverse).
 
+    One loop over the poses (:mod:`scaralab.models._arm_loop`, compiled by numba for more than a few
+    poses), the M and C q' of :func:`mass_matrix` and :func:`coriolis_vector` bit for bit.
+
     Parameters
     ----------
     robot : Scara or LumpedArm
@@ -240,13 +245,22 @@ def forward_dynamics(robot: Any, q2: Any, dq: Any, tau: Any) -> np.ndarray:
     ndarray [rad/s^2], shape (..., 2)
         Joint accelerations (q1'', q2'').
     """
+    q2 = np.asarray(q2, dtype=float)
     dq = np.asarray(dq, dtype=float)
-    rhs = np.asarray(tau, dtype=float) - coriolis_vector(robot, q2, dq[..., 0], dq[..., 1])
-    m = mass_matrix(robot, q2)
-    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] ** 2
-    dd1 = (m[..., 1, 1] * rhs[..., 0] - m[..., 0, 1] * rhs[..., 1]) / det
-    dd2 = (-m[..., 0, 1] * rhs[..., 0] + m[..., 0, 0] * rhs[..., 1]) / det
-    return np.stack([dd1, dd2], axis=-1)
+    tau = np.asarray(tau, dtype=float)
+    consts = [np.asarray(c) for c in arm_constants(_arm(robot), flat=False)]
+    shape = np.broadcast_shapes(q2.shape, dq.shape[:-1], tau.shape[:-1], *(c.shape for c in consts if c.size > 1))
+
+    def flat(v: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(np.broadcast_to(v, shape), dtype=float).reshape(-1)
+
+    consts = tuple(flat(c) if c.size > 1 else c.reshape(1) for c in consts)
+    dd1, dd2 = forward_dynamics_flat(consts, flat(q2), flat(dq[..., 0]), flat(dq[..., 1]), flat(tau[..., 0]),
+                                     flat(tau[..., 1]))
+    out = np.empty(shape + (2,))
+    out[..., 0] = dd1.reshape(shape)
+    out[..., 1] = dd2.reshape(shape)
+    return out
 
 
 def kinetic_energy(robot: Any, q2: Any, dq: Any) -> np.ndarray:

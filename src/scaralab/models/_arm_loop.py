@@ -1,0 +1,115 @@
+"""The rigid arm's forward dynamics as one loop over the poses: compiled by numba, or interpreted for a few.
+
+q'' = M(q2)^-1 (tau - C(q, q') q') with the closed-form 2x2 inverse, M and C q' as in
+:mod:`scaralab.models.rigid_arm` (the formulas of its module docstring), written once here for
+:func:`scaralab.models.rigid_arm.forward_dynamics` and the servo-driven arm's right-hand side
+(:class:`scaralab.control.plant.ArmPlant`), which the ODE solvers call tens of thousands of times on a
+few states (one move) or a few hundred (a batch of moves): there the numpy version spent its time in the
+~40 array calls per evaluation, not in the arithmetic.
+
+The loop is IEEE operations in the numpy expressions' order, no fast-math, and ``math.sin``/``math.cos``
+(libm, the same bits as ``np.sin``/``np.cos`` in float64): compiled or interpreted, it returns the bits of
+the numpy expressions it replaced (tested).  A call of at most ``INTERPRET_MAX`` poses in a process that
+has not loaded the compiled loop runs interpreted on Python floats, so a single simulated move does not pay
+numba's import and cache load (0.3-1 s of CPU); larger calls load it once.  Importing this module does not
+import numba.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+__all__ = ["INTERPRET_MAX", "arm_constants", "forward_dynamics_flat"]
+
+INTERPRET_MAX = 16  # poses per call interpreted while the compiled loop is not loaded
+
+_COMPILED: list[Callable[..., Any]] = []
+
+
+def _fd_loop(q2, dq1, dq2, tau1, tau2, nas2, as2, m0, j2, out1, out2):  # noqa: ANN001 (numba-typed)
+    """out = M^-1 (tau - C q') per pose; the constants have length n or 1 (broadcast)."""
+    n = len(out1)
+    one = len(nas2) == 1
+    for i in range(n):
+        k = 0 if one else i
+        s = math.sin(q2[i])
+        c = math.cos(q2[i])
+        h = nas2[k] * s  # h = -a s2 sin q2
+        d1 = dq1[i]
+        d2 = dq2[i]
+        r1 = tau1[i] - h * (2.0 * d1 * d2 + d2 * d2)  # tau - C q'
+        r2 = tau2[i] - -h * d1 * d1
+        cc = as2[k] * c
+        m11 = j2[k]
+        m00 = m0[k] + 2.0 * cc  # J1 + J2 + m2 a^2 + 2 a s2 cos q2
+        m01 = m11 + cc  # J2 + a s2 cos q2
+        det = m00 * m11 - m01 * m01
+        out1[i] = (m11 * r1 - m01 * r2) / det
+        out2[i] = (-m01 * r1 + m00 * r2) / det
+
+
+def _compiled() -> Callable[..., Any]:
+    if not _COMPILED:
+        import numba  # local: heavy (numba), loaded only for calls that need the compiled loop
+
+        _COMPILED.append(numba.njit(cache=True, nogil=True, error_model="numpy")(_fd_loop))
+    return _COMPILED[0]
+
+
+def arm_constants(arm: Any, flat: bool = True) -> tuple[np.ndarray, ...]:
+    """The loop's constants of a :class:`~scaralab.models.rigid_arm.LumpedArm` (float or array fields).
+
+    Parameters
+    ----------
+    arm : LumpedArm
+        Lumped inertial constants, scalars or arrays of one shape.
+    flat : bool
+        Return each as a contiguous 1-D array of the fields' common size (else as computed).
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(-a s2, a s2, J1 + J2 + m2 a^2, J2)`` [kg m, kg m, kg m^2, kg m^2], float64.
+    """
+    a, s2, j1, m2, j2 = (np.asarray(v, dtype=float) for v in (arm.a, arm.s2, arm.j1, arm.m2, arm.j2))
+    out = (-a * s2, a * s2, j1 + j2 + m2 * a**2, j2)
+    if not flat:
+        return out
+    shape = np.broadcast_shapes(*(v.shape for v in out))
+    return tuple(np.ascontiguousarray(np.broadcast_to(v, shape)).reshape(-1) for v in out)
+
+
+def forward_dynamics_flat(constants: tuple, q2: np.ndarray, dq1: np.ndarray, dq2: np.ndarray, tau1: np.ndarray,
+                          tau2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Joint accelerations of contiguous 1-D float64 inputs of one length n [rad/s^2].
+
+    Parameters
+    ----------
+    constants : tuple of ndarray
+        :func:`arm_constants` (length 1 or n).
+    q2 : ndarray [rad], shape (n,)
+        Elbow angle.
+    dq1, dq2 : ndarray [rad/s], shape (n,)
+        Joint rates.
+    tau1, tau2 : ndarray [N m], shape (n,)
+        Joint torques.
+
+    Returns
+    -------
+    dd1, dd2 : ndarray [rad/s^2], shape (n,)
+        q1'', q2''.
+    """
+    n = q2.size
+    out1, out2 = np.empty(n), np.empty(n)
+    if _COMPILED or n > INTERPRET_MAX:
+        _compiled()(q2, dq1, dq2, tau1, tau2, *constants, out1, out2)
+        return out1, out2
+    o1, o2 = [0.0] * n, [0.0] * n
+    _fd_loop(q2.tolist(), dq1.tolist(), dq2.tolist(), tau1.tolist(), tau2.tolist(),
+             *(c.tolist() for c in constants), o1, o2)
+    out1[:] = o1
+    out2[:] = o2
+    return out1, out2
