@@ -393,8 +393,44 @@ def figure_bytes(fig: Any, fmt: str, dpi: float | None = None) -> bytes:
     bytes
         The file content.
     """
+    if fmt == "png":
+        png = _png_drawn_once(fig, dpi)
+        if png is not None:
+            return png
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi if dpi is not None else "figure")
+    return buf.getvalue()
+
+
+def _png_drawn_once(fig: Any, dpi: float | None) -> bytes | None:
+    """The PNG ``fig.savefig(format="png")`` writes, drawn once (None: a figure on a GUI or pyplot canvas).
+
+    ``savefig`` on a figure with a layout engine draws it twice, a layout pass (text extents) and the
+    rendering; one Agg draw runs the layout engine at its start, so the buffer of one draw is encoded
+    here (same metadata and pixels as ``savefig``, tested).  The layout found is then kept (layout
+    engine ``"none"``), so a later save (``--svg``) does not lay it out again.
+    """
+    import matplotlib  # local: heavy (matplotlib)
+    from matplotlib.backend_bases import FigureCanvasBase  # local: heavy (matplotlib)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # local: heavy (matplotlib)
+    from matplotlib.image import imsave  # local: heavy (matplotlib)
+
+    if type(fig.canvas) is not FigureCanvasBase:
+        return None
+    old_dpi = fig.dpi
+    canvas = FigureCanvasAgg(fig)
+    try:
+        if dpi is not None:
+            fig.dpi = dpi
+        canvas.draw()
+        buf = io.BytesIO()
+        imsave(buf, canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi,
+               metadata={"Software": f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"})
+    finally:
+        fig.dpi = old_dpi
+        FigureCanvasBase(fig)  # back on the plain canvas: a later savefig picks its format's own
+    if fig.get_layout_engine() is not None:
+        fig.set_layout_engine("none")
     return buf.getvalue()
 
 
