@@ -18,7 +18,12 @@ close.  To show one in a GUI session, draw into pyplot axes:
 
 from __future__ import annotations
 
+import base64
+import io
+from pathlib import Path
 from typing import Any
+
+from scaralab.outputs import figure_bytes
 
 __all__ = ["new_axes", "save_figure", "figure_to_svg", "figure_to_png_base64"]
 
@@ -72,13 +77,11 @@ def save_figure(fig: Any, path_stem: Any, formats: tuple[str, ...] = ("png", "sv
     list of pathlib.Path
         The paths written, in the order of ``formats``.
     """
-    from pathlib import Path
-
     stem = Path(path_stem)
     written = []
     for fmt in formats:
         p = stem.with_suffix(f".{fmt}")
-        fig.savefig(p, dpi=130 if fmt == "png" else None)
+        p.write_bytes(figure_bytes(fig, fmt, 130 if fmt == "png" else None))  # a PNG drawn once
         written.append(p)
     return written
 
@@ -96,12 +99,7 @@ def figure_to_png_base64(fig: Any) -> str:
     str
         ASCII base64 text of the PNG file (without a ``data:`` prefix).
     """
-    import base64
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
+    return base64.b64encode(figure_bytes(fig, "png", 110)).decode("ascii")
 
 
 def figure_to_svg(fig: Any) -> str:
@@ -117,8 +115,6 @@ def figure_to_svg(fig: Any) -> str:
     str
         The SVG document.
     """
-    import io
-
     buf = io.StringIO()
     fig.savefig(buf, format="svg")
     return buf.getvalue()
