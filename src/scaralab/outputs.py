@@ -71,6 +71,7 @@ __all__ = [
     "write_file",
     "file_mode",
     "figure_bytes",
+    "RenderedFigure",
 ]
 
 #: The manifest file scaralab keeps in every folder it writes into.
@@ -393,6 +394,8 @@ def figure_bytes(fig: Any, fmt: str, dpi: float | None = None) -> bytes:
     bytes
         The file content.
     """
+    if isinstance(fig, RenderedFigure):
+        return fig.file(fmt, dpi)
     if fmt == "png":
         png = _png_drawn_once(fig, dpi)
         if png is not None:
@@ -400,6 +403,57 @@ def figure_bytes(fig: Any, fmt: str, dpi: float | None = None) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi if dpi is not None else "figure")
     return buf.getvalue()
+
+
+class RenderedFigure:
+    """A figure already encoded (in a worker process): the bytes of each format it was rendered to.
+
+    :func:`figure_bytes` returns them; a format or resolution it was not rendered to is an error.
+
+    Parameters
+    ----------
+    files : dict
+        ``(format, dpi) -> bytes`` (dpi [dots per inch] None for the figure's own, as SVG).
+    """
+
+    def __init__(self, files: dict[tuple[str, float | None], bytes]) -> None:
+        self.files = dict(files)
+
+    @classmethod
+    def of(cls, fig: Any, formats: tuple[tuple[str, float | None], ...]) -> "RenderedFigure":
+        """Render ``fig`` to each ``(format, dpi)`` of ``formats``.
+
+        Parameters
+        ----------
+        fig : matplotlib.figure.Figure
+            The figure.
+        formats : tuple of (str, float or None)
+            Formats and resolutions [dots per inch] to render.
+
+        Returns
+        -------
+        RenderedFigure
+        """
+        return cls({(fmt, dpi): figure_bytes(fig, fmt, dpi) for fmt, dpi in formats})
+
+    def file(self, fmt: str, dpi: float | None) -> bytes:
+        """The bytes rendered for ``fmt`` at ``dpi`` [dots per inch].
+
+        Parameters
+        ----------
+        fmt : str
+            File format.
+        dpi : float or None
+            Resolution [dots per inch].
+
+        Returns
+        -------
+        bytes
+        """
+        try:
+            return self.files[(fmt, dpi)]
+        except KeyError:
+            raise ValueError(f"figure: rendered only as {sorted(self.files, key=str)}, not ({fmt!r}, {dpi!r})") from None
 
 
 def _png_drawn_once(fig: Any, dpi: float | None) -> bytes | None:

@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+from scaralab.report.parallel import built_sections
+
 __all__ = ["Section", "ReportOptions", "ReportResult", "SECTIONS", "SECTION_NAMES", "SECTION_GROUPS", "select_sections",
            "sections_for", "build_sections", "generate_report", "write_report", "table_html", "escape"]
 
@@ -394,8 +396,7 @@ def generate_report(robot: Any, out_dir: str | Path, options: ReportOptions | No
     with DirectoryBuild(out, "out_dir") as build:  # checks out_dir before any work
         build.mkdir("figures")
         build.mkdir("data")
-        for spec in sections or sections_for(options):
-            section = _resolve(spec)(robot, options)
+        for spec, section in built_sections(robot, options, sections or sections_for(options)):
             images = {}
             for name, fig in section.figures.items():
                 png = figure_bytes(fig, "png", 110)
