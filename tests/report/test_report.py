@@ -99,3 +99,44 @@ def test_kinematics_section_for_an_arm_too_small_for_the_standard_cycle():
     assert "{{figure:kin_standard_cycle_velocities}}" not in s.html
     full = kinematics_section(Scara.paper(), ReportOptions(quick=False))
     assert "kinematics_standard_cycle.csv" in full.data and "{{figure:kin_standard_cycle_velocities}}" in full.html
+
+
+def _figure_section(robot, options):
+    from matplotlib.figure import Figure
+
+    fig = Figure(layout="constrained")
+    fig.subplots().plot([0.0, 1.0], [robot.link1.length, robot.link2.length], label="links")
+    fig.axes[0].set_xlabel("link [-]")
+    return Section(title="Figure", html="<p>{{figure:links}}</p>", figures={"links": fig},
+                   data={"links.csv": f"{robot.link1.length!r}\n"}, summary={"later": (lambda: 3.0)})
+
+
+FIGURE = f"{__name__}:_figure_section"
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_sections_built_in_worker_processes_write_the_same_files(tmp_path, monkeypatch, workers):
+    from scaralab.report.parallel import built_sections
+
+    robot = Scara.preset("scara-400")
+    specs = [ROBOT_SECTION, FIGURE, TINY]
+    monkeypatch.setenv("SCARALAB_REPORT_WORKERS", "1")
+    serial = write_report(robot, tmp_path / "one", ReportOptions(quick=True), sections=specs).parent
+    monkeypatch.setenv("SCARALAB_REPORT_WORKERS", workers)
+    other = write_report(robot, tmp_path / "two", ReportOptions(quick=True), sections=specs).parent
+    for path in sorted(p.relative_to(serial) for p in serial.rglob("*") if p.is_file()):
+        assert (other / path).read_bytes() == (serial / path).read_bytes(), path
+    # in a worker: figures come back encoded, other callables evaluated; order kept
+    built = list(built_sections(robot, ReportOptions(quick=True), [FIGURE, TINY], workers=2))
+    assert [spec for spec, _ in built] == [FIGURE, TINY]
+    section = built[0][1]
+    assert type(section.figures["links"]).__name__ == "RenderedFigure"
+    assert section.summary["later"]() == 3.0
+
+
+def test_a_failing_section_in_a_worker_fails_the_report_and_leaves_no_output(tmp_path, monkeypatch):
+    monkeypatch.setenv("SCARALAB_REPORT_WORKERS", "2")
+    out = tmp_path / "rep"
+    with pytest.raises(RuntimeError, match="on purpose"):
+        write_report(Scara.paper(), out, ReportOptions(quick=True), sections=[TINY, FAILING, ROBOT_SECTION])
+    assert not out.exists()
