@@ -72,3 +72,28 @@ def test_readme_library_example_runs():
     namespace: dict = {}
     exec(compile(block, "README.md", "exec"), namespace)
     assert namespace["sol"].valid.tolist() == [True, False]
+
+
+#: the one-line reason a function-local import must give (issue 11): a cycle, a heavy optional dependency,
+#: or (cli/ only) the start-up time of the command line
+LOCAL_REASON = re.compile(r"#\s*local:\s*(cycle with scaralab\.[\w.]+|heavy \([^)]+\)|start-up\b)")
+
+
+def test_function_local_imports_say_why():
+    missing = []
+    for path in sorted(PKG.rglob("*.py")):
+        lines = path.read_text().splitlines()
+        tree = ast.parse("\n".join(lines))
+        for fn in ast.walk(tree):
+            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for node in ast.walk(fn):
+                if not isinstance(node, (ast.Import, ast.ImportFrom)):
+                    continue
+                near = lines[node.lineno - 1: node.end_lineno] + ([lines[node.lineno - 2]] if node.lineno > 1 else [])
+                reason = next((m for m in map(LOCAL_REASON.search, near) if m), None)
+                rel = path.relative_to(PKG)
+                if reason is None or (reason.group(1).startswith("start-up") and rel.parts[0] != "cli"):
+                    missing.append(f"{rel}:{node.lineno}: {ast.unparse(node)}")
+    assert not missing, ("function-local imports without '# local: cycle with scaralab.X' or "
+                         "'# local: heavy (NAME)' (cli/: '# local: start-up'):\n" + "\n".join(sorted(set(missing))))

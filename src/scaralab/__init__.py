@@ -18,6 +18,7 @@ References
 from __future__ import annotations
 
 from typing import Any
+import importlib
 
 __all__ = ["Scara", "ScaraError", "load_robot", "__version__"]
 __version__ = "0.1.0"
@@ -27,7 +28,5 @@ _LAZY = {"Scara": "scaralab.robot", "load_robot": "scaralab.robot", "ScaraError"
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'scaralab' has no attribute {name!r}")

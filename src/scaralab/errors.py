@@ -7,6 +7,7 @@ stderr and exit status 2; programming errors are not caught.
 """
 
 from __future__ import annotations
+import signal
 
 __all__ = [
     "ScaraError",
@@ -90,8 +91,6 @@ class Interrupted(BaseException):
     """
 
     def __init__(self, signum: int) -> None:
-        import signal
-
         self.signum = int(signum)
         super().__init__(f"interrupted by {signal.Signals(signum).name}")
 

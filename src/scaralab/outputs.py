@@ -56,6 +56,8 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 from scaralab.errors import Interrupted, OutputError
+import numpy as np
+from scaralab import __version__
 
 __all__ = [
     "NON_FINITE_KEY",
@@ -281,8 +283,6 @@ def probe_directory(path: str | os.PathLike[str], parameter: str = "out", *, cre
 
 
 def _new_manifest(report: bool = False) -> dict[str, Any]:
-    from scaralab import __version__
-
     return {
         "format": _FORMAT,
         "written_by": f"scaralab {__version__}",
@@ -975,8 +975,6 @@ def to_jsonable(obj: Any, path: str = "", found: list[str] | None = None) -> Any
     Any
         An object ``json.dumps(..., allow_nan=False)`` accepts.
     """
-    import numpy as np
-
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v, f"{path}.{k}" if path else str(k), found) for k, v in obj.items()}
     if isinstance(obj, np.ndarray) and obj.dtype.kind in "biuf":

@@ -23,6 +23,9 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
+import os
+import stat
+from importlib import resources
 
 __all__ = [
     "Link",
@@ -1171,7 +1174,7 @@ def _toy_drive_fields(table: dict[str, Any]) -> dict[str, Any]:
 
 def _sized_drives(kwargs: dict[str, Any], table: dict[str, Any], missing: tuple[str, ...]) -> Drives:
     # local import: the sizing rule uses the rigid-arm dynamics of the models wing, which imports this module
-    from scaralab.models.drive_sizing import size_drives
+    from scaralab.models.drive_sizing import size_drives  # local: cycle with scaralab.models.drive_sizing
 
     given = kwargs["drives"]
     probe = Scara(**kwargs)
@@ -1313,9 +1316,6 @@ def read_text_file(path: Path, option: str, max_bytes: int) -> str:
         Missing, not a regular file (directory, FIFO, device), too large, unreadable or
         not UTF-8.
     """
-    import os
-    import stat
-
     try:
         st = os.stat(path)
     except OSError as exc:
@@ -1349,7 +1349,7 @@ def save_robot(robot: Scara, path: str | Path) -> None:
     path : str or Path
         Destination file; ``<path>.tmp`` is written first and renamed over it.
     """
-    import tomli_w
+    import tomli_w  # local: heavy (tomli_w)
 
     p = Path(path)
     tmp = p.with_name(p.name + ".tmp")
@@ -1389,8 +1389,6 @@ class PresetInfo:
 
 
 def _preset_index() -> dict[str, PresetInfo]:
-    from importlib import resources
-
     text = resources.files("scaralab").joinpath("presets", "index.toml").read_text(encoding="utf-8")
     return {name: PresetInfo(name=name, **entry) for name, entry in tomllib.loads(text).items()}
 
@@ -1460,8 +1458,6 @@ def load_preset(name: str) -> Scara:
     >>> round(r.reach, 3), r.payload.mass
     (0.6, 3.0)
     """
-    from importlib import resources
-
     info = preset_info(name)
     text = resources.files("scaralab").joinpath("presets", info.file).read_text(encoding="utf-8")
     return robot_from_dict(tomllib.loads(text))

@@ -48,7 +48,7 @@ COMMAND_MODULES = [
 
 def _print_version(value: bool) -> None:
     if value:
-        from scaralab import __version__
+        from scaralab import __version__  # local: start-up (the command's numerics load when it runs)
 
         typer.echo(f"scaralab {__version__}")
         raise typer.Exit(0)
@@ -72,9 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     Without arguments the help is printed (on stderr) and the exit status is 2.  Notes (defaults
     used) are printed only when the command succeeds, so an error is the only line on stderr.
     """
-    from typer._click.exceptions import NoArgsIsHelpError
+    from typer._click.exceptions import NoArgsIsHelpError  # local: heavy (typer)
 
-    from scaralab.cli.common import flag_message, flush_notes
+    from scaralab.cli.common import flag_message, flush_notes  # local: start-up (the command's numerics load when it runs)
 
     args = list(sys.argv[1:] if argv is None else argv)
     group = _group()

@@ -12,6 +12,8 @@ from typing import Annotated, Any, Optional
 import typer
 
 from scaralab.errors import ConfigError
+import io
+import numpy as np
 
 __all__ = [
     "ConfigOption",
@@ -63,9 +65,7 @@ def console(stderr: bool = False) -> Any:
     Not a terminal (redirected to a file or a pipe, or the test runner): no width
     limit and no wrapping, so a table row stays one line and a number is never split.
     """
-    import sys
-
-    from rich.console import Console
+    from rich.console import Console  # local: heavy (rich)
 
     stream = sys.stderr if stderr else sys.stdout
     if _isatty(stream):
@@ -103,7 +103,7 @@ def load(config: Path | None, robot: str | None = None) -> Any:
     ConfigError
         If both are given, or the name is unknown (the message names the flag and lists the names).
     """
-    from scaralab.robot import describe_defaults, load_preset, load_robot
+    from scaralab.robot import describe_defaults, load_preset, load_robot  # local: start-up (the command's numerics load when it runs)
 
     if robot is not None:
         if config is not None:
@@ -143,7 +143,7 @@ def flush_notes(show: bool = True) -> None:
 
 def _jsonable(obj: Any) -> Any:
     """Plain-Python, strict-JSON-ready copy of ``obj`` (non-finite numbers become None)."""
-    from scaralab.outputs import to_jsonable
+    from scaralab.outputs import to_jsonable  # local: start-up (the command's numerics load when it runs)
 
     return to_jsonable(obj)
 
@@ -155,7 +155,7 @@ def emit(data: dict[str, Any], as_json: bool, table: Any = None) -> None:
     key paths are listed under ``non_finite`` (see :func:`scaralab.outputs.strict_dumps`).
     """
     if as_json:
-        from scaralab.outputs import strict_dumps as dumps
+        from scaralab.outputs import strict_dumps as dumps  # local: start-up (the command's numerics load when it runs)
 
         typer.echo(dumps(data, indent=2))
         return
@@ -163,7 +163,7 @@ def emit(data: dict[str, Any], as_json: bool, table: Any = None) -> None:
     if table is not None:
         con.print(table)
         return
-    from rich.table import Table
+    from rich.table import Table  # local: heavy (rich)
 
     t = Table(show_header=True, header_style="bold")
     t.add_column("quantity", no_wrap=True)
@@ -176,8 +176,6 @@ def emit(data: dict[str, Any], as_json: bool, table: Any = None) -> None:
 def _short(v: Any) -> str:
     """A table cell: numbers with 6 significant digits (non-finite ones as nan/inf); a long list is
     cut between two items (never inside a number) and says how many items it has."""
-    import numpy as np
-
     if isinstance(v, (np.floating, float)) and not isinstance(v, bool):
         return f"{float(v):.6g}"
     if isinstance(v, np.ndarray):
@@ -323,7 +321,7 @@ def out_dir(path: Path | None, flag: str = "--out", *, figures: tuple[str, ...] 
     """
     if path is None:
         return None
-    from scaralab.outputs import OutputDir
+    from scaralab.outputs import OutputDir  # local: start-up (the command's numerics load when it runs)
 
     names = [f"{stem}.{ext}" for stem in figures for ext in ("png", "svg")] + list(files)
     return OutputDir(path, flag, names=names)
@@ -335,9 +333,7 @@ def progress() -> Any:
     If the work inside it fails, the bar is taken away (a terminal) or never printed
     (a pipe), so that the error line is the only line on stderr.
     """
-    import io
-
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn  # local: heavy (rich)
 
     class _Progress(Progress):
         def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:

@@ -25,7 +25,7 @@ _FLAGS = {"law": "--law", "duration": "--duration", "start": "--from", "end": "-
 @contextmanager
 def _flags() -> Iterator[None]:
     """Re-raise a library error that names a parameter of these commands with the option's name instead."""
-    from scaralab.errors import ScaraError
+    from scaralab.errors import ScaraError  # local: start-up (the command's numerics load when it runs)
 
     try:
         yield
@@ -47,8 +47,8 @@ BranchOption = Annotated[str, typer.Option("--branch", help="Inverse-kinematics 
 
 def _reference_factory(robot: Any, cycle: str | None, start: str | None, end: str | None,
                        duration: float | None) -> tuple[Any, str]:
-    from scaralab.errors import ConfigError
-    from scaralab.control.moves import check_endpoint, point_to_point_reference, standard_cycle_reference
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+    from scaralab.control.moves import check_endpoint, point_to_point_reference, standard_cycle_reference  # local: start-up (the command's numerics load when it runs)
 
     if cycle is not None and (start is not None or end is not None):
         raise ConfigError("--cycle: give either --cycle or --from/--to, not both")
@@ -107,16 +107,16 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab move --cycle standard --shaper zvd --json
         """
-        from scaralab.control.moves import run_move
-        from scaralab.control.settling import format_bounded
-        from scaralab.vibration.damping import robot_damping
+        from scaralab.control.moves import run_move  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.settling import format_bounded  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.damping import robot_damping  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("move",), files=("move.csv", "move.json"))
         make, _ = _reference_factory(robot, cycle, start, end, duration)
         finite(settle_window, "--settle-window", positive=True)
         if not 1 <= modes <= MAX_SHAPED_MODES:
-            from scaralab.errors import ConfigError
+            from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
             raise ConfigError(f"--modes: must be an integer in [1, {MAX_SHAPED_MODES}], at most the 4 modes of the "
                               f"servo-driven arm (got {modes})")
@@ -163,9 +163,9 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab shaper-compare --cycle standard --out compare
         """
-        from rich.table import Table
+        from rich.table import Table  # local: heavy (rich)
 
-        from scaralab.control.comparison import METHODS, compare_methods
+        from scaralab.control.comparison import METHODS, compare_methods  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("shaper_compare_overlay", "shaper_sensitivity"), files=("shaper_compare.csv",))
@@ -195,7 +195,7 @@ def register(app: typer.Typer) -> None:
                 directory.save_figure(fig, name)
             directory.commit()
         if as_json:
-            from scaralab.vibration.damping import robot_damping
+            from scaralab.vibration.damping import robot_damping  # local: start-up (the command's numerics load when it runs)
 
             emit({**comp.to_dict(), "damping": robot_damping(robot).to_dict(),
                   "defaults_used": list(robot.defaults_used)}, True)

@@ -52,8 +52,8 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab cycle-time --config robot.toml --json
         """
-        from scaralab.control.cycle_time import QUILL_LIMITS, compare_cycle_times
-        from scaralab.errors import ConfigError
+        from scaralab.control.cycle_time import QUILL_LIMITS, compare_cycle_times  # local: start-up (the command's numerics load when it runs)
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("cycle_time",), files=("cycle_time.csv",))
@@ -69,7 +69,7 @@ def register(app: typer.Typer) -> None:
         p1 = parse_pair(end, "--to") if end is not None else None
         kwargs = dict(band_mm=band_mm, start=p0, end=p1, lift_m=lift_m, blend=blend, branch=branch,
                       continuous=not burst)
-        from scaralab.control.cycle_time import cycle_time, joint_motion_limits
+        from scaralab.control.cycle_time import cycle_time, joint_motion_limits  # local: start-up (the command's numerics load when it runs)
 
         try:
             joint_motion_limits(robot)  # refuse a robot without motor data before the long run
@@ -115,7 +115,7 @@ def register(app: typer.Typer) -> None:
             data["quill_limits_estimated"] = lift_m > 0
             emit(data, True)
             return
-        from rich.table import Table
+        from rich.table import Table  # local: heavy (rich)
 
         head, rows = comp.table()
         t = Table(title=f"{robot.name}: shortest cycle settled within ±{band_mm:g} mm, every limit respected")

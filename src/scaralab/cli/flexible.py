@@ -9,6 +9,9 @@ import typer
 
 from scaralab.cli.common import (MAX_FREQUENCY_HZ, ConfigOption, RobotOption, JsonOption, OutOption, console, emit, load,
                                  out_dir, progress, quill_z)
+import io
+import math
+import numpy as np
 
 __all__ = ["register", "parse_floats", "MAX_GRID", "MAX_Q2_POINTS"]
 
@@ -20,9 +23,7 @@ MAX_Q2_POINTS = 100001
 
 def parse_floats(text: str | None, option: str) -> list[float]:
     """Parse ``"a,b,c"`` into finite positive floats (a ConfigError names ``option`` otherwise)."""
-    import math
-
-    from scaralab.errors import ConfigError
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
     if text is None or not text.strip():
         return []
@@ -62,13 +63,11 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab modal-map --model flexible-joint --grid 81 --excitation-hz 2,4 --out out/map
         """
-        import numpy as np
-
-        from scaralab.errors import ConfigError
-        from scaralab.models.registry import ModelOptions, build_system
-        from scaralab.vibration.damping import damping_of
-        from scaralab.vibration.modal import UNDAMPED_PROBLEM
-        from scaralab.vibration.pose_maps import check_branch, check_pose_model, first_frequency_map, frequencies_vs_q2, worst_pose
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.models.registry import ModelOptions, build_system  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.damping import damping_of  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.modal import UNDAMPED_PROBLEM  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.pose_maps import check_branch, check_pose_model, first_frequency_map, frequencies_vs_q2, worst_pose  # local: start-up (the command's numerics load when it runs)
 
         check_pose_model(model)
         check_branch(branch)
@@ -121,7 +120,7 @@ def register(app: typer.Typer) -> None:
         if as_json:
             emit(data, True)
             return
-        from rich.table import Table
+        from rich.table import Table  # local: heavy (rich)
 
         t = Table(title=f"modal map: {model} on {robot.name}", header_style="bold")
         t.add_column("mode")
@@ -147,8 +146,8 @@ def register(app: typer.Typer) -> None:
 
 def _principal_compliance(robot, sweep, model, z=0.0):
     """Principal static tip compliances [m/N] over the sweep (independent of q1), or None with a rigid-body mode."""
-    from scaralab.errors import InvalidSystemError
-    from scaralab.vibration.tip_response import pose_tip_compliance
+    from scaralab.errors import InvalidSystemError  # local: start-up (the command's numerics load when it runs)
+    from scaralab.vibration.tip_response import pose_tip_compliance  # local: start-up (the command's numerics load when it runs)
 
     try:
         return pose_tip_compliance(robot, 0.0, sweep.q2, model, z=z).principal
@@ -158,10 +157,6 @@ def _principal_compliance(robot, sweep, model, z=0.0):
 
 def _write_outputs(directory, sweep, fmap) -> None:
     """The CSV tables and figures of the map, written atomically into the ``--out`` folder."""
-    import io
-
-    import numpy as np
-
     def csv(table, **kw) -> str:
         buf = io.StringIO()
         np.savetxt(buf, table, delimiter=",", comments="", **kw)

@@ -9,13 +9,17 @@ from typing import Annotated, Any, Optional
 import typer
 
 from scaralab.cli.common import ConfigOption, JsonOption, OutOption, RobotOption, console, emit, load, out_dir
+import dataclasses
+import json
+import os
+import tempfile
 
 __all__ = ["register", "parse_poses", "parse_manual_poles", "write_robot_file"]
 
 
 def _flag(exc: Exception, name: str, flag: str) -> Exception:
     """The library error with its parameter name replaced by the CLI flag."""
-    from scaralab.errors import ConfigError
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
     text = str(exc)
     return ConfigError(flag + text[len(name):] if text.startswith(name + ":") else f"{flag}: {text}")
@@ -23,7 +27,7 @@ def _flag(exc: Exception, name: str, flag: str) -> Exception:
 
 def parse_poses(text: str) -> list[tuple[float, float]]:
     """``--poses``: comma-separated ``Q2`` or ``Q1:Q2`` [deg] -> [(q1, q2)] [rad]."""
-    from scaralab.errors import ConfigError
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
     out = []
     for item in [t.strip() for t in text.split(",") if t.strip()]:
@@ -43,7 +47,7 @@ def parse_poses(text: str) -> list[tuple[float, float]]:
 
 def parse_manual_poles(text: str | None, n_poses: int) -> dict[int, list[float]]:
     """``--poles``: ``"1:3.2,9.9;2:3.5,11"`` (pose number, 1-based: frequencies [Hz]) or ``"3.2,9.9"`` for every pose."""
-    from scaralab.errors import ConfigError
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
     if text is None:
         return {}
@@ -91,14 +95,11 @@ def write_robot_file(robot: Any, path: Path, force: bool) -> None:
     force : bool
         Replace an existing file.
     """
-    import os
-    import tempfile
+    import tomli_w  # local: heavy (tomli_w)
 
-    import tomli_w
-
-    from scaralab.errors import ConfigError, OutputError
-    from scaralab.outputs import file_mode, write_file
-    from scaralab.robot import robot_to_dict
+    from scaralab.errors import ConfigError, OutputError  # local: start-up (the command's numerics load when it runs)
+    from scaralab.outputs import file_mode, write_file  # local: start-up (the command's numerics load when it runs)
+    from scaralab.robot import robot_to_dict  # local: start-up (the command's numerics load when it runs)
 
     text = "# written by scaralab identify\n" + tomli_w.dumps(robot_to_dict(robot))
     if path.exists() and not force:
@@ -123,7 +124,7 @@ def write_robot_file(robot: Any, path: Path, force: bool) -> None:
 
 
 def _table(result: Any) -> list:
-    from rich.table import Table
+    from rich.table import Table  # local: heavy (rich)
 
     t = Table(title=f"identified parameters ({result.model}, objective {result.objective})", header_style="bold")
     for c in ("parameter", "start", "estimate", "std", "rel. std"):
@@ -151,9 +152,7 @@ def _figure_names(n_poses: int) -> tuple[str, ...]:
 
 
 def _write_outputs(directory: Any, result: Any, data: dict) -> None:
-    import json
-
-    from scaralab.cli.common import _jsonable
+    from scaralab.cli.common import _jsonable  # local: start-up (the command's numerics load when it runs)
 
     directory.write_text("modes.csv", result.to_csv())
     directory.write_text("parameters.csv", result.parameters_csv())
@@ -200,11 +199,11 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab simulate-test --poses 30,60,90,120 --joint-damping 3,1 --out test && scaralab identify test/manifest.toml --write-robot updated.toml
         """
-        from scaralab.errors import ConfigError
-        from scaralab.vibration.identify.measurement import load_manifest
-        from scaralab.vibration.identify.model import IDENTIFY_MODELS
-        from scaralab.vibration.identify.stage1 import identify_pose
-        from scaralab.vibration.identify.updating import OBJECTIVES, parse_fit, update_model
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.measurement import load_manifest  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.model import IDENTIFY_MODELS  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.stage1 import identify_pose  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.updating import OBJECTIVES, parse_fit, update_model  # local: start-up (the command's numerics load when it runs)
 
         if model not in IDENTIFY_MODELS:
             raise ConfigError(f"--model: identification updates {' or '.join(IDENTIFY_MODELS)} (got {model!r})")
@@ -250,8 +249,6 @@ def register(app: typer.Typer) -> None:
         if directory is not None:
             _write_outputs(directory, result, data_out)
         if write_robot is not None:
-            import dataclasses
-
             name = result.robot_updated.name
             if "(identified" not in name:
                 name = f"{name} (identified from {Path(data.source).name})"
@@ -300,10 +297,10 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab simulate-test --config robot.toml --poses 30,60,90,120 --noise-db -40 --out test
         """
-        from scaralab.cli.common import parse_pair
-        from scaralab.errors import ConfigError
-        from scaralab.vibration.identify.model import IDENTIFY_MODELS
-        from scaralab.vibration.identify.simulate import simulate_test, virtual_test_files, virtual_test_names
+        from scaralab.cli.common import parse_pair  # local: start-up (the command's numerics load when it runs)
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.model import IDENTIFY_MODELS  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.simulate import simulate_test, virtual_test_files, virtual_test_names  # local: start-up (the command's numerics load when it runs)
 
         if model not in IDENTIFY_MODELS:
             raise ConfigError(f"--model: must be {' or '.join(IDENTIFY_MODELS)} (got {model!r})")

@@ -14,6 +14,7 @@ import typer
 
 from scaralab.cli.common import (MAX_COORDINATE_M, MAX_DURATION_S, MIN_DURATION_S, ConfigOption, RobotOption, JsonOption, OutOption, PrintedOption, bounded, count,
                                 emit, finite, load, out_dir, parse_pair, progress)
+import numpy as np
 
 __all__ = ["register"]
 
@@ -62,7 +63,7 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab fk 30 45 --json
         """
-        from scaralab.kinematics import closed_form as kin
+        from scaralab.kinematics import closed_form as kin  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         d = out_dir(out, figures=("fk_pose",), files=("fk.csv",))
@@ -72,7 +73,7 @@ def register(app: typer.Typer) -> None:
         j1, j2 = (a1, a2 - a1) if absolute else (a1, a2)
         x, y, zz, yaw = kin.tool_pose(robot, j1, j2, z, math.radians(q4))
         if not (-robot.quill.stroke - 1e-12 <= z <= 1e-12):
-            from scaralab.errors import JointLimitError
+            from scaralab.errors import JointLimitError  # local: start-up (the command's numerics load when it runs)
 
             raise JointLimitError(f"--z: must lie within the quill stroke, -{robot.quill.stroke:g} m <= z <= 0 (got {z:g})")
         ex, ey = kin.elbow(robot, j1)
@@ -83,7 +84,7 @@ def register(app: typer.Typer) -> None:
                                 "manipulability_m2": float(kin.manipulability(robot, j1, j2)),
                                 "singular": bool(abs(math.sin(j2)) < 1e-9)}
         if d is not None:
-            from scaralab.plotting.kinematics import plot_arm_poses
+            from scaralab.plotting.kinematics import plot_arm_poses  # local: start-up (the command's numerics load when it runs)
 
             data["files"] = _save(plot_arm_poses(robot, [("pose", j1, j2)]), d, "fk_pose")
             data["files"].append(_write(d, "fk.csv", ",".join(k for k in data if k != "files") + "\n"
@@ -109,9 +110,9 @@ def register(app: typer.Typer) -> None:
         Example: scaralab ik 1.2 0.5 --branch both --method paper --json
         (negative coordinates: scaralab ik -1 0.5, or scaralab ik -- -1 -0.5)
         """
-        from scaralab.kinematics import closed_form as kin
-        from scaralab.kinematics import paper as pk
-        from scaralab.errors import ConfigError
+        from scaralab.kinematics import closed_form as kin  # local: start-up (the command's numerics load when it runs)
+        from scaralab.kinematics import paper as pk  # local: start-up (the command's numerics load when it runs)
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         d = out_dir(out, figures=("ik_poses",), files=("ik.csv",))
@@ -146,19 +147,19 @@ def register(app: typer.Typer) -> None:
                          "singular": bool(sol.singular), "fk_error_m": math.hypot(float(xr) - x, float(yr) - y)})
         if not any("q1_rad" in s for s in sols):
             if first_bad is None:
-                from scaralab.errors import ScaraError
+                from scaralab.errors import ScaraError  # local: start-up (the command's numerics load when it runs)
 
                 which = "for every branch" if len(branches) > 1 else f"for the {branches[0]} branch"
                 raise ScaraError(f"target ({x:g}, {y:g}) m: the printed formula is undefined (0/0) {which}")
             first_bad.raise_if_invalid(x, y, robot)
         if not (-robot.quill.stroke - 1e-12 <= z <= 1e-12):
-            from scaralab.errors import JointLimitError
+            from scaralab.errors import JointLimitError  # local: start-up (the command's numerics load when it runs)
 
             raise JointLimitError(f"--z: must lie within the quill stroke, -{robot.quill.stroke:g} m <= z <= 0 (got {z:g})")
         data: dict[str, Any] = {"target": {"x_m": x, "y_m": y, "z_m": z, "yaw_deg": yaw},
                                 "method": method + (" (printed)" if printed else ""), "solutions": sols}
         if d is not None:
-            from scaralab.plotting.kinematics import plot_arm_poses
+            from scaralab.plotting.kinematics import plot_arm_poses  # local: start-up (the command's numerics load when it runs)
 
             good = [s for s in sols if "q1_rad" in s]
             fig = plot_arm_poses(robot, [(s["branch"], s["q1_rad"], s["q2_rad"]) for s in good], target=(x, y))
@@ -170,7 +171,7 @@ def register(app: typer.Typer) -> None:
         if as_json:
             emit(data, True)
             return
-        from rich.table import Table
+        from rich.table import Table  # local: heavy (rich)
 
         t = Table(title=f"IK of ({x:g}, {y:g}) m, {data['method']}")
         t.add_column("branch", no_wrap=True)
@@ -198,7 +199,7 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab workspace --out ws --json
         """
-        from scaralab.kinematics import workspace as wsp
+        from scaralab.kinematics import workspace as wsp  # local: start-up (the command's numerics load when it runs)
 
         count(n, "--n", 3, MAX_WORKSPACE_GRID)
         count(pixels, "--pixels", 11, MAX_WORKSPACE_GRID)
@@ -222,7 +223,7 @@ def register(app: typer.Typer) -> None:
             files.append(_write(d, "grid_fig5.csv", an.fig5.to_csv()))
             files.append(_write(d, "grid_fig6.csv", an.fig6.to_csv()))
             files.append(_write(d, "round_trip.csv", an.round_trips["closed-form"].to_csv()))
-            from scaralab.outputs import strict_dumps as dumps
+            from scaralab.outputs import strict_dumps as dumps  # local: start-up (the command's numerics load when it runs)
 
             files.append(_write(d, "workspace.json", dumps(data, indent=2)))
             d.commit()
@@ -265,8 +266,8 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab trajectory --path circle --center 1.0,0.0 --radius 0.5 --omega 1 --duration 6.283 --dt 0.01 --out traj
         """
-        from scaralab.errors import ConfigError, JointLimitError, SingularPoseError, UnreachableError
-        from scaralab.kinematics import trajectory as tr
+        from scaralab.errors import ConfigError, JointLimitError, SingularPoseError, UnreachableError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.kinematics import trajectory as tr  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         d = out_dir(out, figures=("fig9_theta2_vs_theta1", "fig10_angular_velocities", "fig11_angular_accelerations",
@@ -325,7 +326,6 @@ def register(app: typer.Typer) -> None:
             data["files"] = files
             emit(data, True)
             return
-        import numpy as np
 
         def peak(v: Any) -> float:
             v = np.asarray(v, dtype=float)

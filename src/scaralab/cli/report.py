@@ -41,12 +41,12 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab report --out report
         """
-        from scaralab.errors import OutputError
-        from scaralab.outputs import check_replaceable
-        from scaralab.report import ReportOptions, generate_report, sections_for
+        from scaralab.errors import OutputError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.outputs import check_replaceable  # local: start-up (the command's numerics load when it runs)
+        from scaralab.report import ReportOptions, generate_report, sections_for  # local: start-up (the command's numerics load when it runs)
 
-        from scaralab.errors import ConfigError
-        from scaralab.report import select_sections
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.report import select_sections  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         try:
@@ -62,8 +62,8 @@ def register(app: typer.Typer) -> None:
         if band_mm is not None:
             finite(band_mm, "--band-mm", positive=True)
         if measurements is not None:  # a bad manifest is refused before any work
-            from scaralab.report.identify import IDENTIFY_SECTION
-            from scaralab.vibration.identify import load_manifest
+            from scaralab.report.identify import IDENTIFY_SECTION  # local: start-up (the command's numerics load when it runs)
+            from scaralab.vibration.identify import load_manifest  # local: start-up (the command's numerics load when it runs)
 
             try:
                 load_manifest(measurements)

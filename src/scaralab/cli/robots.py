@@ -25,9 +25,9 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab robots --json
         """
-        from rich.table import Table
+        from rich.table import Table  # local: heavy (rich)
 
-        from scaralab.robot import load_preset, preset_info, preset_names
+        from scaralab.robot import load_preset, preset_info, preset_names  # local: start-up (the command's numerics load when it runs)
 
         rows = []
         for name in preset_names():
@@ -37,8 +37,8 @@ def register(app: typer.Typer) -> None:
                    "max_payload_kg": info.max_payload_kg, "description": info.description,
                    "source_doc": info.source_doc}
             if modes:
-                from scaralab.models.registry import ModelOptions, build_system
-                from scaralab.vibration.modal import modal_analysis
+                from scaralab.models.registry import ModelOptions, build_system  # local: start-up (the command's numerics load when it runs)
+                from scaralab.vibration.modal import modal_analysis  # local: start-up (the command's numerics load when it runs)
 
                 system = build_system(robot, "flexible-joint", ModelOptions(q2=0.0))
                 row["first_mode_hz"] = float(modal_analysis(system).freq_hz[0])

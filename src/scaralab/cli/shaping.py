@@ -11,6 +11,8 @@ import typer
 
 from scaralab.cli.common import (ConfigOption, progress, JsonOption, OutOption, RobotOption, console, emit, finite, load, out_dir,
                                  parse_pair)
+import json
+import math
 
 __all__ = ["register"]
 
@@ -25,7 +27,7 @@ _FLAGS = {"type": "--type", "freq_hz": "--freq-hz", "shaper damping ratio": "--d
 @contextmanager
 def _flags() -> Iterator[None]:
     """Re-raise a library error that names a parameter of these commands with the option's name instead."""
-    from scaralab.errors import ScaraError
+    from scaralab.errors import ScaraError  # local: start-up (the command's numerics load when it runs)
 
     try:
         yield
@@ -64,8 +66,8 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab shaper --type ei --freq-hz 4 --damping-ratio 0.05 --json
         """
-        from scaralab.control.scheduling import quantise
-        from scaralab.control.shapers import residual_vibration, shaper_figures, shaper_of_type
+        from scaralab.control.scheduling import quantise  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.shapers import residual_vibration, shaper_figures, shaper_of_type  # local: start-up (the command's numerics load when it runs)
 
         directory = out_dir(out, figures=("shaper",), files=("shaper.json", "shaper.csv"))
         finite(freq_hz, "--freq-hz", positive=True)
@@ -74,14 +76,13 @@ def register(app: typer.Typer) -> None:
         cycle = _cycle_s(cycle_ms)
         band = parse_pair(band_hz, "--band-hz") if band_hz is not None else None
         if band is not None and kind != "si":
-            from scaralab.errors import ConfigError
+            from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
             raise ConfigError("--band-hz: only the si shaper is designed for a band")
         with _flags():
             s = shaper_of_type(kind, freq_hz, damping_ratio, band)
             fig = shaper_figures(s, freq_hz, damping_ratio, accel)
             q, shift = quantise(s, cycle)
-        import math
 
         qres = 100.0 * float(residual_vibration(q, 2.0 * math.pi * freq_hz, damping_ratio))
         data = fig.to_dict()
@@ -90,9 +91,7 @@ def register(app: typer.Typer) -> None:
         data["controller"] = {"cycle_s": cycle, "times_s": q.times, "amplitudes": q.amplitudes,
                               "quantisation_s": shift, "residual_at_design_percent": qres}
         if directory is not None:
-            import json
-
-            from scaralab.cli.common import _jsonable
+            from scaralab.cli.common import _jsonable  # local: start-up (the command's numerics load when it runs)
 
             directory.write_text("shaper.json", json.dumps(_jsonable(data), indent=2))
             rows = ["impulse,time_s,amplitude,time_quantised_s,controller_cycles"]
@@ -132,7 +131,7 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab shaper-schedule --type zvd --controller-cycle-ms 1 --out sched
         """
-        from scaralab.control.scheduling import shaper_schedule as build
+        from scaralab.control.scheduling import shaper_schedule as build  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, files=("shaper_schedule.json", "shaper_schedule.csv"))
@@ -141,9 +140,7 @@ def register(app: typer.Typer) -> None:
             sched = build(robot, kind, regions, cycle)
         data = sched.to_dict()
         if directory is not None:
-            import json
-
-            from scaralab.cli.common import _jsonable
+            from scaralab.cli.common import _jsonable  # local: start-up (the command's numerics load when it runs)
 
             directory.write_text("shaper_schedule.json", json.dumps(_jsonable(data), indent=2))
             directory.write_text("shaper_schedule.csv", sched.to_csv())
@@ -151,7 +148,7 @@ def register(app: typer.Typer) -> None:
         if as_json:
             emit(data, True)
             return
-        from rich.table import Table
+        from rich.table import Table  # local: heavy (rich)
 
         t = Table(title=f"{kind} scheduled on |q2| (controller cycle {cycle:g} s)")
         for h in ("|q2| [rad]", "modes [Hz]", "times [s]", "amplitudes", "rounding [s]", "residual [%]"):
@@ -186,7 +183,7 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab residual-map --grid 7 --out map
         """
-        from scaralab.errors import ConfigError
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("residual_map",), files=("residual_map.csv", "residual_map.json"))
@@ -200,8 +197,8 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"--branch: must be one of both, elbow-down, elbow-up (got {branch!r})")
         if moves not in ("grid", "long"):
             raise ConfigError(f"--moves: must be grid or long (got {moves!r})")
-        from scaralab.control.residual_map import residual_map, schedule_comparison
-        from scaralab.control.scheduling import _check_kind
+        from scaralab.control.residual_map import residual_map, schedule_comparison  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.scheduling import _check_kind  # local: start-up (the command's numerics load when it runs)
 
         bar = progress()
         task = bar.add_task("residual map", total=None)
@@ -227,9 +224,7 @@ def register(app: typer.Typer) -> None:
             if started:
                 bar.stop()
         if directory is not None:
-            import json
-
-            from scaralab.cli.common import _jsonable
+            from scaralab.cli.common import _jsonable  # local: start-up (the command's numerics load when it runs)
 
             directory.write_text("residual_map.csv", rmap.to_csv())
             directory.write_text("residual_map.json", json.dumps(_jsonable(rmap.to_dict()), indent=2))
@@ -238,9 +233,9 @@ def register(app: typer.Typer) -> None:
         if as_json:
             emit(rmap.to_dict(), True)
             return
-        from rich.table import Table
+        from rich.table import Table  # local: heavy (rich)
 
-        from scaralab.control.settling import format_bounded
+        from scaralab.control.settling import format_bounded  # local: start-up (the command's numerics load when it runs)
 
         what = (f"a 300 mm move ending at each of {rmap.end_xy.shape[0]} points" if moves == "grid" else
                 f"the standard cycle and {rmap.end_xy.shape[0] - 1} long moves")
@@ -258,6 +253,6 @@ def register(app: typer.Typer) -> None:
 
 
 def _plot(figures: object) -> object:
-    from scaralab.plotting.control import plot_shaper
+    from scaralab.plotting.control import plot_shaper  # local: start-up (the command's numerics load when it runs)
 
     return plot_shaper(figures)

@@ -13,8 +13,8 @@ __all__ = ["register"]
 
 
 def _scheduler(text: str | None) -> tuple[Any, str]:
-    from scaralab.errors import ConfigError
-    from scaralab.studies.execution import DEFAULT_SCHEDULER, SCHEDULERS
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+    from scaralab.studies.execution import DEFAULT_SCHEDULER, SCHEDULERS  # local: start-up (the command's numerics load when it runs)
 
     if text is None:
         return None, DEFAULT_SCHEDULER
@@ -26,7 +26,7 @@ def _scheduler(text: str | None) -> tuple[Any, str]:
 
 
 def _text(result: Any) -> None:
-    from rich.table import Table
+    from rich.table import Table  # local: heavy (rich)
 
     d = result.to_dict()
     con = console()
@@ -96,9 +96,9 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab study docs/studies/link_split.toml --out out/link-split
         """
-        from scaralab.errors import ConfigError
-        from scaralab.studies.execution import run_study
-        from scaralab.studies.spec import load_study
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.studies.execution import run_study  # local: start-up (the command's numerics load when it runs)
+        from scaralab.studies.spec import load_study  # local: start-up (the command's numerics load when it runs)
 
         address, local = _scheduler(scheduler)
         if resume and out is None:
@@ -122,7 +122,7 @@ def register(app: typer.Typer) -> None:
             err.print(f"note: {note}")
         client = None
         if address is not None:
-            from scaralab.studies.execution import connect
+            from scaralab.studies.execution import connect  # local: start-up (the command's numerics load when it runs)
 
             client = connect(address)
             err.print(f"dask scheduler {address}; dashboard: {client.dashboard_link}")

@@ -9,6 +9,8 @@ from typing import Annotated, Any, Optional
 import typer
 
 from scaralab.cli.common import ConfigOption, RobotOption, JsonOption, OutOption, console, emit, load, out_dir, progress
+import csv
+import io
 
 __all__ = ["register"]
 
@@ -35,10 +37,10 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab export-mjcf --model flexible-joint --q2-deg 90 -o robot.xml
         """
-        from scaralab.errors import ConfigError, OutputError
-        from scaralab.verify.mjcf import write_mjcf
-        from scaralab.models.registry import ModelOptions
-        from scaralab.cli.common import finite
+        from scaralab.errors import ConfigError, OutputError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.verify.mjcf import write_mjcf  # local: start-up (the command's numerics load when it runs)
+        from scaralab.models.registry import ModelOptions  # local: start-up (the command's numerics load when it runs)
+        from scaralab.cli.common import finite  # local: start-up (the command's numerics load when it runs)
 
         if (output is None) == (out is None):
             raise ConfigError("-o/--output, --out: give either the MJCF file (-o FILE) or a folder (--out DIR)")
@@ -68,7 +70,7 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab verify --json --out verify
         """
-        from scaralab.verify.suite import run_verification, verification_steps
+        from scaralab.verify.suite import run_verification, verification_steps  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("kinematics", "mass_matrix"), files=("verification.csv",))
@@ -82,7 +84,7 @@ def register(app: typer.Typer) -> None:
         if as_json:
             emit(data, True)
         else:
-            from rich.table import Table
+            from rich.table import Table  # local: heavy (rich)
 
             table = Table(title="Derived equations vs MuJoCo", header_style="bold")
             for col in ("quantity", "max abs error", "max rel error", "tolerance", "pass"):
@@ -97,9 +99,6 @@ def register(app: typer.Typer) -> None:
 
 def _write_outputs(report: Any, directory: Any) -> None:
     """Figures (PNG + SVG) and the table as CSV, staged in the ``--out`` folder."""
-    import csv
-    import io
-
     figures = {"kinematics": report.kinematics.plot(quantity="overview")}
     figures["mass_matrix"] = report.mass_matrix.plot()
     for f in report.frequencies:

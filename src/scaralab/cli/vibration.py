@@ -20,6 +20,8 @@ from scaralab.cli.common import (MAX_ANGLE_DEG, MAX_DURATION_S, MAX_FORCE_N, MAX
                                 MAX_PSD_LEVEL, MAX_RATE_DEG_S, MAX_RAYLEIGH, MIN_DURATION_S, MIN_FREQUENCY_HZ,
                                 ConfigOption, RobotOption, JsonOption, ModelOption, OutOption, PrintedOption, bounded, count, emit,
                                 finite, load, note, out_dir, quill_z)
+import math
+import numpy as np
 
 __all__ = ["register"]
 
@@ -48,7 +50,7 @@ TorqueOption = Annotated[Optional[str], typer.Option("--torque", help="Generaliz
 
 
 def _floats(text: str, option: str, count: int | None = None, positive: bool = False) -> list[float]:
-    from scaralab.errors import ConfigError
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
     parts = [p.strip() for p in text.split(",")]
     if not any(parts):
@@ -66,7 +68,7 @@ def _floats(text: str, option: str, count: int | None = None, positive: bool = F
 
 def _printed_only_for_paper(printed: bool, model: str) -> None:
     """--paper-printed changes only the paper model (eq. (27) as printed); elsewhere it would be ignored."""
-    from scaralab.errors import ConfigError
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
     if printed and model != "paper":
         raise ConfigError(f"--paper-printed: only with --model paper (eq. (27) as printed; got --model {model})")
@@ -80,11 +82,9 @@ def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh
     an option gets the library's default, announced on stderr.  ``z_m``: the quill
     position of the flexible-link models (``--z-m``).
     """
-    import math
-
-    from scaralab.vibration.damping import apply_damping
-    from scaralab.errors import ConfigError
-    from scaralab.models.registry import ModelOptions, build_system
+    from scaralab.vibration.damping import apply_damping  # local: start-up (the command's numerics load when it runs)
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+    from scaralab.models.registry import ModelOptions, build_system  # local: start-up (the command's numerics load when it runs)
 
     robot = load(config) if robot is None else robot
     finite(q1_deg, "--q1-deg")
@@ -121,11 +121,9 @@ def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh
 
 def _pose_deg(robot, pose: str, branch: str, q1_deg: float, q2_deg: float) -> tuple[float, float]:
     """(q1, q2) [deg] reaching the tool point ``--pose X,Y`` on ``--branch`` (inverse kinematics)."""
-    import math
-
-    from scaralab.errors import ConfigError, ScaraError
-    from scaralab.models.flexible_joint import options_at_tool_point
-    from scaralab.cli.common import parse_pair
+    from scaralab.errors import ConfigError, ScaraError  # local: start-up (the command's numerics load when it runs)
+    from scaralab.models.flexible_joint import options_at_tool_point  # local: start-up (the command's numerics load when it runs)
+    from scaralab.cli.common import parse_pair  # local: start-up (the command's numerics load when it runs)
 
     if q1_deg != 0.0 or q2_deg != 0.0:
         raise ConfigError("--pose: give either --pose or --q1-deg/--q2-deg, not both")
@@ -140,7 +138,7 @@ def _pose_deg(robot, pose: str, branch: str, q1_deg: float, q2_deg: float) -> tu
 
 
 def _force(system, force: float, torque: str | None, printed: bool):
-    from scaralab.models.loads import generalized_force
+    from scaralab.models.loads import generalized_force  # local: start-up (the command's numerics load when it runs)
 
     bounded(force, "--force", -MAX_FORCE_N, MAX_FORCE_N, "N")
     if torque is not None:
@@ -186,7 +184,7 @@ def _finish(data: dict, robot, validity=None) -> str:
 
 
 def _table(title: str, header: list[str], rows: list[list[Any]], caption: str | None = None):
-    from rich.table import Table
+    from rich.table import Table  # local: heavy (rich)
 
     t = Table(title=title, show_header=True, header_style="bold")
     for h in header:
@@ -195,8 +193,8 @@ def _table(title: str, header: list[str], rows: list[list[Any]], caption: str | 
         t.add_row(*[f"{v:.6g}" if isinstance(v, float) else str(v) for v in r])
     if not caption:
         return t
-    from rich.console import Group
-    from rich.text import Text
+    from rich.console import Group  # local: heavy (rich)
+    from rich.text import Text  # local: heavy (rich)
 
     return Group(t, Text(caption))
 
@@ -219,8 +217,8 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab modal --json   (or: scaralab modal --model flexible-joint --pose 1.2,0.5)
         """
-        from scaralab.vibration.damping import damping_of
-        from scaralab.vibration.modal import modal_analysis
+        from scaralab.vibration.damping import damping_of  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.modal import modal_analysis  # local: start-up (the command's numerics load when it runs)
 
         d = out_dir(out, figures=("mode_shapes",), files=("modes.csv", "poles.csv"))
         robot = load(config, robot_name)
@@ -247,7 +245,7 @@ def register(app: typer.Typer) -> None:
                      p["real_part_1_s"]] for p in res.pole_table()]
             header[-1] = "zeta approx."
             tables["poles"] = (pheader, prow)
-            from rich.console import Group
+            from rich.console import Group  # local: heavy (rich)
 
             table = Group(
                 _table(f"Damped modes of {system.name}: state-space poles, ascending |lambda| "
@@ -289,13 +287,9 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab response --freq-hz 0.25 --t-end 30 --out resp
         """
-        import math
-
-        import numpy as np
-
-        from scaralab.vibration.modal import modal_analysis
+        from scaralab.vibration.modal import modal_analysis  # local: start-up (the command's numerics load when it runs)
         from scaralab.vibration.time_response import (DEFAULT_EXCITATION_FRACTION, forced_response, free_response, harmonic_load, harmonic_response, history_load,
-                                reference_response, time_grid)
+                                reference_response, time_grid)  # local: start-up (the command's numerics load when it runs)
 
         d = _out(out, "time_response")
         robot = load(config, robot_name)
@@ -307,13 +301,13 @@ def register(app: typer.Typer) -> None:
         finite(dt, "--dt", positive=True)
         finite(phase_deg, "--phase-deg")
         if dt > t_end / 2:
-            from scaralab.errors import ConfigError
+            from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
             raise ConfigError(f"--dt: must be <= --t-end / 2 = {t_end / 2:g} s, at least two steps (got {dt:g})")
         if freq_hz is not None:
             bounded(freq_hz, "--freq-hz", MIN_FREQUENCY_HZ, MAX_FREQUENCY_HZ, "Hz")
         if t_end / dt > 2e6:
-            from scaralab.errors import ConfigError
+            from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
             raise ConfigError(f"--dt: too many steps ({t_end / dt:.3g} > 2e6); increase --dt or reduce --t-end")
         t = time_grid(t_end, dt)
@@ -327,7 +321,7 @@ def register(app: typer.Typer) -> None:
             t = np.asarray(times)
             fvec, _ = _force(system, 1.0, torque, paper_printed)
             label = f"{'torque' if torque is not None else 'tip-force'} history {history.name} (x {fvec.tolist()})"
-            from scaralab.errors import ConfigError
+            from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
             if t[-1] - t[0] > MAX_DURATION_S or max(abs(v) for v in values) > MAX_FORCE_N:
                 raise ConfigError(f"--history {history}: the history must span <= {MAX_DURATION_S:g} s with forces "
@@ -345,7 +339,7 @@ def register(app: typer.Typer) -> None:
             if freq_hz is None:
                 f1 = float(modal_analysis(system).freq_hz[0])
                 if not f1 > 0.0:
-                    from scaralab.errors import ConfigError
+                    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
                     raise ConfigError(f"--freq-hz: the default {DEFAULT_EXCITATION_FRACTION:g} x the first natural "
                                       "frequency is 0 Hz (the system has a rigid-body mode); give --freq-hz")
@@ -396,9 +390,9 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab frf --damping-ratio 0.02 --forcing both --out frf
         """
-        from scaralab.errors import ConfigError
-        from scaralab.vibration.frf import frequency_grid, frequency_response
-        from scaralab.models.loads import generalized_force
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.frf import frequency_grid, frequency_response  # local: start-up (the command's numerics load when it runs)
+        from scaralab.models.loads import generalized_force  # local: start-up (the command's numerics load when it runs)
 
         d = _out(out, "frequency_response")
         robot = load(config, robot_name)
@@ -433,9 +427,7 @@ def register(app: typer.Typer) -> None:
         rows = [[nm, ", ".join(f"{p:.5g}" for p in pk)] for nm, pk in main.peaks_hz().items()]
         caption = _finish(data, robot, main.linear_validity)
         if out is not None:
-            import numpy as np
-
-            from scaralab.plotting.vibration import plot_frequency_response
+            from scaralab.plotting.vibration import plot_frequency_response  # local: start-up (the command's numerics load when it runs)
 
             names = [f"amplitude_{nm}_{u}" for nm, u in zip(system.dof_names, system.dof_units)]
             header = ["freq_hz", *names] + (["amplitude_tip_x_m"] if main.tip is not None else [])
@@ -462,10 +454,8 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab sweep --param link2.mass --range 0.2,3,15 --out sweep
         """
-        import math
-
-        from scaralab.models.registry import ModelOptions
-        from scaralab.vibration.studies import parameter_grid, parameter_sweep
+        from scaralab.models.registry import ModelOptions  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.studies import parameter_grid, parameter_sweep  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         d = _out(out, "sweep" if param2 is None else "grid")
@@ -516,8 +506,8 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab resonance --excitation-hz 0.15,0.4 --harmonics 4 --out res
         """
-        from scaralab.vibration.damping import damping_of
-        from scaralab.vibration.resonance import MARGIN_DEFINITION, resonance_check
+        from scaralab.vibration.damping import damping_of  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.resonance import MARGIN_DEFINITION, resonance_check  # local: start-up (the command's numerics load when it runs)
 
         d = out_dir(out, figures=("interference",), files=("resonance_flagged.csv",))
         robot = load(config, robot_name)
@@ -528,7 +518,7 @@ def register(app: typer.Typer) -> None:
         count(harmonics, "--harmonics", 1, MAX_HARMONICS)
         finite(band, "--band")
         _, system = _system(config, model, paper_printed, q1_deg, q2_deg, robot=robot, z_m=z_m)
-        from scaralab.errors import ConfigError
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
         try:
             res = resonance_check(system, excitations, harmonics, band)
@@ -573,8 +563,8 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab random --psd white --level 0.01 --damping-ratio 0.02 --json
         """
-        from scaralab.errors import ConfigError
-        from scaralab.vibration.random_vibration import band_limited, psd_table, random_response, white_noise
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.random_vibration import band_limited, psd_table, random_response, white_noise  # local: start-up (the command's numerics load when it runs)
 
         d = _out(out, "random_psd")
         robot = load(config, robot_name)
@@ -620,7 +610,7 @@ def register(app: typer.Typer) -> None:
 
 def _flexible_link_modal(system, as_json: bool, d, robot) -> None:
     """``modal`` for the flexible-link models: converged frequencies, participation, the deformed arm."""
-    from scaralab.models.flexible_link import PARTICIPATION_NAMES, flexible_link_modes
+    from scaralab.models.flexible_link import PARTICIPATION_NAMES, flexible_link_modes  # local: start-up (the command's numerics load when it runs)
 
     res = flexible_link_modes(system)
     data = {"model": system.metadata["model"], "name": system.name, "dof_names": list(system.dof_names),
@@ -644,7 +634,7 @@ def _flexible_link_modal(system, as_json: bool, d, robot) -> None:
     emit(data, as_json, _table(f"Converged modes of {system.name} (undamped, K phi = lambda M phi)", header, rows,
                                caption or None))
     if not as_json and conv:
-        from scaralab.cli.common import console
+        from scaralab.cli.common import console  # local: start-up (the command's numerics load when it runs)
 
         con = console()
         con.print("link1 ... servo: strain-energy shares in %")
@@ -654,9 +644,9 @@ def _flexible_link_modal(system, as_json: bool, d, robot) -> None:
 def _undamped_record(robot, model: str, options) -> dict:
     """JSON keys of an analysis of the undamped problem: where its frequencies come from and the model's
     damping, which it does not use (``damping.used_by_analysis = False``)."""
-    from scaralab.models.registry import build_system
-    from scaralab.vibration.damping import damping_of
-    from scaralab.vibration.modal import UNDAMPED_PROBLEM
+    from scaralab.models.registry import build_system  # local: start-up (the command's numerics load when it runs)
+    from scaralab.vibration.damping import damping_of  # local: start-up (the command's numerics load when it runs)
+    from scaralab.vibration.modal import UNDAMPED_PROBLEM  # local: start-up (the command's numerics load when it runs)
 
     rec = damping_of(build_system(robot, model, options)).to_dict()
     if rec["source"] != "none":
@@ -665,7 +655,7 @@ def _undamped_record(robot, model: str, options) -> dict:
 
 
 def _values(values: str | None, range_: str | None, vopt: str, ropt: str) -> list[float]:
-    from scaralab.errors import ConfigError
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
     if (values is None) == (range_ is None):
         raise ConfigError(f"{vopt}, {ropt}: give exactly one of them")
@@ -684,9 +674,9 @@ MAX_TABLE_BYTES = 64 << 20
 
 def _read_table(path: Path, option: str) -> tuple[list[float], list[float]]:
     """Two numeric columns of a CSV file (a header line and # comments are skipped)."""
-    from scaralab.errors import ConfigError
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
-    from scaralab.robot import read_text_file
+    from scaralab.robot import read_text_file  # local: start-up (the command's numerics load when it runs)
 
     text = read_text_file(path, option, MAX_TABLE_BYTES)
     freq, level = [], []

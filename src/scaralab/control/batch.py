@@ -35,6 +35,8 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.control.plant import (FEEDFORWARDS, ArmPlant, JointReference, ReferenceTable, _reference_rows,
                                     _rest_state, fastest_pole)
+from scaralab.control.settling import tip_resolution
+from scaralab.kinematics.closed_form import forward
 
 __all__ = ["DEFAULT_BATCH_STEP_S", "BatchRun", "simulate_moves", "residual_amplitudes", "batch_resolution"]
 
@@ -181,8 +183,6 @@ def residual_amplitudes(robot: Any, run: BatchRun, targets: Any, reference_end: 
     ndarray, shape (B,)
         [m] (NaN where the window has no sample).
     """
-    from scaralab.kinematics.closed_form import forward
-
     x, y = forward(robot, run.q[..., 0], run.q[..., 1])
     tg = np.asarray(targets, dtype=float)
     dev = np.hypot(x - tg[None, :, 0], y - tg[None, :, 1])
@@ -213,8 +213,6 @@ def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, 
     float
         (a + b) ε1 + b ε2 [m], ε_j = 16/15 max |q_j(h) − q_j(h/2)| over the sample.
     """
-    from scaralab.control.settling import tip_resolution
-
     idx = np.unique(np.linspace(0, len(references) - 1, min(sample, len(references))).round().astype(int))
     fine = simulate_moves(robot, [references[i] for i in idx], t_end, feedforward=feedforward, step=0.5 * run.step_s,
                           dt_out=float(run.t[1] - run.t[0]))

@@ -49,6 +49,8 @@ STIFFNESS_FREQUENCY_FACTORS = (0.2, 5.0)
 UNSTABLE_MM = 1.0e3
 from scaralab.control.policy import (DEFAULT_ROBUSTNESS_WINDOW_S, REPORT_QUICK_SETTLE_WINDOW_S,  # noqa: E402
                                      REPORT_ROBUSTNESS_WINDOW_S, REPORT_SETTLE_WINDOW_S, ROBUSTNESS_RATIOS)
+from scaralab.control.plant import linearised_servo_system
+from scaralab.kinematics.closed_form import inverse
 
 
 def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
@@ -194,7 +196,7 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
     RobustnessUnavailable
         When none of them reaches ``ratio`` within its range.
     """
-    from scipy.optimize import brentq
+    from scipy.optimize import brentq  # local: heavy (scipy.optimize)
 
     w0 = dominant_mode(robot, q1, q2).omega
     reached = []
@@ -243,8 +245,6 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
     ConfigError
         When the servo-driven arm has no underdamped mode at the pose.
     """
-    from scaralab.control.plant import linearised_servo_system
-
     system = linearised_servo_system(robot, q1, q2)
     inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
     modes = closed_loop_modes(system, inp)
@@ -373,7 +373,7 @@ class Comparison:
         -------
         matplotlib.figure.Figure
         """
-        from scaralab.plotting.control import plot_overlay
+        from scaralab.plotting.control import plot_overlay  # local: heavy (matplotlib; a layer above)
 
         return plot_overlay(list(self.results.values()), ax, f"Residual vibration: {self.description}")
 
@@ -441,8 +441,6 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
         A bad option (from :func:`scaralab.control.moves.plan_move`), no underdamped mode
         at the end pose, or (:class:`RobustnessUnavailable`) no robustness parameter reaching ±20 %.
     """
-    from scaralab.kinematics.closed_form import inverse
-
     base_ref = make_reference(law)
     tgt = inverse(robot, *base_ref.target)
     q_end = (float(tgt.q1), float(tgt.q2))

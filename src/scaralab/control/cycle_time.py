@@ -321,7 +321,7 @@ class CycleTimeResult:
         -------
         matplotlib.figure.Figure
         """
-        from scaralab.plotting.cycle_time import plot_cycle_time  # local: matplotlib only when plotting
+        from scaralab.plotting.cycle_time import plot_cycle_time  # local: heavy (matplotlib; a layer above)
 
         return plot_cycle_time(self, ax=ax)
 

@@ -44,7 +44,7 @@ import numpy as np
 
 from scaralab.kinematics import trajectory as _traj
 from scaralab.control.limits import LimitUsage, limit_usage
-from scaralab.errors import ConfigError, SingularPoseError
+from scaralab.errors import ConfigError, SingularPoseError, UnreachableError
 from scaralab.kinematics.closed_form import forward, inverse
 from scaralab.control import settling as _settle
 from scaralab.control.plant import JointReference, check_integration_cost, linearised_servo_system, simulate, simulate_batch
@@ -79,6 +79,8 @@ __all__ = [
 from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S,  # noqa: E402
                                      DEFAULT_POINT_TO_POINT_DURATION_S, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
                                      DEFAULT_SETTLE_WINDOW_S, MAX_EXTENSIONS, MAX_SETTLE_WINDOW, SETTLE_LIMIT_S)
+import dataclasses
+from scaralab.control.preview import simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
 
 # rest-to-rest time laws of scaralab.kinematics.trajectory ("constant" is not rest-to-rest)
 TIME_LAWS = tuple(law for law in _traj.TIME_LAWS if law != "constant")
@@ -254,8 +256,6 @@ def check_endpoint(robot: Any, point: Any, name: str = "end") -> tuple[float, fl
     UnreachableError
         Outside |a − b| <= r <= a + b (or not finite).
     """
-    from scaralab.errors import UnreachableError
-
     x, y = (float(v) for v in point)
     r = math.hypot(x, y) if math.isfinite(x) and math.isfinite(y) else math.inf
     lo, hi = abs(robot.link1.length - robot.link2.length), robot.link1.length + robot.link2.length
@@ -483,7 +483,7 @@ class MoveResult:
         -------
         matplotlib.figure.Figure
         """
-        from scaralab.plotting.control import plot_move
+        from scaralab.plotting.control import plot_move  # local: heavy (matplotlib; a layer above)
 
         return plot_move(self, ax)
 
@@ -631,8 +631,6 @@ class MovePlan:
         -------
         MovePlan
         """
-        import dataclasses
-
         cmd, dt = self.cmd, self.dt
         t_end = float(cmd.t[0] + dt * round((cmd.end_time + after_reference - cmd.t[0]) / dt))
         return dataclasses.replace(self, t_end=t_end)
@@ -810,8 +808,6 @@ def _finish_sampled(plan: MovePlan, sim: Any) -> tuple[MoveResult, float | None]
 
 def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[MoveResult, float | None]]:
     """One simulation of every plan (the grouping of :func:`run_moves`)."""
-    from scaralab.control.preview import simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
-
     results: list[Any] = [None] * len(plans)
     groups: dict[str, list[int]] = {}
     preview_groups: dict[tuple, list[int]] = {}

@@ -55,11 +55,14 @@ from typing import Any
 import numpy as np
 
 from scaralab.models._arm_loop import arm_constants, forward_dynamics_flat
-from scaralab.models.rigid_arm import coriolis_vector, forward_dynamics, lumped_arm, mass_matrix
+from scaralab.models.rigid_arm import coriolis_vector, forward_dynamics, lumped_arm, mass_matrix, LumpedArm
 from scaralab.errors import ConfigError
 from scaralab.kinematics.closed_form import forward
 from scaralab.models.linear_system import LinearSystem
 from scaralab.robot import curve_torque
+import dataclasses
+from scaralab.models.flexible_joint import flexible_joint_4dof_system
+from scaralab.models.registry import ModelOptions
 
 __all__ = [
     "FEEDFORWARDS",
@@ -227,11 +230,6 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     >>> linearised_servo_system(Scara.paper(), 0.0, 1.5).n
     4
     """
-    import dataclasses
-
-    from scaralab.models.flexible_joint import flexible_joint_4dof_system
-    from scaralab.models.registry import ModelOptions
-
     if not servo:
         robot = dataclasses.replace(robot, drives=dataclasses.replace(robot.drives, kp=(0.0, 0.0), kd=(0.0, 0.0)))
     return flexible_joint_4dof_system(robot, ModelOptions(q1=float(q1), q2=float(q2)))
@@ -431,8 +429,6 @@ class ArmPlant:
     """
 
     def __init__(self, robots: Any, servo: bool = True) -> None:
-        from scaralab.models.rigid_arm import LumpedArm
-
         robots = list(robots)
         arms = [lumped_arm(r) for r in robots]
         self.n = len(robots)
@@ -691,7 +687,7 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
     ((n, B, 6): q_ref, q_ref', τ_ff) from the state s0 (B, 8); with ``energy`` the input work and the
     dissipated energy (B, 2) are appended to the state.  The one integrator of :func:`simulate` and
     :func:`simulate_batch`."""
-    from scipy.integrate import solve_ivp
+    from scipy.integrate import solve_ivp  # local: heavy (scipy.integrate)
 
     nb = plant.n
     budget = 6 * MAX_INTEGRATOR_STEPS + 50

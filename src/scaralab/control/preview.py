@@ -55,7 +55,8 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.control.plant import JointReference, linearised_servo_system
+from scaralab.control.plant import JointReference, linearised_servo_system, ArmPlant, fastest_pole
+from scaralab.control.settling import roundoff_angle_resolution
 
 __all__ = [
     "PreviewDesign",
@@ -96,7 +97,7 @@ def discretise(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.
     bd : ndarray, shape (n, m)
         Input matrix of the held input over one sample.
     """
-    from scipy.linalg import expm
+    from scipy.linalg import expm  # local: heavy (scipy.linalg)
 
     n, m = b.shape
     blk = np.zeros((n + m, n + m))
@@ -220,7 +221,7 @@ def observer_gain(a: np.ndarray, bw: np.ndarray, torque_noise: float = 1.0, enco
     ndarray, shape (8, 2)
         Predictor gain L (state units per rad of measurement error).
     """
-    from scipy.linalg import solve_discrete_are
+    from scipy.linalg import solve_discrete_are  # local: heavy (scipy.linalg)
 
     cm = np.zeros((2, a.shape[0]))
     cm[:, 2:4] = np.eye(2)
@@ -266,7 +267,7 @@ def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: flo
         If ``horizon`` is outside 0..:data:`MAX_HORIZON`, ``dt`` is not > 0, a
         weight is not > 0 or ``beyond`` is unknown.
     """
-    from scipy.linalg import solve_discrete_are
+    from scipy.linalg import solve_discrete_are  # local: heavy (scipy.linalg)
 
     horizon = int(horizon)
     if not 0 <= horizon <= MAX_HORIZON:
@@ -317,7 +318,7 @@ def augmented_gains(design: PreviewDesign) -> tuple[np.ndarray, np.ndarray]:
     preview : ndarray, shape (N + 1, 2, 2)
         Preview gains K_j [N m/m].
     """
-    from scipy.linalg import solve_discrete_are
+    from scipy.linalg import solve_discrete_are  # local: heavy (scipy.linalg)
 
     a, b, c = design.a, design.b, design.c
     n, nn = a.shape[0], design.horizon + 1
@@ -404,8 +405,6 @@ def _closed_loop(design: PreviewDesign, a_sim: np.ndarray, b_sim: np.ndarray) ->
 
 
 def _roundoff(q: np.ndarray, q_end: np.ndarray) -> np.ndarray:
-    from scaralab.control.settling import roundoff_angle_resolution
-
     return roundoff_angle_resolution(q, q_end, q.shape[0])
 
 
@@ -611,8 +610,6 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
         When the RK4 step ``dt / substeps`` is outside the stability region of the
         plant's fastest pole (|h λ| > 2.5).
     """
-    from scaralab.control.plant import ArmPlant, fastest_pole
-
     plants = plant if isinstance(plant, (list, tuple)) else [robot if plant is None else plant]
     nb = len(plants)
     q_end = jref.q[-1]

@@ -45,6 +45,14 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError, ScaraError
+from scaralab.control import settling as _settle
+from scaralab.control.batch import batch_resolution, DEFAULT_BATCH_STEP_S, residual_amplitudes, simulate_moves
+from scaralab.control.moves import joint_reference, point_to_point_reference, shape_reference, standard_cycle_reference
+from scaralab.control.plant import linearised_servo_system
+from scaralab.control.policy import DEFAULT_CYCLE_DURATION_S
+from scaralab.control.scheduling import _check_kind, _elbow_history, mode_table, scheduled_reference
+from scaralab.control.shapers import convolve, Shaper, si
+from scaralab.kinematics.closed_form import forward
 
 __all__ = ["METHODS", "MOVE_LENGTH_M", "MapMove", "ResidualMap", "map_moves", "method_references", "residual_map",
            "evaluate_moves", "long_moves", "schedule_comparison"]
@@ -98,8 +106,6 @@ def map_moves(robot: Any, grid: int = 9, duration: float = 0.5, branches: tuple[
     -------
     list of MapMove
     """
-    from scaralab.control.moves import joint_reference, point_to_point_reference
-
     if grid < 2:
         raise ConfigError(f"grid: must be >= 2 points per side (got {grid})")
     for b in branches:
@@ -132,8 +138,6 @@ def map_moves(robot: Any, grid: int = 9, duration: float = 0.5, branches: tuple[
 
 def _si_cached(cache: dict, lo: float, hi: float, zeta: float) -> Any:
     """SI for [lo, hi] by time-scaling a shaper designed for the normalised band (cache on ratio and ζ)."""
-    from scaralab.control.shapers import Shaper, si
-
     key = (round(lo / hi, 3), round(zeta, 3))
     if key not in cache:
         cache[key] = si(key[0], 1.0, key[1])
@@ -160,10 +164,6 @@ def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache
     dict
         Method -> (ToolReference, Shaper in force at the end).
     """
-    from scaralab.control.moves import shape_reference
-    from scaralab.control.scheduling import _elbow_history, scheduled_reference
-    from scaralab.control.shapers import Shaper, convolve
-
     q2 = _elbow_history(robot, move.ref, move.branch)
     w, z = table.at(q2)  # (n, m)
     lo, hi = w.min(axis=0), w.max(axis=0)
@@ -290,7 +290,7 @@ class ResidualMap:
         matplotlib.figure.Figure
             (:func:`scaralab.plotting.control.plot_residual_map`).
         """
-        from scaralab.plotting.control import plot_residual_map
+        from scaralab.plotting.control import plot_residual_map  # local: heavy (matplotlib; a layer above)
 
         return plot_residual_map(self, ax, method)
 
@@ -325,8 +325,6 @@ def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: floa
     -------
     ResidualMap
     """
-    from scaralab.control.scheduling import _check_kind
-
     _check_kind(kind)
     for m in methods:
         if m not in METHODS:
@@ -359,13 +357,6 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
     ResidualMap
         One column per move.
     """
-    from scaralab.control import settling as _settle
-    from scaralab.control.batch import DEFAULT_BATCH_STEP_S, batch_resolution, residual_amplitudes, simulate_moves
-    from scaralab.control.moves import joint_reference
-    from scaralab.control.plant import linearised_servo_system
-    from scaralab.control.scheduling import _check_kind, _elbow_history, mode_table
-    from scaralab.kinematics.closed_form import forward
-
     _check_kind(kind)
     say = on_progress or (lambda _text: None)
     table = mode_table(robot)
@@ -443,9 +434,6 @@ def long_moves(robot: Any, duration: float = 1.0, branch: str = "elbow-down") ->
     list of MapMove
         Those of the four that are reachable on the branch.
     """
-    from scaralab.control.moves import joint_reference, point_to_point_reference, standard_cycle_reference
-    from scaralab.control.policy import DEFAULT_CYCLE_DURATION_S
-
     reach = robot.link1.length + robot.link2.length
     inner, outer = 0.25 * reach, 0.92 * reach
     out = []

@@ -90,6 +90,10 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.control.shapers import (SCHEDULABLE, Shaper, closed_loop_modes, convolve, design_damping, make_shaper,
                                       residual_vibration, shape_signal)
+from scaralab.control.moves import ToolReference
+from scaralab.control.plant import linearised_servo_system, ReferenceTable
+from scaralab.kinematics import trajectory as _traj
+from scaralab.kinematics.closed_form import inverse
 
 __all__ = [
     "SCHEDULE_MODES",
@@ -127,8 +131,6 @@ def dominant_mode_at(robot: Any, q2: float) -> tuple[float, float]:
     ConfigError
         No underdamped mode at this pose.
     """
-    from scaralab.control.plant import linearised_servo_system
-
     system = linearised_servo_system(robot, 0.0, float(q2))
     inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
     modes = closed_loop_modes(system, inp)
@@ -186,7 +188,7 @@ class ModeTable:
         omega, zeta : ndarray, shape q2.shape + (m,)
             Natural frequency [rad/s] and damping ratio of each tracked mode.
         """
-        from scipy.interpolate import CubicSpline
+        from scipy.interpolate import CubicSpline  # local: heavy (scipy.interpolate)
 
         s = np.clip(np.abs(np.asarray(q2, dtype=float)), self.q2[0], self.q2[-1])
         return CubicSpline(self.q2, self.omega, axis=0)(s), CubicSpline(self.q2, self.zeta, axis=0)(s)
@@ -232,7 +234,7 @@ class ModeTable:
         -------
         amplitudes, times : ndarray, shape (n, k)
         """
-        from scipy.interpolate import CubicSpline
+        from scipy.interpolate import CubicSpline  # local: heavy (scipy.interpolate)
 
         zs = self.zeta if zeta is None else np.broadcast_to(np.asarray(zeta, dtype=float), self.zeta.shape)
         nodes = [_raw_convolution([make_shaper(kind, float(w), design_damping(kind, float(z)))
@@ -270,8 +272,6 @@ def mode_table(robot: Any, n: int = 121, modes: int | None = None) -> ModeTable:
     ConfigError
         No underdamped mode, or fewer than ``modes`` at some pose.
     """
-    from scaralab.control.plant import linearised_servo_system
-
     if n < 4:
         raise ConfigError(f"n: the mode table needs at least 4 points (got {n})")
     q2 = np.linspace(Q2_MARGIN, math.pi - Q2_MARGIN, int(n))
@@ -296,8 +296,6 @@ def mode_table(robot: Any, n: int = 121, modes: int | None = None) -> ModeTable:
 
 
 def _elbow_history(robot: Any, ref: Any, branch: str) -> np.ndarray:
-    from scaralab.kinematics.closed_form import inverse
-
     sol = inverse(robot, ref.tip.position[:, 0], ref.tip.position[:, 1], branch, raise_on_invalid=False)
     return np.asarray(sol.q2, dtype=float)
 
@@ -387,7 +385,6 @@ def _continuous_shaped(robot: Any, ref: Any, kind: str, branch: str, table: Mode
     if not warp < 1.0:
         raise ConfigError(f"schedule: the impulse times grow faster than time (dτ/dt up to {warp:.3g} >= 1): the mode "
                           "changes too fast along this move for a scheduled shaper; use mode='segment'")
-    from scaralab.control.plant import ReferenceTable
 
     rows = ReferenceTable(t, np.hstack([tip.position, tip.velocity, tip.acceleration]))
     out = np.zeros((n_out, 9))
@@ -436,9 +433,6 @@ def scheduled_reference(robot: Any, ref: Any, kind: str = "zvd", *, mode: str = 
     ConfigError
         An unknown kind or mode, a path off the branch's workspace, or a schedule with dτ/dt >= 1.
     """
-    from scaralab.control.moves import ToolReference
-    from scaralab.kinematics import trajectory as _traj
-
     _check_kind(kind)
     if mode not in SCHEDULE_MODES:
         raise ConfigError(f"mode: must be one of {', '.join(SCHEDULE_MODES)} (got {mode!r})")

@@ -90,6 +90,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.control.plant import linearised_servo_system
 
 __all__ = [
     "SHAPERS",
@@ -449,7 +450,7 @@ _SI_FREQS, _SI_DIRECTIONS, _SI_CHECK = 41, 32, 400
 
 def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float) -> tuple[float, np.ndarray | None]:
     """Smallest peak (polygon bound) of V over the frequencies ``w`` for impulses at ``times``: (peak, amplitudes)."""
-    from scipy.optimize import linprog
+    from scipy.optimize import linprog  # local: heavy (scipy.optimize)
 
     wd = w * math.sqrt(1.0 - zeta * zeta)
     z = np.exp((zeta * w[:, None] + 1j * wd[:, None]) * (times[None, :] - times[-1]))  # (m, n)
@@ -939,8 +940,6 @@ def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: 
     ConfigError
         ``n_modes`` < 1, an unknown ``kind``, or no underdamped mode at the pose.
     """
-    from scaralab.control.plant import linearised_servo_system
-
     if kind == "none":
         return Shaper.identity()
     if n_modes < 1:
@@ -1012,7 +1011,7 @@ class SensitivityCurves:
         -------
         matplotlib.figure.Figure
         """
-        from scaralab.plotting.control import plot_sensitivity
+        from scaralab.plotting.control import plot_sensitivity  # local: heavy (matplotlib; a layer above)
 
         return plot_sensitivity(self, ax)
 

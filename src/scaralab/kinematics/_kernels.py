@@ -45,7 +45,7 @@ def compiled() -> dict[str, Callable[..., Any]]:
     """
     global _COMPILED
     if _COMPILED is None:
-        import numba
+        import numba  # local: heavy (numba)
 
         # the loops and helpers re-bound in a namespace of their own, where each helper name is its compiled
         # version, so the compiled loops call compiled helpers while _loops itself stays plain Python

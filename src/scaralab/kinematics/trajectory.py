@@ -38,9 +38,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from scaralab.kinematics import closed_form as kin
+from scaralab.kinematics import closed_form as kin, paper as pk
 from scaralab.errors import ConfigError, JointLimitError, ScaraError, SingularPoseError, UnreachableError
 from scaralab.kinematics.time_laws import TIME_LAWS, TimeLaw, time_law
+from scaralab.robot import Scara
 
 __all__ = [
     "TIME_LAWS",
@@ -316,7 +317,7 @@ class TipTrajectory:
         matplotlib.figure.Figure
             The new figure, or ``ax.figure``.
         """
-        from scaralab.plotting.kinematics import plot_tip_path
+        from scaralab.plotting.kinematics import plot_tip_path  # local: heavy (matplotlib; a layer above)
 
         return plot_tip_path(self, ax=ax, overlays=overlays)
 
@@ -627,8 +628,6 @@ def standard_cycle(robot: Any = None, *, center: Sequence[float] | None = None, 
     """
     if center is None:
         if robot is None:
-            from scaralab.robot import Scara
-
             robot = Scara.paper()
         a, b = kin.link_lengths(robot)
         center = (0.7 * (a + b), 0.0)
@@ -748,7 +747,7 @@ class JointTrajectory:
         ConfigError
             For an unknown ``kind``.
         """
-        from scaralab.plotting import kinematics as pk
+        from scaralab.plotting import kinematics as pk  # local: heavy (matplotlib; a layer above)
 
         fn = {"angles": pk.plot_theta2_vs_theta1, "velocities": pk.plot_angular_velocities,
               "accelerations": pk.plot_angular_accelerations}.get(kind)
@@ -855,8 +854,6 @@ def paper_history(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", pr
         ``alpha1_rad_s2``, ``alpha2_rad_s2``: lists of length n) plus ``label`` and
         ``branch``, ready to overlay on Figs 9-11 (``overlays=[(label, it)]``).
     """
-    from scaralab.kinematics import paper as pk
-
     sol = pk.inverse(robot, tip.x, tip.y, branch, printed=printed, check_limits=False, raise_on_invalid=False)
     t1 = np.unwrap(np.where(np.isfinite(sol.theta1), sol.theta1, 0.0))
     t2 = np.unwrap(np.where(np.isfinite(sol.theta2), sol.theta2, 0.0))

@@ -166,7 +166,7 @@ class WorkspaceGrid:
         matplotlib.figure.Figure
             The figure drawn on.
         """
-        from scaralab.plotting.kinematics import plot_workspace_grid
+        from scaralab.plotting.kinematics import plot_workspace_grid  # local: heavy (matplotlib; a layer above)
 
         return plot_workspace_grid(self, ax=ax)
 
@@ -315,7 +315,7 @@ class ReachableRegion:
         matplotlib.figure.Figure
             The figure drawn on.
         """
-        from scaralab.plotting.kinematics import plot_reachable_region
+        from scaralab.plotting.kinematics import plot_reachable_region  # local: heavy (matplotlib; a layer above)
 
         return plot_reachable_region(self, ax=ax)
 
@@ -454,7 +454,7 @@ class DexterityMap:
         matplotlib.figure.Figure
             The new figure, or ``ax.figure``.
         """
-        from scaralab.plotting.kinematics import plot_dexterity_map
+        from scaralab.plotting.kinematics import plot_dexterity_map  # local: heavy (matplotlib; a layer above)
 
         return plot_dexterity_map(self, ax=ax, quantity=quantity)
 
@@ -587,7 +587,7 @@ class RoundTrip:
         matplotlib.figure.Figure
             The figure drawn on.
         """
-        from scaralab.plotting.kinematics import plot_round_trip
+        from scaralab.plotting.kinematics import plot_round_trip  # local: heavy (matplotlib; a layer above)
 
         return plot_round_trip(self, ax=ax)
 

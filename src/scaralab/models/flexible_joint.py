@@ -47,6 +47,7 @@ from scaralab.models import rigid_arm as dynamics
 from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
 from scaralab.models.linear_system import LinearSystem
+from scaralab.models.registry import ModelOptions
 
 __all__ = [
     "DOF_NAMES_2",
@@ -159,8 +160,6 @@ def options_at_tool_point(robot: Any, x: float, y: float, branch: str = "elbow-d
     >>> round(opts.q1, 6), round(opts.q2, 6)
     (0.0, 1.570796)
     """
-    from scaralab.models.registry import ModelOptions
-
     sol = kinematics.inverse(robot, float(x), float(y), branch, raise_on_invalid=True)
     return ModelOptions(printed=printed, q1=float(sol.q1), q2=float(sol.q2))
 

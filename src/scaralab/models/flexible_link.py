@@ -113,6 +113,9 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.models.linear_system import LinearSystem
+from scaralab.models import flexible_joint as fj
+from scaralab.models.flexible_joint import pose_angles
+from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
 
 __all__ = [
     "FLEXIBLE_LINK_MODELS",
@@ -625,7 +628,7 @@ class FlexibleArmModel:
             psi = -np.linalg.solve(k[np.ix_(ii, ii)], k[np.ix_(ii, bb)]) if nb > 2 else np.zeros((0, 2))
             r = min(modes, nb - 2)
             if r:
-                from scipy.linalg import eigh
+                from scipy.linalg import eigh  # local: heavy (scipy.linalg)
 
                 _, phi = eigh(k[np.ix_(ii, ii)], m[np.ix_(ii, ii)], subset_by_index=[0, r - 1])
                 phi = phi / np.abs(phi[0::2]).max(axis=0)  # unit largest deflection: eta in m
@@ -638,7 +641,7 @@ class FlexibleArmModel:
             blocks.append(t)
             names += [f"{key}_tip_w", f"{key}_tip_slope"] + [f"{key}_eta{j + 1}" for j in range(r)]
             units += ["m", "rad"] + ["m"] * r
-        from scipy.linalg import block_diag
+        from scipy.linalg import block_diag  # local: heavy (scipy.linalg)
 
         t = block_diag(*blocks)
         def tt(a):
@@ -677,8 +680,6 @@ def build_model(robot: Any, model: str = "flexible-link", n_elements: int = 8, z
     ConfigError
         For data the model cannot represent (naming the field).
     """
-    from scaralab.models import flexible_joint as fj
-
     nj = _check_model(model)
     fj.check_robot(robot)
     if int(n_elements) != n_elements or n_elements < 2 or n_elements % 2:
@@ -836,8 +837,6 @@ def _frequencies_hz(arm: FlexibleArmModel, q2: Any) -> np.ndarray:
     largest mu, i.e. the lowest frequencies, to eps * mu_max: full relative precision
     where it matters.  A singular K (free motors) takes the usual route.
     """
-    from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
-
     m = arm.mass_matrix(q2)
     try:
         chol = np.linalg.cholesky(arm.stiffness_matrix)
@@ -1062,8 +1061,6 @@ def pose_model(robot: Any, model: str = "flexible-link", z: float = 0.0) -> tupl
 
 
 def _options(options: Any) -> tuple[float, float, float]:
-    from scaralab.models.flexible_joint import pose_angles
-
     q1, q2 = pose_angles(options)
     z = float(getattr(options, "z", 0.0))
     return q1, q2, z
@@ -1243,7 +1240,7 @@ class FlexibleLinkModes:
         -------
         matplotlib.figure.Figure
         """
-        from scaralab.plotting.flexible_link import plot_deformed_modes
+        from scaralab.plotting.flexible_link import plot_deformed_modes  # local: heavy (matplotlib; a layer above)
 
         return plot_deformed_modes(self, ax=ax, modes=modes)
 
@@ -1263,7 +1260,7 @@ def flexible_link_modes(system: LinearSystem, n_modes: int | None = None) -> Fle
     ConfigError
         For a system that is not a flexible-link one.
     """
-    from scipy.linalg import eigh
+    from scipy.linalg import eigh  # local: heavy (scipy.linalg)
 
     arm = system.metadata.get("flexible_arm")
     if arm is None:
@@ -1324,7 +1321,7 @@ class ReductionStudy:
         -------
         matplotlib.figure.Figure
         """
-        from scaralab.plotting.flexible_link import plot_reduction_convergence
+        from scaralab.plotting.flexible_link import plot_reduction_convergence  # local: heavy (matplotlib; a layer above)
 
         return plot_reduction_convergence(self, ax=ax)
 

@@ -248,7 +248,7 @@ def modal_damping(system: LinearSystem, ratios: float | np.ndarray) -> LinearSys
     InvalidSystemError
         If a ratio is negative, >= 1 or not finite.
     """
-    from scipy.linalg import eigh
+    from scipy.linalg import eigh  # local: heavy (scipy.linalg)
 
     zeta = np.broadcast_to(np.asarray(ratios, dtype=float), (system.n,))
     if not np.all(np.isfinite(zeta)) or np.any(zeta < 0) or np.any(zeta >= 1):

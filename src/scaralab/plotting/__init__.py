@@ -52,7 +52,7 @@ def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[f
     """
     if ax is not None:
         return ax.figure, ax
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # local: heavy (matplotlib)
 
     fig = Figure(figsize=figsize, layout="constrained")
     axes = fig.subplots(nrows, ncols, **kw)

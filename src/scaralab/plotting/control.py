@@ -8,6 +8,7 @@ import numpy as np
 
 from scaralab.control.settling import format_bounded, round_up
 from scaralab.plotting import new_axes
+from scaralab.control.shapers import residual_vibration
 
 __all__ = ["plot_move", "plot_overlay", "plot_sensitivity"]
 
@@ -200,8 +201,6 @@ def plot_shaper(figures: Any, ax: Any = None) -> Any:
     -------
     matplotlib.figure.Figure
     """
-    from scaralab.control.shapers import residual_vibration
-
     fig, ax = new_axes(ax, figsize=(6.8, 4.4))
     f0 = figures.design_freq_hz
     f = np.linspace(0.25 * f0, 2.0 * f0, 1200)
@@ -238,8 +237,8 @@ def plot_residual_map(rmap: Any, ax: Any = None, method: str = "scheduled") -> A
     -------
     matplotlib.figure.Figure
     """
-    from matplotlib.colors import LogNorm
-    from matplotlib.figure import Figure
+    from matplotlib.colors import LogNorm  # local: heavy (matplotlib)
+    from matplotlib.figure import Figure  # local: heavy (matplotlib)
 
     if ax is not None:
         m = rmap.methods.index(method)

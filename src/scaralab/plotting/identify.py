@@ -11,13 +11,12 @@ import math
 from typing import Any, Sequence
 
 import numpy as np
+from scaralab.plotting import new_axes
 
 __all__ = ["plot_stability", "plot_frf_overlay", "plot_frequency_vs_q2"]
 
 
 def _figure(ax: Any, nrows: int = 1, figsize: tuple[float, float] = (6.4, 4.4), sharex: bool = False) -> tuple[Any, Any]:
-    from scaralab.plotting import new_axes
-
     if ax is not None and isinstance(ax, (list, tuple, np.ndarray)):
         return ax[0].figure, ax
     return new_axes(ax, nrows=nrows, figsize=figsize, sharex=sharex) if ax is None else new_axes(ax)
@@ -55,7 +54,7 @@ def plot_stability(diagram: Any, ax: Any = None, selected_hz: Sequence[float] = 
     twin = ax.twinx()
     twin.semilogy(diagram.freq_axis_hz, diagram.frf_sum, color="0.3", lw=0.8)
     twin.set_ylabel("sum of normalised |H| [-]")
-    from matplotlib.lines import Line2D
+    from matplotlib.lines import Line2D  # local: heavy (matplotlib)
 
     ax.legend(handles=[Line2D([], [], marker="o", mfc="none", color="tab:red", ls="", label="stable f, zeta"),
                        Line2D([], [], marker="+", color="tab:blue", ls="", label="stable f"),

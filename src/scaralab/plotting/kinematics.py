@@ -18,6 +18,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from scaralab.plotting import new_axes
+from scaralab.kinematics.closed_form import elbow, forward, link_lengths
 
 __all__ = [
     "plot_tip_path",
@@ -351,8 +352,6 @@ def plot_arm_poses(robot: Any, poses: Sequence[tuple[str, float, float]], target
     matplotlib.figure.Figure
         The new figure, or ``ax.figure``.
     """
-    from scaralab.kinematics.closed_form import elbow, forward, link_lengths
-
     fig, ax = new_axes(ax, figsize=(5.6, 5.4))
     a, b = link_lengths(robot)
     t = np.linspace(0, 2 * np.pi, 361)

@@ -19,6 +19,10 @@ from pathlib import Path
 from typing import Any, Callable
 
 from scaralab.report.parallel import built_sections
+import base64
+from scaralab import __version__
+from scaralab.errors import ConfigError
+from scaralab.outputs import DirectoryBuild, figure_bytes
 
 __all__ = ["Section", "ReportOptions", "ReportResult", "SECTIONS", "SECTION_NAMES", "SECTION_GROUPS", "select_sections",
            "sections_for", "build_sections", "generate_report", "write_report", "table_html", "escape"]
@@ -123,8 +127,6 @@ def select_sections(names: str | list[str] | None) -> list[str]:
     ConfigError
         An unknown name (naming ``sections``).
     """
-    from scaralab.errors import ConfigError
-
     if names is None:
         return list(SECTIONS)
     items = [n.strip() for n in (names.split(",") if isinstance(names, str) else names) if n.strip()]
@@ -158,7 +160,7 @@ def sections_for(options: "ReportOptions") -> list[str]:
     """
     if options.measurements is None:
         return list(SECTIONS)
-    from scaralab.report.identify import IDENTIFY_SECTION
+    from scaralab.report.identify import IDENTIFY_SECTION  # local: cycle with scaralab.report.identify
 
     return list(SECTIONS) + [IDENTIFY_SECTION]
 
@@ -281,8 +283,6 @@ def _embed(section: Section, images: dict[str, str]) -> str:
 
 def _render(robot: Any, rendered: list[tuple[str, str]]) -> str:
     """The whole HTML page from ``(title, body)`` pairs."""
-    from scaralab import __version__
-
     parts = [
         "<!DOCTYPE html><html><head><meta charset='utf-8'>",
         f"<title>scaralab report: {escape(robot.name)}</title>",
@@ -384,10 +384,6 @@ def generate_report(robot: Any, out_dir: str | Path, options: ReportOptions | No
         If ``out_dir`` is a file, a folder scaralab did not write, or cannot be
         written (checked before any work).
     """
-    import base64
-
-    from scaralab.outputs import DirectoryBuild, figure_bytes
-
     options = options or ReportOptions()
     out = Path(out_dir)
     rendered: list[tuple[str, str]] = []

@@ -9,6 +9,15 @@ import numpy as np
 
 from scaralab.outputs import strict_dumps
 from scaralab.report import ReportOptions, Section, escape, table_html
+from scaralab.control.comparison import compare_methods, dominant_mode, METHODS, RobustnessUnavailable
+from scaralab.control.moves import joint_reference, point_to_point_reference, standard_cycle_reference
+from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_CYCLE_DURATION_S, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
+                                     REPORT_CYCLE_BOUNDS_S, REPORT_CYCLE_PERIODS, REPORT_QUICK_WINDOW_BOUNDS_S,
+                                     REPORT_ROBUSTNESS_WINDOW_S, REPORT_WINDOW_BOUNDS_S, REPORT_WINDOW_PERIODS,
+                                     SETTLE_LIMIT_S)
+from scaralab.control.settling import below_resolution, format_bounded, percent_of
+from scaralab.errors import JointLimitError, SingularPoseError, UnreachableError
+from scaralab.kinematics.closed_form import inverse
 
 __all__ = ["control_section"]
 
@@ -33,13 +42,6 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
         Title "Reducing vibration"; figures ``control_unshaped``, ``control_overlay``, ``control_sensitivity``; data files ``control_comparison.csv``, ``control_comparison.json``.
     """
 
-    from scaralab.kinematics.closed_form import inverse
-    from scaralab.control.comparison import METHODS, RobustnessUnavailable, compare_methods, dominant_mode
-    from scaralab.control.policy import (DEFAULT_CYCLE_DURATION_S, DEFAULT_RTOL, DEFAULT_ATOL,
-                                         REPORT_CYCLE_BOUNDS_S, REPORT_CYCLE_PERIODS, REPORT_QUICK_WINDOW_BOUNDS_S,
-                                         REPORT_ROBUSTNESS_WINDOW_S, REPORT_WINDOW_BOUNDS_S, REPORT_WINDOW_PERIODS,
-                                         SETTLE_LIMIT_S)
-    from scaralab.control.settling import format_bounded, percent_of
 
     # the cycle and the window follow the robot: a cycle of CYCLE_PERIODS periods of the dominant closed-loop
     # mode at the end pose, a residual window of WINDOW_PERIODS periods (bounded)
@@ -146,8 +148,6 @@ def _sensitivity_text(comp: Any) -> str:
 
 def _shaping_text(unshaped: dict, best: dict, mm: Any, pct: Any) -> str:
     """The shaping sentences; ratios only when the unshaped residual is above the numerical resolution."""
-    from scaralab.control.settling import below_resolution
-
     if below_resolution(unshaped["residual_amplitude_mm"], unshaped["resolution_mm"]):
         return (f"Unshaped, the cycle leaves {mm(unshaped)} mm of residual vibration: below the numerical resolution "
                 "of the nonlinear simulation, so what the shapers remove cannot be measured on this arm (the "
@@ -167,9 +167,6 @@ def _move_factory(robot: Any, duration: float) -> tuple[Any, bool]:
     """``(law -> ToolReference, fits)``: the catalogue standard cycle, or, for an arm it does not fit
     (out of reach, joint limits, quill stroke, a singular pose on the way), a straight move across
     the middle of the workspace, as the kinematics verification does."""
-    from scaralab.errors import JointLimitError, SingularPoseError, UnreachableError
-    from scaralab.control.moves import joint_reference, point_to_point_reference, standard_cycle_reference
-
     try:
         joint_reference(robot, standard_cycle_reference(robot, duration, "quintic"))
         return (lambda law: standard_cycle_reference(robot, duration, law)), True
@@ -181,9 +178,6 @@ def _move_factory(robot: Any, duration: float) -> tuple[Any, bool]:
 
 def _preview_text(pv: Any, pdl: Any, pvn: Any, pvo: Any, quick: bool, band_mm: float) -> str:
     """The preview-control paragraphs; every comparative statement follows from the rows given."""
-    from scaralab.control.policy import DEFAULT_PREVIEW_HORIZON
-    from scaralab.control.settling import format_bounded
-
     if pv is None or pdl is None:
         return ""
 

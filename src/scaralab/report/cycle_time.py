@@ -5,6 +5,7 @@ from typing import Any
 
 from scaralab.outputs import strict_dumps
 from scaralab.report import ReportOptions, Section, escape, table_html
+from scaralab.errors import ConfigError
 
 __all__ = ["cycle_time_section", "QUICK_METHODS", "VENDOR_CLASS_CYCLE_S"]
 
@@ -31,8 +32,7 @@ def cycle_time_section(robot: Any, options: ReportOptions) -> Section:
         ``cycle_time.json``.
     """
     from scaralab.control.cycle_time import (CYCLE_BAND_MM, QUILL_LIMITS, SEARCH_GRID, SHAPER_METHODS,
-                                             compare_cycle_times)
-    from scaralab.errors import ConfigError
+                                             compare_cycle_times)  # local: heavy (ruckig)
 
     title = "Cycle time within the drives' limits"
     if robot.drives.motor is None:

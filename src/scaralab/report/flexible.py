@@ -10,6 +10,11 @@ import numpy as np
 from scaralab.outputs import strict_dumps
 from scaralab.report import ReportOptions, Section, escape, table_html
 from scaralab.robot import Scara
+from scaralab.models.registry import build_system, ModelOptions
+from scaralab.vibration.damping import apply_damping, damping_of
+from scaralab.vibration.pose_maps import (first_frequency_map, frequencies_vs_payload, frequencies_vs_q2,
+                                          pose_frequencies_hz, worst_pose)
+from scaralab.vibration.tip_response import pose_tip_compliance, tip_compliance, tip_frf
 
 __all__ = ["flexible_section"]
 
@@ -32,8 +37,6 @@ def example_excitation_hz(robot: Any) -> tuple[float, float, float]:
     tuple of float
         [Hz].
     """
-    from scaralab.vibration.pose_maps import pose_frequencies_hz
-
     f1 = float(np.nanmin(pose_frequencies_hz(robot, np.linspace(0.0, math.pi, 37), "flexible-joint")[:, 0]))
     rate = float(f"{EXAMPLE_EXCITATION_FRACTION * f1:.2g}")
     return rate, 2 * rate, 3 * rate
@@ -41,9 +44,6 @@ _POSES_DEG = (0.0, 45.0, 90.0, 135.0, 180.0)
 
 
 def _modal_rows(robot: Any) -> list[list[Any]]:
-    from scaralab.vibration.pose_maps import pose_frequencies_hz
-    from scaralab.vibration.tip_response import pose_tip_compliance
-
     q2 = np.radians(_POSES_DEG)
     f2 = pose_frequencies_hz(robot, q2, "flexible-joint")
     f4 = pose_frequencies_hz(robot, q2, "flexible-joint-4dof")
@@ -75,11 +75,6 @@ def flexible_section(robot: Any, options: ReportOptions) -> Section:
     Section
         Title "A horizontal SCARA on compliant joints"; figures ``flexible_frequency_vs_q2``, ``flexible_frequency_vs_q2_4dof``, ``flexible_modal_map``, ``flexible_payload``, ``flexible_tip_frf``, ``flexible_tip_compliance``; data files ``flexible_frequency_vs_q2.csv``, ``flexible_worst_pose.json``.
     """
-    from scaralab.vibration.damping import apply_damping, damping_of
-    from scaralab.models.registry import ModelOptions, build_system
-    from scaralab.vibration.pose_maps import first_frequency_map, frequencies_vs_payload, frequencies_vs_q2, worst_pose
-    from scaralab.vibration.tip_response import tip_compliance, tip_frf
-
     quick = options.quick
     excitation = example_excitation_hz(robot)
     sweep2 = frequencies_vs_q2(robot, "flexible-joint", n=91 if quick else 361, excitation_hz=excitation)

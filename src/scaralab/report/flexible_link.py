@@ -9,6 +9,12 @@ from typing import Any
 import numpy as np
 
 from scaralab.report import ReportOptions, Section, escape, table_html
+from scaralab.models.flexible_link import flexible_link_modes, pose_model, reduction_convergence
+from scaralab.models.registry import build_system, ModelOptions
+from scaralab.plotting.flexible_link import plot_link_lowering
+from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
+from scaralab.vibration.modal import modal_analysis
+from scaralab.vibration.pose_maps import pose_frequencies_hz
 
 __all__ = ["flexible_link_section", "link_lowering"]
 
@@ -43,10 +49,6 @@ def link_lowering(robot: Any, q2: Any, z: float) -> dict:
         ``rigid_hz`` (P, 2), ``flexible_hz`` (P, 2), ``lowering`` (P, 2) and ``modes``, the
         :class:`~scaralab.models.flexible_link.FlexibleLinkModes` of each pose.
     """
-    from scaralab.models.flexible_link import flexible_link_modes
-    from scaralab.models.registry import ModelOptions, build_system
-    from scaralab.vibration.modal import modal_analysis
-
     q2 = np.atleast_1d(np.asarray(q2, dtype=float))
     rigid, flex, modes = [], [], []
     for q in q2:
@@ -82,10 +84,6 @@ def flexible_link_section(robot: Any, options: ReportOptions) -> Section:
                 "section exactly. Add the flexural rigidity EI [N m&sup2;] of the links and the quill to "
                 "compare (see <code>docs/models.md</code>, section \"Flexible-link model\").</p>")
         return Section(title=_TITLE, html=body, summary={"bending_stiffness_given": False})
-    from scaralab.models.flexible_link import pose_model, reduction_convergence
-    from scaralab.plotting.flexible_link import plot_link_lowering
-    from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
-    from scaralab.vibration.pose_maps import pose_frequencies_hz
 
     lo, hi = robot.limits.q2
     z = -robot.quill.stroke  # the longest quill: the lowest quill modes

@@ -11,6 +11,8 @@ import math
 from typing import Any
 
 from scaralab.report import ReportOptions, Section, escape, table_html
+import numpy as np
+from scaralab.vibration.identify import identify, load_manifest
 
 __all__ = ["IDENTIFY_SECTION", "identify_section"]
 
@@ -20,8 +22,6 @@ IDENTIFY_SECTION = "scaralab.report.identify:identify_section"
 
 def _plain(obj: Any) -> Any:
     """JSON-ready values: arrays as lists, non-finite numbers as null."""
-    import numpy as np
-
     if isinstance(obj, dict):
         return {str(k): _plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple, np.ndarray)):
@@ -47,8 +47,6 @@ def identify_section(robot: Any, options: ReportOptions) -> Section:
     -------
     Section
     """
-    from scaralab.vibration.identify import identify, load_manifest
-
     if options.measurements is None:
         return Section(title="From measurement to model", html="<p>No measurements given (use "
                        "<code>scaralab report --measurements MANIFEST</code>).</p>")

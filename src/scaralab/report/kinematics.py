@@ -16,6 +16,9 @@ import numpy as np
 from scaralab.outputs import strict_dumps
 from scaralab.errors import JointLimitError, SingularPoseError, UnreachableError
 from scaralab.report import ReportOptions, Section, escape, table_html
+import csv
+import io
+from scaralab.kinematics import trajectory as tr, workspace as wsp
 
 __all__ = ["kinematics_section", "ERRATA"]
 
@@ -53,9 +56,6 @@ ERRATA = [
 
 
 def _csv_rows(header: list[str], rows: list[list[Any]]) -> str:
-    import csv
-    import io
-
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
@@ -82,9 +82,6 @@ def kinematics_section(robot: Any, options: ReportOptions) -> Section:
     Section
         Title "Kinematics: equations, errata, workspace and trajectories"; figures those of Figs 5-7 and 9-11 of [1] (and of the standard cycle); data files ``kinematics_workspace.json``, ``kinematics_grid_fig5.csv``, ``kinematics_round_trip_fig7.csv``, ``kinematics_circle.csv``, ``kinematics_errata.csv`` (and ``kinematics_standard_cycle.csv``).
     """
-    from scaralab.kinematics import trajectory as tr
-    from scaralab.kinematics import workspace as wsp
-
     n = 31 if options.quick else 61
     pixels = 101 if options.quick else 301
     an = wsp.analyse(robot, n=n, pixels=pixels)

@@ -6,6 +6,11 @@ from __future__ import annotations
 from typing import Any
 
 from scaralab.report import ReportOptions, Section, escape, table_html
+import json
+from scaralab.control.policy import DEFAULT_BAND_MM
+from scaralab.control.residual_map import residual_map, schedule_comparison
+from scaralab.control.settling import format_bounded
+from scaralab.errors import ScaraError
 
 __all__ = ["residual_map_section", "REPORT_GRID", "REPORT_QUICK_GRID"]
 
@@ -29,14 +34,8 @@ def residual_map_section(robot: Any, options: ReportOptions) -> Section:
         Figure ``residual_map``, tables of the worst point and spread per method, data files
         ``residual_map.csv`` / ``residual_map.json`` (and ``schedule_comparison.csv``).
     """
-    import json
+    from scaralab.cli.common import _jsonable  # local: heavy (typer; a layer above)
 
-    from scaralab.cli.common import _jsonable
-    from scaralab.control.residual_map import residual_map, schedule_comparison
-    from scaralab.control.settling import format_bounded
-
-    from scaralab.control.policy import DEFAULT_BAND_MM
-    from scaralab.errors import ScaraError
 
     band_mm = getattr(options, "band_mm", None) or DEFAULT_BAND_MM
     branches = ("elbow-down",) if options.quick else ("elbow-down", "elbow-up")

@@ -10,6 +10,7 @@ from typing import Any
 
 from scaralab.outputs import strict_dumps
 from scaralab.report import ReportOptions, Section, escape, table_html
+from scaralab.verify.suite import run_verification
 
 __all__ = ["verification_section"]
 
@@ -44,8 +45,6 @@ def verification_section(robot: Any, options: ReportOptions) -> Section:
     Section
         Title "Derived equations vs multibody engine"; figures one or more per comparison; data files ``verification.csv``, ``verification.json``.
     """
-    from scaralab.verify.suite import run_verification
-
     report = run_verification(robot, quick=options.quick)
     rows = [[r.quantity, f"{r.max_abs_error:.3g} {r.unit}", f"{r.max_rel_error:.3g}", f"{r.tolerance:g}",
              "yes" if r.passed else "NO"] for r in report.rows]

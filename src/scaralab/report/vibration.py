@@ -17,6 +17,19 @@ import dataclasses
 import numpy as np
 
 from scaralab.report import ReportOptions, Section, escape, table_html
+from scaralab.errors import InvalidSystemError
+from scaralab.models.loads import generalized_force
+from scaralab.models.registry import build_system, ModelOptions
+from scaralab.plotting import new_axes
+from scaralab.plotting.vibration import plot_frequency_response
+from scaralab.vibration.damping import apply_damping, damping_of
+from scaralab.vibration.frf import frequency_grid, frequency_response
+from scaralab.vibration.modal import modal_analysis
+from scaralab.vibration.random_vibration import random_response, white_noise
+from scaralab.vibration.resonance import MARGIN_DEFINITION, resonance_check
+from scaralab.vibration.studies import parameter_sweep
+from scaralab.vibration.time_response import (DEFAULT_EXCITATION_FRACTION, free_response, harmonic_response,
+                                              reference_response)
 
 __all__ = ["vibration_section"]
 
@@ -79,19 +92,7 @@ def vibration_section(robot, options: ReportOptions) -> Section:
     Section
         Title "Vibration of the paper's model"; figures ``vibration_fig12_modes``, ``vibration_time_response``, ``vibration_frf``, ``vibration_sweep_m2``, ``vibration_interference``, ``vibration_random``; data files ``vibration_modes.csv``, ``vibration_sweep_m2.csv``.
     """
-    from scaralab.models.symbolic.paper import check_printed_steps, paper_derivation
-    from scaralab.errors import InvalidSystemError
-    from scaralab.vibration.frf import frequency_grid, frequency_response
-    from scaralab.vibration.damping import apply_damping, damping_of
-    from scaralab.models.loads import generalized_force
-    from scaralab.vibration.modal import modal_analysis
-    from scaralab.models.registry import ModelOptions, build_system
-    from scaralab.plotting.vibration import plot_frequency_response
-    from scaralab.vibration.random_vibration import random_response, white_noise
-    from scaralab.vibration.resonance import MARGIN_DEFINITION, resonance_check
-    from scaralab.vibration.time_response import (DEFAULT_EXCITATION_FRACTION, free_response, harmonic_response,
-                                                   reference_response)
-    from scaralab.vibration.studies import parameter_sweep
+    from scaralab.models.symbolic.paper import check_printed_steps, paper_derivation  # local: heavy (sympy)
 
     quick = options.quick
     paper = build_system(robot, "paper")
@@ -163,7 +164,6 @@ def vibration_section(robot, options: ReportOptions) -> Section:
         fb = modal_analysis(build_system(alt, "paper", ModelOptions(printed=True))).freq_hz
         html.append(f"<p>With L₁ = L₂ the M₂₂ erratum is invisible. For L₂ = 0.6 L₁ the corrected model gives "
                     f"f = {fa[0]:.4g}, {fa[1]:.4g} Hz, the printed one {fb[0]:.4g}, {fb[1]:.4g} Hz.</p>")
-    from scaralab.plotting import new_axes
 
     fig, axes = new_axes(None, nrows=2, ncols=paper.n, figsize=(3.6 * paper.n, 8.4))
     modal["paper (corrected)"].plot(axes[0])

@@ -44,6 +44,12 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError, ScaraError
+from scaralab.models import flexible_joint as fj
+from scaralab.models.rigid_arm import lumped_arm, LumpedArm
+from scaralab.studies.variables import variant_robots
+from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
+from scaralab.vibration.pose_maps import rigid_body_modes
+from scaralab.vibration.tip_response import pose_tip_compliance
 
 __all__ = ["EVALUATIONS", "COMING_EVALUATIONS", "STUDY_CYCLE_GRID", "STUDY_CYCLE_REFINE_STEPS", "ALWAYS", "check_evaluations", "output_names", "EvalSettings",
            "evaluate_values", "evaluate_robots"]
@@ -182,9 +188,6 @@ class EvalSettings:
 
 def _stacked_matrices(robots: list, q2: np.ndarray, model: str) -> tuple[np.ndarray, np.ndarray]:
     """M (V, P, n, n) and K (V, 1, n, n) of checked variants (:func:`fj.check_robot`; one library call per variant for K)."""
-    from scaralab.models import flexible_joint as fj
-    from scaralab.models.rigid_arm import LumpedArm, lumped_arm
-
     arms = [lumped_arm(r) for r in robots]
     fields = {f: np.array([getattr(a, f) for a in arms])[:, None] for f in ("a", "j1", "m2", "s2", "j2")}
     arm = LumpedArm(**fields)
@@ -222,9 +225,6 @@ def evaluate_robots(settings: EvalSettings, robots: list) -> dict:
     dict
         Output name -> ndarray with leading axis V (NaN / False for invalid variants).
     """
-    from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
-    from scaralab.vibration.pose_maps import rigid_body_modes
-
     v = len(robots)
     names = output_names(settings.evaluations, settings.model)
     nm = n_modes(settings.model)
@@ -235,7 +235,6 @@ def evaluate_robots(settings: EvalSettings, robots: list) -> dict:
                      else np.full(shape, np.nan))
     ok = [i for i, r in enumerate(robots) if r is not None]
     # a variant whose mass matrix would be singular is invalid as well
-    from scaralab.models import flexible_joint as fj
 
     good = []
     for i in ok:
@@ -277,7 +276,7 @@ def evaluate_robots(settings: EvalSettings, robots: list) -> dict:
             out["resonance_margin"][idx] = margin
             out["resonance_ok"][idx] = margin >= settings.band
     if "cycle_time" in settings.evaluations:
-        from scaralab.control.cycle_time import cycle_time
+        from scaralab.control.cycle_time import cycle_time  # local: heavy (ruckig)
 
         for j, r in zip(idx, rs):
             try:  # the unshaped standard cycle, continuous duty, default band
@@ -287,8 +286,6 @@ def evaluate_robots(settings: EvalSettings, robots: list) -> dict:
             out["cycle_time_feasible"][j] = res.settled
             out["cycle_time_s"][j] = res.cycle_time_s
     if "tip_compliance" in settings.evaluations:
-        from scaralab.vibration.tip_response import pose_tip_compliance
-
         q2 = np.asarray(settings.q2, dtype=float)
         for j, r in zip(idx, rs):
             try:
@@ -319,8 +316,6 @@ def evaluate_values(settings: EvalSettings, values: np.ndarray) -> dict:
         Output name -> ndarray with leading axis V, plus ``"_invalid"``: the reasons of the invalid
         variants (a list of str).
     """
-    from scaralab.studies.variables import variant_robots
-
     robots, reasons = variant_robots(settings.robot, settings.paths, np.asarray(values, dtype=float))
     out = evaluate_robots(settings, robots)
     out["_invalid"] = reasons

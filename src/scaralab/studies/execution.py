@@ -25,6 +25,11 @@ from typing import Any, Callable
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.studies import evaluations
+from scaralab.studies.evaluations import n_modes, output_names
+from scaralab.studies.results import finish, StudyResult
+from scaralab.studies.spec import load_study, StudySpec
+from scaralab.studies.variables import block_values, blocks, sample_table
 
 __all__ = ["run_study", "open_study", "connect", "DEFAULT_SCHEDULER", "SCHEDULERS"]
 
@@ -39,9 +44,8 @@ _COMPLETE = "scaralab_complete"
 
 def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
     """The result Dataset before any block: coordinates, units, NaN/False outputs."""
-    import xarray as xr
+    import xarray as xr  # local: heavy (xarray)
 
-    from scaralab.studies.evaluations import n_modes, output_names
 
     dims = spec.dims
     shape = spec.shape
@@ -64,7 +68,7 @@ def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
         dtype = bool if name in ("valid", "resonance_ok") else float
         fill = False if dtype is bool else np.nan
         if lazy:
-            import dask.array as da
+            import dask.array as da  # local: heavy (dask)
 
             arr = da.full(full, fill, dtype=dtype, chunks=ch or -1)
         else:
@@ -73,7 +77,7 @@ def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
     for name in ("feasible", "pareto"):
         arr = np.zeros(shape, dtype=bool)
         if lazy:
-            import dask.array as da
+            import dask.array as da  # local: heavy (dask)
 
             arr = da.zeros(shape, dtype=bool, chunks=chunks or -1)
         data[name] = (dims, arr, {"units": "1"})
@@ -95,7 +99,7 @@ def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
 
 def _ours(path: Path) -> bool:
     """True for a real directory holding a zarr group with a scaralab study digest."""
-    import zarr
+    import zarr  # local: heavy (zarr)
 
     if path.is_symlink() or not path.is_dir():
         return False
@@ -106,7 +110,7 @@ def _ours(path: Path) -> bool:
 
 
 def _store_state(store: Path, spec: Any) -> set:
-    import zarr
+    import zarr  # local: heavy (zarr)
 
     try:
         g = zarr.open_group(str(store), mode="r")
@@ -134,7 +138,7 @@ def connect(address: str) -> Any:
     ConfigError
         For an address of another form or a scheduler that does not answer within 10 s.
     """
-    from dask.distributed import Client
+    from dask.distributed import Client  # local: heavy (dask)
 
     if not address.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
         raise ConfigError(f"scheduler: expected an address such as tcp://HOST:PORT (got {address!r})")
@@ -193,12 +197,8 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
     >>> run_study(spec, scheduler="sync").dataset["first_frequency_hz"].values.round(3)
     array([2.939, 1.792])
     """
-    import dask
+    import dask  # local: heavy (dask)
 
-    from scaralab.studies import evaluations
-    from scaralab.studies.results import StudyResult, finish
-    from scaralab.studies.spec import StudySpec, load_study
-    from scaralab.studies.variables import block_values, blocks, sample_table
 
     if not isinstance(spec, StudySpec):
         spec = load_study(spec)
@@ -219,7 +219,7 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
     mem = _template(spec, chunks, lazy=False, samples=samples)
     group = None
     if store is not None:
-        import zarr
+        import zarr  # local: heavy (zarr)
 
         if not store.exists():
             tmp = store.with_name(store.name + ".partial")
@@ -261,7 +261,7 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
         on_progress(done[0], total)
     try:
         if client is not None:
-            from dask.distributed import as_completed
+            from dask.distributed import as_completed  # local: heavy (dask)
 
             shared = client.scatter(settings, broadcast=True, hash=False)  # a key of its own per run
             futures = {}
@@ -288,7 +288,7 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
         raise RuntimeError("blocks missing after the run")
     if store is not None and len(todo) < total:
         # blocks of an earlier run: read the whole store back
-        import xarray as xr
+        import xarray as xr  # local: heavy (xarray)
 
         attrs = dict(mem.attrs)
         mem = xr.open_zarr(str(store), consolidated=False).load()
@@ -302,7 +302,7 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
 
 def _write_final(store: Path, ds: Any) -> None:
     """Write the marks (``feasible``, ``pareto``) and the UQ variables, then flag the store complete."""
-    import zarr
+    import zarr  # local: heavy (zarr)
 
     g = zarr.open_group(str(store), mode="r+")
     for name in ("feasible", "pareto"):
@@ -332,7 +332,7 @@ def open_study(store: str | Path) -> Any:
     ConfigError
         If ``store`` is not a study store.
     """
-    import xarray as xr
+    import xarray as xr  # local: heavy (xarray)
 
     p = Path(store)
     try:

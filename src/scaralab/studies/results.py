@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scaralab.studies.uq import fit_pce, mc_statistics, saltelli_sobol
 
 __all__ = ["StudyResult", "pareto_mask", "finish"]
 
@@ -66,9 +67,8 @@ def pareto_mask(objectives: np.ndarray, senses: tuple, eligible: np.ndarray | No
 
 
 def _uq(spec: Any, ds: Any) -> dict:
-    import xarray as xr
+    import xarray as xr  # local: heavy (xarray)
 
-    from scaralab.studies.uq import fit_pce, mc_statistics, saltelli_sobol
 
     methods, outputs = spec.uq["methods"], spec.uq["outputs"]
     params = [v.path for v in spec.sampled_variables]
@@ -118,7 +118,7 @@ def finish(spec: Any, ds: Any) -> Any:
     xarray.Dataset
         A copy with ``feasible`` and ``pareto`` masks (and the UQ variables).
     """
-    import xarray as xr
+    import xarray as xr  # local: heavy (xarray)
 
     valid = ds["valid"].values
     feasible = valid.copy()
@@ -307,7 +307,7 @@ class StudyResult:
         -------
         matplotlib.figure.Figure
         """
-        from scaralab.plotting.studies import plot_main_effects, plot_sobol
+        from scaralab.plotting.studies import plot_main_effects, plot_sobol  # local: heavy (matplotlib; a layer above)
 
         if kind == "sobol":
             return plot_sobol(self, ax=ax, output=output)

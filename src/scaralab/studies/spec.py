@@ -57,6 +57,11 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.studies.uq import DISTRIBUTIONS, SAMPLING_METHODS, Distribution
+from scaralab.robot import describe_defaults, load_robot, robot_to_dict, Scara
+from scaralab.studies.evaluations import check_evaluations, output_names
+from scaralab.studies.variables import vary
+from scaralab.vibration.pose_maps import POSE_MODELS
+from scaralab.vibration.resonance import DEFAULT_BAND
 
 __all__ = ["Variable", "StudySpec", "load_study", "study_from_dict", "UQ_METHODS", "DEFAULT_POSES_PER_TASK"]
 
@@ -215,8 +220,6 @@ class StudySpec:
 
     def to_dict(self) -> dict:
         """JSON-ready description (the part that defines the results)."""
-        from scaralab.robot import robot_to_dict
-
         return {"name": self.name, "robot": robot_to_dict(self.robot), "robot_source": self.robot_source,
                 "model": self.model, "q2_rad": [float(x) for x in self.q2],
                 "variables": [v.to_dict() for v in self.variables], "evaluations": list(self.evaluations),
@@ -309,7 +312,6 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
     if len(kinds) != 1:
         raise ConfigError(f"{where}: give exactly one of grid, values or dist (got {', '.join(kinds) or 'none'})")
     unit = unit_of(path)
-    from scaralab.studies.variables import vary
 
     if kinds[0] in ("grid", "values"):
         extra = set(t) - {kinds[0]}
@@ -372,11 +374,6 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     ConfigError
         Naming the table and key of the first invalid field.
     """
-    from scaralab.robot import Scara, load_robot
-    from scaralab.studies.evaluations import check_evaluations, output_names
-    from scaralab.vibration.pose_maps import POSE_MODELS
-    from scaralab.vibration.resonance import DEFAULT_BAND
-
     if not isinstance(data, dict):
         raise ConfigError("study file: must be a TOML document of tables")
     for k in data:
@@ -395,7 +392,6 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
         if not rp.exists():
             raise ConfigError(f"study.robot: no such file {rp}")
         robot, source = load_robot(rp), str(rp)
-        from scaralab.robot import describe_defaults
 
         given = {v.split("[")[0].strip('"') for v in data.get("variables", {}) if isinstance(v, str)}
         if robot.defaults_used and not set(robot.defaults_used) <= given:

@@ -115,7 +115,7 @@ class Distribution:
 
     # -- the untruncated law ---------------------------------------------------------------------
     def _cdf(self, x: Any) -> Any:
-        from scipy.special import ndtr
+        from scipy.special import ndtr  # local: heavy (scipy.special)
 
         x = np.asarray(x, dtype=float)
         if self.kind == "normal":
@@ -126,7 +126,7 @@ class Distribution:
         return np.clip((x - self.a) / (self.b - self.a), 0.0, 1.0)
 
     def _ppf(self, u: Any) -> np.ndarray:
-        from scipy.special import ndtri
+        from scipy.special import ndtri  # local: heavy (scipy.special)
 
         u = np.asarray(u, dtype=float)
         if self.kind == "normal":
@@ -173,7 +173,7 @@ class Distribution:
         ndarray, shape of ``u``
             Standard-normal or [-1, 1] germ values [-].
         """
-        from scipy.special import ndtri
+        from scipy.special import ndtri  # local: heavy (scipy.special)
 
         u = np.clip(np.asarray(u, dtype=float), _U_EPS, 1.0 - _U_EPS)
         return ndtri(u) if self.germ == "normal" else 2.0 * u - 1.0
@@ -210,10 +210,10 @@ def unit_samples(n: int, d: int, method: str = "lhs", seed: int = 0) -> np.ndarr
     if method == "random":
         return np.random.default_rng(seed).random((n, d))
     if method == "lhs":
-        from scipy.stats import qmc
+        from scipy.stats import qmc  # local: heavy (scipy.stats)
 
         return qmc.LatinHypercube(d=d, seed=np.random.default_rng(seed)).random(n)
-    from SALib.sample import sobol as salib_sobol
+    from SALib.sample import sobol as salib_sobol  # local: heavy (SALib)
 
     problem = {"num_vars": d, "names": [f"x{i}" for i in range(d)], "bounds": [[0.0, 1.0]] * d}
     return np.asarray(salib_sobol.sample(problem, n, calc_second_order=False, seed=seed), dtype=float)
@@ -269,7 +269,7 @@ def _multi_indices(d: int, order: int) -> np.ndarray:
 
 def _basis_1d(germ: str, order: int, xi: np.ndarray) -> np.ndarray:
     """Orthonormal polynomials 0..order of the germ at ``xi``, shape (order + 1, N) (chaospy)."""
-    import chaospy
+    import chaospy  # local: heavy (chaospy)
 
     dist = chaospy.Normal(0.0, 1.0) if germ == "normal" else chaospy.Uniform(-1.0, 1.0)
     polys = chaospy.generate_expansion(order, dist, normed=True)
@@ -436,7 +436,7 @@ def saltelli_sobol(values: Any, d: int, seed: int = 0) -> SobolEstimate:
     seed : int
         Seed of SALib's bootstrap of the confidence intervals.
     """
-    from SALib.analyze import sobol as salib_sobol
+    from SALib.analyze import sobol as salib_sobol  # local: heavy (SALib)
 
     y = np.asarray(values, dtype=float).ravel()
     if y.size % (d + 2) or not np.all(np.isfinite(y)):

@@ -15,6 +15,7 @@ import numpy as np
 
 from scaralab.errors import ScaraError
 from scaralab.vibration.studies import vary
+from scaralab.studies.uq import unit_samples
 
 __all__ = ["vary", "sample_table", "block_values", "variant_robots", "blocks"]
 
@@ -34,8 +35,6 @@ def sample_table(spec: Any) -> tuple[np.ndarray, np.ndarray]:
     x : ndarray, shape (N, ds)
         Values [SI] through each variable's inverse CDF.
     """
-    from scaralab.studies.uq import unit_samples
-
     sv = spec.sampled_variables
     if not sv:
         return np.zeros((0, 0)), np.zeros((0, 0))

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.models.registry import ModelOptions
+from scaralab.models.registry import ModelOptions, build_system
 
 __all__ = ["TOLERANCES", "JUSTIFY", "ErrorMeasure", "error_measure", "full_mass_matrix", "our_system"]
 
@@ -127,7 +127,7 @@ def full_mass_matrix(m: Any, d: Any) -> np.ndarray:
     ndarray [kg m^2 for hinges, kg for slides], shape (nv, nv)
         The joint-space mass matrix in MuJoCo's coordinates.
     """
-    import mujoco
+    import mujoco  # local: heavy (mujoco)
 
     out = np.zeros((m.nv, m.nv))
     mujoco.mj_fullM(m, d, out)
@@ -151,6 +151,4 @@ def our_system(robot: Any, model: str, q1: float = 0.0, q2: float = 0.0) -> Any:
     LinearSystem
         From :func:`scaralab.models.registry.build_system`.
     """
-    from scaralab.models.registry import build_system
-
     return build_system(robot, model, ModelOptions(q1=q1, q2=q2))

@@ -54,6 +54,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.models.registry import ModelOptions
+from scaralab.outputs import OutputDir
 
 __all__ = [
     "MJCF_MODELS",
@@ -445,7 +446,7 @@ def load_model(robot: Any, model: str = "rigid", options: ModelOptions | None = 
     ConfigError
         If MuJoCo refuses the model (the message names MuJoCo's complaint and element).
     """
-    import mujoco
+    import mujoco  # local: heavy (mujoco)
 
     xml = robot_to_mjcf(robot, model, options, **kwargs)
     try:
@@ -495,8 +496,6 @@ def write_mjcf(robot: Any, path: str | Path, model: str = "rigid", options: Mode
     ConfigError
         For an unknown model or a robot MuJoCo cannot represent.
     """
-    from scaralab.outputs import OutputDir
-
     p = Path(path)
     target = OutputDir(p.parent, "path", create=make_folder, names=[p.name])  # before any work
     load_model(robot, model, options, **kwargs)

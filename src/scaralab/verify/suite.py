@@ -59,6 +59,9 @@ from scaralab.verify.vibration import (
     free_vibration_frequency,
     linearise,
 )
+import contextlib
+from scaralab.errors import JointLimitError, UnreachableError
+from scaralab.kinematics.trajectory import line, STANDARD_CYCLE, standard_cycle, to_joint
 
 __all__ = [
     "TOLERANCES",
@@ -145,7 +148,7 @@ class KinematicsComparison:
         ConfigError
             For an unknown ``quantity``, or an ``ax`` with ``"overview"``.
         """
-        from scaralab.plotting.verify import plot_kinematics
+        from scaralab.plotting.verify import plot_kinematics  # local: heavy (matplotlib; a layer above)
 
         return plot_kinematics(self, quantity, ax=ax)
 
@@ -171,11 +174,6 @@ def default_trajectory(robot: Any, dt: float = 1e-3) -> Any:
     JointTrajectory
         Elbow-down joint history with its tip history.
     """
-    import contextlib
-
-    from scaralab.errors import JointLimitError, UnreachableError
-    from scaralab.kinematics.trajectory import STANDARD_CYCLE, line, standard_cycle, to_joint
-
     if robot.quill.stroke >= STANDARD_CYCLE["height_m"]:
         # an arm the cycle does not fit falls through to the straight move below
         with contextlib.suppress(UnreachableError, JointLimitError):
@@ -210,7 +208,7 @@ def mujoco_kinematics(robot: Any, q: Any, dq: Any, ddq: Any, z: Any = 0.0, dz: A
         ``position_m``, ``velocity_m_s``, ``acceleration_m_s2`` (n, 3);
         ``theta_rad``, ``omega_rad_s``, ``alpha_rad_s2`` (n, 2).
     """
-    import mujoco
+    import mujoco  # local: heavy (mujoco)
 
     q, dq, ddq = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (q, dq, ddq))
     n = q.shape[0]
@@ -354,7 +352,7 @@ class MassMatrixComparison:
         matplotlib.figure.Figure
             The figure drawn on (that of ``ax`` when given).
         """
-        from scaralab.plotting.verify import plot_mass_matrix
+        from scaralab.plotting.verify import plot_mass_matrix  # local: heavy (matplotlib; a layer above)
 
         return plot_mass_matrix(self, ax=ax)
 
@@ -376,7 +374,7 @@ def compare_mass_matrix(robot: Any, n: int = 200, seed: int = 0) -> MassMatrixCo
     MassMatrixComparison
         Two rows, tolerance 1e-9 relative.
     """
-    import mujoco
+    import mujoco  # local: heavy (mujoco)
 
     rng = np.random.default_rng(seed)
     lo, hi = robot.limits.q2

@@ -67,7 +67,7 @@ def linearise(m: Any, qpos0: Any, h: float = 1e-6) -> tuple[np.ndarray, np.ndarr
     M, K, C : ndarray, shape (nv, nv)
         In MuJoCo's coordinates [kg m^2, N m/rad, N m s/rad].
     """
-    import mujoco
+    import mujoco  # local: heavy (mujoco)
 
     d = mujoco.MjData(m)
     q0 = np.asarray(qpos0, dtype=float)
@@ -153,7 +153,7 @@ def free_vibration_frequency(m: Any, qpos0: np.ndarray, shape: np.ndarray, freq_
         Peak of the Hann-windowed, 16x zero-padded spectrum, refined by a
         parabolic fit of log |X|.
     """
-    import mujoco
+    import mujoco  # local: heavy (mujoco)
 
     dt = 1.0 / (steps_per_period * freq_hz)
     if max_freq_hz is not None and max_freq_hz > freq_hz:
@@ -229,7 +229,7 @@ class FrequencyComparison:
         matplotlib.figure.Figure
             The figure drawn on (that of ``ax`` when given).
         """
-        from scaralab.plotting.verify import plot_frequencies
+        from scaralab.plotting.verify import plot_frequencies  # local: heavy (matplotlib; a layer above)
 
         return plot_frequencies(self, ax=ax)
 
@@ -412,7 +412,7 @@ class ForcedResponseComparison:
         matplotlib.figure.Figure
             The figure drawn on (that of ``ax`` when given).
         """
-        from scaralab.plotting.verify import plot_forced
+        from scaralab.plotting.verify import plot_forced  # local: heavy (matplotlib; a layer above)
 
         return plot_forced(self, ax=ax)
 
@@ -427,7 +427,7 @@ def _tip_frf(system: LinearSystem, freq_hz: np.ndarray, force: np.ndarray) -> np
 def _simulate_forced(m: Any, qpos0: np.ndarray, force: np.ndarray, axes: tuple[int, int], freq_hz: float,
                      settle_s: float, fit_periods: int, steps_per_period: int) -> np.ndarray:
     """Complex steady-state amplitude [m] of the tool site along world ``axes`` under force sin(w t)."""
-    import mujoco
+    import mujoco  # local: heavy (mujoco)
 
     w = 2 * np.pi * freq_hz
     dt = 1.0 / (steps_per_period * max(freq_hz, 1e-300))

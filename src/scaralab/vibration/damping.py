@@ -19,11 +19,12 @@ so every result built from it reports it: :func:`damping_of`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from scaralab.errors import ConfigError
+from scaralab.errors import ConfigError, InvalidSystemError
+from scaralab.models.linear_system import modal_damping, rayleigh_damping
 
 __all__ = ["DEFAULT_DAMPING_RATIO", "DAMPING_MODES", "DAMPING_RULE", "DAMPING_SOURCES", "MODEL_DAMPING_TERMS",
            "Damping", "damping_of", "apply_damping", "robot_damping"]
@@ -215,8 +216,6 @@ def robot_damping(robot, model: str = "flexible-joint-4dof") -> Damping:
 
 def _added(kind: str, build) -> np.ndarray:
     """The added damping matrix, or a ConfigError naming the option when it is not finite."""
-    from scaralab.errors import InvalidSystemError
-
     name = "damping_ratio" if kind == "modal" else "rayleigh"
     with np.errstate(over="ignore", invalid="ignore"):
         try:
@@ -229,8 +228,6 @@ def _added(kind: str, build) -> np.ndarray:
 
 
 def _with(system, c: np.ndarray, record: Damping):
-    from dataclasses import replace
-
     return replace(system, damping_matrix=c, metadata={**system.metadata, "damping": record})
 
 
@@ -273,8 +270,6 @@ def apply_damping(system, *, damping_ratio: float | None = None, rayleigh: tuple
     >>> apply_damping(LinearSystem([[1.0]], [[4.0]]), required=True).metadata["damping"].source
     'default'
     """
-    from scaralab.models.linear_system import modal_damping, rayleigh_damping
-
     if damping_ratio is not None and rayleigh is not None:
         raise ConfigError("damping_ratio, rayleigh: give one added damping model, not both")
     if mode is not None and mode not in DAMPING_MODES:

@@ -354,7 +354,7 @@ def track_modes(lam: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarra
         score = step_mac[:, np.arange(n)[None, :], perms].sum(axis=-1)  # (N-1, P)
         sigma = perms[np.argmax(score, axis=-1)]                      # (N-1, n): i at s -> sigma[i] at s+1
     else:
-        from scipy.optimize import linear_sum_assignment
+        from scipy.optimize import linear_sum_assignment  # local: heavy (scipy.optimize)
 
         sigma = np.array([linear_sum_assignment(m, maximize=True)[1] for m in step_mac], dtype=int).reshape(-1, n)
     prefix = np.empty((n_pose, n), dtype=int)

@@ -20,6 +20,9 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
+from scaralab.vibration.eigen import generalized_eigh
+from scaralab.vibration.time_response import is_classically_damped
+from scaralab.vibration.validity import linear_validity
 
 __all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "find_peaks"]
 
@@ -48,9 +51,6 @@ def receptance(system: LinearSystem, omega) -> np.ndarray:
     ConfigError
         If a frequency is negative or not finite.
     """
-    from scaralab.vibration.eigen import generalized_eigh
-    from scaralab.vibration.time_response import is_classically_damped
-
     w = np.asarray(omega, dtype=float)
     if not np.all(np.isfinite(w)) or np.any(w < 0):
         raise ConfigError("frequencies: must be finite and >= 0")
@@ -107,8 +107,6 @@ def frequency_grid(system: LinearSystem, points: int = 1200, f_max_hz: float | N
     ConfigError
         If the range is empty or negative, not finite, or ``points`` < 3.
     """
-    from scaralab.vibration.eigen import generalized_eigh
-
     lam, _ = generalized_eigh(system.stiffness_matrix, system.mass_matrix)
     wn = np.sqrt(np.clip(lam, 0.0, None))
     top = 2 * np.pi * f_max_hz if f_max_hz is not None else 1.6 * max(wn.max(), 1e-3)
@@ -278,8 +276,6 @@ class FrequencyResponse:
     @property
     def linear_validity(self):
         """:class:`~scaralab.vibration.validity.LinearValidity` of the largest steady-state amplitude over the grid."""
-        from scaralab.vibration.validity import linear_validity
-
         return linear_validity(self.system, self.amplitude.max(axis=0, initial=0.0), "peak steady-state amplitude")
 
     def plot(self, ax=None):
@@ -295,7 +291,7 @@ class FrequencyResponse:
         matplotlib.figure.Figure
             See :func:`scaralab.plotting.vibration.plot_frequency_response`.
         """
-        from scaralab.plotting.vibration import plot_frequency_response
+        from scaralab.plotting.vibration import plot_frequency_response  # local: heavy (matplotlib; a layer above)
 
         return plot_frequency_response(self, ax=ax)
 
@@ -331,8 +327,6 @@ def frequency_response(system: LinearSystem, omega, force, label: str = "") -> F
     >>> frequency_response(s, [0.0, 1.0], [1.0]).amplitude[:, 0].round(4).tolist()
     [0.25, 0.3333]
     """
-    from scaralab.vibration.eigen import generalized_eigh
-
     w = np.asarray(omega, dtype=float).reshape(-1)
     f = np.asarray(force, dtype=float).reshape(-1)
     if f.size != system.n or not np.all(np.isfinite(f)):

@@ -244,7 +244,7 @@ class ModalResult:
         matplotlib.figure.Figure
             See :func:`scaralab.plotting.vibration.plot_mode_shapes`.
         """
-        from scaralab.plotting.vibration import plot_mode_shapes
+        from scaralab.plotting.vibration import plot_mode_shapes  # local: heavy (matplotlib; a layer above)
 
         return plot_mode_shapes(self, ax=ax)
 
@@ -278,7 +278,7 @@ def modal_analysis(system: LinearSystem) -> ModalResult:
     ----------
     .. [1] "Vibration and kinematic analysis of SCARA robot structure", eqs. (28)-(30).
     """
-    from scipy.linalg import eig, eigh
+    from scipy.linalg import eig, eigh  # local: heavy (scipy.linalg)
 
     m, k, c = system.mass_matrix, system.stiffness_matrix, system.damping_matrix
     lam, phi = eigh(k, m)

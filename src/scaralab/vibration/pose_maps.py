@@ -45,6 +45,7 @@ from scaralab.models import flexible_joint as fj
 from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
 from scaralab.vibration.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
+from scaralab.models.flexible_link import pose_model
 
 __all__ = [
     "POSE_MODELS",
@@ -128,8 +129,6 @@ def _check_z(model: str, z: float) -> float:
 
 def _dof_names(model: str, robot: Any = None, z: float = 0.0) -> tuple[str, ...]:
     if model in _FLEX_LINK:
-        from scaralab.models.flexible_link import pose_model
-
         return pose_model(robot, model, z)[0].dof_names
     return fj.DOF_NAMES_2 if model == "flexible-joint" else fj.DOF_NAMES_4
 
@@ -165,8 +164,6 @@ def pose_tip_matrix(robot: Any, q1: Any, q2: Any, model: str = "flexible-joint",
     check_pose_model(model)
     z = _check_z(model, z)
     if model in _FLEX_LINK:
-        from scaralab.models.flexible_link import pose_model
-
         return pose_model(robot, model, z)[0].tip_matrix(q1, q2)
     return fj.tip_matrix(robot, q1, q2, 2 if model == "flexible-joint" else 4)
 
@@ -212,7 +209,6 @@ def pose_matrices(robot: Any, q2: Any, model: str = "flexible-joint", arm: Any =
         if arm is not None:
             raise ConfigError(f"model: payload studies with a lumped-arm override need a flexible-joint model "
                               f"(got {model!r})")
-        from scaralab.models.flexible_link import pose_model
 
         flex = pose_model(robot, model, z)[0]
         return flex.mass_matrix(q2), flex.stiffness_matrix, flex.damping_matrix
@@ -279,7 +275,6 @@ def _block(robot: Any, model: str, z: float = 0.0) -> int:
     """Poses per block: :data:`_BLOCK` for the small models, fewer for many coordinates (about 32 MB of M)."""
     if model not in _FLEX_LINK:
         return _BLOCK
-    from scaralab.models.flexible_link import pose_model
 
     n = pose_model(robot, model, z)[0].n
     return max(16, min(_BLOCK, (1 << 22) // (n * n)))
@@ -403,7 +398,7 @@ class PoseSweepResult:
         matplotlib.figure.Figure
             The new figure, or ``ax.figure``.
         """
-        from scaralab.plotting.flexible import plot_frequency_vs_q2
+        from scaralab.plotting.flexible import plot_frequency_vs_q2  # local: heavy (matplotlib; a layer above)
 
         return plot_frequency_vs_q2(self, ax=ax)
 
@@ -565,7 +560,7 @@ def worst_pose(robot: Any, model: str = "flexible-joint", n: int = 361, *, z: fl
     ConfigError
         For a model without pose dependence.
     """
-    from scipy.optimize import minimize_scalar
+    from scipy.optimize import minimize_scalar  # local: heavy (scipy.optimize)
 
     lo, hi = _q2_range(robot)
     grid = np.linspace(lo, hi, max(int(n), 3))
@@ -655,7 +650,7 @@ class ModalMapResult:
         matplotlib.figure.Figure
             The new figure, or ``ax.figure``.
         """
-        from scaralab.plotting.flexible import plot_modal_map
+        from scaralab.plotting.flexible import plot_modal_map  # local: heavy (matplotlib; a layer above)
 
         return plot_modal_map(self, ax=ax)
 
@@ -768,7 +763,7 @@ class PayloadStudyResult:
         matplotlib.figure.Figure
             The new figure, or ``ax.figure``.
         """
-        from scaralab.plotting.flexible import plot_payload_study
+        from scaralab.plotting.flexible import plot_payload_study  # local: heavy (matplotlib; a layer above)
 
         return plot_payload_study(self, ax=ax)
 

@@ -21,6 +21,9 @@ import numpy as np
 from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
+from scaralab.vibration.frf import receptance
+from scaralab.vibration.modal import modal_analysis
+from scaralab.vibration.validity import linear_validity, RMS_PEAK_FACTOR
 
 __all__ = ["ForcePSD", "white_noise", "band_limited", "psd_table", "RandomResponse", "random_response",
            "lyapunov_covariance"]
@@ -154,8 +157,6 @@ def psd_table(freq_hz, psd) -> ForcePSD:
 
 
 def _grid(system: LinearSystem, psd: ForcePSD, points: int) -> np.ndarray:
-    from scaralab.vibration.modal import modal_analysis
-
     modal = modal_analysis(system)
     fn = modal.freq_hz
     top = max(fn.max(), 1e-3)
@@ -202,7 +203,7 @@ def lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np.
     InvalidSystemError
         If a mode is undamped (no stationary response).
     """
-    from scipy.linalg import solve_continuous_lyapunov
+    from scipy.linalg import solve_continuous_lyapunov  # local: heavy (scipy.linalg)
 
     a, bmat = system.state_space()
     if np.max(np.linalg.eigvals(a).real) >= -1e-12:
@@ -293,8 +294,6 @@ class RandomResponse:
     @property
     def linear_validity(self):
         """:class:`~scaralab.vibration.validity.LinearValidity` of 3 × RMS (:data:`~scaralab.vibration.validity.RMS_PEAK_FACTOR`)."""
-        from scaralab.vibration.validity import RMS_PEAK_FACTOR, linear_validity
-
         return linear_validity(self.system, RMS_PEAK_FACTOR * self.rms, f"{RMS_PEAK_FACTOR:g} x RMS")
 
     def table(self) -> tuple[list[str], np.ndarray]:
@@ -328,7 +327,7 @@ class RandomResponse:
         matplotlib.figure.Figure
             See :func:`scaralab.plotting.vibration.plot_random`.
         """
-        from scaralab.plotting.vibration import plot_random
+        from scaralab.plotting.vibration import plot_random  # local: heavy (matplotlib; a layer above)
 
         return plot_random(self, ax=ax)
 
@@ -367,9 +366,8 @@ def random_response(system: LinearSystem, psd: ForcePSD, force_vector, points: i
     >>> bool(abs(r.rms[0] / r.lyapunov_rms[0] - 1) < 1e-3)
     True
     """
-    from scipy.integrate import simpson
+    from scipy.integrate import simpson  # local: heavy (scipy.integrate)
 
-    from scaralab.vibration.frf import receptance
 
     b = np.asarray(force_vector, dtype=float).reshape(-1)
     if b.size != system.n or not np.all(np.isfinite(b)):

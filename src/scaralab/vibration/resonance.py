@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.models.linear_system import LinearSystem
+from scaralab.vibration.modal import modal_analysis, ModalResult
 
 __all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MARGIN_DEFINITION", "STATUS_OK", "STATUS_INSIDE"]
 
@@ -155,7 +157,7 @@ class ResonanceResult:
         matplotlib.figure.Figure
             See :func:`scaralab.plotting.vibration.plot_interference`.
         """
-        from scaralab.plotting.vibration import plot_interference
+        from scaralab.plotting.vibration import plot_interference  # local: heavy (matplotlib; a layer above)
 
         return plot_interference(self, ax=ax)
 
@@ -196,9 +198,6 @@ def resonance_check(source, excitation_hz, harmonics: int = 1, band: float = DEF
     >>> r.ok, r.closest()[0]["status"]
     (False, 'inside band')
     """
-    from scaralab.models.linear_system import LinearSystem
-    from scaralab.vibration.modal import ModalResult, modal_analysis
-
     model = "natural frequencies"
     where = "natural frequencies given"
     if isinstance(source, LinearSystem):

@@ -22,6 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
+import dataclasses
+from scaralab.models.flexible_link import common_systems
+from scaralab.models.registry import build_system, ModelOptions
+from scaralab.vibration.eigen import generalized_eigh
+from scaralab.vibration.modal import unit_first
 
 __all__ = ["SweepResult", "GridResult", "parameter_sweep", "parameter_grid", "vary"]
 
@@ -34,8 +39,6 @@ def _values(name: str, values) -> np.ndarray:
 
 
 def _systems(robot, model, options, combos: list[list[tuple[str, float]]]):
-    from scaralab.models.registry import ModelOptions, build_system
-
     options = options or ModelOptions()
     robots = []
     for combo in combos:
@@ -45,7 +48,6 @@ def _systems(robot, model, options, combos: list[list[tuple[str, float]]]):
         robots.append(r)
     if model.startswith("flexible-link"):
         # one mesh and one reduction for every value, so the coordinates (and shapes) line up
-        from scaralab.models.flexible_link import common_systems
 
         return common_systems(robots, model, options)
     return [build_system(r, model, options) for r in robots]
@@ -77,8 +79,6 @@ def vary(robot, path: str, value: float):
     >>> vary(Scara.paper(), "link1.length", 0.5).link1.com
     0.25
     """
-    import dataclasses
-
     parts = path.split(".")
     if len(parts) == 2 and parts[0] in ("link1", "link2") and parts[1] == "length":
         link = getattr(robot, parts[0])
@@ -89,9 +89,6 @@ def vary(robot, path: str, value: float):
 
 
 def _solve(systems):
-    from scaralab.vibration.eigen import generalized_eigh
-    from scaralab.vibration.modal import unit_first
-
     m = np.stack([s.mass_matrix for s in systems])
     k = np.stack([s.stiffness_matrix for s in systems])
     lam, phi = generalized_eigh(k, m)
@@ -194,7 +191,7 @@ class SweepResult:
         matplotlib.figure.Figure
             See :func:`scaralab.plotting.vibration.plot_sweep`.
         """
-        from scaralab.plotting.vibration import plot_sweep
+        from scaralab.plotting.vibration import plot_sweep  # local: heavy (matplotlib; a layer above)
 
         return plot_sweep(self, ax=ax)
 
@@ -271,7 +268,7 @@ class GridResult:
         matplotlib.figure.Figure
             See :func:`scaralab.plotting.vibration.plot_grid`.
         """
-        from scaralab.plotting.vibration import plot_grid
+        from scaralab.plotting.vibration import plot_grid  # local: heavy (matplotlib; a layer above)
 
         return plot_grid(self, ax=ax)
 

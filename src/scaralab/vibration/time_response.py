@@ -32,6 +32,9 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
+from scaralab.vibration.eigen import generalized_eigh
+from scaralab.vibration.modal import unit_first
+from scaralab.vibration.validity import linear_validity
 
 __all__ = [
     "DEFAULT_EXCITATION_FRACTION",
@@ -113,8 +116,6 @@ class TimeResponse:
     @property
     def linear_validity(self):
         """:class:`~scaralab.vibration.validity.LinearValidity` of the largest |q(t)| (the small-motion range)."""
-        from scaralab.vibration.validity import linear_validity
-
         return linear_validity(self.system, np.abs(self.q).max(axis=0, initial=0.0), "max |q(t)|")
 
     def plot(self, ax=None):
@@ -130,7 +131,7 @@ class TimeResponse:
         matplotlib.figure.Figure
             See :func:`scaralab.plotting.vibration.plot_time_response`.
         """
-        from scaralab.plotting.vibration import plot_time_response
+        from scaralab.plotting.vibration import plot_time_response  # local: heavy (matplotlib; a layer above)
 
         return plot_time_response(self, ax=ax)
 
@@ -165,8 +166,6 @@ def energy(system: LinearSystem, q, qdot) -> np.ndarray:
 
 
 def _modes(system: LinearSystem):
-    from scaralab.vibration.eigen import generalized_eigh
-
     lam, phi = generalized_eigh(system.stiffness_matrix, system.mass_matrix)
     lam = np.where(np.abs(lam) < 1e-12 * max(1.0, np.abs(lam).max()), 0.0, lam)
     omega = np.sqrt(np.clip(lam, 0.0, None))
@@ -278,8 +277,6 @@ def modal_amplitudes(system: LinearSystem, q0=None, v0=None) -> tuple[np.ndarray
     ConfigError
         If ``q0`` or ``v0`` is not n finite values.
     """
-    from scaralab.vibration.modal import unit_first
-
     omega, phi, _ = _modes(system)
     psi = unit_first(phi)
     scale = (phi * psi).sum(axis=0) / (psi * psi).sum(axis=0)  # φ_j = scale_j ψ_j
@@ -389,7 +386,7 @@ def _complete(system, t, q0, v0, force, big, phase, label) -> TimeResponse:
 
 
 def _state_space_complete(system, t, q0, v0, force, big, phase, label) -> TimeResponse:
-    from scipy.linalg import expm
+    from scipy.linalg import expm  # local: heavy (scipy.linalg)
 
     n = system.n
     a, b = system.state_space()
@@ -446,7 +443,7 @@ def forced_response(system: LinearSystem, t, force, q0=None, v0=None, label: str
         For fewer than two times, unequal spacing, or a force of the wrong shape
         or not finite.
     """
-    from scipy.signal import lsim
+    from scipy.signal import lsim  # local: heavy (scipy.signal)
 
     t = _time(t)
     n = system.n
@@ -569,7 +566,7 @@ def reference_response(system: LinearSystem, t, force=None, q0=None, v0=None,
     ConfigError
         For times that are not finite and increasing, or bad initial conditions.
     """
-    from scipy.integrate import solve_ivp
+    from scipy.integrate import solve_ivp  # local: heavy (scipy.integrate)
 
     t = _time(t)
     n = system.n

@@ -27,6 +27,9 @@ import numpy as np
 
 from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz, sym2_eig
+from scaralab.vibration.frf import receptance
+from scaralab.vibration.modal import modal_analysis
+from scaralab.vibration.pose_maps import pose_matrices, POSE_MODELS, pose_tip_matrix
 
 __all__ = [
     "pose_tip_frf",
@@ -99,7 +102,7 @@ class TipModes:
         matplotlib.figure.Figure
             The new figure, or ``ax.figure``.
         """
-        from scaralab.plotting.flexible import plot_tip_modes
+        from scaralab.plotting.flexible import plot_tip_modes  # local: heavy (matplotlib; a layer above)
 
         return plot_tip_modes(self, ax=ax)
 
@@ -131,8 +134,6 @@ def tip_modes(system: Any) -> TipModes:
     >>> tm.tip_shapes.shape
     (2, 2)
     """
-    from scaralab.vibration.modal import modal_analysis
-
     t = _tip(system)
     res = modal_analysis(system)
     tip = t @ res.mode_shapes_mass
@@ -189,7 +190,7 @@ class TipCompliance:
         matplotlib.figure.Figure
             The new figure, or ``ax.figure``.
         """
-        from scaralab.plotting.flexible import plot_tip_compliance
+        from scaralab.plotting.flexible import plot_tip_compliance  # local: heavy (matplotlib; a layer above)
 
         return plot_tip_compliance(self, ax=ax)
 
@@ -264,8 +265,6 @@ def pose_tip_compliance(robot: Any, q1: Any, q2: Any, model: str = "flexible-joi
     >>> g.compliance.round(6).tolist()   # J diag(1/1000) J^T with J = [[-1, -1], [1, 0]]
     [[0.002, -0.001], [-0.001, 0.001]]
     """
-    from scaralab.vibration.pose_maps import POSE_MODELS, pose_matrices, pose_tip_matrix
-
     if model not in POSE_MODELS:
         raise ConfigError(f"model: tip compliance over poses needs one of {', '.join(POSE_MODELS)} (got {model!r})")
     _, k, _ = pose_matrices(robot, 0.0, model, z=z)
@@ -348,7 +347,7 @@ class TipFRF:
         matplotlib.figure.Figure
             The new figure, or ``ax.figure``.
         """
-        from scaralab.plotting.flexible import plot_tip_frf
+        from scaralab.plotting.flexible import plot_tip_frf  # local: heavy (matplotlib; a layer above)
 
         return plot_tip_frf(self, ax=ax)
 
@@ -383,7 +382,6 @@ def tip_frf(system: Any, freq_hz: Any) -> TipFRF:
     f = np.atleast_1d(np.asarray(freq_hz, dtype=float))
     if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f < 0):
         raise ConfigError("freq_hz: frequencies must be finite and >= 0 Hz")
-    from scaralab.vibration.frf import receptance
 
     with np.errstate(invalid="ignore"):
         h = t @ receptance(system, 2.0 * np.pi * f) @ t.T
@@ -459,8 +457,6 @@ def pose_tip_frf(robot: Any, q1: Any, q2: Any, freq_hz: Any, model: str = "flexi
     >>> bool(np.allclose(h[1, 0].real, pose_tip_compliance(Scara.paper(), 0.0, 1.5).compliance))
     True
     """
-    from scaralab.vibration.pose_maps import POSE_MODELS, pose_matrices, pose_tip_matrix
-
     if model not in POSE_MODELS:
         raise ConfigError(f"model: the pose-batched tip FRF needs one of {', '.join(POSE_MODELS)} (got {model!r})")
     pose_matrices(robot, 0.0, model, z=z)  # validates the robot for the model

@@ -191,7 +191,7 @@ class StabilityDiagram:
         -------
         matplotlib.figure.Figure
         """
-        from scaralab.plotting.identify import plot_stability
+        from scaralab.plotting.identify import plot_stability  # local: heavy (matplotlib; a layer above)
 
         return plot_stability(self, ax=ax, selected_hz=selected_hz)
 

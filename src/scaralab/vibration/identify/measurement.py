@@ -49,6 +49,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from scaralab.errors import MeasurementError
+from scaralab.outputs import write_file
 
 __all__ = [
     "QUANTITIES",
@@ -335,7 +336,7 @@ def h1_estimate(t_s: Any, force_n: Sequence[Any], response: Sequence[Any], expon
     >>> bool(np.allclose(h[:10], 2.0)), bool(np.allclose(coh[:10], 1.0))
     (True, True)
     """
-    from scipy.signal import csd, welch
+    from scipy.signal import csd, welch  # local: heavy (scipy.signal)
 
     t = np.asarray(t_s, dtype=float)
     if t.ndim != 1 or t.size < 16:
@@ -390,7 +391,7 @@ def _direction(code: Any, where: str, field_name: str) -> tuple[str, float]:
 
 
 def _uff_sets(path: Path) -> list[dict]:
-    import pyuff
+    import pyuff  # local: heavy (pyuff)
 
     if not path.is_file():
         raise MeasurementError(f"{path}: file not found")
@@ -729,7 +730,7 @@ def uff_bytes(frfs: Sequence[FRFMeasurement], name: str = "scaralab") -> bytes:
     bytes
         The file content.
     """
-    import pyuff
+    import pyuff  # local: heavy (pyuff)
 
     with tempfile.TemporaryDirectory(prefix="scaralab-uff-") as folder:
         path = os.path.join(folder, "frfs.uff")
@@ -776,7 +777,7 @@ def manifest_text(entries: Sequence[dict], robot: str | None = None) -> str:
     str
         TOML.
     """
-    import tomli_w
+    import tomli_w  # local: heavy (tomli_w)
 
     parts = ["# measurement manifest written by scaralab (docs/identification.md)\n"]
     if robot is not None:
@@ -801,6 +802,4 @@ def write_manifest(path: str | Path, entries: Sequence[dict], robot: str | None 
     -------
     Path
     """
-    from scaralab.outputs import write_file
-
     return write_file(path, manifest_text(entries, robot), "path")

@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.models.registry import build_system, ModelOptions
+from scaralab.vibration.tip_response import pose_tip_frf
 
 __all__ = ["IDENTIFY_MODELS", "ModelModes", "model_modes", "model_tip_frf", "mode_mac", "pair_modes"]
 
@@ -78,9 +80,8 @@ def model_modes(robot: Any, model: str, q1: float, q2: float) -> ModelModes:
     >>> mm.freq_hz.round(4).tolist(), mm.tip_residues.shape
     ([3.8105, 9.9774], (2, 2, 2))
     """
-    from scipy.linalg import eig
+    from scipy.linalg import eig  # local: heavy (scipy.linalg)
 
-    from scaralab.models.registry import ModelOptions, build_system
 
     _check_model(model)
     sys = build_system(robot, model, ModelOptions(q1=float(q1), q2=float(q2)))
@@ -119,8 +120,7 @@ def model_tip_frf(robot: Any, model: str, q1: float, q2: float, freq_hz: Any, qu
     ndarray of complex, shape (F, 2, 2)
         [response x|y, force x|y] in [m/N], [m/(s N)] or [m/(s^2 N)].
     """
-    from scaralab.vibration.identify.estimator import QUANTITY_POWER
-    from scaralab.vibration.tip_response import pose_tip_frf
+    from scaralab.vibration.identify.estimator import QUANTITY_POWER  # local: cycle with scaralab.vibration.identify
 
     _check_model(model)
     f = np.asarray(freq_hz, dtype=float)
@@ -180,7 +180,7 @@ def pair_modes(meas_freq: Any, meas_shapes: Any, model_freq: Any, model_shapes: 
     list of (measured index, model index, MAC)
         One per measured mode when there are enough model modes.
     """
-    from scipy.optimize import linear_sum_assignment
+    from scipy.optimize import linear_sum_assignment  # local: heavy (scipy.optimize)
 
     fe, fm = np.asarray(meas_freq, float), np.asarray(model_freq, float)
     if fe.size == 0 or fm.size == 0:

@@ -16,6 +16,8 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.vibration.identify.measurement import QUANTITIES, FRFMeasurement, PoseMeasurement
+from scaralab.outputs import OutputDir
+from scaralab.robot import robot_to_dict
 
 __all__ = ["DEFAULT_PAIRS", "DEFAULT_POINTS", "BAND_FACTORS", "VirtualTest", "default_band_hz", "simulate_test",
            "virtual_test_files", "virtual_test_names", "write_virtual_test"]
@@ -43,7 +45,7 @@ def default_band_hz(robot: Any, model: str, poses: Sequence[tuple[float, float]]
     (float, float)
         Band [Hz].
     """
-    from scaralab.vibration.identify.model import model_modes
+    from scaralab.vibration.identify.model import model_modes  # local: cycle with scaralab.vibration.identify
 
     fs = np.concatenate([model_modes(robot, model, q1, q2).freq_hz for q1, q2 in poses])
     return BAND_FACTORS[0] * float(fs.min()), BAND_FACTORS[1] * float(fs.max())
@@ -112,7 +114,7 @@ def simulate_test(robot: Any, poses: Sequence[tuple[float, float]], model: str =
     ConfigError
         Zero joint damping, a bad band, noise above 0 dB, a pose outside the joint limits.
     """
-    from scaralab.vibration.identify.model import model_tip_frf
+    from scaralab.vibration.identify.model import model_tip_frf  # local: cycle with scaralab.vibration.identify
 
     if quantity not in QUANTITIES:
         raise ConfigError(f"quantity: must be one of {', '.join(QUANTITIES)} (got {quantity!r})")
@@ -171,10 +173,9 @@ def virtual_test_files(test: VirtualTest, robot: Any = None) -> dict[str, bytes]
     dict
         File name -> content.
     """
-    import tomli_w
+    import tomli_w  # local: heavy (tomli_w)
 
-    from scaralab.robot import robot_to_dict
-    from scaralab.vibration.identify.measurement import frf_csv_text, manifest_text, uff_bytes
+    from scaralab.vibration.identify.measurement import frf_csv_text, manifest_text, uff_bytes  # local: cycle with scaralab.vibration.identify
 
     files: dict[str, bytes] = {}
     uff_entries, csv_entries = [], []
@@ -232,8 +233,6 @@ def write_virtual_test(test: VirtualTest, out_dir: Any, robot: Any = None, param
     list of Path
         The files written.
     """
-    from scaralab.outputs import OutputDir
-
     files = virtual_test_files(test, robot)
     out = OutputDir(out_dir, parameter, names=list(files))
     for name, data in files.items():

@@ -376,7 +376,7 @@ class IdentificationResult:
         -------
         matplotlib.figure.Figure
         """
-        from scaralab.plotting import identify as plots
+        from scaralab.plotting import identify as plots  # local: heavy (matplotlib; a layer above)
 
         if kind == "frequency_vs_q2":
             return plots.plot_frequency_vs_q2(self, ax=ax)
@@ -558,7 +558,7 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
     ConfigError
         Unknown model, objective or parameter.
     """
-    from scipy.optimize import least_squares
+    from scipy.optimize import least_squares  # local: heavy (scipy.optimize)
 
     if model not in IDENTIFY_MODELS:
         raise ConfigError(f"model: identification updates {' or '.join(IDENTIFY_MODELS)} (got {model!r})")
