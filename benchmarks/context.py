@@ -12,7 +12,7 @@ __all__ = ["Sizes", "Context", "FULL", "SMOKE", "QUOTED", "optional", "poses",
            "TARGET_RATIO_BARE", "TARGET_SPEEDUP_PEER", "TARGET_ROUND_TRIP_M", "TARGET_MEMORY_RATIO",
            "TARGET_HELP_S", "TARGET_REPORT_S", "TARGET_MODAL_S", "TARGET_MODAL_SPEEDUP", "TARGET_FRF_S",
            "TARGET_FLOOR_RATIO", "TARGET_KERNEL_SPEEDUP_PEER", "TARGET_STUDY_RATIO", "TARGET_CLUSTER_TASK_S",
-           "TARGET_BATCH_MOVES_S"]
+           "TARGET_BATCH_MOVES_S", "TARGET_COLD_CLI_CPU_S", "TARGET_SHAPER_COMPARE_CPU_S"]
 
 # Targets of issue 7.
 TARGET_RATIO_BARE = 1.5  # ours / bare numpy
@@ -20,7 +20,9 @@ TARGET_SPEEDUP_PEER = 10.0  # fastest peer time per pose / ours
 TARGET_ROUND_TRIP_M = 1e-9
 TARGET_MEMORY_RATIO = 4.0
 TARGET_HELP_S = 0.3
-TARGET_REPORT_S = 15.0
+TARGET_REPORT_S = 8.0  # issue 15 (was 15 s)
+TARGET_COLD_CLI_CPU_S = 0.5  # issue 15: `move` and `modal --json` in a fresh process, CPU (user + sys)
+TARGET_SHAPER_COMPARE_CPU_S = 1.5  # issue 15: `shaper-compare` on the Table 1 robot, CPU (user + sys)
 TARGET_MODAL_S = 0.2
 TARGET_MODAL_SPEEDUP = 100.0
 TARGET_FRF_S = 2.0

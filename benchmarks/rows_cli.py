@@ -1,4 +1,5 @@
-"""Rows of the command line: ``scaralab --help`` start-up and ``scaralab report`` end to end (subprocesses)."""
+"""Rows of the command line (subprocesses): ``scaralab --help`` start-up, the cold ``move`` and ``modal --json``,
+``shaper-compare`` and ``scaralab report`` end to end."""
 
 from __future__ import annotations
 
@@ -6,10 +7,10 @@ from typing import Any
 
 import numpy as np
 
-from .context import TARGET_HELP_S, TARGET_REPORT_S, Context
+from .context import TARGET_COLD_CLI_CPU_S, TARGET_HELP_S, TARGET_REPORT_S, TARGET_SHAPER_COMPARE_CPU_S, Context
 from .harness import Check, Row, fmt_seconds
 
-__all__ = ["case_cli_help", "case_report"]
+__all__ = ["case_cli_help", "case_cli_move", "case_cli_modal_json", "case_shaper_compare", "case_report"]
 
 
 def _scaralab_command() -> tuple[list[str], dict[str, str]]:
@@ -87,6 +88,46 @@ def case_cli_help(ctx: Context) -> Row:
     return row
 
 
+def _cpu_row(ctx: Context, key: str, title: str, args: list[str], target: float, smoke_args: list[str],
+             repeats: int | None = None) -> Row:
+    """A command in fresh processes: median CPU time (user + sys, the children's) against ``target`` [s]."""
+    import sys
+
+    cmd, env = _scaralab_command()
+    smoke = ctx.smoke
+    row = Row(key, title + (" (smoke: --help only)" if smoke else ""), "Table 1 robot", 1, bare_label="`python -c pass`")
+    cpu: list[float] = []
+    repeats = 1 if smoke else (repeats or ctx.sizes.cli_repeats)
+    times = _run_times(cmd + (smoke_args if smoke else args), env, repeats, warmup=1, cpu=cpu)
+    row.ours_s = float(np.median(times))
+    base_cpu: list[float] = []
+    row.bare_s = float(np.median(_run_times([sys.executable, "-c", "pass"], env, repeats, cpu=base_cpu)))
+    row.extra.update(times_s=times, cpu_s=cpu, median_cpu_s=float(np.median(cpu)),
+                     python_pass_cpu_s=float(np.median(base_cpu)))
+    row.checks.append(Check("median CPU time (user + sys)", None if smoke else row.extra["median_cpu_s"], target, "<=",
+                            " s", "not run in --smoke" if smoke else
+                            f"median of {len(cpu)} fresh processes after 1 warm-up (disk and numba caches warm); "
+                            f"wall {fmt_seconds(row.ours_s)}"))
+    row.notes.append(f"subprocess `scaralab {' '.join(smoke_args if smoke else args)}`, {len(cpu)} runs after 1 warm-up; "
+                     "CPU time is the target (less sensitive to other load than wall time); baseline `python -c pass`")
+    return row
+
+
+def case_cli_move(ctx: Context) -> Row:
+    return _cpu_row(ctx, "cli_move", "`scaralab move` cold (one process)", ["move", "--json"], TARGET_COLD_CLI_CPU_S,
+                    ["move", "--help"])
+
+
+def case_cli_modal_json(ctx: Context) -> Row:
+    return _cpu_row(ctx, "cli_modal_json", "`scaralab modal --json` cold (one process)", ["modal", "--json"],
+                    TARGET_COLD_CLI_CPU_S, ["modal", "--help"])
+
+
+def case_shaper_compare(ctx: Context) -> Row:
+    return _cpu_row(ctx, "shaper_compare", "`scaralab shaper-compare` (one process)", ["shaper-compare", "--json"],
+                    TARGET_SHAPER_COMPARE_CPU_S, ["shaper-compare", "--help"], repeats=3)
+
+
 def case_report(ctx: Context) -> Row:
     import tempfile
     from pathlib import Path
@@ -94,7 +135,7 @@ def case_report(ctx: Context) -> Row:
     cmd, env = _scaralab_command()
     if ctx.smoke:
         # the report itself takes many seconds and is exercised by the report tests: the smoke run
-        # only checks that the command starts (the 15 s target is evaluated by the full run)
+        # only checks that the command starts (the 8 s target is evaluated by the full run)
         row = Row("report", "`scaralab report` (smoke: --help only)", "default robot", 1, bare_label="—")
         times = _run_times(cmd + ["report", "--help"], env, 1, warmup=0)
         row.ours_s = float(np.median(times))

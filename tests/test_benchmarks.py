@@ -17,7 +17,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 EXPECTED_ROWS = {"floor", "fk", "ik", "jacobian", "mass_matrix", "memory", "fk_float32", "modal_map", "frf", "response",
-                 "cli_help", "report", "study_dask", "study_cluster",
+                 "cli_help", "cli_move", "cli_modal_json", "shaper_compare", "report", "study_dask", "study_cluster",
                  "batch_moves"}
 
 
