@@ -146,3 +146,20 @@ def test_shaper_of_type_checks():
     with pytest.raises(ConfigError, match="3hump_ei damping ratio"):
         sh.shaper_of_type("3hump_ei", 5.0, 0.25)
     assert sh.shaper_of_type("si", 5.0).name == "si"
+
+
+@pytest.mark.parametrize("band", [(0.552, 1.0, 0.046), (0.905, 1.0, 0.128), (0.45, 1.0, 0.0)])
+def test_si_spacing_search_refuses_by_dual_bound_as_the_lp_would(monkeypatch, band):
+    # the search skips LPs whose infeasibility a recent LP's dual weights prove: same shaper, fewer LPs
+    from scaralab.control import shapers as sh
+
+    calls = []
+    solve = sh._si_peak
+    monkeypatch.setattr(sh, "_si_peak", lambda *a: calls.append(1) or solve(*a))
+    fast = sh.si(*band)
+    n_fast = len(calls)
+    monkeypatch.setattr(sh._SiSearch, "feasible", lambda self, times: sh._si_peak(times, self.w, self.zeta)[0] <= self.target)
+    calls.clear()
+    every = sh.si(*band)
+    assert np.array_equal(fast.times, every.times) and np.array_equal(fast.amplitudes, every.amplitudes)
+    assert n_fast < len(calls)

@@ -448,14 +448,20 @@ SI_MAX_IMPULSES = 12
 _SI_FREQS, _SI_DIRECTIONS, _SI_CHECK = 41, 32, 400
 
 
-def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float) -> tuple[float, np.ndarray | None]:
-    """Smallest peak (polygon bound) of V over the frequencies ``w`` for impulses at ``times``: (peak, amplitudes)."""
-    from scipy.optimize import linprog  # local: heavy (scipy.optimize)
-
+def _si_rows(times: np.ndarray, w: np.ndarray, zeta: float) -> np.ndarray:
+    """The LP's constraint rows: Re(e^(-i phi_k) z_j(w)) per (frequency, direction), shape (m*K, n)."""
     wd = w * math.sqrt(1.0 - zeta * zeta)
     z = np.exp((zeta * w[:, None] + 1j * wd[:, None]) * (times[None, :] - times[-1]))  # (m, n)
     phi = 2.0 * np.pi * np.arange(_SI_DIRECTIONS) / _SI_DIRECTIONS
-    proj = (z[:, None, :] * np.exp(-1j * phi)[None, :, None]).real.reshape(-1, times.size)  # (m*K, n)
+    return (z[:, None, :] * np.exp(-1j * phi)[None, :, None]).real.reshape(-1, times.size)  # (m*K, n)
+
+
+def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float) -> tuple[float, np.ndarray | None, np.ndarray | None]:
+    """Smallest peak (polygon bound) of V over the frequencies ``w`` for impulses at ``times``:
+    (peak, amplitudes, the LP's dual weights on the rows of :func:`_si_rows`, summing to 1)."""
+    from scipy.optimize import linprog  # local: heavy (scipy.optimize)
+
+    proj = _si_rows(times, w, zeta)
     n = times.size
     c = np.zeros(n + 1)
     c[-1] = 1.0
@@ -463,8 +469,39 @@ def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float) -> tuple[float, np.n
     res = linprog(c, A_ub=a_ub, b_ub=np.zeros(proj.shape[0]), A_eq=np.hstack([np.ones((1, n)), [[0.0]]]),
                   b_eq=[1.0], bounds=[(0.0, None)] * n + [(0.0, None)], method="highs")
     if not res.success:
-        return math.inf, None
-    return float(res.x[-1]) / math.cos(math.pi / _SI_DIRECTIONS), res.x[:n]
+        return math.inf, None, None
+    lam = np.clip(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0, None)
+    total = float(lam.sum())
+    return float(res.x[-1]) / math.cos(math.pi / _SI_DIRECTIONS), res.x[:n], (lam / total if total > 0 else None)
+
+
+#: a lower bound on the LP's peak above the target by this much [-] decides "not feasible" without solving
+#: (far beyond HiGHS's 1e-7 feasibility tolerance, so the decision is the one the LP would give)
+_SI_BOUND_MARGIN = 1e-6
+
+
+class _SiSearch:
+    """The feasibility test of the SI spacing search, with certificates from the LPs already solved.
+
+    A spacing is refused without solving its LP when the dual weights of a recent LP prove its peak above the
+    target by :data:`_SI_BOUND_MARGIN` (weak duality: for weights λ >= 0 summing to 1 on the rows P, every
+    amplitude vector has max(P a) >= min_j (λᵀP)_j), so the decision is the one the LP would give.
+    """
+
+    def __init__(self, w: np.ndarray, zeta: float, target: float) -> None:
+        self.w, self.zeta, self.target = w, zeta, target
+        self.duals: list[np.ndarray] = []
+
+    def feasible(self, times: np.ndarray) -> bool:
+        if self.duals:
+            proj = _si_rows(times, self.w, self.zeta)
+            scale = 1.0 / math.cos(math.pi / _SI_DIRECTIONS)
+            if any(max(0.0, float((lam @ proj).min())) * scale > self.target + _SI_BOUND_MARGIN for lam in self.duals):
+                return False
+        peak, _amps, lam = _si_peak(times, self.w, self.zeta)
+        if lam is not None:
+            self.duals = [lam] + self.duals[:7]
+        return peak <= self.target
 
 
 def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL) -> Shaper:
@@ -499,13 +536,13 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
     check = np.linspace(lo, hi, _SI_CHECK)
     period = 2.0 * math.pi / hi
     target = vtol * (1.0 - 1e-3)
+    search = _SiSearch(w, zeta, target)
     for n in range(3, SI_MAX_IMPULSES + 1):
         # spacing candidates: from a quarter of the band-top period to one band-bottom period
         grid = np.arange(0.25 * period, 2.0 * math.pi / lo + 0.05 * period, 0.05 * period)
         ok_prev, found = None, None
         for d in grid:
-            peak, amps = _si_peak(d * np.arange(n), w, zeta)
-            if peak <= target:
+            if search.feasible(d * np.arange(n)):
                 found = d
                 break
             ok_prev = d
@@ -514,12 +551,12 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
         lo_d, hi_d = (ok_prev if ok_prev is not None else 0.5 * found), found
         for _ in range(14):
             mid = 0.5 * (lo_d + hi_d)
-            if _si_peak(mid * np.arange(n), w, zeta)[0] <= target:
+            if search.feasible(mid * np.arange(n)):
                 hi_d = mid
             else:
                 lo_d = mid
         times = hi_d * np.arange(n)
-        _, amps = _si_peak(times, w, zeta)
+        _, amps, _ = _si_peak(times, w, zeta)
         amps = np.clip(amps, 0.0, None)
         shaper = Shaper(amps / amps.sum(), times, "si", (math.sqrt(lo * hi),), (float(zeta),))
         if float(residual_vibration(shaper, check, zeta).max()) <= vtol * (1.0 + 1e-6):
