@@ -71,6 +71,7 @@ __all__ = [
     "write_file",
     "file_mode",
     "figure_bytes",
+    "html_table",
 ]
 
 #: The manifest file scaralab keeps in every folder it writes into.
@@ -945,3 +946,58 @@ def strict_dumps(data: Any, indent: int | None = 2) -> str:
     if found and isinstance(plain, dict):
         plain[NON_FINITE_KEY] = sorted(set(found) | set(plain.get(NON_FINITE_KEY) or []))
     return json.dumps(plain, indent=indent, allow_nan=False)
+
+
+# -- rich tables for notebooks: every result's _repr_html_ is built here ------------------------------------------
+
+
+def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | None = None,
+               digits: int = 6) -> str:
+    """An HTML table for a notebook (``_repr_html_``): units in the headers, text left, numbers right.
+
+    Every result that holds a table shows it through this one function, so the
+    tables of :class:`~scaralab.vibration.modal.ModalResult`, the FRF matrix, the
+    pose maps, the cycle time and the studies look alike.  Text is escaped; a
+    number is printed with ``digits`` significant digits (a non-finite one as
+    ``nan``/``inf``), a boolean as yes/no, ``None`` as an empty cell.
+
+    Parameters
+    ----------
+    header : list of str
+        Column headings with their units, e.g. ``"f [Hz]"``.
+    rows : iterable of iterable
+        One sequence of cell values per row, as long as ``header``.
+    caption : str, optional
+        The table's caption.
+    digits : int
+        Significant digits of numbers, >= 1.
+
+    Returns
+    -------
+    str
+        A ``<table>`` fragment with inline styles (no stylesheet needed).
+
+    Examples
+    --------
+    >>> t = html_table(["mode", "f [Hz]"], [[1, 1.0 / 3.0]])
+    >>> '<th style="text-align:left">f [Hz]</th>' in t, '<td style="text-align:right">0.333333</td>' in t
+    (True, True)
+    """
+    import html
+    import numbers
+
+    def cell(v: Any) -> str:
+        if v is None:
+            return '<td></td>'
+        if isinstance(v, (bool,)) or type(v).__name__ == "bool_":
+            return f'<td style="text-align:left">{"yes" if v else "no"}</td>'
+        if isinstance(v, numbers.Integral):
+            return f'<td style="text-align:right">{int(v)}</td>'
+        if isinstance(v, numbers.Real):
+            return f'<td style="text-align:right">{float(v):.{digits}g}</td>'
+        return f'<td style="text-align:left">{html.escape(str(v))}</td>'
+
+    head = "".join(f'<th style="text-align:left">{html.escape(str(h))}</th>' for h in header)
+    body = "".join("<tr>" + "".join(cell(v) for v in row) + "</tr>" for row in rows)
+    cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
+    return f'<table class="scaralab">{cap}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'

@@ -329,6 +329,24 @@ def out_dir(path: Path | None, flag: str = "--out", *, figures: tuple[str, ...] 
     return OutputDir(path, flag, names=names)
 
 
+def export_target(path: Path | None, flag: str, suffixes: tuple[str, ...]) -> Any:
+    """The folder of an export file ``FLAG FILE`` as a :class:`scaralab.outputs.OutputDir`, checked now.
+
+    Call it before any work: a suffix not in ``suffixes`` (the format is chosen by it), a missing or
+    unwritable folder, and an existing FILE that scaralab did not write are refused at once (one
+    line naming ``flag``, exit 2).  Write with ``target.write_bytes(path.name, data)`` and ``commit()``.
+    """
+    if path is None:
+        return None
+    from scaralab.errors import ConfigError
+    from scaralab.outputs import OutputDir
+
+    if path.suffix.lower() not in suffixes:
+        raise ConfigError(f"{flag}: unknown file type {path.suffix or '(no suffix)'!r} of {path.name!r} "
+                          f"(the format is chosen by the suffix: {', '.join(suffixes)})")
+    return OutputDir(path.parent, flag, create=False, names=[path.name])
+
+
 def progress() -> Any:
     """A rich progress bar on stderr (so ``--json`` on stdout stays clean).
 

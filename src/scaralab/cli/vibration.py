@@ -391,15 +391,37 @@ def register(app: typer.Typer) -> None:
                                                               "(default 1.6 x the highest natural frequency).")] = None,
             points: Annotated[int, typer.Option("--points", help="Number of frequencies (plus refinement at "
                                                 "resonances), 3 to 200000.")] = 1200,
+            export: Annotated[Optional[Path], typer.Option(
+                "--export", help="Also write the complex FRF matrix on the same frequencies to FILE, the format by "
+                "its suffix: .csv, .json, .uff or .unv (UFF 58, what `scaralab identify` and measured-FRF tools read). "
+                "Its folder must exist; an existing FILE is replaced only if scaralab wrote it.")] = None,
+            export_space: Annotated[Optional[str], typer.Option(
+                "--export-space", help="Matrix of --export: tool (H_xx, H_xy, H_yx, H_yy [m/N] at the tool point; "
+                "the default when the model has one) or joint (between the model's coordinates, e.g. rad/(N m)).")] = None,
+            export_form: Annotated[str, typer.Option(
+                "--export-form", help="CSV columns of --export: real-imag or magnitude-phase (phase [deg]).")] = "real-imag",
             json: JsonOption = False, out: OutOption = None) -> None:
         """Frequency response: steady-state amplitude and phase of each coordinate and the tip.
 
+        --export FILE also writes the complex FRF matrix (tool point or joint space) as CSV, JSON or UFF 58.
+
         Example: scaralab frf --damping-ratio 0.02 --forcing both --out frf
+
+        Example: scaralab frf --model flexible-joint --q2-deg 90 --damping-ratio 0.02 --export h.uff
         """
+        from scaralab.cli.common import export_target
         from scaralab.errors import ConfigError
         from scaralab.vibration.frf import frequency_grid, frequency_response
+        from scaralab.vibration.frf_matrix import FRF_FORMS, FRF_SPACES, FRF_SUFFIXES, frf_matrix
         from scaralab.models.loads import generalized_force
 
+        if export_space is not None and export_space not in FRF_SPACES:
+            raise ConfigError(f"--export-space: must be one of {', '.join(FRF_SPACES)} (got {export_space!r})")
+        if export_form not in FRF_FORMS:
+            raise ConfigError(f"--export-form: must be one of {', '.join(FRF_FORMS)} (got {export_form!r})")
+        if export is None and (export_space is not None or export_form != "real-imag"):
+            raise ConfigError("--export-space, --export-form: only with --export FILE")
+        target = export_target(export, "--export", tuple(FRF_SUFFIXES))
         d = _out(out, "frequency_response")
         robot = load(config, robot_name)
         if pose is not None:
@@ -442,6 +464,20 @@ def register(app: typer.Typer) -> None:
             cols = [main.freq_hz, *main.amplitude.T] + ([np.abs(main.tip[:, 0])] if main.tip is not None else [])
             _save(d, {"frequency_response": plot_frequency_response(main, others=tuple(results[1:]))},
                   {"frequency_response": (header, [[float(x) for x in r] for r in np.column_stack(cols)])})
+        if target is not None:
+            space = export_space or ("tool" if system.tip_matrix is not None else "joint")
+            if space == "tool" and system.tip_matrix is None:
+                raise ConfigError(f"--export-space: {model} has no tool point; use --export-space joint")
+            matrix = frf_matrix(system, main.freq_hz, space)
+            try:
+                content = matrix.file_bytes(export.suffix, export_form)
+            except ConfigError as exc:
+                raise ConfigError(f"--export: {str(exc).split(': ', 1)[-1]}") from None
+            target.write_bytes(export.name, content)
+            target.commit()
+            data["export"] = {"path": str(export), "space": space, "form": export_form,
+                              "pairs": [label for _, _, label in matrix.pairs()], "frequencies": int(main.freq_hz.size)}
+            caption = "\n".join(filter(None, [caption, f"FRF matrix ({space}) written: {export}"]))
         emit(data, json, _table(f"Frequency response peaks of {system.name} ({main.label})",
                                 ["response", "peaks [Hz]"], rows, caption))
 
