@@ -226,6 +226,10 @@ def _outputs(command: str, files) -> dict[str, str]:
     """Output paths of the commands that must write (inside the test's folder, never the working directory)."""
     if command == "export-mjcf":
         return {"--output": os.path.join(files["_dir"], "fuzz.xml")}
+    if command == "export-ss":
+        return {"--output": os.path.join(files["_dir"], "fuzz.npz")}
+    if command == "export-urdf":
+        return {"--output": os.path.join(files["_dir"], "fuzz.urdf")}
     if command == "report":
         return {"--out": os.path.join(files["_dir"], "fuzz-report")}
     return {}

@@ -41,6 +41,7 @@ COMMAND_MODULES = [
     "scaralab.cli.shaping",
     "scaralab.cli.cycle_time",
     "scaralab.cli.verify",
+    "scaralab.cli.exports",
     "scaralab.cli.robots",
     "scaralab.cli.study",
     "scaralab.cli.identify",

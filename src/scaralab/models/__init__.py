@@ -4,7 +4,8 @@ Modules: registry (ModelOptions, build_system: the --model names), linear_system
 loads (generalized forces), rigid_arm (rigid-arm mass matrix M(q), Coriolis terms, lumped arm), paper (the paper's
 model, eqs (13)-(27), and the physical pendulum), flexible_joint (horizontal arm on torsional joint springs, 2 and 4 DOF),
 flexible_link (the same arm with Euler–Bernoulli links and quill, beam finite elements, Craig–Bampton reduction),
-and symbolic/ (the sympy Lagrange derivations that prove the numeric models).
+state_space (A, B, C, D with named states, inputs and outputs, open or closed loop; .npz, .mat, JSON,
+python-control), and symbolic/ (the sympy Lagrange derivations that prove the numeric models).
 
 The public names below are importable from the wing itself (``from scaralab.models import ...``); they are
 resolved on first use, so importing the wing does not import its heavy dependencies.
@@ -44,6 +45,11 @@ _EXPORTS = {
     "paper_system": "paper",
     "pendulum_system": "paper",
     "PRINTED_FORCE_PER_NEWTON": "paper",
+    "SERVO_MODELS": "state_space",
+    "SS_SUFFIXES": "state_space",
+    "StateSpaceModel": "state_space",
+    "state_space": "state_space",
+    "model_state_space": "state_space",
     "ModelOptions": "registry",
     "MODELS": "registry",
     "build_system": "registry",

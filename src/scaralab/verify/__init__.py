@@ -1,6 +1,6 @@
 """Independent checks against MuJoCo.
 
-Modules: mjcf (MJCF export of every model), suite (kinematics and mass-matrix comparisons, the verification run), vibration
+Modules: mjcf (MJCF export of every model), urdf (URDF export of the horizontal arm with its inertias), suite (kinematics and mass-matrix comparisons, the verification run), vibration
 (linearised and simulated frequencies, forced response) and common (tolerances, error measures).
 
 The public names below are importable from the wing itself (``from scaralab.verify import ...``); they are
@@ -28,6 +28,9 @@ _EXPORTS = {
     "write_mjcf": "mjcf",
     "load_model": "mjcf",
     "layout": "mjcf",
+    "URDF_JOINTS": "urdf",
+    "robot_to_urdf": "urdf",
+    "write_urdf": "urdf",
     "KinematicsComparison": "suite",
     "MassMatrixComparison": "suite",
     "FrequencyComparison": "suite",
