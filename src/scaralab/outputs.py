@@ -72,6 +72,8 @@ __all__ = [
     "file_mode",
     "figure_bytes",
     "html_table",
+    "human_header",
+    "csv_html",
 ]
 
 #: The manifest file scaralab keeps in every folder it writes into.
@@ -952,7 +954,7 @@ def strict_dumps(data: Any, indent: int | None = 2) -> str:
 
 
 def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | None = None,
-               digits: int = 6) -> str:
+               digits: int = 6, max_rows: int = 40) -> str:
     """An HTML table for a notebook (``_repr_html_``): units in the headers, text left, numbers right.
 
     Every result that holds a table shows it through this one function, so the
@@ -971,6 +973,9 @@ def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | 
         The table's caption.
     digits : int
         Significant digits of numbers, >= 1.
+    max_rows : int
+        Longest table shown in full; a longer one shows its first and last ``max_rows // 2``
+        rows around a row saying how many are left out (the data itself: ``to_csv``/``to_dict``).
 
     Returns
     -------
@@ -998,6 +1003,77 @@ def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | 
         return f'<td style="text-align:left">{html.escape(str(v))}</td>'
 
     head = "".join(f'<th style="text-align:left">{html.escape(str(h))}</th>' for h in header)
-    body = "".join("<tr>" + "".join(cell(v) for v in row) + "</tr>" for row in rows)
+    rows = [list(r) for r in rows]
+    lines = ["<tr>" + "".join(cell(v) for v in row) + "</tr>" for row in rows]
+    if len(lines) > max_rows:
+        half = max(max_rows // 2, 1)
+        gap = (f'<tr><td colspan="{len(header)}" style="text-align:left">... {len(lines) - 2 * half} rows '
+               "left out ...</td></tr>")
+        lines = lines[:half] + [gap] + lines[-half:]
+    body = "".join(lines)
     cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
     return f'<table class="scaralab">{cap}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+
+_UNIT_SUFFIXES = (("_n2_per_hz", "N²/Hz"), ("_m2_per_hz", "m²/Hz"), ("_rad2_per_hz", "rad²/Hz"),
+                  ("_m_per_n", "m/N"), ("_n_m_rad", "N m/rad"), ("_n_per_m", "N/m"), ("_percent", "%"),
+                  ("_hz", "Hz"), ("_mm", "mm"), ("_m", "m"), ("_s", "s"), ("_rad", "rad"), ("_deg", "deg"),
+                  ("_kg", "kg"), ("_n_m", "N m"), ("_n", "N"))
+
+
+def human_header(key: str) -> str:
+    """A unit-suffixed key as a column heading: ``"freq_hz"`` -> ``"freq [Hz]"``, ``"x_m"`` -> ``"x [m]"``.
+
+    Parameters
+    ----------
+    key : str
+        A key or CSV column name ending in a unit suffix (``_hz``, ``_m``, ``_mm``, ``_s``, ``_deg``, ...).
+
+    Returns
+    -------
+    str
+        The name with underscores as spaces and the unit in brackets; a key without a known
+        suffix comes back with its underscores as spaces.
+
+    Examples
+    --------
+    >>> human_header("end_freq_hz"), human_header("residual_mm"), human_header("method")
+    ('end freq [Hz]', 'residual [mm]', 'method')
+    """
+    for suffix, unit in _UNIT_SUFFIXES:
+        if key.endswith(suffix) and len(key) > len(suffix):
+            return f"{key[: -len(suffix)].replace('_', ' ')} [{unit}]"
+    return key.replace("_", " ")
+
+
+def csv_html(text: str, caption: str | None = None, max_rows: int = 40) -> str:
+    """:func:`html_table` of a result's CSV text (its ``to_csv()``), headings through :func:`human_header`.
+
+    Parameters
+    ----------
+    text : str
+        CSV with a header line; numeric cells become numbers (right-aligned).
+    caption : str, optional
+        The table's caption.
+    max_rows : int
+        As for :func:`html_table`.
+
+    Returns
+    -------
+    str
+        The ``<table>`` fragment.
+    """
+    import csv
+
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        return html_table([], [], caption)
+
+    def value(v: str) -> Any:
+        try:
+            return int(v) if v.strip().lstrip("-").isdigit() else float(v)
+        except ValueError:
+            return v
+
+    return html_table([human_header(h) for h in rows[0]], [[value(v) for v in r] for r in rows[1:]], caption,
+                      max_rows=max_rows)

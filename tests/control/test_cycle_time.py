@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from scaralab.cli import main
-from scaralab.control.cycle_time import cycle_time, joint_motion_limits
+from scaralab.control.cycle_time import CycleTimeComparison, cycle_time, joint_motion_limits
 from scaralab.control.motion import plan_point_to_point, rest_to_rest_time
 from scaralab.control.plant import JointReference, simulate
 from scaralab.errors import ConfigError
@@ -46,6 +46,8 @@ def test_single_joint_move_takes_the_closed_form_time_at_its_torque_limit():
     assert res.usage.peak_torque_fraction[1] < 1.0
     # the cycle is the two legs: motion plus proved settling
     assert res.cycle_time_s == pytest.approx(sum(m + s for m, s in zip(motion, res.settling_time_s)))
+    shown = CycleTimeComparison((res,), robot.name)._repr_html_()  # the notebook table
+    assert "cycle time [s]" in shown and f">{res.cycle_time_s:.3f}<" in shown
 
 
 def test_returned_cycle_resimulated_independently_settles_within_limits():

@@ -236,6 +236,8 @@ def test_compare_methods_table():
     assert comp.frequency_ratios == pytest.approx((0.8, 1.2))
     head, table = comp.table()
     assert len(head) == len(table[0]) == 9
+    shown = comp._repr_html_()  # the notebook table: the same header and rows
+    assert shown.count("<tr>") == 1 + 3 and all(h in shown for h in ("residual [mm]", "settling [s]"))
     assert comp.to_csv().count("\n") == 4
     assert "methods" in comp.to_dict()
 

@@ -40,6 +40,9 @@ def test_map_moves_are_300_mm_and_end_on_the_grid():
 
 def test_map_every_method_and_summary(small_map):
     m = small_map
+    shown = m._repr_html_()  # the notebook table: a row per move and method, shortened
+    assert "residual [mm]" in shown and "end freq [Hz]" in shown
+    assert shown.count("<tr>") == 1 + min(m.residual_mm.size, 41)
     assert m.methods == METHODS and m.residual_mm.shape == (len(METHODS), m.end_xy.shape[0])
     assert np.all(np.isfinite(m.residual_mm))
     unshaped = m.residual_mm[0]

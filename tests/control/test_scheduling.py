@@ -122,3 +122,5 @@ def test_controller_schedule_table(path, tmp_path):
         assert r["quantisation_s"] <= 0.5e-3
     csv = sched.to_csv().splitlines()
     assert csv[0].startswith("q2_low_rad,q2_high_rad") and len(csv) == 7
+    shown = sched._repr_html_()  # the notebook table
+    assert shown.count("<tr>") == 7 and "q2 low [rad]" in shown and "design freq [Hz]" in shown

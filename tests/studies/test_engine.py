@@ -117,6 +117,7 @@ def test_invalid_combinations_are_flagged_not_fatal():
     assert valid.tolist() == [[True, False], [True, True]]
     assert np.isnan(res.dataset["first_frequency_hz"].values[0, 1])
     assert res.n_invalid == 1 and "payload.offset" in res.invalid_examples[0]
+    assert "1 invalid variants" in res._repr_html_()  # the notebook table (the Pareto set)
 
 
 def _counting(monkeypatch):

@@ -301,6 +301,13 @@ class Comparison:
             return None
         return max(self.mode_sensitivity, key=lambda k: max(abs(r - 1.0) for r in self.mode_sensitivity[k]))
 
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`table` (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        head, rows = self.table()
+        return html_table(head, rows, f"Vibration suppression compared: {self.description}")
+
     def to_dict(self) -> dict:
         """JSON-ready: NaN as null; deviations below their resolution as null with
         ``..._below_resolution: true`` and ``..._bound_mm`` (percentages: ``..._bound_percent``)."""

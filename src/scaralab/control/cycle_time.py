@@ -515,6 +515,13 @@ class CycleTimeComparison:
                          pct(None if u is None else u.peak_speed_fraction), ", ".join(r.limits_binding) or "—"])
         return head, rows
 
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`table` (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        head, rows = self.table()
+        return html_table(head, rows, f"Shortest standard cycle of {self.robot_name} per method")
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: one entry per method, and the best."""
         best = self.best()

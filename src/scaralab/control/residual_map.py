@@ -247,6 +247,12 @@ class ResidualMap:
                          "worst_below_resolution": bool(r[i] < self.resolution_mm)})
         return rows
 
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        from scaralab.outputs import csv_html
+
+        return csv_html(self.to_csv(), f"Residual vibration over the workspace ({self.model}), per move and method")
+
     def to_dict(self) -> dict:
         """JSON-ready map: the per-method summary and the per-move table (unit-suffixed keys)."""
         return {"model": self.model, "shaper_type": self.kind, "move_length_m": MOVE_LENGTH_M,

@@ -521,6 +521,12 @@ class ShaperSchedule:
     quantisation_s: np.ndarray
     residual_at_design_percent: np.ndarray
 
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        from scaralab.outputs import csv_html
+
+        return csv_html(self.to_csv(), "Pose-scheduled shaper: one row per |q2| region")
+
     def to_dict(self) -> dict:
         """JSON-ready table (one entry per |q2| region) with unit-suffixed keys."""
         rows = [{"q2_low_rad": float(self.q2_low[i]), "q2_high_rad": float(self.q2_high[i]),

@@ -192,6 +192,15 @@ class StudyResult:
             rows.append(row)
         return rows
 
+    def _repr_html_(self) -> str:
+        """Notebook view: the Pareto set (:meth:`pareto_table`; :func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import human_header, html_table
+
+        rows = self.pareto_table()
+        head = list(rows[0]) if rows else [v.path for v in self.spec.variables]
+        return html_table([human_header(h) for h in head], [[r[h] for h in head] for r in rows],
+                          f"Pareto set of the study: {len(rows)} members shown; {self.n_invalid} invalid variants")
+
     def to_dict(self) -> dict:
         """JSON-ready summary: counts, the range of every output, the Pareto set, the UQ statistics."""
         ds = self.dataset

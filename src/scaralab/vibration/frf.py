@@ -282,6 +282,22 @@ class FrequencyResponse:
 
         return linear_validity(self.system, self.amplitude.max(axis=0, initial=0.0), "peak steady-state amplitude")
 
+    def _repr_html_(self) -> str:
+        """Notebook view: each response's peak frequencies, largest amplitude and static value."""
+        from scaralab.outputs import html_table
+
+        s = self.system
+        peaks = self.peaks_hz()
+        rows = [[nm, u, ", ".join(f"{p:.5g}" for p in peaks[nm]), float(self.amplitude[:, i].max(initial=0.0)),
+                 float(self.static[i])] for i, (nm, u) in enumerate(zip(s.dof_names, s.dof_units))]
+        if self.tip is not None:
+            tip = np.abs(self.tip[:, 0])
+            rows.append(["tip_x", "m", ", ".join(f"{p:.5g}" for p in peaks["tip_x"]), float(tip.max(initial=0.0)),
+                         float((s.tip_matrix @ self.static)[0])])
+        return html_table(["response", "unit", "peaks [Hz]", "largest amplitude [unit]", "static [unit]"], rows,
+                          f"Frequency response of {s.name} ({self.label}), {self.omega.size} frequencies "
+                          f"{self.freq_hz[0]:.4g}-{self.freq_hz[-1]:.4g} Hz")
+
     def plot(self, ax=None):
         """Amplitude (log) and phase against frequency, natural frequencies marked.
 

@@ -231,6 +231,18 @@ class ModalResult:
             "damping_matrix_n_m_s_rad": s.damping_matrix.tolist(),
         }
 
+    def _repr_html_(self) -> str:
+        """Notebook view: one row per mode, frequencies, modal mass, damping and shape (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        s = self.system
+        head = ["mode", "f [Hz]", "ω [rad/s]", "modal mass [-, shape 1st comp. = 1]", "modal damping ratio [-]",
+                *[f"φ {nm} [{u}/{s.dof_units[0]}]" for nm, u in zip(s.dof_names, s.dof_units)]]
+        rows = [[j + 1, float(self.freq_hz[j]), float(self.natural_frequencies[j]), float(self.modal_mass[j]),
+                 float(self.modal_damping_ratios[j]), *[float(v) for v in self.mode_shapes[:, j]]]
+                for j in range(s.n)]
+        return html_table(head, rows, f"Modes of {s.name} (undamped problem K φ = λ M φ)")
+
     def plot(self, ax=None):
         """Fig. 12 of [1]: each mode drawn as the deformed arm over the undeformed one.
 

@@ -364,6 +364,16 @@ class PoseSweepResult:
         """Index of the pose with the lowest first elastic frequency."""
         return int(np.argmin(self.sorted_frequencies_hz[:, self.first_elastic]))
 
+    def _repr_html_(self) -> str:
+        """Notebook view: the frequencies at each elbow angle (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        n = self.natural_frequencies_hz.shape[1]
+        label = "tracked mode" if self.tracked else "mode (ascending)"
+        rows = [[float(np.degrees(q)), *map(float, f)] for q, f in zip(self.q2, self.natural_frequencies_hz)]
+        return html_table(["q2 [deg]", *[f"f{j + 1} [Hz]" for j in range(n)]], rows,
+                          f"Natural frequencies of {self.model} against the elbow angle (columns: {label})")
+
     def to_dict(self) -> dict:
         """JSON-ready data with unit-suffixed keys.
 
@@ -498,6 +508,15 @@ class WorstPose:
     natural_frequencies_hz: np.ndarray
     model: str
 
+    def _repr_html_(self) -> str:
+        """Notebook view: the worst pose and its frequencies (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        return html_table(["q2 [deg]", "first frequency [Hz]", "all frequencies [Hz]"],
+                          [[math.degrees(self.q2), float(self.frequency_hz),
+                            ", ".join(f"{v:.5g}" for v in self.natural_frequencies_hz)]],
+                          f"Lowest first natural frequency of {self.model} over the elbow range")
+
     def to_dict(self) -> dict:
         """JSON-ready data.
 
@@ -623,6 +642,19 @@ class ModalMapResult:
         out = np.where(valid, f, np.inf).min(axis=0)
         return np.where(valid.any(axis=0), out, np.nan)
 
+    def _repr_html_(self) -> str:
+        """Notebook view: the first frequency's range per branch and the worst pose (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        rows = []
+        for b, f in zip(self.branches, self.first_frequency_hz):
+            ok = f[np.isfinite(f)]
+            rows.append([b, int(ok.size), float(ok.min()) if ok.size else None, float(ok.max()) if ok.size else None])
+        return html_table(["branch", "reachable points", "lowest first frequency [Hz]", "highest first frequency [Hz]"],
+                          rows, f"First natural frequency of {self.model} over a {self.x.size} x {self.y.size} grid; "
+                          f"worst {self.worst_frequency_hz:.4g} Hz at x = {self.worst_x:.4g} m, y = {self.worst_y:.4g} m "
+                          f"({self.worst_branch}, q2 = {math.degrees(self.worst_q2):.4g} deg)")
+
     def to_dict(self) -> dict:
         """JSON-ready data (NaN become null).
 
@@ -743,6 +775,14 @@ class PayloadStudyResult:
     q2: np.ndarray
     natural_frequencies_hz: np.ndarray
     model: str
+
+    def _repr_html_(self) -> str:
+        """Notebook view: the first frequency per payload mass and elbow angle (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        rows = [[float(m), *map(float, self.natural_frequencies_hz[i, :, 0])] for i, m in enumerate(self.payload_mass)]
+        return html_table(["payload mass [kg]", *[f"f1 at q2 = {np.degrees(q):.4g} deg [Hz]" for q in self.q2]], rows,
+                          f"First natural frequency of {self.model} against the payload")
 
     def to_dict(self) -> dict:
         """JSON-ready data.

@@ -254,6 +254,19 @@ class RandomResponse:
     lyapunov_rms: np.ndarray | None
     lyapunov_tip_rms: np.ndarray | None
 
+    def _repr_html_(self) -> str:
+        """Notebook view: the RMS of each coordinate and of the tip (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        s = self.system
+        rows = [[nm, u, float(self.rms[i]), None if self.lyapunov_rms is None else float(self.lyapunov_rms[i])]
+                for i, (nm, u) in enumerate(zip(s.dof_names, s.dof_units))]
+        if self.tip_rms is not None:
+            rows.append(["tip_x", "m", float(self.tip_rms[0]),
+                         None if self.lyapunov_tip_rms is None else float(self.lyapunov_tip_rms[0])])
+        return html_table(["response", "unit", "RMS [unit]", "RMS, Lyapunov [unit]"], rows,
+                          f"Random response of {s.name} to {self.psd.describe()}")
+
     def to_dict(self, spectra: bool = True) -> dict:
         """JSON-ready RMS values (and the spectra unless ``spectra=False``), unit-suffixed keys.
 

@@ -125,6 +125,15 @@ class ResonanceResult:
                         float(self.exciting_hz[e, h]), 100.0 * float(self.margin[j, e, h])])
         return out
 
+    def _repr_html_(self) -> str:
+        """Notebook view: each mode's nearest excitation and its margin (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        rows = [[c["mode"], c["natural_frequency_hz"], c["excitation_hz"], c["harmonic"], c["exciting_frequency_hz"],
+                 100.0 * c["margin"], c["side"], c["status"]] for c in self.closest()]
+        return html_table(["mode", "f_n [Hz]", "f_e [Hz]", "harmonic", "h f_e [Hz]", "margin [%]", "side", "status"],
+                          rows, f"Resonance check of {self.model}: band ±{100 * self.band:g} %")
+
     def to_dict(self) -> dict:
         """JSON-ready check.
 

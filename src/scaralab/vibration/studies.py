@@ -167,6 +167,12 @@ class SweepResult:
         lines += [",".join(f"{x:.10g}" for x in r) for r in self.rows()]
         return "\n".join(lines) + "\n"
 
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        from scaralab.outputs import csv_html
+
+        return csv_html(self.to_csv(), f"Natural frequencies of {self.model} against {self.path}")
+
     def to_dict(self) -> dict:
         """JSON-ready sweep.
 
@@ -245,6 +251,12 @@ class GridResult:
             for k, b in enumerate(self.values[1]):
                 lines.append(",".join(f"{x:.10g}" for x in (a, b, *self.freq_hz[i, k])))
         return "\n".join(lines) + "\n"
+
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        from scaralab.outputs import csv_html
+
+        return csv_html(self.to_csv(), f"Natural frequencies of {self.model} over {' x '.join(self.paths)}")
 
     def to_dict(self) -> dict:
         """JSON-ready grid.

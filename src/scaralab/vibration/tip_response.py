@@ -335,6 +335,21 @@ class TipFRF:
             "peaks_hz": self.peaks_hz(),
         }
 
+    def _repr_html_(self) -> str:
+        """Notebook view: the four receptances with their peaks (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        rows = []
+        for i, o in enumerate("xy"):
+            for j, r in enumerate("xy"):
+                mag = np.where(np.isfinite(self.magnitude[:, i, j]), self.magnitude[:, i, j], -1.0)
+                k = int(np.argmax(mag))
+                rows.append([f"H_{o}{r}", float(self.magnitude[k, i, j]), float(self.freq_hz[k]),
+                             float(self.magnitude[0, i, j])])
+        return html_table(["receptance", "peak |H| [m/N]", "at f [Hz]", "|H| at first f [m/N]"], rows,
+                          f"Tool-point receptance of {self.name}; natural frequencies "
+                          + ", ".join(f"{v:.4g}" for v in self.natural_frequencies_hz) + " Hz")
+
     def plot(self, ax: Any = None) -> Any:
         """Bode magnitude of the direct receptances (see :func:`scaralab.plotting.flexible.plot_tip_frf`).
 
