@@ -14,7 +14,7 @@ from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.models.registry import ModelOptions, build_system
 from scaralab.robot import Scara, load_preset, load_robot
 from scaralab.vibration.damping import apply_damping
-from scaralab.vibration.frf_matrix import frf_matrix
+from scaralab.vibration.frf_export import frf_matrix
 from scaralab.vibration.identify.measurement import read_uff, write_manifest
 
 INDUSTRIAL = "tests/data/industrial-600.toml"

@@ -412,7 +412,7 @@ def register(app: typer.Typer) -> None:
         from scaralab.cli.common import export_target
         from scaralab.errors import ConfigError
         from scaralab.vibration.frf import frequency_grid, frequency_response
-        from scaralab.vibration.frf_matrix import FRF_FORMS, FRF_SPACES, FRF_SUFFIXES, frf_matrix
+        from scaralab.vibration.frf_export import FRF_FORMS, FRF_SPACES, FRF_SUFFIXES, frf_matrix
         from scaralab.models.loads import generalized_force
 
         if export_space is not None and export_space not in FRF_SPACES:

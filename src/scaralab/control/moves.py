@@ -463,6 +463,17 @@ class MoveResult:
                         "deviation_mm": self.deviation_mm})
         return out
 
+    def _repr_html_(self) -> str:
+        """Notebook view: the move's measures (residual, settling, cycle time, tracking, torque)."""
+        from scaralab.outputs import html_table, human_header
+
+        d = self.to_dict(histories=False)
+        keys = [k for k in ("residual_amplitude_mm", "settling_time_s", "cycle_time_s", "max_tracking_error_mm")
+                if k in d]
+        rows = [[k, d[k]] for k in keys] + [["peak_torque_n_m", " / ".join(f"{v:.4g}" for v in d["peak_torque_nm"])]]
+        return html_table(["measure", "value"], [[human_header(k), v] for k, v in rows],
+                          f"Move: {self.label} ({self.controller}, {self.model})")
+
     def to_csv(self) -> str:
         """Histories as CSV text (one row per sample)."""
         cols = [self.t, self.x, self.y, self.x_cmd, self.y_cmd, self.q[:, 0], self.q[:, 1], self.q_ref[:, 0],

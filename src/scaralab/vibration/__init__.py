@@ -3,7 +3,7 @@
 Modules: damping (the one damping rule: a model keeps its own, added damping by add/replace, the announced default),
 validity (the small-motion range of the linear models and its flag), eigen (every eigen solver, one argument order (K, M) as scipy.linalg.eigh; batched 2x2 closed forms, MAC, mode tracking),
 modal (modal analysis, eqs (28)-(30)), pose_maps (modes over the workspace), tip_response (tip compliance and tip FRF),
-time_response (free, harmonic, forced response, eqs (31)-(36)), frf (frequency response functions, Fig 12), frf_matrix (the complex FRF matrix, tool point or joint space, and its CSV/JSON/UFF 58 export), studies (parameter
+time_response (free, harmonic, forced response, eqs (31)-(36)), frf (frequency response functions, Fig 12), frf_export (the complex FRF matrix, tool point or joint space, and its CSV/JSON/UFF 58 export), studies (parameter
 sweeps), resonance (resonance check), random_vibration (PSD response) and identify (from measured FRFs to joint stiffness
 and damping: readers, LSCF/LSFD, model updating, the virtual test).
 
@@ -40,12 +40,12 @@ _EXPORTS = {
     "frequency_response": "frf",
     "frequency_grid": "frf",
     "find_peaks": "frf",
-    "FRF_SPACES": "frf_matrix",
-    "FRF_FORMS": "frf_matrix",
-    "FRF_SUFFIXES": "frf_matrix",
-    "FRFMatrix": "frf_matrix",
-    "frf_matrix": "frf_matrix",
-    "unit_key": "frf_matrix",
+    "FRF_SPACES": "frf_export",
+    "FRF_FORMS": "frf_export",
+    "FRF_SUFFIXES": "frf_export",
+    "FRFMatrix": "frf_export",
+    "frf_matrix": "frf_export",
+    "unit_key": "frf_export",
     "ModalResult": "modal",
     "modal_analysis": "modal",
     "generalized_eigh": "eigen",

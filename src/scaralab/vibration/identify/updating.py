@@ -339,6 +339,13 @@ class IdentificationResult:
             out["payload_offset_m"] = self.value("payload.offset")
         return out
 
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`parameters_csv`: each fitted parameter with its start, estimate and std."""
+        from scaralab.outputs import csv_html
+
+        return csv_html(self.parameters_csv(), f"Identified parameters ({self.model}, objective {self.objective}): "
+                        f"{len(self.poses)} poses, residual RMS {self.residual_rms:.3g}")
+
     def to_csv(self) -> str:
         """One row per pose and measured mode: measured, model before and after, MAC."""
         rows = ["pose,q1_deg,q2_deg,mode,measured_frequency_hz,measured_damping_ratio,before_frequency_hz,"
