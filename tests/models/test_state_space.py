@@ -16,7 +16,7 @@ from scipy.io import loadmat
 from scaralab.cli import main
 from scaralab.errors import ConfigError
 from scaralab.models.registry import ModelOptions, build_system
-from scaralab.models.state_space import model_state_space, state_space
+from scaralab.models.state_space import model_state_space, system_state_space
 from scaralab.robot import Scara, load_preset, load_robot
 from scaralab.vibration.damping import apply_damping
 from scaralab.vibration.frf import receptance
@@ -46,7 +46,7 @@ def _same_set(a, b, rtol=1e-8):
 def test_open_loop_response_is_the_receptance_and_poles_the_modes(robot, model):
     system = apply_damping(build_system(robot, model, ModelOptions(q1=0.2, q2=1.1)), damping_ratio=0.03,
                            mode="add" if build_system(robot, model).is_damped else None)
-    ss = state_space(system, model)
+    ss = system_state_space(system, model)
     n = system.n
     g = ss.frequency_response(F_HZ)
     h = receptance(system, 2 * np.pi * F_HZ)
@@ -92,7 +92,7 @@ def test_servo_models_open_and_closed_loop(robot):
     assert not ol.closed_loop and ol.inputs[:4] == ("Q_q1_link", "Q_q2_link", "Q_q1_motor", "Q_q2_motor")
     if robot.drives.servo == "pd":
         free = dataclasses.replace(robot, drives=dataclasses.replace(robot.drives, kp=(0.0, 0.0), kd=(0.0, 0.0)))
-        assert np.allclose(ol.a, state_space(build_system(free, "flexible-joint-4dof", opts)).a, rtol=1e-12, atol=1e-9)
+        assert np.allclose(ol.a, system_state_space(build_system(free, "flexible-joint-4dof", opts)).a, rtol=1e-12, atol=1e-9)
     # free motors: the arm turns freely about each joint, two rigid-body modes, each a double pole at 0
     assert np.sum(np.abs(ol.poles()) < 1e-6 * np.abs(ol.poles()).max()) == 4
 

@@ -48,7 +48,7 @@ _EXPORTS = {
     "SERVO_MODELS": "state_space",
     "SS_SUFFIXES": "state_space",
     "StateSpaceModel": "state_space",
-    "state_space": "state_space",
+    "system_state_space": "state_space",
     "model_state_space": "state_space",
     "ModelOptions": "registry",
     "MODELS": "registry",

@@ -32,7 +32,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 
-__all__ = ["SERVO_MODELS", "SS_SUFFIXES", "StateSpaceModel", "state_space", "model_state_space"]
+__all__ = ["SERVO_MODELS", "SS_SUFFIXES", "StateSpaceModel", "system_state_space", "model_state_space"]
 
 #: The models with servo drives: the only ones with a closed loop.
 SERVO_MODELS = ("flexible-joint-4dof", "flexible-link-4dof")
@@ -264,7 +264,7 @@ def _rate(unit: str) -> str:
     return f"{unit}/s"
 
 
-def state_space(system: Any, model: str = "", pose: dict | None = None) -> StateSpaceModel:
+def system_state_space(system: Any, model: str = "", pose: dict | None = None) -> StateSpaceModel:
     """The open-loop state space of a :class:`~scaralab.models.linear_system.LinearSystem`.
 
     A = [[0, I], [-M^-1 K, -M^-1 C]]; the inputs are the generalized forces (B = [[0], [M^-1]])
@@ -288,7 +288,7 @@ def state_space(system: Any, model: str = "", pose: dict | None = None) -> State
     Examples
     --------
     >>> from scaralab.models.linear_system import LinearSystem
-    >>> ss = state_space(LinearSystem([[2.0]], [[8.0]], dof_names=("q",)))
+    >>> ss = system_state_space(LinearSystem([[2.0]], [[8.0]], dof_names=("q",)))
     >>> ss.states, ss.inputs, [round(abs(p), 6) for p in ss.poles()]
     (('q', 'q_dot'), ('Q_q',), [2.0, 2.0])
     """
@@ -377,15 +377,15 @@ def model_state_space(robot: Any, model: str, options: Any = None, *, closed_loo
         system = build_system(robot, model, options)
     pose = {"q1_rad": float(options.q1), "q2_rad": float(options.q2), "z_m": float(options.z)}
     if model not in SERVO_MODELS:
-        return state_space(system, model, pose)
+        return system_state_space(system, model, pose)
     s = _motor_selector(system)
     kp, kd = np.diag(robot.drives.kp), np.diag(robot.drives.kd)
     if not closed_loop:
         plant = LinearSystem(system.mass_matrix, system.stiffness_matrix - s.T @ kp @ s,
                              system.damping_matrix - s.T @ kd @ s, system.dof_names, system.dof_units,
                              system.tip_matrix, f"{system.name}, servo removed", dict(system.metadata))
-        return state_space(plant, model, pose)
-    base = state_space(system, model, pose)
+        return system_state_space(plant, model, pose)
+    base = system_state_space(system, model, pose)
     n = system.n
     minv = np.linalg.inv(system.mass_matrix)
     lower = np.hstack([minv @ s.T @ kp, minv @ s.T @ kd, minv @ s.T])
