@@ -217,3 +217,16 @@ def test_cli_never_overwrites_a_file_it_did_not_write(tmp_path, capsys):
     code, _, err = run(["frf", "--export", tmp_path / "ok.json", "--points", 10], capsys)  # its own file: replaced
     assert code == 0, err
     assert len(json.loads((tmp_path / "ok.json").read_text())["freq_hz"]) < 1200
+
+
+def test_docs_exports_python_example_runs(tmp_path, monkeypatch):
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "exports.md").read_text()
+    block = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(block, "docs/exports.md", "exec"), namespace)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".scaralab-outputs.json", "h.csv", "h.uff"]
+    assert namespace["h"].matrix.shape == (400, 2, 2)
