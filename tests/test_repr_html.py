@@ -35,6 +35,7 @@ def test_html_table_aligns_escapes_and_shortens():
     t = html_table(["name", "f [Hz]", "ok"], [["<a&b>", 1.0 / 3.0, True], ["x", 2, None]], "a caption")
     assert '<td style="text-align:left">&lt;a&amp;b&gt;</td>' in t and '<td style="text-align:right">0.333333</td>' in t
     assert '<td style="text-align:left">yes</td>' in t and "<td></td>" in t and "<caption>a caption</caption>" in t
+    assert '<th style="text-align:left">name</th>' in t and '<th style="text-align:right">f [Hz]</th>' in t
     long = html_table(["i"], [[i] for i in range(100)], max_rows=10)
     assert len(cells(long)) == 1 + 5 + 1 + 5 and "90 rows left out" in long
     assert human_header("psd_tip_x_m2_per_hz") == "psd tip x [m²/Hz]" and human_header("q2_low_rad") == "q2 low [rad]"

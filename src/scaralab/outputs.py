@@ -957,6 +957,8 @@ def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | 
                digits: int = 6, max_rows: int = 40) -> str:
     """An HTML table for a notebook (``_repr_html_``): units in the headers, text left, numbers right.
 
+    A column's heading is aligned like its cells (right when every cell is a number).
+
     Every result that holds a table shows it through this one function, so the
     tables of :class:`~scaralab.vibration.modal.ModalResult`, the FRF matrix, the
     pose maps, the cycle time and the studies look alike.  Text is escaped; a
@@ -985,7 +987,7 @@ def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | 
     Examples
     --------
     >>> t = html_table(["mode", "f [Hz]"], [[1, 1.0 / 3.0]])
-    >>> '<th style="text-align:left">f [Hz]</th>' in t, '<td style="text-align:right">0.333333</td>' in t
+    >>> '<th style="text-align:right">f [Hz]</th>' in t, '<td style="text-align:right">0.333333</td>' in t
     (True, True)
     """
     import html
@@ -1002,8 +1004,14 @@ def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | 
             return f'<td style="text-align:right">{float(v):.{digits}g}</td>'
         return f'<td style="text-align:left">{html.escape(str(v))}</td>'
 
-    head = "".join(f'<th style="text-align:left">{html.escape(str(h))}</th>' for h in header)
     rows = [list(r) for r in rows]
+
+    def numeric(j: int) -> bool:
+        vals = [r[j] for r in rows if j < len(r) and r[j] is not None]
+        return bool(vals) and all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in vals)
+
+    head = "".join(f'<th style="text-align:{"right" if numeric(j) else "left"}">{html.escape(str(h))}</th>'
+                   for j, h in enumerate(header))
     lines = ["<tr>" + "".join(cell(v) for v in row) + "</tr>" for row in rows]
     if len(lines) > max_rows:
         half = max(max_rows // 2, 1)
