@@ -199,12 +199,14 @@ def test_cli_export_csv_magnitude_phase_on_a_preset(tmp_path, capsys):
     (["--export", "h.csv", "--export-form", "polar"], "--export-form: must be one of"),
     (["--export", "h.csv", "--export-space", "modal"], "--export-space: must be one of"),
     (["--export-form", "magnitude-phase"], "--export-space, --export-form: only with --export"),
+    (["--export", "o/frequency_response.csv", "--out", "o"], "--export: o/frequency_response.csv is a file --out"),
 ])
 def test_cli_bad_export_is_one_line_exit_2(args, message, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
+    (tmp_path / "o").mkdir()
     code, stdout, err = run(["frf", *args], capsys)
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
-    assert not list(tmp_path.iterdir())
+    assert [p.name for p in tmp_path.rglob("*")] == ["o"]
 
 
 def test_cli_never_overwrites_a_file_it_did_not_write(tmp_path, capsys):

@@ -421,6 +421,9 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"--export-form: must be one of {', '.join(FRF_FORMS)} (got {export_form!r})")
         if export is None and (export_space is not None or export_form != "real-imag"):
             raise ConfigError("--export-space, --export-form: only with --export FILE")
+        if export is not None and out is not None and export.parent.resolve() == out.resolve() and \
+                export.name in ("frequency_response.csv", "frequency_response.png", "frequency_response.svg"):
+            raise ConfigError(f"--export: {export} is a file --out writes; choose another name")
         target = export_target(export, "--export", tuple(FRF_SUFFIXES))
         d = _out(out, "frequency_response")
         robot = load(config, robot_name)
