@@ -289,7 +289,7 @@ def system_state_space(system: Any, model: str = "", pose: dict | None = None) -
     --------
     >>> from scaralab.models.linear_system import LinearSystem
     >>> ss = system_state_space(LinearSystem([[2.0]], [[8.0]], dof_names=("q",)))
-    >>> ss.states, ss.inputs, [round(abs(p), 6) for p in ss.poles()]
+    >>> ss.states, ss.inputs, [round(float(abs(p)), 6) for p in ss.poles()]
     (('q', 'q_dot'), ('Q_q',), [2.0, 2.0])
     """
     a, b = system.state_space()
