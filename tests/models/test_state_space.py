@@ -55,6 +55,7 @@ def test_open_loop_response_is_the_receptance_and_poles_the_modes(robot, model):
     assert np.allclose(g[:, n:, n:], t @ h @ t.T, rtol=1e-8, atol=1e-14 * np.abs(h).max())
     # python-control: the same system, names and all
     sys_c = ss.to_control()
+    assert isinstance(sys_c, control.StateSpace) and list(sys_c.output_labels) == list(ss.outputs)
     assert list(sys_c.input_labels) == list(ss.inputs) and list(sys_c.state_labels) == list(ss.states)
     resp = np.moveaxis(sys_c.frequency_response(2 * np.pi * F_HZ).complex, -1, 0)
     assert np.allclose(resp, g, rtol=1e-9, atol=1e-14 * np.abs(g).max())
