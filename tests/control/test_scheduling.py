@@ -43,6 +43,9 @@ def test_mode_table_follows_the_first_mode_from_stretched_to_folded(robot, table
     assert np.allclose(w, [m.omega for m in modes[:2]], rtol=1e-4)
     assert np.allclose(z, [m.zeta for m in modes[:2]], rtol=1e-3)
     assert np.allclose(table.at(-q2)[0], w)  # the modes depend on |q2|
+    shown = table._repr_html_()  # the notebook table: a row per |q2| node, shortened to 41
+    assert "f1 [Hz]" in shown and "ζ2 [-]" in shown and shown.count("<tr>") == 1 + min(table.q2.size, 41)
+    assert f">{f[0]:.6g}<" in shown
 
 
 def test_scheduled_impulses_sum_to_one_and_follow_the_mode(table):

@@ -168,6 +168,16 @@ class ModeTable:
     zeta: np.ndarray
     participation: np.ndarray
 
+    def _repr_html_(self) -> str:
+        """Notebook view: frequency and damping ratio of each mode over |q2| (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        m = self.n_modes
+        head = ["|q2| [deg]", *[f"f{j + 1} [Hz]" for j in range(m)], *[f"ζ{j + 1} [-]" for j in range(m)]]
+        rows = [[float(np.degrees(q)), *(self.omega[i] / (2 * np.pi)).tolist(), *self.zeta[i].tolist()]
+                for i, q in enumerate(self.q2)]
+        return html_table(head, rows, "Closed-loop modes over the elbow angle, each followed along its branch")
+
     @property
     def n_modes(self) -> int:
         """Number of modes shaped (m)."""
