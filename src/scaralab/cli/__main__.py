@@ -2,4 +2,5 @@
 
 from scaralab.cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # importing the module (pytest --doctest-modules, pkgutil.walk_packages) runs nothing
+    raise SystemExit(main())
