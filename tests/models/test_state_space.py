@@ -106,6 +106,11 @@ def test_flexible_link_servo_model_and_closed_loop_refused_without_servo():
     assert cl.pose == {"q1_rad": 0.0, "q2_rad": 1.0, "z_m": -0.1}
     with pytest.raises(ConfigError, match="closed_loop: only the models with servo drives"):
         model_state_space(robot, "flexible-joint", opts, closed_loop=True)
+    # open loop of the bending-link arm: the servo removed exactly (a PD robot rebuilt with kp = kd = 0)
+    pd = Scara.paper().replace_path("link2.bending_stiffness", 2.0e4)
+    free = dataclasses.replace(pd, drives=dataclasses.replace(pd.drives, kp=(0.0, 0.0), kd=(0.0, 0.0)))
+    assert np.allclose(model_state_space(pd, "flexible-link-4dof", opts).a,
+                       system_state_space(build_system(free, "flexible-link-4dof", opts)).a, rtol=1e-12, atol=0)
 
 
 @pytest.fixture(scope="module")
