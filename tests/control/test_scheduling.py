@@ -102,6 +102,23 @@ def test_schedule_refuses_bad_inputs(robot, table):
         sc.scheduled_reference(robot, ref, "zvd", mode="sometimes", table=table)
 
 
+@pytest.mark.parametrize("regions", [0, sc.MAX_SCHEDULE_REGIONS + 1, 10**20])
+def test_schedule_region_count_is_bounded_before_any_work(robot, regions):
+    # 1e20 regions once reached np.linspace and ended in a traceback (the CLI fuzz test found it)
+    with pytest.raises(ConfigError, match="^regions: must be between 1 and"):
+        sc.shaper_schedule(robot, "zvd", regions=regions, table=None)
+
+
+def test_schedule_region_count_through_the_cli_is_one_line_exit_2():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "scaralab.cli", "shaper-schedule", "--regions", "99999999999999999999"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and out.stderr.strip().splitlines() == [
+        f"error: --regions: must be between 1 and {sc.MAX_SCHEDULE_REGIONS} (got 99999999999999999999)"]
+
+
 def test_quantise_rounds_to_the_cycle_and_keeps_the_sum():
     s = zvd(2 * math.pi * 4.37, 0.05)
     q, shift = sc.quantise(s, 1e-3)

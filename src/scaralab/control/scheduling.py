@@ -565,6 +565,11 @@ class ShaperSchedule:
         return "\n".join(lines) + "\n"
 
 
+#: Most |q2| regions a controller table may have: a motion controller's table of a few thousand rows at most
+#: (a finer table than the mode table it is read from adds nothing).
+MAX_SCHEDULE_REGIONS: int = 10_000
+
+
 def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller_cycle_s: float = 1e-3,
                     table: ModeTable | None = None) -> ShaperSchedule:
     """The pose-scheduled shaper of ``robot`` as a controller table over ``regions`` equal |q2| regions.
@@ -575,7 +580,7 @@ def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller
     kind : str
         One of :data:`~scaralab.control.shapers.SCHEDULABLE`.
     regions : int
-        Number of |q2| regions over [0.02, π − 0.02] rad (>= 1).
+        Number of |q2| regions over [0.02, π − 0.02] rad (1 .. :data:`MAX_SCHEDULE_REGIONS`).
     controller_cycle_s : float
         Controller cycle the impulse times are rounded to [s].
     table : ModeTable, optional
@@ -585,8 +590,8 @@ def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller
     ShaperSchedule
     """
     _check_kind(kind)
-    if regions < 1:
-        raise ConfigError(f"regions: must be >= 1 (got {regions})")
+    if not 1 <= regions <= MAX_SCHEDULE_REGIONS:
+        raise ConfigError(f"regions: must be between 1 and {MAX_SCHEDULE_REGIONS} (got {regions})")
     table = mode_table(robot) if table is None else table
     edges = np.linspace(table.q2[0], table.q2[-1], int(regions) + 1)
     centres = 0.5 * (edges[:-1] + edges[1:])
