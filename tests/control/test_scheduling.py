@@ -43,6 +43,9 @@ def test_mode_table_follows_the_first_mode_from_stretched_to_folded(robot, table
     assert np.allclose(w, [m.omega for m in modes[:2]], rtol=1e-4)
     assert np.allclose(z, [m.zeta for m in modes[:2]], rtol=1e-3)
     assert np.allclose(table.at(-q2)[0], w)  # the modes depend on |q2|
+    shown = table._repr_html_()  # the notebook table: a row per |q2| node, shortened to 41
+    assert "f1 [Hz]" in shown and "ζ2 [-]" in shown and shown.count("<tr>") == 1 + min(table.q2.size, 41)
+    assert f">{f[0]:.6g}<" in shown
 
 
 def test_scheduled_impulses_sum_to_one_and_follow_the_mode(table):
@@ -99,6 +102,23 @@ def test_schedule_refuses_bad_inputs(robot, table):
         sc.scheduled_reference(robot, ref, "zvd", mode="sometimes", table=table)
 
 
+@pytest.mark.parametrize("regions", [0, sc.MAX_SCHEDULE_REGIONS + 1, 10**20])
+def test_schedule_region_count_is_bounded_before_any_work(robot, regions):
+    # 1e20 regions once reached np.linspace and ended in a traceback (the CLI fuzz test found it)
+    with pytest.raises(ConfigError, match="^regions: must be between 1 and"):
+        sc.shaper_schedule(robot, "zvd", regions=regions, table=None)
+
+
+def test_schedule_region_count_through_the_cli_is_one_line_exit_2():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "scaralab.cli", "shaper-schedule", "--regions", "99999999999999999999"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and out.stderr.strip().splitlines() == [
+        f"error: --regions: must be between 1 and {sc.MAX_SCHEDULE_REGIONS} (got 99999999999999999999)"]
+
+
 def test_quantise_rounds_to_the_cycle_and_keeps_the_sum():
     s = zvd(2 * math.pi * 4.37, 0.05)
     q, shift = sc.quantise(s, 1e-3)
@@ -122,3 +142,5 @@ def test_controller_schedule_table(path, tmp_path):
         assert r["quantisation_s"] <= 0.5e-3
     csv = sched.to_csv().splitlines()
     assert csv[0].startswith("q2_low_rad,q2_high_rad") and len(csv) == 7
+    shown = sched._repr_html_()  # the notebook table
+    assert shown.count("<tr>") == 7 and "q2 low [rad]" in shown and "design freq [Hz]" in shown

@@ -51,6 +51,7 @@ from scaralab.control.policy import (DEFAULT_ROBUSTNESS_WINDOW_S, REPORT_QUICK_S
                                      REPORT_ROBUSTNESS_WINDOW_S, REPORT_SETTLE_WINDOW_S, ROBUSTNESS_RATIOS)
 from scaralab.control.plant import linearised_servo_system
 from scaralab.kinematics.closed_form import inverse
+from scaralab.outputs import html_table
 
 
 def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
@@ -300,6 +301,11 @@ class Comparison:
         if not self.mode_sensitivity:
             return None
         return max(self.mode_sensitivity, key=lambda k: max(abs(r - 1.0) for r in self.mode_sensitivity[k]))
+
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`table` (:func:`scaralab.outputs.html_table`)."""
+        head, rows = self.table()
+        return html_table(head, rows, f"Vibration suppression compared: {self.description}")
 
     def to_dict(self) -> dict:
         """JSON-ready: NaN as null; deviations below their resolution as null with

@@ -55,6 +55,7 @@ from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics.trajectory import STANDARD_CYCLE, TipTrajectory
 from scaralab.models.rigid_arm import mass_matrix
+from scaralab.outputs import html_table
 
 __all__ = [
     "CYCLE_BAND_MM", "JERK_TIME_S", "QUILL_LIMITS", "SEARCH_GRID", "REFINE_STEPS", "SPEED_MARGIN",
@@ -514,6 +515,11 @@ class CycleTimeComparison:
                          pct(None if u is None else u.rms_torque_fraction),
                          pct(None if u is None else u.peak_speed_fraction), ", ".join(r.limits_binding) or "—"])
         return head, rows
+
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`table` (:func:`scaralab.outputs.html_table`)."""
+        head, rows = self.table()
+        return html_table(head, rows, f"Shortest standard cycle of {self.robot_name} per method")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: one entry per method, and the best."""

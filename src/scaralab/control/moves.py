@@ -81,6 +81,7 @@ from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_CYCL
                                      DEFAULT_SETTLE_WINDOW_S, MAX_EXTENSIONS, MAX_SETTLE_WINDOW, SETTLE_LIMIT_S)
 import dataclasses
 from scaralab.control.preview import simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
+from scaralab.outputs import html_table, human_header
 
 # rest-to-rest time laws of scaralab.kinematics.trajectory ("constant" is not rest-to-rest)
 TIME_LAWS = tuple(law for law in _traj.TIME_LAWS if law != "constant")
@@ -462,6 +463,15 @@ class MoveResult:
                         "q_rad": self.q, "q_ref_rad": self.q_ref, "tau_nm": self.tau,
                         "deviation_mm": self.deviation_mm})
         return out
+
+    def _repr_html_(self) -> str:
+        """Notebook view: the move's measures (residual, settling, cycle time, tracking, torque)."""
+        d = self.to_dict(histories=False)
+        keys = [k for k in ("residual_amplitude_mm", "settling_time_s", "cycle_time_s", "max_tracking_error_mm")
+                if k in d]
+        rows = [[k, d[k]] for k in keys] + [["peak_torque_n_m", " / ".join(f"{v:.4g}" for v in d["peak_torque_nm"])]]
+        return html_table(["measure", "value"], [[human_header(k), v] for k, v in rows],
+                          f"Move: {self.label} ({self.controller}, {self.model})")
 
     def to_csv(self) -> str:
         """Histories as CSV text (one row per sample)."""

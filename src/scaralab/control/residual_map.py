@@ -53,6 +53,7 @@ from scaralab.control.policy import DEFAULT_CYCLE_DURATION_S
 from scaralab.control.scheduling import _check_kind, _elbow_history, mode_table, scheduled_reference
 from scaralab.control.shapers import convolve, Shaper, si
 from scaralab.kinematics.closed_form import forward
+from scaralab.outputs import csv_html
 
 __all__ = ["METHODS", "MOVE_LENGTH_M", "MapMove", "ResidualMap", "map_moves", "method_references", "residual_map",
            "evaluate_moves", "long_moves", "schedule_comparison"]
@@ -246,6 +247,10 @@ class ResidualMap:
                          "not_settled_moves": int(np.sum(~np.isfinite(st))),
                          "worst_below_resolution": bool(r[i] < self.resolution_mm)})
         return rows
+
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        return csv_html(self.to_csv(), f"Residual vibration over the workspace ({self.model}), per move and method")
 
     def to_dict(self) -> dict:
         """JSON-ready map: the per-method summary and the per-move table (unit-suffixed keys)."""

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 from scaralab.studies.uq import fit_pce, mc_statistics, saltelli_sobol
+from scaralab.outputs import html_table, human_header
 
 __all__ = ["StudyResult", "pareto_mask", "finish"]
 
@@ -191,6 +192,13 @@ class StudyResult:
                 row[o] = float(ds[o].values[tuple(ix)])
             rows.append(row)
         return rows
+
+    def _repr_html_(self) -> str:
+        """Notebook view: the Pareto set (:meth:`pareto_table`; :func:`scaralab.outputs.html_table`)."""
+        rows = self.pareto_table()
+        head = list(rows[0]) if rows else [v.path for v in self.spec.variables]
+        return html_table([human_header(h) for h in head], [[r[h] for h in head] for r in rows],
+                          f"Pareto set of the study: {len(rows)} members shown; {self.n_invalid} invalid variants")
 
     def to_dict(self) -> dict:
         """JSON-ready summary: counts, the range of every output, the Pareto set, the UQ statistics."""

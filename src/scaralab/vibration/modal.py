@@ -21,6 +21,7 @@ import numpy as np
 from scaralab.vibration.damping import damping_of
 from scaralab.vibration.eigen import _fix_sign, _pivot, generalized_eigh
 from scaralab.models.linear_system import LinearSystem
+from scaralab.outputs import html_table
 
 __all__ = ["ModalResult", "modal_analysis", "generalized_eigh", "unit_first", "dynamic_matrix_eigen", "pole_rows",
            "UNDAMPED_PROBLEM", "POLES_PROBLEM"]
@@ -230,6 +231,16 @@ class ModalResult:
             "stiffness_matrix_n_m_rad": s.stiffness_matrix.tolist(),
             "damping_matrix_n_m_s_rad": s.damping_matrix.tolist(),
         }
+
+    def _repr_html_(self) -> str:
+        """Notebook view: one row per mode, frequencies, modal mass, damping and shape (:func:`scaralab.outputs.html_table`)."""
+        s = self.system
+        head = ["mode", "f [Hz]", "ω [rad/s]", "modal mass [-, shape 1st comp. = 1]", "modal damping ratio [-]",
+                *[f"φ {nm} [{u}/{s.dof_units[0]}]" for nm, u in zip(s.dof_names, s.dof_units)]]
+        rows = [[j + 1, float(self.freq_hz[j]), float(self.natural_frequencies[j]), float(self.modal_mass[j]),
+                 float(self.modal_damping_ratios[j]), *[float(v) for v in self.mode_shapes[:, j]]]
+                for j in range(s.n)]
+        return html_table(head, rows, f"Modes of {s.name} (undamped problem K φ = λ M φ)")
 
     def plot(self, ax=None):
         """Fig. 12 of [1]: each mode drawn as the deformed arm over the undeformed one.

@@ -28,6 +28,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.models.linear_system import LinearSystem
 from scaralab.vibration.modal import modal_analysis, ModalResult
+from scaralab.outputs import html_table
 
 __all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MARGIN_DEFINITION", "STATUS_OK", "STATUS_INSIDE"]
 
@@ -126,6 +127,13 @@ class ResonanceResult:
             out.append([int(j + 1), float(self.natural_hz[j]), float(self.excitation_hz[e]), int(self.harmonics[h]),
                         float(self.exciting_hz[e, h]), 100.0 * float(self.margin[j, e, h])])
         return out
+
+    def _repr_html_(self) -> str:
+        """Notebook view: each mode's nearest excitation and its margin (:func:`scaralab.outputs.html_table`)."""
+        rows = [[c["mode"], c["natural_frequency_hz"], c["excitation_hz"], c["harmonic"], c["exciting_frequency_hz"],
+                 100.0 * c["margin"], c["side"], c["status"]] for c in self.closest()]
+        return html_table(["mode", "f_n [Hz]", "f_e [Hz]", "harmonic", "h f_e [Hz]", "margin [%]", "side", "status"],
+                          rows, f"Resonance check of {self.model}: band ±{100 * self.band:g} %")
 
     def to_dict(self) -> dict:
         """JSON-ready check.

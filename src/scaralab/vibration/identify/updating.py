@@ -34,6 +34,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError, MeasurementError
 from scaralab.vibration.identify.model import IDENTIFY_MODELS, model_modes, model_tip_frf, mode_mac, pair_modes
+from scaralab.outputs import csv_html
 
 __all__ = [
     "PARAMETERS",
@@ -338,6 +339,11 @@ class IdentificationResult:
             out["payload_mass_kg"] = self.value("payload.mass")
             out["payload_offset_m"] = self.value("payload.offset")
         return out
+
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`parameters_csv`: each fitted parameter with its start, estimate and std."""
+        return csv_html(self.parameters_csv(), f"Identified parameters ({self.model}, objective {self.objective}): "
+                        f"{len(self.poses)} poses, residual RMS {self.residual_rms:.3g}")
 
     def to_csv(self) -> str:
         """One row per pose and measured mode: measured, model before and after, MAC."""
