@@ -13,7 +13,6 @@ import typer
 
 from scaralab.errors import ConfigError
 import io
-import numpy as np
 
 __all__ = [
     "ConfigOption",
@@ -176,6 +175,8 @@ def emit(data: dict[str, Any], as_json: bool, table: Any = None) -> None:
 def _short(v: Any) -> str:
     """A table cell: numbers with 6 significant digits (non-finite ones as nan/inf); a long list is
     cut between two items (never inside a number) and says how many items it has."""
+    import numpy as np  # local: start-up (numpy loads when the command runs)
+
     if isinstance(v, (np.floating, float)) and not isinstance(v, bool):
         return f"{float(v):.6g}"
     if isinstance(v, np.ndarray):

@@ -11,7 +11,6 @@ from scaralab.cli.common import (MAX_FREQUENCY_HZ, ConfigOption, RobotOption, Js
                                  out_dir, progress, quill_z)
 import io
 import math
-import numpy as np
 
 __all__ = ["register", "parse_floats", "MAX_GRID", "MAX_Q2_POINTS"]
 
@@ -63,6 +62,8 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab modal-map --model flexible-joint --grid 81 --excitation-hz 2,4 --out out/map
         """
+        import numpy as np  # local: start-up (numpy loads when the command runs)
+
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
         from scaralab.models.registry import ModelOptions, build_system  # local: start-up (the command's numerics load when it runs)
         from scaralab.vibration.damping import damping_of  # local: start-up (the command's numerics load when it runs)
@@ -157,6 +158,8 @@ def _principal_compliance(robot, sweep, model, z=0.0):
 
 def _write_outputs(directory, sweep, fmap) -> None:
     """The CSV tables and figures of the map, written atomically into the ``--out`` folder."""
+    import numpy as np  # local: start-up (numpy loads when the command runs)
+
     def csv(table, **kw) -> str:
         buf = io.StringIO()
         np.savetxt(buf, table, delimiter=",", comments="", **kw)

@@ -14,7 +14,6 @@ import typer
 
 from scaralab.cli.common import (MAX_COORDINATE_M, MAX_DURATION_S, MIN_DURATION_S, ConfigOption, RobotOption, JsonOption, OutOption, PrintedOption, bounded, count,
                                 emit, finite, load, out_dir, parse_pair, progress)
-import numpy as np
 
 __all__ = ["register"]
 
@@ -326,6 +325,7 @@ def register(app: typer.Typer) -> None:
             data["files"] = files
             emit(data, True)
             return
+        import numpy as np  # local: start-up (numpy loads when the command runs)
 
         def peak(v: Any) -> float:
             v = np.asarray(v, dtype=float)

@@ -21,7 +21,6 @@ from scaralab.cli.common import (MAX_ANGLE_DEG, MAX_DURATION_S, MAX_FORCE_N, MAX
                                 ConfigOption, RobotOption, JsonOption, ModelOption, OutOption, PrintedOption, bounded, count, emit,
                                 finite, load, note, out_dir, quill_z)
 import math
-import numpy as np
 
 __all__ = ["register"]
 
@@ -287,6 +286,8 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab response --freq-hz 0.25 --t-end 30 --out resp
         """
+        import numpy as np  # local: start-up (numpy loads when the command runs)
+
         from scaralab.vibration.modal import modal_analysis  # local: start-up (the command's numerics load when it runs)
         from scaralab.vibration.time_response import (DEFAULT_EXCITATION_FRACTION, forced_response, free_response, harmonic_load, harmonic_response, history_load,
                                 reference_response, time_grid)  # local: start-up (the command's numerics load when it runs)
@@ -452,6 +453,8 @@ def register(app: typer.Typer) -> None:
         rows = [[nm, ", ".join(f"{p:.5g}" for p in pk)] for nm, pk in main.peaks_hz().items()]
         caption = _finish(data, robot, main.linear_validity)
         if out is not None:
+            import numpy as np  # local: start-up (numpy loads when the command runs)
+
             from scaralab.plotting.vibration import plot_frequency_response  # local: start-up (the command's numerics load when it runs)
 
             names = [f"amplitude_{nm}_{u}" for nm, u in zip(system.dof_names, system.dof_units)]
