@@ -56,7 +56,6 @@ from pathlib import Path
 from typing import Any, Iterable, Iterator
 
 from scaralab.errors import Interrupted, OutputError
-import numpy as np
 from scaralab import __version__
 import csv
 import html
@@ -981,6 +980,8 @@ def to_jsonable(obj: Any, path: str = "", found: list[str] | None = None) -> Any
     Any
         An object ``json.dumps(..., allow_nan=False)`` accepts.
     """
+    import numpy as np  # local: heavy (numpy: this module is imported when the command line starts)
+
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v, f"{path}.{k}" if path else str(k), found) for k, v in obj.items()}
     if isinstance(obj, np.ndarray) and obj.dtype.kind in "biuf":

@@ -7,8 +7,7 @@ from typing import Annotated, Optional
 import typer
 
 from scaralab.cli.common import ConfigOption, RobotOption, JsonOption, OutOption, console, emit, finite, load, out_dir, parse_pair, progress
-from scaralab.control.cycle_time import CYCLE_BAND_MM, SHAPER_METHODS
-from scaralab.control.cycles import DEFAULT_BLEND
+from scaralab.control.policy import CYCLE_BAND_MM, DEFAULT_BLEND, SHAPER_METHODS
 
 __all__ = ["register"]
 

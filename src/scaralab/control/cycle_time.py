@@ -49,7 +49,7 @@ from scaralab.control.limits import LimitUsage, limit_usage
 from scaralab.control.motion import MotionLimits, MotionProfile, plan_point_to_point
 from scaralab.control.moves import MovePlan, MoveResult, ToolReference, run_moves
 from scaralab.control.plant import JointReference, check_integration_cost
-from scaralab.control.policy import DEFAULT_PREVIEW_HORIZON
+from scaralab.control.policy import CYCLE_BAND_MM, DEFAULT_PREVIEW_HORIZON, SHAPER_METHODS
 from scaralab.control.shapers import Shaper, design_shaper, shape_signal
 from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
@@ -63,8 +63,6 @@ __all__ = [
     "compare_cycle_times", "SHAPER_METHODS",
 ]
 
-#: default settling band [mm]: ±0.01 mm, the repeatability class of industrial SCARAs
-CYCLE_BAND_MM = 0.01
 #: ramp time of the jerk limit: jerk = acceleration / JERK_TIME_S [s]
 JERK_TIME_S = 0.02
 #: the planned speed stays this fraction of the joint's maximum speed (room for the servo's corrections)
@@ -78,8 +76,6 @@ SEARCH_GRID = tuple(float(x) for x in np.geomspace(0.05, 2.0, 9))
 REFINE_STEPS = 6
 #: residual window after each horizontal move [s] (the record is extended to prove settling)
 CYCLE_SETTLE_WINDOW_S = 0.6
-#: suppression methods the comparison runs by default
-SHAPER_METHODS = ("none", "zv", "zvd", "ei")
 _DT = 1e-3  # reference sample step [s]
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 

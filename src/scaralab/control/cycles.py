@@ -25,14 +25,13 @@ from typing import Any
 import numpy as np
 
 from scaralab.control.motion import MotionLimits, MotionProfile, plan_point_to_point
+from scaralab.control.policy import DEFAULT_BLEND
 from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics.trajectory import STANDARD_CYCLE
 
 __all__ = ["CyclePlan", "DEFAULT_BLEND", "plan_arch_cycle", "standard_cycle_points"]
 
-#: default arch blending: the horizontal move starts when the quill is at 80 % of the lift height
-DEFAULT_BLEND = 0.8
 
 
 def standard_cycle_points(robot: Any, *, center: Any = None, direction: float = math.pi / 2) -> tuple[

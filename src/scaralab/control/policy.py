@@ -28,6 +28,9 @@ __all__ = [
     "REPORT_WINDOW_BOUNDS_S",
     "REPORT_QUICK_WINDOW_BOUNDS_S",
     "REPORT_ROBUSTNESS_WINDOW_S",
+    "CYCLE_BAND_MM",
+    "SHAPER_METHODS",
+    "DEFAULT_BLEND",
 ]
 
 DEFAULT_BAND_MM = 0.02  # settling band half-width [mm], about a catalogue SCARA's repeatability
@@ -53,3 +56,8 @@ REPORT_WINDOW_PERIODS = 10.0
 REPORT_WINDOW_BOUNDS_S = (0.5, REPORT_SETTLE_WINDOW_S + 1.0)
 REPORT_QUICK_WINDOW_BOUNDS_S = (0.3, REPORT_QUICK_SETTLE_WINDOW_S)
 REPORT_ROBUSTNESS_WINDOW_S = 0.6  # the report's robustness window [s]
+# the cycle-time defaults (scaralab.control.cycle_time, .cycles), here so `scaralab --help` states them without
+# importing the motion planner (ruckig) and numpy
+CYCLE_BAND_MM = 0.01  # default settling band [mm]: ±0.01 mm, the repeatability class of industrial SCARAs
+SHAPER_METHODS = ("none", "zv", "zvd", "ei")  # suppression methods the cycle-time comparison runs by default
+DEFAULT_BLEND = 0.8  # arch blending: the horizontal move starts when the quill is at 80 % of the lift height
