@@ -36,7 +36,8 @@ from scaralab.errors import ConfigError
 from scaralab.control.plant import (FEEDFORWARDS, ArmPlant, JointReference, ReferenceTable, _reference_rows,
                                     _rest_state, fastest_pole)
 
-__all__ = ["DEFAULT_BATCH_STEP_S", "BatchRun", "simulate_moves", "residual_amplitudes", "batch_resolution"]
+__all__ = ["DEFAULT_BATCH_STEP_S", "BatchRun", "simulate_moves", "residual_amplitudes", "batch_resolution",
+           "batch_resolutions", "check_step", "record_length"]
 
 DEFAULT_BATCH_STEP_S = 1e-3  # RK4 step of the batched moves [s] (the reference sample step)
 MAX_STEP_POLE = 1.0  # largest h |lambda| accepted (RK4 is stable to 2.78; accuracy asks for less)
@@ -54,11 +55,14 @@ class BatchRun:
         (q, θm, q', θm') [rad, rad/s] per move.
     step_s : float
         RK4 step [s].
+    tau : ndarray, shape (n, B, 2), or None
+        Servo torques [N m, link side] at the output samples (``simulate_moves(..., torques=True)``).
     """
 
     t: np.ndarray
     state: np.ndarray
     step_s: float
+    tau: np.ndarray | None = None
 
     @property
     def q(self) -> np.ndarray:
@@ -78,7 +82,7 @@ def _check_refs(references: list) -> tuple[float, float, int]:
 
 
 def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: str = "rigid",
-                   step: float = DEFAULT_BATCH_STEP_S, dt_out: float | None = None) -> BatchRun:
+                   step: float = DEFAULT_BATCH_STEP_S, dt_out: float | None = None, torques: bool = False) -> BatchRun:
     """Integrate B moves of the servo-driven arm together (module docstring).
 
     Parameters
@@ -95,10 +99,14 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         RK4 step [s]; the output step must be a multiple of it.
     dt_out : float, optional
         Output step [s] (default: the references' sample step).
+    torques : bool
+        Also return the servo torques at the output samples (``BatchRun.tau``).
 
     Returns
     -------
     BatchRun
+        Each move's samples are those it has alone: the arithmetic of one move does not depend on the
+        others of the batch, nor on ``t_end`` (tested bit for bit).
 
     Raises
     ------
@@ -119,35 +127,39 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         raise ConfigError(f"step: must be > 0 s and divide the output step {dt_out:g} s (got {step!r})")
     if not (math.isfinite(t_end) and t_end > t0):
         raise ConfigError(f"t_end: must be > the reference start {t0:g} s (got {t_end:g})")
-    # the fastest pole depends on |q2| only: check each arm on the elbow angles (to 0.05 rad) the moves start and end at
-    poses: dict[int, tuple[Any, set]] = {}
-    for robot, ref in zip(robots, references):
-        entry = poses.setdefault(id(robot), (robot, set()))
-        entry[1].update({round(abs(float(ref.q[0, 1])) / 0.05), round(abs(float(ref.q[-1, 1])) / 0.05)})
-    for robot, q2s in poses.values():
-        lam = max(fastest_pole(robot, 0.0, 0.05 * v) for v in q2s)
-        if not h * lam <= MAX_STEP_POLE:
-            raise ConfigError(f"step: {h:g} s is too long for the arm's fastest closed-loop pole {lam:.3g} rad/s "
-                              f"(h |lambda| must be <= {MAX_STEP_POLE:g})")
+    check_step(robots, references, h)
     rows = np.empty((n_grid, nb, 6))
-    cache: dict[int, np.ndarray] = {}
+    cache: dict[tuple[int, int], np.ndarray] = {}  # the rows depend on the arm too (the feedforward)
     for b, (robot, ref) in enumerate(zip(robots, references)):
-        data = cache.get(id(ref))
+        data = cache.get((id(robot), id(ref)))
         if data is None:
-            data = cache[id(ref)] = _reference_rows(robot, ref, feedforward, True)
+            data = cache[(id(robot), id(ref))] = _reference_rows(robot, ref, feedforward, True)
         rows[: ref.t.size, b] = data
         rows[ref.t.size:, b] = data[-1]
     table = ReferenceTable(t0 + dt * np.arange(n_grid), rows)
+    # a move is held at its own last row from its own end on, exactly as when it runs alone (interpolating
+    # between two equal padded rows may differ from them in the last bit)
+    last = np.array([ref.t.size - 1 for ref in references], dtype=float)
+    final = rows[last.astype(int), np.arange(nb)]
+    held = bool(np.any(last < n_grid - 1))
+
+    def refs_at(tt: float) -> np.ndarray:
+        r = table(tt)
+        if held:
+            done = (tt - table.t0) / table.dt >= last
+            if done.any():
+                r = np.where(done[:, None], final, r)
+        return r
+
     plant = ArmPlant(robots)
     every = int(round(ratio))
-    n_steps = int(math.ceil((t_end - t0) / h - 1e-9))
-    n_steps += (-n_steps) % every
+    n_steps = _n_steps(t0, t_end, h, every)
     st = _rest_state(rows[0])
     out = np.empty((n_steps // every + 1, nb, 8))
     out[0] = st
 
     def f(tt: float, s: np.ndarray) -> np.ndarray:
-        return plant.derivative(s, plant.servo_torque(s, table(tt)))
+        return plant.derivative(s, plant.servo_torque(s, refs_at(tt)))
 
     for k in range(n_steps):
         t = t0 + k * h
@@ -158,7 +170,67 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         st = st + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if (k + 1) % every == 0:
             out[(k + 1) // every] = st
-    return BatchRun(t0 + dt_out * np.arange(out.shape[0]), out, h)
+    t_out = t0 + dt_out * np.arange(out.shape[0])
+    tau = plant.servo_torque(out, np.stack([refs_at(float(tt)) for tt in t_out])) if torques else None
+    return BatchRun(t_out, out, h, tau)
+
+
+def _n_steps(t0: float, t_end: float, h: float, every: int) -> int:
+    """RK4 steps of a run from ``t0`` to ``t_end`` [s] at step ``h``, a multiple of ``every`` (the output stride)."""
+    n = int(math.ceil((t_end - t0) / h - 1e-9))
+    return n + (-n) % every
+
+
+def record_length(t0: float, t_end: float, step: float, dt_out: float) -> int:
+    """Output samples of :func:`simulate_moves` from ``t0`` to ``t_end`` (the same count for any batch).
+
+    Parameters
+    ----------
+    t0, t_end : float
+        Start and final time [s].
+    step : float
+        RK4 step [s].
+    dt_out : float
+        Output step [s] (a multiple of ``step``).
+
+    Returns
+    -------
+    int
+        Number of output samples (the first at ``t0``).
+    """
+    every = int(round(dt_out / step))
+    return _n_steps(t0, t_end, step, every) // every + 1
+
+
+def check_step(robots: Any, references: list, step: float) -> None:
+    """Refuse a step too long for the fastest closed-loop pole of an arm at its moves' start and end poses.
+
+    Parameters
+    ----------
+    robots : Scara or list of Scara
+        One arm for every move, or one per move.
+    references : list of JointReference
+        The moves.
+    step : float
+        RK4 step [s].
+
+    Raises
+    ------
+    ConfigError
+        When h |λ| > :data:`MAX_STEP_POLE` for some arm (:func:`scaralab.control.plant.fastest_pole`).
+    """
+    robots = list(robots) if isinstance(robots, (list, tuple)) else [robots] * len(references)
+    h = float(step)
+    # the fastest pole depends on |q2| only: check each arm on the elbow angles (to 0.05 rad) the moves start and end at
+    poses: dict[int, tuple[Any, set]] = {}
+    for robot, ref in zip(robots, references):
+        entry = poses.setdefault(id(robot), (robot, set()))
+        entry[1].update({round(abs(float(ref.q[0, 1])) / 0.05), round(abs(float(ref.q[-1, 1])) / 0.05)})
+    for robot, q2s in poses.values():
+        lam = max(fastest_pole(robot, 0.0, 0.05 * v) for v in q2s)
+        if not h * lam <= MAX_STEP_POLE:
+            raise ConfigError(f"step: {h:g} s is too long for the arm's fastest closed-loop pole {lam:.3g} rad/s "
+                              f"(h |lambda| must be <= {MAX_STEP_POLE:g})")
 
 
 def residual_amplitudes(robot: Any, run: BatchRun, targets: Any, reference_end: Any, window: float) -> np.ndarray:
@@ -213,11 +285,51 @@ def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, 
     float
         (a + b) ε1 + b ε2 [m], ε_j = 16/15 max |q_j(h) − q_j(h/2)| over the sample.
     """
+    return batch_resolutions([robot], [references], [t_end], [run], sample, feedforward)[0]
+
+
+def batch_resolutions(robots: list, references: list, t_ends: list, runs: list, sample: int = 8,
+                      feedforward: str = "rigid") -> list[float]:
+    """:func:`batch_resolution` of several groups of moves (one arm each), their half-step runs integrated together.
+
+    Each group's value is the one :func:`batch_resolution` gives it alone (a move's arithmetic does not
+    depend on the batch).
+
+    Parameters
+    ----------
+    robots : list of Scara, length G
+        The arm of each group.
+    references : list of list of JointReference, length G
+        The references of each group's run.
+    t_ends : list of float, length G
+        Each group's final time [s].
+    runs : list of BatchRun, length G
+        Each group's run (its own record: :func:`record_length` samples).
+    sample : int
+        Moves of each group re-run at half the step (evenly picked).
+    feedforward : str
+
+    Returns
+    -------
+    list of float
+        (a + b) ε1 + b ε2 [m] per group, ε_j = 16/15 max |q_j(h) − q_j(h/2)| over its sample.
+    """
     from scaralab.control.settling import tip_resolution
 
-    idx = np.unique(np.linspace(0, len(references) - 1, min(sample, len(references))).round().astype(int))
-    fine = simulate_moves(robot, [references[i] for i in idx], t_end, feedforward=feedforward, step=0.5 * run.step_s,
-                          dt_out=float(run.t[1] - run.t[0]))
-    m = min(fine.t.size, run.t.size)
-    err = 16.0 / 15.0 * np.abs(fine.q[:m] - run.q[:m, idx]).max(axis=(0, 1))
-    return float(tip_resolution(robot, float(err[0]), float(err[1])))
+    picks, fine_robots, fine_refs = [], [], []
+    for robot, refs in zip(robots, references):
+        idx = np.unique(np.linspace(0, len(refs) - 1, min(sample, len(refs))).round().astype(int))
+        picks.append(idx)
+        fine_robots += [robot] * idx.size
+        fine_refs += [refs[i] for i in idx]
+    h = 0.5 * runs[0].step_s
+    dt_out = float(runs[0].t[1] - runs[0].t[0])
+    fine = simulate_moves(fine_robots, fine_refs, max(t_ends), feedforward=feedforward, step=h, dt_out=dt_out)
+    out, lo = [], 0
+    for robot, idx, t_end, run in zip(robots, picks, t_ends, runs):
+        n_fine = record_length(float(fine.t[0]), t_end, h, dt_out)
+        m = min(n_fine, run.t.size)
+        err = 16.0 / 15.0 * np.abs(fine.q[:m, lo:lo + idx.size] - run.q[:m, idx]).max(axis=(0, 1))
+        out.append(float(tip_resolution(robot, float(err[0]), float(err[1]))))
+        lo += idx.size
+    return out

@@ -47,7 +47,7 @@ import numpy as np
 from scaralab.errors import ConfigError, ScaraError
 
 __all__ = ["METHODS", "MOVE_LENGTH_M", "MapMove", "ResidualMap", "map_moves", "method_references", "residual_map",
-           "evaluate_moves", "long_moves", "schedule_comparison"]
+           "residual_maps", "evaluate_moves", "evaluate_moves_many", "long_moves", "schedule_comparison"]
 
 METHODS = ("unshaped", "start", "end", "centre", "si", "scheduled")
 MOVE_LENGTH_M = 0.3  # the standard cycle's horizontal stroke [m]
@@ -141,7 +141,8 @@ def _si_cached(cache: dict, lo: float, hi: float, zeta: float) -> Any:
     return Shaper(s.amplitudes, s.times / hi, "si", (math.sqrt(lo * hi),), (zeta,))
 
 
-def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache: dict | None = None) -> dict:
+def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache: dict | None = None,
+                      methods: tuple[str, ...] = METHODS) -> dict:
     """The shaped tool reference of every method for one move.
 
     Parameters
@@ -154,11 +155,13 @@ def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache
         The dominant mode over |q2| (:func:`scaralab.control.scheduling.mode_table`).
     si_cache : dict, optional
         Cache of normalised SI shapers (shared across moves).
+    methods : tuple of str
+        The methods wanted (default all of :data:`METHODS`).
 
     Returns
     -------
     dict
-        Method -> (ToolReference, Shaper in force at the end).
+        Method -> (ToolReference, Shaper in force at the end), for each of ``methods``.
     """
     from scaralab.control.moves import shape_reference
     from scaralab.control.scheduling import _elbow_history, scheduled_reference
@@ -173,15 +176,19 @@ def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache
     fixed = {"start": (w[0], z[0]), "end": (w[-1], z[-1]), "centre": (centre, z_centre)}
     out = {"unshaped": (move.ref, Shaper.identity())}
     for name, (wi, zi) in fixed.items():
-        s = table.shaper(kind, wi, zi)
-        out[name] = (shape_reference(move.ref, s), s)
-    cache = {} if si_cache is None else si_cache
-    parts = [_si_cached(cache, centre[j] * math.exp(-half[j]), centre[j] * math.exp(half[j]), float(np.mean(z[:, j])))
-             for j in range(w.shape[1])]
-    s = convolve(*parts) if len(parts) > 1 else parts[0]
-    out["si"] = (shape_reference(move.ref, s), s)
-    cmd = scheduled_reference(robot, move.ref, kind, branch=move.branch, table=table)
-    out["scheduled"] = (cmd, cmd.shaper)
+        if name in methods:
+            s = table.shaper(kind, wi, zi)
+            out[name] = (shape_reference(move.ref, s), s)
+    if "si" in methods:
+        cache = {} if si_cache is None else si_cache
+        parts = [_si_cached(cache, centre[j] * math.exp(-half[j]), centre[j] * math.exp(half[j]),
+                            float(np.mean(z[:, j])))
+                 for j in range(w.shape[1])]
+        s = convolve(*parts) if len(parts) > 1 else parts[0]
+        out["si"] = (shape_reference(move.ref, s), s)
+    if "scheduled" in methods:
+        cmd = scheduled_reference(robot, move.ref, kind, branch=move.branch, table=table)
+        out["scheduled"] = (cmd, cmd.shaper)
     return out
 
 
@@ -247,6 +254,35 @@ class ResidualMap:
                          "worst_below_resolution": bool(r[i] < self.resolution_mm)})
         return rows
 
+    def statistics(self, method: str) -> dict:
+        """The residual of one method over the mapped moves: max, mean, 95th percentile [mm], worst settling [s].
+
+        Parameters
+        ----------
+        method : str
+            One of :attr:`methods`.
+
+        Returns
+        -------
+        dict
+            ``residual_max_mm``, ``residual_mean_mm``, ``residual_p95_mm`` (linear interpolation between
+            moves, :func:`numpy.nanpercentile`), ``settling_max_s`` (NaN when no move is proved settled),
+            ``not_settled_moves`` and ``moves``.
+
+        Raises
+        ------
+        ConfigError
+            For a method that is not in the map.
+        """
+        if method not in self.methods:
+            raise ConfigError(f"method: the map has {', '.join(self.methods)} (got {method!r})")
+        m = self.methods.index(method)
+        r, st = self.residual_mm[m], self.settling_s[m]
+        return {"residual_max_mm": float(np.nanmax(r)), "residual_mean_mm": float(np.nanmean(r)),
+                "residual_p95_mm": float(np.nanpercentile(r, 95.0)),
+                "settling_max_s": float(np.nanmax(st)) if np.any(np.isfinite(st)) else math.nan,
+                "not_settled_moves": int(np.sum(~np.isfinite(st))), "moves": int(r.size)}
+
     def to_dict(self) -> dict:
         """JSON-ready map: the per-method summary and the per-move table (unit-suffixed keys)."""
         return {"model": self.model, "shaper_type": self.kind, "move_length_m": MOVE_LENGTH_M,
@@ -295,6 +331,20 @@ class ResidualMap:
         return plot_residual_map(self, ax, method)
 
 
+def _check_options(kind: str, methods: tuple, window: float, band_mm: float) -> None:
+    """Refuse a shaper type, method, window [s] or band [mm] outside its range (naming the parameter)."""
+    from scaralab.control.scheduling import _check_kind
+
+    _check_kind(kind)
+    for m in methods:
+        if m not in METHODS:
+            raise ConfigError(f"methods: must be among {', '.join(METHODS)} (got {m!r})")
+    if not (math.isfinite(window) and window > 0):
+        raise ConfigError(f"window: must be > 0 s (got {window!r})")
+    if not (math.isfinite(band_mm) and band_mm > 0):
+        raise ConfigError(f"band_mm: must be > 0 mm (got {band_mm!r})")
+
+
 def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: float = 0.5, window: float = 1.0,
                  band_mm: float = 0.02, branches: tuple[str, ...] = BRANCHES, step: float | None = None,
                  methods: tuple[str, ...] = METHODS, on_progress: Any = None) -> ResidualMap:
@@ -325,16 +375,7 @@ def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: floa
     -------
     ResidualMap
     """
-    from scaralab.control.scheduling import _check_kind
-
-    _check_kind(kind)
-    for m in methods:
-        if m not in METHODS:
-            raise ConfigError(f"methods: must be among {', '.join(METHODS)} (got {m!r})")
-    if not (math.isfinite(window) and window > 0):
-        raise ConfigError(f"window: must be > 0 s (got {window!r})")
-    if not (math.isfinite(band_mm) and band_mm > 0):
-        raise ConfigError(f"band_mm: must be > 0 mm (got {band_mm!r})")
+    _check_options(kind, methods, window, band_mm)
     say = on_progress or (lambda _text: None)
     say("moves")
     moves = map_moves(robot, grid, duration, branches)
@@ -359,37 +400,125 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
     ResidualMap
         One column per move.
     """
+    return evaluate_moves_many([robot], [moves], kind=kind, duration=duration, window=window, band_mm=band_mm,
+                               step=step, methods=methods, on_progress=on_progress)[0]
+
+
+def residual_maps(robots: list, grid: int = 9, *, kinds: Any = "zvd", duration: float = 0.5, window: float = 1.0,
+                  band_mm: float = 0.02, branches: tuple[str, ...] = BRANCHES, step: float | None = None,
+                  methods: Any = METHODS) -> list[ResidualMap]:
+    """:func:`residual_map` of several arms, every move of every arm in one batched simulation.
+
+    Each map is the one :func:`residual_map` gives that arm alone, bit for bit (a move's arithmetic
+    does not depend on the others in the batch; each arm keeps its own record and resolution).
+
+    Parameters
+    ----------
+    robots : list of Scara, length R
+    grid : int
+        Points per side of each map's grid.
+    kinds : str or list of str
+        Shaper type of the fixed and scheduled methods, one for all or one per arm.
+    duration, window, band_mm, branches, step
+        As :func:`residual_map` ([s], [s], [mm], -, [s]).
+    methods : tuple of str, or list of tuple of str
+        Methods, one tuple for all or one per arm.
+
+    Returns
+    -------
+    list of ResidualMap
+        One per arm.
+    """
+    kinds = [kinds] * len(robots) if isinstance(kinds, str) else list(kinds)
+    methods = [tuple(methods)] * len(robots) if methods and isinstance(methods[0], str) else [tuple(m) for m in methods]
+    if not (len(kinds) == len(methods) == len(robots) and robots):
+        raise ConfigError("robots: need at least one arm, and one shaper type and method tuple for all or per arm")
+    for k, m in zip(kinds, methods):
+        _check_options(k, m, window, band_mm)
+    moves = [map_moves(r, grid, duration, branches) for r in robots]
+    return evaluate_moves_many(robots, moves, kind=kinds, duration=duration, window=window, band_mm=band_mm,
+                               step=step, methods=methods)
+
+
+def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duration: float = 0.5, window: float = 1.0,
+                        band_mm: float = 0.02, step: float | None = None, methods: Any = METHODS,
+                        on_progress: Any = None) -> list[ResidualMap]:
+    """:func:`evaluate_moves` of several arms, each with its moves: one batched simulation for all.
+
+    Parameters
+    ----------
+    robots : list of Scara, length R
+    moves : list of list of MapMove, length R
+        The moves of each arm.
+    kind : str or list of str
+        Shaper type, one for all arms or one per arm.
+    duration, window, band_mm, step, on_progress
+        As :func:`residual_map` ([s], [s], [mm], [s], -).
+    methods : tuple of str, or list of tuple of str
+        Methods, one tuple for all arms or one per arm.
+
+    Returns
+    -------
+    list of ResidualMap
+        One per arm, each equal to :func:`evaluate_moves` of that arm alone.
+    """
     from scaralab.control import settling as _settle
-    from scaralab.control.batch import DEFAULT_BATCH_STEP_S, batch_resolution, residual_amplitudes, simulate_moves
+    from scaralab.control.batch import (DEFAULT_BATCH_STEP_S, BatchRun, batch_resolutions, record_length,
+                                        residual_amplitudes, simulate_moves)
     from scaralab.control.moves import joint_reference
     from scaralab.control.plant import linearised_servo_system
     from scaralab.control.scheduling import _check_kind, _elbow_history, mode_table
     from scaralab.kinematics.closed_form import forward
 
-    _check_kind(kind)
+    n = len(robots)
+    kinds = [kind] * n if isinstance(kind, str) else list(kind)
+    method_sets = [tuple(methods)] * n if methods and isinstance(methods[0], str) else [tuple(m) for m in methods]
+    for k in kinds:
+        _check_kind(k)
     say = on_progress or (lambda _text: None)
-    table = mode_table(robot)
-    cache: dict = {}
-    jrefs, ends, delays, meta = [], [], [], []
     say("shapers")
-    for p, mv in enumerate(moves):
-        refs = method_references(robot, mv, kind, table, cache)
-        q2 = _elbow_history(robot, mv.ref, mv.branch)
-        w, _ = table.at(q2)
-        meta.append((float(w[-1, 0]), float(w[:, 0].min()), float(w[:, 0].max())))
-        for name in methods:
-            cmd, s = refs[name]
-            jrefs.append(joint_reference(robot, cmd, mv.branch, MIN_SIN_Q2 * 0.5))
-            ends.append(cmd.end_time)
-            delays.append(s.duration)
-    t_end = max(ends) + window
-    say(f"simulating {len(jrefs)} moves")
+    groups = []  # per arm: (jrefs, ends, delays, meta)
+    for robot, mvs, k, meths in zip(robots, moves, kinds, method_sets):
+        table = mode_table(robot)
+        cache: dict = {}
+        jrefs, ends, delays, meta = [], [], [], []
+        for mv in mvs:
+            refs = method_references(robot, mv, k, table, cache, methods=meths)
+            q2 = _elbow_history(robot, mv.ref, mv.branch)
+            w, _ = table.at(q2)
+            meta.append((float(w[-1, 0]), float(w[:, 0].min()), float(w[:, 0].max())))
+            for name in meths:
+                cmd, s = refs[name]
+                jrefs.append(joint_reference(robot, cmd, mv.branch, MIN_SIN_Q2 * 0.5))
+                ends.append(cmd.end_time)
+                delays.append(s.duration)
+        groups.append((jrefs, ends, delays, meta))
+    t_ends = [max(g[1]) + window for g in groups]
+    all_refs = [jr for g in groups for jr in g[0]]
+    all_robots = [r for r, g in zip(robots, groups) for _ in g[0]]
+    say(f"simulating {len(all_refs)} moves")
     h = DEFAULT_BATCH_STEP_S if step is None else float(step)
-    run = simulate_moves(robot, jrefs, t_end, step=h)
+    run = simulate_moves(all_robots, all_refs, max(t_ends), step=h)
+    t0, dt_out = float(run.t[0]), float(run.t[1] - run.t[0])
+    runs, lo = [], 0
+    for g, t_end in zip(groups, t_ends):  # each arm's own record, as if it ran alone
+        m = record_length(t0, t_end, h, dt_out)
+        runs.append(BatchRun(run.t[:m], run.state[:m, lo:lo + len(g[0])], h))
+        lo += len(g[0])
+    say("resolution")
+    resolutions = batch_resolutions(list(robots), [g[0] for g in groups], t_ends, runs)
+    return [_map_of(robot, mvs, meths, k, g, r, res_m, window, band_mm, duration, h, _settle, forward,
+                    residual_amplitudes, linearised_servo_system)
+            for robot, mvs, meths, k, g, r, res_m in zip(robots, moves, method_sets, kinds, groups, runs, resolutions)]
+
+
+def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, run: Any, res_m: float, window: float,
+            band_mm: float, duration: float, h: float, _settle: Any, forward: Any, residual_amplitudes: Any,
+            linearised_servo_system: Any) -> ResidualMap:
+    """The map of one arm from its own record (:func:`evaluate_moves_many`)."""
+    jrefs, ends, delays, meta = group
     targets = np.array([mv.ref.target for mv in moves for _ in methods])
     resid = residual_amplitudes(robot, run, targets, ends, window)
-    say("resolution")
-    res_m = batch_resolution(robot, jrefs, t_end, run)
     # settling: the last sample outside the band, proved by the modal envelope at the record's end
     x, y = forward(robot, run.q[..., 0], run.q[..., 1])
     dev = np.hypot(x - targets[None, :, 0], y - targets[None, :, 1])
