@@ -19,7 +19,8 @@ MAX_SHAPED_MODES = 4  #: --modes: the servo-driven flexible-joint arm has 4 mode
 # library parameter -> option: the library's errors name the parameter, the CLI the flag
 _FLAGS = {"law": "--law", "duration": "--duration", "start": "--from", "end": "--to", "start/end": "--from/--to",
           "controller": "--controller", "settle_window": "--settle-window", "feedforward": "--feedforward",
-          "band_mm": "--band-mm", "shaper": "--shaper", "horizon": "--horizon", "n_modes": "--modes"}
+          "band_mm": "--band-mm", "shaper": "--shaper", "horizon": "--horizon", "n_modes": "--modes",
+          "integrator": "--integrator"}
 
 
 @contextmanager
@@ -96,6 +97,7 @@ def register(app: typer.Typer) -> None:
         settle_window: WindowOption = DEFAULT_SETTLE_WINDOW_S,
         band_mm: BandOption = DEFAULT_BAND_MM,
         branch: BranchOption = "elbow-down",
+        integrator: Annotated[str, typer.Option("--integrator", help="Nonlinear PD run: rk45 (adaptive, the default) or rk4 (fixed 1 ms step with a half-step resolution estimate: the integrator of residual-map and of study's settled_residual).")] = "rk45",
         config: ConfigOption = None, robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
@@ -124,7 +126,7 @@ def register(app: typer.Typer) -> None:
             ref = make(law)
             result = run_move(robot, ref, shaper=shaper, n_modes=modes, controller=controller,
                               feedforward=feedforward, settle_window=settle_window, band_mm=band_mm, branch=branch,
-                              preview_horizon=horizon, linear=linear, observer=observer)
+                              preview_horizon=horizon, linear=linear, observer=observer, integrator=integrator)
         if directory is not None:
             _write_move(result, directory)
         data = result.to_dict(histories=False)

@@ -63,7 +63,9 @@ __all__ = [
     "MovePlan",
     "plan_move",
     "run_moves",
+    "run_moves_fixed_step",
     "run_move",
+    "INTEGRATORS",
     "check_endpoint",
     "DEFAULT_BAND_MM",
     "DEFAULT_SETTLE_WINDOW_S",
@@ -83,6 +85,9 @@ from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_CYCL
 # rest-to-rest time laws of scaralab.kinematics.trajectory ("constant" is not rest-to-rest)
 TIME_LAWS = tuple(law for law in _traj.TIME_LAWS if law != "constant")
 CONTROLLERS = ("pd", "preview")
+#: Integrators of the nonlinear PD runs: adaptive RK45 (solve_ivp, the default) or fixed-step RK4, many moves in
+#: one vectorised loop (:mod:`scaralab.control.batch`: the residual map's and the design studies' integrator).
+INTEGRATORS = ("rk45", "rk4")
 
 
 @dataclass(frozen=True)
@@ -889,6 +894,93 @@ def run_moves(plans: list[MovePlan], rtol: float = DEFAULT_RTOL, atol: float = D
     return results  # type: ignore[return-value]
 
 
+def _fixed_step_pass(plans: list[MovePlan], step: float) -> list[tuple[MoveResult, float | None]]:
+    """One RK4 simulation of every plan (those of one feedforward and reference step together)."""
+    from scaralab.control.batch import record_length, simulate_moves
+
+    results: list[Any] = [None] * len(plans)
+    groups: dict[tuple, list[int]] = {}
+    for i, p in enumerate(plans):
+        groups.setdefault((p.feedforward, round(p.dt, 12), float(p.jref.t[0])), []).append(i)
+    for (ff, _, t0), idx in groups.items():
+        dt = plans[idx[0]].dt
+        t_end = max(plans[i].t_end for i in idx)
+        robots, refs = [plans[i].plant for i in idx], [plans[i].jref for i in idx]
+        run = simulate_moves(robots, refs, t_end, feedforward=ff, step=step, dt_out=dt, torques=True)
+        fine = simulate_moves(robots, refs, t_end, feedforward=ff, step=0.5 * step, dt_out=dt)
+        for b, i in enumerate(idx):
+            p = plans[i]
+            m = record_length(t0, p.t_end, step, dt)
+            mf = min(m, record_length(t0, p.t_end, 0.5 * step, dt))
+            st = run.state[:m, b]
+            q_end = p.jref.q[-1]
+            state = np.hstack([st[:, 0:2] - q_end, st[:, 2:4] - q_end, st[:, 4:6], st[:, 6:8]])
+            keep = run.t[:mf] <= p.t_end + 1e-9
+            err = 16.0 / 15.0 * np.abs(fine.state[:mf, b, 0:2] - st[:mf, 0:2])[keep].max(axis=0)
+            a, c = _pd_tail(p)
+            results[i] = _finish(p, run.t[:m], st[:, 0:2], run.tau[:m, b],
+                                 f"{_model_name(p)}, fixed-step RK4 (h = {1e3 * step:g} ms)", state=state,
+                                 closed_loop=a, output=c, dt=None, angle_resolution=err)
+    return results
+
+
+def run_moves_fixed_step(plans: list[MovePlan], *, step: float | None = None, on_done: Any = None) -> list[MoveResult]:
+    """The nonlinear PD plans of :func:`run_moves`, integrated together by fixed-step RK4.
+
+    The same plant and measures as :func:`run_moves` — the residual over the settle window, the
+    settling time proved by the closed loop's modal envelope, the record extended as the envelope asks
+    (at most :data:`MAX_EXTENSIONS` times, up to the plan's ``settle_limit``) — with every move in one
+    vectorised loop (:func:`scaralab.control.batch.simulate_moves`, RK4 at ``step``).  A move's result
+    is the one it has alone, bit for bit, whatever else is in the batch.  Numerical resolution: the
+    Richardson estimate ε_j = 16/15 max_t |q_j(h) − q_j(h/2)| of each move over its record (a second
+    run at half the step), mapped to the tool point (:func:`scaralab.control.settling.tip_resolution`).
+
+    Parameters
+    ----------
+    plans : list of MovePlan
+        From :func:`plan_move`, every one a nonlinear PD run (``batchable``).
+    step : float, optional
+        RK4 step [s] (default :data:`scaralab.control.batch.DEFAULT_BATCH_STEP_S`, 1 ms).
+    on_done : callable, optional
+        Called with the plan's index as each run finishes (progress).
+
+    Returns
+    -------
+    list of MoveResult
+        One per plan, in order.
+
+    Raises
+    ------
+    ConfigError
+        A plan that is not a nonlinear PD run, or a step too long for an arm's fastest pole
+        (:func:`scaralab.control.batch.check_step`).
+    """
+    from scaralab.control.batch import DEFAULT_BATCH_STEP_S
+
+    h = DEFAULT_BATCH_STEP_S if step is None else float(step)
+    for p in plans:
+        if not p.batchable:
+            raise ConfigError("integrator: rk4 integrates the nonlinear PD servo only (not the preview controller "
+                              "nor the linearised model)")
+    current = list(plans)
+    results: list[MoveResult | None] = [None] * len(plans)
+    pending = list(range(len(plans)))
+    for attempt in range(MAX_EXTENSIONS + 1):
+        done = _fixed_step_pass([current[i] for i in pending], h)
+        again = []
+        for i, (res, nxt) in zip(pending, done):
+            results[i] = res
+            if nxt is not None and attempt < MAX_EXTENSIONS:
+                current[i] = current[i].with_record(nxt)
+                again.append(i)
+            else:
+                _notify(on_done, i)
+        pending = again
+        if not pending:
+            break
+    return results  # type: ignore[return-value]
+
+
 def _notify(callback: Any, i: int) -> None:
     if callback is not None:
         callback(i)
@@ -899,7 +991,7 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
              band_mm: float = DEFAULT_BAND_MM, branch: str = "elbow-down", frequency_scale: float = 1.0,
              preview_horizon: int = DEFAULT_PREVIEW_HORIZON, linear: bool | None = None, plant: Any = None,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, label: str | None = None,
-             observer: bool = False, settle_limit: float | None = None) -> MoveResult:
+             observer: bool = False, settle_limit: float | None = None, integrator: str = "rk45") -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
     Parameters
@@ -951,6 +1043,9 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
         Settling band half-width [mm].
     settle_limit : float, optional
         Longest record after the reference [s] (default :data:`SETTLE_LIMIT_S`).
+    integrator : {"rk45", "rk4"}
+        The nonlinear PD run's integrator: adaptive RK45 at ``rtol``/``atol``, or fixed-step RK4 at 1 ms
+        (:func:`run_moves_fixed_step`: what the design studies and the residual map integrate).
 
     Returns
     -------
@@ -962,10 +1057,14 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     ConfigError, UnreachableError, JointLimitError, SingularPoseError
         From :func:`plan_move` (before any simulation).
     """
+    if integrator not in INTEGRATORS:
+        raise ConfigError(f"integrator: must be one of {', '.join(INTEGRATORS)} (got {integrator!r})")
     plan = plan_move(robot, ref, shaper=shaper, n_modes=n_modes, controller=controller, feedforward=feedforward,
                      settle_window=settle_window, band_mm=band_mm, branch=branch, frequency_scale=frequency_scale,
                      preview_horizon=preview_horizon, linear=linear, plant=plant, label=label, observer=observer,
                      settle_limit=settle_limit)
+    if integrator == "rk4":
+        return run_moves_fixed_step([plan])[0]
     if not plan.batchable:
         return run_moves([plan], rtol, atol)[0]
     for attempt in range(MAX_EXTENSIONS + 1):
