@@ -50,7 +50,7 @@ def _text(result: Any) -> None:
         for k in keys:
             p.add_column(k, justify="right")
         for row in d["pareto"]:
-            p.add_row(*(f"{row[k]:.6g}" for k in keys))
+            p.add_row(*(row[k] if isinstance(row[k], str) else f"{row[k]:.6g}" for k in keys))
         con.print(p)
     for o, entry in d.get("uq", {}).items():
         methods = [m for m in ("mc", "pce", "saltelli") if m in entry]
@@ -90,7 +90,7 @@ def register(app: typer.Typer) -> None:
             "--resume", help="Continue the study in --out DIR/study.zarr: finished blocks are not recomputed.")] = False,
         as_json: JsonOption = False,
     ) -> None:
-        """Design study: sweep or sample robot fields, evaluate modes over poses, tip compliance, resonance margins; constraints, the Pareto set, uncertainty (Monte Carlo, polynomial chaos, Sobol indices).
+        """Design study: sweep or sample robot fields and the shaper type, evaluate modes over poses, tip compliance, resonance margins, cycle time, the settled residual of a move, residual-map statistics; constraints, the Pareto set, uncertainty (Monte Carlo, polynomial chaos, Sobol indices).
 
         Runs on dask, in this process by default, or on a cluster with --scheduler tcp://HOST:PORT.
 
@@ -148,11 +148,9 @@ def register(app: typer.Typer) -> None:
             directory.save_figure(result.plot(), "main_effects")
             if "sobol_first" in result.dataset:
                 directory.save_figure(result.plot(kind="sobol"), "sobol")
-            rows = result.pareto_table(limit=10**9)
-            if rows:
-                keys = list(rows[0])
-                directory.write_text("pareto.csv", ",".join(keys) + "\n"
-                                     + "".join(",".join(f"{r[k]:.10g}" for k in keys) + "\n" for r in rows))
+            table = result.pareto_csv()
+            if table:
+                directory.write_text("pareto.csv", table)
             directory.commit()
         if as_json:
             emit(result.to_dict(), True)

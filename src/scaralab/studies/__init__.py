@@ -20,7 +20,6 @@ _EXPORTS = {
     "study_from_dict": "spec",
     "Variable": "spec",
     "EVALUATIONS": "evaluations",
-    "COMING_EVALUATIONS": "evaluations",
     "run_study": "execution",
     "open_study": "execution",
     "StudyResult": "results",

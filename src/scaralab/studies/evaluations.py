@@ -28,25 +28,43 @@ Evaluations
 Every variant also gets ``reach_m`` (a + b), ``moving_mass_kg`` (links, quill, tool, payload) and
 ``valid`` (False where the combination of values makes no valid robot; its outputs are NaN).
 
-``cycle_time``: the shortest unshaped standard cycle within the drives' limits
-(:func:`scaralab.control.cycle_time.cycle_time`, a simulation search per variant on the coarser grid
-:data:`STUDY_CYCLE_GRID`; NaN and not feasible where the variant has no motor data or no feasible cycle).
-Coming: ``settled_residual`` (residual vibration after a move) and ``residual_map`` (statistics of the
-residual over the workspace); a study file naming them is refused with that message.
+``cycle_time``
+    ``cycle_time_s``: the shortest standard cycle within the drives' limits with the variant's shaper
+    (:func:`scaralab.control.cycle_time.cycle_time`, a simulation search per variant on the coarser grid
+    :data:`STUDY_CYCLE_GRID`; NaN and not feasible where the variant has no motor data or no feasible cycle).
+``settled_residual``
+    The standard cycle (or the move ``move_from`` -> ``move_to``) with the variant's shaper designed at
+    the end pose, on the nonlinear servo-driven arm: ``residual_amplitude_mm``, ``settling_time_s``
+    (NaN: not proved settled), ``move_time_s`` (the reference with the shaper's delay plus the settling
+    time: :attr:`MoveResult.cycle_time_s`), ``move_settled``, ``shaper_delay_s`` and
+    ``residual_resolution_mm`` — :func:`scaralab.control.moves.run_moves_fixed_step`, every move of the
+    block in one RK4 loop; each number is the one ``scaralab move --integrator rk4`` prints.
+``residual_map``
+    The 300 mm moves ending at each point of a ``map_grid`` x ``map_grid`` grid over the workspace, with
+    the variant's shaper (method ``map_method``, default the fixed shaper at the end pose; ``none``:
+    unshaped): ``residual_map_max_mm``, ``residual_map_mean_mm``, ``residual_map_p95_mm``,
+    ``residual_map_settling_max_s``, ``residual_map_not_settled`` and ``residual_map_resolution_mm`` —
+    :func:`scaralab.control.residual_map.residual_maps` (every move of every variant of the block in one
+    batched simulation; each map the one ``scaralab residual-map`` computes) and
+    :meth:`~scaralab.control.residual_map.ResidualMap.statistics`.
+
+The shaper type is a design variable (``shaper = { values = ["none", "zvd", "ei"] }``, a dimension of
+labels) or the study-wide ``evaluations.shaper`` (default none).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from scaralab.errors import ConfigError, ScaraError
 
-__all__ = ["EVALUATIONS", "COMING_EVALUATIONS", "STUDY_CYCLE_GRID", "STUDY_CYCLE_REFINE_STEPS", "ALWAYS", "check_evaluations", "output_names", "EvalSettings",
-           "evaluate_values", "evaluate_robots"]
+__all__ = ["EVALUATIONS", "STUDY_CYCLE_GRID", "STUDY_CYCLE_REFINE_STEPS", "ALWAYS", "BOOL_OUTPUTS",
+           "LONG_NAMES", "SHAPER_VARIABLE", "SHAPER_EVALUATIONS", "VARIANTS_PER_TASK", "MOVE_OPTIONS", "MAP_OPTIONS", "MAP_METHODS",
+           "DEFAULT_MAP_GRID", "check_evaluations", "output_names", "EvalSettings", "evaluate_values", "evaluate_robots"]
 
 #: Outputs of every study: name -> (unit, extra dimensions).
 ALWAYS = {"valid": ("1", ()), "reach_m": ("m", ()), "moving_mass_kg": ("kg", ())}
@@ -59,15 +77,48 @@ EVALUATIONS = {
     "tip_compliance": {"tip_compliance_max_m_per_n": ("m/N", ()), "tip_stiffness_min_n_per_m": ("N/m", ())},
     "resonance": {"resonance_margin": ("1", ()), "resonance_ok": ("1", ())},
     "cycle_time": {"cycle_time_s": ("s", ()), "cycle_time_feasible": ("1", ())},
+    "settled_residual": {"residual_amplitude_mm": ("mm", ()), "settling_time_s": ("s", ()), "move_time_s": ("s", ()),
+                         "move_settled": ("1", ()), "shaper_delay_s": ("s", ()), "residual_resolution_mm": ("mm", ())},
+    "residual_map": {"residual_map_max_mm": ("mm", ()), "residual_map_mean_mm": ("mm", ()),
+                     "residual_map_p95_mm": ("mm", ()), "residual_map_settling_max_s": ("s", ()),
+                     "residual_map_not_settled": ("1", ()), "residual_map_resolution_mm": ("mm", ())},
 }
+
+#: What an output means where its name does not say it all (the ``long_name`` attribute of the Dataset).
+LONG_NAMES = {
+    "residual_amplitude_mm": "peak tool deviation over the settle window after the move (a value below "
+                             "residual_resolution_mm is a bound: numerical noise)",
+    "settling_time_s": "after the reference ends until the tool stays in the band (NaN: not proved settled)",
+    "move_time_s": "reference duration (shaper delay included) plus settling time",
+    "residual_map_max_mm": "largest residual over the map's moves (below residual_map_resolution_mm: a bound)",
+    "residual_map_mean_mm": "mean residual over the map's moves",
+    "residual_map_p95_mm": "95th percentile of the residual over the map's moves",
+    "residual_map_not_settled": "moves of the map not proved settled within the window",
+}
+
+#: Boolean outputs (False for an invalid variant; the others are NaN there).
+BOOL_OUTPUTS = frozenset({"valid", "resonance_ok", "cycle_time_feasible", "move_settled"})
 
 #: the cycle-time search of a study: a coarser grid than ``scaralab cycle-time`` (each variant is a simulation
 #: search; its resolution is a few per cent of the acceleration override)
 STUDY_CYCLE_GRID = (0.1, 0.25, 0.5, 0.8, 1.2)
 STUDY_CYCLE_REFINE_STEPS = 3
 
-#: Evaluations of the issue whose analyses are not in scaralab yet.
-COMING_EVALUATIONS = ("settled_residual", "residual_map")
+#: The design variable that is not a robot field: the shaper type (a list of names).
+SHAPER_VARIABLE = "shaper"
+#: Evaluations that use the shaper type, and the types each accepts.
+SHAPER_EVALUATIONS = {"settled_residual": ("none", "zv", "zvd", "ei"), "cycle_time": ("none", "zv", "zvd", "ei"),
+                      "residual_map": ("none", "zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei")}
+#: Default variants per task of the simulation evaluations (a task is then seconds of batched simulation).
+VARIANTS_PER_TASK = {"settled_residual": 32, "residual_map": 8, "cycle_time": 4}
+#: Options of the settled_residual evaluation (``[evaluations]`` keys).
+MOVE_OPTIONS = ("move_from", "move_to", "move_duration_s", "law", "settle_window_s", "band_mm", "branch")
+#: Options of the residual_map evaluation (``band_mm`` is shared with settled_residual).
+MAP_OPTIONS = ("map_grid", "map_method", "map_duration_s", "map_window_s", "band_mm")
+#: The residual map's methods a shaped variant may take (``none`` is always the unshaped method).
+MAP_METHODS = ("start", "end", "centre", "si", "scheduled")
+#: Points per side of a study's residual map (``scaralab residual-map`` has 9: a study evaluates many maps).
+DEFAULT_MAP_GRID = 5
 
 
 def check_evaluations(names: tuple) -> tuple:
@@ -85,12 +136,9 @@ def check_evaluations(names: tuple) -> tuple:
     Raises
     ------
     ConfigError
-        For an unknown, not yet available or repeated evaluation.
+        For an unknown or repeated evaluation.
     """
     for n in names:
-        if n in COMING_EVALUATIONS:
-            raise ConfigError(f"evaluations.list: {n!r} is not available yet (coming: {', '.join(COMING_EVALUATIONS)}; "
-                              f"available: {', '.join(EVALUATIONS)})")
         if n not in EVALUATIONS:
             raise ConfigError(f"evaluations.list: unknown evaluation {n!r} (available: {', '.join(EVALUATIONS)})")
     if len(set(names)) != len(names):
@@ -152,6 +200,11 @@ class EvalSettings:
     excitation_hz : (float, float) or None
     harmonics : int
     band : float
+    options : dict
+        The move and map options of the simulation evaluations (:func:`scaralab.studies.spec.study_from_dict`
+        fills in the defaults).
+    choices : dict
+        Label variables (the shaper type): path -> labels; their column holds the label's index.
     """
 
     robot: Any
@@ -162,6 +215,8 @@ class EvalSettings:
     excitation_hz: tuple | None
     harmonics: int
     band: float
+    options: dict = field(default_factory=dict)
+    choices: dict = field(default_factory=dict)
 
     @classmethod
     def from_spec(cls, spec: Any) -> "EvalSettings":
@@ -177,7 +232,8 @@ class EvalSettings:
         EvalSettings
         """
         return cls(spec.robot, tuple(v.path for v in spec.variables), spec.model, np.asarray(spec.q2),
-                   spec.evaluations, spec.excitation_hz, spec.harmonics, spec.band)
+                   spec.evaluations, spec.excitation_hz, spec.harmonics, spec.band, dict(spec.options),
+                   {v.path: tuple(v.values) for v in spec.variables if v.labels})
 
 
 def _stacked_matrices(robots: list, q2: np.ndarray, model: str) -> tuple[np.ndarray, np.ndarray]:
@@ -209,13 +265,15 @@ def _resonance_margin(f: np.ndarray, band_hz: tuple, harmonics: int) -> np.ndarr
     return d.reshape(d.shape[0], -1).min(axis=1)
 
 
-def evaluate_robots(settings: EvalSettings, robots: list) -> dict:
+def evaluate_robots(settings: EvalSettings, robots: list, shapers: list | None = None) -> dict:
     """Outputs of every evaluation for a list of variants (``None`` = invalid variant).
 
     Parameters
     ----------
     settings : EvalSettings
     robots : list of Scara or None, length V
+    shapers : list of str, length V, optional
+        Shaper type per variant (default ``settings.options["shaper"]``, else none).
 
     Returns
     -------
@@ -231,8 +289,7 @@ def evaluate_robots(settings: EvalSettings, robots: list) -> dict:
     out: dict[str, np.ndarray] = {}
     for name, (_, dims) in names.items():
         shape = (v,) + tuple(nm for _ in dims)
-        out[name] = (np.zeros(shape, dtype=bool) if name in ("valid", "resonance_ok", "cycle_time_feasible")
-                     else np.full(shape, np.nan))
+        out[name] = np.zeros(shape, dtype=bool) if name in BOOL_OUTPUTS else np.full(shape, np.nan)
     ok = [i for i, r in enumerate(robots) if r is not None]
     # a variant whose mass matrix would be singular is invalid as well
     from scaralab.models import flexible_joint as fj
@@ -248,6 +305,9 @@ def evaluate_robots(settings: EvalSettings, robots: list) -> dict:
         return out
     rs = [robots[i] for i in good]
     idx = np.array(good)
+    if shapers is None:
+        shapers = [settings.options.get("shaper", "none")] * v
+    kinds = [shapers[i] for i in good]
     out["valid"][idx] = True
     out["reach_m"][idx] = [r.reach for r in rs]
     out["moving_mass_kg"][idx] = [r.link1.mass + r.link2.mass + r.tip_mass for r in rs]
@@ -279,13 +339,17 @@ def evaluate_robots(settings: EvalSettings, robots: list) -> dict:
     if "cycle_time" in settings.evaluations:
         from scaralab.control.cycle_time import cycle_time
 
-        for j, r in zip(idx, rs):
-            try:  # the unshaped standard cycle, continuous duty, default band
-                res = cycle_time(r, grid=STUDY_CYCLE_GRID, refine_steps=STUDY_CYCLE_REFINE_STEPS)
+        for j, r, kind in zip(idx, rs, kinds):
+            try:  # the standard cycle with the variant's shaper, continuous duty, default band
+                res = cycle_time(r, shaper=kind, grid=STUDY_CYCLE_GRID, refine_steps=STUDY_CYCLE_REFINE_STEPS)
             except ScaraError:  # no motor data, the cycle does not fit the arm: no cycle time
                 continue
             out["cycle_time_feasible"][j] = res.settled
             out["cycle_time_s"][j] = res.cycle_time_s
+    if "settled_residual" in settings.evaluations:
+        _settled_residual(settings.options, idx, rs, kinds, out)
+    if "residual_map" in settings.evaluations:
+        _residual_map(settings.options, idx, rs, kinds, out)
     if "tip_compliance" in settings.evaluations:
         from scaralab.vibration.tip_response import pose_tip_compliance
 
@@ -301,6 +365,95 @@ def evaluate_robots(settings: EvalSettings, robots: list) -> dict:
             out["tip_compliance_max_m_per_n"][j] = gmax
             out["tip_stiffness_min_n_per_m"][j] = 1.0 / gmax if gmax > 0 else math.inf
     return out
+
+
+def study_move(robot: Any, options: dict) -> Any:
+    """The tool reference of the settled_residual evaluation: the standard cycle, or ``move_from`` -> ``move_to``.
+
+    The move ``scaralab move`` makes of the same options (``--cycle standard`` or ``--from/--to``,
+    ``--duration``, ``--law``).
+
+    Parameters
+    ----------
+    robot : Scara
+        The variant.
+    options : dict
+        ``move_from``, ``move_to`` ((x, y) [m] or None), ``move_duration_s`` [s], ``law``.
+
+    Returns
+    -------
+    ToolReference
+
+    Raises
+    ------
+    ScaraError
+        When the move does not fit the variant (an unreachable end point, a cycle outside the arm).
+    """
+    from scaralab.control.moves import check_endpoint, point_to_point_reference, standard_cycle_reference
+
+    if options.get("move_from") is not None:
+        p0 = check_endpoint(robot, options["move_from"], "start")
+        p1 = check_endpoint(robot, options["move_to"], "end")
+        return point_to_point_reference(p0, p1, options["move_duration_s"], options["law"])
+    return standard_cycle_reference(robot, options["move_duration_s"], options["law"])
+
+
+def _settled_residual(options: dict, idx: np.ndarray, robots: list, kinds: list, out: dict) -> None:
+    """The settled_residual outputs of the valid variants ``idx``: every move in one RK4 loop."""
+    from scaralab.control.batch import DEFAULT_BATCH_STEP_S, check_step
+    from scaralab.control.moves import plan_move, run_moves_fixed_step
+
+    plans, where = [], []
+    for j, r, kind in zip(idx, robots, kinds):
+        try:  # a move that does not fit the variant, no mode to shape, a step too long for its poles: NaN
+            plan = plan_move(r, study_move(r, options), shaper=kind, settle_window=options["settle_window_s"],
+                             band_mm=options["band_mm"], branch=options["branch"])
+            check_step(r, [plan.jref], DEFAULT_BATCH_STEP_S)
+        except ScaraError:
+            continue
+        plans.append(plan)
+        where.append(j)
+    if not plans:
+        return
+    for j, m in zip(where, run_moves_fixed_step(plans)):
+        out["residual_amplitude_mm"][j] = m.residual_amplitude_mm
+        out["settling_time_s"][j] = m.settling_time_s
+        out["move_time_s"][j] = m.cycle_time_s
+        out["move_settled"][j] = m.settled
+        out["shaper_delay_s"][j] = m.shaper.duration
+        out["residual_resolution_mm"][j] = m.resolution_mm
+
+
+def _residual_map(options: dict, idx: np.ndarray, robots: list, kinds: list, out: dict) -> None:
+    """The residual_map outputs of the valid variants ``idx``: every move of every map in one batched run."""
+    from scaralab.control.batch import DEFAULT_BATCH_STEP_S, check_step
+    from scaralab.control.moves import joint_reference
+    from scaralab.control.residual_map import BRANCHES, MIN_SIN_Q2, evaluate_moves_many, map_moves
+
+    arms, moves, shaper_kinds, methods, where = [], [], [], [], []
+    for j, r, kind in zip(idx, robots, kinds):
+        try:  # no reachable grid point, a step too long for the arm's poles: NaN
+            mv = map_moves(r, options["map_grid"], options["map_duration_s"], BRANCHES)
+            check_step(r, [joint_reference(r, m.ref, m.branch, MIN_SIN_Q2) for m in mv], DEFAULT_BATCH_STEP_S)
+        except ScaraError:
+            continue
+        arms.append(r)
+        moves.append(mv)
+        shaper_kinds.append("zvd" if kind == "none" else kind)  # unshaped: the type is not used
+        methods.append(("unshaped",) if kind == "none" else (options["map_method"],))
+        where.append(j)
+    if not arms:
+        return
+    maps = evaluate_moves_many(arms, moves, kind=shaper_kinds, duration=options["map_duration_s"],
+                               window=options["map_window_s"], band_mm=options["band_mm"], methods=methods)
+    for j, rmap, meth in zip(where, maps, methods):
+        st = rmap.statistics(meth[0])
+        out["residual_map_max_mm"][j] = st["residual_max_mm"]
+        out["residual_map_mean_mm"][j] = st["residual_mean_mm"]
+        out["residual_map_p95_mm"][j] = st["residual_p95_mm"]
+        out["residual_map_settling_max_s"][j] = st["settling_max_s"]
+        out["residual_map_not_settled"][j] = st["not_settled_moves"]
+        out["residual_map_resolution_mm"][j] = rmap.resolution_mm
 
 
 def evaluate_values(settings: EvalSettings, values: np.ndarray) -> dict:
@@ -321,7 +474,13 @@ def evaluate_values(settings: EvalSettings, values: np.ndarray) -> dict:
     """
     from scaralab.studies.variables import variant_robots
 
-    robots, reasons = variant_robots(settings.robot, settings.paths, np.asarray(values, dtype=float))
-    out = evaluate_robots(settings, robots)
+    values = np.asarray(values, dtype=float)
+    cols = [i for i, p in enumerate(settings.paths) if p not in settings.choices]
+    robots, reasons = variant_robots(settings.robot, tuple(settings.paths[i] for i in cols), values[:, cols])
+    shapers = None
+    if SHAPER_VARIABLE in settings.choices:
+        labels = settings.choices[SHAPER_VARIABLE]
+        shapers = [labels[int(k)] for k in values[:, settings.paths.index(SHAPER_VARIABLE)]]
+    out = evaluate_robots(settings, robots, shapers)
     out["_invalid"] = reasons
     return out

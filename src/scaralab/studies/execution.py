@@ -41,13 +41,14 @@ def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
     """The result Dataset before any block: coordinates, units, NaN/False outputs."""
     import xarray as xr
 
-    from scaralab.studies.evaluations import n_modes, output_names
+    from scaralab.studies.evaluations import BOOL_OUTPUTS, LONG_NAMES, n_modes, output_names
 
     dims = spec.dims
     shape = spec.shape
     coords: dict[str, Any] = {}
     for v in spec.grid_variables:
-        coords[v.path] = (v.path, np.asarray(v.values, dtype=float), {"units": v.unit, "kind": "design variable"})
+        coords[v.path] = (v.path, np.asarray(v.values, dtype=str if v.labels else float),
+                          {"units": v.unit, "kind": "design variable"})
     u, x = samples
     if spec.sampled_variables:
         coords["sample"] = ("sample", np.arange(spec.n_samples))
@@ -61,7 +62,7 @@ def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
     for name, (unit, extra) in output_names(spec.evaluations, spec.model).items():
         full = shape + tuple(nm for _ in extra)
         ch = chunks + tuple(nm for _ in extra)
-        dtype = bool if name in ("valid", "resonance_ok") else float
+        dtype = bool if name in BOOL_OUTPUTS else float
         fill = False if dtype is bool else np.nan
         if lazy:
             import dask.array as da
@@ -69,7 +70,8 @@ def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
             arr = da.full(full, fill, dtype=dtype, chunks=ch or -1)
         else:
             arr = np.full(full, fill, dtype=dtype)
-        data[name] = (dims + tuple(extra), arr, {"units": unit})
+        data[name] = (dims + tuple(extra), arr, {"units": unit, **({"long_name": LONG_NAMES[name]}
+                                                                    if name in LONG_NAMES else {})})
     for name in ("feasible", "pareto"):
         arr = np.zeros(shape, dtype=bool)
         if lazy:

@@ -175,7 +175,8 @@ class StudyResult:
         Returns
         -------
         list of dict
-            Variable path and objective name -> value [SI / the output's unit].
+            Variable path and objective name -> value [SI / the output's unit]; a label variable (the
+            shaper type) gives its label.
         """
         ds = self.dataset
         mask = ds["pareto"].values
@@ -186,19 +187,35 @@ class StudyResult:
             sel = dict(zip(dims, (int(i) for i in ix)))
             row = {}
             for v in self.spec.variables:
-                row[v.path] = float(ds[v.path].isel({d: sel[d] for d in ds[v.path].dims}).values)
+                value = ds[v.path].isel({d: sel[d] for d in ds[v.path].dims}).values
+                row[v.path] = str(value) if v.labels else float(value)
             for o, _ in self.spec.objectives:
                 row[o] = float(ds[o].values[tuple(ix)])
             rows.append(row)
         return rows
 
+    def pareto_csv(self) -> str:
+        """The whole Pareto set as CSV text (:meth:`pareto_table`): a header of variable paths and objectives,
+        one row per member; numbers to 10 significant digits, labels as they are.
+
+        Returns
+        -------
+        str
+            Empty when the set is empty (no objectives, or no feasible variant).
+        """
+        rows = self.pareto_table(limit=self.spec.n_variants)
+        if not rows:
+            return ""
+        keys = list(rows[0])
+        cell = {k: (lambda x: x) if isinstance(rows[0][k], str) else (lambda x: f"{x:.10g}") for k in keys}
+        return ",".join(keys) + "\n" + "".join(",".join(cell[k](r[k]) for k in keys) + "\n" for r in rows)
+
     def to_dict(self) -> dict:
-        """JSON-ready summary: counts, the range of every output, the Pareto set, the UQ statistics."""
+        """JSON-ready summary: counts, the range of every numeric output, the Pareto set, the UQ statistics."""
         ds = self.dataset
         outs = {}
         for name, var in ds.data_vars.items():
-            if name in ("valid", "feasible", "pareto", "resonance_ok", "sample_u") or "uq_method" in var.dims \
-                    or var.dims == ("output",):
+            if var.dtype == bool or name == "sample_u" or "uq_method" in var.dims or var.dims == ("output",):
                 continue
             v = var.values.astype(float)
             fin = v[np.isfinite(v)]

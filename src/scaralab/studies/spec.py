@@ -72,7 +72,9 @@ _KEYS = {
     "study": {"name", "robot", "model", "chunk"},
     "poses": {"q2_deg"},
     "sampling": {"method", "n", "seed"},
-    "evaluations": {"list", "excitation_hz", "harmonics", "band"},
+    "evaluations": {"list", "excitation_hz", "harmonics", "band", "shaper", "move_from", "move_to", "move_duration_s",
+                    "law", "settle_window_s", "band_mm", "branch", "map_grid", "map_method", "map_duration_s",
+                    "map_window_s"},
     "uq": {"methods", "order", "outputs"},
 }
 
@@ -106,8 +108,9 @@ class Variable:
     ----------
     path : str
         For :meth:`scaralab.robot.Scara.replace_path` (``"link1.length"``, ``"drives.kp[0]"``).
-    values : tuple of float or None
-        Grid or list values [SI]; ``None`` for a sampled variable.
+    values : tuple of float, tuple of str, or None
+        Grid or list values [SI], or the labels of a label variable (the shaper type); ``None`` for a
+        sampled variable.
     distribution : Distribution or None
     unit : str
     """
@@ -116,6 +119,11 @@ class Variable:
     values: tuple | None = None
     distribution: Distribution | None = None
     unit: str = "1"
+
+    @property
+    def labels(self) -> bool:
+        """True for a variable of names (the shaper type), not numbers: its dimension is labelled by them."""
+        return bool(self.values) and isinstance(self.values[0], str)
 
     @property
     def sampled(self) -> bool:
@@ -160,6 +168,8 @@ class StudySpec:
         Variants per dask task.
     notes : tuple of str
         Announcements for the user (defaults that stood in for robot data).
+    options : dict
+        The options of the simulation evaluations, defaults filled in (empty without them).
     """
 
     name: str
@@ -178,6 +188,7 @@ class StudySpec:
     uq: dict | None
     chunk: int
     notes: tuple = field(default=())
+    options: dict = field(default_factory=dict)
 
     @property
     def grid_variables(self) -> tuple:
@@ -223,7 +234,9 @@ class StudySpec:
                 "excitation_hz": list(self.excitation_hz) if self.excitation_hz else None,
                 "harmonics": self.harmonics, "band": self.band,
                 "constraints": [list(c) for c in self.constraints], "objectives": [list(o) for o in self.objectives],
-                "sampling": dict(self.sampling), "uq": dict(self.uq) if self.uq else None, "chunk": self.chunk}
+                "sampling": dict(self.sampling), "uq": dict(self.uq) if self.uq else None, "chunk": self.chunk,
+                **({"options": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.options.items()}}
+                   if self.options else {})}
 
     @property
     def digest(self) -> str:
@@ -309,7 +322,18 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
     if len(kinds) != 1:
         raise ConfigError(f"{where}: give exactly one of grid, values or dist (got {', '.join(kinds) or 'none'})")
     unit = unit_of(path)
+    from scaralab.studies.evaluations import SHAPER_VARIABLE
     from scaralab.studies.variables import vary
+
+    if path == SHAPER_VARIABLE:  # the shaper type: a list of names (checked against the evaluations later)
+        if set(t) != {"values"}:
+            raise ConfigError(f"{where}: the shaper type is a list of names, {{ values = [\"none\", \"zvd\"] }}")
+        vs = t["values"]
+        if not (isinstance(vs, list) and vs and all(isinstance(x, str) for x in vs)):
+            raise ConfigError(f"{where}.values: must be a non-empty list of shaper names")
+        if len(set(vs)) != len(vs):
+            raise ConfigError(f"{where}: values must be distinct (they label a dimension)")
+        return Variable(path, tuple(vs), None, "1")
 
     if kinds[0] in ("grid", "values"):
         extra = set(t) - {kinds[0]}
@@ -357,6 +381,106 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
     return Variable(path, None, dist, unit)
 
 
+def _pair(where: str, v: Any) -> tuple[float, float]:
+    if not (isinstance(v, list) and len(v) == 2):
+        raise ConfigError(f"{where}: must be a point [x, y] in m (got {v!r})")
+    return _number(f"{where}[0]", v[0]), _number(f"{where}[1]", v[1])
+
+
+def _positive(where: str, v: Any, upper: float, unit: str) -> float:
+    x = _number(where, v)
+    if not 0 < x <= upper:
+        raise ConfigError(f"{where}: must be > 0 {unit} and <= {upper:g} {unit} (got {x:g})")
+    return x
+
+
+def _evaluation_options(ev: dict, evaluations: tuple, variables: tuple, robot: Any) -> dict:
+    """The move and map options of the simulation evaluations, checked, with their defaults.
+
+    Every option must belong to a chosen evaluation; the shaper types (``evaluations.shaper`` or the
+    ``shaper`` variable) must be ones every chosen evaluation that shapes accepts; the move must fit the
+    base robot.
+    """
+    from scaralab.control.moves import TIME_LAWS
+    from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,
+                                         DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW)
+    from scaralab.control.moves import MAX_DURATION
+    from scaralab.errors import ScaraError
+    from scaralab.studies.evaluations import (DEFAULT_MAP_GRID, MAP_METHODS, MAP_OPTIONS, MOVE_OPTIONS,
+                                              SHAPER_EVALUATIONS, SHAPER_VARIABLE, study_move)
+
+    users = {k: [e for e, keys in (("settled_residual", MOVE_OPTIONS), ("residual_map", MAP_OPTIONS)) if k in keys]
+             for k in (*MOVE_OPTIONS, *MAP_OPTIONS)}
+    users["shaper"] = list(SHAPER_EVALUATIONS)
+    for k in ev:
+        if k in users and not set(users[k]) & set(evaluations):
+            raise ConfigError(f"evaluations.{k}: only the {' and '.join(users[k])} evaluation uses it "
+                              f"(evaluations.list has {', '.join(evaluations)})")
+    shaping = [e for e in evaluations if e in SHAPER_EVALUATIONS]
+    variable = next((v for v in variables if v.path == SHAPER_VARIABLE), None)
+    if variable is not None and not shaping:
+        raise ConfigError(f"variables.{SHAPER_VARIABLE}: no evaluation uses the shaper type (it is one of "
+                          f"{', '.join(SHAPER_EVALUATIONS)})")
+    if variable is not None and "shaper" in ev:
+        raise ConfigError(f"evaluations.shaper: the shaper type is a design variable here (variables.{SHAPER_VARIABLE})")
+    if not shaping:
+        return {}
+    opts: dict[str, Any] = {}
+    shaper = ev.get("shaper", "none")
+    if not isinstance(shaper, str):
+        raise ConfigError("evaluations.shaper: must be a shaper name such as \"zvd\"")
+    names = variable.values if variable is not None else (shaper,)
+    for i, name in enumerate(names):
+        for e in shaping:
+            if name not in SHAPER_EVALUATIONS[e]:
+                where = f"variables.{SHAPER_VARIABLE}.values[{i}]" if variable is not None else "evaluations.shaper"
+                raise ConfigError(f"{where}: {name!r} is not a shaper type of the {e} evaluation (one of "
+                                  f"{', '.join(SHAPER_EVALUATIONS[e])})")
+    if variable is None:
+        opts["shaper"] = shaper
+    moving = "settled_residual" in evaluations
+    if moving or "residual_map" in evaluations:
+        opts["band_mm"] = _number("evaluations.band_mm", ev.get("band_mm", DEFAULT_BAND_MM))
+        if not opts["band_mm"] > 0:
+            raise ConfigError(f"evaluations.band_mm: must be > 0 mm (got {opts['band_mm']:g})")
+    if moving:
+        if ("move_from" in ev) != ("move_to" in ev):
+            raise ConfigError("evaluations.move_from: a point-to-point move needs both move_from and move_to [x, y] m")
+        p2p = "move_from" in ev
+        opts["move_from"] = _pair("evaluations.move_from", ev["move_from"]) if p2p else None
+        opts["move_to"] = _pair("evaluations.move_to", ev["move_to"]) if p2p else None
+        default = DEFAULT_POINT_TO_POINT_DURATION_S if p2p else DEFAULT_CYCLE_DURATION_S
+        opts["move_duration_s"] = _positive("evaluations.move_duration_s", ev.get("move_duration_s", default),
+                                            MAX_DURATION, "s")
+        opts["law"] = ev.get("law", "quintic")
+        if opts["law"] not in TIME_LAWS:
+            raise ConfigError(f"evaluations.law: must be one of {', '.join(TIME_LAWS)} (got {opts['law']!r})")
+        opts["settle_window_s"] = _positive("evaluations.settle_window_s",
+                                            ev.get("settle_window_s", DEFAULT_SETTLE_WINDOW_S), MAX_SETTLE_WINDOW, "s")
+        opts["branch"] = ev.get("branch", "elbow-down")
+        if opts["branch"] not in ("elbow-down", "elbow-up"):
+            raise ConfigError(f"evaluations.branch: must be elbow-down or elbow-up (got {opts['branch']!r})")
+        try:  # the move must fit the base robot (a variant it does not fit gets NaN)
+            from scaralab.control.moves import joint_reference
+
+            joint_reference(robot, study_move(robot, opts), opts["branch"])
+        except ScaraError as exc:
+            where = "evaluations.move_from" if p2p else "evaluations.list"
+            raise ConfigError(f"{where}: the settled_residual move does not fit the study's robot ({exc})") from None
+    if "residual_map" in evaluations:
+        g = ev.get("map_grid", DEFAULT_MAP_GRID)
+        opts["map_grid"] = _integer("evaluations.map_grid", g, 2)
+        if opts["map_grid"] > 41:
+            raise ConfigError(f"evaluations.map_grid: must be between 2 and 41 points per side (got {g})")
+        opts["map_method"] = ev.get("map_method", "end")
+        if opts["map_method"] not in MAP_METHODS:
+            raise ConfigError(f"evaluations.map_method: must be one of {', '.join(MAP_METHODS)} "
+                              f"(got {opts['map_method']!r})")
+        opts["map_duration_s"] = _positive("evaluations.map_duration_s", ev.get("map_duration_s", 0.5), MAX_DURATION, "s")
+        opts["map_window_s"] = _positive("evaluations.map_window_s", ev.get("map_window_s", 1.0), MAX_SETTLE_WINDOW, "s")
+    return opts
+
+
 def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     """Validate the mapping of a study file (see the module docstring) into a :class:`StudySpec`.
 
@@ -373,7 +497,7 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
         Naming the table and key of the first invalid field.
     """
     from scaralab.robot import Scara, load_robot
-    from scaralab.studies.evaluations import check_evaluations, output_names
+    from scaralab.studies.evaluations import VARIANTS_PER_TASK, check_evaluations, output_names
     from scaralab.vibration.pose_maps import POSE_MODELS
     from scaralab.vibration.resonance import DEFAULT_BAND
 
@@ -454,6 +578,8 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     if not 0 < band < 1:
         raise ConfigError(f"evaluations.band: must be in (0, 1) (got {band:g})")
 
+    options = _evaluation_options(ev, evaluations, variables, robot)
+
     outputs = output_names(evaluations, model)
     constraints = []
     for out, c in _table(data, "constraints").items():
@@ -500,9 +626,10 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
 
     if "chunk" in study:
         chunk = _integer("study.chunk", study["chunk"], 1)
-    else:
-        chunk = max(1, DEFAULT_POSES_PER_TASK // q2.size)
+    else:  # about DEFAULT_POSES_PER_TASK pose evaluations, or seconds of simulation, per task
+        chunk = min([max(1, DEFAULT_POSES_PER_TASK // q2.size)]
+                    + [VARIANTS_PER_TASK[e] for e in evaluations if e in VARIANTS_PER_TASK])
     return StudySpec(name=name, robot=robot, robot_source=source, model=model, q2=q2, variables=variables,
                      evaluations=evaluations, excitation_hz=exc, harmonics=harmonics, band=band,
                      constraints=tuple(constraints), objectives=tuple(objectives), sampling=sampling, uq=uq,
-                     chunk=chunk, notes=tuple(notes))
+                     chunk=chunk, notes=tuple(notes), options=options)

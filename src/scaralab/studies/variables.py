@@ -61,10 +61,13 @@ def block_values(spec: Any, region: tuple, samples: np.ndarray) -> np.ndarray:
     Returns
     -------
     ndarray, shape (Vb, d)
-        Values [SI] of every variable for every variant of the block.
+        Values [SI] of every variable for every variant of the block (the label's index for a label
+        variable such as the shaper type).
     """
     grid = spec.grid_variables
-    axes = [np.asarray(v.values)[region[i]] for i, v in enumerate(grid)]
+    # a label variable (the shaper type) gives the index of its label
+    axes = [(np.arange(len(v.values), dtype=float) if v.labels else np.asarray(v.values))[region[i]]
+            for i, v in enumerate(grid)]
     if spec.sampled_variables:
         axes.append(np.arange(spec.n_samples)[region[len(grid)]])
     mesh = np.meshgrid(*axes, indexing="ij") if axes else []
