@@ -277,3 +277,12 @@ def test_report_shaping_sentences_give_no_ratio_below_the_resolution():
     resolved = _shaping_text({"residual_amplitude_mm": 18.0, "resolution_mm": 3.4e-3}, best, mm,
                              lambda m, d=3: "&lt; 0.019 %")
     assert "leaves &lt; 0.0011 mm" in resolved and "(&lt; 0.019 % of it)" in resolved
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--integrator", "euler"], "--integrator: must be one of rk45, rk4"),
+    (["--integrator", "rk4", "--controller", "preview"], "--integrator: rk4 integrates the nonlinear PD servo only"),
+])
+def test_move_integrator_refused_in_one_line(args, message, capsys):
+    code, _, err = run(["move", *args], capsys)
+    assert code == 2 and err.count("\n") == 1 and message in err

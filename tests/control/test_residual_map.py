@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from scaralab.cli import main
-from scaralab.control.residual_map import METHODS, map_moves, residual_map
+from scaralab.control.residual_map import METHODS, map_moves, residual_map, residual_maps
 from scaralab.errors import ConfigError
-from scaralab.robot import Scara
+from scaralab.robot import Scara, load_preset
 
 INDUSTRIAL = Path(__file__).resolve().parent.parent / "data" / "industrial-600.toml"
 
@@ -144,3 +144,21 @@ def test_cli_long_moves_comparison(capsys):
     assert len(d["moves"]) >= 2 and [r["method"] for r in d["summary"]] == list(METHODS)
     code, _, err = run(["residual-map", "--moves", "some"], capsys)
     assert code == 2 and err.startswith("error: --moves")
+
+
+def test_maps_of_several_arms_in_one_run_equal_each_arm_alone():
+    # one batched simulation for every move of every arm: each map is bit for bit the arm's own
+    arms = [load_preset("scara-400"), load_preset("scara-400").replace_path("payload.mass", 3.0)]
+    kinds, methods = ["zv", "zvd"], [("unshaped", "end"), ("start",)]
+    together = residual_maps(arms, 4, kinds=kinds, methods=methods, window=0.5)
+    for arm, kind, meths, rmap in zip(arms, kinds, methods, together):
+        alone = residual_map(arm, 4, kind=kind, methods=meths, window=0.5)
+        for name in ("residual_mm", "settling_s", "delay_s", "end_xy", "band_hz"):
+            assert np.array_equal(getattr(rmap, name), getattr(alone, name), equal_nan=True), name
+        assert rmap.resolution_mm == alone.resolution_mm and rmap.methods == meths
+    st = together[0].statistics("end")
+    r = together[0].residual_mm[1]
+    assert st["residual_max_mm"] == np.nanmax(r) and st["residual_p95_mm"] == np.nanpercentile(r, 95.0)
+    assert st["residual_mean_mm"] <= st["residual_p95_mm"] <= st["residual_max_mm"]
+    with pytest.raises(ConfigError, match="^method: "):
+        together[1].statistics("end")

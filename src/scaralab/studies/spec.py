@@ -478,6 +478,13 @@ def _evaluation_options(ev: dict, evaluations: tuple, variables: tuple, robot: A
                               f"(got {opts['map_method']!r})")
         opts["map_duration_s"] = _positive("evaluations.map_duration_s", ev.get("map_duration_s", 0.5), MAX_DURATION, "s")
         opts["map_window_s"] = _positive("evaluations.map_window_s", ev.get("map_window_s", 1.0), MAX_SETTLE_WINDOW, "s")
+        from scaralab.control.residual_map import map_moves
+
+        try:  # the grid must have moves on the base robot (a variant without any gets NaN)
+            map_moves(robot, opts["map_grid"], opts["map_duration_s"])
+        except ScaraError as exc:
+            raise ConfigError(f"evaluations.map_grid: {opts['map_grid']} points per side give no reachable move on "
+                              f"the study's robot ({exc}); try another grid") from None
     return opts
 
 
