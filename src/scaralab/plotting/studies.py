@@ -45,11 +45,14 @@ def plot_main_effects(result: Any, ax: Any = None, *, output: str | None = None,
         axes = list(axes[0])
     units = {v.path: v.unit for v in result.spec.variables}
     sampled = {v.path for v in result.spec.sampled_variables}
+    labels = {v.path for v in result.spec.variables if v.labels}
     for a, name in zip(axes, names):
         x, y = result.main_effect(output, name)
-        a.plot(x, y, "o-" if name not in sampled else "s--", lw=1.6, ms=4)
+        # a label variable (the shaper type): one marker per label, no line between them
+        a.plot(x, y, "o" if name in labels else "o-" if name not in sampled else "s--", lw=1.6,
+               ms=6 if name in labels else 4)
         unit = units.get(name, "1")
-        a.set_xlabel(f"{name} [{unit}]" + (" (binned samples)" if name in sampled else ""))
+        a.set_xlabel(name if name in labels else f"{name} [{unit}]" + (" (binned samples)" if name in sampled else ""))
         a.grid(True, alpha=0.3)
     axes[0].set_ylabel(f"mean {_label(result, output)}")
     if ax is None:
