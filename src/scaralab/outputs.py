@@ -58,6 +58,8 @@ from typing import Any, Iterable, Iterator
 from scaralab.errors import Interrupted, OutputError
 
 __all__ = [
+    "csv_text",
+    "csv_records",
     "NON_FINITE_KEY",
     "to_jsonable",
     "strict_dumps",
@@ -866,6 +868,45 @@ class DirectoryBuild:
 
 #: Top-level key listing the key paths whose values were not finite (written as null).
 NON_FINITE_KEY = "non_finite"
+
+
+def csv_text(header: list, rows: Any) -> str:
+    """A table as CSV text: the header line, then one line per row; floats to 10 significant digits.
+
+    The one CSV format of the result tables (``to_csv()``): a float is written ``f"{v:.10g}"``, anything
+    else (an int, a label) as ``str(v)``.
+
+    Parameters
+    ----------
+    header : list of str
+        Column names (with units).
+    rows : iterable of sequence
+        The rows, each as long as ``header``.
+
+    Returns
+    -------
+    str
+        Lines joined by newlines, with a final newline.
+    """
+    lines = [",".join(header)] + [",".join(f"{v:.10g}" if isinstance(v, float) else str(v) for v in r) for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def csv_records(records: list[dict]) -> str:
+    """Records (dicts with the same keys) as CSV text: the keys of the first as the header, values as ``str(v)``.
+
+    Parameters
+    ----------
+    records : list of dict
+        One dict per row, keys unit-suffixed (``x_m``, ``q1_deg``).
+
+    Returns
+    -------
+    str
+        The header line and one line per record, with a final newline.
+    """
+    keys = list(records[0])
+    return ",".join(keys) + "\n" + "".join(",".join(str(r[k]) for k in keys) + "\n" for r in records)
 
 
 def to_jsonable(obj: Any, path: str = "", found: list[str] | None = None) -> Any:

@@ -101,9 +101,7 @@ def register(app: typer.Typer) -> None:
             console(stderr=True).print(note)
         best = comp.best()
         if directory is not None:
-            head, rows = comp.table()
-            lines = [",".join(head)] + [",".join(str(v).replace(",", ";") for v in r) for r in rows]
-            directory.write_text("cycle_time.csv", "\n".join(lines) + "\n")
+            directory.write_text("cycle_time.csv", comp.to_csv())
             if best is not None:
                 directory.save_figure(best.plot(), "cycle_time")
             directory.commit()

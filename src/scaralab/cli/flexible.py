@@ -158,27 +158,8 @@ def _principal_compliance(robot, sweep, model, z=0.0):
 
 def _write_outputs(directory, sweep, fmap) -> None:
     """The CSV tables and figures of the map, written atomically into the ``--out`` folder."""
-    import io
-
-    import numpy as np
-
-    def csv(table, **kw) -> str:
-        buf = io.StringIO()
-        np.savetxt(buf, table, delimiter=",", comments="", **kw)
-        return buf.getvalue()
-
-    f = sweep.natural_frequencies_hz
-    header = "q2_deg," + ",".join(f"mode{j + 1}_hz" for j in range(f.shape[1]))
-    directory.write_text("frequency_vs_q2.csv", csv(np.column_stack([np.degrees(sweep.q2), f]), header=header,
-                                                    fmt="%.10g"))
-    xx, yy = np.meshgrid(fmap.x, fmap.y)
-    rows = []
-    for b, name in enumerate(fmap.branches):
-        ok = np.isfinite(fmap.first_frequency_hz[b])
-        rows.append(np.column_stack([np.full(ok.sum(), b), xx[ok], yy[ok], fmap.first_frequency_hz[b][ok]]))
-    table = np.vstack(rows)
-    directory.write_text("modal_map.csv", csv(table, fmt=["%d", "%.10g", "%.10g", "%.10g"],
-                                              header="branch_index(" + "|".join(fmap.branches) + "),x_m,y_m,first_frequency_hz"))
+    directory.write_text("frequency_vs_q2.csv", sweep.to_csv())
+    directory.write_text("modal_map.csv", fmap.to_csv())
     for name, res in (("frequency_vs_q2", sweep), ("modal_map", fmap)):
         fig = res.plot()
         directory.save_figure(fig, name)

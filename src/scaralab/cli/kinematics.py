@@ -14,6 +14,7 @@ import typer
 
 from scaralab.cli.common import (MAX_COORDINATE_M, MAX_DURATION_S, MIN_DURATION_S, ConfigOption, RobotOption, JsonOption, OutOption, PrintedOption, bounded, count,
                                 emit, finite, load, out_dir, parse_pair, progress)
+from scaralab.outputs import csv_records
 
 __all__ = ["register"]
 
@@ -86,8 +87,7 @@ def register(app: typer.Typer) -> None:
             from scaralab.plotting.kinematics import plot_arm_poses
 
             data["files"] = _save(plot_arm_poses(robot, [("pose", j1, j2)]), d, "fk_pose")
-            data["files"].append(_write(d, "fk.csv", ",".join(k for k in data if k != "files") + "\n"
-                                        + ",".join(str(v) for k, v in data.items() if k != "files") + "\n"))
+            data["files"].append(_write(d, "fk.csv", csv_records([{k: v for k, v in data.items() if k != "files"}])))
             d.commit()
         emit(data, as_json)
 
@@ -163,9 +163,7 @@ def register(app: typer.Typer) -> None:
             good = [s for s in sols if "q1_rad" in s]
             fig = plot_arm_poses(robot, [(s["branch"], s["q1_rad"], s["q2_rad"]) for s in good], target=(x, y))
             data["files"] = _save(fig, d, "ik_poses")
-            keys = list(good[0])
-            data["files"].append(_write(d, "ik.csv", ",".join(keys) + "\n" + "".join(
-                ",".join(str(s[k]) for k in keys) + "\n" for s in good)))
+            data["files"].append(_write(d, "ik.csv", csv_records(good)))
             d.commit()
         if as_json:
             emit(data, True)

@@ -95,11 +95,7 @@ def register(app: typer.Typer) -> None:
             from scaralab.cli.common import _jsonable
 
             directory.write_text("shaper.json", json.dumps(_jsonable(data), indent=2))
-            rows = ["impulse,time_s,amplitude,time_quantised_s,controller_cycles"]
-            for i, (t, a) in enumerate(zip(s.times, s.amplitudes)):
-                tick = int(round(t / cycle))
-                rows.append(f"{i},{t:.9g},{a:.12g},{tick * cycle:.9g},{tick}")
-            directory.write_text("shaper.csv", "\n".join(rows) + "\n")
+            directory.write_text("shaper.csv", s.to_csv(cycle))
             directory.save_figure(_plot(fig), "shaper")
             directory.commit()
         if as_json:

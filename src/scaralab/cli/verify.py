@@ -97,9 +97,6 @@ def register(app: typer.Typer) -> None:
 
 def _write_outputs(report: Any, directory: Any) -> None:
     """Figures (PNG + SVG) and the table as CSV, staged in the ``--out`` folder."""
-    import csv
-    import io
-
     figures = {"kinematics": report.kinematics.plot(quantity="overview")}
     figures["mass_matrix"] = report.mass_matrix.plot()
     for f in report.frequencies:
@@ -108,9 +105,4 @@ def _write_outputs(report: Any, directory: Any) -> None:
         figures[f"forced_response_{f.model}"] = f.plot()
     for name, fig in figures.items():
         directory.save_figure(fig, name)
-    fh = io.StringIO(newline="")
-    writer = csv.writer(fh)
-    writer.writerow(["quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"])
-    for r in report.rows:
-        writer.writerow([r.quantity, r.unit, repr(r.max_abs_error), repr(r.max_rel_error), r.tolerance, r.passed])
-    directory.write_text("verification.csv", fh.getvalue())
+    directory.write_text("verification.csv", report.to_csv())

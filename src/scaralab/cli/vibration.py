@@ -157,15 +157,15 @@ def _out(out: Path | None, *stems: str) -> Any:
     return out_dir(out, figures=stems, files=tuple(f"{s}.csv" for s in stems))
 
 
-def _save(d: Any, figures: dict[str, Any], tables: dict[str, tuple[list[str], list[list[Any]]]]) -> None:
-    """Write figures (PNG, SVG) and CSV tables into the ``--out`` folder ``d`` (from :func:`_out`), atomically."""
+def _save(d: Any, figures: dict[str, Any], tables: dict[str, str]) -> None:
+    """Write figures (PNG, SVG) and the results' CSV texts (``to_csv()``) into the ``--out`` folder ``d``
+    (from :func:`_out`), atomically."""
     if d is None:
         return
     for name, fig in figures.items():
         d.save_figure(fig, name)
-    for name, (header, rows) in tables.items():
-        lines = [",".join(header)] + [",".join(f"{v:.10g}" if isinstance(v, float) else str(v) for v in r) for r in rows]
-        d.write_text(f"{name}.csv", "\n".join(lines) + "\n")
+    for name, text in tables.items():
+        d.write_text(f"{name}.csv", text)
     d.commit()
 
 
@@ -232,21 +232,14 @@ def register(app: typer.Typer) -> None:
             _flexible_link_modal(system, json, d, robot)
             return
         res = modal_analysis(system)
-        names = list(system.dof_names)
-        header = ["mode", "f [Hz]", "omega [rad/s]", *[f"phi_{nm}" for nm in names], "modal mass", "zeta"]
-        zeta = list(res.modal_damping_ratios)
-        rows = [[j + 1, float(res.freq_hz[j]), float(res.natural_frequencies[j]), *[float(x) for x in res.mode_shapes[:, j]],
-                 float(res.modal_mass[j]), float(zeta[j])] for j in range(system.n)]
+        header, rows = res.modes_table()
         data = res.to_dict()
         _finish(data, robot)
         damping = damping_of(system)
         tables = {}
         if system.is_damped:
-            pheader = ["pole", "kind", "f_d = Im/2pi [Hz]", "zeta = -Re/|lambda|", "|lambda|/2pi [Hz]", "Re [1/s]"]
-            prow = [[p["pole"], p["kind"], p["damped_frequency_hz"], p["damping_ratio"], p["undamped_frequency_hz"],
-                     p["real_part_1_s"]] for p in res.pole_table()]
-            header[-1] = "zeta approx."
-            tables["poles"] = (pheader, prow)
+            pheader, prow = res.poles_table()
+            tables["poles"] = res.poles_csv()
             from rich.console import Group
 
             table = Group(
@@ -257,7 +250,7 @@ def register(app: typer.Typer) -> None:
             table = _table(f"Modes of {system.name} (undamped, K phi = lambda M phi)", header, rows,
                            f"damping: {damping.describe()}")
         if out is not None:
-            _save(d, {"mode_shapes": res.plot()}, {"modes": (header, rows), **tables})
+            _save(d, {"mode_shapes": res.plot()}, {"modes": res.to_csv(), **tables})
         emit(data, json, table)
 
     @app.command("response")
@@ -371,11 +364,7 @@ def register(app: typer.Typer) -> None:
                        + ([["difference vs solve_ivp [rad]", data["max_difference_vs_solve_ivp_rad"]]] if check else []),
                        caption)
         if out is not None:
-            names = [f"{nm}_{u}" for nm, u in zip(system.dof_names, system.dof_units)]
-            header = ["t_s", *names] + (["tip_x_m"] if res.tip is not None else [])
-            cols = [res.t, *res.q.T] + ([res.tip[:, 0]] if res.tip is not None else [])
-            rows = [[float(x) for x in r] for r in np.column_stack(cols)]
-            _save(d, {"time_response": res.plot()}, {"time_response": (header, rows)})
+            _save(d, {"time_response": res.plot()}, {"time_response": res.to_csv()})
         emit(data, json, table)
 
     @app.command("frf")
@@ -433,15 +422,10 @@ def register(app: typer.Typer) -> None:
         rows = [[nm, ", ".join(f"{p:.5g}" for p in pk)] for nm, pk in main.peaks_hz().items()]
         caption = _finish(data, robot, main.linear_validity)
         if out is not None:
-            import numpy as np
-
             from scaralab.plotting.vibration import plot_frequency_response
 
-            names = [f"amplitude_{nm}_{u}" for nm, u in zip(system.dof_names, system.dof_units)]
-            header = ["freq_hz", *names] + (["amplitude_tip_x_m"] if main.tip is not None else [])
-            cols = [main.freq_hz, *main.amplitude.T] + ([np.abs(main.tip[:, 0])] if main.tip is not None else [])
             _save(d, {"frequency_response": plot_frequency_response(main, others=tuple(results[1:]))},
-                  {"frequency_response": (header, [[float(x) for x in r] for r in np.column_stack(cols)])})
+                  {"frequency_response": main.to_csv()})
         emit(data, json, _table(f"Frequency response peaks of {system.name} ({main.label})",
                                 ["response", "peaks [Hz]"], rows, caption))
 
@@ -481,7 +465,7 @@ def register(app: typer.Typer) -> None:
             nf = res.natural_frequencies.shape[1] + 1  # the table shows the frequencies; JSON and CSV also the shapes
             data = {**res.to_dict(), **undamped}
             if out is not None:
-                _save(d, {"sweep": res.plot()}, {"sweep": (res.header(), res.rows())})
+                _save(d, {"sweep": res.plot()}, {"sweep": res.to_csv()})
             emit(data, json, _table(f"Natural frequencies vs {param} ({model} model)", res.header()[:nf],
                                     [r[:nf] for r in res.rows()], _finish(data, robot)))
             return
@@ -494,7 +478,7 @@ def register(app: typer.Typer) -> None:
         data = {**res.to_dict(), **undamped}
         caption = _finish(data, robot)
         if out is not None:
-            _save(d, {"grid": res.plot()}, {"grid": (header, rows)})
+            _save(d, {"grid": res.plot()}, {"grid": res.to_csv()})
         emit(data, json, _table(f"Natural frequencies over {param} x {param2} ({model} model)", header, rows, caption))
 
     @app.command("resonance")
@@ -545,9 +529,7 @@ def register(app: typer.Typer) -> None:
         caption = "\n".join([f"{MARGIN_DEFINITION} (band {100 * band:g} %)",
                              f"natural frequencies: {res.frequency_source}", _finish(data, robot)])
         if out is not None:
-            _save(d, {"interference": res.plot()},
-                  {"resonance_flagged": (["mode", "natural_hz", "excitation_hz", "harmonic", "exciting_hz",
-                                          "margin_percent"], res.rows())})
+            _save(d, {"interference": res.plot()}, {"resonance_flagged": res.to_csv()})
         emit(data, json, _table(f"Resonance check, band ±{100 * band:g} % ({system.name})", header, rows, caption))
 
     @app.command("random")
@@ -612,15 +594,14 @@ def register(app: typer.Typer) -> None:
         rows = [[k, v] for k, v in data.items() if k.startswith(("rms_", "lyapunov_"))]
         caption = _finish(data, robot, res.linear_validity)
         if out is not None:
-            header, table = res.table()
-            _save(d, {"random_psd": res.plot()}, {"random_psd": (header, [[float(x) for x in r] for r in table])})
+            _save(d, {"random_psd": res.plot()}, {"random_psd": res.to_csv()})
         emit(data, json, _table(f"Random vibration of {system.name}: {spec.describe()}", ["quantity", "value"], rows,
                                 caption))
 
 
 def _flexible_link_modal(system, as_json: bool, d, robot) -> None:
     """``modal`` for the flexible-link models: converged frequencies, participation, the deformed arm."""
-    from scaralab.models.flexible_link import PARTICIPATION_NAMES, flexible_link_modes
+    from scaralab.models.flexible_link import flexible_link_modes
 
     res = flexible_link_modes(system)
     data = {"model": system.metadata["model"], "name": system.name, "dof_names": list(system.dof_names),
@@ -630,17 +611,10 @@ def _flexible_link_modal(system, as_json: bool, d, robot) -> None:
     if "damping" in system.metadata:
         data["damping"] = system.metadata["damping"].to_dict()
     caption = _finish(data, robot)
-    cols = [nm for nm in PARTICIPATION_NAMES if nm != "servo" or system.metadata["model"].endswith("4dof")]
-    short = {"link1_bending": "link 1", "link2_bending": "link 2", "quill_bending": "quill", "joint_torsion": "joints",
-             "servo": "servo", "rigid-body": "rigid body"}
-    header = ["mode", "f [Hz]", *[short[nm].replace(' ', '') for nm in cols], "dominant"]
-    dom = [short[d] for d in res.dominant()]
-    rows = [[j + 1, float(res.natural_frequencies_hz[j]),
-             *[f"{100 * res.participation[j, PARTICIPATION_NAMES.index(nm)]:.1f}" for nm in cols], dom[j]]
-            for j in range(res.natural_frequencies_hz.size)]
+    header, rows = res.table()
     conv = res.convergence.to_dict() if res.convergence is not None else {}
     if d is not None:  # written before printing, as the other models
-        _save(d, {"mode_shapes": res.plot()}, {"modes": (header, rows)})
+        _save(d, {"mode_shapes": res.plot()}, {"modes": res.to_csv()})
     emit(data, as_json, _table(f"Converged modes of {system.name} (undamped, K phi = lambda M phi)", header, rows,
                                caption or None))
     if not as_json and conv:

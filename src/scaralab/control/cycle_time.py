@@ -496,6 +496,18 @@ class CycleTimeComparison:
         ok = [r for r in self.results if r.settled]
         return min(ok, key=lambda r: r.cycle_time_s) if ok else None
 
+    def to_csv(self) -> str:
+        """:meth:`table` as CSV text (a comma inside a cell, as in a list of binding limits, written ``;``).
+
+        Returns
+        -------
+        str
+            The header line and one line per method.
+        """
+        head, rows = self.table()
+        lines = [",".join(head)] + [",".join(str(v).replace(",", ";") for v in r) for r in rows]
+        return "\n".join(lines) + "\n"
+
     def table(self) -> tuple[list[str], list[list[Any]]]:
         """Header and rows for printing: method, cycle time, gain over unshaped, limit usage."""
         head = ["method", "cycle time [s]", "vs unshaped", "accel. override", "peak torque [% of peak] j1/j2",

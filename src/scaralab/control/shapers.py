@@ -186,6 +186,25 @@ class Shaper:
         """The unshaped command (one unit impulse at 0)."""
         return cls(np.array([1.0]), np.array([0.0]), "none")
 
+    def to_csv(self, cycle: float) -> str:
+        """The impulses as CSV text, with each time rounded to a controller cycle.
+
+        Parameters
+        ----------
+        cycle : float
+            Controller cycle [s] (> 0).
+
+        Returns
+        -------
+        str
+            ``impulse, time_s, amplitude, time_quantised_s, controller_cycles``, one line per impulse.
+        """
+        rows = ["impulse,time_s,amplitude,time_quantised_s,controller_cycles"]
+        for i, (t, a) in enumerate(zip(self.times, self.amplitudes)):
+            tick = int(round(t / cycle))
+            rows.append(f"{i},{t:.9g},{a:.12g},{tick * cycle:.9g},{tick}")
+        return "\n".join(rows) + "\n"
+
     def to_dict(self) -> dict:
         """JSON-ready impulse sequence: amplitudes, ``times_s`` [s], ``duration_s`` [s], design modes [Hz]."""
         return {"name": self.name, "amplitudes": self.amplitudes, "times_s": self.times,

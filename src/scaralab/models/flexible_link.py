@@ -113,6 +113,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.models.linear_system import LinearSystem
+from scaralab.outputs import csv_text
 
 __all__ = [
     "FLEXIBLE_LINK_MODELS",
@@ -146,6 +147,9 @@ START_ELEMENTS = 2  # per flexible beam; doubled (always even: a node at mid-len
 MAX_ELEMENTS = 128
 DEFAULT_CB_MODES = 2  # fixed-interface modes per beam of the reduced model
 PARTICIPATION_NAMES = ("link1_bending", "link2_bending", "quill_bending", "joint_torsion", "servo")
+#: Short names of the parts in tables.
+_SHORT_NAMES = {"link1_bending": "link 1", "link2_bending": "link 2", "quill_bending": "quill",
+                "joint_torsion": "joints", "servo": "servo", "rigid-body": "rigid body"}
 
 
 # -- the mass rule --------------------------------------------------------------------
@@ -1214,6 +1218,29 @@ class FlexibleLinkModes:
         for row in self.participation:
             out.append("rigid-body" if not np.all(np.isfinite(row)) else PARTICIPATION_NAMES[int(np.argmax(row))])
         return out
+
+    def table(self) -> tuple[list[str], list[list]]:
+        """The converged modes as a table: mode, f [Hz], the participation [%] of each part, the dominant part.
+
+        Returns
+        -------
+        header : list of str
+            ``mode``, ``f [Hz]``, ``link1``, ``link2``, ``quill``, ``joints`` (and ``servo`` for the 4-DOF
+            model), ``dominant``.
+        rows : list of list
+            One row per converged mode; participations as text to 0.1 %.
+        """
+        cols = [nm for nm in PARTICIPATION_NAMES if nm != "servo" or self.system.metadata["model"].endswith("4dof")]
+        header = ["mode", "f [Hz]", *[_SHORT_NAMES[nm].replace(" ", "") for nm in cols], "dominant"]
+        dom = [_SHORT_NAMES[d] for d in self.dominant()]
+        rows = [[j + 1, float(self.natural_frequencies_hz[j]),
+                 *[f"{100 * self.participation[j, PARTICIPATION_NAMES.index(nm)]:.1f}" for nm in cols], dom[j]]
+                for j in range(self.natural_frequencies_hz.size)]
+        return header, rows
+
+    def to_csv(self) -> str:
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        return csv_text(*self.table())
 
     def to_dict(self) -> dict:
         """JSON-ready data (fractions keyed by participation name)."""

@@ -42,6 +42,8 @@ References
 
 from __future__ import annotations
 
+import csv
+import io
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -442,6 +444,21 @@ class VerificationReport:
     def passed(self) -> bool:
         """All rows within tolerance."""
         return all(r.passed for r in self.rows)
+
+    def to_csv(self) -> str:
+        """Every comparison (:meth:`rows`) as CSV text: quantity, unit, max abs / rel error, tolerance, passed.
+
+        Returns
+        -------
+        str
+            Errors as ``repr`` (every digit), one line per quantity.
+        """
+        fh = io.StringIO(newline="")
+        writer = csv.writer(fh)
+        writer.writerow(["quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"])
+        for r in self.rows:
+            writer.writerow([r.quantity, r.unit, repr(r.max_abs_error), repr(r.max_rel_error), r.tolerance, r.passed])
+        return fh.getvalue()
 
     def to_dict(self) -> dict:
         """JSON-ready summary: the table rows and each comparison's data."""

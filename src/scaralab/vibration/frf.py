@@ -20,6 +20,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
+from scaralab.outputs import csv_text
 
 __all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "find_peaks"]
 
@@ -230,6 +231,25 @@ class FrequencyResponse:
     def phase(self) -> np.ndarray:
         """arg X [rad], shape (F, n) (response lags the force when negative)."""
         return np.angle(self.response)
+
+    def table(self) -> tuple[list[str], list[list[float]]]:
+        """The amplitudes as a table: ``freq_hz``, ``amplitude_<name>_<unit>`` per coordinate, ``amplitude_tip_x_m``.
+
+        Returns
+        -------
+        header : list of str
+        rows : list of list of float
+            One row per frequency.
+        """
+        s = self.system
+        header = ["freq_hz", *[f"amplitude_{nm}_{u}" for nm, u in zip(s.dof_names, s.dof_units)]] + (
+            ["amplitude_tip_x_m"] if self.tip is not None else [])
+        cols = [self.freq_hz, *self.amplitude.T] + ([np.abs(self.tip[:, 0])] if self.tip is not None else [])
+        return header, [[float(x) for x in r] for r in np.column_stack(cols)]
+
+    def to_csv(self) -> str:
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        return csv_text(*self.table())
 
     def peaks_hz(self) -> dict[str, list[float]]:
         """Resonance peaks of each coordinate's and the tip's amplitude [Hz].

@@ -21,6 +21,7 @@ import numpy as np
 from scaralab.vibration.damping import damping_of
 from scaralab.vibration.eigen import _fix_sign, _pivot, generalized_eigh
 from scaralab.models.linear_system import LinearSystem
+from scaralab.outputs import csv_text
 
 __all__ = ["ModalResult", "modal_analysis", "generalized_eigh", "unit_first", "dynamic_matrix_eigen", "pole_rows",
            "UNDAMPED_PROBLEM", "POLES_PROBLEM"]
@@ -150,6 +151,47 @@ class ModalResult:
     pole_natural_frequencies: np.ndarray
     pole_kinds: tuple
     tip_shapes: np.ndarray | None
+
+    def modes_table(self) -> tuple[list[str], list[list]]:
+        """The undamped modes as a table: mode, f [Hz], ω [rad/s], the mode-shape components, modal mass, ζ.
+
+        Returns
+        -------
+        header : list of str
+            Column names (``zeta approx.`` for a damped system: the modal approximation of ζ).
+        rows : list of list
+            One row per mode, mode 1 first.
+        """
+        names = list(self.system.dof_names)
+        header = ["mode", "f [Hz]", "omega [rad/s]", *[f"phi_{nm}" for nm in names], "modal mass",
+                  "zeta approx." if self.system.is_damped else "zeta"]
+        zeta = list(self.modal_damping_ratios)
+        rows = [[j + 1, float(self.freq_hz[j]), float(self.natural_frequencies[j]),
+                 *[float(x) for x in self.mode_shapes[:, j]], float(self.modal_mass[j]), float(zeta[j])]
+                for j in range(self.system.n)]
+        return header, rows
+
+    def poles_table(self) -> tuple[list[str], list[list]]:
+        """The state-space poles as a table (:meth:`pole_table`): pole, kind, f_d [Hz], ζ, |λ|/2π [Hz], Re [1/s].
+
+        Returns
+        -------
+        header : list of str
+        rows : list of list
+            One row per pole, ascending |λ|.
+        """
+        header = ["pole", "kind", "f_d = Im/2pi [Hz]", "zeta = -Re/|lambda|", "|lambda|/2pi [Hz]", "Re [1/s]"]
+        rows = [[p["pole"], p["kind"], p["damped_frequency_hz"], p["damping_ratio"], p["undamped_frequency_hz"],
+                 p["real_part_1_s"]] for p in self.pole_table()]
+        return header, rows
+
+    def to_csv(self) -> str:
+        """:meth:`modes_table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        return csv_text(*self.modes_table())
+
+    def poles_csv(self) -> str:
+        """:meth:`poles_table` as CSV text."""
+        return csv_text(*self.poles_table())
 
     def pole_table(self) -> list[dict]:
         """The damped modal table, one dict per pole row (see ``pole_values``), in order.

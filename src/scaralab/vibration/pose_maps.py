@@ -32,6 +32,7 @@ References
 from __future__ import annotations
 
 import dataclasses
+import io
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -295,6 +296,13 @@ def _q2_range(robot: Any) -> tuple[float, float]:
     return lo, min(hi, lo + 2.0 * math.pi)
 
 
+def _savetxt(table: np.ndarray, **kw: Any) -> str:
+    """``table`` as CSV text through :func:`numpy.savetxt` (``header``, ``fmt``; no comment prefix)."""
+    buf = io.StringIO()
+    np.savetxt(buf, table, delimiter=",", comments="", **kw)
+    return buf.getvalue()
+
+
 @dataclass(frozen=True)
 class PoseSweepResult:
     """Modes against the elbow angle (a Campbell-like diagram).
@@ -363,6 +371,18 @@ class PoseSweepResult:
     def worst_index(self) -> int:
         """Index of the pose with the lowest first elastic frequency."""
         return int(np.argmin(self.sorted_frequencies_hz[:, self.first_elastic]))
+
+    def to_csv(self) -> str:
+        """The frequencies over the elbow angle as CSV text: ``q2_deg, mode1_hz, ...``, one line per pose.
+
+        Returns
+        -------
+        str
+            Values to 10 significant digits.
+        """
+        f = self.natural_frequencies_hz
+        header = "q2_deg," + ",".join(f"mode{j + 1}_hz" for j in range(f.shape[1]))
+        return _savetxt(np.column_stack([np.degrees(self.q2), f]), header=header, fmt="%.10g")
 
     def to_dict(self) -> dict:
         """JSON-ready data with unit-suffixed keys.
@@ -622,6 +642,22 @@ class ModalMapResult:
         valid = np.isfinite(f)
         out = np.where(valid, f, np.inf).min(axis=0)
         return np.where(valid.any(axis=0), out, np.nan)
+
+    def to_csv(self) -> str:
+        """The reachable points of the map as CSV text: branch index, x [m], y [m], first frequency [Hz].
+
+        Returns
+        -------
+        str
+            Header ``branch_index(<branch>|<branch>),x_m,y_m,first_frequency_hz``; unreachable points left out.
+        """
+        xx, yy = np.meshgrid(self.x, self.y)
+        rows = []
+        for b, _ in enumerate(self.branches):
+            ok = np.isfinite(self.first_frequency_hz[b])
+            rows.append(np.column_stack([np.full(ok.sum(), b), xx[ok], yy[ok], self.first_frequency_hz[b][ok]]))
+        return _savetxt(np.vstack(rows), fmt=["%d", "%.10g", "%.10g", "%.10g"],
+                        header="branch_index(" + "|".join(self.branches) + "),x_m,y_m,first_frequency_hz")
 
     def to_dict(self) -> dict:
         """JSON-ready data (NaN become null).

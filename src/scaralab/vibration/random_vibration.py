@@ -21,6 +21,7 @@ import numpy as np
 from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
+from scaralab.outputs import csv_text
 
 __all__ = ["ForcePSD", "white_noise", "band_limited", "psd_table", "RandomResponse", "random_response",
            "lyapunov_covariance"]
@@ -314,6 +315,11 @@ class RandomResponse:
         if self.tip_psd is not None:
             cols.append(self.tip_psd[:, 0])
         return header, np.column_stack(cols)
+
+    def to_csv(self) -> str:
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        header, rows = self.table()
+        return csv_text(header, [[float(x) for x in r] for r in rows])
 
     def plot(self, ax=None):
         """Input and response PSDs (log-log), RMS in the legend.

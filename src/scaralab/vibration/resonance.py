@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import csv_text
 
 __all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MARGIN_DEFINITION", "STATUS_OK", "STATUS_INSIDE"]
 
@@ -124,6 +125,12 @@ class ResonanceResult:
             out.append([int(j + 1), float(self.natural_hz[j]), float(self.excitation_hz[e]), int(self.harmonics[h]),
                         float(self.exciting_hz[e, h]), 100.0 * float(self.margin[j, e, h])])
         return out
+
+    def to_csv(self) -> str:
+        """The flagged combinations (:meth:`rows`) as CSV text: ``mode, natural_hz, excitation_hz, harmonic,
+        exciting_hz, margin_percent``."""
+        return csv_text(["mode", "natural_hz", "excitation_hz", "harmonic", "exciting_hz", "margin_percent"],
+                        self.rows())
 
     def to_dict(self) -> dict:
         """JSON-ready check.

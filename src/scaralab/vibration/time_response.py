@@ -32,6 +32,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
+from scaralab.outputs import csv_text
 
 __all__ = [
     "DEFAULT_EXCITATION_FRACTION",
@@ -109,6 +110,25 @@ class TimeResponse:
         out["damping"] = damping_of(s).to_dict()
         out["linear_validity"] = self.linear_validity.to_dict()
         return out
+
+    def table(self) -> tuple[list[str], list[list[float]]]:
+        """The histories as a table: ``t_s``, each coordinate ``<name>_<unit>``, and ``tip_x_m`` when known.
+
+        Returns
+        -------
+        header : list of str
+        rows : list of list of float
+            One row per sample.
+        """
+        s = self.system
+        header = ["t_s", *[f"{nm}_{u}" for nm, u in zip(s.dof_names, s.dof_units)]] + (
+            ["tip_x_m"] if self.tip is not None else [])
+        cols = [self.t, *self.q.T] + ([self.tip[:, 0]] if self.tip is not None else [])
+        return header, [[float(x) for x in r] for r in np.column_stack(cols)]
+
+    def to_csv(self) -> str:
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        return csv_text(*self.table())
 
     @property
     def linear_validity(self):
