@@ -60,6 +60,8 @@ from scaralab.errors import Interrupted, OutputError
 __all__ = [
     "csv_text",
     "csv_records",
+    "frozen_arrays",
+    "freeze_arrays",
     "NON_FINITE_KEY",
     "to_jsonable",
     "strict_dumps",
@@ -868,6 +870,69 @@ class DirectoryBuild:
 
 #: Top-level key listing the key paths whose values were not finite (written as null).
 NON_FINITE_KEY = "non_finite"
+
+
+def freeze_arrays(result: Any) -> None:
+    """Replace every ndarray field of a frozen dataclass by a read-only view (the caller's array stays writable).
+
+    Arrays inside a tuple, list or dict field are frozen too (the container is rebuilt as it was).
+
+    Parameters
+    ----------
+    result : dataclass instance
+        A result; its fields are set with ``object.__setattr__`` (the dataclass is frozen).
+    """
+    import dataclasses
+
+    import numpy as np  # local, as in to_jsonable: the command line starts without numpy
+
+    def ro(v: Any) -> Any:
+        if isinstance(v, np.ndarray):
+            if not v.flags.writeable:
+                return v
+            w = v.view()
+            w.flags.writeable = False
+            return w
+        if type(v) in (tuple, list):
+            items = [ro(x) for x in v]
+            return items if isinstance(v, list) else tuple(items)
+        if type(v) is dict:
+            return {k: ro(x) for k, x in v.items()}
+        return v
+
+    for f in dataclasses.fields(result):
+        v = getattr(result, f.name)
+        w = ro(v)
+        if w is not v:
+            object.__setattr__(result, f.name, w)
+
+
+def frozen_arrays(cls: type) -> type:
+    """Class decorator (under ``@dataclass(frozen=True)``): the result's arrays are read-only once built.
+
+    It adds :func:`freeze_arrays` after the class's own ``__post_init__`` (if any), so ``@dataclass``
+    generates an ``__init__`` that calls it.
+
+    Parameters
+    ----------
+    cls : type
+        The class, before ``@dataclass`` processes it.
+
+    Returns
+    -------
+    type
+        The same class.
+    """
+    own = cls.__dict__.get("__post_init__")
+
+    def __post_init__(self: Any) -> None:
+        if own is not None:
+            own(self)
+        freeze_arrays(self)
+
+    __post_init__.__doc__ = (own.__doc__ if own is not None and own.__doc__ else "") + " The arrays are then frozen."
+    cls.__post_init__ = __post_init__
+    return cls
 
 
 def csv_text(header: list, rows: Any) -> str:

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays
 from scaralab.control.plant import (FEEDFORWARDS, ArmPlant, JointReference, ReferenceTable, _reference_rows,
                                     _rest_state, fastest_pole)
 
@@ -44,6 +45,7 @@ MAX_STEP_POLE = 1.0  # largest h |lambda| accepted (RK4 is stable to 2.78; accur
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class BatchRun:
     """Histories of B moves on a common output grid.
 
@@ -213,6 +215,11 @@ def check_step(robots: Any, references: list, step: float) -> None:
         The moves.
     step : float
         RK4 step [s].
+
+    Returns
+    -------
+    None
+        The step is short enough for every arm.
 
     Raises
     ------

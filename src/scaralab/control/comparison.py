@@ -35,6 +35,7 @@ from scaralab.control import settling as _settle
 from scaralab.control.moves import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
                                     DEFAULT_SETTLE_WINDOW_S, MovePlan, ToolReference, plan_move, run_moves)
 from scaralab.control.shapers import SensitivityCurves, closed_loop_modes, sensitivity_curves
+from scaralab.outputs import frozen_arrays
 
 __all__ = ["METHODS", "UNSTABLE_MM", "RobustnessUnavailable", "Comparison", "compare_methods", "scaled_stiffness",
            "scaled_gains", "with_payload", "mode_sensitivity", "ROBUSTNESS_PARAMETERS",
@@ -255,6 +256,7 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class Comparison:
     """Result of :func:`compare_methods`.
 

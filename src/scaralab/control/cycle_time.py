@@ -55,6 +55,7 @@ from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics.trajectory import STANDARD_CYCLE, TipTrajectory
 from scaralab.models.rigid_arm import mass_matrix
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "CYCLE_BAND_MM", "JERK_TIME_S", "QUILL_LIMITS", "SEARCH_GRID", "REFINE_STEPS", "SPEED_MARGIN",
@@ -248,6 +249,7 @@ def _cycle_usage(robot: Any, results: list[MoveResult], times: list[float]) -> L
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class CycleTimeResult:
     """The shortest feasible cycle for one suppression method.
 
@@ -477,6 +479,7 @@ def _refine(robot: Any, q0: np.ndarray, q1: np.ndarray, base: MotionLimits, shap
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class CycleTimeComparison:
     """Cycle times of several suppression methods on one arm.
 

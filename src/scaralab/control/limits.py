@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.robot import curve_torque
+from scaralab.outputs import frozen_arrays
 
 __all__ = ["LimitUsage", "limit_usage", "gear_torque", "SATURATION_FRACTION"]
 
@@ -52,6 +53,7 @@ def _fraction(value: np.ndarray, limit: Any) -> np.ndarray | None:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class LimitUsage:
     """Limit usage of one motion, per joint (link side).
 

@@ -28,6 +28,7 @@ import numpy as np
 import ruckig
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays
 
 __all__ = ["MotionLimits", "MotionProfile", "plan_point_to_point", "rest_to_rest_time"]
 
@@ -55,6 +56,7 @@ def _axis_vector(name: str, value: Any, n: int | None = None, *, positive: bool 
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class MotionLimits:
     """Per-axis kinematic limits of a move.
 
@@ -113,6 +115,7 @@ class MotionLimits:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class MotionProfile:
     """A planned jerk-limited move: seven phases per axis, sampled on demand.
 

@@ -49,6 +49,7 @@ from scaralab.kinematics.closed_form import forward, inverse
 from scaralab.control import settling as _settle
 from scaralab.control.plant import JointReference, check_integration_cost, linearised_servo_system, simulate, simulate_batch
 from scaralab.control.shapers import Shaper, design_shaper, shape_signal
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "TIME_LAWS",
@@ -91,6 +92,7 @@ INTEGRATORS = ("rk45", "rk4")
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ToolReference:
     """A commanded tool-point move: a :class:`~scaralab.kinematics.trajectory.TipTrajectory` (uniform grid,
     positions [m], velocities [m/s], accelerations [m/s^2]) with the time its motion ends [s]
@@ -336,6 +338,7 @@ def joint_reference(robot: Any, ref: ToolReference, branch: str = "elbow-down",
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class MoveResult:
     """Measures and histories of one simulated move (see the module docstring for definitions).
 

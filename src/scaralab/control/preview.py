@@ -56,6 +56,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.control.plant import JointReference, linearised_servo_system
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "PreviewDesign",
@@ -133,6 +134,7 @@ def plant_model(robot: Any, q1: float, q2: float) -> tuple[np.ndarray, np.ndarra
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PreviewDesign:
     """Gains of the LQ preview controller.
 
@@ -337,6 +339,7 @@ def augmented_gains(design: PreviewDesign) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PreviewSimulation:
     """Sampled closed-loop response of the linear model (absolute angles about the end pose).
 

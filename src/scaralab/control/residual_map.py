@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError, ScaraError
+from scaralab.outputs import frozen_arrays
 
 __all__ = ["METHODS", "MOVE_LENGTH_M", "MapMove", "ResidualMap", "map_moves", "method_references", "residual_map",
            "residual_maps", "evaluate_moves", "evaluate_moves_many", "long_moves", "schedule_comparison"]
@@ -193,6 +194,7 @@ def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ResidualMap:
     """Residual amplitude and settling time of every method at every mapped move.
 

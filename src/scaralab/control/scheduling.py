@@ -88,6 +88,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays
 from scaralab.control.shapers import (SCHEDULABLE, Shaper, closed_loop_modes, convolve, design_damping, make_shaper,
                                       residual_vibration, shape_signal)
 
@@ -148,6 +149,7 @@ def _raw_convolution(parts: list[Shaper]) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ModeTable:
     """The closed-loop modes over the elbow angle |q2|, each followed along its own branch.
 
@@ -489,6 +491,7 @@ def quantise(shaper: Shaper, cycle_s: float) -> tuple[Shaper, float]:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ShaperSchedule:
     """A pose-scheduled shaper as a table a motion controller can load.
 

@@ -90,6 +90,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "SHAPERS",
@@ -131,6 +132,7 @@ V_TOL = 0.05  # the vibration tolerance of the EI family and the level of the ba
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class Shaper:
     """An impulse sequence: amplitudes (sum 1) at times [s] (first at 0, ascending).
 
@@ -668,6 +670,7 @@ def smoothing(shaper: Shaper, accel: float) -> float:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ShaperFigures:
     """The figures practitioners compare shapers by (module docstring).
 
@@ -976,6 +979,7 @@ def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: 
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class SensitivityCurves:
     """Residual vibration ratio V against the ratio of the actual to the design frequency.
 

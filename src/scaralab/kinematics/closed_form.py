@@ -33,6 +33,7 @@ import numpy as np
 
 from scaralab.errors import JointLimitError, ScaraError, SingularPoseError, UnreachableError
 from scaralab.kinematics import _kernels
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "BRANCHES",
@@ -266,6 +267,7 @@ def tool_pose(robot: Any, q1: Any, q2: Any, z: Any = 0.0, q4: Any = 0.0) -> tupl
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class IKSolution:
     """Inverse-kinematics solutions of one branch.
 

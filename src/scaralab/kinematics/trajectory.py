@@ -41,6 +41,7 @@ import numpy as np
 from scaralab.kinematics import closed_form as kin
 from scaralab.errors import ConfigError, JointLimitError, ScaraError, SingularPoseError, UnreachableError
 from scaralab.kinematics.time_laws import TIME_LAWS, TimeLaw, time_law
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "TIME_LAWS",
@@ -253,6 +254,7 @@ class Segment:
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
+@frozen_arrays
 class TipTrajectory:
     """Sampled tip history.
 
@@ -644,6 +646,7 @@ def standard_cycle(robot: Any = None, *, center: Sequence[float] | None = None, 
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
+@frozen_arrays
 class JointTrajectory:
     """Joint history of a tip trajectory, in both angle conventions.
 

@@ -19,6 +19,7 @@ import numpy as np
 from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics import paper as pk
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "PAPER_RANGES",
@@ -85,6 +86,7 @@ def _count(name: str, n: Any, minimum: int = 2, maximum: int = 4001) -> int:
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
+@frozen_arrays
 class WorkspaceGrid:
     """Tip points of a (theta1, theta2) meshgrid (Figs 5-6 of [1]).
 
@@ -251,6 +253,7 @@ def paper_grid(robot: Any, figure: int = 5, n: int = 91, convention: str = "abso
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
+@frozen_arrays
 class ReachableRegion:
     """Reachable tip region with joint limits, by exact IK membership on a pixel grid.
 
@@ -404,6 +407,7 @@ def reachable_region(robot: Any, pixels: int = 401) -> ReachableRegion:
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
+@frozen_arrays
 class DexterityMap:
     """Manipulability |det J| [m^2/rad^2] and condition number of J over an x-y grid (NaN outside).
 
@@ -493,6 +497,7 @@ def dexterity_map(robot: Any, n: int = 201, branch: str = "elbow-down") -> Dexte
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
+@frozen_arrays
 class RoundTrip:
     """FK -> IK round trip over a grid (Fig 7 of [1]).
 
@@ -662,6 +667,7 @@ def round_trip(robot: Any, grid: WorkspaceGrid, method: str = "closed-form", blo
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
+@frozen_arrays
 class WorkspaceAnalysis:
     """Figs 5-7 of [1] and the reachable region, for the CLI and the report.
 

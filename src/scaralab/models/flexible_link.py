@@ -113,7 +113,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text
+from scaralab.outputs import csv_text, frozen_arrays
 
 __all__ = [
     "FLEXIBLE_LINK_MODELS",
@@ -855,6 +855,7 @@ def _frequencies_hz(arm: FlexibleArmModel, q2: Any) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ConvergenceRecord:
     """How the mesh and the reduced model were chosen.
 
@@ -1185,6 +1186,7 @@ def _participation(parts: dict, phi: np.ndarray, lam: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class FlexibleLinkModes:
     """The converged modes of a flexible-link system with their energy participation.
 
@@ -1309,6 +1311,7 @@ def flexible_link_modes(system: LinearSystem, n_modes: int | None = None) -> Fle
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ReductionStudy:
     """Lowest frequencies of Craig–Bampton reduced models against the full model.
 

@@ -41,6 +41,7 @@ from typing import Any, Callable
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "DISTRIBUTIONS",
@@ -220,6 +221,7 @@ def unit_samples(n: int, d: int, method: str = "lhs", seed: int = 0) -> np.ndarr
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class MCStatistics:
     """Monte Carlo statistics of one output.
 
@@ -277,6 +279,7 @@ def _basis_1d(germ: str, order: int, xi: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PCE:
     """A polynomial chaos expansion y ~ sum_alpha c_alpha Psi_alpha(xi) in orthonormal polynomials.
 
@@ -408,6 +411,7 @@ def fit_pce(distributions: list[Distribution], u: Any, values: Any, order: int =
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class SobolEstimate:
     """Monte-Carlo Sobol indices (SALib, Saltelli design).
 

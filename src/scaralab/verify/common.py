@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.models.registry import ModelOptions
+from scaralab.outputs import frozen_arrays
 
 __all__ = ["TOLERANCES", "JUSTIFY", "ErrorMeasure", "error_measure", "full_mass_matrix", "our_system"]
 
@@ -30,6 +31,7 @@ JUSTIFY = {
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ErrorMeasure:
     """One row of the verification table.
 

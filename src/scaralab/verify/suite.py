@@ -53,6 +53,7 @@ from scaralab.kinematics import closed_form as kin
 from scaralab.models.rigid_arm import mass_matrix
 from scaralab.verify.mjcf import load_model
 from scaralab.verify.common import TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix
+from scaralab.outputs import frozen_arrays
 from scaralab.verify.vibration import (
     ForcedResponseComparison,
     FrequencyComparison,
@@ -87,6 +88,7 @@ __all__ = [
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class KinematicsComparison:
     """Closed-form kinematics vs MuJoCo along a joint trajectory (Figs 9-11 of [1]).
 
@@ -312,6 +314,7 @@ def compare_kinematics(robot: Any, trajectory: Any = None, *, dt: float = 1e-3) 
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class MassMatrixComparison:
     """M(q) of :mod:`scaralab.models.rigid_arm` vs ``mujoco.mj_fullM`` at random poses.
 

@@ -26,6 +26,7 @@ from scaralab.verify.mjcf import layout, load_model
 from scaralab.models.registry import ModelOptions
 from scaralab.robot import Joints
 from scaralab.verify.common import JUSTIFY, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix, our_system
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "linearise",
@@ -179,6 +180,7 @@ def free_vibration_frequency(m: Any, qpos0: np.ndarray, shape: np.ndarray, freq_
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class FrequencyComparison:
     """Natural frequencies of one of our linear models vs MuJoCo.
 
@@ -347,6 +349,7 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ForcedResponseComparison:
     """Steady-state tool-point response to F0 sin(w t) at the tool point: our FRF vs MuJoCo.
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays
 
 __all__ = ["DEFAULT_DAMPING_RATIO", "DAMPING_MODES", "DAMPING_RULE", "DAMPING_SOURCES", "MODEL_DAMPING_TERMS",
            "Damping", "damping_of", "apply_damping", "robot_damping"]
@@ -57,6 +58,7 @@ MODEL_DAMPING_TERMS: dict[str, tuple[str, ...]] = {
 
 
 @dataclass(frozen=True, kw_only=True)
+@frozen_arrays
 class Damping:
     """The damping an analysis used.
 

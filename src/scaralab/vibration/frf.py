@@ -20,7 +20,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text
+from scaralab.outputs import csv_text, frozen_arrays
 
 __all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "find_peaks"]
 
@@ -178,6 +178,7 @@ def find_peaks(omega: np.ndarray, amplitude: np.ndarray, natural=None, exact: bo
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class FrequencyResponse:
     """Steady-state complex amplitudes against excitation frequency.
 

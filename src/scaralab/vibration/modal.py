@@ -21,7 +21,7 @@ import numpy as np
 from scaralab.vibration.damping import damping_of
 from scaralab.vibration.eigen import _fix_sign, _pivot, generalized_eigh
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text
+from scaralab.outputs import csv_text, frozen_arrays
 
 __all__ = ["ModalResult", "modal_analysis", "generalized_eigh", "unit_first", "dynamic_matrix_eigen", "pole_rows",
            "UNDAMPED_PROBLEM", "POLES_PROBLEM"]
@@ -86,6 +86,7 @@ def dynamic_matrix_eigen(system: LinearSystem) -> tuple[np.ndarray, np.ndarray, 
 
 
 @dataclass(frozen=True, kw_only=True)
+@frozen_arrays
 class ModalResult:
     """Eigenpairs of a linear system (built by keyword; every array is read-only).
 

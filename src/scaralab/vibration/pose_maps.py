@@ -46,6 +46,7 @@ from scaralab.models import flexible_joint as fj
 from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
 from scaralab.vibration.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "POSE_MODELS",
@@ -304,6 +305,7 @@ def _savetxt(table: np.ndarray, **kw: Any) -> str:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PoseSweepResult:
     """Modes against the elbow angle (a Campbell-like diagram).
 
@@ -498,6 +500,7 @@ def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None,
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class WorstPose:
     """The lowest first natural frequency over the elbow range.
 
@@ -604,6 +607,7 @@ def worst_pose(robot: Any, model: str = "flexible-joint", n: int = 361, *, z: fl
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ModalMapResult:
     """First natural frequency over an X-Y grid of tool points.
 
@@ -760,6 +764,7 @@ def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101,
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PayloadStudyResult:
     """Natural frequencies against payload mass at a few elbow angles.
 

@@ -21,7 +21,7 @@ import numpy as np
 from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text
+from scaralab.outputs import csv_text, frozen_arrays
 
 __all__ = ["ForcePSD", "white_noise", "band_limited", "psd_table", "RandomResponse", "random_response",
            "lyapunov_covariance"]
@@ -216,6 +216,7 @@ def lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np.
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class RandomResponse:
     """Stationary random response.
 

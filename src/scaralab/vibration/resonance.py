@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.outputs import csv_text
+from scaralab.outputs import csv_text, frozen_arrays
 
 __all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MARGIN_DEFINITION", "STATUS_OK", "STATUS_INSIDE"]
 
@@ -42,6 +42,7 @@ STATUS_INSIDE = "inside band"
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ResonanceResult:
     """Separation margins of every (mode, excitation, harmonic).
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays
 
 __all__ = ["SweepResult", "GridResult", "parameter_sweep", "parameter_grid", "vary"]
 
@@ -99,6 +100,7 @@ def _solve(systems):
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class SweepResult:
     """Natural frequencies over a one-parameter sweep.
 
@@ -200,6 +202,7 @@ class SweepResult:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class GridResult:
     """Natural frequencies over a two-parameter grid.
 

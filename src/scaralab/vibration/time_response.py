@@ -32,7 +32,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text
+from scaralab.outputs import csv_text, frozen_arrays
 
 __all__ = [
     "DEFAULT_EXCITATION_FRACTION",
@@ -55,6 +55,7 @@ DEFAULT_EXCITATION_FRACTION = 0.8
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class TimeResponse:
     """A time history of a linear system.
 

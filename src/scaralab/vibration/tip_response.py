@@ -27,6 +27,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz, sym2_eig
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "pose_tip_frf",
@@ -49,6 +50,7 @@ def _tip(system: Any) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class TipModes:
     """Mode shapes seen at the tool point.
 
@@ -142,6 +144,7 @@ def tip_modes(system: Any) -> TipModes:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class TipCompliance:
     """Static tool-point compliance G = T K^-1 T^T, batched over poses.
 
@@ -273,6 +276,7 @@ def pose_tip_compliance(robot: Any, q1: Any, q2: Any, model: str = "flexible-joi
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class TipFRF:
     """Tool-point receptance to a tool-point force.
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scaralab.outputs import frozen_arrays
 
 __all__ = ["SMALL_ANGLE_BOUND_RAD", "SMALL_ANGLE_ERROR", "RMS_PEAK_FACTOR", "LinearValidity", "linear_validity",
            "VALIDITY_CRITERION"]
@@ -52,6 +53,7 @@ VALIDITY_CRITERION = (f"largest angular coordinate <= {SMALL_ANGLE_BOUND_RAD:.4f
 
 
 @dataclass(frozen=True, kw_only=True)
+@frozen_arrays
 class LinearValidity:
     """Whether a linear response stays in the small-motion range.
 
