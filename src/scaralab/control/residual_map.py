@@ -285,6 +285,12 @@ class ResidualMap:
                 "settling_max_s": float(np.nanmax(st)) if np.any(np.isfinite(st)) else math.nan,
                 "not_settled_moves": int(np.sum(~np.isfinite(st))), "moves": int(r.size)}
 
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        from scaralab.outputs import csv_html
+
+        return csv_html(self.to_csv(), f"Residual vibration over the workspace ({self.model}), per move and method")
+
     def to_dict(self) -> dict:
         """JSON-ready map: the per-method summary and the per-move table (unit-suffixed keys)."""
         return {"model": self.model, "shaper_type": self.kind, "move_length_m": MOVE_LENGTH_M,

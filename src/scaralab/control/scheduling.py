@@ -170,6 +170,16 @@ class ModeTable:
     zeta: np.ndarray
     participation: np.ndarray
 
+    def _repr_html_(self) -> str:
+        """Notebook view: frequency and damping ratio of each mode over |q2| (:func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import html_table
+
+        m = self.n_modes
+        head = ["|q2| [deg]", *[f"f{j + 1} [Hz]" for j in range(m)], *[f"ζ{j + 1} [-]" for j in range(m)]]
+        rows = [[float(np.degrees(q)), *(self.omega[i] / (2 * np.pi)).tolist(), *self.zeta[i].tolist()]
+                for i, q in enumerate(self.q2)]
+        return html_table(head, rows, "Closed-loop modes over the elbow angle, each followed along its branch")
+
     @property
     def n_modes(self) -> int:
         """Number of modes shaped (m)."""
@@ -524,6 +534,12 @@ class ShaperSchedule:
     quantisation_s: np.ndarray
     residual_at_design_percent: np.ndarray
 
+    def _repr_html_(self) -> str:
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        from scaralab.outputs import csv_html
+
+        return csv_html(self.to_csv(), "Pose-scheduled shaper: one row per |q2| region")
+
     def to_dict(self) -> dict:
         """JSON-ready table (one entry per |q2| region) with unit-suffixed keys."""
         rows = [{"q2_low_rad": float(self.q2_low[i]), "q2_high_rad": float(self.q2_high[i]),
@@ -552,6 +568,11 @@ class ShaperSchedule:
         return "\n".join(lines) + "\n"
 
 
+#: Most |q2| regions a controller table may have: a motion controller's table of a few thousand rows at most
+#: (a finer table than the mode table it is read from adds nothing).
+MAX_SCHEDULE_REGIONS: int = 10_000
+
+
 def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller_cycle_s: float = 1e-3,
                     table: ModeTable | None = None) -> ShaperSchedule:
     """The pose-scheduled shaper of ``robot`` as a controller table over ``regions`` equal |q2| regions.
@@ -562,7 +583,7 @@ def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller
     kind : str
         One of :data:`~scaralab.control.shapers.SCHEDULABLE`.
     regions : int
-        Number of |q2| regions over [0.02, π − 0.02] rad (>= 1).
+        Number of |q2| regions over [0.02, π − 0.02] rad (1 .. :data:`MAX_SCHEDULE_REGIONS`).
     controller_cycle_s : float
         Controller cycle the impulse times are rounded to [s].
     table : ModeTable, optional
@@ -572,8 +593,8 @@ def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller
     ShaperSchedule
     """
     _check_kind(kind)
-    if regions < 1:
-        raise ConfigError(f"regions: must be >= 1 (got {regions})")
+    if not 1 <= regions <= MAX_SCHEDULE_REGIONS:
+        raise ConfigError(f"regions: must be between 1 and {MAX_SCHEDULE_REGIONS} (got {regions})")
     table = mode_table(robot) if table is None else table
     edges = np.linspace(table.q2[0], table.q2[-1], int(regions) + 1)
     centres = 0.5 * (edges[:-1] + edges[1:])

@@ -210,6 +210,15 @@ class StudyResult:
         cell = {k: (lambda x: x) if isinstance(rows[0][k], str) else (lambda x: f"{x:.10g}") for k in keys}
         return ",".join(keys) + "\n" + "".join(",".join(cell[k](r[k]) for k in keys) + "\n" for r in rows)
 
+    def _repr_html_(self) -> str:
+        """Notebook view: the Pareto set (:meth:`pareto_table`; :func:`scaralab.outputs.html_table`)."""
+        from scaralab.outputs import human_header, html_table
+
+        rows = self.pareto_table()
+        head = list(rows[0]) if rows else [v.path for v in self.spec.variables]
+        return html_table([human_header(h) for h in head], [[r[h] for h in head] for r in rows],
+                          f"Pareto set of the study: {len(rows)} members shown; {self.n_invalid} invalid variants")
+
     def to_dict(self) -> dict:
         """JSON-ready summary: counts, the range of every numeric output, the Pareto set, the UQ statistics."""
         ds = self.dataset
