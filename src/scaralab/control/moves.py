@@ -889,23 +889,7 @@ def run_moves(plans: list[MovePlan], rtol: float = DEFAULT_RTOL, atol: float = D
     list of MoveResult
         One per plan, in order.
     """
-    current = list(plans)
-    results: list[MoveResult | None] = [None] * len(plans)
-    pending = list(range(len(plans)))
-    for attempt in range(MAX_EXTENSIONS + 1):
-        done = _run_pass([current[i] for i in pending], rtol, atol)
-        again = []
-        for i, (res, nxt) in zip(pending, done):
-            results[i] = res
-            if nxt is not None and attempt < MAX_EXTENSIONS:
-                current[i] = current[i].with_record(nxt)
-                again.append(i)
-            else:
-                _notify(on_done, i)
-        pending = again
-        if not pending:
-            break
-    return results  # type: ignore[return-value]
+    return _until_settled(plans, lambda batch: _run_pass(batch, rtol, atol), on_done)
 
 
 def _fixed_step_pass(plans: list[MovePlan], step: float) -> list[tuple[MoveResult, float | None]]:
@@ -976,11 +960,18 @@ def run_moves_fixed_step(plans: list[MovePlan], *, step: float | None = None, on
         if not p.batchable:
             raise ConfigError("integrator: rk4 integrates the nonlinear PD servo only (not the preview controller "
                               "nor the linearised model)")
+    return _until_settled(plans, lambda batch: _fixed_step_pass(batch, h), on_done)
+
+
+def _until_settled(plans: list[MovePlan], run_pass: Any, on_done: Any) -> list[MoveResult]:
+    """Run the plans, then again with the record each unproved run's modal envelope asks for (at most
+    :data:`MAX_EXTENSIONS` times): the extension loop of :func:`run_moves` and :func:`run_moves_fixed_step`.
+    ``run_pass(plans)`` gives a (result, next record length or None) per plan."""
     current = list(plans)
     results: list[MoveResult | None] = [None] * len(plans)
     pending = list(range(len(plans)))
     for attempt in range(MAX_EXTENSIONS + 1):
-        done = _fixed_step_pass([current[i] for i in pending], h)
+        done = run_pass([current[i] for i in pending])
         again = []
         for i, (res, nxt) in zip(pending, done):
             results[i] = res

@@ -13,7 +13,7 @@ import numpy as np
 from scaralab.models.registry import ModelOptions
 from scaralab.outputs import frozen_arrays
 
-__all__ = ["TOLERANCES", "JUSTIFY", "ErrorMeasure", "error_measure", "full_mass_matrix", "our_system"]
+__all__ = ["TOLERANCES", "JUSTIFY", "Checked", "ErrorMeasure", "error_measure", "full_mass_matrix", "our_system"]
 
 TOLERANCES = {
     "kinematics": 1e-9,
@@ -28,6 +28,20 @@ JUSTIFY = {
     "linearised": "central differences, h = 1e-6: O(h^2) truncation + O(eps/h) cancellation",
     "simulated": "RK4 integration, FFT peak interpolation, residual transient, finite amplitude",
 }
+
+
+class Checked:
+    """What every comparison of the suite shares: ``errors``, one :class:`ErrorMeasure` per compared quantity,
+    and the verdict on them (a mixin of the comparison dataclasses)."""
+
+    @property
+    def passed(self) -> bool:
+        """All rows within tolerance."""
+        return all(e.passed for e in self.errors)
+
+    def verdict(self) -> dict:
+        """The JSON entries ``errors`` (each row's :meth:`ErrorMeasure.to_dict`) and ``passed``."""
+        return {"errors": [e.to_dict() for e in self.errors], "passed": self.passed}
 
 
 @dataclass(frozen=True)

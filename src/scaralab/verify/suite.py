@@ -52,7 +52,7 @@ import numpy as np
 from scaralab.kinematics import closed_form as kin
 from scaralab.models.rigid_arm import mass_matrix
 from scaralab.verify.mjcf import load_model
-from scaralab.verify.common import TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix
+from scaralab.verify.common import Checked, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix
 from scaralab.outputs import frozen_arrays
 from scaralab.verify.vibration import (
     ForcedResponseComparison,
@@ -89,7 +89,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 @frozen_arrays
-class KinematicsComparison:
+class KinematicsComparison(Checked):
     """Closed-form kinematics vs MuJoCo along a joint trajectory (Figs 9-11 of [1]).
 
     Attributes
@@ -116,16 +116,11 @@ class KinematicsComparison:
     errors: tuple[ErrorMeasure, ...]
     name: str = "trajectory"
 
-    @property
-    def passed(self) -> bool:
-        """All rows within tolerance."""
-        return all(e.passed for e in self.errors)
-
     def to_dict(self) -> dict:
         """JSON-ready data (keys carry units)."""
         return {"name": self.name, "time_s": self.time_s, "q_rad": self.q,
                 "ours": dict(self.ours), "mujoco": dict(self.mujoco),
-                "errors": [e.to_dict() for e in self.errors], "passed": self.passed}
+                **self.verdict()}
 
     def plot(self, ax: Any = None, *, quantity: str = "velocity") -> Any:
         """Overlay of ours and MuJoCo with the error curve.
@@ -315,7 +310,7 @@ def compare_kinematics(robot: Any, trajectory: Any = None, *, dt: float = 1e-3) 
 
 @dataclass(frozen=True)
 @frozen_arrays
-class MassMatrixComparison:
+class MassMatrixComparison(Checked):
     """M(q) of :mod:`scaralab.models.rigid_arm` vs ``mujoco.mj_fullM`` at random poses.
 
     Attributes
@@ -335,16 +330,11 @@ class MassMatrixComparison:
     flexible: np.ndarray
     errors: tuple[ErrorMeasure, ...]
 
-    @property
-    def passed(self) -> bool:
-        """All rows within tolerance."""
-        return all(e.passed for e in self.errors)
-
     def to_dict(self) -> dict:
         """JSON-ready data."""
         return {"q_rad": self.q, "mass_matrix_ours_kg_m2": self.ours, "mass_matrix_mujoco_rigid_kg_m2": self.rigid,
                 "mass_matrix_mujoco_flexible_kg_m2": self.flexible,
-                "errors": [e.to_dict() for e in self.errors], "passed": self.passed}
+                **self.verdict()}
 
     def plot(self, ax: Any = None) -> Any:
         """Largest elementwise error |M_MuJoCo - M_ours| [kg m^2] against q2 (log scale).

@@ -25,7 +25,7 @@ from scaralab.vibration.eigen import generalized_eigh
 from scaralab.verify.mjcf import layout, load_model
 from scaralab.models.registry import ModelOptions
 from scaralab.robot import Joints
-from scaralab.verify.common import JUSTIFY, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix, our_system
+from scaralab.verify.common import Checked, JUSTIFY, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix, our_system
 from scaralab.outputs import frozen_arrays
 
 __all__ = [
@@ -181,7 +181,7 @@ def free_vibration_frequency(m: Any, qpos0: np.ndarray, shape: np.ndarray, freq_
 
 @dataclass(frozen=True)
 @frozen_arrays
-class FrequencyComparison:
+class FrequencyComparison(Checked):
     """Natural frequencies of one of our linear models vs MuJoCo.
 
     Attributes
@@ -206,17 +206,12 @@ class FrequencyComparison:
     simulated_hz: np.ndarray
     errors: tuple[ErrorMeasure, ...]
 
-    @property
-    def passed(self) -> bool:
-        """All rows within tolerance."""
-        return all(e.passed for e in self.errors)
-
     def to_dict(self) -> dict:
         """JSON-ready data."""
         return {"model": self.model, "poses_rad": self.poses, "natural_frequencies_ours_hz": self.ours_hz,
                 "natural_frequencies_linearised_hz": self.linearised_hz,
                 "natural_frequencies_simulated_hz": self.simulated_hz,
-                "errors": [e.to_dict() for e in self.errors], "passed": self.passed}
+                **self.verdict()}
 
     def plot(self, ax: Any = None) -> Any:
         """Ours vs MuJoCo (linearised and simulated) per pose and mode, with relative errors.
@@ -350,7 +345,7 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ForcedResponseComparison:
+class ForcedResponseComparison(Checked):
     """Steady-state tool-point response to F0 sin(w t) at the tool point: our FRF vs MuJoCo.
 
     Attributes
@@ -388,11 +383,6 @@ class ForcedResponseComparison:
     damping: np.ndarray
     errors: tuple[ErrorMeasure, ...]
 
-    @property
-    def passed(self) -> bool:
-        """All rows within tolerance."""
-        return all(e.passed for e in self.errors)
-
     def to_dict(self) -> dict:
         """JSON-ready data (amplitudes [m], phases [deg])."""
         return {"model": self.model, "pose_rad": self.pose, "force_n": self.force_n, "freq_hz": self.freq_hz,
@@ -400,7 +390,7 @@ class ForcedResponseComparison:
                 "amplitude_simulated_m": np.abs(self.simulated_m),
                 "phase_simulated_deg": np.degrees(np.angle(self.simulated_m)),
                 "natural_frequencies_hz": self.natural_frequencies_hz, "joint_damping_n_m_s_rad": self.damping,
-                "errors": [e.to_dict() for e in self.errors], "passed": self.passed}
+                **self.verdict()}
 
     def plot(self, ax: Any = None) -> Any:
         """Our FRF curve |X| [mm] with the simulated amplitudes as markers.
