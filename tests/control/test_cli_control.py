@@ -286,3 +286,13 @@ def test_report_shaping_sentences_give_no_ratio_below_the_resolution():
 def test_move_integrator_refused_in_one_line(args, message, capsys):
     code, _, err = run(["move", *args], capsys)
     assert code == 2 and err.count("\n") == 1 and message in err
+
+
+def test_library_errors_reach_the_user_with_the_flag_they_typed(capsys):
+    # the library names the parameter (end, settle_window, n_modes); main() maps it to the command's flag
+    code, _, err = run(["move", "--from", "0.5,0.2", "--to", "0.5,0.2"], capsys)
+    assert code == 2 and err.startswith("error: --to: must differ from the start point") and err.count("\n") == 1
+    code, _, err = run(["move", "--from", "0.5,0.2", "--to", "9,9"], capsys)
+    assert code == 2 and err.startswith("error: --to:") and err.count("\n") == 1
+    code, _, err = run(["shaper-compare", "--from", "9,9", "--to", "0.5,0.2"], capsys)
+    assert code == 2 and err.startswith("error: --from:") and err.count("\n") == 1

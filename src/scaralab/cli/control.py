@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from contextlib import contextmanager
-from typing import Annotated, Any, Iterator, Optional
+from typing import Annotated, Any, Optional
 
 import typer
 
@@ -16,26 +15,8 @@ __all__ = ["register"]
 
 MAX_SHAPED_MODES = 4  #: --modes: the servo-driven flexible-joint arm has 4 modes
 
-# library parameter -> option: the library's errors name the parameter, the CLI the flag
-_FLAGS = {"law": "--law", "duration": "--duration", "start": "--from", "end": "--to", "start/end": "--from/--to",
-          "controller": "--controller", "settle_window": "--settle-window", "feedforward": "--feedforward",
-          "band_mm": "--band-mm", "shaper": "--shaper", "horizon": "--horizon", "n_modes": "--modes",
-          "integrator": "--integrator"}
-
-
-@contextmanager
-def _flags() -> Iterator[None]:
-    """Re-raise a library error that names a parameter of these commands with the option's name instead."""
-    from scaralab.errors import ScaraError
-
-    try:
-        yield
-    except ScaraError as exc:
-        head, sep, rest = str(exc).partition(":")
-        if sep and head in _FLAGS:
-            raise type(exc)(f"{_FLAGS[head]}:{rest}") from None
-        raise
-
+# The library's errors name the parameter (settle_window, n_modes); main() turns it into the flag the user typed
+# (cli.common.flag_message: the command's own options, and PARAMETER_FLAGS where the names differ).
 CycleOption = Annotated[Optional[str], typer.Option("--cycle", help="Preset move: 'standard' (25 mm up, 300 mm across, 25 mm down and back; the default).")]
 FromOption = Annotated[Optional[str], typer.Option("--from", help="Point-to-point start X,Y [m].")]
 ToOption = Annotated[Optional[str], typer.Option("--to", help="Point-to-point end X,Y [m].")]
@@ -57,9 +38,8 @@ def _reference_factory(robot: Any, cycle: str | None, start: str | None, end: st
         raise ConfigError("--from/--to: a point-to-point move needs both --from X,Y and --to X,Y")
     if start is not None:
         p0, p1 = parse_pair(start, "--from"), parse_pair(end, "--to")
-        with _flags():
-            check_endpoint(robot, p0, "start")
-            check_endpoint(robot, p1, "end")
+        check_endpoint(robot, p0, "start")
+        check_endpoint(robot, p1, "end")
         d = finite(DEFAULT_POINT_TO_POINT_DURATION_S if duration is None else duration, "--duration", positive=True)
         return (lambda law: point_to_point_reference(p0, p1, d, law)), "point-to-point"
     if cycle not in (None, "standard"):
@@ -122,11 +102,10 @@ def register(app: typer.Typer) -> None:
 
             raise ConfigError(f"--modes: must be an integer in [1, {MAX_SHAPED_MODES}], at most the 4 modes of the "
                               f"servo-driven arm (got {modes})")
-        with _flags():
-            ref = make(law)
-            result = run_move(robot, ref, shaper=shaper, n_modes=modes, controller=controller,
-                              feedforward=feedforward, settle_window=settle_window, band_mm=band_mm, branch=branch,
-                              preview_horizon=horizon, linear=linear, observer=observer, integrator=integrator)
+        ref = make(law)
+        result = run_move(robot, ref, shaper=shaper, n_modes=modes, controller=controller,
+                          feedforward=feedforward, settle_window=settle_window, band_mm=band_mm, branch=branch,
+                          preview_horizon=horizon, linear=linear, observer=observer, integrator=integrator)
         if directory is not None:
             _write_move(result, directory)
         data = result.to_dict(histories=False)
@@ -173,8 +152,7 @@ def register(app: typer.Typer) -> None:
         directory = out_dir(out, figures=("shaper_compare_overlay", "shaper_sensitivity"), files=("shaper_compare.csv",))
         make, _ = _reference_factory(robot, cycle, start, end, duration)
         finite(settle_window, "--settle-window", positive=True)
-        with _flags():
-            make(law)  # validate the move (and the law) before the long run
+        make(law)  # validate the move (and the law) before the long run
         runs = len(METHODS) * (3 if robustness else 1)
         bar = progress()
         task = bar.add_task("simulations", total=runs)
@@ -185,9 +163,8 @@ def register(app: typer.Typer) -> None:
             bar.advance(task)
 
         try:
-            with _flags():
-                comp = compare_methods(robot, make, law=law, settle_window=settle_window, band_mm=band_mm,
-                                       robustness=robustness, on_run=advance)
+            comp = compare_methods(robot, make, law=law, settle_window=settle_window, band_mm=band_mm,
+                                   robustness=robustness, on_run=advance)
         finally:
             if bar.live.is_started:
                 bar.stop()

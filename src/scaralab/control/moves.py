@@ -198,7 +198,7 @@ def point_to_point_reference(start: tuple[float, float], end: tuple[float, float
         if len(p) != 2 or not all(math.isfinite(float(v)) and abs(float(v)) < 1e6 for v in p):
             raise ConfigError(f"{name}: must be two finite coordinates X, Y within 1e6 m (got {tuple(p)!r})")
     if math.dist(start, end) <= 0.0:
-        raise ConfigError("start/end: the start and end points must differ")
+        raise ConfigError(f"end: must differ from the start point (both {tuple(float(v) for v in end)!r})")
     tip = _traj.point_to_point(start, end, duration, _law(law), dt)
     return ToolReference(tip, float(tip.t[-1]),
                          f"{law} point-to-point ({start[0]:.3f}, {start[1]:.3f}) -> ({end[0]:.3f}, {end[1]:.3f}) m, "

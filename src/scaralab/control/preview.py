@@ -388,8 +388,23 @@ class PreviewSimulation:
                 "tip_error_m": self.tip_error, "controller": self.controller}
 
 
-def _resample(jref: JointReference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return jref.sample(t)
+def _record(jref: JointReference, t_end: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The sample times t = t0 + k dt up to ``t_end`` [s] of a sampled run and the reference on them
+    (q_ref [rad], q_ref' [rad/s], q_ref'' [rad/s^2]; held after its last sample): the record of every
+    simulation of this module."""
+    n = int(round((t_end - jref.t[0]) / dt)) + 1
+    t = jref.t[0] + dt * np.arange(n)
+    return (t, *jref.sample(t))
+
+
+def _preview_feedforward(design: PreviewDesign, qr: np.ndarray, q_end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The tool-point reference r = J(q_end)(q_ref − q_end) [m], shape (n, 2), and the preview feedforward
+    Σ_j G_j r_{k+j} [N m], shape (n, 2) (the reference held beyond its end)."""
+    r = (qr - q_end) @ design.c[:, :2].T
+    nh = design.horizon
+    rp = np.vstack([r, np.repeat(r[-1:], nh, axis=0)])
+    windows = np.lib.stride_tricks.sliding_window_view(rp, (nh + 1, 2))[:, 0]  # (n, N+1, 2)
+    return r, np.einsum("jab,kjb->ka", design.preview_gains, windows)
 
 
 def _closed_loop(design: PreviewDesign, a_sim: np.ndarray, b_sim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -462,15 +477,10 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
         a_sim, b_sim = discretise(ap, bp, design.dt)
     else:
         a_sim, b_sim = design.a, design.b
-    n = int(round((t_end - jref.t[0]) / design.dt)) + 1
-    t = jref.t[0] + design.dt * np.arange(n)
-    qr, _, _ = _resample(jref, t)
-    tipj = design.c[:, :2]
-    r = (qr - q_end) @ tipj.T  # (n, 2) [m]
+    t, qr, _, _ = _record(jref, t_end, design.dt)
+    n = t.size
+    r, uff = _preview_feedforward(design, qr, q_end)
     nh = design.horizon
-    rp = np.vstack([r, np.repeat(r[-1:], nh, axis=0)])
-    windows = np.lib.stride_tricks.sliding_window_view(rp, (nh + 1, 2))[:, 0]  # (n, N+1, 2)
-    uff = np.einsum("jab,kjb->ka", design.preview_gains, windows)
     x = np.zeros(design.a.shape[0])
     x[:2] = qr[0] - q_end
     x[2:4] = qr[0] - q_end
@@ -528,9 +538,8 @@ def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float
     system = linearised_servo_system(robot, float(q_end[0]), float(q_end[1]))
     a, bq = system.state_space()
     ad, bd = discretise(a, bq, dt)
-    n = int(round((t_end - jref.t[0]) / dt)) + 1
-    t = jref.t[0] + dt * np.arange(n)
-    qr, dqr, ddqr = _resample(jref, t)
+    t, qr, dqr, ddqr = _record(jref, t_end, dt)
+    n = t.size
     binert = np.asarray(robot.drives.reflected_inertia)
     if feedforward == "rigid":
         ff = ddqr @ system.mass_matrix[:2, :2].T + binert * ddqr
@@ -627,14 +636,10 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
             raise ConfigError(f"joints, drives: the arm's fastest pole {lam:.3g} rad/s is too fast for the sampled-data "
                               f"loop's RK4 step of {design.dt / substeps:g} s (|h lambda| must be <= {RK4_STABLE_STEP:g})")
     arm = ArmPlant(list(plants))
-    n = int(round((t_end - jref.t[0]) / design.dt)) + 1
-    t = jref.t[0] + design.dt * np.arange(n)
-    qr, dqr, _ = _resample(jref, t)
-    r = (qr - q_end) @ design.c[:, :2].T
+    t, qr, dqr, _ = _record(jref, t_end, design.dt)
+    n = t.size
+    r, uff = _preview_feedforward(design, qr, q_end)
     nh = design.horizon
-    rp = np.vstack([r, np.repeat(r[-1:], nh, axis=0)])
-    windows = np.lib.stride_tricks.sliding_window_view(rp, (nh + 1, 2))[:, 0]
-    uff = np.einsum("jab,kjb->ka", design.preview_gains, windows)
     offset = np.concatenate([q_end, q_end, np.zeros(4)])[None, :]
     lgain = design.observer
 
