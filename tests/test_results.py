@@ -126,3 +126,15 @@ def test_a_cli_table_is_the_results_csv(tmp_path, capsys):
     res = modal_analysis(build_system(Scara.paper(), "paper"))
     assert written.splitlines()[1].split(",")[1] == res.to_csv().splitlines()[1].split(",")[1]
     assert (tmp_path / "poles.csv").read_text().startswith("pole,kind,")
+
+
+def test_one_name_per_concept_across_the_modal_results():
+    # docs' names table (architecture.md): φ is mode_shapes, its tool-point motion tip_shapes; ωn natural_frequencies
+    from scaralab.models.flexible_link import FlexibleLinkModes
+    from scaralab.vibration import GridResult, ModalResult, PoseSweepResult, SweepResult, TipModes
+
+    for cls in (ModalResult, PoseSweepResult, SweepResult, GridResult, TipModes, FlexibleLinkModes):
+        names = {f.name for f in dataclasses.fields(cls)}
+        assert "mode_shapes" in names, cls.__name__
+        assert not names & {"shapes", "tip_mode_shapes", "phi", "eigvals", "omega"}, cls.__name__
+        assert names & {"natural_frequencies", "natural_frequencies_hz"}, cls.__name__

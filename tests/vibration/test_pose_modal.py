@@ -330,7 +330,7 @@ def test_golden_flexible_modes_of_table1(golden):
 def test_sweep_tip_mode_shapes_are_jacobian_times_shapes():
     res = pm.frequencies_vs_q2(LOADED, "flexible-joint-4dof", q2=np.linspace(0.2, 2.8, 6), q1=0.7)
     jac = kinematics.jacobian(LOADED, 0.7, res.q2)
-    assert np.allclose(res.tip_mode_shapes, jac @ res.mode_shapes[:, :2, :], rtol=1e-12)
+    assert np.allclose(res.tip_shapes, jac @ res.mode_shapes[:, :2, :], rtol=1e-12)
     fig = tr.tip_modes(build_system(LOADED, "flexible-joint", ModelOptions(q1=0.7, q2=1.0))).plot()
     assert fig.axes[0].get_title()
 

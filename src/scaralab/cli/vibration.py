@@ -646,7 +646,7 @@ def _flexible_link_modal(system, as_json: bool, d, robot) -> None:
     data = {"model": system.metadata["model"], "name": system.name, "dof_names": list(system.dof_names),
             "dof_units": list(system.dof_units), **res.to_dict(),
             "natural_frequencies_rad_s": 2 * 3.141592653589793 * res.natural_frequencies_hz,
-            "mode_shapes_mass_normalised": res.shapes}
+            "mode_shapes_mass_normalised": res.mode_shapes}
     if "damping" in system.metadata:
         data["damping"] = system.metadata["damping"].to_dict()
     caption = _finish(data, robot)

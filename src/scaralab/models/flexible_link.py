@@ -1198,8 +1198,8 @@ class FlexibleLinkModes:
         Every frequency of the finite-element model (the higher ones not converged).
     participation : ndarray, shape (N, 5)
         Strain-energy fractions per mode, columns :data:`PARTICIPATION_NAMES` (sum 1; NaN for a rigid-body mode).
-    shapes : ndarray, shape (n, N)
-        Mass-normalised mode shapes.
+    mode_shapes : ndarray, shape (n, N)
+        Mass-normalised mode shapes (columns, one per mode).
     tip_shapes : ndarray, shape (2, N)
         Tool-point motion of each shape [m].
     convergence : ConvergenceRecord or None
@@ -1209,7 +1209,7 @@ class FlexibleLinkModes:
     natural_frequencies_hz: np.ndarray
     all_frequencies_hz: np.ndarray
     participation: np.ndarray
-    shapes: np.ndarray
+    mode_shapes: np.ndarray
     tip_shapes: np.ndarray
     convergence: Any
     system: LinearSystem

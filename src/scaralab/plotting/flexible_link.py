@@ -49,7 +49,7 @@ def plot_deformed_modes(result: Any, ax: Any = None, modes: int | None = None, a
     reach = sum(arm.link_lengths)
     dom = result.dominant()
     for j, a in enumerate(axes[:count]):
-        pts = arm.node_displacements(q1, q2, result.shapes[:, j])
+        pts = arm.node_displacements(q1, q2, result.mode_shapes[:, j])
         peak = max(float(np.abs(d).max()) for _, d in pts.values())
         scale = amplitude * reach / max(peak, 1e-300)
         for nm, colour in (("link1", "C0"), ("link2", "C2")):

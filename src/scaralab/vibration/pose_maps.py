@@ -324,7 +324,7 @@ class PoseSweepResult:
         Modal damping ratios (light-damping approximation; zeros without damping).
     order : ndarray of int, shape (N, n)
         Ascending index of each tracked label at each pose.
-    tip_mode_shapes : ndarray, shape (N, 2, n)
+    tip_shapes : ndarray, shape (N, 2, n)
         Tool-point motion (x, y) of each mass-normalised shape, J(q1, q2) phi [m], at ``q1``.
     q1 : float
         Shoulder angle used for the tip shapes [rad] (frequencies do not depend on it).
@@ -344,7 +344,7 @@ class PoseSweepResult:
     mode_shapes: np.ndarray
     damping_ratios: np.ndarray
     order: np.ndarray
-    tip_mode_shapes: np.ndarray
+    tip_shapes: np.ndarray
     q1: float
     dof_names: tuple[str, ...]
     model: str
@@ -416,7 +416,7 @@ class PoseSweepResult:
             "mode_order": self.order,
             "q1_deg": math.degrees(self.q1),
             "mode_shapes_layout": "mode-major per pose: tip_mode_shapes_m[s][j] is mode j+1 at pose s, as (x, y) [m]",
-            "tip_mode_shapes_m": np.swapaxes(self.tip_mode_shapes, -1, -2),
+            "tip_mode_shapes_m": np.swapaxes(self.tip_shapes, -1, -2),
             "excitation_hz": list(self.excitation_hz),
             "worst_q2_deg": math.degrees(float(self.q2[i])),
             "worst_frequency_hz": float(self.sorted_frequencies_hz[i, self.first_elastic]),
@@ -505,7 +505,7 @@ def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None,
     tip = pose_tip_matrix(robot, float(q1), q2, model, z=z) @ phi
     return PoseSweepResult(q2=q2, natural_frequencies_hz=natural_frequencies_hz(lam), sorted_frequencies_hz=sorted_f,
                            mode_shapes=phi, damping_ratios=modal_damping_ratios(phi, c, lam), order=order,
-                           tip_mode_shapes=tip, q1=float(q1), dof_names=_dof_names(model, robot, z), model=model,
+                           tip_shapes=tip, q1=float(q1), dof_names=_dof_names(model, robot, z), model=model,
                            tracked=track, excitation_hz=exc)
 
 
