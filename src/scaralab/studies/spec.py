@@ -401,10 +401,10 @@ def _evaluation_options(ev: dict, evaluations: tuple, variables: tuple, robot: A
     ``shaper`` variable) must be ones every chosen evaluation that shapes accepts; the move must fit the
     base robot.
     """
-    from scaralab.control.moves import TIME_LAWS
+    from scaralab.control.moves import MAX_DURATION, TIME_LAWS, joint_reference
     from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,
                                          DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW)
-    from scaralab.control.moves import MAX_DURATION
+    from scaralab.control.residual_map import map_moves
     from scaralab.errors import ScaraError
     from scaralab.studies.evaluations import (DEFAULT_MAP_GRID, MAP_METHODS, MAP_OPTIONS, MOVE_OPTIONS,
                                               SHAPER_EVALUATIONS, SHAPER_VARIABLE, study_move)
@@ -461,8 +461,6 @@ def _evaluation_options(ev: dict, evaluations: tuple, variables: tuple, robot: A
         if opts["branch"] not in ("elbow-down", "elbow-up"):
             raise ConfigError(f"evaluations.branch: must be elbow-down or elbow-up (got {opts['branch']!r})")
         try:  # the move must fit the base robot (a variant it does not fit gets NaN)
-            from scaralab.control.moves import joint_reference
-
             joint_reference(robot, study_move(robot, opts), opts["branch"])
         except ScaraError as exc:
             where = "evaluations.move_from" if p2p else "evaluations.list"
@@ -478,8 +476,6 @@ def _evaluation_options(ev: dict, evaluations: tuple, variables: tuple, robot: A
                               f"(got {opts['map_method']!r})")
         opts["map_duration_s"] = _positive("evaluations.map_duration_s", ev.get("map_duration_s", 0.5), MAX_DURATION, "s")
         opts["map_window_s"] = _positive("evaluations.map_window_s", ev.get("map_window_s", 1.0), MAX_SETTLE_WINDOW, "s")
-        from scaralab.control.residual_map import map_moves
-
         try:  # the grid must have moves on the base robot (a variant without any gets NaN)
             map_moves(robot, opts["map_grid"], opts["map_duration_s"])
         except ScaraError as exc:
