@@ -21,6 +21,9 @@ def register(app: typer.Typer) -> None:
         config: ConfigOption = None, robot_name: RobotOption = None,
         quick: Annotated[bool, typer.Option("--quick", help="Smaller grids and shorter simulations.")] = False,
         svg: Annotated[bool, typer.Option("--svg", help="Also write every figure as SVG (vector; slower).")] = False,
+        static: Annotated[bool, typer.Option("--static", help=(
+            "The static page: every figure as a PNG, no plotly.js (default: interactive Plotly figures, "
+            "plotly.js embedded once; the page works offline either way)."))] = False,
         payload_kg: Annotated[Optional[float], typer.Option("--payload-kg", help="Payload mass [kg] instead of the "
                                                              "robot file's.")] = None,
         band_mm: Annotated[Optional[float], typer.Option("--band-mm", help="Settling band half-width [mm] of the "
@@ -70,7 +73,7 @@ def register(app: typer.Typer) -> None:
             except ConfigError as exc:
                 raise ConfigError(f"--measurements: {exc}") from None
             specs.append(IDENTIFY_SECTION)
-        options = ReportOptions(quick=quick, svg=svg, band_mm=band_mm, measurements=measurements)
+        options = ReportOptions(quick=quick, svg=svg, band_mm=band_mm, measurements=measurements, static=static)
         try:
             check_replaceable(out, "--out")  # before the progress bar: a refused folder is one line
             with progress() as bar:
@@ -79,7 +82,7 @@ def register(app: typer.Typer) -> None:
         except OutputError as exc:
             raise exc.with_parameter("--out") from None
         if as_json:
-            emit(result.to_dict() | {"quick": quick, "svg": svg}, True)
+            emit(result.to_dict() | {"quick": quick, "svg": svg, "static": static}, True)
             return
         console().print(f"report written: {result.path} ({len(result.sections)} sections, {result.figure_count} "
                         f"figures, {len(result.files)} files, {result.size_bytes / 1e6:.1f} MB)")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import html as _html
 import importlib
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -37,12 +38,16 @@ class ReportOptions:
     measurements : str or Path, optional
         A measurement manifest: adds the section "From measurement to model"
         (:mod:`scaralab.report.identify`).
+    static : bool
+        The static page: every figure as an embedded PNG, no plotly.js (default: interactive
+        Plotly figures where a section provides them, :mod:`scaralab.plotting.interactive`).
     """
 
     quick: bool = False
     svg: bool = False
     band_mm: float | None = None
     measurements: Any = None
+    static: bool = False
 
 
 @dataclass
@@ -61,6 +66,13 @@ class Section:
         File name -> text content (CSV, JSON) written beside the report.
     summary : dict
         The section's key numbers, unit-suffixed keys (``report --json`` prints them).
+    captions : dict
+        NAME -> caption of figure NAME (what it shows, the paper's figure number where one exists);
+        every figure is embedded as ``<figure>`` with its ``<figcaption>``.
+    interactive : dict
+        NAME -> callable returning the interactive (Plotly) version of figure NAME, shown in the
+        page instead of its PNG unless ``ReportOptions.static``; a NAME without a static figure is
+        interactive only (left out of the static page).
     """
 
     title: str
@@ -68,6 +80,8 @@ class Section:
     figures: dict[str, Any] = field(default_factory=dict)
     data: dict[str, str] = field(default_factory=dict)
     summary: dict[str, Any] = field(default_factory=dict)
+    captions: dict[str, str] = field(default_factory=dict)
+    interactive: dict[str, Callable[[], Any]] = field(default_factory=dict)
 
 
 # "module:function" of each section, in report order.
@@ -182,8 +196,23 @@ def escape(text: Any) -> str:
     return _html.escape(str(text))
 
 
+_NUMBER = re.compile(r"^\s*[<>≤≥~]?\s*[-+−]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*(%|[a-zA-Z]{1,2})?\s*$")
+
+
+def _is_number(v: Any) -> bool:
+    """A number, or text that is one (``"0.25"``, ``"< 1e-3"``, ``"12 %"``): right-aligned in tables."""
+    if isinstance(v, bool):
+        return False
+    if isinstance(v, (int, float)):
+        return True
+    return isinstance(v, str) and bool(_NUMBER.match(v))
+
+
 def table_html(header: list[str], rows: list[list[Any]], caption: str | None = None) -> str:
     """A simple HTML table; floats are shown with 6 significant digits, everything else escaped.
+
+    Text cells are left-aligned, numbers (and text that is a number or a bound) right-aligned
+    (class ``num``); the table sits in a wrapper that scrolls sideways rather than widening the page.
 
     Parameters
     ----------
@@ -202,10 +231,10 @@ def table_html(header: list[str], rows: list[list[Any]], caption: str | None = N
     Examples
     --------
     >>> print(table_html(["f [Hz]"], [[1.0 / 3.0]]))
-    <table>
+    <div class='table-wrap'><table>
     <tr><th>f [Hz]</th></tr>
-    <tr><td>0.333333</td></tr>
-    </table>
+    <tr><td class='num'>0.333333</td></tr>
+    </table></div>
     """
 
     def cell(v: Any) -> str:
@@ -213,13 +242,16 @@ def table_html(header: list[str], rows: list[list[Any]], caption: str | None = N
             return f"{v:.6g}"
         return escape(v)
 
-    out = ["<table>"]
+    def td(v: Any) -> str:
+        return f"<td class='num'>{cell(v)}</td>" if _is_number(v) else f"<td>{cell(v)}</td>"
+
+    out = ["<div class='table-wrap'><table>"]
     if caption:
         out.append(f"<caption>{escape(caption)}</caption>")
     out.append("<tr>" + "".join(f"<th>{escape(h)}</th>" for h in header) + "</tr>")
     for r in rows:
-        out.append("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in r) + "</tr>")
-    out.append("</table>")
+        out.append("<tr>" + "".join(td(v) for v in r) + "</tr>")
+    out.append("</table></div>")
     return "\n".join(out)
 
 
@@ -257,45 +289,123 @@ def build_sections(robot: Any, options: ReportOptions, on_section: Callable[[str
 
 
 _CSS = """
-body{font-family:system-ui,Segoe UI,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.45;color:#222}
+body{font-family:system-ui,Segoe UI,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.45;color:#222;overflow-wrap:break-word}
 h1{border-bottom:2px solid #333}h2{border-bottom:1px solid #aaa;margin-top:2em}
-table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}
+.table-wrap{max-width:100%;overflow-x:auto;margin:1em 0}
+table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 8px;text-align:left;vertical-align:top}
+td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 th{background:#eee}caption{font-weight:bold;text-align:left;padding:4px 0}
-figure{margin:1em 0}figure img{max-width:100%}figcaption{font-size:90%;color:#444}
-code,pre{background:#f4f4f4}pre{padding:.6em;overflow-x:auto}.erratum{background:#fff4e5;border-left:4px solid #f0a030;padding:.4em .8em}
-nav li{margin:.1em 0}
+figure{margin:1.2em 0;max-width:100%}figure img{max-width:100%;height:auto}
+figcaption{font-size:90%;color:#444;margin-top:.3em}.plotly-fig{width:100%;max-width:100%}
+.eq{max-width:100%;overflow-x:auto;padding:.3em 0}math{font-size:1.1em}
+code,pre{background:#f4f4f4}pre{padding:.6em;overflow-x:auto;white-space:pre-wrap}.erratum{background:#fff4e5;border-left:4px solid #f0a030;padding:.4em .8em;overflow-x:auto}
+nav li{margin:.1em 0}.summary{background:#eef5ff;border-left:4px solid #3a7bd5;padding:.5em 1em}
+.summary li{margin:.15em 0}.pass{color:#17692b;font-weight:bold}.fail{color:#b00020;font-weight:bold}
 """
 
+_FIGURE_TAG = re.compile(r"<figure>\s*(\{\{figure:[^}]+\}\})\s*(<figcaption>.*?</figcaption>)?\s*</figure>", re.S)
 
-def _embed(section: Section, images: dict[str, str]) -> str:
-    """The section body with each figure's base64 PNG embedded at its marker (or appended)."""
-    body = section.html
-    for name, b64 in images.items():
-        img = f"<img alt='{escape(name)}' src='data:image/png;base64,{b64}'>"
+
+def _embed(section: Section, images: dict[str, str], interactive: dict[str, str], counter: list[int]) -> str:
+    """The section body with every figure at its marker (appended when it has none) as a ``<figure>`` with its
+    numbered ``<figcaption>``: the interactive ``<div>`` where given, else the base64 PNG; markers of figures
+    not drawn are dropped."""
+    captions = dict(section.captions)
+
+    def unwrap(m: re.Match) -> str:  # a section's own <figure> wrapper: its caption joins the captions
+        name = m.group(1)[len("{{figure:"):-2]
+        if m.group(2) and name not in captions:
+            captions[name] = m.group(2)[len("<figcaption>"):-len("</figcaption>")]
+        return m.group(1)
+
+    body = _FIGURE_TAG.sub(unwrap, section.html)
+    names = list(dict.fromkeys([*images, *interactive]))  # numbered in the order they appear in the body
+    names.sort(key=lambda n: body.find("{{figure:" + n + "}}") % (len(body) + 1))  # not found (-1): last
+    for name in names:
+        if name in interactive:
+            content = interactive[name]
+        else:
+            content = f"<img alt='{escape(name)}' src='data:image/png;base64,{images[name]}'>"
+        counter[0] += 1
+        caption = captions.get(name) or escape(section.title)
+        fig = (f"<figure id='fig-{escape(name)}'>{content}<figcaption><strong>Figure {counter[0]}.</strong> "
+               f"{caption}</figcaption></figure>")
         marker = "{{figure:" + name + "}}"
-        body = body.replace(marker, img) if marker in body else body + f"<figure>{img}</figure>"
-    return body
+        body = body.replace(marker, fig) if marker in body else body + fig
+    return re.sub(r"\{\{figure:[^}]+\}\}", "", body)
 
 
-def _render(robot: Any, rendered: list[tuple[str, str]]) -> str:
-    """The whole HTML page from ``(title, body)`` pairs."""
+def _summary_html(robot: Any, sections: list[tuple[str, dict[str, Any]]]) -> str:
+    """The summary at the top: the robot, its lowest mode and worst pose, the verdicts, each linked to its section."""
+    import math
+
+    where = {}
+    for i, (_title, summary) in enumerate(sections):
+        for key in summary:
+            where.setdefault(key, i)
+
+    def get(key: str) -> tuple[Any, str]:
+        i = where.get(key)
+        return (None, "") if i is None else (sections[i][1][key], f"#s{i}")
+
+    items = [f"<li><strong>Robot</strong>: {escape(robot.name)}, reach {robot.link1.length + robot.link2.length:.3g} m, "
+             f"payload {robot.payload.mass:g} kg (<a href='#s{where.get('reach_m', 0)}'>parameters</a>).</li>"]
+    f1, href = get("lowest_first_frequency_hz")
+    if f1 is not None:
+        q2 = sections[where["lowest_first_frequency_hz"]][1].get("lowest_first_frequency_q2_deg")
+        pose = f" at q2 = {q2:.1f}°" if q2 is not None else ""
+        items.append(f"<li><strong>Lowest mode</strong> of the horizontal arm on compliant joints: "
+                     f"<a href='{href}'>{f1:.4g} Hz{pose}</a> (worst pose).</li>")
+    fp, href = get("paper_natural_frequencies_hz")
+    if fp is not None:
+        items.append(f"<li><strong>Paper's model</strong> (vertical double pendulum): natural frequencies "
+                     f"<a href='{href}'>{', '.join(f'{f:.4g}' for f in fp)} Hz</a>.</li>")
+    res, href = get("resonance_status")
+    if res is not None:
+        ok = str(res).startswith("clear")
+        items.append(f"<li><strong>Resonance check</strong>: <a href='{href}'><span class='{'pass' if ok else 'fail'}'>"
+                     f"{escape(res)}</span></a>.</li>")
+    ok, href = get("verification_passed")
+    if ok is not None:
+        items.append(f"<li><strong>Verification against MuJoCo</strong>: <a href='{href}'><span class="
+                     f"'{'pass' if ok else 'fail'}'>{'pass' if ok else 'FAIL'}</span></a>.</li>")
+    ct, href = get("cycle_time_s")
+    if href:
+        method = sections[where["cycle_time_s"]][1].get("best_method")
+        text = "none (see the section)" if ct is None or not math.isfinite(ct) else f"{ct:.3f} s ({escape(method)})"
+        items.append(f"<li><strong>Shortest standard cycle</strong>: <a href='{href}'>{text}</a>.</li>")
+    best, href = get("best_shaper")
+    if best is not None:
+        items.append(f"<li><strong>Best shaper on the standard cycle</strong>: <a href='{href}'>{escape(best)}</a>.</li>")
+    return "<div class='summary' id='summary'><h2>Summary</h2><ul>" + "".join(items) + "</ul></div>"
+
+
+def _render(robot: Any, rendered: list[tuple[str, str]], summaries: list[tuple[str, dict[str, Any]]] | None = None,
+            script: str = "") -> str:
+    """The whole HTML page from ``(title, body)`` pairs; ``script`` (plotly.js) goes once into the head."""
     from scaralab import __version__
 
     parts = [
-        "<!DOCTYPE html><html><head><meta charset='utf-8'>",
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>",
         f"<title>scaralab report: {escape(robot.name)}</title>",
-        f"<style>{_CSS}</style></head><body>",
+        f"<style>{_CSS}</style>",
+        f"<script>{script}</script>" if script else "",
+        "</head><body>",
         f"<h1>SCARA kinematic and vibration report &mdash; {escape(robot.name)}</h1>",
         f"<p>Generated by scaralab {escape(__version__)}. Equations are referred to as in "
         "<em>Vibration and kinematic analysis of SCARA robot structure</em> [1]; "
         "where the printed equations are wrong, both forms are shown and the correction is "
-        "documented in <code>docs/errata.md</code>.</p>",
+        "documented in <code>docs/errata.md</code>."
+        + (" Interactive figures: hover for values, drag to zoom (double-click to reset), click a legend entry "
+           "to hide or show its curve." if script else "") + "</p>",
+        _summary_html(robot, summaries or []),
         "<nav><ol>" + "".join(f"<li><a href='#s{i}'>{escape(t)}</a></li>" for i, (t, _) in enumerate(rendered)) + "</ol></nav>",
     ]
     for i, (title, body) in enumerate(rendered):
         parts.append(f"<section id='s{i}'><h2>{escape(title)}</h2>\n{body}\n</section>")
     parts.append("</body></html>")
-    return "\n".join(parts)
+    return "\n".join(p for p in parts if p)
 
 
 @dataclass(frozen=True)
@@ -340,6 +450,26 @@ class ReportResult:
         return {"path": str(self.path), "directory": str(self.directory), "sections": list(self.sections),
                 "figure_count": self.figure_count, "file_count": len(self.files), "size_bytes": self.size_bytes,
                 "files": list(self.files), "key_numbers": self.key_numbers}
+
+
+def _interactive_html(section: Section) -> dict[str, str]:
+    """NAME -> the ``<div>`` of each interactive figure of ``section``."""
+    if not section.interactive:
+        return {}
+    from scaralab.plotting.interactive import figure_html  # plotly: imported only for an interactive page
+
+    out = {}
+    for name, make in section.interactive.items():
+        fig = make()
+        height = int(fig.layout.height or 460)
+        out[name] = f"<div class='plotly-fig'>{figure_html(fig, f'plotly-{name}', height)}</div>"
+    return out
+
+
+def _plotly_js() -> str:
+    from scaralab.plotting.interactive import plotly_js  # plotly: imported only for an interactive page
+
+    return plotly_js()
 
 
 def generate_report(robot: Any, out_dir: str | Path, options: ReportOptions | None = None,
@@ -389,8 +519,10 @@ def generate_report(robot: Any, out_dir: str | Path, options: ReportOptions | No
     options = options or ReportOptions()
     out = Path(out_dir)
     rendered: list[tuple[str, str]] = []
+    summaries: list[tuple[str, dict[str, Any]]] = []
     key_numbers: dict[str, dict[str, Any]] = {}
     n_figures = 0
+    counter = [0]
     with DirectoryBuild(out, "out_dir") as build:  # checks out_dir before any work
         build.mkdir("figures")
         build.mkdir("data")
@@ -403,15 +535,18 @@ def generate_report(robot: Any, out_dir: str | Path, options: ReportOptions | No
                 images[name] = base64.b64encode(png).decode("ascii")
                 if options.svg:
                     build.write_bytes(f"figures/{name}.svg", figure_bytes(fig, "svg", None))
-            n_figures += len(images)
+            live = {} if options.static else _interactive_html(section)
+            n_figures += len(set(images) | set(live))
             for name, text in section.data.items():
                 build.write_text(f"data/{name}", text)
-            rendered.append((section.title, _embed(section, images)))
+            rendered.append((section.title, _embed(section, images, live, counter)))
+            summaries.append((section.title, dict(section.summary)))
             if section.summary:
                 key_numbers[section.title] = dict(section.summary)
             if on_section is not None:
                 on_section(spec)
-        build.write_text("report.html", _render(robot, rendered))
+        script = "" if options.static else _plotly_js()
+        build.write_text("report.html", _render(robot, rendered, summaries, script))
         files, size = tuple(build.files), build.size_bytes
         build.commit()
     return ReportResult(path=out / "report.html", directory=out, sections=tuple(t for t, _ in rendered),

@@ -125,9 +125,31 @@ cycle follows the arm: it lasts {REPORT_CYCLE_PERIODS:g} periods of that mode ({
     html += f"<p>{'Quick mode: robustness runs skipped.' if options.quick else ''}{robust_note}</p>"
     html += "{{figure:control_overlay}}{{figure:control_sensitivity}}"
     figs = {"control_unshaped": base.plot(), "control_overlay": comp.plot(), "control_sensitivity": comp.sensitivity.plot()}
+    from scaralab.plotting.control import _floors
+
+    floor_bottom, _ = _floors(list(comp.results.values()))
+    captions = {
+        "control_unshaped": f"The unshaped move: tool-point deviation from the target [mm] (log, down to the plot floor "
+                            f"or numerical resolution, stated in the legend) with the ±{base.band_mm:g} mm band, and the "
+                            "link-side motor torques [N m].",
+        "control_overlay": f"Residual vibration of every method: tool-point deviation from the final target [mm] after "
+                           f"each reference ends, log scale, dashed: the ±{base.band_mm:g} mm band. Each curve stops at "
+                           "its own floor (grey): its numerical resolution, or the plot floor where it states none "
+                           f"(the lowest here {floor_bottom:.2g} mm); curves of the linearised model are dashed. "
+                           "The interactive page shows one panel per method, each axis spanning its data.",
+        "control_sensitivity": "Shaper sensitivity curves: residual vibration [% of unshaped] against the ratio of "
+                               "actual to design natural frequency [-]; dashed: the 5 % tolerance.",
+    }
+    interactive: dict = {}
+    if not options.static:
+        from scaralab.plotting import interactive as ia  # plotly: only for the interactive page
+
+        interactive = {"control_overlay": lambda: ia.residual_overlay_figure(
+            list(comp.results.values()), f"Residual vibration: {comp.description}")}
     data = {"control_comparison.csv": comp.to_csv(),
             "control_comparison.json": strict_dumps(comp.to_dict(), indent=1)}
-    return Section(title="Reducing vibration", html=html, figures=figs, data=data,
+    return Section(title="Reducing vibration", html=html, figures=figs, data=data, captions=captions,
+                   interactive=interactive,
                    summary={"unshaped_residual_amplitude_mm": unsh, "best_shaper": best["method"],
                             "best_shaper_residual_amplitude_mm": best["residual_amplitude_mm"],
                             "best_shaper_cycle_time_penalty_s": best["cycle_time_penalty_s"]})

@@ -77,7 +77,9 @@ def cycle_time_section(robot: Any, options: ReportOptions) -> Section:
     elif best is None:
         html += "<p>No method found a feasible cycle; the JSON lists every candidate and its reason.</p>"
     figures = {"cycle_time": best.plot()} if best is not None else {}
+    captions = {"cycle_time": "The best cycle: tool-point deviation [mm] on each leg and the motor torques [N m] "
+                              "against their peak limit."}
     data = {"cycle_time.json": strict_dumps(comp.to_dict(), indent=1)}
     summary = {"cycle_time_s": None if best is None else best.cycle_time_s,
                "best_method": None if best is None else best.method}
-    return Section(title, html, figures=figures, data=data, summary=summary)
+    return Section(title, html, figures=figures, data=data, summary=summary, captions=captions)

@@ -149,6 +149,7 @@ Static tip compliance at q2 = 90&deg;: principal values {comp.principal[1] * 1e3
 {{{{figure:flexible_frequency_vs_q2}}}}
 <p>Modes are tracked across poses by the modal assurance criterion, so each curve follows one mode
 shape; the dashed lines are an example excitation (a {rate:.2g} Hz cycle, 0.3 &times; the lowest first mode, and its harmonics, ±20 % bands).</p>
+{{{{figure:flexible_mode_animation}}}}
 {{{{figure:flexible_frequency_vs_q2_4dof}}}}
 {{{{figure:flexible_modal_map}}}}
 {{{{figure:flexible_payload}}}}
@@ -164,6 +165,37 @@ shape; the dashed lines are an example excitation (a {rate:.2g} Hz cycle, 0.3 &t
         "flexible_tip_frf": frf.plot(),
         "flexible_tip_compliance": comp.plot(),
     }
+    captions = {
+        "flexible_frequency_vs_q2": "Natural frequencies [Hz] of the 2-DOF flexible-joint arm (motors held) against "
+        "the elbow angle q2 [deg], modes tracked by MAC; dashed: the example excitation with ±20 % bands; "
+        "triangle: the lowest first mode (the worst pose). Beyond the paper (its model has no pose dependence).",
+        "flexible_mode_animation": f"Mode shapes of the flexible-joint arm at its worst pose (q1 = 0, q2 = "
+        f"{math.degrees(worst.q2):.1f}°), animated in the horizontal plane (grey: the arm at rest; amplitude "
+        "exaggerated to 12 % of the reach). Press play; the slider steps through one period.",
+        "flexible_frequency_vs_q2_4dof": "Natural frequencies [Hz] of the 4-DOF arm (two-inertia drives under the PD "
+        "servo) against the elbow angle q2 [deg], with the example excitation.",
+        "flexible_modal_map": "First natural frequency [Hz] over the X-Y workspace (the lower of the elbow branches "
+        "mapped); cross: the base, triangle: the worst point.",
+        "flexible_payload": "Natural frequencies [Hz] against the payload mass [kg] at q2 = 0° and 90°.",
+        "flexible_tip_frf": "Tool-point receptance [m/N] at q1 = 0, q2 = 90°: magnitude (log) of H_xx, H_yy "
+        "(and H_xy in the interactive figure) and, interactively, the unwrapped phase [deg]; dashed: the natural "
+        "frequencies. The tool-point counterpart of the FRF the paper describes with Fig. 12.",
+        "flexible_tip_compliance": "Static tool-point compliance at q2 = 90°: the deflection [mm] of a 1 N force "
+        "in every direction and the principal compliances [mm/N].",
+    }
+    interactive: dict = {}
+    if not options.static:
+        from scaralab.plotting import interactive as ia  # plotly: only for the interactive page
+        from scaralab.vibration.modal import modal_analysis
+
+        worst_modal = modal_analysis(build_system(robot, "flexible-joint", ModelOptions(q1=0.0, q2=worst.q2)))
+        interactive = {
+            "flexible_frequency_vs_q2": lambda: ia.frequency_vs_q2_figure(sweep2),
+            "flexible_mode_animation": lambda: ia.mode_animation_figure([("worst pose", worst_modal)]),
+            "flexible_frequency_vs_q2_4dof": lambda: ia.frequency_vs_q2_figure(sweep4),
+            "flexible_modal_map": lambda: ia.modal_map_figure(fmap),
+            "flexible_tip_frf": lambda: ia.tip_frf_figure(frf),
+        }
     f = sweep2.natural_frequencies_hz
     csv = "q2_deg," + ",".join(f"mode{j + 1}_hz" for j in range(f.shape[1])) + "\n" + "\n".join(
         f"{math.degrees(q):.6g}," + ",".join(f"{v:.8g}" for v in row) for q, row in zip(sweep2.q2, f)) + "\n"
@@ -174,6 +206,7 @@ shape; the dashed lines are an example excitation (a {rate:.2g} Hz cycle, 0.3 &t
         "flexible_worst_pose.json": strict_dumps(worst_data),
     }
     return Section(title="A horizontal SCARA on compliant joints", html=body, figures=figures, data=data,
+                   captions=captions, interactive=interactive,
                    summary={"lowest_first_frequency_hz": float(worst.frequency_hz),
                             "lowest_first_frequency_q2_deg": math.degrees(worst.q2),
                             "lowest_first_frequency_4dof_hz": float(worst4.frequency_hz)})

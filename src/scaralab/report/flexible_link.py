@@ -146,11 +146,19 @@ finite-element model as modes are added:</p>
 """
     figures = {"flexible_link_vs_q2": fig, "flexible_link_modes": modes0.plot(),
                "flexible_link_reduction": study.plot()}
+    captions = {
+        "flexible_link_vs_q2": f"Natural frequencies [Hz] against the elbow angle q2 [deg]: rigid links (dashed) and "
+                               f"flexible links and quill (solid), quill at z = {z:g} m.",
+        "flexible_link_modes": f"Mode shapes of the flexible-link arm at q2 = {poses[0]:g}°: the deformed links and "
+                               "quill.",
+        "flexible_link_reduction": "Convergence of the Craig-Bampton reduced model to the full finite-element model "
+                                   "[Hz, relative error] as fixed-interface modes are added.",
+    }
     data = {"flexible_link_lowering.json": json.dumps(
         {"q2_deg": list(poses), "z_m": z, "rigid_hz": low["rigid_hz"].tolist(),
          "flexible_hz": low["flexible_hz"].tolist(), "lowering": low["lowering"].tolist(),
          "convergence": conv}, indent=2)}
-    return Section(title=_TITLE, html=body, figures=figures, data=data,
+    return Section(title=_TITLE, html=body, figures=figures, data=data, captions=captions,
                    summary={"bending_stiffness_given": True,
                             "max_lowering_mode1": float(np.max(low["lowering"][:, 0])),
                             "max_lowering_mode2": float(np.max(low["lowering"][:, 1]))})

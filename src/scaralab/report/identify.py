@@ -75,6 +75,12 @@ def identify_section(robot: Any, options: ReportOptions) -> Section:
     for i in range(len(result.stage1)):
         figures[f"identify_stability_pose_{i + 1:02d}"] = result.plot(kind="stability", pose=i)
         figures[f"identify_frf_pose_{i + 1:02d}"] = result.plot(kind="frf", pose=i)
+    captions = {"identify_frequency_vs_q2": "Identified natural frequencies [Hz] against the elbow angle q2 [deg], "
+                                            "with the updated model's curves."}
+    for i in range(len(figures) // 2):
+        captions[f"identify_stability_pose_{i + 1:02d}"] = f"Stabilisation diagram of pose {i + 1}: poles [Hz] against "\
+            "the model order; stable poles marked."
+        captions[f"identify_frf_pose_{i + 1:02d}"] = f"Measured and fitted tool-point FRF of pose {i + 1} [m/N]."
     per_pose = "".join(f"{{{{figure:identify_stability_pose_{i + 1:02d}}}}}{{{{figure:identify_frf_pose_{i + 1:02d}}}}}"
                        for i in range(len(result.stage1)))
     body = f"""
@@ -96,7 +102,7 @@ RMS {result.residual_rms:.3g} over {result.n_residuals} residuals; condition num
 {per_pose}
 """
     out = Section(title="From measurement to model: identified joint stiffness and damping", html=body,
-                  figures=figures,
+                  figures=figures, captions=captions,
                   data={"identification.json": json.dumps(_plain(d), indent=2),
                         "identification_modes.csv": result.to_csv(),
                         "identification_parameters.csv": result.parameters_csv()},

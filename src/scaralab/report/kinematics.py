@@ -117,7 +117,7 @@ def kinematics_section(robot: Any, options: ReportOptions) -> Section:
         ["reachable area, pixel count [m²]", summary["area_m2"]],
         ["reachable area, closed form [m²]", summary["area_closed_form_m2"] if summary["area_closed_form_m2"] is not None else "n/a"],
         ["reach a + b [m]", summary["reach_m"]], ["inner radius |a − b| [m]", summary["inner_radius_m"]],
-        ["max manipulability over the map [m²] (at most a b, at q2 = ±90°)", summary["dexterity"]["max_manipulability_m2"]],
+        ["max manipulability |det J| over the map [m²/rad²] (at most a b, at q2 = ±90°)", summary["dexterity"]["max_manipulability_m2"]],
     ]
     for m in ("closed-form", "paper", "paper-printed"):
         numbers.append([f"Fig. 7 round trip, {m}: max position error [m]", rt[m]["max_position_error_m"]])
@@ -150,7 +150,7 @@ then with eq. (4) as printed (θ2 off by 180°).</p>
 <figure>{{{{figure:kin_fig7_round_trip}}}}<figcaption>Fig. 7 of [1] equivalent: angles recovered by the corrected half-angle inverse (eqs 1-4) versus the angles given; FK∘IK position error.</figcaption></figure>
 <figure>{{{{figure:kin_fig7_round_trip_printed}}}}<figcaption>Fig. 7 with eq. (4) as printed: θ2 comes back 180° off (link 2 reversed).</figcaption></figure>
 <figure>{{{{figure:kin_reachable_region}}}}<figcaption>Reachable region with the robot's joint limits (pixel-centre IK membership) and its area.</figcaption></figure>
-<figure>{{{{figure:kin_manipulability}}}}<figcaption>Manipulability |det J| = a b |sin q2| over the workspace.</figcaption></figure>
+<figure>{{{{figure:kin_manipulability}}}}<figcaption>Manipulability |det J| = a b |sin q2| [m²/rad²] over the workspace (the same unit as the table above).</figcaption></figure>
 <h3>Trajectories (Figs. 9-11 of [1])</h3>
 <p>The paper does not state the tip motion behind Figs. 9-11; shown here: a circle of radius {radius:g} m about
 ({centre[0]:g}, {centre[1]:g}) m at 1 rad/s for one turn, elbow-down. Data: data/kinematics_circle.csv.</p>
@@ -175,6 +175,18 @@ then with eq. (4) as printed (θ2 off by 180°).</p>
         "kin_standard_cycle_velocities": None if options.quick or cyc is None else (lambda: cyc.plot(kind="velocities")),
     }
     figures = {name: make() for name, make in makers.items() if make is not None}
+    interactive: dict = {}
+    if not options.static:
+        from scaralab.plotting import interactive as ia  # plotly: only for the interactive page
+
+        interactive = {
+            "kin_fig5_workspace": lambda: ia.workspace_grid_figure(an.fig5),
+            "kin_fig6_workspace": lambda: ia.workspace_grid_figure(an.fig6),
+            "kin_manipulability": lambda: ia.dexterity_figure(an.dexterity),
+            "kin_fig10_angular_velocities": lambda: ia.trajectory_figure(jt, "velocities", over),
+            "kin_fig11_angular_accelerations": lambda: ia.trajectory_figure(jt, "accelerations", over),
+        }
+        interactive = {k: v for k, v in interactive.items() if k in figures}
     for name, make in makers.items():
         if make is None:  # drop the placeholder of a figure skipped in quick mode
             html = re.sub(r"<figure>\{\{figure:" + name + r"\}\}<figcaption>.*?</figcaption></figure>", "", html)
@@ -188,5 +200,5 @@ then with eq. (4) as printed (θ2 off by 180°).</p>
                                            err_rows),
     }
     return Section(title="Kinematics: equations, errata, workspace and trajectories", html=html,
-                   figures=figures, data=data,
+                   figures=figures, data=data, interactive=interactive,
                    summary={"workspace_area_m2": summary["area_m2"], "inner_radius_m": summary["inner_radius_m"]})

@@ -89,5 +89,13 @@ resolution {res:.2g} mm. Pose-scheduled shaping {verdict}: {format_bounded(sched
                            "The standard cycle (first row, it returns to its start) and long moves across the "
                            "workspace: residual [mm] per method")
         data["schedule_comparison.csv"] = comp.to_csv()
+    captions = {"residual_map": f"Residual amplitude [mm] (log colour scale) of a {rmap.duration_s:g} s, 300 mm move "
+                                f"ending at each grid point [m], one panel per method ({', '.join(rmap.methods)}); "
+                                f"values below the numerical resolution ({res:.2g} mm) are drawn at it."}
+    interactive: dict = {}
+    if not getattr(options, "static", False):
+        from scaralab.plotting import interactive as ia  # plotly: only for the interactive page
+
+        interactive = {"residual_map": lambda: ia.residual_map_figure(rmap)}
     return Section(title="Residual vibration over the workspace", html=html, figures={"residual_map": rmap.plot()},
-                   data=data, summary=out_summary)
+                   data=data, summary=out_summary, captions=captions, interactive=interactive)

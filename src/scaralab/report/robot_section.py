@@ -30,7 +30,7 @@ def robot_section(robot: Scara, options: ReportOptions) -> Section:
     rows = []
     for nm in ("link1", "link2"):
         lk = getattr(robot, nm)
-        rows.append([nm, lk.mass, lk.length, lk.com, str([list(r) for r in lk.inertia])])
+        rows.append([nm.replace("link", "link "), lk.mass, lk.length, lk.com, str([list(r) for r in lk.inertia])])
     links = table_html(["link", "mass [kg]", "length [m]", "centre of mass from joint [m]", "inertia about CoM [kg m²]"],
                        rows, "Links (Table 1 of [1] for the default robot)")
     other = table_html(

@@ -116,6 +116,14 @@ verified here in the same way).</p>
         "verify_frequencies": flex.plot(),
         "verify_forced": report.forced[0].plot(),
     }
-    return Section(title="Derived equations vs multibody engine", html=html, figures=figures,
+    captions = {
+        "verify_kinematics": "Counterparts of Figs. 9-11 of [1]: our kinematics against MuJoCo along the trajectory "
+                             "(tool-site position, velocity, acceleration and link rates) and their differences.",
+        "verify_frequencies": "Natural frequencies [Hz] of the flexible-joint model at several poses: ours, MuJoCo's "
+                              "linearisation and MuJoCo's free-vibration FFT peak.",
+        "verify_forced": "Damped forced response of the flexible-joint arm to a harmonic tool-point force: our "
+                         "frequency response against MuJoCo's simulated steady state.",
+    }
+    return Section(title="Derived equations vs multibody engine", html=html, figures=figures, captions=captions,
                    data={"verification.csv": data.getvalue(), "verification.json": strict_dumps(json.loads(json.dumps(summary, default=_plain)))},
                    summary={"verification_passed": bool(report.passed), "comparison_count": len(report.rows)})

@@ -16,6 +16,7 @@ import dataclasses
 
 import numpy as np
 
+from scaralab.plotting.labels import human_label
 from scaralab.report import ReportOptions, Section, escape, table_html
 
 __all__ = ["vibration_section"]
@@ -54,8 +55,51 @@ def _validity_html(validity) -> str:
     return f"<p class='erratum'><strong>Outside the linear model's validity:</strong> {escape(validity.describe())}.</p>"
 
 
-def _pre(text: str) -> str:
-    return f"<pre>{escape(text)}</pre>"
+def _math(*parts: str) -> str:
+    """One displayed equation as MathML (rendered by the browser: no network, no JavaScript), in a wrapper that
+    scrolls sideways when it is wider than the column."""
+    return f"<div class='eq'><math display='block'><mrow>{''.join(parts)}</mrow></math></div>"
+
+
+def derivation_mathml(d) -> dict[str, str]:
+    """Presentation MathML of T, V, the equation of motion, M, K, Q and the tip map of a derivation.
+
+    Parameters
+    ----------
+    d : scaralab.models.symbolic.paper.Derivation
+        The derivation (:func:`scaralab.models.symbolic.paper.paper_derivation`).
+
+    Returns
+    -------
+    dict
+        ``T``, ``V``, ``eom``, ``M``, ``K``, ``Q``, ``tip`` -> ``<div class='eq'><math>...</math></div>``.
+    """
+    import sympy as sp
+    from sympy.printing.mathml import mathml
+
+    from scaralab.models.symbolic.paper import t
+
+    n = len(d.q)
+    dots = {sp.diff(qi, t): sp.Symbol(f"θ\u0307_{i + 1}") for i, qi in enumerate(d.q)}
+    plain = {qi: sp.Symbol(f"theta_{i + 1}") for i, qi in enumerate(d.q)}
+
+    def mm(expr) -> str:
+        return mathml(expr, printer="presentation", mat_delim="[")
+
+    def lhs(name: str) -> str:
+        return mm(sp.Symbol(name)) + "<mo>=</mo>"
+
+    theta = sp.Matrix([sp.Symbol(f"theta_{i + 1}") for i in range(n)])
+    return {
+        "T": _math(lhs("T"), mm(d.kinetic.subs(dots).subs(plain))),
+        "V": _math(lhs("V"), mm(d.potential.subs(plain))),
+        "eom": _math("<mi>M</mi><mover><mi>θ</mi><mo>¨</mo></mover><mo>+</mo><mi>K</mi><mi>θ</mi><mo>=</mo><mi>Q</mi>"
+                     "<mo>,</mo><mspace width='1em'/><mi>θ</mi><mo>=</mo>", mm(theta)),
+        "M": _math(lhs("M"), mm(d.mass_matrix)),
+        "K": _math(lhs("K"), mm(d.stiffness_matrix)),
+        "Q": _math(lhs("Q"), mm(d.forces)),
+        "tip": _math(lhs("T_tip"), mm(d.tip_matrix)),
+    }
 
 
 def vibration_section(robot, options: ReportOptions) -> Section:
@@ -105,6 +149,10 @@ def vibration_section(robot, options: ReportOptions) -> Section:
     figures: dict = {}
     data: dict = {}
     html: list[str] = []
+    captions: dict = {}
+    interactive: dict = {}
+    if not options.static:
+        from scaralab.plotting import interactive as ia  # plotly: only for the interactive page
 
     html.append(
         "<p><strong>What the paper's energies describe.</strong> Eqs. (13)-(16) of [1] are the energies of a "
@@ -118,12 +166,12 @@ def vibration_section(robot, options: ReportOptions) -> Section:
 
     # -- derivation ------------------------------------------------------------------------------
     d = paper_derivation()
-    tex = d.latex()
+    eq = derivation_mathml(d)
     html.append("<h3>Derivation (sympy, Lagrange's equation eq. (24))</h3>")
-    html.append("<p>Kinetic energy, eqs. (13)-(15), and potential energy, eq. (16):</p>" + _pre(tex["T"] + "\n" + tex["V"]))
+    html.append("<p>Kinetic energy, eqs. (13)-(15), and potential energy, eq. (16):</p>" + eq["T"] + eq["V"])
     html.append("<p>Linearised about θ = 0, with the generalized forces of a horizontal force F₀ at the free end of "
                 "link 2 by virtual work (Q = Jᵀ F) and the tip deflection map:</p>"
-                + _pre("\n".join([tex["eom"], tex["M"], tex["K"], tex["Q"], tex["tip"]])))
+                + "".join(eq[k] for k in ("eom", "M", "K", "Q", "tip")))
     checks = check_printed_steps()
     labels = {"17": "eq. (17) d/dt ∂T/∂θ̇₁", "18": "eq. (18) ∂V/∂θ₁", "19": "eq. (19) ∂V/∂θ₁, small angle",
               "21": "eq. (21) d/dt ∂T/∂θ̇₂", "22": "eq. (22) ∂V/∂θ₂", "23": "eq. (23) Q₂ = F₀",
@@ -169,9 +217,18 @@ def vibration_section(robot, options: ReportOptions) -> Section:
     modal["paper (corrected)"].plot(axes[0])
     modal["pendulum (Table 1 inertias)"].plot(axes[1])
     figures["vibration_fig12_modes"] = fig
-    html.append("<p>Fig. 12 of [1] redrawn: each mode as the deformed arm (solid and dotted: ± half a cycle) over "
-                "the undeformed hanging arm; top the paper model, bottom the pendulum.</p>"
-                "{{figure:vibration_fig12_modes}}")
+    html.append("{{figure:vibration_fig12_modes}}")
+    if options.static:
+        captions["vibration_fig12_modes"] = (
+            "Fig. 12 of [1] redrawn: each mode as the deformed arm (solid and dotted: ± half a cycle) over the "
+            "undeformed hanging arm; top the paper model, bottom the pendulum.")
+    else:
+        captions["vibration_fig12_modes"] = (
+            "Fig. 12 of [1], animated: each mode's motion of the arm hanging in its vertical plane (grey: at rest; "
+            "amplitude exaggerated to 12 % of the reach), the paper model and the pendulum. Press play; the "
+            "slider steps through one period.")
+        modes_shown = [("paper", modal["paper (corrected)"]), ("pendulum", modal["pendulum (Table 1 inertias)"])]
+        interactive["vibration_fig12_modes"] = lambda: ia.mode_animation_figure(modes_shown)
 
     # -- time response ---------------------------------------------------------------------------
     f1 = float(modal["paper (corrected)"].freq_hz[0])
@@ -190,6 +247,11 @@ def vibration_section(robot, options: ReportOptions) -> Section:
                 f"solve_ivp: max difference {np.abs(resp.q - ref.q).max():.2e} rad. Largest tip deflection "
                 f"{1e3 * np.abs(resp.tip[:, 0]).max():.4g} mm (linear model).</p>"
                 + _validity_html(resp.linear_validity) + "{{figure:vibration_time_response}}")
+    captions["vibration_time_response"] = (
+        "Complete forced response of eqs. (31)-(36) of [1] (corrected): joint angles [deg] and the horizontal tip "
+        "deflection [mm] against time, F₀ = 1 N at 0.8 ω₁ from rest.")
+    if not options.static:
+        interactive["vibration_time_response"] = lambda: ia.time_response_figure(resp)
 
     # -- frequency response ----------------------------------------------------------------------
     damped = apply_damping(paper, required=True)  # the paper's model is undamped: the library default
@@ -205,6 +267,12 @@ def vibration_section(robot, options: ReportOptions) -> Section:
                 f"[0, F₀]. Tip resonance peaks at {', '.join(f'{p:.4g}' for p in peaks['tip_x'])} Hz; static tip "
                 f"deflection {1e3 * abs(corr.tip[0, 0]):.4g} mm (K⁻¹Q).</p>"
                 + _validity_html(corr.linear_validity) + "{{figure:vibration_frf}}")
+    captions["vibration_frf"] = (
+        "Frequency response of the paper's model (corrected forcing Q = Jᵀ F; dashed: the printed [0, F₀]): "
+        "amplitude of each angle [deg] and of the tip [mm] (log), and phase unwrapped [deg]; dotted: the natural "
+        "frequencies.")
+    if not options.static:
+        interactive["vibration_frf"] = lambda: ia.frequency_response_figure(corr, others=(prn,))
 
     # -- parameter study -------------------------------------------------------------------------
     values = np.linspace(0.2, 3.0, 8 if quick else 15)
@@ -221,8 +289,10 @@ def vibration_section(robot, options: ReportOptions) -> Section:
             line.set_linestyle("--")
     ax.legend()
     ax.set_title("Parameter study: m₂ (solid: paper model, dashed: pendulum)")
+    captions["vibration_sweep_m2"] = ("Conclusion 1 of [1]: natural frequencies [Hz] against the link 2 mass "
+                                      "[kg], paper model (solid) and pendulum (dashed).")
     html.append("<h3>Parameter study (conclusion 1)</h3>"
-                + table_html(sweep.header(), [[round(x, 6) for x in r] for r in sweep.rows()],
+                + table_html([human_label(h) for h in sweep.header()], [[round(x, 6) for x in r] for r in sweep.rows()],
                              "Paper model: natural frequencies and mode shapes against m₂")
                 + "{{figure:vibration_sweep_m2}}")
     data["vibration_sweep_m2.csv"] = sweep.to_csv()
@@ -239,6 +309,11 @@ def vibration_section(robot, options: ReportOptions) -> Section:
                                100 * c["margin"], c["side"], c["status"]]
                               for c in res.closest()], "Separation margins")
                 + "{{figure:vibration_interference}}")
+    captions["vibration_interference"] = (
+        f"Interference diagram (conclusion 2 of [1]): the natural frequencies with their ±{100 * res.band:.0f} % "
+        "bands against the harmonics of the example cycle rate; crosses mark harmonics inside a band.")
+    resonance_status = ("clear (no harmonic of the example cycle inside a band)" if res.ok else
+                        "an excitation inside a band")
 
     # -- random vibration ------------------------------------------------------------------------
     rv = random_response(damped, white_noise(0.01), generalized_force(damped, 1.0), points=800 if quick else 4000)
@@ -250,8 +325,12 @@ def vibration_section(robot, options: ReportOptions) -> Section:
                 "equation.</p>" + _validity_html(rv.linear_validity)
                 + table_html(["response", "RMS (spectral) [rad or m]", "RMS (Lyapunov)"], rows, "RMS response")
                 + "{{figure:vibration_random}}")
+    captions["vibration_random"] = ("Random vibration (conclusion 3 of [1]): force PSD [N²/Hz] and the response "
+                                    "PSDs of the angles [deg²/Hz] and the tip [mm²/Hz], log-log, with their RMS.")
 
     return Section(title="Vibration of the paper's model", html="\n".join(html), figures=figures, data=data,
-                   summary={"paper_natural_frequencies_hz": [float(f) for f in modal["paper (corrected)"].freq_hz],
+                   captions=captions, interactive=interactive,
+                   summary={"resonance_status": resonance_status,
+                            "paper_natural_frequencies_hz": [float(f) for f in modal["paper (corrected)"].freq_hz],
                             "pendulum_natural_frequencies_hz": [float(f) for f in
                                                                 modal["pendulum (Table 1 inertias)"].freq_hz]})
