@@ -5,8 +5,12 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= report
+# the browser of tests/report/test_browser.py: Debian's chromium (Playwright drives it; no browser download)
+CHROMIUM      ?= /usr/bin/chromium
+BROWSER_STAMP := $(CHROMIUM)
+SUDO          := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: report test bench bench-smoke clean golden
+.PHONY: report test test-browser browser bench bench-smoke clean golden
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,8 +21,18 @@ $(STAMP): pyproject.toml
 report: $(STAMP)
 	$(BIN)/scaralab report --out $(OUT)
 
-test: $(STAMP)
-	MPLBACKEND=Agg $(BIN)/python -m pytest -n 2 -q
+$(BROWSER_STAMP):
+	$(SUDO) apt-get update
+	$(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y chromium
+
+browser: $(BROWSER_STAMP)
+
+# the browser test is required here: missing chromium or playwright fails it instead of skipping
+test: $(STAMP) $(BROWSER_STAMP)
+	SCARALAB_REQUIRE_BROWSER=1 MPLBACKEND=Agg $(BIN)/python -m pytest -n 2 -q
+
+test-browser: $(STAMP) $(BROWSER_STAMP)
+	SCARALAB_REQUIRE_BROWSER=1 MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 0 tests/report/test_browser.py
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks

@@ -92,7 +92,7 @@ def test_report_section(tmp_path):
     path = write_report(Scara.paper(), tmp_path / "rep", ReportOptions(quick=True),
                         sections=["scaralab.report.control:control_section"])
     html = path.read_text()
-    assert "Reducing vibration" in html and "preview" in html and "<table>" in html
+    assert "Reducing vibration" in html and "preview" in html and "<table" in html
     assert (tmp_path / "rep" / "figures" / "control_sensitivity.png").exists()
     assert (tmp_path / "rep" / "data" / "control_comparison.csv").exists()
 

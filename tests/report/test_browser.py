@@ -179,5 +179,12 @@ def test_mode_animation_plays(browser, report):
     page.wait_for_timeout(300)
     later = page.evaluate(arm)
     assert later != after  # and keeps moving
+    page.wait_for_timeout(1500)  # past one period (24 frames of 60 ms): it loops
+    assert page.evaluate(arm) != later or page.wait_for_timeout(200) or page.evaluate(arm) != later
+    page.locator(f"{sel} .updatemenu-button", has_text="pause").first.click()
+    page.wait_for_timeout(300)
+    paused = page.evaluate(arm)
+    page.wait_for_timeout(500)
+    assert page.evaluate(arm) == paused  # pause stops it
     assert not errors, errors
     page.close()

@@ -28,13 +28,14 @@ def test_kinematics_section_registered_after_robot():
 
 def test_report_contains_kinematics_section_figures_and_data(tmp_path):
     out = tmp_path / "report"
-    path = write_report(Scara.paper(), out, ReportOptions(quick=True, svg=True), sections=[ROBOT_SECTION, KIN_SECTION])
+    path = write_report(Scara.paper(), out, ReportOptions(quick=True, svg=True, static=True),
+                        sections=[ROBOT_SECTION, KIN_SECTION])
     html = path.read_text(encoding="utf-8")
     assert "Robot parameters" in html and "Kinematics: equations, errata" in html
     for text in ("Fig. 5", "Fig. 7", "Fig. 9", "(b² − a² + c² + d²)/(2b)", "test_printed_eq4_gives_theta2_plus_pi"):
         assert text in html, text
     assert "{{figure:" not in html  # every marker replaced by an embedded image
-    assert html.count("data:image/png;base64,") >= 6  # quick: Figs 5, 6, 7, 9, 10, 11
+    assert html.count("data:image/png;base64,") >= 6  # the static page, quick: Figs 5, 6, 7, 9, 10, 11
     figs = {p.name for p in (out / "figures").iterdir()}
     for stem in ("kin_fig5_workspace", "kin_fig6_workspace", "kin_fig7_round_trip", "kin_fig9_theta2_vs_theta1",
                  "kin_fig10_angular_velocities", "kin_fig11_angular_accelerations"):

@@ -22,7 +22,7 @@ from scaralab.control.settling import format_bounded
 from scaralab.plotting.control import _floors, _resolution
 from scaralab.plotting.vibration import _angle_coordinates, arm_points
 
-__all__ = ["MAX_POINTS", "MAX_GRID", "ANIMATION_FRAMES", "plotly_js", "figure_html", "frequency_response_figure",
+__all__ = ["MAX_POINTS", "MAX_GRID", "ANIMATION_FRAMES", "FRAME_MS", "plotly_js", "figure_html", "frequency_response_figure",
            "tip_frf_figure", "time_response_figure", "trajectory_figure", "frequency_vs_q2_figure",
            "modal_map_figure", "workspace_grid_figure", "dexterity_figure", "residual_overlay_figure",
            "residual_map_figure", "mode_animation_figure"]
@@ -31,8 +31,9 @@ __all__ = ["MAX_POINTS", "MAX_GRID", "ANIMATION_FRAMES", "plotly_js", "figure_ht
 MAX_POINTS = 1500
 #: a map keeps at most this many cells per side (every k-th row and column)
 MAX_GRID = 121
-#: frames of one period of the mode animation
+#: frames of one period of the mode animation, and the time each is shown [ms]
 ANIMATION_FRAMES = 24
+FRAME_MS = 60
 
 _CONFIG = {"responsive": True, "displaylogo": False, "scrollZoom": False,
            "modeBarButtonsToRemove": ["select2d", "lasso2d"]}
@@ -50,6 +51,32 @@ def plotly_js() -> str:
         The minified JavaScript.
     """
     return plotly.offline.get_plotlyjs()
+
+
+#: the play and pause buttons (method "skip") drive the animation here: one frame per tick, looping until
+#: "pause"; each step is a zero-duration Plotly.animate that ends before the next, so no animation is ever
+#: interrupted (plotly.js rejects an interrupted animation's promise, which its own buttons leave uncaught)
+_LOOP_SCRIPT = """var gd = document.getElementById('{plot_id}');
+if (gd._transitionData && gd._transitionData._frames && gd._transitionData._frames.length) {
+  var names = gd._transitionData._frames.map(function (f) { return f.name; });
+  var k = 0, timer = null, busy = false;
+  var done = function () { busy = false; };
+  var step = function () {
+    if (busy) return;  // a slow machine: skip a tick rather than queue frames that would play on after a pause
+    busy = true;
+    k = (k + 1) % names.length;
+    Plotly.animate(gd, [names[k]], {frame: {duration: 0, redraw: false}, transition: {duration: 0}})
+      .then(done, done);
+  };
+  var stop = function () { if (timer !== null) { clearInterval(timer); timer = null; } };
+  gd.on('plotly_buttonclicked', function (e) {
+    if (e.button.label.indexOf('play') >= 0) { if (timer === null) timer = setInterval(step, FRAME_MS); }
+    else stop();
+  });
+  gd.on('plotly_sliderchange', function (e) {
+    if (e.interaction) { stop(); k = Math.max(0, names.indexOf(e.step.label)); }
+  });
+}"""
 
 
 def figure_html(fig: go.Figure, div_id: str, height: int = 460) -> str:
@@ -71,7 +98,8 @@ def figure_html(fig: go.Figure, div_id: str, height: int = 460) -> str:
     """
     fig.update_layout(height=height)
     return pio.to_html(fig, include_plotlyjs=False, full_html=False, div_id=div_id, config=_CONFIG,
-                       default_width="100%", default_height=f"{height}px")
+                       default_width="100%", default_height=f"{height}px", auto_play=False,
+                       post_script=_LOOP_SCRIPT.replace("FRAME_MS", str(FRAME_MS)) if fig.frames else None)
 
 
 def _f32(x: Any) -> np.ndarray:
@@ -538,17 +566,15 @@ def mode_animation_figure(modals: Sequence[tuple[str, Any]], amplitude: float = 
     fig.frames = [go.Frame(name=str(k), traces=moving,
                            data=[go.Scatter(x=deformed(p, s)[:, 0], y=deformed(p, s)[:, 1]) for p in panels])
                   for k, s in enumerate(phases)]
-    play = dict(label="▶ play", method="animate",
-                args=[None, dict(frame=dict(duration=60, redraw=False), transition=dict(duration=0),
-                                 fromcurrent=True, mode="immediate")])
-    pause = dict(label="❚❚ pause", method="animate",
-                 args=[[None], dict(frame=dict(duration=0, redraw=False), mode="immediate")])
+    play = dict(label="▶ play", method="skip", args=[None])  # driven by _LOOP_SCRIPT
+    pause = dict(label="❚❚ pause", method="skip", args=[None])
     fig.update_layout(
         updatemenus=[dict(type="buttons", direction="left", x=0.0, y=-0.08, xanchor="left", yanchor="top",
                           buttons=[play, pause], showactive=False)],
         sliders=[dict(active=0, x=0.2, len=0.8, y=-0.04, yanchor="top", currentvalue=dict(prefix="phase frame "),
                       steps=[dict(label=str(k), method="animate",
-                                  args=[[str(k)], dict(frame=dict(duration=0, redraw=False), mode="immediate")])
+                                  args=[[str(k)], dict(frame=dict(duration=0, redraw=False),
+                                                       transition=dict(duration=0))])
                              for k in range(frames)])])
     fig.update_layout(height=max(420, 330 * nrows + 130))
     return _layout(fig, "Mode shapes, animated (press play)", margin=dict(l=60, r=30, t=70, b=120),

@@ -217,11 +217,10 @@ def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
     if len(axes) > 1:
         b = axes[1]
         for i in shown:
-            b.plot(f, np.degrees(frf.phase[:, i]), label=frf.system.dof_names[i])
+            b.plot(f, np.degrees(np.unwrap(frf.phase[:, i])), label=frf.system.dof_names[i])
         if frf.tip is not None:
-            b.plot(f, np.degrees(np.angle(frf.tip[:, 0])), "k", label="tip")
-        b.set_ylabel("phase [deg]")
-        b.set_yticks([-180, -90, 0, 90, 180])
+            b.plot(f, np.degrees(np.unwrap(np.angle(frf.tip[:, 0]))), "k", label="tip")
+        b.set_ylabel("phase, unwrapped [deg]")
         b.grid(True, alpha=0.3)
     axes[-1].set_xlabel("excitation frequency [Hz] (dotted: natural frequencies)")
     return fig
