@@ -168,23 +168,25 @@ def test_mode_animation_plays(browser, report):
     _, path = report
     page, errors = _open(browser, path, WIDE)
     sel = "#fig-flexible_mode_animation .js-plotly-plot"
+    page.wait_for_selector(f"{sel}[data-animation-ready]", timeout=30000)  # play/pause handlers attached
     # the drawn line of the first panel's moving arm (trace 1; trace 0 is the arm at rest)
-    arm = f"() => document.querySelectorAll('{sel} .scatterlayer .trace')[1].querySelector('path.js-line').getAttribute('d')"
-    before = page.evaluate(arm)
+    arm = f"document.querySelectorAll('{sel} .scatterlayer .trace')[1].querySelector('path.js-line').getAttribute('d')"
+
+    def changes_from(d: str) -> str:
+        page.wait_for_function(f"d => {arm} !== d", arg=d, timeout=15000)
+        return page.evaluate(f"() => {arm}")
+
+    before = page.evaluate(f"() => {arm}")
     assert before
     page.locator(f"{sel} .updatemenu-button", has_text="play").first.click()
-    page.wait_for_timeout(700)
-    after = page.evaluate(arm)
-    assert after != before  # the arm moved
-    page.wait_for_timeout(300)
-    later = page.evaluate(arm)
-    assert later != after  # and keeps moving
-    page.wait_for_timeout(1500)  # past one period (24 frames of 60 ms): it loops
-    assert page.evaluate(arm) != later or page.wait_for_timeout(200) or page.evaluate(arm) != later
+    after = changes_from(before)  # the arm moves
+    changes_from(after)  # and keeps moving
+    page.wait_for_timeout(1600)  # past one period (24 frames of 60 ms): it loops on
+    changes_from(page.evaluate(f"() => {arm}"))
     page.locator(f"{sel} .updatemenu-button", has_text="pause").first.click()
-    page.wait_for_timeout(300)
-    paused = page.evaluate(arm)
     page.wait_for_timeout(500)
-    assert page.evaluate(arm) == paused  # pause stops it
+    paused = page.evaluate(f"() => {arm}")
+    page.wait_for_timeout(600)
+    assert page.evaluate(f"() => {arm}") == paused  # pause stops it
     assert not errors, errors
     page.close()

@@ -76,6 +76,7 @@ if (gd._transitionData && gd._transitionData._frames && gd._transitionData._fram
   gd.on('plotly_sliderchange', function (e) {
     if (e.interaction) { stop(); k = Math.max(0, names.indexOf(e.step.label)); }
   });
+  gd.setAttribute('data-animation-ready', '1');
 }"""
 
 
