@@ -9,9 +9,10 @@ from scaralab.robot import Scara
 def test_section_contents():
     s = vibration_section(Scara.paper(), ReportOptions(quick=True))
     assert s.title == "Vibration of the paper's model"
-    for fragment in ("\\begin{bmatrix}", "Errata", "Eigen table", "eqs. (31)-(36)", "Frequency response",
+    for fragment in ("<math display='block'>", "<mtable>", "Errata", "Eigen table", "eqs. (31)-(36)", "Frequency response",
                      "Parameter study", "Resonance check", "Random vibration", "NO (erratum)", "Lyapunov"):
         assert fragment in s.html, fragment
+    assert "\\begin" not in s.html and "\\frac" not in s.html  # the derivation is MathML, not raw LaTeX
     assert set(s.figures) == {"vibration_fig12_modes", "vibration_time_response", "vibration_frf",
                               "vibration_sweep_m2", "vibration_interference", "vibration_random"}
     for name in s.figures:

@@ -299,7 +299,7 @@ figure{margin:1.2em 0;max-width:100%}figure img{max-width:100%;height:auto}
 figcaption{font-size:90%;color:#444;margin-top:.3em}.plotly-fig{width:100%;max-width:100%}
 .eq{max-width:100%;overflow-x:auto;padding:.3em 0}math{font-size:1.1em}
 code,pre{background:#f4f4f4}pre{padding:.6em;overflow-x:auto;white-space:pre-wrap}.erratum{background:#fff4e5;border-left:4px solid #f0a030;padding:.4em .8em;overflow-x:auto}
-nav li{margin:.1em 0}.summary{background:#eef5ff;border-left:4px solid #3a7bd5;padding:.5em 1em}
+nav li{margin:.1em 0}.summary{background:#eef5ff;border-left:4px solid #3a7bd5;padding:.2em 1em .5em}.summary h2{margin-top:.4em}
 .summary li{margin:.15em 0}.pass{color:#17692b;font-weight:bold}.fail{color:#b00020;font-weight:bold}
 """
 
