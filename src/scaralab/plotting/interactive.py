@@ -541,7 +541,7 @@ def mode_animation_figure(modals: Sequence[tuple[str, Any]], amplitude: float = 
             scale = amplitude * reach / max(float(np.abs(move).max()) / 1e-3, 1e-300)
             panels.append((f"{label}: mode {j + 1}, {modal.freq_hz[j]:.4g} Hz", rest, system, phi * scale, reach))
     n = len(panels)
-    cols = min(n, 4)
+    cols = min(n, 2)  # two panels a row: titles stay readable in a narrow column
     nrows = math.ceil(n / cols)
     fig = make_subplots(rows=nrows, cols=cols, subplot_titles=[p[0] for p in panels], horizontal_spacing=0.06,
                         vertical_spacing=0.14)
@@ -572,7 +572,7 @@ def mode_animation_figure(modals: Sequence[tuple[str, Any]], amplitude: float = 
     fig.update_layout(
         updatemenus=[dict(type="buttons", direction="left", x=0.0, y=-0.08, xanchor="left", yanchor="top",
                           buttons=[play, pause], showactive=False)],
-        sliders=[dict(active=0, x=0.2, len=0.8, y=-0.04, yanchor="top", currentvalue=dict(prefix="phase frame "),
+        sliders=[dict(active=0, x=0.3, len=0.7, y=-0.04, yanchor="top", currentvalue=dict(prefix="frame "),
                       steps=[dict(label=str(k), method="animate",
                                   args=[[str(k)], dict(frame=dict(duration=0, redraw=False),
                                                        transition=dict(duration=0))])
