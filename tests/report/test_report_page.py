@@ -212,3 +212,20 @@ def test_interactive_phase_is_unwrapped_and_decimated():
         wrapped_jumps += int(np.abs(np.diff(wrapped)).max() > 180.0)
         np.testing.assert_allclose(np.mod(y - wrapped + 180.0, 360.0) - 180.0, 0.0, atol=1e-3)  # same angle
     assert wrapped_jumps >= 1  # unwrapping mattered: the wrapped phase of some response jumps by 360°
+
+
+def test_static_frf_phase_is_unwrapped_too():
+    from scaralab.models.loads import generalized_force
+    from scaralab.models.registry import build_system
+    from scaralab.plotting.vibration import plot_frequency_response
+    from scaralab.vibration.damping import apply_damping
+    from scaralab.vibration.frf import frequency_grid, frequency_response
+
+    system = apply_damping(build_system(Scara.paper(), "paper"), required=True)
+    frf = frequency_response(system, frequency_grid(system, 2000), generalized_force(system, 1.0), "test")
+    phase_axes = plot_frequency_response(frf).axes[1]
+    lines = [ln for ln in phase_axes.get_lines() if len(ln.get_ydata()) > 10]
+    assert len(lines) == 3 and "unwrapped" in phase_axes.get_ylabel()
+    for ln in lines:
+        assert np.abs(np.diff(np.asarray(ln.get_ydata(), dtype=float))).max() < 90.0
+    assert min(np.min(ln.get_ydata()) for ln in lines) < -180.0  # where the wrapped phase would jump

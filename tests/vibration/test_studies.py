@@ -64,7 +64,7 @@ def test_bad_parameters():
 
 def test_plots():
     r = parameter_sweep(Scara.paper(), "link2.mass", [0.5, 1.0, 2.0])
-    assert "link2.mass" in r.plot().axes[0].get_xlabel()
+    assert r.plot().axes[0].get_xlabel() == "link 2 mass [kg]"  # a human label with its unit, not the key
     g = parameter_grid(Scara.paper(), ("link1.mass", "link2.mass"), [1.0, 2.0], [1.0, 2.0])
     assert len(g.plot().axes) == 4  # two panels + two colour bars
 

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.plotting import new_axes
+from scaralab.plotting.labels import FIELD_UNITS, human_label
 
 __all__ = [
     "arm_points",
@@ -226,9 +227,7 @@ def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
     return fig
 
 
-_UNITS = {"mass": "kg", "length": "m", "com": "m", "offset": "m", "inertia_zz": "kg m²", "gravity": "m/s²",
-          "stiffness": "N m/rad", "damping": "N m s/rad", "rotor_inertia": "kg m²", "kp": "N m/rad",
-          "kd": "N m s/rad", "gear_ratio": "-"}
+_UNITS = FIELD_UNITS  # the one mapping of robot fields to units (scaralab.plotting.labels)
 
 
 def _unit(path: str) -> str:
@@ -253,7 +252,8 @@ def plot_sweep(sweep, ax=None) -> Any:
     fig, ax = new_axes(ax)
     for j in range(sweep.natural_frequencies.shape[1]):
         ax.plot(sweep.values, sweep.freq_hz[:, j], marker="o", ms=3, label=f"mode {j + 1}")
-    ax.set_xlabel(f"{sweep.path} [{_unit(sweep.path)}]")
+    ax.set_xlabel(human_label(sweep.path) if sweep.path.split(".")[-1] in FIELD_UNITS
+                  else f"{sweep.path} [{_unit(sweep.path)}]")
     ax.set_ylabel("natural frequency [Hz]")
     ax.set_title(f"Parameter study: {sweep.path} ({sweep.model} model)")
     ax.legend()
