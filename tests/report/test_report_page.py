@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from scaralab.cli import main
-from scaralab.report import ReportOptions, Section, generate_report, select_sections, table_html
-from scaralab.robot import Scara
+from scaralab.report import SECTIONS as SECTIONS_ALL
+from scaralab.report import ReportOptions, Section, _resolve, generate_report, select_sections, table_html
+from scaralab.robot import Scara, load_robot
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 SECTIONS = "robot,kinematics,paper-vibration,flexible"
@@ -229,3 +230,13 @@ def test_static_frf_phase_is_unwrapped_too():
     for ln in lines:
         assert np.abs(np.diff(np.asarray(ln.get_ydata(), dtype=float))).max() < 90.0
     assert min(np.min(ln.get_ydata()) for ln in lines) < -180.0  # where the wrapped phase would jump
+
+
+@pytest.mark.parametrize("spec", SECTIONS_ALL)
+def test_every_section_captions_every_figure(spec):
+    # Table 1 has no motors, hence no cycle-time figure: that section runs on the user robot
+    robot = load_robot(DATA / "industrial-600.toml") if "cycle_time" in spec else Scara.paper()
+    s = _resolve(spec)(robot, ReportOptions(quick=True))
+    wrapped = set(re.findall(r"<figure>\{\{figure:([^}]+)\}\}<figcaption>", s.html))
+    for name in set(s.figures) | set(s.interactive):
+        assert name in wrapped or len(s.captions.get(name, "")) > 20, f"{spec}: figure {name} has no caption"
