@@ -112,6 +112,16 @@ _WIDE_JS = """() => {
 }"""
 
 
+_CLIPPED_JS = """() => [...document.querySelectorAll('.js-plotly-plot')].flatMap(gd => {
+  const box = gd.querySelector('svg.main-svg').getBoundingClientRect();
+  return [...gd.querySelectorAll('.gtitle, .xtitle, .ytitle, .legendtext, .annotation-text')].filter(t => {
+    const r = t.getBoundingClientRect();
+    return r.width > 0 && (r.left < box.left - 1 || r.right > box.right + 1 || r.top < box.top - 1
+                           || r.bottom > box.bottom + 1);
+  }).map(t => gd.id + ': ' + t.textContent.slice(0, 60));
+})"""
+
+
 def test_report_in_browser(browser, report, tmp_path):
     name, path = report
     page, errors = _open(browser, path, WIDE)
@@ -131,6 +141,7 @@ def test_report_in_browser(browser, report, tmp_path):
 
     wide = page.evaluate(_WIDE_JS)
     assert wide["scroll"] <= wide["page"] and not wide["out"], wide
+    assert not page.evaluate(_CLIPPED_JS)  # no title or label cut off at the figure's edge
     shots = [tmp_path / f"{name}-{WIDE}.png"]
     page.screenshot(path=str(shots[0]), full_page=True)
     if os.environ.get("SCARALAB_SCREENSHOT_DIR"):
@@ -144,6 +155,7 @@ def test_report_in_browser(browser, report, tmp_path):
     narrow, errors = _open(browser, path, NARROW)
     wide = narrow.evaluate(_WIDE_JS)
     assert wide["scroll"] <= wide["page"] and not wide["out"], wide
+    assert not narrow.evaluate(_CLIPPED_JS)
     assert not errors, errors
     narrow.close()
 

@@ -421,7 +421,8 @@ class ReportResult:
     sections : tuple of str
         Section titles, in order.
     figure_count : int
-        Figures embedded in the HTML (each also written as PNG, and SVG with ``options.svg``).
+        Figures embedded in the HTML, each in a captioned ``<figure>`` (each also written as PNG, and SVG with
+        ``options.svg``, except the interactive-only ones such as the mode animations).
     files : tuple of str
         Every file written, relative to ``directory``.
     size_bytes : int
@@ -481,7 +482,9 @@ def generate_report(robot: Any, out_dir: str | Path, options: ReportOptions | No
     other folder, a file or an unwritable place raises
     :class:`~scaralab.errors.OutputError` naming ``out_dir``.  Each section's
     figures are rendered once to PNG (written to ``figures/`` and embedded in
-    the HTML), also to SVG when ``options.svg``, and dropped before the next
+    the HTML, or, unless ``options.static``, replaced in the page by their interactive Plotly version where
+    the section gives one; plotly.js is embedded once, in the page's head), also to SVG when ``options.svg``,
+    and dropped before the next
     section is built (plain Figures, freed with the section).  Everything is written into a hidden temporary folder
     and swapped in only once everything succeeded (see
     :class:`scaralab.outputs.DirectoryBuild`): a failed or interrupted run
