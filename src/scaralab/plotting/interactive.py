@@ -22,7 +22,7 @@ from scaralab.control.settling import format_bounded
 from scaralab.plotting.control import _floors, _resolution
 from scaralab.plotting.vibration import _angle_coordinates, arm_points
 
-__all__ = ["MAX_POINTS", "MAX_GRID", "ANIMATION_FRAMES", "FRAME_MS", "plotly_js", "figure_html", "frequency_response_figure",
+__all__ = ["MAX_POINTS", "MAX_GRID", "ANIMATION_FRAMES", "FRAME_MS", "MODE_AMPLITUDE", "plotly_js", "figure_html", "frequency_response_figure",
            "tip_frf_figure", "time_response_figure", "trajectory_figure", "frequency_vs_q2_figure",
            "modal_map_figure", "workspace_grid_figure", "dexterity_figure", "residual_overlay_figure",
            "residual_map_figure", "mode_animation_figure"]
@@ -31,6 +31,8 @@ __all__ = ["MAX_POINTS", "MAX_GRID", "ANIMATION_FRAMES", "FRAME_MS", "plotly_js"
 MAX_POINTS = 1500
 #: a map keeps at most this many cells per side (every k-th row and column)
 MAX_GRID = 121
+#: largest point displacement of the mode animation, a fraction of the arm's reach [-]
+MODE_AMPLITUDE = 0.2
 #: frames of one period of the mode animation, and the time each is shown [ms]
 ANIMATION_FRAMES = 24
 FRAME_MS = 60
@@ -507,13 +509,14 @@ def residual_map_figure(rmap: Any) -> go.Figure:
                    margin=dict(l=70, r=30, t=70, b=60))
 
 
-def mode_animation_figure(modals: Sequence[tuple[str, Any]], amplitude: float = 0.12,
+def mode_animation_figure(modals: Sequence[tuple[str, Any]], amplitude: float = MODE_AMPLITUDE,
                           frames: int = ANIMATION_FRAMES) -> go.Figure:
     """Animated mode shapes: the arm drawn at its pose, each mode's motion played (one panel per mode).
 
-    Every mode moves as ``q0 + a sin(2π k / frames) φ``, ``a`` scaled so the largest point moves
-    ``amplitude`` × the arm's reach; one period of every mode per loop (the frequencies are in the
-    panel titles).  Play and pause buttons and a phase slider drive it in the browser, no server.
+    Every mode moves as ``q0 + a cos(2π k / frames) φ`` (frame 0, shown before play, is the largest
+    deflection), ``a`` scaled so the largest point moves ``amplitude`` × the arm's reach; one period of
+    every mode per loop (the frequencies are in the panel titles).  Play and pause buttons and a phase
+    slider drive it in the browser, no server.
 
     Parameters
     ----------
@@ -545,7 +548,7 @@ def mode_animation_figure(modals: Sequence[tuple[str, Any]], amplitude: float = 
     nrows = math.ceil(n / cols)
     fig = make_subplots(rows=nrows, cols=cols, subplot_titles=[p[0] for p in panels], horizontal_spacing=0.06,
                         vertical_spacing=0.14)
-    phases = np.sin(2 * np.pi * np.arange(frames) / frames)
+    phases = np.cos(2 * np.pi * np.arange(frames) / frames)
 
     def deformed(p: tuple, s: float) -> np.ndarray:
         return _f32(arm_points(p[2], p[3] * s))
@@ -555,7 +558,7 @@ def mode_animation_figure(modals: Sequence[tuple[str, Any]], amplitude: float = 
         fig.add_scatter(x=_f32(p[1][:, 0]), y=_f32(p[1][:, 1]), mode="lines+markers", name="at rest",
                         legendgroup="rest", showlegend=i == 0, line=dict(color="#bbb", width=5),
                         hovertemplate="x = %{x:.3f} m, y = %{y:.3f} m<extra>at rest</extra>", row=row, col=col)
-        d = deformed(p, 0.0)
+        d = deformed(p, 1.0)
         fig.add_scatter(x=d[:, 0], y=d[:, 1], mode="lines+markers", name="mode motion", legendgroup="mode",
                         showlegend=i == 0, line=dict(color="#1f77b4", width=4), marker=dict(size=8),
                         hovertemplate="x = %{x:.3f} m, y = %{y:.3f} m<extra>moving</extra>", row=row, col=col)

@@ -169,9 +169,6 @@ shape; the dashed lines are an example excitation (a {rate:.2g} Hz cycle, 0.3 &t
         "flexible_frequency_vs_q2": "Natural frequencies [Hz] of the 2-DOF flexible-joint arm (motors held) against "
         "the elbow angle q2 [deg], modes tracked by MAC; dashed: the example excitation with ±20 % bands; "
         "triangle: the lowest first mode (the worst pose). Beyond the paper (its model has no pose dependence).",
-        "flexible_mode_animation": f"Mode shapes of the flexible-joint arm at its worst pose (q1 = 0, q2 = "
-        f"{math.degrees(worst.q2):.1f}°), animated in the horizontal plane (grey: the arm at rest; amplitude "
-        "exaggerated to 12 % of the reach). Press play; the slider steps through one period.",
         "flexible_frequency_vs_q2_4dof": "Natural frequencies [Hz] of the 4-DOF arm (two-inertia drives under the PD "
         "servo) against the elbow angle q2 [deg], with the example excitation.",
         "flexible_modal_map": "First natural frequency [Hz] over the X-Y workspace (the lower of the elbow branches "
@@ -189,6 +186,10 @@ shape; the dashed lines are an example excitation (a {rate:.2g} Hz cycle, 0.3 &t
         from scaralab.vibration.modal import modal_analysis
 
         worst_modal = modal_analysis(build_system(robot, "flexible-joint", ModelOptions(q1=0.0, q2=worst.q2)))
+        captions["flexible_mode_animation"] = (
+            f"Mode shapes of the flexible-joint arm at its worst pose (q1 = 0, q2 = {math.degrees(worst.q2):.1f}°), "
+            "animated in the horizontal plane (grey: the arm at rest; amplitude exaggerated to "
+            f"{100 * ia.MODE_AMPLITUDE:g} % of the reach). Press play; the slider steps through one period.")
         interactive = {
             "flexible_frequency_vs_q2": lambda: ia.frequency_vs_q2_figure(sweep2),
             "flexible_mode_animation": lambda: ia.mode_animation_figure([("worst pose", worst_modal)]),

@@ -225,8 +225,8 @@ def vibration_section(robot, options: ReportOptions) -> Section:
     else:
         captions["vibration_fig12_modes"] = (
             "Fig. 12 of [1], animated: each mode's motion of the arm hanging in its vertical plane (grey: at rest; "
-            "amplitude exaggerated to 12 % of the reach), the paper model and the pendulum. Press play; the "
-            "slider steps through one period.")
+            f"amplitude exaggerated to {100 * ia.MODE_AMPLITUDE:g} % of the reach), the paper model and the "
+            "pendulum. Press play; the slider steps through one period.")
         modes_shown = [("paper", modal["paper (corrected)"]), ("pendulum", modal["pendulum (Table 1 inertias)"])]
         interactive["vibration_fig12_modes"] = lambda: ia.mode_animation_figure(modes_shown)
 
