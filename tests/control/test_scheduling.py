@@ -119,6 +119,20 @@ def test_schedule_region_count_through_the_cli_is_one_line_exit_2():
         f"error: --regions: must be between 1 and {sc.MAX_SCHEDULE_REGIONS} (got 99999999999999999999)"]
 
 
+@pytest.mark.parametrize("cycle_ms", ["1e-320", "0.0001", "1001"])
+def test_controller_cycle_outside_1us_1s_is_refused_by_both_commands(cycle_ms):
+    # 1e-320 ms once overflowed the tick count (a traceback)
+    import subprocess
+    import sys
+
+    for cmd in (["shaper-schedule"], ["shaper", "--freq-hz", "5"]):
+        out = subprocess.run([sys.executable, "-m", "scaralab.cli", *cmd, "--controller-cycle-ms", cycle_ms],
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 2, out.stderr
+        [line] = out.stderr.strip().splitlines()
+        assert line.startswith("error: --controller-cycle-ms: must be between 1 us and 1 s"), line
+
+
 def test_quantise_rounds_to_the_cycle_and_keeps_the_sum():
     s = zvd(2 * math.pi * 4.37, 0.05)
     q, shift = sc.quantise(s, 1e-3)

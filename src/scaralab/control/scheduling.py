@@ -471,6 +471,19 @@ def scheduled_reference(robot: Any, ref: Any, kind: str = "zvd", *, mode: str = 
     return ToolReference(shaped, end - float(tip.t[-1]) + ref.end_time, f"{ref.description}, {label}", named)
 
 
+#: Controller cycles a shaper table is rounded to [s]: motion controllers run at 31.25 us .. 10 ms; outside
+#: 1 us .. 1 s the rounding is meaningless (and a tick count of a tiny cycle overflows int64).
+CONTROLLER_CYCLE_RANGE_S: tuple[float, float] = (1e-6, 1.0)
+
+
+def _checked_cycle(cycle_s: float) -> float:
+    c = float(cycle_s)
+    lo, hi = CONTROLLER_CYCLE_RANGE_S
+    if not (math.isfinite(c) and lo <= c <= hi):
+        raise ConfigError(f"controller_cycle: must be between 1 us and 1 s (got {c:g} s)")
+    return c
+
+
 def quantise(shaper: Shaper, cycle_s: float) -> tuple[Shaper, float]:
     """The shaper with its impulse times rounded to multiples of the controller cycle.
 
@@ -480,16 +493,14 @@ def quantise(shaper: Shaper, cycle_s: float) -> tuple[Shaper, float]:
     ----------
     shaper : Shaper
     cycle_s : float
-        Controller cycle [s] (> 0).
+        Controller cycle [s], within :data:`CONTROLLER_CYCLE_RANGE_S`.
 
     Returns
     -------
     (Shaper, float)
         The quantised shaper and the largest time shift [s] (<= cycle_s / 2).
     """
-    c = float(cycle_s)
-    if not (math.isfinite(c) and c > 0.0):
-        raise ConfigError(f"controller_cycle: must be a finite time > 0 s (got {cycle_s!r})")
+    c = _checked_cycle(cycle_s)
     ticks = np.round(shaper.times / c).astype(np.int64)
     uniq, inv = np.unique(ticks, return_inverse=True)
     amp = np.zeros(uniq.size)
@@ -592,6 +603,7 @@ def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller
     _check_kind(kind)
     if not 1 <= regions <= MAX_SCHEDULE_REGIONS:
         raise ConfigError(f"regions: must be between 1 and {MAX_SCHEDULE_REGIONS} (got {regions})")
+    _checked_cycle(controller_cycle_s)
     table = mode_table(robot) if table is None else table
     edges = np.linspace(table.q2[0], table.q2[-1], int(regions) + 1)
     centres = 0.5 * (edges[:-1] + edges[1:])
