@@ -111,7 +111,9 @@ def test_correctness_figures_carried_by_the_rows(smoke):
         assert rows["frf"]["extra"]["max_rel_diff_batched_vs_per_pose"] <= 1e-10
     # the study engine on dask gives the plain evaluation's numbers exactly
     assert rows["study_dask"]["extra"]["max_abs_diff_vs_plain_hz"] == 0.0
-    assert rows["study_cluster"]["extra"]["cluster_s_per_task"] > 0
+    # the cluster row measured a slope (a time; at smoke size on a busy machine its sign is noise, so only finite)
+    assert math.isfinite(rows["study_cluster"]["extra"]["cluster_s_per_task"])
+    assert rows["study_cluster"]["extra"]["cluster_start_s"] > 0
     if rows["response"]["status"] != "SKIP":
         assert rows["response"]["extra"]["max_rel_diff_vs_solve_ivp"] <= 1e-7
     # the batched moves agree with the single-move simulation (RK45 at rtol 1e-6) in residual amplitude
