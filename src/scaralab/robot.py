@@ -72,6 +72,8 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "drives.gear_ratio": (1.0, 1e4, ""),
     "drives.kp": (0.0, 1e12, "N m/rad"),
     "drives.kd": (0.0, 1e9, "N m s/rad"),
+    "drives.velocity_integral_time": (1e-5, 1e3, "s"),
+    "drives.current_loop_bandwidth": (2.0 * math.pi * 1e-2, 2.0 * math.pi * 1e5, "rad/s"),
 }
 
 #: Joint limits may span several turns (a wrist's [-360, 360] deg); every limit lies in
@@ -613,6 +615,15 @@ class Drives:
     reducer : Reducer, optional
         Torque limits and stiffness of the reducers (None: no limit known; the joint stiffness is
         ``joints.stiffness``).
+    velocity_integral_time : (float, float), optional
+        Integral time Ti of a PI velocity loop [s], > 0: the velocity loop becomes
+        ``tau = Kv (e_v + z / Ti)``, ``z' = e_v``, with the velocity error ``e_v = w_cmd - theta'`` and
+        the velocity command ``w_cmd = q_ref' + (kp / kd)(q_ref - theta)`` (for a PD servo ``Kv = kd``:
+        the PD law read as the cascade it is).  None: a P velocity loop (no integrator).
+    current_loop_bandwidth : (float, float), optional
+        Bandwidth w_c of the current (torque) loop [rad/s] (the robot file gives
+        ``current_loop_bandwidth_hz``): the motor torque follows its command through the first-order
+        lag ``tau' = w_c (tau_cmd - tau)``.  None: an ideal current loop (tau = tau_cmd).
     """
 
     rotor_inertia: tuple[float, float] = (1.0e-4, 5.0e-5)
@@ -624,8 +635,16 @@ class Drives:
     velocity_gain: tuple[float, float] | None = None
     motor: Motor | None = None
     reducer: Reducer | None = None
+    velocity_integral_time: tuple[float, float] | None = None
+    current_loop_bandwidth: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
+        for nm in ("velocity_integral_time", "current_loop_bandwidth"):
+            v = getattr(self, nm)
+            if v is not None:
+                pair = _pair(f"drives.{nm}", v)
+                object.__setattr__(self, nm, tuple(_in_range(f"drives.{nm}[{i}]", pair[i], f"drives.{nm}")
+                                                   for i in range(2)))
         ri = _pair("drives.rotor_inertia", self.rotor_inertia)
         gr = _pair("drives.gear_ratio", self.gear_ratio)
         for i in range(2):
@@ -661,6 +680,18 @@ class Drives:
             object.__setattr__(self, nm, v)
         for nm, v in (("rotor_inertia", ri), ("gear_ratio", gr), ("kp", kp), ("kd", kd)):
             object.__setattr__(self, nm, v)
+
+    @property
+    def velocity_integral_gain(self) -> tuple[float, float]:
+        """Integral gain of the velocity loop, Kv / Ti, link side [N m/rad] (zero without an integrator)."""
+        if self.velocity_integral_time is None:
+            return (0.0, 0.0)
+        return tuple(kd / ti for kd, ti in zip(self.kd, self.velocity_integral_time))  # type: ignore[return-value]
+
+    @property
+    def position_loop_gain(self) -> tuple[float, float]:
+        """Position-loop gain of the cascade, kp / kd [1/s] (zero where kd = 0)."""
+        return tuple(kp / kd if kd > 0 else 0.0 for kp, kd in zip(self.kp, self.kd))  # type: ignore[return-value]
 
     @property
     def reflected_inertia(self) -> tuple[float, float]:
@@ -922,7 +953,7 @@ _TABLES: dict[str, set[str]] = {
     "limits": {"q1_deg", "q2_deg", "yaw_deg"},
     "joints": {"stiffness", "damping"},
     "drives": {"rotor_inertia", "gear_ratio", "kp", "kd", "servo", "position_gain", "velocity_gain", "motor",
-               "reducer"},
+               "reducer", "velocity_integral_time", "current_loop_bandwidth_hz"},
 }
 _TOP_KEYS = {"name", "gravity"}
 
@@ -1043,6 +1074,11 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
                     raise ConfigError("joints.stiffness: [drives.reducer] already gives the joint stiffness; "
                                       "give it in one place")
                 table["stiffness"] = tuple(float(v) for v in red.tangent_stiffness(0.0))
+            if nm == "drives" and "current_loop_bandwidth_hz" in table:
+                hz = _pair("drives.current_loop_bandwidth_hz", table.pop("current_loop_bandwidth_hz"))
+                for i in range(2):
+                    _positive(f"drives.current_loop_bandwidth_hz[{i}]", hz[i], "Hz")
+                table["current_loop_bandwidth"] = tuple(2.0 * math.pi * v for v in hz)
             kwargs[nm] = cls(**table)
     red = kwargs["drives"].reducer if "drives" in kwargs else None
     if "joints" not in kwargs and red is not None and red.has_stiffness:
@@ -1177,17 +1213,21 @@ def _sized_drives(kwargs: dict[str, Any], table: dict[str, Any], missing: tuple[
     probe = Scara(**kwargs)
     sized = size_drives(probe, gear_ratio=None if "gear_ratio" in missing else given.gear_ratio,
                         rotor_inertia=None if "rotor_inertia" in missing else given.rotor_inertia)
+    ti = given.velocity_integral_time
     if given.servo == "cascade" or "servo gains" not in missing:
         kp, kd = given.kp, given.kd
-    else:  # a PD servo with one gain or none given: the rule's for the missing ones
+    else:  # a PD servo with one gain or none given: the rule's for the missing ones (and its integrator)
         kp = given.kp if "kp" in table else sized.kp
         kd = given.kd if "kd" in table else sized.kd
+        if "velocity_integral_time" not in table and "kp" not in table and "kd" not in table:
+            ti = sized.velocity_integral_time
     return dataclasses.replace(
         given,
         rotor_inertia=sized.rotor_inertia if "rotor_inertia" in missing else given.rotor_inertia,
         gear_ratio=sized.gear_ratio if "gear_ratio" in missing else given.gear_ratio,
         kp=kp,
         kd=kd,
+        velocity_integral_time=ti,
         motor=sized.motor if "motor" in missing else given.motor,
         reducer=sized.reducer if "reducer" in missing else given.reducer,
     )
@@ -1241,6 +1281,10 @@ def _drives_to_dict(d: Drives) -> dict[str, Any]:
     else:
         out["kp"] = list(d.kp)
         out["kd"] = list(d.kd)
+    if d.velocity_integral_time is not None:
+        out["velocity_integral_time"] = list(d.velocity_integral_time)
+    if d.current_loop_bandwidth is not None:
+        out["current_loop_bandwidth_hz"] = [w / (2.0 * math.pi) for w in d.current_loop_bandwidth]
     if d.motor is not None:
         out["motor"] = {"rated_torque": list(d.motor.rated_torque), "peak_torque": list(d.motor.peak_torque),
                         "max_speed_rpm": [w * 60.0 / (2.0 * math.pi) for w in d.motor.max_speed]}

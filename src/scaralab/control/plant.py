@@ -48,6 +48,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -65,6 +66,7 @@ __all__ = [
     "JointReference",
     "ServoSimulation",
     "linearised_servo_system",
+    "servo_off",
     "servo_forcing",
     "feedforward_torque",
     "simulate",
@@ -75,6 +77,9 @@ __all__ = [
     "MAX_INTEGRATOR_STEPS",
     "fastest_pole",
     "check_integration_cost",
+    "PLANT_MODELS",
+    "check_plant_model",
+    "flexible_plant_model",
 ]
 
 FEEDFORWARDS = ("none", "motor", "rigid")
@@ -193,7 +198,8 @@ def feedforward_torque(robot: Any, reference: JointReference, kind: str = "rigid
     return tau
 
 
-def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = True) -> LinearSystem:
+def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = True, model: str = "flexible-joint",
+                            z: float = 0.0) -> LinearSystem:
     """The 4-DOF linearisation of the servo-driven flexible-joint arm about a pose at rest.
 
     This is :func:`scaralab.models.flexible_joint.flexible_joint_4dof_system` (coordinates
@@ -213,12 +219,19 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     servo : bool
         Include the servo gains (False: kp = kd = 0, motors free, the plant of
         the preview controller).
+    model : {"flexible-joint", "flexible-link"}
+        The plant model (:data:`PLANT_MODELS`): the flexible-link one is the reduced model of
+        :func:`flexible_plant_model` at the pose (coordinates q1_link, q2_link, q1_motor, q2_motor,
+        then the beam coordinates).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
     LinearSystem
-        M [kg m^2], C [N m s/rad], K [N m/rad], shape (4, 4); tip matrix
-        [m/rad], shape (2, 4).
+        M [kg m^2], C [N m s/rad], K [N m/rad], shape (4, 4) (n, n with bending); tip matrix
+        [m/rad], shape (2, 4); the servo's integrator and current-loop states
+        (:func:`scaralab.models.flexible_joint.servo_states`) when the drives have them.
 
     Examples
     --------
@@ -226,14 +239,35 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     >>> linearised_servo_system(Scara.paper(), 0.0, 1.5).n
     4
     """
-    import dataclasses
-
     from scaralab.models.flexible_joint import flexible_joint_4dof_system
     from scaralab.models.registry import ModelOptions
 
     if not servo:
-        robot = dataclasses.replace(robot, drives=dataclasses.replace(robot.drives, kp=(0.0, 0.0), kd=(0.0, 0.0)))
+        robot = servo_off(robot)
+    if check_plant_model(model) == "flexible-link":
+        return flexible_plant_model(robot, z).system(float(q1), float(q2))
     return flexible_joint_4dof_system(robot, ModelOptions(q1=float(q1), q2=float(q2)))
+
+
+def servo_off(robot: Any) -> Any:
+    """The robot with its servo switched off: kp = kd = 0, no integrator, an ideal current loop.
+
+    (A cascade servo is turned into a PD servo with zero gains: its gains would otherwise be
+    recomputed from ``position_gain`` and ``velocity_gain``.)
+
+    Parameters
+    ----------
+    robot : Scara
+        The robot.
+
+    Returns
+    -------
+    Scara
+        The same arm and drives with the motors free.
+    """
+    drives = dataclasses.replace(robot.drives, servo="pd", position_gain=None, velocity_gain=None, kp=(0.0, 0.0),
+                                 kd=(0.0, 0.0), velocity_integral_time=None, current_loop_bandwidth=None)
+    return dataclasses.replace(robot, drives=drives)
 
 
 def servo_forcing(robot: Any, q_ref: Any, dq_ref: Any, tau_ff: Any = 0.0) -> np.ndarray:
@@ -322,6 +356,11 @@ class ServoSimulation:
         The feedforward used ("none", "motor" or "rigid").
     rtol, atol : float
         The solve_ivp tolerances used (atol on [rad], [rad/s], [J]).
+    extra : ndarray, shape (n, S - 8)
+        The rest of the plant state (:class:`ArmPlant`): bending coordinates and rates, integrators
+        [rad], current-loop torques [N m] (zero columns for a PD servo on rigid links).
+    tool_deflection : ndarray, shape (n, 2)
+        Tool-point displacement by the bending of links and quill [m], included in ``x``, ``y``.
     """
 
     t: np.ndarray
@@ -339,6 +378,8 @@ class ServoSimulation:
     feedforward: str
     rtol: float
     atol: float
+    extra: np.ndarray | None = None
+    tool_deflection: np.ndarray | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready histories with unit-suffixed keys."""
@@ -410,31 +451,104 @@ class ReferenceTable:
         return self.rows[i] * (1.0 - w) + self.rows[np.minimum(i + 1, self.last)] * w
 
 
-class ArmPlant:
-    """The equation of motion of B servo-driven flexible-joint arms, vectorised over a leading batch axis.
+#: the plant models the time simulations accept (``--model`` of ``move``, ``cycle-time``, ``residual-map``)
+PLANT_MODELS = ("flexible-joint", "flexible-link")
 
-    State (..., 8) = (q, θm, q', θm') [rad, rad/s] (link angles, motor angles referred
-    to the link side, their rates); inputs: motor torques (..., 2) [N m, link side].
-    The link side is :func:`scaralab.dynamics.forward_dynamics` (the rigid arm's
-    M(q), C(q, q') with the spring and damper torque), the motor side B θm'' = τ −
-    K (θm − q) − D (θm' − q') (the module docstring).  :func:`simulate`,
-    :func:`simulate_batch` and the sampled-data preview loop all call
-    :meth:`derivative`.
+
+def check_plant_model(model: str) -> str:
+    """The plant model name, checked.
+
+    Parameters
+    ----------
+    model : str
+        ``"flexible-joint"`` (rigid links on compliant joints) or ``"flexible-link"`` (the same with the
+        Craig–Bampton reduced bending links and quill of :mod:`scaralab.models.flexible_link`).
+
+    Returns
+    -------
+    str
+        ``model``.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``model``.
+    """
+    if model not in PLANT_MODELS:
+        raise ConfigError(f"model: the time simulation takes one of {', '.join(PLANT_MODELS)} (got {model!r})")
+    return model
+
+
+def flexible_plant_model(robot: Any, z: float = 0.0) -> Any:
+    """The reduced flexible-link model a time simulation of ``robot`` uses (one per robot and quill position).
+
+    :func:`scaralab.models.flexible_link.pose_model` of the ``flexible-link-4dof`` model: one converged
+    mesh and one Craig–Bampton reduction for every pose (converged at q2 = 0, 90 and 180 deg), the
+    same model :func:`linearised_servo_system` gives with ``model="flexible-link"``.
+
+    Parameters
+    ----------
+    robot : Scara
+        With ``bending_stiffness`` [N m^2] on the links and quill that bend.
+    z : float
+        Quill position [m] (free length -z), held during the move.
+
+    Returns
+    -------
+    FlexibleArmModel
+        Coordinates (q1_link, q2_link, q1_motor, q2_motor, beam coordinates...).
+    """
+    from scaralab.models.flexible_link import pose_model
+
+    return pose_model(robot, "flexible-link-4dof", float(z))[0]
+
+
+class ArmPlant:
+    """The equation of motion of B servo-driven arms, vectorised over a leading batch axis.
+
+    State (..., S): ``(q, θm, q', θm')`` [rad, rad/s] (link angles, motor angles referred to the link
+    side, their rates; the first 8 entries, always), then the bending coordinates η and rates η' of
+    a flexible-link plant (``nf`` each), the velocity-loop integrators z [rad] (2, if a drive has
+    ``velocity_integral_time``) and the current-loop torques τ [N m] (2, if a drive has
+    ``current_loop_bandwidth``); :attr:`n_state` = 8 + 2 nf + (2) + (2).  Inputs: the motor torque
+    commands (..., 2) [N m, link side].
+
+    * link side (rigid links) :func:`scaralab.models.rigid_arm.forward_dynamics`: M(q2) q'' + c(q, q') = f;
+      (flexible links) the same Lagrangian with x = (q, η) and the reduced model's M(q2) (a function of
+      q2 alone): M x'' + q2' M'(q2) x' − ½ e_q2 x'ᵀ M'(q2) x' + K_b x = B_j f, K_b the bending stiffness,
+      B_j the joint columns;
+    * joint springs f = K (θm − q) + D (θm' − q') (or the reducer's catalogue curve), motor side
+      B θm'' = τ − f;
+    * servo (the cascade): velocity command w_cmd = q_ref' + (kp/kd)(q_ref − θm), clipped at the
+      joint's maximum speed; velocity error e_v = w_cmd − θm'; command τ_cmd = kd e_v + k_i z + τ_ff
+      (k_i = kd / Ti), saturated at the motor's peak torque; integrator z' = e_v except while the
+      command saturates in the direction e_v drives it (conditional integration, the anti-windup rule);
+      current loop τ' = w_c (τ_cmd − τ) (ideal: τ = τ_cmd).  Without integrator, current loop, limits
+      or flexible links this is the plain PD law and the 8-entry state, bit for bit.
+
+    :func:`simulate`, :func:`simulate_batch`, :func:`scaralab.control.batch.simulate_moves` and the
+    sampled-data preview loop all call :meth:`derivative` (:meth:`closed_loop` with the servo).
 
     Parameters
     ----------
     robots : sequence of Scara
         One robot per batch entry (B >= 1).
     servo : bool
-        Keep the PD gains (False: kp = kd = 0, motors free).
+        Keep the servo (False: kp = kd = 0, no integrator, motors free; an ideal current loop).
+    model : {"flexible-joint", "flexible-link"}
+        Rigid links, or the reduced bending links and quill (:func:`flexible_plant_model`).
+    z : float
+        Quill position [m] of a flexible-link plant (free length -z), held during the move.
     """
 
-    def __init__(self, robots: Any, servo: bool = True) -> None:
+    def __init__(self, robots: Any, servo: bool = True, model: str = "flexible-joint", z: float = 0.0) -> None:
         from scaralab.models.rigid_arm import LumpedArm
 
         robots = list(robots)
+        check_plant_model(model)
         arms = [lumped_arm(r) for r in robots]
         self.n = len(robots)
+        self.model = model
         self.arm = LumpedArm(*(np.array([getattr(a, f) for a in arms]) for f in ("a", "j1", "m2", "s2", "j2")))
 
         def stack(get: Any) -> np.ndarray:
@@ -461,14 +575,107 @@ class ArmPlant:
                     for c, r in zip(curves, robots)]
             self.k_seg = np.array([s[0] for s in segs])  # (B, 2, 3) [N m/rad]
             self.t_seg = np.array([s[1] for s in segs])  # (B, 2, 2) [N m]
+        # the servo's states: velocity-loop integrators (conditional integration), current-loop lags
+        self.pi = bool(servo and any(r.drives.velocity_integral_time is not None for r in robots))
+        self.ki = stack(lambda r: r.drives.velocity_integral_gain if servo else zero)
+        self.kpos = stack(lambda r: r.drives.position_loop_gain if servo else zero)
+        cl = [r.drives.current_loop_bandwidth for r in robots]
+        self.current_loop = any(w is not None for w in cl)
+        self.wc = np.array([w if w is not None else inf for w in cl], dtype=float).reshape(self.n, 2)
+        # flexible links: the reduced model's link-side mass parts, bending stiffness and tool-point rows
+        self.nf = 0
+        if model == "flexible-link":
+            flex = [flexible_plant_model(r, z) for r in robots]
+            sizes = {f.n for f in flex}
+            if len(sizes) != 1:
+                raise ConfigError("robots: a flexible-link batch needs one reduced model size for every arm "
+                                  f"(got {sorted(sizes)} coordinates)")
+            keep = np.r_[0:2, 4:flex[0].n]  # links and beams (the rotors are decoupled: their inertia is B)
+            self.flex = flex
+            self.nf = flex[0].n - 4
+            self.m_parts = np.array([f.mass_parts[:, keep][:, :, keep] for f in flex])  # (B, 6, nx, nx)
+            bend = [sum(v for nm, v in f.stiffness_parts.items() if nm.endswith("bending")) for f in flex]
+            self.k_bend = np.array([kb[np.ix_(keep, keep)] for kb in bend])  # (B, nx, nx)
+            self.tip_parts = np.array([f.tip_rows[..., 4:] for f in flex])  # (B, 3, 2, nf)
+        self.i_eta = 8
+        self.i_z = 8 + 2 * self.nf
+        self.i_tau = self.i_z + (2 if self.pi else 0)
+        self.n_state = self.i_tau + (2 if self.current_loop else 0)
+
+    # -- state pieces ---------------------------------------------------------------------------------
+    def rest_state(self, rows0: np.ndarray) -> np.ndarray:
+        """At rest on the reference: links and motors at q_ref, rates q_ref', no bending, integrators at 0,
+        the torques at the feedforward; ``rows0`` (..., 6) -> (..., :attr:`n_state`).
+
+        Parameters
+        ----------
+        rows0 : ndarray, shape (..., 6)
+            Reference rows at the start (q_ref [rad], q_ref' [rad/s], τ_ff [N m]).
+
+        Returns
+        -------
+        ndarray, shape (..., n_state)
+            The initial state.
+        """
+        parts = [rows0[..., 0:2], rows0[..., 0:2], rows0[..., 2:4], rows0[..., 2:4]]
+        lead = rows0.shape[:-1]
+        if self.nf:
+            parts.append(np.zeros(lead + (2 * self.nf,)))
+        if self.pi:
+            parts.append(np.zeros(lead + (2,)))
+        if self.current_loop:
+            parts.append(rows0[..., 4:6])
+        return np.concatenate(parts, axis=-1)
+
+    def applied_torque(self, st: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The motor torque acting on the rotors [N m], shape (B, 2): the current loop's state, or the command.
+
+        Parameters
+        ----------
+        st : ndarray, shape (B, n_state)
+            State.
+        u : ndarray [N m], shape (B, 2)
+            Torque command, link side.
+
+        Returns
+        -------
+        ndarray [N m], shape (B, 2)
+        """
+        if not self.current_loop:
+            return u
+        return np.where(np.isfinite(self.wc), st[..., self.i_tau:self.i_tau + 2], u)
+
+    def tool_deflection(self, st: np.ndarray) -> np.ndarray:
+        """Tool-point displacement (x, y) by the bending of links and quill [m], shape (..., 2) (zeros if rigid).
+
+        Parameters
+        ----------
+        st : ndarray, shape (..., B, n_state)
+            States (the batch on the last axis but one).
+
+        Returns
+        -------
+        ndarray [m], shape (..., B, 2)
+            Base-frame deflection, linear in the bending coordinates (the reduced model's tip rows).
+        """
+        if not self.nf:
+            return np.zeros(st.shape[:-1] + (2,))
+        q1, q2 = st[..., 0], st[..., 1]
+        eta = st[..., self.i_eta:self.i_eta + self.nf]
+        c, s = np.cos(q2)[..., None, None], np.sin(q2)[..., None, None]
+        rows = self.tip_parts[:, 0] + c * self.tip_parts[:, 1] + s * self.tip_parts[:, 2]  # (..., B, 2, nf)
+        local = np.einsum("...ij,...j->...i", rows, eta)  # along, across link 2
+        th = q1 + q2
+        ct, sn = np.cos(th), np.sin(th)
+        return np.stack([ct * local[..., 0] - sn * local[..., 1], sn * local[..., 0] + ct * local[..., 1]], axis=-1)
 
     def spring_elastic(self, st: np.ndarray) -> np.ndarray:
         """Elastic joint torque [N m], shape (B, 2): K (θm − q), or the reducer's catalogue curve.
 
         Parameters
         ----------
-        st : ndarray, shape (B, 8)
-            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s]).
+        st : ndarray, shape (B, n_state)
+            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s], ...).
 
         Returns
         -------
@@ -484,8 +691,8 @@ class ArmPlant:
 
         Parameters
         ----------
-        st : ndarray, shape (B, 8)
-            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s]).
+        st : ndarray, shape (B, n_state)
+            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s], ...).
 
         Returns
         -------
@@ -495,31 +702,65 @@ class ArmPlant:
             return self.spring_elastic(st) + self.c * (st[..., 6:8] - st[..., 4:6])
         return self.k * (st[..., 2:4] - st[..., 0:2]) + self.c * (st[..., 6:8] - st[..., 4:6])
 
-    def servo_torque(self, st: np.ndarray, ref: np.ndarray) -> np.ndarray:
-        """τ = Kp (q_ref − θm) + Kd (q_ref' − θm') + τ_ff [N m], shape (B, 2), for reference rows
-        ``ref`` (B, 6) = (q_ref, q_ref', τ_ff), within the drives' limits.
-
-        Written as the cascade it is, τ = Kd (ω_cmd − θm') + τ_ff with the velocity command
-        ω_cmd = q_ref' + (Kp/Kd)(q_ref − θm): speed limiting clips ω_cmd to ± the joint's maximum speed
-        (motor maximum / N), and the torque saturates at ± N × the motor's peak torque.  Where no limit
-        binds the expression is the plain PD law, bit for bit.
+    # -- the servo ------------------------------------------------------------------------------------
+    def command(self, st: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Torque command within the limits and the integrator rate (anti-windup), for reference rows ``ref``.
 
         Parameters
         ----------
-        st : ndarray, shape (B, 8)
-            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s]).
+        st : ndarray, shape (B, n_state)
+            State.
+        ref : ndarray, shape (B, 6)
+            Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]).
+
+        Returns
+        -------
+        u : ndarray [N m], shape (B, 2)
+            Motor torque command, link side (:meth:`servo_torque`).
+        zdot : ndarray [rad/s], shape (B, 2), or None
+            z' = e_v, zero where the command saturates in the direction e_v pushes it (None without
+            integrator).
+        """
+        tau = self.kp * (ref[..., 0:2] - st[..., 2:4]) + self.kd * (ref[..., 2:4] - st[..., 6:8]) + ref[..., 4:6]
+        if not self.pi:
+            return (tau if not self.limited else self.limit(tau, st, ref)), None
+        tau = tau + self.ki * st[..., self.i_z:self.i_z + 2]
+        ev = ref[..., 2:4] + self.kpos * (ref[..., 0:2] - st[..., 2:4]) - st[..., 6:8]
+        if not self.limited:
+            return tau, ev
+        w_cmd = ref[..., 2:4] + self.kpos * (ref[..., 0:2] - st[..., 2:4])
+        w_lim = np.clip(w_cmd, -self.speed_max, self.speed_max)
+        ev = w_lim - st[..., 6:8]
+        over = w_lim != w_cmd
+        if np.any(over):
+            tau = np.where(over, self.kd * ev + self.ki * st[..., self.i_z:self.i_z + 2] + ref[..., 4:6], tau)
+        u = np.clip(tau, -self.tau_max, self.tau_max)
+        # conditional integration: hold the integrator while the command saturates in e_v's direction
+        zdot = np.where((u != tau) & (ev * tau > 0), 0.0, ev)
+        return u, zdot
+
+    def servo_torque(self, st: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """τ = Kp (q_ref − θm) + Kd (q_ref' − θm') + k_i z + τ_ff [N m], shape (B, 2), for reference rows
+        ``ref`` (B, 6) = (q_ref, q_ref', τ_ff), within the drives' limits (the torque command).
+
+        Written as the cascade it is, τ = Kd (ω_cmd − θm') + k_i z + τ_ff with the velocity command
+        ω_cmd = q_ref' + (Kp/Kd)(q_ref − θm): speed limiting clips ω_cmd to ± the joint's maximum speed
+        (motor maximum / N), and the torque saturates at ± N × the motor's peak torque.  Where no limit
+        binds and there is no integrator the expression is the plain PD law, bit for bit.
+
+        Parameters
+        ----------
+        st : ndarray, shape (B, n_state)
+            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s], ...).
         ref : ndarray, shape (B, 6)
             Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]).
 
         Returns
         -------
         ndarray [N m], shape (B, 2)
-            Motor torque, link side.
+            Motor torque command, link side.
         """
-        tau = self.kp * (ref[..., 0:2] - st[..., 2:4]) + self.kd * (ref[..., 2:4] - st[..., 6:8]) + ref[..., 4:6]
-        if not self.limited:
-            return tau
-        return self.limit(tau, st, ref)
+        return self.command(st, ref)[0]
 
     def limit(self, tau: np.ndarray, st: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
         """Apply speed limiting (when ``ref`` is given) and torque saturation to motor torques ``tau`` (B, 2).
@@ -528,8 +769,8 @@ class ArmPlant:
         ----------
         tau : ndarray [N m], shape (B, 2)
             Unlimited motor torques, link side.
-        st : ndarray, shape (B, 8)
-            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s]).
+        st : ndarray, shape (B, n_state)
+            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s], ...).
         ref : ndarray, shape (B, 6), optional
             Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]); without
             them only the torque saturation applies.
@@ -548,34 +789,128 @@ class ArmPlant:
                 tau = np.where(over, self.kd * (w_lim - st[..., 6:8]) + ref[..., 4:6], tau)
         return np.clip(tau, -self.tau_max, self.tau_max)
 
-    def derivative(self, st: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """d(state)/dt, shape (B, 8), for state ``st`` (B, 8) and motor torques ``u`` (B, 2) [N m].
+    # -- the equation of motion -----------------------------------------------------------------------
+    def link_dynamics(self, st: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """Link-side accelerations under the joint torques ``f`` (B, 2): q'' (B, 2), or (q'', η'') (B, 2 + nf).
 
         Parameters
         ----------
-        st : ndarray, shape (B, 8)
-            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s]).
-        u : ndarray [N m], shape (B, 2)
-            Motor torques, link side.
+        st : ndarray, shape (B, n_state)
+            State.
+        f : ndarray [N m], shape (B, 2)
+            Joint spring and damper torques on the links.
 
         Returns
         -------
-        ndarray, shape (B, 8)
-            (q', θm' [rad/s], q'', θm'' [rad/s^2]).
+        ndarray, shape (B, 2 + nf)
+            [rad/s^2] for q, [m/s^2 or rad/s^2] for the bending coordinates.
         """
-        f = self.spring(st)
-        ddq = forward_dynamics(self.arm, st[..., 1], st[..., 4:6], f)
-        return np.concatenate([st[..., 4:8], ddq, (u - f) / self.b], axis=-1)
+        if not self.nf:
+            return forward_dynamics(self.arm, st[..., 1], st[..., 4:6], f)
+        nf = self.nf
+        x = np.concatenate([st[..., 0:2], st[..., 8:8 + nf]], axis=-1)
+        v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
+        q2 = st[..., 1]
+        c, s = np.cos(q2), np.sin(q2)
+        one, zero = np.ones_like(q2), np.zeros_like(q2)
+        w = np.stack([one, c, s, c * c, s * s, s * c], axis=-1)
+        dw = np.stack([zero, -s, c, -2.0 * s * c, 2.0 * s * c, c * c - s * s], axis=-1)
+        m = np.einsum("...k,...kij->...ij", w, self.m_parts)
+        dm = np.einsum("...k,...kij->...ij", dw, self.m_parts)
+        dmv = np.einsum("...ij,...j->...i", dm, v)
+        rhs = -np.einsum("...ij,...j->...i", self.k_bend, x) - st[..., 5:6] * dmv
+        rhs[..., 1] += 0.5 * np.einsum("...i,...i->...", v, dmv)
+        rhs[..., 0:2] += f
+        return np.linalg.solve(m, rhs[..., None])[..., 0]
 
-    def rk4_hold(self, st: np.ndarray, u: np.ndarray, dt: float, substeps: int = 2) -> np.ndarray:
-        """Advance the state (B, 8) over ``dt`` [s] with the torques (B, 2) held (zero-order hold), classical RK4.
+    def derivative(self, st: np.ndarray, u: np.ndarray, zdot: np.ndarray | None = None) -> np.ndarray:
+        """d(state)/dt, shape (B, n_state), for state ``st`` (B, n_state) and motor torque commands ``u`` (B, 2).
 
         Parameters
         ----------
-        st : ndarray, shape (B, 8)
-            State at the start (q [rad], θm [rad], q' [rad/s], θm' [rad/s]).
+        st : ndarray, shape (B, n_state)
+            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s], [η, η'], [z], [τ]).
         u : ndarray [N m], shape (B, 2)
-            Motor torques held over the step, link side.
+            Motor torque commands, link side (with an ideal current loop the torques applied).
+        zdot : ndarray [rad/s], shape (B, 2), optional
+            Integrator rates (:meth:`command`); None: the integrators hold.
+
+        Returns
+        -------
+        ndarray, shape (B, n_state)
+            (q', θm' [rad/s], q'', θm'' [rad/s^2], [η', η''], [z'], [τ' (N m/s)]).
+        """
+        f = self.spring(st)
+        acc = self.link_dynamics(st, f)
+        tau = self.applied_torque(st, u)
+        if self.n_state == 8:
+            return np.concatenate([st[..., 4:8], acc, (tau - f) / self.b], axis=-1)
+        nf = self.nf
+        parts = [st[..., 4:8], acc[..., 0:2], (tau - f) / self.b]
+        if nf:
+            parts += [st[..., 8 + nf:8 + 2 * nf], acc[..., 2:]]
+        if self.pi:
+            parts.append(np.zeros_like(u) if zdot is None else zdot)
+        if self.current_loop:
+            tq = st[..., self.i_tau:self.i_tau + 2]
+            parts.append(np.where(np.isfinite(self.wc), self.wc * (u - tq), 0.0))
+        return np.concatenate(parts, axis=-1)
+
+    def closed_loop(self, st: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """d(state)/dt under the servo following reference rows ``ref`` (B, 6): the right-hand side of every
+        servo simulation.
+
+        Parameters
+        ----------
+        st : ndarray, shape (B, n_state)
+            State.
+        ref : ndarray, shape (B, 6)
+            Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]).
+
+        Returns
+        -------
+        ndarray, shape (B, n_state)
+        """
+        u, zdot = self.command(st, ref)
+        return self.derivative(st, u, zdot)
+
+    def energy(self, st: np.ndarray) -> np.ndarray:
+        """Kinetic energy of links (and bending) and rotors plus the joint-spring and bending energy [J].
+
+        Parameters
+        ----------
+        st : ndarray, shape (B, n_state)
+            State.
+
+        Returns
+        -------
+        ndarray [J], shape (B,)
+            (Linear joint springs: the stiffness K; a catalogue curve is not integrated here.)
+        """
+        e = st[..., 2:4] - st[..., 0:2]
+        rot = 0.5 * np.sum(self.b * st[..., 6:8] ** 2 + self.k * e * e, axis=-1)
+        if not self.nf:
+            m = mass_matrix(self.arm, st[..., 1])
+            return 0.5 * np.einsum("...i,...ij,...j->...", st[..., 4:6], m, st[..., 4:6]) + rot
+        nf = self.nf
+        x = np.concatenate([st[..., 0:2], st[..., 8:8 + nf]], axis=-1)
+        v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
+        c, s = np.cos(st[..., 1]), np.sin(st[..., 1])
+        w = np.stack([np.ones_like(c), c, s, c * c, s * s, s * c], axis=-1)
+        m = np.einsum("...k,...kij->...ij", w, self.m_parts)
+        return (0.5 * np.einsum("...i,...ij,...j->...", v, m, v)
+                + 0.5 * np.einsum("...i,...ij,...j->...", x, self.k_bend, x) + rot)
+
+    def rk4_hold(self, st: np.ndarray, u: np.ndarray, dt: float, substeps: int = 2) -> np.ndarray:
+        """Advance the state (B, n_state) over ``dt`` [s] with the torques (B, 2) held (zero-order hold), classical RK4.
+
+        Parameters
+        ----------
+        st : ndarray, shape (B, n_state)
+            State at the start.
+        u : ndarray [N m], shape (B, 2)
+            Motor torque commands held over the step, link side (no integrator runs: the sampled-data
+            controller replaces the servo).
         dt : float
             Step [s].
         substeps : int
@@ -583,7 +918,7 @@ class ArmPlant:
 
         Returns
         -------
-        ndarray, shape (B, 8)
+        ndarray, shape (B, n_state)
             The state at the end of the step.
         """
         h = dt / substeps
@@ -606,7 +941,8 @@ RK45_STABILITY_RADIUS = 3.3  # |h λ| on the negative real axis inside the Dorma
 MAX_STEP_SAMPLES = 4.0  # solve_ivp max_step, in reference samples
 
 
-def fastest_pole(robot: Any, q1: float, q2: float, servo: bool = True) -> float:
+def fastest_pole(robot: Any, q1: float, q2: float, servo: bool = True, model: str = "flexible-joint",
+                 z: float = 0.0) -> float:
     """Largest |λ| [rad/s] of the servo-driven arm linearised at a pose (what limits an explicit step).
 
     Parameters
@@ -615,20 +951,25 @@ def fastest_pole(robot: Any, q1: float, q2: float, servo: bool = True) -> float:
     q1, q2 : float
         Joint angles of the pose [rad].
     servo : bool
-        With the PD gains (False: motors free, the plant of the sampled-data loop).
+        With the servo (False: motors free, the plant of the sampled-data loop).
+    model : {"flexible-joint", "flexible-link"}
+        The plant model (:data:`PLANT_MODELS`).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
     float
         max |λ| of the state matrix of :func:`linearised_servo_system` [rad/s] (inf if not finite).
     """
-    a, _ = linearised_servo_system(robot, q1, q2, servo=servo).state_space()
+    a, _ = linearised_servo_system(robot, q1, q2, servo=servo, model=model, z=z).state_space()
     lam = np.linalg.eigvals(a)
     return float(np.abs(lam).max()) if np.all(np.isfinite(lam)) else math.inf
 
 
 def check_integration_cost(robot: Any, reference: "JointReference", t_end: float, *,
-                           max_steps: int = MAX_INTEGRATOR_STEPS, servo: bool = True) -> int:
+                           max_steps: int = MAX_INTEGRATOR_STEPS, servo: bool = True, model: str = "flexible-joint",
+                           z: float = 0.0) -> int:
     """Refuse a simulation whose explicit integration would need more than ``max_steps`` steps.
 
     The estimate is (t_end − t0) × max(1 / max_step, |λ|max / 3.3), with |λ|max the fastest pole
@@ -647,7 +988,11 @@ def check_integration_cost(robot: Any, reference: "JointReference", t_end: float
     max_steps : int
         Step budget (default :data:`MAX_INTEGRATOR_STEPS`).
     servo : bool
-        With the PD gains (False: motors free).
+        With the servo (False: motors free).
+    model : {"flexible-joint", "flexible-link"}
+        The plant model.
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -661,14 +1006,16 @@ def check_integration_cost(robot: Any, reference: "JointReference", t_end: float
     """
     dt = float(reference.t[1] - reference.t[0])
     span = float(t_end) - float(reference.t[0])
-    lam = max(fastest_pole(robot, *map(float, reference.q[i]), servo=servo) for i in (0, -1))
+    lam = max(fastest_pole(robot, *map(float, reference.q[i]), servo=servo, model=model, z=z) for i in (0, -1))
     steps = span * max(1.0 / (MAX_STEP_SAMPLES * dt), lam / RK45_STABILITY_RADIUS)
     if not steps <= max_steps:
+        what = "drives.kp, drives.kd, joints" + (", bending_stiffness" if model == "flexible-link" else "")
         raise ConfigError(
-            f"drives.kp, drives.kd, joints: the servo-driven arm's fastest closed-loop pole is {lam:.3g} rad/s, "
+            f"{what}: the servo-driven arm's fastest closed-loop pole is {lam:.3g} rad/s, "
             f"which needs about {steps:.3g} integrator steps for {span:g} s of simulation (limit {max_steps}); "
             "the gains and stiffnesses against the link and rotor inertias are outside the range the simulation "
-            "supports")
+            "supports (a current loop far faster than the servo makes it stiff: leave current_loop_bandwidth_hz "
+            "out for an ideal current loop)")
     return int(math.ceil(steps))
 
 
@@ -678,13 +1025,14 @@ class _Budget(Exception):
 
 def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float, t_end: float, t_eval: np.ndarray, *,
                servo: bool, energy: bool, rtol: float, atol: float, method: str, max_step: float) -> Any:
-    """Integrate the plant (B runs) under the PD servo following the reference rows of ``table``
-    ((n, B, 6): q_ref, q_ref', τ_ff) from the state s0 (B, 8); with ``energy`` the input work and the
+    """Integrate the plant (B runs) under the servo following the reference rows of ``table``
+    ((n, B, 6): q_ref, q_ref', τ_ff) from the state s0 (B, S); with ``energy`` the input work and the
     dissipated energy (B, 2) are appended to the state.  The one integrator of :func:`simulate` and
     :func:`simulate_batch`."""
     from scipy.integrate import solve_ivp
 
     nb = plant.n
+    ns = plant.n_state
     budget = 6 * MAX_INTEGRATOR_STEPS + 50
     calls = [0]
 
@@ -692,13 +1040,17 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
         calls[0] += 1
         if calls[0] > budget:
             raise _Budget
-        st = y[: 8 * nb].reshape(nb, 8)
-        u = plant.servo_torque(st, table(t)) if servo else np.zeros((nb, 2))
-        d = plant.derivative(st, u)
+        st = y[: ns * nb].reshape(nb, ns)
+        if servo:
+            u, zdot = plant.command(st, table(t))
+        else:
+            u, zdot = np.zeros((nb, 2)), None
+        d = plant.derivative(st, u, zdot)
         if not energy:
             return d.ravel()
         de = st[:, 6:8] - st[:, 4:6]
-        extra = np.stack([np.sum(u * st[:, 6:8], axis=-1), np.sum(plant.c * de * de, axis=-1)], axis=-1)
+        extra = np.stack([np.sum(plant.applied_torque(st, u) * st[:, 6:8], axis=-1),
+                          np.sum(plant.c * de * de, axis=-1)], axis=-1)
         return np.concatenate([d.ravel(), extra.ravel()])
 
     y0 = s0.ravel() if not energy else np.concatenate([s0.ravel(), np.zeros(2 * nb)])
@@ -723,19 +1075,26 @@ def _reference_rows(robot: Any, ref: JointReference, feedforward: str, servo: bo
 def _histories(plant: ArmPlant, robot: Any, b: int, sol: Any, table: ReferenceTable, servo: bool, energy: bool,
                feedforward: str, rtol: float, atol: float) -> ServoSimulation:
     nb = plant.n
-    ys = np.moveaxis(sol.y[: 8 * nb].reshape(nb, 8, -1), -1, 0)  # (n, B, 8)
-    y = ys[:, b]  # (n, 8)
+    ns = plant.n_state
+    ys = np.moveaxis(sol.y[: ns * nb].reshape(nb, ns, -1), -1, 0)  # (n, B, S)
+    y = ys[:, b]  # (n, S)
     refs_all = table.many(sol.t)  # (n, B, 6)
     refs = refs_all[:, b]
-    # the torque the integration used: the same servo law (and limits) as the right-hand side
-    tau = plant.servo_torque(ys, refs_all)[:, b] if servo else np.zeros((y.shape[0], 2))
+    # the torque the integration used: the same servo law (and limits) as the right-hand side; with a
+    # current loop the torque acting (its state)
+    if servo:
+        tau = plant.applied_torque(ys, plant.servo_torque(ys, refs_all))[:, b]
+    else:
+        tau = np.zeros((y.shape[0], 2))
     q, theta, dq, dtheta = y[:, 0:2], y[:, 2:4], y[:, 4:6], y[:, 6:8]
     x, yy = forward(robot, q[:, 0], q[:, 1])
-    extra = sol.y[8 * nb:].reshape(nb, 2, -1)[b] if energy else None
+    bend = plant.tool_deflection(ys)[:, b]
+    extra = sol.y[ns * nb:].reshape(nb, 2, -1)[b] if energy else None
     return ServoSimulation(
-        t=sol.t, q=q, dq=dq, theta=theta, dtheta=dtheta, q_ref=refs[:, 0:2], tau=tau, x=x, y=yy,
-        work=extra[0] if energy else None, dissipated=extra[1] if energy else None, nfev=int(sol.nfev),
-        feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol)
+        t=sol.t, q=q, dq=dq, theta=theta, dtheta=dtheta, q_ref=refs[:, 0:2], tau=tau, x=x + bend[:, 0],
+        y=yy + bend[:, 1], work=extra[0] if energy else None, dissipated=extra[1] if energy else None,
+        nfev=int(sol.nfev), feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol,
+        extra=y[:, 8:], tool_deflection=bend)
 
 
 def _rest_state(rows0: np.ndarray) -> np.ndarray:
@@ -746,8 +1105,9 @@ def _rest_state(rows0: np.ndarray) -> np.ndarray:
 def simulate(robot: Any, reference: JointReference, t_end: float | None = None, *,
              feedforward: str = "rigid", servo: bool = True, initial_state: Any = None,
              t_eval: Any = None, dt_out: float = 1e-3, energy: bool = False,
-             rtol: float = 1e-8, atol: float = 1e-10, method: str = "RK45") -> ServoSimulation:
-    """Simulate the servo-driven flexible-joint arm following ``reference``.
+             rtol: float = 1e-8, atol: float = 1e-10, method: str = "RK45", model: str = "flexible-joint",
+             z: float = 0.0) -> ServoSimulation:
+    """Simulate the servo-driven arm following ``reference``.
 
     Parameters
     ----------
@@ -760,8 +1120,9 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
     feedforward : {"none", "motor", "rigid"}
     servo : bool
         False: τ = 0 (motors free; the energy test).
-    initial_state : array_like, shape (8,), optional
-        (q, θm, q', θm') at t = reference.t[0]; default: at rest on the reference.
+    initial_state : array_like, shape (S,), optional
+        The :class:`ArmPlant` state ((q, θm, q', θm', ...), :attr:`ArmPlant.n_state` entries) at
+        t = reference.t[0]; default: at rest on the reference.
     t_eval : array_like, optional
         Output times [s]; default a uniform grid of step ``dt_out``.
     dt_out : float
@@ -772,6 +1133,10 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
         solve_ivp tolerances (atol on angles [rad], rates [rad/s], energies [J]).
     method : str
         solve_ivp method (explicit, e.g. "RK45").
+    model : {"flexible-joint", "flexible-link"}
+        Rigid links, or the reduced bending links and quill (:class:`ArmPlant`).
+    z : float
+        Quill position [m] of the flexible-link model (free length -z).
 
     Returns
     -------
@@ -790,11 +1155,17 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
     t_end = float(reference.t[-1] if t_end is None else t_end)
     if not (math.isfinite(t_end) and t_end > t0):
         raise ConfigError(f"t_end: must be > the reference start {t0:g} s (got {t_end:g})")
-    check_integration_cost(robot, reference, t_end, servo=servo)
+    check_integration_cost(robot, reference, t_end, servo=servo, model=model, z=z)
     rows = _reference_rows(robot, reference, feedforward, servo)
     table = ReferenceTable(reference.t, rows[:, None, :])
-    plant = ArmPlant([robot], servo=servo)
-    s0 = _rest_state(rows[0]) if initial_state is None else np.asarray(initial_state, dtype=float).reshape(8)
+    plant = ArmPlant([robot], servo=servo, model=model, z=z)
+    if initial_state is None:
+        s0 = plant.rest_state(rows[0])
+    else:
+        s0 = np.asarray(initial_state, dtype=float)
+        if s0.size != plant.n_state:
+            raise ConfigError(f"initial_state: needs {plant.n_state} entries for this plant (got {s0.size})")
+        s0 = s0.reshape(plant.n_state)
     if t_eval is None:
         n = max(2, int(round((t_end - t0) / dt_out)) + 1)
         t_eval = np.linspace(t0, t_end, n)
@@ -805,7 +1176,7 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
 
 def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",
                    dt_out: float = 1e-3, rtol: float = 1e-6, atol: float = 1e-8,
-                   method: str = "RK45") -> list[ServoSimulation]:
+                   method: str = "RK45", model: str = "flexible-joint", z: float = 0.0) -> list[ServoSimulation]:
     """Several independent runs of :func:`simulate` integrated together (one vectorised ODE).
 
     Every run has its own robot (plant) and reference; the references must share
@@ -830,6 +1201,10 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
         Tolerances per run (see above).
     method : str
         solve_ivp method (explicit, e.g. "RK45").
+    model : {"flexible-joint", "flexible-link"}
+        The plant model of every run (:class:`ArmPlant`).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -856,7 +1231,7 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
     if not (math.isfinite(t_end) and t_end > t0):
         raise ConfigError(f"t_end: must be > the reference start {t0:g} s (got {t_end:g})")
     for robot, ref in zip(robots, references):
-        check_integration_cost(robot, ref, t_end)
+        check_integration_cost(robot, ref, t_end, model=model, z=z)
     n_grid = max(r.t.size for r in references)
     rows = np.empty((n_grid, nb, 6))
     for b, (robot, ref) in enumerate(zip(robots, references)):
@@ -864,9 +1239,9 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
         rows[: ref.t.size, b] = data
         rows[ref.t.size:, b] = data[-1]  # held at the end values
     table = ReferenceTable(t0 + dt * np.arange(n_grid), rows)
-    plant = ArmPlant(robots)
+    plant = ArmPlant(robots, model=model, z=z)
     n_out = max(2, int(round((t_end - t0) / dt_out)) + 1)
-    sol = _integrate(plant, table, _rest_state(rows[0]), t0, t_end, np.linspace(t0, t_end, n_out), servo=True,
+    sol = _integrate(plant, table, plant.rest_state(rows[0]), t0, t_end, np.linspace(t0, t_end, n_out), servo=True,
                      energy=False, rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * dt)
     return [_histories(plant, robot, b, sol, table, True, False, feedforward, rtol, atol)
             for b, robot in enumerate(robots)]

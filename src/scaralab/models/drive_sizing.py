@@ -21,6 +21,11 @@ The rule (each constant is a named value of :data:`SIZING`):
    industrial AC servo motors); maximum speed 6000 rpm.
 6. Reducers: rated and peak output torque 1.2 × the motor's through the gear (a gear sized to carry
    its motor); no stiffness curve (the joint stiffness stays ``joints.stiffness``).
+7. Velocity-loop integral (PI): integral time Ti = 4 / ω_v, ω_v = kd / J_t the velocity loop's bandwidth
+   (a P velocity loop on the total inertia), the usual "integrator corner a quarter of the loop's
+   crossover" tuning of servo amplifiers, which keeps the integrator's phase loss at the crossover
+   near 14°.  The current loop is taken as ideal (no ``current_loop_bandwidth``: at 1–3 kHz it is
+   10–100 times faster than the servo modes).
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ SIZING: dict[str, Any] = {
     "peak_to_rated_torque": 3.0,
     "motor_max_speed_rpm": 6000.0,
     "reducer_torque_margin": 1.2,
+    "integral_time_times_velocity_bandwidth": 4.0,
 }
 
 
@@ -63,7 +69,8 @@ def size_drives(robot: Any, *, gear_ratio: Any = None, rotor_inertia: Any = None
     Returns
     -------
     Drives
-        PD servo, motor and reducer limits as the rule gives them.
+        PD servo with a PI velocity loop (``velocity_integral_time``), motor and reducer limits as the
+        rule gives them.
 
     Examples
     --------
@@ -84,6 +91,7 @@ def size_drives(robot: Any, *, gear_ratio: Any = None, rotor_inertia: Any = None
     ws = SIZING["servo_fraction_of_locked_rotor_mode"] * np.sqrt(k / load)
     kp = jt * ws**2
     kd = 2.0 * SIZING["servo_damping_ratio"] * jt * ws
+    ti = SIZING["integral_time_times_velocity_bandwidth"] / (kd / jt)
     alpha = SIZING["tool_acceleration_m_s2"] / np.array([robot.reach, robot.b])
     peak_link = jt * alpha
     peak_motor = peak_link / n
@@ -91,7 +99,7 @@ def size_drives(robot: Any, *, gear_ratio: Any = None, rotor_inertia: Any = None
     speed = SIZING["motor_max_speed_rpm"] * 2.0 * math.pi / 60.0
     margin = SIZING["reducer_torque_margin"]
     return Drives(
-        rotor_inertia=tuple(jm), gear_ratio=tuple(n), kp=tuple(kp), kd=tuple(kd),
+        rotor_inertia=tuple(jm), gear_ratio=tuple(n), kp=tuple(kp), kd=tuple(kd), velocity_integral_time=tuple(ti),
         motor=Motor(rated_torque=tuple(rated_motor), peak_torque=tuple(peak_motor), max_speed=(speed, speed)),
         reducer=Reducer(rated_torque=tuple(margin * rated_motor * n), peak_torque=tuple(margin * peak_link)),
     )

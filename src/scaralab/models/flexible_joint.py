@@ -46,7 +46,7 @@ from scaralab.models import rigid_arm as dynamics
 
 from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
-from scaralab.models.linear_system import LinearSystem
+from scaralab.models.linear_system import LinearSystem, ServoStates
 
 __all__ = [
     "DOF_NAMES_2",
@@ -61,6 +61,7 @@ __all__ = [
     "tip_matrix",
     "flexible_joint_system",
     "flexible_joint_4dof_system",
+    "servo_states",
 ]
 
 DOF_NAMES_2 = ("q1_link", "q2_link")
@@ -267,6 +268,77 @@ def matrices_4dof(robot: Any, q2: Any, arm: Any = None) -> tuple[np.ndarray, np.
     return m, k, c
 
 
+def servo_states(robot: Any, n: int = 4, motor: tuple[int, int] = (2, 3)) -> ServoStates | None:
+    """The servo's first-order states about a pose at rest: velocity-loop integrators, current-loop lags.
+
+    The servo of :class:`scaralab.control.plant.ArmPlant`, linearised (deviations from rest, no limit
+    binding), per joint i on its motor coordinate θ_i (link side)::
+
+        e_v = w_cmd − θ',  w_cmd = q_ref' + (kp / kd)(q_ref − θ)        velocity error (the cascade)
+        z'  = e_v                                                     PI integrator (velocity_integral_time Ti)
+        τ_cmd = kd e_v + (kd / Ti) z + τ_ff = kp (q_ref − θ) + kd (q_ref' − θ') + k_i z + τ_ff
+        τ'  = w_c (τ_cmd − τ)                                           current loop (current_loop_bandwidth w_c)
+
+    With an ideal current loop the motor row keeps kp, kd in K, C and the integrator adds −k_i z;
+    with a current loop the motor row is driven by the torque state τ (ΔK = −Kp, ΔC = −Kd move the
+    servo into the lag).  States: ``z1, z2`` [rad] (if Ti is given), then ``tau1, tau2`` [N m] (if
+    w_c is given), in the :class:`~scaralab.models.linear_system.ServoStates` convention.
+
+    Parameters
+    ----------
+    robot : Scara
+        Its ``drives`` (kp [N m/rad], kd [N m s/rad], ``velocity_integral_time`` [s],
+        ``current_loop_bandwidth`` [rad/s]).
+    n : int
+        Coordinates of the model.
+    motor : (int, int)
+        Indices of the motor coordinates.
+
+    Returns
+    -------
+    ServoStates or None
+        None for a P velocity loop with an ideal current loop (the model is M, C, K alone).
+    """
+    d = robot.drives
+    pi = d.velocity_integral_time is not None
+    cl = d.current_loop_bandwidth is not None
+    if not (pi or cl):
+        return None
+    kp, kd = np.array(d.kp, dtype=float), np.array(d.kd, dtype=float)
+    kpos = np.array(d.position_loop_gain, dtype=float)
+    ki = np.array(d.velocity_integral_gain, dtype=float)
+    r = 2 * (int(pi) + int(cl))
+    g, h, e, f = np.zeros((n, r)), np.zeros((r, n)), np.zeros((r, n)), np.zeros((r, r))
+    dk, dc = np.zeros((n, n)), np.zeros((n, n))
+    names: list[str] = []
+    units: list[str] = []
+    iz = 0 if pi else None
+    it = (2 if pi else 0) if cl else None
+    for j, m in enumerate(motor):
+        if pi:
+            h[iz + j, m] = -kpos[j]
+            e[iz + j, m] = -1.0
+        if cl:
+            wc = float(d.current_loop_bandwidth[j])
+            g[m, it + j] = -1.0
+            dk[m, m] = -kp[j]
+            dc[m, m] = -kd[j]
+            h[it + j, m] = -wc * kp[j]
+            e[it + j, m] = -wc * kd[j]
+            f[it + j, it + j] = -wc
+            if pi:
+                f[it + j, iz + j] = wc * ki[j]
+        elif pi:
+            g[m, iz + j] = -ki[j]
+    if pi:
+        names += ["z1_velocity_integral", "z2_velocity_integral"]
+        units += ["rad", "rad"]
+    if cl:
+        names += ["tau1_motor", "tau2_motor"]
+        units += ["N m", "N m"]
+    return ServoStates(tuple(names), tuple(units), g, h, e, f, dk, dc)
+
+
 def tip_matrix(robot: Any, q1: Any, q2: Any, n: int = 2) -> np.ndarray:
     """Tool-point deflection per coordinate: the Jacobian d(x, y)/d(q1, q2), zero-padded.
 
@@ -350,7 +422,8 @@ def flexible_joint_4dof_system(robot: Any, options: Any) -> LinearSystem:
     Returns
     -------
     LinearSystem
-        4 x 4 M [kg m^2], K [N m/rad], C [N m s/rad]; tip_matrix [m/rad], shape (2, 4).
+        4 x 4 M [kg m^2], K [N m/rad], C [N m s/rad]; tip_matrix [m/rad], shape (2, 4); the servo's
+        integrator and current-loop states (:func:`servo_states`) when the drives have them.
 
     Raises
     ------
@@ -370,4 +443,5 @@ def flexible_joint_4dof_system(robot: Any, options: Any) -> LinearSystem:
     m, k, c = matrices_4dof(robot, q2)
     return LinearSystem(m, k, c, DOF_NAMES_4, ("rad",) * 4, tip_matrix(robot, q1, q2, 4),
                         name=f"flexible-joint arm with servo drives (4 DOF) at q2 = {math.degrees(q2):.4g} deg",
-                        metadata=_metadata(robot, q1, q2, "flexible-joint-4dof", 4))
+                        metadata=_metadata(robot, q1, q2, "flexible-joint-4dof", 4),
+                        servo_states=servo_states(robot, 4))

@@ -443,6 +443,9 @@ class FlexibleArmModel:
         Lengths of link 1 and link 2 [m].
     mass_rule : tuple of BeamMass
         The mass rule of each flexible link (:func:`link_mass_rule`).
+    servo_states : ServoStates or None
+        The servo's integrator and current-loop states of a 4-DOF model
+        (:func:`scaralab.models.flexible_joint.servo_states`), None without them.
     _cb_basis : dict
         Internal cache (not part of the API): the beam blocks (coordinate ranges) and their
         interior mass and stiffness matrices, kept by :func:`build_model` for :meth:`reduce`;
@@ -465,6 +468,7 @@ class FlexibleArmModel:
     link_lengths: tuple[float, float] = (1.0, 1.0)
     mass_rule: tuple = ()
     cb_modes: int | None = None
+    servo_states: Any = None
     _cb_basis: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -550,7 +554,8 @@ class FlexibleArmModel:
         title = "flexible-link arm" + (" with servo drives" if self.n_joint == 4 else " (motors held)")
         return LinearSystem(self.mass_matrix(q2), self.stiffness_matrix, self.damping_matrix, self.dof_names,
                             self.dof_units, self.tip_matrix(q1, q2),
-                            name=f"{title} at q2 = {math.degrees(q2):.4g} deg ({kind})", metadata=meta)
+                            name=f"{title} at q2 = {math.degrees(q2):.4g} deg ({kind})", metadata=meta,
+                            servo_states=self.servo_states)
 
     def node_displacements(self, q1: float, q2: float, x: np.ndarray) -> dict:
         """Global (dx, dy) [m] of the drawing nodes for coordinates ``x`` (n,) at the pose.
@@ -650,7 +655,8 @@ class FlexibleArmModel:
                        stiffness_matrix=tt(self.stiffness_matrix), damping_matrix=tt(self.damping_matrix),
                        stiffness_parts={k: tt(v) for k, v in self.stiffness_parts.items()},
                        tip_rows=self.tip_rows @ t, joint_torque_matrix=t.T @ self.joint_torque_matrix,
-                       drawing=drawing, cb_modes=modes, _cb_basis={})
+                       drawing=drawing, cb_modes=modes, _cb_basis={},
+                       servo_states=None if self.servo_states is None else self.servo_states.transformed(t))
 
 
 def _check_model(model: str) -> int:
@@ -824,7 +830,7 @@ def build_model(robot: Any, model: str = "flexible-link", n_elements: int = 8, z
                             joint_torque_matrix=bmat, n_elements=n_el if blocks else 0, flexible=flex,
                             quill_length=lq if flex["quill"] else 0.0, drawing=drawing,
                             link_lengths=(robot.link1.length, robot.link2.length), mass_rule=tuple(rules),
-                            _cb_basis=cb)
+                            _cb_basis=cb, servo_states=fj.servo_states(robot, n) if nj == 4 else None)
 
 
 def _frequencies_hz(arm: FlexibleArmModel, q2: Any) -> np.ndarray:

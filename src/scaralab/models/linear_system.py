@@ -14,7 +14,7 @@ import numpy as np
 
 from scaralab.errors import InvalidSystemError
 
-__all__ = ["LinearSystem", "rayleigh_damping", "modal_damping"]
+__all__ = ["LinearSystem", "ServoStates", "rayleigh_damping", "modal_damping"]
 
 
 def _matrix(name: str, value: object, n: int | None = None) -> np.ndarray:
@@ -34,6 +34,91 @@ def _matrix(name: str, value: object, n: int | None = None) -> np.ndarray:
     arr = 0.5 * (arr + arr.T)
     arr.setflags(write=False)
     return arr
+
+
+def _rect(name: str, value: object, shape: tuple[int, int]) -> np.ndarray:
+    arr = np.array(value, dtype=float)
+    if arr.shape != shape or not np.all(np.isfinite(arr)):
+        raise InvalidSystemError(f"{name}: must be a finite {shape[0]}x{shape[1]} matrix (got shape {arr.shape})")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class ServoStates:
+    """First-order controller states of a servo-driven model: velocity-loop integrators, current-loop lags.
+
+    With them the closed loop of a :class:`LinearSystem` is::
+
+        M q'' + (C + ΔC) q' + (K + ΔK) q + G ξ = Q
+        ξ' = H q + E q' + F ξ
+
+    ``M, K, C`` stay the arm under its PD (P-P cascade) servo with an ideal current loop — the
+    undamped modes of every analysis — and the states ξ with the corrections ΔK, ΔC give the true
+    closed loop (:meth:`LinearSystem.state_space`, :meth:`LinearSystem.dynamic_stiffness`).
+
+    Parameters
+    ----------
+    names : tuple of str
+        One per state ξ (r of them).
+    units : tuple of str
+        Unit of each state (``"rad"`` for an integrated velocity error, ``"N m"`` for a torque).
+    coupling : array_like, shape (n, r)
+        G: the states' generalized force on the coordinates is ``-G ξ`` [N m per state unit].
+    position_rows : array_like, shape (r, n)
+        H [state unit per coordinate unit / s].
+    rate_rows : array_like, shape (r, n)
+        E [state unit per (coordinate unit / s) / s].
+    state_matrix : array_like, shape (r, r)
+        F [1/s].
+    stiffness_correction, damping_correction : array_like, shape (n, n)
+        ΔK [N m/rad], ΔC [N m s/rad] (e.g. a current loop moves the servo's kp, kd from the
+        coordinates into its torque state).
+    """
+
+    names: tuple[str, ...]
+    units: tuple[str, ...]
+    coupling: np.ndarray
+    position_rows: np.ndarray
+    rate_rows: np.ndarray
+    state_matrix: np.ndarray
+    stiffness_correction: np.ndarray
+    damping_correction: np.ndarray
+
+    def __post_init__(self) -> None:
+        r = len(self.names)
+        g = np.array(self.coupling, dtype=float)
+        n = g.shape[0] if g.ndim == 2 else -1
+        if len(self.units) != r or n < 1:
+            raise InvalidSystemError(f"servo states: need {r} units and an (n, {r}) coupling")
+        for nm, shape in (("coupling", (n, r)), ("position_rows", (r, n)), ("rate_rows", (r, n)),
+                          ("state_matrix", (r, r)), ("stiffness_correction", (n, n)),
+                          ("damping_correction", (n, n))):
+            object.__setattr__(self, nm, _rect(f"servo states.{nm}", getattr(self, nm), shape))
+        object.__setattr__(self, "names", tuple(self.names))
+        object.__setattr__(self, "units", tuple(self.units))
+
+    @property
+    def r(self) -> int:
+        """Number of states."""
+        return len(self.names)
+
+    def transformed(self, t: np.ndarray) -> "ServoStates":
+        """The same states for the coordinates ``q = T q_new`` (a reduction basis).
+
+        Parameters
+        ----------
+        t : ndarray, shape (n, n_new)
+            Basis T.
+
+        Returns
+        -------
+        ServoStates
+            ``Tᵀ G``, ``H T``, ``E T``, ``Tᵀ ΔK T``, ``Tᵀ ΔC T``.
+        """
+        return ServoStates(self.names, self.units, t.T @ self.coupling, self.position_rows @ t, self.rate_rows @ t,
+                           self.state_matrix, t.T @ self.stiffness_correction @ t,
+                           t.T @ self.damping_correction @ t)
 
 
 @dataclass(frozen=True)
@@ -65,6 +150,9 @@ class LinearSystem:
         (absolute link angles = this @ q), ``base_angles_rad`` [rad]; the
         paper's model adds ``printed_generalized_force_per_N`` (eq (27)'s
         printed forcing).
+    servo_states : ServoStates, optional
+        First-order controller states (velocity-loop integrators, current-loop lags) of a
+        servo-driven model; None: none (the closed loop is M, C, K alone).
 
     Raises
     ------
@@ -87,6 +175,7 @@ class LinearSystem:
     tip_matrix: np.ndarray | None = None
     name: str = "linear system"
     metadata: dict = field(default_factory=dict, compare=False)
+    servo_states: ServoStates | None = None
 
     def __post_init__(self) -> None:
         m = _matrix("mass_matrix", self.mass_matrix)
@@ -119,6 +208,13 @@ class LinearSystem:
         object.__setattr__(self, "dof_names", names)
         object.__setattr__(self, "dof_units", units)
         object.__setattr__(self, "tip_matrix", tip)
+        if self.servo_states is not None and self.servo_states.coupling.shape[0] != n:
+            raise InvalidSystemError(f"servo_states: coupling must have {n} rows (got {self.servo_states.coupling.shape})")
+
+    @property
+    def n_servo_states(self) -> int:
+        """Number of first-order controller states (0 without :class:`ServoStates`)."""
+        return 0 if self.servo_states is None else self.servo_states.r
 
     @property
     def n(self) -> int:
@@ -163,24 +259,62 @@ class LinearSystem:
         return replace(self, damping_matrix=damping_matrix, metadata=meta)
 
     def state_space(self) -> tuple[np.ndarray, np.ndarray]:
-        """First-order form ``x' = A x + B Q`` with ``x = (q, q')``.
+        """First-order form ``x' = A x + B Q`` with ``x = (q, q', ξ)`` (ξ: the :class:`ServoStates`, if any).
 
         Returns
         -------
-        A : ndarray, shape (2n, 2n)
-            System matrix ``[[0, I], [-M^-1 K, -M^-1 C]]``.
-        B : ndarray, shape (2n, n)
-            Input matrix ``[[0], [M^-1]]`` [1/(kg m^2)].
+        A : ndarray, shape (2n + r, 2n + r)
+            System matrix ``[[0, I, 0], [-M^-1 (K + ΔK), -M^-1 (C + ΔC), -M^-1 G], [H, E, F]]``
+            (without servo states: ``[[0, I], [-M^-1 K, -M^-1 C]]``).
+        B : ndarray, shape (2n + r, n)
+            Input matrix ``[[0], [M^-1], [0]]`` [1/(kg m^2)].
         """
         n = self.n
+        r = self.n_servo_states
         minv = np.linalg.inv(self.mass_matrix)
-        a = np.zeros((2 * n, 2 * n))
-        a[:n, n:] = np.eye(n)
-        a[n:, :n] = -minv @ self.stiffness_matrix
-        a[n:, n:] = -minv @ self.damping_matrix
-        b = np.zeros((2 * n, n))
-        b[n:, :] = minv
+        k, c = self.stiffness_matrix, self.damping_matrix
+        if r:
+            ss = self.servo_states
+            k, c = k + ss.stiffness_correction, c + ss.damping_correction
+        a = np.zeros((2 * n + r, 2 * n + r))
+        a[:n, n:2 * n] = np.eye(n)
+        a[n:2 * n, :n] = -minv @ k
+        a[n:2 * n, n:2 * n] = -minv @ c
+        if r:
+            a[n:2 * n, 2 * n:] = -minv @ ss.coupling
+            a[2 * n:, :n] = ss.position_rows
+            a[2 * n:, n:2 * n] = ss.rate_rows
+            a[2 * n:, 2 * n:] = ss.state_matrix
+        b = np.zeros((2 * n + r, n))
+        b[n:2 * n, :] = minv
         return a, b
+
+    def dynamic_stiffness(self, omega: object) -> np.ndarray:
+        """Dynamic stiffness Z(Ω) with Z(Ω) q = Q for harmonic motion e^{iΩt}, the servo states eliminated.
+
+        ``Z = K + ΔK − Ω² M + iΩ (C + ΔC) + G (iΩ I − F)^-1 (H + iΩ E)`` (without servo states
+        ``K − Ω² M + iΩ C``).  An integrator (F singular) holds its coordinate at Ω = 0: the lag term
+        is evaluated at Ω >= 1e-9 rad/s there.
+
+        Parameters
+        ----------
+        omega : array_like [rad/s], shape (...)
+            Excitation frequencies.
+
+        Returns
+        -------
+        ndarray, complex [N m/rad], shape (..., n, n)
+        """
+        w = np.asarray(omega, dtype=float)[..., None, None]
+        k, c = self.stiffness_matrix, self.damping_matrix
+        if self.servo_states is None:
+            return k - w**2 * self.mass_matrix + 1j * w * c
+        ss = self.servo_states
+        z = k + ss.stiffness_correction - w**2 * self.mass_matrix + 1j * w * (c + ss.damping_correction)
+        wl = np.maximum(w, 1e-9)
+        lag = 1j * wl * np.eye(ss.r) - ss.state_matrix
+        rhs = ss.position_rows + 1j * wl * ss.rate_rows
+        return z + ss.coupling @ np.linalg.solve(np.broadcast_to(lag, w.shape[:-2] + lag.shape), rhs)
 
     def to_dict(self) -> dict:
         """JSON-ready matrices (the unit in each key, for angle coordinates) with the coordinate names and units."""

@@ -55,7 +55,7 @@ def receptance(system: LinearSystem, omega) -> np.ndarray:
     if not np.all(np.isfinite(w)) or np.any(w < 0):
         raise ConfigError("frequencies: must be finite and >= 0")
     m, k, c = system.mass_matrix, system.stiffness_matrix, system.damping_matrix
-    if is_classically_damped(system):
+    if system.servo_states is None and is_classically_damped(system):
         lam, phi = generalized_eigh(k, m)
         cm = np.diag(phi.T @ c @ phi)
         den = lam - w[..., None] ** 2 + 1j * w[..., None] * cm
@@ -64,7 +64,7 @@ def receptance(system: LinearSystem, omega) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             inv = np.where(den == 0, np.inf, 1.0 / np.where(den == 0, 1.0, den))
             return np.einsum("ij,...j,kj->...ik", phi, inv, phi)
-    dyn = k - w[..., None, None] ** 2 * m + 1j * w[..., None, None] * c
+    dyn = system.dynamic_stiffness(w)
     try:
         return np.linalg.inv(dyn)
     except np.linalg.LinAlgError:

@@ -187,8 +187,11 @@ def is_classically_damped(system: LinearSystem, rtol: float = 1e-9) -> bool:
     Returns
     -------
     bool
-        True when the mass-normalised modes diagonalise C.
+        True when the mass-normalised modes diagonalise C (never with servo states: their
+        first-order states couple the modes).
     """
+    if system.servo_states is not None:
+        return False
     _, _, cm = _modes(system)
     off = cm - np.diag(np.diag(cm))
     return bool(np.abs(off).max(initial=0.0) <= rtol * max(np.abs(cm).max(initial=0.0), 1e-300))
@@ -393,10 +396,11 @@ def _state_space_complete(system, t, q0, v0, force, big, phase, label) -> TimeRe
 
     n = system.n
     a, b = system.state_space()
-    x0 = np.concatenate([q0, v0])
-    xp = np.zeros((t.size, 2 * n))
+    ns = a.shape[0]  # 2n, plus the servo states (at rest initially)
+    x0 = np.concatenate([q0, v0, np.zeros(ns - 2 * n)])
+    xp = np.zeros((t.size, ns))
     if force is not None:
-        amp = np.linalg.solve(1j * big * np.eye(2 * n) - a, b @ force)
+        amp = np.linalg.solve(1j * big * np.eye(ns) - a, b @ force)
         xp = (amp[None, :] * np.exp(1j * (big * t[:, None] + phase))).imag
         x0 = x0 - xp[0]  # the initial conditions hold at the first time t[0]
     lam, vec = np.linalg.eig(a)
@@ -405,12 +409,12 @@ def _state_space_complete(system, t, q0, v0, force, big, phase, label) -> TimeRe
         coef = np.linalg.solve(vec, x0.astype(complex))
         hom = ((np.exp(lam[None, :] * tau[:, None]) * coef[None, :]) @ vec.T).real
     else:  # defective (critical damping, damped rigid-body mode): matrix exponentials in blocks
-        hom = np.empty((t.size, 2 * n))
+        hom = np.empty((t.size, ns))
         for start in range(0, tau.size, 4096):
             block = tau[start:start + 4096]
             hom[start:start + block.size] = np.einsum("kij,j->ki", expm(a[None] * block[:, None, None]), x0)
     x = hom + xp
-    return _finish(system, t, x[:, :n].copy(), x[:, n:].copy(), label, "state-space")
+    return _finish(system, t, x[:, :n].copy(), x[:, n:2 * n].copy(), label, "state-space")
 
 
 def forced_response(system: LinearSystem, t, force, q0=None, v0=None, label: str = "force history") -> TimeResponse:
@@ -459,10 +463,11 @@ def forced_response(system: LinearSystem, t, force, q0=None, v0=None, label: str
     if u.shape != (t.size, n) or not np.all(np.isfinite(u)):
         raise ConfigError(f"force: need a finite array of shape ({t.size}, {n}) (got {u.shape})")
     a, b = system.state_space()
-    x0 = np.concatenate([_vector("q0", q0, n), _vector("v0", v0, n)])
-    _, _, x = lsim((a, b, np.eye(2 * n), np.zeros((2 * n, n))), u, t - t[0], X0=x0, interp=True)
-    x = np.asarray(x).reshape(t.size, 2 * n)
-    return _finish(system, t, x[:, :n].copy(), x[:, n:].copy(), label, "lsim-foh")
+    ns = a.shape[0]  # 2n, plus the servo states (at rest initially)
+    x0 = np.concatenate([_vector("q0", q0, n), _vector("v0", v0, n), np.zeros(ns - 2 * n)])
+    _, _, x = lsim((a, b, np.eye(ns), np.zeros((ns, n))), u, t - t[0], X0=x0, interp=True)
+    x = np.asarray(x).reshape(t.size, ns)
+    return _finish(system, t, x[:, :n].copy(), x[:, n:2 * n].copy(), label, "lsim-foh")
 
 
 def time_grid(t_end: float, dt: float) -> np.ndarray:
@@ -574,7 +579,7 @@ def reference_response(system: LinearSystem, t, force=None, q0=None, v0=None,
     t = _time(t)
     n = system.n
     a, b = system.state_space()
-    x0 = np.concatenate([_vector("q0", q0, n), _vector("v0", v0, n)])
+    x0 = np.concatenate([_vector("q0", q0, n), _vector("v0", v0, n), np.zeros(a.shape[0] - 2 * n)])
 
     def rhs(tau, x):
         out = a @ x
@@ -584,4 +589,4 @@ def reference_response(system: LinearSystem, t, force=None, q0=None, v0=None,
 
     sol = solve_ivp(rhs, (t[0], t[-1]), x0, method="DOP853", t_eval=t, rtol=rtol, atol=atol)
     x = sol.y.T
-    return _finish(system, t, x[:, :n].copy(), x[:, n:].copy(), "solve_ivp reference", "solve_ivp")
+    return _finish(system, t, x[:, :n].copy(), x[:, n:2 * n].copy(), "solve_ivp reference", "solve_ivp")
