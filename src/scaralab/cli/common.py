@@ -52,6 +52,17 @@ ModelOption = Annotated[
         "flexible-link / flexible-link-4dof (the same with bending links and quill: bending_stiffness in the robot file).",
     ),
 ]
+PlantModelOption = Annotated[
+    str,
+    typer.Option(
+        "--model",
+        help="Plant simulated: flexible-joint (rigid links on compliant joints, motors and servo) or flexible-link "
+        "(the same with the Craig-Bampton reduced bending links and quill: bending_stiffness in the robot file; --z-m).",
+    ),
+]
+PlantZOption = Annotated[float, typer.Option("--z-m", help="Quill position z [m] held during the motion, "
+                                             "-quill.stroke <= z <= 0 (--model flexible-link): 0 = top, quill "
+                                             "retracted; the free (bending) length is -z.")]
 PrintedOption = Annotated[
     bool, typer.Option("--paper-printed", help="Use the equations as printed in the paper instead of the corrected ones.")
 ]

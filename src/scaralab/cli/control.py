@@ -8,7 +8,8 @@ from typing import Annotated, Any, Iterator, Optional
 import typer
 
 from scaralab.outputs import strict_dumps
-from scaralab.cli.common import ConfigOption, RobotOption, JsonOption, OutOption, console, emit, finite, load, out_dir, parse_pair, progress
+from scaralab.cli.common import (ConfigOption, RobotOption, JsonOption, OutOption, PlantModelOption, PlantZOption, console,
+                                 emit, finite, load, out_dir, parse_pair, progress)
 from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,
                                      DEFAULT_PREVIEW_HORIZON, DEFAULT_SETTLE_WINDOW_S, SETTLE_LIMIT_S)
 
@@ -19,7 +20,8 @@ MAX_SHAPED_MODES = 4  #: --modes: the servo-driven flexible-joint arm has 4 mode
 # library parameter -> option: the library's errors name the parameter, the CLI the flag
 _FLAGS = {"law": "--law", "duration": "--duration", "start": "--from", "end": "--to", "start/end": "--from/--to",
           "controller": "--controller", "settle_window": "--settle-window", "feedforward": "--feedforward",
-          "band_mm": "--band-mm", "shaper": "--shaper", "horizon": "--horizon", "n_modes": "--modes"}
+          "band_mm": "--band-mm", "shaper": "--shaper", "horizon": "--horizon", "n_modes": "--modes",
+          "model": "--model"}
 
 
 @contextmanager
@@ -96,22 +98,30 @@ def register(app: typer.Typer) -> None:
         settle_window: WindowOption = DEFAULT_SETTLE_WINDOW_S,
         band_mm: BandOption = DEFAULT_BAND_MM,
         branch: BranchOption = "elbow-down",
+        model: PlantModelOption = "flexible-joint",
+        z_m: PlantZOption = 0.0,
         config: ConfigOption = None, robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
     ) -> None:
-        """Simulate one move of the servo-driven flexible-joint arm; print its vibration measures.
+        """Simulate one move of the servo-driven arm (flexible joints; --model flexible-link: bending links and
+        quill too); print its vibration measures.
 
         Deviations below the simulation's numerical resolution (resolution_mm) print as
         "< r" (JSON: null with residual_below_resolution and residual_bound_mm).
 
         Example: scaralab move --cycle standard --shaper zvd --json
         """
+        from scaralab.cli.common import quill_z
         from scaralab.control.moves import run_move
+        from scaralab.control.plant import check_plant_model
         from scaralab.control.settling import format_bounded
         from scaralab.vibration.damping import robot_damping
 
         robot = load(config, robot_name)
+        with _flags():
+            check_plant_model(model)
+        z_m = quill_z(robot, z_m, model)
         directory = out_dir(out, figures=("move",), files=("move.csv", "move.json"))
         make, _ = _reference_factory(robot, cycle, start, end, duration)
         finite(settle_window, "--settle-window", positive=True)
@@ -124,7 +134,7 @@ def register(app: typer.Typer) -> None:
             ref = make(law)
             result = run_move(robot, ref, shaper=shaper, n_modes=modes, controller=controller,
                               feedforward=feedforward, settle_window=settle_window, band_mm=band_mm, branch=branch,
-                              preview_horizon=horizon, linear=linear, observer=observer)
+                              preview_horizon=horizon, linear=linear, observer=observer, model=model, z=z_m)
         if directory is not None:
             _write_move(result, directory)
         data = result.to_dict(histories=False)

@@ -6,14 +6,15 @@ from typing import Annotated, Optional
 
 import typer
 
-from scaralab.cli.common import ConfigOption, RobotOption, JsonOption, OutOption, console, emit, finite, load, out_dir, parse_pair, progress
+from scaralab.cli.common import (ConfigOption, RobotOption, JsonOption, OutOption, PlantModelOption, PlantZOption, console,
+                                 emit, finite, load, out_dir, parse_pair, progress, quill_z)
 from scaralab.control.cycle_time import CYCLE_BAND_MM, SHAPER_METHODS
 from scaralab.control.cycles import DEFAULT_BLEND
 
 __all__ = ["register"]
 
 _FLAGS = {"band_mm": "--band-mm", "shaper": "--shaper", "lift_m": "--lift-m", "blend": "--blend",
-          "start": "--from", "end": "--to"}
+          "start": "--from", "end": "--to", "model": "--model"}
 
 
 def register(app: typer.Typer) -> None:
@@ -37,6 +38,8 @@ def register(app: typer.Typer) -> None:
         burst: Annotated[bool, typer.Option("--burst", help="A burst, as catalogue cycle times are measured: only "
                                             "the peak limits count (default: a cycle the drives sustain, RMS "
                                             "torque within the rated torque).")] = False,
+        model: PlantModelOption = "flexible-joint",
+        z_m: PlantZOption = 0.0,
         config: ConfigOption = None, robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
@@ -55,8 +58,15 @@ def register(app: typer.Typer) -> None:
         from scaralab.control.cycle_time import QUILL_LIMITS, compare_cycle_times
         from scaralab.errors import ConfigError
 
+        from scaralab.control.plant import check_plant_model
+
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("cycle_time",), files=("cycle_time.csv",))
+        try:
+            check_plant_model(model)
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace("model:", "--model:", 1)) from None
+        z_m = quill_z(robot, z_m, model)
         methods = SHAPER_METHODS if shaper == "all" else (shaper,)
         if shaper != "all" and shaper not in SHAPER_METHODS:
             raise ConfigError(f"--shaper: must be one of {', '.join(SHAPER_METHODS)} or all (got {shaper!r})")
@@ -68,7 +78,7 @@ def register(app: typer.Typer) -> None:
         p0 = parse_pair(start, "--from") if start is not None else None
         p1 = parse_pair(end, "--to") if end is not None else None
         kwargs = dict(band_mm=band_mm, start=p0, end=p1, lift_m=lift_m, blend=blend, branch=branch,
-                      continuous=not burst)
+                      continuous=not burst, model=model, z=z_m)
         from scaralab.control.cycle_time import cycle_time, joint_motion_limits
 
         try:

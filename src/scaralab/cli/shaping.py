@@ -9,8 +9,8 @@ from typing import Annotated, Iterator, Optional
 
 import typer
 
-from scaralab.cli.common import (ConfigOption, progress, JsonOption, OutOption, RobotOption, console, emit, finite, load, out_dir,
-                                 parse_pair)
+from scaralab.cli.common import (ConfigOption, PlantModelOption, PlantZOption, progress, JsonOption, OutOption,
+                                 RobotOption, console, emit, finite, load, out_dir, parse_pair)
 
 __all__ = ["register"]
 
@@ -171,6 +171,8 @@ def register(app: typer.Typer) -> None:
         band_mm: Annotated[float, typer.Option("--band-mm", help="Settling band half-width [mm].")] = 0.02,
         branch: Annotated[str, typer.Option("--branch", help="both, elbow-down or elbow-up.")] = "both",
         moves: Annotated[str, typer.Option("--moves", help="grid (a 300 mm move ending at each grid point) or long (the standard cycle and long moves across the workspace, --duration each, elbow-down or --branch).")] = "grid",
+        model: PlantModelOption = "flexible-joint",
+        z_m: PlantZOption = 0.0,
         config: ConfigOption = None,
         robot_name: RobotOption = None,
         as_json: JsonOption = False,
@@ -180,7 +182,8 @@ def register(app: typer.Typer) -> None:
 
         Methods: unshaped; fixed shapers designed at the start pose, the end pose and the centre of
         the band the modes sweep along the move; SI covering that band; the pose-scheduled shaper.
-        All moves are simulated together (nonlinear arm, batched RK4). Prints the worst point and
+        All moves are simulated together (nonlinear arm, batched RK4; --model flexible-link: with the
+        bending links and quill, the shapers still on the flexible-joint modes). Prints the worst point and
         the spread per method; --out writes residual_map.csv, residual_map.json and the maps
         (residual_map.png/svg).
 
@@ -188,8 +191,16 @@ def register(app: typer.Typer) -> None:
         """
         from scaralab.errors import ConfigError
 
+        from scaralab.cli.common import quill_z
+        from scaralab.control.plant import check_plant_model
+
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("residual_map",), files=("residual_map.csv", "residual_map.json"))
+        try:
+            check_plant_model(model)
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace("model:", "--model:", 1)) from None
+        z_m = quill_z(robot, z_m, model)
         if grid < 2 or grid > 41:
             raise ConfigError(f"--grid: must be between 2 and 41 points per side (got {grid})")
         finite(duration, "--duration", positive=True)
@@ -219,10 +230,11 @@ def register(app: typer.Typer) -> None:
                 _check_kind(kind)
                 if moves == "grid":
                     rmap = residual_map(robot, grid, kind=kind, duration=duration, window=window, band_mm=band_mm,
-                                        branches=branches[branch], on_progress=say)
+                                        branches=branches[branch], on_progress=say, model=model, z=z_m)
                 else:
                     rmap = schedule_comparison(robot, kind=kind, duration=duration, window=window, band_mm=band_mm,
-                                               branch="elbow-down" if branch == "both" else branch, on_progress=say)
+                                               branch="elbow-down" if branch == "both" else branch, on_progress=say,
+                                               model=model, z=z_m)
         finally:
             if started:
                 bar.stop()

@@ -33,8 +33,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.control.plant import (FEEDFORWARDS, ArmPlant, JointReference, ReferenceTable, _reference_rows,
-                                    _rest_state, fastest_pole)
+from scaralab.control.plant import FEEDFORWARDS, ArmPlant, JointReference, ReferenceTable, _reference_rows, fastest_pole
 
 __all__ = ["DEFAULT_BATCH_STEP_S", "BatchRun", "simulate_moves", "residual_amplitudes", "batch_resolution"]
 
@@ -50,15 +49,23 @@ class BatchRun:
     ----------
     t : ndarray, shape (n,)
         Output times [s].
-    state : ndarray, shape (n, B, 8)
-        (q, θm, q', θm') [rad, rad/s] per move.
+    state : ndarray, shape (n, B, S)
+        The :class:`~scaralab.control.plant.ArmPlant` state per move: (q, θm, q', θm') [rad, rad/s],
+        then the bending coordinates and rates, integrators and current-loop torques (S = 8 for a PD
+        servo on rigid links).
     step_s : float
         RK4 step [s].
+    tool_deflection : ndarray, shape (n, B, 2), optional
+        Tool-point displacement by the bending of links and quill [m] (None: rigid links).
+    n_bending : int
+        Bending coordinates per move (0: rigid links).
     """
 
     t: np.ndarray
     state: np.ndarray
     step_s: float
+    tool_deflection: np.ndarray | None = None
+    n_bending: int = 0
 
     @property
     def q(self) -> np.ndarray:
@@ -78,7 +85,8 @@ def _check_refs(references: list) -> tuple[float, float, int]:
 
 
 def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: str = "rigid",
-                   step: float = DEFAULT_BATCH_STEP_S, dt_out: float | None = None) -> BatchRun:
+                   step: float = DEFAULT_BATCH_STEP_S, dt_out: float | None = None, model: str = "flexible-joint",
+                   z: float = 0.0) -> BatchRun:
     """Integrate B moves of the servo-driven arm together (module docstring).
 
     Parameters
@@ -95,6 +103,10 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         RK4 step [s]; the output step must be a multiple of it.
     dt_out : float, optional
         Output step [s] (default: the references' sample step).
+    model : {"flexible-joint", "flexible-link"}
+        The plant model (:class:`~scaralab.control.plant.ArmPlant`).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -125,7 +137,7 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         entry = poses.setdefault(id(robot), (robot, set()))
         entry[1].update({round(abs(float(ref.q[0, 1])) / 0.05), round(abs(float(ref.q[-1, 1])) / 0.05)})
     for robot, q2s in poses.values():
-        lam = max(fastest_pole(robot, 0.0, 0.05 * v) for v in q2s)
+        lam = max(fastest_pole(robot, 0.0, 0.05 * v, model=model, z=z) for v in q2s)
         if not h * lam <= MAX_STEP_POLE:
             raise ConfigError(f"step: {h:g} s is too long for the arm's fastest closed-loop pole {lam:.3g} rad/s "
                               f"(h |lambda| must be <= {MAX_STEP_POLE:g})")
@@ -138,16 +150,16 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         rows[: ref.t.size, b] = data
         rows[ref.t.size:, b] = data[-1]
     table = ReferenceTable(t0 + dt * np.arange(n_grid), rows)
-    plant = ArmPlant(robots)
+    plant = ArmPlant(robots, model=model, z=z)
     every = int(round(ratio))
     n_steps = int(math.ceil((t_end - t0) / h - 1e-9))
     n_steps += (-n_steps) % every
-    st = _rest_state(rows[0])
-    out = np.empty((n_steps // every + 1, nb, 8))
+    st = plant.rest_state(rows[0])
+    out = np.empty((n_steps // every + 1, nb, plant.n_state))
     out[0] = st
 
     def f(tt: float, s: np.ndarray) -> np.ndarray:
-        return plant.derivative(s, plant.servo_torque(s, table(tt)))
+        return plant.closed_loop(s, table(tt))
 
     for k in range(n_steps):
         t = t0 + k * h
@@ -158,7 +170,8 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         st = st + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if (k + 1) % every == 0:
             out[(k + 1) // every] = st
-    return BatchRun(t0 + dt_out * np.arange(out.shape[0]), out, h)
+    bend = plant.tool_deflection(out) if plant.nf else None
+    return BatchRun(t0 + dt_out * np.arange(out.shape[0]), out, h, bend, plant.nf)
 
 
 def residual_amplitudes(robot: Any, run: BatchRun, targets: Any, reference_end: Any, window: float) -> np.ndarray:
@@ -184,6 +197,8 @@ def residual_amplitudes(robot: Any, run: BatchRun, targets: Any, reference_end: 
     from scaralab.kinematics.closed_form import forward
 
     x, y = forward(robot, run.q[..., 0], run.q[..., 1])
+    if run.tool_deflection is not None:
+        x, y = x + run.tool_deflection[..., 0], y + run.tool_deflection[..., 1]
     tg = np.asarray(targets, dtype=float)
     dev = np.hypot(x - tg[None, :, 0], y - tg[None, :, 1])
     end = np.asarray(reference_end, dtype=float)[None, :]
@@ -193,7 +208,7 @@ def residual_amplitudes(robot: Any, run: BatchRun, targets: Any, reference_end: 
 
 
 def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, sample: int = 8,
-                     feedforward: str = "rigid") -> float:
+                     feedforward: str = "rigid", model: str = "flexible-joint", z: float = 0.0) -> float:
     """Numerical resolution of the batched tool-point deviations [m] (Richardson on ``sample`` moves).
 
     Parameters
@@ -207,6 +222,10 @@ def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, 
     sample : int
         Moves re-run at half the step (evenly picked).
     feedforward : str
+    model : {"flexible-joint", "flexible-link"}
+        The plant model of ``run``.
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -217,7 +236,7 @@ def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, 
 
     idx = np.unique(np.linspace(0, len(references) - 1, min(sample, len(references))).round().astype(int))
     fine = simulate_moves(robot, [references[i] for i in idx], t_end, feedforward=feedforward, step=0.5 * run.step_s,
-                          dt_out=float(run.t[1] - run.t[0]))
+                          dt_out=float(run.t[1] - run.t[0]), model=model, z=z)
     m = min(fine.t.size, run.t.size)
     err = 16.0 / 15.0 * np.abs(fine.q[:m] - run.q[:m, idx]).max(axis=(0, 1))
     return float(tip_resolution(robot, float(err[0]), float(err[1])))

@@ -243,10 +243,10 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
     ConfigError
         When the servo-driven arm has no underdamped mode at the pose.
     """
-    from scaralab.control.plant import linearised_servo_system
+    from scaralab.control.plant import linearised_servo_system, reference_input
 
     system = linearised_servo_system(robot, q1, q2)
-    inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
+    inp = reference_input(robot, system)
     modes = closed_loop_modes(system, inp)
     if not modes:
         raise ConfigError("joints.damping / drives.kd: the servo-driven arm has no underdamped mode at the end pose "

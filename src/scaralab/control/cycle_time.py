@@ -48,7 +48,7 @@ from scaralab.control.cycles import DEFAULT_BLEND, CyclePlan, plan_arch_cycle
 from scaralab.control.limits import LimitUsage, limit_usage
 from scaralab.control.motion import MotionLimits, MotionProfile, plan_point_to_point
 from scaralab.control.moves import MovePlan, MoveResult, ToolReference, run_moves
-from scaralab.control.plant import JointReference, check_integration_cost
+from scaralab.control.plant import JointReference, check_integration_cost, check_plant_model
 from scaralab.control.policy import DEFAULT_PREVIEW_HORIZON
 from scaralab.control.shapers import Shaper, design_shaper, shape_signal
 from scaralab.errors import ConfigError
@@ -149,7 +149,8 @@ def _tool_reference(robot: Any, jref: JointReference, end_time: float, label: st
 
 
 def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits, shaper_kind: str, *,
-          lift_m: float, blend: float, band_mm: float, branch: str, continuous: bool = True) -> list[_Leg]:
+          lift_m: float, blend: float, band_mm: float, branch: str, continuous: bool = True,
+          model: str = "flexible-joint", z: float = 0.0) -> list[_Leg]:
     """Both legs (there and back) of a cycle at the given joint limits, ready to simulate."""
     legs = []
     if lift_m > 0.0:
@@ -161,15 +162,16 @@ def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits
     for a, b in ((q_from, q_to), (q_to, q_from)):
         prof = plan_point_to_point(a, b, limits)
         shaper = (Shaper.identity() if shaper_kind == "none"
-                  else design_shaper(robot, float(b[0]), float(b[1]), shaper_kind))
+                  else design_shaper(robot, float(b[0]), float(b[1]), shaper_kind, model=model, z=z))
         jref = _joint_reference(prof, shaper)
         motion_end = prof.duration_s + shaper.duration
         cmd = _tool_reference(robot, jref, motion_end, f"cycle leg, {shaper_kind}", shaper)
         base = _tool_reference(robot, _joint_reference(prof, Shaper.identity()), prof.duration_s, "cycle leg",
                                Shaper.identity())
         plan = MovePlan(robot, robot, base, cmd, jref, shaper, 0.0, "pd", "rigid", False, DEFAULT_PREVIEW_HORIZON,
-                        float(band_mm), shaper_kind, False, CYCLE_SETTLE_WINDOW_S, 10.0).with_record(CYCLE_SETTLE_WINDOW_S)
-        check_integration_cost(robot, jref, plan.with_record(plan.settle_limit).t_end)
+                        float(band_mm), shaper_kind, False, CYCLE_SETTLE_WINDOW_S, 10.0, model,
+                        float(z)).with_record(CYCLE_SETTLE_WINDOW_S)
+        check_integration_cost(robot, jref, plan.with_record(plan.settle_limit).t_end, model=model, z=z)
         if lift_m > 0.0:
             t_bd = t_z - t_bu  # the descent passes the blend height this long before it ends (mirror of the rise)
             t_down = max(t_z, t_bu + motion_end - t_bd)
@@ -287,6 +289,10 @@ class CycleTimeResult:
         ``"continuous"`` (RMS torque held to the rated torque) or ``"burst"`` (peak limits only).
     search : str
         The search method, in words.
+    model : str
+        The plant model simulated (``"flexible-joint"`` or ``"flexible-link"``).
+    z_m : float
+        Quill position of the flexible-link model [m] (held during the cycle).
     """
 
     method: str
@@ -308,6 +314,8 @@ class CycleTimeResult:
     quill_limits: MotionLimits = field(default=QUILL_LIMITS)
     duty: str = "continuous"
     search: str = ""
+    model: str = "flexible-joint"
+    z_m: float = 0.0
 
     def plot(self, ax: Any = None) -> Any:
         """Tool deviation per leg and torques against their limits (:func:`scaralab.plotting.cycle_time.plot_cycle_time`).
@@ -352,13 +360,16 @@ class CycleTimeResult:
             "candidates": [{"acceleration_scale": s, "cycle_time_s": None if math.isnan(t) else t,
                             "feasible": f, "reason": why} for s, t, f, why in self.candidates],
             "search": self.search,
+            "model": self.model,
+            "z_m": self.z_m,
         }
 
 
 def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_MM, start: Any = None,
                end: Any = None, lift_m: float = STANDARD_CYCLE["height_m"], blend: float = DEFAULT_BLEND,
                branch: str = "elbow-down", q_start: Any = None, q_end: Any = None,
-               grid: Any = SEARCH_GRID, refine_steps: int = REFINE_STEPS, continuous: bool = True) -> CycleTimeResult:
+               grid: Any = SEARCH_GRID, refine_steps: int = REFINE_STEPS, continuous: bool = True,
+               model: str = "flexible-joint", z: float = 0.0) -> CycleTimeResult:
     """Shortest standard cycle (or a given move there and back) that settles within limits.
 
     Parameters
@@ -386,6 +397,10 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
     continuous : bool, optional
         True (the default): the cycle must be one the drives sustain, its RMS torque within the motors'
         rated torque; False: a burst (as a catalogue figure is measured), only the peak limits count.
+    model : {"flexible-joint", "flexible-link"}, optional
+        The plant simulated (:class:`scaralab.control.plant.ArmPlant`; the shapers are designed on it).
+    z : float, optional
+        Quill position [m] of the flexible-link model (free length -z), held during the cycle.
 
     Returns
     -------
@@ -415,7 +430,7 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
                                 blend=blend, branch=branch)
         q0, q1, start, end = plan0.q_start, plan0.q_end, plan0.start, plan0.end
     opts = {"lift_m": lift, "blend": float(blend), "band_mm": float(band_mm), "branch": branch,
-            "continuous": bool(continuous)}
+            "continuous": bool(continuous), "model": check_plant_model(model), "z": float(z)}
     grid = sorted(float(g) for g in grid)
     if not grid or not all(math.isfinite(g) and g > 0 for g in grid):
         raise ConfigError(f"grid: must be positive acceleration-override factors (got {grid!r})")
@@ -436,6 +451,7 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
         duty="continuous" if continuous else "burst",
         search=(f"acceleration override s on a {len(grid)}-point grid in [{grid[0]:g}, {grid[-1]:g}], then "
                 f"{refine_steps} golden-section steps around the best feasible point"),
+        model=model, z_m=float(z),
     )
 
 

@@ -47,7 +47,8 @@ from scaralab.control.limits import LimitUsage, limit_usage
 from scaralab.errors import ConfigError, SingularPoseError
 from scaralab.kinematics.closed_form import forward, inverse
 from scaralab.control import settling as _settle
-from scaralab.control.plant import JointReference, check_integration_cost, linearised_servo_system, simulate, simulate_batch
+from scaralab.control.plant import (JointReference, check_integration_cost, check_plant_model, linearised_servo_system,
+                                    simulate, simulate_batch)
 from scaralab.control.shapers import Shaper, design_shaper, shape_signal
 
 __all__ = [
@@ -590,6 +591,10 @@ class MovePlan:
         Residual window after the reference [s].
     settle_limit : float
         Longest record after the reference [s].
+    model : {"flexible-joint", "flexible-link"}
+        The plant model simulated (:data:`scaralab.control.plant.PLANT_MODELS`).
+    z : float
+        Quill position [m] of the flexible-link model (free length -z), held during the move.
     """
 
     robot: Any
@@ -608,6 +613,8 @@ class MovePlan:
     observer: bool = False
     settle_window: float = DEFAULT_SETTLE_WINDOW_S
     settle_limit: float = SETTLE_LIMIT_S
+    model: str = "flexible-joint"
+    z: float = 0.0
 
     @property
     def batchable(self) -> bool:
@@ -642,7 +649,8 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
               controller: str = "pd", feedforward: str = "rigid", settle_window: float = DEFAULT_SETTLE_WINDOW_S,
               band_mm: float = DEFAULT_BAND_MM, branch: str = "elbow-down", frequency_scale: float = 1.0,
               preview_horizon: int = DEFAULT_PREVIEW_HORIZON, linear: bool | None = None, plant: Any = None,
-              label: str | None = None, observer: bool = False, settle_limit: float | None = None) -> MovePlan:
+              label: str | None = None, observer: bool = False, settle_limit: float | None = None,
+              model: str = "flexible-joint", z: float = 0.0) -> MovePlan:
     """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`).
 
     ``settle_limit`` [s]: how long after the reference the record may be extended to prove
@@ -692,6 +700,11 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
         Preview controller with the state estimated from the motor encoders.
     settle_limit : float, optional
         Longest record after the reference [s].
+    model : {"flexible-joint", "flexible-link"}
+        The plant model: rigid links, or the reduced bending links and quill
+        (:class:`scaralab.control.plant.ArmPlant`); the shaper is designed on the same model.
+    z : float
+        Quill position [m] of the flexible-link model (free length -z), held during the move.
 
     Returns
     -------
@@ -705,6 +718,10 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     """
     if controller not in CONTROLLERS:
         raise ConfigError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    check_plant_model(model)
+    if model != "flexible-joint" and (controller != "pd" or linear):
+        raise ConfigError(f"model: {model} is simulated with the nonlinear servo (controller pd, not linear); "
+                          "the preview controller and the linear runs use the flexible-joint model")
     if not (math.isfinite(settle_window) and 0 < settle_window <= MAX_SETTLE_WINDOW):
         raise ConfigError(f"settle_window: must be > 0 s and <= {MAX_SETTLE_WINDOW:g} s (got {settle_window!r})")
     if feedforward not in ("none", "motor", "rigid"):
@@ -714,7 +731,8 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     limit = max(SETTLE_LIMIT_S, settle_window) if settle_limit is None else max(float(settle_limit), settle_window)
     target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
     if isinstance(shaper, str):
-        shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes, frequency_scale)
+        shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes, frequency_scale,
+                               model=model, z=z)
     cmd = shape_reference(ref, shaper)
     jref = joint_reference(robot, cmd, branch)
     if linear is None:
@@ -723,9 +741,9 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     plan = MovePlan(robot, sim_robot, ref, cmd, jref, shaper, 0.0, controller, feedforward,
                     bool(linear), int(preview_horizon), float(band_mm),
                     label or (shaper.name if shaper.duration > 0 else "unshaped"), bool(observer),
-                    float(settle_window), float(limit)).with_record(settle_window)
+                    float(settle_window), float(limit), model, float(z)).with_record(settle_window)
     if plan.batchable:  # bound the work before it starts: the longest record it may need
-        check_integration_cost(sim_robot, jref, plan.with_record(limit).t_end)
+        check_integration_cost(sim_robot, jref, plan.with_record(limit).t_end, model=model, z=z)
     return plan
 
 
@@ -749,11 +767,14 @@ def _tail_bound(plan: MovePlan, matrix: np.ndarray, output: np.ndarray, state: n
 
 def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model: str, *,
             state: np.ndarray, closed_loop: np.ndarray, output: np.ndarray, dt: float | None,
-            angle_resolution: np.ndarray) -> tuple[MoveResult, float | None]:
-    """Measures of one run cut at the plan's record end, and the record length to try next (None: final)."""
+            angle_resolution: np.ndarray, bend: np.ndarray | None = None) -> tuple[MoveResult, float | None]:
+    """Measures of one run cut at the plan's record end, and the record length to try next (None: final).
+    ``bend`` (n, 2) [m]: the tool-point deflection of bending links and quill (added to the kinematics)."""
     keep = t <= plan.t_end + 1e-9
     t, q, tau, state = t[keep], q[keep], tau[keep], state[keep]
     x, y = forward(plan.plant, q[:, 0], q[:, 1])
+    if bend is not None:
+        x, y = x + bend[keep, 0], y + bend[keep, 1]
     cmd, jref = plan.cmd, plan.jref
     x_cmd = np.interp(t, cmd.t, cmd.x)
     y_cmd = np.interp(t, cmd.t, cmd.y)
@@ -783,24 +804,53 @@ def _model_name(plan: MovePlan) -> str:
         where = "linearised flexible-joint at the end pose" if plan.linear else "nonlinear flexible-joint (sampled-data)"
         return f"{where}, LQ preview designed at the end pose (N = {plan.preview_horizon}, {meas})"
     ff = f" + {plan.feedforward} feedforward" if plan.feedforward != "none" else ""
-    return ("linearised flexible-joint at the end pose, PD servo" if plan.linear else "nonlinear flexible-joint, PD servo") + ff
+    d = plan.plant.drives
+    servo = "PD servo" + (" with PI velocity loop" if d.velocity_integral_time is not None else "") + \
+        (" and current loop" if d.current_loop_bandwidth is not None else "")
+    if plan.model == "flexible-link":
+        return f"nonlinear flexible-link (reduced bending links and quill), {servo}" + ff
+    return (f"linearised flexible-joint at the end pose, {servo}" if plan.linear
+            else f"nonlinear flexible-joint, {servo}") + ff
 
 
 def _pd_tail(plan: MovePlan) -> tuple[np.ndarray, np.ndarray]:
-    """A and C of the PD closed loop linearised at the end pose (the simulated plant)."""
+    """A and C of the servo closed loop linearised at the end pose (the simulated plant)."""
     q_end = plan.jref.q[-1]
-    system = linearised_servo_system(plan.plant, float(q_end[0]), float(q_end[1]))
+    system = linearised_servo_system(plan.plant, float(q_end[0]), float(q_end[1]), model=plan.model, z=plan.z)
     a, _ = system.state_space()
-    return a, np.hstack([system.tip_matrix, np.zeros((2, 4))])
+    return a, np.hstack([system.tip_matrix, np.zeros((2, a.shape[0] - system.n))])
+
+
+def servo_tail_state(sim: Any, q_end: Any) -> np.ndarray:
+    """The simulated state as deviations from rest at ``q_end`` in the order of the linearised closed loop.
+
+    (q − q_end, θm − q_end, η, q', θm', η', ξ): the coordinates of
+    :func:`scaralab.control.plant.linearised_servo_system` and their rates, then its servo states.
+
+    Parameters
+    ----------
+    sim : ServoSimulation
+        The run (its ``extra`` columns: η, η', z, τ of :class:`scaralab.control.plant.ArmPlant`).
+    q_end : array_like [rad], shape (2,)
+        The final joint angles.
+
+    Returns
+    -------
+    ndarray, shape (n, 2 n_coord + r)
+    """
+    nf = int(sim.n_bending)
+    ex = np.zeros((sim.t.size, 0)) if sim.extra is None else sim.extra
+    return np.hstack([sim.q - q_end, sim.theta - q_end, ex[:, :nf], sim.dq, sim.dtheta, ex[:, nf:2 * nf],
+                      ex[:, 2 * nf:]])
 
 
 def _finish_servo(plan: MovePlan, sim: Any, rtol: float, atol: float) -> tuple[MoveResult, float | None]:
     q_end = plan.jref.q[-1]
-    state = np.hstack([sim.q - q_end, sim.theta - q_end, sim.dq, sim.dtheta])
+    state = servo_tail_state(sim, q_end)
     a, c = _pd_tail(plan)
     keep = sim.t <= plan.t_end + 1e-9
     return _finish(plan, sim.t, sim.q, sim.tau, _model_name(plan), state=state, closed_loop=a, output=c, dt=None,
-                   angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol))
+                   angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol), bend=sim.tool_deflection)
 
 
 def _finish_sampled(plan: MovePlan, sim: Any) -> tuple[MoveResult, float | None]:
@@ -817,7 +867,7 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[Mov
     preview_groups: dict[tuple, list[int]] = {}
     for i, p in enumerate(plans):
         if p.batchable:
-            groups.setdefault(p.feedforward, []).append(i)
+            groups.setdefault((p.feedforward, p.model, p.z), []).append(i)
         elif p.controller == "pd":
             lin = simulate_linear_pd(p.plant, p.jref, p.t_end, dt=p.dt, feedforward=p.feedforward)
             results[i] = _finish_sampled(p, lin)
@@ -835,10 +885,10 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[Mov
                                           plant=[plans[i].plant for i in idx])
         for i, sim in zip(idx, sims):
             results[i] = _finish_sampled(plans[i], sim)
-    for ff, idx in groups.items():
+    for (ff, model, z), idx in groups.items():
         t_end = max(plans[i].t_end for i in idx)
         sims = simulate_batch([plans[i].plant for i in idx], [plans[i].jref for i in idx], t_end, feedforward=ff,
-                              dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol)
+                              dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol, model=model, z=z)
         for i, sim in zip(idx, sims):
             results[i] = _finish_servo(plans[i], sim, rtol, atol)
     return results
@@ -899,7 +949,8 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
              band_mm: float = DEFAULT_BAND_MM, branch: str = "elbow-down", frequency_scale: float = 1.0,
              preview_horizon: int = DEFAULT_PREVIEW_HORIZON, linear: bool | None = None, plant: Any = None,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, label: str | None = None,
-             observer: bool = False, settle_limit: float | None = None) -> MoveResult:
+             observer: bool = False, settle_limit: float | None = None, model: str = "flexible-joint",
+             z: float = 0.0) -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
     Parameters
@@ -951,6 +1002,10 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
         Settling band half-width [mm].
     settle_limit : float, optional
         Longest record after the reference [s] (default :data:`SETTLE_LIMIT_S`).
+    model : {"flexible-joint", "flexible-link"}
+        The plant model (:func:`plan_move`).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -965,12 +1020,12 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     plan = plan_move(robot, ref, shaper=shaper, n_modes=n_modes, controller=controller, feedforward=feedforward,
                      settle_window=settle_window, band_mm=band_mm, branch=branch, frequency_scale=frequency_scale,
                      preview_horizon=preview_horizon, linear=linear, plant=plant, label=label, observer=observer,
-                     settle_limit=settle_limit)
+                     settle_limit=settle_limit, model=model, z=z)
     if not plan.batchable:
         return run_moves([plan], rtol, atol)[0]
     for attempt in range(MAX_EXTENSIONS + 1):
         sim = simulate(plan.plant, plan.jref, plan.t_end, feedforward=feedforward, dt_out=plan.dt, rtol=rtol,
-                       atol=atol)
+                       atol=atol, model=plan.model, z=plan.z)
         result, nxt = _finish_servo(plan, sim, rtol, atol)
         if nxt is None or attempt == MAX_EXTENSIONS:
             return result

@@ -67,6 +67,7 @@ __all__ = [
     "ServoSimulation",
     "linearised_servo_system",
     "servo_off",
+    "reference_input",
     "servo_forcing",
     "feedforward_torque",
     "simulate",
@@ -249,6 +250,44 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     return flexible_joint_4dof_system(robot, ModelOptions(q1=float(q1), q2=float(q2)))
 
 
+def reference_input(robot: Any, system: LinearSystem) -> np.ndarray:
+    """State-space input of the position reference q_ref [rad] on :func:`linearised_servo_system`'s closed loop.
+
+    x' = A x + (this) q_ref for a constant reference (q_ref' = 0): the servo's kp on the motor rows
+    (ideal current loop) or on the current-loop torques (w_c kp), and kp/kd on the integrators.
+
+    Parameters
+    ----------
+    robot : Scara
+        Its drives (the system's servo).
+    system : LinearSystem
+        From :func:`linearised_servo_system` (motor coordinates third and fourth).
+
+    Returns
+    -------
+    ndarray, shape (2n + r, 2)
+        [1/s^2 per rad] on the rate rows, [1/s] on the integrators, [N m/(s rad)] on the torques.
+    """
+    a, b = system.state_space()
+    d = robot.drives
+    n = system.n
+    force = np.zeros((n, 2))
+    ss = system.servo_states
+    cl = d.current_loop_bandwidth is not None
+    if not cl:
+        force[2, 0], force[3, 1] = d.kp
+    out = b @ force
+    if ss is not None:
+        i = 2 * n
+        if d.velocity_integral_time is not None:
+            out[i, 0], out[i + 1, 1] = d.position_loop_gain
+            i += 2
+        if cl:
+            out[i, 0] = d.current_loop_bandwidth[0] * d.kp[0]
+            out[i + 1, 1] = d.current_loop_bandwidth[1] * d.kp[1]
+    return out
+
+
 def servo_off(robot: Any) -> Any:
     """The robot with its servo switched off: kp = kd = 0, no integrator, an ideal current loop.
 
@@ -361,6 +400,9 @@ class ServoSimulation:
         [rad], current-loop torques [N m] (zero columns for a PD servo on rigid links).
     tool_deflection : ndarray, shape (n, 2)
         Tool-point displacement by the bending of links and quill [m], included in ``x``, ``y``.
+    n_bending : int
+        Bending coordinates nf of a flexible-link plant (the first nf columns of ``extra``, then
+        their rates).
     """
 
     t: np.ndarray
@@ -380,6 +422,7 @@ class ServoSimulation:
     atol: float
     extra: np.ndarray | None = None
     tool_deflection: np.ndarray | None = None
+    n_bending: int = 0
 
     def to_dict(self) -> dict:
         """JSON-ready histories with unit-suffixed keys."""
@@ -482,9 +525,10 @@ def check_plant_model(model: str) -> str:
 def flexible_plant_model(robot: Any, z: float = 0.0) -> Any:
     """The reduced flexible-link model a time simulation of ``robot`` uses (one per robot and quill position).
 
-    :func:`scaralab.models.flexible_link.pose_model` of the ``flexible-link-4dof`` model: one converged
-    mesh and one Craig–Bampton reduction for every pose (converged at q2 = 0, 90 and 180 deg), the
-    same model :func:`linearised_servo_system` gives with ``model="flexible-link"``.
+    :func:`scaralab.models.flexible_link.time_model`: the ``flexible-link-4dof`` pose model (one converged
+    mesh and one Craig–Bampton reduction for every pose, converged at q2 = 0, 90 and 180 deg) truncated
+    to the few bending modes that keep its lowest frequencies within 1e-3; the same model
+    :func:`linearised_servo_system` gives with ``model="flexible-link"``.
 
     Parameters
     ----------
@@ -498,9 +542,9 @@ def flexible_plant_model(robot: Any, z: float = 0.0) -> Any:
     FlexibleArmModel
         Coordinates (q1_link, q2_link, q1_motor, q2_motor, beam coordinates...).
     """
-    from scaralab.models.flexible_link import pose_model
+    from scaralab.models.flexible_link import time_model
 
-    return pose_model(robot, "flexible-link-4dof", float(z))[0]
+    return time_model(robot, float(z))[0]
 
 
 class ArmPlant:
@@ -1094,7 +1138,7 @@ def _histories(plant: ArmPlant, robot: Any, b: int, sol: Any, table: ReferenceTa
         t=sol.t, q=q, dq=dq, theta=theta, dtheta=dtheta, q_ref=refs[:, 0:2], tau=tau, x=x + bend[:, 0],
         y=yy + bend[:, 1], work=extra[0] if energy else None, dissipated=extra[1] if energy else None,
         nfev=int(sol.nfev), feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol,
-        extra=y[:, 8:], tool_deflection=bend)
+        extra=y[:, 8:], tool_deflection=bend, n_bending=plant.nf)
 
 
 def _rest_state(rows0: np.ndarray) -> np.ndarray:

@@ -48,6 +48,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -524,7 +525,8 @@ def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float
     q_end = jref.q[-1]
     system = linearised_servo_system(robot, float(q_end[0]), float(q_end[1]))
     a, bq = system.state_space()
-    ad, bd = discretise(a, bq, dt)
+    ns = a.shape[0]  # 8, plus the servo's integrator and current-loop states
+    ad, bd = discretise(a, np.eye(ns), dt)
     n = int(round((t_end - jref.t[0]) / dt)) + 1
     t = jref.t[0] + dt * np.arange(n)
     qr, dqr, ddqr = _resample(jref, t)
@@ -535,23 +537,42 @@ def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float
         ff = binert * ddqr
     else:
         ff = np.zeros_like(ddqr)
-    kp, kd = np.asarray(robot.drives.kp), np.asarray(robot.drives.kd)
+    d = robot.drives
+    kp, kd = np.asarray(d.kp), np.asarray(d.kd)
     u_servo = kp * (qr - q_end) + kd * dqr + ff
-    forcing = np.hstack([np.zeros_like(u_servo), u_servo])
-    x = np.zeros(8)
+    # the reference's input to the closed loop (flexible_joint.servo_states): the servo force on the motor
+    # rows (or, with a current loop, on its torque states), the velocity command on the integrators
+    extra = []
+    if d.velocity_integral_time is not None:
+        extra.append(np.asarray(d.position_loop_gain) * (qr - q_end) + dqr)
+    if d.current_loop_bandwidth is not None:
+        extra.append(np.asarray(d.current_loop_bandwidth) * u_servo)
+        forcing = np.zeros((n, 4))
+    else:
+        forcing = np.hstack([np.zeros_like(u_servo), u_servo])
+    g = forcing @ bq.T
+    if extra:
+        g[:, 8:] = np.hstack(extra)
+    x = np.zeros(ns)
     x[:2] = qr[0] - q_end
     x[2:4] = qr[0] - q_end
-    xs = np.empty((n, 8))
+    if d.current_loop_bandwidth is not None:
+        x[-2:] = u_servo[0]
+    xs = np.empty((n, ns))
     for i in range(n):
         xs[i] = x
-        x = ad @ x + bd @ forcing[i]
-    tau = u_servo - kp * xs[:, 2:4] - kd * xs[:, 6:8]
+        x = ad @ x + bd @ g[i]
+    if d.current_loop_bandwidth is not None:
+        tau = xs[:, -2:]
+    else:
+        z = xs[:, 8:10] if d.velocity_integral_time is not None else 0.0
+        tau = u_servo - kp * xs[:, 2:4] - kd * xs[:, 6:8] + np.asarray(d.velocity_integral_gain) * z
     r = (qr - q_end) @ system.tip_matrix[:, :2].T
     err = np.linalg.norm(xs[:, 0:4] @ system.tip_matrix.T - r, axis=1)
     q = q_end + xs[:, 0:2]
     return PreviewSimulation(t, q, q_end + xs[:, 2:4], tau, err,
                              f"PD servo + {feedforward} feedforward (linear model)", state=xs, closed_loop=a,
-                             closed_loop_output=np.hstack([system.tip_matrix, np.zeros((2, 4))]), dt=None,
+                             closed_loop_output=np.hstack([system.tip_matrix, np.zeros((2, ns - 4))]), dt=None,
                              angle_resolution=_roundoff(q, q_end))
 
 
@@ -623,7 +644,10 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
         if not lam * design.dt / substeps <= RK4_STABLE_STEP:
             raise ConfigError(f"joints, drives: the arm's fastest pole {lam:.3g} rad/s is too fast for the sampled-data "
                               f"loop's RK4 step of {design.dt / substeps:g} s (|h lambda| must be <= {RK4_STABLE_STEP:g})")
-    arm = ArmPlant(list(plants))
+    # the sampled-data LQ law replaces the servo (no velocity integrator runs); the current loop is taken
+    # as ideal here: the preview gains are designed on the motors-free plant without its lag
+    arm = ArmPlant([dataclasses.replace(p, drives=dataclasses.replace(p.drives, velocity_integral_time=None,
+                                                                      current_loop_bandwidth=None)) for p in plants])
     n = int(round((t_end - jref.t[0]) / design.dt)) + 1
     t = jref.t[0] + design.dt * np.arange(n)
     qr, dqr, _ = _resample(jref, t)

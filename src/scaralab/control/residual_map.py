@@ -297,7 +297,8 @@ class ResidualMap:
 
 def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: float = 0.5, window: float = 1.0,
                  band_mm: float = 0.02, branches: tuple[str, ...] = BRANCHES, step: float | None = None,
-                 methods: tuple[str, ...] = METHODS, on_progress: Any = None) -> ResidualMap:
+                 methods: tuple[str, ...] = METHODS, on_progress: Any = None, model: str = "flexible-joint",
+                 z: float = 0.0) -> ResidualMap:
     """Simulate every method on the move ending at each grid point (module docstring).
 
     Parameters
@@ -320,12 +321,21 @@ def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: floa
         Subset of :data:`METHODS`.
     on_progress : callable, optional
         Called with a short text before each stage.
+    model : {"flexible-joint", "flexible-link"}
+        The plant simulated (:class:`~scaralab.control.plant.ArmPlant`); the methods' shapers always
+        follow the flexible-joint mode table (the controller's model), so a flexible-link plant shows
+        what the bending links and quill leave of their suppression.
+    z : float
+        Quill position [m] of the flexible-link model (free length -z).
 
     Returns
     -------
     ResidualMap
     """
+    from scaralab.control.plant import check_plant_model
     from scaralab.control.scheduling import _check_kind
+
+    check_plant_model(model)
 
     _check_kind(kind)
     for m in methods:
@@ -339,12 +349,12 @@ def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: floa
     say("moves")
     moves = map_moves(robot, grid, duration, branches)
     return evaluate_moves(robot, moves, kind=kind, duration=duration, window=window, band_mm=band_mm, step=step,
-                          methods=methods, on_progress=on_progress)
+                          methods=methods, on_progress=on_progress, model=model, z=z)
 
 
 def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: float = 0.5, window: float = 1.0,
                    band_mm: float = 0.02, step: float | None = None, methods: tuple[str, ...] = METHODS,
-                   on_progress: Any = None) -> ResidualMap:
+                   on_progress: Any = None, model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
     """Every method on the given moves, simulated together (the engine of :func:`residual_map`).
 
     Parameters
@@ -353,6 +363,10 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
     moves : list of MapMove
     kind, duration, window, band_mm, step, methods, on_progress
         As :func:`residual_map` (``duration`` [s] is recorded only).
+    model : {"flexible-joint", "flexible-link"}
+        The plant simulated.
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -385,13 +399,15 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
     t_end = max(ends) + window
     say(f"simulating {len(jrefs)} moves")
     h = DEFAULT_BATCH_STEP_S if step is None else float(step)
-    run = simulate_moves(robot, jrefs, t_end, step=h)
+    run = simulate_moves(robot, jrefs, t_end, step=h, model=model, z=z)
     targets = np.array([mv.ref.target for mv in moves for _ in methods])
     resid = residual_amplitudes(robot, run, targets, ends, window)
     say("resolution")
-    res_m = batch_resolution(robot, jrefs, t_end, run)
+    res_m = batch_resolution(robot, jrefs, t_end, run, model=model, z=z)
     # settling: the last sample outside the band, proved by the modal envelope at the record's end
     x, y = forward(robot, run.q[..., 0], run.q[..., 1])
+    if run.tool_deflection is not None:
+        x, y = x + run.tool_deflection[..., 0], y + run.tool_deflection[..., 1]
     dev = np.hypot(x - targets[None, :, 0], y - targets[None, :, 1])
     settle = np.full(len(jrefs), math.nan)
     level = 1e-3 * band_mm - res_m
@@ -400,13 +416,16 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
         q_end = jr.q[-1]
         key = round(float(abs(q_end[1])), 6)
         if key not in tail:
-            system = linearised_servo_system(robot, 0.0, float(q_end[1]))
+            system = linearised_servo_system(robot, 0.0, float(q_end[1]), model=model, z=z)
             a, _ = system.state_space()
-            tail[key] = (a, np.hstack([system.tip_matrix, np.zeros((2, 4))]))
+            tail[key] = (a, np.hstack([system.tip_matrix, np.zeros((2, a.shape[0] - system.n))]))
         a, c = tail[key]
         st = run.state[-1, b]
-        # the tip matrix at q1 = 0: a rotation of the deviation, whose norm it does not change
-        state = np.hstack([st[0:2] - q_end, st[2:4] - q_end, st[4:6], st[6:8]])
+        nf = run.n_bending
+        # the tip matrix at q1 = 0: a rotation of the deviation, whose norm it does not change; the state in
+        # the linear model's order (q, θm, η, q', θm', η', servo states)
+        state = np.hstack([st[0:2] - q_end, st[2:4] - q_end, st[8:8 + nf], st[4:6], st[6:8], st[8 + nf:8 + 2 * nf],
+                           st[8 + 2 * nf:]])
         coef, rate = _settle.modal_envelope(a, c, state)
         if not (level > 0 and _settle.time_to_envelope(coef, rate, level) == 0.0):
             continue
@@ -422,7 +441,11 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
         residual_mm=1e3 * resid.reshape(npnt, nm).T, settling_s=settle.reshape(npnt, nm).T,
         delay_s=np.array(delays).reshape(npnt, nm).T, resolution_mm=1e3 * res_m, kind=kind, window_s=float(window),
         band_mm=float(band_mm), duration_s=float(duration),
-        model=f"nonlinear flexible-joint, PD servo + rigid feedforward, batched RK4 (h = {1e3 * h:g} ms)")
+        model=(f"nonlinear {model}" + (" (reduced bending links and quill; shapers on the flexible-joint "
+                                       "modes)" if model == "flexible-link" else "")
+               + ", PD servo" + (" with PI velocity loop" if robot.drives.velocity_integral_time is not None else "")
+               + (" and current loop" if robot.drives.current_loop_bandwidth is not None else "")
+               + f" + rigid feedforward, batched RK4 (h = {1e3 * h:g} ms)"))
 
 
 def long_moves(robot: Any, duration: float = 1.0, branch: str = "elbow-down") -> list[MapMove]:
@@ -471,7 +494,8 @@ def long_moves(robot: Any, duration: float = 1.0, branch: str = "elbow-down") ->
 
 
 def schedule_comparison(robot: Any, *, kind: str = "zvd", duration: float = 1.0, window: float = 1.0,
-                        band_mm: float = 0.02, branch: str = "elbow-down", on_progress: Any = None) -> ResidualMap:
+                        band_mm: float = 0.02, branch: str = "elbow-down", on_progress: Any = None,
+                        model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
     """Every method on the standard cycle and on the long moves of :func:`long_moves`.
 
     Parameters
@@ -488,10 +512,15 @@ def schedule_comparison(robot: Any, *, kind: str = "zvd", duration: float = 1.0,
     branch : str
     on_progress : callable, optional
 
+    model : {"flexible-joint", "flexible-link"}
+        The plant simulated (:func:`residual_map`).
+    z : float
+        Quill position [m] of the flexible-link model.
+
     Returns
     -------
     ResidualMap
         One column per move (the standard cycle first when reachable).
     """
     return evaluate_moves(robot, long_moves(robot, duration, branch), kind=kind, duration=duration, window=window,
-                          band_mm=band_mm, on_progress=on_progress)
+                          band_mm=band_mm, on_progress=on_progress, model=model, z=z)

@@ -127,10 +127,10 @@ def dominant_mode_at(robot: Any, q2: float) -> tuple[float, float]:
     ConfigError
         No underdamped mode at this pose.
     """
-    from scaralab.control.plant import linearised_servo_system
+    from scaralab.control.plant import linearised_servo_system, reference_input
 
     system = linearised_servo_system(robot, 0.0, float(q2))
-    inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
+    inp = reference_input(robot, system)
     modes = closed_loop_modes(system, inp)
     if not modes:
         raise ConfigError("shaper: the servo-driven arm has no underdamped mode at this pose (nothing to shape)")
@@ -270,13 +270,13 @@ def mode_table(robot: Any, n: int = 121, modes: int | None = None) -> ModeTable:
     ConfigError
         No underdamped mode, or fewer than ``modes`` at some pose.
     """
-    from scaralab.control.plant import linearised_servo_system
+    from scaralab.control.plant import linearised_servo_system, reference_input
 
     if n < 4:
         raise ConfigError(f"n: the mode table needs at least 4 points (got {n})")
     q2 = np.linspace(Q2_MARGIN, math.pi - Q2_MARGIN, int(n))
-    inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
-    rows = [closed_loop_modes(linearised_servo_system(robot, 0.0, float(v)), inp) for v in q2]
+    systems = [linearised_servo_system(robot, 0.0, float(v)) for v in q2]
+    rows = [closed_loop_modes(s, reference_input(robot, s)) for s in systems]
     have = min(len(r) for r in rows)
     # a mode branch is followed only while it is continuous: a mode that turns overdamped (and drops out of the
     # list) or reorders makes the j-th entry jump between neighbouring nodes

@@ -875,9 +875,11 @@ def closed_loop_modes(system: Any, input_matrix: Any = None) -> list[Mode]:
     system : LinearSystem
         M, C, K (n, n) and ``tip_matrix`` (2, n) [m per coordinate unit]; without
         a tip matrix the coordinates themselves are the output.
-    input_matrix : array_like, shape (n, m), optional
+    input_matrix : array_like, shape (n, m) or (2n + r, m), optional
         Maps the inputs to generalized forces (default: the generalized forces
-        themselves, m = n).
+        themselves, m = n); a matrix with as many rows as the state space is the state input
+        itself (:func:`scaralab.control.plant.reference_input`: a servo with integrator or current-loop
+        states).
 
     Returns
     -------
@@ -888,9 +890,10 @@ def closed_loop_modes(system: Any, input_matrix: Any = None) -> list[Mode]:
     n = system.n
     lam, vr = np.linalg.eig(a)
     vl = np.linalg.inv(vr)
-    bin_ = b if input_matrix is None else b @ np.asarray(input_matrix, dtype=float)
+    inp = None if input_matrix is None else np.asarray(input_matrix, dtype=float)
+    bin_ = b if inp is None else (inp if inp.shape[0] == a.shape[0] and inp.shape[0] != n else b @ inp)
     tip = system.tip_matrix if system.tip_matrix is not None else np.eye(n)
-    c = np.hstack([tip, np.zeros_like(tip)])
+    c = np.hstack([tip, np.zeros((tip.shape[0], a.shape[0] - n))])
     modes = []
     # rigid-body modes (a free motor, kp = 0: a double eigenvalue 0 that eig may split into a tiny
     # complex pair) are not vibration modes: a shaper "designed" on them would last for years
@@ -906,7 +909,7 @@ def closed_loop_modes(system: Any, input_matrix: Any = None) -> list[Mode]:
 
 
 def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: int = 1,
-                  frequency_scale: float = 1.0) -> Shaper:
+                  frequency_scale: float = 1.0, model: str = "flexible-joint", z: float = 0.0) -> Shaper:
     """Shaper of type ``kind`` for the dominant mode(s) of the servo-driven arm at pose (q1, q2).
 
     The modes are those of :func:`closed_loop_modes` on
@@ -928,6 +931,10 @@ def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: 
         Number of modes shaped, >= 1.
     frequency_scale : float
         Factor on the design frequencies [-].
+    model : {"flexible-joint", "flexible-link"}
+        The plant model the modes come from (:data:`scaralab.control.plant.PLANT_MODELS`).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -939,14 +946,14 @@ def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: 
     ConfigError
         ``n_modes`` < 1, an unknown ``kind``, or no underdamped mode at the pose.
     """
-    from scaralab.control.plant import linearised_servo_system
+    from scaralab.control.plant import linearised_servo_system, reference_input
 
     if kind == "none":
         return Shaper.identity()
     if n_modes < 1:
         raise ConfigError(f"n_modes: must be >= 1 (got {n_modes})")
-    system = linearised_servo_system(robot, q1, q2)
-    inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
+    system = linearised_servo_system(robot, q1, q2, model=model, z=z)
+    inp = reference_input(robot, system)
     modes = sorted(closed_loop_modes(system, inp), key=lambda m: -m.participation)[:n_modes]
     if not modes:
         raise ConfigError("shaper: the servo-driven arm has no underdamped mode at this pose (nothing to shape)")

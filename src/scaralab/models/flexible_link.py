@@ -138,6 +138,9 @@ __all__ = [
     "flexible_link_modes",
     "ReductionStudy",
     "reduction_convergence",
+    "TIME_MODEL_TOL",
+    "project_bending",
+    "time_model",
 ]
 
 FLEXIBLE_LINK_MODELS = ("flexible-link", "flexible-link-4dof")
@@ -1370,3 +1373,115 @@ def reduction_convergence(robot: Any, model: str = "flexible-link", q2: float = 
     modes = np.asarray(modes, dtype=int)
     out = np.array([_frequencies_hz(arm.reduce(int(r)), q2)[:nc] for r in modes])
     return ReductionStudy(modes, out, full, float(q2))
+
+
+#: the lowest N frequencies of the time-simulation model are kept within this of the reduced model's
+TIME_MODEL_TOL = 1e-2
+
+
+def project_bending(arm: FlexibleArmModel, basis: np.ndarray, q2_ref: float = 0.5 * math.pi) -> FlexibleArmModel:
+    """The model with its bending coordinates b replaced by b = Ψ p (Ψ: the columns of ``basis``), joints kept.
+
+    The columns are first made the Ritz modes of the bending block with the joints held, (Ψᵀ K_bb Ψ,
+    Ψᵀ M_bb(q2_ref) Ψ), each scaled to a unit largest tool-point deflection (the coordinates in m).  The
+    basis is body-fixed and pose-independent, so M(q2), K, the tip rows and the servo states transform
+    once (a Rayleigh–Ritz reduction: frequencies from above).
+
+    Parameters
+    ----------
+    arm : FlexibleArmModel
+        A reduced (Craig–Bampton) or full model.
+    basis : ndarray, shape (n - n_joint, r)
+        Independent bending vectors.
+    q2_ref : float
+        Elbow angle [rad] of the mass matrix of the Ritz step.
+
+    Returns
+    -------
+    FlexibleArmModel
+        Coordinates: the joint ones, then ``bend1``, ``bend2``, ... [m].
+    """
+    from scipy.linalg import block_diag, eigh
+
+    nj = arm.n_joint
+    psi = np.asarray(basis, dtype=float)
+    r = psi.shape[1]
+    kb = psi.T @ arm.stiffness_matrix[nj:, nj:] @ psi
+    mb = psi.T @ arm.mass_matrix(q2_ref)[nj:, nj:] @ psi
+    _, w = eigh(0.5 * (kb + kb.T), 0.5 * (mb + mb.T))
+    phi = psi @ w
+    tipdef = np.abs(_Rows(arm.tip_rows[..., nj:]).at(q2_ref) @ phi).max(axis=0)
+    phi = phi / np.where(tipdef > 1e-12 * np.abs(phi).max(axis=0), tipdef, np.abs(phi).max(axis=0))
+    t = block_diag(np.eye(nj), phi)
+
+    def tt(a: np.ndarray) -> np.ndarray:
+        return t.T @ a @ t
+
+    drawing = {nm: {"x": d["x"], "axial": d["axial"] @ t, "transverse": d["transverse"] @ t}
+               for nm, d in arm.drawing.items()}
+    names = tuple(arm.dof_names[:nj]) + tuple(f"bend{j + 1}" for j in range(r))
+    units = tuple(arm.dof_units[:nj]) + ("m",) * r
+    return replace(arm, dof_names=names, dof_units=units, mass_parts=np.stack([tt(a) for a in arm.mass_parts]),
+                   stiffness_matrix=tt(arm.stiffness_matrix), damping_matrix=tt(arm.damping_matrix),
+                   stiffness_parts={k: tt(v) for k, v in arm.stiffness_parts.items()},
+                   tip_rows=arm.tip_rows @ t, joint_torque_matrix=t.T @ arm.joint_torque_matrix, drawing=drawing,
+                   _cb_basis={}, servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t))
+
+
+@functools.lru_cache(maxsize=16)
+def time_model(robot: Any, z: float = 0.0) -> tuple[FlexibleArmModel, int, float]:
+    """The flexible-link model of the time simulations: :func:`pose_model` (``flexible-link-4dof``) with its
+    bending coordinates reduced to the few vectors the lowest modes need.
+
+    The rule: the bending parts of the lowest N modes (N = joint and motor coordinates + 1 per bending
+    direction, the converged ones) of the Craig–Bampton model at its reference elbow angles (0, 90,
+    180 deg within the limits) are the candidate vectors; their r leading singular vectors (r = 1, 2,
+    ...) are the basis of :func:`project_bending`, and the first r whose lowest N frequencies at
+    those angles are within :data:`TIME_MODEL_TOL` (1 %) of the Craig–Bampton model's is kept (the
+    joint and servo modes come out far closer, 1e-4 and better; the bending-dominated ones carry the
+    error).  A few vectors instead of the mesh's interface and high modes keep the fastest pole, and
+    so the explicit step of the servo simulation, near the bending modes that matter.  Cached per
+    (robot, z).
+
+    Parameters
+    ----------
+    robot : Scara
+        With ``bending_stiffness`` [N m^2] on the links and quill that bend.
+    z : float
+        Quill position [m] (free length -z).
+
+    Returns
+    -------
+    arm : FlexibleArmModel
+        Coordinates (q1_link, q2_link, q1_motor, q2_motor, bend1, ...) (the reduced model itself if no
+        beam bends).
+    vectors : int
+        Bending vectors kept.
+    error : float
+        Largest relative change of the lowest N frequencies against the Craig–Bampton model.
+    """
+    from scipy.linalg import eigh
+
+    arm, _ = pose_model(robot, "flexible-link-4dof", float(z))
+    nj = arm.n_joint
+    nb = arm.n - nj
+    if nb == 0:
+        return arm, 0, 0.0
+    lo, hi = robot.limits.q2
+    q2 = np.array([q for q in _REFERENCE_Q2 if lo <= q <= hi] or [0.5 * (lo + hi)])
+    nc = arm.n_check
+    ref = _frequencies_hz(arm, q2)[..., :nc]
+    vecs = []
+    for q in q2:
+        _, v = eigh(arm.stiffness_matrix, arm.mass_matrix(q), subset_by_index=[0, min(nc, arm.n) - 1])
+        vecs.append(v[nj:])
+    v = np.hstack(vecs)
+    norms = np.linalg.norm(v, axis=0)
+    u, sv, _ = np.linalg.svd(v[:, norms > 0] / norms[norms > 0], full_matrices=False)
+    rank = int(np.sum(sv > 1e-10 * sv[0]))
+    for r in range(1, rank + 1):
+        red = project_bending(arm, u[:, :r])
+        err = _relative_change(_frequencies_hz(red, q2)[..., :nc], ref) if red.n >= nc else math.inf
+        if err < TIME_MODEL_TOL or r == rank:
+            return red, r, float(err)
+    raise AssertionError("unreachable")
