@@ -965,6 +965,7 @@ DEFAULTED_FIELDS: tuple[str, ...] = (
     "link2.mass", "link2.length", "link2.com", "link2.inertia",
     "joints.stiffness", "joints.damping",
     "drives.rotor_inertia", "drives.gear_ratio", "drives.kp", "drives.kd", "drives.motor", "drives.reducer",
+    "drives.velocity_integral_time",
 )
 
 
@@ -984,6 +985,8 @@ def _missing_fields(data: dict[str, Any]) -> tuple[str, ...]:
         if table == "drives":  # the sizing rule's gaps (models.drive_sizing)
             if key in ("kp", "kd"):
                 present = "servo gains" not in missing_drives or key in drives
+            elif key == "velocity_integral_time":  # the rule's integrator comes with the rule's gains only
+                present = not ("servo gains" in missing_drives and "kp" not in drives and "kd" not in drives)
             else:
                 present = key not in missing_drives
         elif path == "joints.stiffness" and reducer_stiffness:
@@ -1107,6 +1110,7 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
 DEFAULTED_UNITS: dict[str, str] = {
     "mass": "kg", "length": "m", "com": "m", "inertia": "kg m^2", "stiffness": "N m/rad",
     "damping": "N m s/rad", "rotor_inertia": "kg m^2", "gear_ratio": "", "kp": "N m/rad", "kd": "N m s/rad",
+    "velocity_integral_time": "s",
 }
 
 

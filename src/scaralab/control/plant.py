@@ -626,6 +626,8 @@ class ArmPlant:
         cl = [r.drives.current_loop_bandwidth for r in robots]
         self.current_loop = any(w is not None for w in cl)
         self.wc = np.array([w if w is not None else inf for w in cl], dtype=float).reshape(self.n, 2)
+        #: conditional integration (the anti-windup rule); False only to show what it prevents (tests)
+        self.anti_windup = True
         # flexible links: the reduced model's link-side mass parts, bending stiffness and tool-point rows
         self.nf = 0
         if model == "flexible-link":
@@ -780,6 +782,8 @@ class ArmPlant:
             tau = np.where(over, self.kd * ev + self.ki * st[..., self.i_z:self.i_z + 2] + ref[..., 4:6], tau)
         u = np.clip(tau, -self.tau_max, self.tau_max)
         # conditional integration: hold the integrator while the command saturates in e_v's direction
+        if not self.anti_windup:
+            return u, ev
         zdot = np.where((u != tau) & (ev * tau > 0), 0.0, ev)
         return u, zdot
 

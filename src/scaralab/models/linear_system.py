@@ -314,7 +314,7 @@ class LinearSystem:
         wl = np.maximum(w, 1e-9)
         lag = 1j * wl * np.eye(ss.r) - ss.state_matrix
         rhs = ss.position_rows + 1j * wl * ss.rate_rows
-        return z + ss.coupling @ np.linalg.solve(np.broadcast_to(lag, w.shape[:-2] + lag.shape), rhs)
+        return z + ss.coupling @ np.linalg.solve(lag, rhs)
 
     def to_dict(self) -> dict:
         """JSON-ready matrices (the unit in each key, for angle coordinates) with the coordinate names and units."""
