@@ -643,6 +643,7 @@ class ArmPlant:
             bend = [sum(v for nm, v in f.stiffness_parts.items() if nm.endswith("bending")) for f in flex]
             self.k_bend = np.array([kb[np.ix_(keep, keep)] for kb in bend])  # (B, nx, nx)
             self.tip_parts = np.array([f.tip_rows[..., 4:] for f in flex])  # (B, 3, 2, nf)
+            self.c_bend = np.array([f.damping_matrix[4:, 4:] for f in flex])  # (B, nf, nf) structural damping
         self.i_eta = 8
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
@@ -867,6 +868,7 @@ class ArmPlant:
         dm = np.einsum("...k,...kij->...ij", dw, self.m_parts)
         dmv = np.einsum("...ij,...j->...i", dm, v)
         rhs = -np.einsum("...ij,...j->...i", self.k_bend, x) - st[..., 5:6] * dmv
+        rhs[..., 2:] -= np.einsum("...ij,...j->...i", self.c_bend, v[..., 2:])
         rhs[..., 1] += 0.5 * np.einsum("...i,...i->...", v, dmv)
         rhs[..., 0:2] += f
         return np.linalg.solve(m, rhs[..., None])[..., 0]
@@ -987,6 +989,7 @@ class ArmPlant:
 MAX_INTEGRATOR_STEPS = 30_000
 RK45_STABILITY_RADIUS = 3.3  # |h λ| on the negative real axis inside the Dormand-Prince stability region
 MAX_STEP_SAMPLES = 4.0  # solve_ivp max_step, in reference samples
+FLEXIBLE_BUDGET_FACTOR = 10  # right-hand-side budget of a flexible-link run, in multiples of the rigid-link one
 
 
 def fastest_pole(robot: Any, q1: float, q2: float, servo: bool = True, model: str = "flexible-joint",
@@ -1081,7 +1084,9 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
 
     nb = plant.n
     ns = plant.n_state
-    budget = 6 * MAX_INTEGRATOR_STEPS + 50
+    # undamped bending modes make the steps accuracy-limited (resolving their ringing), not stability-limited:
+    # a flexible-link plant gets FLEXIBLE_BUDGET_FACTOR times the evaluations
+    budget = 6 * MAX_INTEGRATOR_STEPS * (FLEXIBLE_BUDGET_FACTOR if plant.nf else 1) + 50
     calls = [0]
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:

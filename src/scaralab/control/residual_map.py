@@ -398,7 +398,16 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
             delays.append(s.duration)
     t_end = max(ends) + window
     say(f"simulating {len(jrefs)} moves")
-    h = DEFAULT_BATCH_STEP_S if step is None else float(step)
+    if step is not None:
+        h = float(step)
+    elif model == "flexible-link":  # the bending modes: the 1 ms step divided until h |lambda| <= 0.8 everywhere
+        from scaralab.control.batch import MAX_STEP_POLE
+        from scaralab.control.plant import fastest_pole
+
+        lam = max(fastest_pole(robot, 0.0, v, model=model, z=z) for v in (0.3, 0.5 * math.pi, 2.8))
+        h = DEFAULT_BATCH_STEP_S / max(1, math.ceil(lam * DEFAULT_BATCH_STEP_S / (0.8 * MAX_STEP_POLE)))
+    else:
+        h = DEFAULT_BATCH_STEP_S
     run = simulate_moves(robot, jrefs, t_end, step=h, model=model, z=z)
     targets = np.array([mv.ref.target for mv in moves for _ in methods])
     resid = residual_amplitudes(robot, run, targets, ends, window)

@@ -139,6 +139,7 @@ __all__ = [
     "ReductionStudy",
     "reduction_convergence",
     "TIME_MODEL_TOL",
+    "BENDING_DAMPING_RATIO",
     "project_bending",
     "time_model",
 ]
@@ -1377,6 +1378,9 @@ def reduction_convergence(robot: Any, model: str = "flexible-link", q2: float = 
 
 #: the lowest N frequencies of the time-simulation model are kept within this of the reduced model's
 TIME_MODEL_TOL = 1e-2
+#: modal damping ratio of the bending vectors of the time-simulation model (a stated default: welded, cast or
+#: box-section aluminium arms measure 0.5-2 %; undamped beams would ring for ever and no move would settle)
+BENDING_DAMPING_RATIO = 0.02
 
 
 def project_bending(arm: FlexibleArmModel, basis: np.ndarray, q2_ref: float = 0.5 * math.pi) -> FlexibleArmModel:
@@ -1440,8 +1444,10 @@ def time_model(robot: Any, z: float = 0.0) -> tuple[FlexibleArmModel, int, float
     those angles are within :data:`TIME_MODEL_TOL` (1 %) of the Craig–Bampton model's is kept (the
     joint and servo modes come out far closer, 1e-4 and better; the bending-dominated ones carry the
     error).  A few vectors instead of the mesh's interface and high modes keep the fastest pole, and
-    so the explicit step of the servo simulation, near the bending modes that matter.  Cached per
-    (robot, z).
+    so the explicit step of the servo simulation, near the bending modes that matter.  Each bending
+    vector (a Ritz mode with the joints held) gets the modal damping ratio :data:`BENDING_DAMPING_RATIO`
+    (2 %, a stated default: the linear flexible-link analyses keep the beams undamped unless a damping
+    option is given).  Cached per (robot, z).
 
     Parameters
     ----------
@@ -1483,5 +1489,9 @@ def time_model(robot: Any, z: float = 0.0) -> tuple[FlexibleArmModel, int, float
         red = project_bending(arm, u[:, :r])
         err = _relative_change(_frequencies_hz(red, q2)[..., :nc], ref) if red.n >= nc else math.inf
         if err < TIME_MODEL_TOL or r == rank:
-            return red, r, float(err)
+            mb = np.diag(red.mass_matrix(0.5 * math.pi))[nj:]
+            kb = np.diag(red.stiffness_matrix)[nj:]
+            c = red.damping_matrix.copy()
+            c[nj:, nj:] += np.diag(2.0 * BENDING_DAMPING_RATIO * np.sqrt(kb * mb))
+            return replace(red, damping_matrix=c), r, float(err)
     raise AssertionError("unreachable")
