@@ -1,0 +1,191 @@
+"""The flexible-link arm in the time simulations (issue 18): the reduced bending model through the one
+:class:`ArmPlant` equation of motion; ``move``, ``cycle-time`` and ``residual-map`` with ``--model flexible-link``."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from scaralab.cli import main
+from scaralab.control.cycle_time import cycle_time
+from scaralab.control.moves import point_to_point_reference, run_move
+from scaralab.control.plant import ArmPlant, JointReference, linearised_servo_system, simulate
+from scaralab.errors import ConfigError
+from scaralab.models.flexible_link import BENDING_DAMPING_RATIO, TIME_MODEL_TOL, pose_model, time_model
+from scaralab.robot import Scara, load_preset, robot_from_dict
+
+#: Table 1 with bending links (soft enough that the explicit simulation stays a few seconds: first bending-dominated
+#: mode about 40 Hz)
+SOFT = {"link1": {"bending_stiffness": 500.0}, "link2": {"bending_stiffness": 250.0}}
+
+
+def _soft(scale=1.0):
+    return robot_from_dict({"link1": {"bending_stiffness": 500.0 * scale},
+                            "link2": {"bending_stiffness": 250.0 * scale}})
+
+
+def _write(tmp_path, scale=1.0):
+    # Table 1 with its own (toy) drives and bending links
+    path = tmp_path / "flex.toml"
+    path.write_text(f"[link1]\nbending_stiffness = {500.0 * scale}\n[link2]\nbending_stiffness = {250.0 * scale}\n"
+                    "[drives]\nrotor_inertia = [1e-4, 5e-5]\ngear_ratio = [50, 50]\nkp = [4000.0, 2000.0]\n"
+                    "kd = [80.0, 40.0]\n")
+    return path
+
+
+def test_rigid_links_flexible_link_plant_equals_flexible_joint():
+    # no bending data: the flexible-link plant's generic Lagrangian link side (M(q2) parts, Christoffel terms)
+    # is the rigid arm's closed form, to round-off, at random states (scara-600: catalogue springs, cascade)
+    robot = load_preset("scara-600")
+    a, b = ArmPlant([robot]), ArmPlant([robot], model="flexible-link")
+    assert b.nf == 0 and b.n_state == a.n_state == 8
+    rng = np.random.default_rng(3)
+    st = rng.normal(size=(5, 8)) * [0.5, 1.0, 0.5, 1.0, 2.0, 2.0, 2.0, 2.0]
+    u = rng.normal(size=(5, 2)) * 50.0
+    a5, b5 = ArmPlant([robot] * 5), ArmPlant([robot] * 5, model="flexible-link")
+    np.testing.assert_allclose(b5.derivative(st, u), a5.derivative(st, u), rtol=1e-9, atol=1e-9)
+
+
+def test_flexible_plant_linearises_to_the_time_model():
+    # with bending: the closed-loop Jacobian of the plant at rest equals the state matrix of the flexible-link
+    # linear model (time_model, with the servo's integrator states)
+    robot = _soft()
+    assert robot.drives.velocity_integral_time is not None  # sized drives: the rule's PI velocity loop
+    plant = ArmPlant([robot], model="flexible-link")
+    assert plant.nf > 0
+    ref = np.array([0.2, 1.3, 0, 0, 0, 0.0])
+    st0 = plant.rest_state(ref)
+    h = 1e-7
+    jac = np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
+                            - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
+                           for e in np.eye(st0.size)])
+    system = linearised_servo_system(robot, 0.2, 1.3, model="flexible-link")
+    a, _ = system.state_space()
+    n = system.n
+    perm = (list(range(4)) + list(range(n, n + 4)) + list(range(4, n)) + list(range(n + 4, 2 * n))
+            + list(range(2 * n, a.shape[0])))
+    assert np.abs(jac - a[np.ix_(perm, perm)]).max() < 1e-7 * np.abs(a).max()
+
+
+def test_time_model_keeps_the_lowest_frequencies():
+    # the time model's lowest N frequencies are within TIME_MODEL_TOL of the Craig-Bampton model's at 0, 90,
+    # 180 deg (its undamped K, M), with far fewer bending coordinates
+    from scaralab.models.flexible_link import _frequencies_hz
+
+    robot = _soft()
+    cb, _ = pose_model(robot, "flexible-link-4dof")
+    tm, vectors, err = time_model(robot)
+    assert tm.n < cb.n and vectors == tm.n - 4 and err < TIME_MODEL_TOL
+    q2 = np.array([0.0, 0.5 * math.pi, math.pi])
+    nc = cb.n_check
+    f_cb, f_tm = _frequencies_hz(cb, q2)[:, :nc], _frequencies_hz(tm, q2)[:, :nc]
+    assert np.abs(f_tm / f_cb - 1).max() < TIME_MODEL_TOL
+    assert np.abs(f_tm[:, :4] / f_cb[:, :4] - 1).max() < 1e-3  # the joint and servo modes closer still
+
+
+def test_undamped_free_vibration_conserves_energy():
+    # servo off, joint dampers and the bending damping removed: the energy of the flexible plant (links,
+    # bending, rotors, springs) is constant over a free vibration with large rotations, to 1e-6 relative
+    robot = _soft().replace_path("joints.damping", (0.0, 0.0))
+    plant = ArmPlant([robot], servo=False, model="flexible-link")
+    plant.c_bend = np.zeros_like(plant.c_bend)
+    nf = plant.nf
+    st = np.zeros(plant.n_state)
+    st[:8] = [0.2, 1.4, 0.25, 1.35, 2.0, -1.5, 1.0, 0.5]
+    st[8:8 + nf] = 1e-3
+    from scipy.integrate import solve_ivp
+
+    sol = solve_ivp(lambda t, y: plant.derivative(y[None], np.zeros((1, 2)))[0], (0, 0.3), st, rtol=1e-11,
+                    atol=1e-13, t_eval=np.linspace(0, 0.3, 31), method="DOP853")
+    e = plant.energy(sol.y.T[:, None, :])[:, 0]
+    assert e[0] > 1.0
+    assert np.abs(e - e[0]).max() < 1e-6 * e[0]
+    bend = 0.5 * np.einsum("ni,ij,nj->n", sol.y.T[:, 8:8 + nf], plant.k_bend[0][2:, 2:], sol.y.T[:, 8:8 + nf])
+    assert bend.max() - bend.min() > 1e-4 * e[0]  # the beams exchange energy with the rotation
+
+
+def test_stiff_links_approach_the_flexible_joint_move():
+    # a short move: the tool-point histories of the flexible-link plant approach the flexible-joint ones as the
+    # links get stiffer (the deflection falls with 1/EI), and the bending adds a visible deviation when soft
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3)
+    rigid = run_move(_soft(), ref, settle_window=0.3, settle_limit=0.3)
+    diffs = []
+    for scale in (1.0, 4.0):
+        res = run_move(_soft(scale), ref, settle_window=0.3, settle_limit=0.3, model="flexible-link")
+        n = min(res.t.size, rigid.t.size)
+        diffs.append(np.hypot(res.x[:n] - rigid.x[:n], res.y[:n] - rigid.y[:n]).max())
+        assert "flexible-link" in res.model and "flexible-joint" in rigid.model
+    assert diffs[0] > 1e-5  # more than 10 um of bending at the tool
+    assert diffs[1] < 0.45 * diffs[0]  # 4x the stiffness: about a quarter of the deviation
+
+
+def test_flexible_link_cycle_time_runs_and_costs_time():
+    # one candidate of the cycle search on the bending arm: it settles, and its cycle is not shorter than the
+    # rigid-link one (the bending adds vibration to wait for); its JSON records the model
+    robot = _soft()
+    rigid = cycle_time(robot, shaper="none", grid=[1.0], refine_steps=0)
+    flex = cycle_time(robot, shaper="none", grid=[1.0], refine_steps=0, model="flexible-link")
+    assert flex.settled and rigid.settled
+    assert flex.cycle_time_s >= rigid.cycle_time_s - 1e-9
+    assert flex.to_dict()["model"] == "flexible-link"
+
+
+def test_bad_model_is_refused():
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3)
+    with pytest.raises(ConfigError, match="model"):
+        run_move(Scara.paper(), ref, model="flexible-link-4dof")
+    with pytest.raises(ConfigError, match="model"):
+        run_move(_soft(), ref, model="flexible-link", controller="preview")
+    assert BENDING_DAMPING_RATIO == pytest.approx(0.02)
+
+
+def _run(args, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(args)
+    out = capsys.readouterr()
+    return exc.value.code, out.out, out.err
+
+
+SHORT = ["--from", "0.35,0.2", "--to", "0.45,0.2", "--duration", "0.3", "--settle-window", "0.3"]
+
+
+def test_cli_preset_without_bending_data_gives_the_flexible_joint_numbers(capsys):
+    # scara-600 gives no bending_stiffness: --model flexible-link is the flexible-joint arm (the same numbers)
+    code, out_j, err = _run(["move", *SHORT, "--robot", "scara-600", "--json"], capsys)
+    assert code == 0, err
+    code, out_l, err = _run(["move", *SHORT, "--robot", "scara-600", "--model", "flexible-link", "--json"], capsys)
+    assert code == 0, err
+    a, b = json.loads(out_j), json.loads(out_l)
+    for key in ("residual_amplitude_mm", "settling_time_s", "max_tracking_error_mm"):
+        assert b[key] == pytest.approx(a[key], rel=1e-6, abs=1e-9)
+    code, out, err = _run(["cycle-time", "--shaper", "none", "--lift-m", "0", "--from", "0.35,0.2", "--to", "0.45,0.2",
+                           "--robot", "scara-600", "--model", "flexible-link", "--json"], capsys)
+    assert code == 0, err
+    c = json.loads(out)
+    c = c["methods"][0] if "methods" in c else c
+    assert c["model"] == "flexible-link" and c["settled"]
+    rigid = cycle_time(load_preset("scara-600"), shaper="none", lift_m=0.0, start=(0.35, 0.2), end=(0.45, 0.2))
+    assert c["cycle_time_s"] == pytest.approx(rigid.cycle_time_s, rel=1e-6)
+
+
+def test_cli_move_and_residual_map_with_bending_links(tmp_path, capsys):
+    path = _write(tmp_path)
+    code, out, err = _run(["move", "--config", str(path), "--from", "0.9,1.0", "--to", "1.1,1.0", "--duration", "0.3",
+                           "--settle-window", "0.3", "--model", "flexible-link", "--json"], capsys)
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["model"].startswith("nonlinear flexible-link") and data["settled"] in (True, False)
+    code, out, err = _run(["residual-map", "--config", str(path), "--moves", "long", "--duration", "0.4",
+                           "--window", "0.3", "--model", "flexible-link", "--json"], capsys)
+    assert code == 0, err
+    rmap = json.loads(out)
+    assert "flexible-link" in rmap["model"]
+    # refusals: an unknown plant model, a quill position with the flexible-joint model, both one line, exit 2
+    code, _, err = _run(["move", "--config", str(path), "--model", "pendulum"], capsys)
+    assert code == 2 and "--model" in err and len(err.strip().splitlines()) == 1
+    code, _, err = _run(["cycle-time", "--config", str(path), "--z-m", "-0.1"], capsys)
+    assert code == 2 and "--z-m" in err
