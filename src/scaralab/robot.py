@@ -72,8 +72,8 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "drives.gear_ratio": (1.0, 1e4, ""),
     "drives.kp": (0.0, 1e12, "N m/rad"),
     "drives.kd": (0.0, 1e9, "N m s/rad"),
-    "drives.velocity_integral_time": (1e-5, 1e3, "s"),
-    "drives.current_loop_bandwidth": (2.0 * math.pi * 1e-2, 2.0 * math.pi * 1e5, "rad/s"),
+    "drives.velocity_integral_time": (1e-12, 1e3, "s"),
+    "drives.current_loop_bandwidth_hz": (1e-2, 1e5, "Hz"),
 }
 
 #: Joint limits may span several turns (a wrist's [-360, 360] deg); every limit lies in
@@ -639,12 +639,16 @@ class Drives:
     current_loop_bandwidth: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        for nm in ("velocity_integral_time", "current_loop_bandwidth"):
-            v = getattr(self, nm)
-            if v is not None:
-                pair = _pair(f"drives.{nm}", v)
-                object.__setattr__(self, nm, tuple(_in_range(f"drives.{nm}[{i}]", pair[i], f"drives.{nm}")
-                                                   for i in range(2)))
+        if self.velocity_integral_time is not None:
+            pair = _pair("drives.velocity_integral_time", self.velocity_integral_time)
+            object.__setattr__(self, "velocity_integral_time", tuple(
+                _in_range(f"drives.velocity_integral_time[{i}]", pair[i], "drives.velocity_integral_time")
+                for i in range(2)))
+        if self.current_loop_bandwidth is not None:  # rad/s inside; the range is the robot file's, in Hz
+            pair = _pair("drives.current_loop_bandwidth", self.current_loop_bandwidth)
+            object.__setattr__(self, "current_loop_bandwidth", tuple(
+                2.0 * math.pi * _in_range(f"drives.current_loop_bandwidth_hz[{i}]", pair[i] / (2.0 * math.pi),
+                                          "drives.current_loop_bandwidth_hz") for i in range(2)))
         ri = _pair("drives.rotor_inertia", self.rotor_inertia)
         gr = _pair("drives.gear_ratio", self.gear_ratio)
         for i in range(2):
@@ -1079,9 +1083,9 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
                 table["stiffness"] = tuple(float(v) for v in red.tangent_stiffness(0.0))
             if nm == "drives" and "current_loop_bandwidth_hz" in table:
                 hz = _pair("drives.current_loop_bandwidth_hz", table.pop("current_loop_bandwidth_hz"))
-                for i in range(2):
-                    _positive(f"drives.current_loop_bandwidth_hz[{i}]", hz[i], "Hz")
-                table["current_loop_bandwidth"] = tuple(2.0 * math.pi * v for v in hz)
+                table["current_loop_bandwidth"] = tuple(
+                    2.0 * math.pi * _in_range(f"drives.current_loop_bandwidth_hz[{i}]", hz[i],
+                                              "drives.current_loop_bandwidth_hz") for i in range(2))
             kwargs[nm] = cls(**table)
     red = kwargs["drives"].reducer if "drives" in kwargs else None
     if "joints" not in kwargs and red is not None and red.has_stiffness:
