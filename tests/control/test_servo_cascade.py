@@ -266,3 +266,18 @@ def test_cli_modal_and_move_with_pi_and_current_loop(tmp_path, capsys):
     bad.write_text(path.read_text().replace("[0.08, 0.06]", "[0.08, -1]"))
     code, out, err = _run(["modal", "--model", "flexible-joint-4dof", "--config", str(bad)], capsys)
     assert code == 2 and "velocity_integral_time[1]" in err and len(err.strip().splitlines()) == 1
+
+
+def test_state_space_export_carries_the_servo_states():
+    # the exported closed loop (models.state_space) has the integrator and current-loop states, and its step
+    # response in q_ref matches the nonlinear simulation's small-step response (both the one closed loop)
+    from scaralab.control.plant import reference_input
+    from scaralab.models.registry import ModelOptions
+    from scaralab.models.state_space import model_state_space
+
+    arm = _with(Scara.paper(), **PI_CL)
+    ss = model_state_space(arm, "flexible-joint-4dof", ModelOptions(q1=0.2, q2=1.2), closed_loop=True)
+    assert ss.a.shape == (12, 12) and ss.states[-4:] == ("z1_velocity_integral", "z2_velocity_integral",
+                                                         "tau1_motor", "tau2_motor")
+    system = linearised_servo_system(arm, 0.2, 1.2)
+    np.testing.assert_allclose(ss.b[:, :2], reference_input(arm, system), rtol=1e-12, atol=1e-12)

@@ -283,7 +283,7 @@ def system_state_space(system: Any, model: str = "", pose: dict | None = None) -
     Returns
     -------
     StateSpaceModel
-        2n states; n (+ 2) inputs; n (+ 2) outputs.
+        2n states (+ the servo's integrator and current-loop states); n (+ 2) inputs; n (+ 2) outputs.
 
     Examples
     --------
@@ -294,20 +294,24 @@ def system_state_space(system: Any, model: str = "", pose: dict | None = None) -
     """
     a, b = system.state_space()
     n = system.n
+    r = a.shape[0] - 2 * n  # the servo's integrator and current-loop states (LinearSystem.servo_states)
     names, units = tuple(system.dof_names), tuple(system.dof_units)
     inputs, in_units = [f"Q_{nm}" for nm in names], [_FORCE_OF.get(u, f"force on {u}") for u in units]
-    c = np.hstack([np.eye(n), np.zeros((n, n))])
+    c = np.hstack([np.eye(n), np.zeros((n, n + r))])
     outputs, out_units = list(names), list(units)
     t = system.tip_matrix
     if t is not None and t.shape[0] == 2:
         b = np.hstack([b, b @ t.T])
         inputs += ["F_x", "F_y"]
         in_units += ["N", "N"]
-        c = np.vstack([c, np.hstack([t, np.zeros_like(t)])])
+        c = np.vstack([c, np.hstack([t, np.zeros((t.shape[0], n + r))])])
         outputs += ["tool_x", "tool_y"]
         out_units += ["m", "m"]
     states = names + tuple(f"{nm}_dot" for nm in names)
     state_units = units + tuple(_rate(u) for u in units)
+    if r:
+        states += system.servo_states.names
+        state_units += system.servo_states.units
     d = np.zeros((c.shape[0], b.shape[1]))
     for arr in (a, b, c, d):
         arr.setflags(write=False)
@@ -388,8 +392,18 @@ def model_state_space(robot: Any, model: str, options: Any = None, *, closed_loo
     base = system_state_space(system, model, pose)
     n = system.n
     minv = np.linalg.inv(system.mass_matrix)
-    lower = np.hstack([minv @ s.T @ kp, minv @ s.T @ kd, minv @ s.T])
-    b_servo = np.vstack([np.zeros((n, 6)), lower])
+    d_ = robot.drives
+    cl = d_.current_loop_bandwidth is not None
+    lower = np.hstack([minv @ s.T @ kp, minv @ s.T @ kd, minv @ s.T]) * (0.0 if cl else 1.0)
+    rows = [np.zeros((n, 6)), lower]
+    # the reference into the servo states (models.flexible_joint.servo_states): the velocity command into the
+    # integrators, the torque command into the current-loop lags
+    if d_.velocity_integral_time is not None:
+        rows.append(np.hstack([np.diag(d_.position_loop_gain), np.eye(2), np.zeros((2, 2))]))
+    if cl:
+        wc = np.diag(d_.current_loop_bandwidth)
+        rows.append(np.hstack([wc @ kp, wc @ kd, wc]))
+    b_servo = np.vstack(rows)
     b = np.hstack([b_servo, base.b[:, n:]])  # the tool-point force stays an input (a disturbance)
     inputs = ("q1_ref", "q2_ref", "q1_ref_dot", "q2_ref_dot", "tau1_ff", "tau2_ff") + base.inputs[n:]
     in_units = ("rad", "rad", "rad/s", "rad/s", "N m", "N m") + base.input_units[n:]
