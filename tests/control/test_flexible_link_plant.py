@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 
@@ -12,18 +11,14 @@ import pytest
 
 from scaralab.cli import main
 from scaralab.control.cycle_time import cycle_time
-from scaralab.control.moves import point_to_point_reference, run_move
-from scaralab.control.plant import ArmPlant, JointReference, linearised_servo_system, simulate
+from scaralab.control.moves import joint_reference, point_to_point_reference, run_move
+from scaralab.control.plant import ArmPlant, linearised_servo_system, simulate
 from scaralab.errors import ConfigError
 from scaralab.models.flexible_link import BENDING_DAMPING_RATIO, TIME_MODEL_TOL, pose_model, time_model
 from scaralab.robot import Scara, load_preset, robot_from_dict
 
-#: Table 1 with bending links (soft enough that the explicit simulation stays a few seconds: first bending-dominated
-#: mode about 40 Hz)
-SOFT = {"link1": {"bending_stiffness": 500.0}, "link2": {"bending_stiffness": 250.0}}
-
-
 def _soft(scale=1.0):
+    """Table 1 with bending links, soft enough that the explicit simulation stays a few seconds (sized drives)."""
     return robot_from_dict({"link1": {"bending_stiffness": 500.0 * scale},
                             "link2": {"bending_stiffness": 250.0 * scale}})
 
@@ -189,3 +184,15 @@ def test_cli_move_and_residual_map_with_bending_links(tmp_path, capsys):
     assert code == 2 and "--model" in err and len(err.strip().splitlines()) == 1
     code, _, err = _run(["cycle-time", "--config", str(path), "--z-m", "-0.1"], capsys)
     assert code == 2 and "--z-m" in err
+
+
+def test_flexible_move_reports_the_motor_speeds_and_torsions():
+    # the limit usage of a bending-arm move reads the motor speeds and joint torsions (not the bending states)
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3)
+    res = run_move(_soft(), ref, settle_window=0.3, settle_limit=0.3, model="flexible-link")
+    robot = _soft()
+    sim = simulate(robot, joint_reference(robot, ref), res.t[-1], model="flexible-link", rtol=1e-6, atol=1e-8,
+                   dt_out=1e-3)
+    n = min(sim.t.size, res.t.size)
+    np.testing.assert_allclose(res.motor_speed[:n], sim.dtheta[:n], rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(res.deflection[:n], (sim.theta - sim.q)[:n], rtol=1e-4, atol=1e-8)

@@ -778,11 +778,17 @@ def _tail_bound(plan: MovePlan, matrix: np.ndarray, output: np.ndarray, state: n
 
 def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model: str, *,
             state: np.ndarray, closed_loop: np.ndarray, output: np.ndarray, dt: float | None,
-            angle_resolution: np.ndarray, bend: np.ndarray | None = None) -> tuple[MoveResult, float | None]:
+            angle_resolution: np.ndarray, bend: np.ndarray | None = None,
+            drive: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[MoveResult, float | None]:
     """Measures of one run cut at the plan's record end, and the record length to try next (None: final).
-    ``bend`` (n, 2) [m]: the tool-point deflection of bending links and quill (added to the kinematics)."""
+    ``bend`` (n, 2) [m]: the tool-point deflection of bending links and quill (added to the kinematics);
+    ``drive``: motor speeds [rad/s] and joint torsions [rad], (n, 2) each (default: from the 8-entry state)."""
     keep = t <= plan.t_end + 1e-9
     t, q, tau, state = t[keep], q[keep], tau[keep], state[keep]
+    if drive is None:
+        speed, torsion = state[:, 6:8], state[:, 2:4] - state[:, 0:2]
+    else:
+        speed, torsion = drive[0][keep], drive[1][keep]
     x, y = forward(plan.plant, q[:, 0], q[:, 1])
     if bend is not None:
         x, y = x + bend[keep, 0], y + bend[keep, 1]
@@ -803,8 +809,8 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
         max_tracking_error_mm=m["max_tracking_error_mm"], peak_torque_nm=m["peak_torque_nm"], band_mm=plan.band_mm,
         shaper=plan.shaper, label=plan.label, controller=plan.controller, model=model,
         resolution_mm=1e3 * resolution_m, settling_checked_s=round(after, 9), settle_window_s=plan.settle_window,
-        limits=limit_usage(plan.plant, t, tau, state[:, 6:8], state[:, 2:4] - state[:, 0:2]),
-        motor_speed=state[:, 6:8], deflection=state[:, 2:4] - state[:, 0:2],
+        limits=limit_usage(plan.plant, t, tau, speed, torsion),
+        motor_speed=speed, deflection=torsion,
     )
     return result, nxt
 
@@ -861,7 +867,8 @@ def _finish_servo(plan: MovePlan, sim: Any, rtol: float, atol: float) -> tuple[M
     a, c = _pd_tail(plan)
     keep = sim.t <= plan.t_end + 1e-9
     return _finish(plan, sim.t, sim.q, sim.tau, _model_name(plan), state=state, closed_loop=a, output=c, dt=None,
-                   angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol), bend=sim.tool_deflection)
+                   angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol), bend=sim.tool_deflection,
+                   drive=(sim.dtheta, sim.theta - sim.q))
 
 
 def _finish_sampled(plan: MovePlan, sim: Any) -> tuple[MoveResult, float | None]:
