@@ -313,7 +313,8 @@ def servo_forcing(robot: Any, q_ref: Any, dq_ref: Any, tau_ff: Any = 0.0) -> np.
     """Generalized force of the servo reference on the 4-DOF model [N m], shape (..., 4).
 
     Q = (0, 0, Kp q_ref + Kd q_ref' + τ_ff): the reference enters the motor rows
-    of :func:`linearised_servo_system`.
+    of :func:`linearised_servo_system` (a P velocity loop with an ideal current loop; with an
+    integrator or a current loop the reference also drives those states: :func:`reference_input`).
 
     Parameters
     ----------
@@ -1148,11 +1149,6 @@ def _histories(plant: ArmPlant, robot: Any, b: int, sol: Any, table: ReferenceTa
         y=yy + bend[:, 1], work=extra[0] if energy else None, dissipated=extra[1] if energy else None,
         nfev=int(sol.nfev), feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol,
         extra=y[:, 8:], tool_deflection=bend, n_bending=plant.nf)
-
-
-def _rest_state(rows0: np.ndarray) -> np.ndarray:
-    """At rest on the reference: links and motors at q_ref, rates q_ref'; rows0 (..., 6) -> (..., 8)."""
-    return np.concatenate([rows0[..., 0:2], rows0[..., 0:2], rows0[..., 2:4], rows0[..., 2:4]], axis=-1)
 
 
 def simulate(robot: Any, reference: JointReference, t_end: float | None = None, *,
