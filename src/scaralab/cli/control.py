@@ -21,7 +21,7 @@ MAX_SHAPED_MODES = 4  #: --modes: the servo-driven flexible-joint arm has 4 mode
 _FLAGS = {"law": "--law", "duration": "--duration", "start": "--from", "end": "--to", "start/end": "--from/--to",
           "controller": "--controller", "settle_window": "--settle-window", "feedforward": "--feedforward",
           "band_mm": "--band-mm", "shaper": "--shaper", "horizon": "--horizon", "n_modes": "--modes",
-          "model": "--model"}
+          "model": "--model", "trajectory": "--from/--to"}
 
 
 @contextmanager
