@@ -7,7 +7,8 @@ from typing import Annotated, Any, Optional
 import typer
 
 from scaralab.outputs import strict_dumps
-from scaralab.cli.common import ConfigOption, RobotOption, JsonOption, OutOption, console, emit, finite, load, out_dir, parse_pair, progress
+from scaralab.cli.common import (ConfigOption, RobotOption, JsonOption, OutOption, PlantModelOption, PlantZOption, console,
+                                 emit, finite, load, out_dir, parse_pair, progress)
 from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,
                                      DEFAULT_PREVIEW_HORIZON, DEFAULT_SETTLE_WINDOW_S, SETTLE_LIMIT_S)
 
@@ -78,22 +79,29 @@ def register(app: typer.Typer) -> None:
         band_mm: BandOption = DEFAULT_BAND_MM,
         branch: BranchOption = "elbow-down",
         integrator: Annotated[str, typer.Option("--integrator", help="Nonlinear PD run: rk45 (adaptive, the default) or rk4 (fixed 1 ms step with a half-step resolution estimate: the integrator of residual-map and of study's settled_residual).")] = "rk45",
+        model: PlantModelOption = "flexible-joint",
+        z_m: PlantZOption = 0.0,
         config: ConfigOption = None, robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
     ) -> None:
-        """Simulate one move of the servo-driven flexible-joint arm; print its vibration measures.
+        """Simulate one move of the servo-driven arm (flexible joints; --model flexible-link: bending links and
+        quill too); print its vibration measures.
 
         Deviations below the simulation's numerical resolution (resolution_mm) print as
         "< r" (JSON: null with residual_below_resolution and residual_bound_mm).
 
         Example: scaralab move --cycle standard --shaper zvd --json
         """
+        from scaralab.cli.common import quill_z
         from scaralab.control.moves import run_move
+        from scaralab.control.plant import check_plant_model
         from scaralab.control.settling import format_bounded
         from scaralab.vibration.damping import robot_damping
 
         robot = load(config, robot_name)
+        check_plant_model(model)
+        z_m = quill_z(robot, z_m, model)
         directory = out_dir(out, figures=("move",), files=("move.csv", "move.json"))
         make, _ = _reference_factory(robot, cycle, start, end, duration)
         finite(settle_window, "--settle-window", positive=True)
@@ -105,7 +113,8 @@ def register(app: typer.Typer) -> None:
         ref = make(law)
         result = run_move(robot, ref, shaper=shaper, n_modes=modes, controller=controller,
                           feedforward=feedforward, settle_window=settle_window, band_mm=band_mm, branch=branch,
-                          preview_horizon=horizon, linear=linear, observer=observer, integrator=integrator)
+                          preview_horizon=horizon, linear=linear, observer=observer, integrator=integrator,
+                          model=model, z=z_m)
         if directory is not None:
             _write_move(result, directory)
         data = result.to_dict(histories=False)

@@ -34,8 +34,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.outputs import frozen_arrays
-from scaralab.control.plant import (FEEDFORWARDS, ArmPlant, JointReference, ReferenceTable, _reference_rows,
-                                    _rest_state, fastest_pole)
+from scaralab.control.plant import FEEDFORWARDS, ArmPlant, JointReference, ReferenceTable, _reference_rows, fastest_pole
 
 __all__ = ["DEFAULT_BATCH_STEP_S", "BatchRun", "simulate_moves", "residual_amplitudes", "batch_resolution",
            "batch_resolutions", "check_step", "record_length"]
@@ -53,18 +52,26 @@ class BatchRun:
     ----------
     t : ndarray, shape (n,)
         Output times [s].
-    state : ndarray, shape (n, B, 8)
-        (q, θm, q', θm') [rad, rad/s] per move.
+    state : ndarray, shape (n, B, S)
+        The :class:`~scaralab.control.plant.ArmPlant` state per move: (q, θm, q', θm') [rad, rad/s],
+        then the bending coordinates and rates, integrators and current-loop torques (S = 8 for a PD
+        servo on rigid links).
     step_s : float
         RK4 step [s].
     tau : ndarray, shape (n, B, 2), or None
         Servo torques [N m, link side] at the output samples (``simulate_moves(..., torques=True)``).
+    tool_deflection : ndarray, shape (n, B, 2), optional
+        Tool-point displacement by the bending of links and quill [m] (None: rigid links).
+    n_bending : int
+        Bending coordinates per move (0: rigid links).
     """
 
     t: np.ndarray
     state: np.ndarray
     step_s: float
     tau: np.ndarray | None = None
+    tool_deflection: np.ndarray | None = None
+    n_bending: int = 0
 
     @property
     def q(self) -> np.ndarray:
@@ -84,7 +91,8 @@ def _check_refs(references: list) -> tuple[float, float, int]:
 
 
 def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: str = "rigid",
-                   step: float = DEFAULT_BATCH_STEP_S, dt_out: float | None = None, torques: bool = False) -> BatchRun:
+                   step: float = DEFAULT_BATCH_STEP_S, dt_out: float | None = None, torques: bool = False,
+                   model: str = "flexible-joint", z: float = 0.0) -> BatchRun:
     """Integrate B moves of the servo-driven arm together (module docstring).
 
     Parameters
@@ -103,6 +111,10 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         Output step [s] (default: the references' sample step).
     torques : bool
         Also return the servo torques at the output samples (``BatchRun.tau``).
+    model : {"flexible-joint", "flexible-link"}
+        The plant model (:class:`~scaralab.control.plant.ArmPlant`).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -129,7 +141,7 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         raise ConfigError(f"step: must be > 0 s and divide the output step {dt_out:g} s (got {step!r})")
     if not (math.isfinite(t_end) and t_end > t0):
         raise ConfigError(f"t_end: must be > the reference start {t0:g} s (got {t_end:g})")
-    check_step(robots, references, h)
+    check_step(robots, references, h, model=model, z=z)
     rows = np.empty((n_grid, nb, 6))
     cache: dict[tuple[int, int], np.ndarray] = {}  # the rows depend on the arm too (the feedforward)
     for b, (robot, ref) in enumerate(zip(robots, references)):
@@ -153,15 +165,15 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
                 r = np.where(done[:, None], final, r)
         return r
 
-    plant = ArmPlant(robots)
+    plant = ArmPlant(robots, model=model, z=z)
     every = int(round(ratio))
     n_steps = _n_steps(t0, t_end, h, every)
-    st = _rest_state(rows[0])
-    out = np.empty((n_steps // every + 1, nb, 8))
+    st = plant.rest_state(rows[0])
+    out = np.empty((n_steps // every + 1, nb, plant.n_state))
     out[0] = st
 
     def f(tt: float, s: np.ndarray) -> np.ndarray:
-        return plant.derivative(s, plant.servo_torque(s, refs_at(tt)))
+        return plant.closed_loop(s, refs_at(tt))
 
     for k in range(n_steps):
         t = t0 + k * h
@@ -173,8 +185,11 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         if (k + 1) % every == 0:
             out[(k + 1) // every] = st
     t_out = t0 + dt_out * np.arange(out.shape[0])
-    tau = plant.servo_torque(out, np.stack([refs_at(float(tt)) for tt in t_out])) if torques else None
-    return BatchRun(t_out, out, h, tau)
+    # the torques the drives apply (the current loop's lagged torque where one is modelled)
+    tau = plant.applied_torque(out, plant.servo_torque(out, np.stack([refs_at(float(tt)) for tt in t_out]))) \
+        if torques else None
+    bend = plant.tool_deflection(out) if plant.nf else None
+    return BatchRun(t_out, out, h, tau=tau, tool_deflection=bend, n_bending=plant.nf)
 
 
 def _n_steps(t0: float, t_end: float, h: float, every: int) -> int:
@@ -204,7 +219,7 @@ def record_length(t0: float, t_end: float, step: float, dt_out: float) -> int:
     return _n_steps(t0, t_end, step, every) // every + 1
 
 
-def check_step(robots: Any, references: list, step: float) -> None:
+def check_step(robots: Any, references: list, step: float, *, model: str = "flexible-joint", z: float = 0.0) -> None:
     """Refuse a step too long for the fastest closed-loop pole of an arm at its moves' start and end poses.
 
     Parameters
@@ -215,6 +230,10 @@ def check_step(robots: Any, references: list, step: float) -> None:
         The moves.
     step : float
         RK4 step [s].
+    model : {"flexible-joint", "flexible-link"}
+        The plant model (:class:`~scaralab.control.plant.ArmPlant`).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -234,7 +253,7 @@ def check_step(robots: Any, references: list, step: float) -> None:
         entry = poses.setdefault(id(robot), (robot, set()))
         entry[1].update({round(abs(float(ref.q[0, 1])) / 0.05), round(abs(float(ref.q[-1, 1])) / 0.05)})
     for robot, q2s in poses.values():
-        lam = max(fastest_pole(robot, 0.0, 0.05 * v) for v in q2s)
+        lam = max(fastest_pole(robot, 0.0, 0.05 * v, model=model, z=z) for v in q2s)
         if not h * lam <= MAX_STEP_POLE:
             raise ConfigError(f"step: {h:g} s is too long for the arm's fastest closed-loop pole {lam:.3g} rad/s "
                               f"(h |lambda| must be <= {MAX_STEP_POLE:g})")
@@ -263,6 +282,8 @@ def residual_amplitudes(robot: Any, run: BatchRun, targets: Any, reference_end: 
     from scaralab.kinematics.closed_form import forward
 
     x, y = forward(robot, run.q[..., 0], run.q[..., 1])
+    if run.tool_deflection is not None:
+        x, y = x + run.tool_deflection[..., 0], y + run.tool_deflection[..., 1]
     tg = np.asarray(targets, dtype=float)
     dev = np.hypot(x - tg[None, :, 0], y - tg[None, :, 1])
     end = np.asarray(reference_end, dtype=float)[None, :]
@@ -272,7 +293,7 @@ def residual_amplitudes(robot: Any, run: BatchRun, targets: Any, reference_end: 
 
 
 def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, sample: int = 8,
-                     feedforward: str = "rigid") -> float:
+                     feedforward: str = "rigid", model: str = "flexible-joint", z: float = 0.0) -> float:
     """Numerical resolution of the batched tool-point deviations [m] (Richardson on ``sample`` moves).
 
     Parameters
@@ -286,17 +307,21 @@ def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, 
     sample : int
         Moves re-run at half the step (evenly picked).
     feedforward : str
+    model : {"flexible-joint", "flexible-link"}
+        The plant model of ``run``.
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
     float
         (a + b) ε1 + b ε2 [m], ε_j = 16/15 max |q_j(h) − q_j(h/2)| over the sample.
     """
-    return batch_resolutions([robot], [references], [t_end], [run], sample, feedforward)[0]
+    return batch_resolutions([robot], [references], [t_end], [run], sample, feedforward, model=model, z=z)[0]
 
 
 def batch_resolutions(robots: list, references: list, t_ends: list, runs: list, sample: int = 8,
-                      feedforward: str = "rigid") -> list[float]:
+                      feedforward: str = "rigid", *, model: str = "flexible-joint", z: float = 0.0) -> list[float]:
     """:func:`batch_resolution` of several groups of moves (one arm each), their half-step runs integrated together.
 
     Each group's value is the one :func:`batch_resolution` gives it alone (a move's arithmetic does not
@@ -315,6 +340,10 @@ def batch_resolutions(robots: list, references: list, t_ends: list, runs: list, 
     sample : int
         Moves of each group re-run at half the step (evenly picked).
     feedforward : str
+    model : {"flexible-joint", "flexible-link"}
+        The plant model of ``runs``.
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -331,7 +360,8 @@ def batch_resolutions(robots: list, references: list, t_ends: list, runs: list, 
         fine_refs += [refs[i] for i in idx]
     h = 0.5 * runs[0].step_s
     dt_out = float(runs[0].t[1] - runs[0].t[0])
-    fine = simulate_moves(fine_robots, fine_refs, max(t_ends), feedforward=feedforward, step=h, dt_out=dt_out)
+    fine = simulate_moves(fine_robots, fine_refs, max(t_ends), feedforward=feedforward, step=h, dt_out=dt_out,
+                          model=model, z=z)
     out, lo = [], 0
     for robot, idx, t_end, run in zip(robots, picks, t_ends, runs):
         n_fine = record_length(float(fine.t[0]), t_end, h, dt_out)

@@ -355,7 +355,8 @@ def _check_options(kind: str, methods: tuple, window: float, band_mm: float) -> 
 
 def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: float = 0.5, window: float = 1.0,
                  band_mm: float = 0.02, branches: tuple[str, ...] = BRANCHES, step: float | None = None,
-                 methods: tuple[str, ...] = METHODS, on_progress: Any = None) -> ResidualMap:
+                 methods: tuple[str, ...] = METHODS, on_progress: Any = None, model: str = "flexible-joint",
+                 z: float = 0.0) -> ResidualMap:
     """Simulate every method on the move ending at each grid point (module docstring).
 
     Parameters
@@ -378,22 +379,31 @@ def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: floa
         Subset of :data:`METHODS`.
     on_progress : callable, optional
         Called with a short text before each stage.
+    model : {"flexible-joint", "flexible-link"}
+        The plant simulated (:class:`~scaralab.control.plant.ArmPlant`); the methods' shapers always
+        follow the flexible-joint mode table (the controller's model), so a flexible-link plant shows
+        what the bending links and quill leave of their suppression.
+    z : float
+        Quill position [m] of the flexible-link model (free length -z).
 
     Returns
     -------
     ResidualMap
     """
+    from scaralab.control.plant import check_plant_model
+
+    check_plant_model(model)
     _check_options(kind, methods, window, band_mm)
     say = on_progress or (lambda _text: None)
     say("moves")
     moves = map_moves(robot, grid, duration, branches)
     return evaluate_moves(robot, moves, kind=kind, duration=duration, window=window, band_mm=band_mm, step=step,
-                          methods=methods, on_progress=on_progress)
+                          methods=methods, on_progress=on_progress, model=model, z=z)
 
 
 def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: float = 0.5, window: float = 1.0,
                    band_mm: float = 0.02, step: float | None = None, methods: tuple[str, ...] = METHODS,
-                   on_progress: Any = None) -> ResidualMap:
+                   on_progress: Any = None, model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
     """Every method on the given moves, simulated together (the engine of :func:`residual_map`).
 
     Parameters
@@ -402,6 +412,10 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
     moves : list of MapMove
     kind, duration, window, band_mm, step, methods, on_progress
         As :func:`residual_map` (``duration`` [s] is recorded only).
+    model : {"flexible-joint", "flexible-link"}
+        The plant simulated.
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -409,7 +423,7 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
         One column per move.
     """
     return evaluate_moves_many([robot], [moves], kind=kind, duration=duration, window=window, band_mm=band_mm,
-                               step=step, methods=methods, on_progress=on_progress)[0]
+                               step=step, methods=methods, on_progress=on_progress, model=model, z=z)[0]
 
 
 def residual_maps(robots: list, grid: int = 9, *, kinds: Any = "zvd", duration: float = 0.5, window: float = 1.0,
@@ -448,9 +462,24 @@ def residual_maps(robots: list, grid: int = 9, *, kinds: Any = "zvd", duration: 
                                step=step, methods=methods)
 
 
+def _map_step(robots: list, step: float | None, model: str, z: float) -> float:
+    """RK4 step of a map's batch [s]: ``step``, or 1 ms — divided for a flexible-link plant until
+    h |λ| <= 0.8 x :data:`~scaralab.control.batch.MAX_STEP_POLE` at three elbow angles of every arm
+    (the bending modes)."""
+    from scaralab.control.batch import DEFAULT_BATCH_STEP_S, MAX_STEP_POLE
+    from scaralab.control.plant import fastest_pole
+
+    if step is not None:
+        return float(step)
+    if model != "flexible-link":
+        return DEFAULT_BATCH_STEP_S
+    lam = max(fastest_pole(r, 0.0, v, model=model, z=z) for r in robots for v in (0.3, 0.5 * math.pi, 2.8))
+    return DEFAULT_BATCH_STEP_S / max(1, math.ceil(lam * DEFAULT_BATCH_STEP_S / (0.8 * MAX_STEP_POLE)))
+
+
 def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duration: float = 0.5, window: float = 1.0,
                         band_mm: float = 0.02, step: float | None = None, methods: Any = METHODS,
-                        on_progress: Any = None) -> list[ResidualMap]:
+                        on_progress: Any = None, model: str = "flexible-joint", z: float = 0.0) -> list[ResidualMap]:
     """:func:`evaluate_moves` of several arms, each with its moves: one batched simulation for all.
 
     Parameters
@@ -464,6 +493,10 @@ def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duratio
         As :func:`residual_map` ([s], [s], [mm], [s], -).
     methods : tuple of str, or list of tuple of str
         Methods, one tuple for all arms or one per arm.
+    model : {"flexible-joint", "flexible-link"}
+        The plant simulated (one for all arms).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -505,30 +538,34 @@ def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duratio
     all_refs = [jr for g in groups for jr in g[0]]
     all_robots = [r for r, g in zip(robots, groups) for _ in g[0]]
     say(f"simulating {len(all_refs)} moves")
-    h = DEFAULT_BATCH_STEP_S if step is None else float(step)
-    run = simulate_moves(all_robots, all_refs, max(t_ends), step=h)
+    h = _map_step(robots, step, model, z)
+    run = simulate_moves(all_robots, all_refs, max(t_ends), step=h, model=model, z=z)
     t0, dt_out = float(run.t[0]), float(run.t[1] - run.t[0])
     runs, lo = [], 0
     for g, t_end in zip(groups, t_ends):  # each arm's own record, as if it ran alone
         m = record_length(t0, t_end, h, dt_out)
-        runs.append(BatchRun(run.t[:m], run.state[:m, lo:lo + len(g[0])], h))
+        bend = None if run.tool_deflection is None else run.tool_deflection[:m, lo:lo + len(g[0])]
+        runs.append(BatchRun(run.t[:m], run.state[:m, lo:lo + len(g[0])], h, tool_deflection=bend,
+                             n_bending=run.n_bending))
         lo += len(g[0])
     say("resolution")
-    resolutions = batch_resolutions(list(robots), [g[0] for g in groups], t_ends, runs)
+    resolutions = batch_resolutions(list(robots), [g[0] for g in groups], t_ends, runs, model=model, z=z)
     return [_map_of(robot, mvs, meths, k, g, r, res_m, window, band_mm, duration, h, _settle, forward,
-                    residual_amplitudes, linearised_servo_system)
+                    residual_amplitudes, linearised_servo_system, model, z)
             for robot, mvs, meths, k, g, r, res_m in zip(robots, moves, method_sets, kinds, groups, runs, resolutions)]
 
 
 def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, run: Any, res_m: float, window: float,
             band_mm: float, duration: float, h: float, _settle: Any, forward: Any, residual_amplitudes: Any,
-            linearised_servo_system: Any) -> ResidualMap:
+            linearised_servo_system: Any, model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
     """The map of one arm from its own record (:func:`evaluate_moves_many`)."""
     jrefs, ends, delays, meta = group
     targets = np.array([mv.ref.target for mv in moves for _ in methods])
     resid = residual_amplitudes(robot, run, targets, ends, window)
     # settling: the last sample outside the band, proved by the modal envelope at the record's end
     x, y = forward(robot, run.q[..., 0], run.q[..., 1])
+    if run.tool_deflection is not None:
+        x, y = x + run.tool_deflection[..., 0], y + run.tool_deflection[..., 1]
     dev = np.hypot(x - targets[None, :, 0], y - targets[None, :, 1])
     settle = np.full(len(jrefs), math.nan)
     level = 1e-3 * band_mm - res_m
@@ -537,13 +574,16 @@ def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, ru
         q_end = jr.q[-1]
         key = round(float(abs(q_end[1])), 6)
         if key not in tail:
-            system = linearised_servo_system(robot, 0.0, float(q_end[1]))
+            system = linearised_servo_system(robot, 0.0, float(q_end[1]), model=model, z=z)
             a, _ = system.state_space()
-            tail[key] = (a, np.hstack([system.tip_matrix, np.zeros((2, 4))]))
+            tail[key] = (a, np.hstack([system.tip_matrix, np.zeros((2, a.shape[0] - system.n))]))
         a, c = tail[key]
         st = run.state[-1, b]
-        # the tip matrix at q1 = 0: a rotation of the deviation, whose norm it does not change
-        state = np.hstack([st[0:2] - q_end, st[2:4] - q_end, st[4:6], st[6:8]])
+        nf = run.n_bending
+        # the tip matrix at q1 = 0: a rotation of the deviation, whose norm it does not change; the state in
+        # the linear model's order (q, θm, η, q', θm', η', servo states)
+        state = np.hstack([st[0:2] - q_end, st[2:4] - q_end, st[8:8 + nf], st[4:6], st[6:8], st[8 + nf:8 + 2 * nf],
+                           st[8 + 2 * nf:]])
         coef, rate = _settle.modal_envelope(a, c, state)
         if not (level > 0 and _settle.time_to_envelope(coef, rate, level) == 0.0):
             continue
@@ -559,7 +599,11 @@ def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, ru
         residual_mm=1e3 * resid.reshape(npnt, nm).T, settling_s=settle.reshape(npnt, nm).T,
         delay_s=np.array(delays).reshape(npnt, nm).T, resolution_mm=1e3 * res_m, kind=kind, window_s=float(window),
         band_mm=float(band_mm), duration_s=float(duration),
-        model=f"nonlinear flexible-joint, PD servo + rigid feedforward, batched RK4 (h = {1e3 * h:g} ms)")
+        model=(f"nonlinear {model}" + (" (reduced bending links and quill; shapers on the flexible-joint "
+                                       "modes)" if model == "flexible-link" else "")
+               + ", PD servo" + (" with PI velocity loop" if robot.drives.velocity_integral_time is not None else "")
+               + (" and current loop" if robot.drives.current_loop_bandwidth is not None else "")
+               + f" + rigid feedforward, batched RK4 (h = {1e3 * h:g} ms)"))
 
 
 def long_moves(robot: Any, duration: float = 1.0, branch: str = "elbow-down") -> list[MapMove]:
@@ -608,7 +652,8 @@ def long_moves(robot: Any, duration: float = 1.0, branch: str = "elbow-down") ->
 
 
 def schedule_comparison(robot: Any, *, kind: str = "zvd", duration: float = 1.0, window: float = 1.0,
-                        band_mm: float = 0.02, branch: str = "elbow-down", on_progress: Any = None) -> ResidualMap:
+                        band_mm: float = 0.02, branch: str = "elbow-down", on_progress: Any = None,
+                        model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
     """Every method on the standard cycle and on the long moves of :func:`long_moves`.
 
     Parameters
@@ -625,10 +670,15 @@ def schedule_comparison(robot: Any, *, kind: str = "zvd", duration: float = 1.0,
     branch : str
     on_progress : callable, optional
 
+    model : {"flexible-joint", "flexible-link"}
+        The plant simulated (:func:`residual_map`).
+    z : float
+        Quill position [m] of the flexible-link model.
+
     Returns
     -------
     ResidualMap
         One column per move (the standard cycle first when reachable).
     """
     return evaluate_moves(robot, long_moves(robot, duration, branch), kind=kind, duration=duration, window=window,
-                          band_mm=band_mm, on_progress=on_progress)
+                          band_mm=band_mm, on_progress=on_progress, model=model, z=z)
