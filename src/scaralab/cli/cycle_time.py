@@ -6,13 +6,14 @@ from typing import Annotated, Optional
 
 import typer
 
-from scaralab.cli.common import ConfigOption, RobotOption, JsonOption, OutOption, console, emit, finite, load, out_dir, parse_pair, progress
+from scaralab.cli.common import (ConfigOption, RobotOption, JsonOption, OutOption, PlantModelOption, PlantZOption, console,
+                                 emit, finite, load, out_dir, parse_pair, progress, quill_z)
 from scaralab.control.policy import CYCLE_BAND_MM, DEFAULT_BLEND, SHAPER_METHODS
 
 __all__ = ["register"]
 
 _FLAGS = {"band_mm": "--band-mm", "shaper": "--shaper", "lift_m": "--lift-m", "blend": "--blend",
-          "start": "--from", "end": "--to"}
+          "start": "--from", "end": "--to", "model": "--model"}
 
 
 def register(app: typer.Typer) -> None:
@@ -36,6 +37,8 @@ def register(app: typer.Typer) -> None:
         burst: Annotated[bool, typer.Option("--burst", help="A burst, as catalogue cycle times are measured: only "
                                             "the peak limits count (default: a cycle the drives sustain, RMS "
                                             "torque within the rated torque).")] = False,
+        model: PlantModelOption = "flexible-joint",
+        z_m: PlantZOption = 0.0,
         config: ConfigOption = None, robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
@@ -54,8 +57,15 @@ def register(app: typer.Typer) -> None:
         from scaralab.control.cycle_time import QUILL_LIMITS, compare_cycle_times  # local: start-up (the command's numerics load when it runs)
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
+        from scaralab.control.plant import check_plant_model  # local: start-up (the command's numerics load when it runs)
+
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("cycle_time",), files=("cycle_time.csv",))
+        try:
+            check_plant_model(model)
+        except ConfigError as exc:
+            raise ConfigError(str(exc).replace("model:", "--model:", 1)) from None
+        z_m = quill_z(robot, z_m, model)
         methods = SHAPER_METHODS if shaper == "all" else (shaper,)
         if shaper != "all" and shaper not in SHAPER_METHODS:
             raise ConfigError(f"--shaper: must be one of {', '.join(SHAPER_METHODS)} or all (got {shaper!r})")
@@ -67,7 +77,7 @@ def register(app: typer.Typer) -> None:
         p0 = parse_pair(start, "--from") if start is not None else None
         p1 = parse_pair(end, "--to") if end is not None else None
         kwargs = dict(band_mm=band_mm, start=p0, end=p1, lift_m=lift_m, blend=blend, branch=branch,
-                      continuous=not burst)
+                      continuous=not burst, model=model, z=z_m)
         from scaralab.control.cycle_time import cycle_time, joint_motion_limits  # local: start-up (the command's numerics load when it runs)
 
         try:
@@ -100,9 +110,7 @@ def register(app: typer.Typer) -> None:
             console(stderr=True).print(note)
         best = comp.best()
         if directory is not None:
-            head, rows = comp.table()
-            lines = [",".join(head)] + [",".join(str(v).replace(",", ";") for v in r) for r in rows]
-            directory.write_text("cycle_time.csv", "\n".join(lines) + "\n")
+            directory.write_text("cycle_time.csv", comp.to_csv())
             if best is not None:
                 directory.save_figure(best.plot(), "cycle_time")
             directory.commit()

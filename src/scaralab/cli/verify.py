@@ -107,9 +107,4 @@ def _write_outputs(report: Any, directory: Any) -> None:
         figures[f"forced_response_{f.model}"] = f.plot()
     for name, fig in figures.items():
         directory.save_figure(fig, name)
-    fh = io.StringIO(newline="")
-    writer = csv.writer(fh)
-    writer.writerow(["quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"])
-    for r in report.rows:
-        writer.writerow([r.quantity, r.unit, repr(r.max_abs_error), repr(r.max_rel_error), r.tolerance, r.passed])
-    directory.write_text("verification.csv", fh.getvalue())
+    directory.write_text("verification.csv", report.to_csv())

@@ -35,6 +35,7 @@ from scaralab.control import settling as _settle
 from scaralab.control.moves import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
                                     DEFAULT_SETTLE_WINDOW_S, MovePlan, ToolReference, plan_move, run_moves)
 from scaralab.control.shapers import SensitivityCurves, closed_loop_modes, sensitivity_curves
+from scaralab.outputs import frozen_arrays, html_table
 
 __all__ = ["METHODS", "UNSTABLE_MM", "RobustnessUnavailable", "Comparison", "compare_methods", "scaled_stiffness",
            "scaled_gains", "with_payload", "mode_sensitivity", "ROBUSTNESS_PARAMETERS",
@@ -49,9 +50,8 @@ STIFFNESS_FREQUENCY_FACTORS = (0.2, 5.0)
 UNSTABLE_MM = 1.0e3
 from scaralab.control.policy import (DEFAULT_ROBUSTNESS_WINDOW_S, REPORT_QUICK_SETTLE_WINDOW_S,  # noqa: E402
                                      REPORT_ROBUSTNESS_WINDOW_S, REPORT_SETTLE_WINDOW_S, ROBUSTNESS_RATIOS)
-from scaralab.control.plant import linearised_servo_system
+from scaralab.control.plant import linearised_servo_system, reference_input
 from scaralab.kinematics.closed_form import inverse
-from scaralab.outputs import html_table
 
 
 def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
@@ -247,7 +247,7 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
         When the servo-driven arm has no underdamped mode at the pose.
     """
     system = linearised_servo_system(robot, q1, q2)
-    inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
+    inp = reference_input(robot, system)
     modes = closed_loop_modes(system, inp)
     if not modes:
         raise ConfigError("joints.damping / drives.kd: the servo-driven arm has no underdamped mode at the end pose "
@@ -256,6 +256,7 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class Comparison:
     """Result of :func:`compare_methods`.
 

@@ -47,8 +47,10 @@ from scaralab.control.limits import LimitUsage, limit_usage
 from scaralab.errors import ConfigError, SingularPoseError, UnreachableError
 from scaralab.kinematics.closed_form import forward, inverse
 from scaralab.control import settling as _settle
-from scaralab.control.plant import JointReference, check_integration_cost, linearised_servo_system, simulate, simulate_batch
+from scaralab.control.plant import (JointReference, check_integration_cost, check_plant_model, linearised_servo_system,
+                                    simulate, simulate_batch)
 from scaralab.control.shapers import Shaper, design_shaper, shape_signal
+from scaralab.outputs import frozen_arrays
 
 __all__ = [
     "TIME_LAWS",
@@ -63,7 +65,9 @@ __all__ = [
     "MovePlan",
     "plan_move",
     "run_moves",
+    "run_moves_fixed_step",
     "run_move",
+    "INTEGRATORS",
     "check_endpoint",
     "DEFAULT_BAND_MM",
     "DEFAULT_SETTLE_WINDOW_S",
@@ -82,13 +86,18 @@ from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_CYCL
 import dataclasses
 from scaralab.control.preview import simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
 from scaralab.outputs import html_table, human_header
+from scaralab.control.batch import DEFAULT_BATCH_STEP_S, record_length, simulate_moves
 
 # rest-to-rest time laws of scaralab.kinematics.trajectory ("constant" is not rest-to-rest)
 TIME_LAWS = tuple(law for law in _traj.TIME_LAWS if law != "constant")
 CONTROLLERS = ("pd", "preview")
+#: Integrators of the nonlinear PD runs: adaptive RK45 (solve_ivp, the default) or fixed-step RK4, many moves in
+#: one vectorised loop (:mod:`scaralab.control.batch`: the residual map's and the design studies' integrator).
+INTEGRATORS = ("rk45", "rk4")
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ToolReference:
     """A commanded tool-point move: a :class:`~scaralab.kinematics.trajectory.TipTrajectory` (uniform grid,
     positions [m], velocities [m/s], accelerations [m/s^2]) with the time its motion ends [s]
@@ -194,7 +203,7 @@ def point_to_point_reference(start: tuple[float, float], end: tuple[float, float
         if len(p) != 2 or not all(math.isfinite(float(v)) and abs(float(v)) < 1e6 for v in p):
             raise ConfigError(f"{name}: must be two finite coordinates X, Y within 1e6 m (got {tuple(p)!r})")
     if math.dist(start, end) <= 0.0:
-        raise ConfigError("start/end: the start and end points must differ")
+        raise ConfigError(f"end: must differ from the start point (both {tuple(float(v) for v in end)!r})")
     tip = _traj.point_to_point(start, end, duration, _law(law), dt)
     return ToolReference(tip, float(tip.t[-1]),
                          f"{law} point-to-point ({start[0]:.3f}, {start[1]:.3f}) -> ({end[0]:.3f}, {end[1]:.3f}) m, "
@@ -332,6 +341,7 @@ def joint_reference(robot: Any, ref: ToolReference, branch: str = "elbow-down",
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class MoveResult:
     """Measures and histories of one simulated move (see the module docstring for definitions).
 
@@ -600,6 +610,10 @@ class MovePlan:
         Residual window after the reference [s].
     settle_limit : float
         Longest record after the reference [s].
+    model : {"flexible-joint", "flexible-link"}
+        The plant model simulated (:data:`scaralab.control.plant.PLANT_MODELS`).
+    z : float
+        Quill position [m] of the flexible-link model (free length -z), held during the move.
     """
 
     robot: Any
@@ -618,6 +632,8 @@ class MovePlan:
     observer: bool = False
     settle_window: float = DEFAULT_SETTLE_WINDOW_S
     settle_limit: float = SETTLE_LIMIT_S
+    model: str = "flexible-joint"
+    z: float = 0.0
 
     @property
     def batchable(self) -> bool:
@@ -650,7 +666,8 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
               controller: str = "pd", feedforward: str = "rigid", settle_window: float = DEFAULT_SETTLE_WINDOW_S,
               band_mm: float = DEFAULT_BAND_MM, branch: str = "elbow-down", frequency_scale: float = 1.0,
               preview_horizon: int = DEFAULT_PREVIEW_HORIZON, linear: bool | None = None, plant: Any = None,
-              label: str | None = None, observer: bool = False, settle_limit: float | None = None) -> MovePlan:
+              label: str | None = None, observer: bool = False, settle_limit: float | None = None,
+              model: str = "flexible-joint", z: float = 0.0) -> MovePlan:
     """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`).
 
     ``settle_limit`` [s]: how long after the reference the record may be extended to prove
@@ -700,6 +717,11 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
         Preview controller with the state estimated from the motor encoders.
     settle_limit : float, optional
         Longest record after the reference [s].
+    model : {"flexible-joint", "flexible-link"}
+        The plant model: rigid links, or the reduced bending links and quill
+        (:class:`scaralab.control.plant.ArmPlant`); the shaper is designed on the same model.
+    z : float
+        Quill position [m] of the flexible-link model (free length -z), held during the move.
 
     Returns
     -------
@@ -713,6 +735,10 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     """
     if controller not in CONTROLLERS:
         raise ConfigError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
+    check_plant_model(model)
+    if model != "flexible-joint" and (controller != "pd" or linear):
+        raise ConfigError(f"model: {model} is simulated with the nonlinear servo (controller pd, not linear); "
+                          "the preview controller and the linear runs use the flexible-joint model")
     if not (math.isfinite(settle_window) and 0 < settle_window <= MAX_SETTLE_WINDOW):
         raise ConfigError(f"settle_window: must be > 0 s and <= {MAX_SETTLE_WINDOW:g} s (got {settle_window!r})")
     if feedforward not in ("none", "motor", "rigid"):
@@ -722,7 +748,8 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     limit = max(SETTLE_LIMIT_S, settle_window) if settle_limit is None else max(float(settle_limit), settle_window)
     target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
     if isinstance(shaper, str):
-        shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes, frequency_scale)
+        shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes, frequency_scale,
+                               model=model, z=z)
     cmd = shape_reference(ref, shaper)
     jref = joint_reference(robot, cmd, branch)
     if linear is None:
@@ -731,9 +758,9 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     plan = MovePlan(robot, sim_robot, ref, cmd, jref, shaper, 0.0, controller, feedforward,
                     bool(linear), int(preview_horizon), float(band_mm),
                     label or (shaper.name if shaper.duration > 0 else "unshaped"), bool(observer),
-                    float(settle_window), float(limit)).with_record(settle_window)
+                    float(settle_window), float(limit), model, float(z)).with_record(settle_window)
     if plan.batchable:  # bound the work before it starts: the longest record it may need
-        check_integration_cost(sim_robot, jref, plan.with_record(limit).t_end)
+        check_integration_cost(sim_robot, jref, plan.with_record(limit).t_end, model=model, z=z)
     return plan
 
 
@@ -757,11 +784,20 @@ def _tail_bound(plan: MovePlan, matrix: np.ndarray, output: np.ndarray, state: n
 
 def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model: str, *,
             state: np.ndarray, closed_loop: np.ndarray, output: np.ndarray, dt: float | None,
-            angle_resolution: np.ndarray) -> tuple[MoveResult, float | None]:
-    """Measures of one run cut at the plan's record end, and the record length to try next (None: final)."""
+            angle_resolution: np.ndarray, bend: np.ndarray | None = None,
+            drive: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[MoveResult, float | None]:
+    """Measures of one run cut at the plan's record end, and the record length to try next (None: final).
+    ``bend`` (n, 2) [m]: the tool-point deflection of bending links and quill (added to the kinematics);
+    ``drive``: motor speeds [rad/s] and joint torsions [rad], (n, 2) each (default: from the 8-entry state)."""
     keep = t <= plan.t_end + 1e-9
     t, q, tau, state = t[keep], q[keep], tau[keep], state[keep]
+    if drive is None:
+        speed, torsion = state[:, 6:8], state[:, 2:4] - state[:, 0:2]
+    else:
+        speed, torsion = drive[0][keep], drive[1][keep]
     x, y = forward(plan.plant, q[:, 0], q[:, 1])
+    if bend is not None:
+        x, y = x + bend[keep, 0], y + bend[keep, 1]
     cmd, jref = plan.cmd, plan.jref
     x_cmd = np.interp(t, cmd.t, cmd.x)
     y_cmd = np.interp(t, cmd.t, cmd.y)
@@ -779,8 +815,8 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
         max_tracking_error_mm=m["max_tracking_error_mm"], peak_torque_nm=m["peak_torque_nm"], band_mm=plan.band_mm,
         shaper=plan.shaper, label=plan.label, controller=plan.controller, model=model,
         resolution_mm=1e3 * resolution_m, settling_checked_s=round(after, 9), settle_window_s=plan.settle_window,
-        limits=limit_usage(plan.plant, t, tau, state[:, 6:8], state[:, 2:4] - state[:, 0:2]),
-        motor_speed=state[:, 6:8], deflection=state[:, 2:4] - state[:, 0:2],
+        limits=limit_usage(plan.plant, t, tau, speed, torsion),
+        motor_speed=speed, deflection=torsion,
     )
     return result, nxt
 
@@ -791,24 +827,54 @@ def _model_name(plan: MovePlan) -> str:
         where = "linearised flexible-joint at the end pose" if plan.linear else "nonlinear flexible-joint (sampled-data)"
         return f"{where}, LQ preview designed at the end pose (N = {plan.preview_horizon}, {meas})"
     ff = f" + {plan.feedforward} feedforward" if plan.feedforward != "none" else ""
-    return ("linearised flexible-joint at the end pose, PD servo" if plan.linear else "nonlinear flexible-joint, PD servo") + ff
+    d = plan.plant.drives
+    servo = "PD servo" + (" with PI velocity loop" if d.velocity_integral_time is not None else "") + \
+        (" and current loop" if d.current_loop_bandwidth is not None else "")
+    if plan.model == "flexible-link":
+        return f"nonlinear flexible-link (reduced bending links and quill), {servo}" + ff
+    return (f"linearised flexible-joint at the end pose, {servo}" if plan.linear
+            else f"nonlinear flexible-joint, {servo}") + ff
 
 
 def _pd_tail(plan: MovePlan) -> tuple[np.ndarray, np.ndarray]:
-    """A and C of the PD closed loop linearised at the end pose (the simulated plant)."""
+    """A and C of the servo closed loop linearised at the end pose (the simulated plant)."""
     q_end = plan.jref.q[-1]
-    system = linearised_servo_system(plan.plant, float(q_end[0]), float(q_end[1]))
+    system = linearised_servo_system(plan.plant, float(q_end[0]), float(q_end[1]), model=plan.model, z=plan.z)
     a, _ = system.state_space()
-    return a, np.hstack([system.tip_matrix, np.zeros((2, 4))])
+    return a, np.hstack([system.tip_matrix, np.zeros((2, a.shape[0] - system.n))])
+
+
+def servo_tail_state(sim: Any, q_end: Any) -> np.ndarray:
+    """The simulated state as deviations from rest at ``q_end`` in the order of the linearised closed loop.
+
+    (q − q_end, θm − q_end, η, q', θm', η', ξ): the coordinates of
+    :func:`scaralab.control.plant.linearised_servo_system` and their rates, then its servo states.
+
+    Parameters
+    ----------
+    sim : ServoSimulation
+        The run (its ``extra`` columns: η, η', z, τ of :class:`scaralab.control.plant.ArmPlant`).
+    q_end : array_like [rad], shape (2,)
+        The final joint angles.
+
+    Returns
+    -------
+    ndarray, shape (n, 2 n_coord + r)
+    """
+    nf = int(sim.n_bending)
+    ex = np.zeros((sim.t.size, 0)) if sim.extra is None else sim.extra
+    return np.hstack([sim.q - q_end, sim.theta - q_end, ex[:, :nf], sim.dq, sim.dtheta, ex[:, nf:2 * nf],
+                      ex[:, 2 * nf:]])
 
 
 def _finish_servo(plan: MovePlan, sim: Any, rtol: float, atol: float) -> tuple[MoveResult, float | None]:
     q_end = plan.jref.q[-1]
-    state = np.hstack([sim.q - q_end, sim.theta - q_end, sim.dq, sim.dtheta])
+    state = servo_tail_state(sim, q_end)
     a, c = _pd_tail(plan)
     keep = sim.t <= plan.t_end + 1e-9
     return _finish(plan, sim.t, sim.q, sim.tau, _model_name(plan), state=state, closed_loop=a, output=c, dt=None,
-                   angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol))
+                   angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol), bend=sim.tool_deflection,
+                   drive=(sim.dtheta, sim.theta - sim.q))
 
 
 def _finish_sampled(plan: MovePlan, sim: Any) -> tuple[MoveResult, float | None]:
@@ -823,7 +889,7 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[Mov
     preview_groups: dict[tuple, list[int]] = {}
     for i, p in enumerate(plans):
         if p.batchable:
-            groups.setdefault(p.feedforward, []).append(i)
+            groups.setdefault((p.feedforward, p.model, p.z), []).append(i)
         elif p.controller == "pd":
             lin = simulate_linear_pd(p.plant, p.jref, p.t_end, dt=p.dt, feedforward=p.feedforward)
             results[i] = _finish_sampled(p, lin)
@@ -841,10 +907,10 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[Mov
                                           plant=[plans[i].plant for i in idx])
         for i, sim in zip(idx, sims):
             results[i] = _finish_sampled(plans[i], sim)
-    for ff, idx in groups.items():
+    for (ff, model, z), idx in groups.items():
         t_end = max(plans[i].t_end for i in idx)
         sims = simulate_batch([plans[i].plant for i in idx], [plans[i].jref for i in idx], t_end, feedforward=ff,
-                              dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol)
+                              dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol, model=model, z=z)
         for i, sim in zip(idx, sims):
             results[i] = _finish_servo(plans[i], sim, rtol, atol)
     return results
@@ -876,11 +942,91 @@ def run_moves(plans: list[MovePlan], rtol: float = DEFAULT_RTOL, atol: float = D
     list of MoveResult
         One per plan, in order.
     """
+    return _until_settled(plans, lambda batch: _run_pass(batch, rtol, atol), on_done)
+
+
+def _fixed_step_pass(plans: list[MovePlan], step: float) -> list[tuple[MoveResult, float | None]]:
+    """One RK4 simulation of every plan (those of one feedforward, reference step and plant model together)."""
+    results: list[Any] = [None] * len(plans)
+    groups: dict[tuple, list[int]] = {}
+    for i, p in enumerate(plans):
+        groups.setdefault((p.feedforward, round(p.dt, 12), float(p.jref.t[0]), p.model, p.z), []).append(i)
+    for (ff, _, t0, model, z), idx in groups.items():
+        dt = plans[idx[0]].dt
+        t_end = max(plans[i].t_end for i in idx)
+        robots, refs = [plans[i].plant for i in idx], [plans[i].jref for i in idx]
+        run = simulate_moves(robots, refs, t_end, feedforward=ff, step=step, dt_out=dt, torques=True, model=model,
+                             z=z)
+        fine = simulate_moves(robots, refs, t_end, feedforward=ff, step=0.5 * step, dt_out=dt, model=model, z=z)
+        nf = run.n_bending
+        for b, i in enumerate(idx):
+            p = plans[i]
+            m = record_length(t0, p.t_end, step, dt)
+            mf = min(m, record_length(t0, p.t_end, 0.5 * step, dt))
+            st = run.state[:m, b]
+            q_end = p.jref.q[-1]
+            # the order of the linearised closed loop (servo_tail_state): q, θm, η, their rates, servo states
+            state = np.hstack([st[:, 0:2] - q_end, st[:, 2:4] - q_end, st[:, 8:8 + nf], st[:, 4:6], st[:, 6:8],
+                               st[:, 8 + nf:8 + 2 * nf], st[:, 8 + 2 * nf:]])
+            keep = run.t[:mf] <= p.t_end + 1e-9
+            err = 16.0 / 15.0 * np.abs(fine.state[:mf, b, 0:2] - st[:mf, 0:2])[keep].max(axis=0)
+            a, c = _pd_tail(p)
+            bend = None if run.tool_deflection is None else run.tool_deflection[:m, b]
+            results[i] = _finish(p, run.t[:m], st[:, 0:2], run.tau[:m, b],
+                                 f"{_model_name(p)}, fixed-step RK4 (h = {1e3 * step:g} ms)", state=state,
+                                 closed_loop=a, output=c, dt=None, angle_resolution=err, bend=bend,
+                                 drive=(st[:, 6:8], st[:, 2:4] - st[:, 0:2]))
+    return results
+
+
+def run_moves_fixed_step(plans: list[MovePlan], *, step: float | None = None, on_done: Any = None) -> list[MoveResult]:
+    """The nonlinear PD plans of :func:`run_moves`, integrated together by fixed-step RK4.
+
+    The same plant and measures as :func:`run_moves` — the residual over the settle window, the
+    settling time proved by the closed loop's modal envelope, the record extended as the envelope asks
+    (at most :data:`MAX_EXTENSIONS` times, up to the plan's ``settle_limit``) — with every move in one
+    vectorised loop (:func:`scaralab.control.batch.simulate_moves`, RK4 at ``step``).  A move's result
+    is the one it has alone, bit for bit, whatever else is in the batch.  Numerical resolution: the
+    Richardson estimate ε_j = 16/15 max_t |q_j(h) − q_j(h/2)| of each move over its record (a second
+    run at half the step), mapped to the tool point (:func:`scaralab.control.settling.tip_resolution`).
+
+    Parameters
+    ----------
+    plans : list of MovePlan
+        From :func:`plan_move`, every one a nonlinear PD run (``batchable``).
+    step : float, optional
+        RK4 step [s] (default :data:`scaralab.control.batch.DEFAULT_BATCH_STEP_S`, 1 ms).
+    on_done : callable, optional
+        Called with the plan's index as each run finishes (progress).
+
+    Returns
+    -------
+    list of MoveResult
+        One per plan, in order.
+
+    Raises
+    ------
+    ConfigError
+        A plan that is not a nonlinear PD run, or a step too long for an arm's fastest pole
+        (:func:`scaralab.control.batch.check_step`).
+    """
+    h = DEFAULT_BATCH_STEP_S if step is None else float(step)
+    for p in plans:
+        if not p.batchable:
+            raise ConfigError("integrator: rk4 integrates the nonlinear PD servo only (not the preview controller "
+                              "nor the linearised model)")
+    return _until_settled(plans, lambda batch: _fixed_step_pass(batch, h), on_done)
+
+
+def _until_settled(plans: list[MovePlan], run_pass: Any, on_done: Any) -> list[MoveResult]:
+    """Run the plans, then again with the record each unproved run's modal envelope asks for (at most
+    :data:`MAX_EXTENSIONS` times): the extension loop of :func:`run_moves` and :func:`run_moves_fixed_step`.
+    ``run_pass(plans)`` gives a (result, next record length or None) per plan."""
     current = list(plans)
     results: list[MoveResult | None] = [None] * len(plans)
     pending = list(range(len(plans)))
     for attempt in range(MAX_EXTENSIONS + 1):
-        done = _run_pass([current[i] for i in pending], rtol, atol)
+        done = run_pass([current[i] for i in pending])
         again = []
         for i, (res, nxt) in zip(pending, done):
             results[i] = res
@@ -905,7 +1051,8 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
              band_mm: float = DEFAULT_BAND_MM, branch: str = "elbow-down", frequency_scale: float = 1.0,
              preview_horizon: int = DEFAULT_PREVIEW_HORIZON, linear: bool | None = None, plant: Any = None,
              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, label: str | None = None,
-             observer: bool = False, settle_limit: float | None = None) -> MoveResult:
+             observer: bool = False, settle_limit: float | None = None, integrator: str = "rk45",
+             model: str = "flexible-joint", z: float = 0.0) -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
     Parameters
@@ -957,6 +1104,13 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
         Settling band half-width [mm].
     settle_limit : float, optional
         Longest record after the reference [s] (default :data:`SETTLE_LIMIT_S`).
+    integrator : {"rk45", "rk4"}
+        The nonlinear PD run's integrator: adaptive RK45 at ``rtol``/``atol``, or fixed-step RK4 at 1 ms
+        (:func:`run_moves_fixed_step`: what the design studies and the residual map integrate).
+    model : {"flexible-joint", "flexible-link"}
+        The plant model (:func:`plan_move`).
+    z : float
+        Quill position [m] of the flexible-link model.
 
     Returns
     -------
@@ -968,15 +1122,19 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     ConfigError, UnreachableError, JointLimitError, SingularPoseError
         From :func:`plan_move` (before any simulation).
     """
+    if integrator not in INTEGRATORS:
+        raise ConfigError(f"integrator: must be one of {', '.join(INTEGRATORS)} (got {integrator!r})")
     plan = plan_move(robot, ref, shaper=shaper, n_modes=n_modes, controller=controller, feedforward=feedforward,
                      settle_window=settle_window, band_mm=band_mm, branch=branch, frequency_scale=frequency_scale,
                      preview_horizon=preview_horizon, linear=linear, plant=plant, label=label, observer=observer,
-                     settle_limit=settle_limit)
+                     settle_limit=settle_limit, model=model, z=z)
+    if integrator == "rk4":
+        return run_moves_fixed_step([plan])[0]
     if not plan.batchable:
         return run_moves([plan], rtol, atol)[0]
     for attempt in range(MAX_EXTENSIONS + 1):
         sim = simulate(plan.plant, plan.jref, plan.t_end, feedforward=feedforward, dt_out=plan.dt, rtol=rtol,
-                       atol=atol)
+                       atol=atol, model=plan.model, z=plan.z)
         result, nxt = _finish_servo(plan, sim, rtol, atol)
         if nxt is None or attempt == MAX_EXTENSIONS:
             return result

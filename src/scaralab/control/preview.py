@@ -48,6 +48,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -56,6 +57,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.control.plant import JointReference, linearised_servo_system, ArmPlant, fastest_pole
+from scaralab.outputs import frozen_arrays
 from scaralab.control.settling import roundoff_angle_resolution
 
 __all__ = [
@@ -134,6 +136,7 @@ def plant_model(robot: Any, q1: float, q2: float) -> tuple[np.ndarray, np.ndarra
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PreviewDesign:
     """Gains of the LQ preview controller.
 
@@ -338,6 +341,7 @@ def augmented_gains(design: PreviewDesign) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PreviewSimulation:
     """Sampled closed-loop response of the linear model (absolute angles about the end pose).
 
@@ -386,8 +390,23 @@ class PreviewSimulation:
                 "tip_error_m": self.tip_error, "controller": self.controller}
 
 
-def _resample(jref: JointReference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return jref.sample(t)
+def _record(jref: JointReference, t_end: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The sample times t = t0 + k dt up to ``t_end`` [s] of a sampled run and the reference on them
+    (q_ref [rad], q_ref' [rad/s], q_ref'' [rad/s^2]; held after its last sample): the record of every
+    simulation of this module."""
+    n = int(round((t_end - jref.t[0]) / dt)) + 1
+    t = jref.t[0] + dt * np.arange(n)
+    return (t, *jref.sample(t))
+
+
+def _preview_feedforward(design: PreviewDesign, qr: np.ndarray, q_end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The tool-point reference r = J(q_end)(q_ref − q_end) [m], shape (n, 2), and the preview feedforward
+    Σ_j G_j r_{k+j} [N m], shape (n, 2) (the reference held beyond its end)."""
+    r = (qr - q_end) @ design.c[:, :2].T
+    nh = design.horizon
+    rp = np.vstack([r, np.repeat(r[-1:], nh, axis=0)])
+    windows = np.lib.stride_tricks.sliding_window_view(rp, (nh + 1, 2))[:, 0]  # (n, N+1, 2)
+    return r, np.einsum("jab,kjb->ka", design.preview_gains, windows)
 
 
 def _closed_loop(design: PreviewDesign, a_sim: np.ndarray, b_sim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -458,15 +477,10 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
         a_sim, b_sim = discretise(ap, bp, design.dt)
     else:
         a_sim, b_sim = design.a, design.b
-    n = int(round((t_end - jref.t[0]) / design.dt)) + 1
-    t = jref.t[0] + design.dt * np.arange(n)
-    qr, _, _ = _resample(jref, t)
-    tipj = design.c[:, :2]
-    r = (qr - q_end) @ tipj.T  # (n, 2) [m]
+    t, qr, _, _ = _record(jref, t_end, design.dt)
+    n = t.size
+    r, uff = _preview_feedforward(design, qr, q_end)
     nh = design.horizon
-    rp = np.vstack([r, np.repeat(r[-1:], nh, axis=0)])
-    windows = np.lib.stride_tricks.sliding_window_view(rp, (nh + 1, 2))[:, 0]  # (n, N+1, 2)
-    uff = np.einsum("jab,kjb->ka", design.preview_gains, windows)
     x = np.zeros(design.a.shape[0])
     x[:2] = qr[0] - q_end
     x[2:4] = qr[0] - q_end
@@ -523,10 +537,10 @@ def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float
     q_end = jref.q[-1]
     system = linearised_servo_system(robot, float(q_end[0]), float(q_end[1]))
     a, bq = system.state_space()
-    ad, bd = discretise(a, bq, dt)
-    n = int(round((t_end - jref.t[0]) / dt)) + 1
-    t = jref.t[0] + dt * np.arange(n)
-    qr, dqr, ddqr = _resample(jref, t)
+    ns = a.shape[0]  # 8, plus the servo's integrator and current-loop states
+    ad, bd = discretise(a, np.eye(ns), dt)
+    t, qr, dqr, ddqr = _record(jref, t_end, dt)
+    n = t.size
     binert = np.asarray(robot.drives.reflected_inertia)
     if feedforward == "rigid":
         ff = ddqr @ system.mass_matrix[:2, :2].T + binert * ddqr
@@ -534,23 +548,42 @@ def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float
         ff = binert * ddqr
     else:
         ff = np.zeros_like(ddqr)
-    kp, kd = np.asarray(robot.drives.kp), np.asarray(robot.drives.kd)
+    d = robot.drives
+    kp, kd = np.asarray(d.kp), np.asarray(d.kd)
     u_servo = kp * (qr - q_end) + kd * dqr + ff
-    forcing = np.hstack([np.zeros_like(u_servo), u_servo])
-    x = np.zeros(8)
+    # the reference's input to the closed loop (flexible_joint.servo_states): the servo force on the motor
+    # rows (or, with a current loop, on its torque states), the velocity command on the integrators
+    extra = []
+    if d.velocity_integral_time is not None:
+        extra.append(np.asarray(d.position_loop_gain) * (qr - q_end) + dqr)
+    if d.current_loop_bandwidth is not None:
+        extra.append(np.asarray(d.current_loop_bandwidth) * u_servo)
+        forcing = np.zeros((n, 4))
+    else:
+        forcing = np.hstack([np.zeros_like(u_servo), u_servo])
+    g = forcing @ bq.T
+    if extra:
+        g[:, 8:] = np.hstack(extra)
+    x = np.zeros(ns)
     x[:2] = qr[0] - q_end
     x[2:4] = qr[0] - q_end
-    xs = np.empty((n, 8))
+    if d.current_loop_bandwidth is not None:
+        x[-2:] = u_servo[0]
+    xs = np.empty((n, ns))
     for i in range(n):
         xs[i] = x
-        x = ad @ x + bd @ forcing[i]
-    tau = u_servo - kp * xs[:, 2:4] - kd * xs[:, 6:8]
+        x = ad @ x + bd @ g[i]
+    if d.current_loop_bandwidth is not None:
+        tau = xs[:, -2:]
+    else:
+        z = xs[:, 8:10] if d.velocity_integral_time is not None else 0.0
+        tau = u_servo - kp * xs[:, 2:4] - kd * xs[:, 6:8] + np.asarray(d.velocity_integral_gain) * z
     r = (qr - q_end) @ system.tip_matrix[:, :2].T
     err = np.linalg.norm(xs[:, 0:4] @ system.tip_matrix.T - r, axis=1)
     q = q_end + xs[:, 0:2]
     return PreviewSimulation(t, q, q_end + xs[:, 2:4], tau, err,
                              f"PD servo + {feedforward} feedforward (linear model)", state=xs, closed_loop=a,
-                             closed_loop_output=np.hstack([system.tip_matrix, np.zeros((2, 4))]), dt=None,
+                             closed_loop_output=np.hstack([system.tip_matrix, np.zeros((2, ns - 4))]), dt=None,
                              angle_resolution=_roundoff(q, q_end))
 
 
@@ -620,15 +653,14 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
         if not lam * design.dt / substeps <= RK4_STABLE_STEP:
             raise ConfigError(f"joints, drives: the arm's fastest pole {lam:.3g} rad/s is too fast for the sampled-data "
                               f"loop's RK4 step of {design.dt / substeps:g} s (|h lambda| must be <= {RK4_STABLE_STEP:g})")
-    arm = ArmPlant(list(plants))
-    n = int(round((t_end - jref.t[0]) / design.dt)) + 1
-    t = jref.t[0] + design.dt * np.arange(n)
-    qr, dqr, _ = _resample(jref, t)
-    r = (qr - q_end) @ design.c[:, :2].T
+    # the sampled-data LQ law replaces the servo (no velocity integrator runs); the current loop is taken
+    # as ideal here: the preview gains are designed on the motors-free plant without its lag
+    arm = ArmPlant([dataclasses.replace(p, drives=dataclasses.replace(p.drives, velocity_integral_time=None,
+                                                                      current_loop_bandwidth=None)) for p in plants])
+    t, qr, dqr, _ = _record(jref, t_end, design.dt)
+    n = t.size
+    r, uff = _preview_feedforward(design, qr, q_end)
     nh = design.horizon
-    rp = np.vstack([r, np.repeat(r[-1:], nh, axis=0)])
-    windows = np.lib.stride_tricks.sliding_window_view(rp, (nh + 1, 2))[:, 0]
-    uff = np.einsum("jab,kjb->ka", design.preview_gains, windows)
     offset = np.concatenate([q_end, q_end, np.zeros(4)])[None, :]
     lgain = design.observer
 

@@ -88,13 +88,13 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays, csv_html, html_table
 from scaralab.control.shapers import (SCHEDULABLE, Shaper, closed_loop_modes, convolve, design_damping, make_shaper,
                                       residual_vibration, shape_signal)
 from scaralab.control.moves import ToolReference
-from scaralab.control.plant import linearised_servo_system, ReferenceTable
+from scaralab.control.plant import linearised_servo_system, reference_input, ReferenceTable
 from scaralab.kinematics import trajectory as _traj
 from scaralab.kinematics.closed_form import inverse
-from scaralab.outputs import csv_html, html_table
 
 __all__ = [
     "SCHEDULE_MODES",
@@ -133,7 +133,7 @@ def dominant_mode_at(robot: Any, q2: float) -> tuple[float, float]:
         No underdamped mode at this pose.
     """
     system = linearised_servo_system(robot, 0.0, float(q2))
-    inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
+    inp = reference_input(robot, system)
     modes = closed_loop_modes(system, inp)
     if not modes:
         raise ConfigError("shaper: the servo-driven arm has no underdamped mode at this pose (nothing to shape)")
@@ -151,6 +151,7 @@ def _raw_convolution(parts: list[Shaper]) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ModeTable:
     """The closed-loop modes over the elbow angle |q2|, each followed along its own branch.
 
@@ -284,8 +285,8 @@ def mode_table(robot: Any, n: int = 121, modes: int | None = None) -> ModeTable:
     if n < 4:
         raise ConfigError(f"n: the mode table needs at least 4 points (got {n})")
     q2 = np.linspace(Q2_MARGIN, math.pi - Q2_MARGIN, int(n))
-    inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
-    rows = [closed_loop_modes(linearised_servo_system(robot, 0.0, float(v)), inp) for v in q2]
+    systems = [linearised_servo_system(robot, 0.0, float(v)) for v in q2]
+    rows = [closed_loop_modes(s, reference_input(robot, s)) for s in systems]
     have = min(len(r) for r in rows)
     # a mode branch is followed only while it is continuous: a mode that turns overdamped (and drops out of the
     # list) or reorders makes the j-th entry jump between neighbouring nodes
@@ -464,6 +465,19 @@ def scheduled_reference(robot: Any, ref: Any, kind: str = "zvd", *, mode: str = 
     return ToolReference(shaped, end - float(tip.t[-1]) + ref.end_time, f"{ref.description}, {label}", named)
 
 
+#: Controller cycles a shaper table is rounded to [s]: motion controllers run at 31.25 us .. 10 ms; outside
+#: 1 us .. 1 s the rounding is meaningless (and a tick count of a tiny cycle overflows int64).
+CONTROLLER_CYCLE_RANGE_S: tuple[float, float] = (1e-6, 1.0)
+
+
+def _checked_cycle(cycle_s: float) -> float:
+    c = float(cycle_s)
+    lo, hi = CONTROLLER_CYCLE_RANGE_S
+    if not (math.isfinite(c) and lo <= c <= hi):
+        raise ConfigError(f"controller_cycle: must be between 1 us and 1 s (got {c:g} s)")
+    return c
+
+
 def quantise(shaper: Shaper, cycle_s: float) -> tuple[Shaper, float]:
     """The shaper with its impulse times rounded to multiples of the controller cycle.
 
@@ -473,16 +487,14 @@ def quantise(shaper: Shaper, cycle_s: float) -> tuple[Shaper, float]:
     ----------
     shaper : Shaper
     cycle_s : float
-        Controller cycle [s] (> 0).
+        Controller cycle [s], within :data:`CONTROLLER_CYCLE_RANGE_S`.
 
     Returns
     -------
     (Shaper, float)
         The quantised shaper and the largest time shift [s] (<= cycle_s / 2).
     """
-    c = float(cycle_s)
-    if not (math.isfinite(c) and c > 0.0):
-        raise ConfigError(f"controller_cycle: must be a finite time > 0 s (got {cycle_s!r})")
+    c = _checked_cycle(cycle_s)
     ticks = np.round(shaper.times / c).astype(np.int64)
     uniq, inv = np.unique(ticks, return_inverse=True)
     amp = np.zeros(uniq.size)
@@ -492,6 +504,7 @@ def quantise(shaper: Shaper, cycle_s: float) -> tuple[Shaper, float]:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ShaperSchedule:
     """A pose-scheduled shaper as a table a motion controller can load.
 
@@ -583,6 +596,7 @@ def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller
     _check_kind(kind)
     if not 1 <= regions <= MAX_SCHEDULE_REGIONS:
         raise ConfigError(f"regions: must be between 1 and {MAX_SCHEDULE_REGIONS} (got {regions})")
+    _checked_cycle(controller_cycle_s)
     table = mode_table(robot) if table is None else table
     edges = np.linspace(table.q2[0], table.q2[-1], int(regions) + 1)
     centres = 0.5 * (edges[:-1] + edges[1:])

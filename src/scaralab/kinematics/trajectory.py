@@ -41,6 +41,7 @@ import numpy as np
 from scaralab.kinematics import closed_form as kin, paper as pk
 from scaralab.errors import ConfigError, JointLimitError, ScaraError, SingularPoseError, UnreachableError
 from scaralab.kinematics.time_laws import TIME_LAWS, TimeLaw, time_law
+from scaralab.outputs import frozen_arrays
 from scaralab.robot import Scara
 
 __all__ = [
@@ -254,6 +255,7 @@ class Segment:
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
+@frozen_arrays
 class TipTrajectory:
     """Sampled tip history.
 
@@ -643,6 +645,7 @@ def standard_cycle(robot: Any = None, *, center: Sequence[float] | None = None, 
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
+@frozen_arrays
 class JointTrajectory:
     """Joint history of a tip trajectory, in both angle conventions.
 

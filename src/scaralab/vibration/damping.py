@@ -24,6 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from scaralab.errors import ConfigError, InvalidSystemError
+from scaralab.outputs import frozen_arrays
 from scaralab.models.linear_system import modal_damping, rayleigh_damping
 
 __all__ = ["DEFAULT_DAMPING_RATIO", "DAMPING_MODES", "DAMPING_RULE", "DAMPING_SOURCES", "MODEL_DAMPING_TERMS",
@@ -58,6 +59,7 @@ MODEL_DAMPING_TERMS: dict[str, tuple[str, ...]] = {
 
 
 @dataclass(frozen=True, kw_only=True)
+@frozen_arrays
 class Damping:
     """The damping an analysis used.
 

@@ -32,6 +32,7 @@ References
 from __future__ import annotations
 
 import dataclasses
+import io
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -45,8 +46,8 @@ from scaralab.models import flexible_joint as fj
 from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
 from scaralab.vibration.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
+from scaralab.outputs import frozen_arrays, html_table
 from scaralab.models.flexible_link import pose_model
-from scaralab.outputs import html_table
 
 __all__ = [
     "POSE_MODELS",
@@ -291,7 +292,15 @@ def _q2_range(robot: Any) -> tuple[float, float]:
     return lo, min(hi, lo + 2.0 * math.pi)
 
 
+def _savetxt(table: np.ndarray, **kw: Any) -> str:
+    """``table`` as CSV text through :func:`numpy.savetxt` (``header``, ``fmt``; no comment prefix)."""
+    buf = io.StringIO()
+    np.savetxt(buf, table, delimiter=",", comments="", **kw)
+    return buf.getvalue()
+
+
 @dataclass(frozen=True)
+@frozen_arrays
 class PoseSweepResult:
     """Modes against the elbow angle (a Campbell-like diagram).
 
@@ -310,7 +319,7 @@ class PoseSweepResult:
         Modal damping ratios (light-damping approximation; zeros without damping).
     order : ndarray of int, shape (N, n)
         Ascending index of each tracked label at each pose.
-    tip_mode_shapes : ndarray, shape (N, 2, n)
+    tip_shapes : ndarray, shape (N, 2, n)
         Tool-point motion (x, y) of each mass-normalised shape, J(q1, q2) phi [m], at ``q1``.
     q1 : float
         Shoulder angle used for the tip shapes [rad] (frequencies do not depend on it).
@@ -330,7 +339,7 @@ class PoseSweepResult:
     mode_shapes: np.ndarray
     damping_ratios: np.ndarray
     order: np.ndarray
-    tip_mode_shapes: np.ndarray
+    tip_shapes: np.ndarray
     q1: float
     dof_names: tuple[str, ...]
     model: str
@@ -360,6 +369,18 @@ class PoseSweepResult:
         """Index of the pose with the lowest first elastic frequency."""
         return int(np.argmin(self.sorted_frequencies_hz[:, self.first_elastic]))
 
+    def to_csv(self) -> str:
+        """The frequencies over the elbow angle as CSV text: ``q2_deg, mode1_hz, ...``, one line per pose.
+
+        Returns
+        -------
+        str
+            Values to 10 significant digits.
+        """
+        f = self.natural_frequencies_hz
+        header = "q2_deg," + ",".join(f"mode{j + 1}_hz" for j in range(f.shape[1]))
+        return _savetxt(np.column_stack([np.degrees(self.q2), f]), header=header, fmt="%.10g")
+
     def _repr_html_(self) -> str:
         """Notebook view: the frequencies at each elbow angle (:func:`scaralab.outputs.html_table`)."""
         n = self.natural_frequencies_hz.shape[1]
@@ -388,7 +409,7 @@ class PoseSweepResult:
             "mode_order": self.order,
             "q1_deg": math.degrees(self.q1),
             "mode_shapes_layout": "mode-major per pose: tip_mode_shapes_m[s][j] is mode j+1 at pose s, as (x, y) [m]",
-            "tip_mode_shapes_m": np.swapaxes(self.tip_mode_shapes, -1, -2),
+            "tip_mode_shapes_m": np.swapaxes(self.tip_shapes, -1, -2),
             "excitation_hz": list(self.excitation_hz),
             "worst_q2_deg": math.degrees(float(self.q2[i])),
             "worst_frequency_hz": float(self.sorted_frequencies_hz[i, self.first_elastic]),
@@ -477,11 +498,12 @@ def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None,
     tip = pose_tip_matrix(robot, float(q1), q2, model, z=z) @ phi
     return PoseSweepResult(q2=q2, natural_frequencies_hz=natural_frequencies_hz(lam), sorted_frequencies_hz=sorted_f,
                            mode_shapes=phi, damping_ratios=modal_damping_ratios(phi, c, lam), order=order,
-                           tip_mode_shapes=tip, q1=float(q1), dof_names=_dof_names(model, robot, z), model=model,
+                           tip_shapes=tip, q1=float(q1), dof_names=_dof_names(model, robot, z), model=model,
                            tracked=track, excitation_hz=exc)
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class WorstPose:
     """The lowest first natural frequency over the elbow range.
 
@@ -595,6 +617,7 @@ def worst_pose(robot: Any, model: str = "flexible-joint", n: int = 361, *, z: fl
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ModalMapResult:
     """First natural frequency over an X-Y grid of tool points.
 
@@ -633,6 +656,22 @@ class ModalMapResult:
         valid = np.isfinite(f)
         out = np.where(valid, f, np.inf).min(axis=0)
         return np.where(valid.any(axis=0), out, np.nan)
+
+    def to_csv(self) -> str:
+        """The reachable points of the map as CSV text: branch index, x [m], y [m], first frequency [Hz].
+
+        Returns
+        -------
+        str
+            Header ``branch_index(<branch>|<branch>),x_m,y_m,first_frequency_hz``; unreachable points left out.
+        """
+        xx, yy = np.meshgrid(self.x, self.y)
+        rows = []
+        for b, _ in enumerate(self.branches):
+            ok = np.isfinite(self.first_frequency_hz[b])
+            rows.append(np.column_stack([np.full(ok.sum(), b), xx[ok], yy[ok], self.first_frequency_hz[b][ok]]))
+        return _savetxt(np.vstack(rows), fmt=["%d", "%.10g", "%.10g", "%.10g"],
+                        header="branch_index(" + "|".join(self.branches) + "),x_m,y_m,first_frequency_hz")
 
     def _repr_html_(self) -> str:
         """Notebook view: the first frequency's range per branch and the worst pose (:func:`scaralab.outputs.html_table`)."""
@@ -746,6 +785,7 @@ def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101,
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PayloadStudyResult:
     """Natural frequencies against payload mass at a few elbow angles.
 

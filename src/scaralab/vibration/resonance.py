@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import csv_text, frozen_arrays, html_table
 from scaralab.models.linear_system import LinearSystem
 from scaralab.vibration.modal import modal_analysis, ModalResult
-from scaralab.outputs import html_table
 
 __all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MARGIN_DEFINITION", "STATUS_OK", "STATUS_INSIDE"]
 
@@ -44,6 +44,7 @@ STATUS_INSIDE = "inside band"
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ResonanceResult:
     """Separation margins of every (mode, excitation, harmonic).
 
@@ -127,6 +128,12 @@ class ResonanceResult:
             out.append([int(j + 1), float(self.natural_hz[j]), float(self.excitation_hz[e]), int(self.harmonics[h]),
                         float(self.exciting_hz[e, h]), 100.0 * float(self.margin[j, e, h])])
         return out
+
+    def to_csv(self) -> str:
+        """The flagged combinations (:meth:`rows`) as CSV text: ``mode, natural_hz, excitation_hz, harmonic,
+        exciting_hz, margin_percent``."""
+        return csv_text(["mode", "natural_hz", "excitation_hz", "harmonic", "exciting_hz", "margin_percent"],
+                        self.rows())
 
     def _repr_html_(self) -> str:
         """Notebook view: each mode's nearest excitation and its margin (:func:`scaralab.outputs.html_table`)."""

@@ -22,12 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import frozen_arrays, csv_html
 import dataclasses
 from scaralab.models.flexible_link import common_systems
 from scaralab.models.registry import build_system, ModelOptions
 from scaralab.vibration.eigen import generalized_eigh
 from scaralab.vibration.modal import unit_first
-from scaralab.outputs import csv_html
 
 __all__ = ["SweepResult", "GridResult", "parameter_sweep", "parameter_grid", "vary"]
 
@@ -97,6 +97,7 @@ def _solve(systems):
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class SweepResult:
     """Natural frequencies over a one-parameter sweep.
 
@@ -202,6 +203,7 @@ class SweepResult:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class GridResult:
     """Natural frequencies over a two-parameter grid.
 
