@@ -290,3 +290,45 @@ def test_a_few_poses_do_not_load_numba(tmp_path):
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-2:] == ["numba not loaded", "numba loaded"]
+
+
+def test_calls_split_over_threads_give_the_bits_and_counts_of_one_thread(monkeypatch):
+    # a large call runs on several threads, each on a contiguous slice: the same bits as one thread, the
+    # libm-fallback and limit-pending counts summed over the slices, the Jacobian's 4 values per pose kept
+    rng = np.random.default_rng(11)
+    n = 1000
+    q1 = rng.uniform(-4, 4, n)
+    q1[[3, 500, 998]] = [3e6, -1e300, 7e7]  # libm lanes in the first, middle and last slice
+    q2 = rng.uniform(-4, 4, n)
+    xs, ys = kin.forward((0.45, 0.3), rng.uniform(-3, 3, n), rng.uniform(0.1, 3, n))
+    limits = (0.0, 5.9, -2.6, 2.6)
+    compiled = _kernels.compiled()
+
+    def run(parts):
+        monkeypatch.setattr(_kernels, "threads", lambda m: parts)
+        outs = {"fk": (np.empty(n), np.empty(n)), "jac": (np.empty(4 * n),),
+                "ik": (np.empty(n), np.empty(n), np.empty(n, dtype=np.int8))}
+        rets = (_kernels._split(compiled["_fk_loop"], n, (q1, q2), (0.45, 0.3), outs["fk"]),
+                _kernels._split(compiled["_jacobian_loop"], n, (q1, q2), (0.45, 0.3), outs["jac"]),
+                _kernels._split(compiled["_ik_loop"], n, (xs, ys), (0.45, 0.3, 1.0, 1e-12, True, *limits), outs["ik"]))
+        return rets, [o.tobytes() for v in outs.values() for o in v]
+
+    threads = _kernels.threads
+    assert threads(10) == 1 and 1 <= threads(10**9) <= _kernels.MAX_THREADS
+    one = run(1)
+    assert one[0][0] == one[0][1] == 3 and one[0][2] > 0
+    for parts in (2, 3, 7):
+        assert run(parts) == one
+
+
+def test_an_error_in_a_worker_thread_is_raised_in_the_caller(monkeypatch):
+    monkeypatch.setattr(_kernels, "threads", lambda m: 2)
+
+    def loop(x, out):
+        if x[0] > 0:
+            raise ValueError("second slice")
+        out[:] = x
+        return 1
+
+    with pytest.raises(ValueError, match="second slice"):
+        _kernels._split(loop, 4, (np.array([-1.0, -1.0, 1.0, 1.0]),), (), (np.empty(4),))

@@ -13,6 +13,8 @@ See docs/performance.md for the design and the measurements.
 
 from __future__ import annotations
 
+import os
+import threading
 import types
 from typing import Any, Callable
 
@@ -21,8 +23,8 @@ import numpy as np
 from scaralab.kinematics import _loops
 from scaralab.kinematics._loops import LIMIT_PENDING, REDUCTION_LIMIT
 
-__all__ = ["REDUCTION_LIMIT", "LIMIT_PENDING", "INTERPRET_MAX", "INTERPRET_BUDGET", "compiled", "sincos", "atan2",
-           "fk", "jacobian", "ik"]
+__all__ = ["REDUCTION_LIMIT", "LIMIT_PENDING", "INTERPRET_MAX", "INTERPRET_BUDGET", "SPLIT_MIN", "MAX_THREADS",
+           "threads", "compiled", "sincos", "atan2", "fk", "jacobian", "ik"]
 
 # A process that has not loaded the compiled kernels interprets calls of up to INTERPRET_MAX poses (about
 # 2.5 us per pose), until INTERPRET_BUDGET poses in all: about what numba's import and cache load cost
@@ -30,6 +32,14 @@ __all__ = ["REDUCTION_LIMIT", "LIMIT_PENDING", "INTERPRET_MAX", "INTERPRET_BUDGE
 # pays it once.
 INTERPRET_MAX = 16_384
 INTERPRET_BUDGET = 200_000
+
+# A compiled call of at least 2 * SPLIT_MIN poses is split into contiguous slices run at once on the cores this
+# process may use (at most MAX_THREADS; the loops release the GIL): the loops are elementwise, so the bits do
+# not depend on the split, and each slice pays its own first touch of the new output pages.  Below that a
+# thread's start (~0.1 ms) is not worth it.  Plain threads, not numba's parallel=True, whose default
+# threading layer must not be entered from two Python threads at once (dask runs kernels in threads).
+SPLIT_MIN = 1 << 17
+MAX_THREADS = 8
 
 _interpreted = 0
 _COMPILED: dict[str, Callable[..., Any]] | None = None
@@ -61,11 +71,60 @@ def compiled() -> dict[str, Callable[..., Any]]:
     return _COMPILED
 
 
+def threads(n: int) -> int:
+    """How many threads a compiled call on ``n`` poses runs on.
+
+    Parameters
+    ----------
+    n : int
+        Number of poses [-].
+
+    Returns
+    -------
+    int
+        ``min(cores available to this process, MAX_THREADS, n // SPLIT_MIN)``, at least 1.
+    """
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(cores, MAX_THREADS, n // SPLIT_MIN))
+
+
+def _split(loop: Callable[..., Any], n: int, inputs: tuple, scalars: tuple, outputs: tuple) -> int:
+    """Run the compiled ``loop`` on ``threads(n)`` contiguous slices at once; the sum of its returns."""
+    parts = threads(n)
+    if parts == 1:
+        return loop(*inputs, *scalars, *outputs)
+    edges = [n * i // parts for i in range(parts + 1)]
+    per = [o.size // n for o in outputs]  # outputs hold `per` values per pose (the Jacobian: 4)
+    rets = [0] * parts
+    errors: list[BaseException] = []
+
+    def part(i: int) -> None:
+        lo, hi = edges[i], edges[i + 1]
+        try:
+            rets[i] = loop(*(v[lo:hi] for v in inputs), *scalars,
+                           *(o[k * lo:k * hi] for o, k in zip(outputs, per)))
+        except BaseException as exc:  # re-raised in the calling thread
+            errors.append(exc)
+
+    workers = [threading.Thread(target=part, args=(i,), daemon=True) for i in range(1, parts)]
+    for w in workers:
+        w.start()
+    part(0)
+    for w in workers:
+        w.join()
+    if errors:
+        raise errors[0]
+    return sum(rets)
+
+
 def _run(name: str, n: int, inputs: tuple, scalars: tuple, outputs: tuple) -> int:
     """Run loop ``name`` on flat inputs/outputs: compiled, or interpreted on lists for a few poses."""
     global _interpreted
     if _COMPILED is not None or n > INTERPRET_MAX or _interpreted + n > INTERPRET_BUDGET:
-        return compiled()[name](*inputs, *scalars, *outputs)
+        return _split(compiled()[name], n, inputs, scalars, outputs)
     _interpreted += n
     lists = [o.tolist() for o in outputs]
     ret = getattr(_loops, name)(*(v.tolist() for v in inputs), *scalars, *lists)
