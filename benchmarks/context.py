@@ -12,7 +12,8 @@ __all__ = ["Sizes", "Context", "FULL", "SMOKE", "QUOTED", "optional", "poses",
            "TARGET_RATIO_BARE", "TARGET_SPEEDUP_PEER", "TARGET_ROUND_TRIP_M", "TARGET_MEMORY_RATIO",
            "TARGET_HELP_S", "TARGET_REPORT_S", "TARGET_MODAL_S", "TARGET_MODAL_SPEEDUP", "TARGET_FRF_S",
            "TARGET_FLOOR_RATIO", "TARGET_KERNEL_SPEEDUP_PEER", "TARGET_STUDY_RATIO", "TARGET_CLUSTER_TASK_S",
-           "TARGET_BATCH_MOVES_S"]
+           "TARGET_BATCH_MOVES_S", "TARGET_MODAL_RATIO_BLOCKED", "TARGET_MODAL_MEMORY_RATIO", "TARGET_WORKSPACE_LINEAR",
+           "TARGET_WORKSPACE_MEMORY_RATIO"]
 
 # Targets of issue 7.
 TARGET_RATIO_BARE = 1.5  # ours / bare numpy
@@ -28,6 +29,14 @@ TARGET_FRF_S = 2.0
 # same bytes, measured in the same run) at 1e7 poses, and the fastest peer's time per pose / ours.
 TARGET_FLOOR_RATIO = 3.0
 TARGET_KERNEL_SPEEDUP_PEER = 20.0
+# Issue 15, the modal map at 1e6 poses: ours / the blocked numpy closed form (the best numpy kernel known, 2.3x
+# faster than the map before issue 15), and its peak memory at 1e7 poses / (inputs + outputs).
+TARGET_MODAL_RATIO_BLOCKED = 0.5
+TARGET_MODAL_MEMORY_RATIO = 1.5
+# Issue 15, `workspace --n`: time per pose at 1e7 poses / at 1e6 (linear: 1, with a margin for the noise of a
+# shared machine), and peak RSS / (inputs + outputs) at 1e7 poses.
+TARGET_WORKSPACE_LINEAR = 1.25
+TARGET_WORKSPACE_MEMORY_RATIO = 2.0
 # Targets of issue 17.
 TARGET_STUDY_RATIO = 1.5  # in-process dask study / the plain vectorised evaluation
 TARGET_CLUSTER_TASK_S = 0.05  # 2-worker LocalCluster: wall time per (tiny) task

@@ -9,7 +9,8 @@ from typing import Any, Callable
 import numpy as np
 
 from . import kernels, peers
-from .context import (QUOTED, TARGET_FLOOR_RATIO, TARGET_KERNEL_SPEEDUP_PEER, TARGET_MEMORY_RATIO, TARGET_RATIO_BARE,
+from .context import (QUOTED, TARGET_FLOOR_RATIO, TARGET_KERNEL_SPEEDUP_PEER, TARGET_MEMORY_RATIO,
+                      TARGET_MODAL_MEMORY_RATIO, TARGET_RATIO_BARE,
                       TARGET_ROUND_TRIP_M, TARGET_SPEEDUP_PEER, Context, optional, poses)
 from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
@@ -271,7 +272,8 @@ def case_memory(ctx: Context) -> Row:
         row.extra[f"{name}_ratio"] = ratio
         row.extra[f"{name}_peak_new_bytes"] = peak
         row.extra[f"{name}_output_bytes"] = out_bytes
-        row.checks.append(Check(f"{name} peak/(in+out)", ratio, TARGET_MEMORY_RATIO, "<=", "×"))
+        target = TARGET_MODAL_MEMORY_RATIO if name == "modal_map" else TARGET_MEMORY_RATIO  # issue 15 / issue 7
+        row.checks.append(Check(f"{name} peak/(in+out)", ratio, target, "<=", "×"))
     row.notes.append("peak of new allocations from tracemalloc (numpy reports its buffers to it), "
                      "inputs allocated before tracing")
     return row

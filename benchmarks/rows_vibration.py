@@ -7,7 +7,8 @@ from typing import Any
 import numpy as np
 
 from . import kernels
-from .context import QUOTED, TARGET_FRF_S, TARGET_MODAL_S, TARGET_MODAL_SPEEDUP, Context, optional, poses
+from .context import (QUOTED, TARGET_FRF_S, TARGET_MODAL_RATIO_BLOCKED, TARGET_MODAL_S, TARGET_MODAL_SPEEDUP, Context,
+                      optional, poses)
 from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
 __all__ = ["case_modal_map", "case_frf", "case_response"]
@@ -15,7 +16,8 @@ __all__ = ["case_modal_map", "case_frf", "case_response"]
 
 def case_modal_map(ctx: Context) -> Row:
     n = ctx.sizes.modal
-    row = Row("modal_map", "modal map, 2-DOF flexible joint", f"{n:.0e} poses", n)
+    row = Row("modal_map", "modal map, 2-DOF flexible joint", f"{n:.0e} poses", n,
+              bare_label="blocked numpy closed form (2^14 poses)")
     pose_modal = optional("scaralab.vibration.pose_maps")
     if pose_modal is None:
         row.skipped = "scaralab.vibration.pose_maps (flexible-joint branch) is not on this branch yet"
@@ -33,11 +35,16 @@ def case_modal_map(ctx: Context) -> Row:
     consts = kernels.mass_matrix_constants(dynamics.mass_matrix(robot, 0.0), dynamics.mass_matrix(robot, np.pi / 2))
     kk = np.broadcast_to(k, (n, 2, 2))
 
-    def bare() -> np.ndarray:
+    def one_pass() -> np.ndarray:
         return np.sqrt(kernels.generalized_eigvals_2x2(kernels.mass_matrix(*consts, q2), kk)) / (2.0 * np.pi)
 
-    ours_t, bare_t = time_pair(lambda: pose_modal.pose_frequencies_hz(robot, q2), bare, ctx.sizes.repeats)
+    # the baseline is the best numpy kernel known (issue 15): the closed form in blocks that stay in cache
+    ours_t, bare_t = time_pair(lambda: pose_modal.pose_frequencies_hz(robot, q2),
+                               lambda: kernels.modal_map_blocked(*consts, k, q2), ctx.sizes.repeats)
     row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
+    row.extra["one_pass_numpy_s"] = time_call(one_pass, max(3, ctx.sizes.repeats // 2)).median_s
+    row.extra["max_rel_diff_vs_blocked_numpy"] = float(
+        np.abs(kernels.modal_map_blocked(*consts, k, q2) - fr).max() / np.abs(fr).max())
     # the loop of scipy.linalg.eigh the issue measures, on a sample, extrapolated per pose
     m = ctx.sizes.eigh_sample
     ms = dynamics.mass_matrix(robot, q2[:m])
@@ -59,12 +66,16 @@ def case_modal_map(ctx: Context) -> Row:
         mm = dynamics.mass_matrix(robot, q2)
         row.extra["with_mode_shapes_s"] = time_call(lambda: modal_batch.eigh_batched(k, mm, vectors=True),
                                                     max(2, ctx.sizes.repeats // 2)).median_s
+    row.checks.append(Check("ours/blocked numpy", row.ratio_to_bare, TARGET_MODAL_RATIO_BLOCKED, "<=", "×",
+                            "the blocked numpy closed form is 2.3x faster than the map before issue 15"))
     row.checks.append(Check(f"time for {n:.0e} poses", row.ours_s * 1e6 / n if ctx.smoke else row.ours_s,
                             TARGET_MODAL_S, "<=", " s", "smoke: scaled to 1e6 poses" if ctx.smoke else ""))
     row.checks.append(Check("speedup vs eigh loop", t_loop * n / row.ours_s, TARGET_MODAL_SPEEDUP, ">=", "×",
                             "loop extrapolated from the sample"))
-    row.notes.append(f"pose_frequencies_hz (M(q2) built + closed-form 2×2 eigenvalues); baseline = the same two steps bare; "
-                     f"|ours - eigh loop| / max <= {rel:.1e}"
+    row.notes.append(f"pose_frequencies_hz (one compiled pass: M(q2), the closed-form 2×2 eigenvalues, the frequencies); "
+                     f"baseline = the numpy closed form in blocks of 2^14 poses (|ours - it| / max <= "
+                     f"{row.extra['max_rel_diff_vs_blocked_numpy']:.1e}); the same in one pass over all poses "
+                     f"{fmt_seconds(row.extra['one_pass_numpy_s'])}; |ours - eigh loop| / max <= {rel:.1e}"
                      + (f"; with mass-normalised mode shapes (eigh_batched) {fmt_seconds(row.extra['with_mode_shapes_s'])}"
                         if "with_mode_shapes_s" in row.extra else ""))
     row.notes.append(f"quoted in issue 7 (other machine, context only): {QUOTED['modal_map']}")

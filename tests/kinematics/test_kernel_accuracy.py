@@ -262,7 +262,7 @@ def test_interpreted_loops_equal_the_compiled_ones_bit_for_bit():
     with np.errstate(all="ignore"):
         for name, inputs, scalars, outputs in cases:
             ret_i, out_i = _interpreted(name, inputs, scalars, outputs)
-            ret_c = compiled[name](*(_kernels._flat(v) for v in inputs), *scalars, *outputs)
+            ret_c = compiled[name](*(_kernels.flat(v) for v in inputs), *scalars, *outputs)
             assert ret_i == ret_c, name
             for u, v in zip(out_i, outputs):
                 assert u.tobytes() == v.tobytes(), name

@@ -397,3 +397,76 @@ def test_pose_tip_frf_rejects_bad_input():
         pose_tip_frf(Scara.paper(), 0.0, 1.0, [1.0], model="paper")
     with pytest.raises(ConfigError, match="finite"):
         pose_tip_frf(Scara.paper(), float("nan"), 1.0, [1.0])
+
+
+# --- the fused 2-DOF modal map (issue 15) -------------------------------------------------------------------
+
+def _fused_robots():
+    from pathlib import Path
+
+    from scaralab.robot import load_preset, load_robot
+
+    data = Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml"
+    return [PAPER, LOADED, load_preset("scara-400"), load_preset("scara-800"), load_robot(data)]
+
+
+@pytest.mark.parametrize("robot", _fused_robots(), ids=["table1", "loaded", "scara-400", "scara-800", "industrial-600"])
+def test_fused_modal_map_equals_the_closed_form_and_scipy(robot):
+    # one compiled pass (M(q2), eig2's closed form, the frequencies) against the batched numpy closed form
+    # and scipy's eigh(K, M): a few ulp, also past the cos reduction (libm lanes) and for NaN/inf
+    rng = np.random.default_rng(15)
+    q2 = np.concatenate([rng.uniform(-np.pi, np.pi, 40_000), rng.uniform(-1e3, 1e3, 1000),
+                         [0.0, -0.0, np.pi, -np.pi, 5e-324, 3e6, -7.3e12, 1e300, np.nan, np.inf, -np.inf]])
+    got = pm.pose_frequencies_hz(robot, q2)
+    assert got.shape == (q2.size, 2)
+    fin = np.isfinite(q2)
+    m, k, _ = pm.pose_matrices(robot, q2[fin])
+    ref = mb.natural_frequencies_hz(mb.eigh_batched(k, m, vectors=False)[0])
+    np.testing.assert_allclose(got[fin], ref, rtol=8e-15, atol=0)
+    assert np.all(np.isnan(got[~fin]))
+    for i in rng.integers(0, q2.size - 11, 30):
+        lam = eigh(k, m[i], eigvals_only=True)
+        np.testing.assert_allclose(got[i], np.sqrt(lam) / (2 * np.pi), rtol=1e-13)
+    # shape of any leading shape, and a scalar
+    np.testing.assert_array_equal(pm.pose_frequencies_hz(robot, q2[:24].reshape(2, 3, 4)),
+                                  got[:24].reshape(2, 3, 4, 2))
+    np.testing.assert_array_equal(pm.pose_frequencies_hz(robot, float(q2[5])), got[5])
+
+
+def test_fused_modal_map_interpreted_equals_compiled_bit_for_bit():
+    from scaralab.kinematics import _kernels
+    from scaralab.vibration import _modal_loops
+
+    rng = np.random.default_rng(16)
+    q2 = np.concatenate([rng.uniform(-4, 4, 300), [0.0, -0.0, 3e6, 1e300, np.nan, np.inf]])
+    robot = LOADED
+    arm = pm.dynamics.lumped_arm(robot)
+    kk = pm.fj.joint_matrices(robot)[0]
+    scalars = (arm.j1 + arm.j2 + arm.m2 * arm.a**2, arm.j2, arm.a * arm.s2, kk[0, 0], kk[0, 1], kk[1, 1])
+    out = np.empty(2 * q2.size)
+    ret_c = _kernels.compiled(_modal_loops)["_modal2_loop"](_kernels.flat(q2), *scalars, out)
+    lst = [0.0] * (2 * q2.size)
+    ret_i = _modal_loops._modal2_loop(q2.tolist(), *scalars, lst)
+    assert ret_c == ret_i == 2
+    assert np.array(lst).tobytes() == out.tobytes()
+    # a non-zero off-diagonal stiffness goes through the same closed form as eig2
+    k = np.array([[4000.0, -300.0], [-300.0, 1500.0]])
+    m = pm.dynamics.mass_matrix(robot, q2[:300])
+    lst = [0.0] * 600
+    _modal_loops._modal2_loop(q2[:300].tolist(), *scalars[:3], k[0, 0], k[0, 1], k[1, 1], lst)
+    np.testing.assert_allclose(np.array(lst).reshape(300, 2),
+                               mb.natural_frequencies_hz(mb.eig2(k, m, vectors=False)[0]), rtol=4e-15)
+
+
+def test_fused_modal_map_allocates_only_its_result():
+    import tracemalloc
+
+    q2 = np.random.default_rng(17).uniform(-np.pi, np.pi, 300_000)
+    pm.pose_frequencies_hz(PAPER, q2[:1000])
+    tracemalloc.start()
+    try:
+        out = pm.pose_frequencies_hz(PAPER, q2)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak <= 1.05 * out.nbytes

@@ -24,7 +24,7 @@ from scaralab.kinematics import _loops
 from scaralab.kinematics._loops import LIMIT_PENDING, REDUCTION_LIMIT
 
 __all__ = ["REDUCTION_LIMIT", "LIMIT_PENDING", "INTERPRET_MAX", "INTERPRET_BUDGET", "SPLIT_MIN", "MAX_THREADS",
-           "threads", "compiled", "sincos", "atan2", "fk", "jacobian", "ik"]
+           "threads", "compiled", "run", "flat", "sincos", "atan2", "fk", "jacobian", "ik"]
 
 # A process that has not loaded the compiled kernels interprets calls of up to INTERPRET_MAX poses (about
 # 2.5 us per pose), until INTERPRET_BUDGET poses in all: about what numba's import and cache load cost
@@ -42,33 +42,41 @@ SPLIT_MIN = 1 << 17
 MAX_THREADS = 8
 
 _interpreted = 0
-_COMPILED: dict[str, Callable[..., Any]] | None = None
+_COMPILED: dict[str, dict[str, Callable[..., Any]]] = {}
 
 
-def compiled() -> dict[str, Callable[..., Any]]:
-    """The numba-compiled loops by name (imports numba and loads them on the first call).
+def compiled(module: types.ModuleType = _loops) -> dict[str, Callable[..., Any]]:
+    """The numba-compiled loops of ``module`` by name (imports numba and compiles or loads them on the first call).
+
+    Parameters
+    ----------
+    module : module, optional
+        A module of plain-Python loops with ``HELPERS`` and ``LOOPS`` name tuples (default: the kinematics
+        loops); its helpers may be the kinematics helpers it imports.
 
     Returns
     -------
     dict
         ``"_fk_loop"``, ... -> numba dispatcher.
     """
-    global _COMPILED
-    if _COMPILED is None:
-        import numba
+    key = module.__name__
+    if key not in _COMPILED:
+        import numba  # heavy (0.3-0.6 s): only when a compiled kernel runs
 
         # the loops and helpers re-bound in a namespace of their own, where each helper name is its compiled
-        # version, so the compiled loops call compiled helpers while _loops itself stays plain Python
+        # version, so the compiled loops call compiled helpers while the modules themselves stay plain Python
         namespace = dict(vars(_loops))
+        namespace.update(vars(module))
         out = {}
-        for name in _loops.HELPERS + _loops.LOOPS:
-            f = getattr(_loops, name)
+        helpers = _loops.HELPERS + tuple(h for h in module.HELPERS if h not in _loops.HELPERS)
+        for name in helpers + module.LOOPS:
+            f = namespace[name]
             g = types.FunctionType(f.__code__, namespace, f.__name__, f.__defaults__, f.__closure__)
             g.__qualname__, g.__module__, g.__doc__ = f.__qualname__, f.__module__, f.__doc__
-            options = {"inline": "always"} if name in _loops.HELPERS else {}
+            options = {"inline": "always"} if name in helpers else {}
             namespace[name] = out[name] = numba.njit(cache=True, nogil=True, error_model="numpy", **options)(g)
-        _COMPILED = out
-    return _COMPILED
+        _COMPILED[key] = out
+    return _COMPILED[key]
 
 
 def threads(n: int) -> int:
@@ -120,21 +128,53 @@ def _split(loop: Callable[..., Any], n: int, inputs: tuple, scalars: tuple, outp
     return sum(rets)
 
 
-def _run(name: str, n: int, inputs: tuple, scalars: tuple, outputs: tuple) -> int:
-    """Run loop ``name`` on flat inputs/outputs: compiled, or interpreted on lists for a few poses."""
+def run(name: str, n: int, inputs: tuple, scalars: tuple, outputs: tuple, module: types.ModuleType = _loops) -> int:
+    """Run loop ``name`` of ``module`` on flat inputs and outputs: compiled, or interpreted for a few poses.
+
+    Parameters
+    ----------
+    name : str
+        The loop (one of ``module.LOOPS``).
+    n : int
+        Number of poses [-]; each input holds ``n`` values, each output a multiple of ``n``.
+    inputs : tuple of ndarray
+        Contiguous 1-D float64 inputs (see :func:`flat`).
+    scalars : tuple
+        The loop's scalar arguments.
+    outputs : tuple of ndarray
+        Contiguous 1-D outputs, written in place.
+    module : module, optional
+        The module of loops (default: the kinematics loops).
+
+    Returns
+    -------
+    int
+        The loop's return value (counts summed over the threads).
+    """
     global _interpreted
-    if _COMPILED is not None or n > INTERPRET_MAX or _interpreted + n > INTERPRET_BUDGET:
-        return _split(compiled()[name], n, inputs, scalars, outputs)
+    if module.__name__ in _COMPILED or n > INTERPRET_MAX or _interpreted + n > INTERPRET_BUDGET:
+        return _split(compiled(module)[name], n, inputs, scalars, outputs)
     _interpreted += n
     lists = [o.tolist() for o in outputs]
-    ret = getattr(_loops, name)(*(v.tolist() for v in inputs), *scalars, *lists)
+    ret = getattr(module, name)(*(v.tolist() for v in inputs), *scalars, *lists)
     for o, values in zip(outputs, lists):
         o[:] = values
     return ret
 
 
-def _flat(v: np.ndarray) -> np.ndarray:
-    """A read-only contiguous 1-D float64 view of ``v`` (a copy only when ``v`` is not contiguous)."""
+def flat(v: np.ndarray) -> np.ndarray:
+    """A read-only contiguous 1-D float64 view of ``v`` (a copy only when ``v`` is not contiguous).
+
+    Parameters
+    ----------
+    v : array_like
+        Any shape.
+
+    Returns
+    -------
+    ndarray
+        1-D, float64, read-only.
+    """
     v = np.ascontiguousarray(v, dtype=np.float64).reshape(-1).view()
     v.flags.writeable = False
     return v
@@ -155,7 +195,7 @@ def sincos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     x = np.asarray(x, dtype=np.float64)
     s, c = np.empty(x.shape), np.empty(x.shape)
-    _run("_sincos_loop", x.size, (_flat(x),), (), (s.reshape(-1), c.reshape(-1)))
+    run("_sincos_loop", x.size, (flat(x),), (), (s.reshape(-1), c.reshape(-1)))
     return s, c
 
 
@@ -174,21 +214,21 @@ def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
     """
     y, x = np.broadcast_arrays(np.asarray(y, dtype=np.float64), np.asarray(x, dtype=np.float64))
     out = np.empty(x.shape)
-    _run("_atan2_loop", x.size, (_flat(y), _flat(x)), (), (out.reshape(-1),))
+    run("_atan2_loop", x.size, (flat(y), flat(x)), (), (out.reshape(-1),))
     return out
 
 
 def fk(q1: np.ndarray, q2: np.ndarray, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
     """Tip (x, y) [m] of equal-shape float64 arrays q1, q2 [rad] (the loop of :func:`closed_form.forward`)."""
     x, y = np.empty(q1.shape), np.empty(q1.shape)
-    _run("_fk_loop", x.size, (_flat(q1), _flat(q2)), (float(a), float(b)), (x.reshape(-1), y.reshape(-1)))
+    run("_fk_loop", x.size, (flat(q1), flat(q2)), (float(a), float(b)), (x.reshape(-1), y.reshape(-1)))
     return x, y
 
 
 def jacobian(q1: np.ndarray, q2: np.ndarray, a: float, b: float) -> np.ndarray:
     """Jacobian [m/rad], shape ``q1.shape + (2, 2)``, of equal-shape float64 arrays q1, q2 [rad]."""
     jac = np.empty(q1.shape + (2, 2))
-    _run("_jacobian_loop", q1.size, (_flat(q1), _flat(q2)), (float(a), float(b)), (jac.reshape(-1),))
+    run("_jacobian_loop", q1.size, (flat(q1), flat(q2)), (float(a), float(b)), (jac.reshape(-1),))
     return jac
 
 
@@ -203,7 +243,7 @@ def ik(x: np.ndarray, y: np.ndarray, a: float, b: float, sign: float, tol: float
     status = np.empty(x.shape, dtype=np.int8)
     check = limits is not None
     lo1, hi1, lo2, hi2 = limits if check else (0.0, 0.0, 0.0, 0.0)
-    pending = _run("_ik_loop", x.size, (_flat(x), _flat(y)),
+    pending = run("_ik_loop", x.size, (flat(x), flat(y)),
                    (float(a), float(b), float(sign), float(tol), check, float(lo1), float(hi1), float(lo2), float(hi2)),
                    (q1.reshape(-1), q2.reshape(-1), status.reshape(-1)))
     return q1, q2, status, int(pending)

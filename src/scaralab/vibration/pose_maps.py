@@ -42,8 +42,10 @@ from scaralab.models import rigid_arm as dynamics
 
 from scaralab.models import flexible_joint as fj
 
+from scaralab.kinematics import _kernels
 from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
+from scaralab.vibration import _modal_loops
 from scaralab.vibration.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
 
 __all__ = [
@@ -224,7 +226,10 @@ def pose_frequencies_hz(robot: Any, q2: Any, model: str = "flexible-joint", arm:
                         z: float = 0.0) -> np.ndarray:
     """Ascending natural frequencies [Hz] at elbow angles ``q2`` [rad] (eq. (28) at each pose).
 
-    Large batches are computed in blocks of 65536 poses.
+    The 2-DOF flexible-joint map (without ``arm``) is one compiled pass over the poses
+    (:mod:`scaralab.vibration._modal_loops`: M(q2), the closed-form eigenvalues of :func:`eig2`
+    and the frequencies per pose, written straight into the result); the other models go in blocks
+    of up to 65536 poses through :func:`~scaralab.vibration.eigen.eigh_batched`.
 
     Parameters
     ----------
@@ -258,6 +263,8 @@ def pose_frequencies_hz(robot: Any, q2: Any, model: str = "flexible-joint", arm:
            [ 3.81 ,  9.978]])
     """
     q2 = np.asarray(q2, dtype=float)
+    if model == "flexible-joint" and arm is None:
+        return _frequencies_2dof(robot, q2)
     block = _block(robot, model, _check_z(model, z))
     if arm is not None or q2.size <= block:
         m, k, _ = pose_matrices(robot, q2, model, arm, z=z)
@@ -273,6 +280,19 @@ def pose_frequencies_hz(robot: Any, q2: Any, model: str = "flexible-joint", arm:
             out = np.empty(flat.shape + lam.shape[-1:])
         out[lo:lo + block] = natural_frequencies_hz(lam)
     return out.reshape(q2.shape + out.shape[-1:])
+
+
+def _frequencies_2dof(robot: Any, q2: np.ndarray) -> np.ndarray:
+    """The 2-DOF flexible-joint frequencies [Hz], shape ``q2.shape + (2,)``, by the fused loop."""
+    fj.check_robot(robot)
+    arm = dynamics.lumped_arm(robot)
+    k = fj.joint_matrices(robot)[0]
+    out = np.empty(q2.shape + (2,))
+    # the constants of rigid_arm.mass_matrix, in its order of operations
+    scalars = (float(arm.j1 + arm.j2 + arm.m2 * arm.a**2), float(arm.j2), float(arm.a * arm.s2),
+               float(k[0, 0]), float(k[0, 1]), float(k[1, 1]))
+    _kernels.run("_modal2_loop", q2.size, (_kernels.flat(q2),), scalars, (out.reshape(-1),), module=_modal_loops)
+    return out
 
 
 def _block(robot: Any, model: str, z: float = 0.0) -> int:

@@ -1,0 +1,62 @@
+"""The loop of the 2-DOF modal map, in plain Python: compiled by numba or interpreted (see
+:mod:`scaralab.kinematics._kernels`, which runs it).
+
+``_modal2_loop`` reads each elbow angle once and writes its two natural frequencies once: M(q2) of the rigid
+arm (:func:`scaralab.models.rigid_arm.mass_matrix`), the closed-form Cholesky reduction of K phi = lambda M phi
+and its two eigenvalues, as :func:`scaralab.vibration.eigen.eig2` computes them (the same operations, in the
+same order; ``hypot`` as sqrt(x^2 + y^2), which cannot overflow for physical inertias and stiffnesses), and
+f = sqrt(max(lambda, 0)) / (2 pi).  cos q2 is the kinematics kernels' (within an ulp for every finite angle:
+angles past their reduction are recomputed by libm in a second pass).  No branches on the data, no fast-math.
+"""
+
+from __future__ import annotations
+
+import math
+
+from scaralab.kinematics._loops import _needs_libm, _sincos_reduced
+
+__all__ = ["HELPERS", "LOOPS"]
+
+HELPERS = ("_freqs2",)
+LOOPS = ("_modal2_loop",)
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _freqs2(c2, m11_0, j2, ac, k11, k12, k22, det_k):
+    """The two natural frequencies [Hz], ascending, at cos q2 = ``c2``."""
+    c = ac * c2
+    m11 = m11_0 + 2.0 * c
+    m12 = j2 + c
+    m22 = j2
+    l11 = math.sqrt(m11)
+    det_m = m11 * m22 - m12 * m12
+    l22 = math.sqrt(det_m / m11)
+    u, v = 1.0 / l11, 1.0 / l22
+    w = -m12 / (m11 * l22)
+    a11 = u * u * k11
+    a12 = u * (w * k11 + v * k12)
+    a22 = w * w * k11 + 2.0 * w * v * k12 + v * v * k22
+    p = 0.5 * (a11 + a22)
+    h = 0.5 * (a11 - a22)
+    hi = p + math.sqrt(h * h + a12 * a12)
+    det_a = det_k / det_m
+    lo = (det_a / hi) if hi > 0.0 else 0.0
+    lo = lo if lo <= hi else hi  # NaN propagates from hi
+    lo = 0.0 if lo < 0.0 else lo
+    hi = 0.0 if hi < 0.0 else hi
+    return math.sqrt(lo) / _TWO_PI, math.sqrt(hi) / _TWO_PI
+
+
+def _modal2_loop(q2, m11_0, j2, ac, k11, k12, k22, out):
+    det_k = k11 * k22 - k12 * k12
+    nbig = 0
+    for i in range(len(q2)):
+        c2 = _sincos_reduced(q2[i])[1]
+        out[2 * i], out[2 * i + 1] = _freqs2(c2, m11_0, j2, ac, k11, k12, k22, det_k)
+        nbig += 1 if _needs_libm(q2[i]) else 0
+    if nbig:
+        for i in range(len(q2)):
+            if _needs_libm(q2[i]):
+                out[2 * i], out[2 * i + 1] = _freqs2(math.cos(q2[i]), m11_0, j2, ac, k11, k12, k22, det_k)
+    return nbig
