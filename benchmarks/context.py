@@ -74,6 +74,7 @@ class Sizes:
     cluster_tasks: int = 40
     moves: int = 1000  # batched moves (issue 14)
     moves_sample: int = 3  # single moves timed for the baseline
+    workspace_n: tuple[int, ...] = (100, 1000, 3163)  # workspace grids: 1e4, 1e6, 1e7 poses (issue 15)
 
 
 FULL = Sizes(kin=1_000_000, kernel=10_000_000, memory=10_000_000, peer_loop=20_000, peer_batch=200_000, modal=1_000_000,
@@ -83,7 +84,7 @@ FULL = Sizes(kin=1_000_000, kernel=10_000_000, memory=10_000_000, peer_loop=20_0
 
 SMOKE = Sizes(kin=10_000, kernel=100_000, memory=100_000, peer_loop=500, peer_batch=2_000, modal=10_000, eigh_sample=100,
               frf_freqs=200, frf_poses=20, response_times=500, repeats=2, cli_repeats=2, report_repeats=1,
-              study_variants=10, study_poses=500, cluster_tasks=4, moves=4, moves_sample=1)
+              study_variants=10, study_poses=500, cluster_tasks=4, moves=4, moves_sample=1, workspace_n=(10, 30, 60))
 
 
 @dataclass

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
 import time
 import tracemalloc
 from typing import Any, Callable
@@ -10,11 +14,12 @@ import numpy as np
 
 from . import kernels, peers
 from .context import (QUOTED, TARGET_FLOOR_RATIO, TARGET_KERNEL_SPEEDUP_PEER, TARGET_MEMORY_RATIO,
-                      TARGET_MODAL_MEMORY_RATIO, TARGET_RATIO_BARE,
+                      TARGET_MODAL_MEMORY_RATIO, TARGET_RATIO_BARE, TARGET_WORKSPACE_LINEAR, TARGET_WORKSPACE_MEMORY_RATIO,
                       TARGET_ROUND_TRIP_M, TARGET_SPEEDUP_PEER, Context, optional, poses)
 from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
-__all__ = ["case_floor", "case_fk", "case_ik", "case_jacobian", "case_mass_matrix", "case_memory", "case_fk_float32"]
+__all__ = ["case_floor", "case_fk", "case_ik", "case_jacobian", "case_mass_matrix", "case_memory", "case_fk_float32",
+           "case_workspace"]
 
 FLOOR_LABEL = "memory floor (np.copyto, same bytes)"
 
@@ -278,3 +283,84 @@ def case_memory(ctx: Context) -> Row:
                      "inputs allocated before tracing")
     return row
 
+
+
+# One `workspace --n N` analysis (kinematics.workspace.analyse, what the command computes; the command line caps
+# --n at 1001) in a fresh process: its wall and CPU time, peak RSS, the RSS before the analysis and the bytes of
+# the arrays it returns.
+_WORKSPACE_CHILD = """
+import json, resource, sys, time
+import numpy as np
+from scaralab.robot import Scara
+from scaralab.kinematics import workspace as wsp
+n = int(sys.argv[1])
+robot = Scara.paper()
+def rss_now():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * resource.getpagesize()
+base = rss_now()
+t0, c0 = time.perf_counter(), time.process_time()
+an = wsp.analyse(robot, n=n)
+wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+grids = [v for g in (an.fig5, an.fig6) for v in (g.theta1, g.theta2, g.q1, g.q2, g.x, g.y)]
+trips = [v for r in an.round_trips.values()
+         for v in (r.theta1_ik, r.theta2_ik, r.angle_error, r.position_error, *r.position_error_by_branch.values())]
+reg = [an.region.occupancy, an.dexterity.x, an.dexterity.y, an.dexterity.manipulability, an.dexterity.condition_number]
+out = sum(v.nbytes for v in grids + trips + reg)
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+                  "rss_before_bytes": base, "output_bytes": out, "numba_loaded": "numba" in sys.modules}))
+"""
+
+
+def _workspace_child(n: int) -> dict[str, Any]:
+    env = dict(os.environ)
+    src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    env["PYTHONPATH"] = os.pathsep.join([src] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    proc = subprocess.run([sys.executable, "-c", _WORKSPACE_CHILD, str(n)], capture_output=True, text=True, env=env,
+                          timeout=900, check=True)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def case_workspace(ctx: Context) -> Row:
+    """`workspace --n`: time per pose from 1e4 to 1e7 poses (linear?) and peak memory, each in a fresh process."""
+    ns = ctx.sizes.workspace_n
+    poses_ = [n * n for n in ns]
+    row = Row("workspace", "`workspace --n` analysis, linear in poses", f"{poses_[0]:.0e} … {poses_[-1]:.0e} poses",
+              poses_[-1], bare_label="—")
+    runs = {}
+    for n in ns:
+        best = None
+        for _ in range(1 if n == ns[-1] else 2):  # the largest takes seconds and GBs: once
+            r = _workspace_child(n)
+            best = r if best is None or r["wall_s"] < best["wall_s"] else best
+        runs[n] = best
+    big, mid, small = runs[ns[-1]], runs[ns[-2]], runs[ns[0]]
+    row.ours_s = big["wall_s"]
+    for n, p in zip(ns, poses_):
+        r = runs[n]
+        row.extra[f"poses_{p}"] = dict(r, wall_per_pose_s=r["wall_s"] / p, cpu_per_pose_s=r["cpu_s"] / p)
+    # the marginal time per pose of each decade step: linear means the same (the fixed part -- the reachable region
+    # of --pixels, numba's load -- cancels)
+    step_lo = (mid["wall_s"] - small["wall_s"]) / (poses_[-2] - poses_[0])
+    step_hi = (big["wall_s"] - mid["wall_s"]) / (poses_[-1] - poses_[-2])
+    cpu_lo = (mid["cpu_s"] - small["cpu_s"]) / (poses_[-2] - poses_[0])
+    cpu_hi = (big["cpu_s"] - mid["cpu_s"]) / (poses_[-1] - poses_[-2])
+    row.extra.update({"marginal_wall_per_pose_low_s": step_lo, "marginal_wall_per_pose_high_s": step_hi,
+                      "marginal_cpu_per_pose_low_s": cpu_lo, "marginal_cpu_per_pose_high_s": cpu_hi,
+                      "linearity_wall": step_hi / step_lo, "linearity_cpu": cpu_hi / cpu_lo,
+                      "peak_rss_ratio": big["peak_rss_bytes"] / big["output_bytes"],
+                      "peak_rss_new_ratio": (big["peak_rss_bytes"] - big["rss_before_bytes"]) / big["output_bytes"]})
+    row.checks.append(Check("marginal time per pose, top decade / lower decades", row.extra["linearity_wall"],
+                            TARGET_WORKSPACE_LINEAR, "<=", "×",
+                            f"wall {step_lo * 1e9:.0f} → {step_hi * 1e9:.0f} ns per pose; CPU {cpu_lo * 1e9:.0f} → "
+                            f"{cpu_hi * 1e9:.0f} ns ({row.extra['linearity_cpu']:.2f}×)"))
+    row.checks.append(Check(f"peak RSS / outputs at {poses_[-1]:.0e} poses", row.extra["peak_rss_ratio"],
+                            TARGET_WORKSPACE_MEMORY_RATIO, "<=", "×",
+                            f"{big['peak_rss_bytes'] / 1e6:.0f} MB for {big['output_bytes'] / 1e6:.0f} MB of result arrays "
+                            f"(the interpreter and libraries included; the analysis alone "
+                            f"{row.extra['peak_rss_new_ratio']:.2f}×)"))
+    row.notes.append("kinematics.workspace.analyse(robot, n) in a fresh process per size (what `workspace --n` computes; "
+                     "the command line caps --n at 1001): "
+                     + "; ".join(f"{p:.0e} poses {fmt_seconds(runs[n]['wall_s'])} wall, {fmt_seconds(runs[n]['cpu_s'])} CPU, "
+                                 f"{runs[n]['peak_rss_bytes'] / 1e6:.0f} MB peak" for n, p in zip(ns, poses_)))
+    return row

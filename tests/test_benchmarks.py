@@ -18,7 +18,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 EXPECTED_ROWS = {"floor", "fk", "ik", "jacobian", "mass_matrix", "memory", "fk_float32", "modal_map", "frf", "response",
                  "cli_help", "report", "study_dask", "study_cluster",
-                 "batch_moves"}
+                 "batch_moves", "workspace"}
 
 
 @pytest.fixture(scope="module")
