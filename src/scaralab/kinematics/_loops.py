@@ -14,7 +14,7 @@ recompute them by libm's ``sin``/``cos`` (``math.sin``) afterwards, so every fin
 about 1 ulp; NaN and +-inf give NaN, as ``np.sin``.
 
 atan2 (IK): t = min(|x|, |y|) / max(|x|, |y|) in [0, 1], reduced to [-tan(pi/8), tan(pi/8)] by
-(t - 1)/(t + 1) around atan(1), fdlibm's ``atan`` polynomial, and the octant (pi/2 -+ a, pi - a) by selects
+(t - 1)/(t + 1) around atan(1) (one division: (min - max)/(min + max)), fdlibm's ``atan`` polynomial, and the octant (pi/2 -+ a, pi - a) by selects
 with pi/2 and pi in two parts (within 2 ulp); 0/0 gives NaN (the IK blanks those targets anyway).
 
 References
@@ -106,9 +106,15 @@ def _atan2(y, x):
     """atan2(y, x) in [-pi, pi] by the polynomial of fdlibm's atan (NaN when both are zero or infinite)."""
     ax, ay = abs(x), abs(y)
     swap = ay > ax
-    t = (ax / ay) if swap else ((ay / ax) if ax > 0.0 else math.nan)  # 0/0 (and NaN): NaN
-    big = t > _TAN_PI_8
-    u = ((t - 1.0) / (t + 1.0)) if big else t
+    hi = ay if swap else ax
+    lo = ax if swap else ay
+    # u = t or (t - 1)/(t + 1) of t = lo/hi, by one division: (lo - hi)/(lo + hi) above tan(pi/8), halved
+    # near the top of the range so that lo + hi cannot overflow (exact: lo > 0.4 hi is not subnormal there)
+    big = lo > _TAN_PI_8 * hi
+    half = 0.5 if hi > 1e300 else 1.0
+    num = (half * lo - half * hi) if big else lo
+    den = (half * lo + half * hi) if big else hi
+    u = (num / den) if den > 0.0 else math.nan  # 0/0 (and NaN): NaN
     z = u * u
     w = z * z
     s1 = z * (_AT0 + w * (_AT2 + w * (_AT4 + w * (_AT6 + w * (_AT8 + w * _AT10)))))
