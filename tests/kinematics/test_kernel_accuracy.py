@@ -332,3 +332,41 @@ def test_an_error_in_a_worker_thread_is_raised_in_the_caller(monkeypatch):
 
     with pytest.raises(ValueError, match="second slice"):
         _kernels._split(loop, 4, (np.array([-1.0, -1.0, 1.0, 1.0]),), (), (np.empty(4),))
+
+
+def test_atan2_huge_subnormal_and_non_finite_arguments():
+    # the one-division reduction halves near the top of the range (no overflow of min + max) and keeps
+    # subnormal ratios; NaN anywhere gives NaN, an infinite coordinate the axis angle, as np.arctan2
+    rng = np.random.default_rng(12)
+    big = 10.0 ** rng.uniform(300, 308.25, (2, 400)) * rng.choice([-1, 1], (2, 400))
+    tiny = rng.uniform(1, 2**52, (2, 400)) * 5e-324 * rng.choice([-1, 1], (2, 400))
+    mixed = np.stack([big[0], tiny[1]])
+    edge = np.array([[1.7976931348623157e308, 1.7976931348623157e308, -1.7976931348623157e308, 1e300, 5e-324],
+                     [1.7976931348623157e308, -1.7976931348623157e308, 1e308, 1e300, 5e-324]])
+    y, x = np.concatenate([big, tiny, mixed, mixed[::-1], edge], axis=1)
+    got = _kernels.atan2(y, x)
+    err = _ulp_errors(got, [mpmath.atan2(mpmath.mpf(float(a)), mpmath.mpf(float(b))) for a, b in zip(y, x)])
+    assert err.max() <= ATAN2_ULP, (y[np.argmax(err)], x[np.argmax(err)], err.max())
+    y = np.array([np.nan, 1.0, np.nan, np.inf, -np.inf, 1.0, 1.0, 0.0, 0.0])
+    x = np.array([1.0, np.nan, np.nan, 1.0, 1.0, np.inf, -np.inf, 0.0, np.inf])
+    got = _kernels.atan2(y, x)
+    np.testing.assert_array_equal(got[:7], np.arctan2(y, x)[:7])
+    assert np.isnan(got[7])  # 0/0: NaN (the IK blanks such targets), where np.arctan2 gives 0
+    assert got[8] == 0.0
+
+
+def test_forward_and_jacobian_of_special_angles_as_numpy():
+    # +-0, subnormals, huge (libm lanes), NaN and +-inf: the numpy expressions' values, NaN propagating
+    q = np.array([0.0, -0.0, 5e-324, -1e-310, 2.0**-1022, 1e6, 1e22, -1e300, np.nan, np.inf, -np.inf])
+    q1, q2 = np.meshgrid(q, q[::-1])
+    a, b = 0.45, 0.3
+    x, y = kin.forward((a, b), q1, q2)
+    jac = kin.jacobian((a, b), q1, q2)
+    with np.errstate(invalid="ignore"):
+        t2 = q1 + q2
+        c1, s1, c12, s12 = np.cos(q1), np.sin(q1), np.cos(t2), np.sin(t2)
+    np.testing.assert_array_equal(x, a * c1 + b * c12)
+    np.testing.assert_array_equal(y, a * s1 + b * s12)
+    np.testing.assert_array_equal(jac[..., 0, 0], -a * s1 - b * s12)
+    np.testing.assert_array_equal(jac[..., 1, 1], b * c12)
+    assert np.array_equal(np.isnan(x), ~np.isfinite(q1) | ~np.isfinite(t2))
