@@ -2,4 +2,5 @@
 
 from scaralab.cli import main
 
-raise SystemExit(main())
+if __name__ == "__main__":  # importing the module (tests/test_layout.py imports every module) runs nothing
+    raise SystemExit(main())
