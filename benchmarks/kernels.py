@@ -14,6 +14,8 @@ References
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 __all__ = [
@@ -52,6 +54,17 @@ class CopyFloor:
         out = np.empty_like(self.src)
         np.copyto(out, self.src)
         return out
+
+    def threaded(self, threads: int = 2) -> None:
+        """The same copy split over ``threads`` threads (numpy releases the GIL while it copies): the floor
+        of a kernel that runs on as many cores."""
+        edges = [len(self.src) * i // threads for i in range(threads + 1)]
+        parts = [threading.Thread(target=np.copyto, args=(self.dst[lo:hi], self.src[lo:hi]))
+                 for lo, hi in zip(edges[:-1], edges[1:])]
+        for p in parts:
+            p.start()
+        for p in parts:
+            p.join()
 
 
 def fk(a: float, b: float, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -61,6 +61,10 @@ def _kernel_timings(ctx: Context, row: Row, ours: Callable[[], Any], numpy_kerne
     ours_t, floor_t = time_pair(ours, floor, ctx.sizes.repeats)
     ours2_t, numpy_t = time_pair(ours, numpy_kernel, max(3, ctx.sizes.repeats // 2))
     fresh_s = time_call(floor.fresh, ctx.sizes.repeats).median_s
+    from scaralab.kinematics import _kernels
+
+    threads = _kernels.threads(row.items)  # the cores the kernel runs on (issue 15: large calls are split)
+    ours3_t, floor2_t = time_pair(ours, lambda: floor.threaded(max(2, threads)), max(3, ctx.sizes.repeats // 2))
     cpu_ours, cpu_floor = _cpu_per_call(ours, 3), _cpu_per_call(floor, 3)
     row.ours_s, row.bare_s, row.bare_label = ours_t.median_s, floor_t.median_s, FLOOR_LABEL
     row.extra.update({
@@ -69,6 +73,8 @@ def _kernel_timings(ctx: Context, row: Row, ours: Callable[[], Any], numpy_kerne
         "floor_fresh_output_s": fresh_s, "ratio_to_floor": ours_t.median_s / floor_t.median_s,
         "ratio_to_floor_fresh_output": ours_t.median_s / fresh_s,
         "cpu_s": cpu_ours, "floor_cpu_s": cpu_floor, "ratio_to_floor_cpu": cpu_ours / cpu_floor,
+        "kernel_threads": threads, "floor_threaded_s": floor2_t.median_s,
+        "ratio_to_floor_threaded": ours3_t.median_s / floor2_t.median_s,
         "numpy_kernel_s": numpy_t.median_s, "ours_s_beside_numpy": ours2_t.median_s,
         "speedup_vs_numpy_kernel": numpy_t.median_s / ours2_t.median_s,
     })
@@ -76,7 +82,9 @@ def _kernel_timings(ctx: Context, row: Row, ours: Callable[[], Any], numpy_kerne
                             f"np.copyto of {floor.bytes_moved / 2e6:.0f} MB ({row.extra['floor_bandwidth_gb_s']:.1f} GB/s "
                             f"read + write); into a fresh array {fmt_seconds(fresh_s)}: ours/that "
                             f"{row.extra['ratio_to_floor_fresh_output']:.2f}×; CPU time ours/floor "
-                            f"{row.extra['ratio_to_floor_cpu']:.2f}×"))
+                            f"{row.extra['ratio_to_floor_cpu']:.2f}×; ours on {threads} thread(s), the copy on "
+                            f"{max(2, threads)} threads {fmt_seconds(floor2_t.median_s)}: ours/that "
+                            f"{row.extra['ratio_to_floor_threaded']:.2f}×"))
     row.checks.append(Check("bare numpy/ours", row.extra["speedup_vs_numpy_kernel"], 1.0, ">=", "×",
                             f"the best alternative kernel known: the bare numpy expression, "
                             f"{fmt_seconds(numpy_t.median_s)} beside ours {fmt_seconds(ours2_t.median_s)}"))
@@ -102,10 +110,11 @@ def case_floor(ctx: Context) -> Row:
     row.extra["bandwidth_gb_s"] = floor.bytes_moved / t.median_s / 1e9
     row.extra["bandwidth_min_time_gb_s"] = floor.bytes_moved / t.min_s / 1e9
     row.extra["fresh_output_bandwidth_gb_s"] = floor.bytes_moved / row.bare_s / 1e9
+    row.extra["two_thread_bandwidth_gb_s"] = floor.bytes_moved / time_call(floor.threaded, ctx.sizes.repeats).median_s / 1e9
     row.notes.append(f"{row.extra['bandwidth_gb_s']:.1f} GB/s read + write (median; best sample "
                      f"{row.extra['bandwidth_min_time_gb_s']:.1f} GB/s), {row.extra['fresh_output_bandwidth_gb_s']:.1f} GB/s "
-                     "into a fresh array (first touch of new pages): the floor of the FK, Jacobian and IK rows, each of "
-                     "which measures its own beside it")
+                     f"into a fresh array (first touch of new pages), {row.extra['two_thread_bandwidth_gb_s']:.1f} GB/s "
+                     "on two threads: the floor of the FK, Jacobian and IK rows, each of which measures its own beside it")
     return row
 
 
