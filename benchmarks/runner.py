@@ -14,7 +14,7 @@ from .harness import machine_info, markdown, to_json_dict
 
 __all__ = ["run", "main"]
 
-SUBPROCESS_ROWS = {"cli_help", "report"}
+SUBPROCESS_ROWS = {"cli_help", "report", "workspace"}
 
 
 def run(smoke: bool = False, only: list[str] | None = None, log: Callable[[str], None] | None = None,
