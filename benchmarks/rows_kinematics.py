@@ -295,8 +295,8 @@ def case_memory(ctx: Context) -> Row:
 
 
 # One `workspace --n N` analysis (kinematics.workspace.analyse, what the command computes; the command line caps
-# --n at 1001) in a fresh process: its wall and CPU time, peak RSS, the RSS before the analysis and the bytes of
-# the arrays it returns.
+# --n at 1001) in a fresh process (Linux: /proc): its wall and CPU time, peak RSS, the RSS before the analysis
+# and the bytes of the arrays it returns.
 _WORKSPACE_CHILD = """
 import json, resource, sys, time
 import numpy as np
@@ -316,7 +316,10 @@ trips = [v for r in an.round_trips.values()
          for v in (r.theta1_ik, r.theta2_ik, r.angle_error, r.position_error, *r.position_error_by_branch.values())]
 reg = [an.region.occupancy, an.dexterity.x, an.dexterity.y, an.dexterity.manipulability, an.dexterity.condition_number]
 out = sum(v.nbytes for v in grids + trips + reg)
-print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+with open("/proc/self/status") as f:  # this process's own peak (ru_maxrss would count the forked parent's)
+    peak = int(next(ln for ln in f if ln.startswith("VmHWM")).split()[1]) * 1024
+ru = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_rss_bytes": peak, "user_s": ru.ru_utime, "sys_s": ru.ru_stime,
                   "rss_before_bytes": base, "output_bytes": out, "numba_loaded": "numba" in sys.modules}))
 """
 
@@ -339,7 +342,7 @@ def case_workspace(ctx: Context) -> Row:
     runs = {}
     for n in ns:
         best = None
-        for _ in range(1 if n == ns[-1] else 2):  # the largest takes seconds and GBs: once
+        for _ in range(2):  # the best of two: a fresh process's first touch of new pages varies with the machine
             r = _workspace_child(n)
             best = r if best is None or r["wall_s"] < best["wall_s"] else best
         runs[n] = best
