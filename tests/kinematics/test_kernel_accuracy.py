@@ -370,3 +370,49 @@ def test_forward_and_jacobian_of_special_angles_as_numpy():
     np.testing.assert_array_equal(jac[..., 0, 0], -a * s1 - b * s12)
     np.testing.assert_array_equal(jac[..., 1, 1], b * c12)
     assert np.array_equal(np.isnan(x), ~np.isfinite(q1) | ~np.isfinite(t2))
+
+
+_BITS_CODE = """
+import sys, hashlib, numpy as np
+from scaralab.kinematics import _kernels
+from scaralab.kinematics import closed_form as kin
+from scaralab.vibration import pose_maps as pm
+from scaralab.robot import Scara
+rng = np.random.default_rng(13)
+q1 = np.concatenate([rng.uniform(-7, 7, 70_000), [0.0, -0.0, 5e-324, 3e6, 1e300, np.nan, np.inf]])
+q2 = rng.permutation(q1)
+x, y = kin.forward((0.45, 0.3), q1, q2)
+sol = kin.inverse((0.45, 0.3), np.nan_to_num(x), np.nan_to_num(y), check_limits=False, raise_on_invalid=False)
+h = hashlib.sha256()
+for v in (x, y, kin.jacobian((0.45, 0.3), q1, q2), sol.q1, sol.q2, sol.status, pm.pose_frequencies_hz(Scara.paper(), q1)):
+    h.update(np.ascontiguousarray(v).tobytes())
+import numba.core.config as config  # after the kernels loaded numba
+print(h.hexdigest(), "-prefer-256-bit" in (config.CPU_FEATURES or ""))
+"""
+
+
+def test_wide_vectors_give_the_same_bits_and_respect_the_users_numba_settings(tmp_path):
+    # on an AVX-512 CPU the kernels' process compiles for 512-bit vectors (unless the user set numba's CPU
+    # options): the same IEEE operations, so the same bits as the default 256-bit code
+    import os
+    import subprocess
+    import sys
+
+    import llvmlite.binding as ll
+
+    src = str(__import__("scaralab").__path__[0] + "/..")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]),
+               NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("NUMBA_CPU_FEATURES", None)
+    env.pop("NUMBA_CPU_NAME", None)
+    wide = subprocess.run([sys.executable, "-c", _BITS_CODE], capture_output=True, text=True, env=env, timeout=600)
+    assert wide.returncode == 0, wide.stderr[-2000:]
+    features = ll.get_host_cpu_features().flatten()
+    user = dict(env, NUMBA_CPU_FEATURES=features)  # the default features, chosen by the user: left alone
+    default = subprocess.run([sys.executable, "-c", _BITS_CODE], capture_output=True, text=True, env=user, timeout=600)
+    assert default.returncode == 0, default.stderr[-2000:]
+    digest_w, flag_w = wide.stdout.split()
+    digest_d, flag_d = default.stdout.split()
+    assert digest_w == digest_d
+    assert flag_d == "False"
+    assert flag_w == str("+avx512f" in features.split(","))

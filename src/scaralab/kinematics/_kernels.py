@@ -14,6 +14,7 @@ See docs/performance.md for the design and the measurements.
 from __future__ import annotations
 
 import os
+import sys
 import threading
 import types
 from typing import Any, Callable
@@ -61,7 +62,11 @@ def compiled(module: types.ModuleType = _loops) -> dict[str, Callable[..., Any]]
     """
     key = module.__name__
     if key not in _COMPILED:
+        first = "numba" not in sys.modules
         import numba  # heavy (0.3-0.6 s): only when a compiled kernel runs
+
+        if first:
+            _prefer_wide_vectors()
 
         # the loops and helpers re-bound in a namespace of their own, where each helper name is its compiled
         # version, so the compiled loops call compiled helpers while the modules themselves stay plain Python
@@ -77,6 +82,24 @@ def compiled(module: types.ModuleType = _loops) -> dict[str, Callable[..., Any]]
             namespace[name] = out[name] = numba.njit(cache=True, nogil=True, error_model="numpy", **options)(g)
         _COMPILED[key] = out
     return _COMPILED[key]
+
+
+def _prefer_wide_vectors() -> None:
+    """Let LLVM use 512-bit vectors on a CPU with AVX-512 (1.4x faster loops on this project's machine).
+
+    LLVM's tuning for recent Intel CPUs prefers 256-bit vectors even where AVX-512 exists; numba compiles for
+    the host's features, so the tuning flag ``-prefer-256-bit`` is added to them.  Only in a process where
+    scaralab imports numba first (nothing has been compiled yet) and only when the user has not chosen
+    ``NUMBA_CPU_NAME`` or ``NUMBA_CPU_FEATURES``: numba's one code generator then serves every numba function
+    of the process.  The operations are the same IEEE ones (no fast-math, no contraction): the same bits.
+    """
+    from numba.core import config
+    from numba.core.codegen import get_host_cpu_features
+
+    if config.CPU_NAME is None and config.CPU_FEATURES is None:
+        features = get_host_cpu_features()
+        if "+avx512f" in features.split(","):
+            config.CPU_FEATURES = features + ",-prefer-256-bit"
 
 
 def threads(n: int) -> int:

@@ -5,7 +5,7 @@
 arm (:func:`scaralab.models.rigid_arm.mass_matrix`), the closed-form Cholesky reduction of K phi = lambda M phi
 and its two eigenvalues, as :func:`scaralab.vibration.eigen.eig2` computes them (the same operations, in the
 same order; ``hypot`` as sqrt(x^2 + y^2), which cannot overflow for physical inertias and stiffnesses), and
-f = sqrt(max(lambda, 0)) / (2 pi).  cos q2 is the kinematics kernels' (within an ulp for every finite angle:
+f = sqrt(max(lambda, 0)) / (2 pi) (times 1/(2 pi)).  cos q2 is the kinematics kernels' (within an ulp for every finite angle:
 angles past their reduction are recomputed by libm in a second pass).  No branches on the data, no fast-math.
 """
 
@@ -20,7 +20,7 @@ __all__ = ["HELPERS", "LOOPS"]
 HELPERS = ("_freqs2",)
 LOOPS = ("_modal2_loop",)
 
-_TWO_PI = 2.0 * math.pi
+_INV_TWO_PI = 1.0 / (2.0 * math.pi)  # a multiplication, not two divisions per pose (within 1.5 ulp)
 
 
 def _freqs2(c2, m11_0, j2, ac, k11, k12, k22, det_k):
@@ -45,7 +45,7 @@ def _freqs2(c2, m11_0, j2, ac, k11, k12, k22, det_k):
     lo = lo if lo <= hi else hi  # NaN propagates from hi
     lo = 0.0 if lo < 0.0 else lo
     hi = 0.0 if hi < 0.0 else hi
-    return math.sqrt(lo) / _TWO_PI, math.sqrt(hi) / _TWO_PI
+    return math.sqrt(lo) * _INV_TWO_PI, math.sqrt(hi) * _INV_TWO_PI
 
 
 def _modal2_loop(q2, m11_0, j2, ac, k11, k12, k22, out):
