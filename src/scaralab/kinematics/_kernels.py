@@ -5,8 +5,10 @@ The loops live in :mod:`scaralab.kinematics._loops` as plain Python.  They run c
 that has not loaded the compiled kernels yet, for calls of at most ``INTERPRET_MAX`` poses and up to
 ``INTERPRET_BUDGET`` poses in all, interpreted on Python floats.  That gives the same bits (the loops are
 IEEE operations in a fixed order, without fast-math) and spares a command that evaluates a few thousand
-poses numba's import and cache load (0.3-1 s of CPU).
-Importing this module does not import numba.
+poses numba's import and cache load (0.3-1 s of CPU).  A compiled call of at least ``2 * SPLIT_MIN`` poses
+runs on every core this process may use, one contiguous slice per thread (:func:`threads`).  Other wings'
+loops (the modal map's, :mod:`scaralab.vibration._modal_loops`) run through :func:`run` and :func:`compiled`
+the same way.  Importing this module does not import numba.
 
 See docs/performance.md for the design and the measurements.
 """
