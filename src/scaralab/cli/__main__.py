@@ -2,5 +2,5 @@
 
 from scaralab.cli import main
 
-if __name__ == "__main__":  # importing the module (tests/test_layout.py imports every module) runs nothing
+if __name__ == "__main__":  # importing the module (pytest --doctest-modules, pkgutil.walk_packages) runs nothing
     raise SystemExit(main())
