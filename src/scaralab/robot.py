@@ -72,6 +72,8 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "drives.gear_ratio": (1.0, 1e4, ""),
     "drives.kp": (0.0, 1e12, "N m/rad"),
     "drives.kd": (0.0, 1e9, "N m s/rad"),
+    "drives.velocity_integral_time": (1e-12, 1e3, "s"),
+    "drives.current_loop_bandwidth_hz": (1e-2, 1e5, "Hz"),
 }
 
 #: Joint limits may span several turns (a wrist's [-360, 360] deg); every limit lies in
@@ -613,6 +615,15 @@ class Drives:
     reducer : Reducer, optional
         Torque limits and stiffness of the reducers (None: no limit known; the joint stiffness is
         ``joints.stiffness``).
+    velocity_integral_time : (float, float), optional
+        Integral time Ti of a PI velocity loop [s], > 0: the velocity loop becomes
+        ``tau = Kv (e_v + z / Ti)``, ``z' = e_v``, with the velocity error ``e_v = w_cmd - theta'`` and
+        the velocity command ``w_cmd = q_ref' + (kp / kd)(q_ref - theta)`` (for a PD servo ``Kv = kd``:
+        the PD law read as the cascade it is).  None: a P velocity loop (no integrator).
+    current_loop_bandwidth : (float, float), optional
+        Bandwidth w_c of the current (torque) loop [rad/s] (the robot file gives
+        ``current_loop_bandwidth_hz``): the motor torque follows its command through the first-order
+        lag ``tau' = w_c (tau_cmd - tau)``.  None: an ideal current loop (tau = tau_cmd).
     """
 
     rotor_inertia: tuple[float, float] = (1.0e-4, 5.0e-5)
@@ -624,8 +635,20 @@ class Drives:
     velocity_gain: tuple[float, float] | None = None
     motor: Motor | None = None
     reducer: Reducer | None = None
+    velocity_integral_time: tuple[float, float] | None = None
+    current_loop_bandwidth: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
+        if self.velocity_integral_time is not None:
+            pair = _pair("drives.velocity_integral_time", self.velocity_integral_time)
+            object.__setattr__(self, "velocity_integral_time", tuple(
+                _in_range(f"drives.velocity_integral_time[{i}]", pair[i], "drives.velocity_integral_time")
+                for i in range(2)))
+        if self.current_loop_bandwidth is not None:  # rad/s inside; the range is the robot file's, in Hz
+            pair = _pair("drives.current_loop_bandwidth", self.current_loop_bandwidth)
+            object.__setattr__(self, "current_loop_bandwidth", tuple(
+                2.0 * math.pi * _in_range(f"drives.current_loop_bandwidth_hz[{i}]", pair[i] / (2.0 * math.pi),
+                                          "drives.current_loop_bandwidth_hz") for i in range(2)))
         ri = _pair("drives.rotor_inertia", self.rotor_inertia)
         gr = _pair("drives.gear_ratio", self.gear_ratio)
         for i in range(2):
@@ -661,6 +684,18 @@ class Drives:
             object.__setattr__(self, nm, v)
         for nm, v in (("rotor_inertia", ri), ("gear_ratio", gr), ("kp", kp), ("kd", kd)):
             object.__setattr__(self, nm, v)
+
+    @property
+    def velocity_integral_gain(self) -> tuple[float, float]:
+        """Integral gain of the velocity loop, Kv / Ti, link side [N m/rad] (zero without an integrator)."""
+        if self.velocity_integral_time is None:
+            return (0.0, 0.0)
+        return tuple(kd / ti for kd, ti in zip(self.kd, self.velocity_integral_time))  # type: ignore[return-value]
+
+    @property
+    def position_loop_gain(self) -> tuple[float, float]:
+        """Position-loop gain of the cascade, kp / kd [1/s] (zero where kd = 0)."""
+        return tuple(kp / kd if kd > 0 else 0.0 for kp, kd in zip(self.kp, self.kd))  # type: ignore[return-value]
 
     @property
     def reflected_inertia(self) -> tuple[float, float]:
@@ -922,7 +957,7 @@ _TABLES: dict[str, set[str]] = {
     "limits": {"q1_deg", "q2_deg", "yaw_deg"},
     "joints": {"stiffness", "damping"},
     "drives": {"rotor_inertia", "gear_ratio", "kp", "kd", "servo", "position_gain", "velocity_gain", "motor",
-               "reducer"},
+               "reducer", "velocity_integral_time", "current_loop_bandwidth_hz"},
 }
 _TOP_KEYS = {"name", "gravity"}
 
@@ -934,6 +969,7 @@ DEFAULTED_FIELDS: tuple[str, ...] = (
     "link2.mass", "link2.length", "link2.com", "link2.inertia",
     "joints.stiffness", "joints.damping",
     "drives.rotor_inertia", "drives.gear_ratio", "drives.kp", "drives.kd", "drives.motor", "drives.reducer",
+    "drives.velocity_integral_time",
 )
 
 
@@ -953,6 +989,8 @@ def _missing_fields(data: dict[str, Any]) -> tuple[str, ...]:
         if table == "drives":  # the sizing rule's gaps (models.drive_sizing)
             if key in ("kp", "kd"):
                 present = "servo gains" not in missing_drives or key in drives
+            elif key == "velocity_integral_time":  # the rule's integrator comes with the rule's gains only
+                present = not ("servo gains" in missing_drives and "kp" not in drives and "kd" not in drives)
             else:
                 present = key not in missing_drives
         elif path == "joints.stiffness" and reducer_stiffness:
@@ -1043,6 +1081,11 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
                     raise ConfigError("joints.stiffness: [drives.reducer] already gives the joint stiffness; "
                                       "give it in one place")
                 table["stiffness"] = tuple(float(v) for v in red.tangent_stiffness(0.0))
+            if nm == "drives" and "current_loop_bandwidth_hz" in table:
+                hz = _pair("drives.current_loop_bandwidth_hz", table.pop("current_loop_bandwidth_hz"))
+                table["current_loop_bandwidth"] = tuple(
+                    2.0 * math.pi * _in_range(f"drives.current_loop_bandwidth_hz[{i}]", hz[i],
+                                              "drives.current_loop_bandwidth_hz") for i in range(2))
             kwargs[nm] = cls(**table)
     red = kwargs["drives"].reducer if "drives" in kwargs else None
     if "joints" not in kwargs and red is not None and red.has_stiffness:
@@ -1071,6 +1114,7 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
 DEFAULTED_UNITS: dict[str, str] = {
     "mass": "kg", "length": "m", "com": "m", "inertia": "kg m^2", "stiffness": "N m/rad",
     "damping": "N m s/rad", "rotor_inertia": "kg m^2", "gear_ratio": "", "kp": "N m/rad", "kd": "N m s/rad",
+    "velocity_integral_time": "s",
 }
 
 
@@ -1177,17 +1221,21 @@ def _sized_drives(kwargs: dict[str, Any], table: dict[str, Any], missing: tuple[
     probe = Scara(**kwargs)
     sized = size_drives(probe, gear_ratio=None if "gear_ratio" in missing else given.gear_ratio,
                         rotor_inertia=None if "rotor_inertia" in missing else given.rotor_inertia)
+    ti = given.velocity_integral_time
     if given.servo == "cascade" or "servo gains" not in missing:
         kp, kd = given.kp, given.kd
-    else:  # a PD servo with one gain or none given: the rule's for the missing ones
+    else:  # a PD servo with one gain or none given: the rule's for the missing ones (and its integrator)
         kp = given.kp if "kp" in table else sized.kp
         kd = given.kd if "kd" in table else sized.kd
+        if "velocity_integral_time" not in table and "kp" not in table and "kd" not in table:
+            ti = sized.velocity_integral_time
     return dataclasses.replace(
         given,
         rotor_inertia=sized.rotor_inertia if "rotor_inertia" in missing else given.rotor_inertia,
         gear_ratio=sized.gear_ratio if "gear_ratio" in missing else given.gear_ratio,
         kp=kp,
         kd=kd,
+        velocity_integral_time=ti,
         motor=sized.motor if "motor" in missing else given.motor,
         reducer=sized.reducer if "reducer" in missing else given.reducer,
     )
@@ -1241,6 +1289,10 @@ def _drives_to_dict(d: Drives) -> dict[str, Any]:
     else:
         out["kp"] = list(d.kp)
         out["kd"] = list(d.kd)
+    if d.velocity_integral_time is not None:
+        out["velocity_integral_time"] = list(d.velocity_integral_time)
+    if d.current_loop_bandwidth is not None:
+        out["current_loop_bandwidth_hz"] = [w / (2.0 * math.pi) for w in d.current_loop_bandwidth]
     if d.motor is not None:
         out["motor"] = {"rated_torque": list(d.motor.rated_torque), "peak_torque": list(d.motor.peak_torque),
                         "max_speed_rpm": [w * 60.0 / (2.0 * math.pi) for w in d.motor.max_speed]}

@@ -92,7 +92,7 @@ def test_report_section(tmp_path):
     path = write_report(Scara.paper(), tmp_path / "rep", ReportOptions(quick=True),
                         sections=["scaralab.report.control:control_section"])
     html = path.read_text()
-    assert "Reducing vibration" in html and "preview" in html and "<table>" in html
+    assert "Reducing vibration" in html and "preview" in html and "<table" in html
     assert (tmp_path / "rep" / "figures" / "control_sensitivity.png").exists()
     assert (tmp_path / "rep" / "data" / "control_comparison.csv").exists()
 
@@ -277,3 +277,22 @@ def test_report_shaping_sentences_give_no_ratio_below_the_resolution():
     resolved = _shaping_text({"residual_amplitude_mm": 18.0, "resolution_mm": 3.4e-3}, best, mm,
                              lambda m, d=3: "&lt; 0.019 %")
     assert "leaves &lt; 0.0011 mm" in resolved and "(&lt; 0.019 % of it)" in resolved
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--integrator", "euler"], "--integrator: must be one of rk45, rk4"),
+    (["--integrator", "rk4", "--controller", "preview"], "--integrator: rk4 integrates the nonlinear PD servo only"),
+])
+def test_move_integrator_refused_in_one_line(args, message, capsys):
+    code, _, err = run(["move", *args], capsys)
+    assert code == 2 and err.count("\n") == 1 and message in err
+
+
+def test_library_errors_reach_the_user_with_the_flag_they_typed(capsys):
+    # the library names the parameter (end, settle_window, n_modes); main() maps it to the command's flag
+    code, _, err = run(["move", "--from", "0.5,0.2", "--to", "0.5,0.2"], capsys)
+    assert code == 2 and err.startswith("error: --to: must differ from the start point") and err.count("\n") == 1
+    code, _, err = run(["move", "--from", "0.5,0.2", "--to", "9,9"], capsys)
+    assert code == 2 and err.startswith("error: --to:") and err.count("\n") == 1
+    code, _, err = run(["shaper-compare", "--from", "9,9", "--to", "0.5,0.2"], capsys)
+    assert code == 2 and err.startswith("error: --from:") and err.count("\n") == 1

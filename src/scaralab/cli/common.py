@@ -52,6 +52,17 @@ ModelOption = Annotated[
         "flexible-link / flexible-link-4dof (the same with bending links and quill: bending_stiffness in the robot file).",
     ),
 ]
+PlantModelOption = Annotated[
+    str,
+    typer.Option(
+        "--model",
+        help="Plant simulated: flexible-joint (rigid links on compliant joints, motors and servo) or flexible-link "
+        "(the same with the Craig-Bampton reduced bending links and quill: bending_stiffness in the robot file; --z-m).",
+    ),
+]
+PlantZOption = Annotated[float, typer.Option("--z-m", help="Quill position z [m] held during the motion, "
+                                             "-quill.stroke <= z <= 0 (--model flexible-link): 0 = top, quill "
+                                             "retracted; the free (bending) length is -z.")]
 PrintedOption = Annotated[
     bool, typer.Option("--paper-printed", help="Use the equations as printed in the paper instead of the corrected ones.")
 ]
@@ -393,6 +404,8 @@ PARAMETER_FLAGS: dict[str, str] = {
     "damping_ratio": "--damping-ratio",
     "rayleigh": "--rayleigh",
     "level": "--level",
+    # the path between the command's --from and --to (kinematics.trajectory names the whole path)
+    "trajectory": "--from/--to",
 }
 
 _PREFIX = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(\[[0-9]+\])?: ")
@@ -418,7 +431,10 @@ def flag_message(message: str, options: dict[str, str]) -> str:
     if m is None:
         return message
     name = m.group(1)
-    flag = options.get(name) or (PARAMETER_FLAGS.get(name) if PARAMETER_FLAGS.get(name) in options.values() else None)
+    mapped = PARAMETER_FLAGS.get(name)
+    # a mapped flag counts when the command has it (each part of a compound flag such as --from/--to)
+    known = mapped is not None and all(part in options.values() for part in mapped.replace("/--", " --").split())
+    flag = options.get(name) or (mapped if known else None)
     if flag is None:
         return message
     return f"{flag}{m.group(2) or ''}: {message[m.end():]}"

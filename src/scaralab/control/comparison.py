@@ -35,6 +35,7 @@ from scaralab.control import settling as _settle
 from scaralab.control.moves import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
                                     DEFAULT_SETTLE_WINDOW_S, MovePlan, ToolReference, plan_move, run_moves)
 from scaralab.control.shapers import SensitivityCurves, closed_loop_modes, sensitivity_curves
+from scaralab.outputs import frozen_arrays
 
 __all__ = ["METHODS", "UNSTABLE_MM", "RobustnessUnavailable", "Comparison", "compare_methods", "scaled_stiffness",
            "scaled_gains", "with_payload", "mode_sensitivity", "ROBUSTNESS_PARAMETERS",
@@ -243,10 +244,10 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
     ConfigError
         When the servo-driven arm has no underdamped mode at the pose.
     """
-    from scaralab.control.plant import linearised_servo_system
+    from scaralab.control.plant import linearised_servo_system, reference_input
 
     system = linearised_servo_system(robot, q1, q2)
-    inp = np.vstack([np.zeros((2, 2)), np.diag(robot.drives.kp)])
+    inp = reference_input(robot, system)
     modes = closed_loop_modes(system, inp)
     if not modes:
         raise ConfigError("joints.damping / drives.kd: the servo-driven arm has no underdamped mode at the end pose "
@@ -255,6 +256,7 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class Comparison:
     """Result of :func:`compare_methods`.
 

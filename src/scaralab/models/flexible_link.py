@@ -113,6 +113,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.models.linear_system import LinearSystem
+from scaralab.outputs import csv_text, frozen_arrays
 
 __all__ = [
     "FLEXIBLE_LINK_MODELS",
@@ -138,6 +139,10 @@ __all__ = [
     "flexible_link_modes",
     "ReductionStudy",
     "reduction_convergence",
+    "TIME_MODEL_TOL",
+    "BENDING_DAMPING_RATIO",
+    "project_bending",
+    "time_model",
 ]
 
 FLEXIBLE_LINK_MODELS = ("flexible-link", "flexible-link-4dof")
@@ -146,6 +151,9 @@ START_ELEMENTS = 2  # per flexible beam; doubled (always even: a node at mid-len
 MAX_ELEMENTS = 128
 DEFAULT_CB_MODES = 2  # fixed-interface modes per beam of the reduced model
 PARTICIPATION_NAMES = ("link1_bending", "link2_bending", "quill_bending", "joint_torsion", "servo")
+#: Short names of the parts in tables.
+_SHORT_NAMES = {"link1_bending": "link 1", "link2_bending": "link 2", "quill_bending": "quill",
+                "joint_torsion": "joints", "servo": "servo", "rigid-body": "rigid body"}
 
 
 # -- the mass rule --------------------------------------------------------------------
@@ -443,6 +451,9 @@ class FlexibleArmModel:
         Lengths of link 1 and link 2 [m].
     mass_rule : tuple of BeamMass
         The mass rule of each flexible link (:func:`link_mass_rule`).
+    servo_states : ServoStates or None
+        The servo's integrator and current-loop states of a 4-DOF model
+        (:func:`scaralab.models.flexible_joint.servo_states`), None without them.
     _cb_basis : dict
         Internal cache (not part of the API): the beam blocks (coordinate ranges) and their
         interior mass and stiffness matrices, kept by :func:`build_model` for :meth:`reduce`;
@@ -465,6 +476,7 @@ class FlexibleArmModel:
     link_lengths: tuple[float, float] = (1.0, 1.0)
     mass_rule: tuple = ()
     cb_modes: int | None = None
+    servo_states: Any = None
     _cb_basis: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -550,7 +562,8 @@ class FlexibleArmModel:
         title = "flexible-link arm" + (" with servo drives" if self.n_joint == 4 else " (motors held)")
         return LinearSystem(self.mass_matrix(q2), self.stiffness_matrix, self.damping_matrix, self.dof_names,
                             self.dof_units, self.tip_matrix(q1, q2),
-                            name=f"{title} at q2 = {math.degrees(q2):.4g} deg ({kind})", metadata=meta)
+                            name=f"{title} at q2 = {math.degrees(q2):.4g} deg ({kind})", metadata=meta,
+                            servo_states=self.servo_states)
 
     def node_displacements(self, q1: float, q2: float, x: np.ndarray) -> dict:
         """Global (dx, dy) [m] of the drawing nodes for coordinates ``x`` (n,) at the pose.
@@ -650,7 +663,8 @@ class FlexibleArmModel:
                        stiffness_matrix=tt(self.stiffness_matrix), damping_matrix=tt(self.damping_matrix),
                        stiffness_parts={k: tt(v) for k, v in self.stiffness_parts.items()},
                        tip_rows=self.tip_rows @ t, joint_torque_matrix=t.T @ self.joint_torque_matrix,
-                       drawing=drawing, cb_modes=modes, _cb_basis={})
+                       drawing=drawing, cb_modes=modes, _cb_basis={},
+                       servo_states=None if self.servo_states is None else self.servo_states.transformed(t))
 
 
 def _check_model(model: str) -> int:
@@ -824,7 +838,7 @@ def build_model(robot: Any, model: str = "flexible-link", n_elements: int = 8, z
                             joint_torque_matrix=bmat, n_elements=n_el if blocks else 0, flexible=flex,
                             quill_length=lq if flex["quill"] else 0.0, drawing=drawing,
                             link_lengths=(robot.link1.length, robot.link2.length), mass_rule=tuple(rules),
-                            _cb_basis=cb)
+                            _cb_basis=cb, servo_states=fj.servo_states(robot, n) if nj == 4 else None)
 
 
 def _frequencies_hz(arm: FlexibleArmModel, q2: Any) -> np.ndarray:
@@ -851,6 +865,7 @@ def _frequencies_hz(arm: FlexibleArmModel, q2: Any) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ConvergenceRecord:
     """How the mesh and the reduced model were chosen.
 
@@ -1181,6 +1196,7 @@ def _participation(parts: dict, phi: np.ndarray, lam: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class FlexibleLinkModes:
     """The converged modes of a flexible-link system with their energy participation.
 
@@ -1192,8 +1208,8 @@ class FlexibleLinkModes:
         Every frequency of the finite-element model (the higher ones not converged).
     participation : ndarray, shape (N, 5)
         Strain-energy fractions per mode, columns :data:`PARTICIPATION_NAMES` (sum 1; NaN for a rigid-body mode).
-    shapes : ndarray, shape (n, N)
-        Mass-normalised mode shapes.
+    mode_shapes : ndarray, shape (n, N)
+        Mass-normalised mode shapes (columns, one per mode).
     tip_shapes : ndarray, shape (2, N)
         Tool-point motion of each shape [m].
     convergence : ConvergenceRecord or None
@@ -1203,7 +1219,7 @@ class FlexibleLinkModes:
     natural_frequencies_hz: np.ndarray
     all_frequencies_hz: np.ndarray
     participation: np.ndarray
-    shapes: np.ndarray
+    mode_shapes: np.ndarray
     tip_shapes: np.ndarray
     convergence: Any
     system: LinearSystem
@@ -1214,6 +1230,29 @@ class FlexibleLinkModes:
         for row in self.participation:
             out.append("rigid-body" if not np.all(np.isfinite(row)) else PARTICIPATION_NAMES[int(np.argmax(row))])
         return out
+
+    def table(self) -> tuple[list[str], list[list]]:
+        """The converged modes as a table: mode, f [Hz], the participation [%] of each part, the dominant part.
+
+        Returns
+        -------
+        header : list of str
+            ``mode``, ``f [Hz]``, ``link1``, ``link2``, ``quill``, ``joints`` (and ``servo`` for the 4-DOF
+            model), ``dominant``.
+        rows : list of list
+            One row per converged mode; participations as text to 0.1 %.
+        """
+        cols = [nm for nm in PARTICIPATION_NAMES if nm != "servo" or self.system.metadata["model"].endswith("4dof")]
+        header = ["mode", "f [Hz]", *[_SHORT_NAMES[nm].replace(" ", "") for nm in cols], "dominant"]
+        dom = [_SHORT_NAMES[d] for d in self.dominant()]
+        rows = [[j + 1, float(self.natural_frequencies_hz[j]),
+                 *[f"{100 * self.participation[j, PARTICIPATION_NAMES.index(nm)]:.1f}" for nm in cols], dom[j]]
+                for j in range(self.natural_frequencies_hz.size)]
+        return header, rows
+
+    def to_csv(self) -> str:
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        return csv_text(*self.table())
 
     def to_dict(self) -> dict:
         """JSON-ready data (fractions keyed by participation name)."""
@@ -1282,6 +1321,7 @@ def flexible_link_modes(system: LinearSystem, n_modes: int | None = None) -> Fle
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ReductionStudy:
     """Lowest frequencies of Craig–Bampton reduced models against the full model.
 
@@ -1364,3 +1404,124 @@ def reduction_convergence(robot: Any, model: str = "flexible-link", q2: float = 
     modes = np.asarray(modes, dtype=int)
     out = np.array([_frequencies_hz(arm.reduce(int(r)), q2)[:nc] for r in modes])
     return ReductionStudy(modes, out, full, float(q2))
+
+
+#: the lowest N frequencies of the time-simulation model are kept within this of the reduced model's
+TIME_MODEL_TOL = 1e-2
+#: modal damping ratio of the bending vectors of the time-simulation model (a stated default: welded, cast or
+#: box-section aluminium arms measure 0.5-2 %; undamped beams would ring for ever and no move would settle)
+BENDING_DAMPING_RATIO = 0.02
+
+
+def project_bending(arm: FlexibleArmModel, basis: np.ndarray, q2_ref: float = 0.5 * math.pi) -> FlexibleArmModel:
+    """The model with its bending coordinates b replaced by b = Ψ p (Ψ: the columns of ``basis``), joints kept.
+
+    The columns are first made the Ritz modes of the bending block with the joints held, (Ψᵀ K_bb Ψ,
+    Ψᵀ M_bb(q2_ref) Ψ), each scaled to a unit largest tool-point deflection (the coordinates in m).  The
+    basis is body-fixed and pose-independent, so M(q2), K, the tip rows and the servo states transform
+    once (a Rayleigh–Ritz reduction: frequencies from above).
+
+    Parameters
+    ----------
+    arm : FlexibleArmModel
+        A reduced (Craig–Bampton) or full model.
+    basis : ndarray, shape (n - n_joint, r)
+        Independent bending vectors.
+    q2_ref : float
+        Elbow angle [rad] of the mass matrix of the Ritz step.
+
+    Returns
+    -------
+    FlexibleArmModel
+        Coordinates: the joint ones, then ``bend1``, ``bend2``, ... [m].
+    """
+    from scipy.linalg import block_diag, eigh
+
+    nj = arm.n_joint
+    psi = np.asarray(basis, dtype=float)
+    r = psi.shape[1]
+    kb = psi.T @ arm.stiffness_matrix[nj:, nj:] @ psi
+    mb = psi.T @ arm.mass_matrix(q2_ref)[nj:, nj:] @ psi
+    _, w = eigh(0.5 * (kb + kb.T), 0.5 * (mb + mb.T))
+    phi = psi @ w
+    tipdef = np.abs(_Rows(arm.tip_rows[..., nj:]).at(q2_ref) @ phi).max(axis=0)
+    phi = phi / np.where(tipdef > 1e-12 * np.abs(phi).max(axis=0), tipdef, np.abs(phi).max(axis=0))
+    t = block_diag(np.eye(nj), phi)
+
+    def tt(a: np.ndarray) -> np.ndarray:
+        return t.T @ a @ t
+
+    drawing = {nm: {"x": d["x"], "axial": d["axial"] @ t, "transverse": d["transverse"] @ t}
+               for nm, d in arm.drawing.items()}
+    names = tuple(arm.dof_names[:nj]) + tuple(f"bend{j + 1}" for j in range(r))
+    units = tuple(arm.dof_units[:nj]) + ("m",) * r
+    return replace(arm, dof_names=names, dof_units=units, mass_parts=np.stack([tt(a) for a in arm.mass_parts]),
+                   stiffness_matrix=tt(arm.stiffness_matrix), damping_matrix=tt(arm.damping_matrix),
+                   stiffness_parts={k: tt(v) for k, v in arm.stiffness_parts.items()},
+                   tip_rows=arm.tip_rows @ t, joint_torque_matrix=t.T @ arm.joint_torque_matrix, drawing=drawing,
+                   _cb_basis={}, servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t))
+
+
+@functools.lru_cache(maxsize=16)
+def time_model(robot: Any, z: float = 0.0) -> tuple[FlexibleArmModel, int, float]:
+    """The flexible-link model of the time simulations: :func:`pose_model` (``flexible-link-4dof``) with its
+    bending coordinates reduced to the few vectors the lowest modes need.
+
+    The rule: the bending parts of the lowest N modes (N = joint and motor coordinates + 1 per bending
+    direction, the converged ones) of the Craig–Bampton model at its reference elbow angles (0, 90,
+    180 deg within the limits) are the candidate vectors; their r leading singular vectors (r = 1, 2,
+    ...) are the basis of :func:`project_bending`, and the first r whose lowest N frequencies at
+    those angles are within :data:`TIME_MODEL_TOL` (1 %) of the Craig–Bampton model's is kept (the
+    joint and servo modes come out far closer, 1e-4 and better; the bending-dominated ones carry the
+    error).  A few vectors instead of the mesh's interface and high modes keep the fastest pole, and
+    so the explicit step of the servo simulation, near the bending modes that matter.  Each bending
+    vector (a Ritz mode with the joints held) gets the modal damping ratio :data:`BENDING_DAMPING_RATIO`
+    (2 %, a stated default: the linear flexible-link analyses keep the beams undamped unless a damping
+    option is given).  Cached per (robot, z).
+
+    Parameters
+    ----------
+    robot : Scara
+        With ``bending_stiffness`` [N m^2] on the links and quill that bend.
+    z : float
+        Quill position [m] (free length -z).
+
+    Returns
+    -------
+    arm : FlexibleArmModel
+        Coordinates (q1_link, q2_link, q1_motor, q2_motor, bend1, ...) (the reduced model itself if no
+        beam bends).
+    vectors : int
+        Bending vectors kept.
+    error : float
+        Largest relative change of the lowest N frequencies against the Craig–Bampton model.
+    """
+    from scipy.linalg import eigh
+
+    arm, _ = pose_model(robot, "flexible-link-4dof", float(z))
+    nj = arm.n_joint
+    nb = arm.n - nj
+    if nb == 0:
+        return arm, 0, 0.0
+    lo, hi = robot.limits.q2
+    q2 = np.array([q for q in _REFERENCE_Q2 if lo <= q <= hi] or [0.5 * (lo + hi)])
+    nc = arm.n_check
+    ref = _frequencies_hz(arm, q2)[..., :nc]
+    vecs = []
+    for q in q2:
+        _, v = eigh(arm.stiffness_matrix, arm.mass_matrix(q), subset_by_index=[0, min(nc, arm.n) - 1])
+        vecs.append(v[nj:])
+    v = np.hstack(vecs)
+    norms = np.linalg.norm(v, axis=0)
+    u, sv, _ = np.linalg.svd(v[:, norms > 0] / norms[norms > 0], full_matrices=False)
+    rank = int(np.sum(sv > 1e-10 * sv[0]))
+    for r in range(1, rank + 1):
+        red = project_bending(arm, u[:, :r])
+        err = _relative_change(_frequencies_hz(red, q2)[..., :nc], ref) if red.n >= nc else math.inf
+        if err < TIME_MODEL_TOL or r == rank:
+            mb = np.diag(red.mass_matrix(0.5 * math.pi))[nj:]
+            kb = np.diag(red.stiffness_matrix)[nj:]
+            c = red.damping_matrix.copy()
+            c[nj:, nj:] += np.diag(2.0 * BENDING_DAMPING_RATIO * np.sqrt(kb * mb))
+            return replace(red, damping_matrix=c), r, float(err)
+    raise AssertionError("unreachable")

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.plotting import new_axes
+from scaralab.plotting.labels import FIELD_UNITS, human_label
 
 __all__ = [
     "arm_points",
@@ -217,19 +218,16 @@ def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
     if len(axes) > 1:
         b = axes[1]
         for i in shown:
-            b.plot(f, np.degrees(frf.phase[:, i]), label=frf.system.dof_names[i])
+            b.plot(f, np.degrees(np.unwrap(frf.phase[:, i])), label=frf.system.dof_names[i])
         if frf.tip is not None:
-            b.plot(f, np.degrees(np.angle(frf.tip[:, 0])), "k", label="tip")
-        b.set_ylabel("phase [deg]")
-        b.set_yticks([-180, -90, 0, 90, 180])
+            b.plot(f, np.degrees(np.unwrap(np.angle(frf.tip[:, 0]))), "k", label="tip")
+        b.set_ylabel("phase, unwrapped [deg]")
         b.grid(True, alpha=0.3)
     axes[-1].set_xlabel("excitation frequency [Hz] (dotted: natural frequencies)")
     return fig
 
 
-_UNITS = {"mass": "kg", "length": "m", "com": "m", "offset": "m", "inertia_zz": "kg m²", "gravity": "m/s²",
-          "stiffness": "N m/rad", "damping": "N m s/rad", "rotor_inertia": "kg m²", "kp": "N m/rad",
-          "kd": "N m s/rad", "gear_ratio": "-"}
+_UNITS = FIELD_UNITS  # the one mapping of robot fields to units (scaralab.plotting.labels)
 
 
 def _unit(path: str) -> str:
@@ -254,7 +252,8 @@ def plot_sweep(sweep, ax=None) -> Any:
     fig, ax = new_axes(ax)
     for j in range(sweep.natural_frequencies.shape[1]):
         ax.plot(sweep.values, sweep.freq_hz[:, j], marker="o", ms=3, label=f"mode {j + 1}")
-    ax.set_xlabel(f"{sweep.path} [{_unit(sweep.path)}]")
+    ax.set_xlabel(human_label(sweep.path) if sweep.path.split(".")[-1] in FIELD_UNITS
+                  else f"{sweep.path} [{_unit(sweep.path)}]")
     ax.set_ylabel("natural frequency [Hz]")
     ax.set_title(f"Parameter study: {sweep.path} ({sweep.model} model)")
     ax.legend()

@@ -42,6 +42,8 @@ References
 
 from __future__ import annotations
 
+import csv
+import io
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -50,7 +52,8 @@ import numpy as np
 from scaralab.kinematics import closed_form as kin
 from scaralab.models.rigid_arm import mass_matrix
 from scaralab.verify.mjcf import load_model
-from scaralab.verify.common import TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix
+from scaralab.verify.common import Checked, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix
+from scaralab.outputs import frozen_arrays
 from scaralab.verify.vibration import (
     ForcedResponseComparison,
     FrequencyComparison,
@@ -85,7 +88,8 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class KinematicsComparison:
+@frozen_arrays
+class KinematicsComparison(Checked):
     """Closed-form kinematics vs MuJoCo along a joint trajectory (Figs 9-11 of [1]).
 
     Attributes
@@ -112,16 +116,11 @@ class KinematicsComparison:
     errors: tuple[ErrorMeasure, ...]
     name: str = "trajectory"
 
-    @property
-    def passed(self) -> bool:
-        """All rows within tolerance."""
-        return all(e.passed for e in self.errors)
-
     def to_dict(self) -> dict:
         """JSON-ready data (keys carry units)."""
         return {"name": self.name, "time_s": self.time_s, "q_rad": self.q,
                 "ours": dict(self.ours), "mujoco": dict(self.mujoco),
-                "errors": [e.to_dict() for e in self.errors], "passed": self.passed}
+                **self.verdict()}
 
     def plot(self, ax: Any = None, *, quantity: str = "velocity") -> Any:
         """Overlay of ours and MuJoCo with the error curve.
@@ -310,7 +309,8 @@ def compare_kinematics(robot: Any, trajectory: Any = None, *, dt: float = 1e-3) 
 
 
 @dataclass(frozen=True)
-class MassMatrixComparison:
+@frozen_arrays
+class MassMatrixComparison(Checked):
     """M(q) of :mod:`scaralab.models.rigid_arm` vs ``mujoco.mj_fullM`` at random poses.
 
     Attributes
@@ -330,16 +330,11 @@ class MassMatrixComparison:
     flexible: np.ndarray
     errors: tuple[ErrorMeasure, ...]
 
-    @property
-    def passed(self) -> bool:
-        """All rows within tolerance."""
-        return all(e.passed for e in self.errors)
-
     def to_dict(self) -> dict:
         """JSON-ready data."""
         return {"q_rad": self.q, "mass_matrix_ours_kg_m2": self.ours, "mass_matrix_mujoco_rigid_kg_m2": self.rigid,
                 "mass_matrix_mujoco_flexible_kg_m2": self.flexible,
-                "errors": [e.to_dict() for e in self.errors], "passed": self.passed}
+                **self.verdict()}
 
     def plot(self, ax: Any = None) -> Any:
         """Largest elementwise error |M_MuJoCo - M_ours| [kg m^2] against q2 (log scale).
@@ -442,6 +437,21 @@ class VerificationReport:
     def passed(self) -> bool:
         """All rows within tolerance."""
         return all(r.passed for r in self.rows)
+
+    def to_csv(self) -> str:
+        """Every comparison (:meth:`rows`) as CSV text: quantity, unit, max abs / rel error, tolerance, passed.
+
+        Returns
+        -------
+        str
+            Errors as ``repr`` (every digit), one line per quantity.
+        """
+        fh = io.StringIO(newline="")
+        writer = csv.writer(fh)
+        writer.writerow(["quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"])
+        for r in self.rows:
+            writer.writerow([r.quantity, r.unit, repr(r.max_abs_error), repr(r.max_rel_error), r.tolerance, r.passed])
+        return fh.getvalue()
 
     def to_dict(self) -> dict:
         """JSON-ready summary: the table rows and each comparison's data."""

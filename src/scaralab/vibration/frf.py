@@ -20,6 +20,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
+from scaralab.outputs import csv_text, frozen_arrays
 
 __all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "find_peaks"]
 
@@ -55,7 +56,7 @@ def receptance(system: LinearSystem, omega) -> np.ndarray:
     if not np.all(np.isfinite(w)) or np.any(w < 0):
         raise ConfigError("frequencies: must be finite and >= 0")
     m, k, c = system.mass_matrix, system.stiffness_matrix, system.damping_matrix
-    if is_classically_damped(system):
+    if system.servo_states is None and is_classically_damped(system):
         lam, phi = generalized_eigh(k, m)
         cm = np.diag(phi.T @ c @ phi)
         den = lam - w[..., None] ** 2 + 1j * w[..., None] * cm
@@ -64,7 +65,7 @@ def receptance(system: LinearSystem, omega) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             inv = np.where(den == 0, np.inf, 1.0 / np.where(den == 0, 1.0, den))
             return np.einsum("ij,...j,kj->...ik", phi, inv, phi)
-    dyn = k - w[..., None, None] ** 2 * m + 1j * w[..., None, None] * c
+    dyn = system.dynamic_stiffness(w)
     try:
         return np.linalg.inv(dyn)
     except np.linalg.LinAlgError:
@@ -177,6 +178,7 @@ def find_peaks(omega: np.ndarray, amplitude: np.ndarray, natural=None, exact: bo
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class FrequencyResponse:
     """Steady-state complex amplitudes against excitation frequency.
 
@@ -230,6 +232,25 @@ class FrequencyResponse:
     def phase(self) -> np.ndarray:
         """arg X [rad], shape (F, n) (response lags the force when negative)."""
         return np.angle(self.response)
+
+    def table(self) -> tuple[list[str], list[list[float]]]:
+        """The amplitudes as a table: ``freq_hz``, ``amplitude_<name>_<unit>`` per coordinate, ``amplitude_tip_x_m``.
+
+        Returns
+        -------
+        header : list of str
+        rows : list of list of float
+            One row per frequency.
+        """
+        s = self.system
+        header = ["freq_hz", *[f"amplitude_{nm}_{u}" for nm, u in zip(s.dof_names, s.dof_units)]] + (
+            ["amplitude_tip_x_m"] if self.tip is not None else [])
+        cols = [self.freq_hz, *self.amplitude.T] + ([np.abs(self.tip[:, 0])] if self.tip is not None else [])
+        return header, [[float(x) for x in r] for r in np.column_stack(cols)]
+
+    def to_csv(self) -> str:
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        return csv_text(*self.table())
 
     def peaks_hz(self) -> dict[str, list[float]]:
         """Resonance peaks of each coordinate's and the tip's amplitude [Hz].

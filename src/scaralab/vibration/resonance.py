@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.outputs import csv_text, frozen_arrays
 
 __all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MARGIN_DEFINITION", "STATUS_OK", "STATUS_INSIDE"]
 
@@ -41,6 +42,7 @@ STATUS_INSIDE = "inside band"
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ResonanceResult:
     """Separation margins of every (mode, excitation, harmonic).
 
@@ -124,6 +126,12 @@ class ResonanceResult:
             out.append([int(j + 1), float(self.natural_hz[j]), float(self.excitation_hz[e]), int(self.harmonics[h]),
                         float(self.exciting_hz[e, h]), 100.0 * float(self.margin[j, e, h])])
         return out
+
+    def to_csv(self) -> str:
+        """The flagged combinations (:meth:`rows`) as CSV text: ``mode, natural_hz, excitation_hz, harmonic,
+        exciting_hz, margin_percent``."""
+        return csv_text(["mode", "natural_hz", "excitation_hz", "harmonic", "exciting_hz", "margin_percent"],
+                        self.rows())
 
     def _repr_html_(self) -> str:
         """Notebook view: each mode's nearest excitation and its margin (:func:`scaralab.outputs.html_table`)."""
