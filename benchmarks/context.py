@@ -12,7 +12,9 @@ __all__ = ["Sizes", "Context", "FULL", "SMOKE", "QUOTED", "optional", "poses",
            "TARGET_RATIO_BARE", "TARGET_SPEEDUP_PEER", "TARGET_ROUND_TRIP_M", "TARGET_MEMORY_RATIO",
            "TARGET_HELP_S", "TARGET_REPORT_S", "TARGET_MODAL_S", "TARGET_MODAL_SPEEDUP", "TARGET_FRF_S",
            "TARGET_FLOOR_RATIO", "TARGET_KERNEL_SPEEDUP_PEER", "TARGET_STUDY_RATIO", "TARGET_CLUSTER_TASK_S",
-           "TARGET_BATCH_MOVES_S", "TARGET_COLD_CLI_CPU_S", "TARGET_SHAPER_COMPARE_CPU_S"]
+           "TARGET_BATCH_MOVES_S", "TARGET_MODAL_RATIO_BLOCKED", "TARGET_MODAL_MEMORY_RATIO", "TARGET_WORKSPACE_LINEAR",
+           "TARGET_WORKSPACE_MEMORY_RATIO",
+           "TARGET_COLD_CLI_CPU_S", "TARGET_SHAPER_COMPARE_CPU_S"]
 
 # Targets of issue 7.
 TARGET_RATIO_BARE = 1.5  # ours / bare numpy
@@ -30,6 +32,14 @@ TARGET_FRF_S = 2.0
 # same bytes, measured in the same run) at 1e7 poses, and the fastest peer's time per pose / ours.
 TARGET_FLOOR_RATIO = 3.0
 TARGET_KERNEL_SPEEDUP_PEER = 20.0
+# Issue 15, the modal map at 1e6 poses: ours / the blocked numpy closed form (the best numpy kernel known, 2.3x
+# faster than the map before issue 15), and its peak memory at 1e7 poses / (inputs + outputs).
+TARGET_MODAL_RATIO_BLOCKED = 0.5
+TARGET_MODAL_MEMORY_RATIO = 1.5
+# Issue 15, `workspace --n`: time per pose at 1e7 poses / at 1e6 (linear: 1, with a margin for the noise of a
+# shared machine), and peak RSS / (inputs + outputs) at 1e7 poses.
+TARGET_WORKSPACE_LINEAR = 1.25
+TARGET_WORKSPACE_MEMORY_RATIO = 2.0
 # Targets of issue 17.
 TARGET_STUDY_RATIO = 1.5  # in-process dask study / the plain vectorised evaluation
 TARGET_CLUSTER_TASK_S = 0.05  # 2-worker LocalCluster: wall time per (tiny) task
@@ -67,6 +77,7 @@ class Sizes:
     cluster_tasks: int = 40
     moves: int = 1000  # batched moves (issue 14)
     moves_sample: int = 3  # single moves timed for the baseline
+    workspace_n: tuple[int, ...] = (100, 1000, 3163)  # workspace grids: 1e4, 1e6, 1e7 poses (issue 15)
 
 
 FULL = Sizes(kin=1_000_000, kernel=10_000_000, memory=10_000_000, peer_loop=20_000, peer_batch=200_000, modal=1_000_000,
@@ -76,7 +87,7 @@ FULL = Sizes(kin=1_000_000, kernel=10_000_000, memory=10_000_000, peer_loop=20_0
 
 SMOKE = Sizes(kin=10_000, kernel=100_000, memory=100_000, peer_loop=500, peer_batch=2_000, modal=10_000, eigh_sample=100,
               frf_freqs=200, frf_poses=20, response_times=500, repeats=2, cli_repeats=2, report_repeats=1,
-              study_variants=10, study_poses=500, cluster_tasks=4, moves=4, moves_sample=1)
+              study_variants=10, study_poses=500, cluster_tasks=4, moves=4, moves_sample=1, workspace_n=(10, 30, 60))
 
 
 @dataclass

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
 import time
 import tracemalloc
 from typing import Any, Callable
@@ -9,11 +13,13 @@ from typing import Any, Callable
 import numpy as np
 
 from . import kernels, peers
-from .context import (QUOTED, TARGET_FLOOR_RATIO, TARGET_KERNEL_SPEEDUP_PEER, TARGET_MEMORY_RATIO, TARGET_RATIO_BARE,
+from .context import (QUOTED, TARGET_FLOOR_RATIO, TARGET_KERNEL_SPEEDUP_PEER, TARGET_MEMORY_RATIO,
+                      TARGET_MODAL_MEMORY_RATIO, TARGET_RATIO_BARE, TARGET_WORKSPACE_LINEAR, TARGET_WORKSPACE_MEMORY_RATIO,
                       TARGET_ROUND_TRIP_M, TARGET_SPEEDUP_PEER, Context, optional, poses)
 from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
-__all__ = ["case_floor", "case_fk", "case_ik", "case_jacobian", "case_mass_matrix", "case_memory", "case_fk_float32"]
+__all__ = ["case_floor", "case_fk", "case_ik", "case_jacobian", "case_mass_matrix", "case_memory", "case_fk_float32",
+           "case_workspace"]
 
 FLOOR_LABEL = "memory floor (np.copyto, same bytes)"
 
@@ -55,6 +61,10 @@ def _kernel_timings(ctx: Context, row: Row, ours: Callable[[], Any], numpy_kerne
     ours_t, floor_t = time_pair(ours, floor, ctx.sizes.repeats)
     ours2_t, numpy_t = time_pair(ours, numpy_kernel, max(3, ctx.sizes.repeats // 2))
     fresh_s = time_call(floor.fresh, ctx.sizes.repeats).median_s
+    from scaralab.kinematics import _kernels
+
+    threads = _kernels.threads(row.items)  # the cores the kernel runs on (issue 15: large calls are split)
+    ours3_t, floor2_t = time_pair(ours, lambda: floor.threaded(max(2, threads)), max(3, ctx.sizes.repeats // 2))
     cpu_ours, cpu_floor = _cpu_per_call(ours, 3), _cpu_per_call(floor, 3)
     row.ours_s, row.bare_s, row.bare_label = ours_t.median_s, floor_t.median_s, FLOOR_LABEL
     row.extra.update({
@@ -63,6 +73,8 @@ def _kernel_timings(ctx: Context, row: Row, ours: Callable[[], Any], numpy_kerne
         "floor_fresh_output_s": fresh_s, "ratio_to_floor": ours_t.median_s / floor_t.median_s,
         "ratio_to_floor_fresh_output": ours_t.median_s / fresh_s,
         "cpu_s": cpu_ours, "floor_cpu_s": cpu_floor, "ratio_to_floor_cpu": cpu_ours / cpu_floor,
+        "kernel_threads": threads, "floor_threaded_s": floor2_t.median_s,
+        "ratio_to_floor_threaded": ours3_t.median_s / floor2_t.median_s,
         "numpy_kernel_s": numpy_t.median_s, "ours_s_beside_numpy": ours2_t.median_s,
         "speedup_vs_numpy_kernel": numpy_t.median_s / ours2_t.median_s,
     })
@@ -70,7 +82,9 @@ def _kernel_timings(ctx: Context, row: Row, ours: Callable[[], Any], numpy_kerne
                             f"np.copyto of {floor.bytes_moved / 2e6:.0f} MB ({row.extra['floor_bandwidth_gb_s']:.1f} GB/s "
                             f"read + write); into a fresh array {fmt_seconds(fresh_s)}: ours/that "
                             f"{row.extra['ratio_to_floor_fresh_output']:.2f}×; CPU time ours/floor "
-                            f"{row.extra['ratio_to_floor_cpu']:.2f}×"))
+                            f"{row.extra['ratio_to_floor_cpu']:.2f}×; ours on {threads} thread(s), the copy on "
+                            f"{max(2, threads)} threads {fmt_seconds(floor2_t.median_s)}: ours/that "
+                            f"{row.extra['ratio_to_floor_threaded']:.2f}×"))
     row.checks.append(Check("bare numpy/ours", row.extra["speedup_vs_numpy_kernel"], 1.0, ">=", "×",
                             f"the best alternative kernel known: the bare numpy expression, "
                             f"{fmt_seconds(numpy_t.median_s)} beside ours {fmt_seconds(ours2_t.median_s)}"))
@@ -96,10 +110,11 @@ def case_floor(ctx: Context) -> Row:
     row.extra["bandwidth_gb_s"] = floor.bytes_moved / t.median_s / 1e9
     row.extra["bandwidth_min_time_gb_s"] = floor.bytes_moved / t.min_s / 1e9
     row.extra["fresh_output_bandwidth_gb_s"] = floor.bytes_moved / row.bare_s / 1e9
+    row.extra["two_thread_bandwidth_gb_s"] = floor.bytes_moved / time_call(floor.threaded, ctx.sizes.repeats).median_s / 1e9
     row.notes.append(f"{row.extra['bandwidth_gb_s']:.1f} GB/s read + write (median; best sample "
                      f"{row.extra['bandwidth_min_time_gb_s']:.1f} GB/s), {row.extra['fresh_output_bandwidth_gb_s']:.1f} GB/s "
-                     "into a fresh array (first touch of new pages): the floor of the FK, Jacobian and IK rows, each of "
-                     "which measures its own beside it")
+                     f"into a fresh array (first touch of new pages), {row.extra['two_thread_bandwidth_gb_s']:.1f} GB/s "
+                     "on two threads: the floor of the FK, Jacobian and IK rows, each of which measures its own beside it")
     return row
 
 
@@ -271,8 +286,93 @@ def case_memory(ctx: Context) -> Row:
         row.extra[f"{name}_ratio"] = ratio
         row.extra[f"{name}_peak_new_bytes"] = peak
         row.extra[f"{name}_output_bytes"] = out_bytes
-        row.checks.append(Check(f"{name} peak/(in+out)", ratio, TARGET_MEMORY_RATIO, "<=", "×"))
+        target = TARGET_MODAL_MEMORY_RATIO if name == "modal_map" else TARGET_MEMORY_RATIO  # issue 15 / issue 7
+        row.checks.append(Check(f"{name} peak/(in+out)", ratio, target, "<=", "×"))
     row.notes.append("peak of new allocations from tracemalloc (numpy reports its buffers to it), "
                      "inputs allocated before tracing")
     return row
 
+
+
+# One `workspace --n N` analysis (kinematics.workspace.analyse, what the command computes; the command line caps
+# --n at 1001) in a fresh process (Linux: /proc): its wall and CPU time, peak RSS, the RSS before the analysis
+# and the bytes of the arrays it returns.
+_WORKSPACE_CHILD = """
+import json, resource, sys, time
+import numpy as np
+from scaralab.robot import Scara
+from scaralab.kinematics import workspace as wsp
+n = int(sys.argv[1])
+robot = Scara.paper()
+def rss_now():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * resource.getpagesize()
+base = rss_now()
+t0, c0 = time.perf_counter(), time.process_time()
+an = wsp.analyse(robot, n=n)
+wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+grids = [v for g in (an.fig5, an.fig6) for v in (g.theta1, g.theta2, g.q1, g.q2, g.x, g.y)]
+trips = [v for r in an.round_trips.values()
+         for v in (r.theta1_ik, r.theta2_ik, r.angle_error, r.position_error, *r.position_error_by_branch.values())]
+reg = [an.region.occupancy, an.dexterity.x, an.dexterity.y, an.dexterity.manipulability, an.dexterity.condition_number]
+out = sum(v.nbytes for v in grids + trips + reg)
+with open("/proc/self/status") as f:  # this process's own peak (ru_maxrss would count the forked parent's)
+    peak = int(next(ln for ln in f if ln.startswith("VmHWM")).split()[1]) * 1024
+ru = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_rss_bytes": peak, "user_s": ru.ru_utime, "sys_s": ru.ru_stime,
+                  "rss_before_bytes": base, "output_bytes": out, "numba_loaded": "numba" in sys.modules}))
+"""
+
+
+def _workspace_child(n: int) -> dict[str, Any]:
+    env = dict(os.environ)
+    src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
+    env["PYTHONPATH"] = os.pathsep.join([src] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    proc = subprocess.run([sys.executable, "-c", _WORKSPACE_CHILD, str(n)], capture_output=True, text=True, env=env,
+                          timeout=900, check=True)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def case_workspace(ctx: Context) -> Row:
+    """`workspace --n`: time per pose from 1e4 to 1e7 poses (linear?) and peak memory, each in a fresh process."""
+    ns = ctx.sizes.workspace_n
+    poses_ = [n * n for n in ns]
+    row = Row("workspace", "`workspace --n` analysis, linear in poses", f"{poses_[0]:.0e} … {poses_[-1]:.0e} poses",
+              poses_[-1], bare_label="—")
+    runs = {}
+    for n in ns:
+        best = None
+        for _ in range(2):  # the best of two: a fresh process's first touch of new pages varies with the machine
+            r = _workspace_child(n)
+            best = r if best is None or r["wall_s"] < best["wall_s"] else best
+        runs[n] = best
+    big, mid, small = runs[ns[-1]], runs[ns[-2]], runs[ns[0]]
+    row.ours_s = big["wall_s"]
+    for n, p in zip(ns, poses_):
+        r = runs[n]
+        row.extra[f"poses_{p}"] = dict(r, wall_per_pose_s=r["wall_s"] / p, cpu_per_pose_s=r["cpu_s"] / p)
+    # the marginal time per pose of each decade step: linear means the same (the fixed part -- the reachable region
+    # of --pixels, numba's load -- cancels)
+    step_lo = (mid["wall_s"] - small["wall_s"]) / (poses_[-2] - poses_[0])
+    step_hi = (big["wall_s"] - mid["wall_s"]) / (poses_[-1] - poses_[-2])
+    cpu_lo = (mid["cpu_s"] - small["cpu_s"]) / (poses_[-2] - poses_[0])
+    cpu_hi = (big["cpu_s"] - mid["cpu_s"]) / (poses_[-1] - poses_[-2])
+    row.extra.update({"marginal_wall_per_pose_low_s": step_lo, "marginal_wall_per_pose_high_s": step_hi,
+                      "marginal_cpu_per_pose_low_s": cpu_lo, "marginal_cpu_per_pose_high_s": cpu_hi,
+                      "linearity_wall": step_hi / step_lo, "linearity_cpu": cpu_hi / cpu_lo,
+                      "peak_rss_ratio": big["peak_rss_bytes"] / big["output_bytes"],
+                      "peak_rss_new_ratio": (big["peak_rss_bytes"] - big["rss_before_bytes"]) / big["output_bytes"]})
+    row.checks.append(Check("marginal time per pose, top decade / lower decades", row.extra["linearity_wall"],
+                            TARGET_WORKSPACE_LINEAR, "<=", "×",
+                            f"wall {step_lo * 1e9:.0f} → {step_hi * 1e9:.0f} ns per pose; CPU {cpu_lo * 1e9:.0f} → "
+                            f"{cpu_hi * 1e9:.0f} ns ({row.extra['linearity_cpu']:.2f}×)"))
+    row.checks.append(Check(f"peak RSS / outputs at {poses_[-1]:.0e} poses", row.extra["peak_rss_ratio"],
+                            TARGET_WORKSPACE_MEMORY_RATIO, "<=", "×",
+                            f"{big['peak_rss_bytes'] / 1e6:.0f} MB for {big['output_bytes'] / 1e6:.0f} MB of result arrays "
+                            f"(the interpreter and libraries included; the analysis alone "
+                            f"{row.extra['peak_rss_new_ratio']:.2f}×)"))
+    row.notes.append("kinematics.workspace.analyse(robot, n) in a fresh process per size (what `workspace --n` computes; "
+                     "the command line caps --n at 1001): "
+                     + "; ".join(f"{p:.0e} poses {fmt_seconds(runs[n]['wall_s'])} wall, {fmt_seconds(runs[n]['cpu_s'])} CPU, "
+                                 f"{runs[n]['peak_rss_bytes'] / 1e6:.0f} MB peak" for n, p in zip(ns, poses_)))
+    return row

@@ -262,7 +262,7 @@ def test_interpreted_loops_equal_the_compiled_ones_bit_for_bit():
     with np.errstate(all="ignore"):
         for name, inputs, scalars, outputs in cases:
             ret_i, out_i = _interpreted(name, inputs, scalars, outputs)
-            ret_c = compiled[name](*(_kernels._flat(v) for v in inputs), *scalars, *outputs)
+            ret_c = compiled[name](*(_kernels.flat(v) for v in inputs), *scalars, *outputs)
             assert ret_i == ret_c, name
             for u, v in zip(out_i, outputs):
                 assert u.tobytes() == v.tobytes(), name
@@ -290,3 +290,129 @@ def test_a_few_poses_do_not_load_numba(tmp_path):
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-2:] == ["numba not loaded", "numba loaded"]
+
+
+def test_calls_split_over_threads_give_the_bits_and_counts_of_one_thread(monkeypatch):
+    # a large call runs on several threads, each on a contiguous slice: the same bits as one thread, the
+    # libm-fallback and limit-pending counts summed over the slices, the Jacobian's 4 values per pose kept
+    rng = np.random.default_rng(11)
+    n = 1000
+    q1 = rng.uniform(-4, 4, n)
+    q1[[3, 500, 998]] = [3e6, -1e300, 7e7]  # libm lanes in the first, middle and last slice
+    q2 = rng.uniform(-4, 4, n)
+    xs, ys = kin.forward((0.45, 0.3), rng.uniform(-3, 3, n), rng.uniform(0.1, 3, n))
+    limits = (0.0, 5.9, -2.6, 2.6)
+    compiled = _kernels.compiled()
+
+    def run(parts):
+        monkeypatch.setattr(_kernels, "threads", lambda m: parts)
+        outs = {"fk": (np.empty(n), np.empty(n)), "jac": (np.empty(4 * n),),
+                "ik": (np.empty(n), np.empty(n), np.empty(n, dtype=np.int8))}
+        rets = (_kernels._split(compiled["_fk_loop"], n, (q1, q2), (0.45, 0.3), outs["fk"]),
+                _kernels._split(compiled["_jacobian_loop"], n, (q1, q2), (0.45, 0.3), outs["jac"]),
+                _kernels._split(compiled["_ik_loop"], n, (xs, ys), (0.45, 0.3, 1.0, 1e-12, True, *limits), outs["ik"]))
+        return rets, [o.tobytes() for v in outs.values() for o in v]
+
+    threads = _kernels.threads
+    assert threads(10) == 1 and 1 <= threads(10**9) <= _kernels.MAX_THREADS
+    one = run(1)
+    assert one[0][0] == one[0][1] == 3 and one[0][2] > 0
+    for parts in (2, 3, 7):
+        assert run(parts) == one
+
+
+def test_an_error_in_a_worker_thread_is_raised_in_the_caller(monkeypatch):
+    monkeypatch.setattr(_kernels, "threads", lambda m: 2)
+
+    def loop(x, out):
+        if x[0] > 0:
+            raise ValueError("second slice")
+        out[:] = x
+        return 1
+
+    with pytest.raises(ValueError, match="second slice"):
+        _kernels._split(loop, 4, (np.array([-1.0, -1.0, 1.0, 1.0]),), (), (np.empty(4),))
+
+
+def test_atan2_huge_subnormal_and_non_finite_arguments():
+    # the one-division reduction halves near the top of the range (no overflow of min + max) and keeps
+    # subnormal ratios; NaN anywhere gives NaN, an infinite coordinate the axis angle, as np.arctan2
+    rng = np.random.default_rng(12)
+    big = 10.0 ** rng.uniform(300, 308.25, (2, 400)) * rng.choice([-1, 1], (2, 400))
+    tiny = rng.uniform(1, 2**52, (2, 400)) * 5e-324 * rng.choice([-1, 1], (2, 400))
+    mixed = np.stack([big[0], tiny[1]])
+    edge = np.array([[1.7976931348623157e308, 1.7976931348623157e308, -1.7976931348623157e308, 1e300, 5e-324],
+                     [1.7976931348623157e308, -1.7976931348623157e308, 1e308, 1e300, 5e-324]])
+    y, x = np.concatenate([big, tiny, mixed, mixed[::-1], edge], axis=1)
+    got = _kernels.atan2(y, x)
+    err = _ulp_errors(got, [mpmath.atan2(mpmath.mpf(float(a)), mpmath.mpf(float(b))) for a, b in zip(y, x)])
+    assert err.max() <= ATAN2_ULP, (y[np.argmax(err)], x[np.argmax(err)], err.max())
+    y = np.array([np.nan, 1.0, np.nan, np.inf, -np.inf, 1.0, 1.0, 0.0, 0.0])
+    x = np.array([1.0, np.nan, np.nan, 1.0, 1.0, np.inf, -np.inf, 0.0, np.inf])
+    got = _kernels.atan2(y, x)
+    np.testing.assert_array_equal(got[:7], np.arctan2(y, x)[:7])
+    assert np.isnan(got[7])  # 0/0: NaN (the IK blanks such targets), where np.arctan2 gives 0
+    assert got[8] == 0.0
+
+
+def test_forward_and_jacobian_of_special_angles_as_numpy():
+    # +-0, subnormals, huge (libm lanes), NaN and +-inf: the numpy expressions' values, NaN propagating
+    q = np.array([0.0, -0.0, 5e-324, -1e-310, 2.0**-1022, 1e6, 1e22, -1e300, np.nan, np.inf, -np.inf])
+    q1, q2 = np.meshgrid(q, q[::-1])
+    a, b = 0.45, 0.3
+    x, y = kin.forward((a, b), q1, q2)
+    jac = kin.jacobian((a, b), q1, q2)
+    with np.errstate(invalid="ignore"):
+        t2 = q1 + q2
+        c1, s1, c12, s12 = np.cos(q1), np.sin(q1), np.cos(t2), np.sin(t2)
+    np.testing.assert_array_equal(x, a * c1 + b * c12)
+    np.testing.assert_array_equal(y, a * s1 + b * s12)
+    np.testing.assert_array_equal(jac[..., 0, 0], -a * s1 - b * s12)
+    np.testing.assert_array_equal(jac[..., 1, 1], b * c12)
+    assert np.array_equal(np.isnan(x), ~np.isfinite(q1) | ~np.isfinite(t2))
+
+
+_BITS_CODE = """
+import sys, hashlib, numpy as np
+from scaralab.kinematics import _kernels
+from scaralab.kinematics import closed_form as kin
+from scaralab.vibration import pose_maps as pm
+from scaralab.robot import Scara
+rng = np.random.default_rng(13)
+q1 = np.concatenate([rng.uniform(-7, 7, 70_000), [0.0, -0.0, 5e-324, 3e6, 1e300, np.nan, np.inf]])
+q2 = rng.permutation(q1)
+x, y = kin.forward((0.45, 0.3), q1, q2)
+sol = kin.inverse((0.45, 0.3), np.nan_to_num(x), np.nan_to_num(y), check_limits=False, raise_on_invalid=False)
+h = hashlib.sha256()
+for v in (x, y, kin.jacobian((0.45, 0.3), q1, q2), sol.q1, sol.q2, sol.status, pm.pose_frequencies_hz(Scara.paper(), q1)):
+    h.update(np.ascontiguousarray(v).tobytes())
+import numba.core.config as config  # after the kernels loaded numba
+print(h.hexdigest(), "-prefer-256-bit" in (config.CPU_FEATURES or ""))
+"""
+
+
+def test_wide_vectors_give_the_same_bits_and_respect_the_users_numba_settings(tmp_path):
+    # on an AVX-512 CPU the kernels' process compiles for 512-bit vectors (unless the user set numba's CPU
+    # options): the same IEEE operations, so the same bits as the default 256-bit code
+    import os
+    import subprocess
+    import sys
+
+    import llvmlite.binding as ll
+
+    src = str(__import__("scaralab").__path__[0] + "/..")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]),
+               NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("NUMBA_CPU_FEATURES", None)
+    env.pop("NUMBA_CPU_NAME", None)
+    wide = subprocess.run([sys.executable, "-c", _BITS_CODE], capture_output=True, text=True, env=env, timeout=600)
+    assert wide.returncode == 0, wide.stderr[-2000:]
+    features = ll.get_host_cpu_features().flatten()
+    user = dict(env, NUMBA_CPU_FEATURES=features)  # the default features, chosen by the user: left alone
+    default = subprocess.run([sys.executable, "-c", _BITS_CODE], capture_output=True, text=True, env=user, timeout=600)
+    assert default.returncode == 0, default.stderr[-2000:]
+    digest_w, flag_w = wide.stdout.split()
+    digest_d, flag_d = default.stdout.split()
+    assert digest_w == digest_d
+    assert flag_d == "False"
+    assert flag_w == str("+avx512f" in features.split(","))
