@@ -1,14 +1,15 @@
 """The report's sections built side by side in worker processes, their figures encoded there.
 
 The sections are independent (each is a function ``(robot, options) -> Section`` of its own inputs), so
-:func:`built_sections` runs them in a pool of :func:`report_workers` processes (forked, so they start with
-what the parent imported) and hands them back in report order.  A worker renders each figure to the files
-the report writes (PNG at :data:`REPORT_PNG_DPI`, SVG with ``options.svg``) and returns a
-:class:`scaralab.outputs.RenderedFigure` in its place, so no Figure crosses the process boundary; any other
-callable a section holds (e.g. a figure drawn on request) is evaluated in the worker too.  With one worker,
-on a platform without ``fork``, or ``SCARALAB_REPORT_WORKERS=1``, the sections run in this process, one after
-the other.  The numbers are the same either way: every section computes in a process of its own
-from the same inputs (tested).
+:func:`built_sections` can run them in a pool of :func:`report_workers` processes
+(``SCARALAB_REPORT_WORKERS=2``; forked after the heavy modules are imported, so they share them) and hand
+them back in report order.  A worker renders each figure to the files the report writes (PNG at
+:data:`REPORT_PNG_DPI`, SVG with ``options.svg``) and returns a :class:`scaralab.outputs.RenderedFigure` in
+its place, so no Figure crosses the process boundary; any other callable a section holds (e.g. a figure
+drawn on request) is evaluated in the worker too.  By default, on a platform without ``fork``, or with
+``SCARALAB_REPORT_WORKERS=1``, the sections run in this process, one after the other: on the shared 2-core
+machine of the measurements two workers were slower (:func:`report_workers`).  The files are the same
+either way (tested).
 """
 
 from __future__ import annotations
@@ -26,10 +27,16 @@ __all__ = ["REPORT_PNG_DPI", "WORKERS_ENV", "report_workers", "built_sections"]
 
 REPORT_PNG_DPI = 110  # resolution of the report's PNG figures [dots per inch]
 WORKERS_ENV = "SCARALAB_REPORT_WORKERS"  # environment variable: worker processes of the report (1: none)
-MAX_WORKERS = 2
+MAX_WORKERS = 8  # SCARALAB_REPORT_WORKERS is capped here
+DEFAULT_WORKERS = 1  # in one process unless SCARALAB_REPORT_WORKERS asks for more (see report_workers)
 #: relative build time of the slow sections on the Table 1 robot: submitted first, so the pool stays busy
 _COST = {"residual_map_section": 6.0, "control_section": 4.0, "verification_section": 3.0,
          "kinematics_section": 3.0, "vibration_section": 3.0, "flexible_section": 1.5}
+
+
+#: the heavy modules every section uses, imported before the workers fork (each would import them again)
+_PRELOAD = ("matplotlib.figure", "matplotlib.backends.backend_agg", "scipy.linalg", "scipy.integrate", "scipy.optimize",
+            "scipy.interpolate", "scipy.signal", "sympy", "mujoco", "plotly.graph_objects", "numba")
 
 
 def report_workers(n_sections: int) -> int:
@@ -43,19 +50,19 @@ def report_workers(n_sections: int) -> int:
     Returns
     -------
     int
-        ``SCARALAB_REPORT_WORKERS`` when set (>= 1), else min(2, CPU cores available, sections); 1 where
-        processes cannot be forked.
+        ``SCARALAB_REPORT_WORKERS`` when set (>= 1; at most the sections), else 1: measured on a shared 2-core
+        machine, two workers took more wall time than one process (each loads numba's kernels and encodes
+        and pickles its figures, and the cores were busy anyway: docs/performance.md); 1 where processes
+        cannot be forked.
     """
     if "fork" not in multiprocessing.get_all_start_methods():
         return 1
     env = os.environ.get(WORKERS_ENV, "").strip()
-    if env:
-        try:
-            return max(1, int(env))
-        except ValueError:
-            return 1
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return max(1, min(MAX_WORKERS, cores, n_sections))
+    try:
+        wanted = max(1, int(env)) if env else DEFAULT_WORKERS
+    except ValueError:
+        wanted = 1
+    return max(1, min(wanted, MAX_WORKERS, n_sections))
 
 
 def _returns(value: Any) -> Any:
@@ -107,6 +114,11 @@ def built_sections(robot: Any, options: Any, specs: list[str], workers: int | No
         for spec in specs:
             yield spec, _section_function(spec)(robot, options)
         return
+    for name in _PRELOAD:  # imported once here, so the forked workers share them instead of importing each
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            pass
     pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"))
     finished = False
     try:
