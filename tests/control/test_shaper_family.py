@@ -146,3 +146,29 @@ def test_shaper_of_type_checks():
     with pytest.raises(ConfigError, match="3hump_ei damping ratio"):
         sh.shaper_of_type("3hump_ei", 5.0, 0.25)
     assert sh.shaper_of_type("si", 5.0).name == "si"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--freq-hz=1e308"], "error: --freq-hz: must be between 0.001 and 100000 Hz"),  # 2 pi f overflowed to inf
+    (["--freq-hz=1e-9"], "error: --freq-hz: must be between 0.001 and 100000 Hz"),
+    (["--type", "si", "--freq-hz", "5", "--band-hz", "1,1e300"], "error: --band-hz: must lie between 0.001 and"),
+])
+def test_shaper_design_frequency_out_of_range_is_one_line_naming_the_flag(args, message):
+    # found by the CLI fuzz test: --freq-hz=1e308 blamed "shaper frequency" (no flag); a band was read as a point [m]
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "scaralab.cli", "shaper", *args], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 2
+    [line] = out.stderr.strip().splitlines()
+    assert line.startswith(message), line
+
+
+def test_shaper_of_type_range_is_the_named_constant():
+    from scaralab.control.shapers import SHAPER_FREQ_RANGE_HZ, shaper_of_type
+
+    lo, hi = SHAPER_FREQ_RANGE_HZ
+    assert shaper_of_type("zv", hi).duration == pytest.approx(0.5 / hi)
+    with pytest.raises(ConfigError, match="^freq_hz"):
+        shaper_of_type("zv", hi * 1.001)

@@ -390,3 +390,13 @@ def test_frf_objective_weights_by_coherence():
     err_w = np.abs(weighted.estimate[:2] / truth.joints.stiffness - 1).max()
     err_u = np.abs(unweighted.estimate[:2] / truth.joints.stiffness - 1).max()
     assert err_w < 2e-4 and err_u > 5 * err_w  # the spoiled points pull the unweighted fit (0.1 % here)
+
+
+@pytest.mark.parametrize("band", [(1.0, 1e300), (0.0, 10.0), (10.0, 5.0)])
+def test_virtual_test_band_is_checked_before_any_work(band):
+    # (1, 1e300) Hz once overflowed the accelerance and ended in "FRF values contain NaN or inf"
+    from scaralab.vibration.identify.simulate import MAX_TEST_FREQ_HZ
+
+    robot = dataclasses.replace(load_robot(), joints=dataclasses.replace(load_robot().joints, damping=(3.0, 1.0)))
+    with pytest.raises(ConfigError, match=f"^band_hz: need 0 < low < high <= {MAX_TEST_FREQ_HZ:g} Hz"):
+        simulate_test(robot, [(0.0, math.radians(60.0))], band_hz=band)

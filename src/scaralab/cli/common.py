@@ -207,8 +207,11 @@ def _short(v: Any) -> str:
     return str(_jsonable(v))
 
 
-def parse_pair(text: str, option: str) -> tuple[float, float]:
-    """Parse ``"X,Y"`` into two finite floats; a :class:`ConfigError` names ``option`` otherwise."""
+def parse_pair(text: str, option: str, *, point: bool = True) -> tuple[float, float]:
+    """Parse ``"X,Y"`` into two finite floats; a :class:`ConfigError` names ``option`` otherwise.
+
+    ``point``: the pair is a tool point [m] (within ±MAX_COORDINATE_M); otherwise (a band, a damping pair)
+    the library checks its range."""
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 2:
         raise ConfigError(f"{option}: expected two comma-separated numbers X,Y (got {text!r})")
@@ -218,7 +221,7 @@ def parse_pair(text: str, option: str) -> tuple[float, float]:
         raise ConfigError(f"{option}: expected two comma-separated numbers X,Y (got {text!r})") from None
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ConfigError(f"{option}: values must be finite (got {text!r})")
-    if max(abs(x), abs(y)) > MAX_COORDINATE_M:
+    if point and max(abs(x), abs(y)) > MAX_COORDINATE_M:
         raise ConfigError(f"{option}: the point ({x:g}, {y:g}) m is unreachable: coordinates must lie within "
                           f"±{MAX_COORDINATE_M:g} m (a SCARA reaches at most 20 m)")
     return x, y

@@ -308,10 +308,10 @@ def register(app: typer.Typer) -> None:
         if model not in IDENTIFY_MODELS:
             raise ConfigError(f"--model: must be {' or '.join(IDENTIFY_MODELS)} (got {model!r})")
         pose_list = parse_poses(poses)
-        band = parse_pair(band_hz, "--band-hz") if band_hz is not None else None
+        band = parse_pair(band_hz, "--band-hz", point=False) if band_hz is not None else None
         robot = load(config, robot_name)
         if joint_damping is not None:
-            c = parse_pair(joint_damping, "--joint-damping")
+            c = parse_pair(joint_damping, "--joint-damping", point=False)
             try:
                 robot = robot.replace_path("joints.damping", c)
             except ConfigError as exc:

@@ -72,7 +72,7 @@ def register(app: typer.Typer) -> None:
         finite(damping_ratio, "--damping-ratio")
         finite(accel, "--accel", positive=True)
         cycle = _cycle_s(cycle_ms)
-        band = parse_pair(band_hz, "--band-hz") if band_hz is not None else None
+        band = parse_pair(band_hz, "--band-hz", point=False) if band_hz is not None else None
         if band is not None and kind != "si":
             from scaralab.errors import ConfigError
 

@@ -28,6 +28,11 @@ DEFAULT_POINTS = 800
 BAND_FACTORS = (0.3, 1.6)
 
 
+#: highest frequency of a virtual test [Hz]: accelerometers and hammers end below 100 kHz, and above it
+#: (ω^2)^k of an accelerance overflows long before 1e300 Hz
+MAX_TEST_FREQ_HZ: float = 1e5
+
+
 def default_band_hz(robot: Any, model: str, poses: Sequence[tuple[float, float]]) -> tuple[float, float]:
     """[0.3 f_min, 1.6 f_max] of the model's natural frequencies at ``poses`` [Hz].
 
@@ -95,7 +100,7 @@ def simulate_test(robot: Any, poses: Sequence[tuple[float, float]], model: str =
     noise_db : float
         <= 0 dB.
     band_hz : (float, float), optional
-        Default :func:`default_band_hz`.
+        Default :func:`default_band_hz`; at most :data:`MAX_TEST_FREQ_HZ` [Hz].
     points : int
         Frequencies, evenly spaced (>= 64).
     seed : int
@@ -135,8 +140,8 @@ def simulate_test(robot: Any, poses: Sequence[tuple[float, float]], model: str =
     if points < 64:
         raise ConfigError(f"points: need >= 64 frequencies (got {points})")
     band = default_band_hz(robot, model, poses) if band_hz is None else (float(band_hz[0]), float(band_hz[1]))
-    if not (math.isfinite(band[0]) and math.isfinite(band[1]) and 0 < band[0] < band[1]):
-        raise ConfigError(f"band_hz: need 0 < low < high (got {band})")
+    if not (math.isfinite(band[0]) and math.isfinite(band[1]) and 0 < band[0] < band[1] <= MAX_TEST_FREQ_HZ):
+        raise ConfigError(f"band_hz: need 0 < low < high <= {MAX_TEST_FREQ_HZ:g} Hz (got {band})")
     freq = np.linspace(band[0], band[1], int(points))
     rng = np.random.default_rng(seed)
     sigma = 10 ** (noise_db / 20.0)
