@@ -62,3 +62,25 @@ def test_lumped_constants_by_hand():
     assert arm.m2 == pytest.approx(1.0 + 0.4 + 0.3 + 0.5)
     assert arm.s2 == pytest.approx(1.0 * 0.3 + 0.7 * b + 0.5 * (b + 0.05))
     assert arm.j2 == pytest.approx(0.083 + 0.09 + 1e-4 + 2e-4 + 1e-3 + 0.7 * b * b + 0.5 * (b + 0.05) ** 2)
+
+
+@pytest.mark.parametrize("n", [1, 5, 16, 17, 2000])
+def test_forward_dynamics_loop_gives_the_bits_of_the_numpy_expressions(n):
+    # the loop (interpreted up to 16 poses, compiled by numba above) against M^-1 (tau - C q') written in numpy
+    from scaralab.control.plant import ArmPlant
+    from scaralab.models.rigid_arm import coriolis_vector, forward_dynamics, mass_matrix
+
+    robot = Scara.preset("scara-600")
+    rng = np.random.default_rng(n)
+    q2, dq, tau = rng.uniform(-7.0, 7.0, n), rng.normal(0.0, 5.0, (n, 2)), rng.normal(0.0, 50.0, (n, 2))
+    rhs = tau - coriolis_vector(robot, q2, dq[:, 0], dq[:, 1])
+    m = mass_matrix(robot, q2)
+    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] ** 2
+    expected = np.stack([(m[..., 1, 1] * rhs[:, 0] - m[..., 0, 1] * rhs[:, 1]) / det,
+                         (-m[..., 0, 1] * rhs[:, 0] + m[..., 0, 0] * rhs[:, 1]) / det], axis=-1)
+    assert forward_dynamics(robot, q2, dq, tau).tobytes() == expected.tobytes()
+    # the servo-driven arm's right-hand side calls the loop on its state columns: the same bits
+    plant = ArmPlant([robot] * n)
+    st = np.hstack([rng.normal(size=(n, 1)), q2[:, None], rng.normal(size=(n, 2)), dq, rng.normal(size=(n, 2))])
+    f = plant.spring(st)
+    assert plant.link_dynamics(st, f).tobytes() == forward_dynamics(plant.arm, st[:, 1], st[:, 4:6], f).tobytes()
