@@ -113,6 +113,15 @@ def test_the_command_line_assembles_no_csv():
             assert not re.search(pat, text), f"{path.name}: {pat}"
 
 
+def test_the_report_writes_the_results_tables():
+    # the report's data files are the results' own to_csv(); the one CSV it writes itself is the errata table
+    # of report/kinematics.py (quoted text from the paper, not a result)
+    for path in sorted((SRC / "report").glob("*.py")):
+        text = path.read_text()
+        found = [pat for pat in (r"csv\.writer", r"savetxt", r'",".join\(f"') if re.search(pat, text)]
+        assert found == ([r"csv\.writer"] if path.name == "kinematics.py" else []), f"{path.name}: {found}"
+
+
 def test_a_cli_table_is_the_results_csv(tmp_path, capsys):
     from scaralab.cli import main
 

@@ -78,7 +78,7 @@ def register(app: typer.Typer) -> None:
         p1 = parse_pair(end, "--to") if end is not None else None
         kwargs = dict(band_mm=band_mm, start=p0, end=p1, lift_m=lift_m, blend=blend, branch=branch,
                       continuous=not burst, model=model, z=z_m)
-        from scaralab.control.cycle_time import cycle_time, joint_motion_limits  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.cycle_time import joint_motion_limits  # local: start-up (the command's numerics load when it runs)
 
         try:
             joint_motion_limits(robot)  # refuse a robot without motor data before the long run

@@ -7,7 +7,6 @@ before them works too (``scaralab ik -- -1 0.5``).
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer

@@ -46,7 +46,7 @@ def register(app: typer.Typer) -> None:
         """
         from scaralab.errors import OutputError  # local: start-up (the command's numerics load when it runs)
         from scaralab.outputs import check_replaceable  # local: start-up (the command's numerics load when it runs)
-        from scaralab.report import ReportOptions, generate_report, sections_for  # local: start-up (the command's numerics load when it runs)
+        from scaralab.report import ReportOptions, generate_report  # local: start-up (the command's numerics load when it runs)
 
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
         from scaralab.report import select_sections  # local: start-up (the command's numerics load when it runs)

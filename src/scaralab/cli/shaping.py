@@ -4,7 +4,6 @@ pose-scheduled shaping exported for a controller, and residual vibration over th
 from __future__ import annotations
 
 from contextlib import contextmanager
-from pathlib import Path
 from typing import Annotated, Iterator, Optional
 
 import typer

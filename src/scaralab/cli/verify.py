@@ -9,8 +9,6 @@ from typing import Annotated, Any, Optional
 import typer
 
 from scaralab.cli.common import ConfigOption, RobotOption, JsonOption, OutOption, console, emit, load, out_dir, progress
-import csv
-import io
 
 __all__ = ["register"]
 

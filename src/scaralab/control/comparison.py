@@ -28,7 +28,6 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
-import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.control import settling as _settle

@@ -39,12 +39,12 @@ estimate, announced in every result).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
-from scaralab.control.cycles import DEFAULT_BLEND, CyclePlan, plan_arch_cycle
+from scaralab.control.cycles import DEFAULT_BLEND, plan_arch_cycle
 from scaralab.control.limits import LimitUsage, limit_usage
 from scaralab.control.motion import MotionLimits, MotionProfile, plan_point_to_point
 from scaralab.control.moves import MovePlan, MoveResult, ToolReference, run_moves

@@ -192,13 +192,10 @@ shape; the dashed lines are an example excitation (a {rate:.2g} Hz cycle, 0.3 &t
             "flexible_modal_map": lambda: ia.modal_map_figure(fmap),
             "flexible_tip_frf": lambda: ia.tip_frf_figure(frf),
         }
-    f = sweep2.natural_frequencies_hz
-    csv = "q2_deg," + ",".join(f"mode{j + 1}_hz" for j in range(f.shape[1])) + "\n" + "\n".join(
-        f"{math.degrees(q):.6g}," + ",".join(f"{v:.8g}" for v in row) for q, row in zip(sweep2.q2, f)) + "\n"
     worst_data = {"flexible-joint": worst.to_dict(), "flexible-joint-4dof": worst4.to_dict(),
                   "map": fmap.to_dict()["worst_pose"]}
     data = {
-        "flexible_frequency_vs_q2.csv": csv,
+        "flexible_frequency_vs_q2.csv": sweep2.to_csv(),
         "flexible_worst_pose.json": strict_dumps(worst_data),
     }
     return Section(title="A horizontal SCARA on compliant joints", html=body, figures=figures, data=data,

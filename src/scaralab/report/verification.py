@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 from typing import Any
@@ -102,11 +100,6 @@ with rotary inertias m<sub>i</sub>L<sub>i</sub>&sup2; and gravity in the plane o
 horizontal SCARA arm of Table 1, whose vibration is governed by joint compliance (the flexible-joint model,
 verified here in the same way).</p>
 """
-    data = io.StringIO()
-    writer = csv.writer(data)
-    writer.writerow(["quantity", "unit", "max_abs_error", "max_rel_error", "tolerance", "passed"])
-    for r in report.rows:
-        writer.writerow([r.quantity, r.unit, repr(r.max_abs_error), repr(r.max_rel_error), r.tolerance, r.passed])
     summary = {"passed": report.passed, "rows": [r.to_dict() for r in report.rows],
                "frequencies": [{k: v for k, v in f.to_dict().items() if k != "errors"} for f in report.frequencies]}
     flex = report.frequencies[0]
@@ -124,5 +117,5 @@ verified here in the same way).</p>
                          "frequency response against MuJoCo's simulated steady state.",
     }
     return Section(title="Derived equations vs multibody engine", html=html, figures=figures, captions=captions,
-                   data={"verification.csv": data.getvalue(), "verification.json": strict_dumps(json.loads(json.dumps(summary, default=_plain)))},
+                   data={"verification.csv": report.to_csv(), "verification.json": strict_dumps(json.loads(json.dumps(summary, default=_plain)))},
                    summary={"verification_passed": bool(report.passed), "comparison_count": len(report.rows)})

@@ -33,7 +33,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from scaralab.errors import ConfigError, MeasurementError
-from scaralab.vibration.identify.model import IDENTIFY_MODELS, model_modes, model_tip_frf, mode_mac, pair_modes
+from scaralab.vibration.identify.model import IDENTIFY_MODELS, model_modes, model_tip_frf, pair_modes
 from scaralab.outputs import csv_html
 
 __all__ = [
