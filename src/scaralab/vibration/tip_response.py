@@ -19,6 +19,7 @@ References
 
 from __future__ import annotations
 
+import math  # noqa: F401  (the doctests use it: they run in the module's namespace)
 from dataclasses import dataclass
 from typing import Any
 
