@@ -203,3 +203,44 @@ def test_cli_move_start_on_the_base_axis_names_the_option(capsys):
     code, _, err = _run(["move", "--from=1e-320,1e-320", "--to=1.2,0.05", "--duration=0.1", "--settle-window=0.1"],
                         capsys)
     assert code == 2 and err.startswith("error: --from/--to:") and len(err.strip().splitlines()) == 1
+
+
+def _stiff_600():
+    # scara-600 with realistic aluminium box-section links (EI 1e5 / 5e4 N m^2): bending modes of 1.7-2.3 kHz,
+    # which an explicit integrator resolves only with ~1e6 steps
+    return (load_preset("scara-600").replace_path("link1.bending_stiffness", 1e5)
+            .replace_path("link2.bending_stiffness", 5e4))
+
+
+def test_stiff_bending_links_are_integrated_implicitly_and_agree_with_an_independent_method():
+    from scaralab.control.plant import STIFF_METHOD, integration_method
+
+    robot = _stiff_600()
+    jref = joint_reference(robot, point_to_point_reference((0.35, 0.2), (0.45, 0.25), 0.3), "elbow-down", 0.01)
+    # 2 s of simulation (a move and its settling record) would need > MAX_INTEGRATOR_STEPS explicit steps
+    assert integration_method(robot, jref, 2.0, model="flexible-link") == STIFF_METHOD == "Radau"
+    assert integration_method(robot, jref, 2.0, model="flexible-joint") == "RK45"
+    radau = simulate(robot, jref, 0.5, model="flexible-link", rtol=1e-7, atol=1e-9, method=STIFF_METHOD)
+    lsoda = simulate(robot, jref, 0.5, model="flexible-link", rtol=1e-7, atol=1e-9, method="LSODA")
+    rigid = simulate(robot, jref, 0.5, model="flexible-joint", rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(radau.q, lsoda.q, atol=1e-7)
+    np.testing.assert_allclose(radau.tool_deflection, lsoda.tool_deflection, atol=1e-8)
+    bend = np.abs(radau.tool_deflection).max()
+    assert 1e-7 < bend < 1e-3  # the links bend under the move's inertia loads, by micrometres
+    # stiff links: the joint motion is the rigid-link one to within a small fraction of the deflection
+    assert np.abs(radau.q - rigid.q).max() * 0.6 < 0.2 * bend + 1e-6
+
+
+def test_cli_move_with_stiff_links_runs_and_the_cycle_search_and_map_refuse_by_field(tmp_path, capsys):
+    robot = _stiff_600()
+    from scaralab.robot import save_robot
+
+    path = tmp_path / "stiff.toml"
+    save_robot(robot, path)
+    code, out, err = _run(["move", "--model", "flexible-link", "--config", str(path), *SHORT, "--json"], capsys)
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["settled"] is True
+    for args in (["cycle-time"], ["residual-map", "--grid", "5"]):
+        code, _, err = _run([*args, "--model", "flexible-link", "--config", str(path), "--json"], capsys)
+        assert code == 2 and err.strip().splitlines()[-1].startswith("error: bending_stiffness: the links' bending")

@@ -48,7 +48,8 @@ from scaralab.control.cycles import DEFAULT_BLEND, plan_arch_cycle
 from scaralab.control.limits import LimitUsage, limit_usage
 from scaralab.control.motion import MotionLimits, MotionProfile, plan_point_to_point
 from scaralab.control.moves import MovePlan, MoveResult, ToolReference, run_moves
-from scaralab.control.plant import JointReference, check_integration_cost, check_plant_model
+from scaralab.control.plant import (STIFF_METHOD, JointReference, check_integration_cost, check_plant_model,
+                                    integration_method)
 from scaralab.control.policy import CYCLE_BAND_MM, DEFAULT_PREVIEW_HORIZON, SHAPER_METHODS
 from scaralab.control.shapers import Shaper, design_shaper, shape_signal
 from scaralab.errors import ConfigError
@@ -168,7 +169,13 @@ def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits
         plan = MovePlan(robot, robot, base, cmd, jref, shaper, 0.0, "pd", "rigid", False, DEFAULT_PREVIEW_HORIZON,
                         float(band_mm), shaper_kind, False, CYCLE_SETTLE_WINDOW_S, 10.0, model,
                         float(z)).with_record(CYCLE_SETTLE_WINDOW_S)
-        check_integration_cost(robot, jref, plan.with_record(plan.settle_limit).t_end, model=model, z=z)
+        t_sim = plan.with_record(plan.settle_limit).t_end
+        check_integration_cost(robot, jref, t_sim, model=model, z=z)
+        if integration_method(robot, jref, t_sim, model=model, z=z) == STIFF_METHOD:
+            raise ConfigError("bending_stiffness: the links' bending modes make every simulation of this arm stiff "
+                              "(the implicit integrator takes seconds per move, and the cycle search simulates "
+                              "dozens): search the cycle with the flexible-joint model and check it with "
+                              "`move --model flexible-link`")
         if lift_m > 0.0:
             t_bd = t_z - t_bu  # the descent passes the blend height this long before it ends (mirror of the rise)
             t_down = max(t_z, t_bu + motion_end - t_bd)

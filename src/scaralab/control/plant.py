@@ -82,6 +82,8 @@ __all__ = [
     "MAX_INTEGRATOR_STEPS",
     "fastest_pole",
     "check_integration_cost",
+    "integration_method",
+    "STIFF_METHOD",
     "PLANT_MODELS",
     "check_plant_model",
     "flexible_plant_model",
@@ -1022,14 +1024,61 @@ def fastest_pole(robot: Any, q1: float, q2: float, servo: bool = True, model: st
     return float(np.abs(lam).max()) if np.all(np.isfinite(lam)) else math.inf
 
 
+#: solve_ivp method of the stiff runs: Radau IIA (order 5, L-stable), for the kHz bending modes of
+#: realistic links, which would make every explicit step stability-limited (about 7.8e5 RK45 steps for a
+#: standard cycle of scara-600 with 1e5 / 5e4 N m^2 links; Radau: 4 s, agreeing with BDF and LSODA to 1e-10 m)
+STIFF_METHOD = "Radau"
+
+
+def _explicit_cost(robot: Any, reference: "JointReference", t_end: float, servo: bool, model: str,
+                   z: float) -> tuple[float, float, float, float]:
+    """(RK45 steps, fastest pole [rad/s], span [s], implicit steps) of a simulation (:func:`check_integration_cost`)."""
+    dt = float(reference.t[1] - reference.t[0])
+    span = float(t_end) - float(reference.t[0])
+    lam = max(fastest_pole(robot, *map(float, reference.q[i]), servo=servo, model=model, z=z) for i in (0, -1))
+    return span * max(1.0 / (MAX_STEP_SAMPLES * dt), lam / RK45_STABILITY_RADIUS), lam, span, \
+        span / (MAX_STEP_SAMPLES * dt)
+
+
+def integration_method(robot: Any, reference: "JointReference", t_end: float, *, servo: bool = True,
+                       model: str = "flexible-joint", z: float = 0.0) -> str:
+    """The solve_ivp method of a servo simulation: ``"RK45"``, or :data:`STIFF_METHOD` for a flexible-link
+    arm whose bending modes would need more than :data:`MAX_INTEGRATOR_STEPS` explicit steps.
+
+    Parameters
+    ----------
+    robot : Scara
+        The robot simulated.
+    reference : JointReference
+        The reference (its sample step and its first and last poses).
+    t_end : float
+        Final simulated time [s].
+    servo : bool
+        With the servo (False: motors free).
+    model : {"flexible-joint", "flexible-link"}
+        The plant model.
+    z : float
+        Quill position [m] of the flexible-link model.
+
+    Returns
+    -------
+    str
+        ``"RK45"`` or ``"Radau"``.
+    """
+    steps = _explicit_cost(robot, reference, t_end, servo, model, z)[0]
+    return STIFF_METHOD if (model == "flexible-link" and not steps <= MAX_INTEGRATOR_STEPS) else "RK45"
+
+
 def check_integration_cost(robot: Any, reference: "JointReference", t_end: float, *,
                            max_steps: int = MAX_INTEGRATOR_STEPS, servo: bool = True, model: str = "flexible-joint",
                            z: float = 0.0) -> int:
-    """Refuse a simulation whose explicit integration would need more than ``max_steps`` steps.
+    """Refuse a simulation whose integration would need more than ``max_steps`` steps.
 
-    The estimate is (t_end − t0) × max(1 / max_step, |λ|max / 3.3), with |λ|max the fastest pole
-    of the linearised arm at the reference's start and end poses (:func:`fastest_pole`) and 3.3
-    the RK45 stability radius; returns the estimate.
+    The explicit estimate is (t_end − t0) × max(1 / max_step, |λ|max / 3.3), with |λ|max the fastest
+    pole of the linearised arm at the reference's start and end poses (:func:`fastest_pole`) and 3.3
+    the RK45 stability radius.  A flexible-link arm beyond it (stiff bending links) is integrated by
+    :data:`STIFF_METHOD` instead (:func:`integration_method`), whose steps are set by the reference's
+    sampling, (t_end − t0) / max_step; returns the estimate of the method used.
 
     Parameters
     ----------
@@ -1059,10 +1108,9 @@ def check_integration_cost(robot: Any, reference: "JointReference", t_end: float
     ConfigError
         Naming the drive and joint parameters that set the fastest pole.
     """
-    dt = float(reference.t[1] - reference.t[0])
-    span = float(t_end) - float(reference.t[0])
-    lam = max(fastest_pole(robot, *map(float, reference.q[i]), servo=servo, model=model, z=z) for i in (0, -1))
-    steps = span * max(1.0 / (MAX_STEP_SAMPLES * dt), lam / RK45_STABILITY_RADIUS)
+    steps, lam, span, implicit = _explicit_cost(robot, reference, t_end, servo, model, z)
+    if not steps <= max_steps and model == "flexible-link" and implicit <= max_steps:
+        return int(math.ceil(implicit))
     if not steps <= max_steps:
         what = "drives.kp, drives.kd, joints" + (", bending_stiffness" if model == "flexible-link" else "")
         raise ConfigError(
@@ -1157,7 +1205,7 @@ def _histories(plant: ArmPlant, robot: Any, b: int, sol: Any, table: ReferenceTa
 def simulate(robot: Any, reference: JointReference, t_end: float | None = None, *,
              feedforward: str = "rigid", servo: bool = True, initial_state: Any = None,
              t_eval: Any = None, dt_out: float = 1e-3, energy: bool = False,
-             rtol: float = 1e-8, atol: float = 1e-10, method: str = "RK45", model: str = "flexible-joint",
+             rtol: float = 1e-8, atol: float = 1e-10, method: str | None = None, model: str = "flexible-joint",
              z: float = 0.0) -> ServoSimulation:
     """Simulate the servo-driven arm following ``reference``.
 
@@ -1183,8 +1231,8 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
         Integrate the input work and the dissipated energy with the state.
     rtol, atol : float
         solve_ivp tolerances (atol on angles [rad], rates [rad/s], energies [J]).
-    method : str
-        solve_ivp method (explicit, e.g. "RK45").
+    method : str, optional
+        solve_ivp method; default :func:`integration_method` ("RK45", or "Radau" for stiff bending links).
     model : {"flexible-joint", "flexible-link"}
         Rigid links, or the reduced bending links and quill (:class:`ArmPlant`).
     z : float
@@ -1208,6 +1256,8 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
     if not (math.isfinite(t_end) and t_end > t0):
         raise ConfigError(f"t_end: must be > the reference start {t0:g} s (got {t_end:g})")
     check_integration_cost(robot, reference, t_end, servo=servo, model=model, z=z)
+    if method is None:
+        method = integration_method(robot, reference, t_end, servo=servo, model=model, z=z)
     rows = _reference_rows(robot, reference, feedforward, servo)
     table = ReferenceTable(reference.t, rows[:, None, :])
     plant = ArmPlant([robot], servo=servo, model=model, z=z)
@@ -1228,7 +1278,7 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
 
 def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",
                    dt_out: float = 1e-3, rtol: float = 1e-6, atol: float = 1e-8,
-                   method: str = "RK45", model: str = "flexible-joint", z: float = 0.0) -> list[ServoSimulation]:
+                   method: str | None = None, model: str = "flexible-joint", z: float = 0.0) -> list[ServoSimulation]:
     """Several independent runs of :func:`simulate` integrated together (one vectorised ODE).
 
     Every run has its own robot (plant) and reference; the references must share
@@ -1251,8 +1301,9 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
         Output step [s].
     rtol, atol : float
         Tolerances per run (see above).
-    method : str
-        solve_ivp method (explicit, e.g. "RK45").
+    method : str, optional
+        solve_ivp method; default "RK45", or :data:`STIFF_METHOD` when a run needs it
+        (:func:`integration_method`).
     model : {"flexible-joint", "flexible-link"}
         The plant model of every run (:class:`ArmPlant`).
     z : float
@@ -1284,6 +1335,10 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
         raise ConfigError(f"t_end: must be > the reference start {t0:g} s (got {t_end:g})")
     for robot, ref in zip(robots, references):
         check_integration_cost(robot, ref, t_end, model=model, z=z)
+    if method is None:
+        stiff = any(integration_method(r, ref, t_end, model=model, z=z) == STIFF_METHOD
+                    for r, ref in zip(robots, references))
+        method = STIFF_METHOD if stiff else "RK45"
     n_grid = max(r.t.size for r in references)
     rows = np.empty((n_grid, nb, 6))
     for b, (robot, ref) in enumerate(zip(robots, references)):

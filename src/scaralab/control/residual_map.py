@@ -457,6 +457,11 @@ def residual_maps(robots: list, grid: int = 9, *, kinds: Any = "zvd", duration: 
                                step=step, methods=methods)
 
 
+#: most RK4 steps per millisecond a flexible-link map may take (its cost grows with them; 20 keeps a
+#: 9 x 9 map of soft links within minutes)
+MAX_STEP_DIVISION = 20
+
+
 def _map_step(robots: list, step: float | None, model: str, z: float) -> float:
     """RK4 step of a map's batch [s]: ``step``, or 1 ms — divided for a flexible-link plant until
     h |λ| <= 0.8 x :data:`~scaralab.control.batch.MAX_STEP_POLE` at three elbow angles of every arm
@@ -466,7 +471,13 @@ def _map_step(robots: list, step: float | None, model: str, z: float) -> float:
     if model != "flexible-link":
         return DEFAULT_BATCH_STEP_S
     lam = max(fastest_pole(r, 0.0, v, model=model, z=z) for r in robots for v in (0.3, 0.5 * math.pi, 2.8))
-    return DEFAULT_BATCH_STEP_S / max(1, math.ceil(lam * DEFAULT_BATCH_STEP_S / (0.8 * MAX_STEP_POLE)))
+    divide = max(1, math.ceil(lam * DEFAULT_BATCH_STEP_S / (0.8 * MAX_STEP_POLE)))
+    if divide > MAX_STEP_DIVISION:
+        raise ConfigError(f"bending_stiffness: the links' bending modes (fastest pole {lam:.3g} rad/s) would need "
+                          f"an RK4 step of {1e6 * DEFAULT_BATCH_STEP_S / divide:.3g} us for every move of the map "
+                          f"(more than {MAX_STEP_DIVISION} steps per ms): map the flexible-joint model and check "
+                          "single moves with `move --model flexible-link`")
+    return DEFAULT_BATCH_STEP_S / divide
 
 
 def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duration: float = 0.5, window: float = 1.0,
