@@ -231,7 +231,20 @@ def test_stiff_bending_links_are_integrated_implicitly_and_agree_with_an_indepen
     assert np.abs(radau.q - rigid.q).max() * 0.6 < 0.2 * bend + 1e-6
 
 
-def test_cli_move_with_stiff_links_runs_and_the_cycle_search_and_map_refuse_by_field(tmp_path, capsys):
+def test_cycle_time_of_stiff_links_searches_on_the_joints_and_simulates_the_pick_on_the_bending_links():
+    robot = _stiff_600()
+    kw = dict(grid=(0.5, 1.0), refine_steps=0)
+    flex = cycle_time(robot, model="flexible-link", **kw)
+    joint = cycle_time(robot, model="flexible-joint", **kw)
+    assert "the cycle found simulated on the flexible-link plant (Radau)" in flex.search
+    assert flex.model == "flexible-link" and flex.settled and joint.settled
+    assert flex.acceleration_scale == joint.acceleration_scale  # the pick of the flexible-joint search
+    # the bending links settle the same motion later (or as late): their deflection adds to the tool point
+    assert all(f >= j - 1e-9 for f, j in zip(flex.settling_time_s, joint.settling_time_s))
+    assert flex.cycle_time_s == pytest.approx(joint.cycle_time_s, rel=0.05)
+
+
+def test_cli_move_with_stiff_links_runs_and_the_map_refuses_by_field(tmp_path, capsys):
     robot = _stiff_600()
     from scaralab.robot import save_robot
 
@@ -241,6 +254,6 @@ def test_cli_move_with_stiff_links_runs_and_the_cycle_search_and_map_refuse_by_f
     assert code == 0, err
     data = json.loads(out)
     assert data["settled"] is True
-    for args in (["cycle-time"], ["residual-map", "--grid", "5"]):
+    for args in (["residual-map", "--grid", "5"],):
         code, _, err = _run([*args, "--model", "flexible-link", "--config", str(path), "--json"], capsys)
         assert code == 2 and err.strip().splitlines()[-1].startswith("error: bending_stiffness: the links' bending")

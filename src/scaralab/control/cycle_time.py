@@ -148,8 +148,9 @@ def _tool_reference(robot: Any, jref: JointReference, end_time: float, label: st
 
 def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits, shaper_kind: str, *,
           lift_m: float, blend: float, band_mm: float, branch: str, continuous: bool = True,
-          model: str = "flexible-joint", z: float = 0.0) -> list[_Leg]:
-    """Both legs (there and back) of a cycle at the given joint limits, ready to simulate."""
+          model: str = "flexible-joint", z: float = 0.0, stiff_ok: bool = False) -> list[_Leg]:
+    """Both legs (there and back) of a cycle at the given joint limits, ready to simulate (``stiff_ok``: a
+    flexible-link plant whose bending links need the implicit integrator is accepted, not refused)."""
     legs = []
     if lift_m > 0.0:
         up = plan_point_to_point([0.0], [lift_m], QUILL_LIMITS)
@@ -171,7 +172,7 @@ def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits
                         float(z)).with_record(CYCLE_SETTLE_WINDOW_S)
         t_sim = plan.with_record(plan.settle_limit).t_end
         check_integration_cost(robot, jref, t_sim, model=model, z=z)
-        if integration_method(robot, jref, t_sim, model=model, z=z) == STIFF_METHOD:
+        if not stiff_ok and integration_method(robot, jref, t_sim, model=model, z=z) == STIFF_METHOD:
             raise ConfigError("bending_stiffness: the links' bending modes make every simulation of this arm stiff "
                               "(the implicit integrator takes seconds per move, and the cycle search simulates "
                               "dozens): search the cycle with the flexible-joint model and check it with "
@@ -441,10 +442,19 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
         raise ConfigError(f"grid: must be positive acceleration-override factors (got {grid!r})")
     if not (isinstance(refine_steps, int) and 0 <= refine_steps <= 40):
         raise ConfigError(f"refine_steps: must be a whole number in 0..40 (got {refine_steps!r})")
-    evaluated = _evaluate(robot, q0, q1, base, grid, shaper, opts)
-    best = _refine(robot, q0, q1, base, shaper, opts, evaluated, refine_steps)
+    # stiff bending links (kHz modes: every simulation implicit, seconds each): the search runs on the
+    # flexible-joint plant and only its pick is simulated on the flexible-link plant
+    stiff = opts["model"] == "flexible-link" and any(
+        integration_method(robot, leg.plan.jref, leg.plan.with_record(leg.plan.settle_limit).t_end, model=model,
+                           z=float(z)) == STIFF_METHOD
+        for leg in _legs(robot, q0, q1, _accel_override(base, grid[-1]), shaper, **opts, stiff_ok=True))
+    search_opts = dict(opts, model="flexible-joint", z=0.0) if stiff else opts
+    evaluated = _evaluate(robot, q0, q1, base, grid, shaper, search_opts)
+    best = _refine(robot, q0, q1, base, shaper, search_opts, evaluated, refine_steps)
     # no feasible candidate: report the gentlest one evaluated (its reasons say what failed)
     pick = best if best is not None else min(evaluated, key=lambda c: c.scale)
+    if stiff:  # the cycle found, simulated on the bending links (its own settling, limits and feasibility)
+        pick = _evaluate(robot, q0, q1, base, [pick.scale], shaper, dict(opts, stiff_ok=True))[0]
     settle = tuple(r.settling_time_s for r in pick.results)
     return CycleTimeResult(
         method=shaper, cycle_time_s=pick.cycle_time_s if pick.feasible else math.nan, settled=pick.feasible,
@@ -455,7 +465,10 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
         legs=pick.results, start=tuple(start), end=tuple(end), lift_m=lift, blend=float(blend),
         duty="continuous" if continuous else "burst",
         search=(f"acceleration override s on a {len(grid)}-point grid in [{grid[0]:g}, {grid[-1]:g}], then "
-                f"{refine_steps} golden-section steps around the best feasible point"),
+                f"{refine_steps} golden-section steps around the best feasible point"
+                + ("; searched on the flexible-joint plant (the links' bending modes make every flexible-link "
+                   "simulation implicit), the cycle found simulated on the flexible-link plant (Radau)"
+                   if stiff else "")),
         model=model, z_m=float(z),
     )
 
