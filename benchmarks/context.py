@@ -1,14 +1,13 @@
-"""What every benchmark row shares: sizes, targets, the run context, optional imports."""
+"""What every benchmark row shares: sizes, targets, the run context."""
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["Sizes", "Context", "FULL", "SMOKE", "QUOTED", "optional", "poses",
+__all__ = ["Sizes", "Context", "FULL", "SMOKE", "QUOTED", "poses",
            "TARGET_RATIO_BARE", "TARGET_SPEEDUP_PEER", "TARGET_ROUND_TRIP_M", "TARGET_MEMORY_RATIO",
            "TARGET_HELP_S", "TARGET_REPORT_S", "TARGET_MODAL_S", "TARGET_MODAL_SPEEDUP", "TARGET_FRF_S",
            "TARGET_FLOOR_RATIO", "TARGET_KERNEL_SPEEDUP_PEER", "TARGET_STUDY_RATIO", "TARGET_CLUSTER_TASK_S",
@@ -101,16 +100,6 @@ class Context:
 
     def rng(self) -> np.random.Generator:
         return np.random.default_rng(20261213)
-
-
-def optional(module: str) -> Any:
-    """Import a scaralab module that may not have landed yet (None when absent)."""
-    try:
-        return importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        if exc.name and (exc.name == module or module.startswith(exc.name + ".")):
-            return None
-        raise
 
 
 def poses(ctx: Context, n: int) -> tuple[np.ndarray, np.ndarray]:

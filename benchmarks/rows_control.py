@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from .context import TARGET_BATCH_MOVES_S, Context, optional
+from .context import TARGET_BATCH_MOVES_S, Context
 from .harness import Check, Row, fmt_seconds
 
 __all__ = ["case_batch_moves"]
@@ -44,10 +44,7 @@ def case_batch_moves(ctx: Context) -> Row:
     n = ctx.sizes.moves
     row = Row("batch_moves", "many moves at once, nonlinear arm", f"{n} standard cycles", n,
               bare_label="single-move loop (simulate, RK45)")
-    batch = optional("scaralab.control.batch")
-    if batch is None:
-        row.skipped = "scaralab.control.batch (issue 14) is not on this branch yet"
-        return row
+    from scaralab.control import batch
     from scaralab.control.plant import simulate
 
     robot = ctx.robot

@@ -15,7 +15,7 @@ import numpy as np
 from . import kernels, peers
 from .context import (QUOTED, TARGET_FLOOR_RATIO, TARGET_KERNEL_SPEEDUP_PEER, TARGET_MEMORY_RATIO,
                       TARGET_MODAL_MEMORY_RATIO, TARGET_RATIO_BARE, TARGET_WORKSPACE_LINEAR, TARGET_WORKSPACE_MEMORY_RATIO,
-                      TARGET_ROUND_TRIP_M, TARGET_SPEEDUP_PEER, Context, optional, poses)
+                      TARGET_ROUND_TRIP_M, TARGET_SPEEDUP_PEER, Context, poses)
 from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
 __all__ = ["case_floor", "case_fk", "case_ik", "case_jacobian", "case_mass_matrix", "case_memory", "case_fk_float32",
@@ -223,10 +223,7 @@ def case_jacobian(ctx: Context) -> Row:
 def case_mass_matrix(ctx: Context) -> Row:
     n = ctx.sizes.kin
     row = Row("mass_matrix", "rigid-arm mass matrix M(q2)", f"{n:.0e} poses", n)
-    dynamics = optional("scaralab.models.rigid_arm")
-    if dynamics is None:
-        row.skipped = "scaralab.models.rigid_arm is not on this branch yet (merge main when it lands)"
-        return row
+    from scaralab.models import rigid_arm as dynamics
     robot = ctx.robot
     q1, q2 = poses(ctx, n)
     consts = kernels.mass_matrix_constants(dynamics.mass_matrix(robot, 0.0), dynamics.mass_matrix(robot, np.pi / 2))
@@ -275,12 +272,10 @@ def case_memory(ctx: Context) -> Row:
         ("inverse", lambda: (lambda s: (s.q1, s.q2, s.status))(kinematics.inverse(robot, x, y)), x.nbytes + y.nbytes),
         ("jacobian", lambda: kinematics.jacobian(robot, q1, q2), q1.nbytes + q2.nbytes),
     ]
-    dynamics = optional("scaralab.models.rigid_arm")
-    if dynamics is not None:
-        items.append(("mass_matrix", lambda: dynamics.mass_matrix(robot, q2), q2.nbytes))
-    pose_modal = optional("scaralab.vibration.pose_maps")
-    if pose_modal is not None:
-        items.append(("modal_map", lambda: pose_modal.pose_frequencies_hz(robot, q2), q2.nbytes))
+    from scaralab.models import rigid_arm as dynamics
+    items.append(("mass_matrix", lambda: dynamics.mass_matrix(robot, q2), q2.nbytes))
+    from scaralab.vibration import pose_maps as pose_modal
+    items.append(("modal_map", lambda: pose_modal.pose_frequencies_hz(robot, q2), q2.nbytes))
     for name, fn, in_bytes in items:
         ratio, peak, out_bytes = _peak_ratio(fn, in_bytes)
         row.extra[f"{name}_ratio"] = ratio

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from .context import TARGET_CLUSTER_TASK_S, TARGET_STUDY_RATIO, Context, optional
+from .context import TARGET_CLUSTER_TASK_S, TARGET_STUDY_RATIO, Context
 from .harness import Check, Row, fmt_seconds, time_call, time_pair
 
 __all__ = ["case_study_dask", "case_study_cluster"]
@@ -29,10 +29,7 @@ def case_study_dask(ctx: Context) -> Row:
     n = nv * npose
     row = Row("study_dask", "design study on dask, in process", f"{nv} variants × {npose:.0e} poses", n,
               bare_label="the same evaluation, one plain call")
-    execution = optional("scaralab.studies.execution")
-    if execution is None:
-        row.skipped = "scaralab.studies (issue 17) is not on this branch yet"
-        return row
+    from scaralab.studies import execution
     from scaralab.studies.evaluations import EvalSettings, evaluate_values
     from scaralab.studies.variables import block_values, sample_table
 
@@ -67,15 +64,8 @@ def case_study_cluster(ctx: Context) -> Row:
     tasks = ctx.sizes.cluster_tasks
     row = Row("study_cluster", "design study, 2-worker LocalCluster", f"{tasks} tiny tasks", tasks,
               bare_label="the same tasks in process (sync)")
-    execution = optional("scaralab.studies.execution")
-    if execution is None:
-        row.skipped = "scaralab.studies (issue 17) is not on this branch yet"
-        return row
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:  # pragma: no cover - distributed is a dependency
-        row.skipped = "dask.distributed is not installed"
-        return row
+    from scaralab.studies import execution
+    from dask.distributed import Client, LocalCluster
     # one variant of 5 poses per task, so the time is the overhead; the slope between N and 2N tasks
     # removes the per-study fixed cost (samples, the Dataset, the Pareto marks)
     small, big = _spec(tasks, 5, 1), _spec(2 * tasks, 5, 1)

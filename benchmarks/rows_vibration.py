@@ -8,7 +8,7 @@ import numpy as np
 
 from . import kernels
 from .context import (QUOTED, TARGET_FRF_S, TARGET_MODAL_RATIO_BLOCKED, TARGET_MODAL_S, TARGET_MODAL_SPEEDUP, Context,
-                      optional, poses)
+                      poses)
 from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
 __all__ = ["case_modal_map", "case_frf", "case_response"]
@@ -18,10 +18,7 @@ def case_modal_map(ctx: Context) -> Row:
     n = ctx.sizes.modal
     row = Row("modal_map", "modal map, 2-DOF flexible joint", f"{n:.0e} poses", n,
               bare_label="blocked numpy closed form (2^14 poses)")
-    pose_modal = optional("scaralab.vibration.pose_maps")
-    if pose_modal is None:
-        row.skipped = "scaralab.vibration.pose_maps (flexible-joint branch) is not on this branch yet"
-        return row
+    from scaralab.vibration import pose_maps as pose_modal
     import scipy.linalg
 
     from scaralab.models import rigid_arm as dynamics
@@ -61,11 +58,10 @@ def case_modal_map(ctx: Context) -> Row:
     row.extra["max_rel_diff_vs_eigh_loop"] = rel
     row.extra["eigh_loop_s_per_pose"] = t_loop
     row.extra["eigh_loop_extrapolated_s"] = t_loop * n
-    modal_batch = optional("scaralab.vibration.eigen")
-    if modal_batch is not None:
-        mm = dynamics.mass_matrix(robot, q2)
-        row.extra["with_mode_shapes_s"] = time_call(lambda: modal_batch.eigh_batched(k, mm, vectors=True),
-                                                    max(2, ctx.sizes.repeats // 2)).median_s
+    from scaralab.vibration import eigen as modal_batch
+    mm = dynamics.mass_matrix(robot, q2)
+    row.extra["with_mode_shapes_s"] = time_call(lambda: modal_batch.eigh_batched(k, mm, vectors=True),
+                                                max(2, ctx.sizes.repeats // 2)).median_s
     row.checks.append(Check("ours/blocked numpy", row.ratio_to_bare, TARGET_MODAL_RATIO_BLOCKED, "<=", "×",
                             "the blocked numpy closed form is 2.3x faster than the map before issue 15"))
     row.checks.append(Check(f"time for {n:.0e} poses", row.ours_s * 1e6 / n if ctx.smoke else row.ours_s,
@@ -92,12 +88,8 @@ def case_frf(ctx: Context) -> Row:
     nf, npose = ctx.sizes.frf_freqs, ctx.sizes.frf_poses
     row = Row("frf", "FRF sweep, tip receptance", f"{nf:.0e} freq × {npose:.0e} poses", nf * npose,
               bare_label="bare numpy fused closed form")
-    tip_response = optional("scaralab.vibration.tip_response")
-    models = optional("scaralab.models.registry")
-    if tip_response is None or models is None or "flexible-joint" not in models.MODELS:
-        row.skipped = "scaralab.vibration.tip_response and the flexible-joint model (flexible branch) are not on this branch yet"
-        return row
-    frequency_response = optional("scaralab.vibration.frf")
+    from scaralab.vibration import tip_response
+    from scaralab.vibration import frf as frequency_response
     robot = ctx.robot
     q2 = np.linspace(0.1, np.pi - 0.1, npose)
     systems = _flexible_systems(ctx, q2)
@@ -147,16 +139,15 @@ def case_frf(ctx: Context) -> Row:
                      f"the textbook batched route, np.linalg.solve on all poses × frequencies, takes "
                      f"{fmt_seconds(row.extra['batched_solve_s'])}; "
                      "systems are built outside the timing")
-    if frequency_response is not None:
-        def joint() -> None:
-            for s in systems:
-                frequency_response.receptance(s, omega)
+    def joint() -> None:
+        for s in systems:
+            frequency_response.receptance(s, omega)
 
-        with np.errstate(all="ignore"):
-            row.extra["receptance_loop_s"] = time_call(joint, reps, warmup=1).median_s
-        row.notes.append(f"the joint-space receptance alone (frequency_response.receptance) looped over the poses: "
-                         f"{fmt_seconds(row.extra['receptance_loop_s'])}, of the per-pose loop's "
-                         f"{fmt_seconds(row.extra['per_pose_loop_s'])}")
+    with np.errstate(all="ignore"):
+        row.extra["receptance_loop_s"] = time_call(joint, reps, warmup=1).median_s
+    row.notes.append(f"the joint-space receptance alone (frequency_response.receptance) looped over the poses: "
+                     f"{fmt_seconds(row.extra['receptance_loop_s'])}, of the per-pose loop's "
+                     f"{fmt_seconds(row.extra['per_pose_loop_s'])}")
     scale = 1e7 / (nf * npose)
     row.checks.append(Check("time for 1e4 × 1e3", row.ours_s * scale, TARGET_FRF_S, "<=", " s",
                             "smoke: scaled to 1e7 pose-frequencies" if ctx.smoke else ""))
@@ -167,14 +158,10 @@ def case_response(ctx: Context) -> Row:
     nt = ctx.sizes.response_times
     row = Row("response", "harmonic time response, closed form", f"{nt:.0e} times", nt,
               bare_label="solve_ivp (DOP853, rtol 1e-10)")
-    response = optional("scaralab.vibration.time_response")
-    models = optional("scaralab.models.registry")
-    if response is None or models is None:
-        row.skipped = "scaralab.vibration.time_response (vibration branch) is not on this branch yet"
-        return row
+    from scaralab.vibration import time_response as response
     from scaralab.models.registry import ModelOptions, build_system
 
-    model = "flexible-joint" if "flexible-joint" in models.MODELS else "paper"
+    model = "flexible-joint"
     system = build_system(ctx.robot, model, ModelOptions(q2=np.pi / 2))
     t = np.linspace(0.0, 2.0, nt)
     force = np.array([1.0, 0.5])

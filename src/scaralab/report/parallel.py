@@ -117,8 +117,8 @@ def built_sections(robot: Any, options: Any, specs: list[str], workers: int | No
     for name in _PRELOAD:  # imported once here, so the forked workers share them instead of importing each
         try:
             importlib.import_module(name)
-        except ImportError:
-            pass
+        except ImportError:  # a preload only saves the workers an import; a missing module is imported (and
+            pass             # fails with its own error) in the section that needs it
     pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"))
     finished = False
     try:
