@@ -454,18 +454,20 @@ class ReportResult:
                 "files": list(self.files), "key_numbers": self.key_numbers}
 
 
-def _interactive_html(section: Section) -> dict[str, str]:
-    """NAME -> the ``<div>`` of each interactive figure of ``section``."""
-    if not section.interactive:
-        return {}
+def _interactive_div(name: str, fig: Any) -> str:
+    """The page's ``<div>`` of the interactive figure NAME (``fig``: a Plotly figure, or this ``<div>`` already
+    made in a worker process, :mod:`scaralab.report.parallel`)."""
+    if isinstance(fig, str):
+        return fig
     from scaralab.plotting.interactive import figure_html  # local: heavy (plotly); plotly: imported only for an interactive page
 
-    out = {}
-    for name, make in section.interactive.items():
-        fig = make()
-        height = int(fig.layout.height or 460)
-        out[name] = f"<div class='plotly-fig'>{figure_html(fig, f'plotly-{name}', height)}</div>"
-    return out
+    height = int(fig.layout.height or 460)
+    return f"<div class='plotly-fig'>{figure_html(fig, f'plotly-{name}', height)}</div>"
+
+
+def _interactive_html(section: Section) -> dict[str, str]:
+    """NAME -> the ``<div>`` of each interactive figure of ``section``."""
+    return {name: _interactive_div(name, make()) for name, make in section.interactive.items()}
 
 
 def _plotly_js() -> str:

@@ -1,15 +1,18 @@
 """The report's sections built side by side in worker processes, their figures encoded there.
 
 The sections are independent (each is a function ``(robot, options) -> Section`` of its own inputs), so
-:func:`built_sections` can run them in a pool of :func:`report_workers` processes
-(``SCARALAB_REPORT_WORKERS=2``; forked after the heavy modules are imported, so they share them) and hand
-them back in report order.  A worker renders each figure to the files the report writes (PNG at
-:data:`REPORT_PNG_DPI`, SVG with ``options.svg``) and returns a :class:`scaralab.outputs.RenderedFigure` in
-its place, so no Figure crosses the process boundary; any other callable a section holds (e.g. a figure
-drawn on request) is evaluated in the worker too.  By default, on a platform without ``fork``, or with
-``SCARALAB_REPORT_WORKERS=1``, the sections run in this process, one after the other: on the shared 2-core
-machine of the measurements two workers were slower (:func:`report_workers`).  The files are the same
-either way (tested).
+:func:`built_sections` runs them in a pool of :func:`report_workers` processes (by default one per core this
+process may use; ``SCARALAB_REPORT_WORKERS=N`` overrides, ``1`` builds them here one after the other) and hands
+them back in report order.  The workers are forked after the modules most sections use are imported, so they
+share them, and each runs numpy's and scipy's BLAS on one thread (:data:`WORKER_BLAS_THREADS`: several
+workers with threaded BLAS each oversubscribe the cores; measured, the control section took 1.7 times the
+CPU).  The slowest sections are submitted first (:data:`_COST`), so the pool stays busy.  A worker renders
+each figure to the files the report writes (PNG at :data:`REPORT_PNG_DPI`, SVG with ``options.svg``) and
+returns a :class:`scaralab.outputs.RenderedFigure` in its place, and each interactive figure as the page's
+``<div>`` (none for a static page), so no Figure crosses the process boundary; any other callable a section
+holds is evaluated in the worker too.  On a platform without ``fork``, on one core, where the pool cannot be
+started, or for the sections left when a worker process dies, the sections are built here.  The files are
+the same either way (tested).
 """
 
 from __future__ import annotations
@@ -19,24 +22,49 @@ import importlib
 import multiprocessing
 import os
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Iterator
 
-from scaralab.outputs import RenderedFigure
+import numpy as np
+from threadpoolctl import threadpool_limits
 
-__all__ = ["REPORT_PNG_DPI", "WORKERS_ENV", "report_workers", "built_sections"]
+from scaralab.errors import ScaraError
+from scaralab.kinematics import _kernels, closed_form
+from scaralab.models import _arm_loop, rigid_arm
+from scaralab.outputs import RenderedFigure
+from scaralab.vibration import pose_maps
+
+__all__ = ["REPORT_PNG_DPI", "WORKERS_ENV", "WORKER_BLAS_THREADS", "usable_cores", "report_workers", "built_sections"]
 
 REPORT_PNG_DPI = 110  # resolution of the report's PNG figures [dots per inch]
 WORKERS_ENV = "SCARALAB_REPORT_WORKERS"  # environment variable: worker processes of the report (1: none)
 MAX_WORKERS = 8  # SCARALAB_REPORT_WORKERS is capped here
-DEFAULT_WORKERS = 1  # in one process unless SCARALAB_REPORT_WORKERS asks for more (see report_workers)
-#: relative build time of the slow sections on the Table 1 robot: submitted first, so the pool stays busy
-_COST = {"residual_map_section": 6.0, "control_section": 4.0, "verification_section": 3.0,
-         "kinematics_section": 3.0, "vibration_section": 3.0, "flexible_section": 1.5}
+WORKER_BLAS_THREADS = 1  # BLAS threads of each worker process (numpy's and scipy's OpenBLAS)
+#: relative build time of the slow sections on the Table 1 robot (CPU [s] of building and encoding, measured):
+#: submitted first, so the pool stays busy
+_COST = {"residual_map_section": 6.9, "control_section": 4.5, "vibration_section": 2.1,
+         "verification_section": 2.0, "kinematics_section": 1.9, "flexible_section": 0.9}
 
 
-#: the heavy modules every section uses, imported before the workers fork (each would import them again)
+#: the heavy modules most sections use, imported before the workers fork (each would import them again); a
+#: module only one section uses (sympy, MuJoCo, scipy.signal) is imported by the worker that builds it, while
+#: the other works
 _PRELOAD = ("matplotlib.figure", "matplotlib.backends.backend_agg", "scipy.linalg", "scipy.integrate", "scipy.optimize",
-            "scipy.interpolate", "scipy.signal", "sympy", "mujoco", "plotly.graph_objects", "numba")
+            "scipy.interpolate", "plotly.graph_objects", "plotly.io", "numba")
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the platform tells it, else the CPU count).
+
+    Returns
+    -------
+    int
+        At least 1.
+    """
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
 
 
 def report_workers(n_sections: int) -> int:
@@ -50,31 +78,63 @@ def report_workers(n_sections: int) -> int:
     Returns
     -------
     int
-        ``SCARALAB_REPORT_WORKERS`` when set (>= 1; at most the sections), else 1: measured on a shared 2-core
-        machine, two workers took more wall time than one process (each loads numba's kernels and encodes
-        and pickles its figures, and the cores were busy anyway: docs/performance.md); 1 where processes
-        cannot be forked.
+        ``SCARALAB_REPORT_WORKERS`` when set (>= 1), else :func:`usable_cores`; at most :data:`MAX_WORKERS`
+        and the sections; 1 (built in this process) where processes cannot be forked.
     """
     if "fork" not in multiprocessing.get_all_start_methods():
         return 1
     env = os.environ.get(WORKERS_ENV, "").strip()
     try:
-        wanted = max(1, int(env)) if env else DEFAULT_WORKERS
+        wanted = max(1, int(env)) if env else usable_cores()
     except ValueError:
         wanted = 1
     return max(1, min(wanted, MAX_WORKERS, n_sections))
+
+
+def _load_compiled_loops(robot: Any) -> None:
+    """The numba-compiled loops the sections call (kinematics, modal map, forward dynamics) loaded here, once.
+
+    A process interprets its first kernel calls and loads the compiled loops later (``kinematics._kernels``,
+    ``models._arm_loop``: a command evaluating a few poses never pays for numba); every worker would pay both.
+    Called in this process just before the workers fork, with one call of each loop above its interpretation
+    limit, so the workers inherit the loaded loops.  Same bits either way (tested where the loops are).
+    """
+    n = _kernels.INTERPRET_MAX + 1
+    q = np.linspace(0.2, 1.2, n)
+    try:
+        x, y = closed_form.forward(robot, q, q)
+        closed_form.inverse(robot, x, y, check_limits=False, raise_on_invalid=False)
+        closed_form.jacobian(robot, q, q)
+        pose_maps.pose_frequencies_hz(robot, q)
+        z = np.zeros(_arm_loop.INTERPRET_MAX + 1)
+        _arm_loop.forward_dynamics_flat(_arm_loop.arm_constants(rigid_arm.lumped_arm(robot)), z + 0.5, z, z, z, z)
+    except ScaraError:  # an arm some loop does not apply to: that loop is loaded by the worker that needs it
+        pass
+
+
+def _worker_start() -> None:
+    """In each worker: BLAS on :data:`WORKER_BLAS_THREADS` threads (the workers already fill the cores)."""
+    threadpool_limits(limits=WORKER_BLAS_THREADS)
 
 
 def _returns(value: Any) -> Any:
     return value
 
 
-def _portable(section: Any, svg: bool) -> Any:
-    """The section with its figures rendered and every other callable evaluated (so it pickles)."""
-    formats: tuple = (("png", REPORT_PNG_DPI),) + ((("svg", None),) if svg else ())
+def _portable(section: Any, options: Any) -> Any:
+    """The section with its figures rendered, its interactive figures made into the page's ``<div>`` (dropped for
+    a static page) and every other callable evaluated (so it pickles)."""
+    from scaralab.report import _interactive_div  # local: cycle with scaralab.report
+
+    formats: tuple = (("png", REPORT_PNG_DPI),) + ((("svg", None),) if getattr(options, "svg", False) else ())
     section.figures = {name: RenderedFigure.of(fig, formats) for name, fig in section.figures.items()}
+    if getattr(options, "static", False):
+        section.interactive = {}
+    else:
+        section.interactive = {name: functools.partial(_returns, _interactive_div(name, make()))
+                               for name, make in section.interactive.items()}
     for key, value in vars(section).items():
-        if isinstance(value, dict) and any(callable(v) for v in value.values()):
+        if isinstance(value, dict) and any(callable(v) for v in value.values()) and key != "interactive":
             setattr(section, key, {k: functools.partial(_returns, v()) if callable(v) else v
                                    for k, v in value.items()})
     return section
@@ -86,7 +146,7 @@ def _section_function(spec: str) -> Any:
 
 
 def _build(spec: str, robot: Any, options: Any) -> Any:
-    return _portable(_section_function(spec)(robot, options), bool(getattr(options, "svg", False)))
+    return _portable(_section_function(spec)(robot, options), options)
 
 
 def built_sections(robot: Any, options: Any, specs: list[str], workers: int | None = None) -> Iterator[tuple[str, Any]]:
@@ -119,16 +179,26 @@ def built_sections(robot: Any, options: Any, specs: list[str], workers: int | No
             importlib.import_module(name)
         except ImportError:  # a preload only saves the workers an import; a missing module is imported (and
             pass             # fails with its own error) in the section that needs it
-    pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"))
+    _load_compiled_loops(robot)
+    try:
+        pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"),
+                                   initializer=_worker_start)
+    except (OSError, NotImplementedError):  # no process pool here (e.g. no semaphores): built in this process
+        yield from built_sections(robot, options, specs, workers=1)
+        return
     finished = False
     try:
-        order = sorted(range(len(specs)), key=lambda i: -_COST.get(specs[i].split(":")[-1], 1.0))
+        order = sorted(range(len(specs)), key=lambda i: -_COST.get(specs[i].split(":")[-1], 0.0))
         futures: dict[int, Future] = {i: pool.submit(_build, specs[i], robot, options) for i in order}
         for i, spec in enumerate(specs):
-            yield spec, futures[i].result()
+            try:
+                section = futures[i].result()
+            except BrokenProcessPool:  # a worker process died (killed, out of memory): this section built here
+                section = _section_function(spec)(robot, options)
+            yield spec, section
         finished = True
     finally:
         if not finished:  # an error or an interruption: the other sections are not waited for
-            for process in list(getattr(pool, "_processes", {}).values()):
+            for process in list((getattr(pool, "_processes", None) or {}).values()):
                 process.terminate()
         pool.shutdown(wait=finished, cancel_futures=True)
