@@ -221,6 +221,11 @@ def plot_shaper(figures: Any, ax: Any = None) -> Any:
     return fig
 
 
+#: the residual map's layout [inch]: margins left, right (colour bar and its label), bottom, top (title), the gaps
+#: between panels (width, height: the two-line panel titles), and the colour bar (offset from the panels, width)
+_MAP_LAYOUT_IN = (0.9, 1.45, 0.5, 0.62, 0.14, 0.42, (0.45, 0.14))
+
+
 def plot_residual_map(rmap: Any, ax: Any = None, method: str = "scheduled") -> Any:
     """Residual amplitude over the workspace, one panel per method (rows: branches), one log colour scale.
 
@@ -259,11 +264,18 @@ def plot_residual_map(rmap: Any, ax: Any = None, method: str = "scheduled") -> A
         if sc is not None:
             ax.figure.colorbar(sc, ax=ax, label="residual amplitude [mm]")
         return ax.figure
-    fig = None
     branches = sorted(set(rmap.branch), key=lambda b: b != "elbow-down")
-    nm = len(rmap.methods)
-    fig = fig or Figure(figsize=(2.6 * nm + 1.0, 2.6 * len(branches) + 0.6), layout="constrained")
-    axes = np.atleast_2d(fig.subplots(len(branches), nm, squeeze=False, sharex=True, sharey=True))
+    nm, nb = len(rmap.methods), len(branches)
+    # a fixed layout (margins and gaps in inches, _MAP_LAYOUT_IN): the texts around the panels do not depend on
+    # the arm (positions within +-1.5 m, fixed labels), and constrained layout cost 0.7 s on these 13 axes
+    width, height = 2.6 * nm + 1.0, 2.6 * nb + 0.6
+    left, right, bottom, top, wgap, hgap, bar = _MAP_LAYOUT_IN
+    cell_w = (width - left - right - (nm - 1) * wgap) / nm
+    cell_h = (height - bottom - top - (nb - 1) * hgap) / nb
+    fig = Figure(figsize=(width, height))
+    grid = fig.add_gridspec(nb, nm, left=left / width, right=1.0 - right / width, bottom=bottom / height,
+                            top=1.0 - top / height, wspace=wgap / cell_w, hspace=hgap / cell_h)
+    axes = np.atleast_2d(grid.subplots(squeeze=False, sharex=True, sharey=True))
     floor = max(rmap.resolution_mm, 1e-9)
     vals = np.maximum(rmap.residual_mm, floor)
     norm = LogNorm(vmin=float(np.nanmin(vals)), vmax=float(np.nanmax(vals)))
@@ -285,7 +297,11 @@ def plot_residual_map(rmap: Any, ax: Any = None, method: str = "scheduled") -> A
                 ax.set_ylabel(f"{b}\ny [m]")
             if i == len(branches) - 1:
                 ax.set_xlabel("x [m]")
-    if sc is not None:
-        fig.colorbar(sc, ax=axes, label="residual amplitude [mm]", shrink=0.8)
-    fig.suptitle(f"Residual after a {1e3 * 0.3:g} mm move ending at each point ({rmap.kind}; red x: worst)", fontsize=9)
+    if sc is not None:  # the colour bar right of the panels, over 80 % of their height
+        span = (height - bottom - top) * 0.8
+        cax = fig.add_axes(((width - right + bar[0]) / width, (bottom + 0.1 * (height - bottom - top)) / height,
+                            bar[1] / width, span / height))
+        fig.colorbar(sc, cax=cax, label="residual amplitude [mm]")
+    fig.suptitle(f"Residual after a {1e3 * 0.3:g} mm move ending at each point ({rmap.kind}; red x: worst)", fontsize=9,
+                 y=1.0 - 0.06 / height, va="top")
     return fig
