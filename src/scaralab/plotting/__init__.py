@@ -25,10 +25,41 @@ from typing import Any
 
 from scaralab.outputs import figure_bytes
 
-__all__ = ["new_axes", "save_figure", "figure_to_svg", "figure_to_png_base64"]
+__all__ = ["new_axes", "fixed_grid", "save_figure", "figure_to_svg", "figure_to_png_base64"]
 
 
-def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (6.4, 4.4), **kw: Any) -> tuple[Any, Any]:
+def fixed_grid(fig: Any, nrows: int, ncols: int, margins_in: tuple[float, float, float, float, float, float]) -> Any:
+    """A grid of panels at fixed margins and gaps, for a figure without a layout engine.
+
+    Constrained layout measures every text around every panel twice before the figure is drawn (on a figure
+    of many panels, most of its drawing time); a figure whose surrounding texts do not depend on the data can
+    place its panels at fixed distances instead.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A figure without a layout engine.
+    nrows, ncols : int
+        Panels per column and per row.
+    margins_in : tuple of float
+        ``(left, right, bottom, top, width_gap, height_gap)`` [inch]: the figure's margins and the gaps
+        between panels.
+
+    Returns
+    -------
+    matplotlib.gridspec.GridSpec
+        The grid (``grid.subplots(...)`` makes the panels).
+    """
+    width, height = fig.get_size_inches()
+    left, right, bottom, top, wgap, hgap = margins_in
+    cell_w = (width - left - right - (ncols - 1) * wgap) / ncols
+    cell_h = (height - bottom - top - (nrows - 1) * hgap) / nrows
+    return fig.add_gridspec(nrows, ncols, left=left / width, right=1.0 - right / width, bottom=bottom / height,
+                            top=1.0 - top / height, wspace=wgap / cell_w, hspace=hgap / cell_h)
+
+
+def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (6.4, 4.4),
+             margins_in: tuple[float, float, float, float, float, float] | None = None, **kw: Any) -> tuple[Any, Any]:
     """The figure and axes to draw into.
 
     Parameters
@@ -39,13 +70,17 @@ def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[f
         Grid of a new figure's axes (only when ``ax`` is None).
     figsize : tuple of float
         Size of a new figure [inch].
+    margins_in : tuple of float, optional
+        ``(left, right, bottom, top, width_gap, height_gap)`` [inch]: a new figure's panels at these fixed
+        margins and gaps (:func:`fixed_grid`), for a figure whose surrounding texts do not depend on the data;
+        default: constrained layout.
     **kw
         Passed to :meth:`matplotlib.figure.Figure.subplots` (e.g. ``sharex``).
 
     Returns
     -------
     fig : matplotlib.figure.Figure
-        ``ax.figure`` when ``ax`` is given, else a new Figure (constrained layout,
+        ``ax.figure`` when ``ax`` is given, else a new Figure (constrained layout unless ``margins_in``,
         not known to pyplot).
     axes : Axes or ndarray of Axes
         ``ax`` itself, or the new figure's axes as :meth:`Figure.subplots` returns them.
@@ -54,6 +89,9 @@ def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[f
         return ax.figure, ax
     from matplotlib.figure import Figure  # local: heavy (matplotlib)
 
+    if margins_in is not None:
+        fig = Figure(figsize=figsize)
+        return fig, fixed_grid(fig, nrows, ncols, margins_in).subplots(**kw)
     fig = Figure(figsize=figsize, layout="constrained")
     axes = fig.subplots(nrows, ncols, **kw)
     return fig, axes

@@ -7,7 +7,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from scaralab.control.settling import format_bounded, round_up
-from scaralab.plotting import new_axes
+from scaralab.plotting import fixed_grid, new_axes
 from scaralab.control.shapers import residual_vibration
 
 __all__ = ["plot_move", "plot_overlay", "plot_sensitivity"]
@@ -269,13 +269,9 @@ def plot_residual_map(rmap: Any, ax: Any = None, method: str = "scheduled") -> A
     # a fixed layout (margins and gaps in inches, _MAP_LAYOUT_IN): the texts around the panels do not depend on
     # the arm (positions within +-1.5 m, fixed labels), and constrained layout cost 0.7 s on these 13 axes
     width, height = 2.6 * nm + 1.0, 2.6 * nb + 0.6
-    left, right, bottom, top, wgap, hgap, bar = _MAP_LAYOUT_IN
-    cell_w = (width - left - right - (nm - 1) * wgap) / nm
-    cell_h = (height - bottom - top - (nb - 1) * hgap) / nb
+    right, bottom, top, bar = _MAP_LAYOUT_IN[1], _MAP_LAYOUT_IN[2], _MAP_LAYOUT_IN[3], _MAP_LAYOUT_IN[6]
     fig = Figure(figsize=(width, height))
-    grid = fig.add_gridspec(nb, nm, left=left / width, right=1.0 - right / width, bottom=bottom / height,
-                            top=1.0 - top / height, wspace=wgap / cell_w, hspace=hgap / cell_h)
-    axes = np.atleast_2d(grid.subplots(squeeze=False, sharex=True, sharey=True))
+    axes = np.atleast_2d(fixed_grid(fig, nb, nm, _MAP_LAYOUT_IN[:6]).subplots(squeeze=False, sharex=True, sharey=True))
     floor = max(rmap.resolution_mm, 1e-9)
     vals = np.maximum(rmap.residual_mm, floor)
     norm = LogNorm(vmin=float(np.nanmin(vals)), vmax=float(np.nanmax(vals)))

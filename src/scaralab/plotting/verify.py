@@ -229,6 +229,10 @@ def plot_forced(result: Any, ax: Any = None) -> Any:
     return fig
 
 
+#: the kinematics overview's margins left, right, bottom, top (title and panel titles) and gaps between panels [inch]
+_OVERVIEW_LAYOUT_IN = (0.9, 0.12, 0.5, 0.62, 0.98, 0.66)
+
+
 def plot_kinematics_overview(result: Any) -> Any:
     """Figs 9-11 of [1] side by side (derived vs MuJoCo), the tool-point errors below.
 
@@ -247,7 +251,8 @@ def plot_kinematics_overview(result: Any) -> Any:
     matplotlib.figure.Figure
         A new figure.
     """
-    fig, axes = new_axes(nrows=2, ncols=3, figsize=(12.0, 6.4))
+    # fixed margins (constrained layout cost 0.5 s on these six panels): room for five-character tick labels
+    fig, axes = new_axes(nrows=2, ncols=3, figsize=(12.0, 6.4), margins_in=_OVERVIEW_LAYOUT_IN)
     t = result.time_s
     ours, mj = result.ours, result.mujoco
     every = max(1, t.size // 30)
