@@ -156,8 +156,12 @@ def case_report(ctx: Context) -> Row:
     row.checks.append(Check("median wall time", row.ours_s, TARGET_REPORT_S, "<=", " s",
                             f"median of {len(times)} runs after 1 warm-up; CPU time (user + sys) "
                             f"{row.extra['median_cpu_s']:.3g} s"))
-    row.notes.append(f"subprocess `scaralab report --out TMP`; {len(files)} files written; "
-                     "the report grows as sections land, so this row tracks main")
+    from scaralab.report import SECTIONS
+    from scaralab.report.parallel import report_workers
+
+    row.extra["workers"] = report_workers(len(SECTIONS))
+    row.notes.append(f"subprocess `scaralab report --out TMP` ({row.extra['workers']} worker processes by default); "
+                     f"{len(files)} files written; the report grows as sections land, so this row tracks main")
     probe = _section_times(env)
     sections, enc = probe["sections"], probe["encoding"]
     row.extra["section_build_s"] = sections
@@ -166,7 +170,7 @@ def case_report(ctx: Context) -> Row:
     row.extra["figure_encoding_by_figure_s"] = probe["per_figure"]
     slow_figs = sorted(probe["per_figure"].items(), key=lambda kv: -kv[1])[:3]
     top = sorted(sections.items(), key=lambda kv: -kv[1])[:4]
-    row.notes.append("where the time goes (one process): building the sections "
+    row.notes.append("where the time goes (one process, no workers): building the sections "
                      f"{sum(sections.values()):.3g} s (slowest " + ", ".join(f"{k} {v:.2g} s" for k, v in top)
                      + f"); encoding its {probe['figures']} figures " + ", ".join(f"{k} {v:.3g} s" for k, v in enc.items())
                      + " (slowest PNGs: " + ", ".join(f"{k} {v:.2g} s" for k, v in slow_figs) + ")")
@@ -181,15 +185,16 @@ robot, times, t = load_robot(None), {}, [time.perf_counter()]
 def done(spec):
     now = time.perf_counter(); times[spec.split(':')[-1]] = now - t[0]; t[0] = now
 built = build_sections(robot, ReportOptions(), on_section=done)
-# the encodings of every figure: the PNG the report writes and embeds (110 dpi), and the SVG
-# that `scaralab report --svg` adds
+# the encodings of every figure as the report makes them (outputs.figure_bytes: one draw, the layout kept): the
+# PNG the report writes and embeds (110 dpi), then the SVG that `scaralab report --svg` adds
+from scaralab.outputs import figure_bytes
 enc = {"png_110dpi": 0.0, "svg_with_--svg": 0.0}
 per_fig = {}
 for s in built:
     for name, fig in s.figures.items():
-        t0 = time.perf_counter(); fig.savefig(io.BytesIO(), format="png", dpi=110); dt = time.perf_counter() - t0
+        t0 = time.perf_counter(); figure_bytes(fig, "png", 110); dt = time.perf_counter() - t0
         enc["png_110dpi"] += dt; per_fig[name] = dt
-        t0 = time.perf_counter(); fig.savefig(io.BytesIO(), format="svg"); enc["svg_with_--svg"] += time.perf_counter() - t0
+        t0 = time.perf_counter(); figure_bytes(fig, "svg"); enc["svg_with_--svg"] += time.perf_counter() - t0
 print(json.dumps({"sections": times, "encoding": enc, "figures": len(per_fig), "per_figure": per_fig}))
 """
 
