@@ -58,6 +58,18 @@ def test_kinematics_overview_fits(robot):
     assert _layout_problems(fig) == []
 
 
+@pytest.mark.parametrize("robot", [Scara.paper(), Scara.preset("scara-400")], ids=["table1", "scara-400"])
+def test_stacked_panel_figures_fit(robot):
+    from scaralab.report import ReportOptions
+    from scaralab.report.vibration import vibration_section
+
+    section = vibration_section(robot, ReportOptions(quick=True, static=True))
+    stacked = {n: f for n, f in section.figures.items() if f.get_layout_engine() is None}
+    assert {"vibration_time_response", "vibration_frf", "vibration_random"} <= set(stacked)
+    for name, fig in stacked.items():
+        assert _layout_problems(fig) == [], name
+
+
 def test_fixed_grid_places_the_panels_at_the_margins():
     fig, axes = new_axes(nrows=2, ncols=3, figsize=(12.0, 6.0), margins_in=(1.0, 0.5, 0.6, 0.4, 0.8, 0.7))
     assert fig.get_layout_engine() is None and axes.shape == (2, 3)

@@ -25,7 +25,11 @@ from typing import Any
 
 from scaralab.outputs import figure_bytes
 
-__all__ = ["new_axes", "fixed_grid", "save_figure", "figure_to_svg", "figure_to_png_base64"]
+__all__ = ["STACKED_MARGINS_IN", "new_axes", "fixed_grid", "save_figure", "figure_to_svg", "figure_to_png_base64"]
+
+#: margins left, right, bottom, top and gaps between panels [inch] of panels stacked over one shared x axis (time,
+#: frequency) with a title on top: room for six-character tick labels and a one-line axis label on the left
+STACKED_MARGINS_IN = (0.9, 0.12, 0.5, 0.32, 0.0, 0.15)
 
 
 def fixed_grid(fig: Any, nrows: int, ncols: int, margins_in: tuple[float, float, float, float, float, float]) -> Any:

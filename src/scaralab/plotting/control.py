@@ -7,7 +7,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from scaralab.control.settling import format_bounded, round_up
-from scaralab.plotting import fixed_grid, new_axes
+from scaralab.plotting import STACKED_MARGINS_IN, fixed_grid, new_axes
 from scaralab.control.shapers import residual_vibration
 
 __all__ = ["plot_move", "plot_overlay", "plot_sensitivity"]
@@ -87,7 +87,7 @@ def plot_move(result: Any, ax: Any = None) -> Any:
         The new figure, or ``ax.figure``.
     """
     if ax is None:
-        fig, axes = new_axes(nrows=2, figsize=(7.0, 5.6), sharex=True)
+        fig, axes = new_axes(nrows=2, figsize=(7.0, 5.6), sharex=True, margins_in=STACKED_MARGINS_IN)
         ax_dev, ax_tau = axes
     else:
         fig, ax_dev, ax_tau = ax.figure, ax, None

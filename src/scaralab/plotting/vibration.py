@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.plotting import new_axes
+from scaralab.plotting import STACKED_MARGINS_IN, new_axes
 from scaralab.plotting.labels import FIELD_UNITS, human_label
 
 __all__ = [
@@ -145,7 +145,8 @@ def plot_time_response(resp, ax=None) -> Any:
     """
     has_tip = resp.tip is not None
     if ax is None:
-        fig, axes = new_axes(None, nrows=2 if has_tip else 1, figsize=(7.0, 5.6 if has_tip else 3.6), sharex=True)
+        fig, axes = new_axes(None, nrows=2 if has_tip else 1, figsize=(7.0, 5.6 if has_tip else 3.6), sharex=True,
+                             margins_in=STACKED_MARGINS_IN)
         axes = np.atleast_1d(axes)
     else:
         fig, axes = ax.figure, np.atleast_1d(ax)
@@ -195,7 +196,7 @@ def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
         The new figure, or the figure of the given axes.
     """
     if ax is None:
-        fig, axes = new_axes(None, nrows=2, figsize=(7.2, 6.0), sharex=True)
+        fig, axes = new_axes(None, nrows=2, figsize=(7.2, 6.0), sharex=True, margins_in=STACKED_MARGINS_IN)
     else:
         fig, axes = ax.figure, np.atleast_1d(ax)
     f = frf.freq_hz
@@ -356,7 +357,7 @@ def plot_random(rv, ax=None) -> Any:
         A new two-panel figure, or ``ax.figure``.
     """
     if ax is None:
-        fig, axes = new_axes(None, nrows=2, figsize=(7.0, 6.0), sharex=True)
+        fig, axes = new_axes(None, nrows=2, figsize=(7.0, 6.0), sharex=True, margins_in=STACKED_MARGINS_IN)
     else:
         fig, axes = ax.figure, np.atleast_1d(ax)
     f = rv.freq_hz
