@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from scaralab.errors import InvalidSystemError
+from scaralab.vibration.eigen import generalized_eigh
 
 __all__ = ["LinearSystem", "ServoStates", "rayleigh_damping", "modal_damping"]
 
@@ -382,12 +383,10 @@ def modal_damping(system: LinearSystem, ratios: float | np.ndarray) -> LinearSys
     InvalidSystemError
         If a ratio is negative, >= 1 or not finite.
     """
-    from scipy.linalg import eigh  # local: heavy (scipy.linalg)
-
     zeta = np.broadcast_to(np.asarray(ratios, dtype=float), (system.n,))
     if not np.all(np.isfinite(zeta)) or np.any(zeta < 0) or np.any(zeta >= 1):
         raise InvalidSystemError(f"modal damping ratios: must satisfy 0 <= zeta < 1 (got {zeta})")
-    lam, phi = eigh(system.stiffness_matrix, system.mass_matrix)
+    lam, phi = generalized_eigh(system.stiffness_matrix, system.mass_matrix)
     omega = np.sqrt(np.clip(lam, 0.0, None))
     mphi = system.mass_matrix @ phi
     ratio = float(zeta[0]) if np.all(zeta == zeta[0]) else tuple(float(z) for z in zeta)

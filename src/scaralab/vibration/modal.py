@@ -1,7 +1,8 @@
 """Modal analysis of any :class:`~scaralab.models.linear_system.LinearSystem` (eqs. (28)-(30), Fig. 12 of [1]).
 
 Two routes to the same eigenpairs: the generalized symmetric eigenproblem
-``K φ = λ M φ`` (:func:`scipy.linalg.eigh`, the primary one) and, as the paper
+``K φ = λ M φ`` (:func:`~scaralab.vibration.eigen.generalized_eigh`, a Cholesky
+reduction in numpy, the primary one) and, as the paper
 does, the dynamic matrix ``D = M⁻¹K`` with ``|D - λI| = 0`` (eq. (29)).  Note
 that λ = ω² [rad²/s²], not the natural frequency as eq. (29) labels it.  For a
 damped system the state-space eigenvalues give damped frequencies and
@@ -305,7 +306,7 @@ class ModalResult:
 def modal_analysis(system: LinearSystem) -> ModalResult:
     """Undamped natural frequencies and mode shapes of a linear system (eqs. (28)-(30) of [1]).
 
-    Solves ``K φ = λ M φ`` with :func:`scipy.linalg.eigh`, repeats the
+    Solves ``K φ = λ M φ`` with :func:`~scaralab.vibration.eigen.generalized_eigh`, repeats the
     paper's dynamic-matrix route ``D = M⁻¹K``, and for a damped system adds
     the state-space poles.
 
@@ -331,10 +332,8 @@ def modal_analysis(system: LinearSystem) -> ModalResult:
     ----------
     .. [1] "Vibration and kinematic analysis of SCARA robot structure", eqs. (28)-(30).
     """
-    from scipy.linalg import eig, eigh  # local: heavy (scipy.linalg)
-
     m, k, c = system.mass_matrix, system.stiffness_matrix, system.damping_matrix
-    lam, phi = eigh(k, m)
+    lam, phi = generalized_eigh(k, m)
     lam = np.where(np.abs(lam) < 1e-12 * max(1.0, np.abs(lam).max()), 0.0, lam)
     phi = _fix_sign(phi)
     omega = np.sqrt(np.clip(lam, 0.0, None))
@@ -349,7 +348,7 @@ def modal_analysis(system: LinearSystem) -> ModalResult:
     with np.errstate(divide="ignore", invalid="ignore"):
         zeta_modal = np.where(omega > 0, cmodal / (2.0 * np.where(omega > 0, omega, 1.0)), 0.0)
     a, _ = system.state_space()
-    poles = eig(a, right=False)
+    poles = np.linalg.eigvals(a)
     poles = poles[np.lexsort((poles.imag, np.abs(poles)))]
     rows, kinds = pole_rows(poles)
     with np.errstate(divide="ignore", invalid="ignore"):
