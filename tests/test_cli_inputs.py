@@ -23,7 +23,7 @@ from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
 from scaralab.robot import LIMIT_MAX_DEG, RANGES, JointLimits, Scara, load_robot, robot_from_dict
 
-EXAMPLE = Path("/work/shared/examples/industrial-600.toml")
+EXAMPLE = Path(__file__).resolve().parent / "data" / "industrial-600.toml"  # the example user robot, copied
 
 
 def run(capsys, *args):
@@ -158,8 +158,9 @@ def test_kinematics_with_limits_wider_than_a_turn():
 
 def test_cli_accepts_a_datasheet_wrist_range(capsys, tmp_path):
     cfg = tmp_path / "r.toml"
-    cfg.write_text(EXAMPLE.read_text().replace("yaw_deg = [-180, 180]", "yaw_deg = [-360, 360]")
-                   if EXAMPLE.exists() else "[limits]\nyaw_deg = [-360, 360]\n")
+    text = EXAMPLE.read_text()
+    assert "yaw_deg = [-180, 180]" in text
+    cfg.write_text(text.replace("yaw_deg = [-180, 180]", "yaw_deg = [-360, 360]"))
     code, out, err = run(capsys, "ik", "0.4", "0.2", "--yaw", "300", "--config", cfg, "--json")
     assert code == 0, err
     assert len(strict(out)["solutions"]) == 2

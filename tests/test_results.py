@@ -4,6 +4,7 @@ command line only writes them."""
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from pathlib import Path
 
@@ -16,6 +17,7 @@ from scaralab.control.residual_map import residual_map
 from scaralab.control.shapers import sensitivity_curves, zvd
 from scaralab.models import ModelOptions, build_system
 from scaralab.robot import Scara, load_preset
+from scaralab.vibration.identify import identify, simulate_test
 from scaralab.vibration import (apply_damping, first_frequency_map, frequencies_vs_q2, frequency_grid, frequency_response,
                                 free_response, modal_analysis, parameter_grid, parameter_sweep, random_response,
                                 resonance_check, tip_compliance, white_noise)
@@ -49,6 +51,8 @@ def results():
     damped = apply_damping(system, damping_ratio=0.02)
     fj = build_system(arm, "flexible-joint-4dof", ModelOptions(q2=1.0))
     f = frequency_grid(system, points=50)
+    truth = paper.replace_path("joints.damping", (3.0, 1.0))
+    tap_test = simulate_test(truth, [(0.0, math.radians(q)) for q in (45.0, 90.0, 135.0)], noise_db=-40.0, seed=4)
     out = {
         "modal": modal_analysis(system),
         "modal_damped": modal_analysis(damped),
@@ -69,6 +73,8 @@ def results():
         "move": run_move(arm, standard_cycle_reference(arm), settle_window=0.3),
         "move_rk4": run_move(arm, standard_cycle_reference(arm), settle_window=0.3, integrator="rk4"),
         "map": residual_map(arm, 4, methods=("unshaped",), window=0.3),
+        "identified": identify(truth.replace_path("joints.stiffness", (700.0, 1500.0)), tap_test.poses),
+        "tap_test": tap_test,
     }
     return out
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from scaralab.cli import main
 from scaralab.robot import load_robot
 from scaralab.vibration.identify.measurement import write_manifest
 
-INDUSTRIAL = "/work/shared/examples/industrial-600.toml"
+INDUSTRIAL = str(Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")  # the example user robot, copied
 
 
 def run(argv, capsys):

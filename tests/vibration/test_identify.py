@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,7 +28,7 @@ from scaralab.vibration.identify import (
 from scaralab.vibration.identify.estimator import pole_frequency_damping
 from scaralab.vibration.identify.model import model_modes, model_tip_frf
 
-INDUSTRIAL = "/work/shared/examples/industrial-600.toml"
+INDUSTRIAL = str(Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")  # the example user robot, copied
 
 
 # -- a 2-DOF system with analytically known poles ----------------------------------------------------------------

@@ -31,6 +31,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from scaralab.outputs import frozen_arrays
+
 from scaralab.errors import ConfigError
 
 __all__ = [
@@ -136,6 +138,7 @@ def _check_frfs(freq_hz: Any, frfs: Any) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class StabilityDiagram:
     """LSCF poles of every model order: the stability diagram.
 
@@ -290,6 +293,7 @@ def lscf_poles(freq_hz: Any, frfs: Any, max_order: int = DEFAULT_MAX_ORDER, labe
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class SelectedPoles:
     """The poles chosen from a stability diagram.
 
@@ -380,6 +384,7 @@ def select_poles(diagram: StabilityDiagram, manual_hz: Sequence[float] | None = 
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class Residues:
     """LSFD fit of FRFs with given poles.
 

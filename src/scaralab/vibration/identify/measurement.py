@@ -49,7 +49,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from scaralab.errors import MeasurementError
-from scaralab.outputs import write_file
+from scaralab.outputs import write_file, frozen_arrays
 
 __all__ = [
     "QUANTITIES",
@@ -86,6 +86,7 @@ _POWER = {"receptance": 0, "mobility": 1, "accelerance": 2}
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class FRFMeasurement:
     """One measured FRF at the tool point.
 
@@ -168,6 +169,7 @@ class FRFMeasurement:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PoseMeasurement:
     """The FRFs measured at one pose.
 
@@ -246,6 +248,7 @@ class PoseMeasurement:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class MeasurementSet:
     """Every pose of a manifest.
 

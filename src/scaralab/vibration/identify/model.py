@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from scaralab.outputs import frozen_arrays
+
 from scaralab.errors import ConfigError
 from scaralab.models.registry import build_system, ModelOptions
 from scaralab.vibration.tip_response import pose_tip_frf
@@ -29,6 +31,7 @@ IDENTIFY_MODELS = ("flexible-joint", "flexible-joint-4dof")
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class ModelModes:
     """Damped modes of the model at one pose.
 

@@ -8,6 +8,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from scaralab.outputs import frozen_arrays
+
 from scaralab.vibration.identify.estimator import (
     DEFAULT_MAX_ORDER,
     StabilityDiagram,
@@ -83,6 +85,7 @@ def tip_shape_from_residues(rmat: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PoseModes:
     """Modal parameters identified at one pose (Stage 1).
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError, MeasurementError
 from scaralab.vibration.identify.model import IDENTIFY_MODELS, model_modes, model_tip_frf, pair_modes
-from scaralab.outputs import csv_html
+from scaralab.outputs import csv_html, frozen_arrays
 
 __all__ = [
     "PARAMETERS",
@@ -180,6 +180,7 @@ def parse_fit(text: str | Sequence[str] | None, model: str) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class PoseComparison:
     """Measured and model modes at one pose, before and after updating.
 
@@ -220,6 +221,7 @@ class PoseComparison:
 
 
 @dataclass(frozen=True)
+@frozen_arrays
 class IdentificationResult:
     """Stage 2 result: updated parameters with their uncertainty, and the fit per pose.
 
