@@ -181,3 +181,18 @@ def test_replace_path_takes_one_element_of_a_joint_pair():
         Scara.paper().replace_path("joints.stiffness[2]", 1.0)
     with pytest.raises(ConfigError, match=r"joints.stiffness\[0\]: must be > 0"):
         Scara.paper().replace_path("joints.stiffness[0]", -1.0)
+
+
+def test_one_unit_table_for_robot_fields():
+    # the defaults' announcement, the studies' variables and the figure labels all read robot.FIELD_UNITS
+    from scaralab import robot as rb
+    from scaralab.plotting.labels import FIELD_UNITS as shown, human_label
+    from scaralab.studies.spec import unit_of
+
+    for kind, (_, _, unit) in rb.RANGES.items():  # every validated field has its unit in the one table
+        assert rb.FIELD_UNITS[kind.split(".")[-1]] == (unit or "1"), kind
+    for leaf, unit in rb.FIELD_UNITS.items():
+        assert unit_of(f"drives.{leaf}[0]") == unit
+        assert shown[leaf] == ("-" if unit == "1" else unit.replace("^2", "²"))
+        assert rb.DEFAULTED_UNITS[leaf] == ("" if unit == "1" else unit)
+    assert human_label("drives.velocity_integral_time") == "drive velocity integral time [s]"

@@ -79,6 +79,16 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "drives.current_loop_bandwidth_hz": (1e-2, 1e5, "Hz"),
 }
 
+#: The SI unit of each robot-file field, by the last part of its path (``link2.mass`` -> ``"kg"``; ``"1"``:
+#: dimensionless).  The one table: the defaults' announcement, the studies' variables and the figures' labels
+#: read it (the figures print ``^2`` as a superscript).
+FIELD_UNITS: dict[str, str] = {
+    "mass": "kg", "length": "m", "com": "m", "offset": "m", "stroke": "m", "inertia": "kg m^2",
+    "inertia_zz": "kg m^2", "gravity": "m/s^2", "stiffness": "N m/rad", "damping": "N m s/rad",
+    "rotor_inertia": "kg m^2", "gear_ratio": "1", "kp": "N m/rad", "kd": "N m s/rad",
+    "velocity_integral_time": "s", "current_loop_bandwidth_hz": "Hz", "bending_stiffness": "N m^2",
+}
+
 #: Joint limits may span several turns (a wrist's [-360, 360] deg); every limit lies in
 #: [-LIMIT_MAX_DEG, LIMIT_MAX_DEG] deg.
 LIMIT_MAX_DEG = 720.0
@@ -1114,11 +1124,7 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
 
 
 #: SI unit of each of :data:`DEFAULTED_FIELDS`, for messages.
-DEFAULTED_UNITS: dict[str, str] = {
-    "mass": "kg", "length": "m", "com": "m", "inertia": "kg m^2", "stiffness": "N m/rad",
-    "damping": "N m s/rad", "rotor_inertia": "kg m^2", "gear_ratio": "", "kp": "N m/rad", "kd": "N m s/rad",
-    "velocity_integral_time": "s",
-}
+DEFAULTED_UNITS: dict[str, str] = {k: ("" if v == "1" else v) for k, v in FIELD_UNITS.items()}
 
 
 def describe_defaults(robot: "Scara") -> str:

@@ -7,12 +7,13 @@ from __future__ import annotations
 
 import re
 
+from scaralab.robot import FIELD_UNITS as _ROBOT_UNITS
+
 __all__ = ["human_label", "FIELD_UNITS", "SUFFIX_UNITS"]
 
-#: unit of each robot-file field (the last part of a path such as ``link2.mass``)
-FIELD_UNITS = {"mass": "kg", "length": "m", "com": "m", "offset": "m", "inertia_zz": "kg m²", "gravity": "m/s²",
-               "stiffness": "N m/rad", "damping": "N m s/rad", "rotor_inertia": "kg m²", "kp": "N m/rad",
-               "kd": "N m s/rad", "gear_ratio": "-", "stroke": "m", "bending_stiffness": "N m²"}
+#: unit of each robot-file field (the last part of a path such as ``link2.mass``): the robot's one table
+#: (:data:`scaralab.robot.FIELD_UNITS`) as printed in figures (superscripts; "-" for dimensionless)
+FIELD_UNITS = {k: ("-" if v == "1" else v.replace("^2", "²")) for k, v in _ROBOT_UNITS.items()}
 
 #: unit of each key suffix of the results' ``to_dict()`` (longest first when matching)
 SUFFIX_UNITS = {"hz": "Hz", "mm": "mm", "m": "m", "s": "s", "kg": "kg", "deg": "deg", "rad": "rad",

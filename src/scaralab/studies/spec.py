@@ -61,7 +61,7 @@ from scaralab.control.moves import joint_reference, MAX_DURATION, TIME_LAWS
 from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,
                                      DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW)
 from scaralab.control.residual_map import map_moves
-from scaralab.robot import describe_defaults, load_robot, robot_to_dict, Scara
+from scaralab.robot import describe_defaults, FIELD_UNITS, load_robot, robot_to_dict, Scara
 from scaralab.studies.evaluations import (check_evaluations, DEFAULT_MAP_GRID, MAP_METHODS, MAP_OPTIONS,
                                           MOVE_OPTIONS, output_names, SHAPER_EVALUATIONS, SHAPER_VARIABLE,
                                           study_move, VARIANTS_PER_TASK)
@@ -89,9 +89,6 @@ _KEYS = {
     "uq": {"methods", "order", "outputs"},
 }
 
-_UNITS = {"mass": "kg", "length": "m", "com": "m", "offset": "m", "stroke": "m", "inertia_zz": "kg m^2",
-          "stiffness": "N m/rad", "damping": "N m s/rad", "kp": "N m/rad", "kd": "N m s/rad",
-          "rotor_inertia": "kg m^2", "gear_ratio": "1", "gravity": "m/s^2"}
 
 
 def unit_of(path: str) -> str:
@@ -108,7 +105,7 @@ def unit_of(path: str) -> str:
         The unit; ``"1"`` for a dimensionless or unknown field.
     """
     leaf = path.split(".")[-1].split("[")[0]
-    return _UNITS.get(leaf, "1")
+    return FIELD_UNITS.get(leaf, "1")
 
 
 @dataclass(frozen=True)
