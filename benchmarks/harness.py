@@ -258,8 +258,23 @@ def machine_info() -> dict[str, Any]:
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "blas": _blas(),
+        "numpy_madvise_hugepage": bool(np._core.multiarray._get_madvise_hugepage()),
+        "transparent_hugepage": _thp(),
         "peers": {name: _version(name) for name in ("mujoco", "pinocchio", "roboticstoolbox")},
     }
+
+
+def _thp() -> str:
+    """The kernel's transparent-huge-page settings (enabled / defrag, the bracketed choice of each), or "unknown"."""
+    out = []
+    for name in ("enabled", "defrag"):
+        try:
+            with open(f"/sys/kernel/mm/transparent_hugepage/{name}") as f:
+                text = f.read()
+        except OSError:
+            return "unknown"
+        out.append(text[text.index("[") + 1:text.index("]")] if "[" in text else text.strip())
+    return " / ".join(out)
 
 
 def _version(module: str) -> str:
@@ -289,7 +304,8 @@ def markdown(rows: list[Row], machine: dict[str, Any], command: str) -> str:
         load_s += f", the in-process rows got {util:.0%} of a core (CPU/wall)"
     out = [
         f"Machine: {machine['cpu_model']}, {machine['usable_cores']} cores{load_s}, Python {machine['python']}, "
-        f"numpy {machine['numpy']} ({blas_s}), scipy {machine['scipy']}; peers: "
+        f"numpy {machine['numpy']} ({blas_s}; MADV_HUGEPAGE {'on' if machine.get('numpy_madvise_hugepage') else 'off'}, "
+        f"THP {machine.get('transparent_hugepage', 'unknown')}), scipy {machine['scipy']}; peers: "
         + ", ".join(f"{k} {v}" for k, v in machine.get("peers", {}).items()) + f".  Command: `{command}`.",
         "",
         "| benchmark | size | scaralab | baseline | ours / baseline | fastest peer (this run) | speedup vs peer | status |",

@@ -302,6 +302,12 @@ robot = Scara.paper()
 def rss_now():
     with open("/proc/self/statm") as f:
         return int(f.read().split()[1]) * resource.getpagesize()
+# the one-off costs out of the timing, so that every size measures the same per-pose work: numba's load of the
+# compiled kernels (a process evaluating a few poses runs them interpreted instead, a different fixed cost that
+# made the 1e4-pose point dearer than the 1e5 one) and the first call's set-up
+from scaralab.kinematics import _kernels
+_kernels.compiled()
+wsp.analyse(robot, n=8)
 base = rss_now()
 t0, c0 = time.perf_counter(), time.process_time()
 an = wsp.analyse(robot, n=n)
@@ -357,17 +363,20 @@ def case_workspace(ctx: Context) -> Row:
                       "linearity_wall": step_hi / step_lo, "linearity_cpu": cpu_hi / cpu_lo,
                       "peak_rss_ratio": big["peak_rss_bytes"] / big["output_bytes"],
                       "peak_rss_new_ratio": (big["peak_rss_bytes"] - big["rss_before_bytes"]) / big["output_bytes"]})
-    row.checks.append(Check("marginal time per pose, top decade / lower decades", row.extra["linearity_wall"],
+    # CPU time (user + sys: the page faults of the result count) is the work; wall time adds the waits for a core
+    # on a shared machine, which grow with the run's length (the same rule as the CLI rows)
+    row.checks.append(Check("marginal CPU time per pose, top decade / lower decades", row.extra["linearity_cpu"],
                             TARGET_WORKSPACE_LINEAR, "<=", "×",
-                            f"wall {step_lo * 1e9:.0f} → {step_hi * 1e9:.0f} ns per pose; CPU {cpu_lo * 1e9:.0f} → "
-                            f"{cpu_hi * 1e9:.0f} ns ({row.extra['linearity_cpu']:.2f}×)"))
+                            f"CPU {cpu_lo * 1e9:.0f} → {cpu_hi * 1e9:.0f} ns per pose; wall {step_lo * 1e9:.0f} → "
+                            f"{step_hi * 1e9:.0f} ns ({row.extra['linearity_wall']:.2f}×)"))
     row.checks.append(Check(f"peak RSS / outputs at {poses_[-1]:.0e} poses", row.extra["peak_rss_ratio"],
                             TARGET_WORKSPACE_MEMORY_RATIO, "<=", "×",
                             f"{big['peak_rss_bytes'] / 1e6:.0f} MB for {big['output_bytes'] / 1e6:.0f} MB of result arrays "
                             f"(the interpreter and libraries included; the analysis alone "
                             f"{row.extra['peak_rss_new_ratio']:.2f}×)"))
     row.notes.append("kinematics.workspace.analyse(robot, n) in a fresh process per size (what `workspace --n` computes; "
-                     "the command line caps --n at 1001): "
+                     "the command line caps --n at 1001), timed after the compiled kernels are loaded and one small "
+                     "analysis has run (the start-up is the CLI rows' subject): "
                      + "; ".join(f"{p:.0e} poses {fmt_seconds(runs[n]['wall_s'])} wall, {fmt_seconds(runs[n]['cpu_s'])} CPU, "
                                  f"{runs[n]['peak_rss_bytes'] / 1e6:.0f} MB peak" for n, p in zip(ns, poses_)))
     return row

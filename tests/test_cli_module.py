@@ -25,3 +25,17 @@ def test_python_dash_m_bad_argument_is_one_line_exit_2():
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("env, expected", [({}, "False"), ({"NUMPY_MADVISE_HUGEPAGE": "1"}, "True")])
+def test_the_command_line_turns_numpys_hugepage_hint_off_unless_the_user_chose(env, expected):
+    # numpy/numpy#31590: MADV_HUGEPAGE arrays stall in compaction on first touch; the CLI sets the env var before
+    # numpy loads, and a user's own setting wins
+    import os
+
+    code = "import scaralab.cli, numpy; print(numpy._core.multiarray._get_madvise_hugepage())"
+    base = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env={**base, **env})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == expected

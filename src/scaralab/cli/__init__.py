@@ -9,6 +9,7 @@ stays fast.  No numerics live here: commands parse, call the library, print.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 from typing import Annotated
 
@@ -16,7 +17,15 @@ import typer
 
 from scaralab.errors import Interrupted, ScaraError
 
-__all__ = ["app", "main"]
+__all__ = ["app", "main", "NUMPY_HUGEPAGE_DEFAULT"]
+
+#: numpy marks every large array MADV_HUGEPAGE; where the kernel's THP defrag setting is "madvise" (Debian's and
+#: this project's machines) and free huge pages run short, the first touch of such an array stalls in synchronous
+#: compaction (numpy/numpy#31590): 2.4 GB of fresh arrays took 27 s of system time instead of 1 s here, and
+#: `workspace --n 3163` 39 s instead of 8 s.  A command owns its process, so it turns the hint off before numpy
+#: is imported, unless the user has chosen (``NUMPY_MADVISE_HUGEPAGE`` set); the library leaves numpy's default.
+NUMPY_HUGEPAGE_DEFAULT = "0"
+os.environ.setdefault("NUMPY_MADVISE_HUGEPAGE", NUMPY_HUGEPAGE_DEFAULT)
 
 app = typer.Typer(
     name="scaralab",
