@@ -49,6 +49,9 @@ def _files(folder):
 def test_one_worker_per_usable_core_by_default(monkeypatch):
     monkeypatch.delenv(parallel.WORKERS_ENV, raising=False)
     monkeypatch.setattr(parallel, "usable_cores", lambda: 2)
+    monkeypatch.setattr(parallel.sys, "platform", "darwin")
+    assert parallel.report_workers(9) == 1  # forked workers by default on Linux only
+    monkeypatch.setattr(parallel.sys, "platform", "linux")
     assert parallel.report_workers(9) == 2
     assert parallel.report_workers(1) == 1
     monkeypatch.setattr(parallel, "usable_cores", lambda: 1)

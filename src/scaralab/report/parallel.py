@@ -1,8 +1,8 @@
 """The report's sections built side by side in worker processes, their figures encoded there.
 
 The sections are independent (each is a function ``(robot, options) -> Section`` of its own inputs), so
-:func:`built_sections` runs them in a pool of :func:`report_workers` processes (by default one per core this
-process may use; ``SCARALAB_REPORT_WORKERS=N`` overrides, ``1`` builds them here one after the other) and hands
+:func:`built_sections` runs them in a pool of :func:`report_workers` processes (by default, on Linux, one per core
+this process may use; ``SCARALAB_REPORT_WORKERS=N`` overrides, ``1`` builds them here one after the other) and hands
 them back in report order.  The workers are forked after the modules most sections use are imported, so they
 share them, and each runs numpy's and scipy's BLAS on one thread (:data:`WORKER_BLAS_THREADS`: several
 workers with threaded BLAS each oversubscribe the cores; measured, the control section took 1.7 times the
@@ -21,6 +21,7 @@ import functools
 import importlib
 import multiprocessing
 import os
+import sys
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Iterator
@@ -78,14 +79,15 @@ def report_workers(n_sections: int) -> int:
     Returns
     -------
     int
-        ``SCARALAB_REPORT_WORKERS`` when set (>= 1), else :func:`usable_cores`; at most :data:`MAX_WORKERS`
-        and the sections; 1 (built in this process) where processes cannot be forked.
+        ``SCARALAB_REPORT_WORKERS`` when set (>= 1), else :func:`usable_cores` on Linux (elsewhere 1: forking
+        a process is not safe with macOS's system libraries); at most :data:`MAX_WORKERS` and the sections; 1
+        (built in this process) where processes cannot be forked.
     """
     if "fork" not in multiprocessing.get_all_start_methods():
         return 1
     env = os.environ.get(WORKERS_ENV, "").strip()
     try:
-        wanted = max(1, int(env)) if env else usable_cores()
+        wanted = max(1, int(env)) if env else (usable_cores() if sys.platform.startswith("linux") else 1)
     except ValueError:
         wanted = 1
     return max(1, min(wanted, MAX_WORKERS, n_sections))
