@@ -40,7 +40,8 @@ def register(app: typer.Typer) -> None:
         """Write the full HTML report (figures embedded) plus figures and data files.
 
         --json prints a summary: the path written, the sections, the figure and file counts and each
-        section's key numbers (keys carry their units).
+        section's key numbers (keys carry their units). The sections are built side by side in worker
+        processes, one per core (environment SCARALAB_REPORT_WORKERS=N to choose, 1 for one process).
 
         Example: scaralab report --out report
         """
