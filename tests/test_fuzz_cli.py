@@ -32,6 +32,7 @@ import re
 import signal
 import string
 import sys
+from pathlib import Path
 
 import pytest
 import tomli_w
@@ -343,7 +344,6 @@ def check_case(args: list[str], code, stdout: str, stderr: str) -> None:
         if cmd is not None:
             names |= {n for p in cmd.params if not p.opts[0].startswith("-") for n in (f"'{p.name}'", p.name.upper())}
             names |= {o for p in cmd.params for o in p.opts if o.startswith("--")}
-        from pathlib import Path
 
         given = [v for a in args[args.index("--") + 1:] for v in (a, str(Path(a)))] if "--" in args else []
         named = (any(n in message for n in names) or any(f in message for f in ROBOT_FIELDS)
