@@ -12,9 +12,10 @@ import pytest
 from scaralab.cli import main
 from scaralab.control.cycle_time import cycle_time
 from scaralab.control.moves import joint_reference, point_to_point_reference, run_move
-from scaralab.control.plant import ArmPlant, linearised_servo_system, simulate
+from scaralab.control.plant import ArmPlant, bending_split, linearised_servo_system, simulate
 from scaralab.errors import ConfigError
-from scaralab.models.flexible_link import BENDING_DAMPING_RATIO, TIME_MODEL_TOL, pose_model, time_model
+from scaralab.models.flexible_link import (BENDING_DAMPING_RATIO, QUASI_STATIC_RATIO, QUASI_STATIC_TOL, TIME_MODEL_TOL,
+                                           pose_model, quasi_static_model, time_model)
 from scaralab.robot import Scara, load_preset, robot_from_dict
 
 def _soft(scale=1.0):
@@ -218,10 +219,12 @@ def test_stiff_bending_links_are_integrated_implicitly_and_agree_with_an_indepen
     robot = _stiff_600()
     jref = joint_reference(robot, point_to_point_reference((0.35, 0.2), (0.45, 0.25), 0.3), "elbow-down", 0.01)
     # 2 s of simulation (a move and its settling record) would need > MAX_INTEGRATOR_STEPS explicit steps
-    assert integration_method(robot, jref, 2.0, model="flexible-link") == STIFF_METHOD == "Radau"
+    assert integration_method(robot, jref, 2.0, model="flexible-link-full") == STIFF_METHOD == "Radau"
     assert integration_method(robot, jref, 2.0, model="flexible-joint") == "RK45"
-    radau = simulate(robot, jref, 0.5, model="flexible-link", rtol=1e-7, atol=1e-9, method=STIFF_METHOD)
-    lsoda = simulate(robot, jref, 0.5, model="flexible-link", rtol=1e-7, atol=1e-9, method="LSODA")
+    # the quasi-static plant has no kHz state left: explicit
+    assert integration_method(robot, jref, 2.0, model="flexible-link") == "RK45"
+    radau = simulate(robot, jref, 0.5, model="flexible-link-full", rtol=1e-7, atol=1e-9, method=STIFF_METHOD)
+    lsoda = simulate(robot, jref, 0.5, model="flexible-link-full", rtol=1e-7, atol=1e-9, method="LSODA")
     rigid = simulate(robot, jref, 0.5, model="flexible-joint", rtol=1e-7, atol=1e-9)
     np.testing.assert_allclose(radau.q, lsoda.q, atol=1e-7)
     np.testing.assert_allclose(radau.tool_deflection, lsoda.tool_deflection, atol=1e-8)
@@ -230,21 +233,44 @@ def test_stiff_bending_links_are_integrated_implicitly_and_agree_with_an_indepen
     # stiff links: the joint motion is the rigid-link one to within a small fraction of the deflection
     assert np.abs(radau.q - rigid.q).max() * 0.6 < 0.2 * bend + 1e-6
 
+    # the quasi-static plant (every bending vector quasi-static here) against the full one: its deflection
+    # history within the error estimate (deflection error O((f_motion/f_bend)^2) plus the shift of the joint
+    # modes that leaving the vectors out of the motion costs) of the largest deflection, its joint history
+    # within the mode shift of the largest tracking error
+    split = bending_split(robot, model="flexible-link")
+    assert split.n_dynamic == 0 and split.n_quasi_static == 4 and split.valid
+    qs = simulate(robot, jref, 0.5, model="flexible-link", rtol=1e-7, atol=1e-9)
+    assert qs.n_bending == 0 and qs.extra.shape[1] == radau.extra.shape[1] - 8
+    tol = (split.deflection_error + split.mode_shift) * bend
+    assert np.abs(qs.tool_deflection - radau.tool_deflection).max() < tol
+    assert np.abs(qs.tool_deflection).max() > 0.9 * bend  # the quasi-static part is the deflection
+    track = np.abs(radau.q - radau.q_ref).max()
+    assert np.abs(qs.q - radau.q).max() < split.mode_shift * track
+    # its joint motion is the flexible-joint arm's, bit for bit (no dynamic bending vector acts back)
+    np.testing.assert_array_equal(qs.q, rigid.q)
 
-def test_cycle_time_of_stiff_links_searches_on_the_joints_and_simulates_the_pick_on_the_bending_links():
+
+def test_cycle_time_of_stiff_links_searches_on_the_quasi_static_plant_and_checks_on_the_full_one():
     robot = _stiff_600()
     kw = dict(grid=(0.5, 1.0), refine_steps=0)
     flex = cycle_time(robot, model="flexible-link", **kw)
     joint = cycle_time(robot, model="flexible-joint", **kw)
-    assert "the cycle found simulated on the flexible-link plant (Radau)" in flex.search
+    # the search ran on the flexible-link plant itself (no interim flexible-joint search), announced
+    assert "searched on the flexible-joint plant" not in flex.search
+    assert "4 bending vectors: 0 dynamic, 4 quasi-static" in flex.search
+    assert flex.bending.n_quasi_static == 4 and flex.to_dict()["bending"]["bending_vectors_quasi_static"] == 4
     assert flex.model == "flexible-link" and flex.settled and joint.settled
-    assert flex.acceleration_scale == joint.acceleration_scale  # the pick of the flexible-joint search
-    # the bending links settle the same motion later (or as late): their deflection adds to the tool point
+    # the deflection adds to the tool point: the same motion settles as late or later
     assert all(f >= j - 1e-9 for f, j in zip(flex.settling_time_s, joint.settling_time_s))
-    assert flex.cycle_time_s == pytest.approx(joint.cycle_time_s, rel=0.05)
+    # the check of the cycle found with every bending vector dynamic: settled, within 1 % of the search's
+    check = flex.full_check
+    assert check["model"] == "flexible-link-full" and check["settled"]
+    assert check["cycle_time_s"] == pytest.approx(flex.cycle_time_s, rel=0.01)
+    assert "checked on flexible-link-full" in flex.search
+    assert flex.to_dict()["full_check"]["cycle_time_s"] == check["cycle_time_s"]
 
 
-def test_cli_move_with_stiff_links_runs_and_the_map_refuses_by_field(tmp_path, capsys):
+def test_cli_stiff_links_move_map_and_cycle_time_run_quasi_static_and_the_full_map_refuses(tmp_path, capsys):
     robot = _stiff_600()
     from scaralab.robot import save_robot
 
@@ -254,6 +280,104 @@ def test_cli_move_with_stiff_links_runs_and_the_map_refuses_by_field(tmp_path, c
     assert code == 0, err
     data = json.loads(out)
     assert data["settled"] is True
-    for args in (["residual-map", "--grid", "5"],):
-        code, _, err = _run([*args, "--model", "flexible-link", "--config", str(path), "--json"], capsys)
-        assert code == 2 and err.strip().splitlines()[-1].startswith("error: bending_stiffness: the links' bending")
+    assert data["bending"]["bending_vectors_dynamic"] == 0 and data["bending"]["bending_vectors_quasi_static"] == 4
+    assert "0 dynamic, 4 quasi-static" in data["model"]
+    # the map runs on the stiff arm (the quasi-static plant: the RK4 step of the dynamic states, 1 ms)
+    code, out, err = _run(["residual-map", "--grid", "4", "--model", "flexible-link", "--config", str(path),
+                           "--json"], capsys)
+    assert code == 0, err
+    rmap = json.loads(out)
+    assert rmap["bending"]["bending_vectors_quasi_static"] == 4 and "h = 1 ms" in rmap["model"]
+    assert all(row["worst_residual_mm"] > 0 for row in rmap["summary"])
+    # the same map with every bending vector dynamic is refused before the work, by field
+    code, _, err = _run(["residual-map", "--grid", "4", "--model", "flexible-link-full", "--config", str(path),
+                         "--json"], capsys)
+    assert code == 2 and err.strip().splitlines()[-1].startswith("error: bending_stiffness: the links' bending")
+    # cycle-time searches on the quasi-static plant (the full check left out here: it is the slow part)
+    code, out, err = _run(["cycle-time", "--shaper", "none", "--lift-m", "0", "--from", "0.35,0.2", "--to", "0.45,0.2",
+                           "--model", "flexible-link", "--no-full-check", "--config", str(path), "--json"], capsys)
+    assert code == 0, err
+    c = json.loads(out)
+    assert c["bending"]["bending_vectors_quasi_static"] == 4 and c["full_check"] is None
+    assert "0 dynamic, 4 quasi-static" in c["search"]
+
+
+def test_residual_map_of_stiff_links_is_the_flexible_joint_map_plus_the_quasi_static_deflection():
+    from scaralab.control.residual_map import residual_map
+
+    robot = _stiff_600()
+    qs = residual_map(robot, 4, methods=("unshaped",), model="flexible-link")
+    fj = residual_map(robot, 4, methods=("unshaped",), model="flexible-joint")
+    assert qs.bending.n_quasi_static == 4 and fj.bending is None
+    # the deflection under the moves' accelerations adds micrometres to the residual, no more
+    diff = np.abs(qs.residual_mm - fj.residual_mm)
+    assert np.nanmax(diff) < 0.01 and np.nanmax(diff) > 0
+
+
+def test_quasi_static_split_soft_links_stay_dynamic_and_the_flag():
+    # Table 1 with EI 2e4 / 1e4 N m^2 (the README's example): every bending vector below 10 x the servo band,
+    # all dynamic, and the plant is the full one bit for bit
+    soft = robot_from_dict({"link1": {"bending_stiffness": 2e4}, "link2": {"bending_stiffness": 1e4}})
+    split = bending_split(soft)
+    assert split.n_quasi_static == 0 and split.n_dynamic == time_model(soft)[1] and split.valid
+    a, b = ArmPlant([soft], model="flexible-link"), ArmPlant([soft], model="flexible-link-full")
+    assert a.nq == 0 and a.nf == b.nf and a.n_state == b.n_state
+    rng = np.random.default_rng(5)
+    st = rng.normal(size=(3, a.n_state)) * 1e-2
+    u = rng.normal(size=(3, 2))
+    np.testing.assert_array_equal(a.derivative(st, u), b.derivative(st, u))
+    np.testing.assert_array_equal(a.tool_deflection(st), b.tool_deflection(st))
+    # the cut: the lowest quasi-static vector is above ratio x the motion band; lowering the ratio makes some
+    # quasi-static (the basis becomes the joints-free modes), and the error estimate is then flagged
+    stiff = bending_split(_stiff_600())
+    assert min(stiff.vector_hz) > QUASI_STATIC_RATIO * stiff.motion_hz and stiff.servo_hz > 50.0
+    arm, low = quasi_static_model(_soft(), 0.0, 1.6)  # EI 500 / 250: 39, 39, 174, 249 Hz joints free
+    assert 0 < low.n_dynamic < low.n_dynamic + low.n_quasi_static == arm.n - 4
+    assert low.deflection_error > QUASI_STATIC_TOL and not low.valid
+    from scaralab.models.flexible_link import _frequencies_hz
+
+    q2 = np.array([0.3, 1.5, 2.7])  # the joints-free basis is a change of basis only: the same frequencies
+    np.testing.assert_allclose(_frequencies_hz(arm, q2), _frequencies_hz(time_model(_soft())[0], q2), rtol=1e-9)
+    assert "OVER the 5 % tolerance" in low.text() and low.to_dict()["quasi_static_valid"] is False
+
+
+def test_quasi_static_deflection_is_the_static_one_under_a_constant_acceleration():
+    # an arm at rest with its joints twisted: the links accelerate (constant to leading order), and the
+    # quasi-static deflection is the static one of the converged Craig-Bampton model under the d'Alembert
+    # load of that acceleration, -T K_bb^-1 M_bq q'' (the time model's few vectors reproduce it)
+    robot = _stiff_600()
+    plant = ArmPlant([robot], model="flexible-link")
+    cb, _ = pose_model(robot, "flexible-link-4dof")
+    for q2 in (0.4, 1.3, 2.2):
+        st = np.zeros((1, plant.n_state))
+        st[0, :4] = [0.3, q2, 0.3 + 2e-3, q2 - 1e-3]
+        acc = plant.link_dynamics(st, plant.spring(st))[0, :2]
+        eta = -np.linalg.solve(cb.stiffness_matrix[4:, 4:], cb.mass_matrix(q2)[4:, :2] @ acc)
+        static = cb.tip_matrix(0.3, q2)[:, 4:] @ eta
+        assert np.abs(static).max() > 1e-5
+        np.testing.assert_allclose(plant.tool_deflection(st)[0], static, rtol=1e-4, atol=1e-4 * np.abs(static).max())
+
+
+def test_quasi_static_plant_linearises_to_the_condensed_model_and_its_tail_output():
+    # all-quasi-static Table 1 links (EI 2e5 / 1e5: joints-free 0.77 kHz, servo band 25 Hz; linear springs):
+    # the closed-loop Jacobian is the condensed model's state matrix, and the tail output matrix C gives the
+    # plant's deflection (quasi-static part included) for small states
+    from scaralab.control.plant import servo_tail_matrices
+
+    robot = _soft(400.0)
+    plant = ArmPlant([robot], model="flexible-link")
+    assert plant.nf == 0 and plant.nq > 0 and not plant.curved
+    ref = np.array([0.2, 1.3, 0, 0, 0, 0.0])
+    st0 = plant.rest_state(ref)
+    h = 1e-7
+    jac = np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
+                            - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
+                           for e in np.eye(st0.size)])
+    a, c = servo_tail_matrices(robot, 0.2, 1.3, model="flexible-link")
+    assert np.abs(jac - a).max() < 1e-7 * np.abs(a).max()
+    rng = np.random.default_rng(2)
+    dx = rng.normal(size=st0.size) * 1e-6
+    dx[:2] = 0.0  # C maps the link angles by the kinematics too; the motors and rates load the links
+    defl = plant.tool_deflection((st0 + dx)[None])[0]
+    np.testing.assert_allclose(c @ dx, defl, rtol=1e-5, atol=1e-6 * np.abs(defl).max())
+    assert np.abs(c @ dx).max() > 0

@@ -57,12 +57,15 @@ PlantModelOption = Annotated[
     str,
     typer.Option(
         "--model",
-        help="Plant simulated: flexible-joint (rigid links on compliant joints, motors and servo) or flexible-link "
-        "(the same with the Craig-Bampton reduced bending links and quill: bending_stiffness in the robot file; --z-m).",
+        help="Plant simulated: flexible-joint (rigid links on compliant joints, motors and servo), flexible-link "
+        "(the same with the reduced bending links and quill: bending_stiffness in the robot file; --z-m; bending "
+        "vectors whose joints-free frequency is above 10 x the servo band are quasi-static, their deflection "
+        "evaluated from the accelerations: fast for stiff, realistic links) or flexible-link-full (every bending "
+        "vector integrated, implicitly (Radau) for stiff links: the reference, slower).",
     ),
 ]
 PlantZOption = Annotated[float, typer.Option("--z-m", help="Quill position z [m] held during the motion, "
-                                             "-quill.stroke <= z <= 0 (--model flexible-link): 0 = top, quill "
+                                             "-quill.stroke <= z <= 0 (--model flexible-link[-full]): 0 = top, quill "
                                              "retracted; the free (bending) length is -z.")]
 PrintedOption = Annotated[
     bool, typer.Option("--paper-printed", help="Use the equations as printed in the paper instead of the corrected ones.")

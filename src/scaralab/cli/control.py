@@ -86,7 +86,8 @@ def register(app: typer.Typer) -> None:
         out: OutOption = None,
     ) -> None:
         """Simulate one move of the servo-driven arm (flexible joints; --model flexible-link: bending links and
-        quill too); print its vibration measures.
+        quill too, the bending vectors far above the servo band quasi-static; --model flexible-link-full: every
+        bending vector integrated, the reference); print its vibration measures.
 
         Deviations below the simulation's numerical resolution (resolution_mm) print as
         "< r" (JSON: null with residual_below_resolution and residual_bound_mm).

@@ -39,6 +39,10 @@ def register(app: typer.Typer) -> None:
                                             "torque within the rated torque).")] = False,
         model: PlantModelOption = "flexible-joint",
         z_m: PlantZOption = 0.0,
+        full_check: Annotated[bool, typer.Option("--full-check/--no-full-check", help="--model flexible-link with "
+                                                 "quasi-static bending vectors: simulate the cycle found once more "
+                                                 "with every bending vector dynamic (flexible-link-full; tens of "
+                                                 "seconds for stiff links) and report both.")] = True,
         config: ConfigOption = None, robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
@@ -49,7 +53,9 @@ def register(app: typer.Typer) -> None:
         The joints move time-optimally under velocity, acceleration and jerk limits (Ruckig); the
         search scales acceleration and jerk (a grid, then golden section) and simulates each candidate
         on the nonlinear servo-driven arm with torque saturation and speed limiting.  A leg ends when
-        the quill is down and the tool is proved settled.  Needs motor data ([drives.motor]), or no
+        the quill is down and the tool is proved settled.  --model flexible-link: the search runs on the
+        bending arm with its stiff bending vectors quasi-static, and the cycle found is checked once on
+        flexible-link-full (every vector dynamic; reported as full_check).  Needs motor data ([drives.motor]), or no
         [drives] at all (then drives are sized from the arm and announced).
 
         Example: scaralab cycle-time --config robot.toml --json
@@ -77,7 +83,7 @@ def register(app: typer.Typer) -> None:
         p0 = parse_pair(start, "--from") if start is not None else None
         p1 = parse_pair(end, "--to") if end is not None else None
         kwargs = dict(band_mm=band_mm, start=p0, end=p1, lift_m=lift_m, blend=blend, branch=branch,
-                      continuous=not burst, model=model, z=z_m)
+                      continuous=not burst, model=model, z=z_m, full_check=full_check)
         from scaralab.control.cycle_time import joint_motion_limits  # local: start-up (the command's numerics load when it runs)
 
         try:
@@ -131,5 +137,13 @@ def register(app: typer.Typer) -> None:
         for r in rows:
             t.add_row(*[str(v) for v in r])
         console().print(t)
+        for r in comp.results:
+            if r.bending is not None:
+                console().print(f"{r.method}: {r.model}, {r.bending.text()}")
+            if r.full_check is not None:
+                c = r.full_check
+                got = f"{c['cycle_time_s']:.4f} s" if c["settled"] else f"not feasible ({c['reason']})"
+                console().print(f"{r.method}: the cycle found, on flexible-link-full (every bending vector dynamic, "
+                                f"{c['integration']}, {c['runtime_s']:.1f} s): {got}")
         if best is None:
             console().print("no method found a feasible cycle (see --json: candidates and their reasons)")

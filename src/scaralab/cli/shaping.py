@@ -175,7 +175,9 @@ def register(app: typer.Typer) -> None:
         Methods: unshaped; fixed shapers designed at the start pose, the end pose and the centre of
         the band the modes sweep along the move; SI covering that band; the pose-scheduled shaper.
         All moves are simulated together (nonlinear arm, batched RK4; --model flexible-link: with the
-        bending links and quill, the shapers still on the flexible-joint modes). Prints the worst point and
+        bending links and quill, the bending vectors far above the servo band quasi-static so the step is set
+        by the dynamic states (stiff, realistic links map in 1 ms steps); the shapers still on the
+        flexible-joint modes; flexible-link-full: every vector integrated, refused for stiff links). Prints the worst point and
         the spread per method; --out writes residual_map.csv, residual_map.json and the maps
         (residual_map.png/svg).
 

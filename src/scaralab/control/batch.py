@@ -113,7 +113,7 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         Output step [s] (default: the references' sample step).
     torques : bool
         Also return the servo torques at the output samples (``BatchRun.tau``).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model (:class:`~scaralab.control.plant.ArmPlant`).
     z : float
         Quill position [m] of the flexible-link model.
@@ -190,7 +190,7 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
     # the torques the drives apply (the current loop's lagged torque where one is modelled)
     tau = plant.applied_torque(out, plant.servo_torque(out, np.stack([refs_at(float(tt)) for tt in t_out]))) \
         if torques else None
-    bend = plant.tool_deflection(out) if plant.nf else None
+    bend = plant.tool_deflection(out) if (plant.nf or plant.nq) else None
     return BatchRun(t_out, out, h, tau=tau, tool_deflection=bend, n_bending=plant.nf)
 
 
@@ -232,7 +232,7 @@ def check_step(robots: Any, references: list, step: float, *, model: str = "flex
         The moves.
     step : float
         RK4 step [s].
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model (:class:`~scaralab.control.plant.ArmPlant`).
     z : float
         Quill position [m] of the flexible-link model.
@@ -307,7 +307,7 @@ def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, 
     sample : int
         Moves re-run at half the step (evenly picked).
     feedforward : str
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model of ``run``.
     z : float
         Quill position [m] of the flexible-link model.
@@ -340,7 +340,7 @@ def batch_resolutions(robots: list, references: list, t_ends: list, runs: list, 
     sample : int
         Moves of each group re-run at half the step (evenly picked).
     feedforward : str
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model of ``runs``.
     z : float
         Quill position [m] of the flexible-link model.

@@ -39,6 +39,7 @@ estimate, announced in every result).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -48,8 +49,8 @@ from scaralab.control.cycles import DEFAULT_BLEND, plan_arch_cycle
 from scaralab.control.limits import LimitUsage, limit_usage
 from scaralab.control.motion import MotionLimits, MotionProfile, plan_point_to_point
 from scaralab.control.moves import MovePlan, MoveResult, ToolReference, run_moves
-from scaralab.control.plant import (STIFF_METHOD, JointReference, check_integration_cost, check_plant_model,
-                                    integration_method)
+from scaralab.control.plant import (FLEXIBLE_PLANTS, STIFF_METHOD, JointReference, bending_split,
+                                    check_integration_cost, check_plant_model, integration_method)
 from scaralab.control.policy import CYCLE_BAND_MM, DEFAULT_PREVIEW_HORIZON, SHAPER_METHODS
 from scaralab.control.shapers import Shaper, design_shaper, shape_signal
 from scaralab.errors import ConfigError
@@ -148,9 +149,11 @@ def _tool_reference(robot: Any, jref: JointReference, end_time: float, label: st
 
 def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits, shaper_kind: str, *,
           lift_m: float, blend: float, band_mm: float, branch: str, continuous: bool = True,
-          model: str = "flexible-joint", z: float = 0.0, stiff_ok: bool = False) -> list[_Leg]:
+          model: str = "flexible-joint", z: float = 0.0, stiff_ok: bool = False,
+          design_model: str | None = None) -> list[_Leg]:
     """Both legs (there and back) of a cycle at the given joint limits, ready to simulate (``stiff_ok``: a
-    flexible-link plant whose bending links need the implicit integrator is accepted, not refused)."""
+    flexible-link plant whose bending links need the implicit integrator is accepted, not refused;
+    ``design_model``: the model the shapers are designed on, default ``model``)."""
     legs = []
     if lift_m > 0.0:
         up = plan_point_to_point([0.0], [lift_m], QUILL_LIMITS)
@@ -161,7 +164,7 @@ def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits
     for a, b in ((q_from, q_to), (q_to, q_from)):
         prof = plan_point_to_point(a, b, limits)
         shaper = (Shaper.identity() if shaper_kind == "none"
-                  else design_shaper(robot, float(b[0]), float(b[1]), shaper_kind, model=model, z=z))
+                  else design_shaper(robot, float(b[0]), float(b[1]), shaper_kind, model=design_model or model, z=z))
         jref = _joint_reference(prof, shaper)
         motion_end = prof.duration_s + shaper.duration
         cmd = _tool_reference(robot, jref, motion_end, f"cycle leg, {shaper_kind}", shaper)
@@ -175,8 +178,8 @@ def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits
         if not stiff_ok and integration_method(robot, jref, t_sim, model=model, z=z) == STIFF_METHOD:
             raise ConfigError("bending_stiffness: the links' bending modes make every simulation of this arm stiff "
                               "(the implicit integrator takes seconds per move, and the cycle search simulates "
-                              "dozens): search the cycle with the flexible-joint model and check it with "
-                              "`move --model flexible-link`")
+                              "dozens): search the cycle with --model flexible-link (stiff bending quasi-static) "
+                              "and check it with `move --model flexible-link-full`")
         if lift_m > 0.0:
             t_bd = t_z - t_bu  # the descent passes the blend height this long before it ends (mirror of the rise)
             t_down = max(t_z, t_bu + motion_end - t_bd)
@@ -296,9 +299,16 @@ class CycleTimeResult:
     search : str
         The search method, in words.
     model : str
-        The plant model simulated (``"flexible-joint"`` or ``"flexible-link"``).
+        The plant model simulated (``"flexible-joint"``, ``"flexible-link"`` or ``"flexible-link-full"``).
     z_m : float
         Quill position of the flexible-link model [m] (held during the cycle).
+    bending : BendingSplit or None
+        The flexible-link plant's dynamic and quasi-static bending vectors
+        (:func:`scaralab.control.plant.bending_split`; None for the flexible-joint model).
+    full_check : dict or None
+        The cycle found, simulated again on ``flexible-link-full`` (every bending vector dynamic, Radau)
+        when the search had quasi-static vectors: ``cycle_time_s``, ``settled``, ``leg_times_s``,
+        ``settling_time_s``, ``reason``, ``runtime_s``, ``integration``; None otherwise.
     """
 
     method: str
@@ -322,6 +332,8 @@ class CycleTimeResult:
     search: str = ""
     model: str = "flexible-joint"
     z_m: float = 0.0
+    bending: Any = None
+    full_check: dict | None = None
 
     def plot(self, ax: Any = None) -> Any:
         """Tool deviation per leg and torques against their limits (:func:`scaralab.plotting.cycle_time.plot_cycle_time`).
@@ -368,6 +380,8 @@ class CycleTimeResult:
             "search": self.search,
             "model": self.model,
             "z_m": self.z_m,
+            "bending": None if self.bending is None else self.bending.to_dict(),
+            "full_check": self.full_check,
         }
 
 
@@ -375,7 +389,7 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
                end: Any = None, lift_m: float = STANDARD_CYCLE["height_m"], blend: float = DEFAULT_BLEND,
                branch: str = "elbow-down", q_start: Any = None, q_end: Any = None,
                grid: Any = SEARCH_GRID, refine_steps: int = REFINE_STEPS, continuous: bool = True,
-               model: str = "flexible-joint", z: float = 0.0) -> CycleTimeResult:
+               model: str = "flexible-joint", z: float = 0.0, full_check: bool = True) -> CycleTimeResult:
     """Shortest standard cycle (or a given move there and back) that settles within limits.
 
     Parameters
@@ -403,8 +417,17 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
     continuous : bool, optional
         True (the default): the cycle must be one the drives sustain, its RMS torque within the motors'
         rated torque; False: a burst (as a catalogue figure is measured), only the peak limits count.
-    model : {"flexible-joint", "flexible-link"}, optional
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}, optional
         The plant simulated (:class:`scaralab.control.plant.ArmPlant`; the shapers are designed on it).
+        ``flexible-link``: the search runs on the plant with the bending vectors far above the servo band
+        quasi-static, and if there are such vectors the cycle found is simulated once more on
+        ``flexible-link-full`` (every vector dynamic, Radau; ``full_check``).  A flexible-link plant that
+        would still need the implicit integrator is searched on the flexible-joint plant and only the cycle
+        found is simulated on it (``search`` says so).
+    full_check : bool, optional
+        Check the cycle found on ``flexible-link-full`` when the search had quasi-static bending vectors
+        (default True; it costs one simulation of the cycle with every bending mode resolved, about 25 s
+        for scara-600 with EI 1e5 / 5e4 N m^2).
     z : float, optional
         Quill position [m] of the flexible-link model (free length -z), held during the cycle.
 
@@ -442,9 +465,9 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
         raise ConfigError(f"grid: must be positive acceleration-override factors (got {grid!r})")
     if not (isinstance(refine_steps, int) and 0 <= refine_steps <= 40):
         raise ConfigError(f"refine_steps: must be a whole number in 0..40 (got {refine_steps!r})")
-    # stiff bending links (kHz modes: every simulation implicit, seconds each): the search runs on the
-    # flexible-joint plant and only its pick is simulated on the flexible-link plant
-    stiff = opts["model"] == "flexible-link" and any(
+    # stiff bending links that stay dynamic (kHz modes: every simulation implicit, seconds each): the search
+    # runs on the flexible-joint plant and only its pick is simulated on the flexible-link plant
+    stiff = opts["model"] in FLEXIBLE_PLANTS and any(
         integration_method(robot, leg.plan.jref, leg.plan.with_record(leg.plan.settle_limit).t_end, model=model,
                            z=float(z)) == STIFF_METHOD
         for leg in _legs(robot, q0, q1, _accel_override(base, grid[-1]), shaper, **opts, stiff_ok=True))
@@ -455,6 +478,20 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
     pick = best if best is not None else min(evaluated, key=lambda c: c.scale)
     if stiff:  # the cycle found, simulated on the bending links (its own settling, limits and feasibility)
         pick = _evaluate(robot, q0, q1, base, [pick.scale], shaper, dict(opts, stiff_ok=True))[0]
+    split = bending_split(robot, float(z), model) if opts["model"] in FLEXIBLE_PLANTS else None
+    check = None
+    if split is not None and split.n_quasi_static and full_check:
+        # the cycle found (the same commanded motion and shaper), on the plant with every bending vector dynamic
+        started = time.perf_counter()
+        full = _evaluate(robot, q0, q1, base, [pick.scale], shaper,
+                         dict(opts, model="flexible-link-full", stiff_ok=True, design_model=model))[0]
+        method = integration_method(robot, full.legs[0].plan.jref, full.legs[0].plan.t_end,
+                                    model="flexible-link-full", z=float(z))
+        check = {"model": "flexible-link-full", "integration": method,
+                 "cycle_time_s": full.cycle_time_s if full.feasible else None, "settled": full.feasible,
+                 "leg_times_s": [None if math.isnan(t) else t for t in full.leg_times_s],
+                 "settling_time_s": [r.settling_time_s for r in full.results], "reason": full.reason,
+                 "runtime_s": time.perf_counter() - started}
     settle = tuple(r.settling_time_s for r in pick.results)
     return CycleTimeResult(
         method=shaper, cycle_time_s=pick.cycle_time_s if pick.feasible else math.nan, settled=pick.feasible,
@@ -468,9 +505,18 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
                 f"{refine_steps} golden-section steps around the best feasible point"
                 + ("; searched on the flexible-joint plant (the links' bending modes make every flexible-link "
                    "simulation implicit), the cycle found simulated on the flexible-link plant (Radau)"
-                   if stiff else "")),
-        model=model, z_m=float(z),
+                   if stiff else "")
+                + (f"; {split.text()}" if split is not None else "")
+                + ("; the cycle found checked on flexible-link-full (every bending vector dynamic, "
+                   f"{check['integration']}): {_check_text(check)}" if check is not None else "")),
+        model=model, z_m=float(z), bending=split, full_check=check,
     )
+
+
+def _check_text(check: dict) -> str:
+    if not check["settled"]:
+        return f"not feasible ({check['reason']})"
+    return f"{check['cycle_time_s']:.4f} s"
 
 
 def _refine(robot: Any, q0: np.ndarray, q1: np.ndarray, base: MotionLimits, shaper: str, opts: dict,

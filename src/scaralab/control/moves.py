@@ -47,8 +47,9 @@ from scaralab.control.limits import LimitUsage, limit_usage
 from scaralab.errors import ConfigError, SingularPoseError, UnreachableError
 from scaralab.kinematics.closed_form import forward, inverse
 from scaralab.control import settling as _settle
-from scaralab.control.plant import (JointReference, check_integration_cost, check_plant_model, linearised_servo_system,
-                                    simulate, simulate_batch)
+from scaralab.control.plant import (FLEXIBLE_PLANTS, JointReference, bending_split, check_integration_cost,
+                                    check_plant_model, servo_tail_matrices, simulate,
+                                    simulate_batch)
 from scaralab.control.shapers import Shaper, design_shaper, shape_signal
 from scaralab.outputs import frozen_arrays
 
@@ -390,6 +391,9 @@ class MoveResult:
         Description of the simulated model.
     motor_speed, deflection : ndarray, shape (n, 2), or None
         Motor speeds (link side) [rad/s] and joint torsion θm − q [rad].
+    bending : BendingSplit or None
+        A flexible-link plant's dynamic and quasi-static bending vectors
+        (:func:`scaralab.control.plant.bending_split`); None for the flexible-joint model.
     """
 
     t: np.ndarray
@@ -419,6 +423,7 @@ class MoveResult:
     limits: LimitUsage | None = None
     motor_speed: np.ndarray | None = None
     deflection: np.ndarray | None = None
+    bending: Any = None
 
     @property
     def settled(self) -> bool:
@@ -461,6 +466,8 @@ class MoveResult:
             "target_m": list(self.target),
             "shaper": self.shaper.to_dict(),
         }
+        if self.bending is not None:
+            out["bending"] = self.bending.to_dict()
         if self.limits is not None:
             lim = self.limits.to_dict()
             out["limits"] = lim
@@ -610,7 +617,7 @@ class MovePlan:
         Residual window after the reference [s].
     settle_limit : float
         Longest record after the reference [s].
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model simulated (:data:`scaralab.control.plant.PLANT_MODELS`).
     z : float
         Quill position [m] of the flexible-link model (free length -z), held during the move.
@@ -717,7 +724,7 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
         Preview controller with the state estimated from the motor encoders.
     settle_limit : float, optional
         Longest record after the reference [s].
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model: rigid links, or the reduced bending links and quill
         (:class:`scaralab.control.plant.ArmPlant`); the shaper is designed on the same model.
     z : float
@@ -817,6 +824,7 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
         resolution_mm=1e3 * resolution_m, settling_checked_s=round(after, 9), settle_window_s=plan.settle_window,
         limits=limit_usage(plan.plant, t, tau, speed, torsion),
         motor_speed=speed, deflection=torsion,
+        bending=bending_split(plan.plant, plan.z, plan.model) if plan.model in FLEXIBLE_PLANTS else None,
     )
     return result, nxt
 
@@ -830,8 +838,9 @@ def _model_name(plan: MovePlan) -> str:
     d = plan.plant.drives
     servo = "PD servo" + (" with PI velocity loop" if d.velocity_integral_time is not None else "") + \
         (" and current loop" if d.current_loop_bandwidth is not None else "")
-    if plan.model == "flexible-link":
-        return f"nonlinear flexible-link (reduced bending links and quill), {servo}" + ff
+    if plan.model in FLEXIBLE_PLANTS:
+        split = bending_split(plan.plant, plan.z, plan.model)
+        return f"nonlinear {plan.model} (reduced bending links and quill: {split.text()}), {servo}" + ff
     return (f"linearised flexible-joint at the end pose, {servo}" if plan.linear
             else f"nonlinear flexible-joint, {servo}") + ff
 
@@ -839,9 +848,7 @@ def _model_name(plan: MovePlan) -> str:
 def _pd_tail(plan: MovePlan) -> tuple[np.ndarray, np.ndarray]:
     """A and C of the servo closed loop linearised at the end pose (the simulated plant)."""
     q_end = plan.jref.q[-1]
-    system = linearised_servo_system(plan.plant, float(q_end[0]), float(q_end[1]), model=plan.model, z=plan.z)
-    a, _ = system.state_space()
-    return a, np.hstack([system.tip_matrix, np.zeros((2, a.shape[0] - system.n))])
+    return servo_tail_matrices(plan.plant, float(q_end[0]), float(q_end[1]), model=plan.model, z=plan.z)
 
 
 def servo_tail_state(sim: Any, q_end: Any) -> np.ndarray:
@@ -1107,7 +1114,7 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     integrator : {"rk45", "rk4"}
         The nonlinear PD run's integrator: adaptive RK45 at ``rtol``/``atol``, or fixed-step RK4 at 1 ms
         (:func:`run_moves_fixed_step`: what the design studies and the residual map integrate).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model (:func:`plan_move`).
     z : float
         Quill position [m] of the flexible-link model.

@@ -62,7 +62,7 @@ from scaralab.kinematics.closed_form import forward
 from scaralab.models.linear_system import LinearSystem
 from scaralab.robot import curve_torque
 from scaralab.models.flexible_joint import flexible_joint_4dof_system
-from scaralab.models.flexible_link import time_model
+from scaralab.models.flexible_link import BendingSplit, condensed_model, quasi_static_model, time_model
 from scaralab.models.registry import ModelOptions
 
 __all__ = [
@@ -85,8 +85,11 @@ __all__ = [
     "integration_method",
     "STIFF_METHOD",
     "PLANT_MODELS",
+    "FLEXIBLE_PLANTS",
     "check_plant_model",
     "flexible_plant_model",
+    "bending_split",
+    "servo_tail_matrices",
 ]
 
 FEEDFORWARDS = ("none", "motor", "rigid")
@@ -226,7 +229,7 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     servo : bool
         Include the servo gains (False: kp = kd = 0, motors free, the plant of
         the preview controller).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model (:data:`PLANT_MODELS`): the flexible-link one is the reduced model of
         :func:`flexible_plant_model` at the pose (coordinates q1_link, q2_link, q1_motor, q2_motor,
         then the beam coordinates).
@@ -248,8 +251,8 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     """
     if not servo:
         robot = servo_off(robot)
-    if check_plant_model(model) == "flexible-link":
-        return flexible_plant_model(robot, z).system(float(q1), float(q2))
+    if check_plant_model(model) in FLEXIBLE_PLANTS:
+        return flexible_plant_model(robot, z, model).system(float(q1), float(q2))
     return flexible_joint_4dof_system(robot, ModelOptions(q1=float(q1), q2=float(q2)))
 
 
@@ -498,8 +501,12 @@ class ReferenceTable:
         return self.rows[i] * (1.0 - w) + self.rows[np.minimum(i + 1, self.last)] * w
 
 
-#: the plant models the time simulations accept (``--model`` of ``move``, ``cycle-time``, ``residual-map``)
-PLANT_MODELS = ("flexible-joint", "flexible-link")
+#: the plant models the time simulations accept (``--model`` of ``move``, ``cycle-time``, ``residual-map``):
+#: ``flexible-link`` treats the bending vectors far above the servo band quasi-statically
+#: (:func:`scaralab.models.flexible_link.quasi_static_model`), ``flexible-link-full`` integrates every one
+PLANT_MODELS = ("flexible-joint", "flexible-link", "flexible-link-full")
+#: the plant models with bending links
+FLEXIBLE_PLANTS = ("flexible-link", "flexible-link-full")
 
 
 def check_plant_model(model: str) -> str:
@@ -508,8 +515,9 @@ def check_plant_model(model: str) -> str:
     Parameters
     ----------
     model : str
-        ``"flexible-joint"`` (rigid links on compliant joints) or ``"flexible-link"`` (the same with the
-        Craig–Bampton reduced bending links and quill of :mod:`scaralab.models.flexible_link`).
+        ``"flexible-joint"`` (rigid links on compliant joints), ``"flexible-link"`` (the same with the
+        reduced bending links and quill of :mod:`scaralab.models.flexible_link`, the bending vectors far
+        above the servo band quasi-static) or ``"flexible-link-full"`` (every bending vector dynamic).
 
     Returns
     -------
@@ -526,13 +534,15 @@ def check_plant_model(model: str) -> str:
     return model
 
 
-def flexible_plant_model(robot: Any, z: float = 0.0) -> Any:
-    """The reduced flexible-link model a time simulation of ``robot`` uses (one per robot and quill position).
+def flexible_plant_model(robot: Any, z: float = 0.0, model: str = "flexible-link") -> Any:
+    """The reduced flexible-link model of the motion a time simulation of ``robot`` integrates.
 
     :func:`scaralab.models.flexible_link.time_model`: the ``flexible-link-4dof`` pose model (one converged
     mesh and one Craig–Bampton reduction for every pose, converged at q2 = 0, 90 and 180 deg) truncated
-    to the few bending modes that keep its lowest frequencies within 1e-3; the same model
-    :func:`linearised_servo_system` gives with ``model="flexible-link"``.
+    to the few bending vectors that keep its lowest frequencies within 1 %; with ``"flexible-link"`` only
+    its dynamic vectors (:func:`scaralab.models.flexible_link.quasi_static_model`,
+    :func:`~scaralab.models.flexible_link.condensed_model`).  The same model
+    :func:`linearised_servo_system` gives with that ``model``.
 
     Parameters
     ----------
@@ -540,13 +550,87 @@ def flexible_plant_model(robot: Any, z: float = 0.0) -> Any:
         With ``bending_stiffness`` [N m^2] on the links and quill that bend.
     z : float
         Quill position [m] (free length -z), held during the move.
+    model : {"flexible-link", "flexible-link-full"}
+        Quasi-static vectors left out (their deflection is an output), or every vector kept.
 
     Returns
     -------
     FlexibleArmModel
-        Coordinates (q1_link, q2_link, q1_motor, q2_motor, beam coordinates...).
+        Coordinates (q1_link, q2_link, q1_motor, q2_motor, bend1, ...).
     """
-    return time_model(robot, float(z))[0]
+    if model == "flexible-link-full":
+        return time_model(robot, float(z))[0]
+    arm, split = quasi_static_model(robot, float(z))
+    return condensed_model(arm, split.n_dynamic)
+
+
+def bending_split(robot: Any, z: float = 0.0, model: str = "flexible-link") -> BendingSplit:
+    """How many bending vectors a flexible-link time simulation of ``robot`` integrates and how many are quasi-static.
+
+    Parameters
+    ----------
+    robot : Scara
+        With ``bending_stiffness`` [N m^2] on the links and quill that bend.
+    z : float
+        Quill position [m].
+    model : {"flexible-link", "flexible-link-full"}
+        The plant model (``flexible-link-full``: every vector dynamic).
+
+    Returns
+    -------
+    BendingSplit
+        :func:`scaralab.models.flexible_link.quasi_static_model`'s split (all dynamic for the full model).
+    """
+    if model == "flexible-link-full":
+        arm, _, _ = time_model(robot, float(z))
+        return BendingSplit(arm.n - arm.n_joint, 0)
+    return quasi_static_model(robot, float(z))[1]
+
+
+def servo_tail_matrices(robot: Any, q1: float, q2: float, model: str = "flexible-joint",
+                        z: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """State matrix A and tool-point output matrix C of the servo closed loop linearised at a pose at rest.
+
+    The settling proofs' model (:mod:`scaralab.control.settling`): x' = A x, tool deviation C x [m], x in
+    the order of :func:`linearised_servo_system` (coordinates, rates, servo states).  With quasi-static
+    bending vectors C includes their deflection η_s = −K_ss⁻¹ (M_sy y'' + C_sd η_d'), y'' from A's rows
+    (the velocity terms vanish at rest).
+
+    Parameters
+    ----------
+    robot : Scara
+        The robot simulated.
+    q1, q2 : float
+        Joint angles of the pose [rad].
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
+        The plant model.
+    z : float
+        Quill position [m] of the flexible-link models.
+
+    Returns
+    -------
+    a : ndarray, shape (N, N)
+        Closed-loop state matrix.
+    c : ndarray, shape (2, N)
+        Tool-point deviation (x, y) per state [m per unit].
+    """
+    system = linearised_servo_system(robot, q1, q2, model=model, z=z)
+    a, _ = system.state_space()
+    n = system.n
+    c = np.hstack([system.tip_matrix, np.zeros((2, a.shape[0] - n))])
+    if model == "flexible-link":
+        arm, split = quasi_static_model(robot, float(z))
+        if split.n_quasi_static:
+            nd = split.n_dynamic
+            ys = np.r_[0:2, 4:4 + nd]  # link and dynamic bending coordinates (the rotors do not couple)
+            s = slice(4 + nd, arm.n)
+            m = arm.mass_matrix(float(q2))
+            kss = arm.stiffness_matrix[s, s]
+            acc = a[n + ys, :]
+            rate = a[4:4 + nd, :]  # d(eta_d)/dt rows
+            eta = -np.linalg.solve(kss, m[s][:, ys] @ acc + arm.damping_matrix[s, 4:4 + nd] @ rate)
+            c = c + arm.tip_matrix(float(q1), float(q2))[:, s] @ eta
+    return a, c
 
 
 class ArmPlant:
@@ -562,7 +646,10 @@ class ArmPlant:
     * link side (rigid links) :func:`scaralab.models.rigid_arm.forward_dynamics`: M(q2) q'' + c(q, q') = f;
       (flexible links) the same Lagrangian with x = (q, η) and the reduced model's M(q2) (a function of
       q2 alone): M x'' + q2' M'(q2) x' − ½ e_q2 x'ᵀ M'(q2) x' + K_b x = B_j f, K_b the bending stiffness,
-      B_j the joint columns;
+      B_j the joint columns; with ``model="flexible-link"`` the bending vectors far above the servo band
+      (:func:`scaralab.models.flexible_link.quasi_static_model`) leave the state: x = (q, η_d) and
+      η_s = −K_ss⁻¹ (M_sx x'' + q2' M'_sx x' + C_sd η_d') is evaluated from x'' (:meth:`quasi_static_bending`,
+      in :meth:`tool_deflection`), the leading order of the singular perturbation (docs/models.md);
     * joint springs f = K (θm − q) + D (θm' − q') (or the reducer's catalogue curve), motor side
       B θm'' = τ − f;
     * servo (the cascade): velocity command w_cmd = q_ref' + (kp/kd)(q_ref − θm), clipped at the
@@ -581,7 +668,7 @@ class ArmPlant:
         One robot per batch entry (B >= 1).
     servo : bool
         Keep the servo (False: kp = kd = 0, no integrator, motors free; an ideal current loop).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         Rigid links, or the reduced bending links and quill (:func:`flexible_plant_model`).
     z : float
         Quill position [m] of a flexible-link plant (free length -z), held during the move.
@@ -629,22 +716,40 @@ class ArmPlant:
         self.wc = np.array([w if w is not None else inf for w in cl], dtype=float).reshape(self.n, 2)
         #: conditional integration (the anti-windup rule); False only to show what it prevents (tests)
         self.anti_windup = True
-        # flexible links: the reduced model's link-side mass parts, bending stiffness and tool-point rows
+        # flexible links: the reduced model's link-side mass parts, bending stiffness and tool-point rows; the
+        # quasi-static vectors' rows (mass coupling, stiffness, damping coupling, tool-point rows)
         self.nf = 0
-        if model == "flexible-link":
-            flex = [flexible_plant_model(r, z) for r in robots]
-            sizes = {f.n for f in flex}
+        self.nq = 0
+        self.split = None
+        if model in FLEXIBLE_PLANTS:
+            if model == "flexible-link-full":
+                full = [time_model(r, float(z))[0] for r in robots]
+                splits = [BendingSplit(f.n - 4, 0) for f in full]
+            else:
+                pairs = [quasi_static_model(r, float(z)) for r in robots]
+                full, splits = [p[0] for p in pairs], [p[1] for p in pairs]
+            sizes = {(f.n, s.n_dynamic) for f, s in zip(full, splits)}
             if len(sizes) != 1:
                 raise ConfigError("robots: a flexible-link batch needs one reduced model size for every arm "
-                                  f"(got {sorted(sizes)} coordinates)")
-            keep = np.r_[0:2, 4:flex[0].n]  # links and beams (the rotors are decoupled: their inertia is B)
-            self.flex = flex
-            self.nf = flex[0].n - 4
-            self.m_parts = np.array([f.mass_parts[:, keep][:, :, keep] for f in flex])  # (B, 6, nx, nx)
-            bend = [sum(v for nm, v in f.stiffness_parts.items() if nm.endswith("bending")) for f in flex]
+                                  f"(got {sorted(sizes)} coordinates and dynamic bending vectors)")
+            self.split = splits[0] if len(robots) == 1 else max(splits, key=lambda sp: sp.error)
+            nd = splits[0].n_dynamic
+            n_all = full[0].n
+            keep = np.r_[0:2, 4:4 + nd]  # links and dynamic beams (the rotors are decoupled: their inertia is B)
+            self.flex = [condensed_model(f, nd) for f in full]
+            self.nf = nd
+            self.nq = n_all - 4 - nd
+            self.m_parts = np.array([f.mass_parts[:, keep][:, :, keep] for f in full])  # (B, 6, nx, nx)
+            bend = [sum(v for nm, v in f.stiffness_parts.items() if nm.endswith("bending")) for f in full]
             self.k_bend = np.array([kb[np.ix_(keep, keep)] for kb in bend])  # (B, nx, nx)
-            self.tip_parts = np.array([f.tip_rows[..., 4:] for f in flex])  # (B, 3, 2, nf)
-            self.c_bend = np.array([f.damping_matrix[4:, 4:] for f in flex])  # (B, nf, nf) structural damping
+            self.tip_parts = np.array([f.tip_rows[..., 4:4 + nd] for f in full])  # (B, 3, 2, nf)
+            self.c_bend = np.array([f.damping_matrix[4:4 + nd, 4:4 + nd] for f in full])  # (B, nf, nf)
+            if self.nq:
+                s = np.r_[4 + nd:n_all]
+                self.m_sx = np.array([f.mass_parts[:, s][:, :, keep] for f in full])  # (B, 6, nq, nx)
+                self.k_ss_inv = np.array([np.linalg.inv(kb[np.ix_(s, s)]) for kb in bend])  # (B, nq, nq)
+                self.c_sd = np.array([f.damping_matrix[np.ix_(s, np.r_[4:4 + nd])] for f in full])  # (B, nq, nf)
+                self.tip_qs = np.array([f.tip_rows[..., s] for f in full])  # (B, 3, 2, nq)
         self.i_eta = 8
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
@@ -693,6 +798,40 @@ class ArmPlant:
             return u
         return np.where(np.isfinite(self.wc), st[..., self.i_tau:self.i_tau + 2], u)
 
+    def quasi_static_bending(self, st: np.ndarray) -> np.ndarray:
+        """The quasi-static bending coordinates η_s = −K_ss⁻¹ (M_sx(q2) x'' + q2' M'_sx(q2) x' + C_sd η_d') [m].
+
+        x = (q, η_d) and x'' from the same derivative (:meth:`link_dynamics` under the joint torques of the
+        state, which do not depend on the motor torques); the leading order of the singular perturbation,
+        relative error O((f_motion / f_bending)²) (docs/models.md).
+
+        Parameters
+        ----------
+        st : ndarray, shape (..., B, n_state)
+            States (the batch on the last axis but one).
+
+        Returns
+        -------
+        ndarray [m], shape (..., B, nq)
+            The quasi-static vectors' coordinates (nq = 0: an empty last axis).
+        """
+        if not self.nq:
+            return np.zeros(st.shape[:-1] + (0,))
+        nf = self.nf
+        acc = self.link_dynamics(st, self.spring(st))  # (..., B, 2 + nf)
+        v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
+        q2 = st[..., 1]
+        c, s = np.cos(q2), np.sin(q2)
+        one, zero = np.ones_like(q2), np.zeros_like(q2)
+        w = np.stack([one, c, s, c * c, s * s, s * c], axis=-1)
+        dw = np.stack([zero, -s, c, -2.0 * s * c, 2.0 * s * c, c * c - s * s], axis=-1)
+        m = np.einsum("...k,...kij->...ij", w, self.m_sx)
+        dm = np.einsum("...k,...kij->...ij", dw, self.m_sx)
+        rhs = np.einsum("...ij,...j->...i", m, acc) + st[..., 5:6] * np.einsum("...ij,...j->...i", dm, v)
+        if nf:
+            rhs = rhs + np.einsum("...ij,...j->...i", self.c_sd, v[..., 2:])
+        return -np.einsum("...ij,...j->...i", self.k_ss_inv, rhs)
+
     def tool_deflection(self, st: np.ndarray) -> np.ndarray:
         """Tool-point displacement (x, y) by the bending of links and quill [m], shape (..., 2) (zeros if rigid).
 
@@ -704,15 +843,23 @@ class ArmPlant:
         Returns
         -------
         ndarray [m], shape (..., B, 2)
-            Base-frame deflection, linear in the bending coordinates (the reduced model's tip rows).
+            Base-frame deflection, linear in the bending coordinates (the reduced model's tip rows): the
+            dynamic ones of the state and the quasi-static ones (:meth:`quasi_static_bending`, from the
+            derivative at the same states, vectorised over every leading axis).
         """
-        if not self.nf:
+        if not (self.nf or self.nq):
             return np.zeros(st.shape[:-1] + (2,))
         q1, q2 = st[..., 0], st[..., 1]
-        eta = st[..., self.i_eta:self.i_eta + self.nf]
         c, s = np.cos(q2)[..., None, None], np.sin(q2)[..., None, None]
-        rows = self.tip_parts[:, 0] + c * self.tip_parts[:, 1] + s * self.tip_parts[:, 2]  # (..., B, 2, nf)
-        local = np.einsum("...ij,...j->...i", rows, eta)  # along, across link 2
+        local = np.zeros(st.shape[:-1] + (2,))
+        if self.nf:
+            eta = st[..., self.i_eta:self.i_eta + self.nf]
+            rows = self.tip_parts[:, 0] + c * self.tip_parts[:, 1] + s * self.tip_parts[:, 2]  # (..., B, 2, nf)
+            local = local + np.einsum("...ij,...j->...i", rows, eta)  # along, across link 2
+        if self.nq:
+            eta_s = self.quasi_static_bending(st)
+            rows = self.tip_qs[:, 0] + c * self.tip_qs[:, 1] + s * self.tip_qs[:, 2]  # (..., B, 2, nq)
+            local = local + np.einsum("...ij,...j->...i", rows, eta_s)
         th = q1 + q2
         ct, sn = np.cos(th), np.sin(th)
         return np.stack([ct * local[..., 0] - sn * local[..., 1], sn * local[..., 0] + ct * local[..., 1]], axis=-1)
@@ -1009,7 +1156,7 @@ def fastest_pole(robot: Any, q1: float, q2: float, servo: bool = True, model: st
         Joint angles of the pose [rad].
     servo : bool
         With the servo (False: motors free, the plant of the sampled-data loop).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model (:data:`PLANT_MODELS`).
     z : float
         Quill position [m] of the flexible-link model.
@@ -1055,7 +1202,7 @@ def integration_method(robot: Any, reference: "JointReference", t_end: float, *,
         Final simulated time [s].
     servo : bool
         With the servo (False: motors free).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model.
     z : float
         Quill position [m] of the flexible-link model.
@@ -1066,7 +1213,7 @@ def integration_method(robot: Any, reference: "JointReference", t_end: float, *,
         ``"RK45"`` or ``"Radau"``.
     """
     steps = _explicit_cost(robot, reference, t_end, servo, model, z)[0]
-    return STIFF_METHOD if (model == "flexible-link" and not steps <= MAX_INTEGRATOR_STEPS) else "RK45"
+    return STIFF_METHOD if (model in FLEXIBLE_PLANTS and not steps <= MAX_INTEGRATOR_STEPS) else "RK45"
 
 
 def check_integration_cost(robot: Any, reference: "JointReference", t_end: float, *,
@@ -1093,7 +1240,7 @@ def check_integration_cost(robot: Any, reference: "JointReference", t_end: float
         Step budget (default :data:`MAX_INTEGRATOR_STEPS`).
     servo : bool
         With the servo (False: motors free).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model.
     z : float
         Quill position [m] of the flexible-link model.
@@ -1109,10 +1256,10 @@ def check_integration_cost(robot: Any, reference: "JointReference", t_end: float
         Naming the drive and joint parameters that set the fastest pole.
     """
     steps, lam, span, implicit = _explicit_cost(robot, reference, t_end, servo, model, z)
-    if not steps <= max_steps and model == "flexible-link" and implicit <= max_steps:
+    if not steps <= max_steps and model in FLEXIBLE_PLANTS and implicit <= max_steps:
         return int(math.ceil(implicit))
     if not steps <= max_steps:
-        what = "drives.kp, drives.kd, joints" + (", bending_stiffness" if model == "flexible-link" else "")
+        what = "drives.kp, drives.kd, joints" + (", bending_stiffness" if model in FLEXIBLE_PLANTS else "")
         raise ConfigError(
             f"{what}: the servo-driven arm's fastest closed-loop pole is {lam:.3g} rad/s, "
             f"which needs about {steps:.3g} integrator steps for {span:g} s of simulation (limit {max_steps}); "
@@ -1233,7 +1380,7 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
         solve_ivp tolerances (atol on angles [rad], rates [rad/s], energies [J]).
     method : str, optional
         solve_ivp method; default :func:`integration_method` ("RK45", or "Radau" for stiff bending links).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         Rigid links, or the reduced bending links and quill (:class:`ArmPlant`).
     z : float
         Quill position [m] of the flexible-link model (free length -z).
@@ -1304,7 +1451,7 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
     method : str, optional
         solve_ivp method; default "RK45", or :data:`STIFF_METHOD` when a run needs it
         (:func:`integration_method`).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model of every run (:class:`ArmPlant`).
     z : float
         Quill position [m] of the flexible-link model.

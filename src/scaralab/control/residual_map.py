@@ -50,7 +50,8 @@ from scaralab.control import settling as _settle
 from scaralab.control.batch import (batch_resolutions, BatchRun, DEFAULT_BATCH_STEP_S, MAX_STEP_POLE, record_length,
                                     residual_amplitudes, simulate_moves)
 from scaralab.control.moves import joint_reference, point_to_point_reference, shape_reference, standard_cycle_reference
-from scaralab.control.plant import check_plant_model, fastest_pole, linearised_servo_system
+from scaralab.control.plant import (FLEXIBLE_PLANTS, bending_split, check_plant_model, fastest_pole,
+                                    servo_tail_matrices)
 from scaralab.control.policy import DEFAULT_CYCLE_DURATION_S
 from scaralab.control.scheduling import _check_kind, _elbow_history, mode_table, scheduled_reference
 from scaralab.control.shapers import convolve, Shaper, si
@@ -224,6 +225,10 @@ class ResidualMap:
     window_s, band_mm, duration_s : float
         Residual window [s], settling band [mm], move duration [s].
     model : str
+        The plant simulated, in words (with the bending vectors dynamic and quasi-static).
+    bending : BendingSplit or None
+        The flexible-link plant's dynamic and quasi-static bending vectors
+        (:func:`scaralab.control.plant.bending_split`; None for the flexible-joint model).
     """
 
     end_xy: np.ndarray
@@ -241,6 +246,7 @@ class ResidualMap:
     band_mm: float
     duration_s: float
     model: str
+    bending: Any = None
 
     def summary(self) -> list[dict]:
         """Per method: worst residual and its point, median, best, spread (worst − best) [mm], worst settling [s]."""
@@ -292,7 +298,8 @@ class ResidualMap:
 
     def to_dict(self) -> dict:
         """JSON-ready map: the per-method summary and the per-move table (unit-suffixed keys)."""
-        return {"model": self.model, "shaper_type": self.kind, "move_length_m": MOVE_LENGTH_M,
+        return {"model": self.model, "bending": None if self.bending is None else self.bending.to_dict(),
+                "shaper_type": self.kind, "move_length_m": MOVE_LENGTH_M,
                 "duration_s": self.duration_s, "window_s": self.window_s, "band_mm": self.band_mm,
                 "resolution_mm": self.resolution_mm, "methods": list(self.methods), "summary": self.summary(),
                 "moves": [{"end_m": self.end_xy[p].tolist(), "start_m": self.start_xy[p].tolist(),
@@ -376,7 +383,7 @@ def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: floa
         Subset of :data:`METHODS`.
     on_progress : callable, optional
         Called with a short text before each stage.
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant simulated (:class:`~scaralab.control.plant.ArmPlant`); the methods' shapers always
         follow the flexible-joint mode table (the controller's model), so a flexible-link plant shows
         what the bending links and quill leave of their suppression.
@@ -407,7 +414,7 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
     moves : list of MapMove
     kind, duration, window, band_mm, step, methods, on_progress
         As :func:`residual_map` (``duration`` [s] is recorded only).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant simulated.
     z : float
         Quill position [m] of the flexible-link model.
@@ -463,20 +470,21 @@ MAX_STEP_DIVISION = 20
 
 
 def _map_step(robots: list, step: float | None, model: str, z: float) -> float:
-    """RK4 step of a map's batch [s]: ``step``, or 1 ms — divided for a flexible-link plant until
-    h |λ| <= 0.8 x :data:`~scaralab.control.batch.MAX_STEP_POLE` at three elbow angles of every arm
-    (the bending modes)."""
+    """RK4 step of a map's batch [s]: ``step``, or 1 ms — divided for a flexible-link plant with dynamic
+    bending vectors until h |λ| <= 0.8 x :data:`~scaralab.control.batch.MAX_STEP_POLE` at three elbow angles
+    of every arm (the dynamic states' fastest pole: quasi-static vectors do not count)."""
     if step is not None:
         return float(step)
-    if model != "flexible-link":
-        return DEFAULT_BATCH_STEP_S
+    if model not in FLEXIBLE_PLANTS or all(bending_split(r, z, model).n_dynamic == 0 for r in robots):
+        return DEFAULT_BATCH_STEP_S  # (no dynamic bending vector: the flexible-joint arm's states and step)
     lam = max(fastest_pole(r, 0.0, v, model=model, z=z) for r in robots for v in (0.3, 0.5 * math.pi, 2.8))
     divide = max(1, math.ceil(lam * DEFAULT_BATCH_STEP_S / (0.8 * MAX_STEP_POLE)))
     if divide > MAX_STEP_DIVISION:
         raise ConfigError(f"bending_stiffness: the links' bending modes (fastest pole {lam:.3g} rad/s) would need "
                           f"an RK4 step of {1e6 * DEFAULT_BATCH_STEP_S / divide:.3g} us for every move of the map "
-                          f"(more than {MAX_STEP_DIVISION} steps per ms): map the flexible-joint model and check "
-                          "single moves with `move --model flexible-link`")
+                          f"(more than {MAX_STEP_DIVISION} steps per ms): map --model flexible-link (the bending "
+                          "vectors far above the servo band quasi-static) or the flexible-joint model, and check "
+                          "single moves with `move --model flexible-link-full`")
     return DEFAULT_BATCH_STEP_S / divide
 
 
@@ -496,7 +504,7 @@ def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duratio
         As :func:`residual_map` ([s], [s], [mm], [s], -).
     methods : tuple of str, or list of tuple of str
         Methods, one tuple for all arms or one per arm.
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant simulated (one for all arms).
     z : float
         Quill position [m] of the flexible-link model.
@@ -546,13 +554,13 @@ def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duratio
     say("resolution")
     resolutions = batch_resolutions(list(robots), [g[0] for g in groups], t_ends, runs, model=model, z=z)
     return [_map_of(robot, mvs, meths, k, g, r, res_m, window, band_mm, duration, h, _settle, forward,
-                    residual_amplitudes, linearised_servo_system, model, z)
+                    residual_amplitudes, servo_tail_matrices, model, z)
             for robot, mvs, meths, k, g, r, res_m in zip(robots, moves, method_sets, kinds, groups, runs, resolutions)]
 
 
 def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, run: Any, res_m: float, window: float,
             band_mm: float, duration: float, h: float, _settle: Any, forward: Any, residual_amplitudes: Any,
-            linearised_servo_system: Any, model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
+            servo_tail_matrices: Any, model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
     """The map of one arm from its own record (:func:`evaluate_moves_many`)."""
     jrefs, ends, delays, meta = group
     targets = np.array([mv.ref.target for mv in moves for _ in methods])
@@ -569,9 +577,7 @@ def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, ru
         q_end = jr.q[-1]
         key = round(float(abs(q_end[1])), 6)
         if key not in tail:
-            system = linearised_servo_system(robot, 0.0, float(q_end[1]), model=model, z=z)
-            a, _ = system.state_space()
-            tail[key] = (a, np.hstack([system.tip_matrix, np.zeros((2, a.shape[0] - system.n))]))
+            tail[key] = servo_tail_matrices(robot, 0.0, float(q_end[1]), model=model, z=z)
         a, c = tail[key]
         st = run.state[-1, b]
         nf = run.n_bending
@@ -594,11 +600,12 @@ def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, ru
         residual_mm=1e3 * resid.reshape(npnt, nm).T, settling_s=settle.reshape(npnt, nm).T,
         delay_s=np.array(delays).reshape(npnt, nm).T, resolution_mm=1e3 * res_m, kind=kind, window_s=float(window),
         band_mm=float(band_mm), duration_s=float(duration),
-        model=(f"nonlinear {model}" + (" (reduced bending links and quill; shapers on the flexible-joint "
-                                       "modes)" if model == "flexible-link" else "")
+        model=(f"nonlinear {model}" + (f" (reduced bending links and quill, {bending_split(robot, z, model).text()}; "
+                                       "shapers on the flexible-joint modes)" if model in FLEXIBLE_PLANTS else "")
                + ", PD servo" + (" with PI velocity loop" if robot.drives.velocity_integral_time is not None else "")
                + (" and current loop" if robot.drives.current_loop_bandwidth is not None else "")
-               + f" + rigid feedforward, batched RK4 (h = {1e3 * h:g} ms)"))
+               + f" + rigid feedforward, batched RK4 (h = {1e3 * h:g} ms)"),
+        bending=bending_split(robot, z, model) if model in FLEXIBLE_PLANTS else None)
 
 
 def long_moves(robot: Any, duration: float = 1.0, branch: str = "elbow-down") -> list[MapMove]:
@@ -662,7 +669,7 @@ def schedule_comparison(robot: Any, *, kind: str = "zvd", duration: float = 1.0,
     branch : str
     on_progress : callable, optional
 
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant simulated (:func:`residual_map`).
     z : float
         Quill position [m] of the flexible-link model.

@@ -1000,7 +1000,7 @@ def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: 
         Number of modes shaped, >= 1.
     frequency_scale : float
         Factor on the design frequencies [-].
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model the modes come from (:data:`scaralab.control.plant.PLANT_MODELS`).
     z : float
         Quill position [m] of the flexible-link model.

@@ -116,6 +116,7 @@ from scaralab.models.linear_system import LinearSystem
 from scaralab.outputs import csv_text, frozen_arrays
 from scaralab.models import flexible_joint as fj
 from scaralab.models.flexible_joint import pose_angles
+from scaralab.models.registry import ModelOptions
 from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
 
 __all__ = [
@@ -146,6 +147,12 @@ __all__ = [
     "BENDING_DAMPING_RATIO",
     "project_bending",
     "time_model",
+    "QUASI_STATIC_RATIO",
+    "LIGHT_DAMPING_RATIO",
+    "QUASI_STATIC_TOL",
+    "BendingSplit",
+    "quasi_static_model",
+    "condensed_model",
 ]
 
 FLEXIBLE_LINK_MODELS = ("flexible-link", "flexible-link-4dof")
@@ -1522,3 +1529,244 @@ def time_model(robot: Any, z: float = 0.0) -> tuple[FlexibleArmModel, int, float
             c[nj:, nj:] += np.diag(2.0 * BENDING_DAMPING_RATIO * np.sqrt(kb * mb))
             return replace(red, damping_matrix=c), r, float(err)
     raise AssertionError("unreachable")
+
+
+# -- the quasi-static (residual-flexibility) treatment of stiff bending vectors ------------------------
+
+#: a bending vector is quasi-static when its joints-free frequency is above this many times the highest
+#: frequency of the link-side motion: its deflection then follows the accelerations with a relative error
+#: of about (1/ratio)^2 = 1 % (the response of a 2 %-damped oscillator at a tenth of its frequency)
+QUASI_STATIC_RATIO = 10.0
+#: closed-loop modes damped below this ratio (1/sqrt 2: the ones with a resonance peak) set the highest
+#: frequency of the link-side motion
+LIGHT_DAMPING_RATIO = 1.0 / math.sqrt(2.0)
+#: a quasi-static error estimate above this is flagged in the results
+QUASI_STATIC_TOL = 0.05
+_SPLIT_POSES = 7  # elbow angles over the limits where the servo band and the bending frequencies are taken
+
+
+@dataclass(frozen=True)
+class BendingSplit:
+    """Which bending vectors of the time model are integrated (dynamic) and which are quasi-static.
+
+    Attributes
+    ----------
+    n_dynamic, n_quasi_static : int
+        Bending vectors in the state, and evaluated from the accelerations.
+    ratio : float
+        The cut: quasi-static above ``ratio`` x ``motion_hz`` (:data:`QUASI_STATIC_RATIO`).
+    vector_hz : tuple of float
+        Joints-free frequency of each bending vector, the lowest over the poses [Hz] (dynamic ones first).
+    servo_hz : float
+        Highest natural frequency of the lightly damped closed-loop modes of the servo-driven
+        flexible-joint arm over the poses [Hz].
+    motion_hz : float
+        The link-side motion's highest frequency: ``servo_hz`` or the highest dynamic bending vector's [Hz].
+    deflection_error : float
+        Relative error of the quasi-static deflection at ``motion_hz`` (the lowest quasi-static frequency).
+    mode_shift : float
+        Largest relative change of the dynamic model's undamped frequencies against the model with every
+        vector dynamic, over the poses (what leaving the quasi-static vectors out of the motion costs).
+    tolerance : float
+        :data:`QUASI_STATIC_TOL`.
+    """
+
+    n_dynamic: int
+    n_quasi_static: int
+    ratio: float = QUASI_STATIC_RATIO
+    vector_hz: tuple = ()
+    servo_hz: float = 0.0
+    motion_hz: float = 0.0
+    deflection_error: float = 0.0
+    mode_shift: float = 0.0
+    tolerance: float = QUASI_STATIC_TOL
+
+    @property
+    def error(self) -> float:
+        """The quasi-static error estimate: the larger of ``deflection_error`` and ``mode_shift``."""
+        return max(self.deflection_error, self.mode_shift)
+
+    @property
+    def valid(self) -> bool:
+        """True when the error estimate is within the tolerance (always with no quasi-static vector)."""
+        return self.n_quasi_static == 0 or self.error <= self.tolerance
+
+    def text(self) -> str:
+        """One line: the vectors dynamic and quasi-static, the cut and the error estimate (flagged if over)."""
+        n = self.n_dynamic + self.n_quasi_static
+        out = f"{n} bending vectors: {self.n_dynamic} dynamic, {self.n_quasi_static} quasi-static"
+        if self.n_quasi_static:
+            out += (f" (joints-free >= {min(self.vector_hz[self.n_dynamic:]):.4g} Hz, above {self.ratio:g} x "
+                    f"{self.motion_hz:.4g} Hz; error estimate {100 * self.error:.2g} %")
+            out += ")" if self.valid else f", OVER the {100 * self.tolerance:g} % tolerance)"
+        return out
+
+    def to_dict(self) -> dict:
+        """JSON-ready (unit-suffixed keys)."""
+        return {"bending_vectors_dynamic": self.n_dynamic, "bending_vectors_quasi_static": self.n_quasi_static,
+                "quasi_static_ratio": self.ratio, "bending_vector_frequencies_hz": list(self.vector_hz),
+                "servo_band_hz": self.servo_hz, "motion_band_hz": self.motion_hz,
+                "quasi_static_deflection_error": self.deflection_error,
+                "quasi_static_mode_shift": self.mode_shift, "quasi_static_tolerance": self.tolerance,
+                "quasi_static_valid": self.valid}
+
+
+def _transform_bending(arm: FlexibleArmModel, phi: np.ndarray) -> FlexibleArmModel:
+    """The model in the bending basis b = Φ p (joints kept), damping and servo states transformed."""
+    from scipy.linalg import block_diag  # local: heavy (scipy.linalg)
+
+    nj = arm.n_joint
+    t = block_diag(np.eye(nj), phi)
+
+    def tt(a: np.ndarray) -> np.ndarray:
+        return t.T @ a @ t
+
+    drawing = {nm: {"x": d["x"], "axial": d["axial"] @ t, "transverse": d["transverse"] @ t}
+               for nm, d in arm.drawing.items()}
+    names = tuple(arm.dof_names[:nj]) + tuple(f"bend{j + 1}" for j in range(phi.shape[1]))
+    return replace(arm, dof_names=names, dof_units=tuple(arm.dof_units[:nj]) + ("m",) * phi.shape[1],
+                   mass_parts=np.stack([tt(a) for a in arm.mass_parts]), stiffness_matrix=tt(arm.stiffness_matrix),
+                   damping_matrix=tt(arm.damping_matrix),
+                   stiffness_parts={k: tt(v) for k, v in arm.stiffness_parts.items()},
+                   tip_rows=arm.tip_rows @ t, joint_torque_matrix=t.T @ arm.joint_torque_matrix, drawing=drawing,
+                   _cb_basis={}, servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t))
+
+
+def _free_mass(m: np.ndarray, nj: int) -> np.ndarray:
+    """The bending block's mass with the joint coordinates free (Schur complement), shape (..., nb, nb)."""
+    mjj, mjb, mbb = m[..., :nj, :nj], m[..., :nj, nj:], m[..., nj:, nj:]
+    return mbb - np.swapaxes(mjb, -1, -2) @ np.linalg.solve(mjj, mjb)
+
+
+def condensed_model(arm: FlexibleArmModel, n_dynamic: int) -> FlexibleArmModel:
+    """The model of the motion: the joint coordinates and the first ``n_dynamic`` bending vectors.
+
+    The quasi-static vectors leave the coordinates (their deflection is an output, evaluated from the
+    accelerations; to leading order they do not act back on the motion).
+
+    Parameters
+    ----------
+    arm : FlexibleArmModel
+        From :func:`quasi_static_model` (dynamic vectors first).
+    n_dynamic : int
+        Bending vectors kept.
+
+    Returns
+    -------
+    FlexibleArmModel
+        Coordinates (joint ones, bend1 .. bend<n_dynamic>).
+    """
+    keep = arm.n_joint + int(n_dynamic)
+    if keep == arm.n:
+        return arm
+    t = np.eye(arm.n)[:, :keep]
+    sl = slice(0, keep)
+    drawing = {nm: {"x": d["x"], "axial": d["axial"][..., sl], "transverse": d["transverse"][..., sl]}
+               for nm, d in arm.drawing.items()}
+    return replace(arm, dof_names=arm.dof_names[:keep], dof_units=arm.dof_units[:keep],
+                   mass_parts=arm.mass_parts[:, sl, sl], stiffness_matrix=arm.stiffness_matrix[sl, sl],
+                   damping_matrix=arm.damping_matrix[sl, sl],
+                   stiffness_parts={k: v[sl, sl] for k, v in arm.stiffness_parts.items()},
+                   tip_rows=arm.tip_rows[..., sl], joint_torque_matrix=arm.joint_torque_matrix[sl], drawing=drawing,
+                   _cb_basis={}, servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t))
+
+
+def _servo_band_hz(robot: Any, q2: np.ndarray) -> float:
+    """Highest natural frequency of the lightly damped closed-loop modes of the flexible-joint servo arm [Hz]."""
+    top = 0.0
+    for q in q2:
+        a, _ = fj.flexible_joint_4dof_system(robot, ModelOptions(q1=0.0, q2=float(q))).state_space()
+        lam = np.linalg.eigvals(a)
+        wn = np.abs(lam)
+        light = (lam.imag > 0) & (-lam.real < LIGHT_DAMPING_RATIO * wn)
+        if light.any():
+            top = max(top, float(wn[light].max()))
+    return top / (2.0 * math.pi)
+
+
+@functools.lru_cache(maxsize=16)
+def quasi_static_model(robot: Any, z: float = 0.0,
+                       ratio: float = QUASI_STATIC_RATIO) -> tuple[FlexibleArmModel, BendingSplit]:
+    """The time model with its bending vectors split into dynamic and quasi-static ones.
+
+    Each bending vector's frequency is taken with the joints *free* (the bending block's mass with the
+    joint coordinates condensed out, the Schur complement M_bb - M_bj M_jj^-1 M_jb; the joint springs and
+    the rotors left out): the joint springs are far softer than the beams, so at bending frequencies the
+    hubs swing freely and the arm's bending modes sit there (scara-600 with EI 1e5 / 5e4 N m^2: 1646 and
+    2239 Hz joints free, 1661 and 2306 Hz in the full model, but 101 and 260 Hz with the joints held).
+    The link-side motion's highest frequency is the highest natural frequency of the servo-driven
+    flexible-joint arm's lightly damped closed-loop modes (damping ratio below
+    :data:`LIGHT_DAMPING_RATIO`) over :data:`_SPLIT_POSES` elbow angles within the limits, raised by each
+    dynamic vector.  Walking up the vectors (lowest joints-free frequency over the poses first), one
+    above ``ratio`` times that frequency and all above it are quasi-static.  If some but not all are,
+    the bending basis is first made the joints-free modes at q2 = 90 deg (each with a unit largest tool
+    deflection), so the split is one of modes; otherwise the time model's vectors are kept as they are.
+
+    Error estimates (docs/models.md): the quasi-static deflection of a 2 %-damped vector of frequency f
+    driven at f_m has the relative error r sqrt(r^2 + 4 zeta^2) / |1 - r^2 + 2 i zeta r|, r = f_m / f,
+    O(r^2); leaving the vectors out of the motion shifts the undamped frequencies of the model by
+    ``mode_shift`` (computed over the poses).
+
+    Parameters
+    ----------
+    robot : Scara
+        With ``bending_stiffness`` [N m^2] on the links and quill that bend.
+    z : float
+        Quill position [m] (free length -z).
+    ratio : float
+        The cut (default :data:`QUASI_STATIC_RATIO`).
+
+    Returns
+    -------
+    arm : FlexibleArmModel
+        All bending vectors, the dynamic ones first (:func:`time_model`'s own model when none, or all,
+        are quasi-static).
+    split : BendingSplit
+        The counts, frequencies and error estimates.
+    """
+    from scipy.linalg import eigh  # local: heavy (scipy.linalg)
+
+    arm, _, _ = time_model(robot, float(z))
+    nj = arm.n_joint
+    nb = arm.n - nj
+    if nb == 0:
+        return arm, BendingSplit(0, 0, float(ratio))
+    lo, hi = robot.limits.q2
+    q2 = np.linspace(lo, hi, _SPLIT_POSES)
+    servo = _servo_band_hz(robot, q2)
+    kbb = arm.stiffness_matrix[nj:, nj:]
+    mf = _free_mass(arm.mass_matrix(q2), nj)  # (P, nb, nb)
+    _, phi = eigh(kbb, _free_mass(arm.mass_matrix(0.5 * math.pi), nj))
+    kd = np.einsum("ij,ik,kj->j", phi, kbb, phi)
+    md = np.einsum("ij,pik,kj->pj", phi, mf, phi)
+    f_lo = np.sqrt(kd / md.max(axis=0)) / (2.0 * math.pi)
+    f_hi = np.sqrt(kd / md.min(axis=0)) / (2.0 * math.pi)
+    order = np.argsort(f_lo)
+    motion, nd = servo, 0
+    for j in order:
+        if f_lo[j] > ratio * motion:
+            break
+        nd += 1
+        motion = max(motion, float(f_hi[j]))
+    nq = nb - nd
+    if 0 < nd < nb:
+        phi = phi[:, order]
+        tip = np.abs(_Rows(arm.tip_rows[..., nj:]).at(0.5 * math.pi) @ phi).max(axis=0)
+        phi = phi / np.where(tip > 1e-12 * np.abs(phi).max(axis=0), tip, np.abs(phi).max(axis=0))
+        arm = _transform_bending(arm, phi)
+        vec_hz = tuple(float(v) for v in f_lo[order])
+    else:
+        vec_hz = tuple(float(v) for v in np.sort(f_lo))
+    if nq == 0:
+        return arm, BendingSplit(nd, 0, float(ratio), vec_hz, servo, motion)
+    # the quasi-static block's lowest joints-free frequency over the poses, and the deflection error there
+    ks = arm.stiffness_matrix[nj + nd:, nj + nd:]
+    ms = _free_mass(arm.mass_matrix(q2), nj)[:, nd:, nd:]
+    f_qs = min(math.sqrt(eigh(ks, m, eigvals_only=True)[0]) for m in ms) / (2.0 * math.pi)
+    r, zeta = motion / f_qs, BENDING_DAMPING_RATIO
+    defl = r * math.sqrt(r * r + 4 * zeta * zeta) / abs(complex(1.0 - r * r, 2.0 * zeta * r))
+    keep = nj + nd
+    full = _frequencies_hz(arm, q2)[:, :keep]
+    dyn = _frequencies_hz(condensed_model(arm, nd), q2)[:, :keep]
+    shift = float(np.abs(dyn / full - 1.0).max())
+    return arm, BendingSplit(nd, nq, float(ratio), vec_hz, servo, motion, float(defl), shift)
