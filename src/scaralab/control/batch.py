@@ -63,9 +63,10 @@ class BatchRun:
     tau : ndarray, shape (n, B, 2), or None
         Servo torques [N m, link side] at the output samples (``simulate_moves(..., torques=True)``).
     tool_deflection : ndarray, shape (n, B, 2), optional
-        Tool-point displacement by the bending of links and quill [m] (None: rigid links).
+        Tool-point displacement by the bending of links and quill [m], dynamic and quasi-static bending
+        vectors (None: rigid links).
     n_bending : int
-        Bending coordinates per move (0: rigid links).
+        Dynamic bending coordinates per move in the state (0: rigid links, or every vector quasi-static).
     """
 
     t: np.ndarray

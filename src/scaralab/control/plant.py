@@ -406,10 +406,11 @@ class ServoSimulation:
         The rest of the plant state (:class:`ArmPlant`): bending coordinates and rates, integrators
         [rad], current-loop torques [N m] (zero columns for a PD servo on rigid links).
     tool_deflection : ndarray, shape (n, 2)
-        Tool-point displacement by the bending of links and quill [m], included in ``x``, ``y``.
+        Tool-point displacement by the bending of links and quill [m], included in ``x``, ``y`` (the
+        dynamic and the quasi-static bending vectors, :meth:`ArmPlant.tool_deflection`).
     n_bending : int
-        Bending coordinates nf of a flexible-link plant (the first nf columns of ``extra``, then
-        their rates).
+        Dynamic bending coordinates nf of a flexible-link plant (the first nf columns of ``extra``, then
+        their rates; the quasi-static ones are not states).
     """
 
     t: np.ndarray
