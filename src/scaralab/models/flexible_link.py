@@ -1556,7 +1556,8 @@ class BendingSplit:
     ratio : float
         The cut: quasi-static above ``ratio`` x ``motion_hz`` (:data:`QUASI_STATIC_RATIO`).
     vector_hz : tuple of float
-        Joints-free frequency of each bending vector, the lowest over the poses [Hz] (dynamic ones first).
+        Joints-free frequencies of the bending modes, each the lowest over the poses [Hz], ascending (the
+        dynamic ones first; the plant's vectors themselves when the split is partial).
     servo_hz : float
         Highest natural frequency of the lightly damped closed-loop modes of the servo-driven
         flexible-joint arm over the poses [Hz].
