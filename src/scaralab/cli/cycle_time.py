@@ -54,8 +54,8 @@ def register(app: typer.Typer) -> None:
         search scales acceleration and jerk (a grid, then golden section) and simulates each candidate
         on the nonlinear servo-driven arm with torque saturation and speed limiting.  A leg ends when
         the quill is down and the tool is proved settled.  --model flexible-link: the search runs on the
-        bending arm with its stiff bending vectors quasi-static, and the cycle found is checked once on
-        flexible-link-full (every vector dynamic; reported as full_check).  Needs motor data ([drives.motor]), or no
+        bending arm with its stiff bending vectors quasi-static, and the cycle found (of the best method, with several) is
+        checked once on flexible-link-full (every vector dynamic; reported as full_check).  Needs motor data ([drives.motor]), or no
         [drives] at all (then drives are sized from the arm and announced).
 
         Example: scaralab cycle-time --config robot.toml --json

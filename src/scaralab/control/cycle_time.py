@@ -38,6 +38,7 @@ estimate, announced in every result).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -634,15 +635,31 @@ def compare_cycle_times(robot: Any, methods: tuple = SHAPER_METHODS, on_done: Ca
     on_done : callable, optional
         Called with each method's name when it finishes (a progress bar).
     **kwargs
-        Passed to :func:`cycle_time`.
+        Passed to :func:`cycle_time`; with several methods and ``full_check`` (default True) only the best
+        method's cycle is checked on ``flexible-link-full`` (its ``full_check``; the others' are None).
 
     Returns
     -------
     CycleTimeComparison
     """
+    check = bool(kwargs.pop("full_check", True))
+    several = len(methods) > 1
     results = []
     for m in methods:
-        results.append(cycle_time(robot, shaper=m, **kwargs))
+        results.append(cycle_time(robot, shaper=m, full_check=check and not several, **kwargs))
         if on_done is not None:
             on_done(m)
-    return CycleTimeComparison(tuple(results), robot.name)
+    comp = CycleTimeComparison(tuple(results), robot.name)
+    best = comp.best()
+    if check and several and best is not None and best.bending is not None and best.bending.n_quasi_static:
+        # the full-model check (tens of seconds for stiff links) of the best method's cycle only: the same
+        # cycle (its acceleration override, shaper and options) evaluated once more with the check
+        opts = {k: v for k, v in kwargs.items() if k not in ("grid", "refine_steps")}
+        redo = cycle_time(robot, shaper=best.method, grid=[best.acceleration_scale], refine_steps=0, full_check=True,
+                          **opts)
+        done = dataclasses.replace(best, full_check=redo.full_check,
+                                   search=best.search + f"; the cycle found checked on flexible-link-full (every "
+                                   f"bending vector dynamic, {redo.full_check['integration']}): "
+                                   f"{_check_text(redo.full_check)} (the best method's only)")
+        comp = CycleTimeComparison(tuple(done if r is best else r for r in results), robot.name)
+    return comp
