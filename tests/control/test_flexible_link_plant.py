@@ -251,10 +251,15 @@ def test_stiff_bending_links_are_integrated_implicitly_and_agree_with_an_indepen
 
 
 def test_cycle_time_of_stiff_links_searches_on_the_quasi_static_plant_and_checks_on_the_full_one():
+    from scaralab.control.cycle_time import compare_cycle_times
+
     robot = _stiff_600()
     kw = dict(grid=(0.5, 1.0), refine_steps=0)
-    flex = cycle_time(robot, model="flexible-link", **kw)
-    joint = cycle_time(robot, model="flexible-joint", **kw)
+    comp = compare_cycle_times(robot, ("none", "zv"), model="flexible-link", **kw)
+    flex = comp.best()
+    other = next(r for r in comp.results if r is not flex)
+    assert other.full_check is None and other.bending.n_quasi_static == 4  # the best method's cycle checked only
+    joint = cycle_time(robot, model="flexible-joint", shaper=flex.method, **kw)
     # the search ran on the flexible-link plant itself (no interim flexible-joint search), announced
     assert "searched on the flexible-joint plant" not in flex.search
     assert "4 bending vectors: 0 dynamic, 4 quasi-static" in flex.search
