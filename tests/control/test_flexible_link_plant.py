@@ -386,3 +386,37 @@ def test_quasi_static_plant_linearises_to_the_condensed_model_and_its_tail_outpu
     defl = plant.tool_deflection((st0 + dx)[None])[0]
     np.testing.assert_allclose(c @ dx, defl, rtol=1e-5, atol=1e-6 * np.abs(defl).max())
     assert np.abs(c @ dx).max() > 0
+
+
+def test_partial_split_plant_linearises_to_its_condensed_model(monkeypatch):
+    # a cut low enough that some vectors stay dynamic and some are quasi-static (the joints-free basis):
+    # the plant's Jacobian is the condensed model's state matrix, its deflection (dynamic + quasi-static)
+    # the tail output's, and the settling tail's state order holds the dynamic vectors only
+    import scaralab.control.plant as plant_mod
+    from scaralab.control.plant import servo_tail_matrices
+
+    real = plant_mod.quasi_static_model
+    monkeypatch.setattr(plant_mod, "quasi_static_model", lambda robot, z=0.0: real(robot, z, 1.6))
+    robot = _soft()
+    plant = ArmPlant([robot], model="flexible-link")
+    split = bending_split(robot)
+    assert plant.nf == split.n_dynamic > 0 and plant.nq == split.n_quasi_static > 0
+    ref = np.array([0.2, 1.3, 0, 0, 0, 0.0])
+    st0 = plant.rest_state(ref)
+    h = 1e-7
+    jac = np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
+                            - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
+                           for e in np.eye(st0.size)])
+    a, c = servo_tail_matrices(robot, 0.2, 1.3, model="flexible-link")
+    n = 4 + plant.nf
+    perm = (list(range(4)) + list(range(n, n + 4)) + list(range(4, n)) + list(range(n + 4, 2 * n))
+            + list(range(2 * n, a.shape[0])))
+    assert np.abs(jac - a[np.ix_(perm, perm)]).max() < 1e-7 * np.abs(a).max()
+    rng = np.random.default_rng(4)
+    dx = rng.normal(size=st0.size) * 1e-6
+    dx[:2] = 0.0  # C maps the link angles by the kinematics too
+    defl = plant.tool_deflection((st0 + dx)[None])[0]
+    x = np.empty_like(dx)
+    x[perm] = dx  # plant order -> the linear model's order
+    np.testing.assert_allclose(c @ x, defl, rtol=1e-5, atol=1e-6 * np.abs(defl).max())
+    assert np.abs(plant.quasi_static_bending((st0 + dx)[None])).max() > 0
