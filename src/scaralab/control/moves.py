@@ -785,19 +785,24 @@ def _tail_bound(plan: MovePlan, matrix: np.ndarray, output: np.ndarray, state: n
 def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model: str, *,
             state: np.ndarray, closed_loop: np.ndarray, output: np.ndarray, dt: float | None,
             angle_resolution: np.ndarray, bend: np.ndarray | None = None,
-            drive: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[MoveResult, float | None]:
+            drive: tuple[np.ndarray, np.ndarray] | None = None,
+            tool: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[MoveResult, float | None]:
     """Measures of one run cut at the plan's record end, and the record length to try next (None: final).
     ``bend`` (n, 2) [m]: the tool-point deflection of bending links and quill (added to the kinematics);
-    ``drive``: motor speeds [rad/s] and joint torsions [rad], (n, 2) each (default: from the 8-entry state)."""
+    ``drive``: motor speeds [rad/s] and joint torsions [rad], (n, 2) each (default: from the 8-entry state);
+    ``tool``: the tool point (x, y) [m] of ``q`` (plus ``bend``) when the simulation computed it already."""
     keep = t <= plan.t_end + 1e-9
     t, q, tau, state = t[keep], q[keep], tau[keep], state[keep]
     if drive is None:
         speed, torsion = state[:, 6:8], state[:, 2:4] - state[:, 0:2]
     else:
         speed, torsion = drive[0][keep], drive[1][keep]
-    x, y = forward(plan.plant, q[:, 0], q[:, 1])
-    if bend is not None:
-        x, y = x + bend[keep, 0], y + bend[keep, 1]
+    if tool is not None:
+        x, y = tool[0][keep], tool[1][keep]
+    else:
+        x, y = forward(plan.plant, q[:, 0], q[:, 1])
+        if bend is not None:
+            x, y = x + bend[keep, 0], y + bend[keep, 1]
     cmd, jref = plan.cmd, plan.jref
     x_cmd = np.interp(t, cmd.t, cmd.x)
     y_cmd = np.interp(t, cmd.t, cmd.y)
@@ -874,7 +879,7 @@ def _finish_servo(plan: MovePlan, sim: Any, rtol: float, atol: float) -> tuple[M
     keep = sim.t <= plan.t_end + 1e-9
     return _finish(plan, sim.t, sim.q, sim.tau, _model_name(plan), state=state, closed_loop=a, output=c, dt=None,
                    angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol), bend=sim.tool_deflection,
-                   drive=(sim.dtheta, sim.theta - sim.q))
+                   drive=(sim.dtheta, sim.theta - sim.q), tool=(sim.x, sim.y))
 
 
 def _finish_sampled(plan: MovePlan, sim: Any) -> tuple[MoveResult, float | None]:
@@ -1132,9 +1137,11 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
         return run_moves_fixed_step([plan])[0]
     if not plan.batchable:
         return run_moves([plan], rtol, atol)[0]
+    sim = None
     for attempt in range(MAX_EXTENSIONS + 1):
+        # an extended record continues the integration of the shorter one (simulate's resume)
         sim = simulate(plan.plant, plan.jref, plan.t_end, feedforward=feedforward, dt_out=plan.dt, rtol=rtol,
-                       atol=atol, model=plan.model, z=plan.z)
+                       atol=atol, model=plan.model, z=plan.z, resume=sim)
         result, nxt = _finish_servo(plan, sim, rtol, atol)
         if nxt is None or attempt == MAX_EXTENSIONS:
             return result

@@ -55,7 +55,8 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.models._arm_loop import arm_constants, forward_dynamics_flat
+from scaralab.control._ode import DormandPrince
+from scaralab.models._arm_loop import _fd_loop, arm_constants, forward_dynamics_flat
 from scaralab.models.rigid_arm import coriolis_vector, forward_dynamics, lumped_arm, mass_matrix, LumpedArm
 from scaralab.errors import ConfigError
 from scaralab.kinematics.closed_form import forward
@@ -427,6 +428,8 @@ class ServoSimulation:
     extra: np.ndarray | None = None
     tool_deflection: np.ndarray | None = None
     n_bending: int = 0
+    #: what :func:`simulate` ``resume=`` continues from (the integrator at the end of the record)
+    continuation: Any = dataclasses.field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         """JSON-ready histories with unit-suffixed keys."""
@@ -930,6 +933,63 @@ class ArmPlant:
         u, zdot = self.command(st, ref)
         return self.derivative(st, u, zdot)
 
+    def one_arm_rhs(self, table: "ReferenceTable") -> Any:
+        """The right-hand side of :meth:`closed_loop` for one arm on Python floats, or None where it does not apply.
+
+        The ODE solver's call of a single simulated move (:func:`simulate`), tens of thousands of times on one
+        8-entry state: there the array version spends its time in ~40 numpy calls on 2-element arrays, not in
+        the arithmetic.  This is the same law operation for operation — the reference rows interpolated as
+        :class:`ReferenceTable` does, the PD command of :meth:`command`, the springs of :meth:`spring`, the
+        link side by the forward-dynamics loop :func:`scaralab.models.rigid_arm.forward_dynamics` runs
+        (:mod:`scaralab.models._arm_loop`), the motor side of :meth:`derivative` — so it returns the same
+        bits (tested).  It applies to one arm (B = 1) on rigid links with linear springs and a PD servo
+        without limits, integrator or current loop (the 8-entry state); None otherwise.
+
+        Parameters
+        ----------
+        table : ReferenceTable
+            Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]), shape (n, 1, 6) or (n, 6).
+
+        Returns
+        -------
+        callable or None
+            ``rhs(t, y) -> list`` of the 8 state rates, ``y`` the state (8,) at time ``t`` [s].
+        """
+        if not (self.n == 1 and self.n_state == 8 and not self.nf and not self.curved and not self.limited
+                and not self.pi and not self.current_loop and self.model == "flexible-joint"):
+            return None
+        kp1, kp2 = (float(v) for v in self.kp[0])
+        kd1, kd2 = (float(v) for v in self.kd[0])
+        k1, k2 = (float(v) for v in self.k[0])
+        c1, c2 = (float(v) for v in self.c[0])
+        b1, b2 = (float(v) for v in self.b[0])
+        consts = [c.tolist() for c in self._fd]
+        rows = table.rows.reshape(table.rows.shape[0], 6).tolist()
+        t0, dt, last = table.t0, table.dt, table.last
+        fd = _fd_loop
+        acc1, acc2 = [0.0], [0.0]
+
+        def rhs(t: float, y: np.ndarray) -> list:
+            s = (t - t0) / dt
+            if s <= 0.0:
+                r = rows[0]
+            elif s >= last:
+                r = rows[last]
+            else:
+                i = int(s)
+                w = s - i
+                v = 1.0 - w
+                r = [a * v + b * w for a, b in zip(rows[i], rows[i + 1])]
+            q1, q2, th1, th2, dq1, dq2, dth1, dth2 = y.tolist()
+            u1 = kp1 * (r[0] - th1) + kd1 * (r[2] - dth1) + r[4]
+            u2 = kp2 * (r[1] - th2) + kd2 * (r[3] - dth2) + r[5]
+            f1 = k1 * (th1 - q1) + c1 * (dth1 - dq1)
+            f2 = k2 * (th2 - q2) + c2 * (dth2 - dq2)
+            fd([q2], [dq1], [dq2], [f1], [f2], *consts, acc1, acc2)
+            return [dq1, dq2, dth1, dth2, acc1[0], acc2[0], (u1 - f1) / b1, (u2 - f2) / b2]
+
+        return rhs
+
     def energy(self, st: np.ndarray) -> np.ndarray:
         """Kinetic energy of links (and bending) and rotors plus the joint-spring and bending energy [J].
 
@@ -1122,18 +1182,32 @@ def check_integration_cost(robot: Any, reference: "JointReference", t_end: float
     return int(math.ceil(steps))
 
 
-class _Budget(Exception):
-    pass
+class _Solution:
+    """What :func:`_integrate` returns: solve_ivp's ``t``, ``y``, ``nfev`` and the integrator to resume."""
+
+    def __init__(self, t: np.ndarray, y: np.ndarray, nfev: int, solver: Any = None) -> None:
+        self.t, self.y, self.nfev, self.solver = t, y, nfev, solver
+
+
+def _budget_error(span: float) -> ConfigError:
+    return ConfigError(f"drives.kp, drives.kd, joints: the simulation needed more than {MAX_INTEGRATOR_STEPS} "
+                       f"integrator steps for {span:g} s (a stiff arm: the gains and stiffnesses against "
+                       "the link and rotor inertias are outside the range the simulation supports)")
 
 
 def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float, t_end: float, t_eval: np.ndarray, *,
-               servo: bool, energy: bool, rtol: float, atol: float, method: str, max_step: float) -> Any:
+               servo: bool, energy: bool, rtol: float, atol: float, method: str, max_step: float,
+               resume: Any = None) -> _Solution:
     """Integrate the plant (B runs) under the servo following the reference rows of ``table``
     ((n, B, 6): q_ref, q_ref', τ_ff) from the state s0 (B, S); with ``energy`` the input work and the
     dissipated energy (B, 2) are appended to the state.  The one integrator of :func:`simulate` and
-    :func:`simulate_batch`."""
-    from scipy.integrate import solve_ivp  # local: heavy (scipy.integrate)
+    :func:`simulate_batch`.
 
+    RK45 runs on :class:`scaralab.control._ode.DormandPrince` (scipy's RK45, resumable: ``resume`` is the
+    integrator of a previous call, continued to ``t_end``; the outputs ``t_eval`` are the new ones); the
+    maximum step ``max_step`` holds while the reference changes, up to its last sample, and the
+    tolerances alone set the steps where it is held.  Other methods (the stiff runs' Radau) go to
+    solve_ivp."""
     nb = plant.n
     ns = plant.n_state
     # undamped bending modes make the steps accuracy-limited (resolving their ringing), not stability-limited:
@@ -1144,7 +1218,7 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         calls[0] += 1
         if calls[0] > budget:
-            raise _Budget
+            raise DormandPrince.BudgetExceeded
         st = y[: ns * nb].reshape(nb, ns)
         if servo:
             u, zdot = plant.command(st, table(t))
@@ -1158,18 +1232,43 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
                           np.sum(plant.c * de * de, axis=-1)], axis=-1)
         return np.concatenate([d.ravel(), extra.ravel()])
 
-    y0 = s0.ravel() if not energy else np.concatenate([s0.ravel(), np.zeros(2 * nb)])
     scale = math.sqrt(nb)
+    if method == "RK45":
+        if resume is not None:
+            solver = resume.copy()
+        else:
+            fast = plant.one_arm_rhs(table) if servo and not energy else None
+            y0 = s0.ravel() if not energy else np.concatenate([s0.ravel(), np.zeros(2 * nb)])
+            solver = DormandPrince(fast or rhs, t0, y0, rtol=rtol / scale, atol=atol / scale, max_step=max_step,
+                                   max_step_until=table.t0 + table.dt * table.last, first_interval=t_end - t0,
+                                   max_calls=budget)
+        try:
+            y = solver.advance(t_end, t_eval)
+        except DormandPrince.BudgetExceeded:
+            raise _budget_error(t_end - t0) from None
+        return _Solution(t_eval, y, solver.nfev, solver.copy())
+    from scipy.integrate import solve_ivp  # local: heavy (scipy.integrate), only for the stiff (Radau) runs
+
+    y0 = s0.ravel() if not energy else np.concatenate([s0.ravel(), np.zeros(2 * nb)])
+
+    def counted(t: float, y: np.ndarray) -> np.ndarray:
+        try:
+            return rhs(t, y)
+        except DormandPrince.BudgetExceeded:
+            raise _Budget from None
+
     try:
-        sol = solve_ivp(rhs, (t0, t_end), y0, method=method, t_eval=t_eval, rtol=rtol / scale, atol=atol / scale,
-                        max_step=max_step)
+        sol = solve_ivp(counted, (t0, t_end), y0, method=method, t_eval=t_eval, rtol=rtol / scale,
+                        atol=atol / scale, max_step=max_step)
     except _Budget:
-        raise ConfigError(f"drives.kp, drives.kd, joints: the simulation needed more than {MAX_INTEGRATOR_STEPS} "
-                          f"integrator steps for {t_end - t0:g} s (a stiff arm: the gains and stiffnesses against "
-                          "the link and rotor inertias are outside the range the simulation supports)") from None
+        raise _budget_error(t_end - t0) from None
     if not sol.success:  # a programming or parameter problem, not a user input
         raise RuntimeError(f"servo simulation failed: {sol.message}")
-    return sol
+    return _Solution(sol.t, sol.y, int(sol.nfev))
+
+
+class _Budget(Exception):
+    pass
 
 
 def _reference_rows(robot: Any, ref: JointReference, feedforward: str, servo: bool) -> np.ndarray:
@@ -1206,8 +1305,16 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
              feedforward: str = "rigid", servo: bool = True, initial_state: Any = None,
              t_eval: Any = None, dt_out: float = 1e-3, energy: bool = False,
              rtol: float = 1e-8, atol: float = 1e-10, method: str | None = None, model: str = "flexible-joint",
-             z: float = 0.0) -> ServoSimulation:
+             z: float = 0.0, resume: ServoSimulation | None = None) -> ServoSimulation:
     """Simulate the servo-driven arm following ``reference``.
+
+    RK45 is :class:`scaralab.control._ode.DormandPrince` (scipy's RK45, operation for operation): its step
+    is at most :data:`MAX_STEP_SAMPLES` reference samples while the reference changes and set by the
+    tolerances alone once it is held after its last sample; ``resume`` continues a previous run's
+    integration to a later ``t_end`` (a record extended to prove settling), which gives the run to
+    ``t_end`` that had been asked for at once (to the last bits of the output times).  One arm with a plain
+    PD servo on rigid links is integrated through :meth:`ArmPlant.one_arm_rhs` (the same bits as
+    :meth:`ArmPlant.closed_loop`).
 
     Parameters
     ----------
@@ -1237,6 +1344,10 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
         Rigid links, or the reduced bending links and quill (:class:`ArmPlant`).
     z : float
         Quill position [m] of the flexible-link model (free length -z).
+    resume : ServoSimulation, optional
+        A previous result of this function for the same robot, ``reference`` (the same object) and options,
+        with the default output grid, ending before ``t_end``: its integration is continued (RK45; other
+        methods run again from the start) and its histories are kept.
 
     Returns
     -------
@@ -1246,8 +1357,8 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
     Raises
     ------
     ConfigError
-        ``feedforward`` unknown, ``t_end`` not after the start, or a stiff arm beyond
-        :data:`MAX_INTEGRATOR_STEPS`.
+        ``feedforward`` unknown, ``t_end`` not after the start, a stiff arm beyond
+        :data:`MAX_INTEGRATOR_STEPS`, or a ``resume`` of another run or of one not ending before ``t_end``.
     """
     if feedforward not in FEEDFORWARDS:
         raise ConfigError(f"feedforward: must be one of {', '.join(FEEDFORWARDS)} (got {feedforward!r})")
@@ -1268,12 +1379,33 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
         if s0.size != plant.n_state:
             raise ConfigError(f"initial_state: needs {plant.n_state} entries for this plant (got {s0.size})")
         s0 = s0.reshape(plant.n_state)
+    key = (robot, feedforward, servo, energy, rtol, atol, method, model, z, dt_out, initial_state is None)
+    cont = None
+    if resume is not None:
+        cont = resume.continuation
+        if (cont is None or cont["reference"] is not reference or cont["key"] != key or t_eval is not None
+                or not cont["t"][-1] < t_end):
+            raise ConfigError("resume: must be a simulation of the same robot, reference and options, with the "
+                              "default output grid, ending before t_end")
+        if method != "RK45":
+            cont = None
     if t_eval is None:
         n = max(2, int(round((t_end - t0) / dt_out)) + 1)
         t_eval = np.linspace(t0, t_end, n)
-    sol = _integrate(plant, table, s0[None, :], t0, t_end, np.asarray(t_eval, dtype=float), servo=servo,
-                     energy=energy, rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * table.dt)
-    return _histories(plant, robot, 0, sol, table, servo, energy, feedforward, rtol, atol)
+    t_eval = np.asarray(t_eval, dtype=float)
+    if cont is None:
+        sol = _integrate(plant, table, s0[None, :], t0, t_end, t_eval, servo=servo, energy=energy, rtol=rtol,
+                         atol=atol, method=method, max_step=MAX_STEP_SAMPLES * table.dt)
+    else:
+        new = t_eval[cont["t"].size:]
+        part = _integrate(plant, table, s0[None, :], t0, t_end, new, servo=servo, energy=energy, rtol=rtol,
+                          atol=atol, method=method, max_step=MAX_STEP_SAMPLES * table.dt, resume=cont["solver"])
+        sol = _Solution(np.concatenate([cont["t"], new]), np.hstack([cont["y"], part.y]), part.nfev, part.solver)
+    sim = _histories(plant, robot, 0, sol, table, servo, energy, feedforward, rtol, atol)
+    if sol.solver is None:
+        return sim
+    return dataclasses.replace(sim, continuation={"solver": sol.solver, "t": sol.t, "y": sol.y,
+                                                  "reference": reference, "key": key})
 
 
 def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",

@@ -1,0 +1,274 @@
+"""The explicit Runge-Kutta 5(4) integrator of the servo simulations: scipy's ``RK45``, re-stated so it can resume.
+
+:class:`DormandPrince` performs, operation for operation, what ``scipy.integrate.solve_ivp(method="RK45")``
+does (the Dormand-Prince pair, its error norm, step-size control and initial step, and its quartic dense
+output at the output times; scipy 1.17's ``_ivp/rk.py``), with two additions the servo simulations need:
+
+* it **resumes**: :meth:`DormandPrince.advance` integrates on from where the last call stopped, so a move
+  whose record must be extended to prove its settling continues its integration instead of starting
+  again (:func:`scaralab.control.plant.simulate` ``resume=``);
+* the maximum step applies only up to ``max_step_until`` (the last reference sample): where the reference
+  is held, the tolerances alone set the step.
+
+With ``t_bound`` set to the end of the run it is solve_ivp's RK45 bit for bit (tested,
+tests/control/test_ode.py).  The servo simulations leave ``t_bound`` at infinity, so the last step may
+end beyond the requested time and the outputs are interpolated, as everywhere else: a run to t and a run
+to t' > t resumed from it give the same bits.
+
+Why not solve_ivp itself: ``import scipy.integrate`` costs 0.35-0.5 s of CPU (it imports scipy.special,
+scipy.optimize, scipy.sparse.linalg), most of a single ``scaralab move``; and solve_ivp cannot resume.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from typing import Any, Callable
+
+import numpy as np
+
+__all__ = ["DormandPrince"]
+
+# scipy.integrate._ivp.rk: SAFETY, MIN_FACTOR, MAX_FACTOR and the RK45 tableau
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10
+C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
+A = np.array([
+    [0, 0, 0, 0, 0],
+    [1 / 5, 0, 0, 0, 0],
+    [3 / 40, 9 / 40, 0, 0, 0],
+    [44 / 45, -56 / 15, 32 / 9, 0, 0],
+    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
+    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+])
+B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+P = np.array([
+    [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+    [0, 0, 0, 0],
+    [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+    [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+    [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+    [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+    [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423]])
+ERROR_EXPONENT = -1 / (4 + 1)  # error estimator order 4
+N_STAGES = 6
+_STAGES = [(s, A[s, :s], C[s]) for s in range(1, N_STAGES)]
+
+
+def _norm(x: np.ndarray) -> float:
+    """RMS norm (scipy's ``common.norm``: ``np.linalg.norm(x) / sqrt(n)``, whose 1-D real case is sqrt(x.x))."""
+    return math.sqrt(x.dot(x)) / x.size ** 0.5
+
+
+class DormandPrince:
+    """Explicit Runge-Kutta 5(4) (Dormand-Prince) with step-size control and dense output, resumable.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(t, y) -> dy/dt``, ``y`` a 1-D float64 array of ``n`` states (returns an array or a sequence of
+        ``n`` floats).
+    t0 : float
+        Start time [s].
+    y0 : array_like, shape (n,)
+        Initial state.
+    rtol, atol : float
+        Relative and absolute tolerances (scipy's meaning: the RMS of error / (atol + rtol |y|) < 1).
+    max_step : float
+        Largest step [s] while t < ``max_step_until`` (inf: none).
+    max_step_until : float
+        Time [s] from which on steps are not bounded by ``max_step`` (inf: always bounded).
+    t_bound : float
+        Time [s] the integration never steps beyond (the last step is cut to end there, as in solve_ivp);
+        inf: steps end where the step control puts them.
+    first_interval : float
+        The interval length [s] of scipy's initial-step rule (solve_ivp: ``t_bound - t0``).
+    max_calls : int
+        Right-hand-side evaluations allowed before :meth:`advance` raises :class:`BudgetExceeded`.
+    """
+
+    class BudgetExceeded(Exception):
+        """More right-hand-side evaluations than ``max_calls``."""
+
+    def __init__(self, fun: Callable[[float, np.ndarray], Any], t0: float, y0: Any, *, rtol: float, atol: float,
+                 max_step: float = math.inf, max_step_until: float = math.inf, t_bound: float = math.inf,
+                 first_interval: float | None = None, max_calls: int | float = math.inf) -> None:
+        self.fun = fun
+        self.rtol, self.atol = float(rtol), float(atol)
+        self.max_step = float(max_step)
+        self.max_step_until = float(max_step_until)
+        self.t_bound = float(t_bound)
+        self.max_calls = max_calls
+        self.nfev = 0
+        self.t = float(t0)
+        self.y = np.array(y0, dtype=float)
+        self.n = self.y.size
+        self.f = self._call(self.t, self.y)
+        interval = (self.t_bound - self.t) if first_interval is None else float(first_interval)
+        self.h_abs = self._initial_step(interval)
+        self.K = np.empty((N_STAGES + 1, self.n))
+        self.t_old: float | None = None
+        self.y_old: np.ndarray | None = None
+        #: accepted steps so far
+        self.n_steps = 0
+
+    def _call(self, t: float, y: np.ndarray) -> np.ndarray:
+        self.nfev += 1
+        if self.nfev > self.max_calls:
+            raise DormandPrince.BudgetExceeded
+        return np.asarray(self.fun(t, y), dtype=float)
+
+    def _initial_step(self, interval: float) -> float:
+        """scipy's ``select_initial_step`` (Hairer, Norsett, Wanner, Sec. II.4)."""
+        y0, f0 = self.y, self.f
+        if y0.size == 0:
+            return math.inf
+        interval = abs(interval)
+        if interval == 0.0:
+            return 0.0
+        max_step = self.max_step if self.t < self.max_step_until else math.inf
+        scale = self.atol + np.abs(y0) * self.rtol
+        d0 = _norm(y0 / scale)
+        d1 = _norm(f0 / scale)
+        h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+        h0 = min(h0, interval)
+        y1 = y0 + h0 * f0
+        f1 = self._call(self.t + h0, y1)
+        d2 = _norm((f1 - f0) / scale) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1 / (4 + 1))
+        return min(100 * h0, h1, interval, max_step)
+
+    def _step(self) -> None:
+        """One accepted step (rejected trials repeated with smaller steps): scipy's ``RungeKutta._step_impl``."""
+        t, y, K = self.t, self.y, self.K
+        rtol, atol = self.rtol, self.atol
+        max_step = self.max_step if t < self.max_step_until else math.inf
+        min_step = 10 * abs(math.nextafter(t, math.inf) - t)
+        h_abs = self.h_abs
+        if h_abs > max_step:
+            h_abs = max_step
+        elif h_abs < min_step:
+            h_abs = min_step
+        rejected = False
+        while True:
+            if h_abs < min_step:
+                raise RuntimeError(f"servo simulation failed: the step size fell below {min_step:g} s at t = {t:g} s")
+            t_new = t + h_abs
+            if t_new - self.t_bound > 0:
+                t_new = self.t_bound
+            h = t_new - t
+            h_abs = abs(h)
+            K[0] = self.f
+            for s, a, c in _STAGES:
+                dy = np.dot(K[:s].T, a) * h
+                K[s] = self._call(t + c * h, y + dy)
+            y_new = y + h * np.dot(K[:-1].T, B)
+            f_new = self._call(t + h, y_new)
+            K[-1] = f_new
+            scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
+            error_norm = _norm(np.dot(K.T, E) * h / scale)
+            if error_norm < 1:
+                factor = MAX_FACTOR if error_norm == 0 else min(MAX_FACTOR, SAFETY * error_norm ** ERROR_EXPONENT)
+                if rejected:
+                    factor = min(1, factor)
+                h_abs *= factor
+                break
+            h_abs *= max(MIN_FACTOR, SAFETY * error_norm ** ERROR_EXPONENT)
+            rejected = True
+        self.t_old, self.y_old = t, y
+        self.t, self.y, self.h_abs, self.f = t_new, y_new, h_abs, f_new
+        self.n_steps += 1
+
+    def _dense(self, t_out: np.ndarray) -> np.ndarray:
+        """The last step's quartic interpolant at ``t_out`` (scipy's ``RkDenseOutput``), shape (n, m)."""
+        q = self.K.T.dot(P)
+        h = self.t - self.t_old
+        x = (t_out - self.t_old) / h
+        p = np.empty((4, x.size))  # the powers x, x^2, x^3, x^4 as scipy's cumprod forms them
+        p[0] = x
+        np.multiply(x, x, out=p[1])
+        np.multiply(p[1], x, out=p[2])
+        np.multiply(p[2], x, out=p[3])
+        y = h * np.dot(q, p)
+        y += self.y_old[:, None]
+        return y
+
+    def advance(self, t_end: float, t_eval: np.ndarray) -> np.ndarray:
+        """Integrate until t >= ``t_end``; the states at the output times ``t_eval`` passed on the way.
+
+        Parameters
+        ----------
+        t_end : float
+            Time [s] to reach (at most ``t_bound``).
+        t_eval : ndarray, shape (m,)
+            Increasing output times [s] in [t, t_end] of the state before the call (a time equal to that
+            start is taken from the step that ends there, or for the first call the initial state).
+
+        Returns
+        -------
+        ndarray, shape (n, m)
+            The states at ``t_eval`` (as solve_ivp: each from the step whose end is the first at or after it).
+        """
+        t_eval = np.asarray(t_eval, dtype=float)
+        times = t_eval.tolist()
+        out = np.empty((self.n, t_eval.size))
+        i = 0
+        if self.t_old is None:  # the initial state at t0, as solve_ivp's first step interpolates it (x = 0)
+            while i < t_eval.size and t_eval[i] <= self.t:
+                out[:, i] = self.y
+                i += 1
+        elif i < t_eval.size and t_eval[0] <= self.t:  # outputs at or before the current time: the last step
+            j = bisect.bisect_right(times, self.t)
+            out[:, :j] = self._dense(t_eval[:j])
+            i = j
+        while self.t < t_end:
+            self._step()
+            j = bisect.bisect_right(times, self.t, i)
+            if j > i:
+                out[:, i:j] = self._dense(t_eval[i:j])
+                i = j
+        return out
+
+    def copy(self) -> "DormandPrince":
+        """An independent copy (the stages are the only state changed in place).
+
+        Returns
+        -------
+        DormandPrince
+        """
+        new = object.__new__(DormandPrince)
+        new.__dict__.update(self.__dict__)
+        new.K = self.K.copy()
+        return new
+
+    def subset(self, keep: np.ndarray, fun: Callable[[float, np.ndarray], Any], rtol: float,
+               atol: float) -> "DormandPrince":
+        """A solver that integrates on the state components ``keep`` only (independent runs of a batch).
+
+        Parameters
+        ----------
+        keep : ndarray of int
+            State indices kept.
+        fun : callable
+            The right-hand side of the kept components.
+        rtol, atol : float
+            Their tolerances.
+
+        Returns
+        -------
+        DormandPrince
+            At this solver's time and step size, with the kept states, derivatives and last step.
+        """
+        new = object.__new__(DormandPrince)
+        new.__dict__.update(self.__dict__)
+        new.fun, new.rtol, new.atol = fun, float(rtol), float(atol)
+        new.y, new.f = self.y[keep].copy(), self.f[keep].copy()
+        new.n = new.y.size
+        new.K = self.K[:, keep].copy()
+        new.y_old = None if self.y_old is None else self.y_old[keep].copy()
+        return new

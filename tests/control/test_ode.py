@@ -1,0 +1,127 @@
+"""The servo simulations' RK45 (scaralab.control._ode.DormandPrince) against scipy's, resuming, and the
+one-arm fast path of ArmPlant against its general right-hand side."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from scaralab.control import plant as pl
+from scaralab.control._ode import DormandPrince
+from scaralab.control.moves import plan_move, point_to_point_reference, run_move, standard_cycle_reference
+from scaralab.errors import ConfigError
+from scaralab.robot import Scara, load_preset
+
+ROBOT = Scara.paper()
+
+
+def _van_der_pol(t, y):
+    return np.array([y[1], 2.0 * (1 - y[0] ** 2) * y[1] - y[0] + 0.3 * math.sin(3 * t)])
+
+
+@pytest.mark.parametrize("max_step", [math.inf, 0.05])
+def test_dormand_prince_is_scipys_rk45_bit_for_bit(max_step):
+    t_eval = np.linspace(0.0, 7.0, 701)
+    ref = solve_ivp(_van_der_pol, (0.0, 7.0), [2.0, 0.0], method="RK45", t_eval=t_eval, rtol=1e-7, atol=1e-9,
+                    max_step=max_step)
+    ours = DormandPrince(_van_der_pol, 0.0, [2.0, 0.0], rtol=1e-7, atol=1e-9, max_step=max_step, t_bound=7.0)
+    y = ours.advance(7.0, t_eval)
+    assert ours.nfev == ref.nfev
+    assert np.array_equal(y, ref.y)
+
+
+def test_dormand_prince_resumes_to_the_bits_of_one_run():
+    t_eval = np.linspace(0.0, 6.0, 601)
+    whole = DormandPrince(_van_der_pol, 0.0, [2.0, 0.0], rtol=1e-7, atol=1e-9).advance(6.0, t_eval)
+    part = DormandPrince(_van_der_pol, 0.0, [2.0, 0.0], rtol=1e-7, atol=1e-9)
+    first = part.advance(2.5, t_eval[:251])
+    second = part.copy().advance(6.0, t_eval[251:])
+    assert np.array_equal(np.hstack([first, second]), whole)
+
+
+def test_max_step_holds_only_until_the_given_time():
+    slow = DormandPrince(lambda t, y: -0.1 * y, 0.0, [1.0], rtol=1e-6, atol=1e-9, max_step=0.01, max_step_until=1.0)
+    slow.advance(10.0, np.array([10.0]))
+    # 100 bounded steps up to t = 1 s, then a few long ones: the tolerance alone sets them
+    assert 100 <= slow.n_steps < 130
+
+
+def test_budget_is_enforced():
+    stiff = DormandPrince(lambda t, y: -1e6 * y, 0.0, [1.0], rtol=1e-6, atol=1e-9, max_calls=500)
+    with pytest.raises(DormandPrince.BudgetExceeded):
+        stiff.advance(1.0, np.array([1.0]))
+
+
+def _table(robot, ref):
+    plan = plan_move(robot, ref)
+    rows = pl._reference_rows(robot, plan.jref, "rigid", True)
+    return pl.ReferenceTable(plan.jref.t, rows[:, None, :]), rows
+
+
+def test_one_arm_fast_path_is_the_general_right_hand_side_bit_for_bit():
+    ref = standard_cycle_reference(ROBOT)
+    table, rows = _table(ROBOT, ref)
+    plant = pl.ArmPlant([ROBOT])
+    fast = plant.one_arm_rhs(table)
+    assert fast is not None
+    rng = np.random.default_rng(7)
+    s0 = plant.rest_state(rows[0])
+    for t in np.concatenate([[-1.0, 0.0, table.t0 + table.dt * table.last, 99.0], rng.uniform(0.0, 1.6, 200)]):
+        y = (s0 + rng.normal(0.0, 0.3, s0.shape))[None, :]
+        general = plant.closed_loop(y, table(t))[0]
+        assert np.array_equal(np.asarray(fast(t, y[0])), general)
+
+
+def test_one_arm_fast_path_only_where_it_is_the_same_law():
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
+    table, _ = _table(ROBOT, ref)
+    assert pl.ArmPlant([ROBOT, ROBOT]).one_arm_rhs(table) is None  # a batch
+    assert pl.ArmPlant([load_preset("scara-600")]).one_arm_rhs(table) is None  # limits, catalogue curve
+
+
+def test_simulate_resume_continues_the_run():
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
+    plan = plan_move(ROBOT, ref)
+    jref = plan.jref
+    whole = pl.simulate(ROBOT, jref, 1.5, rtol=1e-6, atol=1e-8)
+    short = pl.simulate(ROBOT, jref, 0.7, rtol=1e-6, atol=1e-8)
+    longer = pl.simulate(ROBOT, jref, 1.5, rtol=1e-6, atol=1e-8, resume=short)
+    assert longer.t.shape == whole.t.shape
+    np.testing.assert_allclose(longer.t, whole.t, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(longer.q, whole.q, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(longer.q[: short.t.size], short.q)
+    # the continuation is not used up: resuming twice gives the same run
+    again = pl.simulate(ROBOT, jref, 1.5, rtol=1e-6, atol=1e-8, resume=short)
+    np.testing.assert_array_equal(again.q, longer.q)
+    with pytest.raises(ConfigError, match="resume"):
+        pl.simulate(ROBOT, jref, 1.5, rtol=1e-7, atol=1e-8, resume=short)  # other options
+    with pytest.raises(ConfigError, match="resume"):
+        pl.simulate(ROBOT, jref, 0.5, rtol=1e-6, atol=1e-8, resume=short)  # not later
+
+
+def test_simulate_agrees_with_solve_ivp_within_the_tolerance():
+    # the default run (DormandPrince, unbounded steps once the reference is held) against scipy's RK45 with the
+    # maximum step everywhere, both at 1e-8 / 1e-10: the same move to far below the 1e-6 / 1e-8 move tolerance
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
+    jref = plan_move(ROBOT, ref).jref
+    ours = pl.simulate(ROBOT, jref, 1.5)
+    rows = pl._reference_rows(ROBOT, jref, "rigid", True)
+    table = pl.ReferenceTable(jref.t, rows[:, None, :])
+    plant = pl.ArmPlant([ROBOT])
+    sol = solve_ivp(lambda t, y: plant.closed_loop(y.reshape(1, 8), table(t)).ravel(), (0.0, 1.5),
+                    plant.rest_state(rows[0]).ravel(), t_eval=ours.t, rtol=1e-8, atol=1e-10,
+                    max_step=pl.MAX_STEP_SAMPLES * table.dt)
+    np.testing.assert_allclose(ours.q, sol.y[0:2].T, rtol=0, atol=1e-8)
+
+
+def test_move_measures_unchanged_within_the_tolerance():
+    # run_move resumes its extended records; its measures are those of fresh runs at tight tolerance
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
+    fast = run_move(ROBOT, ref, settle_window=0.5)
+    tight = run_move(ROBOT, ref, settle_window=0.5, rtol=1e-9, atol=1e-11)
+    assert fast.residual_amplitude_mm == pytest.approx(tight.residual_amplitude_mm, rel=1e-3)
+    assert fast.settling_time_s == pytest.approx(tight.settling_time_s, abs=2e-3)
+    assert fast.max_tracking_error_mm == pytest.approx(tight.max_tracking_error_mm, rel=1e-3)
