@@ -108,11 +108,18 @@ class DormandPrince:
         self.f = self._call(self.t, self.y)
         interval = (self.t_bound - self.t) if first_interval is None else float(first_interval)
         self.h_abs = self._initial_step(interval)
-        self.K = np.empty((N_STAGES + 1, self.n))
+        self._stages(np.empty((N_STAGES + 1, self.n)))
         self.t_old: float | None = None
         self.y_old: np.ndarray | None = None
         #: accepted steps so far
         self.n_steps = 0
+
+    def _stages(self, k: np.ndarray) -> None:
+        """Use ``k`` (7, n) as the stage storage, with the transposed views the step combines."""
+        self.K = k
+        self._kt = [k[:s].T for s, _, _ in _STAGES]
+        self._kt_b = k[:-1].T
+        self._kt_e = k.T
 
     def _call(self, t: float, y: np.ndarray) -> np.ndarray:
         self.nfev += 1
@@ -164,14 +171,14 @@ class DormandPrince:
             h = t_new - t
             h_abs = abs(h)
             K[0] = self.f
-            for s, a, c in _STAGES:
-                dy = np.dot(K[:s].T, a) * h
+            for (s, a, c), kt in zip(_STAGES, self._kt):
+                dy = np.dot(kt, a) * h
                 K[s] = self._call(t + c * h, y + dy)
-            y_new = y + h * np.dot(K[:-1].T, B)
+            y_new = y + h * np.dot(self._kt_b, B)
             f_new = self._call(t + h, y_new)
             K[-1] = f_new
             scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
-            error_norm = _norm(np.dot(K.T, E) * h / scale)
+            error_norm = _norm(np.dot(self._kt_e, E) * h / scale)
             if error_norm < 1:
                 factor = MAX_FACTOR if error_norm == 0 else min(MAX_FACTOR, SAFETY * error_norm ** ERROR_EXPONENT)
                 if rejected:
@@ -243,7 +250,7 @@ class DormandPrince:
         """
         new = object.__new__(DormandPrince)
         new.__dict__.update(self.__dict__)
-        new.K = self.K.copy()
+        new._stages(self.K.copy())
         return new
 
     def subset(self, keep: np.ndarray, fun: Callable[[float, np.ndarray], Any], rtol: float,
@@ -269,6 +276,6 @@ class DormandPrince:
         new.fun, new.rtol, new.atol = fun, float(rtol), float(atol)
         new.y, new.f = self.y[keep].copy(), self.f[keep].copy()
         new.n = new.y.size
-        new.K = self.K[:, keep].copy()
+        new._stages(self.K[:, keep].copy())
         new.y_old = None if self.y_old is None else self.y_old[keep].copy()
         return new

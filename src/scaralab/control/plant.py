@@ -1276,29 +1276,46 @@ def _reference_rows(robot: Any, ref: JointReference, feedforward: str, servo: bo
     return np.hstack([ref.q, ref.dq, ff])
 
 
-def _histories(plant: ArmPlant, robot: Any, b: int, sol: Any, table: ReferenceTable, servo: bool, energy: bool,
-               feedforward: str, rtol: float, atol: float) -> ServoSimulation:
+def _histories(plant: ArmPlant, robots: list, sol: Any, table: ReferenceTable, servo: bool, energy: bool,
+               feedforward: str, rtol: float, atol: float) -> list[ServoSimulation]:
+    """The histories of every run of a batch (B = len(robots)) on the output times of ``sol``."""
     nb = plant.n
     ns = plant.n_state
     ys = np.moveaxis(sol.y[: ns * nb].reshape(nb, ns, -1), -1, 0)  # (n, B, S)
-    y = ys[:, b]  # (n, S)
     refs_all = table.many(sol.t)  # (n, B, 6)
-    refs = refs_all[:, b]
     # the torque the integration used: the same servo law (and limits) as the right-hand side; with a
     # current loop the torque acting (its state)
     if servo:
-        tau = plant.applied_torque(ys, plant.servo_torque(ys, refs_all))[:, b]
+        tau_all = plant.applied_torque(ys, plant.servo_torque(ys, refs_all))
     else:
-        tau = np.zeros((y.shape[0], 2))
-    q, theta, dq, dtheta = y[:, 0:2], y[:, 2:4], y[:, 4:6], y[:, 6:8]
-    x, yy = forward(robot, q[:, 0], q[:, 1])
-    bend = plant.tool_deflection(ys)[:, b]
-    extra = sol.y[ns * nb:].reshape(nb, 2, -1)[b] if energy else None
-    return ServoSimulation(
-        t=sol.t, q=q, dq=dq, theta=theta, dtheta=dtheta, q_ref=refs[:, 0:2], tau=tau, x=x + bend[:, 0],
-        y=yy + bend[:, 1], work=extra[0] if energy else None, dissipated=extra[1] if energy else None,
-        nfev=int(sol.nfev), feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol,
-        extra=y[:, 8:], tool_deflection=bend, n_bending=plant.nf)
+        tau_all = np.zeros(ys.shape[:2] + (2,))
+    bend_all = plant.tool_deflection(ys)
+    extra_all = sol.y[ns * nb:].reshape(nb, 2, -1) if energy else None
+    out = []
+    for b, robot in enumerate(robots):
+        y = ys[:, b]  # (n, S)
+        q, theta, dq, dtheta = y[:, 0:2], y[:, 2:4], y[:, 4:6], y[:, 6:8]
+        x, yy = forward(robot, q[:, 0], q[:, 1])
+        bend = bend_all[:, b]
+        extra = extra_all[b] if energy else None
+        out.append(ServoSimulation(
+            t=sol.t, q=q, dq=dq, theta=theta, dtheta=dtheta, q_ref=refs_all[:, b, 0:2], tau=tau_all[:, b],
+            x=x + bend[:, 0], y=yy + bend[:, 1], work=extra[0] if energy else None,
+            dissipated=extra[1] if energy else None, nfev=int(sol.nfev),
+            feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol, extra=y[:, 8:],
+            tool_deflection=bend, n_bending=plant.nf))
+    return out
+
+
+def _joined(old: ServoSimulation, new: ServoSimulation) -> ServoSimulation:
+    """The histories of ``old`` followed by those of ``new`` (a resumed run; every history is per sample)."""
+    def cat(name: str) -> Any:
+        a, b = getattr(old, name), getattr(new, name)
+        return None if a is None else np.concatenate([a, b])
+
+    names = ("t", "q", "dq", "theta", "dtheta", "q_ref", "tau", "x", "y", "work", "dissipated", "extra",
+             "tool_deflection")
+    return dataclasses.replace(new, **{nm: cat(nm) for nm in names})
 
 
 def simulate(robot: Any, reference: JointReference, t_end: float | None = None, *,
@@ -1396,16 +1413,16 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
     if cont is None:
         sol = _integrate(plant, table, s0[None, :], t0, t_end, t_eval, servo=servo, energy=energy, rtol=rtol,
                          atol=atol, method=method, max_step=MAX_STEP_SAMPLES * table.dt)
-    else:
-        new = t_eval[cont["t"].size:]
-        part = _integrate(plant, table, s0[None, :], t0, t_end, new, servo=servo, energy=energy, rtol=rtol,
-                          atol=atol, method=method, max_step=MAX_STEP_SAMPLES * table.dt, resume=cont["solver"])
-        sol = _Solution(np.concatenate([cont["t"], new]), np.hstack([cont["y"], part.y]), part.nfev, part.solver)
-    sim = _histories(plant, robot, 0, sol, table, servo, energy, feedforward, rtol, atol)
+        sim = _histories(plant, [robot], sol, table, servo, energy, feedforward, rtol, atol)[0]
+    else:  # the new samples only, after the resumed run's histories
+        sol = _integrate(plant, table, s0[None, :], t0, t_end, t_eval[resume.t.size:], servo=servo, energy=energy,
+                         rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * table.dt,
+                         resume=cont["solver"])
+        sim = _joined(resume, _histories(plant, [robot], sol, table, servo, energy, feedforward, rtol, atol)[0])
     if sol.solver is None:
         return sim
-    return dataclasses.replace(sim, continuation={"solver": sol.solver, "t": sol.t, "y": sol.y,
-                                                  "reference": reference, "key": key})
+    return dataclasses.replace(sim, continuation={"solver": sol.solver, "t": sim.t, "reference": reference,
+                                                  "key": key})
 
 
 def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",
@@ -1482,5 +1499,4 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
     n_out = max(2, int(round((t_end - t0) / dt_out)) + 1)
     sol = _integrate(plant, table, plant.rest_state(rows[0]), t0, t_end, np.linspace(t0, t_end, n_out), servo=True,
                      energy=False, rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * dt)
-    return [_histories(plant, robot, b, sol, table, True, False, feedforward, rtol, atol)
-            for b, robot in enumerate(robots)]
+    return _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol)
