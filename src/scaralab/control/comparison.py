@@ -196,8 +196,6 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
     RobustnessUnavailable
         When none of them reaches ``ratio`` within its range.
     """
-    from scipy.optimize import brentq  # local: heavy (scipy.optimize)
-
     w0 = dominant_mode(robot, q1, q2).omega
     reached = []
     lo, hi = STIFFNESS_FREQUENCY_FACTORS
@@ -207,7 +205,7 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
 
         e_lo, e_hi = err(lo), err(hi)
         if e_lo * e_hi < 0.0:
-            f = brentq(err, lo, hi, xtol=1e-9)
+            f = _bisect(err, lo, hi, e_lo)
             return scale(robot, f), f * f, name
         reached.append(f"{name} x{lo * lo:g}..{hi * hi:g}: {min(e_lo, e_hi) + ratio:.3g}..{max(e_lo, e_hi) + ratio:.3g}")
     m_hi = 10.0 * robot.payload.mass if robot.payload.mass > 0 else 10.0
@@ -217,12 +215,33 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
 
     e0, e1 = err_m(0.0), err_m(m_hi)
     if e0 * e1 < 0.0:
-        m = brentq(err_m, 0.0, m_hi, xtol=1e-9)
+        m = _bisect(err_m, 0.0, m_hi, e0)
         return with_payload(robot, m), m, "payload"
     reached.append(f"payload 0..{m_hi:g} kg: {min(e0, e1) + ratio:.3g}..{max(e0, e1) + ratio:.3g}")
     raise RobustnessUnavailable(
         f"robustness: no parameter moves the dominant mode ({w0 / (2 * math.pi):.3g} Hz) to {ratio:g} times its "
         f"value ({'; '.join(reached)}) (use --no-robustness)")
+
+
+ROOT_XTOL = 1e-9  #: absolute tolerance of the robustness arms' root search (scale factor, or payload [kg])
+
+
+def _bisect(fun: Callable[[float], float], lo: float, hi: float, f_lo: float, xtol: float = ROOT_XTOL) -> float:
+    """A root of ``fun`` in [lo, hi] (``f_lo = fun(lo)``, of the opposite sign to fun(hi)) to within ``xtol``.
+
+    Bisection: about 32 evaluations of the dominant mode (1 ms each) for the searched ranges, where
+    ``scipy.optimize.brentq`` would take ~8 but its import costs 0.2-0.4 s of CPU (scipy.optimize loads
+    scipy.sparse, scipy.spatial and scipy.special), a fifth of a ``shaper-compare``."""
+    while hi - lo > xtol:
+        mid = 0.5 * (lo + hi)
+        f_mid = fun(mid)
+        if f_mid == 0.0:
+            return mid
+        if (f_mid < 0.0) == (f_lo < 0.0):
+            lo, f_lo = mid, f_mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
@@ -462,6 +481,11 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
     w0 = dominant_mode(robot, *q_end)
     ratios = tuple(dominant_mode(arms[k], *q_end).omega / w0.omega for k in ("minus20", "plus20") if k in arms)
 
+    # each method's shaped command and joint reference, computed once: the robustness runs and the methods
+    # without a shaper (the controllers, pd-linear) share them (plan_move's reuse)
+    designed: dict[tuple, MovePlan] = {}
+    designed_refs: dict[str, ToolReference] = {}
+
     def plan(method: str, plant: Any) -> MovePlan:
         window = settle_window if plant is robot else robustness_window
         kw: dict[str, Any] = dict(settle_window=window, band_mm=band_mm, plant=plant, label=method)
@@ -469,7 +493,9 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
         kw["settle_limit"] = window if plant is not robot else settle_limit
         ref = base_ref
         if method == "s-curve":
-            ref = make_reference("s-curve")
+            if "s-curve" not in designed_refs:
+                designed_refs["s-curve"] = make_reference("s-curve")
+            ref = designed_refs["s-curve"]
         elif method in ("zv", "zvd", "ei"):
             kw["shaper"] = method
         elif method == "zvd-2mode":
@@ -482,7 +508,10 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
             kw.update(controller="preview", preview_horizon=preview_horizon, linear=False)
         elif method == "preview-observer":
             kw.update(controller="preview", preview_horizon=preview_horizon, observer=True)
-        return plan_move(robot, ref, **kw)
+        design = (id(ref), kw.get("shaper", "none"), kw.get("n_modes", 1))
+        p = plan_move(robot, ref, reuse=designed.get(design), **kw)
+        designed.setdefault(design, p)
+        return p
 
     keys = [(m, a) for m in methods for a in arms]
     plans = [plan(m, arms[a]) for m, a in keys]

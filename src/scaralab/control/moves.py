@@ -84,7 +84,7 @@ from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_CYCL
                                      DEFAULT_POINT_TO_POINT_DURATION_S, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
                                      DEFAULT_SETTLE_WINDOW_S, MAX_EXTENSIONS, MAX_SETTLE_WINDOW, SETTLE_LIMIT_S)
 import dataclasses
-from scaralab.control.preview import simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
+from scaralab.control.preview import design_preview, simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
 from scaralab.outputs import html_table, human_header
 from scaralab.control.batch import DEFAULT_BATCH_STEP_S, record_length, simulate_moves
 
@@ -667,7 +667,7 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
               band_mm: float = DEFAULT_BAND_MM, branch: str = "elbow-down", frequency_scale: float = 1.0,
               preview_horizon: int = DEFAULT_PREVIEW_HORIZON, linear: bool | None = None, plant: Any = None,
               label: str | None = None, observer: bool = False, settle_limit: float | None = None,
-              model: str = "flexible-joint", z: float = 0.0) -> MovePlan:
+              model: str = "flexible-joint", z: float = 0.0, reuse: MovePlan | None = None) -> MovePlan:
     """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`).
 
     ``settle_limit`` [s]: how long after the reference the record may be extended to prove
@@ -722,6 +722,11 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
         (:class:`scaralab.control.plant.ArmPlant`); the shaper is designed on the same model.
     z : float
         Quill position [m] of the flexible-link model (free length -z), held during the move.
+    reuse : MovePlan, optional
+        A plan of the same ``robot``, ``ref``, branch and shaper design (``shaper``, ``n_modes``,
+        ``frequency_scale``, ``model``, ``z``) whose shaper, shaped command and joint reference are taken
+        instead of being computed again (the same method on other plants: robustness runs); its
+        ``robot`` and ``ref`` must be these objects.
 
     Returns
     -------
@@ -730,8 +735,9 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     Raises
     ------
     ConfigError
-        A parameter outside its range, or a stiff arm whose simulation would exceed
-        :data:`scaralab.control.plant.MAX_INTEGRATOR_STEPS` (refused before any work).
+        A parameter outside its range, a ``reuse`` plan of another robot or reference, or a stiff arm
+        whose simulation would exceed :data:`scaralab.control.plant.MAX_INTEGRATOR_STEPS` (refused before
+        any work).
     """
     if controller not in CONTROLLERS:
         raise ConfigError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
@@ -746,12 +752,17 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     if not (math.isfinite(band_mm) and band_mm > 0):
         raise ConfigError(f"band_mm: must be > 0 mm (got {band_mm!r})")
     limit = max(SETTLE_LIMIT_S, settle_window) if settle_limit is None else max(float(settle_limit), settle_window)
-    target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
-    if isinstance(shaper, str):
-        shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes, frequency_scale,
-                               model=model, z=z)
-    cmd = shape_reference(ref, shaper)
-    jref = joint_reference(robot, cmd, branch)
+    if reuse is not None:
+        if reuse.robot is not robot or reuse.ref is not ref:
+            raise ConfigError("reuse: must be a plan of the same robot and reference")
+        shaper, cmd, jref = reuse.shaper, reuse.cmd, reuse.jref
+    else:
+        target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
+        if isinstance(shaper, str):
+            shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes,
+                                   frequency_scale, model=model, z=z)
+        cmd = shape_reference(ref, shaper)
+        jref = joint_reference(robot, cmd, branch)
     if linear is None:
         linear = controller == "preview"
     sim_robot = robot if plant is None else plant
@@ -892,6 +903,16 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[Mov
     results: list[Any] = [None] * len(plans)
     groups: dict[str, list[int]] = {}
     preview_groups: dict[tuple, list[int]] = {}
+    designs: dict[tuple, Any] = {}
+
+    def design(p: MovePlan) -> Any:  # one preview design per controller model, end pose, horizon and observer
+        q_end = p.jref.q[-1]
+        key = (id(p.robot), float(q_end[0]), float(q_end[1]), p.preview_horizon, p.dt, p.observer)
+        if key not in designs:
+            designs[key] = design_preview(p.robot, float(q_end[0]), float(q_end[1]), p.preview_horizon, p.dt,
+                                          observer=p.observer)
+        return designs[key]
+
     for i, p in enumerate(plans):
         if p.batchable:
             groups.setdefault((p.feedforward, p.model, p.z), []).append(i)
@@ -899,16 +920,14 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[Mov
             lin = simulate_linear_pd(p.plant, p.jref, p.t_end, dt=p.dt, feedforward=p.feedforward)
             results[i] = _finish_sampled(p, lin)
         elif p.linear:
-            lin = simulate_preview(p.robot, p.jref, p.t_end, horizon=p.preview_horizon, dt=p.dt, plant=p.plant,
-                                   observer=p.observer)
+            lin = simulate_preview(p.robot, p.jref, p.t_end, design=design(p), plant=p.plant)
             results[i] = _finish_sampled(p, lin)
         else:  # nonlinear preview runs of one controller and reference: one vectorised loop
             key = (id(p.robot), hash(p.jref.q.tobytes()), p.jref.q.shape, p.preview_horizon, p.observer)
             preview_groups.setdefault(key, []).append(i)
     for idx in preview_groups.values():
         p0 = plans[idx[0]]
-        sims = simulate_preview_nonlinear(p0.robot, p0.jref, max(plans[i].t_end for i in idx),
-                                          horizon=p0.preview_horizon, dt=p0.dt, observer=p0.observer,
+        sims = simulate_preview_nonlinear(p0.robot, p0.jref, max(plans[i].t_end for i in idx), design=design(p0),
                                           plant=[plans[i].plant for i in idx])
         for i, sim in zip(idx, sims):
             results[i] = _finish_sampled(plans[i], sim)

@@ -405,8 +405,14 @@ def _preview_feedforward(design: PreviewDesign, qr: np.ndarray, q_end: np.ndarra
     r = (qr - q_end) @ design.c[:, :2].T
     nh = design.horizon
     rp = np.vstack([r, np.repeat(r[-1:], nh, axis=0)])
-    windows = np.lib.stride_tricks.sliding_window_view(rp, (nh + 1, 2))[:, 0]  # (n, N+1, 2)
-    return r, np.einsum("jab,kjb->ka", design.preview_gains, windows)
+    # u_ff[k, a] = sum_j sum_b G[j, a, b] r[k + j, b]: one correlation per gain entry (an einsum over the
+    # (n, N+1, 2) windows took ~100 ms per move, these 0.5 ms)
+    g = design.preview_gains  # (N+1, 2, 2)
+    uff = np.empty((r.shape[0], 2))
+    for a in range(2):
+        uff[:, a] = (np.correlate(rp[:, 0], g[:, a, 0], mode="valid")
+                     + np.correlate(rp[:, 1], g[:, a, 1], mode="valid"))
+    return r, uff
 
 
 def _closed_loop(design: PreviewDesign, a_sim: np.ndarray, b_sim: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
