@@ -898,8 +898,11 @@ def _finish_sampled(plan: MovePlan, sim: Any) -> tuple[MoveResult, float | None]
                    output=sim.closed_loop_output, dt=sim.dt, angle_resolution=sim.angle_resolution)
 
 
-def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[MoveResult, float | None]]:
-    """One simulation of every plan (the grouping of :func:`run_moves`)."""
+def _run_pass(plans: list[MovePlan], rtol: float, atol: float, ids: list[int] | None = None,
+              previous: dict | None = None) -> list[tuple[MoveResult, float | None]]:
+    """One simulation of every plan (the grouping of :func:`run_moves`).  ``previous`` maps a plan's id (``ids``)
+    to its nonlinear PD simulation of the pass before: an extended record continues it (simulate_batch's
+    resume), and the new one is stored there."""
     results: list[Any] = [None] * len(plans)
     groups: dict[str, list[int]] = {}
     preview_groups: dict[tuple, list[int]] = {}
@@ -933,10 +936,14 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[Mov
             results[i] = _finish_sampled(plans[i], sim)
     for (ff, model, z), idx in groups.items():
         t_end = max(plans[i].t_end for i in idx)
-        sims = simulate_batch([plans[i].plant for i in idx], [plans[i].jref for i in idx], t_end, feedforward=ff,
-                              dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol, model=model, z=z)
-        for i, sim in zip(idx, sims):
+        before = None if previous is None else [previous.get(ids[i]) for i in idx]
+        batch = simulate_batch([plans[i].plant for i in idx], [plans[i].jref for i in idx], t_end, feedforward=ff,
+                               dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol, model=model, z=z,
+                               resume=before if before and all(b is not None for b in before) else None)
+        for i, sim in zip(idx, batch):
             results[i] = _finish_servo(plans[i], sim, rtol, atol)
+            if previous is not None:
+                previous[ids[i]] = sim
     return results
 
 
@@ -966,7 +973,8 @@ def run_moves(plans: list[MovePlan], rtol: float = DEFAULT_RTOL, atol: float = D
     list of MoveResult
         One per plan, in order.
     """
-    return _until_settled(plans, lambda batch: _run_pass(batch, rtol, atol), on_done)
+    sims: dict[int, Any] = {}  # the last simulation of each nonlinear PD plan, continued when it is extended
+    return _until_settled(plans, lambda batch, ids: _run_pass(batch, rtol, atol, ids, sims), on_done)
 
 
 def _fixed_step_pass(plans: list[MovePlan], step: float) -> list[tuple[MoveResult, float | None]]:
@@ -1039,18 +1047,18 @@ def run_moves_fixed_step(plans: list[MovePlan], *, step: float | None = None, on
         if not p.batchable:
             raise ConfigError("integrator: rk4 integrates the nonlinear PD servo only (not the preview controller "
                               "nor the linearised model)")
-    return _until_settled(plans, lambda batch: _fixed_step_pass(batch, h), on_done)
+    return _until_settled(plans, lambda batch, ids: _fixed_step_pass(batch, h), on_done)
 
 
 def _until_settled(plans: list[MovePlan], run_pass: Any, on_done: Any) -> list[MoveResult]:
     """Run the plans, then again with the record each unproved run's modal envelope asks for (at most
     :data:`MAX_EXTENSIONS` times): the extension loop of :func:`run_moves` and :func:`run_moves_fixed_step`.
-    ``run_pass(plans)`` gives a (result, next record length or None) per plan."""
+    ``run_pass(plans, ids)`` gives a (result, next record length or None) per plan (``ids``: their indices)."""
     current = list(plans)
     results: list[MoveResult | None] = [None] * len(plans)
     pending = list(range(len(plans)))
     for attempt in range(MAX_EXTENSIONS + 1):
-        done = run_pass([current[i] for i in pending])
+        done = run_pass([current[i] for i in pending], pending)
         again = []
         for i, (res, nxt) in zip(pending, done):
             results[i] = res

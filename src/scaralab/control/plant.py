@@ -1197,14 +1197,15 @@ def _budget_error(span: float) -> ConfigError:
 
 def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float, t_end: float, t_eval: np.ndarray, *,
                servo: bool, energy: bool, rtol: float, atol: float, method: str, max_step: float,
-               resume: Any = None) -> _Solution:
+               resume: Any = None, keep: np.ndarray | None = None) -> _Solution:
     """Integrate the plant (B runs) under the servo following the reference rows of ``table``
     ((n, B, 6): q_ref, q_ref', τ_ff) from the state s0 (B, S); with ``energy`` the input work and the
     dissipated energy (B, 2) are appended to the state.  The one integrator of :func:`simulate` and
     :func:`simulate_batch`.
 
     RK45 runs on :class:`scaralab.control._ode.DormandPrince` (scipy's RK45, resumable: ``resume`` is the
-    integrator of a previous call, continued to ``t_end``; the outputs ``t_eval`` are the new ones); the
+    integrator of a previous call, continued to ``t_end``, on its state components ``keep`` when given;
+    the outputs ``t_eval`` are the new ones); the
     maximum step ``max_step`` holds while the reference changes, up to its last sample, and the
     tolerances alone set the steps where it is held.  Other methods (the stiff runs' Radau) go to
     solve_ivp."""
@@ -1234,7 +1235,9 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
 
     scale = math.sqrt(nb)
     if method == "RK45":
-        if resume is not None:
+        if resume is not None and keep is not None:
+            solver = resume.subset(keep, rhs, rtol / scale, atol / scale)
+        elif resume is not None:
             solver = resume.copy()
         else:
             fast = plant.one_arm_rhs(table) if servo and not energy else None
@@ -1427,7 +1430,8 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
 
 def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",
                    dt_out: float = 1e-3, rtol: float = 1e-6, atol: float = 1e-8,
-                   method: str | None = None, model: str = "flexible-joint", z: float = 0.0) -> list[ServoSimulation]:
+                   method: str | None = None, model: str = "flexible-joint", z: float = 0.0,
+                   resume: list | None = None) -> list[ServoSimulation]:
     """Several independent runs of :func:`simulate` integrated together (one vectorised ODE).
 
     Every run has its own robot (plant) and reference; the references must share
@@ -1457,11 +1461,11 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
         The plant model of every run (:class:`ArmPlant`).
     z : float
         Quill position [m] of the flexible-link model.
-
-    Returns
-    -------
-    list of ServoSimulation
-        One per run, all on the common output grid from the start to ``t_end``.
+    resume : list of ServoSimulation, optional
+        One per run: results of one earlier call with these robots and references among its runs (the
+        same objects) and the same options, ending before ``t_end``; their integration is continued
+        (RK45), the runs not listed are dropped from it (the tolerances are then those of B runs), and
+        their histories are kept.  Anything else runs from the start.
 
     Raises
     ------
@@ -1497,6 +1501,27 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
     table = ReferenceTable(t0 + dt * np.arange(n_grid), rows)
     plant = ArmPlant(robots, model=model, z=z)
     n_out = max(2, int(round((t_end - t0) / dt_out)) + 1)
-    sol = _integrate(plant, table, plant.rest_state(rows[0]), t0, t_end, np.linspace(t0, t_end, n_out), servo=True,
-                     energy=False, rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * dt)
-    return _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol)
+    t_eval = np.linspace(t0, t_end, n_out)
+    key = (feedforward, dt_out, rtol, atol, method, model, z)
+    conts = [None if r is None else r.continuation for r in (resume or [None] * nb)]
+    if len(conts) == nb and method == "RK45" and all(
+            c is not None and c["key"] == key and c["solver"] is conts[0]["solver"] and c["t"].size == conts[0]["t"].size
+            and c["reference"] is ref and c.get("robot") is rb and c["t"][-1] < t_end
+            for c, ref, rb in zip(conts, references, robots)):
+        # continue the earlier batch's integration of these runs: their state components only
+        ns = plant.n_state
+        keep = np.concatenate([np.arange(ns) + ns * c["index"] for c in conts])
+        sol = _integrate(plant, table, None, t0, t_end, t_eval[conts[0]["t"].size:], servo=True, energy=False,
+                         rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * dt,
+                         resume=conts[0]["solver"], keep=keep)
+        sims = [_joined(old, new) for old, new in
+                zip(resume, _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol))]
+    else:
+        sol = _integrate(plant, table, plant.rest_state(rows[0]), t0, t_end, t_eval, servo=True, energy=False,
+                         rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * dt)
+        sims = _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol)
+    if sol.solver is None:
+        return sims
+    return [dataclasses.replace(sim, continuation={"solver": sol.solver, "t": sim.t, "reference": ref, "robot": rb,
+                                                   "index": b, "key": key})
+            for b, (sim, ref, rb) in enumerate(zip(sims, references, robots))]

@@ -661,21 +661,29 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
                               f"loop's RK4 step of {design.dt / substeps:g} s (|h lambda| must be <= {RK4_STABLE_STEP:g})")
     # the sampled-data LQ law replaces the servo (no velocity integrator runs); the current loop is taken
     # as ideal here: the preview gains are designed on the motors-free plant without its lag
-    arm = ArmPlant([dataclasses.replace(p, drives=dataclasses.replace(p.drives, velocity_integral_time=None,
-                                                                      current_loop_bandwidth=None)) for p in plants])
+    held = [dataclasses.replace(p, drives=dataclasses.replace(p.drives, velocity_integral_time=None,
+                                                             current_loop_bandwidth=None)) for p in plants]
+    # with the error estimate the loop at half the RK4 step runs in the same vectorised loop: rows B..2B-1
+    # (each row's arithmetic is that of a loop of its own, bit for bit)
+    copies = 2 if error_estimate else 1
+    arm = ArmPlant(held * copies)
+    rows = nb * copies
     t, qr, dqr, _ = _record(jref, t_end, design.dt)
     n = t.size
     r, uff = _preview_feedforward(design, qr, q_end)
     nh = design.horizon
     offset = np.concatenate([q_end, q_end, np.zeros(4)])[None, :]
     lgain = design.observer
+    # RK4 steps per sample: the rows of the estimate take two of half the step for each of the others' one
+    h_rows = np.repeat([design.dt / substeps, design.dt / (2 * substeps)][:copies], nb)[:, None]
+    fine_arm = ArmPlant(held) if error_estimate else None
 
-    def loop(steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        st = np.repeat(np.concatenate([qr[0], qr[0], dqr[0], dqr[0]])[None, :], nb, axis=0)  # (B, 8)
+    def loop() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        st = np.repeat(np.concatenate([qr[0], qr[0], dqr[0], dqr[0]])[None, :], rows, axis=0)  # (rows, 8)
         xh = st - offset
-        xs = np.empty((n, nb, 8))
-        xhs = np.empty((n, nb, 8))
-        us = np.empty((n, nb, 2))
+        xs = np.empty((n, rows, 8))
+        xhs = np.empty((n, rows, 8))
+        us = np.empty((n, rows, 2))
         for i in range(n):
             x = st - offset
             xs[i] = x
@@ -686,12 +694,16 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
             if lgain is not None:
                 xh = xh @ design.a.T + u @ design.b.T + (x[:, 2:4] - xh[:, 2:4]) @ lgain.T
             us[i] = u
-            st = arm.rk4_hold(st, u, design.dt, steps)
+            for _ in range(substeps):
+                st = arm.rk4_hold(st, u, h_rows, 1)
+                if fine_arm is not None:
+                    st[nb:] = fine_arm.rk4_hold(st[nb:], u[nb:], design.dt / (2 * substeps), 1)
         return xs, xhs, us
 
     with np.errstate(over="ignore", invalid="ignore"):  # a diverging loop (robustness arm) is reported, not warned
-        xs, xhs, us = loop(substeps)
-        fine = loop(2 * substeps)[0] if error_estimate else None
+        xs, xhs, us = loop()
+        fine = xs[:, nb:] if error_estimate else None
+        xs, xhs, us = xs[:, :nb], xhs[:, :nb], us[:, :nb]
     meas = "motor encoders + observer" if lgain is not None else "full state"
     out = []
     for b in range(nb):
