@@ -125,3 +125,89 @@ def test_move_measures_unchanged_within_the_tolerance():
     assert fast.residual_amplitude_mm == pytest.approx(tight.residual_amplitude_mm, rel=1e-3)
     assert fast.settling_time_s == pytest.approx(tight.settling_time_s, abs=2e-3)
     assert fast.max_tracking_error_mm == pytest.approx(tight.max_tracking_error_mm, rel=1e-3)
+
+
+def test_simulate_batch_resume_continues_the_kept_runs():
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
+    jref = plan_move(ROBOT, ref).jref
+    soft = ROBOT.replace_path("joints.stiffness", tuple(0.7 * k for k in ROBOT.joints.stiffness))
+    first = pl.simulate_batch([ROBOT, soft, ROBOT], [jref, jref, jref], 0.8, t_ends=[0.8, 0.5, 0.8])
+    assert first[1].t[-1] == pytest.approx(0.5) and first[0].t[-1] == pytest.approx(0.8)  # t_ends trims
+    np.testing.assert_array_equal(first[1].q, pl.simulate_batch([ROBOT, soft, ROBOT], [jref, jref, jref], 0.8)[1].q[
+        : first[1].t.size])
+    # continue runs 0 and 2 only: their histories are kept, the rest agrees with a fresh pair within the tolerance
+    cont = pl.simulate_batch([ROBOT, ROBOT], [jref, jref], 1.6, resume=[first[0], first[2]])
+    fresh = pl.simulate_batch([ROBOT, ROBOT], [jref, jref], 1.6)
+    assert cont[0].t.shape == fresh[0].t.shape
+    np.testing.assert_array_equal(cont[0].q[: first[0].t.size], first[0].q)
+    # (the batch tolerances are rtol 1e-6, atol 1e-8 per run; the continued pair was integrated as three runs)
+    np.testing.assert_allclose(cont[0].q, fresh[0].q, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(cont[1].x, fresh[1].x, rtol=0, atol=1e-6)
+    # a run whose histories were trimmed, or one of another batch, is not continued: it runs again
+    again = pl.simulate_batch([soft], [jref], 1.6, resume=[first[1]])
+    np.testing.assert_array_equal(again[0].q, pl.simulate_batch([soft], [jref], 1.6)[0].q)
+
+
+def test_plan_move_reuse_takes_the_shaped_command():
+    from scaralab.control.comparison import scaled_stiffness
+
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
+    nominal = plan_move(ROBOT, ref, shaper="zvd")
+    soft = scaled_stiffness(ROBOT, 0.8)
+    reused = plan_move(ROBOT, ref, shaper="zvd", plant=soft, settle_window=1.0, reuse=nominal)
+    fresh = plan_move(ROBOT, ref, shaper="zvd", plant=soft, settle_window=1.0)
+    assert reused.jref is nominal.jref and reused.plant is soft
+    np.testing.assert_array_equal(reused.jref.q, fresh.jref.q)
+    assert reused.t_end == fresh.t_end
+    np.testing.assert_array_equal(reused.shaper.times, fresh.shaper.times)
+    with pytest.raises(ConfigError, match="reuse"):
+        plan_move(ROBOT, point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic"), reuse=nominal)
+
+
+def test_bisection_finds_the_robustness_arm():
+    from scaralab.control.comparison import _bisect, dominant_mode, frequency_error_arm
+
+    assert _bisect(lambda x: x * x - 2.0, 0.0, 2.0, -2.0) == pytest.approx(math.sqrt(2.0), abs=1e-9)
+    ref = standard_cycle_reference(ROBOT)
+    from scaralab.kinematics.closed_form import inverse
+
+    tgt = inverse(ROBOT, *ref.target)
+    q1, q2 = float(tgt.q1), float(tgt.q2)
+    arm, scale, parameter = frequency_error_arm(ROBOT, q1, q2, 1.2)
+    assert parameter == "joint stiffness"
+    assert dominant_mode(arm, q1, q2).omega / dominant_mode(ROBOT, q1, q2).omega == pytest.approx(1.2, abs=1e-8)
+
+
+def test_preview_feedforward_is_the_windowed_sum():
+    from scaralab.control import preview as pv
+
+    ref = standard_cycle_reference(ROBOT)
+    jref = plan_move(ROBOT, ref).jref
+    q_end = jref.q[-1]
+    design = pv.design_preview(ROBOT, float(q_end[0]), float(q_end[1]), 40, 1e-3)
+    _, qr, _, _ = pv._record(jref, 2.0, 1e-3)
+    r, uff = pv._preview_feedforward(design, qr, q_end)
+    rp = np.vstack([r, np.repeat(r[-1:], 40, axis=0)])
+    windows = np.lib.stride_tricks.sliding_window_view(rp, (41, 2))[:, 0]
+    expected = np.einsum("jab,kjb->ka", design.preview_gains, windows)
+    np.testing.assert_allclose(uff, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
+
+
+def test_preview_nonlinear_error_estimate_runs_beside_the_loop():
+    from scaralab.control import preview as pv
+    from scaralab.control.comparison import scaled_stiffness
+    from scaralab.control.settling import roundoff_angle_resolution
+
+    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
+    jref = plan_move(ROBOT, ref).jref
+    plants = [ROBOT, scaled_stiffness(ROBOT, 0.8)]
+    both = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants)
+    alone = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants, error_estimate=False)
+    fine = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants, error_estimate=False,
+                                         substeps=2)
+    q_end = jref.q[-1]
+    for b in range(2):
+        np.testing.assert_array_equal(both[b].q, alone[b].q)  # the estimate's rows do not touch the loop's
+        expected = (roundoff_angle_resolution(alone[b].q, q_end, alone[b].q.shape[0])
+                    + 16.0 / 15.0 * np.abs(alone[b].q - fine[b].q).max(axis=0))
+        np.testing.assert_allclose(both[b].angle_resolution, expected, rtol=1e-6)

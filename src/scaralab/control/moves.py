@@ -937,9 +937,13 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float, ids: list[int] | 
     for (ff, model, z), idx in groups.items():
         t_end = max(plans[i].t_end for i in idx)
         before = None if previous is None else [previous.get(ids[i]) for i in idx]
+        # the histories of a run never extended end at its record; the others reach the batch's end, so
+        # that an extension can continue them
         batch = simulate_batch([plans[i].plant for i in idx], [plans[i].jref for i in idx], t_end, feedforward=ff,
                                dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol, model=model, z=z,
-                               resume=before if before and all(b is not None for b in before) else None)
+                               resume=before if before and all(b is not None for b in before) else None,
+                               t_ends=[plans[i].t_end if plans[i].settle_limit <= plans[i].settle_window else t_end
+                                       for i in idx])
         for i, sim in zip(idx, batch):
             results[i] = _finish_servo(plans[i], sim, rtol, atol)
             if previous is not None:

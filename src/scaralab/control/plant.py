@@ -1280,8 +1280,9 @@ def _reference_rows(robot: Any, ref: JointReference, feedforward: str, servo: bo
 
 
 def _histories(plant: ArmPlant, robots: list, sol: Any, table: ReferenceTable, servo: bool, energy: bool,
-               feedforward: str, rtol: float, atol: float) -> list[ServoSimulation]:
-    """The histories of every run of a batch (B = len(robots)) on the output times of ``sol``."""
+               feedforward: str, rtol: float, atol: float, lengths: list[int] | None = None) -> list[ServoSimulation]:
+    """The histories of every run of a batch (B = len(robots)) on the output times of ``sol`` (run b: the
+    first ``lengths[b]`` of them)."""
     nb = plant.n
     ns = plant.n_state
     ys = np.moveaxis(sol.y[: ns * nb].reshape(nb, ns, -1), -1, 0)  # (n, B, S)
@@ -1296,13 +1297,14 @@ def _histories(plant: ArmPlant, robots: list, sol: Any, table: ReferenceTable, s
     extra_all = sol.y[ns * nb:].reshape(nb, 2, -1) if energy else None
     out = []
     for b, robot in enumerate(robots):
-        y = ys[:, b]  # (n, S)
+        m = sol.t.size if lengths is None else lengths[b]
+        y = ys[:m, b]  # (m, S)
         q, theta, dq, dtheta = y[:, 0:2], y[:, 2:4], y[:, 4:6], y[:, 6:8]
         x, yy = forward(robot, q[:, 0], q[:, 1])
-        bend = bend_all[:, b]
-        extra = extra_all[b] if energy else None
+        bend = bend_all[:m, b]
+        extra = extra_all[b, :, :m] if energy else None
         out.append(ServoSimulation(
-            t=sol.t, q=q, dq=dq, theta=theta, dtheta=dtheta, q_ref=refs_all[:, b, 0:2], tau=tau_all[:, b],
+            t=sol.t[:m], q=q, dq=dq, theta=theta, dtheta=dtheta, q_ref=refs_all[:m, b, 0:2], tau=tau_all[:m, b],
             x=x + bend[:, 0], y=yy + bend[:, 1], work=extra[0] if energy else None,
             dissipated=extra[1] if energy else None, nfev=int(sol.nfev),
             feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol, extra=y[:, 8:],
@@ -1431,7 +1433,7 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
 def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",
                    dt_out: float = 1e-3, rtol: float = 1e-6, atol: float = 1e-8,
                    method: str | None = None, model: str = "flexible-joint", z: float = 0.0,
-                   resume: list | None = None) -> list[ServoSimulation]:
+                   resume: list | None = None, t_ends: list | None = None) -> list[ServoSimulation]:
     """Several independent runs of :func:`simulate` integrated together (one vectorised ODE).
 
     Every run has its own robot (plant) and reference; the references must share
@@ -1466,6 +1468,9 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
         same objects) and the same options, ending before ``t_end``; their integration is continued
         (RK45), the runs not listed are dropped from it (the tolerances are then those of B runs), and
         their histories are kept.  Anything else runs from the start.
+    t_ends : list of float, optional
+        One per run: the end of its histories [s] (at most ``t_end``, on the common grid; the batch is
+        integrated to ``t_end``); default ``t_end`` for every run.
 
     Raises
     ------
@@ -1502,10 +1507,11 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
     plant = ArmPlant(robots, model=model, z=z)
     n_out = max(2, int(round((t_end - t0) / dt_out)) + 1)
     t_eval = np.linspace(t0, t_end, n_out)
+    lengths = None if t_ends is None else [int(np.searchsorted(t_eval, float(e) + 1e-9, side="right")) for e in t_ends]
     key = (feedforward, dt_out, rtol, atol, method, model, z)
     conts = [None if r is None else r.continuation for r in (resume or [None] * nb)]
     if len(conts) == nb and method == "RK45" and all(
-            c is not None and c["key"] == key and c["solver"] is conts[0]["solver"] and c["t"].size == conts[0]["t"].size
+            c is not None and c["key"] == key and c["solver"] is conts[0]["solver"] and c["whole"]
             and c["reference"] is ref and c.get("robot") is rb and c["t"][-1] < t_end
             for c, ref, rb in zip(conts, references, robots)):
         # continue the earlier batch's integration of these runs: their state components only
@@ -1514,14 +1520,17 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
         sol = _integrate(plant, table, None, t0, t_end, t_eval[conts[0]["t"].size:], servo=True, energy=False,
                          rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * dt,
                          resume=conts[0]["solver"], keep=keep)
+        start = conts[0]["t"].size
         sims = [_joined(old, new) for old, new in
-                zip(resume, _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol))]
+                zip(resume, _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol,
+                                       None if lengths is None else [max(m - start, 0) for m in lengths]))]
     else:
         sol = _integrate(plant, table, plant.rest_state(rows[0]), t0, t_end, t_eval, servo=True, energy=False,
                          rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * dt)
-        sims = _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol)
+        sims = _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol, lengths)
     if sol.solver is None:
         return sims
+    # a run whose histories stop before the batch's end cannot be continued (its last samples are not kept)
     return [dataclasses.replace(sim, continuation={"solver": sol.solver, "t": sim.t, "reference": ref, "robot": rb,
-                                                   "index": b, "key": key})
+                                                   "index": b, "key": key, "whole": sim.t.size == t_eval.size})
             for b, (sim, ref, rb) in enumerate(zip(sims, references, robots))]
