@@ -91,7 +91,7 @@ from scaralab.control.batch import DEFAULT_BATCH_STEP_S, record_length, simulate
 # rest-to-rest time laws of scaralab.kinematics.trajectory ("constant" is not rest-to-rest)
 TIME_LAWS = tuple(law for law in _traj.TIME_LAWS if law != "constant")
 CONTROLLERS = ("pd", "preview")
-#: Integrators of the nonlinear PD runs: adaptive RK45 (solve_ivp, the default) or fixed-step RK4, many moves in
+#: Integrators of the nonlinear PD runs: adaptive RK45 (scipy's, control._ode; the default) or fixed-step RK4, many moves in
 #: one vectorised loop (:mod:`scaralab.control.batch`: the residual map's and the design studies' integrator).
 INTEGRATORS = ("rk45", "rk4")
 

@@ -26,9 +26,9 @@ interpolated once, by :class:`ReferenceTable`: :func:`simulate` (one run),
 :func:`simulate_batch` (B runs as one ODE) and the sampled-data preview loop
 all use them.  The work is bounded before it starts
 (:func:`check_integration_cost`, :data:`MAX_INTEGRATOR_STEPS`).
-The equations are integrated with :func:`scipy.integrate.solve_ivp`
-(RK45, default ``rtol = 1e-8``, ``atol = 1e-10`` on angles [rad] and
-rates [rad/s]).  Optionally the input work ∫ τᵀ θm' dt and the dissipated
+The equations are integrated by RK45 (:class:`scaralab.control._ode.DormandPrince`: scipy's
+``solve_ivp`` RK45 re-stated so that a run can be continued; default ``rtol = 1e-8``, ``atol = 1e-10`` on
+angles [rad] and rates [rad/s]; the stiff flexible-link runs by solve_ivp's Radau).  Optionally the input work ∫ τᵀ θm' dt and the dissipated
 energy ∫ (θm' − q')ᵀ D (θm' − q') dt are integrated with the state, so the
 energy balance E(t) − E(0) = W − E_diss can be checked (tests).
 

@@ -26,7 +26,7 @@ joint angles of about a radian, so its resolution is set by the accuracy of
 the angles, mapped to the tip by the arm's geometry:
 |δp| <= (a + b) ε1 + b ε2 (|∂p/∂q1| <= a + b, |∂p/∂q2| = b), with ε_j
 
-* adaptive integration (solve_ivp): the local error tolerance on each angle,
+* adaptive integration (RK45): the local error tolerance on each angle,
   ε_j = atol + rtol · max_t |q_j|;
 * fixed-step RK4 (the sampled-data loop): the Richardson estimate
   16/15 · max_t |q_j(h) − q_j(h/2)| against the run with half the step;
