@@ -162,6 +162,7 @@ class DormandPrince:
         elif h_abs < min_step:
             h_abs = min_step
         rejected = False
+        fun, stages, abs_y = self.fun, list(zip(_STAGES, self._kt)), np.abs(y)
         while True:
             if h_abs < min_step:
                 raise RuntimeError(f"servo simulation failed: the step size fell below {min_step:g} s at t = {t:g} s")
@@ -170,14 +171,17 @@ class DormandPrince:
                 t_new = self.t_bound
             h = t_new - t
             h_abs = abs(h)
+            self.nfev += N_STAGES
+            if self.nfev > self.max_calls:
+                raise DormandPrince.BudgetExceeded
             K[0] = self.f
-            for (s, a, c), kt in zip(_STAGES, self._kt):
+            for (s, a, c), kt in stages:  # K[s] = f(...) as float64 (what _call's asarray gives)
                 dy = np.dot(kt, a) * h
-                K[s] = self._call(t + c * h, y + dy)
+                K[s] = fun(t + c * h, y + dy)
             y_new = y + h * np.dot(self._kt_b, B)
-            f_new = self._call(t + h, y_new)
-            K[-1] = f_new
-            scale = atol + np.maximum(np.abs(y), np.abs(y_new)) * rtol
+            K[-1] = fun(t + h, y_new)
+            f_new = K[-1].copy()
+            scale = atol + np.maximum(abs_y, np.abs(y_new)) * rtol
             error_norm = _norm(np.dot(self._kt_e, E) * h / scale)
             if error_norm < 1:
                 factor = MAX_FACTOR if error_norm == 0 else min(MAX_FACTOR, SAFETY * error_norm ** ERROR_EXPONENT)
