@@ -408,6 +408,9 @@ class ServoSimulation:
     n_bending : int
         Bending coordinates nf of a flexible-link plant (the first nf columns of ``extra``, then
         their rates).
+    continuation : dict or None
+        What ``resume=`` of :func:`simulate` and :func:`simulate_batch` continues: the RK45 integrator
+        at the end of the record and what it was run for (None: a run that cannot be continued).
     """
 
     t: np.ndarray
