@@ -63,9 +63,10 @@ class BatchRun:
     tau : ndarray, shape (n, B, 2), or None
         Servo torques [N m, link side] at the output samples (``simulate_moves(..., torques=True)``).
     tool_deflection : ndarray, shape (n, B, 2), optional
-        Tool-point displacement by the bending of links and quill [m] (None: rigid links).
+        Tool-point displacement by the bending of links and quill [m], dynamic and quasi-static bending
+        vectors (None: rigid links).
     n_bending : int
-        Bending coordinates per move (0: rigid links).
+        Dynamic bending coordinates per move in the state (0: rigid links, or every vector quasi-static).
     """
 
     t: np.ndarray
@@ -113,7 +114,7 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         Output step [s] (default: the references' sample step).
     torques : bool
         Also return the servo torques at the output samples (``BatchRun.tau``).
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model (:class:`~scaralab.control.plant.ArmPlant`).
     z : float
         Quill position [m] of the flexible-link model.
@@ -190,7 +191,7 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
     # the torques the drives apply (the current loop's lagged torque where one is modelled)
     tau = plant.applied_torque(out, plant.servo_torque(out, np.stack([refs_at(float(tt)) for tt in t_out]))) \
         if torques else None
-    bend = plant.tool_deflection(out) if plant.nf else None
+    bend = plant.tool_deflection(out) if (plant.nf or plant.nq) else None
     return BatchRun(t_out, out, h, tau=tau, tool_deflection=bend, n_bending=plant.nf)
 
 
@@ -232,7 +233,7 @@ def check_step(robots: Any, references: list, step: float, *, model: str = "flex
         The moves.
     step : float
         RK4 step [s].
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model (:class:`~scaralab.control.plant.ArmPlant`).
     z : float
         Quill position [m] of the flexible-link model.
@@ -307,7 +308,7 @@ def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, 
     sample : int
         Moves re-run at half the step (evenly picked).
     feedforward : str
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model of ``run``.
     z : float
         Quill position [m] of the flexible-link model.
@@ -340,7 +341,7 @@ def batch_resolutions(robots: list, references: list, t_ends: list, runs: list, 
     sample : int
         Moves of each group re-run at half the step (evenly picked).
     feedforward : str
-    model : {"flexible-joint", "flexible-link"}
+    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model of ``runs``.
     z : float
         Quill position [m] of the flexible-link model.
