@@ -24,7 +24,10 @@ import numpy as np
 
 __all__ = ["INTERPRET_MAX", "arm_constants", "forward_dynamics_flat"]
 
-INTERPRET_MAX = 16  # poses per call interpreted while the compiled loop is not loaded
+# poses per call interpreted while the compiled loop is not loaded: about 1 us per pose interpreted against
+# numba's import and first call (0.2-0.5 s of CPU), so a batch of a few dozen moves (shaper-compare's 18
+# runs: 12,000 evaluations, 0.2 s less with 32 than with 16) stays interpreted and hundreds load it
+INTERPRET_MAX = 32
 
 _COMPILED: list[Callable[..., Any]] = []
 
