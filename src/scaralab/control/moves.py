@@ -85,14 +85,14 @@ from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_CYCL
                                      DEFAULT_POINT_TO_POINT_DURATION_S, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
                                      DEFAULT_SETTLE_WINDOW_S, MAX_EXTENSIONS, MAX_SETTLE_WINDOW, SETTLE_LIMIT_S)
 import dataclasses
-from scaralab.control.preview import simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
+from scaralab.control.preview import design_preview, simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
 from scaralab.outputs import html_table, human_header
 from scaralab.control.batch import DEFAULT_BATCH_STEP_S, record_length, simulate_moves
 
 # rest-to-rest time laws of scaralab.kinematics.trajectory ("constant" is not rest-to-rest)
 TIME_LAWS = tuple(law for law in _traj.TIME_LAWS if law != "constant")
 CONTROLLERS = ("pd", "preview")
-#: Integrators of the nonlinear PD runs: adaptive RK45 (solve_ivp, the default) or fixed-step RK4, many moves in
+#: Integrators of the nonlinear PD runs: adaptive RK45 (scipy's, control._ode; the default) or fixed-step RK4, many moves in
 #: one vectorised loop (:mod:`scaralab.control.batch`: the residual map's and the design studies' integrator).
 INTEGRATORS = ("rk45", "rk4")
 
@@ -674,7 +674,7 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
               band_mm: float = DEFAULT_BAND_MM, branch: str = "elbow-down", frequency_scale: float = 1.0,
               preview_horizon: int = DEFAULT_PREVIEW_HORIZON, linear: bool | None = None, plant: Any = None,
               label: str | None = None, observer: bool = False, settle_limit: float | None = None,
-              model: str = "flexible-joint", z: float = 0.0) -> MovePlan:
+              model: str = "flexible-joint", z: float = 0.0, reuse: MovePlan | None = None) -> MovePlan:
     """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`).
 
     ``settle_limit`` [s]: how long after the reference the record may be extended to prove
@@ -729,6 +729,11 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
         (:class:`scaralab.control.plant.ArmPlant`); the shaper is designed on the same model.
     z : float
         Quill position [m] of the flexible-link model (free length -z), held during the move.
+    reuse : MovePlan, optional
+        A plan of the same ``robot``, ``ref``, branch and shaper design (``shaper``, ``n_modes``,
+        ``frequency_scale``, ``model``, ``z``) whose shaper, shaped command and joint reference are taken
+        instead of being computed again (the same method on other plants: robustness runs); its
+        ``robot`` and ``ref`` must be these objects.
 
     Returns
     -------
@@ -737,8 +742,9 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     Raises
     ------
     ConfigError
-        A parameter outside its range, or a stiff arm whose simulation would exceed
-        :data:`scaralab.control.plant.MAX_INTEGRATOR_STEPS` (refused before any work).
+        A parameter outside its range, a ``reuse`` plan of another robot or reference, or a stiff arm
+        whose simulation would exceed :data:`scaralab.control.plant.MAX_INTEGRATOR_STEPS` (refused before
+        any work).
     """
     if controller not in CONTROLLERS:
         raise ConfigError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
@@ -753,12 +759,17 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     if not (math.isfinite(band_mm) and band_mm > 0):
         raise ConfigError(f"band_mm: must be > 0 mm (got {band_mm!r})")
     limit = max(SETTLE_LIMIT_S, settle_window) if settle_limit is None else max(float(settle_limit), settle_window)
-    target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
-    if isinstance(shaper, str):
-        shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes, frequency_scale,
-                               model=model, z=z)
-    cmd = shape_reference(ref, shaper)
-    jref = joint_reference(robot, cmd, branch)
+    if reuse is not None:
+        if reuse.robot is not robot or reuse.ref is not ref:
+            raise ConfigError("reuse: must be a plan of the same robot and reference")
+        shaper, cmd, jref = reuse.shaper, reuse.cmd, reuse.jref
+    else:
+        target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
+        if isinstance(shaper, str):
+            shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes,
+                                   frequency_scale, model=model, z=z)
+        cmd = shape_reference(ref, shaper)
+        jref = joint_reference(robot, cmd, branch)
     if linear is None:
         linear = controller == "preview"
     sim_robot = robot if plant is None else plant
@@ -792,19 +803,24 @@ def _tail_bound(plan: MovePlan, matrix: np.ndarray, output: np.ndarray, state: n
 def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model: str, *,
             state: np.ndarray, closed_loop: np.ndarray, output: np.ndarray, dt: float | None,
             angle_resolution: np.ndarray, bend: np.ndarray | None = None,
-            drive: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[MoveResult, float | None]:
+            drive: tuple[np.ndarray, np.ndarray] | None = None,
+            tool: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[MoveResult, float | None]:
     """Measures of one run cut at the plan's record end, and the record length to try next (None: final).
     ``bend`` (n, 2) [m]: the tool-point deflection of bending links and quill (added to the kinematics);
-    ``drive``: motor speeds [rad/s] and joint torsions [rad], (n, 2) each (default: from the 8-entry state)."""
+    ``drive``: motor speeds [rad/s] and joint torsions [rad], (n, 2) each (default: from the 8-entry state);
+    ``tool``: the tool point (x, y) [m] of ``q`` (plus ``bend``) when the simulation computed it already."""
     keep = t <= plan.t_end + 1e-9
     t, q, tau, state = t[keep], q[keep], tau[keep], state[keep]
     if drive is None:
         speed, torsion = state[:, 6:8], state[:, 2:4] - state[:, 0:2]
     else:
         speed, torsion = drive[0][keep], drive[1][keep]
-    x, y = forward(plan.plant, q[:, 0], q[:, 1])
-    if bend is not None:
-        x, y = x + bend[keep, 0], y + bend[keep, 1]
+    if tool is not None:
+        x, y = tool[0][keep], tool[1][keep]
+    else:
+        x, y = forward(plan.plant, q[:, 0], q[:, 1])
+        if bend is not None:
+            x, y = x + bend[keep, 0], y + bend[keep, 1]
     cmd, jref = plan.cmd, plan.jref
     x_cmd = np.interp(t, cmd.t, cmd.x)
     y_cmd = np.interp(t, cmd.t, cmd.y)
@@ -881,7 +897,7 @@ def _finish_servo(plan: MovePlan, sim: Any, rtol: float, atol: float) -> tuple[M
     keep = sim.t <= plan.t_end + 1e-9
     return _finish(plan, sim.t, sim.q, sim.tau, _model_name(plan), state=state, closed_loop=a, output=c, dt=None,
                    angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol), bend=sim.tool_deflection,
-                   drive=(sim.dtheta, sim.theta - sim.q))
+                   drive=(sim.dtheta, sim.theta - sim.q), tool=(sim.x, sim.y))
 
 
 def _finish_sampled(plan: MovePlan, sim: Any) -> tuple[MoveResult, float | None]:
@@ -889,11 +905,24 @@ def _finish_sampled(plan: MovePlan, sim: Any) -> tuple[MoveResult, float | None]
                    output=sim.closed_loop_output, dt=sim.dt, angle_resolution=sim.angle_resolution)
 
 
-def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[MoveResult, float | None]]:
-    """One simulation of every plan (the grouping of :func:`run_moves`)."""
+def _run_pass(plans: list[MovePlan], rtol: float, atol: float, ids: list[int] | None = None,
+              previous: dict | None = None) -> list[tuple[MoveResult, float | None]]:
+    """One simulation of every plan (the grouping of :func:`run_moves`).  ``previous`` maps a plan's id (``ids``)
+    to its nonlinear PD simulation of the pass before: an extended record continues it (simulate_batch's
+    resume), and the new one is stored there."""
     results: list[Any] = [None] * len(plans)
     groups: dict[str, list[int]] = {}
     preview_groups: dict[tuple, list[int]] = {}
+    designs: dict[tuple, Any] = {}
+
+    def design(p: MovePlan) -> Any:  # one preview design per controller model, end pose, horizon and observer
+        q_end = p.jref.q[-1]
+        key = (id(p.robot), float(q_end[0]), float(q_end[1]), p.preview_horizon, p.dt, p.observer)
+        if key not in designs:
+            designs[key] = design_preview(p.robot, float(q_end[0]), float(q_end[1]), p.preview_horizon, p.dt,
+                                          observer=p.observer)
+        return designs[key]
+
     for i, p in enumerate(plans):
         if p.batchable:
             groups.setdefault((p.feedforward, p.model, p.z), []).append(i)
@@ -901,25 +930,31 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float) -> list[tuple[Mov
             lin = simulate_linear_pd(p.plant, p.jref, p.t_end, dt=p.dt, feedforward=p.feedforward)
             results[i] = _finish_sampled(p, lin)
         elif p.linear:
-            lin = simulate_preview(p.robot, p.jref, p.t_end, horizon=p.preview_horizon, dt=p.dt, plant=p.plant,
-                                   observer=p.observer)
+            lin = simulate_preview(p.robot, p.jref, p.t_end, design=design(p), plant=p.plant)
             results[i] = _finish_sampled(p, lin)
         else:  # nonlinear preview runs of one controller and reference: one vectorised loop
             key = (id(p.robot), hash(p.jref.q.tobytes()), p.jref.q.shape, p.preview_horizon, p.observer)
             preview_groups.setdefault(key, []).append(i)
     for idx in preview_groups.values():
         p0 = plans[idx[0]]
-        sims = simulate_preview_nonlinear(p0.robot, p0.jref, max(plans[i].t_end for i in idx),
-                                          horizon=p0.preview_horizon, dt=p0.dt, observer=p0.observer,
+        sims = simulate_preview_nonlinear(p0.robot, p0.jref, max(plans[i].t_end for i in idx), design=design(p0),
                                           plant=[plans[i].plant for i in idx])
         for i, sim in zip(idx, sims):
             results[i] = _finish_sampled(plans[i], sim)
     for (ff, model, z), idx in groups.items():
         t_end = max(plans[i].t_end for i in idx)
-        sims = simulate_batch([plans[i].plant for i in idx], [plans[i].jref for i in idx], t_end, feedforward=ff,
-                              dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol, model=model, z=z)
-        for i, sim in zip(idx, sims):
+        before = None if previous is None else [previous.get(ids[i]) for i in idx]
+        # the histories of a run never extended end at its record; the others reach the batch's end, so
+        # that an extension can continue them
+        batch = simulate_batch([plans[i].plant for i in idx], [plans[i].jref for i in idx], t_end, feedforward=ff,
+                               dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol, model=model, z=z,
+                               resume=before if before and all(b is not None for b in before) else None,
+                               t_ends=[plans[i].t_end if plans[i].settle_limit <= plans[i].settle_window else t_end
+                                       for i in idx])
+        for i, sim in zip(idx, batch):
             results[i] = _finish_servo(plans[i], sim, rtol, atol)
+            if previous is not None:
+                previous[ids[i]] = sim
     return results
 
 
@@ -949,7 +984,8 @@ def run_moves(plans: list[MovePlan], rtol: float = DEFAULT_RTOL, atol: float = D
     list of MoveResult
         One per plan, in order.
     """
-    return _until_settled(plans, lambda batch: _run_pass(batch, rtol, atol), on_done)
+    sims: dict[int, Any] = {}  # the last simulation of each nonlinear PD plan, continued when it is extended
+    return _until_settled(plans, lambda batch, ids: _run_pass(batch, rtol, atol, ids, sims), on_done)
 
 
 def _fixed_step_pass(plans: list[MovePlan], step: float) -> list[tuple[MoveResult, float | None]]:
@@ -1022,18 +1058,18 @@ def run_moves_fixed_step(plans: list[MovePlan], *, step: float | None = None, on
         if not p.batchable:
             raise ConfigError("integrator: rk4 integrates the nonlinear PD servo only (not the preview controller "
                               "nor the linearised model)")
-    return _until_settled(plans, lambda batch: _fixed_step_pass(batch, h), on_done)
+    return _until_settled(plans, lambda batch, ids: _fixed_step_pass(batch, h), on_done)
 
 
 def _until_settled(plans: list[MovePlan], run_pass: Any, on_done: Any) -> list[MoveResult]:
     """Run the plans, then again with the record each unproved run's modal envelope asks for (at most
     :data:`MAX_EXTENSIONS` times): the extension loop of :func:`run_moves` and :func:`run_moves_fixed_step`.
-    ``run_pass(plans)`` gives a (result, next record length or None) per plan."""
+    ``run_pass(plans, ids)`` gives a (result, next record length or None) per plan (``ids``: their indices)."""
     current = list(plans)
     results: list[MoveResult | None] = [None] * len(plans)
     pending = list(range(len(plans)))
     for attempt in range(MAX_EXTENSIONS + 1):
-        done = run_pass([current[i] for i in pending])
+        done = run_pass([current[i] for i in pending], pending)
         again = []
         for i, (res, nxt) in zip(pending, done):
             results[i] = res
@@ -1139,9 +1175,11 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
         return run_moves_fixed_step([plan])[0]
     if not plan.batchable:
         return run_moves([plan], rtol, atol)[0]
+    sim = None
     for attempt in range(MAX_EXTENSIONS + 1):
+        # an extended record continues the integration of the shorter one (simulate's resume)
         sim = simulate(plan.plant, plan.jref, plan.t_end, feedforward=feedforward, dt_out=plan.dt, rtol=rtol,
-                       atol=atol, model=plan.model, z=plan.z)
+                       atol=atol, model=plan.model, z=plan.z, resume=sim)
         result, nxt = _finish_servo(plan, sim, rtol, atol)
         if nxt is None or attempt == MAX_EXTENSIONS:
             return result
