@@ -43,8 +43,8 @@ MAX_WORKERS = 8  # SCARALAB_REPORT_WORKERS is capped here
 WORKER_BLAS_THREADS = 1  # BLAS threads of each worker process (numpy's and scipy's OpenBLAS)
 #: relative build time of the slow sections on the Table 1 robot (CPU [s] of building and encoding, measured):
 #: submitted first, so the pool stays busy
-_COST = {"residual_map_section": 6.9, "control_section": 4.5, "vibration_section": 2.1,
-         "verification_section": 2.0, "kinematics_section": 1.9, "flexible_section": 0.9}
+_COST = {"residual_map_section": 5.6, "vibration_section": 2.2, "control_section": 2.0,
+         "verification_section": 2.0, "kinematics_section": 1.8, "flexible_section": 1.0}
 
 
 #: the heavy modules most sections use, imported before the workers fork (each would import them again); a
