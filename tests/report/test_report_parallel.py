@@ -105,3 +105,21 @@ def test_no_process_pool_builds_the_sections_here(tmp_path, monkeypatch):
     built = list(parallel.built_sections(Scara.paper(), ReportOptions(quick=True), [ROBOT_SECTION, BLAS], workers=2))
     assert [spec for spec, _ in built] == [ROBOT_SECTION, BLAS]
     assert built[1][1].summary["pid"] == os.getpid()
+
+
+def test_the_report_command_leaves_its_heap_to_the_system_at_exit(tmp_path, monkeypatch):
+    import atexit
+    import gc
+
+    from scaralab.cli import main
+
+    registered = []
+    monkeypatch.setattr(atexit, "register", lambda f, *a, **k: registered.append(f) or f)
+    with pytest.raises(SystemExit) as done:
+        main(["report", "--quick", "--sections", "robot", "--out", str(tmp_path / "rep")])
+    assert done.value.code == 0 and (tmp_path / "rep" / "report.html").exists()
+    assert gc.freeze in registered  # no last garbage collection of the written report's objects at exit
+    registered.clear()
+    with pytest.raises(SystemExit) as done:
+        main(["report", "--sections", "nonsense", "--out", str(tmp_path / "bad")])
+    assert done.value.code == 2 and gc.freeze not in registered  # only once a report is written

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import atexit
+import gc
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -82,6 +84,9 @@ def register(app: typer.Typer) -> None:
                 result = generate_report(robot, out, options, on_section=lambda _s: bar.advance(task), sections=specs)
         except OutputError as exc:
             raise exc.with_parameter("--out") from None
+        # the report is written; at the interpreter's exit, its heap (the sections' results, the page, matplotlib,
+        # scipy...) is left to the operating system instead of one last garbage collection (0.3 s of the 8 s)
+        atexit.register(gc.freeze)
         if as_json:
             emit(result.to_dict() | {"quick": quick, "svg": svg, "static": static}, True)
             return
