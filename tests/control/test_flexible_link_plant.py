@@ -233,21 +233,25 @@ def test_stiff_bending_links_are_integrated_implicitly_and_agree_with_an_indepen
     # stiff links: the joint motion is the rigid-link one to within a small fraction of the deflection
     assert np.abs(radau.q - rigid.q).max() * 0.6 < 0.2 * bend + 1e-6
 
-    # the quasi-static plant (every bending vector quasi-static here) against the full one: its deflection
-    # history within the error estimate (deflection error O((f_motion/f_bend)^2) plus the shift of the joint
-    # modes that leaving the vectors out of the motion costs) of the largest deflection, its joint history
-    # within the mode shift of the largest tracking error
+    # the quasi-static plant (every bending vector quasi-static here) against the full one.  Its link angles
+    # are y = q + A eta_s (the hubs plus the links' mean rotation), so the comparison is of what does not
+    # depend on the coordinates: the tool path (kinematics plus deflection) within the error estimate
+    # (deflection error O((f_motion/f_bend)^2) plus the mode shift, both O(r^2)) of the largest deflection,
+    # the motor angles within the error estimate of what the bending changes in them (against the
+    # flexible-joint arm) plus the integration tolerance (Radau and LSODA agree to 1e-7 rad above)
     split = bending_split(robot, model="flexible-link")
     assert split.n_dynamic == 0 and split.n_quasi_static == 4 and split.valid
+    assert split.mode_shift < 1e-3  # the series compliance of the links in the joint springs (docs/models.md)
     qs = simulate(robot, jref, 0.5, model="flexible-link", rtol=1e-7, atol=1e-9)
     assert qs.n_bending == 0 and qs.extra.shape[1] == radau.extra.shape[1] - 8
-    tol = (split.deflection_error + split.mode_shift) * bend
-    assert np.abs(qs.tool_deflection - radau.tool_deflection).max() < tol
-    assert np.abs(qs.tool_deflection).max() > 0.9 * bend  # the quasi-static part is the deflection
-    track = np.abs(radau.q - radau.q_ref).max()
-    assert np.abs(qs.q - radau.q).max() < split.mode_shift * track
-    # its joint motion is the flexible-joint arm's, bit for bit (no dynamic bending vector acts back)
-    np.testing.assert_array_equal(qs.q, rigid.q)
+    tool = np.c_[qs.x - radau.x, qs.y - radau.y]
+    assert np.abs(tool).max() < split.error * bend
+    assert np.abs(np.c_[rigid.x - radau.x, rigid.y - radau.y]).max() > 0.5 * bend  # what the bending does
+    effect = np.abs(rigid.theta - radau.theta).max()
+    assert effect > 1e-6
+    assert np.abs(qs.theta - radau.theta).max() < split.error * effect + 2e-7
+    # the joint torques (the motion's load) likewise, within a tenth of the flexible-joint arm's difference
+    assert np.abs(qs.tau - radau.tau).max() < 0.1 * np.abs(rigid.tau - radau.tau).max()
 
 
 def test_cycle_time_of_stiff_links_searches_on_the_quasi_static_plant_and_checks_on_the_full_one():
@@ -343,13 +347,15 @@ def test_quasi_static_split_soft_links_stay_dynamic_and_the_flag():
 
     q2 = np.array([0.3, 1.5, 2.7])  # the joints-free basis is a change of basis only: the same frequencies
     np.testing.assert_allclose(_frequencies_hz(arm, q2), _frequencies_hz(time_model(_soft())[0], q2), rtol=1e-9)
-    assert "OVER the 5 % tolerance" in low.text() and low.to_dict()["quasi_static_valid"] is False
+    assert "OVER the 1.1 % tolerance" in low.text() and low.to_dict()["quasi_static_valid"] is False
 
 
 def test_quasi_static_deflection_is_the_static_one_under_a_constant_acceleration():
     # an arm at rest with its joints twisted: the links accelerate (constant to leading order), and the
     # quasi-static deflection is the static one of the converged Craig-Bampton model under the d'Alembert
-    # load of that acceleration, -T K_bb^-1 M_bq q'' (the time model's few vectors reproduce it)
+    # load of that acceleration, eta = -K_bb^-1 M_bq y'', seen from the state's link angles y = q + A eta
+    # (A = M_qq^-1 M_qb, the hubs turn back by A eta): (T_b - T_q A) eta (the time model's few vectors
+    # reproduce it)
     robot = _stiff_600()
     plant = ArmPlant([robot], model="flexible-link")
     cb, _ = pose_model(robot, "flexible-link-4dof")
@@ -357,10 +363,15 @@ def test_quasi_static_deflection_is_the_static_one_under_a_constant_acceleration
         st = np.zeros((1, plant.n_state))
         st[0, :4] = [0.3, q2, 0.3 + 2e-3, q2 - 1e-3]
         acc = plant.link_dynamics(st, plant.spring(st))[0, :2]
-        eta = -np.linalg.solve(cb.stiffness_matrix[4:, 4:], cb.mass_matrix(q2)[4:, :2] @ acc)
-        static = cb.tip_matrix(0.3, q2)[:, 4:] @ eta
-        assert np.abs(static).max() > 1e-5
-        np.testing.assert_allclose(plant.tool_deflection(st)[0], static, rtol=1e-4, atol=1e-4 * np.abs(static).max())
+        m = cb.mass_matrix(q2)
+        eta = -np.linalg.solve(cb.stiffness_matrix[4:, 4:], m[4:, :2] @ acc)
+        tip = cb.tip_matrix(0.3, q2)
+        hub_relative = tip[:, 4:] @ eta
+        static = hub_relative - tip[:, :2] @ np.linalg.solve(m[:2, :2], m[:2, 4:]) @ eta
+        assert np.abs(hub_relative).max() > 1e-5 and np.abs(static).max() > 1e-8  # the tool end carries y
+        # the difference of two near-equal parts: to 1e-4 of the hub-relative deflection
+        np.testing.assert_allclose(plant.tool_deflection(st)[0], static, rtol=0,
+                                   atol=1e-4 * np.abs(hub_relative).max())
 
 
 def test_quasi_static_plant_linearises_to_the_condensed_model_and_its_tail_output():

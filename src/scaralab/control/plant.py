@@ -62,7 +62,8 @@ from scaralab.kinematics.closed_form import forward
 from scaralab.models.linear_system import LinearSystem
 from scaralab.robot import curve_torque
 from scaralab.models.flexible_joint import flexible_joint_4dof_system
-from scaralab.models.flexible_link import BendingSplit, condensed_model, quasi_static_model, time_model
+from scaralab.models.flexible_link import (BendingSplit, condensed_model, quasi_static_model, series_compliance,
+                                           series_compliance_correction, time_model)
 from scaralab.models.registry import ModelOptions
 
 __all__ = [
@@ -252,7 +253,15 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     if not servo:
         robot = servo_off(robot)
     if check_plant_model(model) in FLEXIBLE_PLANTS:
-        return flexible_plant_model(robot, z, model).system(float(q1), float(q2))
+        system = flexible_plant_model(robot, z, model).system(float(q1), float(q2))
+        if model == "flexible-link":
+            arm, split = quasi_static_model(robot, float(z))
+            if split.n_quasi_static:
+                # the joint springs in series with the quasi-static vectors' compliance (docs/models.md)
+                dk, dc = series_compliance_correction(arm, split.n_dynamic, float(q2))
+                system = dataclasses.replace(system, stiffness_matrix=system.stiffness_matrix + dk,
+                                             damping_matrix=system.damping_matrix + dc)
+        return system
     return flexible_joint_4dof_system(robot, ModelOptions(q1=float(q1), q2=float(q2)))
 
 
@@ -630,7 +639,9 @@ def servo_tail_matrices(robot: Any, q1: float, q2: float, model: str = "flexible
             acc = a[n + ys, :]
             rate = a[4:4 + nd, :]  # d(eta_d)/dt rows
             eta = -np.linalg.solve(kss, m[s][:, ys] @ acc + arm.damping_matrix[s, 4:4 + nd] @ rate)
-            c = c + arm.tip_matrix(float(q1), float(q2))[:, s] @ eta
+            relief, _ = series_compliance(arm, nd, float(q2))  # the hubs q = y - A_q eta_s
+            tip = arm.tip_matrix(float(q1), float(q2))
+            c = c + (tip[:, s] - tip[:, ys] @ relief) @ eta
     return a, c
 
 
@@ -751,6 +762,11 @@ class ArmPlant:
                 self.k_ss_inv = np.array([np.linalg.inv(kb[np.ix_(s, s)]) for kb in bend])  # (B, nq, nq)
                 self.c_sd = np.array([f.damping_matrix[np.ix_(s, np.r_[4:4 + nd])] for f in full])  # (B, nq, nf)
                 self.tip_qs = np.array([f.tip_rows[..., s] for f in full])  # (B, 3, 2, nq)
+                # the series compliance (docs/models.md): A = M_xx^-1 M_xs, the hub angles q = y - A_q eta_s
+                self.m_xs = np.swapaxes(self.m_sx, -1, -2)  # (B, 6, nx, nq)
+                self.tip_x = np.array([f.tip_rows[..., keep] for f in full])  # (B, 3, 2, nx)
+                self.k_mat = np.einsum("bi,ij->bij", self.k, np.eye(2))
+                self.d_mat = np.einsum("bi,ij->bij", self.c, np.eye(2))
         self.i_eta = 8
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
@@ -858,9 +874,12 @@ class ArmPlant:
             rows = self.tip_parts[:, 0] + c * self.tip_parts[:, 1] + s * self.tip_parts[:, 2]  # (..., B, 2, nf)
             local = local + np.einsum("...ij,...j->...i", rows, eta)  # along, across link 2
         if self.nq:
+            # the tool moves with the hubs q = y - A_q eta_s and the bending: (T_s - T_x A) eta_s
             eta_s = self.quasi_static_bending(st)
             rows = self.tip_qs[:, 0] + c * self.tip_qs[:, 1] + s * self.tip_qs[:, 2]  # (..., B, 2, nq)
-            local = local + np.einsum("...ij,...j->...i", rows, eta_s)
+            rows_x = self.tip_x[:, 0] + c * self.tip_x[:, 1] + s * self.tip_x[:, 2]  # (..., B, 2, nx)
+            a, _ = self._relief(st)
+            local = local + np.einsum("...ij,...j->...i", rows - rows_x @ a, eta_s)
         th = q1 + q2
         ct, sn = np.cos(th), np.sin(th)
         return np.stack([ct * local[..., 0] - sn * local[..., 1], sn * local[..., 0] + ct * local[..., 1]], axis=-1)
@@ -894,9 +913,67 @@ class ArmPlant:
         -------
         ndarray [N m], shape (B, 2)
         """
+        if self.nq:
+            return self._series_spring(st)
         if self.curved:
             return self.spring_elastic(st) + self.c * (st[..., 6:8] - st[..., 4:6])
         return self.k * (st[..., 2:4] - st[..., 0:2]) + self.c * (st[..., 6:8] - st[..., 4:6])
+
+    def _weights(self, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The (1, cos, sin, cos², sin², sin cos) weights of the mass parts and their q2-derivatives."""
+        c, s = np.cos(q2), np.sin(q2)
+        one, zero = np.ones_like(q2), np.zeros_like(q2)
+        return (np.stack([one, c, s, c * c, s * s, s * c], axis=-1),
+                np.stack([zero, -s, c, -2.0 * s * c, 2.0 * s * c, c * c - s * s], axis=-1))
+
+    def _relief(self, st: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A = M_xx⁻¹ M_xs (..., B, nx, nq) and the series compliance G = A_q K_ss⁻¹ A_qᵀ (..., B, 2, 2)."""
+        w, _ = self._weights(st[..., 1])
+        m_xx = np.einsum("...k,...kij->...ij", w, self.m_parts)
+        m_xs = np.einsum("...k,...kij->...ij", w, self.m_xs)
+        a = np.linalg.solve(m_xx, m_xs)
+        aq = a[..., :2, :]
+        return a, aq @ self.k_ss_inv @ np.swapaxes(aq, -1, -2)
+
+    def _series_spring(self, st: np.ndarray) -> np.ndarray:
+        """The joint torques of a quasi-static plant: the springs in series with the quasi-static compliance.
+
+        The link coordinates of the state are y = x + A η_s (:func:`scaralab.models.flexible_link.series_compliance`),
+        the hub angles q = y_q + G f − A_q η_v, η_v = K_ss⁻¹ (r_s − Aᵀ r_x) from the velocity-product
+        terms r (Coriolis and centrifugal); so f = spring(e − G f) + D (I + G K_t)⁻¹ e', e = θm − y_q + A_q η_v,
+        e' = θm' − y_q' (K_t the spring's tangent stiffness; the damper acts on the rate of the series
+        deflection to first order in D).  Linear springs: f = (I + K G)⁻¹ (K e + D (I + G K)⁻¹ e'); the
+        catalogue curve: Newton's method on the piecewise-linear relation (exact once on the segment).
+        """
+        nf = self.nf
+        a, g = self._relief(st)
+        aq = a[..., :2, :]
+        v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
+        _, dw = self._weights(st[..., 1])
+        dmv = np.einsum("...ij,...j->...i", np.einsum("...k,...kij->...ij", dw, self.m_parts), v)
+        r_x = -st[..., 5:6] * dmv
+        r_x[..., 1] += 0.5 * np.einsum("...i,...i->...", v, dmv)
+        r_s = -st[..., 5:6] * np.einsum("...ij,...j->...i", np.einsum("...k,...kij->...ij", dw, self.m_sx), v)
+        eta_v = np.einsum("...ij,...j->...i", self.k_ss_inv,
+                          r_s - np.einsum("...ji,...j->...i", a, r_x))
+        e = st[..., 2:4] - st[..., 0:2] + np.einsum("...ij,...j->...i", aq, eta_v)
+        de = st[..., 6:8] - st[..., 4:6]
+        eye = np.eye(2)
+
+        def solve(m: np.ndarray, r: np.ndarray) -> np.ndarray:
+            return np.linalg.solve(m, r[..., None])[..., 0]
+
+        if not self.curved:
+            damp = self.c * solve(eye + g @ self.k_mat, de)
+            return solve(eye + self.k_mat @ g, self.k * e + damp)
+        f = curve_torque(e, self.k_seg, self.t_seg) + self.c * de
+        for _ in range(_SERIES_NEWTON_STEPS):
+            phi = e - np.einsum("...ij,...j->...i", g, f)
+            kt = np.einsum("...i,ij->...ij", _curve_slope(phi, self.k_seg, self.t_seg), eye)
+            damp = self.c * solve(eye + g @ kt, de)
+            res = f - curve_torque(phi, self.k_seg, self.t_seg) - damp
+            f = f - solve(eye + kt @ g, res)
+        return f
 
     # -- the servo ------------------------------------------------------------------------------------
     def command(self, st: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
@@ -1133,6 +1210,22 @@ class ArmPlant:
             k4 = self.derivative(st + h * k3, u)
             st = st + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return st
+
+
+#: Newton steps on the series spring relation of a quasi-static plant with a catalogue-curve reducer (the
+#: relation is piecewise linear and the series compliance a few per cent of the spring's: one step lands on
+#: the segment, the next is exact)
+_SERIES_NEWTON_STEPS = 3
+
+
+def _curve_slope(phi: np.ndarray, stiffness: np.ndarray, breakpoints: np.ndarray) -> np.ndarray:
+    """Tangent stiffness [N m/rad] of :func:`scaralab.robot.curve_torque`'s springs at the torsions ``phi``."""
+    k, t = stiffness, breakpoints
+    a = np.abs(phi)
+    with np.errstate(invalid="ignore"):
+        phi1 = t[..., 0] / k[..., 0]
+        phi2 = phi1 + (t[..., 1] - t[..., 0]) / k[..., 1]
+        return np.where(a <= phi1, k[..., 0], np.where(a <= phi2, k[..., 1], k[..., 2]))
 
 
 # The explicit integrators are bounded: a move whose fastest closed-loop pole needs more steps than this is

@@ -150,6 +150,10 @@ __all__ = [
     "QUASI_STATIC_RATIO",
     "LIGHT_DAMPING_RATIO",
     "QUASI_STATIC_TOL",
+    "quasi_static_deflection_error",
+    "series_compliance",
+    "series_compliance_correction",
+    "series_spring",
     "BendingSplit",
     "quasi_static_model",
     "condensed_model",
@@ -1540,8 +1544,30 @@ QUASI_STATIC_RATIO = 10.0
 #: closed-loop modes damped below this ratio (1/sqrt 2: the ones with a resonance peak) set the highest
 #: frequency of the link-side motion
 LIGHT_DAMPING_RATIO = 1.0 / math.sqrt(2.0)
-#: a quasi-static error estimate above this is flagged in the results
-QUASI_STATIC_TOL = 0.05
+
+
+def quasi_static_deflection_error(r: float, zeta: float = BENDING_DAMPING_RATIO) -> float:
+    """Relative error of the quasi-static response of a damped oscillator driven at r times its frequency.
+
+    Parameters
+    ----------
+    r : float
+        Frequency ratio f_motion / f_bending [-], 0 <= r < 1.
+    zeta : float
+        Modal damping ratio [-] (default :data:`BENDING_DAMPING_RATIO`).
+
+    Returns
+    -------
+    float
+        r sqrt(r^2 + 4 zeta^2) / |1 - r^2 + 2 i zeta r| [-], O(r^2).
+    """
+    return r * math.sqrt(r * r + 4 * zeta * zeta) / abs(complex(1.0 - r * r, 2.0 * zeta * r))
+
+
+#: a quasi-static error estimate above this is flagged in the results.  Set on principle (issue 18), not from
+#: results: the deflection error of a vector exactly at the cut (ratio :data:`QUASI_STATIC_RATIO`, 2 % damping),
+#: 1.1 %; the mode shift of the series-compliance model is of the same order, O(r^2)
+QUASI_STATIC_TOL = quasi_static_deflection_error(1.0 / QUASI_STATIC_RATIO)
 _SPLIT_POSES = 7  # elbow angles over the limits where the servo band and the bending frequencies are taken
 
 
@@ -1566,8 +1592,9 @@ class BendingSplit:
     deflection_error : float
         Relative error of the quasi-static deflection at ``motion_hz`` (the lowest quasi-static frequency).
     mode_shift : float
-        Largest relative change of the dynamic model's undamped frequencies against the model with every
-        vector dynamic, over the poses (what leaving the quasi-static vectors out of the motion costs).
+        Largest relative change of the quasi-static model's linearised undamped frequencies (the condensed
+        model with the series compliance of the quasi-static vectors in the joint springs,
+        :func:`series_compliance_correction`) against the model with every vector dynamic, over the poses.
     tolerance : float
         :data:`QUASI_STATIC_TOL`.
     """
@@ -1599,7 +1626,7 @@ class BendingSplit:
         if self.n_quasi_static:
             out += (f" (joints-free >= {min(self.vector_hz[self.n_dynamic:]):.4g} Hz, above {self.ratio:g} x "
                     f"{self.motion_hz:.4g} Hz; error estimate {100 * self.error:.2g} %")
-            out += ")" if self.valid else f", OVER the {100 * self.tolerance:g} % tolerance)"
+            out += ")" if self.valid else f", OVER the {100 * self.tolerance:.2g} % tolerance)"
         return out
 
     def to_dict(self) -> dict:
@@ -1670,6 +1697,100 @@ def condensed_model(arm: FlexibleArmModel, n_dynamic: int) -> FlexibleArmModel:
                    stiffness_parts={k: v[sl, sl] for k, v in arm.stiffness_parts.items()},
                    tip_rows=arm.tip_rows[..., sl], joint_torque_matrix=arm.joint_torque_matrix[sl], drawing=drawing,
                    _cb_basis={}, servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t))
+
+
+def series_compliance(arm: FlexibleArmModel, n_dynamic: int, q2: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The inertia-relief compliance of the quasi-static bending vectors, in series with the joint springs.
+
+    With x = (q, η_d) the link and dynamic bending coordinates and η_s the quasi-static ones, A =
+    M_xx⁻¹ M_xs (the joints-and-dynamic-vectors-free shapes of the η_s, (−A φ, φ)).  The coordinates of
+    the motion are y = x + A η_s; eliminating x'' from the η_s rows and dropping the η_s'' term (the
+    joints-free modal inertia, O(r^2)) gives η_s = −K_ss⁻¹ (Aᵀ B f + ...), so the hub angles are
+    q = y_q + G f + ..., G = A_q K_ss⁻¹ A_qᵀ (docs/models.md, "quasi-static").
+
+    Parameters
+    ----------
+    arm : FlexibleArmModel
+        From :func:`quasi_static_model` (dynamic vectors first; link, motor, then bending coordinates).
+    n_dynamic : int
+        Dynamic bending vectors.
+    q2 : float or array_like [rad], shape (...)
+        Elbow angles.
+
+    Returns
+    -------
+    a : ndarray, shape q2.shape + (2 + n_dynamic, nq)
+        A = M_xx⁻¹ M_xs [rad/m for the link rows, - for the bending rows].
+    g : ndarray [rad/(N m)], shape q2.shape + (2, 2)
+        G, symmetric positive semi-definite.
+    """
+    nd = int(n_dynamic)
+    keep = np.r_[0:2, arm.n_joint:arm.n_joint + nd]
+    s = np.r_[arm.n_joint + nd:arm.n]
+    m = arm.mass_matrix(q2)
+    a = np.linalg.solve(m[..., keep[:, None], keep], m[..., keep[:, None], s])
+    kinv = np.linalg.inv(arm.stiffness_matrix[np.ix_(s, s)])
+    aq = a[..., :2, :]
+    return a, aq @ kinv @ np.swapaxes(aq, -1, -2)
+
+
+def series_spring(k: np.ndarray, d: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The joint spring and damper K, D in series with the compliance G: K_eff = (I + K G)⁻¹ K and
+    D_eff = (I + K G)⁻¹ D (I + G K)⁻¹ (the impedance (I + (K + D s) G)⁻¹ (K + D s) to first order in D).
+
+    Parameters
+    ----------
+    k, d : ndarray, shape (..., 2, 2)
+        Joint stiffness [N m/rad] and damping [N m s/rad] (diagonal).
+    g : ndarray [rad/(N m)], shape (..., 2, 2)
+        :func:`series_compliance`'s G.
+
+    Returns
+    -------
+    k_eff, d_eff : ndarray, shape (..., 2, 2)
+        [N m/rad], [N m s/rad], symmetric.
+    """
+    eye = np.eye(2)
+    p = np.linalg.inv(eye + k @ g)
+    return p @ k, p @ d @ np.swapaxes(p, -1, -2)
+
+
+def series_compliance_correction(arm: FlexibleArmModel, n_dynamic: int, q2: Any) -> tuple[np.ndarray, np.ndarray]:
+    """ΔK, ΔC of the condensed model (:func:`condensed_model`) for the series compliance at the poses.
+
+    The joint spring block [[K, −K], [−K, K]] on (q, θm) becomes [[K_eff, −K_eff], [−K_eff, K_eff]]
+    (:func:`series_spring`), likewise the damper; the linearisation at rest of the quasi-static plant.
+
+    Parameters
+    ----------
+    arm : FlexibleArmModel
+        From :func:`quasi_static_model` (a 4-DOF model: link and motor coordinates).
+    n_dynamic : int
+        Dynamic bending vectors.
+    q2 : float or array_like [rad], shape (...)
+        Elbow angles.
+
+    Returns
+    -------
+    dk, dc : ndarray, shape q2.shape + (4 + n_dynamic, 4 + n_dynamic)
+        [N m/rad], [N m s/rad] to add to the condensed model's stiffness and damping.
+    """
+    nd = int(n_dynamic)
+    keep = arm.n_joint + nd
+    kj = arm.stiffness_parts["joint_torsion"][:2, :2]
+    dj = arm.damping_matrix[:2, :2]
+    _, g = series_compliance(arm, nd, q2)
+    ke, de = series_spring(kj, dj, g)
+    out = []
+    for eff, base in ((ke, kj), (de, dj)):
+        delta = eff - base
+        blk = np.zeros(delta.shape[:-2] + (keep, keep))
+        blk[..., :2, :2] = delta
+        blk[..., 2:4, 2:4] = delta
+        blk[..., :2, 2:4] = -delta
+        blk[..., 2:4, :2] = -delta
+        out.append(blk)
+    return out[0], out[1]
 
 
 def _servo_band_hz(robot: Any, q2: np.ndarray) -> float:
@@ -1764,10 +1885,12 @@ def quasi_static_model(robot: Any, z: float = 0.0,
     ks = arm.stiffness_matrix[nj + nd:, nj + nd:]
     ms = _free_mass(arm.mass_matrix(q2), nj)[:, nd:, nd:]
     f_qs = min(math.sqrt(eigh(ks, m, eigvals_only=True)[0]) for m in ms) / (2.0 * math.pi)
-    r, zeta = motion / f_qs, BENDING_DAMPING_RATIO
-    defl = r * math.sqrt(r * r + 4 * zeta * zeta) / abs(complex(1.0 - r * r, 2.0 * zeta * r))
+    defl = quasi_static_deflection_error(motion / f_qs)
     keep = nj + nd
     full = _frequencies_hz(arm, q2)[:, :keep]
-    dyn = _frequencies_hz(condensed_model(arm, nd), q2)[:, :keep]
+    cond = condensed_model(arm, nd)
+    dk, _ = series_compliance_correction(arm, nd, q2)
+    dyn = np.array([_frequencies_hz(replace(cond, stiffness_matrix=cond.stiffness_matrix + d), q)[:keep]
+                    for q, d in zip(q2, dk)])
     shift = float(np.abs(dyn / full - 1.0).max())
     return arm, BendingSplit(nd, nq, float(ratio), vec_hz, servo, motion, float(defl), shift)
