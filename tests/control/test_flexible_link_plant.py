@@ -274,7 +274,9 @@ def test_cycle_time_of_stiff_links_searches_on_the_quasi_static_plant_and_checks
     # the check of the cycle found with every bending vector dynamic: settled, within 1 % of the search's
     check = flex.full_check
     assert check["model"] == "flexible-link-full" and check["settled"]
-    assert check["cycle_time_s"] == pytest.approx(flex.cycle_time_s, rel=0.01)
+    # within one 1 ms settling sample (the tool paths agree to 0.4 % of the micrometre deflection); without the
+    # series compliance the joint-mode shift made it 3 ms
+    assert check["cycle_time_s"] == pytest.approx(flex.cycle_time_s, abs=1.5e-3)
     assert "checked on flexible-link-full" in flex.search
     assert flex.to_dict()["full_check"]["cycle_time_s"] == check["cycle_time_s"]
 
@@ -340,6 +342,9 @@ def test_quasi_static_split_soft_links_stay_dynamic_and_the_flag():
     # quasi-static (the basis becomes the joints-free modes), and the error estimate is then flagged
     stiff = bending_split(_stiff_600())
     assert min(stiff.vector_hz) > QUASI_STATIC_RATIO * stiff.motion_hz and stiff.servo_hz > 50.0
+    # the stiff arm passes the tolerance, with the joint modes of the series-compliance model within 0.1 %
+    # of the full model's (the leading-order hub-relative model's were 4.1 % high)
+    assert stiff.valid and stiff.mode_shift < 1e-3 and stiff.deflection_error <= QUASI_STATIC_TOL
     arm, low = quasi_static_model(_soft(), 0.0, 1.6)  # EI 500 / 250: 39, 39, 174, 249 Hz joints free
     assert 0 < low.n_dynamic < low.n_dynamic + low.n_quasi_static == arm.n - 4
     assert low.deflection_error > QUASI_STATIC_TOL and not low.valid
@@ -431,3 +436,62 @@ def test_partial_split_plant_linearises_to_its_condensed_model(monkeypatch):
     x[perm] = dx  # plant order -> the linear model's order
     np.testing.assert_allclose(c @ x, defl, rtol=1e-5, atol=1e-6 * np.abs(defl).max())
     assert np.abs(plant.quasi_static_bending((st0 + dx)[None])).max() > 0
+
+
+def test_quasi_static_tolerance_is_the_deflection_error_at_the_cut():
+    # QUASI_STATIC_TOL is fixed by the cut, not by results: the deflection error of a vector exactly at
+    # QUASI_STATIC_RATIO times the motion band with the bending damping
+    from scaralab.models.flexible_link import quasi_static_deflection_error
+
+    r, z = 1.0 / QUASI_STATIC_RATIO, BENDING_DAMPING_RATIO
+    assert QUASI_STATIC_TOL == quasi_static_deflection_error(r)
+    assert QUASI_STATIC_TOL == pytest.approx(r * math.hypot(r, 2 * z) / abs(complex(1 - r * r, 2 * z * r)))
+    assert 0.01 < QUASI_STATIC_TOL < 0.012
+
+
+def test_series_spring_solves_the_implicit_joint_law_with_the_catalogue_curve():
+    # the stiff scara-600 (catalogue-curve reducers): at rest-rate states with torsions across the curve's
+    # breakpoints the joint torques satisfy f = curve(theta_m - q) at the hubs q = y + G f, G the links'
+    # series compliance (positive definite, a few per cent of the spring's compliance)
+    from scaralab.robot import curve_torque
+
+    robot = _stiff_600()
+    plant = ArmPlant([robot] * 3, model="flexible-link")
+    assert plant.curved and plant.nq == 4 and plant.nf == 0
+    st = np.zeros((3, plant.n_state))
+    st[:, :2] = [[0.3, 0.4], [0.1, 1.3], [-0.2, 2.2]]
+    t1 = plant.t_seg[..., 0] / plant.k_seg[..., 0]  # the first breakpoint's torsion (B, 2)
+    st[:, 2:4] = st[:, :2] + t1 * np.array([[0.5, -0.8], [1.5, 3.0], [-6.0, 12.0]])
+    f = plant.spring(st)
+    _, g = plant._relief(st)
+    hub = st[:, :2] + np.einsum("bij,bj->bi", g, f)
+    np.testing.assert_allclose(f, curve_torque(st[:, 2:4] - hub, plant.k_seg, plant.t_seg), rtol=1e-12,
+                               atol=1e-12 * np.abs(f).max())
+    assert np.all(np.linalg.eigvalsh(g) > 0)
+    ratio = np.einsum("bii->bi", g) * plant.k  # G K on the diagonal
+    assert np.all(ratio > 1e-3) and np.all(ratio < 0.2)
+    # the same arm with linear springs: (I + K G) f = K (theta_m - y)
+    lin = ArmPlant([robot.replace_path("drives.reducer", None)] * 3, model="flexible-link")
+    assert not lin.curved
+    fl = lin.spring(st)
+    np.testing.assert_allclose(fl + np.einsum("bi,bij,bj->bi", lin.k, g, fl), lin.k * (st[:, 2:4] - st[:, :2]),
+                               rtol=1e-10)
+
+
+def test_stiff_quasi_static_plant_linearises_to_the_series_compliance_model():
+    # the stiff scara-600 (catalogue curves: small torsions on the first segment): the plant's Jacobian at
+    # rest is linearised_servo_system's state matrix, whose joint springs are the series ones K_eff
+    robot = _stiff_600()
+    plant = ArmPlant([robot], model="flexible-link")
+    ref = np.array([0.2, 1.3, 0, 0, 0, 0.0])
+    st0 = plant.rest_state(ref)
+    h = 1e-8
+    jac = np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
+                            - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
+                           for e in np.eye(st0.size)])
+    system = linearised_servo_system(robot, 0.2, 1.3, model="flexible-link")
+    a, _ = system.state_space()
+    assert np.abs(jac - a).max() < 1e-6 * np.abs(a).max()
+    # and the joint block is not the bare spring's
+    k = system.stiffness_matrix
+    assert np.all(np.diag(k)[:2] < 0.99 * np.array(robot.joints.stiffness))

@@ -659,9 +659,11 @@ class ArmPlant:
       (flexible links) the same Lagrangian with x = (q, η) and the reduced model's M(q2) (a function of
       q2 alone): M x'' + q2' M'(q2) x' − ½ e_q2 x'ᵀ M'(q2) x' + K_b x = B_j f, K_b the bending stiffness,
       B_j the joint columns; with ``model="flexible-link"`` the bending vectors far above the servo band
-      (:func:`scaralab.models.flexible_link.quasi_static_model`) leave the state: x = (q, η_d) and
-      η_s = −K_ss⁻¹ (M_sx x'' + q2' M'_sx x' + C_sd η_d') is evaluated from x'' (:meth:`quasi_static_bending`,
-      in :meth:`tool_deflection`), the leading order of the singular perturbation (docs/models.md);
+      (:func:`scaralab.models.flexible_link.quasi_static_model`) leave the state: its link coordinates are
+      then the mean-axis ones y = x + A η_s (x = (q, η_d), A = M_xx⁻¹ M_xs), η_s = −K_ss⁻¹ (M_sx y'' +
+      q2' M'_sx y' + C_sd η_d') is evaluated from y'' (:meth:`quasi_static_bending`, in
+      :meth:`tool_deflection`), and the hubs q = y_q + G f − ... put the beams' compliance
+      G = A_q K_ss⁻¹ A_qᵀ in series with the joint springs (:meth:`spring`; docs/models.md);
     * joint springs f = K (θm − q) + D (θm' − q') (or the reducer's catalogue curve), motor side
       B θm'' = τ − f;
     * servo (the cascade): velocity command w_cmd = q_ref' + (kp/kd)(q_ref − θm), clipped at the
@@ -818,9 +820,10 @@ class ArmPlant:
     def quasi_static_bending(self, st: np.ndarray) -> np.ndarray:
         """The quasi-static bending coordinates η_s = −K_ss⁻¹ (M_sx(q2) x'' + q2' M'_sx(q2) x' + C_sd η_d') [m].
 
-        x = (q, η_d) and x'' from the same derivative (:meth:`link_dynamics` under the joint torques of the
-        state, which do not depend on the motor torques); the leading order of the singular perturbation,
-        relative error O((f_motion / f_bending)²) (docs/models.md).
+        x = (q, η_d) the coordinates of the state (a quasi-static plant's: the mean-axis link angles y) and
+        x'' from the same derivative (:meth:`link_dynamics` under the joint torques of the state, which do
+        not depend on the motor torques); the joints-free inertia of η_s dropped, relative error
+        O((f_motion / f_bending)²) (docs/models.md).
 
         Parameters
         ----------
@@ -904,6 +907,9 @@ class ArmPlant:
     def spring(self, st: np.ndarray) -> np.ndarray:
         """Joint spring and damper torque K (θm − q) + D (θm' − q') [N m], shape (B, 2).
 
+        With quasi-static bending vectors the hubs q are not the state's link angles y: the springs act in
+        series with the beams' compliance (:meth:`_series_spring`).
+
         Parameters
         ----------
         st : ndarray, shape (B, n_state)
@@ -926,9 +932,10 @@ class ArmPlant:
         return (np.stack([one, c, s, c * c, s * s, s * c], axis=-1),
                 np.stack([zero, -s, c, -2.0 * s * c, 2.0 * s * c, c * c - s * s], axis=-1))
 
-    def _relief(self, st: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _relief(self, st: np.ndarray, w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """A = M_xx⁻¹ M_xs (..., B, nx, nq) and the series compliance G = A_q K_ss⁻¹ A_qᵀ (..., B, 2, 2)."""
-        w, _ = self._weights(st[..., 1])
+        if w is None:
+            w, _ = self._weights(st[..., 1])
         m_xx = np.einsum("...k,...kij->...ij", w, self.m_parts)
         m_xs = np.einsum("...k,...kij->...ij", w, self.m_xs)
         a = np.linalg.solve(m_xx, m_xs)
@@ -946,10 +953,10 @@ class ArmPlant:
         catalogue curve: Newton's method on the piecewise-linear relation (exact once on the segment).
         """
         nf = self.nf
-        a, g = self._relief(st)
+        w, dw = self._weights(st[..., 1])
+        a, g = self._relief(st, w)
         aq = a[..., :2, :]
         v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
-        _, dw = self._weights(st[..., 1])
         dmv = np.einsum("...ij,...j->...i", np.einsum("...k,...kij->...ij", dw, self.m_parts), v)
         r_x = -st[..., 5:6] * dmv
         r_x[..., 1] += 0.5 * np.einsum("...i,...i->...", v, dmv)
@@ -959,20 +966,23 @@ class ArmPlant:
         e = st[..., 2:4] - st[..., 0:2] + np.einsum("...ij,...j->...i", aq, eta_v)
         de = st[..., 6:8] - st[..., 4:6]
         eye = np.eye(2)
-
-        def solve(m: np.ndarray, r: np.ndarray) -> np.ndarray:
-            return np.linalg.solve(m, r[..., None])[..., 0]
-
+        solve = _solve2
         if not self.curved:
             damp = self.c * solve(eye + g @ self.k_mat, de)
             return solve(eye + self.k_mat @ g, self.k * e + damp)
-        f = curve_torque(e, self.k_seg, self.t_seg) + self.c * de
+        # on a segment the curve is k_t phi + b: solve the linear relation there, and again on the segment
+        # the torsion found lies on until it stays (Newton's method on the piecewise-linear relation)
+        phi = e
+        kt = _curve_slope(phi, self.k_seg, self.t_seg)
         for _ in range(_SERIES_NEWTON_STEPS):
+            b = curve_torque(phi, self.k_seg, self.t_seg) - kt * phi
+            ktm = np.einsum("...i,ij->...ij", kt, eye)
+            f = solve(eye + ktm @ g, kt * e + b + self.c * solve(eye + g @ ktm, de))
             phi = e - np.einsum("...ij,...j->...i", g, f)
-            kt = np.einsum("...i,ij->...ij", _curve_slope(phi, self.k_seg, self.t_seg), eye)
-            damp = self.c * solve(eye + g @ kt, de)
-            res = f - curve_torque(phi, self.k_seg, self.t_seg) - damp
-            f = f - solve(eye + kt @ g, res)
+            new = _curve_slope(phi, self.k_seg, self.t_seg)
+            if np.array_equal(new, kt):
+                break
+            kt = new
         return f
 
     # -- the servo ------------------------------------------------------------------------------------
@@ -1212,10 +1222,17 @@ class ArmPlant:
         return st
 
 
-#: Newton steps on the series spring relation of a quasi-static plant with a catalogue-curve reducer (the
-#: relation is piecewise linear and the series compliance a few per cent of the spring's: one step lands on
-#: the segment, the next is exact)
-_SERIES_NEWTON_STEPS = 3
+#: at most this many segment solves of the series spring relation of a quasi-static plant with a
+#: catalogue-curve reducer (piecewise linear: exact once on the right segment; the series compliance is a
+#: few per cent of the spring's, so the first solve's segment almost always is, the second then is)
+_SERIES_NEWTON_STEPS = 4
+
+
+def _solve2(m: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """m⁻¹ r for stacks of 2 x 2 matrices m (..., 2, 2) and vectors r (..., 2), by Cramer's rule."""
+    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
+    return np.stack([m[..., 1, 1] * r[..., 0] - m[..., 0, 1] * r[..., 1],
+                     m[..., 0, 0] * r[..., 1] - m[..., 1, 0] * r[..., 0]], axis=-1) / det[..., None]
 
 
 def _curve_slope(phi: np.ndarray, stiffness: np.ndarray, breakpoints: np.ndarray) -> np.ndarray:
