@@ -768,7 +768,13 @@ class ArmPlant:
                 self.m_xs = np.swapaxes(self.m_sx, -1, -2)  # (B, 6, nx, nq)
                 self.tip_x = np.array([f.tip_rows[..., keep] for f in full])  # (B, 3, 2, nx)
                 self.k_mat = np.einsum("bi,ij->bij", self.k, np.eye(2))
-                self.d_mat = np.einsum("bi,ij->bij", self.c, np.eye(2))
+                self.m_all = np.concatenate([self.m_parts, self.m_xs], axis=-1)  # (B, 6, nx, nx + nq)
+                if self.curved:  # the curve's segments: torsions where they end, and their offsets
+                    k, t = self.k_seg, self.t_seg
+                    with np.errstate(invalid="ignore"):
+                        p1 = t[..., 0] / k[..., 0]
+                        p2 = p1 + (t[..., 1] - t[..., 0]) / k[..., 1]
+                        self._segments = (p1, p2, t[..., 0] - k[..., 1] * p1, t[..., 1] - k[..., 2] * p2)
         self.i_eta = 8
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
@@ -928,17 +934,28 @@ class ArmPlant:
     def _weights(self, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The (1, cos, sin, cos², sin², sin cos) weights of the mass parts and their q2-derivatives."""
         c, s = np.cos(q2), np.sin(q2)
-        one, zero = np.ones_like(q2), np.zeros_like(q2)
-        return (np.stack([one, c, s, c * c, s * s, s * c], axis=-1),
-                np.stack([zero, -s, c, -2.0 * s * c, 2.0 * s * c, c * c - s * s], axis=-1))
+        w, dw = np.empty(q2.shape + (6,)), np.empty(q2.shape + (6,))
+        sc = s * c
+        w[..., 0], w[..., 1], w[..., 2], w[..., 3], w[..., 4], w[..., 5] = 1.0, c, s, c * c, s * s, sc
+        dw[..., 0], dw[..., 1], dw[..., 2], dw[..., 3], dw[..., 4], dw[..., 5] = 0.0, -s, c, -2.0 * sc, 2.0 * sc, \
+            c * c - s * s
+        return w, dw
 
-    def _relief(self, st: np.ndarray, w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def _relief(self, st: np.ndarray, w: np.ndarray | None = None,
+                m: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """A = M_xx⁻¹ M_xs (..., B, nx, nq) and the series compliance G = A_q K_ss⁻¹ A_qᵀ (..., B, 2, 2)."""
-        if w is None:
-            w, _ = self._weights(st[..., 1])
-        m_xx = np.einsum("...k,...kij->...ij", w, self.m_parts)
-        m_xs = np.einsum("...k,...kij->...ij", w, self.m_xs)
-        a = np.linalg.solve(m_xx, m_xs)
+        if m is None:
+            m = np.einsum("...k,...kij->...ij", self._weights(st[..., 1])[0] if w is None else w, self.m_all)
+        nx = 2 + self.nf
+        if nx == 2:
+            m_xx = m[..., :2]
+            det = m_xx[..., 0, 0] * m_xx[..., 1, 1] - m_xx[..., 0, 1] * m_xx[..., 1, 0]
+            inv = np.empty(m_xx.shape)
+            inv[..., 0, 0], inv[..., 0, 1] = m_xx[..., 1, 1], -m_xx[..., 0, 1]
+            inv[..., 1, 0], inv[..., 1, 1] = -m_xx[..., 1, 0], m_xx[..., 0, 0]
+            a = (inv / det[..., None, None]) @ m[..., 2:]
+        else:
+            a = np.linalg.solve(m[..., :nx], m[..., nx:])
         aq = a[..., :2, :]
         return a, aq @ self.k_ss_inv @ np.swapaxes(aq, -1, -2)
 
@@ -950,39 +967,49 @@ class ArmPlant:
         terms r (Coriolis and centrifugal); so f = spring(e − G f) + D (I + G K_t)⁻¹ e', e = θm − y_q + A_q η_v,
         e' = θm' − y_q' (K_t the spring's tangent stiffness; the damper acts on the rate of the series
         deflection to first order in D).  Linear springs: f = (I + K G)⁻¹ (K e + D (I + G K)⁻¹ e'); the
-        catalogue curve: Newton's method on the piecewise-linear relation (exact once on the segment).
+        catalogue curve: the linear relation on the segment of the torsion, solved again on the segment
+        found until it stays (Newton's method on the piecewise-linear relation, exact on the segment).
         """
         nf = self.nf
+        nx = 2 + nf
         w, dw = self._weights(st[..., 1])
-        a, g = self._relief(st, w)
+        m = np.einsum("...k,...kij->...ij", w, self.m_all)  # (M_xx, M_xs) and their q2-derivatives
+        dm = np.einsum("...k,...kij->...ij", dw, self.m_all)
+        a, g = self._relief(st, m=m)
         aq = a[..., :2, :]
         v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
-        dmv = np.einsum("...ij,...j->...i", np.einsum("...k,...kij->...ij", dw, self.m_parts), v)
-        r_x = -st[..., 5:6] * dmv
-        r_x[..., 1] += 0.5 * np.einsum("...i,...i->...", v, dmv)
-        r_s = -st[..., 5:6] * np.einsum("...ij,...j->...i", np.einsum("...k,...kij->...ij", dw, self.m_sx), v)
-        eta_v = np.einsum("...ij,...j->...i", self.k_ss_inv,
-                          r_s - np.einsum("...ji,...j->...i", a, r_x))
+        dmv = np.einsum("...ij,...i->...j", dm, v)  # (dM_xx v, dM_sx v): dM_xx is symmetric
+        r_x = -st[..., 5:6] * dmv[..., :nx]
+        r_x[..., 1] += 0.5 * np.einsum("...i,...i->...", v, dmv[..., :nx])
+        r_s = -st[..., 5:6] * dmv[..., nx:]
+        eta_v = np.einsum("...ij,...j->...i", self.k_ss_inv, r_s - np.einsum("...ji,...j->...i", a, r_x))
         e = st[..., 2:4] - st[..., 0:2] + np.einsum("...ij,...j->...i", aq, eta_v)
         de = st[..., 6:8] - st[..., 4:6]
-        eye = np.eye(2)
+        eye = _EYE2
         solve = _solve2
         if not self.curved:
             damp = self.c * solve(eye + g @ self.k_mat, de)
             return solve(eye + self.k_mat @ g, self.k * e + damp)
         # on a segment the curve is k_t phi + b: solve the linear relation there, and again on the segment
-        # the torsion found lies on until it stays (Newton's method on the piecewise-linear relation)
-        phi = e
-        kt = _curve_slope(phi, self.k_seg, self.t_seg)
+        # the torsion found lies on until it stays
+        p1, p2, b2, b3 = self._segments
+        k1, k2, k3 = self.k_seg[..., 0], self.k_seg[..., 1], self.k_seg[..., 2]
+
+        def segment(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            x = np.abs(phi)
+            first, second = x <= p1, x <= p2
+            return (np.where(first, k1, np.where(second, k2, k3)),
+                    np.sign(phi) * np.where(first, 0.0, np.where(second, b2, b3)))
+
+        kt, b = segment(e)
         for _ in range(_SERIES_NEWTON_STEPS):
-            b = curve_torque(phi, self.k_seg, self.t_seg) - kt * phi
-            ktm = np.einsum("...i,ij->...ij", kt, eye)
+            ktm = kt[..., :, None] * eye
             f = solve(eye + ktm @ g, kt * e + b + self.c * solve(eye + g @ ktm, de))
             phi = e - np.einsum("...ij,...j->...i", g, f)
-            new = _curve_slope(phi, self.k_seg, self.t_seg)
-            if np.array_equal(new, kt):
+            new, new_b = segment(phi)
+            if np.array_equal(new, kt) and np.array_equal(new_b, b):
                 break
-            kt = new
+            kt, b = new, new_b
         return f
 
     # -- the servo ------------------------------------------------------------------------------------
@@ -1228,21 +1255,16 @@ class ArmPlant:
 _SERIES_NEWTON_STEPS = 4
 
 
+_EYE2 = np.eye(2)
+
+
 def _solve2(m: np.ndarray, r: np.ndarray) -> np.ndarray:
     """m⁻¹ r for stacks of 2 x 2 matrices m (..., 2, 2) and vectors r (..., 2), by Cramer's rule."""
     det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
-    return np.stack([m[..., 1, 1] * r[..., 0] - m[..., 0, 1] * r[..., 1],
-                     m[..., 0, 0] * r[..., 1] - m[..., 1, 0] * r[..., 0]], axis=-1) / det[..., None]
-
-
-def _curve_slope(phi: np.ndarray, stiffness: np.ndarray, breakpoints: np.ndarray) -> np.ndarray:
-    """Tangent stiffness [N m/rad] of :func:`scaralab.robot.curve_torque`'s springs at the torsions ``phi``."""
-    k, t = stiffness, breakpoints
-    a = np.abs(phi)
-    with np.errstate(invalid="ignore"):
-        phi1 = t[..., 0] / k[..., 0]
-        phi2 = phi1 + (t[..., 1] - t[..., 0]) / k[..., 1]
-        return np.where(a <= phi1, k[..., 0], np.where(a <= phi2, k[..., 1], k[..., 2]))
+    out = np.empty(np.broadcast_shapes(m.shape[:-1], r.shape))
+    out[..., 0] = (m[..., 1, 1] * r[..., 0] - m[..., 0, 1] * r[..., 1]) / det
+    out[..., 1] = (m[..., 0, 0] * r[..., 1] - m[..., 1, 0] * r[..., 0]) / det
+    return out
 
 
 # The explicit integrators are bounded: a move whose fastest closed-loop pole needs more steps than this is
