@@ -495,3 +495,21 @@ def test_stiff_quasi_static_plant_linearises_to_the_series_compliance_model():
     # and the joint block is not the bare spring's
     k = system.stiffness_matrix
     assert np.all(np.diag(k)[:2] < 0.99 * np.array(robot.joints.stiffness))
+
+
+def test_compiled_series_spring_is_the_array_version():
+    # the compiled loop of the series springs (no dynamic vector) against the array expressions, at states
+    # with rates (the velocity-product terms) and torsions across the catalogue curve's breakpoints, over a
+    # batch with leading axes (the output samples)
+    robot = _stiff_600()
+    for r in (robot, robot.replace_path("drives.reducer", None)):
+        plant = ArmPlant([r, r], model="flexible-link")
+        rng = np.random.default_rng(7)
+        st = rng.normal(size=(5, 2, plant.n_state)) * [0.5, 1.0, 0.5, 1.0, 3.0, 3.0, 3.0, 3.0]
+        t1 = plant.t_seg[..., 0] / plant.k_seg[..., 0] if plant.curved else np.full((2, 2), 1e-3)
+        st[..., 2:4] = st[..., 0:2] + t1 * rng.normal(size=(5, 2, 2)) * 4.0
+        fast = plant.spring(st)
+        plant.compiled_series = False
+        ref = plant.spring(st)
+        np.testing.assert_allclose(fast, ref, rtol=1e-11, atol=1e-11 * np.abs(ref).max())
+        assert np.abs(ref).max() > 0

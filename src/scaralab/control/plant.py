@@ -730,6 +730,9 @@ class ArmPlant:
         self.wc = np.array([w if w is not None else inf for w in cl], dtype=float).reshape(self.n, 2)
         #: conditional integration (the anti-windup rule); False only to show what it prevents (tests)
         self.anti_windup = True
+        #: a quasi-static plant without dynamic vectors evaluates its series springs in the compiled loop
+        #: (False: the array expressions, the reference; tests)
+        self.compiled_series = True
         # flexible links: the reduced model's link-side mass parts, bending stiffness and tool-point rows; the
         # quasi-static vectors' rows (mass coupling, stiffness, damping coupling, tool-point rows)
         self.nf = 0
@@ -775,6 +778,13 @@ class ArmPlant:
                         p1 = t[..., 0] / k[..., 0]
                         p2 = p1 + (t[..., 1] - t[..., 0]) / k[..., 1]
                         self._segments = (p1, p2, t[..., 0] - k[..., 1] * p1, t[..., 1] - k[..., 2] * p2)
+                    self._seg_table = np.ascontiguousarray(np.concatenate(
+                        [np.stack(self._segments, axis=-1), k], axis=-1))  # (B, 2, 7)
+                else:
+                    self._seg_table = np.zeros((self.n, 2, 7))
+                self._loop_args = (np.ascontiguousarray(self.m_all[:, :, :2, :]),
+                                   np.ascontiguousarray(self.k_ss_inv), np.ascontiguousarray(self.k),
+                                   np.ascontiguousarray(self.c), self.curved, self._seg_table, _SERIES_NEWTON_STEPS)
         self.i_eta = 8
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
@@ -971,6 +981,17 @@ class ArmPlant:
         found until it stays (Newton's method on the piecewise-linear relation, exact on the segment).
         """
         nf = self.nf
+        if nf == 0 and self.compiled_series:
+            flat = st.reshape(-1, st.shape[-1])
+            cols = [np.ascontiguousarray(flat[:, j]) for j in (1, 4, 5)]
+            e = flat[:, 2:4] - flat[:, 0:2]
+            de = flat[:, 6:8] - flat[:, 4:6]
+            ib = np.tile(np.arange(self.n), flat.shape[0] // self.n)
+            out = np.empty((flat.shape[0], 2))
+            _series_compiled()(*cols, np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]),
+                               np.ascontiguousarray(de[:, 0]), np.ascontiguousarray(de[:, 1]), ib,
+                               *self._loop_args, out)
+            return out.reshape(st.shape[:-1] + (2,))
         nx = 2 + nf
         w, dw = self._weights(st[..., 1])
         m = np.einsum("...k,...kij->...ij", w, self.m_all)  # (M_xx, M_xs) and their q2-derivatives
@@ -1256,6 +1277,137 @@ _SERIES_NEWTON_STEPS = 4
 
 
 _EYE2 = np.eye(2)
+#: the compiled :func:`_series_loop` (numba, loaded on the first quasi-static plant without dynamic vectors)
+_SERIES_COMPILED: list = []
+
+
+def _series_loop(q2, dq1, dq2, e1, e2, de1, de2, ib, parts, kinv, k, c, curved, seg, steps, out):  # noqa: ANN001
+    """:meth:`ArmPlant._series_spring` without dynamic vectors, one loop over the B rows (numba-compiled).
+
+    The same operations (tested against the array version): ``parts`` (B, 6, 2, 2 + nq) the (M_qq, M_qs)
+    parts, ``kinv`` (B, nq, nq), ``k``, ``c`` (B, 2), ``seg`` (B, 2, 7) = (p1, p2, b2, b3, k1, k2, k3) of
+    the curve's segments, row i of the states taking those of arm ``ib[i]``; ``out`` (n, 2) the joint torques.
+    """
+    nb = out.shape[0]
+    nq = kinv.shape[1]
+    nc = 2 + nq
+    m = np.empty((2, nc))
+    dm = np.empty((2, nc))
+    a = np.empty((2, nq))
+    w = np.empty(6)
+    dw = np.empty(6)
+    rhs = np.empty(nq)
+    eta = np.empty(nq)
+    e = np.empty(2)
+    kt = np.empty(2)
+    bt = np.empty(2)
+    phi = np.empty(2)
+    for i in range(nb):
+        b = ib[i]
+        cs = math.cos(q2[i])
+        sn = math.sin(q2[i])
+        sc = sn * cs
+        w[0], w[1], w[2], w[3], w[4], w[5] = 1.0, cs, sn, cs * cs, sn * sn, sc
+        dw[0], dw[1], dw[2], dw[3], dw[4], dw[5] = 0.0, -sn, cs, -2.0 * sc, 2.0 * sc, cs * cs - sn * sn
+        for r in range(2):
+            for j in range(nc):
+                x = 0.0
+                y = 0.0
+                for kk in range(6):
+                    x += w[kk] * parts[b, kk, r, j]
+                    y += dw[kk] * parts[b, kk, r, j]
+                m[r, j] = x
+                dm[r, j] = y
+        det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+        for j in range(nq):  # A = M_qq^-1 M_qs
+            a[0, j] = (m[1, 1] * m[0, 2 + j] - m[0, 1] * m[1, 2 + j]) / det
+            a[1, j] = (m[0, 0] * m[1, 2 + j] - m[1, 0] * m[0, 2 + j]) / det
+        g00 = 0.0
+        g01 = 0.0
+        g11 = 0.0
+        for j in range(nq):  # G = A K_ss^-1 A^T
+            for kk in range(nq):
+                g00 += a[0, j] * kinv[b, j, kk] * a[0, kk]
+                g01 += a[0, j] * kinv[b, j, kk] * a[1, kk]
+                g11 += a[1, j] * kinv[b, j, kk] * a[1, kk]
+        v1 = dq1[i]
+        v2 = dq2[i]
+        d0 = dm[0, 0] * v1 + dm[1, 0] * v2  # dM_qq v (symmetric)
+        d1 = dm[0, 1] * v1 + dm[1, 1] * v2
+        rx0 = -v2 * d0
+        rx1 = -v2 * d1 + 0.5 * (v1 * d0 + v2 * d1)
+        for j in range(nq):  # r_s - A^T r_x, r_s = -q2' dM_sq v
+            rhs[j] = -v2 * (dm[0, 2 + j] * v1 + dm[1, 2 + j] * v2) - (a[0, j] * rx0 + a[1, j] * rx1)
+        for j in range(nq):
+            x = 0.0
+            for kk in range(nq):
+                x += kinv[b, j, kk] * rhs[kk]
+            eta[j] = x
+        e[0] = e1[i]
+        e[1] = e2[i]
+        for r in range(2):
+            x = 0.0
+            for j in range(nq):
+                x += a[r, j] * eta[j]
+            e[r] += x
+        kt[0] = k[b, 0]
+        kt[1] = k[b, 1]
+        bt[0] = 0.0
+        bt[1] = 0.0
+        phi[0] = e[0]
+        phi[1] = e[1]
+        fa = 0.0
+        fb = 0.0
+        for it in range(steps + 1):
+            if curved:  # the segment of each torsion: slope kt and offset bt
+                same = it > 0
+                for r in range(2):
+                    x = abs(phi[r])
+                    if x <= seg[b, r, 0]:
+                        ks, off = seg[b, r, 4], 0.0
+                    elif x <= seg[b, r, 1]:
+                        ks, off = seg[b, r, 5], seg[b, r, 2]
+                    else:
+                        ks, off = seg[b, r, 6], seg[b, r, 3]
+                    off = off if phi[r] > 0 else (-off if phi[r] < 0 else 0.0)
+                    if ks != kt[r] or off != bt[r]:
+                        same = False
+                    kt[r] = ks
+                    bt[r] = off
+                if same or it == steps:
+                    break
+            # damper: c (I + G K_t)^-1 de
+            m00 = 1.0 + g00 * kt[0]
+            m01 = g01 * kt[1]
+            m10 = g01 * kt[0]
+            m11 = 1.0 + g11 * kt[1]
+            dt = m00 * m11 - m01 * m10
+            da = c[b, 0] * ((m11 * de1[i] - m01 * de2[i]) / dt)
+            db = c[b, 1] * ((m00 * de2[i] - m10 * de1[i]) / dt)
+            # (I + K_t G) f = K_t e + b + damp
+            m00 = 1.0 + kt[0] * g00
+            m01 = kt[0] * g01
+            m10 = kt[1] * g01
+            m11 = 1.0 + kt[1] * g11
+            dt = m00 * m11 - m01 * m10
+            ra = kt[0] * e[0] + bt[0] + da
+            rb = kt[1] * e[1] + bt[1] + db
+            fa = (m11 * ra - m01 * rb) / dt
+            fb = (m00 * rb - m10 * ra) / dt
+            if not curved:
+                break
+            phi[0] = e[0] - (g00 * fa + g01 * fb)
+            phi[1] = e[1] - (g01 * fa + g11 * fb)
+        out[i, 0] = fa
+        out[i, 1] = fb
+
+
+def _series_compiled():  # noqa: ANN202
+    if not _SERIES_COMPILED:
+        import numba  # local: heavy (numba), loaded for a quasi-static plant's first evaluation
+
+        _SERIES_COMPILED.append(numba.njit(cache=True, nogil=True, error_model="numpy")(_series_loop))
+    return _SERIES_COMPILED[0]
 
 
 def _solve2(m: np.ndarray, r: np.ndarray) -> np.ndarray:
