@@ -234,7 +234,8 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model (:data:`PLANT_MODELS`): the flexible-link one is the reduced model of
         :func:`flexible_plant_model` at the pose (coordinates q1_link, q2_link, q1_motor, q2_motor,
-        then the beam coordinates).
+        then the beam coordinates); with quasi-static vectors its joint springs and dampers are the series
+        ones of the plant (:func:`scaralab.models.flexible_link.series_compliance_correction`).
     z : float
         Quill position [m] of the flexible-link model.
 
@@ -610,7 +611,8 @@ def servo_tail_matrices(robot: Any, q1: float, q2: float, model: str = "flexible
     The settling proofs' model (:mod:`scaralab.control.settling`): x' = A x, tool deviation C x [m], x in
     the order of :func:`linearised_servo_system` (coordinates, rates, servo states).  With quasi-static
     bending vectors C includes their deflection η_s = −K_ss⁻¹ (M_sy y'' + C_sd η_d'), y'' from A's rows
-    (the velocity terms vanish at rest).
+    (the velocity terms vanish at rest), seen from the mean-axis link angles y: (T_s − T_y A) η_s; A carries
+    the series springs (:func:`linearised_servo_system`).
 
     Parameters
     ----------
