@@ -317,3 +317,19 @@ def test_a_long_list_in_a_table_is_cut_between_numbers():
     assert text.endswith("(50 values)]") and len(text) < 110
     for item in text[1:].split(", ")[:-1]:
         float(item)  # every number shown is whole
+
+
+def test_piped_key_value_output_is_one_short_line_per_quantity(tmp_path):
+    """`move > move.txt` used to print a boxed table padded to its longest value (a 400-character rule text)
+    on every row; nested tables (damping, bending) are dotted keys, one line each."""
+    target = tmp_path / "move.txt"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
+    with open(target, "w") as fh:
+        subprocess.run([sys.executable, "-c", "import sys; from scaralab.cli import main; main(sys.argv[1:])",
+                        "move", "--settle-window", "0.5"], stdout=fh, env=env, check=True, timeout=300)
+    lines = target.read_text().splitlines()
+    keys = [ln.split()[0] for ln in lines]
+    assert "damping.source" in keys and "residual_amplitude_mm" in keys
+    assert not any("│" in ln or ln != ln.rstrip() for ln in lines)
+    short = [ln for ln in lines if not ln.startswith("damping.rule")]
+    assert max(len(ln) for ln in short) < 200

@@ -176,14 +176,33 @@ def emit(data: dict[str, Any], as_json: bool, table: Any = None) -> None:
     if table is not None:
         con.print(table)
         return
+    rows = [(k, _short(v)) for k, v in _flat_items(data)]
+    if not _isatty(sys.stdout):
+        # piped or redirected: one "quantity  value" line per row, no box and no padding to the widest
+        # value (a long rule text would otherwise pad every row to its width)
+        width = max((len(k) for k, _ in rows), default=0)
+        typer.echo("\n".join(f"{k:<{width}}  {v}" for k, v in rows))
+        return
     from rich.table import Table  # local: heavy (rich)
 
     t = Table(show_header=True, header_style="bold")
     t.add_column("quantity", no_wrap=True)
-    t.add_column("value", no_wrap=True)
-    for k, v in data.items():
-        t.add_row(str(k), _short(v))
+    t.add_column("value")
+    for k, v in rows:
+        t.add_row(k, v)
     con.print(t)
+
+
+def _flat_items(data: dict[str, Any], prefix: str = "") -> list[tuple[str, Any]]:
+    """The key-value rows of a result: nested tables as dotted keys (``bending.quasi_static_valid``)."""
+    out: list[tuple[str, Any]] = []
+    for k, v in data.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and v:
+            out.extend(_flat_items(v, key + "."))
+        else:
+            out.append((key, v))
+    return out
 
 
 def _short(v: Any) -> str:
