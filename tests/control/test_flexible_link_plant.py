@@ -233,21 +233,25 @@ def test_stiff_bending_links_are_integrated_implicitly_and_agree_with_an_indepen
     # stiff links: the joint motion is the rigid-link one to within a small fraction of the deflection
     assert np.abs(radau.q - rigid.q).max() * 0.6 < 0.2 * bend + 1e-6
 
-    # the quasi-static plant (every bending vector quasi-static here) against the full one: its deflection
-    # history within the error estimate (deflection error O((f_motion/f_bend)^2) plus the shift of the joint
-    # modes that leaving the vectors out of the motion costs) of the largest deflection, its joint history
-    # within the mode shift of the largest tracking error
+    # the quasi-static plant (every bending vector quasi-static here) against the full one.  Its link angles
+    # are y = q + A eta_s (the hubs plus the links' mean rotation), so the comparison is of what does not
+    # depend on the coordinates: the tool path (kinematics plus deflection) within the error estimate
+    # (deflection error O((f_motion/f_bend)^2) plus the mode shift, both O(r^2)) of the largest deflection,
+    # the motor angles within the error estimate of what the bending changes in them (against the
+    # flexible-joint arm) plus the integration tolerance (Radau and LSODA agree to 1e-7 rad above)
     split = bending_split(robot, model="flexible-link")
     assert split.n_dynamic == 0 and split.n_quasi_static == 4 and split.valid
+    assert split.mode_shift < 1e-3  # the series compliance of the links in the joint springs (docs/models.md)
     qs = simulate(robot, jref, 0.5, model="flexible-link", rtol=1e-7, atol=1e-9)
     assert qs.n_bending == 0 and qs.extra.shape[1] == radau.extra.shape[1] - 8
-    tol = (split.deflection_error + split.mode_shift) * bend
-    assert np.abs(qs.tool_deflection - radau.tool_deflection).max() < tol
-    assert np.abs(qs.tool_deflection).max() > 0.9 * bend  # the quasi-static part is the deflection
-    track = np.abs(radau.q - radau.q_ref).max()
-    assert np.abs(qs.q - radau.q).max() < split.mode_shift * track
-    # its joint motion is the flexible-joint arm's, bit for bit (no dynamic bending vector acts back)
-    np.testing.assert_array_equal(qs.q, rigid.q)
+    tool = np.c_[qs.x - radau.x, qs.y - radau.y]
+    assert np.abs(tool).max() < split.error * bend
+    assert np.abs(np.c_[rigid.x - radau.x, rigid.y - radau.y]).max() > 0.5 * bend  # what the bending does
+    effect = np.abs(rigid.theta - radau.theta).max()
+    assert effect > 1e-6
+    assert np.abs(qs.theta - radau.theta).max() < split.error * effect + 2e-7
+    # the joint torques (the motion's load) likewise, within a tenth of the flexible-joint arm's difference
+    assert np.abs(qs.tau - radau.tau).max() < 0.1 * np.abs(rigid.tau - radau.tau).max()
 
 
 def test_cycle_time_of_stiff_links_searches_on_the_quasi_static_plant_and_checks_on_the_full_one():
@@ -270,7 +274,9 @@ def test_cycle_time_of_stiff_links_searches_on_the_quasi_static_plant_and_checks
     # the check of the cycle found with every bending vector dynamic: settled, within 1 % of the search's
     check = flex.full_check
     assert check["model"] == "flexible-link-full" and check["settled"]
-    assert check["cycle_time_s"] == pytest.approx(flex.cycle_time_s, rel=0.01)
+    # within one 1 ms settling sample (the tool paths agree to 0.4 % of the micrometre deflection); without the
+    # series compliance the joint-mode shift made it 3 ms
+    assert check["cycle_time_s"] == pytest.approx(flex.cycle_time_s, abs=1.5e-3)
     assert "checked on flexible-link-full" in flex.search
     assert flex.to_dict()["full_check"]["cycle_time_s"] == check["cycle_time_s"]
 
@@ -336,6 +342,9 @@ def test_quasi_static_split_soft_links_stay_dynamic_and_the_flag():
     # quasi-static (the basis becomes the joints-free modes), and the error estimate is then flagged
     stiff = bending_split(_stiff_600())
     assert min(stiff.vector_hz) > QUASI_STATIC_RATIO * stiff.motion_hz and stiff.servo_hz > 50.0
+    # the stiff arm passes the tolerance, with the joint modes of the series-compliance model within 0.1 %
+    # of the full model's (the leading-order hub-relative model's were 4.1 % high)
+    assert stiff.valid and stiff.mode_shift < 1e-3 and stiff.deflection_error <= QUASI_STATIC_TOL
     arm, low = quasi_static_model(_soft(), 0.0, 1.6)  # EI 500 / 250: 39, 39, 174, 249 Hz joints free
     assert 0 < low.n_dynamic < low.n_dynamic + low.n_quasi_static == arm.n - 4
     assert low.deflection_error > QUASI_STATIC_TOL and not low.valid
@@ -343,13 +352,15 @@ def test_quasi_static_split_soft_links_stay_dynamic_and_the_flag():
 
     q2 = np.array([0.3, 1.5, 2.7])  # the joints-free basis is a change of basis only: the same frequencies
     np.testing.assert_allclose(_frequencies_hz(arm, q2), _frequencies_hz(time_model(_soft())[0], q2), rtol=1e-9)
-    assert "OVER the 5 % tolerance" in low.text() and low.to_dict()["quasi_static_valid"] is False
+    assert "OVER the 1.1 % tolerance" in low.text() and low.to_dict()["quasi_static_valid"] is False
 
 
 def test_quasi_static_deflection_is_the_static_one_under_a_constant_acceleration():
     # an arm at rest with its joints twisted: the links accelerate (constant to leading order), and the
     # quasi-static deflection is the static one of the converged Craig-Bampton model under the d'Alembert
-    # load of that acceleration, -T K_bb^-1 M_bq q'' (the time model's few vectors reproduce it)
+    # load of that acceleration, eta = -K_bb^-1 M_bq y'', seen from the state's link angles y = q + A eta
+    # (A = M_qq^-1 M_qb, the hubs turn back by A eta): (T_b - T_q A) eta (the time model's few vectors
+    # reproduce it)
     robot = _stiff_600()
     plant = ArmPlant([robot], model="flexible-link")
     cb, _ = pose_model(robot, "flexible-link-4dof")
@@ -357,10 +368,15 @@ def test_quasi_static_deflection_is_the_static_one_under_a_constant_acceleration
         st = np.zeros((1, plant.n_state))
         st[0, :4] = [0.3, q2, 0.3 + 2e-3, q2 - 1e-3]
         acc = plant.link_dynamics(st, plant.spring(st))[0, :2]
-        eta = -np.linalg.solve(cb.stiffness_matrix[4:, 4:], cb.mass_matrix(q2)[4:, :2] @ acc)
-        static = cb.tip_matrix(0.3, q2)[:, 4:] @ eta
-        assert np.abs(static).max() > 1e-5
-        np.testing.assert_allclose(plant.tool_deflection(st)[0], static, rtol=1e-4, atol=1e-4 * np.abs(static).max())
+        m = cb.mass_matrix(q2)
+        eta = -np.linalg.solve(cb.stiffness_matrix[4:, 4:], m[4:, :2] @ acc)
+        tip = cb.tip_matrix(0.3, q2)
+        hub_relative = tip[:, 4:] @ eta
+        static = hub_relative - tip[:, :2] @ np.linalg.solve(m[:2, :2], m[:2, 4:]) @ eta
+        assert np.abs(hub_relative).max() > 1e-5 and np.abs(static).max() > 1e-8  # the tool end carries y
+        # the difference of two near-equal parts: to 1e-4 of the hub-relative deflection
+        np.testing.assert_allclose(plant.tool_deflection(st)[0], static, rtol=0,
+                                   atol=1e-4 * np.abs(hub_relative).max())
 
 
 def test_quasi_static_plant_linearises_to_the_condensed_model_and_its_tail_output():
@@ -420,3 +436,80 @@ def test_partial_split_plant_linearises_to_its_condensed_model(monkeypatch):
     x[perm] = dx  # plant order -> the linear model's order
     np.testing.assert_allclose(c @ x, defl, rtol=1e-5, atol=1e-6 * np.abs(defl).max())
     assert np.abs(plant.quasi_static_bending((st0 + dx)[None])).max() > 0
+
+
+def test_quasi_static_tolerance_is_the_deflection_error_at_the_cut():
+    # QUASI_STATIC_TOL is fixed by the cut, not by results: the deflection error of a vector exactly at
+    # QUASI_STATIC_RATIO times the motion band with the bending damping
+    from scaralab.models.flexible_link import quasi_static_deflection_error
+
+    r, z = 1.0 / QUASI_STATIC_RATIO, BENDING_DAMPING_RATIO
+    assert QUASI_STATIC_TOL == quasi_static_deflection_error(r)
+    assert QUASI_STATIC_TOL == pytest.approx(r * math.hypot(r, 2 * z) / abs(complex(1 - r * r, 2 * z * r)))
+    assert 0.01 < QUASI_STATIC_TOL < 0.012
+
+
+def test_series_spring_solves_the_implicit_joint_law_with_the_catalogue_curve():
+    # the stiff scara-600 (catalogue-curve reducers): at rest-rate states with torsions across the curve's
+    # breakpoints the joint torques satisfy f = curve(theta_m - q) at the hubs q = y + G f, G the links'
+    # series compliance (positive definite, a few per cent of the spring's compliance)
+    from scaralab.robot import curve_torque
+
+    robot = _stiff_600()
+    plant = ArmPlant([robot] * 3, model="flexible-link")
+    assert plant.curved and plant.nq == 4 and plant.nf == 0
+    st = np.zeros((3, plant.n_state))
+    st[:, :2] = [[0.3, 0.4], [0.1, 1.3], [-0.2, 2.2]]
+    t1 = plant.t_seg[..., 0] / plant.k_seg[..., 0]  # the first breakpoint's torsion (B, 2)
+    st[:, 2:4] = st[:, :2] + t1 * np.array([[0.5, -0.8], [1.5, 3.0], [-6.0, 12.0]])
+    f = plant.spring(st)
+    _, g = plant._relief(st)
+    hub = st[:, :2] + np.einsum("bij,bj->bi", g, f)
+    np.testing.assert_allclose(f, curve_torque(st[:, 2:4] - hub, plant.k_seg, plant.t_seg), rtol=1e-12,
+                               atol=1e-12 * np.abs(f).max())
+    assert np.all(np.linalg.eigvalsh(g) > 0)
+    ratio = np.einsum("bii->bi", g) * plant.k  # G K on the diagonal
+    assert np.all(ratio > 1e-3) and np.all(ratio < 0.2)
+    # the same arm with linear springs: (I + K G) f = K (theta_m - y)
+    lin = ArmPlant([robot.replace_path("drives.reducer", None)] * 3, model="flexible-link")
+    assert not lin.curved
+    fl = lin.spring(st)
+    np.testing.assert_allclose(fl + np.einsum("bi,bij,bj->bi", lin.k, g, fl), lin.k * (st[:, 2:4] - st[:, :2]),
+                               rtol=1e-10)
+
+
+def test_stiff_quasi_static_plant_linearises_to_the_series_compliance_model():
+    # the stiff scara-600 (catalogue curves: small torsions on the first segment): the plant's Jacobian at
+    # rest is linearised_servo_system's state matrix, whose joint springs are the series ones K_eff
+    robot = _stiff_600()
+    plant = ArmPlant([robot], model="flexible-link")
+    ref = np.array([0.2, 1.3, 0, 0, 0, 0.0])
+    st0 = plant.rest_state(ref)
+    h = 1e-8
+    jac = np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
+                            - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
+                           for e in np.eye(st0.size)])
+    system = linearised_servo_system(robot, 0.2, 1.3, model="flexible-link")
+    a, _ = system.state_space()
+    assert np.abs(jac - a).max() < 1e-6 * np.abs(a).max()
+    # and the joint block is not the bare spring's
+    k = system.stiffness_matrix
+    assert np.all(np.diag(k)[:2] < 0.99 * np.array(robot.joints.stiffness))
+
+
+def test_compiled_series_spring_is_the_array_version():
+    # the compiled loop of the series springs (no dynamic vector) against the array expressions, at states
+    # with rates (the velocity-product terms) and torsions across the catalogue curve's breakpoints, over a
+    # batch with leading axes (the output samples)
+    robot = _stiff_600()
+    for r in (robot, robot.replace_path("drives.reducer", None)):
+        plant = ArmPlant([r, r], model="flexible-link")
+        rng = np.random.default_rng(7)
+        st = rng.normal(size=(5, 2, plant.n_state)) * [0.5, 1.0, 0.5, 1.0, 3.0, 3.0, 3.0, 3.0]
+        t1 = plant.t_seg[..., 0] / plant.k_seg[..., 0] if plant.curved else np.full((2, 2), 1e-3)
+        st[..., 2:4] = st[..., 0:2] + t1 * rng.normal(size=(5, 2, 2)) * 4.0
+        fast = plant.spring(st)
+        plant.compiled_series = False
+        ref = plant.spring(st)
+        np.testing.assert_allclose(fast, ref, rtol=1e-11, atol=1e-11 * np.abs(ref).max())
+        assert np.abs(ref).max() > 0

@@ -63,7 +63,8 @@ from scaralab.kinematics.closed_form import forward
 from scaralab.models.linear_system import LinearSystem
 from scaralab.robot import curve_torque
 from scaralab.models.flexible_joint import flexible_joint_4dof_system
-from scaralab.models.flexible_link import BendingSplit, condensed_model, quasi_static_model, time_model
+from scaralab.models.flexible_link import (BendingSplit, condensed_model, quasi_static_model, series_compliance,
+                                           series_compliance_correction, time_model)
 from scaralab.models.registry import ModelOptions
 
 __all__ = [
@@ -233,7 +234,8 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     model : {"flexible-joint", "flexible-link", "flexible-link-full"}
         The plant model (:data:`PLANT_MODELS`): the flexible-link one is the reduced model of
         :func:`flexible_plant_model` at the pose (coordinates q1_link, q2_link, q1_motor, q2_motor,
-        then the beam coordinates).
+        then the beam coordinates); with quasi-static vectors its joint springs and dampers are the series
+        ones of the plant (:func:`scaralab.models.flexible_link.series_compliance_correction`).
     z : float
         Quill position [m] of the flexible-link model.
 
@@ -253,7 +255,15 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
     if not servo:
         robot = servo_off(robot)
     if check_plant_model(model) in FLEXIBLE_PLANTS:
-        return flexible_plant_model(robot, z, model).system(float(q1), float(q2))
+        system = flexible_plant_model(robot, z, model).system(float(q1), float(q2))
+        if model == "flexible-link":
+            arm, split = quasi_static_model(robot, float(z))
+            if split.n_quasi_static:
+                # the joint springs in series with the quasi-static vectors' compliance (docs/models.md)
+                dk, dc = series_compliance_correction(arm, split.n_dynamic, float(q2))
+                system = dataclasses.replace(system, stiffness_matrix=system.stiffness_matrix + dk,
+                                             damping_matrix=system.damping_matrix + dc)
+        return system
     return flexible_joint_4dof_system(robot, ModelOptions(q1=float(q1), q2=float(q2)))
 
 
@@ -601,7 +611,8 @@ def servo_tail_matrices(robot: Any, q1: float, q2: float, model: str = "flexible
     The settling proofs' model (:mod:`scaralab.control.settling`): x' = A x, tool deviation C x [m], x in
     the order of :func:`linearised_servo_system` (coordinates, rates, servo states).  With quasi-static
     bending vectors C includes their deflection η_s = −K_ss⁻¹ (M_sy y'' + C_sd η_d'), y'' from A's rows
-    (the velocity terms vanish at rest).
+    (the velocity terms vanish at rest), seen from the mean-axis link angles y: (T_s − T_y A) η_s; A carries
+    the series springs (:func:`linearised_servo_system`).
 
     Parameters
     ----------
@@ -636,7 +647,9 @@ def servo_tail_matrices(robot: Any, q1: float, q2: float, model: str = "flexible
             acc = a[n + ys, :]
             rate = a[4:4 + nd, :]  # d(eta_d)/dt rows
             eta = -np.linalg.solve(kss, m[s][:, ys] @ acc + arm.damping_matrix[s, 4:4 + nd] @ rate)
-            c = c + arm.tip_matrix(float(q1), float(q2))[:, s] @ eta
+            relief, _ = series_compliance(arm, nd, float(q2))  # the hubs q = y - A_q eta_s
+            tip = arm.tip_matrix(float(q1), float(q2))
+            c = c + (tip[:, s] - tip[:, ys] @ relief) @ eta
     return a, c
 
 
@@ -654,9 +667,11 @@ class ArmPlant:
       (flexible links) the same Lagrangian with x = (q, η) and the reduced model's M(q2) (a function of
       q2 alone): M x'' + q2' M'(q2) x' − ½ e_q2 x'ᵀ M'(q2) x' + K_b x = B_j f, K_b the bending stiffness,
       B_j the joint columns; with ``model="flexible-link"`` the bending vectors far above the servo band
-      (:func:`scaralab.models.flexible_link.quasi_static_model`) leave the state: x = (q, η_d) and
-      η_s = −K_ss⁻¹ (M_sx x'' + q2' M'_sx x' + C_sd η_d') is evaluated from x'' (:meth:`quasi_static_bending`,
-      in :meth:`tool_deflection`), the leading order of the singular perturbation (docs/models.md);
+      (:func:`scaralab.models.flexible_link.quasi_static_model`) leave the state: its link coordinates are
+      then the mean-axis ones y = x + A η_s (x = (q, η_d), A = M_xx⁻¹ M_xs), η_s = −K_ss⁻¹ (M_sx y'' +
+      q2' M'_sx y' + C_sd η_d') is evaluated from y'' (:meth:`quasi_static_bending`, in
+      :meth:`tool_deflection`), and the hubs q = y_q + G f − ... put the beams' compliance
+      G = A_q K_ss⁻¹ A_qᵀ in series with the joint springs (:meth:`spring`; docs/models.md);
     * joint springs f = K (θm − q) + D (θm' − q') (or the reducer's catalogue curve), motor side
       B θm'' = τ − f;
     * servo (the cascade): velocity command w_cmd = q_ref' + (kp/kd)(q_ref − θm), clipped at the
@@ -723,6 +738,9 @@ class ArmPlant:
         self.wc = np.array([w if w is not None else inf for w in cl], dtype=float).reshape(self.n, 2)
         #: conditional integration (the anti-windup rule); False only to show what it prevents (tests)
         self.anti_windup = True
+        #: a quasi-static plant without dynamic vectors evaluates its series springs in the compiled loop
+        #: (False: the array expressions, the reference; tests)
+        self.compiled_series = True
         # flexible links: the reduced model's link-side mass parts, bending stiffness and tool-point rows; the
         # quasi-static vectors' rows (mass coupling, stiffness, damping coupling, tool-point rows)
         self.nf = 0
@@ -757,6 +775,24 @@ class ArmPlant:
                 self.k_ss_inv = np.array([np.linalg.inv(kb[np.ix_(s, s)]) for kb in bend])  # (B, nq, nq)
                 self.c_sd = np.array([f.damping_matrix[np.ix_(s, np.r_[4:4 + nd])] for f in full])  # (B, nq, nf)
                 self.tip_qs = np.array([f.tip_rows[..., s] for f in full])  # (B, 3, 2, nq)
+                # the series compliance (docs/models.md): A = M_xx^-1 M_xs, the hub angles q = y - A_q eta_s
+                self.m_xs = np.swapaxes(self.m_sx, -1, -2)  # (B, 6, nx, nq)
+                self.tip_x = np.array([f.tip_rows[..., keep] for f in full])  # (B, 3, 2, nx)
+                self.k_mat = np.einsum("bi,ij->bij", self.k, np.eye(2))
+                self.m_all = np.concatenate([self.m_parts, self.m_xs], axis=-1)  # (B, 6, nx, nx + nq)
+                if self.curved:  # the curve's segments: torsions where they end, and their offsets
+                    k, t = self.k_seg, self.t_seg
+                    with np.errstate(invalid="ignore"):
+                        p1 = t[..., 0] / k[..., 0]
+                        p2 = p1 + (t[..., 1] - t[..., 0]) / k[..., 1]
+                        self._segments = (p1, p2, t[..., 0] - k[..., 1] * p1, t[..., 1] - k[..., 2] * p2)
+                    self._seg_table = np.ascontiguousarray(np.concatenate(
+                        [np.stack(self._segments, axis=-1), k], axis=-1))  # (B, 2, 7)
+                else:
+                    self._seg_table = np.zeros((self.n, 2, 7))
+                self._loop_args = (np.ascontiguousarray(self.m_all[:, :, :2, :]),
+                                   np.ascontiguousarray(self.k_ss_inv), np.ascontiguousarray(self.k),
+                                   np.ascontiguousarray(self.c), self.curved, self._seg_table, _SERIES_NEWTON_STEPS)
         self.i_eta = 8
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
@@ -808,9 +844,10 @@ class ArmPlant:
     def quasi_static_bending(self, st: np.ndarray) -> np.ndarray:
         """The quasi-static bending coordinates η_s = −K_ss⁻¹ (M_sx(q2) x'' + q2' M'_sx(q2) x' + C_sd η_d') [m].
 
-        x = (q, η_d) and x'' from the same derivative (:meth:`link_dynamics` under the joint torques of the
-        state, which do not depend on the motor torques); the leading order of the singular perturbation,
-        relative error O((f_motion / f_bending)²) (docs/models.md).
+        x = (q, η_d) the coordinates of the state (a quasi-static plant's: the mean-axis link angles y) and
+        x'' from the same derivative (:meth:`link_dynamics` under the joint torques of the state, which do
+        not depend on the motor torques); the joints-free inertia of η_s dropped, relative error
+        O((f_motion / f_bending)²) (docs/models.md).
 
         Parameters
         ----------
@@ -864,9 +901,12 @@ class ArmPlant:
             rows = self.tip_parts[:, 0] + c * self.tip_parts[:, 1] + s * self.tip_parts[:, 2]  # (..., B, 2, nf)
             local = local + np.einsum("...ij,...j->...i", rows, eta)  # along, across link 2
         if self.nq:
+            # the tool moves with the hubs q = y - A_q eta_s and the bending: (T_s - T_x A) eta_s
             eta_s = self.quasi_static_bending(st)
             rows = self.tip_qs[:, 0] + c * self.tip_qs[:, 1] + s * self.tip_qs[:, 2]  # (..., B, 2, nq)
-            local = local + np.einsum("...ij,...j->...i", rows, eta_s)
+            rows_x = self.tip_x[:, 0] + c * self.tip_x[:, 1] + s * self.tip_x[:, 2]  # (..., B, 2, nx)
+            a, _ = self._relief(st)
+            local = local + np.einsum("...ij,...j->...i", rows - rows_x @ a, eta_s)
         th = q1 + q2
         ct, sn = np.cos(th), np.sin(th)
         return np.stack([ct * local[..., 0] - sn * local[..., 1], sn * local[..., 0] + ct * local[..., 1]], axis=-1)
@@ -891,6 +931,9 @@ class ArmPlant:
     def spring(self, st: np.ndarray) -> np.ndarray:
         """Joint spring and damper torque K (θm − q) + D (θm' − q') [N m], shape (B, 2).
 
+        With quasi-static bending vectors the hubs q are not the state's link angles y: the springs act in
+        series with the beams' compliance (:meth:`_series_spring`).
+
         Parameters
         ----------
         st : ndarray, shape (B, n_state)
@@ -900,9 +943,103 @@ class ArmPlant:
         -------
         ndarray [N m], shape (B, 2)
         """
+        if self.nq:
+            return self._series_spring(st)
         if self.curved:
             return self.spring_elastic(st) + self.c * (st[..., 6:8] - st[..., 4:6])
         return self.k * (st[..., 2:4] - st[..., 0:2]) + self.c * (st[..., 6:8] - st[..., 4:6])
+
+    def _weights(self, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The (1, cos, sin, cos², sin², sin cos) weights of the mass parts and their q2-derivatives."""
+        c, s = np.cos(q2), np.sin(q2)
+        w, dw = np.empty(q2.shape + (6,)), np.empty(q2.shape + (6,))
+        sc = s * c
+        w[..., 0], w[..., 1], w[..., 2], w[..., 3], w[..., 4], w[..., 5] = 1.0, c, s, c * c, s * s, sc
+        dw[..., 0], dw[..., 1], dw[..., 2], dw[..., 3], dw[..., 4], dw[..., 5] = 0.0, -s, c, -2.0 * sc, 2.0 * sc, \
+            c * c - s * s
+        return w, dw
+
+    def _relief(self, st: np.ndarray, w: np.ndarray | None = None,
+                m: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """A = M_xx⁻¹ M_xs (..., B, nx, nq) and the series compliance G = A_q K_ss⁻¹ A_qᵀ (..., B, 2, 2)."""
+        if m is None:
+            m = np.einsum("...k,...kij->...ij", self._weights(st[..., 1])[0] if w is None else w, self.m_all)
+        nx = 2 + self.nf
+        if nx == 2:
+            m_xx = m[..., :2]
+            det = m_xx[..., 0, 0] * m_xx[..., 1, 1] - m_xx[..., 0, 1] * m_xx[..., 1, 0]
+            inv = np.empty(m_xx.shape)
+            inv[..., 0, 0], inv[..., 0, 1] = m_xx[..., 1, 1], -m_xx[..., 0, 1]
+            inv[..., 1, 0], inv[..., 1, 1] = -m_xx[..., 1, 0], m_xx[..., 0, 0]
+            a = (inv / det[..., None, None]) @ m[..., 2:]
+        else:
+            a = np.linalg.solve(m[..., :nx], m[..., nx:])
+        aq = a[..., :2, :]
+        return a, aq @ self.k_ss_inv @ np.swapaxes(aq, -1, -2)
+
+    def _series_spring(self, st: np.ndarray) -> np.ndarray:
+        """The joint torques of a quasi-static plant: the springs in series with the quasi-static compliance.
+
+        The link coordinates of the state are y = x + A η_s (:func:`scaralab.models.flexible_link.series_compliance`),
+        the hub angles q = y_q + G f − A_q η_v, η_v = K_ss⁻¹ (r_s − Aᵀ r_x) from the velocity-product
+        terms r (Coriolis and centrifugal); so f = spring(e − G f) + D (I + G K_t)⁻¹ e', e = θm − y_q + A_q η_v,
+        e' = θm' − y_q' (K_t the spring's tangent stiffness; the damper acts on the rate of the series
+        deflection to first order in D).  Linear springs: f = (I + K G)⁻¹ (K e + D (I + G K)⁻¹ e'); the
+        catalogue curve: the linear relation on the segment of the torsion, solved again on the segment
+        found until it stays (Newton's method on the piecewise-linear relation, exact on the segment).
+        """
+        nf = self.nf
+        if nf == 0 and self.compiled_series:
+            flat = st.reshape(-1, st.shape[-1])
+            cols = [np.ascontiguousarray(flat[:, j]) for j in (1, 4, 5)]
+            e = flat[:, 2:4] - flat[:, 0:2]
+            de = flat[:, 6:8] - flat[:, 4:6]
+            ib = np.tile(np.arange(self.n), flat.shape[0] // self.n)
+            out = np.empty((flat.shape[0], 2))
+            _series_compiled()(*cols, np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]),
+                               np.ascontiguousarray(de[:, 0]), np.ascontiguousarray(de[:, 1]), ib,
+                               *self._loop_args, out)
+            return out.reshape(st.shape[:-1] + (2,))
+        nx = 2 + nf
+        w, dw = self._weights(st[..., 1])
+        m = np.einsum("...k,...kij->...ij", w, self.m_all)  # (M_xx, M_xs) and their q2-derivatives
+        dm = np.einsum("...k,...kij->...ij", dw, self.m_all)
+        a, g = self._relief(st, m=m)
+        aq = a[..., :2, :]
+        v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
+        dmv = np.einsum("...ij,...i->...j", dm, v)  # (dM_xx v, dM_sx v): dM_xx is symmetric
+        r_x = -st[..., 5:6] * dmv[..., :nx]
+        r_x[..., 1] += 0.5 * np.einsum("...i,...i->...", v, dmv[..., :nx])
+        r_s = -st[..., 5:6] * dmv[..., nx:]
+        eta_v = np.einsum("...ij,...j->...i", self.k_ss_inv, r_s - np.einsum("...ji,...j->...i", a, r_x))
+        e = st[..., 2:4] - st[..., 0:2] + np.einsum("...ij,...j->...i", aq, eta_v)
+        de = st[..., 6:8] - st[..., 4:6]
+        eye = _EYE2
+        solve = _solve2
+        if not self.curved:
+            damp = self.c * solve(eye + g @ self.k_mat, de)
+            return solve(eye + self.k_mat @ g, self.k * e + damp)
+        # on a segment the curve is k_t phi + b: solve the linear relation there, and again on the segment
+        # the torsion found lies on until it stays
+        p1, p2, b2, b3 = self._segments
+        k1, k2, k3 = self.k_seg[..., 0], self.k_seg[..., 1], self.k_seg[..., 2]
+
+        def segment(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            x = np.abs(phi)
+            first, second = x <= p1, x <= p2
+            return (np.where(first, k1, np.where(second, k2, k3)),
+                    np.sign(phi) * np.where(first, 0.0, np.where(second, b2, b3)))
+
+        kt, b = segment(e)
+        for _ in range(_SERIES_NEWTON_STEPS):
+            ktm = kt[..., :, None] * eye
+            f = solve(eye + ktm @ g, kt * e + b + self.c * solve(eye + g @ ktm, de))
+            phi = e - np.einsum("...ij,...j->...i", g, f)
+            new, new_b = segment(phi)
+            if np.array_equal(new, kt) and np.array_equal(new_b, b):
+                break
+            kt, b = new, new_b
+        return f
 
     # -- the servo ------------------------------------------------------------------------------------
     def command(self, st: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
@@ -1196,6 +1333,155 @@ class ArmPlant:
             k4 = self.derivative(st + h * k3, u)
             st = st + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return st
+
+
+#: at most this many segment solves of the series spring relation of a quasi-static plant with a
+#: catalogue-curve reducer (piecewise linear: exact once on the right segment; the series compliance is a
+#: few per cent of the spring's, so the first solve's segment almost always is, the second then is)
+_SERIES_NEWTON_STEPS = 4
+
+
+_EYE2 = np.eye(2)
+#: the compiled :func:`_series_loop` (numba, loaded on the first quasi-static plant without dynamic vectors)
+_SERIES_COMPILED: list = []
+
+
+def _series_loop(q2, dq1, dq2, e1, e2, de1, de2, ib, parts, kinv, k, c, curved, seg, steps, out):  # noqa: ANN001
+    """:meth:`ArmPlant._series_spring` without dynamic vectors, one loop over the B rows (numba-compiled).
+
+    The same operations (tested against the array version): ``parts`` (B, 6, 2, 2 + nq) the (M_qq, M_qs)
+    parts, ``kinv`` (B, nq, nq), ``k``, ``c`` (B, 2), ``seg`` (B, 2, 7) = (p1, p2, b2, b3, k1, k2, k3) of
+    the curve's segments, row i of the states taking those of arm ``ib[i]``; ``out`` (n, 2) the joint torques.
+    """
+    nb = out.shape[0]
+    nq = kinv.shape[1]
+    nc = 2 + nq
+    m = np.empty((2, nc))
+    dm = np.empty((2, nc))
+    a = np.empty((2, nq))
+    w = np.empty(6)
+    dw = np.empty(6)
+    rhs = np.empty(nq)
+    eta = np.empty(nq)
+    e = np.empty(2)
+    kt = np.empty(2)
+    bt = np.empty(2)
+    phi = np.empty(2)
+    for i in range(nb):
+        b = ib[i]
+        cs = math.cos(q2[i])
+        sn = math.sin(q2[i])
+        sc = sn * cs
+        w[0], w[1], w[2], w[3], w[4], w[5] = 1.0, cs, sn, cs * cs, sn * sn, sc
+        dw[0], dw[1], dw[2], dw[3], dw[4], dw[5] = 0.0, -sn, cs, -2.0 * sc, 2.0 * sc, cs * cs - sn * sn
+        for r in range(2):
+            for j in range(nc):
+                x = 0.0
+                y = 0.0
+                for kk in range(6):
+                    x += w[kk] * parts[b, kk, r, j]
+                    y += dw[kk] * parts[b, kk, r, j]
+                m[r, j] = x
+                dm[r, j] = y
+        det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
+        for j in range(nq):  # A = M_qq^-1 M_qs
+            a[0, j] = (m[1, 1] * m[0, 2 + j] - m[0, 1] * m[1, 2 + j]) / det
+            a[1, j] = (m[0, 0] * m[1, 2 + j] - m[1, 0] * m[0, 2 + j]) / det
+        g00 = 0.0
+        g01 = 0.0
+        g11 = 0.0
+        for j in range(nq):  # G = A K_ss^-1 A^T
+            for kk in range(nq):
+                g00 += a[0, j] * kinv[b, j, kk] * a[0, kk]
+                g01 += a[0, j] * kinv[b, j, kk] * a[1, kk]
+                g11 += a[1, j] * kinv[b, j, kk] * a[1, kk]
+        v1 = dq1[i]
+        v2 = dq2[i]
+        d0 = dm[0, 0] * v1 + dm[1, 0] * v2  # dM_qq v (symmetric)
+        d1 = dm[0, 1] * v1 + dm[1, 1] * v2
+        rx0 = -v2 * d0
+        rx1 = -v2 * d1 + 0.5 * (v1 * d0 + v2 * d1)
+        for j in range(nq):  # r_s - A^T r_x, r_s = -q2' dM_sq v
+            rhs[j] = -v2 * (dm[0, 2 + j] * v1 + dm[1, 2 + j] * v2) - (a[0, j] * rx0 + a[1, j] * rx1)
+        for j in range(nq):
+            x = 0.0
+            for kk in range(nq):
+                x += kinv[b, j, kk] * rhs[kk]
+            eta[j] = x
+        e[0] = e1[i]
+        e[1] = e2[i]
+        for r in range(2):
+            x = 0.0
+            for j in range(nq):
+                x += a[r, j] * eta[j]
+            e[r] += x
+        kt[0] = k[b, 0]
+        kt[1] = k[b, 1]
+        bt[0] = 0.0
+        bt[1] = 0.0
+        phi[0] = e[0]
+        phi[1] = e[1]
+        fa = 0.0
+        fb = 0.0
+        for it in range(steps + 1):
+            if curved:  # the segment of each torsion: slope kt and offset bt
+                same = it > 0
+                for r in range(2):
+                    x = abs(phi[r])
+                    if x <= seg[b, r, 0]:
+                        ks, off = seg[b, r, 4], 0.0
+                    elif x <= seg[b, r, 1]:
+                        ks, off = seg[b, r, 5], seg[b, r, 2]
+                    else:
+                        ks, off = seg[b, r, 6], seg[b, r, 3]
+                    off = off if phi[r] > 0 else (-off if phi[r] < 0 else 0.0)
+                    if ks != kt[r] or off != bt[r]:
+                        same = False
+                    kt[r] = ks
+                    bt[r] = off
+                if same or it == steps:
+                    break
+            # damper: c (I + G K_t)^-1 de
+            m00 = 1.0 + g00 * kt[0]
+            m01 = g01 * kt[1]
+            m10 = g01 * kt[0]
+            m11 = 1.0 + g11 * kt[1]
+            dt = m00 * m11 - m01 * m10
+            da = c[b, 0] * ((m11 * de1[i] - m01 * de2[i]) / dt)
+            db = c[b, 1] * ((m00 * de2[i] - m10 * de1[i]) / dt)
+            # (I + K_t G) f = K_t e + b + damp
+            m00 = 1.0 + kt[0] * g00
+            m01 = kt[0] * g01
+            m10 = kt[1] * g01
+            m11 = 1.0 + kt[1] * g11
+            dt = m00 * m11 - m01 * m10
+            ra = kt[0] * e[0] + bt[0] + da
+            rb = kt[1] * e[1] + bt[1] + db
+            fa = (m11 * ra - m01 * rb) / dt
+            fb = (m00 * rb - m10 * ra) / dt
+            if not curved:
+                break
+            phi[0] = e[0] - (g00 * fa + g01 * fb)
+            phi[1] = e[1] - (g01 * fa + g11 * fb)
+        out[i, 0] = fa
+        out[i, 1] = fb
+
+
+def _series_compiled():  # noqa: ANN202
+    if not _SERIES_COMPILED:
+        import numba  # local: heavy (numba), loaded for a quasi-static plant's first evaluation
+
+        _SERIES_COMPILED.append(numba.njit(cache=True, nogil=True, error_model="numpy")(_series_loop))
+    return _SERIES_COMPILED[0]
+
+
+def _solve2(m: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """m⁻¹ r for stacks of 2 x 2 matrices m (..., 2, 2) and vectors r (..., 2), by Cramer's rule."""
+    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
+    out = np.empty(np.broadcast_shapes(m.shape[:-1], r.shape))
+    out[..., 0] = (m[..., 1, 1] * r[..., 0] - m[..., 0, 1] * r[..., 1]) / det
+    out[..., 1] = (m[..., 0, 0] * r[..., 1] - m[..., 1, 0] * r[..., 0]) / det
+    return out
 
 
 # The explicit integrators are bounded: a move whose fastest closed-loop pole needs more steps than this is
