@@ -20,6 +20,13 @@ def _blas_section(robot, options):
     return Section(title="BLAS", html="<p>blas</p>", summary={"blas_threads": threads, "pid": os.getpid()})
 
 
+def _signals_section(robot, options):
+    import signal
+
+    return Section(title="Signals", html="<p>signals</p>",
+                   summary={"sigterm": str(signal.getsignal(signal.SIGTERM)), "sigint": str(signal.getsignal(signal.SIGINT))})
+
+
 def _interactive_section(robot, options):
     import plotly.graph_objects as go
     from matplotlib.figure import Figure
@@ -40,6 +47,7 @@ def _dies_in_a_worker(robot, options):
 BLAS = f"{__name__}:_blas_section"
 INTERACTIVE = f"{__name__}:_interactive_section"
 DIES = f"{__name__}:_dies_in_a_worker"
+SIGNALS = f"{__name__}:_signals_section"
 
 
 def _files(folder):
@@ -68,6 +76,23 @@ def test_workers_run_blas_on_one_thread():
     summary = built[BLAS].summary
     assert summary["pid"] != os.getpid()
     assert summary["blas_threads"] == parallel.WORKER_BLAS_THREADS
+
+
+def test_workers_leave_an_interruption_to_the_main_process(monkeypatch):
+    # the main process's handlers (outputs.DirectoryBuild turns SIGTERM into an exception) are not inherited: a
+    # SIGTERM stops a worker, Ctrl-C (sent to the whole process group) is the main process's to handle
+    import signal
+
+    def handler(signum, frame):
+        raise RuntimeError("main process handler")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        built = dict(parallel.built_sections(Scara.paper(), ReportOptions(quick=True), [SIGNALS, ROBOT_SECTION],
+                                             workers=2))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert built[SIGNALS].summary == {"sigterm": str(signal.SIG_DFL), "sigint": str(signal.SIG_IGN)}
 
 
 @pytest.mark.parametrize("static", [False, True])

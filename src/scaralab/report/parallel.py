@@ -21,6 +21,7 @@ import functools
 import importlib
 import multiprocessing
 import os
+import signal
 import sys
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -115,8 +116,14 @@ def _load_compiled_loops(robot: Any) -> None:
 
 
 def _worker_start() -> None:
-    """In each worker: BLAS on :data:`WORKER_BLAS_THREADS` threads (the workers already fill the cores)."""
+    """In each worker: BLAS on :data:`WORKER_BLAS_THREADS` threads (the workers already fill the cores), and the
+    signals at their plain actions: the main process handles an interruption (its handlers, inherited by the
+    fork, would turn the SIGTERM that stops a worker into an exception the worker survives) and stops them."""
     threadpool_limits(limits=WORKER_BLAS_THREADS)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole process group: the main process acts
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_DFL)
 
 
 def _returns(value: Any) -> Any:
