@@ -326,7 +326,10 @@ print(json.dumps({"wall_s": wall, "cpu_s": cpu, "peak_rss_bytes": peak, "user_s"
 
 
 def _workspace_child(n: int) -> dict[str, Any]:
+    # `workspace --n` runs in the command line's process, which turns numpy's hugepage hint off unless the user
+    # set it (scaralab.cli.NUMPY_HUGEPAGE_DEFAULT, numpy/numpy#31590): the child does the same
     env = dict(os.environ)
+    env.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")
     src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
     env["PYTHONPATH"] = os.pathsep.join([src] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     proc = subprocess.run([sys.executable, "-c", _WORKSPACE_CHILD, str(n)], capture_output=True, text=True, env=env,
