@@ -864,11 +864,7 @@ class ArmPlant:
         nf = self.nf
         acc = self.link_dynamics(st, self.spring(st))  # (..., B, 2 + nf)
         v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
-        q2 = st[..., 1]
-        c, s = np.cos(q2), np.sin(q2)
-        one, zero = np.ones_like(q2), np.zeros_like(q2)
-        w = np.stack([one, c, s, c * c, s * s, s * c], axis=-1)
-        dw = np.stack([zero, -s, c, -2.0 * s * c, 2.0 * s * c, c * c - s * s], axis=-1)
+        w, dw = self._weights(st[..., 1])
         m = np.einsum("...k,...kij->...ij", w, self.m_sx)
         dm = np.einsum("...k,...kij->...ij", dw, self.m_sx)
         rhs = np.einsum("...ij,...j->...i", m, acc) + st[..., 5:6] * np.einsum("...ij,...j->...i", dm, v)
@@ -1156,11 +1152,7 @@ class ArmPlant:
         nf = self.nf
         x = np.concatenate([st[..., 0:2], st[..., 8:8 + nf]], axis=-1)
         v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
-        q2 = st[..., 1]
-        c, s = np.cos(q2), np.sin(q2)
-        one, zero = np.ones_like(q2), np.zeros_like(q2)
-        w = np.stack([one, c, s, c * c, s * s, s * c], axis=-1)
-        dw = np.stack([zero, -s, c, -2.0 * s * c, 2.0 * s * c, c * c - s * s], axis=-1)
+        w, dw = self._weights(st[..., 1])
         m = np.einsum("...k,...kij->...ij", w, self.m_parts)
         dm = np.einsum("...k,...kij->...ij", dw, self.m_parts)
         dmv = np.einsum("...ij,...j->...i", dm, v)
@@ -1299,8 +1291,7 @@ class ArmPlant:
         nf = self.nf
         x = np.concatenate([st[..., 0:2], st[..., 8:8 + nf]], axis=-1)
         v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
-        c, s = np.cos(st[..., 1]), np.sin(st[..., 1])
-        w = np.stack([np.ones_like(c), c, s, c * c, s * s, s * c], axis=-1)
+        w = self._weights(st[..., 1])[0]
         m = np.einsum("...k,...kij->...ij", w, self.m_parts)
         return (0.5 * np.einsum("...i,...ij,...j->...", v, m, v)
                 + 0.5 * np.einsum("...i,...ij,...j->...", x, self.k_bend, x) + rot)
