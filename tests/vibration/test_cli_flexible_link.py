@@ -195,3 +195,14 @@ def test_modal_map_with_the_quill_extended(flexible_config, capsys):
     assert np.array(ext["tip_compliance_principal_m_per_n"])[2, 1] > np.array(top["tip_compliance_principal_m_per_n"])[2, 1]
     code, _, err = run(["modal-map", "--z-m", "-0.1"], capsys)
     assert code == 2 and "--z-m" in err
+
+
+def test_flexible_link_on_a_robot_without_beam_data_says_every_beam_is_rigid(flexible_config, capsys):
+    # the example robot file gives no bending_stiffness: the model runs, and stderr says what stood in
+    code, out, err = run(["modal", "--model", "flexible-link", "--config", INDUSTRIAL, "--json"], capsys)
+    assert code == 0, err
+    json.loads(out)
+    assert "no [link1], [link2] or [quill] bending_stiffness" in err and "every beam is rigid" in err
+    code, out, err = run(["modal", "--model", "flexible-link", "--config", str(flexible_config), "--json"], capsys)
+    assert code == 0, err
+    assert "bending_stiffness" not in err

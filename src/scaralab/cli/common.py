@@ -266,6 +266,11 @@ def quill_z(robot: Any, z_m: float, model: str) -> float:
     if not -robot.quill.stroke <= z_m <= 0.0:
         raise ConfigError(f"--z-m: must satisfy -quill.stroke = {-robot.quill.stroke:g} <= z <= 0 m "
                           f"(0 = top; got {z_m:g})")
+    if model.startswith("flexible-link") and all(
+            getattr(part, "bending_stiffness", None) is None for part in (robot.link1, robot.link2, robot.quill)):
+        # the robot file gives no beam data: every beam is rigid, which the user should not have to infer
+        note(f"note: no [link1], [link2] or [quill] bending_stiffness in the robot file: every beam is rigid, so "
+             f"--model {model} gives the rigid-link results")
     return z_m
 
 
