@@ -148,3 +148,16 @@ def test_the_report_command_leaves_its_heap_to_the_system_at_exit(tmp_path, monk
     with pytest.raises(SystemExit) as done:
         main(["report", "--sections", "nonsense", "--out", str(tmp_path / "bad")])
     assert done.value.code == 2 and gc.freeze not in registered  # only once a report is written
+
+
+@pytest.mark.parametrize("value", ["abc", "0", "-2", "1.5"])
+def test_a_bad_worker_count_is_refused_by_name_before_any_work(value, monkeypatch, tmp_path, capsys):
+    from scaralab.cli import main
+
+    monkeypatch.setenv(parallel.WORKERS_ENV, value)
+    with pytest.raises(SystemExit) as exc:
+        main(["report", "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exc.value.code == 2 and len(err) == 1
+    assert "SCARALAB_REPORT_WORKERS" in err[0] and "positive integer" in err[0]
+    assert not (tmp_path / "r").exists()  # refused before the folder was made

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from scaralab.report.parallel import built_sections
+from scaralab.report.parallel import built_sections, report_workers
 import base64
 import math
 from scaralab import __version__
@@ -525,6 +525,7 @@ def generate_report(robot: Any, out_dir: str | Path, options: ReportOptions | No
     key_numbers: dict[str, dict[str, Any]] = {}
     n_figures = 0
     counter = [0]
+    report_workers(1)  # a bad SCARALAB_REPORT_WORKERS is refused before any work, as out_dir is
     with DirectoryBuild(out, "out_dir") as build:  # checks out_dir before any work
         build.mkdir("figures")
         build.mkdir("data")

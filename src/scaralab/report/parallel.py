@@ -30,7 +30,7 @@ from typing import Any, Iterator
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from scaralab.errors import ScaraError
+from scaralab.errors import ConfigError, ScaraError
 from scaralab.kinematics import _kernels, closed_form
 from scaralab.models import _arm_loop, rigid_arm
 from scaralab.outputs import RenderedFigure
@@ -83,15 +83,30 @@ def report_workers(n_sections: int) -> int:
         ``SCARALAB_REPORT_WORKERS`` when set (>= 1), else :func:`usable_cores` on Linux (elsewhere 1: forking
         a process is not safe with macOS's system libraries); at most :data:`MAX_WORKERS` and the sections; 1
         (built in this process) where processes cannot be forked.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``SCARALAB_REPORT_WORKERS`` when it is set but not a positive integer.
     """
-    if "fork" not in multiprocessing.get_all_start_methods():
-        return 1
     env = os.environ.get(WORKERS_ENV, "").strip()
-    try:
-        wanted = max(1, int(env)) if env else (usable_cores() if sys.platform.startswith("linux") else 1)
-    except ValueError:
-        wanted = 1
+    if "fork" not in multiprocessing.get_all_start_methods():
+        if env:
+            _env_workers(env)  # still checked: a bad setting is refused everywhere alike
+        return 1
+    wanted = _env_workers(env) if env else (usable_cores() if sys.platform.startswith("linux") else 1)
     return max(1, min(wanted, MAX_WORKERS, n_sections))
+
+
+def _env_workers(env: str) -> int:
+    """The worker count asked for by the environment variable: a positive integer, else refused by name."""
+    try:
+        wanted = int(env)
+    except ValueError:
+        wanted = 0
+    if wanted < 1:
+        raise ConfigError(f"{WORKERS_ENV}: must be a positive integer (got {env!r})")
+    return wanted
 
 
 def _load_compiled_loops(robot: Any) -> None:
