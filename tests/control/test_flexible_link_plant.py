@@ -33,6 +33,13 @@ def _write(tmp_path, scale=1.0):
     return path
 
 
+def _plant_jacobian(plant, st0, ref, h):
+    """Central-difference Jacobian of the plant's closed loop at state st0 on reference rows ref (step h)."""
+    return np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
+                             - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
+                            for e in np.eye(st0.size)])
+
+
 def test_rigid_links_flexible_link_plant_equals_flexible_joint():
     # no bending data: the flexible-link plant's generic Lagrangian link side (M(q2) parts, Christoffel terms)
     # is the rigid arm's closed form, to round-off, at random states (scara-600: catalogue springs, cascade)
@@ -56,9 +63,7 @@ def test_flexible_plant_linearises_to_the_time_model():
     ref = np.array([0.2, 1.3, 0, 0, 0, 0.0])
     st0 = plant.rest_state(ref)
     h = 1e-7
-    jac = np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
-                            - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
-                           for e in np.eye(st0.size)])
+    jac = _plant_jacobian(plant, st0, ref, h)
     system = linearised_servo_system(robot, 0.2, 1.3, model="flexible-link")
     a, _ = system.state_space()
     n = system.n
@@ -391,9 +396,7 @@ def test_quasi_static_plant_linearises_to_the_condensed_model_and_its_tail_outpu
     ref = np.array([0.2, 1.3, 0, 0, 0, 0.0])
     st0 = plant.rest_state(ref)
     h = 1e-7
-    jac = np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
-                            - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
-                           for e in np.eye(st0.size)])
+    jac = _plant_jacobian(plant, st0, ref, h)
     a, c = servo_tail_matrices(robot, 0.2, 1.3, model="flexible-link")
     assert np.abs(jac - a).max() < 1e-7 * np.abs(a).max()
     rng = np.random.default_rng(2)
@@ -420,9 +423,7 @@ def test_partial_split_plant_linearises_to_its_condensed_model(monkeypatch):
     ref = np.array([0.2, 1.3, 0, 0, 0, 0.0])
     st0 = plant.rest_state(ref)
     h = 1e-7
-    jac = np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
-                            - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
-                           for e in np.eye(st0.size)])
+    jac = _plant_jacobian(plant, st0, ref, h)
     a, c = servo_tail_matrices(robot, 0.2, 1.3, model="flexible-link")
     n = 4 + plant.nf
     perm = (list(range(4)) + list(range(n, n + 4)) + list(range(4, n)) + list(range(n + 4, 2 * n))
@@ -486,9 +487,7 @@ def test_stiff_quasi_static_plant_linearises_to_the_series_compliance_model():
     ref = np.array([0.2, 1.3, 0, 0, 0, 0.0])
     st0 = plant.rest_state(ref)
     h = 1e-8
-    jac = np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
-                            - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
-                           for e in np.eye(st0.size)])
+    jac = _plant_jacobian(plant, st0, ref, h)
     system = linearised_servo_system(robot, 0.2, 1.3, model="flexible-link")
     a, _ = system.state_space()
     assert np.abs(jac - a).max() < 1e-6 * np.abs(a).max()

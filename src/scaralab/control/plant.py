@@ -1699,7 +1699,7 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
 
 
 class _Budget(Exception):
-    pass
+    """The right-hand-side budget ran out inside solve_ivp (carried out of it, then reported as the budget error)."""
 
 
 def _reference_rows(robot: Any, ref: JointReference, feedforward: str, servo: bool) -> np.ndarray:
