@@ -24,7 +24,7 @@ from scaralab.models import flexible_link as fl
 from scaralab.models.flexible_joint import flexible_joint_4dof_system, flexible_joint_system
 from scaralab.models.registry import ModelOptions, build_system
 from scaralab.models.rigid_arm import mass_matrix as rigid_mass_matrix
-from scaralab.robot import Link, Quill, Scara, Tool, load_robot
+from scaralab.robot import Link, Quill, Scara, Tool, load_preset, load_robot, preset_names
 from scaralab.vibration.modal import modal_analysis
 
 # the example user robot (/work/shared/examples/industrial-600.toml), as copied into the tests
@@ -418,3 +418,48 @@ def test_static_tip_compliance_of_link1_bending_by_force_and_moment():
     frame = np.column_stack([e1, n1])
     g_beam = frame.T @ (g - tip_compliance(flexible_joint_system(robot, opts)).compliance) @ frame
     assert np.abs(g_beam) == pytest.approx(np.abs(ref), rel=1e-8, abs=1e-15)
+
+
+def _free(robot):
+    """The servo removed exactly: both motors free (kp = kd = 0), link 2 and the quill bending."""
+    robot = robot.replace_path("link2.bending_stiffness", 2.0e4)
+    free = dataclasses.replace(robot.drives, servo="pd", kp=(0.0, 0.0), kd=(0.0, 0.0), position_gain=None,
+                               velocity_gain=None, velocity_integral_time=None, current_loop_bandwidth=None)
+    return dataclasses.replace(robot, drives=free)
+
+
+FREE_ROBOTS = {"paper": lambda: Scara.paper(), "industrial-600": lambda: load_robot(INDUSTRIAL),
+               **{name: (lambda name=name: load_preset(name)) for name in preset_names()}}
+
+
+@pytest.mark.parametrize("name", sorted(FREE_ROBOTS))
+def test_free_arm_mesh_converges_on_its_elastic_modes(name):
+    # the unrestrained arm turns freely about both joints: two rigid-body modes at zero frequency up to
+    # rounding, whose relative change between meshes measures the CPU's rounding, not the mesh
+    robot = _free(FREE_ROBOTS[name]())
+    arm = fl.build_model(robot, "flexible-link-4dof", fl.START_ELEMENTS)
+    assert fl.rigid_body_modes(arm) == 2, "two free motors: two rigid-body modes"
+    rec = fl.converged_elements(robot, "flexible-link-4dof", q2=1.0)
+    assert rec.converged and rec.change[-1] < fl.CONVERGENCE_TOL
+    n_el, nc = rec.n_elements[-1], rec.n_check
+    fine = fl._frequencies_hz(fl.build_model(robot, "flexible-link-4dof", 4 * n_el), np.array([1.0]))[0, :nc]
+    kept = rec.frequencies_hz[-1][0]
+    # the elastic frequencies are converged (h^4: a 4x finer mesh moves them far less than 0.1 %)
+    np.testing.assert_allclose(kept[2:], fine[2:], rtol=1e-3, err_msg="elastic modes of the kept mesh")
+    assert np.all(kept[:2] == 0.0), "the rigid-body modes are deflated: zero frequency exactly"
+    # the deflated pencil against LAPACK's generalized solver on the kept mesh (Cholesky of M, accurate
+    # to eps lambda_max / lambda relative: far below the rule's 1e-4 on the first elastic modes)
+    mesh = fl.build_model(robot, "flexible-link-4dof", n_el)
+    lam = eigh(mesh.stiffness_matrix, mesh.mass_matrix(1.0), eigvals_only=True)
+    rtol = max(1e-9, 10 * mesh.n * np.finfo(float).eps * lam[-1] / lam[2])  # LAPACK's error, in frequency
+    assert rtol < 1e-4, "the reference is accurate enough to check the rule's 1e-4"
+    np.testing.assert_allclose(kept[2:], np.sqrt(lam[2:nc]) / (2 * math.pi), rtol=rtol, err_msg="against eigh")
+
+
+def test_relative_change_ignores_rigid_body_rounding():
+    # two meshes whose zero-frequency modes came out at different rounding levels (as on two CPUs)
+    prev = np.array([[1.0e-6, 2.0e-6, 10.0, 40.0]])
+    new = np.array([[3.6e-4, 1.0e-7, 10.0001, 40.0]])
+    assert fl._relative_change(new, prev) > 100.0, "without the rule: noise reads as a 3.6e4 % change"
+    assert fl._relative_change(new, prev, rigid=2) == pytest.approx(1e-5, rel=1e-9)
+    assert fl._relative_change(new[..., :2], prev[..., :2], rigid=2) == 0.0, "nothing elastic to compare"

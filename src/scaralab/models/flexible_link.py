@@ -56,6 +56,9 @@ beam.  :func:`converged_elements` starts at :data:`START_ELEMENTS` and doubles
 until the lowest N frequencies change by less than :data:`CONVERGENCE_TOL`
 (1e-4 relative) from the previous mesh; N = number of joint (and motor)
 coordinates + 1 per bending direction (link 1, link 2, the quill counts two).
+Rigid-body modes (a motor without servo: zero frequency up to rounding) take no
+part in the change: their count is the nullity of K (:func:`rigid_body_modes`),
+and their relative change would measure the CPU's rounding, not the mesh.
 The finer mesh is kept and these N frequencies are the ones reported as
 converged (Hermite elements converge as h^4, so the kept mesh is well inside
 0.1 %).  The linear system :func:`flexible_link_system` returns is the
@@ -117,7 +120,6 @@ from scaralab.outputs import csv_text, frozen_arrays
 from scaralab.models import flexible_joint as fj
 from scaralab.models.flexible_joint import pose_angles
 from scaralab.models.registry import ModelOptions
-from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
 
 __all__ = [
     "FLEXIBLE_LINK_MODELS",
@@ -133,6 +135,7 @@ __all__ = [
     "build_model",
     "ConvergenceRecord",
     "converged_elements",
+    "rigid_body_modes",
     "converged_model",
     "reduced_converged_model",
     "pose_model",
@@ -860,18 +863,39 @@ def _frequencies_hz(arm: FlexibleArmModel, q2: Any) -> np.ndarray:
     (Cholesky of M) resolves each only to eps * lambda_max.  With K positive definite
     the inverted pencil M phi = mu K phi (mu = 1/lambda, Cholesky of K) resolves the
     largest mu, i.e. the lowest frequencies, to eps * mu_max: full relative precision
-    where it matters.  A singular K (free motors) takes the usual route.
+    where it matters.  A singular K (free motors) has r rigid-body modes R (the null
+    space of K, :func:`rigid_body_modes`) at zero frequency; its elastic modes are
+    M-orthogonal to them, so they span the complement T of span(M R), and the pencil
+    (T^T K T, T^T M T) -- positive definite stiffness, exactly the elastic spectrum --
+    takes the inverted route too.  (The Cholesky-of-M route loses the low frequencies
+    of a fine free mesh altogether: on the free 800 mm arm it moved the first elastic
+    mode from 77 Hz to 18 Hz between meshes.)
     """
     m = arm.mass_matrix(q2)
-    try:
-        chol = np.linalg.cholesky(arm.stiffness_matrix)
-    except np.linalg.LinAlgError:
-        lam, _ = eigh_batched(arm.stiffness_matrix, m, vectors=False)
-        return natural_frequencies_hz(lam)
-    linv = np.linalg.inv(chol)
-    a = linv @ m @ linv.T
+    k = np.asarray(arm.stiffness_matrix)
+    null = _null_space(k)
+    r = null.shape[-1]
+    if r:
+        q, _ = np.linalg.qr(np.broadcast_to(m @ null, m.shape[:-1] + (r,)), mode="complete")
+        t = q[..., r:]
+        tt = np.swapaxes(t, -1, -2)
+        k, m = tt @ k @ t, tt @ m @ t
+        k = 0.5 * (k + np.swapaxes(k, -1, -2))
+    linv = np.linalg.inv(np.linalg.cholesky(k))
+    a = linv @ m @ np.swapaxes(linv, -1, -2)
     mu = np.linalg.eigvalsh(0.5 * (a + np.swapaxes(a, -1, -2)))[..., ::-1]
-    return np.sqrt(1.0 / np.maximum(mu, 1e-300)) / (2.0 * np.pi)
+    f = np.sqrt(1.0 / np.maximum(mu, 1e-300)) / (2.0 * np.pi)
+    return np.concatenate([np.zeros(f.shape[:-1] + (r,)), f], axis=-1) if r else f
+
+
+def _null_space(k: np.ndarray) -> np.ndarray:
+    """Orthonormal basis of the null space of the symmetric stiffness ``k``, shape (n, r).
+
+    The rank decision is numpy's ``matrix_rank`` tolerance, sigma_max n eps.
+    """
+    w, v = np.linalg.eigh(k)
+    tol = np.abs(w).max(initial=0.0) * k.shape[-1] * np.finfo(float).eps
+    return v[:, np.abs(w) <= tol]
 
 
 @dataclass(frozen=True)
@@ -956,12 +980,13 @@ def converged_elements(robot: Any, model: str = "flexible-link", q2: Any = 0.0, 
         f = _frequencies_hz(arm, q2)
         return ConvergenceRecord((0,), (f,), (0.0,), True, tol, arm.n)
     nc = arm.n_check
+    rigid = rigid_body_modes(arm)
     prev = _frequencies_hz(arm, q2)[..., :nc]
     tried, freqs, changes = [n_el], [prev], [math.inf]
     while n_el < MAX_ELEMENTS:
         n_el *= 2
         f = _frequencies_hz(build_model(robot, model, n_el, z), q2)[..., :nc]
-        ch = _relative_change(f, prev)
+        ch = _relative_change(f, prev, rigid)
         tried.append(n_el)
         freqs.append(f)
         changes.append(ch)
@@ -972,7 +997,43 @@ def converged_elements(robot: Any, model: str = "flexible-link", q2: Any = 0.0, 
                       f"to {tol:g} (last change {changes[-1]:.3g}); check the beam data")
 
 
-def _relative_change(f: np.ndarray, ref: np.ndarray) -> float:
+def rigid_body_modes(arm: FlexibleArmModel) -> int:
+    """The number of rigid-body (zero-frequency) modes of ``arm``: the nullity of its stiffness matrix.
+
+    A free coordinate (a motor without servo, ``drives.kp = 0``) lets the arm turn about its joint
+    without strain.  Such a mode's frequency is zero, and its relative change between two meshes
+    would measure rounding, not the mesh: the convergence rule leaves it out.  The rank decision is
+    numpy's ``matrix_rank`` tolerance (sigma_max n eps); the count does not depend on the mesh,
+    since the beams are clamped at their roots.
+
+    Parameters
+    ----------
+    arm : FlexibleArmModel
+        Any mesh (the count is the same for every mesh of one robot and model).
+
+    Returns
+    -------
+    int
+        Zero-frequency modes, 0 <= r <= arm.n.
+
+    Examples
+    --------
+    >>> from scaralab.robot import load_preset
+    >>> rigid_body_modes(build_model(load_preset("scara-600").replace_path("link2.bending_stiffness", 2e4),
+    ...                              "flexible-link", 2))
+    0
+    """
+    return int(_null_space(np.asarray(arm.stiffness_matrix)).shape[-1])
+
+
+def _relative_change(f: np.ndarray, ref: np.ndarray, rigid: int = 0) -> float:
+    """Largest relative change of the elastic frequencies ``f`` from ``ref`` [Hz], shape (..., N).
+
+    The lowest ``rigid`` frequencies are rigid-body modes (:func:`rigid_body_modes`) and take no part.
+    """
+    f, ref = f[..., rigid:], ref[..., rigid:]
+    if ref.size == 0:
+        return 0.0
     scale = np.maximum(np.abs(ref), 1e-9 * np.abs(ref).max())
     return float(np.max(np.abs(f - ref) / scale))
 
@@ -1038,10 +1099,11 @@ def reduced_converged_model(robot: Any, model: str = "flexible-link", q2: Any = 
     q2 = np.atleast_1d(np.asarray(q2, dtype=float))
     nc = rec.n_check
     ref = _frequencies_hz(full, q2)[..., :nc]
+    rigid = rigid_body_modes(full)
     interior = 2 * full.n_elements - 2
     for r in sorted({min(r, interior) for r in _CB_CANDIDATES} | {interior}):
         red = full.reduce(r)
-        err = _relative_change(_frequencies_hz(red, q2)[..., :nc], ref)
+        err = _relative_change(_frequencies_hz(red, q2)[..., :nc], ref, rigid)
         if err < rec.tolerance or r == interior:
             return red, replace(rec, cb_modes=r, reduction_error=err)
     raise AssertionError("unreachable: the last candidate keeps every interior mode")
@@ -1515,6 +1577,7 @@ def time_model(robot: Any, z: float = 0.0) -> tuple[FlexibleArmModel, int, float
     q2 = np.array([q for q in _REFERENCE_Q2 if lo <= q <= hi] or [0.5 * (lo + hi)])
     nc = arm.n_check
     ref = _frequencies_hz(arm, q2)[..., :nc]
+    rigid = rigid_body_modes(arm)
     vecs = []
     for q in q2:
         _, v = eigh(arm.stiffness_matrix, arm.mass_matrix(q), subset_by_index=[0, min(nc, arm.n) - 1])
@@ -1525,7 +1588,7 @@ def time_model(robot: Any, z: float = 0.0) -> tuple[FlexibleArmModel, int, float
     rank = int(np.sum(sv > 1e-10 * sv[0]))
     for r in range(1, rank + 1):
         red = project_bending(arm, u[:, :r])
-        err = _relative_change(_frequencies_hz(red, q2)[..., :nc], ref) if red.n >= nc else math.inf
+        err = _relative_change(_frequencies_hz(red, q2)[..., :nc], ref, rigid) if red.n >= nc else math.inf
         if err < TIME_MODEL_TOL or r == rank:
             mb = np.diag(red.mass_matrix(0.5 * math.pi))[nj:]
             kb = np.diag(red.stiffness_matrix)[nj:]
