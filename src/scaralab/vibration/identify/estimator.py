@@ -432,8 +432,9 @@ def lsfd_residues(freq_hz: Any, frfs: Any, poles: Any, quantity: str) -> Residue
     >>> s = pole_from_frequency_damping(8.0, 0.02)
     >>> h = 0.5j / (2j * np.pi * f - s) - 0.5j / (2j * np.pi * f - np.conj(s))
     >>> r = lsfd_residues(f, h, [s], "receptance")
-    >>> np.round(r.residues[0, 0], 9)
-    np.complex128(0.5j)
+    >>> a = r.residues[0, 0]
+    >>> round(float(a.real), 9) + 0.0, round(float(a.imag), 9)
+    (0.0, 0.5)
     """
     f, h = _check_frfs(freq_hz, frfs)
     if quantity not in QUANTITY_POWER:

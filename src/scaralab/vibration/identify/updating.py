@@ -47,7 +47,9 @@ __all__ = [
     "CORRELATION_LIMIT",
     "CONDITION_LIMIT",
     "RELATIVE_STD_LIMIT",
+    "START_DAMPING_RATIO",
     "Parameter",
+    "stiffness_source",
     "parse_fit",
     "PoseComparison",
     "IdentificationResult",
@@ -68,6 +70,9 @@ CORRELATION_LIMIT = 0.95
 CONDITION_LIMIT = 1e10
 #: relative standard deviation above which a parameter is reported as not determined by the data
 RELATIVE_STD_LIMIT = 0.5
+#: joint damping ratio of the start values when the robot file has no damping and the measured modes cannot give
+#: it (servo-damped modes, or none separable): a start value only, stated in the notes, fitted away
+START_DAMPING_RATIO = 0.02
 OBJECTIVES = ("modes", "frf")
 _MAX_PAIRING_ROUNDS = 4
 
@@ -115,6 +120,61 @@ def _pair_param(path: str, i: int) -> tuple[Callable, Callable]:
     return get, set_
 
 
+def stiffness_source(robot: Any) -> str:
+    """Where the robot file defines the joint stiffness that parameters k1, k2 update.
+
+    Parameters
+    ----------
+    robot : Scara
+
+    Returns
+    -------
+    str
+        ``"drives.reducer.k1"`` (the catalogue curve: its low-torque segment K1),
+        ``"drives.reducer.stiffness"`` (one reducer value) or ``"joints.stiffness"``.
+
+    Examples
+    --------
+    >>> from scaralab.robot import Scara
+    >>> stiffness_source(Scara.paper()), stiffness_source(Scara.preset("scara-600"))
+    ('joints.stiffness', 'drives.reducer.k1')
+    """
+    red = robot.drives.reducer
+    if red is None or not red.has_stiffness:
+        return "joints.stiffness"
+    return "drives.reducer.k1" if red.has_curve else "drives.reducer.stiffness"
+
+
+def _stiffness_param(i: int) -> tuple[Callable, Callable]:
+    """Joint i's stiffness at rest, written where the robot file has it.
+
+    The models use the joint's tangent stiffness at zero torque (``joints.stiffness``,
+    derived from the reducer when it has one).  A hammer test of the arm at rest
+    loads the reducers far below the catalogue's first breakpoint t1, so the data
+    see the low-torque segment K1 only: the fitted value sets ``drives.reducer.k1[i]``
+    (K2, K3, t1, t2 kept from the robot file), or ``drives.reducer.stiffness[i]``,
+    with a series belt inverted (k = K kb / (K + kb)  ->  K = k kb / (kb - k)).
+    """
+    def get(robot: Any) -> float:
+        return float(robot.joints.stiffness[i])
+
+    def set_(robot: Any, value: float) -> Any:
+        source = stiffness_source(robot)
+        if source == "joints.stiffness":
+            return robot.replace_path(f"joints.stiffness[{i}]", float(value))
+        belt = robot.drives.reducer.belt_stiffness
+        k = float(value)
+        if belt is not None:
+            kb = float(belt[i])
+            if not k < kb:
+                raise ConfigError(f"k{i + 1}: a joint stiffness of {k:g} N m/rad needs a reducer stiffer than the "
+                                  f"belt in series with it can allow (drives.reducer.belt_stiffness[{i}] = {kb:g})")
+            k = k * kb / (kb - k)
+        return robot.replace_path(f"{source}[{i}]", k)
+
+    return get, set_
+
+
 def _scalar_param(path: str) -> tuple[Callable, Callable]:
     def get(robot: Any) -> float:
         obj = robot
@@ -126,8 +186,8 @@ def _scalar_param(path: str) -> tuple[Callable, Callable]:
 
 
 PARAMETERS: dict[str, Parameter] = {
-    "k1": Parameter("k1", "N m/rad", True, *_pair_param("joints.stiffness", 0)),
-    "k2": Parameter("k2", "N m/rad", True, *_pair_param("joints.stiffness", 1)),
+    "k1": Parameter("k1", "N m/rad", True, *_stiffness_param(0)),
+    "k2": Parameter("k2", "N m/rad", True, *_stiffness_param(1)),
     "c1": Parameter("c1", "N m s/rad", True, *_pair_param("joints.damping", 0)),
     "c2": Parameter("c2", "N m s/rad", True, *_pair_param("joints.damping", 1)),
     "payload.mass": Parameter("payload.mass", "kg", False, *_scalar_param("payload.mass")),
@@ -311,7 +371,9 @@ class IdentificationResult:
 
         ``stiffness_n_m_rad`` [k1, k2] and ``damping_n_m_s_rad`` [c1, c2] are the
         updated robot's values (fitted or kept); their ``*_std_*`` are null for a
-        parameter that was not fitted.
+        parameter that was not fitted.  ``stiffness_source`` names where the robot
+        file holds the joint stiffness, and so where k1, k2 were written
+        (:func:`stiffness_source`: ``drives.reducer.k1`` for a catalogue curve).
         """
         def std_pair(a: str, b: str) -> list:
             return [None if math.isnan(self.std_of(n)) else self.std_of(n) for n in (a, b)]
@@ -323,6 +385,7 @@ class IdentificationResult:
             "stiffness_std_n_m_rad": std_pair("k1", "k2"),
             "damping_n_m_s_rad": [self.value("c1"), self.value("c2")],
             "damping_std_n_m_s_rad": std_pair("c1", "c2"),
+            "stiffness_source": stiffness_source(self.robot_updated),
             "parameters": [{"name": n, "unit": u, "start": float(s), "estimate": float(e), "std": float(d),
                             "relative_std": float(d / abs(e)) if e else None}
                            for n, u, s, e, d in zip(self.names, self.units, self.start, self.estimate, self.std)],
@@ -459,6 +522,11 @@ class _Problem:
             return np.concatenate(out)
         return np.asarray(out, dtype=float)
 
+    def residuals_checked(self, x: np.ndarray) -> np.ndarray:
+        """The residuals at ``x`` with a robot the parameters cannot make refused (the start must be valid)."""
+        self.robot(x)
+        return self.residuals(x)
+
     def groups(self) -> np.ndarray:
         """Group index (0 frequency, 1 damping, 2 residue) of each residual of objective "modes"."""
         g = []
@@ -496,14 +564,38 @@ def _start_values(robot: Any, model: str, names: tuple, stage1: tuple) -> tuple[
     c_names = [n for n in ("c1", "c2") if n in names and PARAMETERS[n].get(robot) <= 0.0]
     if c_names:
         zeta = [s.damping_ratio[0] for s in stage1 if s.n_modes]
-        f1 = [s.freq_hz[0] for s in stage1 if s.n_modes]
-        beta = 2.0 * float(np.median(zeta)) / (2.0 * math.pi * float(np.median(f1)))
+        if model == "flexible-joint" and zeta:
+            f1 = [s.freq_hz[0] for s in stage1 if s.n_modes]
+            beta = 2.0 * float(np.median(zeta)) / (2.0 * math.pi * float(np.median(f1)))
+            why = "stiffness-proportional damping matching the median first-mode damping ratio"
+        else:  # the servo damps the measured modes (or none was found): a nominal joint damping ratio
+            s0 = stage1[len(stage1) // 2]
+            f1 = model_modes(robot, "flexible-joint", s0.q1, s0.q2).freq_hz[0]
+            beta = 2.0 * START_DAMPING_RATIO / (2.0 * math.pi * f1)
+            why = (f"stiffness-proportional damping giving the motors-held first mode (at {s0.label}) a damping "
+                   f"ratio of {START_DAMPING_RATIO:g}")
         for n in c_names:
             k = PARAMETERS["k" + n[1]].get(robot)
             robot = PARAMETERS[n].set(robot, beta * k)
         notes.append(f"start: {' and '.join(c_names)} = {beta:.4g} s x joint stiffness (the robot file has no "
-                     "damping; stiffness-proportional damping matching the median first-mode damping ratio)")
+                     f"damping; {why})")
     return robot, notes
+
+
+def _unseparated(robot: Any, model: str, stage1: tuple) -> list[str]:
+    """Poses whose Stage 1 found fewer modes than the start model has in the measured band.
+
+    Heavily damped modes (the closed-loop modes of a servo-driven arm, zeta up to ~1) leave
+    no stable pole in the stability diagram; at such a pose the poles cannot be paired
+    with the model's and the FRFs themselves are fitted.
+    """
+    out = []
+    for s in stage1:
+        f = model_modes(robot, model, s.q1, s.q2).freq_hz
+        lo, hi = s.diagram.band_hz
+        if s.n_modes < int(np.count_nonzero((f >= lo) & (f <= hi))):
+            out.append(s.label)
+    return out
 
 
 def _pairs_equal(a: list, b: list) -> bool:
@@ -576,8 +668,16 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
     stage1 = tuple(stage1)
     if not stage1:
         raise MeasurementError("measurements: no pose")
-    _check_enough(stage1, names)
     start_robot, notes = _start_values(robot, model, names, stage1)
+    unseparated = _unseparated(start_robot, model, stage1)
+    if unseparated:  # heavily damped (servo) modes: no pole to pair, so the FRFs themselves are the data
+        notes.append(f"poles not separable at {len(unseparated)} of {len(stage1)} pose(s) ({unseparated[0]}"
+                     f"{', ...' if len(unseparated) > 1 else ''}: fewer stable poles than the start model has modes "
+                     "in the band, as heavily damped modes leave none): the FRFs fitted directly from the start "
+                     "values (objective frf)")
+        objective = "frf"
+    else:
+        _check_enough(stage1, names)
     prob = _Problem(start_robot, model, names, stage1, "modes")
     start = np.array([p.get(start_robot) for p in prob.params])
     for p, v in zip(prob.params, start):
@@ -592,6 +692,8 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
                       for p, s in zip(prob.params, prob.scale)])
     prob.pairing = prob.pair(start_robot)
     pair_start = prob.pairing
+    if unseparated:
+        prob.objective = "frf"
     if prob.n <= len(names):
         raise MeasurementError(f"measurements: {prob.n} residuals for {len(names)} parameters; need more modes in band")
     sol = None
@@ -604,7 +706,8 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
         nfev += out.nfev
         return out
 
-    for _ in range(_MAX_PAIRING_ROUNDS):
+    prob.residuals_checked(x)
+    for _ in range(0 if unseparated else _MAX_PAIRING_ROUNDS):
         sol = solve(x, 200 * (len(names) + 1))
         x = sol.x
         new = prob.pair(prob.robot(x))
@@ -614,7 +717,7 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
     # variance components: each residual group (frequency, damping, residue) weighted by its own scatter at the
     # optimum, so the stated scales do not decide the weights and the covariance below uses every group's spread
     g = prob.groups()
-    for _ in range(2):
+    for _ in range(0 if unseparated else 2):
         r = sol.fun / prob.group_weight[g]
         share = np.bincount(g, minlength=3) / g.size
         for k in range(3):
@@ -627,7 +730,7 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
         x = sol.x
     if objective == "frf":
         prob.objective = "frf"
-        sol = solve(x, 100 * (len(names) + 1))
+        sol = solve(x, (200 if unseparated else 100) * (len(names) + 1))
         x = sol.x
     n_res, n_par = sol.fun.size, len(names)
     dof = max(n_res - n_par, 1)
@@ -647,6 +750,14 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
         corr = cov_x / np.outer(np.sqrt(np.diag(cov_x)), np.sqrt(np.diag(cov_x)))
     corr = np.where(np.isfinite(corr), corr, np.nan)
     notes = list(notes)
+    source = stiffness_source(robot)
+    k_fit = [n for n in ("k1", "k2") if n in names]
+    if k_fit and source != "joints.stiffness":
+        notes.append(f"{' and '.join(k_fit)}: the joints' stiffness at rest, which the robot file takes from "
+                     f"[drives.reducer]; updated there as {source}" + (
+                         " (the catalogue curve's low-torque stiffness K1: a test at rest loads the reducer far "
+                         "below T1; K2, K3, T1, T2 kept from the robot file)" if source.endswith("k1") else "") +
+                     (" with the belt in series inverted" if robot.drives.reducer.belt_stiffness is not None else ""))
     if cond > CONDITION_LIMIT:
         notes.append(f"not identifiable: J^T J is near-singular (condition number {cond:.3g} > {CONDITION_LIMIT:g}); "
                      "the data do not determine every parameter; fit fewer with --fit or measure more poses")
