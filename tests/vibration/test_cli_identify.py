@@ -11,7 +11,7 @@ import pytest
 
 from scaralab.cli import main
 from scaralab.robot import load_robot
-from scaralab.vibration.identify.measurement import write_manifest
+from scaralab.vibration.identify.measurement import MAX_MEASUREMENT_FILE_BYTES, write_manifest
 
 INDUSTRIAL = str(Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")  # the example user robot, copied
 
@@ -233,17 +233,59 @@ def _bad(tmp_path, case):
     if case == "unknown manifest key":
         _csv(tmp_path / "a.csv", f)
         return _manifest(tmp_path, [{"file": "a.csv", **csv, "colour": "red"}]), "unknown key 'colour'"
+    if case == "FRF values of 1e308":
+        _csv(tmp_path / "a.csv", f, re=np.full_like(f, 1e308), im=np.full_like(f, 1e308))
+        return _manifest(tmp_path, [{"file": "a.csv", **csv}]), "a.csv: an FRF value (real or imaginary part) of 1e+308"
+    if case == "UFF abscissa increment inf":
+        _uff(tmp_path / "i.uff")
+        lines = (tmp_path / "i.uff").read_text().splitlines()
+        row = next(i for i, ln in enumerate(lines) if ln.split()[:3] == ["6", "32", "1"])  # record 7: type, n, even
+        parts = lines[row].split()
+        lines[row] = f"{parts[0]:>10}{parts[1]:>10}{parts[2]:>10}{parts[3]:>13}{'inf':>13}{parts[5]:>13}"
+        (tmp_path / "i.uff").write_text("\n".join(lines) + "\n")
+        return _manifest(tmp_path, [{"file": "i.uff", "q2_deg": 90.0}]), "i.uff"
+    if case == "UFF abscissa increment 1e99":
+        _uff(tmp_path / "h.uff", x=1.0 + 1e99 * np.arange(32.0))
+        return _manifest(tmp_path, [{"file": "h.uff", "q2_deg": 90.0}]), "freq_hz reaches"
+    if case == "many duplicate pairs":
+        for k in range(40):
+            _csv(tmp_path / f"dup{k:02d}.csv", f)
+        return _manifest(tmp_path, [{"file": f"dup{k:02d}.csv", **csv} for k in range(40)]), \
+            "same response/reference pair xx (" 
+    if case == "oversize CSV":
+        _csv(tmp_path / "big.csv", f)
+        with open(tmp_path / "big.csv", "r+b") as fh:  # sparse: no 16 MiB written, and none read
+            fh.truncate(MAX_MEASUREMENT_FILE_BYTES + 1)
+        return _manifest(tmp_path, [{"file": "big.csv", **csv}]), "big.csv: 16.0 MiB, larger than the 16 MiB"
+    if case == "tap with zero force":
+        t = np.arange(64) / 256.0
+        for k, force in enumerate((np.where(t < 0.01, 1.0, 0.0), np.zeros_like(t))):
+            (tmp_path / f"tap{k}.csv").write_text("t_s,force_n,accel_x_m_s2\n" + "\n".join(
+                f"{a},{b},{b}" for a, b in zip(t, force)) + "\n")
+        return _manifest(tmp_path, [{"files": ["tap0.csv", "tap1.csv"], "q2_deg": 90.0, "reference": "x"}]), \
+            "tap1.csv: force_n: a tap with zero force"
+    if case == "tap with non-uniform t_s":
+        t = np.arange(64) / 256.0
+        t[10:] += 0.5 / 256.0
+        (tmp_path / "tap.csv").write_text("t_s,force_n,accel_x_m_s2\n" + "\n".join(
+            f"{a},{1.0 if i < 3 else 0.0},0.1" for i, a in enumerate(t)) + "\n")
+        return _manifest(tmp_path, [{"files": ["tap.csv"], "q2_deg": 90.0, "reference": "x"}]), \
+            "tap.csv: t_s: sample times must be finite, increasing and uniform"
     raise AssertionError(case)
 
 
 @pytest.mark.parametrize("case", ["missing manifest", "missing file", "unknown direction code", "unknown CSV direction",
                                   "not force-normalised (UFF)", "not force-normalised (CSV)",
-                                  "mismatched frequency axes", "NaN", "malformed manifest", "unknown manifest key"])
+                                  "mismatched frequency axes", "NaN", "malformed manifest", "unknown manifest key",
+                                  "FRF values of 1e308", "UFF abscissa increment inf", "UFF abscissa increment 1e99",
+                                  "many duplicate pairs", "oversize CSV", "tap with zero force",
+                                  "tap with non-uniform t_s"])
 def test_bad_measurements_one_line_exit_2(tmp_path, capsys, case):
     manifest, needle = _bad(tmp_path, case)
     code, out, err = run(["identify", manifest], capsys)
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and needle in err and "Traceback" not in err, err
+    assert len(err) < 400, f"one short line, not a wall ({len(err)} characters)"
 
 
 def test_fewer_modes_in_band_than_needed(tmp_path, capsys):
@@ -303,3 +345,74 @@ def test_identify_out_refuses_a_foreign_file_before_the_work(small, tmp_path, ca
     code, _, err = run(["identify", small / "test" / "manifest.toml", "--out", tmp_path], capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1 and "modes.csv" in err
     assert (tmp_path / "modes.csv").read_text() == "mine\n" and not (tmp_path / "frequency_vs_q2.png").exists()
+
+
+# -- the arms users have: a preset whose reducer curve gives the joint stiffness ----------------------------------
+
+
+@pytest.fixture(scope="module")
+def preset_test(tmp_path_factory):
+    """simulate-test of scara-600 (motors held) at three poses, and a start file with K1, K2, K3 x 1.3."""
+    from scaralab.robot import Scara, save_robot
+
+    d = tmp_path_factory.mktemp("preset")
+    with pytest.raises(SystemExit) as exc:
+        main(["simulate-test", "--robot", "scara-600", "--poses", "30,75,120", "--joint-damping", "20,5",
+              "--points", "200", "--out", str(d / "T")])
+    assert exc.value.code == 0
+    r = Scara.preset("scara-600")
+    for n in ("k1", "k2", "k3"):
+        r = r.replace_path(f"drives.reducer.{n}", tuple(1.3 * v for v in getattr(r.drives.reducer, n)))
+    save_robot(r, d / "stiff.toml")
+    return d
+
+
+def test_identify_a_catalogue_stiffness_preset_writes_k1_into_the_reducer(preset_test, capsys):
+    updated = preset_test / "updated.toml"
+    code, stdout, err = run(["identify", preset_test / "T" / "manifest.toml", "--config", preset_test / "stiff.toml",
+                             "--json", "--write-robot", updated], capsys)
+    assert code == 0, err
+    data = json.loads(stdout)
+    truth = load_robot(preset_test / "T" / "truth_robot.toml")
+    assert np.allclose(data["stiffness_n_m_rad"], truth.joints.stiffness, rtol=0.02), data["stiffness_n_m_rad"]
+    assert np.allclose(data["damping_n_m_s_rad"], (20.0, 5.0), rtol=0.02), data["damping_n_m_s_rad"]
+    assert data["stiffness_source"] == "drives.reducer.k1"
+    assert any("drives.reducer.k1" in n for n in data["notes"])
+    assert not any("not identifiable" in n for n in data["notes"]), data["notes"]
+    back = load_robot(updated)  # the loader accepts the file, with the stiffness in the reducer table
+    assert np.allclose(back.drives.reducer.k1, truth.drives.reducer.k1, rtol=0.02)
+    assert np.allclose(back.drives.reducer.k3, [1.3 * v for v in truth.drives.reducer.k3], rtol=1e-9)
+    assert "stiffness" not in updated.read_text().split("[joints]")[1].split("[")[0]
+
+
+def test_identify_the_servo_on_virtual_test_with_the_defaults(tmp_path, capsys):
+    code, _, err = run(["simulate-test", "--robot", "scara-600", "--model", "flexible-joint-4dof", "--poses",
+                        "30,75,120", "--joint-damping", "20,5", "--points", "200", "--out", tmp_path / "T"], capsys)
+    assert code == 0, err
+    code, stdout, err = run(["identify", tmp_path / "T" / "manifest.toml", "--robot", "scara-600", "--model",
+                             "flexible-joint-4dof", "--json"], capsys)
+    assert code == 0, err
+    data = json.loads(stdout)
+    assert data["objective"] == "frf" and any("poles not separable" in n for n in data["notes"])
+    assert np.allclose(data["stiffness_n_m_rad"], (67000.0, 30300.0), rtol=0.05), data["stiffness_n_m_rad"]
+    assert np.allclose(data["damping_n_m_s_rad"], (20.0, 5.0), rtol=0.05), data["damping_n_m_s_rad"]
+    assert "stage 1: poles of each pose" in err and "Traceback" not in err  # the progress bar, on stderr
+
+
+@pytest.mark.parametrize("target, force, needle", [
+    ("dir", True, "is a directory"), ("missing/robot.toml", False, "does not exist"),
+    ("existing.toml", False, "file exists")])
+def test_write_robot_target_is_refused_before_any_work(small, tmp_path, capsys, monkeypatch, target, force, needle):
+    from scaralab.vibration.identify import stage1
+
+    (tmp_path / "dir").mkdir()
+    (tmp_path / "existing.toml").write_text("x = 1\n")
+
+    def no_work(*a, **k):
+        raise AssertionError("the identification ran before --write-robot was checked")
+
+    monkeypatch.setattr(stage1, "identify_pose", no_work)
+    code, out, err = run(["identify", small / "test" / "manifest.toml", "--write-robot", tmp_path / target]
+                         + (["--force"] if force else []), capsys)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
+    assert f"--write-robot {tmp_path / target}" in err and needle in err and "Traceback" not in err

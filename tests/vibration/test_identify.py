@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from scaralab.errors import ConfigError, MeasurementError
-from scaralab.robot import Scara, load_robot
+from scaralab.robot import Scara, load_robot, preset_names
 from scaralab.vibration.identify import (
     PoseMeasurement,
     FRFMeasurement,
@@ -26,7 +26,8 @@ from scaralab.vibration.identify import (
     update_model,
 )
 from scaralab.vibration.identify.estimator import pole_frequency_damping
-from scaralab.vibration.identify.model import model_modes, model_tip_frf
+from scaralab.vibration.identify.model import IDENTIFY_MODELS, model_modes, model_tip_frf
+from scaralab.vibration.identify.updating import PARAMETERS
 
 INDUSTRIAL = str(Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")  # the example user robot, copied
 
@@ -401,3 +402,66 @@ def test_virtual_test_band_is_checked_before_any_work(band):
     robot = dataclasses.replace(load_robot(), joints=dataclasses.replace(load_robot().joints, damping=(3.0, 1.0)))
     with pytest.raises(ConfigError, match=f"^band_hz: need 0 < low < high <= {MAX_TEST_FREQ_HZ:g} Hz"):
         simulate_test(robot, [(0.0, math.radians(60.0))], band_hz=band)
+
+
+# -- round trips on the arms users have: every model simulate-test offers, every preset and the example arm -------
+# The truth: the robot file with joint damping (20, 5) N m s/rad (the presets give none); the start: the same file with
+# its stiffness 30 % too high (a reducer's whole catalogue curve K1, K2, K3 x 1.3) and no damping.  Three poses,
+# 200 points, 1 % noise: the fits' relative standard deviations are <= 0.6 %, so the stated tolerances (2 % motors
+# held, 5 % servo on, the acceptance bounds) are >= 3 standard deviations from a correct estimate.
+
+ROUND_TRIP_TOL = {"flexible-joint": 0.02, "flexible-joint-4dof": 0.05}
+
+
+def _stiffer(robot, factor):
+    red = robot.drives.reducer
+    if red is not None and red.has_curve:
+        for n in ("k1", "k2", "k3"):
+            robot = robot.replace_path(f"drives.reducer.{n}", tuple(factor * v for v in getattr(robot.drives.reducer, n)))
+        return robot
+    return robot.replace_path("joints.stiffness", tuple(factor * v for v in robot.joints.stiffness))
+
+
+def _arm(name):
+    return load_robot(INDUSTRIAL) if name == "industrial-600" else Scara.preset(name)
+
+
+def test_every_identify_model_has_a_round_trip_tolerance():
+    assert set(ROUND_TRIP_TOL) == set(IDENTIFY_MODELS), "a model simulate-test offers has no round-trip test"
+
+
+@pytest.mark.parametrize("model", IDENTIFY_MODELS)
+@pytest.mark.parametrize("arm", preset_names() + ("industrial-600",))
+def test_round_trip_recovers_the_truth_from_a_start_30_percent_too_stiff(arm, model):
+    truth = _arm(arm).replace_path("joints.damping", (20.0, 5.0))
+    test = simulate_test(truth, [(0.0, math.radians(q)) for q in (30.0, 75.0, 120.0)], model=model, noise_db=-40.0,
+                         seed=1, points=200)
+    start = _stiffer(truth.replace_path("joints.damping", (0.0, 0.0)), 1.3)
+    r = identify(start, test.poses, model=model)
+    tol = ROUND_TRIP_TOL[model]
+    for i, n in enumerate(("k1", "k2")):
+        assert r.value(n) == pytest.approx(truth.joints.stiffness[i], rel=tol), (
+            f"{arm} {model} {n}: {r.value(n):.6g} vs truth {truth.joints.stiffness[i]:.6g} (std {r.std_of(n):.3g}); "
+            f"tolerance {tol:.0%}: >= 3 standard deviations of the fit")
+    for i, n in enumerate(("c1", "c2")):
+        assert r.value(n) == pytest.approx(truth.joints.damping[i], rel=tol), (
+            f"{arm} {model} {n}: {r.value(n):.6g} vs truth {truth.joints.damping[i]:.6g} (std {r.std_of(n):.3g})")
+    assert not any(n.startswith("not identifiable") for n in r.notes), r.notes
+    red = r.robot_updated.drives.reducer
+    if red is not None and red.has_curve:
+        # written into the catalogue curve's K1; K2, K3 kept from the (30 % too stiff) start
+        assert red.k1 == pytest.approx(truth.drives.reducer.k1, rel=tol)
+        assert red.k2 == pytest.approx(tuple(1.3 * v for v in truth.drives.reducer.k2), rel=1e-12)
+        assert r.to_dict()["stiffness_source"] == "drives.reducer.k1"
+        assert any("drives.reducer.k1" in n for n in r.notes)
+
+
+def test_stiffness_behind_a_belt_is_written_as_the_reducer_k1_that_gives_it():
+    r = Scara.preset("scara-600")
+    r = r.replace_path("drives.reducer.belt_stiffness", (4e5, 2e5))
+    k_eff = r.joints.stiffness
+    out = PARAMETERS["k2"].set(r, 0.9 * k_eff[1])
+    assert out.joints.stiffness[1] == pytest.approx(0.9 * k_eff[1], rel=1e-12), "series springs inverted exactly"
+    assert out.drives.reducer.k2 == r.drives.reducer.k2 and out.joints.stiffness[0] == k_eff[0]
+    with pytest.raises(ConfigError, match="k2: .*belt_stiffness"):
+        PARAMETERS["k2"].set(r, 2e5)

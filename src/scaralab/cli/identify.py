@@ -8,13 +8,13 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from scaralab.cli.common import ConfigOption, JsonOption, OutOption, RobotOption, console, emit, load, out_dir
+from scaralab.cli.common import ConfigOption, JsonOption, OutOption, RobotOption, console, emit, load, out_dir, progress
 import dataclasses
 import json
 import os
 import tempfile
 
-__all__ = ["register", "parse_poses", "parse_manual_poles", "write_robot_file"]
+__all__ = ["register", "parse_poses", "parse_manual_poles", "check_robot_target", "write_robot_file"]
 
 
 def _flag(exc: Exception, name: str, flag: str) -> Exception:
@@ -80,6 +80,33 @@ def parse_manual_poles(text: str | None, n_poses: int) -> dict[int, list[float]]
     return out
 
 
+def check_robot_target(path: Path, force: bool) -> None:
+    """Refuse a ``--write-robot`` target that cannot be written (before any work).
+
+    Parameters
+    ----------
+    path : Path
+    force : bool
+        An existing file may be replaced.
+
+    Raises
+    ------
+    ConfigError
+        The target is a directory (or not a regular file), its folder does not exist,
+        or it exists and ``force`` is off.
+    """
+    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+
+    if path.is_dir():
+        raise ConfigError(f"--write-robot {path}: is a directory (give the robot file's name, e.g. {path / 'robot.toml'})")
+    if path.exists() and not path.is_file():
+        raise ConfigError(f"--write-robot {path}: exists and is not a regular file")
+    if path.exists() and not force:
+        raise ConfigError(f"--write-robot {path}: file exists (scaralab does not overwrite it; use --force)")
+    if not path.parent.is_dir():
+        raise ConfigError(f"--write-robot {path}: folder {path.parent} does not exist")
+
+
 def write_robot_file(robot: Any, path: Path, force: bool) -> None:
     """Write the robot TOML atomically; an existing file is refused unless ``force``.
 
@@ -97,15 +124,12 @@ def write_robot_file(robot: Any, path: Path, force: bool) -> None:
     """
     import tomli_w  # local: heavy (tomli_w)
 
-    from scaralab.errors import ConfigError, OutputError  # local: start-up (the command's numerics load when it runs)
+    from scaralab.errors import OutputError  # local: start-up (the command's numerics load when it runs)
     from scaralab.outputs import file_mode, write_file  # local: start-up (the command's numerics load when it runs)
     from scaralab.robot import robot_to_dict  # local: start-up (the command's numerics load when it runs)
 
     text = "# written by scaralab identify\n" + tomli_w.dumps(robot_to_dict(robot))
-    if path.exists() and not force:
-        raise ConfigError(f"--write-robot {path}: file exists (scaralab does not overwrite it; use --force)")
-    if not path.parent.is_dir():
-        raise ConfigError(f"--write-robot {path}: folder {path.parent} does not exist")
+    check_robot_target(path, force)
     if not path.exists():
         try:
             write_file(path, text, "--write-robot")
@@ -215,8 +239,8 @@ def register(app: typer.Typer) -> None:
             raise _flag(exc, "fit", "--fit") from None
         if max_order < 2 or max_order > 200 or max_order % 2:
             raise ConfigError(f"--max-order: must be an even number in 2..200 (got {max_order})")
-        if write_robot is not None and write_robot.exists() and not force:
-            raise ConfigError(f"--write-robot {write_robot}: file exists (scaralab does not overwrite it; use --force)")
+        if write_robot is not None:
+            check_robot_target(write_robot, force)
         data = load_manifest(manifest)
         manual = parse_manual_poles(poles, len(data.poses))
         directory = out_dir(out, figures=_figure_names(len(data.poses)), files=_FILES)  # checked before the work
@@ -229,17 +253,22 @@ def register(app: typer.Typer) -> None:
             robot = load(None)
             announce.append("start: no --config and no robot in the manifest: start values and every fixed "
                             "parameter from the embedded Table 1 robot")
-        # a few seconds of work: no progress bar, so an error found on the way is still the only line on stderr
+        # the bar goes away if the work fails, so an error found on the way is still the only line on stderr
         stage1 = []
-        for i, p in enumerate(data.poses):
+        with progress() as bar:
+            task = bar.add_task("stage 1: poles of each pose", total=len(data.poses))
+            for i, p in enumerate(data.poses):
+                try:
+                    stage1.append(identify_pose(p, manual.get(i), max_order=max_order))
+                except ConfigError as exc:
+                    raise _flag(exc, "poles", "--poles") from None
+                bar.advance(task)
+            fit_task = bar.add_task("stage 2: model updating", total=1)
             try:
-                stage1.append(identify_pose(p, manual.get(i), max_order=max_order))
+                result = update_model(robot, stage1, model=model, fit=names, objective=objective)
             except ConfigError as exc:
-                raise _flag(exc, "poles", "--poles") from None
-        try:
-            result = update_model(robot, stage1, model=model, fit=names, objective=objective)
-        except ConfigError as exc:
-            raise _flag(exc, "fit", "--fit") if str(exc).startswith("fit:") else exc from None
+                raise _flag(exc, "fit", "--fit") if str(exc).startswith("fit:") else exc from None
+            bar.advance(fit_task)
         data_out = result.to_dict()
         data_out["notes"] = announce + data_out["notes"]
         data_out["measurements"] = data.to_dict()

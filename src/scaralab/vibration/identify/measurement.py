@@ -56,6 +56,10 @@ __all__ = [
     "DIRECTIONS",
     "UFF_ORDINATE_TYPES",
     "FREQUENCY_AXIS_RTOL",
+    "MAX_MEASUREMENT_FILE_BYTES",
+    "MAX_FREQUENCY_LINES",
+    "MAX_FREQUENCY_HZ",
+    "MAX_FRF_MAGNITUDE",
     "FRFMeasurement",
     "PoseMeasurement",
     "MeasurementSet",
@@ -79,6 +83,16 @@ _UFF_FORCE = 13
 _UFF_FRF, _UFF_TIME = 4, 1
 #: FRFs of one pose must share their frequency axis to this relative tolerance
 FREQUENCY_AXIS_RTOL = 1e-6
+#: largest measurement file read [bytes] (UFF or CSV; checked before reading): 16 MiB holds an ASCII FRF of
+#: 10^5 lines or a tap-test time history of ~4 x 10^5 samples, far more than an arm's modal test needs
+MAX_MEASUREMENT_FILE_BYTES = 16 * 2**20
+#: most frequency lines of one FRF (the LSCF basis is (2 max_order + 1) x lines complex numbers)
+MAX_FREQUENCY_LINES = 2**16
+#: highest frequency of an FRF [Hz]: far above a structural test (an impact hammer excites up to a few kHz)
+MAX_FREQUENCY_HZ = 1e6
+#: largest |real| or |imaginary| part of an FRF value (any unit): the estimators square FRF values and multiply
+#: them by (2 pi f)^4 <= 1.6e25 over <= MAX_FREQUENCY_LINES lines, which stays finite below this
+MAX_FRF_MAGNITUDE = 1e100
 _TIME_COLUMNS = {"accel_x_m_s2": ("x", "accelerance"), "accel_y_m_s2": ("y", "accelerance"),
                  "vel_x_m_s": ("x", "mobility"), "vel_y_m_s": ("y", "mobility"),
                  "disp_x_m": ("x", "receptance"), "disp_y_m": ("y", "receptance")}
@@ -128,6 +142,16 @@ class FRFMeasurement:
             raise MeasurementError(f"{where}: frequency or FRF values contain NaN or inf")
         if f[0] < 0 or np.any(np.diff(f) <= 0):
             raise MeasurementError(f"{where}: freq_hz must be >= 0 and strictly increasing")
+        if f.size > MAX_FREQUENCY_LINES:
+            raise MeasurementError(f"{where}: {f.size} frequency lines, more than the {MAX_FREQUENCY_LINES} "
+                                   "identification reads; decimate the FRF or measure a narrower band")
+        if f[-1] > MAX_FREQUENCY_HZ:
+            raise MeasurementError(f"{where}: freq_hz reaches {f[-1]:.4g} Hz, beyond {MAX_FREQUENCY_HZ:g} Hz "
+                                   "(a frequency axis in Hz is expected)")
+        big = float(np.max(np.maximum(np.abs(h.real), np.abs(h.imag))))
+        if big > MAX_FRF_MAGNITUDE:
+            raise MeasurementError(f"{where}: an FRF value (real or imaginary part) of {big:.4g} exceeds "
+                                   f"{MAX_FRF_MAGNITUDE:g}; not a measured FRF in SI units")
         if self.response not in DIRECTIONS or self.reference not in DIRECTIONS:
             raise MeasurementError(f"{where}: response/reference must be x or y (got {self.response!r}, "
                                    f"{self.reference!r})")
@@ -209,8 +233,17 @@ class PoseMeasurement:
                                        f"{ref.source}: {ref.quantity})")
         pairs = [r.pair for r in self.frfs]
         if len(set(pairs)) != len(pairs):
-            raise MeasurementError(f"{self.label}: two FRFs with the same response/reference pair "
-                                   f"({', '.join(sorted(pairs))}); average them before identification")
+            seen: dict[str, str] = {}
+            dups = []
+            for r in self.frfs:
+                if r.pair in seen:
+                    dups.append((r.pair, seen[r.pair], r.source))
+                else:
+                    seen[r.pair] = r.source
+            pair, first, second = dups[0]
+            more = f" and {len(dups) - 1} more duplicate(s)" if len(dups) > 1 else ""
+            raise MeasurementError(f"{self.label}: two FRFs with the same response/reference pair {pair} ({first}; "
+                                   f"{second}){more} of {len(pairs)} FRFs; average them before identification")
 
     @property
     def freq_hz(self) -> np.ndarray:
@@ -396,8 +429,7 @@ def _direction(code: Any, where: str, field_name: str) -> tuple[str, float]:
 def _uff_sets(path: Path) -> list[dict]:
     import pyuff  # local: heavy (pyuff)
 
-    if not path.is_file():
-        raise MeasurementError(f"{path}: file not found")
+    _check_size(path)
     try:
         sets = pyuff.UFF(str(path)).read_sets()
     except Exception as exc:  # pyuff raises bare Exception for unreadable files
@@ -482,8 +514,11 @@ def read_uff(path: str | Path, exponential_tau_s: float | None = None,
             t = items[0][0]
             if any(it[0].shape != t.shape or not np.allclose(it[0], t) for it in items):
                 raise MeasurementError(f"{p}: taps of {rsp}{ref} have different time axes")
-            freq, h, coh, decay = h1_estimate(t, [it[1] for it in items], [it[2] for it in items],
-                                              exponential_tau_s, force_window_s)
+            try:
+                freq, h, coh, decay = h1_estimate(t, [it[1] for it in items], [it[2] for it in items],
+                                                  exponential_tau_s, force_window_s)
+            except MeasurementError as exc:  # t_s, force_n: name the file the samples came from
+                raise MeasurementError(f"{p} ({rsp}{ref} time records): {exc}") from None
             frfs.append(_without_dc(FRFMeasurement(freq, h, rsp, ref, kind, coh, f"{p} (H1 of {len(items)} taps)",
                                                    decay)))
     return frfs
@@ -493,9 +528,18 @@ def _without_dc(r: FRFMeasurement) -> FRFMeasurement:
     return r.band(r.freq_hz[1] if r.freq_hz[0] == 0 else r.freq_hz[0], r.freq_hz[-1])
 
 
-def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+def _check_size(path: Path) -> None:
+    """A regular file of at most MAX_MEASUREMENT_FILE_BYTES, checked before it is read."""
     if not path.is_file():
         raise MeasurementError(f"{path}: file not found")
+    size = path.stat().st_size
+    if size > MAX_MEASUREMENT_FILE_BYTES:
+        raise MeasurementError(f"{path}: {size / 2**20:.1f} MiB, larger than the {MAX_MEASUREMENT_FILE_BYTES // 2**20} "
+                               "MiB a measurement file may have; decimate it or split the taps into files")
+
+
+def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    _check_size(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -590,7 +634,10 @@ def read_csv_time(paths: Sequence[str | Path], reference: str, exponential_tau_s
                                    f"{', '.join(_TIME_COLUMNS)})")
         if not resp:
             raise MeasurementError(f"{p}: no response column ({', '.join(_TIME_COLUMNS)})")
-        taps.append((p, {h: data[:, i] for i, h in enumerate(header)}, resp))
+        cols = {h: data[:, i] for i, h in enumerate(header)}
+        if not np.any(cols["force_n"]):
+            raise MeasurementError(f"{p}: force_n: a tap with zero force")
+        taps.append((p, cols, resp))
     if reference not in DIRECTIONS:
         raise MeasurementError(f"{taps[0][0]}: unknown direction reference = {reference!r} (x or y)")
     first = taps[0][1]
@@ -601,8 +648,11 @@ def read_csv_time(paths: Sequence[str | Path], reference: str, exponential_tau_s
             if colname not in cols or cols["t_s"].shape != first["t_s"].shape or not np.allclose(cols["t_s"], first["t_s"]):
                 raise MeasurementError(f"{p}: taps must share the time axis and the columns of {taps[0][0]}")
             sigs.append(cols[colname])
-        freq, h, coh, decay = h1_estimate(first["t_s"], [c["force_n"] for _, c, _ in taps], sigs, exponential_tau_s,
-                                          force_window_s)
+        try:
+            freq, h, coh, decay = h1_estimate(first["t_s"], [c["force_n"] for _, c, _ in taps], sigs,
+                                              exponential_tau_s, force_window_s)
+        except MeasurementError as exc:  # t_s (shared by every tap), exponential_tau_s: name the file
+            raise MeasurementError(f"{taps[0][0]}: {exc}") from None
         rsp, kind = _TIME_COLUMNS[colname]
         out.append(_without_dc(FRFMeasurement(freq, h, rsp, reference, kind, coh,
                                               f"{taps[0][0]} {colname} (H1 of {len(taps)} taps)", decay)))
