@@ -54,6 +54,7 @@ __all__ = [
     "DEFAULTED_FIELDS",
     "default_values",
     "describe_defaults",
+    "check_numeric_path",
 ]
 
 Inertia = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
@@ -672,7 +673,9 @@ class Drives:
             raise ConfigError(f"drives.servo: must be one of {', '.join(SERVO_KINDS)} (got {self.servo!r})")
         if self.servo == "cascade":
             if self.position_gain is None or self.velocity_gain is None:
-                raise ConfigError("drives.servo: a cascade servo needs position_gain [1/s] and velocity_gain [N m s/rad]")
+                absent = [f"drives.{nm}" for nm in ("position_gain", "velocity_gain") if getattr(self, nm) is None]
+                raise ConfigError(f"{', '.join(absent)}: missing; servo = \"cascade\" needs position_gain [1/s] and "
+                                  "velocity_gain [N m s/rad]")
             pg = _optional_pair("drives.position_gain", self.position_gain, "1/s")
             vg = _optional_pair("drives.velocity_gain", self.velocity_gain, "N m s/rad")
             kp = (vg[0] * pg[0], vg[1] * pg[1])
@@ -681,7 +684,8 @@ class Drives:
             object.__setattr__(self, "velocity_gain", vg)
         else:
             if self.position_gain is not None or self.velocity_gain is not None:
-                raise ConfigError("drives.position_gain: only for servo = \"cascade\" (a PD servo takes kp, kd)")
+                given = "position_gain" if self.position_gain is not None else "velocity_gain"
+                raise ConfigError(f"drives.{given}: only for servo = \"cascade\" (a PD servo takes kp, kd)")
             kp = _pair("drives.kp", self.kp)
             kd = _pair("drives.kd", self.kd)
         for i in range(2):
@@ -933,6 +937,77 @@ class Scara:
         return dataclasses.replace(out, defaults_used=given) if given != out.defaults_used else out
 
 
+#: the fields of each part of a :class:`Scara` that hold a number [SI] (``Link``: ``inertia_zz`` sets the Table 1
+#: tensor) or, in the per-joint parts, a pair of numbers (one element by ``[i]``); the tables by part
+def _numeric_fields() -> dict[type, tuple[set[str], bool]]:
+    return {
+        Scara: ({"gravity"}, False), Link: ({"mass", "length", "com", "inertia_zz", "bending_stiffness"}, False),
+        Quill: ({"stroke", "mass", "inertia_zz", "bending_stiffness"}, False), Tool: ({"mass", "inertia_zz"}, False),
+        Payload: ({"mass", "inertia_zz", "offset"}, False), Joints: ({"stiffness", "damping"}, True),
+        Drives: ({"rotor_inertia", "gear_ratio", "kp", "kd", "position_gain", "velocity_gain", "velocity_integral_time",
+                  "current_loop_bandwidth"}, True),
+        Motor: ({"rated_torque", "peak_torque", "max_speed"}, True),
+        Reducer: ({f.name for f in dataclasses.fields(Reducer)}, True),
+    }
+
+
+_PARTS: dict[str, type] = {"link1": Link, "link2": Link, "quill": Quill, "tool": Tool, "payload": Payload,
+                           "joints": Joints, "drives": Drives, "motor": Motor, "reducer": Reducer}
+
+
+def check_numeric_path(path: str) -> str:
+    """Refuse a field path that does not name a number of a :class:`Scara` (what a parameter study varies).
+
+    A name, the bookkeeping ``defaults_used``, a joint range (``limits.q1``: a lower and an upper limit), a
+    full inertia tensor or the servo kind are not a physical number to set to each of a list of values.
+
+    Parameters
+    ----------
+    path : str
+        Dotted field path of :meth:`Scara.replace_path` (``"link1.mass"``, ``"joints.stiffness[0]"``).
+
+    Returns
+    -------
+    str
+        ``path``, unchanged.
+
+    Raises
+    ------
+    ConfigError
+        Naming the path, what it is, and the numeric fields of its part.
+
+    Examples
+    --------
+    >>> check_numeric_path("drives.kp[1]")
+    'drives.kp[1]'
+    """
+    tables = _numeric_fields()
+    cls: type = Scara
+    parts = str(path).split(".")
+    for depth, part in enumerate(parts):
+        m = re.fullmatch(r"(\w+)(\[(\d+)\])?", part)
+        name = m.group(1) if m else part
+        numeric, pairs = tables[cls]
+        nested = {f.name for f in dataclasses.fields(cls)} & set(_PARTS)
+        where = ".".join(parts[:depth]) or "the robot"
+        fields = {f.name for f in dataclasses.fields(cls)}
+        known = f"numbers of {where}: {', '.join(sorted(numeric))}" + (
+            f"; parts with numbers: {', '.join(sorted(nested))}" if nested else "")
+        if depth < len(parts) - 1:
+            if m is None or m.group(2) or name not in nested:
+                what = "holds no number a study varies" if name in fields else "is not a part of " + where
+                raise ConfigError(f"{path}: {name!r} {what} ({known})")
+            cls = _PARTS[name]
+            continue
+        if m is None or name not in numeric:
+            what = "a part, not a number" if name in nested else ("not a number" if name in fields else "unknown field")
+            raise ConfigError(f"{path}: {what}; a parameter study varies a number ({known})")
+        if m.group(2) and (not pairs or int(m.group(3)) > 1):
+            raise ConfigError(f"{path}: {name!r} has no element [{m.group(3)}]"
+                              + (" (one value, not one per joint)" if not pairs else " (joints 0 and 1)"))
+    return path
+
+
 def _replace_nested(obj: Any, parts: list[str], value: Any, path: str) -> Any:
     head = parts[0]
     names = {f.name for f in dataclasses.fields(obj)}
@@ -953,6 +1028,8 @@ def _replace_nested(obj: Any, parts: list[str], value: Any, path: str) -> Any:
     if len(parts) == 1:
         return dataclasses.replace(obj, **{head: value})
     child = getattr(obj, head)
+    if child is None and head in _PARTS:
+        raise ConfigError(f"{path}: the robot has no {head} (its table is not in the robot file)")
     if not dataclasses.is_dataclass(child):
         raise ConfigError(f"{path}: {head!r} has no fields (it is a value: stop the path at {head!r})")
     return dataclasses.replace(obj, **{head: _replace_nested(child, parts[1:], value, path)})
@@ -1017,6 +1094,21 @@ def _missing_fields(data: dict[str, Any]) -> tuple[str, ...]:
         if not present:
             out.append(path)
     return tuple(out)
+
+
+def _reducer_joint_stiffness(red: Reducer) -> tuple[float, float]:
+    """The joint stiffness a reducer gives (tangent at zero torque, belt in series), checked against the
+    ``joints.stiffness`` range in the names of the reducer fields it comes from (the user never wrote it)."""
+    k0 = tuple(float(v) for v in red.tangent_stiffness(0.0))
+    lo, hi, unit = RANGES["joints.stiffness"]
+    source = "k1" if red.has_curve else "stiffness"
+    for i, k in enumerate(k0):
+        if not lo <= k <= hi:
+            fields = f"drives.reducer.{source}[{i}]" + (f" with belt_stiffness[{i}] in series"
+                                                        if red.belt_stiffness is not None else "")
+            raise ConfigError(f"{fields}: the joint stiffness it gives (joints.stiffness[{i}], at zero torque) must "
+                              f"lie in the physical range [{lo:g}, {hi:g}] {unit} (got {k:g})")
+    return k0  # type: ignore[return-value]
 
 
 def _check_keys(table: str, data: dict[str, Any], allowed: set[str]) -> None:
@@ -1091,9 +1183,11 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
             red = kwargs["drives"].reducer if "drives" in kwargs else None
             if nm == "joints" and red is not None and red.has_stiffness:
                 if "stiffness" in table:
-                    raise ConfigError("joints.stiffness: [drives.reducer] already gives the joint stiffness; "
-                                      "give it in one place")
-                table["stiffness"] = tuple(float(v) for v in red.tangent_stiffness(0.0))
+                    source = ("drives.reducer.k1, k2, k3, t1, t2 (the catalogue curve)" if red.has_curve
+                              else "drives.reducer.stiffness")
+                    raise ConfigError(f"joints.stiffness, {source}: both give the joint stiffness; give it in one "
+                                      "place")
+                table["stiffness"] = _reducer_joint_stiffness(red)
             if nm == "drives" and "current_loop_bandwidth_hz" in table:
                 hz = _pair("drives.current_loop_bandwidth_hz", table.pop("current_loop_bandwidth_hz"))
                 table["current_loop_bandwidth"] = tuple(
@@ -1103,7 +1197,7 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
     red = kwargs["drives"].reducer if "drives" in kwargs else None
     if "joints" not in kwargs and red is not None and red.has_stiffness:
         # linear analyses use the tangent stiffness at zero torque (an arm at rest carries none)
-        kwargs["joints"] = Joints(stiffness=tuple(float(v) for v in red.tangent_stiffness(0.0)))
+        kwargs["joints"] = Joints(stiffness=_reducer_joint_stiffness(red))
     if "limits" in data:
         lim = data["limits"]
         if not isinstance(lim, dict):
@@ -1228,8 +1322,17 @@ def _sized_drives(kwargs: dict[str, Any], table: dict[str, Any], missing: tuple[
 
     given = kwargs["drives"]
     probe = Scara(**kwargs)
-    sized = size_drives(probe, gear_ratio=None if "gear_ratio" in missing else given.gear_ratio,
-                        rotor_inertia=None if "rotor_inertia" in missing else given.rotor_inertia)
+    try:
+        sized = size_drives(probe, gear_ratio=None if "gear_ratio" in missing else given.gear_ratio,
+                            rotor_inertia=None if "rotor_inertia" in missing else given.rotor_inertia)
+    except ConfigError as exc:  # a sized value out of its range: the user never wrote it; say where it came from
+        field_name, _, constraint = str(exc).partition(": ")
+        k = ", ".join(f"{v:g}" for v in probe.joints.stiffness)
+        raise ConfigError(
+            f"{field_name}: not in the robot file but sized from the arm (rule: scaralab.models.drive_sizing, from "
+            f"the joint stiffness [{k}] N m/rad and the links' inertia), and the sized value {constraint}; give "
+            f"[drives] {', '.join(m for m in missing if m not in ('motor', 'reducer')).replace('servo gains', 'kp, kd')}"
+            " in the robot file") from None
     ti = given.velocity_integral_time
     if given.servo == "cascade" or "servo gains" not in missing:
         kp, kd = given.kp, given.kd

@@ -89,6 +89,10 @@ def main(argv: list[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     group = _group()
     flush_notes(show=False)
+    empty = _empty_path(group, args)
+    if empty is not None:  # Path("") is ".": an empty file name would be shown, and used, as the current folder
+        sys.stderr.write(f"error: {empty}: empty file name (got '')\n")
+        return _exit(2)
     try:
         # with standalone_mode=False a raised typer.Exit(n) comes back as the return value
         code = group.main(args=args, prog_name="scaralab", standalone_mode=False)
@@ -136,6 +140,35 @@ def _options(group: object, args: list[str]) -> dict[str, str]:
     if name is None:
         return {}
     return {p.name: max(p.opts, key=len) for p in commands[name].params if p.opts and p.opts[0].startswith("-")}
+
+
+def _empty_path(group: object, args: list[str]) -> str | None:
+    """The flag (or argument name) of the running command given an empty file name, if any."""
+    commands = getattr(group, "commands", {})
+    name = next((a for a in args if a in commands), None)
+    if name is None or "" not in args and not any(a.endswith("=") for a in args):
+        return None
+    params = commands[name].params
+    takes_value = {o: p for p in params if not getattr(p, "is_flag", False) for o in p.opts if o.startswith("-")}
+    positional = [p for p in params if not p.opts or not p.opts[0].startswith("-")]
+    rest = args[args.index(name) + 1:]
+    i, n_pos = 0, 0
+    while i < len(rest):
+        a = rest[i]
+        flag, eq, value = a.partition("=")
+        if a.startswith("-") and eq and flag in takes_value:
+            if value == "" and type(takes_value[flag].type).__name__ == "TyperPath":
+                return max(takes_value[flag].opts, key=len)
+        elif a in takes_value and i + 1 < len(rest):
+            if rest[i + 1] == "" and type(takes_value[a].type).__name__ == "TyperPath":
+                return max(takes_value[a].opts, key=len)
+            i += 1
+        elif not a.startswith("-") or a == "":
+            if a == "" and n_pos < len(positional) and type(positional[n_pos].type).__name__ == "TyperPath":
+                return positional[n_pos].human_readable_name
+            n_pos += 1
+        i += 1
+    return None
 
 
 def _exit(code: int) -> int:

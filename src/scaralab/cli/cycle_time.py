@@ -6,7 +6,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from scaralab.cli.common import (ConfigOption, RobotOption, JsonOption, OutOption, PlantModelOption, PlantZOption, console,
+from scaralab.cli.common import (ConfigOption, RobotOption, JsonOption, OutOption, PlantModelOption, PlantZOption, console, note,
                                  emit, finite, load, out_dir, parse_pair, progress, quill_z)
 from scaralab.control.policy import CYCLE_BAND_MM, DEFAULT_BLEND, SHAPER_METHODS
 
@@ -101,25 +101,27 @@ def register(app: typer.Typer) -> None:
 
             try:
                 comp = compare_cycle_times(robot, methods, on_done=done, **kwargs)
-            finally:
+                best = comp.best()
+                if directory is not None:  # while the bar is up: a failed write takes it away (one error line)
+                    directory.write_text("cycle_time.csv", comp.to_csv())
+                    if best is not None:
+                        directory.save_figure(best.plot(), "cycle_time")
+                    directory.commit()
+            except BaseException as exc:
                 if started:
-                    bar.stop()
+                    bar.__exit__(type(exc), exc, exc.__traceback__)
+                raise
+            if started:
+                bar.stop()
         except ConfigError as exc:
             head, sep, rest = str(exc).partition(":")
             if sep and head in _FLAGS:
                 raise ConfigError(f"{_FLAGS[head]}:{rest}") from None
             raise
-        note = (f"note: the Z axis (quill) has no drive data in the robot file: its limits are a class estimate "
-                f"({QUILL_LIMITS.velocity[0]:g} m/s, {QUILL_LIMITS.acceleration[0]:g} m/s^2, "
-                f"{QUILL_LIMITS.jerk[0]:g} m/s^3)")
-        if lift_m > 0:
-            console(stderr=True).print(note)
-        best = comp.best()
-        if directory is not None:
-            directory.write_text("cycle_time.csv", comp.to_csv())
-            if best is not None:
-                directory.save_figure(best.plot(), "cycle_time")
-            directory.commit()
+        if lift_m > 0:  # a note, printed once the command has succeeded (an error stays the only line)
+            note(f"note: the Z axis (quill) has no drive data in the robot file: its limits are a class estimate "
+                 f"({QUILL_LIMITS.velocity[0]:g} m/s, {QUILL_LIMITS.acceleration[0]:g} m/s^2, "
+                 f"{QUILL_LIMITS.jerk[0]:g} m/s^3)")
         if as_json:
             data = dict(best.to_dict()) if best is not None else {"cycle_time_s": None, "settled": False}
             data["best_method"] = None if best is None else best.method

@@ -24,15 +24,19 @@ _FLAGS = {"type": "--type", "freq_hz": "--freq-hz", "shaper damping ratio": "--d
 
 
 @contextmanager
-def _flags() -> Iterator[None]:
-    """Re-raise a library error that names a parameter of these commands with the option's name instead."""
+def _flags(*options: str) -> Iterator[None]:
+    """Re-raise a library error that names a parameter of the running command with its option's name instead.
+
+    Only the command's own ``options`` are named: a design damping ratio derived from the arm's modes is not
+    the ``--damping-ratio`` of ``shaper``, and a command without that option must not blame it.
+    """
     from scaralab.errors import ScaraError  # local: start-up (the command's numerics load when it runs)
 
     try:
         yield
     except ScaraError as exc:
         head, sep, rest = str(exc).partition(":")
-        if sep and head in _FLAGS:
+        if sep and _FLAGS.get(head) in options:
             raise type(exc)(f"{_FLAGS[head]}:{rest}") from None
         raise
 
@@ -78,7 +82,7 @@ def register(app: typer.Typer) -> None:
             from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
             raise ConfigError("--band-hz: only the si shaper is designed for a band")
-        with _flags():
+        with _flags("--type", "--freq-hz", "--damping-ratio", "--band-hz", "--controller-cycle-ms"):
             s = shaper_of_type(kind, freq_hz, damping_ratio, band)
             fig = shaper_figures(s, freq_hz, damping_ratio, accel)
             q, shift = quantise(s, cycle)
@@ -131,7 +135,7 @@ def register(app: typer.Typer) -> None:
         robot = load(config, robot_name)
         directory = out_dir(out, files=("shaper_schedule.json", "shaper_schedule.csv"))
         cycle = _cycle_s(cycle_ms)
-        with _flags():
+        with _flags("--type", "--regions", "--controller-cycle-ms"):
             sched = build(robot, kind, regions, cycle)
         data = sched.to_dict()
         if directory is not None:
@@ -220,7 +224,7 @@ def register(app: typer.Typer) -> None:
             bar.update(task, description=f"residual-map: {text}")
 
         try:
-            with _flags():
+            with _flags("--type", "--grid", "--duration", "--window", "--band-mm"):
                 _check_kind(kind)
                 if moves == "grid":
                     rmap = residual_map(robot, grid, kind=kind, duration=duration, window=window, band_mm=band_mm,
@@ -229,16 +233,19 @@ def register(app: typer.Typer) -> None:
                     rmap = schedule_comparison(robot, kind=kind, duration=duration, window=window, band_mm=band_mm,
                                                branch="elbow-down" if branch == "both" else branch, on_progress=say,
                                                model=model, z=z_m)
-        finally:
-            if started:
-                bar.stop()
-        if directory is not None:
-            from scaralab.cli.common import _jsonable  # local: start-up (the command's numerics load when it runs)
+            if directory is not None:  # while the bar is up: a failed write takes it away with the work's errors
+                from scaralab.cli.common import _jsonable  # local: start-up (the command's numerics load when it runs)
 
-            directory.write_text("residual_map.csv", rmap.to_csv())
-            directory.write_text("residual_map.json", json.dumps(_jsonable(rmap.to_dict()), indent=2))
-            directory.save_figure(rmap.plot(), "residual_map")
-            directory.commit()
+                directory.write_text("residual_map.csv", rmap.to_csv())
+                directory.write_text("residual_map.json", json.dumps(_jsonable(rmap.to_dict()), indent=2))
+                directory.save_figure(rmap.plot(), "residual_map")
+                directory.commit()
+        except BaseException as exc:  # the bar is taken away, so that the error is the only line on stderr
+            if started:
+                bar.__exit__(type(exc), exc, exc.__traceback__)
+            raise
+        if started:
+            bar.stop()
         if as_json:
             emit(rmap.to_dict(), True)
             return

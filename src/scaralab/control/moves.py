@@ -70,6 +70,7 @@ __all__ = [
     "run_move",
     "INTEGRATORS",
     "check_endpoint",
+    "SINGULAR_MARGIN",
     "DEFAULT_BAND_MM",
     "DEFAULT_SETTLE_WINDOW_S",
     "SETTLE_LIMIT_S",
@@ -245,8 +246,13 @@ def standard_cycle_reference(robot: Any, duration: float = DEFAULT_CYCLE_DURATIO
     return ToolReference(tip, float(tip.t[-1]), f"{law} {tip.label}")
 
 
-def check_endpoint(robot: Any, point: Any, name: str = "end") -> tuple[float, float]:
-    """Refuse a move end point [m] that is not finite or outside the arm's annulus, before any work.
+#: a move's path may not come within |sin q2| <= this of a singular pose (arm stretched or folded), where the
+#: joint rates blow up (:func:`joint_reference`'s default margin; :func:`check_endpoint` refuses an end point there)
+SINGULAR_MARGIN = 0.02
+
+
+def check_endpoint(robot: Any, point: Any, name: str = "end", min_sin_q2: float = SINGULAR_MARGIN) -> tuple[float, float]:
+    """Refuse a move end point [m] that is not finite, outside the arm's annulus or at a singular pose, before any work.
 
     Parameters
     ----------
@@ -256,6 +262,9 @@ def check_endpoint(robot: Any, point: Any, name: str = "end") -> tuple[float, fl
         (x, y) [m].
     name : str
         The parameter named in the error ("start", "end").
+    min_sin_q2 : float
+        Refuse a point where the arm's ``|sin q2|`` is at or below this (the singular-pose margin of
+        :func:`joint_reference`): a path from or to it passes a near-singular pose.
 
     Returns
     -------
@@ -266,6 +275,8 @@ def check_endpoint(robot: Any, point: Any, name: str = "end") -> tuple[float, fl
     ------
     UnreachableError
         Outside |a − b| <= r <= a + b (or not finite).
+    SingularPoseError
+        Within the singular-pose margin (the arm stretched or folded at the point).
     """
     x, y = (float(v) for v in point)
     r = math.hypot(x, y) if math.isfinite(x) and math.isfinite(y) else math.inf
@@ -273,6 +284,12 @@ def check_endpoint(robot: Any, point: Any, name: str = "end") -> tuple[float, fl
     if not lo - 1e-12 <= r <= hi + 1e-12:
         raise UnreachableError(f"{name}: ({x:g}, {y:g}) m is unreachable: the radius must satisfy "
                                f"|a-b| = {lo:g} m <= r <= a+b = {hi:g} m")
+    a, b = robot.link1.length, robot.link2.length
+    cos_q2 = min(1.0, max(-1.0, (r * r - a * a - b * b) / (2.0 * a * b)))
+    sin_q2 = math.sqrt(1.0 - cos_q2 * cos_q2)
+    if sin_q2 <= min_sin_q2:
+        raise SingularPoseError(f"{name}: ({x:g}, {y:g}) m is a near-singular pose (|sin q2| = {sin_q2:.3g} <= "
+                                f"{min_sin_q2:g}: the arm stretched or folded, where the joint rates blow up)")
     return x, y
 
 
@@ -303,7 +320,7 @@ def shape_reference(ref: ToolReference, shaper: Shaper) -> ToolReference:
 
 
 def joint_reference(robot: Any, ref: ToolReference, branch: str = "elbow-down",
-                    min_sin_q2: float = 0.02) -> JointReference:
+                    min_sin_q2: float = SINGULAR_MARGIN) -> JointReference:
     """Joint reference through inverse kinematics (:func:`scaralab.kinematics.trajectory.to_joint`);
     refuses unreachable or near-singular paths.
 

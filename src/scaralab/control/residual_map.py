@@ -47,7 +47,7 @@ import numpy as np
 from scaralab.errors import ConfigError, ScaraError
 from scaralab.outputs import frozen_arrays, csv_html
 from scaralab.control import settling as _settle
-from scaralab.control.batch import (batch_resolutions, BatchRun, DEFAULT_BATCH_STEP_S, MAX_STEP_POLE, record_length,
+from scaralab.control.batch import (batch_resolutions, BatchRun, check_step, DEFAULT_BATCH_STEP_S, MAX_STEP_POLE, record_length,
                                     residual_amplitudes, simulate_moves)
 from scaralab.control.moves import joint_reference, point_to_point_reference, shape_reference, standard_cycle_reference
 from scaralab.control.plant import (FLEXIBLE_PLANTS, bending_split, check_plant_model, fastest_pole,
@@ -488,6 +488,22 @@ def _map_step(robots: list, step: float | None, model: str, z: float) -> float:
     return DEFAULT_BATCH_STEP_S / divide
 
 
+def _servo_step(robots: list, references: list, h: float, model: str, z: float) -> float:
+    """The map's own step ``h`` [s], divided (by the smallest whole number, at most :data:`MAX_STEP_DIVISION`)
+    where it is too long for the servo's fastest pole at the moves' poses (:func:`scaralab.control.batch.check_step`):
+    stiff servo gains, such as those sized for a robot file without [drives].  The map has no step option, so a step
+    it chose itself must not be what its error blames; a step that passes is kept as it is."""
+    for divide in range(1, MAX_STEP_DIVISION + 1):
+        try:
+            check_step(robots, references, h / divide, model=model, z=z)
+            return h / divide
+        except ConfigError:
+            continue
+    raise ConfigError(f"drives.kp, drives.kd: the servo-driven arm's fastest closed-loop pole would need an RK4 step "
+                      f"below {1e6 * h / MAX_STEP_DIVISION:.3g} us for every move of the map (more than "
+                      f"{MAX_STEP_DIVISION} steps per {1e3 * h:g} ms)")
+
+
 def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duration: float = 0.5, window: float = 1.0,
                         band_mm: float = 0.02, step: float | None = None, methods: Any = METHODS,
                         on_progress: Any = None, model: str = "flexible-joint", z: float = 0.0) -> list[ResidualMap]:
@@ -542,6 +558,8 @@ def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duratio
     all_robots = [r for r, g in zip(robots, groups) for _ in g[0]]
     say(f"simulating {len(all_refs)} moves")
     h = _map_step(robots, step, model, z)
+    if step is None:
+        h = _servo_step(all_robots, all_refs, h, model, z)
     run = simulate_moves(all_robots, all_refs, max(t_ends), step=h, model=model, z=z)
     t0, dt_out = float(run.t[0]), float(run.t[1] - run.t[0])
     runs, lo = [], 0

@@ -201,7 +201,11 @@ class ModeTable:
         from scipy.interpolate import CubicSpline  # local: heavy (scipy.interpolate)
 
         s = np.clip(np.abs(np.asarray(q2, dtype=float)), self.q2[0], self.q2[-1])
-        return CubicSpline(self.q2, self.omega, axis=0)(s), CubicSpline(self.q2, self.zeta, axis=0)(s)
+        zeta = CubicSpline(self.q2, self.zeta, axis=0)(s)
+        # the spline of a mode whose damping ratios are >= 0 at every node may dip below 0 between them by rounding
+        # (-2e-31 on an undamped arm, zeta = 0 at every node): it is the interpolant of a quantity >= 0, held there
+        held = np.all(self.zeta >= 0.0, axis=0)
+        return CubicSpline(self.q2, self.omega, axis=0)(s), np.where(held, np.maximum(zeta, 0.0), zeta)
 
     def shaper(self, kind: str, omega: Any, zeta: Any) -> Shaper:
         """The multi-mode shaper (one ``kind`` shaper per mode, convolved) for modes (ω, ζ).
@@ -290,16 +294,28 @@ def mode_table(robot: Any, n: int = 121, modes: int | None = None) -> ModeTable:
     have = min(len(r) for r in rows)
     # a mode branch is followed only while it is continuous: a mode that turns overdamped (and drops out of the
     # list) or reorders makes the j-th entry jump between neighbouring nodes
-    smooth = 0
+    smooth, broken = 0, None
     for j in range(have):
         col = np.array([r[j].omega for r in rows])
-        if np.max(np.abs(np.diff(col)) / col[:-1]) > BRANCH_JUMP:
+        jumps = np.abs(np.diff(col)) / col[:-1]
+        if np.max(jumps) > BRANCH_JUMP:
+            broken = float(q2[int(np.argmax(jumps > BRANCH_JUMP)) + 1])
             break
         smooth += 1
     have = smooth
+    if have == 0:  # nothing to schedule: name the robot fields that set the closed-loop damping, not a parameter
+        where = ("no pose" if min(len(r) for r in rows) == 0 else
+                 f"the lowest turns overdamped or changes branch near |q2| = {broken:.2f} rad")
+        sized = "drives.kp" in robot.defaults_used or "drives.kd" in robot.defaults_used
+        raise ConfigError(
+            ("drives: the robot file gives no servo gains, and with the ones sized from the arm (rule: "
+             "scaralab.models.drive_sizing, damping ratio 0.7)" if sized else "drives.kp, drives.kd, joints.damping: ")
+            + f"{' ' if sized else ''}no closed-loop mode stays underdamped over every elbow angle ({where}), so "
+            "there is no mode to schedule a shaper on" + ("; give [drives] kp and kd" if sized else ""))
     m = have if modes is None else int(modes)
-    if have == 0 or not 1 <= m <= have:
-        raise ConfigError(f"modes: the servo-driven arm has {have} underdamped mode(s) at every pose (asked {m})")
+    if not 1 <= m <= have:
+        raise ConfigError(f"modes: the servo-driven arm has {have} mode(s) that stay underdamped over every "
+                          f"elbow angle (asked {m})")
     return ModeTable(q2, np.array([[md.omega for md in r[:m]] for r in rows]),
                      np.array([[md.zeta for md in r[:m]] for r in rows]),
                      np.array([[md.participation for md in r[:m]] for r in rows]))

@@ -23,6 +23,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.outputs import frozen_arrays, csv_html
+from scaralab.robot import check_numeric_path
 import dataclasses
 from scaralab.models.flexible_link import common_systems
 from scaralab.models.registry import build_system, ModelOptions
@@ -80,6 +81,7 @@ def vary(robot, path: str, value: float):
     >>> vary(Scara.paper(), "link1.length", 0.5).link1.com
     0.25
     """
+    check_numeric_path(path)  # a number of the robot: not its name, its bookkeeping or a joint range
     parts = path.split(".")
     if len(parts) == 2 and parts[0] in ("link1", "link2") and parts[1] == "length":
         link = getattr(robot, parts[0])
