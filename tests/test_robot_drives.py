@@ -64,7 +64,7 @@ def test_reducer_gives_the_joint_stiffness_linearised_at_zero_torque():
     r = robot_from_dict(FULL)
     # an arm at rest carries no joint torque: the k1 segment
     assert r.joints.stiffness == pytest.approx(tuple(CURVE["k1"]))
-    with pytest.raises(ConfigError, match="^joints.stiffness:"):
+    with pytest.raises(ConfigError, match="^joints.stiffness, drives.reducer.k1"):
         robot_from_dict({**FULL, "joints": {"stiffness": [1e4, 1e4]}})
     with pytest.raises(ConfigError, match="^joints.stiffness:"):
         Scara(drives=r.drives)  # code-built with the default 1000 N m/rad joints: one concept, two values
