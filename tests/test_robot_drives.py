@@ -88,7 +88,7 @@ def test_round_trip_through_toml(tmp_path):
     ({"reducer": {**CURVE, "stiffness": [1e4, 1e4]}}, "drives.reducer"),
     ({"reducer": {"stiffness": [0, 1e4]}}, "drives.reducer.stiffness[0]"),
     ({"servo": "pid"}, "drives.servo"),
-    ({"servo": "cascade", "position_gain": [1, 1]}, "drives.servo"),
+    ({"servo": "cascade", "position_gain": [1, 1]}, "drives.velocity_gain"),  # the missing one is named
     ({"servo": "pd", "position_gain": [1, 1]}, "drives.position_gain"),
 ])
 def test_bad_drive_data_names_the_field(patch, field):

@@ -78,5 +78,5 @@ def test_grid_of_one_field_against_itself_is_refused():
 
 def test_a_path_below_a_number_is_a_config_error():
     # review1: "link1.mass.x" (a field of a float) used to end in a TypeError traceback from dataclasses
-    with pytest.raises(ConfigError, match=r"link1\.mass\.x: 'mass' has no fields"):
+    with pytest.raises(ConfigError, match=r"link1\.mass\.x: 'mass' holds no number a study varies"):
         parameter_sweep(Scara.paper(), "link1.mass.x", [1.0])
