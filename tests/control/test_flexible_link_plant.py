@@ -208,7 +208,7 @@ def test_cli_move_start_on_the_base_axis_names_the_option(capsys):
     # found by the CLI fuzz test: a start point on the base axis (q1 indeterminate) used to blame "trajectory"
     code, _, err = _run(["move", "--from=1e-320,1e-320", "--to=1.2,0.05", "--duration=0.1", "--settle-window=0.1"],
                         capsys)
-    assert code == 2 and err.startswith("error: --from/--to:") and len(err.strip().splitlines()) == 1
+    assert code == 2 and err.startswith("error: --from:") and len(err.strip().splitlines()) == 1
 
 
 def _stiff_600():
