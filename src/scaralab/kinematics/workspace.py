@@ -43,7 +43,7 @@ CONVENTIONS = ("absolute", "joint")
 
 
 # Poses per block of the round trip: the temporaries of IK, FK and the errors of a block stay in cache and are
-# reused, so time and memory grow linearly with the grid (issue 15).
+# reused, so time and memory grow linearly with the grid.
 BLOCK = 1 << 14
 
 

@@ -1564,7 +1564,7 @@ def quasi_static_deflection_error(r: float, zeta: float = BENDING_DAMPING_RATIO)
     return r * math.sqrt(r * r + 4 * zeta * zeta) / abs(complex(1.0 - r * r, 2.0 * zeta * r))
 
 
-#: a quasi-static error estimate above this is flagged in the results.  Set on principle (issue 18), not from
+#: a quasi-static error estimate above this is flagged in the results.  Set on principle, not from
 #: results: the deflection error of a vector exactly at the cut (ratio :data:`QUASI_STATIC_RATIO`, 2 % damping),
 #: 1.1 %; the mode shift of the series-compliance model is of the same order, O(r^2)
 QUASI_STATIC_TOL = quasi_static_deflection_error(1.0 / QUASI_STATIC_RATIO)

@@ -1,4 +1,4 @@
-"""Report section: "Cycle time within the drives' limits" (issue 12)."""
+"""Report section: "Cycle time within the drives' limits"."""
 
 from __future__ import annotations
 from typing import Any
@@ -9,7 +9,7 @@ from scaralab.errors import ConfigError
 
 __all__ = ["cycle_time_section", "QUICK_METHODS", "VENDOR_CLASS_CYCLE_S"]
 
-#: vendors' standard cycle times of 400-800 mm SCARAs, the class range (issue 12; no model's figure was verified)
+#: vendors' standard cycle times of 400-800 mm SCARAs, the class range (no model's figure was verified)
 VENDOR_CLASS_CYCLE_S = (0.3, 0.5)
 #: methods the quick report runs (the full report runs every method of control.cycle_time.SHAPER_METHODS)
 QUICK_METHODS = ("none", "zv")

@@ -1,4 +1,4 @@
-"""Report section: "A horizontal SCARA on compliant joints" (issue 4)."""
+"""Report section: "A horizontal SCARA on compliant joints"."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Report section: "Flexible links and quill" (issue 18) — rigid-link against flexible-link modes over q2."""
+"""Report section: "Flexible links and quill" — rigid-link against flexible-link modes over q2."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Report section: "From measurement to model" (issue 13), present when the report is given measurements.
+"""Report section: "From measurement to model", present when the report is given measurements.
 
 ``scaralab report --measurements MANIFEST`` adds it: the report's robot gives
 the start values, the manifest's FRFs the data (``docs/identification.md``).

@@ -15,7 +15,7 @@ through the inverse CDFs, so every sample keeps its unit coordinates ``u``.
 * :func:`saltelli_sobol` — the Monte-Carlo (Saltelli/Jansen) estimators of SALib on a Saltelli
   design, a model-free check of the expansion.
 
-Library choice (issue 17): chaospy supplies the orthonormal polynomial families (three-term
+Library choice: chaospy supplies the orthonormal polynomial families (three-term
 recurrences, normalised); its own ``Sens_m``/``Sens_t`` took minutes for a 3-parameter order-8
 expansion and its Stieltjes recurrences for truncated distributions were not orthonormal to
 within 10 %, so the indices are computed here from the coefficients and truncated parameters use
