@@ -1,21 +1,23 @@
-# Everything a fresh machine needs: `make report` and `make test` create the
-# virtual environment, install scaralab with its test extra, and run.
+# Everything a fresh machine needs: `make report`, `make test` and `make docs` create the
+# virtual environment, install scaralab with every extra (`all`) and the test extra, and run.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= report
+# the documentation site, built from docs/ and the docstrings (git-ignored)
+DOCS_OUT ?= build/docs
 # the browser of tests/report/test_browser.py: Debian's chromium (Playwright drives it; no browser download)
 CHROMIUM      ?= /usr/bin/chromium
 BROWSER_STAMP := $(CHROMIUM)
 SUDO          := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: report test test-browser browser bench bench-smoke clean golden
+.PHONY: report test test-browser browser bench bench-smoke clean golden docs lint
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[all,test]'
 	touch $(STAMP)
 
 report: $(STAMP)
@@ -28,11 +30,19 @@ $(BROWSER_STAMP):
 browser: $(BROWSER_STAMP)
 
 # the browser test is required here: missing chromium or playwright fails it instead of skipping
-test: $(STAMP) $(BROWSER_STAMP)
+test: $(STAMP) $(BROWSER_STAMP) lint
 	SCARALAB_REQUIRE_BROWSER=1 MPLBACKEND=Agg $(BIN)/python -m pytest -n 2 -q
 
 test-browser: $(STAMP) $(BROWSER_STAMP)
 	SCARALAB_REQUIRE_BROWSER=1 MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 0 tests/report/test_browser.py
+
+# lint only: `ruff format --check` joins once the whole tree has been formatted in one change
+lint: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks docs
+
+# offline: intersphinx is not used, every page comes from this repository
+docs: $(STAMP)
+	$(BIN)/python -m sphinx -b html -q -W --keep-going -n docs $(DOCS_OUT)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
@@ -44,4 +54,4 @@ golden: $(STAMP)
 	SCARALAB_REGENERATE_GOLDEN=1 MPLBACKEND=Agg $(BIN)/python -m pytest -q -k golden tests
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache
+	rm -rf $(VENV) $(OUT) $(DOCS_OUT) docs/api/generated .pytest_cache

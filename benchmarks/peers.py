@@ -197,7 +197,7 @@ def pinocchio_peers(robot: Any, q: np.ndarray, what: str, repeats: int) -> list[
             def loop() -> None:
                 for i in range(n):
                     pin.framesForwardKinematics(model, data, q[i])
-                    data.oMf[fid].translation
+                    data.oMf[fid].translation  # noqa: B018 (read the frame, as a user loop would)
             method = "Python loop of framesForwardKinematics"
         elif what == "jacobian":
             def loop() -> None:

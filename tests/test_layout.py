@@ -36,7 +36,7 @@ def test_wing_exports_resolve_to_their_modules(wing):
         sub = importlib.import_module(f"scaralab.{wing}.{mod._EXPORTS[name]}")
         assert getattr(sub, name) is obj
     with pytest.raises(AttributeError):
-        getattr(mod, "no_such_name")
+        mod.no_such_name  # noqa: B018 (the attribute access is the test)
 
 
 def _module_level_imports(path: Path) -> list[str]:

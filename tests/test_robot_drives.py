@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from scaralab.errors import ConfigError
-from scaralab.robot import Drives, Motor, Reducer, Scara, load_robot, robot_from_dict, robot_to_dict, save_robot
+from scaralab.robot import Reducer, Scara, load_robot, robot_from_dict, robot_to_dict, save_robot
 
 CURVE = {"k1": [3.1e4, 1.3e4], "k2": [5.0e4, 1.8e4], "k3": [5.7e4, 2.3e4], "t1": [14.0, 7.0], "t2": [48.0, 25.0]}
 FULL = {"drives": {

@@ -213,7 +213,7 @@ def test_an_arm_no_parameter_can_move_is_refused_clearly():
     # everything overdamped but one mode the three parameters cannot move by a factor 25: a one-line refusal
     from scaralab.control.comparison import RobustnessUnavailable
 
-    with pytest.raises(ConfigError, match="^robustness: no parameter"):
+    with pytest.raises(RobustnessUnavailable, match="^robustness: no parameter"):  # a ConfigError: exit 2 in the CLI
         frequency_error_arm(ROBOT, 0.3, 1.5, 100.0)
 
 

@@ -25,7 +25,7 @@ G = 9.81
 
 def test_lagrange_of_a_simple_pendulum():
     # closed form: m l^2 th'' + m g l sin th = Q -> M = m l^2, K = m g l
-    m, l, g = sp.symbols("m l g", positive=True)
+    m, l, g = sp.symbols("m l g", positive=True)  # noqa: E741 (the length, as in the closed form)
     (th,) = coordinates(1)
     kin = m * (l * sp.diff(th, t)) ** 2 / 2
     pot = -m * g * l * sp.cos(th)

@@ -77,4 +77,4 @@ def test_report_json_data_files_are_strict(tmp_path):
     files = list((out / "data").glob("*.json"))
     assert files
     for f in files:
-        json.loads(f.read_text(), parse_constant=lambda c: (_ for _ in ()).throw(ValueError(f"{f.name}: {c}")))
+        json.loads(f.read_text(), parse_constant=lambda c, f=f: (_ for _ in ()).throw(ValueError(f"{f.name}: {c}")))

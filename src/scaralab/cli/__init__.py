@@ -85,10 +85,15 @@ def main(argv: list[str] | None = None) -> int:
     from typer._click.exceptions import NoArgsIsHelpError  # local: heavy (typer)
 
     from scaralab.cli.common import flag_message, flush_notes  # local: start-up (the command's numerics load when it runs)
+    from scaralab.cli.extras import extra_of, install_hint, missing_extra  # local: start-up, as above
 
     args = list(sys.argv[1:] if argv is None else argv)
     group = _group()
     flush_notes(show=False)
+    command = _command(group, args)
+    if not {"-h", "--help"} & set(args) and (missing := missing_extra(command)) is not None:
+        sys.stderr.write(f"error: {install_hint(*missing, command)}\n")
+        return _exit(2)
     try:
         # with standalone_mode=False a raised typer.Exit(n) comes back as the return value
         code = group.main(args=args, prog_name="scaralab", standalone_mode=False)
@@ -105,6 +110,13 @@ def main(argv: list[str] | None = None) -> int:
         return _exit(2)
     except typer.Exit as exc:
         return _exit(exc.exit_code)
+    except ImportError as exc:  # an optional dependency that this file or option needs and is not installed
+        extra = extra_of(exc.name)
+        if extra is None:
+            raise
+        flush_notes(show=False)
+        sys.stderr.write(f"error: {install_hint(exc.name.split('.')[0], extra, command)}\n")
+        return _exit(2)
     except typer.Abort:
         sys.stderr.write("aborted\n")
         return _exit(1)
@@ -129,10 +141,16 @@ def _group() -> object:
     return _GROUP[0]
 
 
+def _command(group: object, args: list[str]) -> str | None:
+    """The command named in ``args`` (its first word that is a command), or None."""
+    commands = getattr(group, "commands", {})
+    return next((a for a in args if a in commands), None)
+
+
 def _options(group: object, args: list[str]) -> dict[str, str]:
     """Parameter name -> flag of the command named in ``args`` (its first word that is a command)."""
     commands = getattr(group, "commands", {})
-    name = next((a for a in args if a in commands), None)
+    name = _command(group, args)
     if name is None:
         return {}
     return {p.name: max(p.opts, key=len) for p in commands[name].params if p.opts and p.opts[0].startswith("-")}
