@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= report
 # the documentation site, built from docs/ and the docstrings (git-ignored)
-DOCS_OUT ?= build/docs
+DOCS_OUT ?= docs/_build/html
 # the browser of tests/report/test_browser.py: Debian's chromium (Playwright drives it; no browser download)
 CHROMIUM      ?= /usr/bin/chromium
 BROWSER_STAMP := $(CHROMIUM)
@@ -40,9 +40,10 @@ test-browser: $(STAMP) $(BROWSER_STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs
 
-# offline: intersphinx is not used, every page comes from this repository
+# offline: intersphinx is not used, every page comes from this repository; warnings are errors, as in
+# tests/test_docs.py (which also checks every internal link of the built site)
 docs: $(STAMP)
-	$(BIN)/python -m sphinx -b html -q -W --keep-going -n docs $(DOCS_OUT)
+	$(BIN)/python -m sphinx -b html -q -W --keep-going -d docs/_build/doctrees docs $(DOCS_OUT)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
@@ -54,4 +55,4 @@ golden: $(STAMP)
 	SCARALAB_REGENERATE_GOLDEN=1 MPLBACKEND=Agg $(BIN)/python -m pytest -q -k golden tests
 
 clean:
-	rm -rf $(VENV) $(OUT) $(DOCS_OUT) docs/api/generated .pytest_cache
+	rm -rf $(VENV) $(OUT) docs/_build docs/api .pytest_cache
