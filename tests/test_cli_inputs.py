@@ -261,11 +261,11 @@ def test_payload_mass_error_names_the_payload(capsys, tmp_path):
     assert one_error(capsys, "modal", "--config", cfg).startswith("error: payload.mass:")
 
 
-def test_ranges_are_documented_in_the_readme():
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+def test_ranges_are_documented_in_the_robot_file_reference():
+    reference = (Path(__file__).resolve().parents[1] / "docs" / "robot-file.md").read_text()
     for kind, (lo, hi, unit) in RANGES.items():
-        assert f"{hi:g}" in readme, f"README does not state the upper bound of {kind}"
-    assert f"{LIMIT_MAX_DEG:g}" in readme
+        assert f"{hi:g}" in reference, f"docs/robot-file.md does not state the upper bound of {kind}"
+    assert f"{LIMIT_MAX_DEG:g}" in reference
 
 
 @pytest.mark.parametrize("text, field", [

@@ -6,7 +6,7 @@ touching this file.  Each case runs in process, through typer's test runner
 
 * options: numbers (0, negative, tiny, huge, nan, inf, overflowing integers), words,
   empty strings, lists of the wrong length, and the valid choices of each option;
-* robot files: the full README robot mutated (a missing table, a wrong type, nan/inf,
+* robot files: the full robot of docs/robot-file.md mutated (a missing table, a wrong type, nan/inf,
   huge and tiny values, an unknown key), garbage bytes, invalid UTF-8, an empty file,
   a directory, deeply nested TOML;
 * CSV inputs (``--history``, ``--table``): valid, garbage and invalid UTF-8.

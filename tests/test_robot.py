@@ -99,13 +99,13 @@ def test_link_direct_construction_validates():
         Link(0.0, 1.0, 0.5, ((0, 0, 0), (0, 0, 0), (0, 0, 0)))
 
 
-def test_readme_robot_file_loads(tmp_path):
-    # The TOML example in README.md is the documented layout: it must load and equal Table 1.
+def test_the_robot_file_reference_example_loads(tmp_path):
+    # The TOML example of docs/robot-file.md is the documented layout: it must load and equal Table 1.
     from pathlib import Path
 
-    text = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    text = (Path(__file__).parents[1] / "docs" / "robot-file.md").read_text(encoding="utf-8")
     block = text.split("```toml\n", 1)[1].split("```", 1)[0]
-    p = tmp_path / "readme.toml"
+    p = tmp_path / "reference.toml"
     p.write_text(block)
     r = load_robot(p)
     assert r.name == "my arm"

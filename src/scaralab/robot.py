@@ -137,7 +137,7 @@ def _nonnegative(name: str, value: Any, unit: str) -> float:
 
 
 def _in_range(name: str, value: Any, kind: str) -> float:
-    """A finite number within ``RANGES[kind]`` (the physical range documented in the README)."""
+    """A finite number within ``RANGES[kind]`` (the physical range documented in docs/robot-file.md)."""
     lo, hi, unit = RANGES[kind]
     v = _finite(name, value)
     u = f" {unit}" if unit else ""
@@ -1324,7 +1324,7 @@ def load_robot(path: str | Path | None = None) -> Scara:
     Parameters
     ----------
     path : str or Path or None
-        The robot file (TOML, SI units; see the README's robot-file section).
+        The robot file (TOML, SI units; every field in docs/robot-file.md).
 
     Returns
     -------

@@ -331,7 +331,7 @@ def test_residual_map_of_stiff_links_is_the_flexible_joint_map_plus_the_quasi_st
 
 
 def test_quasi_static_split_soft_links_stay_dynamic_and_the_flag():
-    # Table 1 with EI 2e4 / 1e4 N m^2 (the README's example): every bending vector below 10 x the servo band,
+    # Table 1 with EI 2e4 / 1e4 N m^2 (docs/models.md's example): every bending vector below 10 x the servo band,
     # all dynamic, and the plant is the full one bit for bit
     soft = robot_from_dict({"link1": {"bending_stiffness": 2e4}, "link2": {"bending_stiffness": 1e4}})
     split = bending_split(soft)
