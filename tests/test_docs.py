@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import pkgutil
 import re
 import shutil
 import subprocess
@@ -22,6 +23,8 @@ from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 import pytest
+
+import scaralab
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -51,12 +54,11 @@ class _Links(HTMLParser):
                 self.targets.append(value)
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory) -> Path:
+def _build(out: Path) -> Path:
+    """Build the site from a copy of docs/ under ``out``; return its html folder."""
     needed = ("sphinx", "numpydoc", "pydata_sphinx_theme", "myst_parser")
     missing = [m for m in needed if importlib.util.find_spec(m) is None]
     assert not missing, f"the docs extra is missing ({', '.join(missing)}): pip install -e '.[test]' (it has docs)"
-    out = tmp_path_factory.mktemp("docs")
     # built from a copy: the generated pages (api/) go to the tmp folder, not into the checkout
     source = shutil.copytree(DOCS, out / "source", ignore=shutil.ignore_patterns("_build", "api"))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]),
@@ -74,17 +76,25 @@ def _parse(page: Path) -> _Links:
     return links
 
 
-def test_every_guide_page_and_the_api_reference_are_built(site):
+def test_the_site_builds_without_warnings_with_every_page_and_every_internal_link_resolving(tmp_path):
+    # one test, one build (about a minute): xdist would build once per worker for tests sharing a fixture
+    site = _build(tmp_path)
+    _check_pages(site)
+    _check_links(site)
+
+
+def _check_pages(site: Path) -> None:
     pages = {p.relative_to(site).as_posix() for p in site.rglob("*.html")}
     for md in DOCS.glob("*.md"):
         assert f"{md.stem}.html" in pages, f"docs/{md.name} is not in the site (missing from a toctree?)"
-    api = [p for p in pages if p.startswith("api/generated/scaralab.")]
-    assert any(p == "api/generated/scaralab.kinematics.html" for p in api), sorted(api)
+    wings = [m.name for m in pkgutil.iter_modules(scaralab.__path__) if not m.name.startswith("_") and m.name != "cli"]
+    missing = [w for w in wings if f"api/generated/scaralab.{w}.html" not in pages]
+    assert not missing, f"no API reference page for {missing}"
     text = (site / "api" / "generated" / "scaralab.kinematics.html").read_text(encoding="utf-8")
-    assert "forward" in text and "Parameters" in text, "the API pages carry the numpydoc sections"
+    assert 'id="scaralab.kinematics.forward"' in text and "Parameters" in text, "the numpydoc sections are rendered"
 
 
-def test_every_internal_link_of_the_site_resolves(site):
+def _check_links(site: Path) -> None:
     ids: dict[Path, set[str]] = {}
     broken = []
     # the pages of the site; _static/ holds the theme's files (its .html there are Jinja templates, not pages)
