@@ -27,13 +27,18 @@ from scaralab.vibration.validity import linear_validity
 
 __all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "find_peaks"]
 
+#: an undamped mode is hit when |λ - Ω²| <= RESONANCE_RESOLUTION · n · eps · max|λ| (a few units of the
+#: eigenvalues' rounding; λ = ω² [rad²/s²] of the n modes)
+RESONANCE_RESOLUTION = 4.0
+
 
 def receptance(system: LinearSystem, omega) -> np.ndarray:
     """Receptance H(Ω) = (K - Ω²M + iΩC)⁻¹ [rad/(N m)] at every excitation frequency.
 
     The harmonic steady state of eq. (31) of [1] is X = H(Ω) F.  Classically damped
     systems use the modal sum Σ φφᵀ/(ω² - Ω² + 2iζωΩ), which is infinite (not an
-    error) exactly at an undamped natural frequency.
+    error) at an undamped natural frequency: within :data:`RESONANCE_RESOLUTION` units of
+    the eigenvalues' rounding of it.
 
     Parameters
     ----------
@@ -60,10 +65,14 @@ def receptance(system: LinearSystem, omega) -> np.ndarray:
         lam, phi = generalized_eigh(k, m)
         cm = np.diag(phi.T @ c @ phi)
         den = lam - w[..., None] ** 2 + 1j * w[..., None] * cm
+        # at an undamped natural frequency: the eigenvalues are known to n*eps*max|lambda| (the symmetric
+        # eigensolver's backward error), so an excitation within that of a mode is the mode, infinite on
+        # every CPU rather than a huge finite number on one BLAS kernel and inf on another
+        zero = np.abs(den) <= RESONANCE_RESOLUTION * lam.size * np.finfo(float).eps * np.abs(lam).max(initial=0.0)
         # an extreme system (huge stiffness against tiny masses) may overflow to inf: returned as such, and the
         # CLI flags non-finite results (strict JSON: null + non_finite) instead of warning
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            inv = np.where(den == 0, np.inf, 1.0 / np.where(den == 0, 1.0, den))
+            inv = np.where(zero, np.inf, 1.0 / np.where(zero, 1.0, den))
             return np.einsum("ij,...j,kj->...ik", phi, inv, phi)
     dyn = system.dynamic_stiffness(w)
     try:
