@@ -12,7 +12,7 @@ CHROMIUM      ?= /usr/bin/chromium
 BROWSER_STAMP := $(CHROMIUM)
 SUDO          := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: report test test-browser browser bench bench-smoke clean golden docs lint
+.PHONY: report test test-second-config test-browser browser bench bench-smoke clean golden docs lint
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,13 +32,23 @@ browser: $(BROWSER_STAMP)
 # the browser test is required here: missing chromium or playwright fails it instead of skipping
 test: $(STAMP) $(BROWSER_STAMP) lint
 	SCARALAB_REQUIRE_BROWSER=1 MPLBACKEND=Agg $(BIN)/python -m pytest -n 2 -q
+	$(MAKE) --no-print-directory test-second-config
+
+# the numerics-sensitive tests (models, vibration and identification, control, every doctest) once more
+# under another OpenBLAS kernel family and numpy's baseline SIMD (tools/second_config.py), so that a
+# tolerance tuned to one instruction set fails here rather than on a user's machine
+NUMERICS_TESTS := tests/models tests/vibration tests/control src/scaralab
+test-second-config: $(STAMP)
+	env $$($(BIN)/python tools/second_config.py) $(BIN)/python tools/second_config.py --check
+	env $$($(BIN)/python tools/second_config.py 2>/dev/null) MPLBACKEND=Agg $(BIN)/python -m pytest -n 2 -q \
+		-p no:cacheprovider $(NUMERICS_TESTS)
 
 test-browser: $(STAMP) $(BROWSER_STAMP)
 	SCARALAB_REQUIRE_BROWSER=1 MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 0 tests/report/test_browser.py
 
 # lint only: `ruff format --check` joins once the whole tree has been formatted in one change
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks docs
+	$(BIN)/ruff check src tests benchmarks docs tools
 
 # offline: intersphinx is not used, every page comes from this repository; warnings are errors, as in
 # tests/test_docs.py (which also checks every internal link of the built site)
