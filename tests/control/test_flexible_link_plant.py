@@ -411,7 +411,7 @@ def test_partial_split_plant_linearises_to_its_condensed_model(monkeypatch):
     # a cut low enough that some vectors stay dynamic and some are quasi-static (the joints-free basis):
     # the plant's Jacobian is the condensed model's state matrix, its deflection (dynamic + quasi-static)
     # the tail output's, and the settling tail's state order holds the dynamic vectors only
-    import scaralab.control.plant as plant_mod
+    import scaralab.control.plant.arm as plant_mod
     from scaralab.control.plant import servo_tail_matrices
 
     real = plant_mod.quasi_static_model
