@@ -411,11 +411,13 @@ def test_partial_split_plant_linearises_to_its_condensed_model(monkeypatch):
     # a cut low enough that some vectors stay dynamic and some are quasi-static (the joints-free basis):
     # the plant's Jacobian is the condensed model's state matrix, its deflection (dynamic + quasi-static)
     # the tail output's, and the settling tail's state order holds the dynamic vectors only
-    import scaralab.control.plant.arm as plant_mod
+    import scaralab.control.plant.arm as arm_mod
+    import scaralab.control.plant.linearised as linearised_mod
     from scaralab.control.plant import servo_tail_matrices
 
-    real = plant_mod.quasi_static_model
-    monkeypatch.setattr(plant_mod, "quasi_static_model", lambda robot, z=0.0: real(robot, z, 1.6))
+    real = arm_mod.quasi_static_model
+    for mod in (arm_mod, linearised_mod):  # the plant and its linearisation use the same split
+        monkeypatch.setattr(mod, "quasi_static_model", lambda robot, z=0.0: real(robot, z, 1.6))
     robot = _soft()
     plant = ArmPlant([robot], model="flexible-link")
     split = bending_split(robot)

@@ -10,6 +10,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from scaralab.control import plant as pl
+from scaralab.control.plant.integrate import MAX_STEP_SAMPLES
+from scaralab.control.plant.reference import _reference_rows
 from scaralab.control._ode import DormandPrince
 from scaralab.control.moves import plan_move, point_to_point_reference, run_move, standard_cycle_reference
 from scaralab.errors import ConfigError
@@ -57,7 +59,7 @@ def test_budget_is_enforced():
 
 def _table(robot, ref):
     plan = plan_move(robot, ref)
-    rows = pl._reference_rows(robot, plan.jref, "rigid", True)
+    rows = _reference_rows(robot, plan.jref, "rigid", True)
     return pl.ReferenceTable(plan.jref.t, rows[:, None, :]), rows
 
 
@@ -108,12 +110,12 @@ def test_simulate_agrees_with_solve_ivp_within_the_tolerance():
     ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
     jref = plan_move(ROBOT, ref).jref
     ours = pl.simulate(ROBOT, jref, 1.5)
-    rows = pl._reference_rows(ROBOT, jref, "rigid", True)
+    rows = _reference_rows(ROBOT, jref, "rigid", True)
     table = pl.ReferenceTable(jref.t, rows[:, None, :])
     plant = pl.ArmPlant([ROBOT])
     sol = solve_ivp(lambda t, y: plant.closed_loop(y.reshape(1, 8), table(t)).ravel(), (0.0, 1.5),
                     plant.rest_state(rows[0]).ravel(), t_eval=ours.t, rtol=1e-8, atol=1e-10,
-                    max_step=pl.MAX_STEP_SAMPLES * table.dt)
+                    max_step=MAX_STEP_SAMPLES * table.dt)
     np.testing.assert_allclose(ours.q, sol.y[0:2].T, rtol=0, atol=1e-8)
 
 

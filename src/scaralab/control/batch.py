@@ -34,7 +34,8 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.outputs import frozen_arrays
-from scaralab.control.plant import FEEDFORWARDS, ArmPlant, ReferenceTable, _reference_rows, fastest_pole
+from scaralab.control.plant import FEEDFORWARDS, ArmPlant, ReferenceTable, fastest_pole
+from scaralab.control.plant.reference import _reference_rows
 from scaralab.control.settling import tip_resolution
 from scaralab.kinematics.closed_form import forward
 
