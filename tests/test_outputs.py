@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-from scaralab import outputs
+from scaralab.outputs import files as outputs
 from scaralab.cli import main
 from scaralab.errors import ConfigError, Interrupted, OutputError
 from scaralab.outputs import MANIFEST, DirectoryBuild, OutputDir, check_replaceable, probe_directory, write_file
