@@ -185,9 +185,9 @@ robot, times, t = load_robot(None), {}, [time.perf_counter()]
 def done(spec):
     now = time.perf_counter(); times[spec.split(':')[-1]] = now - t[0]; t[0] = now
 built = build_sections(robot, ReportOptions(), on_section=done)
-# the encodings of every figure as the report makes them (outputs.figure_bytes: one draw, the layout kept): the
+# the encodings of every figure as the report makes them (plotting.render.figure_bytes: one draw, the layout kept): the
 # PNG the report writes and embeds (110 dpi), then the SVG that `scaralab report --svg` adds
-from scaralab.outputs import figure_bytes
+from scaralab.plotting.render import figure_bytes
 enc = {"png_110dpi": 0.0, "svg_with_--svg": 0.0}
 per_fig = {}
 for s in built:

@@ -56,6 +56,9 @@ def test_numerics_never_import_plotting_report_or_cli_at_module_level():
         for path in (PKG / wing).rglob("*.py"):
             for name in _module_level_imports(path):
                 assert not name.startswith(UPPER), f"{path.relative_to(PKG)} imports {name}"
+    for path in (PKG / "outputs").rglob("*.py"):  # every layer writes through outputs: it draws nothing either
+        for name in _module_level_imports(path):
+            assert not name.startswith(UPPER + ("matplotlib",)), f"{path.relative_to(PKG)} imports {name}"
     for path in (PKG / "plotting").rglob("*.py"):
         for name in _module_level_imports(path):
             assert not name.startswith(("scaralab.report", "scaralab.cli")), f"{path} imports {name}"

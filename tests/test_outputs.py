@@ -606,31 +606,3 @@ def test_a_signal_mid_report_leaves_the_folder_exactly_as_it_was(tmp_path, signu
         assert "error: interrupted by SIGTERM" in err and err.count("error:") == 1
     assert snapshot(out) == before
     assert not hidden_temporaries(tmp_path)
-
-
-def test_figure_png_is_drawn_once_with_the_bytes_savefig_writes():
-    # figure_bytes draws a constrained-layout figure once (savefig draws it twice); the file must not change
-    import io
-
-    from matplotlib.figure import Figure
-
-    def make():
-        fig = Figure(figsize=(5, 3.5), layout="constrained")
-        axes = fig.subplots(1, 2)
-        for ax in axes:
-            ax.plot([0, 1, 2], [1e4, -3e4, 2e4], label="a curve")
-            ax.set_xlabel("a long x label [unit]")
-            ax.set_ylabel("y [m]")
-            ax.legend()
-        fig.suptitle("a title")
-        return fig
-
-    buf = io.BytesIO()
-    make().savefig(buf, format="png", dpi=110)
-    fig = make()
-    draws = []
-    fig.canvas.mpl_connect("draw_event", lambda _event: draws.append(1))
-    assert outputs.figure_bytes(fig, "png", 110) == buf.getvalue()
-    assert len(draws) <= 1
-    assert outputs.figure_bytes(fig, "png", 110) == buf.getvalue()  # the layout it found is kept
-    assert outputs.figure_bytes(fig, "svg").startswith(b"<?xml")

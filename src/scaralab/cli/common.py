@@ -353,7 +353,7 @@ def count(value: int, option: str, lo: int, hi: int) -> int:
 
 def out_dir(path: Path | None, flag: str = "--out", *, figures: tuple[str, ...] = (),
             files: tuple[str, ...] = ()) -> Any:
-    """The ``--out`` folder as a :class:`scaralab.outputs.OutputDir` (None if not given), probed now.
+    """The ``--out`` folder as a :class:`scaralab.plotting.render.FigureOutputDir` (None if not given), probed now.
 
     Call it before any work: an unwritable, full or misnamed folder is refused at once, and so
     is an existing file named like one of the ``figures`` (stems: ``.png`` and ``.svg``) or
@@ -363,10 +363,10 @@ def out_dir(path: Path | None, flag: str = "--out", *, figures: tuple[str, ...] 
     """
     if path is None:
         return None
-    from scaralab.outputs import OutputDir  # local: start-up (the command's numerics load when it runs)
+    from scaralab.plotting.render import FigureOutputDir  # local: start-up (the command's numerics load when it runs)
 
     names = [f"{stem}.{ext}" for stem in figures for ext in ("png", "svg")] + list(files)
-    return OutputDir(path, flag, names=names)
+    return FigureOutputDir(path, flag, names=names)
 
 
 def export_target(path: Path | None, flag: str, suffixes: tuple[str, ...]) -> Any:

@@ -37,7 +37,7 @@ def _angles(q1: float, q2: float, wrap: bool = False) -> dict[str, float]:
 
 
 def _save(fig: Any, out: Any, stem: str) -> list[str]:
-    """Stage ``fig`` as PNG and SVG in the ``--out`` folder (an :class:`~scaralab.outputs.OutputDir`)."""
+    """Stage ``fig`` as PNG and SVG in the ``--out`` folder (a :class:`~scaralab.plotting.render.FigureOutputDir`)."""
     return [str(p) for p in out.save_figure(fig, stem)]
 
 

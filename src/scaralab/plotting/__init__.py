@@ -23,7 +23,7 @@ import io
 from pathlib import Path
 from typing import Any
 
-from scaralab.outputs import figure_bytes
+from scaralab.plotting.render import figure_bytes
 
 __all__ = ["STACKED_MARGINS_IN", "new_axes", "fixed_grid", "save_figure", "figure_to_svg", "figure_to_png_base64"]
 

@@ -24,7 +24,8 @@ import base64
 import math
 from scaralab import __version__
 from scaralab.errors import ConfigError
-from scaralab.outputs import DirectoryBuild, figure_bytes
+from scaralab.outputs import DirectoryBuild
+from scaralab.plotting.render import figure_bytes
 
 __all__ = ["Section", "ReportOptions", "ReportResult", "SECTIONS", "SECTION_NAMES", "SECTION_GROUPS", "select_sections",
            "sections_for", "build_sections", "generate_report", "write_report", "table_html", "escape"]

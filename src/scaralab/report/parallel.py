@@ -8,7 +8,7 @@ share them, and each runs numpy's and scipy's BLAS on one thread (:data:`WORKER_
 workers with threaded BLAS each oversubscribe the cores; measured, the control section took 1.7 times the
 CPU).  The slowest sections are submitted first (:data:`_COST`), so the pool stays busy.  A worker renders
 each figure to the files the report writes (PNG at :data:`REPORT_PNG_DPI`, SVG with ``options.svg``) and
-returns a :class:`scaralab.outputs.RenderedFigure` in its place, and each interactive figure as the page's
+returns a :class:`scaralab.plotting.render.RenderedFigure` in its place, and each interactive figure as the page's
 ``<div>`` (none for a static page), so no Figure crosses the process boundary; any other callable a section
 holds is evaluated in the worker too.  On a platform without ``fork``, on one core, where the pool cannot be
 started, or for the sections left when a worker process dies, the sections are built here.  The files are
@@ -33,7 +33,7 @@ from threadpoolctl import threadpool_limits
 from scaralab.errors import ConfigError, ScaraError
 from scaralab.kinematics import _kernels, closed_form
 from scaralab.models import _arm_loop, rigid_arm
-from scaralab.outputs import RenderedFigure
+from scaralab.plotting.render import RenderedFigure
 from scaralab.vibration import pose_maps
 
 __all__ = ["REPORT_PNG_DPI", "WORKERS_ENV", "WORKER_BLAS_THREADS", "usable_cores", "report_workers", "built_sections"]
@@ -191,7 +191,7 @@ def built_sections(robot: Any, options: Any, specs: list[str], workers: int | No
     ------
     tuple of (str, Section)
         Each section as soon as it and those before it are built; with workers, its figures are
-        :class:`~scaralab.outputs.RenderedFigure` objects.
+        :class:`~scaralab.plotting.render.RenderedFigure` objects.
     """
     n = report_workers(len(specs)) if workers is None else max(1, int(workers))
     if n <= 1 or len(specs) <= 1:
