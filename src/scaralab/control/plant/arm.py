@@ -4,10 +4,6 @@
 a leading batch axis: the link side (rigid links by :func:`scaralab.models.rigid_arm.forward_dynamics`, or
 the reduced bending links), the joint springs (linear, a reducer's catalogue curve, or in series with the
 quasi-static bending vectors' compliance), the motor side and the servo cascade with its limits.
-
-This module is longer than the house's ~800 lines because :class:`ArmPlant` is one class, the equation
-of motion written once: its pieces (springs, servo, link side, energy) share the constants its
-constructor builds and are tested as one law.
 """
 
 from __future__ import annotations
