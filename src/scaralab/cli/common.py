@@ -283,7 +283,6 @@ MIN_DURATION_S = 1e-6  #: a duration [s]
 MAX_COORDINATE_M = 1e3  #: |x|, |y| of a point option (--pose, --center, --from, ...) [m]; the reach is at most 20 m
 MAX_FORCE_N = 1e9  #: |force| [N] and |torque| [N m] amplitudes
 MAX_DURATION_S = 1e5  #: simulated or sampled durations [s]
-MAX_HARMONICS = 1000  #: resonance --harmonics
 MAX_RAYLEIGH = (1e6, 1e3)  #: Rayleigh A [1/s], B [s]
 MAX_PSD_LEVEL = 1e12  #: force PSD level [N^2/Hz]
 MAX_ANGLE_DEG = 1e6  #: |initial angle| [deg]

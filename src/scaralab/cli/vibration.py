@@ -16,7 +16,7 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from scaralab.cli.common import (MAX_ANGLE_DEG, MAX_DURATION_S, MAX_FORCE_N, MAX_FREQUENCY_HZ, MAX_HARMONICS,
+from scaralab.cli.common import (MAX_ANGLE_DEG, MAX_DURATION_S, MAX_FORCE_N, MAX_FREQUENCY_HZ,
                                 MAX_PSD_LEVEL, MAX_RATE_DEG_S, MAX_RAYLEIGH, MIN_DURATION_S, MIN_FREQUENCY_HZ,
                                 ConfigOption, RobotOption, JsonOption, ModelOption, OutOption, PrintedOption, bounded, count, emit,
                                 finite, load, note, out_dir, quill_z)
@@ -533,7 +533,7 @@ def register(app: typer.Typer) -> None:
         Example: scaralab resonance --excitation-hz 0.15,0.4 --harmonics 4 --out res
         """
         from scaralab.vibration.damping import damping_of  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.resonance import MARGIN_DEFINITION, resonance_check  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.resonance import MARGIN_DEFINITION, MAX_HARMONICS, resonance_check  # local: start-up (the command's numerics load when it runs)
 
         d = out_dir(out, figures=("interference",), files=("resonance_flagged.csv",))
         robot = load(config, robot_name)

@@ -263,11 +263,17 @@ def _stacked_matrices(robots: list, q2: np.ndarray, model: str) -> tuple[np.ndar
 
 
 def _resonance_margin(f: np.ndarray, band_hz: tuple, harmonics: int) -> np.ndarray:
-    """Smallest |f - h f_e| / f over f_e in the band, harmonics h and the trailing axes; f shape (V, ...)."""
+    """Smallest |f - h f_e| / f over f_e in the band, harmonics h and the trailing axes; f shape (V, ...).
+
+    The distance max(h lo - f, f - h hi, 0) is convex in h, zero on [f / hi, f / lo]: its smallest value over
+    the integers 1..H is at floor(f / hi) or ceil(f / hi), clipped to 1..H.  Two candidates per frequency, not
+    H, so the memory does not grow with the harmonics.
+    """
     lo, hi = band_hz
-    h = np.arange(1, harmonics + 1, dtype=float)
-    ff = f[..., None]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        x = f / hi
+        h = np.clip(np.stack([np.floor(x), np.ceil(x)], axis=-1), 1.0, float(harmonics))
+        ff = f[..., None]
         d = np.maximum(np.maximum(h * lo - ff, ff - h * hi), 0.0) / ff
     return d.reshape(d.shape[0], -1).min(axis=1)
 

@@ -67,9 +67,10 @@ from scaralab.studies.evaluations import (check_evaluations, DEFAULT_MAP_GRID, M
                                           study_move, VARIANTS_PER_TASK)
 from scaralab.studies.variables import vary
 from scaralab.vibration.pose_maps import POSE_MODELS
-from scaralab.vibration.resonance import DEFAULT_BAND
+from scaralab.vibration.resonance import DEFAULT_BAND, MAX_HARMONICS
 
-__all__ = ["Variable", "StudySpec", "load_study", "study_from_dict", "UQ_METHODS", "DEFAULT_POSES_PER_TASK"]
+__all__ = ["Variable", "StudySpec", "load_study", "study_from_dict", "UQ_METHODS", "DEFAULT_POSES_PER_TASK",
+           "MAX_GRID_POINTS", "MAX_SAMPLES", "MAX_VARIANTS", "MAX_POSE_EVALUATIONS", "MAX_STUDY_FILE_BYTES"]
 
 #: Uncertainty analyses of a study whose variables all have distributions.
 UQ_METHODS = ("mc", "pce", "saltelli")
@@ -567,6 +568,8 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     if "resonance" in evaluations and exc is None:
         raise ConfigError("evaluations.excitation_hz: the resonance evaluation needs the excitation band [lower, upper] Hz")
     harmonics = _integer("evaluations.harmonics", ev.get("harmonics", 1), 1)
+    if harmonics > MAX_HARMONICS:
+        raise ConfigError(f"evaluations.harmonics: at most {MAX_HARMONICS} (got {harmonics})")
     band = _number("evaluations.band", ev.get("band", DEFAULT_BAND))
     if not 0 < band < 1:
         raise ConfigError(f"evaluations.band: must be in (0, 1) (got {band:g})")

@@ -30,10 +30,13 @@ from scaralab.outputs import csv_text, frozen_arrays, html_table
 from scaralab.models.linear_system import LinearSystem
 from scaralab.vibration.modal import modal_analysis, ModalResult
 
-__all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MARGIN_DEFINITION", "STATUS_OK", "STATUS_INSIDE"]
+__all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MAX_HARMONICS", "MARGIN_DEFINITION", "STATUS_OK",
+           "STATUS_INSIDE"]
 
 #: Default half-width of the avoidance band around each natural frequency (±20 %).
 DEFAULT_BAND = 0.2
+#: Most harmonics of an excitation checked (``resonance --harmonics``, a study's ``evaluations.harmonics``).
+MAX_HARMONICS = 1000
 
 #: The definition printed with every margin (text and JSON).
 MARGIN_DEFINITION = ("margin = |h f_e - f_n| / f_n (the separation of the excitation h f_e from the natural frequency "
