@@ -51,6 +51,43 @@ def _file(tmp_path, text, name="study.toml"):
     return p
 
 
+# -- the study file ------------------------------------------------------------------------------------
+
+def test_invalid_utf8_is_one_line(tmp_path, capsys):
+    p = tmp_path / "s.toml"
+    p.write_bytes(b'[study]\nname = "caf\xe9"\n')
+    code, _, err = run(["study", str(p), "--out", str(tmp_path / "o")], capsys)
+    one_line(code, err, "s.toml", "UTF-8")
+    assert not (tmp_path / "o").exists()
+
+
+def _cli(args, timeout):
+    """The real executable in a process of its own: a FIFO or a device must not block or fill the memory."""
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2] / "src"))
+    return subprocess.run([sys.executable, "-c", "import sys; from scaralab.cli import main; main(sys.argv[1:])",
+                           *args], capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def test_fifo_and_device_are_refused_without_reading(tmp_path):
+    fifo = tmp_path / "study.fifo"
+    os.mkfifo(fifo)
+    for path in (fifo, Path("/dev/zero")):
+        # a blocked open() or an unbounded read would run into the timeout (start-up takes ~1 s)
+        r = _cli(["study", str(path)], timeout=60)
+        one_line(r.returncode, r.stderr, str(path), "not a regular file")
+
+
+def test_study_file_size_bound_is_the_robot_files(tmp_path, capsys):
+    from scaralab.robot import MAX_FILE_BYTES
+    from scaralab.studies.spec import MAX_STUDY_FILE_BYTES
+
+    assert MAX_STUDY_FILE_BYTES == MAX_FILE_BYTES
+    p = tmp_path / "big.toml"
+    p.write_text(SMALL + "#" * MAX_STUDY_FILE_BYTES + "\n")
+    code, _, err = run(["study", str(p)], capsys)
+    one_line(code, err, "too large", str(MAX_STUDY_FILE_BYTES))
+
+
 # -- the study file's fields ----------------------------------------------------------------------------
 
 def _bad(text, field, tmp_path, capsys):
@@ -61,6 +98,51 @@ def _bad(text, field, tmp_path, capsys):
     one_line(code, err, field)
     assert not out.exists(), "refused before any work"
     assert time.perf_counter() - t0 < 5.0, "refused before any work"
+
+
+def test_grid_count_beyond_int64_with_chunk_zero(tmp_path, capsys):
+    _bad('[study]\nchunk = 0\n[variables]\n"payload.mass" = { grid = [0.0, 1.0, 9223372036854775807] }\n',
+         "variables.payload.mass.grid[2]", tmp_path, capsys)
+    _bad('[study]\nchunk = 0\n[variables]\n"payload.mass" = { values = [0.0, 1.0] }\n', "study.chunk",
+         tmp_path, capsys)
+
+
+def test_grid_and_sampling_bounds_are_named_constants(tmp_path, capsys):
+    from scaralab.studies.spec import MAX_GRID_POINTS, MAX_POSE_EVALUATIONS, MAX_SAMPLES, MAX_VARIANTS
+
+    # one grid of a million points
+    _bad('[variables]\n"payload.mass" = { grid = [0.0, 1.0, 1000000] }\n', f"at most {MAX_GRID_POINTS}",
+         tmp_path, capsys)
+    # a values list one beyond the bound (the file stays far below the file-size bound)
+    values = ", ".join(str(float(i)) for i in range(MAX_GRID_POINTS + 1))
+    _bad(f'[variables]\n"payload.mass" = {{ values = [{values}] }}\n', f"at most {MAX_GRID_POINTS}",
+         tmp_path, capsys)
+    # the elbow-angle grid
+    _bad('[poses]\nq2_deg = [-120.0, 120.0, 100000000]\n[variables]\n"payload.mass" = { values = [0.0] }\n',
+         "poses.q2_deg", tmp_path, capsys)
+    sampled = '[variables]\n"payload.mass" = { dist = "uniform", lower = 0.0, upper = 1.0 }\n'
+    _bad(sampled + f'[sampling]\nn = {10 ** 12}\n', f"sampling.n: at most {MAX_SAMPLES}", tmp_path, capsys)
+    _bad(sampled + f'[sampling]\nmethod = "saltelli"\nn = {MAX_SAMPLES // 3 + 1}\n', "sampling.n", tmp_path, capsys)
+    # grids each within their bound whose product is not
+    side = MAX_GRID_POINTS
+    _bad(f'[variables]\n"payload.mass" = {{ grid = [0.0, 1.0, {side}] }}\n'
+         f'"link1.mass" = {{ grid = [1.0, 2.0, {side}] }}\n', f"at most {MAX_VARIANTS}", tmp_path, capsys)
+    _bad(f'[poses]\nq2_deg = [-120.0, 120.0, {MAX_GRID_POINTS}]\n'
+         f'[variables]\n"payload.mass" = {{ grid = [0.0, 1.0, {MAX_GRID_POINTS}] }}\n'
+         f'"link1.mass" = {{ grid = [1.0, 2.0, {MAX_VARIANTS // MAX_GRID_POINTS}] }}\n',
+         "pose evaluations", tmp_path, capsys)
+    assert MAX_VARIANTS * 1 <= MAX_POSE_EVALUATIONS
+
+
+def test_bounds_are_stated_in_the_study_file_documentation():
+    from scaralab.studies import spec
+    from scaralab.vibration.resonance import MAX_HARMONICS
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "studies.md").read_text()
+    for name in ("MAX_GRID_POINTS", "MAX_SAMPLES", "MAX_VARIANTS", "MAX_POSE_EVALUATIONS", "MAX_STUDY_FILE_BYTES"):
+        assert name in doc, name
+        assert f"{getattr(spec, name):,}".replace(",", " ") in doc.replace("\u202f", " ").replace(",", " "), name
+    assert "MAX_HARMONICS" in doc and f"{MAX_HARMONICS:,}".replace(",", " ") in doc.replace(",", " ")
 
 
 def test_harmonics_bounded_like_the_resonance_command(tmp_path, capsys):

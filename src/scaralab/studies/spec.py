@@ -61,7 +61,8 @@ from scaralab.control.moves import joint_reference, MAX_DURATION, TIME_LAWS
 from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,
                                      DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW)
 from scaralab.control.residual_map import map_moves
-from scaralab.robot import describe_defaults, FIELD_UNITS, load_robot, robot_to_dict, Scara
+from scaralab.robot import (describe_defaults, FIELD_UNITS, load_robot, MAX_FILE_BYTES, read_text_file, robot_to_dict,
+                            Scara)
 from scaralab.studies.evaluations import (check_evaluations, DEFAULT_MAP_GRID, MAP_METHODS, MAP_OPTIONS,
                                           MOVE_OPTIONS, output_names, SHAPER_EVALUATIONS, SHAPER_VARIABLE,
                                           study_move, VARIANTS_PER_TASK)
@@ -78,6 +79,19 @@ UQ_METHODS = ("mc", "pce", "saltelli")
 DEFAULT_POSES_PER_TASK = 200_000
 #: Default elbow-angle grid when the study file has no [poses] table: the q2 limits, this many points.
 DEFAULT_Q2_POINTS = 61
+
+# -- bounds of a study file: beyond them the study is refused before any work ----------------------
+#: Most points of one grid or values list (a variable's dimension) and of ``poses.q2_deg``.
+MAX_GRID_POINTS = 10_000
+#: Most points along ``sample``: ``sampling.n``, or n (d + 2) for the Saltelli design.
+MAX_SAMPLES = 100_000
+#: Most variants of a study (the product of the grid sizes and the sample count): about 100 MB per
+#: output in memory, minutes of the modes evaluation on one core.
+MAX_VARIANTS = 1_000_000
+#: Most pose evaluations (variants x elbow angles): about 4 minutes of the modes evaluation on one core.
+MAX_POSE_EVALUATIONS = 100_000_000
+#: Largest study file read [bytes] (the robot file's bound; a study file is a few kB).
+MAX_STUDY_FILE_BYTES = MAX_FILE_BYTES
 
 _TABLES = {"study", "poses", "variables", "sampling", "evaluations", "constraints", "objectives", "uq"}
 _KEYS = {
@@ -272,14 +286,14 @@ def load_study(path: str | Path) -> StudySpec:
         For an unreadable file, malformed TOML or any invalid field (naming it).
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read the study file ({exc.strerror})") from None
+    # a regular UTF-8 file of at most MAX_STUDY_FILE_BYTES: a FIFO or a device is refused before it is opened
+    text = read_text_file(p, "study file", MAX_STUDY_FILE_BYTES)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: malformed TOML ({exc})") from None
+        raise ConfigError(f"{p}: malformed TOML ({' '.join(str(exc).split())})") from None
+    except RecursionError:
+        raise ConfigError(f"{p}: malformed TOML (nested too deeply)") from None
     return study_from_dict(data, base_dir=p.parent)
 
 
@@ -317,6 +331,8 @@ def _grid(where: str, v: Any) -> tuple:
         raise ConfigError(f"{where}: must be [start, stop, count] (got {v!r})")
     lo, hi = _number(f"{where}[0]", v[0]), _number(f"{where}[1]", v[1])
     n = _integer(f"{where}[2]", v[2], 1)
+    if n > MAX_GRID_POINTS:
+        raise ConfigError(f"{where}[2]: at most {MAX_GRID_POINTS} points (got {n})")
     return tuple(float(x) for x in np.linspace(lo, hi, n))
 
 
@@ -336,6 +352,8 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
         vs = t["values"]
         if not (isinstance(vs, list) and vs and all(isinstance(x, str) for x in vs)):
             raise ConfigError(f"{where}.values: must be a non-empty list of shaper names")
+        if len(vs) > MAX_GRID_POINTS:
+            raise ConfigError(f"{where}.values: at most {MAX_GRID_POINTS} values (got {len(vs)})")
         if len(set(vs)) != len(vs):
             raise ConfigError(f"{where}: values must be distinct (they label a dimension)")
         return Variable(path, tuple(vs), None, "1")
@@ -350,6 +368,8 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
             vs = t["values"]
             if not isinstance(vs, list) or not vs:
                 raise ConfigError(f"{where}.values: must be a non-empty list of numbers")
+            if len(vs) > MAX_GRID_POINTS:
+                raise ConfigError(f"{where}.values: at most {MAX_GRID_POINTS} values (got {len(vs)})")
             values = tuple(_number(f"{where}.values[{i}]", x) for i, x in enumerate(vs))
         if len(set(values)) != len(values):
             raise ConfigError(f"{where}: values must be distinct (they label a dimension)")
@@ -545,11 +565,22 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     if sampling["method"] not in SAMPLING_METHODS:
         raise ConfigError(f"sampling.method: must be one of {', '.join(SAMPLING_METHODS)} (got {sampling['method']!r})")
     sampling["n"] = _integer("sampling.n", sampling["n"], 2)
+    points = sampling["n"] * (len(sampled) + 2) if sampling["method"] == "saltelli" else sampling["n"]
+    if sampled and points > MAX_SAMPLES:
+        per = " (the Saltelli design has n (d + 2) points)" if sampling["method"] == "saltelli" else ""
+        raise ConfigError(f"sampling.n: at most {MAX_SAMPLES} samples{per} (got {points})")
     sampling["seed"] = _integer("sampling.seed", sampling["seed"], 0)
     if sampled and "n" not in sampling_t:
         notes.append(f"sampling.n not given: {sampling['n']} samples")
     if sampling_t and not sampled:
         raise ConfigError("[sampling]: no variable has a distribution (give one a dist, or drop [sampling])")
+    variants = math.prod(len(v.values) for v in variables if not v.sampled) * (points if sampled else 1)
+    if variants > MAX_VARIANTS:
+        sizes = " x ".join(str(len(v.values)) for v in variables if not v.sampled) + (f" x {points}" if sampled else "")
+        raise ConfigError(f"[variables]: at most {MAX_VARIANTS} variants in a study (got {sizes} = {variants})")
+    if variants * q2.size > MAX_POSE_EVALUATIONS:
+        raise ConfigError(f"poses.q2_deg: at most {MAX_POSE_EVALUATIONS:.0e} pose evaluations (variants x elbow angles) "
+                          f"in a study (got {variants} x {q2.size})")
 
     ev = _table(data, "evaluations")
     evals = ev.get("list", ["modes"])
