@@ -171,3 +171,53 @@ def test_resonance_margin_at_the_harmonics_bound_matches_the_definition():
     # the same operations on a subset of the same candidates: equal to rounding of one division
     np.testing.assert_allclose(_resonance_margin(f, band, MAX_HARMONICS), brute, rtol=4 * np.finfo(float).eps,
                                atol=0.0)
+
+
+UQ_BASE = ('[variables]\n"payload.mass" = { dist = "uniform", lower = 0.0, upper = 1.0 }\n'
+           '[sampling]\nn = 20\n')
+
+
+def test_uq_methods_named_twice(tmp_path, capsys):
+    _bad(UQ_BASE + '[uq]\nmethods = ["mc", "mc"]\n', "uq.methods", tmp_path, capsys)
+    _bad(UQ_BASE + '[uq]\nmethods = ["mc"]\noutputs = ["first_frequency_hz", "first_frequency_hz"]\n',
+         "uq.outputs", tmp_path, capsys)
+
+
+def test_variable_as_a_bare_number(tmp_path, capsys):
+    _bad('[variables]\n"payload.mass" = 1\n[evaluations]\nlist = ["settled_residual"]\nsettle_window_s = -1.0\n',
+         "variables.payload.mass", tmp_path, capsys)
+    _bad('[variables]\n"payload.mass" = 0.5\n', "variables.payload.mass", tmp_path, capsys)
+
+
+def test_top_level_variables_not_a_table_with_a_robot(tmp_path, capsys):
+    (tmp_path / "robot.toml").write_text("[payload]\nmass = 0.5\n")
+    _bad('variables = 1\n[study]\nrobot = "robot.toml"\n', "[variables]", tmp_path, capsys)
+
+
+def test_distribution_reaching_an_invalid_value_one_line(tmp_path, capsys):
+    _bad('[variables]\n"payload.mass" = { dist = "normal", mean = 0.5, std = 1e308 }\n',
+         "variables.payload.mass", tmp_path, capsys)
+    _bad('[variables]\n"payload.mass" = { dist = "lognormal", median = 0.5, sigma_log = 1e3 }\n',
+         "variables.payload.mass", tmp_path, capsys)
+
+
+def test_pce_with_more_terms_than_samples_refused(tmp_path, capsys):
+    _bad(UQ_BASE + '[uq]\nmethods = ["pce"]\norder = 12\n', "uq.order", tmp_path, capsys)
+
+
+def test_pce_terms_enumerated_without_the_full_product():
+    """The total-degree multi-indices of order 3 in 30 parameters (5456 terms) without the 4^30 product."""
+    import itertools
+    import math
+
+    import numpy as np
+
+    from scaralab.studies.uq import _multi_indices
+
+    t0 = time.perf_counter()
+    rows = _multi_indices(30, 3)
+    assert rows.shape == (math.comb(33, 3), 30) and time.perf_counter() - t0 < 2.0
+    for d, order in ((1, 4), (2, 3), (3, 2), (4, 3)):  # the same rows, the same order, as the brute force
+        brute = sorted((a for a in itertools.product(range(order + 1), repeat=d) if sum(a) <= order),
+                       key=lambda a: (sum(a), tuple(-x for x in a)))
+        assert np.array_equal(_multi_indices(d, order), np.array(brute)), (d, order)

@@ -398,6 +398,9 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
     support = bounds if bounds is not None else (
         (a, b) if kind == "uniform" else (float(dist.inv(1e-6)), float(dist.inv(1 - 1e-6))))
     for x in support:  # the support (or its 1e-6 quantiles) must make valid robots
+        if not math.isfinite(x):
+            raise ConfigError(f"{where}: the distribution's 1e-6 quantiles overflow to {x:g} "
+                              f"(give it bounds = [lower, upper] or a smaller spread)")
         try:
             vary(robot, path, float(x))
         except ConfigError as exc:
@@ -526,6 +529,10 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     if not isinstance(name, str):
         raise ConfigError("study.name: must be a string")
     notes = []
+    vt = data.get("variables", {})
+    if not isinstance(vt, dict) or not vt:
+        raise ConfigError("[variables]: need a table of at least one design variable, e.g. "
+                          "\"link1.length\" = { grid = [0.25, 0.4, 4] }")
     if "robot" in study:
         if not isinstance(study["robot"], str):
             raise ConfigError("study.robot: must be the path of a robot TOML file")
@@ -535,7 +542,7 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
             raise ConfigError(f"study.robot: no such file {rp}")
         robot, source = load_robot(rp), str(rp)
 
-        given = {v.split("[")[0].strip('"') for v in data.get("variables", {}) if isinstance(v, str)}
+        given = {v.split("[")[0].strip('"') for v in vt}
         if robot.defaults_used and not set(robot.defaults_used) <= given:
             notes.append(f"study.robot {rp.name}: " + describe_defaults(robot))
     else:
@@ -554,9 +561,6 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
         notes.append(f"poses.q2_deg not given: {DEFAULT_Q2_POINTS} elbow angles over the q2 limits")
     q2 = np.asarray(q2, dtype=float)
 
-    vt = data.get("variables", {})
-    if not isinstance(vt, dict) or not vt:
-        raise ConfigError("[variables]: need at least one design variable, e.g. \"link1.length\" = { grid = [0.25, 0.4, 4] }")
     variables = tuple(_variable(p, t, robot) for p, t in vt.items())
 
     sampling_t = _table(data, "sampling")
@@ -638,9 +642,16 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
         for m in methods:
             if m not in UQ_METHODS:
                 raise ConfigError(f"uq.methods: must be among {', '.join(UQ_METHODS)} (got {m!r})")
+        if len(set(methods)) != len(methods):
+            raise ConfigError("uq.methods: a method is named twice (each labels a row of the statistics)")
         if ("saltelli" in methods) != (sampling["method"] == "saltelli"):
             raise ConfigError("uq.methods: \"saltelli\" needs sampling.method = \"saltelli\" and that design needs it")
         order = _integer("uq.order", ut.get("order", 3), 1)
+        if "pce" in methods:  # the least-squares fit needs twice as many samples as the expansion has terms
+            terms = math.comb(len(sampled) + order, order)
+            if 2 * terms > points:
+                raise ConfigError(f"uq.order: a PCE of order {order} in {len(sampled)} parameters has {terms} terms and "
+                                  f"needs at least {2 * terms} samples (sampling.n gives {points})")
         uq_out = ut.get("outputs", [o for o in ("first_frequency_hz",) if o in outputs])
         if not isinstance(uq_out, list) or not uq_out:
             raise ConfigError("uq.outputs: must be a non-empty list of output names")
@@ -649,6 +660,8 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
                 scalar = sorted(k for k, (_, dims) in outputs.items() if not dims)
                 raise ConfigError(f"uq.outputs: {o!r} is not a scalar output of the evaluations (scalar outputs: "
                                   f"{', '.join(scalar)})")
+        if len(set(uq_out)) != len(uq_out):
+            raise ConfigError("uq.outputs: an output is named twice (each labels a column of the statistics)")
         uq = {"methods": list(methods), "order": order, "outputs": list(uq_out)}
 
     if "chunk" in study:

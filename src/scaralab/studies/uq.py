@@ -119,22 +119,23 @@ class Distribution:
         from scipy.special import ndtr  # local: heavy (scipy.special)
 
         x = np.asarray(x, dtype=float)
-        if self.kind == "normal":
-            return ndtr((x - self.a) / self.b)
-        if self.kind == "lognormal":
-            with np.errstate(divide="ignore"):
+        with np.errstate(over="ignore", divide="ignore"):  # an extreme law gives 0 or 1, which the callers check
+            if self.kind == "normal":
+                return ndtr((x - self.a) / self.b)
+            if self.kind == "lognormal":
                 return ndtr((np.log(np.maximum(x, 0.0)) - math.log(self.a)) / self.b)
-        return np.clip((x - self.a) / (self.b - self.a), 0.0, 1.0)
+            return np.clip((x - self.a) / (self.b - self.a), 0.0, 1.0)
 
     def _ppf(self, u: Any) -> np.ndarray:
         from scipy.special import ndtri  # local: heavy (scipy.special)
 
         u = np.asarray(u, dtype=float)
-        if self.kind == "normal":
-            return self.a + self.b * ndtri(u)
-        if self.kind == "lognormal":
-            return self.a * np.exp(self.b * ndtri(u))
-        return self.a + (self.b - self.a) * u
+        with np.errstate(over="ignore", invalid="ignore"):  # beyond the floats: +-inf, refused by the variable's check
+            if self.kind == "normal":
+                return self.a + self.b * ndtri(u)
+            if self.kind == "lognormal":
+                return self.a * np.exp(self.b * ndtri(u))
+            return self.a + (self.b - self.a) * u
 
     # -- public -----------------------------------------------------------------------------------
     def inv(self, u: Any) -> np.ndarray:
@@ -264,7 +265,9 @@ def mc_statistics(values: Any) -> MCStatistics:
 
 def _multi_indices(d: int, order: int) -> np.ndarray:
     """Total-degree multi-indices |alpha| <= order, graded (constant first), shape (P, d)."""
-    rows = [a for a in itertools.product(range(order + 1), repeat=d) if sum(a) <= order]
+    # a multiset of `order` picks from d + 1 symbols (the last: "no parameter") is one alpha, and each is met
+    # once: the enumeration costs the number of terms, not (order + 1)^d
+    rows = [tuple(c.count(i) for i in range(d)) for c in itertools.combinations_with_replacement(range(d + 1), order)]
     rows.sort(key=lambda a: (sum(a), tuple(-x for x in a)))
     return np.array(rows, dtype=int).reshape(-1, d)
 
