@@ -221,3 +221,12 @@ def test_pce_terms_enumerated_without_the_full_product():
         brute = sorted((a for a in itertools.product(range(order + 1), repeat=d) if sum(a) <= order),
                        key=lambda a: (sum(a), tuple(-x for x in a)))
         assert np.array_equal(_multi_indices(d, order), np.array(brute)), (d, order)
+
+
+# -- the output folder ------------------------------------------------------------------------------------
+
+def test_out_name_too_long(tmp_path, capsys):
+    study = _file(tmp_path, SMALL)
+    out = tmp_path / ("x" * 300)
+    code, _, err = run(["study", str(study), "--out", str(out)], capsys)
+    one_line(code, err, "--out", "too long")

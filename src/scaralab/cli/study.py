@@ -106,13 +106,14 @@ def register(app: typer.Typer) -> None:
         spec = load_study(study_file)
         directory = None
         if out is not None:
+            # probed first (writable, a name the file system takes, no foreign file under our names); the store
+            # is written block by block
+            directory = out_dir(out, figures=("main_effects", "sobol"), files=("study.nc", "pareto.csv"))
             zstore = out / "study.zarr"
             if (zstore.exists() or zstore.is_symlink()) and not resume:
                 raise ConfigError(f"--out {out}: already holds study.zarr (continue with --resume, or choose another --out)")
             if resume and not zstore.is_dir():
                 raise ConfigError(f"--resume: {zstore} does not exist (nothing to resume)")
-            # probed now (writable, no foreign file under our names); the store is written block by block
-            directory = out_dir(out, figures=("main_effects", "sobol"), files=("study.nc", "pareto.csv"))
             try:
                 out.mkdir(parents=True, exist_ok=True)
             except OSError as exc:
