@@ -223,6 +223,65 @@ def test_pce_terms_enumerated_without_the_full_product():
         assert np.array_equal(_multi_indices(d, order), np.array(brute)), (d, order)
 
 
+# -- the scheduler --------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("address", ["tcp://", "tcp://[", "tcp://:", "tcp://host:0", "tcp://host:99999",
+                                     "tls://127.0.0.1:1", "ucx://host:1", "inproc://x"])
+def test_bad_scheduler_address_refused_before_any_work(tmp_path, capsys, address):
+    study = _file(tmp_path, SMALL)
+    out = tmp_path / "never"
+    t0 = time.perf_counter()
+    code, _, err = run(["study", str(study), "--scheduler", address, "--out", str(out)], capsys)
+    one_line(code, err, "scheduler", repr(address))
+    assert not out.exists() and time.perf_counter() - t0 < 5.0
+
+
+class _Quiet(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):  # the server's log is not the command's stderr
+        pass
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_scheduler_port_with_another_server_times_out_on_one_line(tmp_path, capsys, monkeypatch):
+    from scaralab.studies import execution
+
+    assert execution.SCHEDULER_CONNECT_TIMEOUT_S <= 10.0
+    monkeypatch.setattr(execution, "SCHEDULER_CONNECT_TIMEOUT_S", 1.0)  # the test's bound; the default is 10 s
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Quiet)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        study = _file(tmp_path, SMALL)
+        out = tmp_path / "o"
+        address = f"tcp://127.0.0.1:{server.server_address[1]}"
+        t0 = time.perf_counter()
+        code, _, err = run(["study", str(study), "--scheduler", address, "--out", str(out)], capsys)
+        elapsed = time.perf_counter() - t0
+    finally:
+        server.shutdown()
+        server.server_close()
+    one_line(code, err, "scheduler", address)
+    assert elapsed < 6.0, f"waited {elapsed:.1f} s for a 1 s connect bound"
+    assert not out.exists(), "the folder the study created is removed again"
+
+
+def test_scheduler_closed_port_refused_on_one_line(tmp_path, capsys, monkeypatch):
+    from scaralab.studies import execution
+
+    monkeypatch.setattr(execution, "SCHEDULER_CONNECT_TIMEOUT_S", 1.0)
+    study = _file(tmp_path, SMALL)
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    t0 = time.perf_counter()
+    code, _, err = run(["study", str(study), "--scheduler", address], capsys)
+    one_line(code, err, "scheduler", address)
+    assert time.perf_counter() - t0 < 6.0
+
+
 # -- the output folder ------------------------------------------------------------------------------------
 
 def test_out_name_too_long(tmp_path, capsys):

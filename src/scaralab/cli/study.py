@@ -7,22 +7,31 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from scaralab.cli.common import JsonOption, console, emit, out_dir, progress
+from scaralab.cli.common import JsonOption, console, emit, note, out_dir, progress
 
 __all__ = ["register"]
 
 
 def _scheduler(text: str | None) -> tuple[Any, str]:
     from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-    from scaralab.studies.execution import DEFAULT_SCHEDULER, SCHEDULERS  # local: start-up (the command's numerics load when it runs)
+    from scaralab.studies.execution import check_address, DEFAULT_SCHEDULER, SCHEDULERS  # local: start-up (the command's numerics load when it runs)
 
     if text is None:
         return None, DEFAULT_SCHEDULER
     if text in SCHEDULERS:
         return None, text
-    if "://" in text:
-        return text, DEFAULT_SCHEDULER
+    if "://" in text:  # checked now, contacted once the study file is read
+        return check_address(text), DEFAULT_SCHEDULER
     raise ConfigError(f"--scheduler: must be {', '.join(SCHEDULERS)} or an address tcp://HOST:PORT (got {text!r})")
+
+
+def _remove_empty(created: list[Path]) -> None:
+    """Remove the folders this run created (innermost first), each only while it is empty."""
+    for d in created:
+        try:
+            d.rmdir()
+        except OSError:  # not empty (someone else's file), or gone: left as it is
+            return
 
 
 def _text(result: Any) -> None:
@@ -105,6 +114,7 @@ def register(app: typer.Typer) -> None:
             raise ConfigError("--resume: needs --out DIR (the directory of the interrupted study)")
         spec = load_study(study_file)
         directory = None
+        created: list[Path] = []
         if out is not None:
             # probed first (writable, a name the file system takes, no foreign file under our names); the store
             # is written block by block
@@ -114,23 +124,31 @@ def register(app: typer.Typer) -> None:
                 raise ConfigError(f"--out {out}: already holds study.zarr (continue with --resume, or choose another --out)")
             if resume and not zstore.is_dir():
                 raise ConfigError(f"--resume: {zstore} does not exist (nothing to resume)")
+            created = [p for p in (out, *out.parents) if not p.exists()]  # innermost first
             try:
                 out.mkdir(parents=True, exist_ok=True)
             except OSError as exc:
                 raise ConfigError(f"--out {out}: cannot create directory ({exc.strerror})") from None
         err = console(stderr=True)
-        for note in spec.notes:
-            err.print(f"note: {note}")
         client = None
         if address is not None:
             from scaralab.studies.execution import connect  # local: start-up (the command's numerics load when it runs)
 
-            client = connect(address)
-            err.print(f"dask scheduler {address}; dashboard: {client.dashboard_link}")
+            try:
+                client = connect(address)
+            except ConfigError:
+                _remove_empty(created)
+                raise
+        for line in spec.notes:  # printed when the study succeeds: an error stays the only line
+            note(f"note: {line}")
+        where = ""
+        if client is not None:
+            note(f"dask scheduler {address}; dashboard: {client.dashboard_link}")
+            where = f" on {address}, dashboard {client.dashboard_link}"
         store = out / "study.zarr" if directory is not None else None
         try:
             with progress() as bar:
-                task = bar.add_task(f"study ({spec.n_variants} variants)", total=None)
+                task = bar.add_task(f"study ({spec.n_variants} variants){where}", total=None)
 
                 def step(done: int, total: int) -> None:
                     bar.update(task, completed=done, total=total)

@@ -31,10 +31,16 @@ from scaralab.studies.results import finish, StudyResult
 from scaralab.studies.spec import load_study, StudySpec
 from scaralab.studies.variables import block_values, blocks, sample_table
 
-__all__ = ["run_study", "open_study", "connect", "DEFAULT_SCHEDULER", "SCHEDULERS"]
+__all__ = ["run_study", "open_study", "connect", "check_address", "DEFAULT_SCHEDULER", "SCHEDULERS",
+           "SCHEDULER_SCHEMES", "SCHEDULER_CONNECT_TIMEOUT_S"]
 
 #: In-process dask schedulers.
 SCHEDULERS = ("threads", "sync")
+#: Schemes of a dask.distributed scheduler address (``tls`` needs a security context).
+SCHEDULER_SCHEMES = ("tcp", "tls")
+#: Longest wait for a scheduler to answer [s]: the connection and dask's handshake (a port where
+#: something else listens never sends the handshake).
+SCHEDULER_CONNECT_TIMEOUT_S = 10.0
 #: The default: dask's threaded scheduler (numpy releases the GIL in the eigen kernels).
 DEFAULT_SCHEDULER = "threads"
 _FINISHED = "scaralab_finished_blocks"
@@ -123,13 +129,76 @@ def _store_state(store: Path, spec: Any) -> set:
     return set(int(i) for i in g.attrs.get(_FINISHED, []))
 
 
-def connect(address: str) -> Any:
+def check_address(address: str, security: Any = None) -> str:
+    """``address`` if it is a scheduler address ``tcp://HOST:PORT`` (or ``tls://`` with ``security``).
+
+    Only the text is checked (nothing is contacted), so that a bad address is refused before any work.
+
+    Parameters
+    ----------
+    address : str
+        Scheduler address.
+    security : distributed.security.Security, optional
+        The TLS context a ``tls://`` address needs.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ConfigError
+        Naming ``scheduler``, for another scheme, a missing or invalid host or port, or ``tls://``
+        without ``security``.
+    """
+    from distributed.comm.addressing import parse_address, parse_host_port  # local: heavy (distributed)
+
+    form = "an address tcp://HOST:PORT"
+    try:
+        scheme, location = parse_address(address, strict=True)
+    except (ValueError, TypeError):
+        raise ConfigError(f"scheduler: expected {form} (got {address!r})") from None
+    if scheme not in SCHEDULER_SCHEMES:
+        raise ConfigError(f"scheduler: the scheme must be one of {', '.join(SCHEDULER_SCHEMES)} (got {address!r})")
+    if scheme == "tls" and security is None:
+        raise ConfigError(f"scheduler: a tls:// scheduler needs a TLS security context, which is not given "
+                          f"(use tcp://HOST:PORT, or pass a dask.distributed Client of your own) (got {address!r})")
+    try:
+        host, port = parse_host_port(location)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"scheduler: expected {form} ({' '.join(str(exc).split())}; got {address!r})") from None
+    if not host or not 0 < int(port) < 65536:
+        raise ConfigError(f"scheduler: expected {form} with a host and a port 1-65535 (got {address!r})")
+    return address
+
+
+def _probe(address: str, security: Any, timeout: float) -> None:
+    """Open a comm to ``address`` and wait for dask's handshake, at most ``timeout`` seconds in all."""
+    import asyncio  # local: heavy (only for a cluster)
+    import concurrent.futures  # local: heavy (only for a cluster)
+
+    from distributed.comm import connect as open_comm  # local: heavy (distributed)
+
+    args = security.get_connection_args("client") if security is not None else {}
+
+    async def probe() -> None:
+        comm = await asyncio.wait_for(open_comm(address, timeout=timeout, **args), timeout)
+        comm.abort()
+
+    # a thread of its own: the caller may run an event loop already (a notebook)
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        pool.submit(asyncio.run, probe()).result()
+
+
+def connect(address: str, security: Any = None) -> Any:
     """A :class:`dask.distributed.Client` of the scheduler at ``address`` (``tcp://HOST:PORT``).
 
     Parameters
     ----------
     address : str
-        Scheduler address (``tcp://``, ``tls://``, ``inproc://`` or ``ucx://``).
+        Scheduler address (``tcp://``, or ``tls://`` with ``security``).
+    security : distributed.security.Security, optional
+        TLS context of a ``tls://`` scheduler.
 
     Returns
     -------
@@ -138,16 +207,19 @@ def connect(address: str) -> Any:
     Raises
     ------
     ConfigError
-        For an address of another form or a scheduler that does not answer within 10 s.
+        For an address of another form (:func:`check_address`) or a scheduler that does not answer
+        within :data:`SCHEDULER_CONNECT_TIMEOUT_S`.
     """
     from dask.distributed import Client  # local: heavy (dask)
 
-    if not address.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
-        raise ConfigError(f"scheduler: expected an address such as tcp://HOST:PORT (got {address!r})")
+    check_address(address, security)
+    timeout = SCHEDULER_CONNECT_TIMEOUT_S
     try:
-        return Client(address, timeout="10s")
+        _probe(address, security, timeout)
+        return Client(address, timeout=f"{timeout}s", security=security)
     except (OSError, TimeoutError) as exc:
-        raise ConfigError(f"scheduler: cannot reach {address} ({exc})") from None
+        reason = " ".join(str(exc).split()) or f"no dask handshake within {timeout:g} s"
+        raise ConfigError(f"scheduler: cannot reach a dask scheduler at {address} ({reason})") from None
 
 
 def _client(client: Any) -> tuple[Any, bool]:
