@@ -289,3 +289,53 @@ def test_out_name_too_long(tmp_path, capsys):
     out = tmp_path / ("x" * 300)
     code, _, err = run(["study", str(study), "--out", str(out)], capsys)
     one_line(code, err, "--out", "too long")
+
+
+def _full_disk(*args, **kwargs):
+    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+
+def test_full_disk_at_the_store_layout_leaves_nothing(tmp_path, capsys, monkeypatch):
+    import xarray as xr
+
+    monkeypatch.setattr(xr.Dataset, "to_zarr", _full_disk)
+    study = _file(tmp_path, SMALL)
+    out = tmp_path / "new" / "out"
+    code, _, err = run(["study", str(study), "--out", str(out)], capsys)
+    one_line(code, err, "--out", "No space left on device", "nothing was kept")
+    assert not (tmp_path / "new").exists(), "the folders the study created are removed"
+
+
+def test_full_disk_while_writing_blocks_keeps_the_store_for_resume(tmp_path, capsys, monkeypatch):
+    import zarr
+
+    real = zarr.Array.__setitem__
+    calls = [0]
+
+    def fill(self, key, value):
+        calls[0] += 1
+        if calls[0] > 3:
+            _full_disk()
+        return real(self, key, value)
+
+    study = _file(tmp_path, SMALL.replace('name = "small"', 'name = "small"\nchunk = 1'))
+    out = tmp_path / "out"
+    monkeypatch.setattr(zarr.Array, "__setitem__", fill)
+    code, _, err = run(["study", str(study), "--out", str(out)], capsys)
+    one_line(code, err, "--out", "No space left on device", "--resume", "kept")
+    assert (out / "study.zarr").is_dir()
+    monkeypatch.setattr(zarr.Array, "__setitem__", real)
+    code, _, err = run(["study", str(study), "--out", str(out), "--resume"], capsys)
+    assert code == 0, err
+
+
+def test_full_disk_at_the_final_files_keeps_the_finished_store(tmp_path, capsys, monkeypatch):
+    from scaralab import outputs
+
+    study = _file(tmp_path, SMALL)
+    out = tmp_path / "out"
+    monkeypatch.setattr(outputs.OutputDir, "commit", lambda self: (_ for _ in ()).throw(
+        outputs.OutputError("--out", out, "cannot write (No space left on device)")))
+    code, _, err = run(["study", str(study), "--out", str(out)], capsys)
+    one_line(code, err, "--out", "No space left on device", "--resume")
+    assert (out / "study.zarr").is_dir()

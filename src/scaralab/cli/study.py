@@ -34,6 +34,24 @@ def _remove_empty(created: list[Path]) -> None:
             return
 
 
+def _write_files(directory: Any, result: Any, store: Path) -> None:
+    """study.nc, the figures and pareto.csv in --out, next to the finished store."""
+    from scaralab.errors import OutputError  # local: start-up (the command's numerics load when it runs)
+
+    directory.write_bytes("study.nc", bytes(result.dataset.to_netcdf(engine="h5netcdf")))
+    directory.save_figure(result.plot(), "main_effects")
+    if "sobol_first" in result.dataset:
+        directory.save_figure(result.plot(kind="sobol"), "sobol")
+    table = result.pareto_csv()
+    if table:
+        directory.write_text("pareto.csv", table)
+    try:
+        directory.commit()
+    except OutputError as exc:  # the finished store stays: --resume writes the other files
+        raise OutputError(exc.parameter, exc.path, f"{exc.reason}; the finished study is kept in {store}: "
+                                                   f"free space and continue with --resume") from None
+
+
 def _text(result: Any) -> None:
     from rich.table import Table  # local: heavy (rich)
 
@@ -105,7 +123,7 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab study docs/studies/link_split.toml --out out/link-split
         """
-        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.errors import ConfigError, OutputError  # local: start-up (the command's numerics load when it runs)
         from scaralab.studies.execution import run_study  # local: start-up (the command's numerics load when it runs)
         from scaralab.studies.spec import load_study  # local: start-up (the command's numerics load when it runs)
 
@@ -159,18 +177,17 @@ def register(app: typer.Typer) -> None:
                     if store is not None:
                         err.print(f"interrupted: finished blocks are in {store}; continue with --resume")
                     raise typer.Exit(130) from None
+                except OutputError as exc:  # a full disk: a store is kept for --resume, else nothing is left
+                    if store is not None and store.is_dir():
+                        raise OutputError("--out", exc.path, f"{exc.reason}: free space and continue with "
+                                                             f"--resume") from None
+                    _remove_empty(created)
+                    raise exc.with_parameter("--out") from None
+                if directory is not None:  # inside the bar: if a file cannot be written, the error is the only line
+                    _write_files(directory, result, store)
         finally:
             if client is not None:
                 client.close()
-        if directory is not None:
-            directory.write_bytes("study.nc", bytes(result.dataset.to_netcdf(engine="h5netcdf")))
-            directory.save_figure(result.plot(), "main_effects")
-            if "sobol_first" in result.dataset:
-                directory.save_figure(result.plot(kind="sobol"), "sobol")
-            table = result.pareto_csv()
-            if table:
-                directory.write_text("pareto.csv", table)
-            directory.commit()
         if as_json:
             emit(result.to_dict(), True)
         else:

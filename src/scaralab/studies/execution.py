@@ -24,7 +24,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from scaralab.errors import ConfigError
+from scaralab.errors import ConfigError, OutputError
 from scaralab.studies import evaluations
 from scaralab.studies.evaluations import BOOL_OUTPUTS, LONG_NAMES, n_modes, output_names
 from scaralab.studies.results import finish, StudyResult
@@ -273,7 +273,6 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
     """
     import dask  # local: heavy (dask)
 
-
     if not isinstance(spec, StudySpec):
         spec = load_study(spec)
     if scheduler not in SCHEDULERS:
@@ -290,6 +289,7 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
     client, own_client = _client(client)
     settings = evaluations.EvalSettings.from_spec(spec)
     todo = [i for i in range(len(regions)) if i not in finished]
+    total = len(regions)
     mem = _template(spec, chunks, lazy=False, samples=samples)
     group = None
     if store is not None:
@@ -302,15 +302,22 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
                     raise ConfigError(f"out: {tmp} exists and is not a study layout scaralab made; "
                                       f"move it away or choose another --out")
                 shutil.rmtree(tmp)  # our own half-made layout from an interrupted start
-            _template(spec, chunks, lazy=True, samples=samples).to_zarr(str(tmp), compute=False, consolidated=False,
-                                                                        zarr_format=2)
-            tmp.rename(store)
-        group = zarr.open_group(str(store), mode="r+")
-        group.attrs[_FINISHED] = sorted(finished)
+            try:
+                _template(spec, chunks, lazy=True, samples=samples).to_zarr(str(tmp), compute=False,
+                                                                            consolidated=False, zarr_format=2)
+                tmp.rename(store)
+            except OSError as exc:  # a full disk, a quota: the half-made layout is ours and holds nothing yet
+                shutil.rmtree(tmp, ignore_errors=True)
+                raise OutputError("out", store, f"cannot lay out the study store ({exc.strerror or exc}); "
+                                                "nothing was kept") from None
+        try:
+            group = zarr.open_group(str(store), mode="r+")
+            group.attrs[_FINISHED] = sorted(finished)
+        except OSError as exc:
+            raise _kept(store, exc, len(finished), total) from None
     invalid: list[str] = []
     n_invalid = [0]
     done = [len(finished)]
-    total = len(regions)
 
     def store_block(i: int, res: dict) -> None:
         region = regions[i]
@@ -320,13 +327,15 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
         if reasons and len(invalid) < 3:
             invalid.extend(reasons[: 3 - len(invalid)])
         for name, arr in res.items():
-            arr = np.asarray(arr).reshape(shp + np.shape(arr)[1:])
-            mem[name].values[region] = arr
-            if group is not None:
-                group[name][region] = arr
-        finished.add(i)
+            mem[name].values[region] = np.asarray(arr).reshape(shp + np.shape(arr)[1:])
         if group is not None:
-            group.attrs[_FINISHED] = sorted(finished)
+            try:
+                for name in res:
+                    group[name][region] = mem[name].values[region]
+                group.attrs[_FINISHED] = sorted(finished | {i})
+            except OSError as exc:  # a full disk: the block is not listed, --resume computes it again
+                raise _kept(store, exc, len(finished), total) from None
+        finished.add(i)
         done[0] += 1
         if on_progress is not None:
             on_progress(done[0], total)
@@ -369,9 +378,19 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
         mem.attrs = attrs  # the study's attributes, not the store's bookkeeping
     ds = finish(spec, mem)
     if store is not None:
-        _write_final(store, ds)
+        try:
+            _write_final(store, ds)
+        except OSError as exc:
+            raise _kept(store, exc, total, total) from None
     return StudyResult(dataset=ds, spec=spec, computed_blocks=len(todo), skipped_blocks=total - len(todo),
                        n_invalid=n_invalid[0], invalid_examples=tuple(invalid), store=store)
+
+
+def _kept(store: Path, exc: OSError, finished: int, total: int) -> OutputError:
+    """The error of a store write that failed (a full disk): zarr writes each file atomically and a block is
+    listed only once its arrays are stored, so the store is kept, resumable from its finished blocks."""
+    return OutputError("out", store, f"cannot write the study store ({exc.strerror or exc}); it is kept with "
+                                     f"{finished} of {total} blocks finished")
 
 
 def _write_final(store: Path, ds: Any) -> None:
