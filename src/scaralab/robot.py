@@ -1360,7 +1360,8 @@ def read_text_file(path: Path, option: str, max_bytes: int) -> str:
     path : Path
         The file.
     option : str
-        Name of the input in messages (``--config``, ``--history``).
+        Name of the input in messages (``--config``, ``--history``), or ``""`` to name it by its path
+        alone (a positional argument).
     max_bytes : int
         Largest size accepted [bytes].
 
@@ -1374,27 +1375,28 @@ def read_text_file(path: Path, option: str, max_bytes: int) -> str:
         Missing, not a regular file (directory, FIFO, device), too large, unreadable or
         not UTF-8.
     """
+    where = f"{option} {path}" if option else str(path)
     try:
         st = os.stat(path)
     except OSError as exc:
-        raise ConfigError(f"{option} {path}: cannot read file ({exc.strerror})") from None
+        raise ConfigError(f"{where}: cannot read file ({exc.strerror})") from None
     except ValueError as exc:  # an embedded NUL byte in the name
-        raise ConfigError(f"{option} {path!r}: invalid file name ({exc})") from None
+        raise ConfigError(f"{option + ' ' if option else ''}{path!r}: invalid file name ({exc})") from None
     if stat.S_ISDIR(st.st_mode):
-        raise ConfigError(f"{option} {path}: is a directory, not a file")
+        raise ConfigError(f"{where}: is a directory, not a file")
     if not stat.S_ISREG(st.st_mode):
-        raise ConfigError(f"{option} {path}: not a regular file (a FIFO, socket or device is not read)")
+        raise ConfigError(f"{where}: not a regular file (a FIFO, socket or device is not read)")
     if st.st_size > max_bytes:
-        raise ConfigError(f"{option} {path}: too large ({st.st_size} bytes > {max_bytes})")
+        raise ConfigError(f"{where}: too large ({st.st_size} bytes > {max_bytes})")
     try:
         with open(path, "rb") as fh:
             raw = fh.read(max_bytes + 1)
     except OSError as exc:
-        raise ConfigError(f"{option} {path}: cannot read file ({exc.strerror})") from None
+        raise ConfigError(f"{where}: cannot read file ({exc.strerror})") from None
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ConfigError(f"{option} {path}: not UTF-8 text (byte {exc.start} is invalid)") from None
+        raise ConfigError(f"{where}: not UTF-8 text (byte {exc.start} is invalid)") from None
 
 
 def save_robot(robot: Scara, path: str | Path) -> None:

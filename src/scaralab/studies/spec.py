@@ -287,7 +287,7 @@ def load_study(path: str | Path) -> StudySpec:
     """
     p = Path(path)
     # a regular UTF-8 file of at most MAX_STUDY_FILE_BYTES: a FIFO or a device is refused before it is opened
-    text = read_text_file(p, "study file", MAX_STUDY_FILE_BYTES)
+    text = read_text_file(p, "", MAX_STUDY_FILE_BYTES)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
