@@ -85,10 +85,11 @@ DEFAULT_Q2_POINTS = 61
 MAX_GRID_POINTS = 10_000
 #: Most points along ``sample``: ``sampling.n``, or n (d + 2) for the Saltelli design.
 MAX_SAMPLES = 100_000
-#: Most variants of a study (the product of the grid sizes and the sample count): about 100 MB per
-#: output in memory, minutes of the modes evaluation on one core.
+#: Most variants of a study (the product of the grid sizes and the sample count): 8 MB per scalar
+#: output in memory (float64), times the modes for the per-mode outputs.
 MAX_VARIANTS = 1_000_000
-#: Most pose evaluations (variants x elbow angles): about 4 minutes of the modes evaluation on one core.
+#: Most pose evaluations (variants x elbow angles): the modes evaluation takes about 1 s per 10^6 on one
+#: core (flexible-joint; about 5 s for flexible-joint-4dof), so 2 to 8 minutes.
 MAX_POSE_EVALUATIONS = 100_000_000
 #: Largest study file read [bytes] (the robot file's bound; a study file is a few kB).
 MAX_STUDY_FILE_BYTES = MAX_FILE_BYTES
