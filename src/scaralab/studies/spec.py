@@ -61,15 +61,17 @@ from scaralab.control.moves import joint_reference, MAX_DURATION, TIME_LAWS
 from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,
                                      DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW)
 from scaralab.control.residual_map import map_moves
-from scaralab.robot import describe_defaults, FIELD_UNITS, load_robot, robot_to_dict, Scara
+from scaralab.robot import (describe_defaults, FIELD_UNITS, load_robot, MAX_FILE_BYTES, read_text_file, robot_to_dict,
+                            Scara)
 from scaralab.studies.evaluations import (check_evaluations, DEFAULT_MAP_GRID, MAP_METHODS, MAP_OPTIONS,
                                           MOVE_OPTIONS, output_names, SHAPER_EVALUATIONS, SHAPER_VARIABLE,
                                           study_move, VARIANTS_PER_TASK)
 from scaralab.studies.variables import vary
 from scaralab.vibration.pose_maps import POSE_MODELS
-from scaralab.vibration.resonance import DEFAULT_BAND
+from scaralab.vibration.resonance import DEFAULT_BAND, MAX_HARMONICS
 
-__all__ = ["Variable", "StudySpec", "load_study", "study_from_dict", "UQ_METHODS", "DEFAULT_POSES_PER_TASK"]
+__all__ = ["Variable", "StudySpec", "load_study", "study_from_dict", "UQ_METHODS", "DEFAULT_POSES_PER_TASK",
+           "MAX_GRID_POINTS", "MAX_SAMPLES", "MAX_VARIANTS", "MAX_POSE_EVALUATIONS", "MAX_STUDY_FILE_BYTES"]
 
 #: Uncertainty analyses of a study whose variables all have distributions.
 UQ_METHODS = ("mc", "pce", "saltelli")
@@ -77,6 +79,20 @@ UQ_METHODS = ("mc", "pce", "saltelli")
 DEFAULT_POSES_PER_TASK = 200_000
 #: Default elbow-angle grid when the study file has no [poses] table: the q2 limits, this many points.
 DEFAULT_Q2_POINTS = 61
+
+# -- bounds of a study file: beyond them the study is refused before any work ----------------------
+#: Most points of one grid or values list (a variable's dimension) and of ``poses.q2_deg``.
+MAX_GRID_POINTS = 10_000
+#: Most points along ``sample``: ``sampling.n``, or n (d + 2) for the Saltelli design.
+MAX_SAMPLES = 100_000
+#: Most variants of a study (the product of the grid sizes and the sample count): 8 MB per scalar
+#: output in memory (float64), times the modes for the per-mode outputs.
+MAX_VARIANTS = 1_000_000
+#: Most pose evaluations (variants x elbow angles): the modes evaluation takes about 1 s per 10^6 on one
+#: core (flexible-joint; about 5 s for flexible-joint-4dof), so 2 to 8 minutes.
+MAX_POSE_EVALUATIONS = 100_000_000
+#: Largest study file read [bytes] (the robot file's bound; a study file is a few kB).
+MAX_STUDY_FILE_BYTES = MAX_FILE_BYTES
 
 _TABLES = {"study", "poses", "variables", "sampling", "evaluations", "constraints", "objectives", "uq"}
 _KEYS = {
@@ -271,14 +287,14 @@ def load_study(path: str | Path) -> StudySpec:
         For an unreadable file, malformed TOML or any invalid field (naming it).
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{p}: cannot read the study file ({exc.strerror})") from None
+    # a regular UTF-8 file of at most MAX_STUDY_FILE_BYTES: a FIFO or a device is refused before it is opened
+    text = read_text_file(p, "", MAX_STUDY_FILE_BYTES)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: malformed TOML ({exc})") from None
+        raise ConfigError(f"{p}: malformed TOML ({' '.join(str(exc).split())})") from None
+    except RecursionError:
+        raise ConfigError(f"{p}: malformed TOML (nested too deeply)") from None
     return study_from_dict(data, base_dir=p.parent)
 
 
@@ -316,6 +332,8 @@ def _grid(where: str, v: Any) -> tuple:
         raise ConfigError(f"{where}: must be [start, stop, count] (got {v!r})")
     lo, hi = _number(f"{where}[0]", v[0]), _number(f"{where}[1]", v[1])
     n = _integer(f"{where}[2]", v[2], 1)
+    if n > MAX_GRID_POINTS:
+        raise ConfigError(f"{where}[2]: at most {MAX_GRID_POINTS} points (got {n})")
     return tuple(float(x) for x in np.linspace(lo, hi, n))
 
 
@@ -335,6 +353,8 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
         vs = t["values"]
         if not (isinstance(vs, list) and vs and all(isinstance(x, str) for x in vs)):
             raise ConfigError(f"{where}.values: must be a non-empty list of shaper names")
+        if len(vs) > MAX_GRID_POINTS:
+            raise ConfigError(f"{where}.values: at most {MAX_GRID_POINTS} values (got {len(vs)})")
         if len(set(vs)) != len(vs):
             raise ConfigError(f"{where}: values must be distinct (they label a dimension)")
         return Variable(path, tuple(vs), None, "1")
@@ -349,6 +369,8 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
             vs = t["values"]
             if not isinstance(vs, list) or not vs:
                 raise ConfigError(f"{where}.values: must be a non-empty list of numbers")
+            if len(vs) > MAX_GRID_POINTS:
+                raise ConfigError(f"{where}.values: at most {MAX_GRID_POINTS} values (got {len(vs)})")
             values = tuple(_number(f"{where}.values[{i}]", x) for i, x in enumerate(vs))
         if len(set(values)) != len(values):
             raise ConfigError(f"{where}: values must be distinct (they label a dimension)")
@@ -377,6 +399,9 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
     support = bounds if bounds is not None else (
         (a, b) if kind == "uniform" else (float(dist.inv(1e-6)), float(dist.inv(1 - 1e-6))))
     for x in support:  # the support (or its 1e-6 quantiles) must make valid robots
+        if not math.isfinite(x):
+            raise ConfigError(f"{where}: the distribution's 1e-6 quantiles overflow to {x:g} "
+                              f"(give it bounds = [lower, upper] or a smaller spread)")
         try:
             vary(robot, path, float(x))
         except ConfigError as exc:
@@ -505,6 +530,10 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     if not isinstance(name, str):
         raise ConfigError("study.name: must be a string")
     notes = []
+    vt = data.get("variables", {})
+    if not isinstance(vt, dict) or not vt:
+        raise ConfigError("[variables]: need a table of at least one design variable, e.g. "
+                          "\"link1.length\" = { grid = [0.25, 0.4, 4] }")
     if "robot" in study:
         if not isinstance(study["robot"], str):
             raise ConfigError("study.robot: must be the path of a robot TOML file")
@@ -514,7 +543,7 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
             raise ConfigError(f"study.robot: no such file {rp}")
         robot, source = load_robot(rp), str(rp)
 
-        given = {v.split("[")[0].strip('"') for v in data.get("variables", {}) if isinstance(v, str)}
+        given = {v.split("[")[0].strip('"') for v in vt}
         if robot.defaults_used and not set(robot.defaults_used) <= given:
             notes.append(f"study.robot {rp.name}: " + describe_defaults(robot))
     else:
@@ -533,9 +562,6 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
         notes.append(f"poses.q2_deg not given: {DEFAULT_Q2_POINTS} elbow angles over the q2 limits")
     q2 = np.asarray(q2, dtype=float)
 
-    vt = data.get("variables", {})
-    if not isinstance(vt, dict) or not vt:
-        raise ConfigError("[variables]: need at least one design variable, e.g. \"link1.length\" = { grid = [0.25, 0.4, 4] }")
     variables = tuple(_variable(p, t, robot) for p, t in vt.items())
 
     sampling_t = _table(data, "sampling")
@@ -544,11 +570,22 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     if sampling["method"] not in SAMPLING_METHODS:
         raise ConfigError(f"sampling.method: must be one of {', '.join(SAMPLING_METHODS)} (got {sampling['method']!r})")
     sampling["n"] = _integer("sampling.n", sampling["n"], 2)
+    points = sampling["n"] * (len(sampled) + 2) if sampling["method"] == "saltelli" else sampling["n"]
+    if sampled and points > MAX_SAMPLES:
+        per = " (the Saltelli design has n (d + 2) points)" if sampling["method"] == "saltelli" else ""
+        raise ConfigError(f"sampling.n: at most {MAX_SAMPLES} samples{per} (got {points})")
     sampling["seed"] = _integer("sampling.seed", sampling["seed"], 0)
     if sampled and "n" not in sampling_t:
         notes.append(f"sampling.n not given: {sampling['n']} samples")
     if sampling_t and not sampled:
         raise ConfigError("[sampling]: no variable has a distribution (give one a dist, or drop [sampling])")
+    variants = math.prod(len(v.values) for v in variables if not v.sampled) * (points if sampled else 1)
+    if variants > MAX_VARIANTS:
+        sizes = " x ".join(str(len(v.values)) for v in variables if not v.sampled) + (f" x {points}" if sampled else "")
+        raise ConfigError(f"[variables]: at most {MAX_VARIANTS} variants in a study (got {sizes} = {variants})")
+    if variants * q2.size > MAX_POSE_EVALUATIONS:
+        raise ConfigError(f"poses.q2_deg: at most {MAX_POSE_EVALUATIONS:.0e} pose evaluations (variants x elbow angles) "
+                          f"in a study (got {variants} x {q2.size})")
 
     ev = _table(data, "evaluations")
     evals = ev.get("list", ["modes"])
@@ -567,6 +604,8 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     if "resonance" in evaluations and exc is None:
         raise ConfigError("evaluations.excitation_hz: the resonance evaluation needs the excitation band [lower, upper] Hz")
     harmonics = _integer("evaluations.harmonics", ev.get("harmonics", 1), 1)
+    if harmonics > MAX_HARMONICS:
+        raise ConfigError(f"evaluations.harmonics: at most {MAX_HARMONICS} (got {harmonics})")
     band = _number("evaluations.band", ev.get("band", DEFAULT_BAND))
     if not 0 < band < 1:
         raise ConfigError(f"evaluations.band: must be in (0, 1) (got {band:g})")
@@ -604,9 +643,16 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
         for m in methods:
             if m not in UQ_METHODS:
                 raise ConfigError(f"uq.methods: must be among {', '.join(UQ_METHODS)} (got {m!r})")
+        if len(set(methods)) != len(methods):
+            raise ConfigError("uq.methods: a method is named twice (each labels a row of the statistics)")
         if ("saltelli" in methods) != (sampling["method"] == "saltelli"):
             raise ConfigError("uq.methods: \"saltelli\" needs sampling.method = \"saltelli\" and that design needs it")
         order = _integer("uq.order", ut.get("order", 3), 1)
+        if "pce" in methods:  # the least-squares fit needs twice as many samples as the expansion has terms
+            terms = math.comb(len(sampled) + order, order)
+            if 2 * terms > points:
+                raise ConfigError(f"uq.order: a PCE of order {order} in {len(sampled)} parameters has {terms} terms and "
+                                  f"needs at least {2 * terms} samples (sampling.n gives {points})")
         uq_out = ut.get("outputs", [o for o in ("first_frequency_hz",) if o in outputs])
         if not isinstance(uq_out, list) or not uq_out:
             raise ConfigError("uq.outputs: must be a non-empty list of output names")
@@ -615,6 +661,8 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
                 scalar = sorted(k for k, (_, dims) in outputs.items() if not dims)
                 raise ConfigError(f"uq.outputs: {o!r} is not a scalar output of the evaluations (scalar outputs: "
                                   f"{', '.join(scalar)})")
+        if len(set(uq_out)) != len(uq_out):
+            raise ConfigError("uq.outputs: an output is named twice (each labels a column of the statistics)")
         uq = {"methods": list(methods), "order": order, "outputs": list(uq_out)}
 
     if "chunk" in study:
