@@ -1,4 +1,4 @@
-"""``python -m scaralab.cli`` is the same command as the ``scaralab`` script."""
+"""``python -m scaralab`` and ``python -m scaralab.cli`` are the same command as the ``scaralab`` script."""
 
 import json
 import subprocess
@@ -11,8 +11,9 @@ from scaralab.kinematics.closed_form import forward
 from scaralab.robot import load_robot
 
 
-def test_python_dash_m_runs_the_command_line():
-    out = subprocess.run([sys.executable, "-m", "scaralab.cli", "fk", "30", "45", "--json"],
+@pytest.mark.parametrize("module", ["scaralab", "scaralab.cli"])
+def test_python_dash_m_runs_the_command_line(module):
+    out = subprocess.run([sys.executable, "-m", module, "fk", "30", "45", "--json"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
@@ -20,8 +21,9 @@ def test_python_dash_m_runs_the_command_line():
     assert (data["x_m"], data["y_m"]) == pytest.approx((float(x), float(y)), rel=1e-15)
 
 
-def test_python_dash_m_bad_argument_is_one_line_exit_2():
-    out = subprocess.run([sys.executable, "-m", "scaralab.cli", "fk", "nan", "45"],
+@pytest.mark.parametrize("module", ["scaralab", "scaralab.cli"])
+def test_python_dash_m_bad_argument_is_one_line_exit_2(module):
+    out = subprocess.run([sys.executable, "-m", module, "fk", "nan", "45"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
     assert len(out.stderr.strip().splitlines()) == 1
