@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scaralab import outputs
+from scaralab.outputs import files as outputs
 from scaralab.cli import main
 from scaralab.control.batch import DEFAULT_BATCH_STEP_S
 from scaralab.errors import ConfigError
