@@ -13,7 +13,7 @@ import pytest
 import scaralab
 
 PKG = Path(scaralab.__file__).parent
-WINGS = ["kinematics", "models", "vibration", "control", "verify", "studies"]
+WINGS = ["kinematics", "models", "vibration", "control", "verify", "studies", "catalogue"]
 #: lower layers never import these at module level (a ``.plot()`` imports plotting lazily)
 UPPER = ("scaralab.plotting", "scaralab.report", "scaralab.cli")
 README = Path(__file__).resolve().parents[1] / "README.md"
