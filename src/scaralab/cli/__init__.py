@@ -52,6 +52,7 @@ COMMAND_MODULES = [
     "scaralab.cli.verify",
     "scaralab.cli.exports",
     "scaralab.cli.robots",
+    "scaralab.cli.catalogue",
     "scaralab.cli.study",
     "scaralab.cli.identify",
 ]
