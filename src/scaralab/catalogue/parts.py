@@ -568,7 +568,7 @@ def find_motor(name: str, catalogue: Catalogue | None = None) -> MotorPart:
     >>> find_motor("SGM7J-4A")
     Traceback (most recent call last):
     ...
-    scaralab.errors.ConfigError: motor: unknown catalogue part 'SGM7J-4A' (closest: SGM7J-04A, SGM7J-06A, SGM7J-08A; all: scaralab catalogue)
+    scaralab.errors.ConfigError: motor: unknown catalogue part 'SGM7J-4A' (closest: SGM7J-04A, SGM7J-C2A, SGM7J-08A; all: scaralab catalogue)
     """
     return _find("motors", "motor", name, catalogue)
 
