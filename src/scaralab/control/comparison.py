@@ -45,10 +45,11 @@ METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "
            "preview-observer")
 # joint-stiffness frequency factors searched by frequency_error_arm (stiffness x 0.04 .. 25)
 STIFFNESS_FREQUENCY_FACTORS = (0.2, 5.0)
-# residuals above this are reported as a diverging (unstable) closed loop
-UNSTABLE_MM = 1.0e3
-from scaralab.control.policy import (DEFAULT_ROBUSTNESS_WINDOW_S, REPORT_QUICK_SETTLE_WINDOW_S,  # noqa: E402
-                                     REPORT_ROBUSTNESS_WINDOW_S, REPORT_SETTLE_WINDOW_S, ROBUSTNESS_RATIOS)
+from scaralab.control.policy import (DEFAULT_ROBUSTNESS_WINDOW_S, DIVERGED_MM,  # noqa: E402
+                                     REPORT_QUICK_SETTLE_WINDOW_S, REPORT_ROBUSTNESS_WINDOW_S, REPORT_SETTLE_WINDOW_S,
+                                     ROBUSTNESS_RATIOS)
+# residuals above this are reported as a diverging (unstable) closed loop (the runs' own divergence bound)
+UNSTABLE_MM = DIVERGED_MM
 from scaralab.control.plant import linearised_servo_system, reference_input
 from scaralab.kinematics.closed_form import inverse
 
@@ -286,7 +287,10 @@ class Comparison:
         (reference duration minus the unshaped one), ``residual_minus20_mm``, ``residual_plus20_mm``,
         ``max_tracking_error_mm``, ``peak_torque_nm``, ``model``, ``resolution_mm`` (and
         ``resolution_minus20_mm``, ``resolution_plus20_mm`` of the robustness runs), raw floats;
-        :meth:`to_dict` and :meth:`table` give the values below the resolution as bounds.
+        ``stable`` (every run of the method) and ``stable_nominal``, ``stable_minus20``,
+        ``stable_plus20`` (each run: False when it diverged, its residual then inf, JSON null, and
+        "unstable" in the table); :meth:`to_dict` and :meth:`table` give the values below the
+        resolution as bounds.
     results : dict
         Method -> nominal :class:`~scaralab.control.moves.MoveResult`.
     sensitivity : SensitivityCurves
@@ -361,14 +365,17 @@ class Comparison:
         out = []
         for r in self.rows:
             st = r["settling_time_s"]
-            out.append([r["method"], _fmt(r["residual_amplitude_mm"], r["resolution_mm"]),
-                        f"not settled within {r['settling_checked_s']:g} s" if math.isnan(st) else f"{st:.3f}",
+            nominal_ok = r.get("stable_nominal", True)
+            settle = (f"{st:.3f}" if not math.isnan(st) else "unstable" if not nominal_ok else
+                      f"not settled within {r['settling_checked_s']:g} s")
+            out.append([r["method"], _fmt(r["residual_amplitude_mm"], r["resolution_mm"], nominal_ok), settle,
                         "-" if math.isnan(r["cycle_time_s"]) else f"{r['cycle_time_s']:.3f}",
                         f"{r['cycle_time_penalty_s']:.3f}",
-                        _fmt(r["residual_minus20_mm"], r.get("resolution_minus20_mm", 0.0)),
-                        _fmt(r["residual_plus20_mm"], r.get("resolution_plus20_mm", 0.0)),
-                        _fmt(r["max_tracking_error_mm"], r["resolution_mm"]),
-                        "/".join(f"{v:.3g}" for v in r["peak_torque_nm"])])
+                        _fmt(r["residual_minus20_mm"], r.get("resolution_minus20_mm", 0.0),
+                             r.get("stable_minus20", True)),
+                        _fmt(r["residual_plus20_mm"], r.get("resolution_plus20_mm", 0.0), r.get("stable_plus20", True)),
+                        _fmt(r["max_tracking_error_mm"], r["resolution_mm"], nominal_ok),
+                        "/".join(f"{v:.3g}" for v in r["peak_torque_nm"]) if nominal_ok else "-"])
         return head, out
 
     def to_csv(self) -> str:
@@ -376,18 +383,23 @@ class Comparison:
         keys = ["method", "residual_amplitude_mm", "settling_time_s", "cycle_time_s", "cycle_time_penalty_s",
                 "residual_minus20_mm", "residual_plus20_mm", "max_tracking_error_mm"]
         res_of = {key: res for key, _, res in _BOUNDED}
+        # the run each column comes from (a diverged run's cells say "unstable")
+        run_of = {"residual_minus20_mm": "minus20", "residual_plus20_mm": "plus20"}
         lines = [",".join(keys + ["resolution_mm", "peak_torque1_nm", "peak_torque2_nm", "model"])]
         for r in self.rows:
             vals = [r["method"]]
             for k in keys[1:]:
                 res = r.get(res_of[k], 0.0) if k in res_of else 0.0
+                if not r.get(f"stable_{run_of.get(k, 'nominal')}", True) and k in res_of:
+                    vals.append("unstable")
+                    continue
                 vals.append(f"<{_settle.round_up(res, 3):.3g}" if _settle.below_resolution(r[k], res) else f"{r[k]:.6g}")
             vals.append(f"{r['resolution_mm']:.3g}")
             lines.append(",".join(vals + [f"{v:.6g}" for v in r["peak_torque_nm"]] + [f"\"{r['model']}\""]))
         return "\n".join(lines) + "\n"
 
     def plot(self, ax: Any = None) -> Any:
-        """Tool-point deviation [mm] of every nominal run overlaid (:func:`scaralab.plotting.control.plot_overlay`).
+        """Tool-point deviation [mm] of every stable nominal run overlaid (:func:`scaralab.plotting.control.plot_overlay`).
 
         Parameters
         ----------
@@ -400,7 +412,9 @@ class Comparison:
         """
         from scaralab.plotting.control import plot_overlay  # local: heavy (matplotlib; a layer above)
 
-        return plot_overlay(list(self.results.values()), ax, f"Residual vibration: {self.description}")
+        # a diverged run has no residual curve to draw: the table and the JSON say it is unstable
+        return plot_overlay([r for r in self.results.values() if r.stable], ax,
+                            f"Residual vibration: {self.description}")
 
 
 # (key, JSON stem, key of its resolution) of the deviations in a row
@@ -410,7 +424,9 @@ _BOUNDED = (("residual_amplitude_mm", "residual", "resolution_mm"),
             ("residual_plus20_mm", "residual_plus20", "resolution_plus20_mm"))
 
 
-def _fmt(v: float, resolution: float = 0.0) -> str:
+def _fmt(v: float, resolution: float = 0.0, stable: bool = True) -> str:
+    if not stable:
+        return "unstable"
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return "-"
     return "unstable" if v > UNSTABLE_MM else _settle.format_bounded(v, resolution, 4)
@@ -537,7 +553,8 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
             "max_tracking_error_mm": nom.max_tracking_error_mm,
             "peak_torque_nm": list(nom.peak_torque_nm),
             "model": nom.model,
-            "stable": all(r.residual_amplitude_mm <= UNSTABLE_MM for r in out.values()),
+            "stable": all(r.stable for r in out.values()),
+            **{f"stable_{k}": r.stable for k, r in out.items()},
             "resolution_mm": nom.resolution_mm,
             "settled": nom.settled,
             "settling_checked_s": nom.settling_checked_s,
@@ -546,7 +563,10 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
             if k in out:
                 rows[-1][f"resolution_{k}_mm"] = out[k].resolution_mm
         for k in out:
-            if k in unshaped_on:
+            if k in unshaped_on and not out[k].stable:  # a diverged run has no percentage (its row says unstable)
+                rows[-1][f"residual_{k}_percent_of_unshaped"] = math.nan
+                rows[-1][f"residual_{k}_percent_of_unshaped_is_bound"] = False
+            elif k in unshaped_on:
                 pct, is_bound = _settle.percent_of(out[k].residual_amplitude_mm, out[k].resolution_mm,
                                                    *unshaped_on[k])
                 rows[-1][f"residual_{k}_percent_of_unshaped"] = pct

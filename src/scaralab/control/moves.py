@@ -83,7 +83,8 @@ __all__ = [
 
 from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S,  # noqa: E402
                                      DEFAULT_POINT_TO_POINT_DURATION_S, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
-                                     DEFAULT_SETTLE_WINDOW_S, MAX_EXTENSIONS, MAX_SETTLE_WINDOW, SETTLE_LIMIT_S)
+                                     DEFAULT_SETTLE_WINDOW_S, DIVERGED_MM, MAX_EXTENSIONS, MAX_SETTLE_WINDOW,
+                                     SETTLE_LIMIT_S)
 import dataclasses
 from scaralab.control.preview import design_preview, simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
 from scaralab.outputs import html_table, human_header
@@ -394,6 +395,11 @@ class MoveResult:
     bending : BendingSplit or None
         A flexible-link plant's dynamic and quasi-static bending vectors
         (:func:`scaralab.control.plant.bending_split`); None for the flexible-joint model.
+    stable : bool
+        False when the run diverged: its closed loop at the target has a growing mode
+        (:func:`scaralab.control.settling.has_growing_mode`) or its tool point left the target by more
+        than :data:`~scaralab.control.policy.DIVERGED_MM`.  The record then stops at that sample (the
+        histories stay finite), the residual amplitude is inf and nothing is settled.
     """
 
     t: np.ndarray
@@ -424,6 +430,7 @@ class MoveResult:
     motor_speed: np.ndarray | None = None
     deflection: np.ndarray | None = None
     bending: Any = None
+    stable: bool = True
 
     @property
     def settled(self) -> bool:
@@ -434,6 +441,8 @@ class MoveResult:
         """The settling time for printing: '1.234' [s] or 'not settled within N s'."""
         if self.settled:
             return f"{self.settling_time_s:.3f}"
+        if not self.stable:
+            return "unstable (diverges)"
         return f"not settled within {self.settling_checked_s:g} s"
 
     def to_dict(self, histories: bool = True) -> dict:
@@ -450,7 +459,7 @@ class MoveResult:
         """
         res = self.resolution_mm
         out = {
-            "label": self.label, "controller": self.controller, "model": self.model,
+            "label": self.label, "controller": self.controller, "model": self.model, "stable": self.stable,
             **_settle.bounded_entries("residual_amplitude_mm", "residual", self.residual_amplitude_mm, res),
             "resolution_mm": res,
             "settling_time_s": None if math.isnan(self.settling_time_s) else self.settling_time_s,
@@ -815,12 +824,22 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
         speed, torsion = state[:, 6:8], state[:, 2:4] - state[:, 0:2]
     else:
         speed, torsion = drive[0][keep], drive[1][keep]
-    if tool is not None:
-        x, y = tool[0][keep], tool[1][keep]
-    else:
-        x, y = forward(plan.plant, q[:, 0], q[:, 1])
+    with np.errstate(invalid="ignore", over="ignore"):  # a diverged run is reported (stable False), not warned
+        if tool is not None:
+            x, y = tool[0][keep], tool[1][keep]
+        else:
+            x, y = forward(plan.plant, q[:, 0], q[:, 1])
+            if bend is not None:
+                x, y = x + bend[keep, 0], y + bend[keep, 1]
+        # divergence: a growing closed-loop mode at the target, or a tool point a DIVERGED_MM away from it
+        dev = 1e3 * np.hypot(x - plan.ref.target[0], y - plan.ref.target[1])
+        bad = ~(np.all(np.isfinite(state), axis=1) & np.all(np.isfinite(tau), axis=1) & (dev <= DIVERGED_MM))
+    stable = not (bad.any() or _settle.has_growing_mode(closed_loop, dt))
+    if bad.any():  # the record stops before the first diverged sample, so every history stays finite
+        n_ok = max(int(np.argmax(bad)), 1)
+        t, q, tau, state, speed, torsion, x, y = (v[:n_ok] for v in (t, q, tau, state, speed, torsion, x, y))
         if bend is not None:
-            x, y = x + bend[keep, 0], y + bend[keep, 1]
+            bend = bend[:n_ok]
     cmd, jref = plan.cmd, plan.jref
     x_cmd = np.interp(t, cmd.t, cmd.x)
     y_cmd = np.interp(t, cmd.t, cmd.y)
@@ -831,6 +850,9 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
         proved, nxt = _tail_bound(plan, closed_loop, output, state[-1], dt, resolution_m, after)
         m = measure_move(t, x, y, x_cmd, y_cmd, tau, plan.ref.target, cmd.end_time, plan.band_mm,
                          window=plan.settle_window, stays_in_band=proved)
+    if not stable:
+        m.update(residual_amplitude_mm=math.inf, settling_time_s=math.nan, cycle_time_s=math.nan)
+        nxt = None
     result = MoveResult(
         t=t, x=x, y=y, x_cmd=x_cmd, y_cmd=y_cmd, q=q, q_ref=q_ref, tau=tau, deviation_mm=m["deviation_mm"],
         target=plan.ref.target, reference_end_s=cmd.end_time, residual_amplitude_mm=m["residual_amplitude_mm"],
@@ -841,6 +863,7 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
         limits=limit_usage(plan.plant, t, tau, speed, torsion),
         motor_speed=speed, deflection=torsion,
         bending=bending_split(plan.plant, plan.z, plan.model) if plan.model in FLEXIBLE_PLANTS else None,
+        stable=stable,
     )
     return result, nxt
 

@@ -31,6 +31,7 @@ __all__ = [
     "CYCLE_BAND_MM",
     "SHAPER_METHODS",
     "DEFAULT_BLEND",
+    "DIVERGED_MM",
 ]
 
 DEFAULT_BAND_MM = 0.02  # settling band half-width [mm], about a catalogue SCARA's repeatability
@@ -42,6 +43,9 @@ DEFAULT_POINT_TO_POINT_DURATION_S = 0.5  # [s]
 DEFAULT_CYCLE_DURATION_S = 1.5  # the standard cycle [s]
 DEFAULT_PREVIEW_HORIZON = 150  # preview samples (of 1 ms)
 DEFAULT_RTOL, DEFAULT_ATOL = 1e-6, 1e-8  # integration tolerances of the nonlinear moves [-], [rad]
+# a run whose tool point strays this far from its target [mm] has diverged: a metre is beyond the reach of every
+# arm the library models, and the linearised models mean nothing there (the record is cut at that sample)
+DIVERGED_MM = 1.0e3
 
 ROBUSTNESS_RATIOS = (("minus20", 0.8), ("plus20", 1.2))  # dominant-mode frequency errors of the robustness arms
 DEFAULT_ROBUSTNESS_WINDOW_S = 1.0  # residual window of the robustness runs [s] (their residual peak only)

@@ -496,24 +496,26 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
     lgain = design.observer
     xh = x.copy()
     xhs = np.empty((n, x.size)) if lgain is not None else None
-    for i in range(n):
-        xs[i] = x
-        if lgain is None:
-            u = uff[i] - k @ x
-        else:
-            xhs[i] = xh
-            u = uff[i] - k @ xh
-            xh = design.a @ xh + design.b @ u + lgain @ (x[2:4] - xh[2:4])
-        us[i] = u
-        x = a @ x + b @ u
-    err = np.linalg.norm(xs @ design.c.T - r, axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):  # an unstable loop (robustness arm) is reported, not warned
+        for i in range(n):
+            xs[i] = x
+            if lgain is None:
+                u = uff[i] - k @ x
+            else:
+                xhs[i] = xh
+                u = uff[i] - k @ xh
+                xh = design.a @ xh + design.b @ u + lgain @ (x[2:4] - xh[2:4])
+            us[i] = u
+            x = a @ x + b @ u
+        err = np.linalg.norm(xs @ design.c.T - r, axis=1)
+        q = q_end + xs[:, 0:2]
+        resolution = _roundoff(q, q_end)
     meas = "motor encoders + observer" if lgain is not None else "full state"
     phi, out = _closed_loop(design, a_sim, b_sim)
-    q = q_end + xs[:, 0:2]
     return PreviewSimulation(t, q, q_end + xs[:, 2:4], us, err,
                              f"LQ preview, N = {nh} ({nh * design.dt:.3g} s), {meas}",
                              state=xs if xhs is None else np.hstack([xs, xhs]), closed_loop=phi,
-                             closed_loop_output=out, dt=design.dt, angle_resolution=_roundoff(q, q_end))
+                             closed_loop_output=out, dt=design.dt, angle_resolution=resolution)
 
 
 def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float = 1e-3,
@@ -576,21 +578,23 @@ def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float
     if d.current_loop_bandwidth is not None:
         x[-2:] = u_servo[0]
     xs = np.empty((n, ns))
-    for i in range(n):
-        xs[i] = x
-        x = ad @ x + bd @ g[i]
-    if d.current_loop_bandwidth is not None:
-        tau = xs[:, -2:]
-    else:
-        z = xs[:, 8:10] if d.velocity_integral_time is not None else 0.0
-        tau = u_servo - kp * xs[:, 2:4] - kd * xs[:, 6:8] + np.asarray(d.velocity_integral_gain) * z
-    r = (qr - q_end) @ system.tip_matrix[:, :2].T
-    err = np.linalg.norm(xs[:, 0:4] @ system.tip_matrix.T - r, axis=1)
-    q = q_end + xs[:, 0:2]
+    with np.errstate(over="ignore", invalid="ignore"):  # an unstable loop is reported (MoveResult.stable), not warned
+        for i in range(n):
+            xs[i] = x
+            x = ad @ x + bd @ g[i]
+        if d.current_loop_bandwidth is not None:
+            tau = xs[:, -2:]
+        else:
+            z = xs[:, 8:10] if d.velocity_integral_time is not None else 0.0
+            tau = u_servo - kp * xs[:, 2:4] - kd * xs[:, 6:8] + np.asarray(d.velocity_integral_gain) * z
+        r = (qr - q_end) @ system.tip_matrix[:, :2].T
+        err = np.linalg.norm(xs[:, 0:4] @ system.tip_matrix.T - r, axis=1)
+        q = q_end + xs[:, 0:2]
+        resolution = _roundoff(q, q_end)
     return PreviewSimulation(t, q, q_end + xs[:, 2:4], tau, err,
                              f"PD servo + {feedforward} feedforward (linear model)", state=xs, closed_loop=a,
                              closed_loop_output=np.hstack([system.tip_matrix, np.zeros((2, ns - 4))]), dt=None,
-                             angle_resolution=_roundoff(q, q_end))
+                             angle_resolution=resolution)
 
 
 def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, horizon: int = 100,
@@ -707,13 +711,13 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
     meas = "motor encoders + observer" if lgain is not None else "full state"
     out = []
     for b in range(nb):
-        err = np.linalg.norm(xs[:, b] @ design.c.T - r, axis=1)
         ap, bp, _ = plant_model(plants[b], float(q_end[0]), float(q_end[1]))
         phi, cout = _closed_loop(design, *discretise(ap, bp, design.dt))
-        q = q_end + xs[:, b, 0:2]
-        res = _roundoff(q, q_end)
-        if fine is not None:
-            with np.errstate(invalid="ignore"):
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverged row is reported, not warned
+            err = np.linalg.norm(xs[:, b] @ design.c.T - r, axis=1)
+            q = q_end + xs[:, b, 0:2]
+            res = _roundoff(q, q_end)
+            if fine is not None:
                 res = res + 16.0 / 15.0 * np.abs(xs[:, b, 0:2] - fine[:, b, 0:2]).max(axis=0)
         out.append(PreviewSimulation(t, q, q_end + xs[:, b, 2:4], us[:, b], err,
                                      f"LQ preview, N = {nh} ({nh * design.dt:.3g} s), {meas}, nonlinear arm",

@@ -47,6 +47,8 @@ import numpy as np
 
 __all__ = [
     "modal_envelope",
+    "has_growing_mode",
+    "GROWTH_RTOL",
     "envelope",
     "time_to_envelope",
     "tip_resolution",
@@ -96,6 +98,46 @@ def modal_envelope(matrix: Any, output: Any, state: Any, dt: float | None = None
         with np.errstate(divide="ignore"):
             rate = np.log(np.abs(lam)) / float(dt)
     return coef, rate
+
+
+#: a mode grows when its rate exceeds this fraction of the loop's fastest rate: an eigenvalue of a matrix
+#: whose eigenvectors have a condition number up to ~1e6 is computed to ~1e6 eps ~ 2e-10 of its norm, so a
+#: stable loop cannot be read as a growing one, and a marginal mode (a rigid-body drift) is not a growth
+GROWTH_RTOL = 1e-9
+
+
+def has_growing_mode(matrix: Any, dt: float | None = None) -> bool:
+    """True when the closed loop has a mode that grows (an unstable loop: the response diverges).
+
+    Parameters
+    ----------
+    matrix : array_like, shape (n, n)
+        A (continuous, ``dt`` None) or Φ (sampled with step ``dt`` [s]) of the closed loop.
+    dt : float, optional
+        Sample step [s] when ``matrix`` is Φ.
+
+    Returns
+    -------
+    bool
+        Re λ > GROWTH_RTOL · max |λ| (continuous), or |μ| > 1 + GROWTH_RTOL (sampled); a matrix with
+        non-finite entries counts as growing.
+
+    Examples
+    --------
+    >>> has_growing_mode([[0.0, 1.0], [-4.0, -0.4]]), has_growing_mode([[0.0, 1.0], [-4.0, 0.4]])
+    (False, True)
+    >>> has_growing_mode([[1.001]], dt=1e-3), has_growing_mode([[0.999]], dt=1e-3)
+    (True, False)
+    """
+    a = np.asarray(matrix, dtype=float)
+    if not np.all(np.isfinite(a)):
+        return True
+    if a.size == 0:
+        return False
+    lam = np.linalg.eigvals(a)
+    if dt is None:
+        return bool(np.max(lam.real) > GROWTH_RTOL * max(float(np.max(np.abs(lam))), np.finfo(float).tiny))
+    return bool(np.max(np.abs(lam)) > 1.0 + GROWTH_RTOL)
 
 
 def envelope(coef: np.ndarray, rate: np.ndarray, s: Any) -> np.ndarray:
