@@ -232,3 +232,17 @@ def test_docs_exports_python_example_runs(tmp_path, monkeypatch):
     exec(compile(block, "docs/exports.md", "exec"), namespace)
     assert sorted(p.name for p in tmp_path.iterdir()) == [".scaralab-outputs.json", "h.csv", "h.uff"]
     assert namespace["h"].matrix.shape == (400, 2, 2)
+
+
+def test_uff_export_leaks_no_file_handle(tmp_path, capsys):
+    # pyuff's 58b writer leaves a handle of its own unclosed: the export used to end in a ResourceWarning
+    import gc
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code, out, err = run(["frf", "--export", tmp_path / "f.unv", "--points", "200", "--json"], capsys)
+        gc.collect()
+    assert code == 0, err
+    assert not [w for w in caught if issubclass(w.category, ResourceWarning)], [str(w.message) for w in caught]
+    assert (tmp_path / "f.unv").read_bytes().rstrip().endswith(b"-1"), "the last record must be complete"

@@ -30,6 +30,7 @@ import csv
 import io
 import os
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -282,7 +283,12 @@ class FRFMatrix:
                 orddenom_spec_data_type=_UFF_FORCE))
         with tempfile.TemporaryDirectory(prefix="scaralab-uff-") as folder:
             path = os.path.join(folder, "frf.uff")
-            pyuff.UFF(path).write_sets(sets, mode="add")
+            with warnings.catch_warnings():
+                # pyuff 2.5's binary 58b writer reopens the file in a local handle it never closes (the
+                # handle is released, with a ResourceWarning, when that function returns); the content
+                # is complete: the caller's handle writes the rest and is closed by pyuff
+                warnings.simplefilter("ignore", ResourceWarning)
+                pyuff.UFF(path).write_sets(sets, mode="add")
             with open(path, "rb") as fh:
                 return fh.read()
 
