@@ -203,3 +203,23 @@ def test_printed_ik_undefined_message_names_the_requested_branch(capsys):
     code, _, err = run(capsys, "ik", "1", "1", "--method", "paper", "--paper-printed", "--branch", "elbow-down")
     assert code == 2 and "for the elbow-down branch" in err and "every branch" not in err
     assert err.count("\n") == 1
+
+
+def test_trajectory_figures_of_a_path_that_does_not_move_in_x_warn_nothing(tmp_path, capsys):
+    # a full circle at 720 rad/s sampled every 10 ms is its start point twice: the tip-path figure's equal
+    # aspect used to meet identical x limits and matplotlib warned from inside savefig
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with pytest.raises(SystemExit) as exc:
+            main(["trajectory", "-o", str(tmp_path), "--end", "1.199,0.8126", "--omega", "720"])
+    assert exc.value.code == 0, capsys.readouterr().err
+    assert not [str(w.message) for w in caught]
+    assert (tmp_path / "tip_path.png").stat().st_size > 0
+    from scaralab.plotting import equal_aspect_limits, new_axes
+
+    _, ax = new_axes()
+    equal_aspect_limits(ax, [1.5, 1.5], [0.0, 0.0])
+    lo, hi = ax.get_xlim()
+    assert hi - lo >= 1e-3 * 1.5 and lo < 1.5 < hi, "a degenerate range gets a span around the data"

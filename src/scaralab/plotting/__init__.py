@@ -23,9 +23,11 @@ import io
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from scaralab.outputs import figure_bytes
 
-__all__ = ["STACKED_MARGINS_IN", "new_axes", "fixed_grid", "save_figure", "figure_to_svg", "figure_to_png_base64"]
+__all__ = ["STACKED_MARGINS_IN", "MIN_SPAN_RELATIVE", "equal_aspect_limits", "new_axes", "fixed_grid", "save_figure", "figure_to_svg", "figure_to_png_base64"]
 
 #: margins left, right, bottom, top and gaps between panels [inch] of panels stacked over one shared x axis (time,
 #: frequency) with a title on top: room for six-character tick labels and a one-line axis label on the left
@@ -99,6 +101,45 @@ def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[f
     fig = Figure(figsize=figsize, layout="constrained")
     axes = fig.subplots(nrows, ncols, **kw)
     return fig, axes
+
+
+#: the smallest span an axis is given, relative to the largest magnitude drawn on it (and at least this much of
+#: one unit): a path that does not move in x (a full circle sampled at its start and end) still gets an axis
+MIN_SPAN_RELATIVE = 1e-3
+
+
+def equal_aspect_limits(ax: Any, x: Any, y: Any) -> None:
+    """Equal-aspect axes around the points (x, y), never with a degenerate range.
+
+    Matplotlib's ``set_aspect("equal", adjustable="datalim")`` warns ("identical low and high
+    xlims") when the data do not extend in x or in y; then both axes are set to one square
+    around the data, its side the larger span, at least :data:`MIN_SPAN_RELATIVE` of the
+    largest |coordinate| (and of one unit).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    x, y : array_like, shape (n,)
+        Every point drawn (non-finite ones ignored), in the axes' data unit.
+    """
+    x = np.asarray(x, dtype=float).ravel()
+    y = np.asarray(y, dtype=float).ravel()
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    if x.size == 0:
+        return
+    floor = MIN_SPAN_RELATIVE * max(1.0, float(np.max(np.abs(x))), float(np.max(np.abs(y))))
+    sx, sy = float(np.ptp(x)), float(np.ptp(y))
+    if sx > floor and sy > floor:
+        ax.set_aspect("equal", adjustable="datalim")
+        return
+    half = 0.55 * max(sx, sy, floor)
+    cx, cy = 0.5 * (float(x.min()) + float(x.max())), 0.5 * (float(y.min()) + float(y.max()))
+    ax.set_xlim(cx - half, cx + half)
+    ax.set_ylim(cy - half, cy + half)
+    ax.set_aspect("equal", adjustable="box")
+    ax.locator_params(nbins=4)  # offset tick labels of a small span stay apart
 
 
 def save_figure(fig: Any, path_stem: Any, formats: tuple[str, ...] = ("png", "svg")) -> list[Any]:

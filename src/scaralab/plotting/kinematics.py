@@ -17,7 +17,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from scaralab.plotting import new_axes
+from scaralab.plotting import equal_aspect_limits, new_axes
 from scaralab.kinematics.closed_form import elbow, forward, link_lengths
 
 __all__ = [
@@ -64,12 +64,15 @@ def plot_tip_path(traj: Any, ax: Any = None, overlays: Sequence[tuple[str, Any]]
     fig, ax = new_axes(ax)
     ax.plot(traj.x, traj.y, label=getattr(traj, "label", "tip path"))
     ax.plot(traj.x[:1], traj.y[:1], "o", color="C0", label="start")
+    xs, ys = [np.asarray(traj.x, dtype=float)], [np.asarray(traj.y, dtype=float)]
     for label, data in overlays:
         d = _data(data)
         ax.plot(d["x_m"], d["y_m"], label=label, **_OVERLAY_STYLE)
+        xs.append(np.asarray(d["x_m"], dtype=float))
+        ys.append(np.asarray(d["y_m"], dtype=float))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_aspect("equal", adjustable="datalim")
+    equal_aspect_limits(ax, np.concatenate(xs), np.concatenate(ys))
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     _caption(ax, "Tip path")
