@@ -27,7 +27,7 @@ from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.validity import linear_validity, RMS_PEAK_FACTOR
 
 __all__ = ["ForcePSD", "white_noise", "band_limited", "psd_table", "RandomResponse", "random_response",
-           "lyapunov_covariance"]
+           "lyapunov_covariance", "LYAPUNOV_ACCURACY_FACTOR"]
 
 
 @dataclass(frozen=True)
@@ -178,6 +178,12 @@ def _grid(system: LinearSystem, psd: ForcePSD, points: int) -> np.ndarray:
     return grid[(grid >= lo) & (grid <= hi)]
 
 
+#: The Lyapunov solve's relative error is about eps |A| / min |λi + λj| (Bartels-Stewart on the Schur form); a
+#: system whose smallest eigenvalue-pair sum is below this many times eps |A| is refused: its answer would carry
+#: less than three significant digits (LAPACK perturbs such a system and solves a different one)
+LYAPUNOV_ACCURACY_FACTOR = 1e3
+
+
 def lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np.ndarray:
     """Stationary state covariance P under a one-sided white force PSD ``level`` [N²/Hz].
 
@@ -202,7 +208,8 @@ def lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np.
     Raises
     ------
     InvalidSystemError
-        If a mode is undamped (no stationary response).
+        If a mode is undamped (no stationary response), or damped too little to be resolved next to the
+        fastest pole (see :data:`LYAPUNOV_ACCURACY_FACTOR`).
     """
     from scipy.linalg import solve_continuous_lyapunov  # local: heavy (scipy.linalg)
 
@@ -212,6 +219,20 @@ def lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np.
                                  f"for a stationary response (damping used: {damping_of(system).describe()}); "
                                  "give a damping ratio > 0 or Rayleigh coefficients (with --damping-mode add on a "
                                  "model with its own damping)")
+    ev = np.linalg.eigvals(a)
+    separation = float(np.min(np.abs(ev[:, None] + ev[None, :])))
+    scale = float(np.linalg.norm(a))
+    if separation < LYAPUNOV_ACCURACY_FACTOR * np.finfo(float).eps * scale:
+        rates = np.abs(ev.real)
+        terms = damping_of(system).model_terms
+        raise InvalidSystemError(
+            f"random vibration: the poles' decay rates span {rates.min():.3g} to {rates.max():.3g} 1/s, more than "
+            f"double precision resolves (the smallest eigenvalue-pair sum must be >= {LYAPUNOV_ACCURACY_FACTOR:g} x "
+            f"eps x |A| = {LYAPUNOV_ACCURACY_FACTOR * np.finfo(float).eps * scale:.3g} 1/s for three significant "
+            f"digits; got {separation:.3g} 1/s)"
+            + (f"; damping from {', '.join(terms)}: a servo gain drives.kd this large makes the motor's pole "
+               "kd / (rotor_inertia gear_ratio^2) fast and its position pole kp / kd slow" if "drives.kd" in terms
+               else ""))
     bb = bmat @ np.asarray(force_vector, dtype=float)
     return solve_continuous_lyapunov(a, -0.5 * level * np.outer(bb, bb))
 
