@@ -194,3 +194,36 @@ def test_history_with_a_third_column_is_refused(capsys, tmp_path):
     assert code == 2
     line, = err.strip().splitlines()
     assert "line 2: expected two comma-separated numbers" in line
+
+
+@pytest.mark.parametrize("model", ["paper", "pendulum"])
+def test_frf_of_a_model_without_restoring_stiffness_is_refused_on_one_line(capsys, tmp_path, model):
+    # with gravity = 0 the pendulum models have no stiffness at all: the frf used to answer exit 0 with an
+    # amplitude of "inf rad" and an out-of-linear-range warning; no steady state exists, so it is refused
+    cfg = tmp_path / "g0.toml"
+    cfg.write_text("gravity = 0.0\n")
+    code, out, err = run(capsys, "frf", "--config", str(cfg), "--model", model)
+    assert code == 2 and out == ""
+    line, = err.strip().splitlines()
+    assert line.startswith("error: gravity:") and "no steady-state response" in line and "inf" not in line
+
+
+def test_random_on_a_servo_too_stiff_for_double_precision_is_refused_naming_kd(capsys, tmp_path):
+    # drives.kd = 1e9 puts the motor poles at kd / (J_r N^2) ~ 1e9 1/s and kp / kd ~ 4e-6 1/s: scipy's
+    # Lyapunov solver perturbed the system with a RuntimeWarning and the RMS came out as 0
+    import warnings
+
+    text = (
+        "[drives]\nrotor_inertia = [1.5e-4, 5e-5]\ngear_ratio = [80.0, 50.0]\nkp = [1.5e4, 4.0e3]\nkd = [1e9, 1e9]\n"
+        "[joints]\nstiffness = [5.0e4, 5.0e4]\ndamping = [0.0, 0.0]\n")
+    cfg = tmp_path / "kd.toml"
+    cfg.write_text(text)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        code, out, err = run(capsys, "random", "--config", str(cfg), "--model", "flexible-joint-4dof")
+    assert not [str(w.message) for w in caught]
+    assert code == 2 and out == ""
+    line, = err.strip().splitlines()
+    assert "drives.kd" in line and "double precision" in line
+    code, _, err = run(capsys, "random", "--model", "flexible-joint-4dof", "--robot", "scara-600")
+    assert code == 0, err

@@ -73,6 +73,16 @@ def _printed_only_for_paper(printed: bool, model: str) -> None:
         raise ConfigError(f"--paper-printed: only with --model paper (eq. (27) as printed; got --model {model})")
 
 
+def _stiffness_field(robot, model: str) -> str:
+    """The robot field that gives ``model`` its stiffness: gravity for the pendulum models, the servo's kp for a
+    model with motors whose kp vanishes, else the joint stiffness."""
+    if model in ("paper", "pendulum"):
+        return "gravity"
+    if model.endswith("4dof") and robot.drives is not None and min(robot.drives.kp) == 0.0:
+        return "drives.kp"
+    return "joints.stiffness"
+
+
 def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh=None, damping_mode=None,
             required=False, robot=None, z_m=0.0):
     """The robot and the model's LinearSystem with the damping of :func:`scaralab.vibration.damping.apply_damping`.
@@ -395,7 +405,7 @@ def register(app: typer.Typer) -> None:
         """
         from scaralab.cli.common import export_target  # local: start-up (the command's numerics load when it runs)
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.frf import frequency_grid, frequency_response  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.frf import frequency_grid, frequency_response, require_restoring_stiffness  # local: start-up (the command's numerics load when it runs)
         from scaralab.vibration.frf_export import FRF_FORMS, FRF_SPACES, FRF_SUFFIXES, frf_matrix  # local: start-up (the command's numerics load when it runs)
         from scaralab.models.loads import generalized_force  # local: start-up (the command's numerics load when it runs)
 
@@ -415,6 +425,7 @@ def register(app: typer.Typer) -> None:
             q1_deg, q2_deg = _pose_deg(robot, pose, branch, q1_deg, q2_deg)
         _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh, damping_mode,
                             robot=robot, z_m=z_m)
+        require_restoring_stiffness(system, _stiffness_field(robot, model))
         forcing = forcing or ("printed" if paper_printed else "corrected")
         if forcing not in ("corrected", "printed", "both"):
             raise ConfigError(f"--forcing: must be corrected, printed or both (got {forcing!r})")

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from scaralab.errors import ConfigError
+from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
 from scaralab.outputs import csv_text, frozen_arrays, html_table
@@ -25,7 +25,45 @@ from scaralab.vibration.eigen import generalized_eigh
 from scaralab.vibration.time_response import is_classically_damped
 from scaralab.vibration.validity import linear_validity
 
-__all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "find_peaks"]
+__all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "find_peaks",
+           "RIGID_BODY_RELATIVE", "require_restoring_stiffness"]
+
+#: A mode whose λ = ω² [rad²/s²] is at most this fraction of the largest one is a rigid-body mode: K has no
+#: stiffness in that direction up to the rounding of its entries (K's eigenvalues carry about n·eps·|K|)
+RIGID_BODY_RELATIVE = 1e-12
+
+
+def require_restoring_stiffness(system: LinearSystem, field: str) -> None:
+    """Refuse a system without stiffness in some direction: it has no steady state there.
+
+    A harmonic force on a coordinate with no restoring force (a rigid-body mode, ω = 0) drives a motion that
+    drifts by the force's mean and the initial velocity; the steady-state amplitude is infinite at 0 Hz and
+    depends on the start everywhere else.
+
+    Parameters
+    ----------
+    system : LinearSystem
+        M [kg m^2] and K [N m/rad], shape (n, n).
+    field : str
+        The robot field that gives the model its stiffness, named in the error (e.g. ``"gravity"``).
+
+    Raises
+    ------
+    InvalidSystemError
+        If the smallest λ of K φ = λ M φ is at most :data:`RIGID_BODY_RELATIVE` times the largest.
+
+    Examples
+    --------
+    >>> require_restoring_stiffness(LinearSystem([[1.0]], [[0.0]]), "gravity")
+    Traceback (most recent call last):
+    ...
+    scaralab.errors.InvalidSystemError: gravity: the model has no stiffness in a direction (a 0 Hz rigid-body mode), so no steady-state response exists there; give a restoring stiffness (gravity > 0)
+    """
+    lam, _ = generalized_eigh(system.stiffness_matrix, system.mass_matrix)
+    if not lam.min() > RIGID_BODY_RELATIVE * max(float(lam.max()), 0.0):
+        raise InvalidSystemError(f"{field}: the model has no stiffness in a direction (a 0 Hz rigid-body mode), "
+                                 "so no steady-state response exists there; give a restoring stiffness "
+                                 f"({field} > 0)")
 
 
 def receptance(system: LinearSystem, omega) -> np.ndarray:
