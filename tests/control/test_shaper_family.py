@@ -189,3 +189,39 @@ def test_shaper_of_type_range_is_the_named_constant():
     assert shaper_of_type("zv", hi).duration == pytest.approx(0.5 / hi)
     with pytest.raises(ConfigError, match="^freq_hz"):
         shaper_of_type("zv", hi * 1.001)
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.1, 0.3, 0.5, 0.6, 0.7, sh.SI_MAX_DAMPING])
+def test_si_keeps_its_5_percent_promise_against_the_unshaped_command_at_every_damping(zeta):
+    # with damping, V's reference (the unshaped command delayed to the last impulse) let the design buy its 5 %
+    # with the decay during the shaper: at zeta = 0.7 the SI shaper left 150 % of the unshaped vibration at the
+    # same instant; the design now bounds that same-instant residual R >= V, so both stay <= 5 % on the band
+    f = 4.0
+    s = sh.shaper_of_type("si", f, zeta)
+    w = 2 * math.pi * np.linspace(f / 1.2, 1.2 * f, 4001)  # 10x the design's 400-point check grid
+    r = sh.same_instant_residual(s, w, zeta)
+    v = sh.residual_vibration(s, w, zeta)
+    assert r.max() <= 0.05 * (1 + 1e-4), f"R = {r.max():.4f}: the promise is on the whole band, not on its grid"
+    assert np.all(v <= r * (1 + 1e-12)) and v.max() <= 0.05 * (1 + 1e-4)
+    assert s.amplitudes[-1] > 0 and abs(s.amplitudes.sum() - 1) <= 1e-12, "no trailing empty impulse"
+
+
+def test_si_above_its_damping_range_is_refused_on_one_line(capsys):
+    from scaralab.cli import main
+
+    for zeta in ("0.8", "0.95"):
+        with pytest.raises(SystemExit) as exc:
+            main(["shaper", "--type", "si", "--freq-hz", "4", "--damping-ratio", zeta])
+        out, err = capsys.readouterr()
+        assert exc.value.code == 2 and out == ""
+        line, = err.strip().splitlines()
+        assert line.startswith("error: --damping-ratio: at most 0.75") and f"got {zeta}" in line
+    with pytest.raises(SystemExit) as exc:
+        main(["shaper", "--type", "si", "--freq-hz", "4", "--damping-ratio", "0.7", "--json"])
+    out, err = capsys.readouterr()
+    assert exc.value.code == 0, err
+    import json
+
+    d = json.loads(out)
+    lo, hi = d["band_5pct_hz"]
+    assert lo <= 4 / 1.2 and hi >= 4 * 1.2

@@ -18,7 +18,8 @@ __all__ = ["register"]
 # library parameter -> option (the library's errors name the parameter, the CLI the flag)
 _FLAGS = {"type": "--type", "freq_hz": "--freq-hz", "shaper damping ratio": "--damping-ratio",
           "EI shaper damping ratio": "--damping-ratio", "2hump_ei damping ratio": "--damping-ratio",
-          "3hump_ei damping ratio": "--damping-ratio", "SI band": "--band-hz", "band_hz": "--band-hz",
+          "3hump_ei damping ratio": "--damping-ratio", "SI damping ratio": "--damping-ratio",
+          "SI band": "--band-hz", "band_hz": "--band-hz",
           "controller_cycle": "--controller-cycle-ms", "regions": "--regions", "grid": "--grid",
           "window": "--window", "band_mm": "--band-mm", "shaper": "--type", "duration": "--duration"}
 
@@ -49,7 +50,7 @@ def register(app: typer.Typer) -> None:
     def shaper(
         freq_hz: Annotated[float, typer.Option("--freq-hz", help="Design frequency [Hz] (required; si without --band-hz: a ±20 % band about it).")],
         kind: Annotated[str, typer.Option("--type", help="zv, mzv, zvd, zvdd, ei, 2hump_ei, 3hump_ei or si (specified insensitivity over --band-hz).")] = "zvd",
-        damping_ratio: Annotated[float, typer.Option("--damping-ratio", help="Design damping ratio [-] (0 <= zeta < 1; EI: <= 0.3, 2hump_ei <= 0.3, 3hump_ei <= 0.2).")] = 0.0,
+        damping_ratio: Annotated[float, typer.Option("--damping-ratio", help="Design damping ratio [-] (0 <= zeta < 1; EI: <= 0.3, 2hump_ei <= 0.3, 3hump_ei <= 0.2, si: <= 0.75).")] = 0.0,
         band_hz: Annotated[Optional[str], typer.Option("--band-hz", help="SI band LO,HI [Hz] on which the residual stays <= 5 %.")] = None,
         accel: Annotated[float, typer.Option("--accel", help="Tool acceleration of the smoothing figure [m/s^2].")] = 10.0,
         cycle_ms: CycleMsOption = 1.0,

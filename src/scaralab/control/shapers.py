@@ -43,6 +43,13 @@ Closed forms, with K = exp(−ζπ/√(1 − ζ²)) and the damped period T_d = 
   the band-top period, then bisection), n = 3, 4, ... up to 12 until feasible;
   the result is checked on a 400-point grid of the band (tested).  Equal spacing
   is a restriction: the optimum of [5] over free times can be a little shorter.
+  With damping the bound is put on the residual relative to the unshaped command
+  *at the same instant*, R = |Σ A_i e^{(ζω + jω_d) t_i}| = V e^{ζω t_n} >= V
+  (:func:`same_instant_residual`): V's reference, the unshaped command delayed to
+  the last impulse, would credit the shaper with the decay during its own length,
+  and the programme would buy its 5 % with a late, tiny last impulse (at ζ = 0.7 a
+  shaper whose R is 150 %); bounding R keeps both promises.  The spacing scan is in
+  damped periods; damping ratios above :data:`SI_MAX_DAMPING` are refused.
 
 Figures of a shaper (:func:`shaper_figures`): duration t_n; residual at the
 design frequency V(ω, ζ) [%]; the 5 % band, the widest interval of frequencies
@@ -104,6 +111,8 @@ __all__ = [
     "make_shaper",
     "convolve",
     "residual_vibration",
+    "same_instant_residual",
+    "SI_MAX_DAMPING",
     "shape_signal",
     "closed_loop_modes",
     "design_shaper",
@@ -466,13 +475,24 @@ def ei3(omega: float, zeta: float = 0.0) -> Shaper:
 
 
 SI_MAX_IMPULSES = 12
+
+#: the largest damping ratio an SI shaper is designed for: the same-instant residual (:func:`si`) over the default
+#: band (f/1.2 .. 1.2 f) stays below 5 % with at most SI_MAX_IMPULSES impulses up to here (tested on a grid of ζ;
+#: 0.8 is out of reach).  Beyond it the mode's envelope falls by e^(-2πζ/√(1-ζ²)) < 1e-3 per period and its own
+#: step overshoot e^(-πζ/√(1-ζ²)) is below 3 %: cancelling the little that is left needs impulses growing as
+#: e^(ζωt), and there is nothing a shaper could still promise
+SI_MAX_DAMPING = 0.75
+
+#: LP amplitudes at most this fraction of the largest are the solver's zeros: trailing ones are dropped, so the
+#: shaper's duration is the time of its last impulse that acts
+_SI_ZERO_AMPLITUDE = 1e-9
 _SI_FREQS, _SI_DIRECTIONS, _SI_CHECK = 41, 32, 400
 
 
 def _si_rows(times: np.ndarray, w: np.ndarray, zeta: float) -> np.ndarray:
     """The LP's constraint rows: Re(e^(-i phi_k) z_j(w)) per (frequency, direction), shape (m*K, n)."""
     wd = w * math.sqrt(1.0 - zeta * zeta)
-    z = np.exp((zeta * w[:, None] + 1j * wd[:, None]) * (times[None, :] - times[-1]))  # (m, n)
+    z = np.exp((zeta * w[:, None] + 1j * wd[:, None]) * times[None, :])  # (m, n): same-instant ratio R
     phi = 2.0 * np.pi * np.arange(_SI_DIRECTIONS) / _SI_DIRECTIONS
     return (z[:, None, :] * np.exp(-1j * phi)[None, :, None]).real.reshape(-1, times.size)  # (m*K, n)
 
@@ -553,14 +573,21 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
     _check_mode(hi, zeta)
     if not 0.0 < vtol < 1.0:
         raise ConfigError(f"SI vtol: must satisfy 0 < vtol < 1 (got {vtol:g})")
+    if zeta > SI_MAX_DAMPING:
+        overshoot = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
+        raise ConfigError(f"SI damping ratio: at most {SI_MAX_DAMPING:g} (got {zeta:g}): a mode this damped "
+                          f"overshoots a step by only {100 * overshoot:.2g} % on its own and decays within a period; "
+                          "cancelling the rest needs impulses growing as e^(zeta w t), beyond "
+                          f"{SI_MAX_IMPULSES} equally spaced ones (use zv or zvd for such a mode)")
     w = np.linspace(lo, hi, _SI_FREQS)
     check = np.linspace(lo, hi, _SI_CHECK)
-    period = 2.0 * math.pi / hi
+    root = math.sqrt(1.0 - zeta * zeta)
+    period = 2.0 * math.pi / (hi * root)
     target = vtol * (1.0 - 1e-3)
     search = _SiSearch(w, zeta, target)
     for n in range(3, SI_MAX_IMPULSES + 1):
-        # spacing candidates: from a quarter of the band-top period to one band-bottom period
-        grid = np.arange(0.25 * period, 2.0 * math.pi / lo + 0.05 * period, 0.05 * period)
+        # spacing candidates: from a quarter of the band-top damped period to one band-bottom damped period
+        grid = np.arange(0.25 * period, 2.0 * math.pi / (lo * root) + 0.05 * period, 0.05 * period)
         ok_prev, found = None, None
         for d in grid:
             if search.feasible(d * np.arange(n)):
@@ -579,8 +606,10 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
         times = hi_d * np.arange(n)
         _, amps, _ = _si_peak(times, w, zeta)
         amps = np.clip(amps, 0.0, None)
+        keep = int(np.flatnonzero(amps > _SI_ZERO_AMPLITUDE * amps.max())[-1]) + 1  # no trailing empty impulses
+        amps, times = amps[:keep], times[:keep]
         shaper = Shaper(amps / amps.sum(), times, "si", (math.sqrt(lo * hi),), (float(zeta),))
-        if float(residual_vibration(shaper, check, zeta).max()) <= vtol * (1.0 + 1e-6):
+        if float(same_instant_residual(shaper, check, zeta).max()) <= vtol * (1.0 + 1e-6):
             return shaper
     raise ConfigError(f"SI band: [{lo / (2 * math.pi):g}, {hi / (2 * math.pi):g}] Hz is too wide for "
                       f"{SI_MAX_IMPULSES} equally spaced impulses at {100 * vtol:g} %")
@@ -840,6 +869,41 @@ def convolve(*shapers: Shaper) -> Shaper:
     name = "+".join(s.name for s in shapers)
     return Shaper(amp / amp.sum(), uniq, name, sum((s.design_omega for s in shapers), ()),
                   sum((s.design_zeta for s in shapers), ()))
+
+
+def same_instant_residual(shaper: Shaper, omega: Any, zeta: Any = 0.0) -> np.ndarray:
+    """Residual of the shaped command relative to the unshaped one at the same instant, R(ω, ζ).
+
+    R = |Σ A_i e^{(ζω + jω_d) t_i}| >= V = R e^{−ζω t_n} (:func:`residual_vibration`, whose reference is the
+    unshaped command delayed to the last impulse): R does not credit a shaper with the decay of the mode during
+    the shaper's own length.  Equal to V without damping.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulse sequence.
+    omega : array_like [rad/s]
+        Natural frequencies of the mode evaluated.
+    zeta : array_like
+        Damping ratios [-], 0 <= ζ < 1 (broadcast with ``omega``).
+
+    Returns
+    -------
+    ndarray [-], shape broadcast(omega, zeta)
+        Residual vibration relative to the unshaped command at the same time after the shaper ends.
+
+    Examples
+    --------
+    >>> s = zv(2 * math.pi, 0.1)
+    >>> float(same_instant_residual(s, 2 * math.pi, 0.1)) < 1e-12
+    True
+    """
+    omega = np.asarray(omega, dtype=float)
+    zeta = np.asarray(zeta, dtype=float)
+    omega, zeta = np.broadcast_arrays(omega, zeta)
+    wd = omega * np.sqrt(1.0 - zeta**2)
+    ph = (zeta[..., None] * omega[..., None] + 1j * wd[..., None]) * shaper.times
+    return np.abs(np.sum(shaper.amplitudes * np.exp(ph), axis=-1))
 
 
 def residual_vibration(shaper: Shaper, omega: Any, zeta: Any = 0.0) -> np.ndarray:
