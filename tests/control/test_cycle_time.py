@@ -133,3 +133,24 @@ def test_burst_duty_drops_only_the_rms_limit():
     assert not cont.settled and "rated (RMS) torque" in cont.candidates[0][3]
     assert burst.settled and burst.duty == "burst" and max(burst.usage.rms_torque_fraction) > 1.0
     assert max(burst.usage.peak_torque_fraction) < 1.0
+
+
+def test_cli_cycle_time_with_a_band_below_resolution_says_no_cycle_and_why(tmp_path, capsys):
+    # --band-mm 1e-9 printed "shortest cycle settled within ±1e-09 mm" over a table of "not feasible"; the
+    # headline follows the table, and a band below the simulation's resolution is named as the reason
+    cfg = tmp_path / "stiff.toml"
+    import tomli_w
+
+    cfg.write_text(tomli_w.dumps(STIFF))
+    argv = ["cycle-time", "--config", str(cfg), "--shaper", "none", "--band-mm", "1e-9", "--lift-m", "0"]
+    with pytest.raises(SystemExit) as done:
+        main(argv)
+    out = capsys.readouterr().out
+    assert done.value.code == 0
+    assert "shortest cycle settled" not in out and "no cycle found that settles within ±1e-09 mm" in out
+    with pytest.raises(SystemExit) as done:
+        main(argv + ["--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert data["settled"] is False and data["cycle_time_s"] is None
+    reasons = {c["reason"] for c in data["methods"][0]["candidates"]}
+    assert reasons and all("below the simulation's resolution" in r for r in reasons), reasons

@@ -131,7 +131,9 @@ def register(app: typer.Typer) -> None:
         from rich.table import Table  # local: heavy (rich)
 
         head, rows = comp.table()
-        t = Table(title=f"{robot.name}: shortest cycle settled within ±{band_mm:g} mm, every limit respected")
+        t = Table(title=f"{robot.name}: shortest cycle settled within ±{band_mm:g} mm, every limit respected"
+                  if best is not None else
+                  f"{robot.name}: no cycle found that settles within ±{band_mm:g} mm with every limit respected")
         for h in head:
             t.add_column(h, overflow="fold")
         for r in rows:

@@ -227,7 +227,11 @@ def _evaluate(robot: Any, q_from: np.ndarray, q_to: np.ndarray, base: MotionLimi
         res = results[2 * i: 2 * i + 2]
         times, reasons, usages = [], [], []
         for leg, r in zip(legs, res):
-            if not r.settled:
+            if not r.settled and r.resolution_mm >= opts["band_mm"]:
+                reasons.append(f"the band ±{opts['band_mm']:g} mm is below the simulation's resolution "
+                               f"±{r.resolution_mm:.2g} mm: settling within it cannot be shown")
+                times.append(math.nan)
+            elif not r.settled:
                 reasons.append(f"not settled within {r.settling_checked_s:g} s")
                 times.append(math.nan)
             else:
@@ -239,7 +243,7 @@ def _evaluate(robot: Any, q_from: np.ndarray, q_to: np.ndarray, base: MotionLimi
         if usage is not None and usage.violations(rms=opts["continuous"]):
             reasons.append("limit reached: " + ", ".join(usage.violations(rms=opts["continuous"])))
         total = float(sum(times)) if not reasons else math.nan
-        out.append(_Candidate(float(s), total, not reasons, "; ".join(reasons), tuple(legs), tuple(res),
+        out.append(_Candidate(float(s), total, not reasons, "; ".join(dict.fromkeys(reasons)), tuple(legs), tuple(res),
                               tuple(times), usage))
     return out
 
