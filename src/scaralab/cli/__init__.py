@@ -10,14 +10,16 @@ from __future__ import annotations
 
 import importlib
 import os
+import signal
 import sys
+import threading
 from typing import Annotated
 
 import typer
 
 from scaralab.errors import Interrupted, ScaraError
 
-__all__ = ["app", "main", "NUMPY_HUGEPAGE_DEFAULT"]
+__all__ = ["app", "main", "NUMPY_HUGEPAGE_DEFAULT", "INTERRUPT_EXIT", "interrupt_hint"]
 
 #: numpy marks every large array MADV_HUGEPAGE; where the kernel's THP defrag setting is "madvise" (Debian's and
 #: this project's machines) and free huge pages run short, the first touch of such an array stalls in synchronous
@@ -76,12 +78,55 @@ for _name in COMMAND_MODULES:
     importlib.import_module(_name).register(app)
 
 
+#: exit status of a run ended by Ctrl-C (SIGINT), the shell's 128 + 2
+INTERRUPT_EXIT = 128 + signal.SIGINT
+
+_INTERRUPTS: list[int] = []
+_INTERRUPT_HINTS: list[str] = []
+
+
+def interrupt_hint(text: str) -> None:
+    """What the one line printed on Ctrl-C adds (e.g. where a resumable partial result is)."""
+    _INTERRUPT_HINTS.append(text)
+
+
+def _on_sigint(signum: int, frame: object) -> None:
+    _INTERRUPTS.append(signum)
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the app; a :class:`ScaraError` becomes one line on stderr and exit status 2.
 
     Without arguments the help is printed (on stderr) and the exit status is 2.  Notes (defaults
     used) are printed only when the command succeeds, so an error is the only line on stderr.
+    Ctrl-C (SIGINT) always ends the run with one line and exit status :data:`INTERRUPT_EXIT`: its
+    delivery is recorded, so a run whose KeyboardInterrupt a library turned into another error (a
+    compiler that wraps what interrupted it) or swallowed ends the same way.
     """
+    watch = threading.current_thread() is threading.main_thread() and \
+        signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if watch:
+        signal.signal(signal.SIGINT, _on_sigint)
+    _INTERRUPTS.clear()
+    _INTERRUPT_HINTS.clear()
+    try:
+        return _main(argv)
+    except BaseException:
+        if not _INTERRUPTS:
+            raise
+        from scaralab.cli.common import flush_notes  # local: start-up
+
+        flush_notes(show=False)
+        hint = "".join(f"; {h}" for h in _INTERRUPT_HINTS)
+        sys.stderr.write(f"error: interrupted by SIGINT{hint}\n")
+        return _exit(INTERRUPT_EXIT)
+    finally:
+        if watch:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def _main(argv: list[str] | None) -> int:
     from typer._click.exceptions import NoArgsIsHelpError  # local: heavy (typer)
 
     from scaralab.cli.common import flag_message, flush_notes  # local: start-up (the command's numerics load when it runs)

@@ -137,9 +137,11 @@ def register(app: typer.Typer) -> None:
                 try:
                     result = run_study(spec, client, store=store, resume=resume, scheduler=local, on_progress=step)
                 except KeyboardInterrupt:
+                    from scaralab.cli import INTERRUPT_EXIT, interrupt_hint  # local: the entry point's own
+
                     if store is not None:
-                        err.print(f"interrupted: finished blocks are in {store}; continue with --resume")
-                    raise typer.Exit(130) from None
+                        interrupt_hint(f"finished blocks are in {store}; continue with --resume")
+                    raise typer.Exit(INTERRUPT_EXIT) from None
         finally:
             if client is not None:
                 client.close()

@@ -1,0 +1,88 @@
+"""Ctrl-C (SIGINT) always ends a run with one line on stderr and exit status 130, whatever a library made of it."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from scaralab.cli import main
+
+INTERRUPT_EXIT = 130  # 128 + SIGINT, the shell convention (scaralab.cli.INTERRUPT_EXIT)
+
+
+def _interrupt_self_inside(monkeypatch, then):
+    """Make ``fk`` receive SIGINT inside the library, which then does ``then`` with the KeyboardInterrupt."""
+    from scaralab.kinematics import closed_form
+
+    real = closed_form.tool_pose
+
+    def interrupted(*args, **kwargs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)  # the handler runs at the next bytecode
+        except KeyboardInterrupt as exc:
+            return then(exc, lambda: real(*args, **kwargs))
+        raise AssertionError("SIGINT was not delivered")
+
+    monkeypatch.setattr(closed_form, "tool_pose", interrupted)
+
+
+def _wrap(exc, _go):
+    raise RuntimeError("compilation failed") from exc  # what a compiler may make of an interrupt
+
+
+def _swallow(_exc, go):
+    return go()  # what a library with a broad except may make of it: the run goes on
+
+
+@pytest.mark.parametrize("then", [_wrap, _swallow], ids=["wrapped-in-another-error", "swallowed"])
+def test_an_interrupt_a_library_wraps_or_swallows_still_ends_the_run_with_130(monkeypatch, capsys, then):
+    # SIGINT during residual-map's first-run (numba) compilation ended ~3 times in 220 in a RuntimeError
+    # traceback or was ignored (exit 0): the delivery is recorded, so the run ends the same way every time
+    _interrupt_self_inside(monkeypatch, then)
+    with pytest.raises(SystemExit) as exc:
+        main(["fk", "0.3", "0.4"])
+    _, err = capsys.readouterr()
+    assert exc.value.code == INTERRUPT_EXIT
+    assert err == "error: interrupted by SIGINT\n"
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler, "the handler is given back"
+
+
+def test_a_run_without_interrupt_is_unchanged(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["fk", "0.3", "0.4"])
+    assert exc.value.code == 0 and capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("delay_s", [0.3, 1.0, 2.5])
+def test_ctrl_c_during_residual_map_first_run_compilation_ends_in_130_on_one_line(tmp_path, delay_s):
+    # a fresh numba cache: the run compiles its kernels first, where the interrupt used to be lost
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"), MPLBACKEND="Agg",
+               NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    code = ("import sys; from scaralab.cli import main; sys.stderr.write('ready\\n'); sys.stderr.flush(); "
+            "main(sys.argv[1:])")
+    proc = subprocess.Popen([sys.executable, "-c", code, "residual-map", "--grid", "5", "--json"], cwd=tmp_path,
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stderr.readline() == "ready\n"  # imports done: main() is running from here
+        time.sleep(delay_s)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert "Traceback" not in err, err
+    if proc.returncode == 0:  # finished before the signal: then the result is complete
+        import json
+
+        assert json.loads(out)["methods"], out
+    else:
+        assert proc.returncode == INTERRUPT_EXIT, err
+        assert err.strip().splitlines()[-1] == "error: interrupted by SIGINT" and err.count("error:") == 1
