@@ -85,3 +85,26 @@ def test_shaper_compare_reports_the_unstable_variant(tmp_path, capsys):
     assert all(m["stable"] for m in data["methods"] if m["method"] != "preview-observer")
     csv = (tmp_path / "shaper_compare.csv").read_text()
     assert ",inf" not in csv and "unstable" in csv.splitlines()[-1]
+
+
+def test_limit_usage_of_a_diverging_record_has_a_finite_rms_and_warns_nothing():
+    # shaper-compare on scara-400: a diverging robustness run (reported unstable) held torques of 1e150 N m,
+    # and the RMS squared them: "overflow encountered in square" reached the terminal
+    import warnings
+
+    import numpy as np
+
+    from scaralab.control.limits import limit_usage
+    from scaralab.robot import Scara
+
+    robot = Scara.preset("scara-400")
+    t = np.linspace(0.0, 1.0, 101)
+    tau = np.zeros((101, 2))
+    tau[-1] = (3e200, -2e200)
+    zero = np.zeros((101, 2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        usage = limit_usage(robot, t, tau, zero, zero)
+    rms = usage.rms_torque_nm
+    # trapezoid over one step of 0.01 s with tau^2 rising from 0: sqrt(0.5 * 0.01 * tau^2 / 1 s)
+    np.testing.assert_allclose(rms, np.sqrt(0.005) * np.array([3e200, 2e200]), rtol=1e-12)

@@ -177,10 +177,15 @@ def limit_usage(robot: Any, t: Any, tau: Any, motor_speed: Any, deflection: Any)
     t = np.asarray(t, dtype=float)
     tau = np.asarray(tau, dtype=float)
     span = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    # the RMS of tau / max|tau|, scaled back: the square of a finite torque cannot overflow (a diverging run's
+    # record, reported unstable, may hold torques past 1e154 N m)
+    scale = np.abs(tau).max(axis=0) if tau.size else np.ones(tau.shape[1:])
+    scale = np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+    unit = tau / scale
     if span > 0.0:
-        rms = np.sqrt(np.trapezoid(tau**2, t, axis=0) / span)
+        rms = scale * np.sqrt(np.trapezoid(unit**2, t, axis=0) / span)
     else:
-        rms = np.sqrt(np.mean(tau**2, axis=0))
+        rms = scale * np.sqrt(np.mean(unit**2, axis=0))
     peak = np.abs(tau).max(axis=0)
     speed = np.abs(np.asarray(motor_speed, dtype=float)).max(axis=0)
     gear = np.abs(gear_torque(robot, deflection)).max(axis=0)
