@@ -225,3 +225,14 @@ def test_si_above_its_damping_range_is_refused_on_one_line(capsys):
     d = json.loads(out)
     lo, hi = d["band_5pct_hz"]
     assert lo <= 4 / 1.2 and hi >= 4 * 1.2
+
+
+def test_si_on_singer_seering_v_stays_available_for_the_residual_map():
+    # the residual map's SI method (scara-400: a band 0.559:1 at zeta 0.641) keeps the V design it simulates;
+    # bounding the same-instant residual there would need more than SI_MAX_IMPULSES impulses
+    s = sh.si(0.559, 1.0, 0.641, reference="delayed")
+    assert sh.residual_vibration(s, np.linspace(0.559, 1.0, 2001), 0.641).max() <= 0.05 * (1 + 1e-4)
+    with pytest.raises(ConfigError, match="SI band"):
+        sh.si(0.559, 1.0, 0.641)
+    with pytest.raises(ConfigError, match="SI reference"):
+        sh.si(0.559, 1.0, 0.1, reference="later")

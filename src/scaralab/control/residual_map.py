@@ -143,7 +143,7 @@ def _si_cached(cache: dict, lo: float, hi: float, zeta: float) -> Any:
     """SI for [lo, hi] by time-scaling a shaper designed for the normalised band (cache on ratio and ζ)."""
     key = (round(lo / hi, 3), round(zeta, 3))
     if key not in cache:
-        cache[key] = si(key[0], 1.0, key[1])
+        cache[key] = si(key[0], 1.0, key[1], reference="delayed")  # the map simulates what it leaves
     s = cache[key]
     return Shaper(s.amplitudes, s.times / hi, "si", (math.sqrt(lo * hi),), (zeta,))
 

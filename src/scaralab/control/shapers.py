@@ -489,20 +489,22 @@ _SI_ZERO_AMPLITUDE = 1e-9
 _SI_FREQS, _SI_DIRECTIONS, _SI_CHECK = 41, 32, 400
 
 
-def _si_rows(times: np.ndarray, w: np.ndarray, zeta: float) -> np.ndarray:
-    """The LP's constraint rows: Re(e^(-i phi_k) z_j(w)) per (frequency, direction), shape (m*K, n)."""
+def _si_rows(times: np.ndarray, w: np.ndarray, zeta: float, delayed: bool = False) -> np.ndarray:
+    """The LP's constraint rows: Re(e^(-i phi_k) z_j(w)) per (frequency, direction), shape (m*K, n); the
+    same-instant ratio R, or with ``delayed`` Singer-Seering's V (times counted back from the last impulse)."""
     wd = w * math.sqrt(1.0 - zeta * zeta)
-    z = np.exp((zeta * w[:, None] + 1j * wd[:, None]) * times[None, :])  # (m, n): same-instant ratio R
+    z = np.exp((zeta * w[:, None] + 1j * wd[:, None]) * (times[None, :] - (times[-1] if delayed else 0.0)))
     phi = 2.0 * np.pi * np.arange(_SI_DIRECTIONS) / _SI_DIRECTIONS
     return (z[:, None, :] * np.exp(-1j * phi)[None, :, None]).real.reshape(-1, times.size)  # (m*K, n)
 
 
-def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float) -> tuple[float, np.ndarray | None, np.ndarray | None]:
+def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float,
+             delayed: bool = False) -> tuple[float, np.ndarray | None, np.ndarray | None]:
     """Smallest peak (polygon bound) of V over the frequencies ``w`` for impulses at ``times``:
     (peak, amplitudes, the LP's dual weights on the rows of :func:`_si_rows`, summing to 1)."""
     from scipy.optimize import linprog  # local: heavy (scipy.optimize)
 
-    proj = _si_rows(times, w, zeta)
+    proj = _si_rows(times, w, zeta, delayed)
     n = times.size
     c = np.zeros(n + 1)
     c[-1] = 1.0
@@ -529,23 +531,24 @@ class _SiSearch:
     amplitude vector has max(P a) >= min_j (λᵀP)_j), so the decision is the one the LP would give.
     """
 
-    def __init__(self, w: np.ndarray, zeta: float, target: float) -> None:
-        self.w, self.zeta, self.target = w, zeta, target
+    def __init__(self, w: np.ndarray, zeta: float, target: float, delayed: bool = False) -> None:
+        self.w, self.zeta, self.target, self.delayed = w, zeta, target, delayed
         self.duals: list[np.ndarray] = []
 
     def feasible(self, times: np.ndarray) -> bool:
         if self.duals:
-            proj = _si_rows(times, self.w, self.zeta)
+            proj = _si_rows(times, self.w, self.zeta, self.delayed)
             scale = 1.0 / math.cos(math.pi / _SI_DIRECTIONS)
             if any(max(0.0, float((lam @ proj).min())) * scale > self.target + _SI_BOUND_MARGIN for lam in self.duals):
                 return False
-        peak, _amps, lam = _si_peak(times, self.w, self.zeta)
+        peak, _amps, lam = _si_peak(times, self.w, self.zeta, self.delayed)
         if lam is not None:
             self.duals = [lam] + self.duals[:7]
         return peak <= self.target
 
 
-def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL) -> Shaper:
+def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL,
+       reference: str = "same-instant") -> Shaper:
     """Specified-insensitivity shaper [5]: V <= ``vtol`` over the band [ω_lo, ω_hi] (formulation: module docstring).
 
     Parameters
@@ -556,6 +559,12 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
         Damping ratio the band is designed for, 0 <= ζ < 1.
     vtol : float
         Largest residual vibration ratio allowed over the band, 0 < vtol < 1.
+    reference : {"same-instant", "delayed"}
+        What the residual is relative to: the unshaped command at the same instant (R, the default: the
+        promise holds for V too) or, as designed before, Singer-Seering's V alone (the unshaped command
+        delayed to the last impulse; spacing scanned in undamped periods, any damping ratio).  With damping
+        a "delayed" design may owe its V to the decay during the shaper; the residual map, which simulates
+        what every shaper leaves, keeps it for its comparisons.
 
     Returns
     -------
@@ -573,7 +582,10 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
     _check_mode(hi, zeta)
     if not 0.0 < vtol < 1.0:
         raise ConfigError(f"SI vtol: must satisfy 0 < vtol < 1 (got {vtol:g})")
-    if zeta > SI_MAX_DAMPING:
+    if reference not in ("same-instant", "delayed"):
+        raise ConfigError(f"SI reference: must be same-instant or delayed (got {reference!r})")
+    delayed = reference == "delayed"
+    if zeta > SI_MAX_DAMPING and not delayed:
         overshoot = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
         raise ConfigError(f"SI damping ratio: at most {SI_MAX_DAMPING:g} (got {zeta:g}): a mode this damped "
                           f"overshoots a step by only {100 * overshoot:.2g} % on its own and decays within a period; "
@@ -581,12 +593,13 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
                           f"{SI_MAX_IMPULSES} equally spaced ones (use zv or zvd for such a mode)")
     w = np.linspace(lo, hi, _SI_FREQS)
     check = np.linspace(lo, hi, _SI_CHECK)
-    root = math.sqrt(1.0 - zeta * zeta)
+    root = 1.0 if delayed else math.sqrt(1.0 - zeta * zeta)
     period = 2.0 * math.pi / (hi * root)
     target = vtol * (1.0 - 1e-3)
-    search = _SiSearch(w, zeta, target)
+    search = _SiSearch(w, zeta, target, delayed)
+    measure = residual_vibration if delayed else same_instant_residual
     for n in range(3, SI_MAX_IMPULSES + 1):
-        # spacing candidates: from a quarter of the band-top damped period to one band-bottom damped period
+        # spacing candidates: from a quarter of the band-top (damped) period to one band-bottom (damped) period
         grid = np.arange(0.25 * period, 2.0 * math.pi / (lo * root) + 0.05 * period, 0.05 * period)
         ok_prev, found = None, None
         for d in grid:
@@ -604,12 +617,13 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
             else:
                 lo_d = mid
         times = hi_d * np.arange(n)
-        _, amps, _ = _si_peak(times, w, zeta)
+        _, amps, _ = _si_peak(times, w, zeta, delayed)
         amps = np.clip(amps, 0.0, None)
-        keep = int(np.flatnonzero(amps > _SI_ZERO_AMPLITUDE * amps.max())[-1]) + 1  # no trailing empty impulses
-        amps, times = amps[:keep], times[:keep]
+        if not delayed:  # no trailing empty impulses (for V they are its delay and stay)
+            keep = int(np.flatnonzero(amps > _SI_ZERO_AMPLITUDE * amps.max())[-1]) + 1
+            amps, times = amps[:keep], times[:keep]
         shaper = Shaper(amps / amps.sum(), times, "si", (math.sqrt(lo * hi),), (float(zeta),))
-        if float(same_instant_residual(shaper, check, zeta).max()) <= vtol * (1.0 + 1e-6):
+        if float(measure(shaper, check, zeta).max()) <= vtol * (1.0 + 1e-6):
             return shaper
     raise ConfigError(f"SI band: [{lo / (2 * math.pi):g}, {hi / (2 * math.pi):g}] Hz is too wide for "
                       f"{SI_MAX_IMPULSES} equally spaced impulses at {100 * vtol:g} %")
