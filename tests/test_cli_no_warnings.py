@@ -75,7 +75,8 @@ def test_long_commands_on_the_smallest_preset_warn_nothing(capsys, command):
 
 
 def test_every_command_of_the_app_is_covered_or_named_here():
-    # a new command joins one of the tables above (or the list of those run in other tests)
+    # a new command joins one of the tables above, or the list of those whose figures, files or searches make
+    # them too long for this matrix (run with python -W error as separate processes on every robot)
     from scaralab.cli import _group
 
     elsewhere = {"report", "workspace", "trajectory", "cycle-time", "shaper", "verify", "robots", "study",
