@@ -93,16 +93,15 @@ def test_strict_json_null_and_flag():
     assert "non_finite" not in strict(dumps({"a": [1.0, 2.0], "b": np.arange(3.0)}))
 
 
-def test_strict_json_from_a_command(capsys, tmp_path):
-    """An frf of free motors (kp = 0) is infinite at 0 Hz: null and flagged, never `Infinity`
-    (it was a LinAlgError traceback)."""
+def test_frf_of_free_motors_is_refused_on_one_line(capsys, tmp_path):
+    """An frf of free motors (kp = 0) has no steady state (a 0 Hz rigid-body mode): one line naming
+    drives.kp (it was a LinAlgError traceback, then an amplitude of null at 0 Hz)."""
     cfg = tmp_path / "kp0.toml"
     cfg.write_text("[drives]\nkp = [0, 0]\n")
     code, out, err = run(capsys, "frf", "--model", "flexible-joint-4dof", "--config", cfg, "--points", "20", "--json")
-    assert code == 0, err
-    assert "Infinity" not in out and "NaN" not in out
-    data = strict(out)
-    assert any(k.startswith("amplitude_") for k in data["non_finite"]), data["non_finite"]
+    assert code == 2 and out == ""
+    line, = err.strip().splitlines()
+    assert line.startswith("error: drives.kp:") and "no steady-state response" in line
 
 
 def test_library_parameter_names_become_flags():
