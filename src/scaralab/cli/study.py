@@ -137,7 +137,7 @@ def register(app: typer.Typer) -> None:
                 try:
                     result = run_study(spec, client, store=store, resume=resume, scheduler=local, on_progress=step)
                 except KeyboardInterrupt:
-                    from scaralab.cli import INTERRUPT_EXIT, interrupt_hint  # local: the entry point's own
+                    from scaralab.cli import INTERRUPT_EXIT, interrupt_hint  # local: cycle with scaralab.cli (the entry point imports this module)
 
                     if store is not None:
                         interrupt_hint(f"finished blocks are in {store}; continue with --resume")
