@@ -174,9 +174,11 @@ def register(app: typer.Typer) -> None:
                 try:
                     result = run_study(spec, client, store=store, resume=resume, scheduler=local, on_progress=step)
                 except KeyboardInterrupt:
+                    from scaralab.cli import INTERRUPT_EXIT, interrupt_hint  # local: cycle with scaralab.cli (the entry point imports this module)
+
                     if store is not None:
-                        err.print(f"interrupted: finished blocks are in {store}; continue with --resume")
-                    raise typer.Exit(130) from None
+                        interrupt_hint(f"finished blocks are in {store}; continue with --resume")
+                    raise typer.Exit(INTERRUPT_EXIT) from None
                 except OutputError as exc:  # a full disk: a store is kept for --resume, else nothing is left
                     if store is not None and store.is_dir():
                         raise OutputError("--out", exc.path, f"{exc.reason}: free space and continue with "
