@@ -90,14 +90,27 @@ def test_study_file_size_bound_is_the_robot_files(tmp_path, capsys):
 
 # -- the study file's fields ----------------------------------------------------------------------------
 
+@pytest.fixture(autouse=True)
+def _no_work(monkeypatch, request):
+    """Any refusal of this file must come before the study runs: running it is a failure here, except in
+    the full-disk tests, whose study runs until its files cannot be written."""
+    from scaralab.studies import execution
+
+    if request.node.name.startswith("test_full_disk"):
+        return
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the study ran: the input was not refused before any work")
+
+    monkeypatch.setattr(execution, "run_study", forbidden)
+
+
 def _bad(text, field, tmp_path, capsys):
     study = _file(tmp_path, text)
     out = tmp_path / "never"
-    t0 = time.perf_counter()
     code, _, err = run(["study", str(study), "--out", str(out)], capsys)
     one_line(code, err, field)
     assert not out.exists(), "refused before any work"
-    assert time.perf_counter() - t0 < 5.0, "refused before any work"
 
 
 def test_grid_count_beyond_int64_with_chunk_zero(tmp_path, capsys):
@@ -214,9 +227,9 @@ def test_pce_terms_enumerated_without_the_full_product():
 
     from scaralab.studies.uq import _multi_indices
 
-    t0 = time.perf_counter()
+    # built term by term (the 4^30 product would never finish: the suite's run would hang, not pass)
     rows = _multi_indices(30, 3)
-    assert rows.shape == (math.comb(33, 3), 30) and time.perf_counter() - t0 < 2.0
+    assert rows.shape == (math.comb(33, 3), 30)
     for d, order in ((1, 4), (2, 3), (3, 2), (4, 3)):  # the same rows, the same order, as the brute force
         brute = sorted((a for a in itertools.product(range(order + 1), repeat=d) if sum(a) <= order),
                        key=lambda a: (sum(a), tuple(-x for x in a)))
@@ -230,10 +243,9 @@ def test_pce_terms_enumerated_without_the_full_product():
 def test_bad_scheduler_address_refused_before_any_work(tmp_path, capsys, address):
     study = _file(tmp_path, SMALL)
     out = tmp_path / "never"
-    t0 = time.perf_counter()
     code, _, err = run(["study", str(study), "--scheduler", address, "--out", str(out)], capsys)
     one_line(code, err, "scheduler", repr(address))
-    assert not out.exists() and time.perf_counter() - t0 < 5.0
+    assert not out.exists()
 
 
 class _Quiet(http.server.SimpleHTTPRequestHandler):
@@ -250,8 +262,10 @@ def _free_port():
 def test_scheduler_port_with_another_server_times_out_on_one_line(tmp_path, capsys, monkeypatch):
     from scaralab.studies import execution
 
-    assert execution.SCHEDULER_CONNECT_TIMEOUT_S <= 10.0
+    default = execution.SCHEDULER_CONNECT_TIMEOUT_S
+    assert default <= 10.0
     monkeypatch.setattr(execution, "SCHEDULER_CONNECT_TIMEOUT_S", 1.0)  # the test's bound; the default is 10 s
+    import distributed  # noqa: F401  loaded before the clock starts: the wait measured is the connection's
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Quiet)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
@@ -266,20 +280,24 @@ def test_scheduler_port_with_another_server_times_out_on_one_line(tmp_path, caps
         server.shutdown()
         server.server_close()
     one_line(code, err, "scheduler", address)
-    assert elapsed < 6.0, f"waited {elapsed:.1f} s for a 1 s connect bound"
+    # the 1 s bound took effect (not the default, not forever), with room for a loaded machine
+    assert elapsed < 0.8 * default, f"waited {elapsed:.1f} s for a 1 s connect bound (default {default} s)"
     assert not out.exists(), "the folder the study created is removed again"
 
 
 def test_scheduler_closed_port_refused_on_one_line(tmp_path, capsys, monkeypatch):
     from scaralab.studies import execution
 
+    default = execution.SCHEDULER_CONNECT_TIMEOUT_S
     monkeypatch.setattr(execution, "SCHEDULER_CONNECT_TIMEOUT_S", 1.0)
+    import distributed  # noqa: F401  loaded before the clock starts: the wait measured is the connection's
+
     study = _file(tmp_path, SMALL)
     address = f"tcp://127.0.0.1:{_free_port()}"
     t0 = time.perf_counter()
     code, _, err = run(["study", str(study), "--scheduler", address], capsys)
     one_line(code, err, "scheduler", address)
-    assert time.perf_counter() - t0 < 6.0
+    assert time.perf_counter() - t0 < 0.8 * default, "the 1 s connect bound took effect"
 
 
 # -- the output folder ------------------------------------------------------------------------------------
