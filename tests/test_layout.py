@@ -22,9 +22,9 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 def test_top_level_holds_only_the_robot_the_errors_and_the_outputs():
     # outputs: how every file is written (issue 10), shared by verify/mjcf, report and cli like errors
     flat = sorted(p.stem for p in PKG.glob("*.py"))
-    assert flat == ["__init__", "errors", "robot"]
+    assert flat == ["__init__", "errors"]
     assert sorted(p.name for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").exists()) == sorted(
-        WINGS + ["outputs", "plotting", "report", "cli"])
+        WINGS + ["robot", "outputs", "plotting", "report", "cli"])
 
 
 @pytest.mark.parametrize("wing", WINGS)
