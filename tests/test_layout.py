@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import importlib.util
 import pkgutil
 import re
 from pathlib import Path
@@ -27,7 +28,7 @@ def test_top_level_holds_only_the_robot_the_errors_and_the_outputs():
         WINGS + ["robot", "outputs", "plotting", "report", "cli"])
 
 
-@pytest.mark.parametrize("wing", WINGS)
+@pytest.mark.parametrize("wing", WINGS + ["robot"])
 def test_wing_exports_resolve_to_their_modules(wing):
     mod = importlib.import_module(f"scaralab.{wing}")
     assert mod.__doc__ and len(mod.__doc__.strip().splitlines()) >= 2, "each wing says what it does"
@@ -52,7 +53,7 @@ def _module_level_imports(path: Path) -> list[str]:
 
 
 def test_numerics_never_import_plotting_report_or_cli_at_module_level():
-    for wing in WINGS:
+    for wing in WINGS + ["robot"]:
         for path in (PKG / wing).rglob("*.py"):
             for name in _module_level_imports(path):
                 assert not name.startswith(UPPER), f"{path.relative_to(PKG)} imports {name}"
@@ -62,6 +63,78 @@ def test_numerics_never_import_plotting_report_or_cli_at_module_level():
     for path in (PKG / "plotting").rglob("*.py"):
         for name in _module_level_imports(path):
             assert not name.startswith(("scaralab.report", "scaralab.cli")), f"{path} imports {name}"
+
+
+#: the robot's parameters (its parts, its drives, the Scara): the bottom layer beside errors, no model imported
+ROBOT_DATA = ("scaralab.robot.parts", "scaralab.robot.drives", "scaralab.robot.scara")
+#: the robot file's reader and the presets: above the models, whose sizing rule fills the drives a file leaves out
+ROBOT_FILES = ("scaralab.robot.files", "scaralab.robot.presets")
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(PKG.parent).with_suffix("")
+    return ".".join(rel.parts[:-1] if rel.name == "__init__" else rel.parts)
+
+
+def _imported_modules(path: Path, *, local: bool = False) -> set[str]:
+    """The scaralab modules that importing ``path`` runs (``local``: its function-local imports too).
+
+    ``from P import name`` runs ``P`` and the module that defines ``name``: the submodule ``P.name``, or the
+    module a lazy package's ``_EXPORTS`` (or ``_ALSO``) names.  The packages above ``path`` run before it
+    and are left out.
+    """
+    me = _module_name(path)
+    tree = ast.parse(path.read_text())
+    out: set[str] = set()
+    for node in (ast.walk(tree) if local else tree.body):
+        if isinstance(node, ast.Import):
+            pairs = [(a.name, None) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            pairs = [(node.module or "", a.name) for a in node.names]
+        else:
+            continue
+        for mod, name in pairs:
+            if not mod.startswith("scaralab"):
+                continue
+            found = [mod]
+            if name is not None:
+                package = importlib.import_module(mod)
+                lazy = {**getattr(package, "_EXPORTS", {}), **getattr(package, "_ALSO", {})}
+                if name in lazy:
+                    found.append(f"{mod}.{lazy[name]}")
+                elif hasattr(package, "__path__") and importlib.util.find_spec(f"{mod}.{name}") is not None:
+                    found.append(f"{mod}.{name}")  # a submodule
+            for target in found:
+                parts = target.split(".")
+                out |= {".".join(parts[:i]) for i in range(1, len(parts) + 1)}
+    return {m for m in out if not (me == m or me.startswith(m + "."))}
+
+
+def test_robot_parameters_import_no_model_and_the_robot_file_sits_above_the_models():
+    # the rule: the dataclasses know parameters only; only the reader (files, presets) calls drive sizing
+    modules = {_module_name(p): p for p in PKG.rglob("*.py")}
+    for name in ROBOT_DATA:
+        below = _imported_modules(modules[name])
+        assert below <= {"scaralab", "scaralab.errors", *ROBOT_DATA}, f"{name} imports {sorted(below)}"
+        anywhere = _imported_modules(modules[name], local=True)
+        assert not {m for m in anywhere if m.startswith("scaralab.models")}, f"{name} imports a model"
+    for name, path in modules.items():
+        if name.startswith("scaralab.models"):
+            up = _imported_modules(path, local=True) & set(ROBOT_FILES)
+            assert not up, f"{name} imports the robot file's reader {sorted(up)} (it sits above the models)"
+    assert "scaralab.models.drive_sizing" in _imported_modules(modules["scaralab.robot.files"])
+    # no cycle through the robot: what the robot's modules run at import never runs them again
+    graph = {name: _imported_modules(path) for name, path in modules.items()}
+    for start in (m for m in modules if m.startswith("scaralab.robot")):
+        seen, todo, path_to = set(), [start], {start: [start]}
+        while todo:
+            node = todo.pop()
+            for nxt in sorted(graph.get(node, ())):
+                assert nxt != start, "import cycle: " + " -> ".join(path_to[node] + [nxt])
+                if nxt not in seen:
+                    seen.add(nxt)
+                    path_to[nxt] = path_to[node] + [nxt]
+                    todo.append(nxt)
 
 
 def test_every_module_imports():

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.models.rigid_arm import mass_matrix
-from scaralab.robot import Drives, Motor, Reducer
+from scaralab.robot.drives import Drives, Motor, Reducer
 
 __all__ = ["SIZING", "size_drives"]
 

@@ -1,14 +1,70 @@
-"""The SCARA robot model: parameters only, in SI units, validated on construction.
+"""The SCARA robot: its parameters (frozen, SI, validated) and the robot file that gives them.
 
-The public names are importable from the package itself (``from scaralab.robot import Scara``).
+Modules: parts (links, quill, tool, payload, joint limits and compliance; the physical ranges of
+every field), drives (motors, reducers and the position servo of joints 1 and 2), scara (the
+:class:`Scara` of its parts, :meth:`Scara.replace_path`), files (the TOML reader and writer, the
+defaults of missing fields: drives sized by :mod:`scaralab.models.drive_sizing`) and presets (the
+robots shipped with scaralab).  parts, drives and scara hold parameters only and import no model;
+files and presets sit above the models, whose sizing rule fills the drives a file leaves out.
+
+The public names below are importable from the package itself (``from scaralab.robot import ...``);
+they are resolved on first use, so the models can import the dataclasses without the reader.
 """
 
 from __future__ import annotations
 
-from scaralab.robot.scara import (DEFAULTED_FIELDS, DEFAULTED_UNITS, DRIVE_PIECES, FIELD_UNITS, LIMIT_MAX_DEG,
-                                  MAX_FILE_BYTES, RANGES, SERVO_KINDS, TABLE1_INERTIA, Drives, Inertia, JointLimits,
-                                  Joints, Link, Motor, Payload, PresetInfo, Quill, Reducer, Scara, Tool,
-                                  check_numeric_path, curve_torque, default_values, describe_defaults, load_preset,
-                                  load_robot, preset_info, preset_names, read_text_file, robot_from_dict,
-                                  robot_to_dict, save_robot)
-from scaralab.robot.scara import __all__ as __all__
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "Link": "parts",
+    "Quill": "parts",
+    "Tool": "parts",
+    "Payload": "parts",
+    "JointLimits": "parts",
+    "Joints": "parts",
+    "RANGES": "parts",
+    "LIMIT_MAX_DEG": "parts",
+    "Drives": "drives",
+    "Motor": "drives",
+    "Reducer": "drives",
+    "SERVO_KINDS": "drives",
+    "curve_torque": "drives",
+    "Scara": "scara",
+    "check_numeric_path": "scara",
+    "load_robot": "files",
+    "save_robot": "files",
+    "robot_from_dict": "files",
+    "robot_to_dict": "files",
+    "read_text_file": "files",
+    "DEFAULTED_FIELDS": "files",
+    "default_values": "files",
+    "describe_defaults": "files",
+    "PresetInfo": "presets",
+    "preset_names": "presets",
+    "preset_info": "presets",
+    "load_preset": "presets",
+}
+
+#: names the package resolves beside its public ones (module constants that other wings and the tests read)
+_ALSO = {
+    "Inertia": "parts",
+    "FIELD_UNITS": "parts",
+    "TABLE1_INERTIA": "scara",
+    "DEFAULTED_UNITS": "files",
+    "DRIVE_PIECES": "files",
+    "MAX_FILE_BYTES": "files",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    where = _EXPORTS.get(name) or _ALSO.get(name)
+    if where is not None:
+        return getattr(importlib.import_module(f"{__name__}.{where}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS) | set(_ALSO))
