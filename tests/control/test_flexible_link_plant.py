@@ -13,9 +13,11 @@ from scaralab.cli import main
 from scaralab.control.cycle_time import cycle_time
 from scaralab.control.moves import joint_reference, point_to_point_reference, run_move
 from scaralab.control.plant import ArmPlant, bending_split, linearised_servo_system, simulate
+from scaralab.control.plant.bending import (BENDING_DAMPING_RATIO, QUASI_STATIC_RATIO, QUASI_STATIC_TOL,
+                                            TIME_MODEL_TOL, quasi_static_deflection_error, quasi_static_model,
+                                            time_model)
 from scaralab.errors import ConfigError
-from scaralab.models.flexible_link import (BENDING_DAMPING_RATIO, QUASI_STATIC_RATIO, QUASI_STATIC_TOL, TIME_MODEL_TOL,
-                                           pose_model, quasi_static_model, time_model)
+from scaralab.models.flexible_link import frequencies_hz, pose_model
 from scaralab.robot import Scara, load_preset, robot_from_dict
 
 def _soft(scale=1.0):
@@ -75,7 +77,6 @@ def test_flexible_plant_linearises_to_the_time_model():
 def test_time_model_keeps_the_lowest_frequencies():
     # the time model's lowest N frequencies are within TIME_MODEL_TOL of the Craig-Bampton model's at 0, 90,
     # 180 deg (its undamped K, M), with far fewer bending coordinates
-    from scaralab.models.flexible_link import _frequencies_hz
 
     robot = _soft()
     cb, _ = pose_model(robot, "flexible-link-4dof")
@@ -83,7 +84,7 @@ def test_time_model_keeps_the_lowest_frequencies():
     assert tm.n < cb.n and vectors == tm.n - 4 and err < TIME_MODEL_TOL
     q2 = np.array([0.0, 0.5 * math.pi, math.pi])
     nc = cb.n_check
-    f_cb, f_tm = _frequencies_hz(cb, q2)[:, :nc], _frequencies_hz(tm, q2)[:, :nc]
+    f_cb, f_tm = frequencies_hz(cb, q2)[:, :nc], frequencies_hz(tm, q2)[:, :nc]
     assert np.abs(f_tm / f_cb - 1).max() < TIME_MODEL_TOL
     assert np.abs(f_tm[:, :4] / f_cb[:, :4] - 1).max() < 1e-3  # the joint and servo modes closer still
 
@@ -353,10 +354,9 @@ def test_quasi_static_split_soft_links_stay_dynamic_and_the_flag():
     arm, low = quasi_static_model(_soft(), 0.0, 1.6)  # EI 500 / 250: 39, 39, 174, 249 Hz joints free
     assert 0 < low.n_dynamic < low.n_dynamic + low.n_quasi_static == arm.n - 4
     assert low.deflection_error > QUASI_STATIC_TOL and not low.valid
-    from scaralab.models.flexible_link import _frequencies_hz
 
     q2 = np.array([0.3, 1.5, 2.7])  # the joints-free basis is a change of basis only: the same frequencies
-    np.testing.assert_allclose(_frequencies_hz(arm, q2), _frequencies_hz(time_model(_soft())[0], q2), rtol=1e-9)
+    np.testing.assert_allclose(frequencies_hz(arm, q2), frequencies_hz(time_model(_soft())[0], q2), rtol=1e-9)
     assert "OVER the 1.1 % tolerance" in low.text() and low.to_dict()["quasi_static_valid"] is False
 
 
@@ -444,7 +444,6 @@ def test_partial_split_plant_linearises_to_its_condensed_model(monkeypatch):
 def test_quasi_static_tolerance_is_the_deflection_error_at_the_cut():
     # QUASI_STATIC_TOL is fixed by the cut, not by results: the deflection error of a vector exactly at
     # QUASI_STATIC_RATIO times the motion band with the bending damping
-    from scaralab.models.flexible_link import quasi_static_deflection_error
 
     r, z = 1.0 / QUASI_STATIC_RATIO, BENDING_DAMPING_RATIO
     assert QUASI_STATIC_TOL == quasi_static_deflection_error(r)

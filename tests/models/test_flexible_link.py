@@ -203,7 +203,7 @@ def test_convergence_rule_reported_frequencies_within_0p1_percent():
     assert rec.converged and rec.change[-1] < fl.CONVERGENCE_TOL
     n_el, nc = sys.metadata["n_elements"], sys.metadata["converged_modes"]
     assert nc == 2 + 4  # joints + link 1, link 2, the quill's two directions
-    fine = fl._frequencies_hz(fl.build_model(robot, "flexible-link", 4 * n_el, z=-0.12), opts.q2)[:nc]
+    fine = fl.frequencies_hz(fl.build_model(robot, "flexible-link", 4 * n_el, z=-0.12), opts.q2)[:nc]
     got = modal_analysis(sys).freq_hz[:nc]
     assert got == pytest.approx(fine, rel=1e-3)
     assert rec.cb_modes is not None and rec.reduction_error < fl.CONVERGENCE_TOL
@@ -442,7 +442,7 @@ def test_free_arm_mesh_converges_on_its_elastic_modes(name):
     rec = fl.converged_elements(robot, "flexible-link-4dof", q2=1.0)
     assert rec.converged and rec.change[-1] < fl.CONVERGENCE_TOL
     n_el, nc = rec.n_elements[-1], rec.n_check
-    fine = fl._frequencies_hz(fl.build_model(robot, "flexible-link-4dof", 4 * n_el), np.array([1.0]))[0, :nc]
+    fine = fl.frequencies_hz(fl.build_model(robot, "flexible-link-4dof", 4 * n_el), np.array([1.0]))[0, :nc]
     kept = rec.frequencies_hz[-1][0]
     # the elastic frequencies are converged (h^4: a 4x finer mesh moves them far less than 0.1 %)
     np.testing.assert_allclose(kept[2:], fine[2:], rtol=1e-3, err_msg="elastic modes of the kept mesh")
@@ -460,6 +460,6 @@ def test_relative_change_ignores_rigid_body_rounding():
     # two meshes whose zero-frequency modes came out at different rounding levels (as on two CPUs)
     prev = np.array([[1.0e-6, 2.0e-6, 10.0, 40.0]])
     new = np.array([[3.6e-4, 1.0e-7, 10.0001, 40.0]])
-    assert fl._relative_change(new, prev) > 100.0, "without the rule: noise reads as a 3.6e4 % change"
-    assert fl._relative_change(new, prev, rigid=2) == pytest.approx(1e-5, rel=1e-9)
-    assert fl._relative_change(new[..., :2], prev[..., :2], rigid=2) == 0.0, "nothing elastic to compare"
+    assert fl.frequency_change(new, prev) > 100.0, "without the rule: noise reads as a 3.6e4 % change"
+    assert fl.frequency_change(new, prev, rigid=2) == pytest.approx(1e-5, rel=1e-9)
+    assert fl.frequency_change(new[..., :2], prev[..., :2], rigid=2) == 0.0, "nothing elastic to compare"

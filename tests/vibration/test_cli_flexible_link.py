@@ -57,7 +57,7 @@ def test_modal_json_converged_frequencies_and_participation(flexible_config, cap
     robot = load_robot(flexible_config)
     assert robot.link1.bending_stiffness == BENDING["link1"]
     n_el = data["n_elements_per_beam"]
-    fine = fl._frequencies_hz(fl.build_model(robot, "flexible-link", 4 * n_el, z=-0.15), math.radians(45))[:f.size]
+    fine = fl.frequencies_hz(fl.build_model(robot, "flexible-link", 4 * n_el, z=-0.15), math.radians(45))[:f.size]
     assert f == pytest.approx(fine, rel=1e-3)
     part = data["participation"]
     assert set(part) == set(fl.PARTICIPATION_NAMES)

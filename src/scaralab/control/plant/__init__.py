@@ -39,7 +39,8 @@ preview controller are designed on; the linear-limit test checks that small
 motions of the nonlinear simulation match it.
 
 The package is split by job: :mod:`~scaralab.control.plant.reference` (the reference and its
-interpolation), :mod:`~scaralab.control.plant.linearised` (the plant models and the linearisation),
+interpolation), :mod:`~scaralab.control.plant.bending` (the flexible-link model reduced for the time
+domain), :mod:`~scaralab.control.plant.linearised` (the plant models and the linearisation),
 :mod:`~scaralab.control.plant.arm` (:class:`ArmPlant`), :mod:`~scaralab.control.plant.integrate` (the
 integration budget and the integrator), :mod:`~scaralab.control.plant.simulate` (:func:`simulate`,
 :func:`simulate_batch`) and ``_series_kernel`` (the compiled series-spring loop); every public name is
@@ -56,6 +57,10 @@ References
 from __future__ import annotations
 
 from scaralab.control.plant.arm import ArmPlant, total_energy
+from scaralab.control.plant.bending import (BENDING_DAMPING_RATIO, LIGHT_DAMPING_RATIO, QUASI_STATIC_RATIO,
+                                           QUASI_STATIC_TOL, TIME_MODEL_TOL, BendingSplit, condensed_model,
+                                           project_bending, quasi_static_deflection_error, quasi_static_model,
+                                           series_compliance, series_compliance_correction, series_spring, time_model)
 from scaralab.control.plant.integrate import (MAX_INTEGRATOR_STEPS, STIFF_METHOD, check_integration_cost, fastest_pole,
                                               integration_method)
 from scaralab.control.plant.linearised import (FLEXIBLE_PLANTS, PLANT_MODELS, bending_split, check_plant_model,
@@ -89,4 +94,18 @@ __all__ = [
     "flexible_plant_model",
     "bending_split",
     "servo_tail_matrices",
+    "TIME_MODEL_TOL",
+    "BENDING_DAMPING_RATIO",
+    "project_bending",
+    "time_model",
+    "QUASI_STATIC_RATIO",
+    "LIGHT_DAMPING_RATIO",
+    "QUASI_STATIC_TOL",
+    "quasi_static_deflection_error",
+    "series_compliance",
+    "series_compliance_correction",
+    "series_spring",
+    "BendingSplit",
+    "quasi_static_model",
+    "condensed_model",
 ]

@@ -14,11 +14,11 @@ from typing import Any
 import numpy as np
 
 from scaralab.control.plant._series_kernel import _series_compiled
+from scaralab.control.plant.bending import BendingSplit, condensed_model, quasi_static_model, time_model
 from scaralab.control.plant.linearised import FLEXIBLE_PLANTS, check_plant_model
 from scaralab.control.plant.reference import ReferenceTable
 from scaralab.errors import ConfigError
 from scaralab.models._arm_loop import _fd_loop, arm_constants, forward_dynamics_flat
-from scaralab.models.flexible_link import BendingSplit, condensed_model, quasi_static_model, time_model
 from scaralab.models.rigid_arm import LumpedArm, forward_dynamics, lumped_arm, mass_matrix
 from scaralab.robot import curve_torque
 
@@ -70,7 +70,7 @@ class ArmPlant:
       (flexible links) the same Lagrangian with x = (q, η) and the reduced model's M(q2) (a function of
       q2 alone): M x'' + q2' M'(q2) x' − ½ e_q2 x'ᵀ M'(q2) x' + K_b x = B_j f, K_b the bending stiffness,
       B_j the joint columns; with ``model="flexible-link"`` the bending vectors far above the servo band
-      (:func:`scaralab.models.flexible_link.quasi_static_model`) leave the state: its link coordinates are
+      (:func:`scaralab.control.plant.bending.quasi_static_model`) leave the state: its link coordinates are
       then the mean-axis ones y = x + A η_s (x = (q, η_d), A = M_xx⁻¹ M_xs), η_s = −K_ss⁻¹ (M_sx y'' +
       q2' M'_sx y' + C_sd η_d') is evaluated from y'' (:meth:`quasi_static_bending`, in
       :meth:`tool_deflection`), and the hubs q = y_q + G f − ... put the beams' compliance
@@ -379,7 +379,7 @@ class ArmPlant:
     def _series_spring(self, st: np.ndarray) -> np.ndarray:
         """The joint torques of a quasi-static plant: the springs in series with the quasi-static compliance.
 
-        The link coordinates of the state are y = x + A η_s (:func:`scaralab.models.flexible_link.series_compliance`),
+        The link coordinates of the state are y = x + A η_s (:func:`scaralab.control.plant.bending.series_compliance`),
         the hub angles q = y_q + G f − A_q η_v, η_v = K_ss⁻¹ (r_s − Aᵀ r_x) from the velocity-product
         terms r (Coriolis and centrifugal); so f = spring(e − G f) + D (I + G K_t)⁻¹ e', e = θm − y_q + A_q η_v,
         e' = θm' − y_q' (K_t the spring's tangent stiffness; the damper acts on the rate of the series

@@ -15,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from scaralab.control.plant.bending import (BendingSplit, condensed_model, quasi_static_model, series_compliance,
+                                           series_compliance_correction, time_model)
 from scaralab.errors import ConfigError
 from scaralab.models.flexible_joint import flexible_joint_4dof_system
-from scaralab.models.flexible_link import (BendingSplit, condensed_model, quasi_static_model, series_compliance,
-                                           series_compliance_correction, time_model)
 from scaralab.models.linear_system import LinearSystem
 from scaralab.models.registry import ModelOptions
 
@@ -51,7 +51,7 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
         The plant model (:data:`PLANT_MODELS`): the flexible-link one is the reduced model of
         :func:`flexible_plant_model` at the pose (coordinates q1_link, q2_link, q1_motor, q2_motor,
         then the beam coordinates); with quasi-static vectors its joint springs and dampers are the series
-        ones of the plant (:func:`scaralab.models.flexible_link.series_compliance_correction`).
+        ones of the plant (:func:`scaralab.control.plant.bending.series_compliance_correction`).
     z : float
         Quill position [m] of the flexible-link model.
 
@@ -173,7 +173,7 @@ def servo_forcing(robot: Any, q_ref: Any, dq_ref: Any, tau_ff: Any = 0.0) -> np.
 
 #: the plant models the time simulations accept (``--model`` of ``move``, ``cycle-time``, ``residual-map``):
 #: ``flexible-link`` treats the bending vectors far above the servo band quasi-statically
-#: (:func:`scaralab.models.flexible_link.quasi_static_model`), ``flexible-link-full`` integrates every one
+#: (:func:`scaralab.control.plant.bending.quasi_static_model`), ``flexible-link-full`` integrates every one
 PLANT_MODELS = ("flexible-joint", "flexible-link", "flexible-link-full")
 #: the plant models with bending links
 FLEXIBLE_PLANTS = ("flexible-link", "flexible-link-full")
@@ -207,11 +207,11 @@ def check_plant_model(model: str) -> str:
 def flexible_plant_model(robot: Any, z: float = 0.0, model: str = "flexible-link") -> Any:
     """The reduced flexible-link model of the motion a time simulation of ``robot`` integrates.
 
-    :func:`scaralab.models.flexible_link.time_model`: the ``flexible-link-4dof`` pose model (one converged
+    :func:`scaralab.control.plant.bending.time_model`: the ``flexible-link-4dof`` pose model (one converged
     mesh and one Craig–Bampton reduction for every pose, converged at q2 = 0, 90 and 180 deg) truncated
     to the few bending vectors that keep its lowest frequencies within 1 %; with ``"flexible-link"`` only
-    its dynamic vectors (:func:`scaralab.models.flexible_link.quasi_static_model`,
-    :func:`~scaralab.models.flexible_link.condensed_model`).  The same model
+    its dynamic vectors (:func:`scaralab.control.plant.bending.quasi_static_model`,
+    :func:`~scaralab.control.plant.bending.condensed_model`).  The same model
     :func:`linearised_servo_system` gives with that ``model``.
 
     Parameters
@@ -249,7 +249,7 @@ def bending_split(robot: Any, z: float = 0.0, model: str = "flexible-link") -> B
     Returns
     -------
     BendingSplit
-        :func:`scaralab.models.flexible_link.quasi_static_model`'s split (all dynamic for the full model).
+        :func:`scaralab.control.plant.bending.quasi_static_model`'s split (all dynamic for the full model).
     """
     if model == "flexible-link-full":
         arm, _, _ = time_model(robot, float(z))
