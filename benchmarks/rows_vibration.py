@@ -58,7 +58,7 @@ def case_modal_map(ctx: Context) -> Row:
     row.extra["max_rel_diff_vs_eigh_loop"] = rel
     row.extra["eigh_loop_s_per_pose"] = t_loop
     row.extra["eigh_loop_extrapolated_s"] = t_loop * n
-    from scaralab.vibration import eigen as modal_batch
+    from scaralab.models import eigen as modal_batch
     mm = dynamics.mass_matrix(robot, q2)
     row.extra["with_mode_shapes_s"] = time_call(lambda: modal_batch.eigh_batched(k, mm, vectors=True),
                                                 max(2, ctx.sizes.repeats // 2)).median_s

@@ -120,7 +120,7 @@ def test_table1_frequencies_by_hand():
 
 
 def test_4dof_tends_to_2dof_as_gains_and_motor_inertia_grow():
-    from scaralab.vibration.eigen import eigh_batched, mac
+    from scaralab.models.eigen import eigh_batched, mac
 
     q2 = 0.8
     s2 = fj.flexible_joint_system(LOADED, ModelOptions(q2=q2))

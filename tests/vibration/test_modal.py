@@ -122,7 +122,7 @@ def test_one_eigen_argument_order_stiffness_then_mass():
     # every solver takes (stiffness, mass) as scipy.linalg.eigh(a, b), positionally and by keyword
     from scipy.linalg import eigh
 
-    from scaralab.vibration.eigen import eig2, eigh_batched
+    from scaralab.models.eigen import eig2, eigh_batched
 
     k, m = np.diag([4.0, 9.0]), np.eye(2)
     for solve in (generalized_eigh, eigh_batched, eig2):

@@ -20,7 +20,7 @@ from scipy.linalg import eigh
 
 from scaralab.kinematics import closed_form as kinematics
 
-from scaralab.vibration import eigen as mb
+from scaralab.models import eigen as mb
 
 from scaralab.vibration import pose_maps as pm
 

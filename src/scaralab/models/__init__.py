@@ -5,7 +5,8 @@ loads (generalized forces), rigid_arm (rigid-arm mass matrix M(q), Coriolis term
 model, eqs (13)-(27), and the physical pendulum), flexible_joint (horizontal arm on torsional joint springs, 2 and 4 DOF),
 flexible_link (the same arm with Euler–Bernoulli links and quill, beam finite elements, Craig–Bampton reduction),
 state_space (A, B, C, D with named states, inputs and outputs, open or closed loop; .npz, .mat, JSON,
-python-control), and symbolic/ (the sympy Lagrange derivations that prove the numeric models).
+python-control), eigen (every eigen solver, one argument order (K, M) as scipy.linalg.eigh; batched 2x2 closed
+forms, MAC, mode tracking: the models and every analysis above them use it), and symbolic/ (the sympy Lagrange derivations that prove the numeric models).
 
 The public names below are importable from the wing itself (``from scaralab.models import ...``); they are
 resolved on first use, so importing the wing does not import its heavy dependencies.
@@ -36,6 +37,14 @@ _EXPORTS = {
     "flexible_link_4dof_system": "flexible_link",
     "flexible_link_modes": "flexible_link",
     "reduction_convergence": "flexible_link",
+    "eig2": "eigen",
+    "sym2_eig": "eigen",
+    "eigh_batched": "eigen",
+    "natural_frequencies_hz": "eigen",
+    "modal_damping_ratios": "eigen",
+    "mac": "eigen",
+    "track_modes": "eigen",
+    "generalized_eigh": "eigen",
     "LinearSystem": "linear_system",
     "rayleigh_damping": "linear_system",
     "modal_damping": "linear_system",

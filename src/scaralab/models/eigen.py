@@ -35,7 +35,8 @@ import itertools
 
 import numpy as np
 
-__all__ = ["generalized_eigh", "eig2", "sym2_eig", "eigh_batched", "natural_frequencies_hz", "modal_damping_ratios", "mac", "track_modes"]
+__all__ = ["generalized_eigh", "eig2", "sym2_eig", "eigh_batched", "natural_frequencies_hz", "modal_damping_ratios", "mac", "track_modes",
+           "mode_pivot", "fix_mode_signs"]
 
 
 def sym2_eig(a11: np.ndarray, a12: np.ndarray, a22: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -211,18 +212,51 @@ def generalized_eigh(stiffness, mass, *, vectors: bool = True) -> tuple[np.ndarr
     if not vectors:
         return lam, None
     phi = np.swapaxes(linv, -1, -2) @ y
-    return lam, _fix_sign(phi)
+    return lam, fix_mode_signs(phi)
 
 
-def _pivot(phi: np.ndarray) -> np.ndarray:
-    """Index per column of the component used to normalise: the first one unless it is negligible."""
+def mode_pivot(phi: np.ndarray) -> np.ndarray:
+    """Index per column of the component used to normalise: the first one unless it is negligible.
+
+    Parameters
+    ----------
+    phi : ndarray, shape (..., n, m)
+        Mode shapes as columns (any unit).
+
+    Returns
+    -------
+    ndarray of int, shape (..., m)
+        Per column, 0 if its first component exceeds 1e-8 of its largest, else the index of the largest.
+
+    Examples
+    --------
+    >>> mode_pivot(np.array([[1.0, 0.0], [0.5, -2.0]])).tolist()
+    [0, 1]
+    """
     mag = np.abs(phi)
     first_ok = mag[..., 0, :] > 1e-8 * mag.max(axis=-2)
     return np.where(first_ok, 0, mag.argmax(axis=-2))
 
 
-def _fix_sign(phi: np.ndarray) -> np.ndarray:
-    piv = _pivot(phi)
+def fix_mode_signs(phi: np.ndarray) -> np.ndarray:
+    """The mode shapes with each column's sign fixed: its :func:`mode_pivot` component positive.
+
+    Parameters
+    ----------
+    phi : ndarray, shape (..., n, m)
+        Mode shapes as columns (any unit).
+
+    Returns
+    -------
+    ndarray, shape (..., n, m)
+        ``phi`` with the columns whose pivot component is negative negated.
+
+    Examples
+    --------
+    >>> fix_mode_signs(np.array([[-1.0, 0.0], [0.5, -2.0]])).tolist()
+    [[1.0, -0.0], [-0.5, 2.0]]
+    """
+    piv = mode_pivot(phi)
     ref = np.take_along_axis(phi, piv[..., None, :], axis=-2)
     return phi * np.where(ref < 0, -1.0, 1.0)
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from scaralab.errors import InvalidSystemError
-from scaralab.vibration.eigen import generalized_eigh
+from scaralab.models.eigen import generalized_eigh
 
 __all__ = ["LinearSystem", "ServoStates", "rayleigh_damping", "modal_damping"]
 

@@ -12,7 +12,7 @@ from scaralab.report import ReportOptions, Section, escape, table_html
 from scaralab.models.flexible_link import flexible_link_modes, pose_model, reduction_convergence
 from scaralab.models.registry import build_system, ModelOptions
 from scaralab.plotting.flexible_link import plot_link_lowering
-from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
+from scaralab.models.eigen import eigh_batched, natural_frequencies_hz
 from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.pose_maps import pose_frequencies_hz
 

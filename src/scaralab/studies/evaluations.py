@@ -3,7 +3,7 @@
 Each evaluation names its outputs (name, unit, extra dimensions).  A block of variants is
 evaluated at once: the mass matrices of all variants at all elbow angles are assembled by
 :mod:`scaralab.models.flexible_joint` from stacked lumped inertias, and their eigenvalues are
-solved together (:func:`scaralab.vibration.eigen.eigh_batched`: the closed form for 2 DOF), so a
+solved together (:func:`scaralab.models.eigen.eigh_batched`: the closed form for 2 DOF), so a
 task does variants x poses of vectorised work.
 
 Evaluations
@@ -68,7 +68,7 @@ from scaralab.control.residual_map import BRANCHES, evaluate_moves_many, map_mov
 from scaralab.models import flexible_joint as fj
 from scaralab.models.rigid_arm import lumped_arm, LumpedArm
 from scaralab.studies.variables import variant_robots
-from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
+from scaralab.models.eigen import eigh_batched, natural_frequencies_hz
 from scaralab.vibration.pose_maps import rigid_body_modes
 from scaralab.vibration.tip_response import pose_tip_compliance
 

@@ -21,7 +21,7 @@ from scaralab.errors import ConfigError
 from scaralab.vibration.frf import frequency_response
 from scaralab.models.linear_system import LinearSystem
 from scaralab.models.loads import generalized_force
-from scaralab.vibration.eigen import generalized_eigh
+from scaralab.models.eigen import generalized_eigh
 from scaralab.verify.mjcf import layout, load_model
 from scaralab.models.registry import ModelOptions
 from scaralab.robot import Joints
@@ -191,7 +191,7 @@ class FrequencyComparison(Checked):
     poses : ndarray, shape (p, 2)
         Joint angles of the linearisation [rad] (zeros for the hanging pendulums).
     ours_hz, linearised_hz, simulated_hz : ndarray, shape (p, n)
-        Undamped natural frequencies [Hz]: ours (:func:`scaralab.vibration.eigen.generalized_eigh`);
+        Undamped natural frequencies [Hz]: ours (:func:`scaralab.models.eigen.generalized_eigh`);
         MuJoCo's linearisation (generalized eigenvalues of its K, M); the FFT peak of
         MuJoCo's free vibration with its dampers removed (NaN when not simulated) -
         the damping itself is checked by the linearised C and the forced response.
@@ -232,7 +232,7 @@ class FrequencyComparison(Checked):
 
 
 def _generalized_hz(k: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """Natural frequencies [Hz] of K phi = lambda M phi (symmetric parts), by :func:`scaralab.vibration.eigen.generalized_eigh`."""
+    """Natural frequencies [Hz] of K phi = lambda M phi (symmetric parts), by :func:`scaralab.models.eigen.generalized_eigh`."""
     lam, _ = generalized_eigh(0.5 * (k + k.T), 0.5 * (m + m.T))
     return np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
 

@@ -1,14 +1,15 @@
 """Analyses of a LinearSystem: modes, responses, studies.
 
 Modules: damping (the one damping rule: a model keeps its own, added damping by add/replace, the announced default),
-validity (the small-motion range of the linear models and its flag), eigen (every eigen solver, one argument order (K, M) as scipy.linalg.eigh; batched 2x2 closed forms, MAC, mode tracking),
+validity (the small-motion range of the linear models and its flag),
 modal (modal analysis, eqs (28)-(30)), pose_maps (modes over the workspace), tip_response (tip compliance and tip FRF),
 time_response (free, harmonic, forced response, eqs (31)-(36)), frf (frequency response functions, Fig 12), frf_export (the complex FRF matrix, tool point or joint space, and its CSV/JSON/UFF 58 export), studies (parameter
 sweeps), resonance (resonance check), random_vibration (PSD response) and identify (from measured FRFs to joint stiffness
 and damping: readers, LSCF/LSFD, model updating, the virtual test).
 
 The public names below are importable from the wing itself (``from scaralab.vibration import ...``); they are
-resolved on first use, so importing the wing does not import its heavy dependencies.
+resolved on first use, so importing the wing does not import its heavy dependencies.  The eigen solvers
+every analysis here uses (one argument order (K, M)) are :mod:`scaralab.models.eigen`, below both wings.
 """
 
 from __future__ import annotations
@@ -28,13 +29,6 @@ _EXPORTS = {
     "LinearValidity": "validity",
     "linear_validity": "validity",
     "pole_rows": "modal",
-    "eig2": "eigen",
-    "sym2_eig": "eigen",
-    "eigh_batched": "eigen",
-    "natural_frequencies_hz": "eigen",
-    "modal_damping_ratios": "eigen",
-    "mac": "eigen",
-    "track_modes": "eigen",
     "FrequencyResponse": "frf",
     "receptance": "frf",
     "frequency_response": "frf",
@@ -48,7 +42,6 @@ _EXPORTS = {
     "unit_key": "frf_export",
     "ModalResult": "modal",
     "modal_analysis": "modal",
-    "generalized_eigh": "eigen",
     "unit_first": "modal",
     "dynamic_matrix_eigen": "modal",
     "POSE_MODELS": "pose_maps",

@@ -3,7 +3,7 @@
 
 ``_modal2_loop`` reads each elbow angle once and writes its two natural frequencies once: M(q2) of the rigid
 arm (:func:`scaralab.models.rigid_arm.mass_matrix`), the closed-form Cholesky reduction of K phi = lambda M phi
-and its two eigenvalues, as :func:`scaralab.vibration.eigen.eig2` computes them (the same operations, in the
+and its two eigenvalues, as :func:`scaralab.models.eigen.eig2` computes them (the same operations, in the
 same order; ``hypot`` as sqrt(x^2 + y^2), which cannot overflow for physical inertias and stiffnesses), and
 f = sqrt(max(lambda, 0)) / (2 pi) (times 1/(2 pi)).  cos q2 is the kinematics kernels' (within an ulp for every finite angle:
 angles past their reduction are recomputed by libm in a second pass).  No branches on the data, no fast-math.

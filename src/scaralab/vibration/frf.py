@@ -21,7 +21,7 @@ from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
 from scaralab.outputs import csv_text, frozen_arrays, html_table
-from scaralab.vibration.eigen import generalized_eigh
+from scaralab.models.eigen import generalized_eigh
 from scaralab.vibration.time_response import is_classically_damped
 from scaralab.vibration.validity import linear_validity
 

@@ -38,7 +38,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.outputs import html_table, strict_dumps, write_file
-from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz
+from scaralab.models.eigen import eigh_batched, natural_frequencies_hz
 from scaralab.vibration.frf import receptance
 from scaralab.vibration.tip_response import tip_frf
 

@@ -1,7 +1,7 @@
 """Modal analysis of any :class:`~scaralab.models.linear_system.LinearSystem` (eqs. (28)-(30), Fig. 12 of [1]).
 
 Two routes to the same eigenpairs: the generalized symmetric eigenproblem
-``K φ = λ M φ`` (:func:`~scaralab.vibration.eigen.generalized_eigh`, a Cholesky
+``K φ = λ M φ`` (:func:`~scaralab.models.eigen.generalized_eigh`, a Cholesky
 reduction in numpy, the primary one) and, as the paper
 does, the dynamic matrix ``D = M⁻¹K`` with ``|D - λI| = 0`` (eq. (29)).  Note
 that λ = ω² [rad²/s²], not the natural frequency as eq. (29) labels it.  For a
@@ -20,7 +20,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from scaralab.vibration.damping import damping_of
-from scaralab.vibration.eigen import _fix_sign, _pivot, generalized_eigh
+from scaralab.models.eigen import fix_mode_signs, generalized_eigh, mode_pivot
 from scaralab.models.linear_system import LinearSystem
 from scaralab.outputs import csv_text, frozen_arrays, html_table
 
@@ -59,7 +59,7 @@ def unit_first(phi) -> np.ndarray:
     [[1.0, 0.0], [2.0, 1.0]]
     """
     phi = np.asarray(phi, dtype=float)
-    piv = _pivot(phi)
+    piv = mode_pivot(phi)
     return phi / np.take_along_axis(phi, piv[..., None, :], axis=-2)
 
 
@@ -306,7 +306,7 @@ class ModalResult:
 def modal_analysis(system: LinearSystem) -> ModalResult:
     """Undamped natural frequencies and mode shapes of a linear system (eqs. (28)-(30) of [1]).
 
-    Solves ``K φ = λ M φ`` with :func:`~scaralab.vibration.eigen.generalized_eigh`, repeats the
+    Solves ``K φ = λ M φ`` with :func:`~scaralab.models.eigen.generalized_eigh`, repeats the
     paper's dynamic-matrix route ``D = M⁻¹K``, and for a damped system adds
     the state-space poles.
 
@@ -335,7 +335,7 @@ def modal_analysis(system: LinearSystem) -> ModalResult:
     m, k, c = system.mass_matrix, system.stiffness_matrix, system.damping_matrix
     lam, phi = generalized_eigh(k, m)
     lam = np.where(np.abs(lam) < 1e-12 * max(1.0, np.abs(lam).max()), 0.0, lam)
-    phi = _fix_sign(phi)
+    phi = fix_mode_signs(phi)
     omega = np.sqrt(np.clip(lam, 0.0, None))
     psi = unit_first(phi)
     modal_mass = np.einsum("ij,ik,kj->j", psi, m, psi)

@@ -15,7 +15,7 @@ same tool point, and independent of q1.  This module gives
 * :func:`worst_pose` — the lowest first frequency over the q2 range, refined by
   a bounded scalar minimisation.
 
-Everything is computed from batched matrices by :mod:`scaralab.vibration.eigen`
+Everything is computed from batched matrices by :mod:`scaralab.models.eigen`
 (closed form for 2 DOF, batched Cholesky + ``eigh`` for 4 DOF), without Python
 loops over poses.  The flexible-link models (:mod:`scaralab.models.flexible_link`)
 are batched the same way: their M(q2) is a fixed quadratic in (cos q2, sin q2) on
@@ -47,7 +47,7 @@ from scaralab.kinematics import _kernels
 from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
 from scaralab.vibration import _modal_loops
-from scaralab.vibration.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
+from scaralab.models.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
 from scaralab.outputs import frozen_arrays, html_table
 from scaralab.models.flexible_link import pose_model
 
@@ -227,7 +227,7 @@ def pose_frequencies_hz(robot: Any, q2: Any, model: str = "flexible-joint", arm:
     The 2-DOF flexible-joint map (without ``arm``) is one compiled pass over the poses
     (:mod:`scaralab.vibration._modal_loops`: M(q2), the closed-form eigenvalues of :func:`eig2`
     and the frequencies per pose, written straight into the result); the other models go in blocks
-    of up to 65536 poses through :func:`~scaralab.vibration.eigen.eigh_batched`.
+    of up to 65536 poses through :func:`~scaralab.models.eigen.eigh_batched`.
 
     Parameters
     ----------
@@ -470,7 +470,7 @@ def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None,
         Number of elbow angles when ``q2`` is not given, >= 2.
     track : bool
         Relabel the modes by MAC so each curve follows one mode shape
-        (:func:`scaralab.vibration.eigen.track_modes`); else ascending order.
+        (:func:`scaralab.models.eigen.track_modes`); else ascending order.
     excitation_hz : sequence of float
         Excitation frequencies [Hz] for the diagram (e.g. a cycle rate and its harmonics).
     q1 : float

@@ -27,7 +27,7 @@ from scaralab.robot import check_numeric_path
 import dataclasses
 from scaralab.models.flexible_link import common_systems
 from scaralab.models.registry import build_system, ModelOptions
-from scaralab.vibration.eigen import generalized_eigh
+from scaralab.models.eigen import generalized_eigh
 from scaralab.vibration.modal import unit_first
 
 __all__ = ["SweepResult", "GridResult", "parameter_sweep", "parameter_grid", "vary"]

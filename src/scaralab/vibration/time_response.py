@@ -33,7 +33,7 @@ from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
 from scaralab.outputs import csv_text, frozen_arrays
-from scaralab.vibration.eigen import generalized_eigh
+from scaralab.models.eigen import generalized_eigh
 from scaralab.vibration.modal import unit_first
 from scaralab.vibration.validity import linear_validity
 

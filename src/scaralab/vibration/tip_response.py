@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError, InvalidSystemError
-from scaralab.vibration.eigen import eigh_batched, natural_frequencies_hz, sym2_eig
+from scaralab.models.eigen import eigh_batched, natural_frequencies_hz, sym2_eig
 from scaralab.outputs import frozen_arrays, html_table
 from scaralab.vibration.frf import receptance
 from scaralab.vibration.modal import modal_analysis
