@@ -311,9 +311,9 @@ def test_bad_inputs_raise_config_errors(call, match):
 
 
 def _plain(obj):
-    from scaralab.cli.common import _jsonable
+    from scaralab.outputs import to_jsonable
 
-    return _jsonable(obj)
+    return to_jsonable(obj)
 
 
 def test_golden_flexible_modes_of_table1(golden):
