@@ -64,6 +64,57 @@ def test_numerics_never_import_plotting_report_or_cli_at_module_level():
             assert not name.startswith(("scaralab.report", "scaralab.cli")), f"{path} imports {name}"
 
 
+#: the one-way order of the house: a room imports only rooms of a lower rank (siblings of one rank are
+#: independent of each other); the numerics below plotting, report and cli, the models below every analysis
+LAYERS = {"errors": 0, "outputs": 1, "robot": 2, "kinematics": 3, "models": 4, "vibration": 5, "control": 5,
+          "verify": 6, "studies": 6, "plotting": 7, "report": 8, "cli": 9}
+#: upward imports still made inside a function, (from, to) -> why; a module-level upward import is never allowed.
+#: Remove an entry when its import goes (the test then keeps it gone).
+UPWARD_ALLOWED = {
+    ("robot", "models"): "the parameter file fills drive defaults by the sizing rule (robot <-> models.drive_sizing)",
+    **{(wing, "plotting"): "the results' .plot() shims" for wing in WINGS},
+}
+
+
+def _scaralab_imports(path: Path) -> list[tuple[str, int, bool]]:
+    """Every import of a scaralab room in ``path``: (room, line, at module level)."""
+    tree = ast.parse(path.read_text())
+    top = {id(node) for node in tree.body}
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            # ``from scaralab import kinematics`` names a room; ``from scaralab import __version__`` the package root
+            names = [f"{node.module}.{a.name}" for a in node.names if a.name in LAYERS] if node.module == "scaralab" \
+                else [node.module or ""]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        else:
+            continue
+        out += [(n.split(".")[1], node.lineno, id(node) in top) for n in names if n.startswith("scaralab.")]
+    return out
+
+
+def test_rooms_import_only_lower_rooms():
+    rooms = sorted(p.stem if p.is_file() else p.name for p in PKG.iterdir()
+                   if (p.suffix == ".py" or (p / "__init__.py").exists()) and not p.name.startswith("__"))
+    assert sorted(LAYERS) == rooms, "every room of the package has its place in LAYERS"
+    upward, stale = [], set(UPWARD_ALLOWED)
+    for path in sorted(PKG.rglob("*.py")):
+        rel = path.relative_to(PKG)
+        if len(rel.parts) == 1 and rel.name.startswith("__"):  # the package root (__init__, __main__)
+            continue
+        room = rel.parts[0].removesuffix(".py")
+        for target, line, top in _scaralab_imports(path):
+            if target == room or LAYERS[target] < LAYERS[room]:
+                continue
+            if not top and (room, target) in UPWARD_ALLOWED:
+                stale.discard((room, target))
+                continue
+            upward.append(f"{rel}:{line}: {room} imports {target}{'' if top else ' (in a function)'}")
+    assert not upward, "imports against the order of LAYERS:\n" + "\n".join(upward)
+    assert not stale, f"UPWARD_ALLOWED entries no import needs any more (remove them): {sorted(stale)}"
+
+
 def test_every_module_imports():
     for info in pkgutil.walk_packages(scaralab.__path__, "scaralab."):
         importlib.import_module(info.name)
