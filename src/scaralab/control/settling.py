@@ -57,6 +57,10 @@ __all__ = [
     "format_bounded",
     "round_up",
     "percent_of",
+    "PLOT_FLOOR_FRACTION",
+    "MIN_FLOOR_FRACTION",
+    "stated_resolution",
+    "deviation_floors",
 ]
 
 EPS = float(np.finfo(float).eps)
@@ -335,3 +339,64 @@ def percent_of(value: float, resolution: float, reference: float, reference_reso
     if below_resolution(value, resolution):
         return 100.0 * resolution / reference, True
     return 100.0 * value / reference, False
+
+
+#: without a stated numerical resolution, a deviation on a log axis is drawn down to this fraction of the settling
+#: band (the plot floor, named in the figure's legend)
+PLOT_FLOOR_FRACTION = 1e-2
+#: a log deviation axis never reaches below this fraction of the band (a resolution may be 1e-10 mm)
+MIN_FLOOR_FRACTION = 1e-6
+
+
+def stated_resolution(result: Any) -> float:
+    """The numerical resolution a move result states [mm] (0: none stated).
+
+    Parameters
+    ----------
+    result : object
+        A move result; its ``resolution_mm`` [mm] is read when present.
+
+    Returns
+    -------
+    float
+        ``result.resolution_mm`` when it is finite and positive, else 0.0.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> stated_resolution(SimpleNamespace(resolution_mm=2e-4)), stated_resolution(SimpleNamespace())
+    (0.0002, 0.0)
+    """
+    r = float(getattr(result, "resolution_mm", 0.0) or 0.0)
+    return r if np.isfinite(r) and r > 0.0 else 0.0
+
+
+def deviation_floors(results: Any) -> tuple[float, list[float]]:
+    """Where the deviations of several moves stop on one log axis [mm].
+
+    Each deviation is resolved down to its own numerical resolution (smaller deviations are not figures);
+    a result without one stops at :data:`PLOT_FLOOR_FRACTION` of the smallest settling band.  The axis
+    starts at the smallest of these floors, but not below :data:`MIN_FLOOR_FRACTION` of the band.
+
+    Parameters
+    ----------
+    results : sequence of MoveResult
+        The moves (``band_mm`` [mm] and, when stated, ``resolution_mm`` [mm]); at least one.
+
+    Returns
+    -------
+    bottom : float
+        The axis' lower edge [mm].
+    floors : list of float
+        Per result, the level below which its deviation is drawn on the floor [mm] (>= ``bottom``).
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace as R
+    >>> deviation_floors([R(band_mm=0.1, resolution_mm=1e-5), R(band_mm=0.1)])
+    (1e-05, [1e-05, 0.001])
+    """
+    band = min(float(r.band_mm) for r in results)
+    own = [stated_resolution(r) or PLOT_FLOOR_FRACTION * band for r in results]
+    bottom = max(min(own), MIN_FLOOR_FRACTION * band)
+    return bottom, [max(f, bottom) for f in own]

@@ -18,8 +18,7 @@ import plotly.io as pio
 import plotly.offline
 from plotly.subplots import make_subplots
 
-from scaralab.control.settling import format_bounded
-from scaralab.plotting.control import _floors, _resolution
+from scaralab.control.settling import deviation_floors, format_bounded, stated_resolution
 from scaralab.plotting.vibration import _angle_coordinates, arm_points
 
 __all__ = ["MAX_POINTS", "MAX_GRID", "ANIMATION_FRAMES", "FRAME_MS", "MODE_AMPLITUDE", "plotly_js", "figure_html", "frequency_response_figure",
@@ -422,13 +421,13 @@ def residual_overlay_figure(results: Sequence[Any], title: str = "Residual vibra
     """
     if not results:
         return _layout(go.Figure(), title)
-    bottom, floors = _floors(results)
+    bottom, floors = deviation_floors(results)
     n = len(results)
     cols = min(cols, n)
     nrows = math.ceil(n / cols)
     band = results[0].band_mm
     titles = [f"{r.label}{' (linear)' if 'linearised' in getattr(r, 'model', '') else ''}: "
-              f"{format_bounded(r.residual_amplitude_mm, _resolution(r), 3)} mm" for r in results]
+              f"{format_bounded(r.residual_amplitude_mm, stated_resolution(r), 3)} mm" for r in results]
     fig = make_subplots(rows=nrows, cols=cols, shared_xaxes=True, subplot_titles=titles, horizontal_spacing=0.07,
                         vertical_spacing=0.6 / max(nrows, 1) / 2 + 0.02)
     for i, (r, floor) in enumerate(zip(results, floors)):
@@ -446,7 +445,7 @@ def residual_overlay_figure(results: Sequence[Any], title: str = "Residual vibra
         fig.add_scatter(x=[0.0, x_end], y=[band, band], mode="lines", name=f"±{band:g} mm band", legendgroup="band",
                         showlegend=i == 0, line=dict(color="black", dash="dash", width=1),
                         hovertemplate=f"settling band {band:g} mm<extra></extra>", row=row, col=col)
-        what = "numerical resolution" if _resolution(r) >= floor * 0.999 else "plot floor"
+        what = "numerical resolution" if stated_resolution(r) >= floor * 0.999 else "plot floor"
         fig.add_scatter(x=[0.0, x_end], y=[floor, floor], mode="lines", name="floor: resolution or plot floor",
                         legendgroup="floor", showlegend=i == 0, line=dict(color="#999", width=1),
                         hovertemplate=f"{what} {floor:.2g} mm: smaller deviations drawn on it<extra></extra>",

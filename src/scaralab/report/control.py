@@ -15,10 +15,9 @@ from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_CYCLE_DURATION_S, DEF
                                      REPORT_CYCLE_BOUNDS_S, REPORT_CYCLE_PERIODS, REPORT_QUICK_WINDOW_BOUNDS_S,
                                      REPORT_ROBUSTNESS_WINDOW_S, REPORT_WINDOW_BOUNDS_S, REPORT_WINDOW_PERIODS,
                                      SETTLE_LIMIT_S)
-from scaralab.control.settling import below_resolution, format_bounded, percent_of
+from scaralab.control.settling import below_resolution, deviation_floors, format_bounded, percent_of
 from scaralab.errors import JointLimitError, SingularPoseError, UnreachableError
 from scaralab.kinematics.closed_form import inverse
-from scaralab.plotting.control import _floors
 
 __all__ = ["control_section"]
 
@@ -129,7 +128,7 @@ cycle follows the arm: it lasts {REPORT_CYCLE_PERIODS:g} periods of that mode ({
     html += "{{figure:control_overlay}}{{figure:control_sensitivity}}"
     figs = {"control_unshaped": base.plot(), "control_overlay": comp.plot(), "control_sensitivity": comp.sensitivity.plot()}
 
-    floor_bottom, _ = _floors(list(comp.results.values()))
+    floor_bottom, _ = deviation_floors(list(comp.results.values()))
     captions = {
         "control_unshaped": f"The unshaped move: tool-point deviation from the target [mm] (log, down to the plot floor "
                             f"or numerical resolution, stated in the legend) with the ±{base.band_mm:g} mm band, and the "
