@@ -35,12 +35,14 @@ import pytest
 def result_classes() -> dict[str, type]:
     """Every class defined in a module of scaralab that has a callable ``plot``, by class name."""
     import scaralab
+    from scaralab.outputs.plottable import Plottable
 
     found: dict[str, type] = {}
     for info in pkgutil.walk_packages(scaralab.__path__, "scaralab."):
         module = importlib.import_module(info.name)
         for obj in vars(module).values():
-            if inspect.isclass(obj) and obj.__module__ == module.__name__ and callable(getattr(obj, "plot", None)):
+            if (inspect.isclass(obj) and obj.__module__ == module.__name__ and obj is not Plottable
+                    and callable(getattr(obj, "plot", None))):
                 assert obj.__name__ not in found, f"two result classes named {obj.__name__}"
                 found[obj.__name__] = obj
     return found
@@ -212,6 +214,8 @@ BUILDERS = {
     "Comparison": _comparison,
     "MoveResult": lambda: _comparison().results["unshaped"],
     "SensitivityCurves": lambda: _comparison().sensitivity,
+    "ShaperFigures": lambda: _api("scaralab.control.shapers:shaper_figures")(
+        _api("scaralab.control.shapers:zvd")(2.0 * np.pi * 3.0, 0.02), 3.0, 0.02),
     "CycleTimeResult": _cycle_time,
     "ResidualMap": lambda: _api("scaralab.control.residual_map:residual_map")(
         _robot(), 4, branches=("elbow-down",), methods=("unshaped", "end", "scheduled"), window=0.3),

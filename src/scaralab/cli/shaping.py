@@ -98,7 +98,7 @@ def register(app: typer.Typer) -> None:
 
             directory.write_text("shaper.json", json.dumps(_jsonable(data), indent=2))
             directory.write_text("shaper.csv", s.to_csv(cycle))
-            directory.save_figure(_plot(fig), "shaper")
+            directory.save_figure(fig.plot(), "shaper")
             directory.commit()
         if as_json:
             emit(data, True)
@@ -267,8 +267,3 @@ def register(app: typer.Typer) -> None:
                       str(r["not_settled_moves"]))
         console().print(t)
 
-
-def _plot(figures: object) -> object:
-    from scaralab.plotting.control import plot_shaper  # local: start-up (the command's numerics load when it runs)
-
-    return plot_shaper(figures)

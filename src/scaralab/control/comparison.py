@@ -51,6 +51,7 @@ from scaralab.control.policy import (DEFAULT_ROBUSTNESS_WINDOW_S, REPORT_QUICK_S
                                      REPORT_ROBUSTNESS_WINDOW_S, REPORT_SETTLE_WINDOW_S, ROBUSTNESS_RATIOS)
 from scaralab.control.plant import linearised_servo_system, reference_input
 from scaralab.kinematics.closed_form import inverse
+from scaralab.outputs.plottable import Plottable
 
 
 def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
@@ -275,7 +276,7 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class Comparison:
+class Comparison(Plottable):
     """Result of :func:`compare_methods`.
 
     Attributes
@@ -385,22 +386,6 @@ class Comparison:
             vals.append(f"{r['resolution_mm']:.3g}")
             lines.append(",".join(vals + [f"{v:.6g}" for v in r["peak_torque_nm"]] + [f"\"{r['model']}\""]))
         return "\n".join(lines) + "\n"
-
-    def plot(self, ax: Any = None) -> Any:
-        """Tool-point deviation [mm] of every nominal run overlaid (:func:`scaralab.plotting.control.plot_overlay`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; default a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.control import plot_overlay  # local: heavy (matplotlib; a layer above)
-
-        return plot_overlay(list(self.results.values()), ax, f"Residual vibration: {self.description}")
 
 
 # (key, JSON stem, key of its resolution) of the deviations in a row

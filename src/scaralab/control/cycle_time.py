@@ -59,6 +59,7 @@ from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics.trajectory import STANDARD_CYCLE, TipTrajectory
 from scaralab.models.rigid_arm import mass_matrix
 from scaralab.outputs import frozen_arrays, html_table
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "CYCLE_BAND_MM", "JERK_TIME_S", "QUILL_LIMITS", "SEARCH_GRID", "REFINE_STEPS", "SPEED_MARGIN",
@@ -260,7 +261,7 @@ def _cycle_usage(robot: Any, results: list[MoveResult], times: list[float]) -> L
 
 @dataclass(frozen=True)
 @frozen_arrays
-class CycleTimeResult:
+class CycleTimeResult(Plottable):
     """The shortest feasible cycle for one suppression method.
 
     Parameters
@@ -335,22 +336,6 @@ class CycleTimeResult:
     z_m: float = 0.0
     bending: Any = None
     full_check: dict | None = None
-
-    def plot(self, ax: Any = None) -> Any:
-        """Tool deviation per leg and torques against their limits (:func:`scaralab.plotting.cycle_time.plot_cycle_time`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Draw the deviation panel into it.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.cycle_time import plot_cycle_time  # local: heavy (matplotlib; a layer above)
-
-        return plot_cycle_time(self, ax=ax)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready, unit-suffixed keys (``cycle_time_s``, ``peak_torque_fraction`` per joint, ...)."""

@@ -89,6 +89,7 @@ import dataclasses
 from scaralab.control.preview import design_preview, simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
 from scaralab.outputs import html_table, human_header
 from scaralab.control.batch import DEFAULT_BATCH_STEP_S, record_length, simulate_moves
+from scaralab.outputs.plottable import Plottable
 
 # rest-to-rest time laws of scaralab.kinematics.trajectory ("constant" is not rest-to-rest)
 TIME_LAWS = tuple(law for law in _traj.TIME_LAWS if law != "constant")
@@ -360,7 +361,7 @@ def joint_reference(robot: Any, ref: ToolReference, branch: str = "elbow-down",
 
 @dataclass(frozen=True)
 @frozen_arrays
-class MoveResult:
+class MoveResult(Plottable):
     """Measures and histories of one simulated move (see the module docstring for definitions).
 
     Attributes
@@ -514,22 +515,6 @@ class MoveResult:
         head = "t_s,x_m,y_m,x_cmd_m,y_cmd_m,q1_rad,q2_rad,q1_ref_rad,q2_ref_rad,tau1_nm,tau2_nm,deviation_mm"
         rows = np.column_stack(cols)
         return head + "\n" + "\n".join(",".join(f"{v:.9g}" for v in r) for r in rows) + "\n"
-
-    def plot(self, ax: Any = None) -> Any:
-        """Deviation from the target [mm] and joint torques [N m] (:func:`scaralab.plotting.control.plot_move`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Draw the deviation into these axes (no torque panel); default a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.control import plot_move  # local: heavy (matplotlib; a layer above)
-
-        return plot_move(self, ax)
 
 
 def measure_move(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_cmd: np.ndarray, y_cmd: np.ndarray,

@@ -56,6 +56,7 @@ from scaralab.control.policy import DEFAULT_CYCLE_DURATION_S
 from scaralab.control.scheduling import _check_kind, _elbow_history, mode_table, scheduled_reference
 from scaralab.control.shapers import convolve, Shaper, si
 from scaralab.kinematics.closed_form import forward
+from scaralab.outputs.plottable import Plottable
 
 __all__ = ["METHODS", "MOVE_LENGTH_M", "MapMove", "ResidualMap", "map_moves", "method_references", "residual_map",
            "residual_maps", "evaluate_moves", "evaluate_moves_many", "long_moves", "schedule_comparison"]
@@ -197,7 +198,7 @@ def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ResidualMap:
+class ResidualMap(Plottable):
     """Residual amplitude and settling time of every method at every mapped move.
 
     Attributes
@@ -324,25 +325,6 @@ class ResidualMap:
                                        f"{self.band_hz[p, 1]:.5g}", name, f"{self.residual_mm[m, p]:.6g}",
                                        "" if not math.isfinite(st) else f"{st:.4g}", f"{self.delay_s[m, p]:.4g}"]))
         return "\n".join(lines) + "\n"
-
-    def plot(self, ax: Any = None, method: str = "scheduled") -> Any:
-        """The maps side by side (``ax`` None), or the map of one ``method`` drawn into ``ax``.
-
-        Parameters
-        ----------
-        ax : matplotlib Axes, optional
-            Draw only ``method`` (both branches, different markers) into it.
-        method : str
-            The method drawn into ``ax``.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            (:func:`scaralab.plotting.control.plot_residual_map`).
-        """
-        from scaralab.plotting.control import plot_residual_map  # local: heavy (matplotlib; a layer above)
-
-        return plot_residual_map(self, ax, method)
 
 
 def _check_options(kind: str, methods: tuple, window: float, band_mm: float) -> None:

@@ -92,6 +92,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.outputs import frozen_arrays
 from scaralab.control.plant import linearised_servo_system, reference_input
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "SHAPERS",
@@ -718,8 +719,8 @@ def smoothing(shaper: Shaper, accel: float) -> float:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ShaperFigures:
-    """The figures practitioners compare shapers by (module docstring).
+class ShaperFigures(Plottable):
+    """The figures practitioners compare shapers by (module docstring), and the shaper's sensitivity curve.
 
     Attributes
     ----------
@@ -734,6 +735,12 @@ class ShaperFigures:
         ½ a σ² at ``accel_m_s2`` [mm].
     accel_m_s2 : float
         The acceleration of the smoothing figure [m/s^2].
+    curve_freq_hz : ndarray, shape (n,)
+        Plant natural frequencies of the sensitivity curve [Hz], ascending, over :data:`CURVE_SPAN` times the
+        design frequency (read-only).
+    curve_residual : ndarray, shape (n,)
+        Residual vibration V [-] (fraction of the unshaped) at ``curve_freq_hz`` with ``damping_ratio``
+        (read-only).
     """
 
     shaper: Shaper
@@ -743,6 +750,8 @@ class ShaperFigures:
     band_5pct_hz: tuple[float, float]
     smoothing_mm: float
     accel_m_s2: float
+    curve_freq_hz: np.ndarray
+    curve_residual: np.ndarray
 
     def to_dict(self) -> dict:
         """JSON-ready figures with unit-suffixed keys (``times_s``, ``amplitudes``, ``band_5pct_hz`` ...)."""
@@ -754,6 +763,10 @@ class ShaperFigures:
                 "smoothing_mm": self.smoothing_mm, "smoothing_accel_m_s2": self.accel_m_s2}
 
 
+#: the sensitivity curve of :class:`ShaperFigures` spans these multiples of the design frequency [-] ...
+CURVE_SPAN = (0.25, 2.0)
+#: ... in this many frequencies (V varies over a fraction of the design frequency: 1200 draw it smoothly)
+CURVE_POINTS = 1200
 DEFAULT_SMOOTHING_ACCEL = 10.0  # [m/s^2], about 1 g: the acceleration of the smoothing figure
 
 
@@ -777,9 +790,11 @@ def shaper_figures(shaper: Shaper, freq_hz: float, damping_ratio: float = 0.0,
     """
     w = 2.0 * math.pi * float(freq_hz)
     lo, hi = band_below(shaper, w, damping_ratio)
+    curve_hz = np.linspace(CURVE_SPAN[0] * float(freq_hz), CURVE_SPAN[1] * float(freq_hz), CURVE_POINTS)
     return ShaperFigures(shaper, float(freq_hz), float(damping_ratio),
                          100.0 * float(residual_vibration(shaper, w, damping_ratio)),
-                         (lo / (2.0 * math.pi), hi / (2.0 * math.pi)), 1e3 * smoothing(shaper, accel), float(accel))
+                         (lo / (2.0 * math.pi), hi / (2.0 * math.pi)), 1e3 * smoothing(shaper, accel), float(accel),
+                         curve_hz, residual_vibration(shaper, 2.0 * np.pi * curve_hz, damping_ratio))
 
 
 def make_shaper(kind: str, omega: float, zeta: float = 0.0) -> Shaper:
@@ -1032,7 +1047,7 @@ def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: 
 
 @dataclass(frozen=True)
 @frozen_arrays
-class SensitivityCurves:
+class SensitivityCurves(Plottable):
     """Residual vibration ratio V against the ratio of the actual to the design frequency.
 
     Attributes
@@ -1074,22 +1089,6 @@ class SensitivityCurves:
     def to_dict(self) -> dict:
         return {"frequency_ratio": self.frequency_ratio, "zeta": self.zeta,
                 "residual_vibration_percent": {k: 100.0 * v for k, v in self.vibration.items()}}
-
-    def plot(self, ax: Any = None) -> Any:
-        """V [%] against the frequency ratio for every shaper (:func:`scaralab.plotting.control.plot_sensitivity`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; default a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.control import plot_sensitivity  # local: heavy (matplotlib; a layer above)
-
-        return plot_sensitivity(self, ax)
 
 
 def sensitivity_curves(omega: float, zeta: float = 0.0, kinds: tuple[str, ...] = ("zv", "zvd", "ei"),

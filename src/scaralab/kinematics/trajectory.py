@@ -43,6 +43,7 @@ from scaralab.errors import ConfigError, JointLimitError, ScaraError, SingularPo
 from scaralab.kinematics.time_laws import TIME_LAWS, TimeLaw, time_law
 from scaralab.outputs import frozen_arrays
 from scaralab.robot import Scara
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "TIME_LAWS",
@@ -256,7 +257,7 @@ class Segment:
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 @frozen_arrays
-class TipTrajectory:
+class TipTrajectory(Plottable):
     """Sampled tip history.
 
     Attributes
@@ -303,25 +304,6 @@ class TipTrajectory:
             "ax_m_s2": self.ax.tolist(), "ay_m_s2": self.ay.tolist(), "az_m_s2": self.az.tolist(),
             "segment": self.segment.tolist(),
         }
-
-    def plot(self, ax: Any = None, *, overlays: Sequence[tuple[str, Any]] = ()) -> Any:
-        """The tip path in the x-y plane [m] (see :func:`scaralab.plotting.kinematics.plot_tip_path`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; a new :class:`matplotlib.figure.Figure` when None.
-        overlays : sequence of (str, mapping)
-            ``(label, data)`` pairs, ``data`` holding ``x_m`` and ``y_m`` (e.g. a MuJoCo run).
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.kinematics import plot_tip_path  # local: heavy (matplotlib; a layer above)
-
-        return plot_tip_path(self, ax=ax, overlays=overlays)
 
 
 def time_grid(duration: float, dt: float) -> np.ndarray:
@@ -646,7 +628,7 @@ def standard_cycle(robot: Any = None, *, center: Sequence[float] | None = None, 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 @frozen_arrays
-class JointTrajectory:
+class JointTrajectory(Plottable):
     """Joint history of a tip trajectory, in both angle conventions.
 
     Attributes
@@ -725,38 +707,6 @@ class JointTrajectory:
         buf.write(",".join(cols) + "\n")
         np.savetxt(buf, np.column_stack(list(cols.values())), delimiter=",", fmt="%.12g")
         return buf.getvalue()
-
-    def plot(self, ax: Any = None, *, kind: str = "angles", overlays: Sequence[tuple[str, Any]] = ()) -> Any:
-        """Fig 9, 10 or 11 of [1] along this trajectory.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; a new :class:`matplotlib.figure.Figure` when None.
-        kind : {"angles", "velocities", "accelerations"}
-            Fig 9 (theta2 vs theta1 [deg]), Fig 10 (omega [rad/s]) or Fig 11 (alpha [rad/s^2]).
-        overlays : sequence of (str, mapping)
-            ``(label, data)`` pairs where ``data`` is a mapping (or object with ``to_dict()``)
-            holding the same keys (``t_s``, ``theta1_rad``, ``omega1_rad_s``, ...), e.g. a MuJoCo run
-            or :func:`paper_history`.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-
-        Raises
-        ------
-        ConfigError
-            For an unknown ``kind``.
-        """
-        from scaralab.plotting import kinematics as pk  # local: heavy (matplotlib; a layer above)
-
-        fn = {"angles": pk.plot_theta2_vs_theta1, "velocities": pk.plot_angular_velocities,
-              "accelerations": pk.plot_angular_accelerations}.get(kind)
-        if fn is None:
-            raise ConfigError(f"kind: must be angles, velocities or accelerations (got {kind!r})")
-        return fn(self, ax=ax, overlays=overlays)
 
 
 _STATUS_ERRORS = {

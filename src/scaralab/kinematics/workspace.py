@@ -20,6 +20,7 @@ from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics import paper as pk
 from scaralab.errors import ConfigError
 from scaralab.outputs import frozen_arrays
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "PAPER_RANGES",
@@ -87,7 +88,7 @@ def _count(name: str, n: Any, minimum: int = 2, maximum: int = 4001) -> int:
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 @frozen_arrays
-class WorkspaceGrid:
+class WorkspaceGrid(Plottable):
     """Tip points of a (theta1, theta2) meshgrid (Figs 5-6 of [1]).
 
     Attributes
@@ -154,23 +155,6 @@ class WorkspaceGrid:
         """
         return _csv({"theta1_rad": self.theta1, "theta2_rad": self.theta2, "q1_rad": self.q1, "q2_rad": self.q2,
                      "x_m": self.x, "y_m": self.y})
-
-    def plot(self, ax: Any = None) -> Any:
-        """Fig. 5 / 6 of [1] (:func:`scaralab.plotting.kinematics.plot_workspace_grid`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw on; a new :class:`matplotlib.figure.Figure` otherwise.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The figure drawn on.
-        """
-        from scaralab.plotting.kinematics import plot_workspace_grid  # local: heavy (matplotlib; a layer above)
-
-        return plot_workspace_grid(self, ax=ax)
 
 
 def angle_grid(robot: Any, theta1_range: Any = (0.0, math.pi), theta2_range: Any = (0.0, math.pi),
@@ -254,7 +238,7 @@ def paper_grid(robot: Any, figure: int = 5, n: int = 91, convention: str = "abso
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 @frozen_arrays
-class ReachableRegion:
+class ReachableRegion(Plottable):
     """Reachable tip region with joint limits, by exact IK membership on a pixel grid.
 
     Attributes
@@ -304,23 +288,6 @@ class ReachableRegion:
             "reach_m": self.reach, "inner_radius_m": self.inner_radius,
             "x_extent_m": [float(occ_x.min()), float(occ_x.max())] if occ_x.size else None,
         }
-
-    def plot(self, ax: Any = None) -> Any:
-        """Occupancy and boundary (:func:`scaralab.plotting.kinematics.plot_reachable_region`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw on; a new :class:`matplotlib.figure.Figure` otherwise.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The figure drawn on.
-        """
-        from scaralab.plotting.kinematics import plot_reachable_region  # local: heavy (matplotlib; a layer above)
-
-        return plot_reachable_region(self, ax=ax)
 
 
 def closed_form_area(robot: Any) -> float:
@@ -408,7 +375,7 @@ def reachable_region(robot: Any, pixels: int = 401) -> ReachableRegion:
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 @frozen_arrays
-class DexterityMap:
+class DexterityMap(Plottable):
     """Manipulability |det J| [m^2/rad^2] and condition number of J over an x-y grid (NaN outside).
 
     Attributes
@@ -442,25 +409,6 @@ class DexterityMap:
         return {"branch": self.branch, "max_manipulability_m2": float(np.max(m[ok])) if ok.any() else None,
                 "min_condition_number": float(np.min(self.condition_number[ok])) if ok.any() else None,
                 "shape": list(m.shape)}
-
-    def plot(self, ax: Any = None, *, quantity: str = "manipulability") -> Any:
-        """Map of ``quantity`` over the workspace (:func:`scaralab.plotting.kinematics.plot_dexterity_map`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; a new :class:`matplotlib.figure.Figure` when None.
-        quantity : {"manipulability", "condition_number"}
-            |det J| [m^2] or the inverse condition number 1/kappa(J) [-].
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.kinematics import plot_dexterity_map  # local: heavy (matplotlib; a layer above)
-
-        return plot_dexterity_map(self, ax=ax, quantity=quantity)
 
 
 def dexterity_map(robot: Any, n: int = 201, branch: str = "elbow-down") -> DexterityMap:
@@ -498,7 +446,7 @@ def dexterity_map(robot: Any, n: int = 201, branch: str = "elbow-down") -> Dexte
 
 @dataclass(frozen=True, eq=False)  # holds arrays: identity equality
 @frozen_arrays
-class RoundTrip:
+class RoundTrip(Plottable):
     """FK -> IK round trip over a grid (Fig 7 of [1]).
 
     Attributes
@@ -578,23 +526,6 @@ class RoundTrip:
         return _csv({"theta1_rad": self.theta1, "theta2_rad": self.theta2, "theta1_ik_rad": self.theta1_ik,
                      "theta2_ik_rad": self.theta2_ik, "angle_error_rad": self.angle_error,
                      "position_error_m": self.position_error})
-
-    def plot(self, ax: Any = None) -> Any:
-        """Fig. 7 of [1] (:func:`scaralab.plotting.kinematics.plot_round_trip`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw on; a new :class:`matplotlib.figure.Figure` otherwise.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The figure drawn on.
-        """
-        from scaralab.plotting.kinematics import plot_round_trip  # local: heavy (matplotlib; a layer above)
-
-        return plot_round_trip(self, ax=ax)
 
 
 METHODS = ("closed-form", "paper", "paper-printed")

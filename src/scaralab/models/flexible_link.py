@@ -120,6 +120,7 @@ from scaralab.outputs import csv_text, frozen_arrays
 from scaralab.models import flexible_joint as fj
 from scaralab.models.flexible_joint import pose_angles
 from scaralab.models.registry import ModelOptions
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "FLEXIBLE_LINK_MODELS",
@@ -1267,7 +1268,7 @@ def _participation(parts: dict, phi: np.ndarray, lam: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class FlexibleLinkModes:
+class FlexibleLinkModes(Plottable):
     """The converged modes of a flexible-link system with their energy participation.
 
     Attributes
@@ -1338,24 +1339,6 @@ class FlexibleLinkModes:
             "quill_free_length_m": self.system.metadata.get("quill_free_length_m"),
         }
 
-    def plot(self, ax: Any = None, modes: int | None = None) -> Any:
-        """The arm drawn with its deformed links for each mode (see :func:`scaralab.plotting.flexible_link.plot_deformed_modes`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes or array of Axes, optional
-            Axes to draw into (the first ``len(ax)`` modes); None: a new figure, one panel per mode.
-        modes : int, optional
-            Number of modes drawn (default: every converged mode, at most 6).
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.flexible_link import plot_deformed_modes  # local: heavy (matplotlib; a layer above)
-
-        return plot_deformed_modes(self, ax=ax, modes=modes)
-
 
 def flexible_link_modes(system: LinearSystem, n_modes: int | None = None) -> FlexibleLinkModes:
     """Converged modes and their link / quill / joint participation of a flexible-link system.
@@ -1392,7 +1375,7 @@ def flexible_link_modes(system: LinearSystem, n_modes: int | None = None) -> Fle
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ReductionStudy:
+class ReductionStudy(Plottable):
     """Lowest frequencies of Craig–Bampton reduced models against the full model.
 
     Attributes
@@ -1421,22 +1404,6 @@ class ReductionStudy:
         """JSON-ready data."""
         return {"modes_per_beam": self.modes, "frequencies_hz": self.frequencies_hz, "full_hz": self.full_hz,
                 "relative_error": self.relative_error, "q2_deg": math.degrees(self.q2)}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Relative error of each frequency against modes per beam (see :mod:`scaralab.plotting.flexible_link`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into (None: a new figure).
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.flexible_link import plot_reduction_convergence  # local: heavy (matplotlib; a layer above)
-
-        return plot_reduction_convergence(self, ax=ax)
 
 
 def reduction_convergence(robot: Any, model: str = "flexible-link", q2: float = 0.0, z: float = 0.0,

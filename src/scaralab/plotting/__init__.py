@@ -14,6 +14,10 @@ itself with ``fig.savefig`` (matplotlib picks the canvas for the file format)
 and is freed by the garbage collector like any object, so there is nothing to
 close.  To show one in a GUI session, draw into pyplot axes:
 ``fig, ax = plt.subplots(); result.plot(ax=ax)``.
+
+A result's ``plot`` (:class:`scaralab.outputs.plottable.Plottable`) calls the function registered for its
+class with :func:`draws` (:mod:`scaralab.plotting.registry`); :func:`plotter_for` finds it.  The plotters
+only draw: what a figure shows is computed by the library and carried by the result.
 """
 
 from __future__ import annotations
@@ -23,9 +27,11 @@ import io
 from pathlib import Path
 from typing import Any
 
+from scaralab.plotting.registry import draws, plotter_for
 from scaralab.plotting.render import figure_bytes
 
-__all__ = ["STACKED_MARGINS_IN", "new_axes", "fixed_grid", "save_figure", "figure_to_svg", "figure_to_png_base64"]
+__all__ = ["STACKED_MARGINS_IN", "new_axes", "fixed_grid", "save_figure", "figure_to_svg", "figure_to_png_base64",
+           "draws", "plotter_for"]
 
 #: margins left, right, bottom, top and gaps between panels [inch] of panels stacked over one shared x axis (time,
 #: frequency) with a title on top: room for six-character tick labels and a one-line axis label on the left

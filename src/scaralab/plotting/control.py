@@ -6,11 +6,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from scaralab.control.settling import format_bounded, round_up
+from scaralab.control.settling import deviation_floors, format_bounded, round_up, stated_resolution
 from scaralab.plotting import STACKED_MARGINS_IN, fixed_grid, new_axes
-from scaralab.control.shapers import residual_vibration
+from scaralab.plotting.registry import draws
 
-__all__ = ["plot_move", "plot_overlay", "plot_sensitivity"]
+__all__ = ["plot_move", "plot_overlay", "plot_comparison", "plot_sensitivity"]
 
 
 def _thin(n: int, max_points: int = 1200) -> slice:
@@ -18,37 +18,11 @@ def _thin(n: int, max_points: int = 1200) -> slice:
     return slice(None, None, max(1, n // max_points))
 
 
-FLOOR_FRACTION = 1e-2  # without a stated resolution, log axes start at 1 % of the settling band
-MIN_FLOOR_FRACTION = 1e-6  # log axes never reach below this fraction of the band (a resolution may be 1e-10 mm)
-
-
-def _floor(band_mm: float) -> float:
-    """Lower edge of the log deviation axes [mm] for results without a numerical resolution:
-    1 % of the settling band (drawn and named in the legend)."""
-    return FLOOR_FRACTION * float(band_mm)
-
-
-def _resolution(result: Any) -> float:
-    """The result's numerical resolution [mm] (0: not stated)."""
-    r = float(getattr(result, "resolution_mm", 0.0) or 0.0)
-    return r if np.isfinite(r) and r > 0.0 else 0.0
-
-
-def _floors(results: Sequence[Any]) -> tuple[float, list[float]]:
-    """(axis bottom [mm], per-result floor [mm]): each curve stops at its own numerical resolution
-    (smaller deviations are not figures), the axis at the smallest of them but not below
-    MIN_FLOOR_FRACTION of the band; results without a resolution use the 1 % plot floor."""
-    band = min(r.band_mm for r in results)
-    own = [_resolution(r) or _floor(band) for r in results]
-    bottom = max(min(own), MIN_FLOOR_FRACTION * band)
-    return bottom, [max(f, bottom) for f in own]
-
-
 def _draw_floors(ax: Any, results: Sequence[Any], bottom: float, floors: list[float]) -> None:
     """One grey line per distinct floor, named in the legend (a numerical resolution, or the plot floor)."""
     lines: dict[tuple[str, float], list[str]] = {}
     for r, f in zip(results, floors):
-        res = _resolution(r)
+        res = stated_resolution(r)
         kind = "resolution" if res and res >= bottom else "plot"
         lines.setdefault((kind, float(f"{round_up(f):.2g}") if kind == "resolution" else f), []).append(r.label)
     for (kind, level), labels in lines.items():
@@ -65,6 +39,7 @@ def _bounded(value: float, resolution: float) -> str:
     return format_bounded(value, resolution, 3)
 
 
+@draws("scaralab.control.moves.MoveResult")
 def plot_move(result: Any, ax: Any = None) -> Any:
     """Tool-point deviation from the target [mm] and joint torques [N m] of one move.
 
@@ -92,13 +67,13 @@ def plot_move(result: Any, ax: Any = None) -> Any:
     else:
         fig, ax_dev, ax_tau = ax.figure, ax, None
     k = _thin(result.t.size)
-    bottom, (floor,) = _floors([result])
+    bottom, (floor,) = deviation_floors([result])
     ax_dev.semilogy(result.t[k], np.maximum(result.deviation_mm[k], floor), label="|p − p_target|")
     ax_dev.axhline(result.band_mm, color="k", ls="--", lw=0.8, label=f"±{result.band_mm:g} mm band")
     ax_dev.axvline(result.reference_end_s, color="grey", ls=":", lw=0.8, label="reference ends")
     _draw_floors(ax_dev, [result], bottom, [floor])
     ax_dev.set_ylabel("tool-point deviation from target [mm]")
-    ax_dev.set_title(f"{result.label}: residual {_bounded(result.residual_amplitude_mm, _resolution(result))} mm "
+    ax_dev.set_title(f"{result.label}: residual {_bounded(result.residual_amplitude_mm, stated_resolution(result))} mm "
                      f"({result.controller})")
     ax_dev.legend(fontsize=8)
     ax_dev.grid(True, which="both", alpha=0.3)
@@ -135,7 +110,7 @@ def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = Non
         The new figure, or ``ax.figure``.
     """
     fig, ax = new_axes(ax, figsize=(11.0, 5.4))
-    bottom, floors = _floors(results) if results else (0.0, [])
+    bottom, floors = deviation_floors(results) if results else (0.0, [])
     for r, floor in zip(results, floors):
         after = np.flatnonzero(r.t >= r.reference_end_s - 1e-12)
         after = after[_thin(after.size)]
@@ -143,7 +118,7 @@ def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = Non
         ax.semilogy(r.t[after] - r.reference_end_s, np.maximum(r.deviation_mm[after], floor),
                     ls="--" if linear else "-", lw=1.2,
                     label=f"{r.label}{' (linear model)' if linear else ''}: "
-                          f"{_bounded(r.residual_amplitude_mm, _resolution(r))} mm")
+                          f"{_bounded(r.residual_amplitude_mm, stated_resolution(r))} mm")
     if results:
         ax.axhline(results[0].band_mm, color="k", ls="--", lw=0.8, label=f"±{results[0].band_mm:g} mm band")
         _draw_floors(ax, results, bottom, floors)
@@ -157,6 +132,26 @@ def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = Non
     return fig
 
 
+@draws("scaralab.control.comparison.Comparison")
+def plot_comparison(comp: Any, ax: Any = None) -> Any:
+    """Tool-point deviation [mm] of every nominal run of a comparison overlaid (:func:`plot_overlay`).
+
+    Parameters
+    ----------
+    comp : scaralab.control.comparison.Comparison
+        The comparison (``results``: method -> MoveResult, ``description``).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; None: a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The new figure, or ``ax.figure``.
+    """
+    return plot_overlay(list(comp.results.values()), ax, f"Residual vibration: {comp.description}")
+
+
+@draws("scaralab.control.shapers.SensitivityCurves")
 def plot_sensitivity(curves: Any, ax: Any = None) -> Any:
     """Residual vibration [%] against the ratio of actual to design frequency, one curve per shaper.
 
@@ -188,13 +183,15 @@ def plot_sensitivity(curves: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.control.shapers.ShaperFigures")
 def plot_shaper(figures: Any, ax: Any = None) -> Any:
     """Sensitivity curve of one shaper: residual vibration [%] against frequency [Hz], with its 5 % band.
 
     Parameters
     ----------
-    figures : ShaperFigures
-        :func:`scaralab.control.shapers.shaper_figures`.
+    figures : scaralab.control.shapers.ShaperFigures
+        :func:`scaralab.control.shapers.shaper_figures` (``curve_freq_hz`` [Hz] and ``curve_residual`` [-],
+        shape (n,): the curve drawn).
     ax : matplotlib Axes, optional
 
     Returns
@@ -203,9 +200,7 @@ def plot_shaper(figures: Any, ax: Any = None) -> Any:
     """
     fig, ax = new_axes(ax, figsize=(6.8, 4.4))
     f0 = figures.design_freq_hz
-    f = np.linspace(0.25 * f0, 2.0 * f0, 1200)
-    v = residual_vibration(figures.shaper, 2.0 * np.pi * f, figures.damping_ratio)
-    ax.plot(f, 100.0 * v, label=figures.shaper.name.upper())
+    ax.plot(figures.curve_freq_hz, 100.0 * figures.curve_residual, label=figures.shaper.name.upper())
     ax.axhline(5.0, color="k", ls="--", lw=0.8, label="5 %")
     lo, hi = figures.band_5pct_hz
     if np.isfinite(lo):
@@ -226,6 +221,7 @@ def plot_shaper(figures: Any, ax: Any = None) -> Any:
 _MAP_LAYOUT_IN = (0.9, 1.45, 0.5, 0.62, 0.14, 0.42, (0.45, 0.14))
 
 
+@draws("scaralab.control.residual_map.ResidualMap")
 def plot_residual_map(rmap: Any, ax: Any = None, method: str = "scheduled") -> Any:
     """Residual amplitude over the workspace, one panel per method (rows: branches), one log colour scale.
 

@@ -8,10 +8,12 @@ from typing import Any
 import numpy as np
 
 from scaralab.plotting import new_axes
+from scaralab.plotting.registry import draws
 
 __all__ = ["plot_cycle_time"]
 
 
+@draws("scaralab.control.cycle_time.CycleTimeResult")
 def plot_cycle_time(result: Any, ax: Any = None) -> Any:
     """The best cycle: tool-point deviation from each leg's target [mm] and motor torques [N m] with their limits.
 

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.plotting import new_axes
+from scaralab.plotting.registry import draws
 
 __all__ = ["plot_frequency_vs_q2", "plot_modal_map", "plot_payload_study", "plot_tip_compliance", "plot_tip_frf",
            "plot_tip_modes"]
@@ -17,6 +18,7 @@ _BAND = 0.2  # the resonance check's default +-20 % band
 _MAX_CURVES = 8  # modes drawn against q2
 
 
+@draws("scaralab.vibration.pose_maps.PoseSweepResult")
 def plot_frequency_vs_q2(result: Any, ax: Any = None) -> Any:
     """Natural frequencies against the elbow angle (Campbell-like), excitation lines with a ±20 % band.
 
@@ -56,6 +58,7 @@ def plot_frequency_vs_q2(result: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.vibration.pose_maps.ModalMapResult")
 def plot_modal_map(result: Any, ax: Any = None) -> Any:
     """First natural frequency over the X-Y workspace (lowest over the branches mapped).
 
@@ -88,6 +91,7 @@ def plot_modal_map(result: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.vibration.pose_maps.PayloadStudyResult")
 def plot_payload_study(result: Any, ax: Any = None) -> Any:
     """Natural frequencies against payload mass, one line style per elbow angle.
 
@@ -119,6 +123,7 @@ def plot_payload_study(result: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.vibration.tip_response.TipCompliance")
 def plot_tip_compliance(result: Any, ax: Any = None) -> Any:
     """The static deflection ellipse [mm] of a unit tool-point force (first pose of a batch).
 
@@ -155,6 +160,7 @@ def plot_tip_compliance(result: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.vibration.tip_response.TipFRF")
 def plot_tip_frf(result: Any, ax: Any = None) -> Any:
     """Magnitude of the direct tip receptances H_xx, H_yy [m/N] and the largest singular value.
 
@@ -189,6 +195,7 @@ def plot_tip_frf(result: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.vibration.tip_response.TipModes")
 def plot_tip_modes(result: Any, ax: Any = None) -> Any:
     """Tool-point motion of each mode: a segment along its x-y direction, length relative to the largest.
 

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.plotting import new_axes
+from scaralab.plotting.registry import draws
 
 __all__ = ["plot_deformed_modes", "plot_reduction_convergence", "plot_link_lowering"]
 
@@ -16,6 +17,7 @@ _SHORT = {"link1_bending": "link 1", "link2_bending": "link 2", "quill_bending":
           "joint_torsion": "joints", "servo": "servo", "rigid-body": "rigid body"}
 
 
+@draws("scaralab.models.flexible_link.FlexibleLinkModes")
 def plot_deformed_modes(result: Any, ax: Any = None, modes: int | None = None, amplitude: float = 0.15) -> Any:
     """The arm in plan view with its deformed links, one panel per mode.
 
@@ -82,6 +84,7 @@ def plot_deformed_modes(result: Any, ax: Any = None, modes: int | None = None, a
     return fig
 
 
+@draws("scaralab.models.flexible_link.ReductionStudy")
 def plot_reduction_convergence(study: Any, ax: Any = None) -> Any:
     """Relative error of the reduced model's lowest frequencies against fixed-interface modes per beam.
 

@@ -11,9 +11,12 @@ import math
 from typing import Any, Sequence
 
 import numpy as np
-from scaralab.plotting import new_axes
 
-__all__ = ["plot_stability", "plot_frf_overlay", "plot_frequency_vs_q2"]
+from scaralab.errors import ConfigError
+from scaralab.plotting import new_axes
+from scaralab.plotting.registry import draws
+
+__all__ = ["plot_stability", "plot_frf_overlay", "plot_frequency_vs_q2", "plot_pose_modes", "plot_identification"]
 
 
 def _figure(ax: Any, nrows: int = 1, figsize: tuple[float, float] = (6.4, 4.4), sharex: bool = False) -> tuple[Any, Any]:
@@ -22,6 +25,7 @@ def _figure(ax: Any, nrows: int = 1, figsize: tuple[float, float] = (6.4, 4.4), 
     return new_axes(ax, nrows=nrows, figsize=figsize, sharex=sharex) if ax is None else new_axes(ax)
 
 
+@draws("scaralab.vibration.identify.estimator.StabilityDiagram")
 def plot_stability(diagram: Any, ax: Any = None, selected_hz: Sequence[float] = ()) -> Any:
     """Stability diagram: LSCF poles per model order over the summed FRF magnitude.
 
@@ -141,3 +145,58 @@ def plot_frequency_vs_q2(result: Any, ax: Any = None) -> Any:
     ax.set_title(f"{result.model}: frequencies over the elbow angle (q1 = 0)", fontsize=10)
     ax.legend(fontsize=8)
     return fig
+
+
+@draws("scaralab.vibration.identify.stage1.PoseModes")
+def plot_pose_modes(result: Any, ax: Any = None) -> Any:
+    """The stability diagram of one pose with the chosen poles drawn as vertical lines.
+
+    Parameters
+    ----------
+    result : scaralab.vibration.identify.stage1.PoseModes
+        The poles chosen at one pose (``diagram``, ``freq_hz`` [Hz]).
+    ax : matplotlib.axes.Axes, optional
+        Draw into these axes (a twin axes is added for the FRF sum); None: a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The new figure, or ``ax.figure`` (:func:`plot_stability`).
+    """
+    return plot_stability(result.diagram, ax=ax, selected_hz=result.freq_hz)
+
+
+@draws("scaralab.vibration.identify.updating.IdentificationResult")
+def plot_identification(result: Any, ax: Any = None, kind: str = "frequency_vs_q2", pose: int = 0) -> Any:
+    """A figure of the fit: frequencies over q2, measured vs model FRF, or the stability diagram of a pose.
+
+    Parameters
+    ----------
+    result : scaralab.vibration.identify.updating.IdentificationResult
+        The finished identification.
+    ax : matplotlib.axes.Axes, optional
+        Draw into it (the first panel of a multi-panel figure); None: a new figure.
+    kind : {"frequency_vs_q2", "frf", "stability"}
+        Frequencies over q2 with the measured points (:func:`plot_frequency_vs_q2`); measured vs model FRF,
+        magnitude and phase, at pose ``pose`` (:func:`plot_frf_overlay`); the stability diagram of pose
+        ``pose`` (:func:`plot_pose_modes`).
+    pose : int, optional
+        Index of the pose (``kind`` "frf" and "stability").
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The new figure, or ``ax.figure``.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown ``kind``.
+    """
+    if kind == "frequency_vs_q2":
+        return plot_frequency_vs_q2(result, ax=ax)
+    if kind == "frf":
+        return plot_frf_overlay(result, pose, ax=ax)
+    if kind == "stability":
+        return plot_pose_modes(result.stage1[pose], ax=ax)
+    raise ConfigError(f"kind: must be frequency_vs_q2, frf or stability (got {kind!r})")

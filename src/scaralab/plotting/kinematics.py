@@ -17,7 +17,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from scaralab.errors import ConfigError
 from scaralab.plotting import new_axes
+from scaralab.plotting.registry import draws
 from scaralab.kinematics.closed_form import elbow, forward, link_lengths
 
 __all__ = [
@@ -25,6 +27,7 @@ __all__ = [
     "plot_theta2_vs_theta1",
     "plot_angular_velocities",
     "plot_angular_accelerations",
+    "plot_joint_trajectory",
     "plot_workspace_grid",
     "plot_round_trip",
     "plot_reachable_region",
@@ -43,6 +46,7 @@ def _caption(ax: Any, text: str) -> None:
     ax.set_title(text, fontsize=10)
 
 
+@draws("scaralab.kinematics.trajectory.TipTrajectory")
 def plot_tip_path(traj: Any, ax: Any = None, overlays: Sequence[tuple[str, Any]] = ()) -> Any:
     """Tip path in the x-y plane [m].
 
@@ -184,6 +188,43 @@ def plot_angular_accelerations(traj: Any, ax: Any = None, overlays: Sequence[tup
                       r"angular acceleration [rad/s$^2$]", "Fig. 11 of [1]: angular accelerations of links 1 and 2")
 
 
+@draws("scaralab.kinematics.trajectory.JointTrajectory")
+def plot_joint_trajectory(traj: Any, ax: Any = None, *, kind: str = "angles",
+                          overlays: Sequence[tuple[str, Any]] = ()) -> Any:
+    """Fig 9, 10 or 11 of [1] along a joint trajectory.
+
+    Parameters
+    ----------
+    traj : scaralab.kinematics.trajectory.JointTrajectory
+        The trajectory.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; None: a new figure.
+    kind : {"angles", "velocities", "accelerations"}
+        Fig 9 (theta2 vs theta1 [deg], :func:`plot_theta2_vs_theta1`), Fig 10 (omega [rad/s],
+        :func:`plot_angular_velocities`) or Fig 11 (alpha [rad/s^2], :func:`plot_angular_accelerations`).
+    overlays : sequence of (str, mapping or result)
+        ``(label, data)`` pairs where ``data`` is a mapping (or object with ``to_dict()``) holding the same
+        keys (``t_s``, ``theta1_rad``, ``omega1_rad_s``, ...), e.g. a MuJoCo run or
+        :func:`scaralab.kinematics.trajectory.paper_history`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The new figure, or ``ax.figure``.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown ``kind``.
+    """
+    fn = {"angles": plot_theta2_vs_theta1, "velocities": plot_angular_velocities,
+          "accelerations": plot_angular_accelerations}.get(kind)
+    if fn is None:
+        raise ConfigError(f"kind: must be angles, velocities or accelerations (got {kind!r})")
+    return fn(traj, ax=ax, overlays=overlays)
+
+
+@draws("scaralab.kinematics.workspace.WorkspaceGrid")
 def plot_workspace_grid(ws: Any, ax: Any = None) -> Any:
     """Figs. 5 / 6 of [1]: tip points of the (theta1, theta2) meshgrid, coloured by theta1 [deg].
 
@@ -223,6 +264,7 @@ def plot_workspace_grid(ws: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.kinematics.workspace.RoundTrip")
 def plot_round_trip(rt: Any, ax: Any = None) -> Any:
     """Fig. 7 of [1]: angles recovered by inverse kinematics versus the forward-kinematics inputs.
 
@@ -268,6 +310,7 @@ def plot_round_trip(rt: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.kinematics.workspace.ReachableRegion")
 def plot_reachable_region(region: Any, ax: Any = None) -> Any:
     """Reachable region of the tip with joint limits: occupancy and boundary [m].
 
@@ -299,6 +342,7 @@ def plot_reachable_region(region: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.kinematics.workspace.DexterityMap")
 def plot_dexterity_map(dm: Any, ax: Any = None, quantity: str = "manipulability") -> Any:
     """Manipulability |det J| [m^2/rad^2] or inverse condition number 1/κ of J over the workspace (x-y).
 

@@ -7,8 +7,9 @@ from typing import Any
 import numpy as np
 
 from scaralab.plotting import new_axes
+from scaralab.plotting.registry import draws
 
-__all__ = ["plot_main_effects", "plot_sobol"]
+__all__ = ["plot_main_effects", "plot_sobol", "plot_study"]
 
 
 def _label(result: Any, name: str) -> str:
@@ -101,3 +102,31 @@ def plot_sobol(result: Any, ax: Any = None, *, output: str | None = None) -> Any
     ax.legend(fontsize=8)
     ax.grid(True, axis="y", alpha=0.3)
     return fig
+
+
+@draws("scaralab.studies.results.StudyResult")
+def plot_study(result: Any, ax: Any = None, *, kind: str = "effects", output: str | None = None,
+               variable: str | None = None) -> Any:
+    """Main effects of ``output`` against each variable, or (``kind="sobol"``) the Sobol indices.
+
+    Parameters
+    ----------
+    result : scaralab.studies.results.StudyResult
+        The finished study.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; default a new figure.
+    kind : {"effects", "sobol"}
+        Main effects (:func:`plot_main_effects`) or Sobol indices (:func:`plot_sobol`).
+    output : str, optional
+        The output drawn (default :meth:`~scaralab.studies.results.StudyResult.default_output`).
+    variable : str, optional
+        The variable drawn into ``ax`` (main effects; default the first).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The new figure, or ``ax.figure``.
+    """
+    if kind == "sobol":
+        return plot_sobol(result, ax=ax, output=output)
+    return plot_main_effects(result, ax=ax, output=output, variable=variable)

@@ -13,6 +13,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.plotting import new_axes
+from scaralab.plotting.registry import draws
 
 __all__ = ["plot_kinematics", "plot_kinematics_overview", "plot_mass_matrix", "plot_frequencies", "plot_forced"]
 
@@ -41,6 +42,7 @@ def _tolerance_and_limits(ax: Any, peak: float, unit: str, errors: list) -> None
     ax.set_ylim(1e-19, top)
 
 
+@draws("scaralab.verify.suite.KinematicsComparison")
 def plot_kinematics(result: Any, quantity: str = "velocity", ax: Any = None) -> Any:
     """Derived equations vs MuJoCo along the trajectory, with the error curve.
 
@@ -128,6 +130,7 @@ def plot_kinematics(result: Any, quantity: str = "velocity", ax: Any = None) -> 
     return fig
 
 
+@draws("scaralab.verify.suite.MassMatrixComparison")
 def plot_mass_matrix(result: Any, ax: Any = None) -> Any:
     """|M_MuJoCo − M_ours| [kg m^2] (largest element) against the elbow angle at each random pose.
 
@@ -157,6 +160,7 @@ def plot_mass_matrix(result: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.verify.vibration.FrequencyComparison")
 def plot_frequencies(result: Any, ax: Any = None) -> Any:
     """Natural frequencies [Hz] per pose and mode: ours, MuJoCo linearised, MuJoCo free-vibration FFT.
 
@@ -194,6 +198,7 @@ def plot_frequencies(result: Any, ax: Any = None) -> Any:
     return fig
 
 
+@draws("scaralab.verify.vibration.ForcedResponseComparison")
 def plot_forced(result: Any, ax: Any = None) -> Any:
     """Our tool-point FRF |X| [mm] against frequency, with MuJoCo's simulated steady-state amplitudes.
 

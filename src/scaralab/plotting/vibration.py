@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.plotting import STACKED_MARGINS_IN, new_axes
+from scaralab.plotting.registry import draws
 from scaralab.plotting.labels import FIELD_UNITS, human_label
 
 __all__ = [
@@ -62,6 +63,7 @@ def arm_points(system, q) -> np.ndarray | None:
     return np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
 
 
+@draws("scaralab.vibration.modal.ModalResult")
 def plot_mode_shapes(modal, ax=None, amplitude: float = 0.35) -> Any:
     """Fig. 12 of [1]: each mode shape drawn as the deformed arm over the undeformed one.
 
@@ -126,6 +128,7 @@ def plot_mode_shapes(modal, ax=None, amplitude: float = 0.35) -> Any:
     return fig
 
 
+@draws("scaralab.vibration.time_response.TimeResponse")
 def plot_time_response(resp, ax=None) -> Any:
     """Coordinates [deg] and tip deflection [mm] against time (eqs (31)-(36) of [1]).
 
@@ -173,6 +176,7 @@ def _angle_coordinates(system, limit: int = 4) -> list[int]:
     return [i for i, u in enumerate(system.dof_units) if u == "rad"][:limit]
 
 
+@draws("scaralab.vibration.frf.FrequencyResponse")
 def plot_frequency_response(frf, ax=None, others: tuple = ()) -> Any:
     """Amplitude (log scale) and phase of each coordinate and the tip against frequency [Hz].
 
@@ -235,6 +239,7 @@ def _unit(path: str) -> str:
     return _UNITS.get(path.split(".")[-1], "SI")
 
 
+@draws("scaralab.vibration.studies.SweepResult")
 def plot_sweep(sweep, ax=None) -> Any:
     """Natural frequencies [Hz] against the swept parameter (its unit on the axis).
 
@@ -262,6 +267,7 @@ def plot_sweep(sweep, ax=None) -> Any:
     return fig
 
 
+@draws("scaralab.vibration.studies.GridResult")
 def plot_grid(grid, ax=None) -> Any:
     """Filled contours of each natural frequency [Hz] over the two-parameter grid.
 
@@ -295,6 +301,7 @@ def plot_grid(grid, ax=None) -> Any:
     return fig
 
 
+@draws("scaralab.vibration.resonance.ResonanceResult")
 def plot_interference(res, ax=None) -> Any:
     """Interference diagram: harmonic lines h·f_e against bands ±band around each natural frequency.
 
@@ -340,6 +347,7 @@ def plot_interference(res, ax=None) -> Any:
     return fig
 
 
+@draws("scaralab.vibration.random_vibration.RandomResponse")
 def plot_random(rv, ax=None) -> Any:
     """Input force PSD and response PSDs (log-log) with the RMS values.
 

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from scaralab.studies.uq import fit_pce, mc_statistics, saltelli_sobol
 from scaralab.outputs import html_table, human_header
+from scaralab.outputs.plottable import Plottable
 
 __all__ = ["StudyResult", "pareto_mask", "finish"]
 
@@ -140,7 +141,7 @@ def finish(spec: Any, ds: Any) -> Any:
 
 
 @dataclass(frozen=True)
-class StudyResult:
+class StudyResult(Plottable):
     """A finished study.
 
     Attributes
@@ -311,29 +312,3 @@ class StudyResult:
             if o in self.dataset:
                 return o
         return "reach_m"
-
-    def plot(self, ax: Any = None, *, kind: str = "effects", output: str | None = None, variable: str | None = None) -> Any:
-        """Main effects of ``output`` against each variable, or (``kind="sobol"``) the Sobol indices.
-
-        See :func:`scaralab.plotting.studies.plot_main_effects` and :func:`~scaralab.plotting.studies.plot_sobol`.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; default a new figure.
-        kind : {"effects", "sobol"}
-            Main effects or Sobol indices.
-        output : str, optional
-            The output drawn (default :meth:`default_output`).
-        variable : str, optional
-            The variable drawn into ``ax`` (main effects; default the first).
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.studies import plot_main_effects, plot_sobol  # local: heavy (matplotlib; a layer above)
-
-        if kind == "sobol":
-            return plot_sobol(self, ax=ax, output=output)
-        return plot_main_effects(self, ax=ax, output=output, variable=variable)

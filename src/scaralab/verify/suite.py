@@ -65,6 +65,7 @@ from scaralab.verify.vibration import (
 import contextlib
 from scaralab.errors import JointLimitError, UnreachableError
 from scaralab.kinematics.trajectory import line, STANDARD_CYCLE, standard_cycle, to_joint
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "TOLERANCES",
@@ -92,7 +93,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 @frozen_arrays
-class KinematicsComparison(Checked):
+class KinematicsComparison(Checked, Plottable):
     """Closed-form kinematics vs MuJoCo along a joint trajectory (Figs 9-11 of [1]).
 
     Attributes
@@ -124,32 +125,6 @@ class KinematicsComparison(Checked):
         return {"name": self.name, "time_s": self.time_s, "q_rad": self.q,
                 "ours": dict(self.ours), "mujoco": dict(self.mujoco),
                 **self.verdict()}
-
-    def plot(self, ax: Any = None, *, quantity: str = "velocity") -> Any:
-        """Overlay of ours and MuJoCo with the error curve.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw the link-quantity panel into; a new
-            :class:`matplotlib.figure.Figure` with all panels when None.
-        quantity : {"position", "velocity", "acceleration", "overview"}
-            ``position`` (Fig. 9 of [1]), ``velocity`` (Fig. 10), ``acceleration``
-            (Fig. 11), or ``overview`` (all three side by side; needs its own figure).
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-
-        Raises
-        ------
-        ConfigError
-            For an unknown ``quantity``, or an ``ax`` with ``"overview"``.
-        """
-        from scaralab.plotting.verify import plot_kinematics  # local: heavy (matplotlib; a layer above)
-
-        return plot_kinematics(self, quantity, ax=ax)
 
 
 def default_trajectory(robot: Any, dt: float = 1e-3) -> Any:
@@ -308,7 +283,7 @@ def compare_kinematics(robot: Any, trajectory: Any = None, *, dt: float = 1e-3) 
 
 @dataclass(frozen=True)
 @frozen_arrays
-class MassMatrixComparison(Checked):
+class MassMatrixComparison(Checked, Plottable):
     """M(q) of :mod:`scaralab.models.rigid_arm` vs ``mujoco.mj_fullM`` at random poses.
 
     Attributes
@@ -333,23 +308,6 @@ class MassMatrixComparison(Checked):
         return {"q_rad": self.q, "mass_matrix_ours_kg_m2": self.ours, "mass_matrix_mujoco_rigid_kg_m2": self.rigid,
                 "mass_matrix_mujoco_flexible_kg_m2": self.flexible,
                 **self.verdict()}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Largest elementwise error |M_MuJoCo - M_ours| [kg m^2] against q2 (log scale).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw on; a new figure when None.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The figure drawn on (that of ``ax`` when given).
-        """
-        from scaralab.plotting.verify import plot_mass_matrix  # local: heavy (matplotlib; a layer above)
-
-        return plot_mass_matrix(self, ax=ax)
 
 
 def compare_mass_matrix(robot: Any, n: int = 200, seed: int = 0) -> MassMatrixComparison:

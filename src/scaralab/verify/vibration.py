@@ -27,6 +27,7 @@ from scaralab.models.registry import ModelOptions
 from scaralab.robot import Joints
 from scaralab.verify.common import Checked, JUSTIFY, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix, our_system
 from scaralab.outputs import frozen_arrays
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "linearise",
@@ -181,7 +182,7 @@ def free_vibration_frequency(m: Any, qpos0: np.ndarray, shape: np.ndarray, freq_
 
 @dataclass(frozen=True)
 @frozen_arrays
-class FrequencyComparison(Checked):
+class FrequencyComparison(Checked, Plottable):
     """Natural frequencies of one of our linear models vs MuJoCo.
 
     Attributes
@@ -212,23 +213,6 @@ class FrequencyComparison(Checked):
                 "natural_frequencies_linearised_hz": self.linearised_hz,
                 "natural_frequencies_simulated_hz": self.simulated_hz,
                 **self.verdict()}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Ours vs MuJoCo (linearised and simulated) per pose and mode, with relative errors.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw on; a new figure when None.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The figure drawn on (that of ``ax`` when given).
-        """
-        from scaralab.plotting.verify import plot_frequencies  # local: heavy (matplotlib; a layer above)
-
-        return plot_frequencies(self, ax=ax)
 
 
 def _generalized_hz(k: np.ndarray, m: np.ndarray) -> np.ndarray:
@@ -345,7 +329,7 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ForcedResponseComparison(Checked):
+class ForcedResponseComparison(Checked, Plottable):
     """Steady-state tool-point response to F0 sin(w t) at the tool point: our FRF vs MuJoCo.
 
     Attributes
@@ -391,23 +375,6 @@ class ForcedResponseComparison(Checked):
                 "phase_simulated_deg": np.degrees(np.angle(self.simulated_m)),
                 "natural_frequencies_hz": self.natural_frequencies_hz, "joint_damping_n_m_s_rad": self.damping,
                 **self.verdict()}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Our FRF curve |X| [mm] with the simulated amplitudes as markers.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw on; a new figure when None.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The figure drawn on (that of ``ax`` when given).
-        """
-        from scaralab.plotting.verify import plot_forced  # local: heavy (matplotlib; a layer above)
-
-        return plot_forced(self, ax=ax)
 
 
 def _tip_frf(system: LinearSystem, freq_hz: np.ndarray, force: np.ndarray) -> np.ndarray:

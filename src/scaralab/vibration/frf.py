@@ -24,6 +24,7 @@ from scaralab.outputs import csv_text, frozen_arrays, html_table
 from scaralab.vibration.eigen import generalized_eigh
 from scaralab.vibration.time_response import is_classically_damped
 from scaralab.vibration.validity import linear_validity
+from scaralab.outputs.plottable import Plottable
 
 __all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "find_peaks"]
 
@@ -186,7 +187,7 @@ def find_peaks(omega: np.ndarray, amplitude: np.ndarray, natural=None, exact: bo
 
 @dataclass(frozen=True)
 @frozen_arrays
-class FrequencyResponse:
+class FrequencyResponse(Plottable):
     """Steady-state complex amplitudes against excitation frequency.
 
     The harmonic steady state of eq. (31) of [1] at each excitation frequency.
@@ -321,23 +322,6 @@ class FrequencyResponse:
         return html_table(["response", "unit", "peaks [Hz]", "largest amplitude [unit]", "static [unit]"], rows,
                           f"Frequency response of {s.name} ({self.label}), {self.omega.size} frequencies "
                           f"{self.freq_hz[0]:.4g}-{self.freq_hz[-1]:.4g} Hz")
-
-    def plot(self, ax=None):
-        """Amplitude (log) and phase against frequency, natural frequencies marked.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes or array of Axes, optional
-            Axes for the amplitude (and a second one for the phase); None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            See :func:`scaralab.plotting.vibration.plot_frequency_response`.
-        """
-        from scaralab.plotting.vibration import plot_frequency_response  # local: heavy (matplotlib; a layer above)
-
-        return plot_frequency_response(self, ax=ax)
 
 
 def frequency_response(system: LinearSystem, omega, force, label: str = "") -> FrequencyResponse:

@@ -23,6 +23,7 @@ from scaralab.vibration.damping import damping_of
 from scaralab.vibration.eigen import _fix_sign, _pivot, generalized_eigh
 from scaralab.models.linear_system import LinearSystem
 from scaralab.outputs import csv_text, frozen_arrays, html_table
+from scaralab.outputs.plottable import Plottable
 
 __all__ = ["ModalResult", "modal_analysis", "generalized_eigh", "unit_first", "dynamic_matrix_eigen", "pole_rows",
            "UNDAMPED_PROBLEM", "POLES_PROBLEM"]
@@ -88,7 +89,7 @@ def dynamic_matrix_eigen(system: LinearSystem) -> tuple[np.ndarray, np.ndarray, 
 
 @dataclass(frozen=True, kw_only=True)
 @frozen_arrays
-class ModalResult:
+class ModalResult(Plottable):
     """Eigenpairs of a linear system (built by keyword; every array is read-only).
 
     Attributes
@@ -284,23 +285,6 @@ class ModalResult:
                  float(self.modal_damping_ratios[j]), *[float(v) for v in self.mode_shapes[:, j]]]
                 for j in range(s.n)]
         return html_table(head, rows, f"Modes of {s.name} (undamped problem K φ = λ M φ)")
-
-    def plot(self, ax=None):
-        """Fig. 12 of [1]: each mode drawn as the deformed arm over the undeformed one.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes or array of Axes, optional
-            One axes per mode; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            See :func:`scaralab.plotting.vibration.plot_mode_shapes`.
-        """
-        from scaralab.plotting.vibration import plot_mode_shapes  # local: heavy (matplotlib; a layer above)
-
-        return plot_mode_shapes(self, ax=ax)
 
 
 def modal_analysis(system: LinearSystem) -> ModalResult:

@@ -50,6 +50,7 @@ from scaralab.vibration import _modal_loops
 from scaralab.vibration.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
 from scaralab.outputs import frozen_arrays, html_table
 from scaralab.models.flexible_link import pose_model
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "POSE_MODELS",
@@ -321,7 +322,7 @@ def _savetxt(table: np.ndarray, **kw: Any) -> str:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class PoseSweepResult:
+class PoseSweepResult(Plottable):
     """Modes against the elbow angle (a Campbell-like diagram).
 
     Attributes
@@ -434,23 +435,6 @@ class PoseSweepResult:
             "worst_q2_deg": math.degrees(float(self.q2[i])),
             "worst_frequency_hz": float(self.sorted_frequencies_hz[i, self.first_elastic]),
         }
-
-    def plot(self, ax: Any = None) -> Any:
-        """Frequencies against q2 with the excitation lines (see :func:`scaralab.plotting.flexible.plot_frequency_vs_q2`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.flexible import plot_frequency_vs_q2  # local: heavy (matplotlib; a layer above)
-
-        return plot_frequency_vs_q2(self, ax=ax)
 
 
 def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None, *, n: int = 181,
@@ -638,7 +622,7 @@ def worst_pose(robot: Any, model: str = "flexible-joint", n: int = 361, *, z: fl
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ModalMapResult:
+class ModalMapResult(Plottable):
     """First natural frequency over an X-Y grid of tool points.
 
     Attributes
@@ -723,23 +707,6 @@ class ModalMapResult:
                            "frequency_hz": self.worst_frequency_hz},
         }
 
-    def plot(self, ax: Any = None) -> Any:
-        """The X-Y map (see :func:`scaralab.plotting.flexible.plot_modal_map`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.flexible import plot_modal_map  # local: heavy (matplotlib; a layer above)
-
-        return plot_modal_map(self, ax=ax)
-
 
 _BRANCHES = {"elbow-down": ("elbow-down",), "elbow-up": ("elbow-up",), "both": ("elbow-down", "elbow-up")}
 
@@ -806,7 +773,7 @@ def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101,
 
 @dataclass(frozen=True)
 @frozen_arrays
-class PayloadStudyResult:
+class PayloadStudyResult(Plottable):
     """Natural frequencies against payload mass at a few elbow angles.
 
     Attributes
@@ -842,23 +809,6 @@ class PayloadStudyResult:
         """
         return {"model": self.model, "payload_mass_kg": self.payload_mass, "q2_deg": np.degrees(self.q2),
                 "natural_frequencies_hz": self.natural_frequencies_hz}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Frequencies against payload (see :func:`scaralab.plotting.flexible.plot_payload_study`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.flexible import plot_payload_study  # local: heavy (matplotlib; a layer above)
-
-        return plot_payload_study(self, ax=ax)
 
 
 def frequencies_vs_payload(robot: Any, masses: Any, q2: Any = (0.0, math.pi / 2),

@@ -25,6 +25,7 @@ from scaralab.outputs import csv_text, frozen_arrays, html_table
 from scaralab.vibration.frf import receptance
 from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.validity import linear_validity, RMS_PEAK_FACTOR
+from scaralab.outputs.plottable import Plottable
 
 __all__ = ["ForcePSD", "white_noise", "band_limited", "psd_table", "RandomResponse", "random_response",
            "lyapunov_covariance"]
@@ -218,7 +219,7 @@ def lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np.
 
 @dataclass(frozen=True)
 @frozen_arrays
-class RandomResponse:
+class RandomResponse(Plottable):
     """Stationary random response.
 
     Attributes
@@ -331,23 +332,6 @@ class RandomResponse:
         """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
         header, rows = self.table()
         return csv_text(header, [[float(x) for x in r] for r in rows])
-
-    def plot(self, ax=None):
-        """Input and response PSDs (log-log), RMS in the legend.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes for the response PSDs only; None: a new two-panel figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            See :func:`scaralab.plotting.vibration.plot_random`.
-        """
-        from scaralab.plotting.vibration import plot_random  # local: heavy (matplotlib; a layer above)
-
-        return plot_random(self, ax=ax)
 
 
 def random_response(system: LinearSystem, psd: ForcePSD, force_vector, points: int = 4000) -> RandomResponse:

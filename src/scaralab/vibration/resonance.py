@@ -29,6 +29,7 @@ from scaralab.errors import ConfigError
 from scaralab.outputs import csv_text, frozen_arrays, html_table
 from scaralab.models.linear_system import LinearSystem
 from scaralab.vibration.modal import modal_analysis, ModalResult
+from scaralab.outputs.plottable import Plottable
 
 __all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MARGIN_DEFINITION", "STATUS_OK", "STATUS_INSIDE"]
 
@@ -45,7 +46,7 @@ STATUS_INSIDE = "inside band"
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ResonanceResult:
+class ResonanceResult(Plottable):
     """Separation margins of every (mode, excitation, harmonic).
 
     Attributes
@@ -158,23 +159,6 @@ class ResonanceResult:
                 "closest": self.closest(),
                 "flagged": [dict(zip(("mode", "natural_frequency_hz", "excitation_hz", "harmonic",
                                       "exciting_frequency_hz", "margin_percent"), r)) for r in self.rows()]}
-
-    def plot(self, ax=None):
-        """Interference diagram: harmonic lines h·f_e against the natural-frequency bands.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            See :func:`scaralab.plotting.vibration.plot_interference`.
-        """
-        from scaralab.plotting.vibration import plot_interference  # local: heavy (matplotlib; a layer above)
-
-        return plot_interference(self, ax=ax)
 
 
 def resonance_check(source, excitation_hz, harmonics: int = 1, band: float = DEFAULT_BAND) -> ResonanceResult:

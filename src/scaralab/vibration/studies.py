@@ -29,6 +29,7 @@ from scaralab.models.flexible_link import common_systems
 from scaralab.models.registry import build_system, ModelOptions
 from scaralab.vibration.eigen import generalized_eigh
 from scaralab.vibration.modal import unit_first
+from scaralab.outputs.plottable import Plottable
 
 __all__ = ["SweepResult", "GridResult", "parameter_sweep", "parameter_grid", "vary"]
 
@@ -100,7 +101,7 @@ def _solve(systems):
 
 @dataclass(frozen=True)
 @frozen_arrays
-class SweepResult:
+class SweepResult(Plottable):
     """Natural frequencies over a one-parameter sweep.
 
     Attributes
@@ -186,27 +187,10 @@ class SweepResult:
                                       "per coordinate of dof_names (first component 1)",
                 "mode_shapes": np.swapaxes(self.mode_shapes, -1, -2).tolist(), "dof_names": list(self.dof_names)}
 
-    def plot(self, ax=None):
-        """Natural frequencies [Hz] against the parameter.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            See :func:`scaralab.plotting.vibration.plot_sweep`.
-        """
-        from scaralab.plotting.vibration import plot_sweep  # local: heavy (matplotlib; a layer above)
-
-        return plot_sweep(self, ax=ax)
-
 
 @dataclass(frozen=True)
 @frozen_arrays
-class GridResult:
+class GridResult(Plottable):
     """Natural frequencies over a two-parameter grid.
 
     Attributes
@@ -267,23 +251,6 @@ class GridResult:
         return {"model": self.model, "parameters": list(self.paths), "values": [v.tolist() for v in self.values],
                 "natural_frequencies_rad_s": self.natural_frequencies.tolist(), "natural_frequencies_hz": self.freq_hz.tolist(),
                 "dof_names": list(self.dof_names)}
-
-    def plot(self, ax=None):
-        """Contours of each natural frequency [Hz] over the grid.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes or array of Axes, optional
-            One axes per mode; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            See :func:`scaralab.plotting.vibration.plot_grid`.
-        """
-        from scaralab.plotting.vibration import plot_grid  # local: heavy (matplotlib; a layer above)
-
-        return plot_grid(self, ax=ax)
 
 
 def parameter_sweep(robot, path: str, values, model: str = "paper", options=None) -> SweepResult:

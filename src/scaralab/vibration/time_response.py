@@ -36,6 +36,7 @@ from scaralab.outputs import csv_text, frozen_arrays
 from scaralab.vibration.eigen import generalized_eigh
 from scaralab.vibration.modal import unit_first
 from scaralab.vibration.validity import linear_validity
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "DEFAULT_EXCITATION_FRACTION",
@@ -59,7 +60,7 @@ DEFAULT_EXCITATION_FRACTION = 0.8
 
 @dataclass(frozen=True)
 @frozen_arrays
-class TimeResponse:
+class TimeResponse(Plottable):
     """A time history of a linear system.
 
     Attributes
@@ -138,23 +139,6 @@ class TimeResponse:
     def linear_validity(self):
         """:class:`~scaralab.vibration.validity.LinearValidity` of the largest |q(t)| (the small-motion range)."""
         return linear_validity(self.system, np.abs(self.q).max(axis=0, initial=0.0), "max |q(t)|")
-
-    def plot(self, ax=None):
-        """Coordinates [deg] and tip deflection [mm] against time.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes or array of Axes, optional
-            Axes for the coordinates (and a second one for the tip); None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            See :func:`scaralab.plotting.vibration.plot_time_response`.
-        """
-        from scaralab.plotting.vibration import plot_time_response  # local: heavy (matplotlib; a layer above)
-
-        return plot_time_response(self, ax=ax)
 
 
 def energy(system: LinearSystem, q, qdot) -> np.ndarray:

@@ -31,6 +31,7 @@ from scaralab.outputs import frozen_arrays, html_table
 from scaralab.vibration.frf import receptance
 from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.pose_maps import pose_matrices, POSE_MODELS, pose_tip_matrix
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "pose_tip_frf",
@@ -54,7 +55,7 @@ def _tip(system: Any) -> np.ndarray:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class TipModes:
+class TipModes(Plottable):
     """Mode shapes seen at the tool point.
 
     Attributes
@@ -90,23 +91,6 @@ class TipModes:
                                       "dof_names, mass-normalised), tip_mode_shapes_m[j] its tip motion (x, y) [m]",
                 "tip_mode_shapes_m": np.asarray(self.tip_shapes).T, "tip_direction_deg": self.direction_deg,
                 "mode_shapes": np.asarray(self.mode_shapes).T, "dof_names": list(self.dof_names)}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Tool-point motion of each mode in x-y (see :func:`scaralab.plotting.flexible.plot_tip_modes`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.flexible import plot_tip_modes  # local: heavy (matplotlib; a layer above)
-
-        return plot_tip_modes(self, ax=ax)
 
 
 def tip_modes(system: Any) -> TipModes:
@@ -146,7 +130,7 @@ def tip_modes(system: Any) -> TipModes:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class TipCompliance:
+class TipCompliance(Plottable):
     """Static tool-point compliance G = T K^-1 T^T, batched over poses.
 
     Attributes
@@ -179,23 +163,6 @@ class TipCompliance:
         """
         return {"compliance_m_per_n": self.compliance, "principal_compliance_m_per_n": self.principal,
                 "principal_directions": self.directions, "principal_stiffness_n_per_m": self.principal_stiffness}
-
-    def plot(self, ax: Any = None) -> Any:
-        """The compliance ellipse (see :func:`scaralab.plotting.flexible.plot_tip_compliance`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.flexible import plot_tip_compliance  # local: heavy (matplotlib; a layer above)
-
-        return plot_tip_compliance(self, ax=ax)
 
 
 def _compliance_from(t: np.ndarray, k: np.ndarray) -> TipCompliance:
@@ -276,7 +243,7 @@ def pose_tip_compliance(robot: Any, q1: Any, q2: Any, model: str = "flexible-joi
 
 @dataclass(frozen=True)
 @frozen_arrays
-class TipFRF:
+class TipFRF(Plottable):
     """Tool-point receptance to a tool-point force.
 
     The tool-point counterpart of the FRF of Fig. 12 of [1].
@@ -350,23 +317,6 @@ class TipFRF:
         return html_table(["receptance", "peak |H| [m/N]", "at f [Hz]", "|H| at first f [m/N]"], rows,
                           f"Tool-point receptance of {self.name}; natural frequencies "
                           + ", ".join(f"{v:.4g}" for v in self.natural_frequencies_hz) + " Hz")
-
-    def plot(self, ax: Any = None) -> Any:
-        """Bode magnitude of the direct receptances (see :func:`scaralab.plotting.flexible.plot_tip_frf`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.flexible import plot_tip_frf  # local: heavy (matplotlib; a layer above)
-
-        return plot_tip_frf(self, ax=ax)
 
 
 def tip_frf(system: Any, freq_hz: Any) -> TipFRF:

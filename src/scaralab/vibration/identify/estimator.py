@@ -34,6 +34,7 @@ import numpy as np
 from scaralab.outputs import frozen_arrays
 
 from scaralab.errors import ConfigError
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "QUANTITY_POWER",
@@ -139,7 +140,7 @@ def _check_frfs(freq_hz: Any, frfs: Any) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class StabilityDiagram:
+class StabilityDiagram(Plottable):
     """LSCF poles of every model order: the stability diagram.
 
     Attributes
@@ -180,23 +181,6 @@ class StabilityDiagram:
                       for n, f, z, sf, sd in zip(self.orders, self.freq_hz, self.damping_ratio,
                                                  self.stable_frequency, self.stable_damping)],
         }
-
-    def plot(self, ax: Any = None, selected_hz: Sequence[float] = ()) -> Any:
-        """The stability diagram (see :func:`scaralab.plotting.identify.plot_stability`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-        selected_hz : sequence of float
-            Chosen poles [Hz], drawn as vertical lines.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.identify import plot_stability  # local: heavy (matplotlib; a layer above)
-
-        return plot_stability(self, ax=ax, selected_hz=selected_hz)
 
 
 def _stability_flags(f: np.ndarray, z: np.ndarray, f_prev: np.ndarray, z_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -18,6 +18,7 @@ from scaralab.vibration.identify.estimator import (
     pole_frequency_damping,
     select_poles,
 )
+from scaralab.outputs.plottable import Plottable
 
 __all__ = ["PoseModes", "identify_pose", "residue_matrix", "tip_shape_from_residues"]
 
@@ -86,7 +87,7 @@ def tip_shape_from_residues(rmat: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class PoseModes:
+class PoseModes(Plottable):
     """Modal parameters identified at one pose (Stage 1).
 
     Attributes
@@ -156,20 +157,6 @@ class PoseModes:
                       for r, (f, z, s) in enumerate(zip(self.freq_hz, self.damping_ratio, self.support))],
             "pole_selection": self.rule,
         }
-
-    def plot(self, ax: Any = None) -> Any:
-        """The stability diagram with the chosen poles (see :func:`scaralab.plotting.identify.plot_stability`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Draw into these axes (a twin axes is added for the FRF sum).
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        return self.diagram.plot(ax=ax, selected_hz=self.freq_hz)
 
 
 def identify_pose(pose: Any, manual_hz: Sequence[float] | None = None, max_order: int = DEFAULT_MAX_ORDER) -> PoseModes:

@@ -35,6 +35,7 @@ import numpy as np
 from scaralab.errors import ConfigError, MeasurementError
 from scaralab.vibration.identify.model import IDENTIFY_MODELS, model_modes, model_tip_frf, pair_modes
 from scaralab.outputs import csv_html, frozen_arrays
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "PARAMETERS",
@@ -282,7 +283,7 @@ class PoseComparison:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class IdentificationResult:
+class IdentificationResult(Plottable):
     """Stage 2 result: updated parameters with their uncertainty, and the fit per pose.
 
     Attributes
@@ -429,33 +430,6 @@ class IdentificationResult:
         rows += [f"{n},{u},{s:.10g},{e:.10g},{d:.6g}" for n, u, s, e, d in
                  zip(self.names, self.units, self.start, self.estimate, self.std)]
         return "\n".join(rows) + "\n"
-
-    def plot(self, ax: Any = None, kind: str = "frequency_vs_q2", pose: int = 0) -> Any:
-        """A figure of the fit (see :mod:`scaralab.plotting.identify`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Draw into it (the first panel of a multi-panel figure).
-        kind : {"frequency_vs_q2", "frf", "stability"}
-            Frequencies over q2 with the measured points; measured vs model FRF
-            (magnitude and phase) at pose ``pose``; the stability diagram of pose ``pose``.
-        pose : int, optional
-            Index of the pose (``kind`` "frf" and "stability").
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting import identify as plots  # local: heavy (matplotlib; a layer above)
-
-        if kind == "frequency_vs_q2":
-            return plots.plot_frequency_vs_q2(self, ax=ax)
-        if kind == "frf":
-            return plots.plot_frf_overlay(self, pose, ax=ax)
-        if kind == "stability":
-            return self.stage1[pose].plot(ax=ax)
-        raise ConfigError(f"kind: must be frequency_vs_q2, frf or stability (got {kind!r})")
 
 
 # -- the fit -----------------------------------------------------------------------------------------------------
