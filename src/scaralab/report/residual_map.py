@@ -11,6 +11,7 @@ from scaralab.control.policy import DEFAULT_BAND_MM
 from scaralab.control.residual_map import residual_map, schedule_comparison
 from scaralab.control.settling import format_bounded
 from scaralab.errors import ScaraError
+from scaralab.outputs import to_jsonable
 
 __all__ = ["residual_map_section", "REPORT_GRID", "REPORT_QUICK_GRID"]
 
@@ -34,9 +35,6 @@ def residual_map_section(robot: Any, options: ReportOptions) -> Section:
         Figure ``residual_map``, tables of the worst point and spread per method, data files
         ``residual_map.csv`` / ``residual_map.json`` (and ``schedule_comparison.csv``).
     """
-    from scaralab.cli.common import _jsonable  # local: heavy (typer; a layer above)
-
-
     band_mm = getattr(options, "band_mm", None) or DEFAULT_BAND_MM
     branches = ("elbow-down",) if options.quick else ("elbow-down", "elbow-up")
     grid = REPORT_QUICK_GRID if options.quick else REPORT_GRID
@@ -69,7 +67,7 @@ resolution {res:.2g} mm. Pose-scheduled shaping {verdict}: {format_bounded(sched
 {{{{figure:residual_map}}}}"""
     html += table_html(["method", "worst [mm]", "worst point", "median [mm]", "spread [mm]", "not settled"], rows,
                        "Residual over the workspace per method (spread = worst − best)")
-    data = {"residual_map.csv": rmap.to_csv(), "residual_map.json": json.dumps(_jsonable(rmap.to_dict()), indent=1)}
+    data = {"residual_map.csv": rmap.to_csv(), "residual_map.json": json.dumps(to_jsonable(rmap.to_dict()), indent=1)}
     out_summary: dict[str, Any] = {"worst_residual_mm": {r["method"]: r["worst_residual_mm"] for r in summary}}
     comp = None
     if not options.quick:
