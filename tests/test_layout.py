@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import inspect
 import pkgutil
 import re
 from pathlib import Path
@@ -14,7 +15,7 @@ import scaralab
 
 PKG = Path(scaralab.__file__).parent
 WINGS = ["kinematics", "models", "vibration", "control", "verify", "studies"]
-#: lower layers never import these at module level (a ``.plot()`` imports plotting lazily)
+#: lower layers never import these at module level (nor plotting anywhere: test_no_lower_layer_imports_plotting_anywhere)
 UPPER = ("scaralab.plotting", "scaralab.report", "scaralab.cli")
 README = Path(__file__).resolve().parents[1] / "README.md"
 
@@ -100,3 +101,142 @@ def test_function_local_imports_say_why():
                     missing.append(f"{rel}:{node.lineno}: {ast.unparse(node)}")
     assert not missing, ("function-local imports without '# local: cycle with scaralab.X' or "
                          "'# local: heavy (NAME)' (cli/: '# local: start-up'):\n" + "\n".join(sorted(set(missing))))
+
+
+# -- results reach plotting through one mechanism; the wings form no cycle -------------------------------------------
+
+#: the layers below plotting: the numeric wings and what they stand on
+LOWER = WINGS + ["outputs", "errors", "robot"]
+#: the one module below plotting that names it: the mixin that finds a result's plotter when it is drawn
+PLOT_HOOK = Path("outputs") / "plottable.py"
+
+
+def _modules() -> dict[str, Path]:
+    """Every module of the package by dotted name (a package by its own name)."""
+    found = {}
+    for path in sorted(PKG.rglob("*.py")):
+        parts = list(path.relative_to(PKG.parent).with_suffix("").parts)
+        found[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return found
+
+
+def _imports_anywhere(path: Path, modules: dict[str, Path]) -> list[tuple[int, str]]:
+    """(line, module) of every import in the file, module level or inside a function; ``from scaralab.x import y``
+    names ``scaralab.x.y`` when y is a module."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found += [(node.lineno, a.name) for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            found.append((node.lineno, node.module))
+            found += [(node.lineno, f"{node.module}.{a.name}") for a in node.names if f"{node.module}.{a.name}" in modules]
+    return found
+
+
+def _wing(module: str) -> str | None:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else None
+
+
+def _names_plotting(path: Path) -> list[int]:
+    """Lines of string constants (docstrings aside) naming the plotting package: an import by name."""
+    tree = ast.parse(path.read_text())
+    docs = {id(n.body[0].value) for n in ast.walk(tree)
+            if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and n.body
+            and isinstance(n.body[0], ast.Expr) and isinstance(n.body[0].value, ast.Constant)}
+    return [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+            and id(n) not in docs and n.value.startswith("scaralab.plotting")]
+
+
+def test_no_lower_layer_imports_plotting_anywhere():
+    # a result's plot() reaches its plotter through the Plottable mixin: no wing imports plotting, not even
+    # inside a function, and only the mixin names the package (to import it when a result is drawn)
+    modules = _modules()
+    bad = []
+    for name, path in modules.items():
+        if _wing(name) not in LOWER:
+            continue
+        rel = path.relative_to(PKG)
+        bad += [f"{rel}:{line} imports {target}" for line, target in _imports_anywhere(path, modules)
+                if target.startswith("scaralab.plotting") or target.startswith("matplotlib")]
+        if rel != PLOT_HOOK:
+            bad += [f"{rel}:{line} names scaralab.plotting" for line in _names_plotting(path)]
+    assert not bad, "below plotting, results draw through scaralab.outputs.plottable.Plottable:\n" + "\n".join(bad)
+
+
+def test_every_plottable_result_has_exactly_its_registered_plotter():
+    from scaralab.outputs.plottable import Plottable
+    from scaralab.plotting.registry import plotter_for, registered
+
+    classes = {}
+    for info in pkgutil.walk_packages(scaralab.__path__, "scaralab."):
+        module = importlib.import_module(info.name)
+        for obj in vars(module).values():
+            if inspect.isclass(obj) and obj.__module__ == module.__name__ and callable(getattr(obj, "plot", None)):
+                classes[f"{obj.__module__}.{obj.__qualname__}"] = obj
+    classes.pop(f"{Plottable.__module__}.{Plottable.__qualname__}")
+    own_plot = sorted(name for name, cls in classes.items() if cls.plot is not Plottable.plot)
+    assert not own_plot, f"a result draws through Plottable, not a plot of its own: {own_plot}"
+    table = registered()
+    assert sorted(table) == sorted(classes), "every Plottable result has one plotter; every plotter draws a result"
+    for name, cls in classes.items():
+        assert plotter_for(cls) is table[name]
+        assert table[name].__module__.startswith("scaralab.plotting.")
+        assert "ax" in inspect.signature(table[name]).parameters, f"{name}: its plotter takes ax (Plottable passes ax=)"
+    with pytest.raises(TypeError, match="no plotter"):
+        plotter_for(int)
+
+
+#: wing-level edges that close a cycle on this tree, each leaving on its own change: the robot file fills
+#: drive defaults by a model (robot -> models.drive_sizing), and models solve their eigenproblems with
+#: vibration/eigen.py (models -> vibration). The test fails when one disappears, so that the entry goes too.
+CYCLE_EDGES_LEAVING = {("robot", "models"), ("models", "vibration")}
+
+
+def _wing_graph() -> dict[tuple[str, str], list[str]]:
+    modules = _modules()
+    edges: dict[tuple[str, str], list[str]] = {}
+    for name, path in modules.items():
+        for line, target in _imports_anywhere(path, modules):
+            a, b = _wing(name), _wing(target) if target.startswith("scaralab.") else None
+            if a and b and a != b:
+                edges.setdefault((a, b), []).append(f"{path.relative_to(PKG)}:{line} -> {target}")
+    return edges
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str]:
+    """One cycle of the directed graph (its nodes, the first repeated at the end), or [] if acyclic."""
+    state: dict[str, int] = {}
+    path: list[str] = []
+
+    def visit(v: str) -> list[str]:
+        state[v] = 1
+        path.append(v)
+        for w in sorted(graph.get(v, ())):
+            if state.get(w) == 1:
+                return path[path.index(w):] + [w]
+            if w not in state and (found := visit(w)):
+                return found
+        state[v] = 2
+        path.pop()
+        return []
+
+    for v in sorted(graph):
+        if v not in state and (found := visit(v)):
+            return found
+    return []
+
+
+def test_no_import_cycle_between_wings():
+    # every import counts, module level or inside a function: a function-level import still makes the wings
+    # depend on each other, and the layers are one-way only if the graph of wings has no cycle
+    edges = _wing_graph()
+    still = sorted(e for e in CYCLE_EDGES_LEAVING if e not in edges)
+    assert not still, f"these edges are gone: delete them from CYCLE_EDGES_LEAVING: {still}"
+    graph: dict[str, set[str]] = {}
+    for a, b in edges:
+        if (a, b) not in CYCLE_EDGES_LEAVING:
+            graph.setdefault(a, set()).add(b)
+    cycle = _cycle(graph)
+    detail = "\n".join(f"  {a} -> {b}: " + "; ".join(edges[(a, b)][:4]) for a, b in zip(cycle, cycle[1:]))
+    assert not cycle, f"import cycle between wings {' -> '.join(cycle)}:\n{detail}"
