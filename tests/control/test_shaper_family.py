@@ -127,6 +127,23 @@ def test_figures_band_and_smoothing():
     assert widths == sorted(widths) and [o.smoothing_mm for o in order] == sorted(o.smoothing_mm for o in order)
 
 
+
+def test_figures_carry_the_sensitivity_curve_that_the_plot_draws():
+    # the library computes the curve; plotting only draws it (it imports nothing from control.shapers)
+    f = sh.shaper_figures(sh.zvd(2 * math.pi * 5.0, 0.03), 5.0, 0.03)
+    lo, hi = sh.CURVE_SPAN
+    assert f.curve_freq_hz.shape == f.curve_residual.shape == (sh.CURVE_POINTS,)
+    assert f.curve_freq_hz[0] == pytest.approx(lo * 5.0) and f.curve_freq_hz[-1] == pytest.approx(hi * 5.0)
+    assert not f.curve_freq_hz.flags.writeable and not f.curve_residual.flags.writeable
+    # V at the carried frequencies is V of the shaper: the same function evaluated on the same numbers
+    assert np.array_equal(f.curve_residual, sh.residual_vibration(f.shaper, 2 * np.pi * f.curve_freq_hz, 0.03))
+    line = f.plot().axes[0].lines[0]
+    assert np.array_equal(line.get_xdata(), f.curve_freq_hz)
+    assert np.array_equal(line.get_ydata(), 100.0 * f.curve_residual)
+    import scaralab.plotting.control as pc
+
+    assert not hasattr(pc, "residual_vibration"), "plotting recomputes the residual vibration"
+
 def test_smoothing_is_the_corner_cut_of_the_shaped_arc():
     # a circle of radius R at speed v (centripetal a = v^2/R): the shaped path runs inside by 0.5 a sigma^2
     s = sh.zv(2 * math.pi * 5.0)
