@@ -230,6 +230,11 @@ class ResidualMap(Plottable):
     bending : BendingSplit or None
         The flexible-link plant's dynamic and quasi-static bending vectors
         (:func:`scaralab.control.plant.bending_split`; None for the flexible-joint model).
+
+    See Also
+    --------
+    scaralab.plotting.control.plot_residual_map
+        ``plot(ax=None, method="scheduled")``: the maps, or one method's map in ``ax``.
     """
 
     end_xy: np.ndarray

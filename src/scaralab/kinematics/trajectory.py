@@ -270,6 +270,11 @@ class TipTrajectory(Plottable):
         Index of the segment each sample belongs to.
     label : str
         Description (e.g. ``"circle r=0.5 m"``).
+
+    See Also
+    --------
+    scaralab.plotting.kinematics.plot_tip_path
+        ``plot(ax=None, overlays=())``: the tip path, other runs overlaid.
     """
 
     t: np.ndarray
@@ -646,6 +651,11 @@ class JointTrajectory(Plottable):
 
     The paper's absolute angles (Figs 9-11 of [1]) are the properties
     ``theta1 = q1``, ``theta2 = q1 + q2``, ``omega1, omega2``, ``alpha1, alpha2``.
+
+    See Also
+    --------
+    scaralab.plotting.kinematics.plot_joint_trajectory
+        ``plot(ax=None, kind="angles", overlays=())``: Fig 9, 10 or 11 of [1].
     """
 
     tip: TipTrajectory

@@ -388,6 +388,11 @@ class DexterityMap(Plottable):
         Condition number of J [-]; NaN where unreachable.
     branch : str
         Inverse-kinematics branch ("elbow-down" or "elbow-up").
+
+    See Also
+    --------
+    scaralab.plotting.kinematics.plot_dexterity_map
+        ``plot(ax=None, quantity="manipulability")``: the map of one measure.
     """
 
     x: np.ndarray

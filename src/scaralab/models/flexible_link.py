@@ -1285,6 +1285,11 @@ class FlexibleLinkModes(Plottable):
         Tool-point motion of each shape [m].
     convergence : ConvergenceRecord or None
     system : LinearSystem
+
+    See Also
+    --------
+    scaralab.plotting.flexible_link.plot_deformed_modes
+        ``plot(ax=None, modes=None)``: the deformed arm of each mode.
     """
 
     natural_frequencies_hz: np.ndarray

@@ -156,6 +156,11 @@ class StudyResult(Plottable):
     invalid_examples : tuple of str
         The first reasons.
     store : Path or None
+
+    See Also
+    --------
+    scaralab.plotting.studies.plot_study
+        ``plot(ax=None, kind="effects", output=None, variable=None)``: main effects or Sobol indices.
     """
 
     dataset: Any

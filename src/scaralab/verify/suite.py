@@ -111,6 +111,11 @@ class KinematicsComparison(Checked, Plottable):
         One row per compared quantity (max abs and rel error, tolerance).
     name : str
         Label of the trajectory.
+
+    See Also
+    --------
+    scaralab.plotting.verify.plot_kinematics
+        ``plot(ax=None, quantity="velocity")``: ours and MuJoCo overlaid, with the error.
     """
 
     time_s: np.ndarray

@@ -158,6 +158,11 @@ class StabilityDiagram(Plottable):
         Sum of the normalised FRF magnitudes (drawn behind the poles).
     freq_axis_hz : ndarray, shape (F,)
     label : str
+
+    See Also
+    --------
+    scaralab.plotting.identify.plot_stability
+        ``plot(ax=None, selected_hz=())``: the diagram, chosen poles marked.
     """
 
     orders: np.ndarray

@@ -312,6 +312,11 @@ class IdentificationResult(Plottable):
         Model natural frequencies over q2 (q1 = 0) before and after updating.
     model_frfs_before, model_frfs_after : tuple of ndarray
         Per pose, the model FRFs of the measured pairs, shape (n_frf, F).
+
+    See Also
+    --------
+    scaralab.plotting.identify.plot_identification
+        ``plot(ax=None, kind="frequency_vs_q2", pose=0)``: a figure of the fit.
     """
 
     model: str
