@@ -13,7 +13,7 @@ from scaralab.control.plant import linearised_servo_system
 from scaralab.errors import ConfigError
 from scaralab.models.registry import ModelOptions, build_system
 from scaralab.models.rigid_arm import mass_matrix
-from scaralab.robot import (Scara, load_preset, load_robot, preset_info, preset_names, robot_from_dict,
+from scaralab.robot import (load_preset, load_robot, preset_info, preset_names, robot_from_dict,
                             robot_to_dict, save_robot)
 from scaralab.vibration.modal import modal_analysis
 
@@ -35,7 +35,7 @@ def test_the_three_classes_are_shipped():
         assert info.max_payload_kg == max_payload
         assert 0.0 < r.payload.mass <= info.max_payload_kg  # payload.mass is the rated payload
         assert info.source_doc == f"docs/robots.md#{name}"
-        assert Scara.preset(name) == r
+        assert load_preset(name) == r
 
 
 def test_unknown_name_is_refused_with_the_list():

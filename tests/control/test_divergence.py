@@ -95,9 +95,8 @@ def test_limit_usage_of_a_diverging_record_has_a_finite_rms_and_warns_nothing():
     import numpy as np
 
     from scaralab.control.limits import limit_usage
-    from scaralab.robot import Scara
 
-    robot = Scara.preset("scara-400")
+    robot = load_preset("scara-400")
     t = np.linspace(0.0, 1.0, 101)
     tau = np.zeros((101, 2))
     tau[-1] = (3e200, -2e200)

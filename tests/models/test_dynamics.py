@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from scaralab.models import rigid_arm as dyn
-from scaralab.robot import Payload, Quill, Scara, Tool
+from scaralab.robot import Payload, Quill, Scara, Tool, load_preset
 
 LOADED = Scara(quill=Quill(mass=0.4, inertia_zz=1e-4), tool=Tool(mass=0.3, inertia_zz=2e-4),
                payload=Payload(mass=0.5, inertia_zz=1e-3, offset=0.05)).replace_path("link2.length", 0.7).replace_path("link2.com", 0.3)
@@ -70,7 +70,7 @@ def test_forward_dynamics_loop_gives_the_bits_of_the_numpy_expressions(n):
     from scaralab.control.plant import ArmPlant
     from scaralab.models.rigid_arm import coriolis_vector, forward_dynamics, mass_matrix
 
-    robot = Scara.preset("scara-600")
+    robot = load_preset("scara-600")
     rng = np.random.default_rng(n)
     q2, dq, tau = rng.uniform(-7.0, 7.0, n), rng.normal(0.0, 5.0, (n, 2)), rng.normal(0.0, 50.0, (n, 2))
     rhs = tau - coriolis_vector(robot, q2, dq[:, 0], dq[:, 1])

@@ -4,7 +4,7 @@ no output directory and keeps a previous report)."""
 import pytest
 
 from scaralab.report import SECTIONS, ReportOptions, Section, write_report
-from scaralab.robot import Scara
+from scaralab.robot import Scara, load_preset
 
 ROBOT_SECTION = "scaralab.report.robot_section:robot_section"
 KIN_SECTION = "scaralab.report.kinematics:kinematics_section"
@@ -119,7 +119,7 @@ FIGURE = f"{__name__}:_figure_section"
 def test_sections_built_in_worker_processes_write_the_same_files(tmp_path, monkeypatch, workers):
     from scaralab.report.parallel import built_sections
 
-    robot = Scara.preset("scara-400")
+    robot = load_preset("scara-400")
     specs = [ROBOT_SECTION, FIGURE, TINY]
     monkeypatch.setenv("SCARALAB_REPORT_WORKERS", "1")
     serial = write_report(robot, tmp_path / "one", ReportOptions(quick=True), sections=specs).parent

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from scaralab.cli import main
-from scaralab.robot import load_robot
+from scaralab.robot import load_preset, load_robot
 from scaralab.vibration.identify.measurement import MAX_MEASUREMENT_FILE_BYTES, write_manifest
 
 INDUSTRIAL = str(Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")  # the example user robot, copied
@@ -251,7 +251,7 @@ def _bad(tmp_path, case):
         for k in range(40):
             _csv(tmp_path / f"dup{k:02d}.csv", f)
         return _manifest(tmp_path, [{"file": f"dup{k:02d}.csv", **csv} for k in range(40)]), \
-            "same response/reference pair xx (" 
+            "same response/reference pair xx ("
     if case == "oversize CSV":
         _csv(tmp_path / "big.csv", f)
         with open(tmp_path / "big.csv", "r+b") as fh:  # sparse: no 16 MiB written, and none read
@@ -353,14 +353,14 @@ def test_identify_out_refuses_a_foreign_file_before_the_work(small, tmp_path, ca
 @pytest.fixture(scope="module")
 def preset_test(tmp_path_factory):
     """simulate-test of scara-600 (motors held) at three poses, and a start file with K1, K2, K3 x 1.3."""
-    from scaralab.robot import Scara, save_robot
+    from scaralab.robot import save_robot
 
     d = tmp_path_factory.mktemp("preset")
     with pytest.raises(SystemExit) as exc:
         main(["simulate-test", "--robot", "scara-600", "--poses", "30,75,120", "--joint-damping", "20,5",
               "--points", "200", "--out", str(d / "T")])
     assert exc.value.code == 0
-    r = Scara.preset("scara-600")
+    r = load_preset("scara-600")
     for n in ("k1", "k2", "k3"):
         r = r.replace_path(f"drives.reducer.{n}", tuple(1.3 * v for v in getattr(r.drives.reducer, n)))
     save_robot(r, d / "stiff.toml")

@@ -147,7 +147,6 @@ def register(app: typer.Typer) -> None:
                 out.mkdir(parents=True, exist_ok=True)
             except OSError as exc:
                 raise ConfigError(f"--out {out}: cannot create directory ({exc.strerror})") from None
-        err = console(stderr=True)
         client = None
         if address is not None:
             from scaralab.studies.execution import connect  # local: start-up (the command's numerics load when it runs)

@@ -52,6 +52,7 @@ from scaralab.control.policy import (DEFAULT_ROBUSTNESS_WINDOW_S, DIVERGED_MM,  
 UNSTABLE_MM = DIVERGED_MM
 from scaralab.control.plant import linearised_servo_system, reference_input
 from scaralab.kinematics.closed_form import inverse
+from scaralab.outputs.plottable import Plottable
 
 
 def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
@@ -276,7 +277,7 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class Comparison:
+class Comparison(Plottable):
     """Result of :func:`compare_methods`.
 
     Attributes
@@ -397,24 +398,6 @@ class Comparison:
             vals.append(f"{r['resolution_mm']:.3g}")
             lines.append(",".join(vals + [f"{v:.6g}" for v in r["peak_torque_nm"]] + [f"\"{r['model']}\""]))
         return "\n".join(lines) + "\n"
-
-    def plot(self, ax: Any = None) -> Any:
-        """Tool-point deviation [mm] of every stable nominal run overlaid (:func:`scaralab.plotting.control.plot_overlay`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; default a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.control import plot_overlay  # local: heavy (matplotlib; a layer above)
-
-        # a diverged run has no residual curve to draw: the table and the JSON say it is unstable
-        return plot_overlay([r for r in self.results.values() if r.stable], ax,
-                            f"Residual vibration: {self.description}")
 
 
 # (key, JSON stem, key of its resolution) of the deviations in a row

@@ -116,25 +116,6 @@ class Scara:
             )
 
     @classmethod
-    def preset(cls, name: str) -> "Scara":
-        """A robot shipped with scaralab, by name: :func:`load_preset`.
-
-        Parameters
-        ----------
-        name : str
-            One of :func:`preset_names` (``scara-400``, ``scara-600``, ``scara-800``).
-
-        Returns
-        -------
-        Scara
-            The preset, its rated payload as ``payload``.
-        """
-        # the presets are robot files, read by the reader above this module
-        from scaralab.robot.presets import load_preset  # local: cycle with scaralab.robot.presets
-
-        return load_preset(name)
-
-    @classmethod
     def paper(cls) -> "Scara":
         """Table 1 of [1]: m1 = m2 = 1 kg, L1 = L2 = 1 m, centres of mass at mid-link,
         inertia tensors ``[0.083 0 0; 0 0 0; 0 0 0.083]`` kg m^2 (a thin 1 kg, 1 m rod has

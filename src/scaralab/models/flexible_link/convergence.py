@@ -19,6 +19,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.models.flexible_link.beam import FlexibleArmModel, build_model
 from scaralab.outputs import frozen_arrays
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "CONVERGENCE_TOL",
@@ -336,7 +337,7 @@ def reduced_converged_model(robot: Any, model: str = "flexible-link", q2: Any = 
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ReductionStudy:
+class ReductionStudy(Plottable):
     """Lowest frequencies of Craig–Bampton reduced models against the full model.
 
     Attributes
@@ -365,22 +366,6 @@ class ReductionStudy:
         """JSON-ready data."""
         return {"modes_per_beam": self.modes, "frequencies_hz": self.frequencies_hz, "full_hz": self.full_hz,
                 "relative_error": self.relative_error, "q2_deg": math.degrees(self.q2)}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Relative error of each frequency against modes per beam (see :mod:`scaralab.plotting.flexible_link`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into (None: a new figure).
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.flexible_link import plot_reduction_convergence  # local: heavy (matplotlib; a layer above)
-
-        return plot_reduction_convergence(self, ax=ax)
 
 
 def reduction_convergence(robot: Any, model: str = "flexible-link", q2: float = 0.0, z: float = 0.0,

@@ -20,6 +20,7 @@ from scaralab.models.flexible_link.beam import PARTICIPATION_NAMES, FlexibleArmM
 from scaralab.models.flexible_link.convergence import START_ELEMENTS, ConvergenceRecord, reduced_converged_model
 from scaralab.models.linear_system import LinearSystem
 from scaralab.outputs import csv_text, frozen_arrays
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "REFERENCE_Q2",
@@ -195,7 +196,7 @@ def _participation(parts: dict, phi: np.ndarray, lam: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class FlexibleLinkModes:
+class FlexibleLinkModes(Plottable):
     """The converged modes of a flexible-link system with their energy participation.
 
     Attributes
@@ -212,6 +213,11 @@ class FlexibleLinkModes:
         Tool-point motion of each shape [m].
     convergence : ConvergenceRecord or None
     system : LinearSystem
+
+    See Also
+    --------
+    scaralab.plotting.flexible_link.plot_deformed_modes
+        ``plot(ax=None, modes=None)``: the deformed arm of each mode.
     """
 
     natural_frequencies_hz: np.ndarray
@@ -265,24 +271,6 @@ class FlexibleLinkModes:
             "n_elements_per_beam": self.system.metadata.get("n_elements"),
             "quill_free_length_m": self.system.metadata.get("quill_free_length_m"),
         }
-
-    def plot(self, ax: Any = None, modes: int | None = None) -> Any:
-        """The arm drawn with its deformed links for each mode (see :func:`scaralab.plotting.flexible_link.plot_deformed_modes`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes or array of Axes, optional
-            Axes to draw into (the first ``len(ax)`` modes); None: a new figure, one panel per mode.
-        modes : int, optional
-            Number of modes drawn (default: every converged mode, at most 6).
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.flexible_link import plot_deformed_modes  # local: heavy (matplotlib; a layer above)
-
-        return plot_deformed_modes(self, ax=ax, modes=modes)
 
 
 def flexible_link_modes(system: LinearSystem, n_modes: int | None = None) -> FlexibleLinkModes:
