@@ -89,6 +89,22 @@ def test_cli_residual_map_refuses_before_work(capsys):
     assert code == 2 and err.startswith("error: --type")
 
 
+def test_schedule_comparison_refuses_a_shaper_type_before_planning_moves(capsys, monkeypatch):
+    # the long moves' check lives in the library (the command line calls no private check of its own)
+    import scaralab.control.residual_map as rm
+
+    def planned(*args, **kwargs):
+        raise AssertionError("the moves were planned before the shaper type was checked")
+
+    monkeypatch.setattr(rm, "long_moves", planned)
+    with pytest.raises(ConfigError, match=r"^shaper: a scheduled shaper must be one of"):
+        rm.schedule_comparison(Scara.paper(), kind="si")
+    with pytest.raises(ConfigError, match=r"^window:"):
+        rm.schedule_comparison(Scara.paper(), window=-1.0)
+    code, _, err = run(["residual-map", "--moves", "long", "--type", "si"], capsys)
+    assert code == 2 and err.startswith("error: --type") and "Traceback" not in err
+
+
 def test_cli_shaper_json(capsys):
     code, out, _ = run(["shaper", "--type", "zvdd", "--freq-hz", "4", "--damping-ratio", "0.05", "--json"], capsys)
     assert code == 0

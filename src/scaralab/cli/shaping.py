@@ -210,7 +210,6 @@ def register(app: typer.Typer) -> None:
         if moves not in ("grid", "long"):
             raise ConfigError(f"--moves: must be grid or long (got {moves!r})")
         from scaralab.control.residual_map import residual_map, schedule_comparison  # local: start-up (the command's numerics load when it runs)
-        from scaralab.control.scheduling import _check_kind  # local: start-up (the command's numerics load when it runs)
 
         bar = progress()
         task = bar.add_task("residual map", total=None)
@@ -224,8 +223,7 @@ def register(app: typer.Typer) -> None:
             bar.update(task, description=f"residual-map: {text}")
 
         try:
-            with _flags("--type", "--grid", "--duration", "--window", "--band-mm"):
-                _check_kind(kind)
+            with _flags("--type", "--grid", "--duration", "--window", "--band-mm"):  # checked before the work
                 if moves == "grid":
                     rmap = residual_map(robot, grid, kind=kind, duration=duration, window=window, band_mm=band_mm,
                                         branches=branches[branch], on_progress=say, model=model, z=z_m)

@@ -697,5 +697,7 @@ def schedule_comparison(robot: Any, *, kind: str = "zvd", duration: float = 1.0,
     ResidualMap
         One column per move (the standard cycle first when reachable).
     """
+    check_plant_model(model)
+    _check_options(kind, METHODS, window, band_mm)  # before the moves are planned
     return evaluate_moves(robot, long_moves(robot, duration, branch), kind=kind, duration=duration, window=window,
                           band_mm=band_mm, on_progress=on_progress, model=model, z=z)
