@@ -61,7 +61,7 @@ def _kernel_timings(ctx: Context, row: Row, ours: Callable[[], Any], numpy_kerne
     ours_t, floor_t = time_pair(ours, floor, ctx.sizes.repeats)
     ours2_t, numpy_t = time_pair(ours, numpy_kernel, max(3, ctx.sizes.repeats // 2))
     fresh_s = time_call(floor.fresh, ctx.sizes.repeats).median_s
-    from scaralab.kinematics import _kernels
+    from scaralab.kernels import engine as _kernels
 
     threads = _kernels.threads(row.items)  # the cores the kernel runs on (issue 15: large calls are split)
     ours3_t, floor2_t = time_pair(ours, lambda: floor.threaded(max(2, threads)), max(3, ctx.sizes.repeats // 2))
@@ -305,7 +305,7 @@ def rss_now():
 # the one-off costs out of the timing, so that every size measures the same per-pose work: numba's load of the
 # compiled kernels (a process evaluating a few poses runs them interpreted instead, a different fixed cost that
 # made the 1e4-pose point dearer than the 1e5 one) and the first call's set-up
-from scaralab.kinematics import _kernels
+from scaralab.kernels import engine as _kernels
 _kernels.compiled()
 wsp.analyse(robot, n=8)
 base = rss_now()

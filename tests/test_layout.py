@@ -13,7 +13,9 @@ import pytest
 import scaralab
 
 PKG = Path(scaralab.__file__).parent
-WINGS = ["kinematics", "models", "vibration", "control", "verify", "studies", "catalogue"]
+WINGS = ["kernels", "kinematics", "models", "vibration", "control", "verify", "studies", "catalogue"]
+#: the bottom layer: the compiled kernels of every wing, importing nothing of scaralab outside their room
+BOTTOM = "kernels"
 #: lower layers never import these at module level (a ``.plot()`` imports plotting lazily)
 UPPER = ("scaralab.plotting", "scaralab.report", "scaralab.cli")
 README = Path(__file__).resolve().parents[1] / "README.md"

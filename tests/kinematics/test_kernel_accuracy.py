@@ -17,7 +17,8 @@ import mpmath
 import numpy as np
 import pytest
 
-from scaralab.kinematics import _kernels
+from scaralab.kernels import engine
+from scaralab.kernels import kinematics as kernels
 from scaralab.kinematics import closed_form as kin
 from scaralab.robot import JointLimits, Scara
 
@@ -37,7 +38,7 @@ def _ulp_errors(values: np.ndarray, truth: list) -> np.ndarray:
 
 
 def _check_sincos(x: np.ndarray, bound: float = SINCOS_ULP) -> None:
-    s, c = _kernels.sincos(x)
+    s, c = kernels.sincos(x)
     es = _ulp_errors(s, [mpmath.sin(mpmath.mpf(float(v))) for v in x])
     ec = _ulp_errors(c, [mpmath.cos(mpmath.mpf(float(v))) for v in x])
     assert es.max() <= bound, (x[np.argmax(es)], es.max())
@@ -60,7 +61,7 @@ def _near_multiples(ks: np.ndarray) -> np.ndarray:
 def test_sincos_random_angles_within_an_ulp_of_mpmath():
     rng = np.random.default_rng(1)
     x = np.concatenate([rng.uniform(-4, 4, 1500), rng.uniform(-1e3, 1e3, 500), rng.uniform(-1e5, 1e5, 500),
-                        rng.uniform(-_kernels.REDUCTION_LIMIT, _kernels.REDUCTION_LIMIT, 500),
+                        rng.uniform(-kernels.REDUCTION_LIMIT, kernels.REDUCTION_LIMIT, 500),
                         10.0 ** rng.uniform(-300, 0, 300) * rng.choice([-1, 1], 300)])
     _check_sincos(x)
 
@@ -74,7 +75,7 @@ def test_sincos_huge_angles_take_libm_and_stay_within_an_ulp():
     # numpy and math (the fallback past the reduction limit) is itself 8 ulp off; the kernels give its answer
     hard = np.array([6381956970095103 * 2.0**797, -6381956970095103 * 2.0**797])
     x = np.concatenate([x, hard])
-    s, c = _kernels.sincos(x)
+    s, c = kernels.sincos(x)
     np.testing.assert_array_equal(s, np.sin(x))  # exactly libm's answer past the limit
     np.testing.assert_array_equal(c, np.cos(x))
     np.testing.assert_array_equal(s, [math.sin(v) for v in x])
@@ -87,12 +88,12 @@ def test_sincos_next_to_multiples_of_half_pi_within_an_ulp():
     rng = np.random.default_rng(3)
     ks = np.concatenate([np.arange(-400, 401), rng.integers(-2**20, 2**20, 300), [2**20 - 1, -(2**20 - 1), 2**20]])
     x = _near_multiples(ks)
-    x = x[np.abs(x) <= _kernels.REDUCTION_LIMIT * 1.001]
+    x = x[np.abs(x) <= kernels.REDUCTION_LIMIT * 1.001]
     _check_sincos(x)
 
 
 def test_sincos_on_both_sides_of_the_reduction_limit():
-    lim = _kernels.REDUCTION_LIMIT
+    lim = kernels.REDUCTION_LIMIT
     x = [lim, -lim]
     for v in (lim, -lim):
         lo = hi = v
@@ -104,7 +105,7 @@ def test_sincos_on_both_sides_of_the_reduction_limit():
 
 def test_sincos_special_values_as_numpy():
     x = np.array([0.0, -0.0, 5e-324, -5e-324, 1e-310, 2.0**-1022, np.nan, np.inf, -np.inf])
-    s, c = _kernels.sincos(x)
+    s, c = kernels.sincos(x)
     with np.errstate(invalid="ignore"):
         ns, nc = np.sin(x), np.cos(x)
     np.testing.assert_array_equal(s, ns)
@@ -115,7 +116,7 @@ def test_sincos_special_values_as_numpy():
 def test_sincos_agrees_with_numpy_within_two_ulp_on_a_million_angles():
     rng = np.random.default_rng(4)
     x = np.concatenate([rng.uniform(-20, 20, 500_000), rng.uniform(-2e6, 2e6, 500_000)])
-    s, c = _kernels.sincos(x)
+    s, c = kernels.sincos(x)
     for v, ref in ((s, np.sin(x)), (c, np.cos(x))):
         assert (np.abs(v - ref) / np.spacing(np.abs(ref))).max() <= 2.0
 
@@ -126,7 +127,7 @@ def test_atan2_within_two_ulp_of_mpmath_in_every_octant():
     t = np.tan(np.array([math.pi / 8, 3 * math.pi / 8]))  # the reduction's switch points and neighbours
     y = np.concatenate([y, t, np.nextafter(t, 0), np.nextafter(t, 2), -t, [1.0, 1.0, -1.0, 1e-300, 1.0]])
     x = np.concatenate([x, np.ones(6), -np.ones(2), [1.0, -1.0, -1.0, -1.0, 1e-300]])
-    got = _kernels.atan2(y, x)
+    got = kernels.atan2(y, x)
     err = _ulp_errors(got, [mpmath.atan2(mpmath.mpf(float(a)), mpmath.mpf(float(b))) for a, b in zip(y, x)])
     assert err.max() <= ATAN2_ULP, (y[np.argmax(err)], x[np.argmax(err)], err.max())
 
@@ -134,7 +135,7 @@ def test_atan2_within_two_ulp_of_mpmath_in_every_octant():
 def test_atan2_signed_zeros_and_axes_as_numpy():
     y = np.array([0.0, -0.0, 0.0, -0.0, 1.0, -1.0, 3.0, -3.0, np.inf])
     x = np.array([1.0, 1.0, -1.0, -1.0, 0.0, 0.0, -0.0, -0.0, 1.0])
-    got = _kernels.atan2(y, x)
+    got = kernels.atan2(y, x)
     ref = np.arctan2(y, x)
     np.testing.assert_array_equal(got, ref)
     assert np.array_equal(np.signbit(got), np.signbit(ref))
@@ -224,23 +225,23 @@ def test_inverse_joint_limits_through_the_kernel_equal_the_representative_rule()
 
 
 def _edge_angles() -> np.ndarray:
-    lim = _kernels.REDUCTION_LIMIT
+    lim = kernels.REDUCTION_LIMIT
     return np.array([0.0, -0.0, 5e-324, np.pi / 4, np.nextafter(np.pi / 4, 1), np.pi / 2, -np.pi, np.pi,
                      lim, np.nextafter(lim, np.inf), -np.nextafter(lim, np.inf), 1e22, 1e300, np.nan, np.inf, -np.inf])
 
 
 def _interpreted(name, inputs, scalars, outputs):
-    from scaralab.kinematics import _loops
+    from scaralab.kernels import trig
 
     lists = [o.tolist() for o in outputs]
-    ret = getattr(_loops, name)(*(v.tolist() for v in inputs), *scalars, *lists)
+    ret = getattr(trig, name)(*(v.tolist() for v in inputs), *scalars, *lists)
     return ret, [np.array(v, dtype=o.dtype) for o, v in zip(outputs, lists)]
 
 
 def test_interpreted_loops_equal_the_compiled_ones_bit_for_bit():
     # the same source runs interpreted (a few poses, before numba is loaded) or compiled: the same bits,
     # on random values and on the edge cases of the reduction, the fallback, the octants and the statuses
-    compiled = _kernels.compiled()
+    compiled = engine.compiled()
     rng = np.random.default_rng(10)
     q1 = np.concatenate([rng.uniform(-10, 10, 300), rng.uniform(-3e6, 3e6, 50), _edge_angles()])
     q2 = np.concatenate([rng.uniform(-10, 10, 300), rng.uniform(-3e6, 3e6, 50), _edge_angles()[::-1]])
@@ -250,19 +251,19 @@ def test_interpreted_loops_equal_the_compiled_ones_bit_for_bit():
     ys = np.concatenate([np.where(np.isfinite(ys), ys, 0.0), [0.0, 0.0, 0.0, 1.0, 0.0, 0.0]])
     n, m = len(q1), len(xs)
     cases = [
-        ("_sincos_loop", (q1,), (), (np.empty(n), np.empty(n))),
-        ("_atan2_loop", (q1, q2), (), (np.empty(n),)),
-        ("_fk_loop", (q1, q2), (a, b), (np.empty(n), np.empty(n))),
-        ("_jacobian_loop", (q1, q2), (a, b), (np.empty(4 * n),)),
+        ("sincos_loop", (q1,), (), (np.empty(n), np.empty(n))),
+        ("atan2_loop", (q1, q2), (), (np.empty(n),)),
+        ("fk_loop", (q1, q2), (a, b), (np.empty(n), np.empty(n))),
+        ("jacobian_loop", (q1, q2), (a, b), (np.empty(4 * n),)),
     ]
     for sign in (1.0, -1.0):
         for check, lim in ((False, (0.0, 0.0, 0.0, 0.0)), (True, (0.0, 5.9, -2.6, 2.6))):
-            cases.append(("_ik_loop", (xs, ys), (a, b, sign, 1e-9 * (a + b), check, *lim),
+            cases.append(("ik_loop", (xs, ys), (a, b, sign, 1e-9 * (a + b), check, *lim),
                           (np.empty(m), np.empty(m), np.empty(m, dtype=np.int8))))
     with np.errstate(all="ignore"):
         for name, inputs, scalars, outputs in cases:
             ret_i, out_i = _interpreted(name, inputs, scalars, outputs)
-            ret_c = compiled[name](*(_kernels.flat(v) for v in inputs), *scalars, *outputs)
+            ret_c = compiled[name](*(engine.flat(v) for v in inputs), *scalars, *outputs)
             assert ret_i == ret_c, name
             for u, v in zip(out_i, outputs):
                 assert u.tobytes() == v.tobytes(), name
@@ -302,19 +303,19 @@ def test_calls_split_over_threads_give_the_bits_and_counts_of_one_thread(monkeyp
     q2 = rng.uniform(-4, 4, n)
     xs, ys = kin.forward((0.45, 0.3), rng.uniform(-3, 3, n), rng.uniform(0.1, 3, n))
     limits = (0.0, 5.9, -2.6, 2.6)
-    compiled = _kernels.compiled()
+    compiled = engine.compiled()
 
     def run(parts):
-        monkeypatch.setattr(_kernels, "threads", lambda m: parts)
+        monkeypatch.setattr(engine, "threads", lambda m: parts)
         outs = {"fk": (np.empty(n), np.empty(n)), "jac": (np.empty(4 * n),),
                 "ik": (np.empty(n), np.empty(n), np.empty(n, dtype=np.int8))}
-        rets = (_kernels._split(compiled["_fk_loop"], n, (q1, q2), (0.45, 0.3), outs["fk"]),
-                _kernels._split(compiled["_jacobian_loop"], n, (q1, q2), (0.45, 0.3), outs["jac"]),
-                _kernels._split(compiled["_ik_loop"], n, (xs, ys), (0.45, 0.3, 1.0, 1e-12, True, *limits), outs["ik"]))
+        rets = (engine._split(compiled["fk_loop"], n, (q1, q2), (0.45, 0.3), outs["fk"]),
+                engine._split(compiled["jacobian_loop"], n, (q1, q2), (0.45, 0.3), outs["jac"]),
+                engine._split(compiled["ik_loop"], n, (xs, ys), (0.45, 0.3, 1.0, 1e-12, True, *limits), outs["ik"]))
         return rets, [o.tobytes() for v in outs.values() for o in v]
 
-    threads = _kernels.threads
-    assert threads(10) == 1 and 1 <= threads(10**9) <= _kernels.MAX_THREADS
+    threads = engine.threads
+    assert threads(10) == 1 and 1 <= threads(10**9) <= engine.MAX_THREADS
     one = run(1)
     assert one[0][0] == one[0][1] == 3 and one[0][2] > 0
     for parts in (2, 3, 7):
@@ -322,7 +323,7 @@ def test_calls_split_over_threads_give_the_bits_and_counts_of_one_thread(monkeyp
 
 
 def test_an_error_in_a_worker_thread_is_raised_in_the_caller(monkeypatch):
-    monkeypatch.setattr(_kernels, "threads", lambda m: 2)
+    monkeypatch.setattr(engine, "threads", lambda m: 2)
 
     def loop(x, out):
         if x[0] > 0:
@@ -331,7 +332,7 @@ def test_an_error_in_a_worker_thread_is_raised_in_the_caller(monkeypatch):
         return 1
 
     with pytest.raises(ValueError, match="second slice"):
-        _kernels._split(loop, 4, (np.array([-1.0, -1.0, 1.0, 1.0]),), (), (np.empty(4),))
+        engine._split(loop, 4, (np.array([-1.0, -1.0, 1.0, 1.0]),), (), (np.empty(4),))
 
 
 def test_atan2_huge_subnormal_and_non_finite_arguments():
@@ -344,12 +345,12 @@ def test_atan2_huge_subnormal_and_non_finite_arguments():
     edge = np.array([[1.7976931348623157e308, 1.7976931348623157e308, -1.7976931348623157e308, 1e300, 5e-324],
                      [1.7976931348623157e308, -1.7976931348623157e308, 1e308, 1e300, 5e-324]])
     y, x = np.concatenate([big, tiny, mixed, mixed[::-1], edge], axis=1)
-    got = _kernels.atan2(y, x)
+    got = kernels.atan2(y, x)
     err = _ulp_errors(got, [mpmath.atan2(mpmath.mpf(float(a)), mpmath.mpf(float(b))) for a, b in zip(y, x)])
     assert err.max() <= ATAN2_ULP, (y[np.argmax(err)], x[np.argmax(err)], err.max())
     y = np.array([np.nan, 1.0, np.nan, np.inf, -np.inf, 1.0, 1.0, 0.0, 0.0])
     x = np.array([1.0, np.nan, np.nan, 1.0, 1.0, np.inf, -np.inf, 0.0, np.inf])
-    got = _kernels.atan2(y, x)
+    got = kernels.atan2(y, x)
     np.testing.assert_array_equal(got[:7], np.arctan2(y, x)[:7])
     assert np.isnan(got[7])  # 0/0: NaN (the IK blanks such targets), where np.arctan2 gives 0
     assert got[8] == 0.0
@@ -374,7 +375,8 @@ def test_forward_and_jacobian_of_special_angles_as_numpy():
 
 _BITS_CODE = """
 import sys, hashlib, numpy as np
-from scaralab.kinematics import _kernels
+from scaralab.kernels import engine
+from scaralab.kernels import kinematics as kernels
 from scaralab.kinematics import closed_form as kin
 from scaralab.vibration import pose_maps as pm
 from scaralab.robot import Scara

@@ -20,7 +20,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from scaralab.kinematics import _kernels
+from scaralab.kernels import kinematics as kernels
 from scaralab.kinematics import closed_form as kin
 from scaralab.robot import JointLimits, Scara
 
@@ -89,8 +89,8 @@ def test_forward_and_jacobian_equal_the_plain_expressions(a, b, seed):
     t2 = q1 + q2
     x, y = kin.forward((a, b), q1, q2)
     # the same formula with the kernels' sin/cos: bit for bit
-    s1, c1 = _kernels.sincos(q1)
-    s12, c12 = _kernels.sincos(t2)
+    s1, c1 = kernels.sincos(q1)
+    s12, c12 = kernels.sincos(t2)
     assert _same(x, a * c1 + b * c12) and _same(y, a * s1 + b * s12)
     # with numpy's sin/cos: within 2 ulp of a + b (each of the two terms within 1 ulp of its link)
     tol = 2 * np.spacing(a + b)
@@ -98,7 +98,7 @@ def test_forward_and_jacobian_equal_the_plain_expressions(a, b, seed):
     assert np.abs(y - (a * np.sin(q1) + b * np.sin(t2))).max() <= tol
     jac = kin.jacobian((a, b), q1[:, None], q2[None, :8])  # broadcasting shapes too
     t2b = q1[:, None] + q2[None, :8]
-    s12b, c12b = _kernels.sincos(t2b)
+    s12b, c12b = kernels.sincos(t2b)
     assert _same(jac, _jac_stack(a, b, s1[:, None], c1[:, None], s12b, c12b))
     ref = _jac_stack(a, b, np.sin(q1)[:, None], np.cos(q1)[:, None], np.sin(t2b), np.cos(t2b))
     assert np.abs(jac - ref).max() <= tol
@@ -131,9 +131,9 @@ def _check_inverse(a, b, x, y, branch):
         # the kernel's formula re-typed (r = sqrt(x^2 + y^2), q1 as one angle), with its atan2: bit for bit
         s2, c2 = sides(np.sqrt(x * x + y * y))
         den, num = b * c2 + a, b * s2
-        q1 = _kernels.atan2(y * den - x * num, x * den + y * num)
+        q1 = kernels.atan2(y * den - x * num, x * den + y * num)
         q1 = np.where(q1 >= np.pi, q1 - 2 * np.pi, q1)
-        assert _same(sol.q1[ok], q1[ok]) and _same(sol.q2[ok], _kernels.atan2(s2, c2)[ok])
+        assert _same(sol.q1[ok], q1[ok]) and _same(sol.q2[ok], kernels.atan2(s2, c2)[ok])
         # the textbook numpy expressions (two arctan2, wrap) on the same radius: within 4 ulp of pi (np.hypot
         # instead of the sqrt would differ by an ulp of r, which moves q2 by ~sqrt(ulp) next to the stretched
         # or folded arm: the conditioning of the problem, not an error of either)

@@ -434,8 +434,7 @@ def test_fused_modal_map_equals_the_closed_form_and_scipy(robot):
 
 
 def test_fused_modal_map_interpreted_equals_compiled_bit_for_bit():
-    from scaralab.kinematics import _kernels
-    from scaralab.vibration import _modal_loops
+    from scaralab.kernels import engine, modal
 
     rng = np.random.default_rng(16)
     q2 = np.concatenate([rng.uniform(-4, 4, 300), [0.0, -0.0, 3e6, 1e300, np.nan, np.inf]])
@@ -444,16 +443,16 @@ def test_fused_modal_map_interpreted_equals_compiled_bit_for_bit():
     kk = pm.fj.joint_matrices(robot)[0]
     scalars = (arm.j1 + arm.j2 + arm.m2 * arm.a**2, arm.j2, arm.a * arm.s2, kk[0, 0], kk[0, 1], kk[1, 1])
     out = np.empty(2 * q2.size)
-    ret_c = _kernels.compiled(_modal_loops)["_modal2_loop"](_kernels.flat(q2), *scalars, out)
+    ret_c = engine.compiled(modal)["modal2_loop"](engine.flat(q2), *scalars, out)
     lst = [0.0] * (2 * q2.size)
-    ret_i = _modal_loops._modal2_loop(q2.tolist(), *scalars, lst)
+    ret_i = modal.modal2_loop(q2.tolist(), *scalars, lst)
     assert ret_c == ret_i == 2
     assert np.array(lst).tobytes() == out.tobytes()
     # a non-zero off-diagonal stiffness goes through the same closed form as eig2
     k = np.array([[4000.0, -300.0], [-300.0, 1500.0]])
     m = pm.dynamics.mass_matrix(robot, q2[:300])
     lst = [0.0] * 600
-    _modal_loops._modal2_loop(q2[:300].tolist(), *scalars[:3], k[0, 0], k[0, 1], k[1, 1], lst)
+    modal.modal2_loop(q2[:300].tolist(), *scalars[:3], k[0, 0], k[0, 1], k[1, 1], lst)
     np.testing.assert_allclose(np.array(lst).reshape(300, 2),
                                mb.natural_frequencies_hz(mb.eig2(k, m, vectors=False)[0]), rtol=4e-15)
 

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import JointLimitError, ScaraError, SingularPoseError, UnreachableError
-from scaralab.kinematics import _kernels
+from scaralab.kernels import kinematics as kernels
 from scaralab.outputs import frozen_arrays
 
 __all__ = [
@@ -192,7 +192,7 @@ def forward(robot: Any, q1: Any, q2: Any) -> tuple[np.ndarray, np.ndarray]:
     ``a e^{j theta1} + b e^{j theta2}`` (the loop closure behind eqs (1)-(4) of [1]).
 
     x = a cos q1 + b cos(q1 + q2), y = a sin q1 + b sin(q1 + q2), in one pass over the poses
-    (:mod:`scaralab.kinematics._kernels`, compiled by numba; sin/cos within about 1 ulp for every finite
+    (:mod:`scaralab.kernels.kinematics`, compiled by numba; sin/cos within about 1 ulp for every finite
     angle, NaN for NaN or infinite angles).
 
     Parameters
@@ -214,7 +214,7 @@ def forward(robot: Any, q1: Any, q2: Any) -> tuple[np.ndarray, np.ndarray]:
     (1.0, 1.0)
     """
     a, b = link_lengths(robot)
-    x, y = _kernels.fk(*_angle_pair(q1, q2), a, b)
+    x, y = kernels.fk(*_angle_pair(q1, q2), a, b)
     if x.ndim == 0:
         return x[()], y[()]
     return x, y
@@ -435,7 +435,7 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_lim
     arg((x + jy) conj(a + b cos q2 + j b sin q2)) and wrapped to [-pi, pi).  The
     paper's half-angle form eqs (1)-(4) of [1] gives the same angles
     (:mod:`scaralab.kinematics.paper`).  Angles, status and the joint-limit test are
-    one pass over the targets (:mod:`scaralab.kinematics._kernels`, compiled by numba; atan2
+    one pass over the targets (:mod:`scaralab.kernels.kinematics`, compiled by numba; atan2
     within about 2 ulp); radii within ``BOUNDARY_TOLERANCE`` (a + b) of the
     boundary are clipped onto it.
 
@@ -474,12 +474,12 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_lim
     a, b = link_lengths(robot)
     x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     limits = (*robot.limits.q1, *robot.limits.q2) if check_limits and hasattr(robot, "limits") else None
-    q1, q2, status, pending = _kernels.ik(x, y, a, b, 1.0 if branch == "elbow-down" else -1.0,
+    q1, q2, status, pending = kernels.ik(x, y, a, b, 1.0 if branch == "elbow-down" else -1.0,
                                           BOUNDARY_TOLERANCE * (a + b), limits)
     if pending:  # valid solutions outside [lo, hi] (within 1e-12 rad): the representative test of within_limits
         flat_status, flat_q1, flat_q2 = status.reshape(-1), q1.reshape(-1), q2.reshape(-1)
-        idx = np.flatnonzero(flat_status >= _kernels.LIMIT_PENDING)
-        flat_status[idx] -= _kernels.LIMIT_PENDING
+        idx = np.flatnonzero(flat_status >= kernels.LIMIT_PENDING)
+        flat_status[idx] -= kernels.LIMIT_PENDING
         p1, p2 = flat_q1[idx], flat_q2[idx]
         ok = within_limits(robot, p1, p2)
         p1, p2 = _into_limits(robot, p1, p2)
@@ -562,7 +562,7 @@ def jacobian(robot: Any, q1: Any, q2: Any) -> np.ndarray:
            [ 2.,  1.]])
     """
     a, b = link_lengths(robot)
-    return _kernels.jacobian(*_angle_pair(q1, q2), a, b)
+    return kernels.jacobian(*_angle_pair(q1, q2), a, b)
 
 
 def jacobian_determinant(robot: Any, q2: Any) -> np.ndarray:

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.models._arm_loop import arm_constants, forward_dynamics_flat
+from scaralab.kernels.arm import arm_constants, forward_dynamics_flat
 
 __all__ = [
     "LumpedArm",
@@ -226,7 +226,7 @@ def inverse_dynamics(robot: Any, q2: Any, dq: Any, ddq: Any) -> np.ndarray:
 def forward_dynamics(robot: Any, q2: Any, dq: Any, tau: Any) -> np.ndarray:
     """Joint accelerations q'' = M^-1 (tau - C q') (closed-form 2x2 inverse).
 
-    One loop over the poses (:mod:`scaralab.models._arm_loop`, compiled by numba for more than a few
+    One loop over the poses (:mod:`scaralab.kernels.arm`, compiled by numba for more than a few
     poses), the M and C q' of :func:`mass_matrix` and :func:`coriolis_vector` bit for bit.
 
     Parameters

@@ -27,14 +27,11 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Iterator
 
-import numpy as np
 from threadpoolctl import threadpool_limits
 
-from scaralab.errors import ConfigError, ScaraError
-from scaralab.kinematics import _kernels, closed_form
-from scaralab.models import _arm_loop, rigid_arm
+from scaralab.errors import ConfigError
+from scaralab.kernels import warm_up
 from scaralab.plotting.render import RenderedFigure
-from scaralab.vibration import pose_maps
 
 __all__ = ["REPORT_PNG_DPI", "WORKERS_ENV", "WORKER_BLAS_THREADS", "usable_cores", "report_workers", "built_sections"]
 
@@ -50,9 +47,10 @@ _COST = {"residual_map_section": 5.6, "vibration_section": 2.2, "control_section
 
 #: the heavy modules most sections use, imported before the workers fork (each would import them again); a
 #: module only one section uses (sympy, MuJoCo, scipy.signal) is imported by the worker that builds it, while
-#: the other works
+#: the other works.  With them the library modules most sections call (kinematics, the arm, the pose maps).
 _PRELOAD = ("matplotlib.figure", "matplotlib.backends.backend_agg", "scipy.linalg", "scipy.integrate", "scipy.optimize",
-            "scipy.interpolate", "plotly.graph_objects", "plotly.io", "numba")
+            "scipy.interpolate", "plotly.graph_objects", "plotly.io", "numba", "scaralab.kinematics.closed_form",
+            "scaralab.models.rigid_arm", "scaralab.vibration.pose_maps")
 
 
 def usable_cores() -> int:
@@ -109,32 +107,13 @@ def _env_workers(env: str) -> int:
     return wanted
 
 
-def _load_compiled_loops(robot: Any) -> None:
-    """The numba-compiled loops the sections call (kinematics, modal map, forward dynamics) loaded here, once.
-
-    A process interprets its first kernel calls and loads the compiled loops later (``kinematics._kernels``,
-    ``models._arm_loop``: a command evaluating a few poses never pays for numba); every worker would pay both.
-    Called in this process just before the workers fork, with one call of each loop above its interpretation
-    limit, so the workers inherit the loaded loops.  Same bits either way (tested where the loops are).
-    """
-    n = _kernels.INTERPRET_MAX + 1
-    q = np.linspace(0.2, 1.2, n)
-    try:
-        x, y = closed_form.forward(robot, q, q)
-        closed_form.inverse(robot, x, y, check_limits=False, raise_on_invalid=False)
-        closed_form.jacobian(robot, q, q)
-        pose_maps.pose_frequencies_hz(robot, q)
-        z = np.zeros(_arm_loop.INTERPRET_MAX + 1)
-        _arm_loop.forward_dynamics_flat(_arm_loop.arm_constants(rigid_arm.lumped_arm(robot)), z + 0.5, z, z, z, z)
-    except ScaraError:  # an arm some loop does not apply to: that loop is loaded by the worker that needs it
-        pass
-
-
 def _worker_start() -> None:
-    """In each worker: BLAS on :data:`WORKER_BLAS_THREADS` threads (the workers already fill the cores), and the
-    signals at their plain actions: the main process handles an interruption (its handlers, inherited by the
-    fork, would turn the SIGTERM that stops a worker into an exception the worker survives) and stops them."""
+    """In each worker: BLAS on :data:`WORKER_BLAS_THREADS` threads (the workers already fill the cores), the compiled
+    kernels loaded (inherited from the main process) and the signals at their plain actions: the main process
+    handles an interruption (its handlers, inherited by the fork, would turn the SIGTERM that stops a worker into
+    an exception the worker survives) and stops them."""
     threadpool_limits(limits=WORKER_BLAS_THREADS)
+    warm_up()  # inherited from the main process (loaded before the fork): returns at once
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole process group: the main process acts
     for name in ("SIGTERM", "SIGHUP"):
         if hasattr(signal, name):
@@ -203,7 +182,7 @@ def built_sections(robot: Any, options: Any, specs: list[str], workers: int | No
             importlib.import_module(name)
         except ImportError:  # a preload only saves the workers an import; a missing module is imported (and
             pass             # fails with its own error) in the section that needs it
-    _load_compiled_loops(robot)
+    warm_up()  # every compiled kernel loaded here, once: the forked workers inherit them
     try:
         pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"),
                                    initializer=_worker_start)

@@ -43,10 +43,9 @@ from scaralab.models import rigid_arm as dynamics
 
 from scaralab.models import flexible_joint as fj
 
-from scaralab.kinematics import _kernels
 from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
-from scaralab.vibration import _modal_loops
+from scaralab.kernels.modal import frequencies_2dof
 from scaralab.vibration.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
 from scaralab.outputs import frozen_arrays, html_table
 from scaralab.models.flexible_link import pose_model
@@ -225,7 +224,7 @@ def pose_frequencies_hz(robot: Any, q2: Any, model: str = "flexible-joint", arm:
     """Ascending natural frequencies [Hz] at elbow angles ``q2`` [rad] (eq. (28) at each pose).
 
     The 2-DOF flexible-joint map (without ``arm``) is one compiled pass over the poses
-    (:mod:`scaralab.vibration._modal_loops`: M(q2), the closed-form eigenvalues of :func:`eig2`
+    (:mod:`scaralab.kernels.modal`: M(q2), the closed-form eigenvalues of :func:`eig2`
     and the frequencies per pose, written straight into the result); the other models go in blocks
     of up to 65536 poses through :func:`~scaralab.vibration.eigen.eigh_batched`.
 
@@ -285,12 +284,10 @@ def _frequencies_2dof(robot: Any, q2: np.ndarray) -> np.ndarray:
     fj.check_robot(robot)
     arm = dynamics.lumped_arm(robot)
     k = fj.joint_matrices(robot)[0]
-    out = np.empty(q2.shape + (2,))
     # the constants of rigid_arm.mass_matrix, in its order of operations
     scalars = (float(arm.j1 + arm.j2 + arm.m2 * arm.a**2), float(arm.j2), float(arm.a * arm.s2),
                float(k[0, 0]), float(k[0, 1]), float(k[1, 1]))
-    _kernels.run("_modal2_loop", q2.size, (_kernels.flat(q2),), scalars, (out.reshape(-1),), module=_modal_loops)
-    return out
+    return frequencies_2dof(q2, scalars)
 
 
 def _block(robot: Any, model: str, z: float = 0.0) -> int:

@@ -42,8 +42,8 @@ The package is split by job: :mod:`~scaralab.control.plant.reference` (the refer
 interpolation), :mod:`~scaralab.control.plant.linearised` (the plant models and the linearisation),
 :mod:`~scaralab.control.plant.arm` (:class:`ArmPlant`), :mod:`~scaralab.control.plant.integrate` (the
 integration budget and the integrator), :mod:`~scaralab.control.plant.simulate` (:func:`simulate`,
-:func:`simulate_batch`) and ``_series_kernel`` (the compiled series-spring loop); every public name is
-importable from the package itself.
+:func:`simulate_batch`); the compiled series-spring loop is :mod:`scaralab.kernels.series`.  Every public
+name is importable from the package itself.
 
 References
 ----------

@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.control.plant._series_kernel import _series_compiled
 from scaralab.control.plant.linearised import FLEXIBLE_PLANTS, check_plant_model
 from scaralab.control.plant.reference import ReferenceTable
 from scaralab.errors import ConfigError
-from scaralab.models._arm_loop import _fd_loop, arm_constants, forward_dynamics_flat
+from scaralab.kernels.arm import arm_constants, fd_loop, forward_dynamics_flat
+from scaralab.kernels.series import series_compiled
 from scaralab.models.flexible_link import BendingSplit, condensed_model, quasi_static_model, time_model
 from scaralab.models.rigid_arm import LumpedArm, forward_dynamics, lumped_arm, mass_matrix
 from scaralab.robot import curve_torque
@@ -395,9 +395,9 @@ class ArmPlant:
             de = flat[:, 6:8] - flat[:, 4:6]
             ib = np.tile(np.arange(self.n), flat.shape[0] // self.n)
             out = np.empty((flat.shape[0], 2))
-            _series_compiled()(*cols, np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]),
-                               np.ascontiguousarray(de[:, 0]), np.ascontiguousarray(de[:, 1]), ib,
-                               *self._loop_args, out)
+            series_compiled()(*cols, np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]),
+                              np.ascontiguousarray(de[:, 0]), np.ascontiguousarray(de[:, 1]), ib,
+                              *self._loop_args, out)
             return out.reshape(st.shape[:-1] + (2,))
         nx = 2 + nf
         w, dw = self._weights(st[..., 1])
@@ -624,7 +624,7 @@ class ArmPlant:
         the arithmetic.  This is the same law operation for operation — the reference rows interpolated as
         :class:`ReferenceTable` does, the PD command of :meth:`command`, the springs of :meth:`spring`, the
         link side by the forward-dynamics loop :func:`scaralab.models.rigid_arm.forward_dynamics` runs
-        (:mod:`scaralab.models._arm_loop`), the motor side of :meth:`derivative` — so it returns the same
+        (:mod:`scaralab.kernels.arm`), the motor side of :meth:`derivative` — so it returns the same
         bits (tested).  It applies to one arm (B = 1) on rigid links with linear springs and a PD servo
         without limits, integrator or current loop (the 8-entry state); None otherwise.
 
@@ -649,7 +649,7 @@ class ArmPlant:
         consts = [c.tolist() for c in self._fd]
         rows = table.rows.reshape(table.rows.shape[0], 6).tolist()
         t0, dt, last = table.t0, table.dt, table.last
-        fd = _fd_loop
+        fd = fd_loop
         acc1, acc2 = [0.0], [0.0]
 
         def rhs(t: float, y: np.ndarray) -> list:

@@ -1,22 +1,25 @@
 """The compiled loop of the series springs of a quasi-static flexible-link plant (numba, loaded on first use).
 
-:func:`_series_loop` is :meth:`scaralab.control.plant.arm.ArmPlant._series_spring` without dynamic bending
-vectors, one loop over the rows, operation for operation (tested against the array version).
+:func:`series_loop` is the joint law of :class:`scaralab.control.plant.arm.ArmPlant` for quasi-static bending
+vectors without dynamic ones (its ``_series_spring``), one loop over the rows, operation for operation (tested
+against the array version).  Importing this module does not import numba.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any, Callable
 
 import numpy as np
 
+__all__ = ["series_loop", "series_compiled"]
 
-#: the compiled :func:`_series_loop` (numba, loaded on the first quasi-static plant without dynamic vectors)
-_SERIES_COMPILED: list = []
+#: the compiled :func:`series_loop` (numba, loaded on the first quasi-static plant without dynamic vectors)
+_SERIES_COMPILED: list[Callable[..., Any]] = []
 
 
-def _series_loop(q2, dq1, dq2, e1, e2, de1, de2, ib, parts, kinv, k, c, curved, seg, steps, out):  # noqa: ANN001
-    """:meth:`ArmPlant._series_spring` without dynamic vectors, one loop over the B rows (numba-compiled).
+def series_loop(q2, dq1, dq2, e1, e2, de1, de2, ib, parts, kinv, k, c, curved, seg, steps, out):  # noqa: ANN001
+    """The series springs' joint torques [N m] without dynamic vectors, one loop over the rows (numba-compiled).
 
     The same operations (tested against the array version): ``parts`` (B, 6, 2, 2 + nq) the (M_qq, M_qs)
     parts, ``kinv`` (B, nq, nq), ``k``, ``c`` (B, 2), ``seg`` (B, 2, 7) = (p1, p2, b2, b3, k1, k2, k3) of
@@ -136,9 +139,16 @@ def _series_loop(q2, dq1, dq2, e1, e2, de1, de2, ib, parts, kinv, k, c, curved, 
         out[i, 1] = fb
 
 
-def _series_compiled():  # noqa: ANN202
+def series_compiled() -> Callable[..., Any]:
+    """:func:`series_loop` compiled by numba (imported, and the loop compiled or loaded from cache, on first call).
+
+    Returns
+    -------
+    callable
+        The numba dispatcher.
+    """
     if not _SERIES_COMPILED:
         import numba  # local: heavy (numba), loaded for a quasi-static plant's first evaluation
 
-        _SERIES_COMPILED.append(numba.njit(cache=True, nogil=True, error_model="numpy")(_series_loop))
+        _SERIES_COMPILED.append(numba.njit(cache=True, nogil=True, error_model="numpy")(series_loop))
     return _SERIES_COMPILED[0]

@@ -1,14 +1,16 @@
-"""The FK, Jacobian and IK kernels of :mod:`scaralab.kinematics.closed_form`: one pass over memory each.
+"""How the compiled kernels run: a module of plain-Python loops, compiled by numba or interpreted.
 
-The loops live in :mod:`scaralab.kinematics._loops` as plain Python.  They run compiled by numba
+The loops live in plain Python (:mod:`scaralab.kernels.trig` and the kinematics loops on it,
+:mod:`scaralab.kernels.modal`; their array entry points are :mod:`scaralab.kernels.kinematics`).  They run
+compiled by numba
 (``cache=True``: compiled once after an install, then loaded from numba's on-disk cache) -- or, in a process
 that has not loaded the compiled kernels yet, for calls of at most ``INTERPRET_MAX`` poses and up to
 ``INTERPRET_BUDGET`` poses in all, interpreted on Python floats.  That gives the same bits (the loops are
 IEEE operations in a fixed order, without fast-math) and spares a command that evaluates a few thousand
 poses numba's import and cache load (0.3-1 s of CPU).  A compiled call of at least ``2 * SPLIT_MIN`` poses
-runs on every core this process may use, one contiguous slice per thread (:func:`threads`).  Other wings'
-loops (the modal map's, :mod:`scaralab.vibration._modal_loops`) run through :func:`run` and :func:`compiled`
-the same way.  Importing this module does not import numba.
+runs on every core this process may use, one contiguous slice per thread (:func:`threads`).  Every module of
+loops (the kinematics', the modal map's) runs through :func:`run` and :func:`compiled` the same way.  Importing
+this module does not import numba.
 
 See docs/performance.md for the design and the measurements.
 """
@@ -23,11 +25,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from scaralab.kinematics import _loops
-from scaralab.kinematics._loops import LIMIT_PENDING, REDUCTION_LIMIT
+from scaralab.kernels import trig
 
-__all__ = ["REDUCTION_LIMIT", "LIMIT_PENDING", "INTERPRET_MAX", "INTERPRET_BUDGET", "SPLIT_MIN", "MAX_THREADS",
-           "threads", "compiled", "run", "flat", "sincos", "atan2", "fk", "jacobian", "ik"]
+__all__ = ["INTERPRET_MAX", "INTERPRET_BUDGET", "SPLIT_MIN", "MAX_THREADS", "threads", "compiled", "run", "flat"]
 
 # A process that has not loaded the compiled kernels interprets calls of up to INTERPRET_MAX poses (about
 # 2.5 us per pose), until INTERPRET_BUDGET poses in all: about what numba's import and cache load cost
@@ -48,19 +48,19 @@ _interpreted = 0
 _COMPILED: dict[str, dict[str, Callable[..., Any]]] = {}
 
 
-def compiled(module: types.ModuleType = _loops) -> dict[str, Callable[..., Any]]:
+def compiled(module: types.ModuleType = trig) -> dict[str, Callable[..., Any]]:
     """The numba-compiled loops of ``module`` by name (imports numba and compiles or loads them on the first call).
 
     Parameters
     ----------
     module : module, optional
         A module of plain-Python loops with ``HELPERS`` and ``LOOPS`` name tuples (default: the kinematics
-        loops); its helpers may be the kinematics helpers it imports.
+        loops, :mod:`scaralab.kernels.trig`); its helpers may be the trigonometric helpers it imports.
 
     Returns
     -------
     dict
-        ``"_fk_loop"``, ... -> numba dispatcher.
+        ``"fk_loop"``, ... -> numba dispatcher.
     """
     key = module.__name__
     if key not in _COMPILED:
@@ -72,10 +72,10 @@ def compiled(module: types.ModuleType = _loops) -> dict[str, Callable[..., Any]]
 
         # the loops and helpers re-bound in a namespace of their own, where each helper name is its compiled
         # version, so the compiled loops call compiled helpers while the modules themselves stay plain Python
-        namespace = dict(vars(_loops))
+        namespace = dict(vars(trig))
         namespace.update(vars(module))
         out = {}
-        helpers = _loops.HELPERS + tuple(h for h in module.HELPERS if h not in _loops.HELPERS)
+        helpers = trig.HELPERS + tuple(h for h in module.HELPERS if h not in trig.HELPERS)
         for name in helpers + module.LOOPS:
             f = namespace[name]
             g = types.FunctionType(f.__code__, namespace, f.__name__, f.__defaults__, f.__closure__)
@@ -153,7 +153,7 @@ def _split(loop: Callable[..., Any], n: int, inputs: tuple, scalars: tuple, outp
     return sum(rets)
 
 
-def run(name: str, n: int, inputs: tuple, scalars: tuple, outputs: tuple, module: types.ModuleType = _loops) -> int:
+def run(name: str, n: int, inputs: tuple, scalars: tuple, outputs: tuple, module: types.ModuleType = trig) -> int:
     """Run loop ``name`` of ``module`` on flat inputs and outputs: compiled, or interpreted for a few poses.
 
     Parameters
@@ -169,7 +169,7 @@ def run(name: str, n: int, inputs: tuple, scalars: tuple, outputs: tuple, module
     outputs : tuple of ndarray
         Contiguous 1-D outputs, written in place.
     module : module, optional
-        The module of loops (default: the kinematics loops).
+        The module of loops (default: the kinematics loops, :mod:`scaralab.kernels.trig`).
 
     Returns
     -------
@@ -203,72 +203,3 @@ def flat(v: np.ndarray) -> np.ndarray:
     v = np.ascontiguousarray(v, dtype=np.float64).reshape(-1).view()
     v.flags.writeable = False
     return v
-
-
-def sincos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(sin x, cos x)`` of the kernels' trigonometry, elementwise (for tests and benchmarks).
-
-    Parameters
-    ----------
-    x : array_like
-        Angles [rad], any shape.
-
-    Returns
-    -------
-    sin, cos : ndarray
-        Same shape as ``x``, float64.
-    """
-    x = np.asarray(x, dtype=np.float64)
-    s, c = np.empty(x.shape), np.empty(x.shape)
-    run("_sincos_loop", x.size, (flat(x),), (), (s.reshape(-1), c.reshape(-1)))
-    return s, c
-
-
-def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """The IK kernel's ``atan2(y, x)`` [rad] in [-pi, pi], elementwise (for tests and benchmarks).
-
-    Parameters
-    ----------
-    y, x : array_like
-        Broadcastable coordinates.
-
-    Returns
-    -------
-    ndarray
-        The angle [rad]; NaN where both are zero or both infinite.
-    """
-    y, x = np.broadcast_arrays(np.asarray(y, dtype=np.float64), np.asarray(x, dtype=np.float64))
-    out = np.empty(x.shape)
-    run("_atan2_loop", x.size, (flat(y), flat(x)), (), (out.reshape(-1),))
-    return out
-
-
-def fk(q1: np.ndarray, q2: np.ndarray, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
-    """Tip (x, y) [m] of equal-shape float64 arrays q1, q2 [rad] (the loop of :func:`closed_form.forward`)."""
-    x, y = np.empty(q1.shape), np.empty(q1.shape)
-    run("_fk_loop", x.size, (flat(q1), flat(q2)), (float(a), float(b)), (x.reshape(-1), y.reshape(-1)))
-    return x, y
-
-
-def jacobian(q1: np.ndarray, q2: np.ndarray, a: float, b: float) -> np.ndarray:
-    """Jacobian [m/rad], shape ``q1.shape + (2, 2)``, of equal-shape float64 arrays q1, q2 [rad]."""
-    jac = np.empty(q1.shape + (2, 2))
-    run("_jacobian_loop", q1.size, (flat(q1), flat(q2)), (float(a), float(b)), (jac.reshape(-1),))
-    return jac
-
-
-def ik(x: np.ndarray, y: np.ndarray, a: float, b: float, sign: float, tol: float,
-       limits: tuple[float, float, float, float] | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """One IK branch of equal-shape float64 arrays x, y [m]: ``(q1, q2, status, pending)``.
-
-    ``status`` holds the IKStatus codes, plus ``LIMIT_PENDING`` for the ``pending`` valid entries outside
-    ``limits`` ``(lo1, hi1, lo2, hi2)`` [rad] (within 1e-12 rad) that the caller still has to check.
-    """
-    q1, q2 = np.empty(x.shape), np.empty(x.shape)
-    status = np.empty(x.shape, dtype=np.int8)
-    check = limits is not None
-    lo1, hi1, lo2, hi2 = limits if check else (0.0, 0.0, 0.0, 0.0)
-    pending = run("_ik_loop", x.size, (flat(x), flat(y)),
-                   (float(a), float(b), float(sign), float(tol), check, float(lo1), float(hi1), float(lo2), float(hi2)),
-                   (q1.reshape(-1), q2.reshape(-1), status.reshape(-1)))
-    return q1, q2, status, int(pending)

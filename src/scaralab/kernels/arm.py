@@ -22,7 +22,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["INTERPRET_MAX", "arm_constants", "forward_dynamics_flat"]
+__all__ = ["INTERPRET_MAX", "fd_loop", "fd_compiled", "arm_constants", "forward_dynamics_flat"]
 
 # poses per call interpreted while the compiled loop is not loaded: about 1 us per pose interpreted against
 # numba's import and first call (0.2-0.5 s of CPU), so a batch of a few dozen moves (shaper-compare's 18
@@ -32,8 +32,8 @@ INTERPRET_MAX = 32
 _COMPILED: list[Callable[..., Any]] = []
 
 
-def _fd_loop(q2, dq1, dq2, tau1, tau2, nas2, as2, m0, j2, out1, out2):  # noqa: ANN001 (numba-typed)
-    """out = M^-1 (tau - C q') per pose; the constants have length n or 1 (broadcast)."""
+def fd_loop(q2, dq1, dq2, tau1, tau2, nas2, as2, m0, j2, out1, out2):  # noqa: ANN001 (numba-typed)
+    """out = M^-1 (tau - C q') [rad/s^2] per pose; the constants (:func:`arm_constants`) have length n or 1."""
     n = len(out1)
     one = len(nas2) == 1
     for i in range(n):
@@ -54,11 +54,18 @@ def _fd_loop(q2, dq1, dq2, tau1, tau2, nas2, as2, m0, j2, out1, out2):  # noqa: 
         out2[i] = (-m01 * r1 + m00 * r2) / det
 
 
-def _compiled() -> Callable[..., Any]:
+def fd_compiled() -> Callable[..., Any]:
+    """:func:`fd_loop` compiled by numba (imported, and the loop compiled or loaded from the cache, on the first call).
+
+    Returns
+    -------
+    callable
+        The numba dispatcher; once called, :func:`forward_dynamics_flat` runs it for every size.
+    """
     if not _COMPILED:
         import numba  # local: heavy (numba), loaded only for calls that need the compiled loop
 
-        _COMPILED.append(numba.njit(cache=True, nogil=True, error_model="numpy")(_fd_loop))
+        _COMPILED.append(numba.njit(cache=True, nogil=True, error_model="numpy")(fd_loop))
     return _COMPILED[0]
 
 
@@ -108,10 +115,10 @@ def forward_dynamics_flat(constants: tuple, q2: np.ndarray, dq1: np.ndarray, dq2
     n = q2.size
     out1, out2 = np.empty(n), np.empty(n)
     if _COMPILED or n > INTERPRET_MAX:
-        _compiled()(q2, dq1, dq2, tau1, tau2, *constants, out1, out2)
+        fd_compiled()(q2, dq1, dq2, tau1, tau2, *constants, out1, out2)
         return out1, out2
     o1, o2 = [0.0] * n, [0.0] * n
-    _fd_loop(q2.tolist(), dq1.tolist(), dq2.tolist(), tau1.tolist(), tau2.tolist(),
+    fd_loop(q2.tolist(), dq1.tolist(), dq2.tolist(), tau1.tolist(), tau2.tolist(),
              *(c.tolist() for c in constants), o1, o2)
     out1[:] = o1
     out2[:] = o2

@@ -1,8 +1,12 @@
-"""The loops of the kinematics kernels, in plain Python: compiled by numba (:mod:`._kernels`) or interpreted.
+"""The trigonometry of the compiled kernels and the kinematics loops on it, in plain Python.
+
+Compiled by numba or interpreted by :mod:`scaralab.kernels.engine`; the array entry points of the loops
+are :mod:`scaralab.kernels.kinematics`, and the modal map's loop (:mod:`scaralab.kernels.modal`) shares
+the helpers.
 
 Each ``*_loop`` reads its input sequences once and writes its outputs once; every helper is a few IEEE
 operations in a fixed order with selects, no branches on the data (so LLVM vectorises the compiled loops)
-and no fast-math.  The same code therefore gives the same bits compiled or interpreted; :mod:`._kernels`
+and no fast-math.  The same code therefore gives the same bits compiled or interpreted; the engine
 interprets it for a few poses in a process that has not loaded numba yet, and compiles it otherwise.
 
 sin/cos: Cody--Waite reduction by pi/2 with a three-part pi/2 (31, 31 and 27 significant bits: their
@@ -28,10 +32,13 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["REDUCTION_LIMIT", "LIMIT_PENDING", "HELPERS", "LOOPS"]
+__all__ = ["REDUCTION_LIMIT", "LIMIT_PENDING", "HELPERS", "LOOPS", "two_sum", "sincos_reduced", "needs_libm",
+           "atan2_poly", "sincos_loop", "atan2_loop", "fk_loop", "jacobian_loop", "ik_loop"]
 
-HELPERS = ("_two_sum", "_sincos_reduced", "_needs_libm", "_atan2")
-LOOPS = ("_sincos_loop", "_atan2_loop", "_fk_loop", "_jacobian_loop", "_ik_loop")
+#: the scalar helpers every compiled loop may call (inlined), and the loops of this module
+
+HELPERS = ("two_sum", "sincos_reduced", "needs_libm", "atan2_poly")
+LOOPS = ("sincos_loop", "atan2_loop", "fk_loop", "jacobian_loop", "ik_loop")
 
 _h = float.fromhex
 # pi/2 reduction (musl __rem_pio2.c): 2/pi, three pieces of pi/2 with trailing zeros, and the tail
@@ -65,19 +72,20 @@ _OK, _BOUNDARY, _UNREACHABLE, _ORIGIN, _NOT_FINITE = 0, 1, 2, 3, 5
 LIMIT_PENDING = 8
 
 
-def _two_sum(a, b):
+def two_sum(a, b):
+    """``(s, e)`` with s = fl(a + b) and a + b = s + e exactly (Knuth's TwoSum) [3]."""
     s = a + b
     bb = s - a
     return s, (a - (s - bb)) + (b - bb)
 
 
-def _sincos_reduced(x):
+def sincos_reduced(x):
     """sin x, cos x by the polynomial path (valid for |x| <= REDUCTION_LIMIT; NaN for NaN and +-inf)."""
     k = (x * _INVPIO2 + _SHIFTER) - _SHIFTER
     r0 = x - k * _PIO2_1  # exact: k * _PIO2_1 is exact and within a factor 2 of x
-    s, e1 = _two_sum(r0, -(k * _PIO2_2))
-    hi, e2 = _two_sum(s, -(k * _PIO2_3))
-    hi, lo = _two_sum(hi, (e1 + e2) - k * _PIO2_3T)
+    s, e1 = two_sum(r0, -(k * _PIO2_2))
+    hi, e2 = two_sum(s, -(k * _PIO2_3))
+    hi, lo = two_sum(hi, (e1 + e2) - k * _PIO2_3T)
     hi = x if k == 0.0 else hi  # the same value, but keeps the sign of -0.0
     z = hi * hi
     w = z * z
@@ -97,12 +105,13 @@ def _sincos_reduced(x):
     return (n * cs if odd else flip * sn), (-n * sn if odd else flip * cs)
 
 
-def _needs_libm(x):
+def needs_libm(x):
+    """Whether ``x`` is a finite angle past ``REDUCTION_LIMIT`` [rad] (recomputed by libm in a second pass)."""
     ax = abs(x)
     return (ax > REDUCTION_LIMIT) and (ax < _INF)
 
 
-def _atan2(y, x):
+def atan2_poly(y, x):
     """atan2(y, x) in [-pi, pi] by the polynomial of fdlibm's atan (NaN when both are zero or infinite)."""
     ax, ay = abs(x), abs(y)
     swap = ay > ax
@@ -132,56 +141,60 @@ def _atan2(y, x):
     return math.copysign(ang, y)
 
 
-def _sincos_loop(x, s, c):
+def sincos_loop(x, s, c):
+    """``s[i], c[i] = sin x[i], cos x[i]``; returns how many angles needed libm."""
     nbig = 0
     for i in range(len(x)):
-        s[i], c[i] = _sincos_reduced(x[i])
-        nbig += 1 if _needs_libm(x[i]) else 0
+        s[i], c[i] = sincos_reduced(x[i])
+        nbig += 1 if needs_libm(x[i]) else 0
     if nbig:
         for i in range(len(x)):
-            if _needs_libm(x[i]):
+            if needs_libm(x[i]):
                 s[i], c[i] = math.sin(x[i]), math.cos(x[i])
     return nbig
 
 
-def _atan2_loop(y, x, out):
+def atan2_loop(y, x, out):
+    """``out[i] = atan2(y[i], x[i])`` [rad] by :func:`atan2_poly`."""
     for i in range(len(x)):
-        out[i] = _atan2(y[i], x[i])
+        out[i] = atan2_poly(y[i], x[i])
 
 
-def _fk_loop(q1, q2, a, b, x, y):
+def fk_loop(q1, q2, a, b, x, y):
+    """Tip ``x[i], y[i]`` [m] of joint angles ``q1[i], q2[i]`` [rad], links ``a, b`` [m]; returns the libm count."""
     nbig = 0
     for i in range(len(q1)):
         t2 = q1[i] + q2[i]
-        s1, c1 = _sincos_reduced(q1[i])
-        s12, c12 = _sincos_reduced(t2)
+        s1, c1 = sincos_reduced(q1[i])
+        s12, c12 = sincos_reduced(t2)
         x[i] = a * c1 + b * c12
         y[i] = a * s1 + b * s12
-        nbig += 1 if (_needs_libm(q1[i]) or _needs_libm(t2)) else 0
+        nbig += 1 if (needs_libm(q1[i]) or needs_libm(t2)) else 0
     if nbig:
         for i in range(len(q1)):
             t2 = q1[i] + q2[i]
-            if _needs_libm(q1[i]) or _needs_libm(t2):
+            if needs_libm(q1[i]) or needs_libm(t2):
                 x[i] = a * math.cos(q1[i]) + b * math.cos(t2)
                 y[i] = a * math.sin(q1[i]) + b * math.sin(t2)
     return nbig
 
 
-def _jacobian_loop(q1, q2, a, b, jac):
+def jacobian_loop(q1, q2, a, b, jac):
+    """The 2x2 Jacobians [m/rad], row-major, 4 values per pose in ``jac``; returns the libm count."""
     nbig = 0
     for i in range(len(q1)):
         t2 = q1[i] + q2[i]
-        s1, c1 = _sincos_reduced(q1[i])
-        s12, c12 = _sincos_reduced(t2)
+        s1, c1 = sincos_reduced(q1[i])
+        s12, c12 = sincos_reduced(t2)
         jac[4 * i] = -a * s1 - b * s12
         jac[4 * i + 1] = -b * s12
         jac[4 * i + 2] = a * c1 + b * c12
         jac[4 * i + 3] = b * c12
-        nbig += 1 if (_needs_libm(q1[i]) or _needs_libm(t2)) else 0
+        nbig += 1 if (needs_libm(q1[i]) or needs_libm(t2)) else 0
     if nbig:
         for i in range(len(q1)):
             t2 = q1[i] + q2[i]
-            if _needs_libm(q1[i]) or _needs_libm(t2):
+            if needs_libm(q1[i]) or needs_libm(t2):
                 s1, c1, s12, c12 = math.sin(q1[i]), math.cos(q1[i]), math.sin(t2), math.cos(t2)
                 jac[4 * i] = -a * s1 - b * s12
                 jac[4 * i + 1] = -b * s12
@@ -190,7 +203,9 @@ def _jacobian_loop(q1, q2, a, b, jac):
     return nbig
 
 
-def _ik_loop(x, y, a, b, sign, tol, check, lo1, hi1, lo2, hi2, q1, q2, status):
+def ik_loop(x, y, a, b, sign, tol, check, lo1, hi1, lo2, hi2, q1, q2, status):
+    """One IK branch (``sign`` +1 elbow-down, -1 elbow-up) of targets ``x, y`` [m] into ``q1, q2`` [rad] and the
+    status codes; returns how many valid entries still need the joint-limit check (``LIMIT_PENDING`` added)."""
     outer = a + b
     inner = abs(a - b)
     two_ab = 2.0 * a * b
@@ -208,11 +223,11 @@ def _ik_loop(x, y, a, b, sign, tol, check, lo1, hi1, lo2, hi2, q1, q2, status):
         sq = (outer - rc) * (outer + rc) * (rc - inner) * (rc + inner)
         s2 = sign * (math.sqrt(max(sq, 0.0)) / two_ab)
         c2 = ((rc * rc - aa) - bb) / two_ab
-        qq2 = _atan2(s2, c2)
+        qq2 = atan2_poly(s2, c2)
         # q1 = atan2(y, x) - atan2(b s2, a + b c2) as one angle: arg((x + jy) conj(a + b c2 + j b s2))
         den = b * c2 + a
         num = b * s2
-        qq1 = _atan2(yi * den - xi * num, xi * den + yi * num)
+        qq1 = atan2_poly(yi * den - xi * num, xi * den + yi * num)
         qq1 = (qq1 - _TWO_PI) if qq1 >= math.pi else qq1  # [-pi, pi), as wrap_angle
         st = _BOUNDARY if boundary else _OK
         st = st if reachable else _UNREACHABLE

@@ -1,0 +1,91 @@
+"""Every compiled kernel of the package loaded at once: :func:`warm_up`.
+
+A process interprets its first kernel calls and loads the compiled loops later (:mod:`scaralab.kernels.engine`,
+:mod:`scaralab.kernels.arm`: a command evaluating a few poses never pays for numba).  A process that forks
+workers which all call the kernels (the report) loads them once, before the fork, so that the workers inherit
+them instead of each paying numba's import and cache load.  Same bits either way (tested where the loops are).
+"""
+
+from __future__ import annotations
+
+import types
+
+import numpy as np
+
+from scaralab.kernels import arm, engine, kinematics, modal, series, trig
+
+__all__ = ["warm_up"]
+
+_WARM: list[bool] = []
+
+
+def warm_up() -> None:
+    """Compile every kernel (or load it from numba's on-disk cache), once per process.
+
+    Imports numba and calls each compiled loop once on a few values of the argument types the library passes
+    (read-only contiguous inputs of :func:`scaralab.kernels.engine.flat` for the kinematics and modal loops;
+    read-only views and copies for the forward dynamics, as :func:`scaralab.models.rigid_arm.forward_dynamics`
+    passes them, and the strided state columns of the servo-driven arm's plant; the series-spring loop's
+    arrays), so that later calls of any size run compiled.  The trigonometric loops come first: numba is then
+    imported by :func:`scaralab.kernels.engine.compiled`, which tunes its code generator (as when they run
+    first anyway).  Nothing is computed for a result: the bits of every later call are the same either way.
+    A second call returns at once.
+
+    Examples
+    --------
+    >>> from scaralab.kernels import warm_up
+    >>> warm_up()
+    >>> import sys; "numba" in sys.modules
+    True
+    """
+    if _WARM:
+        return
+    engine.compiled(trig)
+    engine.compiled(modal)
+    q = np.linspace(0.2, 1.2, 4)
+    a, b = 0.4, 0.3
+    kinematics.sincos(q)
+    kinematics.atan2(q, q + 1.0)
+    x, y = kinematics.fk(q, q, a, b)
+    kinematics.jacobian(q, q, a, b)
+    kinematics.ik(x, y, a, b, 1.0, 1e-12, None)
+    modal.frequencies_2dof(q, (0.5, 0.05, 0.04, 2e4, 0.0, 1e4))
+    _warm_forward_dynamics()
+    _warm_series()
+    _WARM.append(True)
+
+
+def _warm_forward_dynamics() -> None:
+    """The forward-dynamics loop on the argument types of the rigid arm's function and of the plant."""
+    loop = arm.fd_compiled()
+    fields = dict(a=0.4, s2=0.3, j1=0.5, m2=2.0, j2=0.05)
+    n = 3
+    z = np.zeros(n)
+    fixed = z.view()
+    fixed.flags.writeable = False
+    # rigid_arm.forward_dynamics (scalar fields: one value each): its inputs are read-only views where they
+    # already have the poses' shape (an elbow angle per pose, and the rates and torques of that shape too) and
+    # copies where they are broadcast or strided (the columns of (n, 2) rates and torques; a scalar elbow angle)
+    consts = tuple(np.asarray(v).reshape(1) for v in arm.arm_constants(types.SimpleNamespace(**fields), flat=False))
+    for inputs in ((fixed, z, z, z, z), (fixed,) * 5, (z,) * 5):
+        loop(*inputs, *consts, np.empty(n), np.empty(n))
+    # the plant: columns of the (B, n_state) state and (B, 2) torques, the constants of (B,) fields (read-only
+    # flat views); with more than two axes it calls rigid_arm.forward_dynamics, which copies the columns
+    st, f = np.zeros((n, 8)), np.zeros((n, 2))
+    consts = arm.arm_constants(types.SimpleNamespace(**{k: np.full(n, v) for k, v in fields.items()}))
+    loop(st[:, 1], st[:, 4], st[:, 5], f[:, 0], f[:, 1], *consts, np.empty(n), np.empty(n))
+    loop(z, z, z, z, z, *consts, np.empty(n), np.empty(n))
+
+
+def _warm_series() -> None:
+    """The series-spring loop on the argument types of the quasi-static plant (one arm, one vector)."""
+    nb, nq = 2, 1
+    col = np.zeros(nb)
+    parts = np.zeros((1, 6, 2, 2 + nq))
+    parts[0, 0, 0, 0] = parts[0, 0, 1, 1] = 1.0  # M_qq = I at every pose
+    kinv = np.ones((1, nq, nq))
+    k = np.full((1, 2), 1e4)
+    c = np.zeros((1, 2))
+    seg = np.zeros((1, 2, 7))
+    ib = np.zeros(nb, dtype=np.arange(1).dtype)  # np.arange's integers, as the plant's row index
+    series.series_compiled()(col, col, col, col, col, col, col, ib, parts, kinv, k, c, False, seg, 4, np.empty((nb, 2)))
