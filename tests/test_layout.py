@@ -102,3 +102,110 @@ def test_function_local_imports_say_why():
                     missing.append(f"{rel}:{node.lineno}: {ast.unparse(node)}")
     assert not missing, ("function-local imports without '# local: cycle with scaralab.X' or "
                          "'# local: heavy (NAME)' (cli/: '# local: start-up'):\n" + "\n".join(sorted(set(missing))))
+
+
+def _private(name: str) -> bool:
+    """A leading underscore, not a dunder (``__version__``, ``__init__``)."""
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def _every_scaralab_import(path: Path) -> list[tuple[int, str, str]]:
+    """Each scaralab import of ``path``, module or function level: (line, module, imported name or "")."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "scaralab":
+            out += [(node.lineno, node.module, a.name) for a in node.names]
+        elif isinstance(node, ast.Import):
+            out += [(node.lineno, a.name, "") for a in node.names if a.name.split(".")[0] == "scaralab"]
+    return out
+
+
+def _room(rel: Path) -> str:
+    """The wing (or top-level module) a file of the package belongs to."""
+    return rel.parts[0].removesuffix(".py")
+
+
+def test_no_private_name_crosses_the_wings():
+    # a private name (a module or an attribute with a leading underscore) is its wing's own business: another
+    # wing imports only public names, at module level or inside a function alike
+    crossing = []
+    for path in sorted(PKG.rglob("*.py")):
+        rel = path.relative_to(PKG)
+        for line, module, name in _every_scaralab_import(path):
+            parts = module.split(".")[1:]
+            target = parts[0] if parts else name  # ``from scaralab import kinematics``: the wing is the name
+            if target == _room(rel):
+                continue
+            if any(map(_private, parts)) or _private(name):
+                crossing.append(f"{rel}:{line}: {module}{'.' + name if name else ''}")
+    assert not crossing, "private names imported from another wing:\n" + "\n".join(crossing)
+
+
+def test_the_kernels_import_nothing_above_them():
+    # the bottom layer: numpy, numba (inside a function) and the standard library, and each other
+    above = []
+    paths = sorted((PKG / BOTTOM).rglob("*.py"))
+    assert {p.stem for p in paths} >= {"__init__", "engine", "trig", "kinematics", "modal", "arm", "series", "warm"}
+    for path in paths:
+        for line, module, name in _every_scaralab_import(path):
+            if not (module == f"scaralab.{BOTTOM}" or module.startswith(f"scaralab.{BOTTOM}.")):
+                above.append(f"{path.relative_to(PKG)}:{line}: {module}{'.' + name if name else ''}")
+    assert not above, "the kernels import a layer above them:\n" + "\n".join(above)
+
+
+def test_the_numba_kernels_live_only_in_the_kernels_room():
+    # one room compiles: no module outside it names numba (the report preloads it by name, as a string)
+    outside = []
+    for path in sorted(PKG.rglob("*.py")):
+        rel = path.relative_to(PKG)
+        if _room(rel) == BOTTOM:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [node.module or ""]
+            else:
+                continue
+            outside += [f"{rel}:{node.lineno}: {n}" for n in names if n.split(".")[0] in ("numba", "llvmlite")]
+    assert not outside, "numba imported outside scaralab.kernels:\n" + "\n".join(outside)
+
+
+def test_importing_the_kernels_does_not_import_numba():
+    # the compiled loops load numba on their first compiled call (or warm_up), never on import: a command
+    # that evaluates a few poses runs them interpreted and never pays numba's import
+    import subprocess
+    import sys
+
+    code = ("import sys, importlib, pkgutil, scaralab.kernels as k\n"
+            "for info in pkgutil.walk_packages(k.__path__, 'scaralab.kernels.'):\n"
+            "    importlib.import_module(info.name)\n"
+            "assert callable(k.warm_up)\n"
+            "print('numba' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env=_env_with_this_source())
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "False"
+
+
+def test_warm_up_loads_every_kernel_once():
+    # after warm_up every compiled loop has a compiled specialisation, and the library's calls of any size
+    # run compiled (no interpretation) -- the report's workers inherit this state from the main process
+    from scaralab.kernels import arm, engine, modal, series, trig, warm_up
+
+    warm_up()
+    loops = engine.compiled(trig)
+    assert set(loops) >= set(trig.LOOPS) and all(loops[name].signatures for name in trig.LOOPS)
+    assert engine.compiled(modal)["modal2_loop"].signatures
+    assert len(arm.fd_compiled().signatures) >= 2  # the rigid arm's contiguous and the plant's strided columns
+    assert series.series_compiled().signatures
+    before = {name: len(loops[name].signatures) for name in trig.LOOPS}
+    warm_up()  # a second call: nothing new
+    assert before == {name: len(loops[name].signatures) for name in trig.LOOPS}
+
+
+def _env_with_this_source() -> dict:
+    import os
+
+    src = str(PKG.parent)
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (src, os.environ.get("PYTHONPATH", "")) if p))
