@@ -86,3 +86,39 @@ def test_ctrl_c_during_residual_map_first_run_compilation_ends_in_130_on_one_lin
     else:
         assert proc.returncode == INTERRUPT_EXIT, err
         assert err.strip().splitlines()[-1] == "error: interrupted by SIGINT" and err.count("error:") == 1
+
+
+def test_ctrl_c_while_the_command_line_is_imported_is_one_line_exit_130(monkeypatch, capsys):
+    # the script's entry point imports the command line first: Ctrl-C there (typer loading) ends the same way
+    import builtins
+
+    import scaralab.__main__ as entry
+    from scaralab.cli import INTERRUPT_EXIT as CLI_EXIT
+
+    real = builtins.__import__
+
+    def interrupted(name, *args, **kwargs):
+        if name == "scaralab.cli":
+            raise KeyboardInterrupt
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", interrupted)
+    code = entry.run()
+    monkeypatch.setattr(builtins, "__import__", real)
+    assert code == INTERRUPT_EXIT == CLI_EXIT
+    assert capsys.readouterr().err == "error: interrupted by SIGINT\n"
+
+
+def test_the_script_entry_point_runs_the_command_line(monkeypatch, capsys):
+    import json
+    import sys
+
+    import scaralab.__main__ as entry
+
+    monkeypatch.setattr(sys, "argv", ["scaralab", "fk", "30", "45", "--json"])
+    try:
+        code = entry.run()
+    except SystemExit as exc:  # main ends a run through sys.exit
+        code = exc.code
+    assert code in (0, None)
+    assert "x_m" in json.loads(capsys.readouterr().out)

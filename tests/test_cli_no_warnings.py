@@ -41,6 +41,11 @@ LONG = {
     "shaper-compare": [],
     "residual-map": ["--grid", "5"],
 }
+# commands that take no robot: their arguments
+NO_ROBOT = {
+    "catalogue": ["--json"],
+    "robots": ["--json"],
+}
 
 
 def _run(capsys, argv):
@@ -74,11 +79,19 @@ def test_long_commands_on_the_smallest_preset_warn_nothing(capsys, command):
     assert code == 0 and "Warning" not in err, err
 
 
+@pytest.mark.parametrize("command", list(NO_ROBOT))
+def test_commands_without_a_robot_warn_nothing(capsys, command):
+    argv = [command, *NO_ROBOT[command]]
+    code, err, caught = _run(capsys, argv)
+    assert not caught, f"{' '.join(argv)}: {caught}"
+    assert code == 0 and not err.strip(), err
+
+
 def test_every_command_of_the_app_is_covered_or_named_here():
     # a new command joins one of the tables above, or the list of those whose figures, files or searches make
     # them too long for this matrix (run with python -W error as separate processes on every robot)
     from scaralab.cli import _group
 
-    elsewhere = {"report", "workspace", "trajectory", "cycle-time", "shaper", "verify", "robots", "study",
+    elsewhere = {"report", "workspace", "trajectory", "cycle-time", "shaper", "verify", "study",
                  "identify", "simulate-test"}
-    assert set(_group().commands) == set(CHEAP) | set(LONG) | elsewhere
+    assert set(_group().commands) == set(CHEAP) | set(LONG) | set(NO_ROBOT) | elsewhere
