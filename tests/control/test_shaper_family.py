@@ -168,7 +168,7 @@ def test_shaper_of_type_checks():
 @pytest.mark.parametrize("band", [(0.552, 1.0, 0.046), (0.905, 1.0, 0.128), (0.45, 1.0, 0.0)])
 def test_si_spacing_search_refuses_by_dual_bound_as_the_lp_would(monkeypatch, band):
     # the search skips LPs whose infeasibility a recent LP's dual weights prove: same shaper, fewer LPs
-    from scaralab.control.shapers import design as sh  # the module that holds the search (its private names)
+    from scaralab.control.shapers import robust as sh  # the module that holds the search (its private names)
 
     calls = []
     solve = sh._si_peak

@@ -153,7 +153,7 @@ def plot_comparison(comp: Any, ax: Any = None) -> Any:
     return plot_overlay([r for r in comp.results.values() if r.stable], ax, f"Residual vibration: {comp.description}")
 
 
-@draws("scaralab.control.shapers.design.SensitivityCurves")
+@draws("scaralab.control.shapers.measures.SensitivityCurves")
 def plot_sensitivity(curves: Any, ax: Any = None) -> Any:
     """Residual vibration [%] against the ratio of actual to design frequency, one curve per shaper.
 
@@ -185,7 +185,7 @@ def plot_sensitivity(curves: Any, ax: Any = None) -> Any:
     return fig
 
 
-@draws("scaralab.control.shapers.design.ShaperFigures")
+@draws("scaralab.control.shapers.measures.ShaperFigures")
 def plot_shaper(figures: Any, ax: Any = None) -> Any:
     """Sensitivity curve of one shaper: residual vibration [%] against frequency [Hz], with its 5 % band.
 
