@@ -22,6 +22,11 @@ are refused with a typed error naming the time; singular crossings (arm
 stretched or folded, ``|sin q2|`` below a tolerance) are reported in
 :attr:`JointTrajectory.singular`.
 
+Why one module: paths, segments, the sampled tip history and its joint history are the one pipeline
+above (path x time law -> tip -> joints), sharing the validation of points and times and the frozen
+arrays; the time laws, the one layer with a use of their own, are in :mod:`scaralab.kinematics.time_laws`
+already, and about half of the remaining lines are docstrings.
+
 References
 ----------
 .. [1] "Vibration and kinematic analysis of SCARA robot structure", eqs (5)-(8), Figs 9-11.

@@ -23,6 +23,12 @@ one mesh converged at q2 = 0, 90, 180 deg, with the quill at z = 0 (its shortest
 free length); poses go in blocks sized to the number of coordinates.  Tip-point quantities (tool-point mode shapes, compliance and
 FRF) are in :mod:`scaralab.vibration.tip_response`.
 
+Why one module: its four analyses (the q2 sweep, the worst pose, the X-Y map, the payload sweep) are one
+job, the modes as a function of the pose, and all run on its batched pose systems (:func:`pose_matrices`,
+:func:`pose_frequencies_hz` and the blocking of poses); about half of its lines are the numpydoc of the
+results.  The pose systems are the only seam, and every analysis here and its callers would import both
+halves of it.
+
 References
 ----------
 .. [1] "Vibration and kinematic analysis of SCARA robot structure", eqs (28)-(30)

@@ -34,6 +34,11 @@ Paths are relative to the manifest.  Entries at the same pose (equal ``q1_deg``,
 ``q2_deg``) are merged into one pose (a CSV file holds one FRF, so a pose
 measured in x and y takes several entries).  Every bad input raises :class:`~scaralab.errors.MeasurementError`
 naming the file and the field.
+
+Why one module: it reads and writes the same formats and the manifest, one contract: the writers (the
+virtual test's files, :func:`write_manifest`) give exactly what the readers accept, with the same UFF type
+codes, CSV columns and manifest keys, and the identification round trips hold both sides together; about
+a third of its lines are docstrings.
 """
 
 from __future__ import annotations
