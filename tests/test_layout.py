@@ -473,3 +473,63 @@ def _env_with_this_source() -> dict:
 
     src = str(PKG.parent)
     return dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (src, os.environ.get("PYTHONPATH", "")) if p))
+
+
+# -- a room has one job: past the limit a module is split, or says at its top why it is one room ----------------------
+
+#: the length [lines] past which a module is split by job or states its reason (CONTRIBUTING.md, "Where a change goes")
+MODULE_LINE_LIMIT = 800
+#: the reason's marker: a line of the module docstring, or of the comments between it and the code, starting with it
+ONE_MODULE_REASON = "Why one module:"
+#: modules over the limit whose split by job is its own change under way (package-relative paths); the test fails
+#: when one is under the limit or states its reason, so that the entry goes too
+OVER_LIMIT_LEAVING: set[str] = {"control/moves.py"}
+
+
+def _one_module_reason(path: Path) -> str | None:
+    """The paragraph of ``path``'s top (docstring or leading comments) that starts with the marker, or None."""
+    text = path.read_text()
+    tree = ast.parse(text)
+    lines = text.splitlines()
+    body = tree.body[1:] if ast.get_docstring(tree) is not None else tree.body
+    first_code = body[0].lineno - 1 if body else len(lines)
+    comments = [line.strip().lstrip("#").strip() for line in lines[:first_code] if line.strip().startswith("#")]
+    for block in ((ast.get_docstring(tree) or "").split("\n\n") + ["\n".join(comments)]):
+        for i, line in enumerate(block.splitlines()):
+            if line.strip().startswith(ONE_MODULE_REASON):
+                return " ".join(part.strip() for part in block.splitlines()[i:])
+    return None
+
+
+def test_every_module_over_the_limit_states_why_it_is_one_room():
+    over, stale = [], set(OVER_LIMIT_LEAVING)
+    for path in sorted(PKG.rglob("*.py")):
+        rel = path.relative_to(PKG).as_posix()
+        n = len(path.read_text().splitlines())
+        reason = _one_module_reason(path)
+        if n <= MODULE_LINE_LIMIT or reason is not None:
+            if reason is not None:  # a stated reason says something: more than the marker and a word or two
+                assert len(reason) - len(ONE_MODULE_REASON) >= 40, f"{rel}: the reason is a stub: {reason!r}"
+            continue
+        if rel in OVER_LIMIT_LEAVING:
+            stale.discard(rel)
+            continue
+        over.append(f"{rel}: {n} lines")
+    assert not over, (f"modules over {MODULE_LINE_LIMIT} lines without a paragraph starting {ONE_MODULE_REASON!r} at "
+                      "their top (split by job, or say why it is one room):\n" + "\n".join(over))
+    assert not stale, f"OVER_LIMIT_LEAVING entries split or explained now (remove them): {sorted(stale)}"
+
+
+def test_the_one_module_reason_is_found_in_the_docstring_or_the_leading_comments(tmp_path):
+    # the finder itself: the marker in a docstring paragraph, in the comment block before the code, or nowhere
+    cases = {
+        '"""Title.\n\nWhy one module: the readers and the writers of one format are one contract, kept together.\n"""\n'
+        "x = 1\n": True,
+        '"""Title."""\n# Why one module: the readers and the writers of one format are one contract, kept.\nx = 1\n': True,
+        '"""Title."""\nx = 1\n# Why one module: a comment below the code is not the top of the module, ignored.\n': False,
+        '"""Title.\n\nThe reason why one module is enough is not the marker at the start of a line.\n"""\n': False,
+    }
+    for i, (text, found) in enumerate(cases.items()):
+        path = tmp_path / f"m{i}.py"
+        path.write_text(text)
+        assert (_one_module_reason(path) is not None) == found, text
