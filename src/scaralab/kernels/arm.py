@@ -82,7 +82,7 @@ def arm_constants(arm: Any, flat: bool = True) -> tuple[np.ndarray, ...]:
     Returns
     -------
     tuple of ndarray
-        ``(-a s2, a s2, J1 + J2 + m2 a^2, J2)`` [kg m, kg m, kg m^2, kg m^2], float64.
+        ``(-a s2, a s2, J1 + J2 + m2 a^2, J2)`` [kg m^2], float64.
     """
     a, s2, j1, m2, j2 = (np.asarray(v, dtype=float) for v in (arm.a, arm.s2, arm.j1, arm.m2, arm.j2))
     out = (-a * s2, a * s2, j1 + j2 + m2 * a**2, j2)

@@ -4,8 +4,8 @@ The loops live in plain Python (:mod:`scaralab.kernels.trig` and the kinematics 
 :mod:`scaralab.kernels.modal`; their array entry points are :mod:`scaralab.kernels.kinematics`).  They run
 compiled by numba (``cache=True``: compiled once after an install, then loaded from numba's on-disk cache)
 -- or, in a process that has not loaded the compiled kernels yet, for calls of at most ``INTERPRET_MAX``
-poses and up to ``INTERPRET_BUDGET`` poses in all, interpreted on Python floats.  That gives the same bits (the loops are
-IEEE operations in a fixed order, without fast-math) and spares a command that evaluates a few thousand
+poses and up to ``INTERPRET_BUDGET`` poses in all, interpreted on Python floats.  That gives the same bits (the loops
+are IEEE operations in a fixed order, without fast-math) and spares a command that evaluates a few thousand
 poses numba's import and cache load (0.3-1 s of CPU).  A compiled call of at least ``2 * SPLIT_MIN`` poses
 runs on every core this process may use, one contiguous slice per thread (:func:`threads`).  Every module of
 loops (the kinematics', the modal map's) runs through :func:`run` and :func:`compiled` the same way.  Importing

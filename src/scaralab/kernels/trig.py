@@ -18,8 +18,9 @@ recompute them by libm's ``sin``/``cos`` (``math.sin``) afterwards, so every fin
 about 1 ulp; NaN and +-inf give NaN, as ``np.sin``.
 
 atan2 (IK): t = min(|x|, |y|) / max(|x|, |y|) in [0, 1], reduced to [-tan(pi/8), tan(pi/8)] by
-(t - 1)/(t + 1) around atan(1) (one division: (min - max)/(min + max)), fdlibm's ``atan`` polynomial, and the octant (pi/2 -+ a, pi - a) by selects
-with pi/2 and pi in two parts (within 2 ulp); 0/0 gives NaN (the IK blanks those targets anyway).
+(t - 1)/(t + 1) around atan(1) (one division: (min - max)/(min + max)), fdlibm's ``atan`` polynomial, and
+the octant (pi/2 -+ a, pi - a) by selects with pi/2 and pi in two parts (within 2 ulp); 0/0 gives NaN (the
+IK blanks those targets anyway).
 
 References
 ----------
