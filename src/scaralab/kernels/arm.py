@@ -33,7 +33,28 @@ _COMPILED: list[Callable[..., Any]] = []
 
 
 def fd_loop(q2, dq1, dq2, tau1, tau2, nas2, as2, m0, j2, out1, out2):  # noqa: ANN001 (numba-typed)
-    """out = M^-1 (tau - C q') [rad/s^2] per pose; the constants (:func:`arm_constants`) have length n or 1."""
+    """Joint accelerations q'' = M(q2)^-1 (tau - C(q, q') q') [rad/s^2] of the rigid arm, per pose.
+
+    M11 = J1 + J2 + m2 a^2 + 2 a s2 cos q2, M12 = J2 + a s2 cos q2, M22 = J2 (the closed-form 2x2 inverse)
+    and C q' = h (2 q1' q2' + q2'^2, -q1'^2) with h = -a s2 sin q2, in the order of operations of
+    :func:`scaralab.models.rigid_arm.mass_matrix` and :func:`~scaralab.models.rigid_arm.coriolis_vector`.
+    The loop of :func:`forward_dynamics_flat` and of the servo-driven arm's right-hand side
+    (:class:`scaralab.control.plant.ArmPlant`).
+
+    Parameters
+    ----------
+    q2 : sequence of float, shape (n,)
+        Elbow angle [rad] (1-D float64 arrays compiled, possibly strided or read-only; lists interpreted).
+    dq1, dq2 : sequence of float, shape (n,)
+        Joint rates q1', q2' [rad/s].
+    tau1, tau2 : sequence of float, shape (n,)
+        Joint torques [N m].
+    nas2, as2, m0, j2 : sequence of float, shape (n,) or (1,)
+        The constants of :func:`arm_constants`: -a s2, a s2, J1 + J2 + m2 a^2 and J2 [kg m^2]; length 1 for
+        one arm at every pose.
+    out1, out2 : sequence of float, shape (n,)
+        Outputs, written in place: q1'' and q2'' [rad/s^2]; their length sets n.
+    """
     n = len(out1)
     one = len(nas2) == 1
     for i in range(n):

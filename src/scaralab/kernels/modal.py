@@ -30,7 +30,33 @@ _INV_TWO_PI = 1.0 / (2.0 * math.pi)  # a multiplication, not two divisions per p
 
 
 def freqs2(c2, m11_0, j2, ac, k11, k12, k22, det_k):
-    """The two natural frequencies [Hz], ascending, at cos q2 = ``c2``."""
+    """The two natural frequencies [Hz] of the 2-DOF flexible-joint arm, ascending, at cos q2 = ``c2``.
+
+    M = [[m11_0 + 2 ac c2, j2 + ac c2], [j2 + ac c2, j2]] and K = [[k11, k12], [k12, k22]]: the closed-form
+    Cholesky reduction of K phi = lambda M phi as :func:`scaralab.models.eigen.eig2` computes it, the larger
+    eigenvalue p + sqrt(h^2 + a12^2) (p, h: half the sum and half the difference of the reduced diagonal), the
+    smaller as det / larger, both clipped at 0, and f = sqrt(lambda) / (2 pi).
+
+    Parameters
+    ----------
+    c2 : float
+        cos q2 of the elbow angle [-].
+    m11_0 : float
+        J1 + J2 + m2 a^2 [kg m^2], M11 without its cos q2 term.
+    j2 : float
+        J2 [kg m^2] (M22, and M12 without its cos q2 term).
+    ac : float
+        a s2 [kg m^2], the coefficient of cos q2 in M12 (twice it in M11).
+    k11, k12, k22 : float
+        Joint stiffness entries [N m/rad].
+    det_k : float
+        k11 k22 - k12^2 [N^2 m^2/rad^2] (computed once per call by the loop).
+
+    Returns
+    -------
+    f_low, f_high : float
+        The natural frequencies [Hz], f_low <= f_high; NaN propagates from the inputs.
+    """
     c = ac * c2
     m11 = m11_0 + 2.0 * c
     m12 = j2 + c
@@ -55,7 +81,27 @@ def freqs2(c2, m11_0, j2, ac, k11, k12, k22, det_k):
 
 
 def modal2_loop(q2, m11_0, j2, ac, k11, k12, k22, out):
-    """``out[2 i], out[2 i + 1]`` = the two frequencies [Hz] at elbow angle ``q2[i]`` [rad]; returns the libm count."""
+    """The two natural frequencies [Hz] at each elbow angle: the loop of :func:`frequencies_2dof`.
+
+    cos q2 of the kinematics kernels' trigonometry (:func:`scaralab.kernels.trig.sincos_reduced`, angles past
+    ``REDUCTION_LIMIT`` recomputed by ``math.cos`` in a second pass), then :func:`freqs2`.
+
+    Parameters
+    ----------
+    q2 : sequence of float, shape (n,)
+        Elbow angles [rad] (a contiguous 1-D float64 array compiled, a list interpreted).
+    m11_0, j2, ac : float
+        J1 + J2 + m2 a^2, J2 and a s2 [kg m^2] (see :func:`freqs2`).
+    k11, k12, k22 : float
+        Joint stiffness entries [N m/rad].
+    out : sequence of float, shape (2 n,)
+        Output, written in place: the ascending frequencies [Hz] of pose i in ``out[2 i]``, ``out[2 i + 1]``.
+
+    Returns
+    -------
+    int
+        How many angles were past ``REDUCTION_LIMIT`` and recomputed by libm.
+    """
     det_k = k11 * k22 - k12 * k12
     nbig = 0
     for i in range(len(q2)):

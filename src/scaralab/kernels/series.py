@@ -21,9 +21,44 @@ _SERIES_COMPILED: list[Callable[..., Any]] = []
 def series_loop(q2, dq1, dq2, e1, e2, de1, de2, ib, parts, kinv, k, c, curved, seg, steps, out):  # noqa: ANN001
     """The series springs' joint torques [N m] without dynamic vectors, one loop over the rows (numba-compiled).
 
-    The same operations (tested against the array version): ``parts`` (B, 6, 2, 2 + nq) the (M_qq, M_qs)
-    parts, ``kinv`` (B, nq, nq), ``k``, ``c`` (B, 2), ``seg`` (B, 2, 7) = (p1, p2, b2, b3, k1, k2, k3) of
-    the curve's segments, row i of the states taking those of arm ``ib[i]``; ``out`` (n, 2) the joint torques.
+    The same operations as the array version of :class:`scaralab.control.plant.arm.ArmPlant`'s series spring
+    (tested against it): the mass rows M(q2) = sum_k w_k(q2) parts_k with w = (1, cos, sin, cos^2, sin^2,
+    sin cos) and their q2-derivatives, A = M_qq^-1 M_qs, the series compliance G = A K_ss^-1 A^T, the
+    torsion e corrected by the velocity-product bending, and f = (I + K_t G)^-1 (K_t e + b + D (I + G K_t)^-1 e')
+    on the spring's segment (linear springs: once; the catalogue curve: solved again on the segment the
+    torsion lands on until it stays, at most ``steps`` times).  Row i takes the constants of arm ``ib[i]``.
+
+    Parameters
+    ----------
+    q2 : ndarray, shape (n,)
+        Elbow link angle y2 of each state row [rad] (contiguous float64, as all the row inputs).
+    dq1, dq2 : ndarray, shape (n,)
+        Link rates y1', y2' [rad/s].
+    e1, e2 : ndarray, shape (n,)
+        Joint torsions theta_m - y of the state [rad], before the quasi-static bending's correction.
+    de1, de2 : ndarray, shape (n,)
+        Their rates theta_m' - y' [rad/s].
+    ib : ndarray of int, shape (n,)
+        The arm (index into the leading axis B of the constants) of each row.
+    parts : ndarray, shape (B, 6, 2, 2 + nq)
+        The link rows (M_qq, M_qs) of the mass matrix as coefficients of the six weights w_k [kg m^2 for
+        M_qq, kg m for M_qs].
+    kinv : ndarray, shape (B, nq, nq)
+        K_ss^-1, the inverse bending stiffness of the quasi-static vectors [m/N].
+    k : ndarray, shape (B, 2)
+        Joint stiffnesses [N m/rad] of the linear springs (unused when ``curved``: the slopes come from ``seg``).
+    c : ndarray, shape (B, 2)
+        Joint damping [N m s/rad].
+    curved : bool
+        The springs follow the reducers' piecewise-linear catalogue curves (``seg``), not ``k``.
+    seg : ndarray, shape (B, 2, 7)
+        Per arm and joint (p1, p2, b2, b3, k1, k2, k3): the torsions where the first two segments end [rad],
+        the torque offsets of segments 2 and 3 [N m] and the three slopes [N m/rad] (read only when
+        ``curved``).
+    steps : int
+        At most this many segment solves of the catalogue curve (``curved`` only; linear springs solve once).
+    out : ndarray, shape (n, 2)
+        Output, written in place: the joint torques (f1, f2) [N m] of each row; its length sets n.
     """
     nb = out.shape[0]
     nq = kinv.shape[1]

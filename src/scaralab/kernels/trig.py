@@ -74,14 +74,59 @@ LIMIT_PENDING = 8
 
 
 def two_sum(a, b):
-    """``(s, e)`` with s = fl(a + b) and a + b = s + e exactly (Knuth's TwoSum) [3]."""
+    """The rounded sum and its rounding error: ``(s, e)`` with s = fl(a + b) and a + b = s + e exactly.
+
+    Knuth's TwoSum [3]: six IEEE operations, no branch, exact for any finite ``a, b`` whose sum does not
+    overflow (no ordering of ``|a|``, ``|b|`` needed).  The sin/cos reduction sums its parts with it.
+
+    Parameters
+    ----------
+    a, b : float
+        The addends (any unit, the same for both).
+
+    Returns
+    -------
+    s : float
+        fl(a + b), the sum rounded to nearest.
+    e : float
+        The rounding error a + b - s, exactly.
+
+    Examples
+    --------
+    >>> two_sum(1.0, 1e-16)
+    (1.0, 1e-16)
+    >>> s, e = two_sum(0.1, 0.2)
+    >>> s, e
+    (0.30000000000000004, -2.7755575615628914e-17)
+    """
     s = a + b
     bb = s - a
     return s, (a - (s - bb)) + (b - bb)
 
 
 def sincos_reduced(x):
-    """sin x, cos x by the polynomial path (valid for |x| <= REDUCTION_LIMIT; NaN for NaN and +-inf)."""
+    """sin x and cos x by the polynomial path: Cody--Waite reduction by pi/2, fdlibm's kernels [1], [2].
+
+    Valid (within about 1 ulp) for ``|x| <= REDUCTION_LIMIT``; past it the result is inaccurate and the loops
+    recompute those angles by libm (:func:`needs_libm`).  NaN and +-inf give NaN for both; -0.0 gives
+    ``(-0.0, 1.0)``.  No branch on the data (selects only), so that compiled loops vectorise.
+
+    Parameters
+    ----------
+    x : float
+        Angle [rad].
+
+    Returns
+    -------
+    sin, cos : float
+        sin x and cos x [-].
+
+    Examples
+    --------
+    >>> s, c = sincos_reduced(0.5)
+    >>> abs(s - math.sin(0.5)) <= math.ulp(s), abs(c - math.cos(0.5)) <= math.ulp(c)
+    (True, True)
+    """
     k = (x * _INVPIO2 + _SHIFTER) - _SHIFTER
     r0 = x - k * _PIO2_1  # exact: k * _PIO2_1 is exact and within a factor 2 of x
     s, e1 = two_sum(r0, -(k * _PIO2_2))
@@ -107,13 +152,55 @@ def sincos_reduced(x):
 
 
 def needs_libm(x):
-    """Whether ``x`` is a finite angle past ``REDUCTION_LIMIT`` [rad] (recomputed by libm in a second pass)."""
+    """Whether ``x`` is a finite angle past ``REDUCTION_LIMIT``, which the loops recompute by libm.
+
+    :func:`sincos_reduced` is exact only up to ``REDUCTION_LIMIT`` = 2**20 pi/2 (about 1.65e6 rad); the loops
+    count the larger finite angles and give them ``math.sin``/``math.cos`` in a second pass.  NaN and +-inf
+    are not counted (they give NaN either way).
+
+    Parameters
+    ----------
+    x : float
+        Angle [rad].
+
+    Returns
+    -------
+    bool
+        ``REDUCTION_LIMIT < |x| < inf``.
+
+    Examples
+    --------
+    >>> needs_libm(3.0), needs_libm(-1e7), needs_libm(math.inf), needs_libm(math.nan)
+    (False, True, False, False)
+    """
     ax = abs(x)
     return (ax > REDUCTION_LIMIT) and (ax < _INF)
 
 
 def atan2_poly(y, x):
-    """atan2(y, x) in [-pi, pi] by the polynomial of fdlibm's atan (NaN when both are zero or infinite)."""
+    """atan2(y, x) [rad] in [-pi, pi] by the polynomial of fdlibm's atan [2] (within 2 ulp).
+
+    The octant by selects (no branch on the data); the signs of zeros as in ``math.atan2`` (``x = -0.0``
+    counts as negative, the result takes the sign of ``y``).  NaN when both are zero or both infinite (where
+    ``math.atan2`` gives 0, +-pi, +-pi/4 or +-3pi/4: the IK blanks those targets anyway) and when either is NaN.
+
+    Parameters
+    ----------
+    y, x : float
+        The point's coordinates (any unit, the same for both).
+
+    Returns
+    -------
+    float
+        The angle of (x, y) from the +x axis [rad].
+
+    Examples
+    --------
+    >>> abs(atan2_poly(1.0, -1.0) - 3 * math.pi / 4) <= 2 * math.ulp(3 * math.pi / 4)
+    True
+    >>> atan2_poly(-0.0, -1.0), atan2_poly(0.0, 0.0)
+    (-3.141592653589793, nan)
+    """
     ax, ay = abs(x), abs(y)
     swap = ay > ax
     hi = ay if swap else ax
@@ -143,7 +230,27 @@ def atan2_poly(y, x):
 
 
 def sincos_loop(x, s, c):
-    """``s[i], c[i] = sin x[i], cos x[i]``; returns how many angles needed libm."""
+    """``s[i], c[i] = sin x[i], cos x[i]`` for every angle: the loop of :func:`scaralab.kernels.kinematics.sincos`.
+
+    Parameters
+    ----------
+    x : sequence of float, shape (n,)
+        Angles [rad] (a contiguous 1-D float64 array compiled, a list interpreted).
+    s, c : sequence of float, shape (n,)
+        Outputs, written in place: sin x and cos x [-] (within about 1 ulp for every finite angle, NaN for
+        NaN and +-inf).
+
+    Returns
+    -------
+    int
+        How many angles were past ``REDUCTION_LIMIT`` and recomputed by libm (:func:`needs_libm`).
+
+    Examples
+    --------
+    >>> s, c = [0.0, 0.0], [0.0, 0.0]
+    >>> sincos_loop([0.0, 1e7], s, c), s[0], c[0]
+    (1, 0.0, 1.0)
+    """
     nbig = 0
     for i in range(len(x)):
         s[i], c[i] = sincos_reduced(x[i])
@@ -156,13 +263,41 @@ def sincos_loop(x, s, c):
 
 
 def atan2_loop(y, x, out):
-    """``out[i] = atan2(y[i], x[i])`` [rad] by :func:`atan2_poly`."""
+    """``out[i] = atan2(y[i], x[i])`` [rad] by :func:`atan2_poly`, per element.
+
+    The loop of :func:`scaralab.kernels.kinematics.atan2`.
+
+    Parameters
+    ----------
+    y, x : sequence of float, shape (n,)
+        Coordinates (any unit, the same for both; contiguous 1-D float64 arrays compiled, lists interpreted).
+    out : sequence of float, shape (n,)
+        Output, written in place: the angles [rad] in [-pi, pi] (NaN where both are zero or both infinite).
+    """
     for i in range(len(x)):
         out[i] = atan2_poly(y[i], x[i])
 
 
 def fk_loop(q1, q2, a, b, x, y):
-    """Tip ``x[i], y[i]`` [m] of joint angles ``q1[i], q2[i]`` [rad], links ``a, b`` [m]; returns the libm count."""
+    """Forward kinematics, x = a cos q1 + b cos(q1 + q2), y = a sin q1 + b sin(q1 + q2), per pose.
+
+    The loop of :func:`scaralab.kernels.kinematics.fk` (:func:`scaralab.kinematics.closed_form.forward`).
+
+    Parameters
+    ----------
+    q1, q2 : sequence of float, shape (n,)
+        Shoulder and (relative) elbow joint angles [rad] (contiguous 1-D float64 arrays compiled, lists
+        interpreted).
+    a, b : float
+        Lengths of link 1 and link 2 [m].
+    x, y : sequence of float, shape (n,)
+        Outputs, written in place: the tip position [m] (NaN for a NaN or infinite angle).
+
+    Returns
+    -------
+    int
+        How many poses had q1 or q1 + q2 past ``REDUCTION_LIMIT`` and were recomputed by libm.
+    """
     nbig = 0
     for i in range(len(q1)):
         t2 = q1[i] + q2[i]
@@ -181,7 +316,27 @@ def fk_loop(q1, q2, a, b, x, y):
 
 
 def jacobian_loop(q1, q2, a, b, jac):
-    """The 2x2 Jacobians [m/rad], row-major, 4 values per pose in ``jac``; returns the libm count."""
+    """The tip Jacobians d(x, y)/d(q1, q2) per pose: ``[[-a s1 - b s12, -b s12], [a c1 + b c12, b c12]]``.
+
+    The loop of :func:`scaralab.kernels.kinematics.jacobian` (:func:`scaralab.kinematics.closed_form.jacobian`);
+    s1 = sin q1, s12 = sin(q1 + q2), c1, c12 the cosines.
+
+    Parameters
+    ----------
+    q1, q2 : sequence of float, shape (n,)
+        Shoulder and (relative) elbow joint angles [rad] (contiguous 1-D float64 arrays compiled, lists
+        interpreted).
+    a, b : float
+        Lengths of link 1 and link 2 [m].
+    jac : sequence of float, shape (4 n,)
+        Output, written in place: the Jacobian of pose i [m/rad], row-major, in ``jac[4 i:4 i + 4]``
+        (J11, J12, J21, J22).
+
+    Returns
+    -------
+    int
+        How many poses had q1 or q1 + q2 past ``REDUCTION_LIMIT`` and were recomputed by libm.
+    """
     nbig = 0
     for i in range(len(q1)):
         t2 = q1[i] + q2[i]
@@ -205,8 +360,42 @@ def jacobian_loop(q1, q2, a, b, jac):
 
 
 def ik_loop(x, y, a, b, sign, tol, check, lo1, hi1, lo2, hi2, q1, q2, status):
-    """One IK branch (``sign`` +1 elbow-down, -1 elbow-up) of targets ``x, y`` [m] into ``q1, q2`` [rad] and the
-    status codes; returns how many valid entries still need the joint-limit check (``LIMIT_PENDING`` added)."""
+    """Closed-form inverse kinematics of one branch per target: angles, status code and joint-limit test.
+
+    The loop of :func:`scaralab.kernels.kinematics.ik` (:func:`scaralab.kinematics.closed_form.inverse`, whose
+    docstring has the formulas): r = |(x, y)| clipped onto [|a - b|, a + b], sin q2 in the factored form,
+    q2 = atan2(sin q2, cos q2) and q1 as one angle, wrapped to [-pi, pi).
+
+    Parameters
+    ----------
+    x, y : sequence of float, shape (n,)
+        Tip targets [m] (contiguous 1-D float64 arrays compiled, lists interpreted).
+    a, b : float
+        Lengths of link 1 and link 2 [m].
+    sign : float
+        The branch: +1.0 elbow-down (q2 >= 0), -1.0 elbow-up (q2 <= 0).
+    tol : float
+        Radius tolerance [m]: targets within ``tol`` of the workspace's rims |a - b| and a + b are reachable
+        (status BOUNDARY, clipped onto the rim), and within ``tol`` of the base axis with |a - b| <= ``tol``
+        they are ORIGIN.
+    check : bool
+        Test the valid solutions against the joint limits.
+    lo1, hi1, lo2, hi2 : float
+        Joint limits [rad] of q1 and q2 (ignored unless ``check``); a solution counts as inside within
+        1e-12 rad.
+    q1, q2 : sequence of float, shape (n,)
+        Outputs, written in place: shoulder angle [rad] in [-pi, pi) and elbow angle [rad] in [-pi, pi]; NaN
+        where the status is neither OK nor BOUNDARY.
+    status : sequence of int, shape (n,)
+        Output (int8 compiled), written in place: the ``IKStatus`` code of each target (OK 0, BOUNDARY 1,
+        UNREACHABLE 2, ORIGIN 3, NOT_FINITE 5), plus ``LIMIT_PENDING`` for a valid solution outside the
+        limits that the caller still has to test (its angles may be a turn away from inside them).
+
+    Returns
+    -------
+    int
+        How many entries have ``LIMIT_PENDING`` added (0 unless ``check``).
+    """
     outer = a + b
     inner = abs(a - b)
     two_ab = 2.0 * a * b
