@@ -1,37 +1,53 @@
-"""Property-based fuzz test of the whole command line (issue 10).
+"""Property-based fuzz test of the whole command line.
 
-Every command is discovered from the typer app, so a new command is fuzzed without
-touching this file.  Each case runs in process, through typer's test runner
-(``CliRunner.isolation`` captures stdout and stderr) and ``scaralab.cli.main``, with:
+Every command and every option is read from the typer app itself (click's parameter objects, as typer builds them):
+the option's type (int, float, string, path, flag), the choices and the bounds its help text
+states ("3 to 200000", "<= 1e9", "none, zv, zvd or ei") and its default; a new command or a new
+option is fuzzed without touching this file.  Each case runs in process, through typer's test
+runner (``CliRunner.isolation`` captures stdout and stderr) and ``scaralab.cli.main``, with:
 
-* options: numbers (0, negative, tiny, huge, nan, inf, overflowing integers), words,
-  empty strings, lists of the wrong length, and the valid choices of each option;
-* robot files: the full README robot mutated (a missing table, a wrong type, nan/inf,
-  huge and tiny values, an unknown key), garbage bytes, invalid UTF-8, an empty file,
-  a directory, deeply nested TOML;
-* CSV inputs (``--history``, ``--table``): valid, garbage and invalid UTF-8.
+* numbers: 0, negative, tiny, huge, nan, inf, overflowing integers, the bounds of the help
+  text and their neighbours; words, empty strings, lists of the wrong length, the valid
+  choices of each option, robot field names;
+* input files (by what the help says the option reads): robot files, CSV tables, measurement
+  manifests, study files, and garbage bytes, invalid UTF-8, an empty file, a directory, a
+  missing path, deeply nested TOML;
+* output paths (now and then): a new folder, an existing folder, a file scaralab did not write,
+  a folder that does not exist, a name too long for the file system.
 
-Every case must end with exit 0 (strict JSON on stdout with ``--json``), exit 1
-(``verify`` only) or exit 2 with exactly one line on stderr, ``error: ...``, naming
-an option, an argument or a robot field -- never a traceback and never a hang
-(a per-case alarm turns a hang into a failure).
+Every case must end with exit 0 (strict JSON on stdout with ``--json``), exit 1 (``verify``
+only) or exit 2 with exactly one line on stderr, ``error: ...``, naming an option, an argument
+or a field -- never a traceback, never a Python warning (warnings are recorded, not filtered)
+and never a hang (a per-case alarm turns a hang into a failure).
 
-Cheap option values are the base of every case (small grids, short durations), so
-about 2,000 cases run in well under a minute.  The heavy commands (``report``,
-``verify``, ``shaper-compare``, and ``move`` after planning) are fuzzed on their validation
-path only: their long library call is replaced by a stub that ends the case once validation
-has passed.
-Set ``SCARALAB_FUZZ_EXAMPLES=N`` for N examples per test instead of the default.
+Cheap option values are the base of every case (``BASE``: small grids, short durations) where
+a command's defaults would be slow, and the heavy library calls of a few commands are stubbed
+(``STUBS``: the case ends once validation has passed).  ``test_every_command_has_a_cheap_base``
+runs each command's base case against a time budget, so a new command that is slow with its
+defaults fails loudly there (give it cheap values in ``BASE`` or a stub) instead of slowing
+the fuzz or timing out in it.  Robot files, measurement manifests and study files are mutated
+in depth by ``test_fuzz_inputs.py``, which reuses the machinery here.
+
+Set ``SCARALAB_FUZZ_EXAMPLES=N`` for N examples per test instead of the default, and
+``SCARALAB_FUZZ_COLLECT=FILE`` to append every failing case to FILE (JSON lines) and go on, to
+survey all the failure clusters of a long run instead of stopping at the first.
 """
 
 from __future__ import annotations
 
+import gc
+import importlib
 import json
 import os
 import re
+import shutil
 import signal
 import string
 import sys
+import time
+import traceback
+import warnings
+from itertools import count
 from pathlib import Path
 
 import pytest
@@ -45,13 +61,20 @@ from scaralab.cli import app, main
 
 GROUP = typer.main.get_command(app)
 COMMANDS = sorted(GROUP.commands)
+TESTS = Path(__file__).resolve().parent
+REPO = TESTS.parent
 
 _OPT_IN = int(os.environ.get("SCARALAB_FUZZ_EXAMPLES", "0"))
 OPTION_EXAMPLES = _OPT_IN or 1500
-ROBOT_EXAMPLES = _OPT_IN or 600
-CASE_TIMEOUT_S = 20.0  # a case slower than this is a hang (the slowest valid cheap case takes well under 1 s)
+COLLECT = os.environ.get("SCARALAB_FUZZ_COLLECT")
+CASE_TIMEOUT_S = 20.0  # a case slower than this is a hang (the slowest valid cheap case takes about 2 s)
+#: Budget of a command's base case (its defaults, or BASE where they are slow): at most this in process.
+#: The slowest base case (identify's two poses) takes about 2 s alone on one core; 4x for a loaded machine.
+CHEAP_BASE_S = 8.0
 
-# Base options: cheap values for every command; a case overrides some of them.
+# Base values, only where a command's defaults are slow or a value is required; a case overrides some of them.
+# "{dir}" is the test's folder, "{new}" a new path in it (one per case), "{manifest}" a simulated measurement
+# manifest, "{study}" a study file; "--" holds the positional arguments.
 BASE: dict[str, dict[str, str]] = {
     "workspace": {"--n": "5", "--pixels": "11"},
     "trajectory": {"--dt": "0.1"},
@@ -61,10 +84,19 @@ BASE: dict[str, dict[str, str]] = {
     "resonance": {"--excitation-hz": "0.1"},
     "modal-map": {"--grid": "5", "--q2-points": "5"},
     "move": {"--from": "1.2,0", "--to": "1.2,0.05", "--duration": "0.1", "--settle-window": "0.1"},
+    "shaper": {"--freq-hz": "5"},
     "shaper-compare": {"--no-robustness": ""},
     "verify": {"--quick": ""},
-    "report": {"--quick": ""},
+    "report": {"--quick": "", "--out": "{new}"},
     "cycle-time": {"--robot": "scara-600"},  # a preset with motor data: the validation reaches the stub
+    "export-mjcf": {"--out": "{new}"},
+    "export-ss": {"--out": "{new}"},
+    "export-urdf": {"--out": "{new}"},
+    "fk": {"--": "30 45"},
+    "ik": {"--": "1.2 0.5"},
+    "simulate-test": {"--poses": "30", "--out": "{new}", "--points": "64", "--joint-damping": "20,5"},
+    "identify": {"--": "{manifest}", "--config": "{industrial}"},
+    "study": {"--": "{study}"},
 }
 # Heavy library calls replaced by a stub (module, attribute, kind): "stop" ends the case there;
 # "plan" runs the real planning (every check of the move) and ends the case before the simulation
@@ -76,34 +108,24 @@ STUBS: dict[str, tuple[str, str, str]] = {
     "move": ("scaralab.control.moves", "plan_move", "plan"),
     "cycle-time": ("scaralab.control.cycle_time", "compare_cycle_times", "stop"),
     "residual-map": ("scaralab.control.residual_map", "residual_map", "stop"),
-}
-# Valid choices of the word options (a case draws them as often as garbage).
-CHOICES: dict[str, list[str]] = {
-    "--model": ["paper", "pendulum", "flexible-joint", "flexible-joint-4dof", "rigid"],
-    "--branch": ["elbow-down", "elbow-up", "both"],
-    "--method": ["closed-form", "paper"],
-    "--path": ["circle", "line", "pick-and-place", "standard-cycle"],
-    "--law": ["constant", "trapezoidal", "cubic", "quintic", "s-curve"],
-    "--convention": ["absolute", "joint"],
-    "--psd": ["white", "band", "table"],
-    "--forcing": ["corrected", "printed", "both"],
-    "--shaper": ["none", "zv", "zvd", "ei"],
-    "--controller": ["pd", "preview"],
-    "--feedforward": ["none", "motor", "rigid"],
-    "--cycle": ["standard"],
-    "--damping-mode": ["add", "replace"],
-    "--param": ["link1.mass", "link2.length", "payload.mass", "joints.stiffness", "drives.kp", "gravity",
-                "limits.q2", "link1", "nosuch.field", "name"],
-    "--param2": ["link1.mass", "payload.mass", "link1.mass.x"],
+    "study": ("scaralab.studies.execution", "run_study", "stop"),  # the study file is validated before it
 }
 NUMBERS = ["0", "-0", "1", "-1", "0.5", "2", "-3.5", "10", "90", "1e-9", "1e-320", "-1e-320", "1e300", "1e308",
            "-1e308", "nan", "-nan", "inf", "-inf", "99999999999999999999", "3000000000", "4001", "-2147483649",
            "abc", "", " ", "1,2", "0x10", "1e", "--", "1_0"]
 LISTS = ["1", "0.1", "1,2", "0,0", "-1,0.5", "1.2,0.5", "1,2,3", "1,2,3,4", "0.2,3,5", "1,1,1", "a,b", ",", "",
          "nan,1", "1,inf", "1e308,1e308", "1e308,1e308,3", "1e-320,1e-320", "0,1,5", "1,,2", "1e300,1e300",
-         "1,2,99999999999999999999", "0.1,0.2,1e9", "-1,-2", "2,1"]
+         "1,2,99999999999999999999", "0.1,0.2,1e9", "-1,-2", "2,1", "0:45,20:90", "1:3.2,9.9;2:3.5,11", ":", "1:"]
+WORDS = ["x", "none", "all", "both", "tcp://", "tcp://[", "tcp://:", "tcp://127.0.0.1:1", "tls://127.0.0.1:1",
+         "é", "\x00", "a" * 300, "-", "--x"]
+#: Robot field names for options whose help says they take a field (the valid ones and near misses).
+FIELD_WORDS = ["link1.mass", "link2.length", "payload.mass", "joints.stiffness", "joints.stiffness[0]", "drives.kp",
+               "drives.reducer.k1", "drives.motor.peak_torque", "gravity", "limits.q2_deg", "limits.q2", "link1",
+               "link1.name", "nosuch.field", "name", "defaults_used", "link1.mass.x", "quill.bending_stiffness"]
 ROBOT_FIELDS = ("link1", "link2", "quill", "tool", "payload", "limits", "joints", "drives", "gravity", "name")
 FLAG_RE = re.compile(r"--[a-z0-9][a-z0-9-]*")
+NUMBER_RE = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?(?!\w|\.\d)")
+OUTPUT_RE = re.compile(r"\b(write|written|writes|folder|directory)\b", re.I)
 
 FULL_ROBOT = {
     "name": "fuzz arm", "gravity": 9.81,
@@ -130,6 +152,8 @@ class Hang(Exception):
 
 
 STUB_CALLS: dict[str, int] = {}
+_REAL: dict[tuple[str, str], object] = {}
+_SERIAL = count()
 
 
 def _stop(command):
@@ -149,9 +173,113 @@ def _short_plans_only(real, command):
     return plan
 
 
+# -- the option table, read from click --------------------------------------------------------------
+
+
+def flag_of(param) -> str:
+    """The name a case passes: the longest option string, or the argument's name."""
+    return max(param.opts, key=len)
+
+
+def is_positional(param) -> bool:
+    return param.param_type_name == "argument"
+
+
+def is_path(param) -> bool:
+    return param.type.name == "path"
+
+
+def is_output(param) -> bool:
+    """A path the command writes (its help says so: write, folder, directory)."""
+    return is_path(param) and bool(OUTPUT_RE.search(param.help or ""))
+
+
+def help_choices(text: str) -> list[str]:
+    """The words a help text offers as values: ``a, b or c``, ``x: a (...), b (...)``, quoted 'words'."""
+    prev = None
+    while prev != text:  # drop (nested) parentheticals: explanations, not values
+        prev, text = text, re.sub(r"\([^()]*\)", " ", text)
+    out = []
+    for frag in re.split(r"[,:;/]|\bor\b|\band\b|\be\.g\.", text):
+        frag = frag.strip().strip(".").strip("'\"` ")
+        if re.fullmatch(r"[a-z0-9][a-z0-9_.\[\]-]*", frag) and not NUMBER_RE.fullmatch(frag):
+            out.append(frag)
+    return out
+
+
+def help_numbers(text: str, integer: bool) -> list[str]:
+    """The bounds a help text states and their neighbours (just inside, just outside)."""
+    out: list[str] = []
+    for tok in NUMBER_RE.findall(text):
+        x = float(tok)
+        if integer:
+            if x == int(x) and abs(x) < 1e15:
+                n = int(x)
+                out += [str(n - 1), str(n), str(n + 1)]
+        else:
+            out += [tok, repr(x * (1 + 1e-9)), repr(x * (1 - 1e-9)), repr(-x)]
+    return out
+
+
+def option_pool(param, files) -> list[str]:
+    """Every value a case may give ``param``, from its click type, default and help."""
+    help_text = param.help or ""
+    t = param.type
+    pool: list[str] = []
+    if getattr(t, "choices", None):  # click.Choice
+        pool += [str(c) for c in t.choices] + ["x", ""]
+    for bound in (getattr(t, "min", None), getattr(t, "max", None)):  # click.IntRange, click.FloatRange
+        if bound is not None:
+            pool += help_numbers(str(bound), t.name.startswith("integer"))
+    if isinstance(param.default, (int, float, str)) and not isinstance(param.default, bool) and param.default != "":
+        pool.append(str(param.default))
+    if is_path(param):
+        return input_pool(help_text, files) if not is_output(param) else []
+    if t.name.startswith("integer"):
+        pool += help_numbers(help_text, True) + NUMBERS
+    elif t.name.startswith("float"):
+        pool += help_numbers(help_text, False) + NUMBERS
+    else:
+        choices = help_choices(help_text)
+        pool += choices * 3 + LISTS + NUMBERS[:20] + WORDS + help_numbers(help_text, False)
+        if "field" in help_text.lower():
+            pool += FIELD_WORDS
+    return pool
+
+
+#: What an input path's help says it reads -> the fixture files of that kind.
+INPUT_KINDS = {"robot": ("full.toml", "industrial.toml", "preset.toml", "not_toml.toml", "nested_tables.toml"),
+               "csv": ("history.csv", "psd.csv", "bad.csv", "nan.csv", "uneven.csv", "utf16.csv"),
+               "manifest": ("manifest", "manifest_csv"),
+               "study": ("study", "study_utf8", "study_latin1")}
+BAD_INPUTS = ("empty.toml", "garbage.toml", "latin1.toml", "nested.toml", "a_dir", "missing")
+
+
+def input_pool(help_text: str, files) -> list[str]:
+    kinds = [k for k in INPUT_KINDS if k in help_text.lower()] or list(INPUT_KINDS)
+    good = [files[n] for k in kinds for n in INPUT_KINDS[k]]
+    return good * 3 + [files[n] for n in BAD_INPUTS]
+
+
+def output_pool(param, files) -> list[str]:
+    """Where a case may ask a command to write."""
+    suffixes = re.findall(r"(?<![\w])\.[a-z]{2,4}\b", param.help or "") or [""]
+    d = files["_dir"]
+    return ["{new}" + s for s in suffixes] * 3 + [files["a_dir"], files["foreign"], os.path.join(d, "no", "such", "x"),
+                                                 os.path.join(d, "n" * 300), ""]
+
+
+def substitute(value: str, files) -> str:
+    if "{new}" in value:
+        value = value.replace("{new}", os.path.join(files["_dir"], f"new{next(_SERIAL)}"))
+    for key in ("dir", "manifest", "study", "industrial"):
+        value = value.replace("{" + key + "}", files["_dir"] if key == "dir" else files[key])
+    return value
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
-    """Fixed input files: robot-file edge cases and CSV tables."""
+    """Fixed input files: robot-file edge cases, CSV tables, a simulated measurement, study files."""
     d = tmp_path_factory.mktemp("fuzz")
     out = {}
 
@@ -166,132 +294,117 @@ def files(tmp_path_factory):
     put("nested_tables.toml", b"link1 = " + b"{a = " * 3000 + b"1" + b"}" * 3000 + b"\n")
     put("not_toml.toml", b"[link1\nmass = \n")
     put("full.toml", tomli_w.dumps(FULL_ROBOT).encode())
-    put("industrial.toml", (Path(__file__).resolve().parent / "data" / "industrial-600.toml").read_bytes())
+    put("industrial.toml", (TESTS / "data" / "industrial-600.toml").read_bytes())
+    put("preset.toml", (REPO / "src" / "scaralab" / "presets" / "scara-600.toml").read_bytes())
     put("history.csv", b"t_s,force_n\n0,0\n0.1,1\n0.2,0\n0.3,-1\n0.4,0\n")
     put("psd.csv", b"freq_hz,psd_n2_per_hz\n0.1,0.01\n1,0.01\n5,0.001\n")
     put("bad.csv", b"1,2\nx,y,z\n")
     put("nan.csv", b"0,nan\n1,inf\n")
     put("uneven.csv", b"0,0\n0.1,1\n0.5,2\n")
     put("utf16.csv", "0,1\n1,2\n".encode("utf-16"))
+    put("foreign", b"not written by scaralab\n")
     (d / "a_dir").mkdir()
     out["a_dir"] = str(d / "a_dir")
     out["missing"] = str(d / "missing.toml")
     out["_dir"] = str(d)
+    out["industrial"] = out["industrial.toml"]
+    # a small simulated test of the example arm (UFF 58 and CSV manifests), as identify reads it
+    sim = d / "measured"
+    code, _o, err = run_case(["simulate-test", "--config", out["industrial"], "--poses", "30,90", "--points", "64",
+                              "--joint-damping", "20,5", "--out", str(sim)])
+    assert code == 0, err
+    out["manifest"], out["manifest_csv"] = str(sim / "manifest.toml"), str(sim / "manifest_csv.toml")
+    studies = d / "studies"
+    shutil.copytree(REPO / "docs" / "studies", studies)
+    out["study"] = str(studies / "tolerances.toml")
+    text = (studies / "link_split.toml").read_text(encoding="utf-8")
+    put("studies/study_utf8.toml", text.replace("link split", "répartition").encode())
+    put("studies/study_latin1.toml", text.replace("link split", "r\xe9partition").encode("latin-1"))
+    out["study_utf8"], out["study_latin1"] = out.pop("studies/study_utf8.toml"), out.pop("studies/study_latin1.toml")
     return out
 
 
-def _robot_variant(data: st.DataObject) -> dict:
-    robot = json.loads(json.dumps(FULL_ROBOT))
-    for _ in range(data.draw(st.integers(1, 3), label="mutations")):
-        kind = data.draw(st.sampled_from(["drop_table", "drop_key", "bad_value", "unknown_key", "bad_table"]))
-        table = data.draw(st.sampled_from(sorted(k for k in robot if isinstance(robot[k], dict)) or ["link1"]))
-        if kind == "drop_table":
-            robot.pop(table, None)
-        elif kind == "unknown_key":
-            robot.setdefault(table, {})["colour"] = 1.0
-        elif kind == "bad_table":
-            robot[table] = data.draw(st.sampled_from([1.0, "x", [1.0, 2.0], True]))
-        elif isinstance(robot.get(table), dict) and robot[table]:
-            key = data.draw(st.sampled_from(sorted(robot[table])))
-            if kind == "drop_key":
-                robot[table].pop(key)
-            else:
-                robot[table][key] = data.draw(st.sampled_from(BAD_VALUES))
-        if data.draw(st.booleans()):
-            robot[data.draw(st.sampled_from(["gravity", "name"]))] = data.draw(st.sampled_from(BAD_VALUES))
-    return robot
-
-
-def _option_value(data: st.DataObject, param, files) -> str | None:
-    flag = max(param.opts, key=len)
-    if flag in ("--config",):
-        return data.draw(st.sampled_from([files[k] for k in ("empty.toml", "garbage.toml", "latin1.toml",
-                                                            "nested.toml", "nested_tables.toml", "not_toml.toml",
-                                                            "full.toml", "industrial.toml", "a_dir", "missing")]))
-    if flag in ("--history", "--table"):
-        return data.draw(st.sampled_from([files[k] for k in ("history.csv", "psd.csv", "bad.csv", "nan.csv",
-                                                            "uneven.csv", "utf16.csv", "garbage.toml", "latin1.toml",
-                                                            "empty.toml", "a_dir", "missing")]))
-    if flag in ("--out", "--output"):
-        return None  # output writing is covered by its own tests
-    pool = list(CHOICES.get(flag, []))
-    if isinstance(param.default, (int, float)) and not isinstance(param.default, bool):
-        pool = pool + NUMBERS
-    elif param.default is None or isinstance(param.default, str):
-        pool = pool + LISTS + NUMBERS[:20] + ["x"]
-    return data.draw(st.sampled_from(pool or NUMBERS), label=flag)
-
-
-def _outputs(command: str, files) -> dict[str, str]:
-    """Output paths of the commands that must write (inside the test's folder, never the working directory)."""
-    if command == "export-mjcf":
-        return {"--output": os.path.join(files["_dir"], "fuzz.xml")}
-    if command == "export-ss":
-        return {"--output": os.path.join(files["_dir"], "fuzz.npz")}
-    if command == "export-urdf":
-        return {"--output": os.path.join(files["_dir"], "fuzz.urdf")}
-    if command == "report":
-        return {"--out": os.path.join(files["_dir"], "fuzz-report")}
-    return {}
-
-
-def _build_args(data: st.DataObject, command: str, files) -> list[str]:
-    cmd = GROUP.commands[command]
-    args = [command]
-    positional = [p for p in cmd.params if not p.opts[0].startswith("-")]
-    options = [p for p in cmd.params if p.opts[0].startswith("-") and p.name not in ("out",)]
-    values: dict[str, str | None] = dict(BASE.get(command, {}))
-    values.update(_outputs(command, files))
-    chosen = data.draw(st.lists(st.sampled_from(options), max_size=3, unique_by=lambda p: p.name), label="options")
-    for p in chosen:
-        flag = max(p.opts, key=len)
-        if getattr(p, "is_flag", False):
-            names = list(p.opts) + list(p.secondary_opts)
-            values.pop(flag, None)
-            values[data.draw(st.sampled_from(names))] = ""
-        else:
-            v = _option_value(data, p, files)
-            if v is None:
-                continue
-            values[flag] = v
-    if data.draw(st.booleans(), label="json") and any(max(p.opts, key=len) == "--json" for p in options):
-        values["--json"] = ""
-    for flag, v in values.items():  # --flag=value: an empty value or "-1" stays the option's value
-        args.append(flag if v == "" and _is_flag(cmd, flag) else f"{flag}={v}")
-    if positional:
-        args.append("--")
-        for p in positional:
-            args.append(data.draw(st.sampled_from(["0", "1", "-1", "0.5", "1.2", "30", "-45", "1e308", "nan", "inf",
-                                                   "1e-320", "2", "3", "abc", ""]), label=p.name))
-    return args
-
-
-_REAL: dict[tuple[str, str], object] = {}
+def base_values(command: str, files) -> dict[str, str]:
+    """The base case of a command: BASE, placeholders filled in (a fresh "{new}" path each call)."""
+    return {k: substitute(v, files) for k, v in BASE.get(command, {}).items()}
 
 
 def _is_flag(cmd, flag: str) -> bool:
     return any(flag in list(p.opts) + list(p.secondary_opts) and getattr(p, "is_flag", False) for p in cmd.params)
 
 
-def _run(args: list[str], monkeypatch) -> tuple[object, str, str]:
-    command = args[0]
-    if command in STUBS:
-        import importlib
+def args_of(command: str, values: dict[str, str]) -> list[str]:
+    """``--flag=value`` words (an empty value or "-1" stays the option's value), then ``--`` and the arguments."""
+    cmd = GROUP.commands[command]
+    args = [command]
+    for flag, v in values.items():
+        if flag != "--":
+            args.append(flag if v == "" and _is_flag(cmd, flag) else f"{flag}={v}")
+    if "--" in values:
+        args += ["--", *values["--"].split(" ")]
+    return args
 
+
+def _build_args(data: st.DataObject, command: str, files) -> list[str]:
+    cmd = GROUP.commands[command]
+    positional = [p for p in cmd.params if is_positional(p)]
+    options = [p for p in cmd.params if not is_positional(p) and not is_output(p)]
+    outputs = [p for p in cmd.params if is_output(p)]
+    values = base_values(command, files)
+    chosen = data.draw(st.lists(st.sampled_from(options), max_size=3, unique_by=lambda p: p.name), label="options")
+    if outputs and data.draw(st.integers(0, 15), label="write?") == 0:  # writing figures is slow: now and then
+        chosen.append(data.draw(st.sampled_from(outputs), label="output"))
+    for p in chosen:
+        flag = flag_of(p)
+        if getattr(p, "is_flag", False):
+            values.pop(flag, None)
+            values[data.draw(st.sampled_from(list(p.opts) + list(p.secondary_opts)))] = ""
+        else:
+            pool = output_pool(p, files) if is_output(p) else option_pool(p, files)
+            values[flag] = substitute(data.draw(st.sampled_from(pool), label=flag), files)
+    if data.draw(st.booleans(), label="json") and any(flag_of(p) == "--json" for p in options):
+        values["--json"] = ""
+    if positional and (data.draw(st.booleans(), label="fuzz arguments") or "--" not in values):
+        words = []
+        for p in positional:
+            pool = option_pool(p, files) if not is_output(p) else output_pool(p, files)
+            words.append(substitute(data.draw(st.sampled_from(pool), label=p.name), files))
+        values["--"] = " ".join(words) if all(" " not in w for w in words) else values.get("--", "")
+        if not values["--"]:
+            values.pop("--")
+    return args_of(command, values)
+
+
+# -- one case ---------------------------------------------------------------------------------------
+
+
+def install_stubs(command: str, monkeypatch) -> None:
+    if command in STUBS:
         module, attr, kind = STUBS[command]
         mod = importlib.import_module(module)
         real = _REAL.setdefault((module, attr), getattr(mod, attr))
         monkeypatch.setattr(mod, attr, _stop(command) if kind == "stop" else _short_plans_only(real, command))
 
+
+def run_case(args: list[str], monkeypatch=None, timeout_s: float = CASE_TIMEOUT_S) -> tuple[object, str, str]:
+    """Run ``scaralab ARGS`` in process: (exit code or what ended it, stdout, stderr).
+
+    Every warning is recorded (none filtered, none turned into an exception) and reported on
+    stderr as ``WARNING ...``; a run past ``timeout_s`` ends as a :class:`Hang`.
+    """
+    if monkeypatch is not None:
+        install_stubs(args[0], monkeypatch)
+
     def alarm(_sig, _frame):
-        raise Hang(f"no answer within {CASE_TIMEOUT_S} s")
+        raise Hang(f"no answer within {timeout_s} s")
 
     old = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, CASE_TIMEOUT_S)
+    signal.setitimer(signal.ITIMER_REAL, timeout_s)
     runner = CliRunner()
     code: object = 0
     try:
-        with runner.isolation() as (out, err, _mixed):
+        with runner.isolation() as (out, err, _mixed), warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
             try:
                 main(args)
             except SystemExit as exc:
@@ -299,10 +412,11 @@ def _run(args: list[str], monkeypatch) -> tuple[object, str, str]:
             except ValidationPassed:
                 code = "validation passed"
             except BaseException as exc:  # noqa: BLE001 -- any other exception is the finding
-                import traceback
-
                 code = f"exception {type(exc).__name__}"
                 sys.stderr.write(traceback.format_exc())
+            gc.collect()  # an unclosed file warns when it is collected
+            for w in caught:
+                sys.stderr.write(f"WARNING {w.category.__name__}: {w.message} ({w.filename}:{w.lineno})\n")
             sys.stdout.flush()
             sys.stderr.flush()
             stdout, stderr = out.getvalue().decode(), err.getvalue().decode()
@@ -319,10 +433,16 @@ def _strict_json(text: str):
     return json.loads(text, parse_constant=bad)
 
 
-def check_case(args: list[str], code, stdout: str, stderr: str) -> None:
-    shown = " ".join(repr(a) if (not a or set(a) - set(string.printable) or " " in a) else a for a in args)
-    where = f"scaralab {shown}\nexit {code}\nstderr: {stderr[-3000:]}"
+def shown(args: list[str]) -> str:
+    return "scaralab " + " ".join(repr(a) if (not a or set(a) - set(string.printable) or " " in a) else a
+                                  for a in args)
+
+
+def check_case(args: list[str], code, stdout: str, stderr: str, extra_names: tuple[str, ...] = ()) -> None:
+    """The contract of every case (see the module docstring); ``extra_names`` may be named by an error too."""
+    where = f"{shown(args)}\nexit {code}\nstderr: {stderr[-3000:]}"
     assert "Traceback" not in stderr, where
+    assert "WARNING " not in stderr and "Warning:" not in stderr, f"{where}\na Python warning reached the user"
     if code == "validation passed":
         return
     assert code in (0, 1, 2), where
@@ -335,21 +455,33 @@ def check_case(args: list[str], code, stdout: str, stderr: str) -> None:
             except ValueError as exc:
                 raise AssertionError(f"{where}\nstdout is not strict JSON: {exc}\n{stdout[:2000]}") from None
         return
-    if code == 2:
-        lines = stderr.strip("\n").split("\n")
-        assert len(lines) == 1 and lines[0].startswith("error: "), where
-        message = lines[0]
-        names = set(FLAG_RE.findall(" ".join(args))) | {"--config"}
-        cmd = GROUP.commands.get(args[0])
-        if cmd is not None:
-            names |= {n for p in cmd.params if not p.opts[0].startswith("-") for n in (f"'{p.name}'", p.name.upper())}
-            names |= {o for p in cmd.params for o in p.opts if o.startswith("--")}
+    lines = stderr.strip("\n").split("\n")
+    assert len(lines) == 1 and lines[0].startswith("error: "), f"{where}\nnot one line 'error: ...'"
+    message = lines[0]
+    names = set(FLAG_RE.findall(" ".join(args))) | {"--config"} | set(extra_names)
+    cmd = GROUP.commands.get(args[0])
+    if cmd is not None:
+        names |= {n for p in cmd.params if is_positional(p) for n in (f"'{p.name}'", p.name.upper(), p.metavar or p.name)}
+        names |= {o for p in cmd.params for o in p.opts if o.startswith("--")}
+    given = [v for a in args[args.index("--") + 1:] for v in (a, str(Path(a)))] if "--" in args else []
+    named = (any(n in message for n in names) or any(f in message for f in ROBOT_FIELDS)
+             or any(message.startswith(f"error: {v}:") for v in given)  # a positional input named by its value
+             or "target" in message or "No such command" in message)
+    assert named, f"{where}\nthe message names no option, argument or field"
 
-        given = [v for a in args[args.index("--") + 1:] for v in (a, str(Path(a)))] if "--" in args else []
-        named = (any(n in message for n in names) or any(f in message for f in ROBOT_FIELDS)
-                 or any(message.startswith(f"error: {v}:") for v in given)  # a positional input named by its value
-                 or "target" in message or "No such command" in message)
-        assert named, f"{where}\nthe message names no option, argument or field"
+
+def verdict(args: list[str], code, stdout: str, stderr: str, extra_names: tuple[str, ...] = ()) -> None:
+    """:func:`check_case`, or with ``SCARALAB_FUZZ_COLLECT`` its failure appended to that file."""
+    try:
+        check_case(args, code, stdout, stderr, extra_names)
+    except AssertionError as exc:
+        if not COLLECT:
+            raise
+        with open(COLLECT, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps({"args": args, "code": str(code), "failure": str(exc)[-4000:]}) + "\n")
+
+
+# -- the tests --------------------------------------------------------------------------------------
 
 
 @settings(max_examples=OPTION_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
@@ -357,43 +489,52 @@ def check_case(args: list[str], code, stdout: str, stderr: str) -> None:
 def test_fuzz_every_command_option(data, files, monkeypatch):
     command = data.draw(st.sampled_from(COMMANDS), label="command")
     args = _build_args(data, command, files)
-    check_case(args, *_run(args, monkeypatch))
+    verdict(args, *run_case(args, monkeypatch))
 
 
-@settings(max_examples=ROBOT_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
-@given(data=st.data())
-def test_fuzz_mutated_robot_files(data, files, monkeypatch, tmp_path_factory):
-    robot = _robot_variant(data)
-    path = os.path.join(files["_dir"], "mutated.toml")
-    try:
-        text = tomli_w.dumps(robot)
-    except (TypeError, ValueError):  # tomli_w cannot write this mutation: write it by hand
-        text = "\n".join(f"{k} = {json.dumps(v)}" for k, v in robot.items() if not isinstance(v, dict))
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    command = data.draw(st.sampled_from(COMMANDS), label="command")
-    cmd = GROUP.commands[command]
-    if not any(max(p.opts, key=len) == "--config" for p in cmd.params):
-        return
-    args = [command, "--config", path]
-    for flag, v in BASE.get(command, {}).items():
-        args += [flag] + ([v] if v else [])
-    for flag, v in _outputs(command, files).items():
-        args += [flag, v]
-    if command in ("fk",):
-        args += ["30", "45"]
-    if command in ("ik",):
-        args += ["1.2", "0.5"]
-    if data.draw(st.booleans(), label="json") and command not in ("report",):
-        args.append("--json")
-    check_case(args, *_run(args, monkeypatch))
+def test_option_table_is_read_from_the_app():
+    """Every option of every command has a non-empty value pool, and the help-derived choices hold the
+    valid values the app documents (a sample the test does not list by hand: each option's default)."""
+    fake = {k: k for ks in INPUT_KINDS.values() for k in ks} | {k: k for k in BAD_INPUTS}
+    fake |= {"_dir": "/d", "a_dir": "/d/a", "foreign": "/d/f"}
+    for name, cmd in GROUP.commands.items():
+        for p in cmd.params:
+            if getattr(p, "is_flag", False):
+                continue
+            pool = output_pool(p, fake) if is_output(p) else option_pool(p, fake)
+            assert pool, f"{name} {flag_of(p)}: no value to fuzz it with"
+            if isinstance(p.default, str) and p.default and not is_path(p):
+                assert p.default in pool, f"{name} {flag_of(p)}: its default {p.default!r} is not drawn"
+    model = next(p for p in GROUP.commands["export-ss"].params if flag_of(p) == "--model")
+    assert {"paper", "pendulum", "flexible-joint", "flexible-joint-4dof", "flexible-link",
+            "flexible-link-4dof"} <= set(help_choices(model.help)), help_choices(model.help)
+    points = next(p for p in GROUP.commands["frf"].params if flag_of(p) == "--points")
+    assert {"2", "3", "200000", "200001"} <= set(help_numbers(points.help, True)), "the bounds 3 to 200000"
+
+
+def test_every_command_has_a_cheap_base(files, monkeypatch):
+    """Each command's base case passes validation within CHEAP_BASE_S: a new command that is slow with
+    its defaults (or needs a value) fails here, by name, rather than timing out among random cases."""
+    slow, broken = [], []
+    for command in COMMANDS:
+        args = args_of(command, base_values(command, files))
+        t0 = time.perf_counter()
+        code, _out, err = run_case(args, monkeypatch, timeout_s=CHEAP_BASE_S)
+        elapsed = time.perf_counter() - t0
+        if code == "exception Hang" or elapsed > CHEAP_BASE_S:
+            slow.append(f"{command} ({elapsed:.1f} s)")
+        elif code not in (0, "validation passed"):
+            broken.append(f"{shown(args)} -> exit {code}: {err.strip()[-300:]}")
+    assert not slow, (f"commands slower than {CHEAP_BASE_S} s with their base values: {', '.join(slow)}; give each "
+                      "cheap values in BASE, or stub its heavy call in STUBS (the fuzz runs thousands of cases)")
+    assert not broken, "base cases that do not pass validation (fix BASE):\n" + "\n".join(broken)
 
 
 def test_fuzz_covers_every_command():
     """The option fuzz draws from every command of the app (a new command is fuzzed too)."""
     assert set(COMMANDS) == set(GROUP.commands) and len(COMMANDS) >= 16
-    import importlib
-
+    for command in BASE:
+        assert command in GROUP.commands, f"BASE names a command that no longer exists: {command}"
     for command, (module, attr, _kind) in STUBS.items():
         assert command in GROUP.commands, f"stubbed command {command} no longer exists"
         assert hasattr(importlib.import_module(module), attr), f"{module}.{attr} (the stub of {command}) is gone"
@@ -402,9 +543,28 @@ def test_fuzz_covers_every_command():
 def test_fuzz_stubs_are_reached(files, monkeypatch):
     """Each stub is called by its command's base case (else the heavy run would be fuzzed for real)."""
     for command in STUBS:
-        args = [command]
-        for flag, v in {**BASE.get(command, {}), **_outputs(command, files)}.items():
-            args += [flag] + ([v] if v else [])
+        args = args_of(command, base_values(command, files))
         before = STUB_CALLS.get(command, 0)
-        code, _out, err = _run(args, monkeypatch)
+        code, _out, err = run_case(args, monkeypatch)
         assert STUB_CALLS.get(command, 0) > before, f"{command}: the stub was not called (exit {code}: {err})"
+
+
+def test_warnings_and_hangs_are_caught(files, monkeypatch):
+    """The harness itself: a warning inside a command and a run past the alarm are findings, not passes."""
+    def noisy(*_a, **_k):
+        warnings.warn("fuzz probe", UserWarning)
+        raise ValidationPassed
+
+    monkeypatch.setattr(importlib.import_module("scaralab.report"), "generate_report", noisy)
+    code, _out, err = run_case(args_of("report", base_values("report", files)))
+    with pytest.raises(AssertionError, match="warning"):
+        check_case(["report"], code, "", err)
+
+    def slow(*_a, **_k):
+        time.sleep(5)
+
+    monkeypatch.setattr(importlib.import_module("scaralab.report"), "generate_report", slow)
+    code, _out, err = run_case(args_of("report", base_values("report", files)), timeout_s=0.2)
+    assert code == "exception Hang", (code, err)
+    with pytest.raises(AssertionError, match="Traceback"):
+        check_case(["report"], code, "", err)
