@@ -9,7 +9,8 @@ runner (``CliRunner.isolation`` captures stdout and stderr) and ``scaralab.cli.m
 * numbers: 0, negative, tiny, huge, nan, inf, overflowing integers, the bounds of the help
   text and their neighbours; words, empty strings, lists of the wrong length, the valid
   choices of each option, robot field names;
-* input files (by what the help says the option reads): robot files, CSV tables, measurement
+* input files (by what the help says the option reads): robot files (the full robot of
+  docs/robot-file.md, the example arm of tests/data, a preset), CSV tables, measurement
   manifests, study files, and garbage bytes, invalid UTF-8, an empty file, a directory, a
   missing path, deeply nested TOML;
 * output paths (now and then): a new folder, an existing folder, a file scaralab did not write,

@@ -22,9 +22,9 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 def test_top_level_holds_only_the_robot_the_errors_and_the_outputs():
     # outputs: how every file is written (issue 10), shared by verify/mjcf, report and cli like errors
     flat = sorted(p.stem for p in PKG.glob("*.py"))
-    assert flat == ["__init__", "errors", "outputs", "robot"]
+    assert flat == ["__init__", "errors", "robot"]
     assert sorted(p.name for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").exists()) == sorted(
-        WINGS + ["plotting", "report", "cli"])
+        WINGS + ["outputs", "plotting", "report", "cli"])
 
 
 @pytest.mark.parametrize("wing", WINGS)
@@ -36,7 +36,7 @@ def test_wing_exports_resolve_to_their_modules(wing):
         sub = importlib.import_module(f"scaralab.{wing}.{mod._EXPORTS[name]}")
         assert getattr(sub, name) is obj
     with pytest.raises(AttributeError):
-        getattr(mod, "no_such_name")
+        mod.no_such_name  # noqa: B018 (the attribute access is the test)
 
 
 def _module_level_imports(path: Path) -> list[str]:
@@ -56,6 +56,9 @@ def test_numerics_never_import_plotting_report_or_cli_at_module_level():
         for path in (PKG / wing).rglob("*.py"):
             for name in _module_level_imports(path):
                 assert not name.startswith(UPPER), f"{path.relative_to(PKG)} imports {name}"
+    for path in (PKG / "outputs").rglob("*.py"):  # every layer writes through outputs: it draws nothing either
+        for name in _module_level_imports(path):
+            assert not name.startswith(UPPER + ("matplotlib",)), f"{path.relative_to(PKG)} imports {name}"
     for path in (PKG / "plotting").rglob("*.py"):
         for name in _module_level_imports(path):
             assert not name.startswith(("scaralab.report", "scaralab.cli")), f"{path} imports {name}"

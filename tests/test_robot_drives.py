@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from scaralab.errors import ConfigError
-from scaralab.robot import Drives, Motor, Reducer, Scara, load_robot, robot_from_dict, robot_to_dict, save_robot
+from scaralab.robot import Reducer, Scara, load_robot, robot_from_dict, robot_to_dict, save_robot
 
 CURVE = {"k1": [3.1e4, 1.3e4], "k2": [5.0e4, 1.8e4], "k3": [5.7e4, 2.3e4], "t1": [14.0, 7.0], "t2": [48.0, 25.0]}
 FULL = {"drives": {
@@ -64,7 +64,7 @@ def test_reducer_gives_the_joint_stiffness_linearised_at_zero_torque():
     r = robot_from_dict(FULL)
     # an arm at rest carries no joint torque: the k1 segment
     assert r.joints.stiffness == pytest.approx(tuple(CURVE["k1"]))
-    with pytest.raises(ConfigError, match="^joints.stiffness:"):
+    with pytest.raises(ConfigError, match="^joints.stiffness, drives.reducer.k1"):
         robot_from_dict({**FULL, "joints": {"stiffness": [1e4, 1e4]}})
     with pytest.raises(ConfigError, match="^joints.stiffness:"):
         Scara(drives=r.drives)  # code-built with the default 1000 N m/rad joints: one concept, two values
@@ -88,7 +88,7 @@ def test_round_trip_through_toml(tmp_path):
     ({"reducer": {**CURVE, "stiffness": [1e4, 1e4]}}, "drives.reducer"),
     ({"reducer": {"stiffness": [0, 1e4]}}, "drives.reducer.stiffness[0]"),
     ({"servo": "pid"}, "drives.servo"),
-    ({"servo": "cascade", "position_gain": [1, 1]}, "drives.servo"),
+    ({"servo": "cascade", "position_gain": [1, 1]}, "drives.velocity_gain"),  # the missing one is named
     ({"servo": "pd", "position_gain": [1, 1]}, "drives.position_gain"),
 ])
 def test_bad_drive_data_names_the_field(patch, field):

@@ -208,7 +208,7 @@ def test_cli_move_start_on_the_base_axis_names_the_option(capsys):
     # found by the CLI fuzz test: a start point on the base axis (q1 indeterminate) used to blame "trajectory"
     code, _, err = _run(["move", "--from=1e-320,1e-320", "--to=1.2,0.05", "--duration=0.1", "--settle-window=0.1"],
                         capsys)
-    assert code == 2 and err.startswith("error: --from/--to:") and len(err.strip().splitlines()) == 1
+    assert code == 2 and err.startswith("error: --from:") and len(err.strip().splitlines()) == 1
 
 
 def _stiff_600():
@@ -331,7 +331,7 @@ def test_residual_map_of_stiff_links_is_the_flexible_joint_map_plus_the_quasi_st
 
 
 def test_quasi_static_split_soft_links_stay_dynamic_and_the_flag():
-    # Table 1 with EI 2e4 / 1e4 N m^2 (the README's example): every bending vector below 10 x the servo band,
+    # Table 1 with EI 2e4 / 1e4 N m^2 (docs/models.md's example): every bending vector below 10 x the servo band,
     # all dynamic, and the plant is the full one bit for bit
     soft = robot_from_dict({"link1": {"bending_stiffness": 2e4}, "link2": {"bending_stiffness": 1e4}})
     split = bending_split(soft)
@@ -411,11 +411,13 @@ def test_partial_split_plant_linearises_to_its_condensed_model(monkeypatch):
     # a cut low enough that some vectors stay dynamic and some are quasi-static (the joints-free basis):
     # the plant's Jacobian is the condensed model's state matrix, its deflection (dynamic + quasi-static)
     # the tail output's, and the settling tail's state order holds the dynamic vectors only
-    import scaralab.control.plant as plant_mod
+    import scaralab.control.plant.arm as arm_mod
+    import scaralab.control.plant.linearised as linearised_mod
     from scaralab.control.plant import servo_tail_matrices
 
-    real = plant_mod.quasi_static_model
-    monkeypatch.setattr(plant_mod, "quasi_static_model", lambda robot, z=0.0: real(robot, z, 1.6))
+    real = arm_mod.quasi_static_model
+    for mod in (arm_mod, linearised_mod):  # the plant and its linearisation use the same split
+        monkeypatch.setattr(mod, "quasi_static_model", lambda robot, z=0.0: real(robot, z, 1.6))
     robot = _soft()
     plant = ArmPlant([robot], model="flexible-link")
     split = bending_split(robot)

@@ -283,7 +283,6 @@ MIN_DURATION_S = 1e-6  #: a duration [s]
 MAX_COORDINATE_M = 1e3  #: |x|, |y| of a point option (--pose, --center, --from, ...) [m]; the reach is at most 20 m
 MAX_FORCE_N = 1e9  #: |force| [N] and |torque| [N m] amplitudes
 MAX_DURATION_S = 1e5  #: simulated or sampled durations [s]
-MAX_HARMONICS = 1000  #: resonance --harmonics
 MAX_RAYLEIGH = (1e6, 1e3)  #: Rayleigh A [1/s], B [s]
 MAX_PSD_LEVEL = 1e12  #: force PSD level [N^2/Hz]
 MAX_ANGLE_DEG = 1e6  #: |initial angle| [deg]
@@ -353,7 +352,7 @@ def count(value: int, option: str, lo: int, hi: int) -> int:
 
 def out_dir(path: Path | None, flag: str = "--out", *, figures: tuple[str, ...] = (),
             files: tuple[str, ...] = ()) -> Any:
-    """The ``--out`` folder as a :class:`scaralab.outputs.OutputDir` (None if not given), probed now.
+    """The ``--out`` folder as a :class:`scaralab.plotting.render.FigureOutputDir` (None if not given), probed now.
 
     Call it before any work: an unwritable, full or misnamed folder is refused at once, and so
     is an existing file named like one of the ``figures`` (stems: ``.png`` and ``.svg``) or
@@ -363,10 +362,10 @@ def out_dir(path: Path | None, flag: str = "--out", *, figures: tuple[str, ...] 
     """
     if path is None:
         return None
-    from scaralab.outputs import OutputDir  # local: start-up (the command's numerics load when it runs)
+    from scaralab.plotting.render import FigureOutputDir  # local: start-up (the command's numerics load when it runs)
 
     names = [f"{stem}.{ext}" for stem in figures for ext in ("png", "svg")] + list(files)
-    return OutputDir(path, flag, names=names)
+    return FigureOutputDir(path, flag, names=names)
 
 
 def export_target(path: Path | None, flag: str, suffixes: tuple[str, ...]) -> Any:
