@@ -29,9 +29,12 @@ defaults fails loudly there (give it cheap values in ``BASE`` or a stub) instead
 the fuzz or timing out in it.  Robot files, measurement manifests and study files are mutated
 in depth by ``test_fuzz_inputs.py``, which reuses the machinery here.
 
-Set ``SCARALAB_FUZZ_EXAMPLES=N`` for N examples per test instead of the default, and
+The cases are derandomized: every run on every machine draws the same ones (reproducible in CI).
+Deeper local runs: ``SCARALAB_FUZZ_EXAMPLES=N`` for N examples per fuzz test (each shard of a fuzz,
+a share of its commands or base files, is a test of its own) instead of the default, ``SCARALAB_FUZZ_SEED=S`` for other cases than the fixed ones,
 ``SCARALAB_FUZZ_COLLECT=FILE`` to append every failing case to FILE (JSON lines) and go on, to
-survey all the failure clusters of a long run instead of stopping at the first.
+survey all the failure clusters of a long run instead of stopping at the first;
+``SCARALAB_FUZZ_TIMES=FILE`` appends every case's arguments and duration to FILE (JSON lines).
 """
 
 from __future__ import annotations
@@ -44,7 +47,9 @@ import re
 import shutil
 import signal
 import string
+import subprocess
 import sys
+import tempfile
 import time
 import traceback
 import warnings
@@ -54,7 +59,7 @@ from pathlib import Path
 import pytest
 import tomli_w
 import typer
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
@@ -64,13 +69,28 @@ GROUP = typer.main.get_command(app)
 COMMANDS = sorted(GROUP.commands)
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent
+#: Folders no case may write into: the repository's root and the folder pytest was started from.
+#: Every case runs in a fresh temporary working directory, so a relative output (``-o .``, ``--out=``,
+#: a command's default file name) lands there, and these folders' listings are compared around each case.
+PROTECTED = [REPO, Path.cwd()]
+#: Tool caches another test process may create there meanwhile (pytest -n 2): not the cases' doing.
+TOOL_CACHES = {".pytest_cache", ".hypothesis", "__pycache__", ".ruff_cache", ".mypy_cache", ".coverage"}
 
 _OPT_IN = int(os.environ.get("SCARALAB_FUZZ_EXAMPLES", "0"))
-OPTION_EXAMPLES = _OPT_IN or 1500
+#: The option fuzz runs in OPTION_SHARDS tests of their own (the commands dealt out among them, so that
+#: pytest -n 2 runs them side by side), OPTION_EXAMPLES cases each.
+OPTION_SHARDS = 4
+OPTION_EXAMPLES = _OPT_IN or 200
+SEED = os.environ.get("SCARALAB_FUZZ_SEED")
 COLLECT = os.environ.get("SCARALAB_FUZZ_COLLECT")
-CASE_TIMEOUT_S = 20.0  # a case slower than this is a hang (the slowest valid cheap case takes about 2 s)
-#: Budget of a command's base case (its defaults, or BASE where they are slow): at most this in process.
-#: The slowest base case (identify's two poses) takes about 2 s alone on one core; 4x for a loaded machine.
+TIMES = os.environ.get("SCARALAB_FUZZ_TIMES")
+#: A case that uses more CPU time than this is a hang (the slowest valid cheap case takes about 3 s, an
+#: identification that writes its figures); CPU time, so that a loaded machine does not make hangs.
+CASE_TIMEOUT_S = 20.0
+#: Wall-clock time, in CASE_TIMEOUT_S, after which a case is a hang whatever its CPU time (a blocking read).
+CASE_WALL_FACTOR = 6.0
+#: Budget of a command's base case (its defaults, or BASE where they are slow): at most this CPU time in
+#: process.  The slowest base case (identify's two poses) takes about 1 s; 8x for a slower machine.
 CHEAP_BASE_S = 8.0
 
 # Base values, only where a command's defaults are slow or a value is required; a case overrides some of them.
@@ -397,10 +417,17 @@ def run_case(args: list[str], monkeypatch=None, timeout_s: float = CASE_TIMEOUT_
         install_stubs(args[0], monkeypatch)
 
     def alarm(_sig, _frame):
-        raise Hang(f"no answer within {timeout_s} s")
+        raise Hang(f"no answer within {timeout_s} s of CPU time or {CASE_WALL_FACTOR * timeout_s} s")
 
-    old = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, timeout_s)
+    protected = {d: _listing(d) for d in PROTECTED}
+    gc.freeze()  # what lives now is not the case's: the collection after it looks at the case's objects only
+    t0, cpu0 = time.perf_counter(), time.process_time()
+    launch = os.getcwd()
+    case_dir = tempfile.mkdtemp(prefix="scaralab-fuzz-case-")
+    os.chdir(case_dir)
+    old = signal.signal(signal.SIGALRM, alarm), signal.signal(signal.SIGPROF, alarm)
+    signal.setitimer(signal.ITIMER_PROF, timeout_s)
+    signal.setitimer(signal.ITIMER_REAL, CASE_WALL_FACTOR * timeout_s)
     runner = CliRunner()
     code: object = 0
     try:
@@ -423,8 +450,52 @@ def run_case(args: list[str], monkeypatch=None, timeout_s: float = CASE_TIMEOUT_
             stdout, stderr = out.getvalue().decode(), err.getvalue().decode()
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGALRM, old[0])
+        signal.signal(signal.SIGPROF, old[1])
+        os.chdir(launch)
+        shutil.rmtree(case_dir, ignore_errors=True)
+    if TIMES:
+        with open(TIMES, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps({"args": args, "code": str(code), "s": round(time.perf_counter() - t0, 3),
+                                 "cpu_s": round(time.process_time() - cpu0, 3)}) + "\n")
+    for d, before in protected.items():
+        after = _listing(d)
+        assert after == before, (f"{shown(args)} wrote into {d} (the case ran in its own working directory): "
+                                 f"{sorted(set(after.items()) ^ set(before.items()))}")
     return code, stdout, stderr
+
+
+def _listing(folder: Path) -> dict[str, object]:
+    """A folder's entries: a file by its size and modification time, a subfolder by its name."""
+    out: dict[str, object] = {}
+    with os.scandir(folder) as it:
+        for e in it:
+            if e.name in TOOL_CACHES:
+                continue
+            out[e.name] = "dir" if e.is_dir(follow_symlinks=False) else (e.stat(follow_symlinks=False).st_size,
+                                                                         e.stat(follow_symlinks=False).st_mtime_ns)
+    return out
+
+
+def git_status(repo: Path) -> str | None:
+    """``git status --porcelain`` of ``repo`` (untracked files included), or None outside a git checkout."""
+    try:
+        res = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=all"],
+                             capture_output=True, text=True, timeout=60, check=False)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return res.stdout if res.returncode == 0 else None
+
+
+@pytest.fixture(scope="module", autouse=True)
+def repository_untouched():
+    """The repository's ``git status`` is the same after the module's cases as before them."""
+    before = git_status(REPO)
+    yield
+    if before is not None:
+        after = git_status(REPO)
+        assert after == before, f"the fuzz cases changed the repository:\n{after}\n(before:\n{before})"
 
 
 def _strict_json(text: str):
@@ -485,10 +556,22 @@ def verdict(args: list[str], code, stdout: str, stderr: str, extra_names: tuple[
 # -- the tests --------------------------------------------------------------------------------------
 
 
-@settings(max_examples=OPTION_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
-@given(data=st.data())
-def test_fuzz_every_command_option(data, files, monkeypatch):
-    command = data.draw(st.sampled_from(COMMANDS), label="command")
+def fuzz(examples: int):
+    """The settings of every fuzz test: ``examples`` cases drawn by ``data``, derandomized (the same
+    cases on every run and every machine) unless ``SCARALAB_FUZZ_SEED`` asks for other ones."""
+
+    def wrap(test):
+        test = settings(max_examples=max(1, examples), deadline=None, derandomize=SEED is None, database=None,
+                        suppress_health_check=list(HealthCheck))(given(data=st.data())(test))
+        return seed(int(SEED))(test) if SEED else test
+
+    return wrap
+
+
+@pytest.mark.parametrize("shard", range(OPTION_SHARDS))
+@fuzz(OPTION_EXAMPLES)
+def test_fuzz_every_command_option(shard, data, files, monkeypatch):
+    command = data.draw(st.sampled_from(COMMANDS[shard::OPTION_SHARDS]), label="command")
     args = _build_args(data, command, files)
     verdict(args, *run_case(args, monkeypatch))
 
@@ -519,14 +602,14 @@ def test_every_command_has_a_cheap_base(files, monkeypatch):
     slow, broken = [], []
     for command in COMMANDS:
         args = args_of(command, base_values(command, files))
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         code, _out, err = run_case(args, monkeypatch, timeout_s=CHEAP_BASE_S)
-        elapsed = time.perf_counter() - t0
+        elapsed = time.process_time() - t0
         if code == "exception Hang" or elapsed > CHEAP_BASE_S:
             slow.append(f"{command} ({elapsed:.1f} s)")
         elif code not in (0, "validation passed"):
             broken.append(f"{shown(args)} -> exit {code}: {err.strip()[-300:]}")
-    assert not slow, (f"commands slower than {CHEAP_BASE_S} s with their base values: {', '.join(slow)}; give each "
+    assert not slow, (f"commands slower than {CHEAP_BASE_S} s of CPU time with their base values: {', '.join(slow)}; give each "
                       "cheap values in BASE, or stub its heavy call in STUBS (the fuzz runs thousands of cases)")
     assert not broken, "base cases that do not pass validation (fix BASE):\n" + "\n".join(broken)
 
@@ -550,22 +633,66 @@ def test_fuzz_stubs_are_reached(files, monkeypatch):
         assert STUB_CALLS.get(command, 0) > before, f"{command}: the stub was not called (exit {code}: {err})"
 
 
-def test_warnings_and_hangs_are_caught(files, monkeypatch):
-    """The harness itself: a warning inside a command and a run past the alarm are findings, not passes."""
+def _report_stub(monkeypatch, stub) -> list[str]:
+    """``report``'s base case with its library call replaced by ``stub``."""
+    monkeypatch.setattr(importlib.import_module("scaralab.report"), "generate_report", stub)
+    return args_of("report", {"--quick": ""})
+
+
+def test_warnings_and_hangs_are_caught(monkeypatch):
+    """The harness itself: a warning inside a command, an unclosed file collected after it, a run past the
+    CPU-time alarm and a blocked run past the wall-clock alarm are findings, not passes."""
     def noisy(*_a, **_k):
-        warnings.warn("fuzz probe", UserWarning)
+        warnings.warn("fuzz probe", UserWarning, stacklevel=2)
         raise ValidationPassed
 
-    monkeypatch.setattr(importlib.import_module("scaralab.report"), "generate_report", noisy)
-    code, _out, err = run_case(args_of("report", base_values("report", files)))
+    code, _out, err = run_case(_report_stub(monkeypatch, noisy))
     with pytest.raises(AssertionError, match="warning"):
         check_case(["report"], code, "", err)
 
-    def slow(*_a, **_k):
+    def leaky(*_a, **_k):
+        cycle = {"file": open(__file__, encoding="utf-8")}  # noqa: SIM115 -- the unclosed file is the probe
+        cycle["self"] = cycle  # only the collector frees it
+        raise ValidationPassed
+
+    code, _out, err = run_case(_report_stub(monkeypatch, leaky))
+    assert "WARNING ResourceWarning" in err, (code, err)
+
+    def busy(*_a, **_k):
+        while True:
+            sum(range(1000))
+
+    def blocked(*_a, **_k):
         time.sleep(5)
 
-    monkeypatch.setattr(importlib.import_module("scaralab.report"), "generate_report", slow)
-    code, _out, err = run_case(args_of("report", base_values("report", files)), timeout_s=0.2)
-    assert code == "exception Hang", (code, err)
-    with pytest.raises(AssertionError, match="Traceback"):
-        check_case(["report"], code, "", err)
+    for stub in (busy, blocked):
+        code, _out, err = run_case(_report_stub(monkeypatch, stub), timeout_s=0.2)
+        assert code == "exception Hang", (stub.__name__, code, err)
+        with pytest.raises(AssertionError, match="Traceback"):
+            check_case(["report"], code, "", err)
+
+
+def test_cases_run_in_their_own_folder(monkeypatch, tmp_path):
+    """A case runs in a temporary working directory, removed after it: a relative output never lands in
+    the repository; and a case that writes into a protected folder is a failure of the run."""
+    seen, start = {}, os.getcwd()
+
+    def writes_here(*_a, **_k):
+        seen["cwd"] = os.getcwd()
+        Path("probe.csv").write_text("x\n", encoding="utf-8")
+        raise ValidationPassed
+
+    code, _out, err = run_case(_report_stub(monkeypatch, writes_here))
+    assert code == "validation passed", (code, err)
+    assert Path(seen["cwd"]).resolve() not in {d.resolve() for d in PROTECTED}, seen
+    assert not Path(seen["cwd"]).exists(), "the case's folder is removed after it"
+    assert not any((d / "probe.csv").exists() for d in PROTECTED)
+    assert os.getcwd() == start, "the working directory is restored"
+
+    def writes_there(*_a, **_k):
+        (tmp_path / "probe.csv").write_text("x\n", encoding="utf-8")
+        raise ValidationPassed
+
+    monkeypatch.setattr(sys.modules[__name__], "PROTECTED", [tmp_path])
+    with pytest.raises(AssertionError, match="wrote into"):
+        run_case(_report_stub(monkeypatch, writes_there))

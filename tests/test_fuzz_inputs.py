@@ -33,20 +33,21 @@ from pathlib import Path
 
 import pytest
 import tomli_w
-from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from scaralab.errors import ConfigError
 from scaralab.robot import robot_from_dict
 from scaralab.studies.spec import study_from_dict
-from test_fuzz_cli import (_OPT_IN, BAD_VALUES, BASE, FIELD_WORDS, FULL_ROBOT, GROUP, REPO, TESTS, args_of,
-                           base_values, files, flag_of, help_choices, run_case, verdict)
+from test_fuzz_cli import (_OPT_IN, BAD_VALUES, FIELD_WORDS, FULL_ROBOT, GROUP, REPO, TESTS, args_of,
+                           base_values, files, flag_of, fuzz, help_choices, repository_untouched, run_case, verdict)
 
-assert files  # the module-scoped fixture of test_fuzz_cli, used here by name
+assert files and repository_untouched  # module-scoped fixtures of test_fuzz_cli, used here by name
 
-ROBOT_EXAMPLES = _OPT_IN or 300
-MANIFEST_EXAMPLES = _OPT_IN or 40
-STUDY_EXAMPLES = _OPT_IN or 200
+#: Cases per test (the robot fuzz in ROBOT_SHARDS tests, the manifests one per model, the studies one per example).
+ROBOT_EXAMPLES = _OPT_IN or 150
+ROBOT_SHARDS = 2
+MANIFEST_EXAMPLES = _OPT_IN or 20
+STUDY_EXAMPLES = _OPT_IN or 60
 PRESETS = sorted((REPO / "src" / "scaralab" / "presets").glob("scara-*.toml"))
 _SERIAL = count()
 
@@ -95,16 +96,17 @@ def robot_keys(table: str) -> tuple[str, ...]:
     raise AssertionError(f"the robot loader accepted an unknown key in {table or 'the top level'}")
 
 
-def _tables(d: dict, prefix: str = "") -> list[str]:
+def _tables(d: dict, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    """The paths of every table of ``d`` (keys may hold dots: a study's ``"joints.stiffness[0]"``)."""
     out = [prefix]
     for k, v in d.items():
         if isinstance(v, dict):
-            out += _tables(v, f"{prefix}.{k}" if prefix else k)
+            out += _tables(v, (*prefix, k))
     return out
 
 
-def _get(d: dict, path: str) -> dict:
-    for part in path.split(".") if path else []:
+def _get(d: dict, path: tuple[str, ...]) -> dict:
+    for part in path:
         d = d[part]
     return d
 
@@ -127,15 +129,14 @@ def mutate_tables(data: st.DataObject, doc: dict, keys_of, values: list) -> dict
         table = _get(doc, path)
         keys = sorted(table)
         if kind == "drop_table" and path:
-            parent, _, name = path.rpartition(".")
-            _get(doc, parent).pop(name)
+            _get(doc, path[:-1]).pop(path[-1])
         elif kind == "unknown_key":
             table["colour"] = 1.0
         elif kind == "bad_table" and path:
-            parent, _, name = path.rpartition(".")
-            _get(doc, parent)[name] = data.draw(st.sampled_from([1.0, "x", [1.0, 2.0], True, {}]))
+            _get(doc, path[:-1])[path[-1]] = data.draw(st.sampled_from([1.0, "x", [1.0, 2.0], True, {}]))
         elif kind == "add_key":
-            absent = [k for k in keys_of(path) if k not in table] or list(keys_of(path)) or ["colour"]
+            allowed = keys_of(".".join(path))
+            absent = [k for k in allowed if k not in table] or list(allowed) or ["colour"]
             table[data.draw(st.sampled_from(absent), label="key")] = data.draw(st.sampled_from(values + GOOD_VALUES))
         elif keys:
             key = data.draw(st.sampled_from(keys), label="key")
@@ -167,13 +168,13 @@ def _choice_options(command: str) -> list:
 CONFIG_COMMANDS = sorted(c for c, cmd in GROUP.commands.items() if any(flag_of(p) == "--config" for p in cmd.params))
 
 
-@settings(max_examples=ROBOT_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
-@given(data=st.data())
-def test_fuzz_mutated_robot_files(data, files, monkeypatch):
+@pytest.mark.parametrize("shard", range(ROBOT_SHARDS))
+@fuzz(ROBOT_EXAMPLES)
+def test_fuzz_mutated_robot_files(shard, data, files, monkeypatch):
     robot = mutate_tables(data, data.draw(st.sampled_from(base_robots()), label="robot"), robot_keys, BAD_VALUES)
     path = os.path.join(files["_dir"], f"robot{next(_SERIAL)}.toml")
     write_toml(robot, path)
-    command = data.draw(st.sampled_from(CONFIG_COMMANDS), label="command")
+    command = data.draw(st.sampled_from(CONFIG_COMMANDS[shard::ROBOT_SHARDS]), label="command")
     values = base_values(command, files)
     values.pop("--robot", None)  # cycle-time's base names a preset: the mutated file instead
     values["--config"] = path
@@ -189,12 +190,13 @@ def test_fuzz_mutated_robot_files(data, files, monkeypatch):
 
 def test_robot_fuzz_reaches_every_table():
     """The mutations draw from every table and key the loader accepts (read from the loader itself)."""
-    tables = set().union(*(_tables(r) for r in base_robots()))
+    paths = set().union(*(_tables(r) for r in base_robots()))
+    tables = {".".join(p) for p in paths}
     assert {"", "link1", "link2", "quill", "tool", "payload", "limits", "joints", "drives", "drives.motor",
             "drives.reducer"} <= tables, tables
     for table in tables:
         assert robot_keys(table), f"no keys read for {table}"
-    given = {f"{t}.{k}" if t else k for r in base_robots() for t in _tables(r) for k in _get(r, t)}
+    given = {".".join((*t, k)) for r in base_robots() for t in _tables(r) for k in _get(r, t)}
     accepted = {f"{t}.{k}" if t else k for t in tables for k in robot_keys(t)}
     assert accepted <= given | {"link1.inertia", "link2.inertia", "drives.kp", "drives.kd", "drives.reducer.stiffness"}, (
         f"fields no base robot file holds (add_key still draws them): {sorted(accepted - given)}")
@@ -211,6 +213,9 @@ MANIFEST_VALUES = BAD_VALUES + ["x", "y", "z", "accelerance", "mobility", "recep
                                 "missing.csv", ["pose_01_xx.csv", "pose_01_xx.csv"], [3.0, 9.0], [-1.0], 0.5, 180.0]
 
 
+MODELS = ("flexible-joint", "flexible-joint-4dof")
+
+
 @pytest.fixture(scope="module")
 def measured(files, tmp_path_factory):
     """The virtual tests: the example arm's 2-DOF test (from ``files``) and a servo-model test."""
@@ -218,7 +223,7 @@ def measured(files, tmp_path_factory):
     code, _o, err = run_case(["simulate-test", "--config", files["industrial"], "--model", "flexible-joint-4dof",
                               "--poses", "30,90", "--points", "64", "--joint-damping", "20,5", "--out", str(d / "m")])
     assert code == 0, err
-    return {"flexible-joint": Path(files["manifest"]).parent, "flexible-joint-4dof": d / "m"}
+    return dict(zip(MODELS, (Path(files["manifest"]).parent, d / "m"), strict=True))
 
 
 def _uff_records(lines: list[str], record: int) -> list[int]:
@@ -316,10 +321,9 @@ def mutate_measurement(data: st.DataObject, case: Path, manifest: Path) -> None:
         manifest.write_bytes(raw[:len(raw) // 2] + data.draw(st.sampled_from([b"\xe9", b"[[", b"\x00", b"= ="])))
 
 
-@settings(max_examples=MANIFEST_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
-@given(data=st.data())
-def test_fuzz_mutated_manifests(data, files, measured, monkeypatch):
-    model = data.draw(st.sampled_from(sorted(measured)), label="model")
+@pytest.mark.parametrize("model", MODELS)
+@fuzz(MANIFEST_EXAMPLES)
+def test_fuzz_mutated_manifests(model, data, files, measured, monkeypatch):
     case = Path(files["_dir"]) / f"manifest{next(_SERIAL)}"
     shutil.copytree(measured[model], case)
     manifest = case / data.draw(st.sampled_from(["manifest.toml", "manifest_csv.toml"]), label="manifest")
@@ -376,11 +380,11 @@ def _study_keys_of(path: str) -> tuple[str, ...]:
     return study_keys(path.split(".")[0]) if "." not in path else ()
 
 
-@settings(max_examples=STUDY_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
-@given(data=st.data())
-def test_fuzz_mutated_study_files(data, files, monkeypatch):
+@pytest.mark.parametrize("base", STUDY_BASES)
+@fuzz(STUDY_EXAMPLES)
+def test_fuzz_mutated_study_files(base, data, files, monkeypatch):
     studies = Path(files["study"]).parent
-    doc = _load(studies / data.draw(st.sampled_from(STUDY_BASES), label="study"))
+    doc = _load(studies / base)
     doc = mutate_tables(data, doc, _study_keys_of, STUDY_VALUES)
     if isinstance(doc.get("variables"), dict) and data.draw(st.booleans(), label="odd variable"):
         name = data.draw(st.sampled_from(sorted(doc["variables"]) + FIELD_WORDS), label="variable")
