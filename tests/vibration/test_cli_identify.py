@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 
 from scaralab.cli import main
 from scaralab.robot import load_robot
-from scaralab.vibration.identify.measurement import MAX_MEASUREMENT_FILE_BYTES, write_manifest
+from scaralab.vibration.identify.measurement import MAX_MANIFEST_BYTES, MAX_MEASUREMENT_FILE_BYTES, write_manifest
 
 INDUSTRIAL = str(Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")  # the example user robot, copied
 
@@ -230,6 +231,19 @@ def _bad(tmp_path, case):
     if case == "malformed manifest":
         (tmp_path / "m.toml").write_text("[[measurement]\nfile = 1\n")
         return tmp_path / "m.toml", "malformed TOML"
+    if case == "deeply nested manifest":
+        (tmp_path / "m.toml").write_text("measurement = " + "[" * 5000 + "]" * 5000 + "\n")
+        return tmp_path / "m.toml", "m.toml: malformed TOML (nested too deeply)"
+    if case == "manifest is a FIFO":
+        os.mkfifo(tmp_path / "m.toml")  # no writer: opening it would block
+        return tmp_path / "m.toml", "m.toml: not a regular file"
+    if case == "oversize manifest":
+        with open(tmp_path / "m.toml", "wb") as fh:
+            fh.truncate(MAX_MANIFEST_BYTES + 1)
+        return tmp_path / "m.toml", f"m.toml: too large ({MAX_MANIFEST_BYTES + 1} bytes > {MAX_MANIFEST_BYTES})"
+    if case == "manifest not UTF-8":
+        (tmp_path / "m.toml").write_bytes(b'robot = "caf\xe9.toml"\n')
+        return tmp_path / "m.toml", "m.toml: not UTF-8 text"
     if case == "unknown manifest key":
         _csv(tmp_path / "a.csv", f)
         return _manifest(tmp_path, [{"file": "a.csv", **csv, "colour": "red"}]), "unknown key 'colour'"
@@ -276,7 +290,8 @@ def _bad(tmp_path, case):
 
 @pytest.mark.parametrize("case", ["missing manifest", "missing file", "unknown direction code", "unknown CSV direction",
                                   "not force-normalised (UFF)", "not force-normalised (CSV)",
-                                  "mismatched frequency axes", "NaN", "malformed manifest", "unknown manifest key",
+                                  "mismatched frequency axes", "NaN", "malformed manifest", "deeply nested manifest",
+                                  "manifest is a FIFO", "oversize manifest", "manifest not UTF-8", "unknown manifest key",
                                   "FRF values of 1e308", "UFF abscissa increment inf", "UFF abscissa increment 1e99",
                                   "many duplicate pairs", "oversize CSV", "tap with zero force",
                                   "tap with non-uniform t_s"])

@@ -48,14 +48,16 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from scaralab.errors import MeasurementError
+from scaralab.errors import ConfigError, MeasurementError
 from scaralab.outputs import write_file, frozen_arrays
+from scaralab.robot import read_text_file
 
 __all__ = [
     "QUANTITIES",
     "DIRECTIONS",
     "UFF_ORDINATE_TYPES",
     "FREQUENCY_AXIS_RTOL",
+    "MAX_MANIFEST_BYTES",
     "MAX_MEASUREMENT_FILE_BYTES",
     "MAX_FREQUENCY_LINES",
     "MAX_FREQUENCY_HZ",
@@ -86,6 +88,8 @@ FREQUENCY_AXIS_RTOL = 1e-6
 #: largest measurement file read [bytes] (UFF or CSV; checked before reading): 16 MiB holds an ASCII FRF of
 #: 10^5 lines or a tap-test time history of ~4 x 10^5 samples, far more than an arm's modal test needs
 MAX_MEASUREMENT_FILE_BYTES = 16 * 2**20
+#: largest manifest read [bytes]: one [[measurement]] table takes about 100 bytes, so 1 MiB lists ~10^4 FRFs
+MAX_MANIFEST_BYTES = 2**20
 #: most frequency lines of one FRF (the LSCF basis is (2 max_order + 1) x lines complex numbers)
 MAX_FREQUENCY_LINES = 2**16
 #: highest frequency of an FRF [Hz]: far above a structural test (an impact hammer excites up to a few kHz)
@@ -693,12 +697,18 @@ def load_manifest(path: str | Path) -> MeasurementSet:
         (see :func:`read_uff`, :func:`read_csv_frf`, :func:`read_csv_time`).
     """
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():
         raise MeasurementError(f"{p}: manifest not found")
+    try:  # a regular UTF-8 file of at most MAX_MANIFEST_BYTES: a FIFO or a device is refused before it is opened
+        text = read_text_file(p, "", MAX_MANIFEST_BYTES)
+    except ConfigError as exc:
+        raise MeasurementError(str(exc)) from None
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise MeasurementError(f"{p}: malformed TOML ({exc})") from None
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise MeasurementError(f"{p}: malformed TOML ({' '.join(str(exc).split())})") from None
+    except RecursionError:
+        raise MeasurementError(f"{p}: malformed TOML (nested too deeply)") from None
     unknown = set(data) - {"robot", "measurement"}
     if unknown:
         raise MeasurementError(f"{p}: unknown key {sorted(unknown)[0]!r} (allowed: robot, measurement)")
