@@ -62,6 +62,8 @@ def test_ik_both_branches_and_methods(capsys):
 
 @pytest.mark.parametrize("args,match", [
     (("ik", 3, 0), "unreachable"),
+    (("ik", "--method", "paper", "--", 0, -1e308), "unreachable"),  # x^2 + y^2 overflows: no warning either
+    (("ik", "--method", "paper", "--paper-printed", "--", 1e200, 1e200), "unreachable"),
     (("ik", 0, 0), "base axis"),
     (("ik", "nan", 0), "X: must be finite"),
     (("ik", 1, 1, "--branch", "left"), "--branch"),

@@ -2,6 +2,7 @@
 erratum (named in docs/errata.md), and agreement with the closed-form kinematics module."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -139,6 +140,11 @@ def test_paper_ik_bad_targets():
     assert float(folded.q2) == pytest.approx(math.pi)
     sol = pk.inverse(ROBOT, np.array([2.5, np.nan, 1.0]), np.array([0.0, 0.0, 1.0]))
     assert sol.valid.tolist() == [False, False, True] and np.isnan(sol.q1[:2]).all()
+    for printed in (False, True):  # coordinates whose squares overflow: unreachable, without a RuntimeWarning
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            far = pk.inverse(ROBOT, np.array([0.0, 1e200, -1e308]), np.array([-1e308, 1e200, 1.0]), printed=printed)
+        assert (far.status == kin.IKStatus.UNREACHABLE).all(), far.status
     limited = Scara(limits=JointLimits(q1=(-math.radians(90), math.radians(90))))
     with pytest.raises(JointLimitError):
         pk.inverse(limited, -1.0, 0.2)

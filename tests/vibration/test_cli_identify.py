@@ -265,7 +265,7 @@ def _bad(tmp_path, case):
         for k in range(40):
             _csv(tmp_path / f"dup{k:02d}.csv", f)
         return _manifest(tmp_path, [{"file": f"dup{k:02d}.csv", **csv} for k in range(40)]), \
-            "same response/reference pair xx (" 
+            "same response/reference pair xx ("
     if case == "oversize CSV":
         _csv(tmp_path / "big.csv", f)
         with open(tmp_path / "big.csv", "r+b") as fh:  # sparse: no 16 MiB written, and none read

@@ -208,19 +208,22 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", printed: boo
     (0.0, 1.570796326795)
     """
     ref = kin.inverse(robot, x, y, branch, check_limits=False, raise_on_invalid=False)
-    k = half_angle_coefficients(robot, x, y, printed)
     s1, s2 = (PAIRING_PRINTED if printed else PAIRING)[branch]
-    if printed:
-        theta1 = half_angle_root(k["P"], k["Q"], k["R"], s1, printed=True)
-        theta2 = half_angle_root(k["S"], k["T"], k["U"], s2, printed=True)
-    else:
-        # Q^2 - 4PR = 4 (r^2 - K1^2) = (a+b-r)(a+b+r)(r-a+b)(r+a-b) / a^2 (and / b^2 for eq (2)):
-        # the factored form keeps full accuracy next to the workspace boundary
-        a, b = kin.link_lengths(robot)
-        r = np.clip(np.hypot(*_arr(x, y)), abs(a - b), a + b)
-        quartic = np.clip((a + b - r) * (a + b + r) * (r - a + b) * (r + a - b), 0.0, None)
-        theta1 = half_angle_root(k["P"], k["Q"], k["R"], s1, disc=quartic / (a * a))
-        theta2 = half_angle_root(k["S"], k["T"], k["U"], s2, disc=quartic / (b * b))
+    # a target whose coordinates square to more than the largest float is far outside the workspace: its
+    # status is UNREACHABLE (from ``ref``) and its coefficients, which overflow, are never used
+    with np.errstate(over="ignore", invalid="ignore"):
+        k = half_angle_coefficients(robot, x, y, printed)
+        if printed:
+            theta1 = half_angle_root(k["P"], k["Q"], k["R"], s1, printed=True)
+            theta2 = half_angle_root(k["S"], k["T"], k["U"], s2, printed=True)
+        else:
+            # Q^2 - 4PR = 4 (r^2 - K1^2) = (a+b-r)(a+b+r)(r-a+b)(r+a-b) / a^2 (and / b^2 for eq (2)):
+            # the factored form keeps full accuracy next to the workspace boundary
+            a, b = kin.link_lengths(robot)
+            r = np.clip(np.hypot(*_arr(x, y)), abs(a - b), a + b)
+            quartic = np.clip((a + b - r) * (a + b + r) * (r - a + b) * (r + a - b), 0.0, None)
+            theta1 = half_angle_root(k["P"], k["Q"], k["R"], s1, disc=quartic / (a * a))
+            theta2 = half_angle_root(k["S"], k["T"], k["U"], s2, disc=quartic / (b * b))
     status = ref.status.copy()
     q1 = kin.wrap_angle(theta1)
     q2 = kin.wrap_angle(theta2 - theta1)
