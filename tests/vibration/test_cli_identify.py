@@ -12,7 +12,8 @@ import pytest
 
 from scaralab.cli import main
 from scaralab.robot import load_robot
-from scaralab.vibration.identify.measurement import MAX_MANIFEST_BYTES, MAX_MEASUREMENT_FILE_BYTES, write_manifest
+from scaralab.vibration.identify.measurement import (MAX_FREQUENCY_LINES, MAX_MANIFEST_BYTES, MAX_MEASUREMENT_FILE_BYTES,
+                                                     write_manifest)
 
 INDUSTRIAL = str(Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")  # the example user robot, copied
 
@@ -400,6 +401,15 @@ def test_identify_a_catalogue_stiffness_preset_writes_k1_into_the_reducer(preset
     assert "stiffness" not in updated.read_text().split("[joints]")[1].split("[")[0]
 
 
+@pytest.mark.parametrize("points", ["63", str(MAX_FREQUENCY_LINES + 1), "99999999999999999999"])
+def test_simulate_test_points_bounded_before_any_work(tmp_path, capsys, points):
+    code, out, err = run(["simulate-test", "--poses", "30", "--joint-damping", "20,5", "--points", points,
+                          "--out", tmp_path / "T"], capsys)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
+    assert f"--points: need 64 to {MAX_FREQUENCY_LINES} frequencies (got {points})" in err, err
+    assert not (tmp_path / "T").exists() or not any((tmp_path / "T").iterdir())
+
+
 def test_identify_the_servo_on_virtual_test_with_the_defaults(tmp_path, capsys):
     code, _, err = run(["simulate-test", "--robot", "scara-600", "--model", "flexible-joint-4dof", "--poses",
                         "30,75,120", "--joint-damping", "20,5", "--points", "200", "--out", tmp_path / "T"], capsys)
@@ -416,7 +426,8 @@ def test_identify_the_servo_on_virtual_test_with_the_defaults(tmp_path, capsys):
 
 @pytest.mark.parametrize("target, force, needle", [
     ("dir", True, "is a directory"), ("missing/robot.toml", False, "does not exist"),
-    ("existing.toml", False, "file exists")])
+    ("existing.toml", False, "file exists"), ("n" * 300, False, "File name too long"),
+    ("existing.toml/robot.toml", True, "does not exist")])
 def test_write_robot_target_is_refused_before_any_work(small, tmp_path, capsys, monkeypatch, target, force, needle):
     from scaralab.vibration.identify import stage1
 

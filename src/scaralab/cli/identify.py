@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import math
 from pathlib import Path
 from typing import Annotated, Any, Optional
@@ -97,6 +98,14 @@ def check_robot_target(path: Path, force: bool) -> None:
     """
     from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        pass
+    except (OSError, ValueError) as exc:  # ENAMETOOLONG, ENOTDIR (a parent is a file), EACCES, ELOOP, a NUL byte
+        if getattr(exc, "errno", None) == errno.ENOTDIR:
+            raise ConfigError(f"--write-robot {path}: folder {path.parent} does not exist") from None
+        raise ConfigError(f"--write-robot {path}: cannot be written ({getattr(exc, 'strerror', None) or exc})") from None
     if path.is_dir():
         raise ConfigError(f"--write-robot {path}: is a directory (give the robot file's name, e.g. {path / 'robot.toml'})")
     if path.exists() and not path.is_file():
@@ -312,7 +321,7 @@ def register(app: typer.Typer) -> None:
         quantity: Annotated[str, typer.Option("--quantity", help="receptance, mobility or accelerance.")] = "accelerance",
         band_hz: Annotated[Optional[str], typer.Option("--band-hz", help="Band LO,HI [Hz] (default 0.3 x the lowest to "
                                                        "1.6 x the highest model frequency at the poses).")] = None,
-        points: Annotated[int, typer.Option("--points", help="Frequencies in the band.")] = 800,
+        points: Annotated[int, typer.Option("--points", help="Frequencies in the band (64 to 65536).")] = 800,
         seed: Annotated[int, typer.Option("--seed", help="Seed of the noise.")] = 0,
         joint_damping: Annotated[Optional[str], typer.Option(
             "--joint-damping", help="C1,C2 [N m s/rad] of the test robot (needed when the robot file has none).")] = None,

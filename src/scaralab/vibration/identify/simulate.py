@@ -15,17 +15,19 @@ from typing import Any, Sequence
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.vibration.identify.measurement import QUANTITIES, FRFMeasurement, PoseMeasurement
+from scaralab.vibration.identify.measurement import MAX_FREQUENCY_LINES, QUANTITIES, FRFMeasurement, PoseMeasurement
 from scaralab.outputs import OutputDir, frozen_arrays
 from scaralab.robot import robot_to_dict
 
-__all__ = ["DEFAULT_PAIRS", "DEFAULT_POINTS", "BAND_FACTORS", "VirtualTest", "default_band_hz", "simulate_test",
+__all__ = ["DEFAULT_PAIRS", "DEFAULT_POINTS", "MIN_TEST_POINTS", "BAND_FACTORS", "VirtualTest", "default_band_hz", "simulate_test",
            "virtual_test_files", "virtual_test_names", "write_virtual_test"]
 
 #: response/reference pairs of the virtual test (two tap directions, two accelerometer axes)
 DEFAULT_PAIRS = ("xx", "yx", "xy", "yy")
 #: frequencies of the virtual test
 DEFAULT_POINTS = 800
+#: fewest frequencies of a virtual test (the pole estimators need a few lines per mode)
+MIN_TEST_POINTS = 64
 #: default band: from this fraction of the lowest to this multiple of the highest model frequency at the poses
 BAND_FACTORS = (0.3, 1.6)
 
@@ -140,8 +142,8 @@ def simulate_test(robot: Any, poses: Sequence[tuple[float, float]], model: str =
         if abs(math.sin(q2)) < 1e-3:
             raise ConfigError(f"poses: q2 = {math.degrees(q2):g} deg is a singular (stretched or folded) pose where "
                               "one tool-point direction meets no joint")
-    if points < 64:
-        raise ConfigError(f"points: need >= 64 frequencies (got {points})")
+    if not MIN_TEST_POINTS <= points <= MAX_FREQUENCY_LINES:  # identification reads at most MAX_FREQUENCY_LINES
+        raise ConfigError(f"points: need {MIN_TEST_POINTS} to {MAX_FREQUENCY_LINES} frequencies (got {points})")
     band = default_band_hz(robot, model, poses) if band_hz is None else (float(band_hz[0]), float(band_hz[1]))
     if not (math.isfinite(band[0]) and math.isfinite(band[1]) and 0 < band[0] < band[1] <= MAX_TEST_FREQ_HZ):
         raise ConfigError(f"band_hz: need 0 < low < high <= {MAX_TEST_FREQ_HZ:g} Hz (got {band})")
