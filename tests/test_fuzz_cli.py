@@ -32,7 +32,8 @@ in depth by ``test_fuzz_inputs.py``, which reuses the machinery here.
 The cases are derandomized: every run on every machine draws the same ones (reproducible in CI).
 Deeper local runs: ``SCARALAB_FUZZ_EXAMPLES=N`` for N examples per fuzz test (each shard of a fuzz,
 a share of its commands or base files, is a test of its own) instead of the default, ``SCARALAB_FUZZ_SEED=S`` for other cases than the fixed ones,
-``SCARALAB_FUZZ_COLLECT=FILE`` to append every failing case to FILE (JSON lines) and go on, to
+``SCARALAB_FUZZ_COLLECT=FILE`` to append every failing case to FILE (JSON lines, with the text of
+its TOML inputs) and go on, to
 survey all the failure clusters of a long run instead of stopping at the first;
 ``SCARALAB_FUZZ_TIMES=FILE`` appends every case's arguments and duration to FILE (JSON lines).
 """
@@ -549,8 +550,10 @@ def verdict(args: list[str], code, stdout: str, stderr: str, extra_names: tuple[
     except AssertionError as exc:
         if not COLLECT:
             raise
+        inputs = {a: Path(a).read_text(encoding="utf-8", errors="replace") for a in args
+                  if a.endswith(".toml") and Path(a).is_file() and Path(a).stat().st_size < 65536}
         with open(COLLECT, "a", encoding="utf-8") as fh:
-            fh.write(json.dumps({"args": args, "code": str(code), "failure": str(exc)[-4000:]}) + "\n")
+            fh.write(json.dumps({"args": args, "code": str(code), "failure": str(exc)[-4000:], "inputs": inputs}) + "\n")
 
 
 # -- the tests --------------------------------------------------------------------------------------
