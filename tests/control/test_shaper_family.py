@@ -127,6 +127,23 @@ def test_figures_band_and_smoothing():
     assert widths == sorted(widths) and [o.smoothing_mm for o in order] == sorted(o.smoothing_mm for o in order)
 
 
+
+def test_figures_carry_the_sensitivity_curve_that_the_plot_draws():
+    # the library computes the curve; plotting only draws it (it imports nothing from control.shapers)
+    f = sh.shaper_figures(sh.zvd(2 * math.pi * 5.0, 0.03), 5.0, 0.03)
+    lo, hi = sh.CURVE_SPAN
+    assert f.curve_freq_hz.shape == f.curve_residual.shape == (sh.CURVE_POINTS,)
+    assert f.curve_freq_hz[0] == pytest.approx(lo * 5.0) and f.curve_freq_hz[-1] == pytest.approx(hi * 5.0)
+    assert not f.curve_freq_hz.flags.writeable and not f.curve_residual.flags.writeable
+    # V at the carried frequencies is V of the shaper: the same function evaluated on the same numbers
+    assert np.array_equal(f.curve_residual, sh.residual_vibration(f.shaper, 2 * np.pi * f.curve_freq_hz, 0.03))
+    line = f.plot().axes[0].lines[0]
+    assert np.array_equal(line.get_xdata(), f.curve_freq_hz)
+    assert np.array_equal(line.get_ydata(), 100.0 * f.curve_residual)
+    import scaralab.plotting.control as pc
+
+    assert not hasattr(pc, "residual_vibration"), "plotting recomputes the residual vibration"
+
 def test_smoothing_is_the_corner_cut_of_the_shaped_arc():
     # a circle of radius R at speed v (centripetal a = v^2/R): the shaped path runs inside by 0.5 a sigma^2
     s = sh.zv(2 * math.pi * 5.0)
@@ -189,3 +206,50 @@ def test_shaper_of_type_range_is_the_named_constant():
     assert shaper_of_type("zv", hi).duration == pytest.approx(0.5 / hi)
     with pytest.raises(ConfigError, match="^freq_hz"):
         shaper_of_type("zv", hi * 1.001)
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.1, 0.3, 0.5, 0.6, 0.7, sh.SI_MAX_DAMPING])
+def test_si_keeps_its_5_percent_promise_against_the_unshaped_command_at_every_damping(zeta):
+    # with damping, V's reference (the unshaped command delayed to the last impulse) let the design buy its 5 %
+    # with the decay during the shaper: at zeta = 0.7 the SI shaper left 150 % of the unshaped vibration at the
+    # same instant; the design now bounds that same-instant residual R >= V, so both stay <= 5 % on the band
+    f = 4.0
+    s = sh.shaper_of_type("si", f, zeta)
+    w = 2 * math.pi * np.linspace(f / 1.2, 1.2 * f, 4001)  # 10x the design's 400-point check grid
+    r = sh.same_instant_residual(s, w, zeta)
+    v = sh.residual_vibration(s, w, zeta)
+    assert r.max() <= 0.05 * (1 + 1e-4), f"R = {r.max():.4f}: the promise is on the whole band, not on its grid"
+    assert np.all(v <= r * (1 + 1e-12)) and v.max() <= 0.05 * (1 + 1e-4)
+    assert s.amplitudes[-1] > 0 and abs(s.amplitudes.sum() - 1) <= 1e-12, "no trailing empty impulse"
+
+
+def test_si_above_its_damping_range_is_refused_on_one_line(capsys):
+    from scaralab.cli import main
+
+    for zeta in ("0.8", "0.95"):
+        with pytest.raises(SystemExit) as exc:
+            main(["shaper", "--type", "si", "--freq-hz", "4", "--damping-ratio", zeta])
+        out, err = capsys.readouterr()
+        assert exc.value.code == 2 and out == ""
+        line, = err.strip().splitlines()
+        assert line.startswith("error: --damping-ratio: at most 0.75") and f"got {zeta}" in line
+    with pytest.raises(SystemExit) as exc:
+        main(["shaper", "--type", "si", "--freq-hz", "4", "--damping-ratio", "0.7", "--json"])
+    out, err = capsys.readouterr()
+    assert exc.value.code == 0, err
+    import json
+
+    d = json.loads(out)
+    lo, hi = d["band_5pct_hz"]
+    assert lo <= 4 / 1.2 and hi >= 4 * 1.2
+
+
+def test_si_on_singer_seering_v_stays_available_for_the_residual_map():
+    # the residual map's SI method (scara-400: a band 0.559:1 at zeta 0.641) keeps the V design it simulates;
+    # bounding the same-instant residual there would need more than SI_MAX_IMPULSES impulses
+    s = sh.si(0.559, 1.0, 0.641, reference="delayed")
+    assert sh.residual_vibration(s, np.linspace(0.559, 1.0, 2001), 0.641).max() <= 0.05 * (1 + 1e-4)
+    with pytest.raises(ConfigError, match="SI band"):
+        sh.si(0.559, 1.0, 0.641)
+    with pytest.raises(ConfigError, match="SI reference"):
+        sh.si(0.559, 1.0, 0.1, reference="later")

@@ -9,7 +9,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from scaralab.plotting import fixed_grid, new_axes
 from scaralab.plotting.control import plot_residual_map
-from scaralab.robot import Scara
+from scaralab.robot import Scara, load_preset
 from scaralab.verify.suite import run_verification
 
 
@@ -51,14 +51,14 @@ def test_residual_map_figure_fits(reach_m, worst_mm, branches):
     assert _layout_problems(fig) == []
 
 
-@pytest.mark.parametrize("robot", [Scara.paper(), Scara.preset("scara-800")], ids=["table1", "scara-800"])
+@pytest.mark.parametrize("robot", [Scara.paper(), load_preset("scara-800")], ids=["table1", "scara-800"])
 def test_kinematics_overview_fits(robot):
     fig = run_verification(robot, quick=True).kinematics.plot(quantity="overview")
     assert fig.get_layout_engine() is None and len(fig.axes) == 6
     assert _layout_problems(fig) == []
 
 
-@pytest.mark.parametrize("robot", [Scara.paper(), Scara.preset("scara-400")], ids=["table1", "scara-400"])
+@pytest.mark.parametrize("robot", [Scara.paper(), load_preset("scara-400")], ids=["table1", "scara-400"])
 def test_stacked_panel_figures_fit(robot):
     from scaralab.report import ReportOptions
     from scaralab.report.vibration import vibration_section

@@ -7,7 +7,7 @@ import pytest
 
 from scaralab.report import ReportOptions, Section, write_report
 from scaralab.report import parallel
-from scaralab.robot import Scara
+from scaralab.robot import Scara, load_preset
 
 ROBOT_SECTION = "scaralab.report.robot_section:robot_section"
 _PARENT = os.getpid()
@@ -97,7 +97,7 @@ def test_workers_leave_an_interruption_to_the_main_process(monkeypatch):
 
 @pytest.mark.parametrize("static", [False, True])
 def test_interactive_figures_are_made_in_the_worker_and_write_the_same_page(tmp_path, monkeypatch, static):
-    robot = Scara.preset("scara-400")
+    robot = load_preset("scara-400")
     options = ReportOptions(quick=True, static=static)
     specs = [ROBOT_SECTION, INTERACTIVE]
     built = dict(parallel.built_sections(robot, options, specs, workers=2))

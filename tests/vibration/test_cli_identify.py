@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from scaralab.cli import main
-from scaralab.robot import load_robot
+from scaralab.robot import load_preset, load_robot
 from scaralab.vibration.identify.measurement import (MAX_FREQUENCY_LINES, MAX_MANIFEST_BYTES, MAX_MEASUREMENT_FILE_BYTES,
                                                      write_manifest)
 
@@ -369,14 +369,14 @@ def test_identify_out_refuses_a_foreign_file_before_the_work(small, tmp_path, ca
 @pytest.fixture(scope="module")
 def preset_test(tmp_path_factory):
     """simulate-test of scara-600 (motors held) at three poses, and a start file with K1, K2, K3 x 1.3."""
-    from scaralab.robot import Scara, save_robot
+    from scaralab.robot import save_robot
 
     d = tmp_path_factory.mktemp("preset")
     with pytest.raises(SystemExit) as exc:
         main(["simulate-test", "--robot", "scara-600", "--poses", "30,75,120", "--joint-damping", "20,5",
               "--points", "200", "--out", str(d / "T")])
     assert exc.value.code == 0
-    r = Scara.preset("scara-600")
+    r = load_preset("scara-600")
     for n in ("k1", "k2", "k3"):
         r = r.replace_path(f"drives.reducer.{n}", tuple(1.3 * v for v in getattr(r.drives.reducer, n)))
     save_robot(r, d / "stiff.toml")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from scaralab.errors import ConfigError, MeasurementError
-from scaralab.robot import Scara, load_robot, preset_names
+from scaralab.robot import Scara, load_preset, load_robot, preset_names
 from scaralab.vibration.identify import (
     PoseMeasurement,
     FRFMeasurement,
@@ -423,7 +423,7 @@ def _stiffer(robot, factor):
 
 
 def _arm(name):
-    return load_robot(INDUSTRIAL) if name == "industrial-600" else Scara.preset(name)
+    return load_robot(INDUSTRIAL) if name == "industrial-600" else load_preset(name)
 
 
 def test_every_identify_model_has_a_round_trip_tolerance():
@@ -457,7 +457,7 @@ def test_round_trip_recovers_the_truth_from_a_start_30_percent_too_stiff(arm, mo
 
 
 def test_stiffness_behind_a_belt_is_written_as_the_reducer_k1_that_gives_it():
-    r = Scara.preset("scara-600")
+    r = load_preset("scara-600")
     r = r.replace_path("drives.reducer.belt_stiffness", (4e5, 2e5))
     k_eff = r.joints.stiffness
     out = PARAMETERS["k2"].set(r, 0.9 * k_eff[1])

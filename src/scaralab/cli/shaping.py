@@ -18,7 +18,8 @@ __all__ = ["register"]
 # library parameter -> option (the library's errors name the parameter, the CLI the flag)
 _FLAGS = {"type": "--type", "freq_hz": "--freq-hz", "shaper damping ratio": "--damping-ratio",
           "EI shaper damping ratio": "--damping-ratio", "2hump_ei damping ratio": "--damping-ratio",
-          "3hump_ei damping ratio": "--damping-ratio", "SI band": "--band-hz", "band_hz": "--band-hz",
+          "3hump_ei damping ratio": "--damping-ratio", "SI damping ratio": "--damping-ratio",
+          "SI band": "--band-hz", "band_hz": "--band-hz",
           "controller_cycle": "--controller-cycle-ms", "regions": "--regions", "grid": "--grid",
           "window": "--window", "band_mm": "--band-mm", "shaper": "--type", "duration": "--duration"}
 
@@ -53,7 +54,7 @@ def register(app: typer.Typer) -> None:
     def shaper(
         freq_hz: Annotated[float, typer.Option("--freq-hz", help="Design frequency [Hz] (required; si without --band-hz: a ±20 % band about it).")],
         kind: Annotated[str, typer.Option("--type", help="zv, mzv, zvd, zvdd, ei, 2hump_ei, 3hump_ei or si (specified insensitivity over --band-hz).")] = "zvd",
-        damping_ratio: Annotated[float, typer.Option("--damping-ratio", help="Design damping ratio [-] (0 <= zeta < 1; EI: <= 0.3, 2hump_ei <= 0.3, 3hump_ei <= 0.2).")] = 0.0,
+        damping_ratio: Annotated[float, typer.Option("--damping-ratio", help="Design damping ratio [-] (0 <= zeta < 1; EI: <= 0.3, 2hump_ei <= 0.3, 3hump_ei <= 0.2, si: <= 0.75).")] = 0.0,
         band_hz: Annotated[Optional[str], typer.Option("--band-hz", help="SI band LO,HI [Hz] on which the residual stays <= 5 %.")] = None,
         accel: Annotated[float, typer.Option("--accel", help="Tool acceleration of the smoothing figure [m/s^2].")] = 10.0,
         cycle_ms: CycleMsOption = 1.0,
@@ -98,7 +99,7 @@ def register(app: typer.Typer) -> None:
 
             directory.write_text("shaper.json", json.dumps(_jsonable(data), indent=2))
             directory.write_text("shaper.csv", s.to_csv(cycle))
-            directory.save_figure(_plot(fig), "shaper")
+            directory.save_figure(fig.plot(), "shaper")
             directory.commit()
         if as_json:
             emit(data, True)
@@ -210,7 +211,6 @@ def register(app: typer.Typer) -> None:
         if moves not in ("grid", "long"):
             raise ConfigError(f"--moves: must be grid or long (got {moves!r})")
         from scaralab.control.residual_map import residual_map, schedule_comparison  # local: start-up (the command's numerics load when it runs)
-        from scaralab.control.scheduling import _check_kind  # local: start-up (the command's numerics load when it runs)
 
         bar = progress()
         task = bar.add_task("residual map", total=None)
@@ -224,8 +224,7 @@ def register(app: typer.Typer) -> None:
             bar.update(task, description=f"residual-map: {text}")
 
         try:
-            with _flags("--type", "--grid", "--duration", "--window", "--band-mm"):
-                _check_kind(kind)
+            with _flags("--type", "--grid", "--duration", "--window", "--band-mm"):  # checked before the work
                 if moves == "grid":
                     rmap = residual_map(robot, grid, kind=kind, duration=duration, window=window, band_mm=band_mm,
                                         branches=branches[branch], on_progress=say, model=model, z=z_m)
@@ -267,8 +266,3 @@ def register(app: typer.Typer) -> None:
                       str(r["not_settled_moves"]))
         console().print(t)
 
-
-def _plot(figures: object) -> object:
-    from scaralab.plotting.control import plot_shaper  # local: start-up (the command's numerics load when it runs)
-
-    return plot_shaper(figures)

@@ -147,7 +147,6 @@ def register(app: typer.Typer) -> None:
                 out.mkdir(parents=True, exist_ok=True)
             except OSError as exc:
                 raise ConfigError(f"--out {out}: cannot create directory ({exc.strerror})") from None
-        err = console(stderr=True)
         client = None
         if address is not None:
             from scaralab.studies.execution import connect  # local: start-up (the command's numerics load when it runs)
@@ -174,9 +173,11 @@ def register(app: typer.Typer) -> None:
                 try:
                     result = run_study(spec, client, store=store, resume=resume, scheduler=local, on_progress=step)
                 except KeyboardInterrupt:
+                    from scaralab.cli import INTERRUPT_EXIT, interrupt_hint  # local: cycle with scaralab.cli (the entry point imports this module)
+
                     if store is not None:
-                        err.print(f"interrupted: finished blocks are in {store}; continue with --resume")
-                    raise typer.Exit(130) from None
+                        interrupt_hint(f"finished blocks are in {store}; continue with --resume")
+                    raise typer.Exit(INTERRUPT_EXIT) from None
                 except OutputError as exc:  # a full disk: a store is kept for --resume, else nothing is left
                     if store is not None and store.is_dir():
                         raise OutputError("--out", exc.path, f"{exc.reason}: free space and continue with "

@@ -59,6 +59,7 @@ from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics.trajectory import STANDARD_CYCLE, TipTrajectory
 from scaralab.models.rigid_arm import mass_matrix
 from scaralab.outputs import frozen_arrays, html_table
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "CYCLE_BAND_MM", "JERK_TIME_S", "QUILL_LIMITS", "SEARCH_GRID", "REFINE_STEPS", "SPEED_MARGIN",
@@ -227,7 +228,11 @@ def _evaluate(robot: Any, q_from: np.ndarray, q_to: np.ndarray, base: MotionLimi
         res = results[2 * i: 2 * i + 2]
         times, reasons, usages = [], [], []
         for leg, r in zip(legs, res):
-            if not r.settled:
+            if not r.settled and r.resolution_mm >= opts["band_mm"]:
+                reasons.append(f"the band ±{opts['band_mm']:g} mm is below the simulation's resolution "
+                               f"±{r.resolution_mm:.2g} mm: settling within it cannot be shown")
+                times.append(math.nan)
+            elif not r.settled:
                 reasons.append(f"not settled within {r.settling_checked_s:g} s")
                 times.append(math.nan)
             else:
@@ -239,7 +244,7 @@ def _evaluate(robot: Any, q_from: np.ndarray, q_to: np.ndarray, base: MotionLimi
         if usage is not None and usage.violations(rms=opts["continuous"]):
             reasons.append("limit reached: " + ", ".join(usage.violations(rms=opts["continuous"])))
         total = float(sum(times)) if not reasons else math.nan
-        out.append(_Candidate(float(s), total, not reasons, "; ".join(reasons), tuple(legs), tuple(res),
+        out.append(_Candidate(float(s), total, not reasons, "; ".join(dict.fromkeys(reasons)), tuple(legs), tuple(res),
                               tuple(times), usage))
     return out
 
@@ -260,7 +265,7 @@ def _cycle_usage(robot: Any, results: list[MoveResult], times: list[float]) -> L
 
 @dataclass(frozen=True)
 @frozen_arrays
-class CycleTimeResult:
+class CycleTimeResult(Plottable):
     """The shortest feasible cycle for one suppression method.
 
     Parameters
@@ -335,22 +340,6 @@ class CycleTimeResult:
     z_m: float = 0.0
     bending: Any = None
     full_check: dict | None = None
-
-    def plot(self, ax: Any = None) -> Any:
-        """Tool deviation per leg and torques against their limits (:func:`scaralab.plotting.cycle_time.plot_cycle_time`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Draw the deviation panel into it.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.cycle_time import plot_cycle_time  # local: heavy (matplotlib; a layer above)
-
-        return plot_cycle_time(self, ax=ax)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready, unit-suffixed keys (``cycle_time_s``, ``peak_torque_fraction`` per joint, ...)."""

@@ -56,6 +56,7 @@ from scaralab.control.policy import DEFAULT_CYCLE_DURATION_S
 from scaralab.control.scheduling import _check_kind, _elbow_history, mode_table, scheduled_reference
 from scaralab.control.shapers import convolve, Shaper, si
 from scaralab.kinematics.closed_form import forward
+from scaralab.outputs.plottable import Plottable
 
 __all__ = ["METHODS", "MOVE_LENGTH_M", "MapMove", "ResidualMap", "map_moves", "method_references", "residual_map",
            "residual_maps", "evaluate_moves", "evaluate_moves_many", "long_moves", "schedule_comparison"]
@@ -143,7 +144,7 @@ def _si_cached(cache: dict, lo: float, hi: float, zeta: float) -> Any:
     """SI for [lo, hi] by time-scaling a shaper designed for the normalised band (cache on ratio and ζ)."""
     key = (round(lo / hi, 3), round(zeta, 3))
     if key not in cache:
-        cache[key] = si(key[0], 1.0, key[1])
+        cache[key] = si(key[0], 1.0, key[1], reference="delayed")  # the map simulates what it leaves
     s = cache[key]
     return Shaper(s.amplitudes, s.times / hi, "si", (math.sqrt(lo * hi),), (zeta,))
 
@@ -197,7 +198,7 @@ def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ResidualMap:
+class ResidualMap(Plottable):
     """Residual amplitude and settling time of every method at every mapped move.
 
     Attributes
@@ -229,6 +230,11 @@ class ResidualMap:
     bending : BendingSplit or None
         The flexible-link plant's dynamic and quasi-static bending vectors
         (:func:`scaralab.control.plant.bending_split`; None for the flexible-joint model).
+
+    See Also
+    --------
+    scaralab.plotting.control.plot_residual_map
+        ``plot(ax=None, method="scheduled")``: the maps, or one method's map in ``ax``.
     """
 
     end_xy: np.ndarray
@@ -324,25 +330,6 @@ class ResidualMap:
                                        f"{self.band_hz[p, 1]:.5g}", name, f"{self.residual_mm[m, p]:.6g}",
                                        "" if not math.isfinite(st) else f"{st:.4g}", f"{self.delay_s[m, p]:.4g}"]))
         return "\n".join(lines) + "\n"
-
-    def plot(self, ax: Any = None, method: str = "scheduled") -> Any:
-        """The maps side by side (``ax`` None), or the map of one ``method`` drawn into ``ax``.
-
-        Parameters
-        ----------
-        ax : matplotlib Axes, optional
-            Draw only ``method`` (both branches, different markers) into it.
-        method : str
-            The method drawn into ``ax``.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            (:func:`scaralab.plotting.control.plot_residual_map`).
-        """
-        from scaralab.plotting.control import plot_residual_map  # local: heavy (matplotlib; a layer above)
-
-        return plot_residual_map(self, ax, method)
 
 
 def _check_options(kind: str, methods: tuple, window: float, band_mm: float) -> None:
@@ -697,5 +684,7 @@ def schedule_comparison(robot: Any, *, kind: str = "zvd", duration: float = 1.0,
     ResidualMap
         One column per move (the standard cycle first when reachable).
     """
+    check_plant_model(model)
+    _check_options(kind, METHODS, window, band_mm)  # before the moves are planned
     return evaluate_moves(robot, long_moves(robot, duration, branch), kind=kind, duration=duration, window=window,
                           band_mm=band_mm, on_progress=on_progress, model=model, z=z)

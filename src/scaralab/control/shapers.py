@@ -43,6 +43,13 @@ Closed forms, with K = exp(−ζπ/√(1 − ζ²)) and the damped period T_d = 
   the band-top period, then bisection), n = 3, 4, ... up to 12 until feasible;
   the result is checked on a 400-point grid of the band (tested).  Equal spacing
   is a restriction: the optimum of [5] over free times can be a little shorter.
+  With damping the bound is put on the residual relative to the unshaped command
+  *at the same instant*, R = |Σ A_i e^{(ζω + jω_d) t_i}| = V e^{ζω t_n} >= V
+  (:func:`same_instant_residual`): V's reference, the unshaped command delayed to
+  the last impulse, would credit the shaper with the decay during its own length,
+  and the programme would buy its 5 % with a late, tiny last impulse (at ζ = 0.7 a
+  shaper whose R is 150 %); bounding R keeps both promises.  The spacing scan is in
+  damped periods; damping ratios above :data:`SI_MAX_DAMPING` are refused.
 
 Figures of a shaper (:func:`shaper_figures`): duration t_n; residual at the
 design frequency V(ω, ζ) [%]; the 5 % band, the widest interval of frequencies
@@ -92,6 +99,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.outputs import frozen_arrays
 from scaralab.control.plant import linearised_servo_system, reference_input
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "SHAPERS",
@@ -104,6 +112,8 @@ __all__ = [
     "make_shaper",
     "convolve",
     "residual_vibration",
+    "same_instant_residual",
+    "SI_MAX_DAMPING",
     "shape_signal",
     "closed_loop_modes",
     "design_shaper",
@@ -466,23 +476,36 @@ def ei3(omega: float, zeta: float = 0.0) -> Shaper:
 
 
 SI_MAX_IMPULSES = 12
+
+#: the largest damping ratio an SI shaper is designed for: the same-instant residual (:func:`si`) over the default
+#: band (f/1.2 .. 1.2 f) stays below 5 % with at most SI_MAX_IMPULSES impulses up to here (tested on a grid of ζ;
+#: 0.8 is out of reach).  Beyond it the mode's envelope falls by e^(-2πζ/√(1-ζ²)) < 1e-3 per period and its own
+#: step overshoot e^(-πζ/√(1-ζ²)) is below 3 %: cancelling the little that is left needs impulses growing as
+#: e^(ζωt), and there is nothing a shaper could still promise
+SI_MAX_DAMPING = 0.75
+
+#: LP amplitudes at most this fraction of the largest are the solver's zeros: trailing ones are dropped, so the
+#: shaper's duration is the time of its last impulse that acts
+_SI_ZERO_AMPLITUDE = 1e-9
 _SI_FREQS, _SI_DIRECTIONS, _SI_CHECK = 41, 32, 400
 
 
-def _si_rows(times: np.ndarray, w: np.ndarray, zeta: float) -> np.ndarray:
-    """The LP's constraint rows: Re(e^(-i phi_k) z_j(w)) per (frequency, direction), shape (m*K, n)."""
+def _si_rows(times: np.ndarray, w: np.ndarray, zeta: float, delayed: bool = False) -> np.ndarray:
+    """The LP's constraint rows: Re(e^(-i phi_k) z_j(w)) per (frequency, direction), shape (m*K, n); the
+    same-instant ratio R, or with ``delayed`` Singer-Seering's V (times counted back from the last impulse)."""
     wd = w * math.sqrt(1.0 - zeta * zeta)
-    z = np.exp((zeta * w[:, None] + 1j * wd[:, None]) * (times[None, :] - times[-1]))  # (m, n)
+    z = np.exp((zeta * w[:, None] + 1j * wd[:, None]) * (times[None, :] - (times[-1] if delayed else 0.0)))
     phi = 2.0 * np.pi * np.arange(_SI_DIRECTIONS) / _SI_DIRECTIONS
     return (z[:, None, :] * np.exp(-1j * phi)[None, :, None]).real.reshape(-1, times.size)  # (m*K, n)
 
 
-def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float) -> tuple[float, np.ndarray | None, np.ndarray | None]:
+def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float,
+             delayed: bool = False) -> tuple[float, np.ndarray | None, np.ndarray | None]:
     """Smallest peak (polygon bound) of V over the frequencies ``w`` for impulses at ``times``:
     (peak, amplitudes, the LP's dual weights on the rows of :func:`_si_rows`, summing to 1)."""
     from scipy.optimize import linprog  # local: heavy (scipy.optimize)
 
-    proj = _si_rows(times, w, zeta)
+    proj = _si_rows(times, w, zeta, delayed)
     n = times.size
     c = np.zeros(n + 1)
     c[-1] = 1.0
@@ -509,23 +532,24 @@ class _SiSearch:
     amplitude vector has max(P a) >= min_j (λᵀP)_j), so the decision is the one the LP would give.
     """
 
-    def __init__(self, w: np.ndarray, zeta: float, target: float) -> None:
-        self.w, self.zeta, self.target = w, zeta, target
+    def __init__(self, w: np.ndarray, zeta: float, target: float, delayed: bool = False) -> None:
+        self.w, self.zeta, self.target, self.delayed = w, zeta, target, delayed
         self.duals: list[np.ndarray] = []
 
     def feasible(self, times: np.ndarray) -> bool:
         if self.duals:
-            proj = _si_rows(times, self.w, self.zeta)
+            proj = _si_rows(times, self.w, self.zeta, self.delayed)
             scale = 1.0 / math.cos(math.pi / _SI_DIRECTIONS)
             if any(max(0.0, float((lam @ proj).min())) * scale > self.target + _SI_BOUND_MARGIN for lam in self.duals):
                 return False
-        peak, _amps, lam = _si_peak(times, self.w, self.zeta)
+        peak, _amps, lam = _si_peak(times, self.w, self.zeta, self.delayed)
         if lam is not None:
             self.duals = [lam] + self.duals[:7]
         return peak <= self.target
 
 
-def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL) -> Shaper:
+def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL,
+       reference: str = "same-instant") -> Shaper:
     """Specified-insensitivity shaper [5]: V <= ``vtol`` over the band [ω_lo, ω_hi] (formulation: module docstring).
 
     Parameters
@@ -536,6 +560,12 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
         Damping ratio the band is designed for, 0 <= ζ < 1.
     vtol : float
         Largest residual vibration ratio allowed over the band, 0 < vtol < 1.
+    reference : {"same-instant", "delayed"}
+        What the residual is relative to: the unshaped command at the same instant (R, the default: the
+        promise holds for V too) or, as designed before, Singer-Seering's V alone (the unshaped command
+        delayed to the last impulse; spacing scanned in undamped periods, any damping ratio).  With damping
+        a "delayed" design may owe its V to the decay during the shaper; the residual map, which simulates
+        what every shaper leaves, keeps it for its comparisons.
 
     Returns
     -------
@@ -553,14 +583,25 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
     _check_mode(hi, zeta)
     if not 0.0 < vtol < 1.0:
         raise ConfigError(f"SI vtol: must satisfy 0 < vtol < 1 (got {vtol:g})")
+    if reference not in ("same-instant", "delayed"):
+        raise ConfigError(f"SI reference: must be same-instant or delayed (got {reference!r})")
+    delayed = reference == "delayed"
+    if zeta > SI_MAX_DAMPING and not delayed:
+        overshoot = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
+        raise ConfigError(f"SI damping ratio: at most {SI_MAX_DAMPING:g} (got {zeta:g}): a mode this damped "
+                          f"overshoots a step by only {100 * overshoot:.2g} % on its own and decays within a period; "
+                          "cancelling the rest needs impulses growing as e^(zeta w t), beyond "
+                          f"{SI_MAX_IMPULSES} equally spaced ones (use zv or zvd for such a mode)")
     w = np.linspace(lo, hi, _SI_FREQS)
     check = np.linspace(lo, hi, _SI_CHECK)
-    period = 2.0 * math.pi / hi
+    root = 1.0 if delayed else math.sqrt(1.0 - zeta * zeta)
+    period = 2.0 * math.pi / (hi * root)
     target = vtol * (1.0 - 1e-3)
-    search = _SiSearch(w, zeta, target)
+    search = _SiSearch(w, zeta, target, delayed)
+    measure = residual_vibration if delayed else same_instant_residual
     for n in range(3, SI_MAX_IMPULSES + 1):
-        # spacing candidates: from a quarter of the band-top period to one band-bottom period
-        grid = np.arange(0.25 * period, 2.0 * math.pi / lo + 0.05 * period, 0.05 * period)
+        # spacing candidates: from a quarter of the band-top (damped) period to one band-bottom (damped) period
+        grid = np.arange(0.25 * period, 2.0 * math.pi / (lo * root) + 0.05 * period, 0.05 * period)
         ok_prev, found = None, None
         for d in grid:
             if search.feasible(d * np.arange(n)):
@@ -577,10 +618,13 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL)
             else:
                 lo_d = mid
         times = hi_d * np.arange(n)
-        _, amps, _ = _si_peak(times, w, zeta)
+        _, amps, _ = _si_peak(times, w, zeta, delayed)
         amps = np.clip(amps, 0.0, None)
+        if not delayed:  # no trailing empty impulses (for V they are its delay and stay)
+            keep = int(np.flatnonzero(amps > _SI_ZERO_AMPLITUDE * amps.max())[-1]) + 1
+            amps, times = amps[:keep], times[:keep]
         shaper = Shaper(amps / amps.sum(), times, "si", (math.sqrt(lo * hi),), (float(zeta),))
-        if float(residual_vibration(shaper, check, zeta).max()) <= vtol * (1.0 + 1e-6):
+        if float(measure(shaper, check, zeta).max()) <= vtol * (1.0 + 1e-6):
             return shaper
     raise ConfigError(f"SI band: [{lo / (2 * math.pi):g}, {hi / (2 * math.pi):g}] Hz is too wide for "
                       f"{SI_MAX_IMPULSES} equally spaced impulses at {100 * vtol:g} %")
@@ -718,8 +762,8 @@ def smoothing(shaper: Shaper, accel: float) -> float:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ShaperFigures:
-    """The figures practitioners compare shapers by (module docstring).
+class ShaperFigures(Plottable):
+    """The figures practitioners compare shapers by (module docstring), and the shaper's sensitivity curve.
 
     Attributes
     ----------
@@ -734,6 +778,12 @@ class ShaperFigures:
         ½ a σ² at ``accel_m_s2`` [mm].
     accel_m_s2 : float
         The acceleration of the smoothing figure [m/s^2].
+    curve_freq_hz : ndarray, shape (n,)
+        Plant natural frequencies of the sensitivity curve [Hz], ascending, over :data:`CURVE_SPAN` times the
+        design frequency (read-only).
+    curve_residual : ndarray, shape (n,)
+        Residual vibration V [-] (fraction of the unshaped) at ``curve_freq_hz`` with ``damping_ratio``
+        (read-only).
     """
 
     shaper: Shaper
@@ -743,6 +793,8 @@ class ShaperFigures:
     band_5pct_hz: tuple[float, float]
     smoothing_mm: float
     accel_m_s2: float
+    curve_freq_hz: np.ndarray
+    curve_residual: np.ndarray
 
     def to_dict(self) -> dict:
         """JSON-ready figures with unit-suffixed keys (``times_s``, ``amplitudes``, ``band_5pct_hz`` ...)."""
@@ -754,6 +806,10 @@ class ShaperFigures:
                 "smoothing_mm": self.smoothing_mm, "smoothing_accel_m_s2": self.accel_m_s2}
 
 
+#: the sensitivity curve of :class:`ShaperFigures` spans these multiples of the design frequency [-] ...
+CURVE_SPAN = (0.25, 2.0)
+#: ... in this many frequencies (V varies over a fraction of the design frequency: 1200 draw it smoothly)
+CURVE_POINTS = 1200
 DEFAULT_SMOOTHING_ACCEL = 10.0  # [m/s^2], about 1 g: the acceleration of the smoothing figure
 
 
@@ -777,9 +833,11 @@ def shaper_figures(shaper: Shaper, freq_hz: float, damping_ratio: float = 0.0,
     """
     w = 2.0 * math.pi * float(freq_hz)
     lo, hi = band_below(shaper, w, damping_ratio)
+    curve_hz = np.linspace(CURVE_SPAN[0] * float(freq_hz), CURVE_SPAN[1] * float(freq_hz), CURVE_POINTS)
     return ShaperFigures(shaper, float(freq_hz), float(damping_ratio),
                          100.0 * float(residual_vibration(shaper, w, damping_ratio)),
-                         (lo / (2.0 * math.pi), hi / (2.0 * math.pi)), 1e3 * smoothing(shaper, accel), float(accel))
+                         (lo / (2.0 * math.pi), hi / (2.0 * math.pi)), 1e3 * smoothing(shaper, accel), float(accel),
+                         curve_hz, residual_vibration(shaper, 2.0 * np.pi * curve_hz, damping_ratio))
 
 
 def make_shaper(kind: str, omega: float, zeta: float = 0.0) -> Shaper:
@@ -840,6 +898,41 @@ def convolve(*shapers: Shaper) -> Shaper:
     name = "+".join(s.name for s in shapers)
     return Shaper(amp / amp.sum(), uniq, name, sum((s.design_omega for s in shapers), ()),
                   sum((s.design_zeta for s in shapers), ()))
+
+
+def same_instant_residual(shaper: Shaper, omega: Any, zeta: Any = 0.0) -> np.ndarray:
+    """Residual of the shaped command relative to the unshaped one at the same instant, R(ω, ζ).
+
+    R = |Σ A_i e^{(ζω + jω_d) t_i}| >= V = R e^{−ζω t_n} (:func:`residual_vibration`, whose reference is the
+    unshaped command delayed to the last impulse): R does not credit a shaper with the decay of the mode during
+    the shaper's own length.  Equal to V without damping.
+
+    Parameters
+    ----------
+    shaper : Shaper
+        The impulse sequence.
+    omega : array_like [rad/s]
+        Natural frequencies of the mode evaluated.
+    zeta : array_like
+        Damping ratios [-], 0 <= ζ < 1 (broadcast with ``omega``).
+
+    Returns
+    -------
+    ndarray [-], shape broadcast(omega, zeta)
+        Residual vibration relative to the unshaped command at the same time after the shaper ends.
+
+    Examples
+    --------
+    >>> s = zv(2 * math.pi, 0.1)
+    >>> float(same_instant_residual(s, 2 * math.pi, 0.1)) < 1e-12
+    True
+    """
+    omega = np.asarray(omega, dtype=float)
+    zeta = np.asarray(zeta, dtype=float)
+    omega, zeta = np.broadcast_arrays(omega, zeta)
+    wd = omega * np.sqrt(1.0 - zeta**2)
+    ph = (zeta[..., None] * omega[..., None] + 1j * wd[..., None]) * shaper.times
+    return np.abs(np.sum(shaper.amplitudes * np.exp(ph), axis=-1))
 
 
 def residual_vibration(shaper: Shaper, omega: Any, zeta: Any = 0.0) -> np.ndarray:
@@ -1032,7 +1125,7 @@ def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: 
 
 @dataclass(frozen=True)
 @frozen_arrays
-class SensitivityCurves:
+class SensitivityCurves(Plottable):
     """Residual vibration ratio V against the ratio of the actual to the design frequency.
 
     Attributes
@@ -1074,22 +1167,6 @@ class SensitivityCurves:
     def to_dict(self) -> dict:
         return {"frequency_ratio": self.frequency_ratio, "zeta": self.zeta,
                 "residual_vibration_percent": {k: 100.0 * v for k, v in self.vibration.items()}}
-
-    def plot(self, ax: Any = None) -> Any:
-        """V [%] against the frequency ratio for every shaper (:func:`scaralab.plotting.control.plot_sensitivity`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; default a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-        """
-        from scaralab.plotting.control import plot_sensitivity  # local: heavy (matplotlib; a layer above)
-
-        return plot_sensitivity(self, ax)
 
 
 def sensitivity_curves(omega: float, zeta: float = 0.0, kinds: tuple[str, ...] = ("zv", "zvd", "ei"),

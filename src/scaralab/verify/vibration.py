@@ -21,12 +21,13 @@ from scaralab.errors import ConfigError
 from scaralab.vibration.frf import frequency_response
 from scaralab.models.linear_system import LinearSystem
 from scaralab.models.loads import generalized_force
-from scaralab.vibration.eigen import generalized_eigh
+from scaralab.models.eigen import generalized_eigh
 from scaralab.verify.mjcf import layout, load_model
 from scaralab.models.registry import ModelOptions
 from scaralab.robot import Joints
 from scaralab.verify.common import Checked, JUSTIFY, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix, our_system
 from scaralab.outputs import frozen_arrays
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "linearise",
@@ -181,7 +182,7 @@ def free_vibration_frequency(m: Any, qpos0: np.ndarray, shape: np.ndarray, freq_
 
 @dataclass(frozen=True)
 @frozen_arrays
-class FrequencyComparison(Checked):
+class FrequencyComparison(Checked, Plottable):
     """Natural frequencies of one of our linear models vs MuJoCo.
 
     Attributes
@@ -191,7 +192,7 @@ class FrequencyComparison(Checked):
     poses : ndarray, shape (p, 2)
         Joint angles of the linearisation [rad] (zeros for the hanging pendulums).
     ours_hz, linearised_hz, simulated_hz : ndarray, shape (p, n)
-        Undamped natural frequencies [Hz]: ours (:func:`scaralab.vibration.eigen.generalized_eigh`);
+        Undamped natural frequencies [Hz]: ours (:func:`scaralab.models.eigen.generalized_eigh`);
         MuJoCo's linearisation (generalized eigenvalues of its K, M); the FFT peak of
         MuJoCo's free vibration with its dampers removed (NaN when not simulated) -
         the damping itself is checked by the linearised C and the forced response.
@@ -213,26 +214,9 @@ class FrequencyComparison(Checked):
                 "natural_frequencies_simulated_hz": self.simulated_hz,
                 **self.verdict()}
 
-    def plot(self, ax: Any = None) -> Any:
-        """Ours vs MuJoCo (linearised and simulated) per pose and mode, with relative errors.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw on; a new figure when None.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The figure drawn on (that of ``ax`` when given).
-        """
-        from scaralab.plotting.verify import plot_frequencies  # local: heavy (matplotlib; a layer above)
-
-        return plot_frequencies(self, ax=ax)
-
 
 def _generalized_hz(k: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """Natural frequencies [Hz] of K phi = lambda M phi (symmetric parts), by :func:`scaralab.vibration.eigen.generalized_eigh`."""
+    """Natural frequencies [Hz] of K phi = lambda M phi (symmetric parts), by :func:`scaralab.models.eigen.generalized_eigh`."""
     lam, _ = generalized_eigh(0.5 * (k + k.T), 0.5 * (m + m.T))
     return np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
 
@@ -345,7 +329,7 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ForcedResponseComparison(Checked):
+class ForcedResponseComparison(Checked, Plottable):
     """Steady-state tool-point response to F0 sin(w t) at the tool point: our FRF vs MuJoCo.
 
     Attributes
@@ -391,23 +375,6 @@ class ForcedResponseComparison(Checked):
                 "phase_simulated_deg": np.degrees(np.angle(self.simulated_m)),
                 "natural_frequencies_hz": self.natural_frequencies_hz, "joint_damping_n_m_s_rad": self.damping,
                 **self.verdict()}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Our FRF curve |X| [mm] with the simulated amplitudes as markers.
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw on; a new figure when None.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The figure drawn on (that of ``ax`` when given).
-        """
-        from scaralab.plotting.verify import plot_forced  # local: heavy (matplotlib; a layer above)
-
-        return plot_forced(self, ax=ax)
 
 
 def _tip_frf(system: LinearSystem, freq_hz: np.ndarray, force: np.ndarray) -> np.ndarray:

@@ -15,7 +15,7 @@ same tool point, and independent of q1.  This module gives
 * :func:`worst_pose` — the lowest first frequency over the q2 range, refined by
   a bounded scalar minimisation.
 
-Everything is computed from batched matrices by :mod:`scaralab.vibration.eigen`
+Everything is computed from batched matrices by :mod:`scaralab.models.eigen`
 (closed form for 2 DOF, batched Cholesky + ``eigh`` for 4 DOF), without Python
 loops over poses.  The flexible-link models (:mod:`scaralab.models.flexible_link`)
 are batched the same way: their M(q2) is a fixed quadratic in (cos q2, sin q2) on
@@ -43,13 +43,13 @@ from scaralab.models import rigid_arm as dynamics
 
 from scaralab.models import flexible_joint as fj
 
-from scaralab.kinematics import _kernels
 from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
-from scaralab.vibration import _modal_loops
-from scaralab.vibration.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
+from scaralab.kernels.modal import frequencies_2dof
+from scaralab.models.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
 from scaralab.outputs import frozen_arrays, html_table
 from scaralab.models.flexible_link import pose_model
+from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "POSE_MODELS",
@@ -225,9 +225,9 @@ def pose_frequencies_hz(robot: Any, q2: Any, model: str = "flexible-joint", arm:
     """Ascending natural frequencies [Hz] at elbow angles ``q2`` [rad] (eq. (28) at each pose).
 
     The 2-DOF flexible-joint map (without ``arm``) is one compiled pass over the poses
-    (:mod:`scaralab.vibration._modal_loops`: M(q2), the closed-form eigenvalues of :func:`eig2`
+    (:mod:`scaralab.kernels.modal`: M(q2), the closed-form eigenvalues of :func:`eig2`
     and the frequencies per pose, written straight into the result); the other models go in blocks
-    of up to 65536 poses through :func:`~scaralab.vibration.eigen.eigh_batched`.
+    of up to 65536 poses through :func:`~scaralab.models.eigen.eigh_batched`.
 
     Parameters
     ----------
@@ -285,12 +285,10 @@ def _frequencies_2dof(robot: Any, q2: np.ndarray) -> np.ndarray:
     fj.check_robot(robot)
     arm = dynamics.lumped_arm(robot)
     k = fj.joint_matrices(robot)[0]
-    out = np.empty(q2.shape + (2,))
     # the constants of rigid_arm.mass_matrix, in its order of operations
     scalars = (float(arm.j1 + arm.j2 + arm.m2 * arm.a**2), float(arm.j2), float(arm.a * arm.s2),
                float(k[0, 0]), float(k[0, 1]), float(k[1, 1]))
-    _kernels.run("_modal2_loop", q2.size, (_kernels.flat(q2),), scalars, (out.reshape(-1),), module=_modal_loops)
-    return out
+    return frequencies_2dof(q2, scalars)
 
 
 def _block(robot: Any, model: str, z: float = 0.0) -> int:
@@ -321,7 +319,7 @@ def _savetxt(table: np.ndarray, **kw: Any) -> str:
 
 @dataclass(frozen=True)
 @frozen_arrays
-class PoseSweepResult:
+class PoseSweepResult(Plottable):
     """Modes against the elbow angle (a Campbell-like diagram).
 
     Attributes
@@ -435,23 +433,6 @@ class PoseSweepResult:
             "worst_frequency_hz": float(self.sorted_frequencies_hz[i, self.first_elastic]),
         }
 
-    def plot(self, ax: Any = None) -> Any:
-        """Frequencies against q2 with the excitation lines (see :func:`scaralab.plotting.flexible.plot_frequency_vs_q2`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.flexible import plot_frequency_vs_q2  # local: heavy (matplotlib; a layer above)
-
-        return plot_frequency_vs_q2(self, ax=ax)
-
 
 def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None, *, n: int = 181,
                       track: bool = True, excitation_hz: Any = (), q1: float = 0.0, z: float = 0.0) -> PoseSweepResult:
@@ -470,7 +451,7 @@ def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None,
         Number of elbow angles when ``q2`` is not given, >= 2.
     track : bool
         Relabel the modes by MAC so each curve follows one mode shape
-        (:func:`scaralab.vibration.eigen.track_modes`); else ascending order.
+        (:func:`scaralab.models.eigen.track_modes`); else ascending order.
     excitation_hz : sequence of float
         Excitation frequencies [Hz] for the diagram (e.g. a cycle rate and its harmonics).
     q1 : float
@@ -638,7 +619,7 @@ def worst_pose(robot: Any, model: str = "flexible-joint", n: int = 361, *, z: fl
 
 @dataclass(frozen=True)
 @frozen_arrays
-class ModalMapResult:
+class ModalMapResult(Plottable):
     """First natural frequency over an X-Y grid of tool points.
 
     Attributes
@@ -723,23 +704,6 @@ class ModalMapResult:
                            "frequency_hz": self.worst_frequency_hz},
         }
 
-    def plot(self, ax: Any = None) -> Any:
-        """The X-Y map (see :func:`scaralab.plotting.flexible.plot_modal_map`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.flexible import plot_modal_map  # local: heavy (matplotlib; a layer above)
-
-        return plot_modal_map(self, ax=ax)
-
 
 _BRANCHES = {"elbow-down": ("elbow-down",), "elbow-up": ("elbow-up",), "both": ("elbow-down", "elbow-up")}
 
@@ -806,7 +770,7 @@ def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101,
 
 @dataclass(frozen=True)
 @frozen_arrays
-class PayloadStudyResult:
+class PayloadStudyResult(Plottable):
     """Natural frequencies against payload mass at a few elbow angles.
 
     Attributes
@@ -842,23 +806,6 @@ class PayloadStudyResult:
         """
         return {"model": self.model, "payload_mass_kg": self.payload_mass, "q2_deg": np.degrees(self.q2),
                 "natural_frequencies_hz": self.natural_frequencies_hz}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Frequencies against payload (see :func:`scaralab.plotting.flexible.plot_payload_study`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; None: a new figure.
-
-        Returns
-        -------
-        matplotlib.figure.Figure
-            The new figure, or ``ax.figure``.
-        """
-        from scaralab.plotting.flexible import plot_payload_study  # local: heavy (matplotlib; a layer above)
-
-        return plot_payload_study(self, ax=ax)
 
 
 def frequencies_vs_payload(robot: Any, masses: Any, q2: Any = (0.0, math.pi / 2),

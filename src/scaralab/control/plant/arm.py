@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.control.plant._series_kernel import _series_compiled
+from scaralab.control.plant.bending import BendingSplit, condensed_model, quasi_static_model, time_model
 from scaralab.control.plant.linearised import FLEXIBLE_PLANTS, check_plant_model
 from scaralab.control.plant.reference import ReferenceTable
 from scaralab.errors import ConfigError
-from scaralab.models._arm_loop import _fd_loop, arm_constants, forward_dynamics_flat
-from scaralab.models.flexible_link import BendingSplit, condensed_model, quasi_static_model, time_model
+from scaralab.kernels.arm import arm_constants, fd_loop, forward_dynamics_flat
+from scaralab.kernels.series import series_compiled
 from scaralab.models.rigid_arm import LumpedArm, forward_dynamics, lumped_arm, mass_matrix
 from scaralab.robot import curve_torque
 
@@ -70,7 +70,7 @@ class ArmPlant:
       (flexible links) the same Lagrangian with x = (q, η) and the reduced model's M(q2) (a function of
       q2 alone): M x'' + q2' M'(q2) x' − ½ e_q2 x'ᵀ M'(q2) x' + K_b x = B_j f, K_b the bending stiffness,
       B_j the joint columns; with ``model="flexible-link"`` the bending vectors far above the servo band
-      (:func:`scaralab.models.flexible_link.quasi_static_model`) leave the state: its link coordinates are
+      (:func:`scaralab.control.plant.bending.quasi_static_model`) leave the state: its link coordinates are
       then the mean-axis ones y = x + A η_s (x = (q, η_d), A = M_xx⁻¹ M_xs), η_s = −K_ss⁻¹ (M_sx y'' +
       q2' M'_sx y' + C_sd η_d') is evaluated from y'' (:meth:`quasi_static_bending`, in
       :meth:`tool_deflection`), and the hubs q = y_q + G f − ... put the beams' compliance
@@ -379,7 +379,7 @@ class ArmPlant:
     def _series_spring(self, st: np.ndarray) -> np.ndarray:
         """The joint torques of a quasi-static plant: the springs in series with the quasi-static compliance.
 
-        The link coordinates of the state are y = x + A η_s (:func:`scaralab.models.flexible_link.series_compliance`),
+        The link coordinates of the state are y = x + A η_s (:func:`scaralab.control.plant.bending.series_compliance`),
         the hub angles q = y_q + G f − A_q η_v, η_v = K_ss⁻¹ (r_s − Aᵀ r_x) from the velocity-product
         terms r (Coriolis and centrifugal); so f = spring(e − G f) + D (I + G K_t)⁻¹ e', e = θm − y_q + A_q η_v,
         e' = θm' − y_q' (K_t the spring's tangent stiffness; the damper acts on the rate of the series
@@ -395,9 +395,9 @@ class ArmPlant:
             de = flat[:, 6:8] - flat[:, 4:6]
             ib = np.tile(np.arange(self.n), flat.shape[0] // self.n)
             out = np.empty((flat.shape[0], 2))
-            _series_compiled()(*cols, np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]),
-                               np.ascontiguousarray(de[:, 0]), np.ascontiguousarray(de[:, 1]), ib,
-                               *self._loop_args, out)
+            series_compiled()(*cols, np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]),
+                              np.ascontiguousarray(de[:, 0]), np.ascontiguousarray(de[:, 1]), ib,
+                              *self._loop_args, out)
             return out.reshape(st.shape[:-1] + (2,))
         nx = 2 + nf
         w, dw = self._weights(st[..., 1])
@@ -624,7 +624,7 @@ class ArmPlant:
         the arithmetic.  This is the same law operation for operation — the reference rows interpolated as
         :class:`ReferenceTable` does, the PD command of :meth:`command`, the springs of :meth:`spring`, the
         link side by the forward-dynamics loop :func:`scaralab.models.rigid_arm.forward_dynamics` runs
-        (:mod:`scaralab.models._arm_loop`), the motor side of :meth:`derivative` — so it returns the same
+        (:mod:`scaralab.kernels.arm`), the motor side of :meth:`derivative` — so it returns the same
         bits (tested).  It applies to one arm (B = 1) on rigid links with linear springs and a PD servo
         without limits, integrator or current loop (the 8-entry state); None otherwise.
 
@@ -649,7 +649,7 @@ class ArmPlant:
         consts = [c.tolist() for c in self._fd]
         rows = table.rows.reshape(table.rows.shape[0], 6).tolist()
         t0, dt, last = table.t0, table.dt, table.last
-        fd = _fd_loop
+        fd = fd_loop
         acc1, acc2 = [0.0], [0.0]
 
         def rhs(t: float, y: np.ndarray) -> list:
