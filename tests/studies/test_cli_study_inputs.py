@@ -214,6 +214,13 @@ def test_distribution_reaching_an_invalid_value_one_line(tmp_path, capsys):
          "variables.payload.mass", tmp_path, capsys)
 
 
+@pytest.mark.parametrize("dist", ["[true, true]", "{ a = 1 }", "1"])
+def test_distribution_name_that_is_not_a_string(tmp_path, capsys, dist):
+    # found by the input fuzz test: a list or table as the name was an unhashable-type traceback
+    _bad(f'[variables]\n"payload.mass" = {{ dist = {dist}, mean = 2.0, std = 0.4 }}\n',
+         "variables.payload.mass.dist", tmp_path, capsys)
+
+
 def test_pce_with_more_terms_than_samples_refused(tmp_path, capsys):
     _bad(UQ_BASE + '[uq]\nmethods = ["pce"]\norder = 12\n', "uq.order", tmp_path, capsys)
 

@@ -379,7 +379,7 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
         return Variable(path, values, None, unit)
     kind = t["dist"]
     keys = {"normal": ("mean", "std"), "uniform": ("lower", "upper"), "lognormal": ("median", "sigma_log")}
-    if kind not in keys:
+    if not isinstance(kind, str) or kind not in keys:  # a list or table is no name (and not hashable)
         raise ConfigError(f"{where}.dist: must be one of {', '.join(DISTRIBUTIONS)} (got {kind!r})")
     allowed = {"dist", "bounds", *keys[kind]}
     for k in t:
