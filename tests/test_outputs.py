@@ -423,7 +423,7 @@ WORK = {  # a function each command calls for its work: it must not be reached w
     "fk": "scaralab.kinematics.closed_form:tool_pose", "ik": "scaralab.kinematics.closed_form:inverse",
     "workspace": "scaralab.kinematics.workspace:analyse", "trajectory": "scaralab.kinematics.trajectory:to_joint",
     "modal": "scaralab.vibration.modal:modal_analysis", "response": "scaralab.vibration.time_response:harmonic_response",
-    "frf": "scaralab.vibration.frf:frequency_response", "sweep": "scaralab.vibration.studies:parameter_sweep",
+    "frf": "scaralab.vibration.frf:frequency_response", "sweep": "scaralab.vibration.sweeps:parameter_sweep",
     "resonance": "scaralab.vibration.resonance:resonance_check",
     "random": "scaralab.vibration.random_vibration:random_response",
     "modal-map": "scaralab.vibration.pose_maps:frequencies_vs_q2", "move": "scaralab.control.moves:run_move",

@@ -191,9 +191,9 @@ BUILDERS = {
     "RandomResponse": _random_response,
     "ResonanceResult": lambda: _api("scaralab.vibration.resonance:resonance_check")(
         _paper_system(), [0.3], harmonics=2),
-    "SweepResult": lambda: _api("scaralab.vibration.studies:parameter_sweep")(
+    "SweepResult": lambda: _api("scaralab.vibration.sweeps:parameter_sweep")(
         _robot(), "payload.mass", [0.0, 0.5, 1.0]),
-    "GridResult": lambda: _api("scaralab.vibration.studies:parameter_grid")(
+    "GridResult": lambda: _api("scaralab.vibration.sweeps:parameter_grid")(
         _robot(), ("payload.mass", "link2.length"), [0.0, 0.5, 1.0], [0.8, 1.0, 1.2]),
     # flexible-joint arm
     "PoseSweepResult": lambda: _api("scaralab.vibration.pose_maps:frequencies_vs_q2")(_robot(), n=19),

@@ -19,7 +19,7 @@ from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.pose_maps import first_frequency_map, frequencies_vs_payload, frequencies_vs_q2, worst_pose
 from scaralab.vibration.random_vibration import random_response, white_noise
 from scaralab.vibration.resonance import resonance_check
-from scaralab.vibration.studies import parameter_grid, parameter_sweep
+from scaralab.vibration.sweeps import parameter_grid, parameter_sweep
 from scaralab.vibration.tip_response import tip_frf
 
 INDUSTRIAL = "tests/data/industrial-600.toml"

@@ -225,7 +225,7 @@ def test_shared_analyses_work_unchanged_on_the_flexible_systems(model):
     from scaralab.vibration.random_vibration import random_response, white_noise
     from scaralab.vibration.resonance import resonance_check
     from scaralab.vibration.time_response import free_response, reference_response
-    from scaralab.vibration.studies import parameter_sweep
+    from scaralab.vibration.sweeps import parameter_sweep
     from scaralab.vibration.tip_response import tip_compliance
 
     opts = ModelOptions(q1=0.3, q2=1.2)

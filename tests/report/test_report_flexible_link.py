@@ -23,7 +23,7 @@ def flexible_robot():
 
 def test_listed_after_the_flexible_joint_section():
     assert SECTIONS.index("scaralab.report.flexible_link:flexible_link_section") == \
-        SECTIONS.index("scaralab.report.flexible:flexible_section") + 1
+        SECTIONS.index("scaralab.report.flexible_joint:flexible_section") + 1
 
 
 def test_without_bending_data_the_section_says_so():

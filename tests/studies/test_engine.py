@@ -19,7 +19,7 @@ from scaralab.studies.execution import open_study, run_study
 from scaralab.studies.results import pareto_mask
 from scaralab.studies.spec import study_from_dict
 from scaralab.vibration.pose_maps import pose_frequencies_hz
-from scaralab.vibration.studies import vary
+from scaralab.vibration.sweeps import vary
 from scaralab.vibration.tip_response import pose_tip_compliance
 
 INDUSTRIAL = str(pathlib.Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")

@@ -18,7 +18,7 @@ from scaralab.control.residual_map import residual_map
 from scaralab.robot import load_robot
 from scaralab.studies.execution import open_study, run_study
 from scaralab.studies.spec import study_from_dict
-from scaralab.vibration.studies import vary
+from scaralab.vibration.sweeps import vary
 
 INDUSTRIAL = pathlib.Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml"
 WINDOW = 0.5  # a short settle window keeps the records (and the test) short

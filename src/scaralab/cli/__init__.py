@@ -47,7 +47,7 @@ COMMAND_MODULES = [
     "scaralab.cli.report",
     "scaralab.cli.kinematics",
     "scaralab.cli.vibration",
-    "scaralab.cli.flexible",
+    "scaralab.cli.flexible_joint",
     "scaralab.cli.control",
     "scaralab.cli.shaping",
     "scaralab.cli.cycle_time",

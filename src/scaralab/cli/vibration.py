@@ -492,7 +492,7 @@ def register(app: typer.Typer) -> None:
         Example: scaralab sweep --param link2.mass --range 0.2,3,15 --out sweep
         """
         from scaralab.models.registry import ModelOptions  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.studies import parameter_grid, parameter_sweep  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.sweeps import parameter_grid, parameter_sweep  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         d = _out(out, "sweep" if param2 is None else "grid")

@@ -15,7 +15,7 @@ from typing import Any, Callable
 __all__ = ["TOPICS", "draws", "plotter_for", "registered"]
 
 #: the plotting modules that register plotters (imported by the first lookup)
-TOPICS = ("kinematics", "vibration", "flexible", "flexible_link", "identify", "control", "cycle_time", "studies",
+TOPICS = ("kinematics", "vibration", "flexible_joint", "flexible_link", "identify", "control", "cycle_time", "studies",
           "verify")
 
 _PLOTTERS: dict[str, Callable[..., Any]] = {}

@@ -1,4 +1,4 @@
-"""Figures of the vibration analyses (modes, time response, FRF, studies, resonance, random).
+"""Figures of the vibration analyses (modes, time response, FRF, parameter sweeps, resonance, random).
 
 Every function takes a result object (see :mod:`scaralab.vibration.modal`,
 :mod:`scaralab.vibration.time_response`, ...) and an optional ``ax`` and returns the figure.
@@ -239,13 +239,13 @@ def _unit(path: str) -> str:
     return _UNITS.get(path.split(".")[-1], "SI")
 
 
-@draws("scaralab.vibration.studies.SweepResult")
+@draws("scaralab.vibration.sweeps.SweepResult")
 def plot_sweep(sweep, ax=None) -> Any:
     """Natural frequencies [Hz] against the swept parameter (its unit on the axis).
 
     Parameters
     ----------
-    sweep : scaralab.vibration.studies.SweepResult
+    sweep : scaralab.vibration.sweeps.SweepResult
         ``values`` (SI unit of ``path``), shape (n,), and ``freq_hz`` [Hz], shape (n, m).
     ax : matplotlib.axes.Axes, optional
         Axes to draw into; None: a new figure.
@@ -267,13 +267,13 @@ def plot_sweep(sweep, ax=None) -> Any:
     return fig
 
 
-@draws("scaralab.vibration.studies.GridResult")
+@draws("scaralab.vibration.sweeps.GridResult")
 def plot_grid(grid, ax=None) -> Any:
     """Filled contours of each natural frequency [Hz] over the two-parameter grid.
 
     Parameters
     ----------
-    grid : scaralab.vibration.studies.GridResult
+    grid : scaralab.vibration.sweeps.GridResult
         ``values`` (two axes in the SI units of ``paths``), ``freq_hz`` [Hz],
         shape (n1, n2, m).
     ax : matplotlib.axes.Axes or array of Axes, optional

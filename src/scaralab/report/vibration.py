@@ -28,7 +28,7 @@ from scaralab.vibration.frf import frequency_grid, frequency_response
 from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.random_vibration import random_response, white_noise
 from scaralab.vibration.resonance import MARGIN_DEFINITION, resonance_check
-from scaralab.vibration.studies import parameter_sweep
+from scaralab.vibration.sweeps import parameter_sweep
 from scaralab.vibration.time_response import (DEFAULT_EXCITATION_FRACTION, free_response, harmonic_response,
                                               reference_response)
 

@@ -1,7 +1,7 @@
 """Design variables: the variants of a study, block by block.
 
 A variant is the base robot with every variable set (:func:`vary`, the one variant maker of every
-parameter study, :mod:`scaralab.vibration.studies`).  The result has one axis per grid variable
+parameter study, :mod:`scaralab.vibration.sweeps`).  The result has one axis per grid variable
 and one ``sample`` axis for the variables with a distribution; a *block* is a rectangular region
 of it (a tuple of slices), evaluated by one task.
 """
@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ScaraError
-from scaralab.vibration.studies import vary
+from scaralab.vibration.sweeps import vary
 from scaralab.studies.uq import unit_samples
 
 __all__ = ["vary", "sample_table", "block_values", "variant_robots", "blocks"]

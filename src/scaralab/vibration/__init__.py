@@ -1,9 +1,9 @@
-"""Analyses of a LinearSystem: modes, responses, studies.
+"""Analyses of a LinearSystem: modes, responses, parameter sweeps.
 
 Modules: damping (the one damping rule: a model keeps its own, added damping by add/replace, the announced default),
 validity (the small-motion range of the linear models and its flag),
 modal (modal analysis, eqs (28)-(30)), pose_maps (modes over the workspace), tip_response (tip compliance and tip FRF),
-time_response (free, harmonic, forced response, eqs (31)-(36)), frf (frequency response functions, Fig 12), frf_export (the complex FRF matrix, tool point or joint space, and its CSV/JSON/UFF 58 export), studies (parameter
+time_response (free, harmonic, forced response, eqs (31)-(36)), frf (frequency response functions, Fig 12), frf_export (the complex FRF matrix, tool point or joint space, and its CSV/JSON/UFF 58 export), sweeps (parameter
 sweeps), resonance (resonance check), random_vibration (PSD response) and identify (from measured FRFs to joint stiffness
 and damping: readers, LSCF/LSFD, model updating, the virtual test).
 
@@ -70,11 +70,11 @@ _EXPORTS = {
     "ResonanceResult": "resonance",
     "resonance_check": "resonance",
     "DEFAULT_BAND": "resonance",
-    "SweepResult": "studies",
-    "GridResult": "studies",
-    "parameter_sweep": "studies",
-    "parameter_grid": "studies",
-    "vary": "studies",
+    "SweepResult": "sweeps",
+    "GridResult": "sweeps",
+    "parameter_sweep": "sweeps",
+    "parameter_grid": "sweeps",
+    "vary": "sweeps",
     "TimeResponse": "time_response",
     "free_response": "time_response",
     "harmonic_response": "time_response",

@@ -5,13 +5,13 @@ import json
 import numpy as np
 
 from scaralab.report import SECTIONS, ReportOptions
-from scaralab.report.flexible import flexible_section
+from scaralab.report.flexible_joint import flexible_section
 from scaralab.robot import Scara
 from scaralab.vibration.pose_maps import pose_frequencies_hz
 
 
 def test_section_is_listed_and_complete():
-    assert "scaralab.report.flexible:flexible_section" in SECTIONS
+    assert "scaralab.report.flexible_joint:flexible_section" in SECTIONS
     sec = flexible_section(Scara.paper(), ReportOptions(quick=True))
     assert sec.title == "A horizontal SCARA on compliant joints"
     for name in sec.figures:

@@ -7,7 +7,7 @@ from scaralab.errors import ConfigError
 from scaralab.vibration.modal import modal_analysis
 from scaralab.models.registry import build_system
 from scaralab.robot import Scara
-from scaralab.vibration.studies import parameter_grid, parameter_sweep
+from scaralab.vibration.sweeps import parameter_grid, parameter_sweep
 
 
 def test_sweep_equals_individual_modal_analyses():

@@ -1,4 +1,4 @@
-"""Parameter studies: natural frequencies and mode shapes over sweeps and grids (conclusion 1 of [1]).
+"""Parameter sweeps: natural frequencies and mode shapes over sweeps and grids (conclusion 1 of [1]).
 
 Any robot field can be varied by its path (``"link1.mass"``, ``"link2.length"``,
 ``"payload.mass"``, ``"joints.stiffness"`` ...) through
