@@ -38,13 +38,13 @@ def test_circle_geometry_speed_and_centripetal_acceleration():
     assert np.allclose(c.position[-1], c.position[0], atol=1e-12)
 
 
-def test_time_grid_includes_endpoint():
-    t = tr.time_grid(1.0, 0.3)
+def test_fitted_step_times_include_the_endpoint():
+    t = tr.fitted_step_times(1.0, 0.3)
     assert t[0] == 0.0 and t[-1] == 1.0 and np.all(np.diff(t) <= 0.3 + 1e-15) and len(t) == 5
     with pytest.raises(ConfigError, match="dt"):
-        tr.time_grid(1.0, 0.0)
+        tr.fitted_step_times(1.0, 0.0)
     with pytest.raises(ConfigError, match="duration"):
-        tr.time_grid(float("nan"), 0.1)
+        tr.fitted_step_times(float("nan"), 0.1)
 
 
 def test_joint_history_round_trip_and_finite_differences():

@@ -205,11 +205,11 @@ def test_load_helpers_match_the_closed_form_loads():
 
     from scaralab.models.registry import build_system
     from scaralab.vibration.time_response import (forced_response, harmonic_load, harmonic_response, history_load,
-                                   reference_response, time_grid)
+                                   reference_response, fixed_step_times)
     from scaralab.robot import Scara
 
     s = build_system(Scara.paper(), "paper")
-    t = time_grid(5.0, 0.01)
+    t = fixed_step_times(5.0, 0.01)
     assert t[0] == 0.0 and t[-1] == 5.0 and t.size == 501
     f = np.array([1.0, 0.5])
     closed = harmonic_response(s, t, f, 2.0, 0.3)
@@ -242,3 +242,15 @@ def test_initial_conditions_hold_at_the_first_time_for_every_solver(name):
     np.testing.assert_allclose(forced.qdot, ref.qdot, atol=1e-8)
     np.testing.assert_array_equal(free.t, t)
     np.testing.assert_array_equal(forced.t, t)
+
+
+def test_fixed_step_times_keep_the_step_and_stop_at_or_before_the_end():
+    # the output step of a time response is the one asked for; the trajectory's grid fits its step instead
+    from scaralab.kinematics.trajectory import fitted_step_times
+    from scaralab.vibration.time_response import fixed_step_times
+
+    t = fixed_step_times(1.0, 0.3)
+    assert t.tolist() == pytest.approx([0.0, 0.3, 0.6, 0.9], abs=1e-15)  # arange: i * dt, to rounding of one product
+    assert np.allclose(np.diff(t), 0.3, rtol=0, atol=1e-15)
+    fitted = fitted_step_times(1.0, 0.3)
+    assert fitted[-1] == 1.0 and np.diff(fitted).max() < 0.3

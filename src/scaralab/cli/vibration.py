@@ -293,7 +293,7 @@ def register(app: typer.Typer) -> None:
 
         from scaralab.vibration.modal import modal_analysis  # local: start-up (the command's numerics load when it runs)
         from scaralab.vibration.time_response import (DEFAULT_EXCITATION_FRACTION, forced_response, free_response, harmonic_load, harmonic_response, history_load,
-                                reference_response, time_grid)  # local: start-up (the command's numerics load when it runs)
+                                reference_response, fixed_step_times)  # local: start-up (the command's numerics load when it runs)
 
         d = _out(out, "time_response")
         robot = load(config, robot_name)
@@ -314,7 +314,7 @@ def register(app: typer.Typer) -> None:
             from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
             raise ConfigError(f"--dt: too many steps ({t_end / dt:.3g} > 2e6); increase --dt or reduce --t-end")
-        t = time_grid(t_end, dt)
+        t = fixed_step_times(t_end, dt)
         q0 = None if q0_deg is None else np.radians([bounded(v, "--q0-deg", -MAX_ANGLE_DEG, MAX_ANGLE_DEG, "deg")
                                                      for v in _floats(q0_deg, "--q0-deg", system.n)])
         v0 = None if v0_deg_s is None else np.radians([bounded(v, "--v0-deg-s", -MAX_RATE_DEG_S, MAX_RATE_DEG_S,

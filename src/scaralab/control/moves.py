@@ -169,7 +169,7 @@ def _check_duration(duration: float, dt: float = 1e-3, option: str = "duration")
     if not (math.isfinite(dt) and dt > 0.0):
         raise ConfigError(f"dt: must be a finite sample time > 0 s (got {dt!r})")
     if d < MIN_SAMPLES * dt * (1.0 - 1e-9):
-        # shorter moves are sampled on a grid of step `duration` (trajectory.time_grid), so the
+        # shorter moves are sampled on a grid of step `duration` (trajectory.fitted_step_times), so the
         # settling window would be simulated on billions of samples
         raise ConfigError(f"{option}: must be >= {MIN_SAMPLES} samples of {dt:g} s, i.e. >= {MIN_SAMPLES * dt:g} s "
                           f"(got {duration!r})")

@@ -56,7 +56,7 @@ _EXPORTS = {
     "TipTrajectory": "trajectory",
     "JointTrajectory": "trajectory",
     "sample": "trajectory",
-    "time_grid": "trajectory",
+    "fitted_step_times": "trajectory",
     "line": "trajectory",
     "circle": "trajectory",
     "point_to_point": "trajectory",

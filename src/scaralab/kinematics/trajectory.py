@@ -55,7 +55,7 @@ __all__ = [
     "TipTrajectory",
     "JointTrajectory",
     "sample",
-    "time_grid",
+    "fitted_step_times",
     "line",
     "circle",
     "point_to_point",
@@ -311,11 +311,13 @@ class TipTrajectory(Plottable):
         }
 
 
-def time_grid(duration: float, dt: float) -> np.ndarray:
-    """Equally spaced sample times from 0 to ``duration`` inclusive.
+def fitted_step_times(duration: float, dt: float) -> np.ndarray:
+    """Equally spaced sample times from 0 to ``duration`` inclusive, the step fitted to the duration.
 
     ``n = ceil(duration/dt) + 1`` samples (at least 2); the step is ``dt`` when it
-    divides the duration, slightly smaller otherwise.
+    divides the duration, slightly smaller otherwise, so a path always ends on its last
+    sample.  (:func:`scaralab.vibration.time_response.fixed_step_times` keeps the step
+    instead and may stop short of the end.)
 
     Parameters
     ----------
@@ -356,7 +358,7 @@ def sample(segments: Sequence[Segment], dt: float, label: str = "trajectory") ->
     segments : sequence of Segment
         Segments run one after the other; each must start where the previous ends.
     dt : float [s]
-        Time step (see :func:`time_grid`).
+        Time step (see :func:`fitted_step_times`).
     label : str
         Description stored in the result.
 
@@ -379,7 +381,7 @@ def sample(segments: Sequence[Segment], dt: float, label: str = "trajectory") ->
         if np.max(np.abs(end - start)) > 1e-9:
             raise ConfigError(f"segments[{i}]: must start where segment {i - 1} ends ({end.tolist()} m)")
     bounds = np.concatenate([[0.0], np.cumsum([s.duration for s in segments])])
-    t = time_grid(bounds[-1], dt)
+    t = fitted_step_times(bounds[-1], dt)
     idx = np.clip(np.searchsorted(bounds, t, side="right") - 1, 0, len(segments) - 1)
     pos = np.empty(t.shape + (3,))
     vel = np.empty_like(pos)

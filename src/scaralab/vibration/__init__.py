@@ -80,7 +80,7 @@ _EXPORTS = {
     "harmonic_response": "time_response",
     "forced_response": "time_response",
     "reference_response": "time_response",
-    "time_grid": "time_response",
+    "fixed_step_times": "time_response",
     "harmonic_load": "time_response",
     "history_load": "time_response",
     "energy": "time_response",

@@ -45,7 +45,7 @@ __all__ = [
     "harmonic_response",
     "forced_response",
     "reference_response",
-    "time_grid",
+    "fixed_step_times",
     "harmonic_load",
     "history_load",
     "energy",
@@ -472,8 +472,12 @@ def forced_response(system: LinearSystem, t, force, q0=None, v0=None, label: str
     return _finish(system, t, x[:, :n].copy(), x[:, n:2 * n].copy(), label, "lsim-foh")
 
 
-def time_grid(t_end: float, dt: float) -> np.ndarray:
-    """Equally spaced times 0, dt, ..., t_end [s] (t_end included when it is a multiple of dt).
+def fixed_step_times(t_end: float, dt: float) -> np.ndarray:
+    """Times 0, dt, 2 dt, ... up to ``t_end`` [s] at exactly the step ``dt`` (``t_end`` included when it is a multiple).
+
+    The output step of a time response is the one asked for (a table at a fixed step, as a
+    measurement or an FFT expects); :func:`scaralab.kinematics.trajectory.fitted_step_times`
+    instead fits the step so that a path ends on its last sample.
 
     Parameters
     ----------
@@ -489,7 +493,7 @@ def time_grid(t_end: float, dt: float) -> np.ndarray:
 
     Examples
     --------
-    >>> time_grid(1.0, 0.25).tolist()
+    >>> fixed_step_times(1.0, 0.25).tolist()
     [0.0, 0.25, 0.5, 0.75, 1.0]
     """
     return np.arange(0.0, t_end + 0.5 * dt, dt)
