@@ -18,10 +18,11 @@ import pytest
 from scaralab import __version__
 from scaralab.cli import main
 from scaralab.cli.common import flag_message
-from scaralab.outputs import strict_dumps as dumps
+from scaralab.outputs.serialize import strict_dumps as dumps
 from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
-from scaralab.robot import LIMIT_MAX_DEG, RANGES, JointLimits, Scara, load_robot, robot_from_dict
+from scaralab.robot import JointLimits, Scara, load_robot, robot_from_dict
+from scaralab.robot.parts import LIMIT_MAX_DEG, RANGES
 
 EXAMPLE = Path(__file__).resolve().parent / "data" / "industrial-600.toml"  # the example user robot, copied
 

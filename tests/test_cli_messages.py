@@ -16,7 +16,8 @@ from scaralab.outputs import files as outputs
 from scaralab.cli import main
 from scaralab.control.batch import DEFAULT_BATCH_STEP_S
 from scaralab.errors import ConfigError
-from scaralab.robot import check_numeric_path, load_robot
+from scaralab.robot import load_robot
+from scaralab.robot.scara import check_numeric_path
 
 EXAMPLE = Path(__file__).resolve().parent / "data" / "industrial-600.toml"  # the example user robot, copied
 

@@ -25,7 +25,8 @@ import pytest
 from scaralab.outputs import files as outputs
 from scaralab.cli import main
 from scaralab.errors import ConfigError, Interrupted, OutputError
-from scaralab.outputs import MANIFEST, DirectoryBuild, OutputDir, check_replaceable, probe_directory, write_file
+from scaralab.outputs import MANIFEST, OutputDir, write_file
+from scaralab.outputs.files import DirectoryBuild, check_replaceable, probe_directory
 from scaralab.report import ReportOptions, Section, generate_report, write_report
 from scaralab.robot import Scara
 

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from scaralab.models.registry import ModelOptions, build_system
-from scaralab.outputs import csv_html, html_table, human_header
+from scaralab.outputs import html_table
+from scaralab.outputs.html import csv_html, human_header
 from scaralab.robot import Scara, load_robot
 from scaralab.vibration.damping import apply_damping
 from scaralab.vibration.frf import frequency_grid, frequency_response

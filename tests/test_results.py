@@ -18,9 +18,8 @@ from scaralab.control.shapers import sensitivity_curves, zvd
 from scaralab.models import ModelOptions, build_system
 from scaralab.robot import Scara, load_preset
 from scaralab.vibration.identify import identify, simulate_test
-from scaralab.vibration import (apply_damping, first_frequency_map, frequencies_vs_q2, frequency_grid, frequency_response,
-                                free_response, modal_analysis, parameter_grid, parameter_sweep, random_response,
-                                resonance_check, tip_compliance, white_noise)
+from scaralab.vibration import apply_damping, first_frequency_map, frequencies_vs_q2, frequency_response, free_response, modal_analysis, parameter_grid, parameter_sweep, random_response, resonance_check, tip_compliance, white_noise
+from scaralab.vibration.frf import frequency_grid
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "scaralab"
 

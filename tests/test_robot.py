@@ -117,7 +117,8 @@ def test_the_robot_file_reference_example_loads(tmp_path):
 
 def test_defaults_used_are_recorded():
     # issue 10: defaults that stand in for the user's data are never silent
-    from scaralab.robot import DEFAULTED_FIELDS, describe_defaults, robot_from_dict
+    from scaralab.robot import describe_defaults, robot_from_dict
+    from scaralab.robot.files import DEFAULTED_FIELDS
 
     assert Scara.paper().defaults_used == ()  # a preset built in code counts as "all given"
     r = robot_from_dict({"joints": {"stiffness": [5e4, 5e4]}, "link2": {"length": 0.6}})
@@ -186,10 +187,11 @@ def test_replace_path_takes_one_element_of_a_joint_pair():
 def test_one_unit_table_for_robot_fields():
     # the defaults' announcement, the studies' variables and the figure labels all read robot.FIELD_UNITS
     from scaralab import robot as rb
+    from scaralab.robot.parts import RANGES
     from scaralab.plotting.labels import FIELD_UNITS as shown, human_label
     from scaralab.studies.spec import unit_of
 
-    for kind, (_, _, unit) in rb.RANGES.items():  # every validated field has its unit in the one table
+    for kind, (_, _, unit) in RANGES.items():  # every validated field has its unit in the one table
         assert rb.FIELD_UNITS[kind.split(".")[-1]] == (unit or "1"), kind
     for leaf, unit in rb.FIELD_UNITS.items():
         assert unit_of(f"drives.{leaf}[0]") == unit

@@ -13,8 +13,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from scaralab.catalogue import (ARCMIN, CATALOGUE_DIR, CATALOGUE_FILES, RPM, find_motor, find_reducer, find_screw,
-                                load_catalogue, motor_pair, reducer_pair)
+from scaralab.catalogue import find_motor, find_reducer, find_screw, load_catalogue, motor_pair, reducer_pair
+from scaralab.catalogue.parts import ARCMIN, CATALOGUE_DIR, CATALOGUE_FILES, RPM
 from scaralab.cli import main
 from scaralab.errors import ConfigError
 

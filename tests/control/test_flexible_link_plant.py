@@ -455,7 +455,7 @@ def test_series_spring_solves_the_implicit_joint_law_with_the_catalogue_curve():
     # the stiff scara-600 (catalogue-curve reducers): at rest-rate states with torsions across the curve's
     # breakpoints the joint torques satisfy f = curve(theta_m - q) at the hubs q = y + G f, G the links'
     # series compliance (positive definite, a few per cent of the spring's compliance)
-    from scaralab.robot import curve_torque
+    from scaralab.robot.drives import curve_torque
 
     robot = _stiff_600()
     plant = ArmPlant([robot] * 3, model="flexible-link")

@@ -217,7 +217,7 @@ def test_trajectory_figures_of_a_path_that_does_not_move_in_x_warn_nothing(tmp_p
     assert exc.value.code == 0, capsys.readouterr().err
     assert not [str(w.message) for w in caught]
     assert (tmp_path / "tip_path.png").stat().st_size > 0
-    from scaralab.plotting import equal_aspect_limits, new_axes
+    from scaralab.plotting.layout import equal_aspect_limits, new_axes
 
     _, ax = new_axes()
     equal_aspect_limits(ax, [1.5, 1.5], [0.0, 0.0])

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from scaralab.plotting import fixed_grid, new_axes
+from scaralab.plotting.layout import fixed_grid, new_axes
 from scaralab.plotting.control import plot_residual_map
 from scaralab.robot import Scara, load_preset
 from scaralab.verify.suite import run_verification

@@ -349,11 +349,12 @@ def test_full_disk_while_writing_blocks_keeps_the_store_for_resume(tmp_path, cap
 
 def test_full_disk_at_the_final_files_keeps_the_finished_store(tmp_path, capsys, monkeypatch):
     from scaralab import outputs
+    from scaralab.errors import OutputError
 
     study = _file(tmp_path, SMALL)
     out = tmp_path / "out"
     monkeypatch.setattr(outputs.OutputDir, "commit", lambda self: (_ for _ in ()).throw(
-        outputs.OutputError("--out", out, "cannot write (No space left on device)")))
+        OutputError("--out", out, "cannot write (No space left on device)")))
     code, _, err = run(["study", str(study), "--out", str(out)], capsys)
     one_line(code, err, "--out", "No space left on device", "--resume")
     assert (out / "study.zarr").is_dir()

@@ -311,7 +311,7 @@ def test_bad_inputs_raise_config_errors(call, match):
 
 
 def _plain(obj):
-    from scaralab.outputs import to_jsonable
+    from scaralab.outputs.serialize import to_jsonable
 
     return to_jsonable(obj)
 

@@ -13,10 +13,6 @@ import importlib
 from typing import Any
 
 _EXPORTS = {
-    "CATALOGUE_DIR": "parts",
-    "CATALOGUE_FILES": "parts",
-    "RPM": "parts",
-    "ARCMIN": "parts",
     "MotorPart": "parts",
     "ReducerPart": "parts",
     "ScrewPart": "parts",

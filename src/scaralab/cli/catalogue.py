@@ -5,7 +5,7 @@ from __future__ import annotations
 import typer
 
 from scaralab.cli.common import JsonOption, console
-from scaralab.outputs import strict_dumps
+from scaralab.outputs.serialize import strict_dumps
 
 __all__ = ["register"]
 
@@ -27,7 +27,8 @@ def register(app: typer.Typer) -> None:
         """
         from rich.table import Table  # local: heavy (rich)
 
-        from scaralab.catalogue import ARCMIN, RPM, load_catalogue  # local: start-up (the command's numerics load when it runs)
+        from scaralab.catalogue import load_catalogue  # local: start-up (the command's numerics load when it runs)
+        from scaralab.catalogue.parts import ARCMIN, RPM  # local: start-up (the command's numerics load when it runs)
 
         cat = load_catalogue()
         if as_json:

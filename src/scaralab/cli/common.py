@@ -156,7 +156,7 @@ def flush_notes(show: bool = True) -> None:
 
 def _jsonable(obj: Any) -> Any:
     """Plain-Python, strict-JSON-ready copy of ``obj`` (non-finite numbers become None)."""
-    from scaralab.outputs import to_jsonable  # local: start-up (the command's numerics load when it runs)
+    from scaralab.outputs.serialize import to_jsonable  # local: start-up (the command's numerics load when it runs)
 
     return to_jsonable(obj)
 
@@ -165,10 +165,10 @@ def emit(data: dict[str, Any], as_json: bool, table: Any = None) -> None:
     """Print ``data`` as strict JSON, or ``table`` (a rich renderable) / a key-value table.
 
     JSON never holds NaN or Infinity: such values are written as ``null`` and their
-    key paths are listed under ``non_finite`` (see :func:`scaralab.outputs.strict_dumps`).
+    key paths are listed under ``non_finite`` (see :func:`scaralab.outputs.serialize.strict_dumps`).
     """
     if as_json:
-        from scaralab.outputs import strict_dumps as dumps  # local: start-up (the command's numerics load when it runs)
+        from scaralab.outputs.serialize import strict_dumps as dumps  # local: start-up (the command's numerics load when it runs)
 
         typer.echo(dumps(data, indent=2))
         return

@@ -6,7 +6,7 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from scaralab.outputs import strict_dumps
+from scaralab.outputs.serialize import strict_dumps
 from scaralab.cli.common import (ConfigOption, RobotOption, JsonOption, OutOption, PlantModelOption, PlantZOption, console,
                                  emit, finite, load, out_dir, parse_pair, progress)
 from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,

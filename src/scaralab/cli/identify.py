@@ -125,7 +125,8 @@ def write_robot_file(robot: Any, path: Path, force: bool) -> None:
     import tomli_w  # local: heavy (tomli_w)
 
     from scaralab.errors import OutputError  # local: start-up (the command's numerics load when it runs)
-    from scaralab.outputs import file_mode, write_file  # local: start-up (the command's numerics load when it runs)
+    from scaralab.outputs import write_file  # local: start-up (the command's numerics load when it runs)
+    from scaralab.outputs.files import file_mode  # local: start-up (the command's numerics load when it runs)
     from scaralab.robot import robot_to_dict  # local: start-up (the command's numerics load when it runs)
 
     text = "# written by scaralab identify\n" + tomli_w.dumps(robot_to_dict(robot))

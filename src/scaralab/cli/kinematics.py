@@ -13,7 +13,7 @@ import typer
 
 from scaralab.cli.common import (MAX_COORDINATE_M, MAX_DURATION_S, MIN_DURATION_S, ConfigOption, RobotOption, JsonOption, OutOption, PrintedOption, bounded, count,
                                 emit, finite, load, out_dir, parse_pair, progress)
-from scaralab.outputs import csv_records
+from scaralab.outputs.serialize import csv_records
 
 __all__ = ["register"]
 
@@ -219,7 +219,7 @@ def register(app: typer.Typer) -> None:
             files.append(_write(d, "grid_fig5.csv", an.fig5.to_csv()))
             files.append(_write(d, "grid_fig6.csv", an.fig6.to_csv()))
             files.append(_write(d, "round_trip.csv", an.round_trips["closed-form"].to_csv()))
-            from scaralab.outputs import strict_dumps as dumps  # local: start-up (the command's numerics load when it runs)
+            from scaralab.outputs.serialize import strict_dumps as dumps  # local: start-up (the command's numerics load when it runs)
 
             files.append(_write(d, "workspace.json", dumps(data, indent=2)))
             d.commit()

@@ -48,7 +48,7 @@ def register(app: typer.Typer) -> None:
         Example: scaralab report --out report
         """
         from scaralab.errors import OutputError  # local: start-up (the command's numerics load when it runs)
-        from scaralab.outputs import check_replaceable  # local: start-up (the command's numerics load when it runs)
+        from scaralab.outputs.files import check_replaceable  # local: start-up (the command's numerics load when it runs)
         from scaralab.report import ReportOptions, generate_report  # local: start-up (the command's numerics load when it runs)
 
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)

@@ -6,7 +6,7 @@ from typing import Annotated
 
 import typer
 
-from scaralab.outputs import strict_dumps
+from scaralab.outputs.serialize import strict_dumps
 from scaralab.cli.common import JsonOption, console
 
 __all__ = ["register"]

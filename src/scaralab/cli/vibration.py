@@ -703,7 +703,7 @@ def _read_table(path: Path, option: str) -> tuple[list[float], list[float]]:
     """Two numeric columns of a CSV file (a header line and # comments are skipped)."""
     from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
-    from scaralab.robot import read_text_file  # local: start-up (the command's numerics load when it runs)
+    from scaralab.robot.files import read_text_file  # local: start-up (the command's numerics load when it runs)
 
     text = read_text_file(path, option, MAX_TABLE_BYTES)
     freq, level = [], []

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.control.plant import FEEDFORWARDS, ArmPlant, ReferenceTable, fastest_pole
 from scaralab.control.plant.reference import _reference_rows
 from scaralab.control.settling import tip_resolution

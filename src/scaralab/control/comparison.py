@@ -34,7 +34,8 @@ from scaralab.control import settling as _settle
 from scaralab.control.moves import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
                                     DEFAULT_SETTLE_WINDOW_S, MovePlan, ToolReference, plan_move, run_moves)
 from scaralab.control.shapers import SensitivityCurves, closed_loop_modes, sensitivity_curves
-from scaralab.outputs import frozen_arrays, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import frozen_arrays
 
 __all__ = ["METHODS", "UNSTABLE_MM", "RobustnessUnavailable", "Comparison", "compare_methods", "scaled_stiffness",
            "scaled_gains", "with_payload", "mode_sensitivity", "ROBUSTNESS_PARAMETERS",

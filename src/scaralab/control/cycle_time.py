@@ -58,7 +58,8 @@ from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics.trajectory import STANDARD_CYCLE, TipTrajectory
 from scaralab.models.rigid_arm import mass_matrix
-from scaralab.outputs import frozen_arrays, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
 __all__ = [

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.robot import curve_torque
-from scaralab.outputs import frozen_arrays
+from scaralab.robot.drives import curve_torque
+from scaralab.outputs.serialize import frozen_arrays
 
 __all__ = ["LimitUsage", "limit_usage", "gear_torque", "SATURATION_FRACTION"]
 

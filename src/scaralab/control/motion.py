@@ -28,7 +28,7 @@ import numpy as np
 import ruckig
 
 from scaralab.errors import ConfigError
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 
 __all__ = ["MotionLimits", "MotionProfile", "plan_point_to_point", "rest_to_rest_time"]
 

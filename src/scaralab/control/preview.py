@@ -57,7 +57,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.control.plant import JointReference, linearised_servo_system, ArmPlant, fastest_pole
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.control.settling import roundoff_angle_resolution
 
 __all__ = [

@@ -45,7 +45,8 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError, ScaraError
-from scaralab.outputs import frozen_arrays, csv_html
+from scaralab.outputs.serialize import frozen_arrays
+from scaralab.outputs.html import csv_html
 from scaralab.control import settling as _settle
 from scaralab.control.batch import (batch_resolutions, BatchRun, check_step, DEFAULT_BATCH_STEP_S, MAX_STEP_POLE, record_length,
                                     residual_amplitudes, simulate_moves)
@@ -299,7 +300,7 @@ class ResidualMap(Plottable):
                 "not_settled_moves": int(np.sum(~np.isfinite(st))), "moves": int(r.size)}
 
     def _repr_html_(self) -> str:
-        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.html.csv_html`)."""
         return csv_html(self.to_csv(), f"Residual vibration over the workspace ({self.model}), per move and method")
 
     def to_dict(self) -> dict:

@@ -88,7 +88,9 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.outputs import frozen_arrays, csv_html, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import frozen_arrays
+from scaralab.outputs.html import csv_html
 from scaralab.control.shapers import (SCHEDULABLE, Shaper, closed_loop_modes, convolve, design_damping, make_shaper,
                                       residual_vibration, shape_signal)
 from scaralab.control.moves import ToolReference
@@ -554,7 +556,7 @@ class ShaperSchedule:
     residual_at_design_percent: np.ndarray
 
     def _repr_html_(self) -> str:
-        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.html.csv_html`)."""
         return csv_html(self.to_csv(), "Pose-scheduled shaper: one row per |q2| region")
 
     def to_dict(self) -> dict:

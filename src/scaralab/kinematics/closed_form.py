@@ -33,7 +33,7 @@ import numpy as np
 
 from scaralab.errors import JointLimitError, ScaraError, SingularPoseError, UnreachableError
 from scaralab.kernels import kinematics as kernels
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 
 __all__ = [
     "BRANCHES",

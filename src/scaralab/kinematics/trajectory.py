@@ -41,7 +41,7 @@ import numpy as np
 from scaralab.kinematics import closed_form as kin, paper as pk
 from scaralab.errors import ConfigError, JointLimitError, ScaraError, SingularPoseError, UnreachableError
 from scaralab.kinematics.time_laws import TIME_LAWS, TimeLaw, time_law
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.robot import Scara
 from scaralab.outputs.plottable import Plottable
 

@@ -19,7 +19,7 @@ import numpy as np
 from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics import paper as pk
 from scaralab.errors import ConfigError
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
 __all__ = [

@@ -33,7 +33,8 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.models.linear_system import LinearSystem
 from scaralab.models.registry import build_system, ModelOptions
-from scaralab.outputs import html_table, strict_dumps, write_file
+from scaralab.outputs import html_table, write_file
+from scaralab.outputs.serialize import strict_dumps
 
 __all__ = ["SERVO_MODELS", "SS_SUFFIXES", "StateSpaceModel", "system_state_space", "model_state_space"]
 

@@ -5,37 +5,27 @@ with the folder's manifest), :mod:`~scaralab.outputs.serialize` (read-only resul
 format, strict JSON), :mod:`~scaralab.outputs.html` (the notebooks' HTML tables) and
 :mod:`~scaralab.outputs.plottable` (the ``plot`` every drawable result inherits, which reaches the plotter
 :mod:`scaralab.plotting` registers for it).  Figures are encoded by :mod:`scaralab.plotting.render`, above
-this package: every layer writes through it, and it never imports matplotlib.  The public names are importable from the package itself.
+this package: every layer writes through it, and it never imports matplotlib.  The public names (the folder a
+command writes, one atomic file, the manifest's name, an HTML table) are importable from the package itself; the
+rest of its modules is for the layers above.
 """
 
 from __future__ import annotations
 
-from scaralab.outputs.files import (MANIFEST, DirectoryBuild, Interrupted, OutputDir, OutputError, check_replaceable,
-                                    file_mode, probe_directory, write_file)
-from scaralab.outputs.html import csv_html, html_table, human_header
-from scaralab.outputs.plottable import Plottable
-from scaralab.outputs.serialize import (NON_FINITE_KEY, csv_records, csv_text, freeze_arrays, frozen_arrays,
-                                        strict_dumps, to_jsonable)
+import importlib
+from typing import Any
 
-__all__ = [
-    "csv_text",
-    "csv_records",
-    "frozen_arrays",
-    "freeze_arrays",
-    "NON_FINITE_KEY",
-    "to_jsonable",
-    "strict_dumps",
-    "MANIFEST",
-    "OutputError",
-    "Interrupted",
-    "OutputDir",
-    "DirectoryBuild",
-    "probe_directory",
-    "check_replaceable",
-    "write_file",
-    "file_mode",
-    "html_table",
-    "human_header",
-    "csv_html",
-    "Plottable",
-]
+from scaralab.outputs.files import MANIFEST, OutputDir, write_file
+from scaralab.outputs.html import html_table
+
+__all__ = ["OutputDir", "write_file", "MANIFEST", "html_table"]
+
+#: resolved beside the public names for the modules that import them from the package; not public (the modules
+#: :mod:`~scaralab.outputs.serialize` and :mod:`~scaralab.outputs.html` export them)
+_ALSO = {"frozen_arrays": "serialize", "human_header": "html"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _ALSO:
+        return getattr(importlib.import_module(f"{__name__}.{_ALSO[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

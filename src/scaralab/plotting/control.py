@@ -7,7 +7,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from scaralab.control.settling import deviation_floors, format_bounded, round_up, stated_resolution
-from scaralab.plotting import STACKED_MARGINS_IN, fixed_grid, new_axes
+from scaralab.plotting.layout import STACKED_MARGINS_IN, fixed_grid, new_axes
 from scaralab.plotting.registry import draws
 
 __all__ = ["plot_move", "plot_overlay", "plot_comparison", "plot_sensitivity"]

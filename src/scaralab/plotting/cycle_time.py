@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.plotting import new_axes
+from scaralab.plotting.layout import new_axes
 from scaralab.plotting.registry import draws
 
 __all__ = ["plot_cycle_time"]

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.plotting import new_axes
+from scaralab.plotting.layout import new_axes
 from scaralab.plotting.registry import draws
 
 __all__ = ["plot_frequency_vs_q2", "plot_modal_map", "plot_payload_study", "plot_tip_compliance", "plot_tip_frf",

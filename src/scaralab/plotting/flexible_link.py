@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.plotting import new_axes
+from scaralab.plotting.layout import new_axes
 from scaralab.plotting.registry import draws
 
 __all__ = ["plot_deformed_modes", "plot_reduction_convergence", "plot_link_lowering"]

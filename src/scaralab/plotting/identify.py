@@ -13,7 +13,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.plotting import new_axes
+from scaralab.plotting.layout import new_axes
 from scaralab.plotting.registry import draws
 
 __all__ = ["plot_stability", "plot_frf_overlay", "plot_frequency_vs_q2", "plot_pose_modes", "plot_identification"]

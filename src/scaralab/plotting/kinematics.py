@@ -18,7 +18,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.plotting import equal_aspect_limits, new_axes
+from scaralab.plotting.layout import equal_aspect_limits, new_axes
 from scaralab.plotting.registry import draws
 from scaralab.kinematics.closed_form import elbow, forward, link_lengths
 

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.plotting import new_axes
+from scaralab.plotting.layout import new_axes
 from scaralab.plotting.registry import draws
 
 __all__ = ["plot_main_effects", "plot_sobol", "plot_study"]

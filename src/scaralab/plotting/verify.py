@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.plotting import new_axes
+from scaralab.plotting.layout import new_axes
 from scaralab.plotting.registry import draws
 
 __all__ = ["plot_kinematics", "plot_kinematics_overview", "plot_mass_matrix", "plot_frequencies", "plot_forced"]

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.plotting import STACKED_MARGINS_IN, new_axes
+from scaralab.plotting.layout import STACKED_MARGINS_IN, new_axes
 from scaralab.plotting.registry import draws
 from scaralab.plotting.labels import FIELD_UNITS, human_label
 

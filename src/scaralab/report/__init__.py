@@ -24,7 +24,7 @@ import base64
 import math
 from scaralab import __version__
 from scaralab.errors import ConfigError
-from scaralab.outputs import DirectoryBuild
+from scaralab.outputs.files import DirectoryBuild
 from scaralab.plotting.render import figure_bytes
 
 __all__ = ["Section", "ReportOptions", "ReportResult", "SECTIONS", "SECTION_NAMES", "SECTION_GROUPS", "select_sections",
@@ -491,7 +491,7 @@ def generate_report(robot: Any, out_dir: str | Path, options: ReportOptions | No
     and dropped before the next
     section is built (plain Figures, freed with the section).  Everything is written into a hidden temporary folder
     and swapped in only once everything succeeded (see
-    :class:`scaralab.outputs.DirectoryBuild`): a failed or interrupted run
+    :class:`scaralab.outputs.files.DirectoryBuild`): a failed or interrupted run
     (exception, full disk, SIGINT, SIGTERM) leaves ``out_dir`` exactly as it
     was, and ``out_dir`` keeps its permissions.
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.outputs import strict_dumps
+from scaralab.outputs.serialize import strict_dumps
 from scaralab.report import ReportOptions, Section, escape, table_html
 from scaralab.control.comparison import compare_methods, dominant_mode, METHODS, RobustnessUnavailable
 from scaralab.control.moves import joint_reference, point_to_point_reference, standard_cycle_reference

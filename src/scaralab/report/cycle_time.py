@@ -3,7 +3,7 @@
 from __future__ import annotations
 from typing import Any
 
-from scaralab.outputs import strict_dumps
+from scaralab.outputs.serialize import strict_dumps
 from scaralab.report import ReportOptions, Section, escape, table_html
 from scaralab.errors import ConfigError
 

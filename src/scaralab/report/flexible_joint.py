@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.outputs import strict_dumps
+from scaralab.outputs.serialize import strict_dumps
 from scaralab.report import ReportOptions, Section, escape, table_html
 from scaralab.robot import Scara
 from scaralab.models.registry import build_system, ModelOptions

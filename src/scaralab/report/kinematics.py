@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.outputs import strict_dumps
+from scaralab.outputs.serialize import strict_dumps
 from scaralab.errors import JointLimitError, SingularPoseError, UnreachableError
 from scaralab.report import ReportOptions, Section, escape, table_html
 import csv

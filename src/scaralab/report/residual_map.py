@@ -10,7 +10,7 @@ from scaralab.control.policy import DEFAULT_BAND_MM
 from scaralab.control.residual_map import residual_map, schedule_comparison
 from scaralab.control.settling import format_bounded
 from scaralab.errors import ScaraError
-from scaralab.outputs import to_jsonable
+from scaralab.outputs.serialize import to_jsonable
 from scaralab.report import ReportOptions, Section, escape, table_html
 
 __all__ = ["residual_map_section", "REPORT_GRID", "REPORT_QUICK_GRID"]

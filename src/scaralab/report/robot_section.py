@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from scaralab.outputs import strict_dumps
+from scaralab.outputs.serialize import strict_dumps
 from scaralab.robot import Scara, describe_defaults, robot_to_dict
 from scaralab.report import ReportOptions, Section, escape, table_html
 

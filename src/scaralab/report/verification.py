@@ -6,7 +6,7 @@ import json
 import math
 from typing import Any
 
-from scaralab.outputs import strict_dumps
+from scaralab.outputs.serialize import strict_dumps
 from scaralab.report import ReportOptions, Section, escape, table_html
 from scaralab.verify.suite import run_verification
 

@@ -21,7 +21,7 @@ from scaralab.report import ReportOptions, Section, escape, table_html
 from scaralab.errors import InvalidSystemError
 from scaralab.models.loads import generalized_force
 from scaralab.models.registry import build_system, ModelOptions
-from scaralab.plotting import new_axes
+from scaralab.plotting.layout import new_axes
 from scaralab.plotting.vibration import plot_frequency_response
 from scaralab.vibration.damping import apply_damping, damping_of
 from scaralab.vibration.frf import frequency_grid, frequency_response

@@ -25,10 +25,6 @@ _EXPORTS = {
     "StudyResult": "results",
     "pareto_mask": "results",
     "Distribution": "uq",
-    "unit_samples": "uq",
-    "mc_statistics": "uq",
-    "fit_pce": "uq",
-    "saltelli_sobol": "uq",
 }
 
 __all__ = sorted(_EXPORTS)

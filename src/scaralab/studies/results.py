@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 from scaralab.studies.uq import fit_pce, mc_statistics, saltelli_sobol
-from scaralab.outputs import html_table, human_header
+from scaralab.outputs import html_table
+from scaralab.outputs.html import human_header
 from scaralab.outputs.plottable import Plottable
 
 __all__ = ["StudyResult", "pareto_mask", "finish"]

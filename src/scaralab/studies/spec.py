@@ -61,8 +61,8 @@ from scaralab.control.moves import joint_reference, MAX_DURATION, TIME_LAWS
 from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,
                                      DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW)
 from scaralab.control.residual_map import map_moves
-from scaralab.robot import (describe_defaults, FIELD_UNITS, load_robot, MAX_FILE_BYTES, read_text_file, robot_to_dict,
-                            Scara)
+from scaralab.robot import describe_defaults, FIELD_UNITS, load_robot, MAX_FILE_BYTES, robot_to_dict, Scara
+from scaralab.robot.files import read_text_file
 from scaralab.studies.evaluations import (check_evaluations, DEFAULT_MAP_GRID, MAP_METHODS, MAP_OPTIONS,
                                           MOVE_OPTIONS, output_names, SHAPER_EVALUATIONS, SHAPER_VARIABLE,
                                           study_move, VARIANTS_PER_TASK)

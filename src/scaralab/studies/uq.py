@@ -41,7 +41,7 @@ from typing import Any, Callable
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 
 __all__ = [
     "DISTRIBUTIONS",

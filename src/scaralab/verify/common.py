@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from scaralab.models.registry import ModelOptions, build_system
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 
 __all__ = ["TOLERANCES", "JUSTIFY", "Checked", "ErrorMeasure", "error_measure", "full_mass_matrix", "our_system"]
 

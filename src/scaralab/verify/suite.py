@@ -53,7 +53,7 @@ from scaralab.kinematics import closed_form as kin
 from scaralab.models.rigid_arm import mass_matrix
 from scaralab.verify.mjcf import load_model
 from scaralab.verify.common import Checked, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.verify.vibration import (
     ForcedResponseComparison,
     FrequencyComparison,

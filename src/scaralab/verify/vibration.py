@@ -26,7 +26,7 @@ from scaralab.verify.mjcf import layout, load_model
 from scaralab.models.registry import ModelOptions
 from scaralab.robot import Joints
 from scaralab.verify.common import Checked, JUSTIFY, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix, our_system
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
 __all__ = [

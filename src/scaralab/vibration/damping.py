@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from scaralab.errors import ConfigError, InvalidSystemError
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.models.linear_system import modal_damping, rayleigh_damping
 
 __all__ = ["DEFAULT_DAMPING_RATIO", "DAMPING_MODES", "DAMPING_RULE", "DAMPING_SOURCES", "MODEL_DAMPING_TERMS",

@@ -20,7 +20,8 @@ import numpy as np
 from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text, frozen_arrays, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import csv_text, frozen_arrays
 from scaralab.models.eigen import generalized_eigh
 from scaralab.vibration.time_response import is_classically_damped
 from scaralab.vibration.validity import linear_validity
@@ -295,7 +296,7 @@ class FrequencyResponse(Plottable):
         return header, [[float(x) for x in r] for r in np.column_stack(cols)]
 
     def to_csv(self) -> str:
-        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.serialize.csv_text`)."""
         return csv_text(*self.table())
 
     def peaks_hz(self) -> dict[str, list[float]]:

@@ -38,7 +38,8 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError, InvalidSystemError
-from scaralab.outputs import html_table, strict_dumps, write_file
+from scaralab.outputs import html_table, write_file
+from scaralab.outputs.serialize import strict_dumps
 from scaralab.models.eigen import eigh_batched, natural_frequencies_hz
 from scaralab.vibration.frf import receptance
 from scaralab.vibration.tip_response import tip_frf

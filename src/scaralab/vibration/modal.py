@@ -22,7 +22,8 @@ import numpy as np
 from scaralab.vibration.damping import damping_of
 from scaralab.models.eigen import fix_mode_signs, generalized_eigh, mode_pivot
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text, frozen_arrays, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import csv_text, frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
 __all__ = ["ModalResult", "modal_analysis", "generalized_eigh", "unit_first", "dynamic_matrix_eigen", "pole_rows",
@@ -189,7 +190,7 @@ class ModalResult(Plottable):
         return header, rows
 
     def to_csv(self) -> str:
-        """:meth:`modes_table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        """:meth:`modes_table` as CSV text (:func:`scaralab.outputs.serialize.csv_text`)."""
         return csv_text(*self.modes_table())
 
     def poles_csv(self) -> str:

@@ -47,7 +47,8 @@ from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
 from scaralab.kernels.modal import frequencies_2dof
 from scaralab.models.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
-from scaralab.outputs import frozen_arrays, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.models.flexible_link import pose_model
 from scaralab.outputs.plottable import Plottable
 

@@ -21,7 +21,8 @@ import numpy as np
 from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text, frozen_arrays, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import csv_text, frozen_arrays
 from scaralab.vibration.frf import receptance
 from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.validity import linear_validity, RMS_PEAK_FACTOR
@@ -350,7 +351,7 @@ class RandomResponse(Plottable):
         return header, np.column_stack(cols)
 
     def to_csv(self) -> str:
-        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.serialize.csv_text`)."""
         header, rows = self.table()
         return csv_text(header, [[float(x) for x in r] for r in rows])
 

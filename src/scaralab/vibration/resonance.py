@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.outputs import csv_text, frozen_arrays, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import csv_text, frozen_arrays
 from scaralab.models.linear_system import LinearSystem
 from scaralab.vibration.modal import modal_analysis, ModalResult
 from scaralab.outputs.plottable import Plottable

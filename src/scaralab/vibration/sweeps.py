@@ -22,8 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from scaralab.errors import ConfigError
-from scaralab.outputs import frozen_arrays, csv_html
-from scaralab.robot import check_numeric_path
+from scaralab.outputs.serialize import frozen_arrays
+from scaralab.outputs.html import csv_html
+from scaralab.robot.scara import check_numeric_path
 import dataclasses
 from scaralab.models.flexible_link import common_systems
 from scaralab.models.registry import build_system, ModelOptions
@@ -170,7 +171,7 @@ class SweepResult(Plottable):
         return "\n".join(lines) + "\n"
 
     def _repr_html_(self) -> str:
-        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.html.csv_html`)."""
         return csv_html(self.to_csv(), f"Natural frequencies of {self.model} against {self.path}")
 
     def to_dict(self) -> dict:
@@ -237,7 +238,7 @@ class GridResult(Plottable):
         return "\n".join(lines) + "\n"
 
     def _repr_html_(self) -> str:
-        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.csv_html`)."""
+        """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.html.csv_html`)."""
         return csv_html(self.to_csv(), f"Natural frequencies of {self.model} over {' x '.join(self.paths)}")
 
     def to_dict(self) -> dict:

@@ -32,7 +32,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text, frozen_arrays
+from scaralab.outputs.serialize import csv_text, frozen_arrays
 from scaralab.models.eigen import generalized_eigh
 from scaralab.vibration.modal import unit_first
 from scaralab.vibration.validity import linear_validity
@@ -132,7 +132,7 @@ class TimeResponse(Plottable):
         return header, [[float(x) for x in r] for r in np.column_stack(cols)]
 
     def to_csv(self) -> str:
-        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.serialize.csv_text`)."""
         return csv_text(*self.table())
 
     @property

@@ -27,7 +27,8 @@ import numpy as np
 
 from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.models.eigen import eigh_batched, natural_frequencies_hz, sym2_eig
-from scaralab.outputs import frozen_arrays, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.vibration.frf import receptance
 from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.pose_maps import pose_matrices, POSE_MODELS, pose_tip_matrix

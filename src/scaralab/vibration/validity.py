@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 
 __all__ = ["SMALL_ANGLE_BOUND_RAD", "SMALL_ANGLE_ERROR", "RMS_PEAK_FACTOR", "LinearValidity", "linear_validity",
            "VALIDITY_CRITERION"]

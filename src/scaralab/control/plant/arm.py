@@ -20,7 +20,7 @@ from scaralab.errors import ConfigError
 from scaralab.kernels.arm import arm_constants, fd_loop, forward_dynamics_flat
 from scaralab.kernels.series import series_compiled
 from scaralab.models.rigid_arm import LumpedArm, forward_dynamics, lumped_arm, mass_matrix
-from scaralab.robot import curve_torque
+from scaralab.robot.drives import curve_torque
 
 __all__ = ["ArmPlant", "total_energy"]
 

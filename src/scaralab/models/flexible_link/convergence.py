@@ -18,7 +18,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.models.flexible_link.beam import FlexibleArmModel, build_model
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
 __all__ = [

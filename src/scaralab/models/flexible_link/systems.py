@@ -19,7 +19,7 @@ from scaralab.models.flexible_joint import pose_angles
 from scaralab.models.flexible_link.beam import PARTICIPATION_NAMES, FlexibleArmModel, _check_model, build_model
 from scaralab.models.flexible_link.convergence import START_ELEMENTS, ConvergenceRecord, reduced_converged_model
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text, frozen_arrays
+from scaralab.outputs.serialize import csv_text, frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
 __all__ = [
@@ -255,7 +255,7 @@ class FlexibleLinkModes(Plottable):
         return header, rows
 
     def to_csv(self) -> str:
-        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.serialize.csv_text`)."""
         return csv_text(*self.table())
 
     def to_dict(self) -> dict:

@@ -31,7 +31,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 
 from scaralab.errors import ConfigError
 from scaralab.outputs.plottable import Plottable

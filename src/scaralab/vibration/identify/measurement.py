@@ -49,7 +49,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from scaralab.errors import MeasurementError
-from scaralab.outputs import write_file, frozen_arrays
+from scaralab.outputs import write_file
+from scaralab.outputs.serialize import frozen_arrays
 
 __all__ = [
     "QUANTITIES",

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 
 from scaralab.errors import ConfigError
 from scaralab.models.registry import build_system, ModelOptions

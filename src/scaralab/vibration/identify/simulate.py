@@ -16,7 +16,8 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 from scaralab.vibration.identify.measurement import QUANTITIES, FRFMeasurement, PoseMeasurement
-from scaralab.outputs import OutputDir, frozen_arrays
+from scaralab.outputs import OutputDir
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.robot import robot_to_dict
 
 __all__ = ["DEFAULT_PAIRS", "DEFAULT_POINTS", "BAND_FACTORS", "VirtualTest", "default_band_hz", "simulate_test",

@@ -8,7 +8,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 
 from scaralab.vibration.identify.estimator import (
     DEFAULT_MAX_ORDER,

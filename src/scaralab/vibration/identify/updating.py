@@ -34,7 +34,8 @@ import numpy as np
 
 from scaralab.errors import ConfigError, MeasurementError
 from scaralab.vibration.identify.model import IDENTIFY_MODELS, model_modes, model_tip_frf, pair_modes
-from scaralab.outputs import csv_html, frozen_arrays
+from scaralab.outputs.html import csv_html
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
 __all__ = [
