@@ -22,7 +22,7 @@ from scaralab.outputs.serialize import strict_dumps as dumps
 from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
 from scaralab.robot import JointLimits, Scara, load_robot, robot_from_dict
-from scaralab.robot.parts import LIMIT_MAX_DEG, RANGES
+from scaralab.robot.parts import _LIMIT_MAX_DEG, RANGES
 
 EXAMPLE = Path(__file__).resolve().parent / "data" / "industrial-600.toml"  # the example user robot, copied
 
@@ -131,7 +131,7 @@ def test_errors_name_the_option(capsys, args, flag):
 def test_multi_turn_limits_accepted_and_bounded():
     robot = robot_from_dict({"limits": {"yaw_deg": [-360, 360], "q1_deg": [-360, 360], "q2_deg": [-150, 150]}})
     assert robot.limits.yaw == pytest.approx((-2 * math.pi, 2 * math.pi))
-    robot_from_dict({"limits": {"yaw_deg": [-LIMIT_MAX_DEG, LIMIT_MAX_DEG]}})
+    robot_from_dict({"limits": {"yaw_deg": [-_LIMIT_MAX_DEG, _LIMIT_MAX_DEG]}})
     with pytest.raises(ConfigError, match="limits.yaw.*720"):
         robot_from_dict({"limits": {"yaw_deg": [-721, 0]}})
     with pytest.raises(ConfigError, match="limits.q1"):
@@ -265,7 +265,7 @@ def test_ranges_are_documented_in_the_robot_file_reference():
     reference = (Path(__file__).resolve().parents[1] / "docs" / "robot-file.md").read_text()
     for kind, (lo, hi, unit) in RANGES.items():
         assert f"{hi:g}" in reference, f"docs/robot-file.md does not state the upper bound of {kind}"
-    assert f"{LIMIT_MAX_DEG:g}" in reference
+    assert f"{_LIMIT_MAX_DEG:g}" in reference
 
 
 @pytest.mark.parametrize("text, field", [

@@ -473,3 +473,34 @@ def _env_with_this_source() -> dict:
 
     src = str(PKG.parent)
     return dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (src, os.environ.get("PYTHONPATH", "")) if p))
+
+
+#: the packages whose ``__all__`` the API reference documents (docs/conf.py: every package but the command line)
+PUBLIC_WINGS = sorted(m.name for m in pkgutil.iter_modules(scaralab.__path__) if not m.name.startswith("_")
+                      and m.name != "cli")
+#: the public surface a user learns: the names of the wings' ``__all__``, what the API reference shows
+MAX_PUBLIC_NAMES = 300
+#: ``from scaralab.<wing> import A, B`` in a code example of a guide, the README or a notebook
+_EXAMPLE_IMPORT = re.compile(r"from scaralab\.(\w+) import (?:\(([^)]*)\)|([\w ,]+))")
+
+
+def test_the_public_surface_is_the_wings_all_small_and_covers_every_name_the_guides_import(capsys):
+    counts = {wing: len(importlib.import_module(f"scaralab.{wing}").__all__) for wing in PUBLIC_WINGS}
+    with capsys.disabled():
+        print(f"\npublic names (the wings' __all__): {sum(counts.values())} "
+              + " ".join(f"{w}={n}" for w, n in counts.items()))
+    assert sum(counts.values()) <= MAX_PUBLIC_NAMES, f"{sum(counts.values())} public names (aim <= {MAX_PUBLIC_NAMES})"
+    root = PKG.parents[1]
+    pages = [root / "README.md", *sorted((root / "docs").glob("*.md")), *sorted((root / "examples").glob("*.ipynb"))]
+    shown, missing = 0, []
+    for page in pages:
+        for wing, grouped, names in _EXAMPLE_IMPORT.findall(page.read_text(encoding="utf-8").replace("\\n", "\n")):
+            if wing not in PUBLIC_WINGS:
+                continue
+            public = set(importlib.import_module(f"scaralab.{wing}").__all__)
+            for name in (n.split()[0] for n in (grouped or names).split(",") if n.split()):  # "A as B": A
+                shown += bool(name)
+                if name and name not in public:
+                    missing.append(f"{page.relative_to(root)}: scaralab.{wing}.{name}")
+    assert shown, "no guide imports from a wing: the pattern no longer matches the examples"
+    assert not missing, "names a guide imports that are not in the wing's __all__:\n" + "\n".join(missing)

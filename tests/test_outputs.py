@@ -26,7 +26,7 @@ from scaralab.outputs import files as outputs
 from scaralab.cli import main
 from scaralab.errors import ConfigError, Interrupted, OutputError
 from scaralab.outputs import MANIFEST, OutputDir, write_file
-from scaralab.outputs.files import DirectoryBuild, check_replaceable, probe_directory
+from scaralab.outputs.files import DirectoryBuild, check_replaceable, _probe_directory
 from scaralab.report import ReportOptions, Section, generate_report, write_report
 from scaralab.robot import Scara
 
@@ -171,17 +171,17 @@ def test_probe_refuses_a_file_a_path_through_a_file_and_a_long_name(tmp_path):
     f = tmp_path / "f.txt"
     f.write_text("x")
     with pytest.raises(OutputError, match="exists and is not a folder"):
-        probe_directory(f)
+        _probe_directory(f)
     with pytest.raises(OutputError, match=r"Not a directory"):
-        probe_directory(f / "sub")
+        _probe_directory(f / "sub")
     with pytest.raises(OutputError, match="File name too long"):
-        probe_directory(tmp_path / ("a" * 300))
+        _probe_directory(tmp_path / ("a" * 300))
     with pytest.raises(OutputError, match="file name too long"):
         OutputDir(tmp_path, names=["b" * 300 + ".csv"])
     with pytest.raises(OutputError, match="no such folder"):
-        probe_directory(tmp_path / "missing", create=False)
+        _probe_directory(tmp_path / "missing", create=False)
     with pytest.raises(OutputError, match="cannot contain a NUL byte"):
-        probe_directory(f"{tmp_path}/a\x00b")
+        _probe_directory(f"{tmp_path}/a\x00b")
     with pytest.raises(OutputError, match="cannot contain a NUL byte"):
         write_file(tmp_path / "a\x00b.xml", "<x/>")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.txt"]
@@ -194,7 +194,7 @@ def test_probe_refuses_a_read_only_folder(tmp_path, monkeypatch):
         ro.chmod(0o555)
         try:
             with pytest.raises(OutputError, match="cannot write in this folder .Permission denied"):
-                probe_directory(ro)
+                _probe_directory(ro)
         finally:
             ro.chmod(0o755)
 
@@ -203,7 +203,7 @@ def test_probe_refuses_a_read_only_folder(tmp_path, monkeypatch):
 
     monkeypatch.setattr(outputs.tempfile, "mkstemp", mkstemp)
     with pytest.raises(OutputError, match="cannot write in this folder .Read-only file system"):
-        probe_directory(ro)
+        _probe_directory(ro)
 
 
 def test_probe_detects_a_full_disk(tmp_path, monkeypatch):
@@ -256,7 +256,7 @@ def test_output_error_is_a_config_error_naming_the_parameter(tmp_path):
     f = tmp_path / "f"
     f.write_text("")
     with pytest.raises(ConfigError) as exc:
-        probe_directory(f, "out")
+        _probe_directory(f, "out")
     assert str(exc.value).startswith("out ") and exc.value.parameter == "out"
     assert str(exc.value.with_parameter("--out")).startswith(f"--out {f}: ")
 

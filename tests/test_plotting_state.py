@@ -84,9 +84,9 @@ def _flexible_link_system():
 
 @functools.cache
 def _workspace_grid():
-    from scaralab.kinematics.workspace import paper_grid
+    from scaralab.kinematics.workspace import _paper_grid
 
-    return paper_grid(_robot(), figure=5, n=21)
+    return _paper_grid(_robot(), figure=5, n=21)
 
 
 @functools.cache

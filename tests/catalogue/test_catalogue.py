@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from scaralab.catalogue import find_motor, find_reducer, find_screw, load_catalogue, motor_pair, reducer_pair
-from scaralab.catalogue.parts import ARCMIN, CATALOGUE_DIR, CATALOGUE_FILES, RPM
+from scaralab.catalogue.parts import ARCMIN, _CATALOGUE_DIR, _CATALOGUE_FILES, RPM
 from scaralab.cli import main
 from scaralab.errors import ConfigError
 
@@ -159,8 +159,8 @@ def test_any_unknown_name_is_a_config_error_never_a_crash(name):
 
 
 def _copy(tmp_path: Path) -> Path:
-    for f in CATALOGUE_FILES.values():
-        shutil.copy(CATALOGUE_DIR / f, tmp_path / f)
+    for f in _CATALOGUE_FILES.values():
+        shutil.copy(_CATALOGUE_DIR / f, tmp_path / f)
     return tmp_path
 
 

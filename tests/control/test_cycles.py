@@ -7,7 +7,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from scaralab.control.cycles import plan_arch_cycle, standard_cycle_points
+from scaralab.control.cycles import plan_arch_cycle, _standard_cycle_points
 from scaralab.control.motion import MotionLimits, rest_to_rest_time
 from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
@@ -45,7 +45,7 @@ def test_blending_saves_time_and_keeps_the_clearance(robot):
 
 def test_end_points_are_the_standard_cycle(robot):
     plan = plan_arch_cycle(robot, JL, ZL)
-    start, end = standard_cycle_points(robot)
+    start, end = _standard_cycle_points(robot)
     assert np.hypot(end[0] - start[0], end[1] - start[1]) == pytest.approx(0.300)
     x, y = kin.forward(robot, plan.q_end[0], plan.q_end[1])
     assert (float(x), float(y)) == pytest.approx(end, abs=1e-12)

@@ -16,9 +16,9 @@ import pytest
 
 from scaralab.cli import main
 from scaralab.control import settling
-from scaralab.control.comparison import frequency_error_arm
+from scaralab.control.comparison import _frequency_error_arm
 from scaralab.control.moves import plan_move, run_moves, standard_cycle_reference
-from scaralab.control.preview import _closed_loop, design_preview, discretise, plant_model
+from scaralab.control.preview import _closed_loop, design_preview, _discretise, _plant_model
 from scaralab.kinematics.closed_form import inverse
 from scaralab.robot import load_preset
 
@@ -29,7 +29,7 @@ def soft_arm():
     ref = standard_cycle_reference(robot, 1.5)
     tgt = inverse(robot, *ref.target)
     q = (float(tgt.q1), float(tgt.q2))
-    arm, _, parameter = frequency_error_arm(robot, *q, 0.8)
+    arm, _, parameter = _frequency_error_arm(robot, *q, 0.8)
     return robot, ref, q, arm, parameter
 
 
@@ -47,7 +47,7 @@ def test_the_observer_loop_on_the_soft_arm_is_unstable_by_its_spectrum(soft_arm)
     robot, _, q, arm, parameter = soft_arm
     assert parameter == "joint stiffness"
     design = design_preview(robot, *q, 100, 1e-3, observer=True)
-    phi, _ = _closed_loop(design, *discretise(*plant_model(arm, *q)[:2], design.dt))
+    phi, _ = _closed_loop(design, *_discretise(*_plant_model(arm, *q)[:2], design.dt))
     # well beyond the eigenvalue error (GROWTH_RTOL): a genuinely unstable loop, not a rounding verdict
     assert np.abs(np.linalg.eigvals(phi)).max() > 1.05, "the observer-based loop must be unstable on this arm"
 

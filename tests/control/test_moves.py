@@ -24,7 +24,7 @@ from scaralab.control.moves import (TIME_LAWS, MoveResult, joint_reference, meas
                             standard_cycle_reference)
 from scaralab.robot import Scara
 from scaralab.control.shapers import zvd
-from scaralab.control.comparison import compare_methods, dominant_mode, frequency_error_arm, mode_sensitivity
+from scaralab.control.comparison import compare_methods, dominant_mode, _frequency_error_arm, mode_sensitivity
 
 ROBOT = Scara.paper()
 START, END = (0.9, 1.0), (1.1, 1.0)
@@ -168,7 +168,7 @@ def test_preview_controller_through_run_move():
 def test_frequency_error_arms_move_the_dominant_mode_by_20_percent():
     w0 = dominant_mode(ROBOT, 0.3, 1.5).omega
     for ratio in (0.8, 1.2):
-        arm, scale, parameter = frequency_error_arm(ROBOT, 0.3, 1.5, ratio)
+        arm, scale, parameter = _frequency_error_arm(ROBOT, 0.3, 1.5, ratio)
         assert parameter == "joint stiffness"
         assert dominant_mode(arm, 0.3, 1.5).omega / w0 == pytest.approx(ratio, rel=1e-8)
         assert arm.joints.stiffness[0] == pytest.approx(scale * ROBOT.joints.stiffness[0])
@@ -179,7 +179,7 @@ def test_servo_dominated_mode_gets_its_frequency_error_from_the_gains():
     # moves it by +20 %, so the study varies the servo gains instead (it used to refuse such an arm)
     stiff = ROBOT.replace_path("joints.stiffness", (1e5, 1e5))
     w0 = dominant_mode(stiff, 0.5, 1.2).omega
-    arm, scale, parameter = frequency_error_arm(stiff, 0.5, 1.2, 1.2)
+    arm, scale, parameter = _frequency_error_arm(stiff, 0.5, 1.2, 1.2)
     assert parameter == "servo gains"
     assert dominant_mode(arm, 0.5, 1.2).omega / w0 == pytest.approx(1.2, rel=1e-8)
     assert arm.drives.kp[0] == pytest.approx(scale * stiff.drives.kp[0])
@@ -198,13 +198,13 @@ def test_mode_sensitivity_names_what_moves_the_mode():
 
 
 def test_reducer_defined_stiffness_is_scaled_through_the_reducer():
-    from scaralab.control.comparison import scaled_stiffness
+    from scaralab.control.comparison import _scaled_stiffness
     from scaralab.robot import robot_from_dict
 
     r = robot_from_dict({"drives": {"rotor_inertia": [1e-4, 5e-5], "gear_ratio": [50, 50], "kp": [4000, 2000],
                                     "kd": [80, 40], "reducer": {"k1": [3e4, 1e4], "k2": [4e4, 2e4], "k3": [5e4, 3e4],
                                                                 "t1": [10, 5], "t2": [40, 20]}}})
-    s = scaled_stiffness(r, 1.1)
+    s = _scaled_stiffness(r, 1.1)
     assert s.joints.stiffness == pytest.approx((1.21 * 3e4, 1.21 * 1e4))
     assert s.drives.reducer.t1 == (10.0, 5.0) and s.drives.reducer.k3 == pytest.approx((1.21 * 5e4, 1.21 * 3e4))
 
@@ -214,7 +214,7 @@ def test_an_arm_no_parameter_can_move_is_refused_clearly():
     from scaralab.control.comparison import RobustnessUnavailable
 
     with pytest.raises(RobustnessUnavailable, match="^robustness: no parameter"):  # a ConfigError: exit 2 in the CLI
-        frequency_error_arm(ROBOT, 0.3, 1.5, 100.0)
+        _frequency_error_arm(ROBOT, 0.3, 1.5, 100.0)
 
 
 def test_an_overdamped_arm_has_no_dominant_mode_and_says_so():
@@ -270,8 +270,8 @@ def test_docs_control_md_mode_and_robustness_scales_of_the_standard_cycle():
     q1, q2 = float(tgt.q1), float(tgt.q2)
     mode = dominant_mode(ROBOT, q1, q2)
     assert mode.freq_hz == pytest.approx(3.44, abs=0.005) and mode.zeta == pytest.approx(0.042, abs=0.0005)
-    assert frequency_error_arm(ROBOT, q1, q2, 0.8)[1] == pytest.approx(0.593, abs=0.0005)  # stiffness scale
-    assert frequency_error_arm(ROBOT, q1, q2, 1.2)[1] == pytest.approx(1.588, abs=0.0005)
+    assert _frequency_error_arm(ROBOT, q1, q2, 0.8)[1] == pytest.approx(0.593, abs=0.0005)  # stiffness scale
+    assert _frequency_error_arm(ROBOT, q1, q2, 1.2)[1] == pytest.approx(1.588, abs=0.0005)
 
 
 # --- settling that does not depend on the simulated window; numbers below the resolution (issue 10) ---

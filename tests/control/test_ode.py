@@ -151,11 +151,11 @@ def test_simulate_batch_resume_continues_the_kept_runs():
 
 
 def test_plan_move_reuse_takes_the_shaped_command():
-    from scaralab.control.comparison import scaled_stiffness
+    from scaralab.control.comparison import _scaled_stiffness
 
     ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
     nominal = plan_move(ROBOT, ref, shaper="zvd")
-    soft = scaled_stiffness(ROBOT, 0.8)
+    soft = _scaled_stiffness(ROBOT, 0.8)
     reused = plan_move(ROBOT, ref, shaper="zvd", plant=soft, settle_window=1.0, reuse=nominal)
     fresh = plan_move(ROBOT, ref, shaper="zvd", plant=soft, settle_window=1.0)
     assert reused.jref is nominal.jref and reused.plant is soft
@@ -167,7 +167,7 @@ def test_plan_move_reuse_takes_the_shaped_command():
 
 
 def test_bisection_finds_the_robustness_arm():
-    from scaralab.control.comparison import _bisect, dominant_mode, frequency_error_arm
+    from scaralab.control.comparison import _bisect, dominant_mode, _frequency_error_arm
 
     assert _bisect(lambda x: x * x - 2.0, 0.0, 2.0, -2.0) == pytest.approx(math.sqrt(2.0), abs=1e-9)
     ref = standard_cycle_reference(ROBOT)
@@ -175,7 +175,7 @@ def test_bisection_finds_the_robustness_arm():
 
     tgt = inverse(ROBOT, *ref.target)
     q1, q2 = float(tgt.q1), float(tgt.q2)
-    arm, scale, parameter = frequency_error_arm(ROBOT, q1, q2, 1.2)
+    arm, scale, parameter = _frequency_error_arm(ROBOT, q1, q2, 1.2)
     assert parameter == "joint stiffness"
     assert dominant_mode(arm, q1, q2).omega / dominant_mode(ROBOT, q1, q2).omega == pytest.approx(1.2, abs=1e-8)
 
@@ -197,12 +197,12 @@ def test_preview_feedforward_is_the_windowed_sum():
 
 def test_preview_nonlinear_error_estimate_runs_beside_the_loop():
     from scaralab.control import preview as pv
-    from scaralab.control.comparison import scaled_stiffness
+    from scaralab.control.comparison import _scaled_stiffness
     from scaralab.control.settling import roundoff_angle_resolution
 
     ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
     jref = plan_move(ROBOT, ref).jref
-    plants = [ROBOT, scaled_stiffness(ROBOT, 0.8)]
+    plants = [ROBOT, _scaled_stiffness(ROBOT, 0.8)]
     both = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants)
     alone = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants, error_estimate=False)
     fine = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants, error_estimate=False,

@@ -14,7 +14,7 @@ from scipy.signal import cont2discrete
 
 from scaralab.errors import ConfigError
 from scaralab.control.moves import joint_reference, point_to_point_reference
-from scaralab.control.preview import (augmented_gains, design_preview, discretise, plant_model, simulate_linear_pd,
+from scaralab.control.preview import (_augmented_gains, design_preview, _discretise, _plant_model, simulate_linear_pd,
                               simulate_preview)
 from scaralab.robot import Scara
 
@@ -30,8 +30,8 @@ def move(robot):
 
 
 def test_zoh_discretisation_matches_scipy(robot):
-    a, b, c = plant_model(robot, 0.3, 1.5)
-    ad, bd = discretise(a, b, 1e-3)
+    a, b, c = _plant_model(robot, 0.3, 1.5)
+    ad, bd = _discretise(a, b, 1e-3)
     ad2, bd2, *_ = cont2discrete((a, b, c, np.zeros((2, 2))), 1e-3, method="zoh")
     np.testing.assert_allclose(ad, ad2, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(bd, bd2, rtol=1e-10, atol=1e-14)
@@ -53,7 +53,7 @@ def test_preview_gains_equal_the_augmented_riccati_design(robot):
     # Katayama et al. (1985): the plant augmented with the reference shift register; gains agree
     # with the closed-form series to 1e-6 relative (DARE round-off on the larger problem).
     d = design_preview(robot, 0.3, 1.5, horizon=15, beyond="zero")
-    k, g = augmented_gains(d)
+    k, g = _augmented_gains(d)
     np.testing.assert_allclose(k, d.k, rtol=1e-6, atol=1e-6 * np.abs(d.k).max())
     np.testing.assert_allclose(g, d.preview_gains, rtol=1e-6, atol=1e-6 * np.abs(d.preview_gains).max())
     np.testing.assert_array_equal(d.preview_gains[0], 0.0)  # u_k cannot change y_k

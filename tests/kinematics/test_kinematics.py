@@ -43,7 +43,7 @@ def test_jacobian_and_its_derivative_by_finite_differences():
         assert np.allclose((xp - xm) / (2 * h), kin.jacobian(UNEQUAL, q[:, 0], q[:, 1])[..., i], atol=1e-8)
     jp = kin.jacobian(UNEQUAL, q[:, 0] + h * dq[:, 0], q[:, 1] + h * dq[:, 1])
     jm = kin.jacobian(UNEQUAL, q[:, 0] - h * dq[:, 0], q[:, 1] - h * dq[:, 1])
-    assert np.allclose((jp - jm) / (2 * h), kin.jacobian_derivative(UNEQUAL, q[:, 0], q[:, 1], dq[:, 0], dq[:, 1]), atol=1e-8)
+    assert np.allclose((jp - jm) / (2 * h), kin._jacobian_derivative(UNEQUAL, q[:, 0], q[:, 1], dq[:, 0], dq[:, 1]), atol=1e-8)
 
 
 def test_ik_branches_signs_and_docs_example():

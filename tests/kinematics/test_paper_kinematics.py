@@ -97,9 +97,9 @@ def test_sign_pairing_of_eqs_1_and_2():
     r = rng.uniform(0.35, 1.65, 200)
     phi = rng.uniform(-np.pi, np.pi, 200)
     x, y = r * np.cos(phi), r * np.sin(phi)
-    k = pk.half_angle_coefficients(UNEQUAL, x, y)
-    th1 = {s: pk.half_angle_root(k["P"], k["Q"], k["R"], s) for s in (1, -1)}
-    th2 = {s: pk.half_angle_root(k["S"], k["T"], k["U"], s) for s in (1, -1)}
+    k = pk._half_angle_coefficients(UNEQUAL, x, y)
+    th1 = {s: pk._half_angle_root(k["P"], k["Q"], k["R"], s) for s in (1, -1)}
+    th2 = {s: pk._half_angle_root(k["S"], k["T"], k["U"], s) for s in (1, -1)}
     beta1 = np.arccos((UNEQUAL[0] ** 2 - UNEQUAL[1] ** 2 + r**2) / (2 * UNEQUAL[0] * r))
     assert np.allclose(kin.wrap_angle(th1[1] - phi - beta1), 0, atol=1e-9)
     for s1 in (1, -1):
@@ -109,22 +109,22 @@ def test_sign_pairing_of_eqs_1_and_2():
             assert closes.all() if s1 == -s2 else not closes.any()
     assert np.all(kin.wrap_angle(th2[-1] - th1[1]) <= 0)  # (+, -): q2 <= 0, elbow-up
     assert np.all(kin.wrap_angle(th2[1] - th1[-1]) >= 0)  # (-, +): q2 >= 0, elbow-down
-    assert pk.PAIRING == {"elbow-up": (1, -1), "elbow-down": (-1, 1)}
+    assert pk._PAIRING == {"elbow-up": (1, -1), "elbow-down": (-1, 1)}
 
 
 def test_half_angle_degenerate_P_zero_linear_case():
     # a = b = 1, target (-1, 1): K1 = (c^2 + d^2)/2 = 1 = -d, so P = 0 and S = 0; the roots are
     # theta = 180 deg (t = inf) and the linear-equation root; the printed form gives NaN (0/0).
-    k = pk.half_angle_coefficients(ROBOT, -1.0, 1.0)
+    k = pk._half_angle_coefficients(ROBOT, -1.0, 1.0)
     assert float(k["P"]) == 0.0 and float(k["S"]) == 0.0
     for branch in kin.BRANCHES:
         ref = kin.inverse(ROBOT, -1.0, 1.0, branch)
         got = pk.inverse(ROBOT, -1.0, 1.0, branch)
         assert float(kin.wrap_angle(got.q1 - ref.q1)) == pytest.approx(0, abs=1e-12)
         assert float(got.q2) == pytest.approx(float(ref.q2), abs=1e-12)
-    roots = {s: float(pk.half_angle_root(k["P"], k["Q"], k["R"], s)) for s in (1, -1)}
+    roots = {s: float(pk._half_angle_root(k["P"], k["Q"], k["R"], s)) for s in (1, -1)}
     assert abs(roots[1]) == pytest.approx(math.pi) and roots[-1] == pytest.approx(-2 * math.atan(float(k["R"] / k["Q"])))
-    printed = [float(pk.half_angle_root(k["P"], k["Q"], k["R"], s, printed=True)) for s in (1, -1)]
+    printed = [float(pk._half_angle_root(k["P"], k["Q"], k["R"], s, printed=True)) for s in (1, -1)]
     assert abs(printed[0]) == pytest.approx(math.pi) and math.isnan(printed[1])
 
 
@@ -207,7 +207,7 @@ def test_velocity_formulas_against_jacobian():
     assert np.allclose(pk.omega1(UNEQUAL, t1, t2, vx, vy, printed=True)[good], dq[good, 0], atol=1e-9)  # eq (5) is right
     p2 = pk.omega2(UNEQUAL, t1, t2, vx, vy, printed=True)
     assert np.mean(np.abs(p2[ok] - (dq[ok, 0] + dq[ok, 1])) > 1e-3) > 0.9  # the first printed (6) is wrong
-    s2 = pk.omega2_printed_second(UNEQUAL, t1, t2, kin.forward(UNEQUAL, q[:, 0], q[:, 1])[1], vx)
+    s2 = pk._omega2_printed_second(UNEQUAL, t1, t2, kin.forward(UNEQUAL, q[:, 0], q[:, 1])[1], vx)
     assert np.mean(np.abs(s2[ok] - (dq[ok, 0] + dq[ok, 1])) > 1e-3) > 0.9  # c for c' is wrong too
 
 

@@ -18,15 +18,15 @@ UNEQUAL = Scara.paper().replace_path("link2.length", 0.6)
 
 
 def test_paper_grids_ranges_and_conventions():
-    g5 = ws.paper_grid(ROBOT, 5, n=37)
+    g5 = ws._paper_grid(ROBOT, 5, n=37)
     assert g5.figure_number == 5 and g5.x.shape == (37, 37)
     assert np.degrees(g5.theta1.max()) == pytest.approx(180) and np.degrees(g5.theta2.max()) == pytest.approx(180)
     # absolute angles: both links in the upper half plane, so y >= 0 (Fig 5 of [1] is a half plane)
     assert g5.y.min() >= -1e-12
     assert np.allclose(g5.q2, g5.theta2 - g5.theta1)
-    gj = ws.paper_grid(ROBOT, 5, n=37, convention="joint")
+    gj = ws._paper_grid(ROBOT, 5, n=37, convention="joint")
     assert np.allclose(gj.q2, gj.theta2 - gj.theta1) and gj.y.min() < -0.5  # relative q2 reaches below y = 0
-    g6 = ws.paper_grid(ROBOT, 6, n=37)
+    g6 = ws._paper_grid(ROBOT, 6, n=37)
     r = np.hypot(g6.x, g6.y)
     assert r.max() == pytest.approx(2.0) and r.min() == pytest.approx(0.0, abs=1e-12)  # full annulus (disc for a = b)
     x, y = kin.forward(ROBOT, g6.q1, g6.q2)
@@ -44,7 +44,7 @@ def test_grid_bad_input():
     with pytest.raises(ConfigError, match="convention"):
         ws.angle_grid(ROBOT, convention="relative")
     with pytest.raises(ConfigError, match="figure"):
-        ws.paper_grid(ROBOT, 7)
+        ws._paper_grid(ROBOT, 7)
 
 
 @pytest.mark.parametrize("robot", [
@@ -56,7 +56,7 @@ def test_grid_bad_input():
 ], ids=["table1", "unequal", "one-sided", "two-sided", "elbow-up-only"])
 def test_reachable_area_matches_closed_form(robot):
     region = ws.reachable_region(robot, pixels=301)
-    exact = ws.closed_form_area(robot)
+    exact = ws._closed_form_area(robot)
     # pixel-centre membership: error bounded by ~ perimeter x pixel; the perimeter is < 4 pi (a + b)
     perimeter_bound = 4 * math.pi * robot.reach
     assert abs(region.area - exact) <= 0.25 * perimeter_bound * region.pixel
@@ -73,11 +73,11 @@ def test_origin_of_equal_links_is_reachable_when_folding_is_allowed():
 
 def test_closed_form_area_formulas():
     a, b = 1.0, 0.6
-    assert ws.closed_form_area((a, b)) == pytest.approx(math.pi * ((a + b) ** 2 - (a - b) ** 2))
+    assert ws._closed_form_area((a, b)) == pytest.approx(math.pi * ((a + b) ** 2 - (a - b) ** 2))
     lim = Scara(limits=JointLimits(q1=(-1.0, 1.5), q2=(0.3, 1.9)))
-    assert ws.closed_form_area(lim) == pytest.approx(2.5 * 1.0 * (math.cos(0.3) - math.cos(1.9)))
+    assert ws._closed_form_area(lim) == pytest.approx(2.5 * 1.0 * (math.cos(0.3) - math.cos(1.9)))
     # no closed form for a limited q1 with a two-sided q2 range: the branch images overlap
-    assert math.isnan(ws.closed_form_area(Scara(limits=JointLimits(q1=(0.0, 1.0), q2=(-1.0, 1.0)))))
+    assert math.isnan(ws._closed_form_area(Scara(limits=JointLimits(q1=(0.0, 1.0), q2=(-1.0, 1.0)))))
     # ... but the numeric area is still bounded by the sum of the two one-sided images
     two = Scara(limits=JointLimits(q1=(0.0, 1.0), q2=(-1.0, 1.0)))
     region = ws.reachable_region(two, 201)
@@ -112,23 +112,23 @@ def test_dexterity_map():
 def test_round_trip_fig7_errors_small(method):
     # issue 2: position error <= 1e-9 m across the workspace including near-boundary targets
     for robot in (ROBOT, UNEQUAL):
-        rt = ws.round_trip(robot, ws.paper_grid(robot, 6, n=91), method)
+        rt = ws.round_trip(robot, ws._paper_grid(robot, 6, n=91), method)
         assert rt.max_position_error <= 1e-9
         # angles: sqrt-conditioned at the stretched/folded boundary (1e-16 m -> 1e-8 rad)
         assert rt.max_angle_error <= 1e-7
     # a = b: the folded poses map to the origin where q1 is indeterminate: excluded and counted
-    assert ws.round_trip(ROBOT, ws.paper_grid(ROBOT, 6, n=91), method).undefined > 0
-    assert ws.round_trip(UNEQUAL, ws.paper_grid(UNEQUAL, 6, n=91), method).undefined == 0
+    assert ws.round_trip(ROBOT, ws._paper_grid(ROBOT, 6, n=91), method).undefined > 0
+    assert ws.round_trip(UNEQUAL, ws._paper_grid(UNEQUAL, 6, n=91), method).undefined == 0
 
 
 def test_round_trip_printed_paper_is_off_by_pi():
-    rt = ws.round_trip(UNEQUAL, ws.paper_grid(UNEQUAL, 6, n=31), "paper-printed")
+    rt = ws.round_trip(UNEQUAL, ws._paper_grid(UNEQUAL, 6, n=31), "paper-printed")
     assert rt.max_angle_error == pytest.approx(math.pi, abs=1e-6)
     # link 2 reversed: the reached point is 2b from the target
     err = rt.position_error_by_branch["elbow-down"]
     assert np.nanmedian(err) == pytest.approx(2 * 0.6, abs=1e-9)
     with pytest.raises(ConfigError, match="method"):
-        ws.round_trip(UNEQUAL, ws.paper_grid(UNEQUAL, 5, n=5), "newton")
+        ws.round_trip(UNEQUAL, ws._paper_grid(UNEQUAL, 5, n=5), "newton")
 
 
 def test_analysis_summary_and_plots():
@@ -163,7 +163,7 @@ def test_round_trip_in_blocks_equals_one_block(method):
     # the blocked round trip (issue 15) gives the values of one pass over the grid, bit for bit,
     # for a block size that does not divide the grid
     robot = Scara.paper()
-    grid = ws.paper_grid(robot, 6, n=37)
+    grid = ws._paper_grid(robot, 6, n=37)
     one = ws.round_trip(robot, grid, method, block=grid.x.size)
     blocked = ws.round_trip(robot, grid, method, block=100)
     for name in ("theta1_ik", "theta2_ik", "angle_error", "position_error"):
@@ -187,7 +187,7 @@ def test_workspace_memory_is_linear_in_poses():
     kin.forward(robot, 0.0, 0.0)  # the kernels loaded before tracing
     tracemalloc.start()
     try:
-        grid = ws.paper_grid(robot, 6, n=400)
+        grid = ws._paper_grid(robot, 6, n=400)
         trips = [ws.round_trip(robot, grid, m) for m in ws.METHODS]
         _, peak = tracemalloc.get_traced_memory()
     finally:

@@ -18,7 +18,7 @@ from scaralab.models.symbolic.paper import (
     printed_equations,
     t,
 )
-from scaralab.models.paper import paper_matrices, pendulum_matrices
+from scaralab.models.paper import _paper_matrices, _pendulum_matrices
 
 G = 9.81
 
@@ -39,7 +39,7 @@ def test_paper_derivation_matches_numeric_model():
     rng = np.random.default_rng(0)
     for m1, m2, l1, l2 in rng.uniform(0.2, 3.0, size=(5, 4)):
         num = d.numeric(m1=m1, m2=m2, L1=l1, L2=l2, g=G, F0=1.0)
-        mass, stiff = paper_matrices(m1, m2, l1, l2, G)
+        mass, stiff = _paper_matrices(m1, m2, l1, l2, G)
         np.testing.assert_allclose(num["mass_matrix"], mass, rtol=1e-12)
         np.testing.assert_allclose(num["stiffness_matrix"], stiff, rtol=1e-12)
         # generalized force of a horizontal tip force = tip_matrix^T [F0, 0] (virtual work)
@@ -127,7 +127,7 @@ def test_pendulum_derivation_matches_numeric_model():
         i1, i2, mt, mp, e, it = rng.uniform(0.0, 0.5, 6)
         num = d.numeric(m1=m1, m2=m2, L1=l1, L2=l2, lc1=lc1, lc2=lc2, I1=i1, I2=i2, mt=mt, mp=mp, e=e, It=it,
                         g=G, F0=1.0)
-        mass, stiff = pendulum_matrices(m1, m2, l1, lc1, lc2, i1, i2, G, [(mt, l2), (mp, l2 + e)], it)
+        mass, stiff = _pendulum_matrices(m1, m2, l1, lc1, lc2, i1, i2, G, [(mt, l2), (mp, l2 + e)], it)
         np.testing.assert_allclose(num["mass_matrix"], mass, rtol=1e-12)
         np.testing.assert_allclose(num["stiffness_matrix"], stiff, rtol=1e-12)
         np.testing.assert_allclose(num["tip_matrix"], [[l1, l2], [0.0, 0.0]], rtol=1e-12)

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from scaralab.errors import InvalidSystemError
 from scaralab.models.loads import generalized_force
 from scaralab.models.registry import ModelOptions, build_system
-from scaralab.models.paper import paper_matrices, pendulum_system
+from scaralab.models.paper import _paper_matrices, pendulum_system
 from scaralab.robot import TABLE1_INERTIA, Link, Payload, Scara, Tool
 
 G = 9.81
@@ -53,7 +53,7 @@ def test_tip_matrix_and_corrected_forcing():
 
 
 def test_paper_matrices_broadcast():
-    m, k = paper_matrices(np.array([1.0, 2.0]), 1.0, 1.0, np.array([[1.0], [2.0]]), G)
+    m, k = _paper_matrices(np.array([1.0, 2.0]), 1.0, 1.0, np.array([[1.0], [2.0]]), G)
     assert m.shape == (2, 2, 2, 2) and k.shape == (2, 2, 2, 2)
     assert m[1, 0, 1, 1] == pytest.approx(1.25 * 4.0)
     assert m[0, 1, 0, 0] == pytest.approx((1.25 * 2.0 + 1.0) * 1.0)  # m1 = 2, L1 = 1

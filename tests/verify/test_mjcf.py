@@ -13,11 +13,11 @@ from hypothesis import strategies as st
 
 from scaralab.errors import ConfigError
 from scaralab.verify.mjcf import (
-    MJCF_MODELS,
-    TOKEN_MASS,
+    _MJCF_MODELS,
+    _TOKEN_MASS,
     layout,
     load_model,
-    representable_inertia,
+    _representable_inertia,
     robot_to_mjcf,
     write_mjcf,
 )
@@ -43,7 +43,7 @@ def _body(m, name):
 
 
 @pytest.mark.parametrize("preset", PRESETS)
-@pytest.mark.parametrize("model", MJCF_MODELS)
+@pytest.mark.parametrize("model", _MJCF_MODELS)
 def test_every_model_of_every_preset_loads_from_file(tmp_path, preset, model):
     path = write_mjcf(PRESETS[preset], tmp_path / f"{model}.xml", model, ModelOptions(q1=0.3, q2=1.1))
     m = mujoco.MjModel.from_xml_path(str(path))
@@ -104,7 +104,7 @@ def test_two_inertia_drives_as_rotors_tendons_and_servo_springs():
 
 def test_token_regularisation_of_table1_tensor_leaves_izz_exact():
     # Table 1: [0.083 0 0; 0 0 0; 0 0 0.083] has a zero principal moment, which MuJoCo refuses
-    t = representable_inertia("link1.inertia", [[0.083, 0, 0], [0, 0, 0], [0, 0, 0.083]])
+    t = _representable_inertia("link1.inertia", [[0.083, 0, 0], [0, 0, 0], [0, 0, 0.083]])
     assert t[2, 2] == 0.083 and t[0, 0] == 0.083
     assert 0 < t[1, 1] <= 2e-12  # the token, 1e-12 kg m^2
     with pytest.raises(ValueError, match="positive eigenvalues"):
@@ -115,8 +115,8 @@ def test_token_regularisation_of_table1_tensor_leaves_izz_exact():
 
 def test_massless_quill_and_tool_get_the_token_mass_only_in_the_rigid_model():
     m = load_model(Scara.paper(), "rigid")
-    assert m.body_mass[_body(m, "quill")] == TOKEN_MASS
-    assert m.body_mass[_body(m, "tool")] == TOKEN_MASS
+    assert m.body_mass[_body(m, "quill")] == _TOKEN_MASS
+    assert m.body_mass[_body(m, "tool")] == _TOKEN_MASS
     f = load_model(Scara.paper(), "flexible-joint")
     assert f.body_mass[_body(f, "quill")] == 0.0
 
@@ -189,7 +189,7 @@ def test_representable_inertia_always_loads_and_moves_the_tensor_by_at_most_the_
     if max(a, b, c) == 0.0:
         a = b = c = 1.0
     tensor = scale * _tensor([a, b, c], np.array([ax, az]))
-    reg = representable_inertia("link1.inertia", tensor)
+    reg = _representable_inertia("link1.inertia", tensor)
     token = max(1e-12 * scale * max(a, b, c), 1e-12)
     assert np.abs(reg - tensor).max() <= 3 * token
     fi = " ".join(repr(float(reg[i, j])) for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)))

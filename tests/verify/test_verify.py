@@ -301,13 +301,13 @@ def test_report_section_has_figures_table_and_conclusion_5():
 @settings(max_examples=50)
 def test_kinematics_agree_at_random_states(v, z):
     """Property: closed-form tool-point kinematics equal MuJoCo's at any state (1e-9 of the scale)."""
-    from scaralab.verify.suite import _closed_form_kinematics, mujoco_kinematics
+    from scaralab.verify.suite import _closed_form_kinematics, _mujoco_kinematics
 
     r = _loaded()
     q, dq, ddq = np.array([v[0:2]]), np.array([v[2:4]]), np.array([v[4:6]])
     quill = np.array([[z, 0.3, -2.0]])
     ours = _closed_form_kinematics(r, q, dq, ddq, quill)
-    theirs = mujoco_kinematics(r, q, dq, ddq, z, 0.3, -2.0)
+    theirs = _mujoco_kinematics(r, q, dq, ddq, z, 0.3, -2.0)
     for key in ("position_m", "velocity_m_s", "acceleration_m_s2", "omega_rad_s", "alpha_rad_s2"):
         scale = 1.0 + np.abs(ours[key]).max()
         np.testing.assert_allclose(theirs[key], ours[key], rtol=0, atol=1e-9 * scale, err_msg=key)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from scaralab.errors import ConfigError
-from scaralab.vibration.frf import find_peaks, frequency_grid, frequency_response, receptance
+from scaralab.vibration.frf import _find_peaks, frequency_grid, frequency_response, receptance
 from scaralab.models.linear_system import LinearSystem, modal_damping
 from scaralab.models.loads import generalized_force
 from scaralab.vibration.modal import modal_analysis
@@ -99,7 +99,7 @@ def test_torque_input_and_any_system():
 def test_find_peaks_and_bad_input():
     w = np.linspace(0, 10, 101)
     amp = np.stack([1 / (1 + (w - 3) ** 2), np.exp(-w)], axis=1)
-    peaks = find_peaks(w, amp)
+    peaks = _find_peaks(w, amp)
     np.testing.assert_allclose(peaks[0], [3.0])
     assert peaks[1].size == 0
     s = _paper()
@@ -132,7 +132,7 @@ def test_resonance_peaks_are_resonances_only():
     anti = np.sqrt(14.715 / 1.75) / (2 * np.pi)
     w = 2 * np.pi * np.linspace(anti + 0.001, 0.7, 400)
     amp2 = frequency_response(s, w, generalized_force(s, 1.0)).amplitude[:, 1]
-    assert find_peaks(w, amp2[:, None])[0].size == 1  # the rebound is a local maximum of the amplitude
+    assert _find_peaks(w, amp2[:, None])[0].size == 1  # the rebound is a local maximum of the amplitude
     for name, peaks in r.peaks_hz().items():
         np.testing.assert_allclose(peaks, fn, rtol=1e-12, err_msg=name)  # undamped: exactly f_n
     # damped: still one peak per mode, within 5 % of f_n (zeta = 0.02), no rebound peak

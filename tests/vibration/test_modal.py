@@ -288,7 +288,7 @@ def test_industrial_arm_poles_match_the_issue():
 
 
 def test_overdamped_modes_are_real_poles():
-    from scaralab.vibration.modal import pole_rows
+    from scaralab.vibration.modal import _pole_rows
 
     # m = 1, k = 4, c = 10: zeta = 2.5, poles -0.417 and -9.58 (real); a lightly damped mode at |lambda| = 10
     s = LinearSystem(np.eye(2), np.diag([4.0, 100.0]), np.diag([10.0, 0.2]))
@@ -297,7 +297,7 @@ def test_overdamped_modes_are_real_poles():
     np.testing.assert_allclose(r.pole_values.real[:2], [-5 + np.sqrt(21), -5 - np.sqrt(21)], rtol=1e-12)
     np.testing.assert_allclose(r.damping_ratios, [1.0, 1.0, 0.01], rtol=1e-12)
     assert r.pole_table()[0]["time_constant_s"] == pytest.approx(1 / (5 - np.sqrt(21)))
-    rows, kinds = pole_rows([0.0, 0.0, -1 + 1j, -1 - 1j])
+    rows, kinds = _pole_rows([0.0, 0.0, -1 + 1j, -1 - 1j])
     assert kinds == ("real", "real", "oscillatory")
 
 

@@ -9,7 +9,7 @@ from scaralab.models.loads import generalized_force
 from scaralab.models.registry import build_system
 from scaralab.vibration.random_vibration import (
     band_limited,
-    lyapunov_covariance,
+    _lyapunov_covariance,
     psd_table,
     random_response,
     white_noise,
@@ -74,7 +74,7 @@ def test_band_and_table_spectra():
 def test_lyapunov_covariance_solves_the_equation():
     s = modal_damping(_paper(), 0.05)
     b = generalized_force(s, 1.0)
-    p = lyapunov_covariance(s, b, 2.0)
+    p = _lyapunov_covariance(s, b, 2.0)
     a, bm = s.state_space()
     np.testing.assert_allclose(a @ p + p @ a.T + bm @ np.outer(b, b) @ bm.T, 0.0, atol=1e-12)
 

@@ -17,7 +17,7 @@ from scaralab.vibration.time_response import (
     free_response,
     harmonic_response,
     is_classically_damped,
-    modal_amplitudes,
+    _modal_amplitudes,
     reference_response,
 )
 from scaralab.robot import TABLE1_INERTIA, Link, Scara
@@ -72,7 +72,7 @@ def test_free_vibration_equals_solve_ivp_and_eq32():
     ref = reference_response(s, T, None, q0, v0)
     assert np.abs(got.q - ref.q).max() < 1e-8
     # eq (32): q = sum_j A_j psi_j sin(w_j t + phase_j) with first-component-1 shapes
-    amp, phase = modal_amplitudes(s, q0, v0)
+    amp, phase = _modal_amplitudes(s, q0, v0)
     r = modal_analysis(s)
     eq32 = (r.mode_shapes[None, :, :] * (amp * np.sin(r.natural_frequencies * T[:, None] + phase))[:, None, :]).sum(axis=2)
     np.testing.assert_allclose(eq32, got.q, atol=1e-12)
@@ -84,7 +84,7 @@ def test_zero_initial_conditions_of_eqs35_36():
     # the paper's homogeneous solution (eqs 32-34) with q(0) = q'(0) = 0 is identically zero ...
     free = free_response(s, T)
     assert np.all(free.q == 0.0)
-    np.testing.assert_array_equal(modal_amplitudes(s)[0], [0.0, 0.0])
+    np.testing.assert_array_equal(_modal_amplitudes(s)[0], [0.0, 0.0])
     # ... while the complete solution satisfies the same conditions and is not zero
     full = harmonic_response(s, T, f, 1.0)
     np.testing.assert_allclose(full.q[0], 0.0, atol=1e-15)
@@ -174,7 +174,7 @@ def test_bad_inputs():
 def test_eq32_amplitudes_when_a_mode_has_no_first_component():
     # uncoupled system: mode 2 = (0, 1) is normalised by its largest component instead of the first
     s = LinearSystem(np.diag([1.0, 2.0]), np.diag([1.0, 8.0]))
-    amp, phase = modal_amplitudes(s, [0.1, 0.2], [0.0, 0.0])
+    amp, phase = _modal_amplitudes(s, [0.1, 0.2], [0.0, 0.0])
     np.testing.assert_allclose(amp, [0.1, 0.2])
     np.testing.assert_allclose(phase, [np.pi / 2, np.pi / 2])
     r = modal_analysis(s)

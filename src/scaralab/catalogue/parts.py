@@ -24,8 +24,6 @@ from typing import Any
 from scaralab.errors import ConfigError
 
 __all__ = [
-    "CATALOGUE_DIR",
-    "CATALOGUE_FILES",
     "RPM",
     "ARCMIN",
     "MotorPart",
@@ -41,9 +39,9 @@ __all__ = [
 ]
 
 #: the folder of the shipped catalogue files
-CATALOGUE_DIR = Path(__file__).resolve().parent
+_CATALOGUE_DIR = Path(__file__).resolve().parent
 #: section of the catalogue -> its file
-CATALOGUE_FILES = {"motors": "motors.toml", "reducers": "reducers.toml", "screws": "screws.toml"}
+_CATALOGUE_FILES = {"motors": "motors.toml", "reducers": "reducers.toml", "screws": "screws.toml"}
 #: 1 r/min in rad/s
 RPM = 2.0 * math.pi / 60.0
 #: 1 arcmin in rad
@@ -483,15 +481,15 @@ def _load(directory: str) -> Catalogue:
     base = Path(directory)
     sections: dict[str, tuple[Any, ...]] = {}
     for section, cls in _SECTIONS.items():
-        path = base / CATALOGUE_FILES[section]
+        path = base / _CATALOGUE_FILES[section]
         data = _read_toml(path)
         sections[section] = tuple(_part(cls, path, name, table) for name, table in data.items())
     names: dict[str, str] = {}
     for section, parts in sections.items():
         for p in parts:
             if p.name in names:
-                raise ConfigError(f"{CATALOGUE_FILES[section]}: [{p.name}]: the name is already a part in "
-                                  f"{CATALOGUE_FILES[names[p.name]]} (catalogue names are unique)")
+                raise ConfigError(f"{_CATALOGUE_FILES[section]}: [{p.name}]: the name is already a part in "
+                                  f"{_CATALOGUE_FILES[names[p.name]]} (catalogue names are unique)")
             names[p.name] = section
     return Catalogue(**sections)
 
@@ -503,7 +501,7 @@ def load_catalogue(directory: str | Path | None = None) -> Catalogue:
     ----------
     directory : str or Path, optional
         Folder holding ``motors.toml``, ``reducers.toml`` and ``screws.toml``; default: the shipped catalogue
-        (:data:`CATALOGUE_DIR`).
+        (:data:`_CATALOGUE_DIR`).
 
     Returns
     -------
@@ -521,7 +519,7 @@ def load_catalogue(directory: str | Path | None = None) -> Catalogue:
     >>> all(p.source for p in (*cat.motors, *cat.reducers, *cat.screws))
     True
     """
-    return _load(str(Path(CATALOGUE_DIR if directory is None else directory).resolve()))
+    return _load(str(Path(_CATALOGUE_DIR if directory is None else directory).resolve()))
 
 
 def _find(section: str, label: str, name: str, catalogue: Catalogue | None) -> Any:

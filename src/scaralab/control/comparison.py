@@ -37,26 +37,24 @@ from scaralab.control.shapers import SensitivityCurves, closed_loop_modes, sensi
 from scaralab.outputs import html_table
 from scaralab.outputs.serialize import frozen_arrays
 
-__all__ = ["METHODS", "UNSTABLE_MM", "RobustnessUnavailable", "Comparison", "compare_methods", "scaled_stiffness",
-           "scaled_gains", "with_payload", "mode_sensitivity", "ROBUSTNESS_PARAMETERS",
-           "dominant_mode", "frequency_error_arm", "DEFAULT_ROBUSTNESS_WINDOW_S", "ROBUSTNESS_RATIOS",
+__all__ = ["METHODS", "RobustnessUnavailable", "Comparison", "compare_methods", "mode_sensitivity", "dominant_mode", "DEFAULT_ROBUSTNESS_WINDOW_S", "ROBUSTNESS_RATIOS",
            "REPORT_SETTLE_WINDOW_S", "REPORT_QUICK_SETTLE_WINDOW_S", "REPORT_ROBUSTNESS_WINDOW_S"]
 
 METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-nonlinear",
            "preview-observer")
-# joint-stiffness frequency factors searched by frequency_error_arm (stiffness x 0.04 .. 25)
+# joint-stiffness frequency factors searched by _frequency_error_arm (stiffness x 0.04 .. 25)
 STIFFNESS_FREQUENCY_FACTORS = (0.2, 5.0)
 from scaralab.control.policy import (DEFAULT_ROBUSTNESS_WINDOW_S, DIVERGED_MM,  # noqa: E402
                                      REPORT_QUICK_SETTLE_WINDOW_S, REPORT_ROBUSTNESS_WINDOW_S, REPORT_SETTLE_WINDOW_S,
                                      ROBUSTNESS_RATIOS)
 # residuals above this are reported as a diverging (unstable) closed loop (the runs' own divergence bound)
-UNSTABLE_MM = DIVERGED_MM
+_UNSTABLE_MM = DIVERGED_MM
 from scaralab.control.plant import linearised_servo_system, reference_input
 from scaralab.kinematics.closed_form import inverse
 from scaralab.outputs.plottable import Plottable
 
 
-def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
+def _scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
     """The robot with its joint stiffness times ``frequency_factor``² (link modes move by about that factor).
 
     Where the reducers define the stiffness (their catalogue curve or one value, and a belt in
@@ -85,7 +83,7 @@ def scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
     return robot.replace_path("joints.stiffness", tuple(f2 * v for v in robot.joints.stiffness))
 
 
-def scaled_gains(robot: Any, frequency_factor: float) -> Any:
+def _scaled_gains(robot: Any, frequency_factor: float) -> Any:
     """The robot with its servo gains scaled so the rigid servo mode moves by ``frequency_factor``.
 
     kp × factor² and kd × factor (for a cascade servo: position and velocity gains × factor each),
@@ -111,7 +109,7 @@ def scaled_gains(robot: Any, frequency_factor: float) -> Any:
                                                             kd=tuple(f * v for v in d.kd)))
 
 
-def with_payload(robot: Any, mass: float) -> Any:
+def _with_payload(robot: Any, mass: float) -> Any:
     """The robot carrying ``mass`` [kg] of payload (at its payload offset and inertia).
 
     Parameters
@@ -130,8 +128,8 @@ def with_payload(robot: Any, mass: float) -> Any:
 
 #: what the robustness study can vary, in the order it tries them: each moves the dominant mode
 #: by its own mechanism (joint springs, servo, inertia)
-ROBUSTNESS_PARAMETERS = ("joint stiffness", "servo gains", "payload")
-_SCALERS = {"joint stiffness": scaled_stiffness, "servo gains": scaled_gains}
+_ROBUSTNESS_PARAMETERS = ("joint stiffness", "servo gains", "payload")
+_SCALERS = {"joint stiffness": _scaled_stiffness, "servo gains": _scaled_gains}
 
 
 class RobustnessUnavailable(ConfigError):
@@ -165,11 +163,11 @@ def mode_sensitivity(robot: Any, q1: float, q2: float, change: float = 0.2) -> d
         lo = dominant_mode(scale(robot, math.sqrt(1.0 - change)), q1, q2).omega / w0
         hi = dominant_mode(scale(robot, math.sqrt(1.0 + change)), q1, q2).omega / w0
         out[name] = (lo, hi)
-    out["payload"] = (dominant_mode(with_payload(robot, 0.0), q1, q2).omega / w0, 1.0)
+    out["payload"] = (dominant_mode(_with_payload(robot, 0.0), q1, q2).omega / w0, 1.0)
     return out
 
 
-def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple[Any, float, str]:
+def _frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple[Any, float, str]:
     """An arm whose dominant mode at (q1, q2) is ``ratio`` times the nominal one.
 
     Tries the joint stiffness first (scale × 0.04 .. 25), then the servo gains (the same range), then the
@@ -192,7 +190,7 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
     scale : float
         Stiffness or gain scale (kp scale for the gains), or the payload mass [kg].
     parameter : str
-        Which of :data:`ROBUSTNESS_PARAMETERS` was varied.
+        Which of :data:`_ROBUSTNESS_PARAMETERS` was varied.
 
     Raises
     ------
@@ -214,12 +212,12 @@ def frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tuple
     m_hi = 10.0 * robot.payload.mass if robot.payload.mass > 0 else 10.0
 
     def err_m(m: float) -> float:
-        return dominant_mode(with_payload(robot, m), q1, q2).omega / w0 - ratio
+        return dominant_mode(_with_payload(robot, m), q1, q2).omega / w0 - ratio
 
     e0, e1 = err_m(0.0), err_m(m_hi)
     if e0 * e1 < 0.0:
         m = _bisect(err_m, 0.0, m_hi, e0)
-        return with_payload(robot, m), m, "payload"
+        return _with_payload(robot, m), m, "payload"
     reached.append(f"payload 0..{m_hi:g} kg: {min(e0, e1) + ratio:.3g}..{max(e0, e1) + ratio:.3g}")
     raise RobustnessUnavailable(
         f"robustness: no parameter moves the dominant mode ({w0 / (2 * math.pi):.3g} Hz) to {ratio:g} times its "
@@ -306,7 +304,7 @@ class Comparison(Plottable):
     stiffness_scales : tuple
         Scale (stiffness, kp) or payload [kg] of the −20 % and +20 % arms.
     robustness_parameters : tuple
-        Which parameter made each of those arms (:data:`ROBUSTNESS_PARAMETERS`).
+        Which parameter made each of those arms (:data:`_ROBUSTNESS_PARAMETERS`).
     mode_sensitivity : dict
         :func:`mode_sensitivity` at the end pose.
     """
@@ -413,7 +411,7 @@ def _fmt(v: float, resolution: float = 0.0, stable: bool = True) -> str:
         return "unstable"
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return "-"
-    return "unstable" if v > UNSTABLE_MM else _settle.format_bounded(v, resolution, 4)
+    return "unstable" if v > _UNSTABLE_MM else _settle.format_bounded(v, resolution, 4)
 
 
 def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], *, law: str = "quintic",
@@ -474,7 +472,7 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
     varied: list[str] = []
     if robustness:
         for name, ratio in ROBUSTNESS_RATIOS:
-            arms[name], scale, parameter = frequency_error_arm(robot, *q_end, ratio)
+            arms[name], scale, parameter = _frequency_error_arm(robot, *q_end, ratio)
             scales.append(scale)
             varied.append(parameter)
     sens = mode_sensitivity(robot, *q_end)

@@ -30,11 +30,11 @@ from scaralab.errors import ConfigError
 from scaralab.kinematics import closed_form as kin
 from scaralab.kinematics.trajectory import STANDARD_CYCLE
 
-__all__ = ["CyclePlan", "DEFAULT_BLEND", "plan_arch_cycle", "standard_cycle_points"]
+__all__ = ["CyclePlan", "DEFAULT_BLEND", "plan_arch_cycle"]
 
 
 
-def standard_cycle_points(robot: Any, *, center: Any = None, direction: float = math.pi / 2) -> tuple[
+def _standard_cycle_points(robot: Any, *, center: Any = None, direction: float = math.pi / 2) -> tuple[
         tuple[float, float], tuple[float, float]]:
     """End points of the standard cycle's 300 mm horizontal move.
 
@@ -148,7 +148,7 @@ def plan_arch_cycle(robot: Any, joint_limits: MotionLimits, quill_limits: Motion
     quill_limits : MotionLimits
         The same for the quill (one axis) [m/s, m/s², m/s³].
     start, end : (float, float), optional
-        Tool points of the horizontal move [m] (default: the standard cycle's, :func:`standard_cycle_points`).
+        Tool points of the horizontal move [m] (default: the standard cycle's, :func:`_standard_cycle_points`).
     lift_m : float, optional
         Arch height [m] (default 25 mm), within the quill stroke.
     blend : float, optional
@@ -178,7 +178,7 @@ def plan_arch_cycle(robot: Any, joint_limits: MotionLimits, quill_limits: Motion
     if stroke > 0.0 and lift > stroke:
         raise ConfigError(f"lift_m: {lift:g} m exceeds the quill stroke {stroke:g} m")
     if start is None or end is None:
-        s0, s1 = standard_cycle_points(robot)
+        s0, s1 = _standard_cycle_points(robot)
         start = s0 if start is None else start
         end = s1 if end is None else end
     q_ends = []

@@ -31,7 +31,7 @@ measures the motor encoders only; with ``observer=True`` the state is instead
 estimated from the two motor angles by a steady-state Kalman predictor
 (x̂_{k+1} = A x̂_k + B u_k + L (θm,k − C_m x̂_k), L from the dual Riccati
 equation with process noise on the torques and encoder noise; see
-:func:`observer_gain`), designed on the controller's model — which matters
+:func:`_observer_gain`), designed on the controller's model — which matters
 when the plant differs from it (the robustness runs).  :func:`simulate_preview`
 is linear: the linearised model at the end pose, sampled exactly (ZOH);
 :func:`simulate_preview_nonlinear` runs the same controller as a sampled-data
@@ -63,11 +63,7 @@ from scaralab.control.settling import roundoff_angle_resolution
 __all__ = [
     "PreviewDesign",
     "PreviewSimulation",
-    "discretise",
-    "plant_model",
     "design_preview",
-    "observer_gain",
-    "augmented_gains",
     "simulate_preview",
     "simulate_preview_nonlinear",
     "simulate_linear_pd",
@@ -80,7 +76,7 @@ MAX_HORIZON = 10000
 RK4_STABLE_STEP = 2.5  # |h lambda| accepted for the sampled-data loop's RK4 (its stability boundary is ~2.8)
 
 
-def discretise(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def _discretise(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Zero-order-hold discretisation: exp([[A, B], [0, 0]] dt) = [[Ad, Bd], [0, I]].
 
     Parameters
@@ -109,7 +105,7 @@ def discretise(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.
     return e[:n, :n], e[:n, n:]
 
 
-def plant_model(robot: Any, q1: float, q2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _plant_model(robot: Any, q1: float, q2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Continuous plant (A, B_τ, C): free motors, torque inputs, tool-point output [m].
 
     Parameters
@@ -163,7 +159,7 @@ class PreviewDesign:
     pose : tuple of float
         (q1, q2) [rad], the pose the plant is linearised about.
     observer : ndarray, shape (8, 2), optional
-        Kalman predictor gain L (:func:`observer_gain`); None when the state is
+        Kalman predictor gain L (:func:`_observer_gain`); None when the state is
         measured.
     """
 
@@ -197,10 +193,10 @@ class PreviewDesign:
 def _disturbance_matrix(robot: Any, q1: float, q2: float, dt: float) -> np.ndarray:
     system = linearised_servo_system(robot, q1, q2, servo=False)
     a, bq = system.state_space()
-    return discretise(a, bq, dt)[1]
+    return _discretise(a, bq, dt)[1]
 
 
-def observer_gain(a: np.ndarray, bw: np.ndarray, torque_noise: float = 1.0, encoder_noise: float = 1e-6) -> np.ndarray:
+def _observer_gain(a: np.ndarray, bw: np.ndarray, torque_noise: float = 1.0, encoder_noise: float = 1e-6) -> np.ndarray:
     """Steady-state Kalman predictor gain L (8, 2) for the motor-angle measurements.
 
     Dual Riccati equation (scipy ``solve_discrete_are``) with process noise
@@ -211,7 +207,7 @@ def observer_gain(a: np.ndarray, bw: np.ndarray, torque_noise: float = 1.0, enco
     Parameters
     ----------
     a : ndarray, shape (8, 8)
-        Discrete state matrix (:func:`discretise`).
+        Discrete state matrix (:func:`_discretise`).
     bw : ndarray, shape (8, 4)
         Discrete input matrix of the disturbance torques on all four coordinates.
     torque_noise : float
@@ -256,7 +252,7 @@ def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: flo
     beyond : {"hold", "zero"}
         Reference assumed beyond the horizon (see the module docstring).
     observer : bool
-        Estimate the state from the motor encoders (:func:`observer_gain`)
+        Estimate the state from the motor encoders (:func:`_observer_gain`)
         instead of measuring it.
 
     Returns
@@ -281,8 +277,8 @@ def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: flo
         raise ConfigError("preview weights: q_weight and r_weight must be > 0")
     if beyond not in ("hold", "zero"):
         raise ConfigError(f"beyond: must be 'hold' or 'zero' (got {beyond!r})")
-    ac, bc, c = plant_model(robot, q1, q2)
-    a, b = discretise(ac, bc, dt)
+    ac, bc, c = _plant_model(robot, q1, q2)
+    a, b = _discretise(ac, bc, dt)
     qm = q_weight * np.eye(2)
     rm = r_weight * np.eye(2)
     p = solve_discrete_are(a, b, c.T @ qm @ c, rm)
@@ -302,10 +298,10 @@ def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: flo
         tail = np.linalg.matrix_power(acl_t, tail_start - 1) @ np.linalg.solve(np.eye(a.shape[0]) - acl_t, ctq)
         gains[horizon] = g @ b.T @ tail
     return PreviewDesign(a, b, c, p, k, gains, float(dt), horizon, float(q_weight), float(r_weight), beyond,
-                         (float(q1), float(q2)), observer_gain(a, _disturbance_matrix(robot, q1, q2, dt)) if observer else None)
+                         (float(q1), float(q2)), _observer_gain(a, _disturbance_matrix(robot, q1, q2, dt)) if observer else None)
 
 
-def augmented_gains(design: PreviewDesign) -> tuple[np.ndarray, np.ndarray]:
+def _augmented_gains(design: PreviewDesign) -> tuple[np.ndarray, np.ndarray]:
     """State and preview gains from the Riccati equation of the plant augmented with the reference
     shift register (r_k … r_{k+N}, zero beyond): an independent check of the ``beyond="zero"`` gains.
 
@@ -461,7 +457,7 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
     plant : Scara, optional
         The arm simulated (default: ``robot``).
     observer : bool
-        Estimate the state from the motor encoders (:func:`observer_gain`).
+        Estimate the state from the motor encoders (:func:`_observer_gain`).
     **weights
         ``q_weight``, ``r_weight``, ``beyond`` for :func:`design_preview`.
 
@@ -479,8 +475,8 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
     design = design or design_preview(robot, float(q_end[0]), float(q_end[1]), horizon, dt, observer=observer,
                                       **weights)
     if plant is not None:
-        ap, bp, _ = plant_model(plant, float(q_end[0]), float(q_end[1]))
-        a_sim, b_sim = discretise(ap, bp, design.dt)
+        ap, bp, _ = _plant_model(plant, float(q_end[0]), float(q_end[1]))
+        a_sim, b_sim = _discretise(ap, bp, design.dt)
     else:
         a_sim, b_sim = design.a, design.b
     t, qr, _, _ = _record(jref, t_end, design.dt)
@@ -546,7 +542,7 @@ def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float
     system = linearised_servo_system(robot, float(q_end[0]), float(q_end[1]))
     a, bq = system.state_space()
     ns = a.shape[0]  # 8, plus the servo's integrator and current-loop states
-    ad, bd = discretise(a, np.eye(ns), dt)
+    ad, bd = _discretise(a, np.eye(ns), dt)
     t, qr, dqr, ddqr = _record(jref, t_end, dt)
     n = t.size
     binert = np.asarray(robot.drives.reflected_inertia)
@@ -634,7 +630,7 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
     plant : Scara or list of Scara, optional
         The arm(s) simulated (default: ``robot``).
     observer : bool
-        Estimate the state from the motor encoders (:func:`observer_gain`).
+        Estimate the state from the motor encoders (:func:`_observer_gain`).
     substeps : int
         RK4 steps per sample.
     error_estimate : bool
@@ -711,8 +707,8 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
     meas = "motor encoders + observer" if lgain is not None else "full state"
     out = []
     for b in range(nb):
-        ap, bp, _ = plant_model(plants[b], float(q_end[0]), float(q_end[1]))
-        phi, cout = _closed_loop(design, *discretise(ap, bp, design.dt))
+        ap, bp, _ = _plant_model(plants[b], float(q_end[0]), float(q_end[1]))
+        phi, cout = _closed_loop(design, *_discretise(ap, bp, design.dt))
         with np.errstate(over="ignore", invalid="ignore"):  # a diverged row is reported, not warned
             err = np.linalg.norm(xs[:, b] @ design.c.T - r, axis=1)
             q = q_end + xs[:, b, 0:2]

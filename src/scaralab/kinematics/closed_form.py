@@ -49,8 +49,6 @@ __all__ = [
     "inverse",
     "inverse_pose",
     "jacobian",
-    "jacobian_determinant",
-    "jacobian_derivative",
     "tip_velocity",
     "tip_acceleration",
     "joint_velocities",
@@ -565,7 +563,7 @@ def jacobian(robot: Any, q1: Any, q2: Any) -> np.ndarray:
     return kernels.jacobian(*_angle_pair(q1, q2), a, b)
 
 
-def jacobian_determinant(robot: Any, q2: Any) -> np.ndarray:
+def _jacobian_determinant(robot: Any, q2: Any) -> np.ndarray:
     """det J = a b sin q2: zero with the arm stretched (q2 = 0) or folded (q2 = pi).
 
     Parameters
@@ -584,7 +582,7 @@ def jacobian_determinant(robot: Any, q2: Any) -> np.ndarray:
     return a * b * np.sin(np.asarray(q2, dtype=float))
 
 
-def jacobian_derivative(robot: Any, q1: Any, q2: Any, dq1: Any, dq2: Any) -> np.ndarray:
+def _jacobian_derivative(robot: Any, q1: Any, q2: Any, dq1: Any, dq2: Any) -> np.ndarray:
     """Time derivative of the Jacobian along the motion, dJ/dt.
 
     Parameters
@@ -656,7 +654,7 @@ def tip_acceleration(robot: Any, q1: Any, q2: Any, dq1: Any, dq2: Any, ddq1: Any
         Tip acceleration [m/s^2], the broadcast shape.
     """
     jac = jacobian(robot, q1, q2)
-    djac = jacobian_derivative(robot, q1, q2, dq1, dq2)
+    djac = _jacobian_derivative(robot, q1, q2, dq1, dq2)
     dq1, dq2, ddq1, ddq2 = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (dq1, dq2, ddq1, ddq2)))
     ax = jac[..., 0, 0] * ddq1 + jac[..., 0, 1] * ddq2 + djac[..., 0, 0] * dq1 + djac[..., 0, 1] * dq2
     ay = jac[..., 1, 0] * ddq1 + jac[..., 1, 1] * ddq2 + djac[..., 1, 0] * dq1 + djac[..., 1, 1] * dq2
@@ -735,7 +733,7 @@ def joint_accelerations(robot: Any, q1: Any, q2: Any, dq1: Any, dq2: Any, ax: An
     SingularPoseError
         For a scalar singular pose (sin q2 = 0).
     """
-    djac = jacobian_derivative(robot, q1, q2, dq1, dq2)
+    djac = _jacobian_derivative(robot, q1, q2, dq1, dq2)
     dq1, dq2, ax, ay = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (dq1, dq2, ax, ay)))
     rx = ax - djac[..., 0, 0] * dq1 - djac[..., 0, 1] * dq2
     ry = ay - djac[..., 1, 0] * dq1 - djac[..., 1, 1] * dq2
@@ -758,7 +756,7 @@ def manipulability(robot: Any, q1: Any, q2: Any) -> np.ndarray:
         |det J| [m^2/rad^2], the broadcast shape.
     """
     q1, q2 = np.broadcast_arrays(np.asarray(q1, dtype=float), np.asarray(q2, dtype=float))
-    return np.abs(jacobian_determinant(robot, q2))
+    return np.abs(_jacobian_determinant(robot, q2))
 
 
 def condition_number(robot: Any, q1: Any, q2: Any) -> np.ndarray:

@@ -47,32 +47,27 @@ from scaralab.kinematics import closed_form as kin
 from scaralab.errors import SingularPoseError
 
 __all__ = [
-    "half_angle_coefficients",
-    "half_angle_root",
     "inverse",
     "omega1",
     "omega2",
-    "omega2_printed_second",
     "joint_rates",
     "alpha1",
     "alpha2",
     "joint_accelerations",
     "link_accelerations",
-    "PAIRING",
-    "PAIRING_PRINTED",
-]
+    ]
 
 # Which sign of the ± in eqs (1) and (2) belongs to which branch (corrected eq (4)).
-PAIRING = {"elbow-up": (+1, -1), "elbow-down": (-1, +1)}
+_PAIRING = {"elbow-up": (+1, -1), "elbow-down": (-1, +1)}
 # With the printed eq (4), the pairing whose theta2 is the true one + pi.
-PAIRING_PRINTED = {"elbow-up": (+1, +1), "elbow-down": (-1, -1)}
+_PAIRING_PRINTED = {"elbow-up": (+1, +1), "elbow-down": (-1, -1)}
 
 
 def _arr(*vals: Any) -> list[np.ndarray]:
     return list(np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in vals)))
 
 
-def half_angle_coefficients(robot: Any, x: Any, y: Any, printed: bool = False) -> dict[str, np.ndarray]:
+def _half_angle_coefficients(robot: Any, x: Any, y: Any, printed: bool = False) -> dict[str, np.ndarray]:
     """Coefficients P, Q, R (eq (3)) and S, T, U (eq (4)) of [1] for the tip (x, y) = (d, c).
 
     ``P, R = K1 ± d``, ``Q = -2c`` with ``K1 = (a^2 - b^2 + c^2 + d^2)/(2a)``;
@@ -96,7 +91,7 @@ def half_angle_coefficients(robot: Any, x: Any, y: Any, printed: bool = False) -
 
     Examples
     --------
-    >>> k = half_angle_coefficients((1.0, 1.0), 1.0, 1.0)
+    >>> k = _half_angle_coefficients((1.0, 1.0), 1.0, 1.0)
     >>> [float(k[n]) for n in "PQRSTU"]
     [2.0, -2.0, 0.0, 2.0, -2.0, 0.0]
     """
@@ -107,7 +102,7 @@ def half_angle_coefficients(robot: Any, x: Any, y: Any, printed: bool = False) -
     return {"P": k1 + d, "Q": -2.0 * c, "R": k1 - d, "S": k2 + d, "T": -2.0 * c, "U": k2 - d}
 
 
-def half_angle_root(A: Any, B: Any, C: Any, sign: int, printed: bool = False, disc: Any = None) -> np.ndarray:
+def _half_angle_root(A: Any, B: Any, C: Any, sign: int, printed: bool = False, disc: Any = None) -> np.ndarray:
     """One root ``theta = 2 atan((-B + sign sqrt(B^2 - 4AC)) / (2A))`` of eqs (1), (2) of [1].
 
     ``theta`` [rad] solves ``A t^2 + B t + C = 0`` with ``t = tan(theta/2)``.
@@ -165,7 +160,7 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", printed: boo
     """Inverse kinematics by the paper's half-angle formulas, eqs (1)-(4) of [1].
 
     The sign pair of the ± in eqs (1), (2) is chosen by the branch
-    (:data:`PAIRING`; with ``printed=True`` :data:`PAIRING_PRINTED`).  The
+    (:data:`_PAIRING`; with ``printed=True`` :data:`_PAIRING_PRINTED`).  The
     status mask (unreachable, boundary, origin, not finite) is the one of
     :func:`scaralab.kinematics.closed_form.inverse`; joint limits are checked on the angles
     found here.  ``printed=True`` returns the printed result, whose theta2 is
@@ -208,19 +203,19 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", printed: boo
     (0.0, 1.570796326795)
     """
     ref = kin.inverse(robot, x, y, branch, check_limits=False, raise_on_invalid=False)
-    k = half_angle_coefficients(robot, x, y, printed)
-    s1, s2 = (PAIRING_PRINTED if printed else PAIRING)[branch]
+    k = _half_angle_coefficients(robot, x, y, printed)
+    s1, s2 = (_PAIRING_PRINTED if printed else _PAIRING)[branch]
     if printed:
-        theta1 = half_angle_root(k["P"], k["Q"], k["R"], s1, printed=True)
-        theta2 = half_angle_root(k["S"], k["T"], k["U"], s2, printed=True)
+        theta1 = _half_angle_root(k["P"], k["Q"], k["R"], s1, printed=True)
+        theta2 = _half_angle_root(k["S"], k["T"], k["U"], s2, printed=True)
     else:
         # Q^2 - 4PR = 4 (r^2 - K1^2) = (a+b-r)(a+b+r)(r-a+b)(r+a-b) / a^2 (and / b^2 for eq (2)):
         # the factored form keeps full accuracy next to the workspace boundary
         a, b = kin.link_lengths(robot)
         r = np.clip(np.hypot(*_arr(x, y)), abs(a - b), a + b)
         quartic = np.clip((a + b - r) * (a + b + r) * (r - a + b) * (r + a - b), 0.0, None)
-        theta1 = half_angle_root(k["P"], k["Q"], k["R"], s1, disc=quartic / (a * a))
-        theta2 = half_angle_root(k["S"], k["T"], k["U"], s2, disc=quartic / (b * b))
+        theta1 = _half_angle_root(k["P"], k["Q"], k["R"], s1, disc=quartic / (a * a))
+        theta2 = _half_angle_root(k["S"], k["T"], k["U"], s2, disc=quartic / (b * b))
     status = ref.status.copy()
     q1 = kin.wrap_angle(theta1)
     q2 = kin.wrap_angle(theta2 - theta1)
@@ -292,7 +287,7 @@ def omega2(robot: Any, theta1: Any, theta2: Any, vx: Any, vy: Any, printed: bool
     for ``cos θ2 tan θ1``).  The correct form is
     ``(ċ tan θ1 + ḋ) / (b (cos θ2 tan θ1 − sin θ2)) = (ċ sin θ1 + ḋ cos θ1) / (b sin(θ1 − θ2))``,
     evaluated in the latter (regular at cos θ1 = 0) form.  The second printed
-    eq (6) is :func:`omega2_printed_second`.
+    eq (6) is :func:`_omega2_printed_second`.
 
     Parameters
     ----------
@@ -319,7 +314,7 @@ def omega2(robot: Any, theta1: Any, theta2: Any, vx: Any, vy: Any, printed: bool
         return (vy * np.sin(t1) + vx * np.cos(t1)) / (b * np.sin(t1 - t2))
 
 
-def omega2_printed_second(robot: Any, theta1: Any, theta2: Any, y: Any, vx: Any) -> np.ndarray:
+def _omega2_printed_second(robot: Any, theta1: Any, theta2: Any, y: Any, vx: Any) -> np.ndarray:
     """The second printed eq (6) of [1]: ``(c tan θ1 + u) / (b (cos θ2 tan θ1 − sin θ2))``.
 
     The position c = y stands where ċ belongs, and ``u`` (defined nowhere) is read

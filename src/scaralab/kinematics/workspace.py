@@ -23,23 +23,20 @@ from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
 __all__ = [
-    "PAPER_RANGES",
     "WorkspaceGrid",
     "ReachableRegion",
     "DexterityMap",
     "RoundTrip",
     "WorkspaceAnalysis",
     "angle_grid",
-    "paper_grid",
     "reachable_region",
-    "closed_form_area",
     "dexterity_map",
     "round_trip",
     "analyse",
 ]
 
 # The paper's meshgrid ranges [rad]: Fig 5 is 0..180 deg x 0..180 deg, Fig 6 0..360 x 0..360.
-PAPER_RANGES = {5: ((0.0, math.pi), (0.0, math.pi)), 6: ((0.0, 2 * math.pi), (0.0, 2 * math.pi))}
+_PAPER_RANGES = {5: ((0.0, math.pi), (0.0, math.pi)), 6: ((0.0, 2 * math.pi), (0.0, 2 * math.pi))}
 CONVENTIONS = ("absolute", "joint")
 
 
@@ -204,12 +201,12 @@ def angle_grid(robot: Any, theta1_range: Any = (0.0, math.pi), theta2_range: Any
         _, t2 = kin.joint_to_absolute(q1, q2)
     x, y = kin.forward(robot, q1, q2)
     a, b = kin.link_lengths(robot)
-    fig = next((k for k, (ra, rb) in PAPER_RANGES.items()
+    fig = next((k for k, (ra, rb) in _PAPER_RANGES.items()
                 if np.allclose(ra, r1, atol=1e-12) and np.allclose(rb, r2, atol=1e-12)), None)
     return WorkspaceGrid(*(_owned(v) for v in (t1, t2, q1, q2, x, y)), convention, r1, r2, a + b, abs(a - b), fig)
 
 
-def paper_grid(robot: Any, figure: int = 5, n: int = 91, convention: str = "absolute") -> WorkspaceGrid:
+def _paper_grid(robot: Any, figure: int = 5, n: int = 91, convention: str = "absolute") -> WorkspaceGrid:
     """The grid of Fig. 5 (0..180 deg x 0..180 deg) or Fig. 6 (0..360 x 0..360) of [1].
 
     Parameters
@@ -228,9 +225,9 @@ def paper_grid(robot: Any, figure: int = 5, n: int = 91, convention: str = "abso
     WorkspaceGrid
         Angles [rad] and tip points [m], shape (n, n).
     """
-    if figure not in PAPER_RANGES:
+    if figure not in _PAPER_RANGES:
         raise ConfigError(f"figure: must be 5 or 6 (got {figure!r})")
-    return angle_grid(robot, *PAPER_RANGES[figure], n=n, convention=convention)
+    return angle_grid(robot, *_PAPER_RANGES[figure], n=n, convention=convention)
 
 
 # -- reachable region ---------------------------------------------------------------
@@ -250,7 +247,7 @@ class ReachableRegion(Plottable):
     area : float
         Pixel count x pixel area [m^2].
     area_closed_form : float
-        Exact area where a closed form exists (see :func:`closed_form_area`), else NaN.
+        Exact area where a closed form exists (see :func:`_closed_form_area`), else NaN.
     boundary_x, boundary_y : ndarray
         Centres of occupied pixels with an unoccupied neighbour [m].
     pixel : float
@@ -290,7 +287,7 @@ class ReachableRegion(Plottable):
         }
 
 
-def closed_form_area(robot: Any) -> float:
+def _closed_form_area(robot: Any) -> float:
     """Exact area [m^2] of the reachable region, where a closed form exists, else NaN.
 
     The area element of the tip map is ``|det J| dq1 dq2 = a b |sin q2| dq1 dq2``
@@ -367,7 +364,7 @@ def reachable_region(robot: Any, pixels: int = 401) -> ReachableRegion:
     interior = pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:]
     edge = occ & ~interior
     return ReachableRegion(_frozen(edges), _frozen(edges), _frozen(occ), float(occ.sum() * h * h),
-                           closed_form_area(robot), _frozen(X[edge]), _frozen(Y[edge]), float(h), reach, abs(a - b))
+                           _closed_form_area(robot), _frozen(X[edge]), _frozen(Y[edge]), float(h), reach, abs(a - b))
 
 
 # -- dexterity ----------------------------------------------------------------------
@@ -667,7 +664,7 @@ def analyse(robot: Any, n: int = 91, pixels: int = 401, convention: str = "absol
     WorkspaceAnalysis
         Everything above.
     """
-    f5 = paper_grid(robot, 5, n, convention)
-    f6 = paper_grid(robot, 6, n, convention)
+    f5 = _paper_grid(robot, 5, n, convention)
+    f6 = _paper_grid(robot, 6, n, convention)
     rts = {m: round_trip(robot, f6, m) for m in METHODS}
     return WorkspaceAnalysis(f5, f6, rts, reachable_region(robot, pixels), dexterity_map(robot, max(3, pixels // 2)))

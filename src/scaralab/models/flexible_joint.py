@@ -56,7 +56,6 @@ __all__ = [
     "pose_angles",
     "options_at_tool_point",
     "joint_matrices",
-    "drive_matrices",
     "matrices_2dof",
     "matrices_4dof",
     "tip_matrix",
@@ -183,7 +182,7 @@ def joint_matrices(robot: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.diag(np.array(robot.joints.stiffness, dtype=float)), np.diag(np.array(robot.joints.damping, dtype=float))
 
 
-def drive_matrices(robot: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _drive_matrices(robot: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Reflected rotor inertia B = diag(N^2 J_m) and the servo gains Kp, Kd, on the link side.
 
     Parameters
@@ -258,7 +257,7 @@ def matrices_4dof(robot: Any, q2: Any, arm: Any = None) -> tuple[np.ndarray, np.
     """
     m2 = dynamics.mass_matrix(arm if arm is not None else robot, q2)
     kg, cg = joint_matrices(robot)
-    b, kp, kd = drive_matrices(robot)
+    b, kp, kd = _drive_matrices(robot)
     m = np.zeros(m2.shape[:-2] + (4, 4))
     m[..., :2, :2] = m2
     m[..., 2:, 2:] = b

@@ -34,19 +34,16 @@ from scaralab.errors import InvalidSystemError
 from scaralab.models.linear_system import LinearSystem
 
 __all__ = [
-    "paper_matrices",
-    "pendulum_matrices",
     "paper_system",
     "pendulum_system",
     "tip_matrix",
-    "PRINTED_FORCE_PER_NEWTON",
-]
+    ]
 
 #: Eq. (27) of [1] as printed: the force F0 [N] enters as the generalized force of θ2.
-PRINTED_FORCE_PER_NEWTON = (0.0, 1.0)
+_PRINTED_FORCE_PER_NEWTON = (0.0, 1.0)
 
 
-def paper_matrices(m1, m2, l1, l2, g, printed: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def _paper_matrices(m1, m2, l1, l2, g, printed: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """M and K of eq. (27) in [1] (broadcast over array arguments).
 
     Parameters
@@ -69,7 +66,7 @@ def paper_matrices(m1, m2, l1, l2, g, printed: bool = False) -> tuple[np.ndarray
 
     Examples
     --------
-    >>> m, k = paper_matrices(1.0, 1.0, 1.0, 1.0, 9.81)
+    >>> m, k = _paper_matrices(1.0, 1.0, 1.0, 1.0, 9.81)
     >>> m.tolist()
     [[2.25, 0.5], [0.5, 1.25]]
     """
@@ -84,7 +81,7 @@ def paper_matrices(m1, m2, l1, l2, g, printed: bool = False) -> tuple[np.ndarray
     return mass, stiff
 
 
-def pendulum_matrices(m1, m2, l1, lc1, lc2, i1, i2, g, tip_masses=(), tip_inertia=0.0) -> tuple[np.ndarray, np.ndarray]:
+def _pendulum_matrices(m1, m2, l1, lc1, lc2, i1, i2, g, tip_masses=(), tip_inertia=0.0) -> tuple[np.ndarray, np.ndarray]:
     """M and K of the hanging double physical pendulum (small angles, absolute angles).
 
     Parameters
@@ -150,7 +147,7 @@ def _metadata(robot, model: str, printed: bool) -> dict:
         "tip_directions": ["horizontal", "vertical"],
     }
     if model == "paper":  # eq (27)'s printed right-hand side, for comparison (loads.generalized_force(printed=True))
-        meta["printed_generalized_force_per_N"] = list(PRINTED_FORCE_PER_NEWTON)
+        meta["printed_generalized_force_per_N"] = list(_PRINTED_FORCE_PER_NEWTON)
     return meta
 
 
@@ -189,7 +186,7 @@ def paper_system(robot, options) -> "LinearSystem":
     """
     printed = bool(getattr(options, "printed", False))
     l1, l2 = robot.link1.length, robot.link2.length
-    mass, stiff = paper_matrices(robot.link1.mass, robot.link2.mass, l1, l2, robot.gravity, printed)
+    mass, stiff = _paper_matrices(robot.link1.mass, robot.link2.mass, l1, l2, robot.gravity, printed)
     if printed and np.linalg.det(mass) <= 0.0:
         m1, m2 = robot.link1.mass, robot.link2.mass
         raise InvalidSystemError(
@@ -221,7 +218,7 @@ def pendulum_system(robot, options) -> "LinearSystem":
     -------
     LinearSystem
         Coordinates ``("theta1", "theta2")`` [rad] from the downward vertical;
-        M [kg m^2] and K [N m/rad] of :func:`pendulum_matrices`, shape (2, 2),
+        M [kg m^2] and K [N m/rad] of :func:`_pendulum_matrices`, shape (2, 2),
         undamped; tip_matrix [[L1, L2], [0, 0]] [m/rad].
 
     Examples
@@ -234,7 +231,7 @@ def pendulum_system(robot, options) -> "LinearSystem":
     l1, l2 = robot.link1.length, robot.link2.length
     tips = [(robot.quill.mass + robot.tool.mass, l2), (robot.payload.mass, l2 + robot.payload.offset)]
     inertia = robot.quill.inertia_zz + robot.tool.inertia_zz + robot.payload.inertia_zz
-    mass, stiff = pendulum_matrices(robot.link1.mass, robot.link2.mass, l1, robot.link1.com, robot.link2.com,
+    mass, stiff = _pendulum_matrices(robot.link1.mass, robot.link2.mass, l1, robot.link1.com, robot.link2.com,
                                     robot.link1.inertia_zz, robot.link2.inertia_zz, robot.gravity, tips, inertia)
     return LinearSystem(mass, stiff, None, ("theta1", "theta2"), ("rad", "rad"), tip_matrix(l1, l2),
                         "physical double pendulum (Table 1 inertias)", _metadata(robot, "pendulum", False))

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 from scaralab.errors import ConfigError
 
-__all__ = ["ModelOptions", "MODELS", "build_system", "model_names"]
+__all__ = ["ModelOptions", "MODELS", "build_system"]
 
 
 @dataclass(frozen=True)
@@ -59,7 +59,7 @@ MODELS: dict[str, str] = {
 }
 
 
-def model_names() -> list[str]:
+def _model_names() -> list[str]:
     """The registered model names."""
     return list(MODELS)
 

@@ -56,8 +56,7 @@ from typing import Any, Iterable, Iterator
 from scaralab import __version__
 from scaralab.errors import Interrupted, OutputError
 
-__all__ = ["MANIFEST", "OutputError", "Interrupted", "OutputDir", "DirectoryBuild", "probe_directory",
-           "check_replaceable", "write_file", "file_mode"]
+__all__ = ["MANIFEST", "OutputError", "Interrupted", "OutputDir", "DirectoryBuild", "check_replaceable", "write_file", "file_mode"]
 
 #: The manifest file scaralab keeps in every folder it writes into.
 MANIFEST = ".scaralab-outputs.json"
@@ -215,7 +214,7 @@ def _probe_write(parameter: str, directory: Path) -> None:
             os.unlink(name)
 
 
-def probe_directory(path: str | os.PathLike[str], parameter: str = "out", *, create: bool = True) -> Path:
+def _probe_directory(path: str | os.PathLike[str], parameter: str = "out", *, create: bool = True) -> Path:
     """Check, before any work, that files can be written in folder ``path``.
 
     A missing folder (and its missing parents) is created for the probe and
@@ -367,7 +366,7 @@ def _write_temp(parameter: str, directory: Path, label: str, data: bytes) -> Pat
 class OutputDir:
     """The files one command writes into a folder, committed all at once.
 
-    Creating it probes the folder (see :func:`probe_directory`), so make it
+    Creating it probes the folder (see :func:`_probe_directory`), so make it
     before any work.  ``write_text`` and ``write_bytes`` (and ``save_figure`` of
     :class:`scaralab.plotting.render.FigureOutputDir`, the command line's folder) keep
     the files in memory; :meth:`commit` checks every target (absent, or listed
@@ -407,7 +406,7 @@ class OutputDir:
             manifest = _read_manifest(parameter, self.path)
             for name in names:
                 _check_target(parameter, self.path, name, manifest)
-        probe_directory(self.path, parameter, create=create)
+        _probe_directory(self.path, parameter, create=create)
 
     def write_bytes(self, name: str, data: bytes) -> Path:
         """Stage ``data`` as file ``name`` of the folder (written at :meth:`commit`).
@@ -577,7 +576,7 @@ def check_replaceable(path: str | os.PathLike[str], parameter: str = "out", skip
     OutputError
         Any other folder, a file, or an unwritable place.
     """
-    p = probe_directory(path, parameter)
+    p = _probe_directory(path, parameter)
     if not p.exists():
         return p
     try:

@@ -3,7 +3,7 @@
 :func:`frozen_arrays` (the results' arrays read-only once built), :func:`csv_text` and
 :func:`csv_records` (every result table's ``to_csv()``), :func:`to_jsonable` and :func:`strict_dumps`
 (every ``--json`` output and JSON data file: no NaN or Infinity, the values replaced listed under
-:data:`NON_FINITE_KEY`).
+:data:`_NON_FINITE_KEY`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-__all__ = ["NON_FINITE_KEY", "freeze_arrays", "frozen_arrays", "csv_text", "csv_records", "to_jsonable",
+__all__ = ["frozen_arrays", "csv_text", "csv_records", "to_jsonable",
            "strict_dumps"]
 
 
@@ -25,10 +25,10 @@ __all__ = ["NON_FINITE_KEY", "freeze_arrays", "frozen_arrays", "csv_text", "csv_
 # non_finite listing the key paths (list indices collapsed to []), so that null is never silent.
 
 #: Top-level key listing the key paths whose values were not finite (written as null).
-NON_FINITE_KEY = "non_finite"
+_NON_FINITE_KEY = "non_finite"
 
 
-def freeze_arrays(result: Any) -> None:
+def _freeze_arrays(result: Any) -> None:
     """Replace every ndarray field of a frozen dataclass by a read-only view (the caller's array stays writable).
 
     Arrays inside a tuple, list or dict field are frozen too (the container is rebuilt as it was).
@@ -64,7 +64,7 @@ def freeze_arrays(result: Any) -> None:
 def frozen_arrays(cls: type) -> type:
     """Class decorator (under ``@dataclass(frozen=True)``): the result's arrays are read-only once built.
 
-    It adds :func:`freeze_arrays` after the class's own ``__post_init__`` (if any), so ``@dataclass``
+    It adds :func:`_freeze_arrays` after the class's own ``__post_init__`` (if any), so ``@dataclass``
     generates an ``__init__`` that calls it.
 
     Parameters
@@ -82,7 +82,7 @@ def frozen_arrays(cls: type) -> type:
     def __post_init__(self: Any) -> None:
         if own is not None:
             own(self)
-        freeze_arrays(self)
+        _freeze_arrays(self)
 
     __post_init__.__doc__ = (own.__doc__ if own is not None and own.__doc__ else "") + " The arrays are then frozen."
     cls.__post_init__ = __post_init__
@@ -203,5 +203,5 @@ def strict_dumps(data: Any, indent: int | None = 2) -> str:
     found: list[str] = []
     plain = to_jsonable(data, "", found)
     if found and isinstance(plain, dict):
-        plain[NON_FINITE_KEY] = sorted(set(found) | set(plain.get(NON_FINITE_KEY) or []))
+        plain[_NON_FINITE_KEY] = sorted(set(found) | set(plain.get(_NON_FINITE_KEY) or []))
     return json.dumps(plain, indent=indent, allow_nan=False)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["STACKED_MARGINS_IN", "MIN_SPAN_RELATIVE", "fixed_grid", "new_axes", "equal_aspect_limits"]
+__all__ = ["STACKED_MARGINS_IN", "fixed_grid", "new_axes", "equal_aspect_limits"]
 
 #: margins left, right, bottom, top and gaps between panels [inch] of panels stacked over one shared x axis (time,
 #: frequency) with a title on top: room for six-character tick labels and a one-line axis label on the left
@@ -87,7 +87,7 @@ def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[f
 
 #: the smallest span an axis is given, relative to the largest magnitude drawn on it (and at least this much of
 #: one unit): a path that does not move in x (a full circle sampled at its start and end) still gets an axis
-MIN_SPAN_RELATIVE = 1e-3
+_MIN_SPAN_RELATIVE = 1e-3
 
 
 def equal_aspect_limits(ax: Any, x: Any, y: Any) -> None:
@@ -95,7 +95,7 @@ def equal_aspect_limits(ax: Any, x: Any, y: Any) -> None:
 
     Matplotlib's ``set_aspect("equal", adjustable="datalim")`` warns ("identical low and high
     xlims") when the data do not extend in x or in y; then both axes are set to one square
-    around the data, its side the larger span, at least :data:`MIN_SPAN_RELATIVE` of the
+    around the data, its side the larger span, at least :data:`_MIN_SPAN_RELATIVE` of the
     largest |coordinate| (and of one unit).
 
     Parameters
@@ -111,7 +111,7 @@ def equal_aspect_limits(ax: Any, x: Any, y: Any) -> None:
     x, y = x[ok], y[ok]
     if x.size == 0:
         return
-    floor = MIN_SPAN_RELATIVE * max(1.0, float(np.max(np.abs(x))), float(np.max(np.abs(y))))
+    floor = _MIN_SPAN_RELATIVE * max(1.0, float(np.max(np.abs(x))), float(np.max(np.abs(y))))
     sx, sy = float(np.ptp(x)), float(np.ptp(y))
     if sx > floor and sy > floor:
         ax.set_aspect("equal", adjustable="datalim")

@@ -27,8 +27,8 @@ from scaralab.errors import ConfigError
 from scaralab.outputs.files import DirectoryBuild
 from scaralab.plotting.render import figure_bytes
 
-__all__ = ["Section", "ReportOptions", "ReportResult", "SECTIONS", "SECTION_NAMES", "SECTION_GROUPS", "select_sections",
-           "sections_for", "build_sections", "generate_report", "write_report", "table_html", "escape"]
+__all__ = ["Section", "ReportOptions", "ReportResult", "SECTIONS", "SECTION_NAMES", "select_sections",
+           "build_sections", "generate_report", "write_report", "table_html", "escape"]
 
 
 @dataclass(frozen=True)
@@ -118,7 +118,7 @@ SECTION_NAMES: dict[str, str] = {
     "residual-map": "scaralab.report.residual_map:residual_map_section",
     "verification": "scaralab.report.verification:verification_section",
 }
-SECTION_GROUPS: dict[str, tuple[str, ...]] = {
+_SECTION_GROUPS: dict[str, tuple[str, ...]] = {
     "paper": ("robot", "kinematics", "paper-vibration"),
     "arm": ("robot", "flexible", "control", "cycle-time", "residual-map"),
 }
@@ -130,7 +130,7 @@ def select_sections(names: str | list[str] | None) -> list[str]:
     Parameters
     ----------
     names : str or list of str or None
-        Names from :data:`SECTION_NAMES`, groups from :data:`SECTION_GROUPS` (``paper``: the paper's
+        Names from :data:`SECTION_NAMES`, groups from :data:`_SECTION_GROUPS` (``paper``: the paper's
         reproduction; ``arm``: the physical arm), or ``all``; None: every section.
 
     Returns
@@ -150,19 +150,19 @@ def select_sections(names: str | list[str] | None) -> list[str]:
     for n in items:
         if n == "all":
             chosen |= set(SECTIONS)
-        elif n in SECTION_GROUPS:
-            chosen |= {SECTION_NAMES[m] for m in SECTION_GROUPS[n]}
+        elif n in _SECTION_GROUPS:
+            chosen |= {SECTION_NAMES[m] for m in _SECTION_GROUPS[n]}
         elif n in SECTION_NAMES:
             chosen.add(SECTION_NAMES[n])
         else:
-            known = ", ".join(["all", *SECTION_GROUPS, *SECTION_NAMES])
+            known = ", ".join(["all", *_SECTION_GROUPS, *SECTION_NAMES])
             raise ConfigError(f"sections: unknown section {n!r} (known: {known})")
     if not chosen:
         raise ConfigError("sections: give at least one section")
     return [spec for spec in SECTIONS if spec in chosen]
 
 
-def sections_for(options: "ReportOptions") -> list[str]:
+def _sections_for(options: "ReportOptions") -> list[str]:
     """The sections of a report with ``options``: :data:`SECTIONS`, plus identification when given measurements.
 
     Parameters
@@ -287,7 +287,7 @@ def build_sections(robot: Any, options: ReportOptions, on_section: Callable[[str
         In the order of ``sections``; their figures are left open.
     """
     out = []
-    for spec in sections or sections_for(options):
+    for spec in sections or _sections_for(options):
         out.append(_resolve(spec)(robot, options))
         if on_section is not None:
             on_section(spec)
@@ -530,7 +530,7 @@ def generate_report(robot: Any, out_dir: str | Path, options: ReportOptions | No
     with DirectoryBuild(out, "out_dir") as build:  # checks out_dir before any work
         build.mkdir("figures")
         build.mkdir("data")
-        for spec, section in built_sections(robot, options, sections or sections_for(options)):
+        for spec, section in built_sections(robot, options, sections or _sections_for(options)):
             images = {}
             for name, fig in section.figures.items():
                 png = figure_bytes(fig, "png", 110)

@@ -18,7 +18,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.robot.parts import _check_keys, _in_range, _optional_pair, _pair
 
-__all__ = ["Motor", "Reducer", "curve_torque", "SERVO_KINDS", "Drives"]
+__all__ = ["Motor", "Reducer", "curve_torque", "Drives"]
 
 @dataclass(frozen=True)
 class Motor:
@@ -212,7 +212,7 @@ def curve_torque(deflection: Any, stiffness: Any, breakpoints: Any) -> np.ndarra
     return np.sign(phi) * out
 
 
-SERVO_KINDS = ("pd", "cascade")
+_SERVO_KINDS = ("pd", "cascade")
 
 
 @dataclass(frozen=True)
@@ -284,8 +284,8 @@ class Drives:
             _in_range(f"drives.rotor_inertia[{i}]", ri[i], "drives.rotor_inertia")
             if gr[i] < 1.0:
                 raise ConfigError(f"drives.gear_ratio[{i}]: must be >= 1 (got {gr[i]:g})")
-        if self.servo not in SERVO_KINDS:
-            raise ConfigError(f"drives.servo: must be one of {', '.join(SERVO_KINDS)} (got {self.servo!r})")
+        if self.servo not in _SERVO_KINDS:
+            raise ConfigError(f"drives.servo: must be one of {', '.join(_SERVO_KINDS)} (got {self.servo!r})")
         if self.servo == "cascade":
             if self.position_gain is None or self.velocity_gain is None:
                 absent = [f"drives.{nm}" for nm in ("position_gain", "velocity_gain") if getattr(self, nm) is None]

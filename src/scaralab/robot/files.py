@@ -27,7 +27,7 @@ from scaralab.robot.parts import (FIELD_UNITS, RANGES, JointLimits, Joints, Link
 from scaralab.robot.scara import Scara
 
 __all__ = ["load_robot", "save_robot", "robot_from_dict", "robot_to_dict", "read_text_file", "DEFAULTED_FIELDS",
-           "default_values", "describe_defaults"]
+           "describe_defaults"]
 
 _LINK_KEYS = {"mass", "length", "com", "inertia_zz", "inertia", "bending_stiffness"}
 _TABLES: dict[str, set[str]] = {
@@ -233,7 +233,7 @@ def describe_defaults(robot: "Scara") -> str:
     used = robot_to_dict(robot)
     parts = []
     if table1:
-        vals = default_values(table1)
+        vals = _default_values(table1)
         items = [f"{f} = {v}{' ' + DEFAULTED_UNITS.get(f.split('.')[1], '') if DEFAULTED_UNITS.get(f.split('.')[1]) else ''}"
                  for f, v in vals.items()]
         parts.append("Table 1 defaults stand in for fields the robot file does not give: " + "; ".join(items))
@@ -259,7 +259,7 @@ def _fmt(v: Any) -> str:
     return f"{float(v):.4g}" if isinstance(v, (int, float)) else str(v)
 
 
-def default_values(fields: tuple[str, ...] | list[str]) -> dict[str, Any]:
+def _default_values(fields: tuple[str, ...] | list[str]) -> dict[str, Any]:
     """The Table 1 default of each named field, SI units.
 
     Parameters

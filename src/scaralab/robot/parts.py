@@ -21,7 +21,7 @@ import numpy as np
 
 from scaralab.errors import ConfigError
 
-__all__ = ["Link", "Quill", "Tool", "Payload", "JointLimits", "Joints", "RANGES", "LIMIT_MAX_DEG"]
+__all__ = ["Link", "Quill", "Tool", "Payload", "JointLimits", "Joints", "RANGES"]
 
 Inertia = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 
@@ -57,8 +57,8 @@ FIELD_UNITS: dict[str, str] = {
 }
 
 #: Joint limits may span several turns (a wrist's [-360, 360] deg); every limit lies in
-#: [-LIMIT_MAX_DEG, LIMIT_MAX_DEG] deg.
-LIMIT_MAX_DEG = 720.0
+#: [-_LIMIT_MAX_DEG, _LIMIT_MAX_DEG] deg.
+_LIMIT_MAX_DEG = 720.0
 
 
 def _type_name(value: Any) -> str:
@@ -318,7 +318,7 @@ class JointLimits:
 
     The defaults are unlimited (±π on the revolute joints, a full turn).  A range may
     span several turns (a wrist's datasheet range [-360, 360] deg): every limit lies within
-    ±``LIMIT_MAX_DEG`` = ±720 deg.  Angles are compared modulo a turn
+    ±``_LIMIT_MAX_DEG`` = ±720 deg.  Angles are compared modulo a turn
     (:func:`scaralab.kinematics.within_limits`), so a range of a turn or more admits every angle.
     The TOML file gives them in degrees (``q1_deg``, ...).
 
@@ -326,7 +326,7 @@ class JointLimits:
     ----------
     q1, q2 : (float, float) [rad]
         Lower and upper limit of the shoulder and the elbow angle, lower < upper,
-        each within ±``LIMIT_MAX_DEG``.
+        each within ±``_LIMIT_MAX_DEG``.
     yaw : (float, float) [rad]
         Lower and upper limit of the wrist angle, same constraints.
 
@@ -346,9 +346,9 @@ class JointLimits:
             if not lo < hi:
                 raise ConfigError(f"limits.{nm}: lower limit must be < upper limit "
                                   f"(got [{math.degrees(lo):g}, {math.degrees(hi):g}] deg)")
-            bound = math.radians(LIMIT_MAX_DEG) * (1.0 + 1e-12)
+            bound = math.radians(_LIMIT_MAX_DEG) * (1.0 + 1e-12)
             if not (-bound <= lo and hi <= bound):
-                raise ConfigError(f"limits.{nm}: every limit must lie within ±{LIMIT_MAX_DEG:g} deg "
+                raise ConfigError(f"limits.{nm}: every limit must lie within ±{_LIMIT_MAX_DEG:g} deg "
                                   f"(got [{math.degrees(lo):g}, {math.degrees(hi):g}] deg)")
             object.__setattr__(self, nm, (lo, hi))
 

@@ -25,10 +25,10 @@ MuJoCo refuses a moving body whose inertia has a zero principal moment
 ("inertia must have positive eigenvalues") and a moving body without mass.
 Table 1's tensor ``[0.083 0 0; 0 0 0; 0 0 0.083]`` has a zero moment about the
 link's long axis, and the default quill and tool are massless.  We represent them
-with a *token* regularisation: a zero (or below :data:`TOKEN_INERTIA` relative)
-principal moment becomes the token max(``TOKEN_INERTIA`` I_max, 1e-12 kg m^2),
+with a *token* regularisation: a zero (or below :data:`_TOKEN_INERTIA` relative)
+principal moment becomes the token max(``_TOKEN_INERTIA`` I_max, 1e-12 kg m^2),
 along its own principal axis only; a massless quill or tool body that carries a joint gets
-:data:`TOKEN_MASS`.  For the horizontal arm neither changes anything we compare
+:data:`_TOKEN_MASS`.  For the horizontal arm neither changes anything we compare
 beyond 1e-11 relative: rotations about z see only I_zz, which the long-axis
 moment does not enter, and a token mass of 1e-12 kg at radius r <= a + b changes
 M by at most 1e-12 (a + b)^2 kg m^2.  A tensor MuJoCo cannot take even so (the
@@ -57,32 +57,27 @@ from scaralab.models.registry import ModelOptions
 from scaralab.outputs import OutputDir
 
 __all__ = [
-    "MJCF_MODELS",
-    "TOKEN_MASS",
-    "TOKEN_INERTIA",
-    "MjcfLayout",
-    "representable_inertia",
     "robot_to_mjcf",
     "write_mjcf",
     "load_model",
     "layout",
 ]
 
-MJCF_MODELS = ("rigid", "flexible-joint", "flexible-joint-4dof", "paper", "pendulum")
+_MJCF_MODELS = ("rigid", "flexible-joint", "flexible-joint-4dof", "paper", "pendulum")
 
-TOKEN_MASS = 1.0e-12  # [kg], a massless quill or tool body that carries a joint
-TOKEN_INERTIA = 1.0e-12  # relative to the largest principal moment
+_TOKEN_MASS = 1.0e-12  # [kg], a massless quill or tool body that carries a joint
+_TOKEN_INERTIA = 1.0e-12  # relative to the largest principal moment
 _ABS_INERTIA_FLOOR = 1.0e-12  # [kg m^2]; MuJoCo refuses principal moments below ~1e-14 as it computes them
 
 
 @dataclass(frozen=True)
-class MjcfLayout:
+class _MjcfLayout:
     """How the MuJoCo coordinates of a model map to ours.
 
     Attributes
     ----------
     model : str
-        One of :data:`MJCF_MODELS`.
+        One of :data:`_MJCF_MODELS`.
     joints : tuple of str
         MuJoCo joint names in qpos order.
     to_ours : ndarray, shape (nv, nv)
@@ -100,17 +95,17 @@ class MjcfLayout:
     site: str = "tool"
 
 
-def layout(model: str) -> MjcfLayout:
-    """The :class:`MjcfLayout` of ``model``: its joint names and the map to our coordinates.
+def layout(model: str) -> _MjcfLayout:
+    """The :class:`_MjcfLayout` of ``model``: its joint names and the map to our coordinates.
 
     Parameters
     ----------
     model : str
-        One of :data:`MJCF_MODELS`.
+        One of :data:`_MJCF_MODELS`.
 
     Returns
     -------
-    MjcfLayout
+    _MjcfLayout
         Joint names in qpos order, the map ``to_ours`` and the tool site.
 
     Raises
@@ -130,8 +125,8 @@ def layout(model: str) -> MjcfLayout:
         "flexible-joint-4dof": ("shoulder", "elbow", "motor1", "motor2"),
     }
     if model in joints:
-        return MjcfLayout(model, joints[model], np.eye(len(joints[model])))
-    return MjcfLayout(model, ("theta1", "phi2"), np.array([[1.0, 0.0], [1.0, 1.0]]))
+        return _MjcfLayout(model, joints[model], np.eye(len(joints[model])))
+    return _MjcfLayout(model, ("theta1", "phi2"), np.array([[1.0, 0.0], [1.0, 1.0]]))
 
 
 def _check_model(model: str) -> None:
@@ -139,8 +134,8 @@ def _check_model(model: str) -> None:
         raise ConfigError(f"model: {model} is not exported to MuJoCo: MuJoCo represents bending links only "
                           "approximately (composite/flexcomp), so no MJCF model matches ours; verify and export "
                           "the flexible-joint models instead")
-    if model not in MJCF_MODELS:
-        raise ConfigError(f"model: MJCF export supports {', '.join(MJCF_MODELS)} (got {model!r})")
+    if model not in _MJCF_MODELS:
+        raise ConfigError(f"model: MJCF export supports {', '.join(_MJCF_MODELS)} (got {model!r})")
 
 
 def _f(x: float) -> str:
@@ -153,10 +148,10 @@ def _v(*xs: float) -> str:
     return " ".join(_f(x) for x in xs)
 
 
-def representable_inertia(name: str, tensor: Any) -> np.ndarray:
+def _representable_inertia(name: str, tensor: Any) -> np.ndarray:
     """The inertia tensor [kg m^2] as MuJoCo can take it: token-regularised or refused.
 
-    With the token t = max(``TOKEN_INERTIA`` * I_max, 1e-12 kg m^2), principal
+    With the token t = max(``_TOKEN_INERTIA`` * I_max, 1e-12 kg m^2), principal
     moments below t are raised to t along their own principal axes (MuJoCo refuses
     moments below ~1e-14 kg m^2 as its eigen-solver computes them); a lamina
     (I_a + I_b = I_c) or a violation of the triangle inequality no larger than t
@@ -183,14 +178,14 @@ def representable_inertia(name: str, tensor: Any) -> np.ndarray:
 
     Examples
     --------
-    >>> i = representable_inertia("link1.inertia", [[0.083, 0, 0], [0, 0, 0], [0, 0, 0.083]])
+    >>> i = _representable_inertia("link1.inertia", [[0.083, 0, 0], [0, 0, 0], [0, 0, 0.083]])
     >>> float(i[2, 2]), bool(i[1, 1] > 0)
     (0.083, True)
     """
     arr = np.asarray(tensor, dtype=float)
     arr = 0.5 * (arr + arr.T)
     p, vecs = np.linalg.eigh(arr)
-    token = max(TOKEN_INERTIA * float(p.max()), _ABS_INERTIA_FLOOR)
+    token = max(_TOKEN_INERTIA * float(p.max()), _ABS_INERTIA_FLOOR)
     small = p < token
     p = np.where(small, token, p)
     order = np.argsort(p)
@@ -212,7 +207,7 @@ def representable_inertia(name: str, tensor: Any) -> np.ndarray:
 
 
 def _inertial(body: ET.Element, name: str, pos: tuple[float, float, float], mass: float, tensor: np.ndarray) -> None:
-    t = representable_inertia(name, tensor)
+    t = _representable_inertia(name, tensor)
     ET.SubElement(body, "inertial", pos=_v(*pos), mass=_f(mass),
                   fullinertia=_v(t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]))
 
@@ -283,11 +278,11 @@ def _horizontal(robot: Any, model: str, options: ModelOptions, timestep: float, 
         jz = ET.SubElement(quill, "joint", name="quill", type="slide", axis="0 0 1")
         if q.stroke > 0:
             jz.set("range", _v(-q.stroke, 0.0))
-        _inertial(quill, "quill", (0, 0, 0), max(q.mass, TOKEN_MASS), _disk(q.inertia_zz))
+        _inertial(quill, "quill", (0, 0, 0), max(q.mass, _TOKEN_MASS), _disk(q.inertia_zz))
         tool = ET.SubElement(quill, "body", name="tool")
         jw = ET.SubElement(tool, "joint", name="wrist", type="hinge", axis="0 0 1")
         _limit(jw, robot.limits.yaw, full)
-        _inertial(tool, "tool", (0, 0, 0), max(t.mass, TOKEN_MASS), _disk(t.inertia_zz))
+        _inertial(tool, "tool", (0, 0, 0), max(t.mass, _TOKEN_MASS), _disk(t.inertia_zz))
     ET.SubElement(quill, "geom", name="quill", type="cylinder", size=_v(0.5 * radius, 2 * radius),
                   pos=_v(0, 0, -2 * radius))
     ET.SubElement(tool, "site", name="tool")

@@ -76,8 +76,6 @@ __all__ = [
     "ForcedResponseComparison",
     "VerificationReport",
     "error_measure",
-    "default_trajectory",
-    "mujoco_kinematics",
     "compare_kinematics",
     "compare_mass_matrix",
     "linearise",
@@ -132,7 +130,7 @@ class KinematicsComparison(Checked, Plottable):
                 **self.verdict()}
 
 
-def default_trajectory(robot: Any, dt: float = 1e-3) -> Any:
+def _default_trajectory(robot: Any, dt: float = 1e-3) -> Any:
     """The joint history the kinematics comparison runs along.
 
     The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back,
@@ -162,7 +160,7 @@ def default_trajectory(robot: Any, dt: float = 1e-3) -> Any:
     return to_joint(robot, line((r, -half, 0.0), (r, half, 0.0), 1.0, dt))
 
 
-def mujoco_kinematics(robot: Any, q: Any, dq: Any, ddq: Any, z: Any = 0.0, dz: Any = 0.0, ddz: Any = 0.0) -> dict:
+def _mujoco_kinematics(robot: Any, q: Any, dq: Any, ddq: Any, z: Any = 0.0, dz: Any = 0.0, ddz: Any = 0.0) -> dict:
     """Tool-point and link kinematics read from MuJoCo's rigid model for given joint states.
 
     Sets ``qpos``, ``qvel``, ``qacc`` (shoulder, elbow, quill; wrist held), runs
@@ -250,7 +248,7 @@ def compare_kinematics(robot: Any, trajectory: Any = None, *, dt: float = 1e-3) 
     robot : Scara
         The robot.
     trajectory : scaralab.kinematics.trajectory.JointTrajectory, optional
-        Joint history (with its tip history for the quill z); :func:`default_trajectory`
+        Joint history (with its tip history for the quill z); :func:`_default_trajectory`
         if omitted.  Singular samples (NaN rates) are dropped.
     dt : float [s]
         Sampling step of the default trajectory (ignored when one is given).
@@ -261,14 +259,14 @@ def compare_kinematics(robot: Any, trajectory: Any = None, *, dt: float = 1e-3) 
         Six rows (tool-point position, velocity, acceleration; link angles,
         rates, accelerations), tolerance 1e-9 relative.
     """
-    traj = trajectory if trajectory is not None else default_trajectory(robot, dt)
+    traj = trajectory if trajectory is not None else _default_trajectory(robot, dt)
     keep = ~np.asarray(traj.singular, dtype=bool)
     q = np.stack([traj.q1, traj.q2], -1)[keep]
     dq = np.stack([traj.dq1, traj.dq2], -1)[keep]
     ddq = np.stack([traj.ddq1, traj.ddq2], -1)[keep]
     quill = np.stack([traj.tip.z, traj.tip.vz, traj.tip.az], -1)[keep]
     ours = _closed_form_kinematics(robot, q, dq, ddq, quill)
-    theirs = mujoco_kinematics(robot, q, dq, ddq, quill[:, 0], quill[:, 1], quill[:, 2])
+    theirs = _mujoco_kinematics(robot, q, dq, ddq, quill[:, 0], quill[:, 1], quill[:, 2])
     dtheta = kin.wrap_angle(theirs["theta_rad"] - ours["theta_rad"])
     errors = (
         error_measure("tool-point position", "m", ours["position_m"], theirs["position_m"], "kinematics"),

@@ -27,7 +27,7 @@ from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.outputs.serialize import frozen_arrays
 from scaralab.models.linear_system import modal_damping, rayleigh_damping
 
-__all__ = ["DEFAULT_DAMPING_RATIO", "DAMPING_MODES", "DAMPING_RULE", "DAMPING_SOURCES", "MODEL_DAMPING_TERMS",
+__all__ = ["DEFAULT_DAMPING_RATIO", "DAMPING_RULE", "DAMPING_SOURCES", "MODEL_DAMPING_TERMS",
            "Damping", "damping_of", "apply_damping", "robot_damping"]
 
 #: Modal damping ratio of every mode used when an analysis needs damping and neither the model
@@ -35,7 +35,7 @@ __all__ = ["DEFAULT_DAMPING_RATIO", "DAMPING_MODES", "DAMPING_RULE", "DAMPING_SO
 DEFAULT_DAMPING_RATIO = 0.02
 
 #: How an added damping option combines with a model's own damping.
-DAMPING_MODES = ("add", "replace")
+_DAMPING_MODES = ("add", "replace")
 
 #: Where the damping of an analysis came from.
 DAMPING_SOURCES = ("model", "modal", "rayleigh", "model+modal", "model+rayleigh", "default", "none")
@@ -274,7 +274,7 @@ def apply_damping(system, *, damping_ratio: float | None = None, rayleigh: tuple
     """
     if damping_ratio is not None and rayleigh is not None:
         raise ConfigError("damping_ratio, rayleigh: give one added damping model, not both")
-    if mode is not None and mode not in DAMPING_MODES:
+    if mode is not None and mode not in _DAMPING_MODES:
         raise ConfigError(f"damping_mode: must be add or replace (got {mode!r})")
     given = damping_ratio is not None or rayleigh is not None
     if mode is not None and not given:

@@ -27,8 +27,7 @@ from scaralab.vibration.time_response import is_classically_damped
 from scaralab.vibration.validity import linear_validity
 from scaralab.outputs.plottable import Plottable
 
-__all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "find_peaks",
-           "RIGID_BODY_RELATIVE", "require_restoring_stiffness"]
+__all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "RIGID_BODY_RELATIVE", "require_restoring_stiffness"]
 
 #: A mode whose λ = ω² [rad²/s²] is at most this fraction of the largest one is a rigid-body mode: K has no
 #: stiffness in that direction up to the rounding of its entries (K's eigenvalues carry about n·eps·|K|)
@@ -174,7 +173,7 @@ def frequency_grid(system: LinearSystem, points: int = 1200, f_max_hz: float | N
     return grid
 
 
-def find_peaks(omega: np.ndarray, amplitude: np.ndarray, natural=None, exact: bool = False) -> list[np.ndarray]:
+def _find_peaks(omega: np.ndarray, amplitude: np.ndarray, natural=None, exact: bool = False) -> list[np.ndarray]:
     """Frequencies [rad/s] of the local maxima of each column of ``amplitude`` (shape (F, k)).
 
     Parameters
@@ -303,7 +302,7 @@ class FrequencyResponse(Plottable):
         """Resonance peaks of each coordinate's and the tip's amplitude [Hz].
 
         Only maxima on a resonance "hill" (one containing a natural frequency) count
-        (:func:`find_peaks`); undamped, a peak is the natural frequency itself.
+        (:func:`_find_peaks`); undamped, a peak is the natural frequency itself.
 
         Returns
         -------
@@ -316,7 +315,7 @@ class FrequencyResponse(Plottable):
             cols.append(np.abs(self.tip[:, :1]))
             names.append("tip_x")
         undamped = not np.any(self.system.damping_matrix)
-        peaks = find_peaks(self.omega, np.concatenate(cols, axis=1), self.natural_frequencies, exact=undamped)
+        peaks = _find_peaks(self.omega, np.concatenate(cols, axis=1), self.natural_frequencies, exact=undamped)
         return {nm: (p / (2 * np.pi)).tolist() for nm, p in zip(names, peaks)}
 
     def to_dict(self) -> dict:

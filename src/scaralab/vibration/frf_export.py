@@ -44,7 +44,7 @@ from scaralab.models.eigen import eigh_batched, natural_frequencies_hz
 from scaralab.vibration.frf import receptance
 from scaralab.vibration.tip_response import tip_frf
 
-__all__ = ["FRF_SPACES", "FRF_FORMS", "FRF_SUFFIXES", "FRFMatrix", "frf_matrix", "unit_key"]
+__all__ = ["FRF_SPACES", "FRF_FORMS", "FRF_SUFFIXES", "FRFMatrix", "frf_matrix"]
 
 #: Where the FRF matrix is taken: at the tool point (x, y) or between the model's coordinates.
 FRF_SPACES = ("tool", "joint")
@@ -56,7 +56,7 @@ _UFF_FRF, _UFF_DISPLACEMENT, _UFF_FORCE, _UFF_FREQUENCY = 4, 8, 13, 18
 _FORCE_OF = {"rad": "N m", "m": "N"}
 
 
-def unit_key(unit: str) -> str:
+def _unit_key(unit: str) -> str:
     """A unit as it goes into a key or column name: ``"rad/(N m)"`` -> ``"rad_per_n_m"``.
 
     Parameters
@@ -71,7 +71,7 @@ def unit_key(unit: str) -> str:
 
     Examples
     --------
-    >>> unit_key("m/N"), unit_key("rad/(N m)")
+    >>> _unit_key("m/N"), _unit_key("rad/(N m)")
     ('m_per_n', 'rad_per_n_m')
     """
     s = unit.lower().replace("/", " per ").replace("(", " ").replace(")", " ")
@@ -166,7 +166,7 @@ class FRFMatrix:
             raise ConfigError(f"form: must be one of {', '.join(FRF_FORMS)} (got {form!r})")
         header, cols = ["freq_hz"], [self.freq_hz]
         for i, j, label in self.pairs():
-            h, u = self.matrix[:, i, j], unit_key(self.unit(i, j))
+            h, u = self.matrix[:, i, j], _unit_key(self.unit(i, j))
             if form == "real-imag":
                 header += [f"{label}_re_{u}", f"{label}_im_{u}"]
                 cols += [h.real, h.imag]
@@ -213,7 +213,7 @@ class FRFMatrix:
         frf = {}
         for i, j, label in self.pairs():
             h = self.matrix[:, i, j]
-            frf[f"{label}_{unit_key(self.unit(i, j))}"] = {"output": self.outputs[i], "input": self.inputs[j],
+            frf[f"{label}_{_unit_key(self.unit(i, j))}"] = {"output": self.outputs[i], "input": self.inputs[j],
                                                             "real": h.real.tolist(), "imag": h.imag.tolist()}
         return {"name": self.name, "space": self.space, "quantity": "receptance", "freq_hz": self.freq_hz.tolist(),
                 "outputs": list(self.outputs), "output_units": list(self.output_units),

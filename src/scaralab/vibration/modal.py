@@ -26,8 +26,7 @@ from scaralab.outputs import html_table
 from scaralab.outputs.serialize import csv_text, frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
-__all__ = ["ModalResult", "modal_analysis", "generalized_eigh", "unit_first", "dynamic_matrix_eigen", "pole_rows",
-           "UNDAMPED_PROBLEM", "POLES_PROBLEM"]
+__all__ = ["ModalResult", "modal_analysis", "generalized_eigh", "unit_first", "UNDAMPED_PROBLEM", "POLES_PROBLEM"]
 
 #: What ``natural_frequencies`` are: the undamped problem, whatever the damping.
 UNDAMPED_PROBLEM = "undamped problem K phi = lambda M phi (the damping matrix C ignored)"
@@ -65,7 +64,7 @@ def unit_first(phi) -> np.ndarray:
     return phi / np.take_along_axis(phi, piv[..., None, :], axis=-2)
 
 
-def dynamic_matrix_eigen(system: LinearSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _dynamic_matrix_eigen(system: LinearSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The paper's route, eqs. (29)-(30) of [1]: eigenpairs of D = M⁻¹K.
 
     Parameters
@@ -328,14 +327,14 @@ def modal_analysis(system: LinearSystem) -> ModalResult:
     n = system.n
     orth_m = float(np.abs(phi.T @ m @ phi - np.eye(n)).max())
     orth_k = float(np.abs(phi.T @ k @ phi - np.diag(lam)).max() / max(1.0, np.abs(lam).max()))
-    dyn, lam_d, shapes_d = dynamic_matrix_eigen(system)
+    dyn, lam_d, shapes_d = _dynamic_matrix_eigen(system)
     cmodal = np.einsum("ij,ik,kj->j", phi, c, phi)
     with np.errstate(divide="ignore", invalid="ignore"):
         zeta_modal = np.where(omega > 0, cmodal / (2.0 * np.where(omega > 0, omega, 1.0)), 0.0)
     a, _ = system.state_space()
     poles = np.linalg.eigvals(a)
     poles = poles[np.lexsort((poles.imag, np.abs(poles)))]
-    rows, kinds = pole_rows(poles)
+    rows, kinds = _pole_rows(poles)
     with np.errstate(divide="ignore", invalid="ignore"):
         zeta = np.where(np.abs(rows) > 0, -rows.real / np.where(np.abs(rows) > 0, np.abs(rows), 1.0), np.nan)
     tip = None if system.tip_matrix is None else system.tip_matrix @ psi
@@ -347,7 +346,7 @@ def modal_analysis(system: LinearSystem) -> ModalResult:
                        pole_natural_frequencies=np.abs(rows), pole_kinds=kinds, tip_shapes=tip)
 
 
-def pole_rows(poles) -> tuple[np.ndarray, tuple[str, ...]]:
+def _pole_rows(poles) -> tuple[np.ndarray, tuple[str, ...]]:
     """The rows of a damped modal table from the 2n state-space eigenvalues.
 
     Parameters
@@ -365,7 +364,7 @@ def pole_rows(poles) -> tuple[np.ndarray, tuple[str, ...]]:
 
     Examples
     --------
-    >>> rows, kinds = pole_rows([-1 + 2j, -1 - 2j, -5.0, -0.5])
+    >>> rows, kinds = _pole_rows([-1 + 2j, -1 - 2j, -5.0, -0.5])
     >>> rows.tolist(), kinds
     ([(-0.5+0j), (-1+2j), (-5+0j)], ('real', 'oscillatory', 'real'))
     """

@@ -54,7 +54,6 @@ from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "POSE_MODELS",
-    "BRANCH_CHOICES",
     "check_pose_model",
     "check_branch",
     "pose_matrices",
@@ -75,7 +74,7 @@ POSE_MODELS = ("flexible-joint", "flexible-joint-4dof", "flexible-link", "flexib
 _FLEX_LINK = ("flexible-link", "flexible-link-4dof")
 
 
-BRANCH_CHOICES = ("elbow-down", "elbow-up", "both")
+_BRANCH_CHOICES = ("elbow-down", "elbow-up", "both")
 
 
 def check_pose_model(model: str) -> str:
@@ -102,7 +101,7 @@ def check_pose_model(model: str) -> str:
 
 
 def check_branch(branch: str) -> str:
-    """``branch`` if it is one of :data:`BRANCH_CHOICES`, else a :class:`ConfigError` naming ``--branch``.
+    """``branch`` if it is one of :data:`_BRANCH_CHOICES`, else a :class:`ConfigError` naming ``--branch``.
 
     Parameters
     ----------
@@ -119,8 +118,8 @@ def check_branch(branch: str) -> str:
     ConfigError
         For any other name.
     """
-    if branch not in BRANCH_CHOICES:
-        raise ConfigError(f"branch: must be one of {', '.join(BRANCH_CHOICES)} (got {branch!r})")
+    if branch not in _BRANCH_CHOICES:
+        raise ConfigError(f"branch: must be one of {', '.join(_BRANCH_CHOICES)} (got {branch!r})")
     return branch
 
 

@@ -29,7 +29,7 @@ from scaralab.vibration.validity import linear_validity, RMS_PEAK_FACTOR
 from scaralab.outputs.plottable import Plottable
 
 __all__ = ["ForcePSD", "white_noise", "band_limited", "psd_table", "RandomResponse", "random_response",
-           "lyapunov_covariance", "LYAPUNOV_ACCURACY_FACTOR"]
+           "LYAPUNOV_ACCURACY_FACTOR"]
 
 
 @dataclass(frozen=True)
@@ -186,7 +186,7 @@ def _grid(system: LinearSystem, psd: ForcePSD, points: int) -> np.ndarray:
 LYAPUNOV_ACCURACY_FACTOR = 1e3
 
 
-def lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np.ndarray:
+def _lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np.ndarray:
     """Stationary state covariance P under a one-sided white force PSD ``level`` [N²/Hz].
 
     Solves ``A P + P Aᵀ + B (G0/2) b bᵀ Bᵀ = 0`` with
@@ -396,7 +396,7 @@ def random_response(system: LinearSystem, psd: ForcePSD, force_vector, points: i
     b = np.asarray(force_vector, dtype=float).reshape(-1)
     if b.size != system.n or not np.all(np.isfinite(b)):
         raise ConfigError(f"force vector: need {system.n} finite values")
-    cov = lyapunov_covariance(system, b, psd.level if psd.kind == "white" else 1.0)
+    cov = _lyapunov_covariance(system, b, psd.level if psd.kind == "white" else 1.0)
     f = _grid(system, psd, points)
     g = psd(f)
     hb = receptance(system, 2 * np.pi * f) @ b.astype(complex)  # (F, n)

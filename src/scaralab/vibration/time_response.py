@@ -49,7 +49,6 @@ __all__ = [
     "harmonic_load",
     "history_load",
     "energy",
-    "modal_amplitudes",
     "is_classically_damped",
 ]
 
@@ -257,7 +256,7 @@ def _finish(system, t, q, qd, label, method) -> TimeResponse:
     return TimeResponse(system, t, q, qd, tip, label, method)
 
 
-def modal_amplitudes(system: LinearSystem, q0=None, v0=None) -> tuple[np.ndarray, np.ndarray]:
+def _modal_amplitudes(system: LinearSystem, q0=None, v0=None) -> tuple[np.ndarray, np.ndarray]:
     """Amplitudes A_j and phases ψ_j of eq. (32) of [1] for an undamped system's free vibration.
 
     ``q(t) = Σ_j A_j ψ_j sin(ω_j t + ψ_j)`` with ψ_j the first-component-1
