@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from scaralab.models.registry import ModelOptions, build_system
-from scaralab.outputs import csv_html, html_table, human_header
+from scaralab.outputs import html_table
+from scaralab.outputs.html import csv_html, human_header
 from scaralab.robot import Scara, load_robot
 from scaralab.vibration.damping import apply_damping
 from scaralab.vibration.frf import frequency_grid, frequency_response
@@ -19,7 +20,7 @@ from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.pose_maps import first_frequency_map, frequencies_vs_payload, frequencies_vs_q2, worst_pose
 from scaralab.vibration.random_vibration import random_response, white_noise
 from scaralab.vibration.resonance import resonance_check
-from scaralab.vibration.studies import parameter_grid, parameter_sweep
+from scaralab.vibration.sweeps import parameter_grid, parameter_sweep
 from scaralab.vibration.tip_response import tip_frf
 
 INDUSTRIAL = "tests/data/industrial-600.toml"

@@ -293,7 +293,7 @@ def register(app: typer.Typer) -> None:
 
         from scaralab.vibration.modal import modal_analysis  # local: start-up (the command's numerics load when it runs)
         from scaralab.vibration.time_response import (DEFAULT_EXCITATION_FRACTION, forced_response, free_response, harmonic_load, harmonic_response, history_load,
-                                reference_response, time_grid)  # local: start-up (the command's numerics load when it runs)
+                                reference_response, fixed_step_times)  # local: start-up (the command's numerics load when it runs)
 
         d = _out(out, "time_response")
         robot = load(config, robot_name)
@@ -314,7 +314,7 @@ def register(app: typer.Typer) -> None:
             from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
             raise ConfigError(f"--dt: too many steps ({t_end / dt:.3g} > 2e6); increase --dt or reduce --t-end")
-        t = time_grid(t_end, dt)
+        t = fixed_step_times(t_end, dt)
         q0 = None if q0_deg is None else np.radians([bounded(v, "--q0-deg", -MAX_ANGLE_DEG, MAX_ANGLE_DEG, "deg")
                                                      for v in _floats(q0_deg, "--q0-deg", system.n)])
         v0 = None if v0_deg_s is None else np.radians([bounded(v, "--v0-deg-s", -MAX_RATE_DEG_S, MAX_RATE_DEG_S,
@@ -492,7 +492,7 @@ def register(app: typer.Typer) -> None:
         Example: scaralab sweep --param link2.mass --range 0.2,3,15 --out sweep
         """
         from scaralab.models.registry import ModelOptions  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.studies import parameter_grid, parameter_sweep  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.sweeps import parameter_grid, parameter_sweep  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         d = _out(out, "sweep" if param2 is None else "grid")
@@ -703,7 +703,7 @@ def _read_table(path: Path, option: str) -> tuple[list[float], list[float]]:
     """Two numeric columns of a CSV file (a header line and # comments are skipped)."""
     from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
-    from scaralab.robot import read_text_file  # local: start-up (the command's numerics load when it runs)
+    from scaralab.robot.files import read_text_file  # local: start-up (the command's numerics load when it runs)
 
     text = read_text_file(path, option, MAX_TABLE_BYTES)
     freq, level = [], []

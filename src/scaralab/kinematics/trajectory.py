@@ -46,7 +46,7 @@ import numpy as np
 from scaralab.kinematics import closed_form as kin, paper as pk
 from scaralab.errors import ConfigError, JointLimitError, ScaraError, SingularPoseError, UnreachableError
 from scaralab.kinematics.time_laws import TIME_LAWS, TimeLaw, time_law
-from scaralab.outputs import frozen_arrays
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.robot import Scara
 from scaralab.outputs.plottable import Plottable
 
@@ -60,7 +60,7 @@ __all__ = [
     "TipTrajectory",
     "JointTrajectory",
     "sample",
-    "time_grid",
+    "fitted_step_times",
     "line",
     "circle",
     "point_to_point",
@@ -316,11 +316,13 @@ class TipTrajectory(Plottable):
         }
 
 
-def time_grid(duration: float, dt: float) -> np.ndarray:
-    """Equally spaced sample times from 0 to ``duration`` inclusive.
+def fitted_step_times(duration: float, dt: float) -> np.ndarray:
+    """Equally spaced sample times from 0 to ``duration`` inclusive, the step fitted to the duration.
 
     ``n = ceil(duration/dt) + 1`` samples (at least 2); the step is ``dt`` when it
-    divides the duration, slightly smaller otherwise.
+    divides the duration, slightly smaller otherwise, so a path always ends on its last
+    sample.  (:func:`scaralab.vibration.time_response.fixed_step_times` keeps the step
+    instead and may stop short of the end.)
 
     Parameters
     ----------
@@ -361,7 +363,7 @@ def sample(segments: Sequence[Segment], dt: float, label: str = "trajectory") ->
     segments : sequence of Segment
         Segments run one after the other; each must start where the previous ends.
     dt : float [s]
-        Time step (see :func:`time_grid`).
+        Time step (see :func:`fitted_step_times`).
     label : str
         Description stored in the result.
 
@@ -384,7 +386,7 @@ def sample(segments: Sequence[Segment], dt: float, label: str = "trajectory") ->
         if np.max(np.abs(end - start)) > 1e-9:
             raise ConfigError(f"segments[{i}]: must start where segment {i - 1} ends ({end.tolist()} m)")
     bounds = np.concatenate([[0.0], np.cumsum([s.duration for s in segments])])
-    t = time_grid(bounds[-1], dt)
+    t = fitted_step_times(bounds[-1], dt)
     idx = np.clip(np.searchsorted(bounds, t, side="right") - 1, 0, len(segments) - 1)
     pos = np.empty(t.shape + (3,))
     vel = np.empty_like(pos)

@@ -21,14 +21,14 @@ from scaralab.report import ReportOptions, Section, escape, table_html
 from scaralab.errors import InvalidSystemError
 from scaralab.models.loads import generalized_force
 from scaralab.models.registry import build_system, ModelOptions
-from scaralab.plotting import new_axes
+from scaralab.plotting.layout import new_axes
 from scaralab.plotting.vibration import plot_frequency_response
 from scaralab.vibration.damping import apply_damping, damping_of
 from scaralab.vibration.frf import frequency_grid, frequency_response
 from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.random_vibration import random_response, white_noise
 from scaralab.vibration.resonance import MARGIN_DEFINITION, resonance_check
-from scaralab.vibration.studies import parameter_sweep
+from scaralab.vibration.sweeps import parameter_sweep
 from scaralab.vibration.time_response import (DEFAULT_EXCITATION_FRACTION, free_response, harmonic_response,
                                               reference_response)
 

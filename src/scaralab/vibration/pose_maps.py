@@ -53,13 +53,13 @@ from scaralab.kinematics import closed_form as kinematics
 from scaralab.errors import ConfigError
 from scaralab.kernels.modal import frequencies_2dof
 from scaralab.models.eigen import eigh_batched, modal_damping_ratios, natural_frequencies_hz, track_modes
-from scaralab.outputs import frozen_arrays, html_table
+from scaralab.outputs import html_table
+from scaralab.outputs.serialize import frozen_arrays
 from scaralab.models.flexible_link import pose_model
 from scaralab.outputs.plottable import Plottable
 
 __all__ = [
     "POSE_MODELS",
-    "BRANCH_CHOICES",
     "check_pose_model",
     "check_branch",
     "pose_matrices",
@@ -80,7 +80,7 @@ POSE_MODELS = ("flexible-joint", "flexible-joint-4dof", "flexible-link", "flexib
 _FLEX_LINK = ("flexible-link", "flexible-link-4dof")
 
 
-BRANCH_CHOICES = ("elbow-down", "elbow-up", "both")
+_BRANCH_CHOICES = ("elbow-down", "elbow-up", "both")
 
 
 def check_pose_model(model: str) -> str:
@@ -107,7 +107,7 @@ def check_pose_model(model: str) -> str:
 
 
 def check_branch(branch: str) -> str:
-    """``branch`` if it is one of :data:`BRANCH_CHOICES`, else a :class:`ConfigError` naming ``--branch``.
+    """``branch`` if it is one of :data:`_BRANCH_CHOICES`, else a :class:`ConfigError` naming ``--branch``.
 
     Parameters
     ----------
@@ -124,8 +124,8 @@ def check_branch(branch: str) -> str:
     ConfigError
         For any other name.
     """
-    if branch not in BRANCH_CHOICES:
-        raise ConfigError(f"branch: must be one of {', '.join(BRANCH_CHOICES)} (got {branch!r})")
+    if branch not in _BRANCH_CHOICES:
+        raise ConfigError(f"branch: must be one of {', '.join(_BRANCH_CHOICES)} (got {branch!r})")
     return branch
 
 

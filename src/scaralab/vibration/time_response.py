@@ -32,7 +32,7 @@ import numpy as np
 from scaralab.errors import ConfigError
 from scaralab.vibration.damping import damping_of
 from scaralab.models.linear_system import LinearSystem
-from scaralab.outputs import csv_text, frozen_arrays
+from scaralab.outputs.serialize import csv_text, frozen_arrays
 from scaralab.models.eigen import generalized_eigh
 from scaralab.vibration.modal import unit_first
 from scaralab.vibration.validity import linear_validity
@@ -45,11 +45,10 @@ __all__ = [
     "harmonic_response",
     "forced_response",
     "reference_response",
-    "time_grid",
+    "fixed_step_times",
     "harmonic_load",
     "history_load",
     "energy",
-    "modal_amplitudes",
     "is_classically_damped",
 ]
 
@@ -132,7 +131,7 @@ class TimeResponse(Plottable):
         return header, [[float(x) for x in r] for r in np.column_stack(cols)]
 
     def to_csv(self) -> str:
-        """:meth:`table` as CSV text (:func:`scaralab.outputs.csv_text`)."""
+        """:meth:`table` as CSV text (:func:`scaralab.outputs.serialize.csv_text`)."""
         return csv_text(*self.table())
 
     @property
@@ -257,7 +256,7 @@ def _finish(system, t, q, qd, label, method) -> TimeResponse:
     return TimeResponse(system, t, q, qd, tip, label, method)
 
 
-def modal_amplitudes(system: LinearSystem, q0=None, v0=None) -> tuple[np.ndarray, np.ndarray]:
+def _modal_amplitudes(system: LinearSystem, q0=None, v0=None) -> tuple[np.ndarray, np.ndarray]:
     """Amplitudes A_j and phases ψ_j of eq. (32) of [1] for an undamped system's free vibration.
 
     ``q(t) = Σ_j A_j ψ_j sin(ω_j t + ψ_j)`` with ψ_j the first-component-1
@@ -472,8 +471,12 @@ def forced_response(system: LinearSystem, t, force, q0=None, v0=None, label: str
     return _finish(system, t, x[:, :n].copy(), x[:, n:2 * n].copy(), label, "lsim-foh")
 
 
-def time_grid(t_end: float, dt: float) -> np.ndarray:
-    """Equally spaced times 0, dt, ..., t_end [s] (t_end included when it is a multiple of dt).
+def fixed_step_times(t_end: float, dt: float) -> np.ndarray:
+    """Times 0, dt, 2 dt, ... up to ``t_end`` [s] at exactly the step ``dt`` (``t_end`` included when it is a multiple).
+
+    The output step of a time response is the one asked for (a table at a fixed step, as a
+    measurement or an FFT expects); :func:`scaralab.kinematics.trajectory.fitted_step_times`
+    instead fits the step so that a path ends on its last sample.
 
     Parameters
     ----------
@@ -489,7 +492,7 @@ def time_grid(t_end: float, dt: float) -> np.ndarray:
 
     Examples
     --------
-    >>> time_grid(1.0, 0.25).tolist()
+    >>> fixed_step_times(1.0, 0.25).tolist()
     [0.0, 0.25, 0.5, 0.75, 1.0]
     """
     return np.arange(0.0, t_end + 0.5 * dt, dt)

@@ -54,8 +54,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from scaralab.errors import ConfigError, MeasurementError
-from scaralab.outputs import write_file, frozen_arrays
-from scaralab.robot import read_text_file
+from scaralab.outputs import write_file
+from scaralab.outputs.serialize import frozen_arrays
+from scaralab.robot.files import read_text_file
 
 __all__ = [
     "QUANTITIES",
