@@ -73,7 +73,7 @@ STUBS: dict[str, tuple[str, str, str]] = {
     "report": ("scaralab.report", "generate_report", "stop"),
     "verify": ("scaralab.verify.suite", "run_verification", "stop"),
     "shaper-compare": ("scaralab.control.comparison", "compare_methods", "stop"),
-    "move": ("scaralab.control.moves", "plan_move", "plan"),
+    "move": ("scaralab.control.moves.run", "plan_move", "plan"),  # run_move plans through it
     "cycle-time": ("scaralab.control.cycle_time", "compare_cycle_times", "stop"),
     "residual-map": ("scaralab.control.residual_map", "residual_map", "stop"),
 }

@@ -196,9 +196,9 @@ def test_move_text_prints_bounds_below_the_resolution(capsys):
 
 
 def test_move_not_settled_prints_the_limit(capsys, monkeypatch):
-    import scaralab.control.moves as moves
+    import scaralab.control.moves.plan as plan  # plan_move resolves the default settle limit
 
-    monkeypatch.setattr(moves, "SETTLE_LIMIT_S", 0.5)
+    monkeypatch.setattr(plan, "SETTLE_LIMIT_S", 0.5)
     code, out, _ = run(["move", *SHORT], capsys)
     assert code == 0
     row = next(line for line in out.splitlines() if "settling_time_s" in line)

@@ -39,7 +39,7 @@ def _bounded(value: float, resolution: float) -> str:
     return format_bounded(value, resolution, 3)
 
 
-@draws("scaralab.control.moves.MoveResult")
+@draws("scaralab.control.moves.result.MoveResult")
 def plot_move(result: Any, ax: Any = None) -> Any:
     """Tool-point deviation from the target [mm] and joint torques [N m] of one move.
 

@@ -1,7 +1,7 @@
 """Which function draws which result: the registry behind every result's ``plot``.
 
 Each topic module of plotting marks its result plotters with :func:`draws`, naming the result classes by
-their qualified names (``"scaralab.control.moves.MoveResult"``): plotting need not import the wings it draws
+their qualified names (``"scaralab.control.moves.result.MoveResult"``): plotting need not import the wings it draws
 (some need heavy optional stacks), and a result finds its plotter through
 :class:`scaralab.outputs.plottable.Plottable`, which calls :func:`plotter_for` when the result is drawn.
 The topic modules register when :func:`plotter_for` first runs (or when one is imported).
