@@ -98,11 +98,11 @@ def _tip_trajectory():
 
 @functools.cache
 def _comparison():
-    from scaralab.control.moves import point_to_point_reference
+    from scaralab.control.moves import MoveOptions, point_to_point_reference
     from scaralab.control.comparison import compare_methods
 
     return compare_methods(_robot(), lambda law: point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, law),
-                           methods=("unshaped", "zv"), settle_window=0.6, robustness=False)
+                           MoveOptions(settle_window=0.6), methods=("unshaped", "zv"), robustness=False)
 
 
 def _force(system):

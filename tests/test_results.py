@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from scaralab import kinematics
-from scaralab.control.moves import run_move, standard_cycle_reference
+from scaralab.control.moves import MoveOptions, run_move, standard_cycle_reference
 from scaralab.control.residual_map import residual_map
 from scaralab.control.shapers import sensitivity_curves, zvd
 from scaralab.models import ModelOptions, build_system
@@ -70,8 +70,8 @@ def results():
         "circle": kinematics.to_joint(paper, kinematics.circle((1.0, 1.0), 0.3, 1.0, 1.0, dt=0.01)),
         "shaper": zvd(10.0, 0.05),
         "curves": sensitivity_curves(10.0, 0.05),
-        "move": run_move(arm, standard_cycle_reference(arm), settle_window=0.3),
-        "move_rk4": run_move(arm, standard_cycle_reference(arm), settle_window=0.3, integrator="rk4"),
+        "move": run_move(arm, standard_cycle_reference(arm), MoveOptions(settle_window=0.3)),
+        "move_rk4": run_move(arm, standard_cycle_reference(arm), MoveOptions(settle_window=0.3, integrator="rk4")),
         "map": residual_map(arm, 4, methods=("unshaped",), window=0.3),
         "identified": identify(truth.replace_path("joints.stiffness", (700.0, 1500.0)), tap_test.poses),
         "tap_test": tap_test,

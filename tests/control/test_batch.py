@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from scaralab.control.batch import batch_resolution, residual_amplitudes, simulate_moves
-from scaralab.control.moves import (joint_reference, plan_move, point_to_point_reference, run_move,
+from scaralab.control.moves import (MoveOptions, joint_reference, plan_move, point_to_point_reference, run_move,
                                     run_moves_fixed_step, standard_cycle_reference)
 from scaralab.control.plant import simulate
 from scaralab.errors import ConfigError
@@ -57,7 +57,7 @@ def test_simulate_moves_refuses_a_step_beyond_the_fastest_pole():
 def test_fixed_step_moves_are_independent_of_their_batch_and_agree_with_rk45():
     arm = load_preset("scara-400")
     heavy = arm.replace_path("payload.mass", 3.0)
-    plans = [plan_move(r, standard_cycle_reference(r), shaper=s, settle_window=0.5)
+    plans = [plan_move(r, standard_cycle_reference(r), MoveOptions(shaper=s, settle_window=0.5))
              for r in (arm, heavy) for s in ("none", "ei")]
     together = run_moves_fixed_step(plans)
     for plan, res in zip(plans, together):
@@ -66,7 +66,7 @@ def test_fixed_step_moves_are_independent_of_their_batch_and_agree_with_rk45():
         assert res.resolution_mm == alone.resolution_mm and np.array_equal(res.tau, alone.tau)
         assert res.settling_time_s == alone.settling_time_s or (np.isnan(res.settling_time_s)
                                                                 and np.isnan(alone.settling_time_s))
-    adaptive = run_move(arm, standard_cycle_reference(arm), settle_window=0.5)
+    adaptive = run_move(arm, standard_cycle_reference(arm), MoveOptions(settle_window=0.5))
     fixed = together[0]
     assert abs(adaptive.residual_amplitude_mm - fixed.residual_amplitude_mm) <= adaptive.resolution_mm
     assert abs(adaptive.max_tracking_error_mm - fixed.max_tracking_error_mm) <= adaptive.resolution_mm
@@ -78,9 +78,9 @@ def test_fixed_step_integrator_refuses_what_it_does_not_integrate():
     robot = Scara.paper()
     ref = standard_cycle_reference(robot)
     with pytest.raises(ConfigError, match="^integrator: must be one of"):
-        run_move(robot, ref, integrator="euler")
+        run_move(robot, ref, MoveOptions(integrator="euler"))
     with pytest.raises(ConfigError, match="^integrator: rk4 integrates the nonlinear PD servo only"):
-        run_move(robot, ref, controller="preview", integrator="rk4")
+        run_move(robot, ref, MoveOptions(controller="preview", integrator="rk4"))
 
 
 def test_a_shared_reference_takes_each_arms_own_feedforward():

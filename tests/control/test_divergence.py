@@ -17,7 +17,7 @@ import pytest
 from scaralab.cli import main
 from scaralab.control import settling
 from scaralab.control.comparison import frequency_error_arm
-from scaralab.control.moves import plan_move, run_moves, standard_cycle_reference
+from scaralab.control.moves import MoveOptions, plan_move, run_moves, standard_cycle_reference
 from scaralab.control.preview import _closed_loop, design_preview, discretise, plant_model
 from scaralab.kinematics.closed_form import inverse
 from scaralab.robot import load_preset
@@ -54,7 +54,7 @@ def test_the_observer_loop_on_the_soft_arm_is_unstable_by_its_spectrum(soft_arm)
 
 def test_a_diverging_run_is_reported_unstable_without_a_warning(soft_arm):
     robot, ref, _, arm, _ = soft_arm
-    plans = [plan_move(robot, ref, controller="preview", observer=True, plant=p, settle_window=1.0, settle_limit=1.0)
+    plans = [plan_move(robot, ref, MoveOptions(controller="preview", observer=True, settle_window=1.0, settle_limit=1.0), plant=p)
              for p in (robot, arm)]
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an overflow warning would raise here

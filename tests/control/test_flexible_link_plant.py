@@ -11,7 +11,7 @@ import pytest
 
 from scaralab.cli import main
 from scaralab.control.cycle_time import cycle_time
-from scaralab.control.moves import joint_reference, point_to_point_reference, run_move
+from scaralab.control.moves import MoveOptions, joint_reference, point_to_point_reference, run_move
 from scaralab.control.plant import ArmPlant, bending_split, linearised_servo_system, simulate
 from scaralab.control.plant.bending import (BENDING_DAMPING_RATIO, QUASI_STATIC_RATIO, QUASI_STATIC_TOL,
                                             TIME_MODEL_TOL, quasi_static_deflection_error, quasi_static_model,
@@ -114,10 +114,10 @@ def test_stiff_links_approach_the_flexible_joint_move():
     # a short move: the tool-point histories of the flexible-link plant approach the flexible-joint ones as the
     # links get stiffer (the deflection falls with 1/EI), and the bending adds a visible deviation when soft
     ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3)
-    rigid = run_move(_soft(), ref, settle_window=0.3, settle_limit=0.3)
+    rigid = run_move(_soft(), ref, MoveOptions(settle_window=0.3, settle_limit=0.3))
     diffs = []
     for scale in (1.0, 4.0):
-        res = run_move(_soft(scale), ref, settle_window=0.3, settle_limit=0.3, model="flexible-link")
+        res = run_move(_soft(scale), ref, MoveOptions(settle_window=0.3, settle_limit=0.3, model="flexible-link"))
         n = min(res.t.size, rigid.t.size)
         diffs.append(np.hypot(res.x[:n] - rigid.x[:n], res.y[:n] - rigid.y[:n]).max())
         assert "flexible-link" in res.model and "flexible-joint" in rigid.model
@@ -139,9 +139,9 @@ def test_flexible_link_cycle_time_runs_and_costs_time():
 def test_bad_model_is_refused():
     ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3)
     with pytest.raises(ConfigError, match="model"):
-        run_move(Scara.paper(), ref, model="flexible-link-4dof")
+        run_move(Scara.paper(), ref, MoveOptions(model="flexible-link-4dof"))
     with pytest.raises(ConfigError, match="model"):
-        run_move(_soft(), ref, model="flexible-link", controller="preview")
+        run_move(_soft(), ref, MoveOptions(model="flexible-link", controller="preview"))
     assert BENDING_DAMPING_RATIO == pytest.approx(0.02)
 
 
@@ -196,7 +196,7 @@ def test_cli_move_and_residual_map_with_bending_links(tmp_path, capsys):
 def test_flexible_move_reports_the_motor_speeds_and_torsions():
     # the limit usage of a bending-arm move reads the motor speeds and joint torsions (not the bending states)
     ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3)
-    res = run_move(_soft(), ref, settle_window=0.3, settle_limit=0.3, model="flexible-link")
+    res = run_move(_soft(), ref, MoveOptions(settle_window=0.3, settle_limit=0.3, model="flexible-link"))
     robot = _soft()
     sim = simulate(robot, joint_reference(robot, ref), res.t[-1], model="flexible-link", rtol=1e-6, atol=1e-8,
                    dt_out=1e-3)

@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from scaralab.errors import ConfigError, SingularPoseError, UnreachableError
-from scaralab.control.moves import (TIME_LAWS, MoveResult, joint_reference, measure_move, plan_move,
+from scaralab.control.moves import (TIME_LAWS, MoveOptions, MoveResult, joint_reference, measure_move, plan_move,
                             point_to_point_reference, run_move, run_moves, shape_reference,
                             standard_cycle_reference)
 from scaralab.robot import Scara
@@ -33,7 +33,7 @@ START, END = (0.9, 1.0), (1.1, 1.0)
 @pytest.fixture(scope="module")
 def short_moves():
     ref = point_to_point_reference(START, END, 0.3, "quintic")
-    plans = [plan_move(ROBOT, ref, shaper=s, settle_window=1.0, settle_limit=1.0) for s in ("none", "zvd")]
+    plans = [plan_move(ROBOT, ref, MoveOptions(shaper=s, settle_window=1.0, settle_limit=1.0)) for s in ("none", "zvd")]
     return ref, run_moves(plans)
 
 
@@ -100,7 +100,7 @@ def test_bad_moves_are_refused():
     with pytest.raises(ConfigError, match="differ"):
         point_to_point_reference(START, START, 0.5)
     with pytest.raises(ConfigError, match="^controller: "):
-        run_move(ROBOT, point_to_point_reference(START, END, 0.3), controller="fuzzy")
+        run_move(ROBOT, point_to_point_reference(START, END, 0.3), MoveOptions(controller="fuzzy"))
 
 
 def test_moves_shorter_than_a_few_samples_are_refused():
@@ -112,7 +112,7 @@ def test_moves_shorter_than_a_few_samples_are_refused():
         with pytest.raises(ConfigError, match="^duration: must be >= 10 samples"):
             standard_cycle_reference(ROBOT, bad)
     with pytest.raises(ConfigError, match="^settle_window: must be > 0 s and <= 60 s"):
-        plan_move(ROBOT, point_to_point_reference(START, END, 0.3), settle_window=1e7)
+        plan_move(ROBOT, point_to_point_reference(START, END, 0.3), MoveOptions(settle_window=1e7))
     ref = point_to_point_reference(START, END, 0.01)  # exactly 10 samples is a move
     assert ref.t.size == 11 and ref.end_time == pytest.approx(0.01)
 
@@ -142,7 +142,7 @@ def test_move_result_dictionary_and_csv(short_moves):
 def test_batch_equals_single_runs(short_moves):
     # simulate_batch (one vectorised ODE) and simulate give the same measures within 1e-3 relative
     ref, batched = short_moves
-    single = run_move(ROBOT, ref, shaper="zvd", settle_window=1.0, settle_limit=1.0)
+    single = run_move(ROBOT, ref, MoveOptions(shaper="zvd", settle_window=1.0, settle_limit=1.0))
     assert single.residual_amplitude_mm == pytest.approx(batched[1].residual_amplitude_mm, rel=1e-3)
     np.testing.assert_allclose(single.q, batched[1].q, atol=2e-6)
 
@@ -151,16 +151,16 @@ def test_integration_tolerance_study():
     # the default tolerances (rtol 1e-6, atol 1e-8 rad) change the measures by < 1e-3 relative
     # against 1e-8 / 1e-10
     ref = point_to_point_reference(START, END, 0.3)
-    fine = run_move(ROBOT, ref, settle_window=0.8, rtol=1e-8, atol=1e-10, settle_limit=0.8)
-    coarse = run_move(ROBOT, ref, settle_window=0.8, settle_limit=0.8)
+    fine = run_move(ROBOT, ref, MoveOptions(settle_window=0.8, rtol=1e-8, atol=1e-10, settle_limit=0.8))
+    coarse = run_move(ROBOT, ref, MoveOptions(settle_window=0.8, settle_limit=0.8))
     assert coarse.residual_amplitude_mm == pytest.approx(fine.residual_amplitude_mm, rel=1e-3)
     assert coarse.max_tracking_error_mm == pytest.approx(fine.max_tracking_error_mm, rel=1e-3)
 
 
 def test_preview_controller_through_run_move():
     ref = point_to_point_reference(START, END, 0.3)
-    pv = run_move(ROBOT, ref, controller="preview", settle_window=0.5)
-    pd = run_move(ROBOT, ref, linear=True, settle_window=0.5)
+    pv = run_move(ROBOT, ref, MoveOptions(controller="preview", settle_window=0.5))
+    pd = run_move(ROBOT, ref, MoveOptions(linear=True, settle_window=0.5))
     assert "preview" in pv.model and "linearised" in pd.model
     assert pv.residual_amplitude_mm < 0.05 * pd.residual_amplitude_mm
 
@@ -226,8 +226,8 @@ def test_an_overdamped_arm_has_no_dominant_mode_and_says_so():
 
 def test_compare_methods_table():
     comp = compare_methods(ROBOT, lambda law: point_to_point_reference(START, END, 0.3, law),
-                           methods=("unshaped", "zv", "preview"), settle_window=0.6, robustness_window=0.4,
-                           settle_limit=0.6)
+                           MoveOptions(settle_window=0.6, settle_limit=0.6), methods=("unshaped", "zv", "preview"),
+                           robustness_window=0.4)
     names = [r["method"] for r in comp.rows]
     assert names == ["unshaped", "zv", "preview"]
     rows = {r["method"]: r for r in comp.rows}
@@ -288,7 +288,7 @@ def _industrial():
 @pytest.fixture(scope="module")
 def cycle_zvd_windows():
     ref = standard_cycle_reference(ROBOT, 1.5, "quintic")
-    return {w: run_move(ROBOT, ref, shaper="zvd", settle_window=w) for w in (2.0, 3.0, 5.0)}
+    return {w: run_move(ROBOT, ref, MoveOptions(shaper="zvd", settle_window=w)) for w in (2.0, 3.0, 5.0)}
 
 
 def test_settling_time_does_not_depend_on_the_settle_window_table1(cycle_zvd_windows):
@@ -309,7 +309,7 @@ def test_settling_time_does_not_depend_on_the_settle_window_industrial_600():
     robot = _industrial()
     ref = standard_cycle_reference(robot, 1.5, "quintic")
     for shaper in ("zvd",):
-        runs = [run_move(robot, ref, shaper=shaper, settle_window=w) for w in (2.0, 3.0, 5.0)]
+        runs = [run_move(robot, ref, MoveOptions(shaper=shaper, settle_window=w)) for w in (2.0, 3.0, 5.0)]
         times = [r.settling_time_s for r in runs]
         assert all(r.settled for r in runs) and max(times) - min(times) <= 1.5e-3, (shaper, times)
 
@@ -317,13 +317,13 @@ def test_settling_time_does_not_depend_on_the_settle_window_industrial_600():
 def test_a_record_that_cannot_prove_settling_says_not_settled_within_the_limit():
     # a settle limit as short as the window: the unshaped move is still ringing at its end (no extension)
     ref = point_to_point_reference(START, END, 0.3)
-    r = run_move(ROBOT, ref, settle_window=0.5, settle_limit=0.5)
+    r = run_move(ROBOT, ref, MoveOptions(settle_window=0.5, settle_limit=0.5))
     assert not r.settled and math.isnan(r.settling_time_s) and r.settling_checked_s == pytest.approx(0.5, abs=1e-3)
     assert r.settling_text() == "not settled within 0.5 s"
     d = r.to_dict(histories=False)
     assert d["settling_time_s"] is None and d["settled"] is False and d["cycle_time_s"] is None
     # with the default limit the record is extended and the settling proved, the same for any window
-    longer = [run_move(ROBOT, ref, settle_window=w) for w in (0.5, 1.0)]
+    longer = [run_move(ROBOT, ref, MoveOptions(settle_window=w)) for w in (0.5, 1.0)]
     assert all(x.settled for x in longer)
     assert longer[0].settling_time_s == pytest.approx(longer[1].settling_time_s, abs=1.5e-3)
     assert longer[0].settling_time_s > 0.5
@@ -374,7 +374,7 @@ def test_resolution_rule_and_bounds():
 def test_residual_below_the_integrator_resolution_is_a_bound_industrial_600():
     # the industrial arm's ZVD residual (1.5e-8 mm) is far below what rtol 1e-6 on ~1.7 rad resolves at the tip
     robot = _industrial()
-    r = run_move(robot, standard_cycle_reference(robot, 1.5, "quintic"), shaper="zvd", settle_window=1.0)
+    r = run_move(robot, standard_cycle_reference(robot, 1.5, "quintic"), MoveOptions(shaper="zvd", settle_window=1.0))
     a, b = robot.link1.length, robot.link2.length
     eps = 1e-8 + 1e-6 * np.abs(r.q).max(axis=0)
     assert r.resolution_mm == pytest.approx(1e3 * ((a + b) * eps[0] + b * eps[1]), rel=1e-9)
@@ -407,11 +407,11 @@ def test_comparison_gives_percentages_below_the_resolution_as_bounds():
 
 def test_library_errors_name_the_parameter_not_the_flag():
     with pytest.raises(ConfigError, match="^settle_window: "):
-        plan_move(ROBOT, point_to_point_reference(START, END, 0.3), settle_window=-1.0)
+        plan_move(ROBOT, point_to_point_reference(START, END, 0.3), MoveOptions(settle_window=-1.0))
     with pytest.raises(ConfigError, match="^band_mm: "):
-        plan_move(ROBOT, point_to_point_reference(START, END, 0.3), band_mm=0.0)
+        plan_move(ROBOT, point_to_point_reference(START, END, 0.3), MoveOptions(band_mm=0.0))
     with pytest.raises(ConfigError, match="^feedforward: "):
-        plan_move(ROBOT, point_to_point_reference(START, END, 0.3), feedforward="magic")
+        plan_move(ROBOT, point_to_point_reference(START, END, 0.3), MoveOptions(feedforward="magic"))
     with pytest.raises(ConfigError, match="^end: "):
         point_to_point_reference(START, (1e308, 1e308), 0.3)
     from scaralab.control.moves import check_endpoint

@@ -13,7 +13,7 @@ from scaralab.control import plant as pl
 from scaralab.control.plant.integrate import MAX_STEP_SAMPLES
 from scaralab.control.plant.reference import _reference_rows
 from scaralab.control._ode import DormandPrince
-from scaralab.control.moves import plan_move, point_to_point_reference, run_move, standard_cycle_reference
+from scaralab.control.moves import MoveOptions, plan_move, point_to_point_reference, run_move, standard_cycle_reference
 from scaralab.errors import ConfigError
 from scaralab.robot import Scara, load_preset
 
@@ -122,8 +122,8 @@ def test_simulate_agrees_with_solve_ivp_within_the_tolerance():
 def test_move_measures_unchanged_within_the_tolerance():
     # run_move resumes its extended records; its measures are those of fresh runs at tight tolerance
     ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
-    fast = run_move(ROBOT, ref, settle_window=0.5)
-    tight = run_move(ROBOT, ref, settle_window=0.5, rtol=1e-9, atol=1e-11)
+    fast = run_move(ROBOT, ref, MoveOptions(settle_window=0.5))
+    tight = run_move(ROBOT, ref, MoveOptions(settle_window=0.5, rtol=1e-9, atol=1e-11))
     assert fast.residual_amplitude_mm == pytest.approx(tight.residual_amplitude_mm, rel=1e-3)
     assert fast.settling_time_s == pytest.approx(tight.settling_time_s, abs=2e-3)
     assert fast.max_tracking_error_mm == pytest.approx(tight.max_tracking_error_mm, rel=1e-3)
@@ -154,10 +154,10 @@ def test_plan_move_reuse_takes_the_shaped_command():
     from scaralab.control.comparison import scaled_stiffness
 
     ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
-    nominal = plan_move(ROBOT, ref, shaper="zvd")
+    nominal = plan_move(ROBOT, ref, MoveOptions(shaper="zvd"))
     soft = scaled_stiffness(ROBOT, 0.8)
-    reused = plan_move(ROBOT, ref, shaper="zvd", plant=soft, settle_window=1.0, reuse=nominal)
-    fresh = plan_move(ROBOT, ref, shaper="zvd", plant=soft, settle_window=1.0)
+    reused = plan_move(ROBOT, ref, MoveOptions(shaper="zvd", settle_window=1.0), plant=soft, reuse=nominal)
+    fresh = plan_move(ROBOT, ref, MoveOptions(shaper="zvd", settle_window=1.0), plant=soft)
     assert reused.jref is nominal.jref and reused.plant is soft
     np.testing.assert_array_equal(reused.jref.q, fresh.jref.q)
     assert reused.t_end == fresh.t_end

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from scaralab.cli import main
-from scaralab.control.moves import run_move, standard_cycle_reference
+from scaralab.control.moves import MoveOptions, run_move, standard_cycle_reference
 from scaralab.control.residual_map import residual_map
 from scaralab.robot import load_robot
 from scaralab.studies.execution import open_study, run_study
@@ -50,7 +50,7 @@ def test_settled_residual_equals_the_direct_library_call(residual_result):
     for i, m in enumerate((2.0, 3.0)):
         for j, kind in enumerate(("none", "zvd")):
             r = vary(robot, "payload.mass", m)
-            ref = run_move(r, standard_cycle_reference(r), shaper=kind, settle_window=WINDOW, integrator="rk4")
+            ref = run_move(r, standard_cycle_reference(r), MoveOptions(shaper=kind, settle_window=WINDOW, integrator="rk4"))
             assert ds["residual_amplitude_mm"].values[i, j] == ref.residual_amplitude_mm  # bit for bit
             assert ds["move_time_s"].values[i, j] == ref.cycle_time_s
             assert ds["settling_time_s"].values[i, j] == ref.settling_time_s
@@ -66,8 +66,8 @@ def test_settled_residual_agrees_with_the_adaptive_integrator_of_scaralab_move()
     # the RK4 moves against the default RK45 run: within the RK45 run's resolution (its stated bound)
     robot = load_robot(INDUSTRIAL)
     ref = standard_cycle_reference(robot)
-    a = run_move(robot, ref, settle_window=WINDOW)
-    b = run_move(robot, ref, settle_window=WINDOW, integrator="rk4")
+    a = run_move(robot, ref, MoveOptions(settle_window=WINDOW))
+    b = run_move(robot, ref, MoveOptions(settle_window=WINDOW, integrator="rk4"))
     assert abs(a.residual_amplitude_mm - b.residual_amplitude_mm) <= a.resolution_mm
     assert b.resolution_mm < a.resolution_mm and a.settling_time_s == b.settling_time_s
 

@@ -95,7 +95,7 @@ def register(app: typer.Typer) -> None:
         Example: scaralab move --cycle standard --shaper zvd --json
         """
         from scaralab.cli.common import quill_z  # local: start-up (the command's numerics load when it runs)
-        from scaralab.control.moves import run_move  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.moves import MoveOptions, run_move  # local: start-up (the command's numerics load when it runs)
         from scaralab.control.plant import check_plant_model  # local: start-up (the command's numerics load when it runs)
         from scaralab.control.settling import format_bounded  # local: start-up (the command's numerics load when it runs)
         from scaralab.vibration.damping import robot_damping  # local: start-up (the command's numerics load when it runs)
@@ -111,11 +111,11 @@ def register(app: typer.Typer) -> None:
 
             raise ConfigError(f"--modes: must be an integer in [1, {MAX_SHAPED_MODES}], at most the 4 modes of the "
                               f"servo-driven arm (got {modes})")
+        options = MoveOptions(shaper=shaper, n_modes=modes, controller=controller, feedforward=feedforward,
+                              settle_window=settle_window, band_mm=band_mm, branch=branch, preview_horizon=horizon,
+                              linear=linear, observer=observer, integrator=integrator, model=model, z=z_m)
         ref = make(law)
-        result = run_move(robot, ref, shaper=shaper, n_modes=modes, controller=controller,
-                          feedforward=feedforward, settle_window=settle_window, band_mm=band_mm, branch=branch,
-                          preview_horizon=horizon, linear=linear, observer=observer, integrator=integrator,
-                          model=model, z=z_m)
+        result = run_move(robot, ref, options)
         if directory is not None:
             _write_move(result, directory)
         data = result.to_dict(histories=False)
@@ -157,12 +157,14 @@ def register(app: typer.Typer) -> None:
         from rich.table import Table  # local: heavy (rich)
 
         from scaralab.control.comparison import METHODS, compare_methods  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.moves import MoveOptions  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("shaper_compare_overlay", "shaper_sensitivity"), files=("shaper_compare.csv",))
         make, _ = _reference_factory(robot, cycle, start, end, duration)
         finite(settle_window, "--settle-window", positive=True)
         make(law)  # validate the move (and the law) before the long run
+        options = MoveOptions(settle_window=settle_window, band_mm=band_mm)
         runs = len(METHODS) * (3 if robustness else 1)
         bar = progress()
         task = bar.add_task("simulations", total=runs)
@@ -173,8 +175,7 @@ def register(app: typer.Typer) -> None:
             bar.advance(task)
 
         try:
-            comp = compare_methods(robot, make, law=law, settle_window=settle_window, band_mm=band_mm,
-                                   robustness=robustness, on_run=advance)
+            comp = compare_methods(robot, make, options, law=law, robustness=robustness, on_run=advance)
         finally:
             if bar.live.is_started:
                 bar.stop()

@@ -47,6 +47,7 @@ _EXPORTS = {
     "shape_reference": "moves",
     "joint_reference": "moves",
     "measure_move": "moves",
+    "MoveOptions": "moves",
     "MovePlan": "moves",
     "plan_move": "moves",
     "run_moves": "moves",

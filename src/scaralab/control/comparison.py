@@ -31,8 +31,7 @@ from typing import Any, Callable
 
 from scaralab.errors import ConfigError
 from scaralab.control import settling as _settle
-from scaralab.control.moves import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
-                                    DEFAULT_SETTLE_WINDOW_S, MovePlan, ToolReference, plan_move, run_moves)
+from scaralab.control.moves import MoveOptions, MovePlan, ToolReference, plan_move, run_moves
 from scaralab.control.shapers import SensitivityCurves, closed_loop_modes, sensitivity_curves
 from scaralab.outputs import frozen_arrays, html_table
 
@@ -415,12 +414,9 @@ def _fmt(v: float, resolution: float = 0.0, stable: bool = True) -> str:
     return "unstable" if v > UNSTABLE_MM else _settle.format_bounded(v, resolution, 4)
 
 
-def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], *, law: str = "quintic",
-                    methods: tuple[str, ...] = METHODS, settle_window: float = DEFAULT_SETTLE_WINDOW_S,
-                    band_mm: float = DEFAULT_BAND_MM, robustness: bool = True,
+def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], options: MoveOptions | None = None, *,
+                    law: str = "quintic", methods: tuple[str, ...] = METHODS, robustness: bool = True,
                     robustness_window: float = DEFAULT_ROBUSTNESS_WINDOW_S,
-                    preview_horizon: int = DEFAULT_PREVIEW_HORIZON, rtol: float = DEFAULT_RTOL,
-                    atol: float = DEFAULT_ATOL, settle_limit: float | None = None,
                     on_run: Callable[[str], None] | None = None) -> Comparison:
     """Run every method on the move ``make_reference(law)`` and tabulate the measures.
 
@@ -430,27 +426,23 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
         The nominal robot (every method is designed on it).
     make_reference : callable
         ``law -> ToolReference`` (so the S-curve method can rebuild the move with its law).
+    options : MoveOptions, optional
+        The nominal runs' residual window (``settle_window`` [s]), band (``band_mm``), longest record
+        (``settle_limit`` [s], extended to prove settling; default
+        :data:`scaralab.control.policy.SETTLE_LIMIT_S`), preview horizon, feedforward, branch, plant model
+        and integration tolerances (``rtol``, ``atol``: 1e-6 / 1e-8 rad change the measures by < 1e-3
+        relative against 1e-8 / 1e-10 on the default move); default ``MoveOptions()``.  Each method sets
+        its own ``shaper``, ``n_modes``, ``controller``, ``linear`` and ``observer``; every run is
+        integrated by :func:`scaralab.control.moves.run_moves` (adaptive RK45).
     law : str
         Time law of the move (one of :data:`scaralab.control.moves.TIME_LAWS`).
     methods : tuple of str
         Methods to run (a subset of :data:`METHODS`).
-    settle_window : float
-        Residual window after the reference of the nominal runs [s].
-    band_mm : float
-        Settling band half-width [mm].
-    preview_horizon : int
-        Preview samples N of the preview methods.
     robustness : bool
         Also run each method on the ±20 % arms (three runs per method).
     robustness_window : float
         Window after the move for the robustness runs [s] (their residual peak only; their
         records are not extended to prove settling).
-    settle_limit : float, optional
-        Longest record after the reference of the nominal runs [s], extended to prove settling
-        (default :data:`scaralab.control.policy.SETTLE_LIMIT_S`).
-    rtol, atol : float
-        Integration tolerances of the nonlinear runs (1e-6 / 1e-8 rad change the
-        measures by < 1e-3 relative against 1e-8 / 1e-10 on the default move).
     on_run : callable, optional
         Called with a label after every simulation (progress bars).
 
@@ -465,6 +457,8 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
         A bad option (from :func:`scaralab.control.moves.plan_move`), no underdamped mode
         at the end pose, or (:class:`RobustnessUnavailable`) no robustness parameter reaching ±20 %.
     """
+    opts = MoveOptions() if options is None else options
+    base = opts.replace(shaper="none", n_modes=1, controller="pd", linear=None, observer=False, integrator="rk45")
     base_ref = make_reference(law)
     tgt = inverse(robot, *base_ref.target)
     q_end = (float(tgt.q1), float(tgt.q2))
@@ -486,35 +480,34 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
     designed_refs: dict[str, ToolReference] = {}
 
     def plan(method: str, plant: Any) -> MovePlan:
-        window = settle_window if plant is robot else robustness_window
-        kw: dict[str, Any] = dict(settle_window=window, band_mm=band_mm, plant=plant, label=method)
         # only the residual of the robustness runs is reported: their records are not extended
-        kw["settle_limit"] = window if plant is not robot else settle_limit
+        run = base if plant is robot else base.replace(settle_window=robustness_window,
+                                                       settle_limit=robustness_window)
         ref = base_ref
         if method == "s-curve":
             if "s-curve" not in designed_refs:
                 designed_refs["s-curve"] = make_reference("s-curve")
             ref = designed_refs["s-curve"]
         elif method in ("zv", "zvd", "ei"):
-            kw["shaper"] = method
+            run = run.replace(shaper=method)
         elif method == "zvd-2mode":
-            kw.update(shaper="zvd", n_modes=2)
+            run = run.replace(shaper="zvd", n_modes=2)
         elif method == "pd-linear":
-            kw["linear"] = True
+            run = run.replace(linear=True)
         elif method == "preview":
-            kw.update(controller="preview", preview_horizon=preview_horizon)
+            run = run.replace(controller="preview")
         elif method == "preview-nonlinear":
-            kw.update(controller="preview", preview_horizon=preview_horizon, linear=False)
+            run = run.replace(controller="preview", linear=False)
         elif method == "preview-observer":
-            kw.update(controller="preview", preview_horizon=preview_horizon, observer=True)
-        design = (id(ref), kw.get("shaper", "none"), kw.get("n_modes", 1))
-        p = plan_move(robot, ref, reuse=designed.get(design), **kw)
+            run = run.replace(controller="preview", observer=True)
+        design = (id(ref), run.shaper, run.n_modes)
+        p = plan_move(robot, ref, run, plant=plant, label=method, reuse=designed.get(design))
         designed.setdefault(design, p)
         return p
 
     keys = [(m, a) for m in methods for a in arms]
     plans = [plan(m, arms[a]) for m, a in keys]
-    done = run_moves(plans, rtol, atol, on_done=None if on_run is None else (lambda i: on_run(keys[i][0])))
+    done = run_moves(plans, base.rtol, base.atol, on_done=None if on_run is None else (lambda i: on_run(keys[i][0])))
     out_all = {key: res for key, res in zip(keys, done)}
 
     rows, results = [], {}
@@ -555,5 +548,5 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
                 rows[-1][f"residual_{k}_percent_of_unshaped"] = pct
                 rows[-1][f"residual_{k}_percent_of_unshaped_is_bound"] = is_bound
     sens_curves = sensitivity_curves(w0.omega, w0.zeta)
-    return Comparison(rows, results, sens_curves, ratios, base_ref.description, settle_window, tuple(scales),
+    return Comparison(rows, results, sens_curves, ratios, base_ref.description, base.settle_window, tuple(scales),
                       tuple(varied), sens)

@@ -10,7 +10,7 @@ import numpy as np
 from scaralab.outputs import strict_dumps
 from scaralab.report import ReportOptions, Section, escape, table_html
 from scaralab.control.comparison import compare_methods, dominant_mode, METHODS, RobustnessUnavailable
-from scaralab.control.moves import joint_reference, point_to_point_reference, standard_cycle_reference
+from scaralab.control.moves import MoveOptions, joint_reference, point_to_point_reference, standard_cycle_reference
 from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_CYCLE_DURATION_S, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
                                      REPORT_CYCLE_BOUNDS_S, REPORT_CYCLE_PERIODS, REPORT_QUICK_WINDOW_BOUNDS_S,
                                      REPORT_ROBUSTNESS_WINDOW_S, REPORT_WINDOW_BOUNDS_S, REPORT_WINDOW_PERIODS,
@@ -53,16 +53,18 @@ def control_section(robot: Any, options: ReportOptions) -> Section:
                            *(REPORT_QUICK_WINDOW_BOUNDS_S if options.quick else REPORT_WINDOW_BOUNDS_S)))
     make, fits = _move_factory(robot, duration)
 
-    band = {} if options.band_mm is None else {"band_mm": options.band_mm}
+    move = MoveOptions(settle_window=window)
+    if options.band_mm is not None:
+        move = move.replace(band_mm=options.band_mm)
     methods = METHODS if not options.quick else tuple(m for m in METHODS if m != "preview-nonlinear")
     robust_skipped = ""
     try:
-        comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=not options.quick,
-                               robustness_window=REPORT_ROBUSTNESS_WINDOW_S, **band)
+        comp = compare_methods(robot, make, move, methods=methods, robustness=not options.quick,
+                               robustness_window=REPORT_ROBUSTNESS_WINDOW_S)
     except RobustnessUnavailable as exc:
         # a servo-dominated mode that joint stiffness cannot move by 20 %: report without that study
         robust_skipped = f" Robustness runs skipped: {exc}."
-        comp = compare_methods(robot, make, methods=methods, settle_window=window, robustness=False, **band)
+        comp = compare_methods(robot, make, move, methods=methods, robustness=False)
     ref = make("quintic")
     tgt = inverse(robot, *ref.target)
     mode = dominant_mode(robot, float(tgt.q1), float(tgt.q2))

@@ -62,8 +62,8 @@ import numpy as np
 
 from scaralab.errors import ConfigError, ScaraError
 from scaralab.control.batch import check_step, DEFAULT_BATCH_STEP_S
-from scaralab.control.moves import (check_endpoint, joint_reference, plan_move, point_to_point_reference,
-                                    run_moves_fixed_step, standard_cycle_reference)
+from scaralab.control.moves import (MoveOptions, check_endpoint, joint_reference, plan_move,
+                                    point_to_point_reference, run_moves_fixed_step, standard_cycle_reference)
 from scaralab.control.residual_map import BRANCHES, evaluate_moves_many, map_moves, MIN_SIN_Q2
 from scaralab.models import flexible_joint as fj
 from scaralab.models.rigid_arm import lumped_arm, LumpedArm
@@ -408,8 +408,9 @@ def _settled_residual(options: dict, idx: np.ndarray, robots: list, kinds: list,
     plans, where = [], []
     for j, r, kind in zip(idx, robots, kinds):
         try:  # a move that does not fit the variant, no mode to shape, a step too long for its poles: NaN
-            plan = plan_move(r, study_move(r, options), shaper=kind, settle_window=options["settle_window_s"],
-                             band_mm=options["band_mm"], branch=options["branch"])
+            move = MoveOptions(shaper=kind, settle_window=options["settle_window_s"], band_mm=options["band_mm"],
+                               branch=options["branch"], integrator="rk4")
+            plan = plan_move(r, study_move(r, options), move)
             check_step(r, [plan.jref], DEFAULT_BATCH_STEP_S)
         except ScaraError:
             continue

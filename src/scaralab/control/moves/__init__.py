@@ -34,18 +34,20 @@ tool and payload are lumped at the end of link 2); they are dwell phases for
 the horizontal dynamics and are kept in the tool reference (``z``).
 
 The package, by job: :mod:`~scaralab.control.moves.reference` (tool references, shaping, inverse kinematics),
-:mod:`~scaralab.control.moves.result` (the measures), :mod:`~scaralab.control.moves.plan` (planning and
-checking a move) and :mod:`~scaralab.control.moves.run` (simulating until settling is proved).
+:mod:`~scaralab.control.moves.result` (the measures), :mod:`~scaralab.control.moves.options` (the options of a
+move, checked once), :mod:`~scaralab.control.moves.plan` (planning a move) and
+:mod:`~scaralab.control.moves.run` (simulating until settling is proved).
 """
 
 from __future__ import annotations
 
-from scaralab.control.moves.plan import CONTROLLERS, MovePlan, plan_move
+from scaralab.control.moves.options import CONTROLLERS, INTEGRATORS, MoveOptions
+from scaralab.control.moves.plan import MovePlan, plan_move
 from scaralab.control.moves.reference import (MAX_DURATION, MIN_SAMPLES, SINGULAR_MARGIN, TIME_LAWS,  # noqa: F401
                                               ToolReference, check_endpoint, joint_reference, point_to_point_reference,
                                               shape_reference, standard_cycle_reference)
 from scaralab.control.moves.result import MoveResult, measure_move
-from scaralab.control.moves.run import INTEGRATORS, run_move, run_moves, run_moves_fixed_step, servo_tail_state  # noqa: F401
+from scaralab.control.moves.run import run_move, run_moves, run_moves_fixed_step, servo_tail_state  # noqa: F401
 from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S,
                                      DEFAULT_POINT_TO_POINT_DURATION_S, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
                                      DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW, SETTLE_LIMIT_S)
@@ -60,6 +62,7 @@ __all__ = [
     "shape_reference",
     "joint_reference",
     "measure_move",
+    "MoveOptions",
     "MovePlan",
     "plan_move",
     "run_moves",

@@ -4,21 +4,18 @@ solved and every option checked (:class:`MovePlan`, :func:`plan_move`)."""
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
 
+from scaralab.control.moves.options import MoveOptions
 from scaralab.control.moves.reference import ToolReference, joint_reference, shape_reference
-from scaralab.control.plant import JointReference, check_integration_cost, check_plant_model
-from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_PREVIEW_HORIZON, DEFAULT_SETTLE_WINDOW_S,
-                                     MAX_SETTLE_WINDOW, SETTLE_LIMIT_S)
+from scaralab.control.plant import JointReference, check_integration_cost
+from scaralab.control.policy import DEFAULT_SETTLE_WINDOW_S, SETTLE_LIMIT_S
 from scaralab.control.shapers import Shaper, design_shaper
 from scaralab.errors import ConfigError
 from scaralab.kinematics.closed_form import inverse
 
-__all__ = ["CONTROLLERS", "MovePlan", "plan_move"]
-
-CONTROLLERS = ("pd", "preview")
+__all__ = ["MovePlan", "plan_move"]
 
 
 @dataclass(frozen=True)
@@ -115,16 +112,12 @@ class MovePlan:
         return dataclasses.replace(self, t_end=t_end)
 
 
-def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n_modes: int = 1,
-              controller: str = "pd", feedforward: str = "rigid", settle_window: float = DEFAULT_SETTLE_WINDOW_S,
-              band_mm: float = DEFAULT_BAND_MM, branch: str = "elbow-down", frequency_scale: float = 1.0,
-              preview_horizon: int = DEFAULT_PREVIEW_HORIZON, linear: bool | None = None, plant: Any = None,
-              label: str | None = None, observer: bool = False, settle_limit: float | None = None,
-              model: str = "flexible-joint", z: float = 0.0, reuse: MovePlan | None = None) -> MovePlan:
+def plan_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None, *, plant: Any = None,
+              label: str | None = None, reuse: MovePlan | None = None) -> MovePlan:
     """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`).
 
-    ``settle_limit`` [s]: how long after the reference the record may be extended to prove
-    settling (default ``max(SETTLE_LIMIT_S, settle_window)``; ``settle_window`` never extends).
+    The record may be extended to prove settling up to ``options.settle_limit`` [s] after the reference
+    (default ``max(SETTLE_LIMIT_S, settle_window)``; ``settle_window`` never extends).
 
     Parameters
     ----------
@@ -134,47 +127,14 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     ref : ToolReference
         The unshaped tool reference (:func:`point_to_point_reference`,
         :func:`standard_cycle_reference`).
-    shaper : str or Shaper
-        A name (one of :data:`scaralab.control.shapers.SHAPERS`) designs the shaper from the modes at the end pose
-        (:func:`scaralab.control.shapers.design_shaper`, ``n_modes`` modes, design
-        frequencies times ``frequency_scale``).
-    n_modes : int
-        Number of closed-loop modes the shaper cancels (>= 1).
-    controller : {"pd", "preview"}
-        ``pd``: the joint PD servo (with ``feedforward``); ``preview``: the LQ
-        preview controller designed on the model linearised at the end pose
-        (:mod:`scaralab.control.preview`).
-    feedforward : {"none", "motor", "rigid"}
-        Feedforward torque of the PD servo (:func:`scaralab.control.plant.feedforward_torque`).
-    settle_window : float
-        Window after the reference ends [s] of the residual amplitude (the peak over it);
-        the settling time does not depend on it (the record is extended to prove it).
-    band_mm : float
-        Settling band half-width [mm], > 0.
-    branch : {"elbow-down", "elbow-up"}
-        Inverse-kinematics branch of the whole path.
-    frequency_scale : float
-        Factor on the shaper's design frequencies (robustness studies; 1: as computed).
-    preview_horizon : int
-        Preview samples N of the preview controller.
-    linear : bool, optional
-        Simulate the linearised model at the end pose instead of the nonlinear
-        arm; default: nonlinear for ``pd``, linear for ``preview`` (``False``
-        runs the preview controller as a sampled-data loop on the nonlinear arm).
+    options : MoveOptions, optional
+        Shaper, controller, plant model, windows and band (default ``MoveOptions()``; its integrator and
+        tolerances are those of :func:`run_move`, not used here).
     plant : Scara, optional
         The arm actually simulated when it differs from the model ``robot`` the
         shaper or preview controller is designed on (robustness studies).
     label : str, optional
         Name of the run (default the shaper's name, or "unshaped").
-    observer : bool
-        Preview controller with the state estimated from the motor encoders.
-    settle_limit : float, optional
-        Longest record after the reference [s].
-    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
-        The plant model: rigid links, or the reduced bending links and quill
-        (:class:`scaralab.control.plant.ArmPlant`); the shaper is designed on the same model.
-    z : float
-        Quill position [m] of the flexible-link model (free length -z), held during the move.
     reuse : MovePlan, optional
         A plan of the same ``robot``, ``ref``, branch and shaper design (``shaper``, ``n_modes``,
         ``frequency_scale``, ``model``, ``z``) whose shaper, shaped command and joint reference are taken
@@ -188,41 +148,35 @@ def plan_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", 
     Raises
     ------
     ConfigError
-        A parameter outside its range, a ``reuse`` plan of another robot or reference, or a stiff arm
-        whose simulation would exceed :data:`scaralab.control.plant.MAX_INTEGRATOR_STEPS` (refused before
-        any work).
+        A ``reuse`` plan of another robot or reference, a quill position outside the robot's stroke, or a
+        stiff arm whose simulation would exceed :data:`scaralab.control.plant.MAX_INTEGRATOR_STEPS`
+        (refused before any work); a bad option is refused when the :class:`MoveOptions` is made.
+    UnreachableError, JointLimitError, SingularPoseError
+        A path outside the workspace or the joint limits, or through a near-singular pose.
     """
-    if controller not in CONTROLLERS:
-        raise ConfigError(f"controller: must be one of {', '.join(CONTROLLERS)} (got {controller!r})")
-    check_plant_model(model)
-    if model != "flexible-joint" and (controller != "pd" or linear):
-        raise ConfigError(f"model: {model} is simulated with the nonlinear servo (controller pd, not linear); "
-                          "the preview controller and the linear runs use the flexible-joint model")
-    if not (math.isfinite(settle_window) and 0 < settle_window <= MAX_SETTLE_WINDOW):
-        raise ConfigError(f"settle_window: must be > 0 s and <= {MAX_SETTLE_WINDOW:g} s (got {settle_window!r})")
-    if feedforward not in ("none", "motor", "rigid"):
-        raise ConfigError(f"feedforward: must be one of none, motor, rigid (got {feedforward!r})")
-    if not (math.isfinite(band_mm) and band_mm > 0):
-        raise ConfigError(f"band_mm: must be > 0 mm (got {band_mm!r})")
-    limit = max(SETTLE_LIMIT_S, settle_window) if settle_limit is None else max(float(settle_limit), settle_window)
+    opts = MoveOptions() if options is None else options
+    if not isinstance(opts, MoveOptions):
+        raise TypeError(f"options: must be a MoveOptions (got {type(opts).__name__})")
+    window = opts.settle_window
+    limit = max(SETTLE_LIMIT_S, window) if opts.settle_limit is None else max(opts.settle_limit, window)
     if reuse is not None:
         if reuse.robot is not robot or reuse.ref is not ref:
             raise ConfigError("reuse: must be a plan of the same robot and reference")
         shaper, cmd, jref = reuse.shaper, reuse.cmd, reuse.jref
     else:
-        target_pose = inverse(robot, ref.target[0], ref.target[1], branch)
+        shaper = opts.shaper
+        target_pose = inverse(robot, ref.target[0], ref.target[1], opts.branch)
         if isinstance(shaper, str):
-            shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, n_modes,
-                                   frequency_scale, model=model, z=z)
+            shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, opts.n_modes,
+                                   opts.frequency_scale, model=opts.model, z=opts.z)
         cmd = shape_reference(ref, shaper)
-        jref = joint_reference(robot, cmd, branch)
-    if linear is None:
-        linear = controller == "preview"
+        jref = joint_reference(robot, cmd, opts.branch)
+    linear = opts.controller == "preview" if opts.linear is None else opts.linear
     sim_robot = robot if plant is None else plant
-    plan = MovePlan(robot, sim_robot, ref, cmd, jref, shaper, 0.0, controller, feedforward,
-                    bool(linear), int(preview_horizon), float(band_mm),
-                    label or (shaper.name if shaper.duration > 0 else "unshaped"), bool(observer),
-                    float(settle_window), float(limit), model, float(z)).with_record(settle_window)
+    plan = MovePlan(robot, sim_robot, ref, cmd, jref, shaper, 0.0, opts.controller, opts.feedforward,
+                    linear, opts.preview_horizon, opts.band_mm,
+                    label or (shaper.name if shaper.duration > 0 else "unshaped"), opts.observer,
+                    window, float(limit), opts.model, opts.z).with_record(window)
     if plan.batchable:  # bound the work before it starts: the longest record it may need
-        check_integration_cost(sim_robot, jref, plan.with_record(limit).t_end, model=model, z=z)
+        check_integration_cost(sim_robot, jref, plan.with_record(limit).t_end, model=opts.model, z=opts.z)
     return plan

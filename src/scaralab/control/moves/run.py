@@ -16,22 +16,18 @@ import numpy as np
 from scaralab.control import settling as _settle
 from scaralab.control.batch import DEFAULT_BATCH_STEP_S, record_length, simulate_moves
 from scaralab.control.limits import limit_usage
+from scaralab.control.moves.options import MoveOptions
 from scaralab.control.moves.plan import MovePlan, plan_move
 from scaralab.control.moves.reference import ToolReference
 from scaralab.control.moves.result import MoveResult, measure_move
 from scaralab.control.plant import FLEXIBLE_PLANTS, bending_split, servo_tail_matrices, simulate, simulate_batch
-from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
-                                     DEFAULT_SETTLE_WINDOW_S, DIVERGED_MM, MAX_EXTENSIONS)
+from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_RTOL,
+                                     DIVERGED_MM, MAX_EXTENSIONS)
 from scaralab.control.preview import design_preview, simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
-from scaralab.control.shapers import Shaper
 from scaralab.errors import ConfigError
 from scaralab.kinematics.closed_form import forward
 
-__all__ = ["INTEGRATORS", "run_moves", "run_moves_fixed_step", "run_move"]
-
-#: Integrators of the nonlinear PD runs: adaptive RK45 (scipy's, control._ode; the default) or fixed-step RK4, many moves in
-#: one vectorised loop (:mod:`scaralab.control.batch`: the residual map's and the design studies' integrator).
-INTEGRATORS = ("rk45", "rk4")
+__all__ = ["run_moves", "run_moves_fixed_step", "run_move"]
 
 
 def _tail_bound(plan: MovePlan, matrix: np.ndarray, output: np.ndarray, state: np.ndarray, dt: float | None,
@@ -355,13 +351,8 @@ def _notify(callback: Any, i: int) -> None:
         callback(i)
 
 
-def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n_modes: int = 1,
-             controller: str = "pd", feedforward: str = "rigid", settle_window: float = DEFAULT_SETTLE_WINDOW_S,
-             band_mm: float = DEFAULT_BAND_MM, branch: str = "elbow-down", frequency_scale: float = 1.0,
-             preview_horizon: int = DEFAULT_PREVIEW_HORIZON, linear: bool | None = None, plant: Any = None,
-             rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, label: str | None = None,
-             observer: bool = False, settle_limit: float | None = None, integrator: str = "rk45",
-             model: str = "flexible-joint", z: float = 0.0) -> MoveResult:
+def run_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None, *, plant: Any = None,
+             label: str | None = None) -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
     Parameters
@@ -372,54 +363,14 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     ref : ToolReference
         The unshaped tool reference (:func:`point_to_point_reference`,
         :func:`standard_cycle_reference`).
-    shaper : str or Shaper
-        A name (one of :data:`scaralab.control.shapers.SHAPERS`) designs the shaper from the modes at the end pose
-        (:func:`scaralab.control.shapers.design_shaper`, ``n_modes`` modes, design
-        frequencies times ``frequency_scale``).
-    n_modes : int
-        Number of closed-loop modes the shaper cancels (>= 1).
-    controller : {"pd", "preview"}
-        ``pd``: the joint PD servo (with ``feedforward``); ``preview``: the LQ
-        preview controller designed on the model linearised at the end pose
-        (:mod:`scaralab.control.preview`).
-    feedforward : {"none", "motor", "rigid"}
-        Feedforward torque of the PD servo (:func:`scaralab.control.plant.feedforward_torque`).
-    branch : {"elbow-down", "elbow-up"}
-        Inverse-kinematics branch of the whole path.
-    frequency_scale : float
-        Factor on the shaper's design frequencies (robustness studies; 1: as computed).
-    preview_horizon : int
-        Preview samples N of the preview controller.
-    label : str, optional
-        Name of the run (default the shaper's name, or "unshaped").
+    options : MoveOptions, optional
+        Shaper, controller, plant model, windows, band, integrator and tolerances
+        (default ``MoveOptions()``).
     plant : Scara, optional
         The arm actually simulated when it differs from the model ``robot`` the
         shaper or preview controller is designed on (robustness studies).
-    linear : bool, optional
-        Simulate the linearised model at the end pose instead of the nonlinear
-        arm; default: nonlinear for ``pd``, linear for ``preview`` (``False``
-        runs the preview controller as a sampled-data loop on the nonlinear arm).
-    observer : bool
-        Preview controller with the state estimated from the motor encoders
-        (Kalman predictor) instead of full state feedback.
-    rtol, atol : float
-        Integration tolerances of the nonlinear model (angles [rad]); 1e-6 / 1e-8
-        change the measures of the default move by < 1e-3 relative against
-        1e-8 / 1e-10 (tested in tests/control/test_moves.py).
-    settle_window : float
-        Window after the reference ends [s] of the residual amplitude (the peak over it);
-        the settling time does not depend on it (the record is extended to prove it).
-    band_mm : float
-        Settling band half-width [mm].
-    settle_limit : float, optional
-        Longest record after the reference [s] (default :data:`SETTLE_LIMIT_S`).
-    integrator : {"rk45", "rk4"}
-        The nonlinear PD run's integrator: adaptive RK45 at ``rtol``/``atol``, or fixed-step RK4 at 1 ms
-        (:func:`run_moves_fixed_step`: what the design studies and the residual map integrate).
-    model : {"flexible-joint", "flexible-link", "flexible-link-full"}
-        The plant model (:func:`plan_move`).
-    z : float
-        Quill position [m] of the flexible-link model.
+    label : str, optional
+        Name of the run (default the shaper's name, or "unshaped").
 
     Returns
     -------
@@ -430,21 +381,28 @@ def run_move(robot: Any, ref: ToolReference, *, shaper: str | Shaper = "none", n
     ------
     ConfigError, UnreachableError, JointLimitError, SingularPoseError
         From :func:`plan_move` (before any simulation).
+
+    Examples
+    --------
+    >>> from scaralab.robot import Scara
+    >>> from scaralab.control.moves import MoveOptions, point_to_point_reference
+    >>> arm = Scara.paper()
+    >>> ref = point_to_point_reference((1.2, 0.0), (1.2, 0.05), 0.1)
+    >>> r = run_move(arm, ref, MoveOptions(shaper="zv", settle_window=0.2, settle_limit=0.2))
+    >>> r.label, r.band_mm
+    ('zv', 0.02)
     """
-    if integrator not in INTEGRATORS:
-        raise ConfigError(f"integrator: must be one of {', '.join(INTEGRATORS)} (got {integrator!r})")
-    plan = plan_move(robot, ref, shaper=shaper, n_modes=n_modes, controller=controller, feedforward=feedforward,
-                     settle_window=settle_window, band_mm=band_mm, branch=branch, frequency_scale=frequency_scale,
-                     preview_horizon=preview_horizon, linear=linear, plant=plant, label=label, observer=observer,
-                     settle_limit=settle_limit, model=model, z=z)
-    if integrator == "rk4":
+    opts = MoveOptions() if options is None else options
+    plan = plan_move(robot, ref, opts, plant=plant, label=label)
+    rtol, atol = opts.rtol, opts.atol
+    if opts.integrator == "rk4":
         return run_moves_fixed_step([plan])[0]
     if not plan.batchable:
         return run_moves([plan], rtol, atol)[0]
     sim = None
     for attempt in range(MAX_EXTENSIONS + 1):
         # an extended record continues the integration of the shorter one (simulate's resume)
-        sim = simulate(plan.plant, plan.jref, plan.t_end, feedforward=feedforward, dt_out=plan.dt, rtol=rtol,
+        sim = simulate(plan.plant, plan.jref, plan.t_end, feedforward=opts.feedforward, dt_out=plan.dt, rtol=rtol,
                        atol=atol, model=plan.model, z=plan.z, resume=sim)
         result, nxt = _finish_servo(plan, sim, rtol, atol)
         if nxt is None or attempt == MAX_EXTENSIONS:
