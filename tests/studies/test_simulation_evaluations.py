@@ -1,6 +1,6 @@
 """The simulation evaluations of a study: ``settled_residual`` and ``residual_map`` give, variant by variant, the
-numbers of the direct library call (``run_move(..., integrator="rk4")``, ``residual_map``) and of ``scaralab move`` /
-``scaralab residual-map``; the shaper type is a design variable; the same numbers whatever the chunking and on a
+numbers of the direct library call (``run_move(..., MoveOptions(integrator="rk4"))``, ``residual_map``) and of
+``scaralab move`` / ``scaralab residual-map``; the shaper type is a design variable; the same numbers whatever the chunking and on a
 2-worker LocalCluster; Pareto marking, zarr, netCDF and the CLI."""
 
 from __future__ import annotations

@@ -87,7 +87,7 @@ class MovePlan:
 
     @property
     def batchable(self) -> bool:
-        """True for the nonlinear PD runs (integrated together by :func:`run_moves`)."""
+        """True for the nonlinear PD runs (integrated together by :func:`~scaralab.control.moves.run_moves`)."""
         return self.controller == "pd" and not self.linear
 
     @property
@@ -114,7 +114,7 @@ class MovePlan:
 
 def plan_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None, *, plant: Any = None,
               label: str | None = None, reuse: MovePlan | None = None) -> MovePlan:
-    """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`run_move`).
+    """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`~scaralab.control.moves.run_move`).
 
     The record may be extended to prove settling up to ``options.settle_limit`` [s] after the reference
     (default ``max(SETTLE_LIMIT_S, settle_window)``; ``settle_window`` never extends).
@@ -125,11 +125,11 @@ def plan_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None
         The model the shaper (or preview controller) is designed on, and the
         inverse kinematics solved with.
     ref : ToolReference
-        The unshaped tool reference (:func:`point_to_point_reference`,
-        :func:`standard_cycle_reference`).
+        The unshaped tool reference (:func:`~scaralab.control.moves.point_to_point_reference`,
+        :func:`~scaralab.control.moves.standard_cycle_reference`).
     options : MoveOptions, optional
         Shaper, controller, plant model, windows and band (default ``MoveOptions()``; its integrator and
-        tolerances are those of :func:`run_move`, not used here).
+        tolerances are those of :func:`~scaralab.control.moves.run_move`, not used here).
     plant : Scara, optional
         The arm actually simulated when it differs from the model ``robot`` the
         shaper or preview controller is designed on (robustness studies).

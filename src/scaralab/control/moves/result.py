@@ -208,7 +208,7 @@ def measure_move(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_cmd: np.ndarray,
         Residual window after the reference end [s] (default: the whole record).
     stays_in_band : bool
         Whether the response is known to stay in the band after the record (the
-        modal-envelope proof of :func:`run_moves`); False: not settled (NaN).
+        modal-envelope proof of :func:`~scaralab.control.moves.run_moves`); False: not settled (NaN).
 
     Examples
     --------

@@ -235,7 +235,7 @@ def run_moves(plans: list[MovePlan], rtol: float = DEFAULT_RTOL, atol: float = D
     Parameters
     ----------
     plans : list of MovePlan
-        From :func:`plan_move`.
+        From :func:`~scaralab.control.moves.plan_move`.
     rtol, atol : float
         Integration tolerances of the nonlinear PD runs ([-], [rad]).
     on_done : callable, optional
@@ -298,7 +298,7 @@ def run_moves_fixed_step(plans: list[MovePlan], *, step: float | None = None, on
     Parameters
     ----------
     plans : list of MovePlan
-        From :func:`plan_move`, every one a nonlinear PD run (``batchable``).
+        From :func:`~scaralab.control.moves.plan_move`, every one a nonlinear PD run (``batchable``).
     step : float, optional
         RK4 step [s] (default :data:`scaralab.control.batch.DEFAULT_BATCH_STEP_S`, 1 ms).
     on_done : callable, optional
@@ -361,8 +361,8 @@ def run_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None,
         The model the shaper (or preview controller) is designed on, and the
         inverse kinematics solved with.
     ref : ToolReference
-        The unshaped tool reference (:func:`point_to_point_reference`,
-        :func:`standard_cycle_reference`).
+        The unshaped tool reference (:func:`~scaralab.control.moves.point_to_point_reference`,
+        :func:`~scaralab.control.moves.standard_cycle_reference`).
     options : MoveOptions, optional
         Shaper, controller, plant model, windows, band, integrator and tolerances
         (default ``MoveOptions()``).
@@ -380,7 +380,7 @@ def run_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None,
     Raises
     ------
     ConfigError, UnreachableError, JointLimitError, SingularPoseError
-        From :func:`plan_move` (before any simulation).
+        From :func:`~scaralab.control.moves.plan_move` (before any simulation).
 
     Examples
     --------
