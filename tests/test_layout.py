@@ -483,7 +483,7 @@ MODULE_LINE_LIMIT = 800
 ONE_MODULE_REASON = "Why one module:"
 #: modules over the limit whose split by job is its own change under way (package-relative paths); the test fails
 #: when one is under the limit or states its reason, so that the entry goes too
-OVER_LIMIT_LEAVING: set[str] = {"control/moves.py"}
+OVER_LIMIT_LEAVING: set[str] = set()
 
 
 def _one_module_reason(path: Path) -> str | None:

@@ -32,6 +32,7 @@ _EXPORTS = {
     "point_to_point_reference": "moves",
     "standard_cycle_reference": "moves",
     "joint_reference": "moves",
+    "MoveOptions": "moves",
     "MovePlan": "moves",
     "plan_move": "moves",
     "run_moves": "moves",
