@@ -46,9 +46,10 @@ test-second-config: $(STAMP)
 test-browser: $(STAMP) $(BROWSER_STAMP)
 	SCARALAB_REQUIRE_BROWSER=1 MPLBACKEND=Agg $(BIN)/python -m pytest -q -n 0 tests/report/test_browser.py
 
-# lint only: `ruff format --check` joins once the whole tree has been formatted in one change
+# lint and the format check (ruff, configured in pyproject.toml: 120 columns)
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks docs tools
+	$(BIN)/ruff format --check src tests benchmarks docs tools
 
 # offline: intersphinx is not used, every page comes from this repository; warnings are errors, as in
 # tests/test_docs.py (which also checks every internal link of the built site)

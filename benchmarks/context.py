@@ -7,13 +7,34 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["Sizes", "Context", "FULL", "SMOKE", "QUOTED", "poses",
-           "TARGET_RATIO_BARE", "TARGET_SPEEDUP_PEER", "TARGET_ROUND_TRIP_M", "TARGET_MEMORY_RATIO",
-           "TARGET_HELP_S", "TARGET_REPORT_S", "TARGET_MODAL_S", "TARGET_MODAL_SPEEDUP", "TARGET_FRF_S",
-           "TARGET_FLOOR_RATIO", "TARGET_KERNEL_SPEEDUP_PEER", "TARGET_STUDY_RATIO", "TARGET_CLUSTER_TASK_S",
-           "TARGET_BATCH_MOVES_S", "TARGET_MODAL_RATIO_BLOCKED", "TARGET_MODAL_MEMORY_RATIO", "TARGET_WORKSPACE_LINEAR",
-           "TARGET_WORKSPACE_MEMORY_RATIO",
-           "TARGET_COLD_CLI_CPU_S", "TARGET_SHAPER_COMPARE_CPU_S"]
+__all__ = [
+    "Sizes",
+    "Context",
+    "FULL",
+    "SMOKE",
+    "QUOTED",
+    "poses",
+    "TARGET_RATIO_BARE",
+    "TARGET_SPEEDUP_PEER",
+    "TARGET_ROUND_TRIP_M",
+    "TARGET_MEMORY_RATIO",
+    "TARGET_HELP_S",
+    "TARGET_REPORT_S",
+    "TARGET_MODAL_S",
+    "TARGET_MODAL_SPEEDUP",
+    "TARGET_FRF_S",
+    "TARGET_FLOOR_RATIO",
+    "TARGET_KERNEL_SPEEDUP_PEER",
+    "TARGET_STUDY_RATIO",
+    "TARGET_CLUSTER_TASK_S",
+    "TARGET_BATCH_MOVES_S",
+    "TARGET_MODAL_RATIO_BLOCKED",
+    "TARGET_MODAL_MEMORY_RATIO",
+    "TARGET_WORKSPACE_LINEAR",
+    "TARGET_WORKSPACE_MEMORY_RATIO",
+    "TARGET_COLD_CLI_CPU_S",
+    "TARGET_SHAPER_COMPARE_CPU_S",
+]
 
 # Targets of issue 7.
 TARGET_RATIO_BARE = 1.5  # ours / bare numpy
@@ -79,14 +100,44 @@ class Sizes:
     workspace_n: tuple[int, ...] = (100, 1000, 3163)  # workspace grids: 1e4, 1e6, 1e7 poses (issue 15)
 
 
-FULL = Sizes(kin=1_000_000, kernel=10_000_000, memory=10_000_000, peer_loop=20_000, peer_batch=200_000, modal=1_000_000,
-             eigh_sample=2_000, frf_freqs=10_000, frf_poses=1_000, response_times=10_000, repeats=7,
-             cli_repeats=7, report_repeats=2)
+FULL = Sizes(
+    kin=1_000_000,
+    kernel=10_000_000,
+    memory=10_000_000,
+    peer_loop=20_000,
+    peer_batch=200_000,
+    modal=1_000_000,
+    eigh_sample=2_000,
+    frf_freqs=10_000,
+    frf_poses=1_000,
+    response_times=10_000,
+    repeats=7,
+    cli_repeats=7,
+    report_repeats=2,
+)
 
 
-SMOKE = Sizes(kin=10_000, kernel=100_000, memory=100_000, peer_loop=500, peer_batch=2_000, modal=10_000, eigh_sample=100,
-              frf_freqs=200, frf_poses=20, response_times=500, repeats=2, cli_repeats=2, report_repeats=1,
-              study_variants=10, study_poses=500, cluster_tasks=4, moves=4, moves_sample=1, workspace_n=(10, 30, 60))
+SMOKE = Sizes(
+    kin=10_000,
+    kernel=100_000,
+    memory=100_000,
+    peer_loop=500,
+    peer_batch=2_000,
+    modal=10_000,
+    eigh_sample=100,
+    frf_freqs=200,
+    frf_poses=20,
+    response_times=500,
+    repeats=2,
+    cli_repeats=2,
+    report_repeats=1,
+    study_variants=10,
+    study_poses=500,
+    cluster_tasks=4,
+    moves=4,
+    moves_sample=1,
+    workspace_n=(10, 30, 60),
+)
 
 
 @dataclass
@@ -105,4 +156,3 @@ class Context:
 def poses(ctx: Context, n: int) -> tuple[np.ndarray, np.ndarray]:
     rng = ctx.rng()
     return rng.uniform(-np.pi, np.pi, n), rng.uniform(-np.pi, np.pi, n)
-

@@ -18,7 +18,18 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable
 
-__all__ = ["Timing", "time_call", "time_pair", "Check", "Peer", "Row", "machine_info", "markdown", "to_json_dict", "fmt_seconds"]
+__all__ = [
+    "Timing",
+    "time_call",
+    "time_pair",
+    "Check",
+    "Peer",
+    "Row",
+    "machine_info",
+    "markdown",
+    "to_json_dict",
+    "fmt_seconds",
+]
 
 
 @dataclass(frozen=True)
@@ -48,10 +59,12 @@ def time_call(fn: Callable[[], Any], repeats: int = 5, warmup: int = 1, min_samp
     return Timing(statistics.median(samples), min(samples), repeats, number)
 
 
-def time_pair(fa: Callable[[], Any], fb: Callable[[], Any], repeats: int = 5, warmup: int = 1,
-              min_sample_s: float = 0.002) -> tuple[Timing, Timing]:
+def time_pair(
+    fa: Callable[[], Any], fb: Callable[[], Any], repeats: int = 5, warmup: int = 1, min_sample_s: float = 0.002
+) -> tuple[Timing, Timing]:
     """Time two calls with their samples interleaved (a, b, a, b, ...), so that a change of load on a
     shared machine hits both alike and their ratio stays meaningful; seconds per call of each."""
+
     def calibrate(fn: Callable[[], Any]) -> int:
         for _ in range(warmup):
             fn()
@@ -229,8 +242,11 @@ def _blas() -> dict[str, Any]:
     try:
         cfg = np.show_config(mode="dicts")
         blas = cfg.get("Build Dependencies", {}).get("blas", {})
-        return {"name": blas.get("name"), "version": blas.get("version"),
-                "source": "numpy.show_config (threadpoolctl not installed)"}
+        return {
+            "name": blas.get("name"),
+            "version": blas.get("version"),
+            "source": "numpy.show_config (threadpoolctl not installed)",
+        }
     except Exception as exc:  # an informational field must never stop the benchmark
         return {"error": repr(exc)}
 
@@ -273,7 +289,7 @@ def _thp() -> str:
                 text = f.read()
         except OSError:
             return "unknown"
-        out.append(text[text.index("[") + 1:text.index("]")] if "[" in text else text.strip())
+        out.append(text[text.index("[") + 1 : text.index("]")] if "[" in text else text.strip())
     return " / ".join(out)
 
 
@@ -306,7 +322,8 @@ def markdown(rows: list[Row], machine: dict[str, Any], command: str) -> str:
         f"Machine: {machine['cpu_model']}, {machine['usable_cores']} cores{load_s}, Python {machine['python']}, "
         f"numpy {machine['numpy']} ({blas_s}; MADV_HUGEPAGE {'on' if machine.get('numpy_madvise_hugepage') else 'off'}, "
         f"THP {machine.get('transparent_hugepage', 'unknown')}), scipy {machine['scipy']}; peers: "
-        + ", ".join(f"{k} {v}" for k, v in machine.get("peers", {}).items()) + f".  Command: `{command}`.",
+        + ", ".join(f"{k} {v}" for k, v in machine.get("peers", {}).items())
+        + f".  Command: `{command}`.",
         "",
         "| benchmark | size | scaralab | baseline | ours / baseline | fastest peer (this run) | speedup vs peer | status |",
         "|---|---|---|---|---|---|---|---|",

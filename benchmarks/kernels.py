@@ -59,8 +59,10 @@ class CopyFloor:
         """The same copy split over ``threads`` threads (numpy releases the GIL while it copies): the floor
         of a kernel that runs on as many cores."""
         edges = [len(self.src) * i // threads for i in range(threads + 1)]
-        parts = [threading.Thread(target=np.copyto, args=(self.dst[lo:hi], self.src[lo:hi]))
-                 for lo, hi in zip(edges[:-1], edges[1:])]
+        parts = [
+            threading.Thread(target=np.copyto, args=(self.dst[lo:hi], self.src[lo:hi]))
+            for lo, hi in zip(edges[:-1], edges[1:])
+        ]
         for p in parts:
             p.start()
         for p in parts:
@@ -152,8 +154,9 @@ def _adj(x: np.ndarray) -> np.ndarray:
     return out
 
 
-def frf_tip_rational(m: np.ndarray, c: np.ndarray, k: np.ndarray, t: np.ndarray, omega: np.ndarray,
-                     block: int = 1 << 18) -> np.ndarray:
+def frf_tip_rational(
+    m: np.ndarray, c: np.ndarray, k: np.ndarray, t: np.ndarray, omega: np.ndarray, block: int = 1 << 18
+) -> np.ndarray:
     """Tip receptance T (K - ω²M + jωC)⁻¹ Tᵀ [m/N], fused into one rational function per entry.
 
     With s = jω, D(s) = K + sC + s²M and adj linear for 2×2 matrices,
@@ -164,6 +167,7 @@ def frf_tip_rational(m: np.ndarray, c: np.ndarray, k: np.ndarray, t: np.ndarray,
     cache.  ``m, c, k`` (p, 2, 2), tip matrices ``t`` (p, 2, 2) [m/rad], ``omega`` (f,) [rad/s];
     returns (p, f, 2, 2) complex.
     """
+
     def cross(x: np.ndarray, y: np.ndarray) -> np.ndarray:  # the mixed term of det(x + y)
         return x[:, 0, 0] * y[:, 1, 1] + y[:, 0, 0] * x[:, 1, 1] - x[:, 0, 1] * y[:, 1, 0] - y[:, 0, 1] * x[:, 1, 0]
 
@@ -188,8 +192,9 @@ def frf_tip_rational(m: np.ndarray, c: np.ndarray, k: np.ndarray, t: np.ndarray,
     return out
 
 
-def modal_map_blocked(alpha: float, beta: float, delta: float, k: np.ndarray, q2: np.ndarray,
-                      block: int = 1 << 14) -> np.ndarray:
+def modal_map_blocked(
+    alpha: float, beta: float, delta: float, k: np.ndarray, q2: np.ndarray, block: int = 1 << 14
+) -> np.ndarray:
     """The fastest numpy modal map known: natural frequencies [Hz] (n, 2) of the 2-DOF flexible joint,
     M(q2) and the closed-form roots of det(K - λM) = 0 in blocks of ``block`` poses (the temporaries stay
     in cache), written into the result (issue 15: 2.3× faster than one pass over all poses)."""
@@ -198,7 +203,7 @@ def modal_map_blocked(alpha: float, beta: float, delta: float, k: np.ndarray, q2
     out = np.empty(q2.shape + (2,))
     two_pi = 2.0 * np.pi
     for lo in range(0, len(q2), block):
-        c = np.cos(q2[lo:lo + block])
+        c = np.cos(q2[lo : lo + block])
         c *= beta
         m11 = 2.0 * c
         m11 += alpha
@@ -220,7 +225,7 @@ def modal_map_blocked(alpha: float, beta: float, delta: float, k: np.ndarray, q2
         p /= det_m
         np.sqrt(p, out=p)
         np.sqrt(hi, out=hi)
-        out[lo:lo + block, 0] = p
-        out[lo:lo + block, 1] = hi
+        out[lo : lo + block, 0] = p
+        out[lo : lo + block, 1] = hi
     out /= two_pi
     return out

@@ -18,8 +18,15 @@ import numpy as np
 
 from .harness import Peer
 
-__all__ = ["installed", "mujoco_model", "mujoco_fk", "mujoco_jacobian", "mujoco_mass_matrix",
-           "pinocchio_peers", "rtb_peers"]
+__all__ = [
+    "installed",
+    "mujoco_model",
+    "mujoco_fk",
+    "mujoco_jacobian",
+    "mujoco_mass_matrix",
+    "pinocchio_peers",
+    "rtb_peers",
+]
 
 _MIN_INERTIA = 1e-6  # MuJoCo rejects zero principal moments; only I_zz acts in the plane
 
@@ -31,8 +38,10 @@ def installed(module: str) -> bool:
 
 def _body(name: str, pos: float, mass: float, com: float, izz: float, inner: str) -> str:
     ixx = max(_MIN_INERTIA, izz)
-    return (f'<body name="{name}" pos="{pos!r} 0 0"><joint name="{name}_q" type="hinge" axis="0 0 1"/>'
-            f'<inertial pos="{com!r} 0 0" mass="{mass!r}" diaginertia="{ixx!r} {ixx!r} {izz!r}"/>{inner}</body>')
+    return (
+        f'<body name="{name}" pos="{pos!r} 0 0"><joint name="{name}_q" type="hinge" axis="0 0 1"/>'
+        f'<inertial pos="{com!r} 0 0" mass="{mass!r}" diaginertia="{ixx!r} {ixx!r} {izz!r}"/>{inner}</body>'
+    )
 
 
 def mujoco_model(robot: Any) -> Any:
@@ -43,17 +52,23 @@ def mujoco_model(robot: Any) -> Any:
     l1, l2 = robot.link1, robot.link2
     b = l2.length
     tips = ""
-    lumped = [(b, robot.quill.mass + robot.tool.mass, robot.quill.inertia_zz + robot.tool.inertia_zz),
-              (b + robot.payload.offset, robot.payload.mass, robot.payload.inertia_zz)]
+    lumped = [
+        (b, robot.quill.mass + robot.tool.mass, robot.quill.inertia_zz + robot.tool.inertia_zz),
+        (b + robot.payload.offset, robot.payload.mass, robot.payload.inertia_zz),
+    ]
     for pos, mass, izz in lumped:  # welded point bodies at the end of link 2
         if mass > 0:
             ixx = max(_MIN_INERTIA, izz)
-            tips += (f'<body pos="{pos!r} 0 0"><inertial pos="0 0 0" mass="{mass!r}" '
-                     f'diaginertia="{ixx!r} {ixx!r} {izz!r}"/></body>')
+            tips += (
+                f'<body pos="{pos!r} 0 0"><inertial pos="0 0 0" mass="{mass!r}" '
+                f'diaginertia="{ixx!r} {ixx!r} {izz!r}"/></body>'
+            )
     link2 = _body("link2", l1.length, l2.mass, l2.com, l2.inertia_zz, f'<site name="tip" pos="{b!r} 0 0"/>{tips}')
-    xml = ('<mujoco><option gravity="0 0 0"/><worldbody>'
-           + _body("link1", 0.0, l1.mass, l1.com, l1.inertia_zz, link2)
-           + '</worldbody><sensor><framepos objtype="site" objname="tip"/></sensor></mujoco>')
+    xml = (
+        '<mujoco><option gravity="0 0 0"/><worldbody>'
+        + _body("link1", 0.0, l1.mass, l1.com, l1.inertia_zz, link2)
+        + '</worldbody><sensor><framepos objtype="site" objname="tip"/></sensor></mujoco>'
+    )
     return mujoco.MjModel.from_xml_string(xml)
 
 
@@ -93,15 +108,20 @@ def mujoco_fk(robot: Any, q: np.ndarray, loop_n: int, repeats: int, threads: int
     datas = [mujoco.MjData(m) for _ in range(threads)]
     sensordata = np.empty((len(q), 1, 3))
     with rollout.Rollout(nthread=threads) as runner:
+
         def roll() -> None:
             runner.rollout(m, datas, state0, nstep=1, sensordata=sensordata)
 
         t_roll = _per_item(roll, len(q), repeats)
     peers = [
-        Peer("mujoco", "measured", t_loop, "Python loop of mj_kinematics, read site_xpos",
-             f"timed on {loop_n} poses"),
-        Peer("mujoco", "measured", t_roll, f"mujoco.rollout, {threads} threads, nstep=1, framepos sensor",
-             f"timed on {len(q)} poses; each pose costs a full mj_step"),
+        Peer("mujoco", "measured", t_loop, "Python loop of mj_kinematics, read site_xpos", f"timed on {loop_n} poses"),
+        Peer(
+            "mujoco",
+            "measured",
+            t_roll,
+            f"mujoco.rollout, {threads} threads, nstep=1, framepos sensor",
+            f"timed on {len(q)} poses; each pose costs a full mj_step",
+        ),
     ]
     return peers, sensordata[:, 0, :2].copy()
 
@@ -126,8 +146,9 @@ def mujoco_jacobian(robot: Any, q: np.ndarray, repeats: int) -> tuple[Peer, np.n
             out[i] = jacp[:2]
 
     t = _per_item(loop, n, repeats)
-    return Peer("mujoco", "measured", t, "Python loop of mj_kinematics + mj_comPos + mj_jacSite",
-                f"timed on {n} poses"), out.copy()
+    return Peer(
+        "mujoco", "measured", t, "Python loop of mj_kinematics + mj_comPos + mj_jacSite", f"timed on {n} poses"
+    ), out.copy()
 
 
 def mujoco_mass_matrix(robot: Any, q: np.ndarray, repeats: int) -> tuple[Peer, np.ndarray]:
@@ -151,8 +172,9 @@ def mujoco_mass_matrix(robot: Any, q: np.ndarray, repeats: int) -> tuple[Peer, n
             out[i] = full
 
     t = _per_item(loop, n, repeats)
-    return Peer("mujoco", "measured", t, "Python loop of mj_kinematics + mj_comPos + mj_crb + mj_fullM",
-                f"timed on {n} poses"), out.copy()
+    return Peer(
+        "mujoco", "measured", t, "Python loop of mj_kinematics + mj_comPos + mj_crb + mj_fullM", f"timed on {n} poses"
+    ), out.copy()
 
 
 def _guard(name: str, fn: Callable[[], Peer]) -> Peer:
@@ -172,12 +194,18 @@ def _pin_model(robot: Any) -> Any:
     for i, (link, pos) in enumerate(((robot.link1, 0.0), (robot.link2, robot.link1.length))):
         placement = pin.SE3(np.eye(3), np.array([pos, 0.0, 0.0]))
         jid = model.addJoint(parent, pin.JointModelRZ(), placement, f"q{i + 1}")
-        inertia = pin.Inertia(link.mass, np.array([link.com, 0.0, 0.0]),
-                              np.diag([max(_MIN_INERTIA, link.inertia_zz)] * 2 + [link.inertia_zz]))
+        inertia = pin.Inertia(
+            link.mass,
+            np.array([link.com, 0.0, 0.0]),
+            np.diag([max(_MIN_INERTIA, link.inertia_zz)] * 2 + [link.inertia_zz]),
+        )
         model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
         parent = jid
-    model.addFrame(pin.Frame("tip", parent, 0, pin.SE3(np.eye(3), np.array([robot.link2.length, 0.0, 0.0])),
-                             pin.FrameType.OP_FRAME))
+    model.addFrame(
+        pin.Frame(
+            "tip", parent, 0, pin.SE3(np.eye(3), np.array([robot.link2.length, 0.0, 0.0])), pin.FrameType.OP_FRAME
+        )
+    )
     return model
 
 
@@ -194,20 +222,26 @@ def pinocchio_peers(robot: Any, q: np.ndarray, what: str, repeats: int) -> list[
         fid = model.getFrameId("tip")
         n = len(q)
         if what == "fk":
+
             def loop() -> None:
                 for i in range(n):
                     pin.framesForwardKinematics(model, data, q[i])
                     data.oMf[fid].translation  # noqa: B018 (read the frame, as a user loop would)
+
             method = "Python loop of framesForwardKinematics"
         elif what == "jacobian":
+
             def loop() -> None:
                 for i in range(n):
                     pin.computeFrameJacobian(model, data, q[i], fid, pin.LOCAL_WORLD_ALIGNED)
+
             method = "Python loop of computeFrameJacobian (LOCAL_WORLD_ALIGNED)"
         elif what == "mass_matrix":
+
             def loop() -> None:
                 for i in range(n):
                     pin.crba(model, data, q[i])
+
             method = "Python loop of crba"
         else:
             return Peer("pinocchio", "no API", note=f"no {what} in pinocchio")
@@ -227,13 +261,17 @@ def rtb_peers(robot: Any, q: np.ndarray, what: str, repeats: int, targets: Any =
         ets = rtb.ET.Rz() * rtb.ET.tx(robot.link1.length) * rtb.ET.Rz() * rtb.ET.tx(robot.link2.length)
         n = len(q)
         if what == "fk":
+
             def call() -> None:
                 ets.eval(q)  # batched: an (n, 2) array of poses gives (n, 4, 4)
+
             method = "ETS.eval on an (n, 2) array (batched)"
         elif what == "jacobian":
+
             def call() -> None:
                 for i in range(n):
                     ets.jacob0(q[i])
+
             method = "Python loop of ETS.jacob0"
         elif what == "ik":
             import spatialmath as sm
@@ -244,6 +282,7 @@ def rtb_peers(robot: Any, q: np.ndarray, what: str, repeats: int, targets: Any =
             def call() -> None:
                 for tep in poses:
                     ets.ik_LM(tep, mask=mask)
+
             method = "Python loop of ETS.ik_LM (mask x, y)"
         else:
             return Peer("roboticstoolbox", "no API", note=f"no {what}")

@@ -32,8 +32,9 @@ def _scaralab_command() -> tuple[list[str], dict[str, str]]:
     return [sys.executable, "-c", "import sys; from scaralab.cli import main; sys.exit(main())"], env
 
 
-def _run_times(cmd: list[str], env: dict[str, str], repeats: int, warmup: int = 1,
-               cpu: list[float] | None = None) -> list[float]:
+def _run_times(
+    cmd: list[str], env: dict[str, str], repeats: int, warmup: int = 1, cpu: list[float] | None = None
+) -> list[float]:
     """Wall times [s] of ``repeats`` runs of ``cmd`` after ``warmup`` runs; the children's CPU times
     (user + system, less sensitive than wall time to other load on the machine) go to ``cpu``."""
     import resource
@@ -67,65 +68,128 @@ def case_cli_help(ctx: Context) -> Row:
     row.extra["median_cpu_s"] = float(np.median(cpu))
     row.bare_s = float(np.median(_run_times([sys.executable, "-c", "pass"], env, ctx.sizes.cli_repeats)))
     row.extra["times_s"] = times
-    probe = ("import sys\nfrom scaralab.cli import app\n"
-             "print(','.join(m for m in ('matplotlib', 'sympy', 'scipy', 'mujoco', 'numba', 'numpy') if m in sys.modules))")
-    loaded = subprocess.run([sys.executable, "-c", probe], env=env, check=True, capture_output=True, text=True).stdout.strip()
+    probe = (
+        "import sys\nfrom scaralab.cli import app\n"
+        "print(','.join(m for m in ('matplotlib', 'sympy', 'scipy', 'mujoco', 'numba', 'numpy') if m in sys.modules))"
+    )
+    loaded = subprocess.run(
+        [sys.executable, "-c", probe], env=env, check=True, capture_output=True, text=True
+    ).stdout.strip()
     heavy = [m for m in loaded.split(",") if m and m != "numpy"]
     row.extra["heavy_modules_at_startup"] = heavy
     row.extra["numpy_at_startup"] = "numpy" in loaded.split(",")
     # the floor under the start-up: the interpreter with numpy, with typer, with both
     for name, code in (("numpy", "import numpy"), ("typer", "import typer"), ("numpy_typer", "import numpy, typer")):
-        row.extra[f"python_import_{name}_s"] = float(np.median(_run_times([sys.executable, "-c", code], env,
-                                                                         ctx.sizes.cli_repeats)))
-    row.checks.append(Check("median start-up", row.ours_s, TARGET_HELP_S, "<=", " s",
-                            f"median of {len(times)} runs; CPU time (user + sys) {row.extra['median_cpu_s']:.3g} s"))
-    row.checks.append(Check("heavy modules imported", float(len(heavy)), 0.0, "<=", "",
-                            ", ".join(heavy) if heavy else "no matplotlib, sympy, scipy or mujoco"))
-    row.notes.append(f"subprocess `{' '.join(cmd[-1:])} --help`, {ctx.sizes.cli_repeats} runs after 1 warm-up; "
-                     f"baseline is the bare interpreter start-up; numpy imported at start-up: {row.extra['numpy_at_startup']}; "
-                     f"`python -c 'import numpy'` {fmt_seconds(row.extra['python_import_numpy_s'])}, 'import typer' "
-                     f"{fmt_seconds(row.extra['python_import_typer_s'])}, both {fmt_seconds(row.extra['python_import_numpy_typer_s'])}")
+        row.extra[f"python_import_{name}_s"] = float(
+            np.median(_run_times([sys.executable, "-c", code], env, ctx.sizes.cli_repeats))
+        )
+    row.checks.append(
+        Check(
+            "median start-up",
+            row.ours_s,
+            TARGET_HELP_S,
+            "<=",
+            " s",
+            f"median of {len(times)} runs; CPU time (user + sys) {row.extra['median_cpu_s']:.3g} s",
+        )
+    )
+    row.checks.append(
+        Check(
+            "heavy modules imported",
+            float(len(heavy)),
+            0.0,
+            "<=",
+            "",
+            ", ".join(heavy) if heavy else "no matplotlib, sympy, scipy or mujoco",
+        )
+    )
+    row.notes.append(
+        f"subprocess `{' '.join(cmd[-1:])} --help`, {ctx.sizes.cli_repeats} runs after 1 warm-up; "
+        f"baseline is the bare interpreter start-up; numpy imported at start-up: {row.extra['numpy_at_startup']}; "
+        f"`python -c 'import numpy'` {fmt_seconds(row.extra['python_import_numpy_s'])}, 'import typer' "
+        f"{fmt_seconds(row.extra['python_import_typer_s'])}, both {fmt_seconds(row.extra['python_import_numpy_typer_s'])}"
+    )
     return row
 
 
-def _cpu_row(ctx: Context, key: str, title: str, args: list[str], target: float, smoke_args: list[str],
-             repeats: int | None = None) -> Row:
+def _cpu_row(
+    ctx: Context,
+    key: str,
+    title: str,
+    args: list[str],
+    target: float,
+    smoke_args: list[str],
+    repeats: int | None = None,
+) -> Row:
     """A command in fresh processes: median CPU time (user + sys, the children's) against ``target`` [s]."""
     import sys
 
     cmd, env = _scaralab_command()
     smoke = ctx.smoke
-    row = Row(key, title + (" (smoke: --help only)" if smoke else ""), "Table 1 robot", 1, bare_label="`python -c pass`")
+    row = Row(
+        key, title + (" (smoke: --help only)" if smoke else ""), "Table 1 robot", 1, bare_label="`python -c pass`"
+    )
     cpu: list[float] = []
     repeats = 1 if smoke else (repeats or ctx.sizes.cli_repeats)
     times = _run_times(cmd + (smoke_args if smoke else args), env, repeats, warmup=1, cpu=cpu)
     row.ours_s = float(np.median(times))
     base_cpu: list[float] = []
     row.bare_s = float(np.median(_run_times([sys.executable, "-c", "pass"], env, repeats, cpu=base_cpu)))
-    row.extra.update(times_s=times, cpu_s=cpu, median_cpu_s=float(np.median(cpu)),
-                     python_pass_cpu_s=float(np.median(base_cpu)))
-    row.checks.append(Check("median CPU time (user + sys)", None if smoke else row.extra["median_cpu_s"], target, "<=",
-                            " s", "not run in --smoke" if smoke else
-                            f"median of {len(cpu)} fresh processes after 1 warm-up (disk and numba caches warm); "
-                            f"wall {fmt_seconds(row.ours_s)}"))
-    row.notes.append(f"subprocess `scaralab {' '.join(smoke_args if smoke else args)}`, {len(cpu)} runs after 1 warm-up; "
-                     "CPU time is the target (less sensitive to other load than wall time); baseline `python -c pass`")
+    row.extra.update(
+        times_s=times, cpu_s=cpu, median_cpu_s=float(np.median(cpu)), python_pass_cpu_s=float(np.median(base_cpu))
+    )
+    row.checks.append(
+        Check(
+            "median CPU time (user + sys)",
+            None if smoke else row.extra["median_cpu_s"],
+            target,
+            "<=",
+            " s",
+            "not run in --smoke"
+            if smoke
+            else f"median of {len(cpu)} fresh processes after 1 warm-up (disk and numba caches warm); "
+            f"wall {fmt_seconds(row.ours_s)}",
+        )
+    )
+    row.notes.append(
+        f"subprocess `scaralab {' '.join(smoke_args if smoke else args)}`, {len(cpu)} runs after 1 warm-up; "
+        "CPU time is the target (less sensitive to other load than wall time); baseline `python -c pass`"
+    )
     return row
 
 
 def case_cli_move(ctx: Context) -> Row:
-    return _cpu_row(ctx, "cli_move", "`scaralab move` cold (one process)", ["move", "--json"], TARGET_COLD_CLI_CPU_S,
-                    ["move", "--help"])
+    return _cpu_row(
+        ctx,
+        "cli_move",
+        "`scaralab move` cold (one process)",
+        ["move", "--json"],
+        TARGET_COLD_CLI_CPU_S,
+        ["move", "--help"],
+    )
 
 
 def case_cli_modal_json(ctx: Context) -> Row:
-    return _cpu_row(ctx, "cli_modal_json", "`scaralab modal --json` cold (one process)", ["modal", "--json"],
-                    TARGET_COLD_CLI_CPU_S, ["modal", "--help"])
+    return _cpu_row(
+        ctx,
+        "cli_modal_json",
+        "`scaralab modal --json` cold (one process)",
+        ["modal", "--json"],
+        TARGET_COLD_CLI_CPU_S,
+        ["modal", "--help"],
+    )
 
 
 def case_shaper_compare(ctx: Context) -> Row:
-    return _cpu_row(ctx, "shaper_compare", "`scaralab shaper-compare` (one process)", ["shaper-compare", "--json"],
-                    TARGET_SHAPER_COMPARE_CPU_S, ["shaper-compare", "--help"], repeats=3)
+    return _cpu_row(
+        ctx,
+        "shaper_compare",
+        "`scaralab shaper-compare` (one process)",
+        ["shaper-compare", "--json"],
+        TARGET_SHAPER_COMPARE_CPU_S,
+        ["shaper-compare", "--help"],
+        repeats=3,
+    )
 
 
 def case_report(ctx: Context) -> Row:
@@ -140,7 +204,9 @@ def case_report(ctx: Context) -> Row:
         times = _run_times(cmd + ["report", "--help"], env, 1, warmup=0)
         row.ours_s = float(np.median(times))
         row.checks.append(Check("median wall time", None, TARGET_REPORT_S, "<=", " s", "not run in --smoke"))
-        row.notes.append("smoke: `scaralab report --help` only; run `python -m benchmarks --only report` for the report")
+        row.notes.append(
+            "smoke: `scaralab report --help` only; run `python -m benchmarks --only report` for the report"
+        )
         return row
     row = Row("report", "`scaralab report` end to end", "default robot", 1, bare_label="—")
     with tempfile.TemporaryDirectory(prefix="scaralab-bench-") as tmp:
@@ -153,15 +219,24 @@ def case_report(ctx: Context) -> Row:
     row.extra["cpu_s"] = cpu
     row.extra["median_cpu_s"] = float(np.median(cpu))
     row.extra["files_written"] = len(files)
-    row.checks.append(Check("median wall time", row.ours_s, TARGET_REPORT_S, "<=", " s",
-                            f"median of {len(times)} runs after 1 warm-up; CPU time (user + sys) "
-                            f"{row.extra['median_cpu_s']:.3g} s"))
+    row.checks.append(
+        Check(
+            "median wall time",
+            row.ours_s,
+            TARGET_REPORT_S,
+            "<=",
+            " s",
+            f"median of {len(times)} runs after 1 warm-up; CPU time (user + sys) {row.extra['median_cpu_s']:.3g} s",
+        )
+    )
     from scaralab.report import SECTIONS
     from scaralab.report.parallel import report_workers
 
     row.extra["workers"] = report_workers(len(SECTIONS))
-    row.notes.append(f"subprocess `scaralab report --out TMP` ({row.extra['workers']} worker processes by default); "
-                     f"{len(files)} files written; the report grows as sections land, so this row tracks main")
+    row.notes.append(
+        f"subprocess `scaralab report --out TMP` ({row.extra['workers']} worker processes by default); "
+        f"{len(files)} files written; the report grows as sections land, so this row tracks main"
+    )
     probe = _section_times(env)
     sections, enc = probe["sections"], probe["encoding"]
     row.extra["section_build_s"] = sections
@@ -170,10 +245,16 @@ def case_report(ctx: Context) -> Row:
     row.extra["figure_encoding_by_figure_s"] = probe["per_figure"]
     slow_figs = sorted(probe["per_figure"].items(), key=lambda kv: -kv[1])[:3]
     top = sorted(sections.items(), key=lambda kv: -kv[1])[:4]
-    row.notes.append("where the time goes (one process, no workers): building the sections "
-                     f"{sum(sections.values()):.3g} s (slowest " + ", ".join(f"{k} {v:.2g} s" for k, v in top)
-                     + f"); encoding its {probe['figures']} figures " + ", ".join(f"{k} {v:.3g} s" for k, v in enc.items())
-                     + " (slowest PNGs: " + ", ".join(f"{k} {v:.2g} s" for k, v in slow_figs) + ")")
+    row.notes.append(
+        "where the time goes (one process, no workers): building the sections "
+        f"{sum(sections.values()):.3g} s (slowest "
+        + ", ".join(f"{k} {v:.2g} s" for k, v in top)
+        + f"); encoding its {probe['figures']} figures "
+        + ", ".join(f"{k} {v:.3g} s" for k, v in enc.items())
+        + " (slowest PNGs: "
+        + ", ".join(f"{k} {v:.2g} s" for k, v in slow_figs)
+        + ")"
+    )
     return row
 
 
@@ -208,4 +289,3 @@ def _section_times(env: dict[str, str]) -> dict[str, Any]:
 
     out = subprocess.run([sys.executable, "-c", _SECTION_PROBE], env=env, check=True, capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
-

@@ -29,8 +29,9 @@ def _cycles(ctx: Context, n: int) -> tuple[list, list]:
         r = reach * rng.uniform(0.45, 0.85)
         phi = rng.uniform(-math.pi, math.pi)
         centre = (r * math.cos(phi), r * math.sin(phi))
-        tip = traj.standard_cycle(robot, center=centre, direction=phi + math.pi / 2, duration=1.5, dt=1e-3,
-                                  law="quintic")
+        tip = traj.standard_cycle(
+            robot, center=centre, direction=phi + math.pi / 2, duration=1.5, dt=1e-3, law="quintic"
+        )
         tool = ToolReference.from_tip(tip)
         try:
             refs.append(joint_reference(robot, tool))
@@ -42,8 +43,13 @@ def _cycles(ctx: Context, n: int) -> tuple[list, list]:
 
 def case_batch_moves(ctx: Context) -> Row:
     n = ctx.sizes.moves
-    row = Row("batch_moves", "many moves at once, nonlinear arm", f"{n} standard cycles", n,
-              bare_label="single-move loop (simulate, RK45)")
+    row = Row(
+        "batch_moves",
+        "many moves at once, nonlinear arm",
+        f"{n} standard cycles",
+        n,
+        bare_label="single-move loop (simulate, RK45)",
+    )
     from scaralab.control import batch
     from scaralab.control.plant import simulate
 
@@ -71,14 +77,32 @@ def case_batch_moves(ctx: Context) -> Row:
         after = (sim.t >= ends[i] - 1e-12) & (sim.t <= ends[i] + BATCH_WINDOW_S + 1e-12)
         r_single = float(np.hypot(x - targets[i, 0], y - targets[i, 1])[after].max())
         rel = max(rel, abs(float(resid[i]) - r_single) / r_single)
-    row.extra.update({"cpu_s": cpu_s, "single_move_s": per_move, "single_loop_extrapolated_s": row.bare_s,
-                      "max_rel_diff_residual_vs_single": rel, "rk4_step_s": run.step_s,
-                      "record_s": t_end, "median_residual_mm": float(1e3 * np.median(resid))})
+    row.extra.update(
+        {
+            "cpu_s": cpu_s,
+            "single_move_s": per_move,
+            "single_loop_extrapolated_s": row.bare_s,
+            "max_rel_diff_residual_vs_single": rel,
+            "rk4_step_s": run.step_s,
+            "record_s": t_end,
+            "median_residual_mm": float(1e3 * np.median(resid)),
+        }
+    )
     # the cost is per RK4 step for the whole batch, so a smoke run says nothing about 1000 moves: no verdict then
-    row.checks.append(Check(f"time for {n} moves", None if ctx.smoke else row.ours_s, TARGET_BATCH_MOVES_S, "<=",
-                            " s", "smoke: not the target size" if ctx.smoke else ""))
-    row.notes.append(f"simulate_moves (ArmPlant, continuous PD + rigid feedforward, RK4 h = {1e3 * run.step_s:g} ms, "
-                     f"{t_end:.2f} s record) + residual amplitudes, CPU time {fmt_seconds(cpu_s)}; baseline = simulate() per move "
-                     f"(RK45 rtol 1e-6), {fmt_seconds(per_move)} per move on {k} moves, extrapolated; "
-                     f"residual |batch - single| / single <= {rel:.1e} (single at rtol 1e-6)")
+    row.checks.append(
+        Check(
+            f"time for {n} moves",
+            None if ctx.smoke else row.ours_s,
+            TARGET_BATCH_MOVES_S,
+            "<=",
+            " s",
+            "smoke: not the target size" if ctx.smoke else "",
+        )
+    )
+    row.notes.append(
+        f"simulate_moves (ArmPlant, continuous PD + rigid feedforward, RK4 h = {1e3 * run.step_s:g} ms, "
+        f"{t_end:.2f} s record) + residual amplitudes, CPU time {fmt_seconds(cpu_s)}; baseline = simulate() per move "
+        f"(RK45 rtol 1e-6), {fmt_seconds(per_move)} per move on {k} moves, extrapolated; "
+        f"residual |batch - single| / single <= {rel:.1e} (single at rtol 1e-6)"
+    )
     return row

@@ -13,13 +13,32 @@ from typing import Any, Callable
 import numpy as np
 
 from . import kernels, peers
-from .context import (QUOTED, TARGET_FLOOR_RATIO, TARGET_KERNEL_SPEEDUP_PEER, TARGET_MEMORY_RATIO,
-                      TARGET_MODAL_MEMORY_RATIO, TARGET_RATIO_BARE, TARGET_WORKSPACE_LINEAR, TARGET_WORKSPACE_MEMORY_RATIO,
-                      TARGET_ROUND_TRIP_M, TARGET_SPEEDUP_PEER, Context, poses)
+from .context import (
+    QUOTED,
+    TARGET_FLOOR_RATIO,
+    TARGET_KERNEL_SPEEDUP_PEER,
+    TARGET_MEMORY_RATIO,
+    TARGET_MODAL_MEMORY_RATIO,
+    TARGET_RATIO_BARE,
+    TARGET_WORKSPACE_LINEAR,
+    TARGET_WORKSPACE_MEMORY_RATIO,
+    TARGET_ROUND_TRIP_M,
+    TARGET_SPEEDUP_PEER,
+    Context,
+    poses,
+)
 from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
-__all__ = ["case_floor", "case_fk", "case_ik", "case_jacobian", "case_mass_matrix", "case_memory", "case_fk_float32",
-           "case_workspace"]
+__all__ = [
+    "case_floor",
+    "case_fk",
+    "case_ik",
+    "case_jacobian",
+    "case_mass_matrix",
+    "case_memory",
+    "case_fk_float32",
+    "case_workspace",
+]
 
 FLOOR_LABEL = "memory floor (np.copyto, same bytes)"
 
@@ -53,8 +72,9 @@ def _cpu_per_call(fn: Callable[[], Any], calls: int) -> float:
     return (time.process_time() - c) / calls
 
 
-def _kernel_timings(ctx: Context, row: Row, ours: Callable[[], Any], numpy_kernel: Callable[[], Any],
-                    in_bytes: int, out_bytes: int) -> None:
+def _kernel_timings(
+    ctx: Context, row: Row, ours: Callable[[], Any], numpy_kernel: Callable[[], Any], in_bytes: int, out_bytes: int
+) -> None:
     """The baselines of a compiled kernel row (issue 15): the memory-bandwidth floor of the same bytes and the
     best alternative kernel known (the bare numpy expression), each timed interleaved with ours."""
     floor = kernels.CopyFloor(in_bytes, out_bytes)
@@ -67,27 +87,51 @@ def _kernel_timings(ctx: Context, row: Row, ours: Callable[[], Any], numpy_kerne
     ours3_t, floor2_t = time_pair(ours, lambda: floor.threaded(max(2, threads)), max(3, ctx.sizes.repeats // 2))
     cpu_ours, cpu_floor = _cpu_per_call(ours, 3), _cpu_per_call(floor, 3)
     row.ours_s, row.bare_s, row.bare_label = ours_t.median_s, floor_t.median_s, FLOOR_LABEL
-    row.extra.update({
-        "floor_s": floor_t.median_s, "floor_bytes_moved": floor.bytes_moved,
-        "floor_bandwidth_gb_s": floor.bytes_moved / floor_t.median_s / 1e9,
-        "floor_fresh_output_s": fresh_s, "ratio_to_floor": ours_t.median_s / floor_t.median_s,
-        "ratio_to_floor_fresh_output": ours_t.median_s / fresh_s,
-        "cpu_s": cpu_ours, "floor_cpu_s": cpu_floor, "ratio_to_floor_cpu": cpu_ours / cpu_floor,
-        "kernel_threads": threads, "floor_threaded_s": floor2_t.median_s,
-        "ratio_to_floor_threaded": ours3_t.median_s / floor2_t.median_s,
-        "numpy_kernel_s": numpy_t.median_s, "ours_s_beside_numpy": ours2_t.median_s,
-        "speedup_vs_numpy_kernel": numpy_t.median_s / ours2_t.median_s,
-    })
-    row.checks.append(Check("ours/memory floor", row.extra["ratio_to_floor"], TARGET_FLOOR_RATIO, "<=", "×",
-                            f"np.copyto of {floor.bytes_moved / 2e6:.0f} MB ({row.extra['floor_bandwidth_gb_s']:.1f} GB/s "
-                            f"read + write); into a fresh array {fmt_seconds(fresh_s)}: ours/that "
-                            f"{row.extra['ratio_to_floor_fresh_output']:.2f}×; CPU time ours/floor "
-                            f"{row.extra['ratio_to_floor_cpu']:.2f}×; ours on {threads} thread(s), the copy on "
-                            f"{max(2, threads)} threads {fmt_seconds(floor2_t.median_s)}: ours/that "
-                            f"{row.extra['ratio_to_floor_threaded']:.2f}×"))
-    row.checks.append(Check("bare numpy/ours", row.extra["speedup_vs_numpy_kernel"], 1.0, ">=", "×",
-                            f"the best alternative kernel known: the bare numpy expression, "
-                            f"{fmt_seconds(numpy_t.median_s)} beside ours {fmt_seconds(ours2_t.median_s)}"))
+    row.extra.update(
+        {
+            "floor_s": floor_t.median_s,
+            "floor_bytes_moved": floor.bytes_moved,
+            "floor_bandwidth_gb_s": floor.bytes_moved / floor_t.median_s / 1e9,
+            "floor_fresh_output_s": fresh_s,
+            "ratio_to_floor": ours_t.median_s / floor_t.median_s,
+            "ratio_to_floor_fresh_output": ours_t.median_s / fresh_s,
+            "cpu_s": cpu_ours,
+            "floor_cpu_s": cpu_floor,
+            "ratio_to_floor_cpu": cpu_ours / cpu_floor,
+            "kernel_threads": threads,
+            "floor_threaded_s": floor2_t.median_s,
+            "ratio_to_floor_threaded": ours3_t.median_s / floor2_t.median_s,
+            "numpy_kernel_s": numpy_t.median_s,
+            "ours_s_beside_numpy": ours2_t.median_s,
+            "speedup_vs_numpy_kernel": numpy_t.median_s / ours2_t.median_s,
+        }
+    )
+    row.checks.append(
+        Check(
+            "ours/memory floor",
+            row.extra["ratio_to_floor"],
+            TARGET_FLOOR_RATIO,
+            "<=",
+            "×",
+            f"np.copyto of {floor.bytes_moved / 2e6:.0f} MB ({row.extra['floor_bandwidth_gb_s']:.1f} GB/s "
+            f"read + write); into a fresh array {fmt_seconds(fresh_s)}: ours/that "
+            f"{row.extra['ratio_to_floor_fresh_output']:.2f}×; CPU time ours/floor "
+            f"{row.extra['ratio_to_floor_cpu']:.2f}×; ours on {threads} thread(s), the copy on "
+            f"{max(2, threads)} threads {fmt_seconds(floor2_t.median_s)}: ours/that "
+            f"{row.extra['ratio_to_floor_threaded']:.2f}×",
+        )
+    )
+    row.checks.append(
+        Check(
+            "bare numpy/ours",
+            row.extra["speedup_vs_numpy_kernel"],
+            1.0,
+            ">=",
+            "×",
+            f"the best alternative kernel known: the bare numpy expression, "
+            f"{fmt_seconds(numpy_t.median_s)} beside ours {fmt_seconds(ours2_t.median_s)}",
+        )
+    )
 
 
 def _kernel_peer_check(row: Row, key: str) -> None:
@@ -102,19 +146,28 @@ def case_floor(ctx: Context) -> Row:
     """The memory-bandwidth floor itself: np.copyto of 1e7 poses' FK traffic (in + out), GB/s."""
     n = ctx.sizes.kernel
     floor = kernels.CopyFloor(16 * n, 16 * n)
-    row = Row("floor", "memory-bandwidth floor (np.copyto)", f"{floor.bytes_moved / 1e6:.0f} MB moved", n,
-              bare_label="into a fresh np.empty")
+    row = Row(
+        "floor",
+        "memory-bandwidth floor (np.copyto)",
+        f"{floor.bytes_moved / 1e6:.0f} MB moved",
+        n,
+        bare_label="into a fresh np.empty",
+    )
     t = time_call(floor, ctx.sizes.repeats)
     row.ours_s = t.median_s
     row.bare_s = time_call(floor.fresh, ctx.sizes.repeats).median_s
     row.extra["bandwidth_gb_s"] = floor.bytes_moved / t.median_s / 1e9
     row.extra["bandwidth_min_time_gb_s"] = floor.bytes_moved / t.min_s / 1e9
     row.extra["fresh_output_bandwidth_gb_s"] = floor.bytes_moved / row.bare_s / 1e9
-    row.extra["two_thread_bandwidth_gb_s"] = floor.bytes_moved / time_call(floor.threaded, ctx.sizes.repeats).median_s / 1e9
-    row.notes.append(f"{row.extra['bandwidth_gb_s']:.1f} GB/s read + write (median; best sample "
-                     f"{row.extra['bandwidth_min_time_gb_s']:.1f} GB/s), {row.extra['fresh_output_bandwidth_gb_s']:.1f} GB/s "
-                     f"into a fresh array (first touch of new pages), {row.extra['two_thread_bandwidth_gb_s']:.1f} GB/s "
-                     "on two threads: the floor of the FK, Jacobian and IK rows, each of which measures its own beside it")
+    row.extra["two_thread_bandwidth_gb_s"] = (
+        floor.bytes_moved / time_call(floor.threaded, ctx.sizes.repeats).median_s / 1e9
+    )
+    row.notes.append(
+        f"{row.extra['bandwidth_gb_s']:.1f} GB/s read + write (median; best sample "
+        f"{row.extra['bandwidth_min_time_gb_s']:.1f} GB/s), {row.extra['fresh_output_bandwidth_gb_s']:.1f} GB/s "
+        f"into a fresh array (first touch of new pages), {row.extra['two_thread_bandwidth_gb_s']:.1f} GB/s "
+        "on two threads: the floor of the FK, Jacobian and IK rows, each of which measures its own beside it"
+    )
     return row
 
 
@@ -125,8 +178,14 @@ def case_fk(ctx: Context) -> Row:
     robot, a, b = ctx.robot, ctx.robot.a, ctx.robot.b
     q1, q2 = poses(ctx, n)
     row = Row("fk", "forward kinematics", f"{n:.0e} poses", n)
-    _kernel_timings(ctx, row, lambda: kinematics.forward(robot, q1, q2), lambda: kernels.fk(a, b, q1, q2),
-                    q1.nbytes + q2.nbytes, 2 * q1.nbytes)
+    _kernel_timings(
+        ctx,
+        row,
+        lambda: kinematics.forward(robot, q1, q2),
+        lambda: kernels.fk(a, b, q1, q2),
+        q1.nbytes + q2.nbytes,
+        2 * q1.nbytes,
+    )
     x, y = kinematics.forward(robot, q1, q2)
     xb, yb = kernels.fk(a, b, q1, q2)
     row.extra["max_abs_diff_vs_bare_m"] = float(max(np.abs(x - xb).max(), np.abs(y - yb).max()))
@@ -138,8 +197,10 @@ def case_fk(ctx: Context) -> Row:
     row.peers += peers.pinocchio_peers(robot, qs[: ctx.sizes.peer_loop], "fk", 3)
     row.peers += peers.rtb_peers(robot, qs[: ctx.sizes.peer_loop], "fk", 3)
     _kernel_peer_check(row, "fk")
-    row.notes.append(f"agreement: |ours - bare numpy| <= {row.extra['max_abs_diff_vs_bare_m']:.1e} m, "
-                     f"|ours - MuJoCo| <= {row.extra['mujoco_max_abs_diff_m']:.1e} m")
+    row.notes.append(
+        f"agreement: |ours - bare numpy| <= {row.extra['max_abs_diff_vs_bare_m']:.1e} m, "
+        f"|ours - MuJoCo| <= {row.extra['mujoco_max_abs_diff_m']:.1e} m"
+    )
     return row
 
 
@@ -149,17 +210,21 @@ def case_fk_float32(ctx: Context) -> Row:
     a, b = ctx.robot.a, ctx.robot.b
     q1, q2 = poses(ctx, n)
     f1, f2 = q1.astype(np.float32), q2.astype(np.float32)
-    row = Row("fk_float32", "FK, float32 bare kernel (option weighed)", f"{n:.0e} poses", n,
-              bare_label="bare numpy float64")
-    ours_t, bare_t = time_pair(lambda: kernels.fk_float32(a, b, f1, f2),
-                               lambda: kernels.fk(a, b, q1, q2), ctx.sizes.repeats)
+    row = Row(
+        "fk_float32", "FK, float32 bare kernel (option weighed)", f"{n:.0e} poses", n, bare_label="bare numpy float64"
+    )
+    ours_t, bare_t = time_pair(
+        lambda: kernels.fk_float32(a, b, f1, f2), lambda: kernels.fk(a, b, q1, q2), ctx.sizes.repeats
+    )
     row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
     x, y = kernels.fk(a, b, q1, q2)
     x32, y32 = kernels.fk_float32(a, b, f1, f2)
     err = float(np.hypot(x32 - x, y32 - y).max())
     row.extra["max_position_error_m"] = err
-    row.notes.append(f"float32 max tip-position error {err:.2e} m (inputs rounded to float32 included) vs float64; "
-                     "the scaralab column is the float32 kernel here")
+    row.notes.append(
+        f"float32 max tip-position error {err:.2e} m (inputs rounded to float32 included) vs float64; "
+        "the scaralab column is the float32 kernel here"
+    )
     return row
 
 
@@ -170,8 +235,14 @@ def case_ik(ctx: Context) -> Row:
     robot, a, b = ctx.robot, ctx.robot.a, ctx.robot.b
     x, y, _, _ = _targets(ctx, n)
     row = Row("ik", "inverse kinematics (elbow-down, status masks)", f"{n:.0e} targets", n)
-    _kernel_timings(ctx, row, lambda: kinematics.inverse(robot, x, y), lambda: kernels.ik(a, b, x, y),
-                    x.nbytes + y.nbytes, 2 * x.nbytes + x.size)  # q1, q2 and an int8 status
+    _kernel_timings(
+        ctx,
+        row,
+        lambda: kinematics.inverse(robot, x, y),
+        lambda: kernels.ik(a, b, x, y),
+        x.nbytes + y.nbytes,
+        2 * x.nbytes + x.size,
+    )  # q1, q2 and an int8 status
     sol = kinematics.inverse(robot, x, y)
     xr, yr = kinematics.forward(robot, sol.q1, sol.q2)
     err = float(np.hypot(xr - x, yr - y).max())
@@ -186,16 +257,25 @@ def case_ik(ctx: Context) -> Row:
     row.extra["ratio_to_textbook_kernel"] = row.ours_s / text_s
     row.checks.append(Check("max round-trip error", err, TARGET_ROUND_TRIP_M, "<=", " m"))
     row.peers.append(Peer("mujoco", "no API", note="MuJoCo has no inverse-kinematics solver"))
-    row.peers.append(Peer("pinocchio", "no API" if peers.installed("pinocchio") else "not installed",
-                          note="no closed-form IK; its CLIK loop is a user recipe, not timed"))
+    row.peers.append(
+        Peer(
+            "pinocchio",
+            "no API" if peers.installed("pinocchio") else "not installed",
+            note="no closed-form IK; its CLIK loop is a user recipe, not timed",
+        )
+    )
     qs = np.stack([x, y], axis=-1)[: max(10, ctx.sizes.peer_loop // 100)]
     row.peers += peers.rtb_peers(robot, qs, "ik", 1, targets=qs)
     _kernel_peer_check(row, "ik")
-    row.notes.append(f"scaralab classifies every target (status, joint limits) and wraps q1 to [-pi, pi) in the same pass; "
-                     f"the bare numpy kernel (hypot, factored sin q2, two arctan2, no status/limits/wrap) agrees to "
-                     f"{row.extra['max_abs_diff_vs_bare_rad']:.1e} rad; valid {row.extra['valid_fraction']:.0%}")
-    row.notes.append(f"the cheaper textbook numpy kernel (cos q2 from x²+y², sin q2 = sqrt(1 - cos²), no hypot) takes "
-                     f"{fmt_seconds(text_s)}: ours/textbook {row.extra['ratio_to_textbook_kernel']:.2f}×")
+    row.notes.append(
+        f"scaralab classifies every target (status, joint limits) and wraps q1 to [-pi, pi) in the same pass; "
+        f"the bare numpy kernel (hypot, factored sin q2, two arctan2, no status/limits/wrap) agrees to "
+        f"{row.extra['max_abs_diff_vs_bare_rad']:.1e} rad; valid {row.extra['valid_fraction']:.0%}"
+    )
+    row.notes.append(
+        f"the cheaper textbook numpy kernel (cos q2 from x²+y², sin q2 = sqrt(1 - cos²), no hypot) takes "
+        f"{fmt_seconds(text_s)}: ours/textbook {row.extra['ratio_to_textbook_kernel']:.2f}×"
+    )
     return row
 
 
@@ -206,8 +286,14 @@ def case_jacobian(ctx: Context) -> Row:
     robot, a, b = ctx.robot, ctx.robot.a, ctx.robot.b
     q1, q2 = poses(ctx, n)
     row = Row("jacobian", "Jacobian (..., 2, 2)", f"{n:.0e} poses", n)
-    _kernel_timings(ctx, row, lambda: kinematics.jacobian(robot, q1, q2), lambda: kernels.jacobian(a, b, q1, q2),
-                    q1.nbytes + q2.nbytes, 4 * q1.nbytes)
+    _kernel_timings(
+        ctx,
+        row,
+        lambda: kinematics.jacobian(robot, q1, q2),
+        lambda: kernels.jacobian(a, b, q1, q2),
+        q1.nbytes + q2.nbytes,
+        4 * q1.nbytes,
+    )
     jac = kinematics.jacobian(robot, q1[: ctx.sizes.peer_loop], q2[: ctx.sizes.peer_loop])
     qs = np.stack([q1, q2], axis=-1)[: ctx.sizes.peer_loop]
     peer, mj = peers.mujoco_jacobian(robot, qs, 3)
@@ -224,11 +310,13 @@ def case_mass_matrix(ctx: Context) -> Row:
     n = ctx.sizes.kin
     row = Row("mass_matrix", "rigid-arm mass matrix M(q2)", f"{n:.0e} poses", n)
     from scaralab.models import rigid_arm as dynamics
+
     robot = ctx.robot
     q1, q2 = poses(ctx, n)
     consts = kernels.mass_matrix_constants(dynamics.mass_matrix(robot, 0.0), dynamics.mass_matrix(robot, np.pi / 2))
-    ours_t, bare_t = time_pair(lambda: dynamics.mass_matrix(robot, q2),
-                               lambda: kernels.mass_matrix(*consts, q2), ctx.sizes.repeats)
+    ours_t, bare_t = time_pair(
+        lambda: dynamics.mass_matrix(robot, q2), lambda: kernels.mass_matrix(*consts, q2), ctx.sizes.repeats
+    )
     row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
     mm = dynamics.mass_matrix(robot, q2)
     row.extra["max_abs_diff_vs_bare_kg_m2"] = float(np.abs(mm - kernels.mass_matrix(*consts, q2)).max())
@@ -237,11 +325,18 @@ def case_mass_matrix(ctx: Context) -> Row:
     row.peers.append(peer)
     row.extra["mujoco_max_abs_diff_kg_m2"] = float(np.abs(mj - mm[: len(qs)]).max())
     row.peers += peers.pinocchio_peers(robot, qs, "mass_matrix", 3)
-    row.peers.append(Peer("roboticstoolbox", "no API" if peers.installed("roboticstoolbox") else "not installed",
-                          note="ETS kinematic chains carry no inertia"))
+    row.peers.append(
+        Peer(
+            "roboticstoolbox",
+            "no API" if peers.installed("roboticstoolbox") else "not installed",
+            note="ETS kinematic chains carry no inertia",
+        )
+    )
     _peer_checks(row, "mass_matrix")
-    row.notes.append(f"agreement: |ours - MuJoCo| <= {row.extra['mujoco_max_abs_diff_kg_m2']:.1e} kg m² "
-                     f"(MuJoCo link x/y inertias raised to {peers._MIN_INERTIA:g}, which the planar M ignores)")
+    row.notes.append(
+        f"agreement: |ours - MuJoCo| <= {row.extra['mujoco_max_abs_diff_kg_m2']:.1e} kg m² "
+        f"(MuJoCo link x/y inertias raised to {peers._MIN_INERTIA:g}, which the planar M ignores)"
+    )
     return row
 
 
@@ -273,8 +368,10 @@ def case_memory(ctx: Context) -> Row:
         ("jacobian", lambda: kinematics.jacobian(robot, q1, q2), q1.nbytes + q2.nbytes),
     ]
     from scaralab.models import rigid_arm as dynamics
+
     items.append(("mass_matrix", lambda: dynamics.mass_matrix(robot, q2), q2.nbytes))
     from scaralab.vibration import pose_maps as pose_modal
+
     items.append(("modal_map", lambda: pose_modal.pose_frequencies_hz(robot, q2), q2.nbytes))
     for name, fn, in_bytes in items:
         ratio, peak, out_bytes = _peak_ratio(fn, in_bytes)
@@ -283,10 +380,10 @@ def case_memory(ctx: Context) -> Row:
         row.extra[f"{name}_output_bytes"] = out_bytes
         target = TARGET_MODAL_MEMORY_RATIO if name == "modal_map" else TARGET_MEMORY_RATIO  # issue 15 / issue 7
         row.checks.append(Check(f"{name} peak/(in+out)", ratio, target, "<=", "×"))
-    row.notes.append("peak of new allocations from tracemalloc (numpy reports its buffers to it), "
-                     "inputs allocated before tracing")
+    row.notes.append(
+        "peak of new allocations from tracemalloc (numpy reports its buffers to it), inputs allocated before tracing"
+    )
     return row
-
 
 
 # One `workspace --n N` analysis (kinematics.workspace.analyse, what the command computes; the command line caps
@@ -332,8 +429,14 @@ def _workspace_child(n: int) -> dict[str, Any]:
     env.setdefault("NUMPY_MADVISE_HUGEPAGE", "0")
     src = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "src")
     env["PYTHONPATH"] = os.pathsep.join([src] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
-    proc = subprocess.run([sys.executable, "-c", _WORKSPACE_CHILD, str(n)], capture_output=True, text=True, env=env,
-                          timeout=900, check=True)
+    proc = subprocess.run(
+        [sys.executable, "-c", _WORKSPACE_CHILD, str(n)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=900,
+        check=True,
+    )
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
@@ -341,8 +444,13 @@ def case_workspace(ctx: Context) -> Row:
     """`workspace --n`: time per pose from 1e4 to 1e7 poses (linear?) and peak memory, each in a fresh process."""
     ns = ctx.sizes.workspace_n
     poses_ = [n * n for n in ns]
-    row = Row("workspace", "`workspace --n` analysis, linear in poses", f"{poses_[0]:.0e} … {poses_[-1]:.0e} poses",
-              poses_[-1], bare_label="—")
+    row = Row(
+        "workspace",
+        "`workspace --n` analysis, linear in poses",
+        f"{poses_[0]:.0e} … {poses_[-1]:.0e} poses",
+        poses_[-1],
+        bare_label="—",
+    )
     runs = {}
     for n in ns:
         best = None
@@ -361,25 +469,51 @@ def case_workspace(ctx: Context) -> Row:
     step_hi = (big["wall_s"] - mid["wall_s"]) / (poses_[-1] - poses_[-2])
     cpu_lo = (mid["cpu_s"] - small["cpu_s"]) / (poses_[-2] - poses_[0])
     cpu_hi = (big["cpu_s"] - mid["cpu_s"]) / (poses_[-1] - poses_[-2])
-    row.extra.update({"marginal_wall_per_pose_low_s": step_lo, "marginal_wall_per_pose_high_s": step_hi,
-                      "marginal_cpu_per_pose_low_s": cpu_lo, "marginal_cpu_per_pose_high_s": cpu_hi,
-                      "linearity_wall": step_hi / step_lo, "linearity_cpu": cpu_hi / cpu_lo,
-                      "peak_rss_ratio": big["peak_rss_bytes"] / big["output_bytes"],
-                      "peak_rss_new_ratio": (big["peak_rss_bytes"] - big["rss_before_bytes"]) / big["output_bytes"]})
+    row.extra.update(
+        {
+            "marginal_wall_per_pose_low_s": step_lo,
+            "marginal_wall_per_pose_high_s": step_hi,
+            "marginal_cpu_per_pose_low_s": cpu_lo,
+            "marginal_cpu_per_pose_high_s": cpu_hi,
+            "linearity_wall": step_hi / step_lo,
+            "linearity_cpu": cpu_hi / cpu_lo,
+            "peak_rss_ratio": big["peak_rss_bytes"] / big["output_bytes"],
+            "peak_rss_new_ratio": (big["peak_rss_bytes"] - big["rss_before_bytes"]) / big["output_bytes"],
+        }
+    )
     # CPU time (user + sys: the page faults of the result count) is the work; wall time adds the waits for a core
     # on a shared machine, which grow with the run's length (the same rule as the CLI rows)
-    row.checks.append(Check("marginal CPU time per pose, top decade / lower decades", row.extra["linearity_cpu"],
-                            TARGET_WORKSPACE_LINEAR, "<=", "×",
-                            f"CPU {cpu_lo * 1e9:.0f} → {cpu_hi * 1e9:.0f} ns per pose; wall {step_lo * 1e9:.0f} → "
-                            f"{step_hi * 1e9:.0f} ns ({row.extra['linearity_wall']:.2f}×)"))
-    row.checks.append(Check(f"peak RSS / outputs at {poses_[-1]:.0e} poses", row.extra["peak_rss_ratio"],
-                            TARGET_WORKSPACE_MEMORY_RATIO, "<=", "×",
-                            f"{big['peak_rss_bytes'] / 1e6:.0f} MB for {big['output_bytes'] / 1e6:.0f} MB of result arrays "
-                            f"(the interpreter and libraries included; the analysis alone "
-                            f"{row.extra['peak_rss_new_ratio']:.2f}×)"))
-    row.notes.append("kinematics.workspace.analyse(robot, n) in a fresh process per size (what `workspace --n` computes; "
-                     "the command line caps --n at 1001), timed after the compiled kernels are loaded and one small "
-                     "analysis has run (the start-up is the CLI rows' subject): "
-                     + "; ".join(f"{p:.0e} poses {fmt_seconds(runs[n]['wall_s'])} wall, {fmt_seconds(runs[n]['cpu_s'])} CPU, "
-                                 f"{runs[n]['peak_rss_bytes'] / 1e6:.0f} MB peak" for n, p in zip(ns, poses_)))
+    row.checks.append(
+        Check(
+            "marginal CPU time per pose, top decade / lower decades",
+            row.extra["linearity_cpu"],
+            TARGET_WORKSPACE_LINEAR,
+            "<=",
+            "×",
+            f"CPU {cpu_lo * 1e9:.0f} → {cpu_hi * 1e9:.0f} ns per pose; wall {step_lo * 1e9:.0f} → "
+            f"{step_hi * 1e9:.0f} ns ({row.extra['linearity_wall']:.2f}×)",
+        )
+    )
+    row.checks.append(
+        Check(
+            f"peak RSS / outputs at {poses_[-1]:.0e} poses",
+            row.extra["peak_rss_ratio"],
+            TARGET_WORKSPACE_MEMORY_RATIO,
+            "<=",
+            "×",
+            f"{big['peak_rss_bytes'] / 1e6:.0f} MB for {big['output_bytes'] / 1e6:.0f} MB of result arrays "
+            f"(the interpreter and libraries included; the analysis alone "
+            f"{row.extra['peak_rss_new_ratio']:.2f}×)",
+        )
+    )
+    row.notes.append(
+        "kinematics.workspace.analyse(robot, n) in a fresh process per size (what `workspace --n` computes; "
+        "the command line caps --n at 1001), timed after the compiled kernels are loaded and one small "
+        "analysis has run (the start-up is the CLI rows' subject): "
+        + "; ".join(
+            f"{p:.0e} poses {fmt_seconds(runs[n]['wall_s'])} wall, {fmt_seconds(runs[n]['cpu_s'])} CPU, "
+            f"{runs[n]['peak_rss_bytes'] / 1e6:.0f} MB peak"
+            for n, p in zip(ns, poses_)
+        )
+    )
     return row

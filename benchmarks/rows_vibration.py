@@ -7,8 +7,15 @@ from typing import Any
 import numpy as np
 
 from . import kernels
-from .context import (QUOTED, TARGET_FRF_S, TARGET_MODAL_RATIO_BLOCKED, TARGET_MODAL_S, TARGET_MODAL_SPEEDUP, Context,
-                      poses)
+from .context import (
+    QUOTED,
+    TARGET_FRF_S,
+    TARGET_MODAL_RATIO_BLOCKED,
+    TARGET_MODAL_S,
+    TARGET_MODAL_SPEEDUP,
+    Context,
+    poses,
+)
 from .harness import Check, Peer, Row, fmt_seconds, time_call, time_pair
 
 __all__ = ["case_modal_map", "case_frf", "case_response"]
@@ -16,8 +23,13 @@ __all__ = ["case_modal_map", "case_frf", "case_response"]
 
 def case_modal_map(ctx: Context) -> Row:
     n = ctx.sizes.modal
-    row = Row("modal_map", "modal map, 2-DOF flexible joint", f"{n:.0e} poses", n,
-              bare_label="blocked numpy closed form (2^14 poses)")
+    row = Row(
+        "modal_map",
+        "modal map, 2-DOF flexible joint",
+        f"{n:.0e} poses",
+        n,
+        bare_label="blocked numpy closed form (2^14 poses)",
+    )
     from scaralab.vibration import pose_maps as pose_modal
     import scipy.linalg
 
@@ -36,12 +48,16 @@ def case_modal_map(ctx: Context) -> Row:
         return np.sqrt(kernels.generalized_eigvals_2x2(kernels.mass_matrix(*consts, q2), kk)) / (2.0 * np.pi)
 
     # the baseline is the best numpy kernel known (issue 15): the closed form in blocks that stay in cache
-    ours_t, bare_t = time_pair(lambda: pose_modal.pose_frequencies_hz(robot, q2),
-                               lambda: kernels.modal_map_blocked(*consts, k, q2), ctx.sizes.repeats)
+    ours_t, bare_t = time_pair(
+        lambda: pose_modal.pose_frequencies_hz(robot, q2),
+        lambda: kernels.modal_map_blocked(*consts, k, q2),
+        ctx.sizes.repeats,
+    )
     row.ours_s, row.bare_s = ours_t.median_s, bare_t.median_s
     row.extra["one_pass_numpy_s"] = time_call(one_pass, max(3, ctx.sizes.repeats // 2)).median_s
     row.extra["max_rel_diff_vs_blocked_numpy"] = float(
-        np.abs(kernels.modal_map_blocked(*consts, k, q2) - fr).max() / np.abs(fr).max())
+        np.abs(kernels.modal_map_blocked(*consts, k, q2) - fr).max() / np.abs(fr).max()
+    )
     # the loop of scipy.linalg.eigh the issue measures, on a sample, extrapolated per pose
     m = ctx.sizes.eigh_sample
     ms = dynamics.mass_matrix(robot, q2[:m])
@@ -50,8 +66,15 @@ def case_modal_map(ctx: Context) -> Row:
         return np.array([scipy.linalg.eigh(k, ms[i], eigvals_only=True) for i in range(m)])
 
     t_loop = time_call(loop, max(2, ctx.sizes.repeats // 2)).median_s / m
-    row.peers.append(Peer("scipy.linalg.eigh loop", "measured", t_loop, "Python loop of eigh(K, M_i, eigvals_only=True)",
-                          f"timed on {m} poses, extrapolated per pose"))
+    row.peers.append(
+        Peer(
+            "scipy.linalg.eigh loop",
+            "measured",
+            t_loop,
+            "Python loop of eigh(K, M_i, eigvals_only=True)",
+            f"timed on {m} poses, extrapolated per pose",
+        )
+    )
     row.peers.append(Peer("mujoco", "no API", note="no eigen-analysis of a linearised model"))
     loop_hz = np.sqrt(loop()) / (2.0 * np.pi)
     rel = float(np.abs(loop_hz - fr[:m]).max() / np.abs(loop_hz).max())
@@ -59,21 +82,52 @@ def case_modal_map(ctx: Context) -> Row:
     row.extra["eigh_loop_s_per_pose"] = t_loop
     row.extra["eigh_loop_extrapolated_s"] = t_loop * n
     from scaralab.models import eigen as modal_batch
+
     mm = dynamics.mass_matrix(robot, q2)
-    row.extra["with_mode_shapes_s"] = time_call(lambda: modal_batch.eigh_batched(k, mm, vectors=True),
-                                                max(2, ctx.sizes.repeats // 2)).median_s
-    row.checks.append(Check("ours/blocked numpy", row.ratio_to_bare, TARGET_MODAL_RATIO_BLOCKED, "<=", "×",
-                            "the blocked numpy closed form is 2.3x faster than the map before issue 15"))
-    row.checks.append(Check(f"time for {n:.0e} poses", row.ours_s * 1e6 / n if ctx.smoke else row.ours_s,
-                            TARGET_MODAL_S, "<=", " s", "smoke: scaled to 1e6 poses" if ctx.smoke else ""))
-    row.checks.append(Check("speedup vs eigh loop", t_loop * n / row.ours_s, TARGET_MODAL_SPEEDUP, ">=", "×",
-                            "loop extrapolated from the sample"))
-    row.notes.append(f"pose_frequencies_hz (one compiled pass: M(q2), the closed-form 2×2 eigenvalues, the frequencies); "
-                     f"baseline = the numpy closed form in blocks of 2^14 poses (|ours - it| / max <= "
-                     f"{row.extra['max_rel_diff_vs_blocked_numpy']:.1e}); the same in one pass over all poses "
-                     f"{fmt_seconds(row.extra['one_pass_numpy_s'])}; |ours - eigh loop| / max <= {rel:.1e}"
-                     + (f"; with mass-normalised mode shapes (eigh_batched) {fmt_seconds(row.extra['with_mode_shapes_s'])}"
-                        if "with_mode_shapes_s" in row.extra else ""))
+    row.extra["with_mode_shapes_s"] = time_call(
+        lambda: modal_batch.eigh_batched(k, mm, vectors=True), max(2, ctx.sizes.repeats // 2)
+    ).median_s
+    row.checks.append(
+        Check(
+            "ours/blocked numpy",
+            row.ratio_to_bare,
+            TARGET_MODAL_RATIO_BLOCKED,
+            "<=",
+            "×",
+            "the blocked numpy closed form is 2.3x faster than the map before issue 15",
+        )
+    )
+    row.checks.append(
+        Check(
+            f"time for {n:.0e} poses",
+            row.ours_s * 1e6 / n if ctx.smoke else row.ours_s,
+            TARGET_MODAL_S,
+            "<=",
+            " s",
+            "smoke: scaled to 1e6 poses" if ctx.smoke else "",
+        )
+    )
+    row.checks.append(
+        Check(
+            "speedup vs eigh loop",
+            t_loop * n / row.ours_s,
+            TARGET_MODAL_SPEEDUP,
+            ">=",
+            "×",
+            "loop extrapolated from the sample",
+        )
+    )
+    row.notes.append(
+        f"pose_frequencies_hz (one compiled pass: M(q2), the closed-form 2×2 eigenvalues, the frequencies); "
+        f"baseline = the numpy closed form in blocks of 2^14 poses (|ours - it| / max <= "
+        f"{row.extra['max_rel_diff_vs_blocked_numpy']:.1e}); the same in one pass over all poses "
+        f"{fmt_seconds(row.extra['one_pass_numpy_s'])}; |ours - eigh loop| / max <= {rel:.1e}"
+        + (
+            f"; with mass-normalised mode shapes (eigh_batched) {fmt_seconds(row.extra['with_mode_shapes_s'])}"
+            if "with_mode_shapes_s" in row.extra
+            else ""
+        )
+    )
     row.notes.append(f"quoted in issue 7 (other machine, context only): {QUOTED['modal_map']}")
     return row
 
@@ -86,10 +140,16 @@ def _flexible_systems(ctx: Context, q2: np.ndarray) -> list[Any]:
 
 def case_frf(ctx: Context) -> Row:
     nf, npose = ctx.sizes.frf_freqs, ctx.sizes.frf_poses
-    row = Row("frf", "FRF sweep, tip receptance", f"{nf:.0e} freq × {npose:.0e} poses", nf * npose,
-              bare_label="bare numpy fused closed form")
+    row = Row(
+        "frf",
+        "FRF sweep, tip receptance",
+        f"{nf:.0e} freq × {npose:.0e} poses",
+        nf * npose,
+        bare_label="bare numpy fused closed form",
+    )
     from scaralab.vibration import tip_response
     from scaralab.vibration import frf as frequency_response
+
     robot = ctx.robot
     q2 = np.linspace(0.1, np.pi - 0.1, npose)
     systems = _flexible_systems(ctx, q2)
@@ -124,7 +184,7 @@ def case_frf(ctx: Context) -> Row:
         i = npose // 2
         ref = tip_response.tip_frf(systems[i], freq_hz)
         ref = np.asarray(getattr(ref, "receptance", getattr(ref, "h", ref)))
-        fused = kernels.frf_tip_rational(m[i:i + 1], c[i:i + 1], k[i:i + 1], t[i:i + 1], omega)[0]
+        fused = kernels.frf_tip_rational(m[i : i + 1], c[i : i + 1], k[i : i + 1], t[i : i + 1], omega)[0]
     if ref.shape == fused.shape:
         ok = np.isfinite(ref).all(axis=(-2, -1)) & np.isfinite(fused).all(axis=(-2, -1))
         err = float(np.abs(ref[ok] - fused[ok]).max() / np.abs(ref[ok]).max())
@@ -132,32 +192,52 @@ def case_frf(ctx: Context) -> Row:
         row.notes.append(f"|fused - tip_frf| / max <= {err:.1e} at q2 = {q2[i]:.3f} rad")
     if ref.shape == batched.shape:
         ok = np.isfinite(ref).all(axis=(-2, -1))
-        row.extra["max_rel_diff_batched_vs_per_pose"] = float(np.abs(ref[ok] - batched[ok]).max() / np.abs(ref[ok]).max())
-    row.notes.append("scaralab: tip_response.pose_tip_frf, all poses at once (the per-pose loop of tip_response.tip_frf "
-                     f"takes {fmt_seconds(row.extra['per_pose_loop_s'])}). Baseline: the same T D⁻¹ Tᵀ fused into one rational "
-                     "function per entry (adjugate, det D as a polynomial in jω), all poses at once in cache-sized blocks; "
-                     f"the textbook batched route, np.linalg.solve on all poses × frequencies, takes "
-                     f"{fmt_seconds(row.extra['batched_solve_s'])}; "
-                     "systems are built outside the timing")
+        row.extra["max_rel_diff_batched_vs_per_pose"] = float(
+            np.abs(ref[ok] - batched[ok]).max() / np.abs(ref[ok]).max()
+        )
+    row.notes.append(
+        "scaralab: tip_response.pose_tip_frf, all poses at once (the per-pose loop of tip_response.tip_frf "
+        f"takes {fmt_seconds(row.extra['per_pose_loop_s'])}). Baseline: the same T D⁻¹ Tᵀ fused into one rational "
+        "function per entry (adjugate, det D as a polynomial in jω), all poses at once in cache-sized blocks; "
+        f"the textbook batched route, np.linalg.solve on all poses × frequencies, takes "
+        f"{fmt_seconds(row.extra['batched_solve_s'])}; "
+        "systems are built outside the timing"
+    )
+
     def joint() -> None:
         for s in systems:
             frequency_response.receptance(s, omega)
 
     with np.errstate(all="ignore"):
         row.extra["receptance_loop_s"] = time_call(joint, reps, warmup=1).median_s
-    row.notes.append(f"the joint-space receptance alone (frequency_response.receptance) looped over the poses: "
-                     f"{fmt_seconds(row.extra['receptance_loop_s'])}, of the per-pose loop's "
-                     f"{fmt_seconds(row.extra['per_pose_loop_s'])}")
+    row.notes.append(
+        f"the joint-space receptance alone (frequency_response.receptance) looped over the poses: "
+        f"{fmt_seconds(row.extra['receptance_loop_s'])}, of the per-pose loop's "
+        f"{fmt_seconds(row.extra['per_pose_loop_s'])}"
+    )
     scale = 1e7 / (nf * npose)
-    row.checks.append(Check("time for 1e4 × 1e3", row.ours_s * scale, TARGET_FRF_S, "<=", " s",
-                            "smoke: scaled to 1e7 pose-frequencies" if ctx.smoke else ""))
+    row.checks.append(
+        Check(
+            "time for 1e4 × 1e3",
+            row.ours_s * scale,
+            TARGET_FRF_S,
+            "<=",
+            " s",
+            "smoke: scaled to 1e7 pose-frequencies" if ctx.smoke else "",
+        )
+    )
     return row
 
 
 def case_response(ctx: Context) -> Row:
     nt = ctx.sizes.response_times
-    row = Row("response", "harmonic time response, closed form", f"{nt:.0e} times", nt,
-              bare_label="solve_ivp (DOP853, rtol 1e-10)")
+    row = Row(
+        "response",
+        "harmonic time response, closed form",
+        f"{nt:.0e} times",
+        nt,
+        bare_label="solve_ivp (DOP853, rtol 1e-10)",
+    )
     from scaralab.vibration import time_response as response
     from scaralab.models.registry import ModelOptions, build_system
 
@@ -171,7 +251,9 @@ def case_response(ctx: Context) -> Row:
         return response.harmonic_response(system, t, force, big)
 
     def ivp() -> Any:
-        return response.reference_response(system, t, force=lambda tau: force * np.sin(big * tau), rtol=1e-10, atol=1e-12)
+        return response.reference_response(
+            system, t, force=lambda tau: force * np.sin(big * tau), rtol=1e-10, atol=1e-12
+        )
 
     row.ours_s = time_call(closed, ctx.sizes.repeats).median_s
     row.bare_s = time_call(ivp, max(1, ctx.sizes.repeats // 3), warmup=0).median_s
@@ -180,7 +262,8 @@ def case_response(ctx: Context) -> Row:
     row.extra["max_rel_diff_vs_solve_ivp"] = err
     row.extra["speedup_vs_solve_ivp"] = row.bare_s / row.ours_s
     row.extra["model"] = model
-    row.notes.append(f"{model} model at q2 = 90°, Q = [1, 0.5] sin(2π·5 Hz t) N m over 2 s; "
-                     f"solve_ivp / closed form = {row.bare_s / row.ours_s:.3g}×; |closed - solve_ivp| / max = {err:.1e}")
+    row.notes.append(
+        f"{model} model at q2 = 90°, Q = [1, 0.5] sin(2π·5 Hz t) N m over 2 s; "
+        f"solve_ivp / closed form = {row.bare_s / row.ours_s:.3g}×; |closed - solve_ivp| / max = {err:.1e}"
+    )
     return row
-

@@ -17,8 +17,12 @@ __all__ = ["run", "main"]
 SUBPROCESS_ROWS = {"cli_help", "cli_move", "cli_modal_json", "shaper_compare", "report", "workspace"}
 
 
-def run(smoke: bool = False, only: list[str] | None = None, log: Callable[[str], None] | None = None,
-        command: str = "python -m benchmarks") -> tuple[dict[str, Any], str]:
+def run(
+    smoke: bool = False,
+    only: list[str] | None = None,
+    log: Callable[[str], None] | None = None,
+    command: str = "python -m benchmarks",
+) -> tuple[dict[str, Any], str]:
     """Run the benchmark rows; returns ``(json_dict, markdown_text)``.
 
     Parameters
@@ -58,7 +62,9 @@ def run(smoke: bool = False, only: list[str] | None = None, log: Callable[[str],
     # and the wall-clock timings are inflated (the subprocess rows wait on children and are excluded)
     inproc = [r for r in rows if r.key not in SUBPROCESS_ROWS]
     wall = sum(r.extra.get("row_wall_s", 0.0) for r in inproc)
-    machine["in_process_cpu_utilisation"] = (sum(r.extra.get("row_cpu_s", 0.0) for r in inproc) / wall) if wall else None
+    machine["in_process_cpu_utilisation"] = (
+        (sum(r.extra.get("row_cpu_s", 0.0) for r in inproc) / wall) if wall else None
+    )
     machine["process_cpu_s"] = cpu
     return to_json_dict(rows, machine, command, smoke, total), markdown(rows, machine, command)
 
@@ -71,7 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--markdown", type=Path, metavar="FILE", help="also write the markdown table to FILE")
     parser.add_argument("--only", default="", help="comma-separated row keys, e.g. fk,ik,memory")
     args = parser.parse_args(argv)
-    command = "python -m benchmarks" + (" --smoke" if args.smoke else "") + (f" --only {args.only}" if args.only else "")
+    command = (
+        "python -m benchmarks" + (" --smoke" if args.smoke else "") + (f" --only {args.only}" if args.only else "")
+    )
     only = [k.strip() for k in args.only.split(",") if k.strip()] or None
     data, text = run(smoke=args.smoke, only=only, command=command)
     print(text)

@@ -44,8 +44,9 @@ API_SKIP = {"cli"}
 
 def _api_index() -> None:
     """Write ``api/index.rst``: one recursive autosummary over every public package of ``scaralab``."""
-    wings = sorted(m.name for m in pkgutil.iter_modules(scaralab.__path__)
-                   if not m.name.startswith("_") and m.name not in API_SKIP)
+    wings = sorted(
+        m.name for m in pkgutil.iter_modules(scaralab.__path__) if not m.name.startswith("_") and m.name not in API_SKIP
+    )
     lines = [
         "API reference",
         "=============",

@@ -16,19 +16,45 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-EXPECTED_ROWS = {"floor", "fk", "ik", "jacobian", "mass_matrix", "memory", "fk_float32", "modal_map", "frf", "response",
-                 "cli_help", "cli_move", "cli_modal_json", "shaper_compare", "report", "study_dask", "study_cluster",
-                 "batch_moves", "workspace"}
+EXPECTED_ROWS = {
+    "floor",
+    "fk",
+    "ik",
+    "jacobian",
+    "mass_matrix",
+    "memory",
+    "fk_float32",
+    "modal_map",
+    "frf",
+    "response",
+    "cli_help",
+    "cli_move",
+    "cli_modal_json",
+    "shaper_compare",
+    "report",
+    "study_dask",
+    "study_cluster",
+    "batch_moves",
+    "workspace",
+}
 
 
 @pytest.fixture(scope="module")
 def smoke(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "bench.json"
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "src"), str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(ROOT / "src"), str(ROOT)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
+    )
     env["MPLBACKEND"] = "Agg"
-    proc = subprocess.run([sys.executable, "-m", "benchmarks", "--smoke", "--json", str(out)], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "--smoke", "--json", str(out)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]
     return json.loads(out.read_text()), proc.stdout
 
@@ -160,8 +186,12 @@ def test_mujoco_model_mass_matrix_equals_the_lumped_dynamics_with_tip_bodies():
     from scaralab.robot import Payload, Quill, Scara, Tool
 
     _, peers = _import_benchmarks()
-    robot = dataclasses.replace(Scara.paper(), payload=Payload(mass=0.7, inertia_zz=0.002, offset=0.1),
-                                tool=Tool(mass=0.3), quill=Quill(mass=0.4, inertia_zz=0.001))
+    robot = dataclasses.replace(
+        Scara.paper(),
+        payload=Payload(mass=0.7, inertia_zz=0.002, offset=0.1),
+        tool=Tool(mass=0.3),
+        quill=Quill(mass=0.4, inertia_zz=0.001),
+    )
     q = np.random.default_rng(4).uniform(-3.0, 3.0, (40, 2))
     _, mj = peers.mujoco_mass_matrix(robot, q, 1)
     assert np.abs(mj - dynamics.mass_matrix(robot, q[:, 1])).max() <= 1e-12

@@ -51,6 +51,7 @@ def strict(text: str):
 
 # -- the command-line contract ----------------------------------------------------------------
 
+
 def test_no_arguments_prints_the_help_and_exits_2(capsys):
     code, out, err = run(capsys)
     assert code == 2
@@ -68,8 +69,20 @@ def test_tables_are_not_wrapped_when_redirected(tmp_path):
     target = tmp_path / "ik.txt"
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"), COLUMNS="40")
     with open(target, "w") as fh:
-        subprocess.run([sys.executable, "-c", "import sys; from scaralab.cli import main; main(sys.argv[1:])",
-                        "ik", "--", "-1", "-0.5"], stdout=fh, env=env, check=True)
+        subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                "import sys; from scaralab.cli import main; main(sys.argv[1:])",
+                "ik",
+                "--",
+                "-1",
+                "-0.5",
+            ],
+            stdout=fh,
+            env=env,
+            check=True,
+        )
     text = target.read_text()
     rows = [ln for ln in text.splitlines() if "elbow-" in ln]
     assert len(rows) == 2 and "…" not in text
@@ -101,7 +114,7 @@ def test_frf_of_free_motors_is_refused_on_one_line(capsys, tmp_path):
     cfg.write_text("[drives]\nkp = [0, 0]\n")
     code, out, err = run(capsys, "frf", "--model", "flexible-joint-4dof", "--config", cfg, "--points", "20", "--json")
     assert code == 2 and out == ""
-    line, = err.strip().splitlines()
+    (line,) = err.strip().splitlines()
     assert line.startswith("error: drives.kp:") and "no steady-state response" in line
 
 
@@ -114,19 +127,23 @@ def test_library_parameter_names_become_flags():
     assert flag_message("grid: bad", options) == "grid: bad"  # not an option of this command
 
 
-@pytest.mark.parametrize("args, flag", [
-    (["workspace", "--pixels", "5"], "--pixels"),
-    (["workspace", "--n", "1"], "--n"),
-    (["trajectory", "--law", "s-curve", "--jerk-fraction", "0.9"], "--jerk-fraction"),
-    (["trajectory", "--omega", "1e-320"], "--omega"),  # used to blame --duration
-    (["trajectory", "--dt", "1e-9"], "--dt"),
-])
+@pytest.mark.parametrize(
+    "args, flag",
+    [
+        (["workspace", "--pixels", "5"], "--pixels"),
+        (["workspace", "--n", "1"], "--n"),
+        (["trajectory", "--law", "s-curve", "--jerk-fraction", "0.9"], "--jerk-fraction"),
+        (["trajectory", "--omega", "1e-320"], "--omega"),  # used to blame --duration
+        (["trajectory", "--dt", "1e-9"], "--dt"),
+    ],
+)
 def test_errors_name_the_option(capsys, args, flag):
     line = one_error(capsys, *args)
     assert line.startswith(f"error: {flag}:"), line
 
 
 # -- datasheet joint ranges ---------------------------------------------------------------------
+
 
 def test_multi_turn_limits_accepted_and_bounded():
     robot = robot_from_dict({"limits": {"yaw_deg": [-360, 360], "q1_deg": [-360, 360], "q2_deg": [-150, 150]}})
@@ -170,15 +187,20 @@ def test_cli_accepts_a_datasheet_wrist_range(capsys, tmp_path):
 
 # -- unreadable robot files and tables ----------------------------------------------------------
 
+
 def test_unreadable_config_files(capsys, tmp_path):
     bad_utf8 = tmp_path / "latin1.toml"
-    bad_utf8.write_bytes("name = \"bras \xe9lev\xe9\"\n".encode("latin-1"))
+    bad_utf8.write_bytes('name = "bras \xe9lev\xe9"\n'.encode("latin-1"))
     nested = tmp_path / "nested.toml"
     nested.write_bytes(b"x = " + b"[" * 5000 + b"]" * 5000 + b"\n")
     empty = tmp_path / "empty.toml"
     empty.write_bytes(b"")
-    for path, words in ((bad_utf8, "not UTF-8"), (nested, "nested too deeply"), (empty, "empty"),
-                        (tmp_path, "directory")):
+    for path, words in (
+        (bad_utf8, "not UTF-8"),
+        (nested, "nested too deeply"),
+        (empty, "empty"),
+        (tmp_path, "directory"),
+    ):
         line = one_error(capsys, "modal", "--config", path)
         assert "--config" in line and words in line, line
         with pytest.raises(ConfigError, match=words):
@@ -220,15 +242,18 @@ def test_unreadable_history_and_table(capsys, tmp_path):
     assert "--history" in one_error(capsys, "response", "--history", uneven)
 
 
-@pytest.mark.parametrize("table, field, expected", [
-    ("[link1]\nmass = \"2.5\"\n", "link1.mass", "a string"),
-    ("[joints]\nstiffness = [true, true]\n", "joints.stiffness[0]", "a boolean"),
-    ("gravity = false\n", "gravity", "a boolean"),
-    ("[link2]\ninertia = [[1, 0, 0], [0, 1, 0], [0, 0, \"1\"]]\n", "link2.inertia[2][2]", "a string"),
-    ("[drives]\nkp = \"4000\"\n", "drives.kp", "a string"),
-    ("[limits]\nq1_deg = [true, 1]\n", "limits.q1_deg[0]", "a boolean"),
-    ("name = 3\n", "name", "must be a string"),
-])
+@pytest.mark.parametrize(
+    "table, field, expected",
+    [
+        ('[link1]\nmass = "2.5"\n', "link1.mass", "a string"),
+        ("[joints]\nstiffness = [true, true]\n", "joints.stiffness[0]", "a boolean"),
+        ("gravity = false\n", "gravity", "a boolean"),
+        ('[link2]\ninertia = [[1, 0, 0], [0, 1, 0], [0, 0, "1"]]\n', "link2.inertia[2][2]", "a string"),
+        ('[drives]\nkp = "4000"\n', "drives.kp", "a string"),
+        ("[limits]\nq1_deg = [true, 1]\n", "limits.q1_deg[0]", "a boolean"),
+        ("name = 3\n", "name", "must be a string"),
+    ],
+)
 def test_wrong_toml_types_are_refused_by_name(capsys, tmp_path, table, field, expected):
     cfg = tmp_path / "r.toml"
     cfg.write_text(table)
@@ -242,11 +267,22 @@ def test_wrong_toml_types_are_refused_by_name(capsys, tmp_path, table, field, ex
 
 # -- physical ranges of the robot file ----------------------------------------------------------
 
-@pytest.mark.parametrize("path, value", [
-    ("joints.stiffness", (1e308, 1e308)), ("link1.mass", 1e-320), ("link2.mass", 1e308), ("payload.mass", 1e308),
-    ("joints.damping", (1e12, 1e12)), ("link1.length", 1000.0), ("gravity", 1e5), ("drives.kp", (1e300, 0.0)),
-    ("drives.gear_ratio", (1e9, 1.0)), ("quill.stroke", 1e3),
-])
+
+@pytest.mark.parametrize(
+    "path, value",
+    [
+        ("joints.stiffness", (1e308, 1e308)),
+        ("link1.mass", 1e-320),
+        ("link2.mass", 1e308),
+        ("payload.mass", 1e308),
+        ("joints.damping", (1e12, 1e12)),
+        ("link1.length", 1000.0),
+        ("gravity", 1e5),
+        ("drives.kp", (1e300, 0.0)),
+        ("drives.gear_ratio", (1e9, 1.0)),
+        ("quill.stroke", 1e3),
+    ],
+)
 def test_values_outside_the_physical_range_are_refused(path, value):
     field = path.split(".")[-1]
     with pytest.raises(ConfigError, match=r"physical range") as exc:
@@ -268,10 +304,13 @@ def test_ranges_are_documented_in_the_robot_file_reference():
     assert f"{_LIMIT_MAX_DEG:g}" in reference
 
 
-@pytest.mark.parametrize("text, field", [
-    ("[joints]\ndamping = [1e6, 1e6]\n", "joints.damping"),
-    ("[joints]\nstiffness = [1e10, 1e10]\n[link2]\nmass = 1e-9\ninertia_zz = 0\n", "joints.stiffness"),
-])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("[joints]\ndamping = [1e6, 1e6]\n", "joints.damping"),
+        ("[joints]\nstiffness = [1e10, 1e10]\n[link2]\nmass = 1e-9\ninertia_zz = 0\n", "joints.stiffness"),
+    ],
+)
 def test_verify_refuses_what_it_cannot_simulate(capsys, tmp_path, text, field):
     """Joint damping 1e12 (now 1e6 within range) ran verify for minutes; it is refused, naming the field."""
     cfg = tmp_path / "r.toml"
@@ -282,24 +321,28 @@ def test_verify_refuses_what_it_cannot_simulate(capsys, tmp_path, text, field):
 
 # -- overflowing options -----------------------------------------------------------------------
 
-@pytest.mark.parametrize("args, flag", [
-    (["trajectory", "--duration", "1e308"], "--duration"),
-    (["response", "--freq-hz", "1e300"], "--freq-hz"),
-    (["response", "--freq-hz", "1e-320", "--t-end", "1"], "--freq-hz"),
-    (["resonance", "--excitation-hz", "1e308"], "--excitation-hz"),
-    (["sweep", "--param", "link2.mass", "--range", "1e308,1e308,3"], "link2.mass"),
-    (["resonance", "--excitation-hz", "1", "--harmonics", "99999999999999999999"], "--harmonics"),
-    (["resonance", "--excitation-hz", "1", "--harmonics", "3000000000"], "--harmonics"),
-    (["workspace", "--n", "4001", "--pixels", "4001"], "--n"),
-    (["modal-map", "--grid", "2001"], "--grid"),
-    (["response", "--force", "1e308", "--json"], "--force"),
-    (["frf", "--force", "1e308"], "--force"),
-    (["random", "--rayleigh", "1e308,1e308"], "--rayleigh"),
-    (["frf", "--f-min-hz", "4001", "--points", "20"], "--f-min-hz"),
-    (["trajectory", "--radius", "1e308"], "--radius"),
-    (["move", "--duration", "1e300"], "--duration"),
-    (["move", "--modes", "3000000000"], "--modes"),
-])
+
+@pytest.mark.parametrize(
+    "args, flag",
+    [
+        (["trajectory", "--duration", "1e308"], "--duration"),
+        (["response", "--freq-hz", "1e300"], "--freq-hz"),
+        (["response", "--freq-hz", "1e-320", "--t-end", "1"], "--freq-hz"),
+        (["resonance", "--excitation-hz", "1e308"], "--excitation-hz"),
+        (["sweep", "--param", "link2.mass", "--range", "1e308,1e308,3"], "link2.mass"),
+        (["resonance", "--excitation-hz", "1", "--harmonics", "99999999999999999999"], "--harmonics"),
+        (["resonance", "--excitation-hz", "1", "--harmonics", "3000000000"], "--harmonics"),
+        (["workspace", "--n", "4001", "--pixels", "4001"], "--n"),
+        (["modal-map", "--grid", "2001"], "--grid"),
+        (["response", "--force", "1e308", "--json"], "--force"),
+        (["frf", "--force", "1e308"], "--force"),
+        (["random", "--rayleigh", "1e308,1e308"], "--rayleigh"),
+        (["frf", "--f-min-hz", "4001", "--points", "20"], "--f-min-hz"),
+        (["trajectory", "--radius", "1e308"], "--radius"),
+        (["move", "--duration", "1e300"], "--duration"),
+        (["move", "--modes", "3000000000"], "--modes"),
+    ],
+)
 def test_overflowing_options_are_one_line_errors(capsys, args, flag):
     line = one_error(capsys, *args)
     assert flag in line, line
@@ -325,8 +368,20 @@ def test_piped_key_value_output_is_one_short_line_per_quantity(tmp_path):
     target = tmp_path / "move.txt"
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
     with open(target, "w") as fh:
-        subprocess.run([sys.executable, "-c", "import sys; from scaralab.cli import main; main(sys.argv[1:])",
-                        "move", "--settle-window", "0.5"], stdout=fh, env=env, check=True, timeout=300)
+        subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                "import sys; from scaralab.cli import main; main(sys.argv[1:])",
+                "move",
+                "--settle-window",
+                "0.5",
+            ],
+            stdout=fh,
+            env=env,
+            check=True,
+            timeout=300,
+        )
     lines = target.read_text().splitlines()
     keys = [ln.split()[0] for ln in lines]
     assert "damping.source" in keys and "residual_amplitude_mm" in keys

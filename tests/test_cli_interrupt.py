@@ -63,12 +63,24 @@ def test_a_run_without_interrupt_is_unchanged(capsys):
 @pytest.mark.parametrize("delay_s", [0.3, 1.0, 2.5])
 def test_ctrl_c_during_residual_map_first_run_compilation_ends_in_130_on_one_line(tmp_path, delay_s):
     # a fresh numba cache: the run compiles its kernels first, where the interrupt used to be lost
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"), MPLBACKEND="Agg",
-               NUMBA_CACHE_DIR=str(tmp_path / "numba"))
-    code = ("import sys; from scaralab.cli import main; sys.stderr.write('ready\\n'); sys.stderr.flush(); "
-            "main(sys.argv[1:])")
-    proc = subprocess.Popen([sys.executable, "-c", code, "residual-map", "--grid", "5", "--json"], cwd=tmp_path,
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    env = dict(
+        os.environ,
+        PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"),
+        MPLBACKEND="Agg",
+        NUMBA_CACHE_DIR=str(tmp_path / "numba"),
+    )
+    code = (
+        "import sys; from scaralab.cli import main; sys.stderr.write('ready\\n'); sys.stderr.flush(); "
+        "main(sys.argv[1:])"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code, "residual-map", "--grid", "5", "--json"],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert proc.stderr.readline() == "ready\n"  # imports done: main() is running from here
         time.sleep(delay_s)

@@ -45,10 +45,11 @@ def robot_file(tmp_path: Path, text: str, name: str = "robot.toml") -> Path:
 
 def example_without_drives(tmp_path: Path) -> Path:
     text = EXAMPLE.read_text()
-    return robot_file(tmp_path, text[:text.index("[drives]")], "no-drives.toml")
+    return robot_file(tmp_path, text[: text.index("[drives]")], "no-drives.toml")
 
 
 # -- shaper-schedule on an undamped servo: no --damping-ratio it does not have -------------------------------
+
 
 def test_shaper_schedule_on_an_undamped_servo_schedules_every_mode_at_zero_damping(tmp_path, capsys):
     """kd = 0 and no joint damping: every closed-loop mode has zeta = 0 at the table's nodes; the spline between
@@ -78,6 +79,7 @@ def test_shaper_schedule_errors_name_only_its_own_options(capsys):
 
 # -- a robot file without [drives] ----------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("command", ["shaper-schedule", "residual-map"])
 def test_no_mode_to_schedule_names_the_missing_drives_table_not_modes(tmp_path, capsys, command):
     """With the drives sized for it, the example arm's lowest closed-loop mode turns overdamped near the folded
@@ -94,10 +96,25 @@ def test_residual_map_step_follows_stiff_sized_servo_gains_instead_of_blaming_a_
     from scaralab.control.moves import joint_reference
     from scaralab.control.residual_map import MIN_SIN_Q2, _servo_step, map_moves
 
-    cfg = robot_file(tmp_path, "\n".join([
-        "[link1]", "mass = 2.0", "length = 0.3", "inertia_zz = 0.02",
-        "[link2]", "mass = 1.0", "length = 0.3", "inertia_zz = 0.01",
-        "[joints]", "stiffness = [20000, 10000]", "damping = [1, 1]", ""]))
+    cfg = robot_file(
+        tmp_path,
+        "\n".join(
+            [
+                "[link1]",
+                "mass = 2.0",
+                "length = 0.3",
+                "inertia_zz = 0.02",
+                "[link2]",
+                "mass = 1.0",
+                "length = 0.3",
+                "inertia_zz = 0.01",
+                "[joints]",
+                "stiffness = [20000, 10000]",
+                "damping = [1, 1]",
+                "",
+            ]
+        ),
+    )
     for robot, shorter in ((load_robot(cfg), True), (load_robot(EXAMPLE), False)):
         refs = [joint_reference(robot, m.ref, m.branch, MIN_SIN_Q2) for m in map_moves(robot, 5)]
         if shorter:
@@ -111,6 +128,7 @@ def test_residual_map_step_follows_stiff_sized_servo_gains_instead_of_blaming_a_
 
 # -- move --from at a singular pose ----------------------------------------------------------------------------
 
+
 def test_move_from_a_singular_pose_blames_from_not_the_path(capsys):
     line = one_error(capsys, "move", "--from", "2,0", "--to", "1.2,0.5")
     assert line.startswith("error: --from: (2, 0) m is a near-singular pose"), line
@@ -119,6 +137,7 @@ def test_move_from_a_singular_pose_blames_from_not_the_path(capsys):
 
 
 # -- derived fields: name what the user wrote, or the rule -----------------------------------------------------
+
 
 def test_a_reducer_stiffness_out_of_range_is_named_not_the_joint_stiffness_derived_from_it(tmp_path, capsys):
     cfg = robot_file(tmp_path, "[drives.reducer]\nstiffness = [1e-7, 1e4]\n")
@@ -133,8 +152,10 @@ def test_a_sized_drive_value_out_of_range_says_it_was_sized_and_from_what(tmp_pa
     """joints.stiffness = 1e-6 sizes an integral time of 7600 s: the user never wrote drives.velocity_integral_time."""
     cfg = robot_file(tmp_path, "[joints]\nstiffness = [1e-6, 1e4]\n")
     line = one_error(capsys, "modal", "--config", cfg)
-    assert line.startswith("error: drives.velocity_integral_time[0]: not in the robot file but sized from the arm "
-                           "(rule: scaralab.models.drive_sizing, from the joint stiffness [1e-06, 10000]"), line
+    assert line.startswith(
+        "error: drives.velocity_integral_time[0]: not in the robot file but sized from the arm "
+        "(rule: scaralab.models.drive_sizing, from the joint stiffness [1e-06, 10000]"
+    ), line
     assert "give [drives]" in line and "kp, kd" in line, line
 
 
@@ -151,8 +172,11 @@ def test_a_lone_velocity_gain_is_named_not_position_gain(tmp_path, capsys):
 
 
 def test_joint_stiffness_and_a_reducer_curve_are_refused_on_one_line_naming_both(tmp_path, capsys):
-    cfg = robot_file(tmp_path, "[joints]\nstiffness = [1e4, 1e4]\n[drives.reducer]\n"
-                     "k1 = [1e4, 1e4]\nk2 = [2e4, 2e4]\nk3 = [3e4, 3e4]\nt1 = [10, 10]\nt2 = [20, 20]\n")
+    cfg = robot_file(
+        tmp_path,
+        "[joints]\nstiffness = [1e4, 1e4]\n[drives.reducer]\n"
+        "k1 = [1e4, 1e4]\nk2 = [2e4, 2e4]\nk3 = [3e4, 3e4]\nt1 = [10, 10]\nt2 = [20, 20]\n",
+    )
     line = one_error(capsys, "modal", "--config", cfg)
     assert line.startswith("error: joints.stiffness, drives.reducer.k1, k2, k3, t1, t2"), line
     assert "one place" in line
@@ -160,8 +184,10 @@ def test_joint_stiffness_and_a_reducer_curve_are_refused_on_one_line_naming_both
 
 # -- an empty argument ------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("args", [("modal", "--config", ""), ("modal", "-c", ""), ("modal", "--config="),
-                                  ("modal", "--out", "")])
+
+@pytest.mark.parametrize(
+    "args", [("modal", "--config", ""), ("modal", "-c", ""), ("modal", "--config="), ("modal", "--out", "")]
+)
 def test_an_empty_file_name_is_shown_as_empty_not_as_the_current_folder(capsys, args):
     line = one_error(capsys, *args)
     flag = "--out" if "--out" in args else "--config"
@@ -170,8 +196,20 @@ def test_an_empty_file_name_is_shown_as_empty_not_as_the_current_folder(capsys, 
 
 # -- sweep --param: numbers only -------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("param", ["defaults_used", "link1.name", "limits.q1", "name", "drives.servo",
-                                   "link1.inertia", "link1", "joints.stiffness[2]"])
+
+@pytest.mark.parametrize(
+    "param",
+    [
+        "defaults_used",
+        "link1.name",
+        "limits.q1",
+        "name",
+        "drives.servo",
+        "link1.inertia",
+        "link1",
+        "joints.stiffness[2]",
+    ],
+)
 def test_sweep_accepts_only_numeric_physical_fields(capsys, param):
     line = one_error(capsys, "sweep", "--param", param, "--values", "1")
     assert line.startswith(f"error: {param}: "), line
@@ -179,13 +217,23 @@ def test_sweep_accepts_only_numeric_physical_fields(capsys, param):
         check_numeric_path(param)
 
 
-@pytest.mark.parametrize("param", ["link1.mass", "joints.stiffness[1]", "drives.reducer.k1[0]", "gravity",
-                                   "link2.inertia_zz", "quill.bending_stiffness"])
+@pytest.mark.parametrize(
+    "param",
+    [
+        "link1.mass",
+        "joints.stiffness[1]",
+        "drives.reducer.k1[0]",
+        "gravity",
+        "link2.inertia_zz",
+        "quill.bending_stiffness",
+    ],
+)
 def test_the_numeric_fields_are_accepted(param):
     assert check_numeric_path(param) == param
 
 
 # -- cycle-time --out on a full disk ---------------------------------------------------------------------------
+
 
 def test_cycle_time_out_on_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch):
     """The quill note and the progress bar used to precede the error (three lines on stderr)."""

@@ -13,8 +13,9 @@ from scaralab.robot import load_robot
 
 @pytest.mark.parametrize("module", ["scaralab", "scaralab.cli"])
 def test_python_dash_m_runs_the_command_line(module):
-    out = subprocess.run([sys.executable, "-m", module, "fk", "30", "45", "--json"],
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", module, "fk", "30", "45", "--json"], capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     x, y = forward(load_robot(), np.radians(30.0), np.radians(45.0))
@@ -23,8 +24,7 @@ def test_python_dash_m_runs_the_command_line(module):
 
 @pytest.mark.parametrize("module", ["scaralab", "scaralab.cli"])
 def test_python_dash_m_bad_argument_is_one_line_exit_2(module):
-    out = subprocess.run([sys.executable, "-m", module, "fk", "nan", "45"],
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run([sys.executable, "-m", module, "fk", "nan", "45"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
     assert len(out.stderr.strip().splitlines()) == 1
 
@@ -37,7 +37,6 @@ def test_the_command_line_turns_numpys_hugepage_hint_off_unless_the_user_chose(e
 
     code = "import scaralab.cli, numpy; print(numpy._core.multiarray._get_madvise_hugepage())"
     base = {k: v for k, v in os.environ.items() if k != "NUMPY_MADVISE_HUGEPAGE"}
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
-                         env={**base, **env})
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env={**base, **env})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == expected

@@ -92,6 +92,15 @@ def test_every_command_of_the_app_is_covered_or_named_here():
     # them too long for this matrix (run with python -W error as separate processes on every robot)
     from scaralab.cli import _group
 
-    elsewhere = {"report", "workspace", "trajectory", "cycle-time", "shaper", "verify", "study",
-                 "identify", "simulate-test"}
+    elsewhere = {
+        "report",
+        "workspace",
+        "trajectory",
+        "cycle-time",
+        "shaper",
+        "verify",
+        "study",
+        "identify",
+        "simulate-test",
+    }
     assert set(_group().commands) == set(CHEAP) | set(LONG) | set(NO_ROBOT) | elsewhere

@@ -44,11 +44,14 @@ def test_robots_table(capsys):
 
 
 @pytest.mark.parametrize("name", preset_names())
-@pytest.mark.parametrize("argv", [
-    ["fk", "30", "45", "--json"],
-    ["modal", "--model", "flexible-joint-4dof", "--q2-deg", "60", "--json"],
-    ["modal-map", "--json", "--grid", "5", "--q2-points", "4"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["fk", "30", "45", "--json"],
+        ["modal", "--model", "flexible-joint-4dof", "--q2-deg", "60", "--json"],
+        ["modal-map", "--json", "--grid", "5", "--q2-points", "4"],
+    ],
+)
 def test_robot_name_is_the_same_as_its_file(name, argv, capsys):
     code, by_name, err = run([*argv, "--robot", name], capsys)
     assert code == 0
@@ -60,12 +63,15 @@ def test_robot_name_is_the_same_as_its_file(name, argv, capsys):
     assert json.loads(default) != json.loads(by_name)  # the flag is not ignored
 
 
-@pytest.mark.parametrize("argv,flag", [
-    (["fk", "30", "45", "--robot", "nonexistent"], "--robot: unknown robot 'nonexistent' (known: scara-400"),
-    (["modal", "--robot", "nonexistent"], "--robot: unknown robot"),
-    (["fk", "30", "45", "--robot", "scara-600", "--config", "robot.toml"], "--robot, --config:"),
-    (["modal-map", "--robot", "scara-600", "--config", "robot.toml"], "--robot, --config:"),
-])
+@pytest.mark.parametrize(
+    "argv,flag",
+    [
+        (["fk", "30", "45", "--robot", "nonexistent"], "--robot: unknown robot 'nonexistent' (known: scara-400"),
+        (["modal", "--robot", "nonexistent"], "--robot: unknown robot"),
+        (["fk", "30", "45", "--robot", "scara-600", "--config", "robot.toml"], "--robot, --config:"),
+        (["modal-map", "--robot", "scara-600", "--config", "robot.toml"], "--robot, --config:"),
+    ],
+)
 def test_bad_robot_is_one_line_exit_2(argv, flag, capsys):
     code, out, err = run(argv, capsys)
     assert code == 2 and out == ""

@@ -61,11 +61,29 @@ def _build(out: Path) -> Path:
     assert not missing, f"the docs extra is missing ({', '.join(missing)}): pip install -e '.[test]' (it has docs)"
     # built from a copy: the generated pages (api/) go to the tmp folder, not into the checkout
     source = shutil.copytree(DOCS, out / "source", ignore=shutil.ignore_patterns("_build", "api"))
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]),
-               MPLBACKEND="Agg")
-    proc = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-q", "-W", "--keep-going",
-                           "-d", str(out / ".doctrees"), str(source), str(out / "html")],
-                          capture_output=True, text=True, env=env, timeout=900)
+    env = dict(
+        os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]), MPLBACKEND="Agg"
+    )
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sphinx",
+            "-b",
+            "html",
+            "-q",
+            "-W",
+            "--keep-going",
+            "-d",
+            str(out / ".doctrees"),
+            str(source),
+            str(out / "html"),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=900,
+    )
     assert proc.returncode == 0, f"the docs build warned or failed:\n{proc.stderr[-4000:]}"
     return out / "html"
 
@@ -121,8 +139,12 @@ def _check_links(site: Path) -> None:
 
 def test_no_issue_numbers_in_the_docs_the_top_pages_or_the_sources():
     files = [*(ROOT / "src").rglob("*.py"), *DOCS.rglob("*.md"), *DOCS.glob("*.py"), *(ROOT / n for n in TOP_PAGES)]
-    found = [f"{f.relative_to(ROOT)}:{i}: {line.strip()}" for f in files
-             for i, line in enumerate(f.read_text(encoding="utf-8").splitlines(), 1) if ISSUE_NUMBER.search(line)]
+    found = [
+        f"{f.relative_to(ROOT)}:{i}: {line.strip()}"
+        for f in files
+        for i, line in enumerate(f.read_text(encoding="utf-8").splitlines(), 1)
+        if ISSUE_NUMBER.search(line)
+    ]
     assert not found, "issue numbers belong to the tracker, not the code or docs:\n" + "\n".join(found)
 
 

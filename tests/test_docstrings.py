@@ -71,8 +71,9 @@ def _parameters(obj) -> list[str]:
 def _documented(obj) -> set[str]:
     doc = ClassDoc(obj, config={"show_class_members": False}) if inspect.isclass(obj) else FunctionDoc(obj)
     names = set()
-    for section in ("Parameters", "Other Parameters", "Attributes") if inspect.isclass(obj) else (
-            "Parameters", "Other Parameters"):
+    for section in (
+        ("Parameters", "Other Parameters", "Attributes") if inspect.isclass(obj) else ("Parameters", "Other Parameters")
+    ):
         for param in doc[section]:
             for name in param.name.split(","):
                 names.add(name.strip())

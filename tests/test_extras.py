@@ -22,15 +22,18 @@ SRC = str(Path(scaralab.__file__).resolve().parents[1])
 ENV = dict(os.environ, PYTHONPATH=os.pathsep.join([SRC, os.environ.get("PYTHONPATH", "")]), MPLBACKEND="Agg")
 
 #: the wings that may need an extra at import time (every other module is the core)
-EXTRA_WINGS = {"scaralab.studies": "study", "scaralab.verify": "verify", "scaralab.report": "report",
-               "scaralab.plotting.interactive": "report"}
+EXTRA_WINGS = {
+    "scaralab.studies": "study",
+    "scaralab.verify": "verify",
+    "scaralab.report": "report",
+    "scaralab.plotting.interactive": "report",
+}
 
 BLOCK = "import sys\nfor _m in %r: sys.modules[_m] = None\n" % (sorted(MODULE_EXTRAS),)
 
 
 def _child(code: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", BLOCK + code], capture_output=True, text=True, env=ENV,
-                          timeout=300)
+    return subprocess.run([sys.executable, "-c", BLOCK + code], capture_output=True, text=True, env=ENV, timeout=300)
 
 
 def test_every_module_outside_the_extra_wings_imports_without_any_extra():
@@ -62,8 +65,10 @@ def test_core_commands_run_without_any_extra(argv):
 
 @pytest.mark.parametrize("command", sorted(COMMAND_EXTRAS))
 def test_a_command_whose_extra_is_missing_names_it_in_one_line(command, tmp_path):
-    argv = [command, *({"study": [str(tmp_path / "none.toml")], "report": ["--out", str(tmp_path / "r")]}
-                       .get(command, []))]
+    argv = [
+        command,
+        *({"study": [str(tmp_path / "none.toml")], "report": ["--out", str(tmp_path / "r")]}.get(command, [])),
+    ]
     proc = _child(f"from scaralab.cli import main\nmain({argv!r})")
     assert proc.returncode == 2, proc.stderr[-2000:]
     lines = proc.stderr.splitlines()
@@ -88,7 +93,15 @@ def test_an_option_whose_extra_is_missing_names_it_in_one_line(monkeypatch, tmp_
 def test_an_import_error_of_no_extra_is_not_disguised():
     # a missing module that no extra installs is a broken install or a bug: its traceback stays
     assert extra_of("numpy") is None
-    proc = subprocess.run([sys.executable, "-c", "import sys\nsys.modules['numpy'] = None\n"
-                           "from scaralab.cli import main\nmain(['fk', '30', '45'])"],
-                          capture_output=True, text=True, env=ENV, timeout=300)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import sys\nsys.modules['numpy'] = None\nfrom scaralab.cli import main\nmain(['fk', '30', '45'])",
+        ],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        timeout=300,
+    )
     assert proc.returncode == 1 and "Traceback" in proc.stderr and "numpy" in proc.stderr, proc.stderr[-2000:]

@@ -132,25 +132,115 @@ STUBS: dict[str, tuple[str, str, str]] = {
     "residual-map": ("scaralab.control.residual_map", "residual_map", "stop"),
     "study": ("scaralab.studies.execution", "run_study", "stop"),  # the study file is validated before it
 }
-NUMBERS = ["0", "-0", "1", "-1", "0.5", "2", "-3.5", "10", "90", "1e-9", "1e-320", "-1e-320", "1e300", "1e308",
-           "-1e308", "nan", "-nan", "inf", "-inf", "99999999999999999999", "3000000000", "4001", "-2147483649",
-           "abc", "", " ", "1,2", "0x10", "1e", "--", "1_0"]
-LISTS = ["1", "0.1", "1,2", "0,0", "-1,0.5", "1.2,0.5", "1,2,3", "1,2,3,4", "0.2,3,5", "1,1,1", "a,b", ",", "",
-         "nan,1", "1,inf", "1e308,1e308", "1e308,1e308,3", "1e-320,1e-320", "0,1,5", "1,,2", "1e300,1e300",
-         "1,2,99999999999999999999", "0.1,0.2,1e9", "-1,-2", "2,1", "0:45,20:90", "1:3.2,9.9;2:3.5,11", ":", "1:"]
-WORDS = ["x", "none", "all", "both", "tcp://", "tcp://[", "tcp://:", "tcp://127.0.0.1:1", "tls://127.0.0.1:1",
-         "é", "\x00", "a" * 300, "-", "--x"]
+NUMBERS = [
+    "0",
+    "-0",
+    "1",
+    "-1",
+    "0.5",
+    "2",
+    "-3.5",
+    "10",
+    "90",
+    "1e-9",
+    "1e-320",
+    "-1e-320",
+    "1e300",
+    "1e308",
+    "-1e308",
+    "nan",
+    "-nan",
+    "inf",
+    "-inf",
+    "99999999999999999999",
+    "3000000000",
+    "4001",
+    "-2147483649",
+    "abc",
+    "",
+    " ",
+    "1,2",
+    "0x10",
+    "1e",
+    "--",
+    "1_0",
+]
+LISTS = [
+    "1",
+    "0.1",
+    "1,2",
+    "0,0",
+    "-1,0.5",
+    "1.2,0.5",
+    "1,2,3",
+    "1,2,3,4",
+    "0.2,3,5",
+    "1,1,1",
+    "a,b",
+    ",",
+    "",
+    "nan,1",
+    "1,inf",
+    "1e308,1e308",
+    "1e308,1e308,3",
+    "1e-320,1e-320",
+    "0,1,5",
+    "1,,2",
+    "1e300,1e300",
+    "1,2,99999999999999999999",
+    "0.1,0.2,1e9",
+    "-1,-2",
+    "2,1",
+    "0:45,20:90",
+    "1:3.2,9.9;2:3.5,11",
+    ":",
+    "1:",
+]
+WORDS = [
+    "x",
+    "none",
+    "all",
+    "both",
+    "tcp://",
+    "tcp://[",
+    "tcp://:",
+    "tcp://127.0.0.1:1",
+    "tls://127.0.0.1:1",
+    "é",
+    "\x00",
+    "a" * 300,
+    "-",
+    "--x",
+]
 #: Robot field names for options whose help says they take a field (the valid ones and near misses).
-FIELD_WORDS = ["link1.mass", "link2.length", "payload.mass", "joints.stiffness", "joints.stiffness[0]", "drives.kp",
-               "drives.reducer.k1", "drives.motor.peak_torque", "gravity", "limits.q2_deg", "limits.q2", "link1",
-               "link1.name", "nosuch.field", "name", "defaults_used", "link1.mass.x", "quill.bending_stiffness"]
+FIELD_WORDS = [
+    "link1.mass",
+    "link2.length",
+    "payload.mass",
+    "joints.stiffness",
+    "joints.stiffness[0]",
+    "drives.kp",
+    "drives.reducer.k1",
+    "drives.motor.peak_torque",
+    "gravity",
+    "limits.q2_deg",
+    "limits.q2",
+    "link1",
+    "link1.name",
+    "nosuch.field",
+    "name",
+    "defaults_used",
+    "link1.mass.x",
+    "quill.bending_stiffness",
+]
 ROBOT_FIELDS = ("link1", "link2", "quill", "tool", "payload", "limits", "joints", "drives", "gravity", "name")
 FLAG_RE = re.compile(r"--[a-z0-9][a-z0-9-]*")
 NUMBER_RE = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?(?!\w|\.\d)")
 OUTPUT_RE = re.compile(r"\b(write|written|writes|folder|directory)\b", re.I)
 
 FULL_ROBOT = {
-    "name": "fuzz arm", "gravity": 9.81,
+    "name": "fuzz arm",
+    "gravity": 9.81,
     "link1": {"mass": 1.0, "length": 1.0, "com": 0.5, "inertia_zz": 0.083},
     "link2": {"mass": 1.0, "length": 1.0, "com": 0.5, "inertia_zz": 0.083},
     "quill": {"stroke": 0.2, "mass": 0.0, "inertia_zz": 0.0},
@@ -160,9 +250,35 @@ FULL_ROBOT = {
     "joints": {"stiffness": [1000.0, 1000.0], "damping": [0.0, 0.0]},
     "drives": {"rotor_inertia": [1e-4, 5e-5], "gear_ratio": [50.0, 50.0], "kp": [4000.0, 2000.0], "kd": [80.0, 40.0]},
 }
-BAD_VALUES = ["2.5", True, False, [True, True], [], [1.0, 2.0, 3.0], {}, {"a": 1}, float("nan"), float("inf"),
-              float("-inf"), 1e308, -1e308, 1e-320, -1.0, 0.0, 0, 1e12, 1e-12, 720.0, [-720.0, 720.0],
-              [-1e308, 1e308], [0.0, 0.0], [1e308, 1e308], [1e-320, 1e-320], 99999999999999999999, "nan"]
+BAD_VALUES = [
+    "2.5",
+    True,
+    False,
+    [True, True],
+    [],
+    [1.0, 2.0, 3.0],
+    {},
+    {"a": 1},
+    float("nan"),
+    float("inf"),
+    float("-inf"),
+    1e308,
+    -1e308,
+    1e-320,
+    -1.0,
+    0.0,
+    0,
+    1e12,
+    1e-12,
+    720.0,
+    [-720.0, 720.0],
+    [-1e308, 1e308],
+    [0.0, 0.0],
+    [1e308, 1e308],
+    [1e-320, 1e-320],
+    99999999999999999999,
+    "nan",
+]
 
 
 class ValidationPassed(Exception):
@@ -270,10 +386,12 @@ def option_pool(param, files) -> list[str]:
 
 
 #: What an input path's help says it reads -> the fixture files of that kind.
-INPUT_KINDS = {"robot": ("full.toml", "industrial.toml", "preset.toml", "not_toml.toml", "nested_tables.toml"),
-               "csv": ("history.csv", "psd.csv", "bad.csv", "nan.csv", "uneven.csv", "utf16.csv"),
-               "manifest": ("manifest", "manifest_csv"),
-               "study": ("study", "study_utf8", "study_latin1")}
+INPUT_KINDS = {
+    "robot": ("full.toml", "industrial.toml", "preset.toml", "not_toml.toml", "nested_tables.toml"),
+    "csv": ("history.csv", "psd.csv", "bad.csv", "nan.csv", "uneven.csv", "utf16.csv"),
+    "manifest": ("manifest", "manifest_csv"),
+    "study": ("study", "study_utf8", "study_latin1"),
+}
 BAD_INPUTS = ("empty.toml", "garbage.toml", "latin1.toml", "nested.toml", "a_dir", "missing")
 
 
@@ -287,8 +405,13 @@ def output_pool(param, files) -> list[str]:
     """Where a case may ask a command to write."""
     suffixes = re.findall(r"(?<![\w])\.[a-z]{2,4}\b", param.help or "") or [""]
     d = files["_dir"]
-    return ["{new}" + s for s in suffixes] * 3 + [files["a_dir"], files["foreign"], os.path.join(d, "no", "such", "x"),
-                                                 os.path.join(d, "n" * 300), ""]
+    return ["{new}" + s for s in suffixes] * 3 + [
+        files["a_dir"],
+        files["foreign"],
+        os.path.join(d, "no", "such", "x"),
+        os.path.join(d, "n" * 300),
+        "",
+    ]
 
 
 def substitute(value: str, files) -> str:
@@ -311,7 +434,7 @@ def files(tmp_path_factory):
 
     put("empty.toml", b"")
     put("garbage.toml", bytes(range(256)) * 3)
-    put("latin1.toml", "name = \"bras \xe9lev\xe9\"\n".encode("latin-1"))
+    put("latin1.toml", 'name = "bras \xe9lev\xe9"\n'.encode("latin-1"))
     put("nested.toml", b"x = " + b"[" * 5000 + b"]" * 5000 + b"\n")
     put("nested_tables.toml", b"link1 = " + b"{a = " * 3000 + b"1" + b"}" * 3000 + b"\n")
     put("not_toml.toml", b"[link1\nmass = \n")
@@ -332,8 +455,21 @@ def files(tmp_path_factory):
     out["industrial"] = out["industrial.toml"]
     # a small simulated test of the example arm (UFF 58 and CSV manifests), as identify reads it
     sim = d / "measured"
-    code, _o, err = run_case(["simulate-test", "--config", out["industrial"], "--poses", "30,90", "--points", "64",
-                              "--joint-damping", "20,5", "--out", str(sim)])
+    code, _o, err = run_case(
+        [
+            "simulate-test",
+            "--config",
+            out["industrial"],
+            "--poses",
+            "30,90",
+            "--points",
+            "64",
+            "--joint-damping",
+            "20,5",
+            "--out",
+            str(sim),
+        ]
+    )
     assert code == 0, err
     out["manifest"], out["manifest_csv"] = str(sim / "manifest.toml"), str(sim / "manifest_csv.toml")
     studies = d / "studies"
@@ -458,12 +594,23 @@ def run_case(args: list[str], monkeypatch=None, timeout_s: float = CASE_TIMEOUT_
         shutil.rmtree(case_dir, ignore_errors=True)
     if TIMES:
         with open(TIMES, "a", encoding="utf-8") as fh:
-            fh.write(json.dumps({"args": args, "code": str(code), "s": round(time.perf_counter() - t0, 3),
-                                 "cpu_s": round(time.process_time() - cpu0, 3)}) + "\n")
+            fh.write(
+                json.dumps(
+                    {
+                        "args": args,
+                        "code": str(code),
+                        "s": round(time.perf_counter() - t0, 3),
+                        "cpu_s": round(time.process_time() - cpu0, 3),
+                    }
+                )
+                + "\n"
+            )
     for d, before in protected.items():
         after = _listing(d)
-        assert after == before, (f"{shown(args)} wrote into {d} (the case ran in its own working directory): "
-                                 f"{sorted(set(after.items()) ^ set(before.items()))}")
+        assert after == before, (
+            f"{shown(args)} wrote into {d} (the case ran in its own working directory): "
+            f"{sorted(set(after.items()) ^ set(before.items()))}"
+        )
     return code, stdout, stderr
 
 
@@ -474,16 +621,24 @@ def _listing(folder: Path) -> dict[str, object]:
         for e in it:
             if e.name in TOOL_CACHES:
                 continue
-            out[e.name] = "dir" if e.is_dir(follow_symlinks=False) else (e.stat(follow_symlinks=False).st_size,
-                                                                         e.stat(follow_symlinks=False).st_mtime_ns)
+            out[e.name] = (
+                "dir"
+                if e.is_dir(follow_symlinks=False)
+                else (e.stat(follow_symlinks=False).st_size, e.stat(follow_symlinks=False).st_mtime_ns)
+            )
     return out
 
 
 def git_status(repo: Path) -> str | None:
     """``git status --porcelain`` of ``repo`` (untracked files included), or None outside a git checkout."""
     try:
-        res = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=all"],
-                             capture_output=True, text=True, timeout=60, check=False)
+        res = subprocess.run(
+            ["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=all"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            check=False,
+        )
     except (OSError, subprocess.TimeoutExpired):
         return None
     return res.stdout if res.returncode == 0 else None
@@ -507,8 +662,7 @@ def _strict_json(text: str):
 
 
 def shown(args: list[str]) -> str:
-    return "scaralab " + " ".join(repr(a) if (not a or set(a) - set(string.printable) or " " in a) else a
-                                  for a in args)
+    return "scaralab " + " ".join(repr(a) if (not a or set(a) - set(string.printable) or " " in a) else a for a in args)
 
 
 def check_case(args: list[str], code, stdout: str, stderr: str, extra_names: tuple[str, ...] = ()) -> None:
@@ -534,12 +688,18 @@ def check_case(args: list[str], code, stdout: str, stderr: str, extra_names: tup
     names = set(FLAG_RE.findall(" ".join(args))) | {"--config"} | set(extra_names)
     cmd = GROUP.commands.get(args[0])
     if cmd is not None:
-        names |= {n for p in cmd.params if is_positional(p) for n in (f"'{p.name}'", p.name.upper(), p.metavar or p.name)}
+        names |= {
+            n for p in cmd.params if is_positional(p) for n in (f"'{p.name}'", p.name.upper(), p.metavar or p.name)
+        }
         names |= {o for p in cmd.params for o in p.opts if o.startswith("--")}
-    given = [v for a in args[args.index("--") + 1:] for v in (a, str(Path(a)))] if "--" in args else []
-    named = (any(n in message for n in names) or any(f in message for f in ROBOT_FIELDS)
-             or any(message.startswith(f"error: {v}:") for v in given)  # a positional input named by its value
-             or "target" in message or "No such command" in message)
+    given = [v for a in args[args.index("--") + 1 :] for v in (a, str(Path(a)))] if "--" in args else []
+    named = (
+        any(n in message for n in names)
+        or any(f in message for f in ROBOT_FIELDS)
+        or any(message.startswith(f"error: {v}:") for v in given)  # a positional input named by its value
+        or "target" in message
+        or "No such command" in message
+    )
     assert named, f"{where}\nthe message names no option, argument or field"
 
 
@@ -550,10 +710,15 @@ def verdict(args: list[str], code, stdout: str, stderr: str, extra_names: tuple[
     except AssertionError as exc:
         if not COLLECT:
             raise
-        inputs = {a: Path(a).read_text(encoding="utf-8", errors="replace") for a in args
-                  if a.endswith(".toml") and Path(a).is_file() and Path(a).stat().st_size < 65536}
+        inputs = {
+            a: Path(a).read_text(encoding="utf-8", errors="replace")
+            for a in args
+            if a.endswith(".toml") and Path(a).is_file() and Path(a).stat().st_size < 65536
+        }
         with open(COLLECT, "a", encoding="utf-8") as fh:
-            fh.write(json.dumps({"args": args, "code": str(code), "failure": str(exc)[-4000:], "inputs": inputs}) + "\n")
+            fh.write(
+                json.dumps({"args": args, "code": str(code), "failure": str(exc)[-4000:], "inputs": inputs}) + "\n"
+            )
 
 
 # -- the tests --------------------------------------------------------------------------------------
@@ -564,8 +729,13 @@ def fuzz(examples: int):
     cases on every run and every machine) unless ``SCARALAB_FUZZ_SEED`` asks for other ones."""
 
     def wrap(test):
-        test = settings(max_examples=max(1, examples), deadline=None, derandomize=SEED is None, database=None,
-                        suppress_health_check=list(HealthCheck))(given(data=st.data())(test))
+        test = settings(
+            max_examples=max(1, examples),
+            deadline=None,
+            derandomize=SEED is None,
+            database=None,
+            suppress_health_check=list(HealthCheck),
+        )(given(data=st.data())(test))
         return seed(int(SEED))(test) if SEED else test
 
     return wrap
@@ -593,8 +763,9 @@ def test_option_table_is_read_from_the_app():
             if isinstance(p.default, str) and p.default and not is_path(p):
                 assert p.default in pool, f"{name} {flag_of(p)}: its default {p.default!r} is not drawn"
     model = next(p for p in GROUP.commands["export-ss"].params if flag_of(p) == "--model")
-    assert {"paper", "pendulum", "flexible-joint", "flexible-joint-4dof", "flexible-link",
-            "flexible-link-4dof"} <= set(help_choices(model.help)), help_choices(model.help)
+    assert {"paper", "pendulum", "flexible-joint", "flexible-joint-4dof", "flexible-link", "flexible-link-4dof"} <= set(
+        help_choices(model.help)
+    ), help_choices(model.help)
     points = next(p for p in GROUP.commands["frf"].params if flag_of(p) == "--points")
     assert {"2", "3", "200000", "200001"} <= set(help_numbers(points.help, True)), "the bounds 3 to 200000"
 
@@ -612,8 +783,10 @@ def test_every_command_has_a_cheap_base(files, monkeypatch):
             slow.append(f"{command} ({elapsed:.1f} s)")
         elif code not in (0, "validation passed"):
             broken.append(f"{shown(args)} -> exit {code}: {err.strip()[-300:]}")
-    assert not slow, (f"commands slower than {CHEAP_BASE_S} s of CPU time with their base values: {', '.join(slow)}; give each "
-                      "cheap values in BASE, or stub its heavy call in STUBS (the fuzz runs thousands of cases)")
+    assert not slow, (
+        f"commands slower than {CHEAP_BASE_S} s of CPU time with their base values: {', '.join(slow)}; give each "
+        "cheap values in BASE, or stub its heavy call in STUBS (the fuzz runs thousands of cases)"
+    )
     assert not broken, "base cases that do not pass validation (fix BASE):\n" + "\n".join(broken)
 
 
@@ -645,6 +818,7 @@ def _report_stub(monkeypatch, stub) -> list[str]:
 def test_warnings_and_hangs_are_caught(monkeypatch):
     """The harness itself: a warning inside a command, an unclosed file collected after it, a run past the
     CPU-time alarm and a blocked run past the wall-clock alarm are findings, not passes."""
+
     def noisy(*_a, **_k):
         warnings.warn("fuzz probe", UserWarning, stacklevel=2)
         raise ValidationPassed

@@ -38,8 +38,24 @@ from hypothesis import strategies as st
 from scaralab.errors import ConfigError
 from scaralab.robot import robot_from_dict
 from scaralab.studies.spec import study_from_dict
-from test_fuzz_cli import (_OPT_IN, BAD_VALUES, FIELD_WORDS, FULL_ROBOT, GROUP, REPO, TESTS, args_of,
-                           base_values, files, flag_of, fuzz, help_choices, repository_untouched, run_case, verdict)
+from test_fuzz_cli import (
+    _OPT_IN,
+    BAD_VALUES,
+    FIELD_WORDS,
+    FULL_ROBOT,
+    GROUP,
+    REPO,
+    TESTS,
+    args_of,
+    base_values,
+    files,
+    flag_of,
+    fuzz,
+    help_choices,
+    repository_untouched,
+    run_case,
+    verdict,
+)
 
 assert files and repository_untouched  # module-scoped fixtures of test_fuzz_cli, used here by name
 
@@ -51,8 +67,18 @@ STUDY_EXAMPLES = _OPT_IN or 60
 PRESETS = sorted((REPO / "src" / "scaralab" / "presets").glob("scara-*.toml"))
 _SERIAL = count()
 
-GOOD_VALUES = [[5e4, 3e4], [0.5, 0.4], [1e-4, 5e-5], [20.0, 5.0], 5e4, 0.3, "pd", "cascade",
-               [[0.01, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.01]], [[1.0, 2.0], [3.0, 4.0]]]
+GOOD_VALUES = [
+    [5e4, 3e4],
+    [0.5, 0.4],
+    [1e-4, 5e-5],
+    [20.0, 5.0],
+    5e4,
+    0.3,
+    "pd",
+    "cascade",
+    [[0.01, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.01]],
+    [[1.0, 2.0], [3.0, 4.0]],
+]
 SCALES = [0.0, -1.0, 1e-9, 0.5, 1.3, 2.0, 1e6, 1e300]
 
 
@@ -73,8 +99,7 @@ def _maximal_robot() -> dict:
 
 
 def base_robots() -> list[dict]:
-    return ([FULL_ROBOT, _load(TESTS / "data" / "industrial-600.toml"), _maximal_robot()]
-            + [_load(p) for p in PRESETS])
+    return [FULL_ROBOT, _load(TESTS / "data" / "industrial-600.toml"), _maximal_robot()] + [_load(p) for p in PRESETS]
 
 
 def _allowed_from(message: str) -> list[str]:
@@ -123,8 +148,22 @@ def mutate_tables(data: st.DataObject, doc: dict, keys_of, values: list) -> dict
     """1 to 3 mutations of a nested TOML mapping; ``keys_of(table)`` lists the keys a table may hold."""
     doc = json.loads(json.dumps(doc))
     for _ in range(data.draw(st.integers(1, 3), label="mutations")):
-        kind = data.draw(st.sampled_from(["drop_table", "drop_key", "bad_value", "unknown_key", "bad_table",
-                                          "add_key", "add_key", "scale", "swap"]), label="kind")
+        kind = data.draw(
+            st.sampled_from(
+                [
+                    "drop_table",
+                    "drop_key",
+                    "bad_value",
+                    "unknown_key",
+                    "bad_table",
+                    "add_key",
+                    "add_key",
+                    "scale",
+                    "swap",
+                ]
+            ),
+            label="kind",
+        )
         path = data.draw(st.sampled_from(sorted(_tables(doc))), label="table")
         table = _get(doc, path)
         keys = sorted(table)
@@ -161,8 +200,11 @@ def write_toml(doc: dict, path: str | Path) -> None:
 
 def _choice_options(command: str) -> list:
     """The word options of a command whose help offers values (e.g. --model): a mutated file meets each."""
-    return [p for p in GROUP.commands[command].params
-            if p.param_type_name == "option" and p.type.name == "text" and help_choices(p.help or "")]
+    return [
+        p
+        for p in GROUP.commands[command].params
+        if p.param_type_name == "option" and p.type.name == "text" and help_choices(p.help or "")
+    ]
 
 
 CONFIG_COMMANDS = sorted(c for c, cmd in GROUP.commands.items() if any(flag_of(p) == "--config" for p in cmd.params))
@@ -192,25 +234,77 @@ def test_robot_fuzz_reaches_every_table():
     """The mutations draw from every table and key the loader accepts (read from the loader itself)."""
     paths = set().union(*(_tables(r) for r in base_robots()))
     tables = {".".join(p) for p in paths}
-    assert {"", "link1", "link2", "quill", "tool", "payload", "limits", "joints", "drives", "drives.motor",
-            "drives.reducer"} <= tables, tables
+    assert {
+        "",
+        "link1",
+        "link2",
+        "quill",
+        "tool",
+        "payload",
+        "limits",
+        "joints",
+        "drives",
+        "drives.motor",
+        "drives.reducer",
+    } <= tables, tables
     for table in tables:
         assert robot_keys(table), f"no keys read for {table}"
     given = {".".join((*t, k)) for r in base_robots() for t in _tables(r) for k in _get(r, t)}
     accepted = {f"{t}.{k}" if t else k for t in tables for k in robot_keys(t)}
-    assert accepted <= given | {"link1.inertia", "link2.inertia", "drives.kp", "drives.kd", "drives.reducer.stiffness"}, (
-        f"fields no base robot file holds (add_key still draws them): {sorted(accepted - given)}")
+    assert accepted <= given | {
+        "link1.inertia",
+        "link2.inertia",
+        "drives.kp",
+        "drives.kd",
+        "drives.reducer.stiffness",
+    }, f"fields no base robot file holds (add_key still draws them): {sorted(accepted - given)}"
 
 
 # -- measurement manifests --------------------------------------------------------------------------
 
 CELLS = ["nan", "inf", "-inf", "1e308", "-1e308", "0", "-0", "1e-320", "x", "", "1,2", "99999999999999999999", "-1"]
-HEADERS = ["freq_hz,re", "f,re,im", "", "freq_hz,re,im,coherence", "freq_hz,re,im,extra,more", "\ufefffreq_hz,re,im",
-           "re,im,freq_hz", "freq_hz;re;im", "0,0,0"]
-MANIFEST_KEYS = ["file", "files", "q1_deg", "q2_deg", "response", "reference", "quantity", "poles_hz", "label",
-                 "exponential_tau_s", "force_window_s", "colour"]
-MANIFEST_VALUES = BAD_VALUES + ["x", "y", "z", "accelerance", "mobility", "receptance", "velocity", "", "pose_01.uff",
-                                "missing.csv", ["pose_01_xx.csv", "pose_01_xx.csv"], [3.0, 9.0], [-1.0], 0.5, 180.0]
+HEADERS = [
+    "freq_hz,re",
+    "f,re,im",
+    "",
+    "freq_hz,re,im,coherence",
+    "freq_hz,re,im,extra,more",
+    "\ufefffreq_hz,re,im",
+    "re,im,freq_hz",
+    "freq_hz;re;im",
+    "0,0,0",
+]
+MANIFEST_KEYS = [
+    "file",
+    "files",
+    "q1_deg",
+    "q2_deg",
+    "response",
+    "reference",
+    "quantity",
+    "poles_hz",
+    "label",
+    "exponential_tau_s",
+    "force_window_s",
+    "colour",
+]
+MANIFEST_VALUES = BAD_VALUES + [
+    "x",
+    "y",
+    "z",
+    "accelerance",
+    "mobility",
+    "receptance",
+    "velocity",
+    "",
+    "pose_01.uff",
+    "missing.csv",
+    ["pose_01_xx.csv", "pose_01_xx.csv"],
+    [3.0, 9.0],
+    [-1.0],
+    0.5,
+    180.0,
+]
 
 
 MODELS = ("flexible-joint", "flexible-joint-4dof")
@@ -220,16 +314,34 @@ MODELS = ("flexible-joint", "flexible-joint-4dof")
 def measured(files, tmp_path_factory):
     """The virtual tests: the example arm's 2-DOF test (from ``files``) and a servo-model test."""
     d = tmp_path_factory.mktemp("measured4")
-    code, _o, err = run_case(["simulate-test", "--config", files["industrial"], "--model", "flexible-joint-4dof",
-                              "--poses", "30,90", "--points", "64", "--joint-damping", "20,5", "--out", str(d / "m")])
+    code, _o, err = run_case(
+        [
+            "simulate-test",
+            "--config",
+            files["industrial"],
+            "--model",
+            "flexible-joint-4dof",
+            "--poses",
+            "30,90",
+            "--points",
+            "64",
+            "--joint-damping",
+            "20,5",
+            "--out",
+            str(d / "m"),
+        ]
+    )
     assert code == 0, err
     return dict(zip(MODELS, (Path(files["manifest"]).parent, d / "m"), strict=True))
 
 
 def _uff_records(lines: list[str], record: int) -> list[int]:
     """Indices of header record ``record`` (1-based) of every dataset 58 in a UFF file's lines."""
-    return [i + 1 + record for i in range(len(lines) - 1)
-            if lines[i].strip() == "-1" and lines[i + 1].strip() == "58" and i + 1 + record < len(lines)]
+    return [
+        i + 1 + record
+        for i in range(len(lines) - 1)
+        if lines[i].strip() == "-1" and lines[i + 1].strip() == "58" and i + 1 + record < len(lines)
+    ]
 
 
 def _replace_token(data, line: str, token: str) -> str:
@@ -244,9 +356,27 @@ def _replace_token(data, line: str, token: str) -> str:
 def mutate_measurement(data: st.DataObject, case: Path, manifest: Path) -> None:
     doc = tomllib.loads(manifest.read_text(encoding="utf-8"))
     for _ in range(data.draw(st.integers(1, 3), label="mutations")):
-        kind = data.draw(st.sampled_from(["csv_cell", "csv_header", "csv_abscissa", "truncate", "uff_token",
-                                          "uff_abscissa", "uff_direction", "bytes", "missing", "folder", "duplicate",
-                                          "entry_value", "entry_drop", "top"]), label="kind")
+        kind = data.draw(
+            st.sampled_from(
+                [
+                    "csv_cell",
+                    "csv_header",
+                    "csv_abscissa",
+                    "truncate",
+                    "uff_token",
+                    "uff_abscissa",
+                    "uff_direction",
+                    "bytes",
+                    "missing",
+                    "folder",
+                    "duplicate",
+                    "entry_value",
+                    "entry_drop",
+                    "top",
+                ]
+            ),
+            label="kind",
+        )
         entries = doc.get("measurement") if isinstance(doc.get("measurement"), list) else []
         entries = [e for e in entries if isinstance(e, dict)]
         named = sorted({e["file"] for e in entries if isinstance(e.get("file"), str) and (case / e["file"]).is_file()})
@@ -260,11 +390,12 @@ def mutate_measurement(data: st.DataObject, case: Path, manifest: Path) -> None:
             if kind == "csv_header":
                 lines[0] = data.draw(st.sampled_from(HEADERS))
             elif kind == "truncate":
-                lines = lines[:data.draw(st.integers(0, 4))]
+                lines = lines[: data.draw(st.integers(0, 4))]
             elif kind == "csv_cell" and len(lines) > 1:
                 row = data.draw(st.integers(1, len(lines) - 1), label="row")
-                lines[row] = _replace_token(data, lines[row].replace(",", " "), data.draw(st.sampled_from(CELLS))
-                                            ).replace(" ", ",")
+                lines[row] = _replace_token(
+                    data, lines[row].replace(",", " "), data.draw(st.sampled_from(CELLS))
+                ).replace(" ", ",")
             elif kind == "csv_abscissa" and len(lines) > 3:
                 how = data.draw(st.sampled_from(["reverse", "duplicate", "negative", "zero", "swap"]), label="how")
                 body = [ln for ln in lines[1:] if ln]
@@ -275,7 +406,9 @@ def mutate_measurement(data: st.DataObject, case: Path, manifest: Path) -> None:
                 elif how == "swap":
                     body[0], body[1] = body[1], body[0]
                 else:
-                    body = [("-" + ln if how == "negative" else "0" + ln[ln.index(","):]) for ln in body[:2]] + body[2:]
+                    body = [("-" + ln if how == "negative" else "0" + ln[ln.index(",") :]) for ln in body[:2]] + body[
+                        2:
+                    ]
                 lines = [lines[0], *body]
             f.write_text("\n".join(lines), encoding="utf-8")
         elif kind.startswith("uff_") and uffs:
@@ -313,12 +446,13 @@ def mutate_measurement(data: st.DataObject, case: Path, manifest: Path) -> None:
                 entry.pop(data.draw(st.sampled_from(sorted(entry)), label="key"))
         elif kind == "top":
             key = data.draw(st.sampled_from(["robot", "measurement", "colour"]), label="top key")
-            doc[key] = data.draw(st.sampled_from(["missing.toml", "truth_robot.toml", "../" * 5, 1, [], {}, "x"]
-                                                 + BAD_VALUES))
+            doc[key] = data.draw(
+                st.sampled_from(["missing.toml", "truth_robot.toml", "../" * 5, 1, [], {}, "x"] + BAD_VALUES)
+            )
     write_toml(doc, manifest)
     if data.draw(st.integers(0, 9), label="manifest bytes") == 0:
         raw = manifest.read_bytes()
-        manifest.write_bytes(raw[:len(raw) // 2] + data.draw(st.sampled_from([b"\xe9", b"[[", b"\x00", b"= ="])))
+        manifest.write_bytes(raw[: len(raw) // 2] + data.draw(st.sampled_from([b"\xe9", b"[[", b"\x00", b"= ="])))
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -349,14 +483,44 @@ def test_manifest_base_cases_identify(files, measured, monkeypatch):
 # -- study files ------------------------------------------------------------------------------------
 
 STUDY_BASES = ("tolerances.toml", "link_split.toml", "shaper_gear.toml")
-STUDY_VALUES = BAD_VALUES + [2 ** 63 - 1, 10 ** 6, 10 ** 9, -(2 ** 63), "threads", "mc", ["mc", "mc"], ["modes"],
-                             ["nosuch"], [1.0, 1.0], [0.0, 1e308], "min", "max", "saltelli", "sobol", "random"]
-VARIABLE_SPECS = [{"grid": [0.25, 0.4, 2 ** 63 - 1]}, {"grid": [0.25, 0.4, 0]}, {"grid": [0.4, 0.25, 3]},
-                  {"grid": [0.25, 0.4, 10 ** 6]}, {"values": []}, {"values": [1.0, 1.0]}, {"values": ["a"]},
-                  {"dist": "normal", "mean": 0.5, "std": 1e308}, {"dist": "normal", "mean": 0.5, "std": -1.0},
-                  {"dist": "lognormal", "median": -1.0, "sigma_log": 0.1}, {"dist": "uniform", "lower": 1, "upper": 0},
-                  {"dist": "beta"}, {"grid": [0.25, 0.4, 3], "values": [1.0]}, 1, "x", [], {},
-                  {"dist": "normal", "mean": 0.5, "std": 0.1, "bounds": [1.0, 0.0]}]
+STUDY_VALUES = BAD_VALUES + [
+    2**63 - 1,
+    10**6,
+    10**9,
+    -(2**63),
+    "threads",
+    "mc",
+    ["mc", "mc"],
+    ["modes"],
+    ["nosuch"],
+    [1.0, 1.0],
+    [0.0, 1e308],
+    "min",
+    "max",
+    "saltelli",
+    "sobol",
+    "random",
+]
+VARIABLE_SPECS = [
+    {"grid": [0.25, 0.4, 2**63 - 1]},
+    {"grid": [0.25, 0.4, 0]},
+    {"grid": [0.4, 0.25, 3]},
+    {"grid": [0.25, 0.4, 10**6]},
+    {"values": []},
+    {"values": [1.0, 1.0]},
+    {"values": ["a"]},
+    {"dist": "normal", "mean": 0.5, "std": 1e308},
+    {"dist": "normal", "mean": 0.5, "std": -1.0},
+    {"dist": "lognormal", "median": -1.0, "sigma_log": 0.1},
+    {"dist": "uniform", "lower": 1, "upper": 0},
+    {"dist": "beta"},
+    {"grid": [0.25, 0.4, 3], "values": [1.0]},
+    1,
+    "x",
+    [],
+    {},
+    {"dist": "normal", "mean": 0.5, "std": 0.1, "bounds": [1.0, 0.0]},
+]
 
 
 @cache
@@ -396,21 +560,36 @@ def test_fuzz_mutated_study_files(base, data, files, monkeypatch):
         path.write_bytes(path.read_bytes().replace(b'name = "', b'name = "caf\xe9 ', 1))
     elif how == 1:
         raw = path.read_bytes()
-        path.write_bytes(raw[:data.draw(st.integers(0, len(raw)), label="cut")])
+        path.write_bytes(raw[: data.draw(st.integers(0, len(raw)), label="cut")])
     values = base_values("study", files)
     values["--"] = str(path)
     if data.draw(st.booleans(), label="json"):
         values["--json"] = ""
     args = args_of("study", values)
-    verdict(args, *run_case(args, monkeypatch), extra_names=("study", "variables", "evaluations", "sampling", "uq",
-                                                             "poses", "constraints", "objectives", str(path)))
+    verdict(
+        args,
+        *run_case(args, monkeypatch),
+        extra_names=(
+            "study",
+            "variables",
+            "evaluations",
+            "sampling",
+            "uq",
+            "poses",
+            "constraints",
+            "objectives",
+            str(path),
+        ),
+    )
 
 
 def test_study_fuzz_reads_the_loader_keys(monkeypatch):
     """The study mutations add the keys the loader itself lists (a new key is fuzzed too), and the
     unmutated examples pass validation (the mutations start from working files)."""
     assert "chunk" in study_keys("study") and "harmonics" in study_keys("evaluations"), (
-        study_keys("study"), study_keys("evaluations"))
+        study_keys("study"),
+        study_keys("evaluations"),
+    )
     assert {"study", "variables", "uq"} <= set(study_keys(""))
     for name in STUDY_BASES:
         code, _out, err = run_case(args_of("study", {"--": str(REPO / "docs" / "studies" / name)}), monkeypatch)

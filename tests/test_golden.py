@@ -20,13 +20,23 @@ def test_golden_kinematics(golden):
     x, y = kinematics.forward(ROBOT, Q1, Q2)
     up = kinematics.inverse(ROBOT, x, y, "elbow-up")
     down = kinematics.inverse(ROBOT, x, y, "elbow-down")
-    golden("kinematics", {
-        "x_m": x, "y_m": y,
-        "ik_elbow_up_q1_rad": np.nan_to_num(up.q1, nan=-999.0), "ik_elbow_up_q2_rad": np.nan_to_num(up.q2, nan=-999.0),
-        "ik_elbow_down_q1_rad": down.q1, "ik_elbow_down_q2_rad": down.q2,
-        "status_up": up.status.tolist(), "status_down": down.status.tolist(),
-        "jacobian": kinematics.jacobian(ROBOT, Q1, Q2), "condition_number": np.nan_to_num(kinematics.condition_number(ROBOT, Q1, Q2), posinf=-1.0),
-    }, rtol=1e-12, atol=1e-12)
+    golden(
+        "kinematics",
+        {
+            "x_m": x,
+            "y_m": y,
+            "ik_elbow_up_q1_rad": np.nan_to_num(up.q1, nan=-999.0),
+            "ik_elbow_up_q2_rad": np.nan_to_num(up.q2, nan=-999.0),
+            "ik_elbow_down_q1_rad": down.q1,
+            "ik_elbow_down_q2_rad": down.q2,
+            "status_up": up.status.tolist(),
+            "status_down": down.status.tolist(),
+            "jacobian": kinematics.jacobian(ROBOT, Q1, Q2),
+            "condition_number": np.nan_to_num(kinematics.condition_number(ROBOT, Q1, Q2), posinf=-1.0),
+        },
+        rtol=1e-12,
+        atol=1e-12,
+    )
 
 
 def test_golden_rigid_arm_mass_matrix(golden):

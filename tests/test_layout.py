@@ -28,7 +28,8 @@ def test_top_level_holds_only_the_robot_the_errors_and_the_outputs():
     flat = sorted(p.stem for p in PKG.glob("*.py"))
     assert flat == ["__init__", "__main__", "errors"]  # __main__: python -m scaralab
     assert sorted(p.name for p in PKG.iterdir() if p.is_dir() and (p / "__init__.py").exists()) == sorted(
-        WINGS + ["robot", "outputs", "plotting", "report", "cli"])
+        WINGS + ["robot", "outputs", "plotting", "report", "cli"]
+    )
 
 
 @pytest.mark.parametrize("wing", WINGS + ["robot"])
@@ -89,7 +90,7 @@ def _imported_modules(path: Path, *, local: bool = False) -> set[str]:
     me = _module_name(path)
     tree = ast.parse(path.read_text())
     out: set[str] = set()
-    for node in (ast.walk(tree) if local else tree.body):
+    for node in ast.walk(tree) if local else tree.body:
         if isinstance(node, ast.Import):
             pairs = [(a.name, None) for a in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -138,17 +139,33 @@ def test_robot_parameters_import_no_model_and_the_robot_file_sits_above_the_mode
                     seen.add(nxt)
                     path_to[nxt] = path_to[node] + [nxt]
                     todo.append(nxt)
+
+
 #: the one-way order of the house: a room imports only rooms of a lower rank (siblings of one rank are
 #: independent of each other); the numerics below plotting, report and cli, the models below every analysis
-LAYERS = {"kernels": -1, "errors": 0, "outputs": 1, "robot": 2, "kinematics": 3, "catalogue": 3, "models": 4, "robot-files": 4.5,
-          "vibration": 5, "control": 5, "verify": 6, "studies": 6, "plotting": 7, "report": 8, "cli": 9}
+LAYERS = {
+    "kernels": -1,
+    "errors": 0,
+    "outputs": 1,
+    "robot": 2,
+    "kinematics": 3,
+    "catalogue": 3,
+    "models": 4,
+    "robot-files": 4.5,
+    "vibration": 5,
+    "control": 5,
+    "verify": 6,
+    "studies": 6,
+    "plotting": 7,
+    "report": 8,
+    "cli": 9,
+}
 #: the robot package holds two rooms: its parameters (parts, drives, the Scara) at the bottom, and its file
 #: reader and presets above the models, whose sizing rule fills the drives a file leaves out
 ROBOT_FILE_ROOM = {"robot/files.py", "robot/presets.py"}
 #: upward imports still made inside a function, (from, to) -> why; a module-level upward import is never allowed.
 #: Remove an entry when its import goes (the test then keeps it gone).
-UPWARD_ALLOWED = {
-}
+UPWARD_ALLOWED = {}
 
 
 def _scaralab_imports(path: Path) -> list[tuple[str, int, bool]]:
@@ -159,8 +176,11 @@ def _scaralab_imports(path: Path) -> list[tuple[str, int, bool]]:
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
             # ``from scaralab import kinematics`` names a room; ``from scaralab import __version__`` the package root
-            names = [f"{node.module}.{a.name}" for a in node.names if a.name in LAYERS] if node.module == "scaralab" \
+            names = (
+                [f"{node.module}.{a.name}" for a in node.names if a.name in LAYERS]
+                if node.module == "scaralab"
                 else [node.module or ""]
+            )
         elif isinstance(node, ast.Import):
             names = [a.name for a in node.names]
         else:
@@ -170,8 +190,11 @@ def _scaralab_imports(path: Path) -> list[tuple[str, int, bool]]:
 
 
 def test_rooms_import_only_lower_rooms():
-    rooms = sorted(p.stem if p.is_file() else p.name for p in PKG.iterdir()
-                   if (p.suffix == ".py" or (p / "__init__.py").exists()) and not p.name.startswith("__"))
+    rooms = sorted(
+        p.stem if p.is_file() else p.name
+        for p in PKG.iterdir()
+        if (p.suffix == ".py" or (p / "__init__.py").exists()) and not p.name.startswith("__")
+    )
     assert sorted(set(LAYERS) - {"robot-files"}) == rooms, "every room of the package has its place in LAYERS"
     upward, stale = [], set(UPWARD_ALLOWED)
     for path in sorted(PKG.rglob("*.py")):
@@ -219,13 +242,15 @@ def test_function_local_imports_say_why():
             for node in ast.walk(fn):
                 if not isinstance(node, (ast.Import, ast.ImportFrom)):
                     continue
-                near = lines[node.lineno - 1: node.end_lineno] + ([lines[node.lineno - 2]] if node.lineno > 1 else [])
+                near = lines[node.lineno - 1 : node.end_lineno] + ([lines[node.lineno - 2]] if node.lineno > 1 else [])
                 reason = next((m for m in map(LOCAL_REASON.search, near) if m), None)
                 rel = path.relative_to(PKG)
                 if reason is None or (reason.group(1).startswith("start-up") and rel.parts[0] != "cli"):
                     missing.append(f"{rel}:{node.lineno}: {ast.unparse(node)}")
-    assert not missing, ("function-local imports without '# local: cycle with scaralab.X' or "
-                         "'# local: heavy (NAME)' (cli/: '# local: start-up'):\n" + "\n".join(sorted(set(missing))))
+    assert not missing, (
+        "function-local imports without '# local: cycle with scaralab.X' or "
+        "'# local: heavy (NAME)' (cli/: '# local: start-up'):\n" + "\n".join(sorted(set(missing)))
+    )
 
 
 # -- results reach plotting through one mechanism; the wings form no cycle -------------------------------------------
@@ -254,7 +279,9 @@ def _imports_anywhere(path: Path, modules: dict[str, Path]) -> list[tuple[int, s
             found += [(node.lineno, a.name) for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module:
             found.append((node.lineno, node.module))
-            found += [(node.lineno, f"{node.module}.{a.name}") for a in node.names if f"{node.module}.{a.name}" in modules]
+            found += [
+                (node.lineno, f"{node.module}.{a.name}") for a in node.names if f"{node.module}.{a.name}" in modules
+            ]
     return found
 
 
@@ -268,11 +295,22 @@ def _wing(module: str) -> str | None:
 def _names_plotting(path: Path) -> list[int]:
     """Lines of string constants (docstrings aside) naming the plotting package: an import by name."""
     tree = ast.parse(path.read_text())
-    docs = {id(n.body[0].value) for n in ast.walk(tree)
-            if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and n.body
-            and isinstance(n.body[0], ast.Expr) and isinstance(n.body[0].value, ast.Constant)}
-    return [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str)
-            and id(n) not in docs and n.value.startswith("scaralab.plotting")]
+    docs = {
+        id(n.body[0].value)
+        for n in ast.walk(tree)
+        if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+        and n.body
+        and isinstance(n.body[0], ast.Expr)
+        and isinstance(n.body[0].value, ast.Constant)
+    }
+    return [
+        n.lineno
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Constant)
+        and isinstance(n.value, str)
+        and id(n) not in docs
+        and n.value.startswith("scaralab.plotting")
+    ]
 
 
 def test_no_lower_layer_imports_plotting_anywhere():
@@ -284,8 +322,11 @@ def test_no_lower_layer_imports_plotting_anywhere():
         if _wing(name) not in LOWER:
             continue
         rel = path.relative_to(PKG)
-        bad += [f"{rel}:{line} imports {target}" for line, target in _imports_anywhere(path, modules)
-                if target.startswith("scaralab.plotting") or target.startswith("matplotlib")]
+        bad += [
+            f"{rel}:{line} imports {target}"
+            for line, target in _imports_anywhere(path, modules)
+            if target.startswith("scaralab.plotting") or target.startswith("matplotlib")
+        ]
         if rel != PLOT_HOOK:
             bad += [f"{rel}:{line} names scaralab.plotting" for line in _names_plotting(path)]
     assert not bad, "below plotting, results draw through scaralab.outputs.plottable.Plottable:\n" + "\n".join(bad)
@@ -340,7 +381,7 @@ def _cycle(graph: dict[str, set[str]]) -> list[str]:
         path.append(v)
         for w in sorted(graph.get(v, ())):
             if state.get(w) == 1:
-                return path[path.index(w):] + [w]
+                return path[path.index(w) :] + [w]
             if w not in state and (found := visit(w)):
                 return found
         state[v] = 2
@@ -441,13 +482,16 @@ def test_importing_the_kernels_does_not_import_numba():
     import subprocess
     import sys
 
-    code = ("import sys, importlib, pkgutil, scaralab.kernels as k\n"
-            "for info in pkgutil.walk_packages(k.__path__, 'scaralab.kernels.'):\n"
-            "    importlib.import_module(info.name)\n"
-            "assert callable(k.warm_up)\n"
-            "print('numba' in sys.modules)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
-                         env=_env_with_this_source())
+    code = (
+        "import sys, importlib, pkgutil, scaralab.kernels as k\n"
+        "for info in pkgutil.walk_packages(k.__path__, 'scaralab.kernels.'):\n"
+        "    importlib.import_module(info.name)\n"
+        "assert callable(k.warm_up)\n"
+        "print('numba' in sys.modules)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=_env_with_this_source()
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "False"
 
@@ -494,7 +538,7 @@ def _one_module_reason(path: Path) -> str | None:
     body = tree.body[1:] if ast.get_docstring(tree) is not None else tree.body
     first_code = body[0].lineno - 1 if body else len(lines)
     comments = [line.strip().lstrip("#").strip() for line in lines[:first_code] if line.strip().startswith("#")]
-    for block in ((ast.get_docstring(tree) or "").split("\n\n") + ["\n".join(comments)]):
+    for block in (ast.get_docstring(tree) or "").split("\n\n") + ["\n".join(comments)]:
         for i, line in enumerate(block.splitlines()):
             if line.strip().startswith(ONE_MODULE_REASON):
                 return " ".join(part.strip() for part in block.splitlines()[i:])
@@ -515,8 +559,10 @@ def test_every_module_over_the_limit_states_why_it_is_one_room():
             stale.discard(rel)
             continue
         over.append(f"{rel}: {n} lines")
-    assert not over, (f"modules over {MODULE_LINE_LIMIT} lines without a paragraph starting {ONE_MODULE_REASON!r} at "
-                      "their top (split by job, or say why it is one room):\n" + "\n".join(over))
+    assert not over, (
+        f"modules over {MODULE_LINE_LIMIT} lines without a paragraph starting {ONE_MODULE_REASON!r} at "
+        "their top (split by job, or say why it is one room):\n" + "\n".join(over)
+    )
     assert not stale, f"OVER_LIMIT_LEAVING entries split or explained now (remove them): {sorted(stale)}"
 
 
@@ -536,8 +582,9 @@ def test_the_one_module_reason_is_found_in_the_docstring_or_the_leading_comments
 
 
 #: the packages whose ``__all__`` the API reference documents (docs/conf.py: every package but the command line)
-PUBLIC_WINGS = sorted(m.name for m in pkgutil.iter_modules(scaralab.__path__) if not m.name.startswith("_")
-                      and m.name != "cli")
+PUBLIC_WINGS = sorted(
+    m.name for m in pkgutil.iter_modules(scaralab.__path__) if not m.name.startswith("_") and m.name != "cli"
+)
 #: the public surface a user learns: the names of the wings' ``__all__``, what the API reference shows
 MAX_PUBLIC_NAMES = 300
 #: ``from scaralab.<wing> import A, B`` in a code example of a guide, the README or a notebook
@@ -547,8 +594,10 @@ _EXAMPLE_IMPORT = re.compile(r"from scaralab\.(\w+) import (?:\(([^)]*)\)|([\w ,
 def test_the_public_surface_is_the_wings_all_small_and_covers_every_name_the_guides_import(capsys):
     counts = {wing: len(importlib.import_module(f"scaralab.{wing}").__all__) for wing in PUBLIC_WINGS}
     with capsys.disabled():
-        print(f"\npublic names (the wings' __all__): {sum(counts.values())} "
-              + " ".join(f"{w}={n}" for w, n in counts.items()))
+        print(
+            f"\npublic names (the wings' __all__): {sum(counts.values())} "
+            + " ".join(f"{w}={n}" for w, n in counts.items())
+        )
     assert sum(counts.values()) <= MAX_PUBLIC_NAMES, f"{sum(counts.values())} public names (aim <= {MAX_PUBLIC_NAMES})"
     root = PKG.parents[1]
     pages = [root / "README.md", *sorted((root / "docs").glob("*.md")), *sorted((root / "examples").glob("*.ipynb"))]

@@ -411,8 +411,18 @@ SMALL = {  # every command that writes files, with arguments that keep it short
     "random": ["random"],
     "modal-map": ["modal-map", "--grid", "5", "--q2-points", "5"],
     "move": ["move", "--from", "0.9,1.0", "--to", "1.1,1.0", "--duration", "0.3", "--settle-window", "0.5"],
-    "shaper-compare": ["shaper-compare", "--from", "0.9,1.0", "--to", "1.1,1.0", "--duration", "0.3",
-                       "--settle-window", "0.5", "--no-robustness"],
+    "shaper-compare": [
+        "shaper-compare",
+        "--from",
+        "0.9,1.0",
+        "--to",
+        "1.1,1.0",
+        "--duration",
+        "0.3",
+        "--settle-window",
+        "0.5",
+        "--no-robustness",
+    ],
     "verify": ["verify", "--quick"],
     "export-mjcf": ["export-mjcf"],
     "report": ["report", "--quick"],
@@ -421,16 +431,24 @@ SMALL = {  # every command that writes files, with arguments that keep it short
     "residual-map": ["residual-map", "--grid", "4", "--branch", "elbow-down", "--window", "0.3"],
 }
 WORK = {  # a function each command calls for its work: it must not be reached when --out is refused
-    "fk": "scaralab.kinematics.closed_form:tool_pose", "ik": "scaralab.kinematics.closed_form:inverse",
-    "workspace": "scaralab.kinematics.workspace:analyse", "trajectory": "scaralab.kinematics.trajectory:to_joint",
-    "modal": "scaralab.vibration.modal:modal_analysis", "response": "scaralab.vibration.time_response:harmonic_response",
-    "frf": "scaralab.vibration.frf:frequency_response", "sweep": "scaralab.vibration.sweeps:parameter_sweep",
+    "fk": "scaralab.kinematics.closed_form:tool_pose",
+    "ik": "scaralab.kinematics.closed_form:inverse",
+    "workspace": "scaralab.kinematics.workspace:analyse",
+    "trajectory": "scaralab.kinematics.trajectory:to_joint",
+    "modal": "scaralab.vibration.modal:modal_analysis",
+    "response": "scaralab.vibration.time_response:harmonic_response",
+    "frf": "scaralab.vibration.frf:frequency_response",
+    "sweep": "scaralab.vibration.sweeps:parameter_sweep",
     "resonance": "scaralab.vibration.resonance:resonance_check",
     "random": "scaralab.vibration.random_vibration:random_response",
-    "modal-map": "scaralab.vibration.pose_maps:frequencies_vs_q2", "move": "scaralab.control.moves:run_move",
-    "shaper-compare": "scaralab.control.comparison:compare_methods", "verify": "scaralab.verify.suite:run_verification",
-    "export-mjcf": "scaralab.verify.mjcf:load_model", "report": "scaralab.report:_resolve",
-    "shaper": "scaralab.control.shapers:shaper_of_type", "shaper-schedule": "scaralab.control.scheduling:shaper_schedule",
+    "modal-map": "scaralab.vibration.pose_maps:frequencies_vs_q2",
+    "move": "scaralab.control.moves:run_move",
+    "shaper-compare": "scaralab.control.comparison:compare_methods",
+    "verify": "scaralab.verify.suite:run_verification",
+    "export-mjcf": "scaralab.verify.mjcf:load_model",
+    "report": "scaralab.report:_resolve",
+    "shaper": "scaralab.control.shapers:shaper_of_type",
+    "shaper-schedule": "scaralab.control.scheduling:shaper_schedule",
     "residual-map": "scaralab.control.residual_map:residual_map",
 }
 
@@ -450,11 +468,17 @@ def _forbid_work(monkeypatch, command):
 @pytest.mark.parametrize("problem", ["through a file", "name too long", "disk full"])
 def test_unwritable_out_is_one_line_and_exit_2_before_any_work(tmp_path, capsys, monkeypatch, command, problem):
     (tmp_path / "file.txt").write_text("x")
-    out = {"through a file": tmp_path / "file.txt" / "sub", "name too long": tmp_path / ("n" * 300),
-           "disk full": tmp_path / "res"}[problem]
+    out = {
+        "through a file": tmp_path / "file.txt" / "sub",
+        "name too long": tmp_path / ("n" * 300),
+        "disk full": tmp_path / "res",
+    }[problem]
     if problem == "disk full":
-        monkeypatch.setattr(outputs, "_write_all",
-                            lambda fd, data: (_ for _ in ()).throw(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))))
+        monkeypatch.setattr(
+            outputs,
+            "_write_all",
+            lambda fd, data: (_ for _ in ()).throw(OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))),
+        )
     _forbid_work(monkeypatch, command)
     code, stdout, err = run(capsys, *SMALL[command], "--out", out)
     assert code == 2 and stdout == "", (stdout, err)
@@ -462,8 +486,9 @@ def test_unwritable_out_is_one_line_and_exit_2_before_any_work(tmp_path, capsys,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file.txt"]
 
 
-@pytest.mark.skipif(IS_ROOT, reason="root writes into a read-only folder; the simulated case is "
-                                    "test_probe_refuses_a_read_only_folder")
+@pytest.mark.skipif(
+    IS_ROOT, reason="root writes into a read-only folder; the simulated case is test_probe_refuses_a_read_only_folder"
+)
 @pytest.mark.parametrize("command", ["fk", "modal", "report", "export-mjcf"])
 def test_read_only_out_is_one_line_and_exit_2(tmp_path, capsys, command):
     ro = tmp_path / "ro"
@@ -553,8 +578,12 @@ def test_export_mjcf_out_dir_output_file_and_special_files(tmp_path, capsys, uma
     (tmp_path / "mine.xml").write_text("<mine/>")
     (tmp_path / "link.xml").symlink_to(tmp_path / "mine.xml")
     before = snapshot(tmp_path)
-    for target, why in (("fifo", "is a FIFO"), ("link.xml", "is a symbolic link"), ("mine.xml", "not written by scaralab"),
-                        ("/dev/null", "is a device node")):
+    for target, why in (
+        ("fifo", "is a FIFO"),
+        ("link.xml", "is a symbolic link"),
+        ("mine.xml", "not written by scaralab"),
+        ("/dev/null", "is a device node"),
+    ):
         code, stdout, err = run(capsys, "export-mjcf", "-o", tmp_path / target if target[0] != "/" else target)
         assert code == 2 and stdout == ""
         one_error_line(err, "--output", why)
@@ -576,8 +605,9 @@ def _cli_subprocess(args, cwd):
 
     env = dict(os.environ, PYTHONPATH=str(Path(scaralab.__file__).resolve().parents[1]), MPLBACKEND="Agg")
     code = "import sys; from scaralab.cli import main; main(sys.argv[1:])"
-    return subprocess.Popen([sys.executable, "-c", code, *args], cwd=cwd, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *args], cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])

@@ -41,14 +41,19 @@ def result_classes() -> dict[str, type]:
     for info in pkgutil.walk_packages(scaralab.__path__, "scaralab."):
         module = importlib.import_module(info.name)
         for obj in vars(module).values():
-            if (inspect.isclass(obj) and obj.__module__ == module.__name__ and obj is not Plottable
-                    and callable(getattr(obj, "plot", None))):
+            if (
+                inspect.isclass(obj)
+                and obj.__module__ == module.__name__
+                and obj is not Plottable
+                and callable(getattr(obj, "plot", None))
+            ):
                 assert obj.__name__ not in found, f"two result classes named {obj.__name__}"
                 found[obj.__name__] = obj
     return found
 
 
 # -- one small instance of each result class ----------------------------------------------------------------------
+
 
 def _robot():
     from scaralab.robot import Scara
@@ -101,15 +106,23 @@ def _comparison():
     from scaralab.control.moves import MoveOptions, point_to_point_reference
     from scaralab.control.comparison import compare_methods
 
-    return compare_methods(_robot(), lambda law: point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, law),
-                           MoveOptions(settle_window=0.6), methods=("unshaped", "zv"), robustness=False)
+    return compare_methods(
+        _robot(),
+        lambda law: point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, law),
+        MoveOptions(settle_window=0.6),
+        methods=("unshaped", "zv"),
+        robustness=False,
+    )
 
 
 def _force(system):
     from scaralab.models.loads import generalized_force
 
-    return generalized_force(system, 1.0) if system.name.startswith("paper") else \
-        generalized_force(system, np.array([1.0, -0.5]))
+    return (
+        generalized_force(system, 1.0)
+        if system.name.startswith("paper")
+        else generalized_force(system, np.array([1.0, -0.5]))
+    )
 
 
 def _time_response():
@@ -152,11 +165,19 @@ def _cycle_time():
     from scaralab.control.cycle_time import cycle_time
     from scaralab.robot import robot_from_dict
 
-    robot = robot_from_dict({"joints": {"stiffness": [2e4, 2e4], "damping": [20.0, 20.0]}, "drives": {
-        "rotor_inertia": [1e-4, 5e-5], "gear_ratio": [80, 50], "kp": [2e3, 1e3], "kd": [120, 60],
-        "motor": {"rated_torque": [2.0, 1.0], "peak_torque": [2.0, 1.0], "max_speed_rpm": [6000, 6000]}}})
-    return cycle_time(robot, q_start=(0.3, 0.5), q_end=(0.3, 0.8), lift_m=0.0, band_mm=0.5, grid=(0.5,),
-                      refine_steps=0)
+    robot = robot_from_dict(
+        {
+            "joints": {"stiffness": [2e4, 2e4], "damping": [20.0, 20.0]},
+            "drives": {
+                "rotor_inertia": [1e-4, 5e-5],
+                "gear_ratio": [80, 50],
+                "kp": [2e3, 1e3],
+                "kd": [120, 60],
+                "motor": {"rated_torque": [2.0, 1.0], "peak_torque": [2.0, 1.0], "max_speed_rpm": [6000, 6000]},
+            },
+        }
+    )
+    return cycle_time(robot, q_start=(0.3, 0.5), q_end=(0.3, 0.8), lift_m=0.0, band_mm=0.5, grid=(0.5,), refine_steps=0)
 
 
 @functools.cache
@@ -164,9 +185,12 @@ def _study():
     from scaralab.studies.execution import run_study
     from scaralab.studies.spec import study_from_dict
 
-    spec = study_from_dict({"poses": {"q2_deg": [0.0, 90.0, 5]},
-                            "variables": {"payload.mass": {"values": [0.0, 0.5, 1.0]},
-                                          "link2.length": {"values": [0.8, 1.0]}}})
+    spec = study_from_dict(
+        {
+            "poses": {"q2_deg": [0.0, 90.0, 5]},
+            "variables": {"payload.mass": {"values": [0.0, 0.5, 1.0]}, "link2.length": {"values": [0.8, 1.0]}},
+        }
+    )
     return run_study(spec, scheduler="sync")
 
 
@@ -190,11 +214,12 @@ BUILDERS = {
     "FrequencyResponse": _frequency_response,
     "RandomResponse": _random_response,
     "ResonanceResult": lambda: _api("scaralab.vibration.resonance:resonance_check")(
-        _paper_system(), [0.3], harmonics=2),
-    "SweepResult": lambda: _api("scaralab.vibration.sweeps:parameter_sweep")(
-        _robot(), "payload.mass", [0.0, 0.5, 1.0]),
+        _paper_system(), [0.3], harmonics=2
+    ),
+    "SweepResult": lambda: _api("scaralab.vibration.sweeps:parameter_sweep")(_robot(), "payload.mass", [0.0, 0.5, 1.0]),
     "GridResult": lambda: _api("scaralab.vibration.sweeps:parameter_grid")(
-        _robot(), ("payload.mass", "link2.length"), [0.0, 0.5, 1.0], [0.8, 1.0, 1.2]),
+        _robot(), ("payload.mass", "link2.length"), [0.0, 0.5, 1.0], [0.8, 1.0, 1.2]
+    ),
     # flexible-joint arm
     "PoseSweepResult": lambda: _api("scaralab.vibration.pose_maps:frequencies_vs_q2")(_robot(), n=19),
     "ModalMapResult": lambda: _api("scaralab.vibration.pose_maps:first_frequency_map")(_robot(), n=15),
@@ -205,7 +230,8 @@ BUILDERS = {
     # flexible-link arm
     "FlexibleLinkModes": lambda: _api("scaralab.models.flexible_link:flexible_link_modes")(_flexible_link_system()),
     "ReductionStudy": lambda: _api("scaralab.models.flexible_link:reduction_convergence")(
-        _flexible_link_robot(), modes=(0, 1, 2)),
+        _flexible_link_robot(), modes=(0, 1, 2)
+    ),
     # identification from measured FRFs
     "StabilityDiagram": lambda: _identification().stage1[0].diagram,
     "PoseModes": lambda: _identification().stage1[0],
@@ -215,19 +241,23 @@ BUILDERS = {
     "MoveResult": lambda: _comparison().results["unshaped"],
     "SensitivityCurves": lambda: _comparison().sensitivity,
     "ShaperFigures": lambda: _api("scaralab.control.shapers:shaper_figures")(
-        _api("scaralab.control.shapers:zvd")(2.0 * np.pi * 3.0, 0.02), 3.0, 0.02),
+        _api("scaralab.control.shapers:zvd")(2.0 * np.pi * 3.0, 0.02), 3.0, 0.02
+    ),
     "CycleTimeResult": _cycle_time,
     "ResidualMap": lambda: _api("scaralab.control.residual_map:residual_map")(
-        _robot(), 4, branches=("elbow-down",), methods=("unshaped", "end", "scheduled"), window=0.3),
+        _robot(), 4, branches=("elbow-down",), methods=("unshaped", "end", "scheduled"), window=0.3
+    ),
     # design studies
     "StudyResult": _study,
     # verification against MuJoCo
     "KinematicsComparison": _kinematics_comparison,
     "MassMatrixComparison": lambda: _api("scaralab.verify.suite:compare_mass_matrix")(_robot(), n=5),
     "FrequencyComparison": lambda: _api("scaralab.verify.vibration:compare_frequencies")(
-        _robot(), "flexible-joint", poses=[[0.0, 0.5]], simulate=False),
+        _robot(), "flexible-joint", poses=[[0.0, 0.5]], simulate=False
+    ),
     "ForcedResponseComparison": lambda: _api("scaralab.verify.vibration:compare_forced_response")(
-        _robot(), freq_hz=[2.0], quick=True),
+        _robot(), freq_hz=[2.0], quick=True
+    ),
 }
 
 
@@ -262,8 +292,9 @@ _CHILD = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("choose, backend", [("svg", "svg"), ("env", "pdf")],
-                         ids=["matplotlib.use(svg)", "MPLBACKEND=pdf"])
+@pytest.mark.parametrize(
+    "choose, backend", [("svg", "svg"), ("env", "pdf")], ids=["matplotlib.use(svg)", "MPLBACKEND=pdf"]
+)
 def test_plotting_every_result_keeps_the_backend_and_never_imports_pyplot(choose, backend, tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
     if choose == "env":
@@ -273,8 +304,9 @@ def test_plotting_every_result_keeps_the_backend_and_never_imports_pyplot(choose
     # the child imports the same scaralab as this process
     env["PYTHONPATH"] = os.pathsep.join([str(Path(scaralab.__file__).resolve().parents[1]), env.get("PYTHONPATH", "")])
     out = tmp_path / "cli-figures"
-    proc = subprocess.run([sys.executable, "-c", _CHILD, choose, __file__, str(out)], env=env,
-                          capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, "-c", _CHILD, choose, __file__, str(out)], env=env, capture_output=True, text=True, timeout=600
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     before, after, pyplot_imported, n = proc.stdout.split()[-4:]
     assert before == backend
@@ -300,8 +332,9 @@ def test_every_result_class_has_a_builder_here():
 def test_plot_returns_a_plain_figure_or_draws_into_the_given_axes(name):
     from matplotlib.figure import Figure
 
-    assert list(inspect.signature(RESULT_CLASSES[name].plot).parameters)[:2] == ["self", "ax"], \
+    assert list(inspect.signature(RESULT_CLASSES[name].plot).parameters)[:2] == ["self", "ax"], (
         "plot's first argument must be ax"
+    )
     result = build(name)
     assert type(result) is RESULT_CLASSES[name]
 
@@ -329,8 +362,10 @@ def test_the_kinematics_overview_refuses_a_single_axes():
 
 # -- nothing in the package selects a backend or imports pyplot ------------------------------------------------------
 
-_FORBIDDEN = re.compile(r"matplotlib\.use\(|import\s+matplotlib\.pyplot|from\s+matplotlib\s+import\s+[^\n]*\bpyplot\b"
-                        r"|\bpylab\b")
+_FORBIDDEN = re.compile(
+    r"matplotlib\.use\(|import\s+matplotlib\.pyplot|from\s+matplotlib\s+import\s+[^\n]*\bpyplot\b"
+    r"|\bpylab\b"
+)
 
 
 def test_no_module_selects_a_backend_or_imports_pyplot():
@@ -339,6 +374,10 @@ def test_no_module_selects_a_backend_or_imports_pyplot():
     root = Path(scaralab.__file__).parent
     files = sorted(root.rglob("*.py"))
     assert len(files) > 20
-    hits = [f"{p.relative_to(root)}:{i}: {line.strip()}" for p in files
-            for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if _FORBIDDEN.search(line)]
+    hits = [
+        f"{p.relative_to(root)}:{i}: {line.strip()}"
+        for p in files
+        for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+        if _FORBIDDEN.search(line)
+    ]
     assert not hits, "\n".join(hits)

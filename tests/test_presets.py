@@ -13,8 +13,15 @@ from scaralab.control.plant import linearised_servo_system
 from scaralab.errors import ConfigError
 from scaralab.models.registry import ModelOptions, build_system
 from scaralab.models.rigid_arm import mass_matrix
-from scaralab.robot import (load_preset, load_robot, preset_info, preset_names, robot_from_dict,
-                            robot_to_dict, save_robot)
+from scaralab.robot import (
+    load_preset,
+    load_robot,
+    preset_info,
+    preset_names,
+    robot_from_dict,
+    robot_to_dict,
+    save_robot,
+)
 from scaralab.vibration.modal import modal_analysis
 
 NAMES = preset_names()

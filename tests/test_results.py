@@ -18,7 +18,20 @@ from scaralab.control.shapers import sensitivity_curves, zvd
 from scaralab.models import ModelOptions, build_system
 from scaralab.robot import Scara, load_preset
 from scaralab.vibration.identify import identify, simulate_test
-from scaralab.vibration import apply_damping, first_frequency_map, frequencies_vs_q2, frequency_response, free_response, modal_analysis, parameter_grid, parameter_sweep, random_response, resonance_check, tip_compliance, white_noise
+from scaralab.vibration import (
+    apply_damping,
+    first_frequency_map,
+    frequencies_vs_q2,
+    frequency_response,
+    free_response,
+    modal_analysis,
+    parameter_grid,
+    parameter_sweep,
+    random_response,
+    resonance_check,
+    tip_compliance,
+    white_noise,
+)
 from scaralab.vibration.frf import frequency_grid
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "scaralab"
@@ -97,8 +110,20 @@ def test_freezing_leaves_the_callers_arrays_writable():
     assert dataclasses.replace(res, label="again").t.flags.writeable is False
 
 
-TABLES = ("modal", "free", "frf", "sweep", "grid", "resonance", "random", "pose_sweep", "modal_map", "circle", "move",
-          "map")
+TABLES = (
+    "modal",
+    "free",
+    "frf",
+    "sweep",
+    "grid",
+    "resonance",
+    "random",
+    "pose_sweep",
+    "modal_map",
+    "circle",
+    "move",
+    "map",
+)
 
 
 @pytest.mark.parametrize("name", TABLES)

@@ -11,17 +11,23 @@ from scaralab.errors import ConfigError
 from scaralab.robot import Reducer, Scara, load_robot, robot_from_dict, robot_to_dict, save_robot
 
 CURVE = {"k1": [3.1e4, 1.3e4], "k2": [5.0e4, 1.8e4], "k3": [5.7e4, 2.3e4], "t1": [14.0, 7.0], "t2": [48.0, 25.0]}
-FULL = {"drives": {
-    "rotor_inertia": [1.5e-4, 5e-5], "gear_ratio": [80, 50], "servo": "cascade",
-    "position_gain": [50.0, 60.0], "velocity_gain": [300.0, 60.0],
-    "motor": {"rated_torque": [1.3, 0.64], "peak_torque": [3.8, 1.9], "max_speed_rpm": [6000, 5000]},
-    "reducer": {"rated_torque": [51.0, 34.0], "peak_torque": [127.0, 98.0], **CURVE},
-}}
+FULL = {
+    "drives": {
+        "rotor_inertia": [1.5e-4, 5e-5],
+        "gear_ratio": [80, 50],
+        "servo": "cascade",
+        "position_gain": [50.0, 60.0],
+        "velocity_gain": [300.0, 60.0],
+        "motor": {"rated_torque": [1.3, 0.64], "peak_torque": [3.8, 1.9], "max_speed_rpm": [6000, 5000]},
+        "reducer": {"rated_torque": [51.0, 34.0], "peak_torque": [127.0, 98.0], **CURVE},
+    }
+}
 
 
 def test_old_files_still_load_and_mean_the_same():
-    r = robot_from_dict({"drives": {"rotor_inertia": [1e-4, 5e-5], "gear_ratio": [50, 50], "kp": [4000, 2000],
-                                    "kd": [80, 40]}})
+    r = robot_from_dict(
+        {"drives": {"rotor_inertia": [1e-4, 5e-5], "gear_ratio": [50, 50], "kp": [4000, 2000], "kd": [80, 40]}}
+    )
     assert r.drives == Scara.paper().drives
     assert r.drives.servo == "pd" and r.drives.motor is None and r.drives.reducer is None
 
@@ -46,8 +52,13 @@ def test_catalogue_curve_is_continuous_odd_and_has_its_segment_slopes():
     np.testing.assert_allclose(red.spring_torque(phi1[None, :])[0], CURVE["t1"], rtol=1e-12)
     np.testing.assert_allclose(red.spring_torque(phi2[None, :])[0], CURVE["t2"], rtol=1e-12)
     # odd, and the finite-difference slope in each segment is its catalogue stiffness
-    phi = np.array([[0.3 * phi1[0], 0.3 * phi1[1]], [0.5 * (phi1[0] + phi2[0]), 0.5 * (phi1[1] + phi2[1])],
-                    [2 * phi2[0], 2 * phi2[1]]])
+    phi = np.array(
+        [
+            [0.3 * phi1[0], 0.3 * phi1[1]],
+            [0.5 * (phi1[0] + phi2[0]), 0.5 * (phi1[1] + phi2[1])],
+            [2 * phi2[0], 2 * phi2[1]],
+        ]
+    )
     np.testing.assert_allclose(red.spring_torque(-phi), -red.spring_torque(phi), rtol=1e-15)
     h = 1e-9
     slope = (red.spring_torque(phi + h) - red.spring_torque(phi - h)) / (2 * h)
@@ -79,18 +90,27 @@ def test_round_trip_through_toml(tmp_path):
     assert load_robot(tmp_path / "r.toml") == r
 
 
-@pytest.mark.parametrize("patch,field", [
-    ({"motor": {"rated_torque": [1, 1], "peak_torque": [0.5, 2], "max_speed_rpm": [1, 1]}}, "drives.motor.peak_torque[0]"),
-    ({"motor": {"rated_torque": [1, 1], "peak_torque": [2, 2]}}, "drives.motor"),
-    ({"motor": {"rated_torque": [1, 1], "peak_torque": [2, 2], "max_speed_rpm": [1, 1], "torque": 1}}, "drives.motor.torque"),
-    ({"reducer": {"k1": [1, 1]}}, "drives.reducer"),
-    ({"reducer": {**CURVE, "t2": [10.0, 25.0]}}, "drives.reducer.t2[0]"),
-    ({"reducer": {**CURVE, "stiffness": [1e4, 1e4]}}, "drives.reducer"),
-    ({"reducer": {"stiffness": [0, 1e4]}}, "drives.reducer.stiffness[0]"),
-    ({"servo": "pid"}, "drives.servo"),
-    ({"servo": "cascade", "position_gain": [1, 1]}, "drives.velocity_gain"),  # the missing one is named
-    ({"servo": "pd", "position_gain": [1, 1]}, "drives.position_gain"),
-])
+@pytest.mark.parametrize(
+    "patch,field",
+    [
+        (
+            {"motor": {"rated_torque": [1, 1], "peak_torque": [0.5, 2], "max_speed_rpm": [1, 1]}},
+            "drives.motor.peak_torque[0]",
+        ),
+        ({"motor": {"rated_torque": [1, 1], "peak_torque": [2, 2]}}, "drives.motor"),
+        (
+            {"motor": {"rated_torque": [1, 1], "peak_torque": [2, 2], "max_speed_rpm": [1, 1], "torque": 1}},
+            "drives.motor.torque",
+        ),
+        ({"reducer": {"k1": [1, 1]}}, "drives.reducer"),
+        ({"reducer": {**CURVE, "t2": [10.0, 25.0]}}, "drives.reducer.t2[0]"),
+        ({"reducer": {**CURVE, "stiffness": [1e4, 1e4]}}, "drives.reducer"),
+        ({"reducer": {"stiffness": [0, 1e4]}}, "drives.reducer.stiffness[0]"),
+        ({"servo": "pid"}, "drives.servo"),
+        ({"servo": "cascade", "position_gain": [1, 1]}, "drives.velocity_gain"),  # the missing one is named
+        ({"servo": "pd", "position_gain": [1, 1]}, "drives.position_gain"),
+    ],
+)
 def test_bad_drive_data_names_the_field(patch, field):
     base = {"rotor_inertia": [1e-4, 1e-4], "gear_ratio": [50, 50], "kp": [1, 1], "kd": [1, 1]}
     with pytest.raises(ConfigError) as err:
@@ -99,6 +119,7 @@ def test_bad_drive_data_names_the_field(patch, field):
 
 
 # -- drives sized from the arm when the file gives none ---------------------------------------------------
+
 
 def _industrial_without_drives():
     import tomllib

@@ -39,14 +39,19 @@ def main(argv: list[str]) -> int:
         kernels = _openblas_kernels()
         simd = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
         ok = bool(want) and kernels and all(k.lower() == want.lower() for k in kernels) and not simd
-        print(f"second configuration: OpenBLAS kernels {kernels} (asked {want!r}), numpy SIMD still on: {simd}",
-              file=sys.stderr)
+        print(
+            f"second configuration: OpenBLAS kernels {kernels} (asked {want!r}), numpy SIMD still on: {simd}",
+            file=sys.stderr,
+        )
         return 0 if ok else 1
     native = _openblas_kernels()
     kernel = next(k for k in ALTERNATIVE_KERNELS if all(n.lower() != k.lower() for n in native))
     simd = " ".join(f for f in __cpu_dispatch__ if __cpu_features__.get(f))
-    print(f"second configuration: OpenBLAS {kernel} instead of {', '.join(native) or 'none'}; "
-          f"numpy without {simd or 'no optional SIMD'}", file=sys.stderr)
+    print(
+        f"second configuration: OpenBLAS {kernel} instead of {', '.join(native) or 'none'}; "
+        f"numpy without {simd or 'no optional SIMD'}",
+        file=sys.stderr,
+    )
     print(f"OPENBLAS_CORETYPE={kernel}" + (f" NPY_DISABLE_CPU_FEATURES={simd.replace(' ', ',')}" if simd else ""))
     return 0
 

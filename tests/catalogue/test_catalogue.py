@@ -52,8 +52,9 @@ def test_motor_physics(m):
     assert m.max_speed >= m.rated_speed > 0
     assert m.rotor_inertia > 0 and m.rated_power > 0
     # rated power = rated torque x rated speed, to the datasheets' rounding (3 significant figures, 5 % margin)
-    assert m.rated_torque * m.rated_speed == pytest.approx(m.rated_power, rel=0.05), \
+    assert m.rated_torque * m.rated_speed == pytest.approx(m.rated_power, rel=0.05), (
         "the rated point of a datasheet is consistent: P = T n (a transcription error breaks it)"
+    )
 
 
 @pytest.mark.parametrize("r", CAT.reducers, ids=lambda p: p.name)
@@ -164,13 +165,16 @@ def _copy(tmp_path: Path) -> Path:
     return tmp_path
 
 
-@pytest.mark.parametrize("old, new, expected", [
-    ("peak_torque = 4.46", "peak_torque = 1.0", r"motors.toml: \[SGM7J-04A\].peak_torque: must be >= rated_torque"),
-    ("max_speed_rpm = 5000", "max_speed_rpm = 2000", r"motors.toml: \[HG-KN13\].max_speed_rpm: must be >= rated"),
-    ("rated_power = 100.0", "rated_power = -1", r"motors.toml: \[HG-KN13\].rated_power: must be > 0"),
-    ("rated_power = 100.0", 'rated_power = "x"', r"motors.toml: \[HG-KN13\].rated_power: must be a number"),
-    ("rated_power = 100.0", "rated_powr = 100.0", r"motors.toml: \[HG-KN13\].rated_powr: unknown field"),
-])
+@pytest.mark.parametrize(
+    "old, new, expected",
+    [
+        ("peak_torque = 4.46", "peak_torque = 1.0", r"motors.toml: \[SGM7J-04A\].peak_torque: must be >= rated_torque"),
+        ("max_speed_rpm = 5000", "max_speed_rpm = 2000", r"motors.toml: \[HG-KN13\].max_speed_rpm: must be >= rated"),
+        ("rated_power = 100.0", "rated_power = -1", r"motors.toml: \[HG-KN13\].rated_power: must be > 0"),
+        ("rated_power = 100.0", 'rated_power = "x"', r"motors.toml: \[HG-KN13\].rated_power: must be a number"),
+        ("rated_power = 100.0", "rated_powr = 100.0", r"motors.toml: \[HG-KN13\].rated_powr: unknown field"),
+    ],
+)
 def test_a_broken_motors_file_names_the_file_the_part_and_the_field(tmp_path, old, new, expected):
     d = _copy(tmp_path)
     p = d / "motors.toml"
@@ -220,6 +224,7 @@ def test_cli_table_lists_every_part(capsys):
 
 
 def test_cli_help_has_an_example():
-    res = subprocess.run([sys.executable, "-m", "scaralab", "catalogue", "--help"], capture_output=True, text=True,
-                         timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-m", "scaralab", "catalogue", "--help"], capture_output=True, text=True, timeout=120
+    )
     assert res.returncode == 0 and "Example: scaralab catalogue --json" in res.stdout

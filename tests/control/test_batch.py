@@ -6,8 +6,15 @@ import numpy as np
 import pytest
 
 from scaralab.control.batch import batch_resolution, residual_amplitudes, simulate_moves
-from scaralab.control.moves import (MoveOptions, joint_reference, plan_move, point_to_point_reference, run_move,
-                                    run_moves_fixed_step, standard_cycle_reference)
+from scaralab.control.moves import (
+    MoveOptions,
+    joint_reference,
+    plan_move,
+    point_to_point_reference,
+    run_move,
+    run_moves_fixed_step,
+    standard_cycle_reference,
+)
 from scaralab.control.plant import simulate
 from scaralab.errors import ConfigError
 from scaralab.kinematics.closed_form import forward
@@ -15,9 +22,11 @@ from scaralab.robot import Scara, load_preset
 
 
 def _moves(robot):
-    tools = [point_to_point_reference((1.4, -0.3), (1.4, 0.0), 0.3),
-             point_to_point_reference((0.9, 0.8), (0.7, 1.0), 0.3),
-             point_to_point_reference((-0.2, 1.3), (-0.4, 1.1), 0.4)]
+    tools = [
+        point_to_point_reference((1.4, -0.3), (1.4, 0.0), 0.3),
+        point_to_point_reference((0.9, 0.8), (0.7, 1.0), 0.3),
+        point_to_point_reference((-0.2, 1.3), (-0.4, 1.1), 0.4),
+    ]
     return tools, [joint_reference(robot, t) for t in tools]
 
 
@@ -57,15 +66,19 @@ def test_simulate_moves_refuses_a_step_beyond_the_fastest_pole():
 def test_fixed_step_moves_are_independent_of_their_batch_and_agree_with_rk45():
     arm = load_preset("scara-400")
     heavy = arm.replace_path("payload.mass", 3.0)
-    plans = [plan_move(r, standard_cycle_reference(r), MoveOptions(shaper=s, settle_window=0.5))
-             for r in (arm, heavy) for s in ("none", "ei")]
+    plans = [
+        plan_move(r, standard_cycle_reference(r), MoveOptions(shaper=s, settle_window=0.5))
+        for r in (arm, heavy)
+        for s in ("none", "ei")
+    ]
     together = run_moves_fixed_step(plans)
     for plan, res in zip(plans, together):
         alone = run_moves_fixed_step([plan])[0]
         assert res.residual_amplitude_mm == alone.residual_amplitude_mm
         assert res.resolution_mm == alone.resolution_mm and np.array_equal(res.tau, alone.tau)
-        assert res.settling_time_s == alone.settling_time_s or (np.isnan(res.settling_time_s)
-                                                                and np.isnan(alone.settling_time_s))
+        assert res.settling_time_s == alone.settling_time_s or (
+            np.isnan(res.settling_time_s) and np.isnan(alone.settling_time_s)
+        )
     adaptive = run_move(arm, standard_cycle_reference(arm), MoveOptions(settle_window=0.5))
     fixed = together[0]
     assert abs(adaptive.residual_amplitude_mm - fixed.residual_amplitude_mm) <= adaptive.resolution_mm

@@ -44,22 +44,25 @@ def test_move_preview_and_table_output(capsys):
     assert "nonlinear" in model and "observer" in model
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["--from", "1.5,0", "--to", "2.5,0"], "unreachable"),
-    (["--from", "0.5,0.01", "--to", "-0.5,0.01"], "singular"),
-    (["--from", "1.5,0", "--to", "2.0,0"], "singular"),
-    (["--duration", "0"], "--duration"),
-    (["--duration", "-1", "--from", "0.9,1", "--to", "1.1,1"], "--duration"),
-    (["--duration", "1e-9", "--from", "0.9,1", "--to", "1.1,1"], "--duration"),
-    (["--settle-window", "1e7", "--from", "0.9,1", "--to", "1.1,1"], "--settle-window"),  # was a MemoryError
-    (["--from", "0.9,1"], "--from/--to"),
-    (["--cycle", "standard", "--from", "0.9,1", "--to", "1.1,1"], "--cycle"),
-    (["--cycle", "fast"], "--cycle"),
-    (["--law", "bogus"], "--law"),
-    (["--shaper", "magic"], "--shaper"),
-    (["--controller", "fuzzy"], "--controller"),
-    (["--from", "0.9;1", "--to", "1.1,1"], "--from"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--from", "1.5,0", "--to", "2.5,0"], "unreachable"),
+        (["--from", "0.5,0.01", "--to", "-0.5,0.01"], "singular"),
+        (["--from", "1.5,0", "--to", "2.0,0"], "singular"),
+        (["--duration", "0"], "--duration"),
+        (["--duration", "-1", "--from", "0.9,1", "--to", "1.1,1"], "--duration"),
+        (["--duration", "1e-9", "--from", "0.9,1", "--to", "1.1,1"], "--duration"),
+        (["--settle-window", "1e7", "--from", "0.9,1", "--to", "1.1,1"], "--settle-window"),  # was a MemoryError
+        (["--from", "0.9,1"], "--from/--to"),
+        (["--cycle", "standard", "--from", "0.9,1", "--to", "1.1,1"], "--cycle"),
+        (["--cycle", "fast"], "--cycle"),
+        (["--law", "bogus"], "--law"),
+        (["--shaper", "magic"], "--shaper"),
+        (["--controller", "fuzzy"], "--controller"),
+        (["--from", "0.9;1", "--to", "1.1,1"], "--from"),
+    ],
+)
 def test_bad_moves_exit_2_with_one_line(args, needle, capsys):
     code, out, err = run(["move", *args], capsys)
     assert code == 2
@@ -72,8 +75,18 @@ def test_shaper_compare_table_and_files(tmp_path, capsys):
     assert code == 0
     data = json.loads(out)
     methods = [m["method"] for m in data["methods"]]
-    assert methods == ["unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-nonlinear",
-                       "preview-observer"]
+    assert methods == [
+        "unshaped",
+        "s-curve",
+        "zv",
+        "zvd",
+        "ei",
+        "zvd-2mode",
+        "pd-linear",
+        "preview",
+        "preview-nonlinear",
+        "preview-observer",
+    ]
     for m in data["methods"]:
         assert m["residual_amplitude_mm"] >= 0 and "cycle_time_penalty_s" in m
     assert (tmp_path / "shaper_compare.csv").read_text().startswith("method,")
@@ -89,8 +102,9 @@ def test_help_has_examples(capsys):
 
 
 def test_report_section(tmp_path):
-    path = write_report(Scara.paper(), tmp_path / "rep", ReportOptions(quick=True),
-                        sections=["scaralab.report.control:control_section"])
+    path = write_report(
+        Scara.paper(), tmp_path / "rep", ReportOptions(quick=True), sections=["scaralab.report.control:control_section"]
+    )
     html = path.read_text()
     assert "Reducing vibration" in html and "preview" in html and "<table" in html
     assert (tmp_path / "rep" / "figures" / "control_sensitivity.png").exists()
@@ -137,8 +151,11 @@ def test_report_control_section_falls_back_to_a_straight_move_on_a_small_arm():
     from scaralab.report.control import _move_factory
 
     p = Scara.paper()
-    small = dataclasses.replace(p, link1=dataclasses.replace(p.link1, length=0.1, com=0.05),
-                                link2=dataclasses.replace(p.link2, length=0.1, com=0.05))
+    small = dataclasses.replace(
+        p,
+        link1=dataclasses.replace(p.link1, length=0.1, com=0.05),
+        link2=dataclasses.replace(p.link2, length=0.1, com=0.05),
+    )
     make, fits = _move_factory(small, 1.5)
     assert not fits
     ref = make("quintic")
@@ -166,6 +183,7 @@ def test_report_control_section_robustness_on_a_servo_dominated_arm(tmp_path):
 
 # --- issue 10: settling, resolution, bounded work, one-line errors ---
 
+
 def test_move_settling_does_not_depend_on_the_settle_window(capsys):
     # through the CLI: the short move's settling time for windows 0.5, 1 and 2 s is one number
     args = ["move", "--from", "0.9,1.0", "--to", "1.1,1.0", "--duration", "0.3", "--shaper", "zvd", "--json"]
@@ -181,7 +199,7 @@ def test_move_settling_does_not_depend_on_the_settle_window(capsys):
 def test_move_text_prints_bounds_below_the_resolution(capsys):
     # the industrial arm's ZVD residual is far below the integrator's resolution at the tip
 
-    cfg = (pathlib.Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")
+    cfg = pathlib.Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml"
     base = ["move", "--cycle", "standard", "--shaper", "zvd", "--settle-window", "1", "--config", str(cfg)]
     code, out, _ = run([*base, "--json"], capsys)
     data = json.loads(out)
@@ -205,10 +223,13 @@ def test_move_not_settled_prints_the_limit(capsys, monkeypatch):
     assert "not settled within 0.5 s" in row
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["--from", "0.9,1", "--to", "1e308,1e308"], "--to: "),
-    (["--from", "1e308,-1e308", "--to", "0.9,1"], "--from: "),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--from", "0.9,1", "--to", "1e308,1e308"], "--to: "),
+        (["--from", "1e308,-1e308", "--to", "0.9,1"], "--from: "),
+    ],
+)
 def test_huge_end_points_one_line_before_any_work(args, needle, capsys):
     # `move --to 1e308,1e308` printed four RuntimeWarnings before the error
     code, out, err = run(["move", *args], capsys)
@@ -246,6 +267,7 @@ def test_cli_defaults_are_the_library_policy():
             def deco(fn):
                 captured[name] = fn
                 return fn
+
             return deco
 
     cli_control.register(Recorder())
@@ -274,15 +296,22 @@ def test_report_shaping_sentences_give_no_ratio_below_the_resolution():
     best = {"method": "zvd", "residual_amplitude_mm": 1.5e-8, "resolution_mm": 1.1e-3, "cycle_time_penalty_s": 0.103}
     text = _shaping_text(unshaped, best, mm, pct)
     assert "&lt; 0.0011 mm" in text and "cannot be measured" in text and "%" not in text
-    resolved = _shaping_text({"residual_amplitude_mm": 18.0, "resolution_mm": 3.4e-3}, best, mm,
-                             lambda m, d=3: "&lt; 0.019 %")
+    resolved = _shaping_text(
+        {"residual_amplitude_mm": 18.0, "resolution_mm": 3.4e-3}, best, mm, lambda m, d=3: "&lt; 0.019 %"
+    )
     assert "leaves &lt; 0.0011 mm" in resolved and "(&lt; 0.019 % of it)" in resolved
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--integrator", "euler"], "--integrator: must be one of rk45, rk4"),
-    (["--integrator", "rk4", "--controller", "preview"], "--integrator: rk4 integrates the nonlinear PD servo only"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--integrator", "euler"], "--integrator: must be one of rk45, rk4"),
+        (
+            ["--integrator", "rk4", "--controller", "preview"],
+            "--integrator: rk4 integrates the nonlinear PD servo only",
+        ),
+    ],
+)
 def test_move_integrator_refused_in_one_line(args, message, capsys):
     code, _, err = run(["move", *args], capsys)
     assert code == 2 and err.count("\n") == 1 and message in err

@@ -18,11 +18,18 @@ from scaralab.robot import Scara, robot_from_dict
 
 # a stiff, well-damped arm (joint springs 2e5 N m/rad) whose motors' rated torque equals their peak, so the peak
 # torque is what binds
-STIFF = {"link1": {"mass": 4.0, "length": 0.3, "inertia_zz": 0.03}, "link2": {"mass": 2.0, "length": 0.25,
-                                                                               "inertia_zz": 0.01},
-         "joints": {"stiffness": [2e5, 2e5], "damping": [40.0, 40.0]},
-         "drives": {"rotor_inertia": [1e-4, 5e-5], "gear_ratio": [80, 50], "kp": [3e4, 1e4], "kd": [400, 150],
-                    "motor": {"rated_torque": [2.0, 1.0], "peak_torque": [2.0, 1.0], "max_speed_rpm": [6000, 6000]}}}
+STIFF = {
+    "link1": {"mass": 4.0, "length": 0.3, "inertia_zz": 0.03},
+    "link2": {"mass": 2.0, "length": 0.25, "inertia_zz": 0.01},
+    "joints": {"stiffness": [2e5, 2e5], "damping": [40.0, 40.0]},
+    "drives": {
+        "rotor_inertia": [1e-4, 5e-5],
+        "gear_ratio": [80, 50],
+        "kp": [3e4, 1e4],
+        "kd": [400, 150],
+        "motor": {"rated_torque": [2.0, 1.0], "peak_torque": [2.0, 1.0], "max_speed_rpm": [6000, 6000]},
+    },
+}
 
 
 def test_single_joint_move_takes_the_closed_form_time_at_its_torque_limit():
@@ -33,10 +40,17 @@ def test_single_joint_move_takes_the_closed_form_time_at_its_torque_limit():
     # torque: 1 %).
     robot = robot_from_dict(STIFF)
     base = joint_motion_limits(robot)
-    m22 = robot.link2.inertia_about_joint + robot.tip_mass * robot.b ** 2
+    m22 = robot.link2.inertia_about_joint + robot.tip_mass * robot.b**2
     assert base.acceleration[1] == pytest.approx(50 * 1.0 / (m22 + 50**2 * 5e-5))
-    res = cycle_time(robot, q_start=(0.3, 0.5), q_end=(0.3, 1.5), lift_m=0.0, band_mm=0.05,
-                     grid=(0.5, 0.8, 1.0, 1.25), refine_steps=8)
+    res = cycle_time(
+        robot,
+        q_start=(0.3, 0.5),
+        q_end=(0.3, 1.5),
+        lift_m=0.0,
+        band_mm=0.05,
+        grid=(0.5, 0.8, 1.0, 1.25),
+        refine_steps=8,
+    )
     closed = float(rest_to_rest_time(1.0, base.velocity[1], base.acceleration[1], base.jerk[1]))
     motion = [leg.reference_end_s for leg in res.legs]
     assert res.settled
@@ -73,8 +87,7 @@ def test_returned_cycle_resimulated_independently_settles_within_limits():
 def test_saturation_is_simulated_and_reported():
     # a move asked at 3x the torque limit still runs, saturated, and says so
     robot = robot_from_dict(STIFF)
-    res = cycle_time(robot, q_start=(0.3, 0.5), q_end=(0.3, 1.5), lift_m=0.0, band_mm=0.05, grid=(3.0,),
-                     refine_steps=0)
+    res = cycle_time(robot, q_start=(0.3, 0.5), q_end=(0.3, 1.5), lift_m=0.0, band_mm=0.05, grid=(3.0,), refine_steps=0)
     assert not res.settled and math.isnan(res.cycle_time_s)
     assert "peak torque" in res.candidates[0][3]
     assert res.usage.peak_torque_fraction[1] == pytest.approx(1.0, abs=1e-9)  # clipped at the peak
@@ -95,15 +108,30 @@ def test_cli_cycle_time_json(tmp_path, capsys):
     assert done.value.code == 0
     out = capsys.readouterr().out
     data = json.loads(out)
-    for key in ("cycle_time_s", "settled", "settling_time_s", "band_mm", "peak_torque_fraction",
-                "rms_torque_fraction", "limits_binding", "methods"):
+    for key in (
+        "cycle_time_s",
+        "settled",
+        "settling_time_s",
+        "band_mm",
+        "peak_torque_fraction",
+        "rms_torque_fraction",
+        "limits_binding",
+        "methods",
+    ):
         assert key in data
     assert data["settled"] and data["cycle_time_s"] > 0 and data["band_mm"] == 0.05
     assert len(data["peak_torque_fraction"]) == 2 and max(data["peak_torque_fraction"]) < 1.0
 
 
-@pytest.mark.parametrize("argv,flag", [(["--shaper", "zz"], "--shaper"), (["--band-mm", "-1"], "--band-mm"),
-                                       (["--blend", "0"], "--blend"), (["--from", "0.3,0"], "--from/--to")])
+@pytest.mark.parametrize(
+    "argv,flag",
+    [
+        (["--shaper", "zz"], "--shaper"),
+        (["--band-mm", "-1"], "--band-mm"),
+        (["--blend", "0"], "--blend"),
+        (["--from", "0.3,0"], "--from/--to"),
+    ],
+)
 def test_cli_cycle_time_bad_options(argv, flag, capsys):
     with pytest.raises(SystemExit) as done:
         main(["cycle-time", *argv])

@@ -51,8 +51,15 @@ def test_end_points_are_the_standard_cycle(robot):
     assert (float(x), float(y)) == pytest.approx(end, abs=1e-12)
 
 
-@pytest.mark.parametrize("kwargs,field", [(dict(blend=0.0), "blend"), (dict(blend=1.5), "blend"),
-                                          (dict(lift_m=-1.0), "lift_m"), (dict(lift_m=5.0), "lift_m")])
+@pytest.mark.parametrize(
+    "kwargs,field",
+    [
+        (dict(blend=0.0), "blend"),
+        (dict(blend=1.5), "blend"),
+        (dict(lift_m=-1.0), "lift_m"),
+        (dict(lift_m=5.0), "lift_m"),
+    ],
+)
 def test_bad_cycle_options_name_the_field(kwargs, field):
     with pytest.raises(ConfigError, match=f"^{field}:"):
         plan_arch_cycle(load_robot(INDUSTRIAL), JL, ZL, **kwargs)

@@ -54,8 +54,12 @@ def test_the_observer_loop_on_the_soft_arm_is_unstable_by_its_spectrum(soft_arm)
 
 def test_a_diverging_run_is_reported_unstable_without_a_warning(soft_arm):
     robot, ref, _, arm, _ = soft_arm
-    plans = [plan_move(robot, ref, MoveOptions(controller="preview", observer=True, settle_window=1.0, settle_limit=1.0), plant=p)
-             for p in (robot, arm)]
+    plans = [
+        plan_move(
+            robot, ref, MoveOptions(controller="preview", observer=True, settle_window=1.0, settle_limit=1.0), plant=p
+        )
+        for p in (robot, arm)
+    ]
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # an overflow warning would raise here
         nominal, soft = run_moves(plans)

@@ -7,10 +7,25 @@ import inspect
 
 import pytest
 
-NEW_MODULES = ["scaralab.control.scheduling", "scaralab.control.batch", "scaralab.control.residual_map",
-               "scaralab.report.residual_map"]
-NEW_IN_SHAPERS = ["mzv", "zvdd", "ei2", "ei3", "si", "shaper_of_type", "band_below", "smoothing", "ShaperFigures",
-                  "shaper_figures", "make_shaper"]
+NEW_MODULES = [
+    "scaralab.control.scheduling",
+    "scaralab.control.batch",
+    "scaralab.control.residual_map",
+    "scaralab.report.residual_map",
+]
+NEW_IN_SHAPERS = [
+    "mzv",
+    "zvdd",
+    "ei2",
+    "ei3",
+    "si",
+    "shaper_of_type",
+    "band_below",
+    "smoothing",
+    "ShaperFigures",
+    "shaper_figures",
+    "make_shaper",
+]
 NEW_PLOTS = ["plot_shaper", "plot_residual_map"]
 
 
@@ -22,8 +37,11 @@ def _public(module_name: str, names: list[str] | None = None):
             yield f"{module_name}.{name}", obj
 
 
-CASES = ([c for m in NEW_MODULES for c in _public(m)] + list(_public("scaralab.control.shapers", NEW_IN_SHAPERS))
-         + list(_public("scaralab.plotting.control", NEW_PLOTS)))
+CASES = (
+    [c for m in NEW_MODULES for c in _public(m)]
+    + list(_public("scaralab.control.shapers", NEW_IN_SHAPERS))
+    + list(_public("scaralab.plotting.control", NEW_PLOTS))
+)
 
 
 @pytest.mark.parametrize("name, obj", CASES, ids=[c[0] for c in CASES])

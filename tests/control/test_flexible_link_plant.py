@@ -13,33 +13,50 @@ from scaralab.cli import main
 from scaralab.control.cycle_time import cycle_time
 from scaralab.control.moves import MoveOptions, joint_reference, point_to_point_reference, run_move
 from scaralab.control.plant import ArmPlant, bending_split, linearised_servo_system, simulate
-from scaralab.control.plant.bending import (BENDING_DAMPING_RATIO, QUASI_STATIC_RATIO, QUASI_STATIC_TOL,
-                                            TIME_MODEL_TOL, quasi_static_deflection_error, quasi_static_model,
-                                            time_model)
+from scaralab.control.plant.bending import (
+    BENDING_DAMPING_RATIO,
+    QUASI_STATIC_RATIO,
+    QUASI_STATIC_TOL,
+    TIME_MODEL_TOL,
+    quasi_static_deflection_error,
+    quasi_static_model,
+    time_model,
+)
 from scaralab.errors import ConfigError
 from scaralab.models.flexible_link import frequencies_hz, pose_model
 from scaralab.robot import Scara, load_preset, robot_from_dict
 
+
 def _soft(scale=1.0):
     """Table 1 with bending links, soft enough that the explicit simulation stays a few seconds (sized drives)."""
-    return robot_from_dict({"link1": {"bending_stiffness": 500.0 * scale},
-                            "link2": {"bending_stiffness": 250.0 * scale}})
+    return robot_from_dict(
+        {"link1": {"bending_stiffness": 500.0 * scale}, "link2": {"bending_stiffness": 250.0 * scale}}
+    )
 
 
 def _write(tmp_path, scale=1.0):
     # Table 1 with its own (toy) drives and bending links
     path = tmp_path / "flex.toml"
-    path.write_text(f"[link1]\nbending_stiffness = {500.0 * scale}\n[link2]\nbending_stiffness = {250.0 * scale}\n"
-                    "[drives]\nrotor_inertia = [1e-4, 5e-5]\ngear_ratio = [50, 50]\nkp = [4000.0, 2000.0]\n"
-                    "kd = [80.0, 40.0]\n")
+    path.write_text(
+        f"[link1]\nbending_stiffness = {500.0 * scale}\n[link2]\nbending_stiffness = {250.0 * scale}\n"
+        "[drives]\nrotor_inertia = [1e-4, 5e-5]\ngear_ratio = [50, 50]\nkp = [4000.0, 2000.0]\n"
+        "kd = [80.0, 40.0]\n"
+    )
     return path
 
 
 def _plant_jacobian(plant, st0, ref, h):
     """Central-difference Jacobian of the plant's closed loop at state st0 on reference rows ref (step h)."""
-    return np.column_stack([(plant.closed_loop((st0 + h * e)[None], ref[None])[0]
-                             - plant.closed_loop((st0 - h * e)[None], ref[None])[0]) / (2 * h)
-                            for e in np.eye(st0.size)])
+    return np.column_stack(
+        [
+            (
+                plant.closed_loop((st0 + h * e)[None], ref[None])[0]
+                - plant.closed_loop((st0 - h * e)[None], ref[None])[0]
+            )
+            / (2 * h)
+            for e in np.eye(st0.size)
+        ]
+    )
 
 
 def test_rigid_links_flexible_link_plant_equals_flexible_joint():
@@ -69,8 +86,13 @@ def test_flexible_plant_linearises_to_the_time_model():
     system = linearised_servo_system(robot, 0.2, 1.3, model="flexible-link")
     a, _ = system.state_space()
     n = system.n
-    perm = (list(range(4)) + list(range(n, n + 4)) + list(range(4, n)) + list(range(n + 4, 2 * n))
-            + list(range(2 * n, a.shape[0])))
+    perm = (
+        list(range(4))
+        + list(range(n, n + 4))
+        + list(range(4, n))
+        + list(range(n + 4, 2 * n))
+        + list(range(2 * n, a.shape[0]))
+    )
     assert np.abs(jac - a[np.ix_(perm, perm)]).max() < 1e-7 * np.abs(a).max()
 
 
@@ -98,15 +120,22 @@ def test_undamped_free_vibration_conserves_energy():
     nf = plant.nf
     st = np.zeros(plant.n_state)
     st[:8] = [0.2, 1.4, 0.25, 1.35, 2.0, -1.5, 1.0, 0.5]
-    st[8:8 + nf] = 1e-3
+    st[8 : 8 + nf] = 1e-3
     from scipy.integrate import solve_ivp
 
-    sol = solve_ivp(lambda t, y: plant.derivative(y[None], np.zeros((1, 2)))[0], (0, 0.3), st, rtol=1e-11,
-                    atol=1e-13, t_eval=np.linspace(0, 0.3, 31), method="DOP853")
+    sol = solve_ivp(
+        lambda t, y: plant.derivative(y[None], np.zeros((1, 2)))[0],
+        (0, 0.3),
+        st,
+        rtol=1e-11,
+        atol=1e-13,
+        t_eval=np.linspace(0, 0.3, 31),
+        method="DOP853",
+    )
     e = plant.energy(sol.y.T[:, None, :])[:, 0]
     assert e[0] > 1.0
     assert np.abs(e - e[0]).max() < 1e-6 * e[0]
-    bend = 0.5 * np.einsum("ni,ij,nj->n", sol.y.T[:, 8:8 + nf], plant.k_bend[0][2:, 2:], sol.y.T[:, 8:8 + nf])
+    bend = 0.5 * np.einsum("ni,ij,nj->n", sol.y.T[:, 8 : 8 + nf], plant.k_bend[0][2:, 2:], sol.y.T[:, 8 : 8 + nf])
     assert bend.max() - bend.min() > 1e-4 * e[0]  # the beams exchange energy with the rotation
 
 
@@ -164,8 +193,25 @@ def test_cli_preset_without_bending_data_gives_the_flexible_joint_numbers(capsys
     a, b = json.loads(out_j), json.loads(out_l)
     for key in ("residual_amplitude_mm", "settling_time_s", "max_tracking_error_mm"):
         assert b[key] == pytest.approx(a[key], rel=1e-6, abs=1e-9)
-    code, out, err = _run(["cycle-time", "--shaper", "none", "--lift-m", "0", "--from", "0.35,0.2", "--to", "0.45,0.2",
-                           "--robot", "scara-600", "--model", "flexible-link", "--json"], capsys)
+    code, out, err = _run(
+        [
+            "cycle-time",
+            "--shaper",
+            "none",
+            "--lift-m",
+            "0",
+            "--from",
+            "0.35,0.2",
+            "--to",
+            "0.45,0.2",
+            "--robot",
+            "scara-600",
+            "--model",
+            "flexible-link",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0, err
     c = json.loads(out)
     c = c["methods"][0] if "methods" in c else c
@@ -176,13 +222,45 @@ def test_cli_preset_without_bending_data_gives_the_flexible_joint_numbers(capsys
 
 def test_cli_move_and_residual_map_with_bending_links(tmp_path, capsys):
     path = _write(tmp_path)
-    code, out, err = _run(["move", "--config", str(path), "--from", "0.9,1.0", "--to", "1.1,1.0", "--duration", "0.3",
-                           "--settle-window", "0.3", "--model", "flexible-link", "--json"], capsys)
+    code, out, err = _run(
+        [
+            "move",
+            "--config",
+            str(path),
+            "--from",
+            "0.9,1.0",
+            "--to",
+            "1.1,1.0",
+            "--duration",
+            "0.3",
+            "--settle-window",
+            "0.3",
+            "--model",
+            "flexible-link",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0, err
     data = json.loads(out)
     assert data["model"].startswith("nonlinear flexible-link") and data["settled"] in (True, False)
-    code, out, err = _run(["residual-map", "--config", str(path), "--moves", "long", "--duration", "0.4",
-                           "--window", "0.3", "--model", "flexible-link", "--json"], capsys)
+    code, out, err = _run(
+        [
+            "residual-map",
+            "--config",
+            str(path),
+            "--moves",
+            "long",
+            "--duration",
+            "0.4",
+            "--window",
+            "0.3",
+            "--model",
+            "flexible-link",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0, err
     rmap = json.loads(out)
     assert "flexible-link" in rmap["model"]
@@ -198,8 +276,9 @@ def test_flexible_move_reports_the_motor_speeds_and_torsions():
     ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3)
     res = run_move(_soft(), ref, MoveOptions(settle_window=0.3, settle_limit=0.3, model="flexible-link"))
     robot = _soft()
-    sim = simulate(robot, joint_reference(robot, ref), res.t[-1], model="flexible-link", rtol=1e-6, atol=1e-8,
-                   dt_out=1e-3)
+    sim = simulate(
+        robot, joint_reference(robot, ref), res.t[-1], model="flexible-link", rtol=1e-6, atol=1e-8, dt_out=1e-3
+    )
     n = min(sim.t.size, res.t.size)
     np.testing.assert_allclose(res.motor_speed[:n], sim.dtheta[:n], rtol=1e-4, atol=1e-6)
     np.testing.assert_allclose(res.deflection[:n], (sim.theta - sim.q)[:n], rtol=1e-4, atol=1e-8)
@@ -207,16 +286,20 @@ def test_flexible_move_reports_the_motor_speeds_and_torsions():
 
 def test_cli_move_start_on_the_base_axis_names_the_option(capsys):
     # found by the CLI fuzz test: a start point on the base axis (q1 indeterminate) used to blame "trajectory"
-    code, _, err = _run(["move", "--from=1e-320,1e-320", "--to=1.2,0.05", "--duration=0.1", "--settle-window=0.1"],
-                        capsys)
+    code, _, err = _run(
+        ["move", "--from=1e-320,1e-320", "--to=1.2,0.05", "--duration=0.1", "--settle-window=0.1"], capsys
+    )
     assert code == 2 and err.startswith("error: --from:") and len(err.strip().splitlines()) == 1
 
 
 def _stiff_600():
     # scara-600 with realistic aluminium box-section links (EI 1e5 / 5e4 N m^2): bending modes of 1.7-2.3 kHz,
     # which an explicit integrator resolves only with ~1e6 steps
-    return (load_preset("scara-600").replace_path("link1.bending_stiffness", 1e5)
-            .replace_path("link2.bending_stiffness", 5e4))
+    return (
+        load_preset("scara-600")
+        .replace_path("link1.bending_stiffness", 1e5)
+        .replace_path("link2.bending_stiffness", 5e4)
+    )
 
 
 def test_stiff_bending_links_are_integrated_implicitly_and_agree_with_an_independent_method():
@@ -300,19 +383,39 @@ def test_cli_stiff_links_move_map_and_cycle_time_run_quasi_static_and_the_full_m
     assert data["bending"]["bending_vectors_dynamic"] == 0 and data["bending"]["bending_vectors_quasi_static"] == 4
     assert "0 dynamic, 4 quasi-static" in data["model"]
     # the map runs on the stiff arm (the quasi-static plant: the RK4 step of the dynamic states, 1 ms)
-    code, out, err = _run(["residual-map", "--grid", "4", "--model", "flexible-link", "--config", str(path),
-                           "--json"], capsys)
+    code, out, err = _run(
+        ["residual-map", "--grid", "4", "--model", "flexible-link", "--config", str(path), "--json"], capsys
+    )
     assert code == 0, err
     rmap = json.loads(out)
     assert rmap["bending"]["bending_vectors_quasi_static"] == 4 and "h = 1 ms" in rmap["model"]
     assert all(row["worst_residual_mm"] > 0 for row in rmap["summary"])
     # the same map with every bending vector dynamic is refused before the work, by field
-    code, _, err = _run(["residual-map", "--grid", "4", "--model", "flexible-link-full", "--config", str(path),
-                         "--json"], capsys)
+    code, _, err = _run(
+        ["residual-map", "--grid", "4", "--model", "flexible-link-full", "--config", str(path), "--json"], capsys
+    )
     assert code == 2 and err.strip().splitlines()[-1].startswith("error: bending_stiffness: the links' bending")
     # cycle-time searches on the quasi-static plant (the full check left out here: it is the slow part)
-    code, out, err = _run(["cycle-time", "--shaper", "none", "--lift-m", "0", "--from", "0.35,0.2", "--to", "0.45,0.2",
-                           "--model", "flexible-link", "--no-full-check", "--config", str(path), "--json"], capsys)
+    code, out, err = _run(
+        [
+            "cycle-time",
+            "--shaper",
+            "none",
+            "--lift-m",
+            "0",
+            "--from",
+            "0.35,0.2",
+            "--to",
+            "0.45,0.2",
+            "--model",
+            "flexible-link",
+            "--no-full-check",
+            "--config",
+            str(path),
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0, err
     c = json.loads(out)
     assert c["bending"]["bending_vectors_quasi_static"] == 4 and c["full_check"] is None
@@ -380,8 +483,7 @@ def test_quasi_static_deflection_is_the_static_one_under_a_constant_acceleration
         static = hub_relative - tip[:, :2] @ np.linalg.solve(m[:2, :2], m[:2, 4:]) @ eta
         assert np.abs(hub_relative).max() > 1e-5 and np.abs(static).max() > 1e-8  # the tool end carries y
         # the difference of two near-equal parts: to 1e-4 of the hub-relative deflection
-        np.testing.assert_allclose(plant.tool_deflection(st)[0], static, rtol=0,
-                                   atol=1e-4 * np.abs(hub_relative).max())
+        np.testing.assert_allclose(plant.tool_deflection(st)[0], static, rtol=0, atol=1e-4 * np.abs(hub_relative).max())
 
 
 def test_quasi_static_plant_linearises_to_the_condensed_model_and_its_tail_output():
@@ -428,8 +530,13 @@ def test_partial_split_plant_linearises_to_its_condensed_model(monkeypatch):
     jac = _plant_jacobian(plant, st0, ref, h)
     a, c = servo_tail_matrices(robot, 0.2, 1.3, model="flexible-link")
     n = 4 + plant.nf
-    perm = (list(range(4)) + list(range(n, n + 4)) + list(range(4, n)) + list(range(n + 4, 2 * n))
-            + list(range(2 * n, a.shape[0])))
+    perm = (
+        list(range(4))
+        + list(range(n, n + 4))
+        + list(range(4, n))
+        + list(range(n + 4, 2 * n))
+        + list(range(2 * n, a.shape[0]))
+    )
     assert np.abs(jac - a[np.ix_(perm, perm)]).max() < 1e-7 * np.abs(a).max()
     rng = np.random.default_rng(4)
     dx = rng.normal(size=st0.size) * 1e-6
@@ -467,8 +574,9 @@ def test_series_spring_solves_the_implicit_joint_law_with_the_catalogue_curve():
     f = plant.spring(st)
     _, g = plant._relief(st)
     hub = st[:, :2] + np.einsum("bij,bj->bi", g, f)
-    np.testing.assert_allclose(f, curve_torque(st[:, 2:4] - hub, plant.k_seg, plant.t_seg), rtol=1e-12,
-                               atol=1e-12 * np.abs(f).max())
+    np.testing.assert_allclose(
+        f, curve_torque(st[:, 2:4] - hub, plant.k_seg, plant.t_seg), rtol=1e-12, atol=1e-12 * np.abs(f).max()
+    )
     assert np.all(np.linalg.eigvalsh(g) > 0)
     ratio = np.einsum("bii->bi", g) * plant.k  # G K on the diagonal
     assert np.all(ratio > 1e-3) and np.all(ratio < 0.2)
@@ -476,8 +584,9 @@ def test_series_spring_solves_the_implicit_joint_law_with_the_catalogue_curve():
     lin = ArmPlant([robot.replace_path("drives.reducer", None)] * 3, model="flexible-link")
     assert not lin.curved
     fl = lin.spring(st)
-    np.testing.assert_allclose(fl + np.einsum("bi,bij,bj->bi", lin.k, g, fl), lin.k * (st[:, 2:4] - st[:, :2]),
-                               rtol=1e-10)
+    np.testing.assert_allclose(
+        fl + np.einsum("bi,bij,bj->bi", lin.k, g, fl), lin.k * (st[:, 2:4] - st[:, :2]), rtol=1e-10
+    )
 
 
 def test_stiff_quasi_static_plant_linearises_to_the_series_compliance_model():

@@ -17,8 +17,9 @@ pos = st.floats(0.05, 20.0)
 def test_ruckig_time_equals_the_closed_form(d, v, a, j):
     # tier 1: the seven-phase rest-to-rest profile, closed form (bang-bang in jerk) vs the solver
     lim = MotionLimits(velocity=[v], acceleration=[a], jerk=[j])
-    assert plan_point_to_point([0.0], [d], lim).duration_s == pytest.approx(float(rest_to_rest_time(d, v, a, j)),
-                                                                            rel=1e-9)
+    assert plan_point_to_point([0.0], [d], lim).duration_s == pytest.approx(
+        float(rest_to_rest_time(d, v, a, j)), rel=1e-9
+    )
 
 
 def test_closed_form_branches_by_hand():
@@ -65,11 +66,14 @@ def test_chained_segment_keeps_its_velocity():
     np.testing.assert_allclose(v[:, 0], 1.0, rtol=1e-12)
 
 
-@pytest.mark.parametrize("kwargs,field", [
-    (dict(velocity=[0.0], acceleration=[1.0], jerk=[1.0]), "velocity"),
-    (dict(velocity=[1.0], acceleration=[np.nan], jerk=[1.0]), "acceleration"),
-    (dict(velocity=[1.0, 2.0], acceleration=[1.0, 1.0, 1.0], jerk=[1.0]), "acceleration"),
-])
+@pytest.mark.parametrize(
+    "kwargs,field",
+    [
+        (dict(velocity=[0.0], acceleration=[1.0], jerk=[1.0]), "velocity"),
+        (dict(velocity=[1.0], acceleration=[np.nan], jerk=[1.0]), "acceleration"),
+        (dict(velocity=[1.0, 2.0], acceleration=[1.0, 1.0, 1.0], jerk=[1.0]), "acceleration"),
+    ],
+)
 def test_bad_limits_name_the_field(kwargs, field):
     with pytest.raises(ConfigError, match=f"^{field}:"):
         MotionLimits(**kwargs)

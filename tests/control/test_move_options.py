@@ -25,24 +25,58 @@ START, END = (0.9, 1.0), (1.1, 1.0)
 
 #: (field, a value it refuses)
 BAD = [
-    ("shaper", "wobble"), ("shaper", 3), ("n_modes", 0), ("n_modes", 1.5), ("n_modes", True),
-    ("controller", "fuzzy"), ("feedforward", "magic"), ("linear", "yes"), ("observer", 1),
-    ("preview_horizon", -1), ("preview_horizon", 10 ** 6), ("preview_horizon", 2.5),
-    ("frequency_scale", 0.0), ("frequency_scale", math.nan), ("frequency_scale", "1"),
-    ("branch", "both"), ("settle_window", 0.0), ("settle_window", 1e7), ("settle_window", math.inf),
-    ("band_mm", 0.0), ("band_mm", -1.0), ("band_mm", math.nan), ("settle_limit", -1.0), ("settle_limit", math.inf),
-    ("model", "rigid"), ("model", None), ("z", math.nan), ("integrator", "euler"), ("rtol", 0.0), ("rtol", 1.0),
-    ("atol", 0.0), ("atol", -1e-8), ("atol", None),
+    ("shaper", "wobble"),
+    ("shaper", 3),
+    ("n_modes", 0),
+    ("n_modes", 1.5),
+    ("n_modes", True),
+    ("controller", "fuzzy"),
+    ("feedforward", "magic"),
+    ("linear", "yes"),
+    ("observer", 1),
+    ("preview_horizon", -1),
+    ("preview_horizon", 10**6),
+    ("preview_horizon", 2.5),
+    ("frequency_scale", 0.0),
+    ("frequency_scale", math.nan),
+    ("frequency_scale", "1"),
+    ("branch", "both"),
+    ("settle_window", 0.0),
+    ("settle_window", 1e7),
+    ("settle_window", math.inf),
+    ("band_mm", 0.0),
+    ("band_mm", -1.0),
+    ("band_mm", math.nan),
+    ("settle_limit", -1.0),
+    ("settle_limit", math.inf),
+    ("model", "rigid"),
+    ("model", None),
+    ("z", math.nan),
+    ("integrator", "euler"),
+    ("rtol", 0.0),
+    ("rtol", 1.0),
+    ("atol", 0.0),
+    ("atol", -1e-8),
+    ("atol", None),
 ]
 
 
 def test_defaults_are_the_policy_constants():
     o = MoveOptions()
     assert (o.settle_window, o.band_mm, o.preview_horizon, o.rtol, o.atol) == (
-        policy.DEFAULT_SETTLE_WINDOW_S, policy.DEFAULT_BAND_MM, policy.DEFAULT_PREVIEW_HORIZON, policy.DEFAULT_RTOL,
-        policy.DEFAULT_ATOL)
+        policy.DEFAULT_SETTLE_WINDOW_S,
+        policy.DEFAULT_BAND_MM,
+        policy.DEFAULT_PREVIEW_HORIZON,
+        policy.DEFAULT_RTOL,
+        policy.DEFAULT_ATOL,
+    )
     assert (o.shaper, o.controller, o.feedforward, o.integrator, o.model) == (
-        "none", "pd", "rigid", "rk45", "flexible-joint")
+        "none",
+        "pd",
+        "rigid",
+        "rk45",
+        "flexible-joint",
+    )
 
 
 @pytest.mark.parametrize("field,value", BAD)
@@ -55,12 +89,15 @@ def test_a_bad_field_is_refused_naming_it(field, value):
         dataclasses.replace(MoveOptions(), **{field: value})
 
 
-@pytest.mark.parametrize("kw,field", [
-    (dict(model="flexible-link", controller="preview"), "model"),
-    (dict(model="flexible-link", linear=True), "model"),
-    (dict(controller="preview", integrator="rk4"), "integrator"),
-    (dict(linear=True, integrator="rk4"), "integrator"),
-])
+@pytest.mark.parametrize(
+    "kw,field",
+    [
+        (dict(model="flexible-link", controller="preview"), "model"),
+        (dict(model="flexible-link", linear=True), "model"),
+        (dict(controller="preview", integrator="rk4"), "integrator"),
+        (dict(linear=True, integrator="rk4"), "integrator"),
+    ],
+)
 def test_combinations_no_run_can_do_are_refused(kw, field):
     with pytest.raises(ConfigError, match=f"^{field}: "):
         MoveOptions(**kw)
@@ -129,11 +166,28 @@ def test_options_not_an_options_object_is_a_programming_error():
 
 def test_the_plan_holds_the_options():
     ref = point_to_point_reference(START, END, 0.3)
-    o = MoveOptions(shaper="zv", feedforward="motor", band_mm=0.05, settle_window=0.4, settle_limit=2.0,
-                    controller="preview", preview_horizon=80, observer=True)
+    o = MoveOptions(
+        shaper="zv",
+        feedforward="motor",
+        band_mm=0.05,
+        settle_window=0.4,
+        settle_limit=2.0,
+        controller="preview",
+        preview_horizon=80,
+        observer=True,
+    )
     p = plan_move(ROBOT, ref, o, label="run")
-    assert (p.controller, p.feedforward, p.band_mm, p.settle_window, p.settle_limit, p.preview_horizon,
-            p.observer, p.linear, p.label) == ("preview", "motor", 0.05, 0.4, 2.0, 80, True, True, "run")
+    assert (
+        p.controller,
+        p.feedforward,
+        p.band_mm,
+        p.settle_window,
+        p.settle_limit,
+        p.preview_horizon,
+        p.observer,
+        p.linear,
+        p.label,
+    ) == ("preview", "motor", 0.05, 0.4, 2.0, 80, True, True, "run")
     # settle_limit shorter than the window is raised to it; None is the policy's limit
     assert plan_move(ROBOT, ref, o.replace(settle_limit=0.0)).settle_limit == 0.4
     assert plan_move(ROBOT, ref, o.replace(settle_limit=None)).settle_limit == policy.SETTLE_LIMIT_S

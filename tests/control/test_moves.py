@@ -19,9 +19,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from scaralab.errors import ConfigError, SingularPoseError, UnreachableError
-from scaralab.control.moves import (TIME_LAWS, MoveOptions, MoveResult, joint_reference, measure_move, plan_move,
-                            point_to_point_reference, run_move, run_moves, shape_reference,
-                            standard_cycle_reference)
+from scaralab.control.moves import (
+    TIME_LAWS,
+    MoveOptions,
+    MoveResult,
+    joint_reference,
+    measure_move,
+    plan_move,
+    point_to_point_reference,
+    run_move,
+    run_moves,
+    shape_reference,
+    standard_cycle_reference,
+)
 from scaralab.robot import Scara
 from scaralab.control.shapers import zvd
 from scaralab.control.comparison import compare_methods, dominant_mode, _frequency_error_arm, mode_sensitivity
@@ -129,8 +139,16 @@ def test_shaped_move_reduces_residual_vibration_on_the_nonlinear_model(short_mov
 def test_move_result_dictionary_and_csv(short_moves):
     _, (res, _) = short_moves
     d = res.to_dict()
-    for key in ("residual_amplitude_mm", "settling_time_s", "cycle_time_s", "max_tracking_error_mm", "peak_torque_nm",
-                "t_s", "x_m", "deviation_mm"):
+    for key in (
+        "residual_amplitude_mm",
+        "settling_time_s",
+        "cycle_time_s",
+        "max_tracking_error_mm",
+        "peak_torque_nm",
+        "t_s",
+        "x_m",
+        "deviation_mm",
+    ):
         assert key in d
     assert len(d["peak_torque_nm"]) == 2
     csv = res.to_csv().splitlines()
@@ -201,9 +219,17 @@ def test_reducer_defined_stiffness_is_scaled_through_the_reducer():
     from scaralab.control.comparison import _scaled_stiffness
     from scaralab.robot import robot_from_dict
 
-    r = robot_from_dict({"drives": {"rotor_inertia": [1e-4, 5e-5], "gear_ratio": [50, 50], "kp": [4000, 2000],
-                                    "kd": [80, 40], "reducer": {"k1": [3e4, 1e4], "k2": [4e4, 2e4], "k3": [5e4, 3e4],
-                                                                "t1": [10, 5], "t2": [40, 20]}}})
+    r = robot_from_dict(
+        {
+            "drives": {
+                "rotor_inertia": [1e-4, 5e-5],
+                "gear_ratio": [50, 50],
+                "kp": [4000, 2000],
+                "kd": [80, 40],
+                "reducer": {"k1": [3e4, 1e4], "k2": [4e4, 2e4], "k3": [5e4, 3e4], "t1": [10, 5], "t2": [40, 20]},
+            }
+        }
+    )
     s = _scaled_stiffness(r, 1.1)
     assert s.joints.stiffness == pytest.approx((1.21 * 3e4, 1.21 * 1e4))
     assert s.drives.reducer.t1 == (10.0, 5.0) and s.drives.reducer.k3 == pytest.approx((1.21 * 5e4, 1.21 * 3e4))
@@ -225,9 +251,13 @@ def test_an_overdamped_arm_has_no_dominant_mode_and_says_so():
 
 
 def test_compare_methods_table():
-    comp = compare_methods(ROBOT, lambda law: point_to_point_reference(START, END, 0.3, law),
-                           MoveOptions(settle_window=0.6, settle_limit=0.6), methods=("unshaped", "zv", "preview"),
-                           robustness_window=0.4)
+    comp = compare_methods(
+        ROBOT,
+        lambda law: point_to_point_reference(START, END, 0.3, law),
+        MoveOptions(settle_window=0.6, settle_limit=0.6),
+        methods=("unshaped", "zv", "preview"),
+        robustness_window=0.4,
+    )
     names = [r["method"] for r in comp.rows]
     assert names == ["unshaped", "zv", "preview"]
     rows = {r["method"]: r for r in comp.rows}
@@ -244,12 +274,21 @@ def test_compare_methods_table():
 
 def test_golden_short_move_measures(golden, short_moves):
     _, (unshaped, shaped) = short_moves
-    golden("control_short_move", {
-        name: {"residual_amplitude_mm": r.residual_amplitude_mm, "max_tracking_error_mm": r.max_tracking_error_mm,
-               "peak_torque_nm": list(r.peak_torque_nm), "shaper_times_s": r.shaper.times,
-               "shaper_amplitudes": r.shaper.amplitudes}
-        for name, r in (("unshaped", unshaped), ("zvd", shaped))
-    }, rtol=2e-3, atol=1e-9)
+    golden(
+        "control_short_move",
+        {
+            name: {
+                "residual_amplitude_mm": r.residual_amplitude_mm,
+                "max_tracking_error_mm": r.max_tracking_error_mm,
+                "peak_torque_nm": list(r.peak_torque_nm),
+                "shaper_times_s": r.shaper.times,
+                "shaper_amplitudes": r.shaper.amplitudes,
+            }
+            for name, r in (("unshaped", unshaped), ("zvd", shaped))
+        },
+        rtol=2e-3,
+        atol=1e-9,
+    )
 
 
 def test_move_result_is_frozen(short_moves):
@@ -276,7 +315,9 @@ def test_docs_control_md_mode_and_robustness_scales_of_the_standard_cycle():
 
 # --- settling that does not depend on the simulated window; numbers below the resolution (issue 10) ---
 
-INDUSTRIAL = (pathlib.Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml")  # the example user robot of the issue
+INDUSTRIAL = (
+    pathlib.Path(__file__).resolve().parents[1] / "data" / "industrial-600.toml"
+)  # the example user robot of the issue
 
 
 def _industrial():
@@ -355,8 +396,13 @@ def test_modal_envelope_bounds_the_linear_response():
 
 
 def test_resolution_rule_and_bounds():
-    from scaralab.control.settling import (bounded_entries, format_bounded, ode_angle_resolution, percent_of,
-                                           tip_resolution)
+    from scaralab.control.settling import (
+        bounded_entries,
+        format_bounded,
+        ode_angle_resolution,
+        percent_of,
+        tip_resolution,
+    )
 
     # (a + b) eps1 + b eps2, with eps = atol + rtol max|q|
     eps = ode_angle_resolution(np.array([[0.5, -1.5], [1.0, 0.2]]), 1e-6, 1e-8)
@@ -365,7 +411,10 @@ def test_resolution_rule_and_bounds():
     assert format_bounded(9.3e-10, 3.4e-3) == "< 0.0034" and format_bounded(0.1746, 3.4e-3) == "0.175"
     assert format_bounded(0.0, 3.414e-3) == "< 0.0035"  # a printed bound is rounded up, never down
     assert bounded_entries("residual_amplitude_mm", "residual", 9.3e-10, 3.4e-3) == {
-        "residual_amplitude_mm": None, "residual_below_resolution": True, "residual_bound_mm": 3.4e-3}
+        "residual_amplitude_mm": None,
+        "residual_below_resolution": True,
+        "residual_bound_mm": 3.4e-3,
+    }
     assert bounded_entries("residual_amplitude_mm", "residual", 0.2, 3.4e-3)["residual_amplitude_mm"] == 0.2
     assert percent_of(9.3e-10, 3.4e-3, 17.0, 3.4e-3) == (pytest.approx(100 * 3.4e-3 / 17.0), True)
     assert math.isnan(percent_of(1.0, 0.1, 1e-4, 1e-3)[0])  # the reference itself is not resolved
@@ -389,12 +438,24 @@ def test_comparison_gives_percentages_below_the_resolution_as_bounds():
     from scaralab.control.comparison import Comparison
     from scaralab.control.shapers import sensitivity_curves
 
-    row = {"method": "preview", "residual_amplitude_mm": 9.3e-10, "settling_time_s": 0.0, "cycle_time_s": 1.5,
-           "cycle_time_penalty_s": 0.0, "residual_minus20_mm": float("nan"), "residual_plus20_mm": float("nan"),
-           "max_tracking_error_mm": 0.01, "peak_torque_nm": [1.0, 1.0], "model": "m", "stable": True,
-           "resolution_mm": 3.4e-3, "settled": True, "settling_checked_s": 2.0,
-           "residual_nominal_percent_of_unshaped": 100 * 3.4e-3 / 17.0,
-           "residual_nominal_percent_of_unshaped_is_bound": True}
+    row = {
+        "method": "preview",
+        "residual_amplitude_mm": 9.3e-10,
+        "settling_time_s": 0.0,
+        "cycle_time_s": 1.5,
+        "cycle_time_penalty_s": 0.0,
+        "residual_minus20_mm": float("nan"),
+        "residual_plus20_mm": float("nan"),
+        "max_tracking_error_mm": 0.01,
+        "peak_torque_nm": [1.0, 1.0],
+        "model": "m",
+        "stable": True,
+        "resolution_mm": 3.4e-3,
+        "settled": True,
+        "settling_checked_s": 2.0,
+        "residual_nominal_percent_of_unshaped": 100 * 3.4e-3 / 17.0,
+        "residual_nominal_percent_of_unshaped_is_bound": True,
+    }
     comp = Comparison([row], {}, sensitivity_curves(20.0, 0.05), (), "move", 2.0)
     m = comp.to_dict()["methods"][0]
     assert m["residual_amplitude_mm"] is None and m["residual_bound_mm"] == 3.4e-3

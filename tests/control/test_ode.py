@@ -27,8 +27,9 @@ def _van_der_pol(t, y):
 @pytest.mark.parametrize("max_step", [math.inf, 0.05])
 def test_dormand_prince_is_scipys_rk45_bit_for_bit(max_step):
     t_eval = np.linspace(0.0, 7.0, 701)
-    ref = solve_ivp(_van_der_pol, (0.0, 7.0), [2.0, 0.0], method="RK45", t_eval=t_eval, rtol=1e-7, atol=1e-9,
-                    max_step=max_step)
+    ref = solve_ivp(
+        _van_der_pol, (0.0, 7.0), [2.0, 0.0], method="RK45", t_eval=t_eval, rtol=1e-7, atol=1e-9, max_step=max_step
+    )
     ours = DormandPrince(_van_der_pol, 0.0, [2.0, 0.0], rtol=1e-7, atol=1e-9, max_step=max_step, t_bound=7.0)
     y = ours.advance(7.0, t_eval)
     assert ours.nfev == ref.nfev
@@ -113,9 +114,15 @@ def test_simulate_agrees_with_solve_ivp_within_the_tolerance():
     rows = _reference_rows(ROBOT, jref, "rigid", True)
     table = pl.ReferenceTable(jref.t, rows[:, None, :])
     plant = pl.ArmPlant([ROBOT])
-    sol = solve_ivp(lambda t, y: plant.closed_loop(y.reshape(1, 8), table(t)).ravel(), (0.0, 1.5),
-                    plant.rest_state(rows[0]).ravel(), t_eval=ours.t, rtol=1e-8, atol=1e-10,
-                    max_step=MAX_STEP_SAMPLES * table.dt)
+    sol = solve_ivp(
+        lambda t, y: plant.closed_loop(y.reshape(1, 8), table(t)).ravel(),
+        (0.0, 1.5),
+        plant.rest_state(rows[0]).ravel(),
+        t_eval=ours.t,
+        rtol=1e-8,
+        atol=1e-10,
+        max_step=MAX_STEP_SAMPLES * table.dt,
+    )
     np.testing.assert_allclose(ours.q, sol.y[0:2].T, rtol=0, atol=1e-8)
 
 
@@ -135,8 +142,9 @@ def test_simulate_batch_resume_continues_the_kept_runs():
     soft = ROBOT.replace_path("joints.stiffness", tuple(0.7 * k for k in ROBOT.joints.stiffness))
     first = pl.simulate_batch([ROBOT, soft, ROBOT], [jref, jref, jref], 0.8, t_ends=[0.8, 0.5, 0.8])
     assert first[1].t[-1] == pytest.approx(0.5) and first[0].t[-1] == pytest.approx(0.8)  # t_ends trims
-    np.testing.assert_array_equal(first[1].q, pl.simulate_batch([ROBOT, soft, ROBOT], [jref, jref, jref], 0.8)[1].q[
-        : first[1].t.size])
+    np.testing.assert_array_equal(
+        first[1].q, pl.simulate_batch([ROBOT, soft, ROBOT], [jref, jref, jref], 0.8)[1].q[: first[1].t.size]
+    )
     # continue runs 0 and 2 only: their histories are kept, the rest agrees with a fresh pair within the tolerance
     cont = pl.simulate_batch([ROBOT, ROBOT], [jref, jref], 1.6, resume=[first[0], first[2]])
     fresh = pl.simulate_batch([ROBOT, ROBOT], [jref, jref], 1.6)
@@ -205,11 +213,11 @@ def test_preview_nonlinear_error_estimate_runs_beside_the_loop():
     plants = [ROBOT, _scaled_stiffness(ROBOT, 0.8)]
     both = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants)
     alone = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants, error_estimate=False)
-    fine = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants, error_estimate=False,
-                                         substeps=2)
+    fine = pv.simulate_preview_nonlinear(ROBOT, jref, 1.0, horizon=50, plant=plants, error_estimate=False, substeps=2)
     q_end = jref.q[-1]
     for b in range(2):
         np.testing.assert_array_equal(both[b].q, alone[b].q)  # the estimate's rows do not touch the loop's
-        expected = (roundoff_angle_resolution(alone[b].q, q_end, alone[b].q.shape[0])
-                    + 16.0 / 15.0 * np.abs(alone[b].q - fine[b].q).max(axis=0))
+        expected = roundoff_angle_resolution(alone[b].q, q_end, alone[b].q.shape[0]) + 16.0 / 15.0 * np.abs(
+            alone[b].q - fine[b].q
+        ).max(axis=0)
         np.testing.assert_allclose(both[b].angle_resolution, expected, rtol=1e-6)

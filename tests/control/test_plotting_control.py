@@ -18,9 +18,17 @@ def _result(label: str, band_mm: float = 0.02) -> SimpleNamespace:
     t = np.linspace(0.0, 2.0, 2001)
     dev = 5.0 * np.exp(-3.0 * t) * np.abs(np.cos(40.0 * t))
     dev[t > 1.5] = 0.0  # settled exactly: would be invisible (or clipped unseen) on a log axis
-    return SimpleNamespace(t=t, deviation_mm=dev, band_mm=band_mm, reference_end_s=0.5, label=label,
-                           residual_amplitude_mm=float(dev[t >= 0.5].max()), controller="pd",
-                           model="nonlinear flexible-joint, PD servo", tau=np.zeros((t.size, 2)))
+    return SimpleNamespace(
+        t=t,
+        deviation_mm=dev,
+        band_mm=band_mm,
+        reference_end_s=0.5,
+        label=label,
+        residual_amplitude_mm=float(dev[t >= 0.5].max()),
+        controller="pd",
+        model="nonlinear flexible-joint, PD servo",
+        tau=np.zeros((t.size, 2)),
+    )
 
 
 def _floor_labels(ax) -> list[str]:

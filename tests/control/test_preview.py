@@ -14,8 +14,14 @@ from scipy.signal import cont2discrete
 
 from scaralab.errors import ConfigError
 from scaralab.control.moves import joint_reference, point_to_point_reference
-from scaralab.control.preview import (_augmented_gains, design_preview, _discretise, _plant_model, simulate_linear_pd,
-                              simulate_preview)
+from scaralab.control.preview import (
+    _augmented_gains,
+    design_preview,
+    _discretise,
+    _plant_model,
+    simulate_linear_pd,
+    simulate_preview,
+)
 from scaralab.robot import Scara
 
 
@@ -107,8 +113,9 @@ def test_observer_variant(robot, move):
     obs = np.linalg.eigvals(d.a - d.observer @ cm)
     assert np.abs(obs).max() < 1.0
     big = np.block([[d.a, -d.b @ d.k], [d.observer @ cm, d.a - d.b @ d.k - d.observer @ cm]])
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(big)),
-                               np.sort_complex(np.concatenate([d.closed_loop_poles, obs])), atol=1e-8)
+    np.testing.assert_allclose(
+        np.sort_complex(np.linalg.eigvals(big)), np.sort_complex(np.concatenate([d.closed_loop_poles, obs])), atol=1e-8
+    )
     full = simulate_preview(robot, move, 0.5, horizon=30)
     est = simulate_preview(robot, move, 0.5, design=d)
     np.testing.assert_allclose(est.q, full.q, atol=1e-12)
@@ -129,8 +136,9 @@ def test_nonlinear_sampled_data_preview(robot, move):
     soft = robot.replace_path("joints.stiffness", (800.0, 900.0))
     both = simulate_preview_nonlinear(robot, move, 0.5, horizon=60, plant=[robot, soft])
     np.testing.assert_allclose(both[0].q, one.q, atol=1e-12)
-    np.testing.assert_allclose(both[1].q, simulate_preview_nonlinear(robot, move, 0.5, horizon=60, plant=soft).q,
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        both[1].q, simulate_preview_nonlinear(robot, move, 0.5, horizon=60, plant=soft).q, atol=1e-12
+    )
 
 
 def test_nonlinear_preview_linear_limit(robot):

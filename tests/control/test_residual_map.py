@@ -70,8 +70,10 @@ def test_map_refuses_bad_inputs():
 
 
 def test_cli_residual_map_files_and_json(tmp_path, capsys):
-    code, out, err = run(["residual-map", "--grid", "4", "--branch", "elbow-up", "--window", "0.5", "--json",
-                          "--out", str(tmp_path)], capsys)
+    code, out, err = run(
+        ["residual-map", "--grid", "4", "--branch", "elbow-up", "--window", "0.5", "--json", "--out", str(tmp_path)],
+        capsys,
+    )
     assert code == 0, err
     data = json.loads(out)
     assert [r["method"] for r in data["summary"]] == list(METHODS)
@@ -116,8 +118,9 @@ def test_cli_shaper_json(capsys):
 
 
 def test_cli_si_band_and_figure(tmp_path, capsys):
-    code, out, _ = run(["shaper", "--type", "si", "--freq-hz", "4", "--band-hz", "3,5", "--json", "--out",
-                        str(tmp_path)], capsys)
+    code, out, _ = run(
+        ["shaper", "--type", "si", "--freq-hz", "4", "--band-hz", "3,5", "--json", "--out", str(tmp_path)], capsys
+    )
     assert code == 0
     d = json.loads(out)
     lo, hi = d["band_5pct_hz"]
@@ -125,13 +128,22 @@ def test_cli_si_band_and_figure(tmp_path, capsys):
     for name in ("shaper.png", "shaper.svg", "shaper.json", "shaper.csv"):
         assert (tmp_path / name).stat().st_size > 0
     rows = (tmp_path / "shaper.csv").read_text().splitlines()
-    assert rows[0] == "impulse,time_s,amplitude,time_quantised_s,controller_cycles" and len(rows) == 1 + len(d["times_s"])
+    assert rows[0] == "impulse,time_s,amplitude,time_quantised_s,controller_cycles" and len(rows) == 1 + len(
+        d["times_s"]
+    )
 
 
-@pytest.mark.parametrize("args, flag", [
-    (["--type", "xx"], "--type"), (["--freq-hz", "-1"], "--freq-hz"), (["--band-hz", "3,4"], "--band-hz"),
-    (["--type", "ei", "--damping-ratio", "0.5"], "--damping-ratio"), (["--controller-cycle-ms", "0"], "--controller-cycle-ms"),
-    (["--type", "si", "--band-hz", "5,3"], "--band-hz")])
+@pytest.mark.parametrize(
+    "args, flag",
+    [
+        (["--type", "xx"], "--type"),
+        (["--freq-hz", "-1"], "--freq-hz"),
+        (["--band-hz", "3,4"], "--band-hz"),
+        (["--type", "ei", "--damping-ratio", "0.5"], "--damping-ratio"),
+        (["--controller-cycle-ms", "0"], "--controller-cycle-ms"),
+        (["--type", "si", "--band-hz", "5,3"], "--band-hz"),
+    ],
+)
 def test_cli_shaper_refuses(args, flag, capsys):
     base = [] if "--freq-hz" in args else ["--freq-hz", "5"]
     code, _, err = run(["shaper", *base, *args], capsys)
@@ -146,8 +158,10 @@ def test_cli_shaper_needs_the_frequency(capsys):
 @pytest.mark.parametrize("config", [None, INDUSTRIAL])
 def test_cli_shaper_schedule_export(config, tmp_path, capsys):
     extra = [] if config is None else ["--config", str(config)]
-    code, out, _ = run(["shaper-schedule", "--regions", "4", "--controller-cycle-ms", "2", "--json", "--out",
-                        str(tmp_path), *extra], capsys)
+    code, out, _ = run(
+        ["shaper-schedule", "--regions", "4", "--controller-cycle-ms", "2", "--json", "--out", str(tmp_path), *extra],
+        capsys,
+    )
     assert code == 0
     d = json.loads(out)
     assert d["controller_cycle_s"] == 0.002 and len(d["regions"]) == 4

@@ -113,10 +113,15 @@ def test_schedule_region_count_through_the_cli_is_one_line_exit_2():
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-m", "scaralab.cli", "shaper-schedule", "--regions", "99999999999999999999"],
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "scaralab.cli", "shaper-schedule", "--regions", "99999999999999999999"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode == 2 and out.stderr.strip().splitlines() == [
-        f"error: --regions: must be between 1 and {sc.MAX_SCHEDULE_REGIONS} (got 99999999999999999999)"]
+        f"error: --regions: must be between 1 and {sc.MAX_SCHEDULE_REGIONS} (got 99999999999999999999)"
+    ]
 
 
 @pytest.mark.parametrize("cycle_ms", ["1e-320", "0.0001", "1001"])
@@ -126,8 +131,12 @@ def test_controller_cycle_outside_1us_1s_is_refused_by_both_commands(cycle_ms):
     import sys
 
     for cmd in (["shaper-schedule"], ["shaper", "--freq-hz", "5"]):
-        out = subprocess.run([sys.executable, "-m", "scaralab.cli", *cmd, "--controller-cycle-ms", cycle_ms],
-                             capture_output=True, text=True, timeout=120)
+        out = subprocess.run(
+            [sys.executable, "-m", "scaralab.cli", *cmd, "--controller-cycle-ms", cycle_ms],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert out.returncode == 2, out.stderr
         [line] = out.stderr.strip().splitlines()
         assert line.startswith("error: --controller-cycle-ms: must be between 1 us and 1 s"), line

@@ -32,23 +32,34 @@ def _jacobian(plant, st0, ref, h=1e-7):
     for i in range(n):
         d = np.zeros(n)
         d[i] = h
-        jac[:, i] = (plant.closed_loop((st0 + d)[None], ref[None])[0]
-                     - plant.closed_loop((st0 - d)[None], ref[None])[0]) / (2 * h)
+        jac[:, i] = (
+            plant.closed_loop((st0 + d)[None], ref[None])[0] - plant.closed_loop((st0 - d)[None], ref[None])[0]
+        ) / (2 * h)
     return jac
 
 
 def _plant_order(system):
     """Permutation of the linear model's state (q, θ, η | rates | ξ) into the plant's (q, θ, q', θ', η, η', ξ)."""
     n = system.n
-    return (list(range(0, 4)) + list(range(n, n + 4)) + list(range(4, n)) + list(range(n + 4, 2 * n))
-            + list(range(2 * n, 2 * n + system.n_servo_states)))
+    return (
+        list(range(0, 4))
+        + list(range(n, n + 4))
+        + list(range(4, n))
+        + list(range(n + 4, 2 * n))
+        + list(range(2 * n, 2 * n + system.n_servo_states))
+    )
 
 
-PI_CL = {"velocity_integral_time": (0.05, 0.04), "current_loop_bandwidth": (2.0 * math.pi * 300.0, 2.0 * math.pi * 400.0)}
+PI_CL = {
+    "velocity_integral_time": (0.05, 0.04),
+    "current_loop_bandwidth": (2.0 * math.pi * 300.0, 2.0 * math.pi * 400.0),
+}
 
 
-@pytest.mark.parametrize("drives", [{}, {"velocity_integral_time": (0.05, 0.04)},
-                                    {"current_loop_bandwidth": PI_CL["current_loop_bandwidth"]}, PI_CL])
+@pytest.mark.parametrize(
+    "drives",
+    [{}, {"velocity_integral_time": (0.05, 0.04)}, {"current_loop_bandwidth": PI_CL["current_loop_bandwidth"]}, PI_CL],
+)
 @pytest.mark.parametrize("robot", ["table1", "scara-600"])
 def test_linearised_plant_equals_linear_model(robot, drives):
     # one equation of motion: the Jacobian of ArmPlant's closed loop (central differences, h = 1e-7) at rest at
@@ -74,9 +85,15 @@ def test_p_pi_cascade_characteristic_polynomial():
     jm = np.array([0.7, 0.2])
     kpos, kv, ti, wc = np.array([40.0, 60.0]), np.array([30.0, 9.0]), np.array([0.06, 0.03]), np.array([900.0, 1500.0])
     for with_cl in (False, True):
-        drives = Drives(rotor_inertia=(1e-4, 1e-4), gear_ratio=(50, 50), servo="cascade",
-                        position_gain=tuple(kpos), velocity_gain=tuple(kv), velocity_integral_time=tuple(ti),
-                        current_loop_bandwidth=tuple(wc) if with_cl else None)
+        drives = Drives(
+            rotor_inertia=(1e-4, 1e-4),
+            gear_ratio=(50, 50),
+            servo="cascade",
+            position_gain=tuple(kpos),
+            velocity_gain=tuple(kv),
+            velocity_integral_time=tuple(ti),
+            current_loop_bandwidth=tuple(wc) if with_cl else None,
+        )
         ss = servo_states(SimpleNamespace(drives=drives), 2, (0, 1))
         system = LinearSystem(np.diag(jm), np.diag(drives.kp), np.diag(drives.kd), servo_states=ss)
         a, _ = system.state_space()
@@ -138,6 +155,7 @@ def _saturated_run(robot, anti_windup, t_end=1.2, h=2e-4):
 
         def f(tk, x):
             return plant.closed_loop(x, table(tk))
+
         k1 = f(t, st)
         k2 = f(t + h / 2, st + h / 2 * k1)
         k3 = f(t + h / 2, st + h / 2 * k2)
@@ -152,8 +170,14 @@ def test_anti_windup_limits_the_overshoot_of_a_saturated_move():
     # integration the integrator winds up during the saturated move and overshoots the target by about three
     # times more than with it; with it the overshoot stays near that of the P velocity loop (no integrator),
     # which a saturated P-P cascade has by itself
-    robot = robot_from_dict({"link1": {"mass": 8.0, "length": 0.325}, "link2": {"mass": 4.0, "length": 0.275},
-                             "payload": {"mass": 2.0}, "joints": {"stiffness": [5e4, 3e4]}})
+    robot = robot_from_dict(
+        {
+            "link1": {"mass": 8.0, "length": 0.325},
+            "link2": {"mass": 4.0, "length": 0.275},
+            "payload": {"mass": 2.0},
+            "joints": {"stiffness": [5e4, 3e4]},
+        }
+    )
     assert robot.drives.velocity_integral_time is not None and robot.drives.motor is not None
     with_aw = _saturated_run(robot, True)
     without = _saturated_run(robot, False)
@@ -173,13 +197,15 @@ def test_sizing_rule_integral_time_and_announcement(capsys):
 
     m0 = mass_matrix(robot, 0.0)
     jt = np.array([m0[0, 0], m0[1, 1]]) + np.array(d.reflected_inertia)
-    np.testing.assert_allclose(d.velocity_integral_time,
-                               SIZING["integral_time_times_velocity_bandwidth"] * jt / np.array(d.kd), rtol=1e-12)
+    np.testing.assert_allclose(
+        d.velocity_integral_time, SIZING["integral_time_times_velocity_bandwidth"] * jt / np.array(d.kd), rtol=1e-12
+    )
     sized = robot_from_dict({"link1": {"mass": 2.0}})
     assert "drives.velocity_integral_time" in sized.defaults_used
     # given gains without an integral time: a P velocity loop, nothing added
-    given = robot_from_dict({"drives": {"rotor_inertia": [1e-4, 1e-4], "gear_ratio": [50, 50], "kp": [1e3, 1e3],
-                                        "kd": [10.0, 10.0]}})
+    given = robot_from_dict(
+        {"drives": {"rotor_inertia": [1e-4, 1e-4], "gear_ratio": [50, 50], "kp": [1e3, 1e3], "kd": [10.0, 10.0]}}
+    )
     assert given.drives.velocity_integral_time is None and given.drives.current_loop_bandwidth is None
 
 
@@ -213,11 +239,14 @@ current_loop_bandwidth_hz = [2000, 2500]
     np.testing.assert_allclose(robot.drives.current_loop_bandwidth, (2 * math.pi * 2000, 2 * math.pi * 2500))
     save_robot(robot, tmp_path / "s.toml")
     assert load_robot(tmp_path / "s.toml").drives == robot.drives
-    for bad, field in (("velocity_integral_time = [0.0, 0.06]", "drives.velocity_integral_time[0]"),
-                       ("current_loop_bandwidth_hz = [-5, 2500]", "drives.current_loop_bandwidth_hz[0]")):
+    for bad, field in (
+        ("velocity_integral_time = [0.0, 0.06]", "drives.velocity_integral_time[0]"),
+        ("current_loop_bandwidth_hz = [-5, 2500]", "drives.current_loop_bandwidth_hz[0]"),
+    ):
         p = tmp_path / "bad.toml"
-        p.write_text(text.replace(bad.split("=")[0].strip() + " = " + ("[0.08, 0.06]" if "time" in bad else
-                                                                       "[2000, 2500]"), bad))
+        p.write_text(
+            text.replace(bad.split("=")[0].strip() + " = " + ("[0.08, 0.06]" if "time" in bad else "[2000, 2500]"), bad)
+        )
         with pytest.raises(ConfigError, match=field.replace("[", r"\[").replace("]", r"\]")):
             load_robot(p)
 
@@ -246,20 +275,38 @@ def _run(args, capsys):
 def test_cli_modal_and_move_with_pi_and_current_loop(tmp_path, capsys):
     # a robot file with both fields: modal lists the servo's extra (real) poles, move runs the cascade
     path = tmp_path / "r.toml"
-    path.write_text("[drives]\nrotor_inertia = [1e-4, 5e-5]\ngear_ratio = [50, 50]\nkp = [4000.0, 2000.0]\n"
-                    "kd = [80.0, 40.0]\nvelocity_integral_time = [0.08, 0.06]\ncurrent_loop_bandwidth_hz = [300, 300]\n")
+    path.write_text(
+        "[drives]\nrotor_inertia = [1e-4, 5e-5]\ngear_ratio = [50, 50]\nkp = [4000.0, 2000.0]\n"
+        "kd = [80.0, 40.0]\nvelocity_integral_time = [0.08, 0.06]\ncurrent_loop_bandwidth_hz = [300, 300]\n"
+    )
     code, out, err = _run(["modal", "--model", "flexible-joint-4dof", "--config", str(path), "--json"], capsys)
     assert code == 0, err
     plain = tmp_path / "p.toml"
-    plain.write_text("\n".join(line for line in path.read_text().splitlines()
-                               if "integral" not in line and "current" not in line))
+    plain.write_text(
+        "\n".join(line for line in path.read_text().splitlines() if "integral" not in line and "current" not in line)
+    )
     code2, out2, _ = _run(["modal", "--model", "flexible-joint-4dof", "--config", str(plain), "--json"], capsys)
     a, b = json.loads(out), json.loads(out2)
     # the undamped modes are the same (M, K), the closed-loop poles are more (2 integrators, 2 current loops)
     assert a["natural_frequencies_hz"] == b["natural_frequencies_hz"]
     assert len(a["pole_natural_frequencies_hz"]) > len(b["pole_natural_frequencies_hz"])
-    code, out, err = _run(["move", "--config", str(path), "--from", "0.9,1.0", "--to", "1.1,1.0", "--duration", "0.3",
-                           "--settle-window", "0.5", "--json"], capsys)
+    code, out, err = _run(
+        [
+            "move",
+            "--config",
+            str(path),
+            "--from",
+            "0.9,1.0",
+            "--to",
+            "1.1,1.0",
+            "--duration",
+            "0.3",
+            "--settle-window",
+            "0.5",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0, err
     assert "PI velocity loop and current loop" in json.loads(out)["model"]
     bad = tmp_path / "b.toml"
@@ -277,7 +324,11 @@ def test_state_space_export_carries_the_servo_states():
 
     arm = _with(Scara.paper(), **PI_CL)
     ss = model_state_space(arm, "flexible-joint-4dof", ModelOptions(q1=0.2, q2=1.2), closed_loop=True)
-    assert ss.a.shape == (12, 12) and ss.states[-4:] == ("z1_velocity_integral", "z2_velocity_integral",
-                                                         "tau1_motor", "tau2_motor")
+    assert ss.a.shape == (12, 12) and ss.states[-4:] == (
+        "z1_velocity_integral",
+        "z2_velocity_integral",
+        "tau1_motor",
+        "tau2_motor",
+    )
     system = linearised_servo_system(arm, 0.2, 1.2)
     np.testing.assert_allclose(ss.b[:, :2], reference_input(arm, system), rtol=1e-12, atol=1e-12)

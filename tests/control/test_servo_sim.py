@@ -12,8 +12,14 @@ from scipy.signal import lsim
 from scaralab.models.rigid_arm import coriolis_vector, forward_dynamics, mass_matrix
 from scaralab.errors import ConfigError
 from scaralab.robot import Scara
-from scaralab.control.plant import (JointReference, feedforward_torque, linearised_servo_system, servo_forcing,
-                                simulate, total_energy)
+from scaralab.control.plant import (
+    JointReference,
+    feedforward_torque,
+    linearised_servo_system,
+    servo_forcing,
+    simulate,
+    total_energy,
+)
 
 
 def _quintic_reference(q0, dq, duration, n=None, t_total=None):
@@ -96,8 +102,11 @@ def test_rigid_feedforward_is_inverse_dynamics_plus_rotor_inertia():
     ref = _quintic_reference([0.1, 1.3], [0.2, 0.1], 0.2, n=21)
     tau = feedforward_torque(robot, ref, "rigid")
     m = mass_matrix(robot, ref.q[:, 1])
-    expect = (np.einsum("nij,nj->ni", m, ref.ddq) + coriolis_vector(robot, ref.q[:, 1], ref.dq[:, 0], ref.dq[:, 1])
-              + np.asarray(robot.drives.reflected_inertia) * ref.ddq)
+    expect = (
+        np.einsum("nij,nj->ni", m, ref.ddq)
+        + coriolis_vector(robot, ref.q[:, 1], ref.dq[:, 0], ref.dq[:, 1])
+        + np.asarray(robot.drives.reflected_inertia) * ref.ddq
+    )
     np.testing.assert_allclose(tau, expect, rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(feedforward_torque(robot, ref, "none"), 0.0)
 
@@ -145,7 +154,7 @@ def test_one_plant_code_single_and_batched():
     u = rng.normal(size=(3, 2))
     batch = ArmPlant(robots).derivative(st, u)
     for b, robot in enumerate(robots):
-        one = ArmPlant([robot]).derivative(st[b:b + 1], u[b:b + 1])[0]
+        one = ArmPlant([robot]).derivative(st[b : b + 1], u[b : b + 1])[0]
         np.testing.assert_allclose(batch[b], one, rtol=1e-14, atol=0)
         k, c = np.asarray(robot.joints.stiffness), np.asarray(robot.joints.damping)
         spring = k * (st[b, 2:4] - st[b, 0:2]) + c * (st[b, 6:8] - st[b, 4:6])
@@ -179,8 +188,10 @@ def test_single_and_batched_simulations_agree_within_their_error_control():
         # the PD torque is kp*(motor angle error) + kd*(motor rate error): its error is the gains times
         # the state errors (the feedforward is the same reference in both)
         kp, kd = np.asarray(p.drives.kp).max(), np.asarray(p.drives.kd).max()
-        tau_tol = sum(kp * _global_error_bound(s, np.abs(s.theta).max())
-                      + kd * _global_error_bound(s, np.abs(s.dtheta).max()) for s in (bat, one))
+        tau_tol = sum(
+            kp * _global_error_bound(s, np.abs(s.theta).max()) + kd * _global_error_bound(s, np.abs(s.dtheta).max())
+            for s in (bat, one)
+        )
         err = np.abs(bat.tau - one.tau).max()
         assert err <= tau_tol, f"torques differ by {err:.3g} N m > kp, kd times the global error bounds {tau_tol:.3g}"
         # and the bound is tight enough to mean something: below 1 % of the motion and of the torque
@@ -191,8 +202,10 @@ def test_single_and_batched_simulations_agree_within_their_error_control():
         check(bat, simulate(robot, ref, 0.5, rtol=1e-12, atol=1e-14))
         # one run in a batch is the same integration up to the rounding of differently shaped arrays,
         # which may flip a step-size decision: the same bound holds at the default-like tolerances
-        check(simulate_batch([robot], [ref], 0.5, rtol=1e-8, atol=1e-10)[0],
-              simulate(robot, ref, 0.5, rtol=1e-8, atol=1e-10))
+        check(
+            simulate_batch([robot], [ref], 0.5, rtol=1e-8, atol=1e-10)[0],
+            simulate(robot, ref, 0.5, rtol=1e-8, atol=1e-10),
+        )
 
 
 def test_reference_interpolation_is_one_function():

@@ -127,7 +127,6 @@ def test_figures_band_and_smoothing():
     assert widths == sorted(widths) and [o.smoothing_mm for o in order] == sorted(o.smoothing_mm for o in order)
 
 
-
 def test_figures_carry_the_sensitivity_curve_that_the_plot_draws():
     # the library computes the curve; plotting only draws it (it imports nothing from control.shapers)
     f = sh.shaper_figures(sh.zvd(2 * math.pi * 5.0, 0.03), 5.0, 0.03)
@@ -143,6 +142,7 @@ def test_figures_carry_the_sensitivity_curve_that_the_plot_draws():
     import scaralab.plotting.control as pc
 
     assert not hasattr(pc, "residual_vibration"), "plotting recomputes the residual vibration"
+
 
 def test_smoothing_is_the_corner_cut_of_the_shaped_arc():
     # a circle of radius R at speed v (centripetal a = v^2/R): the shaped path runs inside by 0.5 a sigma^2
@@ -175,25 +175,31 @@ def test_si_spacing_search_refuses_by_dual_bound_as_the_lp_would(monkeypatch, ba
     monkeypatch.setattr(sh, "_si_peak", lambda *a: calls.append(1) or solve(*a))
     fast = sh.si(*band)
     n_fast = len(calls)
-    monkeypatch.setattr(sh._SiSearch, "feasible", lambda self, times: sh._si_peak(times, self.w, self.zeta)[0] <= self.target)
+    monkeypatch.setattr(
+        sh._SiSearch, "feasible", lambda self, times: sh._si_peak(times, self.w, self.zeta)[0] <= self.target
+    )
     calls.clear()
     every = sh.si(*band)
     assert np.array_equal(fast.times, every.times) and np.array_equal(fast.amplitudes, every.amplitudes)
     assert n_fast <= len(calls) and (n_fast < len(calls) or band[0] > 0.6)  # wide bands scan many spacings
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--freq-hz=1e308"], "error: --freq-hz: must be between 0.001 and 100000 Hz"),  # 2 pi f overflowed to inf
-    (["--freq-hz=1e-9"], "error: --freq-hz: must be between 0.001 and 100000 Hz"),
-    (["--type", "si", "--freq-hz", "5", "--band-hz", "1,1e300"], "error: --band-hz: must lie between 0.001 and"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--freq-hz=1e308"], "error: --freq-hz: must be between 0.001 and 100000 Hz"),  # 2 pi f overflowed to inf
+        (["--freq-hz=1e-9"], "error: --freq-hz: must be between 0.001 and 100000 Hz"),
+        (["--type", "si", "--freq-hz", "5", "--band-hz", "1,1e300"], "error: --band-hz: must lie between 0.001 and"),
+    ],
+)
 def test_shaper_design_frequency_out_of_range_is_one_line_naming_the_flag(args, message):
     # found by the CLI fuzz test: --freq-hz=1e308 blamed "shaper frequency" (no flag); a band was read as a point [m]
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-m", "scaralab.cli", "shaper", *args], capture_output=True, text=True,
-                         timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-m", "scaralab.cli", "shaper", *args], capture_output=True, text=True, timeout=120
+    )
     assert out.returncode == 2
     [line] = out.stderr.strip().splitlines()
     assert line.startswith(message), line
@@ -231,7 +237,7 @@ def test_si_above_its_damping_range_is_refused_on_one_line(capsys):
             main(["shaper", "--type", "si", "--freq-hz", "4", "--damping-ratio", zeta])
         out, err = capsys.readouterr()
         assert exc.value.code == 2 and out == ""
-        line, = err.strip().splitlines()
+        (line,) = err.strip().splitlines()
         assert line.startswith("error: --damping-ratio: at most 0.75") and f"got {zeta}" in line
     with pytest.raises(SystemExit) as exc:
         main(["shaper", "--type", "si", "--freq-hz", "4", "--damping-ratio", "0.7", "--json"])

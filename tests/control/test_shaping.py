@@ -19,8 +19,19 @@ from scaralab.kinematics.closed_form import jacobian
 from scaralab.control.preview import simulate_linear_pd
 from scaralab.robot import Scara
 from scaralab.control.plant import JointReference
-from scaralab.control.shapers import (Shaper, closed_loop_modes, convolve, design_shaper, ei, make_shaper,
-                              residual_vibration, sensitivity_curves, shape_signal, zv, zvd)
+from scaralab.control.shapers import (
+    Shaper,
+    closed_loop_modes,
+    convolve,
+    design_shaper,
+    ei,
+    make_shaper,
+    residual_vibration,
+    sensitivity_curves,
+    shape_signal,
+    zv,
+    zvd,
+)
 
 
 @given(omega=st.floats(0.5, 500.0), zeta=st.floats(0.0, 0.6))
@@ -39,7 +50,9 @@ def test_zv_and_zvd_equal_their_closed_forms(omega, zeta):
     assert residual_vibration(zv(omega, zeta), omega, zeta) < 1e-12
     assert residual_vibration(zvd(omega, zeta), omega, zeta) < 1e-12
     h = 1e-4 * omega
-    slope = (residual_vibration(zvd(omega, zeta), omega + h, zeta) - residual_vibration(zvd(omega, zeta), omega - h, zeta))
+    slope = residual_vibration(zvd(omega, zeta), omega + h, zeta) - residual_vibration(
+        zvd(omega, zeta), omega - h, zeta
+    )
     assert abs(slope) / (2 * h) * omega < 1e-6
 
 

@@ -29,8 +29,11 @@ def test_notebook_runs_without_error(path, tmp_path):
     nb = nbformat.read(path, as_version=4)
     assert not any(c.get("outputs") for c in nb.cells if c.cell_type == "code"), "commit notebooks without outputs"
     src = str(Path(scaralab.__file__).resolve().parents[1])  # this checkout's scaralab, installed or not
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [src, os.environ.get("PYTHONPATH", "")])),
-           "MPLBACKEND": "Agg"}
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(filter(None, [src, os.environ.get("PYTHONPATH", "")])),
+        "MPLBACKEND": "Agg",
+    }
     before = sorted(p.name for p in EXAMPLES.iterdir())
     client = NotebookClient(nb, timeout=120, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
     client.execute(env=env)  # raises CellExecutionError naming the failing cell

@@ -60,26 +60,29 @@ def test_ik_both_branches_and_methods(capsys):
     assert code == 0 and len(json.loads(out)["solutions"]) == 2, err
 
 
-@pytest.mark.parametrize("args,match", [
-    (("ik", 3, 0), "unreachable"),
-    (("ik", "--method", "paper", "--", 0, -1e308), "unreachable"),  # x^2 + y^2 overflows: no warning either
-    (("ik", "--method", "paper", "--paper-printed", "--", 1e200, 1e200), "unreachable"),
-    (("ik", 0, 0), "base axis"),
-    (("ik", "nan", 0), "X: must be finite"),
-    (("ik", 1, 1, "--branch", "left"), "--branch"),
-    (("ik", 1, 1, "--method", "newton"), "--method"),
-    (("ik", 1, 1, "--paper-printed"), "--paper-printed"),
-    (("ik", 1, 1, "--z", 0.5), "quill stroke"),
-    (("fk", 10, "inf"), "Q2: must be finite"),
-    (("trajectory", "--path", "line", "--start", "1.5,0", "--end", "2.5,0"), "unreachable"),
-    (("trajectory", "--path", "spiral"), "--path"),
-    (("trajectory", "--center", "1,2,3"), "--center"),
-    (("trajectory", "--dt", 0), "--dt"),
-    (("trajectory", "--law", "sine"), "law"),
-    (("trajectory", "--path", "line", "--start", "-0.5,0", "--end", "0.5,0", "--dt", 0.25), "base axis"),
-    (("workspace", "--n", 1), "n:"),
-    (("ik", "abc", 1), "Invalid value"),
-])
+@pytest.mark.parametrize(
+    "args,match",
+    [
+        (("ik", 3, 0), "unreachable"),
+        (("ik", "--method", "paper", "--", 0, -1e308), "unreachable"),  # x^2 + y^2 overflows: no warning either
+        (("ik", "--method", "paper", "--paper-printed", "--", 1e200, 1e200), "unreachable"),
+        (("ik", 0, 0), "base axis"),
+        (("ik", "nan", 0), "X: must be finite"),
+        (("ik", 1, 1, "--branch", "left"), "--branch"),
+        (("ik", 1, 1, "--method", "newton"), "--method"),
+        (("ik", 1, 1, "--paper-printed"), "--paper-printed"),
+        (("ik", 1, 1, "--z", 0.5), "quill stroke"),
+        (("fk", 10, "inf"), "Q2: must be finite"),
+        (("trajectory", "--path", "line", "--start", "1.5,0", "--end", "2.5,0"), "unreachable"),
+        (("trajectory", "--path", "spiral"), "--path"),
+        (("trajectory", "--center", "1,2,3"), "--center"),
+        (("trajectory", "--dt", 0), "--dt"),
+        (("trajectory", "--law", "sine"), "law"),
+        (("trajectory", "--path", "line", "--start", "-0.5,0", "--end", "0.5,0", "--dt", 0.25), "base axis"),
+        (("workspace", "--n", 1), "n:"),
+        (("ik", "abc", 1), "Invalid value"),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(capsys, args, match):
     code, out, err = run(capsys, *args)
     assert code == 2
@@ -110,10 +113,35 @@ def test_invalid_toml_field(capsys, tmp_path):
 
 
 def test_trajectory_json_and_files(capsys, tmp_path):
-    d = run_json(capsys, "trajectory", "--path", "circle", "--center", "1.0,0.0", "--radius", 0.5, "--omega", 2,
-                 "--duration", 1.0, "--dt", 0.1, "--out", tmp_path)
-    for k in ("t_s", "x_m", "theta1_rad", "theta2_rad", "omega1_rad_s", "alpha1_rad_s2", "q1_rad", "dq1_rad_s",
-              "ddq1_rad_s2"):
+    d = run_json(
+        capsys,
+        "trajectory",
+        "--path",
+        "circle",
+        "--center",
+        "1.0,0.0",
+        "--radius",
+        0.5,
+        "--omega",
+        2,
+        "--duration",
+        1.0,
+        "--dt",
+        0.1,
+        "--out",
+        tmp_path,
+    )
+    for k in (
+        "t_s",
+        "x_m",
+        "theta1_rad",
+        "theta2_rad",
+        "omega1_rad_s",
+        "alpha1_rad_s2",
+        "q1_rad",
+        "dq1_rad_s",
+        "ddq1_rad_s2",
+    ):
         assert len(d[k]) == 11, k
     assert d["branch"] == "elbow-down" and d["t_s"][-1] == pytest.approx(1.0)
     assert np.allclose(np.hypot(np.subtract(d["x_m"], 1.0), d["y_m"]), 0.5)
@@ -122,13 +150,45 @@ def test_trajectory_json_and_files(capsys, tmp_path):
         assert {stem + ".png", stem + ".svg"} <= names
     header = (tmp_path / "trajectory.csv").read_text().splitlines()[0]
     assert header.startswith("t_s,x_m,y_m,z_m")
-    neg = run_json(capsys, "trajectory", "--path", "circle", "--center", "-1.0,0.2", "--radius", 0.3, "--omega", -1,
-                   "--duration", 0.5, "--dt", 0.1, "--branch", "elbow-up")
+    neg = run_json(
+        capsys,
+        "trajectory",
+        "--path",
+        "circle",
+        "--center",
+        "-1.0,0.2",
+        "--radius",
+        0.3,
+        "--omega",
+        -1,
+        "--duration",
+        0.5,
+        "--dt",
+        0.1,
+        "--branch",
+        "elbow-up",
+    )
     assert neg["branch"] == "elbow-up" and neg["x_m"][0] == pytest.approx(-0.7)
     sc = run_json(capsys, "trajectory", "--path", "standard-cycle", "--dt", 0.01)
     assert max(sc["z_m"]) - min(sc["z_m"]) == pytest.approx(0.025)
-    pp = run_json(capsys, "trajectory", "--path", "pick-and-place", "--start", "1.2,-0.1", "--end", "1.0,0.3",
-                  "--height", 0.05, "--law", "trapezoidal", "--cycles", 2, "--dt", 0.02)
+    pp = run_json(
+        capsys,
+        "trajectory",
+        "--path",
+        "pick-and-place",
+        "--start",
+        "1.2,-0.1",
+        "--end",
+        "1.0,0.3",
+        "--height",
+        0.05,
+        "--law",
+        "trapezoidal",
+        "--cycles",
+        2,
+        "--dt",
+        0.02,
+    )
     assert pp["t_s"][-1] == pytest.approx(2.0)
     ln = run_json(capsys, "trajectory", "--path", "line", "--start", "1.5,0", "--end", "2.0,0", "--dt", 0.1)
     assert ln["singular_times_s"] == [pytest.approx(1.0)]  # stretched at the end: reported, not refused
@@ -139,8 +199,16 @@ def test_workspace_summary_and_files(capsys, tmp_path):
     assert d["area_closed_form_m2"] == pytest.approx(4 * math.pi) and abs(d["area_m2"] - 4 * math.pi) < 0.5
     assert d["max_round_trip_position_error_m"] <= 1e-9 and d["reach_m"] == 2.0
     names = {p.name for p in tmp_path.iterdir()}
-    assert {"fig5_workspace.png", "fig5_workspace.svg", "fig6_workspace.png", "fig7_round_trip.png",
-            "grid_fig5.csv", "grid_fig6.csv", "round_trip.csv", "workspace.json"} <= names
+    assert {
+        "fig5_workspace.png",
+        "fig5_workspace.svg",
+        "fig6_workspace.png",
+        "fig7_round_trip.png",
+        "grid_fig5.csv",
+        "grid_fig6.csv",
+        "round_trip.csv",
+        "workspace.json",
+    } <= names
     assert json.loads((tmp_path / "workspace.json").read_text())["reach_m"] == 2.0
 
 
@@ -156,8 +224,12 @@ def test_text_output_and_help(capsys):
 
 def test_console_script_one_line_error():
     # the installed entry point as a subprocess: no traceback, exit status 2
-    proc = subprocess.run([sys.executable, "-c", "import sys; from scaralab.cli import main; main(sys.argv[1:])",
-                           "ik", "5", "0"], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-c", "import sys; from scaralab.cli import main; main(sys.argv[1:])", "ik", "5", "0"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and proc.stderr.startswith("error:")
 
 
@@ -168,14 +240,34 @@ def test_ik_joint_limits_from_toml(capsys, tmp_path):
     assert [s["branch"] for s in d["solutions"]] == ["elbow-down"]  # elbow-up needs q2 < 0
     code, _, err = run(capsys, "ik", 1.2, 0.5, "--branch", "elbow-up", "--config", cfg)
     assert code == 2 and "outside the joint limits" in err and err.count("\n") == 1
-    code, _, err = run(capsys, "trajectory", "--path", "circle", "--center", "-1.0,0.0", "--radius", 0.3,
-                       "--config", cfg)
+    code, _, err = run(
+        capsys, "trajectory", "--path", "circle", "--center", "-1.0,0.0", "--radius", 0.3, "--config", cfg
+    )
     assert code == 2 and "limits" in err and err.count("\n") == 1
 
 
 def test_trajectory_with_paper_equations(capsys, tmp_path):
-    d = run_json(capsys, "trajectory", "--path", "circle", "--center", "1.0,0.0", "--radius", 0.5, "--omega", 1,
-                 "--duration", 1.0, "--dt", 0.1, "--method", "paper", "--paper-printed", "--out", tmp_path)
+    d = run_json(
+        capsys,
+        "trajectory",
+        "--path",
+        "circle",
+        "--center",
+        "1.0,0.0",
+        "--radius",
+        0.5,
+        "--omega",
+        1,
+        "--duration",
+        1.0,
+        "--dt",
+        0.1,
+        "--method",
+        "paper",
+        "--paper-printed",
+        "--out",
+        tmp_path,
+    )
     pe = d["paper_equations"]
     assert "as printed" in pe["label"] and len(pe["omega2_rad_s"]) == len(d["t_s"])
     assert np.allclose(kin.wrap_angle(np.subtract(pe["theta2_rad"], d["theta2_rad"]) - np.pi), 0, atol=1e-9)

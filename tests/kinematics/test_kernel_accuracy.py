@@ -60,9 +60,15 @@ def _near_multiples(ks: np.ndarray) -> np.ndarray:
 
 def test_sincos_random_angles_within_an_ulp_of_mpmath():
     rng = np.random.default_rng(1)
-    x = np.concatenate([rng.uniform(-4, 4, 1500), rng.uniform(-1e3, 1e3, 500), rng.uniform(-1e5, 1e5, 500),
-                        rng.uniform(-kernels.REDUCTION_LIMIT, kernels.REDUCTION_LIMIT, 500),
-                        10.0 ** rng.uniform(-300, 0, 300) * rng.choice([-1, 1], 300)])
+    x = np.concatenate(
+        [
+            rng.uniform(-4, 4, 1500),
+            rng.uniform(-1e3, 1e3, 500),
+            rng.uniform(-1e5, 1e5, 500),
+            rng.uniform(-kernels.REDUCTION_LIMIT, kernels.REDUCTION_LIMIT, 500),
+            10.0 ** rng.uniform(-300, 0, 300) * rng.choice([-1, 1], 300),
+        ]
+    )
     _check_sincos(x)
 
 
@@ -86,7 +92,7 @@ def test_sincos_huge_angles_take_libm_and_stay_within_an_ulp():
 def test_sincos_next_to_multiples_of_half_pi_within_an_ulp():
     # the reduction cancels most there: every k up to 400, random k up to 2^20, and the largest ones
     rng = np.random.default_rng(3)
-    ks = np.concatenate([np.arange(-400, 401), rng.integers(-2**20, 2**20, 300), [2**20 - 1, -(2**20 - 1), 2**20]])
+    ks = np.concatenate([np.arange(-400, 401), rng.integers(-(2**20), 2**20, 300), [2**20 - 1, -(2**20 - 1), 2**20]])
     x = _near_multiples(ks)
     x = x[np.abs(x) <= kernels.REDUCTION_LIMIT * 1.001]
     _check_sincos(x)
@@ -199,8 +205,9 @@ def test_public_functions_keep_shapes_scalars_and_read_only_inputs():
     assert x.shape == (2, 3, 4)
     assert kin.jacobian(robot, q1[:, :, :1], np.ones(4)).shape == (2, 3, 4, 2, 2)
     cols = np.random.default_rng(8).uniform(-3, 3, (50, 2))  # non-contiguous columns
-    np.testing.assert_array_equal(kin.forward(robot, cols[:, 0], cols[:, 1])[0],
-                                  kin.forward(robot, cols[:, 0].copy(), cols[:, 1].copy())[0])
+    np.testing.assert_array_equal(
+        kin.forward(robot, cols[:, 0], cols[:, 1])[0], kin.forward(robot, cols[:, 0].copy(), cols[:, 1].copy())[0]
+    )
     sol = kin.inverse(robot, x, y)
     assert sol.q1.shape == sol.status.shape == (2, 3, 4) and sol.status.dtype == np.int8
     assert kin.inverse(robot, np.empty((0, 3)), 0.0).q1.shape == (0, 3)
@@ -208,8 +215,9 @@ def test_public_functions_keep_shapes_scalars_and_read_only_inputs():
 
 def test_inverse_joint_limits_through_the_kernel_equal_the_representative_rule():
     # limits not containing [-pi, pi): solutions outside are moved into the limits (mod 2 pi) or marked
-    robot = dataclasses.replace(Scara.paper(), limits=JointLimits(q1=(0.0, math.radians(340)),
-                                                                    q2=(-math.radians(150), math.radians(150))))
+    robot = dataclasses.replace(
+        Scara.paper(), limits=JointLimits(q1=(0.0, math.radians(340)), q2=(-math.radians(150), math.radians(150)))
+    )
     rng = np.random.default_rng(9)
     q1, q2 = rng.uniform(-np.pi, np.pi, (2, 20_000))
     x, y = kin.forward(robot, q1, q2)
@@ -226,8 +234,26 @@ def test_inverse_joint_limits_through_the_kernel_equal_the_representative_rule()
 
 def _edge_angles() -> np.ndarray:
     lim = kernels.REDUCTION_LIMIT
-    return np.array([0.0, -0.0, 5e-324, np.pi / 4, np.nextafter(np.pi / 4, 1), np.pi / 2, -np.pi, np.pi,
-                     lim, np.nextafter(lim, np.inf), -np.nextafter(lim, np.inf), 1e22, 1e300, np.nan, np.inf, -np.inf])
+    return np.array(
+        [
+            0.0,
+            -0.0,
+            5e-324,
+            np.pi / 4,
+            np.nextafter(np.pi / 4, 1),
+            np.pi / 2,
+            -np.pi,
+            np.pi,
+            lim,
+            np.nextafter(lim, np.inf),
+            -np.nextafter(lim, np.inf),
+            1e22,
+            1e300,
+            np.nan,
+            np.inf,
+            -np.inf,
+        ]
+    )
 
 
 def _interpreted(name, inputs, scalars, outputs):
@@ -258,8 +284,14 @@ def test_interpreted_loops_equal_the_compiled_ones_bit_for_bit():
     ]
     for sign in (1.0, -1.0):
         for check, lim in ((False, (0.0, 0.0, 0.0, 0.0)), (True, (0.0, 5.9, -2.6, 2.6))):
-            cases.append(("ik_loop", (xs, ys), (a, b, sign, 1e-9 * (a + b), check, *lim),
-                          (np.empty(m), np.empty(m), np.empty(m, dtype=np.int8))))
+            cases.append(
+                (
+                    "ik_loop",
+                    (xs, ys),
+                    (a, b, sign, 1e-9 * (a + b), check, *lim),
+                    (np.empty(m), np.empty(m), np.empty(m, dtype=np.int8)),
+                )
+            )
     with np.errstate(all="ignore"):
         for name, inputs, scalars, outputs in cases:
             ret_i, out_i = _interpreted(name, inputs, scalars, outputs)
@@ -276,19 +308,26 @@ def test_a_few_poses_do_not_load_numba(tmp_path):
     import subprocess
     import sys
 
-    code = ("import sys, numpy as np\nfrom scaralab.cli import main\n"
-            "for argv in (['fk', '30', '45'], ['ik', '0.4', '0.1']):\n"
-            "    sys.argv = ['scaralab'] + argv\n"
-            "    try:\n        main()\n    except SystemExit:\n        pass\n"
-            "from scaralab.kinematics import closed_form as kin\n"
-            "q = np.linspace(-3, 3, 4000)\nx, y = kin.forward((0.4, 0.25), q, q)\nkin.inverse((0.4, 0.25), x, y)\n"
-            "print('numba loaded' if 'numba' in sys.modules else 'numba not loaded')\n"
-            "kin.forward((0.4, 0.25), np.zeros(100_000), 0.0)\n"
-            "print('numba loaded' if 'numba' in sys.modules else 'numba not loaded')\n")
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in [str(__import__('scaralab').__path__[0] + '/..'),
-                                                                      os.environ.get('PYTHONPATH', '')] if p))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path,
-                         timeout=300)
+    code = (
+        "import sys, numpy as np\nfrom scaralab.cli import main\n"
+        "for argv in (['fk', '30', '45'], ['ik', '0.4', '0.1']):\n"
+        "    sys.argv = ['scaralab'] + argv\n"
+        "    try:\n        main()\n    except SystemExit:\n        pass\n"
+        "from scaralab.kinematics import closed_form as kin\n"
+        "q = np.linspace(-3, 3, 4000)\nx, y = kin.forward((0.4, 0.25), q, q)\nkin.inverse((0.4, 0.25), x, y)\n"
+        "print('numba loaded' if 'numba' in sys.modules else 'numba not loaded')\n"
+        "kin.forward((0.4, 0.25), np.zeros(100_000), 0.0)\n"
+        "print('numba loaded' if 'numba' in sys.modules else 'numba not loaded')\n"
+    )
+    env = dict(
+        os.environ,
+        PYTHONPATH=os.pathsep.join(
+            p for p in [str(__import__("scaralab").__path__[0] + "/.."), os.environ.get("PYTHONPATH", "")] if p
+        ),
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().splitlines()[-2:] == ["numba not loaded", "numba loaded"]
 
@@ -307,11 +346,16 @@ def test_calls_split_over_threads_give_the_bits_and_counts_of_one_thread(monkeyp
 
     def run(parts):
         monkeypatch.setattr(engine, "threads", lambda m: parts)
-        outs = {"fk": (np.empty(n), np.empty(n)), "jac": (np.empty(4 * n),),
-                "ik": (np.empty(n), np.empty(n), np.empty(n, dtype=np.int8))}
-        rets = (engine._split(compiled["fk_loop"], n, (q1, q2), (0.45, 0.3), outs["fk"]),
-                engine._split(compiled["jacobian_loop"], n, (q1, q2), (0.45, 0.3), outs["jac"]),
-                engine._split(compiled["ik_loop"], n, (xs, ys), (0.45, 0.3, 1.0, 1e-12, True, *limits), outs["ik"]))
+        outs = {
+            "fk": (np.empty(n), np.empty(n)),
+            "jac": (np.empty(4 * n),),
+            "ik": (np.empty(n), np.empty(n), np.empty(n, dtype=np.int8)),
+        }
+        rets = (
+            engine._split(compiled["fk_loop"], n, (q1, q2), (0.45, 0.3), outs["fk"]),
+            engine._split(compiled["jacobian_loop"], n, (q1, q2), (0.45, 0.3), outs["jac"]),
+            engine._split(compiled["ik_loop"], n, (xs, ys), (0.45, 0.3, 1.0, 1e-12, True, *limits), outs["ik"]),
+        )
         return rets, [o.tobytes() for v in outs.values() for o in v]
 
     threads = engine.threads
@@ -342,8 +386,12 @@ def test_atan2_huge_subnormal_and_non_finite_arguments():
     big = 10.0 ** rng.uniform(300, 308.25, (2, 400)) * rng.choice([-1, 1], (2, 400))
     tiny = rng.uniform(1, 2**52, (2, 400)) * 5e-324 * rng.choice([-1, 1], (2, 400))
     mixed = np.stack([big[0], tiny[1]])
-    edge = np.array([[1.7976931348623157e308, 1.7976931348623157e308, -1.7976931348623157e308, 1e300, 5e-324],
-                     [1.7976931348623157e308, -1.7976931348623157e308, 1e308, 1e300, 5e-324]])
+    edge = np.array(
+        [
+            [1.7976931348623157e308, 1.7976931348623157e308, -1.7976931348623157e308, 1e300, 5e-324],
+            [1.7976931348623157e308, -1.7976931348623157e308, 1e308, 1e300, 5e-324],
+        ]
+    )
     y, x = np.concatenate([big, tiny, mixed, mixed[::-1], edge], axis=1)
     got = kernels.atan2(y, x)
     err = _ulp_errors(got, [mpmath.atan2(mpmath.mpf(float(a)), mpmath.mpf(float(b))) for a, b in zip(y, x)])
@@ -403,8 +451,11 @@ def test_wide_vectors_give_the_same_bits_and_respect_the_users_numba_settings(tm
     import llvmlite.binding as ll
 
     src = str(__import__("scaralab").__path__[0] + "/..")
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]),
-               NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env = dict(
+        os.environ,
+        PYTHONPATH=os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]),
+        NUMBA_CACHE_DIR=str(tmp_path / "cache"),
+    )
     env.pop("NUMBA_CPU_FEATURES", None)
     env.pop("NUMBA_CPU_NAME", None)
     wide = subprocess.run([sys.executable, "-c", _BITS_CODE], capture_output=True, text=True, env=env, timeout=600)

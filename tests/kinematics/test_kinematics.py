@@ -43,7 +43,9 @@ def test_jacobian_and_its_derivative_by_finite_differences():
         assert np.allclose((xp - xm) / (2 * h), kin.jacobian(UNEQUAL, q[:, 0], q[:, 1])[..., i], atol=1e-8)
     jp = kin.jacobian(UNEQUAL, q[:, 0] + h * dq[:, 0], q[:, 1] + h * dq[:, 1])
     jm = kin.jacobian(UNEQUAL, q[:, 0] - h * dq[:, 0], q[:, 1] - h * dq[:, 1])
-    assert np.allclose((jp - jm) / (2 * h), kin._jacobian_derivative(UNEQUAL, q[:, 0], q[:, 1], dq[:, 0], dq[:, 1]), atol=1e-8)
+    assert np.allclose(
+        (jp - jm) / (2 * h), kin._jacobian_derivative(UNEQUAL, q[:, 0], q[:, 1], dq[:, 0], dq[:, 1]), atol=1e-8
+    )
 
 
 def test_ik_branches_signs_and_docs_example():
@@ -56,8 +58,10 @@ def test_ik_branches_signs_and_docs_example():
 
 @settings(max_examples=300, deadline=None)
 @given(
-    a=st.floats(0.1, 2.0), b=st.floats(0.1, 2.0),
-    q1=st.floats(-math.pi, math.pi), q2=st.floats(-math.pi, math.pi),
+    a=st.floats(0.1, 2.0),
+    b=st.floats(0.1, 2.0),
+    q1=st.floats(-math.pi, math.pi),
+    q2=st.floats(-math.pi, math.pi),
 )
 def test_fk_ik_round_trip_property(a, b, q1, q2):
     # FK∘IK = identity on positions, to 1e-9 m, everywhere including near the boundary.
@@ -71,7 +75,9 @@ def test_fk_ik_round_trip_property(a, b, q1, q2):
 
 
 def test_round_trip_on_grid_near_boundary_vectorised():
-    q1, q2 = np.meshgrid(np.linspace(-np.pi, np.pi, 201), np.concatenate([np.linspace(1e-9, 1e-3, 50), np.linspace(1e-3, np.pi, 151)]))
+    q1, q2 = np.meshgrid(
+        np.linspace(-np.pi, np.pi, 201), np.concatenate([np.linspace(1e-9, 1e-3, 50), np.linspace(1e-3, np.pi, 151)])
+    )
     x, y = kin.forward(UNEQUAL, q1, q2)
     sol = kin.inverse(UNEQUAL, x, y, "elbow-down")
     assert sol.valid.all() and sol.q1.shape == q1.shape
@@ -100,14 +106,21 @@ def test_bad_targets_scalar_errors_and_array_masks():
     boundary = kin.inverse(ROBOT, 2.0, 0.0)
     assert boundary.singular and float(boundary.q2) == 0.0
     sol = kin.inverse(ROBOT, np.array([2.5, 0.0, 1.0, np.nan, 2.0]), np.array([0.0, 0.0, 1.0, 0.0, 0.0]))
-    assert sol.status.tolist() == [kin.IKStatus.UNREACHABLE, kin.IKStatus.ORIGIN, kin.IKStatus.OK,
-                                   kin.IKStatus.NOT_FINITE, kin.IKStatus.BOUNDARY]
+    assert sol.status.tolist() == [
+        kin.IKStatus.UNREACHABLE,
+        kin.IKStatus.ORIGIN,
+        kin.IKStatus.OK,
+        kin.IKStatus.NOT_FINITE,
+        kin.IKStatus.BOUNDARY,
+    ]
     assert sol.valid.tolist() == [False, False, True, False, True]
     assert np.isnan(sol.q1[~sol.valid]).all()
 
 
 def test_joint_limits():
-    limited = Scara(limits=JointLimits(q1=(-math.radians(90), math.radians(90)), q2=(-math.radians(150), math.radians(150))))
+    limited = Scara(
+        limits=JointLimits(q1=(-math.radians(90), math.radians(90)), q2=(-math.radians(150), math.radians(150)))
+    )
     with pytest.raises(JointLimitError, match="elbow-down"):
         kin.inverse(limited, -1.0, 0.2)  # needs q1 ~ 170 deg
     assert not kin.within_limits(limited, 0.0, math.radians(160))
@@ -127,9 +140,17 @@ def test_velocity_and_acceleration_inverse_round_trip():
     assert np.allclose(a1, ddq[:, 0], atol=1e-10) and np.allclose(a2, ddq[:, 1], atol=1e-10)
     # the tip acceleration is the second time derivative of FK along q(t) = q + dq t + ddq t^2/2
     h = 1e-4
+
     def pos(t):
-        return np.stack(kin.forward(UNEQUAL, q[:, 0] + dq[:, 0] * t + 0.5 * ddq[:, 0] * t * t,
-                                    q[:, 1] + dq[:, 1] * t + 0.5 * ddq[:, 1] * t * t), -1)
+        return np.stack(
+            kin.forward(
+                UNEQUAL,
+                q[:, 0] + dq[:, 0] * t + 0.5 * ddq[:, 0] * t * t,
+                q[:, 1] + dq[:, 1] * t + 0.5 * ddq[:, 1] * t * t,
+            ),
+            -1,
+        )
+
     fd = (pos(h) - 2 * pos(0.0) + pos(-h)) / h**2
     assert np.allclose(fd, np.stack([ax, ay], -1), atol=1e-5)
 
@@ -142,7 +163,9 @@ def test_singular_poses():
     assert kin.manipulability(ROBOT, 0.0, np.pi / 2) == pytest.approx(1.0)
     assert np.isinf(kin.condition_number(ROBOT, 0.0, 0.0))
     q1, q2 = 0.4, 1.1
-    assert kin.condition_number(UNEQUAL, q1, q2) == pytest.approx(np.linalg.cond(kin.jacobian(UNEQUAL, q1, q2)), rel=1e-12)
+    assert kin.condition_number(UNEQUAL, q1, q2) == pytest.approx(
+        np.linalg.cond(kin.jacobian(UNEQUAL, q1, q2)), rel=1e-12
+    )
 
 
 def test_conventions_and_tool_pose():

@@ -69,9 +69,13 @@ def test_within_limits_equals_the_representative_formula():
 
     rng = np.random.default_rng(8)
     q = np.concatenate([rng.uniform(-7, 13, 5000), _edges()])
-    robots = [Scara.paper(),
-              dataclasses.replace(Scara.paper(), limits=JointLimits(q1=(-2.5, 2.5), q2=(-math.radians(150), math.radians(150)))),
-              dataclasses.replace(Scara.paper(), limits=JointLimits(q1=(0.0, 2 * math.pi), q2=(-0.5, 3.0)))]
+    robots = [
+        Scara.paper(),
+        dataclasses.replace(
+            Scara.paper(), limits=JointLimits(q1=(-2.5, 2.5), q2=(-math.radians(150), math.radians(150)))
+        ),
+        dataclasses.replace(Scara.paper(), limits=JointLimits(q1=(0.0, 2 * math.pi), q2=(-0.5, 3.0))),
+    ]
     with np.errstate(invalid="ignore"):
         for robot in robots:
             assert np.array_equal(kin.within_limits(robot, q, q[::-1]), reference(robot, q, q[::-1]))
@@ -105,8 +109,9 @@ def test_forward_and_jacobian_equal_the_plain_expressions(a, b, seed):
 
 
 @settings(max_examples=60, deadline=None)
-@given(a=st.floats(0.05, 2.0), b=st.floats(0.05, 2.0), seed=st.integers(0, 2**32 - 1),
-       branch=st.sampled_from(kin.BRANCHES))
+@given(
+    a=st.floats(0.05, 2.0), b=st.floats(0.05, 2.0), seed=st.integers(0, 2**32 - 1), branch=st.sampled_from(kin.BRANCHES)
+)
 def test_inverse_equals_the_plain_expressions(a, b, seed, branch):
     rng = np.random.default_rng(seed)
     reach = a + b

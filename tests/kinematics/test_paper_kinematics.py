@@ -68,7 +68,17 @@ def test_printed_eq4_gives_theta2_plus_pi():
 
 
 def test_corrected_half_angle_ik_equals_closed_form():
-    q1, q2 = np.meshgrid(np.linspace(-np.pi, np.pi, 61), np.concatenate([np.linspace(1e-9, 1e-3, 10), np.linspace(1e-3, np.pi - 1e-3, 50), np.pi - np.geomspace(1e-3, 1e-10, 10), [np.pi]]))
+    q1, q2 = np.meshgrid(
+        np.linspace(-np.pi, np.pi, 61),
+        np.concatenate(
+            [
+                np.linspace(1e-9, 1e-3, 10),
+                np.linspace(1e-3, np.pi - 1e-3, 50),
+                np.pi - np.geomspace(1e-3, 1e-10, 10),
+                [np.pi],
+            ]
+        ),
+    )
     x, y = kin.forward(UNEQUAL, q1, q2)
     for branch in kin.BRANCHES:
         ref = kin.inverse(UNEQUAL, x, y, branch)
@@ -124,7 +134,9 @@ def test_half_angle_degenerate_P_zero_linear_case():
         assert float(kin.wrap_angle(got.q1 - ref.q1)) == pytest.approx(0, abs=1e-12)
         assert float(got.q2) == pytest.approx(float(ref.q2), abs=1e-12)
     roots = {s: float(pk._half_angle_root(k["P"], k["Q"], k["R"], s)) for s in (1, -1)}
-    assert abs(roots[1]) == pytest.approx(math.pi) and roots[-1] == pytest.approx(-2 * math.atan(float(k["R"] / k["Q"])))
+    assert abs(roots[1]) == pytest.approx(math.pi) and roots[-1] == pytest.approx(
+        -2 * math.atan(float(k["R"] / k["Q"]))
+    )
     printed = [float(pk._half_angle_root(k["P"], k["Q"], k["R"], s, printed=True)) for s in (1, -1)]
     assert abs(printed[0]) == pytest.approx(math.pi) and math.isnan(printed[1])
 
@@ -166,8 +178,10 @@ def _velocity_solution():
 
 
 def _acceleration_solution():
-    eqs = [-a * al1 * sp.sin(th1) - a * w1**2 * sp.cos(th1) - b * al2 * sp.sin(th2) - b * w2**2 * sp.cos(th2) - ddd,
-           a * al1 * sp.cos(th1) - a * w1**2 * sp.sin(th1) + b * al2 * sp.cos(th2) - b * w2**2 * sp.sin(th2) - ddc]
+    eqs = [
+        -a * al1 * sp.sin(th1) - a * w1**2 * sp.cos(th1) - b * al2 * sp.sin(th2) - b * w2**2 * sp.cos(th2) - ddd,
+        a * al1 * sp.cos(th1) - a * w1**2 * sp.sin(th1) + b * al2 * sp.cos(th2) - b * w2**2 * sp.sin(th2) - ddc,
+    ]
     return sp.solve(eqs, [al1, al2])
 
 
@@ -210,7 +224,9 @@ def test_velocity_formulas_against_jacobian():
     o1, o2 = pk.joint_rates(UNEQUAL, t1, t2, vx, vy)
     assert np.allclose(o1[ok], dq[ok, 0], atol=1e-9) and np.allclose(o2[ok], dq[ok, 0] + dq[ok, 1], atol=1e-9)
     good = ok & (np.abs(np.cos(t2)) > 0.05)
-    assert np.allclose(pk.omega1(UNEQUAL, t1, t2, vx, vy, printed=True)[good], dq[good, 0], atol=1e-9)  # eq (5) is right
+    assert np.allclose(
+        pk.omega1(UNEQUAL, t1, t2, vx, vy, printed=True)[good], dq[good, 0], atol=1e-9
+    )  # eq (5) is right
     p2 = pk.omega2(UNEQUAL, t1, t2, vx, vy, printed=True)
     assert np.mean(np.abs(p2[ok] - (dq[ok, 0] + dq[ok, 1])) > 1e-3) > 0.9  # the first printed (6) is wrong
     s2 = pk._omega2_printed_second(UNEQUAL, t1, t2, kin.forward(UNEQUAL, q[:, 0], q[:, 1])[1], vx)
@@ -228,17 +244,27 @@ def test_eq7_printed_sign_errors_and_corrected_form_derived():
     sol = _acceleration_solution()
     cot2 = sp.cos(th2) / sp.sin(th2)
     group = a * w1**2 * sp.cos(th1) * cot2 + b * w2**2 * sp.cos(th2) * cot2 + ddd * cot2
-    printed = (a * w1**2 * sp.sin(th1) - group + ddc + b * w2**2 * sp.sin(th2)) / (a * (sp.cos(th1) + sp.sin(th1) * cot2))
-    corrected = (a * w1**2 * sp.sin(th1) + group + ddc + b * w2**2 * sp.sin(th2)) / (a * (sp.cos(th1) - sp.sin(th1) * cot2))
+    printed = (a * w1**2 * sp.sin(th1) - group + ddc + b * w2**2 * sp.sin(th2)) / (
+        a * (sp.cos(th1) + sp.sin(th1) * cot2)
+    )
+    corrected = (a * w1**2 * sp.sin(th1) + group + ddc + b * w2**2 * sp.sin(th2)) / (
+        a * (sp.cos(th1) - sp.sin(th1) * cot2)
+    )
     syms = [a, b, th1, th2, w1, w2, ddd, ddc]
     assert _sym_zero(sol[al1] - corrected)
     assert not _numeric_equal(sol[al1], printed, syms)
     # each sign alone is an error: fixing only one of them still gives a wrong alpha1
-    only_num = (a * w1**2 * sp.sin(th1) + group + ddc + b * w2**2 * sp.sin(th2)) / (a * (sp.cos(th1) + sp.sin(th1) * cot2))
-    only_den = (a * w1**2 * sp.sin(th1) - group + ddc + b * w2**2 * sp.sin(th2)) / (a * (sp.cos(th1) - sp.sin(th1) * cot2))
+    only_num = (a * w1**2 * sp.sin(th1) + group + ddc + b * w2**2 * sp.sin(th2)) / (
+        a * (sp.cos(th1) + sp.sin(th1) * cot2)
+    )
+    only_den = (a * w1**2 * sp.sin(th1) - group + ddc + b * w2**2 * sp.sin(th2)) / (
+        a * (sp.cos(th1) - sp.sin(th1) * cot2)
+    )
     assert not _numeric_equal(sol[al1], only_num, syms) and not _numeric_equal(sol[al1], only_den, syms)
     # the regular form used by the code
-    regular = (ddc * sp.sin(th2) + ddd * sp.cos(th2) + a * w1**2 * sp.cos(th2 - th1) + b * w2**2) / (a * sp.sin(th2 - th1))
+    regular = (ddc * sp.sin(th2) + ddd * sp.cos(th2) + a * w1**2 * sp.cos(th2 - th1) + b * w2**2) / (
+        a * sp.sin(th2 - th1)
+    )
     assert _numeric_equal(sol[al1], regular, syms)
 
 
@@ -306,9 +332,11 @@ def test_eqs_9_to_12_elbow_and_relative_tip_accelerations():
     assert np.allclose(acc["A1"] + acc["A2"], fd_tip, atol=1e-5)
     ax, ay = kin.tip_acceleration(UNEQUAL, q0[:, 0], q0[:, 1], dq[:, 0], dq[:, 1], ddq[:, 0], ddq[:, 1])
     assert np.allclose(acc["A4"], ax, atol=1e-12) and np.allclose(acc["A3"], ay, atol=1e-12)
+
     # centres of mass at mid-link (Table 1 of [1]): A1/2 and A1 + A2/2, by finite differences
     def com2(s):
         return elbow(s) + 0.5 * (tip(s) - elbow(s))
+
     assert np.allclose(acc["com1"], 0.5 * fd_elbow, atol=1e-5)
     assert np.allclose(acc["com2"], (com2(h) - 2 * com2(0) + com2(-h)) / h**2, atol=1e-5)
     # a robot with link 2's centre of mass 0.3 m from the elbow (same lengths as UNEQUAL)
@@ -317,6 +345,7 @@ def test_eqs_9_to_12_elbow_and_relative_tip_accelerations():
 
     def com2_off(s):
         return elbow(s) + (0.3 / 0.7) * (tip(s) - elbow(s))
+
     assert np.allclose(acc_off["com2"], (com2_off(h) - 2 * com2_off(0) + com2_off(-h)) / h**2, atol=1e-5)
 
 
@@ -336,12 +365,16 @@ def test_golden_paper_formulas(golden):
     for printed in (False, True):
         for br in kin.BRANCHES:
             s = pk.inverse(ROBOT, x, y, br, printed=printed)
-            out[f"{br}_{'printed' if printed else 'corrected'}_q_rad"] = np.nan_to_num(np.stack([s.q1, s.q2]), nan=-999.0)
+            out[f"{br}_{'printed' if printed else 'corrected'}_q_rad"] = np.nan_to_num(
+                np.stack([s.q1, s.q2]), nan=-999.0
+            )
     t1, t2, vx, vy, w1, w2, ax, ay = 0.4, 1.3, 0.2, -0.3, 0.5, -0.7, 0.1, 0.25
     for printed in (False, True):
         tag = "printed" if printed else "corrected"
         out[f"omega_{tag}_rad_s"] = np.array(pk.joint_rates(ROBOT, t1, t2, vx, vy, printed), dtype=float)
-        out[f"alpha_{tag}_rad_s2"] = np.array(pk.joint_accelerations(ROBOT, t1, t2, w1, w2, ax, ay, printed), dtype=float)
+        out[f"alpha_{tag}_rad_s2"] = np.array(
+            pk.joint_accelerations(ROBOT, t1, t2, w1, w2, ax, ay, printed), dtype=float
+        )
     golden("paper_kinematics_table1", out, rtol=1e-9, atol=1e-12)
 
 

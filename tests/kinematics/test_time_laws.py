@@ -9,8 +9,14 @@ from scaralab.kinematics import time_laws as tl
 from scaralab.kinematics import trajectory as tr
 from scaralab.errors import ConfigError
 
-LAWS = [tl.TimeLaw("cubic"), tl.TimeLaw("quintic"), tl.TimeLaw("trapezoidal", 0.3),
-        tl.TimeLaw("s-curve", 0.3, 0.25), tl.TimeLaw("s-curve", 0.5, 0.5), tl.TimeLaw("trapezoidal", 0.5)]
+LAWS = [
+    tl.TimeLaw("cubic"),
+    tl.TimeLaw("quintic"),
+    tl.TimeLaw("trapezoidal", 0.3),
+    tl.TimeLaw("s-curve", 0.3, 0.25),
+    tl.TimeLaw("s-curve", 0.5, 0.5),
+    tl.TimeLaw("trapezoidal", 0.5),
+]
 
 
 @pytest.mark.parametrize("law", LAWS, ids=lambda L: f"{L.name}-{L.accel_fraction}")
@@ -79,8 +85,6 @@ def test_bad_time_laws():
         tl.TimeLaw("trapezoidal", 0.6)
     with pytest.raises(ConfigError, match="jerk_fraction"):
         tl.TimeLaw("s-curve", 0.3, 0.0)
-
-
 
 
 def test_reexported_by_trajectory():

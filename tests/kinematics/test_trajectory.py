@@ -67,8 +67,13 @@ def test_joint_history_round_trip_and_finite_differences():
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.floats(0.2, 1.9), st.floats(-math.pi, math.pi), st.floats(0.2, 1.9), st.floats(-math.pi, math.pi),
-       st.sampled_from(tr.TIME_LAWS[1:]))
+@given(
+    st.floats(0.2, 1.9),
+    st.floats(-math.pi, math.pi),
+    st.floats(0.2, 1.9),
+    st.floats(-math.pi, math.pi),
+    st.sampled_from(tr.TIME_LAWS[1:]),
+)
 def test_line_joint_round_trip_property(r0, p0, r1, p1, law):
     start = (r0 * math.cos(p0), r0 * math.sin(p0))
     end = (r1 * math.cos(p1), r1 * math.sin(p1))
@@ -107,7 +112,7 @@ def test_standard_cycle_geometry_and_periodicity():
     assert c.duration == pytest.approx(2.0)
     assert np.allclose(c.position[0], c.position[-1]) and np.allclose(c.velocity[-1], 0, atol=1e-12)
     n = len(c.t) // 2
-    assert np.allclose(c.position[:n], c.position[n:2 * n], atol=1e-9)  # periodic
+    assert np.allclose(c.position[:n], c.position[n : 2 * n], atol=1e-9)  # periodic
     # corners are rest points: the first sample of each leg (within dt of the corner) has |v| <= a_max dt
     bounds = np.flatnonzero(np.diff(c.segment)) + 1
     dt = c.t[1] - c.t[0]
@@ -134,8 +139,24 @@ def test_pick_and_place_with_dwell_and_segment_join_check():
 def test_to_dict_keys_units_and_csv():
     j = tr.to_joint(ROBOT, tr.circle((1.0, 0.0), 0.5, 2.0, 1.0, 0.1))
     d = j.to_dict()
-    for k in ("t_s", "x_m", "y_m", "z_m", "vx_m_s", "ax_m_s2", "theta1_rad", "theta2_rad", "omega1_rad_s",
-              "omega2_rad_s", "alpha1_rad_s2", "alpha2_rad_s2", "q1_rad", "q2_rad", "dq1_rad_s", "ddq2_rad_s2"):
+    for k in (
+        "t_s",
+        "x_m",
+        "y_m",
+        "z_m",
+        "vx_m_s",
+        "ax_m_s2",
+        "theta1_rad",
+        "theta2_rad",
+        "omega1_rad_s",
+        "omega2_rad_s",
+        "alpha1_rad_s2",
+        "alpha2_rad_s2",
+        "q1_rad",
+        "q2_rad",
+        "dq1_rad_s",
+        "ddq2_rad_s2",
+    ):
         assert len(d[k]) == len(j.t), k
     assert d["branch"] == "elbow-down"
     csv = j.to_csv().splitlines()
@@ -162,13 +183,41 @@ def test_golden_trajectories(golden):
     # (then review the diff of tests/golden/trajectory_table1.json).
     circle = tr.to_joint(ROBOT, tr.circle((1.0, 0.0), 0.5, 1.0, 2 * math.pi, 0.5))
     cycle = tr.to_joint(ROBOT, tr.standard_cycle(duration=1.0, dt=0.1))
-    golden("trajectory_table1", {
-        "circle": {k: circle.to_dict()[k] for k in ("t_s", "theta1_rad", "theta2_rad", "omega1_rad_s", "omega2_rad_s",
-                                                   "alpha1_rad_s2", "alpha2_rad_s2")},
-        "standard_cycle": {k: cycle.to_dict()[k] for k in ("t_s", "x_m", "y_m", "z_m", "q1_rad", "q2_rad", "dq1_rad_s",
-                                                          "dq2_rad_s", "ddq1_rad_s2", "ddq2_rad_s2")},
-        "time_laws_peak_acceleration": {law: tr.TimeLaw(law).peak_acceleration for law in tr.TIME_LAWS},
-    }, rtol=1e-9, atol=1e-9)
+    golden(
+        "trajectory_table1",
+        {
+            "circle": {
+                k: circle.to_dict()[k]
+                for k in (
+                    "t_s",
+                    "theta1_rad",
+                    "theta2_rad",
+                    "omega1_rad_s",
+                    "omega2_rad_s",
+                    "alpha1_rad_s2",
+                    "alpha2_rad_s2",
+                )
+            },
+            "standard_cycle": {
+                k: cycle.to_dict()[k]
+                for k in (
+                    "t_s",
+                    "x_m",
+                    "y_m",
+                    "z_m",
+                    "q1_rad",
+                    "q2_rad",
+                    "dq1_rad_s",
+                    "dq2_rad_s",
+                    "ddq1_rad_s2",
+                    "ddq2_rad_s2",
+                )
+            },
+            "time_laws_peak_acceleration": {law: tr.TimeLaw(law).peak_acceleration for law in tr.TIME_LAWS},
+        },
+        rtol=1e-9,
+        atol=1e-9,
+    )
 
 
 def test_paper_history_corrected_equals_closed_form_and_printed_differs():

@@ -47,13 +47,17 @@ def test_grid_bad_input():
         ws._paper_grid(ROBOT, 7)
 
 
-@pytest.mark.parametrize("robot", [
-    ROBOT,  # the disc of radius 2: 4 pi a b = 4 pi m^2
-    UNEQUAL,  # annulus 0.4 .. 1.6 m
-    Scara(limits=JointLimits(q1=(-2.0, 2.0), q2=(0.2, 2.6))),  # one-sided q2: (q1 range) a b (cos 0.2 - cos 2.6)
-    Scara(limits=JointLimits(q2=(-2.0, 2.6))),  # full q1, two-sided q2: annulus out to |q2| = 2.6
-    Scara(limits=JointLimits(q1=(0.0, 1.0), q2=(-2.5, -0.5))),
-], ids=["table1", "unequal", "one-sided", "two-sided", "elbow-up-only"])
+@pytest.mark.parametrize(
+    "robot",
+    [
+        ROBOT,  # the disc of radius 2: 4 pi a b = 4 pi m^2
+        UNEQUAL,  # annulus 0.4 .. 1.6 m
+        Scara(limits=JointLimits(q1=(-2.0, 2.0), q2=(0.2, 2.6))),  # one-sided q2: (q1 range) a b (cos 0.2 - cos 2.6)
+        Scara(limits=JointLimits(q2=(-2.0, 2.6))),  # full q1, two-sided q2: annulus out to |q2| = 2.6
+        Scara(limits=JointLimits(q1=(0.0, 1.0), q2=(-2.5, -0.5))),
+    ],
+    ids=["table1", "unequal", "one-sided", "two-sided", "elbow-up-only"],
+)
 def test_reachable_area_matches_closed_form(robot):
     region = ws.reachable_region(robot, pixels=301)
     exact = ws._closed_form_area(robot)
@@ -137,8 +141,14 @@ def test_analysis_summary_and_plots():
     assert d["reach_m"] == 2.0 and d["area_closed_form_m2"] == pytest.approx(4 * math.pi)
     assert d["max_round_trip_position_error_m"] <= 1e-9
     assert set(d["round_trip"]) == {"closed-form", "paper", "paper-printed"}
-    for fig in (an.fig5.plot(), an.fig6.plot(), an.round_trips["paper"].plot(), an.region.plot(),
-                an.dexterity.plot(), an.dexterity.plot(quantity="condition_number")):
+    for fig in (
+        an.fig5.plot(),
+        an.fig6.plot(),
+        an.round_trips["paper"].plot(),
+        an.region.plot(),
+        an.dexterity.plot(),
+        an.dexterity.plot(quantity="condition_number"),
+    ):
         ax = fig.axes[0]
         assert ax.get_xlabel() and ax.get_ylabel() and ax.get_title()
     assert "Fig. 5 of [1]" in an.fig5.plot().axes[0].get_title()
@@ -150,12 +160,21 @@ def test_golden_workspace_summary(golden):
     # Tier 3: regenerate with `SCARALAB_REGENERATE_GOLDEN=1 pytest tests/test_workspace.py -k golden`.
     an = ws.analyse(UNEQUAL, n=31, pixels=101)
     d = an.to_dict()
-    golden("workspace_unequal", {
-        "area_m2": d["area_m2"], "area_closed_form_m2": d["area_closed_form_m2"], "reach_m": d["reach_m"],
-        "pixels": d["region"]["pixels"], "max_manipulability_m2": d["dexterity"]["max_manipulability_m2"],
-        "printed_max_angle_error_rad": d["round_trip"]["paper-printed"]["max_angle_error_rad"],
-        "fig5_x_range_m": d["fig5"]["x_range_m"], "fig5_y_range_m": d["fig5"]["y_range_m"],
-    }, rtol=1e-9, atol=1e-9)
+    golden(
+        "workspace_unequal",
+        {
+            "area_m2": d["area_m2"],
+            "area_closed_form_m2": d["area_closed_form_m2"],
+            "reach_m": d["reach_m"],
+            "pixels": d["region"]["pixels"],
+            "max_manipulability_m2": d["dexterity"]["max_manipulability_m2"],
+            "printed_max_angle_error_rad": d["round_trip"]["paper-printed"]["max_angle_error_rad"],
+            "fig5_x_range_m": d["fig5"]["x_range_m"],
+            "fig5_y_range_m": d["fig5"]["y_range_m"],
+        },
+        rtol=1e-9,
+        atol=1e-9,
+    )
 
 
 @pytest.mark.parametrize("method", ws.METHODS)
@@ -195,4 +214,4 @@ def test_workspace_memory_is_linear_in_poses():
     out = sum(getattr(grid, k).nbytes for k in ("theta1", "theta2", "q1", "q2", "x", "y"))
     out += sum(getattr(t, k).nbytes for t in trips for k in ("theta1_ik", "theta2_ik", "angle_error", "position_error"))
     out += sum(v.nbytes for t in trips for v in t.position_error_by_branch.values())
-    assert peak <= 1.25 * out, (peak / out)
+    assert peak <= 1.25 * out, peak / out

@@ -106,9 +106,21 @@ def test_paper_energies_are_a_pendulum_with_twelve_times_the_rod_inertia():
     paper = paper_derivation(exact_v2=True)
     pend = pendulum_derivation()
     s, ps = paper.symbols, pend.symbols
-    subs = {ps["m1"]: s["m1"], ps["m2"]: s["m2"], ps["L1"]: s["L1"], ps["L2"]: s["L2"], ps["g"]: s["g"],
-            ps["lc1"]: s["L1"] / 2, ps["lc2"]: s["L2"] / 2, ps["I1"]: s["m1"] * s["L1"] ** 2,
-            ps["I2"]: s["m2"] * s["L2"] ** 2, ps["mt"]: 0, ps["mp"]: 0, ps["e"]: 0, ps["It"]: 0}
+    subs = {
+        ps["m1"]: s["m1"],
+        ps["m2"]: s["m2"],
+        ps["L1"]: s["L1"],
+        ps["L2"]: s["L2"],
+        ps["g"]: s["g"],
+        ps["lc1"]: s["L1"] / 2,
+        ps["lc2"]: s["L2"] / 2,
+        ps["I1"]: s["m1"] * s["L1"] ** 2,
+        ps["I2"]: s["m2"] * s["L2"] ** 2,
+        ps["mt"]: 0,
+        ps["mp"]: 0,
+        ps["e"]: 0,
+        ps["It"]: 0,
+    }
     # the coordinates are the same functions theta1(t), theta2(t)
     assert sp.simplify(pend.kinetic.subs(subs) - paper.kinetic) == 0
     v_pend = pend.potential.subs(subs)
@@ -125,8 +137,9 @@ def test_pendulum_derivation_matches_numeric_model():
         m1, m2, l1, l2 = rng.uniform(0.3, 2.0, 4)
         lc1, lc2 = rng.uniform(0.1, 0.9) * l1, rng.uniform(0.1, 0.9) * l2
         i1, i2, mt, mp, e, it = rng.uniform(0.0, 0.5, 6)
-        num = d.numeric(m1=m1, m2=m2, L1=l1, L2=l2, lc1=lc1, lc2=lc2, I1=i1, I2=i2, mt=mt, mp=mp, e=e, It=it,
-                        g=G, F0=1.0)
+        num = d.numeric(
+            m1=m1, m2=m2, L1=l1, L2=l2, lc1=lc1, lc2=lc2, I1=i1, I2=i2, mt=mt, mp=mp, e=e, It=it, g=G, F0=1.0
+        )
         mass, stiff = _pendulum_matrices(m1, m2, l1, lc1, lc2, i1, i2, G, [(mt, l2), (mp, l2 + e)], it)
         np.testing.assert_allclose(num["mass_matrix"], mass, rtol=1e-12)
         np.testing.assert_allclose(num["stiffness_matrix"], stiff, rtol=1e-12)

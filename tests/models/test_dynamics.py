@@ -6,8 +6,15 @@ import pytest
 from scaralab.models import rigid_arm as dyn
 from scaralab.robot import Payload, Quill, Scara, Tool, load_preset
 
-LOADED = Scara(quill=Quill(mass=0.4, inertia_zz=1e-4), tool=Tool(mass=0.3, inertia_zz=2e-4),
-               payload=Payload(mass=0.5, inertia_zz=1e-3, offset=0.05)).replace_path("link2.length", 0.7).replace_path("link2.com", 0.3)
+LOADED = (
+    Scara(
+        quill=Quill(mass=0.4, inertia_zz=1e-4),
+        tool=Tool(mass=0.3, inertia_zz=2e-4),
+        payload=Payload(mass=0.5, inertia_zz=1e-3, offset=0.05),
+    )
+    .replace_path("link2.length", 0.7)
+    .replace_path("link2.com", 0.3)
+)
 
 
 def test_textbook_two_link_formula():
@@ -76,8 +83,13 @@ def test_forward_dynamics_loop_gives_the_bits_of_the_numpy_expressions(n):
     rhs = tau - coriolis_vector(robot, q2, dq[:, 0], dq[:, 1])
     m = mass_matrix(robot, q2)
     det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] ** 2
-    expected = np.stack([(m[..., 1, 1] * rhs[:, 0] - m[..., 0, 1] * rhs[:, 1]) / det,
-                         (-m[..., 0, 1] * rhs[:, 0] + m[..., 0, 0] * rhs[:, 1]) / det], axis=-1)
+    expected = np.stack(
+        [
+            (m[..., 1, 1] * rhs[:, 0] - m[..., 0, 1] * rhs[:, 1]) / det,
+            (-m[..., 0, 1] * rhs[:, 0] + m[..., 0, 0] * rhs[:, 1]) / det,
+        ],
+        axis=-1,
+    )
     assert forward_dynamics(robot, q2, dq, tau).tobytes() == expected.tobytes()
     # the servo-driven arm's right-hand side calls the loop on its state columns: the same bits
     plant = ArmPlant([robot] * n)

@@ -21,7 +21,8 @@ TENSOR = ((0.02, 0.003, 0.001), (0.003, 0.05, -0.002), (0.001, -0.002, 0.06))
 LOADED = Scara(
     link1=Link(2.0, 0.6, 0.25, TENSOR, "link1"),
     link2=Link(1.2, 0.45, 0.2, ((0.01, 0, 0), (0, 0.02, 0), (0, 0, 0.025)), "link2"),
-    quill=Quill(mass=0.4, inertia_zz=1e-4), tool=Tool(mass=0.3, inertia_zz=2e-4),
+    quill=Quill(mass=0.4, inertia_zz=1e-4),
+    tool=Tool(mass=0.3, inertia_zz=2e-4),
     payload=Payload(mass=0.8, inertia_zz=1e-3, offset=0.07),
     joints=Joints((3000.0, 1500.0), (2.0, 1.0)),
     drives=Drives((2e-4, 8e-5), (80.0, 50.0), (9000.0, 4000.0), (60.0, 20.0)),
@@ -41,10 +42,18 @@ def test_rigid_mass_and_coriolis_equal_derivation(robot):
     args = (s.q[1], s.dq[0], s.dq[1])
     rng = np.random.default_rng(3)
     q2, dq1, dq2 = rng.uniform(-np.pi, np.pi, 50), rng.normal(size=50), rng.normal(size=50)
-    m_sym = np.array([[np.broadcast_to(_numeric(der.mass_matrix[i, j], vals, args)(q2, dq1, dq2), q2.shape)
-                       for j in range(2)] for i in range(2)]).transpose(2, 0, 1)
-    c_sym = np.array([[np.broadcast_to(_numeric(der.coriolis_matrix[i, j], vals, args)(q2, dq1, dq2), q2.shape)
-                       for j in range(2)] for i in range(2)]).transpose(2, 0, 1)
+    m_sym = np.array(
+        [
+            [np.broadcast_to(_numeric(der.mass_matrix[i, j], vals, args)(q2, dq1, dq2), q2.shape) for j in range(2)]
+            for i in range(2)
+        ]
+    ).transpose(2, 0, 1)
+    c_sym = np.array(
+        [
+            [np.broadcast_to(_numeric(der.coriolis_matrix[i, j], vals, args)(q2, dq1, dq2), q2.shape) for j in range(2)]
+            for i in range(2)
+        ]
+    ).transpose(2, 0, 1)
     # the derivation's M does not depend on q1 (only q2 appears)
     assert s.q[0] not in der.mass_matrix.free_symbols
     assert np.allclose(m_sym, dynamics.mass_matrix(robot, q2), rtol=1e-13, atol=1e-14)
@@ -68,9 +77,16 @@ def test_textbook_formula_with_lumped_tip_bodies():
     q2 = s.q[1]
     i2 = s.inertia2[2, 2] + s.iq + s.it + s.ip
     tips = [(s.mq, s.b), (s.mt, s.b), (s.mp, s.b + s.e)]
-    m11 = (s.inertia1[2, 2] + s.inertia2[2, 2] + s.m1 * s.lc1**2
-           + s.m2 * (s.a**2 + s.lc2**2 + 2 * s.a * s.lc2 * sp.cos(q2)) + s.iq + s.it + s.ip
-           + sum(m * (s.a**2 + r**2 + 2 * s.a * r * sp.cos(q2)) for m, r in tips))
+    m11 = (
+        s.inertia1[2, 2]
+        + s.inertia2[2, 2]
+        + s.m1 * s.lc1**2
+        + s.m2 * (s.a**2 + s.lc2**2 + 2 * s.a * s.lc2 * sp.cos(q2))
+        + s.iq
+        + s.it
+        + s.ip
+        + sum(m * (s.a**2 + r**2 + 2 * s.a * r * sp.cos(q2)) for m, r in tips)
+    )
     m12 = i2 + s.m2 * (s.lc2**2 + s.a * s.lc2 * sp.cos(q2)) + sum(m * (r**2 + s.a * r * sp.cos(q2)) for m, r in tips)
     m22 = i2 + s.m2 * s.lc2**2 + sum(m * r**2 for m, r in tips)
     expected = sp.Matrix([[m11, m12], [m12, m22]])
@@ -97,8 +113,11 @@ def test_linearised_2dof_equals_numeric(robot):
     for q2 in (0.0, 0.7, np.pi / 2, 2.9, -1.3):
         vals[der.pose[0]], vals[der.pose[1]] = 0.3, q2
         sysm = fj.flexible_joint_system(robot, _opts(0.3, q2))
-        for sym, num in ((der.mass_matrix, sysm.mass_matrix), (der.stiffness_matrix, sysm.stiffness_matrix),
-                         (der.damping_matrix, sysm.damping_matrix)):
+        for sym, num in (
+            (der.mass_matrix, sysm.mass_matrix),
+            (der.stiffness_matrix, sysm.stiffness_matrix),
+            (der.damping_matrix, sysm.damping_matrix),
+        ):
             assert np.allclose(np.array(sym.subs(vals), dtype=float), num, rtol=1e-13, atol=1e-13)
 
 
@@ -109,8 +128,11 @@ def test_linearised_4dof_equals_numeric(robot):
     for q2 in (0.0, 1.1, -2.5):
         vals[der.pose[0]], vals[der.pose[1]] = -0.4, q2
         sysm = fj.flexible_joint_4dof_system(robot, _opts(-0.4, q2))
-        for sym, num in ((der.mass_matrix, sysm.mass_matrix), (der.stiffness_matrix, sysm.stiffness_matrix),
-                         (der.damping_matrix, sysm.damping_matrix)):
+        for sym, num in (
+            (der.mass_matrix, sysm.mass_matrix),
+            (der.stiffness_matrix, sysm.stiffness_matrix),
+            (der.damping_matrix, sysm.damping_matrix),
+        ):
             assert np.allclose(np.array(sym.subs(vals), dtype=float), num, rtol=1e-13, atol=1e-13)
 
 

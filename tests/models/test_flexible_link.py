@@ -40,9 +40,14 @@ def uniform_link(name, mass=1.0, length=1.0, ei=None):
 
 def cantilever_roots(ratio: float, count: int = 2) -> list[float]:
     """Roots l of 1 + cos l cosh l + l R (cos l sinh l - sin l cosh l) = 0 (clamped beam, tip mass ratio R)."""
+
     def f(lam):
-        return (1 + math.cos(lam) * math.cosh(lam)
-                + lam * ratio * (math.cos(lam) * math.sinh(lam) - math.sin(lam) * math.cosh(lam))) / math.cosh(lam)
+        return (
+            1
+            + math.cos(lam) * math.cosh(lam)
+            + lam * ratio * (math.cos(lam) * math.sinh(lam) - math.sin(lam) * math.cosh(lam))
+        ) / math.cosh(lam)
+
     grid = np.linspace(0.05, 12.0, 2000)
     vals = [f(x) for x in grid]
     roots = [brentq(f, grid[i], grid[i + 1], xtol=1e-14) for i in range(len(grid) - 1) if vals[i] * vals[i + 1] < 0]
@@ -55,8 +60,11 @@ def beam_omega(lam, ei, mu, length):
 
 def industrial_flexible(ei1=5.0e4, ei2=3.0e4, eiq=2.0e3):
     robot = load_robot(INDUSTRIAL)
-    return (robot.replace_path("link1.bending_stiffness", ei1).replace_path("link2.bending_stiffness", ei2)
-            .replace_path("quill.bending_stiffness", eiq))
+    return (
+        robot.replace_path("link1.bending_stiffness", ei1)
+        .replace_path("link2.bending_stiffness", ei2)
+        .replace_path("quill.bending_stiffness", eiq)
+    )
 
 
 def test_clamped_free_beta_l_reproduced():
@@ -66,8 +74,9 @@ def test_clamped_free_beta_l_reproduced():
 @pytest.mark.parametrize("tool_mass", [0.0, 0.5, 3.0])
 def test_cantilevered_link2_reproduces_the_beam(tool_mass):
     ei, mu, length = 2.0e3, 1.0, 1.0
-    robot = Scara(link2=uniform_link("link2", mu * length, length, ei), tool=Tool(mass=tool_mass)) \
-        .replace_path("joints.stiffness", (STIFF, STIFF))
+    robot = Scara(link2=uniform_link("link2", mu * length, length, ei), tool=Tool(mass=tool_mass)).replace_path(
+        "joints.stiffness", (STIFF, STIFF)
+    )
     f = modal_analysis(build_system(robot, "flexible-link", ModelOptions(q2=0.7))).natural_frequencies[:2]
     want = [beam_omega(lam, ei, mu, length) for lam in cantilever_roots(tool_mass / (mu * length))]
     assert f == pytest.approx(want, rel=TOL)
@@ -80,8 +89,9 @@ def test_cantilevered_link1_reproduces_the_beam(tool_mass):
     ei, mu, length = 1.0e3, 2.0, 0.8
     m_tip = max(tool_mass, 1e-4)
     stub = Link(m_tip, 1e-3, 0.0, ((1e-9, 0, 0), (0, 0, 0), (0, 0, 1e-9)), "link2")
-    robot = Scara(link1=uniform_link("link1", mu * length, length, ei), link2=stub) \
-        .replace_path("joints.stiffness", (STIFF, 1e2))
+    robot = Scara(link1=uniform_link("link1", mu * length, length, ei), link2=stub).replace_path(
+        "joints.stiffness", (STIFF, 1e2)
+    )
     lam = modal_analysis(build_system(robot, "flexible-link", ModelOptions(q2=1.1))).natural_frequencies
     want = [beam_omega(x, ei, mu, length) for x in cantilever_roots(m_tip / (mu * length))]
     # the stub's own joint mode sits far above; the two lowest are the beam's
@@ -93,8 +103,9 @@ def test_quill_alone_reproduces_the_cantilever_with_tip_mass():
     mu = mass / stroke
     # rigid links: the joints can be much stiffer (no link modes above the quill's to couple with);
     # 1e10 N m/rad is the top of the robot file's physical range
-    robot = Scara(quill=Quill(stroke=stroke, mass=mass, bending_stiffness=ei), tool=Tool(mass=tool)) \
-        .replace_path("joints.stiffness", (1e10, 1e10))
+    robot = Scara(quill=Quill(stroke=stroke, mass=mass, bending_stiffness=ei), tool=Tool(mass=tool)).replace_path(
+        "joints.stiffness", (1e10, 1e10)
+    )
     for z in (-0.5, -0.3):
         lq = -z
         omega = modal_analysis(build_system(robot, "flexible-link", ModelOptions(q2=0.4, z=z))).natural_frequencies
@@ -104,8 +115,9 @@ def test_quill_alone_reproduces_the_cantilever_with_tip_mass():
         assert omega[:4] == pytest.approx(want, rel=TOL)
 
 
-@pytest.mark.parametrize("model, reference", [("flexible-link", flexible_joint_system),
-                                              ("flexible-link-4dof", flexible_joint_4dof_system)])
+@pytest.mark.parametrize(
+    "model, reference", [("flexible-link", flexible_joint_system), ("flexible-link-4dof", flexible_joint_4dof_system)]
+)
 @pytest.mark.parametrize("q2", [0.0, 1.2, 2.6])
 def test_very_stiff_links_give_the_flexible_joint_frequencies(model, reference, q2):
     robot = industrial_flexible(1e8, 1e8, None)  # 2000-3000 times the plausible values; quill rigid
@@ -129,12 +141,19 @@ def test_very_stiff_joints_give_the_clamped_frame():
 
 def test_absent_bending_stiffness_is_the_flexible_joint_model_exactly():
     for robot in (Scara.paper(), load_robot(INDUSTRIAL)):
-        for model, ref in (("flexible-link", flexible_joint_system), ("flexible-link-4dof", flexible_joint_4dof_system)):
+        for model, ref in (
+            ("flexible-link", flexible_joint_system),
+            ("flexible-link-4dof", flexible_joint_4dof_system),
+        ):
             opts = ModelOptions(q1=0.4, q2=1.0)
             a, b = build_system(robot, model, opts), ref(robot, opts)
             assert a.dof_names == b.dof_names
-            for x, y in ((a.mass_matrix, b.mass_matrix), (a.stiffness_matrix, b.stiffness_matrix),
-                         (a.damping_matrix, b.damping_matrix), (a.tip_matrix, b.tip_matrix)):
+            for x, y in (
+                (a.mass_matrix, b.mass_matrix),
+                (a.stiffness_matrix, b.stiffness_matrix),
+                (a.damping_matrix, b.damping_matrix),
+                (a.tip_matrix, b.tip_matrix),
+            ):
                 assert np.allclose(x, y, rtol=1e-13, atol=1e-13)
 
 
@@ -146,8 +165,12 @@ def test_joint_block_of_the_mass_matrix_is_the_rigid_arm(q2):
     assert np.allclose(arm.mass_matrix(q2)[:2, :2], rigid_mass_matrix(robot, q2), rtol=1e-12, atol=1e-12)
 
 
-@given(mass=st.floats(0.1, 20.0), length=st.floats(0.05, 2.0), com_frac=st.floats(0.05, 0.95),
-       inertia_frac=st.floats(0.0, 1.0))
+@given(
+    mass=st.floats(0.1, 20.0),
+    length=st.floats(0.05, 2.0),
+    com_frac=st.floats(0.05, 0.95),
+    inertia_frac=st.floats(0.0, 1.0),
+)
 def test_mass_rule_keeps_mass_com_and_inertia(mass, length, com_frac, inertia_frac):
     c = com_frac * length
     m_hi = min(mass, 2 * mass * c / length, 2 * mass * (length - c) / length)
@@ -172,8 +195,10 @@ def test_mass_rule_table1_inertia_below_the_rod_value_uses_a_mid_mass():
     assert r.mid_mass == pytest.approx(12 * (1 / 12 - 0.083)) and r.hub_inertia == 0.0
 
 
-@pytest.mark.parametrize("com, izz, field", [(0.0, 0.1, "link1.com"), (1.0, 0.1, "link1.com"),
-                                             (0.5, 0.0, "link1.inertia_zz"), (0.3, 0.01, "link1.inertia_zz")])
+@pytest.mark.parametrize(
+    "com, izz, field",
+    [(0.0, 0.1, "link1.com"), (1.0, 0.1, "link1.com"), (0.5, 0.0, "link1.inertia_zz"), (0.3, 0.01, "link1.inertia_zz")],
+)
 def test_mass_rule_refuses_what_it_cannot_represent(com, izz, field):
     link = Link(1.0, 1.0, com, ((izz, 0, 0), (0, 0, 0), (0, 0, izz)), "link1", 1e3)
     with pytest.raises(ConfigError, match=field):
@@ -231,7 +256,9 @@ def test_tip_matrix_includes_bending():
 
 def test_tip_compliance_of_a_cantilevered_quill_is_l3_over_3ei():
     ei, lq = 1.0e3, 0.2
-    robot = Scara(quill=Quill(stroke=0.2, mass=0.5, bending_stiffness=ei)).replace_path("joints.stiffness", (1e10, 1e10))
+    robot = Scara(quill=Quill(stroke=0.2, mass=0.5, bending_stiffness=ei)).replace_path(
+        "joints.stiffness", (1e10, 1e10)
+    )
     from scaralab.vibration.tip_response import tip_compliance
 
     opts = ModelOptions(q1=0.1, q2=0.5, z=-lq)
@@ -270,8 +297,9 @@ def test_reduced_model_energy_is_conserved():
     def rhs(_, y):
         return np.concatenate([y[n:], -minv_k @ y[:n]])
 
-    sol = solve_ivp(rhs, (0.0, 0.05), np.concatenate([x0, v0]), method="DOP853", rtol=1e-11, atol=1e-14,
-                    dense_output=True)
+    sol = solve_ivp(
+        rhs, (0.0, 0.05), np.concatenate([x0, v0]), method="DOP853", rtol=1e-11, atol=1e-14, dense_output=True
+    )
     y = sol.sol(np.linspace(0.0, 0.05, 200))
     energy = 0.5 * np.einsum("it,ij,jt->t", y[n:], m, y[n:]) + 0.5 * np.einsum("it,ij,jt->t", y[:n], k, y[:n])
     assert np.max(np.abs(energy - energy[0])) / energy[0] < 1e-7
@@ -345,8 +373,12 @@ def test_pose_maps_batch_the_model_and_agree_with_build_system():
         nc = sys.metadata["converged_modes"]
         assert batched[i, :nc] == pytest.approx(modal_analysis(sys).freq_hz[:nc], rel=1e-3)
         g = pose_tip_compliance(robot, 0.4, q, "flexible-link").compliance
-        assert np.allclose(g, tip_compliance(build_system(robot, "flexible-link", ModelOptions(q1=0.4, q2=q))).compliance,
-                           rtol=1e-3, atol=1e-12)
+        assert np.allclose(
+            g,
+            tip_compliance(build_system(robot, "flexible-link", ModelOptions(q1=0.4, q2=q))).compliance,
+            rtol=1e-3,
+            atol=1e-12,
+        )
     assert rec.converged and rec.cb_modes is not None
 
 
@@ -408,8 +440,9 @@ def test_static_tip_compliance_of_link1_bending_by_force_and_moment():
     from scaralab.vibration.tip_response import tip_compliance
 
     ei, a, b = 3.0e3, 0.7, 0.5
-    robot = Scara(link1=uniform_link("link1", 2.0, a, ei), link2=uniform_link("link2", 1.0, b)) \
-        .replace_path("joints.stiffness", (1e10, 1e10))
+    robot = Scara(link1=uniform_link("link1", 2.0, a, ei), link2=uniform_link("link2", 1.0, b)).replace_path(
+        "joints.stiffness", (1e10, 1e10)
+    )
     opts = ModelOptions(q1=0.3, q2=math.pi / 2)
     g = tip_compliance(build_system(robot, "flexible-link", opts)).compliance
     ref = np.array([[a * b**2 / ei, b * a**2 / (2 * ei)], [b * a**2 / (2 * ei), a**3 / (3 * ei)]])
@@ -423,13 +456,24 @@ def test_static_tip_compliance_of_link1_bending_by_force_and_moment():
 def _free(robot):
     """The servo removed exactly: both motors free (kp = kd = 0), link 2 and the quill bending."""
     robot = robot.replace_path("link2.bending_stiffness", 2.0e4)
-    free = dataclasses.replace(robot.drives, servo="pd", kp=(0.0, 0.0), kd=(0.0, 0.0), position_gain=None,
-                               velocity_gain=None, velocity_integral_time=None, current_loop_bandwidth=None)
+    free = dataclasses.replace(
+        robot.drives,
+        servo="pd",
+        kp=(0.0, 0.0),
+        kd=(0.0, 0.0),
+        position_gain=None,
+        velocity_gain=None,
+        velocity_integral_time=None,
+        current_loop_bandwidth=None,
+    )
     return dataclasses.replace(robot, drives=free)
 
 
-FREE_ROBOTS = {"paper": lambda: Scara.paper(), "industrial-600": lambda: load_robot(INDUSTRIAL),
-               **{name: (lambda name=name: load_preset(name)) for name in preset_names()}}
+FREE_ROBOTS = {
+    "paper": lambda: Scara.paper(),
+    "industrial-600": lambda: load_robot(INDUSTRIAL),
+    **{name: (lambda name=name: load_preset(name)) for name in preset_names()},
+}
 
 
 @pytest.mark.parametrize("name", sorted(FREE_ROBOTS))

@@ -69,7 +69,8 @@ def test_pendulum_with_table1():
 def test_pendulum_carries_tool_and_payload():
     base = Scara.paper()
     robot = base.replace_path("tool", Tool(mass=0.4, inertia_zz=0.01)).replace_path(
-        "payload", Payload(mass=0.3, inertia_zz=0.002, offset=0.1))
+        "payload", Payload(mass=0.3, inertia_zz=0.002, offset=0.1)
+    )
     s = pendulum_system(robot, ModelOptions())
     s0 = pendulum_system(base, ModelOptions())
     # closed form of the additions: tool at L2 = 1, payload at 1.1
@@ -77,8 +78,9 @@ def test_pendulum_carries_tool_and_payload():
     dm12 = 1.0 * (0.4 * 1.0 + 0.3 * 1.1)
     dm22 = 0.4 * 1.0 + 0.3 * 1.21 + 0.01 + 0.002
     np.testing.assert_allclose(s.mass_matrix - s0.mass_matrix, [[dm11, dm12], [dm12, dm22]], rtol=1e-12)
-    np.testing.assert_allclose(np.diag(s.stiffness_matrix - s0.stiffness_matrix), [0.7 * G, (0.4 + 0.33) * G],
-                               rtol=1e-12)
+    np.testing.assert_allclose(
+        np.diag(s.stiffness_matrix - s0.stiffness_matrix), [0.7 * G, (0.4 + 0.33) * G], rtol=1e-12
+    )
 
 
 def test_pendulum_single_link_limit():
@@ -101,11 +103,23 @@ pos = st.floats(0.05, 5.0)
 
 
 @settings(max_examples=40, deadline=None)
-@given(pos, pos, pos, pos, st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 0.5), st.floats(0.0, 2.0),
-       st.booleans())
+@given(
+    pos,
+    pos,
+    pos,
+    pos,
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 0.5),
+    st.floats(0.0, 2.0),
+    st.booleans(),
+)
 def test_property_mass_matrix_spd_and_stiffness_psd(m1, m2, l1, l2, c1, c2, izz, payload, printed):
-    robot = Scara(link1=Link(m1, l1, c1 * l1, ((izz, 0, 0), (0, 0, 0), (0, 0, izz)), "link1"),
-                  link2=Link(m2, l2, c2 * l2, TABLE1_INERTIA, "link2"), payload=Payload(mass=payload))
+    robot = Scara(
+        link1=Link(m1, l1, c1 * l1, ((izz, 0, 0), (0, 0, 0), (0, 0, izz)), "link1"),
+        link2=Link(m2, l2, c2 * l2, TABLE1_INERTIA, "link2"),
+        payload=Payload(mass=payload),
+    )
     ratio = (l2 / l1) ** 2 / ((25 * m1 + 20 * m2) / (4 * m2))
     if printed and ratio > 1 + 1e-6:
         # erratum: the printed M of eq (27) is indefinite when L2^2/L1^2 > (25 m1 + 20 m2)/(4 m2)

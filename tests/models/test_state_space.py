@@ -44,8 +44,11 @@ def _same_set(a, b, rtol=1e-8):
 @pytest.mark.parametrize("robot", [Scara.paper(), load_robot(INDUSTRIAL)], ids=["table1", "industrial"])
 @pytest.mark.parametrize("model", ["paper", "pendulum", "flexible-joint", "flexible-joint-4dof"])
 def test_open_loop_response_is_the_receptance_and_poles_the_modes(robot, model):
-    system = apply_damping(build_system(robot, model, ModelOptions(q1=0.2, q2=1.1)), damping_ratio=0.03,
-                           mode="add" if build_system(robot, model).is_damped else None)
+    system = apply_damping(
+        build_system(robot, model, ModelOptions(q1=0.2, q2=1.1)),
+        damping_ratio=0.03,
+        mode="add" if build_system(robot, model).is_damped else None,
+    )
     ss = system_state_space(system, model)
     n = system.n
     g = ss.frequency_response(F_HZ)
@@ -93,7 +96,9 @@ def test_servo_models_open_and_closed_loop(robot):
     assert not ol.closed_loop and ol.inputs[:4] == ("Q_q1_link", "Q_q2_link", "Q_q1_motor", "Q_q2_motor")
     if robot.drives.servo == "pd":
         free = dataclasses.replace(robot, drives=dataclasses.replace(robot.drives, kp=(0.0, 0.0), kd=(0.0, 0.0)))
-        assert np.allclose(ol.a, system_state_space(build_system(free, "flexible-joint-4dof", opts)).a, rtol=1e-12, atol=1e-9)
+        assert np.allclose(
+            ol.a, system_state_space(build_system(free, "flexible-joint-4dof", opts)).a, rtol=1e-12, atol=1e-9
+        )
     # free motors: the arm turns freely about each joint, two rigid-body modes, each a double pole at 0
     assert np.sum(np.abs(ol.poles()) < 1e-6 * np.abs(ol.poles()).max()) == 4
 
@@ -109,8 +114,12 @@ def test_flexible_link_servo_model_and_closed_loop_refused_without_servo():
     # open loop of the bending-link arm: the servo removed exactly (a PD robot rebuilt with kp = kd = 0)
     pd = Scara.paper().replace_path("link2.bending_stiffness", 2.0e4)
     free = dataclasses.replace(pd, drives=dataclasses.replace(pd.drives, kp=(0.0, 0.0), kd=(0.0, 0.0)))
-    assert np.allclose(model_state_space(pd, "flexible-link-4dof", opts).a,
-                       system_state_space(build_system(free, "flexible-link-4dof", opts)).a, rtol=1e-12, atol=0)
+    assert np.allclose(
+        model_state_space(pd, "flexible-link-4dof", opts).a,
+        system_state_space(build_system(free, "flexible-link-4dof", opts)).a,
+        rtol=1e-12,
+        atol=0,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -139,7 +148,9 @@ def test_npz_mat_json_read_back_equal(ss, tmp_path):
 
 def test_html_table_lists_the_poles(ss):
     html = ss._repr_html_()
-    assert html.count("<tr>") == 1 + np.sum(ss.poles().imag >= 0) and "damping ratio [-]" in html and "closed loop" in html
+    assert (
+        html.count("<tr>") == 1 + np.sum(ss.poles().imag >= 0) and "damping ratio [-]" in html and "closed loop" in html
+    )
 
 
 # -- the CLI ----------------------------------------------------------------------------------------------------
@@ -147,37 +158,73 @@ def test_html_table_lists_the_poles(ss):
 
 def test_cli_writes_mat_that_matches_the_library(tmp_path, capsys):
     path = tmp_path / "arm.mat"
-    code, stdout, err = run(["export-ss", "--config", INDUSTRIAL, "--model", "flexible-joint-4dof", "--q2-deg", 60,
-                             "--closed-loop", "-o", path, "--json"], capsys)
+    code, stdout, err = run(
+        [
+            "export-ss",
+            "--config",
+            INDUSTRIAL,
+            "--model",
+            "flexible-joint-4dof",
+            "--q2-deg",
+            60,
+            "--closed-loop",
+            "-o",
+            path,
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0, err
     data = json.loads(stdout)
     assert data["inputs"][:2] == ["q1_ref", "q2_ref"] and data["paths"] == [str(path)]
-    lib = model_state_space(load_robot(INDUSTRIAL), "flexible-joint-4dof", ModelOptions(q2=math.radians(60)),
-                            closed_loop=True)
+    lib = model_state_space(
+        load_robot(INDUSTRIAL), "flexible-joint-4dof", ModelOptions(q2=math.radians(60)), closed_loop=True
+    )
     m = loadmat(path)
     assert np.allclose(m["A"], lib.a, rtol=1e-14, atol=0) and np.array_equal(m["B"], lib.b)
 
 
 def test_cli_out_dir_writes_all_three_with_damping(tmp_path, capsys):
-    code, stdout, err = run(["export-ss", "--robot", "scara-400", "--model", "flexible-joint", "--q2-deg", 45,
-                             "--damping-ratio", 0.02, "--out", tmp_path / "ss"], capsys)
+    code, stdout, err = run(
+        [
+            "export-ss",
+            "--robot",
+            "scara-400",
+            "--model",
+            "flexible-joint",
+            "--q2-deg",
+            45,
+            "--damping-ratio",
+            0.02,
+            "--out",
+            tmp_path / "ss",
+        ],
+        capsys,
+    )
     assert code == 0, err
     names = sorted(p.name for p in (tmp_path / "ss").iterdir())
-    assert names == [".scaralab-outputs.json", "state_space_flexible-joint.json", "state_space_flexible-joint.mat",
-                     "state_space_flexible-joint.npz"]
+    assert names == [
+        ".scaralab-outputs.json",
+        "state_space_flexible-joint.json",
+        "state_space_flexible-joint.mat",
+        "state_space_flexible-joint.npz",
+    ]
     j = json.loads((tmp_path / "ss" / "state_space_flexible-joint.json").read_text())
     lam = np.array(j["poles_rad_s"]["real"]) + 1j * np.array(j["poles_rad_s"]["imag"])
     assert np.allclose(-lam.real / np.abs(lam), 0.02, rtol=1e-8)  # the damping asked for
 
 
-@pytest.mark.parametrize("args, message", [
-    (["-o", "a.txt"], "--output: unknown file type '.txt'"),
-    (["-o", "nodir/a.mat"], "--output"),
-    ([], "-o/--output, --out: give either"),
-    (["-o", "a.mat", "--out", "d"], "-o/--output, --out: give either"),
-    (["-o", "a.mat", "--model", "flexible-joint", "--closed-loop"], "--closed-loop: only the models with servo"),
-    (["-o", "a.mat", "--model", "nope"], "--model"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["-o", "a.txt"], "--output: unknown file type '.txt'"),
+        (["-o", "nodir/a.mat"], "--output"),
+        ([], "-o/--output, --out: give either"),
+        (["-o", "a.mat", "--out", "d"], "-o/--output, --out: give either"),
+        (["-o", "a.mat", "--model", "flexible-joint", "--closed-loop"], "--closed-loop: only the models with servo"),
+        (["-o", "a.mat", "--model", "nope"], "--model"),
+    ],
+)
 def test_cli_bad_input_is_one_line_exit_2(args, message, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code, _, err = run(["export-ss", *args], capsys)

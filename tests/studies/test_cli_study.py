@@ -88,14 +88,16 @@ def test_study_json_and_out_files_then_resume(tmp_path, capsys):
     assert data["blocks_computed"] == 3 and data["blocks_skipped"] == 0
     assert "note: study.robot not given" in err  # the default robot is announced
     q2 = np.radians(np.linspace(-120, 120, 25))
-    lowest = pose_frequencies_hz(Scara.paper().replace_path("payload.mass", 1.0).replace_path(
-        "joints.stiffness[1]", 800.0), q2)[:, 0].min()
+    lowest = pose_frequencies_hz(
+        Scara.paper().replace_path("payload.mass", 1.0).replace_path("joints.stiffness[1]", 800.0), q2
+    )[:, 0].min()
     assert data["outputs"]["first_frequency_hz"]["min"] == pytest.approx(lowest, rel=1e-12)
     assert data["pareto_variants"] == len(data["pareto"]) >= 1
     for name in ("study.zarr", "study.nc", "main_effects.png", "main_effects.svg", "pareto.csv"):
         assert (out / name).exists(), name
-    assert (out / "pareto.csv").read_text().splitlines()[0] == \
-        "payload.mass,joints.stiffness[1],first_frequency_hz,tip_compliance_max_m_per_n"
+    assert (out / "pareto.csv").read_text().splitlines()[
+        0
+    ] == "payload.mass,joints.stiffness[1],first_frequency_hz,tip_compliance_max_m_per_n"
     # the store is never overwritten: a second run needs --resume, which recomputes nothing
     code, _, err = run(["study", str(study), "--out", str(out)], capsys)
     assert code == 2 and err.count("\n") == 1 and "--resume" in err
@@ -124,49 +126,105 @@ def test_uq_study_plain_text_and_sobol_figure(tmp_path, capsys):
 
 
 BAD = [
-    ("[variables]\n\"link1.colour\" = { values = [1.0] }\n", "link1.colour"),
-    ("[variables]\n\"joints.stiffness[2]\" = { values = [1.0] }\n", "joints.stiffness[2]"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0, -2.0] }\n", "link1.mass"),
-    ("[variables]\n\"link1.mass\" = { grid = [1.0, 2.0] }\n", "variables.link1.mass.grid"),
-    ("[variables]\n\"link1.mass\" = { dist = \"normal\", mean = 1.0 }\n", "variables.link1.mass.std"),
-    ("[variables]\n\"link1.mass\" = { dist = \"normal\", mean = 1.0, std = 0.5 }\n", "give it bounds"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"residual_mapp\"]\n", "evaluations.list"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"residual_map\"]\nmap_grid = 1\n", "evaluations.map_grid"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"residual_map\"]\nmap_grid = 3.5\n", "evaluations.map_grid"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"residual_map\"]\nmap_method = \"unshaped\"\n", "evaluations.map_method"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"residual_map\"]\nmap_window_s = 0.0\n", "evaluations.map_window_s"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"modes\"]\nmap_grid = 5\n", "evaluations.map_grid: only the residual_map"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"settled_residual\"]\nlaw = \"linear\"\n", "evaluations.law"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"settled_residual\"]\nmove_from = [0.3, 0.1]\n", "evaluations.move_from"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"settled_residual\"]\nmove_from = [0.3, 0.1]\nmove_to = [9.0, 9.0]\n",
-     "evaluations.move_from"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"settled_residual\"]\nmove_duration_s = -1.0\n", "evaluations.move_duration_s"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"settled_residual\"]\nsettle_window_s = 100.0\n", "evaluations.settle_window_s"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"settled_residual\"]\nband_mm = 0.0\n", "evaluations.band_mm"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"settled_residual\"]\nbranch = \"up\"\n", "evaluations.branch"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"settled_residual\"]\nshaper = \"mzv\"\n", "evaluations.shaper"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n\"shaper\" = { values = [\"none\", \"mzv\"] }\n[evaluations]\nlist = [\"settled_residual\", \"residual_map\"]\n",
-     "variables.shaper.values[1]"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n\"shaper\" = { values = [\"zvd\", \"zvd\"] }\n[evaluations]\nlist = [\"residual_map\"]\n",
-     "variables.shaper"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n\"shaper\" = { values = [1.0] }\n[evaluations]\nlist = [\"residual_map\"]\n", "variables.shaper.values"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n\"shaper\" = { values = [\"zvd\"] }\n[evaluations]\nlist = [\"modes\"]\n", "variables.shaper"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n\"shaper\" = { values = [\"zvd\"] }\n[evaluations]\nlist = [\"cycle_time\"]\nshaper = \"zv\"\n",
-     "evaluations.shaper"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[evaluations]\nlist = [\"resonance\"]\n",
-     "evaluations.excitation_hz"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[objectives]\ncycle_time_s = \"min\"\n",
-     "objectives.cycle_time_s"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[constraints]\nreach_m = { at_least = 0.6 }\n",
-     "constraints.reach_m"),
-    ("[variables]\n\"link1.mass\" = { values = [1.0] }\n[uq]\nmethods = [\"mc\"]\n", "[uq]"),
-    ("[study]\nmodel = \"paper\"\n[variables]\n\"link1.mass\" = { values = [1.0] }\n", "study.model"),
-    ("[study]\nrobot = \"missing.toml\"\n[variables]\n\"link1.mass\" = { values = [1.0] }\n", "study.robot"),
-    ("[studdy]\nname = \"x\"\n", "[studdy]"),
+    ('[variables]\n"link1.colour" = { values = [1.0] }\n', "link1.colour"),
+    ('[variables]\n"joints.stiffness[2]" = { values = [1.0] }\n', "joints.stiffness[2]"),
+    ('[variables]\n"link1.mass" = { values = [1.0, -2.0] }\n', "link1.mass"),
+    ('[variables]\n"link1.mass" = { grid = [1.0, 2.0] }\n', "variables.link1.mass.grid"),
+    ('[variables]\n"link1.mass" = { dist = "normal", mean = 1.0 }\n', "variables.link1.mass.std"),
+    ('[variables]\n"link1.mass" = { dist = "normal", mean = 1.0, std = 0.5 }\n', "give it bounds"),
+    ('[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["residual_mapp"]\n', "evaluations.list"),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["residual_map"]\nmap_grid = 1\n',
+        "evaluations.map_grid",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["residual_map"]\nmap_grid = 3.5\n',
+        "evaluations.map_grid",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["residual_map"]\nmap_method = "unshaped"\n',
+        "evaluations.map_method",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["residual_map"]\nmap_window_s = 0.0\n',
+        "evaluations.map_window_s",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["modes"]\nmap_grid = 5\n',
+        "evaluations.map_grid: only the residual_map",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["settled_residual"]\nlaw = "linear"\n',
+        "evaluations.law",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["settled_residual"]\nmove_from = [0.3, 0.1]\n',
+        "evaluations.move_from",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["settled_residual"]\nmove_from = [0.3, 0.1]\nmove_to = [9.0, 9.0]\n',
+        "evaluations.move_from",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["settled_residual"]\nmove_duration_s = -1.0\n',
+        "evaluations.move_duration_s",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["settled_residual"]\nsettle_window_s = 100.0\n',
+        "evaluations.settle_window_s",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["settled_residual"]\nband_mm = 0.0\n',
+        "evaluations.band_mm",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["settled_residual"]\nbranch = "up"\n',
+        "evaluations.branch",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["settled_residual"]\nshaper = "mzv"\n',
+        "evaluations.shaper",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n"shaper" = { values = ["none", "mzv"] }\n[evaluations]\nlist = ["settled_residual", "residual_map"]\n',
+        "variables.shaper.values[1]",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n"shaper" = { values = ["zvd", "zvd"] }\n[evaluations]\nlist = ["residual_map"]\n',
+        "variables.shaper",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n"shaper" = { values = [1.0] }\n[evaluations]\nlist = ["residual_map"]\n',
+        "variables.shaper.values",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n"shaper" = { values = ["zvd"] }\n[evaluations]\nlist = ["modes"]\n',
+        "variables.shaper",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n"shaper" = { values = ["zvd"] }\n[evaluations]\nlist = ["cycle_time"]\nshaper = "zv"\n',
+        "evaluations.shaper",
+    ),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[evaluations]\nlist = ["resonance"]\n',
+        "evaluations.excitation_hz",
+    ),
+    ('[variables]\n"link1.mass" = { values = [1.0] }\n[objectives]\ncycle_time_s = "min"\n', "objectives.cycle_time_s"),
+    (
+        '[variables]\n"link1.mass" = { values = [1.0] }\n[constraints]\nreach_m = { at_least = 0.6 }\n',
+        "constraints.reach_m",
+    ),
+    ('[variables]\n"link1.mass" = { values = [1.0] }\n[uq]\nmethods = ["mc"]\n', "[uq]"),
+    ('[study]\nmodel = "paper"\n[variables]\n"link1.mass" = { values = [1.0] }\n', "study.model"),
+    ('[study]\nrobot = "missing.toml"\n[variables]\n"link1.mass" = { values = [1.0] }\n', "study.robot"),
+    ('[studdy]\nname = "x"\n', "[studdy]"),
     ("[variables]\n", "[variables]"),
     ("[variables\n", "malformed TOML"),
-    ("[variables]\n\"link1.mass\" = { dist = \"normal\", mean = 1.0, std = 0.1, bounds = [0.5, 1.5] }\n"
-     "[sampling]\nn = 1\n", "sampling.n"),
+    (
+        '[variables]\n"link1.mass" = { dist = "normal", mean = 1.0, std = 0.1, bounds = [0.5, 1.5] }\n'
+        "[sampling]\nn = 1\n",
+        "sampling.n",
+    ),
 ]
 
 

@@ -53,6 +53,7 @@ def _file(tmp_path, text, name="study.toml"):
 
 # -- the study file ------------------------------------------------------------------------------------
 
+
 def test_invalid_utf8_is_one_line(tmp_path, capsys):
     p = tmp_path / "s.toml"
     p.write_bytes(b'[study]\nname = "caf\xe9"\n')
@@ -64,8 +65,13 @@ def test_invalid_utf8_is_one_line(tmp_path, capsys):
 def _cli(args, timeout):
     """The real executable in a process of its own: a FIFO or a device must not block or fill the memory."""
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2] / "src"))
-    return subprocess.run([sys.executable, "-c", "import sys; from scaralab.cli import main; main(sys.argv[1:])",
-                           *args], capture_output=True, text=True, timeout=timeout, env=env)
+    return subprocess.run(
+        [sys.executable, "-c", "import sys; from scaralab.cli import main; main(sys.argv[1:])", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+    )
 
 
 def test_fifo_and_device_are_refused_without_reading(tmp_path):
@@ -89,6 +95,7 @@ def test_study_file_size_bound_is_the_robot_files(tmp_path, capsys):
 
 
 # -- the study file's fields ----------------------------------------------------------------------------
+
 
 @pytest.fixture(autouse=True)
 def _no_work(monkeypatch, request):
@@ -114,36 +121,52 @@ def _bad(text, field, tmp_path, capsys):
 
 
 def test_grid_count_beyond_int64_with_chunk_zero(tmp_path, capsys):
-    _bad('[study]\nchunk = 0\n[variables]\n"payload.mass" = { grid = [0.0, 1.0, 9223372036854775807] }\n',
-         "variables.payload.mass.grid[2]", tmp_path, capsys)
-    _bad('[study]\nchunk = 0\n[variables]\n"payload.mass" = { values = [0.0, 1.0] }\n', "study.chunk",
-         tmp_path, capsys)
+    _bad(
+        '[study]\nchunk = 0\n[variables]\n"payload.mass" = { grid = [0.0, 1.0, 9223372036854775807] }\n',
+        "variables.payload.mass.grid[2]",
+        tmp_path,
+        capsys,
+    )
+    _bad('[study]\nchunk = 0\n[variables]\n"payload.mass" = { values = [0.0, 1.0] }\n', "study.chunk", tmp_path, capsys)
 
 
 def test_grid_and_sampling_bounds_are_named_constants(tmp_path, capsys):
     from scaralab.studies.spec import MAX_GRID_POINTS, MAX_POSE_EVALUATIONS, MAX_SAMPLES, MAX_VARIANTS
 
     # one grid of a million points
-    _bad('[variables]\n"payload.mass" = { grid = [0.0, 1.0, 1000000] }\n', f"at most {MAX_GRID_POINTS}",
-         tmp_path, capsys)
+    _bad(
+        '[variables]\n"payload.mass" = { grid = [0.0, 1.0, 1000000] }\n', f"at most {MAX_GRID_POINTS}", tmp_path, capsys
+    )
     # a values list one beyond the bound (the file stays far below the file-size bound)
     values = ", ".join(str(float(i)) for i in range(MAX_GRID_POINTS + 1))
-    _bad(f'[variables]\n"payload.mass" = {{ values = [{values}] }}\n', f"at most {MAX_GRID_POINTS}",
-         tmp_path, capsys)
+    _bad(f'[variables]\n"payload.mass" = {{ values = [{values}] }}\n', f"at most {MAX_GRID_POINTS}", tmp_path, capsys)
     # the elbow-angle grid
-    _bad('[poses]\nq2_deg = [-120.0, 120.0, 100000000]\n[variables]\n"payload.mass" = { values = [0.0] }\n',
-         "poses.q2_deg", tmp_path, capsys)
+    _bad(
+        '[poses]\nq2_deg = [-120.0, 120.0, 100000000]\n[variables]\n"payload.mass" = { values = [0.0] }\n',
+        "poses.q2_deg",
+        tmp_path,
+        capsys,
+    )
     sampled = '[variables]\n"payload.mass" = { dist = "uniform", lower = 0.0, upper = 1.0 }\n'
-    _bad(sampled + f'[sampling]\nn = {10 ** 12}\n', f"sampling.n: at most {MAX_SAMPLES}", tmp_path, capsys)
+    _bad(sampled + f"[sampling]\nn = {10**12}\n", f"sampling.n: at most {MAX_SAMPLES}", tmp_path, capsys)
     _bad(sampled + f'[sampling]\nmethod = "saltelli"\nn = {MAX_SAMPLES // 3 + 1}\n', "sampling.n", tmp_path, capsys)
     # grids each within their bound whose product is not
     side = MAX_GRID_POINTS
-    _bad(f'[variables]\n"payload.mass" = {{ grid = [0.0, 1.0, {side}] }}\n'
-         f'"link1.mass" = {{ grid = [1.0, 2.0, {side}] }}\n', f"at most {MAX_VARIANTS}", tmp_path, capsys)
-    _bad(f'[poses]\nq2_deg = [-120.0, 120.0, {MAX_GRID_POINTS}]\n'
-         f'[variables]\n"payload.mass" = {{ grid = [0.0, 1.0, {MAX_GRID_POINTS}] }}\n'
-         f'"link1.mass" = {{ grid = [1.0, 2.0, {MAX_VARIANTS // MAX_GRID_POINTS}] }}\n',
-         "pose evaluations", tmp_path, capsys)
+    _bad(
+        f'[variables]\n"payload.mass" = {{ grid = [0.0, 1.0, {side}] }}\n'
+        f'"link1.mass" = {{ grid = [1.0, 2.0, {side}] }}\n',
+        f"at most {MAX_VARIANTS}",
+        tmp_path,
+        capsys,
+    )
+    _bad(
+        f"[poses]\nq2_deg = [-120.0, 120.0, {MAX_GRID_POINTS}]\n"
+        f'[variables]\n"payload.mass" = {{ grid = [0.0, 1.0, {MAX_GRID_POINTS}] }}\n'
+        f'"link1.mass" = {{ grid = [1.0, 2.0, {MAX_VARIANTS // MAX_GRID_POINTS}] }}\n',
+        "pose evaluations",
+        tmp_path,
+        capsys,
+    )
     assert MAX_VARIANTS * 1 <= MAX_POSE_EVALUATIONS
 
 
@@ -161,9 +184,13 @@ def test_bounds_are_stated_in_the_study_file_documentation():
 def test_harmonics_bounded_like_the_resonance_command(tmp_path, capsys):
     from scaralab.vibration.resonance import MAX_HARMONICS
 
-    _bad('[variables]\n"payload.mass" = { values = [0.0] }\n[evaluations]\nlist = ["resonance"]\n'
-         'excitation_hz = [1.0, 1.2]\nharmonics = 1000000000\n', f"evaluations.harmonics: at most {MAX_HARMONICS}",
-         tmp_path, capsys)
+    _bad(
+        '[variables]\n"payload.mass" = { values = [0.0] }\n[evaluations]\nlist = ["resonance"]\n'
+        "excitation_hz = [1.0, 1.2]\nharmonics = 1000000000\n",
+        f"evaluations.harmonics: at most {MAX_HARMONICS}",
+        tmp_path,
+        capsys,
+    )
     code, _, err = run(["resonance", "--excitation-hz", "1,1.2", "--harmonics", str(MAX_HARMONICS + 1)], capsys)
     one_line(code, err, "--harmonics", str(MAX_HARMONICS))
 
@@ -179,26 +206,35 @@ def test_resonance_margin_at_the_harmonics_bound_matches_the_definition():
     f = rng.uniform(0.05, 2000.0, size=(7, 3, 4))
     band = (1.0, 1.2)
     h = np.arange(1, MAX_HARMONICS + 1, dtype=float)
-    brute = (np.maximum(np.maximum(h * band[0] - f[..., None], f[..., None] - h * band[1]), 0.0)
-             / f[..., None]).reshape(7, -1).min(axis=1)
+    brute = (
+        (np.maximum(np.maximum(h * band[0] - f[..., None], f[..., None] - h * band[1]), 0.0) / f[..., None])
+        .reshape(7, -1)
+        .min(axis=1)
+    )
     # the same operations on a subset of the same candidates: equal to rounding of one division
-    np.testing.assert_allclose(_resonance_margin(f, band, MAX_HARMONICS), brute, rtol=4 * np.finfo(float).eps,
-                               atol=0.0)
+    np.testing.assert_allclose(_resonance_margin(f, band, MAX_HARMONICS), brute, rtol=4 * np.finfo(float).eps, atol=0.0)
 
 
-UQ_BASE = ('[variables]\n"payload.mass" = { dist = "uniform", lower = 0.0, upper = 1.0 }\n'
-           '[sampling]\nn = 20\n')
+UQ_BASE = '[variables]\n"payload.mass" = { dist = "uniform", lower = 0.0, upper = 1.0 }\n[sampling]\nn = 20\n'
 
 
 def test_uq_methods_named_twice(tmp_path, capsys):
     _bad(UQ_BASE + '[uq]\nmethods = ["mc", "mc"]\n', "uq.methods", tmp_path, capsys)
-    _bad(UQ_BASE + '[uq]\nmethods = ["mc"]\noutputs = ["first_frequency_hz", "first_frequency_hz"]\n',
-         "uq.outputs", tmp_path, capsys)
+    _bad(
+        UQ_BASE + '[uq]\nmethods = ["mc"]\noutputs = ["first_frequency_hz", "first_frequency_hz"]\n',
+        "uq.outputs",
+        tmp_path,
+        capsys,
+    )
 
 
 def test_variable_as_a_bare_number(tmp_path, capsys):
-    _bad('[variables]\n"payload.mass" = 1\n[evaluations]\nlist = ["settled_residual"]\nsettle_window_s = -1.0\n',
-         "variables.payload.mass", tmp_path, capsys)
+    _bad(
+        '[variables]\n"payload.mass" = 1\n[evaluations]\nlist = ["settled_residual"]\nsettle_window_s = -1.0\n',
+        "variables.payload.mass",
+        tmp_path,
+        capsys,
+    )
     _bad('[variables]\n"payload.mass" = 0.5\n', "variables.payload.mass", tmp_path, capsys)
 
 
@@ -208,17 +244,29 @@ def test_top_level_variables_not_a_table_with_a_robot(tmp_path, capsys):
 
 
 def test_distribution_reaching_an_invalid_value_one_line(tmp_path, capsys):
-    _bad('[variables]\n"payload.mass" = { dist = "normal", mean = 0.5, std = 1e308 }\n',
-         "variables.payload.mass", tmp_path, capsys)
-    _bad('[variables]\n"payload.mass" = { dist = "lognormal", median = 0.5, sigma_log = 1e3 }\n',
-         "variables.payload.mass", tmp_path, capsys)
+    _bad(
+        '[variables]\n"payload.mass" = { dist = "normal", mean = 0.5, std = 1e308 }\n',
+        "variables.payload.mass",
+        tmp_path,
+        capsys,
+    )
+    _bad(
+        '[variables]\n"payload.mass" = { dist = "lognormal", median = 0.5, sigma_log = 1e3 }\n',
+        "variables.payload.mass",
+        tmp_path,
+        capsys,
+    )
 
 
 @pytest.mark.parametrize("dist", ["[true, true]", "{ a = 1 }", "1"])
 def test_distribution_name_that_is_not_a_string(tmp_path, capsys, dist):
     # found by the input fuzz test: a list or table as the name was an unhashable-type traceback
-    _bad(f'[variables]\n"payload.mass" = {{ dist = {dist}, mean = 2.0, std = 0.4 }}\n',
-         "variables.payload.mass.dist", tmp_path, capsys)
+    _bad(
+        f'[variables]\n"payload.mass" = {{ dist = {dist}, mean = 2.0, std = 0.4 }}\n',
+        "variables.payload.mass.dist",
+        tmp_path,
+        capsys,
+    )
 
 
 def test_pce_with_more_terms_than_samples_refused(tmp_path, capsys):
@@ -238,15 +286,29 @@ def test_pce_terms_enumerated_without_the_full_product():
     rows = _multi_indices(30, 3)
     assert rows.shape == (math.comb(33, 3), 30)
     for d, order in ((1, 4), (2, 3), (3, 2), (4, 3)):  # the same rows, the same order, as the brute force
-        brute = sorted((a for a in itertools.product(range(order + 1), repeat=d) if sum(a) <= order),
-                       key=lambda a: (sum(a), tuple(-x for x in a)))
+        brute = sorted(
+            (a for a in itertools.product(range(order + 1), repeat=d) if sum(a) <= order),
+            key=lambda a: (sum(a), tuple(-x for x in a)),
+        )
         assert np.array_equal(_multi_indices(d, order), np.array(brute)), (d, order)
 
 
 # -- the scheduler --------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("address", ["tcp://", "tcp://[", "tcp://:", "tcp://host:0", "tcp://host:99999",
-                                     "tls://127.0.0.1:1", "ucx://host:1", "inproc://x"])
+
+@pytest.mark.parametrize(
+    "address",
+    [
+        "tcp://",
+        "tcp://[",
+        "tcp://:",
+        "tcp://host:0",
+        "tcp://host:99999",
+        "tls://127.0.0.1:1",
+        "ucx://host:1",
+        "inproc://x",
+    ],
+)
 def test_bad_scheduler_address_refused_before_any_work(tmp_path, capsys, address):
     study = _file(tmp_path, SMALL)
     out = tmp_path / "never"
@@ -273,6 +335,7 @@ def test_scheduler_port_with_another_server_times_out_on_one_line(tmp_path, caps
     assert default <= 10.0
     monkeypatch.setattr(execution, "SCHEDULER_CONNECT_TIMEOUT_S", 1.0)  # the test's bound; the default is 10 s
     import distributed  # noqa: F401  loaded before the clock starts: the wait measured is the connection's
+
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Quiet)
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
@@ -308,6 +371,7 @@ def test_scheduler_closed_port_refused_on_one_line(tmp_path, capsys, monkeypatch
 
 
 # -- the output folder ------------------------------------------------------------------------------------
+
 
 def test_out_name_too_long(tmp_path, capsys):
     study = _file(tmp_path, SMALL)
@@ -360,8 +424,11 @@ def test_full_disk_at_the_final_files_keeps_the_finished_store(tmp_path, capsys,
 
     study = _file(tmp_path, SMALL)
     out = tmp_path / "out"
-    monkeypatch.setattr(outputs.OutputDir, "commit", lambda self: (_ for _ in ()).throw(
-        OutputError("--out", out, "cannot write (No space left on device)")))
+    monkeypatch.setattr(
+        outputs.OutputDir,
+        "commit",
+        lambda self: (_ for _ in ()).throw(OutputError("--out", out, "cannot write (No space left on device)")),
+    )
     code, _, err = run(["study", str(study), "--out", str(out)], capsys)
     one_line(code, err, "--out", "No space left on device", "--resume")
     assert (out / "study.zarr").is_dir()

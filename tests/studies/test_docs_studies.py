@@ -21,7 +21,7 @@ def test_the_documented_study_files_parse_and_are_shown_as_shipped():
         spec = load_study(DOCS / "studies" / name)
         assert spec.robot.name == "industrial 600 mm SCARA"
     shipped = (DOCS / "studies" / "link_split.toml").read_text()
-    assert shipped[shipped.index("[study]"):].strip() in text  # the file as it is, in the worked example
+    assert shipped[shipped.index("[study]") :].strip() in text  # the file as it is, in the worked example
 
 
 def test_the_worked_design_study_numbers():
@@ -41,7 +41,7 @@ def test_the_worked_design_study_numbers():
 def test_the_worked_study_of_moves_is_shown_as_shipped_and_its_cycle_numbers_hold():
     text = (DOCS / "studies.md").read_text()
     shipped = (DOCS / "studies" / "shaper_gear.toml").read_text()
-    assert shipped[shipped.index("[study]"):].strip() in text
+    assert shipped[shipped.index("[study]") :].strip() in text
     spec = load_study(DOCS / "studies" / "shaper_gear.toml")
     assert spec.options["band_mm"] == 0.01 and spec.options["map_grid"] == 5
     # the cycle part of the study (the maps are checked against residual_map in test_simulation_evaluations)

@@ -38,10 +38,15 @@ def _grid_study(robot_file=None, model="flexible-joint", chunk=4):
     return {
         "study": study,
         "poses": {"q2_deg": [-150.0, 150.0, 31]},
-        "variables": {"link1.length": {"grid": [0.25, 0.40, 4]},
-                      "joints.stiffness[0]": {"values": [1.5e4, 2.5e4, 3.5e4]}},
-        "evaluations": {"list": ["modes", "worst_pose", "tip_compliance", "resonance"],
-                        "excitation_hz": [4.0, 6.0], "harmonics": 2},
+        "variables": {
+            "link1.length": {"grid": [0.25, 0.40, 4]},
+            "joints.stiffness[0]": {"values": [1.5e4, 2.5e4, 3.5e4]},
+        },
+        "evaluations": {
+            "list": ["modes", "worst_pose", "tip_compliance", "resonance"],
+            "excitation_hz": [4.0, 6.0],
+            "harmonics": 2,
+        },
         "constraints": {"reach_m": {"min": 0.6}},
         "objectives": {"first_frequency_hz": "max", "tip_compliance_max_m_per_n": "min"},
     }
@@ -56,8 +61,9 @@ def test_outputs_equal_the_library_analyses_of_each_variant(model):
     q2 = np.radians(np.linspace(-150.0, 150.0, 31))
     assert ds["first_frequency_hz"].dims == ("link1.length", "joints.stiffness[0]")
     assert ds["first_frequency_hz"].attrs["units"] == "Hz" and ds["link1.length"].attrs["units"] == "m"
-    for (i, a), (j, k) in itertools.product(enumerate(ds["link1.length"].values),
-                                            enumerate(ds["joints.stiffness[0]"].values)):
+    for (i, a), (j, k) in itertools.product(
+        enumerate(ds["link1.length"].values), enumerate(ds["joints.stiffness[0]"].values)
+    ):
         r = vary(vary(robot, "link1.length", float(a)), "joints.stiffness[0]", float(k))
         f = pose_frequencies_hz(r, q2, model)
         assert ds["first_frequency_hz"].values[i, j] == pytest.approx(f[:, 0].min(), rel=1e-12)
@@ -109,9 +115,12 @@ def test_pareto_set_of_the_study_is_feasible_and_non_dominated():
 
 def test_invalid_combinations_are_flagged_not_fatal():
     # a payload offset valid for the base link 2 but not for the shortened one
-    spec = study_from_dict({"poses": {"q2_deg": [0, 90, 3]},
-                            "variables": {"link2.length": {"values": [0.4, 1.0]},
-                                          "payload.offset": {"values": [0.2, 0.6]}}})
+    spec = study_from_dict(
+        {
+            "poses": {"q2_deg": [0, 90, 3]},
+            "variables": {"link2.length": {"values": [0.4, 1.0]}, "payload.offset": {"values": [0.2, 0.6]}},
+        }
+    )
     res = run_study(spec, scheduler="sync")
     valid = res.dataset["valid"].values
     assert valid.tolist() == [[True, False], [True, True]]
@@ -159,7 +168,9 @@ def test_interrupted_zarr_study_resumes_without_recomputing_finished_blocks(tmp_
     assert res.computed_blocks == 5 and res.skipped_blocks == 3
     fresh = run_study(spec, scheduler="sync").dataset
     for name in ("first_frequency_hz", "tip_compliance_max_m_per_n", "pareto", "feasible"):
-        assert np.array_equal(res.dataset[name].values, fresh[name].values, equal_nan=name not in ("pareto", "feasible"))
+        assert np.array_equal(
+            res.dataset[name].values, fresh[name].values, equal_nan=name not in ("pareto", "feasible")
+        )
     stored = open_study(store)
     assert np.array_equal(stored["pareto"].values, fresh["pareto"].values)
     # a store of another study is refused
@@ -171,14 +182,18 @@ def test_interrupted_zarr_study_resumes_without_recomputing_finished_blocks(tmp_
 def test_uq_study_statistics_and_netcdf_round_trip(tmp_path):
     import xarray as xr
 
-    spec = study_from_dict({
-        "poses": {"q2_deg": [-150.0, 150.0, 31]},
-        "variables": {"joints.stiffness[0]": {"dist": "lognormal", "median": 1000.0, "sigma_log": 0.1},
-                      "payload.mass": {"dist": "uniform", "lower": 0.0, "upper": 1.0}},
-        "sampling": {"method": "lhs", "n": 80, "seed": 2},
-        "evaluations": {"list": ["modes"]},
-        "uq": {"methods": ["mc", "pce"], "order": 3, "outputs": ["first_frequency_hz"]},
-    })
+    spec = study_from_dict(
+        {
+            "poses": {"q2_deg": [-150.0, 150.0, 31]},
+            "variables": {
+                "joints.stiffness[0]": {"dist": "lognormal", "median": 1000.0, "sigma_log": 0.1},
+                "payload.mass": {"dist": "uniform", "lower": 0.0, "upper": 1.0},
+            },
+            "sampling": {"method": "lhs", "n": 80, "seed": 2},
+            "evaluations": {"list": ["modes"]},
+            "uq": {"methods": ["mc", "pce"], "order": 3, "outputs": ["first_frequency_hz"]},
+        }
+    )
     ds = run_study(spec, scheduler="sync").dataset
     assert ds["first_frequency_hz"].dims == ("sample",) and ds["payload.mass"].dims == ("sample",)
     y = ds["first_frequency_hz"].values
@@ -200,14 +215,21 @@ def test_same_numbers_in_process_and_on_a_two_worker_local_cluster():
     """Tolerance: none — the same blocks run the same numpy code, so the results are bit-for-bit equal."""
     from dask.distributed import Client, LocalCluster
 
-    spec = study_from_dict({**_grid_study(model="flexible-joint-4dof", chunk=3),
-                            "variables": {"link1.length": {"grid": [0.25, 0.40, 4]},
-                                          "payload.mass": {"dist": "normal", "mean": 0.5, "std": 0.1,
-                                                           "bounds": [0.0, 1.0]}},
-                            "sampling": {"method": "lhs", "n": 6, "seed": 1}})
+    spec = study_from_dict(
+        {
+            **_grid_study(model="flexible-joint-4dof", chunk=3),
+            "variables": {
+                "link1.length": {"grid": [0.25, 0.40, 4]},
+                "payload.mass": {"dist": "normal", "mean": 0.5, "std": 0.1, "bounds": [0.0, 1.0]},
+            },
+            "sampling": {"method": "lhs", "n": 6, "seed": 1},
+        }
+    )
     local = run_study(spec, scheduler="threads", num_workers=2).dataset
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
         res = run_study(spec, client)
         workers = len(client.scheduler_info()["workers"])
     assert workers == 2 and res.computed_blocks == 8
@@ -221,9 +243,14 @@ def test_cycle_time_evaluation_matches_the_library():
     from scaralab.robot import Scara, robot_from_dict
     from scaralab.studies.evaluations import STUDY_CYCLE_GRID, STUDY_CYCLE_REFINE_STEPS, EvalSettings, evaluate_robots
 
-    arm = robot_from_dict({"link1": {"mass": 8.0, "length": 0.325, "com": 0.16, "inertia_zz": 0.0704},
-                           "link2": {"mass": 4.0, "length": 0.275, "com": 0.12, "inertia_zz": 0.0252},
-                           "payload": {"mass": 2.0}, "joints": {"stiffness": [5e4, 5e4]}})  # drives sized
+    arm = robot_from_dict(
+        {
+            "link1": {"mass": 8.0, "length": 0.325, "com": 0.16, "inertia_zz": 0.0704},
+            "link2": {"mass": 4.0, "length": 0.275, "com": 0.12, "inertia_zz": 0.0252},
+            "payload": {"mass": 2.0},
+            "joints": {"stiffness": [5e4, 5e4]},
+        }
+    )  # drives sized
     settings = EvalSettings(arm, (), "flexible-joint", np.linspace(0.0, 3.0, 5), ("cycle_time",), None, 1, 0.1)
     out = evaluate_robots(settings, [arm, Scara.paper()])
     ref = cycle_time(arm, grid=STUDY_CYCLE_GRID, refine_steps=STUDY_CYCLE_REFINE_STEPS)

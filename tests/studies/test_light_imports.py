@@ -26,8 +26,12 @@ print(" ".join(sorted(m for m in %r if m in sys.modules)) or "none")
 def test_cli_and_help_import_no_study_dependency():
     import scaralab
 
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(scaralab.__file__).resolve().parents[1]),
-                                                       os.environ.get("PYTHONPATH", "")]))
+    env = dict(
+        os.environ,
+        PYTHONPATH=os.pathsep.join(
+            [str(Path(scaralab.__file__).resolve().parents[1]), os.environ.get("PYTHONPATH", "")]
+        ),
+    )
     proc = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True, env=env, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.split("\n")[-2] == "none"

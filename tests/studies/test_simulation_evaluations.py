@@ -25,11 +25,13 @@ WINDOW = 0.5  # a short settle window keeps the records (and the test) short
 
 
 def _residual_study(chunk=4, shapers=("none", "zvd")):
-    return {"study": {"robot": str(INDUSTRIAL), "model": "flexible-joint-4dof", "chunk": chunk},
-            "poses": {"q2_deg": [-150.0, 150.0, 7]},
-            "variables": {"payload.mass": {"values": [2.0, 3.0]}, "shaper": {"values": list(shapers)}},
-            "evaluations": {"list": ["settled_residual"], "settle_window_s": WINDOW},
-            "objectives": {"residual_amplitude_mm": "min", "move_time_s": "min"}}
+    return {
+        "study": {"robot": str(INDUSTRIAL), "model": "flexible-joint-4dof", "chunk": chunk},
+        "poses": {"q2_deg": [-150.0, 150.0, 7]},
+        "variables": {"payload.mass": {"values": [2.0, 3.0]}, "shaper": {"values": list(shapers)}},
+        "evaluations": {"list": ["settled_residual"], "settle_window_s": WINDOW},
+        "objectives": {"residual_amplitude_mm": "min", "move_time_s": "min"},
+    }
 
 
 @pytest.fixture(scope="module")
@@ -41,8 +43,14 @@ def test_settled_residual_equals_the_direct_library_call(residual_result):
     ds = residual_result.dataset
     assert ds["residual_amplitude_mm"].dims == ("payload.mass", "shaper")
     assert ds["shaper"].values.tolist() == ["none", "zvd"]
-    units = {"residual_amplitude_mm": "mm", "settling_time_s": "s", "move_time_s": "s", "move_settled": "1",
-             "shaper_delay_s": "s", "residual_resolution_mm": "mm"}
+    units = {
+        "residual_amplitude_mm": "mm",
+        "settling_time_s": "s",
+        "move_time_s": "s",
+        "move_settled": "1",
+        "shaper_delay_s": "s",
+        "residual_resolution_mm": "mm",
+    }
     for name, unit in units.items():
         assert ds[name].attrs["units"] == unit
     assert ds["move_settled"].dtype == bool
@@ -50,7 +58,9 @@ def test_settled_residual_equals_the_direct_library_call(residual_result):
     for i, m in enumerate((2.0, 3.0)):
         for j, kind in enumerate(("none", "zvd")):
             r = vary(robot, "payload.mass", m)
-            ref = run_move(r, standard_cycle_reference(r), MoveOptions(shaper=kind, settle_window=WINDOW, integrator="rk4"))
+            ref = run_move(
+                r, standard_cycle_reference(r), MoveOptions(shaper=kind, settle_window=WINDOW, integrator="rk4")
+            )
             assert ds["residual_amplitude_mm"].values[i, j] == ref.residual_amplitude_mm  # bit for bit
             assert ds["move_time_s"].values[i, j] == ref.cycle_time_s
             assert ds["settling_time_s"].values[i, j] == ref.settling_time_s
@@ -91,8 +101,10 @@ def test_same_numbers_in_one_task_and_in_two_on_a_local_cluster(residual_result)
     from dask.distributed import Client, LocalCluster
 
     assert residual_result.computed_blocks == 1
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
         far = run_study(study_from_dict(_residual_study(chunk=2)), client)
     assert far.computed_blocks == 2
     for name, var in residual_result.dataset.data_vars.items():
@@ -101,8 +113,20 @@ def test_same_numbers_in_one_task_and_in_two_on_a_local_cluster(residual_result)
 
 def test_cli_move_prints_the_numbers_of_the_study(residual_result, capsys):
     with pytest.raises(SystemExit) as exc:
-        main(["move", "--config", str(INDUSTRIAL), "--cycle", "standard", "--settle-window", str(WINDOW),
-              "--integrator", "rk4", "--json"])
+        main(
+            [
+                "move",
+                "--config",
+                str(INDUSTRIAL),
+                "--cycle",
+                "standard",
+                "--settle-window",
+                str(WINDOW),
+                "--integrator",
+                "rk4",
+                "--json",
+            ]
+        )
     assert exc.value.code == 0
     d = json.loads(capsys.readouterr().out)
     assert load_robot(INDUSTRIAL).payload.mass == 2.0  # the file's payload is the first variant
@@ -120,11 +144,13 @@ def test_a_map_grid_without_a_reachable_move_is_refused_naming_the_field():
 
 
 def _map_study(chunk=4):
-    return {"study": {"robot": str(INDUSTRIAL), "chunk": chunk},
-            "poses": {"q2_deg": [-150.0, 150.0, 7]},
-            "variables": {"joints.stiffness[0]": {"values": [5.0e4, 8.0e4]}, "shaper": {"values": ["none", "zvd"]}},
-            "evaluations": {"list": ["residual_map"], "map_grid": 4},
-            "objectives": {"residual_map_max_mm": "min"}}
+    return {
+        "study": {"robot": str(INDUSTRIAL), "chunk": chunk},
+        "poses": {"q2_deg": [-150.0, 150.0, 7]},
+        "variables": {"joints.stiffness[0]": {"values": [5.0e4, 8.0e4]}, "shaper": {"values": ["none", "zvd"]}},
+        "evaluations": {"list": ["residual_map"], "map_grid": 4},
+        "objectives": {"residual_map_max_mm": "min"},
+    }
 
 
 @pytest.fixture(scope="module")
@@ -211,8 +237,9 @@ def test_cli_study_with_the_simulation_evaluations(tmp_path, capsys, residual_re
     nc = xr.open_dataset(out / "study.nc", engine="h5netcdf").load()
     for back in (stored, nc):
         assert back["shaper"].values.tolist() == ["none", "zvd"]
-        assert np.array_equal(back["residual_amplitude_mm"].values,
-                              residual_result.dataset["residual_amplitude_mm"].values)
+        assert np.array_equal(
+            back["residual_amplitude_mm"].values, residual_result.dataset["residual_amplitude_mm"].values
+        )
         assert back["move_time_s"].attrs["units"] == "s"
     with pytest.raises(SystemExit) as exc:
         main(["study", str(study), "--json"])
@@ -226,7 +253,12 @@ def test_default_task_size_of_the_simulation_evaluations():
 
     spec = study_from_dict({k: v for k, v in _residual_study().items()} | {"study": {"robot": str(INDUSTRIAL)}})
     assert spec.chunk == VARIANTS_PER_TASK["settled_residual"]
-    modes = study_from_dict({"study": {"robot": str(INDUSTRIAL)}, "poses": {"q2_deg": [-150.0, 150.0, 7]},
-                             "variables": {"payload.mass": {"values": [1.0]}}})
+    modes = study_from_dict(
+        {
+            "study": {"robot": str(INDUSTRIAL)},
+            "poses": {"q2_deg": [-150.0, 150.0, 7]},
+            "variables": {"payload.mass": {"values": [1.0]}},
+        }
+    )
     assert modes.chunk > 1000 and not modes.options  # the pose evaluations keep their task size and digest
     assert math.isfinite(spec.options["move_duration_s"]) and spec.options["law"] == "quintic"

@@ -19,8 +19,11 @@ from scaralab.studies.uq import Distribution, fit_pce, mc_statistics, saltelli_s
 
 
 def test_linear_function_of_normal_inputs_exact_mean_and_variance():
-    dists = [Distribution("normal", 2.0, 0.5, name="x1"), Distribution("normal", -1.0, 2.0, name="x2"),
-             Distribution("normal", 10.0, 0.1, name="x3")]
+    dists = [
+        Distribution("normal", 2.0, 0.5, name="x1"),
+        Distribution("normal", -1.0, 2.0, name="x2"),
+        Distribution("normal", 10.0, 0.1, name="x3"),
+    ]
     a, c = np.array([3.0, -0.5, 4.0]), 7.0
     mean = c + a @ [2.0, -1.0, 10.0]
     var = float(np.sum(a**2 * np.array([0.5, 2.0, 0.1]) ** 2))
@@ -106,13 +109,16 @@ def test_truncated_distributions_stay_in_their_bounds_and_sampling_is_seeded():
     assert not np.array_equal(unit_samples(8, 2, "lhs", 3), unit_samples(8, 2, "lhs", 4))
 
 
-@pytest.mark.parametrize("kwargs, field", [
-    (dict(kind="normal", a=1.0, b=0.0), "std"),
-    (dict(kind="uniform", a=2.0, b=1.0), "uniform needs lower < upper"),
-    (dict(kind="lognormal", a=-1.0, b=0.1), "median"),
-    (dict(kind="normal", a=0.0, b=1.0, bounds=(3.0, 2.0)), "bounds"),
-    (dict(kind="beta", a=0.0, b=1.0), "dist"),
-])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(kind="normal", a=1.0, b=0.0), "std"),
+        (dict(kind="uniform", a=2.0, b=1.0), "uniform needs lower < upper"),
+        (dict(kind="lognormal", a=-1.0, b=0.1), "median"),
+        (dict(kind="normal", a=0.0, b=1.0, bounds=(3.0, 2.0)), "bounds"),
+        (dict(kind="beta", a=0.0, b=1.0), "dist"),
+    ],
+)
 def test_bad_distributions_name_the_field(kwargs, field):
     with pytest.raises(ConfigError, match=field):
         Distribution(name="payload.mass", **kwargs)

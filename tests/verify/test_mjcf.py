@@ -30,8 +30,12 @@ def _loaded() -> Scara:
     r = Scara.paper()
     tilted = ((0.05, 0.0, 0.01), (0.0, 0.04, 0.0), (0.01, 0.0, 0.083))
     return dataclasses.replace(
-        r, link2=Link(1.2, 0.8, 0.3, tilted, "link2"), quill=Quill(0.2, 0.4, 5e-4), tool=Tool(0.3, 1e-3),
-        payload=Payload(0.5, 2e-3, 0.1), joints=Joints((2000.0, 800.0), (3.0, 1.0)),
+        r,
+        link2=Link(1.2, 0.8, 0.3, tilted, "link2"),
+        quill=Quill(0.2, 0.4, 5e-4),
+        tool=Tool(0.3, 1e-3),
+        payload=Payload(0.5, 2e-3, 0.1),
+        joints=Joints((2000.0, 800.0), (3.0, 1.0)),
     )
 
 
@@ -110,7 +114,8 @@ def test_token_regularisation_of_table1_tensor_leaves_izz_exact():
     with pytest.raises(ValueError, match="positive eigenvalues"):
         mujoco.MjModel.from_xml_string(
             '<mujoco><compiler inertiafromgeom="false"/><worldbody><body><joint axis="0 0 1"/>'
-            '<inertial pos="0.5 0 0" mass="1" fullinertia="0.083 0 0.083 0 0 0"/></body></worldbody></mujoco>')
+            '<inertial pos="0.5 0 0" mass="1" fullinertia="0.083 0 0.083 0 0 0"/></body></worldbody></mujoco>'
+        )
 
 
 def test_massless_quill_and_tool_get_the_token_mass_only_in_the_rigid_model():
@@ -180,8 +185,14 @@ def _tensor(p, angles):
     return rot @ np.diag(p) @ rot.T
 
 
-@given(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.sampled_from([0.0, 0.5, 1.0]), st.floats(1e-6, 1e3),
-       st.floats(-math.pi, math.pi), st.floats(-math.pi, math.pi))
+@given(
+    st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+    st.sampled_from([0.0, 0.5, 1.0]),
+    st.floats(1e-6, 1e3),
+    st.floats(-math.pi, math.pi),
+    st.floats(-math.pi, math.pi),
+)
 def test_representable_inertia_always_loads_and_moves_the_tensor_by_at_most_the_token(u, v, w, scale, ax, az):
     # principal moments satisfying the triangle inequality: a, b, and c in [|a-b|, a+b] (w = 1: a lamina)
     a, b = u, v
@@ -195,4 +206,5 @@ def test_representable_inertia_always_loads_and_moves_the_tensor_by_at_most_the_
     fi = " ".join(repr(float(reg[i, j])) for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)))
     mujoco.MjModel.from_xml_string(
         '<mujoco><compiler inertiafromgeom="false"/><worldbody><body><joint axis="0 0 1"/>'
-        f'<inertial pos="0 0 0" mass="1" fullinertia="{fi}"/></body></worldbody></mujoco>')
+        f'<inertial pos="0 0 0" mass="1" fullinertia="{fi}"/></body></worldbody></mujoco>'
+    )

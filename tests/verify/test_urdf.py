@@ -104,8 +104,9 @@ def test_tool_point_and_limits(name):
         tool = u.get_transform("tool", "base_link")
         x, y = kinematics.forward(robot, q[0], q[1])
         assert np.allclose(tool[:3, 3], [x, y, q[2]], atol=1e-12)
-        assert math.isclose(math.atan2(tool[1, 0], tool[0, 0]), math.remainder(q[0] + q[1] + q[3], 2 * math.pi),
-                            abs_tol=1e-12)
+        assert math.isclose(
+            math.atan2(tool[1, 0], tool[0, 0]), math.remainder(q[0] + q[1] + q[3], 2 * math.pi), abs_tol=1e-12
+        )
     joints = u.joint_map
     assert (joints["shoulder"].limit.lower, joints["shoulder"].limit.upper) == robot.limits.q1
     assert (joints["elbow"].limit.lower, joints["elbow"].limit.upper) == robot.limits.q2
@@ -143,11 +144,14 @@ def test_cli_export_urdf(tmp_path, capsys):
     assert (tmp_path / "d" / "robot.urdf").is_file() and "URDF written" in stdout
 
 
-@pytest.mark.parametrize("args, message", [
-    (["-o", "a.xml"], "--output: unknown file type '.xml'"),
-    (["-o", "missing/a.urdf"], "--output"),
-    ([], "-o/--output, --out: give either"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["-o", "a.xml"], "--output: unknown file type '.xml'"),
+        (["-o", "missing/a.urdf"], "--output"),
+        ([], "-o/--output, --out: give either"),
+    ],
+)
 def test_cli_export_urdf_bad_input(args, message, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     code, _, err = run(["export-urdf", *args], capsys)

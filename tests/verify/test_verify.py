@@ -41,8 +41,12 @@ from scaralab.verify.vibration import _spectral_peak
 def _loaded() -> Scara:
     tilted = ((0.05, 0.0, 0.01), (0.0, 0.04, 0.0), (0.01, 0.0, 0.083))
     return dataclasses.replace(
-        Scara.paper(), link2=Link(1.2, 0.8, 0.3, tilted, "link2"), quill=Quill(0.2, 0.4, 5e-4),
-        tool=Tool(0.3, 1e-3), payload=Payload(0.5, 2e-3, 0.1), joints=Joints((2000.0, 800.0), (3.0, 1.0)),
+        Scara.paper(),
+        link2=Link(1.2, 0.8, 0.3, tilted, "link2"),
+        quill=Quill(0.2, 0.4, 5e-4),
+        tool=Tool(0.3, 1e-3),
+        payload=Payload(0.5, 2e-3, 0.1),
+        joints=Joints((2000.0, 800.0), (3.0, 1.0)),
     )
 
 
@@ -71,9 +75,12 @@ def test_default_trajectory_is_the_standard_cycle_with_quill_motion():
 
 
 def test_small_arm_without_quill_stroke_runs_a_line_instead():
-    small = dataclasses.replace(Scara.paper(), link1=Link(1.0, 0.1, 0.05, ((1e-3, 0, 0), (0, 0, 0), (0, 0, 1e-3)), "link1"),
-                                link2=Link(1.0, 0.08, 0.04, ((1e-3, 0, 0), (0, 0, 0), (0, 0, 1e-3)), "link2"),
-                                quill=Quill(stroke=0.0))
+    small = dataclasses.replace(
+        Scara.paper(),
+        link1=Link(1.0, 0.1, 0.05, ((1e-3, 0, 0), (0, 0, 0), (0, 0, 1e-3)), "link1"),
+        link2=Link(1.0, 0.08, 0.04, ((1e-3, 0, 0), (0, 0, 0), (0, 0, 1e-3)), "link2"),
+        quill=Quill(stroke=0.0),
+    )
     res = compare_kinematics(small, dt=2e-2)
     assert res.name.startswith("line") and res.passed
 
@@ -122,8 +129,9 @@ def test_spectral_peak_of_a_known_sinusoid():
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_flexible_joint_frequencies_linearised_and_simulated(name):
-    res = compare_frequencies(ROBOTS[name], "flexible-joint", poses=np.radians([[0.0, 30.0], [10.0, 120.0]]),
-                              periods=12.0)
+    res = compare_frequencies(
+        ROBOTS[name], "flexible-joint", poses=np.radians([[0.0, 30.0], [10.0, 120.0]]), periods=12.0
+    )
     rows = {e.quantity.split(": ", 1)[1]: e for e in res.errors}
     assert rows["natural frequencies, linearised"].max_rel_error <= 1e-5  # tolerance 1e-5
     assert rows["stiffness matrix, linearised"].max_rel_error <= 1e-5
@@ -139,8 +147,12 @@ def test_four_dof_model_linearised(name):
     res = compare_frequencies(ROBOTS[name], "flexible-joint-4dof", poses=[[0.0, 0.5], [1.0, 2.0]], periods=12.0)
     assert res.ours_hz.shape == (2, 4)
     assert [e.quantity.split(": ")[1] for e in res.errors] == [
-        "natural frequencies, linearised", "mass matrix, linearised", "stiffness matrix, linearised",
-        "damping matrix, linearised", "frequencies, free-vibration FFT"]
+        "natural frequencies, linearised",
+        "mass matrix, linearised",
+        "stiffness matrix, linearised",
+        "damping matrix, linearised",
+        "frequencies, free-vibration FFT",
+    ]
     for e in res.errors[:-1]:
         assert e.max_rel_error <= 1e-5, e  # tolerance 1e-5 (central differences)
     assert res.errors[-1].max_rel_error <= 1e-2  # tolerance 1 % (simulation, dampers removed)
@@ -173,8 +185,9 @@ def test_pendulum_with_tip_bodies():
     # the loaded robot's quill, tool and payload hang on link 2 in both the MJCF and pendulum_system
     res = compare_frequencies(_loaded(), "pendulum", periods=12.0)
     assert res.passed, res.errors
-    bare = compare_frequencies(dataclasses.replace(_loaded(), quill=Quill(), tool=Tool(), payload=Payload()),
-                               "pendulum", simulate=False)
+    bare = compare_frequencies(
+        dataclasses.replace(_loaded(), quill=Quill(), tool=Tool(), payload=Payload()), "pendulum", simulate=False
+    )
     assert np.abs(bare.linearised_hz - res.linearised_hz).max() > 1e-3  # the tip bodies matter
 
 
@@ -294,7 +307,6 @@ def test_report_section_has_figures_table_and_conclusion_5():
     assert "Conclusion 5" in sec.html and "max rel error" in sec.html
     assert json.loads(sec.data["verification.json"])["passed"] is True
     assert sec.data["verification.csv"].startswith("quantity,unit,max_abs_error")
-
 
 
 @given(st.lists(st.floats(-10.0, 10.0), min_size=6, max_size=6), st.floats(-0.2, 0.0))

@@ -23,8 +23,18 @@ def test_modal_map_json_keys_and_values(capsys):
     code, out, _ = run(["modal-map", "--json", "--grid", "9", "--q2-points", "7"], capsys)
     assert code == 0
     data = json.loads(out)
-    assert {"q2_deg", "natural_frequencies_hz", "damping_ratios", "x_m", "y_m", "first_frequency_hz",
-            "worst_pose", "worst_elbow", "branches", "dof_names"} <= set(data)
+    assert {
+        "q2_deg",
+        "natural_frequencies_hz",
+        "damping_ratios",
+        "x_m",
+        "y_m",
+        "first_frequency_hz",
+        "worst_pose",
+        "worst_elbow",
+        "branches",
+        "dof_names",
+    } <= set(data)
     assert len(data["q2_deg"]) == 7 and np.array(data["natural_frequencies_hz"]).shape == (7, 2)
     assert np.array(data["first_frequency_hz"], dtype=float).shape == (2, 9, 9)
     expected = pose_frequencies_hz(Scara.paper(), np.radians(data["q2_deg"]))
@@ -39,33 +49,62 @@ def test_modal_map_4dof_with_config_and_outputs(tmp_path, capsys):
     cfg = tmp_path / "robot.toml"
     cfg.write_text("[joints]\nstiffness = [2000.0, 800.0]\n[payload]\nmass = 0.5\n")
     out_dir = tmp_path / "out"
-    code, out, _ = run(["modal-map", "--config", str(cfg), "--model", "flexible-joint-4dof", "--grid", "11",
-                        "--q2-points", "13", "--branch", "elbow-up", "--excitation-hz", "2,4.5", "--out", str(out_dir)],
-                       capsys)
+    code, out, _ = run(
+        [
+            "modal-map",
+            "--config",
+            str(cfg),
+            "--model",
+            "flexible-joint-4dof",
+            "--grid",
+            "11",
+            "--q2-points",
+            "13",
+            "--branch",
+            "elbow-up",
+            "--excitation-hz",
+            "2,4.5",
+            "--out",
+            str(out_dir),
+        ],
+        capsys,
+    )
     assert code == 0 and "lowest first frequency" in out
-    for name in ("frequency_vs_q2.png", "frequency_vs_q2.svg", "modal_map.png", "modal_map.svg",
-                 "frequency_vs_q2.csv", "modal_map.csv"):
+    for name in (
+        "frequency_vs_q2.png",
+        "frequency_vs_q2.svg",
+        "modal_map.png",
+        "modal_map.svg",
+        "frequency_vs_q2.csv",
+        "modal_map.csv",
+    ):
         assert (out_dir / name).stat().st_size > 0
     table = np.loadtxt(out_dir / "frequency_vs_q2.csv", delimiter=",", skiprows=1)
     assert table.shape == (13, 5)
     # a file without [drives] gets drives sized from its arm (models.drive_sizing), not the Table 1 ones
     robot = load_robot(cfg)
     assert robot.drives == size_drives(robot)
-    assert np.allclose(np.sort(table[:, 1:], axis=1),
-                       pose_frequencies_hz(robot, np.radians(table[:, 0]), "flexible-joint-4dof"), rtol=1e-8)
+    assert np.allclose(
+        np.sort(table[:, 1:], axis=1),
+        pose_frequencies_hz(robot, np.radians(table[:, 0]), "flexible-joint-4dof"),
+        rtol=1e-8,
+    )
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["modal-map", "--branch", "left"], "--branch"),
-    (["modal-map", "--model", "paper"], "--model"),
-    (["modal-map", "--excitation-hz", "2,x"], "--excitation-hz"),
-    (["modal-map", "--excitation-hz", "-3"], "--excitation-hz"),
-    (["modal-map", "--grid", "1"], "--grid"),
-    (["modal-map", "--q2-points", "0"], "--q2-points"),
-    (["modal-map", "--grid", "many"], "--grid"),
-    (["modal-map", "--grid", "100000"], "--grid"),  # used to die allocating a 75 GiB meshgrid
-    (["modal-map", "--q2-points", "100000000"], "--q2-points"),  # used to die with MemoryError
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["modal-map", "--branch", "left"], "--branch"),
+        (["modal-map", "--model", "paper"], "--model"),
+        (["modal-map", "--excitation-hz", "2,x"], "--excitation-hz"),
+        (["modal-map", "--excitation-hz", "-3"], "--excitation-hz"),
+        (["modal-map", "--grid", "1"], "--grid"),
+        (["modal-map", "--q2-points", "0"], "--q2-points"),
+        (["modal-map", "--grid", "many"], "--grid"),
+        (["modal-map", "--grid", "100000"], "--grid"),  # used to die allocating a 75 GiB meshgrid
+        (["modal-map", "--q2-points", "100000000"], "--q2-points"),  # used to die with MemoryError
+    ],
+)
 def test_bad_input_exit_2_with_one_line(argv, needle, capsys):
     code, out, err = run(argv, capsys)
     assert code == 2 and out == ""
@@ -103,8 +142,9 @@ def test_options_at_tool_point_round_trip():
 def test_modal_pose_option_uses_inverse_kinematics(capsys):
     from scaralab.kinematics import closed_form as kinematics
 
-    code, out, _ = run(["modal", "--model", "flexible-joint", "--pose", "1.2,0.5", "--branch", "elbow-up", "--json"],
-                       capsys)
+    code, out, _ = run(
+        ["modal", "--model", "flexible-joint", "--pose", "1.2,0.5", "--branch", "elbow-up", "--json"], capsys
+    )
     assert code == 0
     data = json.loads(out)
     sol = kinematics.inverse(Scara.paper(), 1.2, 0.5, "elbow-up")
@@ -113,12 +153,15 @@ def test_modal_pose_option_uses_inverse_kinematics(capsys):
     assert np.allclose(json.loads(out)["natural_frequencies_hz"], pose_frequencies_hz(Scara.paper(), math.pi / 2))
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["modal", "--model", "flexible-joint", "--pose", "3,0"], "--pose: target"),
-    (["modal", "--model", "flexible-joint", "--pose", "1"], "--pose"),
-    (["modal", "--model", "flexible-joint", "--pose", "1,1", "--q2-deg", "10"], "not both"),
-    (["modal", "--model", "flexible-joint", "--pose", "1,1", "--branch", "both"], "--branch"),
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["modal", "--model", "flexible-joint", "--pose", "3,0"], "--pose: target"),
+        (["modal", "--model", "flexible-joint", "--pose", "1"], "--pose"),
+        (["modal", "--model", "flexible-joint", "--pose", "1,1", "--q2-deg", "10"], "not both"),
+        (["modal", "--model", "flexible-joint", "--pose", "1,1", "--branch", "both"], "--branch"),
+    ],
+)
 def test_modal_pose_bad_input(argv, needle, capsys):
     code, out, err = run(argv, capsys)
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and needle in err

@@ -47,8 +47,21 @@ def flexible_config(tmp_path):
 
 
 def test_modal_json_converged_frequencies_and_participation(flexible_config, capsys):
-    code, out, _ = run(["modal", "--model", "flexible-link", "--config", str(flexible_config), "--q2-deg", "45",
-                        "--z-m", "-0.15", "--json"], capsys)
+    code, out, _ = run(
+        [
+            "modal",
+            "--model",
+            "flexible-link",
+            "--config",
+            str(flexible_config),
+            "--q2-deg",
+            "45",
+            "--z-m",
+            "-0.15",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0
     data = json.loads(out)
     f = np.array(data["natural_frequencies_hz"])
@@ -57,7 +70,7 @@ def test_modal_json_converged_frequencies_and_participation(flexible_config, cap
     robot = load_robot(flexible_config)
     assert robot.link1.bending_stiffness == BENDING["link1"]
     n_el = data["n_elements_per_beam"]
-    fine = fl.frequencies_hz(fl.build_model(robot, "flexible-link", 4 * n_el, z=-0.15), math.radians(45))[:f.size]
+    fine = fl.frequencies_hz(fl.build_model(robot, "flexible-link", 4 * n_el, z=-0.15), math.radians(45))[: f.size]
     assert f == pytest.approx(fine, rel=1e-3)
     part = data["participation"]
     assert set(part) == set(fl.PARTICIPATION_NAMES)
@@ -70,8 +83,22 @@ def test_modal_json_converged_frequencies_and_participation(flexible_config, cap
 
 def test_modal_text_and_figure(flexible_config, tmp_path, capsys):
     out_dir = tmp_path / "out"
-    code, out, _ = run(["modal", "--model", "flexible-link-4dof", "--config", str(flexible_config), "--q2-deg", "90",
-                        "--z-m", "-0.2", "--out", str(out_dir)], capsys)
+    code, out, _ = run(
+        [
+            "modal",
+            "--model",
+            "flexible-link-4dof",
+            "--config",
+            str(flexible_config),
+            "--q2-deg",
+            "90",
+            "--z-m",
+            "-0.2",
+            "--out",
+            str(out_dir),
+        ],
+        capsys,
+    )
     assert code == 0 and "link1" in out and "servo" in out and "strain-energy shares in %" in out
     for name in ("mode_shapes.png", "mode_shapes.svg", "modes.csv"):
         assert (out_dir / name).stat().st_size > 0
@@ -96,16 +123,35 @@ def test_table1_with_bending_lowers_the_frequencies(tmp_path, capsys):
 
 
 def test_frf_accepts_the_model_and_peaks_at_the_modes(flexible_config, capsys):
-    code, out, _ = run(["frf", "--model", "flexible-link", "--config", str(flexible_config), "--q2-deg", "60",
-                        "--z-m", "-0.1", "--damping-ratio", "0.02", "--f-max-hz", "400", "--points", "800", "--json"],
-                       capsys)
+    code, out, _ = run(
+        [
+            "frf",
+            "--model",
+            "flexible-link",
+            "--config",
+            str(flexible_config),
+            "--q2-deg",
+            "60",
+            "--z-m",
+            "-0.1",
+            "--damping-ratio",
+            "0.02",
+            "--f-max-hz",
+            "400",
+            "--points",
+            "800",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0
     data = json.loads(out)
     robot = load_robot(flexible_config)
     sys = build_system(robot, "flexible-link", ModelOptions(q2=math.radians(60), z=-0.1))
     fn = modal_analysis(sys).freq_hz
-    peaks = np.array(data["peaks_hz"]["tip_x"] if "tip_x" in data.get("peaks_hz", {}) else
-                     sum(data["peaks_hz"].values(), []))
+    peaks = np.array(
+        data["peaks_hz"]["tip_x"] if "tip_x" in data.get("peaks_hz", {}) else sum(data["peaks_hz"].values(), [])
+    )
     low = fn[fn < 400]
     assert low.size >= 2
     for f in low[:2]:
@@ -113,8 +159,21 @@ def test_frf_accepts_the_model_and_peaks_at_the_modes(flexible_config, capsys):
 
 
 def test_modal_map_accepts_the_model(flexible_config, capsys):
-    code, out, _ = run(["modal-map", "--model", "flexible-link", "--config", str(flexible_config), "--grid", "7",
-                        "--q2-points", "5", "--json"], capsys)
+    code, out, _ = run(
+        [
+            "modal-map",
+            "--model",
+            "flexible-link",
+            "--config",
+            str(flexible_config),
+            "--grid",
+            "7",
+            "--q2-points",
+            "5",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0
     data = json.loads(out)
     robot = load_robot(flexible_config)
@@ -126,14 +185,17 @@ def test_modal_map_accepts_the_model(flexible_config, capsys):
     assert data["tip_compliance_principal_m_per_n"] is not None
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["modal", "--model", "flexible-joint", "--z-m", "-0.1"], "--z-m"),
-    (["modal", "--model", "flexible-link", "--z-m", "-0.5"], "--z-m"),
-    (["modal", "--model", "flexible-link", "--z-m", "0.1"], "--z-m"),
-    (["modal", "--model", "flexible-link", "--z-m", "nan"], "--z-m"),
-    (["export-mjcf", "--model", "flexible-link", "-o", "{tmp}/x.xml"], "--model"),
-    (["export-mjcf", "--model", "flexible-link-4dof", "-o", "{tmp}/x.xml"], "--model"),
-])
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["modal", "--model", "flexible-joint", "--z-m", "-0.1"], "--z-m"),
+        (["modal", "--model", "flexible-link", "--z-m", "-0.5"], "--z-m"),
+        (["modal", "--model", "flexible-link", "--z-m", "0.1"], "--z-m"),
+        (["modal", "--model", "flexible-link", "--z-m", "nan"], "--z-m"),
+        (["export-mjcf", "--model", "flexible-link", "-o", "{tmp}/x.xml"], "--model"),
+        (["export-mjcf", "--model", "flexible-link-4dof", "-o", "{tmp}/x.xml"], "--model"),
+    ],
+)
 def test_refusals_are_one_line(argv, needle, tmp_path, capsys):
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     code, _, err = run(argv, capsys)
@@ -143,13 +205,16 @@ def test_refusals_are_one_line(argv, needle, tmp_path, capsys):
     assert not (tmp_path / "x.xml").exists()
 
 
-@pytest.mark.parametrize("text, field", [
-    ("[link1]\nbending_stiffness = -1.0\n", "link1.bending_stiffness"),
-    ("[quill]\nbending_stiffness = 0.0\n", "quill.bending_stiffness"),
-    ("[link2]\nbending_stiffness = 1.0e4\ncom = 0.0\n", "link2.com"),
-    ("[link1]\nbending_stiffness = 1.0e4\ninertia_zz = 0.0\n", "link1.inertia_zz"),
-    ("[quill]\nbending_stiffness = 1.0e3\nmass = 0.0\n", "quill.mass"),
-])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("[link1]\nbending_stiffness = -1.0\n", "link1.bending_stiffness"),
+        ("[quill]\nbending_stiffness = 0.0\n", "quill.bending_stiffness"),
+        ("[link2]\nbending_stiffness = 1.0e4\ncom = 0.0\n", "link2.com"),
+        ("[link1]\nbending_stiffness = 1.0e4\ninertia_zz = 0.0\n", "link1.inertia_zz"),
+        ("[quill]\nbending_stiffness = 1.0e3\nmass = 0.0\n", "quill.mass"),
+    ],
+)
 def test_bad_bending_data_refused_by_name(text, field, tmp_path, capsys):
     cfg = tmp_path / "bad.toml"
     cfg.write_text(text, encoding="utf-8")
@@ -158,8 +223,23 @@ def test_bad_bending_data_refused_by_name(text, field, tmp_path, capsys):
 
 
 def test_sweep_over_bending_stiffness(flexible_config, capsys):
-    code, out, _ = run(["sweep", "--model", "flexible-link", "--config", str(flexible_config), "--param",
-                        "link1.bending_stiffness", "--values", "1e4,1e5,1e7", "--q2-deg", "30", "--json"], capsys)
+    code, out, _ = run(
+        [
+            "sweep",
+            "--model",
+            "flexible-link",
+            "--config",
+            str(flexible_config),
+            "--param",
+            "link1.bending_stiffness",
+            "--values",
+            "1e4,1e5,1e7",
+            "--q2-deg",
+            "30",
+            "--json",
+        ],
+        capsys,
+    )
     assert code == 0
     f = np.array(json.loads(out)["natural_frequencies_hz"])
     assert np.all(np.diff(f[:, :2], axis=0) > 0)  # stiffer link 1: higher modes
@@ -179,8 +259,18 @@ def test_modal_map_table1_without_bending_is_the_flexible_joint_map(capsys):
 
 
 def test_modal_map_with_the_quill_extended(flexible_config, capsys):
-    args = ["modal-map", "--model", "flexible-link", "--config", str(flexible_config), "--grid", "5",
-            "--q2-points", "5", "--json"]
+    args = [
+        "modal-map",
+        "--model",
+        "flexible-link",
+        "--config",
+        str(flexible_config),
+        "--grid",
+        "5",
+        "--q2-points",
+        "5",
+        "--json",
+    ]
     code, out, _ = run(args + ["--z-m", "-0.2"], capsys)
     assert code == 0
     ext = json.loads(out)
@@ -188,11 +278,17 @@ def test_modal_map_with_the_quill_extended(flexible_config, capsys):
     top = json.loads(out)
     assert ext["z_m"] == -0.2 and top["z_m"] == 0.0
     robot = load_robot(flexible_config)
-    assert np.allclose(ext["sorted_frequencies_hz"],
-                       pose_frequencies_hz(robot, np.radians(ext["q2_deg"]), "flexible-link", z=-0.2), rtol=1e-9)
+    assert np.allclose(
+        ext["sorted_frequencies_hz"],
+        pose_frequencies_hz(robot, np.radians(ext["q2_deg"]), "flexible-link", z=-0.2),
+        rtol=1e-9,
+    )
     # the extended quill adds its bending modes: more coordinates, a softer tool point
     assert np.array(ext["sorted_frequencies_hz"]).shape[1] > np.array(top["sorted_frequencies_hz"]).shape[1]
-    assert np.array(ext["tip_compliance_principal_m_per_n"])[2, 1] > np.array(top["tip_compliance_principal_m_per_n"])[2, 1]
+    assert (
+        np.array(ext["tip_compliance_principal_m_per_n"])[2, 1]
+        > np.array(top["tip_compliance_principal_m_per_n"])[2, 1]
+    )
     code, _, err = run(["modal-map", "--z-m", "-0.1"], capsys)
     assert code == 2 and "--z-m" in err
 

@@ -23,8 +23,14 @@ def run_json(capsys, *argv):
 
 def test_modal_json(capsys):
     d = run_json(capsys, "modal")
-    for key in ("natural_frequencies_rad_s", "natural_frequencies_hz", "mode_shapes", "mass_matrix_kg_m2",
-                "stiffness_matrix_n_m_rad", "damping_matrix_n_m_s_rad"):
+    for key in (
+        "natural_frequencies_rad_s",
+        "natural_frequencies_hz",
+        "mode_shapes",
+        "mass_matrix_kg_m2",
+        "stiffness_matrix_n_m_rad",
+        "damping_matrix_n_m_s_rad",
+    ):
         assert key in d
     # Table 1, eq (27): M and K as printed (equal to the corrected ones since L1 = L2)
     np.testing.assert_allclose(d["mass_matrix_kg_m2"], [[2.25, 0.5], [0.5, 1.25]])
@@ -52,13 +58,18 @@ def test_paper_printed_and_config(capsys, tmp_path):
 
 
 def test_response_json_and_out(capsys, tmp_path):
-    d = run_json(capsys, "response", "--freq-hz", "0.2", "--t-end", "5", "--dt", "0.05", "--check",
-                 "--out", str(tmp_path / "r"))
+    d = run_json(
+        capsys, "response", "--freq-hz", "0.2", "--t-end", "5", "--dt", "0.05", "--check", "--out", str(tmp_path / "r")
+    )
     assert {"t_s", "theta1_rad", "theta2_rad", "tip_x_m"} <= set(d)
     assert d["max_difference_vs_solve_ivp_rad"] < 1e-8
     assert d["theta1_rad"][0] == 0.0  # eqs (35)-(36)
-    assert {p.name for p in (tmp_path / "r").iterdir()} == {"time_response.png", "time_response.svg",
-                                                            "time_response.csv", ".scaralab-outputs.json"}
+    assert {p.name for p in (tmp_path / "r").iterdir()} == {
+        "time_response.png",
+        "time_response.svg",
+        "time_response.csv",
+        ".scaralab-outputs.json",
+    }
     free = run_json(capsys, "response", "--free", "--q0-deg", "2,0", "--t-end", "1", "--rayleigh", "0.1,0.01")
     assert free["theta1_rad"][0] == pytest.approx(np.radians(2.0))
 
@@ -76,8 +87,9 @@ def test_response_force_history(capsys, tmp_path):
 
 
 def test_frf_json(capsys, tmp_path):
-    d = run_json(capsys, "frf", "--damping-ratio", "0.02", "--forcing", "both", "--points", "200",
-                 "--out", str(tmp_path / "f"))
+    d = run_json(
+        capsys, "frf", "--damping-ratio", "0.02", "--forcing", "both", "--points", "200", "--out", str(tmp_path / "f")
+    )
     assert {"freq_hz", "amplitude_theta1_rad", "phase_theta1_deg", "amplitude_tip_x_m", "peaks_hz"} <= set(d)
     assert d["generalized_force_n_m"] == [1.0, 1.0]
     assert d["printed_forcing"]["generalized_force_n_m"] == [0.0, 1.0]
@@ -89,8 +101,20 @@ def test_frf_json(capsys, tmp_path):
 def test_sweep_and_grid(capsys, tmp_path):
     d = run_json(capsys, "sweep", "--param", "link2.mass", "--values", "0.5,1,2")
     assert d["values"] == [0.5, 1.0, 2.0] and len(d["natural_frequencies_hz"]) == 3
-    g = run_json(capsys, "sweep", "--param", "link1.mass", "--range", "1,2,3", "--param2", "link2.mass",
-                 "--values2", "1,2", "--out", str(tmp_path / "g"))
+    g = run_json(
+        capsys,
+        "sweep",
+        "--param",
+        "link1.mass",
+        "--range",
+        "1,2,3",
+        "--param2",
+        "link2.mass",
+        "--values2",
+        "1,2",
+        "--out",
+        str(tmp_path / "g"),
+    )
     assert np.array(g["natural_frequencies_hz"]).shape == (3, 2, 2)
     assert (tmp_path / "g" / "grid.csv").read_text().startswith("link1.mass,link2.mass,f1_hz")
 
@@ -107,29 +131,38 @@ def test_resonance_and_random(capsys, tmp_path):
     assert (tmp_path / "rv" / "random_psd.png").exists()
 
 
-@pytest.mark.parametrize("argv, fragment", [
-    (["modal", "--model", "nope"], "--model"),
-    (["modal", "--damping-ratio", "2"], "--damping-ratio"),
-    (["modal", "--rayleigh", "1"], "--rayleigh"),
-    (["sweep", "--param", "link1.mass", "--values", "1,x"], "--values"),
-    (["sweep", "--param", "link9.mass", "--values", "1"], "link9"),
-    (["frf", "--forcing", "sideways"], "--forcing"),
-    (["response", "--q0-deg", "1,2,3"], "--q0-deg"),
-    (["resonance", "--excitation-hz", "-2"], "--excitation-hz"),
-    (["random", "--psd", "pink"], "--psd"),
-    # review1: --paper-printed changes only the paper model; with another model it used to be ignored silently
-    (["modal", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
-    (["frf", "--model", "flexible-joint", "--paper-printed"], "--paper-printed"),
-    (["sweep", "--param", "link1.mass", "--values", "1", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
-    (["resonance", "--excitation-hz", "1", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
-    # review1: an empty item ("1,,2") used to be dropped silently
-    (["resonance", "--excitation-hz", "1,,2"], "--excitation-hz"),
-    (["response", "--torque", "1,,2"], "--torque"),
-    (["sweep", "--param", "link1.mass", "--values", "1,2", "--param2", "link1.mass", "--values2", "1"], "two different"),
-    (["random", "--damping-ratio", "0"], "damped"),
-    (["modal", "--config", "/nonexistent/robot.toml"], "--config"),
-    (["modal", "--no-such-option"], "no-such-option"),
-])
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["modal", "--model", "nope"], "--model"),
+        (["modal", "--damping-ratio", "2"], "--damping-ratio"),
+        (["modal", "--rayleigh", "1"], "--rayleigh"),
+        (["sweep", "--param", "link1.mass", "--values", "1,x"], "--values"),
+        (["sweep", "--param", "link9.mass", "--values", "1"], "link9"),
+        (["frf", "--forcing", "sideways"], "--forcing"),
+        (["response", "--q0-deg", "1,2,3"], "--q0-deg"),
+        (["resonance", "--excitation-hz", "-2"], "--excitation-hz"),
+        (["random", "--psd", "pink"], "--psd"),
+        # review1: --paper-printed changes only the paper model; with another model it used to be ignored silently
+        (["modal", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
+        (["frf", "--model", "flexible-joint", "--paper-printed"], "--paper-printed"),
+        (
+            ["sweep", "--param", "link1.mass", "--values", "1", "--model", "pendulum", "--paper-printed"],
+            "--paper-printed",
+        ),
+        (["resonance", "--excitation-hz", "1", "--model", "pendulum", "--paper-printed"], "--paper-printed"),
+        # review1: an empty item ("1,,2") used to be dropped silently
+        (["resonance", "--excitation-hz", "1,,2"], "--excitation-hz"),
+        (["response", "--torque", "1,,2"], "--torque"),
+        (
+            ["sweep", "--param", "link1.mass", "--values", "1,2", "--param2", "link1.mass", "--values2", "1"],
+            "two different",
+        ),
+        (["random", "--damping-ratio", "0"], "damped"),
+        (["modal", "--config", "/nonexistent/robot.toml"], "--config"),
+        (["modal", "--no-such-option"], "no-such-option"),
+    ],
+)
 def test_bad_input_is_one_line_exit_2(capsys, argv, fragment):
     code, out, err = run(capsys, *argv)
     assert code == 2
@@ -153,8 +186,18 @@ def test_pose_options_reach_pose_dependent_models(capsys):
     sol = inverse(Scara.paper(), 1.2, 0.5, branch="elbow-down")
     q1, q2 = float(np.degrees(float(sol.q1))), float(np.degrees(float(sol.q2)))
     a = run_json(capsys, "resonance", "--model", "flexible-joint", "--pose", "1.2,0.5", "--excitation-hz", "1")
-    b = run_json(capsys, "resonance", "--model", "flexible-joint", "--q1-deg", f"{q1!r}", "--q2-deg", f"{q2!r}",
-                 "--excitation-hz", "1")
+    b = run_json(
+        capsys,
+        "resonance",
+        "--model",
+        "flexible-joint",
+        "--q1-deg",
+        f"{q1!r}",
+        "--q2-deg",
+        f"{q2!r}",
+        "--excitation-hz",
+        "1",
+    )
     np.testing.assert_allclose(a["natural_frequencies_hz"], b["natural_frequencies_hz"], rtol=1e-9)
     code, _, err = run(capsys, "frf", "--model", "flexible-joint", "--pose", "5,5")
     assert code == 2 and err.startswith("error: --pose")
@@ -168,8 +211,13 @@ def test_real_process_error_is_one_line():
     from pathlib import Path
 
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2] / "src"))
-    proc = subprocess.run([sys.executable, "-c", "from scaralab.cli import main; main()", "frf", "--points", "1"],
-                          capture_output=True, text=True, env=env, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-c", "from scaralab.cli import main; main()", "frf", "--points", "1"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "--points" in proc.stderr and "Traceback" not in proc.stderr
 
@@ -182,7 +230,7 @@ def test_response_default_frequency_with_a_rigid_body_mode_names_the_cause(capsy
     cfg.write_text("gravity = 0.0\n")
     code, _, err = run(capsys, "response", "--config", str(cfg))
     assert code == 2
-    line, = err.strip().splitlines()
+    (line,) = err.strip().splitlines()
     assert line.startswith("error: --freq-hz:") and "0 Hz" in line and "give --freq-hz" in line
 
 
@@ -192,7 +240,7 @@ def test_history_with_a_third_column_is_refused(capsys, tmp_path):
     h.write_text("t_s,force_n\n0,1,5\n0.1,2,5\n0.2,3,5\n")
     code, _, err = run(capsys, "response", "--history", str(h))
     assert code == 2
-    line, = err.strip().splitlines()
+    (line,) = err.strip().splitlines()
     assert "line 2: expected two comma-separated numbers" in line
 
 
@@ -204,7 +252,7 @@ def test_frf_of_a_model_without_restoring_stiffness_is_refused_on_one_line(capsy
     cfg.write_text("gravity = 0.0\n")
     code, out, err = run(capsys, "frf", "--config", str(cfg), "--model", model)
     assert code == 2 and out == ""
-    line, = err.strip().splitlines()
+    (line,) = err.strip().splitlines()
     assert line.startswith("error: gravity:") and "no steady-state response" in line and "inf" not in line
 
 
@@ -215,7 +263,8 @@ def test_random_on_a_servo_too_stiff_for_double_precision_is_refused_naming_kd(c
 
     text = (
         "[drives]\nrotor_inertia = [1.5e-4, 5e-5]\ngear_ratio = [80.0, 50.0]\nkp = [1.5e4, 4.0e3]\nkd = [1e9, 1e9]\n"
-        "[joints]\nstiffness = [5.0e4, 5.0e4]\ndamping = [0.0, 0.0]\n")
+        "[joints]\nstiffness = [5.0e4, 5.0e4]\ndamping = [0.0, 0.0]\n"
+    )
     cfg = tmp_path / "kd.toml"
     cfg.write_text(text)
     with warnings.catch_warnings(record=True) as caught:
@@ -223,7 +272,7 @@ def test_random_on_a_servo_too_stiff_for_double_precision_is_refused_naming_kd(c
         code, out, err = run(capsys, "random", "--config", str(cfg), "--model", "flexible-joint-4dof")
     assert not [str(w.message) for w in caught]
     assert code == 2 and out == ""
-    line, = err.strip().splitlines()
+    (line,) = err.strip().splitlines()
     assert "drives.kd" in line and "double precision" in line
     code, _, err = run(capsys, "random", "--model", "flexible-joint-4dof", "--robot", "scara-600")
     assert code == 0, err

@@ -87,8 +87,18 @@ def test_random_keeps_the_servo_damping(capsys):
     assert abs(d["rms_tip_x_m"] / float(replaced.lyapunov_tip_rms[0]) - 1) > 0.2  # the two differ a lot
     code, _, err = run(capsys, "random", "--model", "flexible-joint-4dof", "--q2-deg", "90", "--damping-ratio", "0.02")
     assert code == 2 and err.startswith("error: --damping-mode:") and len(err.strip().splitlines()) == 1
-    add, _ = run_json(capsys, "random", "--model", "flexible-joint-4dof", "--q2-deg", "90", "--damping-ratio",
-                      "0.02", "--damping-mode", "add")
+    add, _ = run_json(
+        capsys,
+        "random",
+        "--model",
+        "flexible-joint-4dof",
+        "--q2-deg",
+        "90",
+        "--damping-ratio",
+        "0.02",
+        "--damping-mode",
+        "add",
+    )
     assert add["damping"]["source"] == "model+modal" and add["rms_tip_x_m"] < d["rms_tip_x_m"]
 
 
@@ -103,11 +113,18 @@ def test_random_default_is_announced_and_zero_refused(capsys):
     assert "--damping-mode" in " ".join(out.split()) and "DEFAULT_DAMPING_RATIO" in " ".join(out.split())
 
 
-@pytest.mark.parametrize("argv", [
-    ["modal"], ["response", "--t-end", "1"], ["frf", "--points", "50"], ["random"],
-    ["resonance", "--excitation-hz", "1"], ["sweep", "--param", "link2.mass", "--values", "1,2"],
-    ["modal-map", "--grid", "5", "--q2-points", "5"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["modal"],
+        ["response", "--t-end", "1"],
+        ["frf", "--points", "50"],
+        ["random"],
+        ["resonance", "--excitation-hz", "1"],
+        ["sweep", "--param", "link2.mass", "--values", "1,2"],
+        ["modal-map", "--grid", "5", "--q2-points", "5"],
+    ],
+)
 @pytest.mark.parametrize("model", ["paper", "flexible-joint-4dof"])
 def test_every_analysis_records_its_damping(capsys, argv, model):
     if argv[0] == "modal-map" and model == "paper":
@@ -115,13 +132,25 @@ def test_every_analysis_records_its_damping(capsys, argv, model):
     d, _ = run_json(capsys, *argv, "--model", model)
     rec = d["damping"]
     assert rec["source"] in ("model", "none", "default") and rec["rule"] == DAMPING_RULE
-    assert rec["source"] == ("model" if model == "flexible-joint-4dof" else "default" if argv[0] == "random" else "none")
+    assert rec["source"] == (
+        "model" if model == "flexible-joint-4dof" else "default" if argv[0] == "random" else "none"
+    )
     assert isinstance(d["defaults_used"], list)
 
 
 def test_text_output_names_the_damping(capsys):
-    code, out, _ = run(capsys, "frf", "--points", "50", "--model", "flexible-joint-4dof", "--damping-ratio", "0.05",
-                       "--damping-mode", "replace")
+    code, out, _ = run(
+        capsys,
+        "frf",
+        "--points",
+        "50",
+        "--model",
+        "flexible-joint-4dof",
+        "--damping-ratio",
+        "0.05",
+        "--damping-mode",
+        "replace",
+    )
     assert code == 0 and "damping: modal damping ratio 0.05 in every mode (replacing" in " ".join(out.split())
 
 
@@ -138,8 +167,17 @@ def test_move_records_the_servo_damping(capsys, tmp_path):
     d, _ = run_json(capsys, "move", "--cycle", "standard")
     assert d["damping"]["source"] == "model" and d["damping"]["model_terms"] == ["drives.kd"]
     assert d["defaults_used"] == []
-    undamped = robot_from_dict({"drives": {"kd": [0.0, 0.0], "kp": [4000.0, 2000.0], "rotor_inertia": [1e-4, 5e-5],
-                                           "gear_ratio": [50.0, 50.0]}, "joints": {"damping": [0.0, 0.0]}})
+    undamped = robot_from_dict(
+        {
+            "drives": {
+                "kd": [0.0, 0.0],
+                "kp": [4000.0, 2000.0],
+                "rotor_inertia": [1e-4, 5e-5],
+                "gear_ratio": [50.0, 50.0],
+            },
+            "joints": {"damping": [0.0, 0.0]},
+        }
+    )
     assert robot_damping(undamped).source == "none"
 
 

@@ -169,8 +169,27 @@ def test_cli_export_then_identify_recovers_the_joints(tmp_path, capsys):
     truth.write_text("[joints]\nstiffness = [1200.0, 800.0]\ndamping = [3.0, 1.0]\n")
     entries = []
     for q2 in (30, 75, 120):
-        code, stdout, err = run(["frf", "--config", truth, "--model", "flexible-joint", "--q2-deg", q2, "--f-min-hz", 1,
-                                 "--f-max-hz", 25, "--points", 300, "--export", tmp_path / f"p{q2}.uff", "--json"], capsys)
+        code, stdout, err = run(
+            [
+                "frf",
+                "--config",
+                truth,
+                "--model",
+                "flexible-joint",
+                "--q2-deg",
+                q2,
+                "--f-min-hz",
+                1,
+                "--f-max-hz",
+                25,
+                "--points",
+                300,
+                "--export",
+                tmp_path / f"p{q2}.uff",
+                "--json",
+            ],
+            capsys,
+        )
         assert code == 0, err
         assert json.loads(stdout)["export"]["pairs"] == ["H_x_x", "H_x_y", "H_y_x", "H_y_y"]
         entries.append({"file": f"p{q2}.uff", "q1_deg": 0.0, "q2_deg": float(q2)})
@@ -184,23 +203,43 @@ def test_cli_export_then_identify_recovers_the_joints(tmp_path, capsys):
 
 def test_cli_export_csv_magnitude_phase_on_a_preset(tmp_path, capsys):
     path = tmp_path / "h.csv"
-    code, stdout, err = run(["frf", "--robot", "scara-400", "--model", "flexible-joint-4dof", "--q2-deg", 60,
-                             "--points", 50, "--export", path, "--export-form", "magnitude-phase", "--export-space",
-                             "joint"], capsys)
+    code, stdout, err = run(
+        [
+            "frf",
+            "--robot",
+            "scara-400",
+            "--model",
+            "flexible-joint-4dof",
+            "--q2-deg",
+            60,
+            "--points",
+            50,
+            "--export",
+            path,
+            "--export-form",
+            "magnitude-phase",
+            "--export-space",
+            "joint",
+        ],
+        capsys,
+    )
     assert code == 0, err
     assert f"FRF matrix (joint) written: {path}" in stdout
     header = path.read_text().splitlines()[0].split(",")
     assert len(header) == 1 + 2 * 16 and "H_q2_motor_q1_link_mag_rad_per_n_m" in header
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--export", "h.txt"], "--export: unknown file type '.txt'"),
-    (["--export", "nodir/h.csv"], "--export"),
-    (["--export", "h.csv", "--export-form", "polar"], "--export-form: must be one of"),
-    (["--export", "h.csv", "--export-space", "modal"], "--export-space: must be one of"),
-    (["--export-form", "magnitude-phase"], "--export-space, --export-form: only with --export"),
-    (["--export", "o/frequency_response.csv", "--out", "o"], "--export: o/frequency_response.csv is a file --out"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--export", "h.txt"], "--export: unknown file type '.txt'"),
+        (["--export", "nodir/h.csv"], "--export"),
+        (["--export", "h.csv", "--export-form", "polar"], "--export-form: must be one of"),
+        (["--export", "h.csv", "--export-space", "modal"], "--export-space: must be one of"),
+        (["--export-form", "magnitude-phase"], "--export-space, --export-form: only with --export"),
+        (["--export", "o/frequency_response.csv", "--out", "o"], "--export: o/frequency_response.csv is a file --out"),
+    ],
+)
 def test_cli_bad_export_is_one_line_exit_2(args, message, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "o").mkdir()

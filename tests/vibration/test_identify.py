@@ -125,7 +125,9 @@ def test_h1_of_taps_matches_the_oscillator_and_the_window_is_undone():
     w = 2 * math.pi * freq
     band = (freq > 2) & (freq < 12)
     assert 0.5 < coh[band].min() and coh[band].max() <= 1.0 and coh[band].min() < 0.9999  # noise lowers coherence
-    pose = PoseMeasurement(0.0, 1.0, (FRFMeasurement(freq, h1, "x", "x", "accelerance", coh, "tap", decay),)).band(2, 12)
+    pose = PoseMeasurement(0.0, 1.0, (FRFMeasurement(freq, h1, "x", "x", "accelerance", coh, "tap", decay),)).band(
+        2, 12
+    )
     modes = identify_pose(pose)
     assert modes.n_modes == 1
     assert modes.freq_hz[0] == pytest.approx(6.0, rel=2e-3)
@@ -154,12 +156,36 @@ def test_uff_frf_written_by_pyuff_loads_with_kind_and_signed_directions(tmp_path
     h = (1.0 + 0.5j) / (1.0 + f)
     path = tmp_path / "direct.uff"
     uff = pyuff.UFF(str(path))
-    sets = [pyuff.prepare_58(binary=0, func_type=4, rsp_node=1, rsp_dir=-2, ref_node=1, ref_dir=1, data=h, x=f,
-                             abscissa_spacing=1, abscissa_spec_data_type=18, ordinate_spec_data_type=11,
-                             orddenom_spec_data_type=13),
-            pyuff.prepare_58(binary=1, func_type=4, rsp_node=1, rsp_dir=1, ref_node=1, ref_dir=1, data=2 * h, x=f,
-                             abscissa_spacing=1, abscissa_spec_data_type=18, ordinate_spec_data_type=8,
-                             orddenom_spec_data_type=13)]
+    sets = [
+        pyuff.prepare_58(
+            binary=0,
+            func_type=4,
+            rsp_node=1,
+            rsp_dir=-2,
+            ref_node=1,
+            ref_dir=1,
+            data=h,
+            x=f,
+            abscissa_spacing=1,
+            abscissa_spec_data_type=18,
+            ordinate_spec_data_type=11,
+            orddenom_spec_data_type=13,
+        ),
+        pyuff.prepare_58(
+            binary=1,
+            func_type=4,
+            rsp_node=1,
+            rsp_dir=1,
+            ref_node=1,
+            ref_dir=1,
+            data=2 * h,
+            x=f,
+            abscissa_spacing=1,
+            abscissa_spec_data_type=18,
+            ordinate_spec_data_type=8,
+            orddenom_spec_data_type=13,
+        ),
+    ]
     uff.write_sets(sets, mode="add")
     recs = read_uff(path)
     assert [(r.pair, r.quantity) for r in recs] == [("yx", "mobility"), ("xx", "receptance")]
@@ -176,8 +202,17 @@ def test_uff_time_records_become_h1_frfs(tmp_path):
     sets = []
     for _ in range(3):
         t, force, acc = _tap(rng, n=2048)
-        kw = dict(binary=0, func_type=1, rsp_node=1, ref_node=1, ref_dir=1, x=t, abscissa_spacing=1,
-                  abscissa_spec_data_type=17, orddenom_spec_data_type=0)
+        kw = dict(
+            binary=0,
+            func_type=1,
+            rsp_node=1,
+            ref_node=1,
+            ref_dir=1,
+            x=t,
+            abscissa_spacing=1,
+            abscissa_spec_data_type=17,
+            orddenom_spec_data_type=0,
+        )
         sets.append(pyuff.prepare_58(rsp_dir=1, data=force, ordinate_spec_data_type=13, **kw))
         sets.append(pyuff.prepare_58(rsp_dir=1, data=acc, ordinate_spec_data_type=12, **kw))
     uff.write_sets(sets, mode="add")
@@ -192,13 +227,27 @@ def test_uff_bad_records_are_refused(tmp_path):
     import pyuff
 
     f = np.linspace(1.0, 20.0, 16)
-    for name, kw, needle in (("dir.uff", dict(rsp_dir=3, ordinate_spec_data_type=12, orddenom_spec_data_type=13),
-                              "unknown direction code rsp_dir = 3"),
-                             ("kind.uff", dict(rsp_dir=1, ordinate_spec_data_type=12, orddenom_spec_data_type=12),
-                              "not a force-normalised FRF")):
+    for name, kw, needle in (
+        (
+            "dir.uff",
+            dict(rsp_dir=3, ordinate_spec_data_type=12, orddenom_spec_data_type=13),
+            "unknown direction code rsp_dir = 3",
+        ),
+        (
+            "kind.uff",
+            dict(rsp_dir=1, ordinate_spec_data_type=12, orddenom_spec_data_type=12),
+            "not a force-normalised FRF",
+        ),
+    ):
         path = tmp_path / name
-        pyuff.UFF(str(path)).write_sets([pyuff.prepare_58(binary=0, func_type=4, rsp_node=1, ref_node=1, ref_dir=1,
-                                                          data=f + 0j, x=f, abscissa_spacing=1, **kw)], mode="add")
+        pyuff.UFF(str(path)).write_sets(
+            [
+                pyuff.prepare_58(
+                    binary=0, func_type=4, rsp_node=1, ref_node=1, ref_dir=1, data=f + 0j, x=f, abscissa_spacing=1, **kw
+                )
+            ],
+            mode="add",
+        )
         with pytest.raises(MeasurementError, match=needle):
             read_uff(path)
     with pytest.raises(MeasurementError, match="file not found"):
@@ -226,8 +275,11 @@ def test_model_residues_rebuild_the_tip_frf():
     mm = model_modes(robot, "flexible-joint", 0.4, 1.1)
     f = np.array([1.0, 4.5, 12.0])
     s = 2j * np.pi * f
-    rebuilt = sum(mm.tip_residues[r][None] / (s - mm.poles[r])[:, None, None]
-                  + np.conj(mm.tip_residues[r])[None] / (s - np.conj(mm.poles[r]))[:, None, None] for r in range(2))
+    rebuilt = sum(
+        mm.tip_residues[r][None] / (s - mm.poles[r])[:, None, None]
+        + np.conj(mm.tip_residues[r])[None] / (s - np.conj(mm.poles[r]))[:, None, None]
+        for r in range(2)
+    )
     assert np.allclose(model_tip_frf(robot, "flexible-joint", 0.4, 1.1, f, "receptance"), rebuilt, rtol=1e-10)
     fz, zz = pole_frequency_damping(mm.poles)
     assert np.allclose(fz, mm.freq_hz) and np.allclose(zz, mm.damping_ratio)
@@ -322,8 +374,15 @@ def test_result_dict_csv_and_figures():
     test = simulate_test(truth, [(0.0, math.radians(q)) for q in (45.0, 90.0, 135.0)], noise_db=-40.0, seed=4)
     r = identify(truth.replace_path("joints.stiffness", (700.0, 1500.0)), test.poses)
     d = r.to_dict()
-    for key in ("stiffness_n_m_rad", "stiffness_std_n_m_rad", "damping_n_m_s_rad", "damping_std_n_m_s_rad",
-                "correlation", "notes", "poses"):
+    for key in (
+        "stiffness_n_m_rad",
+        "stiffness_std_n_m_rad",
+        "damping_n_m_s_rad",
+        "damping_std_n_m_s_rad",
+        "correlation",
+        "notes",
+        "poses",
+    ):
         assert key in d
     assert {"measured_modes", "model_modes", "mac"} <= set(d["poses"][0])
     assert set(d["poses"][0]["measured_modes"][0]) == {"frequency_hz", "damping_ratio"}
@@ -349,11 +408,16 @@ def test_tap_test_csv_files_through_the_manifest(tmp_path):
     for k in range(3):
         t, force, acc = _tap(rng, noise=0.005, n=2048)
         name = f"tap{k + 1}.csv"
-        (tmp_path / name).write_text("t_s,force_n,accel_x_m_s2\n" + "\n".join(
-            f"{a:.9g},{b:.9g},{c:.9g}" for a, b, c in zip(t, force, acc)) + "\n")
+        (tmp_path / name).write_text(
+            "t_s,force_n,accel_x_m_s2\n"
+            + "\n".join(f"{a:.9g},{b:.9g},{c:.9g}" for a, b, c in zip(t, force, acc))
+            + "\n"
+        )
         names.append(name)
-    write_manifest(tmp_path / "m.toml", [{"files": names, "q2_deg": 60.0, "reference": "x",
-                                          "exponential_tau_s": 2.0, "poles_hz": [6.0]}])
+    write_manifest(
+        tmp_path / "m.toml",
+        [{"files": names, "q2_deg": 60.0, "reference": "x", "exponential_tau_s": 2.0, "poles_hz": [6.0]}],
+    )
     (pose,) = load_manifest(tmp_path / "m.toml").poses
     (rec,) = pose.frfs
     assert rec.pair == "xx" and rec.quantity == "accelerance" and rec.window_decay_1_s == pytest.approx(0.5)
@@ -365,8 +429,9 @@ def test_tap_test_csv_files_through_the_manifest(tmp_path):
 
 def test_the_4dof_model_is_updated_too():
     truth = Scara.paper().replace_path("joints.stiffness", (1200.0, 800.0)).replace_path("joints.damping", (3.0, 1.0))
-    test = simulate_test(truth, [(0.0, math.radians(q)) for q in POSES_DEG], model="flexible-joint-4dof",
-                         noise_db=-40.0, seed=8)
+    test = simulate_test(
+        truth, [(0.0, math.radians(q)) for q in POSES_DEG], model="flexible-joint-4dof", noise_db=-40.0, seed=8
+    )
     start = truth.replace_path("joints.stiffness", (1000.0, 1000.0)).replace_path("joints.damping", (0.0, 0.0))
     r = identify(start, test.poses, model="flexible-joint-4dof")
     assert r.model == "flexible-joint-4dof"
@@ -381,14 +446,25 @@ def test_frf_objective_weights_by_coherence():
         recs = []
         for r in p.frfs:
             spoil = (r.freq_hz > 0.5 * r.freq_hz[-1]) & (r.freq_hz < 0.7 * r.freq_hz[-1])
-            recs.append(FRFMeasurement(r.freq_hz, np.where(spoil, 3.0 * r.frf, r.frf), r.response, r.reference,
-                                       r.quantity, np.where(spoil, 0.0, 1.0), r.source))
+            recs.append(
+                FRFMeasurement(
+                    r.freq_hz,
+                    np.where(spoil, 3.0 * r.frf, r.frf),
+                    r.response,
+                    r.reference,
+                    r.quantity,
+                    np.where(spoil, 0.0, 1.0),
+                    r.source,
+                )
+            )
         bad.append(PoseMeasurement(p.q1, p.q2, tuple(recs), p.label))
-    stage1 = [identify_pose(p, [float(f) for f in model_modes(truth, "flexible-joint", p.q1, p.q2).freq_hz])
-              for p in bad]
+    stage1 = [
+        identify_pose(p, [float(f) for f in model_modes(truth, "flexible-joint", p.q1, p.q2).freq_hz]) for p in bad
+    ]
     weighted = update_model(truth, stage1, objective="frf")
-    unweighted = update_model(truth, [dataclasses.replace(s, coherence=np.ones_like(s.coherence)) for s in stage1],
-                              objective="frf")
+    unweighted = update_model(
+        truth, [dataclasses.replace(s, coherence=np.ones_like(s.coherence)) for s in stage1], objective="frf"
+    )
     err_w = np.abs(weighted.estimate[:2] / truth.joints.stiffness - 1).max()
     err_u = np.abs(unweighted.estimate[:2] / truth.joints.stiffness - 1).max()
     assert err_w < 2e-4 and err_u > 5 * err_w  # the spoiled points pull the unweighted fit (0.1 % here)
@@ -417,7 +493,9 @@ def _stiffer(robot, factor):
     red = robot.drives.reducer
     if red is not None and red.has_curve:
         for n in ("k1", "k2", "k3"):
-            robot = robot.replace_path(f"drives.reducer.{n}", tuple(factor * v for v in getattr(robot.drives.reducer, n)))
+            robot = robot.replace_path(
+                f"drives.reducer.{n}", tuple(factor * v for v in getattr(robot.drives.reducer, n))
+            )
         return robot
     return robot.replace_path("joints.stiffness", tuple(factor * v for v in robot.joints.stiffness))
 
@@ -434,18 +512,21 @@ def test_every_identify_model_has_a_round_trip_tolerance():
 @pytest.mark.parametrize("arm", preset_names() + ("industrial-600",))
 def test_round_trip_recovers_the_truth_from_a_start_30_percent_too_stiff(arm, model):
     truth = _arm(arm).replace_path("joints.damping", (20.0, 5.0))
-    test = simulate_test(truth, [(0.0, math.radians(q)) for q in (30.0, 75.0, 120.0)], model=model, noise_db=-40.0,
-                         seed=1, points=200)
+    test = simulate_test(
+        truth, [(0.0, math.radians(q)) for q in (30.0, 75.0, 120.0)], model=model, noise_db=-40.0, seed=1, points=200
+    )
     start = _stiffer(truth.replace_path("joints.damping", (0.0, 0.0)), 1.3)
     r = identify(start, test.poses, model=model)
     tol = ROUND_TRIP_TOL[model]
     for i, n in enumerate(("k1", "k2")):
         assert r.value(n) == pytest.approx(truth.joints.stiffness[i], rel=tol), (
             f"{arm} {model} {n}: {r.value(n):.6g} vs truth {truth.joints.stiffness[i]:.6g} (std {r.std_of(n):.3g}); "
-            f"tolerance {tol:.0%}: >= 3 standard deviations of the fit")
+            f"tolerance {tol:.0%}: >= 3 standard deviations of the fit"
+        )
     for i, n in enumerate(("c1", "c2")):
         assert r.value(n) == pytest.approx(truth.joints.damping[i], rel=tol), (
-            f"{arm} {model} {n}: {r.value(n):.6g} vs truth {truth.joints.damping[i]:.6g} (std {r.std_of(n):.3g})")
+            f"{arm} {model} {n}: {r.value(n):.6g} vs truth {truth.joints.damping[i]:.6g} (std {r.std_of(n):.3g})"
+        )
     assert not any(n.startswith("not identifiable") for n in r.notes), r.notes
     red = r.robot_updated.drives.reducer
     if red is not None and red.has_curve:

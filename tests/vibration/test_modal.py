@@ -24,7 +24,11 @@ G = 9.81
 
 def _golden_data() -> dict:
     out = {}
-    for key, model, printed in (("paper", "paper", False), ("paper_printed", "paper", True), ("pendulum", "pendulum", False)):
+    for key, model, printed in (
+        ("paper", "paper", False),
+        ("paper_printed", "paper", True),
+        ("pendulum", "pendulum", False),
+    ):
         r = modal_analysis(build_system(Scara.paper(), model, ModelOptions(printed=printed)))
         out[key] = {"natural_frequencies_hz": r.freq_hz.tolist(), "mode_shapes": r.mode_shapes.tolist()}
     return out
@@ -49,7 +53,9 @@ def test_table1_printed_model_frequencies():
     np.testing.assert_allclose(r.natural_frequencies, [1.884014, 2.816979], atol=1e-6)
     np.testing.assert_allclose(r.freq_hz, r.natural_frequencies / (2 * np.pi))
     # with L1 = L2 (Table 1) the printed M22 erratum is invisible: corrected = printed
-    np.testing.assert_allclose(modal_analysis(build_system(Scara.paper(), "paper")).natural_frequencies, r.natural_frequencies, rtol=1e-14)
+    np.testing.assert_allclose(
+        modal_analysis(build_system(Scara.paper(), "paper")).natural_frequencies, r.natural_frequencies, rtol=1e-14
+    )
 
 
 def test_golden_values(golden):
@@ -82,11 +88,15 @@ def test_damping_ratios_from_state_space():
     r = modal_analysis(modal_damping(s, [0.03, 0.07]))
     np.testing.assert_allclose(r.damping_ratios, [0.03, 0.07], rtol=1e-10)
     np.testing.assert_allclose(r.modal_damping_ratios, [0.03, 0.07], rtol=1e-10)
-    np.testing.assert_allclose(r.damped_natural_frequencies, r.natural_frequencies * np.sqrt(1 - np.array([0.03, 0.07]) ** 2), rtol=1e-10)
+    np.testing.assert_allclose(
+        r.damped_natural_frequencies, r.natural_frequencies * np.sqrt(1 - np.array([0.03, 0.07]) ** 2), rtol=1e-10
+    )
     # Rayleigh: zeta_j = alpha / (2 w_j) + beta w_j / 2 (closed form)
     alpha, beta = 0.1, 0.02
     rr = modal_analysis(rayleigh_damping(s, alpha, beta))
-    np.testing.assert_allclose(rr.damping_ratios, alpha / (2 * rr.natural_frequencies) + beta * rr.natural_frequencies / 2, rtol=1e-10)
+    np.testing.assert_allclose(
+        rr.damping_ratios, alpha / (2 * rr.natural_frequencies) + beta * rr.natural_frequencies / 2, rtol=1e-10
+    )
     # undamped: poles on the imaginary axis, zero ratios
     r0 = modal_analysis(s)
     np.testing.assert_allclose(r0.damping_ratios, 0.0, atol=1e-12)
@@ -197,9 +207,18 @@ def test_bad_systems_are_rejected():
 def test_to_dict_and_plot():
     r = modal_analysis(build_system(Scara.paper(), "paper"))
     d = r.to_dict()
-    for key in ("natural_frequencies_rad_s", "natural_frequencies_hz", "mode_shapes", "mass_matrix_kg_m2",
-                "stiffness_matrix_n_m_rad", "damping_matrix_n_m_s_rad", "mode_shapes_mass_normalised",
-                "damping_ratios", "damping", "poles"):
+    for key in (
+        "natural_frequencies_rad_s",
+        "natural_frequencies_hz",
+        "mode_shapes",
+        "mass_matrix_kg_m2",
+        "stiffness_matrix_n_m_rad",
+        "damping_matrix_n_m_s_rad",
+        "mode_shapes_mass_normalised",
+        "damping_ratios",
+        "damping",
+        "poles",
+    ):
         assert key in d
     # mode-major: mode_shapes[j] is mode j + 1 (first component 1), not the j-th coordinate of every mode
     assert "mode-major" in d["mode_shapes_layout"]
@@ -216,13 +235,16 @@ def test_to_dict_and_plot():
     assert len(fig2.axes) == 1
 
 
-
 def test_arm_drawing_of_a_horizontal_arm_from_metadata():
     # the drawing contract for other models: horizontal plane, link angles = q1, q1 + q2 (+ motor dofs unused)
     from scaralab.plotting.vibration import arm_points
 
-    meta = {"plane": "horizontal", "link_lengths_m": [1.0, 0.5], "base_angles_rad": [0.0, np.pi / 2],
-            "link_angle_matrix": [[1, 0, 0], [1, 1, 0]]}
+    meta = {
+        "plane": "horizontal",
+        "link_lengths_m": [1.0, 0.5],
+        "base_angles_rad": [0.0, np.pi / 2],
+        "link_angle_matrix": [[1, 0, 0], [1, 1, 0]],
+    }
     s = LinearSystem(np.eye(3), np.diag([1.0, 2.0, 3.0]), metadata=meta)
     np.testing.assert_allclose(arm_points(s, np.zeros(3)), [[0, 0], [1, 0], [1, 0.5]], atol=1e-15)
     np.testing.assert_allclose(arm_points(s, [np.pi / 2, 0, 0])[-1], [-0.5, 1.0], atol=1e-15)
@@ -258,11 +280,17 @@ def test_damped_modes_are_the_poles_paired_and_ordered(config, q2_deg):
     assert len(r.pole_values) == upper.size + real.size
     # each row: one conjugate pair (Im > 0) or one real pole, ascending |lambda|
     assert np.all(np.diff(np.abs(r.pole_values)) >= 0)
-    np.testing.assert_allclose(np.sort(np.abs(r.pole_values)), np.sort(np.abs(np.concatenate([upper, real]))),
-                               rtol=1e-9)
-    for row, kind, zeta, wd, wn in zip(r.pole_values, r.pole_kinds, r.damping_ratios, r.damped_natural_frequencies,
-                                       r.pole_natural_frequencies):
-        assert wn == pytest.approx(abs(row)) and wd == pytest.approx(row.imag) and zeta == pytest.approx(-row.real / abs(row))
+    np.testing.assert_allclose(
+        np.sort(np.abs(r.pole_values)), np.sort(np.abs(np.concatenate([upper, real]))), rtol=1e-9
+    )
+    for row, kind, zeta, wd, wn in zip(
+        r.pole_values, r.pole_kinds, r.damping_ratios, r.damped_natural_frequencies, r.pole_natural_frequencies
+    ):
+        assert (
+            wn == pytest.approx(abs(row))
+            and wd == pytest.approx(row.imag)
+            and zeta == pytest.approx(-row.real / abs(row))
+        )
         assert (kind == "real") == (row.imag == 0.0)
         if kind == "real":
             assert zeta == pytest.approx(1.0) and np.min(np.abs(real - row.real)) < 1e-9 * abs(row.real)

@@ -30,8 +30,9 @@ from scaralab.models.registry import ModelOptions, build_system
 from scaralab.robot import Drives, JointLimits, Joints, Payload, Scara
 
 PAPER = Scara.paper()
-LOADED = dataclasses.replace(PAPER, payload=Payload(mass=0.8, inertia_zz=1e-3, offset=0.07),
-                             joints=Joints((3000.0, 1500.0), (3.0, 1.5)))
+LOADED = dataclasses.replace(
+    PAPER, payload=Payload(mass=0.8, inertia_zz=1e-3, offset=0.07), joints=Joints((3000.0, 1500.0), (3.0, 1.5))
+)
 
 
 def _spd(rng, shape, n):
@@ -69,7 +70,7 @@ def test_eig2_orthogonality_property(entries, kscale):
     lam, phi = mb.eig2(k, m)
     assert np.allclose(phi.T @ m @ phi, np.eye(2), atol=1e-9)
     assert np.allclose(phi.T @ k @ phi, np.diag(lam), atol=1e-9 * max(1.0, lam.max()))
-    assert lam[0] <= lam[1] and lam[0] >= -1e-12 * max(1.0, lam[1])   # K PSD: >= 0 up to round-off
+    assert lam[0] <= lam[1] and lam[0] >= -1e-12 * max(1.0, lam[1])  # K PSD: >= 0 up to round-off
 
 
 def test_eig2_is_stable_where_the_naive_quadratic_formula_cancels():
@@ -87,7 +88,7 @@ def test_eig2_is_stable_where_the_naive_quadratic_formula_cancels():
     assert lam[0] == pytest.approx(exact[0], rel=1e-13)
     assert lam[1] == pytest.approx(exact[1], rel=1e-13)
     naive_small = (float(b) - math.sqrt(float(b) ** 2 - 4 * float(a) * float(c))) / (2 * float(a))
-    assert abs(naive_small / exact[0] - 1) > 1e-6   # the naive form really is worse here
+    assert abs(naive_small / exact[0] - 1) > 1e-6  # the naive form really is worse here
 
 
 def test_frequencies_even_in_q2_and_independent_of_q1():
@@ -113,7 +114,7 @@ def test_map_equals_loop_of_scipy_eigh_on_a_sample(model):
     # both branches give the same frequency where both reach (M depends on cos q2 only)
     both = np.isfinite(res.first_frequency_hz).all(axis=0)
     assert np.allclose(res.first_frequency_hz[0][both], res.first_frequency_hz[1][both], rtol=1e-12)
-    assert np.isnan(res.first_frequency_hz[:, 0, 0]).all()   # the grid corner lies outside the reach
+    assert np.isnan(res.first_frequency_hz[:, 0, 0]).all()  # the grid corner lies outside the reach
 
 
 def test_map_honours_joint_limits_per_branch_and_finds_worst_point():
@@ -122,11 +123,12 @@ def test_map_honours_joint_limits_per_branch_and_finds_worst_point():
     up = pm.first_frequency_map(robot, n=31, branch="elbow-up")
     assert down.first_frequency_hz.shape == (1, 31, 31) and up.branches == ("elbow-up",)
     r = np.hypot(*np.meshgrid(down.x, down.y))
-    inner = r < 2 * math.sin(math.radians(15)) - 0.05   # |q2| > 150 deg there: outside the limits
+    inner = r < 2 * math.sin(math.radians(15)) - 0.05  # |q2| > 150 deg there: outside the limits
     assert np.isnan(down.first_frequency_hz[0][inner]).all()
     assert down.worst_frequency_hz == pytest.approx(np.nanmin(down.first_frequency_hz))
-    assert math.hypot(down.worst_x, down.worst_y) == pytest.approx(math.hypot(*kinematics.forward(
-        robot, down.worst_q1, down.worst_q2)), abs=1e-9)
+    assert math.hypot(down.worst_x, down.worst_y) == pytest.approx(
+        math.hypot(*kinematics.forward(robot, down.worst_q1, down.worst_q2)), abs=1e-9
+    )
 
 
 def test_worst_pose_is_the_stretched_arm_for_table1():
@@ -173,7 +175,7 @@ def _crossing_robot():
 
 def test_mode_tracking_follows_shapes_through_a_crossing():
     robot, q2s = _crossing_robot()
-    q2 = np.linspace(q2s - 0.6, q2s + 0.6, 240)   # even: no pose exactly at the degenerate point
+    q2 = np.linspace(q2s - 0.6, q2s + 0.6, 240)  # even: no pose exactly at the degenerate point
     tracked = pm.frequencies_vs_q2(robot, q2=q2, track=True)
     plain = pm.frequencies_vs_q2(robot, q2=q2, track=False)
     step_mac = lambda phi: np.einsum("sii->si", mb.mac(phi[:-1], phi[1:]))  # noqa: E731
@@ -194,7 +196,7 @@ def test_mode_tracking_follows_shapes_through_a_crossing():
 def test_mode_tracking_synthetic_crossing_and_no_swap_without_one():
     t = np.linspace(0.0, 1.9, 39)
     m = np.zeros((t.size, 2, 2))
-    m[:, 0, 0], m[:, 1, 1] = 1.0, 2.0 - t          # lam = 1 and 1/(2 - t): cross at t = 1
+    m[:, 0, 0], m[:, 1, 1] = 1.0, 2.0 - t  # lam = 1 and 1/(2 - t): cross at t = 1
     lam, phi = mb.eig2(np.broadcast_to(np.eye(2), m.shape), m)
     lam_t, _, order = mb.track_modes(lam, phi)
     assert np.allclose(lam_t[:, 1], 1.0) and np.allclose(lam_t[:, 0], 1.0 / (2.0 - t))
@@ -208,11 +210,11 @@ def test_mode_tracking_4dof_is_continuous_over_q2():
     res = pm.frequencies_vs_q2(LOADED, "flexible-joint-4dof", n=361)
     step = np.einsum("sii->si", mb.mac(res.mode_shapes[:-1], res.mode_shapes[1:]))
     assert step.min() > 0.9
-    assert np.abs(np.diff(res.natural_frequencies_hz, axis=0)).max() < 1.0   # Hz per 1 deg step
+    assert np.abs(np.diff(res.natural_frequencies_hz, axis=0)).max() < 1.0  # Hz per 1 deg step
 
 
 def test_damping_ratios_exact_for_proportional_joint_damping():
-    beta = 2e-3   # c_i = beta k_i -> C = beta K: zeta_j = beta omega_j / 2 exactly
+    beta = 2e-3  # c_i = beta k_i -> C = beta K: zeta_j = beta omega_j / 2 exactly
     robot = dataclasses.replace(LOADED, joints=Joints((3000.0, 1500.0), (beta * 3000.0, beta * 1500.0)))
     res = pm.frequencies_vs_q2(robot, q2=np.array([0.3, 1.5]))
     omega = 2 * math.pi * res.sorted_frequencies_hz
@@ -235,7 +237,7 @@ def test_payload_study_equals_rebuilt_robots_and_lowers_frequencies():
 
 
 def test_tip_compliance_closed_form_series_and_frf_at_zero():
-    g = tr.pose_tip_compliance(PAPER, 0.0, math.pi / 2)   # J = [[-1, -1], [1, 0]], k = 1000 N m/rad
+    g = tr.pose_tip_compliance(PAPER, 0.0, math.pi / 2)  # J = [[-1, -1], [1, 0]], k = 1000 N m/rad
     assert np.allclose(g.compliance, np.array([[2.0, -1.0], [-1.0, 1.0]]) / 1000.0, atol=1e-15)
     assert np.allclose(g.principal, np.array([(3 - math.sqrt(5)) / 2, (3 + math.sqrt(5)) / 2]) / 1000.0)
     vec = g.directions
@@ -289,22 +291,30 @@ def test_results_to_dict_keys_json_and_plots():
     dm = mp.to_dict()
     assert {"x_m", "y_m", "first_frequency_hz", "worst_pose"} <= set(dm)
     assert {"x_m", "y_m", "q1_deg", "q2_deg", "frequency_hz", "branch"} <= set(dm["worst_pose"])
-    for res in (sweep, mp, pm.frequencies_vs_payload(PAPER, [0, 1]), tr.pose_tip_compliance(PAPER, 0.0, 1.0),
-                tr.tip_frf(build_system(PAPER, "flexible-joint", ModelOptions(q2=1.0)), np.linspace(0, 20, 50))):
+    for res in (
+        sweep,
+        mp,
+        pm.frequencies_vs_payload(PAPER, [0, 1]),
+        tr.pose_tip_compliance(PAPER, 0.0, 1.0),
+        tr.tip_frf(build_system(PAPER, "flexible-joint", ModelOptions(q2=1.0)), np.linspace(0, 20, 50)),
+    ):
         json.dumps(_plain(res.to_dict()))
         fig = res.plot()
         assert fig.axes[0].get_xlabel() and fig.axes[0].get_ylabel() and fig.axes[0].get_title()
 
 
-@pytest.mark.parametrize("call, match", [
-    (lambda: pm.frequencies_vs_q2(PAPER, "paper"), "^model:"),
-    (lambda: pm.first_frequency_map(PAPER, branch="left"), "^branch:"),
-    (lambda: pm.frequencies_vs_q2(PAPER, n=1), "n:"),
-    (lambda: pm.frequencies_vs_q2(PAPER, q2=[0.0, float("nan")]), "q2:"),
-    (lambda: pm.frequencies_vs_q2(PAPER, excitation_hz=[-1.0]), "excitation_hz"),
-    (lambda: pm.frequencies_vs_payload(PAPER, [-1.0]), "payload masses"),
-    (lambda: tr.tip_frf(build_system(PAPER, "flexible-joint"), [-2.0]), "freq_hz"),
-])
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: pm.frequencies_vs_q2(PAPER, "paper"), "^model:"),
+        (lambda: pm.first_frequency_map(PAPER, branch="left"), "^branch:"),
+        (lambda: pm.frequencies_vs_q2(PAPER, n=1), "n:"),
+        (lambda: pm.frequencies_vs_q2(PAPER, q2=[0.0, float("nan")]), "q2:"),
+        (lambda: pm.frequencies_vs_q2(PAPER, excitation_hz=[-1.0]), "excitation_hz"),
+        (lambda: pm.frequencies_vs_payload(PAPER, [-1.0]), "payload masses"),
+        (lambda: tr.tip_frf(build_system(PAPER, "flexible-joint"), [-2.0]), "freq_hz"),
+    ],
+)
 def test_bad_inputs_raise_config_errors(call, match):
     with pytest.raises(ConfigError, match=match):
         call()
@@ -318,13 +328,18 @@ def _plain(obj):
 
 def test_golden_flexible_modes_of_table1(golden):
     q2 = np.radians([0.0, 45.0, 90.0, 135.0, 180.0])
-    golden("flexible_modal_table1", {
-        "q2_deg": np.degrees(q2),
-        "natural_frequencies_hz_2dof": pm.pose_frequencies_hz(PAPER, q2, "flexible-joint"),
-        "natural_frequencies_hz_4dof": pm.pose_frequencies_hz(PAPER, q2, "flexible-joint-4dof"),
-        "tip_compliance_m_per_n": tr.pose_tip_compliance(PAPER, 0.0, q2).compliance,
-        "worst_q2_deg": math.degrees(pm.worst_pose(PAPER).q2),
-    }, rtol=1e-10, atol=1e-12)
+    golden(
+        "flexible_modal_table1",
+        {
+            "q2_deg": np.degrees(q2),
+            "natural_frequencies_hz_2dof": pm.pose_frequencies_hz(PAPER, q2, "flexible-joint"),
+            "natural_frequencies_hz_4dof": pm.pose_frequencies_hz(PAPER, q2, "flexible-joint-4dof"),
+            "tip_compliance_m_per_n": tr.pose_tip_compliance(PAPER, 0.0, q2).compliance,
+            "worst_q2_deg": math.degrees(pm.worst_pose(PAPER).q2),
+        },
+        rtol=1e-10,
+        atol=1e-12,
+    )
 
 
 def test_sweep_tip_mode_shapes_are_jacobian_times_shapes():
@@ -401,6 +416,7 @@ def test_pose_tip_frf_rejects_bad_input():
 
 # --- the fused 2-DOF modal map (issue 15) -------------------------------------------------------------------
 
+
 def _fused_robots():
     from pathlib import Path
 
@@ -415,8 +431,13 @@ def test_fused_modal_map_equals_the_closed_form_and_scipy(robot):
     # one compiled pass (M(q2), eig2's closed form, the frequencies) against the batched numpy closed form
     # and scipy's eigh(K, M): a few ulp, also past the cos reduction (libm lanes) and for NaN/inf
     rng = np.random.default_rng(15)
-    q2 = np.concatenate([rng.uniform(-np.pi, np.pi, 40_000), rng.uniform(-1e3, 1e3, 1000),
-                         [0.0, -0.0, np.pi, -np.pi, 5e-324, 3e6, -7.3e12, 1e300, np.nan, np.inf, -np.inf]])
+    q2 = np.concatenate(
+        [
+            rng.uniform(-np.pi, np.pi, 40_000),
+            rng.uniform(-1e3, 1e3, 1000),
+            [0.0, -0.0, np.pi, -np.pi, 5e-324, 3e6, -7.3e12, 1e300, np.nan, np.inf, -np.inf],
+        ]
+    )
     got = pm.pose_frequencies_hz(robot, q2)
     assert got.shape == (q2.size, 2)
     fin = np.isfinite(q2)
@@ -428,8 +449,7 @@ def test_fused_modal_map_equals_the_closed_form_and_scipy(robot):
         lam = eigh(k, m[i], eigvals_only=True)
         np.testing.assert_allclose(got[i], np.sqrt(lam) / (2 * np.pi), rtol=1e-13)
     # shape of any leading shape, and a scalar
-    np.testing.assert_array_equal(pm.pose_frequencies_hz(robot, q2[:24].reshape(2, 3, 4)),
-                                  got[:24].reshape(2, 3, 4, 2))
+    np.testing.assert_array_equal(pm.pose_frequencies_hz(robot, q2[:24].reshape(2, 3, 4)), got[:24].reshape(2, 3, 4, 2))
     np.testing.assert_array_equal(pm.pose_frequencies_hz(robot, float(q2[5])), got[5])
 
 
@@ -453,8 +473,9 @@ def test_fused_modal_map_interpreted_equals_compiled_bit_for_bit():
     m = pm.dynamics.mass_matrix(robot, q2[:300])
     lst = [0.0] * 600
     modal.modal2_loop(q2[:300].tolist(), *scalars[:3], k[0, 0], k[0, 1], k[1, 1], lst)
-    np.testing.assert_allclose(np.array(lst).reshape(300, 2),
-                               mb.natural_frequencies_hz(mb.eig2(k, m, vectors=False)[0]), rtol=4e-15)
+    np.testing.assert_allclose(
+        np.array(lst).reshape(300, 2), mb.natural_frequencies_hz(mb.eig2(k, m, vectors=False)[0]), rtol=4e-15
+    )
 
 
 def test_fused_modal_map_allocates_only_its_result():

@@ -32,8 +32,11 @@ def test_sdof_closed_form():
 @pytest.mark.parametrize("damping", ["modal", "rayleigh", "nonclassical"])
 def test_white_noise_rms_equals_lyapunov(damping):
     s = _paper()
-    s = {"modal": modal_damping(s, [0.02, 0.04]), "rayleigh": rayleigh_damping(s, 0.05, 0.002),
-         "nonclassical": s.with_damping([[0.3, 0.0], [0.0, 0.05]])}[damping]
+    s = {
+        "modal": modal_damping(s, [0.02, 0.04]),
+        "rayleigh": rayleigh_damping(s, 0.05, 0.002),
+        "nonclassical": s.with_damping([[0.3, 0.0], [0.0, 0.05]]),
+    }[damping]
     r = random_response(s, white_noise(0.1), generalized_force(s, 1.0))
     # issue 3 "Done when": the spectral RMS equals the Lyapunov result for white noise (1e-6 relative)
     np.testing.assert_allclose(r.rms, r.lyapunov_rms, rtol=1e-6)

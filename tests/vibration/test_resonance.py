@@ -14,8 +14,9 @@ from scaralab.robot import Scara
 def test_margins_closed_form():
     r = resonance_check([1.0, 3.0], [0.5, 2.9], harmonics=3)
     # offset = (h f_e - f_n) / f_n, margin = |offset|
-    expected = (np.array([0.5, 2.9])[None, :, None] * np.arange(1, 4)[None, None, :]
-                - np.array([1.0, 3.0])[:, None, None]) / np.array([1.0, 3.0])[:, None, None]
+    expected = (
+        np.array([0.5, 2.9])[None, :, None] * np.arange(1, 4)[None, None, :] - np.array([1.0, 3.0])[:, None, None]
+    ) / np.array([1.0, 3.0])[:, None, None]
     np.testing.assert_allclose(r.offset, expected)
     np.testing.assert_allclose(r.margin, np.abs(expected))
     assert r.band == DEFAULT_BAND == 0.2

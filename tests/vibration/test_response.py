@@ -32,8 +32,12 @@ def _paper():
 def _systems():
     s = _paper()
     chain = 2 * np.eye(4) - np.eye(4, k=1) - np.eye(4, k=-1)
-    four = LinearSystem(np.diag([1.0, 2.0, 1.5, 0.5]), 40 * chain, 0.05 * chain + 0.1 * np.diag([1.0, 0, 0, 0]),
-                        tip_matrix=np.eye(4)[-1:])
+    four = LinearSystem(
+        np.diag([1.0, 2.0, 1.5, 0.5]),
+        40 * chain,
+        0.05 * chain + 0.1 * np.diag([1.0, 0, 0, 0]),
+        tip_matrix=np.eye(4)[-1:],
+    )
     return {
         "undamped": s,
         "modal": modal_damping(s, [0.02, 0.05]),
@@ -74,7 +78,9 @@ def test_free_vibration_equals_solve_ivp_and_eq32():
     # eq (32): q = sum_j A_j psi_j sin(w_j t + phase_j) with first-component-1 shapes
     amp, phase = _modal_amplitudes(s, q0, v0)
     r = modal_analysis(s)
-    eq32 = (r.mode_shapes[None, :, :] * (amp * np.sin(r.natural_frequencies * T[:, None] + phase))[:, None, :]).sum(axis=2)
+    eq32 = (r.mode_shapes[None, :, :] * (amp * np.sin(r.natural_frequencies * T[:, None] + phase))[:, None, :]).sum(
+        axis=2
+    )
     np.testing.assert_allclose(eq32, got.q, atol=1e-12)
 
 
@@ -120,7 +126,11 @@ def test_forced_response_is_exact_for_piecewise_linear_force():
     t = np.linspace(0.0, 10.0, 201)
     got = forced_response(s, t, np.outer(t, p))
     r = modal_analysis(s)
-    eta = (r.mode_shapes_mass.T @ p) / r.natural_frequencies**2 * (t[:, None] - np.sin(r.natural_frequencies * t[:, None]) / r.natural_frequencies)
+    eta = (
+        (r.mode_shapes_mass.T @ p)
+        / r.natural_frequencies**2
+        * (t[:, None] - np.sin(r.natural_frequencies * t[:, None]) / r.natural_frequencies)
+    )
     np.testing.assert_allclose(got.q, eta @ r.mode_shapes_mass.T, atol=1e-10)
     # and a sampled sine converges to the closed form (first-order-hold error ~ dt^2)
     tt = np.linspace(0.0, 10.0, 4001)
@@ -140,10 +150,17 @@ def test_tip_deflection_is_the_tip_matrix_times_q():
 
 
 @settings(max_examples=25, deadline=None)
-@given(st.lists(st.floats(-0.2, 0.2, allow_nan=False), min_size=4, max_size=4),
-       st.floats(0.2, 3.0), st.floats(0.2, 3.0), st.floats(0.3, 2.0), st.floats(0.3, 2.0))
+@given(
+    st.lists(st.floats(-0.2, 0.2, allow_nan=False), min_size=4, max_size=4),
+    st.floats(0.2, 3.0),
+    st.floats(0.2, 3.0),
+    st.floats(0.3, 2.0),
+    st.floats(0.3, 2.0),
+)
 def test_property_undamped_free_vibration_conserves_energy(ic, m1, m2, l1, l2):
-    robot = Scara(link1=Link(m1, l1, l1 / 2, TABLE1_INERTIA, "link1"), link2=Link(m2, l2, l2 / 2, TABLE1_INERTIA, "link2"))
+    robot = Scara(
+        link1=Link(m1, l1, l1 / 2, TABLE1_INERTIA, "link1"), link2=Link(m2, l2, l2 / 2, TABLE1_INERTIA, "link2")
+    )
     s = build_system(robot, "paper")
     r = free_response(s, np.linspace(0, 20, 200), ic[:2], ic[2:])
     e = r.energy
@@ -204,8 +221,14 @@ def test_load_helpers_match_the_closed_form_loads():
     import numpy as np
 
     from scaralab.models.registry import build_system
-    from scaralab.vibration.time_response import (forced_response, harmonic_load, harmonic_response, history_load,
-                                   reference_response, fixed_step_times)
+    from scaralab.vibration.time_response import (
+        forced_response,
+        harmonic_load,
+        harmonic_response,
+        history_load,
+        reference_response,
+        fixed_step_times,
+    )
     from scaralab.robot import Scara
 
     s = build_system(Scara.paper(), "paper")

@@ -29,8 +29,9 @@ def test_length_scaling_law():
         np.testing.assert_allclose(g.natural_frequencies[i, i], base / np.sqrt(s), rtol=1e-12)
     # a sweep keeps the link's centre of mass at mid-link, so short links stay valid for the pendulum
     r = parameter_sweep(robot, "link1.length", [0.3, 0.6], "pendulum")
-    m = modal_analysis(build_system(robot.replace_path("link1.com", 0.15).replace_path("link1.length", 0.3),
-                                    "pendulum"))
+    m = modal_analysis(
+        build_system(robot.replace_path("link1.com", 0.15).replace_path("link1.length", 0.3), "pendulum")
+    )
     np.testing.assert_allclose(r.natural_frequencies[0], m.natural_frequencies, rtol=1e-12)
 
 

@@ -82,4 +82,4 @@ def test_report_flags_the_time_response():
     sec = vibration_section(Scara.paper(), ReportOptions(quick=True))
     assert "Largest tip deflection" in sec.html
     i = sec.html.index("Largest tip deflection")
-    assert "Outside the linear model's validity" in sec.html[i:i + 1200]
+    assert "Outside the linear model's validity" in sec.html[i : i + 1200]

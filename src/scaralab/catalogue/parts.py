@@ -62,8 +62,7 @@ class _Field:
     required: bool = True
 
 
-def _num(attr: str, unit: str, json: str, key: str | None = None, factor: float = 1.0,
-         required: bool = True) -> _Field:
+def _num(attr: str, unit: str, json: str, key: str | None = None, factor: float = 1.0, required: bool = True) -> _Field:
     return _Field(attr, key or attr, factor, json, unit, required)
 
 
@@ -251,15 +250,29 @@ class ReducerPart:
         _num("k3", "N m/rad", "k3_nm_per_rad", required=False),
         _num("t1", "N m", "t1_nm", required=False),
         _num("t2", "N m", "t2_nm", required=False),
-        _num("stiffness", "N m/rad", "stiffness_nm_per_rad", key="torsional_rigidity_nm_per_arcmin",
-             factor=1.0 / ARCMIN, required=False),
+        _num(
+            "stiffness",
+            "N m/rad",
+            "stiffness_nm_per_rad",
+            key="torsional_rigidity_nm_per_arcmin",
+            factor=1.0 / ARCMIN,
+            required=False,
+        ),
         _num("input_inertia", "kg m^2", "input_inertia_kg_m2", required=False),
-        _num("max_input_speed", "rad/s", "max_input_speed_rad_s", key="max_input_speed_rpm", factor=RPM,
-             required=False),
-        _num("hysteresis_loss_max", "rad", "hysteresis_loss_max_rad", key="hysteresis_loss_max_arcmin",
-             factor=ARCMIN, required=False),
-        _num("lost_motion_max", "rad", "lost_motion_max_rad", key="lost_motion_max_arcmin", factor=ARCMIN,
-             required=False),
+        _num(
+            "max_input_speed", "rad/s", "max_input_speed_rad_s", key="max_input_speed_rpm", factor=RPM, required=False
+        ),
+        _num(
+            "hysteresis_loss_max",
+            "rad",
+            "hysteresis_loss_max_rad",
+            key="hysteresis_loss_max_arcmin",
+            factor=ARCMIN,
+            required=False,
+        ),
+        _num(
+            "lost_motion_max", "rad", "lost_motion_max_rad", key="lost_motion_max_arcmin", factor=ARCMIN, required=False
+        ),
         _num("backlash_max", "rad", "backlash_max_rad", key="backlash_max_arcmin", factor=ARCMIN, required=False),
     )
 
@@ -281,8 +294,10 @@ class ReducerPart:
             raise ConfigError(f"{where}.{missing[0]}: the stiffness curve needs all of k1, k2, k3, t1, t2")
         if all(curve):
             if self.stiffness is not None:
-                raise ConfigError(f"{where}.torsional_rigidity_nm_per_arcmin: give either the curve k1, k2, k3, "
-                                  "t1, t2 or one torsional rigidity, not both")
+                raise ConfigError(
+                    f"{where}.torsional_rigidity_nm_per_arcmin: give either the curve k1, k2, k3, "
+                    "t1, t2 or one torsional rigidity, not both"
+                )
             _at_least(where, "k2", self.k2, "k1", self.k1, "N m/rad")
             _at_least(where, "k3", self.k3, "k2", self.k2, "N m/rad")
             if not self.t1 < self.t2:
@@ -383,8 +398,10 @@ class ScrewPart:
         _check_text(where, self)
         _check_positive(where, self)
         if self.inner_diameter is not None and not self.inner_diameter < self.shaft_diameter:
-            raise ConfigError(f"{where}.inner_diameter: must be < shaft_diameter = {self.shaft_diameter:g} m "
-                              f"(got {self.inner_diameter:g})")
+            raise ConfigError(
+                f"{where}.inner_diameter: must be < shaft_diameter = {self.shaft_diameter:g} m "
+                f"(got {self.inner_diameter:g})"
+            )
 
     @property
     def lead_per_radian(self) -> float:
@@ -461,8 +478,11 @@ def _part(cls: type, path: Path, name: str, table: Any) -> Any:
     kwargs: dict[str, Any] = {"name": name}
     for key in plain:
         if key not in table:
-            raise ConfigError(f"{where}.{key}: missing (every part names its vendor, family and source)"
-                              if key in _TEXT else f"{where}.{key}: missing")
+            raise ConfigError(
+                f"{where}.{key}: missing (every part names its vendor, family and source)"
+                if key in _TEXT
+                else f"{where}.{key}: missing"
+            )
         value = table[key]
         kwargs[key] = _number(where, key, value) if key == "ratio" else value
     for f in cls._FIELDS:
@@ -488,8 +508,10 @@ def _load(directory: str) -> Catalogue:
     for section, parts in sections.items():
         for p in parts:
             if p.name in names:
-                raise ConfigError(f"{_CATALOGUE_FILES[section]}: [{p.name}]: the name is already a part in "
-                                  f"{_CATALOGUE_FILES[names[p.name]]} (catalogue names are unique)")
+                raise ConfigError(
+                    f"{_CATALOGUE_FILES[section]}: [{p.name}]: the name is already a part in "
+                    f"{_CATALOGUE_FILES[names[p.name]]} (catalogue names are unique)"
+                )
             names[p.name] = section
     return Catalogue(**sections)
 
@@ -648,9 +670,11 @@ def motor_pair(joint1: MotorPart, joint2: MotorPart) -> Any:
     """
     from scaralab.robot import Motor  # local: cycle with scaralab.robot (a robot file may name catalogue parts)
 
-    return Motor(rated_torque=(joint1.rated_torque, joint2.rated_torque),
-                 peak_torque=(joint1.peak_torque, joint2.peak_torque),
-                 max_speed=(joint1.max_speed, joint2.max_speed))
+    return Motor(
+        rated_torque=(joint1.rated_torque, joint2.rated_torque),
+        peak_torque=(joint1.peak_torque, joint2.peak_torque),
+        max_speed=(joint1.max_speed, joint2.max_speed),
+    )
 
 
 def reducer_pair(joint1: ReducerPart, joint2: ReducerPart) -> Any:
@@ -685,14 +709,17 @@ def reducer_pair(joint1: ReducerPart, joint2: ReducerPart) -> Any:
         if part.rest_stiffness is None:
             raise ConfigError(f"reducer of joint {i}: catalogue part '{part.name}' publishes no torsional stiffness")
     if joint1.has_curve != joint2.has_curve:
-        raise ConfigError(f"reducer: '{joint1.name}' and '{joint2.name}' give their stiffness differently "
-                          "(one the k1, k2, k3, t1, t2 curve, one a single value): give both joints the same kind")
+        raise ConfigError(
+            f"reducer: '{joint1.name}' and '{joint2.name}' give their stiffness differently "
+            "(one the k1, k2, k3, t1, t2 curve, one a single value): give both joints the same kind"
+        )
     kwargs: dict[str, Any] = {}
     if all(p.rated_torque is not None and p.peak_torque is not None for p in (joint1, joint2)):
-        kwargs.update(rated_torque=(joint1.rated_torque, joint2.rated_torque),
-                      peak_torque=(joint1.peak_torque, joint2.peak_torque))
+        kwargs.update(
+            rated_torque=(joint1.rated_torque, joint2.rated_torque),
+            peak_torque=(joint1.peak_torque, joint2.peak_torque),
+        )
     names = ("k1", "k2", "k3", "t1", "t2") if joint1.has_curve else ("stiffness",)
     for n in names:
         kwargs[n] = (getattr(joint1, n), getattr(joint2, n))
     return Reducer(**kwargs)
-

@@ -37,12 +37,19 @@ ConfigOption = Annotated[
 ]
 RobotOption = Annotated[
     Optional[str],
-    typer.Option("--robot", help="A robot shipped with scaralab, by name (list them: scaralab robots); not with --config."),
+    typer.Option(
+        "--robot", help="A robot shipped with scaralab, by name (list them: scaralab robots); not with --config."
+    ),
 ]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print machine-readable JSON (keys carry their units).")]
 OutOption = Annotated[
-    Optional[Path], typer.Option("--out", "-o", help="Folder for figures (PNG, SVG) and CSV files (created if "
-                                 "missing; files scaralab did not write there are never replaced).")
+    Optional[Path],
+    typer.Option(
+        "--out",
+        "-o",
+        help="Folder for figures (PNG, SVG) and CSV files (created if "
+        "missing; files scaralab did not write there are never replaced).",
+    ),
 ]
 ModelOption = Annotated[
     str,
@@ -64,11 +71,18 @@ PlantModelOption = Annotated[
         "vector integrated, implicitly (Radau) for stiff links: the reference, slower).",
     ),
 ]
-PlantZOption = Annotated[float, typer.Option("--z-m", help="Quill position z [m] held during the motion, "
-                                             "-quill.stroke <= z <= 0 (--model flexible-link[-full]): 0 = top, quill "
-                                             "retracted; the free (bending) length is -z.")]
+PlantZOption = Annotated[
+    float,
+    typer.Option(
+        "--z-m",
+        help="Quill position z [m] held during the motion, "
+        "-quill.stroke <= z <= 0 (--model flexible-link[-full]): 0 = top, quill "
+        "retracted; the free (bending) length is -z.",
+    ),
+]
 PrintedOption = Annotated[
-    bool, typer.Option("--paper-printed", help="Use the equations as printed in the paper instead of the corrected ones.")
+    bool,
+    typer.Option("--paper-printed", help="Use the equations as printed in the paper instead of the corrected ones."),
 ]
 
 
@@ -83,8 +97,9 @@ def console(stderr: bool = False) -> Any:
     stream = sys.stderr if stderr else sys.stdout
     if _isatty(stream):
         return Console(stderr=stderr, markup=False)
-    return Console(stderr=stderr, markup=False, width=PIPE_WIDTH, soft_wrap=True, force_terminal=False,
-                   color_system=None)
+    return Console(
+        stderr=stderr, markup=False, width=PIPE_WIDTH, soft_wrap=True, force_terminal=False, color_system=None
+    )
 
 
 #: Console width used when the output is not a terminal: wide enough that no table wraps.
@@ -116,11 +131,17 @@ def load(config: Path | None, robot: str | None = None) -> Any:
     ConfigError
         If both are given, or the name is unknown (the message names the flag and lists the names).
     """
-    from scaralab.robot import describe_defaults, load_preset, load_robot  # local: start-up (the command's numerics load when it runs)
+    from scaralab.robot import (
+        describe_defaults,
+        load_preset,
+        load_robot,
+    )  # local: start-up (the command's numerics load when it runs)
 
     if robot is not None:
         if config is not None:
-            raise ConfigError(f"--robot, --config: give one of them, not both (got --robot {robot} and --config {config})")
+            raise ConfigError(
+                f"--robot, --config: give one of them, not both (got --robot {robot} and --config {config})"
+            )
         try:
             loaded = load_preset(robot)
         except ConfigError as exc:
@@ -168,7 +189,9 @@ def emit(data: dict[str, Any], as_json: bool, table: Any = None) -> None:
     key paths are listed under ``non_finite`` (see :func:`scaralab.outputs.serialize.strict_dumps`).
     """
     if as_json:
-        from scaralab.outputs.serialize import strict_dumps as dumps  # local: start-up (the command's numerics load when it runs)
+        from scaralab.outputs.serialize import (
+            strict_dumps as dumps,
+        )  # local: start-up (the command's numerics load when it runs)
 
         typer.echo(dumps(data, indent=2))
         return
@@ -243,8 +266,10 @@ def parse_pair(text: str, option: str, *, point: bool = True) -> tuple[float, fl
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ConfigError(f"{option}: values must be finite (got {text!r})")
     if point and max(abs(x), abs(y)) > MAX_COORDINATE_M:
-        raise ConfigError(f"{option}: the point ({x:g}, {y:g}) m is unreachable: coordinates must lie within "
-                          f"±{MAX_COORDINATE_M:g} m (a SCARA reaches at most 20 m)")
+        raise ConfigError(
+            f"{option}: the point ({x:g}, {y:g}) m is unreachable: coordinates must lie within "
+            f"±{MAX_COORDINATE_M:g} m (a SCARA reaches at most 20 m)"
+        )
     return x, y
 
 
@@ -264,13 +289,17 @@ def quill_z(robot: Any, z_m: float, model: str) -> float:
     if z_m != 0.0 and not model.startswith("flexible-link"):
         raise ConfigError(f"--z-m: only with --model flexible-link or flexible-link-4dof (got --model {model})")
     if not -robot.quill.stroke <= z_m <= 0.0:
-        raise ConfigError(f"--z-m: must satisfy -quill.stroke = {-robot.quill.stroke:g} <= z <= 0 m "
-                          f"(0 = top; got {z_m:g})")
+        raise ConfigError(
+            f"--z-m: must satisfy -quill.stroke = {-robot.quill.stroke:g} <= z <= 0 m (0 = top; got {z_m:g})"
+        )
     if model.startswith("flexible-link") and all(
-            getattr(part, "bending_stiffness", None) is None for part in (robot.link1, robot.link2, robot.quill)):
+        getattr(part, "bending_stiffness", None) is None for part in (robot.link1, robot.link2, robot.quill)
+    ):
         # the robot file gives no beam data: every beam is rigid, which the user should not have to infer
-        note(f"note: no [link1], [link2] or [quill] bending_stiffness in the robot file: every beam is rigid, so "
-             f"--model {model} gives the rigid-link results")
+        note(
+            f"note: no [link1], [link2] or [quill] bending_stiffness in the robot file: every beam is rigid, so "
+            f"--model {model} gives the rigid-link results"
+        )
     return z_m
 
 
@@ -350,8 +379,9 @@ def count(value: int, option: str, lo: int, hi: int) -> int:
     return value
 
 
-def out_dir(path: Path | None, flag: str = "--out", *, figures: tuple[str, ...] = (),
-            files: tuple[str, ...] = ()) -> Any:
+def out_dir(
+    path: Path | None, flag: str = "--out", *, figures: tuple[str, ...] = (), files: tuple[str, ...] = ()
+) -> Any:
     """The ``--out`` folder as a :class:`scaralab.plotting.render.FigureOutputDir` (None if not given), probed now.
 
     Call it before any work: an unwritable, full or misnamed folder is refused at once, and so
@@ -381,8 +411,10 @@ def export_target(path: Path | None, flag: str, suffixes: tuple[str, ...]) -> An
     from scaralab.outputs import OutputDir  # local: start-up (the command's numerics load when it runs)
 
     if path.suffix.lower() not in suffixes:
-        raise ConfigError(f"{flag}: unknown file type {path.suffix or '(no suffix)'!r} of {path.name!r} "
-                          f"(the format is chosen by the suffix: {', '.join(suffixes)})")
+        raise ConfigError(
+            f"{flag}: unknown file type {path.suffix or '(no suffix)'!r} of {path.name!r} "
+            f"(the format is chosen by the suffix: {', '.join(suffixes)})"
+        )
     return OutputDir(path.parent, flag, create=False, names=[path.name])
 
 
@@ -403,8 +435,12 @@ def progress() -> Any:
             super().__exit__(exc_type, exc, tb)
 
     return _Progress(
-        TextColumn("{task.description}", markup=False), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(), console=console(stderr=True), transient=False,
+        TextColumn("{task.description}", markup=False),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(),
+        console=console(stderr=True),
+        transient=False,
     )
 
 
@@ -463,4 +499,4 @@ def flag_message(message: str, options: dict[str, str]) -> str:
     flag = options.get(name) or (mapped if known else None)
     if flag is None:
         return message
-    return f"{flag}{m.group(2) or ''}: {message[m.end():]}"
+    return f"{flag}{m.group(2) or ''}: {message[m.end() :]}"

@@ -6,14 +6,36 @@ from typing import Annotated, Optional
 
 import typer
 
-from scaralab.cli.common import (ConfigOption, RobotOption, JsonOption, OutOption, PlantModelOption, PlantZOption, console, note,
-                                 emit, finite, load, out_dir, parse_pair, progress, quill_z)
+from scaralab.cli.common import (
+    ConfigOption,
+    RobotOption,
+    JsonOption,
+    OutOption,
+    PlantModelOption,
+    PlantZOption,
+    console,
+    note,
+    emit,
+    finite,
+    load,
+    out_dir,
+    parse_pair,
+    progress,
+    quill_z,
+)
 from scaralab.control.policy import CYCLE_BAND_MM, DEFAULT_BLEND, SHAPER_METHODS
 
 __all__ = ["register"]
 
-_FLAGS = {"band_mm": "--band-mm", "shaper": "--shaper", "lift_m": "--lift-m", "blend": "--blend",
-          "start": "--from", "end": "--to", "model": "--model"}
+_FLAGS = {
+    "band_mm": "--band-mm",
+    "shaper": "--shaper",
+    "lift_m": "--lift-m",
+    "blend": "--blend",
+    "start": "--from",
+    "end": "--to",
+    "model": "--model",
+}
 
 
 def register(app: typer.Typer) -> None:
@@ -21,29 +43,64 @@ def register(app: typer.Typer) -> None:
 
     @app.command("cycle-time")
     def cycle_time_command(
-        shaper: Annotated[str, typer.Option("--shaper", help="Suppression method: none, zv, zvd, ei, or all (each, "
-                                            "compared).")] = "all",
-        band_mm: Annotated[float, typer.Option("--band-mm", help="Settling band half-width at each end [mm] (the "
-                                               "repeatability class of industrial SCARAs).")] = CYCLE_BAND_MM,
-        start: Annotated[Optional[str], typer.Option("--from", help="Start X,Y of the horizontal move [m] (default: "
-                                                     "the standard cycle's 300 mm across the arm).")] = None,
+        shaper: Annotated[
+            str, typer.Option("--shaper", help="Suppression method: none, zv, zvd, ei, or all (each, compared).")
+        ] = "all",
+        band_mm: Annotated[
+            float,
+            typer.Option(
+                "--band-mm",
+                help="Settling band half-width at each end [mm] (the repeatability class of industrial SCARAs).",
+            ),
+        ] = CYCLE_BAND_MM,
+        start: Annotated[
+            Optional[str],
+            typer.Option(
+                "--from",
+                help="Start X,Y of the horizontal move [m] (default: the standard cycle's 300 mm across the arm).",
+            ),
+        ] = None,
         end: Annotated[Optional[str], typer.Option("--to", help="End X,Y of the horizontal move [m].")] = None,
-        lift_m: Annotated[float, typer.Option("--lift-m", help="Arch height [m]; 0: a point-to-point move there and "
-                                              "back without quill motion.")] = 0.025,
-        blend: Annotated[float, typer.Option("--blend", help="Arch blending: the horizontal move starts when the "
-                                             "quill is at this fraction of the lift, in (0, 1].")] = DEFAULT_BLEND,
-        branch: Annotated[str, typer.Option("--branch", help="Inverse-kinematics branch: elbow-down or "
-                                            "elbow-up.")] = "elbow-down",
-        burst: Annotated[bool, typer.Option("--burst", help="A burst, as catalogue cycle times are measured: only "
-                                            "the peak limits count (default: a cycle the drives sustain, RMS "
-                                            "torque within the rated torque).")] = False,
+        lift_m: Annotated[
+            float,
+            typer.Option(
+                "--lift-m", help="Arch height [m]; 0: a point-to-point move there and back without quill motion."
+            ),
+        ] = 0.025,
+        blend: Annotated[
+            float,
+            typer.Option(
+                "--blend",
+                help="Arch blending: the horizontal move starts when the "
+                "quill is at this fraction of the lift, in (0, 1].",
+            ),
+        ] = DEFAULT_BLEND,
+        branch: Annotated[
+            str, typer.Option("--branch", help="Inverse-kinematics branch: elbow-down or elbow-up.")
+        ] = "elbow-down",
+        burst: Annotated[
+            bool,
+            typer.Option(
+                "--burst",
+                help="A burst, as catalogue cycle times are measured: only "
+                "the peak limits count (default: a cycle the drives sustain, RMS "
+                "torque within the rated torque).",
+            ),
+        ] = False,
         model: PlantModelOption = "flexible-joint",
         z_m: PlantZOption = 0.0,
-        full_check: Annotated[bool, typer.Option("--full-check/--no-full-check", help="--model flexible-link with "
-                                                 "quasi-static bending vectors: simulate the cycle found once more "
-                                                 "with every bending vector dynamic (flexible-link-full; tens of "
-                                                 "seconds for stiff links) and report both.")] = True,
-        config: ConfigOption = None, robot_name: RobotOption = None,
+        full_check: Annotated[
+            bool,
+            typer.Option(
+                "--full-check/--no-full-check",
+                help="--model flexible-link with "
+                "quasi-static bending vectors: simulate the cycle found once more "
+                "with every bending vector dynamic (flexible-link-full; tens of "
+                "seconds for stiff links) and report both.",
+            ),
+        ] = True,
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
     ) -> None:
@@ -60,10 +117,15 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab cycle-time --config robot.toml --json
         """
-        from scaralab.control.cycle_time import QUILL_LIMITS, compare_cycle_times  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.cycle_time import (
+            QUILL_LIMITS,
+            compare_cycle_times,
+        )  # local: start-up (the command's numerics load when it runs)
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
-        from scaralab.control.plant import check_plant_model  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.plant import (
+            check_plant_model,
+        )  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("cycle_time",), files=("cycle_time.csv",))
@@ -82,9 +144,21 @@ def register(app: typer.Typer) -> None:
             raise ConfigError("--from/--to: a point-to-point move needs both --from X,Y and --to X,Y")
         p0 = parse_pair(start, "--from") if start is not None else None
         p1 = parse_pair(end, "--to") if end is not None else None
-        kwargs = dict(band_mm=band_mm, start=p0, end=p1, lift_m=lift_m, blend=blend, branch=branch,
-                      continuous=not burst, model=model, z=z_m, full_check=full_check)
-        from scaralab.control.cycle_time import joint_motion_limits  # local: start-up (the command's numerics load when it runs)
+        kwargs = dict(
+            band_mm=band_mm,
+            start=p0,
+            end=p1,
+            lift_m=lift_m,
+            blend=blend,
+            branch=branch,
+            continuous=not burst,
+            model=model,
+            z=z_m,
+            full_check=full_check,
+        )
+        from scaralab.control.cycle_time import (
+            joint_motion_limits,
+        )  # local: start-up (the command's numerics load when it runs)
 
         try:
             joint_motion_limits(robot)  # refuse a robot without motor data before the long run
@@ -119,9 +193,11 @@ def register(app: typer.Typer) -> None:
                 raise ConfigError(f"{_FLAGS[head]}:{rest}") from None
             raise
         if lift_m > 0:  # a note, printed once the command has succeeded (an error stays the only line)
-            note(f"note: the Z axis (quill) has no drive data in the robot file: its limits are a class estimate "
-                 f"({QUILL_LIMITS.velocity[0]:g} m/s, {QUILL_LIMITS.acceleration[0]:g} m/s^2, "
-                 f"{QUILL_LIMITS.jerk[0]:g} m/s^3)")
+            note(
+                f"note: the Z axis (quill) has no drive data in the robot file: its limits are a class estimate "
+                f"({QUILL_LIMITS.velocity[0]:g} m/s, {QUILL_LIMITS.acceleration[0]:g} m/s^2, "
+                f"{QUILL_LIMITS.jerk[0]:g} m/s^3)"
+            )
         if as_json:
             data = dict(best.to_dict()) if best is not None else {"cycle_time_s": None, "settled": False}
             data["best_method"] = None if best is None else best.method
@@ -133,9 +209,11 @@ def register(app: typer.Typer) -> None:
         from rich.table import Table  # local: heavy (rich)
 
         head, rows = comp.table()
-        t = Table(title=f"{robot.name}: shortest cycle settled within ±{band_mm:g} mm, every limit respected"
-                  if best is not None else
-                  f"{robot.name}: no cycle found that settles within ±{band_mm:g} mm with every limit respected")
+        t = Table(
+            title=f"{robot.name}: shortest cycle settled within ±{band_mm:g} mm, every limit respected"
+            if best is not None
+            else f"{robot.name}: no cycle found that settles within ±{band_mm:g} mm with every limit respected"
+        )
         for h in head:
             t.add_column(h, overflow="fold")
         for r in rows:
@@ -147,7 +225,9 @@ def register(app: typer.Typer) -> None:
             if r.full_check is not None:
                 c = r.full_check
                 got = f"{c['cycle_time_s']:.4f} s" if c["settled"] else f"not feasible ({c['reason']})"
-                console().print(f"{r.method}: the cycle found, on flexible-link-full (every bending vector dynamic, "
-                                f"{c['integration']}, {c['runtime_s']:.1f} s): {got}")
+                console().print(
+                    f"{r.method}: the cycle found, on flexible-link-full (every bending vector dynamic, "
+                    f"{c['integration']}, {c['runtime_s']:.1f} s): {got}"
+                )
         if best is None:
             console().print("no method found a feasible cycle (see --json: candidates and their reasons)")

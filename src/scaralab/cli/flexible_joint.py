@@ -6,8 +6,19 @@ from typing import Annotated, Optional
 
 import typer
 
-from scaralab.cli.common import (MAX_FREQUENCY_HZ, ConfigOption, RobotOption, JsonOption, OutOption, console, emit, load,
-                                 out_dir, progress, quill_z)
+from scaralab.cli.common import (
+    MAX_FREQUENCY_HZ,
+    ConfigOption,
+    RobotOption,
+    JsonOption,
+    OutOption,
+    console,
+    emit,
+    load,
+    out_dir,
+    progress,
+    quill_z,
+)
 import math
 
 __all__ = ["register", "parse_floats", "MAX_GRID", "MAX_Q2_POINTS"]
@@ -31,7 +42,9 @@ def parse_floats(text: str | None, option: str) -> list[float]:
         except ValueError:
             raise ConfigError(f"{option}: expected comma-separated numbers (got {text!r})") from None
         if not (math.isfinite(v) and 0 < v <= MAX_FREQUENCY_HZ):
-            raise ConfigError(f"{option}: values must be finite, > 0 and <= {MAX_FREQUENCY_HZ:g} (got {part.strip()!r})")
+            raise ConfigError(
+                f"{option}: values must be finite, > 0 and <= {MAX_FREQUENCY_HZ:g} (got {part.strip()!r})"
+            )
         out.append(v)
     return out
 
@@ -39,18 +52,39 @@ def parse_floats(text: str | None, option: str) -> list[float]:
 def register(app: typer.Typer) -> None:
     @app.command("modal-map")
     def modal_map(
-        config: ConfigOption = None, robot_name: RobotOption = None,
-        model: Annotated[str, typer.Option("--model", help="flexible-joint (2 DOF, motors held), "
-                                           "flexible-joint-4dof (two-inertia drives under PD servo), or flexible-link / "
-                                           "flexible-link-4dof (bending links and quill, --z-m).")] = "flexible-joint",
-        q2_points: Annotated[int, typer.Option("--q2-points", help="Elbow angles over the q2 joint range, 2 to 100001.")] = 181,
-        grid: Annotated[int, typer.Option("--grid", help="X-Y map points per axis over [-reach, reach], 2 to 1001.")] = 101,
-        branch: Annotated[str, typer.Option("--branch", help="IK branch of the map: elbow-down, elbow-up or both.")] = "both",
-        excitation_hz: Annotated[Optional[str], typer.Option(
-            "--excitation-hz", help="Excitation frequencies [Hz] drawn on the diagram, e.g. 2,4,6.")] = None,
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
+        model: Annotated[
+            str,
+            typer.Option(
+                "--model",
+                help="flexible-joint (2 DOF, motors held), "
+                "flexible-joint-4dof (two-inertia drives under PD servo), or flexible-link / "
+                "flexible-link-4dof (bending links and quill, --z-m).",
+            ),
+        ] = "flexible-joint",
+        q2_points: Annotated[
+            int, typer.Option("--q2-points", help="Elbow angles over the q2 joint range, 2 to 100001.")
+        ] = 181,
+        grid: Annotated[
+            int, typer.Option("--grid", help="X-Y map points per axis over [-reach, reach], 2 to 1001.")
+        ] = 101,
+        branch: Annotated[
+            str, typer.Option("--branch", help="IK branch of the map: elbow-down, elbow-up or both.")
+        ] = "both",
+        excitation_hz: Annotated[
+            Optional[str],
+            typer.Option("--excitation-hz", help="Excitation frequencies [Hz] drawn on the diagram, e.g. 2,4,6."),
+        ] = None,
         track: Annotated[bool, typer.Option("--track/--no-track", help="Track modes by MAC across poses.")] = True,
-        z_m: Annotated[float, typer.Option("--z-m", help="Quill position z [m], -quill.stroke <= z <= 0 (flexible-link "
-                                           "models): 0 = top; the quill's free length is -z.")] = 0.0,
+        z_m: Annotated[
+            float,
+            typer.Option(
+                "--z-m",
+                help="Quill position z [m], -quill.stroke <= z <= 0 (flexible-link "
+                "models): 0 = top; the quill's free length is -z.",
+            ),
+        ] = 0.0,
         as_json: JsonOption = False,
         out: OutOption = None,
     ) -> None:
@@ -63,10 +97,21 @@ def register(app: typer.Typer) -> None:
         import numpy as np  # local: start-up (numpy loads when the command runs)
 
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-        from scaralab.models.registry import ModelOptions, build_system  # local: start-up (the command's numerics load when it runs)
+        from scaralab.models.registry import (
+            ModelOptions,
+            build_system,
+        )  # local: start-up (the command's numerics load when it runs)
         from scaralab.vibration.damping import damping_of  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.modal import UNDAMPED_PROBLEM  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.pose_maps import check_branch, check_pose_model, first_frequency_map, frequencies_vs_q2, worst_pose  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.modal import (
+            UNDAMPED_PROBLEM,
+        )  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.pose_maps import (
+            check_branch,
+            check_pose_model,
+            first_frequency_map,
+            frequencies_vs_q2,
+            worst_pose,
+        )  # local: start-up (the command's numerics load when it runs)
 
         check_pose_model(model)
         check_branch(branch)
@@ -77,7 +122,9 @@ def register(app: typer.Typer) -> None:
         if not 2 <= grid <= MAX_GRID:
             raise ConfigError(f"--grid: must be between 2 and {MAX_GRID} points per axis (got {grid})")
         exc = parse_floats(excitation_hz, "--excitation-hz")
-        directory = out_dir(out, figures=("frequency_vs_q2", "modal_map"), files=("frequency_vs_q2.csv", "modal_map.csv"))
+        directory = out_dir(
+            out, figures=("frequency_vs_q2", "modal_map"), files=("frequency_vs_q2.csv", "modal_map.csv")
+        )
         with progress() as bar:
             task = bar.add_task("modal map", total=4 if directory else 3)
             sweep = frequencies_vs_q2(robot, model, n=q2_points, track=track, excitation_hz=exc, z=z_m)
@@ -136,9 +183,11 @@ def register(app: typer.Typer) -> None:
         con.print(t)
         con.print(f"frequencies: {UNDAMPED_PROBLEM}; damping: {data['damping']['description']}", soft_wrap=True)
         wp = md["worst_pose"]
-        con.print(f"lowest first frequency {worst.frequency_hz:.4g} Hz at q2 = {np.degrees(worst.q2):.2f} deg; "
-                  f"on the map {wp['frequency_hz']:.4g} Hz at (x, y) = ({wp['x_m']:.3f}, {wp['y_m']:.3f}) m "
-                  f"({wp['branch']})")
+        con.print(
+            f"lowest first frequency {worst.frequency_hz:.4g} Hz at q2 = {np.degrees(worst.q2):.2f} deg; "
+            f"on the map {wp['frequency_hz']:.4g} Hz at (x, y) = ({wp['x_m']:.3f}, {wp['y_m']:.3f}) m "
+            f"({wp['branch']})"
+        )
         if directory:
             con.print(f"figures and CSV written to {directory}")
 
@@ -146,7 +195,9 @@ def register(app: typer.Typer) -> None:
 def _principal_compliance(robot, sweep, model, z=0.0):
     """Principal static tip compliances [m/N] over the sweep (independent of q1), or None with a rigid-body mode."""
     from scaralab.errors import InvalidSystemError  # local: start-up (the command's numerics load when it runs)
-    from scaralab.vibration.tip_response import pose_tip_compliance  # local: start-up (the command's numerics load when it runs)
+    from scaralab.vibration.tip_response import (
+        pose_tip_compliance,
+    )  # local: start-up (the command's numerics load when it runs)
 
     try:
         return pose_tip_compliance(robot, 0.0, sweep.q2, model, z=z).principal

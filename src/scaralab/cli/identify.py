@@ -23,7 +23,7 @@ def _flag(exc: Exception, name: str, flag: str) -> Exception:
     from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
     text = str(exc)
-    return ConfigError(flag + text[len(name):] if text.startswith(name + ":") else f"{flag}: {text}")
+    return ConfigError(flag + text[len(name) :] if text.startswith(name + ":") else f"{flag}: {text}")
 
 
 def parse_poses(text: str) -> list[tuple[float, float]]:
@@ -105,9 +105,13 @@ def check_robot_target(path: Path, force: bool) -> None:
     except (OSError, ValueError) as exc:  # ENAMETOOLONG, ENOTDIR (a parent is a file), EACCES, ELOOP, a NUL byte
         if getattr(exc, "errno", None) == errno.ENOTDIR:
             raise ConfigError(f"--write-robot {path}: folder {path.parent} does not exist") from None
-        raise ConfigError(f"--write-robot {path}: cannot be written ({getattr(exc, 'strerror', None) or exc})") from None
+        raise ConfigError(
+            f"--write-robot {path}: cannot be written ({getattr(exc, 'strerror', None) or exc})"
+        ) from None
     if path.is_dir():
-        raise ConfigError(f"--write-robot {path}: is a directory (give the robot file's name, e.g. {path / 'robot.toml'})")
+        raise ConfigError(
+            f"--write-robot {path}: is a directory (give the robot file's name, e.g. {path / 'robot.toml'})"
+        )
     if path.exists() and not path.is_file():
         raise ConfigError(f"--write-robot {path}: exists and is not a regular file")
     if path.exists() and not force:
@@ -166,15 +170,33 @@ def _table(result: Any) -> list:
     for n, u, s, e, d in zip(result.names, result.units, result.start, result.estimate, result.std):
         t.add_row(f"{n} [{u}]", f"{s:.6g}", f"{e:.6g}", f"{d:.3g}", f"{d / abs(e):.2%}" if e else "-")
     p = Table(title="measured vs model modes, before and after updating", header_style="bold")
-    for c in ("pose", "q2 [deg]", "mode", "f meas [Hz]", "f before", "f after", "zeta meas", "zeta before",
-              "zeta after", "MAC"):
+    for c in (
+        "pose",
+        "q2 [deg]",
+        "mode",
+        "f meas [Hz]",
+        "f before",
+        "f after",
+        "zeta meas",
+        "zeta before",
+        "zeta after",
+        "MAC",
+    ):
         p.add_column(c)
     for i, c in enumerate(result.poses):
         for r in range(c.measured_freq_hz.size):
-            p.add_row(str(i + 1), f"{math.degrees(c.q2):.4g}", str(r + 1), f"{c.measured_freq_hz[r]:.5g}",
-                      f"{c.before_freq_hz[r]:.5g}", f"{c.after_freq_hz[r]:.5g}", f"{c.measured_damping_ratio[r]:.4f}",
-                      f"{c.before_damping_ratio[r]:.4f}", f"{c.after_damping_ratio[r]:.4f}",
-                      "n/a" if not math.isfinite(c.mac_after[r]) else f"{c.mac_after[r]:.4f}")
+            p.add_row(
+                str(i + 1),
+                f"{math.degrees(c.q2):.4g}",
+                str(r + 1),
+                f"{c.measured_freq_hz[r]:.5g}",
+                f"{c.before_freq_hz[r]:.5g}",
+                f"{c.after_freq_hz[r]:.5g}",
+                f"{c.measured_damping_ratio[r]:.4f}",
+                f"{c.before_damping_ratio[r]:.4f}",
+                f"{c.after_damping_ratio[r]:.4f}",
+                "n/a" if not math.isfinite(c.mac_after[r]) else f"{c.mac_after[r]:.4f}",
+            )
     return [t, p]
 
 
@@ -182,7 +204,9 @@ _FILES = ("modes.csv", "parameters.csv", "identification.json")
 
 
 def _figure_names(n_poses: int) -> tuple[str, ...]:
-    return ("frequency_vs_q2",) + tuple(f"{kind}_pose_{i + 1:02d}" for i in range(n_poses) for kind in ("stability", "frf"))
+    return ("frequency_vs_q2",) + tuple(
+        f"{kind}_pose_{i + 1:02d}" for i in range(n_poses) for kind in ("stability", "frf")
+    )
 
 
 def _write_outputs(directory: Any, result: Any, data: dict) -> None:
@@ -204,25 +228,52 @@ def register(app: typer.Typer) -> None:
         manifest: Annotated[Path, typer.Argument(help="Manifest TOML naming the measurement files and their poses.")],
         config: ConfigOption = None,
         robot_name: RobotOption = None,
-        model: Annotated[str, typer.Option("--model", help="Model to update: flexible-joint (2 DOF, motors held) or "
-                                           "flexible-joint-4dof (two-inertia drives under PD servo).")] = "flexible-joint",
-        fit: Annotated[Optional[str], typer.Option(
-            "--fit", help="Parameters to fit, comma-separated: k1, k2, c1, c2 (default all four), payload.mass, "
-            "payload.offset; for flexible-joint-4dof also kp1, kp2, kd1, kd2.")] = None,
-        objective: Annotated[str, typer.Option("--objective", help="modes (measured poles and tool-point residues, "
-                                               "paired by MAC) or frf (the FRFs themselves, started from the modes "
-                                               "fit).")] = "modes",
-        poles: Annotated[Optional[str], typer.Option(
-            "--poles", help="Choose poles by hand instead of the automatic rule: '3.2,9.9' for every pose or "
-            "'1:3.2,9.9;2:3.5,11' per pose number [Hz]; each takes the poles stable in frequency within 5 % "
-            "of it.")] = None,
-        max_order: Annotated[int, typer.Option("--max-order", help="Highest LSCF model order of the stability "
-                                               "diagram (even).")] = 32,
+        model: Annotated[
+            str,
+            typer.Option(
+                "--model",
+                help="Model to update: flexible-joint (2 DOF, motors held) or "
+                "flexible-joint-4dof (two-inertia drives under PD servo).",
+            ),
+        ] = "flexible-joint",
+        fit: Annotated[
+            Optional[str],
+            typer.Option(
+                "--fit",
+                help="Parameters to fit, comma-separated: k1, k2, c1, c2 (default all four), payload.mass, "
+                "payload.offset; for flexible-joint-4dof also kp1, kp2, kd1, kd2.",
+            ),
+        ] = None,
+        objective: Annotated[
+            str,
+            typer.Option(
+                "--objective",
+                help="modes (measured poles and tool-point residues, "
+                "paired by MAC) or frf (the FRFs themselves, started from the modes "
+                "fit).",
+            ),
+        ] = "modes",
+        poles: Annotated[
+            Optional[str],
+            typer.Option(
+                "--poles",
+                help="Choose poles by hand instead of the automatic rule: '3.2,9.9' for every pose or "
+                "'1:3.2,9.9;2:3.5,11' per pose number [Hz]; each takes the poles stable in frequency within 5 % "
+                "of it.",
+            ),
+        ] = None,
+        max_order: Annotated[
+            int, typer.Option("--max-order", help="Highest LSCF model order of the stability diagram (even).")
+        ] = 32,
         as_json: JsonOption = False,
         out: OutOption = None,
-        write_robot: Annotated[Optional[Path], typer.Option(
-            "--write-robot", help="Write the updated robot TOML here (atomically). An existing file is refused "
-            "unless --force.")] = None,
+        write_robot: Annotated[
+            Optional[Path],
+            typer.Option(
+                "--write-robot",
+                help="Write the updated robot TOML here (atomically). An existing file is refused unless --force.",
+            ),
+        ] = None,
         force: Annotated[bool, typer.Option("--force", help="Let --write-robot replace an existing file.")] = False,
     ) -> None:
         """Identify joint stiffness and damping from measured tool-point FRFs at several poses, and update the robot.
@@ -234,10 +285,20 @@ def register(app: typer.Typer) -> None:
         Example: scaralab simulate-test --poses 30,60,90,120 --joint-damping 3,1 --out test && scaralab identify test/manifest.toml --write-robot updated.toml
         """
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.identify.measurement import load_manifest  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.identify.model import IDENTIFY_MODELS  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.identify.stage1 import identify_pose  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.identify.updating import OBJECTIVES, parse_fit, update_model  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.measurement import (
+            load_manifest,
+        )  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.model import (
+            IDENTIFY_MODELS,
+        )  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.stage1 import (
+            identify_pose,
+        )  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.updating import (
+            OBJECTIVES,
+            parse_fit,
+            update_model,
+        )  # local: start-up (the command's numerics load when it runs)
 
         if model not in IDENTIFY_MODELS:
             raise ConfigError(f"--model: identification updates {' or '.join(IDENTIFY_MODELS)} (got {model!r})")
@@ -261,8 +322,10 @@ def register(app: typer.Typer) -> None:
             robot = load(data.robot_path)
         else:
             robot = load(None)
-            announce.append("start: no --config and no robot in the manifest: start values and every fixed "
-                            "parameter from the embedded Table 1 robot")
+            announce.append(
+                "start: no --config and no robot in the manifest: start values and every fixed "
+                "parameter from the embedded Table 1 robot"
+            )
         # the bar goes away if the work fails, so an error found on the way is still the only line on stderr
         stage1 = []
         with progress() as bar:
@@ -298,8 +361,10 @@ def register(app: typer.Typer) -> None:
         con = console()
         for t in _table(result):
             con.print(t)
-        con.print(f"weighted residual rms {result.residual_rms:.3g} over {result.n_residuals} residuals; "
-                  f"condition number of J^T J {result.condition_number:.3g}")
+        con.print(
+            f"weighted residual rms {result.residual_rms:.3g} over {result.n_residuals} residuals; "
+            f"condition number of J^T J {result.condition_number:.3g}"
+        )
         for n in data_out["notes"]:
             con.print(f"note: {n}")
         con.print(f"pole selection: {stage1[0].rule}")
@@ -310,22 +375,48 @@ def register(app: typer.Typer) -> None:
 
     @app.command("simulate-test")
     def simulate_test_cmd(
-        poses: Annotated[str, typer.Option("--poses", help="Poses [deg]: comma-separated Q2 (q1 = 0) or Q1:Q2, "
-                                           "e.g. 30,60,90,120 or 0:45,20:90.")],
-        out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the UFF and CSV files and the manifests "
-                                          "(a file there that scaralab did not write is refused).")],
+        poses: Annotated[
+            str,
+            typer.Option(
+                "--poses", help="Poses [deg]: comma-separated Q2 (q1 = 0) or Q1:Q2, e.g. 30,60,90,120 or 0:45,20:90."
+            ),
+        ],
+        out: Annotated[
+            Path,
+            typer.Option(
+                "--out",
+                "-o",
+                help="Folder for the UFF and CSV files and the manifests "
+                "(a file there that scaralab did not write is refused).",
+            ),
+        ],
         config: ConfigOption = None,
         robot_name: RobotOption = None,
-        model: Annotated[str, typer.Option("--model", help="flexible-joint or flexible-joint-4dof.")] = "flexible-joint",
-        noise_db: Annotated[float, typer.Option("--noise-db", help="Relative measurement noise [dB] (<= 0; "
-                                                "-40 dB = 1 %, -34 dB = 2 %).")] = -40.0,
-        quantity: Annotated[str, typer.Option("--quantity", help="receptance, mobility or accelerance.")] = "accelerance",
-        band_hz: Annotated[Optional[str], typer.Option("--band-hz", help="Band LO,HI [Hz] (default 0.3 x the lowest to "
-                                                       "1.6 x the highest model frequency at the poses).")] = None,
+        model: Annotated[
+            str, typer.Option("--model", help="flexible-joint or flexible-joint-4dof.")
+        ] = "flexible-joint",
+        noise_db: Annotated[
+            float,
+            typer.Option("--noise-db", help="Relative measurement noise [dB] (<= 0; -40 dB = 1 %, -34 dB = 2 %)."),
+        ] = -40.0,
+        quantity: Annotated[
+            str, typer.Option("--quantity", help="receptance, mobility or accelerance.")
+        ] = "accelerance",
+        band_hz: Annotated[
+            Optional[str],
+            typer.Option(
+                "--band-hz",
+                help="Band LO,HI [Hz] (default 0.3 x the lowest to 1.6 x the highest model frequency at the poses).",
+            ),
+        ] = None,
         points: Annotated[int, typer.Option("--points", help="Frequencies in the band (64 to 65536).")] = 800,
         seed: Annotated[int, typer.Option("--seed", help="Seed of the noise.")] = 0,
-        joint_damping: Annotated[Optional[str], typer.Option(
-            "--joint-damping", help="C1,C2 [N m s/rad] of the test robot (needed when the robot file has none).")] = None,
+        joint_damping: Annotated[
+            Optional[str],
+            typer.Option(
+                "--joint-damping", help="C1,C2 [N m s/rad] of the test robot (needed when the robot file has none)."
+            ),
+        ] = None,
         as_json: JsonOption = False,
     ) -> None:
         """A virtual hammer test: tool-point FRFs of a model at chosen poses, with noise, as UFF 58 and CSV plus manifests.
@@ -338,8 +429,14 @@ def register(app: typer.Typer) -> None:
         """
         from scaralab.cli.common import parse_pair  # local: start-up (the command's numerics load when it runs)
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.identify.model import IDENTIFY_MODELS  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.identify.simulate import simulate_test, virtual_test_files, virtual_test_names  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.model import (
+            IDENTIFY_MODELS,
+        )  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.identify.simulate import (
+            simulate_test,
+            virtual_test_files,
+            virtual_test_names,
+        )  # local: start-up (the command's numerics load when it runs)
 
         if model not in IDENTIFY_MODELS:
             raise ConfigError(f"--model: must be {' or '.join(IDENTIFY_MODELS)} (got {model!r})")
@@ -354,12 +451,25 @@ def register(app: typer.Typer) -> None:
                 raise _flag(exc, "joints.damping", "--joint-damping") from None
         directory = out_dir(out, files=tuple(virtual_test_names(len(pose_list))))  # checked before the work
         try:
-            test = simulate_test(robot, pose_list, model=model, quantity=quantity, noise_db=noise_db, band_hz=band,
-                                 points=points, seed=seed)
+            test = simulate_test(
+                robot,
+                pose_list,
+                model=model,
+                quantity=quantity,
+                noise_db=noise_db,
+                band_hz=band,
+                points=points,
+                seed=seed,
+            )
         except ConfigError as exc:
             msg = str(exc)
-            for name, flag in (("noise_db", "--noise-db"), ("quantity", "--quantity"), ("band_hz", "--band-hz"),
-                               ("points", "--points"), ("poses", "--poses")):
+            for name, flag in (
+                ("noise_db", "--noise-db"),
+                ("quantity", "--quantity"),
+                ("band_hz", "--band-hz"),
+                ("points", "--points"),
+                ("poses", "--poses"),
+            ):
                 if msg.startswith(name + ":"):
                     raise _flag(exc, name, flag) from None
             raise
@@ -367,15 +477,22 @@ def register(app: typer.Typer) -> None:
             directory.write_bytes(name, content)
         written = directory.commit()
         data = test.to_dict()
-        data.update({"model": model, "files": [str(p) for p in written],
-                     "truth_stiffness_n_m_rad": list(robot.joints.stiffness),
-                     "truth_damping_n_m_s_rad": list(robot.joints.damping)})
+        data.update(
+            {
+                "model": model,
+                "files": [str(p) for p in written],
+                "truth_stiffness_n_m_rad": list(robot.joints.stiffness),
+                "truth_damping_n_m_s_rad": list(robot.joints.damping),
+            }
+        )
         if as_json:
             emit(data, True)
             return
         con = console()
-        con.print(f"virtual test of {robot.name} ({model}): {len(test.poses)} poses, {quantity}, "
-                  f"band {test.band_hz[0]:.4g}-{test.band_hz[1]:.4g} Hz, {points} points, noise {noise_db:g} dB "
-                  f"({10 ** (noise_db / 20):.2%})")
+        con.print(
+            f"virtual test of {robot.name} ({model}): {len(test.poses)} poses, {quantity}, "
+            f"band {test.band_hz[0]:.4g}-{test.band_hz[1]:.4g} Hz, {points} points, noise {noise_db:g} dB "
+            f"({10 ** (noise_db / 20):.2%})"
+        )
         con.print(f"truth: k = {list(robot.joints.stiffness)} N m/rad, c = {list(robot.joints.damping)} N m s/rad")
         con.print(f"wrote {len(written)} files to {directory.path} (manifest: {directory.path / 'manifest.toml'})")

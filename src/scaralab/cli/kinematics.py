@@ -11,8 +11,24 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from scaralab.cli.common import (MAX_COORDINATE_M, MAX_DURATION_S, MIN_DURATION_S, ConfigOption, RobotOption, JsonOption, OutOption, PrintedOption, bounded, count,
-                                emit, finite, load, out_dir, parse_pair, progress)
+from scaralab.cli.common import (
+    MAX_COORDINATE_M,
+    MAX_DURATION_S,
+    MIN_DURATION_S,
+    ConfigOption,
+    RobotOption,
+    JsonOption,
+    OutOption,
+    PrintedOption,
+    bounded,
+    count,
+    emit,
+    finite,
+    load,
+    out_dir,
+    parse_pair,
+    progress,
+)
 from scaralab.outputs.serialize import csv_records
 
 __all__ = ["register"]
@@ -31,9 +47,16 @@ def _angles(q1: float, q2: float, wrap: bool = False) -> dict[str, float]:
     t1, t2 = q1, q1 + q2
     if wrap:  # theta2 in [-180, 180) deg like q1
         t2 = (t2 + math.pi) % (2.0 * math.pi) - math.pi
-    return {"q1_rad": q1, "q2_rad": q2, "theta1_rad": t1, "theta2_rad": t2,
-            "q1_deg": math.degrees(q1), "q2_deg": math.degrees(q2),
-            "theta1_deg": math.degrees(t1), "theta2_deg": math.degrees(t2)}
+    return {
+        "q1_rad": q1,
+        "q2_rad": q2,
+        "theta1_rad": t1,
+        "theta2_rad": t2,
+        "q1_deg": math.degrees(q1),
+        "q2_deg": math.degrees(q2),
+        "theta1_deg": math.degrees(t1),
+        "theta2_deg": math.degrees(t2),
+    }
 
 
 def _save(fig: Any, out: Any, stem: str) -> list[str]:
@@ -50,11 +73,16 @@ def register(app: typer.Typer) -> None:
     @app.command("fk", context_settings=_NEG)
     def fk(
         q1: Annotated[float, typer.Argument(help="Shoulder angle (deg) (theta1 with --absolute).")],
-        q2: Annotated[float, typer.Argument(help="Elbow angle q2 relative to link 1 (deg) (theta2 from +x with --absolute).")],
-        absolute: Annotated[bool, typer.Option("--absolute", help="Read the angles as the paper's absolute theta1, theta2.")] = False,
+        q2: Annotated[
+            float, typer.Argument(help="Elbow angle q2 relative to link 1 (deg) (theta2 from +x with --absolute).")
+        ],
+        absolute: Annotated[
+            bool, typer.Option("--absolute", help="Read the angles as the paper's absolute theta1, theta2.")
+        ] = False,
         z: Annotated[float, typer.Option("--z", help="Quill position (m) (0 top, negative down).")] = 0.0,
         q4: Annotated[float, typer.Option("--q4", help="Wrist angle relative to link 2 (deg).")] = 0.0,
-        config: ConfigOption = None, robot_name: RobotOption = None,
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
     ) -> None:
@@ -74,16 +102,27 @@ def register(app: typer.Typer) -> None:
         if not (-robot.quill.stroke - 1e-12 <= z <= 1e-12):
             from scaralab.errors import JointLimitError  # local: start-up (the command's numerics load when it runs)
 
-            raise JointLimitError(f"--z: must lie within the quill stroke, -{robot.quill.stroke:g} m <= z <= 0 (got {z:g})")
+            raise JointLimitError(
+                f"--z: must lie within the quill stroke, -{robot.quill.stroke:g} m <= z <= 0 (got {z:g})"
+            )
         ex, ey = kin.elbow(robot, j1)
-        data: dict[str, Any] = {"x_m": float(x), "y_m": float(y), "z_m": float(zz), **_angles(j1, j2),
-                                "yaw_rad": float(yaw), "yaw_deg": math.degrees(float(yaw)),
-                                "elbow_x_m": float(ex), "elbow_y_m": float(ey),
-                                "within_limits": bool(kin.within_limits(robot, j1, j2)),
-                                "manipulability_m2": float(kin.manipulability(robot, j1, j2)),
-                                "singular": bool(abs(math.sin(j2)) < 1e-9)}
+        data: dict[str, Any] = {
+            "x_m": float(x),
+            "y_m": float(y),
+            "z_m": float(zz),
+            **_angles(j1, j2),
+            "yaw_rad": float(yaw),
+            "yaw_deg": math.degrees(float(yaw)),
+            "elbow_x_m": float(ex),
+            "elbow_y_m": float(ey),
+            "within_limits": bool(kin.within_limits(robot, j1, j2)),
+            "manipulability_m2": float(kin.manipulability(robot, j1, j2)),
+            "singular": bool(abs(math.sin(j2)) < 1e-9),
+        }
         if d is not None:
-            from scaralab.plotting.kinematics import plot_arm_poses  # local: start-up (the command's numerics load when it runs)
+            from scaralab.plotting.kinematics import (
+                plot_arm_poses,
+            )  # local: start-up (the command's numerics load when it runs)
 
             data["files"] = _save(plot_arm_poses(robot, [("pose", j1, j2)]), d, "fk_pose")
             data["files"].append(_write(d, "fk.csv", csv_records([{k: v for k, v in data.items() if k != "files"}])))
@@ -94,12 +133,17 @@ def register(app: typer.Typer) -> None:
     def ik(
         x: Annotated[float, typer.Argument(help="Tip x (m) (the paper's d).")],
         y: Annotated[float, typer.Argument(help="Tip y (m) (the paper's c).")],
-        branch: Annotated[str, typer.Option("--branch", help="elbow-down (q2 > 0), elbow-up (q2 < 0) or both.")] = "both",
-        method: Annotated[str, typer.Option("--method", help="closed-form (atan2) or paper (half-angle eqs 1-4).")] = "closed-form",
+        branch: Annotated[
+            str, typer.Option("--branch", help="elbow-down (q2 > 0), elbow-up (q2 < 0) or both.")
+        ] = "both",
+        method: Annotated[
+            str, typer.Option("--method", help="closed-form (atan2) or paper (half-angle eqs 1-4).")
+        ] = "closed-form",
         printed: PrintedOption = False,
         z: Annotated[float, typer.Option("--z", help="Quill position (m) (0 top, negative down).")] = 0.0,
         yaw: Annotated[float, typer.Option("--yaw", help="Tool yaw (deg) from +x (gives the wrist angle q4).")] = 0.0,
-        config: ConfigOption = None, robot_name: RobotOption = None,
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
     ) -> None:
@@ -141,8 +185,16 @@ def register(app: typer.Typer) -> None:
             q1, q2 = float(sol.q1), float(sol.q2)
             xr, yr = kin.forward(robot, q1, q2)
             q4 = float(kin.wrap_angle(math.radians(yaw) - q1 - q2))
-            sols.append({"branch": br, **_angles(q1, q2, wrap=True), "q4_rad": q4, "q4_deg": math.degrees(q4),
-                         "singular": bool(sol.singular), "fk_error_m": math.hypot(float(xr) - x, float(yr) - y)})
+            sols.append(
+                {
+                    "branch": br,
+                    **_angles(q1, q2, wrap=True),
+                    "q4_rad": q4,
+                    "q4_deg": math.degrees(q4),
+                    "singular": bool(sol.singular),
+                    "fk_error_m": math.hypot(float(xr) - x, float(yr) - y),
+                }
+            )
         if not any("q1_rad" in s for s in sols):
             if first_bad is None:
                 from scaralab.errors import ScaraError  # local: start-up (the command's numerics load when it runs)
@@ -153,11 +205,18 @@ def register(app: typer.Typer) -> None:
         if not (-robot.quill.stroke - 1e-12 <= z <= 1e-12):
             from scaralab.errors import JointLimitError  # local: start-up (the command's numerics load when it runs)
 
-            raise JointLimitError(f"--z: must lie within the quill stroke, -{robot.quill.stroke:g} m <= z <= 0 (got {z:g})")
-        data: dict[str, Any] = {"target": {"x_m": x, "y_m": y, "z_m": z, "yaw_deg": yaw},
-                                "method": method + (" (printed)" if printed else ""), "solutions": sols}
+            raise JointLimitError(
+                f"--z: must lie within the quill stroke, -{robot.quill.stroke:g} m <= z <= 0 (got {z:g})"
+            )
+        data: dict[str, Any] = {
+            "target": {"x_m": x, "y_m": y, "z_m": z, "yaw_deg": yaw},
+            "method": method + (" (printed)" if printed else ""),
+            "solutions": sols,
+        }
         if d is not None:
-            from scaralab.plotting.kinematics import plot_arm_poses  # local: start-up (the command's numerics load when it runs)
+            from scaralab.plotting.kinematics import (
+                plot_arm_poses,
+            )  # local: start-up (the command's numerics load when it runs)
 
             good = [s for s in sols if "q1_rad" in s]
             fig = plot_arm_poses(robot, [(s["branch"], s["q1_rad"], s["q2_rad"]) for s in good], target=(x, y))
@@ -177,17 +236,28 @@ def register(app: typer.Typer) -> None:
             if "q1_rad" not in s:
                 t.add_row(s["branch"], "-", "-", "-", "-", "-", s["note"])
                 continue
-            t.add_row(s["branch"], f"{s['q1_deg']:.4f}", f"{s['q2_deg']:.4f}", f"{s['theta1_deg']:.4f}",
-                      f"{s['theta2_deg']:.4f}", f"{s['fk_error_m']:.3g}", str(s["singular"]))
+            t.add_row(
+                s["branch"],
+                f"{s['q1_deg']:.4f}",
+                f"{s['q2_deg']:.4f}",
+                f"{s['theta1_deg']:.4f}",
+                f"{s['theta2_deg']:.4f}",
+                f"{s['fk_error_m']:.3g}",
+                str(s["singular"]),
+            )
         emit(data, False, t)
 
     @app.command("workspace")
     def workspace(
         n: Annotated[int, typer.Option("--n", help="Grid points per angle range (Figs 5-7), 3 to 1001.")] = 91,
-        pixels: Annotated[int, typer.Option("--pixels", help="Pixels per side of the reachable-region grid, "
-                                            "11 to 1001.")] = 401,
-        convention: Annotated[str, typer.Option("--convention", help="Grid angles: absolute (theta1, theta2) or joint (q1, q2).")] = "absolute",
-        config: ConfigOption = None, robot_name: RobotOption = None,
+        pixels: Annotated[
+            int, typer.Option("--pixels", help="Pixels per side of the reachable-region grid, 11 to 1001.")
+        ] = 401,
+        convention: Annotated[
+            str, typer.Option("--convention", help="Grid angles: absolute (theta1, theta2) or joint (q1, q2).")
+        ] = "absolute",
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
     ) -> None:
@@ -200,18 +270,31 @@ def register(app: typer.Typer) -> None:
         count(n, "--n", 3, MAX_WORKSPACE_GRID)
         count(pixels, "--pixels", 11, MAX_WORKSPACE_GRID)
         robot = load(config, robot_name)
-        d = out_dir(out, figures=("fig5_workspace", "fig6_workspace", "fig7_round_trip", "fig7_round_trip_printed",
-                                  "reachable_region", "manipulability"),
-                    files=("grid_fig5.csv", "grid_fig6.csv", "round_trip.csv", "workspace.json"))
+        d = out_dir(
+            out,
+            figures=(
+                "fig5_workspace",
+                "fig6_workspace",
+                "fig7_round_trip",
+                "fig7_round_trip_printed",
+                "reachable_region",
+                "manipulability",
+            ),
+            files=("grid_fig5.csv", "grid_fig6.csv", "round_trip.csv", "workspace.json"),
+        )
         an = wsp.analyse(robot, n=n, pixels=pixels, convention=convention)
         data = an.to_dict()
         if d is not None:
             files: list[str] = []
             with progress() as bar:
-                items = [("fig5_workspace", an.fig5.plot), ("fig6_workspace", an.fig6.plot),
-                         ("fig7_round_trip", an.round_trips["paper"].plot),
-                         ("fig7_round_trip_printed", an.round_trips["paper-printed"].plot),
-                         ("reachable_region", an.region.plot), ("manipulability", an.dexterity.plot)]
+                items = [
+                    ("fig5_workspace", an.fig5.plot),
+                    ("fig6_workspace", an.fig6.plot),
+                    ("fig7_round_trip", an.round_trips["paper"].plot),
+                    ("fig7_round_trip_printed", an.round_trips["paper-printed"].plot),
+                    ("reachable_region", an.region.plot),
+                    ("manipulability", an.dexterity.plot),
+                ]
                 task = bar.add_task("workspace figures", total=len(items))
                 for stem, fn in items:
                     files += _save(fn(), d, stem)
@@ -219,7 +302,9 @@ def register(app: typer.Typer) -> None:
             files.append(_write(d, "grid_fig5.csv", an.fig5.to_csv()))
             files.append(_write(d, "grid_fig6.csv", an.fig6.to_csv()))
             files.append(_write(d, "round_trip.csv", an.round_trips["closed-form"].to_csv()))
-            from scaralab.outputs.serialize import strict_dumps as dumps  # local: start-up (the command's numerics load when it runs)
+            from scaralab.outputs.serialize import (
+                strict_dumps as dumps,
+            )  # local: start-up (the command's numerics load when it runs)
 
             files.append(_write(d, "workspace.json", dumps(data, indent=2)))
             d.commit()
@@ -227,8 +312,12 @@ def register(app: typer.Typer) -> None:
         if as_json:
             emit(data, True)
             return
-        summary = {"area [m^2]": data["area_m2"], "closed-form area [m^2]": data["area_closed_form_m2"],
-                   "reach [m]": data["reach_m"], "inner radius [m]": data["inner_radius_m"]}
+        summary = {
+            "area [m^2]": data["area_m2"],
+            "closed-form area [m^2]": data["area_closed_form_m2"],
+            "reach [m]": data["reach_m"],
+            "inner radius [m]": data["inner_radius_m"],
+        }
         for m, v in data["round_trip"].items():
             summary[f"max round-trip error {m} [m]"] = v["max_position_error_m"]
             summary[f"max angle error {m} [deg]"] = v["max_angle_error_deg"]
@@ -237,24 +326,57 @@ def register(app: typer.Typer) -> None:
     @app.command("trajectory")
     def trajectory(
         path: Annotated[str, typer.Option("--path", help="circle, line, pick-and-place or standard-cycle.")] = "circle",
-        center: Annotated[Optional[str], typer.Option("--center", help="Circle centre X,Y (m) (default 1.0,0.0); standard-cycle: midpoint of the move (default 0.7 (a+b), 0).")] = None,
+        center: Annotated[
+            Optional[str],
+            typer.Option(
+                "--center",
+                help="Circle centre X,Y (m) (default 1.0,0.0); standard-cycle: midpoint of the move (default 0.7 (a+b), 0).",
+            ),
+        ] = None,
         radius: Annotated[float, typer.Option("--radius", help="Circle radius (m).")] = 0.5,
-        omega: Annotated[float, typer.Option("--omega", help="Circle angular speed (rad/s) (sign: direction), "
-                                             "1e-4 <= |omega| <= 1e4.")] = 1.0,
+        omega: Annotated[
+            float,
+            typer.Option("--omega", help="Circle angular speed (rad/s) (sign: direction), 1e-4 <= |omega| <= 1e4."),
+        ] = 1.0,
         phase: Annotated[float, typer.Option("--phase", help="Circle start phase (deg).")] = 0.0,
         start: Annotated[str, typer.Option("--start", help="Line / pick point X,Y (m).")] = "1.2,-0.3",
         end: Annotated[str, typer.Option("--end", help="Line / place point X,Y (m).")] = "1.2,0.3",
         height: Annotated[float, typer.Option("--height", help="Pick-and-place lift (m).")] = 0.025,
-        law: Annotated[str, typer.Option("--law", help="Time law: constant, trapezoidal, cubic, quintic, s-curve (default: constant for circles, quintic for lines, s-curve for cycles).")] = "",
-        accel_fraction: Annotated[float, typer.Option("--accel-fraction", help="Acceleration-phase fraction (trapezoidal, s-curve).")] = 0.25,
-        jerk_fraction: Annotated[float, typer.Option("--jerk-fraction", help="Jerk-phase fraction of the acceleration phase (s-curve).")] = 0.25,
-        duration: Annotated[Optional[float], typer.Option("--duration", help="Duration (s), 1e-6 to 1e5; cycles: of one cycle (default: one turn for circles, 1 s otherwise).")] = None,
+        law: Annotated[
+            str,
+            typer.Option(
+                "--law",
+                help="Time law: constant, trapezoidal, cubic, quintic, s-curve (default: constant for circles, quintic for lines, s-curve for cycles).",
+            ),
+        ] = "",
+        accel_fraction: Annotated[
+            float, typer.Option("--accel-fraction", help="Acceleration-phase fraction (trapezoidal, s-curve).")
+        ] = 0.25,
+        jerk_fraction: Annotated[
+            float, typer.Option("--jerk-fraction", help="Jerk-phase fraction of the acceleration phase (s-curve).")
+        ] = 0.25,
+        duration: Annotated[
+            Optional[float],
+            typer.Option(
+                "--duration",
+                help="Duration (s), 1e-6 to 1e5; cycles: of one cycle (default: one turn for circles, 1 s otherwise).",
+            ),
+        ] = None,
         dt: Annotated[float, typer.Option("--dt", help="Sampling step (s); at most 5e6 samples.")] = 0.01,
         cycles: Annotated[int, typer.Option("--cycles", help="Repetitions of a pick-and-place cycle, 1 to 1000.")] = 1,
-        branch: Annotated[str, typer.Option("--branch", help="IK branch: elbow-down (q2 > 0) or elbow-up.")] = "elbow-down",
-        method: Annotated[str, typer.Option("--method", help="closed-form only, or paper: also the paper's eqs (1)-(8), overlaid on Figs 9-11 and under paper_equations in the JSON.")] = "closed-form",
+        branch: Annotated[
+            str, typer.Option("--branch", help="IK branch: elbow-down (q2 > 0) or elbow-up.")
+        ] = "elbow-down",
+        method: Annotated[
+            str,
+            typer.Option(
+                "--method",
+                help="closed-form only, or paper: also the paper's eqs (1)-(8), overlaid on Figs 9-11 and under paper_equations in the JSON.",
+            ),
+        ] = "closed-form",
         printed: PrintedOption = False,
-        config: ConfigOption = None, robot_name: RobotOption = None,
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
     ) -> None:
@@ -262,12 +384,20 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab trajectory --path circle --center 1.0,0.0 --radius 0.5 --omega 1 --duration 6.283 --dt 0.01 --out traj
         """
-        from scaralab.errors import ConfigError, JointLimitError, SingularPoseError, UnreachableError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.errors import (
+            ConfigError,
+            JointLimitError,
+            SingularPoseError,
+            UnreachableError,
+        )  # local: start-up (the command's numerics load when it runs)
         from scaralab.kinematics import trajectory as tr  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
-        d = out_dir(out, figures=("fig9_theta2_vs_theta1", "fig10_angular_velocities", "fig11_angular_accelerations",
-                                  "tip_path"), files=("trajectory.csv",))
+        d = out_dir(
+            out,
+            figures=("fig9_theta2_vs_theta1", "fig10_angular_velocities", "fig11_angular_accelerations", "tip_path"),
+            files=("trajectory.csv",),
+        )
         finite(omega, "--omega")
         if path == "circle" and not 1e-4 <= abs(omega) <= MAX_OMEGA_RAD_S:
             raise ConfigError(f"--omega: must satisfy 1e-4 <= |omega| <= {MAX_OMEGA_RAD_S:g} rad/s (got {omega:g})")
@@ -282,13 +412,27 @@ def register(app: typer.Typer) -> None:
         default_law = {"circle": "constant", "line": "quintic"}.get(path, "s-curve")
         lw = tr.TimeLaw(law or default_law, accel_fraction, jerk_fraction)
         if path == "circle":
-            tip = tr.circle(parse_pair(center or "1.0,0.0", "--center"), bounded(radius, "--radius", 0.0, MAX_COORDINATE_M, "m", lo_open=True),
-                            finite(omega, "--omega"), duration, dt, math.radians(finite(phase, "--phase")), lw)
+            tip = tr.circle(
+                parse_pair(center or "1.0,0.0", "--center"),
+                bounded(radius, "--radius", 0.0, MAX_COORDINATE_M, "m", lo_open=True),
+                finite(omega, "--omega"),
+                duration,
+                dt,
+                math.radians(finite(phase, "--phase")),
+                lw,
+            )
         elif path == "line":
             tip = tr.line(parse_pair(start, "--start"), parse_pair(end, "--end"), duration, dt, lw)
         elif path == "pick-and-place":
-            tip = tr.pick_and_place(parse_pair(start, "--start"), parse_pair(end, "--end"),
-                                    bounded(height, "--height", 0.0, MAX_COORDINATE_M, "m", lo_open=True), duration, dt, lw, cycles)
+            tip = tr.pick_and_place(
+                parse_pair(start, "--start"),
+                parse_pair(end, "--end"),
+                bounded(height, "--height", 0.0, MAX_COORDINATE_M, "m", lo_open=True),
+                duration,
+                dt,
+                lw,
+                cycles,
+            )
         elif path == "standard-cycle":
             c = parse_pair(center, "--center") if center is not None else None
             tip = tr.standard_cycle(robot, center=c, duration=duration, dt=dt, law=lw, cycles=cycles)
@@ -301,8 +445,12 @@ def register(app: typer.Typer) -> None:
         try:
             jt = tr.to_joint(robot, tip, branch)
         except (UnreachableError, JointLimitError, SingularPoseError) as exc:
-            flags = {"circle": "--center, --radius", "line": "--start, --end", "pick-and-place": "--start, --end, "
-                     "--height", "standard-cycle": "--center"}[path]
+            flags = {
+                "circle": "--center, --radius",
+                "line": "--start, --end",
+                "pick-and-place": "--start, --end, --height",
+                "standard-cycle": "--center",
+            }[path]
             raise type(exc)(f"{flags}: {str(exc).removeprefix('trajectory: ')}") from None
         data = jt.to_dict()
         overlays = []
@@ -313,8 +461,11 @@ def register(app: typer.Typer) -> None:
         files: list[str] = []
         if d is not None:
             files.append(_write(d, "trajectory.csv", jt.to_csv()))
-            for stem, kind in (("fig9_theta2_vs_theta1", "angles"), ("fig10_angular_velocities", "velocities"),
-                               ("fig11_angular_accelerations", "accelerations")):
+            for stem, kind in (
+                ("fig9_theta2_vs_theta1", "angles"),
+                ("fig10_angular_velocities", "velocities"),
+                ("fig11_angular_accelerations", "accelerations"),
+            ):
                 files += _save(jt.plot(kind=kind, overlays=overlays), d, stem)
             files += _save(tip.plot(), d, "tip_path")
             d.commit()
@@ -328,10 +479,17 @@ def register(app: typer.Typer) -> None:
             v = np.asarray(v, dtype=float)
             return float(np.nanmax(np.abs(v))) if np.isfinite(v).any() else float("nan")
 
-        summary = {"path": tip.label, "branch": jt.branch, "samples": len(jt.t), "duration [s]": tip.duration,
-                   "peak |omega1| [rad/s]": peak(jt.omega1), "peak |omega2| [rad/s]": peak(jt.omega2),
-                   "peak |alpha1| [rad/s^2]": peak(jt.alpha1), "peak |alpha2| [rad/s^2]": peak(jt.alpha2),
-                   "singular samples": int(jt.singular.sum())}
+        summary = {
+            "path": tip.label,
+            "branch": jt.branch,
+            "samples": len(jt.t),
+            "duration [s]": tip.duration,
+            "peak |omega1| [rad/s]": peak(jt.omega1),
+            "peak |omega2| [rad/s]": peak(jt.omega2),
+            "peak |alpha1| [rad/s^2]": peak(jt.alpha1),
+            "peak |alpha2| [rad/s^2]": peak(jt.alpha2),
+            "singular samples": int(jt.singular.sum()),
+        }
         if files:
             summary["files"] = ", ".join(files)
         emit(summary, False)

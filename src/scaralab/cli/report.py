@@ -17,27 +17,59 @@ __all__ = ["register"]
 def register(app: typer.Typer) -> None:
     @app.command("report")
     def report(
-        out: Annotated[Path, typer.Option("--out", "-o", help=(
-            "Report folder: new, empty, or written by a previous report (listed in its .scaralab-outputs.json), "
-            "which is then replaced atomically; any other folder is refused."))] = Path("report"),
-        config: ConfigOption = None, robot_name: RobotOption = None,
+        out: Annotated[
+            Path,
+            typer.Option(
+                "--out",
+                "-o",
+                help=(
+                    "Report folder: new, empty, or written by a previous report (listed in its .scaralab-outputs.json), "
+                    "which is then replaced atomically; any other folder is refused."
+                ),
+            ),
+        ] = Path("report"),
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
         quick: Annotated[bool, typer.Option("--quick", help="Smaller grids and shorter simulations.")] = False,
         svg: Annotated[bool, typer.Option("--svg", help="Also write every figure as SVG (vector; slower).")] = False,
-        static: Annotated[bool, typer.Option("--static", help=(
-            "The static page: every figure as a PNG, no plotly.js (default: interactive Plotly figures, "
-            "plotly.js embedded once; the page works offline either way)."))] = False,
-        payload_kg: Annotated[Optional[float], typer.Option("--payload-kg", help="Payload mass [kg] instead of the "
-                                                             "robot file's.")] = None,
-        band_mm: Annotated[Optional[float], typer.Option("--band-mm", help="Settling band half-width [mm] of the "
-                                                          "control, cycle-time and residual-map sections.")] = None,
-        sections: Annotated[Optional[str], typer.Option("--sections", help="Comma-separated sections or groups: "
-                                                         "paper (robot, kinematics, paper-vibration), arm (robot, "
-                                                         "flexible, control, cycle-time, residual-map), verification, ... or all "
-                                                         "(default).")] = None,
+        static: Annotated[
+            bool,
+            typer.Option(
+                "--static",
+                help=(
+                    "The static page: every figure as a PNG, no plotly.js (default: interactive Plotly figures, "
+                    "plotly.js embedded once; the page works offline either way)."
+                ),
+            ),
+        ] = False,
+        payload_kg: Annotated[
+            Optional[float], typer.Option("--payload-kg", help="Payload mass [kg] instead of the robot file's.")
+        ] = None,
+        band_mm: Annotated[
+            Optional[float],
+            typer.Option(
+                "--band-mm", help="Settling band half-width [mm] of the control, cycle-time and residual-map sections."
+            ),
+        ] = None,
+        sections: Annotated[
+            Optional[str],
+            typer.Option(
+                "--sections",
+                help="Comma-separated sections or groups: "
+                "paper (robot, kinematics, paper-vibration), arm (robot, "
+                "flexible, control, cycle-time, residual-map), verification, ... or all "
+                "(default).",
+            ),
+        ] = None,
         as_json: JsonOption = False,
-        measurements: Annotated[Optional[Path], typer.Option(
-            "--measurements", help="Measurement manifest (TOML): adds the section 'From measurement to model' "
-            "(joint stiffness and damping identified from the FRFs; see scaralab identify).")] = None,
+        measurements: Annotated[
+            Optional[Path],
+            typer.Option(
+                "--measurements",
+                help="Measurement manifest (TOML): adds the section 'From measurement to model' "
+                "(joint stiffness and damping identified from the FRFs; see scaralab identify).",
+            ),
+        ] = None,
     ) -> None:
         """Write the full HTML report (figures embedded) plus figures and data files.
 
@@ -48,8 +80,13 @@ def register(app: typer.Typer) -> None:
         Example: scaralab report --out report
         """
         from scaralab.errors import OutputError  # local: start-up (the command's numerics load when it runs)
-        from scaralab.outputs.files import check_replaceable  # local: start-up (the command's numerics load when it runs)
-        from scaralab.report import ReportOptions, generate_report  # local: start-up (the command's numerics load when it runs)
+        from scaralab.outputs.files import (
+            check_replaceable,
+        )  # local: start-up (the command's numerics load when it runs)
+        from scaralab.report import (
+            ReportOptions,
+            generate_report,
+        )  # local: start-up (the command's numerics load when it runs)
 
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
         from scaralab.report import select_sections  # local: start-up (the command's numerics load when it runs)
@@ -68,8 +105,12 @@ def register(app: typer.Typer) -> None:
         if band_mm is not None:
             finite(band_mm, "--band-mm", positive=True)
         if measurements is not None:  # a bad manifest is refused before any work
-            from scaralab.report.identify import IDENTIFY_SECTION  # local: start-up (the command's numerics load when it runs)
-            from scaralab.vibration.identify import load_manifest  # local: start-up (the command's numerics load when it runs)
+            from scaralab.report.identify import (
+                IDENTIFY_SECTION,
+            )  # local: start-up (the command's numerics load when it runs)
+            from scaralab.vibration.identify import (
+                load_manifest,
+            )  # local: start-up (the command's numerics load when it runs)
 
             try:
                 load_manifest(measurements)
@@ -90,5 +131,7 @@ def register(app: typer.Typer) -> None:
         if as_json:
             emit(result.to_dict() | {"quick": quick, "svg": svg, "static": static}, True)
             return
-        console().print(f"report written: {result.path} ({len(result.sections)} sections, {result.figure_count} "
-                        f"figures, {len(result.files)} files, {result.size_bytes / 1e6:.1f} MB)")
+        console().print(
+            f"report written: {result.path} ({len(result.sections)} sections, {result.figure_count} "
+            f"figures, {len(result.files)} files, {result.size_bytes / 1e6:.1f} MB)"
+        )

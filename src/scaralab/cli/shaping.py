@@ -8,20 +8,45 @@ from typing import Annotated, Iterator, Optional
 
 import typer
 
-from scaralab.cli.common import (ConfigOption, PlantModelOption, PlantZOption, progress, JsonOption, OutOption,
-                                 RobotOption, console, emit, finite, load, out_dir, parse_pair)
+from scaralab.cli.common import (
+    ConfigOption,
+    PlantModelOption,
+    PlantZOption,
+    progress,
+    JsonOption,
+    OutOption,
+    RobotOption,
+    console,
+    emit,
+    finite,
+    load,
+    out_dir,
+    parse_pair,
+)
 import json
 import math
 
 __all__ = ["register"]
 
 # library parameter -> option (the library's errors name the parameter, the CLI the flag)
-_FLAGS = {"type": "--type", "freq_hz": "--freq-hz", "shaper damping ratio": "--damping-ratio",
-          "EI shaper damping ratio": "--damping-ratio", "2hump_ei damping ratio": "--damping-ratio",
-          "3hump_ei damping ratio": "--damping-ratio", "SI damping ratio": "--damping-ratio",
-          "SI band": "--band-hz", "band_hz": "--band-hz",
-          "controller_cycle": "--controller-cycle-ms", "regions": "--regions", "grid": "--grid",
-          "window": "--window", "band_mm": "--band-mm", "shaper": "--type", "duration": "--duration"}
+_FLAGS = {
+    "type": "--type",
+    "freq_hz": "--freq-hz",
+    "shaper damping ratio": "--damping-ratio",
+    "EI shaper damping ratio": "--damping-ratio",
+    "2hump_ei damping ratio": "--damping-ratio",
+    "3hump_ei damping ratio": "--damping-ratio",
+    "SI damping ratio": "--damping-ratio",
+    "SI band": "--band-hz",
+    "band_hz": "--band-hz",
+    "controller_cycle": "--controller-cycle-ms",
+    "regions": "--regions",
+    "grid": "--grid",
+    "window": "--window",
+    "band_mm": "--band-mm",
+    "shaper": "--type",
+    "duration": "--duration",
+}
 
 
 @contextmanager
@@ -42,7 +67,10 @@ def _flags(*options: str) -> Iterator[None]:
         raise
 
 
-CycleMsOption = Annotated[float, typer.Option("--controller-cycle-ms", help="Controller cycle the exported impulse times are rounded to [ms].")]
+CycleMsOption = Annotated[
+    float,
+    typer.Option("--controller-cycle-ms", help="Controller cycle the exported impulse times are rounded to [ms]."),
+]
 
 
 def _cycle_s(cycle_ms: float) -> float:
@@ -52,11 +80,32 @@ def _cycle_s(cycle_ms: float) -> float:
 def register(app: typer.Typer) -> None:
     @app.command("shaper")
     def shaper(
-        freq_hz: Annotated[float, typer.Option("--freq-hz", help="Design frequency [Hz] (required; si without --band-hz: a ±20 % band about it).")],
-        kind: Annotated[str, typer.Option("--type", help="zv, mzv, zvd, zvdd, ei, 2hump_ei, 3hump_ei or si (specified insensitivity over --band-hz).")] = "zvd",
-        damping_ratio: Annotated[float, typer.Option("--damping-ratio", help="Design damping ratio [-] (0 <= zeta < 1; EI: <= 0.3, 2hump_ei <= 0.3, 3hump_ei <= 0.2, si: <= 0.75).")] = 0.0,
-        band_hz: Annotated[Optional[str], typer.Option("--band-hz", help="SI band LO,HI [Hz] on which the residual stays <= 5 %.")] = None,
-        accel: Annotated[float, typer.Option("--accel", help="Tool acceleration of the smoothing figure [m/s^2].")] = 10.0,
+        freq_hz: Annotated[
+            float,
+            typer.Option(
+                "--freq-hz", help="Design frequency [Hz] (required; si without --band-hz: a ±20 % band about it)."
+            ),
+        ],
+        kind: Annotated[
+            str,
+            typer.Option(
+                "--type",
+                help="zv, mzv, zvd, zvdd, ei, 2hump_ei, 3hump_ei or si (specified insensitivity over --band-hz).",
+            ),
+        ] = "zvd",
+        damping_ratio: Annotated[
+            float,
+            typer.Option(
+                "--damping-ratio",
+                help="Design damping ratio [-] (0 <= zeta < 1; EI: <= 0.3, 2hump_ei <= 0.3, 3hump_ei <= 0.2, si: <= 0.75).",
+            ),
+        ] = 0.0,
+        band_hz: Annotated[
+            Optional[str], typer.Option("--band-hz", help="SI band LO,HI [Hz] on which the residual stays <= 5 %.")
+        ] = None,
+        accel: Annotated[
+            float, typer.Option("--accel", help="Tool acceleration of the smoothing figure [m/s^2].")
+        ] = 10.0,
         cycle_ms: CycleMsOption = 1.0,
         as_json: JsonOption = False,
         out: OutOption = None,
@@ -71,7 +120,11 @@ def register(app: typer.Typer) -> None:
         Example: scaralab shaper --type ei --freq-hz 4 --damping-ratio 0.05 --json
         """
         from scaralab.control.scheduling import quantise  # local: start-up (the command's numerics load when it runs)
-        from scaralab.control.shapers import residual_vibration, shaper_figures, shaper_of_type  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.shapers import (
+            residual_vibration,
+            shaper_figures,
+            shaper_of_type,
+        )  # local: start-up (the command's numerics load when it runs)
 
         directory = out_dir(out, figures=("shaper",), files=("shaper.json", "shaper.csv"))
         finite(freq_hz, "--freq-hz", positive=True)
@@ -92,8 +145,13 @@ def register(app: typer.Typer) -> None:
         data = fig.to_dict()
         if band is not None:
             data["si_band_hz"] = list(band)
-        data["controller"] = {"cycle_s": cycle, "times_s": q.times, "amplitudes": q.amplitudes,
-                              "quantisation_s": shift, "residual_at_design_percent": qres}
+        data["controller"] = {
+            "cycle_s": cycle,
+            "times_s": q.times,
+            "amplitudes": q.amplitudes,
+            "quantisation_s": shift,
+            "residual_at_design_percent": qres,
+        }
         if directory is not None:
             from scaralab.cli.common import _jsonable  # local: start-up (the command's numerics load when it runs)
 
@@ -105,16 +163,27 @@ def register(app: typer.Typer) -> None:
             emit(data, True)
             return
         lo, hi = fig.band_5pct_hz
-        emit({"type": kind, "times_s": s.times, "amplitudes": s.amplitudes, "duration_s": s.duration,
-              "residual_at_design_percent": f"{fig.residual_at_design_percent:.4g}",
-              "band_5pct_hz": f"{lo:.4g} - {hi:.4g}" if math.isfinite(lo) else "none (V > 5 % at the design)",
-              "smoothing_mm": f"{fig.smoothing_mm:.4g} at {accel:g} m/s^2",
-              "controller_times_s": q.times, "controller_amplitudes": q.amplitudes,
-              "controller_quantisation_s": f"{shift:.3g} (cycle {cycle:g} s; residual at design {qres:.3g} %)"}, False)
+        emit(
+            {
+                "type": kind,
+                "times_s": s.times,
+                "amplitudes": s.amplitudes,
+                "duration_s": s.duration,
+                "residual_at_design_percent": f"{fig.residual_at_design_percent:.4g}",
+                "band_5pct_hz": f"{lo:.4g} - {hi:.4g}" if math.isfinite(lo) else "none (V > 5 % at the design)",
+                "smoothing_mm": f"{fig.smoothing_mm:.4g} at {accel:g} m/s^2",
+                "controller_times_s": q.times,
+                "controller_amplitudes": q.amplitudes,
+                "controller_quantisation_s": f"{shift:.3g} (cycle {cycle:g} s; residual at design {qres:.3g} %)",
+            },
+            False,
+        )
 
     @app.command("shaper-schedule")
     def shaper_schedule(
-        kind: Annotated[str, typer.Option("--type", help="Shaper type per mode: zv, mzv, zvd, zvdd, ei, 2hump_ei, 3hump_ei.")] = "zvd",
+        kind: Annotated[
+            str, typer.Option("--type", help="Shaper type per mode: zv, mzv, zvd, zvdd, ei, 2hump_ei, 3hump_ei.")
+        ] = "zvd",
         regions: Annotated[int, typer.Option("--regions", help="Number of equal |q2| regions of the table.")] = 12,
         cycle_ms: CycleMsOption = 1.0,
         config: ConfigOption = None,
@@ -131,7 +200,9 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab shaper-schedule --type zvd --controller-cycle-ms 1 --out sched
         """
-        from scaralab.control.scheduling import shaper_schedule as build  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.scheduling import (
+            shaper_schedule as build,
+        )  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, files=("shaper_schedule.json", "shaper_schedule.csv"))
@@ -154,20 +225,41 @@ def register(app: typer.Typer) -> None:
         for h in ("|q2| [rad]", "modes [Hz]", "times [s]", "amplitudes", "rounding [s]", "residual [%]"):
             t.add_column(h, overflow="fold")
         for r in data["regions"]:
-            t.add_row(f"{r['q2_low_rad']:.3f}-{r['q2_high_rad']:.3f}", ", ".join(f"{v:.3g}" for v in r["design_freq_hz"]),
-                      " ".join(f"{v:.3f}" for v in r["times_s"]), " ".join(f"{v:.3f}" for v in r["amplitudes"]),
-                      f"{r['quantisation_s']:.2g}", f"{r['residual_at_design_percent']:.2g}")
+            t.add_row(
+                f"{r['q2_low_rad']:.3f}-{r['q2_high_rad']:.3f}",
+                ", ".join(f"{v:.3g}" for v in r["design_freq_hz"]),
+                " ".join(f"{v:.3f}" for v in r["times_s"]),
+                " ".join(f"{v:.3f}" for v in r["amplitudes"]),
+                f"{r['quantisation_s']:.2g}",
+                f"{r['residual_at_design_percent']:.2g}",
+            )
         console().print(t)
 
     @app.command("residual-map")
     def residual_map_cmd(
-        grid: Annotated[int, typer.Option("--grid", help="Grid points per side over the square around the reachable disc.")] = 9,
-        kind: Annotated[str, typer.Option("--type", help="Shaper type of the fixed and scheduled methods (zv, mzv, zvd, zvdd, ei, 2hump_ei, 3hump_ei).")] = "zvd",
+        grid: Annotated[
+            int, typer.Option("--grid", help="Grid points per side over the square around the reachable disc.")
+        ] = 9,
+        kind: Annotated[
+            str,
+            typer.Option(
+                "--type",
+                help="Shaper type of the fixed and scheduled methods (zv, mzv, zvd, zvdd, ei, 2hump_ei, 3hump_ei).",
+            ),
+        ] = "zvd",
         duration: Annotated[float, typer.Option("--duration", help="Duration of each 300 mm move [s].")] = 0.5,
-        window: Annotated[float, typer.Option("--window", help="Residual window after the shaped reference [s].")] = 1.0,
+        window: Annotated[
+            float, typer.Option("--window", help="Residual window after the shaped reference [s].")
+        ] = 1.0,
         band_mm: Annotated[float, typer.Option("--band-mm", help="Settling band half-width [mm].")] = 0.02,
         branch: Annotated[str, typer.Option("--branch", help="both, elbow-down or elbow-up.")] = "both",
-        moves: Annotated[str, typer.Option("--moves", help="grid (a 300 mm move ending at each grid point) or long (the standard cycle and long moves across the workspace, --duration each, elbow-down or --branch).")] = "grid",
+        moves: Annotated[
+            str,
+            typer.Option(
+                "--moves",
+                help="grid (a 300 mm move ending at each grid point) or long (the standard cycle and long moves across the workspace, --duration each, elbow-down or --branch).",
+            ),
+        ] = "grid",
         model: PlantModelOption = "flexible-joint",
         z_m: PlantZOption = 0.0,
         config: ConfigOption = None,
@@ -191,7 +283,9 @@ def register(app: typer.Typer) -> None:
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
         from scaralab.cli.common import quill_z  # local: start-up (the command's numerics load when it runs)
-        from scaralab.control.plant import check_plant_model  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.plant import (
+            check_plant_model,
+        )  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("residual_map",), files=("residual_map.csv", "residual_map.json"))
@@ -210,7 +304,10 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"--branch: must be one of both, elbow-down, elbow-up (got {branch!r})")
         if moves not in ("grid", "long"):
             raise ConfigError(f"--moves: must be grid or long (got {moves!r})")
-        from scaralab.control.residual_map import residual_map, schedule_comparison  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.residual_map import (
+            residual_map,
+            schedule_comparison,
+        )  # local: start-up (the command's numerics load when it runs)
 
         bar = progress()
         task = bar.add_task("residual map", total=None)
@@ -226,12 +323,30 @@ def register(app: typer.Typer) -> None:
         try:
             with _flags("--type", "--grid", "--duration", "--window", "--band-mm"):  # checked before the work
                 if moves == "grid":
-                    rmap = residual_map(robot, grid, kind=kind, duration=duration, window=window, band_mm=band_mm,
-                                        branches=branches[branch], on_progress=say, model=model, z=z_m)
+                    rmap = residual_map(
+                        robot,
+                        grid,
+                        kind=kind,
+                        duration=duration,
+                        window=window,
+                        band_mm=band_mm,
+                        branches=branches[branch],
+                        on_progress=say,
+                        model=model,
+                        z=z_m,
+                    )
                 else:
-                    rmap = schedule_comparison(robot, kind=kind, duration=duration, window=window, band_mm=band_mm,
-                                               branch="elbow-down" if branch == "both" else branch, on_progress=say,
-                                               model=model, z=z_m)
+                    rmap = schedule_comparison(
+                        robot,
+                        kind=kind,
+                        duration=duration,
+                        window=window,
+                        band_mm=band_mm,
+                        branch="elbow-down" if branch == "both" else branch,
+                        on_progress=say,
+                        model=model,
+                        z=z_m,
+                    )
             if directory is not None:  # while the bar is up: a failed write takes it away with the work's errors
                 from scaralab.cli.common import _jsonable  # local: start-up (the command's numerics load when it runs)
 
@@ -250,19 +365,34 @@ def register(app: typer.Typer) -> None:
             return
         from rich.table import Table  # local: heavy (rich)
 
-        from scaralab.control.settling import format_bounded  # local: start-up (the command's numerics load when it runs)
+        from scaralab.control.settling import (
+            format_bounded,
+        )  # local: start-up (the command's numerics load when it runs)
 
-        what = (f"a 300 mm move ending at each of {rmap.end_xy.shape[0]} points" if moves == "grid" else
-                f"the standard cycle and {rmap.end_xy.shape[0] - 1} long moves")
+        what = (
+            f"a 300 mm move ending at each of {rmap.end_xy.shape[0]} points"
+            if moves == "grid"
+            else f"the standard cycle and {rmap.end_xy.shape[0] - 1} long moves"
+        )
         t = Table(title=f"Residual after {what} ({kind}; window {window:g} s; resolution {rmap.resolution_mm:.2g} mm)")
-        for h in ("method", "worst [mm]", "worst point [m]", "median [mm]", "spread [mm]", "worst settling [s]",
-                  "not settled"):
+        for h in (
+            "method",
+            "worst [mm]",
+            "worst point [m]",
+            "median [mm]",
+            "spread [mm]",
+            "worst settling [s]",
+            "not settled",
+        ):
             t.add_column(h)
         for r in rmap.summary():
-            t.add_row(r["method"], format_bounded(r["worst_residual_mm"], rmap.resolution_mm, 4),
-                      f"({r['worst_point_m'][0]:.3g}, {r['worst_point_m'][1]:.3g}) {r['worst_branch']}",
-                      format_bounded(r["median_residual_mm"], rmap.resolution_mm, 4), f"{r['spread_mm']:.4g}",
-                      "-" if r["worst_settling_s"] is None else f"{r['worst_settling_s']:.3g}",
-                      str(r["not_settled_moves"]))
+            t.add_row(
+                r["method"],
+                format_bounded(r["worst_residual_mm"], rmap.resolution_mm, 4),
+                f"({r['worst_point_m'][0]:.3g}, {r['worst_point_m'][1]:.3g}) {r['worst_branch']}",
+                format_bounded(r["median_residual_mm"], rmap.resolution_mm, 4),
+                f"{r['spread_mm']:.4g}",
+                "-" if r["worst_settling_s"] is None else f"{r['worst_settling_s']:.3g}",
+                str(r["not_settled_moves"]),
+            )
         console().print(t)
-

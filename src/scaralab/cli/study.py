@@ -14,7 +14,11 @@ __all__ = ["register"]
 
 def _scheduler(text: str | None) -> tuple[Any, str]:
     from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-    from scaralab.studies.execution import check_address, DEFAULT_SCHEDULER, SCHEDULERS  # local: start-up (the command's numerics load when it runs)
+    from scaralab.studies.execution import (
+        check_address,
+        DEFAULT_SCHEDULER,
+        SCHEDULERS,
+    )  # local: start-up (the command's numerics load when it runs)
 
     if text is None:
         return None, DEFAULT_SCHEDULER
@@ -48,8 +52,11 @@ def _write_files(directory: Any, result: Any, store: Path) -> None:
     try:
         directory.commit()
     except OutputError as exc:  # the finished store stays: --resume writes the other files
-        raise OutputError(exc.parameter, exc.path, f"{exc.reason}; the finished study is kept in {store}: "
-                                                   f"free space and continue with --resume") from None
+        raise OutputError(
+            exc.parameter,
+            exc.path,
+            f"{exc.reason}; the finished study is kept in {store}: free space and continue with --resume",
+        ) from None
 
 
 def _text(result: Any) -> None:
@@ -59,9 +66,11 @@ def _text(result: Any) -> None:
     con = console()
     con.print(f"study: {d['study']}  (model {d['model']}, robot {d['robot']})")
     dims = ", ".join(f"{k} {n}" for k, n in d["dims"].items())
-    con.print(f"{d['variants']} variants ({dims}) x {d['poses_per_variant']} poses; blocks computed "
-              f"{d['blocks_computed']}, resumed {d['blocks_skipped']}; invalid {d['invalid_variants']}, "
-              f"feasible {d['feasible_variants']}, Pareto {d['pareto_variants']}")
+    con.print(
+        f"{d['variants']} variants ({dims}) x {d['poses_per_variant']} poses; blocks computed "
+        f"{d['blocks_computed']}, resumed {d['blocks_skipped']}; invalid {d['invalid_variants']}, "
+        f"feasible {d['feasible_variants']}, Pareto {d['pareto_variants']}"
+    )
     for ex in d["invalid_examples"]:
         con.print(f"  invalid variant, e.g.: {ex}")
     t = Table(title="outputs over the study", show_header=True, header_style="bold")
@@ -72,8 +81,11 @@ def _text(result: Any) -> None:
     con.print(t)
     if d["pareto"]:
         keys = list(d["pareto"][0])
-        p = Table(title="Pareto set" + (" (first 50)" if d["pareto_variants"] > 50 else ""), show_header=True,
-                  header_style="bold")
+        p = Table(
+            title="Pareto set" + (" (first 50)" if d["pareto_variants"] > 50 else ""),
+            show_header=True,
+            header_style="bold",
+        )
         for k in keys:
             p.add_column(k, justify="right")
         for row in d["pareto"]:
@@ -86,8 +98,13 @@ def _text(result: Any) -> None:
             u.add_column(h, justify="right")
         for m in methods:
             if entry[m].get("mean") is not None:
-                u.add_row(m, *(f"{entry[m][k]:.6g}" if entry[m].get(k) is not None else "-"
-                               for k in ("mean", "std", "q05", "q95")))
+                u.add_row(
+                    m,
+                    *(
+                        f"{entry[m][k]:.6g}" if entry[m].get(k) is not None else "-"
+                        for k in ("mean", "std", "q05", "q95")
+                    ),
+                )
         con.print(u)
         with_sobol = [m for m in methods if "sobol_first" in entry[m]]
         if with_sobol:
@@ -96,25 +113,42 @@ def _text(result: Any) -> None:
             for m in with_sobol:
                 s.add_column(m, justify="right")
             for p in entry[with_sobol[0]]["sobol_first"]:
-                s.add_row(p, *(f"{entry[m]['sobol_first'][p]:.3f} / {entry[m]['sobol_total'][p]:.3f}" for m in with_sobol))
+                s.add_row(
+                    p, *(f"{entry[m]['sobol_first'][p]:.3f} / {entry[m]['sobol_total'][p]:.3f}" for m in with_sobol)
+                )
             con.print(s)
         if "pce_loo_error" in entry:
             loo = entry["pce_loo_error"]
-            con.print(f"  PCE leave-one-out error {loo:.2e}" + (" (above 1e-2: the expansion is poor; raise uq.order or "
-                                                                 "sampling.n)" if loo > 1e-2 else ""))
+            con.print(
+                f"  PCE leave-one-out error {loo:.2e}"
+                + (" (above 1e-2: the expansion is poor; raise uq.order or sampling.n)" if loo > 1e-2 else "")
+            )
 
 
 def register(app: typer.Typer) -> None:
     @app.command("study")
     def study(
         study_file: Annotated[Path, typer.Argument(metavar="STUDY.toml", help="The study file (see docs/studies.md).")],
-        scheduler: Annotated[Optional[str], typer.Option(
-            "--scheduler", help="threads (default: in process), sync (one thread), or the address of a running "
-                                "dask.distributed scheduler, tcp://HOST:PORT.")] = None,
-        out: Annotated[Optional[Path], typer.Option(
-            "--out", "-o", help="Directory for study.zarr (resumable), study.nc, main-effect figures, pareto.csv.")] = None,
-        resume: Annotated[bool, typer.Option(
-            "--resume", help="Continue the study in --out DIR/study.zarr: finished blocks are not recomputed.")] = False,
+        scheduler: Annotated[
+            Optional[str],
+            typer.Option(
+                "--scheduler",
+                help="threads (default: in process), sync (one thread), or the address of a running "
+                "dask.distributed scheduler, tcp://HOST:PORT.",
+            ),
+        ] = None,
+        out: Annotated[
+            Optional[Path],
+            typer.Option(
+                "--out", "-o", help="Directory for study.zarr (resumable), study.nc, main-effect figures, pareto.csv."
+            ),
+        ] = None,
+        resume: Annotated[
+            bool,
+            typer.Option(
+                "--resume", help="Continue the study in --out DIR/study.zarr: finished blocks are not recomputed."
+            ),
+        ] = False,
         as_json: JsonOption = False,
     ) -> None:
         """Design study: sweep or sample robot fields and the shaper type, evaluate modes over poses, tip compliance, resonance margins, cycle time, the settled residual of a move, residual-map statistics; constraints, the Pareto set, uncertainty (Monte Carlo, polynomial chaos, Sobol indices).
@@ -123,7 +157,10 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab study docs/studies/link_split.toml --out out/link-split
         """
-        from scaralab.errors import ConfigError, OutputError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.errors import (
+            ConfigError,
+            OutputError,
+        )  # local: start-up (the command's numerics load when it runs)
         from scaralab.studies.execution import run_study  # local: start-up (the command's numerics load when it runs)
         from scaralab.studies.spec import load_study  # local: start-up (the command's numerics load when it runs)
 
@@ -139,7 +176,9 @@ def register(app: typer.Typer) -> None:
             directory = out_dir(out, figures=("main_effects", "sobol"), files=("study.nc", "pareto.csv"))
             zstore = out / "study.zarr"
             if (zstore.exists() or zstore.is_symlink()) and not resume:
-                raise ConfigError(f"--out {out}: already holds study.zarr (continue with --resume, or choose another --out)")
+                raise ConfigError(
+                    f"--out {out}: already holds study.zarr (continue with --resume, or choose another --out)"
+                )
             if resume and not zstore.is_dir():
                 raise ConfigError(f"--resume: {zstore} does not exist (nothing to resume)")
             created = [p for p in (out, *out.parents) if not p.exists()]  # innermost first
@@ -173,15 +212,19 @@ def register(app: typer.Typer) -> None:
                 try:
                     result = run_study(spec, client, store=store, resume=resume, scheduler=local, on_progress=step)
                 except KeyboardInterrupt:
-                    from scaralab.cli import INTERRUPT_EXIT, interrupt_hint  # local: cycle with scaralab.cli (the entry point imports this module)
+                    from scaralab.cli import (
+                        INTERRUPT_EXIT,
+                        interrupt_hint,
+                    )  # local: cycle with scaralab.cli (the entry point imports this module)
 
                     if store is not None:
                         interrupt_hint(f"finished blocks are in {store}; continue with --resume")
                     raise typer.Exit(INTERRUPT_EXIT) from None
                 except OutputError as exc:  # a full disk: a store is kept for --resume, else nothing is left
                     if store is not None and store.is_dir():
-                        raise OutputError("--out", exc.path, f"{exc.reason}: free space and continue with "
-                                                             f"--resume") from None
+                        raise OutputError(
+                            "--out", exc.path, f"{exc.reason}: free space and continue with --resume"
+                        ) from None
                     _remove_empty(created)
                     raise exc.with_parameter("--out") from None
                 if directory is not None:  # inside the bar: if a file cannot be written, the error is the only line
@@ -194,6 +237,8 @@ def register(app: typer.Typer) -> None:
         else:
             _text(result)
             if directory is not None:
-                console().print(f"wrote {out}/study.zarr, study.nc, main_effects.png/svg"
-                                + (", sobol.png/svg" if "sobol_first" in result.dataset else "")
-                                + (", pareto.csv" if result.pareto_table(1) else ""))
+                console().print(
+                    f"wrote {out}/study.zarr, study.nc, main_effects.png/svg"
+                    + (", sobol.png/svg" if "sobol_first" in result.dataset else "")
+                    + (", pareto.csv" if result.pareto_table(1) else "")
+                )

@@ -16,16 +16,30 @@ __all__ = ["register"]
 def register(app: typer.Typer) -> None:
     @app.command("export-mjcf")
     def export_mjcf(
-        output: Annotated[Optional[Path], typer.Option(
-            "--output", "-o", help="MJCF file to write (atomically; an existing file only if scaralab wrote it).")] = None,
-        out: Annotated[Optional[Path], typer.Option(
-            "--out", help="Folder to write robot_MODEL.xml into instead (created if missing).")] = None,
-        config: ConfigOption = None, robot_name: RobotOption = None,
-        model: Annotated[str, typer.Option(
-            "--model", help="rigid (4 joints, no springs), flexible-joint (compliant shoulder and elbow, "
-            "Z and wrist braked), flexible-joint-4dof (with motor rotors, gear tendons and PD servo), "
-            "paper (the system of eqs 13-16), pendulum (physically consistent).")] = "rigid",
-        q1_deg: Annotated[float, typer.Option("--q1-deg", help="Shoulder angle of the flexible-joint pose [deg].")] = 0.0,
+        output: Annotated[
+            Optional[Path],
+            typer.Option(
+                "--output", "-o", help="MJCF file to write (atomically; an existing file only if scaralab wrote it)."
+            ),
+        ] = None,
+        out: Annotated[
+            Optional[Path],
+            typer.Option("--out", help="Folder to write robot_MODEL.xml into instead (created if missing)."),
+        ] = None,
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
+        model: Annotated[
+            str,
+            typer.Option(
+                "--model",
+                help="rigid (4 joints, no springs), flexible-joint (compliant shoulder and elbow, "
+                "Z and wrist braked), flexible-joint-4dof (with motor rotors, gear tendons and PD servo), "
+                "paper (the system of eqs 13-16), pendulum (physically consistent).",
+            ),
+        ] = "rigid",
+        q1_deg: Annotated[
+            float, typer.Option("--q1-deg", help="Shoulder angle of the flexible-joint pose [deg].")
+        ] = 0.0,
         q2_deg: Annotated[float, typer.Option("--q2-deg", help="Elbow angle of the flexible-joint pose [deg].")] = 0.0,
         as_json: JsonOption = False,
     ) -> None:
@@ -35,7 +49,10 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab export-mjcf --model flexible-joint --q2-deg 90 -o robot.xml
         """
-        from scaralab.errors import ConfigError, OutputError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.errors import (
+            ConfigError,
+            OutputError,
+        )  # local: start-up (the command's numerics load when it runs)
         from scaralab.verify.mjcf import write_mjcf  # local: start-up (the command's numerics load when it runs)
         from scaralab.models.registry import ModelOptions  # local: start-up (the command's numerics load when it runs)
         from scaralab.cli.common import finite  # local: start-up (the command's numerics load when it runs)
@@ -51,12 +68,16 @@ def register(app: typer.Typer) -> None:
             path = write_mjcf(robot, output, model, options, make_folder=out is not None)
         except OutputError as exc:
             raise exc.with_parameter(flag) from None
-        emit({"path": str(path), "model": model, "q1_deg": q1_deg, "q2_deg": q2_deg}, as_json,
-             table=f"MJCF ({model}) written: {path}")
+        emit(
+            {"path": str(path), "model": model, "q1_deg": q1_deg, "q2_deg": q2_deg},
+            as_json,
+            table=f"MJCF ({model}) written: {path}",
+        )
 
     @app.command("verify")
     def verify(
-        config: ConfigOption = None, robot_name: RobotOption = None,
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
         as_json: JsonOption = False,
         out: OutOption = None,
         quick: Annotated[bool, typer.Option("--quick", help="Fewer samples and shorter simulations.")] = False,
@@ -68,7 +89,10 @@ def register(app: typer.Typer) -> None:
 
         Example: scaralab verify --json --out verify
         """
-        from scaralab.verify.suite import run_verification, verification_steps  # local: start-up (the command's numerics load when it runs)
+        from scaralab.verify.suite import (
+            run_verification,
+            verification_steps,
+        )  # local: start-up (the command's numerics load when it runs)
 
         robot = load(config, robot_name)
         directory = out_dir(out, figures=("kinematics", "mass_matrix"), files=("verification.csv",))
@@ -88,8 +112,13 @@ def register(app: typer.Typer) -> None:
             for col in ("quantity", "max abs error", "max rel error", "tolerance", "pass"):
                 table.add_column(col, justify="left" if col == "quantity" else "right")
             for row in report.rows:
-                table.add_row(row.quantity, f"{row.max_abs_error:.3g} {row.unit}", f"{row.max_rel_error:.3g}",
-                              f"{row.tolerance:g}", "yes" if row.passed else "NO")
+                table.add_row(
+                    row.quantity,
+                    f"{row.max_abs_error:.3g} {row.unit}",
+                    f"{row.max_rel_error:.3g}",
+                    f"{row.tolerance:g}",
+                    "yes" if row.passed else "NO",
+                )
             console().print(table)
         if not report.passed:
             raise typer.Exit(1)  # scaralab.cli.main passes the code on to the shell

@@ -34,24 +34,29 @@ SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10
 C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
-A = np.array([
-    [0, 0, 0, 0, 0],
-    [1 / 5, 0, 0, 0, 0],
-    [3 / 40, 9 / 40, 0, 0, 0],
-    [44 / 45, -56 / 15, 32 / 9, 0, 0],
-    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
-    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
-])
+A = np.array(
+    [
+        [0, 0, 0, 0, 0],
+        [1 / 5, 0, 0, 0, 0],
+        [3 / 40, 9 / 40, 0, 0, 0],
+        [44 / 45, -56 / 15, 32 / 9, 0, 0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+    ]
+)
 B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
 E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
-P = np.array([
-    [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
-    [0, 0, 0, 0],
-    [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
-    [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
-    [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
-    [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
-    [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423]])
+P = np.array(
+    [
+        [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+        [0, 0, 0, 0],
+        [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
+        [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+        [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
+        [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+        [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+    ]
+)
 ERROR_EXPONENT = -1 / (4 + 1)  # error estimator order 4
 N_STAGES = 6
 _STAGES = [(s, A[s, :s], C[s]) for s in range(1, N_STAGES)]
@@ -59,7 +64,7 @@ _STAGES = [(s, A[s, :s], C[s]) for s in range(1, N_STAGES)]
 
 def _norm(x: np.ndarray) -> float:
     """RMS norm (scipy's ``common.norm``: ``np.linalg.norm(x) / sqrt(n)``, whose 1-D real case is sqrt(x.x))."""
-    return math.sqrt(x.dot(x)) / x.size ** 0.5
+    return math.sqrt(x.dot(x)) / x.size**0.5
 
 
 class DormandPrince:
@@ -92,9 +97,20 @@ class DormandPrince:
     class BudgetExceeded(Exception):
         """More right-hand-side evaluations than ``max_calls``."""
 
-    def __init__(self, fun: Callable[[float, np.ndarray], Any], t0: float, y0: Any, *, rtol: float, atol: float,
-                 max_step: float = math.inf, max_step_until: float = math.inf, t_bound: float = math.inf,
-                 first_interval: float | None = None, max_calls: int | float = math.inf) -> None:
+    def __init__(
+        self,
+        fun: Callable[[float, np.ndarray], Any],
+        t0: float,
+        y0: Any,
+        *,
+        rtol: float,
+        atol: float,
+        max_step: float = math.inf,
+        max_step_until: float = math.inf,
+        t_bound: float = math.inf,
+        first_interval: float | None = None,
+        max_calls: int | float = math.inf,
+    ) -> None:
         self.fun = fun
         self.rtol, self.atol = float(rtol), float(atol)
         self.max_step = float(max_step)
@@ -184,12 +200,12 @@ class DormandPrince:
             scale = atol + np.maximum(abs_y, np.abs(y_new)) * rtol
             error_norm = _norm(np.dot(self._kt_e, E) * h / scale)
             if error_norm < 1:
-                factor = MAX_FACTOR if error_norm == 0 else min(MAX_FACTOR, SAFETY * error_norm ** ERROR_EXPONENT)
+                factor = MAX_FACTOR if error_norm == 0 else min(MAX_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
                 if rejected:
                     factor = min(1, factor)
                 h_abs *= factor
                 break
-            h_abs *= max(MIN_FACTOR, SAFETY * error_norm ** ERROR_EXPONENT)
+            h_abs *= max(MIN_FACTOR, SAFETY * error_norm**ERROR_EXPONENT)
             rejected = True
         self.t_old, self.y_old = t, y
         self.t, self.y, self.h_abs, self.f = t_new, y_new, h_abs, f_new
@@ -257,8 +273,9 @@ class DormandPrince:
         new._stages(self.K.copy())
         return new
 
-    def subset(self, keep: np.ndarray, fun: Callable[[float, np.ndarray], Any], rtol: float,
-               atol: float) -> "DormandPrince":
+    def subset(
+        self, keep: np.ndarray, fun: Callable[[float, np.ndarray], Any], rtol: float, atol: float
+    ) -> "DormandPrince":
         """A solver that integrates on the state components ``keep`` only (independent runs of a batch).
 
         Parameters

@@ -39,8 +39,16 @@ from scaralab.control.plant.reference import _reference_rows
 from scaralab.control.settling import tip_resolution
 from scaralab.kinematics.closed_form import forward
 
-__all__ = ["DEFAULT_BATCH_STEP_S", "BatchRun", "simulate_moves", "residual_amplitudes", "batch_resolution",
-           "batch_resolutions", "check_step", "record_length"]
+__all__ = [
+    "DEFAULT_BATCH_STEP_S",
+    "BatchRun",
+    "simulate_moves",
+    "residual_amplitudes",
+    "batch_resolution",
+    "batch_resolutions",
+    "check_step",
+    "record_length",
+]
 
 DEFAULT_BATCH_STEP_S = 1e-3  # RK4 step of the batched moves [s] (the reference sample step)
 MAX_STEP_POLE = 1.0  # largest h |lambda| accepted (RK4 is stable to 2.78; accuracy asks for less)
@@ -94,9 +102,18 @@ def _check_refs(references: list) -> tuple[float, float, int]:
     return t0, dt, max(r.t.size for r in references)
 
 
-def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: str = "rigid",
-                   step: float = DEFAULT_BATCH_STEP_S, dt_out: float | None = None, torques: bool = False,
-                   model: str = "flexible-joint", z: float = 0.0) -> BatchRun:
+def simulate_moves(
+    robots: Any,
+    references: list,
+    t_end: float,
+    *,
+    feedforward: str = "rigid",
+    step: float = DEFAULT_BATCH_STEP_S,
+    dt_out: float | None = None,
+    torques: bool = False,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> BatchRun:
     """Integrate B moves of the servo-driven arm together (module docstring).
 
     Parameters
@@ -153,7 +170,7 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
         if data is None:
             data = cache[(id(robot), id(ref))] = _reference_rows(robot, ref, feedforward, True)
         rows[: ref.t.size, b] = data
-        rows[ref.t.size:, b] = data[-1]
+        rows[ref.t.size :, b] = data[-1]
     table = ReferenceTable(t0 + dt * np.arange(n_grid), rows)
     # a move is held at its own last row from its own end on, exactly as when it runs alone (interpolating
     # between two equal padded rows may differ from them in the last bit)
@@ -190,8 +207,11 @@ def simulate_moves(robots: Any, references: list, t_end: float, *, feedforward: 
             out[(k + 1) // every] = st
     t_out = t0 + dt_out * np.arange(out.shape[0])
     # the torques the drives apply (the current loop's lagged torque where one is modelled)
-    tau = plant.applied_torque(out, plant.servo_torque(out, np.stack([refs_at(float(tt)) for tt in t_out]))) \
-        if torques else None
+    tau = (
+        plant.applied_torque(out, plant.servo_torque(out, np.stack([refs_at(float(tt)) for tt in t_out])))
+        if torques
+        else None
+    )
     bend = plant.tool_deflection(out) if (plant.nf or plant.nq) else None
     return BatchRun(t_out, out, h, tau=tau, tool_deflection=bend, n_bending=plant.nf)
 
@@ -259,8 +279,10 @@ def check_step(robots: Any, references: list, step: float, *, model: str = "flex
     for robot, q2s in poses.values():
         lam = max(fastest_pole(robot, 0.0, 0.05 * v, model=model, z=z) for v in q2s)
         if not h * lam <= MAX_STEP_POLE:
-            raise ConfigError(f"step: {h:g} s is too long for the arm's fastest closed-loop pole {lam:.3g} rad/s "
-                              f"(h |lambda| must be <= {MAX_STEP_POLE:g})")
+            raise ConfigError(
+                f"step: {h:g} s is too long for the arm's fastest closed-loop pole {lam:.3g} rad/s "
+                f"(h |lambda| must be <= {MAX_STEP_POLE:g})"
+            )
 
 
 def residual_amplitudes(robot: Any, run: BatchRun, targets: Any, reference_end: Any, window: float) -> np.ndarray:
@@ -294,8 +316,16 @@ def residual_amplitudes(robot: Any, run: BatchRun, targets: Any, reference_end: 
         return np.where(inside.any(axis=0), np.where(inside, dev, -np.inf).max(axis=0), np.nan)
 
 
-def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, sample: int = 8,
-                     feedforward: str = "rigid", model: str = "flexible-joint", z: float = 0.0) -> float:
+def batch_resolution(
+    robot: Any,
+    references: list,
+    t_end: float,
+    run: BatchRun,
+    sample: int = 8,
+    feedforward: str = "rigid",
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> float:
     """Numerical resolution of the batched tool-point deviations [m] (Richardson on ``sample`` moves).
 
     Parameters
@@ -322,8 +352,17 @@ def batch_resolution(robot: Any, references: list, t_end: float, run: BatchRun, 
     return batch_resolutions([robot], [references], [t_end], [run], sample, feedforward, model=model, z=z)[0]
 
 
-def batch_resolutions(robots: list, references: list, t_ends: list, runs: list, sample: int = 8,
-                      feedforward: str = "rigid", *, model: str = "flexible-joint", z: float = 0.0) -> list[float]:
+def batch_resolutions(
+    robots: list,
+    references: list,
+    t_ends: list,
+    runs: list,
+    sample: int = 8,
+    feedforward: str = "rigid",
+    *,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> list[float]:
     """:func:`batch_resolution` of several groups of moves (one arm each), their half-step runs integrated together.
 
     Each group's value is the one :func:`batch_resolution` gives it alone (a move's arithmetic does not
@@ -360,13 +399,14 @@ def batch_resolutions(robots: list, references: list, t_ends: list, runs: list, 
         fine_refs += [refs[i] for i in idx]
     h = 0.5 * runs[0].step_s
     dt_out = float(runs[0].t[1] - runs[0].t[0])
-    fine = simulate_moves(fine_robots, fine_refs, max(t_ends), feedforward=feedforward, step=h, dt_out=dt_out,
-                          model=model, z=z)
+    fine = simulate_moves(
+        fine_robots, fine_refs, max(t_ends), feedforward=feedforward, step=h, dt_out=dt_out, model=model, z=z
+    )
     out, lo = [], 0
     for robot, idx, t_end, run in zip(robots, picks, t_ends, runs):
         n_fine = record_length(float(fine.t[0]), t_end, h, dt_out)
         m = min(n_fine, run.t.size)
-        err = 16.0 / 15.0 * np.abs(fine.q[:m, lo:lo + idx.size] - run.q[:m, idx]).max(axis=(0, 1))
+        err = 16.0 / 15.0 * np.abs(fine.q[:m, lo : lo + idx.size] - run.q[:m, idx]).max(axis=(0, 1))
         out.append(float(tip_resolution(robot, float(err[0]), float(err[1]))))
         lo += idx.size
     return out

@@ -36,16 +36,43 @@ from scaralab.control.shapers import SensitivityCurves, closed_loop_modes, sensi
 from scaralab.outputs import html_table
 from scaralab.outputs.serialize import frozen_arrays
 
-__all__ = ["METHODS", "RobustnessUnavailable", "Comparison", "compare_methods", "mode_sensitivity", "dominant_mode", "DEFAULT_ROBUSTNESS_WINDOW_S", "ROBUSTNESS_RATIOS",
-           "REPORT_SETTLE_WINDOW_S", "REPORT_QUICK_SETTLE_WINDOW_S", "REPORT_ROBUSTNESS_WINDOW_S"]
+__all__ = [
+    "METHODS",
+    "RobustnessUnavailable",
+    "Comparison",
+    "compare_methods",
+    "mode_sensitivity",
+    "dominant_mode",
+    "DEFAULT_ROBUSTNESS_WINDOW_S",
+    "ROBUSTNESS_RATIOS",
+    "REPORT_SETTLE_WINDOW_S",
+    "REPORT_QUICK_SETTLE_WINDOW_S",
+    "REPORT_ROBUSTNESS_WINDOW_S",
+]
 
-METHODS = ("unshaped", "s-curve", "zv", "zvd", "ei", "zvd-2mode", "pd-linear", "preview", "preview-nonlinear",
-           "preview-observer")
+METHODS = (
+    "unshaped",
+    "s-curve",
+    "zv",
+    "zvd",
+    "ei",
+    "zvd-2mode",
+    "pd-linear",
+    "preview",
+    "preview-nonlinear",
+    "preview-observer",
+)
 # joint-stiffness frequency factors searched by _frequency_error_arm (stiffness x 0.04 .. 25)
 STIFFNESS_FREQUENCY_FACTORS = (0.2, 5.0)
-from scaralab.control.policy import (DEFAULT_ROBUSTNESS_WINDOW_S, DIVERGED_MM,  # noqa: E402
-                                     REPORT_QUICK_SETTLE_WINDOW_S, REPORT_ROBUSTNESS_WINDOW_S, REPORT_SETTLE_WINDOW_S,
-                                     ROBUSTNESS_RATIOS)
+from scaralab.control.policy import (
+    DEFAULT_ROBUSTNESS_WINDOW_S,
+    DIVERGED_MM,  # noqa: E402
+    REPORT_QUICK_SETTLE_WINDOW_S,
+    REPORT_ROBUSTNESS_WINDOW_S,
+    REPORT_SETTLE_WINDOW_S,
+    ROBUSTNESS_RATIOS,
+)
+
 # residuals above this are reported as a diverging (unstable) closed loop (the runs' own divergence bound)
 _UNSTABLE_MM = DIVERGED_MM
 from scaralab.control.plant import linearised_servo_system, reference_input
@@ -73,8 +100,11 @@ def _scaled_stiffness(robot: Any, frequency_factor: float) -> Any:
     f2 = frequency_factor**2
     red = robot.drives.reducer
     if red is not None and red.has_stiffness:
-        changes = {nm: tuple(f2 * v for v in getattr(red, nm)) for nm in ("stiffness", "k1", "k2", "k3", "belt_stiffness")
-                   if getattr(red, nm) is not None}
+        changes = {
+            nm: tuple(f2 * v for v in getattr(red, nm))
+            for nm in ("stiffness", "k1", "k2", "k3", "belt_stiffness")
+            if getattr(red, nm) is not None
+        }
         for nm in ("t1", "t2"):  # the breakpoints stay where they are in torque
             if getattr(red, nm) is not None:
                 changes[nm] = getattr(red, nm)
@@ -102,10 +132,17 @@ def _scaled_gains(robot: Any, frequency_factor: float) -> Any:
     d = robot.drives
     f = frequency_factor
     if d.servo == "cascade":
-        return robot.replace_path("drives", dataclasses.replace(
-            d, position_gain=tuple(f * v for v in d.position_gain), velocity_gain=tuple(f * v for v in d.velocity_gain)))
-    return robot.replace_path("drives", dataclasses.replace(d, kp=tuple(f * f * v for v in d.kp),
-                                                            kd=tuple(f * v for v in d.kd)))
+        return robot.replace_path(
+            "drives",
+            dataclasses.replace(
+                d,
+                position_gain=tuple(f * v for v in d.position_gain),
+                velocity_gain=tuple(f * v for v in d.velocity_gain),
+            ),
+        )
+    return robot.replace_path(
+        "drives", dataclasses.replace(d, kp=tuple(f * f * v for v in d.kp), kd=tuple(f * v for v in d.kd))
+    )
 
 
 def _with_payload(robot: Any, mass: float) -> Any:
@@ -200,6 +237,7 @@ def _frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tupl
     reached = []
     lo, hi = STIFFNESS_FREQUENCY_FACTORS
     for name, scale in _SCALERS.items():
+
         def err(f: float, scale: Any = scale) -> float:
             return dominant_mode(scale(robot, f), q1, q2).omega / w0 - ratio
 
@@ -207,7 +245,9 @@ def _frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tupl
         if e_lo * e_hi < 0.0:
             f = _bisect(err, lo, hi, e_lo)
             return scale(robot, f), f * f, name
-        reached.append(f"{name} x{lo * lo:g}..{hi * hi:g}: {min(e_lo, e_hi) + ratio:.3g}..{max(e_lo, e_hi) + ratio:.3g}")
+        reached.append(
+            f"{name} x{lo * lo:g}..{hi * hi:g}: {min(e_lo, e_hi) + ratio:.3g}..{max(e_lo, e_hi) + ratio:.3g}"
+        )
     m_hi = 10.0 * robot.payload.mass if robot.payload.mass > 0 else 10.0
 
     def err_m(m: float) -> float:
@@ -220,7 +260,8 @@ def _frequency_error_arm(robot: Any, q1: float, q2: float, ratio: float) -> tupl
     reached.append(f"payload 0..{m_hi:g} kg: {min(e0, e1) + ratio:.3g}..{max(e0, e1) + ratio:.3g}")
     raise RobustnessUnavailable(
         f"robustness: no parameter moves the dominant mode ({w0 / (2 * math.pi):.3g} Hz) to {ratio:g} times its "
-        f"value ({'; '.join(reached)}) (use --no-robustness)")
+        f"value ({'; '.join(reached)}) (use --no-robustness)"
+    )
 
 
 ROOT_XTOL = 1e-9  #: absolute tolerance of the robustness arms' root search (scale factor, or payload [kg])
@@ -268,8 +309,10 @@ def dominant_mode(robot: Any, q1: float, q2: float) -> Any:
     inp = reference_input(robot, system)
     modes = closed_loop_modes(system, inp)
     if not modes:
-        raise ConfigError("joints.damping / drives.kd: the servo-driven arm has no underdamped mode at the end pose "
-                          "(nothing to shape or to compare)")
+        raise ConfigError(
+            "joints.damping / drives.kd: the servo-driven arm has no underdamped mode at the end pose "
+            "(nothing to shape or to compare)"
+        )
     return max(modes, key=lambda m: m.participation)
 
 
@@ -332,6 +375,7 @@ class Comparison(Plottable):
     def to_dict(self) -> dict:
         """JSON-ready: NaN as null; deviations below their resolution as null with
         ``..._below_resolution: true`` and ``..._bound_mm`` (percentages: ``..._bound_percent``)."""
+
         def clean(v: Any) -> Any:
             return None if isinstance(v, float) and math.isnan(v) else v
 
@@ -347,40 +391,70 @@ class Comparison(Plottable):
                 d[k.replace("_percent_of_unshaped", "_bound_percent_of_unshaped")] = r[k] if below else None
                 d.pop(k + "_is_bound", None)
             methods.append(d)
-        return {"move": self.description, "settle_window_s": self.settle_window_s,
-                "robustness_frequency_ratios": list(self.frequency_ratios),
-                "robustness_stiffness_scales": list(self.stiffness_scales),
-                "robustness_parameters": list(self.robustness_parameters),
-                "mode_sensitivity": {k: {"low_ratio": v[0], "high_ratio": v[1]} for k, v in self.mode_sensitivity.items()},
-                "dominant_parameter": self.dominant_parameter(),
-                "methods": methods,
-                "sensitivity": self.sensitivity.to_dict()}
+        return {
+            "move": self.description,
+            "settle_window_s": self.settle_window_s,
+            "robustness_frequency_ratios": list(self.frequency_ratios),
+            "robustness_stiffness_scales": list(self.stiffness_scales),
+            "robustness_parameters": list(self.robustness_parameters),
+            "mode_sensitivity": {k: {"low_ratio": v[0], "high_ratio": v[1]} for k, v in self.mode_sensitivity.items()},
+            "dominant_parameter": self.dominant_parameter(),
+            "methods": methods,
+            "sensitivity": self.sensitivity.to_dict(),
+        }
 
     def table(self) -> tuple[list[str], list[list[Any]]]:
         """Header and rows for printing (not proved settled: 'not settled within N s'; values
         below the numerical resolution: '< r')."""
-        head = ["method", "residual [mm]", "settling [s]", "cycle time [s]", "time penalty [s]",
-                "residual -20 % [mm]", "residual +20 % [mm]", "max tracking error [mm]", "peak torque [N m]"]
+        head = [
+            "method",
+            "residual [mm]",
+            "settling [s]",
+            "cycle time [s]",
+            "time penalty [s]",
+            "residual -20 % [mm]",
+            "residual +20 % [mm]",
+            "max tracking error [mm]",
+            "peak torque [N m]",
+        ]
         out = []
         for r in self.rows:
             st = r["settling_time_s"]
             nominal_ok = r.get("stable_nominal", True)
-            settle = (f"{st:.3f}" if not math.isnan(st) else "unstable" if not nominal_ok else
-                      f"not settled within {r['settling_checked_s']:g} s")
-            out.append([r["method"], _fmt(r["residual_amplitude_mm"], r["resolution_mm"], nominal_ok), settle,
-                        "-" if math.isnan(r["cycle_time_s"]) else f"{r['cycle_time_s']:.3f}",
-                        f"{r['cycle_time_penalty_s']:.3f}",
-                        _fmt(r["residual_minus20_mm"], r.get("resolution_minus20_mm", 0.0),
-                             r.get("stable_minus20", True)),
-                        _fmt(r["residual_plus20_mm"], r.get("resolution_plus20_mm", 0.0), r.get("stable_plus20", True)),
-                        _fmt(r["max_tracking_error_mm"], r["resolution_mm"], nominal_ok),
-                        "/".join(f"{v:.3g}" for v in r["peak_torque_nm"]) if nominal_ok else "-"])
+            settle = (
+                f"{st:.3f}"
+                if not math.isnan(st)
+                else "unstable"
+                if not nominal_ok
+                else f"not settled within {r['settling_checked_s']:g} s"
+            )
+            out.append(
+                [
+                    r["method"],
+                    _fmt(r["residual_amplitude_mm"], r["resolution_mm"], nominal_ok),
+                    settle,
+                    "-" if math.isnan(r["cycle_time_s"]) else f"{r['cycle_time_s']:.3f}",
+                    f"{r['cycle_time_penalty_s']:.3f}",
+                    _fmt(r["residual_minus20_mm"], r.get("resolution_minus20_mm", 0.0), r.get("stable_minus20", True)),
+                    _fmt(r["residual_plus20_mm"], r.get("resolution_plus20_mm", 0.0), r.get("stable_plus20", True)),
+                    _fmt(r["max_tracking_error_mm"], r["resolution_mm"], nominal_ok),
+                    "/".join(f"{v:.3g}" for v in r["peak_torque_nm"]) if nominal_ok else "-",
+                ]
+            )
         return head, out
 
     def to_csv(self) -> str:
         """One row per method; deviations below their resolution as '<r' (the resolution in its own column)."""
-        keys = ["method", "residual_amplitude_mm", "settling_time_s", "cycle_time_s", "cycle_time_penalty_s",
-                "residual_minus20_mm", "residual_plus20_mm", "max_tracking_error_mm"]
+        keys = [
+            "method",
+            "residual_amplitude_mm",
+            "settling_time_s",
+            "cycle_time_s",
+            "cycle_time_penalty_s",
+            "residual_minus20_mm",
+            "residual_plus20_mm",
+            "max_tracking_error_mm",
+        ]
         res_of = {key: res for key, _, res in _BOUNDED}
         # the run each column comes from (a diverged run's cells say "unstable")
         run_of = {"residual_minus20_mm": "minus20", "residual_plus20_mm": "plus20"}
@@ -392,17 +466,21 @@ class Comparison(Plottable):
                 if not r.get(f"stable_{run_of.get(k, 'nominal')}", True) and k in res_of:
                     vals.append("unstable")
                     continue
-                vals.append(f"<{_settle.round_up(res, 3):.3g}" if _settle.below_resolution(r[k], res) else f"{r[k]:.6g}")
+                vals.append(
+                    f"<{_settle.round_up(res, 3):.3g}" if _settle.below_resolution(r[k], res) else f"{r[k]:.6g}"
+                )
             vals.append(f"{r['resolution_mm']:.3g}")
-            lines.append(",".join(vals + [f"{v:.6g}" for v in r["peak_torque_nm"]] + [f"\"{r['model']}\""]))
+            lines.append(",".join(vals + [f"{v:.6g}" for v in r["peak_torque_nm"]] + [f'"{r["model"]}"']))
         return "\n".join(lines) + "\n"
 
 
 # (key, JSON stem, key of its resolution) of the deviations in a row
-_BOUNDED = (("residual_amplitude_mm", "residual", "resolution_mm"),
-            ("max_tracking_error_mm", "tracking_error", "resolution_mm"),
-            ("residual_minus20_mm", "residual_minus20", "resolution_minus20_mm"),
-            ("residual_plus20_mm", "residual_plus20", "resolution_plus20_mm"))
+_BOUNDED = (
+    ("residual_amplitude_mm", "residual", "resolution_mm"),
+    ("max_tracking_error_mm", "tracking_error", "resolution_mm"),
+    ("residual_minus20_mm", "residual_minus20", "resolution_minus20_mm"),
+    ("residual_plus20_mm", "residual_plus20", "resolution_plus20_mm"),
+)
 
 
 def _fmt(v: float, resolution: float = 0.0, stable: bool = True) -> str:
@@ -413,10 +491,17 @@ def _fmt(v: float, resolution: float = 0.0, stable: bool = True) -> str:
     return "unstable" if v > _UNSTABLE_MM else _settle.format_bounded(v, resolution, 4)
 
 
-def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], options: MoveOptions | None = None, *,
-                    law: str = "quintic", methods: tuple[str, ...] = METHODS, robustness: bool = True,
-                    robustness_window: float = DEFAULT_ROBUSTNESS_WINDOW_S,
-                    on_run: Callable[[str], None] | None = None) -> Comparison:
+def compare_methods(
+    robot: Any,
+    make_reference: Callable[[str], ToolReference],
+    options: MoveOptions | None = None,
+    *,
+    law: str = "quintic",
+    methods: tuple[str, ...] = METHODS,
+    robustness: bool = True,
+    robustness_window: float = DEFAULT_ROBUSTNESS_WINDOW_S,
+    on_run: Callable[[str], None] | None = None,
+) -> Comparison:
     """Run every method on the move ``make_reference(law)`` and tabulate the measures.
 
     Parameters
@@ -480,8 +565,7 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
 
     def plan(method: str, plant: Any) -> MovePlan:
         # only the residual of the robustness runs is reported: their records are not extended
-        run = base if plant is robot else base.replace(settle_window=robustness_window,
-                                                       settle_limit=robustness_window)
+        run = base if plant is robot else base.replace(settle_window=robustness_window, settle_limit=robustness_window)
         ref = base_ref
         if method == "s-curve":
             if "s-curve" not in designed_refs:
@@ -517,23 +601,25 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
         results[method] = nom
         if method == "unshaped":
             unshaped_on = {k: (v.residual_amplitude_mm, v.resolution_mm) for k, v in out.items()}
-        rows.append({
-            "method": method,
-            "residual_amplitude_mm": nom.residual_amplitude_mm,
-            "settling_time_s": nom.settling_time_s,
-            "cycle_time_s": nom.cycle_time_s,
-            "cycle_time_penalty_s": nom.reference_end_s - base_ref.end_time,
-            "residual_minus20_mm": out["minus20"].residual_amplitude_mm if "minus20" in out else float("nan"),
-            "residual_plus20_mm": out["plus20"].residual_amplitude_mm if "plus20" in out else float("nan"),
-            "max_tracking_error_mm": nom.max_tracking_error_mm,
-            "peak_torque_nm": list(nom.peak_torque_nm),
-            "model": nom.model,
-            "stable": all(r.stable for r in out.values()),
-            **{f"stable_{k}": r.stable for k, r in out.items()},
-            "resolution_mm": nom.resolution_mm,
-            "settled": nom.settled,
-            "settling_checked_s": nom.settling_checked_s,
-        })
+        rows.append(
+            {
+                "method": method,
+                "residual_amplitude_mm": nom.residual_amplitude_mm,
+                "settling_time_s": nom.settling_time_s,
+                "cycle_time_s": nom.cycle_time_s,
+                "cycle_time_penalty_s": nom.reference_end_s - base_ref.end_time,
+                "residual_minus20_mm": out["minus20"].residual_amplitude_mm if "minus20" in out else float("nan"),
+                "residual_plus20_mm": out["plus20"].residual_amplitude_mm if "plus20" in out else float("nan"),
+                "max_tracking_error_mm": nom.max_tracking_error_mm,
+                "peak_torque_nm": list(nom.peak_torque_nm),
+                "model": nom.model,
+                "stable": all(r.stable for r in out.values()),
+                **{f"stable_{k}": r.stable for k, r in out.items()},
+                "resolution_mm": nom.resolution_mm,
+                "settled": nom.settled,
+                "settling_checked_s": nom.settling_checked_s,
+            }
+        )
         for k in ("minus20", "plus20"):
             if k in out:
                 rows[-1][f"resolution_{k}_mm"] = out[k].resolution_mm
@@ -542,10 +628,10 @@ def compare_methods(robot: Any, make_reference: Callable[[str], ToolReference], 
                 rows[-1][f"residual_{k}_percent_of_unshaped"] = math.nan
                 rows[-1][f"residual_{k}_percent_of_unshaped_is_bound"] = False
             elif k in unshaped_on:
-                pct, is_bound = _settle.percent_of(out[k].residual_amplitude_mm, out[k].resolution_mm,
-                                                   *unshaped_on[k])
+                pct, is_bound = _settle.percent_of(out[k].residual_amplitude_mm, out[k].resolution_mm, *unshaped_on[k])
                 rows[-1][f"residual_{k}_percent_of_unshaped"] = pct
                 rows[-1][f"residual_{k}_percent_of_unshaped_is_bound"] = is_bound
     sens_curves = sensitivity_curves(w0.omega, w0.zeta)
-    return Comparison(rows, results, sens_curves, ratios, base_ref.description, base.settle_window, tuple(scales),
-                      tuple(varied), sens)
+    return Comparison(
+        rows, results, sens_curves, ratios, base_ref.description, base.settle_window, tuple(scales), tuple(varied), sens
+    )

@@ -33,9 +33,9 @@ from scaralab.kinematics.trajectory import STANDARD_CYCLE
 __all__ = ["CyclePlan", "DEFAULT_BLEND", "plan_arch_cycle"]
 
 
-
-def _standard_cycle_points(robot: Any, *, center: Any = None, direction: float = math.pi / 2) -> tuple[
-        tuple[float, float], tuple[float, float]]:
+def _standard_cycle_points(
+    robot: Any, *, center: Any = None, direction: float = math.pi / 2
+) -> tuple[tuple[float, float], tuple[float, float]]:
     """End points of the standard cycle's 300 mm horizontal move.
 
     Parameters
@@ -134,9 +134,17 @@ class CyclePlan:
         return ends[0], ends[1]
 
 
-def plan_arch_cycle(robot: Any, joint_limits: MotionLimits, quill_limits: MotionLimits, *,
-                    start: Any = None, end: Any = None, lift_m: float = STANDARD_CYCLE["height_m"],
-                    blend: float = DEFAULT_BLEND, branch: str = "elbow-down") -> CyclePlan:
+def plan_arch_cycle(
+    robot: Any,
+    joint_limits: MotionLimits,
+    quill_limits: MotionLimits,
+    *,
+    start: Any = None,
+    end: Any = None,
+    lift_m: float = STANDARD_CYCLE["height_m"],
+    blend: float = DEFAULT_BLEND,
+    branch: str = "elbow-down",
+) -> CyclePlan:
     """Plan the arch cycle: up, across (joint-space PTP), down, and back.
 
     Parameters
@@ -202,8 +210,16 @@ def plan_arch_cycle(robot: Any, joint_limits: MotionLimits, quill_limits: Motion
         t_down = max(t + up.duration_s, t_h + horizontal.duration_s - t_blend_down)
         segments.append((t_down, "z", down))
         t = t_down + down.duration_s
-    return CyclePlan(segments=tuple(segments), duration_s=t, start=tuple(map(float, start)),
-                     end=tuple(map(float, end)), lift_m=lift, blend=float(blend), q_start=q0, q_end=q1)
+    return CyclePlan(
+        segments=tuple(segments),
+        duration_s=t,
+        start=tuple(map(float, start)),
+        end=tuple(map(float, end)),
+        lift_m=lift,
+        blend=float(blend),
+        q_start=q0,
+        q_end=q1,
+    )
 
 
 def _first_time_above(profile: MotionProfile, level: float) -> float:

@@ -101,9 +101,12 @@ class LimitUsage:
         list of str
         """
         out = []
-        checks = (("peak torque", self.peak_torque_fraction), ("speed", self.peak_speed_fraction),
-                  ("reducer peak torque", self.gear_peak_fraction),
-                  ("rated (RMS) torque", self.rms_torque_fraction if rms else None))
+        checks = (
+            ("peak torque", self.peak_torque_fraction),
+            ("speed", self.peak_speed_fraction),
+            ("reducer peak torque", self.gear_peak_fraction),
+            ("rated (RMS) torque", self.rms_torque_fraction if rms else None),
+        )
         for name, frac in checks:
             if frac is None:
                 continue
@@ -130,9 +133,12 @@ class LimitUsage:
         list of str
         """
         out = []
-        for name, frac in (("peak torque", self.peak_torque_fraction), ("speed", self.peak_speed_fraction),
-                           ("reducer peak torque", self.gear_peak_fraction),
-                           ("rated (RMS) torque", self.rms_torque_fraction)):
+        for name, frac in (
+            ("peak torque", self.peak_torque_fraction),
+            ("speed", self.peak_speed_fraction),
+            ("reducer peak torque", self.gear_peak_fraction),
+            ("rated (RMS) torque", self.rms_torque_fraction),
+        ):
             if frac is not None:
                 out += [f"joint {j + 1} {name}" for j in range(2) if frac[j] >= margin]
         return out
@@ -144,13 +150,16 @@ class LimitUsage:
             return None if v is None else [float(x) for x in v]
 
         return {
-            "peak_torque_nm": lst(self.peak_torque_nm), "rms_torque_nm": lst(self.rms_torque_nm),
-            "peak_speed_rad_s": lst(self.peak_speed_rad_s), "peak_gear_torque_nm": lst(self.peak_gear_torque_nm),
+            "peak_torque_nm": lst(self.peak_torque_nm),
+            "rms_torque_nm": lst(self.rms_torque_nm),
+            "peak_speed_rad_s": lst(self.peak_speed_rad_s),
+            "peak_gear_torque_nm": lst(self.peak_gear_torque_nm),
             "peak_torque_fraction": lst(self.peak_torque_fraction),
             "rms_torque_fraction": lst(self.rms_torque_fraction),
             "peak_speed_fraction": lst(self.peak_speed_fraction),
             "gear_peak_fraction": lst(self.gear_peak_fraction),
-            "limits_known": self.known, "violations": self.violations(),
+            "limits_known": self.known,
+            "violations": self.violations(),
         }
 
 
@@ -194,7 +203,12 @@ def limit_usage(robot: Any, t: Any, tau: Any, motor_speed: Any, deflection: Any)
     rated = None if d.motor is None else n * np.asarray(d.motor.rated_torque)
     red_peak = None if d.reducer is None or d.reducer.peak_torque is None else d.reducer.peak_torque
     return LimitUsage(
-        peak_torque_nm=peak, rms_torque_nm=rms, peak_speed_rad_s=speed, peak_gear_torque_nm=gear,
-        peak_torque_fraction=_fraction(peak, d.peak_torque_link), rms_torque_fraction=_fraction(rms, rated),
-        peak_speed_fraction=_fraction(speed, d.max_joint_speed), gear_peak_fraction=_fraction(gear, red_peak),
+        peak_torque_nm=peak,
+        rms_torque_nm=rms,
+        peak_speed_rad_s=speed,
+        peak_gear_torque_nm=gear,
+        peak_torque_fraction=_fraction(peak, d.peak_torque_link),
+        rms_torque_fraction=_fraction(rms, rated),
+        peak_speed_fraction=_fraction(speed, d.max_joint_speed),
+        gear_peak_fraction=_fraction(gear, red_peak),
     )

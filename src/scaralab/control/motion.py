@@ -142,8 +142,13 @@ class MotionProfile:
     limits: MotionLimits
 
     def __post_init__(self) -> None:
-        for name in ("phase_durations_s", "phase_jerk", "boundary_position", "boundary_velocity",
-                     "boundary_acceleration"):
+        for name in (
+            "phase_durations_s",
+            "phase_jerk",
+            "boundary_position",
+            "boundary_velocity",
+            "boundary_acceleration",
+        ):
             arr = np.array(getattr(self, name), dtype=float)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
@@ -237,8 +242,15 @@ class MotionProfile:
         }
 
 
-def plan_point_to_point(start: Any, end: Any, limits: MotionLimits, *, start_velocity: Any = 0.0,
-                        end_velocity: Any = 0.0, synchronize: bool = True) -> MotionProfile:
+def plan_point_to_point(
+    start: Any,
+    end: Any,
+    limits: MotionLimits,
+    *,
+    start_velocity: Any = 0.0,
+    end_velocity: Any = 0.0,
+    synchronize: bool = True,
+) -> MotionProfile:
     """Time-optimal jerk-limited move from ``start`` to ``end`` (Ruckig, state to state).
 
     Parameters
@@ -276,7 +288,9 @@ def plan_point_to_point(start: Any, end: Any, limits: MotionLimits, *, start_vel
     v1 = _axis_vector("end_velocity", end_velocity, n)
     for name, v in (("start_velocity", v0), ("end_velocity", v1)):
         if np.any(np.abs(v) > limits.velocity * (1 + 1e-12)):
-            raise ConfigError(f"{name}: must be within the velocity limits {limits.velocity.tolist()} (got {v.tolist()})")
+            raise ConfigError(
+                f"{name}: must be within the velocity limits {limits.velocity.tolist()} (got {v.tolist()})"
+            )
     inp = ruckig.InputParameter(n)
     inp.current_position = p0.tolist()
     inp.current_velocity = v0.tolist()

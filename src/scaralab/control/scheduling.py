@@ -91,8 +91,16 @@ from scaralab.errors import ConfigError
 from scaralab.outputs import html_table
 from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.html import csv_html
-from scaralab.control.shapers import (SCHEDULABLE, Shaper, closed_loop_modes, convolve, design_damping, make_shaper,
-                                      residual_vibration, shape_signal)
+from scaralab.control.shapers import (
+    SCHEDULABLE,
+    Shaper,
+    closed_loop_modes,
+    convolve,
+    design_damping,
+    make_shaper,
+    residual_vibration,
+    shape_signal,
+)
 from scaralab.control.moves import ToolReference
 from scaralab.control.plant import linearised_servo_system, reference_input, ReferenceTable
 from scaralab.kinematics import trajectory as _traj
@@ -178,8 +186,10 @@ class ModeTable:
         """Notebook view: frequency and damping ratio of each mode over |q2| (:func:`scaralab.outputs.html_table`)."""
         m = self.n_modes
         head = ["|q2| [deg]", *[f"f{j + 1} [Hz]" for j in range(m)], *[f"ζ{j + 1} [-]" for j in range(m)]]
-        rows = [[float(np.degrees(q)), *(self.omega[i] / (2 * np.pi)).tolist(), *self.zeta[i].tolist()]
-                for i, q in enumerate(self.q2)]
+        rows = [
+            [float(np.degrees(q)), *(self.omega[i] / (2 * np.pi)).tolist(), *self.zeta[i].tolist()]
+            for i, q in enumerate(self.q2)
+        ]
         return html_table(head, rows, "Closed-loop modes over the elbow angle, each followed along its branch")
 
     @property
@@ -225,8 +235,10 @@ class ModeTable:
         -------
         Shaper
         """
-        parts = [make_shaper(kind, float(w), design_damping(kind, float(z))) for w, z in zip(np.atleast_1d(omega),
-                                                                                          np.atleast_1d(zeta))]
+        parts = [
+            make_shaper(kind, float(w), design_damping(kind, float(z)))
+            for w, z in zip(np.atleast_1d(omega), np.atleast_1d(zeta))
+        ]
         return convolve(*parts) if len(parts) > 1 else parts[0]
 
     def impulses(self, kind: str, q2: Any, zeta: Any = None) -> tuple[np.ndarray, np.ndarray]:
@@ -253,8 +265,10 @@ class ModeTable:
         from scipy.interpolate import CubicSpline  # local: heavy (scipy.interpolate)
 
         zs = self.zeta if zeta is None else np.broadcast_to(np.asarray(zeta, dtype=float), self.zeta.shape)
-        nodes = [_raw_convolution([make_shaper(kind, float(w), design_damping(kind, float(z)))
-                                   for w, z in zip(wr, zr)]) for wr, zr in zip(self.omega, zs)]
+        nodes = [
+            _raw_convolution([make_shaper(kind, float(w), design_damping(kind, float(z))) for w, z in zip(wr, zr)])
+            for wr, zr in zip(self.omega, zs)
+        ]
         s = np.clip(np.abs(np.asarray(q2, dtype=float)), self.q2[0], self.q2[-1])
         amp = CubicSpline(self.q2, np.array([n[0] for n in nodes]), axis=0)(s)
         tau = CubicSpline(self.q2, np.array([n[1] for n in nodes]), axis=0)(s)
@@ -262,8 +276,12 @@ class ModeTable:
 
     def to_dict(self) -> dict:
         """JSON-ready table: ``q2_rad``, ``freq_hz`` and ``damping_ratio`` (n, m), ``participation_m_rad``."""
-        return {"q2_rad": self.q2, "freq_hz": self.omega / (2.0 * math.pi), "damping_ratio": self.zeta,
-                "participation_m_rad": self.participation}
+        return {
+            "q2_rad": self.q2,
+            "freq_hz": self.omega / (2.0 * math.pi),
+            "damping_ratio": self.zeta,
+            "participation_m_rad": self.participation,
+        }
 
 
 def mode_table(robot: Any, n: int = 121, modes: int | None = None) -> ModeTable:
@@ -306,21 +324,33 @@ def mode_table(robot: Any, n: int = 121, modes: int | None = None) -> ModeTable:
         smooth += 1
     have = smooth
     if have == 0:  # nothing to schedule: name the robot fields that set the closed-loop damping, not a parameter
-        where = ("no pose" if min(len(r) for r in rows) == 0 else
-                 f"the lowest turns overdamped or changes branch near |q2| = {broken:.2f} rad")
+        where = (
+            "no pose"
+            if min(len(r) for r in rows) == 0
+            else f"the lowest turns overdamped or changes branch near |q2| = {broken:.2f} rad"
+        )
         sized = "drives.kp" in robot.defaults_used or "drives.kd" in robot.defaults_used
         raise ConfigError(
-            ("drives: the robot file gives no servo gains, and with the ones sized from the arm (rule: "
-             "scaralab.models.drive_sizing, damping ratio 0.7)" if sized else "drives.kp, drives.kd, joints.damping: ")
+            (
+                "drives: the robot file gives no servo gains, and with the ones sized from the arm (rule: "
+                "scaralab.models.drive_sizing, damping ratio 0.7)"
+                if sized
+                else "drives.kp, drives.kd, joints.damping: "
+            )
             + f"{' ' if sized else ''}no closed-loop mode stays underdamped over every elbow angle ({where}), so "
-            "there is no mode to schedule a shaper on" + ("; give [drives] kp and kd" if sized else ""))
+            "there is no mode to schedule a shaper on" + ("; give [drives] kp and kd" if sized else "")
+        )
     m = have if modes is None else int(modes)
     if not 1 <= m <= have:
-        raise ConfigError(f"modes: the servo-driven arm has {have} mode(s) that stay underdamped over every "
-                          f"elbow angle (asked {m})")
-    return ModeTable(q2, np.array([[md.omega for md in r[:m]] for r in rows]),
-                     np.array([[md.zeta for md in r[:m]] for r in rows]),
-                     np.array([[md.participation for md in r[:m]] for r in rows]))
+        raise ConfigError(
+            f"modes: the servo-driven arm has {have} mode(s) that stay underdamped over every elbow angle (asked {m})"
+        )
+    return ModeTable(
+        q2,
+        np.array([[md.omega for md in r[:m]] for r in rows]),
+        np.array([[md.zeta for md in r[:m]] for r in rows]),
+        np.array([[md.participation for md in r[:m]] for r in rows]),
+    )
 
 
 def _elbow_history(robot: Any, ref: Any, branch: str) -> np.ndarray:
@@ -328,8 +358,9 @@ def _elbow_history(robot: Any, ref: Any, branch: str) -> np.ndarray:
     return np.asarray(sol.q2, dtype=float)
 
 
-def segment_shapers(robot: Any, ref: Any, kind: str = "zvd", branch: str = "elbow-down",
-                    table: ModeTable | None = None) -> list[tuple[int, int, Shaper]]:
+def segment_shapers(
+    robot: Any, ref: Any, kind: str = "zvd", branch: str = "elbow-down", table: ModeTable | None = None
+) -> list[tuple[int, int, Shaper]]:
     """The fixed shaper of each segment of a tool reference, designed at the segment's end pose.
 
     Parameters
@@ -380,10 +411,10 @@ def _segment_shaped(ref: Any, parts: list[tuple[int, int, Shaper]]) -> tuple[np.
         # the displacement of this segment: starts at the previous segment's last sample
         j0 = max(i0 - 1, 0)
         disp = np.zeros((t.size, 9))
-        disp[j0:i1 + 1, 0:3] = pos[j0:i1 + 1] - pos[j0]
-        disp[i1 + 1:, 0:3] = pos[i1] - pos[j0]
-        disp[j0 + 1:i1 + 1, 3:6] = vel[j0 + 1:i1 + 1]
-        disp[j0 + 1:i1 + 1, 6:9] = acc[j0 + 1:i1 + 1]
+        disp[j0 : i1 + 1, 0:3] = pos[j0 : i1 + 1] - pos[j0]
+        disp[i1 + 1 :, 0:3] = pos[i1] - pos[j0]
+        disp[j0 + 1 : i1 + 1, 3:6] = vel[j0 + 1 : i1 + 1]
+        disp[j0 + 1 : i1 + 1, 6:9] = acc[j0 + 1 : i1 + 1]
         tt, shaped = shape_signal(t, disp, s)
         m = min(tt.size, n_out)
         out[:m] += shaped[:m]
@@ -391,8 +422,9 @@ def _segment_shaped(ref: Any, parts: list[tuple[int, int, Shaper]]) -> tuple[np.
     return t_out, out, end_after
 
 
-def _continuous_shaped(robot: Any, ref: Any, kind: str, branch: str, table: ModeTable,
-                       schedule_damping: bool) -> tuple[np.ndarray, np.ndarray, float, float]:
+def _continuous_shaped(
+    robot: Any, ref: Any, kind: str, branch: str, table: ModeTable, schedule_damping: bool
+) -> tuple[np.ndarray, np.ndarray, float, float]:
     tip = ref.tip
     t = tip.t
     dt = float(t[1] - t[0])
@@ -411,25 +443,34 @@ def _continuous_shaped(robot: Any, ref: Any, kind: str, branch: str, table: Mode
     dtau, ddtau = np.gradient(tau, dt, axis=0), np.gradient(np.gradient(tau, dt, axis=0), dt, axis=0)
     warp = float(dtau.max())
     if not warp < 1.0:
-        raise ConfigError(f"schedule: the impulse times grow faster than time (dτ/dt up to {warp:.3g} >= 1): the mode "
-                          "changes too fast along this move for a scheduled shaper; use mode='segment'")
+        raise ConfigError(
+            f"schedule: the impulse times grow faster than time (dτ/dt up to {warp:.3g} >= 1): the mode "
+            "changes too fast along this move for a scheduled shaper; use mode='segment'"
+        )
 
     rows = ReferenceTable(t, np.hstack([tip.position, tip.velocity, tip.acceleration]))
     out = np.zeros((n_out, 9))
     for i in range(amp.shape[1]):
         r = rows.many(t_out - tau[:, i])
         p, v, a = r[:, 0:3], r[:, 3:6], r[:, 6:9]
-        ai, dai, ddai = amp[:, i:i + 1], da[:, i:i + 1], dda[:, i:i + 1]
-        g, dg = 1.0 - dtau[:, i:i + 1], -ddtau[:, i:i + 1]
+        ai, dai, ddai = amp[:, i : i + 1], da[:, i : i + 1], dda[:, i : i + 1]
+        g, dg = 1.0 - dtau[:, i : i + 1], -ddtau[:, i : i + 1]
         out[:, 0:3] += ai * p
         out[:, 3:6] += dai * p + ai * v * g
         out[:, 6:9] += ddai * p + 2.0 * dai * v * g + ai * (a * g * g + v * dg)
     return t_out, out, float(t[-1]) + d_end, warp
 
 
-def scheduled_reference(robot: Any, ref: Any, kind: str = "zvd", *, mode: str = "continuous",
-                        branch: str = "elbow-down", table: ModeTable | None = None,
-                        schedule_damping: bool = False) -> Any:
+def scheduled_reference(
+    robot: Any,
+    ref: Any,
+    kind: str = "zvd",
+    *,
+    mode: str = "continuous",
+    branch: str = "elbow-down",
+    table: ModeTable | None = None,
+    schedule_damping: bool = False,
+) -> Any:
     """A tool reference shaped by a pose-scheduled shaper (module docstring).
 
     Parameters
@@ -561,29 +602,50 @@ class ShaperSchedule:
 
     def to_dict(self) -> dict:
         """JSON-ready table (one entry per |q2| region) with unit-suffixed keys."""
-        rows = [{"q2_low_rad": float(self.q2_low[i]), "q2_high_rad": float(self.q2_high[i]),
-                 "design_freq_hz": np.atleast_1d(self.design_freq_hz[i]).tolist(),
-                 "damping_ratio": np.atleast_1d(self.damping_ratio[i]).tolist(),
-                 "times_s": self.times_s[i], "amplitudes": self.amplitudes[i],
-                 "quantisation_s": float(self.quantisation_s[i]),
-                 "residual_at_design_percent": float(self.residual_at_design_percent[i])}
-                for i in range(self.q2_low.size)]
-        return {"kind": self.kind, "controller_cycle_s": self.controller_cycle_s,
-                "schedule_variable": "|q2| (elbow angle magnitude) [rad]",
-                "rule": "while q2_low_rad <= |q2| < q2_high_rad apply the impulses times_s (multiples of the "
-                        "controller cycle) with amplitudes (sum 1); the modes depend on |q2| only",
-                "regions": rows}
+        rows = [
+            {
+                "q2_low_rad": float(self.q2_low[i]),
+                "q2_high_rad": float(self.q2_high[i]),
+                "design_freq_hz": np.atleast_1d(self.design_freq_hz[i]).tolist(),
+                "damping_ratio": np.atleast_1d(self.damping_ratio[i]).tolist(),
+                "times_s": self.times_s[i],
+                "amplitudes": self.amplitudes[i],
+                "quantisation_s": float(self.quantisation_s[i]),
+                "residual_at_design_percent": float(self.residual_at_design_percent[i]),
+            }
+            for i in range(self.q2_low.size)
+        ]
+        return {
+            "kind": self.kind,
+            "controller_cycle_s": self.controller_cycle_s,
+            "schedule_variable": "|q2| (elbow angle magnitude) [rad]",
+            "rule": "while q2_low_rad <= |q2| < q2_high_rad apply the impulses times_s (multiples of the "
+            "controller cycle) with amplitudes (sum 1); the modes depend on |q2| only",
+            "regions": rows,
+        }
 
     def to_csv(self) -> str:
         """CSV text: one row per region, impulses as ``t0;t1;...`` and ``A0;A1;...``."""
-        head = ("q2_low_rad,q2_high_rad,design_freq_hz,damping_ratio,times_s,amplitudes,quantisation_s,"
-                "residual_at_design_percent")
+        head = (
+            "q2_low_rad,q2_high_rad,design_freq_hz,damping_ratio,times_s,amplitudes,quantisation_s,"
+            "residual_at_design_percent"
+        )
         lines = [head]
         for i in range(self.q2_low.size):
-            lines.append(",".join([f"{self.q2_low[i]:.6f}", f"{self.q2_high[i]:.6f}", ";".join(f"{v:.6g}" for v in np.atleast_1d(self.design_freq_hz[i])),
-                                   ";".join(f"{v:.6g}" for v in np.atleast_1d(self.damping_ratio[i])), ";".join(f"{v:.6g}" for v in self.times_s[i]),
-                                   ";".join(f"{v:.9g}" for v in self.amplitudes[i]),
-                                   f"{self.quantisation_s[i]:.3g}", f"{self.residual_at_design_percent[i]:.4g}"]))
+            lines.append(
+                ",".join(
+                    [
+                        f"{self.q2_low[i]:.6f}",
+                        f"{self.q2_high[i]:.6f}",
+                        ";".join(f"{v:.6g}" for v in np.atleast_1d(self.design_freq_hz[i])),
+                        ";".join(f"{v:.6g}" for v in np.atleast_1d(self.damping_ratio[i])),
+                        ";".join(f"{v:.6g}" for v in self.times_s[i]),
+                        ";".join(f"{v:.9g}" for v in self.amplitudes[i]),
+                        f"{self.quantisation_s[i]:.3g}",
+                        f"{self.residual_at_design_percent[i]:.4g}",
+                    ]
+                )
+            )
         return "\n".join(lines) + "\n"
 
 
@@ -592,8 +654,9 @@ class ShaperSchedule:
 MAX_SCHEDULE_REGIONS: int = 10_000
 
 
-def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller_cycle_s: float = 1e-3,
-                    table: ModeTable | None = None) -> ShaperSchedule:
+def shaper_schedule(
+    robot: Any, kind: str = "zvd", regions: int = 12, controller_cycle_s: float = 1e-3, table: ModeTable | None = None
+) -> ShaperSchedule:
     """The pose-scheduled shaper of ``robot`` as a controller table over ``regions`` equal |q2| regions.
 
     Parameters
@@ -628,5 +691,15 @@ def shaper_schedule(robot: Any, kind: str = "zvd", regions: int = 12, controller
         resid.append(100.0 * float(residual_vibration(s, wi, zi).max()))
     edges_out = edges.copy()
     edges_out[0], edges_out[-1] = 0.0, math.pi
-    return ShaperSchedule(kind, float(controller_cycle_s), edges_out[:-1], edges_out[1:], w / (2.0 * math.pi), z,
-                          times, amps, np.array(shifts), np.array(resid))
+    return ShaperSchedule(
+        kind,
+        float(controller_cycle_s),
+        edges_out[:-1],
+        edges_out[1:],
+        w / (2.0 * math.pi),
+        z,
+        times,
+        amps,
+        np.array(shifts),
+        np.array(resid),
+    )

@@ -303,9 +303,11 @@ def bounded_entries(key: str, stem: str, value: float, resolution_mm: float) -> 
         Three entries: ``key``, ``{stem}_below_resolution``, ``{stem}_bound_mm``.
     """
     below = below_resolution(value, resolution_mm)
-    return {key: None if below or not math.isfinite(value) else float(value),
-            f"{stem}_below_resolution": below,
-            f"{stem}_bound_mm": float(resolution_mm) if below else None}
+    return {
+        key: None if below or not math.isfinite(value) else float(value),
+        f"{stem}_below_resolution": below,
+        f"{stem}_bound_mm": float(resolution_mm) if below else None,
+    }
 
 
 def round_up(value: float, digits: int = 2) -> float:

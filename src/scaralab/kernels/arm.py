@@ -113,8 +113,9 @@ def arm_constants(arm: Any, flat: bool = True) -> tuple[np.ndarray, ...]:
     return tuple(np.ascontiguousarray(np.broadcast_to(v, shape)).reshape(-1) for v in out)
 
 
-def forward_dynamics_flat(constants: tuple, q2: np.ndarray, dq1: np.ndarray, dq2: np.ndarray, tau1: np.ndarray,
-                          tau2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def forward_dynamics_flat(
+    constants: tuple, q2: np.ndarray, dq1: np.ndarray, dq2: np.ndarray, tau1: np.ndarray, tau2: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Joint accelerations of contiguous 1-D float64 inputs of one length n [rad/s^2].
 
     Parameters
@@ -139,8 +140,9 @@ def forward_dynamics_flat(constants: tuple, q2: np.ndarray, dq1: np.ndarray, dq2
         fd_compiled()(q2, dq1, dq2, tau1, tau2, *constants, out1, out2)
         return out1, out2
     o1, o2 = [0.0] * n, [0.0] * n
-    fd_loop(q2.tolist(), dq1.tolist(), dq2.tolist(), tau1.tolist(), tau2.tolist(),
-             *(c.tolist() for c in constants), o1, o2)
+    fd_loop(
+        q2.tolist(), dq1.tolist(), dq2.tolist(), tau1.tolist(), tau2.tolist(), *(c.tolist() for c in constants), o1, o2
+    )
     out1[:] = o1
     out2[:] = o2
     return out1, out2

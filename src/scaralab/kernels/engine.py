@@ -136,8 +136,7 @@ def _split(loop: Callable[..., Any], n: int, inputs: tuple, scalars: tuple, outp
     def part(i: int) -> None:
         lo, hi = edges[i], edges[i + 1]
         try:
-            rets[i] = loop(*(v[lo:hi] for v in inputs), *scalars,
-                           *(o[k * lo:k * hi] for o, k in zip(outputs, per)))
+            rets[i] = loop(*(v[lo:hi] for v in inputs), *scalars, *(o[k * lo : k * hi] for o, k in zip(outputs, per)))
         except BaseException as exc:  # re-raised in the calling thread
             errors.append(exc)
 

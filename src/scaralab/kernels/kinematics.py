@@ -100,8 +100,15 @@ def jacobian(q1: np.ndarray, q2: np.ndarray, a: float, b: float) -> np.ndarray:
     return jac
 
 
-def ik(x: np.ndarray, y: np.ndarray, a: float, b: float, sign: float, tol: float,
-       limits: tuple[float, float, float, float] | None) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+def ik(
+    x: np.ndarray,
+    y: np.ndarray,
+    a: float,
+    b: float,
+    sign: float,
+    tol: float,
+    limits: tuple[float, float, float, float] | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """One branch of the closed-form inverse kinematics, for :func:`scaralab.kinematics.closed_form.inverse`.
 
     Angles, status codes and the joint-limit test in one pass over the targets
@@ -139,7 +146,11 @@ def ik(x: np.ndarray, y: np.ndarray, a: float, b: float, sign: float, tol: float
     status = np.empty(x.shape, dtype=np.int8)
     check = limits is not None
     lo1, hi1, lo2, hi2 = limits if check else (0.0, 0.0, 0.0, 0.0)
-    pending = run("ik_loop", x.size, (flat(x), flat(y)),
-                   (float(a), float(b), float(sign), float(tol), check, float(lo1), float(hi1), float(lo2), float(hi2)),
-                   (q1.reshape(-1), q2.reshape(-1), status.reshape(-1)))
+    pending = run(
+        "ik_loop",
+        x.size,
+        (flat(x), flat(y)),
+        (float(a), float(b), float(sign), float(tol), check, float(lo1), float(hi1), float(lo2), float(hi2)),
+        (q1.reshape(-1), q2.reshape(-1), status.reshape(-1)),
+    )
     return q1, q2, status, int(pending)

@@ -33,8 +33,21 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["REDUCTION_LIMIT", "LIMIT_PENDING", "HELPERS", "LOOPS", "two_sum", "sincos_reduced", "needs_libm",
-           "atan2_poly", "sincos_loop", "atan2_loop", "fk_loop", "jacobian_loop", "ik_loop"]
+__all__ = [
+    "REDUCTION_LIMIT",
+    "LIMIT_PENDING",
+    "HELPERS",
+    "LOOPS",
+    "two_sum",
+    "sincos_reduced",
+    "needs_libm",
+    "atan2_poly",
+    "sincos_loop",
+    "atan2_loop",
+    "fk_loop",
+    "jacobian_loop",
+    "ik_loop",
+]
 
 #: the scalar helpers every compiled loop may call (inlined), and the loops of this module
 
@@ -57,10 +70,22 @@ _S4, _S5, _S6 = _h("0x1.71de357b1fe7dp-19"), _h("-0x1.ae5e68a2b9cebp-26"), _h("0
 _C1, _C2, _C3 = _h("0x1.555555555554cp-5"), _h("-0x1.6c16c16c15177p-10"), _h("0x1.a01a019cb1590p-16")
 _C4, _C5, _C6 = _h("-0x1.27e4f809c52adp-22"), _h("0x1.1ee9ebdb4b1c4p-29"), _h("-0x1.8fae9be8838d4p-37")
 # atan (fdlibm s_atan.c): polynomial for |u| < 7/16, atan(1) in two parts; pi/2 and pi in two parts
-_AT = [_h(v) for v in ("0x1.555555555550dp-2", "-0x1.999999998ebc4p-3", "0x1.24924920083ffp-3",
-                        "-0x1.c71c6fe231671p-4", "0x1.745cdc54c206ep-4", "-0x1.3b0f2af749a6dp-4",
-                        "0x1.10d66a0d03d51p-4", "-0x1.dde2d52defd9ap-5", "0x1.97b4b24760debp-5",
-                        "-0x1.2b4442c6a6c2fp-5", "0x1.0ad3ae322da11p-6")]
+_AT = [
+    _h(v)
+    for v in (
+        "0x1.555555555550dp-2",
+        "-0x1.999999998ebc4p-3",
+        "0x1.24924920083ffp-3",
+        "-0x1.c71c6fe231671p-4",
+        "0x1.745cdc54c206ep-4",
+        "-0x1.3b0f2af749a6dp-4",
+        "0x1.10d66a0d03d51p-4",
+        "-0x1.dde2d52defd9ap-5",
+        "0x1.97b4b24760debp-5",
+        "-0x1.2b4442c6a6c2fp-5",
+        "0x1.0ad3ae322da11p-6",
+    )
+]
 _AT0, _AT1, _AT2, _AT3, _AT4, _AT5, _AT6, _AT7, _AT8, _AT9, _AT10 = _AT
 _ATAN1_HI, _ATAN1_LO = _h("0x1.921fb54442d18p-1"), _h("0x1.1a62633145c07p-55")
 _PIO2_HI, _PIO2_LO = _h("0x1.921fb54442d18p+0"), _h("0x1.1a62633145c07p-54")
@@ -424,12 +449,10 @@ def ik_loop(x, y, a, b, sign, tol, check, lo1, hi1, lo2, hi2, q1, q2, status):
         st = _ORIGIN if origin else st
         st = st if finite else _NOT_FINITE
         valid = st <= _BOUNDARY
-        inside = ((qq1 >= lo1 - 1e-12) and (qq1 <= hi1 + 1e-12) and (qq2 >= lo2 - 1e-12) and (qq2 <= hi2 + 1e-12))
+        inside = (qq1 >= lo1 - 1e-12) and (qq1 <= hi1 + 1e-12) and (qq2 >= lo2 - 1e-12) and (qq2 <= hi2 + 1e-12)
         later = check and valid and not inside
         q1[i] = qq1 if valid else math.nan
         q2[i] = qq2 if valid else math.nan
         status[i] = st + LIMIT_PENDING if later else st
         pending += 1 if later else 0
     return pending
-
-

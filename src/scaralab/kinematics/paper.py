@@ -55,7 +55,7 @@ __all__ = [
     "alpha2",
     "joint_accelerations",
     "link_accelerations",
-    ]
+]
 
 # Which sign of the ± in eqs (1) and (2) belongs to which branch (corrected eq (4)).
 _PAIRING = {"elbow-up": (+1, -1), "elbow-down": (-1, +1)}
@@ -155,8 +155,16 @@ def _half_angle_root(A: Any, B: Any, C: Any, sign: int, printed: bool = False, d
     return kin.wrap_angle(theta)
 
 
-def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", printed: bool = False, *,
-            check_limits: bool = True, raise_on_invalid: bool | None = None) -> kin.IKSolution:
+def inverse(
+    robot: Any,
+    x: Any,
+    y: Any,
+    branch: str = "elbow-down",
+    printed: bool = False,
+    *,
+    check_limits: bool = True,
+    raise_on_invalid: bool | None = None,
+) -> kin.IKSolution:
     """Inverse kinematics by the paper's half-angle formulas, eqs (1)-(4) of [1].
 
     The sign pair of the ± in eqs (1), (2) is chosen by the branch
@@ -355,7 +363,9 @@ def _refuse_scalar_singular(theta1: Any, theta2: Any, what: str) -> None:
         raise SingularPoseError(f"{what}: the pose is singular (sin(theta2 - theta1) = 0, arm stretched or folded)")
 
 
-def joint_rates(robot: Any, theta1: Any, theta2: Any, vx: Any, vy: Any, printed: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def joint_rates(
+    robot: Any, theta1: Any, theta2: Any, vx: Any, vy: Any, printed: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """``(omega1, omega2)`` of eqs (5)-(6) of [1] (absolute rates; q2' = omega2 − omega1).
 
     Parameters
@@ -388,8 +398,17 @@ def joint_rates(robot: Any, theta1: Any, theta2: Any, vx: Any, vy: Any, printed:
 # -- accelerations, eqs (7)-(8) -----------------------------------------------------
 
 
-def alpha1(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, ax: Any, ay: Any,
-           printed: bool = False, form: str = "regular") -> np.ndarray:
+def alpha1(
+    robot: Any,
+    theta1: Any,
+    theta2: Any,
+    omega1: Any,
+    omega2: Any,
+    ax: Any,
+    ay: Any,
+    printed: bool = False,
+    form: str = "regular",
+) -> np.ndarray:
     """Angular acceleration of link 1, eq (7) of [1], from the tip acceleration (d̈, c̈) = (ax, ay).
 
     Corrected (derived by differentiating the loop closure twice)::
@@ -443,8 +462,18 @@ def alpha1(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, ax: A
         return (ay * s2 + ax * c2 + a * w1**2 * np.cos(t2 - t1) + b * w2**2) / (a * np.sin(t2 - t1))
 
 
-def alpha2(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, alpha1: Any, ax: Any, ay: Any = 0.0,
-           printed: bool = False, form: str = "regular") -> np.ndarray:
+def alpha2(
+    robot: Any,
+    theta1: Any,
+    theta2: Any,
+    omega1: Any,
+    omega2: Any,
+    alpha1: Any,
+    ax: Any,
+    ay: Any = 0.0,
+    printed: bool = False,
+    form: str = "regular",
+) -> np.ndarray:
     """Angular acceleration of link 2, eq (8) of [1].
 
     Corrected: ``α2 = −(a α1 sin θ1 + a ω1² cos θ1 + b ω2² cos θ2 + d̈) / (b sin θ2)``
@@ -498,8 +527,9 @@ def alpha2(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, alpha
         return (ax * np.cos(t1) + ay * np.sin(t1) + a * w1**2 + b * w2**2 * np.cos(t2 - t1)) / (b * np.sin(t1 - t2))
 
 
-def joint_accelerations(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, ax: Any, ay: Any,
-                        printed: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def joint_accelerations(
+    robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, ax: Any, ay: Any, printed: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """``(alpha1, alpha2)`` by eqs (7)-(8) of [1]; α2 uses the α1 found (as the paper does).
 
     The corrected equations use ``form="regular"`` for α1 and α2; the printed ones
@@ -538,8 +568,9 @@ def joint_accelerations(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega
 # -- translational accelerations, eqs (9)-(12) --------------------------------------
 
 
-def link_accelerations(robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, alpha1: Any,
-                       alpha2: Any) -> dict[str, np.ndarray]:
+def link_accelerations(
+    robot: Any, theta1: Any, theta2: Any, omega1: Any, omega2: Any, alpha1: Any, alpha2: Any
+) -> dict[str, np.ndarray]:
     """Translational accelerations of eqs (9)-(12) of [1] (printed correctly; their meaning is clarified here).
 
     Parameters

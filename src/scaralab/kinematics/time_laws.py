@@ -99,8 +99,11 @@ class TimeLaw:
         if self.name == "cubic":
             return 3 * tau**2 - 2 * tau**3, 6 * tau - 6 * tau**2, 6 - 12 * tau
         if self.name == "quintic":
-            return (10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
-                    60 * tau - 180 * tau**2 + 120 * tau**3)
+            return (
+                10 * tau**3 - 15 * tau**4 + 6 * tau**5,
+                30 * tau**2 - 60 * tau**3 + 30 * tau**4,
+                60 * tau - 180 * tau**2 + 120 * tau**3,
+            )
         if self.name == "trapezoidal":
             return _trapezoidal(tau, self.accel_fraction)
         return _s_curve(tau, self.accel_fraction, self.jerk_fraction)
@@ -159,8 +162,11 @@ class TimeLaw:
 def _trapezoidal(tau: np.ndarray, f: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     v = 1.0 / (1.0 - f)
     acc = v / f
-    s = np.where(tau < f, 0.5 * acc * tau**2,
-                 np.where(tau <= 1.0 - f, 0.5 * acc * f * f + v * (tau - f), 1.0 - 0.5 * acc * (1.0 - tau) ** 2))
+    s = np.where(
+        tau < f,
+        0.5 * acc * tau**2,
+        np.where(tau <= 1.0 - f, 0.5 * acc * f * f + v * (tau - f), 1.0 - 0.5 * acc * (1.0 - tau) ** 2),
+    )
     ds = np.where(tau < f, acc * tau, np.where(tau <= 1.0 - f, v, acc * (1.0 - tau)))
     dds = np.where(tau < f, acc, np.where(tau <= 1.0 - f, 0.0, -acc))
     return s, ds, dds

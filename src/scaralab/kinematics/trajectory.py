@@ -309,9 +309,15 @@ class TipTrajectory(Plottable):
         return {
             "label": self.label,
             "t_s": self.t.tolist(),
-            "x_m": self.x.tolist(), "y_m": self.y.tolist(), "z_m": self.z.tolist(),
-            "vx_m_s": self.vx.tolist(), "vy_m_s": self.vy.tolist(), "vz_m_s": self.vz.tolist(),
-            "ax_m_s2": self.ax.tolist(), "ay_m_s2": self.ay.tolist(), "az_m_s2": self.az.tolist(),
+            "x_m": self.x.tolist(),
+            "y_m": self.y.tolist(),
+            "z_m": self.z.tolist(),
+            "vx_m_s": self.vx.tolist(),
+            "vy_m_s": self.vy.tolist(),
+            "vz_m_s": self.vz.tolist(),
+            "ax_m_s2": self.ax.tolist(),
+            "ay_m_s2": self.ay.tolist(),
+            "az_m_s2": self.az.tolist(),
             "segment": self.segment.tolist(),
         }
 
@@ -399,8 +405,9 @@ def sample(segments: Sequence[Segment], dt: float, label: str = "trajectory") ->
     return TipTrajectory(_frozen(t), _frozen(pos), _frozen(vel), _frozen(acc), seg_idx, label)
 
 
-def line(start: Sequence[float], end: Sequence[float], duration: float, dt: float = 1e-3,
-         law: str | TimeLaw = "quintic") -> TipTrajectory:
+def line(
+    start: Sequence[float], end: Sequence[float], duration: float, dt: float = 1e-3, law: str | TimeLaw = "quintic"
+) -> TipTrajectory:
     """Straight tip move from ``start`` to ``end`` in ``duration`` with a time law.
 
     Parameters
@@ -434,8 +441,16 @@ def line(start: Sequence[float], end: Sequence[float], duration: float, dt: floa
     return sample([Segment(path, duration, time_law(law))], dt, label=f"line {path.length:.4g} m, {time_law(law).name}")
 
 
-def circle(center: Sequence[float], radius: float, omega: float, duration: float, dt: float = 1e-3,
-           phase: float = 0.0, law: str | TimeLaw = "constant", z: float = 0.0) -> TipTrajectory:
+def circle(
+    center: Sequence[float],
+    radius: float,
+    omega: float,
+    duration: float,
+    dt: float = 1e-3,
+    phase: float = 0.0,
+    law: str | TimeLaw = "constant",
+    z: float = 0.0,
+) -> TipTrajectory:
     """Circle or arc about ``center`` at mean angular speed ``omega``.
 
     The swept angle is ``omega * duration`` [rad].  With the default
@@ -476,12 +491,19 @@ def circle(center: Sequence[float], radius: float, omega: float, duration: float
     if not math.isfinite(omega) or omega == 0.0:
         raise ConfigError(f"omega: must be finite and non-zero rad/s (got {omega!r})")
     arc = Arc(center, radius, phase, omega * float(duration), z)
-    return sample([Segment(arc, duration, time_law(law))], dt,
-                  label=f"circle r={arc.radius:.4g} m, omega={omega:.4g} rad/s")
+    return sample(
+        [Segment(arc, duration, time_law(law))], dt, label=f"circle r={arc.radius:.4g} m, omega={omega:.4g} rad/s"
+    )
 
 
-def point_to_point(start_xy: Sequence[float], end_xy: Sequence[float], duration: float,
-                   law: str | TimeLaw = "quintic", dt: float = 1e-3, z: float = 0.0) -> TipTrajectory:
+def point_to_point(
+    start_xy: Sequence[float],
+    end_xy: Sequence[float],
+    duration: float,
+    law: str | TimeLaw = "quintic",
+    dt: float = 1e-3,
+    z: float = 0.0,
+) -> TipTrajectory:
     """Rest-to-rest straight move between two tip points at height ``z``.
 
     Parameters
@@ -513,9 +535,18 @@ def _leg_durations(lengths: np.ndarray, total: float) -> np.ndarray:
     return total * w / w.sum()
 
 
-def pick_and_place(pick_xy: Sequence[float], place_xy: Sequence[float], height: float, duration: float,
-                   dt: float = 1e-3, law: str | TimeLaw = "s-curve", cycles: int = 1, z_low: float | None = None,
-                   dwell: float = 0.0, label: str | None = None) -> TipTrajectory:
+def pick_and_place(
+    pick_xy: Sequence[float],
+    place_xy: Sequence[float],
+    height: float,
+    duration: float,
+    dt: float = 1e-3,
+    law: str | TimeLaw = "s-curve",
+    cycles: int = 1,
+    z_low: float | None = None,
+    dwell: float = 0.0,
+    label: str | None = None,
+) -> TipTrajectory:
     """Periodic pick-and-place: up ``height``, over to ``place_xy``, down, [dwell], and back.
 
     Each leg is a rest-to-rest straight move with ``law`` (no corner blending);
@@ -573,8 +604,14 @@ def pick_and_place(pick_xy: Sequence[float], place_xy: Sequence[float], height: 
     px, py = (float(v) for v in pick_xy)
     qx, qy = (float(v) for v in place_xy)
     pts = [(px, py, zl), (px, py, zh), (qx, qy, zh), (qx, qy, zl)]
-    legs = [Line(pts[0], pts[1]), Line(pts[1], pts[2]), Line(pts[2], pts[3]),
-            Line(pts[3], pts[2]), Line(pts[2], pts[1]), Line(pts[1], pts[0])]
+    legs = [
+        Line(pts[0], pts[1]),
+        Line(pts[1], pts[2]),
+        Line(pts[2], pts[3]),
+        Line(pts[3], pts[2]),
+        Line(pts[2], pts[1]),
+        Line(pts[1], pts[0]),
+    ]
     times = _leg_durations(np.array([leg.length for leg in legs]), moving)
     lw = time_law(law)
     one: list[Segment] = [Segment(leg, tt, lw) for leg, tt in zip(legs[:3], times[:3])]
@@ -592,9 +629,17 @@ def pick_and_place(pick_xy: Sequence[float], place_xy: Sequence[float], height: 
 STANDARD_CYCLE = {"height_m": 0.025, "across_m": 0.300}
 
 
-def standard_cycle(robot: Any = None, *, center: Sequence[float] | None = None, direction: float = math.pi / 2,
-                   duration: float = 1.0, dt: float = 1e-3, law: str | TimeLaw = "s-curve", cycles: int = 1,
-                   dwell: float = 0.0) -> TipTrajectory:
+def standard_cycle(
+    robot: Any = None,
+    *,
+    center: Sequence[float] | None = None,
+    direction: float = math.pi / 2,
+    duration: float = 1.0,
+    dt: float = 1e-3,
+    law: str | TimeLaw = "s-curve",
+    cycles: int = 1,
+    dwell: float = 0.0,
+) -> TipTrajectory:
     """The catalogue "standard cycle": 25 mm up, 300 mm across, 25 mm down, and back.
 
     Parameters
@@ -630,9 +675,17 @@ def standard_cycle(robot: Any = None, *, center: Sequence[float] | None = None, 
     cx, cy = (float(v) for v in center)
     half = 0.5 * STANDARD_CYCLE["across_m"]
     ux, uy = math.cos(direction), math.sin(direction)
-    return pick_and_place((cx - half * ux, cy - half * uy), (cx + half * ux, cy + half * uy),
-                          STANDARD_CYCLE["height_m"], duration, dt, law, cycles, dwell=dwell,
-                          label=f"standard cycle 25/300/25 mm, {float(duration):g} s")
+    return pick_and_place(
+        (cx - half * ux, cy - half * uy),
+        (cx + half * ux, cy + half * uy),
+        STANDARD_CYCLE["height_m"],
+        duration,
+        dt,
+        law,
+        cycles,
+        dwell=dwell,
+        label=f"standard cycle 25/300/25 mm, {float(duration):g} s",
+    )
 
 
 # -- joint histories ----------------------------------------------------------------
@@ -692,28 +745,50 @@ class JointTrajectory(Plottable):
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready arrays keyed with units, both conventions, the branch and singular crossings."""
         out = self.tip.to_dict()
-        out.update({
-            "branch": self.branch,
-            "q1_rad": self.q1.tolist(), "q2_rad": self.q2.tolist(),
-            "dq1_rad_s": self.dq1.tolist(), "dq2_rad_s": self.dq2.tolist(),
-            "ddq1_rad_s2": self.ddq1.tolist(), "ddq2_rad_s2": self.ddq2.tolist(),
-            "theta1_rad": self.theta1.tolist(), "theta2_rad": self.theta2.tolist(),
-            "omega1_rad_s": self.omega1.tolist(), "omega2_rad_s": self.omega2.tolist(),
-            "alpha1_rad_s2": self.alpha1.tolist(), "alpha2_rad_s2": self.alpha2.tolist(),
-            "singular_times_s": self.singular_times.tolist(),
-            "singular_tolerance": self.singular_tolerance,
-        })
+        out.update(
+            {
+                "branch": self.branch,
+                "q1_rad": self.q1.tolist(),
+                "q2_rad": self.q2.tolist(),
+                "dq1_rad_s": self.dq1.tolist(),
+                "dq2_rad_s": self.dq2.tolist(),
+                "ddq1_rad_s2": self.ddq1.tolist(),
+                "ddq2_rad_s2": self.ddq2.tolist(),
+                "theta1_rad": self.theta1.tolist(),
+                "theta2_rad": self.theta2.tolist(),
+                "omega1_rad_s": self.omega1.tolist(),
+                "omega2_rad_s": self.omega2.tolist(),
+                "alpha1_rad_s2": self.alpha1.tolist(),
+                "alpha2_rad_s2": self.alpha2.tolist(),
+                "singular_times_s": self.singular_times.tolist(),
+                "singular_tolerance": self.singular_tolerance,
+            }
+        )
         return out
 
     def columns(self) -> dict[str, np.ndarray]:
         """The per-sample arrays of :meth:`to_dict` (for CSV files)."""
         return {
-            "t_s": self.t, "x_m": self.tip.x, "y_m": self.tip.y, "z_m": self.tip.z,
-            "vx_m_s": self.tip.vx, "vy_m_s": self.tip.vy, "ax_m_s2": self.tip.ax, "ay_m_s2": self.tip.ay,
-            "q1_rad": self.q1, "q2_rad": self.q2, "dq1_rad_s": self.dq1, "dq2_rad_s": self.dq2,
-            "ddq1_rad_s2": self.ddq1, "ddq2_rad_s2": self.ddq2,
-            "theta1_rad": self.theta1, "theta2_rad": self.theta2, "omega1_rad_s": self.omega1,
-            "omega2_rad_s": self.omega2, "alpha1_rad_s2": self.alpha1, "alpha2_rad_s2": self.alpha2,
+            "t_s": self.t,
+            "x_m": self.tip.x,
+            "y_m": self.tip.y,
+            "z_m": self.tip.z,
+            "vx_m_s": self.tip.vx,
+            "vy_m_s": self.tip.vy,
+            "ax_m_s2": self.tip.ax,
+            "ay_m_s2": self.tip.ay,
+            "q1_rad": self.q1,
+            "q2_rad": self.q2,
+            "dq1_rad_s": self.dq1,
+            "dq2_rad_s": self.dq2,
+            "ddq1_rad_s2": self.ddq1,
+            "ddq2_rad_s2": self.ddq2,
+            "theta1_rad": self.theta1,
+            "theta2_rad": self.theta2,
+            "omega1_rad_s": self.omega1,
+            "omega2_rad_s": self.omega2,
+            "alpha1_rad_s2": self.alpha1,
+            "alpha2_rad_s2": self.alpha2,
             "singular": self.singular.astype(float),
         }
 
@@ -734,8 +809,9 @@ _STATUS_ERRORS = {
 }
 
 
-def to_joint(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", *,
-             singular_tolerance: float = 1e-3) -> JointTrajectory:
+def to_joint(
+    robot: Any, tip: TipTrajectory, branch: str = "elbow-down", *, singular_tolerance: float = 1e-3
+) -> JointTrajectory:
     """Joint history of a tip trajectory through the closed-form IK of one branch.
 
     Joint rates solve ``J q' = v`` and ``J q'' = a - J' q'`` (the
@@ -777,14 +853,18 @@ def to_joint(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", *,
         if err is UnreachableError:
             a, b = kin.link_lengths(robot)
             extra = f" (need |a-b| = {abs(a - b):.6g} m <= r <= a+b = {a + b:.6g} m)"
-        raise err(f"trajectory: the {branch} tip point at t = {tip.t[i]:.6g} s "
-                  f"({tip.x[i]:.6g}, {tip.y[i]:.6g}) m {what}{extra}")
+        raise err(
+            f"trajectory: the {branch} tip point at t = {tip.t[i]:.6g} s "
+            f"({tip.x[i]:.6g}, {tip.y[i]:.6g}) m {what}{extra}"
+        )
     if hasattr(robot, "quill"):
         zbad = (tip.z > 1e-12) | (tip.z < -robot.quill.stroke - 1e-12)
         if np.any(zbad):
             i = int(np.flatnonzero(zbad)[0])
-            raise JointLimitError(f"trajectory: z = {tip.z[i]:.6g} m at t = {tip.t[i]:.6g} s must lie within the "
-                                  f"quill stroke, -{robot.quill.stroke:g} m <= z <= 0")
+            raise JointLimitError(
+                f"trajectory: z = {tip.z[i]:.6g} m at t = {tip.t[i]:.6g} s must lie within the "
+                f"quill stroke, -{robot.quill.stroke:g} m <= z <= 0"
+            )
     q1 = np.unwrap(sol.q1)
     q2 = np.asarray(sol.q2, dtype=float)
     singular = np.abs(np.sin(q2)) <= tol
@@ -793,8 +873,9 @@ def to_joint(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", *,
         ddq1, ddq2 = kin.joint_accelerations(robot, q1, q2, dq1, dq2, tip.ax, tip.ay)
     singular = singular | ~np.isfinite(dq1) | ~np.isfinite(ddq1)
     singular.setflags(write=False)
-    return JointTrajectory(tip, _frozen(q1), _frozen(q2), _frozen(dq1), _frozen(dq2), _frozen(ddq1),
-                           _frozen(ddq2), branch, singular, tol)
+    return JointTrajectory(
+        tip, _frozen(q1), _frozen(q2), _frozen(dq1), _frozen(dq2), _frozen(ddq1), _frozen(ddq2), branch, singular, tol
+    )
 
 
 def paper_history(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", printed: bool = False) -> dict[str, Any]:
@@ -837,8 +918,13 @@ def paper_history(robot: Any, tip: TipTrajectory, branch: str = "elbow-down", pr
         return np.where(np.isfinite(v), v, np.nan).tolist()
 
     return {
-        "label": f"eqs (1)-(8) of [1] {'as printed' if printed else 'corrected'}", "branch": branch,
-        "t_s": tip.t.tolist(), "theta1_rad": clean(t1), "theta2_rad": clean(t2),
-        "omega1_rad_s": clean(w1), "omega2_rad_s": clean(w2),
-        "alpha1_rad_s2": clean(a1), "alpha2_rad_s2": clean(a2),
+        "label": f"eqs (1)-(8) of [1] {'as printed' if printed else 'corrected'}",
+        "branch": branch,
+        "t_s": tip.t.tolist(),
+        "theta1_rad": clean(t1),
+        "theta2_rad": clean(t2),
+        "omega1_rad_s": clean(w1),
+        "omega2_rad_s": clean(w2),
+        "alpha1_rad_s2": clean(a1),
+        "alpha2_rad_s2": clean(a2),
     }

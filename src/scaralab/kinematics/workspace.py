@@ -132,14 +132,16 @@ class WorkspaceGrid(Plottable):
         """
         r = np.hypot(self.x, self.y)
         return {
-            "convention": self.convention, "figure_number": self.figure_number,
+            "convention": self.convention,
+            "figure_number": self.figure_number,
             "theta1_range_deg": np.degrees(self.theta1_range).tolist(),
             "theta2_range_deg": np.degrees(self.theta2_range).tolist(),
             "shape": list(self.x.shape),
             "x_range_m": [float(self.x.min()), float(self.x.max())],
             "y_range_m": [float(self.y.min()), float(self.y.max())],
             "radius_range_m": [float(r.min()), float(r.max())],
-            "outer_radius_m": self.outer_radius, "inner_radius_m": self.inner_radius,
+            "outer_radius_m": self.outer_radius,
+            "inner_radius_m": self.inner_radius,
         }
 
     def to_csv(self) -> str:
@@ -150,12 +152,25 @@ class WorkspaceGrid(Plottable):
         str
             Header and one row per grid point: theta1_rad, theta2_rad, q1_rad, q2_rad, x_m, y_m.
         """
-        return _csv({"theta1_rad": self.theta1, "theta2_rad": self.theta2, "q1_rad": self.q1, "q2_rad": self.q2,
-                     "x_m": self.x, "y_m": self.y})
+        return _csv(
+            {
+                "theta1_rad": self.theta1,
+                "theta2_rad": self.theta2,
+                "q1_rad": self.q1,
+                "q2_rad": self.q2,
+                "x_m": self.x,
+                "y_m": self.y,
+            }
+        )
 
 
-def angle_grid(robot: Any, theta1_range: Any = (0.0, math.pi), theta2_range: Any = (0.0, math.pi),
-               n: int | tuple[int, int] = 91, convention: str = "absolute") -> WorkspaceGrid:
+def angle_grid(
+    robot: Any,
+    theta1_range: Any = (0.0, math.pi),
+    theta2_range: Any = (0.0, math.pi),
+    n: int | tuple[int, int] = 91,
+    convention: str = "absolute",
+) -> WorkspaceGrid:
     """Forward kinematics over a meshgrid of angles (the paper's MATLAB ``meshgrid`` procedure, §5 of [1]).
 
     Parameters
@@ -201,8 +216,14 @@ def angle_grid(robot: Any, theta1_range: Any = (0.0, math.pi), theta2_range: Any
         _, t2 = kin.joint_to_absolute(q1, q2)
     x, y = kin.forward(robot, q1, q2)
     a, b = kin.link_lengths(robot)
-    fig = next((k for k, (ra, rb) in _PAPER_RANGES.items()
-                if np.allclose(ra, r1, atol=1e-12) and np.allclose(rb, r2, atol=1e-12)), None)
+    fig = next(
+        (
+            k
+            for k, (ra, rb) in _PAPER_RANGES.items()
+            if np.allclose(ra, r1, atol=1e-12) and np.allclose(rb, r2, atol=1e-12)
+        ),
+        None,
+    )
     return WorkspaceGrid(*(_owned(v) for v in (t1, t2, q1, q2, x, y)), convention, r1, r2, a + b, abs(a - b), fig)
 
 
@@ -280,9 +301,12 @@ class ReachableRegion(Plottable):
         xc = 0.5 * (self.x_edges[1:] + self.x_edges[:-1])
         occ_x = xc[self.occupancy.any(axis=1)]
         return {
-            "area_m2": self.area, "area_closed_form_m2": self.area_closed_form if math.isfinite(self.area_closed_form) else None,
-            "pixel_m": self.pixel, "pixels": int(self.occupancy.sum()),
-            "reach_m": self.reach, "inner_radius_m": self.inner_radius,
+            "area_m2": self.area,
+            "area_closed_form_m2": self.area_closed_form if math.isfinite(self.area_closed_form) else None,
+            "pixel_m": self.pixel,
+            "pixels": int(self.occupancy.sum()),
+            "reach_m": self.reach,
+            "inner_radius_m": self.inner_radius,
             "x_extent_m": [float(occ_x.min()), float(occ_x.max())] if occ_x.size else None,
         }
 
@@ -363,8 +387,18 @@ def reachable_region(robot: Any, pixels: int = 401) -> ReachableRegion:
     pad = np.pad(occ, 1)
     interior = pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:]
     edge = occ & ~interior
-    return ReachableRegion(_frozen(edges), _frozen(edges), _frozen(occ), float(occ.sum() * h * h),
-                           _closed_form_area(robot), _frozen(X[edge]), _frozen(Y[edge]), float(h), reach, abs(a - b))
+    return ReachableRegion(
+        _frozen(edges),
+        _frozen(edges),
+        _frozen(occ),
+        float(occ.sum() * h * h),
+        _closed_form_area(robot),
+        _frozen(X[edge]),
+        _frozen(Y[edge]),
+        float(h),
+        reach,
+        abs(a - b),
+    )
 
 
 # -- dexterity ----------------------------------------------------------------------
@@ -408,9 +442,12 @@ class DexterityMap(Plottable):
         """
         m = self.manipulability
         ok = np.isfinite(m)
-        return {"branch": self.branch, "max_manipulability_m2": float(np.max(m[ok])) if ok.any() else None,
-                "min_condition_number": float(np.min(self.condition_number[ok])) if ok.any() else None,
-                "shape": list(m.shape)}
+        return {
+            "branch": self.branch,
+            "max_manipulability_m2": float(np.max(m[ok])) if ok.any() else None,
+            "min_condition_number": float(np.min(self.condition_number[ok])) if ok.any() else None,
+            "shape": list(m.shape),
+        }
 
 
 def dexterity_map(robot: Any, n: int = 201, branch: str = "elbow-down") -> DexterityMap:
@@ -510,11 +547,16 @@ class RoundTrip(Plottable):
             Method, point counts, maximum angle error [rad] and [deg], maximum position error [m] (per branch too).
         """
         return {
-            "method": self.method, "points": int(self.theta1.size), "undefined_points": self.undefined,
-            "max_angle_error_rad": self.max_angle_error, "max_angle_error_deg": math.degrees(self.max_angle_error),
+            "method": self.method,
+            "points": int(self.theta1.size),
+            "undefined_points": self.undefined,
+            "max_angle_error_rad": self.max_angle_error,
+            "max_angle_error_deg": math.degrees(self.max_angle_error),
             "max_position_error_m": self.max_position_error,
-            "max_position_error_by_branch_m": {k: float(np.nanmax(v)) if np.isfinite(v).any() else None
-                                               for k, v in self.position_error_by_branch.items()},
+            "max_position_error_by_branch_m": {
+                k: float(np.nanmax(v)) if np.isfinite(v).any() else None
+                for k, v in self.position_error_by_branch.items()
+            },
         }
 
     def to_csv(self) -> str:
@@ -525,9 +567,16 @@ class RoundTrip(Plottable):
         str
             Header and per grid point: given and recovered angles [rad], angle error [rad], position error [m].
         """
-        return _csv({"theta1_rad": self.theta1, "theta2_rad": self.theta2, "theta1_ik_rad": self.theta1_ik,
-                     "theta2_ik_rad": self.theta2_ik, "angle_error_rad": self.angle_error,
-                     "position_error_m": self.position_error})
+        return _csv(
+            {
+                "theta1_rad": self.theta1,
+                "theta2_rad": self.theta2,
+                "theta1_ik_rad": self.theta1_ik,
+                "theta2_ik_rad": self.theta2_ik,
+                "angle_error_rad": self.angle_error,
+                "position_error_m": self.position_error,
+            }
+        )
 
 
 METHODS = ("closed-form", "paper", "paper-printed")
@@ -567,8 +616,9 @@ def round_trip(robot: Any, grid: WorkspaceGrid, method: str = "closed-form", blo
     def solve(branch: str, x: np.ndarray, y: np.ndarray) -> kin.IKSolution:
         if method == "closed-form":
             return kin.inverse(robot, x, y, branch, check_limits=False, raise_on_invalid=False)
-        return pk.inverse(robot, x, y, branch, printed=method == "paper-printed",
-                          check_limits=False, raise_on_invalid=False)
+        return pk.inverse(
+            robot, x, y, branch, printed=method == "paper-printed", check_limits=False, raise_on_invalid=False
+        )
 
     shape = grid.x.shape
     gx, gy = grid.x.reshape(-1), grid.y.reshape(-1)
@@ -592,8 +642,17 @@ def round_trip(robot: Any, grid: WorkspaceGrid, method: str = "closed-form", blo
         worst[p] = np.fmax(pos_err["elbow-down"][p], pos_err["elbow-up"][p])
         undefined += int((~valid).sum())
     pos_err = {br: _owned(v.reshape(shape)) for br, v in pos_err.items()}
-    return RoundTrip(grid.theta1, grid.theta2, _owned(t1.reshape(shape)), _owned(t2.reshape(shape)),
-                     _owned(err.reshape(shape)), _owned(worst.reshape(shape)), pos_err, method, undefined)
+    return RoundTrip(
+        grid.theta1,
+        grid.theta2,
+        _owned(t1.reshape(shape)),
+        _owned(t2.reshape(shape)),
+        _owned(err.reshape(shape)),
+        _owned(worst.reshape(shape)),
+        pos_err,
+        method,
+        undefined,
+    )
 
 
 # -- everything at once -------------------------------------------------------------
@@ -635,12 +694,15 @@ class WorkspaceAnalysis:
         return {
             "area_m2": self.region.area,
             "area_closed_form_m2": self.region.to_dict()["area_closed_form_m2"],
-            "reach_m": self.region.reach, "inner_radius_m": self.region.inner_radius,
+            "reach_m": self.region.reach,
+            "inner_radius_m": self.region.inner_radius,
             "max_round_trip_position_error_m": rt["closed-form"]["max_position_error_m"],
             "max_round_trip_angle_error_rad": rt["closed-form"]["max_angle_error_rad"],
             "round_trip": rt,
-            "fig5": self.fig5.to_dict(), "fig6": self.fig6.to_dict(),
-            "dexterity": self.dexterity.to_dict(), "region": self.region.to_dict(),
+            "fig5": self.fig5.to_dict(),
+            "fig6": self.fig6.to_dict(),
+            "dexterity": self.dexterity.to_dict(),
+            "region": self.region.to_dict(),
         }
 
 

@@ -99,7 +99,11 @@ def size_drives(robot: Any, *, gear_ratio: Any = None, rotor_inertia: Any = None
     speed = SIZING["motor_max_speed_rpm"] * 2.0 * math.pi / 60.0
     margin = SIZING["reducer_torque_margin"]
     return Drives(
-        rotor_inertia=tuple(jm), gear_ratio=tuple(n), kp=tuple(kp), kd=tuple(kd), velocity_integral_time=tuple(ti),
+        rotor_inertia=tuple(jm),
+        gear_ratio=tuple(n),
+        kp=tuple(kp),
+        kd=tuple(kd),
+        velocity_integral_time=tuple(ti),
         motor=Motor(rated_torque=tuple(rated_motor), peak_torque=tuple(peak_motor), max_speed=(speed, speed)),
         reducer=Reducer(rated_torque=tuple(margin * rated_motor * n), peak_torque=tuple(margin * peak_link)),
     )

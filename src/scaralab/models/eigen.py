@@ -35,8 +35,18 @@ import itertools
 
 import numpy as np
 
-__all__ = ["generalized_eigh", "eig2", "sym2_eig", "eigh_batched", "natural_frequencies_hz", "modal_damping_ratios", "mac", "track_modes",
-           "mode_pivot", "fix_mode_signs"]
+__all__ = [
+    "generalized_eigh",
+    "eig2",
+    "sym2_eig",
+    "eigh_batched",
+    "natural_frequencies_hz",
+    "modal_damping_ratios",
+    "mac",
+    "track_modes",
+    "mode_pivot",
+    "fix_mode_signs",
+]
 
 
 def sym2_eig(a11: np.ndarray, a12: np.ndarray, a22: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -382,11 +392,11 @@ def track_modes(lam: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarra
     if n_pose < 2:
         order = np.broadcast_to(np.arange(n), (n_pose, n)).copy()
         return lam.copy(), phi.copy(), order
-    step_mac = mac(phi[:-1], phi[1:])                            # (N-1, n, n): mode i at s vs j at s+1
+    step_mac = mac(phi[:-1], phi[1:])  # (N-1, n, n): mode i at s vs j at s+1
     if n <= _MAX_PERMUTED:
-        perms = np.array(list(itertools.permutations(range(n))))      # (P, n)
+        perms = np.array(list(itertools.permutations(range(n))))  # (P, n)
         score = step_mac[:, np.arange(n)[None, :], perms].sum(axis=-1)  # (N-1, P)
-        sigma = perms[np.argmax(score, axis=-1)]                      # (N-1, n): i at s -> sigma[i] at s+1
+        sigma = perms[np.argmax(score, axis=-1)]  # (N-1, n): i at s -> sigma[i] at s+1
     else:
         from scipy.optimize import linear_sum_assignment  # local: heavy (scipy.optimize)
 
@@ -395,7 +405,7 @@ def track_modes(lam: np.ndarray, phi: np.ndarray) -> tuple[np.ndarray, np.ndarra
     prefix[0] = np.arange(n)
     prefix[1:] = sigma
     d = 1
-    while d < n_pose:                                              # log2(N) passes, not a loop over poses
+    while d < n_pose:  # log2(N) passes, not a loop over poses
         new = prefix.copy()
         new[d:] = _compose(prefix[d:], prefix[:-d])
         prefix = new

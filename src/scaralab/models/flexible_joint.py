@@ -200,8 +200,11 @@ def _drive_matrices(robot: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         Diagonal derivative gains (a damper to ground on the motor angles).
     """
     d = robot.drives
-    return (np.diag(np.array(d.reflected_inertia, dtype=float)), np.diag(np.array(d.kp, dtype=float)),
-            np.diag(np.array(d.kd, dtype=float)))
+    return (
+        np.diag(np.array(d.reflected_inertia, dtype=float)),
+        np.diag(np.array(d.kp, dtype=float)),
+        np.diag(np.array(d.kd, dtype=float)),
+    )
 
 
 def matrices_2dof(robot: Any, q2: Any, arm: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -367,9 +370,17 @@ def _metadata(robot: Any, q1: float, q2: float, model: str, n: int) -> dict:
     # the drawing contract of plotting.vibration.arm_points (docs/models.md): absolute link
     # angles theta1 = q1, theta2 = q1 + q2 from +x; motor coordinates do not move the links
     angle_map = [[1.0, 0.0] + [0.0] * (n - 2), [1.0, 1.0] + [0.0] * (n - 2)]
-    return {"model": model, "q1_rad": q1, "q2_rad": q2, "x_m": float(x), "y_m": float(y),
-            "plane": "horizontal", "link_lengths_m": [robot.link1.length, robot.link2.length],
-            "link_angle_matrix": angle_map, "base_angles_rad": [q1, q1 + q2]}
+    return {
+        "model": model,
+        "q1_rad": q1,
+        "q2_rad": q2,
+        "x_m": float(x),
+        "y_m": float(y),
+        "plane": "horizontal",
+        "link_lengths_m": [robot.link1.length, robot.link2.length],
+        "link_angle_matrix": angle_map,
+        "base_angles_rad": [q1, q1 + q2],
+    }
 
 
 def flexible_joint_system(robot: Any, options: Any) -> LinearSystem:
@@ -398,9 +409,16 @@ def flexible_joint_system(robot: Any, options: Any) -> LinearSystem:
     check_robot(robot)
     q1, q2 = pose_angles(options)
     m, k, c = matrices_2dof(robot, q2)
-    return LinearSystem(m, k, c, DOF_NAMES_2, ("rad", "rad"), tip_matrix(robot, q1, q2),
-                        name=f"flexible-joint arm (motors held) at q2 = {math.degrees(q2):.4g} deg",
-                        metadata=_metadata(robot, q1, q2, "flexible-joint", 2))
+    return LinearSystem(
+        m,
+        k,
+        c,
+        DOF_NAMES_2,
+        ("rad", "rad"),
+        tip_matrix(robot, q1, q2),
+        name=f"flexible-joint arm (motors held) at q2 = {math.degrees(q2):.4g} deg",
+        metadata=_metadata(robot, q1, q2, "flexible-joint", 2),
+    )
 
 
 def flexible_joint_4dof_system(robot: Any, options: Any) -> LinearSystem:
@@ -439,7 +457,14 @@ def flexible_joint_4dof_system(robot: Any, options: Any) -> LinearSystem:
     check_robot(robot)
     q1, q2 = pose_angles(options)
     m, k, c = matrices_4dof(robot, q2)
-    return LinearSystem(m, k, c, DOF_NAMES_4, ("rad",) * 4, tip_matrix(robot, q1, q2, 4),
-                        name=f"flexible-joint arm with servo drives (4 DOF) at q2 = {math.degrees(q2):.4g} deg",
-                        metadata=_metadata(robot, q1, q2, "flexible-joint-4dof", 4),
-                        servo_states=servo_states(robot, 4))
+    return LinearSystem(
+        m,
+        k,
+        c,
+        DOF_NAMES_4,
+        ("rad",) * 4,
+        tip_matrix(robot, q1, q2, 4),
+        name=f"flexible-joint arm with servo drives (4 DOF) at q2 = {math.degrees(q2):.4g} deg",
+        metadata=_metadata(robot, q1, q2, "flexible-joint-4dof", 4),
+        servo_states=servo_states(robot, 4),
+    )

@@ -92,9 +92,14 @@ class ServoStates:
         n = g.shape[0] if g.ndim == 2 else -1
         if len(self.units) != r or n < 1:
             raise InvalidSystemError(f"servo states: need {r} units and an (n, {r}) coupling")
-        for nm, shape in (("coupling", (n, r)), ("position_rows", (r, n)), ("rate_rows", (r, n)),
-                          ("state_matrix", (r, r)), ("stiffness_correction", (n, n)),
-                          ("damping_correction", (n, n))):
+        for nm, shape in (
+            ("coupling", (n, r)),
+            ("position_rows", (r, n)),
+            ("rate_rows", (r, n)),
+            ("state_matrix", (r, r)),
+            ("stiffness_correction", (n, n)),
+            ("damping_correction", (n, n)),
+        ):
             object.__setattr__(self, nm, _rect(f"servo states.{nm}", getattr(self, nm), shape))
         object.__setattr__(self, "names", tuple(self.names))
         object.__setattr__(self, "units", tuple(self.units))
@@ -117,9 +122,16 @@ class ServoStates:
         ServoStates
             ``Tᵀ G``, ``H T``, ``E T``, ``Tᵀ ΔK T``, ``Tᵀ ΔC T``.
         """
-        return ServoStates(self.names, self.units, t.T @ self.coupling, self.position_rows @ t, self.rate_rows @ t,
-                           self.state_matrix, t.T @ self.stiffness_correction @ t,
-                           t.T @ self.damping_correction @ t)
+        return ServoStates(
+            self.names,
+            self.units,
+            t.T @ self.coupling,
+            self.position_rows @ t,
+            self.rate_rows @ t,
+            self.state_matrix,
+            t.T @ self.stiffness_correction @ t,
+            t.T @ self.damping_correction @ t,
+        )
 
 
 @dataclass(frozen=True)
@@ -210,7 +222,9 @@ class LinearSystem:
         object.__setattr__(self, "dof_units", units)
         object.__setattr__(self, "tip_matrix", tip)
         if self.servo_states is not None and self.servo_states.coupling.shape[0] != n:
-            raise InvalidSystemError(f"servo_states: coupling must have {n} rows (got {self.servo_states.coupling.shape})")
+            raise InvalidSystemError(
+                f"servo_states: coupling must have {n} rows (got {self.servo_states.coupling.shape})"
+            )
 
     @property
     def n_servo_states(self) -> int:
@@ -278,16 +292,16 @@ class LinearSystem:
             ss = self.servo_states
             k, c = k + ss.stiffness_correction, c + ss.damping_correction
         a = np.zeros((2 * n + r, 2 * n + r))
-        a[:n, n:2 * n] = np.eye(n)
-        a[n:2 * n, :n] = -minv @ k
-        a[n:2 * n, n:2 * n] = -minv @ c
+        a[:n, n : 2 * n] = np.eye(n)
+        a[n : 2 * n, :n] = -minv @ k
+        a[n : 2 * n, n : 2 * n] = -minv @ c
         if r:
-            a[n:2 * n, 2 * n:] = -minv @ ss.coupling
-            a[2 * n:, :n] = ss.position_rows
-            a[2 * n:, n:2 * n] = ss.rate_rows
-            a[2 * n:, 2 * n:] = ss.state_matrix
+            a[n : 2 * n, 2 * n :] = -minv @ ss.coupling
+            a[2 * n :, :n] = ss.position_rows
+            a[2 * n :, n : 2 * n] = ss.rate_rows
+            a[2 * n :, 2 * n :] = ss.state_matrix
         b = np.zeros((2 * n + r, n))
-        b[n:2 * n, :] = minv
+        b[n : 2 * n, :] = minv
         return a, b
 
     def dynamic_stiffness(self, omega: object) -> np.ndarray:
@@ -356,8 +370,10 @@ def rayleigh_damping(system: LinearSystem, alpha: float, beta: float) -> LinearS
     """
     if not (np.isfinite(alpha) and np.isfinite(beta)) or alpha < 0 or beta < 0:
         raise InvalidSystemError(f"rayleigh damping: alpha and beta must be finite and >= 0 (got {alpha}, {beta})")
-    return system.with_damping(alpha * system.mass_matrix + beta * system.stiffness_matrix,
-                               {"source": "rayleigh", "rayleigh_alpha_1_s": float(alpha), "rayleigh_beta_s": float(beta)})
+    return system.with_damping(
+        alpha * system.mass_matrix + beta * system.stiffness_matrix,
+        {"source": "rayleigh", "rayleigh_alpha_1_s": float(alpha), "rayleigh_beta_s": float(beta)},
+    )
 
 
 def modal_damping(system: LinearSystem, ratios: float | np.ndarray) -> LinearSystem:

@@ -77,7 +77,9 @@ def generalized_force(system, tip_force=None, torque=None, printed: bool = False
     if torque is not None:
         tau = np.asarray(torque, dtype=float).reshape(-1)
         if tau.size != system.n or not np.all(np.isfinite(tau)):
-            raise ConfigError(f"torque: need {system.n} finite values, one per coordinate "
-                              f"{', '.join(system.dof_names)} (got {tau.tolist()})")
+            raise ConfigError(
+                f"torque: need {system.n} finite values, one per coordinate "
+                f"{', '.join(system.dof_names)} (got {tau.tolist()})"
+            )
         q = q + tau
     return q

@@ -37,7 +37,7 @@ __all__ = [
     "paper_system",
     "pendulum_system",
     "tip_matrix",
-    ]
+]
 
 #: Eq. (27) of [1] as printed: the force F0 [N] enters as the generalized force of θ2.
 _PRINTED_FORCE_PER_NEWTON = (0.0, 1.0)
@@ -81,7 +81,9 @@ def _paper_matrices(m1, m2, l1, l2, g, printed: bool = False) -> tuple[np.ndarra
     return mass, stiff
 
 
-def _pendulum_matrices(m1, m2, l1, lc1, lc2, i1, i2, g, tip_masses=(), tip_inertia=0.0) -> tuple[np.ndarray, np.ndarray]:
+def _pendulum_matrices(
+    m1, m2, l1, lc1, lc2, i1, i2, g, tip_masses=(), tip_inertia=0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """M and K of the hanging double physical pendulum (small angles, absolute angles).
 
     Parameters
@@ -192,10 +194,18 @@ def paper_system(robot, options) -> "LinearSystem":
         raise InvalidSystemError(
             f"--paper-printed: the mass matrix of eq. (27) as printed is not positive definite for "
             f"(L2/L1)^2 = {(l2 / l1) ** 2:.4g} >= (25 m1 + 20 m2)/(4 m2) = {(25 * m1 + 20 * m2) / (4 * m2):.4g} "
-            f"(erratum: M22 uses L1); use the corrected model")
-    return LinearSystem(mass, stiff, None, ("theta1", "theta2"), ("rad", "rad"), tip_matrix(l1, l2),
-                        "paper eq (27) as printed" if printed else "paper eqs (13)-(16), corrected",
-                        _metadata(robot, "paper", printed))
+            f"(erratum: M22 uses L1); use the corrected model"
+        )
+    return LinearSystem(
+        mass,
+        stiff,
+        None,
+        ("theta1", "theta2"),
+        ("rad", "rad"),
+        tip_matrix(l1, l2),
+        "paper eq (27) as printed" if printed else "paper eqs (13)-(16), corrected",
+        _metadata(robot, "paper", printed),
+    )
 
 
 def pendulum_system(robot, options) -> "LinearSystem":
@@ -231,7 +241,25 @@ def pendulum_system(robot, options) -> "LinearSystem":
     l1, l2 = robot.link1.length, robot.link2.length
     tips = [(robot.quill.mass + robot.tool.mass, l2), (robot.payload.mass, l2 + robot.payload.offset)]
     inertia = robot.quill.inertia_zz + robot.tool.inertia_zz + robot.payload.inertia_zz
-    mass, stiff = _pendulum_matrices(robot.link1.mass, robot.link2.mass, l1, robot.link1.com, robot.link2.com,
-                                    robot.link1.inertia_zz, robot.link2.inertia_zz, robot.gravity, tips, inertia)
-    return LinearSystem(mass, stiff, None, ("theta1", "theta2"), ("rad", "rad"), tip_matrix(l1, l2),
-                        "physical double pendulum (Table 1 inertias)", _metadata(robot, "pendulum", False))
+    mass, stiff = _pendulum_matrices(
+        robot.link1.mass,
+        robot.link2.mass,
+        l1,
+        robot.link1.com,
+        robot.link2.com,
+        robot.link1.inertia_zz,
+        robot.link2.inertia_zz,
+        robot.gravity,
+        tips,
+        inertia,
+    )
+    return LinearSystem(
+        mass,
+        stiff,
+        None,
+        ("theta1", "theta2"),
+        ("rad", "rad"),
+        tip_matrix(l1, l2),
+        "physical double pendulum (Table 1 inertias)",
+        _metadata(robot, "pendulum", False),
+    )

@@ -102,8 +102,15 @@ def lumped_arm(robot: Any) -> LumpedArm:
         j1=l1.inertia_zz + l1.mass * l1.com**2,
         m2=l2.mass + mq + mt + mp,
         s2=l2.mass * l2.com + (mq + mt) * b + mp * (b + e),
-        j2=(l2.inertia_zz + l2.mass * l2.com**2 + robot.quill.inertia_zz + robot.tool.inertia_zz
-            + robot.payload.inertia_zz + (mq + mt) * b * b + mp * (b + e) ** 2),
+        j2=(
+            l2.inertia_zz
+            + l2.mass * l2.com**2
+            + robot.quill.inertia_zz
+            + robot.tool.inertia_zz
+            + robot.payload.inertia_zz
+            + (mq + mt) * b * b
+            + mp * (b + e) ** 2
+        ),
     )
 
 
@@ -255,8 +262,9 @@ def forward_dynamics(robot: Any, q2: Any, dq: Any, tau: Any) -> np.ndarray:
         return np.ascontiguousarray(np.broadcast_to(v, shape), dtype=float).reshape(-1)
 
     consts = tuple(flat(c) if c.size > 1 else c.reshape(1) for c in consts)
-    dd1, dd2 = forward_dynamics_flat(consts, flat(q2), flat(dq[..., 0]), flat(dq[..., 1]), flat(tau[..., 0]),
-                                     flat(tau[..., 1]))
+    dd1, dd2 = forward_dynamics_flat(
+        consts, flat(q2), flat(dq[..., 0]), flat(dq[..., 1]), flat(tau[..., 0]), flat(tau[..., 1])
+    )
     out = np.empty(shape + (2,))
     out[..., 0] = dd1.reshape(shape)
     out[..., 1] = dd2.reshape(shape)

@@ -114,8 +114,9 @@ class StateSpaceModel:
         """
         w = 2.0 * np.pi * np.atleast_1d(np.asarray(freq_hz, dtype=float))
         eye = np.eye(self.a.shape[0])
-        x = np.linalg.solve(1j * w[:, None, None] * eye - self.a, np.broadcast_to(self.b.astype(complex),
-                                                                                    (w.size, *self.b.shape)))
+        x = np.linalg.solve(
+            1j * w[:, None, None] * eye - self.a, np.broadcast_to(self.b.astype(complex), (w.size, *self.b.shape))
+        )
         return self.c @ x + self.d
 
     def to_dict(self) -> dict:
@@ -130,21 +131,43 @@ class StateSpaceModel:
             (real and imaginary parts).
         """
         poles = self.poles()
-        return {"name": self.name, "model": self.model, "closed_loop": self.closed_loop, **self.pose,
-                "time_unit": "s", "A": self.a.tolist(), "B": self.b.tolist(), "C": self.c.tolist(),
-                "D": self.d.tolist(), "state_names": list(self.states), "state_units": list(self.state_units),
-                "input_names": list(self.inputs), "input_units": list(self.input_units),
-                "output_names": list(self.outputs), "output_units": list(self.output_units),
-                "poles_rad_s": {"real": poles.real.tolist(), "imag": poles.imag.tolist()}}
+        return {
+            "name": self.name,
+            "model": self.model,
+            "closed_loop": self.closed_loop,
+            **self.pose,
+            "time_unit": "s",
+            "A": self.a.tolist(),
+            "B": self.b.tolist(),
+            "C": self.c.tolist(),
+            "D": self.d.tolist(),
+            "state_names": list(self.states),
+            "state_units": list(self.state_units),
+            "input_names": list(self.inputs),
+            "input_units": list(self.input_units),
+            "output_names": list(self.outputs),
+            "output_units": list(self.output_units),
+            "poles_rad_s": {"real": poles.real.tolist(), "imag": poles.imag.tolist()},
+        }
 
     def _arrays(self) -> dict[str, Any]:
-        return {"A": self.a, "B": self.b, "C": self.c, "D": self.d,
-                "state_names": np.array(self.states), "state_units": np.array(self.state_units),
-                "input_names": np.array(self.inputs), "input_units": np.array(self.input_units),
-                "output_names": np.array(self.outputs), "output_units": np.array(self.output_units),
-                "name": np.array(self.name), "model": np.array(self.model),
-                "closed_loop": np.array(self.closed_loop), "time_unit": np.array("s"),
-                **{k: np.array(float(v)) for k, v in self.pose.items()}}
+        return {
+            "A": self.a,
+            "B": self.b,
+            "C": self.c,
+            "D": self.d,
+            "state_names": np.array(self.states),
+            "state_units": np.array(self.state_units),
+            "input_names": np.array(self.inputs),
+            "input_units": np.array(self.input_units),
+            "output_names": np.array(self.outputs),
+            "output_units": np.array(self.output_units),
+            "name": np.array(self.name),
+            "model": np.array(self.model),
+            "closed_loop": np.array(self.closed_loop),
+            "time_unit": np.array("s"),
+            **{k: np.array(float(v)) for k, v in self.pose.items()},
+        }
 
     def npz_bytes(self) -> bytes:
         """An ``.npz`` archive (``numpy.load`` without pickle): A, B, C, D, the names and units as string arrays.
@@ -241,8 +264,16 @@ class StateSpaceModel:
         """
         import control  # local: heavy (control); optional: python-control is where users design controllers, not a scaralab dependency
 
-        return control.ss(self.a, self.b, self.c, self.d, states=list(self.states), inputs=list(self.inputs),
-                          outputs=list(self.outputs), name=self.model or "scaralab")
+        return control.ss(
+            self.a,
+            self.b,
+            self.c,
+            self.d,
+            states=list(self.states),
+            inputs=list(self.inputs),
+            outputs=list(self.outputs),
+            name=self.model or "scaralab",
+        )
 
     def _repr_html_(self) -> str:
         """Notebook view: inputs, outputs and poles (:func:`scaralab.outputs.html_table`)."""
@@ -250,13 +281,16 @@ class StateSpaceModel:
         poles = poles[poles.imag >= 0]
         with np.errstate(divide="ignore", invalid="ignore"):
             zeta = np.where(np.abs(poles) > 0, -poles.real / np.abs(poles), np.nan)
-        rows = [[k + 1, float(abs(p) / (2 * np.pi)), float(z), float(p.real), float(p.imag)]
-                for k, (p, z) in enumerate(zip(poles, zeta))]
+        rows = [
+            [k + 1, float(abs(p) / (2 * np.pi)), float(z), float(p.real), float(p.imag)]
+            for k, (p, z) in enumerate(zip(poles, zeta))
+        ]
         loop = "closed loop (servo)" if self.closed_loop else "open loop"
-        caption = (f"{self.name}, {loop}: {len(self.states)} states, inputs {', '.join(self.inputs)}; "
-                   f"outputs {', '.join(self.outputs)}")
-        return html_table(["pole", "|s| / 2 pi [Hz]", "damping ratio [-]", "Re s [1/s]", "Im s [rad/s]"], rows,
-                          caption)
+        caption = (
+            f"{self.name}, {loop}: {len(self.states)} states, inputs {', '.join(self.inputs)}; "
+            f"outputs {', '.join(self.outputs)}"
+        )
+        return html_table(["pole", "|s| / 2 pi [Hz]", "damping ratio [-]", "Re s [1/s]", "Im s [rad/s]"], rows, caption)
 
 
 def _rate(unit: str) -> str:
@@ -314,8 +348,22 @@ def system_state_space(system: Any, model: str = "", pose: dict | None = None) -
     d = np.zeros((c.shape[0], b.shape[1]))
     for arr in (a, b, c, d):
         arr.setflags(write=False)
-    return StateSpaceModel(a, b, c, d, states, tuple(inputs), tuple(outputs), state_units, tuple(in_units),
-                           tuple(out_units), system.name, model, False, dict(pose or {}))
+    return StateSpaceModel(
+        a,
+        b,
+        c,
+        d,
+        states,
+        tuple(inputs),
+        tuple(outputs),
+        state_units,
+        tuple(in_units),
+        tuple(out_units),
+        system.name,
+        model,
+        False,
+        dict(pose or {}),
+    )
 
 
 def _motor_selector(system: Any) -> np.ndarray:
@@ -326,8 +374,9 @@ def _motor_selector(system: Any) -> np.ndarray:
     return s
 
 
-def model_state_space(robot: Any, model: str, options: Any = None, *, closed_loop: bool = False,
-                      system: Any = None) -> StateSpaceModel:
+def model_state_space(
+    robot: Any, model: str, options: Any = None, *, closed_loop: bool = False, system: Any = None
+) -> StateSpaceModel:
     """The state space of ``model`` for ``robot`` at the pose of ``options``, open or closed loop.
 
     Open loop on a servo-driven model (:data:`SERVO_MODELS`) removes the servo: K and C
@@ -371,8 +420,10 @@ def model_state_space(robot: Any, model: str, options: Any = None, *, closed_loo
     """
     options = options or ModelOptions()
     if closed_loop and model not in SERVO_MODELS:
-        raise ConfigError(f"closed_loop: only the models with servo drives ({', '.join(SERVO_MODELS)}) have a loop "
-                          f"to close (got {model})")
+        raise ConfigError(
+            f"closed_loop: only the models with servo drives ({', '.join(SERVO_MODELS)}) have a loop "
+            f"to close (got {model})"
+        )
     if system is None:
         system = build_system(robot, model, options)
     pose = {"q1_rad": float(options.q1), "q2_rad": float(options.q2), "z_m": float(options.z)}
@@ -381,9 +432,16 @@ def model_state_space(robot: Any, model: str, options: Any = None, *, closed_loo
     s = _motor_selector(system)
     kp, kd = np.diag(robot.drives.kp), np.diag(robot.drives.kd)
     if not closed_loop:
-        plant = LinearSystem(system.mass_matrix, system.stiffness_matrix - s.T @ kp @ s,
-                             system.damping_matrix - s.T @ kd @ s, system.dof_names, system.dof_units,
-                             system.tip_matrix, f"{system.name}, servo removed", dict(system.metadata))
+        plant = LinearSystem(
+            system.mass_matrix,
+            system.stiffness_matrix - s.T @ kp @ s,
+            system.damping_matrix - s.T @ kd @ s,
+            system.dof_names,
+            system.dof_units,
+            system.tip_matrix,
+            f"{system.name}, servo removed",
+            dict(system.metadata),
+        )
         return system_state_space(plant, model, pose)
     base = system_state_space(system, model, pose)
     n = system.n
@@ -406,5 +464,19 @@ def model_state_space(robot: Any, model: str, options: Any = None, *, closed_loo
     d = np.zeros((base.c.shape[0], b.shape[1]))
     for arr in (b, d):
         arr.setflags(write=False)
-    return StateSpaceModel(base.a, b, base.c, d, base.states, inputs, base.outputs, base.state_units, in_units,
-                           base.output_units, f"{system.name}, servo loop closed", model, True, pose)
+    return StateSpaceModel(
+        base.a,
+        b,
+        base.c,
+        d,
+        base.states,
+        inputs,
+        base.outputs,
+        base.state_units,
+        in_units,
+        base.output_units,
+        f"{system.name}, servo loop closed",
+        model,
+        True,
+        pose,
+    )

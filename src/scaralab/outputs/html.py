@@ -18,8 +18,9 @@ __all__ = ["html_table", "human_header", "csv_html"]
 # -- rich tables for notebooks: every result's _repr_html_ is built here ------------------------------------------
 
 
-def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | None = None,
-               digits: int = 6, max_rows: int = 40) -> str:
+def html_table(
+    header: list[str], rows: Iterable[Iterable[Any]], caption: str | None = None, digits: int = 6, max_rows: int = 40
+) -> str:
     """An HTML table for a notebook (``_repr_html_``): units in the headers, text left, numbers right.
 
     A column's heading is aligned like its cells (right when every cell is a number).
@@ -55,9 +56,10 @@ def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | 
     >>> '<th style="text-align:right">f [Hz]</th>' in t, '<td style="text-align:right">0.333333</td>' in t
     (True, True)
     """
+
     def cell(v: Any) -> str:
         if v is None:
-            return '<td></td>'
+            return "<td></td>"
         if isinstance(v, (bool,)) or type(v).__name__ == "bool_":
             return f'<td style="text-align:left">{"yes" if v else "no"}</td>'
         if isinstance(v, numbers.Integral):
@@ -72,23 +74,41 @@ def html_table(header: list[str], rows: Iterable[Iterable[Any]], caption: str | 
         vals = [r[j] for r in rows if j < len(r) and r[j] is not None]
         return bool(vals) and all(isinstance(v, numbers.Real) and not isinstance(v, bool) for v in vals)
 
-    head = "".join(f'<th style="text-align:{"right" if numeric(j) else "left"}">{html.escape(str(h))}</th>'
-                   for j, h in enumerate(header))
+    head = "".join(
+        f'<th style="text-align:{"right" if numeric(j) else "left"}">{html.escape(str(h))}</th>'
+        for j, h in enumerate(header)
+    )
     lines = ["<tr>" + "".join(cell(v) for v in row) + "</tr>" for row in rows]
     if len(lines) > max_rows:
         half = max(max_rows // 2, 1)
-        gap = (f'<tr><td colspan="{len(header)}" style="text-align:left">... {len(lines) - 2 * half} rows '
-               "left out ...</td></tr>")
+        gap = (
+            f'<tr><td colspan="{len(header)}" style="text-align:left">... {len(lines) - 2 * half} rows '
+            "left out ...</td></tr>"
+        )
         lines = lines[:half] + [gap] + lines[-half:]
     body = "".join(lines)
     cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
     return f'<table class="scaralab">{cap}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
 
 
-_UNIT_SUFFIXES = (("_n2_per_hz", "N²/Hz"), ("_m2_per_hz", "m²/Hz"), ("_rad2_per_hz", "rad²/Hz"),
-                  ("_m_per_n", "m/N"), ("_n_m_rad", "N m/rad"), ("_n_per_m", "N/m"), ("_percent", "%"),
-                  ("_hz", "Hz"), ("_mm", "mm"), ("_m", "m"), ("_s", "s"), ("_rad", "rad"), ("_deg", "deg"),
-                  ("_kg", "kg"), ("_n_m", "N m"), ("_n", "N"))
+_UNIT_SUFFIXES = (
+    ("_n2_per_hz", "N²/Hz"),
+    ("_m2_per_hz", "m²/Hz"),
+    ("_rad2_per_hz", "rad²/Hz"),
+    ("_m_per_n", "m/N"),
+    ("_n_m_rad", "N m/rad"),
+    ("_n_per_m", "N/m"),
+    ("_percent", "%"),
+    ("_hz", "Hz"),
+    ("_mm", "mm"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_rad", "rad"),
+    ("_deg", "deg"),
+    ("_kg", "kg"),
+    ("_n_m", "N m"),
+    ("_n", "N"),
+)
 
 
 def human_header(key: str) -> str:
@@ -143,5 +163,6 @@ def csv_html(text: str, caption: str | None = None, max_rows: int = 40) -> str:
         except ValueError:
             return v
 
-    return html_table([human_header(h) for h in rows[0]], [[value(v) for v in r] for r in rows[1:]], caption,
-                      max_rows=max_rows)
+    return html_table(
+        [human_header(h) for h in rows[0]], [[value(v) for v in r] for r in rows[1:]], caption, max_rows=max_rows
+    )

@@ -14,8 +14,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-__all__ = ["frozen_arrays", "csv_text", "csv_records", "to_jsonable",
-           "strict_dumps"]
+__all__ = ["frozen_arrays", "csv_text", "csv_records", "to_jsonable", "strict_dumps"]
 
 
 # -- strict JSON: what every --json output and JSON data file is written with ---------------------------------------

@@ -20,7 +20,6 @@ class with :func:`draws` (:mod:`scaralab.plotting.registry`); :func:`plotter_for
 only draw: what a figure shows is computed by the library and carried by the result.
 """
 
-
 from __future__ import annotations
 
 from pathlib import Path

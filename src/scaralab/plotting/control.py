@@ -73,8 +73,10 @@ def plot_move(result: Any, ax: Any = None) -> Any:
     ax_dev.axvline(result.reference_end_s, color="grey", ls=":", lw=0.8, label="reference ends")
     _draw_floors(ax_dev, [result], bottom, [floor])
     ax_dev.set_ylabel("tool-point deviation from target [mm]")
-    ax_dev.set_title(f"{result.label}: residual {_bounded(result.residual_amplitude_mm, stated_resolution(result))} mm "
-                     f"({result.controller})")
+    ax_dev.set_title(
+        f"{result.label}: residual {_bounded(result.residual_amplitude_mm, stated_resolution(result))} mm "
+        f"({result.controller})"
+    )
     ax_dev.legend(fontsize=8)
     ax_dev.grid(True, which="both", alpha=0.3)
     if ax_tau is not None:
@@ -115,10 +117,14 @@ def plot_overlay(results: Sequence[Any], ax: Any = None, title: str | None = Non
         after = np.flatnonzero(r.t >= r.reference_end_s - 1e-12)
         after = after[_thin(after.size)]
         linear = "linearised" in getattr(r, "model", "")
-        ax.semilogy(r.t[after] - r.reference_end_s, np.maximum(r.deviation_mm[after], floor),
-                    ls="--" if linear else "-", lw=1.2,
-                    label=f"{r.label}{' (linear model)' if linear else ''}: "
-                          f"{_bounded(r.residual_amplitude_mm, stated_resolution(r))} mm")
+        ax.semilogy(
+            r.t[after] - r.reference_end_s,
+            np.maximum(r.deviation_mm[after], floor),
+            ls="--" if linear else "-",
+            lw=1.2,
+            label=f"{r.label}{' (linear model)' if linear else ''}: "
+            f"{_bounded(r.residual_amplitude_mm, stated_resolution(r))} mm",
+        )
     if results:
         ax.axhline(results[0].band_mm, color="k", ls="--", lw=0.8, label=f"±{results[0].band_mm:g} mm band")
         _draw_floors(ax, results, bottom, floors)
@@ -210,8 +216,10 @@ def plot_shaper(figures: Any, ax: Any = None) -> Any:
     ax.axvline(f0, color="grey", ls=":", lw=0.8)
     ax.set_xlabel("plant natural frequency [Hz]")
     ax.set_ylabel("residual vibration [% of unshaped]")
-    ax.set_title(f"{figures.shaper.name.upper()} at {f0:.3g} Hz, ζ = {figures.damping_ratio:.3g} "
-                 f"(duration {1e3 * figures.shaper.duration:.1f} ms)")
+    ax.set_title(
+        f"{figures.shaper.name.upper()} at {f0:.3g} Hz, ζ = {figures.damping_ratio:.3g} "
+        f"(duration {1e3 * figures.shaper.duration:.1f} ms)"
+    )
     ax.set_ylim(0.0, 100.0)
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
@@ -251,13 +259,23 @@ def plot_residual_map(rmap: Any, ax: Any = None, method: str = "scheduled") -> A
         for b, marker in (("elbow-down", "o"), ("elbow-up", "^")):
             sel = np.array([br == b for br in rmap.branch])
             if sel.any():
-                sc = ax.scatter(rmap.end_xy[sel, 0], rmap.end_xy[sel, 1], c=vals[sel], norm=norm, cmap="viridis",
-                                marker=marker, s=28, label=b)
+                sc = ax.scatter(
+                    rmap.end_xy[sel, 0],
+                    rmap.end_xy[sel, 1],
+                    c=vals[sel],
+                    norm=norm,
+                    cmap="viridis",
+                    marker=marker,
+                    s=28,
+                    label=b,
+                )
         ax.set_aspect("equal")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(f"{method}: residual [mm], worst {_bounded(float(rmap.residual_mm[m].max()), rmap.resolution_mm)}",
-                     fontsize=9)
+        ax.set_title(
+            f"{method}: residual [mm], worst {_bounded(float(rmap.residual_mm[m].max()), rmap.resolution_mm)}",
+            fontsize=9,
+        )
         ax.legend(fontsize=7)
         if sc is not None:
             ax.figure.colorbar(sc, ax=ax, label="residual amplitude [mm]")
@@ -293,9 +311,19 @@ def plot_residual_map(rmap: Any, ax: Any = None, method: str = "scheduled") -> A
                 ax.set_xlabel("x [m]")
     if sc is not None:  # the colour bar right of the panels, over 80 % of their height
         span = (height - bottom - top) * 0.8
-        cax = fig.add_axes(((width - right + bar[0]) / width, (bottom + 0.1 * (height - bottom - top)) / height,
-                            bar[1] / width, span / height))
+        cax = fig.add_axes(
+            (
+                (width - right + bar[0]) / width,
+                (bottom + 0.1 * (height - bottom - top)) / height,
+                bar[1] / width,
+                span / height,
+            )
+        )
         fig.colorbar(sc, cax=cax, label="residual amplitude [mm]")
-    fig.suptitle(f"Residual after a {1e3 * 0.3:g} mm move ending at each point ({rmap.kind}; red x: worst)", fontsize=9,
-                 y=1.0 - 0.06 / height, va="top")
+    fig.suptitle(
+        f"Residual after a {1e3 * 0.3:g} mm move ending at each point ({rmap.kind}; red x: worst)",
+        fontsize=9,
+        y=1.0 - 0.06 / height,
+        va="top",
+    )
     return fig

@@ -40,18 +40,24 @@ def plot_cycle_time(result: Any, ax: Any = None) -> Any:
         keep = leg.t <= end + 1e-12
         t = leg.t[keep] + offset
         floor = max(leg.resolution_mm, 1e-6)
-        ax_dev.semilogy(t, np.maximum(leg.deviation_mm[keep], floor), color=f"C{k}",
-                        label=f"leg {k + 1} ({'there' if k == 0 else 'back'})")
+        ax_dev.semilogy(
+            t,
+            np.maximum(leg.deviation_mm[keep], floor),
+            color=f"C{k}",
+            label=f"leg {k + 1} ({'there' if k == 0 else 'back'})",
+        )
         if ax_tau is not None:
             for j, ls in ((0, "-"), (1, "--")):
-                ax_tau.plot(t, leg.tau[keep, j], color=f"C{j}", ls=ls, lw=1.0,
-                            label=f"joint {j + 1}" if k == 0 else None)
+                ax_tau.plot(
+                    t, leg.tau[keep, j], color=f"C{j}", ls=ls, lw=1.0, label=f"joint {j + 1}" if k == 0 else None
+                )
         offset = t[-1]
     ax_dev.axhline(result.band_mm, color="k", ls="--", lw=0.8, label=f"±{result.band_mm:g} mm band")
     ax_dev.set_ylabel("tool deviation from the leg's target [mm]")
     status = f"{result.cycle_time_s:.3f} s" if result.settled else "no feasible cycle"
-    ax_dev.set_title(f"best cycle, {result.method}: {status} (acceleration override {result.acceleration_scale:.3g})",
-                     fontsize=10)
+    ax_dev.set_title(
+        f"best cycle, {result.method}: {status} (acceleration override {result.acceleration_scale:.3g})", fontsize=10
+    )
     ax_dev.legend(fontsize=8)
     ax_dev.grid(True, which="both", alpha=0.3)
     if ax_tau is not None:

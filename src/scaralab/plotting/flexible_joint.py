@@ -11,8 +11,14 @@ import numpy as np
 from scaralab.plotting.layout import new_axes
 from scaralab.plotting.registry import draws
 
-__all__ = ["plot_frequency_vs_q2", "plot_modal_map", "plot_payload_study", "plot_tip_compliance", "plot_tip_frf",
-           "plot_tip_modes"]
+__all__ = [
+    "plot_frequency_vs_q2",
+    "plot_modal_map",
+    "plot_payload_study",
+    "plot_tip_compliance",
+    "plot_tip_frf",
+    "plot_tip_modes",
+]
 
 _BAND = 0.2  # the resonance check's default +-20 % band
 _MAX_CURVES = 8  # modes drawn against q2
@@ -48,8 +54,13 @@ def plot_frequency_vs_q2(result: Any, ax: Any = None) -> Any:
         ax.axhspan(fe * (1 - _BAND), fe * (1 + _BAND), color="0.5", alpha=0.12, lw=0)
     w = result.worst_index
     e = result.first_elastic  # rigid-body (0 Hz) modes of free motors are not the "lowest"
-    ax.plot(q2_deg[w], result.sorted_frequencies_hz[w, e], "kv", ms=7,
-            label=f"lowest{' elastic' if e else ''}: {result.sorted_frequencies_hz[w, e]:.3g} Hz at q2 = {q2_deg[w]:.1f}°")
+    ax.plot(
+        q2_deg[w],
+        result.sorted_frequencies_hz[w, e],
+        "kv",
+        ms=7,
+        label=f"lowest{' elastic' if e else ''}: {result.sorted_frequencies_hz[w, e]:.3g} Hz at q2 = {q2_deg[w]:.1f}°",
+    )
     ax.set_xlabel("elbow angle q2 [deg]")
     ax.set_ylabel("natural frequency [Hz]")
     ax.set_title(f"Natural frequencies against the elbow angle ({result.model})")
@@ -80,13 +91,19 @@ def plot_modal_map(result: Any, ax: Any = None) -> Any:
     mesh = ax.pcolormesh(result.x, result.y, z, shading="auto", cmap="viridis", rasterized=True)
     fig.colorbar(mesh, ax=ax, label="first natural frequency [Hz]")
     ax.plot([0.0], [0.0], "k+", ms=10, label="base (joint 1)")
-    ax.plot([result.worst_x], [result.worst_y], "rv", ms=8,
-            label=f"lowest {result.worst_frequency_hz:.3g} Hz ({result.worst_branch})")
+    ax.plot(
+        [result.worst_x],
+        [result.worst_y],
+        "rv",
+        ms=8,
+        label=f"lowest {result.worst_frequency_hz:.3g} Hz ({result.worst_branch})",
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"First natural frequency over the workspace\n({result.model}; {', '.join(result.branches)})",
-                 fontsize=10)
+    ax.set_title(
+        f"First natural frequency over the workspace\n({result.model}; {', '.join(result.branches)})", fontsize=10
+    )
     ax.legend(fontsize=8, loc="lower left")
     return fig
 
@@ -113,8 +130,13 @@ def plot_payload_study(result: Any, ax: Any = None) -> Any:
     f = result.natural_frequencies_hz
     for iq, q2 in enumerate(result.q2):
         for j in range(f.shape[2]):
-            ax.plot(result.payload_mass, f[:, iq, j], styles[iq % len(styles)], color=f"C{j}",
-                    label=f"mode {j + 1}, q2 = {np.degrees(q2):.0f}°")
+            ax.plot(
+                result.payload_mass,
+                f[:, iq, j],
+                styles[iq % len(styles)],
+                color=f"C{j}",
+                label=f"mode {j + 1}, q2 = {np.degrees(q2):.0f}°",
+            )
     ax.set_xlabel("payload mass [kg]")
     ax.set_ylabel("natural frequency [Hz]")
     ax.set_title(f"Natural frequencies against payload ({result.model})")
@@ -218,8 +240,13 @@ def plot_tip_modes(result: Any, ax: Any = None) -> Any:
     scale = size.max() if size.max() > 0 else 1.0
     for j in range(tip.shape[1]):
         d = tip[:, j] / scale
-        ax.plot([-d[0], d[0]], [-d[1], d[1]], lw=2.0, color=f"C{j}",
-                label=f"mode {j + 1}: {result.natural_frequencies_hz[j]:.3g} Hz, {result.direction_deg[j]:.0f}°")
+        ax.plot(
+            [-d[0], d[0]],
+            [-d[1], d[1]],
+            lw=2.0,
+            color=f"C{j}",
+            label=f"mode {j + 1}: {result.natural_frequencies_hz[j]:.3g} Hz, {result.direction_deg[j]:.0f}°",
+        )
     ax.plot([0.0], [0.0], "k+", ms=10)
     ax.set_xlim(-1.1, 1.1)
     ax.set_ylim(-1.1, 1.1)

@@ -13,8 +13,14 @@ from scaralab.plotting.registry import draws
 
 __all__ = ["plot_deformed_modes", "plot_reduction_convergence", "plot_link_lowering"]
 
-_SHORT = {"link1_bending": "link 1", "link2_bending": "link 2", "quill_bending": "quill",
-          "joint_torsion": "joints", "servo": "servo", "rigid-body": "rigid body"}
+_SHORT = {
+    "link1_bending": "link 1",
+    "link2_bending": "link 2",
+    "quill_bending": "quill",
+    "joint_torsion": "joints",
+    "servo": "servo",
+    "rigid-body": "rigid body",
+}
 
 
 @draws("scaralab.models.flexible_link.systems.FlexibleLinkModes")
@@ -56,8 +62,9 @@ def plot_deformed_modes(result: Any, ax: Any = None, modes: int | None = None, a
         scale = amplitude * reach / max(peak, 1e-300)
         for nm, colour in (("link1", "C0"), ("link2", "C2")):
             rest, disp = pts[nm]
-            a.plot(rest[:, 0], rest[:, 1], "-", color="0.6", lw=3, alpha=0.6,
-                   label="undeformed" if nm == "link1" else None)
+            a.plot(
+                rest[:, 0], rest[:, 1], "-", color="0.6", lw=3, alpha=0.6, label="undeformed" if nm == "link1" else None
+            )
             d = rest + scale * disp
             a.plot(d[:, 0], d[:, 1], "-", color=colour, lw=2, label=f"{nm} deformed")
         rest, disp = pts["quill"]
@@ -69,11 +76,15 @@ def plot_deformed_modes(result: Any, ax: Any = None, modes: int | None = None, a
         a.set_xlabel("x [m]")
         a.set_ylabel("y [m]")
         frac = result.participation[j]
-        parts = ", ".join(f"{_SHORT[n]} {100 * f:.0f}%" for n, f in zip(
-            ("link1_bending", "link2_bending", "quill_bending", "joint_torsion", "servo"), frac)
-            if np.isfinite(f) and f >= 0.05)
-        a.set_title(f"mode {j + 1}: {result.natural_frequencies_hz[j]:.4g} Hz ({_SHORT.get(dom[j], dom[j])})\n{parts}",
-                    fontsize=9)
+        parts = ", ".join(
+            f"{_SHORT[n]} {100 * f:.0f}%"
+            for n, f in zip(("link1_bending", "link2_bending", "quill_bending", "joint_torsion", "servo"), frac)
+            if np.isfinite(f) and f >= 0.05
+        )
+        a.set_title(
+            f"mode {j + 1}: {result.natural_frequencies_hz[j]:.4g} Hz ({_SHORT.get(dom[j], dom[j])})\n{parts}",
+            fontsize=9,
+        )
         a.grid(True, alpha=0.3)
         if j == 0:
             a.legend(fontsize=7, loc="best")
@@ -103,8 +114,9 @@ def plot_reduction_convergence(study: Any, ax: Any = None) -> Any:
     err = np.abs(study.relative_error)
     floor = 1e-16
     for j in range(err.shape[1]):
-        ax.semilogy(study.modes, np.maximum(err[:, j], floor), "o-", lw=1.5,
-                    label=f"mode {j + 1} ({study.full_hz[j]:.4g} Hz)")
+        ax.semilogy(
+            study.modes, np.maximum(err[:, j], floor), "o-", lw=1.5, label=f"mode {j + 1} ({study.full_hz[j]:.4g} Hz)"
+        )
     ax.axhline(1e-3, color="0.3", ls="--", lw=0.9, label="0.1 %")
     ax.set_xlabel("fixed-interface modes per beam (Craig–Bampton)")
     ax.set_ylabel("|f_reduced − f_full| / f_full")

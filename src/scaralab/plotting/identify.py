@@ -19,7 +19,9 @@ from scaralab.plotting.registry import draws
 __all__ = ["plot_stability", "plot_frf_overlay", "plot_frequency_vs_q2", "plot_pose_modes", "plot_identification"]
 
 
-def _figure(ax: Any, nrows: int = 1, figsize: tuple[float, float] = (6.4, 4.4), sharex: bool = False) -> tuple[Any, Any]:
+def _figure(
+    ax: Any, nrows: int = 1, figsize: tuple[float, float] = (6.4, 4.4), sharex: bool = False
+) -> tuple[Any, Any]:
     if ax is not None and isinstance(ax, (list, tuple, np.ndarray)):
         return ax[0].figure, ax
     return new_axes(ax, nrows=nrows, figsize=figsize, sharex=sharex) if ax is None else new_axes(ax)
@@ -60,10 +62,16 @@ def plot_stability(diagram: Any, ax: Any = None, selected_hz: Sequence[float] = 
     twin.set_ylabel("sum of normalised |H| [-]")
     from matplotlib.lines import Line2D  # local: heavy (matplotlib)
 
-    ax.legend(handles=[Line2D([], [], marker="o", mfc="none", color="tab:red", ls="", label="stable f, zeta"),
-                       Line2D([], [], marker="+", color="tab:blue", ls="", label="stable f"),
-                       Line2D([], [], marker=".", color="0.6", ls="", label="new"),
-                       Line2D([], [], color="k", ls="--", label="chosen")], fontsize=8, loc="upper left")
+    ax.legend(
+        handles=[
+            Line2D([], [], marker="o", mfc="none", color="tab:red", ls="", label="stable f, zeta"),
+            Line2D([], [], marker="+", color="tab:blue", ls="", label="stable f"),
+            Line2D([], [], marker=".", color="0.6", ls="", label="new"),
+            Line2D([], [], color="k", ls="--", label="chosen"),
+        ],
+        fontsize=8,
+        loc="upper left",
+    )
     return fig
 
 
@@ -131,14 +139,20 @@ def plot_frequency_vs_q2(result: Any, ax: Any = None) -> Any:
     fig, ax = _figure(ax)
     q2 = np.degrees(result.curve_q2)
     for j in range(result.curve_after_hz.shape[1]):
-        ax.plot(q2, result.curve_after_hz[:, j], "-", color="tab:blue", lw=1.2,
-                label="updated model" if j == 0 else None)
-        ax.plot(q2, result.curve_before_hz[:, j], ":", color="0.5", lw=1.0,
-                label="start model" if j == 0 else None)
+        ax.plot(
+            q2, result.curve_after_hz[:, j], "-", color="tab:blue", lw=1.2, label="updated model" if j == 0 else None
+        )
+        ax.plot(q2, result.curve_before_hz[:, j], ":", color="0.5", lw=1.0, label="start model" if j == 0 else None)
     first = True
     for p in result.poses:
-        ax.plot(np.full(p.measured_freq_hz.size, math.degrees(p.q2)), p.measured_freq_hz, "o", mfc="none",
-                color="tab:red", label="measured" if first else None)
+        ax.plot(
+            np.full(p.measured_freq_hz.size, math.degrees(p.q2)),
+            p.measured_freq_hz,
+            "o",
+            mfc="none",
+            color="tab:red",
+            label="measured" if first else None,
+        )
         first = False
     ax.set_xlabel("q2 [deg]")
     ax.set_ylabel("natural frequency [Hz]")

@@ -114,8 +114,15 @@ def plot_theta2_vs_theta1(traj: Any, ax: Any = None, overlays: Sequence[tuple[st
     return fig
 
 
-def _time_plot(traj: Any, ax: Any, overlays: Sequence[tuple[str, Any]], keys: tuple[str, str],
-               symbols: tuple[str, str], unit: str, title: str) -> Any:
+def _time_plot(
+    traj: Any,
+    ax: Any,
+    overlays: Sequence[tuple[str, Any]],
+    keys: tuple[str, str],
+    symbols: tuple[str, str],
+    unit: str,
+    title: str,
+) -> Any:
     fig, ax = new_axes(ax)
     d0 = traj.to_dict() if hasattr(traj, "to_dict") else traj
     for key, sym, color in zip(keys, symbols, ("C0", "C1")):
@@ -165,8 +172,15 @@ def plot_angular_velocities(traj: Any, ax: Any = None, overlays: Sequence[tuple[
     matplotlib.figure.Figure
         The new figure, or ``ax.figure``.
     """
-    return _time_plot(traj, ax, overlays, ("omega1_rad_s", "omega2_rad_s"), (r"$\omega_1$", r"$\omega_2$"),
-                      "angular velocity [rad/s]", "Fig. 10 of [1]: angular velocities of links 1 and 2")
+    return _time_plot(
+        traj,
+        ax,
+        overlays,
+        ("omega1_rad_s", "omega2_rad_s"),
+        (r"$\omega_1$", r"$\omega_2$"),
+        "angular velocity [rad/s]",
+        "Fig. 10 of [1]: angular velocities of links 1 and 2",
+    )
 
 
 def plot_angular_accelerations(traj: Any, ax: Any = None, overlays: Sequence[tuple[str, Any]] = ()) -> Any:
@@ -187,13 +201,21 @@ def plot_angular_accelerations(traj: Any, ax: Any = None, overlays: Sequence[tup
     matplotlib.figure.Figure
         The new figure, or ``ax.figure``.
     """
-    return _time_plot(traj, ax, overlays, ("alpha1_rad_s2", "alpha2_rad_s2"), (r"$\alpha_1$", r"$\alpha_2$"),
-                      r"angular acceleration [rad/s$^2$]", "Fig. 11 of [1]: angular accelerations of links 1 and 2")
+    return _time_plot(
+        traj,
+        ax,
+        overlays,
+        ("alpha1_rad_s2", "alpha2_rad_s2"),
+        (r"$\alpha_1$", r"$\alpha_2$"),
+        r"angular acceleration [rad/s$^2$]",
+        "Fig. 11 of [1]: angular accelerations of links 1 and 2",
+    )
 
 
 @draws("scaralab.kinematics.trajectory.JointTrajectory")
-def plot_joint_trajectory(traj: Any, ax: Any = None, *, kind: str = "angles",
-                          overlays: Sequence[tuple[str, Any]] = ()) -> Any:
+def plot_joint_trajectory(
+    traj: Any, ax: Any = None, *, kind: str = "angles", overlays: Sequence[tuple[str, Any]] = ()
+) -> Any:
     """Fig 9, 10 or 11 of [1] along a joint trajectory.
 
     Parameters
@@ -220,8 +242,11 @@ def plot_joint_trajectory(traj: Any, ax: Any = None, *, kind: str = "angles",
     ConfigError
         For an unknown ``kind``.
     """
-    fn = {"angles": plot_theta2_vs_theta1, "velocities": plot_angular_velocities,
-          "accelerations": plot_angular_accelerations}.get(kind)
+    fn = {
+        "angles": plot_theta2_vs_theta1,
+        "velocities": plot_angular_velocities,
+        "accelerations": plot_angular_accelerations,
+    }.get(kind)
     if fn is None:
         raise ConfigError(f"kind: must be angles, velocities or accelerations (got {kind!r})")
     return fn(traj, ax=ax, overlays=overlays)
@@ -247,8 +272,15 @@ def plot_workspace_grid(ws: Any, ax: Any = None) -> Any:
     """
     fig, ax = new_axes(ax, figsize=(6.0, 5.6))
     stride = max(1, int(np.ceil(ws.x.size / 6000)))
-    sc = ax.scatter(ws.x.ravel()[::stride], ws.y.ravel()[::stride], c=np.degrees(ws.theta1.ravel()[::stride]),
-                    s=3, cmap="viridis", label="tip points of the grid", rasterized=True)
+    sc = ax.scatter(
+        ws.x.ravel()[::stride],
+        ws.y.ravel()[::stride],
+        c=np.degrees(ws.theta1.ravel()[::stride]),
+        s=3,
+        cmap="viridis",
+        label="tip points of the grid",
+        rasterized=True,
+    )
     fig.colorbar(sc, ax=ax, label=r"$\theta_1$ [deg]")
     t = np.linspace(0, 2 * np.pi, 361)
     for r, nm in ((ws.outer_radius, "outer radius a+b"), (ws.inner_radius, "inner radius |a-b|")):
@@ -261,9 +293,12 @@ def plot_workspace_grid(ws: Any, ax: Any = None) -> Any:
     ax.legend(loc="upper right", fontsize=7)
     fig_no = ws.figure_number
     prefix = f"Fig. {fig_no} of [1]: " if fig_no else ""
-    _caption(ax, f"{prefix}X-Y from forward kinematics, "
-                 f"{np.degrees(ws.theta1_range[0]):.0f}…{np.degrees(ws.theta1_range[1]):.0f}° × "
-                 f"{np.degrees(ws.theta2_range[0]):.0f}…{np.degrees(ws.theta2_range[1]):.0f}°")
+    _caption(
+        ax,
+        f"{prefix}X-Y from forward kinematics, "
+        f"{np.degrees(ws.theta1_range[0]):.0f}…{np.degrees(ws.theta1_range[1]):.0f}° × "
+        f"{np.degrees(ws.theta2_range[0]):.0f}…{np.degrees(ws.theta2_range[1]):.0f}°",
+    )
     return fig
 
 
@@ -304,8 +339,14 @@ def plot_round_trip(rt: Any, ax: Any = None) -> Any:
         a1 = axes[1]
         err = np.where(np.isfinite(rt.position_error), rt.position_error, np.nan)
         t1d, t2d = np.degrees(rt.theta1), np.degrees(rt.theta2)
-        im = a1.imshow(np.log10(np.maximum(err, 1e-17)), origin="lower", aspect="auto", cmap="magma",
-                       extent=(t1d.min(), t1d.max(), t2d.min(), t2d.max()), interpolation="nearest")
+        im = a1.imshow(
+            np.log10(np.maximum(err, 1e-17)),
+            origin="lower",
+            aspect="auto",
+            cmap="magma",
+            extent=(t1d.min(), t1d.max(), t2d.min(), t2d.max()),
+            interpolation="nearest",
+        )
         fig.colorbar(im, ax=a1, label="log10 position error [m]")
         a1.set_xlabel(r"$\theta_1$ [deg]")
         a1.set_ylabel(r"$\theta_2$ [deg]")
@@ -331,9 +372,15 @@ def plot_reachable_region(region: Any, ax: Any = None) -> Any:
         The new figure, or ``ax.figure``.
     """
     fig, ax = new_axes(ax, figsize=(6.0, 5.6))
-    ax.imshow(region.occupancy.T.astype(float), origin="lower", cmap="Blues", vmin=0, vmax=1.5,
-              extent=(region.x_edges[0], region.x_edges[-1], region.y_edges[0], region.y_edges[-1]),
-              interpolation="nearest")
+    ax.imshow(
+        region.occupancy.T.astype(float),
+        origin="lower",
+        cmap="Blues",
+        vmin=0,
+        vmax=1.5,
+        extent=(region.x_edges[0], region.x_edges[-1], region.y_edges[0], region.y_edges[-1]),
+        interpolation="nearest",
+    )
     ax.plot(region.boundary_x, region.boundary_y, "k.", markersize=1.5, label="boundary pixels")
     ax.plot([], [], "s", color="#6fa8dc", label=f"reachable, area {region.area:.4g} m²")
     ax.set_xlabel("x [m]")
@@ -369,8 +416,13 @@ def plot_dexterity_map(dm: Any, ax: Any = None, quantity: str = "manipulability"
     else:
         with np.errstate(divide="ignore"):
             values, label = 1.0 / dm.condition_number, r"inverse condition number $1/\kappa(J)$ [-]"
-    im = ax.imshow(np.ma.masked_invalid(values), origin="lower", cmap="viridis", interpolation="nearest",
-                   extent=(dm.x.min(), dm.x.max(), dm.y.min(), dm.y.max()))
+    im = ax.imshow(
+        np.ma.masked_invalid(values),
+        origin="lower",
+        cmap="viridis",
+        interpolation="nearest",
+        extent=(dm.x.min(), dm.x.max(), dm.y.min(), dm.y.max()),
+    )
     fig.colorbar(im, ax=ax, label=label)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -379,8 +431,9 @@ def plot_dexterity_map(dm: Any, ax: Any = None, quantity: str = "manipulability"
     return fig
 
 
-def plot_arm_poses(robot: Any, poses: Sequence[tuple[str, float, float]], target: tuple[float, float] | None = None,
-                   ax: Any = None) -> Any:
+def plot_arm_poses(
+    robot: Any, poses: Sequence[tuple[str, float, float]], target: tuple[float, float] | None = None, ax: Any = None
+) -> Any:
     """The arm drawn as two links for each ``(label, q1, q2)`` [rad], with the workspace circles [m].
 
     Parameters
@@ -408,8 +461,14 @@ def plot_arm_poses(robot: Any, poses: Sequence[tuple[str, float, float]], target
     for i, (label, q1, q2) in enumerate(poses):
         ex, ey = elbow(robot, q1)
         tx, ty = forward(robot, q1, q2)
-        ax.plot([0, float(ex), float(tx)], [0, float(ey), float(ty)], "-o", color=f"C{i}", linewidth=2.5,
-                label=f"{label}: q1 = {np.degrees(q1):.2f}°, q2 = {np.degrees(q2):.2f}°")
+        ax.plot(
+            [0, float(ex), float(tx)],
+            [0, float(ey), float(ty)],
+            "-o",
+            color=f"C{i}",
+            linewidth=2.5,
+            label=f"{label}: q1 = {np.degrees(q1):.2f}°, q2 = {np.degrees(q2):.2f}°",
+        )
     if target is not None:
         ax.plot(*target, "kx", markersize=10, label="target")
     ax.set_xlabel("x [m]")

@@ -16,14 +16,45 @@ __all__ = ["human_label", "FIELD_UNITS", "SUFFIX_UNITS"]
 FIELD_UNITS = {k: ("-" if v == "1" else v.replace("^2", "²")) for k, v in _ROBOT_UNITS.items()}
 
 #: unit of each key suffix of the results' ``to_dict()`` (longest first when matching)
-SUFFIX_UNITS = {"hz": "Hz", "mm": "mm", "m": "m", "s": "s", "kg": "kg", "deg": "deg", "rad": "rad",
-                "rad_s": "rad/s", "rad_s2": "rad/s²", "m2": "m²", "m_s": "m/s", "m_s2": "m/s²", "nm": "N m",
-                "n": "N", "m_n": "m/N", "mm_n": "mm/N", "pct": "%"}
+SUFFIX_UNITS = {
+    "hz": "Hz",
+    "mm": "mm",
+    "m": "m",
+    "s": "s",
+    "kg": "kg",
+    "deg": "deg",
+    "rad": "rad",
+    "rad_s": "rad/s",
+    "rad_s2": "rad/s²",
+    "m2": "m²",
+    "m_s": "m/s",
+    "m_s2": "m/s²",
+    "nm": "N m",
+    "n": "N",
+    "m_n": "m/N",
+    "mm_n": "mm/N",
+    "pct": "%",
+}
 
-_PARTS = {"link1": "link 1", "link2": "link 2", "quill": "quill", "tool": "tool", "payload": "payload",
-          "joints": "joint", "drives": "drive", "limits": "limit"}
-_FIELDS = {"com": "centre of mass", "inertia_zz": "inertia about z", "kp": "servo kp", "kd": "servo kd",
-           "rotor_inertia": "rotor inertia", "gear_ratio": "gear ratio", "bending_stiffness": "bending stiffness EI"}
+_PARTS = {
+    "link1": "link 1",
+    "link2": "link 2",
+    "quill": "quill",
+    "tool": "tool",
+    "payload": "payload",
+    "joints": "joint",
+    "drives": "drive",
+    "limits": "limit",
+}
+_FIELDS = {
+    "com": "centre of mass",
+    "inertia_zz": "inertia about z",
+    "kp": "servo kp",
+    "kd": "servo kd",
+    "rotor_inertia": "rotor inertia",
+    "gear_ratio": "gear ratio",
+    "bending_stiffness": "bending stiffness EI",
+}
 _GREEK = {"theta": "θ", "omega": "ω", "alpha": "α", "zeta": "ζ"}
 
 
@@ -68,5 +99,5 @@ def human_label(key: str) -> str:
         return f"mode {m.group(1)} shape, {_words(m.group(2))} [-]"
     for suffix in sorted(SUFFIX_UNITS, key=len, reverse=True):
         if key.endswith("_" + suffix) and len(key) > len(suffix) + 1:
-            return f"{_words(key[:-len(suffix) - 1])} [{SUFFIX_UNITS[suffix]}]"
+            return f"{_words(key[: -len(suffix) - 1])} [{SUFFIX_UNITS[suffix]}]"
     return _words(key)

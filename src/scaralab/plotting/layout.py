@@ -42,12 +42,27 @@ def fixed_grid(fig: Any, nrows: int, ncols: int, margins_in: tuple[float, float,
     left, right, bottom, top, wgap, hgap = margins_in
     cell_w = (width - left - right - (ncols - 1) * wgap) / ncols
     cell_h = (height - bottom - top - (nrows - 1) * hgap) / nrows
-    return fig.add_gridspec(nrows, ncols, left=left / width, right=1.0 - right / width, bottom=bottom / height,
-                            top=1.0 - top / height, wspace=wgap / cell_w, hspace=hgap / cell_h)
+    return fig.add_gridspec(
+        nrows,
+        ncols,
+        left=left / width,
+        right=1.0 - right / width,
+        bottom=bottom / height,
+        top=1.0 - top / height,
+        wspace=wgap / cell_w,
+        hspace=hgap / cell_h,
+    )
 
 
-def new_axes(ax: Any = None, *, nrows: int = 1, ncols: int = 1, figsize: tuple[float, float] = (6.4, 4.4),
-             margins_in: tuple[float, float, float, float, float, float] | None = None, **kw: Any) -> tuple[Any, Any]:
+def new_axes(
+    ax: Any = None,
+    *,
+    nrows: int = 1,
+    ncols: int = 1,
+    figsize: tuple[float, float] = (6.4, 4.4),
+    margins_in: tuple[float, float, float, float, float, float] | None = None,
+    **kw: Any,
+) -> tuple[Any, Any]:
     """The figure and axes to draw into.
 
     Parameters

@@ -15,8 +15,17 @@ from typing import Any, Callable
 __all__ = ["TOPICS", "draws", "plotter_for", "registered"]
 
 #: the plotting modules that register plotters (imported by the first lookup)
-TOPICS = ("kinematics", "vibration", "flexible_joint", "flexible_link", "identify", "control", "cycle_time", "studies",
-          "verify")
+TOPICS = (
+    "kinematics",
+    "vibration",
+    "flexible_joint",
+    "flexible_link",
+    "identify",
+    "control",
+    "cycle_time",
+    "studies",
+    "verify",
+)
 
 _PLOTTERS: dict[str, Callable[..., Any]] = {}
 
@@ -43,6 +52,7 @@ def draws(*result_types: str) -> Callable[[Callable[..., Any]], Callable[..., An
     ValueError
         A class that has a plotter already (two functions cannot draw one result).
     """
+
     def register(fn: Callable[..., Any]) -> Callable[..., Any]:
         for name in result_types:
             held = _PLOTTERS.get(name)

@@ -94,7 +94,9 @@ class RenderedFigure:
         try:
             return self.files[(fmt, dpi)]
         except KeyError:
-            raise ValueError(f"figure: rendered only as {sorted(self.files, key=str)}, not ({fmt!r}, {dpi!r})") from None
+            raise ValueError(
+                f"figure: rendered only as {sorted(self.files, key=str)}, not ({fmt!r}, {dpi!r})"
+            ) from None
 
 
 def _png_drawn_once(fig: Any, dpi: float | None) -> bytes | None:
@@ -119,8 +121,14 @@ def _png_drawn_once(fig: Any, dpi: float | None) -> bytes | None:
             fig.dpi = dpi
         canvas.draw()
         buf = io.BytesIO()
-        imsave(buf, canvas.buffer_rgba(), format="png", origin="upper", dpi=fig.dpi,
-               metadata={"Software": f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"})
+        imsave(
+            buf,
+            canvas.buffer_rgba(),
+            format="png",
+            origin="upper",
+            dpi=fig.dpi,
+            metadata={"Software": f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/"},
+        )
     finally:
         fig.dpi = old_dpi
         FigureCanvasBase(fig)  # back on the plain canvas: a later savefig picks its format's own
@@ -146,7 +154,9 @@ class FigureOutputDir(OutputDir):
     ['empty.png', 'empty.svg']
     """
 
-    def save_figure(self, fig: Any, stem: str, formats: tuple[str, ...] = ("png", "svg"), dpi: float = 130) -> list[Path]:
+    def save_figure(
+        self, fig: Any, stem: str, formats: tuple[str, ...] = ("png", "svg"), dpi: float = 130
+    ) -> list[Path]:
         """Stage a matplotlib figure as ``stem.png`` and ``stem.svg``.
 
         Parameters
@@ -165,5 +175,6 @@ class FigureOutputDir(OutputDir):
         list of Path
             The paths the files will have.
         """
-        return [self.write_bytes(f"{stem}.{fmt}", figure_bytes(fig, fmt, dpi if fmt == "png" else None))
-                for fmt in formats]
+        return [
+            self.write_bytes(f"{stem}.{fmt}", figure_bytes(fig, fmt, dpi if fmt == "png" else None)) for fmt in formats
+        ]

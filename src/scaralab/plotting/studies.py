@@ -50,8 +50,13 @@ def plot_main_effects(result: Any, ax: Any = None, *, output: str | None = None,
     for a, name in zip(axes, names):
         x, y = result.main_effect(output, name)
         # a label variable (the shaper type): one marker per label, no line between them
-        a.plot(x, y, "o" if name in labels else "o-" if name not in sampled else "s--", lw=1.6,
-               ms=6 if name in labels else 4)
+        a.plot(
+            x,
+            y,
+            "o" if name in labels else "o-" if name not in sampled else "s--",
+            lw=1.6,
+            ms=6 if name in labels else 4,
+        )
         unit = units.get(name, "1")
         a.set_xlabel(name if name in labels else f"{name} [{unit}]" + (" (binned samples)" if name in sampled else ""))
         a.grid(True, alpha=0.3)
@@ -105,8 +110,9 @@ def plot_sobol(result: Any, ax: Any = None, *, output: str | None = None) -> Any
 
 
 @draws("scaralab.studies.results.StudyResult")
-def plot_study(result: Any, ax: Any = None, *, kind: str = "effects", output: str | None = None,
-               variable: str | None = None) -> Any:
+def plot_study(
+    result: Any, ax: Any = None, *, kind: str = "effects", output: str | None = None, variable: str | None = None
+) -> Any:
     """Main effects of ``output`` against each variable, or (``kind="sobol"``) the Sobol indices.
 
     Parameters

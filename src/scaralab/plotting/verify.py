@@ -20,8 +20,15 @@ __all__ = ["plot_kinematics", "plot_kinematics_overview", "plot_mass_matrix", "p
 _KIN = {
     "position": ("theta_rad", "position_m", "Fig. 9", "link angle", "deg", "tool point", "m"),
     "velocity": ("omega_rad_s", "velocity_m_s", "Fig. 10", "link rate", "deg/s", "tool-point velocity", "m/s"),
-    "acceleration": ("alpha_rad_s2", "acceleration_m_s2", "Fig. 11", "link acceleration", "deg/s²",
-                     "tool-point acceleration", "m/s²"),
+    "acceleration": (
+        "alpha_rad_s2",
+        "acceleration_m_s2",
+        "Fig. 11",
+        "link acceleration",
+        "deg/s²",
+        "tool-point acceleration",
+        "m/s²",
+    ),
 }
 
 
@@ -71,8 +78,10 @@ def plot_kinematics(result: Any, quantity: str = "velocity", ax: Any = None) -> 
     """
     if quantity == "overview":
         if ax is not None:
-            raise ConfigError("ax: the overview draws six panels into a figure of its own; give no ax, "
-                              "or quantity position, velocity or acceleration")
+            raise ConfigError(
+                "ax: the overview draws six panels into a figure of its own; give no ax, "
+                "or quantity position, velocity or acceleration"
+            )
         return plot_kinematics_overview(result)
     if quantity not in _KIN:
         raise ConfigError(f"quantity: must be one of {', '.join(_KIN)}, overview (got {quantity!r})")
@@ -85,16 +94,32 @@ def plot_kinematics(result: Any, quantity: str = "velocity", ax: Any = None) -> 
     ours, mj = result.ours, result.mujoco
     a0 = axes[0]
     if quantity == "position":
-        a0.plot(np.degrees(ours[link_key][:, 0]), np.degrees(ours[link_key][:, 1]), "-", lw=2, label="derived equations")
-        a0.plot(np.degrees(mj[link_key][:, 0]), np.degrees(mj[link_key][:, 1]), "o", ms=3, mfc="none",
-                markevery=max(1, t.size // 40), label="MuJoCo")
+        a0.plot(
+            np.degrees(ours[link_key][:, 0]), np.degrees(ours[link_key][:, 1]), "-", lw=2, label="derived equations"
+        )
+        a0.plot(
+            np.degrees(mj[link_key][:, 0]),
+            np.degrees(mj[link_key][:, 1]),
+            "o",
+            ms=3,
+            mfc="none",
+            markevery=max(1, t.size // 40),
+            label="MuJoCo",
+        )
         a0.set_xlabel("θ1 [deg]")
         a0.set_ylabel("θ2 [deg]")
     else:
         for j in range(2):
             a0.plot(t, np.degrees(ours[link_key][:, j]), "-", lw=2, label=f"{link_label} {j + 1}, derived")
-            a0.plot(t, np.degrees(mj[link_key][:, j]), "o", ms=3, mfc="none", markevery=max(1, t.size // 40),
-                    label=f"{link_label} {j + 1}, MuJoCo")
+            a0.plot(
+                t,
+                np.degrees(mj[link_key][:, j]),
+                "o",
+                ms=3,
+                mfc="none",
+                markevery=max(1, t.size // 40),
+                label=f"{link_label} {j + 1}, MuJoCo",
+            )
         a0.set_xlabel("time [s]")
         a0.set_ylabel(f"{link_label} [{link_unit}]")
     a0.set_title(f"Counterpart of {fig_no} of [1]: derived equations vs MuJoCo")
@@ -104,8 +129,9 @@ def plot_kinematics(result: Any, quantity: str = "velocity", ax: Any = None) -> 
         a1 = axes[1]
         for j, comp in enumerate("xy"):
             a1.plot(t, ours[tip_key][:, j], "-", lw=2, label=f"{comp}, derived")
-            a1.plot(t, mj[tip_key][:, j], "o", ms=3, mfc="none", markevery=max(1, t.size // 40),
-                    label=f"{comp}, MuJoCo")
+            a1.plot(
+                t, mj[tip_key][:, j], "o", ms=3, mfc="none", markevery=max(1, t.size // 40), label=f"{comp}, MuJoCo"
+            )
         a1.set_xlabel("time [s]")
         a1.set_ylabel(f"{tip_label} [{tip_unit}]")
         a1.legend(fontsize=8, ncol=2)
@@ -184,8 +210,11 @@ def plot_frequencies(result: Any, ax: Any = None) -> Any:
     for i in range(p):
         for j in range(n):
             pose = np.degrees(result.poses[i])
-            labels.append(f"mode {j + 1}\nq=({pose[0]:.0f}°, {pose[1]:.0f}°)" if result.model.startswith("flexible-joint")
-                          else f"mode {j + 1}")
+            labels.append(
+                f"mode {j + 1}\nq=({pose[0]:.0f}°, {pose[1]:.0f}°)"
+                if result.model.startswith("flexible-joint")
+                else f"mode {j + 1}"
+            )
     ax.bar(x - 0.25, result.ours_hz.ravel(), 0.25, label="ours (eigh(K, M))")
     ax.bar(x, result.linearised_hz.ravel(), 0.25, label="MuJoCo linearised")
     if np.any(np.isfinite(result.simulated_hz)):  # NaN: not simulated (rigid-body modes)
@@ -218,17 +247,25 @@ def plot_forced(result: Any, ax: Any = None) -> Any:
     """
     fig, ax = new_axes(ax)
     ax.semilogy(result.curve_hz, result.curve_m * 1e3, "-", label="ours: |J H(ω) Jᵀ F0|")
-    ax.semilogy(result.freq_hz, np.linalg.norm(result.simulated_m, axis=-1) * 1e3, "o", ms=7, mfc="none",
-                label="MuJoCo: F0 sin(ωt) at the tool site, steady state")
+    ax.semilogy(
+        result.freq_hz,
+        np.linalg.norm(result.simulated_m, axis=-1) * 1e3,
+        "o",
+        ms=7,
+        mfc="none",
+        label="MuJoCo: F0 sin(ωt) at the tool site, steady state",
+    )
     for f in result.natural_frequencies_hz:
         ax.axvline(f, color="0.6", ls=":", lw=1)
     ax.set_xlabel("excitation frequency [Hz]")
     ax.set_ylabel("tool-point amplitude [mm]")
-    where = (f"q = ({np.degrees(result.pose[0]):.0f}°, {np.degrees(result.pose[1]):.0f}°)"
-             if result.model == "flexible-joint" else "the hanging equilibrium")
+    where = (
+        f"q = ({np.degrees(result.pose[0]):.0f}°, {np.degrees(result.pose[1]):.0f}°)"
+        if result.model == "flexible-joint"
+        else "the hanging equilibrium"
+    )
     fig_no = "" if result.model == "flexible-joint" else " (the load of Fig. 12 of [1])"
-    ax.set_title(f"{result.model} model at {where}: |F0| = {np.linalg.norm(result.force_n):.3g} N{fig_no}",
-                 fontsize=10)
+    ax.set_title(f"{result.model} model at {where}: |F0| = {np.linalg.norm(result.force_n):.3g} N{fig_no}", fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     return fig
@@ -266,16 +303,30 @@ def plot_kinematics_overview(result: Any) -> Any:
         top, bottom = axes[0, col], axes[1, col]
         if quantity == "position":
             top.plot(np.degrees(ours[link_key][:, 0]), np.degrees(ours[link_key][:, 1]), "-", lw=2, label="derived")
-            top.plot(np.degrees(mj[link_key][:, 0]), np.degrees(mj[link_key][:, 1]), "o", ms=3, mfc="none",
-                     markevery=every, label="MuJoCo")
+            top.plot(
+                np.degrees(mj[link_key][:, 0]),
+                np.degrees(mj[link_key][:, 1]),
+                "o",
+                ms=3,
+                mfc="none",
+                markevery=every,
+                label="MuJoCo",
+            )
             top.set_xlabel("θ1 [deg]")
             top.set_ylabel("θ2 [deg]")
             top.set_title(f"{fig_no} of [1]: θ2 vs θ1")
         else:
             for j in range(2):
                 top.plot(t, np.degrees(ours[link_key][:, j]), "-", lw=2, label=f"link {j + 1}, derived")
-                top.plot(t, np.degrees(mj[link_key][:, j]), "o", ms=3, mfc="none", markevery=every,
-                         label=f"link {j + 1}, MuJoCo")
+                top.plot(
+                    t,
+                    np.degrees(mj[link_key][:, j]),
+                    "o",
+                    ms=3,
+                    mfc="none",
+                    markevery=every,
+                    label=f"link {j + 1}, MuJoCo",
+                )
             top.set_xlabel("time [s]")
             top.set_ylabel(f"{link_label} [{link_unit}]")
             top.set_title(f"{fig_no} of [1]: {link_label}s")

@@ -91,8 +91,12 @@ def plot_mode_shapes(modal, ax=None, amplitude: float = 0.35) -> Any:
         fig, ax = new_axes(ax)
         width = 0.8 / n
         for j in range(n):
-            ax.bar(np.arange(n) + j * width, modal.mode_shapes[:, j], width,
-                   label=f"mode {j + 1}: {modal.freq_hz[j]:.4g} Hz")
+            ax.bar(
+                np.arange(n) + j * width,
+                modal.mode_shapes[:, j],
+                width,
+                label=f"mode {j + 1}: {modal.freq_hz[j]:.4g} Hz",
+            )
         ax.set_xticks(np.arange(n) + 0.4 - width / 2, system.dof_names)
         ax.set_ylabel("mode-shape component (first = 1)")
         ax.set_title(f"Mode shapes\n{system.name}", fontsize=10)
@@ -148,8 +152,13 @@ def plot_time_response(resp, ax=None) -> Any:
     """
     has_tip = resp.tip is not None
     if ax is None:
-        fig, axes = new_axes(None, nrows=2 if has_tip else 1, figsize=(7.0, 5.6 if has_tip else 3.6), sharex=True,
-                             margins_in=STACKED_MARGINS_IN)
+        fig, axes = new_axes(
+            None,
+            nrows=2 if has_tip else 1,
+            figsize=(7.0, 5.6 if has_tip else 3.6),
+            sharex=True,
+            margins_in=STACKED_MARGINS_IN,
+        )
         axes = np.atleast_1d(axes)
     else:
         fig, axes = ax.figure, np.atleast_1d(ax)
@@ -258,8 +267,9 @@ def plot_sweep(sweep, ax=None) -> Any:
     fig, ax = new_axes(ax)
     for j in range(sweep.natural_frequencies.shape[1]):
         ax.plot(sweep.values, sweep.freq_hz[:, j], marker="o", ms=3, label=f"mode {j + 1}")
-    ax.set_xlabel(human_label(sweep.path) if sweep.path.split(".")[-1] in FIELD_UNITS
-                  else f"{sweep.path} [{_unit(sweep.path)}]")
+    ax.set_xlabel(
+        human_label(sweep.path) if sweep.path.split(".")[-1] in FIELD_UNITS else f"{sweep.path} [{_unit(sweep.path)}]"
+    )
     ax.set_ylabel("natural frequency [Hz]")
     ax.set_title(f"Parameter study: {sweep.path} ({sweep.model} model)")
     ax.legend()
@@ -386,8 +396,7 @@ def plot_random(rv, ax=None) -> Any:
         b.loglog(f[pos], np.where(y > 0, y, np.nan), label=f"{nm}: RMS {np.degrees(rv.rms[i]):.3g} deg [deg²/Hz]")
     if rv.tip_psd is not None:
         y = 1e6 * rv.tip_psd[pos, 0]
-        b.loglog(f[pos], np.where(y > 0, y, np.nan), "k", lw=2,
-                 label=f"tip: RMS {1e3 * rv.tip_rms[0]:.3g} mm [mm²/Hz]")
+        b.loglog(f[pos], np.where(y > 0, y, np.nan), "k", lw=2, label=f"tip: RMS {1e3 * rv.tip_rms[0]:.3g} mm [mm²/Hz]")
     b.set_xlabel("frequency [Hz]")
     b.set_ylabel("response PSD")
     b.legend(fontsize=8)

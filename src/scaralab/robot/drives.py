@@ -20,6 +20,7 @@ from scaralab.robot.parts import _check_keys, _in_range, _optional_pair, _pair
 
 __all__ = ["Motor", "Reducer", "curve_torque", "Drives"]
 
+
 @dataclass(frozen=True)
 class Motor:
     """Servo motor of joints 1 and 2, as its datasheet gives it (values at the motor shaft).
@@ -44,8 +45,9 @@ class Motor:
         speed = _optional_pair("drives.motor.max_speed", self.max_speed, "rad/s")
         for i in range(2):
             if peak[i] < rated[i]:
-                raise ConfigError(f"drives.motor.peak_torque[{i}]: must be >= rated_torque = {rated[i]:g} N m "
-                                  f"(got {peak[i]:g})")
+                raise ConfigError(
+                    f"drives.motor.peak_torque[{i}]: must be >= rated_torque = {rated[i]:g} N m (got {peak[i]:g})"
+                )
         for nm, v in (("rated_torque", rated), ("peak_torque", peak), ("max_speed", speed)):
             object.__setattr__(self, nm, v)
 
@@ -86,8 +88,17 @@ class Reducer:
     belt_stiffness: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        units = {"rated_torque": "N m", "peak_torque": "N m", "stiffness": "N m/rad", "k1": "N m/rad",
-                 "k2": "N m/rad", "k3": "N m/rad", "t1": "N m", "t2": "N m", "belt_stiffness": "N m/rad"}
+        units = {
+            "rated_torque": "N m",
+            "peak_torque": "N m",
+            "stiffness": "N m/rad",
+            "k1": "N m/rad",
+            "k2": "N m/rad",
+            "k3": "N m/rad",
+            "t1": "N m",
+            "t2": "N m",
+            "belt_stiffness": "N m/rad",
+        }
         for nm, unit in units.items():
             object.__setattr__(self, nm, _optional_pair(f"drives.reducer.{nm}", getattr(self, nm), unit))
         if (self.rated_torque is None) != (self.peak_torque is None):
@@ -95,8 +106,10 @@ class Reducer:
         if self.rated_torque is not None:
             for i in range(2):
                 if self.peak_torque[i] < self.rated_torque[i]:
-                    raise ConfigError(f"drives.reducer.peak_torque[{i}]: must be >= rated_torque = "
-                                      f"{self.rated_torque[i]:g} N m (got {self.peak_torque[i]:g})")
+                    raise ConfigError(
+                        f"drives.reducer.peak_torque[{i}]: must be >= rated_torque = "
+                        f"{self.rated_torque[i]:g} N m (got {self.peak_torque[i]:g})"
+                    )
         curve = [getattr(self, nm) is not None for nm in ("k1", "k2", "k3", "t1", "t2")]
         if any(curve) and not all(curve):
             raise ConfigError("drives.reducer: the stiffness curve needs all of k1, k2, k3, t1, t2")
@@ -207,8 +220,11 @@ def curve_torque(deflection: Any, stiffness: Any, breakpoints: Any) -> np.ndarra
     with np.errstate(invalid="ignore"):
         phi1 = t[..., 0] / k[..., 0]
         phi2 = phi1 + (t[..., 1] - t[..., 0]) / k[..., 1]
-        out = np.where(a <= phi1, k[..., 0] * a,
-                       np.where(a <= phi2, t[..., 0] + k[..., 1] * (a - phi1), t[..., 1] + k[..., 2] * (a - phi2)))
+        out = np.where(
+            a <= phi1,
+            k[..., 0] * a,
+            np.where(a <= phi2, t[..., 0] + k[..., 1] * (a - phi1), t[..., 1] + k[..., 2] * (a - phi2)),
+        )
     return np.sign(phi) * out
 
 
@@ -270,14 +286,30 @@ class Drives:
     def __post_init__(self) -> None:
         if self.velocity_integral_time is not None:
             pair = _pair("drives.velocity_integral_time", self.velocity_integral_time)
-            object.__setattr__(self, "velocity_integral_time", tuple(
-                _in_range(f"drives.velocity_integral_time[{i}]", pair[i], "drives.velocity_integral_time")
-                for i in range(2)))
+            object.__setattr__(
+                self,
+                "velocity_integral_time",
+                tuple(
+                    _in_range(f"drives.velocity_integral_time[{i}]", pair[i], "drives.velocity_integral_time")
+                    for i in range(2)
+                ),
+            )
         if self.current_loop_bandwidth is not None:  # rad/s inside; the range is the robot file's, in Hz
             pair = _pair("drives.current_loop_bandwidth", self.current_loop_bandwidth)
-            object.__setattr__(self, "current_loop_bandwidth", tuple(
-                2.0 * math.pi * _in_range(f"drives.current_loop_bandwidth_hz[{i}]", pair[i] / (2.0 * math.pi),
-                                          "drives.current_loop_bandwidth_hz") for i in range(2)))
+            object.__setattr__(
+                self,
+                "current_loop_bandwidth",
+                tuple(
+                    2.0
+                    * math.pi
+                    * _in_range(
+                        f"drives.current_loop_bandwidth_hz[{i}]",
+                        pair[i] / (2.0 * math.pi),
+                        "drives.current_loop_bandwidth_hz",
+                    )
+                    for i in range(2)
+                ),
+            )
         ri = _pair("drives.rotor_inertia", self.rotor_inertia)
         gr = _pair("drives.gear_ratio", self.gear_ratio)
         for i in range(2):
@@ -289,8 +321,10 @@ class Drives:
         if self.servo == "cascade":
             if self.position_gain is None or self.velocity_gain is None:
                 absent = [f"drives.{nm}" for nm in ("position_gain", "velocity_gain") if getattr(self, nm) is None]
-                raise ConfigError(f"{', '.join(absent)}: missing; servo = \"cascade\" needs position_gain [1/s] and "
-                                  "velocity_gain [N m s/rad]")
+                raise ConfigError(
+                    f'{", ".join(absent)}: missing; servo = "cascade" needs position_gain [1/s] and '
+                    "velocity_gain [N m s/rad]"
+                )
             pg = _optional_pair("drives.position_gain", self.position_gain, "1/s")
             vg = _optional_pair("drives.velocity_gain", self.velocity_gain, "N m s/rad")
             kp = (vg[0] * pg[0], vg[1] * pg[1])
@@ -300,7 +334,7 @@ class Drives:
         else:
             if self.position_gain is not None or self.velocity_gain is not None:
                 given = "position_gain" if self.position_gain is not None else "velocity_gain"
-                raise ConfigError(f"drives.{given}: only for servo = \"cascade\" (a PD servo takes kp, kd)")
+                raise ConfigError(f'drives.{given}: only for servo = "cascade" (a PD servo takes kp, kd)')
             kp = _pair("drives.kp", self.kp)
             kd = _pair("drives.kd", self.kd)
         for i in range(2):
@@ -361,7 +395,9 @@ def _table_to(cls: type, name: str, data: dict[str, Any]) -> Any:
     if cls is Motor:
         missing = sorted(_MOTOR_KEYS - set(data))
         if missing:
-            raise ConfigError(f"{name}: missing {', '.join(missing)} (a motor needs rated and peak torque and max speed)")
+            raise ConfigError(
+                f"{name}: missing {', '.join(missing)} (a motor needs rated and peak torque and max speed)"
+            )
         rpm = _pair(f"{name}.max_speed_rpm", kwargs.pop("max_speed_rpm"))
         kwargs["max_speed"] = tuple(v * 2.0 * math.pi / 60.0 for v in rpm)
     return cls(**kwargs)

@@ -22,12 +22,31 @@ from typing import Any
 from scaralab.errors import ConfigError
 from scaralab.models.drive_sizing import size_drives
 from scaralab.robot.drives import Drives, Reducer
-from scaralab.robot.parts import (FIELD_UNITS, RANGES, JointLimits, Joints, Link, Payload, Quill, Tool, _check_keys,
-                                  _finite, _in_range, _pair)
+from scaralab.robot.parts import (
+    FIELD_UNITS,
+    RANGES,
+    JointLimits,
+    Joints,
+    Link,
+    Payload,
+    Quill,
+    Tool,
+    _check_keys,
+    _finite,
+    _in_range,
+    _pair,
+)
 from scaralab.robot.scara import Scara
 
-__all__ = ["load_robot", "save_robot", "robot_from_dict", "robot_to_dict", "read_text_file", "DEFAULTED_FIELDS",
-           "describe_defaults"]
+__all__ = [
+    "load_robot",
+    "save_robot",
+    "robot_from_dict",
+    "robot_to_dict",
+    "read_text_file",
+    "DEFAULTED_FIELDS",
+    "describe_defaults",
+]
 
 _LINK_KEYS = {"mass", "length", "com", "inertia_zz", "inertia", "bending_stiffness"}
 _TABLES: dict[str, set[str]] = {
@@ -38,8 +57,19 @@ _TABLES: dict[str, set[str]] = {
     "payload": {"mass", "inertia_zz", "offset"},
     "limits": {"q1_deg", "q2_deg", "yaw_deg"},
     "joints": {"stiffness", "damping"},
-    "drives": {"rotor_inertia", "gear_ratio", "kp", "kd", "servo", "position_gain", "velocity_gain", "motor",
-               "reducer", "velocity_integral_time", "current_loop_bandwidth_hz"},
+    "drives": {
+        "rotor_inertia",
+        "gear_ratio",
+        "kp",
+        "kd",
+        "servo",
+        "position_gain",
+        "velocity_gain",
+        "motor",
+        "reducer",
+        "velocity_integral_time",
+        "current_loop_bandwidth_hz",
+    },
 }
 _TOP_KEYS = {"name", "gravity"}
 
@@ -47,10 +77,22 @@ _TOP_KEYS = {"name", "gravity"}
 #: data only the user has.  (Quill, tool and payload default to nothing, the limits to a full turn;
 #: those defaults describe an absence and are not announced.)
 DEFAULTED_FIELDS: tuple[str, ...] = (
-    "link1.mass", "link1.length", "link1.com", "link1.inertia",
-    "link2.mass", "link2.length", "link2.com", "link2.inertia",
-    "joints.stiffness", "joints.damping",
-    "drives.rotor_inertia", "drives.gear_ratio", "drives.kp", "drives.kd", "drives.motor", "drives.reducer",
+    "link1.mass",
+    "link1.length",
+    "link1.com",
+    "link1.inertia",
+    "link2.mass",
+    "link2.length",
+    "link2.com",
+    "link2.inertia",
+    "joints.stiffness",
+    "joints.damping",
+    "drives.rotor_inertia",
+    "drives.gear_ratio",
+    "drives.kp",
+    "drives.kd",
+    "drives.motor",
+    "drives.reducer",
     "drives.velocity_integral_time",
 )
 
@@ -96,10 +138,13 @@ def _reducer_joint_stiffness(red: Reducer) -> tuple[float, float]:
     source = "k1" if red.has_curve else "stiffness"
     for i, k in enumerate(k0):
         if not lo <= k <= hi:
-            fields = f"drives.reducer.{source}[{i}]" + (f" with belt_stiffness[{i}] in series"
-                                                        if red.belt_stiffness is not None else "")
-            raise ConfigError(f"{fields}: the joint stiffness it gives (joints.stiffness[{i}], at zero torque) must "
-                              f"lie in the physical range [{lo:g}, {hi:g}] {unit} (got {k:g})")
+            fields = f"drives.reducer.{source}[{i}]" + (
+                f" with belt_stiffness[{i}] in series" if red.belt_stiffness is not None else ""
+            )
+            raise ConfigError(
+                f"{fields}: the joint stiffness it gives (joints.stiffness[{i}], at zero torque) must "
+                f"lie in the physical range [{lo:g}, {hi:g}] {unit} (got {k:g})"
+            )
     return k0  # type: ignore[return-value]
 
 
@@ -118,8 +163,14 @@ def _link_from(name: str, data: dict[str, Any], default: Link) -> Link:
     else:
         inertia = default.inertia
     com = data.get("com", default.com if "length" not in data else 0.5 * _finite(f"{name}.length", length))
-    return Link(mass=data.get("mass", default.mass), length=length, com=com, inertia=inertia, name=name,
-                bending_stiffness=data.get("bending_stiffness", default.bending_stiffness))
+    return Link(
+        mass=data.get("mass", default.mass),
+        length=length,
+        com=com,
+        inertia=inertia,
+        name=name,
+        bending_stiffness=data.get("bending_stiffness", default.bending_stiffness),
+    )
 
 
 def robot_from_dict(data: dict[str, Any]) -> Scara:
@@ -168,16 +219,23 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
             red = kwargs["drives"].reducer if "drives" in kwargs else None
             if nm == "joints" and red is not None and red.has_stiffness:
                 if "stiffness" in table:
-                    source = ("drives.reducer.k1, k2, k3, t1, t2 (the catalogue curve)" if red.has_curve
-                              else "drives.reducer.stiffness")
-                    raise ConfigError(f"joints.stiffness, {source}: both give the joint stiffness; give it in one "
-                                      "place")
+                    source = (
+                        "drives.reducer.k1, k2, k3, t1, t2 (the catalogue curve)"
+                        if red.has_curve
+                        else "drives.reducer.stiffness"
+                    )
+                    raise ConfigError(
+                        f"joints.stiffness, {source}: both give the joint stiffness; give it in one place"
+                    )
                 table["stiffness"] = _reducer_joint_stiffness(red)
             if nm == "drives" and "current_loop_bandwidth_hz" in table:
                 hz = _pair("drives.current_loop_bandwidth_hz", table.pop("current_loop_bandwidth_hz"))
                 table["current_loop_bandwidth"] = tuple(
-                    2.0 * math.pi * _in_range(f"drives.current_loop_bandwidth_hz[{i}]", hz[i],
-                                              "drives.current_loop_bandwidth_hz") for i in range(2))
+                    2.0
+                    * math.pi
+                    * _in_range(f"drives.current_loop_bandwidth_hz[{i}]", hz[i], "drives.current_loop_bandwidth_hz")
+                    for i in range(2)
+                )
             kwargs[nm] = cls(**table)
     red = kwargs["drives"].reducer if "drives" in kwargs else None
     if "joints" not in kwargs and red is not None and red.has_stiffness:
@@ -188,9 +246,9 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
         if not isinstance(lim, dict):
             raise ConfigError("limits: must be a table")
         _check_keys("limits", lim, _TABLES["limits"])
-        kwargs["limits"] = JointLimits(**{
-            k[:-4]: tuple(math.radians(x) for x in _pair(f"limits.{k}", v)) for k, v in lim.items()
-        })
+        kwargs["limits"] = JointLimits(
+            **{k[:-4]: tuple(math.radians(x) for x in _pair(f"limits.{k}", v)) for k, v in lim.items()}
+        )
     if "gravity" in data:
         kwargs["gravity"] = data["gravity"]
     if missing_drives:
@@ -234,8 +292,10 @@ def describe_defaults(robot: "Scara") -> str:
     parts = []
     if table1:
         vals = _default_values(table1)
-        items = [f"{f} = {v}{' ' + DEFAULTED_UNITS.get(f.split('.')[1], '') if DEFAULTED_UNITS.get(f.split('.')[1]) else ''}"
-                 for f, v in vals.items()]
+        items = [
+            f"{f} = {v}{' ' + DEFAULTED_UNITS.get(f.split('.')[1], '') if DEFAULTED_UNITS.get(f.split('.')[1]) else ''}"
+            for f, v in vals.items()
+        ]
         parts.append("Table 1 defaults stand in for fields the robot file does not give: " + "; ".join(items))
     if sized:
         items = []
@@ -248,8 +308,10 @@ def describe_defaults(robot: "Scara") -> str:
                 v = _fmt(v)
             unit = DEFAULTED_UNITS.get(key, "")
             items.append(f"{f} = {v}{' ' + unit if unit else ''}")
-        parts.append("drives sized from the arm (rule: scaralab.models.drive_sizing) for fields the robot file does "
-                     "not give: " + "; ".join(items))
+        parts.append(
+            "drives sized from the arm (rule: scaralab.models.drive_sizing) for fields the robot file does "
+            "not give: " + "; ".join(items)
+        )
     return "; ".join(parts)
 
 
@@ -305,8 +367,11 @@ def _sized_drives(kwargs: dict[str, Any], table: dict[str, Any], missing: tuple[
     given = kwargs["drives"]
     probe = Scara(**kwargs)
     try:
-        sized = size_drives(probe, gear_ratio=None if "gear_ratio" in missing else given.gear_ratio,
-                            rotor_inertia=None if "rotor_inertia" in missing else given.rotor_inertia)
+        sized = size_drives(
+            probe,
+            gear_ratio=None if "gear_ratio" in missing else given.gear_ratio,
+            rotor_inertia=None if "rotor_inertia" in missing else given.rotor_inertia,
+        )
     except ConfigError as exc:  # a sized value out of its range: the user never wrote it; say where it came from
         field_name, _, constraint = str(exc).partition(": ")
         k = ", ".join(f"{v:g}" for v in probe.joints.stiffness)
@@ -314,7 +379,8 @@ def _sized_drives(kwargs: dict[str, Any], table: dict[str, Any], missing: tuple[
             f"{field_name}: not in the robot file but sized from the arm (rule: scaralab.models.drive_sizing, from "
             f"the joint stiffness [{k}] N m/rad and the links' inertia), and the sized value {constraint}; give "
             f"[drives] {', '.join(m for m in missing if m not in ('motor', 'reducer')).replace('servo gains', 'kp, kd')}"
-            " in the robot file") from None
+            " in the robot file"
+        ) from None
     ti = given.velocity_integral_time
     if given.servo == "cascade" or "servo gains" not in missing:
         kp, kd = given.kp, given.kd
@@ -368,9 +434,11 @@ def robot_to_dict(robot: Scara) -> dict[str, Any]:
         "tool": dataclasses.asdict(robot.tool),
         "payload": dataclasses.asdict(robot.payload),
         "limits": {f"{nm}_deg": [math.degrees(x) for x in getattr(robot.limits, nm)] for nm in ("q1", "q2", "yaw")},
-        "joints": ({"damping": list(robot.joints.damping)}
-                   if robot.drives.reducer is not None and robot.drives.reducer.has_stiffness
-                   else {"stiffness": list(robot.joints.stiffness), "damping": list(robot.joints.damping)}),
+        "joints": (
+            {"damping": list(robot.joints.damping)}
+            if robot.drives.reducer is not None and robot.drives.reducer.has_stiffness
+            else {"stiffness": list(robot.joints.stiffness), "damping": list(robot.joints.damping)}
+        ),
         "drives": _drives_to_dict(robot.drives),
     }
 
@@ -388,11 +456,17 @@ def _drives_to_dict(d: Drives) -> dict[str, Any]:
     if d.current_loop_bandwidth is not None:
         out["current_loop_bandwidth_hz"] = [w / (2.0 * math.pi) for w in d.current_loop_bandwidth]
     if d.motor is not None:
-        out["motor"] = {"rated_torque": list(d.motor.rated_torque), "peak_torque": list(d.motor.peak_torque),
-                        "max_speed_rpm": [w * 60.0 / (2.0 * math.pi) for w in d.motor.max_speed]}
+        out["motor"] = {
+            "rated_torque": list(d.motor.rated_torque),
+            "peak_torque": list(d.motor.peak_torque),
+            "max_speed_rpm": [w * 60.0 / (2.0 * math.pi) for w in d.motor.max_speed],
+        }
     if d.reducer is not None:
-        out["reducer"] = {f.name: list(getattr(d.reducer, f.name)) for f in dataclasses.fields(d.reducer)
-                          if getattr(d.reducer, f.name) is not None}
+        out["reducer"] = {
+            f.name: list(getattr(d.reducer, f.name))
+            for f in dataclasses.fields(d.reducer)
+            if getattr(d.reducer, f.name) is not None
+        }
     return out
 
 

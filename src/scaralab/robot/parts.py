@@ -50,10 +50,23 @@ RANGES: dict[str, tuple[float, float, str]] = {
 #: dimensionless).  The one table: the defaults' announcement, the studies' variables and the figures' labels
 #: read it (the figures print ``^2`` as a superscript).
 FIELD_UNITS: dict[str, str] = {
-    "mass": "kg", "length": "m", "com": "m", "offset": "m", "stroke": "m", "inertia": "kg m^2",
-    "inertia_zz": "kg m^2", "gravity": "m/s^2", "stiffness": "N m/rad", "damping": "N m s/rad",
-    "rotor_inertia": "kg m^2", "gear_ratio": "1", "kp": "N m/rad", "kd": "N m s/rad",
-    "velocity_integral_time": "s", "current_loop_bandwidth_hz": "Hz", "bending_stiffness": "N m^2",
+    "mass": "kg",
+    "length": "m",
+    "com": "m",
+    "offset": "m",
+    "stroke": "m",
+    "inertia": "kg m^2",
+    "inertia_zz": "kg m^2",
+    "gravity": "m/s^2",
+    "stiffness": "N m/rad",
+    "damping": "N m s/rad",
+    "rotor_inertia": "kg m^2",
+    "gear_ratio": "1",
+    "kp": "N m/rad",
+    "kd": "N m s/rad",
+    "velocity_integral_time": "s",
+    "current_loop_bandwidth_hz": "Hz",
+    "bending_stiffness": "N m^2",
 }
 
 #: Joint limits may span several turns (a wrist's [-360, 360] deg); every limit lies in
@@ -133,14 +146,18 @@ def _pair(name: str, value: Any) -> tuple[float, float]:
 def _inertia(name: str, value: Any) -> Inertia:
     if isinstance(value, np.ndarray):
         value = value.tolist()
-    if not (isinstance(value, (list, tuple)) and len(value) == 3
-            and all(isinstance(r, (list, tuple, np.ndarray)) and len(r) == 3 for r in value)):
+    if not (
+        isinstance(value, (list, tuple))
+        and len(value) == 3
+        and all(isinstance(r, (list, tuple, np.ndarray)) and len(r) == 3 for r in value)
+    ):
         raise ConfigError(f"{name}: must be a 3x3 matrix of numbers [kg m^2] (got {_type_name(value)})")
     arr = np.array([[_finite(f"{name}[{i}][{j}]", x) for j, x in enumerate(r)] for i, r in enumerate(value)])
     lo, hi, unit = RANGES["inertia"]
     if np.abs(arr).max() > hi:
-        raise ConfigError(f"{name}: every entry must lie in the physical range [-{hi:g}, {hi:g}] {unit} "
-                          f"(got {np.abs(arr).max():g})")
+        raise ConfigError(
+            f"{name}: every entry must lie in the physical range [-{hi:g}, {hi:g}] {unit} (got {np.abs(arr).max():g})"
+        )
     if not np.allclose(arr, arr.T, rtol=0.0, atol=1e-12 * max(1.0, np.abs(arr).max())):
         raise ConfigError(f"{name}: must be symmetric")
     principal = np.linalg.eigvalsh(arr)
@@ -219,8 +236,9 @@ class Link:
         object.__setattr__(self, "com", com)
         object.__setattr__(self, "inertia", _inertia(f"{n}.inertia", self.inertia))
         if self.bending_stiffness is not None:
-            object.__setattr__(self, "bending_stiffness",
-                               _positive(f"{n}.bending_stiffness", self.bending_stiffness, "N m^2"))
+            object.__setattr__(
+                self, "bending_stiffness", _positive(f"{n}.bending_stiffness", self.bending_stiffness, "N m^2")
+            )
 
     @property
     def inertia_zz(self) -> float:
@@ -262,8 +280,9 @@ class Quill:
         object.__setattr__(self, "mass", _in_range("quill.mass", self.mass, "lumped.mass"))
         object.__setattr__(self, "inertia_zz", _in_range("quill.inertia_zz", self.inertia_zz, "inertia"))
         if self.bending_stiffness is not None:
-            object.__setattr__(self, "bending_stiffness",
-                               _positive("quill.bending_stiffness", self.bending_stiffness, "N m^2"))
+            object.__setattr__(
+                self, "bending_stiffness", _positive("quill.bending_stiffness", self.bending_stiffness, "N m^2")
+            )
 
 
 @dataclass(frozen=True)
@@ -344,12 +363,16 @@ class JointLimits:
         for nm in ("q1", "q2", "yaw"):
             lo, hi = _pair(f"limits.{nm}", getattr(self, nm))
             if not lo < hi:
-                raise ConfigError(f"limits.{nm}: lower limit must be < upper limit "
-                                  f"(got [{math.degrees(lo):g}, {math.degrees(hi):g}] deg)")
+                raise ConfigError(
+                    f"limits.{nm}: lower limit must be < upper limit "
+                    f"(got [{math.degrees(lo):g}, {math.degrees(hi):g}] deg)"
+                )
             bound = math.radians(_LIMIT_MAX_DEG) * (1.0 + 1e-12)
             if not (-bound <= lo and hi <= bound):
-                raise ConfigError(f"limits.{nm}: every limit must lie within ±{_LIMIT_MAX_DEG:g} deg "
-                                  f"(got [{math.degrees(lo):g}, {math.degrees(hi):g}] deg)")
+                raise ConfigError(
+                    f"limits.{nm}: every limit must lie within ±{_LIMIT_MAX_DEG:g} deg "
+                    f"(got [{math.degrees(lo):g}, {math.degrees(hi):g}] deg)"
+                )
             object.__setattr__(self, nm, (lo, hi))
 
 

@@ -20,6 +20,7 @@ from scaralab.robot.scara import Scara
 
 __all__ = ["PresetInfo", "preset_names", "preset_info", "load_preset"]
 
+
 @dataclass(frozen=True)
 class PresetInfo:
     """What the preset index says about a shipped robot (the robot file cannot hold it).

@@ -21,8 +21,7 @@ from typing import Any
 
 from scaralab.errors import ConfigError
 from scaralab.robot.drives import Drives, Motor, Reducer
-from scaralab.robot.parts import (Inertia, JointLimits, Joints, Link, Payload, Quill, Tool, _in_range,
-                                  _type_name)
+from scaralab.robot.parts import Inertia, JointLimits, Joints, Link, Payload, Quill, Tool, _in_range, _type_name
 
 __all__ = ["Scara", "check_numeric_path"]
 
@@ -95,8 +94,16 @@ class Scara:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "defaults_used", tuple(str(f) for f in self.defaults_used))
-        for nm, typ in (("link1", Link), ("link2", Link), ("quill", Quill), ("tool", Tool),
-                        ("payload", Payload), ("limits", JointLimits), ("joints", Joints), ("drives", Drives)):
+        for nm, typ in (
+            ("link1", Link),
+            ("link2", Link),
+            ("quill", Quill),
+            ("tool", Tool),
+            ("payload", Payload),
+            ("limits", JointLimits),
+            ("joints", Joints),
+            ("drives", Drives),
+        ):
             if not isinstance(getattr(self, nm), typ):
                 raise ConfigError(f"{nm}: must be a {typ.__name__}")
         object.__setattr__(self, "gravity", _in_range("gravity", self.gravity, "gravity"))
@@ -109,7 +116,8 @@ class Scara:
                 raise ConfigError(
                     f"joints.stiffness: the reducer defines it ({k0[0]:g}, {k0[1]:g} N m/rad at zero torque); "
                     f"give the joint stiffness in one place, [joints] or [drives.reducer] (got "
-                    f"{self.joints.stiffness[0]:g}, {self.joints.stiffness[1]:g})")
+                    f"{self.joints.stiffness[0]:g}, {self.joints.stiffness[1]:g})"
+                )
         if self.payload.offset > self.link2.length:
             raise ConfigError(
                 f"payload.offset: must be <= link2.length = {self.link2.length:g} m (got {self.payload.offset:g})"
@@ -190,8 +198,9 @@ class Scara:
             out = dataclasses.replace(self, drives=drives, joints=joints)
         else:
             out = _replace_nested(self, parts, value, path)
-        given = tuple(f for f in out.defaults_used if not (f == path or f.startswith(path + ".")
-                                                           or path.startswith(f + ".")))
+        given = tuple(
+            f for f in out.defaults_used if not (f == path or f.startswith(path + ".") or path.startswith(f + "."))
+        )
         return dataclasses.replace(out, defaults_used=given) if given != out.defaults_used else out
 
 
@@ -199,18 +208,41 @@ class Scara:
 #: tensor) or, in the per-joint parts, a pair of numbers (one element by ``[i]``); the tables by part
 def _numeric_fields() -> dict[type, tuple[set[str], bool]]:
     return {
-        Scara: ({"gravity"}, False), Link: ({"mass", "length", "com", "inertia_zz", "bending_stiffness"}, False),
-        Quill: ({"stroke", "mass", "inertia_zz", "bending_stiffness"}, False), Tool: ({"mass", "inertia_zz"}, False),
-        Payload: ({"mass", "inertia_zz", "offset"}, False), Joints: ({"stiffness", "damping"}, True),
-        Drives: ({"rotor_inertia", "gear_ratio", "kp", "kd", "position_gain", "velocity_gain", "velocity_integral_time",
-                  "current_loop_bandwidth"}, True),
+        Scara: ({"gravity"}, False),
+        Link: ({"mass", "length", "com", "inertia_zz", "bending_stiffness"}, False),
+        Quill: ({"stroke", "mass", "inertia_zz", "bending_stiffness"}, False),
+        Tool: ({"mass", "inertia_zz"}, False),
+        Payload: ({"mass", "inertia_zz", "offset"}, False),
+        Joints: ({"stiffness", "damping"}, True),
+        Drives: (
+            {
+                "rotor_inertia",
+                "gear_ratio",
+                "kp",
+                "kd",
+                "position_gain",
+                "velocity_gain",
+                "velocity_integral_time",
+                "current_loop_bandwidth",
+            },
+            True,
+        ),
         Motor: ({"rated_torque", "peak_torque", "max_speed"}, True),
         Reducer: ({f.name for f in dataclasses.fields(Reducer)}, True),
     }
 
 
-_PARTS: dict[str, type] = {"link1": Link, "link2": Link, "quill": Quill, "tool": Tool, "payload": Payload,
-                           "joints": Joints, "drives": Drives, "motor": Motor, "reducer": Reducer}
+_PARTS: dict[str, type] = {
+    "link1": Link,
+    "link2": Link,
+    "quill": Quill,
+    "tool": Tool,
+    "payload": Payload,
+    "joints": Joints,
+    "drives": Drives,
+    "motor": Motor,
+    "reducer": Reducer,
+}
 
 
 def check_numeric_path(path: str) -> str:
@@ -250,7 +282,8 @@ def check_numeric_path(path: str) -> str:
         where = ".".join(parts[:depth]) or "the robot"
         fields = {f.name for f in dataclasses.fields(cls)}
         known = f"numbers of {where}: {', '.join(sorted(numeric))}" + (
-            f"; parts with numbers: {', '.join(sorted(nested))}" if nested else "")
+            f"; parts with numbers: {', '.join(sorted(nested))}" if nested else ""
+        )
         if depth < len(parts) - 1:
             if m is None or m.group(2) or name not in nested:
                 what = "holds no number a study varies" if name in fields else "is not a part of " + where
@@ -261,8 +294,10 @@ def check_numeric_path(path: str) -> str:
             what = "a part, not a number" if name in nested else ("not a number" if name in fields else "unknown field")
             raise ConfigError(f"{path}: {what}; a parameter study varies a number ({known})")
         if m.group(2) and (not pairs or int(m.group(3)) > 1):
-            raise ConfigError(f"{path}: {name!r} has no element [{m.group(3)}]"
-                              + (" (one value, not one per joint)" if not pairs else " (joints 0 and 1)"))
+            raise ConfigError(
+                f"{path}: {name!r} has no element [{m.group(3)}]"
+                + (" (one value, not one per joint)" if not pairs else " (joints 0 and 1)")
+            )
     return path
 
 
@@ -276,7 +311,7 @@ def _replace_nested(obj: Any, parts: list[str], value: Any, path: str) -> Any:
         current = getattr(obj, name)
         if not isinstance(current, tuple) or i >= len(current):
             raise ConfigError(f"{path}: {name!r} has no element [{i}]")
-        return dataclasses.replace(obj, **{name: current[:i] + (value,) + current[i + 1:]})
+        return dataclasses.replace(obj, **{name: current[:i] + (value,) + current[i + 1 :]})
     if head == "inertia_zz" and isinstance(obj, Link):
         # as ``inertia_zz`` in the TOML file: a slender link along its y axis, Table 1's form
         izz = _in_range(path, value, "inertia")

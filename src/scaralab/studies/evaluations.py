@@ -62,8 +62,15 @@ import numpy as np
 
 from scaralab.errors import ConfigError, ScaraError
 from scaralab.control.batch import check_step, DEFAULT_BATCH_STEP_S
-from scaralab.control.moves import (MoveOptions, check_endpoint, joint_reference, plan_move,
-                                    point_to_point_reference, run_moves_fixed_step, standard_cycle_reference)
+from scaralab.control.moves import (
+    MoveOptions,
+    check_endpoint,
+    joint_reference,
+    plan_move,
+    point_to_point_reference,
+    run_moves_fixed_step,
+    standard_cycle_reference,
+)
 from scaralab.control.residual_map import BRANCHES, evaluate_moves_many, map_moves, MIN_SIN_Q2
 from scaralab.models import flexible_joint as fj
 from scaralab.models.rigid_arm import lumped_arm, LumpedArm
@@ -72,32 +79,63 @@ from scaralab.models.eigen import eigh_batched, natural_frequencies_hz
 from scaralab.vibration.pose_maps import rigid_body_modes
 from scaralab.vibration.tip_response import pose_tip_compliance
 
-__all__ = ["EVALUATIONS", "STUDY_CYCLE_GRID", "STUDY_CYCLE_REFINE_STEPS", "ALWAYS", "BOOL_OUTPUTS",
-           "LONG_NAMES", "SHAPER_VARIABLE", "SHAPER_EVALUATIONS", "VARIANTS_PER_TASK", "MOVE_OPTIONS", "MAP_OPTIONS", "MAP_METHODS",
-           "DEFAULT_MAP_GRID", "check_evaluations", "output_names", "EvalSettings", "evaluate_values", "evaluate_robots"]
+__all__ = [
+    "EVALUATIONS",
+    "STUDY_CYCLE_GRID",
+    "STUDY_CYCLE_REFINE_STEPS",
+    "ALWAYS",
+    "BOOL_OUTPUTS",
+    "LONG_NAMES",
+    "SHAPER_VARIABLE",
+    "SHAPER_EVALUATIONS",
+    "VARIANTS_PER_TASK",
+    "MOVE_OPTIONS",
+    "MAP_OPTIONS",
+    "MAP_METHODS",
+    "DEFAULT_MAP_GRID",
+    "check_evaluations",
+    "output_names",
+    "EvalSettings",
+    "evaluate_values",
+    "evaluate_robots",
+]
 
 #: Outputs of every study: name -> (unit, extra dimensions).
 ALWAYS = {"valid": ("1", ()), "reach_m": ("m", ()), "moving_mass_kg": ("kg", ())}
 
 #: Evaluation name -> its outputs, name -> (unit, extra dimensions).
 EVALUATIONS = {
-    "modes": {"first_frequency_hz": ("Hz", ()), "first_frequency_max_hz": ("Hz", ()),
-              "first_frequency_spread": ("1", ())},
+    "modes": {
+        "first_frequency_hz": ("Hz", ()),
+        "first_frequency_max_hz": ("Hz", ()),
+        "first_frequency_spread": ("1", ()),
+    },
     "worst_pose": {"worst_q2_deg": ("deg", ()), "natural_frequencies_hz": ("Hz", ("mode",))},
     "tip_compliance": {"tip_compliance_max_m_per_n": ("m/N", ()), "tip_stiffness_min_n_per_m": ("N/m", ())},
     "resonance": {"resonance_margin": ("1", ()), "resonance_ok": ("1", ())},
     "cycle_time": {"cycle_time_s": ("s", ()), "cycle_time_feasible": ("1", ())},
-    "settled_residual": {"residual_amplitude_mm": ("mm", ()), "settling_time_s": ("s", ()), "move_time_s": ("s", ()),
-                         "move_settled": ("1", ()), "shaper_delay_s": ("s", ()), "residual_resolution_mm": ("mm", ())},
-    "residual_map": {"residual_map_max_mm": ("mm", ()), "residual_map_mean_mm": ("mm", ()),
-                     "residual_map_p95_mm": ("mm", ()), "residual_map_settling_max_s": ("s", ()),
-                     "residual_map_not_settled": ("1", ()), "residual_map_resolution_mm": ("mm", ())},
+    "settled_residual": {
+        "residual_amplitude_mm": ("mm", ()),
+        "settling_time_s": ("s", ()),
+        "move_time_s": ("s", ()),
+        "move_settled": ("1", ()),
+        "shaper_delay_s": ("s", ()),
+        "residual_resolution_mm": ("mm", ()),
+    },
+    "residual_map": {
+        "residual_map_max_mm": ("mm", ()),
+        "residual_map_mean_mm": ("mm", ()),
+        "residual_map_p95_mm": ("mm", ()),
+        "residual_map_settling_max_s": ("s", ()),
+        "residual_map_not_settled": ("1", ()),
+        "residual_map_resolution_mm": ("mm", ()),
+    },
 }
 
 #: What an output means where its name does not say it all (the ``long_name`` attribute of the Dataset).
 LONG_NAMES = {
     "residual_amplitude_mm": "peak tool deviation over the settle window after the move (a value below "
-                             "residual_resolution_mm is a bound: numerical noise)",
+    "residual_resolution_mm is a bound: numerical noise)",
     "settling_time_s": "after the reference ends until the tool stays in the band (NaN: not proved settled)",
     "move_time_s": "reference duration (shaper delay included) plus settling time",
     "residual_map_max_mm": "largest residual over the map's moves (below residual_map_resolution_mm: a bound)",
@@ -117,8 +155,11 @@ STUDY_CYCLE_REFINE_STEPS = 3
 #: The design variable that is not a robot field: the shaper type (a list of names).
 SHAPER_VARIABLE = "shaper"
 #: Evaluations that use the shaper type, and the types each accepts.
-SHAPER_EVALUATIONS = {"settled_residual": ("none", "zv", "zvd", "ei"), "cycle_time": ("none", "zv", "zvd", "ei"),
-                      "residual_map": ("none", "zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei")}
+SHAPER_EVALUATIONS = {
+    "settled_residual": ("none", "zv", "zvd", "ei"),
+    "cycle_time": ("none", "zv", "zvd", "ei"),
+    "residual_map": ("none", "zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei"),
+}
 #: Default variants per task of the simulation evaluations (a task is then seconds of batched simulation).
 VARIANTS_PER_TASK = {"settled_residual": 32, "residual_map": 8, "cycle_time": 4}
 #: Options of the settled_residual evaluation (``[evaluations]`` keys).
@@ -241,9 +282,18 @@ class EvalSettings:
         -------
         EvalSettings
         """
-        return cls(spec.robot, tuple(v.path for v in spec.variables), spec.model, np.asarray(spec.q2),
-                   spec.evaluations, spec.excitation_hz, spec.harmonics, spec.band, dict(spec.options),
-                   {v.path: tuple(v.values) for v in spec.variables if v.labels})
+        return cls(
+            spec.robot,
+            tuple(v.path for v in spec.variables),
+            spec.model,
+            np.asarray(spec.q2),
+            spec.evaluations,
+            spec.excitation_hz,
+            spec.harmonics,
+            spec.band,
+            dict(spec.options),
+            {v.path: tuple(v.values) for v in spec.variables if v.labels},
+        )
 
 
 def _stacked_matrices(robots: list, q2: np.ndarray, model: str) -> tuple[np.ndarray, np.ndarray]:
@@ -408,8 +458,13 @@ def _settled_residual(options: dict, idx: np.ndarray, robots: list, kinds: list,
     plans, where = [], []
     for j, r, kind in zip(idx, robots, kinds):
         try:  # a move that does not fit the variant, no mode to shape, a step too long for its poles: NaN
-            move = MoveOptions(shaper=kind, settle_window=options["settle_window_s"], band_mm=options["band_mm"],
-                               branch=options["branch"], integrator="rk4")
+            move = MoveOptions(
+                shaper=kind,
+                settle_window=options["settle_window_s"],
+                band_mm=options["band_mm"],
+                branch=options["branch"],
+                integrator="rk4",
+            )
             plan = plan_move(r, study_move(r, options), move)
             check_step(r, [plan.jref], DEFAULT_BATCH_STEP_S)
         except ScaraError:
@@ -443,8 +498,15 @@ def _residual_map(options: dict, idx: np.ndarray, robots: list, kinds: list, out
         where.append(j)
     if not arms:
         return
-    maps = evaluate_moves_many(arms, moves, kind=shaper_kinds, duration=options["map_duration_s"],
-                               window=options["map_window_s"], band_mm=options["band_mm"], methods=methods)
+    maps = evaluate_moves_many(
+        arms,
+        moves,
+        kind=shaper_kinds,
+        duration=options["map_duration_s"],
+        window=options["map_window_s"],
+        band_mm=options["band_mm"],
+        methods=methods,
+    )
     for j, rmap, meth in zip(where, maps, methods):
         st = rmap.statistics(meth[0])
         out["residual_map_max_mm"][j] = st["residual_max_mm"]

@@ -31,8 +31,16 @@ from scaralab.studies.results import finish, StudyResult
 from scaralab.studies.spec import load_study, StudySpec
 from scaralab.studies.variables import block_values, blocks, sample_table
 
-__all__ = ["run_study", "open_study", "connect", "check_address", "DEFAULT_SCHEDULER", "SCHEDULERS",
-           "SCHEDULER_SCHEMES", "SCHEDULER_CONNECT_TIMEOUT_S"]
+__all__ = [
+    "run_study",
+    "open_study",
+    "connect",
+    "check_address",
+    "DEFAULT_SCHEDULER",
+    "SCHEDULERS",
+    "SCHEDULER_SCHEMES",
+    "SCHEDULER_CONNECT_TIMEOUT_S",
+]
 
 #: In-process dask schedulers.
 SCHEDULERS = ("threads", "sync")
@@ -52,20 +60,29 @@ def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
     """The result Dataset before any block: coordinates, units, NaN/False outputs."""
     import xarray as xr  # local: heavy (xarray)
 
-
     dims = spec.dims
     shape = spec.shape
     coords: dict[str, Any] = {}
     for v in spec.grid_variables:
-        coords[v.path] = (v.path, np.asarray(v.values, dtype=str if v.labels else float),
-                          {"units": v.unit, "kind": "design variable"})
+        coords[v.path] = (
+            v.path,
+            np.asarray(v.values, dtype=str if v.labels else float),
+            {"units": v.unit, "kind": "design variable"},
+        )
     u, x = samples
     if spec.sampled_variables:
         coords["sample"] = ("sample", np.arange(spec.n_samples))
         for j, v in enumerate(spec.sampled_variables):
             law = v.distribution.to_dict()
-            coords[v.path] = ("sample", x[:, j], {"units": v.unit, "kind": "sampled variable",
-                                                  "distribution": ", ".join(f"{k}={w}" for k, w in law.items())})
+            coords[v.path] = (
+                "sample",
+                x[:, j],
+                {
+                    "units": v.unit,
+                    "kind": "sampled variable",
+                    "distribution": ", ".join(f"{k}={w}" for k, w in law.items()),
+                },
+            )
         coords["parameter"] = ("parameter", [v.path for v in spec.sampled_variables])
     nm = n_modes(spec.model)
     data: dict[str, Any] = {}
@@ -80,8 +97,11 @@ def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
             arr = da.full(full, fill, dtype=dtype, chunks=ch or -1)
         else:
             arr = np.full(full, fill, dtype=dtype)
-        data[name] = (dims + tuple(extra), arr, {"units": unit, **({"long_name": LONG_NAMES[name]}
-                                                                    if name in LONG_NAMES else {})})
+        data[name] = (
+            dims + tuple(extra),
+            arr,
+            {"units": unit, **({"long_name": LONG_NAMES[name]} if name in LONG_NAMES else {})},
+        )
     for name in ("feasible", "pareto"):
         arr = np.zeros(shape, dtype=bool)
         if lazy:
@@ -94,14 +114,20 @@ def _template(spec: Any, chunks: tuple, lazy: bool, samples: tuple) -> Any:
     if spec.sampled_variables:
         data["sample_u"] = (("sample", "parameter"), u, {"units": "1", "long_name": "unit-hypercube coordinates"})
     q2 = np.degrees(spec.q2)
-    attrs = {"study": spec.name, "model": spec.model, "robot": spec.robot_source,
-             "evaluations": ", ".join(spec.evaluations),
-             "q2_grid_deg": f"{q2[0]:g} .. {q2[-1]:g}, {q2.size} elbow angles",
-             "constraints": "; ".join(f"{o} {'>=' if k == 'min' else '<='} {b:g}" for o, k, b in spec.constraints),
-             "objectives": "; ".join(f"{s} {o}" for o, s in spec.objectives),
-             _DIGEST: spec.digest}
+    attrs = {
+        "study": spec.name,
+        "model": spec.model,
+        "robot": spec.robot_source,
+        "evaluations": ", ".join(spec.evaluations),
+        "q2_grid_deg": f"{q2[0]:g} .. {q2[-1]:g}, {q2.size} elbow angles",
+        "constraints": "; ".join(f"{o} {'>=' if k == 'min' else '<='} {b:g}" for o, k, b in spec.constraints),
+        "objectives": "; ".join(f"{s} {o}" for o, s in spec.objectives),
+        _DIGEST: spec.digest,
+    }
     if spec.excitation_hz:
-        attrs["excitation_band_hz"] = f"{spec.excitation_hz[0]:g} .. {spec.excitation_hz[1]:g}, harmonics 1..{spec.harmonics}"
+        attrs["excitation_band_hz"] = (
+            f"{spec.excitation_hz[0]:g} .. {spec.excitation_hz[1]:g}, harmonics 1..{spec.harmonics}"
+        )
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
@@ -161,8 +187,10 @@ def check_address(address: str, security: Any = None) -> str:
     if scheme not in SCHEDULER_SCHEMES:
         raise ConfigError(f"scheduler: the scheme must be one of {', '.join(SCHEDULER_SCHEMES)} (got {address!r})")
     if scheme == "tls" and security is None:
-        raise ConfigError(f"scheduler: a tls:// scheduler needs a TLS security context, which is not given "
-                          f"(use tcp://HOST:PORT, or pass a dask.distributed Client of your own) (got {address!r})")
+        raise ConfigError(
+            f"scheduler: a tls:// scheduler needs a TLS security context, which is not given "
+            f"(use tcp://HOST:PORT, or pass a dask.distributed Client of your own) (got {address!r})"
+        )
     try:
         host, port = parse_host_port(location)
     except (ValueError, TypeError) as exc:
@@ -228,9 +256,16 @@ def _client(client: Any) -> tuple[Any, bool]:
     return connect(client), True
 
 
-def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None, resume: bool = False,
-              scheduler: str = DEFAULT_SCHEDULER, num_workers: int | None = None,
-              on_progress: Callable[[int, int], None] | None = None) -> Any:
+def run_study(
+    spec: Any,
+    client: Any = None,
+    *,
+    store: str | Path | None = None,
+    resume: bool = False,
+    scheduler: str = DEFAULT_SCHEDULER,
+    num_workers: int | None = None,
+    on_progress: Callable[[int, int], None] | None = None,
+) -> Any:
     """Run a design or uncertainty study.
 
     Parameters
@@ -299,17 +334,21 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
             tmp = store.with_name(store.name + ".partial")
             if tmp.exists() or tmp.is_symlink():
                 if not _ours(tmp):
-                    raise ConfigError(f"out: {tmp} exists and is not a study layout scaralab made; "
-                                      f"move it away or choose another --out")
+                    raise ConfigError(
+                        f"out: {tmp} exists and is not a study layout scaralab made; "
+                        f"move it away or choose another --out"
+                    )
                 shutil.rmtree(tmp)  # our own half-made layout from an interrupted start
             try:
-                _template(spec, chunks, lazy=True, samples=samples).to_zarr(str(tmp), compute=False,
-                                                                            consolidated=False, zarr_format=2)
+                _template(spec, chunks, lazy=True, samples=samples).to_zarr(
+                    str(tmp), compute=False, consolidated=False, zarr_format=2
+                )
                 tmp.rename(store)
             except OSError as exc:  # a full disk, a quota: the half-made layout is ours and holds nothing yet
                 shutil.rmtree(tmp, ignore_errors=True)
-                raise OutputError("out", store, f"cannot lay out the study store ({exc.strerror or exc}); "
-                                                "nothing was kept") from None
+                raise OutputError(
+                    "out", store, f"cannot lay out the study store ({exc.strerror or exc}); nothing was kept"
+                ) from None
         try:
             group = zarr.open_group(str(store), mode="r+")
             group.attrs[_FINISHED] = sorted(finished)
@@ -349,8 +388,9 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
             shared = client.scatter(settings, broadcast=True, hash=False)  # a key of its own per run
             futures = {}
             for i in todo:
-                fut = client.submit(evaluations.evaluate_values, shared, block_values(spec, regions[i], samples[1]),
-                                    pure=False)
+                fut = client.submit(
+                    evaluations.evaluate_values, shared, block_values(spec, regions[i], samples[1]), pure=False
+                )
                 futures[fut] = i
             for fut in as_completed(list(futures)):
                 store_block(futures[fut], fut.result())  # a task's error is raised here
@@ -359,9 +399,12 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
             batch = max(1, 2 * workers) if scheduler == "threads" else 1
             task = dask.delayed(evaluations.evaluate_values, pure=False)
             for lo in range(0, len(todo), batch):
-                ids = todo[lo:lo + batch]
-                outs = dask.compute(*[task(settings, block_values(spec, regions[i], samples[1])) for i in ids],
-                                    scheduler=scheduler, num_workers=workers)
+                ids = todo[lo : lo + batch]
+                outs = dask.compute(
+                    *[task(settings, block_values(spec, regions[i], samples[1])) for i in ids],
+                    scheduler=scheduler,
+                    num_workers=workers,
+                )
                 for i, res in zip(ids, outs):
                     store_block(i, res)
     finally:
@@ -382,15 +425,25 @@ def run_study(spec: Any, client: Any = None, *, store: str | Path | None = None,
             _write_final(store, ds)
         except OSError as exc:
             raise _kept(store, exc, total, total) from None
-    return StudyResult(dataset=ds, spec=spec, computed_blocks=len(todo), skipped_blocks=total - len(todo),
-                       n_invalid=n_invalid[0], invalid_examples=tuple(invalid), store=store)
+    return StudyResult(
+        dataset=ds,
+        spec=spec,
+        computed_blocks=len(todo),
+        skipped_blocks=total - len(todo),
+        n_invalid=n_invalid[0],
+        invalid_examples=tuple(invalid),
+        store=store,
+    )
 
 
 def _kept(store: Path, exc: OSError, finished: int, total: int) -> OutputError:
     """The error of a store write that failed (a full disk): zarr writes each file atomically and a block is
     listed only once its arrays are stored, so the store is kept, resumable from its finished blocks."""
-    return OutputError("out", store, f"cannot write the study store ({exc.strerror or exc}); it is kept with "
-                                     f"{finished} of {total} blocks finished")
+    return OutputError(
+        "out",
+        store,
+        f"cannot write the study store ({exc.strerror or exc}); it is kept with {finished} of {total} blocks finished",
+    )
 
 
 def _write_final(store: Path, ds: Any) -> None:

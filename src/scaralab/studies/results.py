@@ -61,10 +61,10 @@ def pareto_mask(objectives: np.ndarray, senses: tuple, eligible: np.ndarray | No
     keep = np.ones(idx.size, dtype=bool)
     step = max(1, 2_000_000 // max(1, idx.size * f.shape[1]))
     for lo in range(0, idx.size, step):
-        blk = cand[lo:lo + step]
+        blk = cand[lo : lo + step]
         le = np.all(cand[None, :, :] <= blk[:, None, :], axis=2)
         lt = np.any(cand[None, :, :] < blk[:, None, :], axis=2)
-        keep[lo:lo + step] = ~np.any(le & lt, axis=1)
+        keep[lo : lo + step] = ~np.any(le & lt, axis=1)
     out[idx[keep]] = True
     return out
 
@@ -72,14 +72,15 @@ def pareto_mask(objectives: np.ndarray, senses: tuple, eligible: np.ndarray | No
 def _uq(spec: Any, ds: Any) -> dict:
     import xarray as xr  # local: heavy (xarray)
 
-
     methods, outputs = spec.uq["methods"], spec.uq["outputs"]
     params = [v.path for v in spec.sampled_variables]
     dists = [v.distribution for v in spec.sampled_variables]
     shape = (len(methods), len(outputs))
     stats = {k: np.full(shape, np.nan) for k in ("uq_mean", "uq_std", "uq_q05", "uq_q95")}
-    sob = {k: np.full(shape + (len(params),), np.nan) for k in ("sobol_first", "sobol_total",
-                                                                  "sobol_first_conf", "sobol_total_conf")}
+    sob = {
+        k: np.full(shape + (len(params),), np.nan)
+        for k in ("sobol_first", "sobol_total", "sobol_first_conf", "sobol_total_conf")
+    }
     loo = np.full(len(outputs), np.nan)
     u = ds["sample_u"].values
     for j, o in enumerate(outputs):
@@ -135,7 +136,11 @@ def finish(spec: Any, ds: Any) -> Any:
     if spec.objectives:
         f = np.column_stack([ds[o].values.ravel() for o, _ in spec.objectives])
         pareto = pareto_mask(f, tuple(s for _, s in spec.objectives), feasible.ravel()).reshape(feasible.shape)
-    ds["pareto"] = (ds["valid"].dims, pareto, {"units": "1", "long_name": "feasible and not dominated in the objectives"})
+    ds["pareto"] = (
+        ds["valid"].dims,
+        pareto,
+        {"units": "1", "long_name": "feasible and not dominated in the objectives"},
+    )
     if spec.uq:
         ds = xr.merge([ds, _uq(spec, ds)], combine_attrs="override")
     return ds
@@ -222,8 +227,11 @@ class StudyResult(Plottable):
         """Notebook view: the Pareto set (:meth:`pareto_table`; :func:`scaralab.outputs.html_table`)."""
         rows = self.pareto_table()
         head = list(rows[0]) if rows else [v.path for v in self.spec.variables]
-        return html_table([human_header(h) for h in head], [[r[h] for h in head] for r in rows],
-                          f"Pareto set of the study: {len(rows)} members shown; {self.n_invalid} invalid variants")
+        return html_table(
+            [human_header(h) for h in head],
+            [[r[h] for h in head] for r in rows],
+            f"Pareto set of the study: {len(rows)} members shown; {self.n_invalid} invalid variants",
+        )
 
     def to_dict(self) -> dict:
         """JSON-ready summary: counts, the range of every numeric output, the Pareto set, the UQ statistics."""
@@ -234,24 +242,40 @@ class StudyResult(Plottable):
                 continue
             v = var.values.astype(float)
             fin = v[np.isfinite(v)]
-            outs[name] = {"units": var.attrs.get("units", "1"), "min": float(fin.min()) if fin.size else None,
-                          "max": float(fin.max()) if fin.size else None}
-        d = {"study": self.spec.name, "model": self.spec.model, "robot": self.spec.robot_source,
-             "dims": {k: int(n) for k, n in ds["valid"].sizes.items()}, "variants": self.spec.n_variants,
-             "poses_per_variant": int(self.spec.q2.size), "blocks_computed": self.computed_blocks,
-             "blocks_skipped": self.skipped_blocks, "invalid_variants": self.n_invalid,
-             "invalid_examples": list(self.invalid_examples), "feasible_variants": int(ds["feasible"].values.sum()),
-             "pareto_variants": int(ds["pareto"].values.sum()), "outputs": outs,
-             "objectives": [{"output": o, "sense": s} for o, s in self.spec.objectives],
-             "constraints": [{"output": o, kind: b} for o, kind, b in self.spec.constraints],
-             "pareto": self.pareto_table(), "notes": list(self.spec.notes),
-             "store": str(self.store) if self.store else None}
+            outs[name] = {
+                "units": var.attrs.get("units", "1"),
+                "min": float(fin.min()) if fin.size else None,
+                "max": float(fin.max()) if fin.size else None,
+            }
+        d = {
+            "study": self.spec.name,
+            "model": self.spec.model,
+            "robot": self.spec.robot_source,
+            "dims": {k: int(n) for k, n in ds["valid"].sizes.items()},
+            "variants": self.spec.n_variants,
+            "poses_per_variant": int(self.spec.q2.size),
+            "blocks_computed": self.computed_blocks,
+            "blocks_skipped": self.skipped_blocks,
+            "invalid_variants": self.n_invalid,
+            "invalid_examples": list(self.invalid_examples),
+            "feasible_variants": int(ds["feasible"].values.sum()),
+            "pareto_variants": int(ds["pareto"].values.sum()),
+            "outputs": outs,
+            "objectives": [{"output": o, "sense": s} for o, s in self.spec.objectives],
+            "constraints": [{"output": o, kind: b} for o, kind, b in self.spec.constraints],
+            "pareto": self.pareto_table(),
+            "notes": list(self.spec.notes),
+            "store": str(self.store) if self.store else None,
+        }
         if "uq_mean" in ds:
             uq = {}
             for o in ds["output"].values.tolist():
                 entry = {"units": str(ds["output_units"].sel(output=o).values)}
                 for m in ds["uq_method"].values.tolist():
-                    s = {k: float(ds[k].sel(uq_method=m, output=o).values) for k in ("uq_mean", "uq_std", "uq_q05", "uq_q95")}
+                    s = {
+                        k: float(ds[k].sel(uq_method=m, output=o).values)
+                        for k in ("uq_mean", "uq_std", "uq_q05", "uq_q95")
+                    }
                     s = {k[3:]: (v if math.isfinite(v) else None) for k, v in s.items()}
                     for k in ("sobol_first", "sobol_total"):
                         vals = ds[k].sel(uq_method=m, output=o).values

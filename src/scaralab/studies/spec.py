@@ -58,20 +58,45 @@ import numpy as np
 from scaralab.errors import ConfigError, ScaraError
 from scaralab.studies.uq import DISTRIBUTIONS, SAMPLING_METHODS, Distribution
 from scaralab.control.moves import joint_reference, MAX_DURATION, TIME_LAWS
-from scaralab.control.policy import (DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S, DEFAULT_POINT_TO_POINT_DURATION_S,
-                                     DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW)
+from scaralab.control.policy import (
+    DEFAULT_BAND_MM,
+    DEFAULT_CYCLE_DURATION_S,
+    DEFAULT_POINT_TO_POINT_DURATION_S,
+    DEFAULT_SETTLE_WINDOW_S,
+    MAX_SETTLE_WINDOW,
+)
 from scaralab.control.residual_map import map_moves
 from scaralab.robot import describe_defaults, FIELD_UNITS, load_robot, MAX_FILE_BYTES, robot_to_dict, Scara
 from scaralab.robot.files import read_text_file
-from scaralab.studies.evaluations import (check_evaluations, DEFAULT_MAP_GRID, MAP_METHODS, MAP_OPTIONS,
-                                          MOVE_OPTIONS, output_names, SHAPER_EVALUATIONS, SHAPER_VARIABLE,
-                                          study_move, VARIANTS_PER_TASK)
+from scaralab.studies.evaluations import (
+    check_evaluations,
+    DEFAULT_MAP_GRID,
+    MAP_METHODS,
+    MAP_OPTIONS,
+    MOVE_OPTIONS,
+    output_names,
+    SHAPER_EVALUATIONS,
+    SHAPER_VARIABLE,
+    study_move,
+    VARIANTS_PER_TASK,
+)
 from scaralab.studies.variables import vary
 from scaralab.vibration.pose_maps import POSE_MODELS
 from scaralab.vibration.resonance import DEFAULT_BAND, MAX_HARMONICS
 
-__all__ = ["Variable", "StudySpec", "load_study", "study_from_dict", "UQ_METHODS", "DEFAULT_POSES_PER_TASK",
-           "MAX_GRID_POINTS", "MAX_SAMPLES", "MAX_VARIANTS", "MAX_POSE_EVALUATIONS", "MAX_STUDY_FILE_BYTES"]
+__all__ = [
+    "Variable",
+    "StudySpec",
+    "load_study",
+    "study_from_dict",
+    "UQ_METHODS",
+    "DEFAULT_POSES_PER_TASK",
+    "MAX_GRID_POINTS",
+    "MAX_SAMPLES",
+    "MAX_VARIANTS",
+    "MAX_POSE_EVALUATIONS",
+    "MAX_STUDY_FILE_BYTES",
+]
 
 #: Uncertainty analyses of a study whose variables all have distributions.
 UQ_METHODS = ("mc", "pce", "saltelli")
@@ -99,12 +124,26 @@ _KEYS = {
     "study": {"name", "robot", "model", "chunk"},
     "poses": {"q2_deg"},
     "sampling": {"method", "n", "seed"},
-    "evaluations": {"list", "excitation_hz", "harmonics", "band", "shaper", "move_from", "move_to", "move_duration_s",
-                    "law", "settle_window_s", "band_mm", "branch", "map_grid", "map_method", "map_duration_s",
-                    "map_window_s"},
+    "evaluations": {
+        "list",
+        "excitation_hz",
+        "harmonics",
+        "band",
+        "shaper",
+        "move_from",
+        "move_to",
+        "move_duration_s",
+        "law",
+        "settle_window_s",
+        "band_mm",
+        "branch",
+        "map_grid",
+        "map_method",
+        "map_duration_s",
+        "map_window_s",
+    },
     "uq": {"methods", "order", "outputs"},
 }
-
 
 
 def unit_of(path: str) -> str:
@@ -250,15 +289,28 @@ class StudySpec:
 
     def to_dict(self) -> dict:
         """JSON-ready description (the part that defines the results)."""
-        return {"name": self.name, "robot": robot_to_dict(self.robot), "robot_source": self.robot_source,
-                "model": self.model, "q2_rad": [float(x) for x in self.q2],
-                "variables": [v.to_dict() for v in self.variables], "evaluations": list(self.evaluations),
-                "excitation_hz": list(self.excitation_hz) if self.excitation_hz else None,
-                "harmonics": self.harmonics, "band": self.band,
-                "constraints": [list(c) for c in self.constraints], "objectives": [list(o) for o in self.objectives],
-                "sampling": dict(self.sampling), "uq": dict(self.uq) if self.uq else None, "chunk": self.chunk,
-                **({"options": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.options.items()}}
-                   if self.options else {})}
+        return {
+            "name": self.name,
+            "robot": robot_to_dict(self.robot),
+            "robot_source": self.robot_source,
+            "model": self.model,
+            "q2_rad": [float(x) for x in self.q2],
+            "variables": [v.to_dict() for v in self.variables],
+            "evaluations": list(self.evaluations),
+            "excitation_hz": list(self.excitation_hz) if self.excitation_hz else None,
+            "harmonics": self.harmonics,
+            "band": self.band,
+            "constraints": [list(c) for c in self.constraints],
+            "objectives": [list(o) for o in self.objectives],
+            "sampling": dict(self.sampling),
+            "uq": dict(self.uq) if self.uq else None,
+            "chunk": self.chunk,
+            **(
+                {"options": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.options.items()}}
+                if self.options
+                else {}
+            ),
+        }
 
     @property
     def digest(self) -> str:
@@ -340,8 +392,10 @@ def _grid(where: str, v: Any) -> tuple:
 def _variable(path: str, t: Any, robot: Any) -> Variable:
     where = f"variables.{path}"
     if not isinstance(t, dict):
-        raise ConfigError(f'{where}: must be a table such as {{ grid = [start, stop, count] }}, {{ values = [...] }} '
-                          f'or {{ dist = "normal", mean = ..., std = ... }}')
+        raise ConfigError(
+            f"{where}: must be a table such as {{ grid = [start, stop, count] }}, {{ values = [...] }} "
+            f'or {{ dist = "normal", mean = ..., std = ... }}'
+        )
     kinds = [k for k in ("grid", "values", "dist") if k in t]
     if len(kinds) != 1:
         raise ConfigError(f"{where}: give exactly one of grid, values or dist (got {', '.join(kinds) or 'none'})")
@@ -349,7 +403,7 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
 
     if path == SHAPER_VARIABLE:  # the shaper type: a list of names (checked against the evaluations later)
         if set(t) != {"values"}:
-            raise ConfigError(f"{where}: the shaper type is a list of names, {{ values = [\"none\", \"zvd\"] }}")
+            raise ConfigError(f'{where}: the shaper type is a list of names, {{ values = ["none", "zvd"] }}')
         vs = t["values"]
         if not (isinstance(vs, list) and vs and all(isinstance(x, str) for x in vs)):
             raise ConfigError(f"{where}.values: must be a non-empty list of shaper names")
@@ -384,7 +438,9 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
     allowed = {"dist", "bounds", *keys[kind]}
     for k in t:
         if k not in allowed:
-            raise ConfigError(f"{where}.{k}: unknown key for a {kind} distribution (allowed: {', '.join(sorted(allowed))})")
+            raise ConfigError(
+                f"{where}.{k}: unknown key for a {kind} distribution (allowed: {', '.join(sorted(allowed))})"
+            )
     for k in keys[kind]:
         if k not in t:
             raise ConfigError(f"{where}.{k}: missing (a {kind} distribution needs {' and '.join(keys[kind])})")
@@ -396,17 +452,23 @@ def _variable(path: str, t: Any, robot: Any) -> Variable:
             raise ConfigError(f"{where}.bounds: must be [lower, upper]")
         bounds = (_number(f"{where}.bounds[0]", bd[0]), _number(f"{where}.bounds[1]", bd[1]))
     dist = Distribution(kind, a, b, bounds, name=where)
-    support = bounds if bounds is not None else (
-        (a, b) if kind == "uniform" else (float(dist.inv(1e-6)), float(dist.inv(1 - 1e-6))))
+    support = (
+        bounds
+        if bounds is not None
+        else ((a, b) if kind == "uniform" else (float(dist.inv(1e-6)), float(dist.inv(1 - 1e-6))))
+    )
     for x in support:  # the support (or its 1e-6 quantiles) must make valid robots
         if not math.isfinite(x):
-            raise ConfigError(f"{where}: the distribution's 1e-6 quantiles overflow to {x:g} "
-                              f"(give it bounds = [lower, upper] or a smaller spread)")
+            raise ConfigError(
+                f"{where}: the distribution's 1e-6 quantiles overflow to {x:g} "
+                f"(give it bounds = [lower, upper] or a smaller spread)"
+            )
         try:
             vary(robot, path, float(x))
         except ConfigError as exc:
-            raise ConfigError(f"{where}: the distribution reaches {float(x):g}, where {exc} "
-                              f"(give it bounds = [lower, upper])") from None
+            raise ConfigError(
+                f"{where}: the distribution reaches {float(x):g}, where {exc} (give it bounds = [lower, upper])"
+            ) from None
     return Variable(path, None, dist, unit)
 
 
@@ -430,33 +492,43 @@ def _evaluation_options(ev: dict, evaluations: tuple, variables: tuple, robot: A
     ``shaper`` variable) must be ones every chosen evaluation that shapes accepts; the move must fit the
     base robot.
     """
-    users = {k: [e for e, keys in (("settled_residual", MOVE_OPTIONS), ("residual_map", MAP_OPTIONS)) if k in keys]
-             for k in (*MOVE_OPTIONS, *MAP_OPTIONS)}
+    users = {
+        k: [e for e, keys in (("settled_residual", MOVE_OPTIONS), ("residual_map", MAP_OPTIONS)) if k in keys]
+        for k in (*MOVE_OPTIONS, *MAP_OPTIONS)
+    }
     users["shaper"] = list(SHAPER_EVALUATIONS)
     for k in ev:
         if k in users and not set(users[k]) & set(evaluations):
-            raise ConfigError(f"evaluations.{k}: only the {' and '.join(users[k])} evaluation uses it "
-                              f"(evaluations.list has {', '.join(evaluations)})")
+            raise ConfigError(
+                f"evaluations.{k}: only the {' and '.join(users[k])} evaluation uses it "
+                f"(evaluations.list has {', '.join(evaluations)})"
+            )
     shaping = [e for e in evaluations if e in SHAPER_EVALUATIONS]
     variable = next((v for v in variables if v.path == SHAPER_VARIABLE), None)
     if variable is not None and not shaping:
-        raise ConfigError(f"variables.{SHAPER_VARIABLE}: no evaluation uses the shaper type (it is one of "
-                          f"{', '.join(SHAPER_EVALUATIONS)})")
+        raise ConfigError(
+            f"variables.{SHAPER_VARIABLE}: no evaluation uses the shaper type (it is one of "
+            f"{', '.join(SHAPER_EVALUATIONS)})"
+        )
     if variable is not None and "shaper" in ev:
-        raise ConfigError(f"evaluations.shaper: the shaper type is a design variable here (variables.{SHAPER_VARIABLE})")
+        raise ConfigError(
+            f"evaluations.shaper: the shaper type is a design variable here (variables.{SHAPER_VARIABLE})"
+        )
     if not shaping:
         return {}
     opts: dict[str, Any] = {}
     shaper = ev.get("shaper", "none")
     if not isinstance(shaper, str):
-        raise ConfigError("evaluations.shaper: must be a shaper name such as \"zvd\"")
+        raise ConfigError('evaluations.shaper: must be a shaper name such as "zvd"')
     names = variable.values if variable is not None else (shaper,)
     for i, name in enumerate(names):
         for e in shaping:
             if name not in SHAPER_EVALUATIONS[e]:
                 where = f"variables.{SHAPER_VARIABLE}.values[{i}]" if variable is not None else "evaluations.shaper"
-                raise ConfigError(f"{where}: {name!r} is not a shaper type of the {e} evaluation (one of "
-                                  f"{', '.join(SHAPER_EVALUATIONS[e])})")
+                raise ConfigError(
+                    f"{where}: {name!r} is not a shaper type of the {e} evaluation (one of "
+                    f"{', '.join(SHAPER_EVALUATIONS[e])})"
+                )
     if variable is None:
         opts["shaper"] = shaper
     moving = "settled_residual" in evaluations
@@ -471,13 +543,15 @@ def _evaluation_options(ev: dict, evaluations: tuple, variables: tuple, robot: A
         opts["move_from"] = _pair("evaluations.move_from", ev["move_from"]) if p2p else None
         opts["move_to"] = _pair("evaluations.move_to", ev["move_to"]) if p2p else None
         default = DEFAULT_POINT_TO_POINT_DURATION_S if p2p else DEFAULT_CYCLE_DURATION_S
-        opts["move_duration_s"] = _positive("evaluations.move_duration_s", ev.get("move_duration_s", default),
-                                            MAX_DURATION, "s")
+        opts["move_duration_s"] = _positive(
+            "evaluations.move_duration_s", ev.get("move_duration_s", default), MAX_DURATION, "s"
+        )
         opts["law"] = ev.get("law", "quintic")
         if opts["law"] not in TIME_LAWS:
             raise ConfigError(f"evaluations.law: must be one of {', '.join(TIME_LAWS)} (got {opts['law']!r})")
-        opts["settle_window_s"] = _positive("evaluations.settle_window_s",
-                                            ev.get("settle_window_s", DEFAULT_SETTLE_WINDOW_S), MAX_SETTLE_WINDOW, "s")
+        opts["settle_window_s"] = _positive(
+            "evaluations.settle_window_s", ev.get("settle_window_s", DEFAULT_SETTLE_WINDOW_S), MAX_SETTLE_WINDOW, "s"
+        )
         opts["branch"] = ev.get("branch", "elbow-down")
         if opts["branch"] not in ("elbow-down", "elbow-up"):
             raise ConfigError(f"evaluations.branch: must be elbow-down or elbow-up (got {opts['branch']!r})")
@@ -493,15 +567,22 @@ def _evaluation_options(ev: dict, evaluations: tuple, variables: tuple, robot: A
             raise ConfigError(f"evaluations.map_grid: must be between 2 and 41 points per side (got {g})")
         opts["map_method"] = ev.get("map_method", "end")
         if opts["map_method"] not in MAP_METHODS:
-            raise ConfigError(f"evaluations.map_method: must be one of {', '.join(MAP_METHODS)} "
-                              f"(got {opts['map_method']!r})")
-        opts["map_duration_s"] = _positive("evaluations.map_duration_s", ev.get("map_duration_s", 0.5), MAX_DURATION, "s")
-        opts["map_window_s"] = _positive("evaluations.map_window_s", ev.get("map_window_s", 1.0), MAX_SETTLE_WINDOW, "s")
+            raise ConfigError(
+                f"evaluations.map_method: must be one of {', '.join(MAP_METHODS)} (got {opts['map_method']!r})"
+            )
+        opts["map_duration_s"] = _positive(
+            "evaluations.map_duration_s", ev.get("map_duration_s", 0.5), MAX_DURATION, "s"
+        )
+        opts["map_window_s"] = _positive(
+            "evaluations.map_window_s", ev.get("map_window_s", 1.0), MAX_SETTLE_WINDOW, "s"
+        )
         try:  # the grid must have moves on the base robot (a variant without any gets NaN)
             map_moves(robot, opts["map_grid"], opts["map_duration_s"])
         except ScaraError as exc:
-            raise ConfigError(f"evaluations.map_grid: {opts['map_grid']} points per side give no reachable move on "
-                              f"the study's robot ({exc}); try another grid") from None
+            raise ConfigError(
+                f"evaluations.map_grid: {opts['map_grid']} points per side give no reachable move on "
+                f"the study's robot ({exc}); try another grid"
+            ) from None
     return opts
 
 
@@ -532,8 +613,9 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     notes = []
     vt = data.get("variables", {})
     if not isinstance(vt, dict) or not vt:
-        raise ConfigError("[variables]: need a table of at least one design variable, e.g. "
-                          "\"link1.length\" = { grid = [0.25, 0.4, 4] }")
+        raise ConfigError(
+            '[variables]: need a table of at least one design variable, e.g. "link1.length" = { grid = [0.25, 0.4, 4] }'
+        )
     if "robot" in study:
         if not isinstance(study["robot"], str):
             raise ConfigError("study.robot: must be the path of a robot TOML file")
@@ -566,7 +648,11 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
 
     sampling_t = _table(data, "sampling")
     sampled = [v for v in variables if v.sampled]
-    sampling = {"method": sampling_t.get("method", "lhs"), "n": sampling_t.get("n", 64), "seed": sampling_t.get("seed", 0)}
+    sampling = {
+        "method": sampling_t.get("method", "lhs"),
+        "n": sampling_t.get("n", 64),
+        "seed": sampling_t.get("seed", 0),
+    }
     if sampling["method"] not in SAMPLING_METHODS:
         raise ConfigError(f"sampling.method: must be one of {', '.join(SAMPLING_METHODS)} (got {sampling['method']!r})")
     sampling["n"] = _integer("sampling.n", sampling["n"], 2)
@@ -584,8 +670,10 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
         sizes = " x ".join(str(len(v.values)) for v in variables if not v.sampled) + (f" x {points}" if sampled else "")
         raise ConfigError(f"[variables]: at most {MAX_VARIANTS} variants in a study (got {sizes} = {variants})")
     if variants * q2.size > MAX_POSE_EVALUATIONS:
-        raise ConfigError(f"poses.q2_deg: at most {MAX_POSE_EVALUATIONS:.0e} pose evaluations (variants x elbow angles) "
-                          f"in a study (got {variants} x {q2.size})")
+        raise ConfigError(
+            f"poses.q2_deg: at most {MAX_POSE_EVALUATIONS:.0e} pose evaluations (variants x elbow angles) "
+            f"in a study (got {variants} x {q2.size})"
+        )
 
     ev = _table(data, "evaluations")
     evals = ev.get("list", ["modes"])
@@ -602,7 +690,9 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
             raise ConfigError(f"evaluations.excitation_hz: need 0 < lower <= upper (got [{lo:g}, {hi:g}])")
         exc = (lo, hi)
     if "resonance" in evaluations and exc is None:
-        raise ConfigError("evaluations.excitation_hz: the resonance evaluation needs the excitation band [lower, upper] Hz")
+        raise ConfigError(
+            "evaluations.excitation_hz: the resonance evaluation needs the excitation band [lower, upper] Hz"
+        )
     harmonics = _integer("evaluations.harmonics", ev.get("harmonics", 1), 1)
     if harmonics > MAX_HARMONICS:
         raise ConfigError(f"evaluations.harmonics: at most {MAX_HARMONICS} (got {harmonics})")
@@ -616,7 +706,9 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     constraints = []
     for out, c in _table(data, "constraints").items():
         if out not in outputs:
-            raise ConfigError(f"constraints.{out}: not an output of the evaluations (outputs: {', '.join(sorted(outputs))})")
+            raise ConfigError(
+                f"constraints.{out}: not an output of the evaluations (outputs: {', '.join(sorted(outputs))})"
+            )
         if not isinstance(c, dict) or not c or set(c) - {"min", "max"}:
             raise ConfigError(f"constraints.{out}: must be {{ min = ... }} and/or {{ max = ... }}")
         for k, v in c.items():
@@ -624,9 +716,11 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     objectives = []
     for out, sense in _table(data, "objectives").items():
         if out not in outputs:
-            raise ConfigError(f"objectives.{out}: not an output of the evaluations (outputs: {', '.join(sorted(outputs))})")
+            raise ConfigError(
+                f"objectives.{out}: not an output of the evaluations (outputs: {', '.join(sorted(outputs))})"
+            )
         if sense not in ("min", "max"):
-            raise ConfigError(f"objectives.{out}: must be \"min\" or \"max\" (got {sense!r})")
+            raise ConfigError(f'objectives.{out}: must be "min" or "max" (got {sense!r})')
         objectives.append((out, sense))
 
     uq = None
@@ -646,21 +740,24 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
         if len(set(methods)) != len(methods):
             raise ConfigError("uq.methods: a method is named twice (each labels a row of the statistics)")
         if ("saltelli" in methods) != (sampling["method"] == "saltelli"):
-            raise ConfigError("uq.methods: \"saltelli\" needs sampling.method = \"saltelli\" and that design needs it")
+            raise ConfigError('uq.methods: "saltelli" needs sampling.method = "saltelli" and that design needs it')
         order = _integer("uq.order", ut.get("order", 3), 1)
         if "pce" in methods:  # the least-squares fit needs twice as many samples as the expansion has terms
             terms = math.comb(len(sampled) + order, order)
             if 2 * terms > points:
-                raise ConfigError(f"uq.order: a PCE of order {order} in {len(sampled)} parameters has {terms} terms and "
-                                  f"needs at least {2 * terms} samples (sampling.n gives {points})")
+                raise ConfigError(
+                    f"uq.order: a PCE of order {order} in {len(sampled)} parameters has {terms} terms and "
+                    f"needs at least {2 * terms} samples (sampling.n gives {points})"
+                )
         uq_out = ut.get("outputs", [o for o in ("first_frequency_hz",) if o in outputs])
         if not isinstance(uq_out, list) or not uq_out:
             raise ConfigError("uq.outputs: must be a non-empty list of output names")
         for o in uq_out:
             if o not in outputs or outputs[o][1]:
                 scalar = sorted(k for k, (_, dims) in outputs.items() if not dims)
-                raise ConfigError(f"uq.outputs: {o!r} is not a scalar output of the evaluations (scalar outputs: "
-                                  f"{', '.join(scalar)})")
+                raise ConfigError(
+                    f"uq.outputs: {o!r} is not a scalar output of the evaluations (scalar outputs: {', '.join(scalar)})"
+                )
         if len(set(uq_out)) != len(uq_out):
             raise ConfigError("uq.outputs: an output is named twice (each labels a column of the statistics)")
         uq = {"methods": list(methods), "order": order, "outputs": list(uq_out)}
@@ -668,9 +765,26 @@ def study_from_dict(data: dict, base_dir: str | Path = ".") -> StudySpec:
     if "chunk" in study:
         chunk = _integer("study.chunk", study["chunk"], 1)
     else:  # about DEFAULT_POSES_PER_TASK pose evaluations, or seconds of simulation, per task
-        chunk = min([max(1, DEFAULT_POSES_PER_TASK // q2.size)]
-                    + [VARIANTS_PER_TASK[e] for e in evaluations if e in VARIANTS_PER_TASK])
-    return StudySpec(name=name, robot=robot, robot_source=source, model=model, q2=q2, variables=variables,
-                     evaluations=evaluations, excitation_hz=exc, harmonics=harmonics, band=band,
-                     constraints=tuple(constraints), objectives=tuple(objectives), sampling=sampling, uq=uq,
-                     chunk=chunk, notes=tuple(notes), options=options)
+        chunk = min(
+            [max(1, DEFAULT_POSES_PER_TASK // q2.size)]
+            + [VARIANTS_PER_TASK[e] for e in evaluations if e in VARIANTS_PER_TASK]
+        )
+    return StudySpec(
+        name=name,
+        robot=robot,
+        robot_source=source,
+        model=model,
+        q2=q2,
+        variables=variables,
+        evaluations=evaluations,
+        excitation_hz=exc,
+        harmonics=harmonics,
+        band=band,
+        constraints=tuple(constraints),
+        objectives=tuple(objectives),
+        sampling=sampling,
+        uq=uq,
+        chunk=chunk,
+        notes=tuple(notes),
+        options=options,
+    )

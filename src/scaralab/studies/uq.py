@@ -182,7 +182,9 @@ class Distribution:
 
     def to_dict(self) -> dict:
         """The law as written in a study file."""
-        keys = {"normal": ("mean", "std"), "uniform": ("lower", "upper"), "lognormal": ("median", "sigma_log")}[self.kind]
+        keys = {"normal": ("mean", "std"), "uniform": ("lower", "upper"), "lognormal": ("median", "sigma_log")}[
+            self.kind
+        ]
         out: dict[str, Any] = {"dist": self.kind, keys[0]: self.a, keys[1]: self.b}
         if self.bounds is not None:
             out["bounds"] = list(self.bounds)
@@ -259,8 +261,9 @@ def mc_statistics(values: Any) -> MCStatistics:
     if y.size < 2:
         raise ConfigError("uq: need at least 2 finite samples of the output")
     q = np.quantile(y, [0.05, 0.5, 0.95])
-    return MCStatistics(float(y.mean()), float(y.std(ddof=1)), {"q05": float(q[0]), "q50": float(q[1]),
-                                                              "q95": float(q[2])}, int(y.size))
+    return MCStatistics(
+        float(y.mean()), float(y.std(ddof=1)), {"q05": float(q[0]), "q50": float(q[1]), "q95": float(q[2])}, int(y.size)
+    )
 
 
 def _multi_indices(d: int, order: int) -> np.ndarray:
@@ -398,8 +401,10 @@ def fit_pce(distributions: list[Distribution], u: Any, values: Any, order: int =
     d = len(distributions)
     indices = _multi_indices(d, order)
     if y.size < 2 * indices.shape[0]:
-        raise ConfigError(f"sampling.n: a PCE of order {order} in {d} parameters has {indices.shape[0]} terms and "
-                          f"needs at least {2 * indices.shape[0]} finite samples (got {y.size})")
+        raise ConfigError(
+            f"sampling.n: a PCE of order {order} in {d} parameters has {indices.shape[0]} terms and "
+            f"needs at least {2 * indices.shape[0]} finite samples (got {y.size})"
+        )
     germs = tuple(di.germ for di in distributions)
     xi = np.column_stack([di.germ_values(u[:, i]) for i, di in enumerate(distributions)])
     a = _design(germs, order, indices, xi)
@@ -453,8 +458,13 @@ def saltelli_sobol(values: Any, d: int, seed: int = 0) -> SobolEstimate:
     return SobolEstimate(np.asarray(r["S1"]), np.asarray(r["ST"]), np.asarray(r["S1_conf"]), np.asarray(r["ST_conf"]))
 
 
-def sample_function(fn: Callable[[np.ndarray], np.ndarray], distributions: list[Distribution], n: int,
-                    method: str = "lhs", seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def sample_function(
+    fn: Callable[[np.ndarray], np.ndarray],
+    distributions: list[Distribution],
+    n: int,
+    method: str = "lhs",
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Draw samples and evaluate ``fn`` on them (a helper for functions given in closed form).
 
     Parameters

@@ -65,8 +65,10 @@ def block_values(spec: Any, region: tuple, samples: np.ndarray) -> np.ndarray:
     """
     grid = spec.grid_variables
     # a label variable (the shaper type) gives the index of its label
-    axes = [(np.arange(len(v.values), dtype=float) if v.labels else np.asarray(v.values))[region[i]]
-            for i, v in enumerate(grid)]
+    axes = [
+        (np.arange(len(v.values), dtype=float) if v.labels else np.asarray(v.values))[region[i]]
+        for i, v in enumerate(grid)
+    ]
     if spec.sampled_variables:
         axes.append(np.arange(spec.n_samples)[region[len(grid)]])
     mesh = np.meshgrid(*axes, indexing="ij") if axes else []

@@ -79,12 +79,20 @@ class ErrorMeasure:
 
     def to_dict(self) -> dict:
         """JSON-ready row."""
-        return {"quantity": self.quantity, "unit": self.unit, "max_abs_error": float(self.max_abs_error),
-                "max_rel_error": float(self.max_rel_error), "tolerance": float(self.tolerance),
-                "passed": self.passed, "justification": self.justification}
+        return {
+            "quantity": self.quantity,
+            "unit": self.unit,
+            "max_abs_error": float(self.max_abs_error),
+            "max_rel_error": float(self.max_rel_error),
+            "tolerance": float(self.tolerance),
+            "passed": self.passed,
+            "justification": self.justification,
+        }
 
 
-def error_measure(quantity: str, unit: str, ours: Any, theirs: Any, kind: str, *, elementwise: bool = False) -> ErrorMeasure:
+def error_measure(
+    quantity: str, unit: str, ours: Any, theirs: Any, kind: str, *, elementwise: bool = False
+) -> ErrorMeasure:
     """Error of ``theirs`` against ``ours`` with the tolerance of ``kind`` (a :data:`TOLERANCES` key).
 
     The relative error is max |ours - theirs| / max |ours| (peak-normalised, robust
@@ -125,7 +133,6 @@ def error_measure(quantity: str, unit: str, ours: Any, theirs: Any, kind: str, *
         peak = float(np.max(np.abs(ours)))
         rel = abs_err / peak if peak > 0 else abs_err
     return ErrorMeasure(quantity, unit, abs_err, rel, TOLERANCES[kind], JUSTIFY[kind])
-
 
 
 def full_mass_matrix(m: Any, d: Any) -> np.ndarray:

@@ -131,9 +131,11 @@ def layout(model: str) -> _MjcfLayout:
 
 def _check_model(model: str) -> None:
     if model in ("flexible-link", "flexible-link-4dof"):
-        raise ConfigError(f"model: {model} is not exported to MuJoCo: MuJoCo represents bending links only "
-                          "approximately (composite/flexcomp), so no MJCF model matches ours; verify and export "
-                          "the flexible-joint models instead")
+        raise ConfigError(
+            f"model: {model} is not exported to MuJoCo: MuJoCo represents bending links only "
+            "approximately (composite/flexcomp), so no MJCF model matches ours; verify and export "
+            "the flexible-joint models instead"
+        )
     if model not in _MJCF_MODELS:
         raise ConfigError(f"model: MJCF export supports {', '.join(_MJCF_MODELS)} (got {model!r})")
 
@@ -208,8 +210,13 @@ def _representable_inertia(name: str, tensor: Any) -> np.ndarray:
 
 def _inertial(body: ET.Element, name: str, pos: tuple[float, float, float], mass: float, tensor: np.ndarray) -> None:
     t = _representable_inertia(name, tensor)
-    ET.SubElement(body, "inertial", pos=_v(*pos), mass=_f(mass),
-                  fullinertia=_v(t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]))
+    ET.SubElement(
+        body,
+        "inertial",
+        pos=_v(*pos),
+        mass=_f(mass),
+        fullinertia=_v(t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]),
+    )
 
 
 def _disk(izz: float) -> np.ndarray:
@@ -217,7 +224,9 @@ def _disk(izz: float) -> np.ndarray:
     return np.diag([0.5 * izz, 0.5 * izz, izz])
 
 
-def _header(robot: Any, model: str, timestep: float, integrator: str, gravity: tuple[float, float, float]) -> ET.Element:
+def _header(
+    robot: Any, model: str, timestep: float, integrator: str, gravity: tuple[float, float, float]
+) -> ET.Element:
     root = ET.Element("mujoco", model=f"scaralab {model}: {robot.name}")
     ET.SubElement(root, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
     ET.SubElement(root, "option", timestep=_f(timestep), integrator=integrator, gravity=_v(*gravity))
@@ -238,8 +247,9 @@ def _horizontal(robot: Any, model: str, options: ModelOptions, timestep: float, 
     l1, l2 = robot.link1, robot.link2
     a, b = l1.length, l2.length
     radius = 0.02 * max(a, b)
-    ET.SubElement(world, "geom", name="base", type="cylinder", size=_v(2 * radius, 0.5 * radius),
-                  pos=_v(0, 0, -0.5 * radius))
+    ET.SubElement(
+        world, "geom", name="base", type="cylinder", size=_v(2 * radius, 0.5 * radius), pos=_v(0, 0, -0.5 * radius)
+    )
     flexible = model in ("flexible-joint", "flexible-joint-4dof")
     two_inertia = model == "flexible-joint-4dof"
     pose = (float(options.q1), float(options.q2))
@@ -283,8 +293,9 @@ def _horizontal(robot: Any, model: str, options: ModelOptions, timestep: float, 
         jw = ET.SubElement(tool, "joint", name="wrist", type="hinge", axis="0 0 1")
         _limit(jw, robot.limits.yaw, full)
         _inertial(tool, "tool", (0, 0, 0), max(t.mass, _TOKEN_MASS), _disk(t.inertia_zz))
-    ET.SubElement(quill, "geom", name="quill", type="cylinder", size=_v(0.5 * radius, 2 * radius),
-                  pos=_v(0, 0, -2 * radius))
+    ET.SubElement(
+        quill, "geom", name="quill", type="cylinder", size=_v(0.5 * radius, 2 * radius), pos=_v(0, 0, -2 * radius)
+    )
     ET.SubElement(tool, "site", name="tool")
     if p.mass > 0 or p.inertia_zz > 0:
         pay = ET.SubElement(tool, "body", name="payload", pos=_v(p.offset, 0, 0))
@@ -313,12 +324,26 @@ def _motors(robot: Any, world: ET.Element, root: ET.Element, pose: tuple[float, 
     tendons = ET.Element("tendon")
     for i in range(2):
         body = ET.SubElement(world, "body", name=f"motor{i + 1}", pos=_v(0, 0, -(3 + 3 * i) * radius))
-        ET.SubElement(body, "joint", name=f"motor{i + 1}", type="hinge", axis="0 0 1", stiffness=_f(d.kp[i]),
-                      damping=_f(d.kd[i]), springref=_f(pose[i]))
+        ET.SubElement(
+            body,
+            "joint",
+            name=f"motor{i + 1}",
+            type="hinge",
+            axis="0 0 1",
+            stiffness=_f(d.kp[i]),
+            damping=_f(d.kd[i]),
+            springref=_f(pose[i]),
+        )
         _inertial(body, f"drives.rotor_inertia[{i}]", (0, 0, 0), 1.0, _disk(d.reflected_inertia[i]))
         ET.SubElement(body, "geom", name=f"motor{i + 1}", type="cylinder", size=_v(1.5 * radius, radius))
-        gear = ET.SubElement(tendons, "fixed", name=f"gear{i + 1}", stiffness=_f(robot.joints.stiffness[i]),
-                             damping=_f(robot.joints.damping[i]), springlength="0")
+        gear = ET.SubElement(
+            tendons,
+            "fixed",
+            name=f"gear{i + 1}",
+            stiffness=_f(robot.joints.stiffness[i]),
+            damping=_f(robot.joints.damping[i]),
+            springlength="0",
+        )
         ET.SubElement(gear, "joint", joint=("shoulder", "elbow")[i], coef="1")
         ET.SubElement(gear, "joint", joint=f"motor{i + 1}", coef="-1")
     root.append(tendons)
@@ -359,16 +384,25 @@ def _vertical(robot: Any, model: str, timestep: float, integrator: str) -> ET.El
         # the quill, tool (at L2) and payload (at L2 + offset) hang on link 2, welded, as in
         # scaralab.models.paper.pendulum_system; each body's own moment about the swing axis is its inertia_zz
         q, t, p = robot.quill, robot.tool, robot.payload
-        for name, mass, izz, dist in (("quill", q.mass, q.inertia_zz, l2), ("tool", t.mass, t.inertia_zz, l2),
-                                      ("payload", p.mass, p.inertia_zz, l2 + p.offset)):
+        for name, mass, izz, dist in (
+            ("quill", q.mass, q.inertia_zz, l2),
+            ("tool", t.mass, t.inertia_zz, l2),
+            ("payload", p.mass, p.inertia_zz, l2 + p.offset),
+        ):
             if mass > 0 or izz > 0:
                 body = ET.SubElement(link2, "body", name=name, pos=_v(0, 0, -dist))
                 _inertial(body, name, (0, 0, 0), mass, np.diag([0.5 * izz, izz, 0.5 * izz]))
     return root
 
 
-def robot_to_mjcf(robot: Any, model: str = "rigid", options: ModelOptions | None = None, *,
-                  timestep: float = 1.0e-3, integrator: str = "RK4") -> str:
+def robot_to_mjcf(
+    robot: Any,
+    model: str = "rigid",
+    options: ModelOptions | None = None,
+    *,
+    timestep: float = 1.0e-3,
+    integrator: str = "RK4",
+) -> str:
     """The MJCF (MuJoCo XML) text of ``robot`` as ``model``.
 
     Parameters
@@ -407,8 +441,10 @@ def robot_to_mjcf(robot: Any, model: str = "rigid", options: ModelOptions | None
         raise ConfigError(f"timestep: must be > 0 s (got {timestep})")
     options = options or ModelOptions()
     if model == "paper" and options.printed:
-        raise ConfigError("paper_printed: eq (27) as printed (M22 = 5/4 m2 L1^2) is not the mechanical system of "
-                          "eqs (13)-(16); only the corrected paper model has an MJCF")
+        raise ConfigError(
+            "paper_printed: eq (27) as printed (M22 = 5/4 m2 L1^2) is not the mechanical system of "
+            "eqs (13)-(16); only the corrected paper model has an MJCF"
+        )
     if model in ("rigid", "flexible-joint", "flexible-joint-4dof"):
         root = _horizontal(robot, model, options, timestep, integrator)
     else:
@@ -447,11 +483,20 @@ def load_model(robot: Any, model: str = "rigid", options: ModelOptions | None = 
     try:
         return mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
-        raise ConfigError(f"model: MuJoCo cannot represent this robot as {model} ({' '.join(str(exc).split())})") from None
+        raise ConfigError(
+            f"model: MuJoCo cannot represent this robot as {model} ({' '.join(str(exc).split())})"
+        ) from None
 
 
-def write_mjcf(robot: Any, path: str | Path, model: str = "rigid", options: ModelOptions | None = None,
-               *, make_folder: bool = False, **kwargs: Any) -> Path:
+def write_mjcf(
+    robot: Any,
+    path: str | Path,
+    model: str = "rigid",
+    options: ModelOptions | None = None,
+    *,
+    make_folder: bool = False,
+    **kwargs: Any,
+) -> Path:
     """Write the MJCF of ``robot`` to ``path`` atomically (temporary file renamed into place).
 
     ``path`` is checked before the model is built: its folder must exist (or

@@ -125,9 +125,14 @@ class KinematicsComparison(Checked, Plottable):
 
     def to_dict(self) -> dict:
         """JSON-ready data (keys carry units)."""
-        return {"name": self.name, "time_s": self.time_s, "q_rad": self.q,
-                "ours": dict(self.ours), "mujoco": dict(self.mujoco),
-                **self.verdict()}
+        return {
+            "name": self.name,
+            "time_s": self.time_s,
+            "q_rad": self.q,
+            "ours": dict(self.ours),
+            "mujoco": dict(self.mujoco),
+            **self.verdict(),
+        }
 
 
 def _default_trajectory(robot: Any, dt: float = 1e-3) -> Any:
@@ -230,9 +235,11 @@ def _closed_form_kinematics(robot: Any, q: np.ndarray, dq: np.ndarray, ddq: np.n
     ax, ay = kin.tip_acceleration(robot, q[:, 0], q[:, 1], dq[:, 0], dq[:, 1], ddq[:, 0], ddq[:, 1])
     th1, th2 = kin.joint_to_absolute(q[:, 0], q[:, 1])
     return {
-        "position_m": np.stack([x, y, quill[:, 0]], -1), "velocity_m_s": np.stack([vx, vy, quill[:, 1]], -1),
+        "position_m": np.stack([x, y, quill[:, 0]], -1),
+        "velocity_m_s": np.stack([vx, vy, quill[:, 1]], -1),
         "acceleration_m_s2": np.stack([ax, ay, quill[:, 2]], -1),
-        "theta_rad": np.stack([th1, th2], -1), "omega_rad_s": np.stack([dq[:, 0], dq[:, 0] + dq[:, 1]], -1),
+        "theta_rad": np.stack([th1, th2], -1),
+        "omega_rad_s": np.stack([dq[:, 0], dq[:, 0] + dq[:, 1]], -1),
         "alpha_rad_s2": np.stack([ddq[:, 0], ddq[:, 0] + ddq[:, 1]], -1),
     }
 
@@ -271,12 +278,14 @@ def compare_kinematics(robot: Any, trajectory: Any = None, *, dt: float = 1e-3) 
     errors = (
         error_measure("tool-point position", "m", ours["position_m"], theirs["position_m"], "kinematics"),
         error_measure("tool-point velocity", "m/s", ours["velocity_m_s"], theirs["velocity_m_s"], "kinematics"),
-        error_measure("tool-point acceleration", "m/s^2", ours["acceleration_m_s2"], theirs["acceleration_m_s2"],
-                      "kinematics"),
+        error_measure(
+            "tool-point acceleration", "m/s^2", ours["acceleration_m_s2"], theirs["acceleration_m_s2"], "kinematics"
+        ),
         error_measure("link angles theta1, theta2", "rad", ours["theta_rad"], ours["theta_rad"] + dtheta, "kinematics"),
         error_measure("link rates omega1, omega2", "rad/s", ours["omega_rad_s"], theirs["omega_rad_s"], "kinematics"),
-        error_measure("link accelerations alpha1, alpha2", "rad/s^2", ours["alpha_rad_s2"], theirs["alpha_rad_s2"],
-                      "kinematics"),
+        error_measure(
+            "link accelerations alpha1, alpha2", "rad/s^2", ours["alpha_rad_s2"], theirs["alpha_rad_s2"], "kinematics"
+        ),
     )
     return KinematicsComparison(np.asarray(traj.t, dtype=float)[keep], q, ours, theirs, errors, traj.tip.label)
 
@@ -308,9 +317,13 @@ class MassMatrixComparison(Checked, Plottable):
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
-        return {"q_rad": self.q, "mass_matrix_ours_kg_m2": self.ours, "mass_matrix_mujoco_rigid_kg_m2": self.rigid,
-                "mass_matrix_mujoco_flexible_kg_m2": self.flexible,
-                **self.verdict()}
+        return {
+            "q_rad": self.q,
+            "mass_matrix_ours_kg_m2": self.ours,
+            "mass_matrix_mujoco_rigid_kg_m2": self.rigid,
+            "mass_matrix_mujoco_flexible_kg_m2": self.flexible,
+            **self.verdict(),
+        }
 
 
 def compare_mass_matrix(robot: Any, n: int = 200, seed: int = 0) -> MassMatrixComparison:
@@ -414,10 +427,15 @@ class VerificationReport:
 
     def to_dict(self) -> dict:
         """JSON-ready summary: the table rows and each comparison's data."""
-        return {"passed": self.passed, "quick": self.quick, "rows": [r.to_dict() for r in self.rows],
-                "kinematics": self.kinematics.to_dict(), "mass_matrix": self.mass_matrix.to_dict(),
-                "frequencies": [f.to_dict() for f in self.frequencies],
-                "forced_response": [f.to_dict() for f in self.forced]}
+        return {
+            "passed": self.passed,
+            "quick": self.quick,
+            "rows": [r.to_dict() for r in self.rows],
+            "kinematics": self.kinematics.to_dict(),
+            "mass_matrix": self.mass_matrix.to_dict(),
+            "frequencies": [f.to_dict() for f in self.frequencies],
+            "forced_response": [f.to_dict() for f in self.forced],
+        }
 
 
 def verification_steps(robot: Any, quick: bool = False) -> list[tuple[str, Callable[[], Any]]]:
@@ -444,10 +462,14 @@ def verification_steps(robot: Any, quick: bool = False) -> list[tuple[str, Calla
     steps = [
         ("kinematics along a trajectory", lambda: compare_kinematics(robot, dt=1e-2 if quick else 2e-3)),
         ("mass matrix at random poses", lambda: compare_mass_matrix(robot, n=50 if quick else 200)),
-        ("flexible-joint frequencies",
-         lambda: compare_frequencies(robot, "flexible-joint", flex_poses[:2] if quick else flex_poses, **sim)),
-        ("flexible-joint-4dof frequencies",
-         lambda: compare_frequencies(robot, "flexible-joint-4dof", flex_poses[1:2] if quick else flex_poses, **sim)),
+        (
+            "flexible-joint frequencies",
+            lambda: compare_frequencies(robot, "flexible-joint", flex_poses[:2] if quick else flex_poses, **sim),
+        ),
+        (
+            "flexible-joint-4dof frequencies",
+            lambda: compare_frequencies(robot, "flexible-joint-4dof", flex_poses[1:2] if quick else flex_poses, **sim),
+        ),
         ("flexible-joint forced response", lambda: compare_forced_response(robot, "flexible-joint", quick=quick)),
     ]
     if robot.gravity > 0:  # the pendulums have no stiffness without gravity
@@ -459,7 +481,9 @@ def verification_steps(robot: Any, quick: bool = False) -> list[tuple[str, Calla
     return steps
 
 
-def run_verification(robot: Any, quick: bool = False, on_step: Callable[[str], None] | None = None) -> VerificationReport:
+def run_verification(
+    robot: Any, quick: bool = False, on_step: Callable[[str], None] | None = None
+) -> VerificationReport:
     """Run every comparison of :func:`verification_steps` against MuJoCo.
 
     Parameters
@@ -485,5 +509,10 @@ def run_verification(robot: Any, quick: bool = False, on_step: Callable[[str], N
     def of(kind: type) -> tuple:
         return tuple(r for r in results if isinstance(r, kind))
 
-    return VerificationReport(of(KinematicsComparison)[0], of(MassMatrixComparison)[0], of(FrequencyComparison),
-                              of(ForcedResponseComparison), quick)
+    return VerificationReport(
+        of(KinematicsComparison)[0],
+        of(MassMatrixComparison)[0],
+        of(FrequencyComparison),
+        of(ForcedResponseComparison),
+        quick,
+    )

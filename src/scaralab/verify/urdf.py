@@ -61,22 +61,43 @@ def _disk(izz: float) -> np.ndarray:
     return np.diag([0.5 * izz, 0.5 * izz, izz])
 
 
-def _link(root: ET.Element, name: str, mass: float | None = None, com: tuple[float, float, float] = (0, 0, 0),
-          tensor: Any = None) -> ET.Element:
+def _link(
+    root: ET.Element,
+    name: str,
+    mass: float | None = None,
+    com: tuple[float, float, float] = (0, 0, 0),
+    tensor: Any = None,
+) -> ET.Element:
     link = ET.SubElement(root, "link", name=name)
     if mass is not None:
         t = 0.5 * (np.asarray(tensor, dtype=float) + np.asarray(tensor, dtype=float).T)
         inertial = ET.SubElement(link, "inertial")
         ET.SubElement(inertial, "origin", xyz=_v(*com), rpy="0 0 0")
         ET.SubElement(inertial, "mass", value=_f(mass))
-        ET.SubElement(inertial, "inertia", ixx=_f(t[0, 0]), ixy=_f(t[0, 1]), ixz=_f(t[0, 2]), iyy=_f(t[1, 1]),
-                      iyz=_f(t[1, 2]), izz=_f(t[2, 2]))
+        ET.SubElement(
+            inertial,
+            "inertia",
+            ixx=_f(t[0, 0]),
+            ixy=_f(t[0, 1]),
+            ixz=_f(t[0, 2]),
+            iyy=_f(t[1, 1]),
+            iyz=_f(t[1, 2]),
+            izz=_f(t[2, 2]),
+        )
     return link
 
 
-def _joint(root: ET.Element, name: str, kind: str, parent: str, child: str, xyz: tuple[float, float, float],
-           limits: tuple[float, float] | None = None, effort: float | None = None,
-           velocity: float | None = None) -> None:
+def _joint(
+    root: ET.Element,
+    name: str,
+    kind: str,
+    parent: str,
+    child: str,
+    xyz: tuple[float, float, float],
+    limits: tuple[float, float] | None = None,
+    effort: float | None = None,
+    velocity: float | None = None,
+) -> None:
     j = ET.SubElement(root, "joint", name=name, type=kind)
     ET.SubElement(j, "parent", link=parent)
     ET.SubElement(j, "child", link=child)
@@ -86,8 +107,9 @@ def _joint(root: ET.Element, name: str, kind: str, parent: str, child: str, xyz:
     ET.SubElement(j, "axis", xyz="0 0 1")
     if effort is None or velocity is None:
         j.append(ET.Comment(" effort and velocity unknown (no [drives.motor] in the robot file): written as 0 "))
-    ET.SubElement(j, "limit", lower=_f(limits[0]), upper=_f(limits[1]), effort=_f(effort or 0.0),
-                  velocity=_f(velocity or 0.0))
+    ET.SubElement(
+        j, "limit", lower=_f(limits[0]), upper=_f(limits[1]), effort=_f(effort or 0.0), velocity=_f(velocity or 0.0)
+    )
 
 
 def robot_to_urdf(robot: Any) -> str:
@@ -121,10 +143,28 @@ def robot_to_urdf(robot: Any) -> str:
     _link(root, "quill", q.mass, (0.0, 0.0, 0.0), _disk(q.inertia_zz))
     _link(root, "tool", t.mass, (0.0, 0.0, 0.0), _disk(t.inertia_zz))
     _link(root, "payload", p.mass, (0.0, 0.0, 0.0), _disk(p.inertia_zz))
-    _joint(root, "shoulder", "revolute", "base_link", "link1", (0.0, 0.0, 0.0), robot.limits.q1,
-           None if effort is None else effort[0], None if speed is None else speed[0])
-    _joint(root, "elbow", "revolute", "link1", "link2", (l1.length, 0.0, 0.0), robot.limits.q2,
-           None if effort is None else effort[1], None if speed is None else speed[1])
+    _joint(
+        root,
+        "shoulder",
+        "revolute",
+        "base_link",
+        "link1",
+        (0.0, 0.0, 0.0),
+        robot.limits.q1,
+        None if effort is None else effort[0],
+        None if speed is None else speed[0],
+    )
+    _joint(
+        root,
+        "elbow",
+        "revolute",
+        "link1",
+        "link2",
+        (l1.length, 0.0, 0.0),
+        robot.limits.q2,
+        None if effort is None else effort[1],
+        None if speed is None else speed[1],
+    )
     _joint(root, "quill", "prismatic", "link2", "quill", (l2.length, 0.0, 0.0), (-q.stroke, 0.0))
     _joint(root, "wrist", "revolute", "quill", "tool", (0.0, 0.0, 0.0), robot.limits.yaw)
     _joint(root, "payload", "fixed", "tool", "payload", (p.offset, 0.0, 0.0))

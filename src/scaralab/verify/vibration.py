@@ -25,7 +25,15 @@ from scaralab.models.eigen import generalized_eigh
 from scaralab.verify.mjcf import layout, load_model
 from scaralab.models.registry import ModelOptions
 from scaralab.robot import Joints
-from scaralab.verify.common import Checked, JUSTIFY, TOLERANCES, ErrorMeasure, error_measure, full_mass_matrix, our_system
+from scaralab.verify.common import (
+    Checked,
+    JUSTIFY,
+    TOLERANCES,
+    ErrorMeasure,
+    error_measure,
+    full_mass_matrix,
+    our_system,
+)
 from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
@@ -100,7 +108,7 @@ def _spectral_peak(signal: np.ndarray, dt: float, pad: int = 16) -> float:
     nfft = pad * signal.size
     mag = np.abs(np.fft.rfft(x, nfft))
     k = int(np.argmax(mag[1:-1])) + 1
-    la, lb, lc = np.log(mag[k - 1:k + 2] + 1e-300)
+    la, lb, lc = np.log(mag[k - 1 : k + 2] + 1e-300)
     delta = 0.5 * (la - lc) / (la - 2 * lb + lc)
     return (k + delta) / (nfft * dt)
 
@@ -115,9 +123,17 @@ MAX_SIMULATION_STEPS = 2_000_000
 RK4_STABLE = 2.5
 
 
-def free_vibration_frequency(m: Any, qpos0: np.ndarray, shape: np.ndarray, freq_hz: float, *, periods: float = 20.0,
-                             steps_per_period: int = 200, amplitude: float = 1e-4,
-                             max_freq_hz: float | None = None) -> float:
+def free_vibration_frequency(
+    m: Any,
+    qpos0: np.ndarray,
+    shape: np.ndarray,
+    freq_hz: float,
+    *,
+    periods: float = 20.0,
+    steps_per_period: int = 200,
+    amplitude: float = 1e-4,
+    max_freq_hz: float | None = None,
+) -> float:
     """FFT-peak frequency [Hz] of MuJoCo's free vibration from qpos0 + amplitude * shape.
 
     The model is stepped with its own integrator (RK4 from :mod:`scaralab.verify.mjcf`) at
@@ -163,10 +179,12 @@ def free_vibration_frequency(m: Any, qpos0: np.ndarray, shape: np.ndarray, freq_
     n = int(round(periods / (freq_hz * dt)))
     if n > MAX_SIMULATION_STEPS:
         top = max_freq_hz or freq_hz
-        raise ConfigError(f"joints.stiffness: the modes of this robot span {freq_hz:.4g} to {top:.4g} Hz "
-                          f"({top / freq_hz:.3g}:1); their MuJoCo simulation needs {n:.3g} steps "
-                          f"(> {MAX_SIMULATION_STEPS:.0e}): verify cannot check it (stiffness, masses or inertias "
-                          "too far apart)")
+        raise ConfigError(
+            f"joints.stiffness: the modes of this robot span {freq_hz:.4g} to {top:.4g} Hz "
+            f"({top / freq_hz:.3g}:1); their MuJoCo simulation needs {n:.3g} steps "
+            f"(> {MAX_SIMULATION_STEPS:.0e}): verify cannot check it (stiffness, masses or inertias "
+            "too far apart)"
+        )
     m.opt.timestep = dt
     d = mujoco.MjData(m)
     shape = np.asarray(shape, dtype=float)
@@ -209,10 +227,14 @@ class FrequencyComparison(Checked, Plottable):
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
-        return {"model": self.model, "poses_rad": self.poses, "natural_frequencies_ours_hz": self.ours_hz,
-                "natural_frequencies_linearised_hz": self.linearised_hz,
-                "natural_frequencies_simulated_hz": self.simulated_hz,
-                **self.verdict()}
+        return {
+            "model": self.model,
+            "poses_rad": self.poses,
+            "natural_frequencies_ours_hz": self.ours_hz,
+            "natural_frequencies_linearised_hz": self.linearised_hz,
+            "natural_frequencies_simulated_hz": self.simulated_hz,
+            **self.verdict(),
+        }
 
 
 def _generalized_hz(k: np.ndarray, m: np.ndarray) -> np.ndarray:
@@ -221,8 +243,15 @@ def _generalized_hz(k: np.ndarray, m: np.ndarray) -> np.ndarray:
     return np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
 
 
-def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = None, *, simulate: bool = True,
-                        periods: float = 20.0, steps_per_period: int = 200) -> FrequencyComparison:
+def compare_frequencies(
+    robot: Any,
+    model: str = "flexible-joint",
+    poses: Any = None,
+    *,
+    simulate: bool = True,
+    periods: float = 20.0,
+    steps_per_period: int = 200,
+) -> FrequencyComparison:
     """Our natural frequencies vs MuJoCo's linearisation and free vibration.
 
     Parameters
@@ -258,10 +287,14 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
     """
     horizontal = model in ("flexible-joint", "flexible-joint-4dof")
     if not horizontal and model not in ("paper", "pendulum"):
-        raise ConfigError(f"model: frequency verification supports flexible-joint, flexible-joint-4dof, paper, "
-                          f"pendulum (got {model!r})")
+        raise ConfigError(
+            f"model: frequency verification supports flexible-joint, flexible-joint-4dof, paper, "
+            f"pendulum (got {model!r})"
+        )
     if not horizontal and not robot.gravity > 0:
-        raise ConfigError(f"gravity: the {model} model vibrates only under gravity, must be > 0 m/s^2 (got {robot.gravity:g})")
+        raise ConfigError(
+            f"gravity: the {model} model vibrates only under gravity, must be > 0 m/s^2 (got {robot.gravity:g})"
+        )
     if horizontal:
         poses = np.radians([[0.0, 30.0], [20.0, 90.0], [-40.0, 150.0]]) if poses is None else np.atleast_2d(poses)
     else:
@@ -291,10 +324,22 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
             _, phi = generalized_eigh(system.stiffness_matrix, system.mass_matrix)
             elastic = ours[-1] > RIGID_BODY_FRACTION * ours[-1].max()
             # a rigid-body mode (e.g. kp = 0: a free motor) has no period to simulate (NaN)
-            sim.append([free_vibration_frequency(mj, qpos0, tinv @ phi[:, i], float(ours[-1][i]), periods=periods,
-                                                 steps_per_period=steps_per_period,
-                                                 max_freq_hz=float(ours[-1].max())) if elastic[i] else np.nan
-                        for i in range(system.n)])
+            sim.append(
+                [
+                    free_vibration_frequency(
+                        mj,
+                        qpos0,
+                        tinv @ phi[:, i],
+                        float(ours[-1][i]),
+                        periods=periods,
+                        steps_per_period=steps_per_period,
+                        max_freq_hz=float(ours[-1].max()),
+                    )
+                    if elastic[i]
+                    else np.nan
+                    for i in range(system.n)
+                ]
+            )
     ours, lin = np.array(ours), np.array(lin)
     sim = np.array(sim) if simulate else np.full_like(ours, np.nan)
     rigid = ours <= RIGID_BODY_FRACTION * ours.max(axis=1, keepdims=True)
@@ -303,8 +348,9 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
         return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
 
     errors = [
-        error_measure(f"{model}: natural frequencies, linearised", "Hz", ours[~rigid], lin[~rigid], "linearised",
-                      elementwise=True),
+        error_measure(
+            f"{model}: natural frequencies, linearised", "Hz", ours[~rigid], lin[~rigid], "linearised", elementwise=True
+        ),
         error_measure(f"{model}: mass matrix, linearised", "kg m^2", *stack(m_err), "linearised"),
         error_measure(f"{model}: stiffness matrix, linearised", "N m/rad", *stack(k_err), "linearised"),
     ]
@@ -313,14 +359,30 @@ def compare_frequencies(robot: Any, model: str = "flexible-joint", poses: Any = 
         # relative to the highest one of the pose
         abs_err = float(np.max(np.abs(lin - ours)[rigid]))
         peak = float(np.max(ours[np.any(rigid, axis=1)]))
-        errors.append(ErrorMeasure(f"{model}: rigid-body modes (0 Hz), linearised", "Hz", abs_err, abs_err / peak,
-                                   TOLERANCES["linearised"], JUSTIFY["linearised"] + "; relative to the highest mode"))
+        errors.append(
+            ErrorMeasure(
+                f"{model}: rigid-body modes (0 Hz), linearised",
+                "Hz",
+                abs_err,
+                abs_err / peak,
+                TOLERANCES["linearised"],
+                JUSTIFY["linearised"] + "; relative to the highest mode",
+            )
+        )
     cs = stack(c_err)
     if np.any(cs[0] != 0):
         errors.append(error_measure(f"{model}: damping matrix, linearised", "N m s/rad", *cs, "linearised"))
     if simulate:
-        errors.append(error_measure(f"{model}: frequencies, free-vibration FFT", "Hz", ours[~rigid], sim[~rigid],
-                                    "simulated", elementwise=True))
+        errors.append(
+            error_measure(
+                f"{model}: frequencies, free-vibration FFT",
+                "Hz",
+                ours[~rigid],
+                sim[~rigid],
+                "simulated",
+                elementwise=True,
+            )
+        )
     return FrequencyComparison(model, poses, ours, lin, sim, tuple(errors))
 
 
@@ -369,12 +431,19 @@ class ForcedResponseComparison(Checked, Plottable):
 
     def to_dict(self) -> dict:
         """JSON-ready data (amplitudes [m], phases [deg])."""
-        return {"model": self.model, "pose_rad": self.pose, "force_n": self.force_n, "freq_hz": self.freq_hz,
-                "amplitude_ours_m": np.abs(self.ours_m), "phase_ours_deg": np.degrees(np.angle(self.ours_m)),
-                "amplitude_simulated_m": np.abs(self.simulated_m),
-                "phase_simulated_deg": np.degrees(np.angle(self.simulated_m)),
-                "natural_frequencies_hz": self.natural_frequencies_hz, "joint_damping_n_m_s_rad": self.damping,
-                **self.verdict()}
+        return {
+            "model": self.model,
+            "pose_rad": self.pose,
+            "force_n": self.force_n,
+            "freq_hz": self.freq_hz,
+            "amplitude_ours_m": np.abs(self.ours_m),
+            "phase_ours_deg": np.degrees(np.angle(self.ours_m)),
+            "amplitude_simulated_m": np.abs(self.simulated_m),
+            "phase_simulated_deg": np.degrees(np.angle(self.simulated_m)),
+            "natural_frequencies_hz": self.natural_frequencies_hz,
+            "joint_damping_n_m_s_rad": self.damping,
+            **self.verdict(),
+        }
 
 
 def _tip_frf(system: LinearSystem, freq_hz: np.ndarray, force: np.ndarray) -> np.ndarray:
@@ -384,8 +453,16 @@ def _tip_frf(system: LinearSystem, freq_hz: np.ndarray, force: np.ndarray) -> np
     return frequency_response(system, 2 * np.pi * np.asarray(freq_hz, dtype=float), q).tip
 
 
-def _simulate_forced(m: Any, qpos0: np.ndarray, force: np.ndarray, axes: tuple[int, int], freq_hz: float,
-                     settle_s: float, fit_periods: int, steps_per_period: int) -> np.ndarray:
+def _simulate_forced(
+    m: Any,
+    qpos0: np.ndarray,
+    force: np.ndarray,
+    axes: tuple[int, int],
+    freq_hz: float,
+    settle_s: float,
+    fit_periods: int,
+    steps_per_period: int,
+) -> np.ndarray:
     """Complex steady-state amplitude [m] of the tool site along world ``axes`` under force sin(w t)."""
     import mujoco  # local: heavy (mujoco)
 
@@ -432,7 +509,9 @@ def _damped_pair(robot: Any, model: str, q1: float, q2: float, zeta: float) -> t
     if model == "flexible-joint":
         if not np.any(np.asarray(robot.joints.damping) > 0):
             beta = 2 * zeta / w1
-            robot = replace(robot, joints=Joints(robot.joints.stiffness, tuple(beta * k for k in robot.joints.stiffness)))
+            robot = replace(
+                robot, joints=Joints(robot.joints.stiffness, tuple(beta * k for k in robot.joints.stiffness))
+            )
             system = our_system(robot, model, q1, q2)
         return load_model(robot, model, ModelOptions(q1=q1, q2=q2)), system, np.asarray(robot.joints.damping)
     t = layout(model).to_ours
@@ -443,9 +522,16 @@ def _damped_pair(robot: Any, model: str, q1: float, q2: float, zeta: float) -> t
     return mj, system.with_damping(tinv.T @ np.diag(c) @ tinv), c
 
 
-def compare_forced_response(robot: Any, model: str = "flexible-joint", pose: Any = (0.0, np.pi / 2), *,
-                            force_n: Any = None, freq_hz: Any = None, zeta: float = 0.1,
-                            quick: bool = False) -> ForcedResponseComparison:
+def compare_forced_response(
+    robot: Any,
+    model: str = "flexible-joint",
+    pose: Any = (0.0, np.pi / 2),
+    *,
+    force_n: Any = None,
+    freq_hz: Any = None,
+    zeta: float = 0.1,
+    quick: bool = False,
+) -> ForcedResponseComparison:
     """Steady-state tool-point amplitude: our FRF vs MuJoCo driven by F0 sin(w t) at the tool site.
 
     The force is applied with ``mj_applyFT`` at the tool site (qfrc = J^T F); ours is
@@ -488,7 +574,9 @@ def compare_forced_response(robot: Any, model: str = "flexible-joint", pose: Any
         For an unsupported model, or a pendulum model without gravity.
     """
     if model not in ("flexible-joint", "paper", "pendulum"):
-        raise ConfigError(f"model: forced-response verification supports flexible-joint, paper, pendulum (got {model!r})")
+        raise ConfigError(
+            f"model: forced-response verification supports flexible-joint, paper, pendulum (got {model!r})"
+        )
     if model == "flexible-joint":
         q1, q2 = (float(v) for v in pose)
         qpos0, axes, default_force = np.array([q1, q2]), (0, 1), (0.1, 0.1)
@@ -509,16 +597,25 @@ def compare_forced_response(robot: Any, model: str = "flexible-joint", pose: Any
     steps = settle * 200 * float(np.max(freq)) + 4 * 200
     fastest = float(np.max(np.abs(poles)))
     if not steps <= MAX_SIMULATION_STEPS or fastest / (200 * float(np.min(freq))) > RK4_STABLE:
-        raise ConfigError(f"joints.damping: this damping gives decay times from {1 / fastest:.3g} s to {1 / decay:.3g} s; "
-                          f"their forced-response simulation in MuJoCo would need {max(steps, 1.0):.3g} steps "
-                          f"(limit {MAX_SIMULATION_STEPS:.0e}) or be unstable (RK4 needs |pole| dt < {RK4_STABLE:g}): "
-                          "verify cannot check it")
+        raise ConfigError(
+            f"joints.damping: this damping gives decay times from {1 / fastest:.3g} s to {1 / decay:.3g} s; "
+            f"their forced-response simulation in MuJoCo would need {max(steps, 1.0):.3g} steps "
+            f"(limit {MAX_SIMULATION_STEPS:.0e}) or be unstable (RK4 needs |pole| dt < {RK4_STABLE:g}): "
+            "verify cannot check it"
+        )
     sim = np.array([_simulate_forced(mj, qpos0, force, axes, f, settle, 4, 200) for f in freq])
     err = np.linalg.norm(sim - ours, axis=-1)
     rel = err / np.linalg.norm(ours, axis=-1)
-    measure = ErrorMeasure(f"{model}: forced tool-point amplitude (complex)", "m", float(err.max()),
-                           float(rel.max()), TOLERANCES["simulated"], JUSTIFY["simulated"])
+    measure = ErrorMeasure(
+        f"{model}: forced tool-point amplitude (complex)",
+        "m",
+        float(err.max()),
+        float(rel.max()),
+        TOLERANCES["simulated"],
+        JUSTIFY["simulated"],
+    )
     grid = np.linspace(0.0, 1.5 * fn[-1], 400)[1:]
     curve = np.linalg.norm(_tip_frf(system, grid, force), axis=-1)
-    return ForcedResponseComparison(model, np.array([q1, q2]), force, freq, ours, sim, grid, curve, fn,
-                                    np.asarray(damping, dtype=float), (measure,))
+    return ForcedResponseComparison(
+        model, np.array([q1, q2]), force, freq, ours, sim, grid, curve, fn, np.asarray(damping, dtype=float), (measure,)
+    )

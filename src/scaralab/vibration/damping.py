@@ -27,8 +27,16 @@ from scaralab.errors import ConfigError, InvalidSystemError
 from scaralab.outputs.serialize import frozen_arrays
 from scaralab.models.linear_system import modal_damping, rayleigh_damping
 
-__all__ = ["DEFAULT_DAMPING_RATIO", "DAMPING_RULE", "DAMPING_SOURCES", "MODEL_DAMPING_TERMS",
-           "Damping", "damping_of", "apply_damping", "robot_damping"]
+__all__ = [
+    "DEFAULT_DAMPING_RATIO",
+    "DAMPING_RULE",
+    "DAMPING_SOURCES",
+    "MODEL_DAMPING_TERMS",
+    "Damping",
+    "damping_of",
+    "apply_damping",
+    "robot_damping",
+]
 
 #: Modal damping ratio of every mode used when an analysis needs damping and neither the model
 #: nor the user gives any (2 %, a common value for bolted steel structures with drive trains).
@@ -41,11 +49,13 @@ _DAMPING_MODES = ("add", "replace")
 DAMPING_SOURCES = ("model", "modal", "rayleigh", "model+modal", "model+rayleigh", "default", "none")
 
 #: The rule, in one sentence, for help texts, reports and JSON.
-DAMPING_RULE = ("a model with its own damping (joints.damping, drives.kd) keeps it; --damping-ratio or --rayleigh "
-                "on such a model needs --damping-mode add (C = C_model + C_added) or replace (C = C_added); on an "
-                "undamped model the option is used as given (0 is honoured); an analysis that needs damping "
-                f"(random) on an undamped model without an option uses {DEFAULT_DAMPING_RATIO:g} modal damping "
-                "and says so")
+DAMPING_RULE = (
+    "a model with its own damping (joints.damping, drives.kd) keeps it; --damping-ratio or --rayleigh "
+    "on such a model needs --damping-mode add (C = C_model + C_added) or replace (C = C_added); on an "
+    "undamped model the option is used as given (0 is honoured); an analysis that needs damping "
+    f"(random) on an undamped model without an option uses {DEFAULT_DAMPING_RATIO:g} modal damping "
+    "and says so"
+)
 
 #: The robot fields each model builds its damping matrix from.
 MODEL_DAMPING_TERMS: dict[str, tuple[str, ...]] = {
@@ -131,10 +141,17 @@ class Damping:
             Unit-suffixed keys (``damping_ratio``, ``rayleigh_alpha_1_s``, ...) and :data:`DAMPING_RULE`.
         """
         zeta = list(self.damping_ratio) if isinstance(self.damping_ratio, tuple) else self.damping_ratio
-        return {"source": self.source, "mode": self.mode, "damping_ratio": zeta,
-                "rayleigh_alpha_1_s": self.rayleigh_alpha_1_s, "rayleigh_beta_s": self.rayleigh_beta_s,
-                "model_terms": list(self.model_terms), "model_damping_kept": self.model_damping_kept,
-                "description": self.describe(), "rule": DAMPING_RULE}
+        return {
+            "source": self.source,
+            "mode": self.mode,
+            "damping_ratio": zeta,
+            "rayleigh_alpha_1_s": self.rayleigh_alpha_1_s,
+            "rayleigh_beta_s": self.rayleigh_beta_s,
+            "model_terms": list(self.model_terms),
+            "model_damping_kept": self.model_damping_kept,
+            "description": self.describe(),
+            "rule": DAMPING_RULE,
+        }
 
 
 def _model_terms(system) -> tuple[str, ...]:
@@ -145,8 +162,10 @@ def _model_terms(system) -> tuple[str, ...]:
     if model in ("flexible-joint-4dof", "flexible-link-4dof") and c.shape[0] >= 4:
         # C = [[Cg, -Cg], [-Cg, Cg + Kd]] on the joint and motor coordinates (the first four):
         # joints.damping in Cg, drives.kd in the motor block
-        present = {"joints.damping": bool(np.any(c[:2, :2] != 0)),
-                   "drives.kd": bool(np.any(c[2:4, 2:4] - c[:2, :2] != 0))}
+        present = {
+            "joints.damping": bool(np.any(c[:2, :2] != 0)),
+            "drives.kd": bool(np.any(c[2:4, 2:4] - c[:2, :2] != 0)),
+        }
         terms = tuple(t for t in terms if present[t]) or terms
     return terms or ("damping matrix",)
 
@@ -233,8 +252,14 @@ def _with(system, c: np.ndarray, record: Damping):
     return replace(system, damping_matrix=c, metadata={**system.metadata, "damping": record})
 
 
-def apply_damping(system, *, damping_ratio: float | None = None, rayleigh: tuple[float, float] | None = None,
-                  mode: str | None = None, required: bool = False):
+def apply_damping(
+    system,
+    *,
+    damping_ratio: float | None = None,
+    rayleigh: tuple[float, float] | None = None,
+    mode: str | None = None,
+    required: bool = False,
+):
     """The system with the damping the rule (:data:`DAMPING_RULE`) gives.
 
     Parameters
@@ -288,8 +313,10 @@ def apply_damping(system, *, damping_ratio: float | None = None, rayleigh: tuple
             return _with(system, ref.damping_matrix, Damping(source="default", damping_ratio=DEFAULT_DAMPING_RATIO))
         return _with(system, system.damping_matrix, base)
     if own and mode is None:
-        raise ConfigError(f"damping_mode: the model has its own damping ({', '.join(terms)}); say whether the added "
-                          "damping is added to it (add) or replaces it (replace)")
+        raise ConfigError(
+            f"damping_mode: the model has its own damping ({', '.join(terms)}); say whether the added "
+            "damping is added to it (add) or replaces it (replace)"
+        )
     if damping_ratio is not None:
         zeta = float(damping_ratio)
         if not (np.isfinite(zeta) and 0 <= zeta < 1):
@@ -303,6 +330,9 @@ def apply_damping(system, *, damping_ratio: float | None = None, rayleigh: tuple
         kind, values = "rayleigh", {"rayleigh_alpha_1_s": alpha, "rayleigh_beta_s": beta}
         added = _added(kind, lambda: rayleigh_damping(system, alpha, beta))
     if own and mode == "add":
-        return _with(system, system.damping_matrix + added,
-                     Damping(source=f"model+{kind}", mode="add", model_terms=terms, model_damping_kept=True, **values))
+        return _with(
+            system,
+            system.damping_matrix + added,
+            Damping(source=f"model+{kind}", mode="add", model_terms=terms, model_damping_kept=True, **values),
+        )
     return _with(system, added, Damping(source=kind, mode=mode if own else None, model_terms=terms, **values))

@@ -27,7 +27,14 @@ from scaralab.vibration.time_response import is_classically_damped
 from scaralab.vibration.validity import linear_validity
 from scaralab.outputs.plottable import Plottable
 
-__all__ = ["FrequencyResponse", "receptance", "frequency_response", "frequency_grid", "RIGID_BODY_RELATIVE", "require_restoring_stiffness"]
+__all__ = [
+    "FrequencyResponse",
+    "receptance",
+    "frequency_response",
+    "frequency_grid",
+    "RIGID_BODY_RELATIVE",
+    "require_restoring_stiffness",
+]
 
 #: A mode whose λ = ω² [rad²/s²] is at most this fraction of the largest one is a rigid-body mode: K has no
 #: stiffness in that direction up to the rounding of its entries (K's eigenvalues carry about n·eps·|K|)
@@ -62,9 +69,12 @@ def require_restoring_stiffness(system: LinearSystem, field: str) -> None:
     """
     lam, _ = generalized_eigh(system.stiffness_matrix, system.mass_matrix)
     if not lam.min() > RIGID_BODY_RELATIVE * max(float(lam.max()), 0.0):
-        raise InvalidSystemError(f"{field}: the model has no stiffness in a direction (a 0 Hz rigid-body mode), "
-                                 "so no steady-state response exists there; give a restoring stiffness "
-                                 f"({field} > 0)")
+        raise InvalidSystemError(
+            f"{field}: the model has no stiffness in a direction (a 0 Hz rigid-body mode), "
+            "so no steady-state response exists there; give a restoring stiffness "
+            f"({field} > 0)"
+        )
+
 
 #: an undamped mode is hit when |λ - Ω²| <= RESONANCE_RESOLUTION · n · eps · max|λ| (a few units of the
 #: eigenvalues' rounding; λ = ω² [rad²/s²] of the n modes)
@@ -128,8 +138,9 @@ def receptance(system: LinearSystem, omega) -> np.ndarray:
         return out
 
 
-def frequency_grid(system: LinearSystem, points: int = 1200, f_max_hz: float | None = None,
-                   f_min_hz: float = 0.0) -> np.ndarray:
+def frequency_grid(
+    system: LinearSystem, points: int = 1200, f_max_hz: float | None = None, f_min_hz: float = 0.0
+) -> np.ndarray:
     """Excitation frequencies [rad/s] from f_min to f_max (default 1.6 × the highest natural frequency).
 
     The grid is refined around each natural frequency (±3 %, never exactly on
@@ -290,7 +301,8 @@ class FrequencyResponse(Plottable):
         """
         s = self.system
         header = ["freq_hz", *[f"amplitude_{nm}_{u}" for nm, u in zip(s.dof_names, s.dof_units)]] + (
-            ["amplitude_tip_x_m"] if self.tip is not None else [])
+            ["amplitude_tip_x_m"] if self.tip is not None else []
+        )
         cols = [self.freq_hz, *self.amplitude.T] + ([np.abs(self.tip[:, 0])] if self.tip is not None else [])
         return header, [[float(x) for x in r] for r in np.column_stack(cols)]
 
@@ -327,9 +339,14 @@ class FrequencyResponse(Plottable):
             Frequencies, amplitudes, phases, static response, peaks, damping and linear validity.
         """
         s = self.system
-        out = {"model": s.name, "label": self.label, "freq_hz": self.freq_hz.tolist(),
-               "omega_rad_s": self.omega.tolist(), "generalized_force_n_m": self.force.tolist(),
-               "natural_frequencies_hz": (self.natural_frequencies / (2 * np.pi)).tolist()}
+        out = {
+            "model": s.name,
+            "label": self.label,
+            "freq_hz": self.freq_hz.tolist(),
+            "omega_rad_s": self.omega.tolist(),
+            "generalized_force_n_m": self.force.tolist(),
+            "natural_frequencies_hz": (self.natural_frequencies / (2 * np.pi)).tolist(),
+        }
         for i, (nm, unit) in enumerate(zip(s.dof_names, s.dof_units)):
             out[f"amplitude_{nm}_{unit}"] = self.amplitude[:, i].tolist()
             out[f"phase_{nm}_deg"] = np.degrees(self.phase[:, i]).tolist()
@@ -351,15 +368,33 @@ class FrequencyResponse(Plottable):
         """Notebook view: each response's peak frequencies, largest amplitude and static value."""
         s = self.system
         peaks = self.peaks_hz()
-        rows = [[nm, u, ", ".join(f"{p:.5g}" for p in peaks[nm]), float(self.amplitude[:, i].max(initial=0.0)),
-                 float(self.static[i])] for i, (nm, u) in enumerate(zip(s.dof_names, s.dof_units))]
+        rows = [
+            [
+                nm,
+                u,
+                ", ".join(f"{p:.5g}" for p in peaks[nm]),
+                float(self.amplitude[:, i].max(initial=0.0)),
+                float(self.static[i]),
+            ]
+            for i, (nm, u) in enumerate(zip(s.dof_names, s.dof_units))
+        ]
         if self.tip is not None:
             tip = np.abs(self.tip[:, 0])
-            rows.append(["tip_x", "m", ", ".join(f"{p:.5g}" for p in peaks["tip_x"]), float(tip.max(initial=0.0)),
-                         float((s.tip_matrix @ self.static)[0])])
-        return html_table(["response", "unit", "peaks [Hz]", "largest amplitude [unit]", "static [unit]"], rows,
-                          f"Frequency response of {s.name} ({self.label}), {self.omega.size} frequencies "
-                          f"{self.freq_hz[0]:.4g}-{self.freq_hz[-1]:.4g} Hz")
+            rows.append(
+                [
+                    "tip_x",
+                    "m",
+                    ", ".join(f"{p:.5g}" for p in peaks["tip_x"]),
+                    float(tip.max(initial=0.0)),
+                    float((s.tip_matrix @ self.static)[0]),
+                ]
+            )
+        return html_table(
+            ["response", "unit", "peaks [Hz]", "largest amplitude [unit]", "static [unit]"],
+            rows,
+            f"Frequency response of {s.name} ({self.label}), {self.omega.size} frequencies "
+            f"{self.freq_hz[0]:.4g}-{self.freq_hz[-1]:.4g} Hz",
+        )
 
 
 def frequency_response(system: LinearSystem, omega, force, label: str = "") -> FrequencyResponse:

@@ -140,8 +140,10 @@ class FRFMatrix:
         bad = ~np.isfinite(self.matrix)
         if bad.any():
             f = self.freq_hz[np.argwhere(bad)[0][0]]
-            raise ConfigError(f"frf: infinite at {f:.6g} Hz (an undamped resonance or a rigid-body mode); "
-                              "add damping or choose other frequencies before exporting")
+            raise ConfigError(
+                f"frf: infinite at {f:.6g} Hz (an undamped resonance or a rigid-body mode); "
+                "add damping or choose other frequencies before exporting"
+            )
 
     def table(self, form: str = "real-imag") -> tuple[list[str], np.ndarray]:
         """The CSV table: ``freq_hz`` then two columns per pair, unit in every name.
@@ -213,12 +215,24 @@ class FRFMatrix:
         frf = {}
         for i, j, label in self.pairs():
             h = self.matrix[:, i, j]
-            frf[f"{label}_{_unit_key(self.unit(i, j))}"] = {"output": self.outputs[i], "input": self.inputs[j],
-                                                            "real": h.real.tolist(), "imag": h.imag.tolist()}
-        return {"name": self.name, "space": self.space, "quantity": "receptance", "freq_hz": self.freq_hz.tolist(),
-                "outputs": list(self.outputs), "output_units": list(self.output_units),
-                "inputs": list(self.inputs), "input_units": list(self.input_units),
-                "natural_frequencies_hz": np.asarray(self.natural_frequencies_hz).tolist(), "frf": frf}
+            frf[f"{label}_{_unit_key(self.unit(i, j))}"] = {
+                "output": self.outputs[i],
+                "input": self.inputs[j],
+                "real": h.real.tolist(),
+                "imag": h.imag.tolist(),
+            }
+        return {
+            "name": self.name,
+            "space": self.space,
+            "quantity": "receptance",
+            "freq_hz": self.freq_hz.tolist(),
+            "outputs": list(self.outputs),
+            "output_units": list(self.output_units),
+            "inputs": list(self.inputs),
+            "input_units": list(self.input_units),
+            "natural_frequencies_hz": np.asarray(self.natural_frequencies_hz).tolist(),
+            "frf": frf,
+        }
 
     def to_json(self) -> str:
         """Strict JSON text of :meth:`to_dict` (a non-finite value is null and listed under ``non_finite``).
@@ -268,20 +282,35 @@ class FRFMatrix:
         if not binary:
             rounded = np.array([float(f"{v:13.5e}") for v in self.freq_hz])
             if np.any(np.diff(rounded) <= 0):
-                raise ConfigError("binary: ASCII UFF 58 keeps 6 significant digits of each frequency, which merges "
-                                  "frequencies of this grid; write dataset 58b (binary=True)")
+                raise ConfigError(
+                    "binary: ASCII UFF 58 keeps 6 significant digits of each frequency, which merges "
+                    "frequencies of this grid; write dataset 58b (binary=True)"
+                )
         sets = []
         for i, j, label in self.pairs():
             rn, rd = self._uff_address(i, self.outputs, self.output_units)
             fn, fd = self._uff_address(j, self.inputs, self.input_units)
-            sets.append(pyuff.prepare_58(
-                binary=int(binary), func_type=_UFF_FRF, rsp_node=rn, rsp_dir=rd, ref_node=fn, ref_dir=fd,
-                data=np.asarray(self.matrix[:, i, j], dtype=complex), x=np.asarray(self.freq_hz, dtype=float),
-                id1=f"scaralab {label} [{self.unit(i, j)}]"[:80], id2=self.name[:80],
-                id4=f"{self.space} receptance, outputs {','.join(self.outputs)}"[:80],
-                rsp_ent_name=self.outputs[i][:10], ref_ent_name=self.inputs[j][:10], abscissa_spacing=0,
-                abscissa_spec_data_type=_UFF_FREQUENCY, ordinate_spec_data_type=_UFF_DISPLACEMENT,
-                orddenom_spec_data_type=_UFF_FORCE))
+            sets.append(
+                pyuff.prepare_58(
+                    binary=int(binary),
+                    func_type=_UFF_FRF,
+                    rsp_node=rn,
+                    rsp_dir=rd,
+                    ref_node=fn,
+                    ref_dir=fd,
+                    data=np.asarray(self.matrix[:, i, j], dtype=complex),
+                    x=np.asarray(self.freq_hz, dtype=float),
+                    id1=f"scaralab {label} [{self.unit(i, j)}]"[:80],
+                    id2=self.name[:80],
+                    id4=f"{self.space} receptance, outputs {','.join(self.outputs)}"[:80],
+                    rsp_ent_name=self.outputs[i][:10],
+                    ref_ent_name=self.inputs[j][:10],
+                    abscissa_spacing=0,
+                    abscissa_spec_data_type=_UFF_FREQUENCY,
+                    ordinate_spec_data_type=_UFF_DISPLACEMENT,
+                    orddenom_spec_data_type=_UFF_FORCE,
+                )
+            )
         with tempfile.TemporaryDirectory(prefix="scaralab-uff-") as folder:
             path = os.path.join(folder, "frf.uff")
             with warnings.catch_warnings():
@@ -371,9 +400,12 @@ class FRFMatrix:
             mag = np.abs(self.matrix[:, i, j])
             k = int(np.nanargmax(np.where(np.isfinite(mag), mag, -1.0))) if mag.size else 0
             rows.append([label, self.unit(i, j), float(mag[k]), float(self.freq_hz[k]), float(mag[0])])
-        return html_table(["pair", "unit", "peak |H|", "at f [Hz]", "|H| at first f"], rows,
-                          f"FRF matrix ({self.space}) of {self.name}: {self.freq_hz.size} frequencies "
-                          f"{self.freq_hz[0]:.4g}-{self.freq_hz[-1]:.4g} Hz")
+        return html_table(
+            ["pair", "unit", "peak |H|", "at f [Hz]", "|H| at first f"],
+            rows,
+            f"FRF matrix ({self.space}) of {self.name}: {self.freq_hz.size} frequencies "
+            f"{self.freq_hz[0]:.4g}-{self.freq_hz[-1]:.4g} Hz",
+        )
 
 
 def frf_matrix(system: Any, freq_hz: Any, space: str = "tool") -> FRFMatrix:

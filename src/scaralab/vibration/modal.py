@@ -33,9 +33,11 @@ UNDAMPED_PROBLEM = "undamped problem K phi = lambda M phi (the damping matrix C 
 #: The layout of every ``mode_shapes`` list in JSON.
 MODE_SHAPES_LAYOUT = "mode-major: mode_shapes[j] is mode j+1, one value per coordinate in dof_names order"
 #: What the poles are: the damped system's own modes.
-POLES_PROBLEM = ("state-space eigenvalues lambda of (M, C, K), one row per conjugate pair (Im > 0) or real pole, "
-                 "ascending |lambda|; damped frequency Im(lambda)/2pi, damping ratio -Re(lambda)/|lambda|, "
-                 "undamped-equivalent frequency |lambda|/2pi")
+POLES_PROBLEM = (
+    "state-space eigenvalues lambda of (M, C, K), one row per conjugate pair (Im > 0) or real pole, "
+    "ascending |lambda|; damped frequency Im(lambda)/2pi, damping ratio -Re(lambda)/|lambda|, "
+    "undamped-equivalent frequency |lambda|/2pi"
+)
 
 
 def unit_first(phi) -> np.ndarray:
@@ -166,12 +168,26 @@ class ModalResult(Plottable):
             One row per mode, mode 1 first.
         """
         names = list(self.system.dof_names)
-        header = ["mode", "f [Hz]", "omega [rad/s]", *[f"phi_{nm}" for nm in names], "modal mass",
-                  "zeta approx." if self.system.is_damped else "zeta"]
+        header = [
+            "mode",
+            "f [Hz]",
+            "omega [rad/s]",
+            *[f"phi_{nm}" for nm in names],
+            "modal mass",
+            "zeta approx." if self.system.is_damped else "zeta",
+        ]
         zeta = list(self.modal_damping_ratios)
-        rows = [[j + 1, float(self.freq_hz[j]), float(self.natural_frequencies[j]),
-                 *[float(x) for x in self.mode_shapes[:, j]], float(self.modal_mass[j]), float(zeta[j])]
-                for j in range(self.system.n)]
+        rows = [
+            [
+                j + 1,
+                float(self.freq_hz[j]),
+                float(self.natural_frequencies[j]),
+                *[float(x) for x in self.mode_shapes[:, j]],
+                float(self.modal_mass[j]),
+                float(zeta[j]),
+            ]
+            for j in range(self.system.n)
+        ]
         return header, rows
 
     def poles_table(self) -> tuple[list[str], list[list]]:
@@ -184,8 +200,17 @@ class ModalResult(Plottable):
             One row per pole, ascending |λ|.
         """
         header = ["pole", "kind", "f_d = Im/2pi [Hz]", "zeta = -Re/|lambda|", "|lambda|/2pi [Hz]", "Re [1/s]"]
-        rows = [[p["pole"], p["kind"], p["damped_frequency_hz"], p["damping_ratio"], p["undamped_frequency_hz"],
-                 p["real_part_1_s"]] for p in self.pole_table()]
+        rows = [
+            [
+                p["pole"],
+                p["kind"],
+                p["damped_frequency_hz"],
+                p["damping_ratio"],
+                p["undamped_frequency_hz"],
+                p["real_part_1_s"],
+            ]
+            for p in self.pole_table()
+        ]
         return header, rows
 
     def to_csv(self) -> str:
@@ -210,11 +235,17 @@ class ModalResult(Plottable):
         """
         rows = []
         for j, lam in enumerate(self.pole_values):
-            rows.append({"pole": j + 1, "kind": self.pole_kinds[j], "real_part_1_s": float(lam.real),
-                         "damped_frequency_hz": float(self.damped_natural_frequencies[j] / (2 * np.pi)),
-                         "damping_ratio": float(self.damping_ratios[j]),
-                         "undamped_frequency_hz": float(self.pole_natural_frequencies[j] / (2 * np.pi)),
-                         "time_constant_s": float(-1.0 / lam.real) if lam.real < 0 else None})
+            rows.append(
+                {
+                    "pole": j + 1,
+                    "kind": self.pole_kinds[j],
+                    "real_part_1_s": float(lam.real),
+                    "damped_frequency_hz": float(self.damped_natural_frequencies[j] / (2 * np.pi)),
+                    "damping_ratio": float(self.damping_ratios[j]),
+                    "undamped_frequency_hz": float(self.pole_natural_frequencies[j] / (2 * np.pi)),
+                    "time_constant_s": float(-1.0 / lam.real) if lam.real < 0 else None,
+                }
+            )
         return rows
 
     def __post_init__(self) -> None:
@@ -279,11 +310,25 @@ class ModalResult(Plottable):
     def _repr_html_(self) -> str:
         """Notebook view: one row per mode, frequencies, modal mass, damping and shape (:func:`scaralab.outputs.html_table`)."""
         s = self.system
-        head = ["mode", "f [Hz]", "ω [rad/s]", "modal mass [-, shape 1st comp. = 1]", "modal damping ratio [-]",
-                *[f"φ {nm} [{u}/{s.dof_units[0]}]" for nm, u in zip(s.dof_names, s.dof_units)]]
-        rows = [[j + 1, float(self.freq_hz[j]), float(self.natural_frequencies[j]), float(self.modal_mass[j]),
-                 float(self.modal_damping_ratios[j]), *[float(v) for v in self.mode_shapes[:, j]]]
-                for j in range(s.n)]
+        head = [
+            "mode",
+            "f [Hz]",
+            "ω [rad/s]",
+            "modal mass [-, shape 1st comp. = 1]",
+            "modal damping ratio [-]",
+            *[f"φ {nm} [{u}/{s.dof_units[0]}]" for nm, u in zip(s.dof_names, s.dof_units)],
+        ]
+        rows = [
+            [
+                j + 1,
+                float(self.freq_hz[j]),
+                float(self.natural_frequencies[j]),
+                float(self.modal_mass[j]),
+                float(self.modal_damping_ratios[j]),
+                *[float(v) for v in self.mode_shapes[:, j]],
+            ]
+            for j in range(s.n)
+        ]
         return html_table(head, rows, f"Modes of {s.name} (undamped problem K φ = λ M φ)")
 
 
@@ -338,12 +383,28 @@ def modal_analysis(system: LinearSystem) -> ModalResult:
     with np.errstate(divide="ignore", invalid="ignore"):
         zeta = np.where(np.abs(rows) > 0, -rows.real / np.where(np.abs(rows) > 0, np.abs(rows), 1.0), np.nan)
     tip = None if system.tip_matrix is None else system.tip_matrix @ psi
-    return ModalResult(system=system, eigenvalues=lam, natural_frequencies=omega, mode_shapes=psi,
-                       mode_shapes_mass=phi, modal_mass=modal_mass, modal_stiffness=modal_stiff,
-                       orthogonality_mass=orth_m, orthogonality_stiffness=orth_k, dynamic_matrix=dyn,
-                       eigenvalues_dynamic=lam_d, mode_shapes_dynamic=shapes_d, modal_damping_ratios=zeta_modal,
-                       poles=poles, pole_values=rows, damping_ratios=zeta, damped_natural_frequencies=rows.imag.copy(),
-                       pole_natural_frequencies=np.abs(rows), pole_kinds=kinds, tip_shapes=tip)
+    return ModalResult(
+        system=system,
+        eigenvalues=lam,
+        natural_frequencies=omega,
+        mode_shapes=psi,
+        mode_shapes_mass=phi,
+        modal_mass=modal_mass,
+        modal_stiffness=modal_stiff,
+        orthogonality_mass=orth_m,
+        orthogonality_stiffness=orth_k,
+        dynamic_matrix=dyn,
+        eigenvalues_dynamic=lam_d,
+        mode_shapes_dynamic=shapes_d,
+        modal_damping_ratios=zeta_modal,
+        poles=poles,
+        pole_values=rows,
+        damping_ratios=zeta,
+        damped_natural_frequencies=rows.imag.copy(),
+        pole_natural_frequencies=np.abs(rows),
+        pole_kinds=kinds,
+        tip_shapes=tip,
+    )
 
 
 def _pole_rows(poles) -> tuple[np.ndarray, tuple[str, ...]]:

@@ -178,8 +178,9 @@ def pose_tip_matrix(robot: Any, q1: Any, q2: Any, model: str = "flexible-joint",
     return fj.tip_matrix(robot, q1, q2, 2 if model == "flexible-joint" else 4)
 
 
-def pose_matrices(robot: Any, q2: Any, model: str = "flexible-joint", arm: Any = None, *,
-                  z: float = 0.0) -> tuple[np.ndarray, ...]:
+def pose_matrices(
+    robot: Any, q2: Any, model: str = "flexible-joint", arm: Any = None, *, z: float = 0.0
+) -> tuple[np.ndarray, ...]:
     """Batched (M, K, C) of a flexible-joint model at elbow angles ``q2`` [rad].
 
     Parameters
@@ -217,8 +218,9 @@ def pose_matrices(robot: Any, q2: Any, model: str = "flexible-joint", arm: Any =
     fj.check_robot(robot)
     if model in _FLEX_LINK:
         if arm is not None:
-            raise ConfigError(f"model: payload studies with a lumped-arm override need a flexible-joint model "
-                              f"(got {model!r})")
+            raise ConfigError(
+                f"model: payload studies with a lumped-arm override need a flexible-joint model (got {model!r})"
+            )
 
         flex = pose_model(robot, model, z)[0]
         return flex.mass_matrix(q2), flex.stiffness_matrix, flex.damping_matrix
@@ -226,8 +228,9 @@ def pose_matrices(robot: Any, q2: Any, model: str = "flexible-joint", arm: Any =
     return build(robot, q2, arm)
 
 
-def pose_frequencies_hz(robot: Any, q2: Any, model: str = "flexible-joint", arm: Any = None, *,
-                        z: float = 0.0) -> np.ndarray:
+def pose_frequencies_hz(
+    robot: Any, q2: Any, model: str = "flexible-joint", arm: Any = None, *, z: float = 0.0
+) -> np.ndarray:
     """Ascending natural frequencies [Hz] at elbow angles ``q2`` [rad] (eq. (28) at each pose).
 
     The 2-DOF flexible-joint map (without ``arm``) is one compiled pass over the poses
@@ -278,11 +281,11 @@ def pose_frequencies_hz(robot: Any, q2: Any, model: str = "flexible-joint", arm:
     flat = q2.ravel()
     out = None
     for lo in range(0, flat.size, block):
-        m, k, _ = pose_matrices(robot, flat[lo:lo + block], model, z=z)
+        m, k, _ = pose_matrices(robot, flat[lo : lo + block], model, z=z)
         lam, _ = eigh_batched(k, m, vectors=False)
         if out is None:
             out = np.empty(flat.shape + lam.shape[-1:])
-        out[lo:lo + block] = natural_frequencies_hz(lam)
+        out[lo : lo + block] = natural_frequencies_hz(lam)
     return out.reshape(q2.shape + out.shape[-1:])
 
 
@@ -292,8 +295,14 @@ def _frequencies_2dof(robot: Any, q2: np.ndarray) -> np.ndarray:
     arm = dynamics.lumped_arm(robot)
     k = fj.joint_matrices(robot)[0]
     # the constants of rigid_arm.mass_matrix, in its order of operations
-    scalars = (float(arm.j1 + arm.j2 + arm.m2 * arm.a**2), float(arm.j2), float(arm.a * arm.s2),
-               float(k[0, 0]), float(k[0, 1]), float(k[1, 1]))
+    scalars = (
+        float(arm.j1 + arm.j2 + arm.m2 * arm.a**2),
+        float(arm.j2),
+        float(arm.a * arm.s2),
+        float(k[0, 0]),
+        float(k[0, 1]),
+        float(k[1, 1]),
+    )
     return frequencies_2dof(q2, scalars)
 
 
@@ -410,8 +419,11 @@ class PoseSweepResult(Plottable):
         n = self.natural_frequencies_hz.shape[1]
         label = "tracked mode" if self.tracked else "mode (ascending)"
         rows = [[float(np.degrees(q)), *map(float, f)] for q, f in zip(self.q2, self.natural_frequencies_hz)]
-        return html_table(["q2 [deg]", *[f"f{j + 1} [Hz]" for j in range(n)]], rows,
-                          f"Natural frequencies of {self.model} against the elbow angle (columns: {label})")
+        return html_table(
+            ["q2 [deg]", *[f"f{j + 1} [Hz]" for j in range(n)]],
+            rows,
+            f"Natural frequencies of {self.model} against the elbow angle (columns: {label})",
+        )
 
     def to_dict(self) -> dict:
         """JSON-ready data with unit-suffixed keys.
@@ -440,8 +452,17 @@ class PoseSweepResult(Plottable):
         }
 
 
-def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None, *, n: int = 181,
-                      track: bool = True, excitation_hz: Any = (), q1: float = 0.0, z: float = 0.0) -> PoseSweepResult:
+def frequencies_vs_q2(
+    robot: Any,
+    model: str = "flexible-joint",
+    q2: Any = None,
+    *,
+    n: int = 181,
+    track: bool = True,
+    excitation_hz: Any = (),
+    q1: float = 0.0,
+    z: float = 0.0,
+) -> PoseSweepResult:
     """Natural frequencies, damping ratios and mode shapes against the elbow angle.
 
     Parameters
@@ -503,10 +524,20 @@ def frequencies_vs_q2(robot: Any, model: str = "flexible-joint", q2: Any = None,
     if not math.isfinite(float(q1)):
         raise ConfigError(f"q1: must be finite (got {q1})")
     tip = pose_tip_matrix(robot, float(q1), q2, model, z=z) @ phi
-    return PoseSweepResult(q2=q2, natural_frequencies_hz=natural_frequencies_hz(lam), sorted_frequencies_hz=sorted_f,
-                           mode_shapes=phi, damping_ratios=modal_damping_ratios(phi, c, lam), order=order,
-                           tip_shapes=tip, q1=float(q1), dof_names=_dof_names(model, robot, z), model=model,
-                           tracked=track, excitation_hz=exc)
+    return PoseSweepResult(
+        q2=q2,
+        natural_frequencies_hz=natural_frequencies_hz(lam),
+        sorted_frequencies_hz=sorted_f,
+        mode_shapes=phi,
+        damping_ratios=modal_damping_ratios(phi, c, lam),
+        order=order,
+        tip_shapes=tip,
+        q1=float(q1),
+        dof_names=_dof_names(model, robot, z),
+        model=model,
+        tracked=track,
+        excitation_hz=exc,
+    )
 
 
 @dataclass(frozen=True)
@@ -533,10 +564,17 @@ class WorstPose:
 
     def _repr_html_(self) -> str:
         """Notebook view: the worst pose and its frequencies (:func:`scaralab.outputs.html_table`)."""
-        return html_table(["q2 [deg]", "first frequency [Hz]", "all frequencies [Hz]"],
-                          [[math.degrees(self.q2), float(self.frequency_hz),
-                            ", ".join(f"{v:.5g}" for v in self.natural_frequencies_hz)]],
-                          f"Lowest first natural frequency of {self.model} over the elbow range")
+        return html_table(
+            ["q2 [deg]", "first frequency [Hz]", "all frequencies [Hz]"],
+            [
+                [
+                    math.degrees(self.q2),
+                    float(self.frequency_hz),
+                    ", ".join(f"{v:.5g}" for v in self.natural_frequencies_hz),
+                ]
+            ],
+            f"Lowest first natural frequency of {self.model} over the elbow range",
+        )
 
     def to_dict(self) -> dict:
         """JSON-ready data.
@@ -546,8 +584,12 @@ class WorstPose:
         dict
             ``model``, ``q2_deg``, ``frequency_hz`` and ``natural_frequencies_hz``.
         """
-        return {"model": self.model, "q2_deg": math.degrees(self.q2), "frequency_hz": self.frequency_hz,
-                "natural_frequencies_hz": self.natural_frequencies_hz}
+        return {
+            "model": self.model,
+            "q2_deg": math.degrees(self.q2),
+            "frequency_hz": self.frequency_hz,
+            "natural_frequencies_hz": self.natural_frequencies_hz,
+        }
 
 
 def rigid_body_modes(robot: Any, model: str) -> int:
@@ -615,12 +657,20 @@ def worst_pose(robot: Any, model: str = "flexible-joint", n: int = 361, *, z: fl
     a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
     best_q, best_f = float(grid[i]), float(f1[i])
     if b > a:
-        res = minimize_scalar(lambda q: float(pose_frequencies_hz(robot, q, model, z=z)[r]), bounds=(a, b),
-                              method="bounded", options={"xatol": 1e-10})
+        res = minimize_scalar(
+            lambda q: float(pose_frequencies_hz(robot, q, model, z=z)[r]),
+            bounds=(a, b),
+            method="bounded",
+            options={"xatol": 1e-10},
+        )
         if res.fun < best_f:
             best_q, best_f = float(res.x), float(res.fun)
-    return WorstPose(q2=best_q, frequency_hz=best_f, natural_frequencies_hz=pose_frequencies_hz(robot, best_q, model, z=z),
-                     model=model)
+    return WorstPose(
+        q2=best_q,
+        frequency_hz=best_f,
+        natural_frequencies_hz=pose_frequencies_hz(robot, best_q, model, z=z),
+        model=model,
+    )
 
 
 @dataclass(frozen=True)
@@ -677,8 +727,11 @@ class ModalMapResult(Plottable):
         for b, _ in enumerate(self.branches):
             ok = np.isfinite(self.first_frequency_hz[b])
             rows.append(np.column_stack([np.full(ok.sum(), b), xx[ok], yy[ok], self.first_frequency_hz[b][ok]]))
-        return _savetxt(np.vstack(rows), fmt=["%d", "%.10g", "%.10g", "%.10g"],
-                        header="branch_index(" + "|".join(self.branches) + "),x_m,y_m,first_frequency_hz")
+        return _savetxt(
+            np.vstack(rows),
+            fmt=["%d", "%.10g", "%.10g", "%.10g"],
+            header="branch_index(" + "|".join(self.branches) + "),x_m,y_m,first_frequency_hz",
+        )
 
     def _repr_html_(self) -> str:
         """Notebook view: the first frequency's range per branch and the worst pose (:func:`scaralab.outputs.html_table`)."""
@@ -686,10 +739,13 @@ class ModalMapResult(Plottable):
         for b, f in zip(self.branches, self.first_frequency_hz):
             ok = f[np.isfinite(f)]
             rows.append([b, int(ok.size), float(ok.min()) if ok.size else None, float(ok.max()) if ok.size else None])
-        return html_table(["branch", "reachable points", "lowest first frequency [Hz]", "highest first frequency [Hz]"],
-                          rows, f"First natural frequency of {self.model} over a {self.x.size} x {self.y.size} grid; "
-                          f"worst {self.worst_frequency_hz:.4g} Hz at x = {self.worst_x:.4g} m, y = {self.worst_y:.4g} m "
-                          f"({self.worst_branch}, q2 = {math.degrees(self.worst_q2):.4g} deg)")
+        return html_table(
+            ["branch", "reachable points", "lowest first frequency [Hz]", "highest first frequency [Hz]"],
+            rows,
+            f"First natural frequency of {self.model} over a {self.x.size} x {self.y.size} grid; "
+            f"worst {self.worst_frequency_hz:.4g} Hz at x = {self.worst_x:.4g} m, y = {self.worst_y:.4g} m "
+            f"({self.worst_branch}, q2 = {math.degrees(self.worst_q2):.4g} deg)",
+        )
 
     def to_dict(self) -> dict:
         """JSON-ready data (NaN become null).
@@ -705,17 +761,30 @@ class ModalMapResult(Plottable):
             "y_m": self.y,
             "branches": list(self.branches),
             "first_frequency_hz": self.first_frequency_hz,
-            "worst_pose": {"x_m": self.worst_x, "y_m": self.worst_y, "q1_deg": math.degrees(self.worst_q1),
-                           "q2_deg": math.degrees(self.worst_q2), "branch": self.worst_branch,
-                           "frequency_hz": self.worst_frequency_hz},
+            "worst_pose": {
+                "x_m": self.worst_x,
+                "y_m": self.worst_y,
+                "q1_deg": math.degrees(self.worst_q1),
+                "q2_deg": math.degrees(self.worst_q2),
+                "branch": self.worst_branch,
+                "frequency_hz": self.worst_frequency_hz,
+            },
         }
 
 
 _BRANCHES = {"elbow-down": ("elbow-down",), "elbow-up": ("elbow-up",), "both": ("elbow-down", "elbow-up")}
 
 
-def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101, *, x: Any = None, y: Any = None,
-                        branch: str = "both", z: float = 0.0) -> ModalMapResult:
+def first_frequency_map(
+    robot: Any,
+    model: str = "flexible-joint",
+    n: int = 101,
+    *,
+    x: Any = None,
+    y: Any = None,
+    branch: str = "both",
+    z: float = 0.0,
+) -> ModalMapResult:
     """Map of the first natural frequency over the reachable workspace.
 
     "First" is the lowest elastic frequency (rigid-body modes of free motors,
@@ -759,7 +828,7 @@ def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101,
         raise ConfigError("x, y: grid axes must be finite 1-D arrays [m]")
     xx, yy = np.meshgrid(x, y)
     names = _BRANCHES[branch]
-    sols = [kinematics.inverse(robot, xx, yy, b, raise_on_invalid=False) for b in names]   # one per branch
+    sols = [kinematics.inverse(robot, xx, yy, b, raise_on_invalid=False) for b in names]  # one per branch
     q1 = np.stack([s.q1 for s in sols])
     q2 = np.stack([s.q2 for s in sols])
     valid = np.isfinite(q2)
@@ -769,9 +838,19 @@ def first_frequency_map(robot: Any, model: str = "flexible-joint", n: int = 101,
     else:
         raise ConfigError("x, y: no grid point is reachable within the joint limits")
     idx = np.unravel_index(np.nanargmin(f1), f1.shape)
-    return ModalMapResult(x=x, y=y, first_frequency_hz=f1, branches=names, worst_x=float(xx[idx[1:]]),
-                          worst_y=float(yy[idx[1:]]), worst_q1=float(q1[idx]), worst_q2=float(q2[idx]),
-                          worst_branch=names[idx[0]], worst_frequency_hz=float(f1[idx]), model=model)
+    return ModalMapResult(
+        x=x,
+        y=y,
+        first_frequency_hz=f1,
+        branches=names,
+        worst_x=float(xx[idx[1:]]),
+        worst_y=float(yy[idx[1:]]),
+        worst_q1=float(q1[idx]),
+        worst_q2=float(q2[idx]),
+        worst_branch=names[idx[0]],
+        worst_frequency_hz=float(f1[idx]),
+        model=model,
+    )
 
 
 @dataclass(frozen=True)
@@ -799,8 +878,11 @@ class PayloadStudyResult(Plottable):
     def _repr_html_(self) -> str:
         """Notebook view: the first frequency per payload mass and elbow angle (:func:`scaralab.outputs.html_table`)."""
         rows = [[float(m), *map(float, self.natural_frequencies_hz[i, :, 0])] for i, m in enumerate(self.payload_mass)]
-        return html_table(["payload mass [kg]", *[f"f1 at q2 = {np.degrees(q):.4g} deg [Hz]" for q in self.q2]], rows,
-                          f"First natural frequency of {self.model} against the payload")
+        return html_table(
+            ["payload mass [kg]", *[f"f1 at q2 = {np.degrees(q):.4g} deg [Hz]" for q in self.q2]],
+            rows,
+            f"First natural frequency of {self.model} against the payload",
+        )
 
     def to_dict(self) -> dict:
         """JSON-ready data.
@@ -810,12 +892,17 @@ class PayloadStudyResult(Plottable):
         dict
             ``payload_mass_kg``, ``q2_deg`` and ``natural_frequencies_hz``, shape (P, Q, n).
         """
-        return {"model": self.model, "payload_mass_kg": self.payload_mass, "q2_deg": np.degrees(self.q2),
-                "natural_frequencies_hz": self.natural_frequencies_hz}
+        return {
+            "model": self.model,
+            "payload_mass_kg": self.payload_mass,
+            "q2_deg": np.degrees(self.q2),
+            "natural_frequencies_hz": self.natural_frequencies_hz,
+        }
 
 
-def frequencies_vs_payload(robot: Any, masses: Any, q2: Any = (0.0, math.pi / 2),
-                           model: str = "flexible-joint") -> PayloadStudyResult:
+def frequencies_vs_payload(
+    robot: Any, masses: Any, q2: Any = (0.0, math.pi / 2), model: str = "flexible-joint"
+) -> PayloadStudyResult:
     """Natural frequencies for each payload mass [kg] at each elbow angle [rad].
 
     The payload enters the lumped link-2 constants linearly: with r = b + e (its
@@ -861,5 +948,6 @@ def frequencies_vs_payload(robot: Any, masses: Any, q2: Any = (0.0, math.pi / 2)
     dm = (masses - robot.payload.mass)[:, None]
     arms = dataclasses.replace(arm, m2=arm.m2 + dm, s2=arm.s2 + dm * r, j2=arm.j2 + dm * r * r)
     qq = np.broadcast_to(q2[None, :], (masses.size, q2.size))
-    return PayloadStudyResult(payload_mass=masses, q2=q2,
-                              natural_frequencies_hz=pose_frequencies_hz(robot, qq, model, arm=arms), model=model)
+    return PayloadStudyResult(
+        payload_mass=masses, q2=q2, natural_frequencies_hz=pose_frequencies_hz(robot, qq, model, arm=arms), model=model
+    )

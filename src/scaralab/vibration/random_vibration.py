@@ -28,8 +28,15 @@ from scaralab.vibration.modal import modal_analysis
 from scaralab.vibration.validity import linear_validity, RMS_PEAK_FACTOR
 from scaralab.outputs.plottable import Plottable
 
-__all__ = ["ForcePSD", "white_noise", "band_limited", "psd_table", "RandomResponse", "random_response",
-           "LYAPUNOV_ACCURACY_FACTOR"]
+__all__ = [
+    "ForcePSD",
+    "white_noise",
+    "band_limited",
+    "psd_table",
+    "RandomResponse",
+    "random_response",
+    "LYAPUNOV_ACCURACY_FACTOR",
+]
 
 
 @dataclass(frozen=True)
@@ -166,8 +173,11 @@ def _grid(system: LinearSystem, psd: ForcePSD, points: int) -> np.ndarray:
     lo = psd.f_lo
     hi = psd.f_hi if np.isfinite(psd.f_hi) else 200.0 * top
     zeta = np.clip(modal.modal_damping_ratios, 1e-4, 1.0)
-    base = np.concatenate([np.linspace(lo, hi, points),
-                           np.geomspace(max(lo, 1e-4 * top), hi, points)]) if lo < hi else np.array([lo])
+    base = (
+        np.concatenate([np.linspace(lo, hi, points), np.geomspace(max(lo, 1e-4 * top), hi, points)])
+        if lo < hi
+        else np.array([lo])
+    )
     # f = f_n + γ tan(φ), γ = ζ f_n the half-power half-width: uniform in φ resolves each peak
     gam = (zeta * fn)[:, None]
     span_hi = np.minimum(hi, 10.0 * fn)[:, None]
@@ -217,10 +227,12 @@ def _lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np
 
     a, bmat = system.state_space()
     if np.max(np.linalg.eigvals(a).real) >= -1e-12:
-        raise InvalidSystemError("random vibration: the system must be damped in every mode (asymptotically stable) "
-                                 f"for a stationary response (damping used: {damping_of(system).describe()}); "
-                                 "give a damping ratio > 0 or Rayleigh coefficients (with --damping-mode add on a "
-                                 "model with its own damping)")
+        raise InvalidSystemError(
+            "random vibration: the system must be damped in every mode (asymptotically stable) "
+            f"for a stationary response (damping used: {damping_of(system).describe()}); "
+            "give a damping ratio > 0 or Rayleigh coefficients (with --damping-mode add on a "
+            "model with its own damping)"
+        )
     ev = np.linalg.eigvals(a)
     separation = float(np.min(np.abs(ev[:, None] + ev[None, :])))
     scale = float(np.linalg.norm(a))
@@ -232,9 +244,13 @@ def _lyapunov_covariance(system: LinearSystem, force_vector, level: float) -> np
             f"double precision resolves (the smallest eigenvalue-pair sum must be >= {LYAPUNOV_ACCURACY_FACTOR:g} x "
             f"eps x |A| = {LYAPUNOV_ACCURACY_FACTOR * np.finfo(float).eps * scale:.3g} 1/s for three significant "
             f"digits; got {separation:.3g} 1/s)"
-            + (f"; damping from {', '.join(terms)}: a servo gain drives.kd this large makes the motor's pole "
-               "kd / (rotor_inertia gear_ratio^2) fast and its position pole kp / kd slow" if "drives.kd" in terms
-               else ""))
+            + (
+                f"; damping from {', '.join(terms)}: a servo gain drives.kd this large makes the motor's pole "
+                "kd / (rotor_inertia gear_ratio^2) fast and its position pole kp / kd slow"
+                if "drives.kd" in terms
+                else ""
+            )
+        )
     bb = bmat @ np.asarray(force_vector, dtype=float)
     return solve_continuous_lyapunov(a, -0.5 * level * np.outer(bb, bb))
 
@@ -283,13 +299,24 @@ class RandomResponse(Plottable):
     def _repr_html_(self) -> str:
         """Notebook view: the RMS of each coordinate and of the tip (:func:`scaralab.outputs.html_table`)."""
         s = self.system
-        rows = [[nm, u, float(self.rms[i]), None if self.lyapunov_rms is None else float(self.lyapunov_rms[i])]
-                for i, (nm, u) in enumerate(zip(s.dof_names, s.dof_units))]
+        rows = [
+            [nm, u, float(self.rms[i]), None if self.lyapunov_rms is None else float(self.lyapunov_rms[i])]
+            for i, (nm, u) in enumerate(zip(s.dof_names, s.dof_units))
+        ]
         if self.tip_rms is not None:
-            rows.append(["tip_x", "m", float(self.tip_rms[0]),
-                         None if self.lyapunov_tip_rms is None else float(self.lyapunov_tip_rms[0])])
-        return html_table(["response", "unit", "RMS [unit]", "RMS, Lyapunov [unit]"], rows,
-                          f"Random response of {s.name} to {self.psd.describe()}")
+            rows.append(
+                [
+                    "tip_x",
+                    "m",
+                    float(self.tip_rms[0]),
+                    None if self.lyapunov_tip_rms is None else float(self.lyapunov_tip_rms[0]),
+                ]
+            )
+        return html_table(
+            ["response", "unit", "RMS [unit]", "RMS, Lyapunov [unit]"],
+            rows,
+            f"Random response of {s.name} to {self.psd.describe()}",
+        )
 
     def to_dict(self, spectra: bool = True) -> dict:
         """JSON-ready RMS values (and the spectra unless ``spectra=False``), unit-suffixed keys.
@@ -307,9 +334,13 @@ class RandomResponse(Plottable):
             white noise), the damping used and the linear validity.
         """
         s = self.system
-        out = {"model": s.name, "input_psd": self.psd.describe(),
-               "generalized_force_per_n": self.force_vector.tolist(), "damping": damping_of(s).to_dict(),
-               "linear_validity": self.linear_validity.to_dict()}
+        out = {
+            "model": s.name,
+            "input_psd": self.psd.describe(),
+            "generalized_force_per_n": self.force_vector.tolist(),
+            "damping": damping_of(s).to_dict(),
+            "linear_validity": self.linear_validity.to_dict(),
+        }
         for i, (nm, unit) in enumerate(zip(s.dof_names, s.dof_units)):
             out[f"rms_{nm}_{unit}"] = float(self.rms[i])
             if self.lyapunov_rms is not None:
@@ -344,7 +375,9 @@ class RandomResponse(Plottable):
         """
         s = self.system
         names = [f"psd_{nm}_{u}2_per_hz" for nm, u in zip(s.dof_names, s.dof_units)]
-        header = ["freq_hz", "input_psd_n2_per_hz", *names] + (["psd_tip_x_m2_per_hz"] if self.tip_psd is not None else [])
+        header = ["freq_hz", "input_psd_n2_per_hz", *names] + (
+            ["psd_tip_x_m2_per_hz"] if self.tip_psd is not None else []
+        )
         cols = [self.freq_hz, self.input_psd, *np.diagonal(self.response_psd, axis1=1, axis2=2).real.T]
         if self.tip_psd is not None:
             cols.append(self.tip_psd[:, 0])
@@ -391,7 +424,6 @@ def random_response(system: LinearSystem, psd: ForcePSD, force_vector, points: i
     True
     """
     from scipy.integrate import simpson  # local: heavy (scipy.integrate)
-
 
     b = np.asarray(force_vector, dtype=float).reshape(-1)
     if b.size != system.n or not np.all(np.isfinite(b)):

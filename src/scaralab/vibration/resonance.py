@@ -32,8 +32,15 @@ from scaralab.models.linear_system import LinearSystem
 from scaralab.vibration.modal import modal_analysis, ModalResult
 from scaralab.outputs.plottable import Plottable
 
-__all__ = ["ResonanceResult", "resonance_check", "DEFAULT_BAND", "MAX_HARMONICS", "MARGIN_DEFINITION", "STATUS_OK",
-           "STATUS_INSIDE"]
+__all__ = [
+    "ResonanceResult",
+    "resonance_check",
+    "DEFAULT_BAND",
+    "MAX_HARMONICS",
+    "MARGIN_DEFINITION",
+    "STATUS_OK",
+    "STATUS_INSIDE",
+]
 
 #: Default half-width of the avoidance band around each natural frequency (±20 %).
 DEFAULT_BAND = 0.2
@@ -41,9 +48,11 @@ DEFAULT_BAND = 0.2
 MAX_HARMONICS = 1000
 
 #: The definition printed with every margin (text and JSON).
-MARGIN_DEFINITION = ("margin = |h f_e - f_n| / f_n (the separation of the excitation h f_e from the natural frequency "
-                     "f_n, >= 0); status ok when margin >= band, inside band when margin < band; offset = "
-                     "(h f_e - f_n) / f_n says on which side (negative: below f_n)")
+MARGIN_DEFINITION = (
+    "margin = |h f_e - f_n| / f_n (the separation of the excitation h f_e from the natural frequency "
+    "f_n, >= 0); status ok when margin >= band, inside band when margin < band; offset = "
+    "(h f_e - f_n) / f_n says on which side (negative: below f_n)"
+)
 STATUS_OK = "ok"
 STATUS_INSIDE = "inside band"
 
@@ -112,12 +121,20 @@ class ResonanceResult(Plottable):
             flat = self.margin[j].argmin()
             e, h = np.unravel_index(flat, self.margin[j].shape)
             inside = bool(self.margin[j, e, h] < self.band)
-            out.append({"mode": j + 1, "natural_frequency_hz": float(fn),
-                        "excitation_hz": float(self.excitation_hz[e]), "harmonic": int(self.harmonics[h]),
-                        "exciting_frequency_hz": float(self.exciting_hz[e, h]),
-                        "margin": float(self.margin[j, e, h]), "offset": float(self.offset[j, e, h]),
-                        "side": "below" if self.offset[j, e, h] < 0 else "above",
-                        "inside_band": inside, "status": STATUS_INSIDE if inside else STATUS_OK})
+            out.append(
+                {
+                    "mode": j + 1,
+                    "natural_frequency_hz": float(fn),
+                    "excitation_hz": float(self.excitation_hz[e]),
+                    "harmonic": int(self.harmonics[h]),
+                    "exciting_frequency_hz": float(self.exciting_hz[e, h]),
+                    "margin": float(self.margin[j, e, h]),
+                    "offset": float(self.offset[j, e, h]),
+                    "side": "below" if self.offset[j, e, h] < 0 else "above",
+                    "inside_band": inside,
+                    "status": STATUS_INSIDE if inside else STATUS_OK,
+                }
+            )
         return out
 
     def rows(self) -> list[list]:
@@ -130,22 +147,45 @@ class ResonanceResult(Plottable):
         """
         out = []
         for j, e, h in zip(*np.nonzero(self.flagged)):
-            out.append([int(j + 1), float(self.natural_hz[j]), float(self.excitation_hz[e]), int(self.harmonics[h]),
-                        float(self.exciting_hz[e, h]), 100.0 * float(self.margin[j, e, h])])
+            out.append(
+                [
+                    int(j + 1),
+                    float(self.natural_hz[j]),
+                    float(self.excitation_hz[e]),
+                    int(self.harmonics[h]),
+                    float(self.exciting_hz[e, h]),
+                    100.0 * float(self.margin[j, e, h]),
+                ]
+            )
         return out
 
     def to_csv(self) -> str:
         """The flagged combinations (:meth:`rows`) as CSV text: ``mode, natural_hz, excitation_hz, harmonic,
         exciting_hz, margin_percent``."""
-        return csv_text(["mode", "natural_hz", "excitation_hz", "harmonic", "exciting_hz", "margin_percent"],
-                        self.rows())
+        return csv_text(
+            ["mode", "natural_hz", "excitation_hz", "harmonic", "exciting_hz", "margin_percent"], self.rows()
+        )
 
     def _repr_html_(self) -> str:
         """Notebook view: each mode's nearest excitation and its margin (:func:`scaralab.outputs.html_table`)."""
-        rows = [[c["mode"], c["natural_frequency_hz"], c["excitation_hz"], c["harmonic"], c["exciting_frequency_hz"],
-                 100.0 * c["margin"], c["side"], c["status"]] for c in self.closest()]
-        return html_table(["mode", "f_n [Hz]", "f_e [Hz]", "harmonic", "h f_e [Hz]", "margin [%]", "side", "status"],
-                          rows, f"Resonance check of {self.model}: band ±{100 * self.band:g} %")
+        rows = [
+            [
+                c["mode"],
+                c["natural_frequency_hz"],
+                c["excitation_hz"],
+                c["harmonic"],
+                c["exciting_frequency_hz"],
+                100.0 * c["margin"],
+                c["side"],
+                c["status"],
+            ]
+            for c in self.closest()
+        ]
+        return html_table(
+            ["mode", "f_n [Hz]", "f_e [Hz]", "harmonic", "h f_e [Hz]", "margin [%]", "side", "status"],
+            rows,
+            f"Resonance check of {self.model}: band ±{100 * self.band:g} %",
+        )
 
     def to_dict(self) -> dict:
         """JSON-ready check.
@@ -155,14 +195,35 @@ class ResonanceResult(Plottable):
         dict
             Frequencies [Hz], margins and offsets [-], shape (n, E, H), the closest excitations and the flagged ones.
         """
-        return {"model": self.model, "natural_frequencies_hz": self.natural_hz.tolist(),
-                "natural_frequencies_source": self.frequency_source,
-                "excitation_frequencies_hz": self.excitation_hz.tolist(), "harmonics": self.harmonics.tolist(),
-                "band_fraction": self.band, "margin_definition": MARGIN_DEFINITION,
-                "margins": self.margin.tolist(), "offsets": self.offset.tolist(), "ok": self.ok,
-                "closest": self.closest(),
-                "flagged": [dict(zip(("mode", "natural_frequency_hz", "excitation_hz", "harmonic",
-                                      "exciting_frequency_hz", "margin_percent"), r)) for r in self.rows()]}
+        return {
+            "model": self.model,
+            "natural_frequencies_hz": self.natural_hz.tolist(),
+            "natural_frequencies_source": self.frequency_source,
+            "excitation_frequencies_hz": self.excitation_hz.tolist(),
+            "harmonics": self.harmonics.tolist(),
+            "band_fraction": self.band,
+            "margin_definition": MARGIN_DEFINITION,
+            "margins": self.margin.tolist(),
+            "offsets": self.offset.tolist(),
+            "ok": self.ok,
+            "closest": self.closest(),
+            "flagged": [
+                dict(
+                    zip(
+                        (
+                            "mode",
+                            "natural_frequency_hz",
+                            "excitation_hz",
+                            "harmonic",
+                            "exciting_frequency_hz",
+                            "margin_percent",
+                        ),
+                        r,
+                    )
+                )
+                for r in self.rows()
+            ],
+        }
 
 
 def resonance_check(source, excitation_hz, harmonics: int = 1, band: float = DEFAULT_BAND) -> ResonanceResult:
@@ -210,7 +271,7 @@ def resonance_check(source, excitation_hz, harmonics: int = 1, band: float = DEF
         if source.system.is_damped:
             osc = np.array([k == "oscillatory" for k in source.pole_kinds], dtype=bool)
             fn = source.pole_natural_frequencies[osc] / (2 * np.pi)
-            where = ("oscillatory poles of the damped system, |lambda|/2pi (overdamped modes, real poles, left out)")
+            where = "oscillatory poles of the damped system, |lambda|/2pi (overdamped modes, real poles, left out)"
         else:
             fn = source.freq_hz
             where = "undamped problem K phi = lambda M phi"

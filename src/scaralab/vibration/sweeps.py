@@ -182,11 +182,17 @@ class SweepResult(Plottable):
         dict
             Parameter and values, natural frequencies [rad/s, Hz] and mode shapes (mode-major).
         """
-        return {"model": self.model, "parameter": self.path, "values": self.values.tolist(),
-                "natural_frequencies_rad_s": self.natural_frequencies.tolist(), "natural_frequencies_hz": self.freq_hz.tolist(),
-                "mode_shapes_layout": "mode-major per value: mode_shapes[v][j] is mode j+1 at values[v], one value "
-                                      "per coordinate of dof_names (first component 1)",
-                "mode_shapes": np.swapaxes(self.mode_shapes, -1, -2).tolist(), "dof_names": list(self.dof_names)}
+        return {
+            "model": self.model,
+            "parameter": self.path,
+            "values": self.values.tolist(),
+            "natural_frequencies_rad_s": self.natural_frequencies.tolist(),
+            "natural_frequencies_hz": self.freq_hz.tolist(),
+            "mode_shapes_layout": "mode-major per value: mode_shapes[v][j] is mode j+1 at values[v], one value "
+            "per coordinate of dof_names (first component 1)",
+            "mode_shapes": np.swapaxes(self.mode_shapes, -1, -2).tolist(),
+            "dof_names": list(self.dof_names),
+        }
 
 
 @dataclass(frozen=True)
@@ -249,9 +255,14 @@ class GridResult(Plottable):
         dict
             Parameter paths and values, natural frequencies [rad/s, Hz], shape (V1, V2, n).
         """
-        return {"model": self.model, "parameters": list(self.paths), "values": [v.tolist() for v in self.values],
-                "natural_frequencies_rad_s": self.natural_frequencies.tolist(), "natural_frequencies_hz": self.freq_hz.tolist(),
-                "dof_names": list(self.dof_names)}
+        return {
+            "model": self.model,
+            "parameters": list(self.paths),
+            "values": [v.tolist() for v in self.values],
+            "natural_frequencies_rad_s": self.natural_frequencies.tolist(),
+            "natural_frequencies_hz": self.freq_hz.tolist(),
+            "dof_names": list(self.dof_names),
+        }
 
 
 def parameter_sweep(robot, path: str, values, model: str = "paper", options=None) -> SweepResult:
@@ -338,5 +349,11 @@ def parameter_grid(robot, paths: tuple[str, str], values1, values2, model: str =
     systems = _systems(robot, model, options, combos)
     omega, shapes = _solve(systems)
     n = omega.shape[-1]
-    return GridResult(tuple(paths), (a, b), omega.reshape(a.size, b.size, n),
-                      shapes.reshape(a.size, b.size, n, n), model, systems[0].dof_names)
+    return GridResult(
+        tuple(paths),
+        (a, b),
+        omega.reshape(a.size, b.size, n),
+        shapes.reshape(a.size, b.size, n, n),
+        model,
+        systems[0].dof_names,
+    )

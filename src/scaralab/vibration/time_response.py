@@ -107,8 +107,10 @@ class TimeResponse(Plottable):
         if self.tip is not None:
             for j, nm in enumerate(("x", "y", "z")[: self.tip.shape[1]]):
                 out[f"tip_{nm}_m"] = self.tip[:, j].tolist()
-        out["max_abs"] = {f"{nm}_{unit}": float(np.abs(self.q[:, i]).max(initial=0.0))
-                          for i, (nm, unit) in enumerate(zip(s.dof_names, s.dof_units))}
+        out["max_abs"] = {
+            f"{nm}_{unit}": float(np.abs(self.q[:, i]).max(initial=0.0))
+            for i, (nm, unit) in enumerate(zip(s.dof_names, s.dof_units))
+        }
         if self.tip is not None:
             out["max_abs"]["tip_x_m"] = float(np.abs(self.tip[:, 0]).max(initial=0.0))
         out["damping"] = damping_of(s).to_dict()
@@ -126,7 +128,8 @@ class TimeResponse(Plottable):
         """
         s = self.system
         header = ["t_s", *[f"{nm}_{u}" for nm, u in zip(s.dof_names, s.dof_units)]] + (
-            ["tip_x_m"] if self.tip is not None else [])
+            ["tip_x_m"] if self.tip is not None else []
+        )
         cols = [self.t, *self.q.T] + ([self.tip[:, 0]] if self.tip is not None else [])
         return header, [[float(x) for x in r] for r in np.column_stack(cols)]
 
@@ -165,8 +168,10 @@ def energy(system: LinearSystem, q, qdot) -> np.ndarray:
     """
     q = np.asarray(q, dtype=float)
     v = np.asarray(qdot, dtype=float)
-    return 0.5 * (np.einsum("...i,ij,...j->...", v, system.mass_matrix, v)
-                  + np.einsum("...i,ij,...j->...", q, system.stiffness_matrix, q))
+    return 0.5 * (
+        np.einsum("...i,ij,...j->...", v, system.mass_matrix, v)
+        + np.einsum("...i,ij,...j->...", q, system.stiffness_matrix, q)
+    )
 
 
 def _modes(system: LinearSystem):
@@ -244,8 +249,7 @@ def _sdof_harmonic(omega, zeta, p, big, phase, t):
     amp = p / np.where(resonant, 1.0, den)
     e = np.exp(1j * arg)
     eta = np.where(resonant, -p * tt * np.cos(arg) / (2.0 * big), (amp * e).imag)
-    etad = np.where(resonant, -p * np.cos(arg) / (2.0 * big) + p * tt * np.sin(arg) / 2.0,
-                    (1j * big * amp * e).imag)
+    etad = np.where(resonant, -p * np.cos(arg) / (2.0 * big) + p * tt * np.sin(arg) / 2.0, (1j * big * amp * e).imag)
     return eta, etad
 
 
@@ -332,8 +336,9 @@ def free_response(system: LinearSystem, t, q0=None, v0=None) -> TimeResponse:
     return _complete(system, t, q0, v0, None, 0.0, 0.0, "free vibration")
 
 
-def harmonic_response(system: LinearSystem, t, force, omega: float, phase: float = 0.0,
-                      q0=None, v0=None) -> TimeResponse:
+def harmonic_response(
+    system: LinearSystem, t, force, omega: float, phase: float = 0.0, q0=None, v0=None
+) -> TimeResponse:
     """Complete response to Q(t) = force · sin(Ωt + ψ): particular plus homogeneous solution.
 
     Parameters
@@ -366,8 +371,16 @@ def harmonic_response(system: LinearSystem, t, force, omega: float, phase: float
     if not (np.isfinite(omega) and omega > 0):
         raise ConfigError(f"excitation frequency: must be finite and > 0 rad/s (got {omega})")
     f = _vector("force", force, system.n)
-    return _complete(system, t, _vector("q0", q0, system.n), _vector("v0", v0, system.n), f, float(omega),
-                     float(phase), f"forced at {omega / (2 * np.pi):.4g} Hz")
+    return _complete(
+        system,
+        t,
+        _vector("q0", q0, system.n),
+        _vector("v0", v0, system.n),
+        f,
+        float(omega),
+        float(phase),
+        f"forced at {omega / (2 * np.pi):.4g} Hz",
+    )
 
 
 def _complete(system, t, q0, v0, force, big, phase, label) -> TimeResponse:
@@ -412,10 +425,10 @@ def _state_space_complete(system, t, q0, v0, force, big, phase, label) -> TimeRe
     else:  # defective (critical damping, damped rigid-body mode): matrix exponentials in blocks
         hom = np.empty((t.size, ns))
         for start in range(0, tau.size, 4096):
-            block = tau[start:start + 4096]
-            hom[start:start + block.size] = np.einsum("kij,j->ki", expm(a[None] * block[:, None, None]), x0)
+            block = tau[start : start + 4096]
+            hom[start : start + block.size] = np.einsum("kij,j->ki", expm(a[None] * block[:, None, None]), x0)
     x = hom + xp
-    return _finish(system, t, x[:, :n].copy(), x[:, n:2 * n].copy(), label, "state-space")
+    return _finish(system, t, x[:, :n].copy(), x[:, n : 2 * n].copy(), label, "state-space")
 
 
 def forced_response(system: LinearSystem, t, force, q0=None, v0=None, label: str = "force history") -> TimeResponse:
@@ -468,7 +481,7 @@ def forced_response(system: LinearSystem, t, force, q0=None, v0=None, label: str
     x0 = np.concatenate([_vector("q0", q0, n), _vector("v0", v0, n), np.zeros(ns - 2 * n)])
     _, _, x = lsim((a, b, np.eye(ns), np.zeros((ns, n))), u, t - t[0], X0=x0, interp=True)
     x = np.asarray(x).reshape(t.size, ns)
-    return _finish(system, t, x[:, :n].copy(), x[:, n:2 * n].copy(), label, "lsim-foh")
+    return _finish(system, t, x[:, :n].copy(), x[:, n : 2 * n].copy(), label, "lsim-foh")
 
 
 def fixed_step_times(t_end: float, dt: float) -> np.ndarray:
@@ -547,8 +560,9 @@ def history_load(t, values, force):
     return lambda tau: f * np.interp(tau, t, values)
 
 
-def reference_response(system: LinearSystem, t, force=None, q0=None, v0=None,
-                       rtol: float = 1e-12, atol: float = 1e-14) -> TimeResponse:
+def reference_response(
+    system: LinearSystem, t, force=None, q0=None, v0=None, rtol: float = 1e-12, atol: float = 1e-14
+) -> TimeResponse:
     """Numerical integration with :func:`scipy.integrate.solve_ivp` (DOP853), for cross-checks.
 
     Parameters
@@ -594,4 +608,4 @@ def reference_response(system: LinearSystem, t, force=None, q0=None, v0=None,
 
     sol = solve_ivp(rhs, (t[0], t[-1]), x0, method="DOP853", t_eval=t, rtol=rtol, atol=atol)
     x = sol.y.T
-    return _finish(system, t, x[:, :n].copy(), x[:, n:2 * n].copy(), "solve_ivp reference", "solve_ivp")
+    return _finish(system, t, x[:, :n].copy(), x[:, n : 2 * n].copy(), "solve_ivp reference", "solve_ivp")

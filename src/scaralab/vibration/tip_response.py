@@ -87,11 +87,15 @@ class TipModes(Plottable):
         dict
             Frequencies [Hz], tip mode shapes [m], directions [deg] and the mode shapes (mode-major).
         """
-        return {"natural_frequencies_hz": self.natural_frequencies_hz,
-                "mode_shapes_layout": "mode-major: mode_shapes[j] is mode j+1 (one value per coordinate of "
-                                      "dof_names, mass-normalised), tip_mode_shapes_m[j] its tip motion (x, y) [m]",
-                "tip_mode_shapes_m": np.asarray(self.tip_shapes).T, "tip_direction_deg": self.direction_deg,
-                "mode_shapes": np.asarray(self.mode_shapes).T, "dof_names": list(self.dof_names)}
+        return {
+            "natural_frequencies_hz": self.natural_frequencies_hz,
+            "mode_shapes_layout": "mode-major: mode_shapes[j] is mode j+1 (one value per coordinate of "
+            "dof_names, mass-normalised), tip_mode_shapes_m[j] its tip motion (x, y) [m]",
+            "tip_mode_shapes_m": np.asarray(self.tip_shapes).T,
+            "tip_direction_deg": self.direction_deg,
+            "mode_shapes": np.asarray(self.mode_shapes).T,
+            "dof_names": list(self.dof_names),
+        }
 
 
 def tip_modes(system: Any) -> TipModes:
@@ -162,15 +166,20 @@ class TipCompliance(Plottable):
         dict
             Compliance and principal compliances [m/N], directions and principal stiffnesses [N/m].
         """
-        return {"compliance_m_per_n": self.compliance, "principal_compliance_m_per_n": self.principal,
-                "principal_directions": self.directions, "principal_stiffness_n_per_m": self.principal_stiffness}
+        return {
+            "compliance_m_per_n": self.compliance,
+            "principal_compliance_m_per_n": self.principal,
+            "principal_directions": self.directions,
+            "principal_stiffness_n_per_m": self.principal_stiffness,
+        }
 
 
 def _compliance_from(t: np.ndarray, k: np.ndarray) -> TipCompliance:
     ev = np.linalg.eigvalsh(k)
     if ev.min() <= 1e-12 * max(ev.max(), 1e-300):
-        raise InvalidSystemError("stiffness_matrix: singular (a rigid-body mode, e.g. servo kp = 0): "
-                                 "the static tip compliance is infinite")
+        raise InvalidSystemError(
+            "stiffness_matrix: singular (a rigid-body mode, e.g. servo kp = 0): the static tip compliance is infinite"
+        )
     kinv = np.linalg.inv(k)
     g = t @ kinv @ np.swapaxes(t, -1, -2)
     g = 0.5 * (g + np.swapaxes(g, -1, -2))
@@ -199,7 +208,9 @@ def tip_compliance(system: Any) -> TipCompliance:
     return _compliance_from(_tip(system), system.stiffness_matrix)
 
 
-def pose_tip_compliance(robot: Any, q1: Any, q2: Any, model: str = "flexible-joint", *, z: float = 0.0) -> TipCompliance:
+def pose_tip_compliance(
+    robot: Any, q1: Any, q2: Any, model: str = "flexible-joint", *, z: float = 0.0
+) -> TipCompliance:
     """Static tip compliance of a flexible-joint or flexible-link model at many poses (vectorised).
 
     For 2 DOF, G = J diag(1/k) J^T; for 4 DOF the gear and the servo act in
@@ -313,11 +324,21 @@ class TipFRF(Plottable):
             for j, r in enumerate("xy"):
                 mag = np.where(np.isfinite(self.magnitude[:, i, j]), self.magnitude[:, i, j], -1.0)
                 k = int(np.argmax(mag))
-                rows.append([f"H_{o}{r}", float(self.magnitude[k, i, j]), float(self.freq_hz[k]),
-                             float(self.magnitude[0, i, j])])
-        return html_table(["receptance", "peak |H| [m/N]", "at f [Hz]", "|H| at first f [m/N]"], rows,
-                          f"Tool-point receptance of {self.name}; natural frequencies "
-                          + ", ".join(f"{v:.4g}" for v in self.natural_frequencies_hz) + " Hz")
+                rows.append(
+                    [
+                        f"H_{o}{r}",
+                        float(self.magnitude[k, i, j]),
+                        float(self.freq_hz[k]),
+                        float(self.magnitude[0, i, j]),
+                    ]
+                )
+        return html_table(
+            ["receptance", "peak |H| [m/N]", "at f [Hz]", "|H| at first f [m/N]"],
+            rows,
+            f"Tool-point receptance of {self.name}; natural frequencies "
+            + ", ".join(f"{v:.4g}" for v in self.natural_frequencies_hz)
+            + " Hz",
+        )
 
 
 def tip_frf(system: Any, freq_hz: Any) -> TipFRF:
@@ -373,11 +394,17 @@ def _det2(x: np.ndarray) -> np.ndarray:
 
 def _cross2(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """The mixed term of det(x + y) for 2x2 matrices: det(x + y) = det x + cross + det y."""
-    return x[..., 0, 0] * y[..., 1, 1] + y[..., 0, 0] * x[..., 1, 1] - x[..., 0, 1] * y[..., 1, 0] - y[..., 0, 1] * x[..., 1, 0]
+    return (
+        x[..., 0, 0] * y[..., 1, 1]
+        + y[..., 0, 0] * x[..., 1, 1]
+        - x[..., 0, 1] * y[..., 1, 0]
+        - y[..., 0, 1] * x[..., 1, 0]
+    )
 
 
-def pose_tip_frf(robot: Any, q1: Any, q2: Any, freq_hz: Any, model: str = "flexible-joint",
-                 block: int = 1 << 16, *, z: float = 0.0) -> np.ndarray:
+def pose_tip_frf(
+    robot: Any, q1: Any, q2: Any, freq_hz: Any, model: str = "flexible-joint", block: int = 1 << 16, *, z: float = 0.0
+) -> np.ndarray:
     """Tool-point receptance of a flexible-joint or flexible-link model at many poses and frequencies at once.
 
     H(q, w) = T(q) (K - w^2 M(q) + i w C)^-1 T(q)^T [m/N], the batched form of
@@ -454,7 +481,9 @@ def pose_tip_frf(robot: Any, q1: Any, q2: Any, freq_hz: Any, model: str = "flexi
             for lo in range(0, q1.size, step):
                 p = slice(lo, lo + step)
                 # s = i w: s^2 = -w^2, s^3 = -i w^3, s^4 = w^4
-                den = (e0[p, None] - e2[p, None] * w2 + e4[p, None] * (w2 * w2)) + 1j * (w1 * (e1[p, None] - e3[p, None] * w2))
+                den = (e0[p, None] - e2[p, None] * w2 + e4[p, None] * (w2 * w2)) + 1j * (
+                    w1 * (e1[p, None] - e3[p, None] * w2)
+                )
                 inv = 1.0 / den
                 zero = den == 0  # exactly at an undamped natural frequency: infinite, not NaN
                 if zero.any():
@@ -473,6 +502,8 @@ def pose_tip_frf(robot: Any, q1: Any, q2: Any, freq_hz: Any, model: str = "flexi
             try:
                 out[p] = t[p, None] @ np.linalg.solve(dyn, rhs)
             except np.linalg.LinAlgError:
-                raise ConfigError("freq_hz: a frequency coincides with an undamped natural frequency "
-                                  "(the receptance is infinite there); add damping or move the grid") from None
+                raise ConfigError(
+                    "freq_hz: a frequency coincides with an undamped natural frequency "
+                    "(the receptance is infinite there); add damping or move the grid"
+                ) from None
     return out.reshape(shape + (f.size, 2, 2))

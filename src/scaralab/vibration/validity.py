@@ -26,8 +26,14 @@ from dataclasses import dataclass
 import numpy as np
 from scaralab.outputs.serialize import frozen_arrays
 
-__all__ = ["SMALL_ANGLE_BOUND_RAD", "SMALL_ANGLE_ERROR", "RMS_PEAK_FACTOR", "LinearValidity", "linear_validity",
-           "VALIDITY_CRITERION"]
+__all__ = [
+    "SMALL_ANGLE_BOUND_RAD",
+    "SMALL_ANGLE_ERROR",
+    "RMS_PEAK_FACTOR",
+    "LinearValidity",
+    "linear_validity",
+    "VALIDITY_CRITERION",
+]
 
 #: Relative error of the linearisation sin x ≈ x that defines the bound.
 SMALL_ANGLE_ERROR = 0.01
@@ -48,8 +54,10 @@ SMALL_ANGLE_BOUND_RAD = _bound(SMALL_ANGLE_ERROR)
 #: Peak-to-RMS factor used for the validity of random responses (3σ).
 RMS_PEAK_FACTOR = 3.0
 
-VALIDITY_CRITERION = (f"largest angular coordinate <= {SMALL_ANGLE_BOUND_RAD:.4f} rad, where sin x deviates from x "
-                      f"by {100 * SMALL_ANGLE_ERROR:g} % (random responses: {RMS_PEAK_FACTOR:g} x RMS)")
+VALIDITY_CRITERION = (
+    f"largest angular coordinate <= {SMALL_ANGLE_BOUND_RAD:.4f} rad, where sin x deviates from x "
+    f"by {100 * SMALL_ANGLE_ERROR:g} % (random responses: {RMS_PEAK_FACTOR:g} x RMS)"
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -86,11 +94,12 @@ class LinearValidity:
             Within or OUTSIDE the linear range, with the measure and the bound [rad].
         """
         if self.ok:
-            return (f"within the linear range: {self.measure} = {self.max_angle_rad:.3g} rad "
-                    f"<= {self.bound_rad:.3g} rad")
-        return (f"OUTSIDE the linear range: {self.measure} = {self.max_angle_rad:.3g} rad ({self.coordinate}) "
-                f"> {self.bound_rad:.3g} rad, where sin x deviates from x by {100 * SMALL_ANGLE_ERROR:g} %; "
-                "these are the linearised model's numbers, not the robot's")
+            return f"within the linear range: {self.measure} = {self.max_angle_rad:.3g} rad <= {self.bound_rad:.3g} rad"
+        return (
+            f"OUTSIDE the linear range: {self.measure} = {self.max_angle_rad:.3g} rad ({self.coordinate}) "
+            f"> {self.bound_rad:.3g} rad, where sin x deviates from x by {100 * SMALL_ANGLE_ERROR:g} %; "
+            "these are the linearised model's numbers, not the robot's"
+        )
 
     def to_dict(self) -> dict:
         """JSON-ready flag: ``ok``, ``max_angle_rad``, ``bound_rad``, ``coordinate``, ``measure``, ``criterion``.
@@ -100,8 +109,14 @@ class LinearValidity:
         dict
             The keys above, angles in [rad].
         """
-        return {"ok": self.ok, "max_angle_rad": self.max_angle_rad, "bound_rad": self.bound_rad,
-                "coordinate": self.coordinate, "measure": self.measure, "criterion": VALIDITY_CRITERION}
+        return {
+            "ok": self.ok,
+            "max_angle_rad": self.max_angle_rad,
+            "bound_rad": self.bound_rad,
+            "coordinate": self.coordinate,
+            "measure": self.measure,
+            "criterion": VALIDITY_CRITERION,
+        }
 
 
 def linear_validity(system, max_abs, measure: str = "max |q|") -> LinearValidity:
@@ -131,11 +146,17 @@ def linear_validity(system, max_abs, measure: str = "max |q|") -> LinearValidity
     amp = np.abs(np.asarray(max_abs, dtype=float)).reshape(-1)
     ang = np.array([u == "rad" for u in system.dof_units])
     if not ang.any():
-        return LinearValidity(ok=True, max_angle_rad=0.0, bound_rad=SMALL_ANGLE_BOUND_RAD, coordinate=None,
-                              measure=measure)
+        return LinearValidity(
+            ok=True, max_angle_rad=0.0, bound_rad=SMALL_ANGLE_BOUND_RAD, coordinate=None, measure=measure
+        )
     vals = np.where(np.isfinite(amp), amp, np.inf)[ang]
     names = [nm for nm, a in zip(system.dof_names, ang) if a]
     j = int(np.argmax(vals))
     top = float(vals[j])
-    return LinearValidity(ok=bool(top <= SMALL_ANGLE_BOUND_RAD), max_angle_rad=top, bound_rad=SMALL_ANGLE_BOUND_RAD,
-                          coordinate=names[j], measure=measure)
+    return LinearValidity(
+        ok=bool(top <= SMALL_ANGLE_BOUND_RAD),
+        max_angle_rad=top,
+        bound_rad=SMALL_ANGLE_BOUND_RAD,
+        coordinate=names[j],
+        measure=measure,
+    )

@@ -43,14 +43,31 @@ from __future__ import annotations
 
 from scaralab.control.moves.options import CONTROLLERS, INTEGRATORS, MoveOptions
 from scaralab.control.moves.plan import MovePlan, plan_move
-from scaralab.control.moves.reference import (MAX_DURATION, MIN_SAMPLES, SINGULAR_MARGIN, TIME_LAWS,  # noqa: F401
-                                              ToolReference, check_endpoint, joint_reference, point_to_point_reference,
-                                              shape_reference, standard_cycle_reference)
+from scaralab.control.moves.reference import (
+    MAX_DURATION,  # noqa: F401  (public: re-exported by name)
+    MIN_SAMPLES,  # noqa: F401
+    SINGULAR_MARGIN,
+    TIME_LAWS,  # noqa: F401
+    ToolReference,
+    check_endpoint,
+    joint_reference,
+    point_to_point_reference,
+    shape_reference,
+    standard_cycle_reference,
+)
 from scaralab.control.moves.result import MoveResult, measure_move
 from scaralab.control.moves.run import run_move, run_moves, run_moves_fixed_step, servo_tail_state  # noqa: F401
-from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_CYCLE_DURATION_S,
-                                     DEFAULT_POINT_TO_POINT_DURATION_S, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
-                                     DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW, SETTLE_LIMIT_S)
+from scaralab.control.policy import (
+    DEFAULT_ATOL,
+    DEFAULT_BAND_MM,
+    DEFAULT_CYCLE_DURATION_S,
+    DEFAULT_POINT_TO_POINT_DURATION_S,
+    DEFAULT_PREVIEW_HORIZON,
+    DEFAULT_RTOL,
+    DEFAULT_SETTLE_WINDOW_S,
+    MAX_SETTLE_WINDOW,
+    SETTLE_LIMIT_S,
+)
 
 __all__ = [
     "TIME_LAWS",

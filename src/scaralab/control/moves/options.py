@@ -16,8 +16,14 @@ from typing import Any
 import numpy as np
 
 from scaralab.control.plant import check_plant_model
-from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_BAND_MM, DEFAULT_PREVIEW_HORIZON, DEFAULT_RTOL,
-                                     DEFAULT_SETTLE_WINDOW_S, MAX_SETTLE_WINDOW)
+from scaralab.control.policy import (
+    DEFAULT_ATOL,
+    DEFAULT_BAND_MM,
+    DEFAULT_PREVIEW_HORIZON,
+    DEFAULT_RTOL,
+    DEFAULT_SETTLE_WINDOW_S,
+    MAX_SETTLE_WINDOW,
+)
 from scaralab.control.preview import MAX_HORIZON
 from scaralab.control.shapers import SCHEDULABLE, Shaper
 from scaralab.errors import ConfigError
@@ -182,8 +188,9 @@ class MoveOptions:
         _choice("branch", self.branch, BRANCHES)
         window = _real("settle_window", self.settle_window)
         if not (math.isfinite(window) and 0 < window <= MAX_SETTLE_WINDOW):
-            raise ConfigError(f"settle_window: must be > 0 s and <= {MAX_SETTLE_WINDOW:g} s "
-                              f"(got {self.settle_window!r})")
+            raise ConfigError(
+                f"settle_window: must be > 0 s and <= {MAX_SETTLE_WINDOW:g} s (got {self.settle_window!r})"
+            )
         put("settle_window", window)
         band = _real("band_mm", self.band_mm)
         if not (math.isfinite(band) and band > 0):
@@ -199,16 +206,20 @@ class MoveOptions:
         check_plant_model(self.model)
         linear = self.controller == "preview" if self.linear is None else self.linear
         if self.model != "flexible-joint" and (self.controller != "pd" or linear):
-            raise ConfigError(f"model: {self.model} is simulated with the nonlinear servo (controller pd, not "
-                              "linear); the preview controller and the linear runs use the flexible-joint model")
+            raise ConfigError(
+                f"model: {self.model} is simulated with the nonlinear servo (controller pd, not "
+                "linear); the preview controller and the linear runs use the flexible-joint model"
+            )
         z = _real("z", self.z)
         if not math.isfinite(z):
             raise ConfigError(f"z: must be a finite quill position [m] (got {self.z!r})")
         put("z", z)
         _choice("integrator", self.integrator, INTEGRATORS)
         if self.integrator == "rk4" and (self.controller != "pd" or linear):
-            raise ConfigError("integrator: rk4 integrates the nonlinear PD servo only (not the preview controller "
-                              "nor the linearised model)")
+            raise ConfigError(
+                "integrator: rk4 integrates the nonlinear PD servo only (not the preview controller "
+                "nor the linearised model)"
+            )
         rtol, atol = _real("rtol", self.rtol), _real("atol", self.atol)
         if not (math.isfinite(rtol) and 0.0 < rtol < 1.0):
             raise ConfigError(f"rtol: must be a relative tolerance in (0, 1) (got {self.rtol!r})")
@@ -250,9 +261,20 @@ class MoveOptions:
         """
         return {
             "shaper": self.shaper.to_dict() if isinstance(self.shaper, Shaper) else self.shaper,
-            "n_modes": self.n_modes, "controller": self.controller, "feedforward": self.feedforward,
-            "linear": self.linear, "observer": self.observer, "preview_horizon": self.preview_horizon,
-            "frequency_scale": self.frequency_scale, "branch": self.branch, "settle_window_s": self.settle_window,
-            "band_mm": self.band_mm, "settle_limit_s": self.settle_limit, "model": self.model, "z_m": self.z,
-            "integrator": self.integrator, "rtol": self.rtol, "atol_rad": self.atol,
+            "n_modes": self.n_modes,
+            "controller": self.controller,
+            "feedforward": self.feedforward,
+            "linear": self.linear,
+            "observer": self.observer,
+            "preview_horizon": self.preview_horizon,
+            "frequency_scale": self.frequency_scale,
+            "branch": self.branch,
+            "settle_window_s": self.settle_window,
+            "band_mm": self.band_mm,
+            "settle_limit_s": self.settle_limit,
+            "model": self.model,
+            "z_m": self.z,
+            "integrator": self.integrator,
+            "rtol": self.rtol,
+            "atol_rad": self.atol,
         }

@@ -112,8 +112,15 @@ class MovePlan:
         return dataclasses.replace(self, t_end=t_end)
 
 
-def plan_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None, *, plant: Any = None,
-              label: str | None = None, reuse: MovePlan | None = None) -> MovePlan:
+def plan_move(
+    robot: Any,
+    ref: ToolReference,
+    options: MoveOptions | None = None,
+    *,
+    plant: Any = None,
+    label: str | None = None,
+    reuse: MovePlan | None = None,
+) -> MovePlan:
     """Design the shaper, shape the reference and solve the inverse kinematics (see :func:`~scaralab.control.moves.run_move`).
 
     The record may be extended to prove settling up to ``options.settle_limit`` [s] after the reference
@@ -167,16 +174,40 @@ def plan_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None
         shaper = opts.shaper
         target_pose = inverse(robot, ref.target[0], ref.target[1], opts.branch)
         if isinstance(shaper, str):
-            shaper = design_shaper(robot, float(target_pose.q1), float(target_pose.q2), shaper, opts.n_modes,
-                                   opts.frequency_scale, model=opts.model, z=opts.z)
+            shaper = design_shaper(
+                robot,
+                float(target_pose.q1),
+                float(target_pose.q2),
+                shaper,
+                opts.n_modes,
+                opts.frequency_scale,
+                model=opts.model,
+                z=opts.z,
+            )
         cmd = shape_reference(ref, shaper)
         jref = joint_reference(robot, cmd, opts.branch)
     linear = opts.controller == "preview" if opts.linear is None else opts.linear
     sim_robot = robot if plant is None else plant
-    plan = MovePlan(robot, sim_robot, ref, cmd, jref, shaper, 0.0, opts.controller, opts.feedforward,
-                    linear, opts.preview_horizon, opts.band_mm,
-                    label or (shaper.name if shaper.duration > 0 else "unshaped"), opts.observer,
-                    window, float(limit), opts.model, opts.z).with_record(window)
+    plan = MovePlan(
+        robot,
+        sim_robot,
+        ref,
+        cmd,
+        jref,
+        shaper,
+        0.0,
+        opts.controller,
+        opts.feedforward,
+        linear,
+        opts.preview_horizon,
+        opts.band_mm,
+        label or (shaper.name if shaper.duration > 0 else "unshaped"),
+        opts.observer,
+        window,
+        float(limit),
+        opts.model,
+        opts.z,
+    ).with_record(window)
     if plan.batchable:  # bound the work before it starts: the longest record it may need
         check_integration_cost(sim_robot, jref, plan.with_record(limit).t_end, model=opts.model, z=opts.z)
     return plan

@@ -108,13 +108,15 @@ def _check_duration(duration: float, dt: float = 1e-3, option: str = "duration")
     if d < MIN_SAMPLES * dt * (1.0 - 1e-9):
         # shorter moves are sampled on a grid of step `duration` (trajectory.fitted_step_times), so the
         # settling window would be simulated on billions of samples
-        raise ConfigError(f"{option}: must be >= {MIN_SAMPLES} samples of {dt:g} s, i.e. >= {MIN_SAMPLES * dt:g} s "
-                          f"(got {duration!r})")
+        raise ConfigError(
+            f"{option}: must be >= {MIN_SAMPLES} samples of {dt:g} s, i.e. >= {MIN_SAMPLES * dt:g} s (got {duration!r})"
+        )
     return d
 
 
-def point_to_point_reference(start: tuple[float, float], end: tuple[float, float], duration: float,
-                             law: str = "quintic", dt: float = 1e-3) -> ToolReference:
+def point_to_point_reference(
+    start: tuple[float, float], end: tuple[float, float], duration: float, law: str = "quintic", dt: float = 1e-3
+) -> ToolReference:
     """A straight rest-to-rest tool move from ``start`` to ``end`` [m] in ``duration`` [s]
     (:func:`scaralab.kinematics.trajectory.point_to_point`); ``duration`` must span at least
     ``MIN_SAMPLES`` samples of ``dt`` [s].
@@ -146,13 +148,16 @@ def point_to_point_reference(start: tuple[float, float], end: tuple[float, float
     if math.dist(start, end) <= 0.0:
         raise ConfigError(f"end: must differ from the start point (both {tuple(float(v) for v in end)!r})")
     tip = _traj.point_to_point(start, end, duration, _law(law), dt)
-    return ToolReference(tip, float(tip.t[-1]),
-                         f"{law} point-to-point ({start[0]:.3f}, {start[1]:.3f}) -> ({end[0]:.3f}, {end[1]:.3f}) m, "
-                         f"{duration:g} s")
+    return ToolReference(
+        tip,
+        float(tip.t[-1]),
+        f"{law} point-to-point ({start[0]:.3f}, {start[1]:.3f}) -> ({end[0]:.3f}, {end[1]:.3f}) m, {duration:g} s",
+    )
 
 
-def standard_cycle_reference(robot: Any, duration: float = DEFAULT_CYCLE_DURATION_S, law: str = "quintic", dt: float = 1e-3,
-                             **kwargs: Any) -> ToolReference:
+def standard_cycle_reference(
+    robot: Any, duration: float = DEFAULT_CYCLE_DURATION_S, law: str = "quintic", dt: float = 1e-3, **kwargs: Any
+) -> ToolReference:
     """The catalogue standard cycle (25 mm up, 300 mm across, 25 mm down and back) of
     :func:`scaralab.kinematics.trajectory.standard_cycle` (centre 0.7 (a + b) on +x, moving across the arm);
     ``duration`` must span at least ``MIN_SAMPLES`` samples of ``dt`` [s].
@@ -190,7 +195,9 @@ def standard_cycle_reference(robot: Any, duration: float = DEFAULT_CYCLE_DURATIO
 SINGULAR_MARGIN = 0.02
 
 
-def check_endpoint(robot: Any, point: Any, name: str = "end", min_sin_q2: float = SINGULAR_MARGIN) -> tuple[float, float]:
+def check_endpoint(
+    robot: Any, point: Any, name: str = "end", min_sin_q2: float = SINGULAR_MARGIN
+) -> tuple[float, float]:
     """Refuse a move end point [m] that is not finite, outside the arm's annulus or at a singular pose, before any work.
 
     Parameters
@@ -221,14 +228,17 @@ def check_endpoint(robot: Any, point: Any, name: str = "end", min_sin_q2: float 
     r = math.hypot(x, y) if math.isfinite(x) and math.isfinite(y) else math.inf
     lo, hi = abs(robot.link1.length - robot.link2.length), robot.link1.length + robot.link2.length
     if not lo - 1e-12 <= r <= hi + 1e-12:
-        raise UnreachableError(f"{name}: ({x:g}, {y:g}) m is unreachable: the radius must satisfy "
-                               f"|a-b| = {lo:g} m <= r <= a+b = {hi:g} m")
+        raise UnreachableError(
+            f"{name}: ({x:g}, {y:g}) m is unreachable: the radius must satisfy |a-b| = {lo:g} m <= r <= a+b = {hi:g} m"
+        )
     a, b = robot.link1.length, robot.link2.length
     cos_q2 = min(1.0, max(-1.0, (r * r - a * a - b * b) / (2.0 * a * b)))
     sin_q2 = math.sqrt(1.0 - cos_q2 * cos_q2)
     if sin_q2 <= min_sin_q2:
-        raise SingularPoseError(f"{name}: ({x:g}, {y:g}) m is a near-singular pose (|sin q2| = {sin_q2:.3g} <= "
-                                f"{min_sin_q2:g}: the arm stretched or folded, where the joint rates blow up)")
+        raise SingularPoseError(
+            f"{name}: ({x:g}, {y:g}) m is a near-singular pose (|sin q2| = {sin_q2:.3g} <= "
+            f"{min_sin_q2:g}: the arm stretched or folded, where the joint rates blow up)"
+        )
     return x, y
 
 
@@ -258,8 +268,9 @@ def shape_reference(ref: ToolReference, shaper: Shaper) -> ToolReference:
     return ToolReference(shaped, ref.end_time + shaper.duration, f"{ref.description}, {shaper.name} shaped", shaper)
 
 
-def joint_reference(robot: Any, ref: ToolReference, branch: str = "elbow-down",
-                    min_sin_q2: float = SINGULAR_MARGIN) -> JointReference:
+def joint_reference(
+    robot: Any, ref: ToolReference, branch: str = "elbow-down", min_sin_q2: float = SINGULAR_MARGIN
+) -> JointReference:
     """Joint reference through inverse kinematics (:func:`scaralab.kinematics.trajectory.to_joint`);
     refuses unreachable or near-singular paths.
 
@@ -292,6 +303,8 @@ def joint_reference(robot: Any, ref: ToolReference, branch: str = "elbow-down",
         i = int(np.flatnonzero(jt.singular)[0])
         raise SingularPoseError(
             f"path: passes through a near-singular pose at t = {jt.t[i]:.4g} s, ({ref.x[i]:.4g}, {ref.y[i]:.4g}) m "
-            f"(|sin q2| = {abs(math.sin(jt.q2[i])):.3g} <= {min_sin_q2:g}: arm stretched or folded)")
-    return JointReference(jt.t, np.stack([jt.q1, jt.q2], -1), np.stack([jt.dq1, jt.dq2], -1),
-                          np.stack([jt.ddq1, jt.ddq2], -1))
+            f"(|sin q2| = {abs(math.sin(jt.q2[i])):.3g} <= {min_sin_q2:g}: arm stretched or folded)"
+        )
+    return JointReference(
+        jt.t, np.stack([jt.q1, jt.q2], -1), np.stack([jt.dq1, jt.dq2], -1), np.stack([jt.ddq1, jt.ddq2], -1)
+    )

@@ -19,6 +19,7 @@ from scaralab.outputs.plottable import Plottable
 
 __all__ = ["MoveResult", "measure_move"]
 
+
 @dataclass(frozen=True)
 @frozen_arrays
 class MoveResult(Plottable):
@@ -136,7 +137,10 @@ class MoveResult(Plottable):
         """
         res = self.resolution_mm
         out = {
-            "label": self.label, "controller": self.controller, "model": self.model, "stable": self.stable,
+            "label": self.label,
+            "controller": self.controller,
+            "model": self.model,
+            "stable": self.stable,
             **_settle.bounded_entries("residual_amplitude_mm", "residual", self.residual_amplitude_mm, res),
             "resolution_mm": res,
             "settling_time_s": None if math.isnan(self.settling_time_s) else self.settling_time_s,
@@ -162,32 +166,68 @@ class MoveResult(Plottable):
             out["peak_speed_fraction"] = lim["peak_speed_fraction"]
             out["limits_violated"] = lim["violations"]
         if histories:
-            out.update({"t_s": self.t, "x_m": self.x, "y_m": self.y, "x_cmd_m": self.x_cmd, "y_cmd_m": self.y_cmd,
-                        "q_rad": self.q, "q_ref_rad": self.q_ref, "tau_nm": self.tau,
-                        "deviation_mm": self.deviation_mm})
+            out.update(
+                {
+                    "t_s": self.t,
+                    "x_m": self.x,
+                    "y_m": self.y,
+                    "x_cmd_m": self.x_cmd,
+                    "y_cmd_m": self.y_cmd,
+                    "q_rad": self.q,
+                    "q_ref_rad": self.q_ref,
+                    "tau_nm": self.tau,
+                    "deviation_mm": self.deviation_mm,
+                }
+            )
         return out
 
     def _repr_html_(self) -> str:
         """Notebook view: the move's measures (residual, settling, cycle time, tracking, torque)."""
         d = self.to_dict(histories=False)
-        keys = [k for k in ("residual_amplitude_mm", "settling_time_s", "cycle_time_s", "max_tracking_error_mm")
-                if k in d]
+        keys = [
+            k for k in ("residual_amplitude_mm", "settling_time_s", "cycle_time_s", "max_tracking_error_mm") if k in d
+        ]
         rows = [[k, d[k]] for k in keys] + [["peak_torque_n_m", " / ".join(f"{v:.4g}" for v in d["peak_torque_nm"])]]
-        return html_table(["measure", "value"], [[human_header(k), v] for k, v in rows],
-                          f"Move: {self.label} ({self.controller}, {self.model})")
+        return html_table(
+            ["measure", "value"],
+            [[human_header(k), v] for k, v in rows],
+            f"Move: {self.label} ({self.controller}, {self.model})",
+        )
 
     def to_csv(self) -> str:
         """Histories as CSV text (one row per sample)."""
-        cols = [self.t, self.x, self.y, self.x_cmd, self.y_cmd, self.q[:, 0], self.q[:, 1], self.q_ref[:, 0],
-                self.q_ref[:, 1], self.tau[:, 0], self.tau[:, 1], self.deviation_mm]
+        cols = [
+            self.t,
+            self.x,
+            self.y,
+            self.x_cmd,
+            self.y_cmd,
+            self.q[:, 0],
+            self.q[:, 1],
+            self.q_ref[:, 0],
+            self.q_ref[:, 1],
+            self.tau[:, 0],
+            self.tau[:, 1],
+            self.deviation_mm,
+        ]
         head = "t_s,x_m,y_m,x_cmd_m,y_cmd_m,q1_rad,q2_rad,q1_ref_rad,q2_ref_rad,tau1_nm,tau2_nm,deviation_mm"
         rows = np.column_stack(cols)
         return head + "\n" + "\n".join(",".join(f"{v:.9g}" for v in r) for r in rows) + "\n"
 
 
-def measure_move(t: np.ndarray, x: np.ndarray, y: np.ndarray, x_cmd: np.ndarray, y_cmd: np.ndarray,
-                 tau: np.ndarray, target: tuple[float, float], reference_end: float, band_mm: float = DEFAULT_BAND_MM,
-                 window: float | None = None, stays_in_band: bool = True) -> dict:
+def measure_move(
+    t: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    x_cmd: np.ndarray,
+    y_cmd: np.ndarray,
+    tau: np.ndarray,
+    target: tuple[float, float],
+    reference_end: float,
+    band_mm: float = DEFAULT_BAND_MM,
+    window: float | None = None,
+    stays_in_band: bool = True,
+) -> dict:
     """The measures of a move from sampled histories (see the module docstring).
 
     Parameters

@@ -21,8 +21,7 @@ from scaralab.control.moves.plan import MovePlan, plan_move
 from scaralab.control.moves.reference import ToolReference
 from scaralab.control.moves.result import MoveResult, measure_move
 from scaralab.control.plant import FLEXIBLE_PLANTS, bending_split, servo_tail_matrices, simulate, simulate_batch
-from scaralab.control.policy import (DEFAULT_ATOL, DEFAULT_RTOL,
-                                     DIVERGED_MM, MAX_EXTENSIONS)
+from scaralab.control.policy import DEFAULT_ATOL, DEFAULT_RTOL, DIVERGED_MM, MAX_EXTENSIONS
 from scaralab.control.preview import design_preview, simulate_linear_pd, simulate_preview, simulate_preview_nonlinear
 from scaralab.errors import ConfigError
 from scaralab.kinematics.closed_form import forward
@@ -30,8 +29,15 @@ from scaralab.kinematics.closed_form import forward
 __all__ = ["run_moves", "run_moves_fixed_step", "run_move"]
 
 
-def _tail_bound(plan: MovePlan, matrix: np.ndarray, output: np.ndarray, state: np.ndarray, dt: float | None,
-                resolution_m: float, after: float) -> tuple[bool, float | None]:
+def _tail_bound(
+    plan: MovePlan,
+    matrix: np.ndarray,
+    output: np.ndarray,
+    state: np.ndarray,
+    dt: float | None,
+    resolution_m: float,
+    after: float,
+) -> tuple[bool, float | None]:
     """(proved, next record length): whether the modal envelope at the end of the record stays inside
     the band, and if not the record length after the reference [s] to try next (None: stop)."""
     level = 1e-3 * plan.band_mm - resolution_m
@@ -48,11 +54,22 @@ def _tail_bound(plan: MovePlan, matrix: np.ndarray, output: np.ndarray, state: n
     return False, min(plan.settle_limit, after + 1.1 * need + 0.1)
 
 
-def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model: str, *,
-            state: np.ndarray, closed_loop: np.ndarray, output: np.ndarray, dt: float | None,
-            angle_resolution: np.ndarray, bend: np.ndarray | None = None,
-            drive: tuple[np.ndarray, np.ndarray] | None = None,
-            tool: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[MoveResult, float | None]:
+def _finish(
+    plan: MovePlan,
+    t: np.ndarray,
+    q: np.ndarray,
+    tau: np.ndarray,
+    model: str,
+    *,
+    state: np.ndarray,
+    closed_loop: np.ndarray,
+    output: np.ndarray,
+    dt: float | None,
+    angle_resolution: np.ndarray,
+    bend: np.ndarray | None = None,
+    drive: tuple[np.ndarray, np.ndarray] | None = None,
+    tool: tuple[np.ndarray, np.ndarray] | None = None,
+) -> tuple[MoveResult, float | None]:
     """Measures of one run cut at the plan's record end, and the record length to try next (None: final).
     ``bend`` (n, 2) [m]: the tool-point deflection of bending links and quill (added to the kinematics);
     ``drive``: motor speeds [rad/s] and joint torsions [rad], (n, 2) each (default: from the 8-entry state);
@@ -87,20 +104,50 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
     after = float(t[-1] - cmd.end_time)
     with np.errstate(invalid="ignore", over="ignore"):
         proved, nxt = _tail_bound(plan, closed_loop, output, state[-1], dt, resolution_m, after)
-        m = measure_move(t, x, y, x_cmd, y_cmd, tau, plan.ref.target, cmd.end_time, plan.band_mm,
-                         window=plan.settle_window, stays_in_band=proved)
+        m = measure_move(
+            t,
+            x,
+            y,
+            x_cmd,
+            y_cmd,
+            tau,
+            plan.ref.target,
+            cmd.end_time,
+            plan.band_mm,
+            window=plan.settle_window,
+            stays_in_band=proved,
+        )
     if not stable:
         m.update(residual_amplitude_mm=math.inf, settling_time_s=math.nan, cycle_time_s=math.nan)
         nxt = None
     result = MoveResult(
-        t=t, x=x, y=y, x_cmd=x_cmd, y_cmd=y_cmd, q=q, q_ref=q_ref, tau=tau, deviation_mm=m["deviation_mm"],
-        target=plan.ref.target, reference_end_s=cmd.end_time, residual_amplitude_mm=m["residual_amplitude_mm"],
-        settling_time_s=m["settling_time_s"], cycle_time_s=m["cycle_time_s"],
-        max_tracking_error_mm=m["max_tracking_error_mm"], peak_torque_nm=m["peak_torque_nm"], band_mm=plan.band_mm,
-        shaper=plan.shaper, label=plan.label, controller=plan.controller, model=model,
-        resolution_mm=1e3 * resolution_m, settling_checked_s=round(after, 9), settle_window_s=plan.settle_window,
+        t=t,
+        x=x,
+        y=y,
+        x_cmd=x_cmd,
+        y_cmd=y_cmd,
+        q=q,
+        q_ref=q_ref,
+        tau=tau,
+        deviation_mm=m["deviation_mm"],
+        target=plan.ref.target,
+        reference_end_s=cmd.end_time,
+        residual_amplitude_mm=m["residual_amplitude_mm"],
+        settling_time_s=m["settling_time_s"],
+        cycle_time_s=m["cycle_time_s"],
+        max_tracking_error_mm=m["max_tracking_error_mm"],
+        peak_torque_nm=m["peak_torque_nm"],
+        band_mm=plan.band_mm,
+        shaper=plan.shaper,
+        label=plan.label,
+        controller=plan.controller,
+        model=model,
+        resolution_mm=1e3 * resolution_m,
+        settling_checked_s=round(after, 9),
+        settle_window_s=plan.settle_window,
         limits=limit_usage(plan.plant, t, tau, speed, torsion),
-        motor_speed=speed, deflection=torsion,
+        motor_speed=speed,
+        deflection=torsion,
         bending=bending_split(plan.plant, plan.z, plan.model) if plan.model in FLEXIBLE_PLANTS else None,
         stable=stable,
     )
@@ -110,17 +157,23 @@ def _finish(plan: MovePlan, t: np.ndarray, q: np.ndarray, tau: np.ndarray, model
 def _model_name(plan: MovePlan) -> str:
     if plan.controller == "preview":
         meas = "motor encoders + Kalman observer" if plan.observer else "full state"
-        where = "linearised flexible-joint at the end pose" if plan.linear else "nonlinear flexible-joint (sampled-data)"
+        where = (
+            "linearised flexible-joint at the end pose" if plan.linear else "nonlinear flexible-joint (sampled-data)"
+        )
         return f"{where}, LQ preview designed at the end pose (N = {plan.preview_horizon}, {meas})"
     ff = f" + {plan.feedforward} feedforward" if plan.feedforward != "none" else ""
     d = plan.plant.drives
-    servo = "PD servo" + (" with PI velocity loop" if d.velocity_integral_time is not None else "") + \
-        (" and current loop" if d.current_loop_bandwidth is not None else "")
+    servo = (
+        "PD servo"
+        + (" with PI velocity loop" if d.velocity_integral_time is not None else "")
+        + (" and current loop" if d.current_loop_bandwidth is not None else "")
+    )
     if plan.model in FLEXIBLE_PLANTS:
         split = bending_split(plan.plant, plan.z, plan.model)
         return f"nonlinear {plan.model} (reduced bending links and quill: {split.text()}), {servo}" + ff
-    return (f"linearised flexible-joint at the end pose, {servo}" if plan.linear
-            else f"nonlinear flexible-joint, {servo}") + ff
+    return (
+        f"linearised flexible-joint at the end pose, {servo}" if plan.linear else f"nonlinear flexible-joint, {servo}"
+    ) + ff
 
 
 def _pd_tail(plan: MovePlan) -> tuple[np.ndarray, np.ndarray]:
@@ -148,8 +201,9 @@ def servo_tail_state(sim: Any, q_end: Any) -> np.ndarray:
     """
     nf = int(sim.n_bending)
     ex = np.zeros((sim.t.size, 0)) if sim.extra is None else sim.extra
-    return np.hstack([sim.q - q_end, sim.theta - q_end, ex[:, :nf], sim.dq, sim.dtheta, ex[:, nf:2 * nf],
-                      ex[:, 2 * nf:]])
+    return np.hstack(
+        [sim.q - q_end, sim.theta - q_end, ex[:, :nf], sim.dq, sim.dtheta, ex[:, nf : 2 * nf], ex[:, 2 * nf :]]
+    )
 
 
 def _finish_servo(plan: MovePlan, sim: Any, rtol: float, atol: float) -> tuple[MoveResult, float | None]:
@@ -157,18 +211,41 @@ def _finish_servo(plan: MovePlan, sim: Any, rtol: float, atol: float) -> tuple[M
     state = servo_tail_state(sim, q_end)
     a, c = _pd_tail(plan)
     keep = sim.t <= plan.t_end + 1e-9
-    return _finish(plan, sim.t, sim.q, sim.tau, _model_name(plan), state=state, closed_loop=a, output=c, dt=None,
-                   angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol), bend=sim.tool_deflection,
-                   drive=(sim.dtheta, sim.theta - sim.q), tool=(sim.x, sim.y))
+    return _finish(
+        plan,
+        sim.t,
+        sim.q,
+        sim.tau,
+        _model_name(plan),
+        state=state,
+        closed_loop=a,
+        output=c,
+        dt=None,
+        angle_resolution=_settle.ode_angle_resolution(sim.q[keep], rtol, atol),
+        bend=sim.tool_deflection,
+        drive=(sim.dtheta, sim.theta - sim.q),
+        tool=(sim.x, sim.y),
+    )
 
 
 def _finish_sampled(plan: MovePlan, sim: Any) -> tuple[MoveResult, float | None]:
-    return _finish(plan, sim.t, sim.q, sim.tau, _model_name(plan), state=sim.state, closed_loop=sim.closed_loop,
-                   output=sim.closed_loop_output, dt=sim.dt, angle_resolution=sim.angle_resolution)
+    return _finish(
+        plan,
+        sim.t,
+        sim.q,
+        sim.tau,
+        _model_name(plan),
+        state=sim.state,
+        closed_loop=sim.closed_loop,
+        output=sim.closed_loop_output,
+        dt=sim.dt,
+        angle_resolution=sim.angle_resolution,
+    )
 
 
-def _run_pass(plans: list[MovePlan], rtol: float, atol: float, ids: list[int] | None = None,
-              previous: dict | None = None) -> list[tuple[MoveResult, float | None]]:
+def _run_pass(
+    plans: list[MovePlan], rtol: float, atol: float, ids: list[int] | None = None, previous: dict | None = None
+) -> list[tuple[MoveResult, float | None]]:
     """One simulation of every plan (the grouping of :func:`run_moves`).  ``previous`` maps a plan's id (``ids``)
     to its nonlinear PD simulation of the pass before: an extended record continues it (simulate_batch's
     resume), and the new one is stored there."""
@@ -181,8 +258,9 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float, ids: list[int] | 
         q_end = p.jref.q[-1]
         key = (id(p.robot), float(q_end[0]), float(q_end[1]), p.preview_horizon, p.dt, p.observer)
         if key not in designs:
-            designs[key] = design_preview(p.robot, float(q_end[0]), float(q_end[1]), p.preview_horizon, p.dt,
-                                          observer=p.observer)
+            designs[key] = design_preview(
+                p.robot, float(q_end[0]), float(q_end[1]), p.preview_horizon, p.dt, observer=p.observer
+            )
         return designs[key]
 
     for i, p in enumerate(plans):
@@ -199,8 +277,9 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float, ids: list[int] | 
             preview_groups.setdefault(key, []).append(i)
     for idx in preview_groups.values():
         p0 = plans[idx[0]]
-        sims = simulate_preview_nonlinear(p0.robot, p0.jref, max(plans[i].t_end for i in idx), design=design(p0),
-                                          plant=[plans[i].plant for i in idx])
+        sims = simulate_preview_nonlinear(
+            p0.robot, p0.jref, max(plans[i].t_end for i in idx), design=design(p0), plant=[plans[i].plant for i in idx]
+        )
         for i, sim in zip(idx, sims):
             results[i] = _finish_sampled(plans[i], sim)
     for (ff, model, z), idx in groups.items():
@@ -208,11 +287,19 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float, ids: list[int] | 
         before = None if previous is None else [previous.get(ids[i]) for i in idx]
         # the histories of a run never extended end at its record; the others reach the batch's end, so
         # that an extension can continue them
-        batch = simulate_batch([plans[i].plant for i in idx], [plans[i].jref for i in idx], t_end, feedforward=ff,
-                               dt_out=plans[idx[0]].dt, rtol=rtol, atol=atol, model=model, z=z,
-                               resume=before if before and all(b is not None for b in before) else None,
-                               t_ends=[plans[i].t_end if plans[i].settle_limit <= plans[i].settle_window else t_end
-                                       for i in idx])
+        batch = simulate_batch(
+            [plans[i].plant for i in idx],
+            [plans[i].jref for i in idx],
+            t_end,
+            feedforward=ff,
+            dt_out=plans[idx[0]].dt,
+            rtol=rtol,
+            atol=atol,
+            model=model,
+            z=z,
+            resume=before if before and all(b is not None for b in before) else None,
+            t_ends=[plans[i].t_end if plans[i].settle_limit <= plans[i].settle_window else t_end for i in idx],
+        )
         for i, sim in zip(idx, batch):
             results[i] = _finish_servo(plans[i], sim, rtol, atol)
             if previous is not None:
@@ -220,8 +307,9 @@ def _run_pass(plans: list[MovePlan], rtol: float, atol: float, ids: list[int] | 
     return results
 
 
-def run_moves(plans: list[MovePlan], rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-              on_done: Any = None) -> list[MoveResult]:
+def run_moves(
+    plans: list[MovePlan], rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL, on_done: Any = None
+) -> list[MoveResult]:
     """Simulate planned moves until their settling is proved or refuted.
 
     The nonlinear PD runs with the same feedforward are integrated together
@@ -260,8 +348,7 @@ def _fixed_step_pass(plans: list[MovePlan], step: float) -> list[tuple[MoveResul
         dt = plans[idx[0]].dt
         t_end = max(plans[i].t_end for i in idx)
         robots, refs = [plans[i].plant for i in idx], [plans[i].jref for i in idx]
-        run = simulate_moves(robots, refs, t_end, feedforward=ff, step=step, dt_out=dt, torques=True, model=model,
-                             z=z)
+        run = simulate_moves(robots, refs, t_end, feedforward=ff, step=step, dt_out=dt, torques=True, model=model, z=z)
         fine = simulate_moves(robots, refs, t_end, feedforward=ff, step=0.5 * step, dt_out=dt, model=model, z=z)
         nf = run.n_bending
         for b, i in enumerate(idx):
@@ -271,16 +358,35 @@ def _fixed_step_pass(plans: list[MovePlan], step: float) -> list[tuple[MoveResul
             st = run.state[:m, b]
             q_end = p.jref.q[-1]
             # the order of the linearised closed loop (servo_tail_state): q, θm, η, their rates, servo states
-            state = np.hstack([st[:, 0:2] - q_end, st[:, 2:4] - q_end, st[:, 8:8 + nf], st[:, 4:6], st[:, 6:8],
-                               st[:, 8 + nf:8 + 2 * nf], st[:, 8 + 2 * nf:]])
+            state = np.hstack(
+                [
+                    st[:, 0:2] - q_end,
+                    st[:, 2:4] - q_end,
+                    st[:, 8 : 8 + nf],
+                    st[:, 4:6],
+                    st[:, 6:8],
+                    st[:, 8 + nf : 8 + 2 * nf],
+                    st[:, 8 + 2 * nf :],
+                ]
+            )
             keep = run.t[:mf] <= p.t_end + 1e-9
             err = 16.0 / 15.0 * np.abs(fine.state[:mf, b, 0:2] - st[:mf, 0:2])[keep].max(axis=0)
             a, c = _pd_tail(p)
             bend = None if run.tool_deflection is None else run.tool_deflection[:m, b]
-            results[i] = _finish(p, run.t[:m], st[:, 0:2], run.tau[:m, b],
-                                 f"{_model_name(p)}, fixed-step RK4 (h = {1e3 * step:g} ms)", state=state,
-                                 closed_loop=a, output=c, dt=None, angle_resolution=err, bend=bend,
-                                 drive=(st[:, 6:8], st[:, 2:4] - st[:, 0:2]))
+            results[i] = _finish(
+                p,
+                run.t[:m],
+                st[:, 0:2],
+                run.tau[:m, b],
+                f"{_model_name(p)}, fixed-step RK4 (h = {1e3 * step:g} ms)",
+                state=state,
+                closed_loop=a,
+                output=c,
+                dt=None,
+                angle_resolution=err,
+                bend=bend,
+                drive=(st[:, 6:8], st[:, 2:4] - st[:, 0:2]),
+            )
     return results
 
 
@@ -318,8 +424,10 @@ def run_moves_fixed_step(plans: list[MovePlan], *, step: float | None = None, on
     h = DEFAULT_BATCH_STEP_S if step is None else float(step)
     for p in plans:
         if not p.batchable:
-            raise ConfigError("integrator: rk4 integrates the nonlinear PD servo only (not the preview controller "
-                              "nor the linearised model)")
+            raise ConfigError(
+                "integrator: rk4 integrates the nonlinear PD servo only (not the preview controller "
+                "nor the linearised model)"
+            )
     return _until_settled(plans, lambda batch, ids: _fixed_step_pass(batch, h), on_done)
 
 
@@ -351,8 +459,9 @@ def _notify(callback: Any, i: int) -> None:
         callback(i)
 
 
-def run_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None, *, plant: Any = None,
-             label: str | None = None) -> MoveResult:
+def run_move(
+    robot: Any, ref: ToolReference, options: MoveOptions | None = None, *, plant: Any = None, label: str | None = None
+) -> MoveResult:
     """Shape, plan and simulate a move; return its measures.
 
     Parameters
@@ -402,8 +511,18 @@ def run_move(robot: Any, ref: ToolReference, options: MoveOptions | None = None,
     sim = None
     for attempt in range(MAX_EXTENSIONS + 1):
         # an extended record continues the integration of the shorter one (simulate's resume)
-        sim = simulate(plan.plant, plan.jref, plan.t_end, feedforward=opts.feedforward, dt_out=plan.dt, rtol=rtol,
-                       atol=atol, model=plan.model, z=plan.z, resume=sim)
+        sim = simulate(
+            plan.plant,
+            plan.jref,
+            plan.t_end,
+            feedforward=opts.feedforward,
+            dt_out=plan.dt,
+            rtol=rtol,
+            atol=atol,
+            model=plan.model,
+            z=plan.z,
+            resume=sim,
+        )
         result, nxt = _finish_servo(plan, sim, rtol, atol)
         if nxt is None or attempt == MAX_EXTENSIONS:
             return result

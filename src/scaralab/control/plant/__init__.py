@@ -57,15 +57,41 @@ References
 from __future__ import annotations
 
 from scaralab.control.plant.arm import ArmPlant, total_energy
-from scaralab.control.plant.bending import (BENDING_DAMPING_RATIO, LIGHT_DAMPING_RATIO, QUASI_STATIC_RATIO,
-                                           QUASI_STATIC_TOL, TIME_MODEL_TOL, BendingSplit, condensed_model,
-                                           project_bending, quasi_static_deflection_error, quasi_static_model,
-                                           series_compliance, series_compliance_correction, series_spring, time_model)
-from scaralab.control.plant.integrate import (MAX_INTEGRATOR_STEPS, STIFF_METHOD, check_integration_cost, fastest_pole,
-                                              integration_method)
-from scaralab.control.plant.linearised import (FLEXIBLE_PLANTS, PLANT_MODELS, bending_split, check_plant_model,
-                                               flexible_plant_model, linearised_servo_system, reference_input,
-                                               servo_forcing, servo_off, servo_tail_matrices)
+from scaralab.control.plant.bending import (
+    BENDING_DAMPING_RATIO,
+    LIGHT_DAMPING_RATIO,
+    QUASI_STATIC_RATIO,
+    QUASI_STATIC_TOL,
+    TIME_MODEL_TOL,
+    BendingSplit,
+    condensed_model,
+    project_bending,
+    quasi_static_deflection_error,
+    quasi_static_model,
+    series_compliance,
+    series_compliance_correction,
+    series_spring,
+    time_model,
+)
+from scaralab.control.plant.integrate import (
+    MAX_INTEGRATOR_STEPS,
+    STIFF_METHOD,
+    check_integration_cost,
+    fastest_pole,
+    integration_method,
+)
+from scaralab.control.plant.linearised import (
+    FLEXIBLE_PLANTS,
+    PLANT_MODELS,
+    bending_split,
+    check_plant_model,
+    flexible_plant_model,
+    linearised_servo_system,
+    reference_input,
+    servo_forcing,
+    servo_off,
+    servo_tail_matrices,
+)
 from scaralab.control.plant.reference import FEEDFORWARDS, JointReference, ReferenceTable, feedforward_torque
 from scaralab.control.plant.simulate import ServoSimulation, simulate, simulate_batch
 

@@ -51,9 +51,11 @@ def total_energy(robot: Any, q: Any, dq: Any, theta: Any, dtheta: Any) -> np.nda
     q, dq, theta, dtheta = (np.asarray(v, dtype=float) for v in (q, dq, theta, dtheta))
     m = mass_matrix(robot, q[..., 1])
     e = theta - q
-    return (0.5 * np.einsum("...i,...ij,...j->...", dq, m, dq)
-            + 0.5 * np.sum(np.asarray(robot.drives.reflected_inertia) * dtheta**2, axis=-1)
-            + 0.5 * np.sum(np.asarray(robot.joints.stiffness) * e**2, axis=-1))
+    return (
+        0.5 * np.einsum("...i,...ij,...j->...", dq, m, dq)
+        + 0.5 * np.sum(np.asarray(robot.drives.reflected_inertia) * dtheta**2, axis=-1)
+        + 0.5 * np.sum(np.asarray(robot.joints.stiffness) * e**2, axis=-1)
+    )
 
 
 class ArmPlant:
@@ -123,13 +125,17 @@ class ArmPlant:
         self.speed_max = stack(lambda r: r.drives.max_joint_speed or inf)
         self.limited = bool(servo and (np.isfinite(self.tau_max).any() or np.isfinite(self.speed_max).any()))
         # the reducers' catalogue curves (piecewise-linear springs); linear springs elsewhere
-        curves = [r.drives.reducer if r.drives.reducer is not None and r.drives.reducer.has_curve else None
-                  for r in robots]
+        curves = [
+            r.drives.reducer if r.drives.reducer is not None and r.drives.reducer.has_curve else None for r in robots
+        ]
         self.curved = any(c is not None for c in curves)
         if self.curved:
-            segs = [c.segments() if c is not None else (np.repeat(np.array(r.joints.stiffness, float)[:, None], 3, 1),
-                                                         np.full((2, 2), np.inf))
-                    for c, r in zip(curves, robots)]
+            segs = [
+                c.segments()
+                if c is not None
+                else (np.repeat(np.array(r.joints.stiffness, float)[:, None], 3, 1), np.full((2, 2), np.inf))
+                for c, r in zip(curves, robots)
+            ]
             self.k_seg = np.array([s[0] for s in segs])  # (B, 2, 3) [N m/rad]
             self.t_seg = np.array([s[1] for s in segs])  # (B, 2, 2) [N m]
         # the servo's states: velocity-loop integrators (conditional integration), current-loop lags
@@ -158,25 +164,27 @@ class ArmPlant:
                 full, splits = [p[0] for p in pairs], [p[1] for p in pairs]
             sizes = {(f.n, s.n_dynamic) for f, s in zip(full, splits)}
             if len(sizes) != 1:
-                raise ConfigError("robots: a flexible-link batch needs one reduced model size for every arm "
-                                  f"(got {sorted(sizes)} coordinates and dynamic bending vectors)")
+                raise ConfigError(
+                    "robots: a flexible-link batch needs one reduced model size for every arm "
+                    f"(got {sorted(sizes)} coordinates and dynamic bending vectors)"
+                )
             self.split = splits[0] if len(robots) == 1 else max(splits, key=lambda sp: sp.error)
             nd = splits[0].n_dynamic
             n_all = full[0].n
-            keep = np.r_[0:2, 4:4 + nd]  # links and dynamic beams (the rotors are decoupled: their inertia is B)
+            keep = np.r_[0:2, 4 : 4 + nd]  # links and dynamic beams (the rotors are decoupled: their inertia is B)
             self.flex = [condensed_model(f, nd) for f in full]
             self.nf = nd
             self.nq = n_all - 4 - nd
             self.m_parts = np.array([f.mass_parts[:, keep][:, :, keep] for f in full])  # (B, 6, nx, nx)
             bend = [sum(v for nm, v in f.stiffness_parts.items() if nm.endswith("bending")) for f in full]
             self.k_bend = np.array([kb[np.ix_(keep, keep)] for kb in bend])  # (B, nx, nx)
-            self.tip_parts = np.array([f.tip_rows[..., 4:4 + nd] for f in full])  # (B, 3, 2, nf)
-            self.c_bend = np.array([f.damping_matrix[4:4 + nd, 4:4 + nd] for f in full])  # (B, nf, nf)
+            self.tip_parts = np.array([f.tip_rows[..., 4 : 4 + nd] for f in full])  # (B, 3, 2, nf)
+            self.c_bend = np.array([f.damping_matrix[4 : 4 + nd, 4 : 4 + nd] for f in full])  # (B, nf, nf)
             if self.nq:
-                s = np.r_[4 + nd:n_all]
+                s = np.r_[4 + nd : n_all]
                 self.m_sx = np.array([f.mass_parts[:, s][:, :, keep] for f in full])  # (B, 6, nq, nx)
                 self.k_ss_inv = np.array([np.linalg.inv(kb[np.ix_(s, s)]) for kb in bend])  # (B, nq, nq)
-                self.c_sd = np.array([f.damping_matrix[np.ix_(s, np.r_[4:4 + nd])] for f in full])  # (B, nq, nf)
+                self.c_sd = np.array([f.damping_matrix[np.ix_(s, np.r_[4 : 4 + nd])] for f in full])  # (B, nq, nf)
                 self.tip_qs = np.array([f.tip_rows[..., s] for f in full])  # (B, 3, 2, nq)
                 # the series compliance (docs/models.md): A = M_xx^-1 M_xs, the hub angles q = y - A_q eta_s
                 self.m_xs = np.swapaxes(self.m_sx, -1, -2)  # (B, 6, nx, nq)
@@ -189,13 +197,20 @@ class ArmPlant:
                         p1 = t[..., 0] / k[..., 0]
                         p2 = p1 + (t[..., 1] - t[..., 0]) / k[..., 1]
                         self._segments = (p1, p2, t[..., 0] - k[..., 1] * p1, t[..., 1] - k[..., 2] * p2)
-                    self._seg_table = np.ascontiguousarray(np.concatenate(
-                        [np.stack(self._segments, axis=-1), k], axis=-1))  # (B, 2, 7)
+                    self._seg_table = np.ascontiguousarray(
+                        np.concatenate([np.stack(self._segments, axis=-1), k], axis=-1)
+                    )  # (B, 2, 7)
                 else:
                     self._seg_table = np.zeros((self.n, 2, 7))
-                self._loop_args = (np.ascontiguousarray(self.m_all[:, :, :2, :]),
-                                   np.ascontiguousarray(self.k_ss_inv), np.ascontiguousarray(self.k),
-                                   np.ascontiguousarray(self.c), self.curved, self._seg_table, _SERIES_NEWTON_STEPS)
+                self._loop_args = (
+                    np.ascontiguousarray(self.m_all[:, :, :2, :]),
+                    np.ascontiguousarray(self.k_ss_inv),
+                    np.ascontiguousarray(self.k),
+                    np.ascontiguousarray(self.c),
+                    self.curved,
+                    self._seg_table,
+                    _SERIES_NEWTON_STEPS,
+                )
         self.i_eta = 8
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
@@ -242,7 +257,7 @@ class ArmPlant:
         """
         if not self.current_loop:
             return u
-        return np.where(np.isfinite(self.wc), st[..., self.i_tau:self.i_tau + 2], u)
+        return np.where(np.isfinite(self.wc), st[..., self.i_tau : self.i_tau + 2], u)
 
     def quasi_static_bending(self, st: np.ndarray) -> np.ndarray:
         """The quasi-static bending coordinates η_s = −K_ss⁻¹ (M_sx(q2) x'' + q2' M'_sx(q2) x' + C_sd η_d') [m].
@@ -266,7 +281,7 @@ class ArmPlant:
             return np.zeros(st.shape[:-1] + (0,))
         nf = self.nf
         acc = self.link_dynamics(st, self.spring(st))  # (..., B, 2 + nf)
-        v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
+        v = np.concatenate([st[..., 4:6], st[..., 8 + nf : 8 + 2 * nf]], axis=-1)
         w, dw = self._weights(st[..., 1])
         m = np.einsum("...k,...kij->...ij", w, self.m_sx)
         dm = np.einsum("...k,...kij->...ij", dw, self.m_sx)
@@ -296,7 +311,7 @@ class ArmPlant:
         c, s = np.cos(q2)[..., None, None], np.sin(q2)[..., None, None]
         local = np.zeros(st.shape[:-1] + (2,))
         if self.nf:
-            eta = st[..., self.i_eta:self.i_eta + self.nf]
+            eta = st[..., self.i_eta : self.i_eta + self.nf]
             rows = self.tip_parts[:, 0] + c * self.tip_parts[:, 1] + s * self.tip_parts[:, 2]  # (..., B, 2, nf)
             local = local + np.einsum("...ij,...j->...i", rows, eta)  # along, across link 2
         if self.nq:
@@ -354,12 +369,19 @@ class ArmPlant:
         w, dw = np.empty(q2.shape + (6,)), np.empty(q2.shape + (6,))
         sc = s * c
         w[..., 0], w[..., 1], w[..., 2], w[..., 3], w[..., 4], w[..., 5] = 1.0, c, s, c * c, s * s, sc
-        dw[..., 0], dw[..., 1], dw[..., 2], dw[..., 3], dw[..., 4], dw[..., 5] = 0.0, -s, c, -2.0 * sc, 2.0 * sc, \
-            c * c - s * s
+        dw[..., 0], dw[..., 1], dw[..., 2], dw[..., 3], dw[..., 4], dw[..., 5] = (
+            0.0,
+            -s,
+            c,
+            -2.0 * sc,
+            2.0 * sc,
+            c * c - s * s,
+        )
         return w, dw
 
-    def _relief(self, st: np.ndarray, w: np.ndarray | None = None,
-                m: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def _relief(
+        self, st: np.ndarray, w: np.ndarray | None = None, m: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """A = M_xx⁻¹ M_xs (..., B, nx, nq) and the series compliance G = A_q K_ss⁻¹ A_qᵀ (..., B, 2, 2)."""
         if m is None:
             m = np.einsum("...k,...kij->...ij", self._weights(st[..., 1])[0] if w is None else w, self.m_all)
@@ -395,9 +417,16 @@ class ArmPlant:
             de = flat[:, 6:8] - flat[:, 4:6]
             ib = np.tile(np.arange(self.n), flat.shape[0] // self.n)
             out = np.empty((flat.shape[0], 2))
-            series_compiled()(*cols, np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1]),
-                              np.ascontiguousarray(de[:, 0]), np.ascontiguousarray(de[:, 1]), ib,
-                              *self._loop_args, out)
+            series_compiled()(
+                *cols,
+                np.ascontiguousarray(e[:, 0]),
+                np.ascontiguousarray(e[:, 1]),
+                np.ascontiguousarray(de[:, 0]),
+                np.ascontiguousarray(de[:, 1]),
+                ib,
+                *self._loop_args,
+                out,
+            )
             return out.reshape(st.shape[:-1] + (2,))
         nx = 2 + nf
         w, dw = self._weights(st[..., 1])
@@ -405,7 +434,7 @@ class ArmPlant:
         dm = np.einsum("...k,...kij->...ij", dw, self.m_all)
         a, g = self._relief(st, m=m)
         aq = a[..., :2, :]
-        v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
+        v = np.concatenate([st[..., 4:6], st[..., 8 + nf : 8 + 2 * nf]], axis=-1)
         dmv = np.einsum("...ij,...i->...j", dm, v)  # (dM_xx v, dM_sx v): dM_xx is symmetric
         r_x = -st[..., 5:6] * dmv[..., :nx]
         r_x[..., 1] += 0.5 * np.einsum("...i,...i->...", v, dmv[..., :nx])
@@ -426,8 +455,10 @@ class ArmPlant:
         def segment(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             x = np.abs(phi)
             first, second = x <= p1, x <= p2
-            return (np.where(first, k1, np.where(second, k2, k3)),
-                    np.sign(phi) * np.where(first, 0.0, np.where(second, b2, b3)))
+            return (
+                np.where(first, k1, np.where(second, k2, k3)),
+                np.sign(phi) * np.where(first, 0.0, np.where(second, b2, b3)),
+            )
 
         kt, b = segment(e)
         for _ in range(_SERIES_NEWTON_STEPS):
@@ -462,7 +493,7 @@ class ArmPlant:
         tau = self.kp * (ref[..., 0:2] - st[..., 2:4]) + self.kd * (ref[..., 2:4] - st[..., 6:8]) + ref[..., 4:6]
         if not self.pi:
             return (tau if not self.limited else self.limit(tau, st, ref)), None
-        tau = tau + self.ki * st[..., self.i_z:self.i_z + 2]
+        tau = tau + self.ki * st[..., self.i_z : self.i_z + 2]
         ev = ref[..., 2:4] + self.kpos * (ref[..., 0:2] - st[..., 2:4]) - st[..., 6:8]
         if not self.limited:
             return tau, ev
@@ -471,7 +502,7 @@ class ArmPlant:
         ev = w_lim - st[..., 6:8]
         over = w_lim != w_cmd
         if np.any(over):
-            tau = np.where(over, self.kd * ev + self.ki * st[..., self.i_z:self.i_z + 2] + ref[..., 4:6], tau)
+            tau = np.where(over, self.kd * ev + self.ki * st[..., self.i_z : self.i_z + 2] + ref[..., 4:6], tau)
         u = np.clip(tau, -self.tau_max, self.tau_max)
         # conditional integration: hold the integrator while the command saturates in e_v's direction
         if not self.anti_windup:
@@ -553,8 +584,8 @@ class ArmPlant:
             acc[:, 0], acc[:, 1] = forward_dynamics_flat(self._fd, st[:, 1], st[:, 4], st[:, 5], f[:, 0], f[:, 1])
             return acc
         nf = self.nf
-        x = np.concatenate([st[..., 0:2], st[..., 8:8 + nf]], axis=-1)
-        v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
+        x = np.concatenate([st[..., 0:2], st[..., 8 : 8 + nf]], axis=-1)
+        v = np.concatenate([st[..., 4:6], st[..., 8 + nf : 8 + 2 * nf]], axis=-1)
         w, dw = self._weights(st[..., 1])
         m = np.einsum("...k,...kij->...ij", w, self.m_parts)
         dm = np.einsum("...k,...kij->...ij", dw, self.m_parts)
@@ -590,11 +621,11 @@ class ArmPlant:
         nf = self.nf
         parts = [st[..., 4:8], acc[..., 0:2], (tau - f) / self.b]
         if nf:
-            parts += [st[..., 8 + nf:8 + 2 * nf], acc[..., 2:]]
+            parts += [st[..., 8 + nf : 8 + 2 * nf], acc[..., 2:]]
         if self.pi:
             parts.append(np.zeros_like(u) if zdot is None else zdot)
         if self.current_loop:
-            tq = st[..., self.i_tau:self.i_tau + 2]
+            tq = st[..., self.i_tau : self.i_tau + 2]
             parts.append(np.where(np.isfinite(self.wc), self.wc * (u - tq), 0.0))
         return np.concatenate(parts, axis=-1)
 
@@ -638,8 +669,16 @@ class ArmPlant:
         callable or None
             ``rhs(t, y) -> list`` of the 8 state rates, ``y`` the state (8,) at time ``t`` [s].
         """
-        if not (self.n == 1 and self.n_state == 8 and not self.nf and not self.curved and not self.limited
-                and not self.pi and not self.current_loop and self.model == "flexible-joint"):
+        if not (
+            self.n == 1
+            and self.n_state == 8
+            and not self.nf
+            and not self.curved
+            and not self.limited
+            and not self.pi
+            and not self.current_loop
+            and self.model == "flexible-joint"
+        ):
             return None
         kp1, kp2 = (float(v) for v in self.kp[0])
         kd1, kd2 = (float(v) for v in self.kd[0])
@@ -692,12 +731,15 @@ class ArmPlant:
             m = mass_matrix(self.arm, st[..., 1])
             return 0.5 * np.einsum("...i,...ij,...j->...", st[..., 4:6], m, st[..., 4:6]) + rot
         nf = self.nf
-        x = np.concatenate([st[..., 0:2], st[..., 8:8 + nf]], axis=-1)
-        v = np.concatenate([st[..., 4:6], st[..., 8 + nf:8 + 2 * nf]], axis=-1)
+        x = np.concatenate([st[..., 0:2], st[..., 8 : 8 + nf]], axis=-1)
+        v = np.concatenate([st[..., 4:6], st[..., 8 + nf : 8 + 2 * nf]], axis=-1)
         w = self._weights(st[..., 1])[0]
         m = np.einsum("...k,...kij->...ij", w, self.m_parts)
-        return (0.5 * np.einsum("...i,...ij,...j->...", v, m, v)
-                + 0.5 * np.einsum("...i,...ij,...j->...", x, self.k_bend, x) + rot)
+        return (
+            0.5 * np.einsum("...i,...ij,...j->...", v, m, v)
+            + 0.5 * np.einsum("...i,...ij,...j->...", x, self.k_bend, x)
+            + rot
+        )
 
     def rk4_hold(self, st: np.ndarray, u: np.ndarray, dt: float, substeps: int = 2) -> np.ndarray:
         """Advance the state (B, n_state) over ``dt`` [s] with the torques (B, 2) held (zero-order hold), classical RK4.

@@ -20,8 +20,14 @@ from typing import Any
 import numpy as np
 
 from scaralab.models import flexible_joint as fj
-from scaralab.models.flexible_link import (REFERENCE_Q2, FlexibleArmModel, frequencies_hz, frequency_change,
-                                           pose_model, rigid_body_modes)
+from scaralab.models.flexible_link import (
+    REFERENCE_Q2,
+    FlexibleArmModel,
+    frequencies_hz,
+    frequency_change,
+    pose_model,
+    rigid_body_modes,
+)
 from scaralab.models.registry import ModelOptions
 
 __all__ = [
@@ -87,15 +93,25 @@ def project_bending(arm: FlexibleArmModel, basis: np.ndarray, q2_ref: float = 0.
     def tt(a: np.ndarray) -> np.ndarray:
         return t.T @ a @ t
 
-    drawing = {nm: {"x": d["x"], "axial": d["axial"] @ t, "transverse": d["transverse"] @ t}
-               for nm, d in arm.drawing.items()}
+    drawing = {
+        nm: {"x": d["x"], "axial": d["axial"] @ t, "transverse": d["transverse"] @ t} for nm, d in arm.drawing.items()
+    }
     names = tuple(arm.dof_names[:nj]) + tuple(f"bend{j + 1}" for j in range(r))
     units = tuple(arm.dof_units[:nj]) + ("m",) * r
-    return replace(arm, dof_names=names, dof_units=units, mass_parts=np.stack([tt(a) for a in arm.mass_parts]),
-                   stiffness_matrix=tt(arm.stiffness_matrix), damping_matrix=tt(arm.damping_matrix),
-                   stiffness_parts={k: tt(v) for k, v in arm.stiffness_parts.items()},
-                   tip_rows=arm.tip_rows @ t, joint_torque_matrix=t.T @ arm.joint_torque_matrix, drawing=drawing,
-                   _cb_basis={}, servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t))
+    return replace(
+        arm,
+        dof_names=names,
+        dof_units=units,
+        mass_parts=np.stack([tt(a) for a in arm.mass_parts]),
+        stiffness_matrix=tt(arm.stiffness_matrix),
+        damping_matrix=tt(arm.damping_matrix),
+        stiffness_parts={k: tt(v) for k, v in arm.stiffness_parts.items()},
+        tip_rows=arm.tip_rows @ t,
+        joint_torque_matrix=t.T @ arm.joint_torque_matrix,
+        drawing=drawing,
+        _cb_basis={},
+        servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t),
+    )
 
 
 @functools.lru_cache(maxsize=16)
@@ -253,19 +269,27 @@ class BendingSplit:
         n = self.n_dynamic + self.n_quasi_static
         out = f"{n} bending vectors: {self.n_dynamic} dynamic, {self.n_quasi_static} quasi-static"
         if self.n_quasi_static:
-            out += (f" (joints-free >= {min(self.vector_hz[self.n_dynamic:]):.4g} Hz, above {self.ratio:g} x "
-                    f"{self.motion_hz:.4g} Hz; error estimate {100 * self.error:.2g} %")
+            out += (
+                f" (joints-free >= {min(self.vector_hz[self.n_dynamic :]):.4g} Hz, above {self.ratio:g} x "
+                f"{self.motion_hz:.4g} Hz; error estimate {100 * self.error:.2g} %"
+            )
             out += ")" if self.valid else f", OVER the {100 * self.tolerance:.2g} % tolerance)"
         return out
 
     def to_dict(self) -> dict:
         """JSON-ready (unit-suffixed keys)."""
-        return {"bending_vectors_dynamic": self.n_dynamic, "bending_vectors_quasi_static": self.n_quasi_static,
-                "quasi_static_ratio": self.ratio, "bending_vector_frequencies_hz": list(self.vector_hz),
-                "servo_band_hz": self.servo_hz, "motion_band_hz": self.motion_hz,
-                "quasi_static_deflection_error": self.deflection_error,
-                "quasi_static_mode_shift": self.mode_shift, "quasi_static_tolerance": self.tolerance,
-                "quasi_static_valid": self.valid}
+        return {
+            "bending_vectors_dynamic": self.n_dynamic,
+            "bending_vectors_quasi_static": self.n_quasi_static,
+            "quasi_static_ratio": self.ratio,
+            "bending_vector_frequencies_hz": list(self.vector_hz),
+            "servo_band_hz": self.servo_hz,
+            "motion_band_hz": self.motion_hz,
+            "quasi_static_deflection_error": self.deflection_error,
+            "quasi_static_mode_shift": self.mode_shift,
+            "quasi_static_tolerance": self.tolerance,
+            "quasi_static_valid": self.valid,
+        }
 
 
 def _transform_bending(arm: FlexibleArmModel, phi: np.ndarray) -> FlexibleArmModel:
@@ -278,15 +302,24 @@ def _transform_bending(arm: FlexibleArmModel, phi: np.ndarray) -> FlexibleArmMod
     def tt(a: np.ndarray) -> np.ndarray:
         return t.T @ a @ t
 
-    drawing = {nm: {"x": d["x"], "axial": d["axial"] @ t, "transverse": d["transverse"] @ t}
-               for nm, d in arm.drawing.items()}
+    drawing = {
+        nm: {"x": d["x"], "axial": d["axial"] @ t, "transverse": d["transverse"] @ t} for nm, d in arm.drawing.items()
+    }
     names = tuple(arm.dof_names[:nj]) + tuple(f"bend{j + 1}" for j in range(phi.shape[1]))
-    return replace(arm, dof_names=names, dof_units=tuple(arm.dof_units[:nj]) + ("m",) * phi.shape[1],
-                   mass_parts=np.stack([tt(a) for a in arm.mass_parts]), stiffness_matrix=tt(arm.stiffness_matrix),
-                   damping_matrix=tt(arm.damping_matrix),
-                   stiffness_parts={k: tt(v) for k, v in arm.stiffness_parts.items()},
-                   tip_rows=arm.tip_rows @ t, joint_torque_matrix=t.T @ arm.joint_torque_matrix, drawing=drawing,
-                   _cb_basis={}, servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t))
+    return replace(
+        arm,
+        dof_names=names,
+        dof_units=tuple(arm.dof_units[:nj]) + ("m",) * phi.shape[1],
+        mass_parts=np.stack([tt(a) for a in arm.mass_parts]),
+        stiffness_matrix=tt(arm.stiffness_matrix),
+        damping_matrix=tt(arm.damping_matrix),
+        stiffness_parts={k: tt(v) for k, v in arm.stiffness_parts.items()},
+        tip_rows=arm.tip_rows @ t,
+        joint_torque_matrix=t.T @ arm.joint_torque_matrix,
+        drawing=drawing,
+        _cb_basis={},
+        servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t),
+    )
 
 
 def _free_mass(m: np.ndarray, nj: int) -> np.ndarray:
@@ -318,14 +351,24 @@ def condensed_model(arm: FlexibleArmModel, n_dynamic: int) -> FlexibleArmModel:
         return arm
     t = np.eye(arm.n)[:, :keep]
     sl = slice(0, keep)
-    drawing = {nm: {"x": d["x"], "axial": d["axial"][..., sl], "transverse": d["transverse"][..., sl]}
-               for nm, d in arm.drawing.items()}
-    return replace(arm, dof_names=arm.dof_names[:keep], dof_units=arm.dof_units[:keep],
-                   mass_parts=arm.mass_parts[:, sl, sl], stiffness_matrix=arm.stiffness_matrix[sl, sl],
-                   damping_matrix=arm.damping_matrix[sl, sl],
-                   stiffness_parts={k: v[sl, sl] for k, v in arm.stiffness_parts.items()},
-                   tip_rows=arm.tip_rows[..., sl], joint_torque_matrix=arm.joint_torque_matrix[sl], drawing=drawing,
-                   _cb_basis={}, servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t))
+    drawing = {
+        nm: {"x": d["x"], "axial": d["axial"][..., sl], "transverse": d["transverse"][..., sl]}
+        for nm, d in arm.drawing.items()
+    }
+    return replace(
+        arm,
+        dof_names=arm.dof_names[:keep],
+        dof_units=arm.dof_units[:keep],
+        mass_parts=arm.mass_parts[:, sl, sl],
+        stiffness_matrix=arm.stiffness_matrix[sl, sl],
+        damping_matrix=arm.damping_matrix[sl, sl],
+        stiffness_parts={k: v[sl, sl] for k, v in arm.stiffness_parts.items()},
+        tip_rows=arm.tip_rows[..., sl],
+        joint_torque_matrix=arm.joint_torque_matrix[sl],
+        drawing=drawing,
+        _cb_basis={},
+        servo_states=None if arm.servo_states is None else arm.servo_states.transformed(t),
+    )
 
 
 def series_compliance(arm: FlexibleArmModel, n_dynamic: int, q2: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -354,8 +397,8 @@ def series_compliance(arm: FlexibleArmModel, n_dynamic: int, q2: Any) -> tuple[n
         G, symmetric positive semi-definite.
     """
     nd = int(n_dynamic)
-    keep = np.r_[0:2, arm.n_joint:arm.n_joint + nd]
-    s = np.r_[arm.n_joint + nd:arm.n]
+    keep = np.r_[0:2, arm.n_joint : arm.n_joint + nd]
+    s = np.r_[arm.n_joint + nd : arm.n]
     m = arm.mass_matrix(q2)
     a = np.linalg.solve(m[..., keep[:, None], keep], m[..., keep[:, None], s])
     kinv = np.linalg.inv(arm.stiffness_matrix[np.ix_(s, s)])
@@ -436,8 +479,9 @@ def _servo_band_hz(robot: Any, q2: np.ndarray) -> float:
 
 
 @functools.lru_cache(maxsize=16)
-def quasi_static_model(robot: Any, z: float = 0.0,
-                       ratio: float = QUASI_STATIC_RATIO) -> tuple[FlexibleArmModel, BendingSplit]:
+def quasi_static_model(
+    robot: Any, z: float = 0.0, ratio: float = QUASI_STATIC_RATIO
+) -> tuple[FlexibleArmModel, BendingSplit]:
     """The time model with its bending vectors split into dynamic and quasi-static ones.
 
     Each bending vector's frequency is taken with the joints *free* (the bending block's mass with the
@@ -511,7 +555,7 @@ def quasi_static_model(robot: Any, z: float = 0.0,
     if nq == 0:
         return arm, BendingSplit(nd, 0, float(ratio), vec_hz, servo, motion)
     # the quasi-static block's lowest joints-free frequency over the poses, and the deflection error there
-    ks = arm.stiffness_matrix[nj + nd:, nj + nd:]
+    ks = arm.stiffness_matrix[nj + nd :, nj + nd :]
     ms = _free_mass(arm.mass_matrix(q2), nj)[:, nd:, nd:]
     f_qs = min(math.sqrt(eigh(ks, m, eigvals_only=True)[0]) for m in ms) / (2.0 * math.pi)
     defl = quasi_static_deflection_error(motion / f_qs)
@@ -519,7 +563,8 @@ def quasi_static_model(robot: Any, z: float = 0.0,
     full = frequencies_hz(arm, q2)[:, :keep]
     cond = condensed_model(arm, nd)
     dk, _ = series_compliance_correction(arm, nd, q2)
-    dyn = np.array([frequencies_hz(replace(cond, stiffness_matrix=cond.stiffness_matrix + d), q)[:keep]
-                    for q, d in zip(q2, dk)])
+    dyn = np.array(
+        [frequencies_hz(replace(cond, stiffness_matrix=cond.stiffness_matrix + d), q)[:keep] for q, d in zip(q2, dk)]
+    )
     shift = float(np.abs(dyn / full - 1.0).max())
     return arm, BendingSplit(nd, nq, float(ratio), vec_hz, servo, motion, float(defl), shift)

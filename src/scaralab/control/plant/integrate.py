@@ -36,8 +36,9 @@ MAX_STEP_SAMPLES = 4.0  # solve_ivp max_step, in reference samples
 FLEXIBLE_BUDGET_FACTOR = 10  # right-hand-side budget of a flexible-link run, in multiples of the rigid-link one
 
 
-def fastest_pole(robot: Any, q1: float, q2: float, servo: bool = True, model: str = "flexible-joint",
-                 z: float = 0.0) -> float:
+def fastest_pole(
+    robot: Any, q1: float, q2: float, servo: bool = True, model: str = "flexible-joint", z: float = 0.0
+) -> float:
     """Largest |λ| [rad/s] of the servo-driven arm linearised at a pose (what limits an explicit step).
 
     Parameters
@@ -68,18 +69,30 @@ def fastest_pole(robot: Any, q1: float, q2: float, servo: bool = True, model: st
 STIFF_METHOD = "Radau"
 
 
-def _explicit_cost(robot: Any, reference: "JointReference", t_end: float, servo: bool, model: str,
-                   z: float) -> tuple[float, float, float, float]:
+def _explicit_cost(
+    robot: Any, reference: "JointReference", t_end: float, servo: bool, model: str, z: float
+) -> tuple[float, float, float, float]:
     """(RK45 steps, fastest pole [rad/s], span [s], implicit steps) of a simulation (:func:`check_integration_cost`)."""
     dt = float(reference.t[1] - reference.t[0])
     span = float(t_end) - float(reference.t[0])
     lam = max(fastest_pole(robot, *map(float, reference.q[i]), servo=servo, model=model, z=z) for i in (0, -1))
-    return span * max(1.0 / (MAX_STEP_SAMPLES * dt), lam / RK45_STABILITY_RADIUS), lam, span, \
-        span / (MAX_STEP_SAMPLES * dt)
+    return (
+        span * max(1.0 / (MAX_STEP_SAMPLES * dt), lam / RK45_STABILITY_RADIUS),
+        lam,
+        span,
+        span / (MAX_STEP_SAMPLES * dt),
+    )
 
 
-def integration_method(robot: Any, reference: "JointReference", t_end: float, *, servo: bool = True,
-                       model: str = "flexible-joint", z: float = 0.0) -> str:
+def integration_method(
+    robot: Any,
+    reference: "JointReference",
+    t_end: float,
+    *,
+    servo: bool = True,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> str:
     """The solve_ivp method of a servo simulation: ``"RK45"``, or :data:`STIFF_METHOD` for a flexible-link
     arm whose bending modes would need more than :data:`MAX_INTEGRATOR_STEPS` explicit steps.
 
@@ -107,9 +120,16 @@ def integration_method(robot: Any, reference: "JointReference", t_end: float, *,
     return STIFF_METHOD if (model in FLEXIBLE_PLANTS and not steps <= MAX_INTEGRATOR_STEPS) else "RK45"
 
 
-def check_integration_cost(robot: Any, reference: "JointReference", t_end: float, *,
-                           max_steps: int = MAX_INTEGRATOR_STEPS, servo: bool = True, model: str = "flexible-joint",
-                           z: float = 0.0) -> int:
+def check_integration_cost(
+    robot: Any,
+    reference: "JointReference",
+    t_end: float,
+    *,
+    max_steps: int = MAX_INTEGRATOR_STEPS,
+    servo: bool = True,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> int:
     """Refuse a simulation whose integration would need more than ``max_steps`` steps.
 
     The explicit estimate is (t_end − t0) × max(1 / max_step, |λ|max / 3.3), with |λ|max the fastest
@@ -156,7 +176,8 @@ def check_integration_cost(robot: Any, reference: "JointReference", t_end: float
             f"which needs about {steps:.3g} integrator steps for {span:g} s of simulation (limit {max_steps}); "
             "the gains and stiffnesses against the link and rotor inertias are outside the range the simulation "
             "supports (a current loop far faster than the servo makes it stiff: leave current_loop_bandwidth_hz "
-            "out for an ideal current loop)")
+            "out for an ideal current loop)"
+        )
     return int(math.ceil(steps))
 
 
@@ -168,14 +189,30 @@ class _Solution:
 
 
 def _budget_error(span: float) -> ConfigError:
-    return ConfigError(f"drives.kp, drives.kd, joints: the simulation needed more than {MAX_INTEGRATOR_STEPS} "
-                       f"integrator steps for {span:g} s (a stiff arm: the gains and stiffnesses against "
-                       "the link and rotor inertias are outside the range the simulation supports)")
+    return ConfigError(
+        f"drives.kp, drives.kd, joints: the simulation needed more than {MAX_INTEGRATOR_STEPS} "
+        f"integrator steps for {span:g} s (a stiff arm: the gains and stiffnesses against "
+        "the link and rotor inertias are outside the range the simulation supports)"
+    )
 
 
-def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float, t_end: float, t_eval: np.ndarray, *,
-               servo: bool, energy: bool, rtol: float, atol: float, method: str, max_step: float,
-               resume: Any = None, keep: np.ndarray | None = None) -> _Solution:
+def _integrate(
+    plant: ArmPlant,
+    table: ReferenceTable,
+    s0: np.ndarray,
+    t0: float,
+    t_end: float,
+    t_eval: np.ndarray,
+    *,
+    servo: bool,
+    energy: bool,
+    rtol: float,
+    atol: float,
+    method: str,
+    max_step: float,
+    resume: Any = None,
+    keep: np.ndarray | None = None,
+) -> _Solution:
     """Integrate the plant (B runs) under the servo following the reference rows of ``table``
     ((n, B, 6): q_ref, q_ref', τ_ff) from the state s0 (B, S); with ``energy`` the input work and the
     dissipated energy (B, 2) are appended to the state.  The one integrator of :func:`simulate` and
@@ -207,8 +244,9 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
         if not energy:
             return d.ravel()
         de = st[:, 6:8] - st[:, 4:6]
-        extra = np.stack([np.sum(plant.applied_torque(st, u) * st[:, 6:8], axis=-1),
-                          np.sum(plant.c * de * de, axis=-1)], axis=-1)
+        extra = np.stack(
+            [np.sum(plant.applied_torque(st, u) * st[:, 6:8], axis=-1), np.sum(plant.c * de * de, axis=-1)], axis=-1
+        )
         return np.concatenate([d.ravel(), extra.ravel()])
 
     scale = math.sqrt(nb)
@@ -220,9 +258,17 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
         else:
             fast = plant.one_arm_rhs(table) if servo and not energy else None
             y0 = s0.ravel() if not energy else np.concatenate([s0.ravel(), np.zeros(2 * nb)])
-            solver = DormandPrince(fast or rhs, t0, y0, rtol=rtol / scale, atol=atol / scale, max_step=max_step,
-                                   max_step_until=table.t0 + table.dt * table.last, first_interval=t_end - t0,
-                                   max_calls=budget)
+            solver = DormandPrince(
+                fast or rhs,
+                t0,
+                y0,
+                rtol=rtol / scale,
+                atol=atol / scale,
+                max_step=max_step,
+                max_step_until=table.t0 + table.dt * table.last,
+                first_interval=t_end - t0,
+                max_calls=budget,
+            )
         try:
             y = solver.advance(t_end, t_eval)
         except DormandPrince.BudgetExceeded:
@@ -239,8 +285,16 @@ def _integrate(plant: ArmPlant, table: ReferenceTable, s0: np.ndarray, t0: float
             raise _Budget from None
 
     try:
-        sol = solve_ivp(counted, (t0, t_end), y0, method=method, t_eval=t_eval, rtol=rtol / scale,
-                        atol=atol / scale, max_step=max_step)
+        sol = solve_ivp(
+            counted,
+            (t0, t_end),
+            y0,
+            method=method,
+            t_eval=t_eval,
+            rtol=rtol / scale,
+            atol=atol / scale,
+            max_step=max_step,
+        )
     except _Budget:
         raise _budget_error(t_end - t0) from None
     if not sol.success:  # a programming or parameter problem, not a user input

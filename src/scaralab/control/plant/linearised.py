@@ -15,19 +15,36 @@ from typing import Any
 
 import numpy as np
 
-from scaralab.control.plant.bending import (BendingSplit, condensed_model, quasi_static_model, series_compliance,
-                                           series_compliance_correction, time_model)
+from scaralab.control.plant.bending import (
+    BendingSplit,
+    condensed_model,
+    quasi_static_model,
+    series_compliance,
+    series_compliance_correction,
+    time_model,
+)
 from scaralab.errors import ConfigError
 from scaralab.models.flexible_joint import flexible_joint_4dof_system
 from scaralab.models.linear_system import LinearSystem
 from scaralab.models.registry import ModelOptions
 
-__all__ = ["PLANT_MODELS", "FLEXIBLE_PLANTS", "check_plant_model", "flexible_plant_model", "bending_split",
-           "linearised_servo_system", "servo_off", "reference_input", "servo_forcing", "servo_tail_matrices"]
+__all__ = [
+    "PLANT_MODELS",
+    "FLEXIBLE_PLANTS",
+    "check_plant_model",
+    "flexible_plant_model",
+    "bending_split",
+    "linearised_servo_system",
+    "servo_off",
+    "reference_input",
+    "servo_forcing",
+    "servo_tail_matrices",
+]
 
 
-def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = True, model: str = "flexible-joint",
-                            z: float = 0.0) -> LinearSystem:
+def linearised_servo_system(
+    robot: Any, q1: float, q2: float, *, servo: bool = True, model: str = "flexible-joint", z: float = 0.0
+) -> LinearSystem:
     """The 4-DOF linearisation of the servo-driven flexible-joint arm about a pose at rest.
 
     This is :func:`scaralab.models.flexible_joint.flexible_joint_4dof_system` (coordinates
@@ -77,8 +94,9 @@ def linearised_servo_system(robot: Any, q1: float, q2: float, *, servo: bool = T
             if split.n_quasi_static:
                 # the joint springs in series with the quasi-static vectors' compliance (docs/models.md)
                 dk, dc = series_compliance_correction(arm, split.n_dynamic, float(q2))
-                system = dataclasses.replace(system, stiffness_matrix=system.stiffness_matrix + dk,
-                                             damping_matrix=system.damping_matrix + dc)
+                system = dataclasses.replace(
+                    system, stiffness_matrix=system.stiffness_matrix + dk, damping_matrix=system.damping_matrix + dc
+                )
         return system
     return flexible_joint_4dof_system(robot, ModelOptions(q1=float(q1), q2=float(q2)))
 
@@ -137,8 +155,16 @@ def servo_off(robot: Any) -> Any:
     Scara
         The same arm and drives with the motors free.
     """
-    drives = dataclasses.replace(robot.drives, servo="pd", position_gain=None, velocity_gain=None, kp=(0.0, 0.0),
-                                 kd=(0.0, 0.0), velocity_integral_time=None, current_loop_bandwidth=None)
+    drives = dataclasses.replace(
+        robot.drives,
+        servo="pd",
+        position_gain=None,
+        velocity_gain=None,
+        kp=(0.0, 0.0),
+        kd=(0.0, 0.0),
+        velocity_integral_time=None,
+        current_loop_bandwidth=None,
+    )
     return dataclasses.replace(robot, drives=drives)
 
 
@@ -166,8 +192,11 @@ def servo_forcing(robot: Any, q_ref: Any, dq_ref: Any, tau_ff: Any = 0.0) -> np.
         Generalized force on (q1_link, q2_link, q1_motor, q2_motor).
     """
     q_ref = np.asarray(q_ref, dtype=float)
-    u = (np.asarray(robot.drives.kp) * q_ref + np.asarray(robot.drives.kd) * np.asarray(dq_ref, dtype=float)
-         + np.asarray(tau_ff, dtype=float))
+    u = (
+        np.asarray(robot.drives.kp) * q_ref
+        + np.asarray(robot.drives.kd) * np.asarray(dq_ref, dtype=float)
+        + np.asarray(tau_ff, dtype=float)
+    )
     return np.concatenate([np.zeros_like(u), u], axis=-1)
 
 
@@ -257,8 +286,9 @@ def bending_split(robot: Any, z: float = 0.0, model: str = "flexible-link") -> B
     return quasi_static_model(robot, float(z))[1]
 
 
-def servo_tail_matrices(robot: Any, q1: float, q2: float, model: str = "flexible-joint",
-                        z: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def servo_tail_matrices(
+    robot: Any, q1: float, q2: float, model: str = "flexible-joint", z: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """State matrix A and tool-point output matrix C of the servo closed loop linearised at a pose at rest.
 
     The settling proofs' model (:mod:`scaralab.control.settling`): x' = A x, tool deviation C x [m], x in
@@ -293,13 +323,13 @@ def servo_tail_matrices(robot: Any, q1: float, q2: float, model: str = "flexible
         arm, split = quasi_static_model(robot, float(z))
         if split.n_quasi_static:
             nd = split.n_dynamic
-            ys = np.r_[0:2, 4:4 + nd]  # link and dynamic bending coordinates (the rotors do not couple)
+            ys = np.r_[0:2, 4 : 4 + nd]  # link and dynamic bending coordinates (the rotors do not couple)
             s = slice(4 + nd, arm.n)
             m = arm.mass_matrix(float(q2))
             kss = arm.stiffness_matrix[s, s]
             acc = a[n + ys, :]
-            rate = a[4:4 + nd, :]  # d(eta_d)/dt rows
-            eta = -np.linalg.solve(kss, m[s][:, ys] @ acc + arm.damping_matrix[s, 4:4 + nd] @ rate)
+            rate = a[4 : 4 + nd, :]  # d(eta_d)/dt rows
+            eta = -np.linalg.solve(kss, m[s][:, ys] @ acc + arm.damping_matrix[s, 4 : 4 + nd] @ rate)
             relief, _ = series_compliance(arm, nd, float(q2))  # the hubs q = y - A_q eta_s
             tip = arm.tip_matrix(float(q1), float(q2))
             c = c + (tip[:, s] - tip[:, ys] @ relief) @ eta

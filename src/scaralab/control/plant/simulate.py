@@ -17,8 +17,13 @@ from typing import Any
 import numpy as np
 
 from scaralab.control.plant.arm import ArmPlant
-from scaralab.control.plant.integrate import (MAX_STEP_SAMPLES, STIFF_METHOD, _integrate, check_integration_cost,
-                                              integration_method)
+from scaralab.control.plant.integrate import (
+    MAX_STEP_SAMPLES,
+    STIFF_METHOD,
+    _integrate,
+    check_integration_cost,
+    integration_method,
+)
 from scaralab.control.plant.reference import FEEDFORWARDS, JointReference, ReferenceTable, _reference_rows
 from scaralab.errors import ConfigError
 from scaralab.kinematics.closed_form import forward
@@ -91,10 +96,19 @@ class ServoSimulation:
     def to_dict(self) -> dict:
         """JSON-ready histories with unit-suffixed keys."""
         out = {
-            "t_s": self.t, "q_rad": self.q, "dq_rad_s": self.dq, "theta_m_rad": self.theta,
-            "dtheta_m_rad_s": self.dtheta, "q_ref_rad": self.q_ref, "tau_nm": self.tau,
-            "x_m": self.x, "y_m": self.y, "feedforward": self.feedforward, "rtol": self.rtol,
-            "atol": self.atol, "nfev": self.nfev,
+            "t_s": self.t,
+            "q_rad": self.q,
+            "dq_rad_s": self.dq,
+            "theta_m_rad": self.theta,
+            "dtheta_m_rad_s": self.dtheta,
+            "q_ref_rad": self.q_ref,
+            "tau_nm": self.tau,
+            "x_m": self.x,
+            "y_m": self.y,
+            "feedforward": self.feedforward,
+            "rtol": self.rtol,
+            "atol": self.atol,
+            "nfev": self.nfev,
         }
         if self.work is not None:
             out["work_j"] = self.work
@@ -102,8 +116,18 @@ class ServoSimulation:
         return out
 
 
-def _histories(plant: ArmPlant, robots: list, sol: Any, table: ReferenceTable, servo: bool, energy: bool,
-               feedforward: str, rtol: float, atol: float, lengths: list[int] | None = None) -> list[ServoSimulation]:
+def _histories(
+    plant: ArmPlant,
+    robots: list,
+    sol: Any,
+    table: ReferenceTable,
+    servo: bool,
+    energy: bool,
+    feedforward: str,
+    rtol: float,
+    atol: float,
+    lengths: list[int] | None = None,
+) -> list[ServoSimulation]:
     """The histories of every run of a batch (B = len(robots)) on the output times of ``sol`` (run b: the
     first ``lengths[b]`` of them)."""
     nb = plant.n
@@ -117,7 +141,7 @@ def _histories(plant: ArmPlant, robots: list, sol: Any, table: ReferenceTable, s
     else:
         tau_all = np.zeros(ys.shape[:2] + (2,))
     bend_all = plant.tool_deflection(ys)
-    extra_all = sol.y[ns * nb:].reshape(nb, 2, -1) if energy else None
+    extra_all = sol.y[ns * nb :].reshape(nb, 2, -1) if energy else None
     out = []
     for b, robot in enumerate(robots):
         m = sol.t.size if lengths is None else lengths[b]
@@ -126,31 +150,74 @@ def _histories(plant: ArmPlant, robots: list, sol: Any, table: ReferenceTable, s
         x, yy = forward(robot, q[:, 0], q[:, 1])
         bend = bend_all[:m, b]
         extra = extra_all[b, :, :m] if energy else None
-        out.append(ServoSimulation(
-            t=sol.t[:m], q=q, dq=dq, theta=theta, dtheta=dtheta, q_ref=refs_all[:m, b, 0:2], tau=tau_all[:m, b],
-            x=x + bend[:, 0], y=yy + bend[:, 1], work=extra[0] if energy else None,
-            dissipated=extra[1] if energy else None, nfev=int(sol.nfev),
-            feedforward=feedforward if servo else "servo off", rtol=rtol, atol=atol, extra=y[:, 8:],
-            tool_deflection=bend, n_bending=plant.nf))
+        out.append(
+            ServoSimulation(
+                t=sol.t[:m],
+                q=q,
+                dq=dq,
+                theta=theta,
+                dtheta=dtheta,
+                q_ref=refs_all[:m, b, 0:2],
+                tau=tau_all[:m, b],
+                x=x + bend[:, 0],
+                y=yy + bend[:, 1],
+                work=extra[0] if energy else None,
+                dissipated=extra[1] if energy else None,
+                nfev=int(sol.nfev),
+                feedforward=feedforward if servo else "servo off",
+                rtol=rtol,
+                atol=atol,
+                extra=y[:, 8:],
+                tool_deflection=bend,
+                n_bending=plant.nf,
+            )
+        )
     return out
 
 
 def _joined(old: ServoSimulation, new: ServoSimulation) -> ServoSimulation:
     """The histories of ``old`` followed by those of ``new`` (a resumed run; every history is per sample)."""
+
     def cat(name: str) -> Any:
         a, b = getattr(old, name), getattr(new, name)
         return None if a is None else np.concatenate([a, b])
 
-    names = ("t", "q", "dq", "theta", "dtheta", "q_ref", "tau", "x", "y", "work", "dissipated", "extra",
-             "tool_deflection")
+    names = (
+        "t",
+        "q",
+        "dq",
+        "theta",
+        "dtheta",
+        "q_ref",
+        "tau",
+        "x",
+        "y",
+        "work",
+        "dissipated",
+        "extra",
+        "tool_deflection",
+    )
     return dataclasses.replace(new, **{nm: cat(nm) for nm in names})
 
 
-def simulate(robot: Any, reference: JointReference, t_end: float | None = None, *,
-             feedforward: str = "rigid", servo: bool = True, initial_state: Any = None,
-             t_eval: Any = None, dt_out: float = 1e-3, energy: bool = False,
-             rtol: float = 1e-8, atol: float = 1e-10, method: str | None = None, model: str = "flexible-joint",
-             z: float = 0.0, resume: ServoSimulation | None = None) -> ServoSimulation:
+def simulate(
+    robot: Any,
+    reference: JointReference,
+    t_end: float | None = None,
+    *,
+    feedforward: str = "rigid",
+    servo: bool = True,
+    initial_state: Any = None,
+    t_eval: Any = None,
+    dt_out: float = 1e-3,
+    energy: bool = False,
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    method: str | None = None,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+    resume: ServoSimulation | None = None,
+) -> ServoSimulation:
     """Simulate the servo-driven arm following ``reference``.
 
     RK45 is :class:`scaralab.control._ode.DormandPrince` (scipy's RK45, operation for operation): its step
@@ -228,10 +295,17 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
     cont = None
     if resume is not None:
         cont = resume.continuation
-        if (cont is None or cont["reference"] is not reference or cont["key"] != key or t_eval is not None
-                or not cont["t"][-1] < t_end):
-            raise ConfigError("resume: must be a simulation of the same robot, reference and options, with the "
-                              "default output grid, ending before t_end")
+        if (
+            cont is None
+            or cont["reference"] is not reference
+            or cont["key"] != key
+            or t_eval is not None
+            or not cont["t"][-1] < t_end
+        ):
+            raise ConfigError(
+                "resume: must be a simulation of the same robot, reference and options, with the "
+                "default output grid, ending before t_end"
+            )
         if method != "RK45":
             cont = None
     if t_eval is None:
@@ -239,24 +313,58 @@ def simulate(robot: Any, reference: JointReference, t_end: float | None = None, 
         t_eval = np.linspace(t0, t_end, n)
     t_eval = np.asarray(t_eval, dtype=float)
     if cont is None:
-        sol = _integrate(plant, table, s0[None, :], t0, t_end, t_eval, servo=servo, energy=energy, rtol=rtol,
-                         atol=atol, method=method, max_step=MAX_STEP_SAMPLES * table.dt)
+        sol = _integrate(
+            plant,
+            table,
+            s0[None, :],
+            t0,
+            t_end,
+            t_eval,
+            servo=servo,
+            energy=energy,
+            rtol=rtol,
+            atol=atol,
+            method=method,
+            max_step=MAX_STEP_SAMPLES * table.dt,
+        )
         sim = _histories(plant, [robot], sol, table, servo, energy, feedforward, rtol, atol)[0]
     else:  # the new samples only, after the resumed run's histories
-        sol = _integrate(plant, table, s0[None, :], t0, t_end, t_eval[resume.t.size:], servo=servo, energy=energy,
-                         rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * table.dt,
-                         resume=cont["solver"])
+        sol = _integrate(
+            plant,
+            table,
+            s0[None, :],
+            t0,
+            t_end,
+            t_eval[resume.t.size :],
+            servo=servo,
+            energy=energy,
+            rtol=rtol,
+            atol=atol,
+            method=method,
+            max_step=MAX_STEP_SAMPLES * table.dt,
+            resume=cont["solver"],
+        )
         sim = _joined(resume, _histories(plant, [robot], sol, table, servo, energy, feedforward, rtol, atol)[0])
     if sol.solver is None:
         return sim
-    return dataclasses.replace(sim, continuation={"solver": sol.solver, "t": sim.t, "reference": reference,
-                                                  "key": key})
+    return dataclasses.replace(sim, continuation={"solver": sol.solver, "t": sim.t, "reference": reference, "key": key})
 
 
-def simulate_batch(robots: list, references: list, t_end: float, *, feedforward: str = "rigid",
-                   dt_out: float = 1e-3, rtol: float = 1e-6, atol: float = 1e-8,
-                   method: str | None = None, model: str = "flexible-joint", z: float = 0.0,
-                   resume: list | None = None, t_ends: list | None = None) -> list[ServoSimulation]:
+def simulate_batch(
+    robots: list,
+    references: list,
+    t_end: float,
+    *,
+    feedforward: str = "rigid",
+    dt_out: float = 1e-3,
+    rtol: float = 1e-6,
+    atol: float = 1e-8,
+    method: str | None = None,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+    resume: list | None = None,
+    t_ends: list | None = None,
+) -> list[ServoSimulation]:
     """Several independent runs of :func:`simulate` integrated together (one vectorised ODE).
 
     Every run has its own robot (plant) and reference; the references must share
@@ -317,15 +425,16 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
     for robot, ref in zip(robots, references):
         check_integration_cost(robot, ref, t_end, model=model, z=z)
     if method is None:
-        stiff = any(integration_method(r, ref, t_end, model=model, z=z) == STIFF_METHOD
-                    for r, ref in zip(robots, references))
+        stiff = any(
+            integration_method(r, ref, t_end, model=model, z=z) == STIFF_METHOD for r, ref in zip(robots, references)
+        )
         method = STIFF_METHOD if stiff else "RK45"
     n_grid = max(r.t.size for r in references)
     rows = np.empty((n_grid, nb, 6))
     for b, (robot, ref) in enumerate(zip(robots, references)):
         data = _reference_rows(robot, ref, feedforward, True)
         rows[: ref.t.size, b] = data
-        rows[ref.t.size:, b] = data[-1]  # held at the end values
+        rows[ref.t.size :, b] = data[-1]  # held at the end values
     table = ReferenceTable(t0 + dt * np.arange(n_grid), rows)
     plant = ArmPlant(robots, model=model, z=z)
     n_out = max(2, int(round((t_end - t0) / dt_out)) + 1)
@@ -333,27 +442,89 @@ def simulate_batch(robots: list, references: list, t_end: float, *, feedforward:
     lengths = None if t_ends is None else [int(np.searchsorted(t_eval, float(e) + 1e-9, side="right")) for e in t_ends]
     key = (feedforward, dt_out, rtol, atol, method, model, z)
     conts = [None if r is None else r.continuation for r in (resume or [None] * nb)]
-    if len(conts) == nb and method == "RK45" and all(
-            c is not None and c["key"] == key and c["solver"] is conts[0]["solver"] and c["whole"]
-            and c["reference"] is ref and c.get("robot") is rb and c["t"][-1] < t_end
-            for c, ref, rb in zip(conts, references, robots)):
+    if (
+        len(conts) == nb
+        and method == "RK45"
+        and all(
+            c is not None
+            and c["key"] == key
+            and c["solver"] is conts[0]["solver"]
+            and c["whole"]
+            and c["reference"] is ref
+            and c.get("robot") is rb
+            and c["t"][-1] < t_end
+            for c, ref, rb in zip(conts, references, robots)
+        )
+    ):
         # continue the earlier batch's integration of these runs: their state components only
         ns = plant.n_state
         keep = np.concatenate([np.arange(ns) + ns * c["index"] for c in conts])
-        sol = _integrate(plant, table, None, t0, t_end, t_eval[conts[0]["t"].size:], servo=True, energy=False,
-                         rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * dt,
-                         resume=conts[0]["solver"], keep=keep)
+        sol = _integrate(
+            plant,
+            table,
+            None,
+            t0,
+            t_end,
+            t_eval[conts[0]["t"].size :],
+            servo=True,
+            energy=False,
+            rtol=rtol,
+            atol=atol,
+            method=method,
+            max_step=MAX_STEP_SAMPLES * dt,
+            resume=conts[0]["solver"],
+            keep=keep,
+        )
         start = conts[0]["t"].size
-        sims = [_joined(old, new) for old, new in
-                zip(resume, _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol,
-                                       None if lengths is None else [max(m - start, 0) for m in lengths]))]
+        sims = [
+            _joined(old, new)
+            for old, new in zip(
+                resume,
+                _histories(
+                    plant,
+                    robots,
+                    sol,
+                    table,
+                    True,
+                    False,
+                    feedforward,
+                    rtol,
+                    atol,
+                    None if lengths is None else [max(m - start, 0) for m in lengths],
+                ),
+            )
+        ]
     else:
-        sol = _integrate(plant, table, plant.rest_state(rows[0]), t0, t_end, t_eval, servo=True, energy=False,
-                         rtol=rtol, atol=atol, method=method, max_step=MAX_STEP_SAMPLES * dt)
+        sol = _integrate(
+            plant,
+            table,
+            plant.rest_state(rows[0]),
+            t0,
+            t_end,
+            t_eval,
+            servo=True,
+            energy=False,
+            rtol=rtol,
+            atol=atol,
+            method=method,
+            max_step=MAX_STEP_SAMPLES * dt,
+        )
         sims = _histories(plant, robots, sol, table, True, False, feedforward, rtol, atol, lengths)
     if sol.solver is None:
         return sims
     # a run whose histories stop before the batch's end cannot be continued (its last samples are not kept)
-    return [dataclasses.replace(sim, continuation={"solver": sol.solver, "t": sim.t, "reference": ref, "robot": rb,
-                                                   "index": b, "key": key, "whole": sim.t.size == t_eval.size})
-            for b, (sim, ref, rb) in enumerate(zip(sims, references, robots))]
+    return [
+        dataclasses.replace(
+            sim,
+            continuation={
+                "solver": sol.solver,
+                "t": sim.t,
+                "reference": ref,
+                "robot": rb,
+                "index": b,
+                "key": key,
+                "whole": sim.t.size == t_eval.size,
+            },
+        )
+        for b, (sim, ref, rb) in enumerate(zip(sims, references, robots))
+    ]

@@ -14,14 +14,35 @@ name, and the named policy constants beside them, is importable from the package
 from __future__ import annotations
 
 from scaralab.control.shapers.sequence import convolve, shape_signal, Shaper
-from scaralab.control.shapers.design import (EI_MAX_ZETA, SCHEDULABLE, SHAPERS, V_TOL, design_damping, ei, ei2, ei3,
-                                             make_shaper, mzv, zv, zvd, zvdd)
-from scaralab.control.shapers.measures import (band_below, residual_vibration, same_instant_residual,
-                                               sensitivity_curves, SensitivityCurves, shaper_figures, ShaperFigures,
-                                               smoothing)
+from scaralab.control.shapers.design import (
+    EI_MAX_ZETA,
+    SCHEDULABLE,
+    SHAPERS,
+    V_TOL,
+    design_damping,
+    ei,
+    ei2,
+    ei3,
+    make_shaper,
+    mzv,
+    zv,
+    zvd,
+    zvdd,
+)
+from scaralab.control.shapers.measures import (
+    band_below,
+    residual_vibration,
+    same_instant_residual,
+    sensitivity_curves,
+    SensitivityCurves,
+    shaper_figures,
+    ShaperFigures,
+    smoothing,
+)
 from scaralab.control.shapers.robust import SI_MAX_DAMPING, si
 from scaralab.control.shapers.family import SHAPER_FAMILY, shaper_of_type
 from scaralab.control.shapers.modes import closed_loop_modes, design_shaper, Mode
+
 # the named policy constants beside the public names (importable here, not in __all__)
 from scaralab.control.shapers.design import EI2_MAX_ZETA  # noqa: F401
 from scaralab.control.shapers.design import EI3_MAX_ZETA  # noqa: F401

@@ -29,8 +29,9 @@ SHAPER_FAMILY = ("zv", "mzv", "zvd", "zvdd", "ei", "2hump_ei", "3hump_ei", "si")
 SHAPER_FREQ_RANGE_HZ: tuple[float, float] = (1e-3, 1e5)
 
 
-def shaper_of_type(kind: str, freq_hz: float, damping_ratio: float = 0.0,
-                   band_hz: tuple[float, float] | None = None) -> Shaper:
+def shaper_of_type(
+    kind: str, freq_hz: float, damping_ratio: float = 0.0, band_hz: tuple[float, float] | None = None
+) -> Shaper:
     """A shaper of the family by name, for a design frequency in Hz (the ``scaralab shaper`` entry point).
 
     Parameters

@@ -121,8 +121,9 @@ def residual_vibration(shaper: Shaper, omega: Any, zeta: Any = 0.0) -> np.ndarra
 HUMP_ALLOWANCE = 0.001  # the humps of the fitted EI shapers may reach V_tol + 0.1 percentage point inside a band
 
 
-def band_below(shaper: Shaper, omega: float, zeta: float = 0.0, level: float = V_TOL,
-               span: float = 4.0, n: int = 8001) -> tuple[float, float]:
+def band_below(
+    shaper: Shaper, omega: float, zeta: float = 0.0, level: float = V_TOL, span: float = 4.0, n: int = 8001
+) -> tuple[float, float]:
     """The band of frequencies around ``omega`` on which V <= ``level`` [rad/s].
 
     The band is the contiguous interval containing ``omega`` on which V <= level +
@@ -247,11 +248,19 @@ class ShaperFigures(Plottable):
     def to_dict(self) -> dict:
         """JSON-ready figures with unit-suffixed keys (``times_s``, ``amplitudes``, ``band_5pct_hz`` ...)."""
         lo, hi = self.band_5pct_hz
-        return {"type": self.shaper.name, "times_s": self.shaper.times, "amplitudes": self.shaper.amplitudes,
-                "duration_s": self.shaper.duration, "design_freq_hz": self.design_freq_hz,
-                "damping_ratio": self.damping_ratio, "residual_at_design_percent": self.residual_at_design_percent,
-                "band_5pct_hz": [lo, hi], "band_5pct_width_percent": 100.0 * (hi - lo) / self.design_freq_hz,
-                "smoothing_mm": self.smoothing_mm, "smoothing_accel_m_s2": self.accel_m_s2}
+        return {
+            "type": self.shaper.name,
+            "times_s": self.shaper.times,
+            "amplitudes": self.shaper.amplitudes,
+            "duration_s": self.shaper.duration,
+            "design_freq_hz": self.design_freq_hz,
+            "damping_ratio": self.damping_ratio,
+            "residual_at_design_percent": self.residual_at_design_percent,
+            "band_5pct_hz": [lo, hi],
+            "band_5pct_width_percent": 100.0 * (hi - lo) / self.design_freq_hz,
+            "smoothing_mm": self.smoothing_mm,
+            "smoothing_accel_m_s2": self.accel_m_s2,
+        }
 
 
 #: the sensitivity curve of :class:`ShaperFigures` spans these multiples of the design frequency [-] ...
@@ -261,8 +270,9 @@ CURVE_POINTS = 1200
 DEFAULT_SMOOTHING_ACCEL = 10.0  # [m/s^2], about 1 g: the acceleration of the smoothing figure
 
 
-def shaper_figures(shaper: Shaper, freq_hz: float, damping_ratio: float = 0.0,
-                   accel: float = DEFAULT_SMOOTHING_ACCEL) -> ShaperFigures:
+def shaper_figures(
+    shaper: Shaper, freq_hz: float, damping_ratio: float = 0.0, accel: float = DEFAULT_SMOOTHING_ACCEL
+) -> ShaperFigures:
     """Duration, residual at design, 5 % band and smoothing of ``shaper`` for the mode (freq_hz, damping_ratio).
 
     Parameters
@@ -282,10 +292,17 @@ def shaper_figures(shaper: Shaper, freq_hz: float, damping_ratio: float = 0.0,
     w = 2.0 * math.pi * float(freq_hz)
     lo, hi = band_below(shaper, w, damping_ratio)
     curve_hz = np.linspace(CURVE_SPAN[0] * float(freq_hz), CURVE_SPAN[1] * float(freq_hz), CURVE_POINTS)
-    return ShaperFigures(shaper, float(freq_hz), float(damping_ratio),
-                         100.0 * float(residual_vibration(shaper, w, damping_ratio)),
-                         (lo / (2.0 * math.pi), hi / (2.0 * math.pi)), 1e3 * smoothing(shaper, accel), float(accel),
-                         curve_hz, residual_vibration(shaper, 2.0 * np.pi * curve_hz, damping_ratio))
+    return ShaperFigures(
+        shaper,
+        float(freq_hz),
+        float(damping_ratio),
+        100.0 * float(residual_vibration(shaper, w, damping_ratio)),
+        (lo / (2.0 * math.pi), hi / (2.0 * math.pi)),
+        1e3 * smoothing(shaper, accel),
+        float(accel),
+        curve_hz,
+        residual_vibration(shaper, 2.0 * np.pi * curve_hz, damping_ratio),
+    )
 
 
 @dataclass(frozen=True)
@@ -330,12 +347,16 @@ class SensitivityCurves(Plottable):
         return float(np.interp(ratio, self.frequency_ratio, self.vibration[name]))
 
     def to_dict(self) -> dict:
-        return {"frequency_ratio": self.frequency_ratio, "zeta": self.zeta,
-                "residual_vibration_percent": {k: 100.0 * v for k, v in self.vibration.items()}}
+        return {
+            "frequency_ratio": self.frequency_ratio,
+            "zeta": self.zeta,
+            "residual_vibration_percent": {k: 100.0 * v for k, v in self.vibration.items()},
+        }
 
 
-def sensitivity_curves(omega: float, zeta: float = 0.0, kinds: tuple[str, ...] = ("zv", "zvd", "ei"),
-                       ratio: Any = None) -> SensitivityCurves:
+def sensitivity_curves(
+    omega: float, zeta: float = 0.0, kinds: tuple[str, ...] = ("zv", "zvd", "ei"), ratio: Any = None
+) -> SensitivityCurves:
     """Sensitivity curves V(ω/ω_design) of the shapers designed for (ω, ζ).
 
     The shapers are designed as :func:`design_shaper` designs them (EI with

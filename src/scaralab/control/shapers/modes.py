@@ -91,7 +91,7 @@ def closed_loop_modes(system: Any, input_matrix: Any = None) -> list[Mode]:
     elastic = np.abs(lam) > 1e-6 * np.abs(lam).max()
     for i in np.flatnonzero((lam.imag > 1e-9) & elastic):
         w = abs(lam[i])
-        res = (c @ vr[:, i:i + 1]) @ (vl[i:i + 1, :] @ bin_)
+        res = (c @ vr[:, i : i + 1]) @ (vl[i : i + 1, :] @ bin_)
         zeta = float(-lam[i].real / w)
         if -1e-7 < zeta < 0.0:  # an undamped mode: eig's round-off may put it a hair right of the axis
             zeta = 0.0
@@ -99,8 +99,16 @@ def closed_loop_modes(system: Any, input_matrix: Any = None) -> list[Mode]:
     return sorted(modes, key=lambda m: m.omega)
 
 
-def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: int = 1,
-                  frequency_scale: float = 1.0, model: str = "flexible-joint", z: float = 0.0) -> Shaper:
+def design_shaper(
+    robot: Any,
+    q1: float,
+    q2: float,
+    kind: str = "zvd",
+    n_modes: int = 1,
+    frequency_scale: float = 1.0,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> Shaper:
     """Shaper of type ``kind`` for the dominant mode(s) of the servo-driven arm at pose (q1, q2).
 
     The modes are those of :func:`closed_loop_modes` on
@@ -146,7 +154,9 @@ def design_shaper(robot: Any, q1: float, q2: float, kind: str = "zvd", n_modes: 
     modes = sorted(closed_loop_modes(system, inp), key=lambda m: -m.participation)[:n_modes]
     if not modes:
         raise ConfigError("shaper: the servo-driven arm has no underdamped mode at this pose (nothing to shape)")
-    parts = [make_shaper(kind, m.omega * frequency_scale, design_damping(kind, m.zeta))
-             for m in sorted(modes, key=lambda m: m.omega)]
+    parts = [
+        make_shaper(kind, m.omega * frequency_scale, design_damping(kind, m.zeta))
+        for m in sorted(modes, key=lambda m: m.omega)
+    ]
     shaper = convolve(*parts) if len(parts) > 1 else parts[0]
     return shaper

@@ -67,8 +67,9 @@ def _si_rows(times: np.ndarray, w: np.ndarray, zeta: float, delayed: bool = Fals
     return (z[:, None, :] * np.exp(-1j * phi)[None, :, None]).real.reshape(-1, times.size)  # (m*K, n)
 
 
-def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float,
-             delayed: bool = False) -> tuple[float, np.ndarray | None, np.ndarray | None]:
+def _si_peak(
+    times: np.ndarray, w: np.ndarray, zeta: float, delayed: bool = False
+) -> tuple[float, np.ndarray | None, np.ndarray | None]:
     """Smallest peak (polygon bound) of V over the frequencies ``w`` for impulses at ``times``:
     (peak, amplitudes, the LP's dual weights on the rows of :func:`_si_rows`, summing to 1)."""
     from scipy.optimize import linprog  # local: heavy (scipy.optimize)
@@ -78,8 +79,15 @@ def _si_peak(times: np.ndarray, w: np.ndarray, zeta: float,
     c = np.zeros(n + 1)
     c[-1] = 1.0
     a_ub = np.hstack([proj, -np.ones((proj.shape[0], 1))])
-    res = linprog(c, A_ub=a_ub, b_ub=np.zeros(proj.shape[0]), A_eq=np.hstack([np.ones((1, n)), [[0.0]]]),
-                  b_eq=[1.0], bounds=[(0.0, None)] * n + [(0.0, None)], method="highs")
+    res = linprog(
+        c,
+        A_ub=a_ub,
+        b_ub=np.zeros(proj.shape[0]),
+        A_eq=np.hstack([np.ones((1, n)), [[0.0]]]),
+        b_eq=[1.0],
+        bounds=[(0.0, None)] * n + [(0.0, None)],
+        method="highs",
+    )
     if not res.success:
         return math.inf, None, None
     lam = np.clip(-np.asarray(res.ineqlin.marginals, dtype=float), 0.0, None)
@@ -116,8 +124,9 @@ class _SiSearch:
         return peak <= self.target
 
 
-def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL,
-       reference: str = "same-instant") -> Shaper:
+def si(
+    omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL, reference: str = "same-instant"
+) -> Shaper:
     """Specified-insensitivity shaper [1]: V <= ``vtol`` over the band [ω_lo, ω_hi] (formulation: module docstring).
 
     Parameters
@@ -156,10 +165,12 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL,
     delayed = reference == "delayed"
     if zeta > SI_MAX_DAMPING and not delayed:
         overshoot = math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
-        raise ConfigError(f"SI damping ratio: at most {SI_MAX_DAMPING:g} (got {zeta:g}): a mode this damped "
-                          f"overshoots a step by only {100 * overshoot:.2g} % on its own and decays within a period; "
-                          "cancelling the rest needs impulses growing as e^(zeta w t), beyond "
-                          f"{SI_MAX_IMPULSES} equally spaced ones (use zv or zvd for such a mode)")
+        raise ConfigError(
+            f"SI damping ratio: at most {SI_MAX_DAMPING:g} (got {zeta:g}): a mode this damped "
+            f"overshoots a step by only {100 * overshoot:.2g} % on its own and decays within a period; "
+            "cancelling the rest needs impulses growing as e^(zeta w t), beyond "
+            f"{SI_MAX_IMPULSES} equally spaced ones (use zv or zvd for such a mode)"
+        )
     w = np.linspace(lo, hi, _SI_FREQS)
     check = np.linspace(lo, hi, _SI_CHECK)
     root = 1.0 if delayed else math.sqrt(1.0 - zeta * zeta)
@@ -194,5 +205,7 @@ def si(omega_lo: float, omega_hi: float, zeta: float = 0.0, vtol: float = V_TOL,
         shaper = Shaper(amps / amps.sum(), times, "si", (math.sqrt(lo * hi),), (float(zeta),))
         if float(measure(shaper, check, zeta).max()) <= vtol * (1.0 + 1e-6):
             return shaper
-    raise ConfigError(f"SI band: [{lo / (2 * math.pi):g}, {hi / (2 * math.pi):g}] Hz is too wide for "
-                      f"{SI_MAX_IMPULSES} equally spaced impulses at {100 * vtol:g} %")
+    raise ConfigError(
+        f"SI band: [{lo / (2 * math.pi):g}, {hi / (2 * math.pi):g}] Hz is too wide for "
+        f"{SI_MAX_IMPULSES} equally spaced impulses at {100 * vtol:g} %"
+    )

@@ -103,10 +103,14 @@ class Shaper:
 
     def to_dict(self) -> dict:
         """JSON-ready impulse sequence: amplitudes, ``times_s`` [s], ``duration_s`` [s], design modes [Hz]."""
-        return {"name": self.name, "amplitudes": self.amplitudes, "times_s": self.times,
-                "duration_s": self.duration,
-                "design_freq_hz": [w / (2.0 * math.pi) for w in self.design_omega],
-                "design_damping_ratio": list(self.design_zeta)}
+        return {
+            "name": self.name,
+            "amplitudes": self.amplitudes,
+            "times_s": self.times,
+            "duration_s": self.duration,
+            "design_freq_hz": [w / (2.0 * math.pi) for w in self.design_omega],
+            "design_damping_ratio": list(self.design_zeta),
+        }
 
 
 def convolve(*shapers: Shaper) -> Shaper:
@@ -142,8 +146,13 @@ def convolve(*shapers: Shaper) -> Shaper:
     amp = np.zeros(uniq.size)
     np.add.at(amp, inv, a)
     name = "+".join(s.name for s in shapers)
-    return Shaper(amp / amp.sum(), uniq, name, sum((s.design_omega for s in shapers), ()),
-                  sum((s.design_zeta for s in shapers), ()))
+    return Shaper(
+        amp / amp.sum(),
+        uniq,
+        name,
+        sum((s.design_omega for s in shapers), ()),
+        sum((s.design_zeta for s in shapers), ()),
+    )
 
 
 def shape_signal(t: Any, values: Any, shaper: Shaper, extend: bool = True) -> tuple[np.ndarray, np.ndarray]:

@@ -138,19 +138,30 @@ class ConvergenceRecord:
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
-        rule = (f"elements per beam doubled from {START_ELEMENTS} until the lowest {self.n_check} frequencies change "
-                f"by < {self.tolerance:g} (relative)")
+        rule = (
+            f"elements per beam doubled from {START_ELEMENTS} until the lowest {self.n_check} frequencies change "
+            f"by < {self.tolerance:g} (relative)"
+        )
         if self.cb_modes is not None:
-            rule += (f"; then the fewest Craig-Bampton modes per beam whose lowest {self.n_check} frequencies are "
-                     f"within {self.tolerance:g} of that mesh's")
-        return {"n_elements": list(self.n_elements), "max_relative_change": list(self.change),
-                "converged": self.converged, "tolerance": self.tolerance, "converged_modes": self.n_check,
-                "cb_modes_per_beam": self.cb_modes, "reduction_max_relative_error": self.reduction_error,
-                "rule": rule}
+            rule += (
+                f"; then the fewest Craig-Bampton modes per beam whose lowest {self.n_check} frequencies are "
+                f"within {self.tolerance:g} of that mesh's"
+            )
+        return {
+            "n_elements": list(self.n_elements),
+            "max_relative_change": list(self.change),
+            "converged": self.converged,
+            "tolerance": self.tolerance,
+            "converged_modes": self.n_check,
+            "cb_modes_per_beam": self.cb_modes,
+            "reduction_max_relative_error": self.reduction_error,
+            "rule": rule,
+        }
 
 
-def converged_elements(robot: Any, model: str = "flexible-link", q2: Any = 0.0, z: float = 0.0,
-                       tol: float = CONVERGENCE_TOL) -> ConvergenceRecord:
+def converged_elements(
+    robot: Any, model: str = "flexible-link", q2: Any = 0.0, z: float = 0.0, tol: float = CONVERGENCE_TOL
+) -> ConvergenceRecord:
     """The element count per beam by the convergence rule (module docstring), at elbow angle(s) ``q2`` [rad].
 
     Parameters
@@ -198,8 +209,10 @@ def converged_elements(robot: Any, model: str = "flexible-link", q2: Any = 0.0, 
         if ch < tol:
             return ConvergenceRecord(tuple(tried), tuple(freqs), tuple(changes), True, tol, nc)
         prev = f
-    raise ConfigError(f"n_elements: {MAX_ELEMENTS} elements per beam do not converge the lowest {nc} frequencies "
-                      f"to {tol:g} (last change {changes[-1]:.3g}); check the beam data")
+    raise ConfigError(
+        f"n_elements: {MAX_ELEMENTS} elements per beam do not converge the lowest {nc} frequencies "
+        f"to {tol:g} (last change {changes[-1]:.3g}); check the beam data"
+    )
 
 
 def rigid_body_modes(arm: FlexibleArmModel) -> int:
@@ -261,8 +274,9 @@ def frequency_change(f: np.ndarray, ref: np.ndarray, rigid: int = 0) -> float:
     return float(np.max(np.abs(f - ref) / scale))
 
 
-def converged_model(robot: Any, model: str = "flexible-link", q2: Any = 0.0, z: float = 0.0
-                    ) -> tuple[FlexibleArmModel, ConvergenceRecord]:
+def converged_model(
+    robot: Any, model: str = "flexible-link", q2: Any = 0.0, z: float = 0.0
+) -> tuple[FlexibleArmModel, ConvergenceRecord]:
     """The full finite-element model on the converged mesh at elbow angle(s) ``q2`` [rad], with its record.
 
     Parameters
@@ -290,8 +304,9 @@ def converged_model(robot: Any, model: str = "flexible-link", q2: Any = 0.0, z: 
 _CB_CANDIDATES = (0, 1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64)
 
 
-def reduced_converged_model(robot: Any, model: str = "flexible-link", q2: Any = 0.0, z: float = 0.0
-                            ) -> tuple[FlexibleArmModel, ConvergenceRecord]:
+def reduced_converged_model(
+    robot: Any, model: str = "flexible-link", q2: Any = 0.0, z: float = 0.0
+) -> tuple[FlexibleArmModel, ConvergenceRecord]:
     """The Craig–Bampton model of the converged mesh with the fewest modes per beam that keep its lowest
     N frequencies within :data:`CONVERGENCE_TOL`, at elbow angle(s) ``q2`` [rad].
 
@@ -364,12 +379,18 @@ class ReductionStudy(Plottable):
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
-        return {"modes_per_beam": self.modes, "frequencies_hz": self.frequencies_hz, "full_hz": self.full_hz,
-                "relative_error": self.relative_error, "q2_deg": math.degrees(self.q2)}
+        return {
+            "modes_per_beam": self.modes,
+            "frequencies_hz": self.frequencies_hz,
+            "full_hz": self.full_hz,
+            "relative_error": self.relative_error,
+            "q2_deg": math.degrees(self.q2),
+        }
 
 
-def reduction_convergence(robot: Any, model: str = "flexible-link", q2: float = 0.0, z: float = 0.0,
-                          modes: Any = (0, 1, 2, 3, 4, 6)) -> ReductionStudy:
+def reduction_convergence(
+    robot: Any, model: str = "flexible-link", q2: float = 0.0, z: float = 0.0, modes: Any = (0, 1, 2, 3, 4, 6)
+) -> ReductionStudy:
     """Lowest N frequencies of the Craig–Bampton model with each count of ``modes`` per beam, and of the full model.
 
     Parameters

@@ -33,8 +33,14 @@ __all__ = [
 ]
 
 #: Short names of the parts in tables.
-_SHORT_NAMES = {"link1_bending": "link 1", "link2_bending": "link 2", "quill_bending": "quill",
-                "joint_torsion": "joints", "servo": "servo", "rigid-body": "rigid body"}
+_SHORT_NAMES = {
+    "link1_bending": "link 1",
+    "link2_bending": "link 2",
+    "quill_bending": "quill",
+    "joint_torsion": "joints",
+    "servo": "servo",
+    "rigid-body": "rigid body",
+}
 
 
 #: elbow angles [rad] at which the pose model converges: stretched, right angle, folded
@@ -176,8 +182,10 @@ def common_systems(robots: list, model: str, options: Any) -> list[LinearSystem]
         sys.metadata["convergence"] = replace(rec, cb_modes=arm.cb_modes)
         out.append(sys)
     if len({s.dof_names for s in out}) > 1:
-        raise ConfigError("bending_stiffness: a parameter study needs the same links and quill flexible at every "
-                          "value (the coordinates differ)")
+        raise ConfigError(
+            "bending_stiffness: a parameter study needs the same links and quill flexible at every "
+            "value (the coordinates differ)"
+        )
     return out
 
 
@@ -249,9 +257,15 @@ class FlexibleLinkModes(Plottable):
         cols = [nm for nm in PARTICIPATION_NAMES if nm != "servo" or self.system.metadata["model"].endswith("4dof")]
         header = ["mode", "f [Hz]", *[_SHORT_NAMES[nm].replace(" ", "") for nm in cols], "dominant"]
         dom = [_SHORT_NAMES[d] for d in self.dominant()]
-        rows = [[j + 1, float(self.natural_frequencies_hz[j]),
-                 *[f"{100 * self.participation[j, PARTICIPATION_NAMES.index(nm)]:.1f}" for nm in cols], dom[j]]
-                for j in range(self.natural_frequencies_hz.size)]
+        rows = [
+            [
+                j + 1,
+                float(self.natural_frequencies_hz[j]),
+                *[f"{100 * self.participation[j, PARTICIPATION_NAMES.index(nm)]:.1f}" for nm in cols],
+                dom[j],
+            ]
+            for j in range(self.natural_frequencies_hz.size)
+        ]
         return header, rows
 
     def to_csv(self) -> str:

@@ -111,8 +111,10 @@ class ArmSymbols:
 
     def parameters(self) -> dict[str, Any]:
         """Name -> symbol of every robot parameter (full tensors flattened as ``I1_xy``)."""
-        out: dict[str, Any] = {nm: getattr(self, nm) for nm in
-                               ("a", "b", "m1", "lc1", "m2", "lc2", "mq", "iq", "mt", "it", "mp", "ip", "e")}
+        out: dict[str, Any] = {
+            nm: getattr(self, nm)
+            for nm in ("a", "b", "m1", "lc1", "m2", "lc2", "mq", "iq", "mt", "it", "mp", "ip", "e")
+        }
         for k, tensor in ((1, self.inertia1), (2, self.inertia2)):
             for s in tensor.free_symbols:
                 out[s.name] = s
@@ -136,11 +138,22 @@ def arm_symbols() -> ArmSymbols:
     q = sp.symbols("q1 q2", real=True)
     dq = sp.symbols("dq1 dq2", real=True)
     return ArmSymbols(
-        q=q, dq=dq, a=sp.Symbol("a", **pos), b=sp.Symbol("b", **pos),
-        m1=sp.Symbol("m1", **pos), lc1=sp.Symbol("lc1", **nn), inertia1=_tensor("I1"),
-        m2=sp.Symbol("m2", **pos), lc2=sp.Symbol("lc2", **nn), inertia2=_tensor("I2"),
-        mq=sp.Symbol("m_q", **nn), iq=sp.Symbol("I_q", **nn), mt=sp.Symbol("m_t", **nn),
-        it=sp.Symbol("I_t", **nn), mp=sp.Symbol("m_p", **nn), ip=sp.Symbol("I_p", **nn),
+        q=q,
+        dq=dq,
+        a=sp.Symbol("a", **pos),
+        b=sp.Symbol("b", **pos),
+        m1=sp.Symbol("m1", **pos),
+        lc1=sp.Symbol("lc1", **nn),
+        inertia1=_tensor("I1"),
+        m2=sp.Symbol("m2", **pos),
+        lc2=sp.Symbol("lc2", **nn),
+        inertia2=_tensor("I2"),
+        mq=sp.Symbol("m_q", **nn),
+        iq=sp.Symbol("I_q", **nn),
+        mt=sp.Symbol("m_t", **nn),
+        it=sp.Symbol("I_t", **nn),
+        mp=sp.Symbol("m_p", **nn),
+        ip=sp.Symbol("I_p", **nn),
         e=sp.Symbol("e", **nn),
     )
 
@@ -218,9 +231,9 @@ def _christoffel(m: sp.Matrix, q: tuple, dq: tuple) -> sp.Matrix:
     c = sp.zeros(n, n)
     for i in range(n):
         for j in range(n):
-            c[i, j] = sp.expand(sum(
-                (m[i, j].diff(q[k]) + m[i, k].diff(q[j]) - m[j, k].diff(q[i])) * dq[k] / 2 for k in range(n)
-            ))
+            c[i, j] = sp.expand(
+                sum((m[i, j].diff(q[k]) + m[i, k].diff(q[j]) - m[j, k].diff(q[i])) * dq[k] / 2 for k in range(n))
+            )
     return c
 
 
@@ -321,8 +334,7 @@ def derive_flexible_joint() -> FlexibleDerivation:
     eqs = lagrange_equations(t, v, d, s.q, s.dq, ddq)
     at = {s.q[0]: q0[0], s.q[1]: q0[1], s.dq[0]: 0, s.dq[1]: 0, ddq[0]: 0, ddq[1]: 0}
     m, kk, cc = _linearise(eqs, s.q, s.dq, ddq, at)
-    return FlexibleDerivation(s.q, s.dq, ddq, eqs, m, kk, cc, q0,
-                              {"k1": k[0], "k2": k[1], "c1": c[0], "c2": c[1]})
+    return FlexibleDerivation(s.q, s.dq, ddq, eqs, m, kk, cc, q0, {"k1": k[0], "k2": k[1], "c1": c[0], "c2": c[1]})
 
 
 @lru_cache(maxsize=None)
@@ -373,10 +385,19 @@ def robot_values(robot: Any, derivation: FlexibleDerivation | None = None) -> di
     """
     s = arm_symbols()
     vals: dict = {
-        s.a: robot.link1.length, s.b: robot.link2.length, s.m1: robot.link1.mass, s.lc1: robot.link1.com,
-        s.m2: robot.link2.mass, s.lc2: robot.link2.com, s.mq: robot.quill.mass, s.iq: robot.quill.inertia_zz,
-        s.mt: robot.tool.mass, s.it: robot.tool.inertia_zz, s.mp: robot.payload.mass,
-        s.ip: robot.payload.inertia_zz, s.e: robot.payload.offset,
+        s.a: robot.link1.length,
+        s.b: robot.link2.length,
+        s.m1: robot.link1.mass,
+        s.lc1: robot.link1.com,
+        s.m2: robot.link2.mass,
+        s.lc2: robot.link2.com,
+        s.mq: robot.quill.mass,
+        s.iq: robot.quill.inertia_zz,
+        s.mt: robot.tool.mass,
+        s.it: robot.tool.inertia_zz,
+        s.mp: robot.payload.mass,
+        s.ip: robot.payload.inertia_zz,
+        s.e: robot.payload.offset,
     }
     for tensor, link in ((s.inertia1, robot.link1), (s.inertia2, robot.link2)):
         for i in range(3):

@@ -69,8 +69,9 @@ def coordinates(n: int = 2, name: str = "theta") -> list[sp.Function]:
     return [sp.Function(f"{name}{i + 1}", real=True)(t) for i in range(n)]
 
 
-def lagrange_equations(kinetic: sp.Expr, potential: sp.Expr, q: list, forces: list | None = None,
-                       dissipation: sp.Expr = sp.Integer(0)) -> sp.Matrix:
+def lagrange_equations(
+    kinetic: sp.Expr, potential: sp.Expr, q: list, forces: list | None = None, dissipation: sp.Expr = sp.Integer(0)
+) -> sp.Matrix:
     """Residuals of Lagrange's equation, eq. (24) in [1], one per coordinate.
 
     ``d/dt(∂T/∂q̇_i) - ∂T/∂q_i + ∂V/∂q_i + ∂D/∂q̇_i - Q_i`` (zero on the motion).
@@ -90,8 +91,13 @@ def lagrange_equations(kinetic: sp.Expr, potential: sp.Expr, q: list, forces: li
     rows = []
     for qi, fi in zip(q, forces):
         qd = sp.diff(qi, t)
-        rows.append(sp.diff(sp.diff(kinetic, qd), t) - sp.diff(kinetic, qi) + sp.diff(potential, qi)
-                    + sp.diff(dissipation, qd) - fi)
+        rows.append(
+            sp.diff(sp.diff(kinetic, qd), t)
+            - sp.diff(kinetic, qi)
+            + sp.diff(potential, qi)
+            + sp.diff(dissipation, qd)
+            - fi
+        )
     return sp.Matrix(rows)
 
 
@@ -235,10 +241,10 @@ class Derivation:
 
 # --------------------------------------------------------------------------- paper, eqs (13)-(27)
 
+
 def paper_symbols() -> dict[str, sp.Symbol]:
     """m1, m2 [kg], L1, L2 [m], g [m/s^2], F0 [N] (positive reals)."""
-    return dict(zip(("m1", "m2", "L1", "L2", "g", "F0"),
-                    sp.symbols("m1 m2 L1 L2 g F0", positive=True)))
+    return dict(zip(("m1", "m2", "L1", "L2", "g", "F0"), sp.symbols("m1 m2 L1 L2 g F0", positive=True)))
 
 
 def paper_energies(exact_v2: bool = False) -> tuple[sp.Expr, sp.Expr, list, dict]:
@@ -269,10 +275,12 @@ def paper_energies(exact_v2: bool = False) -> tuple[sp.Expr, sp.Expr, list, dict
         v2sq = l1**2 * w1**2 + l2**2 * w2**2 / 4 + l1 * l2 * w1 * w2 * sp.cos(th2 - th1)
     else:
         v2sq = (l1 * w1 + l2 * w2 / 2) ** 2  # eq (14)
-    kinetic = (m1 * (l1 * w1 / 2) ** 2 / 2 + m1 * (l1 * w1) ** 2 / 2 + m2 * v2sq / 2
-               + m2 * (l2 * w2) ** 2 / 2)  # eq (13)/(15)
-    potential = (m1 * g * l1 * (1 - sp.cos(th1)) / 2
-                 + m2 * g * (l1 * (1 - sp.cos(th1)) + l2 * (1 - sp.cos(th2)) / 2))  # eq (16)
+    kinetic = (
+        m1 * (l1 * w1 / 2) ** 2 / 2 + m1 * (l1 * w1) ** 2 / 2 + m2 * v2sq / 2 + m2 * (l2 * w2) ** 2 / 2
+    )  # eq (13)/(15)
+    potential = m1 * g * l1 * (1 - sp.cos(th1)) / 2 + m2 * g * (
+        l1 * (1 - sp.cos(th1)) + l2 * (1 - sp.cos(th2)) / 2
+    )  # eq (16)
     return kinetic, potential, q, s
 
 
@@ -303,11 +311,23 @@ def paper_derivation(exact_v2: bool = False) -> Derivation:
     forces = [s["F0"] * sp.diff(tip[0], qi) for qi in q]
     res = lagrange_equations(kinetic, potential, q, forces)
     m, c, k, f = linearize_equations(res, q)
-    return Derivation("paper eqs (13)-(16)" + (" with exact v2" if exact_v2 else ""), q, kinetic, potential,
-                      res, m, c, k, f, _jacobian_at_zero(tip, q), s)
+    return Derivation(
+        "paper eqs (13)-(16)" + (" with exact v2" if exact_v2 else ""),
+        q,
+        kinetic,
+        potential,
+        res,
+        m,
+        c,
+        k,
+        f,
+        _jacobian_at_zero(tip, q),
+        s,
+    )
 
 
 # --------------------------------------------------------------------------- the physical pendulum
+
 
 def pendulum_symbols() -> dict[str, sp.Symbol]:
     """Link masses, lengths, centre-of-mass distances lc, inertias I about the centre of mass,
@@ -357,11 +377,11 @@ def pendulum_derivation() -> Derivation:
     forces = [s["F0"] * sp.diff(tip[0], qi) for qi in q]
     res = lagrange_equations(kinetic, potential, q, forces)
     m, c, k, f = linearize_equations(res, q)
-    return Derivation("physical double pendulum", q, kinetic, potential, res, m, c, k, f,
-                      _jacobian_at_zero(tip, q), s)
+    return Derivation("physical double pendulum", q, kinetic, potential, res, m, c, k, f, _jacobian_at_zero(tip, q), s)
 
 
 # --------------------------------------------------------------------------- the printed equations
+
 
 def printed_equations() -> dict[str, sp.Expr | sp.Matrix]:
     """Eqs. (17)-(27) of [1] exactly as printed (θ̈ in eq. (25) is an unsubscripted symbol).
@@ -383,8 +403,7 @@ def printed_equations() -> dict[str, sp.Expr | sp.Matrix]:
         "23": f0,
         "25": (five4 * m1 + m2) * l1**2 * a1 + half * m2 * l1 * l2 * bare + (half * m1 + m2) * g * l1 * x1,
         "26": half * m2 * l1 * l2 * a1 + five4 * m2 * l2**2 * a2 + half * m2 * g * l2 * x2 - f0,
-        "27M": sp.Matrix([[(five4 * m1 + m2) * l1**2, half * m2 * l1 * l2],
-                          [half * m2 * l1 * l2, five4 * m2 * l1**2]]),
+        "27M": sp.Matrix([[(five4 * m1 + m2) * l1**2, half * m2 * l1 * l2], [half * m2 * l1 * l2, five4 * m2 * l1**2]]),
         "27K": sp.Matrix([[(half * m1 + m2) * g * l1, 0], [0, half * m2 * g * l2]]),
         "27Q": sp.Matrix([0, f0]),
     }

@@ -61,8 +61,14 @@ __all__ = [
 ]
 
 
-def identify(robot: Any, poses: Sequence[Any], model: str = "flexible-joint", fit: Sequence[str] | str | None = None,
-             objective: str = "modes", manual_poles: dict[int, Sequence[float]] | None = None) -> IdentificationResult:
+def identify(
+    robot: Any,
+    poses: Sequence[Any],
+    model: str = "flexible-joint",
+    fit: Sequence[str] | str | None = None,
+    objective: str = "modes",
+    manual_poles: dict[int, Sequence[float]] | None = None,
+) -> IdentificationResult:
     """Both stages: modal parameters of every pose, then the model updated against all of them.
 
     Parameters

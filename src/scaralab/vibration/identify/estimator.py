@@ -181,14 +181,24 @@ class StabilityDiagram(Plottable):
             "label": self.label,
             "orders": self.orders.tolist(),
             "band_hz": list(self.band_hz),
-            "poles": [{"order": int(n), "frequency_hz": f.tolist(), "damping_ratio": z.tolist(),
-                       "stable_frequency": sf.tolist(), "stable_damping": sd.tolist()}
-                      for n, f, z, sf, sd in zip(self.orders, self.freq_hz, self.damping_ratio,
-                                                 self.stable_frequency, self.stable_damping)],
+            "poles": [
+                {
+                    "order": int(n),
+                    "frequency_hz": f.tolist(),
+                    "damping_ratio": z.tolist(),
+                    "stable_frequency": sf.tolist(),
+                    "stable_damping": sd.tolist(),
+                }
+                for n, f, z, sf, sd in zip(
+                    self.orders, self.freq_hz, self.damping_ratio, self.stable_frequency, self.stable_damping
+                )
+            ],
         }
 
 
-def _stability_flags(f: np.ndarray, z: np.ndarray, f_prev: np.ndarray, z_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _stability_flags(
+    f: np.ndarray, z: np.ndarray, f_prev: np.ndarray, z_prev: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     if f_prev.size == 0 or f.size == 0:
         return np.zeros(f.size, bool), np.zeros(f.size, bool)
     df = np.abs(f[:, None] - f_prev[None, :]) / f[:, None]
@@ -277,8 +287,17 @@ def lscf_poles(freq_hz: Any, frfs: Any, max_order: int = DEFAULT_MAX_ORDER, labe
         sf, sd = _stability_flags(fp, zp, f_prev, z_prev)
         fs.append(fp), zs.append(zp), sfs.append(sf), sds.append(sd)
         f_prev, z_prev = fp, zp
-    return StabilityDiagram(orders, tuple(fs), tuple(zs), tuple(sfs), tuple(sds), (float(f[0]), float(f[-1])),
-                            np.sum(np.abs(h), axis=0), f, label)
+    return StabilityDiagram(
+        orders,
+        tuple(fs),
+        tuple(zs),
+        tuple(sfs),
+        tuple(sds),
+        (float(f[0]), float(f[-1])),
+        np.sum(np.abs(h), axis=0),
+        f,
+        label,
+    )
 
 
 @dataclass(frozen=True)
@@ -347,14 +366,19 @@ def select_poles(diagram: StabilityDiagram, manual_hz: Sequence[float] | None = 
         for target in manual_hz:
             pick = (np.abs(f_all - target) / target <= MANUAL_POLE_TOL) & stable
             if not np.any(pick):
-                raise ConfigError(f"poles: no stable pole within {MANUAL_POLE_TOL:.0%} of {target:g} Hz in the stability "
-                                  f"diagram of {diagram.label or 'the measurement'} (band {diagram.band_hz[0]:.4g}"
-                                  f"-{diagram.band_hz[1]:.4g} Hz)")
+                raise ConfigError(
+                    f"poles: no stable pole within {MANUAL_POLE_TOL:.0%} of {target:g} Hz in the stability "
+                    f"diagram of {diagram.label or 'the measurement'} (band {diagram.band_hz[0]:.4g}"
+                    f"-{diagram.band_hz[1]:.4g} Hz)"
+                )
             freqs.append(float(np.median(f_all[pick])))
             zetas.append(float(np.median(z_all[pick])))
             support.append(int(len(np.unique(order_idx[pick]))))
-        rule = "chosen by hand near " + ", ".join(f"{v:g}" for v in manual_hz) + \
-            f" Hz (median of the poles stable in frequency within {MANUAL_POLE_TOL:.0%})"
+        rule = (
+            "chosen by hand near "
+            + ", ".join(f"{v:g}" for v in manual_hz)
+            + f" Hz (median of the poles stable in frequency within {MANUAL_POLE_TOL:.0%})"
+        )
     else:
         stable = np.concatenate(diagram.stable_damping) if n_orders else np.empty(0, bool)
         fs, zs, oi = f_all[stable], z_all[stable], order_idx[stable]
@@ -447,5 +471,5 @@ def lsfd_residues(freq_hz: Any, frfs: Any, poles: Any, quantity: str) -> Residue
     y = np.hstack([h.real, h.imag]).T  # (2F, n_frf)
     x = np.linalg.lstsq(a / scale, y, rcond=None)[0] / scale[:, None]
     m = s.size
-    res = (x[0:2 * m:2] + 1j * x[1:2 * m:2]).T
+    res = (x[0 : 2 * m : 2] + 1j * x[1 : 2 * m : 2]).T
     return Residues(res, x[2 * m + 1], x[2 * m], (basis @ x).T)

@@ -103,9 +103,14 @@ MAX_FREQUENCY_HZ = 1e6
 #: largest |real| or |imaginary| part of an FRF value (any unit): the estimators square FRF values and multiply
 #: them by (2 pi f)^4 <= 1.6e25 over <= MAX_FREQUENCY_LINES lines, which stays finite below this
 MAX_FRF_MAGNITUDE = 1e100
-_TIME_COLUMNS = {"accel_x_m_s2": ("x", "accelerance"), "accel_y_m_s2": ("y", "accelerance"),
-                 "vel_x_m_s": ("x", "mobility"), "vel_y_m_s": ("y", "mobility"),
-                 "disp_x_m": ("x", "receptance"), "disp_y_m": ("y", "receptance")}
+_TIME_COLUMNS = {
+    "accel_x_m_s2": ("x", "accelerance"),
+    "accel_y_m_s2": ("y", "accelerance"),
+    "vel_x_m_s": ("x", "mobility"),
+    "vel_y_m_s": ("y", "mobility"),
+    "disp_x_m": ("x", "receptance"),
+    "disp_y_m": ("y", "receptance"),
+}
 _POWER = {"receptance": 0, "mobility": 1, "accelerance": 2}
 
 
@@ -146,25 +151,34 @@ class FRFMeasurement:
         f = np.asarray(self.freq_hz, dtype=float)
         h = np.asarray(self.frf, dtype=complex)
         if f.ndim != 1 or h.shape != f.shape or f.size < 8:
-            raise MeasurementError(f"{where}: need >= 8 frequencies and one FRF value per frequency "
-                                   f"(got {f.size} frequencies, {h.size} values)")
+            raise MeasurementError(
+                f"{where}: need >= 8 frequencies and one FRF value per frequency "
+                f"(got {f.size} frequencies, {h.size} values)"
+            )
         if not (np.all(np.isfinite(f)) and np.all(np.isfinite(h))):
             raise MeasurementError(f"{where}: frequency or FRF values contain NaN or inf")
         if f[0] < 0 or np.any(np.diff(f) <= 0):
             raise MeasurementError(f"{where}: freq_hz must be >= 0 and strictly increasing")
         if f.size > MAX_FREQUENCY_LINES:
-            raise MeasurementError(f"{where}: {f.size} frequency lines, more than the {MAX_FREQUENCY_LINES} "
-                                   "identification reads; decimate the FRF or measure a narrower band")
+            raise MeasurementError(
+                f"{where}: {f.size} frequency lines, more than the {MAX_FREQUENCY_LINES} "
+                "identification reads; decimate the FRF or measure a narrower band"
+            )
         if f[-1] > MAX_FREQUENCY_HZ:
-            raise MeasurementError(f"{where}: freq_hz reaches {f[-1]:.4g} Hz, beyond {MAX_FREQUENCY_HZ:g} Hz "
-                                   "(a frequency axis in Hz is expected)")
+            raise MeasurementError(
+                f"{where}: freq_hz reaches {f[-1]:.4g} Hz, beyond {MAX_FREQUENCY_HZ:g} Hz "
+                "(a frequency axis in Hz is expected)"
+            )
         big = float(np.max(np.maximum(np.abs(h.real), np.abs(h.imag))))
         if big > MAX_FRF_MAGNITUDE:
-            raise MeasurementError(f"{where}: an FRF value (real or imaginary part) of {big:.4g} exceeds "
-                                   f"{MAX_FRF_MAGNITUDE:g}; not a measured FRF in SI units")
+            raise MeasurementError(
+                f"{where}: an FRF value (real or imaginary part) of {big:.4g} exceeds "
+                f"{MAX_FRF_MAGNITUDE:g}; not a measured FRF in SI units"
+            )
         if self.response not in DIRECTIONS or self.reference not in DIRECTIONS:
-            raise MeasurementError(f"{where}: response/reference must be x or y (got {self.response!r}, "
-                                   f"{self.reference!r})")
+            raise MeasurementError(
+                f"{where}: response/reference must be x or y (got {self.response!r}, {self.reference!r})"
+            )
         if self.quantity not in QUANTITIES:
             raise MeasurementError(f"{where}: quantity must be one of {', '.join(QUANTITIES)} (got {self.quantity!r})")
         c = None
@@ -197,9 +211,16 @@ class FRFMeasurement:
         FRFMeasurement
         """
         keep = (self.freq_hz >= lo_hz) & (self.freq_hz <= hi_hz)
-        return FRFMeasurement(self.freq_hz[keep], self.frf[keep], self.response, self.reference, self.quantity,
-                              None if self.coherence is None else self.coherence[keep], self.source,
-                              self.window_decay_1_s)
+        return FRFMeasurement(
+            self.freq_hz[keep],
+            self.frf[keep],
+            self.response,
+            self.reference,
+            self.quantity,
+            None if self.coherence is None else self.coherence[keep],
+            self.source,
+            self.window_decay_1_s,
+        )
 
 
 @dataclass(frozen=True)
@@ -232,15 +253,21 @@ class PoseMeasurement:
         ref = self.frfs[0]
         for r in self.frfs[1:]:
             if r.freq_hz.shape != ref.freq_hz.shape or not np.allclose(
-                    r.freq_hz, ref.freq_hz, rtol=FREQUENCY_AXIS_RTOL, atol=0.0):
-                raise MeasurementError(f"{self.label}: mismatched frequency axes ({r.source}: {r.freq_hz.size} points "
-                                       f"{r.freq_hz[0]:g}-{r.freq_hz[-1]:g} Hz; {ref.source}: {ref.freq_hz.size} "
-                                       f"points {ref.freq_hz[0]:g}-{ref.freq_hz[-1]:g} Hz)")
+                r.freq_hz, ref.freq_hz, rtol=FREQUENCY_AXIS_RTOL, atol=0.0
+            ):
+                raise MeasurementError(
+                    f"{self.label}: mismatched frequency axes ({r.source}: {r.freq_hz.size} points "
+                    f"{r.freq_hz[0]:g}-{r.freq_hz[-1]:g} Hz; {ref.source}: {ref.freq_hz.size} "
+                    f"points {ref.freq_hz[0]:g}-{ref.freq_hz[-1]:g} Hz)"
+                )
             if r.window_decay_1_s != ref.window_decay_1_s:
-                raise MeasurementError(f"{self.label}: FRFs with different exponential windows ({r.source}, {ref.source})")
+                raise MeasurementError(
+                    f"{self.label}: FRFs with different exponential windows ({r.source}, {ref.source})"
+                )
             if r.quantity != ref.quantity:
-                raise MeasurementError(f"{self.label}: mixed FRF kinds ({r.source}: {r.quantity}, "
-                                       f"{ref.source}: {ref.quantity})")
+                raise MeasurementError(
+                    f"{self.label}: mixed FRF kinds ({r.source}: {r.quantity}, {ref.source}: {ref.quantity})"
+                )
         pairs = [r.pair for r in self.frfs]
         if len(set(pairs)) != len(pairs):
             seen: dict[str, str] = {}
@@ -252,8 +279,10 @@ class PoseMeasurement:
                     seen[r.pair] = r.source
             pair, first, second = dups[0]
             more = f" and {len(dups) - 1} more duplicate(s)" if len(dups) > 1 else ""
-            raise MeasurementError(f"{self.label}: two FRFs with the same response/reference pair {pair} ({first}; "
-                                   f"{second}){more} of {len(pairs)} FRFs; average them before identification")
+            raise MeasurementError(
+                f"{self.label}: two FRFs with the same response/reference pair {pair} ({first}; "
+                f"{second}){more} of {len(pairs)} FRFs; average them before identification"
+            )
 
     @property
     def freq_hz(self) -> np.ndarray:
@@ -286,8 +315,9 @@ class PoseMeasurement:
         -------
         PoseMeasurement
         """
-        return PoseMeasurement(self.q1, self.q2, tuple(r.band(lo_hz, hi_hz) for r in self.frfs), self.label,
-                               self.poles_hz)
+        return PoseMeasurement(
+            self.q1, self.q2, tuple(r.band(lo_hz, hi_hz) for r in self.frfs), self.label, self.poles_hz
+        )
 
 
 @dataclass(frozen=True)
@@ -310,11 +340,22 @@ class MeasurementSet:
 
     def to_dict(self) -> dict:
         """A JSON-ready summary (no FRF values)."""
-        return {"manifest": self.source, "robot": None if self.robot_path is None else str(self.robot_path),
-                "poses": [{"label": p.label, "q1_deg": math.degrees(p.q1), "q2_deg": math.degrees(p.q2),
-                           "quantity": p.quantity, "frfs": [r.pair for r in p.frfs],
-                           "band_hz": [float(p.freq_hz[0]), float(p.freq_hz[-1])], "points": int(p.freq_hz.size)}
-                          for p in self.poses]}
+        return {
+            "manifest": self.source,
+            "robot": None if self.robot_path is None else str(self.robot_path),
+            "poses": [
+                {
+                    "label": p.label,
+                    "q1_deg": math.degrees(p.q1),
+                    "q2_deg": math.degrees(p.q2),
+                    "quantity": p.quantity,
+                    "frfs": [r.pair for r in p.frfs],
+                    "band_hz": [float(p.freq_hz[0]), float(p.freq_hz[-1])],
+                    "points": int(p.freq_hz.size),
+                }
+                for p in self.poses
+            ],
+        }
 
 
 # -- H1 estimation of tap tests -------------------------------------------------------------------------------
@@ -335,8 +376,13 @@ def _force_window(force: np.ndarray, dt: float, length_s: float | None) -> np.nd
     return w
 
 
-def h1_estimate(t_s: Any, force_n: Sequence[Any], response: Sequence[Any], exponential_tau_s: float | None = None,
-                force_window_s: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def h1_estimate(
+    t_s: Any,
+    force_n: Sequence[Any],
+    response: Sequence[Any],
+    exponential_tau_s: float | None = None,
+    force_window_s: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """H1 FRF estimate and ordinary coherence of one or more taps.
 
     Each tap's force is multiplied by a rectangular force window (the impact
@@ -431,8 +477,10 @@ def _direction(code: Any, where: str, field_name: str) -> tuple[str, float]:
     except (TypeError, ValueError):
         raise MeasurementError(f"{where}: {field_name} {code!r} is not a direction code") from None
     if abs(c) not in (1, 2):
-        raise MeasurementError(f"{where}: unknown direction code {field_name} = {c} (the tool point is measured in "
-                               "the base plane: 1 = +X, 2 = +Y, -1 = -X, -2 = -Y)")
+        raise MeasurementError(
+            f"{where}: unknown direction code {field_name} = {c} (the tool point is measured in "
+            "the base plane: 1 = +X, 2 = +Y, -1 = -X, -2 = -Y)"
+        )
     return ("x" if abs(c) == 1 else "y"), (1.0 if c > 0 else -1.0)
 
 
@@ -452,8 +500,9 @@ def _uff_sets(path: Path) -> list[dict]:
     return sets
 
 
-def read_uff(path: str | Path, exponential_tau_s: float | None = None,
-             force_window_s: float | None = None) -> list[FRFMeasurement]:
+def read_uff(
+    path: str | Path, exponential_tau_s: float | None = None, force_window_s: float | None = None
+) -> list[FRFMeasurement]:
     """FRFs of a UFF 58 file: its FRF records, or H1 estimates of its time records.
 
     Time records are grouped in taps: each force record (ordinate type 13) starts
@@ -491,7 +540,8 @@ def read_uff(path: str | Path, exponential_tau_s: float | None = None,
             if dent != _UFF_FORCE or ordt not in UFF_ORDINATE_TYPES:
                 raise MeasurementError(
                     f"{where}: not a force-normalised FRF (ordinate type {ordt} over denominator type {dent}; need "
-                    "displacement 8, velocity 11 or acceleration 12 over force 13)")
+                    "displacement 8, velocity 11 or acceleration 12 over force 13)"
+                )
             rsp, sr = _direction(s.get("rsp_dir"), where, "rsp_dir")
             ref, sf = _direction(s.get("ref_dir"), where, "ref_dir")
             frfs.append(FRFMeasurement(x, sr * sf * y.astype(complex), rsp, ref, UFF_ORDINATE_TYPES[ordt], None, where))
@@ -507,8 +557,10 @@ def read_uff(path: str | Path, exponential_tau_s: float | None = None,
                     raise MeasurementError(f"{where}: time axis differs from its force record")
                 taps[-1]["responses"].append((rsp, UFF_ORDINATE_TYPES[ordt], sr * y.real.astype(float)))
             else:
-                raise MeasurementError(f"{where}: time record of ordinate type {ordt} is neither a force (13) nor a "
-                                       "displacement, velocity or acceleration (8, 11, 12)")
+                raise MeasurementError(
+                    f"{where}: time record of ordinate type {ordt} is neither a force (13) nor a "
+                    "displacement, velocity or acceleration (8, 11, 12)"
+                )
         else:
             raise MeasurementError(f"{where}: function type {ftype} is not an FRF (4) or a time response (1)")
     if frfs and taps:
@@ -525,12 +577,14 @@ def read_uff(path: str | Path, exponential_tau_s: float | None = None,
             if any(it[0].shape != t.shape or not np.allclose(it[0], t) for it in items):
                 raise MeasurementError(f"{p}: taps of {rsp}{ref} have different time axes")
             try:
-                freq, h, coh, decay = h1_estimate(t, [it[1] for it in items], [it[2] for it in items],
-                                                  exponential_tau_s, force_window_s)
+                freq, h, coh, decay = h1_estimate(
+                    t, [it[1] for it in items], [it[2] for it in items], exponential_tau_s, force_window_s
+                )
             except MeasurementError as exc:  # t_s, force_n: name the file the samples came from
                 raise MeasurementError(f"{p} ({rsp}{ref} time records): {exc}") from None
-            frfs.append(_without_dc(FRFMeasurement(freq, h, rsp, ref, kind, coh, f"{p} (H1 of {len(items)} taps)",
-                                                   decay)))
+            frfs.append(
+                _without_dc(FRFMeasurement(freq, h, rsp, ref, kind, coh, f"{p} (H1 of {len(items)} taps)", decay))
+            )
     return frfs
 
 
@@ -544,8 +598,10 @@ def _check_size(path: Path) -> None:
         raise MeasurementError(f"{path}: file not found")
     size = path.stat().st_size
     if size > MAX_MEASUREMENT_FILE_BYTES:
-        raise MeasurementError(f"{path}: {size / 2**20:.1f} MiB, larger than the {MAX_MEASUREMENT_FILE_BYTES // 2**20} "
-                               "MiB a measurement file may have; decimate it or split the taps into files")
+        raise MeasurementError(
+            f"{path}: {size / 2**20:.1f} MiB, larger than the {MAX_MEASUREMENT_FILE_BYTES // 2**20} "
+            "MiB a measurement file may have; decimate it or split the taps into files"
+        )
 
 
 def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
@@ -595,8 +651,9 @@ def read_csv_frf(path: str | Path, response: str, reference: str, quantity: str)
             raise MeasurementError(f"{p}: missing column {col!r} (FRF CSV needs freq_hz, re, im)")
     col = {h: data[:, i] for i, h in enumerate(header)}
     _check_pair(p, response, reference, quantity)
-    return FRFMeasurement(col["freq_hz"], col["re"] + 1j * col["im"], response, reference, quantity,
-                          col.get("coherence"), str(p))
+    return FRFMeasurement(
+        col["freq_hz"], col["re"] + 1j * col["im"], response, reference, quantity, col.get("coherence"), str(p)
+    )
 
 
 def _check_pair(where: Any, response: Any, reference: Any, quantity: Any) -> None:
@@ -604,12 +661,17 @@ def _check_pair(where: Any, response: Any, reference: Any, quantity: Any) -> Non
         if v not in DIRECTIONS:
             raise MeasurementError(f"{where}: unknown direction {nm} = {v!r} (x or y)")
     if quantity not in QUANTITIES:
-        raise MeasurementError(f"{where}: quantity = {quantity!r} is not a force-normalised FRF kind "
-                               f"({', '.join(QUANTITIES)})")
+        raise MeasurementError(
+            f"{where}: quantity = {quantity!r} is not a force-normalised FRF kind ({', '.join(QUANTITIES)})"
+        )
 
 
-def read_csv_time(paths: Sequence[str | Path], reference: str, exponential_tau_s: float | None = None,
-                  force_window_s: float | None = None) -> list[FRFMeasurement]:
+def read_csv_time(
+    paths: Sequence[str | Path],
+    reference: str,
+    exponential_tau_s: float | None = None,
+    force_window_s: float | None = None,
+) -> list[FRFMeasurement]:
     """H1 FRFs from tap-test CSV files (one tap per file, averaged): ``t_s, force_n, accel_x_m_s2, ...``.
 
     Parameters
@@ -640,8 +702,9 @@ def read_csv_time(paths: Sequence[str | Path], reference: str, exponential_tau_s
         resp = [h for h in header if h in _TIME_COLUMNS]
         unknown = [h for h in header if h not in _TIME_COLUMNS and h not in ("t_s", "force_n")]
         if unknown:
-            raise MeasurementError(f"{p}: unknown column {unknown[0]!r} (known: t_s, force_n, "
-                                   f"{', '.join(_TIME_COLUMNS)})")
+            raise MeasurementError(
+                f"{p}: unknown column {unknown[0]!r} (known: t_s, force_n, {', '.join(_TIME_COLUMNS)})"
+            )
         if not resp:
             raise MeasurementError(f"{p}: no response column ({', '.join(_TIME_COLUMNS)})")
         cols = {h: data[:, i] for i, h in enumerate(header)}
@@ -655,22 +718,43 @@ def read_csv_time(paths: Sequence[str | Path], reference: str, exponential_tau_s
     for colname in taps[0][2]:
         sigs = []
         for p, cols, resp in taps:
-            if colname not in cols or cols["t_s"].shape != first["t_s"].shape or not np.allclose(cols["t_s"], first["t_s"]):
+            if (
+                colname not in cols
+                or cols["t_s"].shape != first["t_s"].shape
+                or not np.allclose(cols["t_s"], first["t_s"])
+            ):
                 raise MeasurementError(f"{p}: taps must share the time axis and the columns of {taps[0][0]}")
             sigs.append(cols[colname])
         try:
-            freq, h, coh, decay = h1_estimate(first["t_s"], [c["force_n"] for _, c, _ in taps], sigs,
-                                              exponential_tau_s, force_window_s)
+            freq, h, coh, decay = h1_estimate(
+                first["t_s"], [c["force_n"] for _, c, _ in taps], sigs, exponential_tau_s, force_window_s
+            )
         except MeasurementError as exc:  # t_s (shared by every tap), exponential_tau_s: name the file
             raise MeasurementError(f"{taps[0][0]}: {exc}") from None
         rsp, kind = _TIME_COLUMNS[colname]
-        out.append(_without_dc(FRFMeasurement(freq, h, rsp, reference, kind, coh,
-                                              f"{taps[0][0]} {colname} (H1 of {len(taps)} taps)", decay)))
+        out.append(
+            _without_dc(
+                FRFMeasurement(
+                    freq, h, rsp, reference, kind, coh, f"{taps[0][0]} {colname} (H1 of {len(taps)} taps)", decay
+                )
+            )
+        )
     return out
 
 
-_ENTRY_KEYS = {"file", "files", "q1_deg", "q2_deg", "response", "reference", "quantity", "poles_hz", "label",
-               "exponential_tau_s", "force_window_s"}
+_ENTRY_KEYS = {
+    "file",
+    "files",
+    "q1_deg",
+    "q2_deg",
+    "response",
+    "reference",
+    "quantity",
+    "poles_hz",
+    "label",
+    "exponential_tau_s",
+    "force_window_s",
+}
 
 
 def _number(entry: dict, key: str, where: str, default: float | None = None) -> float:
@@ -732,7 +816,9 @@ def load_manifest(path: str | Path) -> MeasurementSet:
             raise MeasurementError(f"{where}: must be a table")
         bad = set(e) - _ENTRY_KEYS
         if bad:
-            raise MeasurementError(f"{where}: unknown key {sorted(bad)[0]!r} (allowed: {', '.join(sorted(_ENTRY_KEYS))})")
+            raise MeasurementError(
+                f"{where}: unknown key {sorted(bad)[0]!r} (allowed: {', '.join(sorted(_ENTRY_KEYS))})"
+            )
         if ("file" in e) == ("files" in e):
             raise MeasurementError(f"{where}: give exactly one of file or files")
         files = [e["file"]] if "file" in e else e["files"]
@@ -760,8 +846,14 @@ def load_manifest(path: str | Path) -> MeasurementSet:
                     records.append(read_csv_frf(f, e.get("response"), e.get("reference"), e.get("quantity")))
         poles = e.get("poles_hz")
         if poles is not None:
-            if not isinstance(poles, list) or not poles or not all(
-                    isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0 for v in poles):
+            if (
+                not isinstance(poles, list)
+                or not poles
+                or not all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+                    for v in poles
+                )
+            ):
                 raise MeasurementError(f"{where}: poles_hz must be a list of frequencies > 0 Hz")
             poles = tuple(float(v) for v in poles)
         label = e.get("label", f"q1 = {q1:g} deg, q2 = {q2:g} deg")
@@ -774,8 +866,10 @@ def load_manifest(path: str | Path) -> MeasurementSet:
             old["poles"] = old["poles"] or poles
         else:
             merged[key] = {"records": records, "label": str(label), "poles": poles}
-    poses = [PoseMeasurement(math.radians(q1), math.radians(q2), tuple(v["records"]), v["label"], v["poles"])
-             for (q1, q2), v in merged.items()]
+    poses = [
+        PoseMeasurement(math.radians(q1), math.radians(q2), tuple(v["records"]), v["label"], v["poles"])
+        for (q1, q2), v in merged.items()
+    ]
     return MeasurementSet(tuple(poses), None if robot is None else (base / robot), str(p))
 
 
@@ -805,12 +899,25 @@ def uff_bytes(frfs: Sequence[FRFMeasurement], name: str = "scaralab") -> bytes:
         path = os.path.join(folder, "frfs.uff")
         sets = []
         for r in frfs:
-            sets.append(pyuff.prepare_58(
-                binary=0, func_type=_UFF_FRF, rsp_node=1, rsp_dir=1 if r.response == "x" else 2, ref_node=1,
-                ref_dir=1 if r.reference == "x" else 2, data=np.asarray(r.frf), x=np.asarray(r.freq_hz),
-                id1=f"{name} {r.pair}", rsp_ent_name="tool", ref_ent_name="tool", abscissa_spacing=1,
-                abscissa_spec_data_type=18, ordinate_spec_data_type=_UFF_TYPE_OF[r.quantity],
-                orddenom_spec_data_type=_UFF_FORCE))
+            sets.append(
+                pyuff.prepare_58(
+                    binary=0,
+                    func_type=_UFF_FRF,
+                    rsp_node=1,
+                    rsp_dir=1 if r.response == "x" else 2,
+                    ref_node=1,
+                    ref_dir=1 if r.reference == "x" else 2,
+                    data=np.asarray(r.frf),
+                    x=np.asarray(r.freq_hz),
+                    id1=f"{name} {r.pair}",
+                    rsp_ent_name="tool",
+                    ref_ent_name="tool",
+                    abscissa_spacing=1,
+                    abscissa_spec_data_type=18,
+                    ordinate_spec_data_type=_UFF_TYPE_OF[r.quantity],
+                    orddenom_spec_data_type=_UFF_FORCE,
+                )
+            )
         pyuff.UFF(path).write_sets(sets, mode="add")
         with open(path, "rb") as fh:
             return fh.read()

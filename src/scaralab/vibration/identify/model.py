@@ -85,7 +85,6 @@ def model_modes(robot: Any, model: str, q1: float, q2: float) -> ModelModes:
     """
     from scipy.linalg import eig  # local: heavy (scipy.linalg)
 
-
     _check_model(model)
     sys = build_system(robot, model, ModelOptions(q1=float(q1), q2=float(q2)))
     m, c, t = sys.mass_matrix, sys.damping_matrix, sys.tip_matrix

@@ -20,8 +20,18 @@ from scaralab.outputs import OutputDir
 from scaralab.outputs.serialize import frozen_arrays
 from scaralab.robot import robot_to_dict
 
-__all__ = ["DEFAULT_PAIRS", "DEFAULT_POINTS", "MIN_TEST_POINTS", "BAND_FACTORS", "VirtualTest", "default_band_hz", "simulate_test",
-           "virtual_test_files", "virtual_test_names", "write_virtual_test"]
+__all__ = [
+    "DEFAULT_PAIRS",
+    "DEFAULT_POINTS",
+    "MIN_TEST_POINTS",
+    "BAND_FACTORS",
+    "VirtualTest",
+    "default_band_hz",
+    "simulate_test",
+    "virtual_test_files",
+    "virtual_test_names",
+    "write_virtual_test",
+]
 
 #: response/reference pairs of the virtual test (two tap directions, two accelerometer axes)
 DEFAULT_PAIRS = ("xx", "yx", "xy", "yy")
@@ -80,15 +90,34 @@ class VirtualTest:
 
     def to_dict(self) -> dict:
         """JSON-ready summary."""
-        return {"noise_db": self.noise_db, "noise_relative": 10 ** (self.noise_db / 20.0),
-                "band_hz": list(self.band_hz), "seed": self.seed,
-                "poses": [{"q1_deg": math.degrees(p.q1), "q2_deg": math.degrees(p.q2), "frfs": [r.pair for r in p.frfs],
-                           "quantity": p.quantity} for p in self.poses]}
+        return {
+            "noise_db": self.noise_db,
+            "noise_relative": 10 ** (self.noise_db / 20.0),
+            "band_hz": list(self.band_hz),
+            "seed": self.seed,
+            "poses": [
+                {
+                    "q1_deg": math.degrees(p.q1),
+                    "q2_deg": math.degrees(p.q2),
+                    "frfs": [r.pair for r in p.frfs],
+                    "quantity": p.quantity,
+                }
+                for p in self.poses
+            ],
+        }
 
 
-def simulate_test(robot: Any, poses: Sequence[tuple[float, float]], model: str = "flexible-joint",
-                  quantity: str = "accelerance", noise_db: float = -40.0, band_hz: tuple[float, float] | None = None,
-                  points: int = DEFAULT_POINTS, seed: int = 0, pairs: Sequence[str] = DEFAULT_PAIRS) -> VirtualTest:
+def simulate_test(
+    robot: Any,
+    poses: Sequence[tuple[float, float]],
+    model: str = "flexible-joint",
+    quantity: str = "accelerance",
+    noise_db: float = -40.0,
+    band_hz: tuple[float, float] | None = None,
+    points: int = DEFAULT_POINTS,
+    seed: int = 0,
+    pairs: Sequence[str] = DEFAULT_PAIRS,
+) -> VirtualTest:
     """Tool-point FRFs of ``model`` at ``poses`` with relative complex Gaussian noise.
 
     Each FRF value H becomes H (1 + n), n complex Gaussian with standard deviation
@@ -130,8 +159,10 @@ def simulate_test(robot: Any, poses: Sequence[tuple[float, float]], model: str =
     if not (math.isfinite(noise_db) and noise_db <= 0):
         raise ConfigError(f"noise_db: must be finite and <= 0 dB (got {noise_db})")
     if min(robot.joints.damping) <= 0:
-        raise ConfigError("joints.damping: the virtual test needs joint damping > 0 N m s/rad on both joints (an "
-                          "undamped arm has infinite resonance peaks); set [joints] damping or --joint-damping")
+        raise ConfigError(
+            "joints.damping: the virtual test needs joint damping > 0 N m s/rad on both joints (an "
+            "undamped arm has infinite resonance peaks); set [joints] damping or --joint-damping"
+        )
     if not poses:
         raise ConfigError("poses: give at least one pose")
     lo_lim, hi_lim = robot.limits.q2
@@ -141,8 +172,10 @@ def simulate_test(robot: Any, poses: Sequence[tuple[float, float]], model: str =
         if not (lo_lim <= q2 <= hi_lim) or not (robot.limits.q1[0] <= q1 <= robot.limits.q1[1]):
             raise ConfigError(f"poses: ({math.degrees(q1):g}, {math.degrees(q2):g}) deg is outside the joint limits")
         if abs(math.sin(q2)) < 1e-3:
-            raise ConfigError(f"poses: q2 = {math.degrees(q2):g} deg is a singular (stretched or folded) pose where "
-                              "one tool-point direction meets no joint")
+            raise ConfigError(
+                f"poses: q2 = {math.degrees(q2):g} deg is a singular (stretched or folded) pose where "
+                "one tool-point direction meets no joint"
+            )
     if not MIN_TEST_POINTS <= points <= MAX_FREQUENCY_LINES:  # identification reads at most MAX_FREQUENCY_LINES
         raise ConfigError(f"points: need {MIN_TEST_POINTS} to {MAX_FREQUENCY_LINES} frequencies (got {points})")
     band = default_band_hz(robot, model, poses) if band_hz is None else (float(band_hz[0]), float(band_hz[1]))
@@ -158,8 +191,9 @@ def simulate_test(robot: Any, poses: Sequence[tuple[float, float]], model: str =
         for p in pairs:
             clean = h[:, "xy".index(p[0]), "xy".index(p[1])]
             noise = sigma / math.sqrt(2.0) * (rng.standard_normal(freq.size) + 1j * rng.standard_normal(freq.size))
-            recs.append(FRFMeasurement(freq, clean * (1.0 + noise), p[0], p[1], quantity, None,
-                                       f"virtual pose {k + 1} {p}"))
+            recs.append(
+                FRFMeasurement(freq, clean * (1.0 + noise), p[0], p[1], quantity, None, f"virtual pose {k + 1} {p}")
+            )
         out.append(PoseMeasurement(q1, q2, tuple(recs), f"pose {k + 1} (q2 = {math.degrees(q2):g} deg)"))
     return VirtualTest(tuple(out), float(noise_db), band, int(seed))
 
@@ -184,7 +218,11 @@ def virtual_test_files(test: VirtualTest, robot: Any = None) -> dict[str, bytes]
     """
     import tomli_w  # local: heavy (tomli_w)
 
-    from scaralab.vibration.identify.measurement import frf_csv_text, manifest_text, uff_bytes  # local: cycle with scaralab.vibration.identify
+    from scaralab.vibration.identify.measurement import (
+        frf_csv_text,
+        manifest_text,
+        uff_bytes,
+    )  # local: cycle with scaralab.vibration.identify
 
     files: dict[str, bytes] = {}
     uff_entries, csv_entries = [], []
@@ -195,8 +233,15 @@ def virtual_test_files(test: VirtualTest, robot: Any = None) -> dict[str, bytes]
         uff_entries.append({"file": f"{stem}.uff", **q})
         for r in pose.frfs:
             files[f"{stem}_{r.pair}.csv"] = frf_csv_text(r).encode("utf-8")
-            csv_entries.append({"file": f"{stem}_{r.pair}.csv", **q, "response": r.response,
-                                "reference": r.reference, "quantity": r.quantity})
+            csv_entries.append(
+                {
+                    "file": f"{stem}_{r.pair}.csv",
+                    **q,
+                    "response": r.response,
+                    "reference": r.reference,
+                    "quantity": r.quantity,
+                }
+            )
     files["manifest.toml"] = manifest_text(uff_entries).encode("utf-8")
     files["manifest_csv.toml"] = manifest_text(csv_entries).encode("utf-8")
     if robot is not None:

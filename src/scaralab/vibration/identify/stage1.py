@@ -78,8 +78,12 @@ def tip_shape_from_residues(rmat: np.ndarray) -> np.ndarray:
     """
     out = np.full(rmat.shape[:2], np.nan + 0j)
     for r in range(rmat.shape[0]):
-        diag = np.array([abs(rmat[r, 0, 0]) if np.isfinite(rmat[r, 0, 0]) else -1.0,
-                         abs(rmat[r, 1, 1]) if np.isfinite(rmat[r, 1, 1]) else -1.0])
+        diag = np.array(
+            [
+                abs(rmat[r, 0, 0]) if np.isfinite(rmat[r, 0, 0]) else -1.0,
+                abs(rmat[r, 1, 1]) if np.isfinite(rmat[r, 1, 1]) else -1.0,
+            ]
+        )
         j = int(np.argmax(diag)) if diag.max() >= 0 else int(np.argmax(np.isfinite(rmat[r]).sum(axis=0)))
         out[r] = rmat[r, :, j]
     return out
@@ -151,10 +155,18 @@ class PoseModes(Plottable):
             "q2_deg": math.degrees(self.q2),
             "quantity": self.quantity,
             "frfs": list(self.pairs),
-            "modes": [{"frequency_hz": float(f), "damping_ratio": float(z), "support_orders": int(s),
-                       "residues_m_n_s": {p: [float(self.residues[o, r].real), float(self.residues[o, r].imag)]
-                                          for o, p in enumerate(self.pairs)}}
-                      for r, (f, z, s) in enumerate(zip(self.freq_hz, self.damping_ratio, self.support))],
+            "modes": [
+                {
+                    "frequency_hz": float(f),
+                    "damping_ratio": float(z),
+                    "support_orders": int(s),
+                    "residues_m_n_s": {
+                        p: [float(self.residues[o, r].real), float(self.residues[o, r].imag)]
+                        for o, p in enumerate(self.pairs)
+                    },
+                }
+                for r, (f, z, s) in enumerate(zip(self.freq_hz, self.damping_ratio, self.support))
+            ],
             "pole_selection": self.rule,
         }
 
@@ -194,5 +206,23 @@ def identify_pose(pose: Any, manual_hz: Sequence[float] | None = None, max_order
     rmat = residue_matrix(pairs, residues)
     rule = chosen.rule + (f"; poles moved right by the exponential window's 1/tau = {decay:.4g} 1/s" if decay else "")
     coherence = np.stack([np.ones(f.size) if r.coherence is None else r.coherence for r in pose.frfs])
-    return PoseModes(pose.label, pose.q1, pose.q2, fz, zz, poles, chosen.support, pairs, pose.quantity, residues, rmat,
-                     tip_shape_from_residues(rmat), f, h, fitted, diagram, rule, coherence)
+    return PoseModes(
+        pose.label,
+        pose.q1,
+        pose.q2,
+        fz,
+        zz,
+        poles,
+        chosen.support,
+        pairs,
+        pose.quantity,
+        residues,
+        rmat,
+        tip_shape_from_residues(rmat),
+        f,
+        h,
+        fitted,
+        diagram,
+        rule,
+        coherence,
+    )
