@@ -47,6 +47,7 @@ COMMAND_MODULES = [
     "scaralab.cli.report",
     "scaralab.cli.kinematics",
     "scaralab.cli.vibration",
+    "scaralab.cli.excitation",
     "scaralab.cli.flexible_joint",
     "scaralab.cli.control",
     "scaralab.cli.shaping",
@@ -59,6 +60,7 @@ COMMAND_MODULES = [
     "scaralab.cli.identify",
 ]
 
+
 def _print_version(value: bool) -> None:
     if value:
         from scaralab import __version__  # local: start-up (the command's numerics load when it runs)
@@ -69,8 +71,12 @@ def _print_version(value: bool) -> None:
 
 @app.callback()
 def _root(
-    version: Annotated[bool, typer.Option("--version", is_eager=True, expose_value=True, callback=_print_version,
-                                          help="Print the version and exit.")] = False,
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", is_eager=True, expose_value=True, callback=_print_version, help="Print the version and exit."
+        ),
+    ] = False,
 ) -> None:
     """Kinematic and vibration analysis of SCARA robots (example: scaralab report --out report)."""
 
@@ -105,8 +111,10 @@ def main(argv: list[str] | None = None) -> int:
     delivery is recorded, so a run whose KeyboardInterrupt a library turned into another error (a
     compiler that wraps what interrupted it) or swallowed ends the same way.
     """
-    watch = threading.current_thread() is threading.main_thread() and \
-        signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    watch = (
+        threading.current_thread() is threading.main_thread()
+        and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    )
     if watch:
         signal.signal(signal.SIGINT, _on_sigint)
     _INTERRUPTS.clear()
@@ -130,7 +138,10 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     from typer._click.exceptions import NoArgsIsHelpError  # local: heavy (typer)
 
-    from scaralab.cli.common import flag_message, flush_notes  # local: start-up (the command's numerics load when it runs)
+    from scaralab.cli.common import (
+        flag_message,
+        flush_notes,
+    )  # local: start-up (the command's numerics load when it runs)
     from scaralab.cli.extras import extra_of, install_hint, missing_extra  # local: start-up, as above
 
     args = list(sys.argv[1:] if argv is None else argv)
@@ -215,7 +226,7 @@ def _empty_path(group: object, args: list[str]) -> str | None:
     params = commands[name].params
     takes_value = {o: p for p in params if not getattr(p, "is_flag", False) for o in p.opts if o.startswith("-")}
     positional = [p for p in params if not p.opts or not p.opts[0].startswith("-")]
-    rest = args[args.index(name) + 1:]
+    rest = args[args.index(name) + 1 :]
     i, n_pos = 0, 0
     while i < len(rest):
         a = rest[i]

@@ -16,36 +16,91 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from scaralab.cli.common import (MAX_ANGLE_DEG, MAX_DURATION_S, MAX_FORCE_N, MAX_FREQUENCY_HZ,
-                                MAX_PSD_LEVEL, MAX_RATE_DEG_S, MAX_RAYLEIGH, MIN_DURATION_S, MIN_FREQUENCY_HZ,
-                                ConfigOption, RobotOption, JsonOption, ModelOption, OutOption, PrintedOption, bounded, count, emit,
-                                finite, load, note, out_dir, quill_z)
+from scaralab.cli.common import (
+    MAX_ANGLE_DEG,
+    MAX_DURATION_S,
+    MAX_FORCE_N,
+    MAX_FREQUENCY_HZ,
+    MAX_RATE_DEG_S,
+    MAX_RAYLEIGH,
+    MIN_DURATION_S,
+    MIN_FREQUENCY_HZ,
+    ConfigOption,
+    RobotOption,
+    JsonOption,
+    ModelOption,
+    OutOption,
+    PrintedOption,
+    bounded,
+    emit,
+    finite,
+    load,
+    note,
+    out_dir,
+    quill_z,
+)
 import math
 
 __all__ = ["register"]
 
-Q1Option = Annotated[float, typer.Option("--q1-deg", help="Joint angle q1 of the pose to linearise about [deg] "
-                                         "(pose-dependent models).")]
+Q1Option = Annotated[
+    float, typer.Option("--q1-deg", help="Joint angle q1 of the pose to linearise about [deg] (pose-dependent models).")
+]
 Q2Option = Annotated[float, typer.Option("--q2-deg", help="Joint angle q2 of the pose [deg] (pose-dependent models).")]
-PoseOption = Annotated[Optional[str], typer.Option("--pose", help="Tool point X,Y [m] of the pose, through inverse "
-                                                  "kinematics (instead of --q1-deg/--q2-deg).")]
+PoseOption = Annotated[
+    Optional[str],
+    typer.Option(
+        "--pose", help="Tool point X,Y [m] of the pose, through inverse kinematics (instead of --q1-deg/--q2-deg)."
+    ),
+]
 BranchOption = Annotated[str, typer.Option("--branch", help="IK branch for --pose: elbow-down or elbow-up.")]
-ZOption = Annotated[float, typer.Option("--z-m", help="Quill position z [m], -quill.stroke <= z <= 0 (flexible-link "
-                                        "models): 0 = top, quill retracted; the free (bending) length is -z.")]
-ZetaOption = Annotated[Optional[float], typer.Option("--damping-ratio", help="Added modal damping ratio of every "
-                                                     "mode, 0 <= zeta < 1 (0 is honoured). On a model with its own "
-                                                     "damping it needs --damping-mode.")]
-RayleighOption = Annotated[Optional[str], typer.Option("--rayleigh", help="Added Rayleigh damping C = A M + B K, "
-                                                       "given as A,B (0 <= A <= 1e6 [1/s], 0 <= B <= 1e3 [s]; 0,0 is honoured). On a model "
-                                                       "with its own damping it needs --damping-mode.")]
-DampingModeOption = Annotated[Optional[str], typer.Option(
-    "--damping-mode", help="How --damping-ratio/--rayleigh combine with the model's own damping (joints.damping, "
-    "drives.kd): add (C = C_model + C_added) or replace (C = C_added). Without a damping option the model's own "
-    "damping is used as it is.")]
-ForceOption = Annotated[float, typer.Option("--force", help="Amplitude F0 of the horizontal force at the free end "
-                                            "of link 2 [N], |F0| <= 1e9.")]
-TorqueOption = Annotated[Optional[str], typer.Option("--torque", help="Generalized torques instead of the tip force, "
-                                                     "one per coordinate, comma-separated [N m], each |.| <= 1e9.")]
+ZOption = Annotated[
+    float,
+    typer.Option(
+        "--z-m",
+        help="Quill position z [m], -quill.stroke <= z <= 0 (flexible-link "
+        "models): 0 = top, quill retracted; the free (bending) length is -z.",
+    ),
+]
+ZetaOption = Annotated[
+    Optional[float],
+    typer.Option(
+        "--damping-ratio",
+        help="Added modal damping ratio of every "
+        "mode, 0 <= zeta < 1 (0 is honoured). On a model with its own "
+        "damping it needs --damping-mode.",
+    ),
+]
+RayleighOption = Annotated[
+    Optional[str],
+    typer.Option(
+        "--rayleigh",
+        help="Added Rayleigh damping C = A M + B K, "
+        "given as A,B (0 <= A <= 1e6 [1/s], 0 <= B <= 1e3 [s]; 0,0 is honoured). On a model "
+        "with its own damping it needs --damping-mode.",
+    ),
+]
+DampingModeOption = Annotated[
+    Optional[str],
+    typer.Option(
+        "--damping-mode",
+        help="How --damping-ratio/--rayleigh combine with the model's own damping (joints.damping, "
+        "drives.kd): add (C = C_model + C_added) or replace (C = C_added). Without a damping option the model's own "
+        "damping is used as it is.",
+    ),
+]
+ForceOption = Annotated[
+    float,
+    typer.Option("--force", help="Amplitude F0 of the horizontal force at the free end of link 2 [N], |F0| <= 1e9."),
+]
+TorqueOption = Annotated[
+    Optional[str],
+    typer.Option(
+        "--torque",
+        help="Generalized torques instead of the tip force, "
+        "one per coordinate, comma-separated [N m], each |.| <= 1e9.",
+    ),
+]
 
 
 def _floats(text: str, option: str, count: int | None = None, positive: bool = False) -> list[float]:
@@ -83,8 +138,19 @@ def _stiffness_field(robot, model: str) -> str:
     return "joints.stiffness"
 
 
-def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh=None, damping_mode=None,
-            required=False, robot=None, z_m=0.0):
+def _system(
+    config,
+    model,
+    printed,
+    q1_deg,
+    q2_deg,
+    damping_ratio=None,
+    rayleigh=None,
+    damping_mode=None,
+    required=False,
+    robot=None,
+    z_m=0.0,
+):
     """The robot and the model's LinearSystem with the damping of :func:`scaralab.vibration.damping.apply_damping`.
 
     ``required``: the analysis needs damping (random): an undamped model without
@@ -93,7 +159,10 @@ def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh
     """
     from scaralab.vibration.damping import apply_damping  # local: start-up (the command's numerics load when it runs)
     from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-    from scaralab.models.registry import ModelOptions, build_system  # local: start-up (the command's numerics load when it runs)
+    from scaralab.models.registry import (
+        ModelOptions,
+        build_system,
+    )  # local: start-up (the command's numerics load when it runs)
 
     robot = load(config) if robot is None else robot
     finite(q1_deg, "--q1-deg")
@@ -105,21 +174,28 @@ def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh
     if rayleigh is not None:
         ray = _floats(rayleigh, "--rayleigh")
         if len(ray) != 2 or min(ray) < 0 or ray[0] > MAX_RAYLEIGH[0] or ray[1] > MAX_RAYLEIGH[1]:
-            raise ConfigError(f"--rayleigh: expected A,B with 0 <= A <= {MAX_RAYLEIGH[0]:g} 1/s and "
-                              f"0 <= B <= {MAX_RAYLEIGH[1]:g} s (got {rayleigh!r})")
+            raise ConfigError(
+                f"--rayleigh: expected A,B with 0 <= A <= {MAX_RAYLEIGH[0]:g} 1/s and "
+                f"0 <= B <= {MAX_RAYLEIGH[1]:g} s (got {rayleigh!r})"
+            )
     if damping_ratio is not None and not (math.isfinite(damping_ratio) and 0 <= damping_ratio < 1):
         raise ConfigError(f"--damping-ratio: must satisfy 0 <= zeta < 1 (got {damping_ratio:g})")
     z_m = quill_z(robot, z_m, model)
-    system = build_system(robot, model, ModelOptions(printed=printed, q1=math.radians(q1_deg), q2=math.radians(q2_deg),
-                                                     z=z_m))
+    system = build_system(
+        robot, model, ModelOptions(printed=printed, q1=math.radians(q1_deg), q2=math.radians(q2_deg), z=z_m)
+    )
     try:
         system = apply_damping(system, damping_ratio=damping_ratio, rayleigh=ray, mode=damping_mode, required=required)
     except ConfigError as exc:
         msg = str(exc)
-        for lib, flag in (("damping_mode:", "--damping-mode:"), ("damping_ratio:", "--damping-ratio:"),
-                          ("rayleigh:", "--rayleigh:"), ("modal:", "--damping-ratio:")):
+        for lib, flag in (
+            ("damping_mode:", "--damping-mode:"),
+            ("damping_ratio:", "--damping-ratio:"),
+            ("rayleigh:", "--rayleigh:"),
+            ("modal:", "--damping-ratio:"),
+        ):
             if msg.startswith(lib):
-                msg = flag + msg[len(lib):]
+                msg = flag + msg[len(lib) :]
                 break
         raise ConfigError(msg) from None
     record = system.metadata["damping"]
@@ -131,7 +207,9 @@ def _system(config, model, printed, q1_deg, q2_deg, damping_ratio=None, rayleigh
 def _pose_deg(robot, pose: str, branch: str, q1_deg: float, q2_deg: float) -> tuple[float, float]:
     """(q1, q2) [deg] reaching the tool point ``--pose X,Y`` on ``--branch`` (inverse kinematics)."""
     from scaralab.errors import ConfigError, ScaraError  # local: start-up (the command's numerics load when it runs)
-    from scaralab.models.flexible_joint import options_at_tool_point  # local: start-up (the command's numerics load when it runs)
+    from scaralab.models.flexible_joint import (
+        options_at_tool_point,
+    )  # local: start-up (the command's numerics load when it runs)
     from scaralab.cli.common import parse_pair  # local: start-up (the command's numerics load when it runs)
 
     if q1_deg != 0.0 or q2_deg != 0.0:
@@ -156,7 +234,8 @@ def _force(system, force: float, torque: str | None, printed: bool):
             bounded(v, "--torque", -MAX_FORCE_N, MAX_FORCE_N, "N m")
         return generalized_force(system, torque=values), "joint torques"
     return generalized_force(system, force, printed=printed), (
-        f"F0 = {force:g} N at the tip, printed Q = [0, F0]" if printed else f"F0 = {force:g} N at the tip, Q = Jᵀ F")
+        f"F0 = {force:g} N at the tip, printed Q = [0, F0]" if printed else f"F0 = {force:g} N at the tip, Q = Jᵀ F"
+    )
 
 
 def _out(out: Path | None, *stems: str) -> Any:
@@ -210,10 +289,22 @@ def _table(title: str, header: list[str], rows: list[list[Any]], caption: str | 
 
 def register(app: typer.Typer) -> None:
     @app.command("modal")
-    def modal(config: ConfigOption = None, robot_name: RobotOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-              q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-              branch: BranchOption = "elbow-down", z_m: ZOption = 0.0, damping_ratio: ZetaOption = None,
-              rayleigh: RayleighOption = None, damping_mode: DampingModeOption = None, json: JsonOption = False, out: OutOption = None) -> None:
+    def modal(
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
+        model: ModelOption = "paper",
+        paper_printed: PrintedOption = False,
+        q1_deg: Q1Option = 0.0,
+        q2_deg: Q2Option = 0.0,
+        pose: PoseOption = None,
+        branch: BranchOption = "elbow-down",
+        z_m: ZOption = 0.0,
+        damping_ratio: ZetaOption = None,
+        rayleigh: RayleighOption = None,
+        damping_mode: DampingModeOption = None,
+        json: JsonOption = False,
+        out: OutOption = None,
+    ) -> None:
         """Natural frequencies and mode shapes (eqs 28-30 and Fig 12 of the paper); poles of a damped model.
 
         For a damped model (its own joints.damping / drives.kd, or an added damping option) the first table is
@@ -227,14 +318,17 @@ def register(app: typer.Typer) -> None:
         Example: scaralab modal --json   (or: scaralab modal --model flexible-joint --pose 1.2,0.5)
         """
         from scaralab.vibration.damping import damping_of  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.modal import modal_analysis  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.modal import (
+            modal_analysis,
+        )  # local: start-up (the command's numerics load when it runs)
 
         d = out_dir(out, figures=("mode_shapes",), files=("modes.csv", "poles.csv"))
         robot = load(config, robot_name)
         if pose is not None:
             q1_deg, q2_deg = _pose_deg(robot, pose, branch, q1_deg, q2_deg)
-        _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh, damping_mode,
-                            robot=robot, z_m=z_m)
+        _, system = _system(
+            config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh, damping_mode, robot=robot, z_m=z_m
+        )
         if "flexible_arm" in system.metadata:
             _flexible_link_modal(system, json, d, robot)
             return
@@ -250,57 +344,103 @@ def register(app: typer.Typer) -> None:
             from rich.console import Group  # local: heavy (rich)
 
             table = Group(
-                _table(f"Damped modes of {system.name}: state-space poles, ascending |lambda| "
-                       f"(damping: {damping.describe()})", pheader, prow),
-                _table(f"Undamped problem K phi = lambda M phi of {system.name} (damping C ignored)", header, rows))
+                _table(
+                    f"Damped modes of {system.name}: state-space poles, ascending |lambda| "
+                    f"(damping: {damping.describe()})",
+                    pheader,
+                    prow,
+                ),
+                _table(f"Undamped problem K phi = lambda M phi of {system.name} (damping C ignored)", header, rows),
+            )
         else:
-            table = _table(f"Modes of {system.name} (undamped, K phi = lambda M phi)", header, rows,
-                           f"damping: {damping.describe()}")
+            table = _table(
+                f"Modes of {system.name} (undamped, K phi = lambda M phi)",
+                header,
+                rows,
+                f"damping: {damping.describe()}",
+            )
         if out is not None:
             _save(d, {"mode_shapes": res.plot()}, {"modes": res.to_csv(), **tables})
         emit(data, json, table)
 
     @app.command("response")
-    def response(config: ConfigOption = None, robot_name: RobotOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-                 q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-                 branch: BranchOption = "elbow-down", z_m: ZOption = 0.0, damping_ratio: ZetaOption = None,
-                 rayleigh: RayleighOption = None, damping_mode: DampingModeOption = None,
-                 force: ForceOption = 1.0, torque: TorqueOption = None,
-                 freq_hz: Annotated[Optional[float], typer.Option("--freq-hz", help="Excitation frequency [Hz], "
-                                                                  "1e-6 to 1e6 (default: 0.8 x the first natural "
-                                                                  "frequency).")] = None,
-                 phase_deg: Annotated[float, typer.Option("--phase-deg", help="Phase psi of the force [deg].")] = 0.0,
-                 free: Annotated[bool, typer.Option("--free", help="Free vibration only (no force).")] = False,
-                 history: Annotated[Optional[Path], typer.Option("--history", help="CSV of t_s,force_n rows: "
-                                                                 "an arbitrary tip-force history [s, N] on equally "
-                                                                 "spaced times (exact for piecewise-linear forces); "
-                                                                 "replaces --freq-hz and --t-end.")] = None,
-                 q0_deg: Annotated[Optional[str], typer.Option("--q0-deg", help="Initial coordinates, comma-separated "
-                                                               "[deg] (default 0: eq. 35).")] = None,
-                 v0_deg_s: Annotated[Optional[str], typer.Option("--v0-deg-s", help="Initial rates [deg/s] "
-                                                                 "(default 0: eq. 36).")] = None,
-                 t_end: Annotated[float, typer.Option("--t-end", help="Duration [s], 1e-6 to 1e5.")] = 20.0,
-                 dt: Annotated[float, typer.Option("--dt", help="Output time step [s], at most --t-end / 2 and at "
-                                                   "least --t-end / 2e6.")] = 0.01,
-                 check: Annotated[bool, typer.Option("--check", help="Also integrate with solve_ivp and report the "
-                                                     "largest difference.")] = False,
-                 json: JsonOption = False, out: OutOption = None) -> None:
+    def response(
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
+        model: ModelOption = "paper",
+        paper_printed: PrintedOption = False,
+        q1_deg: Q1Option = 0.0,
+        q2_deg: Q2Option = 0.0,
+        pose: PoseOption = None,
+        branch: BranchOption = "elbow-down",
+        z_m: ZOption = 0.0,
+        damping_ratio: ZetaOption = None,
+        rayleigh: RayleighOption = None,
+        damping_mode: DampingModeOption = None,
+        force: ForceOption = 1.0,
+        torque: TorqueOption = None,
+        freq_hz: Annotated[
+            Optional[float],
+            typer.Option(
+                "--freq-hz", help="Excitation frequency [Hz], 1e-6 to 1e6 (default: 0.8 x the first natural frequency)."
+            ),
+        ] = None,
+        phase_deg: Annotated[float, typer.Option("--phase-deg", help="Phase psi of the force [deg].")] = 0.0,
+        free: Annotated[bool, typer.Option("--free", help="Free vibration only (no force).")] = False,
+        history: Annotated[
+            Optional[Path],
+            typer.Option(
+                "--history",
+                help="CSV of t_s,force_n rows: "
+                "an arbitrary tip-force history [s, N] on equally "
+                "spaced times (exact for piecewise-linear forces); "
+                "replaces --freq-hz and --t-end.",
+            ),
+        ] = None,
+        q0_deg: Annotated[
+            Optional[str],
+            typer.Option("--q0-deg", help="Initial coordinates, comma-separated [deg] (default 0: eq. 35)."),
+        ] = None,
+        v0_deg_s: Annotated[
+            Optional[str], typer.Option("--v0-deg-s", help="Initial rates [deg/s] (default 0: eq. 36).")
+        ] = None,
+        t_end: Annotated[float, typer.Option("--t-end", help="Duration [s], 1e-6 to 1e5.")] = 20.0,
+        dt: Annotated[
+            float, typer.Option("--dt", help="Output time step [s], at most --t-end / 2 and at least --t-end / 2e6.")
+        ] = 0.01,
+        check: Annotated[
+            bool, typer.Option("--check", help="Also integrate with solve_ivp and report the largest difference.")
+        ] = False,
+        json: JsonOption = False,
+        out: OutOption = None,
+    ) -> None:
         """Time response (eqs 31-36): complete closed-form solution, free or forced F0 sin(wt + psi).
 
         Example: scaralab response --freq-hz 0.25 --t-end 30 --out resp
         """
         import numpy as np  # local: start-up (numpy loads when the command runs)
 
-        from scaralab.vibration.modal import modal_analysis  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.time_response import (DEFAULT_EXCITATION_FRACTION, forced_response, free_response, harmonic_load, harmonic_response, history_load,
-                                reference_response, fixed_step_times)  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.modal import (
+            modal_analysis,
+        )  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.time_response import (
+            DEFAULT_EXCITATION_FRACTION,
+            forced_response,
+            free_response,
+            harmonic_load,
+            harmonic_response,
+            history_load,
+            reference_response,
+            fixed_step_times,
+        )  # local: start-up (the command's numerics load when it runs)
 
         d = _out(out, "time_response")
         robot = load(config, robot_name)
         if pose is not None:
             q1_deg, q2_deg = _pose_deg(robot, pose, branch, q1_deg, q2_deg)
-        _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh, damping_mode,
-                            robot=robot, z_m=z_m)
+        _, system = _system(
+            config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh, damping_mode, robot=robot, z_m=z_m
+        )
         bounded(t_end, "--t-end", MIN_DURATION_S, MAX_DURATION_S, "s")
         finite(dt, "--dt", positive=True)
         finite(phase_deg, "--phase-deg")
@@ -315,11 +455,26 @@ def register(app: typer.Typer) -> None:
 
             raise ConfigError(f"--dt: too many steps ({t_end / dt:.3g} > 2e6); increase --dt or reduce --t-end")
         t = fixed_step_times(t_end, dt)
-        q0 = None if q0_deg is None else np.radians([bounded(v, "--q0-deg", -MAX_ANGLE_DEG, MAX_ANGLE_DEG, "deg")
-                                                     for v in _floats(q0_deg, "--q0-deg", system.n)])
-        v0 = None if v0_deg_s is None else np.radians([bounded(v, "--v0-deg-s", -MAX_RATE_DEG_S, MAX_RATE_DEG_S,
-                                                               "deg/s") for v in _floats(v0_deg_s, "--v0-deg-s",
-                                                                                         system.n)])
+        q0 = (
+            None
+            if q0_deg is None
+            else np.radians(
+                [
+                    bounded(v, "--q0-deg", -MAX_ANGLE_DEG, MAX_ANGLE_DEG, "deg")
+                    for v in _floats(q0_deg, "--q0-deg", system.n)
+                ]
+            )
+        )
+        v0 = (
+            None
+            if v0_deg_s is None
+            else np.radians(
+                [
+                    bounded(v, "--v0-deg-s", -MAX_RATE_DEG_S, MAX_RATE_DEG_S, "deg/s")
+                    for v in _floats(v0_deg_s, "--v0-deg-s", system.n)
+                ]
+            )
+        )
         if history is not None:
             times, values = _read_table(history, "--history")
             t = np.asarray(times)
@@ -328,8 +483,10 @@ def register(app: typer.Typer) -> None:
             from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
 
             if t[-1] - t[0] > MAX_DURATION_S or max(abs(v) for v in values) > MAX_FORCE_N:
-                raise ConfigError(f"--history {history}: the history must span <= {MAX_DURATION_S:g} s with forces "
-                                  f"|f| <= {MAX_FORCE_N:g}")
+                raise ConfigError(
+                    f"--history {history}: the history must span <= {MAX_DURATION_S:g} s with forces "
+                    f"|f| <= {MAX_FORCE_N:g}"
+                )
             try:
                 res = forced_response(system, t, np.outer(values, fvec), q0, v0, label=label)
             except ConfigError as exc:
@@ -343,10 +500,14 @@ def register(app: typer.Typer) -> None:
             if freq_hz is None:
                 f1 = float(modal_analysis(system).freq_hz[0])
                 if not f1 > 0.0:
-                    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+                    from scaralab.errors import (
+                        ConfigError,
+                    )  # local: start-up (the command's numerics load when it runs)
 
-                    raise ConfigError(f"--freq-hz: the default {DEFAULT_EXCITATION_FRACTION:g} x the first natural "
-                                      "frequency is 0 Hz (the system has a rigid-body mode); give --freq-hz")
+                    raise ConfigError(
+                        f"--freq-hz: the default {DEFAULT_EXCITATION_FRACTION:g} x the first natural "
+                        "frequency is 0 Hz (the system has a rigid-body mode); give --freq-hz"
+                    )
                 freq_hz = DEFAULT_EXCITATION_FRACTION * f1
             bounded(freq_hz, "--freq-hz", MIN_FREQUENCY_HZ, MAX_FREQUENCY_HZ, "Hz")
             w = 2 * math.pi * freq_hz
@@ -364,37 +525,76 @@ def register(app: typer.Typer) -> None:
             ref = reference_response(system, t, load_fn, q0, v0)
             data["max_difference_vs_solve_ivp_rad"] = float(np.abs(ref.q - res.q).max())
         caption = _finish(data, robot, res.linear_validity)
-        table = _table(f"Time response of {system.name} ({label})", ["quantity", "max |value|"],
-                       [[k, v] for k, v in data["max_abs"].items()]
-                       + ([["difference vs solve_ivp [rad]", data["max_difference_vs_solve_ivp_rad"]]] if check else []),
-                       caption)
+        table = _table(
+            f"Time response of {system.name} ({label})",
+            ["quantity", "max |value|"],
+            [[k, v] for k, v in data["max_abs"].items()]
+            + ([["difference vs solve_ivp [rad]", data["max_difference_vs_solve_ivp_rad"]]] if check else []),
+            caption,
+        )
         if out is not None:
             _save(d, {"time_response": res.plot()}, {"time_response": res.to_csv()})
         emit(data, json, table)
 
     @app.command("frf")
-    def frf(config: ConfigOption = None, robot_name: RobotOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-            q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-            branch: BranchOption = "elbow-down", z_m: ZOption = 0.0, damping_ratio: ZetaOption = None,
-            rayleigh: RayleighOption = None, damping_mode: DampingModeOption = None, force: ForceOption = 1.0, torque: TorqueOption = None,
-            forcing: Annotated[Optional[str], typer.Option("--forcing", help="Generalized force of the tip force: "
-                                                           "corrected (J^T F), printed ([0, F0] of eq. 27) or both "
-                                                           "(default: printed with --paper-printed, else corrected).")] = None,
-            f_min_hz: Annotated[float, typer.Option("--f-min-hz", help="Lowest frequency [Hz], >= 0.")] = 0.0,
-            f_max_hz: Annotated[Optional[float], typer.Option("--f-max-hz", help="Highest frequency [Hz], at most 1e6 "
-                                                              "(default 1.6 x the highest natural frequency).")] = None,
-            points: Annotated[int, typer.Option("--points", help="Number of frequencies (plus refinement at "
-                                                "resonances), 3 to 200000.")] = 1200,
-            export: Annotated[Optional[Path], typer.Option(
-                "--export", help="Also write the complex FRF matrix on the same frequencies to FILE, the format by "
+    def frf(
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
+        model: ModelOption = "paper",
+        paper_printed: PrintedOption = False,
+        q1_deg: Q1Option = 0.0,
+        q2_deg: Q2Option = 0.0,
+        pose: PoseOption = None,
+        branch: BranchOption = "elbow-down",
+        z_m: ZOption = 0.0,
+        damping_ratio: ZetaOption = None,
+        rayleigh: RayleighOption = None,
+        damping_mode: DampingModeOption = None,
+        force: ForceOption = 1.0,
+        torque: TorqueOption = None,
+        forcing: Annotated[
+            Optional[str],
+            typer.Option(
+                "--forcing",
+                help="Generalized force of the tip force: "
+                "corrected (J^T F), printed ([0, F0] of eq. 27) or both "
+                "(default: printed with --paper-printed, else corrected).",
+            ),
+        ] = None,
+        f_min_hz: Annotated[float, typer.Option("--f-min-hz", help="Lowest frequency [Hz], >= 0.")] = 0.0,
+        f_max_hz: Annotated[
+            Optional[float],
+            typer.Option(
+                "--f-max-hz", help="Highest frequency [Hz], at most 1e6 (default 1.6 x the highest natural frequency)."
+            ),
+        ] = None,
+        points: Annotated[
+            int, typer.Option("--points", help="Number of frequencies (plus refinement at resonances), 3 to 200000.")
+        ] = 1200,
+        export: Annotated[
+            Optional[Path],
+            typer.Option(
+                "--export",
+                help="Also write the complex FRF matrix on the same frequencies to FILE, the format by "
                 "its suffix: .csv, .json, .uff or .unv (UFF 58, what `scaralab identify` and measured-FRF tools read). "
-                "Its folder must exist; an existing FILE is replaced only if scaralab wrote it.")] = None,
-            export_space: Annotated[Optional[str], typer.Option(
-                "--export-space", help="Matrix of --export: tool (H_xx, H_xy, H_yx, H_yy [m/N] at the tool point; "
-                "the default when the model has one) or joint (between the model's coordinates, e.g. rad/(N m)).")] = None,
-            export_form: Annotated[str, typer.Option(
-                "--export-form", help="CSV columns of --export: real-imag or magnitude-phase (phase [deg]).")] = "real-imag",
-            json: JsonOption = False, out: OutOption = None) -> None:
+                "Its folder must exist; an existing FILE is replaced only if scaralab wrote it.",
+            ),
+        ] = None,
+        export_space: Annotated[
+            Optional[str],
+            typer.Option(
+                "--export-space",
+                help="Matrix of --export: tool (H_xx, H_xy, H_yx, H_yy [m/N] at the tool point; "
+                "the default when the model has one) or joint (between the model's coordinates, e.g. rad/(N m)).",
+            ),
+        ] = None,
+        export_form: Annotated[
+            str,
+            typer.Option("--export-form", help="CSV columns of --export: real-imag or magnitude-phase (phase [deg])."),
+        ] = "real-imag",
+        json: JsonOption = False,
+        out: OutOption = None,
+    ) -> None:
         """Frequency response: steady-state amplitude and phase of each coordinate and the tip.
 
         --export FILE also writes the complex FRF matrix (tool point or joint space) as CSV, JSON or UFF 58.
@@ -405,9 +605,20 @@ def register(app: typer.Typer) -> None:
         """
         from scaralab.cli.common import export_target  # local: start-up (the command's numerics load when it runs)
         from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.frf import frequency_grid, frequency_response, require_restoring_stiffness  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.frf_export import FRF_FORMS, FRF_SPACES, FRF_SUFFIXES, frf_matrix  # local: start-up (the command's numerics load when it runs)
-        from scaralab.models.loads import generalized_force  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.frf import (
+            frequency_grid,
+            frequency_response,
+            require_restoring_stiffness,
+        )  # local: start-up (the command's numerics load when it runs)
+        from scaralab.vibration.frf_export import (
+            FRF_FORMS,
+            FRF_SPACES,
+            FRF_SUFFIXES,
+            frf_matrix,
+        )  # local: start-up (the command's numerics load when it runs)
+        from scaralab.models.loads import (
+            generalized_force,
+        )  # local: start-up (the command's numerics load when it runs)
 
         if export_space is not None and export_space not in FRF_SPACES:
             raise ConfigError(f"--export-space: must be one of {', '.join(FRF_SPACES)} (got {export_space!r})")
@@ -415,16 +626,21 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"--export-form: must be one of {', '.join(FRF_FORMS)} (got {export_form!r})")
         if export is None and (export_space is not None or export_form != "real-imag"):
             raise ConfigError("--export-space, --export-form: only with --export FILE")
-        if export is not None and out is not None and export.parent.resolve() == out.resolve() and \
-                export.name in ("frequency_response.csv", "frequency_response.png", "frequency_response.svg"):
+        if (
+            export is not None
+            and out is not None
+            and export.parent.resolve() == out.resolve()
+            and export.name in ("frequency_response.csv", "frequency_response.png", "frequency_response.svg")
+        ):
             raise ConfigError(f"--export: {export} is a file --out writes; choose another name")
         target = export_target(export, "--export", tuple(FRF_SUFFIXES))
         d = _out(out, "frequency_response")
         robot = load(config, robot_name)
         if pose is not None:
             q1_deg, q2_deg = _pose_deg(robot, pose, branch, q1_deg, q2_deg)
-        _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh, damping_mode,
-                            robot=robot, z_m=z_m)
+        _, system = _system(
+            config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh, damping_mode, robot=robot, z_m=z_m
+        )
         require_restoring_stiffness(system, _stiffness_field(robot, model))
         forcing = forcing or ("printed" if paper_printed else "corrected")
         if forcing not in ("corrected", "printed", "both"):
@@ -453,10 +669,15 @@ def register(app: typer.Typer) -> None:
         rows = [[nm, ", ".join(f"{p:.5g}" for p in pk)] for nm, pk in main.peaks_hz().items()]
         caption = _finish(data, robot, main.linear_validity)
         if out is not None:
-            from scaralab.plotting.vibration import plot_frequency_response  # local: start-up (the command's numerics load when it runs)
+            from scaralab.plotting.vibration import (
+                plot_frequency_response,
+            )  # local: start-up (the command's numerics load when it runs)
 
-            _save(d, {"frequency_response": plot_frequency_response(main, others=tuple(results[1:]))},
-                  {"frequency_response": main.to_csv()})
+            _save(
+                d,
+                {"frequency_response": plot_frequency_response(main, others=tuple(results[1:]))},
+                {"frequency_response": main.to_csv()},
+            )
         if target is not None:
             space = export_space or ("tool" if system.tip_matrix is not None else "joint")
             if space == "tool" and system.tip_matrix is None:
@@ -468,189 +689,39 @@ def register(app: typer.Typer) -> None:
                 raise ConfigError(f"--export: {str(exc).split(': ', 1)[-1]}") from None
             target.write_bytes(export.name, content)
             target.commit()
-            data["export"] = {"path": str(export), "space": space, "form": export_form,
-                              "pairs": [label for _, _, label in matrix.pairs()], "frequencies": int(main.freq_hz.size)}
+            data["export"] = {
+                "path": str(export),
+                "space": space,
+                "form": export_form,
+                "pairs": [label for _, _, label in matrix.pairs()],
+                "frequencies": int(main.freq_hz.size),
+            }
             caption = "\n".join(filter(None, [caption, f"FRF matrix ({space}) written: {export}"]))
-        emit(data, json, _table(f"Frequency response peaks of {system.name} ({main.label})",
-                                ["response", "peaks [Hz]"], rows, caption))
-
-    @app.command("sweep")
-    def sweep(param: Annotated[str, typer.Option("--param", help="Robot field to vary, e.g. link1.mass, "
-                                                 "link2.length, payload.mass.")],
-              values: Annotated[Optional[str], typer.Option("--values", help="Comma-separated values [SI].")] = None,
-              range_: Annotated[Optional[str], typer.Option("--range", help="START,STOP,NUM evenly spaced values (NUM 1 to 10000) "
-                                                            "(instead of --values).")] = None,
-              param2: Annotated[Optional[str], typer.Option("--param2", help="Second field for a grid study.")] = None,
-              values2: Annotated[Optional[str], typer.Option("--values2", help="Values of --param2.")] = None,
-              range2: Annotated[Optional[str], typer.Option("--range2", help="START,STOP,NUM of --param2 (NUM 1 to 10000).")] = None,
-              config: ConfigOption = None, robot_name: RobotOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-              q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-              branch: BranchOption = "elbow-down",
-              json: JsonOption = False, out: OutOption = None) -> None:
-        """Parameter study: natural frequencies and mode shapes over a sweep or a grid of robot fields.
-
-        Example: scaralab sweep --param link2.mass --range 0.2,3,15 --out sweep
-        """
-        from scaralab.models.registry import ModelOptions  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.sweeps import parameter_grid, parameter_sweep  # local: start-up (the command's numerics load when it runs)
-
-        robot = load(config, robot_name)
-        d = _out(out, "sweep" if param2 is None else "grid")
-        _printed_only_for_paper(paper_printed, model)
-        if pose is not None:
-            q1_deg, q2_deg = _pose_deg(robot, pose, branch, q1_deg, q2_deg)
-        options = ModelOptions(printed=paper_printed, q1=math.radians(finite(q1_deg, "--q1-deg")),
-                               q2=math.radians(finite(q2_deg, "--q2-deg")))
-        vals = _values(values, range_, "--values", "--range")
-        undamped = _undamped_record(robot, model, options)
-        if param2 is None:
-            res = parameter_sweep(robot, param, vals, model, options)
-            nf = res.natural_frequencies.shape[1] + 1  # the table shows the frequencies; JSON and CSV also the shapes
-            data = {**res.to_dict(), **undamped}
-            if out is not None:
-                _save(d, {"sweep": res.plot()}, {"sweep": res.to_csv()})
-            emit(data, json, _table(f"Natural frequencies vs {param} ({model} model)", res.header()[:nf],
-                                    [r[:nf] for r in res.rows()], _finish(data, robot)))
-            return
-        vals2 = _values(values2, range2, "--values2", "--range2")
-        res = parameter_grid(robot, (param, param2), vals, vals2, model, options)
-        n = res.natural_frequencies.shape[-1]
-        header = [param, param2, *[f"f{j + 1}_hz" for j in range(n)]]
-        rows = [[float(a), float(b), *[float(x) for x in res.freq_hz[i, k]]]
-                for i, a in enumerate(res.values[0]) for k, b in enumerate(res.values[1])]
-        data = {**res.to_dict(), **undamped}
-        caption = _finish(data, robot)
-        if out is not None:
-            _save(d, {"grid": res.plot()}, {"grid": res.to_csv()})
-        emit(data, json, _table(f"Natural frequencies over {param} x {param2} ({model} model)", header, rows, caption))
-
-    @app.command("resonance")
-    def resonance(excitation_hz: Annotated[str, typer.Option("--excitation-hz", help="Base excitation frequencies (1e-6 to 1e6 Hz each), "
-                                                             "comma-separated [Hz] (e.g. the pick-and-place cycle rate).")],
-                  harmonics: Annotated[int, typer.Option("--harmonics", help="Harmonics of each excitation to "
-                                                         "check, 1 to 1000.")] = 5,
-                  band: Annotated[float, typer.Option("--band", help="Relative half-width of the avoidance band "
-                                                      "around each natural frequency, 0 < band < 1.")] = 0.2,
-                  config: ConfigOption = None, robot_name: RobotOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-                  q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-                  branch: BranchOption = "elbow-down", z_m: ZOption = 0.0,
-                  json: JsonOption = False, out: OutOption = None) -> None:
-        """Resonance check: separation margin of each natural frequency from excitations and harmonics.
-
-        margin = |h f_e - f_n| / f_n >= 0; status ok when margin >= --band, INSIDE BAND otherwise; side says
-        whether h f_e is below or above f_n. A damped model's natural frequencies are |lambda|/2pi of its
-        oscillatory poles.
-
-        Example: scaralab resonance --excitation-hz 0.15,0.4 --harmonics 4 --out res
-        """
-        from scaralab.vibration.damping import damping_of  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.resonance import MARGIN_DEFINITION, MAX_HARMONICS, resonance_check  # local: start-up (the command's numerics load when it runs)
-
-        d = out_dir(out, figures=("interference",), files=("resonance_flagged.csv",))
-        robot = load(config, robot_name)
-        if pose is not None:
-            q1_deg, q2_deg = _pose_deg(robot, pose, branch, q1_deg, q2_deg)
-        excitations = [bounded(v, "--excitation-hz", MIN_FREQUENCY_HZ, MAX_FREQUENCY_HZ, "Hz")
-                       for v in _floats(excitation_hz, "--excitation-hz", positive=True)]
-        count(harmonics, "--harmonics", 1, MAX_HARMONICS)
-        finite(band, "--band")
-        _, system = _system(config, model, paper_printed, q1_deg, q2_deg, robot=robot, z_m=z_m)
-        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-
-        try:
-            res = resonance_check(system, excitations, harmonics, band)
-        except ConfigError as exc:
-            if not str(exc).startswith("natural frequencies"):
-                raise
-            raise ConfigError(f"--model {model}: {exc} on this robot") from None
-        rows = [[c["mode"], c["natural_frequency_hz"], c["exciting_frequency_hz"], c["harmonic"],
-                 100 * c["margin"], c["side"], c["status"].upper() if c["inside_band"] else c["status"]]
-                for c in res.closest()]
-        header = ["mode", "f_n [Hz]", "nearest h*f_e [Hz]", "h", "margin [%]", "side", "status"]
-        data = res.to_dict()
-        data["damping"] = damping_of(system).to_dict()
-        caption = "\n".join([f"{MARGIN_DEFINITION} (band {100 * band:g} %)",
-                             f"natural frequencies: {res.frequency_source}", _finish(data, robot)])
-        if out is not None:
-            _save(d, {"interference": res.plot()}, {"resonance_flagged": res.to_csv()})
-        emit(data, json, _table(f"Resonance check, band ±{100 * band:g} % ({system.name})", header, rows, caption))
-
-    @app.command("random")
-    def random(psd: Annotated[str, typer.Option("--psd", help="Force PSD: white, band or table.")] = "white",
-               level: Annotated[float, typer.Option("--level", help="PSD level of white/band spectra [N^2/Hz], "
-                                                    "0 < level <= 1e12.")] = 0.01,
-               band_hz: Annotated[Optional[str], typer.Option("--band-hz", help="LO,HI edges of a band PSD [Hz], "
-                                                              "0 <= LO < HI <= 1e6.")] = None,
-               table: Annotated[Optional[Path], typer.Option("--table", help="CSV file of freq_hz,psd_n2_per_hz rows "
-                                                             "(a header line is allowed).")] = None,
-               torque: TorqueOption = None,
-               config: ConfigOption = None, robot_name: RobotOption = None, model: ModelOption = "paper", paper_printed: PrintedOption = False,
-               q1_deg: Q1Option = 0.0, q2_deg: Q2Option = 0.0, pose: PoseOption = None,
-               branch: BranchOption = "elbow-down", z_m: ZOption = 0.0, damping_ratio: ZetaOption = None,
-               rayleigh: RayleighOption = None, damping_mode: DampingModeOption = None, json: JsonOption = False, out: OutOption = None) -> None:
-        """Random vibration: response PSD and RMS of every coordinate and the tip (Lyapunov check for white).
-
-        The random force acts horizontally at the free end of link 2 (or through --torque).
-        Damping: a model with its own damping (joints.damping, drives.kd) keeps it; --damping-ratio/--rayleigh
-        on such a model need --damping-mode add|replace. An undamped model without a damping option uses
-        0.02 modal damping in every mode (the library's DEFAULT_DAMPING_RATIO), announced on stderr and
-        recorded in the JSON "damping" object; --damping-ratio 0 is honoured (and refused: unbounded response).
-
-        Example: scaralab random --psd white --level 0.01 --damping-ratio 0.02 --json
-        """
-        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-        from scaralab.vibration.random_vibration import band_limited, psd_table, random_response, white_noise  # local: start-up (the command's numerics load when it runs)
-
-        d = _out(out, "random_psd")
-        robot = load(config, robot_name)
-        if pose is not None:
-            q1_deg, q2_deg = _pose_deg(robot, pose, branch, q1_deg, q2_deg)
-        _, system = _system(config, model, paper_printed, q1_deg, q2_deg, damping_ratio, rayleigh, damping_mode,
-                            required=True, robot=robot, z_m=z_m)
-        bounded(level, "--level", 0.0, MAX_PSD_LEVEL, "N^2/Hz", lo_open=True)
-        if psd == "white":
-            spec = white_noise(level)
-        elif psd == "band":
-            if band_hz is None:
-                raise ConfigError("--band-hz: required with --psd band (LO,HI in Hz)")
-            edges = _floats(band_hz, "--band-hz")
-            if len(edges) != 2 or not 0 <= edges[0] < edges[1] <= MAX_FREQUENCY_HZ:
-                raise ConfigError(f"--band-hz: expected LO,HI with 0 <= LO < HI <= {MAX_FREQUENCY_HZ:g} Hz "
-                                  f"(got {band_hz!r})")
-            spec = band_limited(level, *edges)
-        elif psd == "table":
-            if table is None:
-                raise ConfigError("--table: required with --psd table")
-            freq, levels = _read_table(table, "--table")
-            if max(freq) > MAX_FREQUENCY_HZ or max(abs(v) for v in levels) > MAX_PSD_LEVEL:
-                raise ConfigError(f"--table {table}: frequencies must be <= {MAX_FREQUENCY_HZ:g} Hz and levels "
-                                  f"<= {MAX_PSD_LEVEL:g} N^2/Hz")
-            try:
-                spec = psd_table(freq, levels)
-            except ConfigError as exc:
-                raise ConfigError(f"--table {table}: {exc}") from None
-        else:
-            raise ConfigError(f"--psd: must be white, band or table (got {psd!r})")
-        fvec, _ = _force(system, 1.0, torque, paper_printed)
-        res = random_response(system, spec, fvec)
-        data = res.to_dict(spectra=json)
-        rows = [[k, v] for k, v in data.items() if k.startswith(("rms_", "lyapunov_"))]
-        caption = _finish(data, robot, res.linear_validity)
-        if out is not None:
-            _save(d, {"random_psd": res.plot()}, {"random_psd": res.to_csv()})
-        emit(data, json, _table(f"Random vibration of {system.name}: {spec.describe()}", ["quantity", "value"], rows,
-                                caption))
+        emit(
+            data,
+            json,
+            _table(
+                f"Frequency response peaks of {system.name} ({main.label})", ["response", "peaks [Hz]"], rows, caption
+            ),
+        )
 
 
 def _flexible_link_modal(system, as_json: bool, d, robot) -> None:
     """``modal`` for the flexible-link models: converged frequencies, participation, the deformed arm."""
-    from scaralab.models.flexible_link import flexible_link_modes  # local: start-up (the command's numerics load when it runs)
+    from scaralab.models.flexible_link import (
+        flexible_link_modes,
+    )  # local: start-up (the command's numerics load when it runs)
 
     res = flexible_link_modes(system)
-    data = {"model": system.metadata["model"], "name": system.name, "dof_names": list(system.dof_names),
-            "dof_units": list(system.dof_units), **res.to_dict(),
-            "natural_frequencies_rad_s": 2 * 3.141592653589793 * res.natural_frequencies_hz,
-            "mode_shapes_mass_normalised": res.mode_shapes}
+    data = {
+        "model": system.metadata["model"],
+        "name": system.name,
+        "dof_names": list(system.dof_names),
+        "dof_units": list(system.dof_units),
+        **res.to_dict(),
+        "natural_frequencies_rad_s": 2 * 3.141592653589793 * res.natural_frequencies_hz,
+        "mode_shapes_mass_normalised": res.mode_shapes,
+    }
     if "damping" in system.metadata:
         data["damping"] = system.metadata["damping"].to_dict()
     caption = _finish(data, robot)
@@ -658,8 +729,11 @@ def _flexible_link_modal(system, as_json: bool, d, robot) -> None:
     conv = res.convergence.to_dict() if res.convergence is not None else {}
     if d is not None:  # written before printing, as the other models
         _save(d, {"mode_shapes": res.plot()}, {"modes": res.to_csv()})
-    emit(data, as_json, _table(f"Converged modes of {system.name} (undamped, K phi = lambda M phi)", header, rows,
-                               caption or None))
+    emit(
+        data,
+        as_json,
+        _table(f"Converged modes of {system.name} (undamped, K phi = lambda M phi)", header, rows, caption or None),
+    )
     if not as_json and conv:
         from scaralab.cli.common import console  # local: start-up (the command's numerics load when it runs)
 
@@ -679,20 +753,6 @@ def _undamped_record(robot, model: str, options) -> dict:
     if rec["source"] != "none":
         rec["description"] += " - not used: the frequencies are those of the undamped problem"
     return {"natural_frequencies_source": UNDAMPED_PROBLEM, "damping": {**rec, "used_by_analysis": False}}
-
-
-def _values(values: str | None, range_: str | None, vopt: str, ropt: str) -> list[float]:
-    from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
-
-    if (values is None) == (range_ is None):
-        raise ConfigError(f"{vopt}, {ropt}: give exactly one of them")
-    if values is not None:
-        return _floats(values, vopt)
-    parts = _floats(range_, ropt)
-    if len(parts) != 3 or parts[2] != int(parts[2]) or not 1 <= parts[2] <= 10000:
-        raise ConfigError(f"{ropt}: expected START,STOP,NUM with 1 <= NUM <= 10000 (got {range_!r})")
-    num = int(parts[2])
-    return [parts[0] + (parts[1] - parts[0]) * i / max(num - 1, 1) for i in range(num)]
 
 
 #: Largest --history / --table file read [bytes] (about a million rows).
