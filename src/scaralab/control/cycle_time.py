@@ -34,6 +34,11 @@ Motion limits and the search
 
 The Z axis has no drive data in the robot file: its limits are :data:`QUILL_LIMITS` (a class
 estimate, announced in every result).
+
+Why one module: the search (:func:`cycle_time`, its refinement, :func:`compare_cycle_times`) and the
+results it returns share the private leg and candidate records and the feasibility checks' texts; the
+module is the one question "how short can the cycle be", at about 800 lines once formatted, and its
+records would have to become public API to be split across two rooms.
 """
 
 from __future__ import annotations
@@ -50,8 +55,15 @@ from scaralab.control.cycles import DEFAULT_BLEND, plan_arch_cycle
 from scaralab.control.limits import LimitUsage, limit_usage
 from scaralab.control.motion import MotionLimits, MotionProfile, plan_point_to_point
 from scaralab.control.moves import MovePlan, MoveResult, ToolReference, run_moves
-from scaralab.control.plant import (FLEXIBLE_PLANTS, STIFF_METHOD, JointReference, bending_split,
-                                    check_integration_cost, check_plant_model, integration_method)
+from scaralab.control.plant import (
+    FLEXIBLE_PLANTS,
+    STIFF_METHOD,
+    JointReference,
+    bending_split,
+    check_integration_cost,
+    check_plant_model,
+    integration_method,
+)
 from scaralab.control.policy import CYCLE_BAND_MM, DEFAULT_PREVIEW_HORIZON, SHAPER_METHODS
 from scaralab.control.shapers import Shaper, design_shaper, shape_signal
 from scaralab.errors import ConfigError
@@ -63,9 +75,19 @@ from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.plottable import Plottable
 
 __all__ = [
-    "CYCLE_BAND_MM", "JERK_TIME_S", "QUILL_LIMITS", "SEARCH_GRID", "REFINE_STEPS", "SPEED_MARGIN",
-    "CYCLE_SETTLE_WINDOW_S", "CycleTimeResult", "CycleTimeComparison", "joint_motion_limits", "cycle_time",
-    "compare_cycle_times", "SHAPER_METHODS",
+    "CYCLE_BAND_MM",
+    "JERK_TIME_S",
+    "QUILL_LIMITS",
+    "SEARCH_GRID",
+    "REFINE_STEPS",
+    "SPEED_MARGIN",
+    "CYCLE_SETTLE_WINDOW_S",
+    "CycleTimeResult",
+    "CycleTimeComparison",
+    "joint_motion_limits",
+    "cycle_time",
+    "compare_cycle_times",
+    "SHAPER_METHODS",
 ]
 
 #: ramp time of the jerk limit: jerk = acceleration / JERK_TIME_S [s]
@@ -107,8 +129,10 @@ def joint_motion_limits(robot: Any) -> MotionLimits:
     """
     d = robot.drives
     if d.motor is None:
-        raise ConfigError("drives.motor: the cycle time needs the motors' peak torque and maximum speed "
-                          "([drives.motor] rated_torque, peak_torque, max_speed_rpm)")
+        raise ConfigError(
+            "drives.motor: the cycle time needs the motors' peak torque and maximum speed "
+            "([drives.motor] rated_torque, peak_torque, max_speed_rpm)"
+        )
     m0 = mass_matrix(robot, 0.0)
     inertia = np.array([m0[0, 0], m0[1, 1]]) + np.array(d.reflected_inertia)
     acc = np.array(d.peak_torque_link) / inertia
@@ -150,10 +174,23 @@ def _tool_reference(robot: Any, jref: JointReference, end_time: float, label: st
     return ToolReference(tip, float(end_time), label, shaper)
 
 
-def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits, shaper_kind: str, *,
-          lift_m: float, blend: float, band_mm: float, branch: str, continuous: bool = True,
-          model: str = "flexible-joint", z: float = 0.0, stiff_ok: bool = False,
-          design_model: str | None = None) -> list[_Leg]:
+def _legs(
+    robot: Any,
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    limits: MotionLimits,
+    shaper_kind: str,
+    *,
+    lift_m: float,
+    blend: float,
+    band_mm: float,
+    branch: str,
+    continuous: bool = True,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+    stiff_ok: bool = False,
+    design_model: str | None = None,
+) -> list[_Leg]:
     """Both legs (there and back) of a cycle at the given joint limits, ready to simulate (``stiff_ok``: a
     flexible-link plant whose bending links need the implicit integrator is accepted, not refused;
     ``design_model``: the model the shapers are designed on, default ``model``)."""
@@ -166,23 +203,46 @@ def _legs(robot: Any, q_from: np.ndarray, q_to: np.ndarray, limits: MotionLimits
         t_bu = t_z = 0.0
     for a, b in ((q_from, q_to), (q_to, q_from)):
         prof = plan_point_to_point(a, b, limits)
-        shaper = (Shaper.identity() if shaper_kind == "none"
-                  else design_shaper(robot, float(b[0]), float(b[1]), shaper_kind, model=design_model or model, z=z))
+        shaper = (
+            Shaper.identity()
+            if shaper_kind == "none"
+            else design_shaper(robot, float(b[0]), float(b[1]), shaper_kind, model=design_model or model, z=z)
+        )
         jref = _joint_reference(prof, shaper)
         motion_end = prof.duration_s + shaper.duration
         cmd = _tool_reference(robot, jref, motion_end, f"cycle leg, {shaper_kind}", shaper)
-        base = _tool_reference(robot, _joint_reference(prof, Shaper.identity()), prof.duration_s, "cycle leg",
-                               Shaper.identity())
-        plan = MovePlan(robot, robot, base, cmd, jref, shaper, 0.0, "pd", "rigid", False, DEFAULT_PREVIEW_HORIZON,
-                        float(band_mm), shaper_kind, False, CYCLE_SETTLE_WINDOW_S, 10.0, model,
-                        float(z)).with_record(CYCLE_SETTLE_WINDOW_S)
+        base = _tool_reference(
+            robot, _joint_reference(prof, Shaper.identity()), prof.duration_s, "cycle leg", Shaper.identity()
+        )
+        plan = MovePlan(
+            robot,
+            robot,
+            base,
+            cmd,
+            jref,
+            shaper,
+            0.0,
+            "pd",
+            "rigid",
+            False,
+            DEFAULT_PREVIEW_HORIZON,
+            float(band_mm),
+            shaper_kind,
+            False,
+            CYCLE_SETTLE_WINDOW_S,
+            10.0,
+            model,
+            float(z),
+        ).with_record(CYCLE_SETTLE_WINDOW_S)
         t_sim = plan.with_record(plan.settle_limit).t_end
         check_integration_cost(robot, jref, t_sim, model=model, z=z)
         if not stiff_ok and integration_method(robot, jref, t_sim, model=model, z=z) == STIFF_METHOD:
-            raise ConfigError("bending_stiffness: the links' bending modes make every simulation of this arm stiff "
-                              "(the implicit integrator takes seconds per move, and the cycle search simulates "
-                              "dozens): search the cycle with --model flexible-link (stiff bending quasi-static) "
-                              "and check it with `move --model flexible-link-full`")
+            raise ConfigError(
+                "bending_stiffness: the links' bending modes make every simulation of this arm stiff "
+                "(the implicit integrator takes seconds per move, and the cycle search simulates "
+                "dozens): search the cycle with --model flexible-link (stiff bending quasi-static) "
+                "and check it with `move --model flexible-link-full`"
+            )
         if lift_m > 0.0:
             t_bd = t_z - t_bu  # the descent passes the blend height this long before it ends (mirror of the rise)
             t_down = max(t_z, t_bu + motion_end - t_bd)
@@ -218,35 +278,55 @@ class _Candidate:
     usage: LimitUsage | None
 
 
-def _evaluate(robot: Any, q_from: np.ndarray, q_to: np.ndarray, base: MotionLimits, scales: list[float],
-              shaper_kind: str, opts: dict) -> list[_Candidate]:
+def _evaluate(
+    robot: Any,
+    q_from: np.ndarray,
+    q_to: np.ndarray,
+    base: MotionLimits,
+    scales: list[float],
+    shaper_kind: str,
+    opts: dict,
+) -> list[_Candidate]:
     """Simulate both legs at every acceleration scale in one batch; cycle times and feasibility."""
     legs_by_scale = [_legs(robot, q_from, q_to, _accel_override(base, s), shaper_kind, **opts) for s in scales]
     plans = [leg.plan for legs in legs_by_scale for leg in legs]
     results = run_moves(plans)
     out = []
     for i, (s, legs) in enumerate(zip(scales, legs_by_scale)):
-        res = results[2 * i: 2 * i + 2]
+        res = results[2 * i : 2 * i + 2]
         times, reasons, usages = [], [], []
         for leg, r in zip(legs, res):
             if not r.settled and r.resolution_mm >= opts["band_mm"]:
-                reasons.append(f"the band ±{opts['band_mm']:g} mm is below the simulation's resolution "
-                               f"±{r.resolution_mm:.2g} mm: settling within it cannot be shown")
+                reasons.append(
+                    f"the band ±{opts['band_mm']:g} mm is below the simulation's resolution "
+                    f"±{r.resolution_mm:.2g} mm: settling within it cannot be shown"
+                )
                 times.append(math.nan)
             elif not r.settled:
                 reasons.append(f"not settled within {r.settling_checked_s:g} s")
                 times.append(math.nan)
             else:
                 settle_abs = leg.start_offset_s + r.reference_end_s + r.settling_time_s
-                times.append(max(leg.descent_end_s, settle_abs) if opts["lift_m"] > 0 else
-                             r.reference_end_s + r.settling_time_s)
+                times.append(
+                    max(leg.descent_end_s, settle_abs) if opts["lift_m"] > 0 else r.reference_end_s + r.settling_time_s
+                )
             usages.append(r)
         usage = _cycle_usage(robot, res, times)
         if usage is not None and usage.violations(rms=opts["continuous"]):
             reasons.append("limit reached: " + ", ".join(usage.violations(rms=opts["continuous"])))
         total = float(sum(times)) if not reasons else math.nan
-        out.append(_Candidate(float(s), total, not reasons, "; ".join(dict.fromkeys(reasons)), tuple(legs), tuple(res),
-                              tuple(times), usage))
+        out.append(
+            _Candidate(
+                float(s),
+                total,
+                not reasons,
+                "; ".join(dict.fromkeys(reasons)),
+                tuple(legs),
+                tuple(res),
+                tuple(times),
+                usage,
+            )
+        )
     return out
 
 
@@ -362,12 +442,20 @@ class CycleTimeResult(Plottable):
             "gear_peak_fraction": u.get("gear_peak_fraction"),
             "limits_binding": list(self.limits_binding),
             "duty": self.duty,
-            "start_m": list(self.start), "end_m": list(self.end), "lift_m": self.lift_m, "blend": self.blend,
-            "quill_limits": {"velocity_m_s": self.quill_limits.velocity.tolist(),
-                             "acceleration_m_s2": self.quill_limits.acceleration.tolist(),
-                             "jerk_m_s3": self.quill_limits.jerk.tolist(), "source": "class estimate"},
-            "candidates": [{"acceleration_scale": s, "cycle_time_s": None if math.isnan(t) else t,
-                            "feasible": f, "reason": why} for s, t, f, why in self.candidates],
+            "start_m": list(self.start),
+            "end_m": list(self.end),
+            "lift_m": self.lift_m,
+            "blend": self.blend,
+            "quill_limits": {
+                "velocity_m_s": self.quill_limits.velocity.tolist(),
+                "acceleration_m_s2": self.quill_limits.acceleration.tolist(),
+                "jerk_m_s3": self.quill_limits.jerk.tolist(),
+                "source": "class estimate",
+            },
+            "candidates": [
+                {"acceleration_scale": s, "cycle_time_s": None if math.isnan(t) else t, "feasible": f, "reason": why}
+                for s, t, f, why in self.candidates
+            ],
             "search": self.search,
             "model": self.model,
             "z_m": self.z_m,
@@ -376,11 +464,25 @@ class CycleTimeResult(Plottable):
         }
 
 
-def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_MM, start: Any = None,
-               end: Any = None, lift_m: float = STANDARD_CYCLE["height_m"], blend: float = DEFAULT_BLEND,
-               branch: str = "elbow-down", q_start: Any = None, q_end: Any = None,
-               grid: Any = SEARCH_GRID, refine_steps: int = REFINE_STEPS, continuous: bool = True,
-               model: str = "flexible-joint", z: float = 0.0, full_check: bool = True) -> CycleTimeResult:
+def cycle_time(
+    robot: Any,
+    *,
+    shaper: str = "none",
+    band_mm: float = CYCLE_BAND_MM,
+    start: Any = None,
+    end: Any = None,
+    lift_m: float = STANDARD_CYCLE["height_m"],
+    blend: float = DEFAULT_BLEND,
+    branch: str = "elbow-down",
+    q_start: Any = None,
+    q_end: Any = None,
+    grid: Any = SEARCH_GRID,
+    refine_steps: int = REFINE_STEPS,
+    continuous: bool = True,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+    full_check: bool = True,
+) -> CycleTimeResult:
     """Shortest standard cycle (or a given move there and back) that settles within limits.
 
     Parameters
@@ -446,11 +548,19 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
         x1, y1 = kin.forward(robot, q1[0], q1[1])
         start, end = (float(x0), float(y0)), (float(x1), float(y1))
     else:
-        plan0 = plan_arch_cycle(robot, base, QUILL_LIMITS, start=start, end=end, lift_m=max(lift, 1e-3),
-                                blend=blend, branch=branch)
+        plan0 = plan_arch_cycle(
+            robot, base, QUILL_LIMITS, start=start, end=end, lift_m=max(lift, 1e-3), blend=blend, branch=branch
+        )
         q0, q1, start, end = plan0.q_start, plan0.q_end, plan0.start, plan0.end
-    opts = {"lift_m": lift, "blend": float(blend), "band_mm": float(band_mm), "branch": branch,
-            "continuous": bool(continuous), "model": check_plant_model(model), "z": float(z)}
+    opts = {
+        "lift_m": lift,
+        "blend": float(blend),
+        "band_mm": float(band_mm),
+        "branch": branch,
+        "continuous": bool(continuous),
+        "model": check_plant_model(model),
+        "z": float(z),
+    }
     grid = sorted(float(g) for g in grid)
     if not grid or not all(math.isfinite(g) and g > 0 for g in grid):
         raise ConfigError(f"grid: must be positive acceleration-override factors (got {grid!r})")
@@ -459,9 +569,12 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
     # stiff bending links that stay dynamic (kHz modes: every simulation implicit, seconds each): the search
     # runs on the flexible-joint plant and only its pick is simulated on the flexible-link plant
     stiff = opts["model"] in FLEXIBLE_PLANTS and any(
-        integration_method(robot, leg.plan.jref, leg.plan.with_record(leg.plan.settle_limit).t_end, model=model,
-                           z=float(z)) == STIFF_METHOD
-        for leg in _legs(robot, q0, q1, _accel_override(base, grid[-1]), shaper, **opts, stiff_ok=True))
+        integration_method(
+            robot, leg.plan.jref, leg.plan.with_record(leg.plan.settle_limit).t_end, model=model, z=float(z)
+        )
+        == STIFF_METHOD
+        for leg in _legs(robot, q0, q1, _accel_override(base, grid[-1]), shaper, **opts, stiff_ok=True)
+    )
     search_opts = dict(opts, model="flexible-joint", z=0.0) if stiff else opts
     evaluated = _evaluate(robot, q0, q1, base, grid, shaper, search_opts)
     best = _refine(robot, q0, q1, base, shaper, search_opts, evaluated, refine_steps)
@@ -474,33 +587,68 @@ def cycle_time(robot: Any, *, shaper: str = "none", band_mm: float = CYCLE_BAND_
     if split is not None and split.n_quasi_static and full_check:
         # the cycle found (the same commanded motion and shaper), on the plant with every bending vector dynamic
         started = time.perf_counter()
-        full = _evaluate(robot, q0, q1, base, [pick.scale], shaper,
-                         dict(opts, model="flexible-link-full", stiff_ok=True, design_model=model))[0]
-        method = integration_method(robot, full.legs[0].plan.jref, full.legs[0].plan.t_end,
-                                    model="flexible-link-full", z=float(z))
-        check = {"model": "flexible-link-full", "integration": method,
-                 "cycle_time_s": full.cycle_time_s if full.feasible else None, "settled": full.feasible,
-                 "leg_times_s": [None if math.isnan(t) else t for t in full.leg_times_s],
-                 "settling_time_s": [r.settling_time_s for r in full.results], "reason": full.reason,
-                 "runtime_s": time.perf_counter() - started}
+        full = _evaluate(
+            robot,
+            q0,
+            q1,
+            base,
+            [pick.scale],
+            shaper,
+            dict(opts, model="flexible-link-full", stiff_ok=True, design_model=model),
+        )[0]
+        method = integration_method(
+            robot, full.legs[0].plan.jref, full.legs[0].plan.t_end, model="flexible-link-full", z=float(z)
+        )
+        check = {
+            "model": "flexible-link-full",
+            "integration": method,
+            "cycle_time_s": full.cycle_time_s if full.feasible else None,
+            "settled": full.feasible,
+            "leg_times_s": [None if math.isnan(t) else t for t in full.leg_times_s],
+            "settling_time_s": [r.settling_time_s for r in full.results],
+            "reason": full.reason,
+            "runtime_s": time.perf_counter() - started,
+        }
     settle = tuple(r.settling_time_s for r in pick.results)
     return CycleTimeResult(
-        method=shaper, cycle_time_s=pick.cycle_time_s if pick.feasible else math.nan, settled=pick.feasible,
-        leg_times_s=pick.leg_times_s, settling_time_s=settle, band_mm=float(band_mm),
-        acceleration_scale=pick.scale, joint_limits=_accel_override(base, pick.scale), usage=pick.usage,
+        method=shaper,
+        cycle_time_s=pick.cycle_time_s if pick.feasible else math.nan,
+        settled=pick.feasible,
+        leg_times_s=pick.leg_times_s,
+        settling_time_s=settle,
+        band_mm=float(band_mm),
+        acceleration_scale=pick.scale,
+        joint_limits=_accel_override(base, pick.scale),
+        usage=pick.usage,
         limits_binding=pick.usage.binding() if pick.usage is not None else [],
         candidates=tuple((c.scale, c.cycle_time_s, c.feasible, c.reason) for c in evaluated),
-        legs=pick.results, start=tuple(start), end=tuple(end), lift_m=lift, blend=float(blend),
+        legs=pick.results,
+        start=tuple(start),
+        end=tuple(end),
+        lift_m=lift,
+        blend=float(blend),
         duty="continuous" if continuous else "burst",
-        search=(f"acceleration override s on a {len(grid)}-point grid in [{grid[0]:g}, {grid[-1]:g}], then "
-                f"{refine_steps} golden-section steps around the best feasible point"
-                + ("; searched on the flexible-joint plant (the links' bending modes make every flexible-link "
-                   "simulation implicit), the cycle found simulated on the flexible-link plant (Radau)"
-                   if stiff else "")
-                + (f"; {split.text()}" if split is not None else "")
-                + ("; the cycle found checked on flexible-link-full (every bending vector dynamic, "
-                   f"{check['integration']}): {_check_text(check)}" if check is not None else "")),
-        model=model, z_m=float(z), bending=split, full_check=check,
+        search=(
+            f"acceleration override s on a {len(grid)}-point grid in [{grid[0]:g}, {grid[-1]:g}], then "
+            f"{refine_steps} golden-section steps around the best feasible point"
+            + (
+                "; searched on the flexible-joint plant (the links' bending modes make every flexible-link "
+                "simulation implicit), the cycle found simulated on the flexible-link plant (Radau)"
+                if stiff
+                else ""
+            )
+            + (f"; {split.text()}" if split is not None else "")
+            + (
+                "; the cycle found checked on flexible-link-full (every bending vector dynamic, "
+                f"{check['integration']}): {_check_text(check)}"
+                if check is not None
+                else ""
+            )
+        ),
+        model=model,
+        z_m=float(z),
+        bending=split,
+        full_check=check,
     )
 
 
@@ -510,8 +658,16 @@ def _check_text(check: dict) -> str:
     return f"{check['cycle_time_s']:.4f} s"
 
 
-def _refine(robot: Any, q0: np.ndarray, q1: np.ndarray, base: MotionLimits, shaper: str, opts: dict,
-            evaluated: list[_Candidate], steps: int) -> _Candidate | None:
+def _refine(
+    robot: Any,
+    q0: np.ndarray,
+    q1: np.ndarray,
+    base: MotionLimits,
+    shaper: str,
+    opts: dict,
+    evaluated: list[_Candidate],
+    steps: int,
+) -> _Candidate | None:
     """Golden-section search around the best feasible grid point; appends to ``evaluated``."""
     grid = sorted(evaluated, key=lambda c: c.scale)
     feas = [i for i, c in enumerate(grid) if c.feasible]
@@ -582,8 +738,16 @@ class CycleTimeComparison:
 
     def table(self) -> tuple[list[str], list[list[Any]]]:
         """Header and rows for printing: method, cycle time, gain over unshaped, limit usage."""
-        head = ["method", "cycle time [s]", "vs unshaped", "accel. override", "peak torque [% of peak] j1/j2",
-                "RMS torque [% of rated] j1/j2", "peak speed [% of max] j1/j2", "binding"]
+        head = [
+            "method",
+            "cycle time [s]",
+            "vs unshaped",
+            "accel. override",
+            "peak torque [% of peak] j1/j2",
+            "RMS torque [% of rated] j1/j2",
+            "peak speed [% of max] j1/j2",
+            "binding",
+        ]
         ref = next((r.cycle_time_s for r in self.results if r.method == "none" and r.settled), math.nan)
         rows = []
         for r in self.results:
@@ -593,10 +757,18 @@ class CycleTimeComparison:
                 return "—" if v is None else " / ".join(f"{100 * x:.0f}" for x in v)
 
             gain = "—" if not (r.settled and math.isfinite(ref)) else f"{100 * (r.cycle_time_s / ref - 1):+.1f} %"
-            rows.append([r.method, f"{r.cycle_time_s:.3f}" if r.settled else "not feasible", gain,
-                         f"{r.acceleration_scale:.3g}", pct(None if u is None else u.peak_torque_fraction),
-                         pct(None if u is None else u.rms_torque_fraction),
-                         pct(None if u is None else u.peak_speed_fraction), ", ".join(r.limits_binding) or "—"])
+            rows.append(
+                [
+                    r.method,
+                    f"{r.cycle_time_s:.3f}" if r.settled else "not feasible",
+                    gain,
+                    f"{r.acceleration_scale:.3g}",
+                    pct(None if u is None else u.peak_torque_fraction),
+                    pct(None if u is None else u.rms_torque_fraction),
+                    pct(None if u is None else u.peak_speed_fraction),
+                    ", ".join(r.limits_binding) or "—",
+                ]
+            )
         return head, rows
 
     def _repr_html_(self) -> str:
@@ -607,13 +779,17 @@ class CycleTimeComparison:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: one entry per method, and the best."""
         best = self.best()
-        return {"robot": self.robot_name, "methods": [r.to_dict() for r in self.results],
-                "best_method": None if best is None else best.method,
-                "best_cycle_time_s": None if best is None else best.cycle_time_s}
+        return {
+            "robot": self.robot_name,
+            "methods": [r.to_dict() for r in self.results],
+            "best_method": None if best is None else best.method,
+            "best_cycle_time_s": None if best is None else best.cycle_time_s,
+        }
 
 
-def compare_cycle_times(robot: Any, methods: tuple = SHAPER_METHODS, on_done: Callable[[str], None] | None = None,
-                        **kwargs: Any) -> CycleTimeComparison:
+def compare_cycle_times(
+    robot: Any, methods: tuple = SHAPER_METHODS, on_done: Callable[[str], None] | None = None, **kwargs: Any
+) -> CycleTimeComparison:
     """:func:`cycle_time` for each suppression method.
 
     Parameters
@@ -645,11 +821,15 @@ def compare_cycle_times(robot: Any, methods: tuple = SHAPER_METHODS, on_done: Ca
         # the full-model check (tens of seconds for stiff links) of the best method's cycle only: the same
         # cycle (its acceleration override, shaper and options) evaluated once more with the check
         opts = {k: v for k, v in kwargs.items() if k not in ("grid", "refine_steps")}
-        redo = cycle_time(robot, shaper=best.method, grid=[best.acceleration_scale], refine_steps=0, full_check=True,
-                          **opts)
-        done = dataclasses.replace(best, full_check=redo.full_check,
-                                   search=best.search + f"; the cycle found checked on flexible-link-full (every "
-                                   f"bending vector dynamic, {redo.full_check['integration']}): "
-                                   f"{_check_text(redo.full_check)} (the best method's only)")
+        redo = cycle_time(
+            robot, shaper=best.method, grid=[best.acceleration_scale], refine_steps=0, full_check=True, **opts
+        )
+        done = dataclasses.replace(
+            best,
+            full_check=redo.full_check,
+            search=best.search + f"; the cycle found checked on flexible-link-full (every "
+            f"bending vector dynamic, {redo.full_check['integration']}): "
+            f"{_check_text(redo.full_check)} (the best method's only)",
+        )
         comp = CycleTimeComparison(tuple(done if r is best else r for r in results), robot.name)
     return comp

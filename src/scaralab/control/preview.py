@@ -44,6 +44,11 @@ References
 .. [2] T. Katayama, T. Ohki, T. Inoue, T. Kato, "Design of an optimal
    controller for a discrete-time system subject to previewable demand",
    Int. J. Control 41 (1985) 677-699.
+
+Why one module: the preview design and its three simulations (linear, linear PD, nonlinear) share the
+private plant model, its zero-order-hold discretisation and the augmented gains, which are the design's
+own working; split, they would become public API for one sibling module.  It is about 800 lines once
+formatted.
 """
 
 from __future__ import annotations
@@ -183,11 +188,19 @@ class PreviewDesign:
         return np.linalg.eigvals(self.a - self.b @ self.k)
 
     def to_dict(self) -> dict:
-        return {"dt_s": self.dt, "horizon_samples": self.horizon, "horizon_s": self.horizon * self.dt,
-                "q_weight_per_m2": self.q_weight, "r_weight_per_nm2": self.r_weight, "beyond": self.beyond,
-                "state_gain": self.k, "preview_gains_nm_per_m": self.preview_gains,
-                "closed_loop_pole_radius_max": float(np.abs(self.closed_loop_poles).max()),
-                "pose_rad": list(self.pose), "observer": self.observer is not None}
+        return {
+            "dt_s": self.dt,
+            "horizon_samples": self.horizon,
+            "horizon_s": self.horizon * self.dt,
+            "q_weight_per_m2": self.q_weight,
+            "r_weight_per_nm2": self.r_weight,
+            "beyond": self.beyond,
+            "state_gain": self.k,
+            "preview_gains_nm_per_m": self.preview_gains,
+            "closed_loop_pole_radius_max": float(np.abs(self.closed_loop_poles).max()),
+            "pose_rad": list(self.pose),
+            "observer": self.observer is not None,
+        }
 
 
 def _disturbance_matrix(robot: Any, q1: float, q2: float, dt: float) -> np.ndarray:
@@ -230,9 +243,17 @@ def _observer_gain(a: np.ndarray, bw: np.ndarray, torque_noise: float = 1.0, enc
     return a @ p @ cm.T @ np.linalg.inv(cm @ p @ cm.T + v)
 
 
-def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: float = 1e-3,
-                   q_weight: float = 1e10, r_weight: float = 1.0, beyond: str = "hold",
-                   observer: bool = False) -> PreviewDesign:
+def design_preview(
+    robot: Any,
+    q1: float,
+    q2: float,
+    horizon: int = 100,
+    dt: float = 1e-3,
+    q_weight: float = 1e10,
+    r_weight: float = 1.0,
+    beyond: str = "hold",
+    observer: bool = False,
+) -> PreviewDesign:
     """LQ preview controller for the arm linearised at (q1, q2) [rad].
 
     Parameters
@@ -297,8 +318,21 @@ def design_preview(robot: Any, q1: float, q2: float, horizon: int = 100, dt: flo
         # sum_{j >= tail_start} (A_c^T)^(j-1) C^T Q = (A_c^T)^(tail_start-1) (I - A_c^T)^-1 C^T Q
         tail = np.linalg.matrix_power(acl_t, tail_start - 1) @ np.linalg.solve(np.eye(a.shape[0]) - acl_t, ctq)
         gains[horizon] = g @ b.T @ tail
-    return PreviewDesign(a, b, c, p, k, gains, float(dt), horizon, float(q_weight), float(r_weight), beyond,
-                         (float(q1), float(q2)), _observer_gain(a, _disturbance_matrix(robot, q1, q2, dt)) if observer else None)
+    return PreviewDesign(
+        a,
+        b,
+        c,
+        p,
+        k,
+        gains,
+        float(dt),
+        horizon,
+        float(q_weight),
+        float(r_weight),
+        beyond,
+        (float(q1), float(q2)),
+        _observer_gain(a, _disturbance_matrix(robot, q1, q2, dt)) if observer else None,
+    )
 
 
 def _augmented_gains(design: PreviewDesign) -> tuple[np.ndarray, np.ndarray]:
@@ -382,8 +416,14 @@ class PreviewSimulation:
     angle_resolution: np.ndarray | None = None
 
     def to_dict(self) -> dict:
-        return {"t_s": self.t, "q_rad": self.q, "theta_m_rad": self.theta, "tau_nm": self.tau,
-                "tip_error_m": self.tip_error, "controller": self.controller}
+        return {
+            "t_s": self.t,
+            "q_rad": self.q,
+            "theta_m_rad": self.theta,
+            "tau_nm": self.tau,
+            "tip_error_m": self.tip_error,
+            "controller": self.controller,
+        }
 
 
 def _record(jref: JointReference, t_end: float, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -406,8 +446,7 @@ def _preview_feedforward(design: PreviewDesign, qr: np.ndarray, q_end: np.ndarra
     g = design.preview_gains  # (N+1, 2, 2)
     uff = np.empty((r.shape[0], 2))
     for a in range(2):
-        uff[:, a] = (np.correlate(rp[:, 0], g[:, a, 0], mode="valid")
-                     + np.correlate(rp[:, 1], g[:, a, 1], mode="valid"))
+        uff[:, a] = np.correlate(rp[:, 0], g[:, a, 0], mode="valid") + np.correlate(rp[:, 1], g[:, a, 1], mode="valid")
     return r, uff
 
 
@@ -420,8 +459,7 @@ def _closed_loop(design: PreviewDesign, a_sim: np.ndarray, b_sim: np.ndarray) ->
     cm = np.zeros((2, n))
     cm[:, 2:4] = np.eye(2)
     lg = design.observer
-    phi = np.block([[a_sim, -b_sim @ design.k],
-                    [lg @ cm, design.a - design.b @ design.k - lg @ cm]])
+    phi = np.block([[a_sim, -b_sim @ design.k], [lg @ cm, design.a - design.b @ design.k - lg @ cm]])
     return phi, np.hstack([design.c, np.zeros_like(design.c)])
 
 
@@ -429,9 +467,17 @@ def _roundoff(q: np.ndarray, q_end: np.ndarray) -> np.ndarray:
     return roundoff_angle_resolution(q, q_end, q.shape[0])
 
 
-def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: int = 100, dt: float = 1e-3,
-                     design: PreviewDesign | None = None, plant: Any = None, observer: bool = False,
-                     **weights: Any) -> PreviewSimulation:
+def simulate_preview(
+    robot: Any,
+    jref: JointReference,
+    t_end: float,
+    horizon: int = 100,
+    dt: float = 1e-3,
+    design: PreviewDesign | None = None,
+    plant: Any = None,
+    observer: bool = False,
+    **weights: Any,
+) -> PreviewSimulation:
     """Preview control of the move ``jref`` on the model linearised at the reference's end pose.
 
     The tool-point reference of the linear model is r = J(q_end)(q_ref − q_end);
@@ -472,8 +518,9 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
         From :func:`design_preview` (horizon, dt, weights).
     """
     q_end = jref.q[-1]
-    design = design or design_preview(robot, float(q_end[0]), float(q_end[1]), horizon, dt, observer=observer,
-                                      **weights)
+    design = design or design_preview(
+        robot, float(q_end[0]), float(q_end[1]), horizon, dt, observer=observer, **weights
+    )
     if plant is not None:
         ap, bp, _ = _plant_model(plant, float(q_end[0]), float(q_end[1]))
         a_sim, b_sim = _discretise(ap, bp, design.dt)
@@ -508,14 +555,24 @@ def simulate_preview(robot: Any, jref: JointReference, t_end: float, horizon: in
         resolution = _roundoff(q, q_end)
     meas = "motor encoders + observer" if lgain is not None else "full state"
     phi, out = _closed_loop(design, a_sim, b_sim)
-    return PreviewSimulation(t, q, q_end + xs[:, 2:4], us, err,
-                             f"LQ preview, N = {nh} ({nh * design.dt:.3g} s), {meas}",
-                             state=xs if xhs is None else np.hstack([xs, xhs]), closed_loop=phi,
-                             closed_loop_output=out, dt=design.dt, angle_resolution=resolution)
+    return PreviewSimulation(
+        t,
+        q,
+        q_end + xs[:, 2:4],
+        us,
+        err,
+        f"LQ preview, N = {nh} ({nh * design.dt:.3g} s), {meas}",
+        state=xs if xhs is None else np.hstack([xs, xhs]),
+        closed_loop=phi,
+        closed_loop_output=out,
+        dt=design.dt,
+        angle_resolution=resolution,
+    )
 
 
-def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float = 1e-3,
-                       feedforward: str = "rigid") -> PreviewSimulation:
+def simulate_linear_pd(
+    robot: Any, jref: JointReference, t_end: float, dt: float = 1e-3, feedforward: str = "rigid"
+) -> PreviewSimulation:
     """The joint PD servo (continuous, with feedforward at the end pose) on the same linear model,
     sampled exactly with the reference held over each step (for a like-for-like comparison).
 
@@ -587,16 +644,34 @@ def simulate_linear_pd(robot: Any, jref: JointReference, t_end: float, dt: float
         err = np.linalg.norm(xs[:, 0:4] @ system.tip_matrix.T - r, axis=1)
         q = q_end + xs[:, 0:2]
         resolution = _roundoff(q, q_end)
-    return PreviewSimulation(t, q, q_end + xs[:, 2:4], tau, err,
-                             f"PD servo + {feedforward} feedforward (linear model)", state=xs, closed_loop=a,
-                             closed_loop_output=np.hstack([system.tip_matrix, np.zeros((2, ns - 4))]), dt=None,
-                             angle_resolution=resolution)
+    return PreviewSimulation(
+        t,
+        q,
+        q_end + xs[:, 2:4],
+        tau,
+        err,
+        f"PD servo + {feedforward} feedforward (linear model)",
+        state=xs,
+        closed_loop=a,
+        closed_loop_output=np.hstack([system.tip_matrix, np.zeros((2, ns - 4))]),
+        dt=None,
+        angle_resolution=resolution,
+    )
 
 
-def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, horizon: int = 100,
-                               dt: float = 1e-3, design: PreviewDesign | None = None, plant: Any = None,
-                               observer: bool = False, substeps: int = 1, error_estimate: bool = True,
-                               **weights: Any) -> Any:
+def simulate_preview_nonlinear(
+    robot: Any,
+    jref: JointReference,
+    t_end: float,
+    horizon: int = 100,
+    dt: float = 1e-3,
+    design: PreviewDesign | None = None,
+    plant: Any = None,
+    observer: bool = False,
+    substeps: int = 1,
+    error_estimate: bool = True,
+    **weights: Any,
+) -> Any:
     """The preview controller (designed on the model linearised at the end pose) driving the
     *nonlinear* flexible-joint arm as a sampled-data loop.
 
@@ -652,17 +727,24 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
     plants = plant if isinstance(plant, (list, tuple)) else [robot if plant is None else plant]
     nb = len(plants)
     q_end = jref.q[-1]
-    design = design or design_preview(robot, float(q_end[0]), float(q_end[1]), horizon, dt, observer=observer,
-                                      **weights)
+    design = design or design_preview(
+        robot, float(q_end[0]), float(q_end[1]), horizon, dt, observer=observer, **weights
+    )
     for p in plants:
         lam = fastest_pole(p, float(q_end[0]), float(q_end[1]), servo=False)
         if not lam * design.dt / substeps <= RK4_STABLE_STEP:
-            raise ConfigError(f"joints, drives: the arm's fastest pole {lam:.3g} rad/s is too fast for the sampled-data "
-                              f"loop's RK4 step of {design.dt / substeps:g} s (|h lambda| must be <= {RK4_STABLE_STEP:g})")
+            raise ConfigError(
+                f"joints, drives: the arm's fastest pole {lam:.3g} rad/s is too fast for the sampled-data "
+                f"loop's RK4 step of {design.dt / substeps:g} s (|h lambda| must be <= {RK4_STABLE_STEP:g})"
+            )
     # the sampled-data LQ law replaces the servo (no velocity integrator runs); the current loop is taken
     # as ideal here: the preview gains are designed on the motors-free plant without its lag
-    held = [dataclasses.replace(p, drives=dataclasses.replace(p.drives, velocity_integral_time=None,
-                                                             current_loop_bandwidth=None)) for p in plants]
+    held = [
+        dataclasses.replace(
+            p, drives=dataclasses.replace(p.drives, velocity_integral_time=None, current_loop_bandwidth=None)
+        )
+        for p in plants
+    ]
     # with the error estimate the loop at half the RK4 step runs in the same vectorised loop: rows B..2B-1
     # (each row's arithmetic is that of a loop of its own, bit for bit)
     copies = 2 if error_estimate else 1
@@ -715,8 +797,19 @@ def simulate_preview_nonlinear(robot: Any, jref: JointReference, t_end: float, h
             res = _roundoff(q, q_end)
             if fine is not None:
                 res = res + 16.0 / 15.0 * np.abs(xs[:, b, 0:2] - fine[:, b, 0:2]).max(axis=0)
-        out.append(PreviewSimulation(t, q, q_end + xs[:, b, 2:4], us[:, b], err,
-                                     f"LQ preview, N = {nh} ({nh * design.dt:.3g} s), {meas}, nonlinear arm",
-                                     state=xs[:, b] if lgain is None else np.hstack([xs[:, b], xhs[:, b]]),
-                                     closed_loop=phi, closed_loop_output=cout, dt=design.dt, angle_resolution=res))
+        out.append(
+            PreviewSimulation(
+                t,
+                q,
+                q_end + xs[:, b, 2:4],
+                us[:, b],
+                err,
+                f"LQ preview, N = {nh} ({nh * design.dt:.3g} s), {meas}, nonlinear arm",
+                state=xs[:, b] if lgain is None else np.hstack([xs[:, b], xhs[:, b]]),
+                closed_loop=phi,
+                closed_loop_output=cout,
+                dt=design.dt,
+                angle_resolution=res,
+            )
+        )
     return out if isinstance(plant, (list, tuple)) else out[0]

@@ -34,6 +34,10 @@ end pose at the end of the record (:mod:`scaralab.control.settling`); NaN
 ("not settled within the window") when the record does not prove it — the map
 does not extend the record.  Values below the numerical resolution
 (:func:`scaralab.control.batch.batch_resolution`) are bounds.
+
+Why one module: the map over the grid and the comparison on the standard cycle and long moves are one
+study (the same methods, the same batched simulation and the same result table); about a third of the
+module is the docstrings that state its rules.
 """
 
 from __future__ import annotations
@@ -48,19 +52,38 @@ from scaralab.errors import ConfigError, ScaraError
 from scaralab.outputs.serialize import frozen_arrays
 from scaralab.outputs.html import csv_html
 from scaralab.control import settling as _settle
-from scaralab.control.batch import (batch_resolutions, BatchRun, check_step, DEFAULT_BATCH_STEP_S, MAX_STEP_POLE, record_length,
-                                    residual_amplitudes, simulate_moves)
+from scaralab.control.batch import (
+    batch_resolutions,
+    BatchRun,
+    check_step,
+    DEFAULT_BATCH_STEP_S,
+    MAX_STEP_POLE,
+    record_length,
+    residual_amplitudes,
+    simulate_moves,
+)
 from scaralab.control.moves import joint_reference, point_to_point_reference, shape_reference, standard_cycle_reference
-from scaralab.control.plant import (FLEXIBLE_PLANTS, bending_split, check_plant_model, fastest_pole,
-                                    servo_tail_matrices)
+from scaralab.control.plant import FLEXIBLE_PLANTS, bending_split, check_plant_model, fastest_pole, servo_tail_matrices
 from scaralab.control.policy import DEFAULT_CYCLE_DURATION_S
 from scaralab.control.scheduling import _check_kind, _elbow_history, mode_table, scheduled_reference
 from scaralab.control.shapers import convolve, Shaper, si
 from scaralab.kinematics.closed_form import forward
 from scaralab.outputs.plottable import Plottable
 
-__all__ = ["METHODS", "MOVE_LENGTH_M", "MapMove", "ResidualMap", "map_moves", "method_references", "residual_map",
-           "residual_maps", "evaluate_moves", "evaluate_moves_many", "long_moves", "schedule_comparison"]
+__all__ = [
+    "METHODS",
+    "MOVE_LENGTH_M",
+    "MapMove",
+    "ResidualMap",
+    "map_moves",
+    "method_references",
+    "residual_map",
+    "residual_maps",
+    "evaluate_moves",
+    "evaluate_moves_many",
+    "long_moves",
+    "schedule_comparison",
+]
 
 METHODS = ("unshaped", "start", "end", "centre", "si", "scheduled")
 MOVE_LENGTH_M = 0.3  # the standard cycle's horizontal stroke [m]
@@ -91,8 +114,9 @@ class MapMove:
     ref: Any
 
 
-def map_moves(robot: Any, grid: int = 9, duration: float = 0.5, branches: tuple[str, ...] = BRANCHES,
-              dt: float = 1e-3) -> list[MapMove]:
+def map_moves(
+    robot: Any, grid: int = 9, duration: float = 0.5, branches: tuple[str, ...] = BRANCHES, dt: float = 1e-3
+) -> list[MapMove]:
     """The moves of the map (module docstring), one per reachable grid point and branch.
 
     Parameters
@@ -150,8 +174,9 @@ def _si_cached(cache: dict, lo: float, hi: float, zeta: float) -> Any:
     return Shaper(s.amplitudes, s.times / hi, "si", (math.sqrt(lo * hi),), (zeta,))
 
 
-def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache: dict | None = None,
-                      methods: tuple[str, ...] = METHODS) -> dict:
+def method_references(
+    robot: Any, move: MapMove, kind: str, table: Any, si_cache: dict | None = None, methods: tuple[str, ...] = METHODS
+) -> dict:
     """The shaped tool reference of every method for one move.
 
     Parameters
@@ -186,9 +211,10 @@ def method_references(robot: Any, move: MapMove, kind: str, table: Any, si_cache
             out[name] = (shape_reference(move.ref, s), s)
     if "si" in methods:
         cache = {} if si_cache is None else si_cache
-        parts = [_si_cached(cache, centre[j] * math.exp(-half[j]), centre[j] * math.exp(half[j]),
-                            float(np.mean(z[:, j])))
-                 for j in range(w.shape[1])]
+        parts = [
+            _si_cached(cache, centre[j] * math.exp(-half[j]), centre[j] * math.exp(half[j]), float(np.mean(z[:, j])))
+            for j in range(w.shape[1])
+        ]
         s = convolve(*parts) if len(parts) > 1 else parts[0]
         out["si"] = (shape_reference(move.ref, s), s)
     if "scheduled" in methods:
@@ -262,12 +288,20 @@ class ResidualMap(Plottable):
             r = self.residual_mm[m]
             i = int(np.nanargmax(r))
             st = self.settling_s[m]
-            rows.append({"method": name, "worst_residual_mm": float(r[i]), "worst_point_m": self.end_xy[i].tolist(),
-                         "worst_branch": self.branch[i], "median_residual_mm": float(np.nanmedian(r)),
-                         "best_residual_mm": float(np.nanmin(r)), "spread_mm": float(np.nanmax(r) - np.nanmin(r)),
-                         "worst_settling_s": float(np.nanmax(st)) if np.any(np.isfinite(st)) else None,
-                         "not_settled_moves": int(np.sum(~np.isfinite(st))),
-                         "worst_below_resolution": bool(r[i] < self.resolution_mm)})
+            rows.append(
+                {
+                    "method": name,
+                    "worst_residual_mm": float(r[i]),
+                    "worst_point_m": self.end_xy[i].tolist(),
+                    "worst_branch": self.branch[i],
+                    "median_residual_mm": float(np.nanmedian(r)),
+                    "best_residual_mm": float(np.nanmin(r)),
+                    "spread_mm": float(np.nanmax(r) - np.nanmin(r)),
+                    "worst_settling_s": float(np.nanmax(st)) if np.any(np.isfinite(st)) else None,
+                    "not_settled_moves": int(np.sum(~np.isfinite(st))),
+                    "worst_below_resolution": bool(r[i] < self.resolution_mm),
+                }
+            )
         return rows
 
     def statistics(self, method: str) -> dict:
@@ -294,10 +328,14 @@ class ResidualMap(Plottable):
             raise ConfigError(f"method: the map has {', '.join(self.methods)} (got {method!r})")
         m = self.methods.index(method)
         r, st = self.residual_mm[m], self.settling_s[m]
-        return {"residual_max_mm": float(np.nanmax(r)), "residual_mean_mm": float(np.nanmean(r)),
-                "residual_p95_mm": float(np.nanpercentile(r, 95.0)),
-                "settling_max_s": float(np.nanmax(st)) if np.any(np.isfinite(st)) else math.nan,
-                "not_settled_moves": int(np.sum(~np.isfinite(st))), "moves": int(r.size)}
+        return {
+            "residual_max_mm": float(np.nanmax(r)),
+            "residual_mean_mm": float(np.nanmean(r)),
+            "residual_p95_mm": float(np.nanpercentile(r, 95.0)),
+            "settling_max_s": float(np.nanmax(st)) if np.any(np.isfinite(st)) else math.nan,
+            "not_settled_moves": int(np.sum(~np.isfinite(st))),
+            "moves": int(r.size),
+        }
 
     def _repr_html_(self) -> str:
         """Notebook view of :meth:`to_csv` (:func:`scaralab.outputs.html.csv_html`)."""
@@ -305,31 +343,61 @@ class ResidualMap(Plottable):
 
     def to_dict(self) -> dict:
         """JSON-ready map: the per-method summary and the per-move table (unit-suffixed keys)."""
-        return {"model": self.model, "bending": None if self.bending is None else self.bending.to_dict(),
-                "shaper_type": self.kind, "move_length_m": MOVE_LENGTH_M,
-                "duration_s": self.duration_s, "window_s": self.window_s, "band_mm": self.band_mm,
-                "resolution_mm": self.resolution_mm, "methods": list(self.methods), "summary": self.summary(),
-                "moves": [{"end_m": self.end_xy[p].tolist(), "start_m": self.start_xy[p].tolist(),
-                           "branch": self.branch[p], "end_freq_hz": float(self.end_freq_hz[p]),
-                           "band_hz": self.band_hz[p].tolist(),
-                           "residual_mm": {n: float(self.residual_mm[m, p]) for m, n in enumerate(self.methods)},
-                           "settling_time_s": {n: (None if not math.isfinite(self.settling_s[m, p])
-                                                   else float(self.settling_s[m, p]))
-                                               for m, n in enumerate(self.methods)}}
-                          for p in range(self.end_xy.shape[0])]}
+        return {
+            "model": self.model,
+            "bending": None if self.bending is None else self.bending.to_dict(),
+            "shaper_type": self.kind,
+            "move_length_m": MOVE_LENGTH_M,
+            "duration_s": self.duration_s,
+            "window_s": self.window_s,
+            "band_mm": self.band_mm,
+            "resolution_mm": self.resolution_mm,
+            "methods": list(self.methods),
+            "summary": self.summary(),
+            "moves": [
+                {
+                    "end_m": self.end_xy[p].tolist(),
+                    "start_m": self.start_xy[p].tolist(),
+                    "branch": self.branch[p],
+                    "end_freq_hz": float(self.end_freq_hz[p]),
+                    "band_hz": self.band_hz[p].tolist(),
+                    "residual_mm": {n: float(self.residual_mm[m, p]) for m, n in enumerate(self.methods)},
+                    "settling_time_s": {
+                        n: (None if not math.isfinite(self.settling_s[m, p]) else float(self.settling_s[m, p]))
+                        for m, n in enumerate(self.methods)
+                    },
+                }
+                for p in range(self.end_xy.shape[0])
+            ],
+        }
 
     def to_csv(self) -> str:
         """CSV text: one row per move and method."""
-        lines = ["x_m,y_m,branch,start_x_m,start_y_m,end_freq_hz,band_low_hz,band_high_hz,method,residual_mm,"
-                 "settling_time_s,shaper_delay_s"]
+        lines = [
+            "x_m,y_m,branch,start_x_m,start_y_m,end_freq_hz,band_low_hz,band_high_hz,method,residual_mm,"
+            "settling_time_s,shaper_delay_s"
+        ]
         for p in range(self.end_xy.shape[0]):
             for m, name in enumerate(self.methods):
                 st = self.settling_s[m, p]
-                lines.append(",".join([f"{self.end_xy[p, 0]:.6g}", f"{self.end_xy[p, 1]:.6g}", self.branch[p],
-                                       f"{self.start_xy[p, 0]:.6g}", f"{self.start_xy[p, 1]:.6g}",
-                                       f"{self.end_freq_hz[p]:.5g}", f"{self.band_hz[p, 0]:.5g}",
-                                       f"{self.band_hz[p, 1]:.5g}", name, f"{self.residual_mm[m, p]:.6g}",
-                                       "" if not math.isfinite(st) else f"{st:.4g}", f"{self.delay_s[m, p]:.4g}"]))
+                lines.append(
+                    ",".join(
+                        [
+                            f"{self.end_xy[p, 0]:.6g}",
+                            f"{self.end_xy[p, 1]:.6g}",
+                            self.branch[p],
+                            f"{self.start_xy[p, 0]:.6g}",
+                            f"{self.start_xy[p, 1]:.6g}",
+                            f"{self.end_freq_hz[p]:.5g}",
+                            f"{self.band_hz[p, 0]:.5g}",
+                            f"{self.band_hz[p, 1]:.5g}",
+                            name,
+                            f"{self.residual_mm[m, p]:.6g}",
+                            "" if not math.isfinite(st) else f"{st:.4g}",
+                            f"{self.delay_s[m, p]:.4g}",
+                        ]
+                    )
+                )
         return "\n".join(lines) + "\n"
 
 
@@ -345,10 +413,21 @@ def _check_options(kind: str, methods: tuple, window: float, band_mm: float) -> 
         raise ConfigError(f"band_mm: must be > 0 mm (got {band_mm!r})")
 
 
-def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: float = 0.5, window: float = 1.0,
-                 band_mm: float = 0.02, branches: tuple[str, ...] = BRANCHES, step: float | None = None,
-                 methods: tuple[str, ...] = METHODS, on_progress: Any = None, model: str = "flexible-joint",
-                 z: float = 0.0) -> ResidualMap:
+def residual_map(
+    robot: Any,
+    grid: int = 9,
+    *,
+    kind: str = "zvd",
+    duration: float = 0.5,
+    window: float = 1.0,
+    band_mm: float = 0.02,
+    branches: tuple[str, ...] = BRANCHES,
+    step: float | None = None,
+    methods: tuple[str, ...] = METHODS,
+    on_progress: Any = None,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> ResidualMap:
     """Simulate every method on the move ending at each grid point (module docstring).
 
     Parameters
@@ -387,13 +466,35 @@ def residual_map(robot: Any, grid: int = 9, *, kind: str = "zvd", duration: floa
     say = on_progress or (lambda _text: None)
     say("moves")
     moves = map_moves(robot, grid, duration, branches)
-    return evaluate_moves(robot, moves, kind=kind, duration=duration, window=window, band_mm=band_mm, step=step,
-                          methods=methods, on_progress=on_progress, model=model, z=z)
+    return evaluate_moves(
+        robot,
+        moves,
+        kind=kind,
+        duration=duration,
+        window=window,
+        band_mm=band_mm,
+        step=step,
+        methods=methods,
+        on_progress=on_progress,
+        model=model,
+        z=z,
+    )
 
 
-def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: float = 0.5, window: float = 1.0,
-                   band_mm: float = 0.02, step: float | None = None, methods: tuple[str, ...] = METHODS,
-                   on_progress: Any = None, model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
+def evaluate_moves(
+    robot: Any,
+    moves: list,
+    *,
+    kind: str = "zvd",
+    duration: float = 0.5,
+    window: float = 1.0,
+    band_mm: float = 0.02,
+    step: float | None = None,
+    methods: tuple[str, ...] = METHODS,
+    on_progress: Any = None,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> ResidualMap:
     """Every method on the given moves, simulated together (the engine of :func:`residual_map`).
 
     Parameters
@@ -412,13 +513,33 @@ def evaluate_moves(robot: Any, moves: list, *, kind: str = "zvd", duration: floa
     ResidualMap
         One column per move.
     """
-    return evaluate_moves_many([robot], [moves], kind=kind, duration=duration, window=window, band_mm=band_mm,
-                               step=step, methods=methods, on_progress=on_progress, model=model, z=z)[0]
+    return evaluate_moves_many(
+        [robot],
+        [moves],
+        kind=kind,
+        duration=duration,
+        window=window,
+        band_mm=band_mm,
+        step=step,
+        methods=methods,
+        on_progress=on_progress,
+        model=model,
+        z=z,
+    )[0]
 
 
-def residual_maps(robots: list, grid: int = 9, *, kinds: Any = "zvd", duration: float = 0.5, window: float = 1.0,
-                  band_mm: float = 0.02, branches: tuple[str, ...] = BRANCHES, step: float | None = None,
-                  methods: Any = METHODS) -> list[ResidualMap]:
+def residual_maps(
+    robots: list,
+    grid: int = 9,
+    *,
+    kinds: Any = "zvd",
+    duration: float = 0.5,
+    window: float = 1.0,
+    band_mm: float = 0.02,
+    branches: tuple[str, ...] = BRANCHES,
+    step: float | None = None,
+    methods: Any = METHODS,
+) -> list[ResidualMap]:
     """:func:`residual_map` of several arms, every move of every arm in one batched simulation.
 
     Each map is the one :func:`residual_map` gives that arm alone, bit for bit (a move's arithmetic
@@ -448,8 +569,9 @@ def residual_maps(robots: list, grid: int = 9, *, kinds: Any = "zvd", duration: 
     for k, m in zip(kinds, methods):
         _check_options(k, m, window, band_mm)
     moves = [map_moves(r, grid, duration, branches) for r in robots]
-    return evaluate_moves_many(robots, moves, kind=kinds, duration=duration, window=window, band_mm=band_mm,
-                               step=step, methods=methods)
+    return evaluate_moves_many(
+        robots, moves, kind=kinds, duration=duration, window=window, band_mm=band_mm, step=step, methods=methods
+    )
 
 
 #: most RK4 steps per millisecond a flexible-link map may take (its cost grows with them; 20 keeps a
@@ -468,11 +590,13 @@ def _map_step(robots: list, step: float | None, model: str, z: float) -> float:
     lam = max(fastest_pole(r, 0.0, v, model=model, z=z) for r in robots for v in (0.3, 0.5 * math.pi, 2.8))
     divide = max(1, math.ceil(lam * DEFAULT_BATCH_STEP_S / (0.8 * MAX_STEP_POLE)))
     if divide > MAX_STEP_DIVISION:
-        raise ConfigError(f"bending_stiffness: the links' bending modes (fastest pole {lam:.3g} rad/s) would need "
-                          f"an RK4 step of {1e6 * DEFAULT_BATCH_STEP_S / divide:.3g} us for every move of the map "
-                          f"(more than {MAX_STEP_DIVISION} steps per ms): map --model flexible-link (the bending "
-                          "vectors far above the servo band quasi-static) or the flexible-joint model, and check "
-                          "single moves with `move --model flexible-link-full`")
+        raise ConfigError(
+            f"bending_stiffness: the links' bending modes (fastest pole {lam:.3g} rad/s) would need "
+            f"an RK4 step of {1e6 * DEFAULT_BATCH_STEP_S / divide:.3g} us for every move of the map "
+            f"(more than {MAX_STEP_DIVISION} steps per ms): map --model flexible-link (the bending "
+            "vectors far above the servo band quasi-static) or the flexible-joint model, and check "
+            "single moves with `move --model flexible-link-full`"
+        )
     return DEFAULT_BATCH_STEP_S / divide
 
 
@@ -487,14 +611,27 @@ def _servo_step(robots: list, references: list, h: float, model: str, z: float) 
             return h / divide
         except ConfigError:
             continue
-    raise ConfigError(f"drives.kp, drives.kd: the servo-driven arm's fastest closed-loop pole would need an RK4 step "
-                      f"below {1e6 * h / MAX_STEP_DIVISION:.3g} us for every move of the map (more than "
-                      f"{MAX_STEP_DIVISION} steps per {1e3 * h:g} ms)")
+    raise ConfigError(
+        f"drives.kp, drives.kd: the servo-driven arm's fastest closed-loop pole would need an RK4 step "
+        f"below {1e6 * h / MAX_STEP_DIVISION:.3g} us for every move of the map (more than "
+        f"{MAX_STEP_DIVISION} steps per {1e3 * h:g} ms)"
+    )
 
 
-def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duration: float = 0.5, window: float = 1.0,
-                        band_mm: float = 0.02, step: float | None = None, methods: Any = METHODS,
-                        on_progress: Any = None, model: str = "flexible-joint", z: float = 0.0) -> list[ResidualMap]:
+def evaluate_moves_many(
+    robots: list,
+    moves: list,
+    *,
+    kind: Any = "zvd",
+    duration: float = 0.5,
+    window: float = 1.0,
+    band_mm: float = 0.02,
+    step: float | None = None,
+    methods: Any = METHODS,
+    on_progress: Any = None,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> list[ResidualMap]:
     """:func:`evaluate_moves` of several arms, each with its moves: one batched simulation for all.
 
     Parameters
@@ -553,20 +690,56 @@ def evaluate_moves_many(robots: list, moves: list, *, kind: Any = "zvd", duratio
     runs, lo = [], 0
     for g, t_end in zip(groups, t_ends):  # each arm's own record, as if it ran alone
         m = record_length(t0, t_end, h, dt_out)
-        bend = None if run.tool_deflection is None else run.tool_deflection[:m, lo:lo + len(g[0])]
-        runs.append(BatchRun(run.t[:m], run.state[:m, lo:lo + len(g[0])], h, tool_deflection=bend,
-                             n_bending=run.n_bending))
+        bend = None if run.tool_deflection is None else run.tool_deflection[:m, lo : lo + len(g[0])]
+        runs.append(
+            BatchRun(run.t[:m], run.state[:m, lo : lo + len(g[0])], h, tool_deflection=bend, n_bending=run.n_bending)
+        )
         lo += len(g[0])
     say("resolution")
     resolutions = batch_resolutions(list(robots), [g[0] for g in groups], t_ends, runs, model=model, z=z)
-    return [_map_of(robot, mvs, meths, k, g, r, res_m, window, band_mm, duration, h, _settle, forward,
-                    residual_amplitudes, servo_tail_matrices, model, z)
-            for robot, mvs, meths, k, g, r, res_m in zip(robots, moves, method_sets, kinds, groups, runs, resolutions)]
+    return [
+        _map_of(
+            robot,
+            mvs,
+            meths,
+            k,
+            g,
+            r,
+            res_m,
+            window,
+            band_mm,
+            duration,
+            h,
+            _settle,
+            forward,
+            residual_amplitudes,
+            servo_tail_matrices,
+            model,
+            z,
+        )
+        for robot, mvs, meths, k, g, r, res_m in zip(robots, moves, method_sets, kinds, groups, runs, resolutions)
+    ]
 
 
-def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, run: Any, res_m: float, window: float,
-            band_mm: float, duration: float, h: float, _settle: Any, forward: Any, residual_amplitudes: Any,
-            servo_tail_matrices: Any, model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
+def _map_of(
+    robot: Any,
+    moves: list,
+    methods: tuple,
+    kind: str,
+    group: tuple,
+    run: Any,
+    res_m: float,
+    window: float,
+    band_mm: float,
+    duration: float,
+    h: float,
+    _settle: Any,
+    forward: Any,
+    residual_amplitudes: Any,
+    servo_tail_matrices: Any,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> ResidualMap:
     """The map of one arm from its own record (:func:`evaluate_moves_many`)."""
     jrefs, ends, delays, meta = group
     targets = np.array([mv.ref.target for mv in moves for _ in methods])
@@ -589,8 +762,17 @@ def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, ru
         nf = run.n_bending
         # the tip matrix at q1 = 0: a rotation of the deviation, whose norm it does not change; the state in
         # the linear model's order (q, θm, η, q', θm', η', servo states)
-        state = np.hstack([st[0:2] - q_end, st[2:4] - q_end, st[8:8 + nf], st[4:6], st[6:8], st[8 + nf:8 + 2 * nf],
-                           st[8 + 2 * nf:]])
+        state = np.hstack(
+            [
+                st[0:2] - q_end,
+                st[2:4] - q_end,
+                st[8 : 8 + nf],
+                st[4:6],
+                st[6:8],
+                st[8 + nf : 8 + 2 * nf],
+                st[8 + 2 * nf :],
+            ]
+        )
         coef, rate = _settle.modal_envelope(a, c, state)
         if not (level > 0 and _settle.time_to_envelope(coef, rate, level) == 0.0):
             continue
@@ -600,18 +782,35 @@ def _map_of(robot: Any, moves: list, methods: tuple, kind: str, group: tuple, ru
     nm, npnt = len(methods), len(moves)
     meta_a = np.array(meta)
     return ResidualMap(
-        end_xy=np.array([mv.end for mv in moves]), branch=[mv.branch for mv in moves],
-        start_xy=np.array([mv.start for mv in moves]), end_freq_hz=meta_a[:, 0] / (2 * math.pi),
-        band_hz=meta_a[:, 1:3] / (2 * math.pi), methods=tuple(methods),
-        residual_mm=1e3 * resid.reshape(npnt, nm).T, settling_s=settle.reshape(npnt, nm).T,
-        delay_s=np.array(delays).reshape(npnt, nm).T, resolution_mm=1e3 * res_m, kind=kind, window_s=float(window),
-        band_mm=float(band_mm), duration_s=float(duration),
-        model=(f"nonlinear {model}" + (f" (reduced bending links and quill, {bending_split(robot, z, model).text()}; "
-                                       "shapers on the flexible-joint modes)" if model in FLEXIBLE_PLANTS else "")
-               + ", PD servo" + (" with PI velocity loop" if robot.drives.velocity_integral_time is not None else "")
-               + (" and current loop" if robot.drives.current_loop_bandwidth is not None else "")
-               + f" + rigid feedforward, batched RK4 (h = {1e3 * h:g} ms)"),
-        bending=bending_split(robot, z, model) if model in FLEXIBLE_PLANTS else None)
+        end_xy=np.array([mv.end for mv in moves]),
+        branch=[mv.branch for mv in moves],
+        start_xy=np.array([mv.start for mv in moves]),
+        end_freq_hz=meta_a[:, 0] / (2 * math.pi),
+        band_hz=meta_a[:, 1:3] / (2 * math.pi),
+        methods=tuple(methods),
+        residual_mm=1e3 * resid.reshape(npnt, nm).T,
+        settling_s=settle.reshape(npnt, nm).T,
+        delay_s=np.array(delays).reshape(npnt, nm).T,
+        resolution_mm=1e3 * res_m,
+        kind=kind,
+        window_s=float(window),
+        band_mm=float(band_mm),
+        duration_s=float(duration),
+        model=(
+            f"nonlinear {model}"
+            + (
+                f" (reduced bending links and quill, {bending_split(robot, z, model).text()}; "
+                "shapers on the flexible-joint modes)"
+                if model in FLEXIBLE_PLANTS
+                else ""
+            )
+            + ", PD servo"
+            + (" with PI velocity loop" if robot.drives.velocity_integral_time is not None else "")
+            + (" and current loop" if robot.drives.current_loop_bandwidth is not None else "")
+            + f" + rigid feedforward, batched RK4 (h = {1e3 * h:g} ms)"
+        ),
+        bending=bending_split(robot, z, model) if model in FLEXIBLE_PLANTS else None,
+    )
 
 
 def long_moves(robot: Any, duration: float = 1.0, branch: str = "elbow-down") -> list[MapMove]:
@@ -642,8 +841,11 @@ def long_moves(robot: Any, duration: float = 1.0, branch: str = "elbow-down") ->
     except ScaraError:  # the standard cycle does not fit this arm: the long moves below still compare the methods
         pass
     c45 = math.cos(math.pi / 4)
-    pairs = [((inner, 0.0), (outer, 0.0)), ((outer, 0.0), (inner * c45, inner * c45)),
-             ((outer * c45, -outer * c45), (outer * c45, outer * c45))]
+    pairs = [
+        ((inner, 0.0), (outer, 0.0)),
+        ((outer, 0.0), (inner * c45, inner * c45)),
+        ((outer * c45, -outer * c45), (outer * c45, outer * c45)),
+    ]
     for a, b in pairs:
         try:
             ref = point_to_point_reference(a, b, duration, "quintic")
@@ -656,9 +858,18 @@ def long_moves(robot: Any, duration: float = 1.0, branch: str = "elbow-down") ->
     return out
 
 
-def schedule_comparison(robot: Any, *, kind: str = "zvd", duration: float = 1.0, window: float = 1.0,
-                        band_mm: float = 0.02, branch: str = "elbow-down", on_progress: Any = None,
-                        model: str = "flexible-joint", z: float = 0.0) -> ResidualMap:
+def schedule_comparison(
+    robot: Any,
+    *,
+    kind: str = "zvd",
+    duration: float = 1.0,
+    window: float = 1.0,
+    band_mm: float = 0.02,
+    branch: str = "elbow-down",
+    on_progress: Any = None,
+    model: str = "flexible-joint",
+    z: float = 0.0,
+) -> ResidualMap:
     """Every method on the standard cycle and on the long moves of :func:`long_moves`.
 
     Parameters
@@ -687,5 +898,14 @@ def schedule_comparison(robot: Any, *, kind: str = "zvd", duration: float = 1.0,
     """
     check_plant_model(model)
     _check_options(kind, METHODS, window, band_mm)  # before the moves are planned
-    return evaluate_moves(robot, long_moves(robot, duration, branch), kind=kind, duration=duration, window=window,
-                          band_mm=band_mm, on_progress=on_progress, model=model, z=z)
+    return evaluate_moves(
+        robot,
+        long_moves(robot, duration, branch),
+        kind=kind,
+        duration=duration,
+        window=window,
+        band_mm=band_mm,
+        on_progress=on_progress,
+        model=model,
+        z=z,
+    )

@@ -22,6 +22,10 @@ References
 .. [1] "Vibration and kinematic analysis of SCARA robot structure", eqs (1)-(12).
 .. [2] M. W. Spong, S. Hutchinson, M. Vidyasagar, *Robot Modeling and Control*,
    Wiley 2006, §3.3 (planar two-link inverse kinematics).
+
+Why one module: forward and inverse kinematics, the Jacobian and the rates are one closed-form solution
+in one angle convention, sharing its branch and limit rules; about half of the module is docstrings and
+doctests.
 """
 
 from __future__ import annotations
@@ -74,8 +78,14 @@ class IKStatus:
     JOINT_LIMIT = 4
     NOT_FINITE = 5
 
-    NAMES = {0: "ok", 1: "boundary (singular)", 2: "unreachable", 3: "origin (q1 indeterminate)",
-             4: "outside joint limits", 5: "not finite"}
+    NAMES = {
+        0: "ok",
+        1: "boundary (singular)",
+        2: "unreachable",
+        3: "origin (q1 indeterminate)",
+        4: "outside joint limits",
+        5: "not finite",
+    }
 
 
 def link_lengths(robot: Any) -> tuple[float, float]:
@@ -368,7 +378,9 @@ class IKSolution:
                 )
             raise UnreachableError(f"target{where} is unreachable")
         if code == IKStatus.ORIGIN:
-            raise SingularPoseError(f"target{where} is on the base axis: with a = b the shoulder angle q1 is indeterminate")
+            raise SingularPoseError(
+                f"target{where} is on the base axis: with a = b the shoulder angle q1 is indeterminate"
+            )
         if code == IKStatus.JOINT_LIMIT:
             raise JointLimitError(f"target{where}: the {self.branch} solution is outside the joint limits")
         raise ScaraError(f"target{where}: coordinates must be finite")
@@ -422,8 +434,15 @@ def _into_limits(robot: Any, q1: np.ndarray, q2: np.ndarray) -> tuple[np.ndarray
     return out[0], out[1]
 
 
-def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_limits: bool = True,
-            raise_on_invalid: bool | None = None) -> IKSolution:
+def inverse(
+    robot: Any,
+    x: Any,
+    y: Any,
+    branch: str = "elbow-down",
+    *,
+    check_limits: bool = True,
+    raise_on_invalid: bool | None = None,
+) -> IKSolution:
     """Closed-form inverse kinematics of the two horizontal links, one branch.
 
     With r^2 = x^2 + y^2, cos q2 = (r^2 - a^2 - b^2) / (2ab) and
@@ -472,8 +491,9 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_lim
     a, b = link_lengths(robot)
     x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     limits = (*robot.limits.q1, *robot.limits.q2) if check_limits and hasattr(robot, "limits") else None
-    q1, q2, status, pending = kernels.ik(x, y, a, b, 1.0 if branch == "elbow-down" else -1.0,
-                                          BOUNDARY_TOLERANCE * (a + b), limits)
+    q1, q2, status, pending = kernels.ik(
+        x, y, a, b, 1.0 if branch == "elbow-down" else -1.0, BOUNDARY_TOLERANCE * (a + b), limits
+    )
     if pending:  # valid solutions outside [lo, hi] (within 1e-12 rad): the representative test of within_limits
         flat_status, flat_q1, flat_q2 = status.reshape(-1), q1.reshape(-1), q2.reshape(-1)
         idx = np.flatnonzero(flat_status >= kernels.LIMIT_PENDING)
@@ -492,8 +512,9 @@ def inverse(robot: Any, x: Any, y: Any, branch: str = "elbow-down", *, check_lim
     return sol
 
 
-def inverse_pose(robot: Any, x: Any, y: Any, z: Any = 0.0, yaw: Any = 0.0, branch: str = "elbow-down",
-                 **kwargs: Any) -> tuple[IKSolution, np.ndarray, np.ndarray]:
+def inverse_pose(
+    robot: Any, x: Any, y: Any, z: Any = 0.0, yaw: Any = 0.0, branch: str = "elbow-down", **kwargs: Any
+) -> tuple[IKSolution, np.ndarray, np.ndarray]:
     """Inverse kinematics of the full tool pose (x, y, z, yaw).
 
     Parameters
@@ -526,7 +547,9 @@ def inverse_pose(robot: Any, x: Any, y: Any, z: Any = 0.0, yaw: Any = 0.0, branc
         bad = ~((z <= 1e-12) & (z >= -robot.quill.stroke - 1e-12))
         if np.any(bad & sol.valid):
             if z.ndim == 0 or kwargs.get("raise_on_invalid"):
-                raise JointLimitError(f"z: must lie within the quill stroke, -{robot.quill.stroke:g} m <= z <= 0 (got {float(np.ravel(z[bad])[0]):g})")
+                raise JointLimitError(
+                    f"z: must lie within the quill stroke, -{robot.quill.stroke:g} m <= z <= 0 (got {float(np.ravel(z[bad])[0]):g})"
+                )
             status = sol.status.copy()
             status[bad & sol.valid] = IKStatus.JOINT_LIMIT
             ok = (status == IKStatus.OK) | (status == IKStatus.BOUNDARY)
@@ -634,7 +657,9 @@ def tip_velocity(robot: Any, q1: Any, q2: Any, dq1: Any, dq2: Any) -> tuple[np.n
     return jac[..., 0, 0] * dq1 + jac[..., 0, 1] * dq2, jac[..., 1, 0] * dq1 + jac[..., 1, 1] * dq2
 
 
-def tip_acceleration(robot: Any, q1: Any, q2: Any, dq1: Any, dq2: Any, ddq1: Any, ddq2: Any) -> tuple[np.ndarray, np.ndarray]:
+def tip_acceleration(
+    robot: Any, q1: Any, q2: Any, dq1: Any, dq2: Any, ddq1: Any, ddq2: Any
+) -> tuple[np.ndarray, np.ndarray]:
     """Tip acceleration (ax, ay) = J q'' + J' q'.
 
     Parameters
@@ -707,7 +732,9 @@ def joint_velocities(robot: Any, q1: Any, q2: Any, vx: Any, vy: Any) -> tuple[np
     return dq1, dq2
 
 
-def joint_accelerations(robot: Any, q1: Any, q2: Any, dq1: Any, dq2: Any, ax: Any, ay: Any) -> tuple[np.ndarray, np.ndarray]:
+def joint_accelerations(
+    robot: Any, q1: Any, q2: Any, dq1: Any, dq2: Any, ax: Any, ay: Any
+) -> tuple[np.ndarray, np.ndarray]:
     """Joint accelerations from the tip acceleration: solves J q'' = a - J' q'.
 
     The singularity-free counterpart of eqs (7)-(8) of [1].

@@ -37,6 +37,9 @@ While a build or a commit runs in the main thread, SIGTERM and SIGHUP (when
 they have their default action) raise :class:`Interrupted`, so that the
 temporary files are removed on the way out; the previous handlers are
 restored afterwards.
+
+Why one module: the atomic write, the output folder and its manifest are one contract (what scaralab
+wrote, and may therefore replace); split, the manifest's checks would be public for one caller.
 """
 
 from __future__ import annotations
@@ -56,7 +59,16 @@ from typing import Any, Iterable, Iterator
 from scaralab import __version__
 from scaralab.errors import Interrupted, OutputError
 
-__all__ = ["MANIFEST", "OutputError", "Interrupted", "OutputDir", "DirectoryBuild", "check_replaceable", "write_file", "file_mode"]
+__all__ = [
+    "MANIFEST",
+    "OutputError",
+    "Interrupted",
+    "OutputDir",
+    "DirectoryBuild",
+    "check_replaceable",
+    "write_file",
+    "file_mode",
+]
 
 #: The manifest file scaralab keeps in every folder it writes into.
 MANIFEST = ".scaralab-outputs.json"
@@ -125,7 +137,9 @@ def _check_name(parameter: str, directory: Path, name: str) -> None:
     size = len(os.fsencode(name))
     limit = _name_max(directory)
     if size > limit:
-        raise OutputError(parameter, directory / name, f"file name too long ({size} bytes; this file system allows {limit})")
+        raise OutputError(
+            parameter, directory / name, f"file name too long ({size} bytes; this file system allows {limit})"
+        )
 
 
 @contextlib.contextmanager
@@ -269,7 +283,7 @@ def _new_manifest(report: bool = False) -> dict[str, Any]:
         "format": _FORMAT,
         "written_by": f"scaralab {__version__}",
         "about": "The files scaralab wrote in this folder. scaralab replaces a file here only while it is listed "
-                 "and unchanged, and never touches other files; a report replaces the folder only when 'report' is true.",
+        "and unchanged, and never touches other files; a report replaces the folder only when 'report' is true.",
         "report": bool(report),
         "directories": [],
         "files": {},
@@ -292,8 +306,12 @@ def _read_manifest(parameter: str, directory: Path) -> dict[str, Any] | None:
         data = json.loads(path.read_bytes().decode("utf-8"))
     except (OSError, ValueError, RecursionError):
         raise bad from None
-    if not (isinstance(data, dict) and data.get("format") == _FORMAT and isinstance(data.get("files"), dict)
-            and all(isinstance(v, dict) and isinstance(v.get("sha256"), str) for v in data["files"].values())):
+    if not (
+        isinstance(data, dict)
+        and data.get("format") == _FORMAT
+        and isinstance(data.get("files"), dict)
+        and all(isinstance(v, dict) and isinstance(v.get("sha256"), str) for v in data["files"].values())
+    ):
         raise bad
     data.setdefault("directories", [])
     data.setdefault("report", False)
@@ -301,8 +319,9 @@ def _read_manifest(parameter: str, directory: Path) -> dict[str, Any] | None:
 
 
 def _manifest_bytes(manifest: dict[str, Any]) -> bytes:
-    manifest = dict(manifest, directories=sorted(set(manifest["directories"])),
-                    files=dict(sorted(manifest["files"].items())))
+    manifest = dict(
+        manifest, directories=sorted(set(manifest["directories"])), files=dict(sorted(manifest["files"].items()))
+    )
     return (json.dumps(manifest, indent=1) + "\n").encode("utf-8")
 
 
@@ -327,7 +346,9 @@ def _check_target(parameter: str, directory: Path, name: str, manifest: dict[str
         raise OutputError(parameter, target, f"cannot write ({_reason(exc)})") from None
     mode = st.st_mode
     if stat.S_ISLNK(mode):
-        raise OutputError(parameter, target, "is a symbolic link; scaralab does not replace it (give the file it points to)")
+        raise OutputError(
+            parameter, target, "is a symbolic link; scaralab does not replace it (give the file it points to)"
+        )
     if stat.S_ISDIR(mode):
         raise OutputError(parameter, target, "is a directory; give a file name")
     if not stat.S_ISREG(mode):
@@ -335,7 +356,9 @@ def _check_target(parameter: str, directory: Path, name: str, manifest: dict[str
         raise OutputError(parameter, target, f"is {kind}, not a regular file; scaralab does not replace it")
     why = _listed_and_unchanged(target, (manifest or {}).get("files", {}).get(name), st.st_size)
     if why:
-        raise OutputError(parameter, target, f"{why}; scaralab does not replace it (move it away or choose another folder)")
+        raise OutputError(
+            parameter, target, f"{why}; scaralab does not replace it (move it away or choose another folder)"
+        )
 
 
 def _write_temp(parameter: str, directory: Path, label: str, data: bytes) -> Path:
@@ -394,8 +417,9 @@ class OutputDir:
     ['a.csv']
     """
 
-    def __init__(self, path: str | os.PathLike[str], parameter: str = "out", *, create: bool = True,
-                 names: Iterable[str] = ()) -> None:
+    def __init__(
+        self, path: str | os.PathLike[str], parameter: str = "out", *, create: bool = True, names: Iterable[str] = ()
+    ) -> None:
         _check_path(parameter, path)
         self.path = Path(path)
         self.parameter = parameter
@@ -540,7 +564,9 @@ def _foreign(directory: Path, manifest: dict[str, Any], skip: tuple[str, ...] = 
                 if found:
                     return found
             elif e.is_file(follow_symlinks=False):
-                why = _listed_and_unchanged(Path(e.path), files.get(r), e.stat(follow_symlinks=False).st_size, "the report")
+                why = _listed_and_unchanged(
+                    Path(e.path), files.get(r), e.stat(follow_symlinks=False).st_size, "the report"
+                )
                 if why:
                     return r, why
             else:
@@ -587,15 +613,22 @@ def check_replaceable(path: str | os.PathLike[str], parameter: str = "out", skip
         return p
     manifest = _read_manifest(parameter, p)
     if manifest is None:
-        raise OutputError(parameter, p, f"is not empty and no scaralab report wrote it (no {MANIFEST}); "
-                                        "give a new or empty folder")
+        raise OutputError(
+            parameter, p, f"is not empty and no scaralab report wrote it (no {MANIFEST}); give a new or empty folder"
+        )
     if not manifest["report"]:
-        raise OutputError(parameter, p, "holds files other scaralab commands wrote, not a report; give a new or empty folder")
+        raise OutputError(
+            parameter, p, "holds files other scaralab commands wrote, not a report; give a new or empty folder"
+        )
     found = _foreign(p, manifest, skip)
     if found:
         rel, why = found
-        raise OutputError(parameter, p, f"{rel} {why}; the report replaces only a folder a previous report wrote "
-                                        "(move it away or give another folder)")
+        raise OutputError(
+            parameter,
+            p,
+            f"{rel} {why}; the report replaces only a folder a previous report wrote "
+            "(move it away or give another folder)",
+        )
     return p
 
 

@@ -4,6 +4,9 @@ The mass rule of a link that is not a uniform beam (:func:`link_mass_rule`), the
 (:func:`quill_free_length`), the Hermite-cubic beam element, the rows linear in (1, cos q2, sin q2) that
 give M(q2) as six constant matrices, and the Craig–Bampton reduction (:meth:`FlexibleArmModel.reduce`).
 The structure, the mass rule and the reduction are described in :mod:`scaralab.models.flexible_link`.
+
+Why one module: the element, its assembly and the arm model built from them share the element's
+private beam and row records (``_Beam``, ``_Rows``); about a third of the module is docstrings.
 """
 
 from __future__ import annotations
@@ -82,9 +85,15 @@ class BeamMass:
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
-        return {"name": self.name, "length_m": self.length, "beam_mass_kg": self.beam_mass,
-                "hub_mass_kg": self.hub_mass, "tip_mass_kg": self.tip_mass, "mid_mass_kg": self.mid_mass,
-                "hub_inertia_kg_m2": self.hub_inertia}
+        return {
+            "name": self.name,
+            "length_m": self.length,
+            "beam_mass_kg": self.beam_mass,
+            "hub_mass_kg": self.hub_mass,
+            "tip_mass_kg": self.tip_mass,
+            "mid_mass_kg": self.mid_mass,
+            "hub_inertia_kg_m2": self.hub_inertia,
+        }
 
 
 def link_mass_rule(link: Any) -> BeamMass:
@@ -118,8 +127,10 @@ def link_mass_rule(link: Any) -> BeamMass:
     m, L, c, inertia = float(link.mass), float(link.length), float(link.com), float(link.inertia_zz)
     name = link.name
     if not 0.0 < c < L:
-        raise ConfigError(f"{name}.com: a flexible link (bending_stiffness given) needs 0 < com < length = "
-                          f"{L:g} m, so that part of its mass is a beam (got {c:g})")
+        raise ConfigError(
+            f"{name}.com: a flexible link (bending_stiffness given) needs 0 < com < length = "
+            f"{L:g} m, so that part of its mass is a beam (got {c:g})"
+        )
     m_hi = min(m, 2.0 * m * c / L, 2.0 * m * (L - c) / L)
     i_a = m * c * (L - c) - m_hi * L * L / 6.0
     i_min = m * c * (L - c) - m_hi * L * L / 4.0
@@ -129,7 +140,8 @@ def link_mass_rule(link: Any) -> BeamMass:
         if not inertia > i_min * (1.0 + 1e-9):
             raise ConfigError(
                 f"{name}.inertia_zz: must be > {i_min:.6g} kg m^2 for a flexible link with this mass and com "
-                f"(the mass rule, a uniform beam plus end and mid-length masses, cannot hold less; got {inertia:g})")
+                f"(the mass rule, a uniform beam plus end and mid-length masses, cannot hold less; got {inertia:g})"
+            )
         m_mid = 12.0 * (i_a - inertia) / (L * L)
         m_b, j0 = m_hi - m_mid, 0.0
     m_tip = max(m * c / L - 0.5 * m_hi, 0.0)
@@ -160,8 +172,10 @@ def quill_free_length(robot: Any, z: float) -> float:
     z = float(z)
     stroke = robot.quill.stroke
     if not math.isfinite(z) or z > 0.0 or z < -stroke - 1e-12:
-        raise ConfigError(f"z: quill position must satisfy -quill.stroke = {-stroke:g} <= z <= 0 m "
-                          f"(0 = top, the quill retracted; got {z:g})")
+        raise ConfigError(
+            f"z: quill position must satisfy -quill.stroke = {-stroke:g} <= z <= 0 m "
+            f"(0 = top, the quill retracted; got {z:g})"
+        )
     return min(-z, stroke) if z < 0.0 else 0.0
 
 
@@ -170,10 +184,31 @@ def quill_free_length(robot: Any, z: float) -> float:
 
 def _element(h: float, mu: float, ei: float) -> tuple[np.ndarray, np.ndarray]:
     """Hermite-cubic beam element (w1, theta1, w2, theta2): consistent mass and stiffness."""
-    k = ei / h**3 * np.array([[12.0, 6 * h, -12.0, 6 * h], [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-                              [-12.0, -6 * h, 12.0, -6 * h], [6 * h, 2 * h * h, -6 * h, 4 * h * h]])
-    m = mu * h / 420.0 * np.array([[156.0, 22 * h, 54.0, -13 * h], [22 * h, 4 * h * h, 13 * h, -3 * h * h],
-                                   [54.0, 13 * h, 156.0, -22 * h], [-13 * h, -3 * h * h, -22 * h, 4 * h * h]])
+    k = (
+        ei
+        / h**3
+        * np.array(
+            [
+                [12.0, 6 * h, -12.0, 6 * h],
+                [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                [-12.0, -6 * h, 12.0, -6 * h],
+                [6 * h, 2 * h * h, -6 * h, 4 * h * h],
+            ]
+        )
+    )
+    m = (
+        mu
+        * h
+        / 420.0
+        * np.array(
+            [
+                [156.0, 22 * h, 54.0, -13 * h],
+                [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+                [54.0, 13 * h, 156.0, -22 * h],
+                [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
+            ]
+        )
+    )
     return m, k
 
 
@@ -263,7 +298,7 @@ class _Rows:
         return _Rows(np.einsum("i,tn->tin", np.asarray(vec, dtype=float), self.a[:, 0, :]))
 
     def __getitem__(self, sl: Any) -> "_Rows":
-        return _Rows(self.a[:, sl, :] if not isinstance(sl, int) else self.a[:, sl:sl + 1, :])
+        return _Rows(self.a[:, sl, :] if not isinstance(sl, int) else self.a[:, sl : sl + 1, :])
 
     def stack(self, *others: "_Rows") -> "_Rows":
         return _Rows(np.concatenate([self.a] + [o.a for o in others], axis=1))
@@ -281,16 +316,18 @@ class _Rows:
 def _quadratic(rows: _Rows, mb: np.ndarray) -> np.ndarray:
     """The six matrices (A00, A0c, A0s, Acc, Ass, Acs) of R(q2)^T Mb R(q2), shape (6, n, n)."""
     r0, rc, rs = rows.a
+
     def sym(a, b):
         x = a.T @ mb @ b
         return x + x.T
+
     return np.stack([r0.T @ mb @ r0, sym(r0, rc), sym(r0, rs), rc.T @ mb @ rc, rs.T @ mb @ rs, sym(rc, rs)])
 
 
 def _evaluate(parts: np.ndarray, q2: Any) -> np.ndarray:
     q2 = np.asarray(q2, dtype=float)
     c, s = np.cos(q2)[..., None, None], np.sin(q2)[..., None, None]
-    return (parts[0] + c * parts[1] + s * parts[2] + c * c * parts[3] + s * s * parts[4] + s * c * parts[5])
+    return parts[0] + c * parts[1] + s * parts[2] + c * c * parts[3] + s * s * parts[4] + s * c * parts[5]
 
 
 # -- the assembled arm ------------------------------------------------------------------
@@ -370,8 +407,11 @@ class FlexibleArmModel:
     @property
     def n_check(self) -> int:
         """N: the lowest frequencies the convergence rule checks (joint coordinates + 1 per bending direction)."""
-        dirs = int(self.flexible.get("link1", False)) + int(self.flexible.get("link2", False)) \
+        dirs = (
+            int(self.flexible.get("link1", False))
+            + int(self.flexible.get("link2", False))
             + 2 * int(self.flexible.get("quill", False))
+        )
         return min(self.n, self.n_joint + dirs)
 
     def mass_matrix(self, q2: Any) -> np.ndarray:
@@ -422,8 +462,9 @@ class FlexibleArmModel:
         local = self.local_tip_matrix(q2)  # (..., 2, n): along, across link 2
         th = q1 + q2
         c, s = np.cos(th)[..., None], np.sin(th)[..., None]
-        return np.stack([c * local[..., 0, :] - s * local[..., 1, :], s * local[..., 0, :] + c * local[..., 1, :]],
-                        axis=-2)
+        return np.stack(
+            [c * local[..., 0, :] - s * local[..., 1, :], s * local[..., 0, :] + c * local[..., 1, :]], axis=-2
+        )
 
     def system(self, q1: float, q2: float) -> LinearSystem:
         """The :class:`LinearSystem` at the pose (q1, q2) [rad].
@@ -446,18 +487,42 @@ class FlexibleArmModel:
         angle_map = np.zeros((2, n))
         angle_map[0, 0] = 1.0
         angle_map[1, :2] = 1.0
-        kind = "reduced (Craig-Bampton, %d modes per beam)" % self.cb_modes if self.cb_modes is not None else \
-            f"{self.n_elements} Hermite elements per beam" if self.n_elements else "no flexible beam"
-        meta = {"model": self.model, "q1_rad": float(q1), "q2_rad": float(q2), "x_m": float(x), "y_m": float(y),
-                "plane": "horizontal", "link_lengths_m": list(self.link_lengths),
-                "link_angle_matrix": angle_map.tolist(), "base_angles_rad": [float(q1), float(q1 + q2)],
-                "flexible_arm": self, "stiffness_parts": self.stiffness_parts, "n_elements": self.n_elements,
-                "cb_modes": self.cb_modes, "converged_modes": self.n_check, "quill_free_length_m": self.quill_length}
+        kind = (
+            "reduced (Craig-Bampton, %d modes per beam)" % self.cb_modes
+            if self.cb_modes is not None
+            else f"{self.n_elements} Hermite elements per beam"
+            if self.n_elements
+            else "no flexible beam"
+        )
+        meta = {
+            "model": self.model,
+            "q1_rad": float(q1),
+            "q2_rad": float(q2),
+            "x_m": float(x),
+            "y_m": float(y),
+            "plane": "horizontal",
+            "link_lengths_m": list(self.link_lengths),
+            "link_angle_matrix": angle_map.tolist(),
+            "base_angles_rad": [float(q1), float(q1 + q2)],
+            "flexible_arm": self,
+            "stiffness_parts": self.stiffness_parts,
+            "n_elements": self.n_elements,
+            "cb_modes": self.cb_modes,
+            "converged_modes": self.n_check,
+            "quill_free_length_m": self.quill_length,
+        }
         title = "flexible-link arm" + (" with servo drives" if self.n_joint == 4 else " (motors held)")
-        return LinearSystem(self.mass_matrix(q2), self.stiffness_matrix, self.damping_matrix, self.dof_names,
-                            self.dof_units, self.tip_matrix(q1, q2),
-                            name=f"{title} at q2 = {math.degrees(q2):.4g} deg ({kind})", metadata=meta,
-                            servo_states=self.servo_states)
+        return LinearSystem(
+            self.mass_matrix(q2),
+            self.stiffness_matrix,
+            self.damping_matrix,
+            self.dof_names,
+            self.dof_units,
+            self.tip_matrix(q1, q2),
+            name=f"{title} at q2 = {math.degrees(q2):.4g} deg ({kind})",
+            metadata=meta,
+            servo_states=self.servo_states,
+        )
 
     def node_displacements(self, q1: float, q2: float, x: np.ndarray) -> dict:
         """Global (dx, dy) [m] of the drawing nodes for coordinates ``x`` (n,) at the pose.
@@ -521,8 +586,8 @@ class FlexibleArmModel:
             raise ConfigError(f"modes: must be an integer >= 0 (got {modes})")
         modes = int(modes)
         blocks = [np.eye(self.n_joint)]
-        names = list(self.dof_names[:self.n_joint])
-        units = list(self.dof_units[:self.n_joint])
+        names = list(self.dof_names[: self.n_joint])
+        units = list(self.dof_units[: self.n_joint])
         for key, (lo, hi) in self._cb_basis["blocks"].items():
             m = self._cb_basis["mass"][key]
             k = self._cb_basis["stiffness"][key]
@@ -548,17 +613,29 @@ class FlexibleArmModel:
         from scipy.linalg import block_diag  # local: heavy (scipy.linalg)
 
         t = block_diag(*blocks)
+
         def tt(a):
             return t.T @ a @ t
-        drawing = {nm: {"x": d["x"], "axial": d["axial"] @ t, "transverse": d["transverse"] @ t}
-                   for nm, d in self.drawing.items()}
-        return replace(self, dof_names=tuple(names), dof_units=tuple(units),
-                       mass_parts=np.stack([tt(a) for a in self.mass_parts]),
-                       stiffness_matrix=tt(self.stiffness_matrix), damping_matrix=tt(self.damping_matrix),
-                       stiffness_parts={k: tt(v) for k, v in self.stiffness_parts.items()},
-                       tip_rows=self.tip_rows @ t, joint_torque_matrix=t.T @ self.joint_torque_matrix,
-                       drawing=drawing, cb_modes=modes, _cb_basis={},
-                       servo_states=None if self.servo_states is None else self.servo_states.transformed(t))
+
+        drawing = {
+            nm: {"x": d["x"], "axial": d["axial"] @ t, "transverse": d["transverse"] @ t}
+            for nm, d in self.drawing.items()
+        }
+        return replace(
+            self,
+            dof_names=tuple(names),
+            dof_units=tuple(units),
+            mass_parts=np.stack([tt(a) for a in self.mass_parts]),
+            stiffness_matrix=tt(self.stiffness_matrix),
+            damping_matrix=tt(self.damping_matrix),
+            stiffness_parts={k: tt(v) for k, v in self.stiffness_parts.items()},
+            tip_rows=self.tip_rows @ t,
+            joint_torque_matrix=t.T @ self.joint_torque_matrix,
+            drawing=drawing,
+            cb_modes=modes,
+            _cb_basis={},
+            servo_states=None if self.servo_states is None else self.servo_states.transformed(t),
+        )
 
 
 def _check_model(model: str) -> int:
@@ -592,11 +669,16 @@ def build_model(robot: Any, model: str = "flexible-link", n_elements: int = 8, z
     n_el = int(n_elements)
     lq = quill_free_length(robot, z)
     quill = robot.quill
-    flex = {"link1": robot.link1.bending_stiffness is not None, "link2": robot.link2.bending_stiffness is not None,
-            "quill": quill.bending_stiffness is not None and lq > 0.0}
+    flex = {
+        "link1": robot.link1.bending_stiffness is not None,
+        "link2": robot.link2.bending_stiffness is not None,
+        "quill": quill.bending_stiffness is not None and lq > 0.0,
+    }
     if flex["quill"] and quill.mass <= 0.0:
-        raise ConfigError("quill.mass: must be > 0 kg for a flexible quill (quill.bending_stiffness is given "
-                          "and the quill hangs free below link 2); remove bending_stiffness for a rigid quill")
+        raise ConfigError(
+            "quill.mass: must be > 0 kg for a flexible quill (quill.bending_stiffness is given "
+            "and the quill hangs free below link 2); remove bending_stiffness for a rigid quill"
+        )
 
     # coordinates
     names = ["q1_link", "q2_link"] + (["q1_motor", "q2_motor"] if nj == 4 else [])
@@ -608,8 +690,14 @@ def build_model(robot: Any, model: str = "flexible-link", n_elements: int = 8, z
         if flex[nm]:
             r = link_mass_rule(link)
             rules.append(r)
-            beams[nm] = _beam(nm, link.length, r.beam_mass / link.length, link.bending_stiffness, n_el,
-                              [(0, r.hub_mass, r.hub_inertia), (n_el // 2, r.mid_mass, 0.0), (n_el, r.tip_mass, 0.0)])
+            beams[nm] = _beam(
+                nm,
+                link.length,
+                r.beam_mass / link.length,
+                link.bending_stiffness,
+                n_el,
+                [(0, r.hub_mass, r.hub_inertia), (n_el // 2, r.mid_mass, 0.0), (n_el, r.tip_mass, 0.0)],
+            )
     if flex["quill"]:
         mu_q = quill.mass / quill.stroke
         beams["quill"] = _beam("quill", lq, mu_q, quill.bending_stiffness, n_el, [])
@@ -659,8 +747,11 @@ def build_model(robot: Any, model: str = "flexible-link", n_elements: int = 8, z
         drawing["link1"] = {"x": b.x, "axial": _Rows.zeros(n, len(b.x)).a, "transverse": rows1.a[:, 0::2, :]}
     else:
         v1a, p1a = rigid_link(robot.link1, None, th1)
-        drawing["link1"] = {"x": np.array([0.0, robot.link1.length]), "axial": _Rows.zeros(n, 2).a,
-                            "transverse": _Rows.zeros(n).stack(v1a).a}
+        drawing["link1"] = {
+            "x": np.array([0.0, robot.link1.length]),
+            "axial": _Rows.zeros(n, 2).a,
+            "transverse": _Rows.zeros(n).stack(v1a).a,
+        }
     # link 2: frame at the end of link 1, axial u2 = sin(q2) v1a, transverse v2 = cos(q2) v1a
     u2, v2, th2 = v1a.times_sin(), v1a.times_cos(), p1a + unit(1)
     terms.append((u2, np.array([[robot.link2.mass]])))
@@ -672,8 +763,11 @@ def build_model(robot: Any, model: str = "flexible-link", n_elements: int = 8, z
         drawing["link2"] = {"x": b.x, "axial": u2.outer(np.ones(len(b.x))).a, "transverse": rows2.a[:, 0::2, :]}
     else:
         v2b, p2b = rigid_link(robot.link2, v2, th2)
-        drawing["link2"] = {"x": np.array([0.0, robot.link2.length]), "axial": u2.outer(np.ones(2)).a,
-                            "transverse": v2.stack(v2b).a}
+        drawing["link2"] = {
+            "x": np.array([0.0, robot.link2.length]),
+            "axial": u2.outer(np.ones(2)).a,
+            "transverse": v2.stack(v2b).a,
+        }
     # quill: top follows the end of link 2 (along: u2, across: v2b), no tilt
     if flex["quill"]:
         b = beams["quill"]
@@ -687,8 +781,11 @@ def build_model(robot: Any, model: str = "flexible-link", n_elements: int = 8, z
         m_above = quill.mass
     # point bodies: (mass, inertia_zz, along, across, rotation)
     e = robot.payload.offset
-    bodies = [(m_above, quill.inertia_zz, u2, v2b), (robot.tool.mass, robot.tool.inertia_zz, tip_a, tip_c),
-              (robot.payload.mass, robot.payload.inertia_zz, tip_a, tip_c + p2b.scale(e))]
+    bodies = [
+        (m_above, quill.inertia_zz, u2, v2b),
+        (robot.tool.mass, robot.tool.inertia_zz, tip_a, tip_c),
+        (robot.payload.mass, robot.payload.inertia_zz, tip_a, tip_c + p2b.scale(e)),
+    ]
     for mass, izz, ra, rc in bodies:
         if mass > 0.0 or izz > 0.0:
             terms.append((ra.stack(rc, p2b), np.diag([mass, mass, izz])))
@@ -725,10 +822,22 @@ def build_model(robot: Any, model: str = "flexible-link", n_elements: int = 8, z
     tip_rows = tip_a.stack(tip_c).a
     for nm in ("link1", "link2"):
         drawing[nm] = {kk: np.asarray(v) for kk, v in drawing[nm].items()}
-    return FlexibleArmModel(model=model, dof_names=tuple(names), dof_units=tuple(units), mass_parts=mass_parts,
-                            stiffness_matrix=k, damping_matrix=c, stiffness_parts=parts, tip_rows=tip_rows,
-                            joint_torque_matrix=bmat, n_elements=n_el if blocks else 0, flexible=flex,
-                            quill_length=lq if flex["quill"] else 0.0, drawing=drawing,
-                            link_lengths=(robot.link1.length, robot.link2.length), mass_rule=tuple(rules),
-                            _cb_basis=cb, servo_states=fj.servo_states(robot, n) if nj == 4 else None)
-
+    return FlexibleArmModel(
+        model=model,
+        dof_names=tuple(names),
+        dof_units=tuple(units),
+        mass_parts=mass_parts,
+        stiffness_matrix=k,
+        damping_matrix=c,
+        stiffness_parts=parts,
+        tip_rows=tip_rows,
+        joint_torque_matrix=bmat,
+        n_elements=n_el if blocks else 0,
+        flexible=flex,
+        quill_length=lq if flex["quill"] else 0.0,
+        drawing=drawing,
+        link_lengths=(robot.link1.length, robot.link2.length),
+        mass_rule=tuple(rules),
+        _cb_basis=cb,
+        servo_states=fj.servo_states(robot, n) if nj == 4 else None,
+    )

@@ -22,6 +22,10 @@ s^2 = |r|^2 / (N - P) (so the stated scales only set relative weights); a
 parameter is flagged not identifiable when |correlation| > :data:`CORRELATION_LIMIT`
 with another, when J^T J is near-singular (condition > :data:`CONDITION_LIMIT`),
 or when its relative standard deviation exceeds :data:`RELATIVE_STD_LIMIT`.
+
+Why one module: the update is one least-squares problem -- its parameters, residuals and Jacobian, the
+fit, its uncertainty and the write-back into the robot file share the private parameter accessors and
+the ``_Problem`` record; a quarter of the module is docstrings.
 """
 
 from __future__ import annotations
@@ -157,6 +161,7 @@ def _stiffness_param(i: int) -> tuple[Callable, Callable]:
     (K2, K3, t1, t2 kept from the robot file), or ``drives.reducer.stiffness[i]``,
     with a series belt inverted (k = K kb / (K + kb)  ->  K = k kb / (kb - k)).
     """
+
     def get(robot: Any) -> float:
         return float(robot.joints.stiffness[i])
 
@@ -169,8 +174,10 @@ def _stiffness_param(i: int) -> tuple[Callable, Callable]:
         if belt is not None:
             kb = float(belt[i])
             if not k < kb:
-                raise ConfigError(f"k{i + 1}: a joint stiffness of {k:g} N m/rad needs a reducer stiffer than the "
-                                  f"belt in series with it can allow (drives.reducer.belt_stiffness[{i}] = {kb:g})")
+                raise ConfigError(
+                    f"k{i + 1}: a joint stiffness of {k:g} N m/rad needs a reducer stiffer than the "
+                    f"belt in series with it can allow (drives.reducer.belt_stiffness[{i}] = {kb:g})"
+                )
             k = k * kb / (kb - k)
         return robot.replace_path(f"{source}[{i}]", k)
 
@@ -235,7 +242,9 @@ def parse_fit(text: str | Sequence[str] | None, model: str) -> tuple[str, ...]:
         if n not in PARAMETERS:
             raise ConfigError(f"fit: unknown parameter {n!r} (choose from {', '.join(PARAMETERS)})")
         if model not in PARAMETERS[n].models:
-            raise ConfigError(f"fit: {n} exists only in the {' and '.join(PARAMETERS[n].models)} model (got --model {model})")
+            raise ConfigError(
+                f"fit: {n} exists only in the {' and '.join(PARAMETERS[n].models)} model (got --model {model})"
+            )
     if len(set(names)) != len(names):
         raise ConfigError(f"fit: a parameter is named twice ({', '.join(names)})")
     return tuple(names)
@@ -272,14 +281,20 @@ class PoseComparison:
 
     def to_dict(self) -> dict:
         """JSON-ready comparison (``measured_modes``, ``model_modes`` after updating, ``mac``)."""
+
         def modes(f: np.ndarray, z: np.ndarray) -> list:
             return [{"frequency_hz": float(a), "damping_ratio": float(b)} for a, b in zip(f, z)]
 
-        return {"label": self.label, "q1_deg": math.degrees(self.q1), "q2_deg": math.degrees(self.q2),
-                "measured_modes": modes(self.measured_freq_hz, self.measured_damping_ratio),
-                "model_modes": modes(self.after_freq_hz, self.after_damping_ratio),
-                "model_modes_before": modes(self.before_freq_hz, self.before_damping_ratio),
-                "mac": self.mac_after.tolist(), "mac_before": self.mac_before.tolist()}
+        return {
+            "label": self.label,
+            "q1_deg": math.degrees(self.q1),
+            "q2_deg": math.degrees(self.q2),
+            "measured_modes": modes(self.measured_freq_hz, self.measured_damping_ratio),
+            "model_modes": modes(self.after_freq_hz, self.after_damping_ratio),
+            "model_modes_before": modes(self.before_freq_hz, self.before_damping_ratio),
+            "mac": self.mac_after.tolist(),
+            "mac_before": self.mac_before.tolist(),
+        }
 
 
 @dataclass(frozen=True)
@@ -382,6 +397,7 @@ class IdentificationResult(Plottable):
         file holds the joint stiffness, and so where k1, k2 were written
         (:func:`stiffness_source`: ``drives.reducer.k1`` for a catalogue curve).
         """
+
         def std_pair(a: str, b: str) -> list:
             return [None if math.isnan(self.std_of(n)) else self.std_of(n) for n in (a, b)]
 
@@ -393,17 +409,29 @@ class IdentificationResult(Plottable):
             "damping_n_m_s_rad": [self.value("c1"), self.value("c2")],
             "damping_std_n_m_s_rad": std_pair("c1", "c2"),
             "stiffness_source": stiffness_source(self.robot_updated),
-            "parameters": [{"name": n, "unit": u, "start": float(s), "estimate": float(e), "std": float(d),
-                            "relative_std": float(d / abs(e)) if e else None}
-                           for n, u, s, e, d in zip(self.names, self.units, self.start, self.estimate, self.std)],
+            "parameters": [
+                {
+                    "name": n,
+                    "unit": u,
+                    "start": float(s),
+                    "estimate": float(e),
+                    "std": float(d),
+                    "relative_std": float(d / abs(e)) if e else None,
+                }
+                for n, u, s, e, d in zip(self.names, self.units, self.start, self.estimate, self.std)
+            ],
             "correlation": self.correlation.tolist(),
             "condition_number": self.condition_number,
             "notes": list(self.notes),
             "residual_rms": self.residual_rms,
             "n_residuals": self.n_residuals,
             "function_evaluations": self.nfev,
-            "weights": {"frequency_sigma_rel": FREQUENCY_SIGMA_REL, "damping_sigma_rel": DAMPING_SIGMA_REL,
-                        "residue_sigma_rel": RESIDUE_SIGMA_REL, "frf_sigma_rel": FRF_SIGMA_REL},
+            "weights": {
+                "frequency_sigma_rel": FREQUENCY_SIGMA_REL,
+                "damping_sigma_rel": DAMPING_SIGMA_REL,
+                "residue_sigma_rel": RESIDUE_SIGMA_REL,
+                "frf_sigma_rel": FRF_SIGMA_REL,
+            },
             "poses": [p.to_dict() for p in self.poses],
             "pole_selection": [s.rule for s in self.stage1],
         }
@@ -414,27 +442,43 @@ class IdentificationResult(Plottable):
 
     def _repr_html_(self) -> str:
         """Notebook view of :meth:`parameters_csv`: each fitted parameter with its start, estimate and std."""
-        return csv_html(self.parameters_csv(), f"Identified parameters ({self.model}, objective {self.objective}): "
-                        f"{len(self.poses)} poses, residual RMS {self.residual_rms:.3g}")
+        return csv_html(
+            self.parameters_csv(),
+            f"Identified parameters ({self.model}, objective {self.objective}): "
+            f"{len(self.poses)} poses, residual RMS {self.residual_rms:.3g}",
+        )
 
     def to_csv(self) -> str:
         """One row per pose and measured mode: measured, model before and after, MAC."""
-        rows = ["pose,q1_deg,q2_deg,mode,measured_frequency_hz,measured_damping_ratio,before_frequency_hz,"
-                "before_damping_ratio,after_frequency_hz,after_damping_ratio,mac_before,mac_after"]
+        rows = [
+            "pose,q1_deg,q2_deg,mode,measured_frequency_hz,measured_damping_ratio,before_frequency_hz,"
+            "before_damping_ratio,after_frequency_hz,after_damping_ratio,mac_before,mac_after"
+        ]
         for i, p in enumerate(self.poses):
             for r in range(p.measured_freq_hz.size):
-                vals = [p.measured_freq_hz[r], p.measured_damping_ratio[r], p.before_freq_hz[r],
-                        p.before_damping_ratio[r], p.after_freq_hz[r], p.after_damping_ratio[r], p.mac_before[r],
-                        p.mac_after[r]]
-                rows.append(f"{i + 1},{math.degrees(p.q1):.6g},{math.degrees(p.q2):.6g},{r + 1}," +
-                            ",".join("" if not np.isfinite(v) else f"{v:.8g}" for v in vals))
+                vals = [
+                    p.measured_freq_hz[r],
+                    p.measured_damping_ratio[r],
+                    p.before_freq_hz[r],
+                    p.before_damping_ratio[r],
+                    p.after_freq_hz[r],
+                    p.after_damping_ratio[r],
+                    p.mac_before[r],
+                    p.mac_after[r],
+                ]
+                rows.append(
+                    f"{i + 1},{math.degrees(p.q1):.6g},{math.degrees(p.q2):.6g},{r + 1},"
+                    + ",".join("" if not np.isfinite(v) else f"{v:.8g}" for v in vals)
+                )
         return "\n".join(rows) + "\n"
 
     def parameters_csv(self) -> str:
         """One row per fitted parameter: start, estimate, standard deviation."""
         rows = ["parameter,unit,start,estimate,std"]
-        rows += [f"{n},{u},{s:.10g},{e:.10g},{d:.6g}" for n, u, s, e, d in
-                 zip(self.names, self.units, self.start, self.estimate, self.std)]
+        rows += [
+            f"{n},{u},{s:.10g},{e:.10g},{d:.6g}"
+            for n, u, s, e, d in zip(self.names, self.units, self.start, self.estimate, self.std)
+        ]
         return "\n".join(rows) + "\n"
 
 
@@ -468,7 +512,10 @@ class _Problem:
         return [model_modes(robot, self.model, s.q1, s.q2) for s in self.stage1]
 
     def pair(self, robot: Any) -> list:
-        return [pair_modes(s.freq_hz, s.tip_shapes, mm.freq_hz, mm.tip_shapes) for s, mm in zip(self.stage1, self.modes(robot))]
+        return [
+            pair_modes(s.freq_hz, s.tip_shapes, mm.freq_hz, mm.tip_shapes)
+            for s, mm in zip(self.stage1, self.modes(robot))
+        ]
 
     def residuals(self, x: np.ndarray) -> np.ndarray:
         try:
@@ -488,8 +535,11 @@ class _Problem:
                     out.append(wz * (mm.damping_ratio[j] - s.damping_ratio[i]) / (ze * DAMPING_SIGMA_REL))
                     am = np.abs(s.residues[:, i]).max()
                     for o, pr in enumerate(s.pairs):
-                        d = wa * (mm.tip_residues[j, "xy".index(pr[0]), "xy".index(pr[1])] - s.residues[o, i]) / (
-                            am * RESIDUE_SIGMA_REL)
+                        d = (
+                            wa
+                            * (mm.tip_residues[j, "xy".index(pr[0]), "xy".index(pr[1])] - s.residues[o, i])
+                            / (am * RESIDUE_SIGMA_REL)
+                        )
                         out += [d.real, d.imag]
         else:
             for s in self.stage1:
@@ -539,8 +589,10 @@ def _start_values(robot: Any, model: str, names: tuple, stage1: tuple) -> tuple[
         if abs(g - 1.0) > 0.05:
             for n in k_names:
                 robot = PARAMETERS[n].set(robot, PARAMETERS[n].get(robot) * g)
-            notes.append(f"start: {' and '.join(k_names)} scaled by {g:.4g} from the robot file so the first model "
-                         "frequency matches the first measured one (median over poses)")
+            notes.append(
+                f"start: {' and '.join(k_names)} scaled by {g:.4g} from the robot file so the first model "
+                "frequency matches the first measured one (median over poses)"
+            )
     c_names = [n for n in ("c1", "c2") if n in names and PARAMETERS[n].get(robot) <= 0.0]
     if c_names:
         zeta = [s.damping_ratio[0] for s in stage1 if s.n_modes]
@@ -552,13 +604,16 @@ def _start_values(robot: Any, model: str, names: tuple, stage1: tuple) -> tuple[
             s0 = stage1[len(stage1) // 2]
             f1 = model_modes(robot, "flexible-joint", s0.q1, s0.q2).freq_hz[0]
             beta = 2.0 * START_DAMPING_RATIO / (2.0 * math.pi * f1)
-            why = (f"stiffness-proportional damping giving the motors-held first mode (at {s0.label}) a damping "
-                   f"ratio of {START_DAMPING_RATIO:g}")
+            why = (
+                f"stiffness-proportional damping giving the motors-held first mode (at {s0.label}) a damping "
+                f"ratio of {START_DAMPING_RATIO:g}"
+            )
         for n in c_names:
             k = PARAMETERS["k" + n[1]].get(robot)
             robot = PARAMETERS[n].set(robot, beta * k)
-        notes.append(f"start: {' and '.join(c_names)} = {beta:.4g} s x joint stiffness (the robot file has no "
-                     f"damping; {why})")
+        notes.append(
+            f"start: {' and '.join(c_names)} = {beta:.4g} s x joint stiffness (the robot file has no damping; {why})"
+        )
     return robot, notes
 
 
@@ -591,26 +646,48 @@ def _comparisons(stage1: tuple, before: list, after: list, pair_before: list, pa
             vals["fb"][i], vals["zb"][i], vals["macb"][i] = mb.freq_hz[j], mb.damping_ratio[j], mac
         for i, j, mac in pa:
             vals["fa"][i], vals["za"][i], vals["maca"][i] = ma.freq_hz[j], ma.damping_ratio[j], mac
-        out.append(PoseComparison(s.label, s.q1, s.q2, s.freq_hz, s.damping_ratio, vals["fb"], vals["zb"],
-                                  vals["fa"], vals["za"], vals["macb"], vals["maca"]))
+        out.append(
+            PoseComparison(
+                s.label,
+                s.q1,
+                s.q2,
+                s.freq_hz,
+                s.damping_ratio,
+                vals["fb"],
+                vals["zb"],
+                vals["fa"],
+                vals["za"],
+                vals["macb"],
+                vals["maca"],
+            )
+        )
     return tuple(out)
 
 
 def _check_enough(stage1: tuple, names: tuple) -> None:
     for s in stage1:
         if s.n_modes == 0:
-            raise MeasurementError(f"{s.label}: no mode found in the band {s.diagram.band_hz[0]:.4g}-"
-                                   f"{s.diagram.band_hz[1]:.4g} Hz (widen the band or choose poles with --poles)")
+            raise MeasurementError(
+                f"{s.label}: no mode found in the band {s.diagram.band_hz[0]:.4g}-"
+                f"{s.diagram.band_hz[1]:.4g} Hz (widen the band or choose poles with --poles)"
+            )
     total = sum(s.n_modes for s in stage1)
     if 2 * total < len(names):
         raise MeasurementError(
             f"measurements: {total} mode(s) in band over {len(stage1)} pose(s) give {2 * total} frequencies and damping "
             f"ratios, fewer than the {len(names)} parameters to fit ({', '.join(names)}); measure more poses or a wider "
-            "band, or fit fewer parameters with --fit")
+            "band, or fit fewer parameters with --fit"
+        )
 
 
-def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint", fit: Sequence[str] | None = None,
-                 objective: str = "modes", curve_points: int = 91) -> IdentificationResult:
+def update_model(
+    robot: Any,
+    stage1: Sequence[Any],
+    model: str = "flexible-joint",
+    fit: Sequence[str] | None = None,
+    objective: str = "modes",
+    curve_points: int = 91,
+) -> IdentificationResult:
     """Fit the model parameters ``fit`` to the Stage 1 results of every pose at once.
 
     Parameters
@@ -651,10 +728,12 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
     start_robot, notes = _start_values(robot, model, names, stage1)
     unseparated = _unseparated(start_robot, model, stage1)
     if unseparated:  # heavily damped (servo) modes: no pole to pair, so the FRFs themselves are the data
-        notes.append(f"poles not separable at {len(unseparated)} of {len(stage1)} pose(s) ({unseparated[0]}"
-                     f"{', ...' if len(unseparated) > 1 else ''}: fewer stable poles than the start model has modes "
-                     "in the band, as heavily damped modes leave none): the FRFs fitted directly from the start "
-                     "values (objective frf)")
+        notes.append(
+            f"poles not separable at {len(unseparated)} of {len(stage1)} pose(s) ({unseparated[0]}"
+            f"{', ...' if len(unseparated) > 1 else ''}: fewer stable poles than the start model has modes "
+            "in the band, as heavily damped modes leave none): the FRFs fitted directly from the start "
+            "values (objective frf)"
+        )
         objective = "frf"
     else:
         _check_enough(stage1, names)
@@ -662,14 +741,21 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
     start = np.array([p.get(start_robot) for p in prob.params])
     for p, v in zip(prob.params, start):
         if p.log and not v > 0:
-            raise ConfigError(f"fit: {p.name} is fitted as a positive number but its start value in the robot file is "
-                              f"{v:g} {p.unit}; give a start value > 0")
-    prob.scale = np.array([v if p.log else (abs(v) if v else (0.1 * robot.link2.length if p.name == "payload.offset"
-                                                              else 1.0)) for p, v in zip(prob.params, start)])
+            raise ConfigError(
+                f"fit: {p.name} is fitted as a positive number but its start value in the robot file is "
+                f"{v:g} {p.unit}; give a start value > 0"
+            )
+    prob.scale = np.array(
+        [
+            v if p.log else (abs(v) if v else (0.1 * robot.link2.length if p.name == "payload.offset" else 1.0))
+            for p, v in zip(prob.params, start)
+        ]
+    )
     x = prob.to_x(start)
     lower = np.array([-np.inf if p.log else 0.0 for p in prob.params])
-    upper = np.array([np.inf if not p.name == "payload.offset" else robot.link2.length / s
-                      for p, s in zip(prob.params, prob.scale)])
+    upper = np.array(
+        [np.inf if not p.name == "payload.offset" else robot.link2.length / s for p, s in zip(prob.params, prob.scale)]
+    )
     prob.pairing = prob.pair(start_robot)
     pair_start = prob.pairing
     if unseparated:
@@ -681,8 +767,17 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
 
     def solve(x0: np.ndarray, max_nfev: int) -> Any:
         nonlocal nfev
-        out = least_squares(prob.residuals, x0, bounds=(lower, upper), method="trf", x_scale=1.0, xtol=1e-12,
-                            ftol=1e-12, gtol=1e-12, max_nfev=max_nfev)
+        out = least_squares(
+            prob.residuals,
+            x0,
+            bounds=(lower, upper),
+            method="trf",
+            x_scale=1.0,
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-12,
+            max_nfev=max_nfev,
+        )
         nfev += out.nfev
         return out
 
@@ -733,19 +828,29 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
     source = stiffness_source(robot)
     k_fit = [n for n in ("k1", "k2") if n in names]
     if k_fit and source != "joints.stiffness":
-        notes.append(f"{' and '.join(k_fit)}: the joints' stiffness at rest, which the robot file takes from "
-                     f"[drives.reducer]; updated there as {source}" + (
-                         " (the catalogue curve's low-torque stiffness K1: a test at rest loads the reducer far "
-                         "below T1; K2, K3, T1, T2 kept from the robot file)" if source.endswith("k1") else "") +
-                     (" with the belt in series inverted" if robot.drives.reducer.belt_stiffness is not None else ""))
+        notes.append(
+            f"{' and '.join(k_fit)}: the joints' stiffness at rest, which the robot file takes from "
+            f"[drives.reducer]; updated there as {source}"
+            + (
+                " (the catalogue curve's low-torque stiffness K1: a test at rest loads the reducer far "
+                "below T1; K2, K3, T1, T2 kept from the robot file)"
+                if source.endswith("k1")
+                else ""
+            )
+            + (" with the belt in series inverted" if robot.drives.reducer.belt_stiffness is not None else "")
+        )
     if cond > CONDITION_LIMIT:
-        notes.append(f"not identifiable: J^T J is near-singular (condition number {cond:.3g} > {CONDITION_LIMIT:g}); "
-                     "the data do not determine every parameter; fit fewer with --fit or measure more poses")
+        notes.append(
+            f"not identifiable: J^T J is near-singular (condition number {cond:.3g} > {CONDITION_LIMIT:g}); "
+            "the data do not determine every parameter; fit fewer with --fit or measure more poses"
+        )
     for a in range(n_par):
         for b in range(a + 1, n_par):
             if abs(corr[a, b]) > CORRELATION_LIMIT:
-                notes.append(f"not identifiable separately: {names[a]} and {names[b]} (correlation {corr[a, b]:+.3f}); "
-                             "only a combination of them is determined")
+                notes.append(
+                    f"not identifiable separately: {names[a]} and {names[b]} (correlation {corr[a, b]:+.3f}); "
+                    "only a combination of them is determined"
+                )
         rel = std[a] / abs(values[a]) if values[a] else float("inf")
         if rel > RELATIVE_STD_LIMIT:
             notes.append(f"not determined by the data: {names[a]} (relative standard deviation {rel:.2g})")
@@ -760,9 +865,29 @@ def update_model(robot: Any, stage1: Sequence[Any], model: str = "flexible-joint
     frfs_b = tuple(_model_frfs(start_robot, model, s) for s in stage1)
     frfs_a = tuple(_model_frfs(updated, model, s) for s in stage1)
     return IdentificationResult(
-        model, objective, names, tuple(PARAMETERS[n].unit for n in names), start, values, std, corr, cond,
-        tuple(notes), float(math.sqrt(s2)), int(n_res), int(nfev), comps, stage1, start_robot, updated, q2, curve_b,
-        curve_a, frfs_b, frfs_a)
+        model,
+        objective,
+        names,
+        tuple(PARAMETERS[n].unit for n in names),
+        start,
+        values,
+        std,
+        corr,
+        cond,
+        tuple(notes),
+        float(math.sqrt(s2)),
+        int(n_res),
+        int(nfev),
+        comps,
+        stage1,
+        start_robot,
+        updated,
+        q2,
+        curve_b,
+        curve_a,
+        frfs_b,
+        frfs_a,
+    )
 
 
 def _q2_range(robot: Any) -> tuple[float, float]:
