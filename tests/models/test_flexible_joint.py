@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from scaralab.models import flexible_joint as fj
@@ -18,7 +18,8 @@ from scaralab.robot import Drives, Joints, Link, Payload, Quill, Scara, Tool
 LOADED = Scara(
     link1=Link(2.0, 0.6, 0.25, ((0.02, 0, 0), (0, 0.05, 0), (0, 0, 0.06)), "link1"),
     link2=Link(1.2, 0.45, 0.2, ((0.01, 0, 0), (0, 0.02, 0), (0, 0, 0.025)), "link2"),
-    quill=Quill(mass=0.4, inertia_zz=1e-4), tool=Tool(mass=0.3, inertia_zz=2e-4),
+    quill=Quill(mass=0.4, inertia_zz=1e-4),
+    tool=Tool(mass=0.3, inertia_zz=2e-4),
     payload=Payload(mass=0.8, inertia_zz=1e-3, offset=0.07),
     joints=Joints((3000.0, 1500.0), (2.0, 1.0)),
 )
@@ -34,8 +35,11 @@ def textbook_mass_matrix(robot, q2):
     m11 = i1 + i2 + m1 * lc1**2 + m2 * (a**2 + lc2**2 + 2 * a * lc2 * c)
     m12 = i2 + m2 * (lc2**2 + a * lc2 * c)
     m22 = i2 + m2 * lc2**2
-    tips = [(robot.quill.mass, robot.quill.inertia_zz, l2.length), (robot.tool.mass, robot.tool.inertia_zz, l2.length),
-            (robot.payload.mass, robot.payload.inertia_zz, l2.length + robot.payload.offset)]
+    tips = [
+        (robot.quill.mass, robot.quill.inertia_zz, l2.length),
+        (robot.tool.mass, robot.tool.inertia_zz, l2.length),
+        (robot.payload.mass, robot.payload.inertia_zz, l2.length + robot.payload.offset),
+    ]
     for m, j, r in tips:
         m11 += j + m * (a**2 + r**2 + 2 * a * r * c)
         m12 += j + m * (r**2 + a * r * c)
@@ -45,9 +49,11 @@ def textbook_mass_matrix(robot, q2):
 
 def roots_frequencies_hz(m, k):
     """Independent 2x2 solution: the characteristic polynomial det(K - lam M) by numpy.roots."""
-    poly = [m[0, 0] * m[1, 1] - m[0, 1] ** 2,
-            -(k[0, 0] * m[1, 1] + k[1, 1] * m[0, 0] - 2 * k[0, 1] * m[0, 1]),
-            k[0, 0] * k[1, 1] - k[0, 1] ** 2]
+    poly = [
+        m[0, 0] * m[1, 1] - m[0, 1] ** 2,
+        -(k[0, 0] * m[1, 1] + k[1, 1] * m[0, 0] - 2 * k[0, 1] * m[0, 1]),
+        k[0, 0] * k[1, 1] - k[0, 1] ** 2,
+    ]
     lam = np.sort(np.roots(poly).real)
     return np.sqrt(lam) / (2 * np.pi)
 
@@ -72,15 +78,33 @@ def test_mass_matrix_equals_textbook(robot, q2):
 
 
 @settings(max_examples=60, deadline=None)
-@given(m1=st.floats(0.1, 20), m2=st.floats(0.1, 20), a=st.floats(0.1, 2), b=st.floats(0.1, 2),
-       f1=st.floats(0, 1), f2=st.floats(0, 1), izz=st.floats(0.0, 0.5), mp=st.floats(0, 10),
-       e=st.floats(0, 1), q2=st.floats(-math.pi, math.pi))
+@given(
+    m1=st.floats(0.1, 20),
+    m2=st.floats(0.1, 20),
+    a=st.floats(0.1, 2),
+    b=st.floats(0.1, 2),
+    f1=st.floats(0, 1),
+    f2=st.floats(0, 1),
+    izz=st.floats(0.0, 0.5),
+    mp=st.floats(0, 10),
+    e=st.floats(0, 1),
+    q2=st.floats(-math.pi, math.pi),
+)
+@example(m1=1.0, m2=1.0, a=1.0, b=1.0, f1=0.0, f2=0.0, izz=0.0, mp=1.1580846183250433e-42, e=0.0, q2=0.0)
 def test_mass_matrix_spd_property(m1, m2, a, b, f1, f2, izz, mp, e, q2):
     tensor = ((izz, 0, 0), (0, 0, 0), (0, 0, izz))
     com1 = max(f1 * a, 0.05 * a)  # keep each link's inertia about its joint > 0
-    robot = Scara(link1=Link(m1, a, com1, tensor, "link1"), link2=Link(m2, b, f2 * b, tensor, "link2"),
-                  payload=Payload(mass=mp, offset=e * b))
-    if f2 == 0 and izz == 0 and mp == 0:
+    robot = Scara(
+        link1=Link(m1, a, com1, tensor, "link1"),
+        link2=Link(m2, b, f2 * b, tensor, "link2"),
+        payload=Payload(mass=mp, offset=e * b),
+    )
+    # link 2's inertia about its joint at or below 1e-12 of the arm's scale (f2 = izz = 0 and a payload of
+    # 1e-42 kg, say) makes M singular to double precision: refused by name, as the model states
+    from scaralab.models.rigid_arm import lumped_arm
+
+    arm = lumped_arm(robot)
+    if not arm.j2 > 1e-12 * max(arm.m2 * b**2, m1 * a**2):
         with pytest.raises(ConfigError, match="link2"):
             fj.flexible_joint_system(robot, ModelOptions(q2=q2))
         return
@@ -103,8 +127,9 @@ def test_frequencies_equal_independent_closed_form(robot, q2_deg):
     from scipy.linalg import eigh
 
     s = fj.flexible_joint_system(robot, ModelOptions(q2=q2))
-    assert np.allclose(np.sqrt(eigh(s.stiffness_matrix, s.mass_matrix, eigvals_only=True)) / (2 * np.pi),
-                       expected, rtol=1e-12)
+    assert np.allclose(
+        np.sqrt(eigh(s.stiffness_matrix, s.mass_matrix, eigvals_only=True)) / (2 * np.pi), expected, rtol=1e-12
+    )
 
 
 def test_table1_frequencies_by_hand():
@@ -128,9 +153,15 @@ def test_4dof_tends_to_2dof_as_gains_and_motor_inertia_grow():
     errors = []
     for scale in (1.0, 1e2, 1e4, 1e6):
         d = LOADED.drives
-        robot = dataclasses.replace(LOADED, drives=Drives(
-            rotor_inertia=tuple(scale * j for j in d.rotor_inertia), gear_ratio=d.gear_ratio,
-            kp=tuple(scale * k for k in d.kp), kd=tuple(scale * k for k in d.kd)))
+        robot = dataclasses.replace(
+            LOADED,
+            drives=Drives(
+                rotor_inertia=tuple(scale * j for j in d.rotor_inertia),
+                gear_ratio=d.gear_ratio,
+                kp=tuple(scale * k for k in d.kp),
+                kd=tuple(scale * k for k in d.kd),
+            ),
+        )
         s4 = fj.flexible_joint_4dof_system(robot, ModelOptions(q2=q2))
         lam4, phi4 = eigh_batched(s4.stiffness_matrix, s4.mass_matrix)
         # the two link modes: most of their kinetic energy (mass-normalised: phi^T M phi = 1) in the links
@@ -175,18 +206,21 @@ def test_tip_matrix_is_the_jacobian_by_finite_differences(q1, q2):
     assert np.allclose(s.tip_matrix[:, :2], np.array(cols).T, atol=1e-8)
 
 
-@pytest.mark.parametrize("change, field", [
-    (lambda r: dataclasses.replace(r, joints=Joints((0.0, 1000.0))), "joints.stiffness[0]"),
-    (lambda r: dataclasses.replace(r, joints=Joints((1000.0, -5.0))), "joints.stiffness[1]"),
-    (lambda r: dataclasses.replace(r, joints=Joints((1000.0, 1000.0), (-1.0, 0.0))), "joints.damping[0]"),
-    (lambda r: r.replace_path("link1.inertia_zz", -0.1), "link1.inertia_zz"),
-    (lambda r: r.replace_path("payload.inertia_zz", -1e-3), "payload.inertia_zz"),
-    (lambda r: r.replace_path("tool.inertia_zz", -1e-3), "tool.inertia_zz"),
-    (lambda r: r.replace_path("payload.offset", 1.5), "payload.offset"),
-    (lambda r: r.replace_path("payload.offset", -0.1), "payload.offset"),
-    (lambda r: r.replace_path("drives.rotor_inertia", (0.0, 1e-4)), "drives.rotor_inertia[0]"),
-    (lambda r: r.replace_path("drives.kp", (-1.0, 1.0)), "drives.kp[0]"),
-])
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        (lambda r: dataclasses.replace(r, joints=Joints((0.0, 1000.0))), "joints.stiffness[0]"),
+        (lambda r: dataclasses.replace(r, joints=Joints((1000.0, -5.0))), "joints.stiffness[1]"),
+        (lambda r: dataclasses.replace(r, joints=Joints((1000.0, 1000.0), (-1.0, 0.0))), "joints.damping[0]"),
+        (lambda r: r.replace_path("link1.inertia_zz", -0.1), "link1.inertia_zz"),
+        (lambda r: r.replace_path("payload.inertia_zz", -1e-3), "payload.inertia_zz"),
+        (lambda r: r.replace_path("tool.inertia_zz", -1e-3), "tool.inertia_zz"),
+        (lambda r: r.replace_path("payload.offset", 1.5), "payload.offset"),
+        (lambda r: r.replace_path("payload.offset", -0.1), "payload.offset"),
+        (lambda r: r.replace_path("drives.rotor_inertia", (0.0, 1e-4)), "drives.rotor_inertia[0]"),
+        (lambda r: r.replace_path("drives.kp", (-1.0, 1.0)), "drives.kp[0]"),
+    ],
+)
 def test_bad_parameters_rejected_naming_the_field(change, field):
     with pytest.raises(ConfigError) as exc:
         change(Scara.paper())
