@@ -41,17 +41,33 @@ def _swallow(_exc, go):
     return go()  # what a library with a broad except may make of it: the run goes on
 
 
-@pytest.mark.parametrize("then", [_wrap, _swallow], ids=["wrapped-in-another-error", "swallowed"])
+def _in_a_c_callback(exc, go):
+    # raised inside a callback from C (llvmlite's object-cache notification during numba's compilation): it
+    # cannot propagate, and Python reports it through sys.unraisablehook ("Exception ignored ...")
+    import ctypes
+
+    def callback():
+        raise exc
+
+    ctypes.CFUNCTYPE(None)(callback)()
+    return go()
+
+
+@pytest.mark.parametrize(
+    "then", [_wrap, _swallow, _in_a_c_callback], ids=["wrapped-in-another-error", "swallowed", "in-a-c-callback"]
+)
 def test_an_interrupt_a_library_wraps_or_swallows_still_ends_the_run_with_130(monkeypatch, capsys, then):
     # SIGINT during residual-map's first-run (numba) compilation ended ~3 times in 220 in a RuntimeError
     # traceback or was ignored (exit 0): the delivery is recorded, so the run ends the same way every time
     _interrupt_self_inside(monkeypatch, then)
+    hook = sys.unraisablehook
     with pytest.raises(SystemExit) as exc:
         main(["fk", "0.3", "0.4"])
     _, err = capsys.readouterr()
     assert exc.value.code == INTERRUPT_EXIT
     assert err == "error: interrupted by SIGINT\n"
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler, "the handler is given back"
+    assert sys.unraisablehook is hook, "the unraisable hook is given back"
 
 
 def test_a_run_without_interrupt_is_unchanged(capsys):

@@ -119,6 +119,13 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(signal.SIGINT, _on_sigint)
     _INTERRUPTS.clear()
     _INTERRUPT_HINTS.clear()
+    unraisable = sys.unraisablehook
+    # an interrupt raised inside a callback from C (llvmlite's object cache while numba compiles) cannot
+    # propagate: Python reports it through sys.unraisablehook as "Exception ignored ..." with a traceback.
+    # It is recorded already, and the run ends with the one line below, so that report is not printed.
+    sys.unraisablehook = lambda info: (
+        None if _INTERRUPTS and issubclass(info.exc_type, KeyboardInterrupt) else unraisable(info)
+    )
     try:
         return _main(argv)
     except BaseException:
@@ -131,6 +138,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.write(f"error: interrupted by SIGINT{hint}\n")
         return _exit(INTERRUPT_EXIT)
     finally:
+        sys.unraisablehook = unraisable
         if watch:
             signal.signal(signal.SIGINT, signal.default_int_handler)
 
