@@ -60,6 +60,8 @@ def test_an_interrupt_a_library_wraps_or_swallows_still_ends_the_run_with_130(mo
     # SIGINT during residual-map's first-run (numba) compilation ended ~3 times in 220 in a RuntimeError
     # traceback or was ignored (exit 0): the delivery is recorded, so the run ends the same way every time
     _interrupt_self_inside(monkeypatch, then)
+    unraised = []  # what Python would print as "Exception ignored ..." (a traceback on stderr)
+    monkeypatch.setattr(sys, "unraisablehook", unraised.append)
     hook = sys.unraisablehook
     with pytest.raises(SystemExit) as exc:
         main(["fk", "0.3", "0.4"])
@@ -68,6 +70,7 @@ def test_an_interrupt_a_library_wraps_or_swallows_still_ends_the_run_with_130(mo
     assert err == "error: interrupted by SIGINT\n"
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler, "the handler is given back"
     assert sys.unraisablehook is hook, "the unraisable hook is given back"
+    assert not unraised, [u.exc_type for u in unraised]
 
 
 def test_a_run_without_interrupt_is_unchanged(capsys):
