@@ -101,7 +101,7 @@ def check_robot_target(path: Path, force: bool) -> None:
     try:
         os.stat(path)
     except FileNotFoundError:
-        pass
+        pass  # a new file: the checks below are for what already stands there
     except (OSError, ValueError) as exc:  # ENAMETOOLONG, ENOTDIR (a parent is a file), EACCES, ELOOP, a NUL byte
         if getattr(exc, "errno", None) == errno.ENOTDIR:
             raise ConfigError(f"--write-robot {path}: folder {path.parent} does not exist") from None
