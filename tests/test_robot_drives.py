@@ -165,3 +165,85 @@ def test_a_partial_drives_table_keeps_what_it_gives_and_sizes_the_rest():
     ref = size_drives(robot_from_dict(data), gear_ratio=(100.0, 60.0))
     assert d.kd == pytest.approx(ref.kd) and d.rotor_inertia == pytest.approx(ref.rotor_inertia)
     assert d.motor is None and d.reducer is None  # inside a given table: no limit known
+
+
+# -- catalogue parts named in the robot file ---------------------------------------------------------------
+
+NAMED = {
+    "drives": {
+        "motor": ["SGM7J-08A", "SGM7J-04A"],
+        "reducer": ["CHA-32A-100", "CHA-25A-100"],
+        "kp": [4000.0, 2000.0],
+        "kd": [80.0, 40.0],
+    }
+}
+
+
+def test_named_catalogue_parts_give_their_data():
+    from scaralab.catalogue import find_motor, find_reducer
+
+    r = robot_from_dict(NAMED)
+    m1, m2 = find_motor("SGM7J-08A"), find_motor("SGM7J-04A")
+    assert r.drives.motor.rated_torque == (m1.rated_torque, m2.rated_torque)
+    assert r.drives.motor.peak_torque == (m1.peak_torque, m2.peak_torque)
+    assert r.drives.motor.max_speed == pytest.approx((m1.max_speed, m2.max_speed), rel=1e-12)  # via rpm and back
+    assert r.drives.rotor_inertia == (m1.rotor_inertia, m2.rotor_inertia)
+    red = find_reducer("CHA-32A-100")
+    assert r.drives.gear_ratio == (red.ratio, find_reducer("CHA-25A-100").ratio)
+    assert r.drives.reducer.k1[0] == red.k1 and r.joints.stiffness[0] == pytest.approx(red.k1)
+    assert not any(f.startswith(("drives.", "joints.stiffness")) for f in r.defaults_used)
+
+
+def test_a_typed_field_overrides_the_named_part():
+    data = {
+        "drives": {
+            **NAMED["drives"],
+            "motor": {"part": "SGM7J-04A", "peak_torque": [5.0, 4.0]},
+            "rotor_inertia": [1e-4, 5e-5],
+        }
+    }
+    r = robot_from_dict(data)
+    assert r.drives.motor.peak_torque == (5.0, 4.0)
+    assert r.drives.motor.rated_torque == (1.27, 1.27)  # one name: both joints
+    assert r.drives.rotor_inertia == (1e-4, 5e-5)
+
+
+def test_named_parts_survive_a_save_and_load(tmp_path):
+    r = robot_from_dict(NAMED)
+    save_robot(r, tmp_path / "r.toml")
+    again = load_robot(tmp_path / "r.toml")
+    assert again.drives == r.drives
+
+
+@pytest.mark.parametrize(
+    "motor, needle",
+    [
+        ("NOPE", "drives.motor: unknown catalogue part 'NOPE' (closest: "),
+        (["SGM7J-04A"], "drives.motor: a catalogue part name, or a list of two"),
+        ({"part": 3}, "drives.motor.part: a catalogue part name, or a list of two"),
+    ],
+)
+def test_a_bad_part_name_is_one_line_naming_the_field(motor, needle):
+    with pytest.raises(ConfigError) as err:
+        robot_from_dict({"drives": {**NAMED["drives"], "motor": motor}})
+    assert str(err.value).startswith(needle) and "\n" not in str(err.value), str(err.value)
+
+
+def test_named_parts_through_the_command_line(tmp_path, capsys):
+    from scaralab.cli import main
+
+    good = tmp_path / "r.toml"
+    good.write_text(
+        '[drives]\nmotor = ["SGM7J-08A", "SGM7J-04A"]\nreducer = ["CHA-32A-100", "CHA-25A-100"]\n'
+        "kp = [4000.0, 2000.0]\nkd = [80.0, 40.0]\n"
+    )
+    with pytest.raises(SystemExit) as exc:
+        main(["modal", "--model", "flexible-joint", "--config", str(good), "--json"])
+    assert exc.value.code == 0
+    capsys.readouterr()  # the first run's note on the Table 1 links
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[drives]\nreducer = "CHA-99"\n')
+    with pytest.raises(SystemExit) as exc:
+        main(["modal", "--config", str(bad)])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and err.startswith("error: drives.reducer: ") and err.count("\n") == 1, err

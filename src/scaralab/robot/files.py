@@ -203,6 +203,9 @@ def robot_from_dict(data: dict[str, Any]) -> Scara:
     for nm in ("link1", "link2"):
         if nm in data:
             kwargs[nm] = _link_from(nm, data[nm], getattr(base, nm))
+    if isinstance(data.get("drives"), dict) and data["drives"]:
+        # catalogue parts by name: their data, as if typed (typed fields override)
+        data = {**data, "drives": _named_parts(data["drives"])}
     defaults = _missing_fields(data)  # before the placeholders below fill the drives table
     drives_table = data.get("drives", {})
     if not isinstance(drives_table, dict):
@@ -456,17 +459,70 @@ def _drives_to_dict(d: Drives) -> dict[str, Any]:
     if d.current_loop_bandwidth is not None:
         out["current_loop_bandwidth_hz"] = [w / (2.0 * math.pi) for w in d.current_loop_bandwidth]
     if d.motor is not None:
-        out["motor"] = {
-            "rated_torque": list(d.motor.rated_torque),
-            "peak_torque": list(d.motor.peak_torque),
-            "max_speed_rpm": [w * 60.0 / (2.0 * math.pi) for w in d.motor.max_speed],
-        }
+        out["motor"] = _motor_table(d.motor)
     if d.reducer is not None:
-        out["reducer"] = {
-            f.name: list(getattr(d.reducer, f.name))
-            for f in dataclasses.fields(d.reducer)
-            if getattr(d.reducer, f.name) is not None
-        }
+        out["reducer"] = _reducer_table(d.reducer)
+    return out
+
+
+def _motor_table(motor: Any) -> dict[str, Any]:
+    """The ``[drives.motor]`` table of a :class:`Motor` (speeds in rpm, as the file writes them)."""
+    return {
+        "rated_torque": list(motor.rated_torque),
+        "peak_torque": list(motor.peak_torque),
+        "max_speed_rpm": [w * 60.0 / (2.0 * math.pi) for w in motor.max_speed],
+    }
+
+
+def _reducer_table(reducer: Reducer) -> dict[str, Any]:
+    """The ``[drives.reducer]`` table of a :class:`Reducer` (the fields it gives)."""
+    return {
+        f.name: list(getattr(reducer, f.name))
+        for f in dataclasses.fields(reducer)
+        if getattr(reducer, f.name) is not None
+    }
+
+
+def _named_parts(drives: dict[str, Any]) -> dict[str, Any]:
+    """``drives`` with the catalogue parts it names replaced by their data (:mod:`scaralab.catalogue`).
+
+    ``motor`` or ``reducer`` may be a part name (both joints), a list of two names (joints 1 and 2), or a
+    table with ``part`` (a name or two) beside typed fields, which override the catalogue's.  A named motor
+    also gives ``rotor_inertia`` and a named reducer ``gear_ratio`` where the file does not type them.
+    """
+    from scaralab.catalogue import (
+        find_motor,
+        find_reducer,
+        motor_pair,
+        reducer_pair,
+    )  # local: heavy (reads the catalogue files)
+
+    out = dict(drives)
+    for key, find, pair, to_table in (
+        ("motor", find_motor, motor_pair, _motor_table),
+        ("reducer", find_reducer, reducer_pair, _reducer_table),
+    ):
+        value = out.get(key)
+        if isinstance(value, dict) and "part" in value:
+            names, typed = value["part"], {k: v for k, v in value.items() if k != "part"}
+        elif isinstance(value, (str, list)):
+            names, typed = value, {}
+        else:
+            continue
+        where = f"drives.{key}" + (".part" if typed or isinstance(value, dict) else "")
+        names = [names, names] if isinstance(names, str) else names
+        if not (isinstance(names, list) and len(names) == 2 and all(isinstance(n, str) for n in names)):
+            raise ConfigError(f"{where}: a catalogue part name, or a list of two (joints 1 and 2) (got {names!r})")
+        try:
+            parts = [find(n) for n in names]
+            out[key] = {**to_table(pair(*parts)), **typed}
+        except ConfigError as exc:
+            message = str(exc).removeprefix(f"{key}: ")  # the catalogue names the kind; the field says it here
+            raise ConfigError(f"{where}: {message}") from None
+        if key == "motor" and "rotor_inertia" not in out:
+            out["rotor_inertia"] = [p.rotor_inertia for p in parts]
+        if key == "reducer" and "gear_ratio" not in out:
+            out["gear_ratio"] = [p.ratio for p in parts]
     return out
 
 
