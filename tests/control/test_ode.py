@@ -1,5 +1,5 @@
-"""The servo simulations' RK45 (scaralab.control._ode.DormandPrince) against scipy's, resuming, and the
-one-arm fast path of ArmPlant against its general right-hand side."""
+"""The servo simulations' RK45 (scaralab.control._ode.DormandPrince) against scipy's, and resuming (its compiled
+steps: tests/control/test_servo_kernel.py)."""
 
 from __future__ import annotations
 
@@ -62,27 +62,6 @@ def _table(robot, ref):
     plan = plan_move(robot, ref)
     rows = _reference_rows(robot, plan.jref, "rigid", True)
     return pl.ReferenceTable(plan.jref.t, rows[:, None, :]), rows
-
-
-def test_one_arm_fast_path_is_the_general_right_hand_side_bit_for_bit():
-    ref = standard_cycle_reference(ROBOT)
-    table, rows = _table(ROBOT, ref)
-    plant = pl.ArmPlant([ROBOT])
-    fast = plant.one_arm_rhs(table)
-    assert fast is not None
-    rng = np.random.default_rng(7)
-    s0 = plant.rest_state(rows[0])
-    for t in np.concatenate([[-1.0, 0.0, table.t0 + table.dt * table.last, 99.0], rng.uniform(0.0, 1.6, 200)]):
-        y = (s0 + rng.normal(0.0, 0.3, s0.shape))[None, :]
-        general = plant.closed_loop(y, table(t))[0]
-        assert np.array_equal(np.asarray(fast(t, y[0])), general)
-
-
-def test_one_arm_fast_path_only_where_it_is_the_same_law():
-    ref = point_to_point_reference((0.9, 1.0), (1.1, 1.0), 0.3, "quintic")
-    table, _ = _table(ROBOT, ref)
-    assert pl.ArmPlant([ROBOT, ROBOT]).one_arm_rhs(table) is None  # a batch
-    assert pl.ArmPlant([load_preset("scara-600")]).one_arm_rhs(table) is None  # limits, catalogue curve
 
 
 def test_simulate_resume_continues_the_run():

@@ -27,38 +27,15 @@ from typing import Any, Callable
 
 import numpy as np
 
+from scaralab.kernels import dopri
+
 __all__ = ["DormandPrince"]
 
-# scipy.integrate._ivp.rk: SAFETY, MIN_FACTOR, MAX_FACTOR and the RK45 tableau
-SAFETY = 0.9
-MIN_FACTOR = 0.2
-MAX_FACTOR = 10
-C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1])
-A = np.array(
-    [
-        [0, 0, 0, 0, 0],
-        [1 / 5, 0, 0, 0, 0],
-        [3 / 40, 9 / 40, 0, 0, 0],
-        [44 / 45, -56 / 15, 32 / 9, 0, 0],
-        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0],
-        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
-    ]
-)
-B = np.array([35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
-E = np.array([-71 / 57600, 0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
-P = np.array(
-    [
-        [1, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
-        [0, 0, 0, 0],
-        [0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
-        [0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
-        [0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
-        [0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
-        [0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
-    ]
-)
-ERROR_EXPONENT = -1 / (4 + 1)  # error estimator order 4
-N_STAGES = 6
+# scipy.integrate._ivp.rk: SAFETY, MIN_FACTOR, MAX_FACTOR and the RK45 tableau, defined once in the kernels
+SAFETY, MIN_FACTOR, MAX_FACTOR = dopri.SAFETY, dopri.MIN_FACTOR, dopri.MAX_FACTOR
+C, A, B, E, P = dopri.C, dopri.A, dopri.B, dopri.E, dopri.P
+ERROR_EXPONENT = dopri.ERROR_EXPONENT
+N_STAGES = dopri.N_STAGES
 _STAGES = [(s, A[s, :s], C[s]) for s in range(1, N_STAGES)]
 
 
@@ -92,6 +69,10 @@ class DormandPrince:
         The interval length [s] of scipy's initial-step rule (solve_ivp: ``t_bound - t0``).
     max_calls : int
         Right-hand-side evaluations allowed before :meth:`advance` raises :class:`BudgetExceeded`.
+    kernel : tuple, optional
+        ``(loop, args)``: the steps run by ``loop`` (:func:`scaralab.kernels.dopri.dopri_advance`, compiled)
+        on the right-hand side its ``args`` define, which must be the one ``fun`` evaluates (``fun`` then
+        serves the first step's rule only).  Set or replaced on a running solver as :attr:`kernel`.
     """
 
     class BudgetExceeded(Exception):
@@ -110,8 +91,11 @@ class DormandPrince:
         t_bound: float = math.inf,
         first_interval: float | None = None,
         max_calls: int | float = math.inf,
+        kernel: tuple | None = None,
     ) -> None:
         self.fun = fun
+        #: ``(loop, args)`` of the compiled steps, or None (see the class parameters)
+        self.kernel = kernel
         self.rtol, self.atol = float(rtol), float(atol)
         self.max_step = float(max_step)
         self.max_step_until = float(max_step_until)
@@ -253,6 +237,9 @@ class DormandPrince:
             j = bisect.bisect_right(times, self.t)
             out[:, :j] = self._dense(t_eval[:j])
             i = j
+        if self.kernel is not None and self.t < t_end:
+            self._advance_kernel(t_end, t_eval, out, i)
+            return out
         while self.t < t_end:
             self._step()
             j = bisect.bisect_right(times, self.t, i)
@@ -260,6 +247,40 @@ class DormandPrince:
                 out[:, i:j] = self._dense(t_eval[i:j])
                 i = j
         return out
+
+    def _advance_kernel(self, t_end: float, t_eval: np.ndarray, out: np.ndarray, i: int) -> None:
+        """The steps of :meth:`advance` by the compiled loop of :attr:`kernel` (the same steps as :meth:`_step`)."""
+        loop, args = self.kernel
+        nan = math.nan
+        st = np.array(
+            [
+                self.t,
+                self.h_abs,
+                nan if self.t_old is None else self.t_old,
+                self.rtol,
+                self.atol,
+                self.max_step,
+                self.max_step_until,
+                self.t_bound,
+                float(self.nfev),
+                float(self.max_calls),
+                float(self.n_steps),
+                0.0,
+            ]
+        )
+        y, f = self.y.copy(), self.f.copy()
+        y_old = self.y.copy() if self.y_old is None else self.y_old.copy()
+        status, _ = loop(st, y, f, self.K, y_old, np.ascontiguousarray(t_eval), i, out, float(t_end), *args)
+        self.nfev, self.n_steps = int(st[8]), int(st[10])
+        if status == dopri.BUDGET:
+            raise DormandPrince.BudgetExceeded
+        if status == dopri.STEP_TOO_SMALL:
+            raise RuntimeError(f"servo simulation failed: the step size fell below {st[11]:g} s at t = {st[0]:g} s")
+        self.t, self.h_abs = float(st[0]), float(st[1])
+        if not math.isnan(st[2]):
+            self.t_old = float(st[2])
+            self.y_old = y_old
+        self.y, self.f = y, f
 
     def copy(self) -> "DormandPrince":
         """An independent copy (the stages are the only state changed in place).

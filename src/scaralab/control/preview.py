@@ -788,7 +788,7 @@ def simulate_preview_nonlinear(
             xhs[i] = xh
             u = uff[i][None, :] - (x if lgain is None else xh) @ design.k.T
             if arm.limited:  # the drives saturate at their peak torque (the observer sees the applied torque)
-                u = arm.limit(u, st)
+                u = arm.limit(u)
             if lgain is not None:
                 xh = xh @ design.a.T + u @ design.b.T + (x[:, 2:4] - xh[:, 2:4]) @ lgain.T
             us[i] = u

@@ -18,11 +18,14 @@ import numba.
 from __future__ import annotations
 
 import math
+import sys
 from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["INTERPRET_MAX", "fd_loop", "fd_compiled", "arm_constants", "forward_dynamics_flat"]
+from scaralab.kernels import engine
+
+__all__ = ["HELPERS", "LOOPS", "INTERPRET_MAX", "rigid_accel", "fd_loop", "fd_compiled", "arm_constants", "forward_dynamics_flat"]
 
 # poses per call interpreted while the compiled loop is not loaded: about 1 us per pose interpreted against
 # numba's import and first call (0.2-0.5 s of CPU), so a batch of a few dozen moves (shaper-compare's 18
@@ -31,15 +34,52 @@ INTERPRET_MAX = 32
 
 _COMPILED: list[Callable[..., Any]] = []
 
+#: the helper (inlined into the compiled loops, here and in :mod:`scaralab.kernels.servo`) and the loop
+HELPERS = ("rigid_accel",)
+LOOPS = ("fd_loop",)
 
-def fd_loop(q2, dq1, dq2, tau1, tau2, nas2, as2, m0, j2, out1, out2):  # noqa: ANN001 (numba-typed)
-    """Joint accelerations q'' = M(q2)^-1 (tau - C(q, q') q') [rad/s^2] of the rigid arm, per pose.
+
+def rigid_accel(q2, dq1, dq2, tau1, tau2, nas2, as2, m0, j2):  # noqa: ANN001, ANN201 (numba-typed)
+    """Joint accelerations (q1'', q2'') = M(q2)^-1 (tau - C(q, q') q') [rad/s^2] of the rigid arm at one pose.
 
     M11 = J1 + J2 + m2 a^2 + 2 a s2 cos q2, M12 = J2 + a s2 cos q2, M22 = J2 (the closed-form 2x2 inverse)
     and C q' = h (2 q1' q2' + q2'^2, -q1'^2) with h = -a s2 sin q2, in the order of operations of
     :func:`scaralab.models.rigid_arm.mass_matrix` and :func:`~scaralab.models.rigid_arm.coriolis_vector`.
-    The loop of :func:`forward_dynamics_flat` and of the servo-driven arm's right-hand side
-    (:class:`scaralab.control.plant.ArmPlant`).
+
+    Parameters
+    ----------
+    q2 : float
+        Elbow angle [rad].
+    dq1, dq2 : float
+        Joint rates [rad/s].
+    tau1, tau2 : float
+        Joint torques [N m].
+    nas2, as2, m0, j2 : float
+        The constants of :func:`arm_constants` (-a s2, a s2, J1 + J2 + m2 a^2, J2).
+
+    Returns
+    -------
+    dd1, dd2 : float
+        q1'', q2'' [rad/s^2].
+    """
+    s = math.sin(q2)
+    c = math.cos(q2)
+    h = nas2 * s  # h = -a s2 sin q2
+    r1 = tau1 - h * (2.0 * dq1 * dq2 + dq2 * dq2)  # tau - C q'
+    r2 = tau2 - -h * dq1 * dq1
+    cc = as2 * c
+    m11 = j2
+    m00 = m0 + 2.0 * cc  # J1 + J2 + m2 a^2 + 2 a s2 cos q2
+    m01 = m11 + cc  # J2 + a s2 cos q2
+    det = m00 * m11 - m01 * m01
+    return (m11 * r1 - m01 * r2) / det, (-m01 * r1 + m00 * r2) / det
+
+
+def fd_loop(q2, dq1, dq2, tau1, tau2, nas2, as2, m0, j2, out1, out2):  # noqa: ANN001 (numba-typed)
+    """Joint accelerations q'' = M(q2)^-1 (tau - C(q, q') q') [rad/s^2] of the rigid arm, per pose.
+
+    :func:`rigid_accel` at each pose: the loop of :func:`forward_dynamics_flat` and of the servo-driven arm's
+    right-hand side (:class:`scaralab.control.plant.ArmPlant`).
 
     Parameters
     ----------
@@ -59,20 +99,7 @@ def fd_loop(q2, dq1, dq2, tau1, tau2, nas2, as2, m0, j2, out1, out2):  # noqa: A
     one = len(nas2) == 1
     for i in range(n):
         k = 0 if one else i
-        s = math.sin(q2[i])
-        c = math.cos(q2[i])
-        h = nas2[k] * s  # h = -a s2 sin q2
-        d1 = dq1[i]
-        d2 = dq2[i]
-        r1 = tau1[i] - h * (2.0 * d1 * d2 + d2 * d2)  # tau - C q'
-        r2 = tau2[i] - -h * d1 * d1
-        cc = as2[k] * c
-        m11 = j2[k]
-        m00 = m0[k] + 2.0 * cc  # J1 + J2 + m2 a^2 + 2 a s2 cos q2
-        m01 = m11 + cc  # J2 + a s2 cos q2
-        det = m00 * m11 - m01 * m01
-        out1[i] = (m11 * r1 - m01 * r2) / det
-        out2[i] = (-m01 * r1 + m00 * r2) / det
+        out1[i], out2[i] = rigid_accel(q2[i], dq1[i], dq2[i], tau1[i], tau2[i], nas2[k], as2[k], m0[k], j2[k])
 
 
 def fd_compiled() -> Callable[..., Any]:
@@ -84,9 +111,7 @@ def fd_compiled() -> Callable[..., Any]:
         The numba dispatcher; once called, :func:`forward_dynamics_flat` runs it for every size.
     """
     if not _COMPILED:
-        import numba  # local: heavy (numba), loaded only for calls that need the compiled loop
-
-        _COMPILED.append(numba.njit(cache=True, nogil=True, error_model="numpy")(fd_loop))
+        _COMPILED.append(engine.compiled(sys.modules[__name__])["fd_loop"])
     return _COMPILED[0]
 
 

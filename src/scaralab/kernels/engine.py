@@ -26,7 +26,18 @@ import numpy as np
 
 from scaralab.kernels import trig
 
-__all__ = ["INTERPRET_MAX", "INTERPRET_BUDGET", "SPLIT_MIN", "MAX_THREADS", "threads", "compiled", "run", "flat"]
+__all__ = [
+    "INTERPRET_MAX",
+    "INTERPRET_BUDGET",
+    "SPLIT_MIN",
+    "MAX_THREADS",
+    "threads",
+    "compiled",
+    "run",
+    "call",
+    "is_compiled",
+    "flat",
+]
 
 # A process that has not loaded the compiled kernels interprets calls of up to INTERPRET_MAX poses (about
 # 2.5 us per pose), until INTERPRET_BUDGET poses in all: about what numba's import and cache load cost
@@ -175,13 +186,64 @@ def run(name: str, n: int, inputs: tuple, scalars: tuple, outputs: tuple, module
         The loop's return value (counts summed over the threads).
     """
     global _interpreted
-    if module.__name__ in _COMPILED or n > INTERPRET_MAX or _interpreted + n > INTERPRET_BUDGET:
+    if _COMPILED or n > INTERPRET_MAX or _interpreted + n > INTERPRET_BUDGET:
         return _split(compiled(module)[name], n, inputs, scalars, outputs)
     _interpreted += n
     lists = [o.tolist() for o in outputs]
     ret = getattr(module, name)(*(v.tolist() for v in inputs), *scalars, *lists)
     for o, values in zip(outputs, lists):
         o[:] = values
+    return ret
+
+
+def is_compiled(module: types.ModuleType) -> bool:
+    """Whether this process has loaded the compiled loops of ``module`` (:func:`compiled`).
+
+    Parameters
+    ----------
+    module : module
+        A module of plain-Python loops.
+
+    Returns
+    -------
+    bool
+    """
+    return module.__name__ in _COMPILED
+
+
+def call(name: str, n: int, args: tuple, outputs: tuple, module: types.ModuleType) -> Any:
+    """Run loop ``name`` of ``module`` on whole arguments: compiled, or interpreted on Python lists for a few rows.
+
+    The choice of :func:`run` (the module already compiled, ``n`` above ``INTERPRET_MAX`` or the interpreted
+    budget spent: compiled), for loops whose arguments are not all per-row arrays (tables of constants, an
+    arm index per row): nothing is split over threads.
+
+    Parameters
+    ----------
+    name : str
+        The loop (one of ``module.LOOPS``).
+    n : int
+        Rows the call evaluates [-] (the interpreted budget's measure).
+    args : tuple
+        The loop's arguments; arrays run as they are compiled and as lists interpreted.
+    outputs : tuple of int
+        Positions in ``args`` of the arrays the loop writes (copied back from the lists interpreted).
+    module : module
+        The module of loops.
+
+    Returns
+    -------
+    object
+        The loop's return value.
+    """
+    global _interpreted
+    if _COMPILED or n > INTERPRET_MAX or _interpreted + n > INTERPRET_BUDGET:
+        return compiled(module)[name](*args)
+    _interpreted += n
+    lists = [a.tolist() if isinstance(a, np.ndarray) else a for a in args]
+    ret = getattr(module, name)(*lists)
+    for i in outputs:
+        args[i][:] = lists[i]
     return ret
 
 

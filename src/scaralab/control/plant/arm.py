@@ -17,10 +17,12 @@ from scaralab.control.plant.bending import BendingSplit, condensed_model, quasi_
 from scaralab.control.plant.linearised import FLEXIBLE_PLANTS, check_plant_model
 from scaralab.control.plant.reference import ReferenceTable
 from scaralab.errors import ConfigError
-from scaralab.kernels.arm import arm_constants, fd_loop, forward_dynamics_flat
+from scaralab.kernels import engine
+from scaralab.kernels import servo as servo_law
+from scaralab.kernels.arm import arm_constants, forward_dynamics_flat
 from scaralab.kernels.series import series_compiled
 from scaralab.models.rigid_arm import LumpedArm, forward_dynamics, lumped_arm, mass_matrix
-from scaralab.robot.drives import curve_breaks, curve_torque
+from scaralab.robot.drives import curve_breaks
 
 __all__ = ["ArmPlant", "total_energy"]
 
@@ -218,6 +220,27 @@ class ArmPlant:
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
         self.n_state = self.i_tau + (2 if self.current_loop else 0)
+        #: rigid links (the flexible-joint plant): the whole right-hand side is the kernels' closed loop
+        self.rigid = not self.nf and not self.nq
+        # the joint law's constants per arm and joint, flat (scaralab.kernels.servo.PARAMETERS), and the rigid
+        # links' constants per arm (scaralab.kernels.arm.arm_constants)
+        if self.curved:
+            k1, k2, k3 = self.k_seg[..., 0], self.k_seg[..., 1], self.k_seg[..., 2]
+            t1, t2 = self.t_seg[..., 0], self.t_seg[..., 1]
+            phi1, phi2 = self._breaks
+        else:
+            k1 = k2 = k3 = self.k
+            t1 = t2 = phi1 = phi2 = np.full((self.n, 2), np.inf)
+        columns = dict(
+            kp=self.kp, kd=self.kd, ki=self.ki, kpos=self.kpos, kp_over_kd=self._kp_over_kd, tau_max=self.tau_max,
+            speed_max=self.speed_max, k=self.k, c=self.c, b=self.b, wc=self.wc, k1=k1, k2=k2, k3=k3, t1=t1, t2=t2,
+            phi1=phi1, phi2=phi2,
+        )  # fmt: skip
+        self._par = np.ascontiguousarray(
+            np.stack([np.broadcast_to(columns[p], (self.n, 2)) for p in servo_law.PARAMETERS], axis=-1).reshape(-1),
+            dtype=float,
+        )
+        self._fd_rows = np.ascontiguousarray(np.stack(self._fd, axis=-1).reshape(-1))
 
     # -- state pieces ---------------------------------------------------------------------------------
     def rest_state(self, rows0: np.ndarray) -> np.ndarray:
@@ -328,43 +351,52 @@ class ArmPlant:
         ct, sn = np.cos(th), np.sin(th)
         return np.stack([ct * local[..., 0] - sn * local[..., 1], sn * local[..., 0] + ct * local[..., 1]], axis=-1)
 
+    def _arm_index(self, lead: tuple) -> np.ndarray:
+        """The arm of each joint row of states with leading shape ``lead`` (..., B), joints interleaved."""
+        count = int(np.prod(lead, dtype=np.int64))
+        return np.tile(np.repeat(np.arange(self.n), 2), max(count // self.n, 0))
+
     def spring_elastic(self, st: np.ndarray) -> np.ndarray:
         """Elastic joint torque [N m], shape (B, 2): K (θm − q), or the reducer's catalogue curve.
 
         Parameters
         ----------
-        st : ndarray, shape (B, n_state)
+        st : ndarray, shape (..., B, n_state)
             State (q [rad], θm [rad], q' [rad/s], θm' [rad/s], ...).
 
         Returns
         -------
-        ndarray [N m], shape (B, 2)
+        ndarray [N m], shape (..., B, 2)
+            :func:`scaralab.kernels.servo.joint_spring` without the damper.
         """
-        phi = st[..., 2:4] - st[..., 0:2]
-        if not self.curved:
-            return self.k * phi
-        return curve_torque(phi, self.k_seg, self.t_seg, self._breaks)
+        return self._springs(st[..., 2:4] - st[..., 0:2], np.zeros(st.shape[:-1] + (2,)))
+
+    def _springs(self, phi: np.ndarray, dphi: np.ndarray) -> np.ndarray:
+        """:func:`scaralab.kernels.servo.joint_spring` of torsions ``phi`` and rates ``dphi`` (..., B, 2) [N m]."""
+        out = np.empty(phi.size)
+        args = (_column(phi), _column(dphi), self._arm_index(phi.shape[:-1]), self._par, self.curved, out)
+        engine.call("spring_rows", phi.size, args, (5,), servo_law)
+        return out.reshape(phi.shape)
 
     def spring(self, st: np.ndarray) -> np.ndarray:
         """Joint spring and damper torque K (θm − q) + D (θm' − q') [N m], shape (B, 2).
 
+        The reducer's catalogue curve where the plant has one (:func:`scaralab.kernels.servo.joint_spring`).
         With quasi-static bending vectors the hubs q are not the state's link angles y: the springs act in
         series with the beams' compliance (:meth:`_series_spring`).
 
         Parameters
         ----------
-        st : ndarray, shape (B, n_state)
+        st : ndarray, shape (..., B, n_state)
             State (q [rad], θm [rad], q' [rad/s], θm' [rad/s], ...).
 
         Returns
         -------
-        ndarray [N m], shape (B, 2)
+        ndarray [N m], shape (..., B, 2)
         """
         if self.nq:
             return self._series_spring(st)
-        if self.curved:
-            return self.spring_elastic(st) + self.c * (st[..., 6:8] - st[..., 4:6])
-        return self.k * (st[..., 2:4] - st[..., 0:2]) + self.c * (st[..., 6:8] - st[..., 4:6])
+        return self._springs(st[..., 2:4] - st[..., 0:2], st[..., 6:8] - st[..., 4:6])
 
     def _weights(self, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The (1, cos, sin, cos², sin², sin cos) weights of the mass parts and their q2-derivatives."""
@@ -478,40 +510,37 @@ class ArmPlant:
     def command(self, st: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Torque command within the limits and the integrator rate (anti-windup), for reference rows ``ref``.
 
+        :func:`scaralab.kernels.servo.joint_command` per joint (the cascade, its limits and the conditional
+        integration: the class docstring).
+
         Parameters
         ----------
-        st : ndarray, shape (B, n_state)
+        st : ndarray, shape (..., B, n_state)
             State.
-        ref : ndarray, shape (B, 6)
+        ref : ndarray, shape (..., B, 6)
             Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]).
 
         Returns
         -------
-        u : ndarray [N m], shape (B, 2)
+        u : ndarray [N m], shape (..., B, 2)
             Motor torque command, link side (:meth:`servo_torque`).
-        zdot : ndarray [rad/s], shape (B, 2), or None
+        zdot : ndarray [rad/s], shape (..., B, 2), or None
             z' = e_v, zero where the command saturates in the direction e_v pushes it (None without
             integrator).
         """
-        tau = self.kp * (ref[..., 0:2] - st[..., 2:4]) + self.kd * (ref[..., 2:4] - st[..., 6:8]) + ref[..., 4:6]
-        if not self.pi:
-            return (tau if not self.limited else self.limit(tau, st, ref)), None
-        tau = tau + self.ki * st[..., self.i_z : self.i_z + 2]
-        ev = ref[..., 2:4] + self.kpos * (ref[..., 0:2] - st[..., 2:4]) - st[..., 6:8]
-        if not self.limited:
-            return tau, ev
-        w_cmd = ref[..., 2:4] + self.kpos * (ref[..., 0:2] - st[..., 2:4])
-        w_lim = np.clip(w_cmd, -self.speed_max, self.speed_max)
-        ev = w_lim - st[..., 6:8]
-        over = w_lim != w_cmd
-        if np.any(over):
-            tau = np.where(over, self.kd * ev + self.ki * st[..., self.i_z : self.i_z + 2] + ref[..., 4:6], tau)
-        u = np.clip(tau, -self.tau_max, self.tau_max)
-        # conditional integration: hold the integrator while the command saturates in e_v's direction
-        if not self.anti_windup:
-            return u, ev
-        zdot = np.where((u != tau) & (ev * tau > 0), 0.0, ev)
-        return u, zdot
+        lead = np.broadcast_shapes(st.shape[:-1], ref.shape[:-1])
+        st = np.broadcast_to(st, lead + st.shape[-1:])
+        ref = np.broadcast_to(ref, lead + (6,))
+        z = st[..., self.i_z : self.i_z + 2] if self.pi else np.zeros(lead + (2,))
+        n = int(np.prod(lead, dtype=np.int64)) * 2
+        u, zdot = np.empty(n), np.empty(n)
+        args = (
+            _column(ref[..., 0:2]), _column(ref[..., 2:4]), _column(ref[..., 4:6]), _column(st[..., 2:4]),
+            _column(st[..., 6:8]), _column(z), self._arm_index(lead), self._par, self.pi, self.limited,
+            self.anti_windup, u, zdot,
+        )  # fmt: skip
+        engine.call("command_rows", n, args, (11, 12), servo_law)
+        return u.reshape(lead + (2,)), (zdot.reshape(lead + (2,)) if self.pi else None)
 
     def servo_torque(self, st: np.ndarray, ref: np.ndarray) -> np.ndarray:
         """τ = Kp (q_ref − θm) + Kd (q_ref' − θm') + k_i z + τ_ff [N m], shape (B, 2), for reference rows
@@ -524,42 +553,31 @@ class ArmPlant:
 
         Parameters
         ----------
-        st : ndarray, shape (B, n_state)
+        st : ndarray, shape (..., B, n_state)
             State (q [rad], θm [rad], q' [rad/s], θm' [rad/s], ...).
-        ref : ndarray, shape (B, 6)
+        ref : ndarray, shape (..., B, 6)
             Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]).
 
         Returns
         -------
-        ndarray [N m], shape (B, 2)
+        ndarray [N m], shape (..., B, 2)
             Motor torque command, link side.
         """
         return self.command(st, ref)[0]
 
-    def limit(self, tau: np.ndarray, st: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
-        """Apply speed limiting (when ``ref`` is given) and torque saturation to motor torques ``tau`` (B, 2).
+    def limit(self, tau: np.ndarray) -> np.ndarray:
+        """Saturate motor torques ``tau`` (..., B, 2) at ± the drives' peak torque (link side) [N m].
 
         Parameters
         ----------
-        tau : ndarray [N m], shape (B, 2)
-            Unlimited motor torques, link side.
-        st : ndarray, shape (B, n_state)
-            State (q [rad], θm [rad], q' [rad/s], θm' [rad/s], ...).
-        ref : ndarray, shape (B, 6), optional
-            Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]); without
-            them only the torque saturation applies.
+        tau : ndarray [N m], shape (..., B, 2)
+            Motor torques, link side.
 
         Returns
         -------
-        ndarray [N m], shape (B, 2)
-            Torques within ± the drives' peak torque (link side).
+        ndarray [N m], shape (..., B, 2)
+            np.clip(tau, −τ_max, τ_max) (the saturation of :func:`scaralab.kernels.servo.joint_command`).
         """
-        if ref is not None:
-            w_cmd = ref[..., 2:4] + self._kp_over_kd * (ref[..., 0:2] - st[..., 2:4])
-            over = np.abs(w_cmd) > self.speed_max
-            if np.any(over):
-                w_lim = np.clip(w_cmd, -self.speed_max, self.speed_max)
-                tau = np.where(over, self.kd * (w_lim - st[..., 6:8]) + ref[..., 4:6], tau)
         return np.clip(tau, -self.tau_max, self.tau_max)
 
     # -- the equation of motion -----------------------------------------------------------------------
@@ -617,23 +635,31 @@ class ArmPlant:
         """
         f = self.spring(st)
         acc = self.link_dynamics(st, f)
-        tau = self.applied_torque(st, u)
+        lead = st.shape[:-1]
+        n = int(np.prod(lead, dtype=np.int64)) * 2
+        tq = st[..., self.i_tau : self.i_tau + 2] if self.current_loop else np.zeros(lead + (2,))
+        ddth, dtq = np.empty(n), np.empty(n)
+        args = (_column(u), _column(f), _column(tq), self._arm_index(lead), self._par, self.current_loop, ddth, dtq)
+        engine.call("motor_rows", n, args, (6, 7), servo_law)
+        ddth = ddth.reshape(lead + (2,))
         if self.n_state == 8:
-            return np.concatenate([st[..., 4:8], acc, (tau - f) / self.b], axis=-1)
+            return np.concatenate([st[..., 4:8], acc, ddth], axis=-1)
         nf = self.nf
-        parts = [st[..., 4:8], acc[..., 0:2], (tau - f) / self.b]
+        parts = [st[..., 4:8], acc[..., 0:2], ddth]
         if nf:
             parts += [st[..., 8 + nf : 8 + 2 * nf], acc[..., 2:]]
         if self.pi:
             parts.append(np.zeros_like(u) if zdot is None else zdot)
         if self.current_loop:
-            tq = st[..., self.i_tau : self.i_tau + 2]
-            parts.append(np.where(np.isfinite(self.wc), self.wc * (u - tq), 0.0))
+            parts.append(dtq.reshape(lead + (2,)))
         return np.concatenate(parts, axis=-1)
 
     def closed_loop(self, st: np.ndarray, ref: np.ndarray) -> np.ndarray:
         """d(state)/dt under the servo following reference rows ``ref`` (B, 6): the right-hand side of every
         servo simulation.
+
+        On rigid links the kernels' :func:`scaralab.kernels.servo.closed_loop_rows` (the same law as
+        :meth:`command` and :meth:`derivative`, in one loop); else :meth:`command` and :meth:`derivative`.
 
         Parameters
         ----------
@@ -646,73 +672,47 @@ class ArmPlant:
         -------
         ndarray, shape (B, n_state)
         """
-        u, zdot = self.command(st, ref)
-        return self.derivative(st, u, zdot)
+        if not (self.rigid and st.ndim == 2):
+            u, zdot = self.command(st, ref)
+            return self.derivative(st, u, zdot)
+        out = np.empty(st.size)
+        rows = _column(np.broadcast_to(ref, (self.n, 6)))
+        args = (0.0, _column(st), rows, 0.0, 1.0, 0) + self._law_flags(True, False) + (out,)
+        engine.call("closed_loop_rows", 2 * self.n, args, (19,), servo_law)
+        return out.reshape(st.shape)
 
-    def one_arm_rhs(self, table: "ReferenceTable") -> Any:
-        """The right-hand side of :meth:`closed_loop` for one arm on Python floats, or None where it does not apply.
+    def _law_flags(self, servo: bool, energy: bool) -> tuple:
+        """The arguments of :func:`scaralab.kernels.servo.closed_loop_rows` after the reference grid."""
+        return (
+            self.n, self.n_state, self.i_z, self.i_tau, bool(servo), self.pi and bool(servo), self.current_loop,
+            self.limited and bool(servo), self.anti_windup, self.curved, bool(energy), self._par, self._fd_rows,
+        )  # fmt: skip
 
-        The ODE solver's call of a single simulated move (:func:`simulate`), tens of thousands of times on one
-        8-entry state: there the array version spends its time in ~40 numpy calls on 2-element arrays, not in
-        the arithmetic.  This is the same law operation for operation — the reference rows interpolated as
-        :class:`ReferenceTable` does, the PD command of :meth:`command`, the springs of :meth:`spring`, the
-        link side by the forward-dynamics loop :func:`scaralab.models.rigid_arm.forward_dynamics` runs
-        (:mod:`scaralab.kernels.arm`), the motor side of :meth:`derivative` — so it returns the same
-        bits (tested).  It applies to one arm (B = 1) on rigid links with linear springs and a PD servo
-        without limits, integrator or current loop (the 8-entry state); None otherwise.
+    def law_arguments(self, table: ReferenceTable, servo: bool = True, energy: bool = False) -> tuple | None:
+        """The right-hand side of a servo simulation on rigid links as kernel arguments, or None (bending links).
+
+        The arguments of :func:`scaralab.kernels.servo.closed_loop_rows` after ``(t, y)`` and before ``out``
+        (and of the compiled integrator :func:`scaralab.kernels.dopri.dopri_advance` after ``t_end``): the
+        reference rows of ``table`` flat, its grid, the plant's sizes, flags and constants.
 
         Parameters
         ----------
         table : ReferenceTable
-            Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]), shape (n, 1, 6) or (n, 6).
+            Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]), shape (n, B, 6) or (n, 6) for B = 1.
+        servo : bool
+            With the servo (False: zero torque commands).
+        energy : bool
+            Append the input work's and the dissipation's rates (2 per arm) to the state's.
 
         Returns
         -------
-        callable or None
-            ``rhs(t, y) -> list`` of the 8 state rates, ``y`` the state (8,) at time ``t`` [s].
+        tuple or None
+            None unless the plant has rigid links (:attr:`rigid`).
         """
-        if not (
-            self.n == 1
-            and self.n_state == 8
-            and not self.nf
-            and not self.curved
-            and not self.limited
-            and not self.pi
-            and not self.current_loop
-            and self.model == "flexible-joint"
-        ):
+        if not self.rigid:
             return None
-        kp1, kp2 = (float(v) for v in self.kp[0])
-        kd1, kd2 = (float(v) for v in self.kd[0])
-        k1, k2 = (float(v) for v in self.k[0])
-        c1, c2 = (float(v) for v in self.c[0])
-        b1, b2 = (float(v) for v in self.b[0])
-        consts = [c.tolist() for c in self._fd]
-        rows = table.rows.reshape(table.rows.shape[0], 6).tolist()
-        t0, dt, last = table.t0, table.dt, table.last
-        fd = fd_loop
-        acc1, acc2 = [0.0], [0.0]
-
-        def rhs(t: float, y: np.ndarray) -> list:
-            s = (t - t0) / dt
-            if s <= 0.0:
-                r = rows[0]
-            elif s >= last:
-                r = rows[last]
-            else:
-                i = int(s)
-                w = s - i
-                v = 1.0 - w
-                r = [a * v + b * w for a, b in zip(rows[i], rows[i + 1])]
-            q1, q2, th1, th2, dq1, dq2, dth1, dth2 = y.tolist()
-            u1 = kp1 * (r[0] - th1) + kd1 * (r[2] - dth1) + r[4]
-            u2 = kp2 * (r[1] - th2) + kd2 * (r[3] - dth2) + r[5]
-            f1 = k1 * (th1 - q1) + c1 * (dth1 - dq1)
-            f2 = k2 * (th2 - q2) + c2 * (dth2 - dq2)
-            fd([q2], [dq1], [dq2], [f1], [f2], *consts, acc1, acc2)
-            return [dq1, dq2, dth1, dth2, acc1[0], acc2[0], (u1 - f1) / b1, (u2 - f2) / b2]
-
-        return rhs
+        rows = np.ascontiguousarray(table.rows, dtype=float).reshape(-1)
+        return (rows, float(table.t0), float(table.dt), int(table.last)) + self._law_flags(servo, energy)
 
     def energy(self, st: np.ndarray) -> np.ndarray:
         """Kinetic energy of links (and bending) and rotors plus the joint-spring and bending energy [J].
@@ -780,6 +780,11 @@ _SERIES_NEWTON_STEPS = 4
 
 
 _EYE2 = np.eye(2)
+
+
+def _column(a: np.ndarray) -> np.ndarray:
+    """``a`` as a contiguous 1-D float64 array (a copy only where it is not one)."""
+    return np.ascontiguousarray(a, dtype=float).reshape(-1)
 
 
 def _solve2(m: np.ndarray, r: np.ndarray) -> np.ndarray:

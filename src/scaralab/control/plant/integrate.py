@@ -11,6 +11,7 @@ The explicit steps a run needs follow from the fastest closed-loop pole (:func:`
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -21,6 +22,8 @@ from scaralab.control.plant.arm import ArmPlant
 from scaralab.control.plant.linearised import FLEXIBLE_PLANTS, linearised_servo_system
 from scaralab.control.plant.reference import JointReference, ReferenceTable
 from scaralab.errors import ConfigError
+from scaralab.kernels import dopri, engine
+from scaralab.kernels import servo as servo_law
 
 __all__ = ["MAX_INTEGRATOR_STEPS", "fastest_pole", "check_integration_cost", "integration_method", "STIFF_METHOD"]
 
@@ -34,6 +37,11 @@ MAX_INTEGRATOR_STEPS = 30_000
 RK45_STABILITY_RADIUS = 3.3  # |h λ| on the negative real axis inside the Dormand-Prince stability region
 MAX_STEP_SAMPLES = 4.0  # solve_ivp max_step, in reference samples
 FLEXIBLE_BUDGET_FACTOR = 10  # right-hand-side budget of a flexible-link run, in multiples of the rigid-link one
+# RK45 runs of rigid-link arms step in the compiled loop (scaralab.kernels.dopri) from this many runs at once
+# (the two integrators agree within their tolerance, not to the bits: the choice depends on the call only): a batch of moves (a cycle search's legs, a shaper comparison) costs ~70 us of interpreted
+# right-hand side per evaluation against ~1 us compiled, while one move interpreted (a few thousand evaluations
+# at ~15 us) is done before numba's import and cache load (0.5-1 s of CPU) would be
+COMPILED_MIN_RUNS = 2
 
 
 def fastest_pole(
@@ -58,6 +66,15 @@ def fastest_pole(
     float
         max |λ| of the state matrix of :func:`linearised_servo_system` [rad/s] (inf if not finite).
     """
+    try:
+        return _fastest_pole(robot, float(q1), float(q2), bool(servo), model, float(z))
+    except TypeError:  # an unhashable robot (a field holding an array): not cached
+        return _fastest_pole.__wrapped__(robot, float(q1), float(q2), bool(servo), model, float(z))
+
+
+@functools.lru_cache(maxsize=256)
+def _fastest_pole(robot: Any, q1: float, q2: float, servo: bool, model: str, z: float) -> float:
+    """:func:`fastest_pole`, cached: a cycle search checks the same two poses of the same arm for every candidate."""
     a, _ = linearised_servo_system(robot, q1, q2, servo=servo, model=model, z=z).state_space()
     lam = np.linalg.eigvals(a)
     return float(np.abs(lam).max()) if np.all(np.isfinite(lam)) else math.inf
@@ -231,35 +248,53 @@ def _integrate(
     budget = 6 * MAX_INTEGRATOR_STEPS * (FLEXIBLE_BUDGET_FACTOR if plant.nf else 1) + 50
     calls = [0]
 
-    def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        calls[0] += 1
-        if calls[0] > budget:
-            raise DormandPrince.BudgetExceeded
-        st = y[: ns * nb].reshape(nb, ns)
-        if servo:
-            u, zdot = plant.command(st, table(t))
-        else:
-            u, zdot = np.zeros((nb, 2)), None
-        d = plant.derivative(st, u, zdot)
-        if not energy:
-            return d.ravel()
-        de = st[:, 6:8] - st[:, 4:6]
-        extra = np.stack(
-            [np.sum(plant.applied_torque(st, u) * st[:, 6:8], axis=-1), np.sum(plant.c * de * de, axis=-1)], axis=-1
-        )
-        return np.concatenate([d.ravel(), extra.ravel()])
+    law = plant.law_arguments(table, servo=servo, energy=energy) if method == "RK45" else None
+    if law is not None:  # rigid links: the kernels' closed loop, interpreted on lists (a few calls) or compiled
+        law_lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in law)
+        n_y = nb * ns + (2 * nb if energy else 0)
+        closed_loop = servo_law.closed_loop_rows
+
+        def rhs(t: float, y: np.ndarray) -> Any:
+            out = [0.0] * n_y
+            closed_loop(t, y.tolist(), *law_lists, out)
+            return out
+
+        # by the batch alone, never by what the process loaded before: the same call, the same bits
+        kernel = (engine.compiled(dopri)["dopri_advance"], law) if nb >= COMPILED_MIN_RUNS else None
+    else:
+        kernel = None
+
+        def rhs(t: float, y: np.ndarray) -> np.ndarray:
+            calls[0] += 1
+            if calls[0] > budget:
+                raise DormandPrince.BudgetExceeded
+            st = y[: ns * nb].reshape(nb, ns)
+            if servo:
+                u, zdot = plant.command(st, table(t))
+            else:
+                u, zdot = np.zeros((nb, 2)), None
+            d = plant.derivative(st, u, zdot)
+            if not energy:
+                return d.ravel()
+            de = st[:, 6:8] - st[:, 4:6]
+            extra = np.stack(
+                [np.sum(plant.applied_torque(st, u) * st[:, 6:8], axis=-1), np.sum(plant.c * de * de, axis=-1)],
+                axis=-1,
+            )
+            return np.concatenate([d.ravel(), extra.ravel()])
 
     scale = math.sqrt(nb)
     if method == "RK45":
         if resume is not None and keep is not None:
             solver = resume.subset(keep, rhs, rtol / scale, atol / scale)
+            solver.kernel = kernel
         elif resume is not None:
             solver = resume.copy()
+            solver.kernel = kernel
         else:
-            fast = plant.one_arm_rhs(table) if servo and not energy else None
             y0 = s0.ravel() if not energy else np.concatenate([s0.ravel(), np.zeros(2 * nb)])
             solver = DormandPrince(
-                fast or rhs,
+                rhs,
                 t0,
                 y0,
                 rtol=rtol / scale,
@@ -268,6 +303,7 @@ def _integrate(
                 max_step_until=table.t0 + table.dt * table.last,
                 first_interval=t_end - t0,
                 max_calls=budget,
+                kernel=kernel,
             )
         try:
             y = solver.advance(t_end, t_eval)

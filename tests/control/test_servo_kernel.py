@@ -1,0 +1,213 @@
+"""The servo-driven arm's joint law defined once (scaralab.kernels.servo): its interpreted and compiled forms,
+the array methods of ArmPlant on it, a closed form of the law, and the compiled Dormand-Prince steps
+(scaralab.kernels.dopri) against the interpreted integrator."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from scaralab.control import plant as pl
+from scaralab.control._ode import DormandPrince
+from scaralab.control.moves import plan_move, standard_cycle_reference
+from scaralab.control.plant import integrate
+from scaralab.control.plant.reference import _reference_rows
+from scaralab.kernels import dopri, engine
+from scaralab.kernels import servo as law
+from scaralab.models.rigid_arm import coriolis_vector, mass_matrix
+from scaralab.robot import Scara, load_preset
+
+PI_CL = {
+    "velocity_integral_time": (0.05, 0.04),
+    "current_loop_bandwidth": (2.0 * math.pi * 300.0, 2.0 * math.pi * 400.0),
+}
+
+
+def _robots():
+    """Linear PD (Table 1), catalogue curves and limits (scara-600), and that with integrators and current loops."""
+    s600 = load_preset("scara-600")
+    cascade = dataclasses.replace(s600, drives=dataclasses.replace(s600.drives, **PI_CL))
+    return {"table1": Scara.paper(), "scara-600": s600, "scara-600-pi-cl": cascade}
+
+
+ROBOTS = _robots()
+
+
+def _table(robots):
+    ref = standard_cycle_reference(robots[0])
+    plans = [plan_move(r, ref) for r in robots]
+    rows = np.stack([_reference_rows(r, p.jref, "rigid", True) for r, p in zip(robots, plans)], axis=1)
+    return pl.ReferenceTable(plans[0].jref.t, rows)
+
+
+def _states(plant, table, rng, n):
+    """Random states about the rest state: torsions over the catalogue curve's segments, speeds past the limits."""
+    s0 = plant.rest_state(table.rows[0])
+    scale = np.full(plant.n_state, 0.3)
+    scale[2:4] = 0.02  # motor - link angles of a few 0.01 rad: every segment of the curves
+    scale[6:8] = 30.0  # motor rates beyond the maximum speeds
+    return s0 + rng.normal(0.0, 1.0, (n,) + s0.shape) * scale
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_closed_loop_forms_are_one_law(name):
+    # the plant's closed loop (the kernel's loop), its command + derivative (the row loops on the same helpers),
+    # and the interpreted and compiled closed_loop_rows: the same IEEE operations in the same order, so the bits
+    robot = ROBOTS[name]
+    plant = pl.ArmPlant([robot, robot])
+    table = _table([robot, robot])
+    args = plant.law_arguments(table)
+    lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in args)
+    compiled = engine.compiled(law)["closed_loop_rows"]
+    rng = np.random.default_rng(3)
+    for t, st in zip(rng.uniform(-0.1, 1.8, 40), _states(plant, table, rng, 40)):
+        ref = table(t)
+        whole = plant.closed_loop(st, ref)
+        u, zdot = plant.command(st, ref)
+        assert np.array_equal(plant.derivative(st, u, zdot), whole)
+        interpreted = [0.0] * st.size
+        law.closed_loop_rows(float(t), st.ravel().tolist(), *lists, interpreted)
+        out = np.empty(st.size)
+        compiled(float(t), st.ravel(), *args, out)
+        assert np.array_equal(np.asarray(interpreted), whole.ravel())
+        assert np.array_equal(out, whole.ravel())
+
+
+def test_law_is_the_pd_servo_on_the_rigid_arm():
+    # Table 1 (no limits, linear springs): u = kp e + kd e' + tau_ff, f = K phi + D phi', M(q2) q'' + c = f,
+    # B th'' = u - f; the 2x2 solve against Cramer's rule differs by rounding (cond(M) ~ 10: 1e-13 relative)
+    robot = ROBOTS["table1"]
+    plant = pl.ArmPlant([robot])
+    table = _table([robot])
+    rng = np.random.default_rng(5)
+    kp, kd = np.asarray(robot.drives.kp), np.asarray(robot.drives.kd)
+    k, c, b = (np.asarray(v) for v in (robot.joints.stiffness, robot.joints.damping, robot.drives.reflected_inertia))
+    for t, st in zip(rng.uniform(0.0, 1.5, 20), _states(plant, table, rng, 20)):
+        ref = table(t)
+        s = st[0]
+        r = ref.reshape(6)
+        u = kp * (r[0:2] - s[2:4]) + kd * (r[2:4] - s[6:8]) + r[4:6]
+        f = k * (s[2:4] - s[0:2]) + c * (s[6:8] - s[4:6])
+        acc = np.linalg.solve(mass_matrix(robot, s[1]), f - coriolis_vector(robot, s[1], s[4], s[5]))
+        expected = np.concatenate([s[4:8], acc, (u - f) / b])
+        np.testing.assert_allclose(plant.closed_loop(st, ref)[0], expected, rtol=1e-12, atol=1e-9)
+
+
+def test_limits_and_curve_closed_forms():
+    # one joint: the speed limiting's torque kd (w_max - th') + tau_ff, the saturation at the peak torque, the
+    # integrator held while saturated in e_v's direction; the curve's three segments (continuous at the ends)
+    kp, kd, ki, kpos = 400.0, 20.0, 100.0, 20.0
+    u, zd = law.joint_command(1.0, 0.0, 5.0, 0.0, 0.0, 0.0, kp, kd, 0.0, 0.0, kp / kd, math.inf, 3.0, False, True, True)
+    assert u == kd * (3.0 - 0.0) + 5.0 and zd == 0.0  # w_cmd = 20 rad/s clipped at 3
+    u, _ = law.joint_command(1.0, 0.0, 5.0, 0.0, 0.0, 0.0, kp, kd, 0.0, 0.0, kp / kd, 50.0, 3.0, False, True, True)
+    assert u == 50.0
+    u, zd = law.joint_command(1.0, 0.0, 0.0, 0.0, 0.0, 0.5, kp, kd, ki, kpos, kp / kd, 50.0, 3.0, True, True, True)
+    assert u == 50.0 and zd == 0.0  # saturated, e_v = 3 > 0 pushes further: held
+    u, zd = law.joint_command(1.0, 0.0, 0.0, 0.0, 0.0, 0.5, kp, kd, ki, kpos, kp / kd, 50.0, 3.0, True, True, False)
+    assert zd == 3.0  # without conditional integration it integrates e_v
+    k1, k2, k3, t1, t2 = 1e4, 2e4, 3e4, 10.0, 30.0
+    p1, p2 = t1 / k1, t1 / k1 + (t2 - t1) / k2
+    for phi, expected in ((5e-4, k1 * 5e-4), (p1, t1), (1.5e-3, t1 + k2 * (1.5e-3 - p1)), (p2, t2), (3e-3, t2 + k3 * (3e-3 - p2))):  # noqa: E501
+        assert law.joint_spring(phi, 0.0, 0.0, 0.0, True, k1, k2, k3, t1, t2, p1, p2) == pytest.approx(expected, rel=1e-14)
+        assert law.joint_spring(-phi, 0.0, 0.0, 0.0, True, k1, k2, k3, t1, t2, p1, p2) == -law.joint_spring(
+            phi, 0.0, 0.0, 0.0, True, k1, k2, k3, t1, t2, p1, p2
+        )
+    assert math.isnan(law.joint_spring(math.nan, 0.0, 0.0, 0.0, True, k1, k2, k3, t1, t2, p1, p2))
+
+
+def _integrate_batch(robots, compiled, monkeypatch, t_end=1.2, rtol=1e-6, atol=1e-8):
+    table = _table(robots)
+    plant = pl.ArmPlant(robots)
+    monkeypatch.setattr(integrate, "COMPILED_MIN_RUNS", 1 if compiled else 10**9)
+    t_eval = np.linspace(0.0, t_end, 601)
+    return integrate._integrate(
+        plant,
+        table,
+        plant.rest_state(table.rows[0]),
+        0.0,
+        t_end,
+        t_eval,
+        servo=True,
+        energy=False,
+        rtol=rtol,
+        atol=atol,
+        method="RK45",
+        max_step=4 * table.dt,
+    )
+
+
+@pytest.mark.parametrize("name", ["table1", "scara-600", "scara-600-pi-cl"])
+def test_compiled_steps_are_as_accurate_as_the_interpreted_integrator(name, monkeypatch):
+    # the same Dormand-Prince steps on the same law; the stage sums run in a fixed order in the compiled loop and
+    # as BLAS dot products in the interpreted one, so the states differ by rounding until the step control,
+    # fed by them, picks a step a few ulp different: from there the two runs are two samples of RK45's global
+    # error at rtol 1e-6, atol 1e-8.  Both are measured against a run at rtol 1e-10, atol 1e-12: the compiled
+    # one within twice the interpreted one's error (plus 1e-8 rad, the absolute tolerance), in about as many
+    # evaluations
+    robots = [ROBOTS[name], ROBOTS[name].replace_path("payload.mass", 0.5 * ROBOTS[name].payload.mass)]
+    slow = _integrate_batch(robots, False, monkeypatch)
+    fast = _integrate_batch(robots, True, monkeypatch)
+    tight = _integrate_batch(robots, False, monkeypatch, rtol=1e-10, atol=1e-12)
+    assert slow.solver.kernel is None and fast.solver.kernel is not None
+    assert abs(fast.nfev - slow.nfev) <= 0.05 * slow.nfev
+    err_slow = np.abs(slow.y - tight.y).max()
+    err_fast = np.abs(fast.y - tight.y).max()
+    assert err_fast <= 2.0 * err_slow + 1e-8, (err_fast, err_slow)
+    # before the first step the control sees differently, the same states to rounding
+    assert np.allclose(fast.y[:, :50], slow.y[:, :50], rtol=1e-12, atol=1e-14)
+
+
+def test_compiled_steps_resume_and_are_the_interpreted_kernel(monkeypatch):
+    # the compiled loop continued from where it stopped gives the run done at once (to the bits of the output
+    # times, as the interpreted integrator); the interpreted kernel (plain Python) takes the compiled loop's steps
+    robots = [ROBOTS["scara-600"]] * 2
+    table = _table(robots)
+    plant = pl.ArmPlant(robots)
+    args = plant.law_arguments(table)
+    loop = engine.compiled(dopri)["dopri_advance"]
+    y0 = plant.rest_state(table.rows[0]).ravel()
+    lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in args)
+
+    def rhs(t, y):
+        out = [0.0] * y.size
+        law.closed_loop_rows(t, y.tolist(), *lists, out)
+        return out
+
+    def solver(kernel):
+        return DormandPrince(rhs, 0.0, y0, rtol=1e-6, atol=1e-8, max_step=4 * table.dt, kernel=kernel)
+
+    t_eval = np.linspace(0.0, 0.6, 61)
+    whole = solver((loop, args)).advance(0.6, t_eval)
+    part = solver((loop, args))
+    first = part.advance(0.25, t_eval[:26])
+    second = part.copy().advance(0.6, t_eval[26:])
+    assert np.array_equal(np.hstack([first, second]), whole)
+    interpreted = solver((dopri.dopri_advance, args)).advance(0.1, t_eval[:11])
+    assert np.array_equal(interpreted, whole[:, :11])
+
+
+def test_compiled_steps_report_the_budget_and_the_step_floor():
+    robots = [ROBOTS["scara-600"]] * 2
+    table = _table(robots)
+    plant = pl.ArmPlant(robots)
+    args = plant.law_arguments(table)
+    loop = engine.compiled(dopri)["dopri_advance"]
+    y0 = plant.rest_state(table.rows[0]).ravel()
+    lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in args)
+
+    def rhs(t, y):
+        out = [0.0] * y.size
+        law.closed_loop_rows(t, y.tolist(), *lists, out)
+        return out
+
+    small = DormandPrince(rhs, 0.0, y0, rtol=1e-6, atol=1e-8, max_calls=60, kernel=(loop, args))
+    with pytest.raises(DormandPrince.BudgetExceeded):
+        small.advance(1.0, np.array([1.0]))
+    stuck = DormandPrince(rhs, 0.0, y0, rtol=1e-6, atol=1e-8, kernel=(loop, args))
+    stuck.y = y0.copy()
+    stuck.y[6] = math.nan  # a diverged state: the step shrinks to the floor and the run stops with the error
+    with pytest.raises(RuntimeError, match="step size fell below"):
+        stuck.advance(1.0, np.array([1.0]))
