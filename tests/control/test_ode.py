@@ -15,7 +15,7 @@ from scaralab.control.plant.reference import _reference_rows
 from scaralab.control._ode import DormandPrince
 from scaralab.control.moves import MoveOptions, plan_move, point_to_point_reference, run_move, standard_cycle_reference
 from scaralab.errors import ConfigError
-from scaralab.robot import Scara, load_preset
+from scaralab.robot import Scara
 
 ROBOT = Scara.paper()
 

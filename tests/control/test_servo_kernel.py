@@ -110,8 +110,16 @@ def test_limits_and_curve_closed_forms():
     assert zd == 3.0  # without conditional integration it integrates e_v
     k1, k2, k3, t1, t2 = 1e4, 2e4, 3e4, 10.0, 30.0
     p1, p2 = t1 / k1, t1 / k1 + (t2 - t1) / k2
-    for phi, expected in ((5e-4, k1 * 5e-4), (p1, t1), (1.5e-3, t1 + k2 * (1.5e-3 - p1)), (p2, t2), (3e-3, t2 + k3 * (3e-3 - p2))):  # noqa: E501
-        assert law.joint_spring(phi, 0.0, 0.0, 0.0, True, k1, k2, k3, t1, t2, p1, p2) == pytest.approx(expected, rel=1e-14)
+    for phi, expected in (
+        (5e-4, k1 * 5e-4),
+        (p1, t1),
+        (1.5e-3, t1 + k2 * (1.5e-3 - p1)),
+        (p2, t2),
+        (3e-3, t2 + k3 * (3e-3 - p2)),
+    ):  # noqa: E501
+        assert law.joint_spring(phi, 0.0, 0.0, 0.0, True, k1, k2, k3, t1, t2, p1, p2) == pytest.approx(
+            expected, rel=1e-14
+        )
         assert law.joint_spring(-phi, 0.0, 0.0, 0.0, True, k1, k2, k3, t1, t2, p1, p2) == -law.joint_spring(
             phi, 0.0, 0.0, 0.0, True, k1, k2, k3, t1, t2, p1, p2
         )

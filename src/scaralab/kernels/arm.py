@@ -25,7 +25,16 @@ import numpy as np
 
 from scaralab.kernels import engine
 
-__all__ = ["HELPERS", "LOOPS", "INTERPRET_MAX", "rigid_accel", "fd_loop", "fd_compiled", "arm_constants", "forward_dynamics_flat"]
+__all__ = [
+    "HELPERS",
+    "LOOPS",
+    "INTERPRET_MAX",
+    "rigid_accel",
+    "fd_loop",
+    "fd_compiled",
+    "arm_constants",
+    "forward_dynamics_flat",
+]
 
 # poses per call interpreted while the compiled loop is not loaded: about 1 us per pose interpreted against
 # numba's import and first call (0.2-0.5 s of CPU), so a batch of a few dozen moves (shaper-compare's 18

@@ -94,7 +94,34 @@ BUDGET = 1
 STEP_TOO_SMALL = 2
 
 
-def dopri_advance(st, y, f, k, y_old, t_eval, i_out, out, t_end, rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy, par, fd):  # noqa: ANN001, ANN201, E501
+def dopri_advance(
+    st,
+    y,
+    f,
+    k,
+    y_old,
+    t_eval,
+    i_out,
+    out,
+    t_end,
+    rows,
+    t0,
+    dt,
+    last,
+    nb,
+    ns,
+    iz,
+    itau,
+    servo,
+    pi,
+    cl,
+    limited,
+    aw,
+    curved,
+    energy,
+    par,
+    fd,
+):  # noqa: ANN001, ANN201, E501
     """Accepted Dormand-Prince steps on :func:`~scaralab.kernels.servo.closed_loop_rows` until t >= ``t_end``.
 
     scipy's ``RungeKutta._step_impl`` (the step bounded by ``max_step`` while t < ``max_step_until``, at

@@ -225,7 +225,9 @@ def motor_rates(u, f, tq, b, wc, cl):  # noqa: ANN001, ANN201
     return (u - f) / b, 0.0, u
 
 
-def closed_loop_rows(t, y, rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy, par, fd, out):  # noqa: ANN001, ANN201, E501
+def closed_loop_rows(
+    t, y, rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy, par, fd, out
+):  # noqa: ANN001, ANN201, E501
     """d(state)/dt of B servo-driven arms on rigid links at time ``t``: the ``flexible-joint`` plant's right-hand side.
 
     The reference rows at ``t`` as :class:`scaralab.control.plant.ReferenceTable` interpolates them (held at
