@@ -153,14 +153,17 @@ def test_compiled_steps_are_as_accurate_as_the_interpreted_integrator(name, monk
     # as BLAS dot products in the interpreted one, so the states differ by rounding until the step control,
     # fed by them, picks a step a few ulp different: from there the two runs are two samples of RK45's global
     # error at rtol 1e-6, atol 1e-8.  Both are measured against a run at rtol 1e-10, atol 1e-12: the compiled
-    # one within twice the interpreted one's error (plus 1e-8 rad, the absolute tolerance), in about as many
-    # evaluations
+    # one within twice the interpreted one's error (plus 1e-8 rad, the absolute tolerance), in as many
+    # evaluations to the spread of the step control's count under rounding
     robots = [ROBOTS[name], ROBOTS[name].replace_path("payload.mass", 0.5 * ROBOTS[name].payload.mass)]
     slow = _integrate_batch(robots, False, monkeypatch)
     fast = _integrate_batch(robots, True, monkeypatch)
     tight = _integrate_batch(robots, False, monkeypatch, rtol=1e-10, atol=1e-12)
     assert slow.solver.kernel is None and fast.solver.kernel is not None
-    assert abs(fast.nfev - slow.nfev) <= 0.05 * slow.nfev
+    # rounding-level perturbations alone (the initial state times 1 + 1e-15 .. 1e-14) move either integrator's
+    # count by up to 5 % either way (measured on table1: 4082-4310 interpreted, 3992-4268 compiled), so two
+    # samples may differ by twice that
+    assert abs(fast.nfev - slow.nfev) <= 0.10 * slow.nfev, (fast.nfev, slow.nfev)
     err_slow = np.abs(slow.y - tight.y).max()
     err_fast = np.abs(fast.y - tight.y).max()
     assert err_fast <= 2.0 * err_slow + 1e-8, (err_fast, err_slow)
@@ -219,3 +222,74 @@ def test_compiled_steps_report_the_budget_and_the_step_floor():
     stuck.y[6] = math.nan  # a diverged state: the step shrinks to the floor and the run stops with the error
     with pytest.raises(RuntimeError, match="step size fell below"):
         stuck.advance(1.0, np.array([1.0]))
+
+
+def _quasi_static_600(curve=True):
+    """scara-600 with stiff box-section links: the flexible-link plant keeps every bending vector quasi-static."""
+    robot = (
+        load_preset("scara-600")
+        .replace_path("link1.bending_stiffness", 1e5)
+        .replace_path("link2.bending_stiffness", 5e4)
+    )
+    return robot if curve else robot.replace_path("drives.reducer", None)
+
+
+@pytest.mark.parametrize("curve", [True, False])
+def test_quasi_static_plant_runs_the_kernels_law_of_its_array_expressions(curve):
+    # the series springs in the kernels' closed loop (scaralab.kernels.series.series_row) against the plant's
+    # array expressions of the same law (the implicit series relation solved with numpy's matrix products, the
+    # rigid links' numpy forward dynamics): the same operations in other orders, so equal to rounding -- the
+    # rates are sums of terms up to ~1e5 times larger than the smallest (stiffness times torsion against the
+    # damping's), 1e-10 relative to the largest rate of each column is a few hundred ulp of it
+    robot = _quasi_static_600(curve)
+    plant = pl.ArmPlant([robot, robot], model="flexible-link")
+    assert plant.nq and not plant.nf and plant.kernel_law and plant.curved == curve
+    table = _table([robot, robot])
+    args = plant.law_arguments(table)
+    assert args is not None
+    lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in args)
+    compiled = engine.compiled(law)["closed_loop_rows"]
+    rng = np.random.default_rng(5)
+    states = _states(plant, table, rng, 30)
+    wholes, arrays = [], []
+    for t, st in zip(rng.uniform(-0.1, 1.8, 30), states):
+        ref = table(t)
+        whole = plant.closed_loop(st, ref)
+        u, zdot = plant.command(st, ref)
+        assert np.array_equal(plant.derivative(st, u, zdot), whole)
+        interpreted = [0.0] * st.size
+        law.closed_loop_rows(float(t), st.ravel().tolist(), *lists, interpreted)
+        out = np.empty(st.size)
+        compiled(float(t), st.ravel(), *args, out)
+        assert np.array_equal(np.asarray(interpreted), whole.ravel())
+        assert np.array_equal(out, whole.ravel())
+        plant.compiled_series = False
+        assert not plant.kernel_law and plant.law_arguments(table) is None
+        arrays.append(plant.closed_loop(st, ref))
+        plant.compiled_series = True
+        wholes.append(whole)
+    wholes, arrays = np.array(wholes), np.array(arrays)
+    scale = np.abs(arrays).max(axis=(0, 1))
+    assert np.all(np.abs(wholes - arrays) <= 1e-10 * scale + 1e-300), np.abs(wholes - arrays).max(axis=(0, 1)) / scale
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_derivative_rows_are_the_array_form(name):
+    # ArmPlant.derivative on (B, n_state) states runs the kernels' derivative_rows; on states with more leading
+    # axes the row loops of the springs and motors and numpy's rigid forward dynamics: equal to rounding (the
+    # forward dynamics' 2 x 2 solve in another order; 1e-12 of each column's largest rate, tens of ulp)
+    robot = ROBOTS[name]
+    plant = pl.ArmPlant([robot, robot])
+    table = _table([robot, robot])
+    rng = np.random.default_rng(11)
+    states = _states(plant, table, rng, 20)
+    ts = rng.uniform(0.0, 1.5, 20)
+    u = np.stack([plant.command(st, table(t))[0] for t, st in zip(ts, states)])
+    rows = np.stack([plant.derivative(st, uu) for st, uu in zip(states, u)])
+    batch = plant.derivative(states, u)
+    scale = np.abs(batch).max(axis=(0, 1))
+    assert np.all(np.abs(rows - batch) <= 1e-12 * scale), np.abs(rows - batch).max(axis=(0, 1)) / scale
+    if plant.pi:  # the integrators hold without rates, and run at the rates given
+        assert np.all(rows[..., plant.i_z : plant.i_z + 2] == 0.0)
+        zd = rng.normal(size=(2, 2))
+        assert np.array_equal(plant.derivative(states[0], u[0], zd)[:, plant.i_z : plant.i_z + 2], zd)

@@ -10,16 +10,21 @@ per arm, as scalar helpers:
 * :func:`joint_spring` -- the joint spring and damper: K φ + D φ', or the reducer's three-segment catalogue
   curve (k1 φ up to t1, slope k2 up to t2, slope k3 beyond; odd in φ) plus D φ';
 * :func:`motor_rates` -- the motor side B θm'' = τ - f and the current loop τ' = w_c (τ_cmd - τ);
-* :func:`closed_loop_rows` -- the whole right-hand side of B arms on rigid links (the ``flexible-joint``
-  plant) at one time: the reference rows interpolated as :class:`scaralab.control.plant.ReferenceTable` does,
-  the three helpers above and the rigid links' forward dynamics :func:`scaralab.kernels.arm.rigid_accel`.
+* :func:`arm_rates` -- the rates of one arm under given torque commands: the springs (with quasi-static
+  bending vectors the springs in series with the links' compliance,
+  :func:`scaralab.kernels.series.series_row`), the rigid links' forward dynamics
+  :func:`scaralab.kernels.arm.rigid_accel` and the motor side;
+* :func:`closed_loop_rows` -- the whole right-hand side of B arms whose link accelerations are the rigid ones
+  (the ``flexible-joint`` plant, and the ``flexible-link`` plant whose bending vectors are all quasi-static) at
+  one time: the reference rows interpolated as :class:`scaralab.control.plant.ReferenceTable` does, the servo
+  command and :func:`arm_rates`.
 
 The array methods of ``ArmPlant`` (its servo command, springs and motor side, for every plant model) run the
-row loops :func:`command_rows`, :func:`spring_rows` and :func:`motor_rows` on these helpers, and the compiled
-integrator (:mod:`scaralab.kernels.dopri`) calls :func:`closed_loop_rows`: one source, its interpreted and
-compiled forms the same IEEE operations in the same order without fast-math (the same bits; tested).  The loops
-work on numpy arrays (compiled) and on Python lists (interpreted: :mod:`scaralab.kernels.engine`).  Importing
-this module does not import numba.
+row loops :func:`command_rows`, :func:`spring_rows`, :func:`motor_rows` and :func:`derivative_rows` on these
+helpers, and the compiled integrator (:mod:`scaralab.kernels.dopri`) calls :func:`closed_loop_rows`: one
+source, its interpreted and compiled forms the same IEEE operations in the same order without fast-math (the
+same bits; tested).  The loops work on numpy arrays (compiled) and on Python lists (interpreted:
+:mod:`scaralab.kernels.engine`).  Importing this module does not import numba.
 
 Per-joint constants are rows of ``NP`` values, :data:`PARAMETERS` in order, flat per arm and joint (index
 ``(b * 2 + j) * NP + p``).
@@ -30,6 +35,7 @@ from __future__ import annotations
 import math
 
 from scaralab.kernels.arm import rigid_accel
+from scaralab.kernels.series import SEGMENT, STEPS, curve_segment, series_row  # noqa: F401 (the compiled namespace)
 
 __all__ = [
     "HELPERS",
@@ -40,7 +46,9 @@ __all__ = [
     "joint_command",
     "joint_spring",
     "motor_rates",
+    "arm_rates",
     "closed_loop_rows",
+    "derivative_rows",
     "command_rows",
     "spring_rows",
     "motor_rows",
@@ -48,8 +56,17 @@ __all__ = [
 ]
 
 #: the scalar helpers (inlined into the compiled loops) and the row loops of this module
-HELPERS = ("rigid_accel", "clip_abs", "joint_command", "joint_spring", "motor_rates")
-LOOPS = ("closed_loop_rows", "command_rows", "spring_rows", "motor_rows", "curve_rows")
+HELPERS = (
+    "rigid_accel",
+    "clip_abs",
+    "joint_command",
+    "joint_spring",
+    "motor_rates",
+    "curve_segment",
+    "series_row",
+    "arm_rates",
+)
+LOOPS = ("closed_loop_rows", "derivative_rows", "command_rows", "spring_rows", "motor_rows", "curve_rows")
 
 #: the per-joint constants, in their order in a parameter row: servo gains kp [N m/rad], kd [N m s/rad],
 #: the integrator's k_i [N m/rad], the integrator cascade's position gain kpos [1/s], kp/kd [1/s] (0 without
@@ -225,14 +242,112 @@ def motor_rates(u, f, tq, b, wc, cl):  # noqa: ANN001, ANN201
     return (u - f) / b, 0.0, u
 
 
-def closed_loop_rows(
-    t, y, rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy, par, fd, out
+def arm_rates(
+    y, o, b, u1, zd1, u2, zd2, ns, iz, itau, pi, cl, curved, energy, ie, nq, sparts, kinv, seg, sc, par, fd, out
 ):  # noqa: ANN001, ANN201, E501
-    """d(state)/dt of B servo-driven arms on rigid links at time ``t``: the ``flexible-joint`` plant's right-hand side.
+    """The rates of arm ``b`` (its state at ``y[o:o + ns]``) under the torque commands ``u1, u2``, written to ``out``.
 
-    The reference rows at ``t`` as :class:`scaralab.control.plant.ReferenceTable` interpolates them (held at
-    the first and last rows), then per arm :func:`joint_command`, :func:`joint_spring`, the rigid links'
+    The joint springs (:func:`joint_spring`, or with quasi-static bending vectors the springs in series with the
+    links' compliance, :func:`scaralab.kernels.series.series_row`), the rigid links'
     :func:`~scaralab.kernels.arm.rigid_accel` under the spring torques and :func:`motor_rates`.
+
+    Parameters
+    ----------
+    y : sequence of float
+        States, arm after arm (q, θm, q', θm') [rad, rad/s], the integrators z at ``iz``, the current-loop
+        torques at ``itau``.
+    o, b : int
+        Where the arm's state starts in ``y``; the arm (into the constants).
+    u1, zd1, u2, zd2 : float
+        Torque commands [N m] (link side) and integrator rates [rad/s] of the two joints.
+    ns, iz, itau : int
+        States per arm, where the integrators and current-loop torques are in it.
+    pi, cl, curved, energy : bool
+        Integrator states, current-loop states, catalogue curves; the energy rates written at ``ie``.
+    ie : int
+        Where the energy rates of arm 0 go (two per arm: input power [W], dissipation [W]).
+    nq : int
+        Quasi-static bending vectors (0: the springs alone).
+    sparts, kinv, seg, sc : sequence of float
+        The series springs' constants and scratch (:func:`~scaralab.kernels.series.series_row`; unused for
+        ``nq = 0``).
+    par : sequence of float, shape (B * 2 * NP,)
+        The joints' constants (:data:`PARAMETERS`).
+    fd : sequence of float, shape (B * 4,)
+        The rigid links' constants per arm (:func:`scaralab.kernels.arm.arm_constants`).
+    out : sequence of float
+        The rates, written in place at ``out[o:o + ns]`` (and the energy rates).
+    """
+    q1, q2, th1, th2 = y[o], y[o + 1], y[o + 2], y[o + 3]
+    dq1, dq2, dth1, dth2 = y[o + 4], y[o + 5], y[o + 6], y[o + 7]
+    p1 = b * 2 * NP
+    p2 = p1 + NP
+    de1 = dth1 - dq1
+    de2 = dth2 - dq2
+    if nq:
+        f1, f2 = series_row(
+            q2, dq1, dq2, th1 - q1, th2 - q2, de1, de2, b, nq, sparts, kinv, par[p1 + 7], par[p2 + 7],
+            par[p1 + 8], par[p2 + 8], curved, seg, sc,
+        )  # fmt: skip
+    else:
+        f1 = joint_spring(
+            th1 - q1, de1, par[p1 + 7], par[p1 + 8], curved, par[p1 + 11], par[p1 + 12], par[p1 + 13],
+            par[p1 + 14], par[p1 + 15], par[p1 + 16], par[p1 + 17],
+        )  # fmt: skip
+        f2 = joint_spring(
+            th2 - q2, de2, par[p2 + 7], par[p2 + 8], curved, par[p2 + 11], par[p2 + 12], par[p2 + 13],
+            par[p2 + 14], par[p2 + 15], par[p2 + 16], par[p2 + 17],
+        )  # fmt: skip
+    a1, a2 = rigid_accel(q2, dq1, dq2, f1, f2, fd[b * 4], fd[b * 4 + 1], fd[b * 4 + 2], fd[b * 4 + 3])
+    tq1, tq2 = (y[o + itau], y[o + itau + 1]) if cl else (0.0, 0.0)
+    m1, dtq1, ap1 = motor_rates(u1, f1, tq1, par[p1 + 9], par[p1 + 10], cl)
+    m2, dtq2, ap2 = motor_rates(u2, f2, tq2, par[p2 + 9], par[p2 + 10], cl)
+    out[o], out[o + 1], out[o + 2], out[o + 3] = dq1, dq2, dth1, dth2
+    out[o + 4], out[o + 5], out[o + 6], out[o + 7] = a1, a2, m1, m2
+    if pi:
+        out[o + iz], out[o + iz + 1] = zd1, zd2
+    if cl:
+        out[o + itau], out[o + itau + 1] = dtq1, dtq2
+    if energy:
+        e = ie + 2 * b
+        out[e] = ap1 * dth1 + ap2 * dth2
+        out[e + 1] = par[p1 + 8] * de1 * de1 + par[p2 + 8] * de2 * de2
+
+
+def closed_loop_rows(
+    t,
+    y,
+    rows,
+    t0,
+    dt,
+    last,
+    nb,
+    ns,
+    iz,
+    itau,
+    servo,
+    pi,
+    cl,
+    limited,
+    aw,
+    curved,
+    energy,
+    par,
+    fd,
+    nq,
+    sparts,
+    kinv,
+    seg,
+    sc,
+    out,
+):  # noqa: ANN001, ANN201, E501
+    """d(state)/dt of B servo-driven arms on rigid links at time ``t``: the right-hand side of the plant.
+
+    The ``flexible-joint`` plant, and the ``flexible-link`` plant whose bending vectors are all quasi-static
+    (``nq`` > 0, no dynamic one: the links' accelerations are the rigid ones, the springs act in series with
+    the links' compliance).  The reference rows at ``t`` as :class:`scaralab.control.plant.ReferenceTable`
+    interpolates them (held at the first and last rows), then per arm :func:`joint_command` and
+    :func:`arm_rates`.
 
     Parameters
     ----------
@@ -257,6 +372,10 @@ def closed_loop_rows(
     fd : sequence of float, shape (nb * 4,)
         Per arm the rigid links' constants of :func:`scaralab.kernels.arm.arm_constants` (−a s2, a s2,
         J1 + J2 + m2 a², J2).
+    nq : int
+        Quasi-static bending vectors (0: rigid links).
+    sparts, kinv, seg, sc : sequence of float
+        The series springs' constants and scratch (:func:`~scaralab.kernels.series.series_row`).
     out : sequence of float, shape like ``y``
         The rates, written in place.
     """
@@ -275,8 +394,6 @@ def closed_loop_rows(
     v = 1.0 - w
     for b in range(nb):
         o = b * ns
-        q1, q2, th1, th2 = y[o], y[o + 1], y[o + 2], y[o + 3]
-        dq1, dq2, dth1, dth2 = y[o + 4], y[o + 5], y[o + 6], y[o + 7]
         p1 = b * 2 * NP
         p2 = p1 + NP
         u1, zd1, u2, zd2 = 0.0, 0.0, 0.0, 0.0
@@ -294,37 +411,42 @@ def closed_loop_rows(
                 r5 = rows[r + 5] * v + rows[n + 5] * w
             z1, z2 = (y[o + iz], y[o + iz + 1]) if pi else (0.0, 0.0)
             u1, zd1 = joint_command(
-                r0, r2, r4, th1, dth1, z1, par[p1], par[p1 + 1], par[p1 + 2], par[p1 + 3], par[p1 + 4],
+                r0, r2, r4, y[o + 2], y[o + 6], z1, par[p1], par[p1 + 1], par[p1 + 2], par[p1 + 3], par[p1 + 4],
                 par[p1 + 5], par[p1 + 6], pi, limited, aw,
             )  # fmt: skip
             u2, zd2 = joint_command(
-                r1, r3, r5, th2, dth2, z2, par[p2], par[p2 + 1], par[p2 + 2], par[p2 + 3], par[p2 + 4],
+                r1, r3, r5, y[o + 3], y[o + 7], z2, par[p2], par[p2 + 1], par[p2 + 2], par[p2 + 3], par[p2 + 4],
                 par[p2 + 5], par[p2 + 6], pi, limited, aw,
             )  # fmt: skip
-        de1 = dth1 - dq1
-        de2 = dth2 - dq2
-        f1 = joint_spring(
-            th1 - q1, de1, par[p1 + 7], par[p1 + 8], curved, par[p1 + 11], par[p1 + 12], par[p1 + 13],
-            par[p1 + 14], par[p1 + 15], par[p1 + 16], par[p1 + 17],
+        arm_rates(
+            y, o, b, u1, zd1, u2, zd2, ns, iz, itau, pi, cl, curved, energy, nb * ns, nq, sparts, kinv, seg, sc,
+            par, fd, out,
         )  # fmt: skip
-        f2 = joint_spring(
-            th2 - q2, de2, par[p2 + 7], par[p2 + 8], curved, par[p2 + 11], par[p2 + 12], par[p2 + 13],
-            par[p2 + 14], par[p2 + 15], par[p2 + 16], par[p2 + 17],
+
+
+def derivative_rows(y, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, out):  # noqa: ANN001, ANN201, E501
+    """d(state)/dt of B arms under given torque commands: :func:`arm_rates` arm after arm.
+
+    Parameters
+    ----------
+    y : sequence of float, shape (nb * ns,)
+        States, arm after arm (as :func:`closed_loop_rows`).
+    u, zd : sequence of float, shape (nb * 2,)
+        Torque commands [N m] (link side) and integrator rates [rad/s], joints interleaved.
+    nb, ns, iz, itau : int
+        As :func:`closed_loop_rows`.
+    pi, cl, curved : bool
+        As :func:`closed_loop_rows`.
+    nq, sparts, kinv, seg, sc, par, fd
+        As :func:`closed_loop_rows`.
+    out : sequence of float, shape (nb * ns,)
+        The rates, written in place.
+    """
+    for b in range(nb):
+        arm_rates(
+            y, b * ns, b, u[2 * b], zd[2 * b], u[2 * b + 1], zd[2 * b + 1], ns, iz, itau, pi, cl, curved, False,
+            0, nq, sparts, kinv, seg, sc, par, fd, out,
         )  # fmt: skip
-        a1, a2 = rigid_accel(q2, dq1, dq2, f1, f2, fd[b * 4], fd[b * 4 + 1], fd[b * 4 + 2], fd[b * 4 + 3])
-        tq1, tq2 = (y[o + itau], y[o + itau + 1]) if cl else (0.0, 0.0)
-        m1, dtq1, ap1 = motor_rates(u1, f1, tq1, par[p1 + 9], par[p1 + 10], cl)
-        m2, dtq2, ap2 = motor_rates(u2, f2, tq2, par[p2 + 9], par[p2 + 10], cl)
-        out[o], out[o + 1], out[o + 2], out[o + 3] = dq1, dq2, dth1, dth2
-        out[o + 4], out[o + 5], out[o + 6], out[o + 7] = a1, a2, m1, m2
-        if pi:
-            out[o + iz], out[o + iz + 1] = zd1, zd2
-        if cl:
-            out[o + itau], out[o + itau + 1] = dtq1, dtq2
-        if energy:
-            e = nb * ns + 2 * b
-            out[e] = ap1 * dth1 + ap2 * dth2
-            out[e + 1] = par[p1 + 8] * de1 * de1 + par[p2 + 8] * de2 * de2
 
 
 def command_rows(qr, dqr, tff, th, dth, z, ib, par, pi, limited, aw, u, zdot):  # noqa: ANN001, ANN201

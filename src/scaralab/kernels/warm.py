@@ -83,9 +83,11 @@ def _warm_series() -> None:
     col = np.zeros(nb)
     parts = np.zeros((1, 6, 2, 2 + nq))
     parts[0, 0, 0, 0] = parts[0, 0, 1, 1] = 1.0  # M_qq = I at every pose
-    kinv = np.ones((1, nq, nq))
-    k = np.full((1, 2), 1e4)
-    c = np.zeros((1, 2))
-    seg = np.zeros((1, 2, 7))
+    kinv = np.ones(nq * nq)
+    k = np.full(2, 1e4)
+    c = np.zeros(2)
+    seg = np.zeros(2 * series.SEGMENT)
     ib = np.zeros(nb, dtype=np.arange(1).dtype)  # np.arange's integers, as the plant's row index
-    series.series_compiled()(col, col, col, col, col, col, col, ib, parts, kinv, k, c, False, seg, 4, np.empty((nb, 2)))
+    loop = engine.compiled(series)["series_rows"]
+    sc = np.empty(series.scratch_size(nq))
+    loop(col, col, col, col, col, col, col, ib, nq, parts.reshape(-1), kinv, k, c, False, seg, sc, np.empty(2 * nb))

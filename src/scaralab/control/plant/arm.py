@@ -20,7 +20,7 @@ from scaralab.errors import ConfigError
 from scaralab.kernels import engine
 from scaralab.kernels import servo as servo_law
 from scaralab.kernels.arm import arm_constants, forward_dynamics_flat
-from scaralab.kernels.series import series_compiled
+from scaralab.kernels import series as series_law
 from scaralab.models.rigid_arm import LumpedArm, forward_dynamics, lumped_arm, mass_matrix
 from scaralab.robot.drives import curve_breaks
 
@@ -152,8 +152,8 @@ class ArmPlant:
         self.wc = np.array([w if w is not None else inf for w in cl], dtype=float).reshape(self.n, 2)
         #: conditional integration (the anti-windup rule); False only to show what it prevents (tests)
         self.anti_windup = True
-        #: a quasi-static plant without dynamic vectors evaluates its series springs in the compiled loop
-        #: (False: the array expressions, the reference; tests)
+        #: a quasi-static plant without dynamic vectors evaluates its series springs in the kernels' loop
+        #: (scaralab.kernels.series; False: the array expressions, the reference; tests)
         self.compiled_series = True
         # flexible links: the reduced model's link-side mass parts, bending stiffness and tool-point rows; the
         # quasi-static vectors' rows (mass coupling, stiffness, damping coupling, tool-point rows)
@@ -207,21 +207,21 @@ class ArmPlant:
                     )  # (B, 2, 7)
                 else:
                     self._seg_table = np.zeros((self.n, 2, 7))
-                self._loop_args = (
-                    np.ascontiguousarray(self.m_all[:, :, :2, :]),
-                    np.ascontiguousarray(self.k_ss_inv),
-                    np.ascontiguousarray(self.k),
-                    np.ascontiguousarray(self.c),
-                    self.curved,
-                    self._seg_table,
-                    _SERIES_NEWTON_STEPS,
-                )
         self.i_eta = 8
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
         self.n_state = self.i_tau + (2 if self.current_loop else 0)
-        #: rigid links (the flexible-joint plant): the whole right-hand side is the kernels' closed loop
-        self.rigid = not self.nf and not self.nq
+        # the series springs' constants of scaralab.kernels.series (flat; placeholders without quasi-static vectors)
+        if self.nq and not self.nf:
+            self._series = (
+                self.nq,
+                _column(self.m_all[:, :, :2, :]),
+                _column(self.k_ss_inv),
+                _column(self._seg_table),
+            )
+        else:
+            self._series = (0, np.zeros(1), np.zeros(1), np.zeros(1))
+        self._rows_index: dict[int, np.ndarray] = {}
         # the joint law's constants per arm and joint, flat (scaralab.kernels.servo.PARAMETERS), and the rigid
         # links' constants per arm (scaralab.kernels.arm.arm_constants)
         if self.curved:
@@ -351,10 +351,28 @@ class ArmPlant:
         ct, sn = np.cos(th), np.sin(th)
         return np.stack([ct * local[..., 0] - sn * local[..., 1], sn * local[..., 0] + ct * local[..., 1]], axis=-1)
 
-    def _arm_index(self, lead: tuple) -> np.ndarray:
-        """The arm of each joint row of states with leading shape ``lead`` (..., B), joints interleaved."""
-        count = int(np.prod(lead, dtype=np.int64))
-        return np.tile(np.repeat(np.arange(self.n), 2), max(count // self.n, 0))
+    @property
+    def kernel_law(self) -> bool:
+        """Whether the whole right-hand side runs as the kernels' :func:`scaralab.kernels.servo.closed_loop_rows`.
+
+        True where the links accelerate as rigid ones: rigid links, and quasi-static bending vectors without
+        dynamic ones (the springs in series with the links' compliance, :mod:`scaralab.kernels.series`).
+        """
+        return not self.nf and (not self.nq or self.compiled_series)
+
+    def _arm_index(self, lead: tuple, per: int = 2) -> np.ndarray:
+        """The arm of each row of states with leading shape ``lead`` (..., B): ``per`` rows per arm (joints interleaved).
+
+        Cached per row count: the right-hand side asks for the same few shapes tens of thousands of times.
+        """
+        count = math.prod(lead)
+        key = count * 4 + per
+        index = self._rows_index.get(key)
+        if index is None:
+            index = np.tile(np.repeat(np.arange(self.n), per), max(count // self.n, 0))
+            index.flags.writeable = False
+            self._rows_index[key] = index
+        return index
 
     def spring_elastic(self, st: np.ndarray) -> np.ndarray:
         """Elastic joint torque [N m], shape (B, 2): K (θm − q), or the reducer's catalogue curve.
@@ -447,21 +465,16 @@ class ArmPlant:
         nf = self.nf
         if nf == 0 and self.compiled_series:
             flat = st.reshape(-1, st.shape[-1])
-            cols = [np.ascontiguousarray(flat[:, j]) for j in (1, 4, 5)]
-            e = flat[:, 2:4] - flat[:, 0:2]
-            de = flat[:, 6:8] - flat[:, 4:6]
-            ib = np.tile(np.arange(self.n), flat.shape[0] // self.n)
-            out = np.empty((flat.shape[0], 2))
-            series_compiled()(
-                *cols,
-                np.ascontiguousarray(e[:, 0]),
-                np.ascontiguousarray(e[:, 1]),
-                np.ascontiguousarray(de[:, 0]),
-                np.ascontiguousarray(de[:, 1]),
-                ib,
-                *self._loop_args,
-                out,
-            )
+            n = flat.shape[0]
+            nq, parts, kinv, seg = self._series
+            out = np.empty(2 * n)
+            args = (
+                _column(flat[:, 1]), _column(flat[:, 4]), _column(flat[:, 5]), _column(flat[:, 2] - flat[:, 0]),
+                _column(flat[:, 3] - flat[:, 1]), _column(flat[:, 6] - flat[:, 4]), _column(flat[:, 7] - flat[:, 5]),
+                self._arm_index(st.shape[:-1], 1), nq, parts, kinv, _column(self.k), _column(self.c), self.curved, seg,
+                np.empty(series_law.scratch_size(nq)), out,
+            )  # fmt: skip
+            engine.call("series_rows", n, args, (16,), series_law)
             return out.reshape(st.shape[:-1] + (2,))
         nx = 2 + nf
         w, dw = self._weights(st[..., 1])
@@ -496,7 +509,7 @@ class ArmPlant:
             )
 
         kt, b = segment(e)
-        for _ in range(_SERIES_NEWTON_STEPS):
+        for _ in range(series_law.STEPS):
             ktm = kt[..., :, None] * eye
             f = solve(eye + ktm @ g, kt * e + b + self.c * solve(eye + g @ ktm, de))
             phi = e - np.einsum("...ij,...j->...i", g, f)
@@ -528,11 +541,13 @@ class ArmPlant:
             z' = e_v, zero where the command saturates in the direction e_v pushes it (None without
             integrator).
         """
-        lead = np.broadcast_shapes(st.shape[:-1], ref.shape[:-1])
-        st = np.broadcast_to(st, lead + st.shape[-1:])
-        ref = np.broadcast_to(ref, lead + (6,))
+        lead = st.shape[:-1]
+        if ref.shape[:-1] != lead:
+            lead = np.broadcast_shapes(lead, ref.shape[:-1])
+            st = np.broadcast_to(st, lead + st.shape[-1:])
+            ref = np.broadcast_to(ref, lead + (6,))
         z = st[..., self.i_z : self.i_z + 2] if self.pi else np.zeros(lead + (2,))
-        n = int(np.prod(lead, dtype=np.int64)) * 2
+        n = math.prod(lead) * 2
         u, zdot = np.empty(n), np.empty(n)
         args = (
             _column(ref[..., 0:2]), _column(ref[..., 2:4]), _column(ref[..., 4:6]), _column(st[..., 2:4]),
@@ -633,10 +648,17 @@ class ArmPlant:
         ndarray, shape (B, n_state)
             (q', θm' [rad/s], q'', θm'' [rad/s^2], [η', η''], [z'], [τ' (N m/s)]).
         """
+        if self.kernel_law and st.ndim == 2:
+            out = np.empty(st.size)
+            zd = np.zeros(2 * self.n) if zdot is None or not self.pi else _column(zdot)
+            args = (_column(st), _column(u), zd, self.n, self.n_state, self.i_z, self.i_tau, self.pi, self.current_loop,
+                    self.curved) + self._series_args() + (self._par, self._fd_rows, out)  # fmt: skip
+            engine.call("derivative_rows", 2 * self.n, args, (17,), servo_law)
+            return out.reshape(st.shape)
         f = self.spring(st)
         acc = self.link_dynamics(st, f)
         lead = st.shape[:-1]
-        n = int(np.prod(lead, dtype=np.int64)) * 2
+        n = math.prod(lead) * 2
         tq = st[..., self.i_tau : self.i_tau + 2] if self.current_loop else np.zeros(lead + (2,))
         ddth, dtq = np.empty(n), np.empty(n)
         args = (_column(u), _column(f), _column(tq), self._arm_index(lead), self._par, self.current_loop, ddth, dtq)
@@ -658,8 +680,9 @@ class ArmPlant:
         """d(state)/dt under the servo following reference rows ``ref`` (B, 6): the right-hand side of every
         servo simulation.
 
-        On rigid links the kernels' :func:`scaralab.kernels.servo.closed_loop_rows` (the same law as
-        :meth:`command` and :meth:`derivative`, in one loop); else :meth:`command` and :meth:`derivative`.
+        Where the links accelerate as rigid ones (:attr:`kernel_law`) the kernels'
+        :func:`scaralab.kernels.servo.closed_loop_rows` (the same law as :meth:`command` and :meth:`derivative`,
+        in one loop); else :meth:`command` and :meth:`derivative`.
 
         Parameters
         ----------
@@ -672,24 +695,28 @@ class ArmPlant:
         -------
         ndarray, shape (B, n_state)
         """
-        if not (self.rigid and st.ndim == 2):
+        if not (self.kernel_law and st.ndim == 2):
             u, zdot = self.command(st, ref)
             return self.derivative(st, u, zdot)
         out = np.empty(st.size)
         rows = _column(np.broadcast_to(ref, (self.n, 6)))
         args = (0.0, _column(st), rows, 0.0, 1.0, 0) + self._law_flags(True, False) + (out,)
-        engine.call("closed_loop_rows", 2 * self.n, args, (19,), servo_law)
+        engine.call("closed_loop_rows", 2 * self.n, args, (24,), servo_law)
         return out.reshape(st.shape)
+
+    def _series_args(self) -> tuple:
+        """The series springs' arguments of the kernels' loops (nq, parts, K_ss⁻¹, curve table, fresh scratch)."""
+        return self._series + (np.empty(series_law.scratch_size(self._series[0])),)
 
     def _law_flags(self, servo: bool, energy: bool) -> tuple:
         """The arguments of :func:`scaralab.kernels.servo.closed_loop_rows` after the reference grid."""
         return (
             self.n, self.n_state, self.i_z, self.i_tau, bool(servo), self.pi and bool(servo), self.current_loop,
             self.limited and bool(servo), self.anti_windup, self.curved, bool(energy), self._par, self._fd_rows,
-        )  # fmt: skip
+        ) + self._series_args()  # fmt: skip
 
     def law_arguments(self, table: ReferenceTable, servo: bool = True, energy: bool = False) -> tuple | None:
-        """The right-hand side of a servo simulation on rigid links as kernel arguments, or None (bending links).
+        """The right-hand side of a servo simulation as kernel arguments, or None (dynamic bending vectors).
 
         The arguments of :func:`scaralab.kernels.servo.closed_loop_rows` after ``(t, y)`` and before ``out``
         (and of the compiled integrator :func:`scaralab.kernels.dopri.dopri_advance` after ``t_end``): the
@@ -707,9 +734,9 @@ class ArmPlant:
         Returns
         -------
         tuple or None
-            None unless the plant has rigid links (:attr:`rigid`).
+            None unless the links accelerate as rigid ones (:attr:`kernel_law`).
         """
-        if not self.rigid:
+        if not self.kernel_law:
             return None
         rows = np.ascontiguousarray(table.rows, dtype=float).reshape(-1)
         return (rows, float(table.t0), float(table.dt), int(table.last)) + self._law_flags(servo, energy)
@@ -771,12 +798,6 @@ class ArmPlant:
             k4 = self.derivative(st + h * k3, u)
             st = st + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return st
-
-
-#: at most this many segment solves of the series spring relation of a quasi-static plant with a
-#: catalogue-curve reducer (piecewise linear: exact once on the right segment; the series compliance is a
-#: few per cent of the spring's, so the first solve's segment almost always is, the second then is)
-_SERIES_NEWTON_STEPS = 4
 
 
 _EYE2 = np.eye(2)
