@@ -507,7 +507,7 @@ def test_warm_up_loads_every_kernel_once():
     assert set(loops) >= set(trig.LOOPS) and all(loops[name].signatures for name in trig.LOOPS)
     assert engine.compiled(modal)["modal2_loop"].signatures
     assert len(arm.fd_compiled().signatures) >= 2  # the rigid arm's contiguous and the plant's strided columns
-    assert series.series_compiled().signatures
+    assert engine.compiled(series)["series_rows"].signatures
     before = {name: len(loops[name].signatures) for name in trig.LOOPS}
     warm_up()  # a second call: nothing new
     assert before == {name: len(loops[name].signatures) for name in trig.LOOPS}

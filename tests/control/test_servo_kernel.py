@@ -293,3 +293,32 @@ def test_derivative_rows_are_the_array_form(name):
         assert np.all(rows[..., plant.i_z : plant.i_z + 2] == 0.0)
         zd = rng.normal(size=(2, 2))
         assert np.array_equal(plant.derivative(states[0], u[0], zd)[:, plant.i_z : plant.i_z + 2], zd)
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_held_rk4_kernel_is_the_array_steps(name):
+    # ArmPlant.rk4_hold on (B, n_state) states runs the kernels' hold_rows; the same steps written with numpy on
+    # ArmPlant.derivative (the elementwise operations in the same order): the same bits, interpreted and compiled
+    robot = ROBOTS[name]
+    plant = pl.ArmPlant([robot, robot])
+    table = _table([robot, robot])
+    rng = np.random.default_rng(13)
+    dt, substeps = np.array([[3e-3], [1.7e-3]]), 3
+    h = dt / substeps  # as rk4_hold divides it (a step per arm, as the preview's estimate rows take)
+    for t, st in zip(rng.uniform(0.0, 1.5, 10), _states(plant, table, rng, 10)):
+        u = plant.command(st, table(t))[0]
+        ref = st
+        for _ in range(substeps):
+            k1 = plant.derivative(ref, u)
+            k2 = plant.derivative(ref + 0.5 * h * k1, u)
+            k3 = plant.derivative(ref + 0.5 * h * k2, u)
+            k4 = plant.derivative(ref + h * k3, u)
+            ref = ref + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        assert np.array_equal(plant.rk4_hold(st, u, dt, substeps), ref)
+        assert np.array_equal(plant.rk4_hold(st, u, 2e-3, 2), plant.rk4_hold(st, u, np.full((2, 1), 2e-3), 2))
+        n = st.size
+        out = np.empty(n)
+        args = (st.ravel(), u.ravel(), np.zeros(4), h.ravel(), substeps, 2, plant.n_state, plant.i_z, plant.i_tau,
+                plant.pi, plant.current_loop, plant.curved) + plant._series_args() + (plant._par, plant._fd_rows)  # fmt: skip
+        engine.compiled(law)["hold_rows"](*args, *(np.empty(n) for _ in range(5)), out)
+        assert np.array_equal(out, ref.ravel())

@@ -49,10 +49,10 @@ __all__ = [
     "arm_rates",
     "closed_loop_rows",
     "derivative_rows",
+    "hold_rows",
     "command_rows",
     "spring_rows",
     "motor_rows",
-    "curve_rows",
 ]
 
 #: the scalar helpers (inlined into the compiled loops) and the row loops of this module
@@ -66,7 +66,7 @@ HELPERS = (
     "series_row",
     "arm_rates",
 )
-LOOPS = ("closed_loop_rows", "derivative_rows", "command_rows", "spring_rows", "motor_rows", "curve_rows")
+LOOPS = ("closed_loop_rows", "derivative_rows", "hold_rows", "command_rows", "spring_rows", "motor_rows")
 
 #: the per-joint constants, in their order in a parameter row: servo gains kp [N m/rad], kd [N m s/rad],
 #: the integrator's k_i [N m/rad], the integrator cascade's position gain kpos [1/s], kp/kd [1/s] (0 without
@@ -449,6 +449,48 @@ def derivative_rows(y, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv
         )  # fmt: skip
 
 
+def hold_rows(
+    y, u, zd, h, substeps, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k1, k2, k3, k4, yt, out
+):  # noqa: ANN001, ANN201, E501
+    """Classical RK4 steps of B arms with the torque commands held (zero-order hold): :func:`derivative_rows` per stage.
+
+    The elementwise operations of :meth:`scaralab.control.plant.ArmPlant.rk4_hold` in its order (the same bits).
+
+    Parameters
+    ----------
+    y : sequence of float, shape (nb * ns,)
+        States at the start, arm after arm (as :func:`closed_loop_rows`).
+    u, zd : sequence of float, shape (nb * 2,)
+        Torque commands [N m] (link side) and integrator rates [rad/s] held over the steps.
+    h : sequence of float, shape (nb,)
+        Each arm's step [s].
+    substeps : int
+        Steps.
+    nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd
+        As :func:`derivative_rows`.
+    k1, k2, k3, k4, yt : sequence of float, shape (nb * ns,)
+        Scratch: the stages and the stage state.
+    out : sequence of float, shape (nb * ns,)
+        The states at the end, written in place.
+    """
+    n = nb * ns
+    for j in range(n):
+        out[j] = y[j]
+    for _ in range(substeps):
+        derivative_rows(out, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k1)
+        for j in range(n):
+            yt[j] = out[j] + 0.5 * h[j // ns] * k1[j]
+        derivative_rows(yt, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k2)
+        for j in range(n):
+            yt[j] = out[j] + 0.5 * h[j // ns] * k2[j]
+        derivative_rows(yt, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k3)
+        for j in range(n):
+            yt[j] = out[j] + h[j // ns] * k3[j]
+        derivative_rows(yt, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k4)
+        for j in range(n):
+            out[j] = out[j] + h[j // ns] / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
 def command_rows(qr, dqr, tff, th, dth, z, ib, par, pi, limited, aw, u, zdot):  # noqa: ANN001, ANN201
     """:func:`joint_command` on n rows of joint values (row i: the constants of arm ``ib[i]``, joint i % 2).
 
@@ -517,19 +559,3 @@ def motor_rows(u, f, tq, ib, par, cl, ddth, dtq):  # noqa: ANN001, ANN201
     for i in range(len(ddth)):
         p = (ib[i] * 2 + i % 2) * NP
         ddth[i], dtq[i], _ = motor_rates(u[i], f[i], tq[i], par[p + 9], par[p + 10], cl)
-
-
-def curve_rows(phi, k1, k2, k3, t1, t2, phi1, phi2, out):  # noqa: ANN001, ANN201
-    """The catalogue curve's torque (:func:`joint_spring` without damper) on n rows [N m].
-
-    Parameters
-    ----------
-    phi : sequence of float, shape (n,)
-        Torsion [rad].
-    k1, k2, k3, t1, t2, phi1, phi2 : sequence of float, shape (n,)
-        The curve of each row (:func:`joint_spring`).
-    out : sequence of float, shape (n,)
-        The torques, written in place.
-    """
-    for i in range(len(out)):
-        out[i] = joint_spring(phi[i], 0.0, 0.0, 0.0, True, k1[i], k2[i], k3[i], t1[i], t2[i], phi1[i], phi2[i])

@@ -12,7 +12,7 @@ import types
 
 import numpy as np
 
-from scaralab.kernels import arm, engine, kinematics, modal, series, trig
+from scaralab.kernels import arm, dopri, engine, kinematics, modal, series, servo, trig
 
 __all__ = ["warm_up"]
 
@@ -26,7 +26,7 @@ def warm_up() -> None:
     (read-only contiguous inputs of :func:`scaralab.kernels.engine.flat` for the kinematics and modal loops;
     read-only views and copies for the forward dynamics, as :func:`scaralab.models.rigid_arm.forward_dynamics`
     passes them, and the strided state columns of the servo-driven arm's plant; the series-spring loop's
-    arrays), so that later calls of any size run compiled.  The trigonometric loops come first: numba is then
+    arrays; the servo-driven arm's law and its compiled integrator on the plant's argument types), so that later calls of any size run compiled.  The trigonometric loops come first: numba is then
     imported by :func:`scaralab.kernels.engine.compiled`, which tunes its code generator (as when they run
     first anyway).  Nothing is computed for a result: the bits of every later call are the same either way.
     A second call returns at once.
@@ -52,6 +52,7 @@ def warm_up() -> None:
     modal.frequencies_2dof(q, (0.5, 0.05, 0.04, 2e4, 0.0, 1e4))
     _warm_forward_dynamics()
     _warm_series()
+    _warm_servo()
     _WARM.append(True)
 
 
@@ -87,7 +88,38 @@ def _warm_series() -> None:
     k = np.full(2, 1e4)
     c = np.zeros(2)
     seg = np.zeros(2 * series.SEGMENT)
-    ib = np.zeros(nb, dtype=np.arange(1).dtype)  # np.arange's integers, as the plant's row index
+    ib = np.zeros(nb, dtype=np.arange(1).dtype)  # np.arange's integers, as the plant's cached row index: read-only
+    ib.flags.writeable = False
     loop = engine.compiled(series)["series_rows"]
     sc = np.empty(series.scratch_size(nq))
     loop(col, col, col, col, col, col, col, ib, nq, parts.reshape(-1), kinv, k, c, False, seg, sc, np.empty(2 * nb))
+
+
+def _warm_servo() -> None:
+    """The servo law's loops and the compiled Dormand-Prince steps on the argument types of the plant (one arm)."""
+    nb, ns = 1, 8
+    n = nb * ns
+    loops = engine.compiled(servo)
+    par = np.zeros(nb * 2 * servo.NP)
+    par[9 :: servo.NP] = 1.0  # rotor inertia B: finite rates
+    fd = np.array([0.0, 0.0, 1.0, 0.1])
+    dummy = (0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))  # no series springs
+    flags = (nb, ns, 8, 8, True, False, False, True, True, False, False, par, fd) + dummy
+    y = np.zeros(n)
+    rows = np.zeros(2 * nb * 6)
+    loops["closed_loop_rows"](0.0, y, rows, 0.0, 1.0, 1, *flags, np.empty(n))
+    col = np.zeros(2 * nb)
+    loops["derivative_rows"](y, col, col, nb, ns, 8, 8, False, False, False, *dummy, par, fd, np.empty(n))
+    step = np.full(nb, 1e-3)
+    loops["hold_rows"](
+        y, col, col, step, 1, nb, ns, 8, 8, False, False, False, *dummy, par, fd, *(np.empty(n) for _ in range(6))
+    )
+    ib = np.zeros(2 * nb, dtype=np.arange(1).dtype)  # the plant's cached row index: read-only
+    ib.flags.writeable = False
+    loops["command_rows"](col, col, col, col, col, col, ib, par, False, True, True, np.empty(2 * nb), np.empty(2 * nb))
+    loops["spring_rows"](col, col, ib, par, False, np.empty(2 * nb))
+    loops["motor_rows"](col, col, col, ib, par, False, np.empty(2 * nb), np.empty(2 * nb))
+    st = np.array([0.0, 1e-3, np.nan, 1e-6, 1e-8, 1e-3, 1.0, 1e-3, 0.0, 1e4, 0.0, 0.0])  # one step to t_bound
+    t_eval = np.array([1e-3])
+    args = (st, y.copy(), np.zeros(n), np.zeros((dopri.N_STAGES + 1, n)), y.copy(), t_eval, 0, np.empty((n, 1)))
+    engine.compiled(dopri)["dopri_advance"](*args, 1e-3, rows, 0.0, 1.0, 1, *flags)

@@ -60,7 +60,8 @@ References
 
 from __future__ import annotations
 
-from scaralab.control.plant.arm import ArmPlant, total_energy
+from scaralab.control.plant.arm import ArmPlant
+from scaralab.control.plant.energy import total_energy
 from scaralab.control.plant.bending import (
     BENDING_DAMPING_RATIO,
     LIGHT_DAMPING_RATIO,

@@ -1,4 +1,4 @@
-"""The equation of motion of the servo-driven arm: :class:`ArmPlant`, and the arm's energy.
+"""The equation of motion of the servo-driven arm: :class:`ArmPlant`.
 
 :class:`ArmPlant` is the one nonlinear equation of motion of the package (its docstring), vectorised over
 a leading batch axis: the link side (rigid links by :func:`scaralab.models.rigid_arm.forward_dynamics`, or
@@ -19,45 +19,12 @@ from scaralab.control.plant.reference import ReferenceTable
 from scaralab.errors import ConfigError
 from scaralab.kernels import engine
 from scaralab.kernels import servo as servo_law
-from scaralab.kernels.arm import arm_constants, forward_dynamics_flat
 from scaralab.kernels import series as series_law
+from scaralab.kernels.arm import arm_constants, forward_dynamics_flat
 from scaralab.models.rigid_arm import LumpedArm, forward_dynamics, lumped_arm, mass_matrix
 from scaralab.robot.drives import curve_breaks
 
-__all__ = ["ArmPlant", "total_energy"]
-
-
-def total_energy(robot: Any, q: Any, dq: Any, theta: Any, dtheta: Any) -> np.ndarray:
-    """Kinetic energy of links and rotors plus the spring energy [J], shape (...).
-
-    E = ½ q'ᵀ M(q) q' + ½ θm'ᵀ B θm' + ½ (θm − q)ᵀ K (θm − q).
-
-    Parameters
-    ----------
-    robot : Scara
-        The robot (mass matrix, rotor inertias, joint stiffness).
-    q : array_like [rad], shape (..., 2)
-        Link angles.
-    dq : array_like [rad/s], shape (..., 2)
-        Link rates.
-    theta : array_like [rad], shape (..., 2)
-        Motor angles referred to the link side.
-    dtheta : array_like [rad/s], shape (..., 2)
-        Motor rates referred to the link side.
-
-    Returns
-    -------
-    ndarray [J], shape (...)
-        Total mechanical energy.
-    """
-    q, dq, theta, dtheta = (np.asarray(v, dtype=float) for v in (q, dq, theta, dtheta))
-    m = mass_matrix(robot, q[..., 1])
-    e = theta - q
-    return (
-        0.5 * np.einsum("...i,...ij,...j->...", dq, m, dq)
-        + 0.5 * np.sum(np.asarray(robot.drives.reflected_inertia) * dtheta**2, axis=-1)
-        + 0.5 * np.sum(np.asarray(robot.joints.stiffness) * e**2, axis=-1)
-    )
+__all__ = ["ArmPlant"]
 
 
 class ArmPlant:
@@ -773,6 +740,9 @@ class ArmPlant:
     def rk4_hold(self, st: np.ndarray, u: np.ndarray, dt: float, substeps: int = 2) -> np.ndarray:
         """Advance the state (B, n_state) over ``dt`` [s] with the torques (B, 2) held (zero-order hold), classical RK4.
 
+        Where the links accelerate as rigid ones (:attr:`kernel_law`) the kernels'
+        :func:`scaralab.kernels.servo.hold_rows` (the same operations on :meth:`derivative`'s rows, one call).
+
         Parameters
         ----------
         st : ndarray, shape (B, n_state)
@@ -780,8 +750,8 @@ class ArmPlant:
         u : ndarray [N m], shape (B, 2)
             Motor torque commands held over the step, link side (no integrator runs: the sampled-data
             controller replaces the servo).
-        dt : float
-            Step [s].
+        dt : float or ndarray, shape (B, 1)
+            Step [s] (per arm).
         substeps : int
             RK4 steps within ``dt``.
 
@@ -791,6 +761,15 @@ class ArmPlant:
             The state at the end of the step.
         """
         h = dt / substeps
+        steps = np.asarray(h, dtype=float)
+        if self.kernel_law and st.ndim == 2 and steps.shape in ((), (self.n, 1)):
+            n = st.size
+            out, scratch = np.empty(n), [np.empty(n) for _ in range(5)]
+            args = (_column(st), _column(u), np.zeros(2 * self.n), np.array(np.broadcast_to(steps, (self.n, 1))[:, 0]),
+                    int(substeps), self.n, self.n_state, self.i_z, self.i_tau, self.pi, self.current_loop,
+                    self.curved) + self._series_args() + (self._par, self._fd_rows, *scratch, out)  # fmt: skip
+            engine.call("hold_rows", 8 * substeps * self.n, args, (24,), servo_law)
+            return out.reshape(st.shape)
         for _ in range(substeps):
             k1 = self.derivative(st, u)
             k2 = self.derivative(st + 0.5 * h * k1, u)
