@@ -40,6 +40,7 @@ Motion limits and the search
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -211,9 +212,8 @@ def _legs(
     ``design_model``: the model the shapers are designed on, default ``model``)."""
     legs = []
     if lift_m > 0.0:
-        up = plan_point_to_point([0.0], [lift_m], quill.z)
-        down = plan_point_to_point([lift_m], [0.0], quill.z)
-        t_bu = _first_time_above(up, blend * lift_m)
+        zl = quill.z
+        up, down, t_bu = _rise(float(lift_m), float(blend), tuple(zl.velocity), tuple(zl.acceleration), tuple(zl.jerk))
         t_z = up.duration_s
     else:
         t_bu = t_z = 0.0
@@ -275,6 +275,18 @@ def _legs(
             z_segments = ()
         legs.append(_Leg(plan, prof, t_bu, descent_end, z_segments, yaw_prof))
     return legs
+
+
+@functools.lru_cache(maxsize=64)
+def _rise(
+    lift_m: float, blend: float, velocity: tuple, acceleration: tuple, jerk: tuple
+) -> tuple[MotionProfile, MotionProfile, float]:
+    """The quill's rise and descent by ``lift_m`` [m] at its limits and the time [s] the rise passes the blend
+    height; the same for every candidate of a search (its legs differ in the horizontal move): computed once."""
+    limits = MotionLimits(velocity, acceleration, jerk)
+    up = plan_point_to_point([0.0], [lift_m], limits)
+    down = plan_point_to_point([lift_m], [0.0], limits)
+    return up, down, _first_time_above(up, blend * lift_m)
 
 
 def _first_time_above(profile: MotionProfile, level: float) -> float:
