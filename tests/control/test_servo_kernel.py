@@ -322,3 +322,22 @@ def test_held_rk4_kernel_is_the_array_steps(name):
                 plant.pi, plant.current_loop, plant.curved) + plant._series_args() + (plant._par, plant._fd_rows)  # fmt: skip
         engine.compiled(law)["hold_rows"](*args, *(np.empty(n) for _ in range(5)), out)
         assert np.array_equal(out, ref.ravel())
+
+
+def test_announced_holds_run_compiled_with_the_same_bits():
+    # a sampled-data loop that announces more held steps than the interpreted budget runs compiled from its first
+    # call (engine.reserve); the interpreted hold_rows on lists gives the compiled call's bits
+    robot = ROBOTS["scara-600"]
+    plant = pl.ArmPlant([robot, robot])
+    assert engine.reserve(engine.INTERPRET_BUDGET + 1, law) and engine.is_compiled(law)
+    plant.reserve_holds(10)  # returns at once once compiled
+    table = _table([robot, robot])
+    st = _states(plant, table, np.random.default_rng(17), 1)[0]
+    u = plant.command(st, table(0.3))[0]
+    args = (st.ravel().tolist(), u.ravel().tolist(), [0.0] * 4, [1e-3, 1e-3], 2, 2, plant.n_state, plant.i_z,
+            plant.i_tau, plant.pi, plant.current_loop, plant.curved) + tuple(
+        a.tolist() if isinstance(a, np.ndarray) else a for a in plant._series_args() + (plant._par, plant._fd_rows)
+    )  # fmt: skip
+    scratch = [[0.0] * st.size for _ in range(6)]
+    law.hold_rows(*args, *scratch)
+    assert np.array_equal(plant.rk4_hold(st, u, 2e-3, 2).ravel(), np.asarray(scratch[-1]))

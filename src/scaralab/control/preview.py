@@ -776,6 +776,10 @@ def simulate_preview_nonlinear(
     h_rows = np.repeat([design.dt / substeps, design.dt / (2 * substeps)][:copies], nb)[:, None]
     fine_arm = ArmPlant(held) if error_estimate else None
 
+    arm.reserve_holds(n * substeps, 1)
+    if fine_arm is not None:
+        fine_arm.reserve_holds(n * substeps, 1)
+
     def loop() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         st = np.repeat(np.concatenate([qr[0], qr[0], dqr[0], dqr[0]])[None, :], rows, axis=0)  # (rows, 8)
         xh = st - offset

@@ -35,6 +35,7 @@ __all__ = [
     "compiled",
     "run",
     "call",
+    "reserve",
     "is_compiled",
     "flat",
 ]
@@ -194,6 +195,36 @@ def run(name: str, n: int, inputs: tuple, scalars: tuple, outputs: tuple, module
     for o, values in zip(outputs, lists):
         o[:] = values
     return ret
+
+
+def reserve(n: int, module: types.ModuleType) -> bool:
+    """Announce ``n`` rows of calls about to run: load the compiled loops now if they would spend the interpreted budget.
+
+    A computation that knows its size (a sampled-data loop of many held steps) runs compiled from its first call
+    instead of interpreting until the budget is spent and then loading numba anyway.  The same bits either way.
+
+    Parameters
+    ----------
+    n : int
+        Rows the coming calls evaluate in all [-] (the measure of :func:`call`).
+    module : module
+        The module of loops they run.
+
+    Returns
+    -------
+    bool
+        Whether the calls will run compiled.
+
+    Examples
+    --------
+    >>> from scaralab.kernels import engine, trig
+    >>> engine.reserve(0, trig) in (True, False)
+    True
+    """
+    if _COMPILED or n > INTERPRET_MAX or _interpreted + n > INTERPRET_BUDGET:
+        compiled(module)
+        return True
+    return False
 
 
 def is_compiled(module: types.ModuleType) -> bool:

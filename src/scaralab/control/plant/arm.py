@@ -386,17 +386,9 @@ class ArmPlant:
     def _weights(self, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The (1, cos, sin, cos², sin², sin cos) weights of the mass parts and their q2-derivatives."""
         c, s = np.cos(q2), np.sin(q2)
-        w, dw = np.empty(q2.shape + (6,)), np.empty(q2.shape + (6,))
         sc = s * c
-        w[..., 0], w[..., 1], w[..., 2], w[..., 3], w[..., 4], w[..., 5] = 1.0, c, s, c * c, s * s, sc
-        dw[..., 0], dw[..., 1], dw[..., 2], dw[..., 3], dw[..., 4], dw[..., 5] = (
-            0.0,
-            -s,
-            c,
-            -2.0 * sc,
-            2.0 * sc,
-            c * c - s * s,
-        )
+        w = np.stack([np.ones_like(c), c, s, c * c, s * s, sc], axis=-1)
+        dw = np.stack([np.zeros_like(c), -s, c, -2.0 * sc, 2.0 * sc, c * c - s * s], axis=-1)
         return w, dw
 
     def _relief(
@@ -525,13 +517,9 @@ class ArmPlant:
         return u.reshape(lead + (2,)), (zdot.reshape(lead + (2,)) if self.pi else None)
 
     def servo_torque(self, st: np.ndarray, ref: np.ndarray) -> np.ndarray:
-        """τ = Kp (q_ref − θm) + Kd (q_ref' − θm') + k_i z + τ_ff [N m], shape (B, 2), for reference rows
-        ``ref`` (B, 6) = (q_ref, q_ref', τ_ff), within the drives' limits (the torque command).
+        """The torque command [N m], shape (..., B, 2), of the servo cascade within the drives' limits: :meth:`command`.
 
-        Written as the cascade it is, τ = Kd (ω_cmd − θm') + k_i z + τ_ff with the velocity command
-        ω_cmd = q_ref' + (Kp/Kd)(q_ref − θm): speed limiting clips ω_cmd to ± the joint's maximum speed
-        (motor maximum / N), and the torque saturates at ± N × the motor's peak torque.  Where no limit
-        binds and there is no integrator the expression is the plain PD law, bit for bit.
+        Where no limit binds and there is no integrator: τ = Kp (q_ref − θm) + Kd (q_ref' − θm') + τ_ff, bit for bit.
 
         Parameters
         ----------
@@ -736,6 +724,20 @@ class ArmPlant:
             + 0.5 * np.einsum("...i,...ij,...j->...", x, self.k_bend, x)
             + rot
         )
+
+    def reserve_holds(self, calls: int, substeps: int = 2) -> None:
+        """Announce ``calls`` calls of :meth:`rk4_hold` on (B, n_state) states: compiled from the first if they
+        would spend the interpreted budget (:func:`scaralab.kernels.engine.reserve`; the same bits either way).
+
+        Parameters
+        ----------
+        calls : int
+            Calls to come.
+        substeps : int
+            Their RK4 steps each.
+        """
+        if self.kernel_law:
+            engine.reserve(8 * substeps * self.n * calls, servo_law)
 
     def rk4_hold(self, st: np.ndarray, u: np.ndarray, dt: float, substeps: int = 2) -> np.ndarray:
         """Advance the state (B, n_state) over ``dt`` [s] with the torques (B, 2) held (zero-order hold), classical RK4.
