@@ -12,7 +12,7 @@ import pytest
 from scaralab.cli import main
 from scaralab.control.cycle_time import cycle_time
 from scaralab.control.moves import MoveOptions, joint_reference, point_to_point_reference, run_move
-from scaralab.control.plant import ArmPlant, bending_split, linearised_servo_system, simulate
+from scaralab.control.plant import ArmPlant, bending_split, linearised_servo_system, plant_energy, simulate
 from scaralab.control.plant.bending import (
     BENDING_DAMPING_RATIO,
     QUASI_STATIC_RATIO,
@@ -132,7 +132,7 @@ def test_undamped_free_vibration_conserves_energy():
         t_eval=np.linspace(0, 0.3, 31),
         method="DOP853",
     )
-    e = plant.energy(sol.y.T[:, None, :])[:, 0]
+    e = plant_energy(plant, sol.y.T[:, None, :])[:, 0]
     assert e[0] > 1.0
     assert np.abs(e - e[0]).max() < 1e-6 * e[0]
     bend = 0.5 * np.einsum("ni,ij,nj->n", sol.y.T[:, 8 : 8 + nf], plant.k_bend[0][2:, 2:], sol.y.T[:, 8 : 8 + nf])

@@ -319,7 +319,7 @@ def test_held_rk4_kernel_is_the_array_steps(name):
         n = st.size
         out = np.empty(n)
         args = (st.ravel(), u.ravel(), np.zeros(4), h.ravel(), substeps, 2, plant.n_state, plant.i_z, plant.i_tau,
-                plant.pi, plant.current_loop, plant.curved) + plant._series_args() + (plant._par, plant._fd_rows)  # fmt: skip
+                plant.pi, plant.current_loop, plant.curved) + plant._link_args() + (plant._par, plant._fd_rows)  # fmt: skip
         engine.compiled(law)["hold_rows"](*args, *(np.empty(n) for _ in range(5)), out)
         assert np.array_equal(out, ref.ravel())
 
@@ -336,8 +336,70 @@ def test_announced_holds_run_compiled_with_the_same_bits():
     u = plant.command(st, table(0.3))[0]
     args = (st.ravel().tolist(), u.ravel().tolist(), [0.0] * 4, [1e-3, 1e-3], 2, 2, plant.n_state, plant.i_z,
             plant.i_tau, plant.pi, plant.current_loop, plant.curved) + tuple(
-        a.tolist() if isinstance(a, np.ndarray) else a for a in plant._series_args() + (plant._par, plant._fd_rows)
+        a.tolist() if isinstance(a, np.ndarray) else a for a in plant._link_args() + (plant._par, plant._fd_rows)
     )  # fmt: skip
     scratch = [[0.0] * st.size for _ in range(6)]
     law.hold_rows(*args, *scratch)
     assert np.array_equal(plant.rk4_hold(st, u, 2e-3, 2).ravel(), np.asarray(scratch[-1]))
+
+
+@pytest.mark.parametrize("curve", [True, False])
+def test_bending_plant_runs_the_kernels_law_of_its_array_expressions(curve):
+    # every bending vector dynamic (flexible-link-full): the links' accelerations in the kernels' closed loop
+    # (scaralab.kernels.bending.bending_accel, Gaussian elimination with partial pivoting) against the plant's
+    # array expressions (numpy's LAPACK solve), reached with a leading axis more: equal to rounding.  Two
+    # backward-stable solves of M a = r agree to ~cond(M) eps relative to the solution: 10 cond(M) eps of each
+    # column's largest rate (M mixes rad and m coordinates: cond ~1e7)
+    robot = _quasi_static_600(curve)
+    plant = pl.ArmPlant([robot, robot], model="flexible-link-full")
+    assert plant.nf and not plant.nq and plant.kernel_law
+    table = _table([robot, robot])
+    args = plant.law_arguments(table)
+    lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in args)
+    compiled = engine.compiled(law)["closed_loop_rows"]
+    rng = np.random.default_rng(19)
+    s0 = plant.rest_state(table.rows[0])
+    scale = np.full(plant.n_state, 0.3)
+    scale[2:4], scale[6:8] = 0.02, 30.0
+    scale[8 : 8 + 2 * plant.nf] = 1e-4  # bending coordinates [m or rad] and rates of a vibrating link
+    conds = [np.linalg.cond(np.einsum("k,kij->ij", np.r_[1, math.cos(q), math.sin(q), math.cos(q) ** 2,
+             math.sin(q) ** 2, math.sin(q) * math.cos(q)], plant.m_parts[0])) for q in (0.3, 1.5, 2.5)]  # fmt: skip
+    tol = 10.0 * max(conds) * np.finfo(float).eps
+    assert tol < 1e-7
+    wholes, arrays = [], []
+    for t in rng.uniform(-0.1, 1.8, 20):
+        st = s0 + rng.normal(size=s0.shape) * scale
+        ref = table(t)
+        whole = plant.closed_loop(st, ref)
+        u, zdot = plant.command(st, ref)
+        assert np.array_equal(plant.derivative(st, u, zdot), whole)
+        interpreted = [0.0] * st.size
+        law.closed_loop_rows(float(t), st.ravel().tolist(), *lists, interpreted)
+        out = np.empty(st.size)
+        compiled(float(t), st.ravel(), *args, out)
+        assert np.array_equal(np.asarray(interpreted), whole.ravel())
+        assert np.array_equal(out, whole.ravel())
+        wholes.append(whole)
+        arrays.append(plant.closed_loop(st[None], ref[None])[0])
+    wholes, arrays = np.array(wholes), np.array(arrays)
+    big = np.abs(arrays).max(axis=(0, 1))
+    assert np.all(np.abs(wholes - arrays) <= tol * big + 1e-300), np.abs(wholes - arrays).max(axis=(0, 1)) / big
+
+
+def test_rows_of_states_of_one_arm_are_each_the_arm():
+    # a one-arm plant asked for the rates of several states (rows of a record): every row is that arm's, the
+    # kernels' one call per state and the array form over the rows agreeing to rounding (numpy's forward
+    # dynamics; 1e-12 of each column's largest rate)
+    robot = ROBOTS["scara-600-pi-cl"]
+    plant = pl.ArmPlant([robot])
+    table = _table([robot])
+    states = _states(plant, table, np.random.default_rng(23), 5)[:, 0]  # (5, n_state)
+    ref = np.asarray(table(0.4)).reshape(1, 6)
+    rows = np.stack([plant.closed_loop(st[None], ref)[0] for st in states])
+    together = plant.closed_loop(states, np.broadcast_to(ref, (5, 6)))
+    big = np.abs(rows).max(axis=0)
+    assert np.all(np.abs(together - rows) <= 1e-12 * big), np.abs(together - rows).max(axis=0) / big
+    u = plant.command(states, np.broadcast_to(ref, (5, 6)))[0]
+    held = plant.rk4_hold(states, u, 1e-3)
+    each = np.stack([plant.rk4_hold(st[None], uu[None], 1e-3)[0] for st, uu in zip(states, u)])
+    assert np.all(np.abs(held - each) <= 1e-12 * np.abs(each).max(axis=0) + 1e-15)

@@ -2,8 +2,8 @@
 
 The tableau (C, A, B, E and the dense-output matrix P of scipy's ``RK45``) is defined here once: the
 resumable integrator of the servo simulations (:class:`scaralab.control._ode.DormandPrince`) uses it for any
-right-hand side; for the arms whose links accelerate as rigid ones (the ``flexible-joint`` plant, and the
-``flexible-link`` plant with quasi-static bending vectors only) its step loop runs as
+right-hand side; for the plants whose law the kernels run (every one but a ``flexible-link`` plant with both
+quasi-static and dynamic bending vectors) its step loop runs as
 :func:`dopri_advance`, the same steps (scipy's step-size control, error norm, initial-step rule and quartic
 dense output) on :func:`scaralab.kernels.servo.closed_loop_rows`, compiled by numba so that a batch of moves
 costs microseconds per step instead of the ~70 us of an interpreted right-hand side.  The sums of the stages
@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from scaralab.kernels.arm import rigid_accel  # noqa: F401 (re-bound compiled by the engine)
+from scaralab.kernels.bending import bending_accel  # noqa: F401 (the compiled namespace)
 from scaralab.kernels.servo import HELPERS as SERVO_HELPERS
 from scaralab.kernels.series import SEGMENT, STEPS, curve_segment, series_row  # noqa: F401 (the compiled namespace)
 from scaralab.kernels.servo import (  # noqa: F401 (the compiled namespace)
@@ -135,6 +136,10 @@ def dopri_advance(
     sparts,
     kinv,
     seg,
+    nf,
+    mparts,
+    kbend,
+    cbend,
     sc,
 ):  # noqa: ANN001, ANN201, E501
     """Accepted Dormand-Prince steps on :func:`~scaralab.kernels.servo.closed_loop_rows` until t >= ``t_end``.
@@ -161,7 +166,7 @@ def dopri_advance(
         Outputs, written in place.
     t_end : float
         Time to reach [s].
-    rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy, par, fd, nq, sparts, kinv, seg, sc
+    rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy, par, fd, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc
         The right-hand side's arguments (:func:`~scaralab.kernels.servo.closed_loop_rows`).
 
     Returns
@@ -232,7 +237,7 @@ def dopri_advance(
                     t_s = t + h
                 closed_loop_rows(
                     t_s, y_tmp, rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy,
-                    par, fd, nq, sparts, kinv, seg, sc, k[s],
+                    par, fd, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, k[s],
                 )  # fmt: skip
             err = 0.0
             for j in range(n):

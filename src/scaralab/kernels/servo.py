@@ -12,12 +12,12 @@ per arm, as scalar helpers:
 * :func:`motor_rates` -- the motor side B θm'' = τ - f and the current loop τ' = w_c (τ_cmd - τ);
 * :func:`arm_rates` -- the rates of one arm under given torque commands: the springs (with quasi-static
   bending vectors the springs in series with the links' compliance,
-  :func:`scaralab.kernels.series.series_row`), the rigid links' forward dynamics
-  :func:`scaralab.kernels.arm.rigid_accel` and the motor side;
-* :func:`closed_loop_rows` -- the whole right-hand side of B arms whose link accelerations are the rigid ones
-  (the ``flexible-joint`` plant, and the ``flexible-link`` plant whose bending vectors are all quasi-static) at
-  one time: the reference rows interpolated as :class:`scaralab.control.plant.ReferenceTable` does, the servo
-  command and :func:`arm_rates`.
+  :func:`scaralab.kernels.series.series_row`), the links' accelerations (rigid:
+  :func:`scaralab.kernels.arm.rigid_accel`; with dynamic bending vectors
+  :func:`scaralab.kernels.bending.bending_accel`) and the motor side;
+* :func:`closed_loop_rows` -- the whole right-hand side of B arms at one time (every plant but one with both
+  quasi-static and dynamic bending vectors): the reference rows interpolated as
+  :class:`scaralab.control.plant.ReferenceTable` does, the servo command and :func:`arm_rates`.
 
 The array methods of ``ArmPlant`` (its servo command, springs and motor side, for every plant model) run the
 row loops :func:`command_rows`, :func:`spring_rows`, :func:`motor_rows` and :func:`derivative_rows` on these
@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 
 from scaralab.kernels.arm import rigid_accel
+from scaralab.kernels.bending import bending_accel
 from scaralab.kernels.series import SEGMENT, STEPS, curve_segment, series_row  # noqa: F401 (the compiled namespace)
 
 __all__ = [
@@ -64,6 +65,7 @@ HELPERS = (
     "motor_rates",
     "curve_segment",
     "series_row",
+    "bending_accel",
     "arm_rates",
 )
 LOOPS = ("closed_loop_rows", "derivative_rows", "hold_rows", "command_rows", "spring_rows", "motor_rows")
@@ -243,7 +245,33 @@ def motor_rates(u, f, tq, b, wc, cl):  # noqa: ANN001, ANN201
 
 
 def arm_rates(
-    y, o, b, u1, zd1, u2, zd2, ns, iz, itau, pi, cl, curved, energy, ie, nq, sparts, kinv, seg, sc, par, fd, out
+    y,
+    o,
+    b,
+    u1,
+    zd1,
+    u2,
+    zd2,
+    ns,
+    iz,
+    itau,
+    pi,
+    cl,
+    curved,
+    energy,
+    ie,
+    nq,
+    sparts,
+    kinv,
+    seg,
+    nf,
+    mparts,
+    kbend,
+    cbend,
+    sc,
+    par,
+    fd,
+    out,
 ):  # noqa: ANN001, ANN201, E501
     """The rates of arm ``b`` (its state at ``y[o:o + ns]``) under the torque commands ``u1, u2``, written to ``out``.
 
@@ -268,9 +296,14 @@ def arm_rates(
         Where the energy rates of arm 0 go (two per arm: input power [W], dissipation [W]).
     nq : int
         Quasi-static bending vectors (0: the springs alone).
-    sparts, kinv, seg, sc : sequence of float
-        The series springs' constants and scratch (:func:`~scaralab.kernels.series.series_row`; unused for
-        ``nq = 0``).
+    sparts, kinv, seg : sequence of float
+        The series springs' constants (:func:`~scaralab.kernels.series.series_row`; unused for ``nq = 0``).
+    nf : int
+        Dynamic bending vectors (0: the links' accelerations are the rigid ones).
+    mparts, kbend, cbend : sequence of float
+        The bending links' constants (:func:`~scaralab.kernels.bending.bending_accel`; unused for ``nf = 0``).
+    sc : sequence of float
+        Scratch for either.
     par : sequence of float, shape (B * 2 * NP,)
         The joints' constants (:data:`PARAMETERS`).
     fd : sequence of float, shape (B * 4,)
@@ -298,12 +331,19 @@ def arm_rates(
             th2 - q2, de2, par[p2 + 7], par[p2 + 8], curved, par[p2 + 11], par[p2 + 12], par[p2 + 13],
             par[p2 + 14], par[p2 + 15], par[p2 + 16], par[p2 + 17],
         )  # fmt: skip
-    a1, a2 = rigid_accel(q2, dq1, dq2, f1, f2, fd[b * 4], fd[b * 4 + 1], fd[b * 4 + 2], fd[b * 4 + 3])
+    if nf:
+        bending_accel(y, o, b, nf, f1, f2, mparts, kbend, cbend, sc, out)
+        for j in range(nf):
+            out[o + 8 + j] = y[o + 8 + nf + j]
+    else:
+        out[o + 4], out[o + 5] = rigid_accel(
+            q2, dq1, dq2, f1, f2, fd[b * 4], fd[b * 4 + 1], fd[b * 4 + 2], fd[b * 4 + 3]
+        )
     tq1, tq2 = (y[o + itau], y[o + itau + 1]) if cl else (0.0, 0.0)
     m1, dtq1, ap1 = motor_rates(u1, f1, tq1, par[p1 + 9], par[p1 + 10], cl)
     m2, dtq2, ap2 = motor_rates(u2, f2, tq2, par[p2 + 9], par[p2 + 10], cl)
     out[o], out[o + 1], out[o + 2], out[o + 3] = dq1, dq2, dth1, dth2
-    out[o + 4], out[o + 5], out[o + 6], out[o + 7] = a1, a2, m1, m2
+    out[o + 6], out[o + 7] = m1, m2
     if pi:
         out[o + iz], out[o + iz + 1] = zd1, zd2
     if cl:
@@ -338,14 +378,18 @@ def closed_loop_rows(
     sparts,
     kinv,
     seg,
+    nf,
+    mparts,
+    kbend,
+    cbend,
     sc,
     out,
 ):  # noqa: ANN001, ANN201, E501
-    """d(state)/dt of B servo-driven arms on rigid links at time ``t``: the right-hand side of the plant.
+    """d(state)/dt of B servo-driven arms at time ``t``: the right-hand side of the plant.
 
-    The ``flexible-joint`` plant, and the ``flexible-link`` plant whose bending vectors are all quasi-static
-    (``nq`` > 0, no dynamic one: the links' accelerations are the rigid ones, the springs act in series with
-    the links' compliance).  The reference rows at ``t`` as :class:`scaralab.control.plant.ReferenceTable`
+    Rigid links (the ``flexible-joint`` plant); the ``flexible-link`` plant whose bending vectors are all
+    quasi-static (``nq`` > 0: the links' accelerations are the rigid ones, the springs act in series with the
+    links' compliance) or all dynamic (``nf`` > 0: the bending links' accelerations).  The reference rows at ``t`` as :class:`scaralab.control.plant.ReferenceTable`
     interpolates them (held at the first and last rows), then per arm :func:`joint_command` and
     :func:`arm_rates`.
 
@@ -354,8 +398,9 @@ def closed_loop_rows(
     t : float
         Time [s].
     y : sequence of float, shape (nb * ns [+ 2 nb],)
-        States, arm after arm: (q, θm, q', θm') [rad, rad/s], the integrators z at ``iz``, the current-loop
-        torques at ``itau``; with ``energy`` then (input work, dissipated energy) [J] per arm.
+        States, arm after arm: (q, θm, q', θm') [rad, rad/s], the bending coordinates η and rates η' (``nf``
+        each), the integrators z at ``iz``, the current-loop torques at ``itau``; with ``energy`` then (input
+        work, dissipated energy) [J] per arm.
     rows : sequence of float, shape ((last + 1) * nb * 6,)
         Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]) per sample and arm, on the grid t0 + i dt.
     t0, dt : float
@@ -374,8 +419,8 @@ def closed_loop_rows(
         J1 + J2 + m2 a², J2).
     nq : int
         Quasi-static bending vectors (0: rigid links).
-    sparts, kinv, seg, sc : sequence of float
-        The series springs' constants and scratch (:func:`~scaralab.kernels.series.series_row`).
+    sparts, kinv, seg, nf, mparts, kbend, cbend, sc
+        The series springs' and bending links' constants and scratch (:func:`arm_rates`).
     out : sequence of float, shape like ``y``
         The rates, written in place.
     """
@@ -419,12 +464,14 @@ def closed_loop_rows(
                 par[p2 + 5], par[p2 + 6], pi, limited, aw,
             )  # fmt: skip
         arm_rates(
-            y, o, b, u1, zd1, u2, zd2, ns, iz, itau, pi, cl, curved, energy, nb * ns, nq, sparts, kinv, seg, sc,
+            y, o, b, u1, zd1, u2, zd2, ns, iz, itau, pi, cl, curved, energy, nb * ns, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc,
             par, fd, out,
         )  # fmt: skip
 
 
-def derivative_rows(y, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, out):  # noqa: ANN001, ANN201, E501
+def derivative_rows(
+    y, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, par, fd, out
+):  # noqa: ANN001, ANN201, E501
     """d(state)/dt of B arms under given torque commands: :func:`arm_rates` arm after arm.
 
     Parameters
@@ -437,7 +484,7 @@ def derivative_rows(y, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv
         As :func:`closed_loop_rows`.
     pi, cl, curved : bool
         As :func:`closed_loop_rows`.
-    nq, sparts, kinv, seg, sc, par, fd
+    nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, par, fd
         As :func:`closed_loop_rows`.
     out : sequence of float, shape (nb * ns,)
         The rates, written in place.
@@ -445,12 +492,40 @@ def derivative_rows(y, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv
     for b in range(nb):
         arm_rates(
             y, b * ns, b, u[2 * b], zd[2 * b], u[2 * b + 1], zd[2 * b + 1], ns, iz, itau, pi, cl, curved, False,
-            0, nq, sparts, kinv, seg, sc, par, fd, out,
+            0, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, par, fd, out,
         )  # fmt: skip
 
 
 def hold_rows(
-    y, u, zd, h, substeps, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k1, k2, k3, k4, yt, out
+    y,
+    u,
+    zd,
+    h,
+    substeps,
+    nb,
+    ns,
+    iz,
+    itau,
+    pi,
+    cl,
+    curved,
+    nq,
+    sparts,
+    kinv,
+    seg,
+    nf,
+    mparts,
+    kbend,
+    cbend,
+    sc,
+    par,
+    fd,
+    k1,
+    k2,
+    k3,
+    k4,
+    yt,
+    out,
 ):  # noqa: ANN001, ANN201, E501
     """Classical RK4 steps of B arms with the torque commands held (zero-order hold): :func:`derivative_rows` per stage.
 
@@ -466,7 +541,7 @@ def hold_rows(
         Each arm's step [s].
     substeps : int
         Steps.
-    nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd
+    nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, par, fd
         As :func:`derivative_rows`.
     k1, k2, k3, k4, yt : sequence of float, shape (nb * ns,)
         Scratch: the stages and the stage state.
@@ -477,16 +552,108 @@ def hold_rows(
     for j in range(n):
         out[j] = y[j]
     for _ in range(substeps):
-        derivative_rows(out, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k1)
+        derivative_rows(
+            out,
+            u,
+            zd,
+            nb,
+            ns,
+            iz,
+            itau,
+            pi,
+            cl,
+            curved,
+            nq,
+            sparts,
+            kinv,
+            seg,
+            nf,
+            mparts,
+            kbend,
+            cbend,
+            sc,
+            par,
+            fd,
+            k1,
+        )
         for j in range(n):
             yt[j] = out[j] + 0.5 * h[j // ns] * k1[j]
-        derivative_rows(yt, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k2)
+        derivative_rows(
+            yt,
+            u,
+            zd,
+            nb,
+            ns,
+            iz,
+            itau,
+            pi,
+            cl,
+            curved,
+            nq,
+            sparts,
+            kinv,
+            seg,
+            nf,
+            mparts,
+            kbend,
+            cbend,
+            sc,
+            par,
+            fd,
+            k2,
+        )
         for j in range(n):
             yt[j] = out[j] + 0.5 * h[j // ns] * k2[j]
-        derivative_rows(yt, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k3)
+        derivative_rows(
+            yt,
+            u,
+            zd,
+            nb,
+            ns,
+            iz,
+            itau,
+            pi,
+            cl,
+            curved,
+            nq,
+            sparts,
+            kinv,
+            seg,
+            nf,
+            mparts,
+            kbend,
+            cbend,
+            sc,
+            par,
+            fd,
+            k3,
+        )
         for j in range(n):
             yt[j] = out[j] + h[j // ns] * k3[j]
-        derivative_rows(yt, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, sc, par, fd, k4)
+        derivative_rows(
+            yt,
+            u,
+            zd,
+            nb,
+            ns,
+            iz,
+            itau,
+            pi,
+            cl,
+            curved,
+            nq,
+            sparts,
+            kinv,
+            seg,
+            nf,
+            mparts,
+            kbend,
+            cbend,
+            sc,
+            par,
+            fd,
+            k4,
+        )
         for j in range(n):
             out[j] = out[j] + h[j // ns] / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 

@@ -103,7 +103,8 @@ def _warm_servo() -> None:
     par = np.zeros(nb * 2 * servo.NP)
     par[9 :: servo.NP] = 1.0  # rotor inertia B: finite rates
     fd = np.array([0.0, 0.0, 1.0, 0.1])
-    dummy = (0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))  # no series springs
+    none = np.zeros(1)
+    dummy = (0, none, none, none, 0, none, none, none, np.zeros(1))  # no series springs, no bending links
     flags = (nb, ns, 8, 8, True, False, False, True, True, False, False, par, fd) + dummy
     y = np.zeros(n)
     rows = np.zeros(2 * nb * 6)

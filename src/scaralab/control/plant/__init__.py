@@ -61,7 +61,7 @@ References
 from __future__ import annotations
 
 from scaralab.control.plant.arm import ArmPlant
-from scaralab.control.plant.energy import total_energy
+from scaralab.control.plant.energy import plant_energy, total_energy
 from scaralab.control.plant.bending import (
     BENDING_DAMPING_RATIO,
     LIGHT_DAMPING_RATIO,
@@ -123,6 +123,7 @@ __all__ = [
     "ArmPlant",
     "ReferenceTable",
     "total_energy",
+    "plant_energy",
     "MAX_INTEGRATOR_STEPS",
     "fastest_pole",
     "check_integration_cost",

@@ -17,11 +17,12 @@ from scaralab.control.plant.bending import BendingSplit, condensed_model, quasi_
 from scaralab.control.plant.linearised import FLEXIBLE_PLANTS, check_plant_model
 from scaralab.control.plant.reference import ReferenceTable
 from scaralab.errors import ConfigError
+from scaralab.kernels import bending as bending_law
 from scaralab.kernels import engine
 from scaralab.kernels import servo as servo_law
 from scaralab.kernels import series as series_law
 from scaralab.kernels.arm import arm_constants, forward_dynamics_flat
-from scaralab.models.rigid_arm import LumpedArm, forward_dynamics, lumped_arm, mass_matrix
+from scaralab.models.rigid_arm import LumpedArm, forward_dynamics, lumped_arm
 from scaralab.robot.drives import curve_breaks
 
 __all__ = ["ArmPlant"]
@@ -178,16 +179,8 @@ class ArmPlant:
         self.i_z = 8 + 2 * self.nf
         self.i_tau = self.i_z + (2 if self.pi else 0)
         self.n_state = self.i_tau + (2 if self.current_loop else 0)
-        # the series springs' constants of scaralab.kernels.series (flat; placeholders without quasi-static vectors)
-        if self.nq and not self.nf:
-            self._series = (
-                self.nq,
-                _column(self.m_all[:, :, :2, :]),
-                _column(self.k_ss_inv),
-                _column(self._seg_table),
-            )
-        else:
-            self._series = (0, np.zeros(1), np.zeros(1), np.zeros(1))
+        # the kernels' scratch: the series springs (scaralab.kernels.series), the bending links (.bending)
+        self._scratch = max(series_law.scratch_size(self.nq), bending_law.scratch_size(self.nf))
         self._rows_index: dict[int, np.ndarray] = {}
         # the joint law's constants per arm and joint, flat (scaralab.kernels.servo.PARAMETERS), and the rigid
         # links' constants per arm (scaralab.kernels.arm.arm_constants)
@@ -322,10 +315,13 @@ class ArmPlant:
     def kernel_law(self) -> bool:
         """Whether the whole right-hand side runs as the kernels' :func:`scaralab.kernels.servo.closed_loop_rows`.
 
-        True where the links accelerate as rigid ones: rigid links, and quasi-static bending vectors without
-        dynamic ones (the springs in series with the links' compliance, :mod:`scaralab.kernels.series`).
+        True unless the plant has both quasi-static and dynamic bending vectors: rigid links, quasi-static
+        vectors alone (the springs in series with the links' compliance, :mod:`scaralab.kernels.series`), or
+        dynamic vectors alone (the bending links' accelerations, :mod:`scaralab.kernels.bending`).
         """
-        return not self.nf and (not self.nq or self.compiled_series)
+        if self.nq:
+            return not self.nf and self.compiled_series
+        return True
 
     def _arm_index(self, lead: tuple, per: int = 2) -> np.ndarray:
         """The arm of each row of states with leading shape ``lead`` (..., B): ``per`` rows per arm (joints interleaved).
@@ -425,7 +421,7 @@ class ArmPlant:
         if nf == 0 and self.compiled_series:
             flat = st.reshape(-1, st.shape[-1])
             n = flat.shape[0]
-            nq, parts, kinv, seg = self._series
+            nq, parts, kinv, seg = self._link_args()[:4]
             out = np.empty(2 * n)
             args = (
                 _column(flat[:, 1]), _column(flat[:, 4]), _column(flat[:, 5]), _column(flat[:, 2] - flat[:, 0]),
@@ -603,12 +599,12 @@ class ArmPlant:
         ndarray, shape (B, n_state)
             (q', θm' [rad/s], q'', θm'' [rad/s^2], [η', η''], [z'], [τ' (N m/s)]).
         """
-        if self.kernel_law and st.ndim == 2:
+        if self.kernel_law and st.shape == (self.n, self.n_state):
             out = np.empty(st.size)
             zd = np.zeros(2 * self.n) if zdot is None or not self.pi else _column(zdot)
             args = (_column(st), _column(u), zd, self.n, self.n_state, self.i_z, self.i_tau, self.pi, self.current_loop,
-                    self.curved) + self._series_args() + (self._par, self._fd_rows, out)  # fmt: skip
-            engine.call("derivative_rows", 2 * self.n, args, (17,), servo_law)
+                    self.curved) + self._link_args() + (self._par, self._fd_rows, out)  # fmt: skip
+            engine.call("derivative_rows", 2 * self.n, args, (len(args) - 1,), servo_law)
             return out.reshape(st.shape)
         f = self.spring(st)
         acc = self.link_dynamics(st, f)
@@ -635,7 +631,7 @@ class ArmPlant:
         """d(state)/dt under the servo following reference rows ``ref`` (B, 6): the right-hand side of every
         servo simulation.
 
-        Where the links accelerate as rigid ones (:attr:`kernel_law`) the kernels'
+        Where the kernels run the plant's law (:attr:`kernel_law`) the kernels'
         :func:`scaralab.kernels.servo.closed_loop_rows` (the same law as :meth:`command` and :meth:`derivative`,
         in one loop); else :meth:`command` and :meth:`derivative`.
 
@@ -650,28 +646,35 @@ class ArmPlant:
         -------
         ndarray, shape (B, n_state)
         """
-        if not (self.kernel_law and st.ndim == 2):
+        if not (self.kernel_law and st.shape == (self.n, self.n_state)):
             u, zdot = self.command(st, ref)
             return self.derivative(st, u, zdot)
         out = np.empty(st.size)
         rows = _column(np.broadcast_to(ref, (self.n, 6)))
         args = (0.0, _column(st), rows, 0.0, 1.0, 0) + self._law_flags(True, False) + (out,)
-        engine.call("closed_loop_rows", 2 * self.n, args, (24,), servo_law)
+        engine.call("closed_loop_rows", 2 * self.n, args, (len(args) - 1,), servo_law)
         return out.reshape(st.shape)
 
-    def _series_args(self) -> tuple:
-        """The series springs' arguments of the kernels' loops (nq, parts, K_ss⁻¹, curve table, fresh scratch)."""
-        return self._series + (np.empty(series_law.scratch_size(self._series[0])),)
+    def _link_args(self) -> tuple:
+        """The links' arguments of the kernels' loops, flat, from the plant's arrays as they are now: the series
+        springs' (quasi-static vectors alone), the bending links' (dynamic vectors alone), fresh scratch."""
+        none = np.zeros(1)
+        series, bending = (0, none, none, none), (0, none, none, none)
+        if self.nq and not self.nf:
+            series = (self.nq, _column(self.m_all[:, :, :2, :]), _column(self.k_ss_inv), _column(self._seg_table))
+        elif self.nf and not self.nq:
+            bending = (self.nf, _column(self.m_parts), _column(self.k_bend), _column(self.c_bend))
+        return series + bending + (np.empty(self._scratch),)
 
     def _law_flags(self, servo: bool, energy: bool) -> tuple:
         """The arguments of :func:`scaralab.kernels.servo.closed_loop_rows` after the reference grid."""
         return (
             self.n, self.n_state, self.i_z, self.i_tau, bool(servo), self.pi and bool(servo), self.current_loop,
             self.limited and bool(servo), self.anti_windup, self.curved, bool(energy), self._par, self._fd_rows,
-        ) + self._series_args()  # fmt: skip
+        ) + self._link_args()  # fmt: skip
 
     def law_arguments(self, table: ReferenceTable, servo: bool = True, energy: bool = False) -> tuple | None:
-        """The right-hand side of a servo simulation as kernel arguments, or None (dynamic bending vectors).
+        """The right-hand side of a servo simulation as kernel arguments, or None (quasi-static and dynamic vectors).
 
         The arguments of :func:`scaralab.kernels.servo.closed_loop_rows` after ``(t, y)`` and before ``out``
         (and of the compiled integrator :func:`scaralab.kernels.dopri.dopri_advance` after ``t_end``): the
@@ -689,41 +692,12 @@ class ArmPlant:
         Returns
         -------
         tuple or None
-            None unless the links accelerate as rigid ones (:attr:`kernel_law`).
+            None unless the kernels run the plant's law (:attr:`kernel_law`).
         """
         if not self.kernel_law:
             return None
         rows = np.ascontiguousarray(table.rows, dtype=float).reshape(-1)
         return (rows, float(table.t0), float(table.dt), int(table.last)) + self._law_flags(servo, energy)
-
-    def energy(self, st: np.ndarray) -> np.ndarray:
-        """Kinetic energy of links (and bending) and rotors plus the joint-spring and bending energy [J].
-
-        Parameters
-        ----------
-        st : ndarray, shape (B, n_state)
-            State.
-
-        Returns
-        -------
-        ndarray [J], shape (B,)
-            (Linear joint springs: the stiffness K; a catalogue curve is not integrated here.)
-        """
-        e = st[..., 2:4] - st[..., 0:2]
-        rot = 0.5 * np.sum(self.b * st[..., 6:8] ** 2 + self.k * e * e, axis=-1)
-        if not self.nf:
-            m = mass_matrix(self.arm, st[..., 1])
-            return 0.5 * np.einsum("...i,...ij,...j->...", st[..., 4:6], m, st[..., 4:6]) + rot
-        nf = self.nf
-        x = np.concatenate([st[..., 0:2], st[..., 8 : 8 + nf]], axis=-1)
-        v = np.concatenate([st[..., 4:6], st[..., 8 + nf : 8 + 2 * nf]], axis=-1)
-        w = self._weights(st[..., 1])[0]
-        m = np.einsum("...k,...kij->...ij", w, self.m_parts)
-        return (
-            0.5 * np.einsum("...i,...ij,...j->...", v, m, v)
-            + 0.5 * np.einsum("...i,...ij,...j->...", x, self.k_bend, x)
-            + rot
-        )
 
     def reserve_holds(self, calls: int, substeps: int = 2) -> None:
         """Announce ``calls`` calls of :meth:`rk4_hold` on (B, n_state) states: compiled from the first if they
@@ -742,7 +716,7 @@ class ArmPlant:
     def rk4_hold(self, st: np.ndarray, u: np.ndarray, dt: float, substeps: int = 2) -> np.ndarray:
         """Advance the state (B, n_state) over ``dt`` [s] with the torques (B, 2) held (zero-order hold), classical RK4.
 
-        Where the links accelerate as rigid ones (:attr:`kernel_law`) the kernels'
+        Where the kernels run the plant's law (:attr:`kernel_law`) the kernels'
         :func:`scaralab.kernels.servo.hold_rows` (the same operations on :meth:`derivative`'s rows, one call).
 
         Parameters
@@ -764,13 +738,13 @@ class ArmPlant:
         """
         h = dt / substeps
         steps = np.asarray(h, dtype=float)
-        if self.kernel_law and st.ndim == 2 and steps.shape in ((), (self.n, 1)):
+        if self.kernel_law and st.shape == (self.n, self.n_state) and steps.shape in ((), (self.n, 1)):
             n = st.size
             out, scratch = np.empty(n), [np.empty(n) for _ in range(5)]
             args = (_column(st), _column(u), np.zeros(2 * self.n), np.array(np.broadcast_to(steps, (self.n, 1))[:, 0]),
                     int(substeps), self.n, self.n_state, self.i_z, self.i_tau, self.pi, self.current_loop,
-                    self.curved) + self._series_args() + (self._par, self._fd_rows, *scratch, out)  # fmt: skip
-            engine.call("hold_rows", 8 * substeps * self.n, args, (24,), servo_law)
+                    self.curved) + self._link_args() + (self._par, self._fd_rows, *scratch, out)  # fmt: skip
+            engine.call("hold_rows", 8 * substeps * self.n, args, (len(args) - 1,), servo_law)
             return out.reshape(st.shape)
         for _ in range(substeps):
             k1 = self.derivative(st, u)

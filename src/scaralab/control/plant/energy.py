@@ -1,4 +1,5 @@
-"""The servo-driven arm's mechanical energy from its coordinates: :func:`total_energy` (the energy checks' reference)."""
+"""The servo-driven arm's mechanical energy: :func:`total_energy` of a robot's coordinates, :func:`plant_energy` of
+a plant's states (the energy checks' references)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 
 from scaralab.models.rigid_arm import mass_matrix
 
-__all__ = ["total_energy"]
+__all__ = ["total_energy", "plant_energy"]
 
 
 def total_energy(robot: Any, q: Any, dq: Any, theta: Any, dtheta: Any) -> np.ndarray:
@@ -41,4 +42,37 @@ def total_energy(robot: Any, q: Any, dq: Any, theta: Any, dtheta: Any) -> np.nda
         0.5 * np.einsum("...i,...ij,...j->...", dq, m, dq)
         + 0.5 * np.sum(np.asarray(robot.drives.reflected_inertia) * dtheta**2, axis=-1)
         + 0.5 * np.sum(np.asarray(robot.joints.stiffness) * e**2, axis=-1)
+    )
+
+
+def plant_energy(plant: Any, st: np.ndarray) -> np.ndarray:
+    """Kinetic energy of links (and bending) and rotors plus the joint-spring and bending energy [J] of plant states.
+
+    Parameters
+    ----------
+    plant : ArmPlant
+        The plant (rigid links, or dynamic bending vectors).
+    st : ndarray, shape (..., B, n_state)
+        States.
+
+    Returns
+    -------
+    ndarray [J], shape (..., B)
+        (Linear joint springs: the stiffness K; a catalogue curve is not integrated here.)
+    """
+    e = st[..., 2:4] - st[..., 0:2]
+    rot = 0.5 * np.sum(plant.b * st[..., 6:8] ** 2 + plant.k * e * e, axis=-1)
+    if not plant.nf:
+        m = mass_matrix(plant.arm, st[..., 1])
+        return 0.5 * np.einsum("...i,...ij,...j->...", st[..., 4:6], m, st[..., 4:6]) + rot
+    nf = plant.nf
+    x = np.concatenate([st[..., 0:2], st[..., 8 : 8 + nf]], axis=-1)
+    v = np.concatenate([st[..., 4:6], st[..., 8 + nf : 8 + 2 * nf]], axis=-1)
+    c, s = np.cos(st[..., 1]), np.sin(st[..., 1])
+    w = np.stack([np.ones_like(c), c, s, c * c, s * s, s * c], axis=-1)  # the weights of the mass parts
+    m = np.einsum("...k,...kij->...ij", w, plant.m_parts)
+    return (
+        0.5 * np.einsum("...i,...ij,...j->...", v, m, v)
+        + 0.5 * np.einsum("...i,...ij,...j->...", x, plant.k_bend, x)
+        + rot
     )

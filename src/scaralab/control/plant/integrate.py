@@ -37,8 +37,9 @@ MAX_INTEGRATOR_STEPS = 30_000
 RK45_STABILITY_RADIUS = 3.3  # |h λ| on the negative real axis inside the Dormand-Prince stability region
 MAX_STEP_SAMPLES = 4.0  # solve_ivp max_step, in reference samples
 FLEXIBLE_BUDGET_FACTOR = 10  # right-hand-side budget of a flexible-link run, in multiples of the rigid-link one
-# RK45 runs of rigid-link arms step in the compiled loop (scaralab.kernels.dopri) from this many runs at once
-# (the two integrators agree within their tolerance, not to the bits: the choice depends on the call only): a batch of moves (a cycle search's legs, a shaper comparison) costs ~70 us of interpreted
+# RK45 runs of the kernels' law (ArmPlant.kernel_law) step in the compiled loop (scaralab.kernels.dopri) from
+# this many runs at once (the two integrators agree within their tolerance, not to the bits: the choice depends
+# on the call only): a batch of moves (a cycle search's legs, a shaper comparison) costs ~70 us of interpreted
 # right-hand side per evaluation against ~1 us compiled, while one move interpreted (a few thousand evaluations
 # at ~15 us) is done before numba's import and cache load (0.5-1 s of CPU) would be
 COMPILED_MIN_RUNS = 2
@@ -249,7 +250,7 @@ def _integrate(
     calls = [0]
 
     law = plant.law_arguments(table, servo=servo, energy=energy) if method == "RK45" else None
-    if law is not None:  # rigid links: the kernels' closed loop, interpreted on lists (a few calls) or compiled
+    if law is not None:  # the kernels' closed loop, interpreted on lists (one run) or compiled (a batch)
         law_lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in law)
         n_y = nb * ns + (2 * nb if energy else 0)
         closed_loop = servo_law.closed_loop_rows

@@ -234,8 +234,8 @@ def simulate(
     is at most :data:`MAX_STEP_SAMPLES` reference samples while the reference changes and set by the
     tolerances alone once it is held after its last sample; ``resume`` continues a previous run's
     integration to a later ``t_end`` (a record extended to prove settling), which gives the run to
-    ``t_end`` that had been asked for at once (to the last bits of the output times).  Rigid links are
-    integrated on the kernels' closed loop (:meth:`ArmPlant.law_arguments`; interpreted for one run,
+    ``t_end`` that had been asked for at once (to the last bits of the output times).  Links that accelerate as
+    rigid ones (:attr:`ArmPlant.kernel_law`) are integrated on the kernels' closed loop (:meth:`ArmPlant.law_arguments`; interpreted for one run,
     compiled steps for a batch: :data:`~scaralab.control.plant.integrate.COMPILED_MIN_RUNS`).
 
     Parameters
