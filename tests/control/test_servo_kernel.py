@@ -52,18 +52,14 @@ def _states(plant, table, rng, n):
     return s0 + rng.normal(0.0, 1.0, (n,) + s0.shape) * scale
 
 
-@pytest.mark.parametrize("name", sorted(ROBOTS))
-def test_closed_loop_forms_are_one_law(name):
-    # the plant's closed loop (the kernel's loop), its command + derivative (the row loops on the same helpers),
-    # and the interpreted and compiled closed_loop_rows: the same IEEE operations in the same order, so the bits
-    robot = ROBOTS[name]
-    plant = pl.ArmPlant([robot, robot])
-    table = _table([robot, robot])
+def _one_law(plant, table, times, states):
+    """The plant's closed loop (the kernel's loop), its command + derivative (the row loops on the same helpers),
+    and the interpreted and compiled closed_loop_rows at each time and state: the same bits (asserted); the rates."""
     args = plant.law_arguments(table)
     lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in args)
     compiled = engine.compiled(law)["closed_loop_rows"]
-    rng = np.random.default_rng(3)
-    for t, st in zip(rng.uniform(-0.1, 1.8, 40), _states(plant, table, rng, 40)):
+    wholes = []
+    for t, st in zip(times, states):
         ref = table(t)
         whole = plant.closed_loop(st, ref)
         u, zdot = plant.command(st, ref)
@@ -74,6 +70,18 @@ def test_closed_loop_forms_are_one_law(name):
         compiled(float(t), st.ravel(), *args, out)
         assert np.array_equal(np.asarray(interpreted), whole.ravel())
         assert np.array_equal(out, whole.ravel())
+        wholes.append(whole)
+    return np.array(wholes)
+
+
+@pytest.mark.parametrize("name", sorted(ROBOTS))
+def test_closed_loop_forms_are_one_law(name):
+    # the same IEEE operations in the same order in every form, so the bits
+    robot = ROBOTS[name]
+    plant = pl.ArmPlant([robot, robot])
+    table = _table([robot, robot])
+    rng = np.random.default_rng(3)
+    _one_law(plant, table, rng.uniform(-0.1, 1.8, 40), _states(plant, table, rng, 40))
 
 
 def test_law_is_the_pd_servo_on_the_rigid_arm():
@@ -171,9 +179,9 @@ def test_compiled_steps_are_as_accurate_as_the_interpreted_integrator(name, monk
     assert np.allclose(fast.y[:, :50], slow.y[:, :50], rtol=1e-12, atol=1e-14)
 
 
-def test_compiled_steps_resume_and_are_the_interpreted_kernel(monkeypatch):
-    # the compiled loop continued from where it stopped gives the run done at once (to the bits of the output
-    # times, as the interpreted integrator); the interpreted kernel (plain Python) takes the compiled loop's steps
+def _two_arm_steps():
+    """scara-600 twice: its reference table, the kernels' law arguments, the compiled steps, the rest state and the
+    interpreted right-hand side on lists."""
     robots = [ROBOTS["scara-600"]] * 2
     table = _table(robots)
     plant = pl.ArmPlant(robots)
@@ -186,6 +194,14 @@ def test_compiled_steps_resume_and_are_the_interpreted_kernel(monkeypatch):
         out = [0.0] * y.size
         law.closed_loop_rows(t, y.tolist(), *lists, out)
         return out
+
+    return table, args, loop, y0, rhs
+
+
+def test_compiled_steps_resume_and_are_the_interpreted_kernel(monkeypatch):
+    # the compiled loop continued from where it stopped gives the run done at once (to the bits of the output
+    # times, as the interpreted integrator); the interpreted kernel (plain Python) takes the compiled loop's steps
+    table, args, loop, y0, rhs = _two_arm_steps()
 
     def solver(kernel):
         return DormandPrince(rhs, 0.0, y0, rtol=1e-6, atol=1e-8, max_step=4 * table.dt, kernel=kernel)
@@ -201,19 +217,7 @@ def test_compiled_steps_resume_and_are_the_interpreted_kernel(monkeypatch):
 
 
 def test_compiled_steps_report_the_budget_and_the_step_floor():
-    robots = [ROBOTS["scara-600"]] * 2
-    table = _table(robots)
-    plant = pl.ArmPlant(robots)
-    args = plant.law_arguments(table)
-    loop = engine.compiled(dopri)["dopri_advance"]
-    y0 = plant.rest_state(table.rows[0]).ravel()
-    lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in args)
-
-    def rhs(t, y):
-        out = [0.0] * y.size
-        law.closed_loop_rows(t, y.tolist(), *lists, out)
-        return out
-
+    table, args, loop, y0, rhs = _two_arm_steps()
     small = DormandPrince(rhs, 0.0, y0, rtol=1e-6, atol=1e-8, max_calls=60, kernel=(loop, args))
     with pytest.raises(DormandPrince.BudgetExceeded):
         small.advance(1.0, np.array([1.0]))
@@ -245,30 +249,13 @@ def test_quasi_static_plant_runs_the_kernels_law_of_its_array_expressions(curve)
     plant = pl.ArmPlant([robot, robot], model="flexible-link")
     assert plant.nq and not plant.nf and plant.kernel_law and plant.curved == curve
     table = _table([robot, robot])
-    args = plant.law_arguments(table)
-    assert args is not None
-    lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in args)
-    compiled = engine.compiled(law)["closed_loop_rows"]
+    assert plant.law_arguments(table) is not None
     rng = np.random.default_rng(5)
-    states = _states(plant, table, rng, 30)
-    wholes, arrays = [], []
-    for t, st in zip(rng.uniform(-0.1, 1.8, 30), states):
-        ref = table(t)
-        whole = plant.closed_loop(st, ref)
-        u, zdot = plant.command(st, ref)
-        assert np.array_equal(plant.derivative(st, u, zdot), whole)
-        interpreted = [0.0] * st.size
-        law.closed_loop_rows(float(t), st.ravel().tolist(), *lists, interpreted)
-        out = np.empty(st.size)
-        compiled(float(t), st.ravel(), *args, out)
-        assert np.array_equal(np.asarray(interpreted), whole.ravel())
-        assert np.array_equal(out, whole.ravel())
-        plant.compiled_series = False
-        assert not plant.kernel_law and plant.law_arguments(table) is None
-        arrays.append(plant.closed_loop(st, ref))
-        plant.compiled_series = True
-        wholes.append(whole)
-    wholes, arrays = np.array(wholes), np.array(arrays)
+    times, states = rng.uniform(-0.1, 1.8, 30), _states(plant, table, rng, 30)
+    wholes = _one_law(plant, table, times, states)
+    plant.compiled_series = False
+    assert not plant.kernel_law and plant.law_arguments(table) is None
+    arrays = np.array([plant.closed_loop(st, table(t)) for t, st in zip(times, states)])
     scale = np.abs(arrays).max(axis=(0, 1))
     assert np.all(np.abs(wholes - arrays) <= 1e-10 * scale + 1e-300), np.abs(wholes - arrays).max(axis=(0, 1)) / scale
 
@@ -320,7 +307,7 @@ def test_held_rk4_kernel_is_the_array_steps(name):
         out = np.empty(n)
         args = (st.ravel(), u.ravel(), np.zeros(4), h.ravel(), substeps, 2, plant.n_state, plant.i_z, plant.i_tau,
                 plant.pi, plant.current_loop, plant.curved) + plant._link_args() + (plant._par, plant._fd_rows)  # fmt: skip
-        engine.compiled(law)["hold_rows"](*args, *(np.empty(n) for _ in range(5)), out)
+        engine.compiled(law)["hold_rows"](*args, np.empty((4, n)), np.empty(n), out)
         assert np.array_equal(out, ref.ravel())
 
 
@@ -338,9 +325,9 @@ def test_announced_holds_run_compiled_with_the_same_bits():
             plant.i_tau, plant.pi, plant.current_loop, plant.curved) + tuple(
         a.tolist() if isinstance(a, np.ndarray) else a for a in plant._link_args() + (plant._par, plant._fd_rows)
     )  # fmt: skip
-    scratch = [[0.0] * st.size for _ in range(6)]
-    law.hold_rows(*args, *scratch)
-    assert np.array_equal(plant.rk4_hold(st, u, 2e-3, 2).ravel(), np.asarray(scratch[-1]))
+    out = [0.0] * st.size
+    law.hold_rows(*args, [[0.0] * st.size for _ in range(4)], [0.0] * st.size, out)
+    assert np.array_equal(plant.rk4_hold(st, u, 2e-3, 2).ravel(), np.asarray(out))
 
 
 @pytest.mark.parametrize("curve", [True, False])
@@ -354,9 +341,6 @@ def test_bending_plant_runs_the_kernels_law_of_its_array_expressions(curve):
     plant = pl.ArmPlant([robot, robot], model="flexible-link-full")
     assert plant.nf and not plant.nq and plant.kernel_law
     table = _table([robot, robot])
-    args = plant.law_arguments(table)
-    lists = tuple(a.tolist() if isinstance(a, np.ndarray) else a for a in args)
-    compiled = engine.compiled(law)["closed_loop_rows"]
     rng = np.random.default_rng(19)
     s0 = plant.rest_state(table.rows[0])
     scale = np.full(plant.n_state, 0.3)
@@ -366,22 +350,10 @@ def test_bending_plant_runs_the_kernels_law_of_its_array_expressions(curve):
              math.sin(q) ** 2, math.sin(q) * math.cos(q)], plant.m_parts[0])) for q in (0.3, 1.5, 2.5)]  # fmt: skip
     tol = 10.0 * max(conds) * np.finfo(float).eps
     assert tol < 1e-7
-    wholes, arrays = [], []
-    for t in rng.uniform(-0.1, 1.8, 20):
-        st = s0 + rng.normal(size=s0.shape) * scale
-        ref = table(t)
-        whole = plant.closed_loop(st, ref)
-        u, zdot = plant.command(st, ref)
-        assert np.array_equal(plant.derivative(st, u, zdot), whole)
-        interpreted = [0.0] * st.size
-        law.closed_loop_rows(float(t), st.ravel().tolist(), *lists, interpreted)
-        out = np.empty(st.size)
-        compiled(float(t), st.ravel(), *args, out)
-        assert np.array_equal(np.asarray(interpreted), whole.ravel())
-        assert np.array_equal(out, whole.ravel())
-        wholes.append(whole)
-        arrays.append(plant.closed_loop(st[None], ref[None])[0])
-    wholes, arrays = np.array(wholes), np.array(arrays)
+    times = rng.uniform(-0.1, 1.8, 20)
+    states = s0 + rng.normal(size=(20,) + s0.shape) * scale
+    wholes = _one_law(plant, table, times, states)
+    arrays = np.array([plant.closed_loop(st[None], table(t)[None])[0] for t, st in zip(times, states)])
     big = np.abs(arrays).max(axis=(0, 1))
     assert np.all(np.abs(wholes - arrays) <= tol * big + 1e-300), np.abs(wholes - arrays).max(axis=(0, 1)) / big
 

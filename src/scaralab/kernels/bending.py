@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["HELPERS", "scratch_size", "bending_accel"]
+__all__ = ["HELPERS", "scratch_size", "weighted_pair", "bending_accel"]
 
-#: the scalar helper (inlined into the compiled loops)
-HELPERS = ("bending_accel",)
+#: the scalar helpers (inlined into the compiled loops)
+HELPERS = ("weighted_pair", "bending_accel")
 
 
 def scratch_size(nf):  # noqa: ANN001, ANN201
@@ -38,6 +38,40 @@ def scratch_size(nf):  # noqa: ANN001, ANN201
     42
     """
     return (2 + nf) * (2 + nf) + 2 + nf
+
+
+def weighted_pair(parts, p, step, w0, w1, w2, w3, w4, w5, v0, v1, v2, v3, v4, v5):  # noqa: ANN001, ANN201
+    """One entry of a mass matrix M(q2) = sum_k w_k parts_k and of its q2-derivative, from its six parts.
+
+    Parameters
+    ----------
+    parts : sequence of float
+        The parts, flat: the entry's k-th part at ``p + k * step``.
+    p, step : int
+        Where the entry's first part is, and the stride between parts.
+    w0, w1, w2, w3, w4, w5 : float
+        The weights (1, cos, sin, cos², sin², sin cos) of q2.
+    v0, v1, v2, v3, v4, v5 : float
+        Their q2-derivatives.
+
+    Returns
+    -------
+    m, dm : float
+        The entry and its q2-derivative, summed in the order of the parts.
+    """
+    m = w0 * parts[p]
+    d = v0 * parts[p]
+    m += w1 * parts[p + step]
+    d += v1 * parts[p + step]
+    m += w2 * parts[p + 2 * step]
+    d += v2 * parts[p + 2 * step]
+    m += w3 * parts[p + 3 * step]
+    d += v3 * parts[p + 3 * step]
+    m += w4 * parts[p + 4 * step]
+    d += v4 * parts[p + 4 * step]
+    m += w5 * parts[p + 5 * step]
+    d += v5 * parts[p + 5 * step]
+    return m, d
 
 
 def bending_accel(y, o, b, nf, f1, f2, mparts, kbend, cbend, sc, out):  # noqa: ANN001, ANN201
@@ -80,19 +114,7 @@ def bending_accel(y, o, b, nf, f1, f2, mparts, kbend, cbend, sc, out):  # noqa: 
         dmv = 0.0
         kx = 0.0
         for j in range(nx):
-            p = base + i * nx + j
-            m = w0 * mparts[p]
-            d = v0 * mparts[p]
-            m += w1 * mparts[p + step]
-            d += v1 * mparts[p + step]
-            m += w2 * mparts[p + 2 * step]
-            d += v2 * mparts[p + 2 * step]
-            m += w3 * mparts[p + 3 * step]
-            d += v3 * mparts[p + 3 * step]
-            m += w4 * mparts[p + 4 * step]
-            d += v4 * mparts[p + 4 * step]
-            m += w5 * mparts[p + 5 * step]
-            d += v5 * mparts[p + 5 * step]
+            m, d = weighted_pair(mparts, base + i * nx + j, step, w0, w1, w2, w3, w4, w5, v0, v1, v2, v3, v4, v5)
             sc[i * nx + j] = m
             vj = y[o + 4 + j] if j < 2 else y[o + 6 + nf + j]
             xj = y[o + j] if j < 2 else y[o + 6 + j]

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from scaralab.kernels.arm import rigid_accel  # noqa: F401 (re-bound compiled by the engine)
-from scaralab.kernels.bending import bending_accel  # noqa: F401 (the compiled namespace)
+from scaralab.kernels.bending import bending_accel, weighted_pair  # noqa: F401 (the compiled namespace)
 from scaralab.kernels.servo import HELPERS as SERVO_HELPERS
 from scaralab.kernels.series import SEGMENT, STEPS, curve_segment, series_row  # noqa: F401 (the compiled namespace)
 from scaralab.kernels.servo import (  # noqa: F401 (the compiled namespace)
@@ -106,42 +106,9 @@ STEP_TOO_SMALL = 2
 
 
 def dopri_advance(
-    st,
-    y,
-    f,
-    k,
-    y_old,
-    t_eval,
-    i_out,
-    out,
-    t_end,
-    rows,
-    t0,
-    dt,
-    last,
-    nb,
-    ns,
-    iz,
-    itau,
-    servo,
-    pi,
-    cl,
-    limited,
-    aw,
-    curved,
-    energy,
-    par,
-    fd,
-    nq,
-    sparts,
-    kinv,
-    seg,
-    nf,
-    mparts,
-    kbend,
-    cbend,
-    sc,
-):  # noqa: ANN001, ANN201, E501
+    st, y, f, k, y_old, t_eval, i_out, out, t_end, rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw,
+    curved, energy, par, fd, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc,
+):  # noqa: ANN001, ANN201, E501  # fmt: skip
     """Accepted Dormand-Prince steps on :func:`~scaralab.kernels.servo.closed_loop_rows` until t >= ``t_end``.
 
     scipy's ``RungeKutta._step_impl`` (the step bounded by ``max_step`` while t < ``max_step_until``, at

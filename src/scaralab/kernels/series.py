@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import math
 
+from scaralab.kernels.bending import weighted_pair
+
 __all__ = ["HELPERS", "LOOPS", "STEPS", "SEGMENT", "scratch_size", "curve_segment", "series_row", "series_rows"]
 
 #: the scalar helper (inlined into the compiled loops) and the row loop of this module
-HELPERS = ("curve_segment", "series_row")
+HELPERS = ("weighted_pair", "curve_segment", "series_row")
 LOOPS = ("series_rows",)
 
 #: at most this many segment solves of the series spring relation with a catalogue-curve reducer (piecewise
@@ -104,19 +106,9 @@ def series_row(q2, dq1, dq2, e1, e2, de1, de2, b, nq, parts, kinv, k1, k2, c1, c
     base = b * 12 * nc
     for r in range(2):
         for j in range(nc):
-            p = base + r * nc + j  # parts[b, kk, r, j], kk = 0: the stride of kk is 2 nc
-            x = w0 * parts[p]
-            y = v0 * parts[p]
-            x += w1 * parts[p + 2 * nc]
-            y += v1 * parts[p + 2 * nc]
-            x += w2 * parts[p + 4 * nc]
-            y += v2 * parts[p + 4 * nc]
-            x += w3 * parts[p + 6 * nc]
-            y += v3 * parts[p + 6 * nc]
-            x += w4 * parts[p + 8 * nc]
-            y += v4 * parts[p + 8 * nc]
-            x += w5 * parts[p + 10 * nc]
-            y += v5 * parts[p + 10 * nc]
+            x, y = weighted_pair(
+                parts, base + r * nc + j, 2 * nc, w0, w1, w2, w3, w4, w5, v0, v1, v2, v3, v4, v5
+            )  # parts[b, k, r, j]: the stride of k is 2 nc
             sc[im + r * nc + j] = x
             sc[idm + r * nc + j] = y
     m00, m01, m10, m11 = sc[im], sc[im + 1], sc[im + nc], sc[im + nc + 1]

@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 
 from scaralab.kernels.arm import rigid_accel
-from scaralab.kernels.bending import bending_accel
+from scaralab.kernels.bending import bending_accel, weighted_pair  # noqa: F401 (the compiled namespace)
 from scaralab.kernels.series import SEGMENT, STEPS, curve_segment, series_row  # noqa: F401 (the compiled namespace)
 
 __all__ = [
@@ -63,6 +63,7 @@ HELPERS = (
     "joint_command",
     "joint_spring",
     "motor_rates",
+    "weighted_pair",
     "curve_segment",
     "series_row",
     "bending_accel",
@@ -245,34 +246,9 @@ def motor_rates(u, f, tq, b, wc, cl):  # noqa: ANN001, ANN201
 
 
 def arm_rates(
-    y,
-    o,
-    b,
-    u1,
-    zd1,
-    u2,
-    zd2,
-    ns,
-    iz,
-    itau,
-    pi,
-    cl,
-    curved,
-    energy,
-    ie,
-    nq,
-    sparts,
-    kinv,
-    seg,
-    nf,
-    mparts,
-    kbend,
-    cbend,
-    sc,
-    par,
-    fd,
-    out,
-):  # noqa: ANN001, ANN201, E501
+    y, o, b, u1, zd1, u2, zd2, ns, iz, itau, pi, cl, curved, energy, ie, nq, sparts, kinv, seg, nf, mparts, kbend,
+    cbend, sc, par, fd, out,
+):  # noqa: ANN001, ANN201, E501  # fmt: skip
     """The rates of arm ``b`` (its state at ``y[o:o + ns]``) under the torque commands ``u1, u2``, written to ``out``.
 
     The joint springs (:func:`joint_spring`, or with quasi-static bending vectors the springs in series with the
@@ -355,36 +331,9 @@ def arm_rates(
 
 
 def closed_loop_rows(
-    t,
-    y,
-    rows,
-    t0,
-    dt,
-    last,
-    nb,
-    ns,
-    iz,
-    itau,
-    servo,
-    pi,
-    cl,
-    limited,
-    aw,
-    curved,
-    energy,
-    par,
-    fd,
-    nq,
-    sparts,
-    kinv,
-    seg,
-    nf,
-    mparts,
-    kbend,
-    cbend,
-    sc,
-    out,
-):  # noqa: ANN001, ANN201, E501
+    t, y, rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy, par, fd, nq, sparts,
+    kinv, seg, nf, mparts, kbend, cbend, sc, out,
+):  # noqa: ANN001, ANN201, E501  # fmt: skip
     """d(state)/dt of B servo-driven arms at time ``t``: the right-hand side of the plant.
 
     Rigid links (the ``flexible-joint`` plant); the ``flexible-link`` plant whose bending vectors are all
@@ -497,36 +446,9 @@ def derivative_rows(
 
 
 def hold_rows(
-    y,
-    u,
-    zd,
-    h,
-    substeps,
-    nb,
-    ns,
-    iz,
-    itau,
-    pi,
-    cl,
-    curved,
-    nq,
-    sparts,
-    kinv,
-    seg,
-    nf,
-    mparts,
-    kbend,
-    cbend,
-    sc,
-    par,
-    fd,
-    k1,
-    k2,
-    k3,
-    k4,
-    yt,
-    out,
-):  # noqa: ANN001, ANN201, E501
+    y, u, zd, h, substeps, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc,
+    par, fd, ks, yt, out,
+):  # noqa: ANN001, ANN201, E501  # fmt: skip
     """Classical RK4 steps of B arms with the torque commands held (zero-order hold): :func:`derivative_rows` per stage.
 
     The elementwise operations of :meth:`scaralab.control.plant.ArmPlant.rk4_hold` in its order (the same bits).
@@ -543,8 +465,10 @@ def hold_rows(
         Steps.
     nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, par, fd
         As :func:`derivative_rows`.
-    k1, k2, k3, k4, yt : sequence of float, shape (nb * ns,)
-        Scratch: the stages and the stage state.
+    ks : sequence of sequences of float, shape (4, nb * ns)
+        Scratch: the four stages.
+    yt : sequence of float, shape (nb * ns,)
+        Scratch: the stage state.
     out : sequence of float, shape (nb * ns,)
         The states at the end, written in place.
     """
@@ -552,108 +476,16 @@ def hold_rows(
     for j in range(n):
         out[j] = y[j]
     for _ in range(substeps):
-        derivative_rows(
-            out,
-            u,
-            zd,
-            nb,
-            ns,
-            iz,
-            itau,
-            pi,
-            cl,
-            curved,
-            nq,
-            sparts,
-            kinv,
-            seg,
-            nf,
-            mparts,
-            kbend,
-            cbend,
-            sc,
-            par,
-            fd,
-            k1,
-        )
-        for j in range(n):
-            yt[j] = out[j] + 0.5 * h[j // ns] * k1[j]
-        derivative_rows(
-            yt,
-            u,
-            zd,
-            nb,
-            ns,
-            iz,
-            itau,
-            pi,
-            cl,
-            curved,
-            nq,
-            sparts,
-            kinv,
-            seg,
-            nf,
-            mparts,
-            kbend,
-            cbend,
-            sc,
-            par,
-            fd,
-            k2,
-        )
-        for j in range(n):
-            yt[j] = out[j] + 0.5 * h[j // ns] * k2[j]
-        derivative_rows(
-            yt,
-            u,
-            zd,
-            nb,
-            ns,
-            iz,
-            itau,
-            pi,
-            cl,
-            curved,
-            nq,
-            sparts,
-            kinv,
-            seg,
-            nf,
-            mparts,
-            kbend,
-            cbend,
-            sc,
-            par,
-            fd,
-            k3,
-        )
-        for j in range(n):
-            yt[j] = out[j] + h[j // ns] * k3[j]
-        derivative_rows(
-            yt,
-            u,
-            zd,
-            nb,
-            ns,
-            iz,
-            itau,
-            pi,
-            cl,
-            curved,
-            nq,
-            sparts,
-            kinv,
-            seg,
-            nf,
-            mparts,
-            kbend,
-            cbend,
-            sc,
-            par,
-            fd,
-            k4,
-        )
+        for s in range(4):  # k_s at out + c_s h k_(s-1); c = 0, 1/2, 1/2, 1
+            at = out if s == 0 else yt
+            k = ks[s]
+            derivative_rows(at, u, zd, nb, ns, iz, itau, pi, cl, curved, nq, sparts, kinv, seg, nf, mparts, kbend,
+                            cbend, sc, par, fd, k)  # fmt: skip
+            if s < 3:
+                c = 0.5 if s < 2 else 1.0
+                for j in range(n):
+                    yt[j] = out[j] + c * h[j // ns] * k[j]
+        k1, k2, k3, k4 = ks[0], ks[1], ks[2], ks[3]
         for j in range(n):
             out[j] = out[j] + h[j // ns] / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 

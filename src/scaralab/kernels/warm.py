@@ -113,7 +113,24 @@ def _warm_servo() -> None:
     loops["derivative_rows"](y, col, col, nb, ns, 8, 8, False, False, False, *dummy, par, fd, np.empty(n))
     step = np.full(nb, 1e-3)
     loops["hold_rows"](
-        y, col, col, step, 1, nb, ns, 8, 8, False, False, False, *dummy, par, fd, *(np.empty(n) for _ in range(6))
+        y,
+        col,
+        col,
+        step,
+        1,
+        nb,
+        ns,
+        8,
+        8,
+        False,
+        False,
+        False,
+        *dummy,
+        par,
+        fd,
+        np.empty((4, n)),
+        np.empty(n),
+        np.empty(n),
     )
     ib = np.zeros(2 * nb, dtype=np.arange(1).dtype)  # the plant's cached row index: read-only
     ib.flags.writeable = False

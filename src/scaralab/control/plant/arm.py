@@ -740,7 +740,7 @@ class ArmPlant:
         steps = np.asarray(h, dtype=float)
         if self.kernel_law and st.shape == (self.n, self.n_state) and steps.shape in ((), (self.n, 1)):
             n = st.size
-            out, scratch = np.empty(n), [np.empty(n) for _ in range(5)]
+            out, scratch = np.empty(n), (np.empty((4, n)), np.empty(n))
             args = (_column(st), _column(u), np.zeros(2 * self.n), np.array(np.broadcast_to(steps, (self.n, 1))[:, 0]),
                     int(substeps), self.n, self.n_state, self.i_z, self.i_tau, self.pi, self.current_loop,
                     self.curved) + self._link_args() + (self._par, self._fd_rows, *scratch, out)  # fmt: skip
