@@ -19,6 +19,7 @@ import numpy as np
 
 from scaralab.kernels.arm import rigid_accel  # noqa: F401 (re-bound compiled by the engine)
 from scaralab.kernels.bending import bending_accel, weighted_pair  # noqa: F401 (the compiled namespace)
+from scaralab.kernels.servo import CALLED as SERVO_CALLED
 from scaralab.kernels.servo import HELPERS as SERVO_HELPERS
 from scaralab.kernels.series import SEGMENT, STEPS, curve_segment, series_row  # noqa: F401 (the compiled namespace)
 from scaralab.kernels.servo import (  # noqa: F401 (the compiled namespace)
@@ -53,6 +54,8 @@ __all__ = [
 #: the servo law's helpers and its right-hand side (inlined) and the step loop of this module
 HELPERS = SERVO_HELPERS + ("closed_loop_rows",)
 LOOPS = ("dopri_advance",)
+#: compiled as functions of their own, not inlined (:data:`scaralab.kernels.servo.CALLED`)
+CALLED = SERVO_CALLED + ("closed_loop_rows",)
 
 # scipy.integrate._ivp.rk: SAFETY, MIN_FACTOR, MAX_FACTOR and the RK45 tableau
 SAFETY = 0.9

@@ -66,7 +66,9 @@ def compiled(module: types.ModuleType = trig) -> dict[str, Callable[..., Any]]:
     ----------
     module : module, optional
         A module of plain-Python loops with ``HELPERS`` and ``LOOPS`` name tuples (default: the kinematics
-        loops, :mod:`scaralab.kernels.trig`); its helpers may be the trigonometric helpers it imports.
+        loops, :mod:`scaralab.kernels.trig`); its helpers may be the trigonometric helpers it imports.  Helpers
+        are inlined into the loops by numba, except those of its optional ``CALLED`` tuple (compiled as
+        functions of their own: large bodies that every loop would otherwise compile again).
 
     Returns
     -------
@@ -87,11 +89,12 @@ def compiled(module: types.ModuleType = trig) -> dict[str, Callable[..., Any]]:
         namespace.update(vars(module))
         out = {}
         helpers = trig.HELPERS + tuple(h for h in module.HELPERS if h not in trig.HELPERS)
+        called = getattr(module, "CALLED", ())
         for name in helpers + module.LOOPS:
             f = namespace[name]
             g = types.FunctionType(f.__code__, namespace, f.__name__, f.__defaults__, f.__closure__)
             g.__qualname__, g.__module__, g.__doc__ = f.__qualname__, f.__module__, f.__doc__
-            options = {"inline": "always"} if name in helpers else {}
+            options = {"inline": "always"} if name in helpers and name not in called else {}
             namespace[name] = out[name] = numba.njit(cache=True, nogil=True, error_model="numpy", **options)(g)
         _COMPILED[key] = out
     return _COMPILED[key]

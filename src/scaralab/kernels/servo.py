@@ -69,6 +69,9 @@ HELPERS = (
     "bending_accel",
     "arm_rates",
 )
+#: the helpers compiled as functions of their own and called, not inlined into each loop by numba: inlining these
+#: large bodies into every loop that reaches them made the first compilation after an install take a minute
+CALLED = ("series_row", "bending_accel", "arm_rates")
 LOOPS = ("closed_loop_rows", "derivative_rows", "hold_rows", "command_rows", "spring_rows", "motor_rows")
 
 #: the per-joint constants, in their order in a parameter row: servo gains kp [N m/rad], kd [N m s/rad],
