@@ -17,20 +17,8 @@ import math
 
 import numpy as np
 
-from scaralab.kernels.arm import rigid_accel  # noqa: F401 (re-bound compiled by the engine)
-from scaralab.kernels.bending import bending_accel, weighted_pair  # noqa: F401 (the compiled namespace)
-from scaralab.kernels.servo import CALLED as SERVO_CALLED
-from scaralab.kernels.servo import HELPERS as SERVO_HELPERS
-from scaralab.kernels.series import SEGMENT, STEPS, curve_segment, series_row  # noqa: F401 (the compiled namespace)
-from scaralab.kernels.servo import (  # noqa: F401 (the compiled namespace)
-    NP,
-    arm_rates,
-    clip_abs,
-    closed_loop_rows,
-    joint_command,
-    joint_spring,
-    motor_rates,
-)
+from scaralab.kernels import servo as servo_module
+from scaralab.kernels.servo import closed_loop_rows
 
 __all__ = [
     "HELPERS",
@@ -51,11 +39,11 @@ __all__ = [
     "dopri_advance",
 ]
 
-#: the servo law's helpers and its right-hand side (inlined) and the step loop of this module
-HELPERS = SERVO_HELPERS + ("closed_loop_rows",)
+#: no helpers of its own, and the step loop of this module
+HELPERS = ()
 LOOPS = ("dopri_advance",)
-#: compiled as functions of their own, not inlined (:data:`scaralab.kernels.servo.CALLED`)
-CALLED = SERVO_CALLED + ("closed_loop_rows",)
+#: the servo law's compiled helpers and loops (its closed loop, which the steps call) are reused, not compiled again
+BUILT_ON = (servo_module,)
 
 # scipy.integrate._ivp.rk: SAFETY, MIN_FACTOR, MAX_FACTOR and the RK45 tableau
 SAFETY = 0.9

@@ -68,7 +68,8 @@ def compiled(module: types.ModuleType = trig) -> dict[str, Callable[..., Any]]:
         A module of plain-Python loops with ``HELPERS`` and ``LOOPS`` name tuples (default: the kinematics
         loops, :mod:`scaralab.kernels.trig`); its helpers may be the trigonometric helpers it imports.  Helpers
         are inlined into the loops by numba, except those of its optional ``CALLED`` tuple (compiled as
-        functions of their own: large bodies that every loop would otherwise compile again).
+        functions of their own: large bodies that every loop would otherwise compile again); the modules of
+        its optional ``BUILT_ON`` tuple lend it their compiled helpers and loops (compiled once, not again).
 
     Returns
     -------
@@ -87,8 +88,13 @@ def compiled(module: types.ModuleType = trig) -> dict[str, Callable[..., Any]]:
         # version, so the compiled loops call compiled helpers while the modules themselves stay plain Python
         namespace = dict(vars(trig))
         namespace.update(vars(module))
+        reused: dict[str, Callable[..., Any]] = {}
+        for base in getattr(module, "BUILT_ON", ()):  # the compiled helpers and loops of the modules it calls
+            reused.update(compiled(base))
+        namespace.update(reused)
         out = {}
-        helpers = trig.HELPERS + tuple(h for h in module.HELPERS if h not in trig.HELPERS)
+        names = trig.HELPERS + tuple(h for h in module.HELPERS if h not in trig.HELPERS)
+        helpers = tuple(h for h in names if h not in reused)
         called = getattr(module, "CALLED", ())
         for name in helpers + module.LOOPS:
             f = namespace[name]

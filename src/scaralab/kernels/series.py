@@ -19,6 +19,8 @@ __all__ = ["HELPERS", "LOOPS", "STEPS", "SEGMENT", "scratch_size", "curve_segmen
 
 #: the scalar helper (inlined into the compiled loops) and the row loop of this module
 HELPERS = ("weighted_pair", "curve_segment", "series_row")
+#: compiled as a function of its own and called (the servo law's loops reuse it: :mod:`scaralab.kernels.servo`)
+CALLED = ("series_row",)
 LOOPS = ("series_rows",)
 
 #: at most this many segment solves of the series spring relation with a catalogue-curve reducer (piecewise

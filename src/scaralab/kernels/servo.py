@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 
+from scaralab.kernels import series as series_module
 from scaralab.kernels.arm import rigid_accel
 from scaralab.kernels.bending import bending_accel, weighted_pair  # noqa: F401 (the compiled namespace)
 from scaralab.kernels.series import SEGMENT, STEPS, curve_segment, series_row  # noqa: F401 (the compiled namespace)
@@ -72,6 +73,8 @@ HELPERS = (
 #: the helpers compiled as functions of their own and called, not inlined into each loop by numba: inlining these
 #: large bodies into every loop that reaches them made the first compilation after an install take a minute
 CALLED = ("series_row", "bending_accel", "arm_rates")
+#: the series springs' compiled helpers are reused from their module (compiled once)
+BUILT_ON = (series_module,)
 LOOPS = ("closed_loop_rows", "derivative_rows", "hold_rows", "command_rows", "spring_rows", "motor_rows")
 
 #: the per-joint constants, in their order in a parameter row: servo gains kp [N m/rad], kd [N m s/rad],
