@@ -57,7 +57,7 @@ __all__ = [
     "motor_rows",
 ]
 
-#: the scalar helpers (inlined into the compiled loops) and the row loops of this module
+#: the scalar helpers (inlined into the compiled loops, but for CALLED) and the row loops of this module
 HELPERS = (
     "rigid_accel",
     "clip_abs",
@@ -70,8 +70,8 @@ HELPERS = (
     "bending_accel",
     "arm_rates",
 )
-#: the helpers compiled as functions of their own and called, not inlined into each loop by numba: inlining these
-#: large bodies into every loop that reaches them made the first compilation after an install take a minute
+#: the helpers compiled as functions of their own and called, not inlined by numba: inlined, these large bodies
+#: would be compiled again in every loop that reaches them (the first compilation after an install, 3x longer)
 CALLED = ("series_row", "bending_accel", "arm_rates")
 #: the series springs' compiled helpers are reused from their module (compiled once)
 BUILT_ON = (series_module,)
