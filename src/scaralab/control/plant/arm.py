@@ -268,7 +268,7 @@ class ArmPlant:
         nf = self.nf
         acc = self.link_dynamics(st, self.spring(st))  # (..., B, 2 + nf)
         v = np.concatenate([st[..., 4:6], st[..., 8 + nf : 8 + 2 * nf]], axis=-1)
-        w, dw = self._weights(st[..., 1])
+        w, dw = self.mass_weights(st[..., 1])
         m = np.einsum("...k,...kij->...ij", w, self.m_sx)
         dm = np.einsum("...k,...kij->...ij", dw, self.m_sx)
         rhs = np.einsum("...ij,...j->...i", m, acc) + st[..., 5:6] * np.einsum("...ij,...j->...i", dm, v)
@@ -379,8 +379,19 @@ class ArmPlant:
             return self._series_spring(st)
         return self._springs(st[..., 2:4] - st[..., 0:2], st[..., 6:8] - st[..., 4:6])
 
-    def _weights(self, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The (1, cos, sin, cos², sin², sin cos) weights of the mass parts and their q2-derivatives."""
+    def mass_weights(self, q2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The weights of the flexible links' mass parts at elbow angles ``q2`` [rad] and their q2-derivatives.
+
+        Parameters
+        ----------
+        q2 : ndarray [rad], shape (...)
+            Elbow link angles.
+
+        Returns
+        -------
+        w, dw : ndarray, shape (..., 6)
+            (1, cos, sin, cos², sin², sin cos) of q2 and their derivatives [1/rad]: M(q2) = Σ_k w_k M_k.
+        """
         c, s = np.cos(q2), np.sin(q2)
         sc = s * c
         w = np.stack([np.ones_like(c), c, s, c * c, s * s, sc], axis=-1)
@@ -392,7 +403,7 @@ class ArmPlant:
     ) -> tuple[np.ndarray, np.ndarray]:
         """A = M_xx⁻¹ M_xs (..., B, nx, nq) and the series compliance G = A_q K_ss⁻¹ A_qᵀ (..., B, 2, 2)."""
         if m is None:
-            m = np.einsum("...k,...kij->...ij", self._weights(st[..., 1])[0] if w is None else w, self.m_all)
+            m = np.einsum("...k,...kij->...ij", self.mass_weights(st[..., 1])[0] if w is None else w, self.m_all)
         nx = 2 + self.nf
         if nx == 2:
             m_xx = m[..., :2]
@@ -432,7 +443,7 @@ class ArmPlant:
             engine.call("series_rows", n, args, (16,), series_law)
             return out.reshape(st.shape[:-1] + (2,))
         nx = 2 + nf
-        w, dw = self._weights(st[..., 1])
+        w, dw = self.mass_weights(st[..., 1])
         m = np.einsum("...k,...kij->...ij", w, self.m_all)  # (M_xx, M_xs) and their q2-derivatives
         dm = np.einsum("...k,...kij->...ij", dw, self.m_all)
         a, g = self._relief(st, m=m)
@@ -572,7 +583,7 @@ class ArmPlant:
         nf = self.nf
         x = np.concatenate([st[..., 0:2], st[..., 8 : 8 + nf]], axis=-1)
         v = np.concatenate([st[..., 4:6], st[..., 8 + nf : 8 + 2 * nf]], axis=-1)
-        w, dw = self._weights(st[..., 1])
+        w, dw = self.mass_weights(st[..., 1])
         m = np.einsum("...k,...kij->...ij", w, self.m_parts)
         dm = np.einsum("...k,...kij->...ij", dw, self.m_parts)
         dmv = np.einsum("...ij,...j->...i", dm, v)

@@ -68,9 +68,7 @@ def plant_energy(plant: Any, st: np.ndarray) -> np.ndarray:
     nf = plant.nf
     x = np.concatenate([st[..., 0:2], st[..., 8 : 8 + nf]], axis=-1)
     v = np.concatenate([st[..., 4:6], st[..., 8 + nf : 8 + 2 * nf]], axis=-1)
-    c, s = np.cos(st[..., 1]), np.sin(st[..., 1])
-    w = np.stack([np.ones_like(c), c, s, c * c, s * s, s * c], axis=-1)  # the weights of the mass parts
-    m = np.einsum("...k,...kij->...ij", w, plant.m_parts)
+    m = np.einsum("...k,...kij->...ij", plant.mass_weights(st[..., 1])[0], plant.m_parts)
     return (
         0.5 * np.einsum("...i,...ij,...j->...", v, m, v)
         + 0.5 * np.einsum("...i,...ij,...j->...", x, plant.k_bend, x)
