@@ -264,3 +264,86 @@ def test_validation_keys_are_the_robots_with_a_cycle_and_an_unknown_one_is_refus
     for bad in ("nope", rh):
         with pytest.raises(ConfigError, match=rf"^keys: unknown published robot '{bad}' \(one of denso-hs-4535g"):
             validate_published([bad])  # raised before a single cycle search
+
+
+# -- lifted torque limits: which limit a missed cycle costs -------------------------------------------------
+
+
+def test_lifting_torque_limits_scales_only_the_named_joints_and_keeps_everything_else():
+    from scaralab.robot import load_preset
+    from scaralab.verify.published import TORQUE_LIFT, lift_torque_limits
+
+    arm = load_preset("scara-600")
+    d0 = arm.drives
+    for joints in ((1,), (2,), (1, 2)):
+        d = lift_torque_limits(arm, joints).drives
+        for pair0, pair in (
+            (d0.motor.rated_torque, d.motor.rated_torque),
+            (d0.motor.peak_torque, d.motor.peak_torque),
+            (d0.reducer.rated_torque, d.reducer.rated_torque),
+            (d0.reducer.peak_torque, d.reducer.peak_torque),
+        ):
+            for j in (1, 2):
+                # one multiplication by 100 (a power of ten is not exact in binary: a rounding of a float)
+                want = pair0[j - 1] * TORQUE_LIFT if j in joints else pair0[j - 1]
+                assert pair[j - 1] == pytest.approx(want, rel=1e-15), (joints, j)
+        # what the lift leaves alone: speeds, inertias, ratios, stiffness curve, gains, Z and J4 drives
+        for name in ("rotor_inertia", "gear_ratio", "kp", "kd", "z", "yaw"):
+            assert getattr(d, name) == getattr(d0, name), name
+        assert d.motor.max_speed == d0.motor.max_speed
+        assert (d.reducer.k1, d.reducer.t2) == (d0.reducer.k1, d0.reducer.t2)
+        assert dataclasses.replace(arm, drives=d0) == arm  # the input is not changed (frozen)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"joints": ()}, r"^joints: must name joints 1 and/or 2"),
+        ({"joints": (3,)}, r"^joints: must name joints 1 and/or 2"),
+        ({"joints": (True,)}, r"^joints: must name joints 1 and/or 2"),
+        ({"factor": 0.5}, r"^factor: must be a finite number >= 1"),
+        ({"factor": math.inf}, r"^factor: must be a finite number >= 1"),
+        ({"factor": "2"}, r"^factor: must be a finite number >= 1"),
+    ],
+)
+def test_lifting_torque_limits_refuses_bad_arguments_naming_them(kwargs, message):
+    from scaralab.robot import load_preset
+    from scaralab.verify.published import lift_torque_limits
+
+    with pytest.raises(ConfigError, match=message):
+        lift_torque_limits(load_preset("scara-400"), **kwargs)
+
+
+def test_an_arm_without_motor_data_has_no_torque_limit_to_lift():
+    from scaralab.robot import Scara
+    from scaralab.verify.published import lift_torque_limits
+
+    with pytest.raises(ConfigError, match=r"^robot\.drives\.motor: "):
+        lift_torque_limits(Scara.paper())
+
+
+def test_lifted_torque_limits_never_lengthen_the_cycle_and_free_the_binding_joint():
+    """HS-4535*G: rule D's drives bind on joint 2's peak torque; lifting it cannot make the burst slower (the
+    original pick stays feasible on the same search grid) and joint 2's torque no longer binds."""
+    from scaralab.control.cycle_time import cycle_time
+    from scaralab.robot.files import robot_from_dict
+    from scaralab.verify.published import lift_torque_limits, published_robot_table
+
+    arm = robot_from_dict(published_robot_table(published_robot("denso-hs-4535g")))
+    base = cycle_time(arm, shaper="none", full_check=False)
+    lifted = cycle_time(lift_torque_limits(arm, (2,)), shaper="none", full_check=False)
+    assert "joint 2 peak torque" in base.limits_binding
+    assert "joint 2 peak torque" not in lifted.limits_binding
+    assert lifted.cycle_time_s <= base.cycle_time_s * (1.0 + 1e-9), "lifting a limit cannot cost time"
+    assert lifted.to_dict()["peak_torque_fraction"][1] < 0.05, "x100 lifted: joint 2 uses a few per cent at most"
+    # docs/robots.md's table of lifted limits is this computation (tools/robots_tables.py)
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "robots.md").read_text(encoding="utf-8")
+    (line,) = [ln for ln in text.splitlines() if ln.startswith("| DENSO WAVE HS-4535*G | 0.35 | ")]
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert float(cells[3].split()[0]) == pytest.approx(lifted.cycle_time_s, rel=0.02), (
+        "the docs' lifted cycle is written by the same computation (python tools/robots_tables.py), possibly on "
+        "another CPU: 2 % leaves room for one search candidate at the feasibility edge deciding the other way (the "
+        "golden-section bracket's last step), as for the validate table; more means it was not regenerated"
+    )

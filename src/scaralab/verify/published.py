@@ -14,11 +14,14 @@ predictions are compared with what the vendor publishes:
 - ``first mode`` [Hz] where one is published.
 
 Each row: ``model``, ``quantity``, ``published``, ``predicted``, ``ratio`` (predicted / published),
-``source``.  :data:`CYCLE_TOLERANCE` is the agreement the cycle time is held to.
+``source``.  :data:`CYCLE_TOLERANCE` is the agreement the cycle time is held to.  Where a prediction misses,
+:func:`lift_torque_limits` gives the same arm with some joints' torque limits lifted, so that the cycle it
+allows shows what each limit costs (docs/robots.md tabulates it).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -33,10 +36,15 @@ __all__ = [
     "published_robot_table",
     "validation_keys",
     "validate_published",
+    "TORQUE_LIFT",
+    "lift_torque_limits",
 ]
 
 #: the relative agreement the predicted standard cycle is held to (|ratio - 1| <= CYCLE_TOLERANCE)
 CYCLE_TOLERANCE = 0.15
+#: the factor :func:`lift_torque_limits` multiplies torque limits by: far above any use in a standard cycle, so
+#: the lifted joints' torques never bind and what is left is what their speed limits, the arch and the settle allow
+TORQUE_LIFT = 100.0
 
 
 @dataclass(frozen=True)
@@ -161,6 +169,63 @@ def published_robot_table(record: Any) -> dict[str, Any]:
         yaw_speed_deg_s=record.j4_speed_deg_s,
         motor_power_w=record.motor_power_w,
     )
+
+
+def lift_torque_limits(robot: Any, joints: tuple[int, ...] = (1, 2), factor: float = TORQUE_LIFT) -> Any:
+    """The arm with the torque limits of some joints lifted: where a predicted cycle misses, which limit costs what.
+
+    The motor's rated and peak torques and the reducer's rated and peak torque ratings of the named joints are
+    multiplied by ``factor``; everything else (rotor inertias, ratios, stiffness curves, servo gains, the
+    motors' speeds, the Z and J4 drives) is kept.  The cycle of the lifted arm is what the other limits allow.
+
+    Parameters
+    ----------
+    robot : Scara
+        An arm with ``drives.motor`` (a robot file without motor data has no torque limit to lift).
+    joints : tuple of int
+        Joints to lift, each 1 or 2.
+    factor : float
+        Multiplier, finite and >= 1 [-].
+
+    Returns
+    -------
+    Scara
+
+    Raises
+    ------
+    ConfigError
+        ``joints`` or ``factor`` out of range, or the arm has no motor data (``robot.drives.motor``).
+
+    Examples
+    --------
+    >>> from scaralab.robot import load_preset
+    >>> arm = load_preset("scara-600")
+    >>> lifted = lift_torque_limits(arm, joints=(2,))
+    >>> lifted.drives.motor.peak_torque[1] / arm.drives.motor.peak_torque[1]
+    100.0
+    >>> lifted.drives.motor.peak_torque[0] == arm.drives.motor.peak_torque[0]
+    True
+    """
+    if not joints or any(isinstance(j, bool) or j not in (1, 2) for j in joints):
+        raise ConfigError(f"joints: must name joints 1 and/or 2 (got {joints!r})")
+    if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not (math.isfinite(factor) and factor >= 1):
+        raise ConfigError(f"factor: must be a finite number >= 1 (got {factor!r})")
+    drives = getattr(robot, "drives", None)
+    if drives is None or drives.motor is None:
+        raise ConfigError("robot.drives.motor: the arm has no motor data, so no torque limit to lift")
+
+    def lift(pair: Any) -> Any:
+        return None if pair is None else tuple(v * factor if j + 1 in joints else v for j, v in enumerate(pair))
+
+    motor = dataclasses.replace(
+        drives.motor, rated_torque=lift(drives.motor.rated_torque), peak_torque=lift(drives.motor.peak_torque)
+    )
+    changes: dict[str, Any] = {"motor": motor}
+    if drives.reducer is not None:
+        changes["reducer"] = dataclasses.replace(
+            drives.reducer, rated_torque=lift(drives.reducer.rated_torque), peak_torque=lift(drives.reducer.peak_torque)
+        )
+    return dataclasses.replace(robot, drives=dataclasses.replace(drives, **changes))
 
 
 def validation_keys(keys: Any = None) -> tuple[str, ...]:
