@@ -36,6 +36,7 @@ CHEAP = {
     "export-ss": ["-o", "{tmp}/ss.json"],
     "export-mjcf": ["-o", "{tmp}/robot.xml"],
     "export-urdf": ["-o", "{tmp}/robot.urdf"],
+    "size-drives": ["-o", "{tmp}/sized.toml"],
 }
 LONG = {
     "shaper-compare": [],

@@ -15,6 +15,8 @@ from scaralab.errors import ConfigError
 from scaralab.models import drive_selection as ds
 from scaralab.models.drive_selection import CONSTRAINTS, GEAR_EFFICIENCY, select_drives
 from scaralab.models.sizing_motion import (
+    TARGET_ACCELERATION_RANGE_RAD_S2,
+    TARGET_SPEED_RANGE_RAD_S,
     SizingTarget,
     default_target,
     joint_torques,
@@ -81,6 +83,16 @@ def test_sizing_target_refuses_bad_values_naming_them():
         SizingTarget(speed=(1.0, -1.0), acceleration=(1.0, 1.0))
     with pytest.raises(ConfigError, match=r"target\.acceleration\[0\]"):
         SizingTarget(speed=(1.0, 1.0), acceleration=(math.nan, 1.0))
+    # bounded so that the sampled moves stay short and finite (a speed of 1e-300 rad/s would last for ever)
+    lo, hi = TARGET_SPEED_RANGE_RAD_S
+    for bad in (0.5 * lo, 2.0 * hi):
+        with pytest.raises(ConfigError, match=r"^target\.speed\[0\]: must be in \[0\.1, 200\] rad/s"):
+            SizingTarget(speed=(bad, 1.0), acceleration=(1.0, 1.0))
+    lo, hi = TARGET_ACCELERATION_RANGE_RAD_S2
+    for bad in (0.5 * lo, 2.0 * hi):
+        with pytest.raises(ConfigError, match=r"^target\.acceleration\[1\]: must be in \[0\.1, 100000\] rad/s\^2"):
+            SizingTarget(speed=(1.0, 1.0), acceleration=(1.0, bad))
+    assert SizingTarget(speed=TARGET_SPEED_RANGE_RAD_S, acceleration=TARGET_ACCELERATION_RANGE_RAD_S2).speed[1] == 200.0
     with pytest.raises(ConfigError, match=r"target\.jerk_time_s"):
         SizingTarget(speed=(1.0, 1.0), acceleration=(1.0, 1.0), jerk_time_s=-0.1)
 
@@ -276,6 +288,6 @@ def test_a_target_beyond_the_catalogue_names_the_parameter_and_the_largest_torqu
         )
     assert "\n" not in str(err.value)
     with pytest.raises(ConfigError, match=r"^target\.speed\[1\]: .*fastest"):
-        select_drives(robot, SizingTarget(speed=(base.speed[0], 1.0e3), acceleration=base.acceleration))
+        select_drives(robot, SizingTarget(speed=(base.speed[0], 200.0), acceleration=base.acceleration))
     with pytest.raises(ConfigError, match=r"^payload_kg"):
         select_drives(robot, payload_kg=-1.0)

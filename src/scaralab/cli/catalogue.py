@@ -1,10 +1,14 @@
-"""``scaralab catalogue``: the real drive components shipped with scaralab (motors, reducers, ball-screw splines)."""
+"""``scaralab catalogue`` and ``size-drives``: the real drive components shipped with scaralab (motors, reducers,
+ball-screw splines), and the sizing rule's choice of them for an arm."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Annotated, Optional
+
 import typer
 
-from scaralab.cli.common import JsonOption, console
+from scaralab.cli.common import ConfigOption, JsonOption, RobotOption, console
 from scaralab.outputs.serialize import strict_dumps
 
 __all__ = ["register"]
@@ -120,3 +124,97 @@ def register(app: typer.Typer) -> None:
                 _g(s.shaft_mass_per_length),
             )
         out.print(t)
+
+    @app.command("size-drives")
+    def size_drives(
+        config: ConfigOption = None,
+        robot_name: RobotOption = None,
+        speed_deg_s: Annotated[
+            Optional[str],
+            typer.Option(
+                "--speed-deg-s",
+                help="Target maximum speeds of joints 1 and 2 J1,J2 [deg/s] (default: the sizing rule's 450,720).",
+            ),
+        ] = None,
+        output: Annotated[
+            Optional[Path],
+            typer.Option(
+                "--out",
+                "-o",
+                help="Write the arm with its new drives as a robot TOML file (a file scaralab did not write is "
+                "never replaced).",
+            ),
+        ] = None,
+        as_json: JsonOption = False,
+    ) -> None:
+        """Choose joints 1 and 2's motors, gears and ratios from the catalogue for an arm, and tune their servos.
+
+        The rules that build the presets and the published robots (docs/robots.md): rule D (the smallest
+        motor, strain-wave gear and ratio that carry the standard cycle's and the worst cases' peak and RMS
+        torques at the rated payload, joint 2 with its coupling torque; the target accelerations lowered in
+        steps until the catalogue carries them), rule G (the gear that carries the motor's peak torque) and
+        rule S (the two-mass servo tuning).  Links, payload, limits and the Z and J4 drives are kept; the
+        joint stiffness becomes the chosen gears' curves.  --out writes a robot file that cycle-time and every
+        other command read.  --json prints {"joints": [...], "target", "target_factor", "gears", "rule",
+        "explanation", "robot_file", "defaults_used"} (torques N m, speeds rad/s, as the keys say).
+
+        Example: scaralab size-drives --config arm.toml --out arm-sized.toml
+        """
+        from scaralab.cli.common import export_target, load, parse_pair  # local: start-up
+        from scaralab.errors import ConfigError  # local: start-up (the command's numerics load when it runs)
+        from scaralab.robot.build import size_joint_drives  # local: start-up (the command's numerics load when it runs)
+        from scaralab.robot.files import robot_to_toml  # local: start-up (the command's numerics load when it runs)
+
+        speeds = None if speed_deg_s is None else parse_pair(speed_deg_s, "--speed-deg-s", point=False)
+        target = export_target(output, "--out", (".toml",))  # checked before any work
+        robot = load(config, robot_name)
+        try:
+            sized = size_joint_drives(robot, speeds)
+        except ConfigError as exc:
+            message = str(exc)
+            if message.startswith("joint_speed_deg_s"):
+                raise ConfigError("--speed-deg-s" + message.removeprefix("joint_speed_deg_s")) from None
+            raise
+        arm = sized.robot
+        if target is not None:
+            head = f"{arm.name}: drives of joints 1 and 2 by scaralab size-drives\n{sized.explanation}"
+            target.write_text(output.name, robot_to_toml(arm, head))
+            target.commit()
+        data = {
+            **sized.to_dict(),
+            "robot_file": None if output is None else str(output),
+            "defaults_used": list(arm.defaults_used),
+        }
+        if as_json:
+            typer.echo(strict_dumps(data))
+            return
+        from rich.table import Table  # local: heavy (rich)
+
+        t = Table(title=f"Drives of {robot.name} chosen from the catalogue (torques N m at the link)")
+        for h in (
+            "joint",
+            "motor",
+            "reducer (rule D)",
+            "gear (rule G)",
+            "ratio",
+            "binding limit",
+            "margin",
+            "coupling",
+        ):
+            t.add_column(h)
+        for c, gear in zip(sized.selection.joints, sized.gears):
+            t.add_row(
+                str(c.joint),
+                c.motor,
+                c.reducer,
+                gear,
+                f"{c.ratio:g}",
+                c.binding,
+                f"{100 * c.margins[c.binding]:.0f} %",
+                f"{c.coupling_torque:.3g}" if c.joint == 2 else "-",
+            )
+        out = console()
+        out.print(t)
+        out.print(sized.explanation)
+        if output is not None:
+            out.print(f"robot file written: {output}")

@@ -39,6 +39,8 @@ __all__ = [
     "TARGET_JOINT_SPEED_DEG_S",
     "TARGET_TOOL_ACCELERATION_M_S2",
     "TARGET_JERK_TIME_S",
+    "TARGET_SPEED_RANGE_RAD_S",
+    "TARGET_ACCELERATION_RANGE_RAD_S2",
     "WORST_CASE_MOVE_DEG",
     "SIZING_DT_S",
     "SizingTarget",
@@ -61,16 +63,24 @@ WORST_CASE_MOVE_DEG = 90.0
 SIZING_DT_S = 5.0e-4
 
 
-def _pair(name: str, value: Any, unit: str) -> tuple[float, float]:
+#: the joint speeds a sizing target may ask for [rad/s] (6 to 11,500 deg/s): slower, the sampled worst-case moves
+#: last minutes at :data:`SIZING_DT_S`; faster, no catalogue drive comes near (the fastest turns 12.6 rad/s)
+TARGET_SPEED_RANGE_RAD_S = (0.1, 200.0)
+#: the joint accelerations a sizing target may ask for [rad/s^2] (the default target's are 20-400)
+TARGET_ACCELERATION_RANGE_RAD_S2 = (0.1, 1.0e5)
+
+
+def _pair(name: str, value: Any, unit: str, bounds: tuple[float, float]) -> tuple[float, float]:
     try:
         vals = [float(v) for v in value]
     except (TypeError, ValueError):
         raise ConfigError(f"{name}: must be two numbers [{unit}] (got {value!r})") from None
     if len(vals) != 2:
         raise ConfigError(f"{name}: must be two numbers [{unit}] (got {len(vals)})")
+    lo, hi = bounds
     for i, v in enumerate(vals):
-        if not (math.isfinite(v) and v > 0.0):
-            raise ConfigError(f"{name}[{i}]: must be finite and > 0 {unit} (got {v!r})")
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise ConfigError(f"{name}[{i}]: must be in [{lo:g}, {hi:g}] {unit} (got {v!r})")
     return vals[0], vals[1]
 
 
@@ -81,9 +91,9 @@ class SizingTarget:
     Parameters
     ----------
     speed : (float, float)
-        Maximum joint speed [rad/s] of joints 1 and 2, > 0.
+        Maximum joint speed [rad/s] of joints 1 and 2, in :data:`TARGET_SPEED_RANGE_RAD_S`.
     acceleration : (float, float)
-        Joint acceleration [rad/s^2], > 0.
+        Joint acceleration [rad/s^2], in :data:`TARGET_ACCELERATION_RANGE_RAD_S2`.
     jerk_time_s : float
         Ramp time of the acceleration [s], >= 0 (0: trapezoidal velocity, jerk unbounded).
     dwell_s : float
@@ -96,8 +106,10 @@ class SizingTarget:
     dwell_s: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "speed", _pair("target.speed", self.speed, "rad/s"))
-        object.__setattr__(self, "acceleration", _pair("target.acceleration", self.acceleration, "rad/s^2"))
+        speed = _pair("target.speed", self.speed, "rad/s", TARGET_SPEED_RANGE_RAD_S)
+        acceleration = _pair("target.acceleration", self.acceleration, "rad/s^2", TARGET_ACCELERATION_RANGE_RAD_S2)
+        object.__setattr__(self, "speed", speed)
+        object.__setattr__(self, "acceleration", acceleration)
         for name in ("jerk_time_s", "dwell_s"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0.0):

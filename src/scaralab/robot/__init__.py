@@ -32,6 +32,7 @@ _EXPORTS = {
     "Scara": "scara",
     "load_robot": "files",
     "save_robot": "files",
+    "robot_to_toml": "files",
     "robot_from_dict": "files",
     "robot_to_dict": "files",
     "describe_defaults": "files",

@@ -67,6 +67,8 @@ __all__ = [
     "YAW_ACCELERATION_RAD_S2",
     "build_robot_table",
     "rule_d_selection",
+    "size_joint_drives",
+    "SizedDrives",
     "z_drive_table",
     "yaw_drive_table",
 ]
@@ -392,7 +394,6 @@ def build_robot_table(
         Nothing in the catalogue carries the arm (named by the selection).
     """
     # local: heavy (the sizing rule's models and the robot-file reader load numpy, scipy and the catalogue)
-    from scaralab.models.servo_tuning import tuned_drives  # local: heavy (numpy, scipy)
     from scaralab.models.sizing_motion import SizingTarget, default_target  # local: heavy (numpy, scipy)
     from scaralab.robot.files import robot_from_dict, robot_to_dict  # local: heavy (the catalogue files)
 
@@ -428,30 +429,137 @@ def build_robot_table(
         selection, _ = rule_d_selection(probe, target)
         motors = [_find_motor(c.motor) for c in selection.joints]
         ratios = [c.ratio for c in selection.joints]
-    reducers = [_reducer_carrying(motors[j], ratios[j]) for j in range(2)]  # rule G
     moving = QUILL_KG[cls] + payload_kg
     # rules Z and Y take the published Z and J4 motor powers as the smallest motor they may pick
     power_z = motor_power_w[2] if motor_power_w is not None and len(motor_power_w) > 2 else None
     power_yaw = motor_power_w[3] if motor_power_w is not None and len(motor_power_w) > 3 else None
     drives: dict[str, Any] = {
-        "motor": [m.name for m in motors],
-        "reducer": [r.name for r in reducers],
-        "gear_ratio": ratios,
-        "servo": "pd",
-        "kp": [1.0, 1.0],
-        "kd": [1.0, 1.0],
+        **_joint_parts(motors, ratios),
         "z": z_drive_table(moving, gravity, z_speed_m_s or Z_SPEED_M_S, power_z),
         "yaw": yaw_drive_table(payload_inertia, yaw_speed_deg_s or YAW_SPEED_DEG_S, power_yaw),
     }
-    joints = {"damping": [0.0, 0.0]}
-    sized = robot_from_dict({**table, "joints": joints, "drives": drives})
-    tuned = tuned_drives(sized)
-    drives.update(
-        servo="cascade",
-        position_gain=list(tuned.position_gain),
-        velocity_gain=list(tuned.velocity_gain),
-    )
-    del drives["kp"], drives["kd"]
-    out = {**table, "joints": joints, "drives": drives}
+    out = _tuned({**table, "joints": {"damping": [0.0, 0.0]}, "drives": drives})
     robot_to_dict(robot_from_dict(out))  # the table reads back (raises a named error if not)
     return out
+
+
+def _joint_parts(motors: list[Any], ratios: list[float]) -> dict[str, Any]:
+    """The [drives] entries of joints 1 and 2 for catalogue motors at their ratios, the gears by rule G."""
+    reducers = [_reducer_carrying(motors[j], ratios[j]) for j in range(2)]  # rule G
+    return {"motor": [m.name for m in motors], "reducer": [r.name for r in reducers], "gear_ratio": list(ratios)}
+
+
+def _tuned(table: dict[str, Any]) -> dict[str, Any]:
+    """Rule S: ``table`` (a robot file's tables, no servo gains in its [drives]) with the two-mass rule's cascade
+    gains."""
+    from scaralab.models.servo_tuning import tuned_drives  # local: heavy (numpy, scipy)
+    from scaralab.robot.files import robot_from_dict  # local: heavy (the catalogue files)
+
+    drives = dict(table["drives"])
+    untuned = {**drives, "servo": "pd", "kp": [1.0, 1.0], "kd": [1.0, 1.0]}  # placeholders: the rule reads no gains
+    tuned = tuned_drives(robot_from_dict({**table, "drives": untuned}))
+    drives.update(servo="cascade", position_gain=list(tuned.position_gain), velocity_gain=list(tuned.velocity_gain))
+    return {**table, "drives": drives}
+
+
+@dataclasses.dataclass(frozen=True)
+class SizedDrives:
+    """An arm with joints 1 and 2 sized by rules D, G and S (:func:`size_joint_drives`).
+
+    Attributes
+    ----------
+    robot : Scara
+        The arm with its new drives.
+    selection : DriveSelection
+        Rule D's selection: each joint's motor, reducer, ratio, limits, margins and binding limit.
+    target_factor : float
+        The factor of :data:`TARGET_SCALES` at which the catalogue carried the target [-] (1: the target itself).
+    gears : (str, str)
+        Rule G's gears of joints 1 and 2 (catalogue names), those the arm carries.
+    """
+
+    robot: Any
+    selection: Any
+    target_factor: float
+    gears: tuple[str, str]
+
+    @property
+    def explanation(self) -> str:
+        """One line: the parts chosen, each joint's binding limit, the target and, where lowered, its factor."""
+        text = self.selection.explanation + f"; gears by rule G: {self.gears[0]}, {self.gears[1]}"
+        if self.target_factor != 1.0:
+            text += f" (the target's accelerations x {self.target_factor:g}: the largest the catalogue carries)"
+        return text
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the selection's keys (``joints``, ``target``, ...), ``target_factor``, ``gears``, ``explanation``."""
+        return {
+            **self.selection.to_dict(),
+            "target_factor": self.target_factor,
+            "gears": list(self.gears),
+            "explanation": self.explanation,
+        }
+
+
+def size_joint_drives(robot: Any, joint_speed_deg_s: Any = None) -> SizedDrives:
+    """Rules D, G and S applied to a given arm: catalogue motors, gears, ratios and servo gains for joints 1 and 2.
+
+    What ``scaralab size-drives`` does: the arm's links, quill, payload (its rated payload: the load sized for),
+    limits and its Z and J4 drives (where it has them) are kept; joints 1 and 2 get rule D's motors and ratios,
+    rule G's gears and rule S's cascade gains, and their stiffness becomes the chosen gears' catalogue curves (a
+    ``joints.stiffness`` of the input is dropped: it belonged to other gears).
+
+    Parameters
+    ----------
+    robot : Scara
+        The arm.
+    joint_speed_deg_s : (float, float), optional
+        Target maximum speeds of joints 1 and 2 [deg/s], each in
+        :data:`scaralab.models.sizing_motion.TARGET_SPEED_RANGE_RAD_S` (5.73-11,459 deg/s; default: the sizing
+        rule's, :data:`scaralab.models.sizing_motion.TARGET_JOINT_SPEED_DEG_S`).
+
+    Returns
+    -------
+    SizedDrives
+        The arm with its new drives (:func:`scaralab.robot.robot_to_toml` writes a file every command reads),
+        rule D's selection, the target's factor and rule G's gears.
+
+    Raises
+    ------
+    ConfigError
+        ``joint_speed_deg_s`` out of range, or nothing in the catalogue carries the arm (named by the selection).
+
+    Examples
+    --------
+    >>> from scaralab.robot import load_preset
+    >>> sized = size_joint_drives(load_preset("scara-600"))  # the preset's own drives, again
+    >>> [c.motor for c in sized.selection.joints], sized.gears, sized.robot.drives.gear_ratio, sized.target_factor
+    (['SGM7A-15A', 'SGM7J-02A'], ('CSG-40-50-2A', 'CSG-25-50-2A'), (50.0, 50.0), 0.8)
+    """
+    from scaralab.models.sizing_motion import (  # local: heavy (numpy, scipy)
+        TARGET_SPEED_RANGE_RAD_S,
+        SizingTarget,
+        default_target,
+    )
+    from scaralab.robot.files import robot_from_dict, robot_to_dict  # local: heavy (the catalogue files)
+
+    target = default_target(robot)
+    if joint_speed_deg_s is not None:
+        lo, hi = (math.degrees(v) for v in TARGET_SPEED_RANGE_RAD_S)
+        try:
+            speeds = [float(v) for v in joint_speed_deg_s]
+        except (TypeError, ValueError):
+            raise ConfigError(f"joint_speed_deg_s: must be two numbers [deg/s] (got {joint_speed_deg_s!r})") from None
+        if len(speeds) != 2 or not all(math.isfinite(v) and lo <= v <= hi for v in speeds):
+            raise ConfigError(
+                f"joint_speed_deg_s: must be two numbers in [{lo:.4g}, {hi:.4g}] deg/s (got {joint_speed_deg_s!r})"
+            )
+        target = SizingTarget(speed=tuple(math.radians(v) for v in speeds), acceleration=target.acceleration)
+    selection, factor = rule_d_selection(robot, target)
+    motors = [_find_motor(c.motor) for c in selection.joints]
+    table = robot_to_dict(robot)
+    kept = {k: v for k, v in table.get("drives", {}).items() if k in ("z", "yaw")}
+    joints = {k: v for k, v in table.get("joints", {}).items() if k != "stiffness"}
+    drives = {**_joint_parts(motors, [c.ratio for c in selection.joints]), **kept}
+    sized = robot_from_dict(_tuned({**table, "joints": joints, "drives": drives}))
+    return SizedDrives(sized, selection, factor, (drives["reducer"][0], drives["reducer"][1]))

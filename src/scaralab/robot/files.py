@@ -41,6 +41,7 @@ from scaralab.robot.scara import Scara
 __all__ = [
     "load_robot",
     "save_robot",
+    "robot_to_toml",
     "robot_from_dict",
     "robot_to_dict",
     "read_text_file",
@@ -714,6 +715,32 @@ def read_text_file(path: Path, option: str, max_bytes: int) -> str:
         raise ConfigError(f"{where}: not UTF-8 text (byte {exc.start} is invalid)") from None
 
 
+def robot_to_toml(robot: Scara, comment: str = "") -> str:
+    """The robot file's text: :func:`robot_to_dict` as TOML, after ``comment`` as comment lines (if any).
+
+    Parameters
+    ----------
+    robot : Scara
+    comment : str
+        Text for the file's head, each of its lines written after a ``#`` (empty: no head).
+
+    Returns
+    -------
+    str
+        TOML that :func:`load_robot` reads back to an equal robot.
+
+    Examples
+    --------
+    >>> text = robot_to_toml(Scara.paper(), "Table 1")
+    >>> text.splitlines()[0], robot_from_dict(tomllib.loads(text)) == Scara.paper()
+    ('# Table 1', True)
+    """
+    import tomli_w  # local: heavy (tomli_w)
+
+    head = "".join(f"# {line}".rstrip() + "\n" for line in comment.splitlines())
+    return head + tomli_w.dumps(robot_to_dict(robot))
+
+
 def save_robot(robot: Scara, path: str | Path) -> None:
     """Write ``robot`` as TOML (atomically: a temporary file renamed into place).
 
@@ -724,9 +751,7 @@ def save_robot(robot: Scara, path: str | Path) -> None:
     path : str or Path
         Destination file; ``<path>.tmp`` is written first and renamed over it.
     """
-    import tomli_w  # local: heavy (tomli_w)
-
     p = Path(path)
     tmp = p.with_name(p.name + ".tmp")
-    tmp.write_text(tomli_w.dumps(robot_to_dict(robot)), encoding="utf-8")
+    tmp.write_text(robot_to_toml(robot), encoding="utf-8")
     tmp.replace(p)
