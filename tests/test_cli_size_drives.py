@@ -105,6 +105,7 @@ def test_the_table_names_the_parts_and_the_rule(capsys):
         (["--speed-deg-s", "0,720"], "--speed-deg-s"),
         (["--speed-deg-s", "1e308,1e308"], "--speed-deg-s"),
         (["--speed-deg-s", "1e-300,720"], "--speed-deg-s"),
+        (["--speed-deg-s", "5000,5000"], "--speed-deg-s"),  # valid numbers, beyond every catalogue drive
         (["--out", "{tmp}/arm.txt"], "--out"),
         (["--out", "{tmp}/no/such/arm.toml"], "--out"),
     ],

@@ -174,6 +174,11 @@ def register(app: typer.Typer) -> None:
             message = str(exc)
             if message.startswith("joint_speed_deg_s"):
                 raise ConfigError("--speed-deg-s" + message.removeprefix("joint_speed_deg_s")) from None
+            if message.startswith("target.") and speeds is not None:  # the speeds asked for are the lever
+                raise ConfigError(
+                    f"--speed-deg-s {speed_deg_s}: the catalogue carries the arm at these speeds at no acceleration "
+                    f"of the rule's steps ({message})"
+                ) from None
             raise
         arm = sized.robot
         if target is not None:
