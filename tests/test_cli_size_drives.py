@@ -17,9 +17,8 @@ EXAMPLE = Path(__file__).resolve().parent / "data" / "industrial-600.toml"
 KEYS = {
     "joints",
     "target",
-    "peak_scales",
     "payload_kg",
-    "cycle_time_s",
+    "sizing_cycle_s",
     "skipped",
     "rule",
     "target_factor",
@@ -49,7 +48,8 @@ def test_sizing_a_preset_gives_back_its_own_drives(name, capsys):
     code, out, err = run(["size-drives", "--robot", name, "--json"], capsys)
     assert code == 0, err
     data = json.loads(out)
-    assert KEYS - {"peak_scales"} <= set(data), set(data) ^ KEYS
+    assert set(data) == KEYS, set(data) ^ KEYS
+    assert "cycle_time_s" not in data, "the sizing motion's length is not the arm's cycle time"
     drives = preset_file(name)["drives"]
     assert [j["motor"] for j in data["joints"]] == drives["motor"]
     assert data["gears"] == drives["reducer"]

@@ -156,7 +156,7 @@ def register(app: typer.Typer) -> None:
         rule S (the two-mass servo tuning).  Links, payload, limits and the Z and J4 drives are kept; the
         joint stiffness becomes the chosen gears' curves.  --out writes a robot file that cycle-time and every
         other command read.  --json prints {"joints": [...], "target", "target_factor", "gears", "rule",
-        "explanation", "robot_file", "defaults_used"} (torques N m, speeds rad/s, as the keys say).
+        "explanation", "robot_file", "defaults_used", ...} (torques N m, speeds rad/s, as the keys say).
 
         Example: scaralab size-drives --config arm.toml --out arm-sized.toml
         """

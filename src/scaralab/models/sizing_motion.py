@@ -64,7 +64,8 @@ SIZING_DT_S = 5.0e-4
 
 
 #: the joint speeds a sizing target may ask for [rad/s] (6 to 11,500 deg/s): slower, the sampled worst-case moves
-#: last minutes at :data:`SIZING_DT_S`; faster, no catalogue drive comes near (the fastest turns 12.6 rad/s)
+#: last minutes at :data:`SIZING_DT_S`; faster, no catalogue drive comes near (the fastest motor, 6000 r/min,
+#: through the lowest ratio, 5:1, turns a joint at 126 rad/s)
 TARGET_SPEED_RANGE_RAD_S = (0.1, 200.0)
 #: the joint accelerations a sizing target may ask for [rad/s^2] (the default target's are 20-400)
 TARGET_ACCELERATION_RANGE_RAD_S2 = (0.1, 1.0e5)

@@ -492,9 +492,13 @@ class SizedDrives:
         return text
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: the selection's keys (``joints``, ``target``, ...), ``target_factor``, ``gears``, ``explanation``."""
+        """JSON-ready: the selection's keys (``joints``, ``target``, ``payload_kg``, ``skipped``, ``rule``; its
+        ``cycle_time_s`` as ``sizing_cycle_s``, the length of the sizing motion's cycle, not a cycle time of the
+        arm), ``target_factor``, ``gears``, ``explanation``."""
+        data = self.selection.to_dict()
+        data["sizing_cycle_s"] = data.pop("cycle_time_s")
         return {
-            **self.selection.to_dict(),
+            **data,
             "target_factor": self.target_factor,
             "gears": list(self.gears),
             "explanation": self.explanation,
