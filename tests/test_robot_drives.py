@@ -19,7 +19,13 @@ FULL = {
         "position_gain": [50.0, 60.0],
         "velocity_gain": [300.0, 60.0],
         "motor": {"rated_torque": [1.3, 0.64], "peak_torque": [3.8, 1.9], "max_speed_rpm": [6000, 5000]},
-        "reducer": {"rated_torque": [51.0, 34.0], "peak_torque": [127.0, 98.0], **CURVE},
+        # joint 1's gear turns slower than its motor could (4800 < 6000 r/min), joint 2's faster (7000 > 5000)
+        "reducer": {
+            "rated_torque": [51.0, 34.0],
+            "peak_torque": [127.0, 98.0],
+            "max_input_speed_rpm": [4800, 7000],
+            **CURVE,
+        },
     }
 }
 
@@ -41,7 +47,12 @@ def test_cascade_is_exactly_a_pd_law():
 def test_motor_limits_at_the_link_side():
     d = robot_from_dict(FULL).drives
     assert d.peak_torque_link == pytest.approx((80 * 3.8, 50 * 1.9))
-    assert d.max_joint_speed == pytest.approx((6000 * 2 * math.pi / 60 / 80, 5000 * 2 * math.pi / 60 / 50))
+    # the lower of the motor's and the gear's input speed, over the ratio: joint 1 the gear's, joint 2 the motor's
+    assert d.max_joint_speed == pytest.approx((4800 * 2 * math.pi / 60 / 80, 5000 * 2 * math.pi / 60 / 50), rel=1e-15)
+    no_cap = robot_from_dict(
+        {"drives": {**FULL["drives"], "reducer": {"rated_torque": [51.0, 34.0], "peak_torque": [127.0, 98.0], **CURVE}}}
+    ).drives
+    assert no_cap.max_joint_speed == pytest.approx((6000 * 2 * math.pi / 60 / 80, 5000 * 2 * math.pi / 60 / 50))
 
 
 def test_catalogue_curve_is_continuous_odd_and_has_its_segment_slopes():
@@ -106,6 +117,12 @@ def test_round_trip_through_toml(tmp_path):
         ({"reducer": {**CURVE, "t2": [10.0, 25.0]}}, "drives.reducer.t2[0]"),
         ({"reducer": {**CURVE, "stiffness": [1e4, 1e4]}}, "drives.reducer"),
         ({"reducer": {"stiffness": [0, 1e4]}}, "drives.reducer.stiffness[0]"),
+        ({"reducer": {"max_input_speed_rpm": [4800, 0]}}, "drives.reducer.max_input_speed_rpm[1]: must be > 0 r/min"),
+        ({"reducer": {"max_input_speed_rpm": [-1, 1]}}, "drives.reducer.max_input_speed_rpm[0]: must be > 0 r/min"),
+        (
+            {"motor": {"rated_torque": [1, 1], "peak_torque": [2, 2], "max_speed_rpm": [0, 1]}},
+            "drives.motor.max_speed_rpm[0]: must be > 0 r/min",
+        ),
         ({"servo": "pid"}, "drives.servo"),
         ({"servo": "cascade", "position_gain": [1, 1]}, "drives.velocity_gain"),  # the missing one is named
         ({"servo": "pd", "position_gain": [1, 1]}, "drives.position_gain"),
@@ -206,6 +223,19 @@ def test_a_typed_field_overrides_the_named_part():
     assert r.drives.motor.peak_torque == (5.0, 4.0)
     assert r.drives.motor.rated_torque == (1.27, 1.27)  # one name: both joints
     assert r.drives.rotor_inertia == (1e-4, 5e-5)
+
+
+def test_a_named_gear_brings_its_maximum_input_speed_and_caps_the_joint():
+    from scaralab.catalogue import find_motor, find_reducer
+
+    gear = find_reducer("CSG-32-50-2A")  # 4800 r/min (grease), below the SGM7J-04A's 6000
+    r = robot_from_dict({"drives": {"motor": "SGM7J-04A", "reducer": "CSG-32-50-2A", "kp": [1, 1], "kd": [1, 1]}})
+    assert r.drives.reducer.max_input_speed == pytest.approx((gear.max_input_speed,) * 2, rel=1e-15)
+    assert gear.max_input_speed < find_motor("SGM7J-04A").max_speed
+    assert r.drives.max_joint_speed == pytest.approx((gear.max_input_speed / 50.0,) * 2, rel=1e-15)
+    assert robot_from_dict(robot_to_dict(r)).drives.max_joint_speed == pytest.approx(
+        r.drives.max_joint_speed, rel=1e-15
+    )
 
 
 def test_named_parts_survive_a_save_and_load(tmp_path):

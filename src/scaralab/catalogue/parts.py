@@ -779,4 +779,6 @@ def reducer_pair(joint1: ReducerPart, joint2: ReducerPart) -> Any:
     names = ("k1", "k2", "k3", "t1", "t2") if joint1.has_curve else ("stiffness",)
     for n in names:
         kwargs[n] = (getattr(joint1, n), getattr(joint2, n))
+    if joint1.max_input_speed is not None and joint2.max_input_speed is not None:
+        kwargs["max_input_speed"] = (joint1.max_input_speed, joint2.max_input_speed)
     return Reducer(**kwargs)

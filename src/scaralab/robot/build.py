@@ -22,7 +22,8 @@ R. Their ratio: the largest strain-wave ratio of the catalogue at which the moto
    published joint speed (the smallest ratio where none does: the nearest; ``validate`` shows the speed missed).
 G. Their gear: the smallest :data:`REDUCER_FAMILY` gear at that ratio whose repeated peak torque carries the
    motor's peak torque through the ratio, else the largest at that ratio (its peak torque then caps the joint's:
-   the drives' torque limit is the smaller of the motor's and the gear's).
+   the drives' torque limit is the smaller of the motor's and the gear's).  Its maximum input speed caps the
+   joint's speed the same way (:attr:`scaralab.robot.Drives.max_joint_speed`).
 D. Joints 1 and 2 where no motor power is published: the catalogue selection of
    :func:`scaralab.models.drive_selection.select_drives` (the smallest motor, strain-wave reducer and ratio
    that carry the sizing motion's peak and RMS torques, joint 2 with its coupling torque), with the published

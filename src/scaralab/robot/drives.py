@@ -90,6 +90,9 @@ class Reducer:
         Breakpoint torques of the curve [N m], 0 < t1 < t2.
     belt_stiffness : (float, float), optional
         Stiffness of a belt stage in series, referred to the link side [N m/rad], > 0.
+    max_input_speed : (float, float), optional
+        Maximum input speed [rad/s at the input], > 0 (the catalogue's, for its lubrication): the joint turns
+        at most this over the ratio, whatever the motor could.
     """
 
     rated_torque: tuple[float, float] | None = None
@@ -101,6 +104,7 @@ class Reducer:
     t1: tuple[float, float] | None = None
     t2: tuple[float, float] | None = None
     belt_stiffness: tuple[float, float] | None = None
+    max_input_speed: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         units = {
@@ -113,6 +117,7 @@ class Reducer:
             "t1": "N m",
             "t2": "N m",
             "belt_stiffness": "N m/rad",
+            "max_input_speed": "rad/s",
         }
         for nm, unit in units.items():
             object.__setattr__(self, nm, _optional_pair(f"drives.reducer.{nm}", getattr(self, nm), unit))
@@ -559,10 +564,13 @@ class Drives:
 
     @property
     def max_joint_speed(self) -> tuple[float, float] | None:
-        """Largest joint speed, motor maximum speed / N [rad/s] (None: unknown)."""
+        """Largest joint speed [rad/s]: the lower of the motor's and the reducer's maximum input speed, over N
+        (None: no motor data)."""
         if self.motor is None:
             return None
-        return tuple(w / n for n, w in zip(self.gear_ratio, self.motor.max_speed))  # type: ignore[return-value]
+        cap = self.reducer.max_input_speed if self.reducer is not None else None
+        speeds = self.motor.max_speed if cap is None else tuple(min(w, c) for w, c in zip(self.motor.max_speed, cap))
+        return tuple(w / n for n, w in zip(self.gear_ratio, speeds))  # type: ignore[return-value]
 
 
 _MOTOR_KEYS = {"rated_torque", "peak_torque", "max_speed_rpm"}
@@ -578,11 +586,22 @@ _AXIS_KEYS = {
     "efficiency",
     "thermal_time_constant",
 }
-_REDUCER_KEYS = {"rated_torque", "peak_torque", "stiffness", "k1", "k2", "k3", "t1", "t2", "belt_stiffness"}
+_REDUCER_KEYS = {
+    "rated_torque",
+    "peak_torque",
+    "stiffness",
+    "k1",
+    "k2",
+    "k3",
+    "t1",
+    "t2",
+    "belt_stiffness",
+    "max_input_speed_rpm",
+}
 
 
 def _table_to(cls: type, name: str, data: dict[str, Any]) -> Any:
-    """A Motor or Reducer from its robot-file table (``max_speed_rpm`` converted to rad/s)."""
+    """A Motor or Reducer from its robot-file table (``max_speed_rpm``, ``max_input_speed_rpm`` converted to rad/s)."""
     allowed = (_MOTOR_KEYS | _MOTOR_OPTIONAL) if cls is Motor else _REDUCER_KEYS
     _check_keys(name, data, allowed)
     kwargs = dict(data)
@@ -592,9 +611,19 @@ def _table_to(cls: type, name: str, data: dict[str, Any]) -> Any:
             raise ConfigError(
                 f"{name}: missing {', '.join(missing)} (a motor needs rated and peak torque and max speed)"
             )
-        rpm = _pair(f"{name}.max_speed_rpm", kwargs.pop("max_speed_rpm"))
-        kwargs["max_speed"] = tuple(v * 2.0 * math.pi / 60.0 for v in rpm)
+        kwargs["max_speed"] = _rpm_pair(f"{name}.max_speed_rpm", kwargs.pop("max_speed_rpm"))
+    elif "max_input_speed_rpm" in kwargs:
+        kwargs["max_input_speed"] = _rpm_pair(f"{name}.max_input_speed_rpm", kwargs.pop("max_input_speed_rpm"))
     return cls(**kwargs)
+
+
+def _rpm_pair(name: str, value: Any) -> tuple[float, float]:
+    """Two speeds of a robot file [r/min], each > 0, in rad/s (the error names the file's key and unit)."""
+    rpm = _pair(name, value)
+    for i, v in enumerate(rpm):
+        if not v > 0.0:
+            raise ConfigError(f"{name}[{i}]: must be > 0 r/min (got {v:g})")
+    return (rpm[0] * 2.0 * math.pi / 60.0, rpm[1] * 2.0 * math.pi / 60.0)
 
 
 def axis_drive_from_table(name: str, data: dict[str, Any]) -> AxisDrive:

@@ -529,12 +529,16 @@ def _named_axis_parts(name: str, table: Any) -> Any:
 
 
 def _reducer_table(reducer: Reducer) -> dict[str, Any]:
-    """The ``[drives.reducer]`` table of a :class:`Reducer` (the fields it gives)."""
-    return {
+    """The ``[drives.reducer]`` table of a :class:`Reducer` (the fields it gives; speeds in rpm, as the file
+    writes them)."""
+    out = {
         f.name: list(getattr(reducer, f.name))
         for f in dataclasses.fields(reducer)
         if getattr(reducer, f.name) is not None
     }
+    if "max_input_speed" in out:
+        out["max_input_speed_rpm"] = [w * 60.0 / (2.0 * math.pi) for w in out.pop("max_input_speed")]
+    return out
 
 
 def _named_parts(drives: dict[str, Any]) -> dict[str, Any]:

@@ -7,7 +7,8 @@ predictions are compared with what the vendor publishes:
 - ``standard cycle time`` [s]: :func:`scaralab.control.cycle_time.cycle_time`, unshaped, the burst (peak
   limits only, as catalogues measure it) with each leg ended by the in-position window, at the vendor's cycle
   load;
-- ``J1 speed``, ``J2 speed`` [deg/s]: motor maximum speed over the selected gear ratio;
+- ``J1 speed``, ``J2 speed`` [deg/s]: the lower of the motor's maximum speed and the gear's maximum input
+  speed, over the selected gear ratio (:attr:`scaralab.robot.Drives.max_joint_speed`);
 - ``Z speed`` [m/s]: the Z motor's maximum speed through the selected screw lead;
 - ``composite speed`` [m/s]: the largest tool speed at the joints' maximum speeds, on the stretched arm
   ``w1 (a + b) + w2 b``;
