@@ -23,6 +23,7 @@ KEYS = {
     "rule",
     "target_factor",
     "gears",
+    "max_joint_speed_deg_s",
     "explanation",
     "robot_file",
     "defaults_used",
@@ -58,6 +59,8 @@ def test_sizing_a_preset_gives_back_its_own_drives(name, capsys):
     for j in data["joints"]:
         assert j["binding"] in j["margins"] and j["margins"][j["binding"]] >= 0.0
     assert data["joints"][1]["coupling_torque_nm"] > 0, "joint 2 holds the forearm while joint 1 accelerates"
+    arm = load_preset(name)
+    assert data["max_joint_speed_deg_s"] == pytest.approx([math.degrees(w) for w in arm.drives.max_joint_speed])
 
 
 def test_an_arm_without_motor_data_gets_drives_that_cycle_time_accepts(tmp_path, capsys):

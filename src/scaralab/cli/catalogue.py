@@ -202,18 +202,21 @@ def register(app: typer.Typer) -> None:
             "reducer (rule D)",
             "gear (rule G)",
             "ratio",
+            "max speed [deg/s]",
             "binding limit",
             "margin",
             "coupling",
         ):
             t.add_column(h)
-        for c, gear in zip(sized.selection.joints, sized.gears):
+        speeds = data["max_joint_speed_deg_s"]
+        for c, gear, w in zip(sized.selection.joints, sized.gears, speeds):
             t.add_row(
                 str(c.joint),
                 c.motor,
                 c.reducer,
                 gear,
                 f"{c.ratio:g}",
+                f"{w:.0f}",
                 c.binding,
                 f"{100 * c.margins[c.binding]:.0f} %",
                 f"{c.coupling_torque:.3g}" if c.joint == 2 else "-",

@@ -495,13 +495,15 @@ class SizedDrives:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the selection's keys (``joints``, ``target``, ``payload_kg``, ``skipped``, ``rule``; its
         ``cycle_time_s`` as ``sizing_cycle_s``, the length of the sizing motion's cycle, not a cycle time of the
-        arm), ``target_factor``, ``gears``, ``explanation``."""
+        arm), ``target_factor``, ``gears``, ``max_joint_speed_deg_s`` (the arm's: motor or gear, whichever turns
+        slower, over the ratio), ``explanation``."""
         data = self.selection.to_dict()
         data["sizing_cycle_s"] = data.pop("cycle_time_s")
         return {
             **data,
             "target_factor": self.target_factor,
             "gears": list(self.gears),
+            "max_joint_speed_deg_s": [math.degrees(w) for w in self.robot.drives.max_joint_speed],
             "explanation": self.explanation,
         }
 
