@@ -117,11 +117,15 @@ def test_round_trip_through_toml(tmp_path):
         ({"reducer": {**CURVE, "t2": [10.0, 25.0]}}, "drives.reducer.t2[0]"),
         ({"reducer": {**CURVE, "stiffness": [1e4, 1e4]}}, "drives.reducer"),
         ({"reducer": {"stiffness": [0, 1e4]}}, "drives.reducer.stiffness[0]"),
-        ({"reducer": {"max_input_speed_rpm": [4800, 0]}}, "drives.reducer.max_input_speed_rpm[1]: must be > 0 r/min"),
-        ({"reducer": {"max_input_speed_rpm": [-1, 1]}}, "drives.reducer.max_input_speed_rpm[0]: must be > 0 r/min"),
+        (
+            {"reducer": {"max_input_speed_rpm": [4800, 0]}},
+            "drives.reducer.max_input_speed_rpm[1]: must lie in [1, 1e+06] r/min",
+        ),
+        ({"reducer": {"max_input_speed_rpm": [-1, 1]}}, "drives.reducer.max_input_speed_rpm[0]: must lie in"),
+        ({"reducer": {"max_input_speed_rpm": [1e-300, 5000]}}, "drives.reducer.max_input_speed_rpm[0]: must lie in"),
         (
             {"motor": {"rated_torque": [1, 1], "peak_torque": [2, 2], "max_speed_rpm": [0, 1]}},
-            "drives.motor.max_speed_rpm[0]: must be > 0 r/min",
+            "drives.motor.max_speed_rpm[0]: must lie in [1, 1e+06] r/min",
         ),
         ({"servo": "pid"}, "drives.servo"),
         ({"servo": "cascade", "position_gain": [1, 1]}, "drives.velocity_gain"),  # the missing one is named

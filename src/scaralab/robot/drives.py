@@ -617,13 +617,23 @@ def _table_to(cls: type, name: str, data: dict[str, Any]) -> Any:
     return cls(**kwargs)
 
 
+#: the maximum speeds a robot file may give a motor or a gear's input [r/min]: a servo motor turns at hundreds to
+#: tens of thousands of r/min; a slower one would plan moves lasting hours (and 1e-300 broke the motion planner)
+SPEED_RANGE_RPM = (1.0, 1.0e6)
+
+
+def _rpm(name: str, value: float) -> float:
+    """One speed of a robot file [r/min] within :data:`SPEED_RANGE_RPM`, in rad/s (the error names the key)."""
+    lo, hi = SPEED_RANGE_RPM
+    if not lo <= value <= hi:
+        raise ConfigError(f"{name}: must lie in [{lo:g}, {hi:g}] r/min (got {value:g})")
+    return value * 2.0 * math.pi / 60.0
+
+
 def _rpm_pair(name: str, value: Any) -> tuple[float, float]:
-    """Two speeds of a robot file [r/min], each > 0, in rad/s (the error names the file's key and unit)."""
+    """Two speeds of a robot file [r/min], each within :data:`SPEED_RANGE_RPM`, in rad/s."""
     rpm = _pair(name, value)
-    for i, v in enumerate(rpm):
-        if not v > 0.0:
-            raise ConfigError(f"{name}[{i}]: must be > 0 r/min (got {v:g})")
-    return (rpm[0] * 2.0 * math.pi / 60.0, rpm[1] * 2.0 * math.pi / 60.0)
+    return (_rpm(f"{name}[0]", rpm[0]), _rpm(f"{name}[1]", rpm[1]))
 
 
 def axis_drive_from_table(name: str, data: dict[str, Any]) -> AxisDrive:
@@ -661,8 +671,9 @@ def axis_drive_from_table(name: str, data: dict[str, Any]) -> AxisDrive:
             "maximum speed and rotor inertia, or motor = NAME from the catalogue)"
         )
     kwargs = dict(data)
-    rpm = _positive(f"{name}.max_speed_rpm", kwargs.pop("max_speed_rpm"), "r/min")
-    kwargs["max_speed"] = rpm * 2.0 * math.pi / 60.0
+    kwargs["max_speed"] = _rpm(
+        f"{name}.max_speed_rpm", _positive(f"{name}.max_speed_rpm", kwargs.pop("max_speed_rpm"), "r/min")
+    )
     if name.endswith("yaw"):  # the screw's keys belong to the Z axis: the wrist turns through a gear only
         for key in ("lead", "axial_stiffness", "efficiency"):
             if key in kwargs:
