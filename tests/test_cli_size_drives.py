@@ -9,9 +9,13 @@ from importlib import resources
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from scaralab.cli import main
-from scaralab.robot import load_preset, load_robot, preset_info, preset_names
+from scaralab.errors import ConfigError
+from scaralab.robot import load_preset, load_robot, preset_info, preset_names, robot_from_dict, robot_to_dict
+from scaralab.robot.build import size_joint_drives
 
 EXAMPLE = Path(__file__).resolve().parent / "data" / "industrial-600.toml"
 KEYS = {
@@ -132,3 +136,34 @@ def test_a_file_scaralab_did_not_write_is_never_replaced(tmp_path, capsys):
     assert run(["size-drives", "--robot", "scara-400", "--out", str(other)], capsys)[0] == 0
     assert run(["size-drives", "--robot", "scara-600", "--out", str(other)], capsys)[0] == 0
     assert load_robot(other).drives.motor.peak_torque == load_preset("scara-600").drives.motor.peak_torque
+
+
+# -- invariants over arms ----------------------------------------------------------------------------------
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    name=st.sampled_from(preset_names()),
+    link2_scale=st.floats(0.7, 1.3),
+    payload=st.floats(0.0, 8.0),
+    speeds=st.tuples(st.floats(100.0, 720.0), st.floats(100.0, 720.0)),
+)
+def test_a_sized_arm_meets_every_limit_it_was_sized_for_and_reads_back(name, link2_scale, payload, speeds):
+    """For any arm the catalogue carries: every limit of rule D has a margin >= 0 at the chosen parts, the
+    joints turn at least as fast as the target wherever rule D's own gear is the one fitted, the arm keeps
+    its links and payload, and its robot file reads back to the same arm."""
+    arm = load_preset(name)
+    arm = arm.replace_path("link2.length", arm.link2.length * link2_scale).replace_path("payload.mass", payload)
+    try:
+        sized = size_joint_drives(arm, speeds)
+    except ConfigError as exc:  # beyond the catalogue: refused by name, never a crash
+        assert str(exc).startswith("target."), str(exc)
+        return
+    for c in sized.selection.joints:
+        assert all(c.available[k] >= c.required[k] for k in c.required), (c.joint, c.margins)
+    for j, (c, gear) in enumerate(zip(sized.selection.joints, sized.gears)):
+        if gear == c.reducer:  # rule D's gear reaches the target speed by construction (its input-speed limit)
+            assert math.degrees(sized.robot.drives.max_joint_speed[j]) >= speeds[j] * (1 - 1e-12)
+    out = sized.robot
+    assert (out.link1, out.link2, out.payload) == (arm.link1, arm.link2, arm.payload)
+    assert robot_from_dict(robot_to_dict(out)) == out
