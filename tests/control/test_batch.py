@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -18,7 +20,7 @@ from scaralab.control.moves import (
 from scaralab.control.plant import simulate
 from scaralab.errors import ConfigError
 from scaralab.kinematics.closed_form import forward
-from scaralab.robot import Scara, load_preset
+from scaralab.robot import Scara, load_preset, load_robot
 
 
 def _moves(robot):
@@ -104,3 +106,63 @@ def test_a_shared_reference_takes_each_arms_own_feedforward():
     both = simulate_moves([arm, heavy], [jref, jref], 1.6)
     alone = simulate_moves([heavy], [jref], 1.6)
     assert np.array_equal(both.state[:, 1], alone.state[:, 0])
+
+
+def _stepwise(monkeypatch, *args, **kwargs):
+    """simulate_moves with the plant's compiled loop declined: the same steps taken here, one stage at a time."""
+    from scaralab.control import batch
+
+    with monkeypatch.context() as m:
+        m.setattr(batch, "rk4_compiled", lambda *a: None)
+        return simulate_moves(*args, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("preset", "model", "edit", "step", "t_end"),
+    [
+        ("scara-400", "flexible-joint", {}, 1e-3, 0.9),  # catalogue curves, cascade servo
+        ("scara-600", "flexible-joint", {"drives.velocity_integral_time": [0.05, 0.04]}, 1e-3, 0.9),  # integrators
+        ("scara-600", "flexible-joint", {"drives.current_loop_bandwidth": [5000.0, 5000.0]}, 2e-4, 0.5),  # [rad/s]
+        ("table-1", "flexible-joint", {}, 1e-3, 0.9),  # no limits, linear joints
+        ("stiff-links-800", "flexible-link", {}, 1e-5, 0.05),  # the bending vectors quasi-static: series springs
+        ("stiff-links-800", "flexible-link-full", {}, 1e-5, 0.05),  # every bending vector dynamic
+    ],
+)
+def test_the_compiled_rk4_loop_takes_the_same_steps_bit_for_bit(monkeypatch, preset, model, edit, step, t_end):
+    """kernels.servo.rk4_rows repeats simulate_moves' own RK4 (the stage times, the reference interpolated as
+    ReferenceTable does and held at each move's own end, the stage sums in their order): the same bits, for
+    moves of different lengths in one batch and a second arm."""
+    if preset == "table-1":
+        arm = Scara.paper()
+    elif preset == "stiff-links-800":
+        arm = load_robot(Path(__file__).resolve().parents[1] / "data" / "stiff-links-800.toml")
+    else:
+        arm = load_preset(preset)
+    for path, value in edit.items():
+        arm = arm.replace_path(path, value)
+    other = arm.replace_path("payload.mass", arm.payload.mass + 1.0)
+    if preset == "table-1":
+        _, refs = _moves(arm)
+        refs = refs[:2]
+    else:
+        long = joint_reference(arm, standard_cycle_reference(arm))
+        short = joint_reference(arm, point_to_point_reference(*_ends(arm), 0.2))
+        refs = [long, short]
+    from scaralab.control import batch
+
+    ran = []
+    follow = batch.rk4_compiled
+    with monkeypatch.context() as m:
+        m.setattr(batch, "rk4_compiled", lambda *a: ran.append(follow(*a)) or ran[-1])
+        compiled = simulate_moves([arm, other], refs, t_end, model=model, torques=True, step=step)
+    assert ran and ran[0] is not None, "the compiled loop ran (the plant's law is the kernels')"
+    stepwise = _stepwise(monkeypatch, [arm, other], refs, t_end, model=model, torques=True, step=step)
+    assert np.array_equal(compiled.t, stepwise.t)
+    assert np.array_equal(compiled.state, stepwise.state)
+    assert np.array_equal(compiled.tau, stepwise.tau)
+
+
+def _ends(arm):
+    """Two tool points 50 mm apart inside the arm's reach."""
+    r = 0.6 * (arm.link1.length + arm.link2.length)
+    return (r, -0.025), (r, 0.025)

@@ -33,6 +33,8 @@ from typing import Any
 import numpy as np
 
 from scaralab.errors import ConfigError
+from scaralab.kernels import engine
+from scaralab.kernels import servo as servo_law
 from scaralab.outputs.serialize import frozen_arrays
 from scaralab.control.plant import FEEDFORWARDS, ArmPlant, ReferenceTable, fastest_pole
 from scaralab.control.plant.reference import _link_start, _reference_rows
@@ -43,6 +45,7 @@ __all__ = [
     "DEFAULT_BATCH_STEP_S",
     "BatchRun",
     "simulate_moves",
+    "rk4_compiled",
     "residual_amplitudes",
     "batch_resolution",
     "batch_resolutions",
@@ -194,21 +197,24 @@ def simulate_moves(
     every = int(round(ratio))
     n_steps = _n_steps(t0, t_end, h, every)
     st = _link_start(plant.rest_state(rows[0]), references, feedforward)
-    out = np.empty((n_steps // every + 1, nb, plant.n_state))
-    out[0] = st
+    # one compiled call where the kernels run the plant's law, else the same steps here (the same bits)
+    out = rk4_compiled(plant, st, table, last if held else np.full(nb, float(n_grid - 1)), h, n_steps, every)
+    if out is None:
+        out = np.empty((n_steps // every + 1, nb, plant.n_state))
+        out[0] = st
 
-    def f(tt: float, s: np.ndarray) -> np.ndarray:
-        return plant.closed_loop(s, refs_at(tt))
+        def f(tt: float, s: np.ndarray) -> np.ndarray:
+            return plant.closed_loop(s, refs_at(tt))
 
-    for k in range(n_steps):
-        t = t0 + k * h
-        k1 = f(t, st)
-        k2 = f(t + 0.5 * h, st + 0.5 * h * k1)
-        k3 = f(t + 0.5 * h, st + 0.5 * h * k2)
-        k4 = f(t + h, st + h * k3)
-        st = st + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        if (k + 1) % every == 0:
-            out[(k + 1) // every] = st
+        for k in range(n_steps):
+            t = t0 + k * h
+            k1 = f(t, st)
+            k2 = f(t + 0.5 * h, st + 0.5 * h * k1)
+            k3 = f(t + 0.5 * h, st + 0.5 * h * k2)
+            k4 = f(t + h, st + h * k3)
+            st = st + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            if (k + 1) % every == 0:
+                out[(k + 1) // every] = st
     t_out = t0 + dt_out * np.arange(out.shape[0])
     # the torques the drives apply (the current loop's lagged torque where one is modelled)
     tau = (
@@ -218,6 +224,50 @@ def simulate_moves(
     )
     bend = plant.tool_deflection(out) if (plant.nf or plant.nq) else None
     return BatchRun(t_out, out, h, tau=tau, tool_deflection=bend, n_bending=plant.nf)
+
+
+def rk4_compiled(
+    plant: ArmPlant, st: np.ndarray, table: ReferenceTable, lasts: np.ndarray, h: float, n_steps: int, every: int
+) -> np.ndarray | None:
+    """:func:`simulate_moves`' fixed-step RK4 in one compiled call, or None where the kernels do not run the plant's
+    law (:attr:`scaralab.control.plant.ArmPlant.kernel_law`: the caller steps it itself).
+
+    :func:`scaralab.kernels.servo.rk4_rows`: the operations of the loop in :func:`simulate_moves` in its order
+    (the same bits, tested).
+
+    Parameters
+    ----------
+    plant : ArmPlant
+        The B arms.
+    st : ndarray, shape (B, n_state)
+        State at ``table.t0``.
+    table : ReferenceTable
+        Reference rows (q_ref [rad], q_ref' [rad/s], τ_ff [N m]), shape (n, B, 6).
+    lasts : ndarray, shape (B,)
+        Each arm's own last sample (index): from it on its rows are held at that sample's.
+    h : float
+        Step [s].
+    n_steps, every : int
+        Steps, and steps between two output states.
+
+    Returns
+    -------
+    ndarray, shape (n_steps // every + 1, B, n_state), or None
+        The states at ``table.t0`` and after every ``every`` steps.
+    """
+    law = plant.law_arguments(table)  # (rows, t0, dt, last) + the law's sizes, flags and constants
+    if law is None or st.shape != (plant.n, plant.n_state):
+        return None
+    n = st.size
+    m = n_steps // every + 1
+    out = np.empty(m * n)
+    rows, grid = law[0], law[1:4]
+    flags = law[4:14] + law[15:]  # without the energy flag (law[14]): the loop integrates the states alone
+    scratch = (np.empty((4, n)), np.empty(n), np.empty(n), np.empty(plant.n * 6))
+    args = (np.ascontiguousarray(st, dtype=float).reshape(-1), rows, *grid, np.asarray(lasts, dtype=float),
+            float(h), int(n_steps), int(every)) + flags + scratch + (out,)  # fmt: skip
+    engine.call("rk4_rows", 4 * n_steps * plant.n, args, (len(args) - 1,), servo_law)
+    return out.reshape(m, plant.n, plant.n_state)
 
 
 def _n_steps(t0: float, t_end: float, h: float, every: int) -> int:

@@ -75,7 +75,15 @@ HELPERS = (
 CALLED = ("series_row", "bending_accel", "arm_rates")
 #: the series springs' compiled helpers are reused from their module (compiled once)
 BUILT_ON = (series_module,)
-LOOPS = ("closed_loop_rows", "derivative_rows", "hold_rows", "command_rows", "spring_rows", "motor_rows")
+LOOPS = (
+    "closed_loop_rows",
+    "derivative_rows",
+    "hold_rows",
+    "rk4_rows",
+    "command_rows",
+    "spring_rows",
+    "motor_rows",
+)
 
 #: the per-joint constants, in their order in a parameter row: servo gains kp [N m/rad], kd [N m s/rad],
 #: the integrator's k_i [N m/rad], the integrator cascade's position gain kpos [1/s], kp/kd [1/s] (0 without
@@ -494,6 +502,97 @@ def hold_rows(
         k1, k2, k3, k4 = ks[0], ks[1], ks[2], ks[3]
         for j in range(n):
             out[j] = out[j] + h[j // ns] / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+def rk4_rows(
+    y, rows, t0, dt, last, lasts, h, n_steps, every, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, par,
+    fd, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, ks, cur, yt, ref, out,
+):  # noqa: ANN001, ANN201, E501  # fmt: skip
+    """Classical fixed-step RK4 of B servo-driven arms following their reference rows: :func:`closed_loop_rows` per stage.
+
+    The elementwise operations of :func:`scaralab.control.batch.simulate_moves` in its order (the same bits): at
+    each stage's time the reference rows are interpolated on the grid as
+    :class:`scaralab.control.plant.ReferenceTable` does (held at the first and last rows), and each arm's are held
+    at its own last sample from that sample on.
+
+    Parameters
+    ----------
+    y : sequence of float, shape (nb * ns,)
+        States at ``t0``, arm after arm (as :func:`closed_loop_rows`).
+    rows : sequence of float, shape ((last + 1) * nb * 6,)
+        Reference rows per sample and arm on the grid ``t0 + i dt``.
+    t0, dt : float
+        The grid's start and step [s]; the integration starts at ``t0``.
+    last : int
+        Index of the grid's last sample.
+    lasts : sequence of float, shape (nb,)
+        Each arm's own last sample (an index, as a float): from it on the arm's rows are that sample's.
+    h : float
+        Step [s].
+    n_steps, every : int
+        Steps, and the steps between two output states.
+    nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, par, fd, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc
+        As :func:`closed_loop_rows` (without the energy rates).
+    ks : sequence of sequences of float, shape (4, nb * ns)
+        Scratch: the four stages.
+    cur, yt : sequence of float, shape (nb * ns,)
+        Scratch: the state and the stage state.
+    ref : sequence of float, shape (nb * 6,)
+        Scratch: the reference rows at a stage's time.
+    out : sequence of float, shape ((n_steps // every + 1) * nb * ns,)
+        The states at ``t0`` and after every ``every`` steps, written in place.
+    """
+    n = nb * ns
+    for j in range(n):
+        cur[j] = y[j]
+        out[j] = y[j]
+    for k in range(n_steps):
+        t = t0 + k * h
+        for st in range(4):  # k_s at cur + c_s h k_(s-1) and t + c_s h; c = 0, 1/2, 1/2, 1
+            ts = t if st == 0 else (t + h if st == 3 else t + 0.5 * h)
+            s = (ts - t0) / dt
+            i0 = 0
+            w = 0.0
+            between = False
+            if s <= 0.0:
+                i0 = 0
+            elif s >= last:
+                i0 = last
+            else:
+                i0 = int(s)
+                w = s - i0
+                between = True
+            v = 1.0 - w
+            for b in range(nb):
+                o = b * 6
+                if s >= lasts[b]:
+                    r = (int(lasts[b]) * nb + b) * 6
+                    for c in range(6):
+                        ref[o + c] = rows[r + c]
+                elif between:
+                    r = (i0 * nb + b) * 6
+                    q = r + nb * 6
+                    for c in range(6):
+                        ref[o + c] = rows[r + c] * v + rows[q + c] * w
+                else:
+                    r = (i0 * nb + b) * 6
+                    for c in range(6):
+                        ref[o + c] = rows[r + c]
+            at = cur if st == 0 else yt
+            kk = ks[st]
+            closed_loop_rows(0.0, at, ref, 0.0, 1.0, 0, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, False,
+                             par, fd, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, kk)  # fmt: skip
+            if st < 3:
+                c = 0.5 if st < 2 else 1.0
+                for j in range(n):
+                    yt[j] = cur[j] + c * h * kk[j]
+        k1, k2, k3, k4 = ks[0], ks[1], ks[2], ks[3]
+        for j in range(n):
+            cur[j] = cur[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        if (k + 1) % every == 0:
+            o = ((k + 1) // every) * n
+            for j in range(n):
+                out[o + j] = cur[j]
 
 
 def command_rows(qr, dqr, tff, th, dth, z, ib, par, pi, limited, aw, u, zdot):  # noqa: ANN001, ANN201

@@ -132,6 +132,9 @@ def _warm_servo() -> None:
         np.empty(n),
         np.empty(n),
     )
+    law = (nb, ns, 8, 8, True, False, False, True, True, False, par, fd) + dummy  # closed_loop_rows' without energy
+    scratch = (np.empty((4, n)), np.empty(n), np.empty(n), np.empty(nb * 6))
+    loops["rk4_rows"](y, rows, 0.0, 1.0, 1, np.ones(nb), 1e-3, 1, 1, *law, *scratch, np.empty(2 * n))
     ib = np.zeros(2 * nb, dtype=np.arange(1).dtype)  # the plant's cached row index: read-only
     ib.flags.writeable = False
     loops["command_rows"](col, col, col, col, col, col, ib, par, False, True, True, np.empty(2 * nb), np.empty(2 * nb))
