@@ -44,6 +44,7 @@ __all__ = [
     "LOOPS",
     "PARAMETERS",
     "NP",
+    "grid_point",
     "clip_abs",
     "joint_command",
     "joint_spring",
@@ -52,6 +53,7 @@ __all__ = [
     "closed_loop_rows",
     "derivative_rows",
     "hold_rows",
+    "rk4_rows",
     "command_rows",
     "spring_rows",
     "motor_rows",
@@ -59,6 +61,7 @@ __all__ = [
 
 #: the scalar helpers (inlined into the compiled loops, but for CALLED) and the row loops of this module
 HELPERS = (
+    "grid_point",
     "rigid_accel",
     "clip_abs",
     "joint_command",
@@ -344,6 +347,37 @@ def arm_rates(
         out[e + 1] = par[p1 + 8] * de1 * de1 + par[p2 + 8] * de2 * de2
 
 
+def grid_point(t, t0, dt, last):  # noqa: ANN001, ANN201
+    """Where time ``t`` [s] falls on the reference grid ``t0 + i dt``, i = 0 ... ``last``, as
+    :class:`scaralab.control.plant.ReferenceTable` interpolates it.
+
+    Parameters
+    ----------
+    t : float
+        Time [s].
+    t0, dt : float
+        The grid's start and step [s].
+    last : int
+        Index of the grid's last sample.
+
+    Returns
+    -------
+    i0 : int
+        The sample at or before ``t`` (0 before the grid or for a NaN time, ``last`` after it).
+    w : float
+        The weight of sample ``i0 + 1`` (0 where the grid holds its first or last sample).
+    between : bool
+        Whether ``t`` lies strictly inside the grid (interpolated); else the sample ``i0`` is held.
+    """
+    s = (t - t0) / dt
+    if s <= 0.0 or s != s:  # before the grid (a NaN time: the first row, never an index from NaN)
+        return 0, 0.0, False
+    if s >= last:
+        return last, 0.0, False
+    i0 = int(s)
+    return i0, s - i0, True
+
+
 def closed_loop_rows(
     t, y, rows, t0, dt, last, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy, par, fd, nq, sparts,
     kinv, seg, nf, mparts, kbend, cbend, sc, out,
@@ -387,18 +421,8 @@ def closed_loop_rows(
     out : sequence of float, shape like ``y``
         The rates, written in place.
     """
-    s = (t - t0) / dt
-    i0 = 0
-    w = 0.0
-    held = True
-    if s <= 0.0 or s != s:  # before the grid (a NaN time: the first row, never an index from NaN)
-        i0 = 0
-    elif s >= last:
-        i0 = last
-    else:
-        i0 = int(s)
-        w = s - i0
-        held = False
+    i0, w, between = grid_point(t, t0, dt, last)
+    held = not between
     v = 1.0 - w
     for b in range(nb):
         o = b * ns
@@ -551,17 +575,7 @@ def rk4_rows(
         for st in range(4):  # k_s at cur + c_s h k_(s-1) and t + c_s h; c = 0, 1/2, 1/2, 1
             ts = t if st == 0 else (t + h if st == 3 else t + 0.5 * h)
             s = (ts - t0) / dt
-            i0 = 0
-            w = 0.0
-            between = False
-            if s <= 0.0:
-                i0 = 0
-            elif s >= last:
-                i0 = last
-            else:
-                i0 = int(s)
-                w = s - i0
-                between = True
+            i0, w, between = grid_point(ts, t0, dt, last)
             v = 1.0 - w
             for b in range(nb):
                 o = b * 6
