@@ -567,6 +567,9 @@ def rk4_rows(
         The states at ``t0`` and after every ``every`` steps, written in place.
     """
     n = nb * ns
+    # the energy rates are not integrated; a run-time False, not the literal, so that the compiled loop calls the
+    # closed loop compiled for the plant's own argument types instead of compiling it once more
+    energy = nb < 0
     for j in range(n):
         cur[j] = y[j]
         out[j] = y[j]
@@ -594,7 +597,7 @@ def rk4_rows(
                         ref[o + c] = rows[r + c]
             at = cur if st == 0 else yt
             kk = ks[st]
-            closed_loop_rows(0.0, at, ref, 0.0, 1.0, 0, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, False,
+            closed_loop_rows(0.0, at, ref, 0.0, 1.0, 0, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy,
                              par, fd, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, kk)  # fmt: skip
             if st < 3:
                 c = 0.5 if st < 2 else 1.0
