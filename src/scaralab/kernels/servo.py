@@ -476,10 +476,14 @@ def derivative_rows(
     out : sequence of float, shape (nb * ns,)
         The rates, written in place.
     """
+    # no energy rates: run-time values, not literals, so that the compiled loop calls the arm's rates compiled
+    # for the closed loop's argument types instead of compiling them once more for the literals
+    energy = nb < 0
+    ie = nb * 0
     for b in range(nb):
         arm_rates(
-            y, b * ns, b, u[2 * b], zd[2 * b], u[2 * b + 1], zd[2 * b + 1], ns, iz, itau, pi, cl, curved, False,
-            0, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, par, fd, out,
+            y, b * ns, b, u[2 * b], zd[2 * b], u[2 * b + 1], zd[2 * b + 1], ns, iz, itau, pi, cl, curved, energy,
+            ie, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, par, fd, out,
         )  # fmt: skip
 
 
@@ -567,9 +571,11 @@ def rk4_rows(
         The states at ``t0`` and after every ``every`` steps, written in place.
     """
     n = nb * ns
-    # the energy rates are not integrated; a run-time False, not the literal, so that the compiled loop calls the
-    # closed loop compiled for the plant's own argument types instead of compiling it once more
+    # the energy rates are not integrated, and the stage's rows are one sample (last index 0): run-time values, not
+    # literals, so that the compiled loop calls the closed loop compiled for the plant's own argument types
+    # instead of compiling it once more for the literals
     energy = nb < 0
+    one_row = nb * 0
     for j in range(n):
         cur[j] = y[j]
         out[j] = y[j]
@@ -597,7 +603,7 @@ def rk4_rows(
                         ref[o + c] = rows[r + c]
             at = cur if st == 0 else yt
             kk = ks[st]
-            closed_loop_rows(0.0, at, ref, 0.0, 1.0, 0, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy,
+            closed_loop_rows(0.0, at, ref, 0.0, 1.0, one_row, nb, ns, iz, itau, servo, pi, cl, limited, aw, curved, energy,
                              par, fd, nq, sparts, kinv, seg, nf, mparts, kbend, cbend, sc, kk)  # fmt: skip
             if st < 3:
                 c = 0.5 if st < 2 else 1.0
